@@ -1,0 +1,92 @@
+//! The contract between the FMI runtime and a model: the [`Model`] trait.
+//!
+//! The runtime owns everything FMI (C types, the state machine, value-reference and
+//! causality checks, logging, time keeping, FMU-state blobs); a model only stores values,
+//! steps and (de)serializes itself. Every value reference passed to a `Model` method has
+//! already been checked against `Model::INTERFACE` (in range, right type, settable in the
+//! current state, finite for Reals).
+
+use model_description::Interface;
+
+/// Where and as what an instance runs (from fmi2Instantiate).
+#[derive(Clone, Debug, PartialEq)]
+pub struct InstanceContext {
+    pub instance_name: String,
+    /// The FMU's resources/ folder, decoded from resourceLocation, if it was given.
+    pub resource_dir: Option<std::path::PathBuf>,
+}
+
+/// What fmi2SetupExperiment said.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Experiment {
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    /// The relative tolerance for the model's integrator, if the master defined one.
+    pub tolerance: Option<f64>,
+}
+
+/// Why a model call failed. `Discard` means "this step was refused, the state is the last
+/// good one, the master may retry"; `Error` means the instance is unusable until reset.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ModelError {
+    #[error("{0}")]
+    Discard(String),
+    #[error("{0}")]
+    Error(String),
+}
+
+/// Messages a model sends to the master's logger (category `logModel` unless stated).
+pub trait Log {
+    /// Debug/info message, only delivered when debug logging is on for `logModel`.
+    fn model(&mut self, message: &str);
+    /// A warning (status fmi2Warning, category `logStatusWarning`).
+    fn warning(&mut self, message: &str);
+}
+
+/// A log that drops everything (for models used outside FMI, and for tests).
+pub struct NoLog;
+
+impl Log for NoLog {
+    fn model(&mut self, _: &str) {}
+    fn warning(&mut self, _: &str) {}
+}
+
+/// A model as seen by the runtime. One value of `Self` is one FMU instance; it must hold
+/// all of the instance's state (no globals), so that `Clone` is fmi2GetFMUstate.
+pub trait Model: Sized + Send + Clone + 'static {
+    /// The variable table; the single source of truth for value references.
+    const INTERFACE: &'static Interface;
+
+    /// A new instance with every variable at its start value (also used by fmi2Reset).
+    fn instantiate(context: &InstanceContext) -> Result<Self, ModelError>;
+
+    fn get_real(&self, vr: u32) -> f64;
+    fn get_integer(&self, vr: u32) -> i32;
+    fn get_boolean(&self, vr: u32) -> bool;
+    fn get_string(&self, vr: u32) -> &str;
+
+    /// Store a value. The runtime has checked that `vr` is in range and may be set now;
+    /// the model checks the value's domain (e.g. `robot` must be 1 or 2).
+    fn set_real(&mut self, vr: u32, value: f64) -> Result<(), ModelError>;
+    fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), ModelError>;
+    fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), ModelError>;
+    fn set_string(&mut self, vr: u32, value: &str) -> Result<(), ModelError>;
+
+    /// fmi2EnterInitializationMode: parameters are now those the master set.
+    fn enter_initialization(&mut self, experiment: &Experiment, log: &mut dyn Log) -> Result<(), ModelError>;
+
+    /// fmi2ExitInitializationMode: compute the initial outputs from parameters and inputs.
+    fn exit_initialization(&mut self, log: &mut dyn Log) -> Result<(), ModelError>;
+
+    /// Advance from `t` to `t + h` with the inputs now set; on `Discard` the model must
+    /// keep (or restore) the state it had at `t`.
+    fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), ModelError>;
+
+    /// Append the complete instance state to `out` (the runtime adds the envelope:
+    /// magic, format version, model identity, length, checksum).
+    fn serialize(&self, out: &mut Vec<u8>);
+
+    /// Rebuild an instance from bytes written by [`Model::serialize`]; reject anything else
+    /// with an error, never panic.
+    fn deserialize(bytes: &[u8]) -> Result<Self, ModelError>;
+}
