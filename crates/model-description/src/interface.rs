@@ -454,8 +454,9 @@ mod tests {
 
     #[test]
     fn guid_changes_when_the_table_changes() {
+        const OTHER_VARIABLES: &[Var] = &[Var::real("a").array(3).input()];
         let mut other = T;
-        other.variables = &[Var::real("a").array(3).input()];
+        other.variables = OTHER_VARIABLES;
         assert_ne!(T.guid(), other.guid());
         assert_eq!(T.guid(), T.guid());
         assert_eq!(T.guid().len(), 38);

@@ -1,0 +1,218 @@
+//! `fmu-pack`: builds the FMU crates' release shared libraries and packages each as an FMI 2.0
+//! Co-Simulation archive (FMI 2.0 §2.4) with `model_description::write_fmu`.
+//!
+//! ```text
+//! cargo run -p fmu-pack --release -- [--out DIR]      (default DIR: <workspace>/build/fmus)
+//! ```
+//!
+//! 1. `cargo build --release -p <package> …` for every entry of [`FMUS`] (with `$CARGO`, the
+//!    cargo that runs us, or `cargo`), in the workspace root;
+//! 2. for each entry, `<target>/release/lib<stem>.so` + the crate's `INTERFACE` table →
+//!    `DIR/<modelIdentifier>.fmu`, whose path is printed.
+//!
+//! Any failure stops the run with a message on stderr and exit status 1 (2 for bad usage).
+
+use model_description::{Interface, PackageError, write_fmu};
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+/// One FMU to build and package.
+struct Fmu {
+    /// The crate's variable table (`<crate>::INTERFACE`).
+    interface: &'static Interface,
+    /// The cargo package to build (`cargo build --release -p <package>`).
+    package: &'static str,
+    /// The shared library's file stem: `<target>/release/lib<stem>.so`.
+    lib_stem: &'static str,
+    /// Files shipped under `resources/` in the archive: (path inside resources/, bytes).
+    resources: &'static [(&'static str, &'static [u8])],
+}
+
+/// The FMUs this workspace produces.
+// FMU list: add one entry per FMU crate (and its dependency in Cargo.toml), e.g.
+//   Fmu { interface: &fmu_plant::INTERFACE, package: "fmu-plant", lib_stem: "fmu_plant", resources: &[] },
+//   Fmu { interface: &fmu_controller::INTERFACE, package: "fmu-controller", lib_stem: "fmu_controller", resources: &[] },
+const FMUS: &[Fmu] = &[];
+
+#[derive(Debug, thiserror::Error)]
+enum PackError {
+    #[error("usage: fmu-pack [--out DIR]   ({0})")]
+    Usage(String),
+    #[error("the FMU list (FMUS in crates/fmu-pack/src/main.rs) is empty: nothing to package")]
+    NoFmus,
+    #[error("could not run {cargo:?}: {source}")]
+    Spawn { cargo: String, source: std::io::Error },
+    #[error("`{command}` failed ({status})")]
+    Build { command: String, status: std::process::ExitStatus },
+    #[error("{package}: the shared library {path} is missing after the build")]
+    MissingLibrary { package: &'static str, path: PathBuf },
+    #[error("{model}: {source}")]
+    Package { model: &'static str, source: PackageError },
+}
+
+/// The workspace root (this crate lives in `<root>/crates/fmu-pack`).
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap_or_else(|_| {
+        // canonicalize only fails if the source tree moved after the build; use it as is.
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+    })
+}
+
+/// `<target>/release`: `$CARGO_TARGET_DIR` (relative to the workspace root) or `<root>/target`.
+fn release_dir(root: &Path) -> PathBuf {
+    let target = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| PathBuf::from("target"));
+    root.join(target).join("release")
+}
+
+/// Parses `[--out DIR]`; `None` means the default.
+fn parse_args(args: &[String]) -> Result<Option<PathBuf>, PackError> {
+    match args {
+        [] => Ok(None),
+        [flag, dir] if flag == "--out" => Ok(Some(PathBuf::from(dir))),
+        [flag] if flag == "--out" => Err(PackError::Usage("--out needs a folder".to_string())),
+        [other, ..] => Err(PackError::Usage(format!("unexpected argument {other:?}"))),
+    }
+}
+
+/// Runs `cargo build --release -p <each package>` in the workspace root, once for all.
+fn build(fmus: &[Fmu], root: &Path) -> Result<(), PackError> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
+    let mut cmd = Command::new(&cargo);
+    cmd.current_dir(root).args(["build", "--release"]);
+    for f in fmus {
+        cmd.args(["-p", f.package]);
+    }
+    let command = format!(
+        "{cargo} build --release {}",
+        fmus.iter().map(|f| format!("-p {}", f.package)).collect::<Vec<_>>().join(" ")
+    );
+    eprintln!("fmu-pack: {command}");
+    let status = cmd.status().map_err(|source| PackError::Spawn { cargo: cargo.clone(), source })?;
+    if status.success() { Ok(()) } else { Err(PackError::Build { command, status }) }
+}
+
+/// Packages every FMU from the libraries in `release`, writing `out/<modelIdentifier>.fmu`.
+fn package_all(fmus: &[Fmu], release: &Path, out: &Path) -> Result<Vec<PathBuf>, PackError> {
+    let mut written = Vec::new();
+    for f in fmus {
+        let library = release.join(format!("lib{}.so", f.lib_stem));
+        if !library.is_file() {
+            return Err(PackError::MissingLibrary { package: f.package, path: library });
+        }
+        let resources: Vec<(String, Vec<u8>)> = f.resources.iter().map(|(p, b)| (p.to_string(), b.to_vec())).collect();
+        let path = out.join(format!("{}.fmu", f.interface.model_identifier));
+        write_fmu(f.interface, &library, &resources, &path)
+            .map_err(|source| PackError::Package { model: f.interface.model_identifier, source })?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+fn run(fmus: &[Fmu], args: &[String]) -> Result<Vec<PathBuf>, PackError> {
+    let out = parse_args(args)?;
+    if fmus.is_empty() {
+        return Err(PackError::NoFmus);
+    }
+    let root = workspace_root();
+    let out = out.unwrap_or_else(|| root.join("build/fmus"));
+    build(fmus, &root)?;
+    package_all(fmus, &release_dir(&root), &out)
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match run(FMUS, &args) {
+        Ok(paths) => {
+            for p in paths {
+                println!("{}", p.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e @ PackError::Usage(_)) => {
+            eprintln!("fmu-pack: {e}");
+            ExitCode::from(2)
+        }
+        Err(e) => {
+            eprintln!("fmu-pack: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use model_description::{Capabilities, DefaultExperiment, STANDARD_LOG_CATEGORIES, Start, Var};
+
+    /// A tiny built-in interface standing in for the real FMU crates.
+    const DEMO: Interface = Interface {
+        model_name: "demo",
+        model_identifier: "demo",
+        description: "fmu-pack's test interface",
+        author: "tests",
+        version: "0",
+        units: &[],
+        log_categories: STANDARD_LOG_CATEGORIES,
+        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: None, tolerance: None, step_size: 1e-3 },
+        capabilities: Capabilities::RUNTIME,
+        variables: &[Var::real("u").input().start(Start::Real(&[0.0])), Var::real("y").output().depends_on(&["u"])],
+    };
+    const DEMO_FMUS: &[Fmu] =
+        &[Fmu { interface: &DEMO, package: "demo-pkg", lib_stem: "demo_lib", resources: &[("note.txt", b"hello")] }];
+
+    fn scratch(tag: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("fmu-pack-test-{}-{tag}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn arguments_are_an_optional_output_folder() {
+        assert!(matches!(parse_args(&[]), Ok(None)));
+        let out = parse_args(&["--out".to_string(), "x/y".to_string()]).unwrap();
+        assert_eq!(out, Some(PathBuf::from("x/y")));
+        assert!(matches!(parse_args(&["--out".to_string()]), Err(PackError::Usage(_))));
+        assert!(matches!(parse_args(&["--release".to_string()]), Err(PackError::Usage(_))));
+    }
+
+    #[test]
+    fn an_empty_fmu_list_is_an_error_not_a_silent_success() {
+        assert!(matches!(run(&[], &[]), Err(PackError::NoFmus)));
+    }
+
+    #[test]
+    fn each_library_becomes_an_fmu_named_after_its_model_identifier() {
+        let dir = scratch("package");
+        let release = dir.join("release");
+        std::fs::create_dir_all(&release).unwrap();
+        std::fs::write(release.join("libdemo_lib.so"), b"not really ELF").unwrap();
+        let out = dir.join("fmus");
+        let written = package_all(DEMO_FMUS, &release, &out).unwrap();
+        assert_eq!(written, vec![out.join("demo.fmu")]);
+        let zip = zip::ZipArchive::new(std::fs::File::open(&written[0]).unwrap()).unwrap();
+        let mut names: Vec<String> = zip.file_names().map(|n| n.expect("utf-8 entry name").into_owned()).collect();
+        names.sort();
+        assert_eq!(
+            names,
+            ["binaries/linux64/demo.so", "documentation/index.html", "modelDescription.xml", "resources/note.txt"]
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_missing_library_is_reported_with_its_path() {
+        let dir = scratch("missing");
+        match package_all(DEMO_FMUS, &dir, &dir.join("fmus")) {
+            Err(PackError::MissingLibrary { path, .. }) => assert_eq!(path, dir.join("libdemo_lib.so")),
+            other => panic!("{other:?}"),
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn the_workspace_root_holds_the_workspace_manifest() {
+        let manifest = std::fs::read_to_string(workspace_root().join("Cargo.toml")).unwrap();
+        assert!(manifest.contains("[workspace]"));
+    }
+}

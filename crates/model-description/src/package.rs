@@ -1,0 +1,133 @@
+//! The .fmu packager: a zip archive laid out as FMI 2.0 §2.4 prescribes.
+//!
+//! ```text
+//! modelDescription.xml
+//! binaries/linux64/<modelIdentifier>.so
+//! documentation/index.html
+//! resources/<path>            (one entry per given resource)
+//! ```
+//!
+//! Entries are deflated and carry a fixed timestamp, so the archive depends only on its
+//! contents. The archive is written next to `out` under a temporary name and renamed into
+//! place, so a failed run never leaves a truncated .fmu behind.
+
+use crate::html::documentation_html;
+use crate::interface::Interface;
+use crate::validate::DescriptionError;
+use crate::xml::model_description_xml;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use zip::write::SimpleFileOptions;
+use zip::{CompressionMethod, DateTime, ZipWriter};
+
+/// Why an .fmu could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum PackageError {
+    #[error("the interface is not a valid modelDescription: {0}")]
+    Description(#[from] DescriptionError),
+    #[error("{action} {path}: {source}")]
+    Io { action: &'static str, path: PathBuf, source: std::io::Error },
+    #[error("writing the zip archive {path}: {source}")]
+    Zip { path: PathBuf, source: zip::result::ZipError },
+    #[error("resource path {path:?} must be relative, '/'-separated, without '.', '..' or empty components")]
+    BadResourcePath { path: String },
+    #[error("resource path {path:?} is given twice")]
+    DuplicateResource { path: String },
+}
+
+/// The archive path of the shared library: `binaries/linux64/<modelIdentifier>.so`.
+pub fn binary_entry(iface: &Interface) -> String {
+    format!("binaries/linux64/{}.so", iface.model_identifier)
+}
+
+fn check_resource_path(path: &str) -> Result<(), PackageError> {
+    let ok =
+        !path.is_empty() && !path.contains('\\') && path.split('/').all(|c| !c.is_empty() && c != "." && c != "..");
+    if ok { Ok(()) } else { Err(PackageError::BadResourcePath { path: path.to_string() }) }
+}
+
+/// Writes the .fmu for `iface` to `out` (its parent folder is created if needed):
+/// modelDescription.xml and documentation/index.html from the table, `shared_library` as
+/// `binaries/linux64/<modelIdentifier>.so`, and each `(path, bytes)` of `resources` as
+/// `resources/<path>`.
+pub fn write_fmu(
+    iface: &Interface,
+    shared_library: &Path,
+    resources: &[(String, Vec<u8>)],
+    out: &Path,
+) -> Result<(), PackageError> {
+    let xml = model_description_xml(iface, None)?;
+    let html = documentation_html(iface);
+    let mut seen = std::collections::HashSet::new();
+    for (path, _) in resources {
+        check_resource_path(path)?;
+        if !seen.insert(path.as_str()) {
+            return Err(PackageError::DuplicateResource { path: path.clone() });
+        }
+    }
+    let library = std::fs::read(shared_library).map_err(|source| PackageError::Io {
+        action: "reading the shared library",
+        path: shared_library.to_path_buf(),
+        source,
+    })?;
+
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|source| PackageError::Io {
+            action: "creating the output folder",
+            path: dir.to_path_buf(),
+            source,
+        })?;
+    }
+    let mut tmp_name = out.as_os_str().to_owned();
+    tmp_name.push(".partial");
+    let tmp = PathBuf::from(tmp_name);
+
+    let result = write_archive(&tmp, iface, &xml, &html, &library, resources).and_then(|()| {
+        std::fs::rename(&tmp, out).map_err(|source| PackageError::Io {
+            action: "renaming the archive into place at",
+            path: out.to_path_buf(),
+            source,
+        })
+    });
+    if result.is_err() {
+        // Best effort: the temporary file may not even exist; the original error matters.
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+fn write_archive(
+    path: &Path,
+    iface: &Interface,
+    xml: &str,
+    html: &str,
+    library: &[u8],
+    resources: &[(String, Vec<u8>)],
+) -> Result<(), PackageError> {
+    let io_err = |source| PackageError::Io { action: "writing", path: path.to_path_buf(), source };
+    let zip_err = |source| PackageError::Zip { path: path.to_path_buf(), source };
+
+    let file = std::fs::File::create(path).map_err(io_err)?;
+    let mut zip = ZipWriter::new(std::io::BufWriter::new(file));
+    let data = SimpleFileOptions::default()
+        .compression_method(CompressionMethod::Deflated)
+        .last_modified_time(DateTime::default())
+        .unix_permissions(0o644);
+    let executable = data.unix_permissions(0o755);
+
+    let mut entries: Vec<(String, &[u8], SimpleFileOptions)> = vec![
+        ("modelDescription.xml".to_string(), xml.as_bytes(), data),
+        (binary_entry(iface), library, executable),
+        ("documentation/index.html".to_string(), html.as_bytes(), data),
+    ];
+    for (p, bytes) in resources {
+        entries.push((format!("resources/{p}"), bytes, data));
+    }
+    for (name, bytes, options) in entries {
+        zip.start_file(name, options).map_err(zip_err)?;
+        zip.write_all(bytes).map_err(io_err)?;
+    }
+    let mut inner = zip.finish().map_err(zip_err)?;
+    inner.flush().map_err(io_err)?;
+    Ok(())
+}

@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# Installs what the build and the tests need, idempotently; safe to run from any folder.
+#
+#   - Debian packages: libclang-dev (bindgen in the fmi-sys crate), binutils (nm, used by the
+#     Python tests); `apt-get update` runs only when something is missing.
+#   - <repo>/.venv with tests/python/requirements.txt, reinstalled only when that file (or
+#     the interpreter) changed: a stamp with their hash is kept inside .venv.
+#
+# Environment: PYTHON (default: python3.11 if present, else python3).
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+VENV="$ROOT/.venv"
+REQUIREMENTS="$ROOT/tests/python/requirements.txt"
+STAMP="$VENV/.requirements.sha256"
+
+log() { printf 'setup: %s\n' "$*" >&2; }
+
+# ---------------------------------------------------------------- Debian packages
+APT_PACKAGES=(libclang-dev binutils)
+missing=()
+for pkg in "${APT_PACKAGES[@]}"; do
+    if [[ "$(dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null || true)" != "install ok installed" ]]; then
+        missing+=("$pkg")
+    fi
+done
+
+if [[ -z "${PYTHON:-}" ]]; then
+    if command -v python3.11 >/dev/null 2>&1; then PYTHON=python3.11; else PYTHON=python3; fi
+fi
+command -v "$PYTHON" >/dev/null 2>&1 || { log "error: $PYTHON not found"; exit 1; }
+# Debian splits venv/ensurepip into python3-venv.
+if ! "$PYTHON" -c 'import ensurepip, venv' >/dev/null 2>&1; then
+    missing+=(python3-venv)
+fi
+
+if ((${#missing[@]})); then
+    SUDO=()
+    if [[ $(id -u) -ne 0 ]]; then
+        command -v sudo >/dev/null 2>&1 || { log "error: need root (or sudo) to install ${missing[*]}"; exit 1; }
+        SUDO=(sudo)
+    fi
+    log "installing ${missing[*]}"
+    export DEBIAN_FRONTEND=noninteractive
+    "${SUDO[@]}" apt-get update -q
+    "${SUDO[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi
+
+# ---------------------------------------------------------------- Python venv
+if [[ ! -x "$VENV/bin/python" ]] || ! "$VENV/bin/python" -c 'import sys' >/dev/null 2>&1; then
+    log "creating $VENV with $PYTHON"
+    rm -rf "$VENV"
+    "$PYTHON" -m venv "$VENV"
+fi
+
+want="$( { sha256sum "$REQUIREMENTS" | cut -d' ' -f1; "$VENV/bin/python" -c 'import sys; print(sys.version)'; } | sha256sum | cut -d' ' -f1)"
+have="$(cat "$STAMP" 2>/dev/null || true)"
+if [[ "$want" != "$have" ]]; then
+    log "installing tests/python/requirements.txt into .venv"
+    "$VENV/bin/python" -m pip install --disable-pip-version-check --no-input -q -r "$REQUIREMENTS"
+    printf '%s\n' "$want" >"$STAMP"
+else
+    log ".venv is up to date"
+fi
