@@ -39,8 +39,14 @@ pub enum ModelError {
 pub trait Log {
     /// Debug/info message, only delivered when debug logging is on for `logModel`.
     fn model(&mut self, message: &str);
-    /// A warning (status fmi2Warning, category `logStatusWarning`).
+    /// A warning (status fmi2Warning, category `logStatusWarning`); the fmi2 call that
+    /// logged it returns fmi2Warning instead of fmi2OK.
     fn warning(&mut self, message: &str);
+    /// Whether [`Log::model`] messages are delivered at all, so that a model can skip
+    /// formatting them (and allocating) in its hot path when they are not.
+    fn model_enabled(&self) -> bool {
+        true
+    }
 }
 
 /// A log that drops everything (for models used outside FMI, and for tests).
@@ -49,6 +55,9 @@ pub struct NoLog;
 impl Log for NoLog {
     fn model(&mut self, _: &str) {}
     fn warning(&mut self, _: &str) {}
+    fn model_enabled(&self) -> bool {
+        false
+    }
 }
 
 /// A model as seen by the runtime. One value of `Self` is one FMU instance; it must hold

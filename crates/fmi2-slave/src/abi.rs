@@ -1,0 +1,723 @@
+//! The generic implementations behind the exported fmi2 functions (FMI 2.0 §2.1 and §4.2).
+//!
+//! [`crate::export_fmi2!`] emits, for a model type `M`, one `#[unsafe(no_mangle)] extern "C"`
+//! function per standard name that calls the function of the same name here with `M`.
+//! Every function here:
+//! 1. returns fmi2Error (without logging: there is no logger) for a NULL `fmi2Component`;
+//! 2. checks the state machine ([`crate::state`]): a call in a state where it is not allowed
+//!    is refused with fmi2Error and the log line `"fmi2Xxx called in state Yyy"`;
+//! 3. checks pointer arguments (NULL with a non-zero count is refused with fmi2Error);
+//! 4. runs inside `std::panic::catch_unwind`: a panic is logged as
+//!    `"panic in fmi2Xxx: <message>"`, returns fmi2Error and puts the instance into state
+//!    Error (fmi2Reset or fmi2SetFMUstate recover it). No panic crosses the C boundary.
+//!
+//! A call that returns fmi2OK after the model logged a warning returns fmi2Warning.
+//!
+//! # Safety contract (the FMI standard's, which the master upholds)
+//!
+//! * `c` is NULL or a pointer returned by this FMU's fmi2Instantiate and not yet passed to
+//!   fmi2FreeInstance; calls on one instance are not concurrent (FMI 2.0 §2.1.1: instances
+//!   are not required to be thread-safe; distinct instances may run on distinct threads).
+//! * An array argument with a count `n > 0` points to `n` valid elements (we check it is
+//!   non-NULL); a string argument is NULL or NUL-terminated; an out-pointer is NULL or
+//!   writable.
+//!
+//! The runtime itself keeps no global state: everything lives in the `Instance` behind `c`.
+
+use std::any::Any;
+use std::ffi::{CStr, c_char};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::ptr::null_mut;
+
+use crate::Model;
+use crate::ffi::*;
+use crate::instance::Instance;
+use crate::log::LogSink;
+use crate::state::{self, Call};
+
+/// The text of a panic payload.
+fn panic_text(payload: &(dyn Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "(a panic payload that is not a string)".to_string()
+    }
+}
+
+/// Drops a panic payload; a payload whose destructor itself panics is leaked instead.
+fn drop_payload(payload: Box<dyn Any + Send>) {
+    if let Err(again) = catch_unwind(AssertUnwindSafe(|| drop(payload))) {
+        std::mem::forget(again);
+    }
+}
+
+/// Runs `body` on the instance behind `c`, after the state-machine check, catching panics.
+///
+/// # Safety
+/// `c` is NULL or a live component of model `M` not in use by another thread.
+unsafe fn with_instance<M: Model>(
+    c: fmi2Component,
+    call: Call,
+    body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
+) -> fmi2Status {
+    if c.is_null() {
+        return fmi2Error;
+    }
+    // SAFETY: per this function's contract `c` came from `Box::into_raw` of an
+    // `Instance<M>` in `instantiate::<M>` and is not freed; no other reference to it exists
+    // during the call because the master does not call one instance concurrently.
+    let inst = unsafe { &mut *c.cast::<Instance<M>>() };
+    let outcome = catch_unwind(AssertUnwindSafe(|| {
+        if !call.allows(inst.run.state) {
+            return inst.refuse(&format!("{} called in state {}", call.name, inst.run.state.name()));
+        }
+        inst.log.warned = false;
+        let status = body(inst);
+        if status == fmi2OK && inst.log.warned { fmi2Warning } else { status }
+    }));
+    match outcome {
+        Ok(status) => status,
+        Err(payload) => {
+            let text = panic_text(&*payload);
+            drop_payload(payload);
+            // Logging allocates; should even that panic, swallow it rather than unwind into C.
+            let _ = catch_unwind(AssertUnwindSafe(|| inst.panicked(call.name, &text)));
+            fmi2Error
+        }
+    }
+}
+
+/// A slice of `n` elements at `ptr` (empty for `n == 0`, whatever `ptr` is).
+///
+/// # Safety
+/// For `n > 0`, `ptr` is non-NULL, aligned and points to `n` initialized elements that stay
+/// valid and unmodified for `'a`.
+unsafe fn slice<'a, T>(ptr: *const T, n: usize) -> &'a [T] {
+    if n == 0 {
+        &[]
+    } else {
+        // SAFETY: guaranteed by the caller.
+        unsafe { std::slice::from_raw_parts(ptr, n) }
+    }
+}
+
+/// A mutable slice of `n` elements at `ptr` (empty for `n == 0`).
+///
+/// # Safety
+/// For `n > 0`, `ptr` is non-NULL, aligned and points to `n` elements writable for `'a`
+/// and not otherwise accessed meanwhile.
+unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize) -> &'a mut [T] {
+    if n == 0 {
+        &mut []
+    } else {
+        // SAFETY: guaranteed by the caller.
+        unsafe { std::slice::from_raw_parts_mut(ptr, n) }
+    }
+}
+
+/// Refuses a NULL array pointer with a non-zero count.
+fn check_array<M: Model>(
+    inst: &Instance<M>,
+    function: &str,
+    what: &str,
+    is_null: bool,
+    n: usize,
+) -> Result<(), fmi2Status> {
+    if is_null && n > 0 {
+        Err(inst.refuse(&format!("{function}: {what} is NULL but its length is {n}")))
+    } else {
+        Ok(())
+    }
+}
+
+/// Refuses a NULL out-pointer.
+fn check_out<M: Model>(inst: &Instance<M>, function: &str, what: &str, is_null: bool) -> Result<(), fmi2Status> {
+    if is_null { Err(inst.refuse(&format!("{function}: {what} is NULL"))) } else { Ok(()) }
+}
+
+/// A C string as UTF-8, or the raw string if it is not UTF-8; `None` for NULL.
+///
+/// # Safety
+/// `p` is NULL or a NUL-terminated string valid for `'a`.
+unsafe fn c_str<'a>(p: *const c_char) -> Option<Result<&'a str, &'a CStr>> {
+    if p.is_null() {
+        return None;
+    }
+    // SAFETY: non-NULL and NUL-terminated by the caller's contract.
+    let s = unsafe { CStr::from_ptr(p) };
+    Some(s.to_str().map_err(|_| s))
+}
+
+// --- common functions (FMI 2.0 §2.1) -------------------------------------------------------
+
+pub fn get_types_platform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+pub fn get_version() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+/// fmi2SetDebugLogging.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_debug_logging<M: Model>(
+    c: fmi2Component,
+    logging_on: fmi2Boolean,
+    n_categories: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| {
+        let f = "fmi2SetDebugLogging";
+        if let Err(s) = check_array(inst, f, "categories", categories.is_null(), n_categories) {
+            return s;
+        }
+        // SAFETY: non-NULL for n > 0 (checked); the master passes n category strings.
+        let raw = unsafe { slice(categories, n_categories) };
+        let mut names = Vec::with_capacity(raw.len());
+        for (i, &p) in raw.iter().enumerate() {
+            // SAFETY: each element is NULL or a NUL-terminated string (FMI contract).
+            match unsafe { c_str(p) } {
+                None => return inst.refuse(&format!("{f}: categories[{i}] is NULL")),
+                Some(Err(raw)) => return inst.refuse(&format!("{f}: unknown log category {raw:?}")),
+                Some(Ok(name)) => names.push(name),
+            }
+        }
+        inst.set_debug_logging(logging_on != fmi2False, &names)
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::SET_DEBUG_LOGGING, body) }
+}
+
+/// fmi2Instantiate: a new instance, or NULL (after logging why, if there is a logger).
+///
+/// # Safety
+/// Every string argument is NULL or NUL-terminated; `functions` is NULL or points to a
+/// valid `fmi2CallbackFunctions` (it is copied).
+pub unsafe fn instantiate<M: Model>(
+    instance_name: fmi2String,
+    fmu_type: fmi2Type,
+    fmu_guid: fmi2String,
+    fmu_resource_location: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    visible: fmi2Boolean,
+    logging_on: fmi2Boolean,
+) -> fmi2Component {
+    if functions.is_null() {
+        return null_mut();
+    }
+    // SAFETY: non-NULL, and points to a valid struct by the contract; it is `Copy` and we
+    // keep our own copy, so the master may free or reuse its struct after this call.
+    let callbacks = unsafe { functions.read() };
+    if callbacks.logger.is_none() {
+        return null_mut();
+    }
+    // SAFETY: each string is NULL or NUL-terminated by the contract, valid during this call.
+    let (name, guid, resource) = unsafe { (c_str(instance_name), c_str(fmu_guid), c_str(fmu_resource_location)) };
+    let lossy = |s: Result<&str, &CStr>| s.map_or_else(|raw| raw.to_string_lossy().into_owned(), str::to_string);
+    let name_text = name.map(lossy).unwrap_or_default();
+    let outcome = catch_unwind(AssertUnwindSafe(|| {
+        let mut log = LogSink::new(callbacks, &name_text, logging_on != fmi2False);
+        if name.is_none() {
+            crate::Log::warning(&mut log, "fmi2Instantiate: instanceName is NULL; using \"\"");
+        }
+        log.call(|| format!("fmi2Instantiate: visible={visible}, loggingOn={logging_on}"));
+        let guid = guid.map(lossy);
+        let resource = resource.map(lossy);
+        Instance::<M>::create(log, name_text.clone(), fmu_type, guid.as_deref(), resource.as_deref())
+    }));
+    match outcome {
+        Ok(Some(instance)) => Box::into_raw(Box::new(instance)).cast(),
+        Ok(None) => null_mut(),
+        Err(payload) => {
+            let text = panic_text(&*payload);
+            drop_payload(payload);
+            let _ = catch_unwind(AssertUnwindSafe(|| {
+                LogSink::new(callbacks, &name_text, false).error(&format!("panic in fmi2Instantiate: {text}"))
+            }));
+            null_mut()
+        }
+    }
+}
+
+/// fmi2FreeInstance: frees the instance and every FMU state it still owns.
+///
+/// # Safety
+/// `c` is NULL or a live component of `M`; it is not used afterwards.
+pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
+    if c.is_null() {
+        return;
+    }
+    let ptr = c.cast::<Instance<M>>();
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: `c` came from `Box::into_raw` in `instantiate::<M>`, and fmi2FreeInstance
+        // is the last call on it, so the Box is reclaimed exactly once.
+        let instance = unsafe { Box::from_raw(ptr) };
+        instance.log.call(|| "fmi2FreeInstance()".into());
+        drop(instance);
+    }));
+}
+
+/// fmi2SetupExperiment.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn setup_experiment<M: Model>(
+    c: fmi2Component,
+    tolerance_defined: fmi2Boolean,
+    tolerance: fmi2Real,
+    start_time: fmi2Real,
+    stop_time_defined: fmi2Boolean,
+    stop_time: fmi2Real,
+) -> fmi2Status {
+    let tolerance = (tolerance_defined != fmi2False).then_some(tolerance);
+    let stop_time = (stop_time_defined != fmi2False).then_some(stop_time);
+    // SAFETY: `c` per the module contract.
+    unsafe {
+        with_instance(c, state::SETUP_EXPERIMENT, |inst: &mut Instance<M>| {
+            inst.setup_experiment(tolerance, start_time, stop_time)
+        })
+    }
+}
+
+/// fmi2EnterInitializationMode.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::ENTER_INITIALIZATION_MODE, Instance::<M>::enter_initialization_mode) }
+}
+
+/// fmi2ExitInitializationMode.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::EXIT_INITIALIZATION_MODE, Instance::<M>::exit_initialization_mode) }
+}
+
+/// fmi2Terminate.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::TERMINATE, Instance::<M>::terminate) }
+}
+
+/// fmi2Reset: back to Instantiated with every variable at its start value; callbacks,
+/// debug-logging settings and owned FMU states are kept.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::RESET, Instance::<M>::reset) }
+}
+
+// --- getting and setting values (FMI 2.0 §2.1.7) --------------------------------------------
+
+macro_rules! getter {
+    ($(#[$doc:meta])* $fn:ident, $call:ident, $name:literal, $t:ty, $method:ident) => {
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// See the module documentation.
+        pub unsafe fn $fn<M: Model>(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *mut $t,
+        ) -> fmi2Status {
+            let body = |inst: &mut Instance<M>| {
+                if let Err(s) = check_array(inst, $name, "vr", vr.is_null(), nvr)
+                    .and_then(|()| check_array(inst, $name, "value", value.is_null(), nvr))
+                {
+                    return s;
+                }
+                // SAFETY: both non-NULL for nvr > 0 (checked); the master passes nvr value
+                // references and room for nvr values, in distinct arrays.
+                let (vrs, values) = unsafe { (slice(vr, nvr), slice_mut(value, nvr)) };
+                inst.$method(vrs, values)
+            };
+            // SAFETY: `c` per the module contract.
+            unsafe { with_instance(c, state::$call, body) }
+        }
+    };
+}
+
+getter!(
+    /// fmi2GetReal.
+    get_real, GET_REAL, "fmi2GetReal", fmi2Real, get_real
+);
+getter!(
+    /// fmi2GetInteger.
+    get_integer, GET_INTEGER, "fmi2GetInteger", fmi2Integer, get_integer
+);
+getter!(
+    /// fmi2GetBoolean.
+    get_boolean, GET_BOOLEAN, "fmi2GetBoolean", fmi2Boolean, get_boolean
+);
+getter!(
+    /// fmi2GetString: the strings stay valid until the next fmi2GetString on this instance.
+    get_string, GET_STRING, "fmi2GetString", fmi2String, get_string
+);
+
+macro_rules! setter {
+    ($(#[$doc:meta])* $fn:ident, $call:ident, $name:literal, $t:ty, $method:ident) => {
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// See the module documentation.
+        pub unsafe fn $fn<M: Model>(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *const $t,
+        ) -> fmi2Status {
+            let body = |inst: &mut Instance<M>| {
+                if let Err(s) = check_array(inst, $name, "vr", vr.is_null(), nvr)
+                    .and_then(|()| check_array(inst, $name, "value", value.is_null(), nvr))
+                {
+                    return s;
+                }
+                // SAFETY: both non-NULL for nvr > 0 (checked); the master passes nvr value
+                // references and nvr values.
+                let (vrs, values) = unsafe { (slice(vr, nvr), slice(value, nvr)) };
+                inst.$method(vrs, values)
+            };
+            // SAFETY: `c` per the module contract.
+            unsafe { with_instance(c, state::$call, body) }
+        }
+    };
+}
+
+setter!(
+    /// fmi2SetReal.
+    set_real, SET_REAL, "fmi2SetReal", fmi2Real, set_real
+);
+setter!(
+    /// fmi2SetInteger.
+    set_integer, SET_INTEGER, "fmi2SetInteger", fmi2Integer, set_integer
+);
+setter!(
+    /// fmi2SetBoolean.
+    set_boolean, SET_BOOLEAN, "fmi2SetBoolean", fmi2Boolean, set_boolean
+);
+
+/// fmi2SetString (a NULL string is refused).
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_string<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2String,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| {
+        let f = "fmi2SetString";
+        if let Err(s) = check_array(inst, f, "vr", vr.is_null(), nvr)
+            .and_then(|()| check_array(inst, f, "value", value.is_null(), nvr))
+        {
+            return s;
+        }
+        // SAFETY: both non-NULL for nvr > 0 (checked); the master passes nvr of each.
+        let (vrs, raw) = unsafe { (slice(vr, nvr), slice(value, nvr)) };
+        let mut texts = Vec::with_capacity(nvr);
+        for (i, &p) in raw.iter().enumerate() {
+            // SAFETY: each string is NULL or NUL-terminated, valid during the call.
+            match unsafe { c_str(p) } {
+                None => return inst.refuse(&format!("{f}: value[{i}] (vr {}) is NULL", vrs[i])),
+                Some(text) => texts.push(text),
+            }
+        }
+        inst.set_string(vrs, &texts)
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::SET_STRING, body) }
+}
+
+// --- FMU state (FMI 2.0 §2.1.8) -------------------------------------------------------------
+
+/// fmi2GetFMUstate.
+///
+/// # Safety
+/// See the module documentation; `fmu_state` is NULL or points to the master's variable.
+pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, fmu_state: *mut fmi2FMUstate) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| {
+        if let Err(s) = check_out(inst, "fmi2GetFMUstate", "FMUstate", fmu_state.is_null()) {
+            return s;
+        }
+        // SAFETY: non-NULL (checked), points to the master's writable fmi2FMUstate variable.
+        let slot = unsafe { &mut *fmu_state };
+        inst.get_fmu_state(slot)
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::GET_FMU_STATE, body) }
+}
+
+/// fmi2SetFMUstate (only states of this instance are accepted).
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, fmu_state: fmi2FMUstate) -> fmi2Status {
+    // SAFETY: `c` per the module contract; `fmu_state` is only compared, never dereferenced,
+    // unless it is one of the instance's own live states.
+    unsafe { with_instance(c, state::SET_FMU_STATE, |inst: &mut Instance<M>| inst.set_fmu_state(fmu_state)) }
+}
+
+/// fmi2FreeFMUstate (`*FMUstate == NULL` is a no-op; afterwards `*FMUstate` is NULL).
+///
+/// # Safety
+/// See the module documentation; `fmu_state` is NULL or points to the master's variable.
+pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, fmu_state: *mut fmi2FMUstate) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| {
+        if let Err(s) = check_out(inst, "fmi2FreeFMUstate", "FMUstate", fmu_state.is_null()) {
+            return s;
+        }
+        // SAFETY: non-NULL (checked), points to the master's writable fmi2FMUstate variable.
+        let slot = unsafe { &mut *fmu_state };
+        inst.free_fmu_state(slot)
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::FREE_FMU_STATE, body) }
+}
+
+/// fmi2SerializedFMUstateSize.
+///
+/// # Safety
+/// See the module documentation; `size` is NULL or writable.
+pub unsafe fn serialized_fmu_state_size<M: Model>(
+    c: fmi2Component,
+    fmu_state: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| {
+        if let Err(s) = check_out(inst, "fmi2SerializedFMUstateSize", "size", size.is_null()) {
+            return s;
+        }
+        // SAFETY: non-NULL (checked), writable by the contract.
+        let size = unsafe { &mut *size };
+        inst.serialized_fmu_state_size(fmu_state, size)
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::SERIALIZED_FMU_STATE_SIZE, body) }
+}
+
+/// fmi2SerializeFMUstate.
+///
+/// # Safety
+/// See the module documentation; `serialized_state` points to `size` writable bytes.
+pub unsafe fn serialize_fmu_state<M: Model>(
+    c: fmi2Component,
+    fmu_state: fmi2FMUstate,
+    serialized_state: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| {
+        if let Err(s) = check_out(inst, "fmi2SerializeFMUstate", "serializedState", serialized_state.is_null()) {
+            return s;
+        }
+        // SAFETY: non-NULL (checked), `size` writable bytes by the contract; u8 and c_char
+        // have the same size and alignment.
+        let out = unsafe { slice_mut(serialized_state.cast::<u8>(), size) };
+        inst.serialize_fmu_state(fmu_state, out)
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::SERIALIZE_FMU_STATE, body) }
+}
+
+/// fmi2DeSerializeFMUstate: checks the bytes completely before making a state of them.
+///
+/// # Safety
+/// See the module documentation; `serialized_state` points to `size` readable bytes,
+/// `fmu_state` is NULL or points to the master's variable.
+pub unsafe fn deserialize_fmu_state<M: Model>(
+    c: fmi2Component,
+    serialized_state: *const fmi2Byte,
+    size: usize,
+    fmu_state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| {
+        let f = "fmi2DeSerializeFMUstate";
+        if let Err(s) = check_out(inst, f, "FMUstate", fmu_state.is_null()) {
+            return s;
+        }
+        if serialized_state.is_null() && size > 0 {
+            return inst.refuse(&format!("{f}: serializedState is NULL but size is {size}"));
+        }
+        // SAFETY: non-NULL for size > 0 (checked), `size` readable bytes by the contract;
+        // `fmu_state` non-NULL (checked) and writable.
+        let (bytes, slot) = unsafe { (slice(serialized_state.cast::<u8>(), size), &mut *fmu_state) };
+        inst.deserialize_fmu_state(bytes, slot)
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::DESERIALIZE_FMU_STATE, body) }
+}
+
+/// fmi2GetDirectionalDerivative: not provided (providesDirectionalDerivative="false").
+///
+/// # Safety
+/// See the module documentation (no argument but `c` is read).
+pub unsafe fn get_directional_derivative<M: Model>(
+    c: fmi2Component,
+    _v_unknown_ref: *const fmi2ValueReference,
+    _n_unknown: usize,
+    _v_known_ref: *const fmi2ValueReference,
+    _n_known: usize,
+    _dv_known: *const fmi2Real,
+    _dv_unknown: *mut fmi2Real,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| {
+        inst.refuse("fmi2GetDirectionalDerivative: not provided by this FMU (providesDirectionalDerivative=\"false\")")
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::GET_DIRECTIONAL_DERIVATIVE, body) }
+}
+
+// --- Co-Simulation (FMI 2.0 §4.2) -----------------------------------------------------------
+
+/// fmi2SetRealInputDerivatives: not supported (canInterpolateInputs="false").
+///
+/// # Safety
+/// See the module documentation (no argument but `c` is read).
+pub unsafe fn set_real_input_derivatives<M: Model>(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    _nvr: usize,
+    _order: *const fmi2Integer,
+    _value: *const fmi2Real,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| {
+        inst.refuse("fmi2SetRealInputDerivatives: not supported by this FMU (canInterpolateInputs=\"false\")")
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::SET_REAL_INPUT_DERIVATIVES, body) }
+}
+
+/// fmi2GetRealOutputDerivatives: not supported (maxOutputDerivativeOrder="0").
+///
+/// # Safety
+/// See the module documentation (no argument but `c` is read).
+pub unsafe fn get_real_output_derivatives<M: Model>(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    _nvr: usize,
+    _order: *const fmi2Integer,
+    _value: *mut fmi2Real,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| {
+        inst.refuse("fmi2GetRealOutputDerivatives: not supported by this FMU (maxOutputDerivativeOrder=\"0\")")
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::GET_REAL_OUTPUT_DERIVATIVES, body) }
+}
+
+/// fmi2DoStep (synchronous; noSetFMUStatePriorToCurrentPoint is accepted and ignored).
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn do_step<M: Model>(
+    c: fmi2Component,
+    current_communication_point: fmi2Real,
+    communication_step_size: fmi2Real,
+    no_set_fmu_state_prior_to_current_point: fmi2Boolean,
+) -> fmi2Status {
+    let no_set = no_set_fmu_state_prior_to_current_point != fmi2False;
+    // SAFETY: `c` per the module contract.
+    unsafe {
+        with_instance(c, state::DO_STEP, |inst: &mut Instance<M>| {
+            inst.do_step(current_communication_point, communication_step_size, no_set)
+        })
+    }
+}
+
+/// fmi2CancelStep: never legal, since no step is ever pending.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| inst.refuse("fmi2CancelStep: no fmi2DoStep is pending");
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::CANCEL_STEP, body) }
+}
+
+/// fmi2GetStatus: fmi2DoStepStatus gives the status of the last fmi2DoStep.
+///
+/// # Safety
+/// See the module documentation; `value` is NULL or writable.
+pub unsafe fn get_status<M: Model>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| {
+        if let Err(st) = check_out(inst, "fmi2GetStatus", "value", value.is_null()) {
+            return st;
+        }
+        // SAFETY: non-NULL (checked) and writable by the contract.
+        inst.get_status(s, unsafe { &mut *value })
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::GET_STATUS, body) }
+}
+
+/// fmi2GetRealStatus: fmi2LastSuccessfulTime.
+///
+/// # Safety
+/// See the module documentation; `value` is NULL or writable.
+pub unsafe fn get_real_status<M: Model>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Real) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| {
+        if let Err(st) = check_out(inst, "fmi2GetRealStatus", "value", value.is_null()) {
+            return st;
+        }
+        // SAFETY: non-NULL (checked) and writable by the contract.
+        inst.get_real_status(s, unsafe { &mut *value })
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::GET_REAL_STATUS, body) }
+}
+
+/// fmi2GetIntegerStatus: no integer status kind is defined (fmi2Discard).
+///
+/// # Safety
+/// See the module documentation; `value` is NULL or writable.
+pub unsafe fn get_integer_status<M: Model>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| match check_out(inst, "fmi2GetIntegerStatus", "value", value.is_null()) {
+        Err(st) => st,
+        Ok(()) => inst.get_integer_status(s),
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::GET_INTEGER_STATUS, body) }
+}
+
+/// fmi2GetBooleanStatus: fmi2Terminated (true after fmi2Terminate).
+///
+/// # Safety
+/// See the module documentation; `value` is NULL or writable.
+pub unsafe fn get_boolean_status<M: Model>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| {
+        if let Err(st) = check_out(inst, "fmi2GetBooleanStatus", "value", value.is_null()) {
+            return st;
+        }
+        // SAFETY: non-NULL (checked) and writable by the contract.
+        inst.get_boolean_status(s, unsafe { &mut *value })
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::GET_BOOLEAN_STATUS, body) }
+}
+
+/// fmi2GetStringStatus: fmi2PendingStatus is an error (nothing is ever pending).
+///
+/// # Safety
+/// See the module documentation; `value` is NULL or writable.
+pub unsafe fn get_string_status<M: Model>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2String) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| match check_out(inst, "fmi2GetStringStatus", "value", value.is_null()) {
+        Err(st) => st,
+        Ok(()) => inst.get_string_status(s),
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::GET_STRING_STATUS, body) }
+}

@@ -1,0 +1,139 @@
+//! Which variable may be set when, and which values it accepts (FMI 2.0 §4.2.4, the
+//! footnotes on fmi2SetXXX in the Co-Simulation state table, and §2.2.7 on `min`/`max`).
+//!
+//! * *Instantiated*: variables with variability ≠ constant whose `initial` is exact or
+//!   approx (this includes every parameter), and inputs that have a start value.
+//! * *InitializationMode*: variables with variability ≠ constant and `initial = exact`, and
+//!   inputs.
+//! * *StepComplete*: inputs and tunable parameters.
+//!
+//! Hence an output, a calculated parameter or a local (initial calculated) is never
+//! settable, a constant and the independent variable never, a fixed parameter only before
+//! fmi2ExitInitializationMode.
+
+use model_description::{Causality, Initial, Start, Var, Variability};
+
+use crate::state::State;
+
+/// Why a variable cannot be set in a state: the text completes "cannot set <name>: …".
+pub fn may_set(var: &Var, state: State) -> Result<(), String> {
+    if var.variability == Variability::Constant {
+        return Err("it is a constant".into());
+    }
+    if var.causality == Causality::Independent {
+        return Err("it is the independent variable".into());
+    }
+    let is_input = var.causality == Causality::Input;
+    let initial = var.effective_initial();
+    let allowed = match state {
+        State::Instantiated => {
+            matches!(initial, Some(Initial::Exact | Initial::Approx)) || (is_input && var.start != Start::None)
+        }
+        State::InitializationMode => initial == Some(Initial::Exact) || is_input,
+        State::StepComplete => {
+            is_input || (var.causality == Causality::Parameter && var.variability == Variability::Tunable)
+        }
+        _ => false,
+    };
+    if allowed { Ok(()) } else { Err(format!("{} in state {}", describe(var), state.name())) }
+}
+
+fn describe(var: &Var) -> String {
+    let causality = match var.causality {
+        Causality::Parameter => "parameter",
+        Causality::CalculatedParameter => "calculatedParameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+        Causality::Independent => "independent",
+    };
+    let variability = match var.variability {
+        Variability::Constant => "constant",
+        Variability::Fixed => "fixed",
+        Variability::Tunable => "tunable",
+        Variability::Discrete => "discrete",
+        Variability::Continuous => "continuous",
+    };
+    let mut text = format!("causality={causality}, variability={variability}");
+    match var.effective_initial() {
+        Some(Initial::Exact) => text.push_str(", initial=exact"),
+        Some(Initial::Approx) => text.push_str(", initial=approx"),
+        Some(Initial::Calculated) => text.push_str(", initial=calculated"),
+        None if var.start == Start::None => text.push_str(", no start value"),
+        None => {}
+    }
+    text
+}
+
+/// Checks a number against the variable's `min`/`max`. The text completes
+/// "value <v> for <name> …".
+pub fn check_bounds(var: &Var, value: f64) -> Result<(), String> {
+    let below = var.min.is_some_and(|min| value < min);
+    let above = var.max.is_some_and(|max| value > max);
+    if below || above {
+        let lo = var.min.map_or("-inf".to_string(), |m| m.to_string());
+        let hi = var.max.map_or("inf".to_string(), |m| m.to_string());
+        Err(format!("is outside [min, max] = [{lo}, {hi}]"))
+    } else {
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const FIXED: Var = Var::real("k").fixed_parameter().start(Start::Real(&[1.0]));
+    const TUNABLE: Var = Var::real("g").tunable_parameter().start(Start::Real(&[1.0]));
+    const INPUT_WITH_START: Var = Var::real("u").input().start(Start::Real(&[0.0]));
+    const INPUT_WITHOUT_START: Var = Var::real("w").input();
+    const OUTPUT: Var = Var::real("y").output();
+    const APPROX_LOCAL: Var = Var::real("z").initial(Initial::Approx).start(Start::Real(&[0.0]));
+    const CONSTANT: Var = Var::real("c").variability(Variability::Constant).start(Start::Real(&[1.0]));
+    const CALCULATED: Var = Var::real("p").causality(Causality::CalculatedParameter).variability(Variability::Fixed);
+
+    fn settable(var: &Var) -> Vec<State> {
+        State::ALL.into_iter().filter(|&s| may_set(var, s).is_ok()).collect()
+    }
+
+    #[test]
+    fn fixed_parameter_is_settable_only_before_exit_initialization() {
+        assert_eq!(settable(&FIXED), [State::Instantiated, State::InitializationMode]);
+    }
+
+    #[test]
+    fn tunable_parameter_is_settable_also_between_steps() {
+        assert_eq!(settable(&TUNABLE), [State::Instantiated, State::InitializationMode, State::StepComplete]);
+    }
+
+    #[test]
+    fn input_is_settable_when_instantiated_only_if_it_has_a_start_value() {
+        assert_eq!(settable(&INPUT_WITH_START), [State::Instantiated, State::InitializationMode, State::StepComplete]);
+        assert_eq!(settable(&INPUT_WITHOUT_START), [State::InitializationMode, State::StepComplete]);
+    }
+
+    #[test]
+    fn outputs_calculated_parameters_and_constants_are_never_settable() {
+        assert!(settable(&OUTPUT).is_empty());
+        assert!(settable(&CALCULATED).is_empty());
+        assert!(settable(&CONSTANT).is_empty());
+        assert_eq!(may_set(&CONSTANT, State::Instantiated).unwrap_err(), "it is a constant");
+        let why = may_set(&OUTPUT, State::StepComplete).unwrap_err();
+        assert!(why.contains("causality=output") && why.contains("StepComplete"), "{why}");
+    }
+
+    #[test]
+    fn approx_local_is_settable_only_as_a_guess_when_instantiated() {
+        assert_eq!(settable(&APPROX_LOCAL), [State::Instantiated]);
+    }
+
+    #[test]
+    fn bounds_are_inclusive_and_named_in_the_message() {
+        let v = Var::real("d").min(0.0).max(2.5);
+        assert!(check_bounds(&v, 0.0).is_ok());
+        assert!(check_bounds(&v, 2.5).is_ok());
+        assert_eq!(check_bounds(&v, -1e-300).unwrap_err(), "is outside [min, max] = [0, 2.5]");
+        assert!(check_bounds(&Var::real("e").max(1.0), 2.0).unwrap_err().contains("[-inf, 1]"));
+        assert!(check_bounds(&Var::real("f"), f64::MAX).is_ok());
+    }
+}

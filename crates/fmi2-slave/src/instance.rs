@@ -1,0 +1,681 @@
+//! One FMU instance and the safe implementation of every fmi2 function on it.
+//!
+//! [`crate::abi`] turns raw C arguments into slices and references, checks the state
+//! machine and catches panics; the methods here do the rest: argument checks, the
+//! variable access rules ([`crate::access`]), time keeping, FMU states, logging.
+//!
+//! Time keeping (fmi2DoStep): the step is accepted when `currentCommunicationPoint` equals
+//! the instance time within `1e-9·max(1, |t|)`; the model is stepped from the master's
+//! `currentCommunicationPoint`, and after success the instance time becomes
+//! `currentCommunicationPoint + communicationStepSize`, the value the master itself computes
+//! for the next point. So the slave never drifts from the master, whatever summation the
+//! master uses, and no error accumulates on the slave side.
+
+// The fmi2 enumerators keep their C names, also in patterns.
+#![allow(non_upper_case_globals)]
+
+use std::ffi::{CStr, CString};
+
+use model_description::{BaseType, Var};
+
+use crate::access::{check_bounds, may_set};
+use crate::blob::{self, BlobError};
+use crate::ffi::*;
+use crate::log::{Category, LogSink};
+use crate::state::{Run, State};
+use crate::{Experiment, InstanceContext, Model, ModelError};
+
+/// An FMU state handed out by fmi2GetFMUstate / fmi2DeSerializeFMUstate: a clone of the
+/// model plus the runtime's own state. The master holds it as an opaque pointer; the
+/// instance keeps a list of the ones it owns.
+pub struct FmuState<M> {
+    pub(crate) model: M,
+    pub(crate) run: Run,
+}
+
+/// Tolerance for comparing communication points: `1e-9·max(1, |t|)`.
+pub fn time_tolerance(t: f64) -> f64 {
+    1e-9 * t.abs().max(1.0)
+}
+
+/// What `fmi2Component` points to.
+pub struct Instance<M: Model> {
+    pub(crate) log: LogSink,
+    pub(crate) context: InstanceContext,
+    pub(crate) guid: String,
+    pub(crate) model: M,
+    pub(crate) run: Run,
+    /// Strings returned by the last fmi2GetString; valid until the next one.
+    strings: Vec<CString>,
+    /// FMU states this instance has handed out and not yet freed (freed with the instance).
+    fmu_states: Vec<*mut FmuState<M>>,
+}
+
+impl<M: Model> Drop for Instance<M> {
+    fn drop(&mut self) {
+        for state in self.fmu_states.drain(..) {
+            // SAFETY: every pointer in `fmu_states` came from `Box::into_raw` in this
+            // instance and is removed from the list when freed, so it is live and owned here.
+            drop(unsafe { Box::from_raw(state) });
+        }
+    }
+}
+
+/// Values of one base type as the getters and setters see them.
+pub trait Scalar: Copy + std::fmt::Debug {
+    const TYPE: BaseType;
+}
+impl Scalar for f64 {
+    const TYPE: BaseType = BaseType::Real;
+}
+impl Scalar for fmi2Integer {
+    const TYPE: BaseType = BaseType::Integer;
+}
+
+impl<M: Model> Instance<M> {
+    /// fmi2Instantiate after the C arguments were read. Logs its failure through `log`.
+    pub fn create(
+        mut log: LogSink,
+        name: String,
+        fmu_type: fmi2Type,
+        guid: Option<&str>,
+        resource_location: Option<&str>,
+    ) -> Option<Instance<M>> {
+        log.call(|| {
+            format!("fmi2Instantiate(instanceName={name:?}, fmuType={fmu_type}, fmuGUID={guid:?}, fmuResourceLocation={resource_location:?})")
+        });
+        if fmu_type != fmi2CoSimulation {
+            let what = if fmu_type == fmi2ModelExchange { "fmi2ModelExchange" } else { "not an fmi2Type" };
+            log.error(&format!(
+                "fmi2Instantiate: fmuType {fmu_type} ({what}) is not supported; this FMU provides Co-Simulation only"
+            ));
+            return None;
+        }
+        let expected = M::INTERFACE.guid();
+        match guid {
+            None => {
+                log.error("fmi2Instantiate: fmuGUID is NULL");
+                return None;
+            }
+            Some(g) if g != expected => {
+                log.error(&format!(
+                    "fmi2Instantiate: fmuGUID {g:?} does not match this FMU's GUID {expected:?} \
+                     (modelDescription.xml and binary come from different builds)"
+                ));
+                return None;
+            }
+            Some(_) => {}
+        }
+        let resource_dir = match resource_location {
+            None | Some("") => None,
+            Some(location) => match crate::resource::parse_resource_location(location) {
+                Ok(path) => Some(path),
+                Err(e) => {
+                    crate::Log::warning(&mut log, &format!("fmi2Instantiate: {e}; the model gets no resource folder"));
+                    None
+                }
+            },
+        };
+        let context = InstanceContext { instance_name: name, resource_dir };
+        match M::instantiate(&context) {
+            Ok(model) => Some(Instance {
+                log,
+                context,
+                guid: expected,
+                model,
+                run: Run::new(&M::INTERFACE.default_experiment),
+                strings: Vec::new(),
+                fmu_states: Vec::new(),
+            }),
+            Err(e) => {
+                log.error(&format!("fmi2Instantiate: the model failed to instantiate: {e}"));
+                None
+            }
+        }
+    }
+
+    /// Logs `message` as an error and returns fmi2Error; the state is unchanged (nothing
+    /// was done: the call was refused before the model saw it).
+    pub(crate) fn refuse(&self, message: &str) -> fmi2Status {
+        self.log.error(message);
+        fmi2Error
+    }
+
+    /// A model call failed: `Discard` → fmi2Discard (if the function may return it, else
+    /// treated as an error), `Error` → fmi2Error and state Error.
+    fn model_failed(&mut self, function: &str, e: ModelError, discard_allowed: bool) -> fmi2Status {
+        match e {
+            ModelError::Discard(m) if discard_allowed => {
+                self.log.discard(&format!("{function}: {m}"));
+                fmi2Discard
+            }
+            ModelError::Discard(m) | ModelError::Error(m) => {
+                self.run.state = State::Error;
+                self.log.error(&format!("{function}: {m}"));
+                fmi2Error
+            }
+        }
+    }
+
+    /// After a panic in a call: the instance is in state Error.
+    pub(crate) fn panicked(&mut self, function: &str, payload: &str) {
+        self.run.state = State::Error;
+        self.log.error(&format!("panic in {function}: {payload}"));
+    }
+
+    pub fn set_debug_logging(&mut self, logging_on: bool, categories: &[&str]) -> fmi2Status {
+        self.log.call(|| format!("fmi2SetDebugLogging(loggingOn={logging_on}, categories={categories:?})"));
+        let mut parsed = Vec::with_capacity(categories.len());
+        for name in categories {
+            match Category::from_name(name) {
+                Some(c) => parsed.push(c),
+                None => {
+                    let known: Vec<&str> = Category::ALL.iter().map(|c| c.name()).collect();
+                    return self
+                        .refuse(&format!("fmi2SetDebugLogging: unknown log category {name:?} (known: {known:?})"));
+                }
+            }
+        }
+        if parsed.is_empty() {
+            self.log.set_all(logging_on);
+        } else {
+            for c in parsed {
+                self.log.set(c, logging_on);
+            }
+        }
+        fmi2OK
+    }
+
+    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start_time: f64, stop_time: Option<f64>) -> fmi2Status {
+        self.log.call(|| {
+            format!("fmi2SetupExperiment(tolerance={tolerance:?}, startTime={start_time}, stopTime={stop_time:?})")
+        });
+        if !start_time.is_finite() {
+            return self.refuse(&format!("fmi2SetupExperiment: startTime {start_time} is not finite"));
+        }
+        if let Some(stop) = stop_time
+            && (!stop.is_finite() || stop < start_time)
+        {
+            return self.refuse(&format!(
+                "fmi2SetupExperiment: stopTime {stop} is not a finite time at or after startTime {start_time}"
+            ));
+        }
+        if let Some(tol) = tolerance
+            && !(tol.is_finite() && tol > 0.0)
+        {
+            return self.refuse(&format!("fmi2SetupExperiment: tolerance {tol} is not a positive finite number"));
+        }
+        self.run.experiment = Experiment { start_time, stop_time, tolerance };
+        self.run.time = start_time;
+        fmi2OK
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> fmi2Status {
+        self.log.call(|| "fmi2EnterInitializationMode()".into());
+        let experiment = self.run.experiment;
+        match self.model.enter_initialization(&experiment, &mut self.log) {
+            Ok(()) => {
+                self.run.state = State::InitializationMode;
+                self.run.time = experiment.start_time;
+                fmi2OK
+            }
+            Err(e) => self.model_failed("fmi2EnterInitializationMode", e, false),
+        }
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> fmi2Status {
+        self.log.call(|| "fmi2ExitInitializationMode()".into());
+        match self.model.exit_initialization(&mut self.log) {
+            Ok(()) => {
+                self.run.state = State::StepComplete;
+                fmi2OK
+            }
+            Err(e) => self.model_failed("fmi2ExitInitializationMode", e, false),
+        }
+    }
+
+    pub fn terminate(&mut self) -> fmi2Status {
+        self.log.call(|| "fmi2Terminate()".into());
+        self.run.state = State::Terminated;
+        fmi2OK
+    }
+
+    pub fn reset(&mut self) -> fmi2Status {
+        self.log.call(|| "fmi2Reset()".into());
+        match M::instantiate(&self.context) {
+            Ok(model) => {
+                self.model = model;
+                self.run = Run::new(&M::INTERFACE.default_experiment);
+                self.strings.clear();
+                fmi2OK
+            }
+            Err(e) => {
+                self.run.state = State::Error;
+                self.refuse(&format!("fmi2Reset: the model failed to re-instantiate: {e}"))
+            }
+        }
+    }
+
+    /// Finds the variable of a value reference or explains why there is none.
+    fn lookup(&self, function: &str, ty: BaseType, vr: u32) -> Result<(&'static Var, u32), fmi2Status> {
+        M::INTERFACE.lookup(ty, vr).ok_or_else(|| {
+            self.refuse(&format!("{function}: unknown value reference {vr} (no {ty:?} variable has it)"))
+        })
+    }
+
+    /// Checks that every value reference exists (for getters).
+    fn check_all(&self, function: &str, ty: BaseType, vrs: &[u32]) -> Result<(), fmi2Status> {
+        vrs.iter().try_for_each(|&vr| self.lookup(function, ty, vr).map(|_| ()))
+    }
+
+    /// Checks that `vr` exists and may be set now; returns the variable and element index.
+    fn check_settable(&self, function: &str, ty: BaseType, vr: u32) -> Result<(&'static Var, u32), fmi2Status> {
+        let (var, element) = self.lookup(function, ty, vr)?;
+        may_set(var, self.run.state).map_err(|why| {
+            self.refuse(&format!("{function}: cannot set {} (vr {vr}): {why}", var.element_name(element)))
+        })?;
+        Ok((var, element))
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> fmi2Status {
+        if let Err(s) = self.check_all("fmi2GetReal", BaseType::Real, vrs) {
+            return s;
+        }
+        for (v, &vr) in values.iter_mut().zip(vrs) {
+            *v = self.model.get_real(vr);
+        }
+        self.log.call(|| format!("fmi2GetReal(vr={vrs:?}) -> {values:?}"));
+        fmi2OK
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [fmi2Integer]) -> fmi2Status {
+        if let Err(s) = self.check_all("fmi2GetInteger", BaseType::Integer, vrs) {
+            return s;
+        }
+        for (v, &vr) in values.iter_mut().zip(vrs) {
+            *v = self.model.get_integer(vr);
+        }
+        self.log.call(|| format!("fmi2GetInteger(vr={vrs:?}) -> {values:?}"));
+        fmi2OK
+    }
+
+    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [fmi2Boolean]) -> fmi2Status {
+        if let Err(s) = self.check_all("fmi2GetBoolean", BaseType::Boolean, vrs) {
+            return s;
+        }
+        for (v, &vr) in values.iter_mut().zip(vrs) {
+            *v = if self.model.get_boolean(vr) { fmi2True } else { fmi2False };
+        }
+        self.log.call(|| format!("fmi2GetBoolean(vr={vrs:?}) -> {values:?}"));
+        fmi2OK
+    }
+
+    /// Fills `values` with pointers into this instance's string buffer, valid until the
+    /// next fmi2GetString (or fmi2Reset, or fmi2FreeInstance).
+    pub fn get_string(&mut self, vrs: &[u32], values: &mut [fmi2String]) -> fmi2Status {
+        if let Err(s) = self.check_all("fmi2GetString", BaseType::String, vrs) {
+            return s;
+        }
+        self.strings.clear();
+        for &vr in vrs {
+            let s = crate::log::to_c_string(self.model.get_string(vr));
+            self.strings.push(s);
+        }
+        for (v, s) in values.iter_mut().zip(&self.strings) {
+            // The heap buffer of a CString does not move when the Vec holding it grows.
+            *v = s.as_ptr();
+        }
+        self.log.call(|| format!("fmi2GetString(vr={vrs:?}) -> {:?}", self.strings));
+        fmi2OK
+    }
+
+    /// The shared part of fmi2SetReal and fmi2SetInteger: every check first, then the model.
+    fn set_numbers<T: Scalar>(
+        &mut self,
+        function: &str,
+        vrs: &[u32],
+        values: &[T],
+        to_f64: impl Fn(T) -> f64,
+        store: impl Fn(&mut M, u32, T) -> Result<(), ModelError>,
+    ) -> fmi2Status {
+        self.log.call(|| format!("{function}(vr={vrs:?}, value={values:?})"));
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let (var, element) = match self.check_settable(function, T::TYPE, vr) {
+                Ok(found) => found,
+                Err(s) => return s,
+            };
+            let x = to_f64(value);
+            // Names are only formatted on failure: setting values allocates nothing.
+            let name = || var.element_name(element);
+            if !x.is_finite() {
+                return self.refuse(&format!("{function}: value {x} for {} (vr {vr}) is not finite", name()));
+            }
+            if let Err(why) = check_bounds(var, x) {
+                return self.refuse(&format!("{function}: value {x} for {} (vr {vr}) {why}", name()));
+            }
+        }
+        for (&vr, &value) in vrs.iter().zip(values) {
+            if let Err(e) = store(&mut self.model, vr, value) {
+                return self.model_failed(function, e, true);
+            }
+        }
+        fmi2OK
+    }
+
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi2Status {
+        self.set_numbers("fmi2SetReal", vrs, values, |x| x, |m, vr, x| m.set_real(vr, x))
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[fmi2Integer]) -> fmi2Status {
+        self.set_numbers("fmi2SetInteger", vrs, values, f64::from, |m, vr, x| m.set_integer(vr, x))
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[fmi2Boolean]) -> fmi2Status {
+        self.log.call(|| format!("fmi2SetBoolean(vr={vrs:?}, value={values:?})"));
+        for &vr in vrs {
+            if let Err(s) = self.check_settable("fmi2SetBoolean", BaseType::Boolean, vr) {
+                return s;
+            }
+        }
+        for (&vr, &value) in vrs.iter().zip(values) {
+            if let Err(e) = self.model.set_boolean(vr, value != fmi2False) {
+                return self.model_failed("fmi2SetBoolean", e, true);
+            }
+        }
+        fmi2OK
+    }
+
+    /// `values` are the master's strings, already checked to be non-null; `Err` marks a
+    /// value that is not UTF-8.
+    pub fn set_string(&mut self, vrs: &[u32], values: &[Result<&str, &CStr>]) -> fmi2Status {
+        self.log.call(|| format!("fmi2SetString(vr={vrs:?}, value={values:?})"));
+        for (&vr, value) in vrs.iter().zip(values) {
+            let (var, element) = match self.check_settable("fmi2SetString", BaseType::String, vr) {
+                Ok(found) => found,
+                Err(s) => return s,
+            };
+            if let Err(raw) = value {
+                return self.refuse(&format!(
+                    "fmi2SetString: value {raw:?} for {} (vr {vr}) is not UTF-8",
+                    var.element_name(element)
+                ));
+            }
+        }
+        for (&vr, value) in vrs.iter().zip(values) {
+            let Ok(text) = value else { unreachable!("checked above") };
+            if let Err(e) = self.model.set_string(vr, text) {
+                return self.model_failed("fmi2SetString", e, true);
+            }
+        }
+        fmi2OK
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64, no_set_prior: bool) -> fmi2Status {
+        self.log.call(|| {
+            format!(
+                "fmi2DoStep(currentCommunicationPoint={t}, communicationStepSize={h}, \
+                 noSetFMUStatePriorToCurrentPoint={no_set_prior})"
+            )
+        });
+        if !t.is_finite() {
+            return self.refuse(&format!("fmi2DoStep: currentCommunicationPoint {t} is not finite"));
+        }
+        if !(h.is_finite() && h > 0.0) {
+            return self.refuse(&format!("fmi2DoStep: communicationStepSize {h} is not positive and finite"));
+        }
+        let now = self.run.time;
+        let tol = time_tolerance(now);
+        if (t - now).abs() > tol {
+            return self.refuse(&format!(
+                "fmi2DoStep: currentCommunicationPoint {t} does not match the instance time {now} \
+                 (difference {:e}, tolerance {tol:e})",
+                t - now
+            ));
+        }
+        let end = t + h;
+        if let Some(stop) = self.run.experiment.stop_time
+            && end > stop + time_tolerance(stop)
+        {
+            return self.refuse(&format!("fmi2DoStep: the step ends at {end}, past stopTime {stop}"));
+        }
+        match self.model.do_step(t, h, &mut self.log) {
+            Ok(()) => {
+                self.run.time = end;
+                self.run.last_step = fmi2OK;
+                fmi2OK
+            }
+            Err(ModelError::Discard(m)) => {
+                self.run.state = State::StepFailed;
+                self.run.last_step = fmi2Discard;
+                self.log.discard(&format!("fmi2DoStep: step from {t} to {end} refused: {m}"));
+                fmi2Discard
+            }
+            Err(e) => self.model_failed("fmi2DoStep", e, false),
+        }
+    }
+
+    pub fn get_status(&self, kind: fmi2StatusKind, value: &mut fmi2Status) -> fmi2Status {
+        self.log.call(|| format!("fmi2GetStatus(s={kind})"));
+        match kind {
+            fmi2DoStepStatus => {
+                *value = self.run.last_step;
+                fmi2OK
+            }
+            _ => self.status_not_available("fmi2GetStatus", kind),
+        }
+    }
+
+    pub fn get_real_status(&self, kind: fmi2StatusKind, value: &mut f64) -> fmi2Status {
+        self.log.call(|| format!("fmi2GetRealStatus(s={kind})"));
+        match kind {
+            fmi2LastSuccessfulTime => {
+                *value = self.run.time;
+                fmi2OK
+            }
+            _ => self.status_not_available("fmi2GetRealStatus", kind),
+        }
+    }
+
+    pub fn get_integer_status(&self, kind: fmi2StatusKind) -> fmi2Status {
+        self.log.call(|| format!("fmi2GetIntegerStatus(s={kind})"));
+        self.status_not_available("fmi2GetIntegerStatus", kind)
+    }
+
+    pub fn get_boolean_status(&self, kind: fmi2StatusKind, value: &mut fmi2Boolean) -> fmi2Status {
+        self.log.call(|| format!("fmi2GetBooleanStatus(s={kind})"));
+        match kind {
+            fmi2Terminated => {
+                *value = if self.run.state == State::Terminated { fmi2True } else { fmi2False };
+                fmi2OK
+            }
+            _ => self.status_not_available("fmi2GetBooleanStatus", kind),
+        }
+    }
+
+    pub fn get_string_status(&self, kind: fmi2StatusKind) -> fmi2Status {
+        self.log.call(|| format!("fmi2GetStringStatus(s={kind})"));
+        match kind {
+            fmi2PendingStatus => self.refuse(
+                "fmi2GetStringStatus: fmi2PendingStatus is only defined while an fmi2DoStep is pending, \
+                 and this slave never returns fmi2Pending",
+            ),
+            _ => self.status_not_available("fmi2GetStringStatus", kind),
+        }
+    }
+
+    /// FMI 2.0 §4.2.3: a status kind a function does not provide gives fmi2Discard.
+    fn status_not_available(&self, function: &str, kind: fmi2StatusKind) -> fmi2Status {
+        let name = match kind {
+            fmi2DoStepStatus => "fmi2DoStepStatus",
+            fmi2PendingStatus => "fmi2PendingStatus",
+            fmi2LastSuccessfulTime => "fmi2LastSuccessfulTime",
+            fmi2Terminated => "fmi2Terminated",
+            _ => return self.refuse(&format!("{function}: {kind} is not an fmi2StatusKind")),
+        };
+        self.log.discard(&format!("{function}: status kind {name} is not provided by this function"));
+        fmi2Discard
+    }
+
+    // --- FMU states ---------------------------------------------------------------------
+
+    fn owns(&self, state: *mut FmuState<M>) -> bool {
+        self.fmu_states.contains(&state)
+    }
+
+    fn not_owned(&self, function: &str) -> fmi2Status {
+        self.refuse(&format!("{function}: the FMUstate was not created by this instance or was already freed"))
+    }
+
+    /// What `*FMUstate` holds on input to fmi2GetFMUstate / fmi2DeSerializeFMUstate:
+    /// `Ok(None)` for NULL (make a new state), `Ok(Some(p))` for one of our states (the
+    /// standard lets the FMU overwrite it), an error for anything else.
+    fn slot_target(&self, slot: fmi2FMUstate, function: &str) -> Result<Option<*mut FmuState<M>>, fmi2Status> {
+        let existing = slot.cast::<FmuState<M>>();
+        if existing.is_null() {
+            Ok(None)
+        } else if self.owns(existing) {
+            Ok(Some(existing))
+        } else {
+            Err(self.refuse(&format!("{function}: *FMUstate is neither NULL nor an FMU state of this instance")))
+        }
+    }
+
+    /// Hands a new FMU state to the master; this instance keeps track of it.
+    fn adopt(&mut self, state: FmuState<M>) -> fmi2FMUstate {
+        let ptr = Box::into_raw(Box::new(state));
+        self.fmu_states.push(ptr);
+        ptr.cast()
+    }
+
+    /// Stores the current state into `*slot`: into the FMU state already there, or into a
+    /// new one.
+    pub fn get_fmu_state(&mut self, slot: &mut fmi2FMUstate) -> fmi2Status {
+        self.log.call(|| format!("fmi2GetFMUstate(*FMUstate={:?})", *slot));
+        match self.slot_target(*slot, "fmi2GetFMUstate") {
+            Err(s) => s,
+            Ok(Some(existing)) => {
+                // SAFETY: `existing` is in `fmu_states`, so it is a live Box owned by this
+                // instance, a separate allocation from `self`; the master does not use it
+                // while it is passed to us.
+                let target = unsafe { &mut *existing };
+                target.model.clone_from(&self.model);
+                target.run = self.run;
+                fmi2OK
+            }
+            Ok(None) => {
+                *slot = self.adopt(FmuState { model: self.model.clone(), run: self.run });
+                fmi2OK
+            }
+        }
+    }
+
+    pub fn set_fmu_state(&mut self, state: fmi2FMUstate) -> fmi2Status {
+        self.log.call(|| format!("fmi2SetFMUstate(FMUstate={state:?})"));
+        let state = state.cast::<FmuState<M>>();
+        if !self.owns(state) {
+            return self.not_owned("fmi2SetFMUstate");
+        }
+        // SAFETY: owned by this instance (see `slot_target`); only read here.
+        let saved = unsafe { &*state };
+        self.model.clone_from(&saved.model);
+        self.run = saved.run;
+        fmi2OK
+    }
+
+    pub fn free_fmu_state(&mut self, slot: &mut fmi2FMUstate) -> fmi2Status {
+        self.log.call(|| format!("fmi2FreeFMUstate(*FMUstate={:?})", *slot));
+        let state = slot.cast::<FmuState<M>>();
+        if state.is_null() {
+            return fmi2OK;
+        }
+        let Some(i) = self.fmu_states.iter().position(|&p| p == state) else {
+            return self.not_owned("fmi2FreeFMUstate");
+        };
+        self.fmu_states.swap_remove(i);
+        // SAFETY: it was in `fmu_states` (a live Box from `Box::into_raw`), and it has just
+        // been removed from the list, so it is freed exactly once.
+        drop(unsafe { Box::from_raw(state) });
+        *slot = std::ptr::null_mut();
+        fmi2OK
+    }
+
+    /// The serialized bytes of an FMU state of this instance.
+    fn serialize(&self, function: &str, state: fmi2FMUstate) -> Result<Vec<u8>, fmi2Status> {
+        let state = state.cast::<FmuState<M>>();
+        if !self.owns(state) {
+            return Err(self.not_owned(function));
+        }
+        // SAFETY: owned by this instance (see `slot_target`); only read here.
+        let saved = unsafe { &*state };
+        let mut model_bytes = Vec::new();
+        saved.model.serialize(&mut model_bytes);
+        Ok(blob::encode(M::INTERFACE.model_identifier, &self.guid, &saved.run, &model_bytes))
+    }
+
+    pub fn serialized_fmu_state_size(&self, state: fmi2FMUstate, size: &mut usize) -> fmi2Status {
+        self.log.call(|| format!("fmi2SerializedFMUstateSize(FMUstate={state:?})"));
+        match self.serialize("fmi2SerializedFMUstateSize", state) {
+            Ok(bytes) => {
+                *size = bytes.len();
+                fmi2OK
+            }
+            Err(s) => s,
+        }
+    }
+
+    pub fn serialize_fmu_state(&self, state: fmi2FMUstate, out: &mut [u8]) -> fmi2Status {
+        self.log.call(|| format!("fmi2SerializeFMUstate(FMUstate={state:?}, size={})", out.len()));
+        match self.serialize("fmi2SerializeFMUstate", state) {
+            Ok(bytes) if bytes.len() <= out.len() => {
+                out[..bytes.len()].copy_from_slice(&bytes);
+                fmi2OK
+            }
+            Ok(bytes) => self.refuse(&format!(
+                "fmi2SerializeFMUstate: the buffer of {} bytes is too small for the {}-byte FMU state \
+                 (ask fmi2SerializedFMUstateSize)",
+                out.len(),
+                bytes.len()
+            )),
+            Err(s) => s,
+        }
+    }
+
+    pub fn deserialize_fmu_state(&mut self, bytes: &[u8], slot: &mut fmi2FMUstate) -> fmi2Status {
+        self.log.call(|| format!("fmi2DeSerializeFMUstate(size={}, *FMUstate={:?})", bytes.len(), *slot));
+        let decoded = blob::decode(M::INTERFACE.model_identifier, &self.guid, bytes).and_then(|(run, model_bytes)| {
+            M::deserialize(model_bytes)
+                .map(|model| FmuState { model, run })
+                .map_err(|e| BlobError::BadPayload(format!("the model refused its bytes: {e}")))
+        });
+        match decoded {
+            Ok(state) => match self.slot_target(*slot, "fmi2DeSerializeFMUstate") {
+                Err(s) => s,
+                Ok(Some(existing)) => {
+                    // SAFETY: as in `get_fmu_state`: a live Box owned by this instance.
+                    unsafe { *existing = state };
+                    fmi2OK
+                }
+                Ok(None) => {
+                    *slot = self.adopt(state);
+                    fmi2OK
+                }
+            },
+            Err(e) => self.refuse(&format!("fmi2DeSerializeFMUstate: {e}")),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn time_tolerance_is_absolute_near_zero_and_relative_for_large_times() {
+        assert_eq!(time_tolerance(0.0), 1e-9);
+        assert_eq!(time_tolerance(-0.5), 1e-9);
+        assert_eq!(time_tolerance(1e6), 1e-3);
+        // One ulp of a communication point far from zero is inside the tolerance.
+        let t = 123456.789_f64;
+        assert!((f64::from_bits(t.to_bits() + 1) - t).abs() < time_tolerance(t));
+    }
+}

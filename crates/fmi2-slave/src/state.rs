@@ -1,0 +1,230 @@
+//! The Co-Simulation state machine of FMI 2.0 (§4.2.4, figure "Calling sequence of
+//! Co-Simulation C functions") and the table of states in which each function may be called.
+//!
+//! Each [`State`] is one bit; each [`Call`] carries the mask of the states it is allowed in.
+//! A call outside its mask is refused with fmi2Error and the log line
+//! `"<function> called in state <State>"` (category `logStatusError`), and the state is left
+//! as it was.
+//!
+//! States of the standard that this runtime never enters: *stepInProgress* and
+//! *stepCanceled* (fmi2DoStep is synchronous, it never returns fmi2Pending, so fmi2CancelStep
+//! is never legal), and *fatal* (no state is shared between instances, so no failure can
+//! corrupt other instances; a failure of the model, including a panic, puts the one instance
+//! into [`State::Error`], from which fmi2Reset and fmi2SetFMUstate rebuild the model wholesale).
+
+use model_description::DefaultExperiment;
+
+use crate::Experiment;
+use crate::ffi::{fmi2OK, fmi2Status};
+
+/// Where an instance is in the Co-Simulation state machine.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum State {
+    /// After fmi2Instantiate (and after fmi2Reset).
+    Instantiated,
+    /// Between fmi2EnterInitializationMode and fmi2ExitInitializationMode.
+    InitializationMode,
+    /// Slave initialized, the last fmi2DoStep (if any) succeeded.
+    StepComplete,
+    /// The last fmi2DoStep returned fmi2Discard; the model holds the state at the start of
+    /// that step. Only fmi2SetFMUstate (roll back) or fmi2Terminate lead on.
+    StepFailed,
+    /// After fmi2Terminate.
+    Terminated,
+    /// After an fmi2Error of the model (or a panic): only diagnostics, fmi2Reset,
+    /// fmi2SetFMUstate and fmi2FreeInstance.
+    Error,
+}
+
+impl State {
+    pub const ALL: [State; 6] = [
+        State::Instantiated,
+        State::InitializationMode,
+        State::StepComplete,
+        State::StepFailed,
+        State::Terminated,
+        State::Error,
+    ];
+
+    pub const fn bit(self) -> u32 {
+        1 << (self as u32)
+    }
+
+    pub const fn name(self) -> &'static str {
+        match self {
+            State::Instantiated => "Instantiated",
+            State::InitializationMode => "InitializationMode",
+            State::StepComplete => "StepComplete",
+            State::StepFailed => "StepFailed",
+            State::Terminated => "Terminated",
+            State::Error => "Error",
+        }
+    }
+
+    /// Code used in serialized FMU states.
+    pub const fn code(self) -> u8 {
+        self as u8 + 1
+    }
+
+    pub fn from_code(code: u8) -> Option<State> {
+        State::ALL.into_iter().find(|s| s.code() == code)
+    }
+}
+
+/// The runtime's own part of an instance's state: what an FMU state saves besides the model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Run {
+    pub state: State,
+    /// The instance time: the start time, then the end of the last successful step.
+    /// It is also fmi2LastSuccessfulTime.
+    pub time: f64,
+    pub experiment: Experiment,
+    /// What the last fmi2DoStep returned (fmi2OK before the first step), for
+    /// fmi2GetStatus(fmi2DoStepStatus).
+    pub last_step: fmi2Status,
+}
+
+impl Run {
+    /// A freshly instantiated (or reset) instance; the experiment is the model's default one
+    /// until fmi2SetupExperiment says otherwise.
+    pub fn new(default_experiment: &DefaultExperiment) -> Run {
+        let experiment = Experiment { start_time: default_experiment.start_time, stop_time: None, tolerance: None };
+        Run { state: State::Instantiated, time: experiment.start_time, experiment, last_step: fmi2OK }
+    }
+}
+
+const INSTANTIATED: u32 = State::Instantiated.bit();
+const INIT: u32 = State::InitializationMode.bit();
+const STEP_COMPLETE: u32 = State::StepComplete.bit();
+const STEP_FAILED: u32 = State::StepFailed.bit();
+const TERMINATED: u32 = State::Terminated.bit();
+const ERROR: u32 = State::Error.bit();
+
+/// Every state an instance can be in.
+const ANY: u32 = INSTANTIATED | INIT | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR;
+/// Where values can be read (FMI 2.0 table in §4.2.4: not before initialization mode).
+const READABLE: u32 = INIT | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR;
+/// Where some variables can be written; which ones is decided per variable
+/// ([`crate::access::may_set`]).
+const WRITABLE: u32 = INSTANTIATED | INIT | STEP_COMPLETE;
+
+/// An fmi2 function with a component argument: its name and the states it is allowed in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Call {
+    pub name: &'static str,
+    pub allowed: u32,
+}
+
+impl Call {
+    pub const fn allows(&self, state: State) -> bool {
+        self.allowed & state.bit() != 0
+    }
+}
+
+pub const SET_DEBUG_LOGGING: Call = Call { name: "fmi2SetDebugLogging", allowed: ANY };
+pub const FREE_INSTANCE: Call = Call { name: "fmi2FreeInstance", allowed: ANY };
+pub const SETUP_EXPERIMENT: Call = Call { name: "fmi2SetupExperiment", allowed: INSTANTIATED };
+pub const ENTER_INITIALIZATION_MODE: Call = Call { name: "fmi2EnterInitializationMode", allowed: INSTANTIATED };
+pub const EXIT_INITIALIZATION_MODE: Call = Call { name: "fmi2ExitInitializationMode", allowed: INIT };
+pub const TERMINATE: Call = Call { name: "fmi2Terminate", allowed: STEP_COMPLETE | STEP_FAILED };
+pub const RESET: Call = Call { name: "fmi2Reset", allowed: ANY };
+pub const GET_REAL: Call = Call { name: "fmi2GetReal", allowed: READABLE };
+pub const GET_INTEGER: Call = Call { name: "fmi2GetInteger", allowed: READABLE };
+pub const GET_BOOLEAN: Call = Call { name: "fmi2GetBoolean", allowed: READABLE };
+pub const GET_STRING: Call = Call { name: "fmi2GetString", allowed: READABLE };
+pub const SET_REAL: Call = Call { name: "fmi2SetReal", allowed: WRITABLE };
+pub const SET_INTEGER: Call = Call { name: "fmi2SetInteger", allowed: WRITABLE };
+pub const SET_BOOLEAN: Call = Call { name: "fmi2SetBoolean", allowed: WRITABLE };
+pub const SET_STRING: Call = Call { name: "fmi2SetString", allowed: WRITABLE };
+pub const GET_FMU_STATE: Call = Call { name: "fmi2GetFMUstate", allowed: ANY };
+pub const SET_FMU_STATE: Call = Call { name: "fmi2SetFMUstate", allowed: ANY };
+pub const FREE_FMU_STATE: Call = Call { name: "fmi2FreeFMUstate", allowed: ANY };
+pub const SERIALIZED_FMU_STATE_SIZE: Call = Call { name: "fmi2SerializedFMUstateSize", allowed: ANY };
+pub const SERIALIZE_FMU_STATE: Call = Call { name: "fmi2SerializeFMUstate", allowed: ANY };
+pub const DESERIALIZE_FMU_STATE: Call = Call { name: "fmi2DeSerializeFMUstate", allowed: ANY };
+pub const GET_DIRECTIONAL_DERIVATIVE: Call = Call { name: "fmi2GetDirectionalDerivative", allowed: READABLE };
+pub const SET_REAL_INPUT_DERIVATIVES: Call = Call { name: "fmi2SetRealInputDerivatives", allowed: WRITABLE };
+pub const GET_REAL_OUTPUT_DERIVATIVES: Call =
+    Call { name: "fmi2GetRealOutputDerivatives", allowed: STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR };
+pub const DO_STEP: Call = Call { name: "fmi2DoStep", allowed: STEP_COMPLETE };
+/// Only legal in *stepInProgress*, which a synchronous slave never enters.
+pub const CANCEL_STEP: Call = Call { name: "fmi2CancelStep", allowed: 0 };
+pub const GET_STATUS: Call = Call { name: "fmi2GetStatus", allowed: STEP_COMPLETE | STEP_FAILED | TERMINATED };
+pub const GET_REAL_STATUS: Call = Call { name: "fmi2GetRealStatus", allowed: STEP_COMPLETE | STEP_FAILED | TERMINATED };
+pub const GET_INTEGER_STATUS: Call =
+    Call { name: "fmi2GetIntegerStatus", allowed: STEP_COMPLETE | STEP_FAILED | TERMINATED };
+pub const GET_BOOLEAN_STATUS: Call =
+    Call { name: "fmi2GetBooleanStatus", allowed: STEP_COMPLETE | STEP_FAILED | TERMINATED };
+pub const GET_STRING_STATUS: Call =
+    Call { name: "fmi2GetStringStatus", allowed: STEP_COMPLETE | STEP_FAILED | TERMINATED };
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn state_bits_are_distinct_and_codes_round_trip() {
+        let mut seen = 0;
+        for s in State::ALL {
+            assert_eq!(seen & s.bit(), 0, "{s:?}");
+            seen |= s.bit();
+            assert_eq!(State::from_code(s.code()), Some(s));
+        }
+        assert_eq!(seen, ANY);
+        assert_eq!(State::from_code(0), None);
+        assert_eq!(State::from_code(7), None);
+    }
+
+    #[test]
+    fn do_step_is_allowed_only_in_step_complete() {
+        for s in State::ALL {
+            assert_eq!(DO_STEP.allows(s), s == State::StepComplete, "{s:?}");
+        }
+    }
+
+    #[test]
+    fn cancel_step_is_never_allowed_by_a_synchronous_slave() {
+        assert!(State::ALL.iter().all(|&s| !CANCEL_STEP.allows(s)));
+    }
+
+    #[test]
+    fn error_state_allows_only_diagnostics_reset_state_restore_and_free() {
+        let allowed_in_error = [
+            SET_DEBUG_LOGGING,
+            FREE_INSTANCE,
+            RESET,
+            GET_REAL,
+            GET_INTEGER,
+            GET_BOOLEAN,
+            GET_STRING,
+            GET_FMU_STATE,
+            SET_FMU_STATE,
+            FREE_FMU_STATE,
+            SERIALIZED_FMU_STATE_SIZE,
+            SERIALIZE_FMU_STATE,
+            DESERIALIZE_FMU_STATE,
+            GET_DIRECTIONAL_DERIVATIVE,
+            GET_REAL_OUTPUT_DERIVATIVES,
+        ];
+        let refused_in_error = [
+            SETUP_EXPERIMENT,
+            ENTER_INITIALIZATION_MODE,
+            EXIT_INITIALIZATION_MODE,
+            TERMINATE,
+            SET_REAL,
+            SET_INTEGER,
+            SET_BOOLEAN,
+            SET_STRING,
+            SET_REAL_INPUT_DERIVATIVES,
+            DO_STEP,
+            CANCEL_STEP,
+            GET_STATUS,
+            GET_REAL_STATUS,
+            GET_INTEGER_STATUS,
+            GET_BOOLEAN_STATUS,
+            GET_STRING_STATUS,
+        ];
+        assert!(allowed_in_error.iter().all(|c| c.allows(State::Error)));
+        assert!(refused_in_error.iter().all(|c| !c.allows(State::Error)));
+    }
+}
