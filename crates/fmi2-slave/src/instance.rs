@@ -359,7 +359,16 @@ impl<M: Model> Instance<M> {
                 return self.model_failed(function, e, true);
             }
         }
-        fmi2OK
+        self.values_set(function)
+    }
+
+    /// After a successful setter: let the model update what depends on the new values
+    /// (direct-feedthrough outputs), once per call rather than once per element.
+    fn values_set(&mut self, function: &str) -> fmi2Status {
+        match self.model.values_set() {
+            Ok(()) => fmi2OK,
+            Err(e) => self.model_failed(function, e, true),
+        }
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi2Status {
@@ -382,7 +391,7 @@ impl<M: Model> Instance<M> {
                 return self.model_failed("fmi2SetBoolean", e, true);
             }
         }
-        fmi2OK
+        self.values_set("fmi2SetBoolean")
     }
 
     /// `values` are the master's strings, already checked to be non-null; `Err` marks a
@@ -407,7 +416,7 @@ impl<M: Model> Instance<M> {
                 return self.model_failed("fmi2SetString", e, true);
             }
         }
-        fmi2OK
+        self.values_set("fmi2SetString")
     }
 
     pub fn do_step(&mut self, t: f64, h: f64, no_set_prior: bool) -> fmi2Status {

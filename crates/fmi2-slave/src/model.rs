@@ -81,6 +81,13 @@ pub trait Model: Sized + Send + Clone + 'static {
     fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), ModelError>;
     fn set_string(&mut self, vr: u32, value: &str) -> Result<(), ModelError>;
 
+    /// Called once after every successful fmi2Set* call (all values stored): update what
+    /// depends directly on inputs, so that a following fmi2Get* sees it (direct feedthrough,
+    /// declared in ModelStructure). The default does nothing.
+    fn values_set(&mut self) -> Result<(), ModelError> {
+        Ok(())
+    }
+
     /// fmi2EnterInitializationMode: parameters are now those the master set.
     fn enter_initialization(&mut self, experiment: &Experiment, log: &mut dyn Log) -> Result<(), ModelError>;
 
