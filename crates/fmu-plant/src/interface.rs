@@ -1,0 +1,288 @@
+//! The plant FMU's variable table: the single source of the value references, the XML and
+//! the documentation.
+//!
+//! Joint order everywhere: `[q1, q2, q4, q5]` (base translation m, base rotation rad, link-4
+//! and link-5 rotations rad), as in Appendix A. The plant is eq. 2.2 with M, C, g, f of
+//! Appendix A, the parameters of Table B.1 and a reflected rotor inertia ("armature") on
+//! the diagonal of M; `x_c` is eq. 4.1; the default start is Table 4.1.
+
+use model_description::{
+    Capabilities, DefaultExperiment, Interface, STANDARD_LOG_CATEGORIES, Start, Unit, Var,
+};
+
+use crate::encoder;
+
+/// Default relative tolerance of the internal integrator (see [`crate::integrator`]).
+pub const DEFAULT_REL_TOL: f64 = 1e-9;
+/// Default absolute tolerance of the internal integrator, in the state's units (m, rad,
+/// m/s, rad/s).
+pub const DEFAULT_ABS_TOL: f64 = 1e-9;
+/// Default limit on internal steps (accepted + rejected) per communication step.
+pub const DEFAULT_MAX_SUBSTEPS: i32 = 500;
+
+/// The Table 4.1 start on the q5 < 0 branch, at rest: the inverse of eq. 4.1 at
+/// x_c = [−0.1343, 0.2766, 2.4, −0.265], evaluated in f64. A test checks these digits
+/// against cft-model's inverse kinematics.
+pub const DEFAULT_Q0: [f64; 4] = [
+    -0.08000000000000002,
+    0.0,
+    -0.24391931045853377,
+    -1.1989270730660655,
+];
+
+const JOINTS: &[&str] = &[
+    "q1: base translation",
+    "q2: base rotation",
+    "q4: link 4",
+    "q5: link 5",
+];
+const POSITION_UNITS: &[&str] = &["m", "rad", "rad", "rad"];
+const VELOCITY_UNITS: &[&str] = &["m/s", "rad/s", "rad/s", "rad/s"];
+const FORCE_UNITS: &[&str] = &["N", "N.m", "N.m", "N.m"];
+const INERTIA_UNITS: &[&str] = &["kg", "kg.m2", "kg.m2", "kg.m2"];
+
+const THETA_UNITS: &[&str] = &cft_model::parameters::THETA_UNITS;
+const THETA_NOTES: &[&str] = &cft_model::parameters::THETA_NAMES;
+
+const UNITS: &[Unit] = &[
+    Unit::si("m").m(1),
+    Unit::si("rad").rad(1),
+    Unit::si("m/s").m(1).s(-1),
+    Unit::si("rad/s").rad(1).s(-1),
+    Unit::si("N").kg(1).m(1).s(-2),
+    Unit::si("N.m").kg(1).m(2).s(-2),
+    Unit::si("J").kg(1).m(2).s(-2),
+    Unit::si("kg").kg(1),
+    Unit::si("kg.m").kg(1).m(1),
+    Unit::si("kg.m2").kg(1).m(2),
+    Unit::si("N.s/m").kg(1).s(-1),
+    Unit::si("N.m.s/rad").kg(1).m(2).s(-1).rad(-1),
+    Unit::si("s/m").s(1).m(-1),
+    Unit::si("s/rad").s(1).rad(-1),
+];
+
+/// The plant FMU's interface.
+pub const INTERFACE: Interface = Interface {
+    model_name: "CFT robot plant",
+    model_identifier: "cft_plant",
+    description: "One CFT robot (2004 Eindhoven report, eq. 2.2, Appendix A, Table B.1): \
+        4-DOF rigid-body dynamics with the identified friction, integrated inside each \
+        communication step by an error-controlled Dormand-Prince 5(4) method, with an encoder \
+        model (section 2.1)",
+    author: "cft-sync",
+    version: "0.1.0",
+    units: UNITS,
+    log_categories: STANDARD_LOG_CATEGORIES,
+    default_experiment: DefaultExperiment {
+        start_time: 0.0,
+        stop_time: None,
+        tolerance: Some(DEFAULT_REL_TOL),
+        step_size: 5e-4,
+    },
+    capabilities: Capabilities::RUNTIME,
+    variables: &[
+        // ---- inputs
+        Var::real("tau")
+            .array(4)
+            .input()
+            .start(Start::Real(&[0.0]))
+            .units(FORCE_UNITS)
+            .describe("Joint force/torques (eq. 2.2), held constant over a communication step")
+            .element_notes(JOINTS),
+        // ---- outputs (none depends directly on an input: the state at t depends on tau
+        // only through the step, so depends_on is empty for all of them)
+        Var::real("q")
+            .array(4)
+            .output()
+            .units(POSITION_UNITS)
+            .describe("Joint positions, true state")
+            .element_notes(JOINTS),
+        Var::real("qd")
+            .array(4)
+            .output()
+            .units(VELOCITY_UNITS)
+            .describe("Joint velocities, true state")
+            .element_notes(JOINTS),
+        Var::real("q_meas")
+            .array(4)
+            .output()
+            .units(POSITION_UNITS)
+            .describe(
+                "Encoder reading of q: (q + noise_std·n) rounded to the nearest multiple \
+                of encoder_resolution, n ~ N(0,1) drawn once per communication point",
+            )
+            .element_notes(JOINTS),
+        Var::real("x_c")
+            .array(4)
+            .output()
+            .units(&["m", "m", "rad", "m"])
+            .describe("Cartesian coordinates of the tool (eq. 4.1)")
+            .element_notes(&[
+                "x_c1: up/down",
+                "x_c2: forward/backward of the arm",
+                "x_c3: rotation of the arm",
+                "x_c4: forward/backward of the robot",
+            ]),
+        Var::real("min_eig_M").output().describe(
+            "Smallest eigenvalue of M(q) (with armature) at the current state, in SI \
+                units (M mixes kg and kg.m2); the model is valid only while it is positive",
+        ),
+        Var::real("energy")
+            .output()
+            .units(&["J"])
+            .describe("Total energy K + P = ½ qdᵀ M(q) qd + P(q) (g = ∇P)"),
+        Var::real("kinetic_energy")
+            .output()
+            .units(&["J"])
+            .describe("K = ½ qdᵀ M(q) qd"),
+        // ---- parameters
+        Var::real("armature")
+            .array(4)
+            .fixed_parameter()
+            .start(Start::Real(&[-1.0]))
+            .min(-1.0)
+            .units(INERTIA_UNITS)
+            .describe(
+                "Reflected rotor inertia added to the diagonal of M. A negative value (the \
+                start, -1) means the robot's documented default (cft-model's \
+                Parameters::table_b1, shown in armature_used); 0 gives the literal published \
+                model, whose M is indefinite in much of the workspace",
+            )
+            .element_notes(JOINTS),
+        Var::real("theta_scale")
+            .array(32)
+            .fixed_parameter()
+            .start(Start::Real(&[1.0]))
+            .describe(
+                "Relative factor on each Table B.1 parameter: theta[i] = Table B.1 θi · \
+                theta_scale[i] (the values in effect are in theta)",
+            )
+            .element_notes(THETA_NOTES),
+        Var::real("q0")
+            .array(4)
+            .fixed_parameter()
+            .start(Start::Real(&DEFAULT_Q0))
+            .units(POSITION_UNITS)
+            .describe(
+                "Initial joint positions; the default is the Table 4.1 start on the \
+                q5 < 0 branch (inverse of eq. 4.1)",
+            )
+            .element_notes(JOINTS),
+        Var::real("qd0")
+            .array(4)
+            .fixed_parameter()
+            .start(Start::Real(&[0.0]))
+            .units(VELOCITY_UNITS)
+            .describe("Initial joint velocities")
+            .element_notes(JOINTS),
+        Var::real("encoder_resolution")
+            .array(4)
+            .fixed_parameter()
+            .start(Start::Real(&encoder::DEFAULT_RESOLUTION))
+            .min(0.0)
+            .units(POSITION_UNITS)
+            .describe(
+                "Joint motion per encoder count (0: no quantisation). Default from \
+                section 2.1: 2000 counts per motor revolution and ±0.5 mm accuracy, i.e. one \
+                count moves the tool 1 mm: 1 mm / lever, levers 1, 0.70 m, 0.70 m, 0.35 m \
+                (transmissions: 2 m per motor revolution for q1; 2.20, 2.20, 1.10 motor \
+                revolutions per joint revolution)",
+            )
+            .element_notes(JOINTS),
+        Var::real("noise_std")
+            .array(4)
+            .fixed_parameter()
+            .start(Start::Real(&[0.0]))
+            .min(0.0)
+            .units(POSITION_UNITS)
+            .describe("Standard deviation of the zero-mean Gaussian encoder noise (0: off)")
+            .element_notes(JOINTS),
+        Var::real("rel_tol")
+            .fixed_parameter()
+            .start(Start::Real(&[DEFAULT_REL_TOL]))
+            .min(1e-15)
+            .max(1.0)
+            .describe(
+                "Relative tolerance of the internal integrator: every internal step keeps \
+                |x5 - x4|_i <= abs_tol + rel_tol·|x_i| for every state component (max norm). \
+                A tolerance given in fmi2SetupExperiment replaces rel_tol, and abs_tol is \
+                scaled by the same factor (abs_tol·tolerance/rel_tol)",
+            ),
+        Var::real("abs_tol")
+            .fixed_parameter()
+            .start(Start::Real(&[DEFAULT_ABS_TOL]))
+            .min(0.0)
+            .describe(
+                "Absolute tolerance of the internal integrator, in the state's units \
+                (m, rad, m/s, rad/s); scaled with rel_tol when fmi2SetupExperiment gives a \
+                tolerance",
+            ),
+        // ---- calculated parameters: what is in effect
+        Var::real("theta")
+            .array(32)
+            .causality(model_description::Causality::CalculatedParameter)
+            .variability(model_description::Variability::Fixed)
+            .units(THETA_UNITS)
+            .describe("The parameters in effect: Table B.1 column of `robot` times theta_scale")
+            .element_notes(THETA_NOTES),
+        Var::real("armature_used")
+            .array(4)
+            .causality(model_description::Causality::CalculatedParameter)
+            .variability(model_description::Variability::Fixed)
+            .units(INERTIA_UNITS)
+            .describe("The armature in effect (armature, or the robot's default where negative)")
+            .element_notes(JOINTS),
+        // ---- integer parameters and diagnostics
+        Var::integer("robot")
+            .fixed_parameter()
+            .start(Start::Integer(&[1]))
+            .min(1.0)
+            .max(2.0)
+            .describe("Which robot: the Table B.1 column")
+            .choices(&[
+                (1, "robot 1 (plate number 669358)"),
+                (2, "robot 2 (plate number 677528)"),
+            ]),
+        Var::integer("noise_seed")
+            .fixed_parameter()
+            .start(Start::Integer(&[1]))
+            .describe(
+                "Seed of the instance's own noise generator (xoshiro256**, seeded by \
+                splitmix64); the same seed reproduces the same noise",
+            ),
+        Var::integer("max_substeps")
+            .fixed_parameter()
+            .start(Start::Integer(&[DEFAULT_MAX_SUBSTEPS]))
+            .min(1.0)
+            .describe(
+                "Most internal steps (accepted + rejected) in one communication step; \
+                more makes fmi2DoStep return fmi2Discard",
+            ),
+        Var::integer("rhs_evaluations")
+            .output()
+            .describe("Right-hand-side evaluations used by the last communication step"),
+    ],
+};
+
+pub const VR_TAU: u32 = INTERFACE.vr("tau");
+pub const VR_Q: u32 = INTERFACE.vr("q");
+pub const VR_QD: u32 = INTERFACE.vr("qd");
+pub const VR_Q_MEAS: u32 = INTERFACE.vr("q_meas");
+pub const VR_X_C: u32 = INTERFACE.vr("x_c");
+pub const VR_MIN_EIG_M: u32 = INTERFACE.vr("min_eig_M");
+pub const VR_ENERGY: u32 = INTERFACE.vr("energy");
+pub const VR_KINETIC_ENERGY: u32 = INTERFACE.vr("kinetic_energy");
+pub const VR_ARMATURE: u32 = INTERFACE.vr("armature");
+pub const VR_THETA_SCALE: u32 = INTERFACE.vr("theta_scale");
+pub const VR_Q0: u32 = INTERFACE.vr("q0");
+pub const VR_QD0: u32 = INTERFACE.vr("qd0");
+pub const VR_ENCODER_RESOLUTION: u32 = INTERFACE.vr("encoder_resolution");
+pub const VR_NOISE_STD: u32 = INTERFACE.vr("noise_std");
+pub const VR_REL_TOL: u32 = INTERFACE.vr("rel_tol");
+pub const VR_ABS_TOL: u32 = INTERFACE.vr("abs_tol");
+pub const VR_THETA: u32 = INTERFACE.vr("theta");
+pub const VR_ARMATURE_USED: u32 = INTERFACE.vr("armature_used");
+pub const VR_ROBOT: u32 = INTERFACE.vr("robot");
+pub const VR_NOISE_SEED: u32 = INTERFACE.vr("noise_seed");
+pub const VR_MAX_SUBSTEPS: u32 = INTERFACE.vr("max_substeps");
+pub const VR_RHS_EVALUATIONS: u32 = INTERFACE.vr("rhs_evaluations");

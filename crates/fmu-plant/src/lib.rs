@@ -1,0 +1,25 @@
+//! `fmu-plant`: one CFT robot as an FMI 2.0 Co-Simulation FMU (model identifier
+//! `cft_plant`).
+//!
+//! The plant is eq. 2.2, `M(q) q̈ + C(q, q̇) q̇ + g(q) + f(q̇) = τ`, with M, C, g, f of
+//! Appendix A and the parameters of Table B.1 (both from `cft-model`), a reflected rotor
+//! inertia ("armature") on the diagonal of M, the tool coordinates of eq. 4.1 and the
+//! Table 4.1 start. Inside every communication step it is integrated by an error-controlled
+//! Dormand–Prince 5(4) method ([`integrator`]); `q_meas` is the encoder reading of §2.1
+//! ([`encoder`]). The variable table is [`INTERFACE`]; the FMI functions come from
+//! `fmi2_slave::export_fmi2!`.
+//!
+//! Modules: [`interface`] (variable table, defaults), [`plant`] (the [`Model`](fmi2_slave::Model)
+//! implementation and the right-hand side), [`integrator`], [`encoder`], `serial` (FMU-state
+//! bytes).
+
+pub mod encoder;
+pub mod integrator;
+pub mod interface;
+pub mod plant;
+mod serial;
+
+pub use interface::INTERFACE;
+pub use plant::{OdeError, PlantModel, State};
+
+fmi2_slave::export_fmi2!(PlantModel);

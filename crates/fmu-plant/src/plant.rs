@@ -1,0 +1,534 @@
+//! The plant model behind the FMI `Model` trait: one CFT robot, eq. 2.2
+//! `M(q) q̈ + C(q, q̇) q̇ + g(q) + f(q̇) = τ` with Appendix A and Table B.1 (from `cft-model`),
+//! integrated over each communication step by [`crate::integrator`], with the encoder of
+//! [`crate::encoder`] and the tool coordinates of eq. 4.1.
+//!
+//! State `x = [q; q̇]` (8 components, joint order q1, q2, q4, q5). The right-hand side is
+//! written once, [`PlantModel::ode`]. A step that leaves the valid model (M not positive
+//! definite, a non-finite derivative, or a tolerance that cannot be met within
+//! `max_substeps`) returns `ModelError::Discard` with a message naming the time, the joint and
+//! the cause, and the instance keeps the state it had at the start of the step.
+
+use cft_model::{DynamicsError, Mat4, Parameters, Robot, Vec4};
+use fmi2_slave::{Experiment, InstanceContext, Log, Model, ModelError};
+use model_description::Interface;
+use nalgebra::SVector;
+
+use crate::encoder::{self, Encoder, Rng};
+use crate::integrator::{DormandPrince, Settings, StepError};
+use crate::interface::*;
+
+/// The plant state `[q; q̇]`.
+pub type State = SVector<f64, 8>;
+
+/// Joint names in state order, for messages.
+pub const JOINT_NAMES: [&str; 4] = ["q1", "q2", "q4", "q5"];
+
+/// Why the right-hand side cannot be evaluated at a state.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum OdeError {
+    /// M(q) is not positive definite: the model is not valid at `q`.
+    #[error(
+        "the mass matrix M(q) is not positive definite at q = {q:?} (smallest eigenvalue \
+         {min_eig:.3e}, its eigenvector mostly along joint {joint}): the model is not valid there"
+    )]
+    NotPositiveDefinite {
+        q: [f64; 4],
+        min_eig: f64,
+        joint: &'static str,
+    },
+    /// The dynamics produced (or were given) a NaN or infinite value.
+    #[error("non-finite {quantity} in the robot dynamics at q = {q:?}, qd = {qd:?}")]
+    NonFinite {
+        quantity: &'static str,
+        q: [f64; 4],
+        qd: [f64; 4],
+    },
+}
+
+/// The user-settable parameters (everything the variable table calls a parameter).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settable {
+    pub robot: i32,
+    pub armature: [f64; 4],
+    pub theta_scale: [f64; 32],
+    pub q0: [f64; 4],
+    pub qd0: [f64; 4],
+    pub encoder: Encoder,
+    pub noise_seed: i32,
+    pub rel_tol: f64,
+    pub abs_tol: f64,
+    pub max_substeps: i32,
+}
+
+impl Default for Settable {
+    fn default() -> Self {
+        Settable {
+            robot: 1,
+            armature: [-1.0; 4],
+            theta_scale: [1.0; 32],
+            q0: DEFAULT_Q0,
+            qd0: [0.0; 4],
+            encoder: Encoder {
+                resolution: encoder::DEFAULT_RESOLUTION,
+                noise_std: [0.0; 4],
+            },
+            noise_seed: 1,
+            rel_tol: DEFAULT_REL_TOL,
+            abs_tol: DEFAULT_ABS_TOL,
+            max_substeps: DEFAULT_MAX_SUBSTEPS,
+        }
+    }
+}
+
+/// The outputs at the current communication point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outputs {
+    pub q_meas: Vec4,
+    pub x_c: Vec4,
+    pub min_eig_m: f64,
+    pub kinetic_energy: f64,
+    pub potential_energy: f64,
+    pub rhs_evaluations: i32,
+}
+
+/// One plant instance: parameters, inputs, state, integrator and generator state.
+#[derive(Clone, Debug)]
+pub struct PlantModel {
+    pub(crate) set: Settable,
+    pub(crate) tau: Vec4,
+    /// The tolerance of fmi2SetupExperiment, if the master gave one.
+    pub(crate) experiment_tolerance: Option<f64>,
+    /// Derived from `set`: Table B.1 × theta_scale, with the armature in effect.
+    pub(crate) params: Parameters,
+    pub(crate) x: State,
+    pub(crate) integrator: DormandPrince,
+    pub(crate) rng: Rng,
+    pub(crate) out: Outputs,
+}
+
+fn robot_of(robot: i32) -> Option<Robot> {
+    match robot {
+        1 => Some(Robot::One),
+        2 => Some(Robot::Two),
+        _ => None,
+    }
+}
+
+/// Table B.1 × `theta_scale`, with the armature in effect (the robot's default where the
+/// setting is negative).
+pub fn derive_parameters(set: &Settable) -> Parameters {
+    let robot = robot_of(set.robot).unwrap_or(Robot::One);
+    let mut p = Parameters::table_b1(robot);
+    for (theta, scale) in p.theta.iter_mut().zip(&set.theta_scale) {
+        *theta *= scale;
+    }
+    for (a, setting) in p.armature.iter_mut().zip(&set.armature) {
+        if *setting >= 0.0 {
+            *a = *setting;
+        }
+    }
+    p
+}
+
+/// Smallest eigenvalue of a symmetric 4×4 matrix and the index of the largest component of
+/// its eigenvector (stack only).
+pub fn min_eigen(m: &Mat4) -> (f64, usize) {
+    let eig = nalgebra::SymmetricEigen::new(*m);
+    let (k, &value) = eig
+        .eigenvalues
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .expect("four eigenvalues");
+    let v = eig.eigenvectors.column(k);
+    let joint = v.iamax();
+    (value, joint)
+}
+
+impl PlantModel {
+    /// A new instance with every variable at its start value.
+    pub fn new() -> Self {
+        let set = Settable::default();
+        let params = derive_parameters(&set);
+        let mut plant = PlantModel {
+            tau: Vec4::zeros(),
+            experiment_tolerance: None,
+            params,
+            x: State::zeros(),
+            integrator: DormandPrince::new(),
+            rng: Rng::from_seed(seed_of(set.noise_seed)),
+            out: Outputs {
+                q_meas: Vec4::zeros(),
+                x_c: Vec4::zeros(),
+                min_eig_m: 0.0,
+                kinetic_energy: 0.0,
+                potential_energy: 0.0,
+                rhs_evaluations: 0,
+            },
+            set,
+        };
+        plant.restart();
+        plant
+    }
+
+    /// The right-hand side `ẋ = [q̇; M⁻¹(τ − C q̇ − g − f)]` (eq. 2.2), the one definition
+    /// used by the integrator, the tests and the benchmark.
+    pub fn ode(&self, x: &State, tau: &Vec4) -> Result<State, OdeError> {
+        let q = x.fixed_rows::<4>(0).into_owned();
+        let qd = x.fixed_rows::<4>(4).into_owned();
+        match cft_model::forward_dynamics(&self.params, &q, &qd, tau) {
+            Ok(qdd) => {
+                let mut dx = State::zeros();
+                dx.fixed_rows_mut::<4>(0).copy_from(&qd);
+                dx.fixed_rows_mut::<4>(4).copy_from(&qdd);
+                Ok(dx)
+            }
+            Err(DynamicsError::NotPositiveDefinite { min_eigenvalue, q }) => {
+                let m = cft_model::mass_matrix(&self.params, &cft_model::Trig::new(&Vec4::from(q)));
+                let (_, joint) = min_eigen(&m);
+                Err(OdeError::NotPositiveDefinite {
+                    q,
+                    min_eig: min_eigenvalue,
+                    joint: JOINT_NAMES[joint],
+                })
+            }
+            Err(DynamicsError::NonFinite { quantity }) => Err(OdeError::NonFinite {
+                quantity,
+                q: q.into(),
+                qd: qd.into(),
+            }),
+        }
+    }
+
+    /// The parameters in effect.
+    pub fn parameters(&self) -> &Parameters {
+        &self.params
+    }
+
+    pub fn state(&self) -> &State {
+        &self.x
+    }
+
+    pub fn q(&self) -> Vec4 {
+        self.x.fixed_rows::<4>(0).into_owned()
+    }
+
+    pub fn qd(&self) -> Vec4 {
+        self.x.fixed_rows::<4>(4).into_owned()
+    }
+
+    pub fn outputs(&self) -> &Outputs {
+        &self.out
+    }
+
+    /// The integrator settings in force. Without an experiment tolerance: the parameters
+    /// `rel_tol`, `abs_tol`. With one (fmi2SetupExperiment, toleranceDefined): `rel_tol` is
+    /// that tolerance and `abs_tol` is scaled by the same factor, `abs_tol · tolerance /
+    /// rel_tol` (with the defaults, abs_tol = rel_tol = tolerance).
+    pub fn settings(&self) -> Settings {
+        let (rel_tol, abs_tol) = match self.experiment_tolerance {
+            Some(tol) => (tol, self.set.abs_tol * (tol / self.set.rel_tol)),
+            None => (self.set.rel_tol, self.set.abs_tol),
+        };
+        Settings {
+            rel_tol,
+            abs_tol,
+            max_substeps: self.set.max_substeps.max(1) as u32,
+        }
+    }
+
+    /// Back to the start: derived parameters, x = [q0; qd0], a fresh generator and
+    /// integrator, outputs without noise draw.
+    fn restart(&mut self) {
+        self.params = derive_parameters(&self.set);
+        let mut x = State::zeros();
+        x.fixed_rows_mut::<4>(0).copy_from(&Vec4::from(self.set.q0));
+        x.fixed_rows_mut::<4>(4)
+            .copy_from(&Vec4::from(self.set.qd0));
+        self.x = x;
+        self.integrator = DormandPrince::new();
+        self.rng = Rng::from_seed(seed_of(self.set.noise_seed));
+        self.sample(false);
+        self.out.rhs_evaluations = 0;
+    }
+
+    /// Recompute the outputs at the current state; `draw` takes the next noise sample.
+    fn sample(&mut self, draw: bool) {
+        let q = self.q();
+        let qd = self.qd();
+        let m = cft_model::mass_matrix(&self.params, &cft_model::Trig::new(&q));
+        self.out.min_eig_m = cft_model::smallest_eigenvalue(&m);
+        self.out.kinetic_energy = 0.5 * qd.dot(&(m * qd));
+        self.out.potential_energy = cft_model::potential_energy(&self.params, &q);
+        self.out.x_c = cft_model::tool_coordinates(&q);
+        let noise = if draw { self.rng.normal4() } else { [0.0; 4] };
+        self.out.q_meas = self.set.encoder.read(&q, &noise);
+    }
+
+    /// A failed step as a message naming the time, the joint and the cause.
+    fn describe_failure(&self, t: f64, h: f64, e: &StepError<OdeError>) -> String {
+        let component = |c: usize| {
+            let what = if c < 4 { "position" } else { "velocity" };
+            format!("the {what} of joint {}", JOINT_NAMES[c % 4])
+        };
+        let cause = match e {
+            StepError::Rhs { t, source } => format!("at t = {t} s: {source}"),
+            StepError::NonFinite { t, component: c } => {
+                format!(
+                    "at t = {t} s: the derivative of {} is not finite",
+                    component(*c)
+                )
+            }
+            StepError::TooManySubsteps {
+                t,
+                max_substeps,
+                h,
+                component: c,
+            } => format!(
+                "at t = {t} s: the integrator tolerance cannot be met within max_substeps = \
+                 {max_substeps} internal steps (last step size {h:.3e} s; largest error in {})",
+                component(*c)
+            ),
+            StepError::StepTooSmall { t, h, component: c } => format!(
+                "at t = {t} s: the internal step size fell to {h:.3e} s without meeting the \
+                 tolerance (largest error in {})",
+                component(*c)
+            ),
+        };
+        format!("{cause}; the state stays at t = {t} s (step of {h} s refused)")
+    }
+}
+
+impl Default for PlantModel {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+fn seed_of(seed: i32) -> u64 {
+    seed as u32 as u64
+}
+
+/// Which element of an array variable `vr` is, if it lies in `[first, first + n)`.
+fn element(vr: u32, first: u32, n: u32) -> Option<usize> {
+    (vr >= first && vr < first + n).then(|| (vr - first) as usize)
+}
+
+fn domain_error(what: &str) -> ModelError {
+    ModelError::Error(what.to_string())
+}
+
+impl Model for PlantModel {
+    const INTERFACE: &'static Interface = &INTERFACE;
+
+    fn instantiate(_context: &InstanceContext) -> Result<Self, ModelError> {
+        Ok(PlantModel::new())
+    }
+
+    fn get_real(&self, vr: u32) -> f64 {
+        let s = &self.set;
+        if let Some(i) = element(vr, VR_TAU, 4) {
+            self.tau[i]
+        } else if let Some(i) = element(vr, VR_Q, 4) {
+            self.x[i]
+        } else if let Some(i) = element(vr, VR_QD, 4) {
+            self.x[4 + i]
+        } else if let Some(i) = element(vr, VR_Q_MEAS, 4) {
+            self.out.q_meas[i]
+        } else if let Some(i) = element(vr, VR_X_C, 4) {
+            self.out.x_c[i]
+        } else if vr == VR_MIN_EIG_M {
+            self.out.min_eig_m
+        } else if vr == VR_ENERGY {
+            self.out.kinetic_energy + self.out.potential_energy
+        } else if vr == VR_KINETIC_ENERGY {
+            self.out.kinetic_energy
+        } else if let Some(i) = element(vr, VR_ARMATURE, 4) {
+            s.armature[i]
+        } else if let Some(i) = element(vr, VR_THETA_SCALE, 32) {
+            s.theta_scale[i]
+        } else if let Some(i) = element(vr, VR_Q0, 4) {
+            s.q0[i]
+        } else if let Some(i) = element(vr, VR_QD0, 4) {
+            s.qd0[i]
+        } else if let Some(i) = element(vr, VR_ENCODER_RESOLUTION, 4) {
+            s.encoder.resolution[i]
+        } else if let Some(i) = element(vr, VR_NOISE_STD, 4) {
+            s.encoder.noise_std[i]
+        } else if vr == VR_REL_TOL {
+            s.rel_tol
+        } else if vr == VR_ABS_TOL {
+            s.abs_tol
+        } else if let Some(i) = element(vr, VR_THETA, 32) {
+            self.params.theta[i]
+        } else if let Some(i) = element(vr, VR_ARMATURE_USED, 4) {
+            self.params.armature[i]
+        } else {
+            unreachable!("the runtime checked Real value reference {vr}")
+        }
+    }
+
+    fn get_integer(&self, vr: u32) -> i32 {
+        match vr {
+            VR_ROBOT => self.set.robot,
+            VR_NOISE_SEED => self.set.noise_seed,
+            VR_MAX_SUBSTEPS => self.set.max_substeps,
+            VR_RHS_EVALUATIONS => self.out.rhs_evaluations,
+            _ => unreachable!("the runtime checked Integer value reference {vr}"),
+        }
+    }
+
+    fn get_boolean(&self, vr: u32) -> bool {
+        unreachable!("the plant has no Boolean variable (vr {vr})")
+    }
+
+    fn get_string(&self, vr: u32) -> &str {
+        unreachable!("the plant has no String variable (vr {vr})")
+    }
+
+    fn set_real(&mut self, vr: u32, value: f64) -> Result<(), ModelError> {
+        if let Some(i) = element(vr, VR_TAU, 4) {
+            self.tau[i] = value; // an input: no restart
+            return Ok(());
+        }
+        let s = &mut self.set;
+        if let Some(i) = element(vr, VR_ARMATURE, 4) {
+            s.armature[i] = value;
+        } else if let Some(i) = element(vr, VR_THETA_SCALE, 32) {
+            s.theta_scale[i] = value;
+        } else if let Some(i) = element(vr, VR_Q0, 4) {
+            s.q0[i] = value;
+        } else if let Some(i) = element(vr, VR_QD0, 4) {
+            s.qd0[i] = value;
+        } else if let Some(i) = element(vr, VR_ENCODER_RESOLUTION, 4) {
+            if value < 0.0 {
+                return Err(domain_error("encoder_resolution must be >= 0"));
+            }
+            s.encoder.resolution[i] = value;
+        } else if let Some(i) = element(vr, VR_NOISE_STD, 4) {
+            if value < 0.0 {
+                return Err(domain_error("noise_std must be >= 0"));
+            }
+            s.encoder.noise_std[i] = value;
+        } else if vr == VR_REL_TOL {
+            if value <= 0.0 {
+                return Err(domain_error("rel_tol must be > 0"));
+            }
+            s.rel_tol = value;
+        } else if vr == VR_ABS_TOL {
+            if value < 0.0 {
+                return Err(domain_error("abs_tol must be >= 0"));
+            }
+            s.abs_tol = value;
+        } else {
+            return Err(domain_error(&format!(
+                "Real value reference {vr} cannot be set"
+            )));
+        }
+        // Parameters are settable only before initialization ends: start over from them.
+        self.restart();
+        Ok(())
+    }
+
+    fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), ModelError> {
+        match vr {
+            VR_ROBOT => {
+                if robot_of(value).is_none() {
+                    return Err(domain_error(&format!("robot must be 1 or 2, not {value}")));
+                }
+                self.set.robot = value;
+            }
+            VR_NOISE_SEED => self.set.noise_seed = value,
+            VR_MAX_SUBSTEPS => {
+                if value < 1 {
+                    return Err(domain_error(&format!(
+                        "max_substeps must be >= 1, not {value}"
+                    )));
+                }
+                self.set.max_substeps = value;
+            }
+            _ => {
+                return Err(domain_error(&format!(
+                    "Integer value reference {vr} cannot be set"
+                )));
+            }
+        }
+        self.restart();
+        Ok(())
+    }
+
+    fn set_boolean(&mut self, vr: u32, _value: bool) -> Result<(), ModelError> {
+        Err(domain_error(&format!(
+            "the plant has no Boolean variable (vr {vr})"
+        )))
+    }
+
+    fn set_string(&mut self, vr: u32, _value: &str) -> Result<(), ModelError> {
+        Err(domain_error(&format!(
+            "the plant has no String variable (vr {vr})"
+        )))
+    }
+
+    fn enter_initialization(
+        &mut self,
+        experiment: &Experiment,
+        log: &mut dyn Log,
+    ) -> Result<(), ModelError> {
+        self.experiment_tolerance = experiment.tolerance;
+        if experiment.tolerance.is_some() {
+            let s = self.settings();
+            log.model(&format!(
+                "integrator: tolerance from fmi2SetupExperiment: rel_tol = {:e}, abs_tol = {:e} \
+                 (parameters rel_tol = {:e}, abs_tol = {:e})",
+                s.rel_tol, s.abs_tol, self.set.rel_tol, self.set.abs_tol
+            ));
+        }
+        Ok(())
+    }
+
+    fn exit_initialization(&mut self, log: &mut dyn Log) -> Result<(), ModelError> {
+        self.restart();
+        self.sample(true);
+        if self.out.min_eig_m <= 0.0 {
+            log.warning(&format!(
+                "M(q0) is not positive definite (smallest eigenvalue {:.3e}; armature in effect \
+                 {:?}): the model is not valid at the start and the first step will be refused",
+                self.out.min_eig_m, self.params.armature
+            ));
+        }
+        Ok(())
+    }
+
+    fn do_step(&mut self, t: f64, h: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
+        let settings = self.settings();
+        let tau = self.tau;
+        let mut x = self.x;
+        let mut integrator = self.integrator;
+        let result = integrator.integrate(
+            |_t, y: &State| self.ode(y, &tau),
+            t,
+            t + h,
+            &mut x,
+            &settings,
+        );
+        match result {
+            Ok(stats) => {
+                self.x = x;
+                self.integrator = integrator;
+                self.sample(true);
+                self.out.rhs_evaluations = stats.evaluations as i32;
+                Ok(())
+            }
+            Err(e) => Err(ModelError::Discard(self.describe_failure(t, h, &e))),
+        }
+    }
+
+    fn serialize(&self, out: &mut Vec<u8>) {
+        crate::serial::write(self, out);
+    }
+
+    fn deserialize(bytes: &[u8]) -> Result<Self, ModelError> {
+        crate::serial::read(bytes).map_err(|e| ModelError::Error(format!("plant state: {e}")))
+    }
+}
