@@ -29,10 +29,10 @@ struct Fmu {
 }
 
 /// The FMUs this workspace produces.
-// FMU list: add one entry per FMU crate (and its dependency in Cargo.toml), e.g.
-//   Fmu { interface: &fmu_plant::INTERFACE, package: "fmu-plant", lib_stem: "fmu_plant", resources: &[] },
-//   Fmu { interface: &fmu_controller::INTERFACE, package: "fmu-controller", lib_stem: "fmu_controller", resources: &[] },
-const FMUS: &[Fmu] = &[];
+// FMU list: one entry per FMU crate (and its dependency in Cargo.toml).
+const FMUS: &[Fmu] = &[
+    Fmu { interface: &fmu_plant::INTERFACE, package: "fmu-plant", lib_stem: "fmu_plant", resources: &[] },
+];
 
 #[derive(Debug, thiserror::Error)]
 enum PackError {
