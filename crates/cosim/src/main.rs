@@ -1,0 +1,94 @@
+//! `cft-cosim run <scenario.toml> [--fmus DIR] [--out DIR] [--duration SECONDS]`
+//!
+//! Runs every variant of the scenario, prints the error-index table and writes
+//! `<out>/<scenario>/<variant>/signals.csv`, the report's figures as PNG, and
+//! `<out>/<scenario>/indices.md`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use cft_cosim::{Scenario, index_table, plot, run, slave::Fmu};
+use indicatif::{ProgressBar, ProgressStyle};
+
+struct Args {
+    scenario: PathBuf,
+    fmus: PathBuf,
+    out: PathBuf,
+    duration: Option<f64>,
+}
+
+const USAGE: &str = "usage: cft-cosim run <scenario.toml> [--fmus DIR] [--out DIR] [--duration SECONDS]";
+
+fn parse_args() -> Result<Args, String> {
+    let mut it = std::env::args().skip(1);
+    if it.next().as_deref() != Some("run") {
+        return Err(USAGE.into());
+    }
+    let scenario = it.next().ok_or(USAGE)?.into();
+    let mut args = Args { scenario, fmus: "build/fmus".into(), out: "out".into(), duration: None };
+    while let Some(flag) = it.next() {
+        let value = it.next().ok_or_else(|| format!("{flag} needs a value\n{USAGE}"))?;
+        match flag.as_str() {
+            "--fmus" => args.fmus = value.into(),
+            "--out" => args.out = value.into(),
+            "--duration" => {
+                args.duration = Some(value.parse().map_err(|_| format!("--duration: not a number: {value}"))?)
+            }
+            _ => return Err(format!("unknown option {flag}\n{USAGE}")),
+        }
+    }
+    Ok(args)
+}
+
+fn main() -> ExitCode {
+    match real_main() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("cft-cosim: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn real_main() -> Result<(), Box<dyn std::error::Error>> {
+    let args = parse_args()?;
+    let mut scenario = Scenario::from_file(&args.scenario)?;
+    if let Some(d) = args.duration {
+        scenario = scenario.shortened(d);
+    }
+    let plant = Fmu::load(&args.fmus.join("cft_plant.fmu"))?;
+    let controller = Fmu::load(&args.fmus.join("cft_controller.fmu"))?;
+    let dir = args.out.join(&scenario.name);
+    std::fs::create_dir_all(&dir)?;
+    println!("scenario {}: {}", scenario.name, scenario.description);
+    let mut results = vec![];
+    for (name, setup) in scenario.runs() {
+        let bar = ProgressBar::new(1000).with_message(name.clone());
+        bar.set_style(ProgressStyle::with_template("{msg:>16} [{bar:40}] {percent:>3}% sim {prefix} eta {eta}")?);
+        let mut progress = |t: f64, stop: f64| {
+            bar.set_position((1000.0 * t / stop) as u64);
+            bar.set_prefix(format!("{t:.0}/{stop:.0} s"));
+        };
+        let r = run::run(&scenario, &name, &setup, &plant, &controller, &mut progress)?;
+        bar.finish_and_clear();
+        let rdir = dir.join(&name);
+        std::fs::create_dir_all(&rdir)?;
+        r.write_csv(&rdir.join("signals.csv"))?;
+        for fig in plot::FIGURES {
+            plot::draw(&r, fig, &rdir)?;
+        }
+        println!(
+            "  {name}: {} steps of {} s in {:.1} s wall ({:.0}x real time); results in {}",
+            r.steps,
+            scenario.step,
+            r.wall_seconds,
+            scenario.duration / r.wall_seconds,
+            rdir.display()
+        );
+        results.push(r);
+    }
+    let table = index_table(&scenario, &results);
+    std::fs::write(dir.join("indices.md"), &table)?;
+    println!("\nError indices (eq. 4.7):\n{table}");
+    Ok(())
+}
