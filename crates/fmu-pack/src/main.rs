@@ -32,6 +32,7 @@ struct Fmu {
 // FMU list: one entry per FMU crate (and its dependency in Cargo.toml).
 const FMUS: &[Fmu] = &[
     Fmu { interface: &fmu_plant::INTERFACE, package: "fmu-plant", lib_stem: "fmu_plant", resources: &[] },
+    Fmu { interface: &fmu_controller::INTERFACE, package: "fmu-controller", lib_stem: "fmu_controller", resources: &[] },
 ];
 
 #[derive(Debug, thiserror::Error)]

@@ -1,0 +1,388 @@
+//! The controller's FMU-state bytes: every field of a [`ControllerModel`] that is not
+//! derived, as little-endian bit patterns, so that a restored instance continues bit for bit.
+//!
+//! Layout (version 1): the tag `CFTCTRL1`; the settings (every parameter, in the order of
+//! [`write_settings`]); the inputs and the last good inputs; the phase, the time and the
+//! flags; the controller's memories (`cft_control::controller::ControllerState`: both
+//! estimator channels, the number of neighbours of the last sample, θ̂, the eq. 4.7
+//! accumulators, the last step size and time, the sample count); the shown outputs. The
+//! configuration is rebuilt from the settings, and the full sample of the current point
+//! (used by the next step only while the inputs are fresh) is recomputed with the pure
+//! `Controller::compute`.
+//!
+//! Reading replays every parameter through the same setters the FMI calls use, so a
+//! parameter outside its domain is refused as it would be by fmi2SetReal/fmi2SetInteger.
+//!
+//! The `Writer`/`Reader` pair is a copy of the one in fmu-plant's `serial.rs` (about 60
+//! lines); it is generic and belongs in fmi2-slave.
+
+use cft_control::controller::ControllerState;
+use cft_control::error_index::AccumulatorSums;
+use cft_control::velocity::{ChannelMemory, Estimate};
+use cft_control::{Controller, ErrorIndices, Window};
+use cft_model::Vec4;
+use nalgebra::SVector;
+
+use crate::interface::*;
+use crate::model::{ControllerModel, Phase, Shown};
+use crate::settings::{Settings, SettingsError};
+
+const TAG: &[u8; 8] = b"CFTCTRL1";
+
+/// Why bytes are not a controller state.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ReadError {
+    #[error("does not start with the tag {TAG:?} (not a controller state, or another version)")]
+    Tag,
+    #[error("truncated at byte {at}")]
+    Truncated { at: usize },
+    #[error("{extra} unexpected bytes after the end")]
+    Trailing { extra: usize },
+    #[error("field {field} has the invalid value {value}")]
+    Invalid { field: &'static str, value: String },
+    #[error("a stored parameter is refused: {0}")]
+    Parameter(#[from] SettingsError),
+}
+
+struct Writer<'a>(&'a mut Vec<u8>);
+
+impl Writer<'_> {
+    fn f64(&mut self, v: f64) {
+        self.0.extend_from_slice(&v.to_bits().to_le_bytes());
+    }
+    fn f64s(&mut self, v: &[f64]) {
+        v.iter().for_each(|&x| self.f64(x));
+    }
+    fn i32(&mut self, v: i32) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn i32s(&mut self, v: &[i32]) {
+        v.iter().for_each(|&x| self.i32(x));
+    }
+    fn u64(&mut self, v: u64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn bool(&mut self, v: bool) {
+        self.0.push(u8::from(v));
+    }
+}
+
+struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl Reader<'_> {
+    fn take<const N: usize>(&mut self) -> Result<[u8; N], ReadError> {
+        let end = self.at + N;
+        let chunk = self
+            .bytes
+            .get(self.at..end)
+            .ok_or(ReadError::Truncated { at: self.at })?;
+        self.at = end;
+        Ok(chunk.try_into().expect("length checked"))
+    }
+    fn f64(&mut self) -> Result<f64, ReadError> {
+        Ok(f64::from_bits(u64::from_le_bytes(self.take()?)))
+    }
+    fn f64s<const N: usize>(&mut self) -> Result<[f64; N], ReadError> {
+        let mut v = [0.0; N];
+        for x in &mut v {
+            *x = self.f64()?;
+        }
+        Ok(v)
+    }
+    fn vec4(&mut self) -> Result<Vec4, ReadError> {
+        Ok(Vec4::from(self.f64s::<4>()?))
+    }
+    fn i32(&mut self) -> Result<i32, ReadError> {
+        Ok(i32::from_le_bytes(self.take()?))
+    }
+    fn u64(&mut self) -> Result<u64, ReadError> {
+        Ok(u64::from_le_bytes(self.take()?))
+    }
+    fn bool(&mut self, field: &'static str) -> Result<bool, ReadError> {
+        match self.take::<1>()? {
+            [0] => Ok(false),
+            [1] => Ok(true),
+            [b] => Err(ReadError::Invalid {
+                field,
+                value: b.to_string(),
+            }),
+        }
+    }
+}
+
+/// The settings, in the order [`read_settings`] replays them.
+fn write_settings(w: &mut Writer<'_>, s: &Settings) {
+    w.i32(s.robot);
+    w.f64s(&s.armature);
+    w.f64(s.k);
+    w.i32(s.k_schedule_n);
+    w.f64s(&s.k_schedule_t);
+    w.f64s(&s.k_schedule_k);
+    w.f64s(&s.kp);
+    w.f64s(&s.kd);
+    w.f64s(&s.gamma);
+    w.f64s(&s.lambda);
+    w.f64s(&s.theta_rel_error);
+    w.f64s(&s.theta_hat0);
+    w.bool(s.theta_hat0_absolute);
+    w.i32(s.law);
+    w.i32s(&s.joint_mode);
+    w.i32(s.coupling);
+    w.i32(s.n_neighbours);
+    w.i32(s.velocity_estimator);
+    w.f64(s.lowpass_cutoff);
+    w.f64(s.observer_bandwidth);
+    w.i32(s.first_sample);
+    w.f64s(&s.x0);
+    w.f64s(&s.amplitude);
+    w.f64(s.omega);
+    w.f64(s.phase);
+    w.i32(s.branch);
+    w.f64(s.index_from);
+    w.f64(s.index_to);
+}
+
+fn read_settings(r: &mut Reader<'_>) -> Result<Settings, ReadError> {
+    let mut s = Settings::default();
+    let real = |s: &mut Settings, vr: u32, n: usize, r: &mut Reader<'_>| -> Result<(), ReadError> {
+        for i in 0..n as u32 {
+            s.set_real(vr + i, r.f64()?)?;
+        }
+        Ok(())
+    };
+    let integer =
+        |s: &mut Settings, vr: u32, n: usize, r: &mut Reader<'_>| -> Result<(), ReadError> {
+            for i in 0..n as u32 {
+                s.set_integer(vr + i, r.i32()?)?;
+            }
+            Ok(())
+        };
+    integer(&mut s, VR_ROBOT, 1, r)?;
+    real(&mut s, VR_ARMATURE, 4, r)?;
+    real(&mut s, VR_K, 1, r)?;
+    integer(&mut s, VR_K_SCHEDULE_N, 1, r)?;
+    real(&mut s, VR_K_SCHEDULE_T, K_SCHEDULE_LEN, r)?;
+    real(&mut s, VR_K_SCHEDULE_K, K_SCHEDULE_LEN, r)?;
+    real(&mut s, VR_KP, 4, r)?;
+    real(&mut s, VR_KD, 4, r)?;
+    real(&mut s, VR_GAMMA, 12, r)?;
+    real(&mut s, VR_LAMBDA, 4, r)?;
+    real(&mut s, VR_THETA_REL_ERROR, 12, r)?;
+    real(&mut s, VR_THETA_HAT0, 12, r)?;
+    s.theta_hat0_absolute = r.bool("theta_hat0_absolute")?;
+    integer(&mut s, VR_LAW, 1, r)?;
+    integer(&mut s, VR_JOINT_MODE, 4, r)?;
+    integer(&mut s, VR_COUPLING, 1, r)?;
+    integer(&mut s, VR_N_NEIGHBOURS, 1, r)?;
+    integer(&mut s, VR_VELOCITY_ESTIMATOR, 1, r)?;
+    real(&mut s, VR_LOWPASS_CUTOFF, 1, r)?;
+    real(&mut s, VR_OBSERVER_BANDWIDTH, 1, r)?;
+    integer(&mut s, VR_FIRST_SAMPLE, 1, r)?;
+    real(&mut s, VR_X0, 4, r)?;
+    real(&mut s, VR_AMPLITUDE, 4, r)?;
+    real(&mut s, VR_OMEGA, 1, r)?;
+    real(&mut s, VR_PHASE, 1, r)?;
+    integer(&mut s, VR_BRANCH, 1, r)?;
+    real(&mut s, VR_INDEX_FROM, 1, r)?;
+    real(&mut s, VR_INDEX_TO, 1, r)?;
+    Ok(s)
+}
+
+fn write_channel(w: &mut Writer<'_>, c: &ChannelMemory) {
+    w.f64s(c.last_y.as_slice());
+    w.f64s(c.last.pos.as_slice());
+    w.f64s(c.last.vel.as_slice());
+    w.f64s(c.last.acc.as_slice());
+    w.bool(c.started);
+}
+
+fn read_channel(r: &mut Reader<'_>) -> Result<ChannelMemory, ReadError> {
+    Ok(ChannelMemory {
+        last_y: r.vec4()?,
+        last: Estimate {
+            pos: r.vec4()?,
+            vel: r.vec4()?,
+            acc: r.vec4()?,
+        },
+        started: r.bool("channel started")?,
+    })
+}
+
+fn write_controller(w: &mut Writer<'_>, c: &ControllerState) {
+    write_channel(w, &c.own);
+    write_channel(w, &c.neighbours);
+    w.u64(u64::from(c.n_last));
+    w.f64s(c.theta_hat.as_slice());
+    let e = &c.errors;
+    w.f64(e.window.t1);
+    w.f64(e.window.t2);
+    w.f64s(e.s.as_slice());
+    w.f64s(e.e.as_slice());
+    w.f64s(e.e_sync.as_slice());
+    w.f64(e.covered);
+    w.f64(c.h_last);
+    w.f64(c.t_last);
+    w.u64(c.samples);
+}
+
+fn read_controller(r: &mut Reader<'_>) -> Result<ControllerState, ReadError> {
+    let own = read_channel(r)?;
+    let neighbours = read_channel(r)?;
+    let n = r.u64()?;
+    let n_last = u32::try_from(n).map_err(|_| ReadError::Invalid {
+        field: "n_last",
+        value: n.to_string(),
+    })?;
+    let theta_hat = SVector::<f64, 12>::from(r.f64s::<12>()?);
+    let errors = AccumulatorSums {
+        window: Window {
+            t1: r.f64()?,
+            t2: r.f64()?,
+        },
+        s: r.vec4()?,
+        e: r.vec4()?,
+        e_sync: r.vec4()?,
+        covered: r.f64()?,
+    };
+    Ok(ControllerState {
+        own,
+        neighbours,
+        n_last,
+        theta_hat,
+        errors,
+        h_last: r.f64()?,
+        t_last: r.f64()?,
+        samples: r.u64()?,
+    })
+}
+
+fn write_shown(w: &mut Writer<'_>, s: &Shown) {
+    for v in [
+        &s.tau,
+        &s.s,
+        &s.sd,
+        &s.e,
+        &s.e_sync,
+        &s.qd_est,
+        &s.friction_hat,
+    ] {
+        w.f64s(v.as_slice());
+    }
+    w.f64s(s.theta_hat.as_slice());
+    w.f64s(s.q_d.as_slice());
+    w.f64s(s.qd_d.as_slice());
+    w.f64(s.k);
+    let i = &s.indices;
+    w.f64s(i.s.as_slice());
+    w.f64s(i.e.as_slice());
+    w.f64s(i.e_sync.as_slice());
+    w.f64(i.covered);
+}
+
+fn read_shown(r: &mut Reader<'_>) -> Result<Shown, ReadError> {
+    Ok(Shown {
+        tau: r.vec4()?,
+        s: r.vec4()?,
+        sd: r.vec4()?,
+        e: r.vec4()?,
+        e_sync: r.vec4()?,
+        qd_est: r.vec4()?,
+        friction_hat: r.vec4()?,
+        theta_hat: SVector::<f64, 12>::from(r.f64s::<12>()?),
+        q_d: r.vec4()?,
+        qd_d: r.vec4()?,
+        k: r.f64()?,
+        indices: ErrorIndices {
+            s: r.vec4()?,
+            e: r.vec4()?,
+            e_sync: r.vec4()?,
+            covered: r.f64()?,
+        },
+    })
+}
+
+fn phase_code(p: Phase) -> i32 {
+    match p {
+        Phase::Instantiated => 0,
+        Phase::Initializing => 1,
+        Phase::Running => 2,
+    }
+}
+
+pub fn write(m: &ControllerModel, out: &mut Vec<u8>) {
+    out.extend_from_slice(TAG);
+    let mut w = Writer(out);
+    write_settings(&mut w, &m.set);
+    w.bool(m.dirty);
+    for v in [&m.q, &m.q_other, &m.good_q, &m.good_q_other] {
+        w.f64s(v.as_slice());
+    }
+    w.i32(phase_code(m.phase));
+    w.f64(m.t);
+    w.bool(m.fresh);
+    write_controller(&mut w, &m.ctrl.state());
+    write_shown(&mut w, &m.shown);
+}
+
+pub fn read(bytes: &[u8]) -> Result<ControllerModel, ReadError> {
+    if bytes.get(..TAG.len()) != Some(TAG.as_slice()) {
+        return Err(ReadError::Tag);
+    }
+    let mut r = Reader {
+        bytes,
+        at: TAG.len(),
+    };
+    let set = read_settings(&mut r)?;
+    let dirty = r.bool("dirty")?;
+    let (q, q_other, good_q, good_q_other) = (r.vec4()?, r.vec4()?, r.vec4()?, r.vec4()?);
+    let phase = match r.i32()? {
+        0 => Phase::Instantiated,
+        1 => Phase::Initializing,
+        2 => Phase::Running,
+        p => {
+            return Err(ReadError::Invalid {
+                field: "phase",
+                value: p.to_string(),
+            });
+        }
+    };
+    let t = r.f64()?;
+    let fresh = r.bool("fresh")?;
+    let state = read_controller(&mut r)?;
+    let shown = read_shown(&mut r)?;
+    if r.at != bytes.len() {
+        return Err(ReadError::Trailing {
+            extra: bytes.len() - r.at,
+        });
+    }
+    // While the settings are being changed (before initialization ends) they may be
+    // inconsistent; `dirty` then makes the next use rebuild the controller from them.
+    let config = match set.to_config() {
+        Ok(c) => c,
+        Err(e) if !dirty => return Err(e.into()),
+        Err(_) => Settings::default().to_config()?,
+    };
+    let ctrl = Controller::from_state(config, &state).map_err(|e| ReadError::Invalid {
+        field: "configuration",
+        value: e.to_string(),
+    })?;
+    let sample = ctrl.compute(t, &set.inputs(&q, &q_other));
+    Ok(ControllerModel {
+        set,
+        dirty,
+        q,
+        q_other,
+        good_q,
+        good_q_other,
+        inputs_set: false,
+        phase,
+        t,
+        fresh,
+        ctrl,
+        sample,
+        shown,
+    })
+}

@@ -1,0 +1,521 @@
+//! The parameter values as the master set them ([`Settings`]), their checks, and their
+//! translation into a `cft_control::Config` ([`Settings::to_config`]).
+//!
+//! Single values are checked when they are set ([`Settings::set_real`] and friends: e.g.
+//! `Lambda[j]` must be −1 or >= 0, `omega` > 0); what involves several parameters (the k
+//! schedule, the error-index window, the reachability of the desired trajectory, checked by
+//! `Config::validate` over one period) is checked when the configuration is built, at
+//! fmi2ExitInitializationMode. Every error names the FMI variable (`Gamma[5]`,
+//! `k_schedule_t[3]`, …).
+//!
+//! The defaults are cft-control's `Config::chapter4` (eqs. 4.3–4.5, Table 4.1, chapter 4
+//! joint modes, backward differences, k = 0, mutual coupling) with one deliberate
+//! difference: θ̂(0) is exact (`theta_rel_error` = 0), where `Config::chapter4` has the
+//! +50 % error of §4.1 in B_v1, B_f1,1, B_f2,1; a scenario sets `theta_rel_error[1, 5, 9]`
+//! = 0.5 for §4.1. The error-index window defaults to [0, f64::MAX] (the XML cannot hold ∞).
+
+use cft_control::adaptation::gamma_eq_4_5;
+use cft_control::config::lambda_eq_5_16;
+use cft_control::{
+    Config, ConfigError, Coupling, FirstSample, InitialEstimate, JointMode, KSchedule, Law,
+    ScheduleError, Theta, VelocityEstimator, Window,
+};
+use cft_model::kinematics::Branch;
+use cft_model::trajectory::{SineTrajectory, TABLE_4_1_AMPLITUDE, TABLE_4_1_OMEGA, TABLE_4_1_X0};
+use cft_model::{Parameters, Robot, Vec4};
+
+use crate::interface::*;
+
+/// Why a parameter value or combination is refused; always names the FMI variable.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SettingsError {
+    /// One value outside its domain.
+    #[error("{name} = {value} is refused: {why}")]
+    Value {
+        name: String,
+        value: f64,
+        why: &'static str,
+    },
+    /// The k schedule given by k_schedule_n, k_schedule_t, k_schedule_k.
+    #[error("k schedule (k_schedule_n = {n}): {name}: {source}")]
+    Schedule {
+        n: usize,
+        name: String,
+        source: ScheduleError,
+    },
+    /// The configuration check of cft-control.
+    #[error("{names}: {source}")]
+    Config { names: String, source: ConfigError },
+}
+
+/// Every parameter of the FMU, as set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    pub robot: i32,
+    pub armature: [f64; 4],
+    pub k: f64,
+    pub k_schedule_n: i32,
+    pub k_schedule_t: [f64; K_SCHEDULE_LEN],
+    pub k_schedule_k: [f64; K_SCHEDULE_LEN],
+    pub kp: [f64; 4],
+    pub kd: [f64; 4],
+    pub gamma: [f64; 12],
+    pub lambda: [f64; 4],
+    pub theta_rel_error: [f64; 12],
+    pub theta_hat0: [f64; 12],
+    pub theta_hat0_absolute: bool,
+    pub law: i32,
+    pub joint_mode: [i32; 4],
+    pub coupling: i32,
+    pub n_neighbours: i32,
+    pub velocity_estimator: i32,
+    pub lowpass_cutoff: f64,
+    pub observer_bandwidth: f64,
+    pub first_sample: i32,
+    pub x0: [f64; 4],
+    pub amplitude: [f64; 4],
+    pub omega: f64,
+    pub phase: f64,
+    pub branch: i32,
+    pub index_from: f64,
+    pub index_to: f64,
+}
+
+impl Default for Settings {
+    /// The start values of the variable table.
+    fn default() -> Self {
+        Settings {
+            robot: 1,
+            armature: [-1.0; 4],
+            k: 0.0,
+            k_schedule_n: 0,
+            k_schedule_t: [0.0; K_SCHEDULE_LEN],
+            k_schedule_k: [0.0; K_SCHEDULE_LEN],
+            kp: DEFAULT_KP,
+            kd: DEFAULT_KD,
+            gamma: [0.0; 12],
+            lambda: [-1.0; 4],
+            theta_rel_error: [0.0; 12],
+            theta_hat0: [0.0; 12],
+            theta_hat0_absolute: false,
+            law: 1,
+            joint_mode: DEFAULT_JOINT_MODE,
+            coupling: 1,
+            n_neighbours: 1,
+            velocity_estimator: 1,
+            lowpass_cutoff: DEFAULT_LOWPASS_CUTOFF,
+            observer_bandwidth: DEFAULT_OBSERVER_BANDWIDTH,
+            first_sample: 1,
+            x0: TABLE_4_1_X0,
+            amplitude: TABLE_4_1_AMPLITUDE,
+            omega: TABLE_4_1_OMEGA,
+            phase: 0.0,
+            branch: 1,
+            index_from: 0.0,
+            index_to: DEFAULT_INDEX_TO,
+        }
+    }
+}
+
+/// Which element of an array variable `vr` is, if it lies in `[first, first + n)`.
+pub(crate) fn element(vr: u32, first: u32, n: usize) -> Option<usize> {
+    (vr >= first && vr < first + n as u32).then(|| (vr - first) as usize)
+}
+
+fn name(base: &str, i: usize) -> String {
+    format!("{base}[{}]", i + 1)
+}
+
+/// The FMI name of Real value reference `vr` (`Kp[2]`).
+pub(crate) fn real_name(vr: u32) -> String {
+    INTERFACE
+        .lookup(model_description::BaseType::Real, vr)
+        .map_or_else(
+            || format!("Real value reference {vr}"),
+            |(var, i)| var.element_name(i),
+        )
+}
+
+fn refuse(name: String, value: f64, why: &'static str) -> SettingsError {
+    SettingsError::Value { name, value, why }
+}
+
+fn robot_of(robot: i32) -> Robot {
+    // `robot` is checked to be 1 or 2 when set.
+    if robot == 2 { Robot::Two } else { Robot::One }
+}
+
+const fn law_of(code: i32) -> Law {
+    match code {
+        2 => Law::RobustQr,
+        3 => Law::RobustQd,
+        4 => Law::RobustQddD,
+        5 => Law::RobustQdQddD,
+        _ => Law::Chapter3,
+    }
+}
+
+const fn mode_of(code: i32) -> JointMode {
+    match code {
+        1 => JointMode::Adaptive,
+        2 => JointMode::ModelBased,
+        3 => JointMode::Pd,
+        _ => JointMode::PurePd,
+    }
+}
+
+const fn coupling_of(code: i32) -> Coupling {
+    match code {
+        2 => Coupling::Leader,
+        3 => Coupling::Follower,
+        _ => Coupling::Mutual,
+    }
+}
+
+impl Settings {
+    /// Store a Real parameter after checking its domain (inputs and outputs are not handled
+    /// here). Returns `Ok(false)` if `vr` is not a Real parameter.
+    pub fn set_real(&mut self, vr: u32, value: f64) -> Result<bool, SettingsError> {
+        if !value.is_finite() {
+            // The FMI runtime refuses non-finite values before the model sees them; this
+            // keeps `Settings` sound on its own (tests, FMU-state bytes).
+            return Err(refuse(real_name(vr), value, "must be finite"));
+        }
+        let nonneg = |n: String| {
+            if value >= 0.0 {
+                Ok(())
+            } else {
+                Err(refuse(n, value, "must be >= 0"))
+            }
+        };
+        let sentinel_or_nonneg = |n: String| {
+            if value == -1.0 || value >= 0.0 {
+                Ok(())
+            } else {
+                Err(refuse(n, value, "must be -1 (the robot's value) or >= 0"))
+            }
+        };
+        let positive = |n: &str| {
+            if value > 0.0 {
+                Ok(())
+            } else {
+                Err(refuse(n.to_string(), value, "must be > 0"))
+            }
+        };
+        if vr == VR_K {
+            self.k = value;
+        } else if let Some(i) = element(vr, VR_KP, 4) {
+            nonneg(name("Kp", i))?;
+            self.kp[i] = value;
+        } else if let Some(i) = element(vr, VR_KD, 4) {
+            nonneg(name("Kd", i))?;
+            self.kd[i] = value;
+        } else if let Some(i) = element(vr, VR_GAMMA, 12) {
+            if value < 0.0 {
+                return Err(refuse(
+                    name("Gamma", i),
+                    value,
+                    "must be 0 (the robot's eq. 4.5 value) or > 0",
+                ));
+            }
+            self.gamma[i] = value;
+        } else if let Some(i) = element(vr, VR_LAMBDA, 4) {
+            sentinel_or_nonneg(name("Lambda", i))?;
+            self.lambda[i] = value;
+        } else if let Some(i) = element(vr, VR_K_SCHEDULE_T, K_SCHEDULE_LEN) {
+            self.k_schedule_t[i] = value;
+        } else if let Some(i) = element(vr, VR_K_SCHEDULE_K, K_SCHEDULE_LEN) {
+            self.k_schedule_k[i] = value;
+        } else if let Some(i) = element(vr, VR_THETA_REL_ERROR, 12) {
+            self.theta_rel_error[i] = value;
+        } else if let Some(i) = element(vr, VR_THETA_HAT0, 12) {
+            self.theta_hat0[i] = value;
+        } else if vr == VR_LOWPASS_CUTOFF {
+            positive("lowpass_cutoff")?;
+            self.lowpass_cutoff = value;
+        } else if vr == VR_OBSERVER_BANDWIDTH {
+            positive("observer_bandwidth")?;
+            self.observer_bandwidth = value;
+        } else if let Some(i) = element(vr, VR_X0, 4) {
+            self.x0[i] = value;
+        } else if let Some(i) = element(vr, VR_AMPLITUDE, 4) {
+            self.amplitude[i] = value;
+        } else if vr == VR_OMEGA {
+            positive("omega")?;
+            self.omega = value;
+        } else if vr == VR_PHASE {
+            self.phase = value;
+        } else if vr == VR_INDEX_FROM {
+            self.index_from = value;
+        } else if vr == VR_INDEX_TO {
+            self.index_to = value;
+        } else if let Some(i) = element(vr, VR_ARMATURE, 4) {
+            sentinel_or_nonneg(name("armature", i))?;
+            self.armature[i] = value;
+        } else {
+            return Ok(false);
+        }
+        Ok(true)
+    }
+
+    /// Store an Integer parameter after checking it against its choices. Returns
+    /// `Ok(false)` if `vr` is not an Integer parameter.
+    pub fn set_integer(&mut self, vr: u32, value: i32) -> Result<bool, SettingsError> {
+        let within = |n: String, lo: i32, hi: i32, why: &'static str| {
+            if (lo..=hi).contains(&value) {
+                Ok(())
+            } else {
+                Err(refuse(n, value.into(), why))
+            }
+        };
+        match vr {
+            VR_ROBOT => {
+                within("robot".into(), 1, 2, "must be 1 or 2")?;
+                self.robot = value;
+            }
+            VR_N_NEIGHBOURS => {
+                within("n_neighbours".into(), 0, i32::MAX, "must be >= 0")?;
+                self.n_neighbours = value;
+            }
+            VR_K_SCHEDULE_N => {
+                within(
+                    "k_schedule_n".into(),
+                    0,
+                    K_SCHEDULE_LEN as i32,
+                    "must be in 0..=16",
+                )?;
+                self.k_schedule_n = value;
+            }
+            VR_LAW => {
+                within("law".into(), 1, 5, "must be one of the choices 1..=5")?;
+                self.law = value;
+            }
+            VR_COUPLING => {
+                within("coupling".into(), 1, 3, "must be one of the choices 1..=3")?;
+                self.coupling = value;
+            }
+            VR_VELOCITY_ESTIMATOR => {
+                within(
+                    "velocity_estimator".into(),
+                    1,
+                    3,
+                    "must be one of the choices 1..=3",
+                )?;
+                self.velocity_estimator = value;
+            }
+            VR_FIRST_SAMPLE => {
+                within(
+                    "first_sample".into(),
+                    1,
+                    2,
+                    "must be one of the choices 1..=2",
+                )?;
+                self.first_sample = value;
+            }
+            VR_BRANCH => {
+                within("branch".into(), 1, 2, "must be one of the choices 1..=2")?;
+                self.branch = value;
+            }
+            _ => match element(vr, VR_JOINT_MODE, 4) {
+                Some(i) => {
+                    within(
+                        name("joint_mode", i),
+                        1,
+                        4,
+                        "must be one of the choices 1..=4",
+                    )?;
+                    self.joint_mode[i] = value;
+                }
+                None => return Ok(false),
+            },
+        }
+        Ok(true)
+    }
+
+    /// The robot whose Table B.1 column the controller's model uses.
+    pub fn robot(&self) -> Robot {
+        robot_of(self.robot)
+    }
+
+    /// The controller's model: Table B.1 of `robot`, with the armature in effect.
+    pub fn parameters(&self) -> Parameters {
+        let mut p = Parameters::table_b1(self.robot());
+        for (a, &setting) in p.armature.iter_mut().zip(&self.armature) {
+            if setting >= 0.0 {
+                *a = setting;
+            }
+        }
+        p
+    }
+
+    /// Γ in effect: `Gamma`, with eq. 4.5 where it is 0.
+    pub fn gamma_used(&self) -> Theta {
+        let preset = gamma_eq_4_5(self.robot());
+        Theta::from_fn(|p, _| {
+            if self.gamma[p] > 0.0 {
+                self.gamma[p]
+            } else {
+                preset[p]
+            }
+        })
+    }
+
+    /// Λ in effect: `Lambda`, with eq. 5.16 where it is −1.
+    pub fn lambda_used(&self) -> Vec4 {
+        let preset = lambda_eq_5_16(self.robot());
+        Vec4::from_fn(|j, _| {
+            if self.lambda[j] >= 0.0 {
+                self.lambda[j]
+            } else {
+                preset
+            }
+        })
+    }
+
+    /// The initial estimate as cft-control takes it.
+    pub fn initial_estimate(&self) -> InitialEstimate {
+        if self.theta_hat0_absolute {
+            InitialEstimate::Absolute(self.theta_hat0)
+        } else {
+            InitialEstimate::Relative(self.theta_rel_error)
+        }
+    }
+
+    /// θ̂(0) in effect.
+    pub fn theta_hat0_used(&self) -> Theta {
+        self.initial_estimate()
+            .resolve(&self.parameters().linear_friction())
+    }
+
+    /// The estimator of `velocity_estimator`.
+    pub fn estimator(&self) -> VelocityEstimator {
+        match self.velocity_estimator {
+            2 => VelocityEstimator::LowPass {
+                cutoff_hz: self.lowpass_cutoff,
+            },
+            3 => VelocityEstimator::Observer {
+                bandwidth_hz: self.observer_bandwidth,
+            },
+            _ => VelocityEstimator::BackwardDifference,
+        }
+    }
+
+    /// The k schedule: the constant `k` when `k_schedule_n` is 0, else the first
+    /// `k_schedule_n` breakpoints.
+    pub fn k_schedule(&self) -> Result<KSchedule, SettingsError> {
+        let n = self.k_schedule_n.clamp(0, K_SCHEDULE_LEN as i32) as usize;
+        if n == 0 {
+            return Ok(KSchedule::constant(self.k));
+        }
+        KSchedule::piecewise(&self.k_schedule_t[..n], &self.k_schedule_k[..n]).map_err(|source| {
+            let name = match &source {
+                ScheduleError::NotFinite { index, .. }
+                | ScheduleError::NotIncreasing { index, .. } => name("k_schedule_t", *index),
+                _ => "k_schedule_t, k_schedule_k".to_string(),
+            };
+            SettingsError::Schedule { n, name, source }
+        })
+    }
+
+    /// The desired trajectory of Table 4.1 with these parameters.
+    pub fn trajectory(&self) -> SineTrajectory {
+        SineTrajectory {
+            x0: Vec4::from(self.x0),
+            amplitude: Vec4::from(self.amplitude),
+            omega: self.omega,
+            phase: self.phase,
+            branch: if self.branch == 2 {
+                Branch::Q5Positive
+            } else {
+                Branch::Q5Negative
+            },
+        }
+    }
+
+    /// The cft-control configuration, checked by `Config::validate`.
+    pub fn to_config(&self) -> Result<Config, SettingsError> {
+        let config = Config {
+            robot: self.robot(),
+            params: self.parameters(),
+            kp: Vec4::from(self.kp),
+            kd: Vec4::from(self.kd),
+            gamma: self.gamma_used(),
+            lambda: self.lambda_used(),
+            law: law_of(self.law),
+            modes: self.joint_mode.map(mode_of),
+            coupling: coupling_of(self.coupling),
+            k: self.k_schedule()?,
+            theta0: self.initial_estimate(),
+            estimator: self.estimator(),
+            first_sample: if self.first_sample == 2 {
+                FirstSample::Zero
+            } else {
+                FirstSample::Trajectory
+            },
+            window: Window {
+                t1: self.index_from,
+                t2: self.index_to,
+            },
+            trajectory: self.trajectory(),
+        };
+        config.validate().map_err(|source| SettingsError::Config {
+            names: self.names_of(&source),
+            source,
+        })?;
+        Ok(config)
+    }
+
+    /// The FMI variables behind a `ConfigError`.
+    fn names_of(&self, e: &ConfigError) -> String {
+        match e {
+            ConfigError::NegativeOrNonFiniteGain {
+                name: field, index, ..
+            } => {
+                let base = match *field {
+                    "kp" => "Kp",
+                    "kd" => "Kd",
+                    "lambda" => "Lambda",
+                    other => other,
+                };
+                name(base, *index)
+            }
+            ConfigError::NonPositiveGamma { index, .. } => name("Gamma", *index),
+            ConfigError::NonFiniteInitialEstimate { index, .. } => {
+                if self.theta_hat0_absolute {
+                    name("theta_hat0", *index)
+                } else {
+                    name("theta_rel_error", *index)
+                }
+            }
+            ConfigError::NonPositiveFrequency { .. } => match self.velocity_estimator {
+                2 => "lowpass_cutoff".into(),
+                _ => "observer_bandwidth".into(),
+            },
+            ConfigError::BadWindow { .. } => "index_from, index_to".into(),
+            ConfigError::Trajectory { .. } => {
+                "x0, amplitude, omega, phase, branch (the desired trajectory \
+                leaves the workspace)"
+                    .into()
+            }
+        }
+    }
+
+    /// The Inputs of cft-control for own position `q` and neighbours' mean `q_other`.
+    pub fn inputs(&self, q: &Vec4, q_other: &Vec4) -> cft_control::Inputs {
+        let n = self.n_neighbours.max(0) as u32;
+        cft_control::Inputs {
+            q: *q,
+            neighbours_sum: if n == 0 {
+                Vec4::zeros()
+            } else {
+                q_other * f64::from(n)
+            },
+            n_neighbours: n,
+        }
+    }
+}
+
+const _: () = assert!(
+    K_SCHEDULE_LEN == 16,
+    "the variable table declares 16 k schedule breakpoints"
+);
