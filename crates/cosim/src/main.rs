@@ -7,8 +7,8 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use cft_cosim::{Scenario, index_table, plot, run, slave::Fmu};
-use indicatif::{ProgressBar, ProgressStyle};
+use cft_cosim::{RunResult, Scenario, index_table, plot, run, slave::Fmu};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
 struct Args {
     scenario: PathBuf,
@@ -56,36 +56,55 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(d) = args.duration {
         scenario = scenario.shortened(d);
     }
-    let plant = Fmu::load(&args.fmus.join("cft_plant.fmu"))?;
-    let controller = Fmu::load(&args.fmus.join("cft_controller.fmu"))?;
+    let plant_path = args.fmus.join("cft_plant.fmu");
+    let controller_path = args.fmus.join("cft_controller.fmu");
     let dir = args.out.join(&scenario.name);
     std::fs::create_dir_all(&dir)?;
     println!("scenario {}: {}", scenario.name, scenario.description);
-    let mut results = vec![];
-    for (name, setup) in scenario.runs() {
-        let bar = ProgressBar::new(1000).with_message(name.clone());
-        bar.set_style(ProgressStyle::with_template("{msg:>16} [{bar:40}] {percent:>3}% sim {prefix} eta {eta}")?);
-        let mut progress = |t: f64, stop: f64| {
-            bar.set_position((1000.0 * t / stop) as u64);
-            bar.set_prefix(format!("{t:.0}/{stop:.0} s"));
-        };
-        let r = run::run(&scenario, &name, &setup, &plant, &controller, &mut progress)?;
-        bar.finish_and_clear();
-        let rdir = dir.join(&name);
+    // The variants are independent co-simulations: run them on parallel threads, each with
+    // its own unpacked copies of the FMUs.
+    let bars = MultiProgress::new();
+    let style = ProgressStyle::with_template("{msg:>16} [{bar:40}] {percent:>3}% sim {prefix} eta {eta}")?;
+    let runs = scenario.runs();
+    let results: Vec<Result<RunResult, String>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = runs
+            .iter()
+            .map(|(name, setup)| {
+                let bar = bars.add(ProgressBar::new(1000).with_message(name.clone()).with_style(style.clone()));
+                let (scenario, plant_path, controller_path) = (&scenario, &plant_path, &controller_path);
+                scope.spawn(move || -> Result<RunResult, String> {
+                    let plant = Fmu::load(plant_path).map_err(|e| e.to_string())?;
+                    let controller = Fmu::load(controller_path).map_err(|e| e.to_string())?;
+                    let mut progress = |t: f64, stop: f64| {
+                        bar.set_position((1000.0 * t / stop) as u64);
+                        bar.set_prefix(format!("{t:.0}/{stop:.0} s"));
+                    };
+                    let r = run::run(scenario, name, setup, &plant, &controller, &mut progress)
+                        .map_err(|e| format!("{name}: {e}"))?;
+                    bar.finish_and_clear();
+                    Ok(r)
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err("a run panicked".into()))).collect()
+    });
+    let results = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    for r in &results {
+        let rdir = dir.join(&r.name);
         std::fs::create_dir_all(&rdir)?;
         r.write_csv(&rdir.join("signals.csv"))?;
         for fig in plot::FIGURES {
-            plot::draw(&r, fig, &rdir)?;
+            plot::draw(r, fig, &rdir)?;
         }
         println!(
-            "  {name}: {} steps of {} s in {:.1} s wall ({:.0}x real time); results in {}",
+            "  {}: {} steps of {} s in {:.1} s wall ({:.0}x real time); results in {}",
+            r.name,
             r.steps,
             scenario.step,
             r.wall_seconds,
             scenario.duration / r.wall_seconds,
             rdir.display()
         );
-        results.push(r);
     }
     let table = index_table(&scenario, &results);
     std::fs::write(dir.join("indices.md"), &table)?;

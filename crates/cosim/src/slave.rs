@@ -74,7 +74,7 @@ impl Fmu {
     pub fn instantiate(&self, name: &str) -> Result<Slave<'_>, SlaveError> {
         let instance = self
             .import
-            .instantiate_cs(name, false, true)
+            .instantiate_cs(name, false, false)
             .map_err(|source| SlaveError::Load { path: name.to_string(), source })?;
         Ok(Slave { fmu: self, name: name.to_string(), instance })
     }
