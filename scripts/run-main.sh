@@ -11,5 +11,10 @@ export CFT_FMU_DIR="${CFT_FMU_DIR:-$ROOT/build/fmus}"
 bash "$ROOT/scripts/setup.sh"
 cargo run -p fmu-pack --release -- --out "$CFT_FMU_DIR"
 
-# TODO(lead): run the co-simulation master on "$CFT_FMU_DIR"/*.fmu here.
-echo "run-main.sh: the FMUs are in $CFT_FMU_DIR; the co-simulation master is not wired in yet (TODO)."
+# The main job: scenario (b), section 4.2 of the report, with and without adaptation (the two
+# runs go in parallel). Extra arguments go to the master, e.g. `--duration 300` for a
+# shorter run, or another scenario with CFT_SCENARIO=scenarios/a-k-ramp.toml.
+SCENARIO="${CFT_SCENARIO:-$ROOT/scenarios/b-adaptation.toml}"
+cargo build --release -q -p cft-cosim
+"$ROOT/target/release/cft-cosim" run "$SCENARIO" --fmus "$CFT_FMU_DIR" --out "$ROOT/out" "$@"
+echo "run-main.sh: CSV and plots in $ROOT/out/$(basename "$SCENARIO" .toml)/"
