@@ -24,6 +24,7 @@ pub mod blob;
 pub mod ffi;
 pub mod instance;
 pub mod log;
+pub mod codec;
 pub mod model;
 pub mod resource;
 pub mod state;

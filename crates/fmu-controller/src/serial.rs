@@ -13,10 +13,10 @@
 //! Reading replays every parameter through the same setters the FMI calls use, so a
 //! parameter outside its domain is refused as it would be by fmi2SetReal/fmi2SetInteger.
 //!
-//! The `Writer`/`Reader` pair is a copy of the one in fmu-plant's `serial.rs` (about 60
-//! lines); it is generic and belongs in fmi2-slave.
+//! The fields are written with fmi2-slave's `codec`.
 
 use cft_control::controller::ControllerState;
+use fmi2_slave::codec::{CodecError, StateReader as Reader, StateWriter as Writer};
 use cft_control::error_index::AccumulatorSums;
 use cft_control::velocity::{ChannelMemory, Estimate};
 use cft_control::{Controller, ErrorIndices, Window};
@@ -32,84 +32,20 @@ const TAG: &[u8; 8] = b"CFTCTRL1";
 /// Why bytes are not a controller state.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ReadError {
-    #[error("does not start with the tag {TAG:?} (not a controller state, or another version)")]
-    Tag,
-    #[error("truncated at byte {at}")]
-    Truncated { at: usize },
-    #[error("{extra} unexpected bytes after the end")]
-    Trailing { extra: usize },
-    #[error("field {field} has the invalid value {value}")]
-    Invalid { field: &'static str, value: String },
+    #[error(transparent)]
+    Codec(#[from] CodecError),
     #[error("a stored parameter is refused: {0}")]
     Parameter(#[from] SettingsError),
 }
 
-struct Writer<'a>(&'a mut Vec<u8>);
-
-impl Writer<'_> {
-    fn f64(&mut self, v: f64) {
-        self.0.extend_from_slice(&v.to_bits().to_le_bytes());
-    }
-    fn f64s(&mut self, v: &[f64]) {
-        v.iter().for_each(|&x| self.f64(x));
-    }
-    fn i32(&mut self, v: i32) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn i32s(&mut self, v: &[i32]) {
-        v.iter().for_each(|&x| self.i32(x));
-    }
-    fn u64(&mut self, v: u64) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn bool(&mut self, v: bool) {
-        self.0.push(u8::from(v));
-    }
+/// Vec4 fields of the controller's state.
+trait ReadVec4 {
+    fn vec4(&mut self) -> Result<Vec4, CodecError>;
 }
 
-struct Reader<'a> {
-    bytes: &'a [u8],
-    at: usize,
-}
-
-impl Reader<'_> {
-    fn take<const N: usize>(&mut self) -> Result<[u8; N], ReadError> {
-        let end = self.at + N;
-        let chunk = self
-            .bytes
-            .get(self.at..end)
-            .ok_or(ReadError::Truncated { at: self.at })?;
-        self.at = end;
-        Ok(chunk.try_into().expect("length checked"))
-    }
-    fn f64(&mut self) -> Result<f64, ReadError> {
-        Ok(f64::from_bits(u64::from_le_bytes(self.take()?)))
-    }
-    fn f64s<const N: usize>(&mut self) -> Result<[f64; N], ReadError> {
-        let mut v = [0.0; N];
-        for x in &mut v {
-            *x = self.f64()?;
-        }
-        Ok(v)
-    }
-    fn vec4(&mut self) -> Result<Vec4, ReadError> {
+impl ReadVec4 for Reader<'_> {
+    fn vec4(&mut self) -> Result<Vec4, CodecError> {
         Ok(Vec4::from(self.f64s::<4>()?))
-    }
-    fn i32(&mut self) -> Result<i32, ReadError> {
-        Ok(i32::from_le_bytes(self.take()?))
-    }
-    fn u64(&mut self) -> Result<u64, ReadError> {
-        Ok(u64::from_le_bytes(self.take()?))
-    }
-    fn bool(&mut self, field: &'static str) -> Result<bool, ReadError> {
-        match self.take::<1>()? {
-            [0] => Ok(false),
-            [1] => Ok(true),
-            [b] => Err(ReadError::Invalid {
-                field,
-                value: b.to_string(),
-            }),
-        }
     }
 }
 
@@ -232,7 +168,7 @@ fn read_controller(r: &mut Reader<'_>) -> Result<ControllerState, ReadError> {
     let own = read_channel(r)?;
     let neighbours = read_channel(r)?;
     let n = r.u64()?;
-    let n_last = u32::try_from(n).map_err(|_| ReadError::Invalid {
+    let n_last = u32::try_from(n).map_err(|_| CodecError::Invalid {
         field: "n_last",
         value: n.to_string(),
     })?;
@@ -313,8 +249,7 @@ fn phase_code(p: Phase) -> i32 {
 }
 
 pub fn write(m: &ControllerModel, out: &mut Vec<u8>) {
-    out.extend_from_slice(TAG);
-    let mut w = Writer(out);
+    let mut w = Writer::new(out, TAG);
     write_settings(&mut w, &m.set);
     w.bool(m.dirty);
     for v in [&m.q, &m.q_other, &m.good_q, &m.good_q_other] {
@@ -328,13 +263,7 @@ pub fn write(m: &ControllerModel, out: &mut Vec<u8>) {
 }
 
 pub fn read(bytes: &[u8]) -> Result<ControllerModel, ReadError> {
-    if bytes.get(..TAG.len()) != Some(TAG.as_slice()) {
-        return Err(ReadError::Tag);
-    }
-    let mut r = Reader {
-        bytes,
-        at: TAG.len(),
-    };
+    let mut r = Reader::new(bytes, TAG)?;
     let set = read_settings(&mut r)?;
     let dirty = r.bool("dirty")?;
     let (q, q_other, good_q, good_q_other) = (r.vec4()?, r.vec4()?, r.vec4()?, r.vec4()?);
@@ -343,21 +272,18 @@ pub fn read(bytes: &[u8]) -> Result<ControllerModel, ReadError> {
         1 => Phase::Initializing,
         2 => Phase::Running,
         p => {
-            return Err(ReadError::Invalid {
+            return Err(CodecError::Invalid {
                 field: "phase",
                 value: p.to_string(),
-            });
+            }
+            .into());
         }
     };
     let t = r.f64()?;
     let fresh = r.bool("fresh")?;
     let state = read_controller(&mut r)?;
     let shown = read_shown(&mut r)?;
-    if r.at != bytes.len() {
-        return Err(ReadError::Trailing {
-            extra: bytes.len() - r.at,
-        });
-    }
+    r.finish()?;
     // While the settings are being changed (before initialization ends) they may be
     // inconsistent; `dirty` then makes the next use rebuild the controller from them.
     let config = match set.to_config() {
@@ -365,7 +291,7 @@ pub fn read(bytes: &[u8]) -> Result<ControllerModel, ReadError> {
         Err(e) if !dirty => return Err(e.into()),
         Err(_) => Settings::default().to_config()?,
     };
-    let ctrl = Controller::from_state(config, &state).map_err(|e| ReadError::Invalid {
+    let ctrl = Controller::from_state(config, &state).map_err(|e| CodecError::Invalid {
         field: "configuration",
         value: e.to_string(),
     })?;

@@ -7,6 +7,8 @@
 //! state and the outputs. The derived parameters (Table B.1 × theta_scale, armature) are
 //! recomputed, deterministically, from the stored ones.
 
+use fmi2_slave::codec::{CodecError, StateReader as Reader, StateWriter as Writer};
+
 use crate::encoder::{Encoder, Rng};
 use crate::integrator::DormandPrince;
 use crate::plant::{Outputs, PlantModel, Settable, State, derive_parameters};
@@ -15,87 +17,10 @@ use cft_model::Vec4;
 const TAG: &[u8; 8] = b"CFTPLNT1";
 
 /// Why bytes are not a plant state.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum ReadError {
-    #[error("does not start with the tag {TAG:?} (not a plant state, or another version)")]
-    Tag,
-    #[error("truncated at byte {at}")]
-    Truncated { at: usize },
-    #[error("{extra} unexpected bytes after the end")]
-    Trailing { extra: usize },
-    #[error("field {field} has the invalid value {value}")]
-    Invalid { field: &'static str, value: String },
-}
-
-struct Writer<'a>(&'a mut Vec<u8>);
-
-impl Writer<'_> {
-    fn f64(&mut self, v: f64) {
-        self.0.extend_from_slice(&v.to_bits().to_le_bytes());
-    }
-    fn f64s(&mut self, v: &[f64]) {
-        v.iter().for_each(|&x| self.f64(x));
-    }
-    fn i32(&mut self, v: i32) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn u64(&mut self, v: u64) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn option(&mut self, v: Option<f64>) {
-        self.0.push(v.is_some() as u8);
-        self.f64(v.unwrap_or(0.0));
-    }
-}
-
-struct Reader<'a> {
-    bytes: &'a [u8],
-    at: usize,
-}
-
-impl Reader<'_> {
-    fn take<const N: usize>(&mut self) -> Result<[u8; N], ReadError> {
-        let end = self.at + N;
-        let chunk = self
-            .bytes
-            .get(self.at..end)
-            .ok_or(ReadError::Truncated { at: self.at })?;
-        self.at = end;
-        Ok(chunk.try_into().expect("length checked"))
-    }
-    fn f64(&mut self) -> Result<f64, ReadError> {
-        Ok(f64::from_bits(u64::from_le_bytes(self.take()?)))
-    }
-    fn f64s<const N: usize>(&mut self) -> Result<[f64; N], ReadError> {
-        let mut v = [0.0; N];
-        for x in &mut v {
-            *x = self.f64()?;
-        }
-        Ok(v)
-    }
-    fn i32(&mut self) -> Result<i32, ReadError> {
-        Ok(i32::from_le_bytes(self.take()?))
-    }
-    fn u64(&mut self) -> Result<u64, ReadError> {
-        Ok(u64::from_le_bytes(self.take()?))
-    }
-    fn option(&mut self) -> Result<Option<f64>, ReadError> {
-        let [flag] = self.take::<1>()?;
-        let v = self.f64()?;
-        match flag {
-            0 => Ok(None),
-            1 => Ok(Some(v)),
-            _ => Err(ReadError::Invalid {
-                field: "option flag",
-                value: flag.to_string(),
-            }),
-        }
-    }
-}
+pub type ReadError = CodecError;
 
 pub fn write(p: &PlantModel, out: &mut Vec<u8>) {
-    out.extend_from_slice(TAG);
-    let mut w = Writer(out);
+    let mut w = Writer::new(out, TAG);
     let s = &p.set;
     w.i32(s.robot);
     w.f64s(&s.armature);
@@ -123,13 +48,7 @@ pub fn write(p: &PlantModel, out: &mut Vec<u8>) {
 }
 
 pub fn read(bytes: &[u8]) -> Result<PlantModel, ReadError> {
-    if bytes.get(..TAG.len()) != Some(TAG.as_slice()) {
-        return Err(ReadError::Tag);
-    }
-    let mut r = Reader {
-        bytes,
-        at: TAG.len(),
-    };
+    let mut r = Reader::new(bytes, TAG)?;
     let robot = r.i32()?;
     if robot != 1 && robot != 2 {
         return Err(ReadError::Invalid {
@@ -163,9 +82,9 @@ pub fn read(bytes: &[u8]) -> Result<PlantModel, ReadError> {
         return invalid("max_substeps", set.max_substeps.to_string());
     }
     let tau = Vec4::from(r.f64s::<4>()?);
-    let experiment_tolerance = r.option()?;
+    let experiment_tolerance = r.option("experiment tolerance")?;
     let x = State::from(r.f64s::<8>()?);
-    let integrator = DormandPrince::with_carried_step(r.option()?);
+    let integrator = DormandPrince::with_carried_step(r.option("carried step")?);
     let rng_state = [r.u64()?, r.u64()?, r.u64()?, r.u64()?];
     let rng = Rng::from_state(rng_state).ok_or(ReadError::Invalid {
         field: "generator state",
@@ -179,11 +98,7 @@ pub fn read(bytes: &[u8]) -> Result<PlantModel, ReadError> {
         potential_energy: r.f64()?,
         rhs_evaluations: r.i32()?,
     };
-    if r.at != bytes.len() {
-        return Err(ReadError::Trailing {
-            extra: bytes.len() - r.at,
-        });
-    }
+    r.finish()?;
     let params = derive_parameters(&set);
     Ok(PlantModel {
         set,
