@@ -3,6 +3,7 @@
 #
 #   - Debian packages: libclang-dev (bindgen in the fmi-sys crate), pkg-config, libfontconfig1-dev,
 #     libfreetype-dev and fonts-dejavu-core (PNG plots with text), binutils (nm, used by the
+#     Python tests), libtbb12 (the ecos co-simulation library of PyPI's ecospy, used by the
 #     Python tests); `apt-get update` runs only when something is missing.
 #   - <repo>/.venv with tests/python/requirements.txt, reinstalled only when that file (or
 #     the interpreter) changed: a stamp with their hash is kept inside .venv.
@@ -18,7 +19,7 @@ STAMP="$VENV/.requirements.sha256"
 log() { printf 'setup: %s\n' "$*" >&2; }
 
 # ---------------------------------------------------------------- Debian packages
-APT_PACKAGES=(libclang-dev binutils pkg-config libfontconfig1-dev libfreetype-dev fonts-dejavu-core)
+APT_PACKAGES=(libclang-dev binutils pkg-config libfontconfig1-dev libfreetype-dev fonts-dejavu-core libtbb12)
 missing=()
 for pkg in "${APT_PACKAGES[@]}"; do
     if [[ "$(dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null || true)" != "install ok installed" ]]; then
