@@ -285,6 +285,13 @@ impl<M: Model> Instance<M> {
             *v = self.model.get_real(vr);
         }
         self.log.call(|| format!("fmi2GetReal(vr={vrs:?}) -> {values:?}"));
+        // Never a silent NaN: a model that computed a non-finite value is broken, whatever
+        // the cause (e.g. an extreme but finite parameter that overflowed a derived value).
+        if let Some((&vr, &x)) = vrs.iter().zip(values.iter()).find(|(_, x)| !x.is_finite()) {
+            let name = M::INTERFACE.lookup(BaseType::Real, vr).map_or_else(|| vr.to_string(), |(v, e)| v.element_name(e));
+            let why = format!("the model computed the non-finite value {x} for {name} (vr {vr}) at t = {}", self.run.time);
+            return self.model_failed("fmi2GetReal", ModelError::Error(why), false);
+        }
         fmi2OK
     }
 
