@@ -1,0 +1,193 @@
+"""One task of a sweep: one co-simulation by the Rust master (`cft-cosim run`) of a generated
+scenario file in a temporary folder, reduced to one row of the results table.
+
+The row holds the case's parameters, the master's verdict (`status`: ``ok``, ``discard`` when
+a plant refused a step — the master stops with an error then —, ``error`` for anything
+else, with the simulated time of the failure), the error indices of eq. 4.7 per window
+(``e11@200-250`` … ``s2@200-250``: e11 = q1 − q_d of robot 1, e22 of robot 2, e21 = q2 − q1,
+s1, s2, all for the scenario's index joint, q1 by default) as the master computes them at
+every sample, and three signal checks read from signals.csv:
+
+* ``s_max``: max |s_i| over both robots and all four joints in the last quarter of the run;
+* ``e_max``: max |e_ii| (q_i − q_d) over both robots and all joints, the whole run;
+* ``theta_ratio``: the largest factor by which an estimate θ̂_p moved away from its initial
+  value (max over p of max(|θ̂/θ̂0|, |θ̂0/θ̂|), or inf if its sign flipped).
+
+``stable`` is true when the run finished, every index is finite and none of the checks
+exceeds its limit (:data:`LIMITS`): an exploding s or drifting θ̂ (section 4.1: "the error s
+exploded and the friction parameters drift away") marks a run unstable even when the plant
+integrated to the end.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import pathlib
+import re
+import shutil
+import subprocess
+import tempfile
+import time
+from typing import Any
+
+from . import scenario as sc
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+INDEX_SIGNALS = ("e11", "e22", "e21", "s1", "s2")
+
+#: Limits of the stability checks: |s| and |e| beyond several times the trajectory's
+#: amplitudes (0.08-0.94 per coordinate, Table 4.1), or an estimate off by a factor of 10
+#: (or of the wrong sign). Stable runs stay far below: the largest |s| seen in a finished,
+#: non-drifting run was 0.052 (scenario (b) non-adaptive, i.e. frozen estimates, 1000 s).
+LIMITS = {"s_max": 0.5, "e_max": 1.0, "theta_ratio": 10.0}
+
+
+def default_cosim() -> pathlib.Path:
+    """$CFT_COSIM, else <$CARGO_TARGET_DIR or <repo>/target>/release/cft-cosim."""
+    if "CFT_COSIM" in os.environ:
+        return pathlib.Path(os.environ["CFT_COSIM"])
+    target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", REPO / "target"))
+    return (target if target.is_absolute() else REPO / target) / "release" / "cft-cosim"
+
+
+def ensure_cosim() -> pathlib.Path:
+    """default_cosim(), built with `cargo build --release -p cft-cosim` if it is missing."""
+    exe = default_cosim()
+    if not exe.is_file():
+        subprocess.run(["cargo", "build", "--release", "-q", "-p", "cft-cosim"], cwd=REPO, check=True)
+        if not exe.is_file():
+            raise FileNotFoundError(f"{exe}: not there after cargo build")
+    return exe
+
+
+def default_fmus() -> pathlib.Path:
+    given = os.environ.get("CFT_FMU_DIR")
+    return (REPO / given) if given else REPO / "build" / "fmus"
+
+
+def window_label(w: tuple[float, float]) -> str:
+    return f"{w[0]:g}-{w[1]:g}"
+
+
+def index_columns(windows: list[tuple[float, float]]) -> list[str]:
+    return [f"{s}@{window_label(w)}" for w in windows for s in INDEX_SIGNALS]
+
+
+def case_windows(base: sc.Scenario, duration: float, windows: list | None) -> list[tuple[float, float]]:
+    """The case's windows, or the scenario's cut to the duration (as `--duration` does)."""
+    if windows is not None:
+        return [(float(a), float(b)) for a, b in windows]
+    return [(a, min(b, duration)) for a, b in base.windows if a < duration]
+
+
+def build_scenario(case: dict[str, Any]) -> tuple[str, str, list[tuple[float, float]]]:
+    """(scenario name, TOML text, windows) of a case dict (see :func:`run_case`)."""
+    base = sc.load(REPO / case["scenario"] if not os.path.isabs(case["scenario"]) else case["scenario"])
+    duration = float(case.get("duration") or base.duration)
+    windows = case_windows(base, duration, case.get("windows"))
+    values = base.start_values(case.get("variant"))
+    sc.apply_overrides(values, case.get("params", {}))
+    name = f"case{int(case.get('id', 0))}"
+    text = sc.to_toml(name, f"{base.name} {case.get('variant') or ''} {case.get('params', {})}",
+                      duration, base.step, int(case.get("record_every") or base.record_every),
+                      base.index_joint, windows, values)
+    return name, text, windows
+
+
+_FAIL = re.compile(r"at t = ([0-9.eE+-]+) s: (\S+): (.*)")
+
+
+def parse_indices(md: str) -> dict[str, list[float]]:
+    """The rows of indices.md: run name -> the index values, windows in order."""
+    out: dict[str, list[float]] = {}
+    for line in md.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 2 + len(INDEX_SIGNALS) or cells[0] in ("run",) or cells[0].startswith(("ratio", "-")):
+            continue
+        try:
+            vals = [float(c) for c in cells[2:]]
+        except ValueError:
+            continue
+        out.setdefault(cells[0], []).extend(vals)
+    return out
+
+
+def signal_checks(csv_path: pathlib.Path) -> dict[str, float]:
+    """s_max, e_max and theta_ratio (see the module doc) from a run's signals.csv."""
+    with open(csv_path, newline="") as f:
+        rows = list(csv.reader(f))
+    head, data = rows[0], [[float(x) for x in r] for r in rows[1:] if r]
+    col = {n: i for i, n in enumerate(head)}
+    t_end = data[-1][0]
+    tail = [r for r in data if r[0] >= 0.75 * t_end] or data[-1:]
+    s_cols = [col[f"controller{i}.s[{j}]"] for i in (1, 2) for j in range(1, 5)]
+    e_cols = [col[f"controller{i}.e[{j}]"] for i in (1, 2) for j in range(1, 5)]
+    th_cols = [i for n, i in col.items() if ".theta_hat[" in n]
+    s_max = max(abs(r[c]) for r in tail for c in s_cols)
+    e_max = max(abs(r[c]) for r in data for c in e_cols)
+    ratio = 1.0
+    for c in th_cols:
+        th0 = data[0][c]
+        for r in data:
+            v = r[c]
+            if not math.isfinite(v) or (th0 != 0 and v / th0 <= 0):
+                ratio = math.inf
+                break
+            if th0 != 0:
+                ratio = max(ratio, abs(v / th0), abs(th0 / v))
+    return {"s_max": s_max, "e_max": e_max, "theta_ratio": ratio}
+
+
+def run_case(case: dict[str, Any], cosim: str | None = None, fmus: str | None = None,
+             timeout: float = 3600.0, keep: str | None = None) -> dict[str, Any]:
+    """Run one case and return its row.
+
+    `case`: ``scenario`` (path, relative to the repository root or absolute), ``variant``
+    (a variant name of the scenario, or None for the base), ``duration`` (s, default the
+    scenario's), ``windows`` (list of [from, to], default the scenario's cut to the
+    duration), ``params`` (overrides, see tools.tuning.scenario), ``record_every``,
+    ``id``. `keep`: a folder to copy the run's output to (signals.csv, plots).
+    """
+    cosim = str(cosim or default_cosim())
+    fmus = str(fmus or default_fmus())
+    name, text, windows = build_scenario(case)
+    row: dict[str, Any] = {"id": case.get("id", 0), "scenario": case["scenario"],
+                           "variant": case.get("variant") or "", **case.get("params", {})}
+    cols = index_columns(windows)
+    with tempfile.TemporaryDirectory(prefix="cft_tune_") as tmp:
+        path = pathlib.Path(tmp) / f"{name}.toml"
+        path.write_text(text)
+        started = time.monotonic()
+        proc = subprocess.run([cosim, "run", str(path), "--fmus", fmus, "--out", tmp],
+                              capture_output=True, text=True, timeout=timeout)
+        row["wall_s"] = round(time.monotonic() - started, 3)
+        out = pathlib.Path(tmp) / name
+        if proc.returncode == 0:
+            row["status"], row["fail_time"], row["message"] = "ok", math.nan, ""
+            values = parse_indices((out / "indices.md").read_text()).get(name, [])
+            if len(values) != len(cols):
+                raise RuntimeError(f"{name}: expected {len(cols)} indices, got {values}")
+            row.update(zip(cols, values))
+            row.update(signal_checks(out / name / "signals.csv"))
+        else:
+            err = proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else f"exit {proc.returncode}"
+            m = _FAIL.search(err)
+            row["status"] = "discard" if "Discard" in err else "error"
+            row["fail_time"] = float(m.group(1)) if m else math.nan
+            row["message"] = err
+            row.update({c: math.nan for c in cols})
+            row.update({k: math.nan for k in LIMITS})
+        if keep is not None:
+            shutil.copytree(tmp, keep, dirs_exist_ok=True)
+    row["stable"] = is_stable(row, cols)
+    return row
+
+
+def is_stable(row: dict[str, Any], cols: list[str]) -> bool:
+    if row["status"] != "ok":
+        return False
+    if not all(math.isfinite(row[c]) for c in cols):
+        return False
+    return all(row[k] <= limit for k, limit in LIMITS.items())
