@@ -88,7 +88,11 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             .collect();
         handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err("a run panicked".into()))).collect()
     });
-    let results = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    // A failed variant (e.g. an unstable k that drives a plant out of its valid model) does
+    // not cost the others their results.
+    let (results, failures): (Vec<_>, Vec<_>) = results.into_iter().partition(Result::is_ok);
+    let results: Vec<RunResult> = results.into_iter().map(Result::unwrap).collect();
+    let failures: Vec<String> = failures.into_iter().map(|r| r.err().unwrap()).collect();
     for r in &results {
         let rdir = dir.join(&r.name);
         std::fs::create_dir_all(&rdir)?;
@@ -109,5 +113,9 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     let table = index_table(&scenario, &results);
     std::fs::write(dir.join("indices.md"), &table)?;
     println!("\nError indices (eq. 4.7):\n{table}");
-    Ok(())
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("{} run(s) failed:\n  {}", failures.len(), failures.join("\n  ")).into())
+    }
 }

@@ -64,11 +64,14 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// A panel's label and its series, each (legend, recorded values).
+type Panel<'a> = (&'a str, Vec<(&'a str, Vec<f64>)>);
+
 /// Draw one figure of a run; panels whose columns are absent are skipped. Returns whether
 /// anything was drawn.
 pub fn draw(run: &RunResult, fig: &Figure<'_>, dir: &Path) -> Result<bool, Box<dyn std::error::Error>> {
     let t = run.time();
-    let panels: Vec<(&str, Vec<(&str, Vec<f64>)>)> = fig
+    let panels: Vec<Panel<'_>> = fig
         .panels
         .iter()
         .map(|(label, series)| {

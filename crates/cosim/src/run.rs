@@ -83,7 +83,7 @@ impl RunResult {
 pub enum RunError {
     #[error(transparent)]
     Slave(#[from] SlaveError),
-    #[error("at t = {t} s: {source}")]
+    #[error("at t = {t:.6} s: {source}")]
     Step { t: f64, source: SlaveError },
 }
 
