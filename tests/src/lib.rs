@@ -4,6 +4,30 @@
 //! files inside them) and drive them through the FMI 2.0 C functions, as an importing tool
 //! would. This library only holds the helpers the tests share; the tests themselves live in
 //! `tests/*.rs` of this crate. The Python side (fmpy, fmutool) is in `tests/python/`.
+//!
+//! * [`fmu`]: open a `.fmu`, extract and `dlopen` its binary, resolve the fmi2 functions;
+//! * [`md`]: the parts of its modelDescription.xml a master needs;
+//! * [`instance`]: one instance with a recording logger (through componentEnvironment);
+//! * [`cases`]: the FMUs under test and how to drive each ([`cases::CASES`]);
+//! * [`fuzz`]: a hostile master with an oracle, driven by a [`source::Source`] (a seeded
+//!   PRNG in CI, the input bytes under libFuzzer); [`blob`] reads and forges serialized
+//!   FMU states;
+//! * [`workload`]: the instantiate…free cycle and the allocation-free step loop of the
+//!   memory tests (also run by the `fmu-hostile-master` binary under valgrind).
+//!
+//! The logger receives the runtime's `"%s"` message as a fixed sixth argument, which is
+//! sound on x86-64 System V only (see [`instance`]); hence the `cfg` below.
+
+#![cfg(all(target_os = "linux", target_arch = "x86_64"))]
+
+pub mod blob;
+pub mod cases;
+pub mod fmu;
+pub mod fuzz;
+pub mod instance;
+pub mod md;
+pub mod source;
+pub mod workload;
 
 use std::path::PathBuf;
 
@@ -41,6 +65,9 @@ mod tests {
             assert_eq!(fmu_dir(), workspace_root().join("build/fmus"));
         }
         assert!(workspace_root().join("Cargo.toml").is_file());
-        assert_eq!(fmu_path("plant").file_name().and_then(|n| n.to_str()), Some("plant.fmu"));
+        assert_eq!(
+            fmu_path("plant").file_name().and_then(|n| n.to_str()),
+            Some("plant.fmu")
+        );
     }
 }

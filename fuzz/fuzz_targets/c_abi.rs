@@ -1,0 +1,29 @@
+//! libFuzzer target: the input bytes are the decisions of one call sequence of the hostile
+//! master of `fmu_tests::fuzz` (which FMU function, which arguments: NULL pointers, value
+//! references in and out of range, NaN/Inf/huge values, step sizes, communication points,
+//! foreign and stale FMU-state pointers, corrupted and forged serialized states, …),
+//! against the packaged FMU `$CFT_FUZZ_FMU` (default `cft_plant`) read from `$CFT_FMU_DIR`.
+//! Every call is checked by the same oracle as the CI fuzz test; a violation panics, which
+//! libFuzzer reports as a crash and saves the input (replay:
+//! `cargo +nightly fuzz run c_abi <artifact>`).
+//!
+//! An input drives at most `fuzz::MAX_CALLS_PER_INPUT` calls, so every run is bounded.
+//! Coverage feedback comes from the instrumented master; the FMU is the shipped `.so`,
+//! loaded with dlopen and not instrumented, exactly as a real importer sees it.
+//!
+//! Run (nightly only; not run in CI):
+//! ```text
+//! cd fuzz && CFT_FMU_DIR=$PWD/../build/fmus cargo +nightly fuzz run c_abi -- -max_total_time=3600
+//! ```
+
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| {
+    let id = std::env::var("CFT_FUZZ_FMU").unwrap_or_else(|_| "cft_plant".to_string());
+    let case = fmu_tests::cases::case(&id);
+    if let Err(violation) = fmu_tests::fuzz::run_bytes(case.fmu(), case, data) {
+        panic!("{id}: {violation}");
+    }
+});
