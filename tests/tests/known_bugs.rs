@@ -92,7 +92,6 @@ fn bug_extreme_parameter_values_give_non_finite_reals_with_fmi2ok() {
 /// refused by fmi2DeSerializeFMUstate (or restore finite values); it is accepted, and the
 /// restored instance shows NaN (or, since fmi2-slave a815038, fails its next fmi2GetReal).
 #[test]
-#[ignore = "known bug (fmu-plant, fmu-controller deserialize), reported to the lead: NaN in a state is accepted"]
 fn bug_forged_fmu_state_with_nan_model_bytes_is_accepted_and_shows_nan() {
     let mut broken = Vec::new();
     for case in CASES {

@@ -659,9 +659,16 @@ impl<M: Model> Instance<M> {
     pub fn deserialize_fmu_state(&mut self, bytes: &[u8], slot: &mut fmi2FMUstate) -> fmi2Status {
         self.log.call(|| format!("fmi2DeSerializeFMUstate(size={}, *FMUstate={:?})", bytes.len(), *slot));
         let decoded = blob::decode(M::INTERFACE.model_identifier, &self.guid, bytes).and_then(|(run, model_bytes)| {
-            M::deserialize(model_bytes)
-                .map(|model| FmuState { model, run })
-                .map_err(|e| BlobError::BadPayload(format!("the model refused its bytes: {e}")))
+            let model = M::deserialize(model_bytes)
+                .map_err(|e| BlobError::BadPayload(format!("the model refused its bytes: {e}")))?;
+            // A state that would show a non-finite Real is refused here, where the cause is
+            // known, rather than at a later fmi2GetReal.
+            let reals = M::INTERFACE.count(BaseType::Real) as u32;
+            if let Some((vr, x)) = (0..reals).map(|vr| (vr, model.get_real(vr))).find(|(_, x)| !x.is_finite()) {
+                let name = M::INTERFACE.lookup(BaseType::Real, vr).map_or_else(|| vr.to_string(), |(v, e)| v.element_name(e));
+                return Err(BlobError::BadPayload(format!("the state holds the non-finite value {x} for {name} (vr {vr})")));
+            }
+            Ok(FmuState { model, run })
         });
         match decoded {
             Ok(state) => match self.slot_target(*slot, "fmi2DeSerializeFMUstate") {
