@@ -187,9 +187,12 @@ def test_robust_law_keeps_theta_hat_bounded_under_noise_where_the_chapter_3_law_
     adapted = [f"controller{i}.theta_hat[{k}]" for i in (1, 2) for k in (1, 5, 9)]
     signals = adapted + ["controller1.s[1]", "controller2.s[1]", "controller1.tau[1]", "controller2.tau[1]"]
     law1 = {f"controller{i}": {"law": 1} for i in (1, 2)}
+    # As in the report's experiments: velocities by raw backward differences (the scenario
+    # file itself uses the low-pass estimator for its 700 s runs).
+    raw = {f"controller{i}": {"velocity_estimator": 1} for i in (1, 2)}
     result = {}
-    for name, setup in (("robust law 5.10/5.11", sc.variant("adaptive")),
-                        ("chapter-3 law 3.15", cf.merge(sc.variant("adaptive"), law1))):
+    for name, setup in (("robust law 5.10/5.11", cf.merge(sc.variant("adaptive"), raw)),
+                        ("chapter-3 law 3.15", cf.merge(cf.merge(sc.variant("adaptive"), raw), law1))):
         rec, wall = timed(cf.simulate, *fmus, setup, 10.0, signals=signals, every=20)
         assert np.isfinite(rec.values).all(), name
         th = rec.values[:, :6]
