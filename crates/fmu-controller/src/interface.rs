@@ -146,21 +146,8 @@ const TOOL_NOTES: &[&str] = &[
     "x_c3: rotation of the arm",
     "x_c4: forward/backward of the robot",
 ];
-/// Units of θ13..θ24 (eq. 3.10).
-const THETA_UNITS: &[&str] = &[
-    "N.s/m",
-    "N.m.s/rad",
-    "N.m.s/rad",
-    "N.m.s/rad",
-    "N",
-    "N.m",
-    "N.m",
-    "N.m",
-    "N",
-    "N.m",
-    "N.m",
-    "N.m",
-];
+/// Units of θ13..θ24 (eq. 3.10): cft-model's table of all 32.
+const THETA_UNITS: &[&str] = cft_model::parameters::THETA_UNITS.split_at(12).1.split_at(12).0;
 /// Which parameter each θ̂ element is (eq. 3.10), with its joint.
 const THETA_NOTES: &[&str] = &[
     "B_v1 (θ13), q1",
