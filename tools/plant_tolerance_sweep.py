@@ -38,6 +38,8 @@ def main():
     parser.add_argument("--fmus", type=pathlib.Path, default=REPO / "build" / "fmus")
     parser.add_argument("--tolerances", default="1e-5,1e-6,1e-7,1e-8,1e-9")
     parser.add_argument("--duration", type=float, default=2.0)
+    parser.add_argument("--integrator", type=int, default=None,
+                        help="the plant's integrator parameter (1: Dormand-Prince 5(4), 2: Bogacki-Shampine 3(2))")
     args = parser.parse_args()
     tolerances = [float(x) for x in args.tolerances.split(",")]
 
@@ -62,7 +64,8 @@ def main():
             reference.append(x_ref)
         print(f"(robot {robot}: reference computed in {time.time() - started:.0f} s)", file=sys.stderr)
         for tol in tolerances:
-            plant = Plant(unpacked, f"sweep{robot}", robot, {"rel_tol": tol, "abs_tol": tol})
+            plant = Plant(unpacked, f"sweep{robot}", robot, {"rel_tol": tol, "abs_tol": tol,
+                                                            **({"integrator": args.integrator} if args.integrator else {})})
             try:
                 x = plant.state()
                 worst_q = worst_qd = 0.0

@@ -54,7 +54,10 @@ class Plant:
         self.fmu.setupExperiment(startTime=0.0)
         self.fmu.setInteger([self.vr["robot"]], [robot])
         for name_, value in (parameters or {}).items():
-            self.fmu.setReal([self.vr[name_]], [value])
+            if isinstance(value, int):
+                self.fmu.setInteger([self.vr[name_]], [value])
+            else:
+                self.fmu.setReal([self.vr[name_]], [value])
         self.fmu.enterInitializationMode()
         self.fmu.exitInitializationMode()
         self.t = 0.0

@@ -3,49 +3,109 @@
 //! The plant's right-hand side (eq. 2.2 with the friction of eq. 2.3 / Appendix A) is
 //! mildly stiff: the identified tanh friction has slopes |∂f/∂q̇| of order 10⁴ near zero
 //! velocity, so a fixed-step method at the 0.5 ms sample time is either inaccurate or needs
-//! many sub-steps. This module integrates one communication step `[t, t + h]` with the
-//! Dormand–Prince 5(4) pair (Dormand & Prince 1980: seven stages, the last one "first same as
-//! last" (FSAL), local extrapolation: the 5th-order solution is propagated, the embedded
-//! 4th-order one only estimates the error).
+//! many sub-steps. This module integrates one communication step `[t, t + h]` with an
+//! embedded Runge–Kutta pair with step control; two pairs are available ([`Method`]):
+//!
+//! - [`Method::DormandPrince54`]: Dormand & Prince (1980), seven stages, the last one "first
+//!   same as last" (FSAL), local extrapolation (the 5th-order solution is propagated, the
+//!   embedded 4th-order one only estimates the error): six new evaluations per internal step.
+//! - [`Method::BogackiShampine32`]: Bogacki & Shampine (1989), four stages, FSAL, 3rd-order
+//!   solution propagated, 2nd-order estimate: three new evaluations per internal step.
 //!
 //! # Accuracy contract
 //!
 //! Every accepted internal step satisfies, for every state component `i`,
 //!
 //! ```text
-//! |x5_i − x4_i| ≤ abs_tol + rel_tol · max(|x_i(t_n)|, |x_i(t_n+1)|)
+//! |x_hi,i − x_lo,i| ≤ abs_tol + rel_tol · max(|x_i(t_n)|, |x_i(t_n+1)|)
 //! ```
 //!
 //! i.e. the error estimate in the **maximum norm**, weighted component by component
-//! (`err = maxᵢ |x5ᵢ − x4ᵢ| / scᵢ ≤ 1`). The tolerances bound the *local* error estimate of the
-//! 4th-order solution per internal step; the propagated 5th-order solution is normally much
-//! more accurate than that. The global error over many steps is not bounded by the
-//! tolerance; it is measured by the plant's accuracy test against an independent reference.
+//! (`err = maxᵢ |x_hi,ᵢ − x_lo,ᵢ| / scᵢ ≤ 1`). The tolerances bound the *local* error estimate of
+//! the lower-order solution per internal step; the propagated higher-order solution is
+//! normally much more accurate than that. The global error over many steps is not bounded by
+//! the tolerance; it is measured by the plant's accuracy test against an independent reference.
 //!
 //! # Step control
 //!
-//! `h_new = h · min(5, max(0.2, 0.9 · err^(−1/5)))`, never growing right after a rejection.
-//! Within `[t, t + h]` the remaining interval is split into equal sub-steps no longer than the
-//! proposed size, so that the last sub-step ends exactly at `t + h` (no rounding drift, no
-//! sliver steps). The last proposed step size is carried to the next call
-//! ([`DormandPrince::carried_step`]); it is part of the instance state.
+//! `h_new = h · min(5, max(0.2, 0.9 · err^(−1/(p̂+1))))` with p̂ the order of the embedded
+//! solution, never growing right after a rejection. Within `[t, t + h]` the remaining
+//! interval is split into equal sub-steps no longer than the proposed size, so that the last
+//! sub-step ends exactly at `t + h` (no rounding drift, no sliver steps). The last proposed
+//! step size is carried to the next call ([`Integrator::carried_step`]); it is part of the
+//! instance state.
 //!
-//! FSAL holds within one call; the first stage is evaluated afresh at the start of every
-//! call, because the inputs (τ) change between communication steps.
+//! # The first stage
+//!
+//! FSAL holds within one call. Across calls the inputs (τ) change, so the first stage of a
+//! call is either evaluated afresh or handed in by the caller ([`Integrator::integrate`]'s
+//! `first`): the plant derives it from the previous call's last stage, which differs from the
+//! fresh one only by M(q)⁻¹(τ_new − τ_old) in the accelerations. The last stage of a call is
+//! returned in [`Stats::last_stage`].
 //!
 //! Everything lives on the stack (`SVector<f64, N>`); no call allocates.
 //!
-//! # Cost at the plant's default tolerance
+//! # Cost and the plant's default
 //!
-//! At `rel_tol = abs_tol = 1e-9` (the plant's default) the closed-loop PD response of the
-//! accuracy test (eqs. 4.3/4.4, 2 s at h = 0.5 ms, both robots) takes on average 7.0
-//! right-hand-side evaluations per 0.5 ms communication step, i.e. one internal step (1 + 6
-//! with FSAL); only the first steps after rest need more (up to 55 for robot 1 and 103 for
-//! robot 2), while the joint velocities cross the steep tanh friction near zero. Classical RK4
-//! needs about 8 sub-steps (32 evaluations) per 0.5 ms for 1e-8. The measured global error
-//! against the reference is below 3e-12 in q.
+//! The plant's accuracy contract is max |q error| ≤ 1e-8 in the 2 s closed-loop PD response
+//! of the plant issue (eqs. 4.3/4.4, both robots, against an independent sympy/DOP853
+//! reference at 1e-12; `tests/python/test_plant_accuracy.py`, `tools/plant_tolerance_sweep.py`).
+//! Measured (evaluations per 0.5 ms communication step, mean, with the first stage derived
+//! from the previous step):
+//!
+//! | pair, rel_tol = abs_tol | PD response: max q error (robot 1 / 2) | evaluations | scenario (b) |
+//! |---|---|---|---|
+//! | Bogacki–Shampine 3(2), 1e-7 | 3.5e-9 / 3.1e-9 | 3.03 / 3.03 | 3.01 |
+//! | **Bogacki–Shampine 3(2), 1e-8 (default)** | 4.6e-10 / 2.9e-10 | 4.55 / 3.49 | 3.10 |
+//! | Bogacki–Shampine 3(2), 1e-9 | 4.4e-11 / 4.7e-11 | 9.0 / 6.1 | 3.75 |
+//! | Dormand–Prince 5(4), 1e-8 | 9.3e-12 / 3.5e-10 | 6.01 / 6.02 | 6.00 |
+//! | Dormand–Prince 5(4), 1e-9 (the former default) | 2.9e-12 / 8.1e-13 | 6.02 / 6.03 | 6.00 |
+//!
+//! The cost floor of a pair is its number of new stages per step (3 or 6), reached wherever
+//! the motion is smooth; the extra sub-steps go to the short intervals in which a joint
+//! velocity crosses the steep tanh friction. The default, Bogacki–Shampine at 1e-8, meets the
+//! contract with a margin of 22× / 35× at about half the evaluations of Dormand–Prince;
+//! Dormand–Prince stays available (`integrator = 1`) for tighter tolerances, where a 3rd-order
+//! pair needs many sub-steps (at 1e-12 it exceeds the default `max_substeps`).
 
 use nalgebra::SVector;
+
+/// The embedded Runge–Kutta pair.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Method {
+    /// Dormand–Prince 5(4), FSAL: 6 new evaluations per internal step.
+    #[default]
+    DormandPrince54,
+    /// Bogacki–Shampine 3(2), FSAL: 3 new evaluations per internal step.
+    BogackiShampine32,
+}
+
+impl Method {
+    /// The method's number in the plant's `integrator` parameter (1, 2).
+    pub const fn number(self) -> i32 {
+        match self {
+            Method::DormandPrince54 => 1,
+            Method::BogackiShampine32 => 2,
+        }
+    }
+
+    /// The method of a parameter value, `None` if there is no such method.
+    pub const fn from_number(n: i32) -> Option<Method> {
+        match n {
+            1 => Some(Method::DormandPrince54),
+            2 => Some(Method::BogackiShampine32),
+            _ => None,
+        }
+    }
+
+    /// Right-hand-side evaluations of one internal step, the FSAL stage reused.
+    pub const fn new_stages_per_step(self) -> u32 {
+        match self {
+            Method::DormandPrince54 => 6,
+            Method::BogackiShampine32 => 3,
+        }
+    }
+}
 
 /// Tolerances and limits of one integration call.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,13 +118,15 @@ pub struct Settings {
     pub max_substeps: u32,
 }
 
-/// What one call did.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Stats {
-    /// Right-hand-side evaluations.
+/// What one successful call did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stats<const N: usize> {
+    /// Right-hand-side evaluations (a first stage handed in by the caller is not counted).
     pub evaluations: u32,
     pub accepted: u32,
     pub rejected: u32,
+    /// f(t_end, x(t_end)) with this call's inputs: the FSAL stage of the last step.
+    pub last_stage: SVector<f64, N>,
 }
 
 /// Why an integration call failed; the caller's state was not changed.
@@ -100,58 +162,110 @@ pub enum StepError<E: std::error::Error + 'static> {
     StepTooSmall { t: f64, h: f64, component: usize },
 }
 
-// Dormand–Prince 5(4) tableau.
-const C2: f64 = 1.0 / 5.0;
-const C3: f64 = 3.0 / 10.0;
-const C4: f64 = 4.0 / 5.0;
-const C5: f64 = 8.0 / 9.0;
-const A21: f64 = 1.0 / 5.0;
-const A31: f64 = 3.0 / 40.0;
-const A32: f64 = 9.0 / 40.0;
-const A41: f64 = 44.0 / 45.0;
-const A42: f64 = -56.0 / 15.0;
-const A43: f64 = 32.0 / 9.0;
-const A51: f64 = 19372.0 / 6561.0;
-const A52: f64 = -25360.0 / 2187.0;
-const A53: f64 = 64448.0 / 6561.0;
-const A54: f64 = -212.0 / 729.0;
-const A61: f64 = 9017.0 / 3168.0;
-const A62: f64 = -355.0 / 33.0;
-const A63: f64 = 46732.0 / 5247.0;
-const A64: f64 = 49.0 / 176.0;
-const A65: f64 = -5103.0 / 18656.0;
-// 5th-order weights (also row 7 of A: FSAL).
-const B1: f64 = 35.0 / 384.0;
-const B3: f64 = 500.0 / 1113.0;
-const B4: f64 = 125.0 / 192.0;
-const B5: f64 = -2187.0 / 6784.0;
-const B6: f64 = 11.0 / 84.0;
-// Error weights: 5th-order minus embedded 4th-order weights.
-const E1: f64 = 71.0 / 57600.0;
-const E3: f64 = -71.0 / 16695.0;
-const E4: f64 = 71.0 / 1920.0;
-const E5: f64 = -17253.0 / 339200.0;
-const E6: f64 = 22.0 / 525.0;
-const E7: f64 = -1.0 / 40.0;
+/// An explicit FSAL pair with `S` stages: stage `S − 1` is evaluated at the new solution
+/// (its row of `a` equals `b`), so it is the next step's first stage.
+struct Tableau<const S: usize> {
+    c: [f64; S],
+    /// Strictly lower triangular.
+    a: [[f64; S]; S],
+    /// Weights of the propagated solution (`b[S − 1] = 0`).
+    b: [f64; S],
+    /// Propagated minus embedded weights.
+    e: [f64; S],
+    /// −1/(p̂ + 1), p̂ the order of the embedded solution.
+    exponent: f64,
+}
+
+/// Dormand & Prince (1980), RK5(4)7FM.
+const DP54: Tableau<7> = Tableau {
+    c: [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0],
+    a: [
+        [0.0; 7],
+        [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0, 0.0],
+        [
+            19372.0 / 6561.0,
+            -25360.0 / 2187.0,
+            64448.0 / 6561.0,
+            -212.0 / 729.0,
+            0.0,
+            0.0,
+            0.0,
+        ],
+        [
+            9017.0 / 3168.0,
+            -355.0 / 33.0,
+            46732.0 / 5247.0,
+            49.0 / 176.0,
+            -5103.0 / 18656.0,
+            0.0,
+            0.0,
+        ],
+        [0.0; 7], // the FSAL row equals b
+    ],
+    b: [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+        0.0,
+    ],
+    e: [
+        71.0 / 57600.0,
+        0.0,
+        -71.0 / 16695.0,
+        71.0 / 1920.0,
+        -17253.0 / 339200.0,
+        22.0 / 525.0,
+        -1.0 / 40.0,
+    ],
+    exponent: -1.0 / 5.0,
+};
+
+/// Bogacki & Shampine (1989), RK3(2)4F.
+const BS32: Tableau<4> = Tableau {
+    c: [0.0, 1.0 / 2.0, 3.0 / 4.0, 1.0],
+    a: [
+        [0.0; 4],
+        [1.0 / 2.0, 0.0, 0.0, 0.0],
+        [0.0, 3.0 / 4.0, 0.0, 0.0],
+        [0.0; 4], // the FSAL row equals b
+    ],
+    b: [2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0, 0.0],
+    // b − b̂ with b̂ = [7/24, 1/4, 1/3, 1/8].
+    e: [2.0 / 9.0 - 7.0 / 24.0, 1.0 / 3.0 - 1.0 / 4.0, 4.0 / 9.0 - 1.0 / 3.0, -1.0 / 8.0],
+    exponent: -1.0 / 3.0,
+};
 
 const SAFETY: f64 = 0.9;
 const FAC_MIN: f64 = 0.2;
 const FAC_MAX: f64 = 5.0;
 
-/// The Dormand–Prince 5(4) integrator; its only state is the carried step size.
+/// The integrator of one plant instance: the method and the carried step size.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct DormandPrince {
+pub struct Integrator {
+    method: Method,
     carried: Option<f64>,
 }
 
-impl DormandPrince {
-    pub const fn new() -> Self {
-        DormandPrince { carried: None }
+impl Integrator {
+    pub const fn new(method: Method) -> Self {
+        Integrator {
+            method,
+            carried: None,
+        }
     }
 
     /// Rebuild from a carried step size (for deserialization).
-    pub const fn with_carried_step(carried: Option<f64>) -> Self {
-        DormandPrince { carried }
+    pub const fn with_carried_step(method: Method, carried: Option<f64>) -> Self {
+        Integrator { method, carried }
+    }
+
+    pub const fn method(&self) -> Method {
+        self.method
     }
 
     /// The step size proposed at the end of the last successful call (the first internal
@@ -161,22 +275,46 @@ impl DormandPrince {
     }
 
     /// Integrate `ẋ = f(t, x)` from `t0` to `t_end` (> `t0`), replacing `x` by the solution
-    /// at exactly `t_end`. On error, `x` and the carried step size are left unchanged.
+    /// at exactly `t_end`. `first` is f(t0, x) if the caller has it (it must be finite);
+    /// otherwise it is evaluated. On error, `x` and the carried step size are left unchanged.
     pub fn integrate<const N: usize, E, F>(
         &mut self,
-        mut f: F,
+        f: F,
         t0: f64,
         t_end: f64,
         x: &mut SVector<f64, N>,
+        first: Option<SVector<f64, N>>,
         settings: &Settings,
-    ) -> Result<Stats, StepError<E>>
+    ) -> Result<Stats<N>, StepError<E>>
     where
         E: std::error::Error + 'static,
         F: FnMut(f64, &SVector<f64, N>) -> Result<SVector<f64, N>, E>,
     {
-        let mut stats = Stats::default();
-        let mut eval = |t: f64, y: &SVector<f64, N>, stats: &mut Stats, t_step: f64| {
-            stats.evaluations += 1;
+        match self.method {
+            Method::DormandPrince54 => self.run(&DP54, f, t0, t_end, x, first, settings),
+            Method::BogackiShampine32 => self.run(&BS32, f, t0, t_end, x, first, settings),
+        }
+    }
+
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn run<const S: usize, const N: usize, E, F>(
+        &mut self,
+        tab: &Tableau<S>,
+        mut f: F,
+        t0: f64,
+        t_end: f64,
+        x: &mut SVector<f64, N>,
+        first: Option<SVector<f64, N>>,
+        settings: &Settings,
+    ) -> Result<Stats<N>, StepError<E>>
+    where
+        E: std::error::Error + 'static,
+        F: FnMut(f64, &SVector<f64, N>) -> Result<SVector<f64, N>, E>,
+    {
+        let mut evaluations = 0u32;
+        let mut eval = |t: f64, y: &SVector<f64, N>, evaluations: &mut u32, t_step: f64| {
+            *evaluations += 1;
             let k = f(t, y).map_err(|source| StepError::Rhs { t: t_step, source })?;
             match k.iter().position(|v| !v.is_finite()) {
                 Some(component) => Err(StepError::NonFinite {
@@ -187,9 +325,14 @@ impl DormandPrince {
             }
         };
 
+        let (mut accepted, mut rejected) = (0u32, 0u32);
         let mut t = t0;
         let mut y = *x;
-        let mut k1 = eval(t, &y, &mut stats, t)?;
+        let mut k = [SVector::<f64, N>::zeros(); S];
+        k[0] = match first {
+            Some(k1) => k1,
+            None => eval(t, &y, &mut evaluations, t)?,
+        };
         let mut h_prop = self.carried.unwrap_or(t_end - t0).min(t_end - t0);
         let mut rejected_last = false;
         // Where the error estimate was largest in the last rejected step (for messages).
@@ -204,7 +347,7 @@ impl DormandPrince {
             if h <= f64::EPSILON * t.abs().max(1.0) * 4.0 {
                 return Err(StepError::StepTooSmall { t, h, component });
             }
-            if stats.accepted + stats.rejected >= settings.max_substeps {
+            if accepted + rejected >= settings.max_substeps {
                 return Err(StepError::TooManySubsteps {
                     t,
                     max_substeps: settings.max_substeps,
@@ -213,58 +356,69 @@ impl DormandPrince {
                 });
             }
 
-            let k2 = eval(t + C2 * h, &(y + k1 * (h * A21)), &mut stats, t)?;
-            let k3 = eval(t + C3 * h, &(y + (k1 * A31 + k2 * A32) * h), &mut stats, t)?;
-            let k4 = eval(
-                t + C4 * h,
-                &(y + (k1 * A41 + k2 * A42 + k3 * A43) * h),
-                &mut stats,
-                t,
-            )?;
-            let k5 = eval(
-                t + C5 * h,
-                &(y + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h),
-                &mut stats,
-                t,
-            )?;
-            let k6 = eval(
-                t + h,
-                &(y + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h),
-                &mut stats,
-                t,
-            )?;
+            for i in 1..S - 1 {
+                let stage = y + combine(&k, &tab.a[i], i) * h;
+                k[i] = eval(t + tab.c[i] * h, &stage, &mut evaluations, t)?;
+            }
             let t_new = if last { t_end } else { t + h };
-            let y_new = y + (k1 * B1 + k3 * B3 + k4 * B4 + k5 * B5 + k6 * B6) * h;
-            let k7 = eval(t_new, &y_new, &mut stats, t)?;
-            let err_vec = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
+            let y_new = y + combine(&k, &tab.b, S - 1) * h;
+            k[S - 1] = eval(t_new, &y_new, &mut evaluations, t)?;
+            let err_vec = combine(&k, &tab.e, S) * h;
 
             let (err, worst) = error_norm(&err_vec, &y, &y_new, settings);
             let fac = if err == 0.0 {
                 FAC_MAX
             } else {
-                SAFETY * err.powf(-0.2)
+                SAFETY * err.powf(tab.exponent)
             };
             if err <= 1.0 {
-                stats.accepted += 1;
+                accepted += 1;
                 let fac = if rejected_last { fac.min(1.0) } else { fac };
                 h_prop = h * fac.clamp(FAC_MIN, FAC_MAX);
                 rejected_last = false;
                 t = t_new;
                 y = y_new;
-                k1 = k7; // FSAL
+                k[0] = k[S - 1]; // FSAL
                 if last {
                     *x = y;
                     self.carried = Some(h_prop);
-                    return Ok(stats);
+                    return Ok(Stats {
+                        evaluations,
+                        accepted,
+                        rejected,
+                        last_stage: k[0],
+                    });
                 }
             } else {
-                stats.rejected += 1;
+                rejected += 1;
                 rejected_last = true;
                 component = worst;
                 h_prop = h * fac.clamp(FAC_MIN, 1.0);
             }
         }
     }
+}
+
+/// Σ_{j < n} w_j k_j, left to right, skipping zero weights.
+#[inline(always)]
+fn combine<const S: usize, const N: usize>(
+    k: &[SVector<f64, N>; S],
+    w: &[f64; S],
+    n: usize,
+) -> SVector<f64, N> {
+    let mut sum = SVector::<f64, N>::zeros();
+    let mut started = false;
+    for j in 0..n {
+        if w[j] != 0.0 {
+            if started {
+                sum += k[j] * w[j];
+            } else {
+                sum = k[j] * w[j];
+                started = true;
+            }
+        }
+    }
+    sum
 }
 
 /// The weighted maximum norm of the error estimate and the component where it is largest.
@@ -295,6 +449,9 @@ mod tests {
     use super::*;
     use nalgebra::Vector2;
 
+    const DP: Method = Method::DormandPrince54;
+    const BS: Method = Method::BogackiShampine32;
+
     #[derive(Debug, PartialEq, thiserror::Error)]
     #[error("refused")]
     struct Refused;
@@ -311,11 +468,11 @@ mod tests {
 
     #[test]
     fn harmonic_oscillator_matches_cos_and_sin_to_tolerance_scale() {
-        let mut dp = DormandPrince::new();
+        let mut dp = Integrator::new(DP);
         let mut x = Vector2::new(1.0, 0.0);
         let mut t = 0.0;
         for _ in 0..100 {
-            dp.integrate(oscillator, t, t + 0.1, &mut x, &TIGHT)
+            dp.integrate(oscillator, t, t + 0.1, &mut x, None, &TIGHT)
                 .unwrap();
             t += 0.1;
         }
@@ -332,8 +489,8 @@ mod tests {
                 max_substeps: 100_000,
             };
             let mut x = Vector2::new(1.0, 0.0);
-            DormandPrince::new()
-                .integrate(oscillator, 0.0, 10.0, &mut x, &s)
+            Integrator::new(DP)
+                .integrate(oscillator, 0.0, 10.0, &mut x, None, &s)
                 .unwrap();
             (x[0] - 10f64.cos()).abs()
         };
@@ -343,14 +500,14 @@ mod tests {
     #[test]
     fn the_call_ends_exactly_at_t_end_with_equal_substeps() {
         // A constant-slope ODE integrates exactly; the result tells where the call ended.
-        let mut dp = DormandPrince::with_carried_step(Some(0.3e-3));
+        let mut dp = Integrator::with_carried_step(DP, Some(0.3e-3));
         let mut x = SVector::<f64, 1>::new(0.0);
         let mut latest = 0.0;
         let slope = |t: f64, _x: &SVector<f64, 1>| {
             latest = t;
             Ok::<_, Refused>(SVector::<f64, 1>::new(1.0))
         };
-        let stats = dp.integrate(slope, 1.0, 1.0005, &mut x, &TIGHT).unwrap();
+        let stats = dp.integrate(slope, 1.0, 1.0005, &mut x, None, &TIGHT).unwrap();
         assert_eq!(
             latest, 1.0005,
             "the FSAL stage is evaluated at t_end itself"
@@ -372,8 +529,8 @@ mod tests {
         let lam = -2.0e4;
         let f = |_t: f64, x: &SVector<f64, 1>| Ok::<_, Refused>(x * lam);
         let mut x = SVector::<f64, 1>::new(1.0);
-        let stats = DormandPrince::new()
-            .integrate(f, 0.0, 5e-4, &mut x, &TIGHT)
+        let stats = Integrator::new(DP)
+            .integrate(f, 0.0, 5e-4, &mut x, None, &TIGHT)
             .unwrap();
         let exact = (lam * 5e-4f64).exp();
         // Unstable steps would give errors of order 1 (or growth); error control keeps ~1e-9.
@@ -383,7 +540,7 @@ mod tests {
 
     #[test]
     fn a_refused_stage_leaves_state_and_step_size_unchanged() {
-        let mut dp = DormandPrince::with_carried_step(Some(1e-4));
+        let mut dp = Integrator::with_carried_step(DP, Some(1e-4));
         let mut x = Vector2::new(1.0, 2.0);
         let f = |_t: f64, x: &Vector2<f64>| {
             if x[0] > 1.0 {
@@ -392,7 +549,7 @@ mod tests {
                 Ok(Vector2::new(1.0, 0.0))
             }
         };
-        let err = dp.integrate(f, 0.0, 1.0, &mut x, &TIGHT).unwrap_err();
+        let err = dp.integrate(f, 0.0, 1.0, &mut x, None, &TIGHT).unwrap_err();
         assert!(matches!(err, StepError::Rhs { .. }), "{err}");
         assert_eq!(x, Vector2::new(1.0, 2.0));
         assert_eq!(dp.carried_step(), Some(1e-4));
@@ -400,10 +557,10 @@ mod tests {
 
     #[test]
     fn a_non_finite_derivative_is_reported_with_its_component() {
-        let mut dp = DormandPrince::new();
+        let mut dp = Integrator::new(DP);
         let mut x = Vector2::new(1.0, 2.0);
         let f = |_t: f64, _x: &Vector2<f64>| Ok::<_, Refused>(Vector2::new(0.0, f64::NAN));
-        let err = dp.integrate(f, 0.0, 1.0, &mut x, &TIGHT).unwrap_err();
+        let err = dp.integrate(f, 0.0, 1.0, &mut x, None, &TIGHT).unwrap_err();
         assert_eq!(
             err,
             StepError::NonFinite {
@@ -421,8 +578,8 @@ mod tests {
             ..TIGHT
         };
         let mut x = Vector2::new(1.0, 0.0);
-        let err = DormandPrince::new()
-            .integrate(oscillator, 0.0, 10.0, &mut x, &s)
+        let err = Integrator::new(DP)
+            .integrate(oscillator, 0.0, 10.0, &mut x, None, &s)
             .unwrap_err();
         assert!(
             matches!(
@@ -436,4 +593,63 @@ mod tests {
         );
         assert_eq!(x, Vector2::new(1.0, 0.0));
     }
+
+    #[test]
+    fn bogacki_shampine_matches_cos_and_sin_to_tolerance_scale() {
+        let mut bs = Integrator::new(BS);
+        let mut x = Vector2::new(1.0, 0.0);
+        let mut t = 0.0;
+        for _ in 0..100 {
+            bs.integrate(oscillator, t, t + 0.1, &mut x, None, &TIGHT).unwrap();
+            t += 0.1;
+        }
+        assert!((x[0] - t.cos()).abs() < 1e-8, "{}", x[0] - t.cos());
+        assert!((x[1] + t.sin()).abs() < 1e-8);
+    }
+
+    #[test]
+    fn each_method_converges_at_its_order_with_fixed_steps() {
+        // One internal step per call (loose tolerance): the global error at t = 1 falls by
+        // 2^p when the step halves, p = 5 (DP) and 3 (BS).
+        let loose = Settings {
+            rel_tol: 1.0,
+            abs_tol: 1.0,
+            max_substeps: 1,
+        };
+        for (method, order) in [(DP, 5.0), (BS, 3.0)] {
+            let error = |n: u32| {
+                let mut x = Vector2::new(1.0, 0.0);
+                let mut integ = Integrator::new(method);
+                let h = 1.0 / f64::from(n);
+                for i in 0..n {
+                    let t = f64::from(i) * h;
+                    integ.integrate(oscillator, t, t + h, &mut x, None, &loose).unwrap();
+                }
+                (x[0] - 1f64.cos()).abs()
+            };
+            let observed = (error(20) / error(40)).log2();
+            assert!((observed - order).abs() < 0.3, "{method:?}: observed order {observed}");
+        }
+    }
+
+    #[test]
+    fn a_handed_in_first_stage_replaces_the_fresh_evaluation_bit_for_bit() {
+        for method in [DP, BS] {
+            let x0 = Vector2::new(0.3, -0.2);
+            let (mut a, mut b) = (x0, x0);
+            let sa = Integrator::new(method)
+                .integrate(oscillator, 0.0, 0.01, &mut a, None, &TIGHT)
+                .unwrap();
+            let first = oscillator(0.0, &x0).unwrap();
+            let sb = Integrator::new(method)
+                .integrate(oscillator, 0.0, 0.01, &mut b, Some(first), &TIGHT)
+                .unwrap();
+            assert_eq!(a, b);
+            assert_eq!(sa.evaluations, sb.evaluations + 1, "the handed-in stage is not evaluated");
+            assert_eq!(sa.last_stage, oscillator(0.01, &a).unwrap(), "last stage = f(t_end, x_end)");
+            assert_eq!(sa.evaluations, 1 + method.new_stages_per_step() * sa.accepted.max(1)
+                + method.new_stages_per_step() * sa.rejected);
+        }
+    }
 }
+

@@ -11,14 +11,22 @@ use model_description::{
 };
 
 use crate::encoder;
+use crate::integrator::Method;
 
-/// Default relative tolerance of the internal integrator (see [`crate::integrator`]).
-pub const DEFAULT_REL_TOL: f64 = 1e-9;
+/// Default relative tolerance of the internal integrator (see [`crate::integrator`]). With
+/// [`DEFAULT_INTEGRATOR`] it keeps the plant's accuracy contract (max |q error| ≤ 1e-8 in the
+/// 2 s PD response against an independent reference) with a margin of 22× (robot 1) and 35×
+/// (robot 2), at 4.6 / 3.5 evaluations per 0.5 ms step there and 3.1 in scenario (b)
+/// (`tools/plant_tolerance_sweep.py`, `cft-perf tolerance`; docs/performance.md).
+pub const DEFAULT_REL_TOL: f64 = 1e-8;
 /// Default absolute tolerance of the internal integrator, in the state's units (m, rad,
 /// m/s, rad/s).
-pub const DEFAULT_ABS_TOL: f64 = 1e-9;
+pub const DEFAULT_ABS_TOL: f64 = 1e-8;
 /// Default limit on internal steps (accepted + rejected) per communication step.
 pub const DEFAULT_MAX_SUBSTEPS: i32 = 500;
+/// The integrator of a new instance (parameter `integrator`): the pair that meets the
+/// accuracy contract with the fewest evaluations (see [`DEFAULT_REL_TOL`]).
+pub const DEFAULT_INTEGRATOR: Method = Method::BogackiShampine32;
 
 /// The Table 4.1 start on the q5 < 0 branch, at rest: the inverse of eq. 4.1 at
 /// x_c = [−0.1343, 0.2766, 2.4, −0.265], evaluated in f64. A test checks these digits
@@ -67,7 +75,8 @@ pub const INTERFACE: Interface = Interface {
     model_identifier: "cft_plant",
     description: "One CFT robot (2004 Eindhoven report, eq. 2.2, Appendix A, Table B.1): \
         4-DOF rigid-body dynamics with the identified friction, integrated inside each \
-        communication step by an error-controlled Dormand-Prince 5(4) method, with an encoder \
+        communication step by an error-controlled embedded Runge-Kutta pair (Bogacki-Shampine \
+        3(2) by default, Dormand-Prince 5(4) on request), with an encoder \
         model (section 2.1)",
     author: "cft-sync",
     version: "0.1.0",
@@ -204,7 +213,7 @@ pub const INTERFACE: Interface = Interface {
             .max(1.0)
             .describe(
                 "Relative tolerance of the internal integrator: every internal step keeps \
-                |x5 - x4|_i <= abs_tol + rel_tol·|x_i| for every state component (max norm). \
+                |x_hi - x_lo|_i <= abs_tol + rel_tol·|x_i| for every state component (max norm). \
                 A tolerance given in fmi2SetupExperiment replaces rel_tol, and abs_tol is \
                 scaled by the same factor (abs_tol·tolerance/rel_tol)",
             ),
@@ -260,7 +269,20 @@ pub const INTERFACE: Interface = Interface {
             ),
         Var::integer("rhs_evaluations")
             .output()
-            .describe("Right-hand-side evaluations used by the last communication step"),
+            .describe(
+                "Right-hand-side evaluations used by the last communication step (the first \
+                stage is derived from the previous step's last one when the state was not reset)",
+            ),
+        Var::integer("integrator")
+            .fixed_parameter()
+            .start(Start::Integer(&[DEFAULT_INTEGRATOR.number()]))
+            .min(1.0)
+            .max(2.0)
+            .describe("The embedded Runge-Kutta pair inside each communication step")
+            .choices(&[
+                (1, "Dormand-Prince 5(4), 6 evaluations per internal step"),
+                (2, "Bogacki-Shampine 3(2), 3 evaluations per internal step"),
+            ]),
     ],
 };
 
@@ -286,3 +308,4 @@ pub const VR_ROBOT: u32 = INTERFACE.vr("robot");
 pub const VR_NOISE_SEED: u32 = INTERFACE.vr("noise_seed");
 pub const VR_MAX_SUBSTEPS: u32 = INTERFACE.vr("max_substeps");
 pub const VR_RHS_EVALUATIONS: u32 = INTERFACE.vr("rhs_evaluations");
+pub const VR_INTEGRATOR: u32 = INTERFACE.vr("integrator");

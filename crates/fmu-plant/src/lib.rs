@@ -5,7 +5,8 @@
 //! Appendix A and the parameters of Table B.1 (both from `cft-model`), a reflected rotor
 //! inertia ("armature") on the diagonal of M, the tool coordinates of eq. 4.1 and the
 //! Table 4.1 start. Inside every communication step it is integrated by an error-controlled
-//! Dormand–Prince 5(4) method ([`integrator`]); `q_meas` is the encoder reading of §2.1
+//! embedded Runge–Kutta pair ([`integrator`]: Bogacki–Shampine 3(2) by default, Dormand–Prince
+//! 5(4) on request); `q_meas` is the encoder reading of §2.1
 //! ([`encoder`]). The variable table is [`INTERFACE`]; the FMI functions come from
 //! `fmi2_slave::export_fmi2!`.
 //!

@@ -12,10 +12,10 @@
 use cft_model::{DynamicsError, Mat4, Parameters, Robot, Vec4};
 use fmi2_slave::{Experiment, InstanceContext, Log, Model, ModelError};
 use model_description::Interface;
-use nalgebra::SVector;
+use nalgebra::{Cholesky, SVector, U4};
 
 use crate::encoder::{self, Encoder, Rng};
-use crate::integrator::{DormandPrince, Settings, StepError};
+use crate::integrator::{Integrator, Method, Settings, StepError};
 use crate::interface::*;
 
 /// The plant state `[q; q̇]`.
@@ -59,6 +59,7 @@ pub struct Settable {
     pub rel_tol: f64,
     pub abs_tol: f64,
     pub max_substeps: i32,
+    pub integrator: Method,
 }
 
 impl Default for Settable {
@@ -77,19 +78,42 @@ impl Default for Settable {
             rel_tol: DEFAULT_REL_TOL,
             abs_tol: DEFAULT_ABS_TOL,
             max_substeps: DEFAULT_MAX_SUBSTEPS,
+            integrator: DEFAULT_INTEGRATOR,
         }
     }
 }
 
-/// The outputs at the current communication point.
+/// The outputs at the current communication point that are not functions of the state:
+/// the encoder reading (it draws from the noise stream) and the step statistics. The
+/// diagnostics (x_c, min_eig_M, energies) are computed from the state when they are read.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Outputs {
     pub q_meas: Vec4,
-    pub x_c: Vec4,
-    pub min_eig_m: f64,
-    pub kinetic_energy: f64,
-    pub potential_energy: f64,
     pub rhs_evaluations: i32,
+}
+
+/// The last stage of the previous communication step, f(x_n, τ_{n−1}), and the Cholesky
+/// factor of M(q_n): the next step's first stage f(x_n, τ_n) is this stage plus
+/// [0; M(q_n)⁻¹(τ_n − τ_{n−1})], one triangular solve instead of an evaluation.
+#[derive(Clone, Copy, Debug)]
+pub struct LastStage {
+    pub derivative: State,
+    pub tau: Vec4,
+    pub factor: Cholesky<f64, U4>,
+}
+
+impl LastStage {
+    /// f(x_n, τ) for the state the stage was evaluated at; `None` if it is not finite.
+    pub fn with_inputs(&self, tau: &Vec4) -> Option<State> {
+        let mut k = self.derivative;
+        if *tau != self.tau {
+            let dqdd = self.factor.solve(&(tau - self.tau));
+            for i in 0..4 {
+                k[4 + i] += dqdd[i];
+            }
+        }
+        k.iter().all(|v| v.is_finite()).then_some(k)
+    }
 }
 
 /// One plant instance: parameters, inputs, state, integrator and generator state.
@@ -102,7 +126,9 @@ pub struct PlantModel {
     /// Derived from `set`: Table B.1 × theta_scale, with the armature in effect.
     pub(crate) params: Parameters,
     pub(crate) x: State,
-    pub(crate) integrator: DormandPrince,
+    pub(crate) integrator: Integrator,
+    /// The previous step's last stage, `None` after a (re)start.
+    pub(crate) last_stage: Option<LastStage>,
     pub(crate) rng: Rng,
     pub(crate) out: Outputs,
 }
@@ -146,6 +172,47 @@ pub fn min_eigen(m: &Mat4) -> (f64, usize) {
     (value, joint)
 }
 
+/// q̈ of eq. 2.2 and the Cholesky factor of M(q) (armature included), with the error
+/// semantics of [`cft_model::forward_dynamics`].
+pub fn forward_dynamics_factored(
+    p: &Parameters,
+    q: &Vec4,
+    qd: &Vec4,
+    tau: &Vec4,
+) -> Result<(Vec4, Cholesky<f64, U4>), DynamicsError> {
+    let finite = |v: &Vec4| v.iter().all(|x| x.is_finite());
+    for (v, quantity) in [(q, "q"), (qd, "qd"), (tau, "tau")] {
+        if !finite(v) {
+            return Err(DynamicsError::NonFinite { quantity });
+        }
+    }
+    if !p.is_finite() {
+        return Err(DynamicsError::NonFinite {
+            quantity: "parameters",
+        });
+    }
+    let terms = cft_model::terms(p, q, qd);
+    let Some(factor) = mass_factor(&terms.m) else {
+        return Err(DynamicsError::NotPositiveDefinite {
+            min_eigenvalue: cft_model::smallest_eigenvalue(&terms.m),
+            q: [q[0], q[1], q[2], q[3]],
+        });
+    };
+    let qdd = factor.solve(&(tau - terms.c_qd - terms.g - terms.f));
+    if finite(&qdd) {
+        Ok((qdd, factor))
+    } else {
+        Err(DynamicsError::NonFinite {
+            quantity: "accelerations",
+        })
+    }
+}
+
+/// The Cholesky factor of M, `None` if M is not positive definite.
+pub fn mass_factor(m: &Mat4) -> Option<Cholesky<f64, U4>> {
+    Cholesky::new(*m)
+}
+
 impl PlantModel {
     /// A new instance with every variable at its start value.
     pub fn new() -> Self {
@@ -156,14 +223,11 @@ impl PlantModel {
             experiment_tolerance: None,
             params,
             x: State::zeros(),
-            integrator: DormandPrince::new(),
+            integrator: Integrator::new(set.integrator),
+            last_stage: None,
             rng: Rng::from_seed(seed_of(set.noise_seed)),
             out: Outputs {
                 q_meas: Vec4::zeros(),
-                x_c: Vec4::zeros(),
-                min_eig_m: 0.0,
-                kinetic_energy: 0.0,
-                potential_energy: 0.0,
                 rhs_evaluations: 0,
             },
             set,
@@ -175,14 +239,23 @@ impl PlantModel {
     /// The right-hand side `ẋ = [q̇; M⁻¹(τ − C q̇ − g − f)]` (eq. 2.2), the one definition
     /// used by the integrator, the tests and the benchmark.
     pub fn ode(&self, x: &State, tau: &Vec4) -> Result<State, OdeError> {
+        self.ode_factored(x, tau).map(|(dx, _)| dx)
+    }
+
+    /// [`Self::ode`] and the Cholesky factor of M(q) it solved with.
+    pub fn ode_factored(
+        &self,
+        x: &State,
+        tau: &Vec4,
+    ) -> Result<(State, Cholesky<f64, U4>), OdeError> {
         let q = x.fixed_rows::<4>(0).into_owned();
         let qd = x.fixed_rows::<4>(4).into_owned();
-        match cft_model::forward_dynamics(&self.params, &q, &qd, tau) {
-            Ok(qdd) => {
+        match forward_dynamics_factored(&self.params, &q, &qd, tau) {
+            Ok((qdd, factor)) => {
                 let mut dx = State::zeros();
                 dx.fixed_rows_mut::<4>(0).copy_from(&qd);
                 dx.fixed_rows_mut::<4>(4).copy_from(&qdd);
-                Ok(dx)
+                Ok((dx, factor))
             }
             Err(DynamicsError::NotPositiveDefinite { min_eigenvalue, q }) => {
                 let m = cft_model::mass_matrix(&self.params, &cft_model::Trig::new(&Vec4::from(q)));
@@ -222,6 +295,37 @@ impl PlantModel {
         &self.out
     }
 
+    /// The last stage of the previous communication step, `None` after a (re)start.
+    pub fn last_stage(&self) -> Option<&LastStage> {
+        self.last_stage.as_ref()
+    }
+
+    /// M(q) at the current state (armature included).
+    pub fn mass_matrix(&self) -> Mat4 {
+        cft_model::mass_matrix(&self.params, &cft_model::Trig::new(&self.q()))
+    }
+
+    /// The smallest eigenvalue of M(q) at the current state (output `min_eig_M`).
+    pub fn min_eig_m(&self) -> f64 {
+        cft_model::smallest_eigenvalue(&self.mass_matrix())
+    }
+
+    /// ½ q̇ᵀ M(q) q̇ at the current state (output `kinetic_energy`).
+    pub fn kinetic_energy(&self) -> f64 {
+        let qd = self.qd();
+        0.5 * qd.dot(&(self.mass_matrix() * qd))
+    }
+
+    /// Kinetic plus potential energy at the current state (output `energy`).
+    pub fn energy(&self) -> f64 {
+        self.kinetic_energy() + cft_model::potential_energy(&self.params, &self.q())
+    }
+
+    /// The tool coordinates of eq. 4.1 at the current state (output `x_c`).
+    pub fn x_c(&self) -> Vec4 {
+        cft_model::tool_coordinates(&self.q())
+    }
+
     /// The integrator settings in force. Without an experiment tolerance: the parameters
     /// `rel_tol`, `abs_tol`. With one (fmi2SetupExperiment, toleranceDefined): `rel_tol` is
     /// that tolerance and `abs_tol` is scaled by the same factor, `abs_tol · tolerance /
@@ -247,21 +351,16 @@ impl PlantModel {
         x.fixed_rows_mut::<4>(4)
             .copy_from(&Vec4::from(self.set.qd0));
         self.x = x;
-        self.integrator = DormandPrince::new();
+        self.integrator = Integrator::new(self.set.integrator);
+        self.last_stage = None;
         self.rng = Rng::from_seed(seed_of(self.set.noise_seed));
         self.sample(false);
         self.out.rhs_evaluations = 0;
     }
 
-    /// Recompute the outputs at the current state; `draw` takes the next noise sample.
+    /// The encoder reading at the current state; `draw` takes the next noise sample.
     fn sample(&mut self, draw: bool) {
         let q = self.q();
-        let qd = self.qd();
-        let m = cft_model::mass_matrix(&self.params, &cft_model::Trig::new(&q));
-        self.out.min_eig_m = cft_model::smallest_eigenvalue(&m);
-        self.out.kinetic_energy = 0.5 * qd.dot(&(m * qd));
-        self.out.potential_energy = cft_model::potential_energy(&self.params, &q);
-        self.out.x_c = cft_model::tool_coordinates(&q);
         let noise = if draw { self.rng.normal4() } else { [0.0; 4] };
         self.out.q_meas = self.set.encoder.read(&q, &noise);
     }
@@ -337,13 +436,13 @@ impl Model for PlantModel {
         } else if let Some(i) = element(vr, VR_Q_MEAS, 4) {
             self.out.q_meas[i]
         } else if let Some(i) = element(vr, VR_X_C, 4) {
-            self.out.x_c[i]
+            self.x_c()[i]
         } else if vr == VR_MIN_EIG_M {
-            self.out.min_eig_m
+            self.min_eig_m()
         } else if vr == VR_ENERGY {
-            self.out.kinetic_energy + self.out.potential_energy
+            self.energy()
         } else if vr == VR_KINETIC_ENERGY {
-            self.out.kinetic_energy
+            self.kinetic_energy()
         } else if let Some(i) = element(vr, VR_ARMATURE, 4) {
             s.armature[i]
         } else if let Some(i) = element(vr, VR_THETA_SCALE, 32) {
@@ -375,6 +474,7 @@ impl Model for PlantModel {
             VR_NOISE_SEED => self.set.noise_seed,
             VR_MAX_SUBSTEPS => self.set.max_substeps,
             VR_RHS_EVALUATIONS => self.out.rhs_evaluations,
+            VR_INTEGRATOR => self.set.integrator.number(),
             _ => unreachable!("the runtime checked Integer value reference {vr}"),
         }
     }
@@ -440,6 +540,15 @@ impl Model for PlantModel {
                 self.set.robot = value;
             }
             VR_NOISE_SEED => self.set.noise_seed = value,
+            VR_INTEGRATOR => {
+                let Some(method) = Method::from_number(value) else {
+                    return Err(domain_error(&format!(
+                        "integrator must be 1 (Dormand-Prince 5(4)) or 2 (Bogacki-Shampine \
+                         3(2)), not {value}"
+                    )));
+                };
+                self.set.integrator = method;
+            }
             VR_MAX_SUBSTEPS => {
                 if value < 1 {
                     return Err(domain_error(&format!(
@@ -490,11 +599,13 @@ impl Model for PlantModel {
     fn exit_initialization(&mut self, log: &mut dyn Log) -> Result<(), ModelError> {
         self.restart();
         self.sample(true);
-        if self.out.min_eig_m <= 0.0 {
+        let min_eig = self.min_eig_m();
+        if min_eig <= 0.0 {
             log.warning(&format!(
-                "M(q0) is not positive definite (smallest eigenvalue {:.3e}; armature in effect \
-                 {:?}): the model is not valid at the start and the first step will be refused",
-                self.out.min_eig_m, self.params.armature
+                "M(q0) is not positive definite (smallest eigenvalue {min_eig:.3e}; armature in \
+                 effect {:?}): the model is not valid at the start and the first step will be \
+                 refused",
+                self.params.armature
             ));
         }
         Ok(())
@@ -505,17 +616,30 @@ impl Model for PlantModel {
         let tau = self.tau;
         let mut x = self.x;
         let mut integrator = self.integrator;
+        let first = self.last_stage.as_ref().and_then(|s| s.with_inputs(&tau));
+        let mut factor = None;
         let result = integrator.integrate(
-            |_t, y: &State| self.ode(y, &tau),
+            |_t, y: &State| {
+                let (dx, m_factor) = self.ode_factored(y, &tau)?;
+                factor = Some(m_factor);
+                Ok(dx)
+            },
             t,
             t + h,
             &mut x,
+            first,
             &settings,
         );
         match result {
             Ok(stats) => {
                 self.x = x;
                 self.integrator = integrator;
+                // The last evaluation of a successful call is its last stage, at x(t + h).
+                self.last_stage = factor.map(|factor| LastStage {
+                    derivative: stats.last_stage,
+                    tau,
+                    factor,
+                });
                 self.sample(true);
                 self.out.rhs_evaluations = stats.evaluations as i32;
                 Ok(())

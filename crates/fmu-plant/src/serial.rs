@@ -1,20 +1,22 @@
 //! The plant's FMU-state bytes: every field of a [`PlantModel`] that is not derived, as
 //! little-endian bit patterns, so that a restored instance continues bit for bit.
 //!
-//! Layout (version 1): the tag `CFTPLNT1`, then the parameters (robot, armature, theta_scale,
-//! q0, qd0, encoder resolution and noise, seed, tolerances, max_substeps), the inputs τ, the
-//! experiment tolerance, the state x, the integrator's carried step size, the generator
-//! state and the outputs. The derived parameters (Table B.1 × theta_scale, armature) are
-//! recomputed, deterministically, from the stored ones.
+//! Layout (version 2): the tag `CFTPLNT2`, then the parameters (robot, armature, theta_scale,
+//! q0, qd0, encoder resolution and noise, seed, tolerances, max_substeps, integrator), the
+//! inputs τ, the experiment tolerance, the state x, the integrator's carried step size, the
+//! previous step's last stage (a flag, the derivative and the τ it was evaluated with), the
+//! generator state and the stored outputs (q_meas, rhs_evaluations). The derived parameters
+//! (Table B.1 × theta_scale, armature) and the Cholesky factor of M(q) kept with the last
+//! stage are recomputed, deterministically, from the stored values.
 
 use fmi2_slave::codec::{CodecError, StateReader as Reader, StateWriter as Writer};
 
 use crate::encoder::{Encoder, Rng};
-use crate::integrator::DormandPrince;
-use crate::plant::{Outputs, PlantModel, Settable, State, derive_parameters};
+use crate::integrator::{Integrator, Method};
+use crate::plant::{LastStage, Outputs, PlantModel, Settable, State, derive_parameters, mass_factor};
 use cft_model::Vec4;
 
-const TAG: &[u8; 8] = b"CFTPLNT1";
+const TAG: &[u8; 8] = b"CFTPLNT2";
 
 /// Why bytes are not a plant state.
 pub type ReadError = CodecError;
@@ -33,17 +35,19 @@ pub fn write(p: &PlantModel, out: &mut Vec<u8>) {
     w.f64(s.rel_tol);
     w.f64(s.abs_tol);
     w.i32(s.max_substeps);
+    w.i32(s.integrator.number());
     w.f64s(p.tau.as_slice());
     w.option(p.experiment_tolerance);
     w.f64s(p.x.as_slice());
     w.option(p.integrator.carried_step());
+    w.bool(p.last_stage.is_some());
+    if let Some(stage) = &p.last_stage {
+        w.f64s(stage.derivative.as_slice());
+        w.f64s(stage.tau.as_slice());
+    }
     p.rng.state().iter().for_each(|&v| w.u64(v));
     let o = &p.out;
     w.f64s(o.q_meas.as_slice());
-    w.f64s(o.x_c.as_slice());
-    w.f64(o.min_eig_m);
-    w.f64(o.kinetic_energy);
-    w.f64(o.potential_energy);
     w.i32(o.rhs_evaluations);
 }
 
@@ -70,6 +74,13 @@ pub fn read(bytes: &[u8]) -> Result<PlantModel, ReadError> {
         rel_tol: r.f64()?,
         abs_tol: r.f64()?,
         max_substeps: r.i32()?,
+        integrator: {
+            let n = r.i32()?;
+            Method::from_number(n).ok_or(ReadError::Invalid {
+                field: "integrator",
+                value: n.to_string(),
+            })?
+        },
     };
     let invalid = |field: &'static str, value: String| Err(ReadError::Invalid { field, value });
     if set.rel_tol.is_nan() || set.rel_tol <= 0.0 {
@@ -84,7 +95,25 @@ pub fn read(bytes: &[u8]) -> Result<PlantModel, ReadError> {
     let tau = Vec4::from(r.f64s::<4>()?);
     let experiment_tolerance = r.option("experiment tolerance")?;
     let x = State::from(r.f64s::<8>()?);
-    let integrator = DormandPrince::with_carried_step(r.option("carried step")?);
+    let integrator = Integrator::with_carried_step(set.integrator, r.option("carried step")?);
+    let params = derive_parameters(&set);
+    let last_stage = if r.bool("last stage flag")? {
+        let derivative = State::from(r.f64s::<8>()?);
+        let tau = Vec4::from(r.f64s::<4>()?);
+        let q = x.fixed_rows::<4>(0).into_owned();
+        let m = cft_model::mass_matrix(&params, &cft_model::Trig::new(&q));
+        let factor = mass_factor(&m).ok_or(ReadError::Invalid {
+            field: "last stage",
+            value: "M(q) is not positive definite at the stored state".into(),
+        })?;
+        Some(LastStage {
+            derivative,
+            tau,
+            factor,
+        })
+    } else {
+        None
+    };
     let rng_state = [r.u64()?, r.u64()?, r.u64()?, r.u64()?];
     let rng = Rng::from_state(rng_state).ok_or(ReadError::Invalid {
         field: "generator state",
@@ -92,14 +121,9 @@ pub fn read(bytes: &[u8]) -> Result<PlantModel, ReadError> {
     })?;
     let out = Outputs {
         q_meas: Vec4::from(r.f64s::<4>()?),
-        x_c: Vec4::from(r.f64s::<4>()?),
-        min_eig_m: r.f64()?,
-        kinetic_energy: r.f64()?,
-        potential_energy: r.f64()?,
         rhs_evaluations: r.i32()?,
     };
     r.finish()?;
-    let params = derive_parameters(&set);
     Ok(PlantModel {
         set,
         tau,
@@ -107,6 +131,7 @@ pub fn read(bytes: &[u8]) -> Result<PlantModel, ReadError> {
         params,
         x,
         integrator,
+        last_stage,
         rng,
         out,
     })

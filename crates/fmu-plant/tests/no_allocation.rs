@@ -87,6 +87,7 @@ fn do_step_does_not_allocate() {
     }
     ARMED.with(|a| a.set(false));
 
-    assert!(evaluations >= 400 * 7, "the loop really stepped");
+    let per_step = fmu_plant::interface::DEFAULT_INTEGRATOR.new_stages_per_step() as i32;
+    assert!(evaluations >= 400 * per_step, "the loop really stepped");
     assert_eq!(ALLOCATIONS.load(Ordering::Relaxed), 0);
 }

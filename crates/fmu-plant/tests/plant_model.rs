@@ -295,7 +295,7 @@ fn the_experiment_tolerance_replaces_rel_tol_and_scales_abs_tol() {
     };
     let loose = evaluations(Some(1e-4));
     let default = evaluations(None);
-    let tight = evaluations(Some(1e-12));
+    let tight = evaluations(Some(1e-10));
     assert!(
         loose < default && default < tight,
         "{loose} {default} {tight}"
@@ -411,5 +411,70 @@ fn parameters_outside_their_domain_are_refused() {
     assert!(p.set_integer(VR_MAX_SUBSTEPS, 0).is_err());
     assert!(p.set_real(VR_REL_TOL, 0.0).is_err());
     assert!(p.set_real(VR_NOISE_STD, -1.0).is_err());
+    assert!(p.set_integer(VR_INTEGRATOR, 0).is_err());
+    assert!(p.set_integer(VR_INTEGRATOR, 3).is_err());
     assert_eq!(p.get_integer(VR_ROBOT), 1);
+    assert_eq!(p.get_integer(VR_INTEGRATOR), DEFAULT_INTEGRATOR.number());
+}
+
+#[test]
+fn the_first_stage_derived_from_the_last_one_equals_a_fresh_evaluation() {
+    // f(x_n, τ_n) = f(x_n, τ_{n−1}) + [0; M(q_n)⁻¹(τ_n − τ_{n−1})]: eq. 2.2 is affine in τ.
+    for robot in [1, 2] {
+        let mut p = plant(robot);
+        let mut t = 0.0;
+        for n in 0..200 {
+            let tau = pd_torque(&p, &q_ref());
+            step_with(&mut p, t, &tau).unwrap();
+            t += H;
+            let stage = *p.last_stage().expect("a successful step keeps its last stage");
+            let fresh_old = p.ode(p.state(), &tau).unwrap();
+            assert_eq!(stage.derivative, fresh_old, "the last stage is f(x(t+h), τ) itself");
+            let tau_new = pd_torque(&p, &q_ref());
+            let derived = stage.with_inputs(&tau_new).unwrap();
+            let fresh = p.ode(p.state(), &tau_new).unwrap();
+            let scale = fresh.abs().max().max(1.0);
+            assert!(
+                (derived - fresh).abs().max() <= 1e-12 * scale,
+                "robot {robot}, step {n}: {derived} vs {fresh}"
+            );
+        }
+    }
+}
+
+#[test]
+fn both_integrators_agree_with_a_tight_dormand_prince_run() {
+    // The default pair and Dormand–Prince at their default tolerances against DP at 1e-12,
+    // 0.5 s of the PD response from rest (the set-point step crosses the steep friction).
+    let run = |robot: i32, method: i32, tolerance: f64| {
+        let (mut p, _) = plant_with(robot, None, |p| {
+            p.set_integer(VR_INTEGRATOR, method).unwrap();
+            p.set_real(VR_REL_TOL, tolerance).unwrap();
+            p.set_real(VR_ABS_TOL, tolerance).unwrap();
+        });
+        let mut t = 0.0;
+        let mut path = vec![];
+        let mut evaluations = 0;
+        for _ in 0..1000 {
+            let tau = pd_torque(&p, &q_ref());
+            step_with(&mut p, t, &tau).unwrap();
+            t += H;
+            path.push(reals(&p, VR_Q));
+            evaluations += p.get_integer(VR_RHS_EVALUATIONS);
+        }
+        (path, f64::from(evaluations) / 1000.0)
+    };
+    for robot in [1, 2] {
+        let (reference, _) = run(robot, 1, 1e-12);
+        for (method, tolerance) in [(2, DEFAULT_REL_TOL), (1, 1e-9)] {
+            let (path, per_step) = run(robot, method, tolerance);
+            let worst = path
+                .iter()
+                .zip(&reference)
+                .map(|(a, b)| (a - b).abs().max())
+                .fold(0.0, f64::max);
+            assert!(worst < 1e-9, "robot {robot}, integrator {method}: {worst:e}");
+            assert!(per_step >= 3.0, "robot {robot}, integrator {method}: {per_step} evaluations");
+        }
+    }
 }

@@ -22,7 +22,7 @@ use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::{Criterion, Throughput};
 use fmi2_slave::{Experiment, InstanceContext, Model, NoLog};
 use fmu_plant::PlantModel;
-use fmu_plant::integrator::DormandPrince;
+use fmu_plant::integrator::{Integrator, Method};
 use fmu_plant::interface::{DEFAULT_Q0, VR_Q, VR_TAU};
 
 /// The calling thread's CPU time, in ns.
@@ -231,19 +231,19 @@ fn plant(c: &mut C) {
     // plant's integrator and right-hand side alone, driven like `do_step_0.5ms_table_4_1`.
     let settings = start.settings();
     let mut x = *start.state();
-    let mut integrator = DormandPrince::new();
+    let mut integrator = Integrator::new(Method::DormandPrince54);
     let mut n = 0u32;
     g.bench_function("integrate_only_0.5ms_table_4_1", |b| {
         b.iter(|| {
             if n == 1000 {
                 x = *start.state();
-                integrator = DormandPrince::new();
+                integrator = Integrator::new(Method::DormandPrince54);
                 n = 0;
             }
             let t = f64::from(n) * H;
             let s = trajectory.joint(t).expect("reachable");
             let tau = cft_model::inverse_dynamics(&params, &s.q, &s.qd, &s.qdd);
-            integrator.integrate(|_, y| start.ode(y, &tau), t, t + H, &mut x, &settings).expect("the step succeeds");
+            integrator.integrate(|_, y| start.ode(y, &tau), t, t + H, &mut x, None, &settings).expect("the step succeeds");
             n += 1;
             black_box(x[0])
         })

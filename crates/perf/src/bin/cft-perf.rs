@@ -254,6 +254,15 @@ fn with_tolerance(setup: &Setup, tol: f64) -> Setup {
     s
 }
 
+/// `setup` with the plants' `integrator` parameter set (1 Dormand–Prince, 2 Bogacki–Shampine).
+fn with_integrator(setup: &Setup, method: i64) -> Setup {
+    let mut s = setup.clone();
+    for p in [&mut s.plant1, &mut s.plant2] {
+        p.insert("integrator".into(), toml::Value::Integer(method));
+    }
+    s
+}
+
 /// The plant positions q[1..4] of both robots in every recorded row.
 fn positions(r: &LoopResult) -> Vec<[f64; 8]> {
     let plant_outputs = cft_perf::slave::real_outputs(&fmu_plant::INTERFACE);
@@ -277,7 +286,7 @@ fn tolerance(file: &str, duration: f64, tolerances: &[f64]) -> Result<(), Error>
     sc.record_every = 1;
     let setup = first_setup(&sc);
     let counted = LoopOptions { count_evaluations: true };
-    let reference = run_native(&sc, &with_tolerance(&setup, 1e-12), 2, Topology::Ring, counted)?;
+    let reference = run_native(&sc, &with_tolerance(&with_integrator(&setup, 1), 1e-12), 2, Topology::Ring, counted)?;
     let q_ref = positions(&reference);
     let per_step = |r: &LoopResult| r.rhs_evaluations.unwrap_or(0) as f64 / (2.0 * r.steps as f64);
     println!(
@@ -285,10 +294,10 @@ fn tolerance(file: &str, duration: f64, tolerances: &[f64]) -> Result<(), Error>
         sc.name,
         per_step(&reference)
     );
-    println!("| rel_tol = abs_tol | RHS evaluations per plant step | native cost [ms/s] | max |q − q_ref| [m, rad] |");
-    println!("|---|---|---|---|");
-    for &tol in tolerances {
-        let s = with_tolerance(&setup, tol);
+    println!("| integrator | rel_tol = abs_tol | RHS evaluations per plant step | native cost [ms/s] | max |q − q_ref| [m, rad] |");
+    println!("|---|---|---|---|---|");
+    for (method, &tol) in [1, 2].iter().flat_map(|m| tolerances.iter().map(move |t| (*m, t))) {
+        let s = with_tolerance(&with_integrator(&setup, method), tol);
         let r = run_native(&sc, &s, 2, Topology::Ring, counted)?;
         let mut walls = vec![];
         for _ in 0..3 {
@@ -299,7 +308,8 @@ fn tolerance(file: &str, duration: f64, tolerances: &[f64]) -> Result<(), Error>
             .zip(&q_ref)
             .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
             .fold(0.0, f64::max);
-        println!("| {tol:e} | {:.2} | {:.2} | {err:.2e} |", per_step(&r), 1e3 * median(&walls));
+        let name = if method == 1 { "Dormand–Prince 5(4)" } else { "Bogacki–Shampine 3(2)" };
+        println!("| {name} | {tol:e} | {:.2} | {:.2} | {err:.2e} |", per_step(&r), 1e3 * median(&walls));
     }
     Ok(())
 }
@@ -410,18 +420,28 @@ fn plant(rounds: usize) -> Result<(), Error> {
     use cft_perf::thread_cpu_seconds;
     use fmi2_slave::{Experiment, InstanceContext, Model, NoLog};
     use fmu_plant::PlantModel;
-    use fmu_plant::integrator::DormandPrince;
-    use fmu_plant::interface::VR_TAU;
+    use fmu_plant::interface::{VR_ABS_TOL, VR_INTEGRATOR, VR_REL_TOL, VR_RHS_EVALUATIONS, VR_TAU};
     use std::hint::black_box;
 
     const H: f64 = 0.5e-3;
     const STEPS: usize = 1000;
     let context = InstanceContext { instance_name: "perf".into(), resource_dir: None };
-    let mut start = PlantModel::instantiate(&context).map_err(|e| e.to_string())?;
-    let experiment = Experiment { start_time: 0.0, stop_time: None, tolerance: None };
-    start.enter_initialization(&experiment, &mut NoLog).map_err(|e| e.to_string())?;
-    start.exit_initialization(&mut NoLog).map_err(|e| e.to_string())?;
-    let params = *start.parameters();
+    // `integrator`, tolerance: None = the plant's defaults.
+    let initialized = |setting: Option<(i32, f64)>| -> Result<PlantModel, String> {
+        let mut p = PlantModel::instantiate(&context).map_err(|e| e.to_string())?;
+        if let Some((method, tol)) = setting {
+            p.set_integer(VR_INTEGRATOR, method).map_err(|e| e.to_string())?;
+            p.set_real(VR_REL_TOL, tol).map_err(|e| e.to_string())?;
+            p.set_real(VR_ABS_TOL, tol).map_err(|e| e.to_string())?;
+        }
+        let experiment = Experiment { start_time: 0.0, stop_time: None, tolerance: None };
+        p.enter_initialization(&experiment, &mut NoLog).map_err(|e| e.to_string())?;
+        p.exit_initialization(&mut NoLog).map_err(|e| e.to_string())?;
+        Ok(p)
+    };
+    let default = initialized(None)?;
+    let dormand_prince = initialized(Some((1, 1e-9)))?;
+    let params = *default.parameters();
     let trajectory = cft_model::SineTrajectory::table_4_1();
     let taus: Vec<cft_model::Vec4> = (0..STEPS)
         .map(|n| {
@@ -429,20 +449,23 @@ fn plant(rounds: usize) -> Result<(), Error> {
             cft_model::inverse_dynamics(&params, &s.q, &s.qd, &s.qdd)
         })
         .collect();
-    // The states the steps pass through, for the outputs-only block.
+    // The states the steps pass through (for the one-evaluation block) and the evaluations.
     let mut states = vec![];
-    {
+    let mut counts = [0i64; 2];
+    for (which, start) in [&default, &dormand_prince].into_iter().enumerate() {
         let mut p = start.clone();
         for (n, tau) in taus.iter().enumerate() {
             for i in 0..4 {
                 p.set_real(VR_TAU + i as u32, tau[i]).map_err(|e| e.to_string())?;
             }
             p.do_step(n as f64 * H, H, &mut NoLog).map_err(|e| e.to_string())?;
-            states.push(*p.state());
+            counts[which] += i64::from(p.get_integer(VR_RHS_EVALUATIONS));
+            if which == 0 {
+                states.push((*p.state(), *tau));
+            }
         }
     }
-    let settings = start.settings();
-    let do_step = || -> Result<f64, String> {
+    let do_step = |start: &PlantModel| -> Result<f64, String> {
         let mut p = start.clone();
         let c0 = thread_cpu_seconds();
         for (n, tau) in taus.iter().enumerate() {
@@ -454,67 +477,44 @@ fn plant(rounds: usize) -> Result<(), Error> {
         black_box(p.state());
         Ok(1e9 * (thread_cpu_seconds() - c0) / STEPS as f64)
     };
-    let integrate = || -> Result<f64, String> {
-        let mut x = *start.state();
-        let mut integrator = DormandPrince::new();
-        let c0 = thread_cpu_seconds();
-        for (n, tau) in taus.iter().enumerate() {
-            let t = n as f64 * H;
-            integrator.integrate(|_, y| start.ode(y, tau), t, t + H, &mut x, &settings).map_err(|e| e.to_string())?;
-        }
-        black_box(x);
-        Ok(1e9 * (thread_cpu_seconds() - c0) / STEPS as f64)
-    };
-    let outputs = || -> f64 {
+    let one_evaluation = || -> f64 {
         let c0 = thread_cpu_seconds();
         let mut acc = 0.0;
-        for x in &states {
-            let q = x.fixed_rows::<4>(0).into_owned();
-            let qd = x.fixed_rows::<4>(4).into_owned();
-            let m = cft_model::mass_matrix(&params, &cft_model::Trig::new(&q));
-            acc += cft_model::smallest_eigenvalue(&m);
-            acc += 0.5 * qd.dot(&(m * qd)) + cft_model::potential_energy(&params, &q);
-            acc += cft_model::tool_coordinates(&q)[0];
+        for (x, tau) in &states {
+            acc += default.ode(black_box(x), tau).map(|dx| dx[7]).unwrap_or(0.0);
         }
         black_box(acc);
         1e9 * (thread_cpu_seconds() - c0) / STEPS as f64
     };
-    let eigen_only = || -> f64 {
-        let c0 = thread_cpu_seconds();
-        let mut acc = 0.0;
-        for x in &states {
-            let q = x.fixed_rows::<4>(0).into_owned();
-            let m = cft_model::mass_matrix(&params, &cft_model::Trig::new(&q));
-            acc += cft_model::smallest_eigenvalue(&m);
-        }
-        black_box(acc);
-        1e9 * (thread_cpu_seconds() - c0) / STEPS as f64
-    };
-    let (mut a, mut b, mut c, mut d, mut ab) = (vec![], vec![], vec![], vec![], vec![]);
+    let (mut a, mut b, mut c, mut ra, mut rb) = (vec![], vec![], vec![], vec![], vec![]);
     for round in 0..rounds.max(1) {
-        let mut ns = [0.0; 4];
-        for v in 0..4 {
-            let which = (v + round) % 4;
+        let mut ns = [0.0; 3];
+        for v in 0..3 {
+            let which = (v + round) % 3;
             ns[which] = match which {
-                0 => do_step()?,
-                1 => integrate()?,
-                2 => outputs(),
-                _ => eigen_only(),
+                0 => do_step(&default)?,
+                1 => do_step(&dormand_prince)?,
+                _ => one_evaluation(),
             };
         }
         a.push(ns[0]);
         b.push(ns[1]);
         c.push(ns[2]);
-        d.push(ns[3]);
-        ab.push(ns[0] / ns[1]);
+        ra.push(ns[0] / ns[2]);
+        rb.push(ns[1] / ns[2]);
     }
-    println!("plant, {STEPS} steps of 0.5 ms per block along Table 4.1 (tau = inverse dynamics), {rounds} rounds, CPU ns per step, medians:");
-    println!("| block | ns per step |");
-    println!("|---|---|");
-    println!("| PlantModel::do_step (default tolerances) | {:.0} |", median(&a));
-    println!("| integrator + right-hand side only | {:.0} |", median(&b));
-    println!("| per-step outputs only: M, smallest eigenvalue, energies, x_c | {:.0} |", median(&c));
-    println!("| of which M + smallest eigenvalue | {:.0} |", median(&d));
-    println!("do_step / integrate only = {:.3}", median(&ab));
+    let per_step = |n: i64| n as f64 / STEPS as f64;
+    println!("plant, {STEPS} steps of 0.5 ms per block along Table 4.1 (tau = inverse dynamics), {rounds} rounds interleaved, CPU ns per step, medians:");
+    println!("| block | RHS evaluations per step | ns per step | / one evaluation |");
+    println!("|---|---|---|---|");
+    println!(
+        "| PlantModel::do_step, defaults (Bogacki–Shampine 3(2), 1e-8) | {:.2} | {:.0} | {:.2} |",
+        per_step(counts[0]), median(&a), median(&ra)
+    );
+    println!(
+        "| PlantModel::do_step, Dormand–Prince 5(4), 1e-9 | {:.2} | {:.0} | {:.2} |",
+        per_step(counts[1]), median(&b), median(&rb)
+    );
+    println!("| one right-hand-side evaluation (PlantModel::ode) | 1 | {:.0} | 1 |", median(&c));
     Ok(())
 }
