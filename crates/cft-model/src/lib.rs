@@ -78,9 +78,9 @@ pub type Mat4 = nalgebra::SMatrix<f64, 4, 4>;
 pub type Regressor = nalgebra::SMatrix<f64, 4, 12>;
 
 pub use dynamics::{
-    DynamicsError, Terms, coriolis_matrix, coriolis_vector, forward_dynamics, gravity,
+    Dynamics, DynamicsError, MassFactor, Terms, coriolis_matrix, coriolis_vector, forward_dynamics, gravity,
     inverse_dynamics, kinetic_energy, mass_matrix, mass_matrix_dot, mass_matrix_partials,
-    potential_energy, smallest_eigenvalue, terms,
+    potential_energy, smallest_eigenvalue, tanh_exp_form, terms,
 };
 pub use friction::{friction, friction_jacobian_diagonal, friction_regressor};
 pub use kinematics::{

@@ -14,7 +14,10 @@
 //!   (fixed size, no allocation); a non positive definite M is reported as
 //!   [`DynamicsError::NotPositiveDefinite`].
 
+mod fast;
 mod mass;
+
+pub use fast::{Dynamics, MassFactor, tanh_exp_form};
 
 use crate::friction::friction;
 use crate::parameters::{GRAVITY, L4, L5, L6, Parameters};
