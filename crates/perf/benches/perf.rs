@@ -1,6 +1,7 @@
 //! Criterion benches of issue 8, all measured in one run (docs/performance.md):
 //!
-//! - `dynamics/*`: one evaluation of `cft_model::forward_dynamics` against the C code
+//! - `dynamics/*`: one evaluation of `cft_model::forward_dynamics` and of the precomputed
+//!   `cft_model::Dynamics` against the C code
 //!   generated from the symbolic model (tools/dynamics_codegen.py, `-O2`), and the pieces of
 //!   the Rust evaluation;
 //! - `plant/*`: one plant communication step (h = 0.5 ms, default tolerances, the PD loop of
@@ -122,6 +123,21 @@ fn dynamics(c: &mut C) {
             cft_perf::proto::forward_dynamics_exp_friction(black_box(&p), black_box(&q), black_box(&qd), black_box(&tau))
         })
     });
+    let fast = cft_model::Dynamics::new(&p);
+    g.bench_function("rust_dynamics_struct_forward_dynamics", |b| {
+        b.iter(|| black_box(&fast).forward_dynamics(black_box(&q), black_box(&qd), black_box(&tau)))
+    });
+    g.bench_function("rust_dynamics_struct_new", |b| b.iter(|| cft_model::Dynamics::new(black_box(&p))));
+    g.bench_function("rust_dynamics_struct_mass_matrix_incl_trig", |b| {
+        b.iter(|| black_box(&fast).mass_matrix(&Trig::new(black_box(&q))))
+    });
+    g.bench_function("rust_dynamics_struct_coriolis_vector_incl_trig", |b| {
+        b.iter(|| black_box(&fast).coriolis_vector(&Trig::new(black_box(&q)), black_box(&qd)))
+    });
+    g.bench_function("rust_dynamics_struct_coriolis_times_incl_trig", |b| {
+        b.iter(|| black_box(&fast).coriolis_times(&Trig::new(black_box(&q)), black_box(&qd), black_box(&tau)))
+    });
+    g.bench_function("rust_dynamics_struct_friction", |b| b.iter(|| black_box(&fast).friction(black_box(&qd))));
     g.bench_function("rust_terms_and_solve_without_checks", |b| {
         b.iter(|| cft_model::terms(black_box(&p), black_box(&q), black_box(&qd)).accelerations(&q, black_box(&tau)))
     });
@@ -310,6 +326,10 @@ fn main() {
     let fd = ("dynamics", "rust_forward_dynamics");
     ratio("Rust forward_dynamics / C CSE (trig)", fd, ("dynamics", "c_cse_trig_forward_dynamics"));
     ratio("Rust forward_dynamics / C CSE (poly)", fd, ("dynamics", "c_cse_poly_forward_dynamics"));
+    let sfd = ("dynamics", "rust_dynamics_struct_forward_dynamics");
+    ratio("Rust forward_dynamics / Dynamics::forward_dynamics", fd, sfd);
+    ratio("C CSE (poly) / Dynamics::forward_dynamics", ("dynamics", "c_cse_poly_forward_dynamics"), sfd);
+    ratio("C CSE (trig) / Dynamics::forward_dynamics", ("dynamics", "c_cse_trig_forward_dynamics"), sfd);
     let pfd = ("plant", "forward_dynamics");
     ratio("plant do_step (PD loop) / forward_dynamics", ("plant", "do_step_0.5ms_pd_loop"), pfd);
     ratio("plant do_step (Table 4.1) / forward_dynamics", ("plant", "do_step_0.5ms_table_4_1"), pfd);

@@ -11,8 +11,8 @@
 //!     plant rel_tol = abs_tol against RHS evaluations per step, cost, and the largest
 //!     |q − q(rel_tol 1e-12)| along the scenario (native loop)
 //! cft-perf dynamics   [--rounds N] [--evaluations N]
-//!     cft_model::forward_dynamics against the generated C (both variants) and the prototype
-//!     of cft_perf::proto, interleaved in
+//!     cft_model::forward_dynamics against the generated C (both variants), the prototype
+//!     of cft_perf::proto and the precomputed cft_model::Dynamics, interleaved in
 //!     short blocks over a set of states along Table 4.1; median of the per-round ratios
 //! cft-perf plant      [--rounds N]
 //!     the plant's communication step (h = 0.5 ms, default tolerances, tau from the inverse
@@ -375,35 +375,61 @@ fn dynamics(rounds: usize, evaluations: usize) -> Result<(), Error> {
         let (q, qd, tau) = &states[k];
         cft_perf::proto::forward_dynamics_exp_friction(&p, black_box(q), black_box(qd), tau).map_or(0.0, |a| a[0])
     };
-    let (mut r, mut t, mut y, mut z, mut rt, mut ry, mut rz) = (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    // The precomputed path, built once outside the timed blocks.
+    let fast = cft_model::Dynamics::new(&p);
+    let structured = |k: usize| {
+        let (q, qd, tau) = &states[k];
+        dynamics_forward(black_box(&fast), black_box(q), black_box(qd), tau).map_or(0.0, |a| a[0])
+    };
+    const N: usize = 5;
+    let mut ns_all: [Vec<f64>; N] = Default::default();
+    let mut ratio: [Vec<f64>; N] = Default::default();
     for round in 0..rounds.max(1) {
         // Rotate the order inside each round.
-        let mut ns = [0.0; 4];
-        for v in 0..4 {
-            let which = (v + round) % 4;
+        let mut ns = [0.0; N];
+        for v in 0..N {
+            let which = (v + round) % N;
             ns[which] = match which {
                 0 => time(&rust),
                 1 => time(&c_trig),
                 2 => time(&c_poly),
-                _ => time(&proto),
+                3 => time(&proto),
+                _ => time(&structured),
             };
         }
-        r.push(ns[0]);
-        t.push(ns[1]);
-        y.push(ns[2]);
-        z.push(ns[3]);
-        rt.push(ns[0] / ns[1]);
-        ry.push(ns[0] / ns[2]);
-        rz.push(ns[0] / ns[3]);
+        for i in 0..N {
+            ns_all[i].push(ns[i]);
+            ratio[i].push(ns[0] / ns[i]);
+        }
     }
+    let labels = [
+        "cft_model::forward_dynamics (Rust, free function)",
+        "generated C, CSE, trig (-O2)",
+        "generated C, CSE, poly (-O2)",
+        "prototype: cft-model terms + exp-form friction",
+        "cft_model::Dynamics::forward_dynamics (precomputed)",
+    ];
     println!("forward dynamics, {evaluations} evaluations per block, {rounds} rounds, CPU time, medians:");
-    println!("| implementation | ns per evaluation | Rust / this |");
+    println!("| implementation | ns per evaluation | free function / this |");
     println!("|---|---|---|");
-    println!("| cft_model::forward_dynamics (Rust) | {:.0} | 1.000 |", median(&r));
-    println!("| generated C, CSE, trig (-O2) | {:.0} | {:.3} |", median(&t), median(&rt));
-    println!("| generated C, CSE, poly (-O2) | {:.0} | {:.3} |", median(&y), median(&ry));
-    println!("| prototype: cft-model terms + exp-form friction | {:.0} | {:.3} |", median(&z), median(&rz));
+    for i in 0..N {
+        println!("| {} | {:.0} | {:.3} |", labels[i], median(&ns_all[i]), median(&ratio[i]));
+    }
+    let poly_over_fast: Vec<f64> = ns_all[2].iter().zip(&ns_all[4]).map(|(c, f)| c / f).collect();
+    println!("generated C poly / Dynamics (median of the per-round ratios): {:.3}", median(&poly_over_fast));
     Ok(())
+}
+
+/// `Dynamics::forward_dynamics` kept out of line, so that callgrind attributes its
+/// instructions (the free function and the C are out of line already).
+#[inline(never)]
+fn dynamics_forward(
+    d: &cft_model::Dynamics,
+    q: &cft_model::Vec4,
+    qd: &cft_model::Vec4,
+    tau: &cft_model::Vec4,
+) -> Result<cft_model::Vec4, cft_model::DynamicsError> {
+    d.forward_dynamics(q, qd, tau)
 }
 
 fn plant(rounds: usize) -> Result<(), Error> {
