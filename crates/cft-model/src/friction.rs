@@ -5,7 +5,10 @@
 //! f_j = B_vj q̇_j + B_f1,j tanh(w_1,j q̇_j) + B_f2,j tanh(w_2,j q̇_j).
 //! Repairs: eq. 2.3 prints B_v·q, Appendix A uses B_v·q̇ (R10); the printed
 //! 1 − 2/(1 + e^{2wq̇}) is exactly tanh(w q̇) and is evaluated as tanh, which cannot overflow
-//! for the large widths of Table B.1 (|w| up to 170) (R9).
+//! for the large widths of Table B.1 (|w| up to 170) (R9). [`crate::Dynamics::friction`] and
+//! [`crate::Dynamics::friction_regressor`] use the printed exponential form instead,
+//! rearranged so that it is finite for every input and keeps relative accuracy near 0
+//! ([`crate::tanh_exp_form`]; equal to libm tanh to 2e-16 relative, tested); it is cheaper.
 //!
 //! θ_lin = θ13..θ24 in the order of eq. 3.10 (B_v1, B_v2, B_v4, B_v5, B_f1,1 … B_f2,5). The
 //! printed W of eq. 3.11 is its 12×4 transpose; here W is 4×12 so that f = W θ_lin.

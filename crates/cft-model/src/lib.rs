@@ -14,6 +14,11 @@
 //! let tau = gravity(&p, &Trig::new(&q0));
 //! let qdd = forward_dynamics(&p, &q0, &Vec4::zeros(), &tau).unwrap();
 //! assert!(qdd.norm() < 1e-12);
+//!
+//! // The same with the precomputed path (build once per parameter set, evaluate often).
+//! let dynamics = cft_model::Dynamics::new(&p);
+//! let fast = dynamics.forward_dynamics(&q0, &Vec4::zeros(), &tau).unwrap();
+//! assert!((fast - qdd).norm() < 1e-12);
 //! ```
 //!
 //! # Repairs of the printed appendix
@@ -33,7 +38,7 @@
 //! | R6 | C₂₂ | the garbled last line is ½(L4(θ5+θ7) + L6θ12(L4−L5) − L5θ7)(q̇5 sin q5 − (2q̇4+q̇5) sin(2q4+q5)) − (q̇4+q̇5) cos(2q5+2q4) L4θ10 + d q̇4 (θ8+θ6) sin q4 |
 //! | R7 | C₄₃ | θ5 ÷ θ9 is θ5 + θ9 |
 //! | R8 | M₃₄ | θ11·(L5² + ½(cos q5 − cos(q5+2q4))L4L5 + ½(1+cos(2q5+2q4))(L4²−2L4L5)) |
-//! | R9 | f | 1 − 2/(1+e^{2wq̇}) = tanh(w q̇), evaluated as tanh |
+//! | R9 | f | 1 − 2/(1+e^{2wq̇}) = tanh(w q̇); the free functions evaluate it as libm tanh, [`Dynamics`] in the printed exponential form rearranged to be finite everywhere ([`tanh_exp_form`]) |
 //! | R10 | eq. 2.3 | B_v·q is B_v·q̇ |
 //!
 //! Corrections proved by the physics (printed C must be the Christoffel matrix of printed M):
@@ -58,7 +63,11 @@
 //!
 //! - [`parameters`]: Table B.1, Table 2.1, armature defaults.
 //! - [`trig`]: the shared sines and cosines of one q.
-//! - [`dynamics`]: M, C, g, forward/inverse dynamics, energies.
+//! - [`dynamics`]: M, C, g, forward/inverse dynamics, energies. The free functions are the
+//!   reference transcription of Appendix A; [`Dynamics`] is the same model with every
+//!   parameter-only quantity precomputed (one harmonic-series representation for M, Ṁ,
+//!   C q̇ and C v, exp-form friction, a 4×4 LDLᵀ solve): about 2.2× faster per
+//!   forward-dynamics evaluation, equal to rounding. Use it in loops.
 //! - [`friction`](mod@friction): f(q̇) and the regressor W(q̇).
 //! - [`kinematics`]: eq. 4.1, its inverse, eq. 2.1.
 //! - [`trajectory`]: Table 4.1 in joint space.

@@ -217,8 +217,10 @@ fn fast_forward_dynamics_reports_the_same_errors_as_the_free_function() {
         Err(DynamicsError::NonFinite { quantity: "accelerations" })
     );
     // Huge finite velocities: friction saturates, nothing becomes NaN inside tanh.
-    let fast = Dynamics::new(&p).friction(&Vec4::new(1e6, -1e6, 1e300, -1e300));
-    assert!(fast.iter().all(|x| x.is_finite()) || fast[2].is_infinite());
+    let huge_qd = Vec4::new(1e6, -1e6, 1e300, -1e300);
+    let fast = dynamics.friction(&huge_qd);
+    assert!(fast.iter().all(|x| x.is_finite()), "{fast}");
+    assert_eq!(fast, friction(&p, &huge_qd));
 }
 
 #[test]

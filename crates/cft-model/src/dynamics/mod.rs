@@ -13,6 +13,13 @@
 //! - Forward dynamics solve M q̈ = τ − C q̇ − g − f by a Cholesky factorisation of the 4×4 M
 //!   (fixed size, no allocation); a non positive definite M is reported as
 //!   [`DynamicsError::NotPositiveDefinite`].
+//!
+//! The free functions here are the reference path (M typed as printed, C from four dense
+//! ∂M/∂q_i, libm tanh). [`Dynamics`] (module `fast`) evaluates the same eq. 2.2 with everything
+//! that depends on the parameters only computed once, M and its derivatives from one harmonic
+//! series, C q̇ and C v assembled without dense partials, exp-form friction and a hand-written
+//! LDLᵀ; it returns the factor of M ([`MassFactor`]) on request. The tests in
+//! `tests/fast_dynamics.rs` check that both paths agree to rounding.
 
 mod fast;
 mod mass;
