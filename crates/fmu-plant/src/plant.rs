@@ -9,10 +9,10 @@
 //! `max_substeps`) returns `ModelError::Discard` with a message naming the time, the joint and
 //! the cause, and the instance keeps the state it had at the start of the step.
 
-use cft_model::{DynamicsError, Mat4, Parameters, Robot, Vec4};
+use cft_model::{Dynamics, DynamicsError, Mat4, MassFactor, Parameters, Robot, Vec4};
 use fmi2_slave::{Experiment, InstanceContext, Log, Model, ModelError};
 use model_description::Interface;
-use nalgebra::{Cholesky, SVector, U4};
+use nalgebra::SVector;
 
 use crate::encoder::{self, Encoder, Rng};
 use crate::integrator::{Integrator, Method, Settings, StepError};
@@ -92,14 +92,14 @@ pub struct Outputs {
     pub rhs_evaluations: i32,
 }
 
-/// The last stage of the previous communication step, f(x_n, τ_{n−1}), and the Cholesky
+/// The last stage of the previous communication step, f(x_n, τ_{n−1}), and the LDLᵀ
 /// factor of M(q_n): the next step's first stage f(x_n, τ_n) is this stage plus
 /// [0; M(q_n)⁻¹(τ_n − τ_{n−1})], one triangular solve instead of an evaluation.
 #[derive(Clone, Copy, Debug)]
 pub struct LastStage {
     pub derivative: State,
     pub tau: Vec4,
-    pub factor: Cholesky<f64, U4>,
+    pub factor: MassFactor,
 }
 
 impl LastStage {
@@ -125,6 +125,8 @@ pub struct PlantModel {
     pub(crate) experiment_tolerance: Option<f64>,
     /// Derived from `set`: Table B.1 × theta_scale, with the armature in effect.
     pub(crate) params: Parameters,
+    /// `params` prepared for evaluation (cft-model's precomputed series).
+    pub(crate) dynamics: Dynamics,
     pub(crate) x: State,
     pub(crate) integrator: Integrator,
     /// The previous step's last stage, `None` after a (re)start.
@@ -172,47 +174,6 @@ pub fn min_eigen(m: &Mat4) -> (f64, usize) {
     (value, joint)
 }
 
-/// q̈ of eq. 2.2 and the Cholesky factor of M(q) (armature included), with the error
-/// semantics of [`cft_model::forward_dynamics`].
-pub fn forward_dynamics_factored(
-    p: &Parameters,
-    q: &Vec4,
-    qd: &Vec4,
-    tau: &Vec4,
-) -> Result<(Vec4, Cholesky<f64, U4>), DynamicsError> {
-    let finite = |v: &Vec4| v.iter().all(|x| x.is_finite());
-    for (v, quantity) in [(q, "q"), (qd, "qd"), (tau, "tau")] {
-        if !finite(v) {
-            return Err(DynamicsError::NonFinite { quantity });
-        }
-    }
-    if !p.is_finite() {
-        return Err(DynamicsError::NonFinite {
-            quantity: "parameters",
-        });
-    }
-    let terms = cft_model::terms(p, q, qd);
-    let Some(factor) = mass_factor(&terms.m) else {
-        return Err(DynamicsError::NotPositiveDefinite {
-            min_eigenvalue: cft_model::smallest_eigenvalue(&terms.m),
-            q: [q[0], q[1], q[2], q[3]],
-        });
-    };
-    let qdd = factor.solve(&(tau - terms.c_qd - terms.g - terms.f));
-    if finite(&qdd) {
-        Ok((qdd, factor))
-    } else {
-        Err(DynamicsError::NonFinite {
-            quantity: "accelerations",
-        })
-    }
-}
-
-/// The Cholesky factor of M, `None` if M is not positive definite.
-pub fn mass_factor(m: &Mat4) -> Option<Cholesky<f64, U4>> {
-    Cholesky::new(*m)
-}
-
 impl PlantModel {
     /// A new instance with every variable at its start value.
     pub fn new() -> Self {
@@ -221,6 +182,7 @@ impl PlantModel {
         let mut plant = PlantModel {
             tau: Vec4::zeros(),
             experiment_tolerance: None,
+            dynamics: Dynamics::new(&params),
             params,
             x: State::zeros(),
             integrator: Integrator::new(set.integrator),
@@ -242,15 +204,15 @@ impl PlantModel {
         self.ode_factored(x, tau).map(|(dx, _)| dx)
     }
 
-    /// [`Self::ode`] and the Cholesky factor of M(q) it solved with.
+    /// [`Self::ode`] and the LDLᵀ factor of M(q) it solved with.
     pub fn ode_factored(
         &self,
         x: &State,
         tau: &Vec4,
-    ) -> Result<(State, Cholesky<f64, U4>), OdeError> {
+    ) -> Result<(State, MassFactor), OdeError> {
         let q = x.fixed_rows::<4>(0).into_owned();
         let qd = x.fixed_rows::<4>(4).into_owned();
-        match forward_dynamics_factored(&self.params, &q, &qd, tau) {
+        match self.dynamics.forward_dynamics_factored(&q, &qd, tau) {
             Ok((qdd, factor)) => {
                 let mut dx = State::zeros();
                 dx.fixed_rows_mut::<4>(0).copy_from(&qd);
@@ -258,7 +220,7 @@ impl PlantModel {
                 Ok((dx, factor))
             }
             Err(DynamicsError::NotPositiveDefinite { min_eigenvalue, q }) => {
-                let m = cft_model::mass_matrix(&self.params, &cft_model::Trig::new(&Vec4::from(q)));
+                let m = self.dynamics.mass_matrix(&cft_model::Trig::new(&Vec4::from(q)));
                 let (_, joint) = min_eigen(&m);
                 Err(OdeError::NotPositiveDefinite {
                     q,
@@ -302,7 +264,12 @@ impl PlantModel {
 
     /// M(q) at the current state (armature included).
     pub fn mass_matrix(&self) -> Mat4 {
-        cft_model::mass_matrix(&self.params, &cft_model::Trig::new(&self.q()))
+        self.dynamics.mass_matrix(&cft_model::Trig::new(&self.q()))
+    }
+
+    /// The parameters in effect, prepared for evaluation.
+    pub fn dynamics(&self) -> &Dynamics {
+        &self.dynamics
     }
 
     /// The smallest eigenvalue of M(q) at the current state (output `min_eig_M`).
@@ -346,6 +313,7 @@ impl PlantModel {
     /// integrator, outputs without noise draw.
     fn restart(&mut self) {
         self.params = derive_parameters(&self.set);
+        self.dynamics = Dynamics::new(&self.params);
         let mut x = State::zeros();
         x.fixed_rows_mut::<4>(0).copy_from(&Vec4::from(self.set.q0));
         x.fixed_rows_mut::<4>(4)
@@ -358,10 +326,13 @@ impl PlantModel {
         self.out.rhs_evaluations = 0;
     }
 
-    /// The encoder reading at the current state; `draw` takes the next noise sample.
+    /// The encoder reading at the current state; `draw` takes the next noise sample (the
+    /// generator advances only when some noise_std is not zero: otherwise the sample would be
+    /// multiplied by zero).
     fn sample(&mut self, draw: bool) {
         let q = self.q();
-        let noise = if draw { self.rng.normal4() } else { [0.0; 4] };
+        let noisy = self.set.encoder.noise_std.iter().any(|&s| s != 0.0);
+        let noise = if draw && noisy { self.rng.normal4() } else { [0.0; 4] };
         self.out.q_meas = self.set.encoder.read(&q, &noise);
     }
 

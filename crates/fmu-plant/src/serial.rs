@@ -6,15 +6,15 @@
 //! inputs τ, the experiment tolerance, the state x, the integrator's carried step size, the
 //! previous step's last stage (a flag, the derivative and the τ it was evaluated with), the
 //! generator state and the stored outputs (q_meas, rhs_evaluations). The derived parameters
-//! (Table B.1 × theta_scale, armature) and the Cholesky factor of M(q) kept with the last
+//! (Table B.1 × theta_scale, armature) and the LDLᵀ factor of M(q) kept with the last
 //! stage are recomputed, deterministically, from the stored values.
 
 use fmi2_slave::codec::{CodecError, StateReader as Reader, StateWriter as Writer};
 
 use crate::encoder::{Encoder, Rng};
 use crate::integrator::{Integrator, Method};
-use crate::plant::{LastStage, Outputs, PlantModel, Settable, State, derive_parameters, mass_factor};
-use cft_model::Vec4;
+use crate::plant::{LastStage, Outputs, PlantModel, Settable, State, derive_parameters};
+use cft_model::{Dynamics, Vec4};
 
 const TAG: &[u8; 8] = b"CFTPLNT2";
 
@@ -97,14 +97,14 @@ pub fn read(bytes: &[u8]) -> Result<PlantModel, ReadError> {
     let x = State::from(r.f64s::<8>()?);
     let integrator = Integrator::with_carried_step(set.integrator, r.option("carried step")?);
     let params = derive_parameters(&set);
+    let dynamics = Dynamics::new(&params);
     let last_stage = if r.bool("last stage flag")? {
         let derivative = State::from(r.f64s::<8>()?);
         let tau = Vec4::from(r.f64s::<4>()?);
         let q = x.fixed_rows::<4>(0).into_owned();
-        let m = cft_model::mass_matrix(&params, &cft_model::Trig::new(&q));
-        let factor = mass_factor(&m).ok_or(ReadError::Invalid {
+        let factor = dynamics.mass_factor(&q).map_err(|e| ReadError::Invalid {
             field: "last stage",
-            value: "M(q) is not positive definite at the stored state".into(),
+            value: e.to_string(),
         })?;
         Some(LastStage {
             derivative,
@@ -129,6 +129,7 @@ pub fn read(bytes: &[u8]) -> Result<PlantModel, ReadError> {
         tau,
         experiment_tolerance,
         params,
+        dynamics,
         x,
         integrator,
         last_stage,

@@ -167,7 +167,9 @@ fn gravity_torque_holds_the_arm_still() {
     for robot in [1, 2] {
         let mut p = plant(robot);
         let q0 = reals(&p, VR_Q);
-        let g = cft_model::gravity(p.parameters(), &cft_model::Trig::new(&q0));
+        // The plant's own g(q0) (its evaluation path rounds differently from the free
+        // function's; the negative friction slope at rest amplifies a 1e-15 residual).
+        let g = p.dynamics().gravity(&cft_model::Trig::new(&q0));
         for n in 0..200 {
             step_with(&mut p, n as f64 * H, &g).unwrap();
         }
