@@ -235,12 +235,13 @@ mod tests {
     }
 
     #[test]
-    fn counted_rhs_evaluations_are_at_least_six_per_plant_step() {
-        // Dormand–Prince 5(4) evaluates at least 6 new stages per internal step.
+    fn counted_rhs_evaluations_are_at_least_the_new_stages_of_one_internal_step() {
+        // The plant's default pair evaluates at least its new stages once per step.
+        let per_step = u64::from(fmu_plant::interface::DEFAULT_INTEGRATOR.new_stages_per_step());
         let sc = scenario("b-adaptation.toml", 0.05).expect("scenario b parses");
         let r = run_native(&sc, &first_setup(&sc), 2, Topology::Ring, LoopOptions { count_evaluations: true })
             .expect("runs");
         let evaluations = r.rhs_evaluations.expect("counted");
-        assert!(evaluations >= 6 * 2 * r.steps as u64, "{evaluations} for {} steps", r.steps);
+        assert!(evaluations >= per_step * 2 * r.steps as u64, "{evaluations} for {} steps", r.steps);
     }
 }
