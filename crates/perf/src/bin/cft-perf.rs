@@ -18,6 +18,11 @@
 //!     the plant's communication step (h = 0.5 ms, default tolerances, tau from the inverse
 //!     dynamics of Table 4.1) against the integrator alone and against the per-step outputs
 //!     alone (M, smallest eigenvalue, energies, x_c), interleaved blocks of 1000 steps
+//! cft-perf controller [--rounds N] [--steps N] [--only model|legacy]
+//!     the controller alone (ControllerModel through the Model trait: one 8-value set of q,
+//!     q_other, values_set, 4 gets of tau, do_step per sample, inputs precomputed along
+//!     Table 4.1) interleaved with the former hot path emulated on cft-control (compute at
+//!     t_n, commit, compute at t_n + h); --only runs one loop once (for callgrind)
 //! cft-perf once       [--loop native|fmi|fmi-quiet|cosim] [--duration S] [--robots N] [--count]
 //!     one run of one loop (for profilers: perf record, valgrind --tool=callgrind); --count
 //!     adds a native run that counts the plants' RHS evaluations
@@ -104,6 +109,11 @@ fn real_main() -> Result<(), Error> {
         ),
         "dynamics" => dynamics(args.number("--rounds", 41.0)? as usize, args.number("--evaluations", 20000.0)? as usize),
         "plant" => plant(args.number("--rounds", 21.0)? as usize),
+        "controller" => controller(
+            args.number("--rounds", 21.0)? as usize,
+            args.number("--steps", 2000.0)? as usize,
+            args.get("--only"),
+        ),
         "once" => once(
             &file,
             args.get("--loop").unwrap_or("native"),
@@ -516,5 +526,109 @@ fn plant(rounds: usize) -> Result<(), Error> {
     println!("| per-step outputs only: M, smallest eigenvalue, energies, x_c | {:.0} |", median(&c));
     println!("| of which M + smallest eigenvalue | {:.0} |", median(&d));
     println!("do_step / integrate only = {:.3}", median(&ab));
+    Ok(())
+}
+
+/// The controller's per-sample cost (see the `controller` command in the module doc).
+fn controller(rounds: usize, steps: usize, only: Option<&str>) -> Result<(), Error> {
+    use cft_control::{Controller, Inputs};
+    use cft_perf::thread_cpu_seconds;
+    use fmi2_slave::{Experiment, InstanceContext, Model, NoLog};
+    use fmu_controller::ControllerModel;
+    use fmu_controller::interface::{VR_K, VR_Q, VR_TAU, VR_THETA_REL_ERROR};
+    use std::hint::black_box;
+
+    const H: f64 = 0.5e-3;
+    let context = InstanceContext { instance_name: "perf".into(), resource_dir: None };
+    let mut start = ControllerModel::instantiate(&context).map_err(|e| e.to_string())?;
+    // §4.2 after the switch: q1 adaptive with +50 % error, k = 0.1.
+    for p in [0, 4, 8] {
+        start.set_real(VR_THETA_REL_ERROR + p, 0.5).map_err(|e| e.to_string())?;
+    }
+    start.set_real(VR_K, 0.1).map_err(|e| e.to_string())?;
+    start.values_set().map_err(|e| e.to_string())?;
+    let experiment = Experiment { start_time: 0.0, stop_time: None, tolerance: None };
+    start.enter_initialization(&experiment, &mut NoLog).map_err(|e| e.to_string())?;
+    start.exit_initialization(&mut NoLog).map_err(|e| e.to_string())?;
+    let trajectory = cft_model::SineTrajectory::table_4_1();
+    // Own and other position: the trajectory with small, different, moving offsets.
+    let inputs: Vec<[f64; 8]> = (0..steps)
+        .map(|n| {
+            let t = n as f64 * H;
+            let q = trajectory.joint(t).expect("Table 4.1 is reachable").q;
+            let (a, b) = (1e-3 * (7.0 * t).sin(), 1e-3 * (5.0 * t).cos());
+            std::array::from_fn(|i| if i < 4 { q[i] + a } else { q[i - 4] - b })
+        })
+        .collect();
+    let model_loop = || -> Result<f64, String> {
+        let mut m = start.clone();
+        let mut acc = 0.0;
+        let c0 = thread_cpu_seconds();
+        for (n, x) in inputs.iter().enumerate() {
+            for (i, &v) in x.iter().enumerate() {
+                m.set_real(VR_Q + i as u32, v).map_err(|e| e.to_string())?;
+            }
+            m.values_set().map_err(|e| e.to_string())?;
+            for i in 0..4 {
+                acc += m.get_real(VR_TAU + i);
+            }
+            m.do_step(n as f64 * H, H, &mut NoLog).map_err(|e| e.to_string())?;
+        }
+        black_box(acc);
+        Ok(1e9 * (thread_cpu_seconds() - c0) / steps as f64)
+    };
+    // The former control flow on cft-control: full compute at t_n (values_set), commit, and
+    // a full compute at t_n + h with the old inputs (do_step). No FMU bookkeeping, so it is
+    // a lower bound of the former model's cost.
+    let ctrl0: Controller = start.controller().clone();
+    let legacy_loop = || -> f64 {
+        let mut c = ctrl0.clone();
+        let mut acc = 0.0;
+        let c0 = thread_cpu_seconds();
+        for (n, x) in inputs.iter().enumerate() {
+            let t = n as f64 * H;
+            let q = cft_model::Vec4::new(x[0], x[1], x[2], x[3]);
+            let qo = cft_model::Vec4::new(x[4], x[5], x[6], x[7]);
+            let inp = Inputs { q, neighbours_sum: qo, n_neighbours: 1 };
+            let out = c.compute(t, &inp);
+            acc += out.tau.sum();
+            c.commit(t, H, &inp, &out);
+            let next = c.compute(t + H, &inp);
+            acc += next.desired.q[0] + next.theta_hat[0];
+        }
+        black_box(acc);
+        1e9 * (thread_cpu_seconds() - c0) / steps as f64
+    };
+    match only {
+        Some("model") => {
+            println!("ControllerModel: {:.0} ns per sample", model_loop()?);
+            return Ok(());
+        }
+        Some("legacy") => {
+            println!("former compute/commit/compute: {:.0} ns per sample", legacy_loop());
+            return Ok(());
+        }
+        Some(other) => return Err(format!("--only {other}: expected model or legacy").into()),
+        None => {}
+    }
+    let (mut a, mut b, mut r) = (vec![], vec![], vec![]);
+    for round in 0..rounds.max(1) {
+        let (x, y) = if round % 2 == 0 {
+            let x = model_loop()?;
+            (x, legacy_loop())
+        } else {
+            let y = legacy_loop();
+            (model_loop()?, y)
+        };
+        a.push(x);
+        b.push(y);
+        r.push(y / x);
+    }
+    println!("controller, {steps} samples of 0.5 ms per block, {rounds} interleaved rounds, CPU ns per sample, medians:");
+    println!("| loop | ns per sample |");
+    println!("|---|---|");
+    println!("| ControllerModel: set q, q_other; values_set; get tau; do_step | {:.0} |", median(&a));
+    println!("| former flow on cft-control: compute(t_n), commit, compute(t_n + h) | {:.0} |", median(&b));
+    println!("former / ControllerModel = {:.3}", median(&r));
     Ok(())
 }
