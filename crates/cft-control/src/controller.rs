@@ -90,6 +90,19 @@ pub struct Outputs {
     pub indices: ErrorIndices,
 }
 
+/// The input-independent part of [`Outputs`] at one sample ([`Controller::state_outputs`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StateOutputs {
+    /// q_d, q̇_d, q̈_d (Table 4.1), as in [`Outputs::desired`].
+    pub desired: Desired,
+    /// k(t), as in [`Outputs::k`].
+    pub k: f64,
+    /// θ̂ for the sample, as in [`Outputs::theta_hat`].
+    pub theta_hat: Theta,
+    /// The error indices over the samples committed so far, as in [`Outputs::indices`].
+    pub indices: ErrorIndices,
+}
+
 /// The controller of one robot. `Clone` + `PartialEq`: a clone is a complete snapshot of
 /// the state (for FMU-state get/set).
 #[derive(Debug, Clone, PartialEq)]
@@ -138,8 +151,29 @@ impl Controller {
 
     /// τ and the diagnostics for the sample at `t` (pure).
     pub fn compute(&self, t: f64, inputs: &Inputs) -> Outputs {
+        self.compute_with(t, &self.desired_at(t), inputs)
+    }
+
+    /// The desired trajectory sample q_d(t), q̇_d(t), q̈_d(t) of the configuration (pure; the
+    /// one [`Controller::compute`] uses).
+    pub fn desired_at(&self, t: f64) -> Desired {
+        crate::reference::desired_at(&self.config.trajectory, t)
+    }
+
+    /// The weight k(t) in use (0 for a leader, the schedule's value otherwise).
+    pub fn k_at(&self, t: f64) -> f64 {
+        match self.config.coupling {
+            crate::reference::Coupling::Leader => 0.0,
+            _ => self.config.k.at(t),
+        }
+    }
+
+    /// [`Controller::compute`] with the desired-trajectory sample given: `desired` must be
+    /// [`Controller::desired_at`]`(t)` (e.g. kept from [`Controller::state_outputs`] at the
+    /// same `t`), and then the result is bit for bit `compute(t, inputs)`.
+    pub fn compute_with(&self, t: f64, desired: &Desired, inputs: &Inputs) -> Outputs {
         let cfg = &self.config;
-        let desired = crate::reference::desired_at(&cfg.trajectory, t);
+        let desired = *desired;
         let n = inputs.n_neighbours;
         let nf = f64::from(n);
         let (v0, a0) = match cfg.first_sample {
@@ -160,10 +194,7 @@ impl Controller {
             h,
             (&(v0 * nf), &(a0 * nf)),
         );
-        let k = match cfg.coupling {
-            crate::reference::Coupling::Leader => 0.0,
-            _ => cfg.k.at(t),
-        };
+        let k = self.k_at(t);
         let measured = Measured {
             q: inputs.q,
             own,
@@ -223,6 +254,18 @@ impl Controller {
         self.h_last = h;
         self.t_last = Some(t);
         self.samples += 1;
+    }
+
+    /// The outputs at `t` that do not depend on the inputs — θ̂, the desired-trajectory
+    /// sample, k(t), the error indices — without the control law: bit for bit the same
+    /// fields of `compute(t, inputs)` for any inputs. Costs one trajectory evaluation.
+    pub fn state_outputs(&self, t: f64) -> StateOutputs {
+        StateOutputs {
+            desired: self.desired_at(t),
+            k: self.k_at(t),
+            theta_hat: self.theta_hat,
+            indices: self.errors.indices(),
+        }
     }
 
     /// `compute` then `commit`; returns the outputs of the sample at `t`.
@@ -471,6 +514,37 @@ mod tests {
     }
 
     #[test]
+    fn state_outputs_and_compute_with_a_kept_desired_sample_equal_compute_bit_for_bit() {
+        for coupling in [Coupling::Mutual, Coupling::Leader, Coupling::Follower] {
+            let cfg = Config {
+                coupling,
+                k: KSchedule::piecewise(&[0.0, H], &[0.2, 0.4]).unwrap(),
+                ..Config::recommendation_6_2(Robot::Two)
+            };
+            let mut ctrl = Controller::new(cfg).unwrap();
+            let pos = positions(&ctrl);
+            for (n, (q, qj)) in pos.iter().enumerate() {
+                let t = n as f64 * H;
+                let inputs = Inputs::with_neighbours(*q, &[*qj]);
+                let full = ctrl.compute(t, &inputs);
+                let st = ctrl.state_outputs(t);
+                assert_eq!(ctrl.compute_with(t, &st.desired, &inputs), full);
+                assert_eq!(st.desired, full.desired);
+                assert_eq!(st.k.to_bits(), full.k.to_bits());
+                assert_eq!(st.theta_hat, full.theta_hat);
+                assert_eq!(st.indices, full.indices);
+                let saved = ctrl.state();
+                let snapshot = ctrl.clone();
+                ctrl.commit(t, H, &inputs, &full);
+                let committed = ctrl.clone();
+                ctrl.restore_state(&saved);
+                assert_eq!(ctrl, snapshot);
+                ctrl = committed;
+            }
+        }
+    }
+
+    #[test]
     fn first_sample_uses_the_trajectory_derivatives_for_own_and_neighbour_sum() {
         let ctrl = Controller::new(Config::default()).unwrap();
         let pos = positions(&ctrl);
@@ -548,6 +622,19 @@ impl Controller {
             t_last: self.t_last.unwrap_or(f64::NAN),
             samples: self.samples,
         }
+    }
+
+    /// Put back memories taken with [`Controller::state`] from this controller (same
+    /// configuration), e.g. to undo a `commit` whose result was refused. No validation.
+    pub fn restore_state(&mut self, state: &ControllerState) {
+        self.own = Channel::from_memory(&state.own);
+        self.neighbours = Channel::from_memory(&state.neighbours);
+        self.n_last = state.n_last;
+        self.theta_hat = state.theta_hat;
+        self.errors = ErrorAccumulator::from_sums(&state.errors);
+        self.h_last = state.h_last;
+        self.t_last = Some(state.t_last).filter(|t| !t.is_nan());
+        self.samples = state.samples;
     }
 
     /// A controller for `config` with the memories `state` (the inverse of
