@@ -8,13 +8,23 @@
 //! - `do_step(t_n, h)` commits sample n (`Controller::commit`: difference memories,
 //!   θ̂_{n+1} = θ̂_n + h θ̂̇_n of eqs. 3.15/5.7/5.11, the eq. 4.7 accumulators) with the inputs
 //!   and outputs of t_n, then refreshes the outputs that do not depend on the inputs (θ̂,
-//!   q_d, q̇_d, k, indices) to t_{n+1}; the direct-feedthrough outputs keep their t_n values
-//!   until the master sets the inputs of t_{n+1}.
+//!   q_d, q̇_d, k, indices) to t_{n+1} with `Controller::state_outputs` — no control law; the
+//!   direct-feedthrough outputs keep their t_n values until the master sets the inputs of
+//!   t_{n+1}.
+//!
+//! So the control law runs once per fmi2Set* call of the inputs (once per sample for a
+//! master that sets q and q_other in one call), and once more in do_step only if no input
+//! was set since the last step. The desired-trajectory sample of t_{n+1} that do_step
+//! computes for q_d, q̇_d is kept and reused by the computes at t_{n+1}
+//! (`Controller::compute_with`), so the trajectory is evaluated once per sample. The
+//! outputs are bit for bit those of `Controller::compute(t_n, ..)` / `commit` (test
+//! `tests/bit_identity.rs`).
 //!
 //! A sample whose τ (or another output) would not be finite is refused with a message
 //! naming the time, the joint and the cause; the instance keeps its last good state.
 
-use cft_control::{Controller, ErrorIndices, Inputs, Outputs, Theta};
+use cft_control::reference::Desired;
+use cft_control::{Controller, ErrorIndices, Inputs, Outputs, StateOutputs, Theta};
 use cft_model::Vec4;
 use fmi2_slave::{Experiment, InstanceContext, Log, Model, ModelError};
 use model_description::Interface;
@@ -93,7 +103,7 @@ impl Shown {
     }
 
     /// The outputs that do not depend on the inputs.
-    fn state_from(&mut self, o: &Outputs) {
+    fn state_from(&mut self, o: &StateOutputs) {
         self.theta_hat = o.theta_hat;
         self.q_d = o.desired.q;
         self.qd_d = o.desired.qd;
@@ -124,6 +134,10 @@ pub struct ControllerModel {
     pub(crate) ctrl: Controller,
     /// The last full `compute` result (meaningful for do_step only while `fresh`).
     pub(crate) sample: Outputs,
+    /// The desired-trajectory sample kept by the last step (or state refresh) and the time
+    /// it is for; `compute_now` reuses it while that time is `t` and the configuration has
+    /// not been rebuilt. Derived (not serialized).
+    pub(crate) desired: Option<(f64, Desired)>,
     pub(crate) shown: Shown,
 }
 
@@ -250,6 +264,7 @@ impl ControllerModel {
             phase: Phase::Instantiated,
             t: 0.0,
             fresh: true,
+            desired: None,
             shown: Shown::of(&sample),
             sample,
             ctrl,
@@ -294,13 +309,24 @@ impl ControllerModel {
             names: "parameters".into(),
             source,
         })?;
+        self.desired = None;
         self.dirty = false;
         Ok(())
     }
 
+    /// q_d(t), q̇_d(t), q̈_d(t) at the current point: the kept sample if it is for `t`.
+    fn desired_now(&self) -> Desired {
+        match self.desired {
+            Some((t, d)) if t.to_bits() == self.t.to_bits() => d,
+            _ => self.ctrl.desired_at(self.t),
+        }
+    }
+
     /// `compute` at the current point with the inputs now set, checked.
     fn compute_now(&self) -> Result<Outputs, String> {
-        let out = self.ctrl.compute(self.t, &self.inputs());
+        let out = self
+            .ctrl
+            .compute_with(self.t, &self.desired_now(), &self.inputs());
         check_sample(&out, self.t)?;
         Ok(out)
     }
@@ -511,7 +537,8 @@ impl Model for ControllerModel {
                 if !(inputs_set || self.fresh) {
                     // A parameter changed after a step, before the new inputs: hold the
                     // direct-feedthrough outputs of the last sample.
-                    let next = self.ctrl.compute(self.t, &self.inputs());
+                    let next = self.ctrl.state_outputs(self.t);
+                    self.desired = Some((self.t, next.desired));
                     self.shown.state_from(&next);
                     return Ok(());
                 }
@@ -558,32 +585,31 @@ impl Model for ControllerModel {
     fn do_step(&mut self, t: f64, h: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
         let refused =
             |m: String| ModelError::Discard(format!("{m}; the step from t = {t} s is refused"));
-        let sample = if self.fresh {
-            self.sample
-        } else {
-            self.compute_now().map_err(refused)?
-        };
+        if !self.fresh {
+            // No input set since the last step: sample n with the inputs held. (`sample`
+            // is only used while `fresh`, so overwriting it before a refusal is harmless.)
+            self.sample = self.compute_now().map_err(refused)?;
+        }
         let inputs = self.inputs();
-        let before = self.ctrl.clone();
-        self.ctrl.commit(self.t, h, &inputs, &sample);
+        let before = self.ctrl.state();
+        self.ctrl.commit(self.t, h, &inputs, &self.sample);
         let t_next = t + h;
-        let next = self.ctrl.compute(t_next, &inputs);
-        // Only the input-independent part of `next` is shown; check that part.
-        let mut shown = self.shown;
-        shown.feedthrough_from(&sample);
-        shown.state_from(&next);
+        // The outputs without feedthrough at t_{n+1}: no control law needed for them.
+        let next = self.ctrl.state_outputs(t_next);
         if let Err(m) = check_state(
-            &shown.theta_hat,
-            &shown.q_d,
-            &shown.qd_d,
-            &shown.indices,
+            &next.theta_hat,
+            &next.desired.q,
+            &next.desired.qd,
+            &next.indices,
             t_next,
         ) {
-            self.ctrl = before;
+            self.ctrl.restore_state(&before);
             return Err(refused(m));
         }
-        self.shown = shown;
-        self.sample = next;
+        let sample = &self.sample;
+        self.shown.feedthrough_from(sample);
+        self.shown.state_from(&next);
+        self.desired = Some((t_next, next.desired));
         self.t = t_next;
         self.fresh = false;
         Ok(())

@@ -309,6 +309,7 @@ pub fn read(bytes: &[u8]) -> Result<ControllerModel, ReadError> {
         fresh,
         ctrl,
         sample,
+        desired: None,
         shown,
     })
 }
