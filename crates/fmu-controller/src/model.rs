@@ -150,9 +150,51 @@ fn first_non_finite(v: &[f64]) -> Option<usize> {
     v.iter().position(|x| !x.is_finite())
 }
 
+/// x − x is +0 for a finite x and NaN for ±∞ or NaN, so `acc` stays zero exactly while
+/// every value added is finite: a branch-free pass (two lanes at a time) for the common
+/// case, before the detailed checks that name the culprit.
+fn finite_into(acc: &mut Vec4, v: &Vec4) {
+    *acc += v - v;
+}
+
+fn theta_finite_into(acc: &mut Vec4, v: &Theta) {
+    for i in [0, 4, 8] {
+        let part = v.fixed_rows::<4>(i);
+        *acc += part - part;
+    }
+}
+
+fn state_finite_into(
+    acc: &mut Vec4,
+    theta_hat: &Theta,
+    q_d: &Vec4,
+    qd_d: &Vec4,
+    indices: &ErrorIndices,
+) {
+    theta_finite_into(acc, theta_hat);
+    for v in [q_d, qd_d, &indices.s, &indices.e, &indices.e_sync] {
+        finite_into(acc, v);
+    }
+    acc[0] += indices.covered - indices.covered;
+}
+
+/// Is every output of the sample `o` finite (fast path of [`check_sample`])?
+fn sample_finite(o: &Outputs) -> bool {
+    let mut acc = Vec4::zeros();
+    let r = &o.reference;
+    for v in [&o.tau, &r.s, &r.sd, &r.e, &r.e_sync, &o.own.vel, &o.friction_hat] {
+        finite_into(&mut acc, v);
+    }
+    state_finite_into(&mut acc, &o.theta_hat, &o.desired.q, &o.desired.qd, &o.indices);
+    acc == Vec4::zeros()
+}
+
 /// Why the sample `o` at `t` cannot be shown: the first non-finite τ with its cause, or
 /// the first other non-finite output.
 pub fn check_sample(o: &Outputs, t: f64) -> Result<(), String> {
+    if sample_finite(o) {
+        return Ok(());
+    }
     if let Some(j) = first_non_finite(o.tau.as_slice()) {
         let joint = JOINT_NAMES[j];
         let bad = |v: &Vec4| !v[j].is_finite();
@@ -213,6 +255,11 @@ pub fn check_state(
     indices: &ErrorIndices,
     t: f64,
 ) -> Result<(), String> {
+    let mut acc = Vec4::zeros();
+    state_finite_into(&mut acc, theta_hat, q_d, qd_d, indices);
+    if acc == Vec4::zeros() {
+        return Ok(());
+    }
     if let Some(p) = first_non_finite(theta_hat.as_slice()) {
         return Err(format!(
             "at t = {t} s, joint {}: the friction estimate θ̂ {} = {} is not finite (the adaptation diverged)",
@@ -322,19 +369,23 @@ impl ControllerModel {
         }
     }
 
+    /// `compute` at the current point with the inputs now set (unchecked).
+    fn compute_unchecked(&self) -> Outputs {
+        self.ctrl
+            .compute_with(self.t, &self.desired_now(), &self.inputs())
+    }
+
     /// `compute` at the current point with the inputs now set, checked.
     fn compute_now(&self) -> Result<Outputs, String> {
-        let out = self
-            .ctrl
-            .compute_with(self.t, &self.desired_now(), &self.inputs());
+        let out = self.compute_unchecked();
         check_sample(&out, self.t)?;
         Ok(out)
     }
 
     /// Accept `out` as the sample of the current point with the inputs now set.
-    fn accept(&mut self, out: Outputs) {
-        self.sample = out;
-        self.shown = Shown::of(&out);
+    fn accept(&mut self, out: &Outputs) {
+        self.sample = *out;
+        self.shown = Shown::of(out);
         self.good_q = self.q;
         self.good_q_other = self.q_other;
         self.fresh = true;
@@ -347,7 +398,7 @@ impl ControllerModel {
             return;
         }
         if let Ok(out) = self.compute_now() {
-            self.accept(out);
+            self.accept(&out);
         }
     }
 
@@ -542,9 +593,11 @@ impl Model for ControllerModel {
                     self.shown.state_from(&next);
                     return Ok(());
                 }
-                match self.compute_now() {
-                    Ok(out) => {
-                        self.accept(out);
+                // Checked in place (no Result around the large Outputs).
+                let out = self.compute_unchecked();
+                match check_sample(&out, self.t) {
+                    Ok(()) => {
+                        self.accept(&out);
                         Ok(())
                     }
                     Err(message) => {
@@ -576,7 +629,7 @@ impl Model for ControllerModel {
         let out = self
             .compute_now()
             .map_err(|m| ModelError::Error(format!("the initial sample fails: {m}")))?;
-        self.accept(out);
+        self.accept(&out);
         self.phase = Phase::Running;
         self.log_configuration(log);
         Ok(())
