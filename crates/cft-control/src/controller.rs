@@ -108,6 +108,8 @@ pub struct StateOutputs {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Controller {
     config: Config,
+    /// `config.params` prepared for evaluation (cft-model's precomputed series).
+    dynamics: cft_model::Dynamics,
     own: Channel,
     neighbours: Channel,
     n_last: u32,
@@ -125,6 +127,7 @@ impl Controller {
         let theta_hat = config.initial_theta_hat();
         let errors = ErrorAccumulator::new(config.window);
         Ok(Self {
+            dynamics: cft_model::Dynamics::new(&config.params),
             config,
             own: Channel::default(),
             neighbours: Channel::default(),
@@ -209,7 +212,7 @@ impl Controller {
             kd: cfg.kd,
         };
         let tq = torque(
-            &cfg.params,
+            &self.dynamics,
             &cfg.modes,
             &gains,
             &inputs.q,
@@ -643,6 +646,7 @@ impl Controller {
     pub fn from_state(config: Config, state: &ControllerState) -> Result<Self, ConfigError> {
         config.validate()?;
         Ok(Self {
+            dynamics: cft_model::Dynamics::new(&config.params),
             config,
             own: Channel::from_memory(&state.own),
             neighbours: Channel::from_memory(&state.neighbours),

@@ -44,7 +44,7 @@
 //! inertial coupling to the PD joints' reference motion, and a PD joint receives no model
 //! feed-forward at all (no inertia, Coriolis or friction term; only gravity for `Pd`).
 
-use cft_model::{Mat4, Parameters, Regressor, Trig, Vec4};
+use cft_model::{Dynamics, Regressor, Trig, Vec4};
 
 use crate::reference::{Desired, Reference};
 
@@ -146,7 +146,7 @@ pub struct Gains {
 
 /// Evaluate the law at measured position `q`.
 pub fn torque(
-    params: &Parameters,
+    model: &Dynamics,
     modes: &[JointMode; 4],
     gains: &Gains,
     q: &Vec4,
@@ -155,11 +155,9 @@ pub fn torque(
     theta_hat: &nalgebra::SVector<f64, 12>,
 ) -> Torque {
     let trig = Trig::new(q);
-    let m: Mat4 = cft_model::mass_matrix(params, &trig);
-    let c: Mat4 = cft_model::coriolis_matrix(params, &trig, &signals.c_arg);
-    let g = cft_model::gravity(params, &trig);
-    let w = cft_model::friction_regressor(&params.friction_widths(), &signals.friction_vel);
-    let ff_all = m * signals.acc + c * signals.c_vec;
+    // M(q) a + C(q, c_arg) c_vec and g(q) from one evaluation of the inertia series.
+    let (ff_all, g) = model.inverse_terms(&trig, &signals.c_arg, &signals.acc, &signals.c_vec);
+    let w = model.friction_regressor(&signals.friction_vel);
     let f_all = w * theta_hat;
     let mut out = Torque {
         tau: Vec4::zeros(),
