@@ -29,7 +29,7 @@ use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::ptr::null_mut;
 
-use crate::Model;
+use crate::index::Indexed;
 use crate::ffi::*;
 use crate::instance::Instance;
 use crate::log::LogSink;
@@ -57,7 +57,7 @@ fn drop_payload(payload: Box<dyn Any + Send>) {
 ///
 /// # Safety
 /// `c` is NULL or a live component of model `M` not in use by another thread.
-unsafe fn with_instance<M: Model>(
+unsafe fn with_instance<M: Indexed>(
     c: fmi2Component,
     call: Call,
     body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
@@ -118,7 +118,7 @@ unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize) -> &'a mut [T] {
 }
 
 /// Refuses a NULL array pointer with a non-zero count.
-fn check_array<M: Model>(
+fn check_array<M: Indexed>(
     inst: &Instance<M>,
     function: &str,
     what: &str,
@@ -133,7 +133,7 @@ fn check_array<M: Model>(
 }
 
 /// Refuses a NULL out-pointer.
-fn check_out<M: Model>(inst: &Instance<M>, function: &str, what: &str, is_null: bool) -> Result<(), fmi2Status> {
+fn check_out<M: Indexed>(inst: &Instance<M>, function: &str, what: &str, is_null: bool) -> Result<(), fmi2Status> {
     if is_null { Err(inst.refuse(&format!("{function}: {what} is NULL"))) } else { Ok(()) }
 }
 
@@ -164,7 +164,7 @@ pub fn get_version() -> *const c_char {
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn set_debug_logging<M: Model>(
+pub unsafe fn set_debug_logging<M: Indexed>(
     c: fmi2Component,
     logging_on: fmi2Boolean,
     n_categories: usize,
@@ -197,7 +197,7 @@ pub unsafe fn set_debug_logging<M: Model>(
 /// # Safety
 /// Every string argument is NULL or NUL-terminated; `functions` is NULL or points to a
 /// valid `fmi2CallbackFunctions` (it is copied).
-pub unsafe fn instantiate<M: Model>(
+pub unsafe fn instantiate<M: Indexed>(
     instance_name: fmi2String,
     fmu_type: fmi2Type,
     fmu_guid: fmi2String,
@@ -247,7 +247,7 @@ pub unsafe fn instantiate<M: Model>(
 ///
 /// # Safety
 /// `c` is NULL or a live component of `M`; it is not used afterwards.
-pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
+pub unsafe fn free_instance<M: Indexed>(c: fmi2Component) {
     if c.is_null() {
         return;
     }
@@ -265,7 +265,7 @@ pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn setup_experiment<M: Model>(
+pub unsafe fn setup_experiment<M: Indexed>(
     c: fmi2Component,
     tolerance_defined: fmi2Boolean,
     tolerance: fmi2Real,
@@ -287,7 +287,7 @@ pub unsafe fn setup_experiment<M: Model>(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn enter_initialization_mode<M: Indexed>(c: fmi2Component) -> fmi2Status {
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, state::ENTER_INITIALIZATION_MODE, Instance::<M>::enter_initialization_mode) }
 }
@@ -296,7 +296,7 @@ pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Statu
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn exit_initialization_mode<M: Indexed>(c: fmi2Component) -> fmi2Status {
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, state::EXIT_INITIALIZATION_MODE, Instance::<M>::exit_initialization_mode) }
 }
@@ -305,7 +305,7 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn terminate<M: Indexed>(c: fmi2Component) -> fmi2Status {
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, state::TERMINATE, Instance::<M>::terminate) }
 }
@@ -315,7 +315,7 @@ pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn reset<M: Indexed>(c: fmi2Component) -> fmi2Status {
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, state::RESET, Instance::<M>::reset) }
 }
@@ -328,7 +328,7 @@ macro_rules! getter {
         ///
         /// # Safety
         /// See the module documentation.
-        pub unsafe fn $fn<M: Model>(
+        pub unsafe fn $fn<M: Indexed>(
             c: fmi2Component,
             vr: *const fmi2ValueReference,
             nvr: usize,
@@ -374,7 +374,7 @@ macro_rules! setter {
         ///
         /// # Safety
         /// See the module documentation.
-        pub unsafe fn $fn<M: Model>(
+        pub unsafe fn $fn<M: Indexed>(
             c: fmi2Component,
             vr: *const fmi2ValueReference,
             nvr: usize,
@@ -414,7 +414,7 @@ setter!(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn set_string<M: Model>(
+pub unsafe fn set_string<M: Indexed>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -449,7 +449,7 @@ pub unsafe fn set_string<M: Model>(
 ///
 /// # Safety
 /// See the module documentation; `fmu_state` is NULL or points to the master's variable.
-pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, fmu_state: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe fn get_fmu_state<M: Indexed>(c: fmi2Component, fmu_state: *mut fmi2FMUstate) -> fmi2Status {
     let body = |inst: &mut Instance<M>| {
         if let Err(s) = check_out(inst, "fmi2GetFMUstate", "FMUstate", fmu_state.is_null()) {
             return s;
@@ -466,7 +466,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, fmu_state: *mut fmi2FMUs
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, fmu_state: fmi2FMUstate) -> fmi2Status {
+pub unsafe fn set_fmu_state<M: Indexed>(c: fmi2Component, fmu_state: fmi2FMUstate) -> fmi2Status {
     // SAFETY: `c` per the module contract; `fmu_state` is only compared, never dereferenced,
     // unless it is one of the instance's own live states.
     unsafe { with_instance(c, state::SET_FMU_STATE, |inst: &mut Instance<M>| inst.set_fmu_state(fmu_state)) }
@@ -476,7 +476,7 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, fmu_state: fmi2FMUstate)
 ///
 /// # Safety
 /// See the module documentation; `fmu_state` is NULL or points to the master's variable.
-pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, fmu_state: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe fn free_fmu_state<M: Indexed>(c: fmi2Component, fmu_state: *mut fmi2FMUstate) -> fmi2Status {
     let body = |inst: &mut Instance<M>| {
         if let Err(s) = check_out(inst, "fmi2FreeFMUstate", "FMUstate", fmu_state.is_null()) {
             return s;
@@ -493,7 +493,7 @@ pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, fmu_state: *mut fmi2FMU
 ///
 /// # Safety
 /// See the module documentation; `size` is NULL or writable.
-pub unsafe fn serialized_fmu_state_size<M: Model>(
+pub unsafe fn serialized_fmu_state_size<M: Indexed>(
     c: fmi2Component,
     fmu_state: fmi2FMUstate,
     size: *mut usize,
@@ -514,7 +514,7 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
 ///
 /// # Safety
 /// See the module documentation; `serialized_state` points to `size` writable bytes.
-pub unsafe fn serialize_fmu_state<M: Model>(
+pub unsafe fn serialize_fmu_state<M: Indexed>(
     c: fmi2Component,
     fmu_state: fmi2FMUstate,
     serialized_state: *mut fmi2Byte,
@@ -538,7 +538,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
 /// # Safety
 /// See the module documentation; `serialized_state` points to `size` readable bytes,
 /// `fmu_state` is NULL or points to the master's variable.
-pub unsafe fn deserialize_fmu_state<M: Model>(
+pub unsafe fn deserialize_fmu_state<M: Indexed>(
     c: fmi2Component,
     serialized_state: *const fmi2Byte,
     size: usize,
@@ -565,7 +565,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
 ///
 /// # Safety
 /// See the module documentation (no argument but `c` is read).
-pub unsafe fn get_directional_derivative<M: Model>(
+pub unsafe fn get_directional_derivative<M: Indexed>(
     c: fmi2Component,
     _v_unknown_ref: *const fmi2ValueReference,
     _n_unknown: usize,
@@ -587,7 +587,7 @@ pub unsafe fn get_directional_derivative<M: Model>(
 ///
 /// # Safety
 /// See the module documentation (no argument but `c` is read).
-pub unsafe fn set_real_input_derivatives<M: Model>(
+pub unsafe fn set_real_input_derivatives<M: Indexed>(
     c: fmi2Component,
     _vr: *const fmi2ValueReference,
     _nvr: usize,
@@ -605,7 +605,7 @@ pub unsafe fn set_real_input_derivatives<M: Model>(
 ///
 /// # Safety
 /// See the module documentation (no argument but `c` is read).
-pub unsafe fn get_real_output_derivatives<M: Model>(
+pub unsafe fn get_real_output_derivatives<M: Indexed>(
     c: fmi2Component,
     _vr: *const fmi2ValueReference,
     _nvr: usize,
@@ -623,7 +623,7 @@ pub unsafe fn get_real_output_derivatives<M: Model>(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn do_step<M: Model>(
+pub unsafe fn do_step<M: Indexed>(
     c: fmi2Component,
     current_communication_point: fmi2Real,
     communication_step_size: fmi2Real,
@@ -642,7 +642,7 @@ pub unsafe fn do_step<M: Model>(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn cancel_step<M: Indexed>(c: fmi2Component) -> fmi2Status {
     let body = |inst: &mut Instance<M>| inst.refuse("fmi2CancelStep: no fmi2DoStep is pending");
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, state::CANCEL_STEP, body) }
@@ -652,7 +652,7 @@ pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
 ///
 /// # Safety
 /// See the module documentation; `value` is NULL or writable.
-pub unsafe fn get_status<M: Model>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {
+pub unsafe fn get_status<M: Indexed>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {
     let body = |inst: &mut Instance<M>| {
         if let Err(st) = check_out(inst, "fmi2GetStatus", "value", value.is_null()) {
             return st;
@@ -668,7 +668,7 @@ pub unsafe fn get_status<M: Model>(c: fmi2Component, s: fmi2StatusKind, value: *
 ///
 /// # Safety
 /// See the module documentation; `value` is NULL or writable.
-pub unsafe fn get_real_status<M: Model>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Real) -> fmi2Status {
+pub unsafe fn get_real_status<M: Indexed>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Real) -> fmi2Status {
     let body = |inst: &mut Instance<M>| {
         if let Err(st) = check_out(inst, "fmi2GetRealStatus", "value", value.is_null()) {
             return st;
@@ -684,7 +684,7 @@ pub unsafe fn get_real_status<M: Model>(c: fmi2Component, s: fmi2StatusKind, val
 ///
 /// # Safety
 /// See the module documentation; `value` is NULL or writable.
-pub unsafe fn get_integer_status<M: Model>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status {
+pub unsafe fn get_integer_status<M: Indexed>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status {
     let body = |inst: &mut Instance<M>| match check_out(inst, "fmi2GetIntegerStatus", "value", value.is_null()) {
         Err(st) => st,
         Ok(()) => inst.get_integer_status(s),
@@ -697,7 +697,7 @@ pub unsafe fn get_integer_status<M: Model>(c: fmi2Component, s: fmi2StatusKind, 
 ///
 /// # Safety
 /// See the module documentation; `value` is NULL or writable.
-pub unsafe fn get_boolean_status<M: Model>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
+pub unsafe fn get_boolean_status<M: Indexed>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
     let body = |inst: &mut Instance<M>| {
         if let Err(st) = check_out(inst, "fmi2GetBooleanStatus", "value", value.is_null()) {
             return st;
@@ -713,7 +713,7 @@ pub unsafe fn get_boolean_status<M: Model>(c: fmi2Component, s: fmi2StatusKind, 
 ///
 /// # Safety
 /// See the module documentation; `value` is NULL or writable.
-pub unsafe fn get_string_status<M: Model>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2String) -> fmi2Status {
+pub unsafe fn get_string_status<M: Indexed>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2String) -> fmi2Status {
     let body = |inst: &mut Instance<M>| match check_out(inst, "fmi2GetStringStatus", "value", value.is_null()) {
         Err(st) => st,
         Ok(()) => inst.get_string_status(s),

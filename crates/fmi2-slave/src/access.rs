@@ -15,6 +15,27 @@ use model_description::{Causality, Initial, Start, Var, Variability};
 
 use crate::state::State;
 
+/// May the variable be set in the state? The rule above, as a `const fn` so that
+/// [`crate::index`] can evaluate it at compile time.
+pub const fn may_set_in(var: &Var, state: State) -> bool {
+    if matches!(var.variability, Variability::Constant) || matches!(var.causality, Causality::Independent) {
+        return false;
+    }
+    let is_input = matches!(var.causality, Causality::Input);
+    let initial = var.effective_initial();
+    match state {
+        State::Instantiated => {
+            matches!(initial, Some(Initial::Exact | Initial::Approx)) || (is_input && !matches!(var.start, Start::None))
+        }
+        State::InitializationMode => matches!(initial, Some(Initial::Exact)) || is_input,
+        State::StepComplete => {
+            is_input
+                || (matches!(var.causality, Causality::Parameter) && matches!(var.variability, Variability::Tunable))
+        }
+        _ => false,
+    }
+}
+
 /// Why a variable cannot be set in a state: the text completes "cannot set <name>: …".
 pub fn may_set(var: &Var, state: State) -> Result<(), String> {
     if var.variability == Variability::Constant {
@@ -23,19 +44,7 @@ pub fn may_set(var: &Var, state: State) -> Result<(), String> {
     if var.causality == Causality::Independent {
         return Err("it is the independent variable".into());
     }
-    let is_input = var.causality == Causality::Input;
-    let initial = var.effective_initial();
-    let allowed = match state {
-        State::Instantiated => {
-            matches!(initial, Some(Initial::Exact | Initial::Approx)) || (is_input && var.start != Start::None)
-        }
-        State::InitializationMode => initial == Some(Initial::Exact) || is_input,
-        State::StepComplete => {
-            is_input || (var.causality == Causality::Parameter && var.variability == Variability::Tunable)
-        }
-        _ => false,
-    };
-    if allowed { Ok(()) } else { Err(format!("{} in state {}", describe(var), state.name())) }
+    if may_set_in(var, state) { Ok(()) } else { Err(format!("{} in state {}", describe(var), state.name())) }
 }
 
 fn describe(var: &Var) -> String {
@@ -65,12 +74,17 @@ fn describe(var: &Var) -> String {
     text
 }
 
+/// Whether a number lies within the variable's `min`/`max` (inclusive; NaN passes, finiteness is checked separately):
+/// the test of [`check_bounds`] without its message.
+#[inline]
+pub fn within_bounds(var: &Var, value: f64) -> bool {
+    !(var.min.is_some_and(|min| value < min) || var.max.is_some_and(|max| value > max))
+}
+
 /// Checks a number against the variable's `min`/`max`. The text completes
 /// "value <v> for <name> …".
 pub fn check_bounds(var: &Var, value: f64) -> Result<(), String> {
-    let below = var.min.is_some_and(|min| value < min);
-    let above = var.max.is_some_and(|max| value > max);
-    if below || above {
+    if !within_bounds(var, value) {
         let lo = var.min.map_or("-inf".to_string(), |m| m.to_string());
         let hi = var.max.map_or("inf".to_string(), |m| m.to_string());
         Err(format!("is outside [min, max] = [{lo}, {hi}]"))

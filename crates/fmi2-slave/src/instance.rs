@@ -18,11 +18,12 @@ use std::ffi::{CStr, CString};
 
 use model_description::{BaseType, Var};
 
-use crate::access::{check_bounds, may_set};
+use crate::access::{check_bounds, may_set, within_bounds};
 use crate::blob::{self, BlobError};
 use crate::ffi::*;
 use crate::log::{Category, LogSink};
 use crate::state::{Run, State};
+use crate::index::Indexed;
 use crate::{Experiment, InstanceContext, Model, ModelError};
 
 /// An FMU state handed out by fmi2GetFMUstate / fmi2DeSerializeFMUstate: a clone of the
@@ -72,7 +73,7 @@ impl Scalar for fmi2Integer {
     const TYPE: BaseType = BaseType::Integer;
 }
 
-impl<M: Model> Instance<M> {
+impl<M: Indexed> Instance<M> {
     /// fmi2Instantiate after the C arguments were read. Logs its failure through `log`.
     pub fn create(
         mut log: LogSink,
@@ -256,25 +257,63 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// Finds the variable of a value reference or explains why there is none.
+    /// Finds the variable of a value reference or explains why there is none (constant time,
+    /// [`crate::index`]).
     fn lookup(&self, function: &str, ty: BaseType, vr: u32) -> Result<(&'static Var, u32), fmi2Status> {
-        M::INTERFACE.lookup(ty, vr).ok_or_else(|| {
-            self.refuse(&format!("{function}: unknown value reference {vr} (no {ty:?} variable has it)"))
-        })
+        M::VR_INDEX.lookup(ty, vr).ok_or_else(|| self.unknown(function, ty, vr))
     }
 
-    /// Checks that every value reference exists (for getters).
+    #[cold]
+    fn unknown(&self, function: &str, ty: BaseType, vr: u32) -> fmi2Status {
+        self.refuse(&format!("{function}: unknown value reference {vr} (no {ty:?} variable has it)"))
+    }
+
+    /// The FMI name of a Real value reference (for messages).
+    fn real_name(vr: u32) -> String {
+        M::VR_INDEX.lookup(BaseType::Real, vr).map_or_else(|| vr.to_string(), |(v, e)| v.element_name(e))
+    }
+
+    /// Checks that every value reference exists (for getters): every value reference below
+    /// the type's count is one, so this is one comparison per element.
     fn check_all(&self, function: &str, ty: BaseType, vrs: &[u32]) -> Result<(), fmi2Status> {
-        vrs.iter().try_for_each(|&vr| self.lookup(function, ty, vr).map(|_| ()))
+        let n = M::VR_INDEX.of(ty).len();
+        match vrs.iter().find(|&&vr| vr as usize >= n) {
+            None => Ok(()),
+            Some(&vr) => Err(self.unknown(function, ty, vr)),
+        }
     }
 
     /// Checks that `vr` exists and may be set now; returns the variable and element index.
     fn check_settable(&self, function: &str, ty: BaseType, vr: u32) -> Result<(&'static Var, u32), fmi2Status> {
-        let (var, element) = self.lookup(function, ty, vr)?;
-        may_set(var, self.run.state).map_err(|why| {
-            self.refuse(&format!("{function}: cannot set {} (vr {vr}): {why}", var.element_name(element)))
-        })?;
-        Ok((var, element))
+        match M::VR_INDEX.slot(ty, vr) {
+            Some(slot) if slot.settable & self.run.state.bit() as u8 != 0 => {
+                Ok((&M::INTERFACE.variables[slot.var as usize], u32::from(slot.element)))
+            }
+            _ => Err(self.not_settable(function, ty, vr)),
+        }
+    }
+
+    /// Why `vr` cannot be set now, logged (the slow path of [`Self::check_settable`]).
+    #[cold]
+    fn not_settable(&self, function: &str, ty: BaseType, vr: u32) -> fmi2Status {
+        let (var, element) = match self.lookup(function, ty, vr) {
+            Ok(found) => found,
+            Err(s) => return s,
+        };
+        let why = may_set(var, self.run.state).err().unwrap_or_else(|| "the value-reference index disagrees with the table".into());
+        self.refuse(&format!("{function}: cannot set {} (vr {vr}): {why}", var.element_name(element)))
+    }
+
+    /// Why a number is refused for a settable variable, logged: not finite, or outside
+    /// [min, max].
+    #[cold]
+    fn bad_number(&self, function: &str, var: &Var, element: u32, vr: u32, x: f64) -> fmi2Status {
+        let name = var.element_name(element);
+        if !x.is_finite() {
+            return self.refuse(&format!("{function}: value {x} for {name} (vr {vr}) is not finite"));
+        }
+        let why = check_bounds(var, x).err().unwrap_or_default();
+        self.refuse(&format!("{function}: value {x} for {name} (vr {vr}) {why}"))
     }
 
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> fmi2Status {
@@ -288,7 +327,7 @@ impl<M: Model> Instance<M> {
         // Never a silent NaN: a model that computed a non-finite value is broken, whatever
         // the cause (e.g. an extreme but finite parameter that overflowed a derived value).
         if let Some((&vr, &x)) = vrs.iter().zip(values.iter()).find(|(_, x)| !x.is_finite()) {
-            let name = M::INTERFACE.lookup(BaseType::Real, vr).map_or_else(|| vr.to_string(), |(v, e)| v.element_name(e));
+            let name = Self::real_name(vr);
             let why = format!("the model computed the non-finite value {x} for {name} (vr {vr}) at t = {}", self.run.time);
             return self.model_failed("fmi2GetReal", ModelError::Error(why), false);
         }
@@ -346,19 +385,15 @@ impl<M: Model> Instance<M> {
         store: impl Fn(&mut M, u32, T) -> Result<(), ModelError>,
     ) -> fmi2Status {
         self.log.call(|| format!("{function}(vr={vrs:?}, value={values:?})"));
+        // Names are only formatted on failure: setting values allocates nothing.
         for (&vr, &value) in vrs.iter().zip(values) {
             let (var, element) = match self.check_settable(function, T::TYPE, vr) {
                 Ok(found) => found,
                 Err(s) => return s,
             };
             let x = to_f64(value);
-            // Names are only formatted on failure: setting values allocates nothing.
-            let name = || var.element_name(element);
-            if !x.is_finite() {
-                return self.refuse(&format!("{function}: value {x} for {} (vr {vr}) is not finite", name()));
-            }
-            if let Err(why) = check_bounds(var, x) {
-                return self.refuse(&format!("{function}: value {x} for {} (vr {vr}) {why}", name()));
+            if !(x.is_finite() && within_bounds(var, x)) {
+                return self.bad_number(function, var, element, vr, x);
             }
         }
         for (&vr, &value) in vrs.iter().zip(values) {
@@ -665,7 +700,7 @@ impl<M: Model> Instance<M> {
             // known, rather than at a later fmi2GetReal.
             let reals = M::INTERFACE.count(BaseType::Real) as u32;
             if let Some((vr, x)) = (0..reals).map(|vr| (vr, model.get_real(vr))).find(|(_, x)| !x.is_finite()) {
-                let name = M::INTERFACE.lookup(BaseType::Real, vr).map_or_else(|| vr.to_string(), |(v, e)| v.element_name(e));
+                let name = Self::real_name(vr);
                 return Err(BlobError::BadPayload(format!("the state holds the non-finite value {x} for {name} (vr {vr})")));
             }
             Ok(FmuState { model, run })

@@ -22,6 +22,7 @@ pub mod abi;
 pub mod access;
 pub mod blob;
 pub mod ffi;
+pub mod index;
 pub mod instance;
 pub mod log;
 pub mod codec;
@@ -35,7 +36,8 @@ pub use model_description;
 /// Exports the FMI 2.0 Co-Simulation C API for a model type: invoke it once, at the crate
 /// root of the FMU's `cdylib`, as `fmi2_slave::export_fmi2!(MyModel);`.
 ///
-/// It defines the 34 functions `fmi2GetTypesPlatform` … `fmi2GetStringStatus` as
+/// It implements [`index::Indexed`] for the model (the compile-time value-reference index of
+/// `Model::INTERFACE`) and defines the 34 functions `fmi2GetTypesPlatform` … `fmi2GetStringStatus` as
 /// `#[unsafe(no_mangle)] pub unsafe extern "C" fn` with the exact signatures of
 /// `fmi2FunctionTypes.h`; each forwards to `fmi2_slave::abi::<function>::<MyModel>`.
 /// Model-Exchange-only functions are not exported (the FMU is Co-Simulation only).
@@ -118,6 +120,13 @@ pub use model_description;
 #[macro_export]
 macro_rules! export_fmi2 {
     ($model:ty) => {
+        // The value-reference index of the model's variable table, computed at compile time
+        // (see `fmi2_slave::index`).
+        impl $crate::index::Indexed for $model {
+            const VR_INDEX: &'static $crate::index::VrIndex =
+                &$crate::vr_index!(<$model as $crate::Model>::INTERFACE);
+        }
+
         #[doc = "`fmi2GetTypesPlatform`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
         #[unsafe(no_mangle)]
         #[allow(non_snake_case)]

@@ -301,6 +301,28 @@ fn unknown_value_references_are_refused_naming_them() {
 }
 
 #[test]
+fn the_exported_value_reference_index_agrees_with_the_variable_table() {
+    use fmi2_slave::index::Indexed;
+    use fmi2_slave::model_description::BaseType;
+    let index = <Oscillator as Indexed>::VR_INDEX;
+    assert!(std::ptr::eq(index.interface, support::interface()));
+    assert_eq!(index.agrees_with_interface(), Ok(()));
+    // Every value reference of every type reads through the C ABI; the first one past the
+    // end of each type is refused.
+    let fmu = Fmu::initialized();
+    let all = |ty| (0..support::interface().count(ty) as u32).collect::<Vec<_>>();
+    assert_eq!(fmu.get_reals(&all(BaseType::Real)).0, fmi2OK);
+    assert_eq!(fmu.get_integers(&all(BaseType::Integer)).0, fmi2OK);
+    assert_eq!(fmu.get_booleans(&all(BaseType::Boolean)).0, fmi2OK);
+    assert_eq!(fmu.get_strings(&all(BaseType::String)).0, fmi2OK);
+    // A valid Real value reference is not an Integer one.
+    let n_int = support::interface().count(BaseType::Integer) as u32;
+    assert!(n_int <= S);
+    let s = fmu.set_integers(&[S], &[1]);
+    fmu.assert_refused(s, &[&format!("fmi2SetInteger: unknown value reference {S} (no Integer variable has it)")]);
+}
+
+#[test]
 fn nan_and_infinite_reals_are_refused_naming_the_variable() {
     let fmu = Fmu::initialized();
     for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {

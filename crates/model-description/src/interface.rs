@@ -383,7 +383,9 @@ impl Interface {
         n
     }
 
-    /// Finds the variable and element index of a value reference of a base type.
+    /// Finds the variable and element index of a value reference of a base type, by
+    /// scanning the table (for tools and tests; the runtime uses the constant-time index of
+    /// `fmi2_slave::index`, built from the table at compile time).
     pub fn lookup(&self, ty: BaseType, vr: u32) -> Option<(&'static Var, u32)> {
         let mut first = 0u32;
         for v in self.variables.iter().filter(|v| v.ty == ty) {

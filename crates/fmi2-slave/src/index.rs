@@ -1,0 +1,266 @@
+//! Constant-time value-reference lookup: the variable table of a model, indexed by value
+//! reference per base type, computed at compile time.
+//!
+//! [`Interface::lookup`] scans the variable table; the runtime would do that for every
+//! element of every fmi2Get/fmi2Set call. Instead [`crate::export_fmi2!`] builds, as a
+//! `const` of the FMU crate, one [`Slot`] per value reference of each base type: which
+//! variable and element it is, and in which states it may be set (the rule of
+//! [`crate::access::may_set_in`], evaluated once per variable and state at compile time).
+//! The tables live in read-only memory: nothing is allocated, nothing is mutable, and they
+//! are shared by every instance and thread.
+//!
+//! A value reference is valid for a base type exactly when it is below the type's count,
+//! so a lookup is one bounds check and one load.
+
+use model_description::{BaseType, Interface, Var};
+
+use crate::Model;
+use crate::access::may_set_in;
+use crate::state::State;
+
+/// What one value reference of a base type is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Slot {
+    /// Index of the variable in `Interface::variables`.
+    pub var: u16,
+    /// Element of the variable (0 for a scalar).
+    pub element: u16,
+    /// The [`State::bit`]s of the states in which it may be set.
+    pub settable: u8,
+}
+
+impl Slot {
+    const EMPTY: Slot = Slot { var: 0, element: 0, settable: 0 };
+}
+
+/// The value-reference index of one interface: a [`Slot`] per value reference, per base type.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VrIndex {
+    pub interface: &'static Interface,
+    pub real: &'static [Slot],
+    pub integer: &'static [Slot],
+    pub boolean: &'static [Slot],
+    pub string: &'static [Slot],
+}
+
+/// The states in which a variable may be set, as a mask of [`State::bit`]s.
+pub const fn settable_mask(var: &Var) -> u8 {
+    let mut mask = 0u32;
+    let mut i = 0;
+    while i < State::ALL.len() {
+        if may_set_in(var, State::ALL[i]) {
+            mask |= State::ALL[i].bit();
+        }
+        i += 1;
+    }
+    assert!(mask <= u8::MAX as u32, "a settable state beyond the first eight");
+    mask as u8
+}
+
+/// The slots of the `N` value references of base type `ty` (a compile error in a `const`
+/// unless `N` is `interface.count(ty)`).
+pub const fn slots<const N: usize>(interface: &Interface, ty: BaseType) -> [Slot; N] {
+    assert!(N == interface.count(ty), "N must be the number of value references of the type");
+    let vars = interface.variables;
+    assert!(vars.len() <= u16::MAX as usize, "too many variables for a u16 index");
+    let mut out = [Slot::EMPTY; N];
+    let mut vr = 0;
+    let mut i = 0;
+    while i < vars.len() {
+        if vars[i].ty as u8 == ty as u8 {
+            let settable = settable_mask(&vars[i]);
+            let n = vars[i].count();
+            assert!(n <= u16::MAX as u32, "an array too long for a u16 element index");
+            let mut e = 0;
+            while e < n {
+                out[vr] = Slot { var: i as u16, element: e as u16, settable };
+                vr += 1;
+                e += 1;
+            }
+        }
+        i += 1;
+    }
+    out
+}
+
+/// The [`VrIndex`] of a constant `&'static` [`Interface`], as a constant expression:
+/// `const INDEX: VrIndex = fmi2_slave::vr_index!(&INTERFACE);` (the argument must not depend
+/// on generic parameters, e.g. `<MyModel as Model>::INTERFACE`). [`crate::export_fmi2!`] uses it.
+#[macro_export]
+macro_rules! vr_index {
+    ($interface:expr) => {
+        $crate::index::VrIndex {
+            interface: $interface,
+            real: &$crate::index::slots::<{ $interface.count($crate::model_description::BaseType::Real) }>(
+                $interface,
+                $crate::model_description::BaseType::Real,
+            ),
+            integer: &$crate::index::slots::<{ $interface.count($crate::model_description::BaseType::Integer) }>(
+                $interface,
+                $crate::model_description::BaseType::Integer,
+            ),
+            boolean: &$crate::index::slots::<{ $interface.count($crate::model_description::BaseType::Boolean) }>(
+                $interface,
+                $crate::model_description::BaseType::Boolean,
+            ),
+            string: &$crate::index::slots::<{ $interface.count($crate::model_description::BaseType::String) }>(
+                $interface,
+                $crate::model_description::BaseType::String,
+            ),
+        }
+    };
+}
+
+impl VrIndex {
+    /// The slots of a base type.
+    #[inline]
+    pub const fn of(&self, ty: BaseType) -> &'static [Slot] {
+        match ty {
+            BaseType::Real => self.real,
+            BaseType::Integer => self.integer,
+            BaseType::Boolean => self.boolean,
+            BaseType::String => self.string,
+        }
+    }
+
+    /// The slot of a value reference of a base type, if there is one.
+    #[inline]
+    pub fn slot(&self, ty: BaseType, vr: u32) -> Option<&'static Slot> {
+        self.of(ty).get(vr as usize)
+    }
+
+    /// The variable and element of a value reference (what [`Interface::lookup`] finds by
+    /// scanning the table).
+    #[inline]
+    pub fn lookup(&self, ty: BaseType, vr: u32) -> Option<(&'static Var, u32)> {
+        self.slot(ty, vr).map(|s| (&self.interface.variables[s.var as usize], u32::from(s.element)))
+    }
+
+    /// Checks this index against its interface: every value reference of every base type
+    /// resolves to what [`Interface::lookup`] finds, with the settable states of
+    /// [`crate::access::may_set`], and none beyond. (For tests; the `const` construction
+    /// makes it true by design.)
+    pub fn agrees_with_interface(&self) -> Result<(), String> {
+        let interface = self.interface;
+        for ty in [BaseType::Real, BaseType::Integer, BaseType::Boolean, BaseType::String] {
+            let n = interface.count(ty);
+            if self.of(ty).len() != n {
+                return Err(format!("{ty:?}: {} slots for {n} value references", self.of(ty).len()));
+            }
+            for vr in 0..n as u32 + 3 {
+                let scanned = interface.lookup(ty, vr);
+                let indexed = self.lookup(ty, vr);
+                let same = match (scanned, indexed) {
+                    (None, None) => true,
+                    (Some((a, ea)), Some((b, eb))) => std::ptr::eq(a, b) && ea == eb,
+                    _ => false,
+                };
+                if !same {
+                    return Err(format!("{ty:?} vr {vr}: the table scan gives {scanned:?}, the index {indexed:?}"));
+                }
+                if let (Some((var, _)), Some(slot)) = (scanned, self.slot(ty, vr)) {
+                    for state in State::ALL {
+                        let rule = crate::access::may_set(var, state).is_ok();
+                        if rule != (slot.settable & state.bit() as u8 != 0) {
+                            return Err(format!(
+                                "{ty:?} vr {vr} ({}): settable in {} is {rule} by the rule, not by the index",
+                                var.name,
+                                state.name()
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A model whose C API [`crate::export_fmi2!`] exports: it adds the compile-time
+/// [`VrIndex`] of `Model::INTERFACE`.
+pub trait Indexed: Model {
+    const VR_INDEX: &'static VrIndex;
+}
+
+#[cfg(test)]
+mod tests {
+    use model_description::{
+        Capabilities, Causality, DefaultExperiment, Initial, STANDARD_LOG_CATEGORIES, Start, Variability,
+    };
+
+    use super::*;
+
+    /// A variable of every kind the access rules distinguish, interleaving the base types.
+    const T: Interface = Interface {
+        model_name: "t",
+        model_identifier: "t",
+        description: "",
+        author: "",
+        version: "0",
+        units: &[],
+        log_categories: STANDARD_LOG_CATEGORIES,
+        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: None, tolerance: None, step_size: 1e-3 },
+        capabilities: Capabilities::RUNTIME,
+        variables: &[
+            Var::real("u").array(3).input().start(Start::Real(&[0.0])),
+            Var::integer("n").fixed_parameter().start(Start::Integer(&[1])),
+            Var::real("w").input(),
+            Var::boolean("b").array(2).input().start(Start::Boolean(&[false])),
+            Var::real("g").tunable_parameter().start(Start::Real(&[1.0])),
+            Var::real("k").array(2).fixed_parameter().start(Start::Real(&[1.0])),
+            Var::string("s").tunable_parameter().start(Start::String(&["x"])),
+            Var::real("y").array(4).output(),
+            Var::real("c").variability(Variability::Constant).start(Start::Real(&[1.0])),
+            Var::real("p").causality(Causality::CalculatedParameter).variability(Variability::Fixed),
+            Var::real("z").initial(Initial::Approx).start(Start::Real(&[0.0])),
+            Var::integer("m").array(2).output(),
+            Var::real("t").causality(Causality::Independent),
+        ],
+    };
+    const INDEX: VrIndex = crate::vr_index!(&T);
+
+    #[test]
+    fn the_index_agrees_with_the_table_scan_for_every_value_reference_and_state() {
+        assert_eq!(INDEX.agrees_with_interface(), Ok(()));
+        assert_eq!(
+            [INDEX.real.len(), INDEX.integer.len(), INDEX.boolean.len(), INDEX.string.len()],
+            [T.count(BaseType::Real), T.count(BaseType::Integer), T.count(BaseType::Boolean), T.count(BaseType::String)]
+        );
+        for (var, element, vr) in T.scalars() {
+            let (found, e) = INDEX.lookup(var.ty, vr).expect("every scalar has a slot");
+            assert!(std::ptr::eq(found, var) && e == element, "{} vr {vr}", var.name);
+        }
+    }
+
+    #[test]
+    fn unknown_and_wrong_type_value_references_have_no_slot() {
+        // Real vr 14 exists (t); Integer 3, Boolean 2, String 1 do not.
+        assert_eq!(INDEX.lookup(BaseType::Real, 14).map(|(v, e)| (v.name, e)), Some(("t", 0)));
+        assert!(INDEX.lookup(BaseType::Real, 15).is_none());
+        assert!(INDEX.lookup(BaseType::Integer, 3).is_none());
+        assert!(INDEX.lookup(BaseType::Boolean, 2).is_none());
+        assert!(INDEX.lookup(BaseType::String, 1).is_none());
+        assert!(INDEX.lookup(BaseType::Real, u32::MAX).is_none());
+        // The same number is a different variable per type.
+        assert_eq!(INDEX.lookup(BaseType::Integer, 1).map(|(v, e)| (v.name, e)), Some(("m", 0)));
+        assert_eq!(INDEX.lookup(BaseType::Real, 1).map(|(v, e)| (v.name, e)), Some(("u", 1)));
+    }
+
+    #[test]
+    fn settable_masks_follow_the_access_rules() {
+        let mask = |name: &str| {
+            let i = T.variables.iter().position(|v| v.name == name).unwrap();
+            settable_mask(&T.variables[i])
+        };
+        let bits = |states: &[State]| states.iter().fold(0u8, |m, s| m | s.bit() as u8);
+        use State::*;
+        assert_eq!(mask("u"), bits(&[Instantiated, InitializationMode, StepComplete]));
+        assert_eq!(mask("w"), bits(&[InitializationMode, StepComplete]));
+        assert_eq!(mask("n"), bits(&[Instantiated, InitializationMode]));
+        assert_eq!(mask("g"), bits(&[Instantiated, InitializationMode, StepComplete]));
+        assert_eq!(mask("z"), bits(&[Instantiated]));
+        for never in ["y", "c", "p", "t", "m"] {
+            assert_eq!(mask(never), 0, "{never}");
+        }
+    }
+}
