@@ -40,6 +40,36 @@ pub const DEFAULT_LOWPASS_CUTOFF: f64 = 50.0;
 pub const DEFAULT_OBSERVER_BANDWIDTH: f64 = 50.0;
 /// Default end of the error-index window: the largest double, i.e. "to the end of the run".
 pub const DEFAULT_INDEX_TO: f64 = f64::MAX;
+// Physical ranges of the parameters (declared as min/max below, so the runtime refuses a
+// value outside them at fmi2SetReal and the XML shows them). Each is orders of magnitude
+// wider than the report's values and narrow enough that nothing derived from it (θ̂(0), τ,
+// the trajectory) can overflow.
+/// Largest |k| (and |k_schedule_k|): the report uses 0 … 1, the chapter-3 law is unstable
+/// beyond k ≈ 1.
+pub const MAX_ABS_K: f64 = 100.0;
+/// Largest K_p, N/m or N·m/rad (the report: 1000 … 12000).
+pub const MAX_KP: f64 = 1e7;
+/// Largest K_d, N·s/m or N·m·s/rad (the report: 10 … 300).
+pub const MAX_KD: f64 = 1e5;
+/// Largest Γ (an adaptation rate Γ⁻¹ of 1e-6; the report: 1.67e-4 … 4e-3). A tiny Γ is
+/// allowed: an adaptation that leaves the doubles is refused by fmi2DoStep, naming it.
+pub const MAX_GAMMA: f64 = 1e6;
+/// Largest Λ, 1/s (the report: 2 … 5).
+pub const MAX_LAMBDA: f64 = 1e4;
+/// Largest |theta_rel_error|: θ̂(0) = θ (1 + e) stays within 1000 times the table value.
+pub const MAX_ABS_THETA_REL_ERROR: f64 = 1e3;
+/// Largest |theta_hat0| in the units of θ13..θ24 (Table B.1: 0.1 … 100).
+pub const MAX_ABS_THETA_HAT0: f64 = 1e6;
+/// Largest estimator cut-off or observer bandwidth, Hz (far above any sample rate).
+pub const MAX_ESTIMATOR_HZ: f64 = 1e6;
+/// Largest |x0| and |amplitude| of the desired tool trajectory, m or rad (the robot reaches
+/// less than 1 m).
+pub const MAX_ABS_TOOL: f64 = 100.0;
+/// Largest ω, rad/s (section 4.1: 0.2).
+pub const MAX_OMEGA: f64 = 1e4;
+/// Largest armature, kg or kg·m² (as in the plant FMU).
+pub const MAX_ARMATURE: f64 = 1e3;
+
 /// Breakpoints a k schedule can hold (cft-control's `schedule::MAX_BREAKPOINTS`).
 pub const K_SCHEDULE_LEN: usize = cft_control::schedule::MAX_BREAKPOINTS;
 
@@ -306,23 +336,23 @@ pub const INTERFACE: Interface = Interface {
         Var::real("index_covered").output().units(&["s"])
             .describe("The time covered by the error indices so far (the T of eq. 4.7)"),
         // ---- parameters: gains (chapter 4 defaults)
-        Var::real("k").tunable_parameter().start(Start::Real(&[0.0]))
+        Var::real("k").tunable_parameter().start(Start::Real(&[0.0])).min(-MAX_ABS_K).max(MAX_ABS_K)
             .describe("Constant weight k between e_ii and e_ij (eqs. 3.2, 4.6), used when \
                 k_schedule_n = 0; tunable between steps. Default 0 (section 4.2 before 200 s)"),
-        Var::real("Kp").array(4).fixed_parameter().start(Start::Real(&DEFAULT_KP)).min(0.0).units(KP_UNITS)
+        Var::real("Kp").array(4).fixed_parameter().start(Start::Real(&DEFAULT_KP)).min(0.0).max(MAX_KP).units(KP_UNITS)
             .describe("diag(K_p), the position gain (eq. 4.3; eq. 5.12 for chapter 5)")
             .element_notes(JOINTS),
-        Var::real("Kd").array(4).fixed_parameter().start(Start::Real(&DEFAULT_KD)).min(0.0).units(KD_UNITS)
+        Var::real("Kd").array(4).fixed_parameter().start(Start::Real(&DEFAULT_KD)).min(0.0).max(MAX_KD).units(KD_UNITS)
             .describe("diag(K_d), the velocity gain (eq. 4.4; eq. 5.13 for chapter 5)")
             .element_notes(JOINTS),
-        Var::real("Gamma").array(12).fixed_parameter().start(Start::Real(&[0.0])).min(0.0).units(GAMMA_UNITS)
+        Var::real("Gamma").array(12).fixed_parameter().start(Start::Real(&[0.0])).min(0.0).max(MAX_GAMMA).units(GAMMA_UNITS)
             .describe("diag(Γ) of the Lyapunov function 3.12; the adaptation rate is Γ⁻¹ (eq. \
                 3.15). 0 (the start) means the robot's value: eq. 4.5 (= 5.14, 5.15) for q1's \
                 B_v1, B_f1,1, B_f2,1 (robot 1: 2.5e-4, 4e-3, 4e-3; robot 2: 1.67e-4, 4e-3, 4e-3), \
                 copied to the other joints by kind (every B_v gets Γ(B_v1), every B_f 4e-3); \
                 otherwise the value, which must be > 0. In effect: Gamma_used")
             .element_notes(THETA_NOTES),
-        Var::real("Lambda").array(4).fixed_parameter().start(Start::Real(&[-1.0])).min(-1.0).units(&["1/s"])
+        Var::real("Lambda").array(4).fixed_parameter().start(Start::Real(&[-1.0])).min(-1.0).max(MAX_LAMBDA).units(&["1/s"])
             .describe("diag(Λ) of ż = ṡ + Λ s (eq. 5.5), used by the robust laws (law 2-5). −1 (the \
                 start) means the robot's eq. 5.16 value on every joint (robot 1: 5, robot 2: 2); \
                 otherwise the value, which must be >= 0. In effect: Lambda_used")
@@ -332,17 +362,19 @@ pub const INTERFACE: Interface = Interface {
                 k_schedule_n entries): k = k_schedule_k[i] from k_schedule_t[i] on, \
                 k_schedule_k[1] before k_schedule_t[1] (Fig. 4.1: t = 0, 50, ..., 250; section \
                 4.2: t = 0, 200; section 5.3: t = 0, 600)"),
-        Var::real("k_schedule_k").array(16).fixed_parameter().start(Start::Real(&[0.0]))
+        Var::real("k_schedule_k").array(16).fixed_parameter().start(Start::Real(&[0.0])).min(-MAX_ABS_K).max(MAX_ABS_K)
             .describe("Values of the k schedule, one per breakpoint (Fig. 4.1: 0, 0.2, ..., 1.0; \
                 sections 4.2 and 5.3: 0, 0.1)"),
         // ---- parameters: initial friction estimate (section 4.1)
         Var::real("theta_rel_error").array(12).fixed_parameter().start(Start::Real(&[0.0]))
+            .min(-MAX_ABS_THETA_REL_ERROR).max(MAX_ABS_THETA_REL_ERROR)
             .describe("Relative initial error of θ̂(0) w.r.t. the robot's Table B.1 value: \
                 θ̂(0)_p = θ_p (1 + theta_rel_error[p]) (used unless theta_hat0_absolute). Default 0 \
                 (exact, sections 5.2, 5.3); the 50 percent error of section 4.1 is 0.5 on \
                 elements 1, 5, 9 (B_v1, B_f1,1, B_f2,1)")
             .element_notes(THETA_NOTES),
-        Var::real("theta_hat0").array(12).fixed_parameter().start(Start::Real(&[0.0])).units(THETA_UNITS)
+        Var::real("theta_hat0").array(12).fixed_parameter().start(Start::Real(&[0.0]))
+            .min(-MAX_ABS_THETA_HAT0).max(MAX_ABS_THETA_HAT0).units(THETA_UNITS)
             .describe("Absolute initial estimate θ̂(0) (eq. 3.10), used when theta_hat0_absolute is \
                 true")
             .element_notes(THETA_NOTES),
@@ -350,24 +382,27 @@ pub const INTERFACE: Interface = Interface {
             .describe("true: θ̂(0) = theta_hat0; false (the start): θ̂(0) from theta_rel_error"),
         // ---- parameters: velocity estimation (sections 4.1, 5.1, 6.2)
         Var::real("lowpass_cutoff").fixed_parameter().start(Start::Real(&[DEFAULT_LOWPASS_CUTOFF]))
-            .min(0.0).units(&["Hz"])
+            .min(0.0).max(MAX_ESTIMATOR_HZ).units(&["Hz"])
             .describe("Cut-off frequency of the low-pass velocity estimator (velocity_estimator = 2), \
                 > 0; the default is not from the report"),
         Var::real("observer_bandwidth").fixed_parameter().start(Start::Real(&[DEFAULT_OBSERVER_BANDWIDTH]))
-            .min(0.0).units(&["Hz"])
+            .min(0.0).max(MAX_ESTIMATOR_HZ).units(&["Hz"])
             .describe("Bandwidth of the alpha-beta-gamma observer (velocity_estimator = 3): its error \
                 dynamics have a triple pole at exp(-2 pi bandwidth h), > 0; the default is not from \
                 the report"),
         // ---- parameters: desired trajectory (Table 4.1)
-        Var::real("x0").array(4).fixed_parameter().start(Start::Real(&TABLE_4_1_X0)).units(TOOL_UNITS)
+        Var::real("x0").array(4).fixed_parameter().start(Start::Real(&TABLE_4_1_X0))
+            .min(-MAX_ABS_TOOL).max(MAX_ABS_TOOL).units(TOOL_UNITS)
             .describe("Offsets of the desired tool trajectory x_d = x0 + A sin(ω t + φ) (Table 4.1 \
                 'initial position', tool coordinates of eq. 4.1)")
             .element_notes(TOOL_NOTES),
         Var::real("amplitude").array(4).fixed_parameter().start(Start::Real(&TABLE_4_1_AMPLITUDE))
+            .min(-MAX_ABS_TOOL).max(MAX_ABS_TOOL)
             .units(TOOL_UNITS)
             .describe("Amplitudes A of the desired tool trajectory (Table 4.1)")
             .element_notes(TOOL_NOTES),
-        Var::real("omega").fixed_parameter().start(Start::Real(&[TABLE_4_1_OMEGA])).units(&["rad/s"])
+        Var::real("omega").fixed_parameter().start(Start::Real(&[TABLE_4_1_OMEGA])).min(0.0).max(MAX_OMEGA)
+            .units(&["rad/s"])
             .describe("Angular frequency ω of the desired trajectory, > 0 (section 4.1: 0.2 rad/s)"),
         Var::real("phase").fixed_parameter().start(Start::Real(&[0.0])).units(&["rad"])
             .describe("Phase φ of the desired trajectory, common to the four coordinates (0 in the \
@@ -380,7 +415,7 @@ pub const INTERFACE: Interface = Interface {
             .describe("End t2 of the error-index window (eq. 4.7), > index_from; the default (the \
                 largest double) means the end of the run"),
         // ---- parameters: the robot model
-        Var::real("armature").array(4).fixed_parameter().start(Start::Real(&[-1.0])).min(-1.0)
+        Var::real("armature").array(4).fixed_parameter().start(Start::Real(&[-1.0])).min(-1.0).max(MAX_ARMATURE)
             .units(INERTIA_UNITS)
             .describe("Reflected rotor inertia the controller's model adds to the diagonal of M (as \
                 in the plant FMU). −1 (the start) means the robot's documented default (cft-model \

@@ -20,6 +20,29 @@ pub const DEFAULT_ABS_TOL: f64 = 1e-9;
 /// Default limit on internal steps (accepted + rejected) per communication step.
 pub const DEFAULT_MAX_SUBSTEPS: i32 = 500;
 
+// Physical ranges of the parameters (declared as min/max below, so the runtime refuses a
+// value outside them at fmi2SetReal and the XML shows them). They are far wider than any
+// use of the model (the CFT robot's links weigh kilograms, its base rail is a few metres
+// long, it moves at about 1 m/s or rad/s) and narrow enough that nothing derived from them
+// (θ, M, the energies, the encoder reading) can overflow.
+/// Largest armature, kg or kg·m²: three orders of magnitude above the robot's own links.
+pub const MAX_ARMATURE: f64 = 1e3;
+/// Largest relative factor on a Table B.1 parameter (0 switches the term off).
+pub const MAX_THETA_SCALE: f64 = 1e3;
+/// Largest |q0|, m or rad (a 1 km rail, 160 turns).
+pub const MAX_ABS_Q0: f64 = 1e3;
+/// Largest |qd0|, m/s or rad/s.
+pub const MAX_ABS_QD0: f64 = 1e3;
+/// Finest non-zero encoder resolution, m or rad (1 pm; a finer one is no quantisation at
+/// all, and q / resolution would overflow). 0 switches quantisation off.
+pub const MIN_ENCODER_RESOLUTION: f64 = 1e-12;
+/// Coarsest encoder resolution, m or rad: one count per metre or radian.
+pub const MAX_ENCODER_RESOLUTION: f64 = 1.0;
+/// Largest encoder noise standard deviation, m or rad.
+pub const MAX_NOISE_STD: f64 = 1.0;
+/// Largest absolute integrator tolerance, m, rad, m/s, rad/s.
+pub const MAX_ABS_TOL: f64 = 1.0;
+
 /// The Table 4.1 start on the q5 < 0 branch, at rest: the inverse of eq. 4.1 at
 /// x_c = [−0.1343, 0.2766, 2.4, −0.265], evaluated in f64. A test checks these digits
 /// against cft-model's inverse kinematics.
@@ -141,6 +164,7 @@ pub const INTERFACE: Interface = Interface {
             .fixed_parameter()
             .start(Start::Real(&[-1.0]))
             .min(-1.0)
+            .max(MAX_ARMATURE)
             .units(INERTIA_UNITS)
             .describe(
                 "Reflected rotor inertia added to the diagonal of M. A negative value (the \
@@ -153,15 +177,19 @@ pub const INTERFACE: Interface = Interface {
             .array(32)
             .fixed_parameter()
             .start(Start::Real(&[1.0]))
+            .min(0.0)
+            .max(MAX_THETA_SCALE)
             .describe(
                 "Relative factor on each Table B.1 parameter: theta[i] = Table B.1 θi · \
-                theta_scale[i] (the values in effect are in theta)",
+                theta_scale[i] (the values in effect are in theta); 0 switches the term off",
             )
             .element_notes(THETA_NOTES),
         Var::real("q0")
             .array(4)
             .fixed_parameter()
             .start(Start::Real(&DEFAULT_Q0))
+            .min(-MAX_ABS_Q0)
+            .max(MAX_ABS_Q0)
             .units(POSITION_UNITS)
             .describe(
                 "Initial joint positions; the default is the Table 4.1 start on the \
@@ -172,6 +200,8 @@ pub const INTERFACE: Interface = Interface {
             .array(4)
             .fixed_parameter()
             .start(Start::Real(&[0.0]))
+            .min(-MAX_ABS_QD0)
+            .max(MAX_ABS_QD0)
             .units(VELOCITY_UNITS)
             .describe("Initial joint velocities")
             .element_notes(JOINTS),
@@ -180,9 +210,10 @@ pub const INTERFACE: Interface = Interface {
             .fixed_parameter()
             .start(Start::Real(&encoder::DEFAULT_RESOLUTION))
             .min(0.0)
+            .max(MAX_ENCODER_RESOLUTION)
             .units(POSITION_UNITS)
             .describe(
-                "Joint motion per encoder count (0: no quantisation). Default from \
+                "Joint motion per encoder count: 0 (no quantisation) or at least 1e-12. Default from \
                 section 2.1: 2000 counts per motor revolution and ±0.5 mm accuracy, i.e. one \
                 count moves the tool 1 mm: 1 mm / lever, levers 1, 0.70 m, 0.70 m, 0.35 m \
                 (transmissions: 2 m per motor revolution for q1; 2.20, 2.20, 1.10 motor \
@@ -194,6 +225,7 @@ pub const INTERFACE: Interface = Interface {
             .fixed_parameter()
             .start(Start::Real(&[0.0]))
             .min(0.0)
+            .max(MAX_NOISE_STD)
             .units(POSITION_UNITS)
             .describe("Standard deviation of the zero-mean Gaussian encoder noise (0: off)")
             .element_notes(JOINTS),
@@ -212,6 +244,7 @@ pub const INTERFACE: Interface = Interface {
             .fixed_parameter()
             .start(Start::Real(&[DEFAULT_ABS_TOL]))
             .min(0.0)
+            .max(MAX_ABS_TOL)
             .describe(
                 "Absolute tolerance of the internal integrator, in the state's units \
                 (m, rad, m/s, rad/s); scaled with rel_tol when fmi2SetupExperiment gives a \

@@ -315,6 +315,28 @@ fn element(vr: u32, first: u32, n: u32) -> Option<usize> {
     (vr >= first && vr < first + n).then(|| (vr - first) as usize)
 }
 
+/// The parameter ranges of the variable table keep everything derived from them finite;
+/// this is the safety net: a derived quantity that is not finite refuses the
+/// initialization, naming it (rather than a later fmi2GetReal).
+fn check_derived(p: &PlantModel) -> Result<(), ModelError> {
+    let o = &p.out;
+    let derived = [
+        ("theta (Table B.1 × theta_scale)", p.params.theta.iter().all(|x| x.is_finite())),
+        ("armature_used", p.params.armature.iter().all(|x| x.is_finite())),
+        ("min_eig_M (M(q0))", o.min_eig_m.is_finite()),
+        ("kinetic_energy", o.kinetic_energy.is_finite()),
+        ("energy", (o.kinetic_energy + o.potential_energy).is_finite()),
+        ("x_c", o.x_c.iter().all(|x| x.is_finite())),
+        ("q_meas", o.q_meas.iter().all(|x| x.is_finite())),
+    ];
+    match derived.iter().find(|(_, ok)| !ok) {
+        None => Ok(()),
+        Some((what, _)) => Err(ModelError::Error(format!(
+            "the parameters give a non-finite {what} at the start: refused"
+        ))),
+    }
+}
+
 fn domain_error(what: &str) -> ModelError {
     ModelError::Error(what.to_string())
 }
@@ -402,8 +424,11 @@ impl Model for PlantModel {
         } else if let Some(i) = element(vr, VR_QD0, 4) {
             s.qd0[i] = value;
         } else if let Some(i) = element(vr, VR_ENCODER_RESOLUTION, 4) {
-            if value < 0.0 {
-                return Err(domain_error("encoder_resolution must be >= 0"));
+            if value < 0.0 || (value > 0.0 && value < MIN_ENCODER_RESOLUTION) {
+                return Err(domain_error(&format!(
+                    "encoder_resolution = {value:e} is refused: must be 0 (no quantisation) or \
+                     >= {MIN_ENCODER_RESOLUTION:e}"
+                )));
             }
             s.encoder.resolution[i] = value;
         } else if let Some(i) = element(vr, VR_NOISE_STD, 4) {
@@ -490,6 +515,7 @@ impl Model for PlantModel {
     fn exit_initialization(&mut self, log: &mut dyn Log) -> Result<(), ModelError> {
         self.restart();
         self.sample(true);
+        check_derived(self)?;
         if self.out.min_eig_m <= 0.0 {
             log.warning(&format!(
                 "M(q0) is not positive definite (smallest eigenvalue {:.3e}; armature in effect \
