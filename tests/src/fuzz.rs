@@ -44,9 +44,9 @@
 //! 6. At the end of a sequence every live instance must recover: fmi2Reset, a fresh
 //!    initialization and three steps succeed with finite outputs; then it is freed (once).
 //!
-//! Two bugs found this way are open ([`KnownBug`]); a non-finite read is excused only from
-//! an instance that holds what the bug needs (an accepted extreme parameter value, a forged
-//! state), and ends the sequence. Everything else above is enforced without exception.
+//! Everything above is enforced without exception. The two bugs found this way (extreme
+//! parameter values that overflowed derived values, forged FMU states with NaN model bytes)
+//! are fixed; `tests/tests/known_bugs.rs` keeps their tests as regression tests.
 
 // The fmi2 enumerators keep their C names, also in patterns.
 #![allow(non_upper_case_globals)]
@@ -155,9 +155,6 @@ pub struct Run {
     pub stop: Option<f64>,
     /// What fmi2GetStatus(fmi2DoStepStatus) reports: fmi2OK or fmi2Discard.
     pub last_step: fmi2Status,
-    /// The model holds what a known bug needs to show a non-finite value (see
-    /// [`KnownBug`]): an accepted extreme parameter value, or a forged state.
-    pub tainted: Option<KnownBug>,
 }
 
 impl Run {
@@ -168,46 +165,18 @@ impl Run {
             start,
             stop: None,
             last_step: fmi2OK,
-            tainted: None,
         }
     }
 
-    fn from_saved(s: &blob::Saved, tainted: Option<KnownBug>) -> Run {
+    fn from_saved(s: &blob::Saved) -> Run {
         Run {
             phase: s.phase,
             time: s.time,
             start: s.start,
             stop: s.stop,
             last_step: s.last_step,
-            tainted,
         }
     }
-}
-
-/// Bugs found by this fuzzer and reported, each pinned by a test of
-/// `tests/tests/known_bugs.rs` that fails while the bug is there. A non-finite Real read
-/// with fmi2OK is excused only from an instance that holds what the bug needs — and then
-/// the sequence ends there; anywhere else it is a violation. Remove an entry when its bug
-/// is fixed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum KnownBug {
-    /// A parameter accepted with an extreme finite value (|x| ≥ 1e100, or 0 < |x| ≤ 1e-100)
-    /// overflows what is derived from it: the plant's theta, min_eig_M, energy,
-    /// kinetic_energy, q_meas, the controller's theta_hat0_used in initialization mode
-    /// become ±Inf/NaN — shown with fmi2OK, or (since fmi2-slave a815038) refused by the
-    /// next fmi2GetReal with fmi2Error, which puts the instance into Error. Pinned by
-    /// `bug_extreme_parameter_values_give_non_finite_reals_with_fmi2ok`.
-    ExtremeParameter,
-    /// A serialized state with a valid checksum and NaN/Inf (or other altered bytes) in the
-    /// model's part is accepted by fmi2DeSerializeFMUstate and, once set, shows NaN (or
-    /// fails the next fmi2GetReal).
-    /// Pinned by `bug_forged_fmu_state_with_nan_model_bytes_is_accepted_and_shows_nan`.
-    ForgedState,
-}
-
-/// An extreme parameter value in the sense of [`KnownBug::ExtremeParameter`].
-pub fn is_extreme(x: f64) -> bool {
-    x.is_finite() && (x.abs() >= 1e100 || (x != 0.0 && x.abs() <= 1e-100))
 }
 
 /// A broken expectation, with what led to it.
@@ -259,9 +228,6 @@ pub struct Stats {
     pub forged_accepted: u64,
     pub instantiations: u64,
     pub recoveries: u64,
-    /// Sequences that ended at a known bug ([`KnownBug::ExtremeParameter`],
-    /// [`KnownBug::ForgedState`]).
-    pub known_bug: [u64; 2],
 }
 
 impl Stats {
@@ -279,9 +245,6 @@ impl Stats {
         self.forged_accepted += o.forged_accepted;
         self.instantiations += o.instantiations;
         self.recoveries += o.recoveries;
-        for (a, b) in self.known_bug.iter_mut().zip(o.known_bug) {
-            *a += b;
-        }
     }
 }
 
@@ -392,8 +355,6 @@ pub struct Master {
     /// Count non-finite Reals instead of failing (`CFT_FUZZ_TOLERATE_NON_FINITE=1`), to
     /// look for other kinds of violations behind a known one (the `survey` command).
     tolerate_non_finite: bool,
-    /// A known bug ended the sequence.
-    excused: bool,
 }
 
 const TRACE_LEN: usize = 40;
@@ -416,7 +377,6 @@ impl Master {
             settable_reals,
             echo: std::env::var_os("CFT_FUZZ_ECHO").is_some(),
             tolerate_non_finite: std::env::var_os("CFT_FUZZ_TOLERATE_NON_FINITE").is_some(),
-            excused: false,
         }
     }
 
@@ -1068,9 +1028,6 @@ impl Master {
             BaseType::Integer => None,
         };
         if let Some(b) = bad.filter(|_| !self.tolerate_non_finite) {
-            if ty == BaseType::Real && self.excuse(slot) {
-                return Ok(());
-            }
             let name = |vr: u32| md.lookup(ty, vr).map_or("?".into(), |v| v.name.clone());
             let vr: u32 = b
                 .split_whitespace()
@@ -1208,17 +1165,6 @@ impl Master {
             }
         })?;
         if matches!(expect, Expect::Done(_)) {
-            let extreme = ty == BaseType::Real
-                && vars
-                    .iter()
-                    .zip(&reals)
-                    .any(|(v, x)| v.is_some_and(|v| v.causality == "parameter") && is_extreme(*x));
-            if extreme && s != fmi2Discard {
-                self.tracked_mut(slot)
-                    .run
-                    .tainted
-                    .get_or_insert(KnownBug::ExtremeParameter);
-            }
             self.after_model_call(slot, s);
             self.check_reals(slot)?;
         }
@@ -1285,7 +1231,7 @@ impl Master {
                 )
             })
             .collect();
-        if bad.is_empty() || self.tolerate_non_finite || self.excuse(slot) {
+        if bad.is_empty() || self.tolerate_non_finite {
             Ok(Some(values))
         } else {
             Err(self.violation(
@@ -1297,8 +1243,7 @@ impl Master {
 
     /// fmi2GetReal with valid arguments returned fmi2Error: the runtime refuses to show a
     /// non-finite model value (no silent NaN) and puts the instance into Error. That is
-    /// right, but the model computed a non-finite value: a violation unless a known bug
-    /// explains it.
+    /// right, but the model computed a non-finite value: a violation.
     fn non_finite_refused(&mut self, slot: usize, new: &[Record]) -> Result<(), Violation> {
         self.tracked_mut(slot).run.phase = Phase::Error;
         if !new.iter().any(|r| r.status == fmi2Error) {
@@ -1307,7 +1252,7 @@ impl Master {
                 new.to_vec(),
             ));
         }
-        if self.tolerate_non_finite || self.excuse(slot) {
+        if self.tolerate_non_finite {
             Ok(())
         } else {
             Err(self.violation(
@@ -1325,21 +1270,6 @@ impl Master {
             self.read_reals(slot)?;
         }
         Ok(())
-    }
-
-    /// A non-finite Real was read from `slot`: is that a known bug? Then the sequence ends.
-    fn excuse(&mut self, slot: usize) -> bool {
-        match self.tracked(slot).run.tainted {
-            Some(bug) => {
-                self.note(format!(
-                    "[{slot}] known bug {bug:?}: the sequence ends here"
-                ));
-                self.stats.known_bug[bug as usize] += 1;
-                self.excused = true;
-                true
-            }
-            None => false,
-        }
     }
 
     fn do_step(&mut self, slot: usize, src: &mut impl Source, good: bool) -> Result<(), Violation> {
@@ -1652,7 +1582,7 @@ impl Master {
         }
         buf.truncate(size);
         match blob::decode(&buf) {
-            Some(d) if runs_match(&Run::from_saved(&d, None), &saved) => {}
+            Some(d) if runs_match(&Run::from_saved(&d), &saved) => {}
             other => {
                 return Err(self.violation(
                     format!("the serialized state does not hold what it was taken from: decoded {other:?}, saved {saved:?}"),
@@ -1677,11 +1607,10 @@ impl Master {
         if self.blobs.is_empty() && !src.chance(10) {
             return Ok(());
         }
-        let (base, base_taint) = if self.blobs.is_empty() {
-            (Vec::new(), None)
+        let base = if self.blobs.is_empty() {
+            Vec::new()
         } else {
-            let (b, run) = &self.blobs[src.below(self.blobs.len())];
-            (b.clone(), run.tainted)
+            self.blobs[src.below(self.blobs.len())].0.clone()
         };
         let (bytes, kind, outcome) = if base.is_empty() {
             (random_bytes(src), "random bytes", Outcome::Refuse)
@@ -1753,12 +1682,7 @@ impl Master {
         if matches!(outcome, Outcome::Either) {
             self.stats.forged_accepted += 1;
         }
-        let taint = if matches!(outcome, Outcome::Either) {
-            Some(KnownBug::ForgedState)
-        } else {
-            base_taint
-        };
-        let run = Run::from_saved(&decoded, taint);
+        let run = Run::from_saved(&decoded);
         let t = self.tracked_mut(slot);
         if start == 0 {
             if got == 0 || t.states.iter().any(|(p, _)| *p == got) {
@@ -2410,7 +2334,7 @@ pub fn run_sequence(
     let mut m = Master::new(fmu, case);
     m.instantiate(0, src, true)?;
     for _ in 0..max_calls {
-        if src.exhausted() || m.excused {
+        if src.exhausted() {
             break;
         }
         m.step(src)?;

@@ -1,9 +1,12 @@
 //! Bugs the fuzzer found, each pinned by a test that states the correct behaviour and
-//! FAILS while the bug is there. They are `#[ignore]`d so that the suite stays green until
-//! the owning crate is fixed; see them fail with
-//! `cargo test -p fmu-tests --release --test known_bugs -- --ignored`.
-//! When a bug is fixed: remove the `#[ignore]` here and its `fuzz::KnownBug` entry, which
-//! excuses exactly this class of non-finite reads in the fuzz test.
+//! failed while the bug was there. Both are fixed; the tests stay as regression tests.
+//! A new bug gets a test here, `#[ignore]`d until the owning crate is fixed (see it fail
+//! with `cargo test -p fmu-tests --release --test known_bugs -- --ignored`).
+//!
+//! B1 (extreme parameters) is fixed by physical ranges declared as min/max in the variable
+//! tables (refused at fmi2SetReal), the plant's domain check (encoder_resolution 0 or
+//! >= 1e-12) and its check of every derived quantity at fmi2ExitInitializationMode; B2 (forged states) by fmi2DeSerializeFMUstate refusing a
+//! state that would show a non-finite Real.
 
 use fmi2_slave::ffi::*;
 use fmu_tests::blob;
@@ -39,24 +42,40 @@ fn non_finite(inst: &Instance) -> Vec<String> {
 }
 
 /// A parameter set to an extreme but finite value must be refused (by fmi2SetReal or at
-/// fmi2ExitInitializationMode) or give finite values; these are accepted and their derived
-/// values overflow to ±Inf/NaN (shown with fmi2OK, or, since fmi2-slave a815038, turned
-/// into an fmi2Error of a later fmi2GetReal, far from the cause).
+/// fmi2ExitInitializationMode, with fmi2Error and a logged message naming the variable) or
+/// give finite values. Before the fix these were accepted and their derived values
+/// overflowed to ±Inf/NaN (shown with fmi2OK, or, since fmi2-slave a815038, turned into an
+/// fmi2Error of a later fmi2GetReal, far from the cause).
 #[test]
-#[ignore = "known bug (fmu-plant, fmu-controller), reported to the lead: extreme parameters overflow derived values"]
 fn bug_extreme_parameter_values_give_non_finite_reals_with_fmi2ok() {
     let mut broken = Vec::new();
+    // A refusal must be fmi2Error with an error logged that names the variable.
+    let check_refusal = |fmu: &str, inst: &Instance, before: usize, s: fmi2Status, name: &str, x: f64| {
+        let base = name.split('[').next().unwrap_or(name);
+        let logged = inst.log().since(before);
+        let named = logged.iter().any(|r| r.status == fmi2Error && r.message.contains(base));
+        (s != fmi2Error || !named)
+            .then(|| format!("{fmu} {name} = {x:e}: refused with {} and log {logged:?}", status_name(s)))
+    };
     let plant_cases = [
         ("theta_scale[1]", f64::MAX),
+        ("theta_scale[2]", -1e300),
         ("q0[1]", f64::MAX),
+        ("q0[3]", -1e300),
         ("qd0[1]", 1e300),
+        ("armature[1]", 1e300),
         ("encoder_resolution[1]", 5e-324),
+        ("encoder_resolution[2]", 1e300),
         ("noise_std[1]", f64::MAX),
+        ("abs_tol", 1e300),
     ];
     for (name, x) in plant_cases {
         let inst = Instance::create(PLANT.fmu(), "extreme");
-        if inst.set_reals(&[inst.vr(name)], &[x]) != fmi2OK {
-            continue; // refused: correct
+        let before = inst.log().len();
+        let s = inst.set_reals(&[inst.vr(name)], &[x]);
+        if s != fmi2OK {
+            broken.extend(check_refusal("cft_plant", &inst, before, s, name, x));
+            continue;
         }
         let init = [inst.setup(None, 0.0, None), inst.enter(), inst.exit()];
         if init.contains(&fmi2Error) {
@@ -68,22 +87,53 @@ fn bug_extreme_parameter_values_give_non_finite_reals_with_fmi2ok() {
             broken.push(format!("cft_plant {name} = {x:e}: {bad:?}"));
         }
     }
-    // The controller checks its parameters at fmi2ExitInitializationMode, but shows the
-    // overflow while initializing.
-    let inst = Instance::create(CONTROLLER.fmu(), "extreme");
-    assert_eq!(inst.setup(None, 0.0, None), fmi2OK);
-    assert_eq!(inst.enter(), fmi2OK);
-    if inst.set_reals(&[inst.vr("theta_rel_error[1]")], &[-f64::MAX]) == fmi2OK {
+    // Set in initialization mode, where the controller shows its derived parameters
+    // (theta_hat0_used, Gamma_used, …) before fmi2ExitInitializationMode checks them.
+    let controller_cases = [
+        ("theta_rel_error[1]", -f64::MAX),
+        ("theta_rel_error[5]", 1e300),
+        ("theta_hat0[1]", f64::MAX),
+        ("Gamma[1]", 5e-324),
+        ("Gamma[2]", 1e300),
+        ("Kp[1]", 1e300),
+        ("Kd[1]", f64::MAX),
+        ("Lambda[1]", 1e300),
+        ("k", 1e300),
+        ("k_schedule_k[1]", -1e300),
+        ("x0[1]", 1e300),
+        ("amplitude[2]", -f64::MAX),
+        ("omega", 1e300),
+        ("armature[1]", 1e300),
+        ("lowpass_cutoff", f64::MAX),
+        ("observer_bandwidth", 5e-324),
+    ];
+    for (name, x) in controller_cases {
+        let inst = Instance::create(CONTROLLER.fmu(), "extreme");
+        assert_eq!(inst.setup(None, 0.0, None), fmi2OK);
+        assert_eq!(inst.enter(), fmi2OK);
+        let before = inst.log().len();
+        let s = inst.set_reals(&[inst.vr(name)], &[x]);
+        if s != fmi2OK {
+            broken.extend(check_refusal("cft_controller", &inst, before, s, name, x));
+            continue;
+        }
         let bad = non_finite(&inst);
         if !bad.is_empty() {
-            broken.push(format!(
-                "cft_controller theta_rel_error[1] = -MAX in initialization mode: {bad:?}"
-            ));
+            broken.push(format!("cft_controller {name} = {x:e} in initialization mode: {bad:?}"));
+            continue;
+        }
+        if inst.exit() == fmi2Error {
+            continue; // refused at initialization: correct
+        }
+        let _ = inst.step(0.0, CONTROLLER.step_size());
+        let bad = non_finite(&inst);
+        if !bad.is_empty() {
+            broken.push(format!("cft_controller {name} = {x:e}: {bad:?}"));
         }
     }
     assert!(
         broken.is_empty(),
-        "non-finite values read with fmi2OK:\n{}",
+        "extreme parameters not refused as they should be:\n{}",
         broken.join("\n")
     );
 }
