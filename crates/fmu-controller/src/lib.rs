@@ -84,4 +84,7 @@ pub use interface::INTERFACE;
 pub use model::{ControllerModel, Phase, Shown};
 pub use settings::{Settings, SettingsError};
 
+// The fmi2* C functions, only in the build fmu-pack packages (feature `export`, see
+// Cargo.toml): the rlib must not define them.
+#[cfg(feature = "export")]
 fmi2_slave::export_fmi2!(ControllerModel);

@@ -5,10 +5,16 @@
 //! cargo run -p fmu-pack --release -- [--out DIR]      (default DIR: <workspace>/build/fmus)
 //! ```
 //!
-//! 1. `cargo build --release -p <package> …` for every entry of [`FMUS`] (with `$CARGO`, the
-//!    cargo that runs us, or `cargo`), in the workspace root;
-//! 2. for each entry, `<target>/release/lib<stem>.so` + the crate's `INTERFACE` table →
-//!    `DIR/<modelIdentifier>.fmu`, whose path is printed.
+//! 1. `cargo build --release --target-dir <target>/fmu-pack --features <package>/export
+//!    -p <package> …` for every entry of [`FMUS`] (with `$CARGO`, the cargo that runs us, or
+//!    `cargo`), in the workspace root. The feature `export` makes the library export the
+//!    fmi2* C API; it is off everywhere else, so that the FMU crates' rlibs define no C
+//!    symbols (a binary may link both models). Its own target directory keeps the two
+//!    builds of each FMU crate (with and without `export`) from replacing each other's
+//!    `lib<stem>.so`/`.rlib`, whose file names carry no hash for a cdylib crate, and from
+//!    rebuilding each other at every switch;
+//! 2. for each entry, `<target>/fmu-pack/release/lib<stem>.so` + the crate's `INTERFACE`
+//!    table → `DIR/<modelIdentifier>.fmu`, whose path is printed.
 //!
 //! Any failure stops the run with a message on stderr and exit status 1 (2 for bad usage).
 
@@ -59,10 +65,19 @@ fn workspace_root() -> PathBuf {
     })
 }
 
-/// `<target>/release`: `$CARGO_TARGET_DIR` (relative to the workspace root) or `<root>/target`.
-fn release_dir(root: &Path) -> PathBuf {
+/// The cargo feature of every FMU crate that exports the fmi2* C API.
+const EXPORT_FEATURE: &str = "export";
+
+/// `<target>/fmu-pack`, the target directory of the exporting build: under
+/// `$CARGO_TARGET_DIR` (relative to the workspace root) or `<root>/target`.
+fn pack_target_dir(root: &Path) -> PathBuf {
     let target = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| PathBuf::from("target"));
-    root.join(target).join("release")
+    root.join(target).join("fmu-pack")
+}
+
+/// Where the exporting build puts the shared libraries.
+fn release_dir(root: &Path) -> PathBuf {
+    pack_target_dir(root).join("release")
 }
 
 /// Parses `[--out DIR]`; `None` means the default.
@@ -75,18 +90,30 @@ fn parse_args(args: &[String]) -> Result<Option<PathBuf>, PackError> {
     }
 }
 
-/// Runs `cargo build --release -p <each package>` in the workspace root, once for all.
+/// The arguments of the exporting build (after `cargo`).
+fn build_args(fmus: &[Fmu], root: &Path) -> Vec<String> {
+    let features: Vec<String> = fmus.iter().map(|f| format!("{}/{EXPORT_FEATURE}", f.package)).collect();
+    let mut args = vec![
+        "build".to_string(),
+        "--release".to_string(),
+        "--target-dir".to_string(),
+        pack_target_dir(root).display().to_string(),
+        "--features".to_string(),
+        features.join(","),
+    ];
+    for f in fmus {
+        args.extend(["-p".to_string(), f.package.to_string()]);
+    }
+    args
+}
+
+/// Runs the exporting `cargo build` of every package in the workspace root, once for all.
 fn build(fmus: &[Fmu], root: &Path) -> Result<(), PackError> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
+    let args = build_args(fmus, root);
     let mut cmd = Command::new(&cargo);
-    cmd.current_dir(root).args(["build", "--release"]);
-    for f in fmus {
-        cmd.args(["-p", f.package]);
-    }
-    let command = format!(
-        "{cargo} build --release {}",
-        fmus.iter().map(|f| format!("-p {}", f.package)).collect::<Vec<_>>().join(" ")
-    );
+    cmd.current_dir(root).args(&args);
+    let command = format!("{cargo} {}", args.join(" "));
     eprintln!("fmu-pack: {command}");
     let status = cmd.status().map_err(|source| PackError::Spawn { cargo: cargo.clone(), source })?;
     if status.success() { Ok(()) } else { Err(PackError::Build { command, status }) }
@@ -166,6 +193,16 @@ mod tests {
         let _ = std::fs::remove_dir_all(&d);
         std::fs::create_dir_all(&d).unwrap();
         d
+    }
+
+    #[test]
+    fn the_build_turns_on_each_packages_export_feature_in_its_own_target_dir() {
+        let root = Path::new("/ws");
+        let args = build_args(DEMO_FMUS, root).join(" ");
+        let dir = pack_target_dir(root);
+        assert!(dir.ends_with("fmu-pack"), "{dir:?}");
+        assert_eq!(args, format!("build --release --target-dir {} --features demo-pkg/export -p demo-pkg", dir.display()));
+        assert_eq!(release_dir(root), dir.join("release"));
     }
 
     #[test]

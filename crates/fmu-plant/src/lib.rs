@@ -22,4 +22,7 @@ mod serial;
 pub use interface::INTERFACE;
 pub use plant::{OdeError, PlantModel, State};
 
+// The fmi2* C functions, only in the build fmu-pack packages (feature `export`, see
+// Cargo.toml): the rlib must not define them.
+#[cfg(feature = "export")]
 fmi2_slave::export_fmi2!(PlantModel);
