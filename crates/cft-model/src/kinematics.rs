@@ -134,8 +134,28 @@ pub fn tool_jacobian(q: &Vec4) -> Mat4 {
 
 /// J̇(q, q̇) q̇, the velocity-product part of ẍ_c = J q̈ + J̇ q̇.
 pub fn tool_jacobian_dot_qd(q: &Vec4, qd: &Vec4) -> Vec4 {
-    let (s4, c4) = q[2].sin_cos();
-    let (s45, c45) = (q[2] + q[3]).sin_cos();
+    jacobian_dot_qd(&ArmAngles::new(q), qd)
+}
+
+/// sin/cos of q4 and q4 + q5, the only angles of eq. 4.1's arm block.
+#[derive(Clone, Copy)]
+struct ArmAngles {
+    s4: f64,
+    c4: f64,
+    s45: f64,
+    c45: f64,
+}
+
+impl ArmAngles {
+    fn new(q: &Vec4) -> Self {
+        let (s4, c4) = q[2].sin_cos();
+        let (s45, c45) = (q[2] + q[3]).sin_cos();
+        ArmAngles { s4, c4, s45, c45 }
+    }
+}
+
+fn jacobian_dot_qd(a: &ArmAngles, qd: &Vec4) -> Vec4 {
+    let ArmAngles { s4, c4, s45, c45 } = *a;
     let w4 = qd[2];
     let w45 = qd[2] + qd[3];
     Vec4::new(
@@ -178,15 +198,17 @@ pub fn joint_derivatives(q: &Vec4, xd: &Vec4, xdd: &Vec4) -> Result<(Vec4, Vec4)
             return Err(KinematicsError::NonFinite { quantity });
         }
     }
-    let qd = solve_jacobian(q, xd)?;
-    let qdd = solve_jacobian(q, &(xdd - tool_jacobian_dot_qd(q, &qd)))?;
+    // One set of sines and cosines for J(q) (twice) and J̇ q̇.
+    let a = ArmAngles::new(q);
+    let qd = solve_jacobian(&a, q, xd)?;
+    let qdd = solve_jacobian(&a, q, &(xdd - jacobian_dot_qd(&a, &qd)))?;
     Ok((qd, qdd))
 }
 
-/// Solves J(q) v = rhs (J is block diagonal: a 2×2 arm block and a permutation).
-fn solve_jacobian(q: &Vec4, rhs: &Vec4) -> Result<Vec4, KinematicsError> {
-    let (s4, c4) = q[2].sin_cos();
-    let (s45, c45) = (q[2] + q[3]).sin_cos();
+/// Solves J(q) v = rhs (J is block diagonal: a 2×2 arm block and a permutation); `a` holds
+/// the angles of `q` (used for the error value).
+fn solve_jacobian(a: &ArmAngles, q: &Vec4, rhs: &Vec4) -> Result<Vec4, KinematicsError> {
+    let ArmAngles { s4, c4, s45, c45 } = *a;
     let k = L4 + L6;
     // [a b; c e] [v4; v5] = [rhs0; rhs1]
     let (a, b) = (k * (s45 + s4), k * s45);

@@ -15,9 +15,9 @@
 //!     of cft_perf::proto and the precomputed cft_model::Dynamics, interleaved in
 //!     short blocks over a set of states along Table 4.1; median of the per-round ratios
 //! cft-perf plant      [--rounds N]
-//!     the plant's communication step (h = 0.5 ms, default tolerances, tau from the inverse
-//!     dynamics of Table 4.1) against the integrator alone and against the per-step outputs
-//!     alone (M, smallest eigenvalue, energies, x_c), interleaved blocks of 1000 steps
+//!     the plant's communication step (h = 0.5 ms, tau from the inverse dynamics of Table
+//!     4.1) at the defaults and with Dormand–Prince 5(4) at 1e-9, against one right-hand-side
+//!     evaluation, interleaved blocks of 1000 steps
 //! cft-perf controller [--rounds N] [--steps N] [--only model|legacy]
 //!     the controller alone (ControllerModel through the Model trait: one 8-value set of q,
 //!     q_other, values_set, 4 gets of tau, do_step per sample, inputs precomputed along
