@@ -5,6 +5,7 @@
 //! scenario's step (2 kHz by default, see [`run`]), and writes per run a CSV of every
 //! output, PNG plots of the report's figures and a table of error indices (eq. 4.7).
 
+pub mod fmu_log;
 pub mod plot;
 pub mod run;
 pub mod scenario;

@@ -51,6 +51,7 @@ fn main() -> ExitCode {
 }
 
 fn real_main() -> Result<(), Box<dyn std::error::Error>> {
+    cft_cosim::fmu_log::install();
     let args = parse_args()?;
     let mut scenario = Scenario::from_file(&args.scenario)?;
     if let Some(d) = args.duration {

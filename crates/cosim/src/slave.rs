@@ -22,8 +22,14 @@ pub enum Kind {
 pub enum SlaveError {
     #[error("cannot load FMU {path}: {source}")]
     Load { path: String, source: fmi::Error },
-    #[error("{instance}: {call} failed: {source}")]
-    Call { instance: String, call: &'static str, source: fmi::fmi2::Fmi2Error },
+    #[error("{instance}: {call} failed: {source}{}", said.as_ref().map(|m| format!(": {m}")).unwrap_or_default())]
+    Call {
+        instance: String,
+        call: &'static str,
+        source: fmi::fmi2::Fmi2Error,
+        /// What the FMU logged for the failed call (see [`crate::fmu_log`]), if anything.
+        said: Option<String>,
+    },
     #[error("{instance}: no variable named {name:?} in the FMU")]
     UnknownVariable { instance: String, name: String },
     #[error("{instance}: variable {name:?} is {kind:?}, the scenario gives {value}")]
@@ -89,7 +95,12 @@ pub struct Slave<'f> {
 
 impl Slave<'_> {
     fn call(&self, call: &'static str, r: Result<fmi::fmi2::Fmi2Res, fmi::fmi2::Fmi2Error>) -> Result<(), SlaveError> {
-        r.map(|_| ()).map_err(|source| SlaveError::Call { instance: self.name.clone(), call, source })
+        r.map(|_| ()).map_err(|source| SlaveError::Call {
+            instance: self.name.clone(),
+            call,
+            source,
+            said: crate::fmu_log::take_last(&self.name),
+        })
     }
 
     /// Value references of Real variables, by name (for the hot loop).
@@ -124,7 +135,12 @@ impl Slave<'_> {
                 return self
                     .instance
                     .set_string(&[vr], &[c])
-                    .map_err(|source| SlaveError::Call { instance: self.name.clone(), call: "fmi2SetString", source });
+                    .map_err(|source| SlaveError::Call {
+                        instance: self.name.clone(),
+                        call: "fmi2SetString",
+                        source,
+                        said: crate::fmu_log::take_last(&self.name),
+                    });
             }
             _ => return Err(bad()),
         };

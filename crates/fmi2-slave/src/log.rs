@@ -8,9 +8,11 @@
 //! Which messages are delivered:
 //! * status fmi2Error and fmi2Fatal: always (the standard expects the master to show them);
 //! * every other message: when its category is switched on. `loggingOn = fmi2True` in
-//!   fmi2Instantiate switches every category on; `fmi2False` only `logStatusWarning`
-//!   (warnings, too, are meant to be shown). fmi2SetDebugLogging switches the listed
-//!   categories (all of them when the list is empty) on or off.
+//!   fmi2Instantiate switches every category on; `fmi2False` only `logStatusWarning` and
+//!   `logStatusDiscard` (warnings and the reason of a refused step are meant to be shown: a
+//!   master that rolls back or gives up needs the cause, and discards are rare).
+//!   fmi2SetDebugLogging switches the listed categories (all of them when the list is empty)
+//!   on or off.
 
 use std::ffi::{CStr, CString};
 
@@ -74,7 +76,8 @@ impl LogSink {
     /// `callbacks.logger` may be `None` (then nothing is delivered).
     pub fn new(callbacks: fmi2CallbackFunctions, instance_name: &str, logging_on: bool) -> LogSink {
         let instance_name = to_c_string(instance_name);
-        let enabled = Category::ALL.map(|c| logging_on || c == Category::StatusWarning);
+        let enabled = Category::ALL
+            .map(|c| logging_on || matches!(c, Category::StatusWarning | Category::StatusDiscard));
         LogSink { callbacks, instance_name, enabled, warned: false }
     }
 

@@ -592,6 +592,31 @@ fn variable_step_sizes_are_accepted() {
 // --- model failures --------------------------------------------------------------------
 
 #[test]
+fn the_reason_of_a_discarded_step_is_delivered_with_logging_off_unless_switched_off() {
+    // loggingOn = false (the default of `Fmu::initialized`): a master that rolls back or
+    // gives up still learns why the step was refused.
+    let fmu = Fmu::initialized();
+    assert_eq!(fmu.step(0.0, 0.1), fmi2OK);
+    let before = fmu.get_state();
+    assert_eq!(fmu.set_booleans(&[DISCARD], &[true]), fmi2OK);
+    assert_eq!(fmu.step(0.1, 0.1), fmi2Discard);
+    let last = fmu.last();
+    assert_eq!((last.status, last.category.as_str()), (fmi2Discard, "logStatusDiscard"));
+    assert!(last.message.contains("refused"), "{last:?}");
+    // fmi2SetDebugLogging can still silence the category.
+    assert_eq!(fmu.set_state(before), fmi2OK);
+    assert_eq!(fmu.debug_logging(false, &["logStatusDiscard"]), fmi2OK);
+    let n = fmu.records().len();
+    assert_eq!(fmu.set_booleans(&[DISCARD], &[true]), fmi2OK);
+    assert_eq!(fmu.step(0.1, 0.1), fmi2Discard);
+    assert!(
+        fmu.records()[n..].iter().all(|r| r.status != fmi2Discard),
+        "{:?}",
+        &fmu.records()[n..]
+    );
+}
+
+#[test]
 fn a_discarded_step_gives_step_failed_and_the_status_queries_report_it() {
     let fmu = Fmu::initialized();
     assert_eq!(fmu.step(0.0, 0.1), fmi2OK);
