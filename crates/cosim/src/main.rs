@@ -67,33 +67,52 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     let bars = MultiProgress::new();
     let style = ProgressStyle::with_template("{msg:>16} [{bar:40}] {percent:>3}% sim {prefix} eta {eta}")?;
     let runs = scenario.runs();
-    let results: Vec<Result<RunResult, String>> = std::thread::scope(|scope| {
+    // A failed run gives its message and, when it failed while stepping, what it recorded.
+    type Failure = (String, Option<RunResult>);
+    let results: Vec<Result<RunResult, Failure>> = std::thread::scope(|scope| {
         let handles: Vec<_> = runs
             .iter()
             .map(|(name, setup)| {
                 let bar = bars.add(ProgressBar::new(1000).with_message(name.clone()).with_style(style.clone()));
                 let (scenario, plant_path, controller_path) = (&scenario, &plant_path, &controller_path);
-                scope.spawn(move || -> Result<RunResult, String> {
-                    let plant = Fmu::load(plant_path).map_err(|e| e.to_string())?;
-                    let controller = Fmu::load(controller_path).map_err(|e| e.to_string())?;
+                scope.spawn(move || -> Result<RunResult, Failure> {
+                    let plant = Fmu::load(plant_path).map_err(|e| (e.to_string(), None))?;
+                    let controller = Fmu::load(controller_path).map_err(|e| (e.to_string(), None))?;
                     let mut progress = |t: f64, stop: f64| {
                         bar.set_position((1000.0 * t / stop) as u64);
                         bar.set_prefix(format!("{t:.0}/{stop:.0} s"));
                     };
-                    let r = run::run(scenario, name, setup, &plant, &controller, &mut progress)
-                        .map_err(|e| format!("{name}: {e}"))?;
+                    let r = run::run(scenario, name, setup, &plant, &controller, &mut progress).map_err(|e| {
+                        let message = format!("{name}: {e}");
+                        match e {
+                            run::RunError::Step { partial, .. } => (message, Some(*partial)),
+                            _ => (message, None),
+                        }
+                    })?;
                     bar.finish_and_clear();
                     Ok(r)
                 })
             })
             .collect();
-        handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err("a run panicked".into()))).collect()
+        handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err(("a run panicked".into(), None)))).collect()
     });
     // A failed variant (e.g. an unstable k that drives a plant out of its valid model) does
     // not cost the others their results.
     let (results, failures): (Vec<_>, Vec<_>) = results.into_iter().partition(Result::is_ok);
     let results: Vec<RunResult> = results.into_iter().map(Result::unwrap).collect();
-    let failures: Vec<String> = failures.into_iter().map(|r| r.err().unwrap()).collect();
+    let (failures, partials): (Vec<String>, Vec<Option<RunResult>>) =
+        failures.into_iter().map(|r| r.err().unwrap()).unzip();
+    // What a failed run recorded before it failed, for looking at the failure.
+    for r in partials.iter().flatten() {
+        let rdir = dir.join(&r.name);
+        std::fs::create_dir_all(&rdir)?;
+        r.write_csv(&rdir.join("signals.csv"))?;
+        for fig in plot::FIGURES {
+            plot::draw(r, fig, &rdir)?;
+        }
+        let until = r.rows.last().map_or(0.0, |row| row[0]);
+        println!("  {}: FAILED; what it recorded up to t = {until} s is in {}", r.name, rdir.display());
+    }
     for r in &results {
         let rdir = dir.join(&r.name);
         std::fs::create_dir_all(&rdir)?;

@@ -83,8 +83,27 @@ impl RunResult {
 pub enum RunError {
     #[error(transparent)]
     Slave(#[from] SlaveError),
+    /// A call failed during the stepping loop. `partial` holds the rows recorded before `t`
+    /// (every `record_every`-th communication point, as in a successful run; no row is added
+    /// at `t`, where the instances stepped before the failing one are already at t + h), so
+    /// that the run that failed can still be looked at; its `indices` are empty.
     #[error("at t = {t:.6} s: {source}")]
-    Step { t: f64, source: SlaveError },
+    Step {
+        t: f64,
+        source: SlaveError,
+        partial: Box<RunResult>,
+    },
+}
+
+impl std::fmt::Debug for RunResult {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RunResult")
+            .field("name", &self.name)
+            .field("columns", &self.columns.len())
+            .field("rows", &self.rows.len())
+            .field("steps", &self.steps)
+            .finish_non_exhaustive()
+    }
 }
 
 fn names(base: &str) -> Vec<String> {
@@ -169,52 +188,62 @@ pub fn run(
     c2.exit_initialization()?;
 
     let started = std::time::Instant::now();
-    for n in 0..=steps {
-        let t = n as f64 * h;
-        let at = |source| RunError::Step { t, source };
-        p1.get_real(&q_meas, &mut q1).map_err(at)?;
-        p2.get_real(&q_meas, &mut q2).map_err(at)?;
-        set_positions(&mut c1, &controller_in, &q1, &q2, &mut inputs).map_err(at)?;
-        set_positions(&mut c2, &controller_in, &q2, &q1, &mut inputs).map_err(at)?;
-        c1.get_real(&controller_tau, &mut tau).map_err(at)?;
-        p1.set_real(&plant_tau, &tau).map_err(at)?;
-        c2.get_real(&controller_tau, &mut tau).map_err(at)?;
-        p2.set_real(&plant_tau, &tau).map_err(at)?;
+    // The stepping loop; a failure leaves the rows recorded so far in `rows`.
+    let mut stepping = || -> Result<(), (f64, SlaveError)> {
+        for n in 0..=steps {
+            let t = n as f64 * h;
+            let at = |source| (t, source);
+            p1.get_real(&q_meas, &mut q1).map_err(at)?;
+            p2.get_real(&q_meas, &mut q2).map_err(at)?;
+            set_positions(&mut c1, &controller_in, &q1, &q2, &mut inputs).map_err(at)?;
+            set_positions(&mut c2, &controller_in, &q2, &q1, &mut inputs).map_err(at)?;
+            c1.get_real(&controller_tau, &mut tau).map_err(at)?;
+            p1.set_real(&plant_tau, &tau).map_err(at)?;
+            c2.get_real(&controller_tau, &mut tau).map_err(at)?;
+            p2.set_real(&plant_tau, &tau).map_err(at)?;
 
-        if !scenario.windows.is_empty() {
-            c1.get_real(&idx_vrs, &mut idx1).map_err(at)?;
-            c2.get_real(&idx_vrs, &mut idx2).map_err(at)?;
-            let sample = [idx1[0], idx2[0], idx2[1], idx1[2], idx2[2]];
-            for (w, sum) in scenario.windows.iter().zip(sums.iter_mut()) {
-                if t >= w.from && t < w.to {
-                    for (s, e) in sum.iter_mut().zip(sample) {
-                        *s += e * e * h;
+            if !scenario.windows.is_empty() {
+                c1.get_real(&idx_vrs, &mut idx1).map_err(at)?;
+                c2.get_real(&idx_vrs, &mut idx2).map_err(at)?;
+                let sample = [idx1[0], idx2[0], idx2[1], idx1[2], idx2[2]];
+                for (w, sum) in scenario.windows.iter().zip(sums.iter_mut()) {
+                    if t >= w.from && t < w.to {
+                        for (s, e) in sum.iter_mut().zip(sample) {
+                            *s += e * e * h;
+                        }
                     }
                 }
             }
-        }
-        if n % scenario.record_every == 0 || n == steps {
-            let mut row = Vec::with_capacity(columns.len() + 1);
-            row.push(t);
-            for p in [&mut p1, &mut p2] {
-                p.get_real(&plant_out_vrs, &mut pbuf).map_err(at)?;
-                row.extend_from_slice(&pbuf);
+            if n % scenario.record_every == 0 || n == steps {
+                let mut row = Vec::with_capacity(columns.len() + 1);
+                row.push(t);
+                for p in [&mut p1, &mut p2] {
+                    p.get_real(&plant_out_vrs, &mut pbuf).map_err(at)?;
+                    row.extend_from_slice(&pbuf);
+                }
+                for c in [&mut c1, &mut c2] {
+                    c.get_real(&controller_out_vrs, &mut cbuf).map_err(at)?;
+                    row.extend_from_slice(&cbuf);
+                }
+                rows.push(row);
             }
-            for c in [&mut c1, &mut c2] {
-                c.get_real(&controller_out_vrs, &mut cbuf).map_err(at)?;
-                row.extend_from_slice(&cbuf);
+            if n == steps {
+                break;
             }
-            rows.push(row);
+            for s in [&mut p1, &mut p2, &mut c1, &mut c2] {
+                s.do_step(t, h).map_err(at)?;
+            }
+            if n % 2000 == 0 {
+                progress(t, stop);
+            }
         }
-        if n == steps {
-            break;
-        }
-        for s in [&mut p1, &mut p2, &mut c1, &mut c2] {
-            s.do_step(t, h).map_err(at)?;
-        }
-        if n % 2000 == 0 {
-            progress(t, stop);
-        }
+        Ok(())
+    };
+    if let Err((t, source)) = stepping() {
+        let wall_seconds = started.elapsed().as_secs_f64();
+        let steps_done = (t / h).round() as usize;
+        let partial = RunResult { name: name.to_string(), columns, rows, indices: vec![], wall_seconds, steps: steps_done };
+        return Err(RunError::Step { t, source, partial: Box::new(partial) });
     }
     let wall_seconds = started.elapsed().as_secs_f64();
     progress(stop, stop);

@@ -548,7 +548,15 @@ fn k_threshold_of_the_chapter_3_law() {
             let f = load_fmus();
             match run::run(&ramp, "ramp", &ramp.setup, &f.plant, &f.controller, &mut |_, _| {}) {
                 Ok(_) => None,
-                Err(run::RunError::Step { t, source }) => Some((t, source.to_string())),
+                Err(run::RunError::Step { t, source, partial }) => {
+                    // The failed run keeps what it recorded, up to the failure itself.
+                    let last = partial.rows.last().expect("the failed run recorded rows");
+                    let every = ramp.record_every as f64 * ramp.step;
+                    assert!(last[0] <= t && t - last[0] < every + 1e-9, "last row at {}, failure at {t}", last[0]);
+                    assert_eq!(last.len(), partial.columns.len() + 1);
+                    assert!(partial.indices.is_empty());
+                    Some((t, source.to_string()))
+                }
                 Err(e) => panic!("scenario (a): {e}"),
             }
         });
