@@ -2,52 +2,13 @@
 //! no allocation over a closed-loop run (PD with gravity compensation, eqs. 4.3/4.4), with
 //! the encoder noise on. Its own test binary, so no other test shares the allocator.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use cft_model::Vec4;
 use fmi2_slave::{Experiment, InstanceContext, Model, NoLog};
 use fmu_plant::PlantModel;
 use fmu_plant::interface::*;
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    static ARMED: Cell<bool> = const { Cell::new(false) };
-}
-
-fn note() {
-    if ARMED.try_with(Cell::get).unwrap_or(false) {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-    }
-}
-
-// SAFETY: every method forwards to the system allocator with the caller's arguments
-// unchanged, so the GlobalAlloc contract holds exactly as it does for `System`; the
-// counting touches only an atomic and a const-initialized thread-local Cell (no allocation).
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        // SAFETY: forwarded unchanged (see the impl's comment).
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        note();
-        // SAFETY: forwarded unchanged; `ptr` came from `System` through this allocator.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        // SAFETY: forwarded unchanged; `ptr` came from `System` through this allocator.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: alloc_count::Counting = alloc_count::Counting;
 
 #[test]
 fn do_step_does_not_allocate() {
@@ -72,22 +33,22 @@ fn do_step_does_not_allocate() {
     let h = 0.5e-3;
     let mut evaluations = 0;
 
-    ARMED.with(|a| a.set(true));
-    for n in 0..400 {
-        let q = Vec4::from_fn(|i, _| p.get_real(VR_Q + i as u32));
-        let qd = Vec4::from_fn(|i, _| p.get_real(VR_QD + i as u32));
-        let g = cft_model::gravity(p.parameters(), &cft_model::Trig::new(&q));
-        let tau = g + kp.component_mul(&(q_ref - q)) - kd.component_mul(&qd);
-        for i in 0..4 {
-            p.set_real(VR_TAU + i as u32, tau[i]).unwrap();
+    let ((), allocations) = alloc_count::allocations_in(|| {
+        for n in 0..400 {
+            let q = Vec4::from_fn(|i, _| p.get_real(VR_Q + i as u32));
+            let qd = Vec4::from_fn(|i, _| p.get_real(VR_QD + i as u32));
+            let g = cft_model::gravity(p.parameters(), &cft_model::Trig::new(&q));
+            let tau = g + kp.component_mul(&(q_ref - q)) - kd.component_mul(&qd);
+            for i in 0..4 {
+                p.set_real(VR_TAU + i as u32, tau[i]).unwrap();
+            }
+            p.do_step(n as f64 * h, h, &mut NoLog).unwrap();
+            evaluations += p.get_integer(VR_RHS_EVALUATIONS);
+            let _ = p.get_real(VR_MIN_EIG_M) + p.get_real(VR_ENERGY) + p.get_real(VR_Q_MEAS);
         }
-        p.do_step(n as f64 * h, h, &mut NoLog).unwrap();
-        evaluations += p.get_integer(VR_RHS_EVALUATIONS);
-        let _ = p.get_real(VR_MIN_EIG_M) + p.get_real(VR_ENERGY) + p.get_real(VR_Q_MEAS);
-    }
-    ARMED.with(|a| a.set(false));
+    });
 
     let per_step = fmu_plant::interface::DEFAULT_INTEGRATOR.new_stages_per_step() as i32;
     assert!(evaluations >= 400 * per_step, "the loop really stepped");
-    assert_eq!(ALLOCATIONS.load(Ordering::Relaxed), 0);
+    assert_eq!(allocations, 0);
 }
