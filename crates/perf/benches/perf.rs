@@ -23,8 +23,8 @@ use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::{Criterion, Throughput};
 use fmi2_slave::{Experiment, InstanceContext, Model, NoLog};
 use fmu_plant::PlantModel;
-use fmu_plant::integrator::{Integrator, Method};
-use fmu_plant::interface::{DEFAULT_Q0, VR_Q, VR_TAU};
+use fmu_plant::integrator::Integrator;
+use fmu_plant::interface::{DEFAULT_INTEGRATOR, DEFAULT_Q0, VR_Q, VR_TAU};
 
 /// The calling thread's CPU time, in ns.
 struct CpuTime;
@@ -243,17 +243,18 @@ fn plant(c: &mut C) {
             black_box(p.get_real(VR_Q))
         })
     });
-    // The same steps without the per-step outputs (min_eig_M, energies, x_c, q_meas): the
-    // plant's integrator and right-hand side alone, driven like `do_step_0.5ms_table_4_1`.
+    // The plant's integrator (its default pair and tolerances) and right-hand side alone,
+    // driven like `do_step_0.5ms_table_4_1`, but with the first stage evaluated afresh in
+    // every call (do_step derives it from the previous step) and without the encoder.
     let settings = start.settings();
     let mut x = *start.state();
-    let mut integrator = Integrator::new(Method::DormandPrince54);
+    let mut integrator = Integrator::new(DEFAULT_INTEGRATOR);
     let mut n = 0u32;
     g.bench_function("integrate_only_0.5ms_table_4_1", |b| {
         b.iter(|| {
             if n == 1000 {
                 x = *start.state();
-                integrator = Integrator::new(Method::DormandPrince54);
+                integrator = Integrator::new(DEFAULT_INTEGRATOR);
                 n = 0;
             }
             let t = f64::from(n) * H;
@@ -264,12 +265,11 @@ fn plant(c: &mut C) {
             black_box(x[0])
         })
     });
-    let q = Vec4::from(DEFAULT_Q0);
-    let qd = Vec4::new(0.01, 0.1, 0.3, -0.3);
+    // One evaluation of the plant's right-hand side (what do_step evaluates 3–4 times).
+    let mut x = *start.state();
+    x.fixed_rows_mut::<4>(4).copy_from(&Vec4::new(0.01, 0.1, 0.3, -0.3));
     let tau = Vec4::new(5.0, 1.0, 2.0, -1.0);
-    g.bench_function("forward_dynamics", |b| {
-        b.iter(|| cft_model::forward_dynamics(black_box(&params), black_box(&q), black_box(&qd), black_box(&tau)))
-    });
+    g.bench_function("plant_ode", |b| b.iter(|| start.ode(black_box(&x), black_box(&tau))));
     g.finish();
 }
 
@@ -330,9 +330,9 @@ fn main() {
     ratio("Rust forward_dynamics / Dynamics::forward_dynamics", fd, sfd);
     ratio("C CSE (poly) / Dynamics::forward_dynamics", ("dynamics", "c_cse_poly_forward_dynamics"), sfd);
     ratio("C CSE (trig) / Dynamics::forward_dynamics", ("dynamics", "c_cse_trig_forward_dynamics"), sfd);
-    let pfd = ("plant", "forward_dynamics");
-    ratio("plant do_step (PD loop) / forward_dynamics", ("plant", "do_step_0.5ms_pd_loop"), pfd);
-    ratio("plant do_step (Table 4.1) / forward_dynamics", ("plant", "do_step_0.5ms_table_4_1"), pfd);
+    let pfd = ("plant", "plant_ode");
+    ratio("plant do_step (PD loop) / one RHS evaluation", ("plant", "do_step_0.5ms_pd_loop"), pfd);
+    ratio("plant do_step (Table 4.1) / one RHS evaluation", ("plant", "do_step_0.5ms_table_4_1"), pfd);
     ratio(
         "plant do_step (Table 4.1) / integrate only",
         ("plant", "do_step_0.5ms_table_4_1"),
