@@ -23,6 +23,7 @@ use cft_model::Vec4;
 
 use crate::adaptation::{Theta, adaptation_error, euler_step, theta_dot};
 use crate::config::{Config, ConfigError, FirstSample};
+use crate::schedule::KSchedule;
 use crate::error_index::{ErrorAccumulator, ErrorIndices};
 use crate::law::{Gains, torque};
 use crate::reference::{Desired, Measured, reference};
@@ -283,6 +284,15 @@ impl Controller {
         &self.config
     }
 
+    /// Replaces the weight k(t) and keeps everything else, memories included: equal to
+    /// `Controller::from_state` with the configuration's `k` replaced. Nothing needs
+    /// validating again (a [`KSchedule`] is valid by construction; `Config::validate` does
+    /// not depend on k), so a master may change k at every sample; a full rebuild validates
+    /// the trajectory at 2000 points (about 0.4 ms).
+    pub fn set_k(&mut self, k: KSchedule) {
+        self.config.k = k;
+    }
+
     /// The current θ̂ (the one the next `compute` uses).
     pub fn theta_hat(&self) -> &Theta {
         &self.theta_hat
@@ -314,6 +324,25 @@ mod tests {
     use cft_model::{Mat4, Robot, Trig};
 
     const H: f64 = 0.5e-3;
+
+    #[test]
+    fn set_k_equals_a_rebuild_from_the_state_with_the_new_k() {
+        let mut ctrl = Controller::new(Config::chapter4(Robot::One)).unwrap();
+        let d = Config::chapter4(Robot::One).trajectory;
+        for n in 0..50 {
+            let t = n as f64 * H;
+            let q = crate::reference::desired_at(&d, t).q + Vec4::repeat(1e-3 * (n as f64).sin());
+            ctrl.step(t, H, &Inputs::with_neighbours(q, &[q * 0.999]));
+        }
+        for k in [KSchedule::constant(0.37), KSchedule::section_4_2()] {
+            let mut config = ctrl.config().clone();
+            config.k = k.clone();
+            let rebuilt = Controller::from_state(config, &ctrl.state()).unwrap();
+            let mut fast = ctrl.clone();
+            fast.set_k(k);
+            assert_eq!(fast, rebuilt);
+        }
+    }
 
     /// Own and neighbour positions at samples 0, 1, 2: the trajectory plus offsets.
     fn positions(ctrl: &Controller) -> [(Vec4, Vec4); 3] {

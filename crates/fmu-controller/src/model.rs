@@ -343,16 +343,18 @@ impl ControllerModel {
         self.set.inputs(&self.q, &self.q_other)
     }
 
-    /// Build the controller from the settings. While running (a tunable parameter changed)
-    /// the memories are carried over; before, the controller starts at its initial state.
+    /// Build the controller from the settings; the controller starts at its initial state.
+    /// While running, the runtime lets the master set only the tunable parameter `k`, so only
+    /// the weight is replaced and every memory is kept (`Controller::set_k`, no revalidation:
+    /// k may change at every sample).
     fn rebuild(&mut self) -> Result<(), SettingsError> {
-        let config = self.set.to_config()?;
-        self.ctrl = if self.phase == Phase::Running {
-            Controller::from_state(config, &self.ctrl.state())
-        } else {
-            Controller::new(config)
+        if self.phase == Phase::Running {
+            self.ctrl.set_k(self.set.k_schedule()?);
+            self.dirty = false;
+            return Ok(());
         }
-        .map_err(|source| SettingsError::Config {
+        let config = self.set.to_config()?;
+        self.ctrl = Controller::new(config).map_err(|source| SettingsError::Config {
             names: "parameters".into(),
             source,
         })?;
