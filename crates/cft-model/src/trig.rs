@@ -58,24 +58,37 @@ pub struct Trig {
     pub c_q45mq2: f64,
 }
 
+/// Sines and cosines of the six (q4, q5) harmonics [q5, q4, q4+q5, 2q4, 2q4+q5, 2q4+2q5]
+/// from those of q4 and q5, by the addition theorems (the one place they are written; the
+/// fast dynamics path uses it directly).
+#[inline(always)]
+pub(crate) fn harmonics(s4: f64, c4: f64, s5: f64, c5: f64) -> ([f64; 6], [f64; 6]) {
+    // q4 + q5
+    let s45 = s4 * c5 + c4 * s5;
+    let c45 = c4 * c5 - s4 * s5;
+    // 2 q4
+    let s2q4 = 2.0 * s4 * c4;
+    let c2q4 = c4 * c4 - s4 * s4;
+    // 2 q4 + q5 = q4 + (q4 + q5)
+    let s2q4q5 = s4 * c45 + c4 * s45;
+    let c2q4q5 = c4 * c45 - s4 * s45;
+    // 2 q4 + 2 q5
+    let s2q45 = 2.0 * s45 * c45;
+    let c2q45 = c45 * c45 - s45 * s45;
+    (
+        [s5, s4, s45, s2q4, s2q4q5, s2q45],
+        [c5, c4, c45, c2q4, c2q4q5, c2q45],
+    )
+}
+
 impl Trig {
     /// All sines and cosines at `q` (`q[0]` = q1 is not used: nothing depends on it).
     pub fn new(q: &Vec4) -> Self {
         let (s_q2, c_q2) = q[1].sin_cos();
         let (s_q4, c_q4) = q[2].sin_cos();
         let (s_q5, c_q5) = q[3].sin_cos();
-        // q4 + q5
-        let s_q45 = s_q4 * c_q5 + c_q4 * s_q5;
-        let c_q45 = c_q4 * c_q5 - s_q4 * s_q5;
-        // 2 q4
-        let s_2q4 = 2.0 * s_q4 * c_q4;
-        let c_2q4 = c_q4 * c_q4 - s_q4 * s_q4;
-        // 2 q4 + q5 = q4 + (q4 + q5)
-        let s_2q4q5 = s_q4 * c_q45 + c_q4 * s_q45;
-        let c_2q4q5 = c_q4 * c_q45 - s_q4 * s_q45;
-        // 2 q4 + 2 q5
-        let s_2q45 = 2.0 * s_q45 * c_q45;
-        let c_2q45 = c_q45 * c_q45 - s_q45 * s_q45;
+        let ([_, _, s_q45, s_2q4, s_2q4q5, s_2q45], [_, _, c_q45, c_2q4, c_2q4q5, c_2q45]) =
+            harmonics(s_q4, c_q4, s_q5, c_q5);
         // q4 ± q2 and q4 + q5 ± q2
         let s_q2q4 = s_q4 * c_q2 + c_q4 * s_q2;
         let c_q2q4 = c_q4 * c_q2 - s_q4 * s_q2;

@@ -181,20 +181,8 @@ impl Angles {
         let (s2, c2) = q[1].sin_cos();
         let (s4, c4) = q[2].sin_cos();
         let (s5, c5) = q[3].sin_cos();
-        let s45 = s4 * c5 + c4 * s5;
-        let c45 = c4 * c5 - s4 * s5;
-        let s2q4 = 2.0 * s4 * c4;
-        let c2q4 = c4 * c4 - s4 * s4;
-        let s2q4q5 = s4 * c45 + c4 * s45;
-        let c2q4q5 = c4 * c45 - s4 * s45;
-        let s2q45 = 2.0 * s45 * c45;
-        let c2q45 = c45 * c45 - s45 * s45;
-        Angles {
-            s2,
-            c2,
-            sh: [s5, s4, s45, s2q4, s2q4q5, s2q45],
-            ch: [c5, c4, c45, c2q4, c2q4q5, c2q45],
-        }
+        let (sh, ch) = crate::trig::harmonics(s4, c4, s5, c5);
+        Angles { s2, c2, sh, ch }
     }
 
     #[inline(always)]
