@@ -16,27 +16,15 @@ use cft_control::controller::ControllerState;
 use cft_control::{Controller, Inputs, Outputs};
 use cft_model::trajectory::SineTrajectory;
 use cft_model::{Parameters, Robot, Vec4};
-use fmi2_slave::{Experiment, InstanceContext, Model, ModelError, NoLog};
+use fmi2_slave::{InstanceContext, Model, NoLog};
 use fmu_controller::interface::*;
 use fmu_controller::{ControllerModel, Settings, Shown};
 
+mod support;
+use support::{experiment, set_reals};
+
 const H: f64 = 0.5e-3;
 
-fn experiment() -> Experiment {
-    Experiment {
-        start_time: 0.0,
-        stop_time: None,
-        tolerance: None,
-    }
-}
-
-/// Set Reals as one fmi2SetReal call does: store every value, then `values_set`.
-fn set_reals(m: &mut ControllerModel, first: u32, values: &[f64]) -> Result<(), ModelError> {
-    for (i, &v) in values.iter().enumerate() {
-        m.set_real(first + i as u32, v)?;
-    }
-    m.values_set()
-}
 
 /// Every shown output as bit patterns (so that −0.0 ≠ 0.0).
 fn bits(s: &Shown) -> Vec<u64> {

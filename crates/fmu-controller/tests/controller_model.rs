@@ -6,10 +6,13 @@
 use cft_control::{Config, Controller, Inputs, JointMode, KSchedule, Law, Outputs};
 use cft_model::trajectory::SineTrajectory;
 use cft_model::{Robot, Vec4};
-use fmi2_slave::{Experiment, InstanceContext, Model, ModelError, NoLog};
+use fmi2_slave::{InstanceContext, Model, ModelError, NoLog};
 use fmu_controller::interface::*;
 use fmu_controller::{ControllerModel, INTERFACE};
 use model_description::BaseType;
+
+mod support;
+use support::{experiment, set_reals};
 
 const H: f64 = 0.5e-3;
 
@@ -20,21 +23,6 @@ fn context() -> InstanceContext {
     }
 }
 
-fn experiment() -> Experiment {
-    Experiment {
-        start_time: 0.0,
-        stop_time: None,
-        tolerance: None,
-    }
-}
-
-/// Set Reals as one fmi2SetReal call does: store every value, then `values_set`.
-fn set_reals(m: &mut ControllerModel, first: u32, values: &[f64]) -> Result<(), ModelError> {
-    for (i, &v) in values.iter().enumerate() {
-        m.set_real(first + i as u32, v)?;
-    }
-    m.values_set()
-}
 
 fn reals<const N: usize>(m: &ControllerModel, first: u32) -> [f64; N] {
     std::array::from_fn(|i| m.get_real(first + i as u32))
