@@ -15,7 +15,7 @@ Two variants are written, so that the benchmark can tell what trigonometric shar
   down to sin/cos of q2, q4, q5, so the C code calls libm for three angles only, like
   cft-model's ``Trig``.
 
-The generated file is committed (crates/perf/csrc/dynamics_cse.c) so that the benchmark
+The generated file is committed (crates/cft-perf/csrc/dynamics_cse.c) so that the benchmark
 needs no Python; regenerate it with
 
     .venv/bin/python tools/dynamics_codegen.py            # or: python3 tools/dynamics_codegen.py
@@ -217,7 +217,7 @@ def main():
  *               (sin/cos of q2, q4, q5 only)
  *
  * Inputs: q = [q1, q2, q4, q5], qd likewise, th = theta_1..theta_32 (Table B.1 order),
- * arm = armature [4]. Compiled with -O2 by crates/perf/build.rs.
+ * arm = armature [4]. Compiled with -O2 by crates/cft-perf/build.rs.
  */
 #include <math.h>
 """

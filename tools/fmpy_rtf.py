@@ -3,7 +3,7 @@
 
 Runs one scenario (default scenarios/b-adaptation.toml, its first variant) with the packaged
 cft_plant.fmu and cft_controller.fmu through fmpy's FMU2Slave, Gauss-Seidel with exactly
-the call sequence of the Rust master (crates/cosim/src/run.rs): read both plants' q_meas,
+the call sequence of the Rust master (crates/cft-cosim/src/run.rs): read both plants' q_meas,
 set each controller's q and q_other, read its tau and set it on its plant, read the error
 index signals when the scenario has windows, record every Real output every record_every
 samples, step the plants, then the controllers. fmi2Instantiate gets loggingOn = false, as
@@ -116,7 +116,7 @@ def build(plant, controller, sc):
 
 
 def run(plant, controller, instances, sc):
-    """The loop of crates/cosim/src/run.rs. Returns (wall s, CPU s, steps, rows)."""
+    """The loop of crates/cft-cosim/src/run.rs. Returns (wall s, CPU s, steps, rows)."""
     p1, p2, c1, c2 = instances
     h = sc["step"]
     steps = round(sc["duration"] / h)

@@ -1,7 +1,7 @@
 """A small fmpy master for the 2+2 system (plants 1, 2 and controllers 1, 2) and a reader of
 the scenario files in <repo>/scenarios.
 
-It makes the same FMI calls, in the same order, as the Rust master (crates/cosim/src/run.rs),
+It makes the same FMI calls, in the same order, as the Rust master (crates/cft-cosim/src/run.rs),
 so the two must agree bit for bit:
 
 * instantiate the four instances (visible = false, logging off), set every start value of the
@@ -75,7 +75,7 @@ def fmu_dir() -> pathlib.Path:
 
 @dataclass
 class Scenario:
-    """A scenario file: the same fields and defaults as crates/cosim/src/scenario.rs."""
+    """A scenario file: the same fields and defaults as crates/cft-cosim/src/scenario.rs."""
 
     name: str
     description: str
@@ -441,7 +441,7 @@ def _loop(insts, steps, h, ordering, signals, every, sample_point, clock) -> Rec
 
 # ------------------------------------------------------------------------------ indices
 
-#: The report's error-table signals (crates/cosim/src/run.rs INDEX_SIGNALS): e11 = q1 - q_d
+#: The report's error-table signals (crates/cft-cosim/src/run.rs INDEX_SIGNALS): e11 = q1 - q_d
 #: of robot 1, e22 = q2 - q_d of robot 2, e21 = robot 2's e_sync, s1, s2; for joint j.
 def index_signals(j: int = 1) -> dict[str, str]:
     return {"e11": f"controller1.e[{j}]", "e22": f"controller2.e[{j}]",

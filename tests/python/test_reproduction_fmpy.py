@@ -1,5 +1,5 @@
 """The report's findings reproduced through FMI with the fmpy master of cosim_fmpy.py, and the
-Rust master (crates/cosim) checked against that master.
+Rust master (crates/cft-cosim) checked against that master.
 
 1. The Rust master and the fmpy master make the same calls in the same order (Gauss-Seidel),
    so on the same scenario (scenarios/agreement.toml: scenario b's settings, 5 s, k switched

@@ -1,4 +1,4 @@
-"""Scenario files (scenarios/*.toml, the format of crates/cosim/src/scenario.rs): reading,
+"""Scenario files (scenarios/*.toml, the format of crates/cft-cosim/src/scenario.rs): reading,
 overriding with sweep parameters, and writing them back for one `cft-cosim run`.
 
 A *case* is one co-simulation: a base scenario, one of its variants (or the base alone), a

@@ -11,10 +11,7 @@ fn bench(c: &mut Criterion) {
     for (name, config) in [
         ("chapter4", Config::default()),
         ("chapter5", Config::chapter5(cft_model::Robot::One)),
-        (
-            "all_adaptive",
-            Config::recommendation_6_2(cft_model::Robot::One),
-        ),
+        ("all_adaptive", Config::recommendation_6_2(cft_model::Robot::One)),
     ] {
         let mut ctrl = Controller::new(config).unwrap();
         let q0 = ctrl.compute(0.0, &Inputs::alone(Vec4::zeros())).desired.q;

@@ -97,11 +97,7 @@ impl InitialEstimate {
 
 /// ε of the adaptation law: ṡ (3.15) or ż = ṡ + Λ s (5.5).
 pub fn adaptation_error(with_z: bool, s: &Vec4, sd: &Vec4, lambda: &Vec4) -> Vec4 {
-    if with_z {
-        sd + lambda.component_mul(s)
-    } else {
-        *sd
-    }
+    if with_z { sd + lambda.component_mul(s) } else { *sd }
 }
 
 /// θ̂̇ = −Γ⁻¹ Wᵀ ε, zero in the entries of joints that are not [`JointMode::Adaptive`].
@@ -144,22 +140,14 @@ mod tests {
         let w = regressor_by_hand(&widths, &v);
         let gamma = gamma_eq_4_5(Robot::One);
         let eps = Vec4::new(1e-3, -2e-3, 3e-3, -4e-3);
-        let modes = [
-            JointMode::Adaptive,
-            JointMode::ModelBased,
-            JointMode::Adaptive,
-            JointMode::Pd,
-        ];
+        let modes =
+            [JointMode::Adaptive, JointMode::ModelBased, JointMode::Adaptive, JointMode::Pd];
         let rate = theta_dot(&w, &gamma, &eps, &modes);
         for j in 0..4 {
             let [pv, p1, p2] = entries_of_joint(j);
             let adaptive = modes[j] == JointMode::Adaptive;
             let expect = |col: usize, g: f64| {
-                if adaptive {
-                    -w[(j, col)] * eps[j] / g
-                } else {
-                    0.0
-                }
+                if adaptive { -w[(j, col)] * eps[j] / g } else { 0.0 }
             };
             assert!((rate[pv] - expect(pv, gamma[pv])).abs() < 1e-12);
             assert!((rate[p1] - expect(p1, gamma[p1])).abs() < 1e-12);
@@ -172,10 +160,7 @@ mod tests {
     #[test]
     fn cft_model_regressor_is_eq_3_11() {
         let p = cft_model::Parameters::table_b1(Robot::Two);
-        for v in [
-            Vec4::new(0.01, -0.002, 0.3, -0.05),
-            Vec4::new(-0.02, 0.19, 0.0, 1e-4),
-        ] {
+        for v in [Vec4::new(0.01, -0.002, 0.3, -0.05), Vec4::new(-0.02, 0.19, 0.0, 1e-4)] {
             let widths = p.friction_widths();
             let diff = cft_model::friction_regressor(&widths, &v) - regressor_by_hand(&widths, &v);
             assert!(diff.amax() < 1e-12);
@@ -196,11 +181,7 @@ mod tests {
         let theta: [f64; 12] = std::array::from_fn(|p| 10.0 + p as f64);
         let th = InitialEstimate::section_4_1().resolve(&theta);
         for p in 0..12 {
-            let expected = if [0, 4, 8].contains(&p) {
-                1.5 * theta[p]
-            } else {
-                theta[p]
-            };
+            let expected = if [0, 4, 8].contains(&p) { 1.5 * theta[p] } else { theta[p] };
             assert_eq!(th[p], expected);
         }
         let abs = InitialEstimate::Absolute(theta).resolve(&[0.0; 12]);
@@ -213,10 +194,7 @@ mod tests {
         let sd = Vec4::new(0.1, 0.1, 0.1, 0.1);
         let lambda = Vec4::repeat(5.0);
         assert_eq!(adaptation_error(false, &s, &sd, &lambda), sd);
-        assert_eq!(
-            adaptation_error(true, &s, &sd, &lambda),
-            Vec4::new(5.1, 10.1, 15.1, 20.1)
-        );
+        assert_eq!(adaptation_error(true, &s, &sd, &lambda), Vec4::new(5.1, 10.1, 15.1, 20.1));
     }
 
     #[test]

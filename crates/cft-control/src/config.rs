@@ -88,11 +88,7 @@ pub struct Config {
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ConfigError {
     #[error("{name}[{index}] = {value} must be finite and >= 0")]
-    NegativeOrNonFiniteGain {
-        name: &'static str,
-        index: usize,
-        value: f64,
-    },
+    NegativeOrNonFiniteGain { name: &'static str, index: usize, value: f64 },
     #[error("gamma[{index}] = {value} must be finite and > 0 (its inverse is the adaptation rate)")]
     NonPositiveGamma { index: usize, value: f64 },
     #[error("theta0[{index}] = {value} is not finite")]
@@ -102,10 +98,7 @@ pub enum ConfigError {
     #[error("error-index window [{t1}, {t2}] must have finite t1 < t2")]
     BadWindow { t1: f64, t2: f64 },
     #[error("the desired trajectory fails at t = {t}: {source}")]
-    Trajectory {
-        t: f64,
-        source: cft_model::kinematics::KinematicsError,
-    },
+    Trajectory { t: f64, source: cft_model::kinematics::KinematicsError },
 }
 
 impl Config {
@@ -119,12 +112,7 @@ impl Config {
             gamma: gamma_eq_4_5(robot),
             lambda: Vec4::repeat(lambda_eq_5_16(robot)),
             law: Law::Chapter3,
-            modes: [
-                JointMode::Adaptive,
-                JointMode::ModelBased,
-                JointMode::Pd,
-                JointMode::Pd,
-            ],
+            modes: [JointMode::Adaptive, JointMode::ModelBased, JointMode::Pd, JointMode::Pd],
             coupling: Coupling::Mutual,
             k: KSchedule::constant(0.0),
             theta0: InitialEstimate::section_4_1(),
@@ -149,10 +137,7 @@ impl Config {
 
     /// Chapter 4 with all four joints adaptive (recommendation 6.2).
     pub fn recommendation_6_2(robot: Robot) -> Self {
-        Self {
-            modes: [JointMode::Adaptive; 4],
-            ..Self::chapter4(robot)
-        }
+        Self { modes: [JointMode::Adaptive; 4], ..Self::chapter4(robot) }
     }
 
     /// The initial estimate θ̂(0) this configuration resolves to.
@@ -232,12 +217,7 @@ mod tests {
         assert_eq!(c.law, Law::Chapter3);
         assert_eq!(
             c.modes,
-            [
-                JointMode::Adaptive,
-                JointMode::ModelBased,
-                JointMode::Pd,
-                JointMode::Pd
-            ]
+            [JointMode::Adaptive, JointMode::ModelBased, JointMode::Pd, JointMode::Pd]
         );
         assert_eq!(c.k.at(0.0), 0.0);
         assert_eq!(c.k.at(1e4), 0.0);
@@ -264,35 +244,19 @@ mod tests {
     fn invalid_configs_are_rejected_with_the_offending_field() {
         let mut c = Config::default();
         c.gamma[3] = 0.0;
-        assert_eq!(
-            c.validate(),
-            Err(ConfigError::NonPositiveGamma {
-                index: 3,
-                value: 0.0
-            })
-        );
+        assert_eq!(c.validate(), Err(ConfigError::NonPositiveGamma { index: 3, value: 0.0 }));
         let mut c = Config::default();
         c.kd[1] = -1.0;
         assert!(matches!(
             c.validate(),
-            Err(ConfigError::NegativeOrNonFiniteGain {
-                name: "kd",
-                index: 1,
-                ..
-            })
+            Err(ConfigError::NegativeOrNonFiniteGain { name: "kd", index: 1, .. })
         ));
         let c = Config {
             estimator: VelocityEstimator::LowPass { cutoff_hz: 0.0 },
             ..Config::default()
         };
-        assert!(matches!(
-            c.validate(),
-            Err(ConfigError::NonPositiveFrequency { .. })
-        ));
-        let c = Config {
-            window: Window { t1: 5.0, t2: 5.0 },
-            ..Config::default()
-        };
+        assert!(matches!(c.validate(), Err(ConfigError::NonPositiveFrequency { .. })));
+        let c = Config { window: Window { t1: 5.0, t2: 5.0 }, ..Config::default() };
         assert!(matches!(c.validate(), Err(ConfigError::BadWindow { .. })));
     }
 }

@@ -23,10 +23,10 @@ use cft_model::Vec4;
 
 use crate::adaptation::{Theta, adaptation_error, euler_step, theta_dot};
 use crate::config::{Config, ConfigError, FirstSample};
-use crate::schedule::KSchedule;
 use crate::error_index::{ErrorAccumulator, ErrorIndices};
 use crate::law::{Gains, torque};
 use crate::reference::{Desired, Measured, reference};
+use crate::schedule::KSchedule;
 use crate::velocity::{Channel, Estimate};
 
 /// The measurements at one sample.
@@ -43,11 +43,7 @@ pub struct Inputs {
 impl Inputs {
     /// A robot without neighbours.
     pub fn alone(q: Vec4) -> Self {
-        Self {
-            q,
-            neighbours_sum: Vec4::zeros(),
-            n_neighbours: 0,
-        }
+        Self { q, neighbours_sum: Vec4::zeros(), n_neighbours: 0 }
     }
 
     /// A robot with neighbours at `others`.
@@ -187,11 +183,7 @@ impl Controller {
         let h = self.h_last;
         let own = self.own.estimate(&cfg.estimator, &inputs.q, h, (&v0, &a0));
         let fresh = Channel::default();
-        let nb_channel = if n == self.n_last {
-            &self.neighbours
-        } else {
-            &fresh
-        };
+        let nb_channel = if n == self.n_last { &self.neighbours } else { &fresh };
         let neighbours = nb_channel.estimate(
             &cfg.estimator,
             &inputs.neighbours_sum,
@@ -199,28 +191,12 @@ impl Controller {
             (&(v0 * nf), &(a0 * nf)),
         );
         let k = self.k_at(t);
-        let measured = Measured {
-            q: inputs.q,
-            own,
-            n,
-            sum: inputs.neighbours_sum,
-            neighbours,
-        };
+        let measured = Measured { q: inputs.q, own, n, sum: inputs.neighbours_sum, neighbours };
         let r = reference(cfg.coupling, k, &desired, &measured);
         let signals = cfg.law.signals(&own.vel, &r, &desired);
-        let gains = Gains {
-            kp: cfg.kp,
-            kd: cfg.kd,
-        };
-        let tq = torque(
-            &self.dynamics,
-            &cfg.modes,
-            &gains,
-            &inputs.q,
-            &signals,
-            &r,
-            &self.theta_hat,
-        );
+        let gains = Gains { kp: cfg.kp, kd: cfg.kd };
+        let tq =
+            torque(&self.dynamics, &cfg.modes, &gains, &inputs.q, &signals, &r, &self.theta_hat);
         let z_dot = adaptation_error(true, &r.s, &r.sd, &cfg.lambda);
         let eps = adaptation_error(signals.adapt_with_z, &r.s, &r.sd, &cfg.lambda);
         let theta_hat_dot = theta_dot(&tq.regressor, &cfg.gamma, &eps, &cfg.modes);
@@ -249,8 +225,7 @@ impl Controller {
         if inputs.n_neighbours != self.n_last {
             self.neighbours.reset();
         }
-        self.neighbours
-            .commit(est, &inputs.neighbours_sum, &outputs.neighbours, h);
+        self.neighbours.commit(est, &inputs.neighbours_sum, &outputs.neighbours, h);
         self.n_last = inputs.n_neighbours;
         self.theta_hat = euler_step(&self.theta_hat, &outputs.theta_hat_dot, h);
         let r = &outputs.reference;
@@ -371,10 +346,7 @@ mod tests {
             theta += out.theta_hat_dot * H;
         }
         let (q, qj) = pos[2];
-        (
-            ctrl.compute(2.0 * H, &Inputs::with_neighbours(q, &[qj])),
-            theta,
-        )
+        (ctrl.compute(2.0 * H, &Inputs::with_neighbours(q, &[qj])), theta)
     }
 
     /// τ and θ̂̇ at sample 2 computed by hand from the positions, eqs. 3.2–3.6, 3.15,
@@ -389,11 +361,7 @@ mod tests {
         let d = out.desired;
         let k = cfg.k.at(2.0 * H);
         let (q_r, qd_r, qdd_r) = match cfg.coupling {
-            Coupling::Mutual => (
-                d.q - (q - qj) * k,
-                d.qd - (v - vj) * k,
-                d.qdd - (a - aj) * k,
-            ),
+            Coupling::Mutual => (d.q - (q - qj) * k, d.qd - (v - vj) * k, d.qdd - (a - aj) * k),
             Coupling::Leader => (d.q, d.qd, d.qdd),
             Coupling::Follower => (qj, vj, aj),
         };
@@ -439,21 +407,11 @@ mod tests {
 
     #[test]
     fn each_law_torque_and_adaptation_rate_equal_a_hand_computation() {
-        let laws = [
-            Law::Chapter3,
-            Law::RobustQr,
-            Law::RobustQd,
-            Law::RobustQddD,
-            Law::RobustQdQddD,
-        ];
+        let laws =
+            [Law::Chapter3, Law::RobustQr, Law::RobustQd, Law::RobustQddD, Law::RobustQdQddD];
         let mode_sets = [
             [JointMode::Adaptive; 4],
-            [
-                JointMode::Adaptive,
-                JointMode::ModelBased,
-                JointMode::Pd,
-                JointMode::PurePd,
-            ],
+            [JointMode::Adaptive, JointMode::ModelBased, JointMode::Pd, JointMode::PurePd],
         ];
         for coupling in [Coupling::Mutual, Coupling::Leader, Coupling::Follower] {
             for law in laws {
@@ -497,10 +455,7 @@ mod tests {
             k: KSchedule::constant(0.5),
             ..Config::chapter4(Robot::One)
         };
-        let follower_cfg = Config {
-            coupling: Coupling::Follower,
-            ..Config::chapter4(Robot::Two)
-        };
+        let follower_cfg = Config { coupling: Coupling::Follower, ..Config::chapter4(Robot::Two) };
         let probe = Controller::new(leader_cfg.clone()).unwrap();
         let pos = positions(&probe);
         // Run each controller twice, the second time with the other robot moved.
@@ -510,18 +465,13 @@ mod tests {
             let mut tau = Vec4::zeros();
             for (n, (q, qj)) in pos.iter().enumerate() {
                 let other = if moved { qj + offset * n as f64 } else { *qj };
-                tau = ctrl
-                    .step(n as f64 * H, H, &Inputs::with_neighbours(*q, &[other]))
-                    .tau;
+                tau = ctrl.step(n as f64 * H, H, &Inputs::with_neighbours(*q, &[other])).tau;
             }
             tau
         };
         assert_eq!(tau_of(&leader_cfg, false), tau_of(&leader_cfg, true));
         let (a, b) = (tau_of(&follower_cfg, false), tau_of(&follower_cfg, true));
-        assert!(
-            (a - b).amax() > 1.0,
-            "follower τ {a} does not react to the leader ({b})"
-        );
+        assert!((a - b).amax() > 1.0, "follower τ {a} does not react to the leader ({b})");
     }
 
     #[test]
@@ -580,10 +530,7 @@ mod tests {
     fn first_sample_uses_the_trajectory_derivatives_for_own_and_neighbour_sum() {
         let ctrl = Controller::new(Config::default()).unwrap();
         let pos = positions(&ctrl);
-        let out = ctrl.compute(
-            0.0,
-            &Inputs::with_neighbours(pos[0].0, &[pos[0].1, pos[0].1]),
-        );
+        let out = ctrl.compute(0.0, &Inputs::with_neighbours(pos[0].0, &[pos[0].1, pos[0].1]));
         assert_eq!(out.own.vel, out.desired.qd);
         assert_eq!(out.own.acc, out.desired.qdd);
         assert_eq!(out.neighbours.vel, out.desired.qd * 2.0);

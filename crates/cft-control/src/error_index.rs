@@ -40,10 +40,7 @@ impl Window {
 impl Default for Window {
     /// [0, ∞): the mean over the whole run.
     fn default() -> Self {
-        Self {
-            t1: 0.0,
-            t2: f64::INFINITY,
-        }
+        Self { t1: 0.0, t2: f64::INFINITY }
     }
 }
 
@@ -80,13 +77,7 @@ pub struct ErrorAccumulator {
 impl ErrorAccumulator {
     /// Empty accumulators for `window`.
     pub fn new(window: Window) -> Self {
-        Self {
-            window,
-            s: Vec4::zeros(),
-            e: Vec4::zeros(),
-            e_sync: Vec4::zeros(),
-            covered: 0.0,
-        }
+        Self { window, s: Vec4::zeros(), e: Vec4::zeros(), e_sync: Vec4::zeros(), covered: 0.0 }
     }
 
     /// Add the sample at `t` held for `h` (rectangle rule).
@@ -101,11 +92,7 @@ impl ErrorAccumulator {
 
     /// The indices so far (zero before the window starts).
     pub fn indices(&self) -> ErrorIndices {
-        let scale = if self.covered > 0.0 {
-            1.0 / self.covered
-        } else {
-            0.0
-        };
+        let scale = if self.covered > 0.0 { 1.0 / self.covered } else { 0.0 };
         ErrorIndices {
             s: self.s * scale,
             e: self.e * scale,
@@ -130,10 +117,7 @@ mod tests {
         // trigonometric polynomials sampled uniformly over whole periods.
         let (a, omega, h) = (0.3, 0.2, 0.5e-3);
         let period = 2.0 * std::f64::consts::PI / omega;
-        let window = Window {
-            t1: 0.0,
-            t2: period,
-        };
+        let window = Window { t1: 0.0, t2: period };
         let mut acc = ErrorAccumulator::new(window);
         let n = (period / h).round() as usize;
         let h = period / n as f64;
@@ -168,13 +152,7 @@ mod tests {
     #[test]
     fn index_is_zero_before_the_window_starts() {
         let mut acc = ErrorAccumulator::new(Window { t1: 10.0, t2: 20.0 });
-        acc.add(
-            0.0,
-            0.5e-3,
-            &Vec4::repeat(1.0),
-            &Vec4::repeat(1.0),
-            &Vec4::repeat(1.0),
-        );
+        acc.add(0.0, 0.5e-3, &Vec4::repeat(1.0), &Vec4::repeat(1.0), &Vec4::repeat(1.0));
         assert_eq!(acc.indices().s, Vec4::zeros());
         assert_eq!(acc.indices().covered, 0.0);
     }
@@ -209,12 +187,6 @@ impl ErrorAccumulator {
 
     /// The accumulator with sums `a` (the inverse of [`ErrorAccumulator::sums`]).
     pub fn from_sums(a: &AccumulatorSums) -> Self {
-        Self {
-            window: a.window,
-            s: a.s,
-            e: a.e,
-            e_sync: a.e_sync,
-            covered: a.covered,
-        }
+        Self { window: a.window, s: a.s, e: a.e, e_sync: a.e_sync, covered: a.covered }
     }
 }

@@ -110,13 +110,7 @@ impl Law {
             Law::RobustQddD => (d.qdd, r.qd, r.qd, r.qd, true),
             Law::RobustQdQddD => (d.qdd, d.qd, d.qd, d.qd, true),
         };
-        LawSignals {
-            acc,
-            c_arg,
-            c_vec,
-            friction_vel,
-            adapt_with_z,
-        }
+        LawSignals { acc, c_arg, c_vec, friction_vel, adapt_with_z }
     }
 }
 

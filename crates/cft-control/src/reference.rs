@@ -57,11 +57,7 @@ pub struct Desired {
 /// so within a period) the sample is NaN, and so is every torque computed from it.
 pub fn desired_at(trajectory: &SineTrajectory, t: f64) -> Desired {
     match trajectory.joint(t) {
-        Ok(j) => Desired {
-            q: j.q,
-            qd: j.qd,
-            qdd: j.qdd,
-        },
+        Ok(j) => Desired { q: j.q, qd: j.qd, qdd: j.qdd },
         Err(_) => Desired {
             q: Vec4::repeat(f64::NAN),
             qd: Vec4::repeat(f64::NAN),
@@ -106,13 +102,7 @@ pub struct Measured {
 
 /// The reference and the errors of robot i for the weight `k`.
 pub fn reference(coupling: Coupling, k: f64, desired: &Desired, m: &Measured) -> Reference {
-    let Measured {
-        q,
-        own,
-        n,
-        sum,
-        neighbours,
-    } = m;
+    let Measured { q, own, n, sum, neighbours } = m;
     let n = *n;
     let nf = f64::from(n);
     let e_sync = q * nf - sum;
@@ -120,11 +110,7 @@ pub fn reference(coupling: Coupling, k: f64, desired: &Desired, m: &Measured) ->
         Coupling::Mutual => {
             let ed_sync = own.vel * nf - neighbours.vel;
             let edd_sync = own.acc * nf - neighbours.acc;
-            (
-                desired.q - e_sync * k,
-                desired.qd - ed_sync * k,
-                desired.qdd - edd_sync * k,
-            )
+            (desired.q - e_sync * k, desired.qd - ed_sync * k, desired.qdd - edd_sync * k)
         }
         Coupling::Leader => (desired.q, desired.qd, desired.qdd),
         Coupling::Follower if n > 0 => (sum / nf, neighbours.vel / nf, neighbours.acc / nf),
@@ -150,13 +136,7 @@ mod tests {
     }
 
     fn measured(q: Vec4, own: Estimate, n: u32, sum: Vec4, neighbours: Estimate) -> Measured {
-        Measured {
-            q,
-            own,
-            n,
-            sum,
-            neighbours,
-        }
+        Measured { q, own, n, sum, neighbours }
     }
 
     fn desired() -> Desired {

@@ -57,21 +57,14 @@ impl KSchedule {
     pub fn constant(k: f64) -> Self {
         let mut values = [0.0; MAX_BREAKPOINTS];
         values[0] = k;
-        Self {
-            len: 1,
-            times: [0.0; MAX_BREAKPOINTS],
-            values,
-        }
+        Self { len: 1, times: [0.0; MAX_BREAKPOINTS], values }
     }
 
     /// A schedule from breakpoint times (strictly increasing) and the values that hold from
     /// each of them on.
     pub fn piecewise(times: &[f64], values: &[f64]) -> Result<Self, ScheduleError> {
         if times.len() != values.len() {
-            return Err(ScheduleError::LengthMismatch {
-                times: times.len(),
-                values: values.len(),
-            });
+            return Err(ScheduleError::LengthMismatch { times: times.len(), values: values.len() });
         }
         if times.is_empty() {
             return Err(ScheduleError::Empty);
@@ -92,11 +85,7 @@ impl KSchedule {
                 return Err(ScheduleError::NotFinite { index, t, k });
             }
             if index > 0 && t <= times[index - 1] {
-                return Err(ScheduleError::NotIncreasing {
-                    index,
-                    t,
-                    previous: times[index - 1],
-                });
+                return Err(ScheduleError::NotIncreasing { index, t, previous: times[index - 1] });
             }
             s.times[index] = t;
             s.values[index] = k;
@@ -106,11 +95,8 @@ impl KSchedule {
 
     /// Fig. 4.1 (§4.1): k rises by 0.2 every 50 s from 0 at t = 0 to 1.0 at t = 250 s and stays.
     pub fn fig_4_1() -> Self {
-        Self::piecewise(
-            &[0.0, 50.0, 100.0, 150.0, 200.0, 250.0],
-            &[0.0, 0.2, 0.4, 0.6, 0.8, 1.0],
-        )
-        .expect("the Fig. 4.1 breakpoints are valid")
+        Self::piecewise(&[0.0, 50.0, 100.0, 150.0, 200.0, 250.0], &[0.0, 0.2, 0.4, 0.6, 0.8, 1.0])
+            .expect("the Fig. 4.1 breakpoints are valid")
     }
 
     /// §4.2: k = 0 for the first 200 s, then 0.1.
@@ -217,10 +203,7 @@ mod tests {
         assert_eq!(KSchedule::piecewise(&[], &[]), Err(ScheduleError::Empty));
         assert_eq!(
             KSchedule::piecewise(&[0.0], &[0.0, 1.0]),
-            Err(ScheduleError::LengthMismatch {
-                times: 1,
-                values: 2
-            })
+            Err(ScheduleError::LengthMismatch { times: 1, values: 2 })
         );
         let many = [0.0; MAX_BREAKPOINTS + 1];
         assert_eq!(

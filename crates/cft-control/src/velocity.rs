@@ -65,11 +65,7 @@ pub struct Estimate {
 
 impl Estimate {
     pub fn zeros() -> Self {
-        Self {
-            pos: Vec4::zeros(),
-            vel: Vec4::zeros(),
-            acc: Vec4::zeros(),
-        }
+        Self { pos: Vec4::zeros(), vel: Vec4::zeros(), acc: Vec4::zeros() }
     }
 }
 
@@ -86,22 +82,14 @@ pub struct Channel {
 
 impl Default for Channel {
     fn default() -> Self {
-        Self {
-            last_y: Vec4::zeros(),
-            last: Estimate::zeros(),
-            started: false,
-        }
+        Self { last_y: Vec4::zeros(), last: Estimate::zeros(), started: false }
     }
 }
 
 /// The observer gains `(α, β, γ)` for a triple error pole at `rho`.
 pub fn observer_gains(rho: f64) -> (f64, f64, f64) {
     let m = 1.0 - rho;
-    (
-        1.0 - rho * rho * rho,
-        1.5 * m * m * (1.0 + rho),
-        0.5 * m * m * m,
-    )
+    (1.0 - rho * rho * rho, 1.5 * m * m * (1.0 + rho), 0.5 * m * m * m)
 }
 
 /// The steady-state lag (s) of the velocity estimate behind the true velocity for a signal
@@ -134,11 +122,7 @@ impl Channel {
         initial: (&Vec4, &Vec4),
     ) -> Estimate {
         if !self.started {
-            return Estimate {
-                pos: *y,
-                vel: *initial.0,
-                acc: *initial.1,
-            };
+            return Estimate { pos: *y, vel: *initial.0, acc: *initial.1 };
         }
         match *kind {
             VelocityEstimator::BackwardDifference => {
@@ -287,11 +271,7 @@ mod tests {
             let a_scaled = d * a * d.try_inverse().unwrap();
             let m = a_scaled - Matrix3::identity() * rho;
             let cube = m * m * m;
-            assert!(
-                cube.norm() < 1e-12,
-                "bw {bw}: |(A − ρI)³| = {}",
-                cube.norm()
-            );
+            assert!(cube.norm() < 1e-12, "bw {bw}: |(A − ρI)³| = {}", cube.norm());
         }
     }
 
@@ -342,19 +322,11 @@ pub struct ChannelMemory {
 impl Channel {
     /// The memory as plain values.
     pub fn memory(&self) -> ChannelMemory {
-        ChannelMemory {
-            last_y: self.last_y,
-            last: self.last,
-            started: self.started,
-        }
+        ChannelMemory { last_y: self.last_y, last: self.last, started: self.started }
     }
 
     /// The channel with memory `m` (the inverse of [`Channel::memory`]).
     pub fn from_memory(m: &ChannelMemory) -> Self {
-        Self {
-            last_y: m.last_y,
-            last: m.last,
-            started: m.started,
-        }
+        Self { last_y: m.last_y, last: m.last, started: m.started }
     }
 }

@@ -13,11 +13,7 @@ use common::{H, Plant, run};
 /// the trajectory of `ctrl`'s configuration: q(0) = q_d(0), q̇(0) = q̇_d(0).
 fn plant_on_trajectory(robot: Robot, ctrl: &Controller) -> Plant {
     let d = ctrl.compute(0.0, &Inputs::alone(Vec4::zeros())).desired;
-    Plant {
-        params: Parameters::table_b1(robot),
-        q: d.q,
-        qd: d.qd,
-    }
+    Plant { params: Parameters::table_b1(robot), q: d.q, qd: d.qd }
 }
 
 /// `[a, b, c, d]` in scientific notation.
@@ -30,13 +26,9 @@ fn max_abs_s_at(config: Config, h: f64, seconds: f64) -> Vec4 {
     let mut ctrl = [Controller::new(config).unwrap()];
     let mut plant = [plant_on_trajectory(Robot::One, &ctrl[0])];
     let mut worst = Vec4::zeros();
-    run(
-        &mut plant,
-        &mut ctrl,
-        h,
-        (seconds / h).round() as usize,
-        &mut |_, _, outs, _| worst = worst.sup(&outs[0].reference.s.abs()),
-    );
+    run(&mut plant, &mut ctrl, h, (seconds / h).round() as usize, &mut |_, _, outs, _| {
+        worst = worst.sup(&outs[0].reference.s.abs())
+    });
     worst
 }
 
@@ -89,10 +81,7 @@ fn s_is_only_the_first_order_sampling_error_when_plant_matches_model_exactly() {
     ignore = "minutes without optimisation: cargo test -p cft-control --release"
 )]
 fn pd_joints_track_with_gravity_compensation_and_sag_without() {
-    let base = Config {
-        theta0: InitialEstimate::exact(),
-        ..Config::chapter4(Robot::One)
-    };
+    let base = Config { theta0: InitialEstimate::exact(), ..Config::chapter4(Robot::One) };
     let with_g = max_abs_s(base.clone(), 10.0);
     let pure = max_abs_s(
         Config {
@@ -129,17 +118,11 @@ fn adaptation_run(config: Config, seconds: f64) -> AdaptationRun {
     let mut plant = [plant_on_trajectory(Robot::One, &ctrl[0])];
     let theta_start = *ctrl[0].theta_hat();
     let mut visited = Vec::new();
-    run(
-        &mut plant,
-        &mut ctrl,
-        H,
-        (seconds / H).round() as usize,
-        &mut |step, t, outs, _| {
-            if step % 10 == 0 && window.covers(t, H) {
-                visited.push(outs[0].own.vel[0]);
-            }
-        },
-    );
+    run(&mut plant, &mut ctrl, H, (seconds / H).round() as usize, &mut |step, t, outs, _| {
+        if step % 10 == 0 && window.covers(t, H) {
+            visited.push(outs[0].own.vel[0]);
+        }
+    });
     AdaptationRun {
         index_s1: ctrl[0].indices().s[0],
         theta_start,
@@ -174,23 +157,11 @@ fn q1_entries(th: &Theta) -> [f64; 3] {
 )]
 fn adaptation_reduces_the_s1_error_index_tenfold_within_60_s() {
     let seconds = 60.0;
-    let window = Window {
-        t1: seconds - 10.0,
-        t2: seconds,
-    };
+    let window = Window { t1: seconds - 10.0, t2: seconds };
     for law in [Law::Chapter3, Law::RobustQr] {
-        let adaptive = Config {
-            window,
-            law,
-            ..Config::chapter4(Robot::One)
-        };
+        let adaptive = Config { window, law, ..Config::chapter4(Robot::One) };
         let fixed = Config {
-            modes: [
-                JointMode::ModelBased,
-                JointMode::ModelBased,
-                JointMode::Pd,
-                JointMode::Pd,
-            ],
+            modes: [JointMode::ModelBased, JointMode::ModelBased, JointMode::Pd, JointMode::Pd],
             ..adaptive.clone()
         };
         let with = adaptation_run(adaptive, seconds);
@@ -250,28 +221,22 @@ fn lyapunov_function_3_12_does_not_increase_under_adaptation_3_15() {
     let mut plant = [plant_on_trajectory(Robot::One, &ctrl[0])];
     let (mut v0, mut v_max, mut v_last, mut dissipated) = (f64::NAN, 0.0_f64, 0.0, 0.0);
     let seconds = 60.0;
-    run(
-        &mut plant,
-        &mut ctrl,
-        H,
-        (seconds / H).round() as usize,
-        &mut |step, _, outs, plants| {
-            let (o, p) = (&outs[0], &plants[0]);
-            let s = p.q - o.desired.q;
-            let sd = p.qd - o.desired.qd;
-            let m = cft_model::mass_matrix(&p.params, &cft_model::Trig::new(&p.q));
-            let e = o.theta_hat - truth;
-            let v = 0.5 * sd.dot(&(m * sd))
-                + 0.5 * s.dot(&kp.component_mul(&s))
-                + 0.5 * e.dot(&gamma.component_mul(&e));
-            if step == 0 {
-                v0 = v;
-            }
-            v_max = v_max.max(v);
-            v_last = v;
-            dissipated += sd.dot(&kd.component_mul(&sd)) * H;
-        },
-    );
+    run(&mut plant, &mut ctrl, H, (seconds / H).round() as usize, &mut |step, _, outs, plants| {
+        let (o, p) = (&outs[0], &plants[0]);
+        let s = p.q - o.desired.q;
+        let sd = p.qd - o.desired.qd;
+        let m = cft_model::mass_matrix(&p.params, &cft_model::Trig::new(&p.q));
+        let e = o.theta_hat - truth;
+        let v = 0.5 * sd.dot(&(m * sd))
+            + 0.5 * s.dot(&kp.component_mul(&s))
+            + 0.5 * e.dot(&gamma.component_mul(&e));
+        if step == 0 {
+            v0 = v;
+        }
+        v_max = v_max.max(v);
+        v_last = v;
+        dissipated += sd.dot(&kd.component_mul(&sd)) * H;
+    });
     println!(
         "V(0) = {v0:.4}, max V = {v_max:.4}, V({seconds} s) = {v_last:.4}, ∫ṡᵀK_dṡ = {dissipated:.4}, V(0) − V(T) − ∫ = {:.2e}",
         v0 - v_last - dissipated
@@ -294,22 +259,14 @@ fn mutual_coupling_reduces_the_synchronization_error_between_two_robots() {
     // §5.2 / Table 5.1: switching k from 0 to 0.1 makes e_21 smaller. Robot 1 under-
     // compensates its q1 friction by 30 % (fixed, no adaptation), robot 2 is exact.
     let seconds = 40.0;
-    let window = Window {
-        t1: 10.0,
-        t2: seconds,
-    };
+    let window = Window { t1: 10.0, t2: seconds };
     let sync_index = |k: f64| {
         let mut rel = [0.0; 12];
         for p in [0, 4, 8] {
             rel[p] = -0.3;
         }
         let cfg = |robot, theta0| Config {
-            modes: [
-                JointMode::ModelBased,
-                JointMode::ModelBased,
-                JointMode::Pd,
-                JointMode::Pd,
-            ],
+            modes: [JointMode::ModelBased, JointMode::ModelBased, JointMode::Pd, JointMode::Pd],
             theta0,
             k: cft_control::KSchedule::constant(k),
             window,
@@ -323,18 +280,8 @@ fn mutual_coupling_reduces_the_synchronization_error_between_two_robots() {
             plant_on_trajectory(Robot::One, &ctrls[0]),
             plant_on_trajectory(Robot::Two, &ctrls[1]),
         ];
-        run(
-            &mut plants,
-            &mut ctrls,
-            H,
-            (seconds / H).round() as usize,
-            &mut |_, _, _, _| {},
-        );
-        (
-            ctrls[1].indices().e_sync[0],
-            ctrls[0].indices().e[0],
-            ctrls[1].indices().e[0],
-        )
+        run(&mut plants, &mut ctrls, H, (seconds / H).round() as usize, &mut |_, _, _, _| {});
+        (ctrls[1].indices().e_sync[0], ctrls[0].indices().e[0], ctrls[1].indices().e[0])
     };
     let (sync0, e11_0, e22_0) = sync_index(0.0);
     let (sync1, e11_1, e22_1) = sync_index(0.1);

@@ -13,9 +13,7 @@ fn min_eig(p: &Parameters, path: &[Vec4], delta: f64, n: usize) -> (f64, Vec4) {
     let offsets: Vec<f64> = if delta == 0.0 {
         vec![0.0]
     } else {
-        (0..n)
-            .map(|i| -delta + 2.0 * delta * i as f64 / (n - 1) as f64)
-            .collect()
+        (0..n).map(|i| -delta + 2.0 * delta * i as f64 / (n - 1) as f64).collect()
     };
     for q in path {
         for &d2 in &offsets {
@@ -37,18 +35,10 @@ fn main() {
     let traj = SineTrajectory::table_4_1();
     let n_path = 2000;
     let path: Vec<Vec4> = (0..=n_path)
-        .map(|k| {
-            traj.joint(traj.period() * k as f64 / n_path as f64)
-                .unwrap()
-                .q
-        })
+        .map(|k| traj.joint(traj.period() * k as f64 / n_path as f64).unwrap().q)
         .collect();
-    let lo = path
-        .iter()
-        .fold(Vec4::repeat(f64::INFINITY), |a, q| a.inf(q));
-    let hi = path
-        .iter()
-        .fold(Vec4::repeat(f64::NEG_INFINITY), |a, q| a.sup(q));
+    let lo = path.iter().fold(Vec4::repeat(f64::INFINITY), |a, q| a.inf(q));
+    let hi = path.iter().fold(Vec4::repeat(f64::NEG_INFINITY), |a, q| a.sup(q));
     println!("Table 4.1 path, q5<0 branch: min q = {:.4?}", lo.as_slice());
     println!("                             max q = {:.4?}", hi.as_slice());
     let coarse: Vec<Vec4> = path.iter().step_by(10).copied().collect();
@@ -73,13 +63,9 @@ fn main() {
             "  default, fine grid (every path point, 11^3 offsets): {ef:+.4} at {:.3?}",
             qf.as_slice()
         );
-        let upper = SineTrajectory {
-            branch: cft_model::Branch::Q5Positive,
-            ..traj
-        };
-        let upath: Vec<Vec4> = (0..=200)
-            .map(|k| upper.joint(upper.period() * k as f64 / 200.0).unwrap().q)
-            .collect();
+        let upper = SineTrajectory { branch: cft_model::Branch::Q5Positive, ..traj };
+        let upath: Vec<Vec4> =
+            (0..=200).map(|k| upper.joint(upper.period() * k as f64 / 200.0).unwrap().q).collect();
         println!(
             "  q5>0 branch path (for information): armature 0 {:+.4}, default {:+.4}",
             min_eig(&published, &upath, 0.0, 1).0,
@@ -114,10 +100,7 @@ fn main() {
             let mut found = None;
             for k in 0..=30 {
                 let a45 = 0.05 * f64::from(k);
-                let p = Parameters {
-                    armature: [0.0, a2, a45, a45],
-                    ..published
-                };
+                let p = Parameters { armature: [0.0, a2, a45, a45], ..published };
                 if min_eig(&p, &coarse, delta, 9).0 >= 0.05 {
                     found = Some(a45);
                     break;

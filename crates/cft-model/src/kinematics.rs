@@ -35,11 +35,7 @@ pub enum Branch {
 impl Branch {
     /// The branch a configuration lies on (q5 = 0 counts as [`Branch::Q5Positive`]).
     pub fn of(q: &Vec4) -> Branch {
-        if q[3] < 0.0 {
-            Branch::Q5Negative
-        } else {
-            Branch::Q5Positive
-        }
+        if q[3] < 0.0 { Branch::Q5Negative } else { Branch::Q5Positive }
     }
 }
 
@@ -99,12 +95,7 @@ pub fn constrained_coordinates(q: &Vec4) -> ConstrainedCoordinates {
 pub fn tool_coordinates(q: &Vec4) -> Vec4 {
     let (s4, c4) = q[2].sin_cos();
     let (s45, c45) = (q[2] + q[3]).sin_cos();
-    Vec4::new(
-        L2 - (L4 + L6) * (c45 + c4),
-        D - DS - L6 * (s45 + s4),
-        q[1] + X_C3_OFFSET,
-        q[0] - DS,
-    )
+    Vec4::new(L2 - (L4 + L6) * (c45 + c4), D - DS - L6 * (s45 + s4), q[1] + X_C3_OFFSET, q[0] - DS)
 }
 
 /// The tool Jacobian J(q) = ∂x_c/∂q (rows x_c1..x_c4, columns q1, q2, q4, q5).
@@ -175,11 +166,7 @@ pub fn joint_coordinates(x: &Vec4, branch: Branch) -> Result<Vec4, KinematicsErr
     let ss = (D - DS - x[1]) / L6;
     let rho = cs.hypot(ss);
     if rho > 2.0 {
-        return Err(KinematicsError::OutOfReach {
-            rho,
-            x_c1: x[0],
-            x_c2: x[1],
-        });
+        return Err(KinematicsError::OutOfReach { rho, x_c1: x[0], x_c2: x[1] });
     }
     let half = (0.5 * rho).min(1.0).acos(); // |q5| / 2
     let q5 = match branch {

@@ -87,8 +87,8 @@ pub type Mat4 = nalgebra::SMatrix<f64, 4, 4>;
 pub type Regressor = nalgebra::SMatrix<f64, 4, 12>;
 
 pub use dynamics::{
-    Dynamics, DynamicsError, MassFactor, Terms, coriolis_matrix, coriolis_vector, forward_dynamics, gravity,
-    inverse_dynamics, kinetic_energy, mass_matrix, mass_matrix_dot, mass_matrix_partials,
+    Dynamics, DynamicsError, MassFactor, Terms, coriolis_matrix, coriolis_vector, forward_dynamics,
+    gravity, inverse_dynamics, kinetic_energy, mass_matrix, mass_matrix_dot, mass_matrix_partials,
     potential_energy, smallest_eigenvalue, tanh_exp_form, terms,
 };
 pub use friction::{friction, friction_jacobian_diagonal, friction_regressor};

@@ -165,10 +165,7 @@ pub struct Parameters {
 impl Parameters {
     /// Table B.1 for `robot` with that robot's default armature.
     pub fn table_b1(robot: Robot) -> Self {
-        Parameters {
-            armature: default_armature(robot),
-            ..Self::published(robot)
-        }
+        Parameters { armature: default_armature(robot), ..Self::published(robot) }
     }
 
     /// Table B.1 for `robot` with zero armature: the literal published model (whose M is not
@@ -178,10 +175,7 @@ impl Parameters {
             Robot::One => TABLE_B1_ROBOT_1,
             Robot::Two => TABLE_B1_ROBOT_2,
         };
-        Parameters {
-            theta,
-            armature: [0.0; 4],
-        }
+        Parameters { theta, armature: [0.0; 4] }
     }
 
     /// θ_i with the report's 1-based index (`th(1)` is θ1).
@@ -216,10 +210,7 @@ impl Parameters {
 
     /// True when every θ and armature value is finite.
     pub fn is_finite(&self) -> bool {
-        self.theta
-            .iter()
-            .chain(self.armature.iter())
-            .all(|v| v.is_finite())
+        self.theta.iter().chain(self.armature.iter()).all(|v| v.is_finite())
     }
 }
 

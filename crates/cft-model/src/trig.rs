@@ -75,10 +75,7 @@ pub(crate) fn harmonics(s4: f64, c4: f64, s5: f64, c5: f64) -> ([f64; 6], [f64; 
     // 2 q4 + 2 q5
     let s2q45 = 2.0 * s45 * c45;
     let c2q45 = c45 * c45 - s45 * s45;
-    (
-        [s5, s4, s45, s2q4, s2q4q5, s2q45],
-        [c5, c4, c45, c2q4, c2q4q5, c2q45],
-    )
+    ([s5, s4, s45, s2q4, s2q4q5, s2q45], [c5, c4, c45, c2q4, c2q4q5, c2q45])
 }
 
 impl Trig {
@@ -127,27 +124,13 @@ impl Trig {
     /// Sines of the six (q4, q5) harmonics [q5, q4, q4+q5, 2q4, 2q4+q5, 2q4+2q5].
     #[inline]
     pub(crate) fn harmonic_sines(&self) -> [f64; 6] {
-        [
-            self.s_q5,
-            self.s_q4,
-            self.s_q45,
-            self.s_2q4,
-            self.s_2q4q5,
-            self.s_2q45,
-        ]
+        [self.s_q5, self.s_q4, self.s_q45, self.s_2q4, self.s_2q4q5, self.s_2q45]
     }
 
     /// Cosines of the six (q4, q5) harmonics [q5, q4, q4+q5, 2q4, 2q4+q5, 2q4+2q5].
     #[inline]
     pub(crate) fn harmonic_cosines(&self) -> [f64; 6] {
-        [
-            self.c_q5,
-            self.c_q4,
-            self.c_q45,
-            self.c_2q4,
-            self.c_2q4q5,
-            self.c_2q45,
-        ]
+        [self.c_q5, self.c_q4, self.c_q45, self.c_2q4, self.c_2q4q5, self.c_2q45]
     }
 }
 

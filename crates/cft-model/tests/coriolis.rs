@@ -157,16 +157,8 @@ fn christoffel_coriolis_equals_repaired_printed_coriolis() {
         let rel_v = (c * qd - printed * qd).abs().max() / scale_v;
         worst_vec = worst_vec.max(rel_v);
         worst_mat = worst_mat.max(rel_m);
-        assert!(
-            rel_v <= 1e-12,
-            "C·q̇ at q = {q:?}, q̇ = {qd:?}: {} vs {}",
-            c * qd,
-            printed * qd
-        );
-        assert!(
-            rel_m <= 1e-12,
-            "C at q = {q:?}, q̇ = {qd:?}: {c} vs {printed}"
-        );
+        assert!(rel_v <= 1e-12, "C·q̇ at q = {q:?}, q̇ = {qd:?}: {} vs {}", c * qd, printed * qd);
+        assert!(rel_m <= 1e-12, "C at q = {q:?}, q̇ = {qd:?}: {c} vs {printed}");
     }
     println!(
         "2000 random states: largest relative difference Christoffel vs printed: C·q̇ {worst_vec:.2e}, C {worst_mat:.2e}"
@@ -193,10 +185,7 @@ fn m_dot_minus_two_c_is_skew_symmetric() {
             - mass_matrix(&p, &Trig::new(&(q - qd * h))))
             / (2.0 * h);
         let mdot = mass_matrix_dot(&p, &t, &qd);
-        assert!(
-            (fd - mdot).abs().max() <= 1e-7 * (1.0 + mdot.abs().max()),
-            "{fd} vs {mdot}"
-        );
+        assert!((fd - mdot).abs().max() <= 1e-7 * (1.0 + mdot.abs().max()), "{fd} vs {mdot}");
     }
     println!("largest |(Ṁ−2C) + (Ṁ−2C)ᵀ| / |Ṁ|: {worst:.2e}");
 }
@@ -212,9 +201,6 @@ fn coriolis_vector_equals_coriolis_matrix_times_velocity() {
         let a = coriolis_vector(&p, &t, &qd);
         let c = coriolis_matrix(&p, &t, &qd);
         let b = c * qd;
-        assert!(
-            (a - b).abs().max() <= 1e-13 * (c.abs() * qd.abs()).max(),
-            "{a} vs {b}"
-        );
+        assert!((a - b).abs().max() <= 1e-13 * (c.abs() * qd.abs()).max(), "{a} vs {b}");
     }
 }

@@ -73,14 +73,7 @@ fn forward_dynamics_reports_non_finite_inputs() {
     bad.armature[2] = f64::NAN;
     assert_eq!(
         forward_dynamics(&bad, &q, &ok, &ok),
-        Err(DynamicsError::NonFinite {
-            quantity: "parameters"
-        })
+        Err(DynamicsError::NonFinite { quantity: "parameters" })
     );
-    assert!(
-        forward_dynamics(&p, &q, &ok, &ok)
-            .unwrap()
-            .iter()
-            .all(|v| v.is_finite())
-    );
+    assert!(forward_dynamics(&p, &q, &ok, &ok).unwrap().iter().all(|v| v.is_finite()));
 }

@@ -5,9 +5,9 @@
 mod common;
 
 use cft_model::{
-    Dynamics, DynamicsError, Mat4, Parameters, Robot, SineTrajectory, Trig, Vec4,
-    coriolis_matrix, coriolis_vector, forward_dynamics, friction, friction_regressor, gravity,
-    inverse_dynamics, mass_matrix, mass_matrix_dot, smallest_eigenvalue, tanh_exp_form, terms,
+    Dynamics, DynamicsError, Mat4, Parameters, Robot, SineTrajectory, Trig, Vec4, coriolis_matrix,
+    coriolis_vector, forward_dynamics, friction, friction_regressor, gravity, inverse_dynamics,
+    mass_matrix, mass_matrix_dot, smallest_eigenvalue, tanh_exp_form, terms,
 };
 use common::{Rng, random_inertial_parameters};
 
@@ -24,7 +24,12 @@ fn parameter_sets(rng: &mut Rng) -> Vec<Parameters> {
     }
     for _ in 0..4 {
         let mut p = random_inertial_parameters(rng);
-        p.armature = [rng.uniform(0.0, 1.0), rng.uniform(0.0, 1.0), rng.uniform(0.0, 1.0), rng.uniform(0.0, 1.0)];
+        p.armature = [
+            rng.uniform(0.0, 1.0),
+            rng.uniform(0.0, 1.0),
+            rng.uniform(0.0, 1.0),
+            rng.uniform(0.0, 1.0),
+        ];
         sets.push(p);
     }
     sets
@@ -62,7 +67,8 @@ fn fast_mass_coriolis_gravity_friction_equal_the_reference_path() {
             assert!(e_c <= REL, "C q̇ at q = {q:?}, q̇ = {qd:?}: {e_c:.2e}: {c} vs {c_ref}");
 
             let md_ref = mass_matrix_dot(&p, &t, &qd);
-            let e_md = max_abs_m(&(dynamics.mass_matrix_dot(&t, &qd) - md_ref)) / (m_scale * v_scale);
+            let e_md =
+                max_abs_m(&(dynamics.mass_matrix_dot(&t, &qd) - md_ref)) / (m_scale * v_scale);
             assert!(e_md <= REL, "Ṁ: {e_md:.2e}");
 
             let g_ref = gravity(&p, &t);
@@ -70,7 +76,8 @@ fn fast_mass_coriolis_gravity_friction_equal_the_reference_path() {
             assert!(e_g <= REL, "g: {e_g:.2e}");
 
             let f_ref = friction(&p, &qd);
-            let f_scale = p.theta[12..24].iter().fold(0.0f64, |a, x| a.max(x.abs())) * (1.0 + v_scale);
+            let f_scale =
+                p.theta[12..24].iter().fold(0.0f64, |a, x| a.max(x.abs())) * (1.0 + v_scale);
             let e_f = (dynamics.friction(&qd) - f_ref).abs().max() / f_scale;
             assert!(e_f <= 1e-15, "f: {e_f:.2e}");
 
@@ -85,7 +92,10 @@ fn fast_mass_coriolis_gravity_friction_equal_the_reference_path() {
             }
         }
     }
-    println!("largest relative differences M, C q̇, Ṁ, g, f: {:.2e} {:.2e} {:.2e} {:.2e} {:.2e}", worst[0], worst[1], worst[2], worst[3], worst[4]);
+    println!(
+        "largest relative differences M, C q̇, Ṁ, g, f: {:.2e} {:.2e} {:.2e} {:.2e} {:.2e}",
+        worst[0], worst[1], worst[2], worst[3], worst[4]
+    );
 }
 
 #[test]
@@ -105,7 +115,9 @@ fn coriolis_times_v_equals_the_christoffel_matrix_product_for_v_not_qd() {
             worst = worst.max(e);
             assert!(e <= REL, "C v at q = {q:?}: {cv} vs {}", c_ref * v);
             // With v = q̇ it is C q̇.
-            let e_qd = (dynamics.coriolis_times(&t, &qd, &qd) - dynamics.coriolis_vector(&t, &qd)).abs().max()
+            let e_qd = (dynamics.coriolis_times(&t, &qd, &qd) - dynamics.coriolis_vector(&t, &qd))
+                .abs()
+                .max()
                 / (scale / v.abs().max() * qd.abs().max());
             assert!(e_qd <= REL, "C q̇ two ways: {e_qd:.2e}");
             // The whole matrix.
@@ -134,7 +146,8 @@ fn fast_m_dot_minus_two_c_is_skew_symmetric() {
             let scale = dynamics.mass_matrix(&t).abs().max() * qd.abs().max();
             assert!((n + n.transpose()).abs().max() <= 1e-13 * scale, "Ṁ − 2C not skew: {n}");
             // Hence q̇ᵀ(Ṁ − 2C)q̇ = 0 for the fast C q̇ as well.
-            let power = qd.dot(&(dynamics.mass_matrix_dot(&t, &qd) * qd)) - 2.0 * qd.dot(&dynamics.coriolis_vector(&t, &qd));
+            let power = qd.dot(&(dynamics.mass_matrix_dot(&t, &qd) * qd))
+                - 2.0 * qd.dot(&dynamics.coriolis_vector(&t, &qd));
             assert!(power.abs() <= 1e-13 * scale * qd.norm_squared());
         }
     }
@@ -155,8 +168,13 @@ fn fast_forward_dynamics_inverts_fast_inverse_dynamics_and_equals_the_reference(
         let qdd = rng.vec4([1.0, 5.0, 5.0, 5.0]);
         let tau = dynamics.inverse_dynamics(&q, &qd, &qdd);
         let tau_ref = inverse_dynamics(&p, &q, &qd, &qdd);
-        assert!((tau - tau_ref).abs().max() <= 1e-12 * tau_ref.abs().max().max(1.0), "τ {tau} vs {tau_ref}");
-        let (back, factor) = dynamics.forward_dynamics_factored(&q, &qd, &tau).expect("M positive definite near the path");
+        assert!(
+            (tau - tau_ref).abs().max() <= 1e-12 * tau_ref.abs().max().max(1.0),
+            "τ {tau} vs {tau_ref}"
+        );
+        let (back, factor) = dynamics
+            .forward_dynamics_factored(&q, &qd, &tau)
+            .expect("M positive definite near the path");
         assert_eq!(dynamics.forward_dynamics(&q, &qd, &tau), Ok(back));
         let err = (back - qdd).abs().max() / qdd.abs().max();
         worst = worst.max(err);
@@ -174,7 +192,10 @@ fn fast_forward_dynamics_inverts_fast_inverse_dynamics_and_equals_the_reference(
         // M⁻¹ Δτ from the factor is the change of q̈ for a change of τ.
         let dtau = rng.vec4([1.0, 1.0, 1.0, 1.0]);
         let shifted = dynamics.forward_dynamics(&q, &qd, &(tau + dtau)).unwrap();
-        assert!((shifted - back - factor.solve(&dtau)).abs().max() <= 1e-9 * shifted.abs().max().max(1.0));
+        assert!(
+            (shifted - back - factor.solve(&dtau)).abs().max()
+                <= 1e-9 * shifted.abs().max().max(1.0)
+        );
     }
     println!("largest relative |forward(inverse(q̈)) − q̈| (fast): {worst:.2e}");
 }
@@ -188,13 +209,18 @@ fn fast_forward_dynamics_reports_the_same_errors_as_the_free_function() {
     let nan = Vec4::new(0.0, f64::NAN, 0.0, 0.0);
     let inf = Vec4::new(0.0, 0.0, f64::INFINITY, 0.0);
     let ninf = Vec4::new(0.0, 0.0, 0.0, f64::NEG_INFINITY);
-    for (q_, qd_, tau_) in [(&nan, &ok, &ok), (&q, &inf, &ok), (&q, &ok, &nan), (&ninf, &nan, &ok), (&q, &ok, &ninf)] {
+    for (q_, qd_, tau_) in
+        [(&nan, &ok, &ok), (&q, &inf, &ok), (&q, &ok, &nan), (&ninf, &nan, &ok), (&q, &ok, &ninf)]
+    {
         assert_eq!(
             dynamics.forward_dynamics(q_, qd_, tau_),
             forward_dynamics(&p, q_, qd_, tau_),
             "at {q_:?} {qd_:?} {tau_:?}"
         );
-        assert!(matches!(dynamics.forward_dynamics(q_, qd_, tau_), Err(DynamicsError::NonFinite { .. })));
+        assert!(matches!(
+            dynamics.forward_dynamics(q_, qd_, tau_),
+            Err(DynamicsError::NonFinite { .. })
+        ));
     }
     let mut bad = p;
     bad.armature[2] = f64::NAN;
@@ -237,14 +263,21 @@ fn fast_forward_dynamics_reports_not_positive_definite_for_published_robot_2_at_
             DynamicsError::NotPositiveDefinite { min_eigenvalue: e_ref, q: at_ref },
         ) => {
             assert!(min_eigenvalue < 0.0);
-            assert!((min_eigenvalue - e_ref).abs() <= 1e-12 * e_ref.abs().max(1.0), "{min_eigenvalue} vs {e_ref}");
+            assert!(
+                (min_eigenvalue - e_ref).abs() <= 1e-12 * e_ref.abs().max(1.0),
+                "{min_eigenvalue} vs {e_ref}"
+            );
             assert_eq!(at, at_ref);
             assert_eq!(at, [q[0], q[1], q[2], q[3]]);
         }
         other => panic!("expected NotPositiveDefinite twice, got {other:?}"),
     }
     assert!(matches!(dynamics.mass_factor(&q), Err(DynamicsError::NotPositiveDefinite { .. })));
-    assert!(Dynamics::new(&Parameters::table_b1(Robot::Two)).forward_dynamics(&q, &Vec4::zeros(), &tau).is_ok());
+    assert!(
+        Dynamics::new(&Parameters::table_b1(Robot::Two))
+            .forward_dynamics(&q, &Vec4::zeros(), &tau)
+            .is_ok()
+    );
 }
 
 #[test]
@@ -297,7 +330,18 @@ fn exp_form_tanh_equals_libm_tanh_to_two_ulps_relative_from_tiny_to_huge_argumen
     for k in 0..=100_000 {
         check(0.5 + 19.5 * k as f64 / 100_000.0);
     }
-    for x in [0.0, f64::MIN_POSITIVE, 5e-324, 1.0, 1.0 - f64::EPSILON, 1.0 + f64::EPSILON, 19.0, 20.0, 1e300, f64::MAX] {
+    for x in [
+        0.0,
+        f64::MIN_POSITIVE,
+        5e-324,
+        1.0,
+        1.0 - f64::EPSILON,
+        1.0 + f64::EPSILON,
+        19.0,
+        20.0,
+        1e300,
+        f64::MAX,
+    ] {
         check(x);
     }
     assert_eq!(tanh_exp_form(f64::INFINITY), 1.0);

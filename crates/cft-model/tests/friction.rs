@@ -20,10 +20,7 @@ fn regressor_times_linear_parameters_equals_friction() {
             let w = friction_regressor(&p.friction_widths(), &qd);
             let f = friction(&p, &qd);
             let wt = w * theta_lin;
-            assert!(
-                (wt - f).abs().max() <= 1e-12 * (1.0 + f.abs().max()),
-                "{wt} vs {f}"
-            );
+            assert!((wt - f).abs().max() <= 1e-12 * (1.0 + f.abs().max()), "{wt} vs {f}");
         }
     }
 }

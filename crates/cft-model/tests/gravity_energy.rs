@@ -127,10 +127,7 @@ fn total_energy_is_conserved_without_torque() {
         // (a free fall from the Table 4.1 start leaves the region where the identified model
         // is positive definite, see the crate documentation).
         let rest = hanging_rest(&p);
-        assert!(
-            gravity(&p, &Trig::new(&rest)).norm() < 1e-12,
-            "rest is an equilibrium"
-        );
+        assert!(gravity(&p, &Trig::new(&rest)).norm() < 1e-12, "rest is an equilibrium");
         let qd0 = Vec4::new(0.05, 0.4, 0.8, -0.6);
         let free = |_: &Vec4, _: &Vec4| Vec4::zeros();
         let energy = |q: &Vec4, qd: &Vec4| kinetic_energy(&p, q, qd) + potential_energy(&p, q);

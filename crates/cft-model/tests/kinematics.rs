@@ -20,12 +20,7 @@ fn inverse_kinematics_round_trips_on_both_branches() {
     let mut rng = Rng::new(51);
     for k in 0..2000 {
         let q5 = rng.uniform(0.05, PI - 0.05) * if k % 2 == 0 { -1.0 } else { 1.0 };
-        let q = Vec4::new(
-            rng.uniform(-0.5, 0.5),
-            rng.uniform(-3.0, 3.0),
-            rng.uniform(-PI, PI),
-            q5,
-        );
+        let q = Vec4::new(rng.uniform(-0.5, 0.5), rng.uniform(-3.0, 3.0), rng.uniform(-PI, PI), q5);
         let branch = Branch::of(&q);
         let x = tool_coordinates(&q);
         let back = joint_coordinates(&x, branch).expect("a tool point of the model is reachable");
@@ -84,11 +79,7 @@ fn trajectory_derivatives_match_finite_differences() {
     let mut traj = SineTrajectory::table_4_1();
     let mut worst: f64 = 0.0;
     for k in 0..200 {
-        traj.branch = if k % 2 == 0 {
-            Branch::Q5Negative
-        } else {
-            Branch::Q5Positive
-        };
+        traj.branch = if k % 2 == 0 { Branch::Q5Negative } else { Branch::Q5Positive };
         traj.phase = rng.uniform(0.0, 1.0);
         let t = rng.uniform(0.0, traj.period());
         let h = 1e-4;
@@ -98,24 +89,11 @@ fn trajectory_derivatives_match_finite_differences() {
         let qdd_fd = (a.q - s.q * 2.0 + b.q) / (h * h);
         let qdd_fd2 = (a.qd - b.qd) / (2.0 * h);
         let e1 = (qd_fd - s.qd).abs().max();
-        let e2 = (qdd_fd - s.qdd)
-            .abs()
-            .max()
-            .min((qdd_fd2 - s.qdd).abs().max());
+        let e2 = (qdd_fd - s.qdd).abs().max().min((qdd_fd2 - s.qdd).abs().max());
         worst = worst.max(e1.max(e2));
         assert!(e1 < 1e-8, "q̇ at t = {t}: {} vs {}", s.qd, qd_fd);
-        assert!(
-            (qdd_fd2 - s.qdd).abs().max() < 1e-8,
-            "q̈ at t = {t}: {} vs {}",
-            s.qdd,
-            qdd_fd2
-        );
-        assert!(
-            (qdd_fd - s.qdd).abs().max() < 1e-5,
-            "q̈ at t = {t}: {} vs {}",
-            s.qdd,
-            qdd_fd
-        );
+        assert!((qdd_fd2 - s.qdd).abs().max() < 1e-8, "q̈ at t = {t}: {} vs {}", s.qdd, qdd_fd2);
+        assert!((qdd_fd - s.qdd).abs().max() < 1e-5, "q̈ at t = {t}: {} vs {}", s.qdd, qdd_fd);
         // and the joint velocities map back to the tool velocities
         let tool = traj.tool(t);
         assert!((tool_jacobian(&s.q) * s.qd - tool.xd).abs().max() < 1e-13);
@@ -169,18 +147,8 @@ fn tool_point_of_eq_4_1_is_the_end_of_the_reconstructed_linkage() {
             height += len * d.1;
         }
         let x = tool_coordinates(&q);
-        assert!(
-            (x[0] - (L2 - height)).abs() < 1e-14,
-            "x_c1 {} vs {}",
-            x[0],
-            L2 - height
-        );
-        assert!(
-            (x[1] - (radial - DS)).abs() < 1e-14,
-            "x_c2 {} vs {}",
-            x[1],
-            radial - DS
-        );
+        assert!((x[0] - (L2 - height)).abs() < 1e-14, "x_c1 {} vs {}", x[0], L2 - height);
+        assert!((x[1] - (radial - DS)).abs() < 1e-14, "x_c2 {} vs {}", x[1], radial - DS);
         assert_eq!(x[3], q[0] - DS);
         // and the slider of eq. 2.1 is the simplified q3 = d + L4(sin(q4+q5) + sin q4)
         assert!((cc.q3 - (D + L4 * (q45.sin() + q4.sin()))).abs() < 1e-15);

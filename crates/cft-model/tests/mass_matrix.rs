@@ -21,11 +21,7 @@ fn mass_matrix_is_symmetric_positive_definite_along_table_4_1_path() {
     let traj = SineTrajectory::table_4_1();
     let n = 4000;
     let path: Vec<Vec4> = (0..=n)
-        .map(|k| {
-            traj.joint(traj.period() * k as f64 / n as f64)
-                .expect("reachable")
-                .q
-        })
+        .map(|k| traj.joint(traj.period() * k as f64 / n as f64).expect("reachable").q)
         .collect();
     let offsets = [-BOX, -0.5 * BOX, 0.0, 0.5 * BOX, BOX];
     let mut rng = Rng::new(7);
@@ -52,10 +48,7 @@ fn mass_matrix_is_symmetric_positive_definite_along_table_4_1_path() {
             for d2 in offsets {
                 for d4 in offsets {
                     for d5 in offsets {
-                        check(
-                            q + Vec4::new(rng.uniform(-0.05, 0.05), d2, d4, d5),
-                            &mut near_path,
-                        );
+                        check(q + Vec4::new(rng.uniform(-0.05, 0.05), d2, d4, d5), &mut near_path);
                     }
                 }
             }
@@ -87,10 +80,7 @@ fn published_robot_2_at_table_4_1_start_reports_not_positive_definite() {
     let err = forward_dynamics(&p, &q, &Vec4::zeros(), &tau).unwrap_err();
     println!("published robot 2 at the Table 4.1 start: {err}");
     match err {
-        DynamicsError::NotPositiveDefinite {
-            min_eigenvalue,
-            q: at,
-        } => {
+        DynamicsError::NotPositiveDefinite { min_eigenvalue, q: at } => {
             assert!(min_eigenvalue < 0.0 && min_eigenvalue.is_finite());
             assert_eq!(at, [q[0], q[1], q[2], q[3]]);
         }
@@ -131,53 +121,35 @@ impl Dual {
         Dual { v, d: 0.0 }
     }
     fn sin(self) -> Self {
-        Dual {
-            v: self.v.sin(),
-            d: self.d * self.v.cos(),
-        }
+        Dual { v: self.v.sin(), d: self.d * self.v.cos() }
     }
     fn cos(self) -> Self {
-        Dual {
-            v: self.v.cos(),
-            d: -self.d * self.v.sin(),
-        }
+        Dual { v: self.v.cos(), d: -self.d * self.v.sin() }
     }
 }
 
 impl std::ops::Add for Dual {
     type Output = Dual;
     fn add(self, o: Dual) -> Dual {
-        Dual {
-            v: self.v + o.v,
-            d: self.d + o.d,
-        }
+        Dual { v: self.v + o.v, d: self.d + o.d }
     }
 }
 impl std::ops::Sub for Dual {
     type Output = Dual;
     fn sub(self, o: Dual) -> Dual {
-        Dual {
-            v: self.v - o.v,
-            d: self.d - o.d,
-        }
+        Dual { v: self.v - o.v, d: self.d - o.d }
     }
 }
 impl std::ops::Mul for Dual {
     type Output = Dual;
     fn mul(self, o: Dual) -> Dual {
-        Dual {
-            v: self.v * o.v,
-            d: self.d * o.v + self.v * o.d,
-        }
+        Dual { v: self.v * o.v, d: self.d * o.v + self.v * o.d }
     }
 }
 impl std::ops::Mul<f64> for Dual {
     type Output = Dual;
     fn mul(self, k: f64) -> Dual {
-        Dual {
-            v: self.v * k,
-            d: self.d * k,
-        }
+        Dual { v: self.v * k, d: self.d * k }
     }
 }
 
@@ -271,10 +243,7 @@ fn mass_matrix_is_kinetic_energy_of_the_mechanism_reconstruction() {
         let scale = 0.5 * qd.abs().dot(&(m.abs() * qd.abs()));
         let rel = (k_model - k_recon).abs() / scale;
         worst = worst.max(rel);
-        assert!(
-            rel < 1e-12,
-            "KE {k_model} vs reconstruction {k_recon} at q = {q:?}"
-        );
+        assert!(rel < 1e-12, "KE {k_model} vs reconstruction {k_recon} at q = {q:?}");
         let p_model = potential_energy(&p, &q);
         assert!(
             (p_model - p_recon).abs() < 1e-12 * (1.0 + p_model.abs()),
@@ -302,10 +271,7 @@ fn mass_matrix_partials_match_central_differences() {
             let err = (dmi - fd).abs().max();
             let scale = mass_matrix(&p, &Trig::new(&q)).abs().max();
             worst = worst.max(err / scale);
-            assert!(
-                err <= 1e-8 * scale,
-                "∂M/∂q[{i}] at {q:?}: analytic {dmi} vs fd {fd}"
-            );
+            assert!(err <= 1e-8 * scale, "∂M/∂q[{i}] at {q:?}: analytic {dmi} vs fd {fd}");
         }
     }
     println!("largest |∂M/∂q − central difference| / |M|: {worst:.2e}");

@@ -29,8 +29,8 @@ use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::ptr::null_mut;
 
-use crate::index::Indexed;
 use crate::ffi::*;
+use crate::index::Indexed;
 use crate::instance::Instance;
 use crate::log::LogSink;
 use crate::state::{self, Call};
@@ -71,7 +71,11 @@ unsafe fn with_instance<M: Indexed>(
     let inst = unsafe { &mut *c.cast::<Instance<M>>() };
     let outcome = catch_unwind(AssertUnwindSafe(|| {
         if !call.allows(inst.run.state) {
-            return inst.refuse(&format!("{} called in state {}", call.name, inst.run.state.name()));
+            return inst.refuse(&format!(
+                "{} called in state {}",
+                call.name,
+                inst.run.state.name()
+            ));
         }
         inst.log.warned = false;
         let status = body(inst);
@@ -133,7 +137,12 @@ fn check_array<M: Indexed>(
 }
 
 /// Refuses a NULL out-pointer.
-fn check_out<M: Indexed>(inst: &Instance<M>, function: &str, what: &str, is_null: bool) -> Result<(), fmi2Status> {
+fn check_out<M: Indexed>(
+    inst: &Instance<M>,
+    function: &str,
+    what: &str,
+    is_null: bool,
+) -> Result<(), fmi2Status> {
     if is_null { Err(inst.refuse(&format!("{function}: {what} is NULL"))) } else { Ok(()) }
 }
 
@@ -182,7 +191,9 @@ pub unsafe fn set_debug_logging<M: Indexed>(
             // SAFETY: each element is NULL or a NUL-terminated string (FMI contract).
             match unsafe { c_str(p) } {
                 None => return inst.refuse(&format!("{f}: categories[{i}] is NULL")),
-                Some(Err(raw)) => return inst.refuse(&format!("{f}: unknown log category {raw:?}")),
+                Some(Err(raw)) => {
+                    return inst.refuse(&format!("{f}: unknown log category {raw:?}"));
+                }
                 Some(Ok(name)) => names.push(name),
             }
         }
@@ -216,8 +227,11 @@ pub unsafe fn instantiate<M: Indexed>(
         return null_mut();
     }
     // SAFETY: each string is NULL or NUL-terminated by the contract, valid during this call.
-    let (name, guid, resource) = unsafe { (c_str(instance_name), c_str(fmu_guid), c_str(fmu_resource_location)) };
-    let lossy = |s: Result<&str, &CStr>| s.map_or_else(|raw| raw.to_string_lossy().into_owned(), str::to_string);
+    let (name, guid, resource) =
+        unsafe { (c_str(instance_name), c_str(fmu_guid), c_str(fmu_resource_location)) };
+    let lossy = |s: Result<&str, &CStr>| {
+        s.map_or_else(|raw| raw.to_string_lossy().into_owned(), str::to_string)
+    };
     let name_text = name.map(lossy).unwrap_or_default();
     let outcome = catch_unwind(AssertUnwindSafe(|| {
         let mut log = LogSink::new(callbacks, &name_text, logging_on != fmi2False);
@@ -227,7 +241,13 @@ pub unsafe fn instantiate<M: Indexed>(
         log.call(|| format!("fmi2Instantiate: visible={visible}, loggingOn={logging_on}"));
         let guid = guid.map(lossy);
         let resource = resource.map(lossy);
-        Instance::<M>::create(log, name_text.clone(), fmu_type, guid.as_deref(), resource.as_deref())
+        Instance::<M>::create(
+            log,
+            name_text.clone(),
+            fmu_type,
+            guid.as_deref(),
+            resource.as_deref(),
+        )
     }));
     match outcome {
         Ok(Some(instance)) => Box::into_raw(Box::new(instance)).cast(),
@@ -236,7 +256,8 @@ pub unsafe fn instantiate<M: Indexed>(
             let text = panic_text(&*payload);
             drop_payload(payload);
             let _ = catch_unwind(AssertUnwindSafe(|| {
-                LogSink::new(callbacks, &name_text, false).error(&format!("panic in fmi2Instantiate: {text}"))
+                LogSink::new(callbacks, &name_text, false)
+                    .error(&format!("panic in fmi2Instantiate: {text}"))
             }));
             null_mut()
         }
@@ -289,7 +310,9 @@ pub unsafe fn setup_experiment<M: Indexed>(
 /// See the module documentation.
 pub unsafe fn enter_initialization_mode<M: Indexed>(c: fmi2Component) -> fmi2Status {
     // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, state::ENTER_INITIALIZATION_MODE, Instance::<M>::enter_initialization_mode) }
+    unsafe {
+        with_instance(c, state::ENTER_INITIALIZATION_MODE, Instance::<M>::enter_initialization_mode)
+    }
 }
 
 /// fmi2ExitInitializationMode.
@@ -298,7 +321,9 @@ pub unsafe fn enter_initialization_mode<M: Indexed>(c: fmi2Component) -> fmi2Sta
 /// See the module documentation.
 pub unsafe fn exit_initialization_mode<M: Indexed>(c: fmi2Component) -> fmi2Status {
     // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, state::EXIT_INITIALIZATION_MODE, Instance::<M>::exit_initialization_mode) }
+    unsafe {
+        with_instance(c, state::EXIT_INITIALIZATION_MODE, Instance::<M>::exit_initialization_mode)
+    }
 }
 
 /// fmi2Terminate.
@@ -449,7 +474,10 @@ pub unsafe fn set_string<M: Indexed>(
 ///
 /// # Safety
 /// See the module documentation; `fmu_state` is NULL or points to the master's variable.
-pub unsafe fn get_fmu_state<M: Indexed>(c: fmi2Component, fmu_state: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe fn get_fmu_state<M: Indexed>(
+    c: fmi2Component,
+    fmu_state: *mut fmi2FMUstate,
+) -> fmi2Status {
     let body = |inst: &mut Instance<M>| {
         if let Err(s) = check_out(inst, "fmi2GetFMUstate", "FMUstate", fmu_state.is_null()) {
             return s;
@@ -469,14 +497,21 @@ pub unsafe fn get_fmu_state<M: Indexed>(c: fmi2Component, fmu_state: *mut fmi2FM
 pub unsafe fn set_fmu_state<M: Indexed>(c: fmi2Component, fmu_state: fmi2FMUstate) -> fmi2Status {
     // SAFETY: `c` per the module contract; `fmu_state` is only compared, never dereferenced,
     // unless it is one of the instance's own live states.
-    unsafe { with_instance(c, state::SET_FMU_STATE, |inst: &mut Instance<M>| inst.set_fmu_state(fmu_state)) }
+    unsafe {
+        with_instance(c, state::SET_FMU_STATE, |inst: &mut Instance<M>| {
+            inst.set_fmu_state(fmu_state)
+        })
+    }
 }
 
 /// fmi2FreeFMUstate (`*FMUstate == NULL` is a no-op; afterwards `*FMUstate` is NULL).
 ///
 /// # Safety
 /// See the module documentation; `fmu_state` is NULL or points to the master's variable.
-pub unsafe fn free_fmu_state<M: Indexed>(c: fmi2Component, fmu_state: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe fn free_fmu_state<M: Indexed>(
+    c: fmi2Component,
+    fmu_state: *mut fmi2FMUstate,
+) -> fmi2Status {
     let body = |inst: &mut Instance<M>| {
         if let Err(s) = check_out(inst, "fmi2FreeFMUstate", "FMUstate", fmu_state.is_null()) {
             return s;
@@ -521,7 +556,9 @@ pub unsafe fn serialize_fmu_state<M: Indexed>(
     size: usize,
 ) -> fmi2Status {
     let body = |inst: &mut Instance<M>| {
-        if let Err(s) = check_out(inst, "fmi2SerializeFMUstate", "serializedState", serialized_state.is_null()) {
+        if let Err(s) =
+            check_out(inst, "fmi2SerializeFMUstate", "serializedState", serialized_state.is_null())
+        {
             return s;
         }
         // SAFETY: non-NULL (checked), `size` writable bytes by the contract; u8 and c_char
@@ -554,7 +591,8 @@ pub unsafe fn deserialize_fmu_state<M: Indexed>(
         }
         // SAFETY: non-NULL for size > 0 (checked), `size` readable bytes by the contract;
         // `fmu_state` non-NULL (checked) and writable.
-        let (bytes, slot) = unsafe { (slice(serialized_state.cast::<u8>(), size), &mut *fmu_state) };
+        let (bytes, slot) =
+            unsafe { (slice(serialized_state.cast::<u8>(), size), &mut *fmu_state) };
         inst.deserialize_fmu_state(bytes, slot)
     };
     // SAFETY: `c` per the module contract.
@@ -652,7 +690,11 @@ pub unsafe fn cancel_step<M: Indexed>(c: fmi2Component) -> fmi2Status {
 ///
 /// # Safety
 /// See the module documentation; `value` is NULL or writable.
-pub unsafe fn get_status<M: Indexed>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {
+pub unsafe fn get_status<M: Indexed>(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Status,
+) -> fmi2Status {
     let body = |inst: &mut Instance<M>| {
         if let Err(st) = check_out(inst, "fmi2GetStatus", "value", value.is_null()) {
             return st;
@@ -668,7 +710,11 @@ pub unsafe fn get_status<M: Indexed>(c: fmi2Component, s: fmi2StatusKind, value:
 ///
 /// # Safety
 /// See the module documentation; `value` is NULL or writable.
-pub unsafe fn get_real_status<M: Indexed>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Real) -> fmi2Status {
+pub unsafe fn get_real_status<M: Indexed>(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Real,
+) -> fmi2Status {
     let body = |inst: &mut Instance<M>| {
         if let Err(st) = check_out(inst, "fmi2GetRealStatus", "value", value.is_null()) {
             return st;
@@ -684,8 +730,17 @@ pub unsafe fn get_real_status<M: Indexed>(c: fmi2Component, s: fmi2StatusKind, v
 ///
 /// # Safety
 /// See the module documentation; `value` is NULL or writable.
-pub unsafe fn get_integer_status<M: Indexed>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| match check_out(inst, "fmi2GetIntegerStatus", "value", value.is_null()) {
+pub unsafe fn get_integer_status<M: Indexed>(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| match check_out(
+        inst,
+        "fmi2GetIntegerStatus",
+        "value",
+        value.is_null(),
+    ) {
         Err(st) => st,
         Ok(()) => inst.get_integer_status(s),
     };
@@ -697,7 +752,11 @@ pub unsafe fn get_integer_status<M: Indexed>(c: fmi2Component, s: fmi2StatusKind
 ///
 /// # Safety
 /// See the module documentation; `value` is NULL or writable.
-pub unsafe fn get_boolean_status<M: Indexed>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
+pub unsafe fn get_boolean_status<M: Indexed>(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
     let body = |inst: &mut Instance<M>| {
         if let Err(st) = check_out(inst, "fmi2GetBooleanStatus", "value", value.is_null()) {
             return st;
@@ -713,8 +772,17 @@ pub unsafe fn get_boolean_status<M: Indexed>(c: fmi2Component, s: fmi2StatusKind
 ///
 /// # Safety
 /// See the module documentation; `value` is NULL or writable.
-pub unsafe fn get_string_status<M: Indexed>(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2String) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| match check_out(inst, "fmi2GetStringStatus", "value", value.is_null()) {
+pub unsafe fn get_string_status<M: Indexed>(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2String,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<M>| match check_out(
+        inst,
+        "fmi2GetStringStatus",
+        "value",
+        value.is_null(),
+    ) {
         Err(st) => st,
         Ok(()) => inst.get_string_status(s),
     };

@@ -18,19 +18,23 @@ use crate::state::State;
 /// May the variable be set in the state? The rule above, as a `const fn` so that
 /// [`crate::index`] can evaluate it at compile time.
 pub const fn may_set_in(var: &Var, state: State) -> bool {
-    if matches!(var.variability, Variability::Constant) || matches!(var.causality, Causality::Independent) {
+    if matches!(var.variability, Variability::Constant)
+        || matches!(var.causality, Causality::Independent)
+    {
         return false;
     }
     let is_input = matches!(var.causality, Causality::Input);
     let initial = var.effective_initial();
     match state {
         State::Instantiated => {
-            matches!(initial, Some(Initial::Exact | Initial::Approx)) || (is_input && !matches!(var.start, Start::None))
+            matches!(initial, Some(Initial::Exact | Initial::Approx))
+                || (is_input && !matches!(var.start, Start::None))
         }
         State::InitializationMode => matches!(initial, Some(Initial::Exact)) || is_input,
         State::StepComplete => {
             is_input
-                || (matches!(var.causality, Causality::Parameter) && matches!(var.variability, Variability::Tunable))
+                || (matches!(var.causality, Causality::Parameter)
+                    && matches!(var.variability, Variability::Tunable))
         }
         _ => false,
     }
@@ -44,7 +48,11 @@ pub fn may_set(var: &Var, state: State) -> Result<(), String> {
     if var.causality == Causality::Independent {
         return Err("it is the independent variable".into());
     }
-    if may_set_in(var, state) { Ok(()) } else { Err(format!("{} in state {}", describe(var), state.name())) }
+    if may_set_in(var, state) {
+        Ok(())
+    } else {
+        Err(format!("{} in state {}", describe(var), state.name()))
+    }
 }
 
 fn describe(var: &Var) -> String {
@@ -103,8 +111,10 @@ mod tests {
     const INPUT_WITHOUT_START: Var = Var::real("w").input();
     const OUTPUT: Var = Var::real("y").output();
     const APPROX_LOCAL: Var = Var::real("z").initial(Initial::Approx).start(Start::Real(&[0.0]));
-    const CONSTANT: Var = Var::real("c").variability(Variability::Constant).start(Start::Real(&[1.0]));
-    const CALCULATED: Var = Var::real("p").causality(Causality::CalculatedParameter).variability(Variability::Fixed);
+    const CONSTANT: Var =
+        Var::real("c").variability(Variability::Constant).start(Start::Real(&[1.0]));
+    const CALCULATED: Var =
+        Var::real("p").causality(Causality::CalculatedParameter).variability(Variability::Fixed);
 
     fn settable(var: &Var) -> Vec<State> {
         State::ALL.into_iter().filter(|&s| may_set(var, s).is_ok()).collect()
@@ -117,13 +127,22 @@ mod tests {
 
     #[test]
     fn tunable_parameter_is_settable_also_between_steps() {
-        assert_eq!(settable(&TUNABLE), [State::Instantiated, State::InitializationMode, State::StepComplete]);
+        assert_eq!(
+            settable(&TUNABLE),
+            [State::Instantiated, State::InitializationMode, State::StepComplete]
+        );
     }
 
     #[test]
     fn input_is_settable_when_instantiated_only_if_it_has_a_start_value() {
-        assert_eq!(settable(&INPUT_WITH_START), [State::Instantiated, State::InitializationMode, State::StepComplete]);
-        assert_eq!(settable(&INPUT_WITHOUT_START), [State::InitializationMode, State::StepComplete]);
+        assert_eq!(
+            settable(&INPUT_WITH_START),
+            [State::Instantiated, State::InitializationMode, State::StepComplete]
+        );
+        assert_eq!(
+            settable(&INPUT_WITHOUT_START),
+            [State::InitializationMode, State::StepComplete]
+        );
     }
 
     #[test]

@@ -83,10 +83,8 @@ impl<'a> StateReader<'a> {
         Ok(StateReader { bytes, at: tag.len() })
     }
     fn take<const N: usize>(&mut self) -> Result<[u8; N], CodecError> {
-        let chunk = self
-            .bytes
-            .get(self.at..self.at + N)
-            .ok_or(CodecError::Truncated { at: self.at })?;
+        let chunk =
+            self.bytes.get(self.at..self.at + N).ok_or(CodecError::Truncated { at: self.at })?;
         self.at += N;
         Ok(chunk.try_into().expect("length checked"))
     }

@@ -91,22 +91,18 @@ macro_rules! vr_index {
     ($interface:expr) => {
         $crate::index::VrIndex {
             interface: $interface,
-            real: &$crate::index::slots::<{ $interface.count($crate::model_description::BaseType::Real) }>(
-                $interface,
-                $crate::model_description::BaseType::Real,
-            ),
-            integer: &$crate::index::slots::<{ $interface.count($crate::model_description::BaseType::Integer) }>(
-                $interface,
-                $crate::model_description::BaseType::Integer,
-            ),
-            boolean: &$crate::index::slots::<{ $interface.count($crate::model_description::BaseType::Boolean) }>(
-                $interface,
-                $crate::model_description::BaseType::Boolean,
-            ),
-            string: &$crate::index::slots::<{ $interface.count($crate::model_description::BaseType::String) }>(
-                $interface,
-                $crate::model_description::BaseType::String,
-            ),
+            real: &$crate::index::slots::<
+                { $interface.count($crate::model_description::BaseType::Real) },
+            >($interface, $crate::model_description::BaseType::Real),
+            integer: &$crate::index::slots::<
+                { $interface.count($crate::model_description::BaseType::Integer) },
+            >($interface, $crate::model_description::BaseType::Integer),
+            boolean: &$crate::index::slots::<
+                { $interface.count($crate::model_description::BaseType::Boolean) },
+            >($interface, $crate::model_description::BaseType::Boolean),
+            string: &$crate::index::slots::<
+                { $interface.count($crate::model_description::BaseType::String) },
+            >($interface, $crate::model_description::BaseType::String),
         }
     };
 }
@@ -145,7 +141,10 @@ impl VrIndex {
         for ty in [BaseType::Real, BaseType::Integer, BaseType::Boolean, BaseType::String] {
             let n = interface.count(ty);
             if self.of(ty).len() != n {
-                return Err(format!("{ty:?}: {} slots for {n} value references", self.of(ty).len()));
+                return Err(format!(
+                    "{ty:?}: {} slots for {n} value references",
+                    self.of(ty).len()
+                ));
             }
             for vr in 0..n as u32 + 3 {
                 let scanned = interface.lookup(ty, vr);
@@ -156,7 +155,9 @@ impl VrIndex {
                     _ => false,
                 };
                 if !same {
-                    return Err(format!("{ty:?} vr {vr}: the table scan gives {scanned:?}, the index {indexed:?}"));
+                    return Err(format!(
+                        "{ty:?} vr {vr}: the table scan gives {scanned:?}, the index {indexed:?}"
+                    ));
                 }
                 if let (Some((var, _)), Some(slot)) = (scanned, self.slot(ty, vr)) {
                     for state in State::ALL {
@@ -185,7 +186,8 @@ pub trait Indexed: Model {
 #[cfg(test)]
 mod tests {
     use model_description::{
-        Capabilities, Causality, DefaultExperiment, Initial, STANDARD_LOG_CATEGORIES, Start, Variability,
+        Capabilities, Causality, DefaultExperiment, Initial, STANDARD_LOG_CATEGORIES, Start,
+        Variability,
     };
 
     use super::*;
@@ -199,7 +201,12 @@ mod tests {
         version: "0",
         units: &[],
         log_categories: STANDARD_LOG_CATEGORIES,
-        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: None, tolerance: None, step_size: 1e-3 },
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: None,
+            tolerance: None,
+            step_size: 1e-3,
+        },
         capabilities: Capabilities::RUNTIME,
         variables: &[
             Var::real("u").array(3).input().start(Start::Real(&[0.0])),
@@ -211,7 +218,9 @@ mod tests {
             Var::string("s").tunable_parameter().start(Start::String(&["x"])),
             Var::real("y").array(4).output(),
             Var::real("c").variability(Variability::Constant).start(Start::Real(&[1.0])),
-            Var::real("p").causality(Causality::CalculatedParameter).variability(Variability::Fixed),
+            Var::real("p")
+                .causality(Causality::CalculatedParameter)
+                .variability(Variability::Fixed),
             Var::real("z").initial(Initial::Approx).start(Start::Real(&[0.0])),
             Var::integer("m").array(2).output(),
             Var::real("t").causality(Causality::Independent),
@@ -224,7 +233,12 @@ mod tests {
         assert_eq!(INDEX.agrees_with_interface(), Ok(()));
         assert_eq!(
             [INDEX.real.len(), INDEX.integer.len(), INDEX.boolean.len(), INDEX.string.len()],
-            [T.count(BaseType::Real), T.count(BaseType::Integer), T.count(BaseType::Boolean), T.count(BaseType::String)]
+            [
+                T.count(BaseType::Real),
+                T.count(BaseType::Integer),
+                T.count(BaseType::Boolean),
+                T.count(BaseType::String)
+            ]
         );
         for (var, element, vr) in T.scalars() {
             let (found, e) = INDEX.lookup(var.ty, vr).expect("every scalar has a slot");

@@ -21,11 +21,11 @@
 pub mod abi;
 pub mod access;
 pub mod blob;
+pub mod codec;
 pub mod ffi;
 pub mod index;
 pub mod instance;
 pub mod log;
-pub mod codec;
 pub mod model;
 pub mod resource;
 pub mod state;

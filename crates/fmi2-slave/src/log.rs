@@ -156,8 +156,9 @@ impl Log for LogSink {
 
 /// A C string of `s`; an interior NUL (which C cannot carry) is shown as `\0`.
 pub fn to_c_string(s: &str) -> CString {
-    CString::new(s)
-        .unwrap_or_else(|_| CString::new(s.replace('\0', "\\0")).expect("no NUL is left after replacing every NUL"))
+    CString::new(s).unwrap_or_else(|_| {
+        CString::new(s.replace('\0', "\\0")).expect("no NUL is left after replacing every NUL")
+    })
 }
 
 #[cfg(test)]

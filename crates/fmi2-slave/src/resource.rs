@@ -45,7 +45,11 @@ pub fn parse_resource_location(location: &str) -> Result<PathBuf, ResourceError>
                 after.to_string()
             } else {
                 let (host, path) = after.split_at(after.find('/').unwrap_or(after.len()));
-                if host.eq_ignore_ascii_case("localhost") { path.to_string() } else { format!("//{host}{path}") }
+                if host.eq_ignore_ascii_case("localhost") {
+                    path.to_string()
+                } else {
+                    format!("//{host}{path}")
+                }
             }
         } else {
             rest.to_string()
@@ -99,7 +103,9 @@ fn bytes_to_path(bytes: Vec<u8>, _location: &str) -> Result<PathBuf, ResourceErr
 
 #[cfg(not(unix))]
 fn bytes_to_path(bytes: Vec<u8>, location: &str) -> Result<PathBuf, ResourceError> {
-    String::from_utf8(bytes).map(PathBuf::from).map_err(|_| ResourceError::NotUtf8 { location: location.to_string() })
+    String::from_utf8(bytes)
+        .map(PathBuf::from)
+        .map_err(|_| ResourceError::NotUtf8 { location: location.to_string() })
 }
 
 /// On Windows `file:///C:/dir` names `C:/dir`: drop the slash before the drive letter.
@@ -134,7 +140,10 @@ mod tests {
         assert_eq!(ok("file:///tmp/fmu/resources/"), PathBuf::from("/tmp/fmu/resources/"));
         assert_eq!(ok("file://localhost/tmp/fmu/resources"), PathBuf::from("/tmp/fmu/resources"));
         assert_eq!(ok("FILE://LocalHost/tmp/r"), PathBuf::from("/tmp/r"));
-        assert_eq!(ok("file:////server/share/resources"), PathBuf::from("//server/share/resources"));
+        assert_eq!(
+            ok("file:////server/share/resources"),
+            PathBuf::from("//server/share/resources")
+        );
         assert_eq!(ok("file://server/share/resources"), PathBuf::from("//server/share/resources"));
     }
 
@@ -154,14 +163,29 @@ mod tests {
 
     #[test]
     fn malformed_locations_are_rejected_with_a_reason() {
-        assert!(matches!(parse_resource_location("http://example.com/r"), Err(ResourceError::NotAFileUri { .. })));
-        assert!(matches!(parse_resource_location("resources"), Err(ResourceError::NotAFileUri { .. })));
+        assert!(matches!(
+            parse_resource_location("http://example.com/r"),
+            Err(ResourceError::NotAFileUri { .. })
+        ));
+        assert!(matches!(
+            parse_resource_location("resources"),
+            Err(ResourceError::NotAFileUri { .. })
+        ));
         assert_eq!(
             parse_resource_location("file:///tmp/a%2"),
-            Err(ResourceError::BadEscape { location: "file:///tmp/a%2".into(), escape: "%2".into() })
+            Err(ResourceError::BadEscape {
+                location: "file:///tmp/a%2".into(),
+                escape: "%2".into()
+            })
         );
-        assert!(matches!(parse_resource_location("file:///tmp/%zz"), Err(ResourceError::BadEscape { .. })));
-        assert!(matches!(parse_resource_location("file:relative/dir"), Err(ResourceError::NotAbsolute { .. })));
+        assert!(matches!(
+            parse_resource_location("file:///tmp/%zz"),
+            Err(ResourceError::BadEscape { .. })
+        ));
+        assert!(matches!(
+            parse_resource_location("file:relative/dir"),
+            Err(ResourceError::NotAbsolute { .. })
+        ));
         assert!(matches!(parse_resource_location(""), Err(ResourceError::NotAFileUri { .. })));
     }
 }

@@ -19,7 +19,8 @@ fmi2_slave::export_fmi2!(support::oscillator::Oscillator);
 #[test]
 fn types_platform_is_default_and_version_is_2_0() {
     // SAFETY: no arguments; the result is a static C string.
-    let (platform, version) = unsafe { (CStr::from_ptr(fmi2GetTypesPlatform()), CStr::from_ptr(fmi2GetVersion())) };
+    let (platform, version) =
+        unsafe { (CStr::from_ptr(fmi2GetTypesPlatform()), CStr::from_ptr(fmi2GetVersion())) };
     assert_eq!(platform, c"default");
     assert_eq!(version, c"2.0");
 }
@@ -28,7 +29,10 @@ fn types_platform_is_default_and_version_is_2_0() {
 
 #[test]
 fn instantiation_with_a_foreign_guid_is_refused_naming_both_guids() {
-    let fmu = Fmu::instantiate(Args { guid: Some(CString::new("{not-our-guid}").unwrap()), ..Args::default() });
+    let fmu = Fmu::instantiate(Args {
+        guid: Some(CString::new("{not-our-guid}").unwrap()),
+        ..Args::default()
+    });
     assert!(fmu.c.is_null());
     let expected = support::interface().guid();
     fmu.assert_refused(fmi2Error, &["fmi2Instantiate", "{not-our-guid}", &expected]);
@@ -41,7 +45,10 @@ fn instantiation_with_a_foreign_guid_is_refused_naming_both_guids() {
 fn model_exchange_instantiation_is_refused() {
     let fmu = Fmu::instantiate(Args { fmu_type: fmi2ModelExchange, ..Args::default() });
     assert!(fmu.c.is_null());
-    fmu.assert_refused(fmi2Error, &["fmuType 0 (fmi2ModelExchange) is not supported", "Co-Simulation only"]);
+    fmu.assert_refused(
+        fmi2Error,
+        &["fmuType 0 (fmi2ModelExchange) is not supported", "Co-Simulation only"],
+    );
     let fmu = Fmu::instantiate(Args { fmu_type: 7, ..Args::default() });
     assert!(fmu.c.is_null());
     fmu.assert_refused(fmi2Error, &["fmuType 7 (not an fmi2Type)"]);
@@ -51,12 +58,16 @@ fn model_exchange_instantiation_is_refused() {
 fn missing_callbacks_or_logger_give_null_without_crashing() {
     let guid = support::guid();
     // SAFETY: valid strings; the callbacks pointer is NULL, which the FMU must survive.
-    let c = unsafe { fmi2Instantiate(c"a".as_ptr(), fmi2CoSimulation, guid.as_ptr(), null(), null(), 0, 0) };
+    let c = unsafe {
+        fmi2Instantiate(c"a".as_ptr(), fmi2CoSimulation, guid.as_ptr(), null(), null(), 0, 0)
+    };
     assert!(c.is_null());
     let env = support::Env::default();
     let cb = fmi2CallbackFunctions { logger: None, ..support::callbacks(&env) };
     // SAFETY: as above, with a callbacks struct that has no logger.
-    let c = unsafe { fmi2Instantiate(c"a".as_ptr(), fmi2CoSimulation, guid.as_ptr(), null(), &cb, 0, 0) };
+    let c = unsafe {
+        fmi2Instantiate(c"a".as_ptr(), fmi2CoSimulation, guid.as_ptr(), null(), &cb, 0, 0)
+    };
     assert!(c.is_null());
     assert!(env.records.borrow().is_empty());
 }
@@ -75,8 +86,10 @@ fn null_instance_name_is_accepted_with_a_warning_and_empty_name_silently() {
 }
 
 fn resource_dir_seen_by_model(location: Option<&str>) -> (String, Vec<support::Record>) {
-    let fmu =
-        Fmu::instantiate(Args { resource_location: location.map(|l| CString::new(l).unwrap()), ..Args::default() });
+    let fmu = Fmu::instantiate(Args {
+        resource_location: location.map(|l| CString::new(l).unwrap()),
+        ..Args::default()
+    });
     assert!(!fmu.c.is_null());
     fmu.init(0.0, None);
     let (s, v) = fmu.get_strings(&[RESOURCES]);
@@ -106,7 +119,11 @@ fn an_undecodable_resource_location_is_a_warning_and_no_resource_folder() {
     assert_eq!(seen, "");
     assert_eq!(log.len(), 1, "{log:?}");
     assert_eq!(log[0].status, fmi2Warning);
-    assert!(log[0].message.contains("\"http://example.com/resources\" is neither a file: URI"), "{:?}", log[0]);
+    assert!(
+        log[0].message.contains("\"http://example.com/resources\" is neither a file: URI"),
+        "{:?}",
+        log[0]
+    );
     let (seen, log) = resource_dir_seen_by_model(Some("file:///opt/a%zzb"));
     assert_eq!(seen, "");
     assert!(log[0].message.contains("invalid percent escape \"%zz\""), "{:?}", log[0]);
@@ -201,15 +218,36 @@ fn derivatives_are_refused_as_not_provided() {
     let vr = [S];
     let (order, mut out) = ([1], [0.0]);
     // SAFETY: our live instance; arrays of length 1.
+    let s = unsafe {
+        fmi2GetDirectionalDerivative(
+            fmu.c,
+            vr.as_ptr(),
+            1,
+            vr.as_ptr(),
+            1,
+            out.as_ptr(),
+            out.as_mut_ptr(),
+        )
+    };
+    fmu.assert_refused(
+        s,
+        &["fmi2GetDirectionalDerivative: not provided", "providesDirectionalDerivative=\"false\""],
+    );
+    // SAFETY: as above.
     let s =
-        unsafe { fmi2GetDirectionalDerivative(fmu.c, vr.as_ptr(), 1, vr.as_ptr(), 1, out.as_ptr(), out.as_mut_ptr()) };
-    fmu.assert_refused(s, &["fmi2GetDirectionalDerivative: not provided", "providesDirectionalDerivative=\"false\""]);
+        unsafe { fmi2SetRealInputDerivatives(fmu.c, vr.as_ptr(), 1, order.as_ptr(), out.as_ptr()) };
+    fmu.assert_refused(
+        s,
+        &["fmi2SetRealInputDerivatives: not supported", "canInterpolateInputs=\"false\""],
+    );
     // SAFETY: as above.
-    let s = unsafe { fmi2SetRealInputDerivatives(fmu.c, vr.as_ptr(), 1, order.as_ptr(), out.as_ptr()) };
-    fmu.assert_refused(s, &["fmi2SetRealInputDerivatives: not supported", "canInterpolateInputs=\"false\""]);
-    // SAFETY: as above.
-    let s = unsafe { fmi2GetRealOutputDerivatives(fmu.c, vr.as_ptr(), 1, order.as_ptr(), out.as_mut_ptr()) };
-    fmu.assert_refused(s, &["fmi2GetRealOutputDerivatives: not supported", "maxOutputDerivativeOrder=\"0\""]);
+    let s = unsafe {
+        fmi2GetRealOutputDerivatives(fmu.c, vr.as_ptr(), 1, order.as_ptr(), out.as_mut_ptr())
+    };
+    fmu.assert_refused(
+        s,
+        &["fmi2GetRealOutputDerivatives: not supported", "maxOutputDerivativeOrder=\"0\""],
+    );
     // None of these put the instance into an error state.
     assert_eq!(fmu.step(0.0, 0.1), fmi2OK);
 }
@@ -226,7 +264,11 @@ fn fixed_parameter_can_be_set_before_but_not_after_initialization() {
     let s = fmu.set_reals(&[K], &[25.0]);
     fmu.assert_refused(
         s,
-        &["fmi2SetReal: cannot set k (vr 2)", "causality=parameter, variability=fixed", "StepComplete"],
+        &[
+            "fmi2SetReal: cannot set k (vr 2)",
+            "causality=parameter, variability=fixed",
+            "StepComplete",
+        ],
     );
     assert_eq!(fmu.get_real(K), 16.0);
     let s = fmu.set_integers(&[N_SUB], &[8]);
@@ -239,7 +281,9 @@ fn fixed_parameter_can_be_set_before_but_not_after_initialization() {
 fn outputs_locals_and_constants_cannot_be_set_in_any_state() {
     let fmu = Fmu::new();
     for phase in 0..3 {
-        for (vr, name) in [(S, "s[1]"), (S + 1, "s[2]"), (ENERGY, "energy"), (TOLERANCE_SEEN, "tolerance_seen")] {
+        for (vr, name) in
+            [(S, "s[1]"), (S + 1, "s[2]"), (ENERGY, "energy"), (TOLERANCE_SEEN, "tolerance_seen")]
+        {
             let s = fmu.set_reals(&[vr], &[0.5]);
             fmu.assert_refused(s, &[&format!("fmi2SetReal: cannot set {name} (vr {vr})")]);
         }
@@ -270,7 +314,12 @@ fn tunable_parameter_and_input_can_be_set_between_steps_and_change_the_motion() 
     assert_eq!(free.step(0.1, 0.1), fmi2OK);
     assert_eq!(driven.step(0.1, 0.1), fmi2OK);
     // A push of +3 N against the restoring spring leaves the mass further out.
-    assert!(driven.get_real(S) > free.get_real(S), "{} vs {}", driven.get_real(S), free.get_real(S));
+    assert!(
+        driven.get_real(S) > free.get_real(S),
+        "{} vs {}",
+        driven.get_real(S),
+        free.get_real(S)
+    );
 }
 
 #[test]
@@ -287,7 +336,10 @@ fn unknown_value_references_are_refused_naming_them() {
     let fmu = Fmu::initialized();
     let n_real = support::interface().count(fmi2_slave::model_description::BaseType::Real) as u32;
     let (s, _) = fmu.get_reals(&[S, n_real]);
-    fmu.assert_refused(s, &[&format!("fmi2GetReal: unknown value reference {n_real} (no Real variable has it)")]);
+    fmu.assert_refused(
+        s,
+        &[&format!("fmi2GetReal: unknown value reference {n_real} (no Real variable has it)")],
+    );
     let (s, _) = fmu.get_integers(&[77]);
     fmu.assert_refused(s, &["fmi2GetInteger: unknown value reference 77"]);
     let (s, _) = fmu.get_booleans(&[4]);
@@ -319,7 +371,10 @@ fn the_exported_value_reference_index_agrees_with_the_variable_table() {
     let n_int = support::interface().count(BaseType::Integer) as u32;
     assert!(n_int <= S);
     let s = fmu.set_integers(&[S], &[1]);
-    fmu.assert_refused(s, &[&format!("fmi2SetInteger: unknown value reference {S} (no Integer variable has it)")]);
+    fmu.assert_refused(
+        s,
+        &[&format!("fmi2SetInteger: unknown value reference {S} (no Integer variable has it)")],
+    );
 }
 
 #[test]
@@ -336,11 +391,17 @@ fn nan_and_infinite_reals_are_refused_naming_the_variable() {
 fn values_outside_min_max_are_refused_naming_the_bounds() {
     let fmu = Fmu::new();
     let s = fmu.set_reals(&[D], &[10.5]);
-    fmu.assert_refused(s, &["fmi2SetReal: value 10.5 for d (vr 3) is outside [min, max] = [0, 10]"]);
+    fmu.assert_refused(
+        s,
+        &["fmi2SetReal: value 10.5 for d (vr 3) is outside [min, max] = [0, 10]"],
+    );
     let s = fmu.set_reals(&[K], &[-1.0]);
     fmu.assert_refused(s, &["value -1 for k (vr 2) is outside [min, max] = [0, inf]"]);
     let s = fmu.set_integers(&[N_SUB], &[0]);
-    fmu.assert_refused(s, &["fmi2SetInteger: value 0 for n_sub (vr 0) is outside [min, max] = [1, 1000]"]);
+    fmu.assert_refused(
+        s,
+        &["fmi2SetInteger: value 0 for n_sub (vr 0) is outside [min, max] = [1, 1000]"],
+    );
     assert_eq!(fmu.set_reals(&[D, K], &[10.0, 0.0]), fmi2OK);
     assert_eq!(fmu.set_integers(&[N_SUB], &[1000]), fmi2OK);
 }
@@ -353,21 +414,42 @@ fn null_arrays_with_a_nonzero_count_are_refused_and_empty_calls_succeed() {
     // SAFETY: our live instance; every non-NULL array has the given length.
     let statuses = unsafe {
         [
-            (fmi2GetReal(fmu.c, null(), 1, out.as_mut_ptr()), "fmi2GetReal: vr is NULL but its length is 1"),
-            (fmi2GetReal(fmu.c, vr.as_ptr(), 1, null_mut()), "fmi2GetReal: value is NULL but its length is 1"),
-            (fmi2SetReal(fmu.c, vr.as_ptr(), 1, null()), "fmi2SetReal: value is NULL but its length is 1"),
-            (fmi2GetInteger(fmu.c, null(), 2, null_mut()), "fmi2GetInteger: vr is NULL but its length is 2"),
+            (
+                fmi2GetReal(fmu.c, null(), 1, out.as_mut_ptr()),
+                "fmi2GetReal: vr is NULL but its length is 1",
+            ),
+            (
+                fmi2GetReal(fmu.c, vr.as_ptr(), 1, null_mut()),
+                "fmi2GetReal: value is NULL but its length is 1",
+            ),
+            (
+                fmi2SetReal(fmu.c, vr.as_ptr(), 1, null()),
+                "fmi2SetReal: value is NULL but its length is 1",
+            ),
+            (
+                fmi2GetInteger(fmu.c, null(), 2, null_mut()),
+                "fmi2GetInteger: vr is NULL but its length is 2",
+            ),
             (fmi2SetBoolean(fmu.c, null(), 1, null()), "fmi2SetBoolean: vr is NULL"),
             (fmi2GetString(fmu.c, vr.as_ptr(), 1, null_mut()), "fmi2GetString: value is NULL"),
-            (fmi2SetDebugLogging(fmu.c, 1, 3, null()), "fmi2SetDebugLogging: categories is NULL but its length is 3"),
+            (
+                fmi2SetDebugLogging(fmu.c, 1, 3, null()),
+                "fmi2SetDebugLogging: categories is NULL but its length is 3",
+            ),
             (fmi2GetFMUstate(fmu.c, null_mut()), "fmi2GetFMUstate: FMUstate is NULL"),
             (fmi2GetStatus(fmu.c, fmi2DoStepStatus, null_mut()), "fmi2GetStatus: value is NULL"),
-            (fmi2GetRealStatus(fmu.c, fmi2LastSuccessfulTime, null_mut()), "fmi2GetRealStatus: value is NULL"),
+            (
+                fmi2GetRealStatus(fmu.c, fmi2LastSuccessfulTime, null_mut()),
+                "fmi2GetRealStatus: value is NULL",
+            ),
         ]
     };
     for (s, message) in statuses {
         assert_eq!(s, fmi2Error, "{message}");
-        assert!(fmu.records().iter().any(|r| r.status == fmi2Error && r.message.starts_with(message)), "{message}");
+        assert!(
+            fmu.records().iter().any(|r| r.status == fmi2Error && r.message.starts_with(message)),
+            "{message}"
+        );
     }
     let strings = [null()];
     // SAFETY: a one-element array holding a NULL string, which must be refused.
@@ -441,7 +523,10 @@ fn messages_use_a_percent_s_format_and_carry_user_text_verbatim() {
 fn unknown_log_category_is_refused_and_changes_nothing() {
     let fmu = Fmu::initialized();
     let s = fmu.debug_logging(true, &["logCalls", "logEverything"]);
-    fmu.assert_refused(s, &["fmi2SetDebugLogging: unknown log category \"logEverything\"", "logStatusWarning"]);
+    fmu.assert_refused(
+        s,
+        &["fmi2SetDebugLogging: unknown log category \"logEverything\"", "logStatusWarning"],
+    );
     fmu.clear_log();
     assert_eq!(fmu.step(0.0, 0.1), fmi2OK);
     assert!(fmu.records().is_empty(), "logCalls was switched on: {:?}", fmu.records());
@@ -466,7 +551,10 @@ fn debug_logging_switches_call_and_model_messages_per_category() {
     assert_eq!(fmu.step(0.25, 0.25), fmi2OK);
     let log = fmu.records();
     assert_eq!(log.len(), 1, "{log:?}");
-    assert_eq!((log[0].category.as_str(), log[0].message.as_str()), ("logModel", "step from 0.25 by 0.25"));
+    assert_eq!(
+        (log[0].category.as_str(), log[0].message.as_str()),
+        ("logModel", "step from 0.25 by 0.25")
+    );
     // An empty list switches every category.
     assert_eq!(fmu.debug_logging(false, &[]), fmi2OK);
     fmu.clear_log();
@@ -477,9 +565,17 @@ fn debug_logging_switches_call_and_model_messages_per_category() {
 #[test]
 fn logging_on_at_instantiation_enables_every_category() {
     let fmu = Fmu::instantiate(Args { logging_on: true, ..Args::default() });
-    assert!(fmu.records().iter().any(|r| r.category == "logCalls" && r.message.starts_with("fmi2Instantiate(")));
+    assert!(
+        fmu.records()
+            .iter()
+            .any(|r| r.category == "logCalls" && r.message.starts_with("fmi2Instantiate("))
+    );
     fmu.init(0.0, None);
-    assert!(fmu.records().iter().any(|r| r.category == "logModel" && r.message == "initializing from t = 0"));
+    assert!(
+        fmu.records()
+            .iter()
+            .any(|r| r.category == "logModel" && r.message == "initializing from t = 0")
+    );
 }
 
 #[test]
@@ -488,7 +584,10 @@ fn errors_are_logged_even_with_debug_logging_off() {
     assert_eq!(fmu.debug_logging(false, &[]), fmi2OK);
     fmu.clear_log();
     let s = fmu.step(1.0, 0.1);
-    fmu.assert_refused(s, &["fmi2DoStep: currentCommunicationPoint 1 does not match the instance time 0"]);
+    fmu.assert_refused(
+        s,
+        &["fmi2DoStep: currentCommunicationPoint 1 does not match the instance time 0"],
+    );
     assert_eq!(fmu.records().len(), 1);
 }
 
@@ -499,9 +598,15 @@ fn communication_point_mismatch_is_refused_with_both_times() {
     let fmu = Fmu::initialized();
     assert_eq!(fmu.step(0.0, 0.1), fmi2OK);
     let s = fmu.step(0.2, 0.1);
-    fmu.assert_refused(s, &["fmi2DoStep: currentCommunicationPoint 0.2 does not match the instance time 0.1"]);
+    fmu.assert_refused(
+        s,
+        &["fmi2DoStep: currentCommunicationPoint 0.2 does not match the instance time 0.1"],
+    );
     let s = fmu.step(0.1 - 1e-6, 0.1);
-    fmu.assert_refused(s, &["currentCommunicationPoint 0.099999", "instance time 0.1", "tolerance 1e-9"]);
+    fmu.assert_refused(
+        s,
+        &["currentCommunicationPoint 0.099999", "instance time 0.1", "tolerance 1e-9"],
+    );
     // Within the tolerance (a rounding-error difference) the step is accepted.
     assert_eq!(fmu.step(0.1 + 1e-12, 0.1), fmi2OK);
 }
@@ -511,7 +616,10 @@ fn nonpositive_or_nonfinite_step_sizes_are_refused() {
     let fmu = Fmu::initialized();
     for h in [0.0, -0.1, f64::NAN, f64::INFINITY] {
         let s = fmu.step(0.0, h);
-        fmu.assert_refused(s, &[&format!("fmi2DoStep: communicationStepSize {h} is not positive and finite")]);
+        fmu.assert_refused(
+            s,
+            &[&format!("fmi2DoStep: communicationStepSize {h} is not positive and finite")],
+        );
     }
     let s = fmu.step(f64::NAN, 0.1);
     fmu.assert_refused(s, &["fmi2DoStep: currentCommunicationPoint NaN is not finite"]);
@@ -537,7 +645,10 @@ fn a_step_past_stop_time_is_refused_but_one_ending_at_it_is_accepted() {
 fn setup_experiment_rejects_stop_before_start_and_a_bad_tolerance() {
     let fmu = Fmu::new();
     let s = fmu.setup(None, 1.0, Some(0.5));
-    fmu.assert_refused(s, &["fmi2SetupExperiment: stopTime 0.5 is not a finite time at or after startTime 1"]);
+    fmu.assert_refused(
+        s,
+        &["fmi2SetupExperiment: stopTime 0.5 is not a finite time at or after startTime 1"],
+    );
     let s = fmu.setup(Some(0.0), 0.0, None);
     fmu.assert_refused(s, &["fmi2SetupExperiment: tolerance 0 is not a positive finite number"]);
     let s = fmu.setup(None, f64::INFINITY, None);
@@ -627,7 +738,10 @@ fn a_discarded_step_gives_step_failed_and_the_status_queries_report_it() {
     assert_eq!(fmu.step(0.1, 0.1), fmi2Discard);
     let last = fmu.last();
     assert_eq!((last.status, last.category.as_str()), (fmi2Discard, "logStatusDiscard"));
-    assert_eq!(last.message, "fmi2DoStep: step from 0.1 to 0.2 refused: discard was set at t = 0.1");
+    assert_eq!(
+        last.message,
+        "fmi2DoStep: step from 0.1 to 0.2 refused: discard was set at t = 0.1"
+    );
     assert_eq!(fmu.status(fmi2DoStepStatus), (fmi2OK, fmi2Discard));
     assert_eq!(fmu.real_status(fmi2LastSuccessfulTime), (fmi2OK, 0.1));
     assert_eq!(fmu.boolean_status(fmi2Terminated), (fmi2OK, fmi2False));
@@ -737,7 +851,10 @@ fn status_functions_answer_their_kinds_and_discard_the_others() {
     let mut text = null();
     // SAFETY: as above.
     let s = unsafe { fmi2GetStringStatus(fmu.c, fmi2PendingStatus, &mut text) };
-    fmu.assert_refused(s, &["fmi2GetStringStatus: fmi2PendingStatus is only defined while an fmi2DoStep is pending"]);
+    fmu.assert_refused(
+        s,
+        &["fmi2GetStringStatus: fmi2PendingStatus is only defined while an fmi2DoStep is pending"],
+    );
     let (s, _) = fmu.status(42);
     fmu.assert_refused(s, &["fmi2GetStatus: 42 is not an fmi2StatusKind"]);
     assert_eq!(fmu.terminate(), fmi2OK);
@@ -798,22 +915,34 @@ fn freeing_an_fmu_state_nulls_the_handle_and_stale_or_foreign_handles_are_refuse
     let mut state = fmu.get_state();
     let stale = state;
     let s = other.set_state(state);
-    other.assert_refused(s, &["fmi2SetFMUstate: the FMUstate was not created by this instance or was already freed"]);
+    other.assert_refused(
+        s,
+        &["fmi2SetFMUstate: the FMUstate was not created by this instance or was already freed"],
+    );
     assert_eq!(fmu.free_state(&mut state), fmi2OK);
     assert!(state.is_null());
     assert_eq!(fmu.free_state(&mut state), fmi2OK, "freeing NULL is a no-op");
     // `stale` is only compared against the instance's own states, never dereferenced.
     let s = fmu.set_state(stale);
-    fmu.assert_refused(s, &["fmi2SetFMUstate: the FMUstate was not created by this instance or was already freed"]);
+    fmu.assert_refused(
+        s,
+        &["fmi2SetFMUstate: the FMUstate was not created by this instance or was already freed"],
+    );
     let mut stale_slot = stale;
     let s = fmu.free_state(&mut stale_slot);
-    fmu.assert_refused(s, &["fmi2FreeFMUstate: the FMUstate was not created by this instance or was already freed"]);
+    fmu.assert_refused(
+        s,
+        &["fmi2FreeFMUstate: the FMUstate was not created by this instance or was already freed"],
+    );
     let s = fmu.set_state(null_mut());
     fmu.assert_refused(s, &["fmi2SetFMUstate: the FMUstate was not created"]);
     let mut garbage = 0x1234usize as fmi2FMUstate;
     // SAFETY: the FMU must reject, without dereferencing, a handle that is not its own.
     let s = unsafe { fmi2GetFMUstate(fmu.c, &mut garbage) };
-    fmu.assert_refused(s, &["fmi2GetFMUstate: *FMUstate is neither NULL nor an FMU state of this instance"]);
+    fmu.assert_refused(
+        s,
+        &["fmi2GetFMUstate: *FMUstate is neither NULL nor an FMU state of this instance"],
+    );
 }
 
 #[test]
@@ -875,7 +1004,11 @@ fn truncated_altered_or_foreign_blobs_are_refused_with_a_reason() {
     let s = unsafe { fmi2SerializeFMUstate(fmu.c, state, small.as_mut_ptr().cast(), small.len()) };
     fmu.assert_refused(
         s,
-        &[&format!("the buffer of {} bytes is too small for the {}-byte FMU state", small.len(), blob.len())],
+        &[&format!(
+            "the buffer of {} bytes is too small for the {}-byte FMU state",
+            small.len(),
+            blob.len()
+        )],
     );
     // The instance is still fine after all of that.
     assert_eq!(fmu.step(0.2, 0.1), fmi2OK);
@@ -913,7 +1046,11 @@ fn a_serialized_state_restores_bit_for_bit_in_another_process() {
     let (blob_path, out_path) = (dir.join("state.bin"), dir.join("out.txt"));
     std::fs::write(&blob_path, &blob).unwrap();
     let status = std::process::Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", "a_serialized_state_restores_bit_for_bit_in_another_process", "--test-threads=1"])
+        .args([
+            "--exact",
+            "a_serialized_state_restores_bit_for_bit_in_another_process",
+            "--test-threads=1",
+        ])
         .env(BLOB, &blob_path)
         .env(OUT, &out_path)
         .status()

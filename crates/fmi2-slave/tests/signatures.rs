@@ -56,16 +56,25 @@ const _: fn(ffi::fmi2Status) -> sys::fmi2Status = |x| x;
 const _: fn(ffi::fmi2Type) -> sys::fmi2Type = |x| x;
 const _: fn(ffi::fmi2StatusKind) -> sys::fmi2StatusKind = |x| x;
 // The callbacks struct: same size, alignment, field offsets and field types.
-const _: () = assert!(size_of::<ffi::fmi2CallbackFunctions>() == size_of::<sys::fmi2CallbackFunctions>());
-const _: () = assert!(align_of::<ffi::fmi2CallbackFunctions>() == align_of::<sys::fmi2CallbackFunctions>());
-const _: () = assert!(offset_of!(ffi::fmi2CallbackFunctions, logger) == offset_of!(sys::fmi2CallbackFunctions, logger));
-const _: () = assert!(
-    offset_of!(ffi::fmi2CallbackFunctions, allocateMemory) == offset_of!(sys::fmi2CallbackFunctions, allocateMemory)
-);
 const _: () =
-    assert!(offset_of!(ffi::fmi2CallbackFunctions, freeMemory) == offset_of!(sys::fmi2CallbackFunctions, freeMemory));
+    assert!(size_of::<ffi::fmi2CallbackFunctions>() == size_of::<sys::fmi2CallbackFunctions>());
+const _: () =
+    assert!(align_of::<ffi::fmi2CallbackFunctions>() == align_of::<sys::fmi2CallbackFunctions>());
 const _: () = assert!(
-    offset_of!(ffi::fmi2CallbackFunctions, stepFinished) == offset_of!(sys::fmi2CallbackFunctions, stepFinished)
+    offset_of!(ffi::fmi2CallbackFunctions, logger)
+        == offset_of!(sys::fmi2CallbackFunctions, logger)
+);
+const _: () = assert!(
+    offset_of!(ffi::fmi2CallbackFunctions, allocateMemory)
+        == offset_of!(sys::fmi2CallbackFunctions, allocateMemory)
+);
+const _: () = assert!(
+    offset_of!(ffi::fmi2CallbackFunctions, freeMemory)
+        == offset_of!(sys::fmi2CallbackFunctions, freeMemory)
+);
+const _: () = assert!(
+    offset_of!(ffi::fmi2CallbackFunctions, stepFinished)
+        == offset_of!(sys::fmi2CallbackFunctions, stepFinished)
 );
 const _: () = assert!(
     offset_of!(ffi::fmi2CallbackFunctions, componentEnvironment)
@@ -118,7 +127,10 @@ fn a_master_built_on_fmi_sys_types_can_run_the_fmu() {
         assert_eq!(table.do_step.unwrap()(c, 0.0, 0.1, 0), sys::fmi2Status_fmi2OK);
         let vr = [support::oscillator::S];
         let mut x = [f64::NAN];
-        assert_eq!(table.get_real.unwrap()(c, vr.as_ptr(), 1, x.as_mut_ptr()), sys::fmi2Status_fmi2OK);
+        assert_eq!(
+            table.get_real.unwrap()(c, vr.as_ptr(), 1, x.as_mut_ptr()),
+            sys::fmi2Status_fmi2OK
+        );
         // The mass started at x0 = 1 at rest and the spring pulls it back.
         assert!(x[0] < 1.0 && x[0] > 0.0, "{x:?}");
         // An illegal call is reported through the fmi-sys-typed logger pointer, too.

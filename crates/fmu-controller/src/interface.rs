@@ -21,12 +21,8 @@ use model_description::{
 /// The Table 4.1 start on the q5 < 0 branch: the inverse of eq. 4.1 at
 /// x_c = [−0.1343, 0.2766, 2.4, −0.265] (= q_d(0) of the default trajectory), the start
 /// value of the inputs `q` and `q_other`. A test checks these digits against cft-model.
-pub const DEFAULT_Q0: [f64; 4] = [
-    -0.08000000000000002,
-    0.0,
-    -0.24391931045853377,
-    -1.1989270730660655,
-];
+pub const DEFAULT_Q0: [f64; 4] =
+    [-0.08000000000000002, 0.0, -0.24391931045853377, -1.1989270730660655];
 
 /// diag(K_p) of eq. 4.3.
 pub const DEFAULT_KP: [f64; 4] = [1000.0, 1000.0, 12000.0, 12000.0];
@@ -75,37 +71,16 @@ pub const K_SCHEDULE_LEN: usize = cft_control::schedule::MAX_BREAKPOINTS;
 
 /// Integer codes of `law`.
 pub const LAW_CHOICES: &[(i32, &str)] = &[
-    (
-        1,
-        "Chapter3: eq. 3.6 with adaptation 3.15 (q̈_r, C(q, q̇) q̇_r, F̂(q̇), adapt with ṡ)",
-    ),
-    (
-        2,
-        "RobustQr: eqs. 5.6 and 5.7 (q̈_r, C(q, q̇_r) q̇_r, F̂(q̇_r), adapt with ż = ṡ + Λ s, eq. 5.5)",
-    ),
-    (
-        3,
-        "RobustQd: eq. 5.8 (q̈_r, C(q, q̇_d) q̇_d, F̂(q̇_d), adapt with ż)",
-    ),
-    (
-        4,
-        "RobustQddD: eqs. 5.10 and 5.11 (q̈_d, C(q, q̇_r) q̇_r, F̂(q̇_r), adapt with ż)",
-    ),
-    (
-        5,
-        "RobustQdQddD: eq. 5.8 combined with 5.10 (q̈_d, C(q, q̇_d) q̇_d, F̂(q̇_d), adapt with ż)",
-    ),
+    (1, "Chapter3: eq. 3.6 with adaptation 3.15 (q̈_r, C(q, q̇) q̇_r, F̂(q̇), adapt with ṡ)"),
+    (2, "RobustQr: eqs. 5.6 and 5.7 (q̈_r, C(q, q̇_r) q̇_r, F̂(q̇_r), adapt with ż = ṡ + Λ s, eq. 5.5)"),
+    (3, "RobustQd: eq. 5.8 (q̈_r, C(q, q̇_d) q̇_d, F̂(q̇_d), adapt with ż)"),
+    (4, "RobustQddD: eqs. 5.10 and 5.11 (q̈_d, C(q, q̇_r) q̇_r, F̂(q̇_r), adapt with ż)"),
+    (5, "RobustQdQddD: eq. 5.8 combined with 5.10 (q̈_d, C(q, q̇_d) q̇_d, F̂(q̇_d), adapt with ż)"),
 ];
 /// Integer codes of `joint_mode`.
 pub const JOINT_MODE_CHOICES: &[(i32, &str)] = &[
-    (
-        1,
-        "Adaptive: full model row of the law, θ̂ of the joint adapted (eqs. 3.15, 5.7, 5.11)",
-    ),
-    (
-        2,
-        "ModelBased: full model row, θ̂ of the joint frozen at θ̂(0) (chapter 4, q2)",
-    ),
+    (1, "Adaptive: full model row of the law, θ̂ of the joint adapted (eqs. 3.15, 5.7, 5.11)"),
+    (2, "ModelBased: full model row, θ̂ of the joint frozen at θ̂(0) (chapter 4, q2)"),
     (
         3,
         "Pd: τ_j = g_j(q) − K_d,j ṡ_j − K_p,j s_j, PD with gravity compensation (chapter 4, q4, q5)",
@@ -115,10 +90,7 @@ pub const JOINT_MODE_CHOICES: &[(i32, &str)] = &[
 /// Integer codes of `coupling`.
 pub const COUPLING_CHOICES: &[(i32, &str)] = &[
     (1, "Mutual: q_r = q_d − k Σ_j (q_i − q_j) (eqs. 3.2, 4.6)"),
-    (
-        2,
-        "Leader: q_r = q_d, the neighbours are ignored and k is 0 (section 3.1)",
-    ),
+    (2, "Leader: q_r = q_d, the neighbours are ignored and k is 0 (section 3.1)"),
     (
         3,
         "Follower: q_r = the neighbours' mean position q_other and its estimated derivatives (section 3.1)",
@@ -126,10 +98,7 @@ pub const COUPLING_CHOICES: &[(i32, &str)] = &[
 ];
 /// Integer codes of `velocity_estimator`.
 pub const VELOCITY_ESTIMATOR_CHOICES: &[(i32, &str)] = &[
-    (
-        1,
-        "BackwardDifference: the measured position differenced twice (section 4.1)",
-    ),
+    (1, "BackwardDifference: the measured position differenced twice (section 4.1)"),
     (
         2,
         "LowPass: backward differences through a first-order low pass of cut-off lowpass_cutoff (section 5.1, recommendation 6.2)",
@@ -149,19 +118,11 @@ pub const FIRST_SAMPLE_CHOICES: &[(i32, &str)] = &[
 ];
 /// Integer codes of `branch`.
 pub const BRANCH_CHOICES: &[(i32, &str)] = &[
-    (
-        1,
-        "q5 < 0 (the Table 4.1 start q0 = [-0.08, 0, -0.2439, -1.1989])",
-    ),
+    (1, "q5 < 0 (the Table 4.1 start q0 = [-0.08, 0, -0.2439, -1.1989])"),
     (2, "q5 > 0 (q0 = [-0.08, 0, -1.4428, 1.1989])"),
 ];
 
-const JOINTS: &[&str] = &[
-    "q1: base translation",
-    "q2: base rotation",
-    "q4: link 4",
-    "q5: link 5",
-];
+const JOINTS: &[&str] = &["q1: base translation", "q2: base rotation", "q4: link 4", "q5: link 5"];
 const POSITION_UNITS: &[&str] = &["m", "rad", "rad", "rad"];
 const VELOCITY_UNITS: &[&str] = &["m/s", "rad/s", "rad/s", "rad/s"];
 const FORCE_UNITS: &[&str] = &["N", "N.m", "N.m", "N.m"];
@@ -236,8 +197,7 @@ const UNITS: &[Unit] = &[
 const FEEDTHROUGH: &[&str] = &["q", "q_other"];
 
 const fn calculated(v: Var) -> Var {
-    v.causality(Causality::CalculatedParameter)
-        .variability(Variability::Fixed)
+    v.causality(Causality::CalculatedParameter).variability(Variability::Fixed)
 }
 
 /// The controller FMU's interface.

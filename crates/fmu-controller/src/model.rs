@@ -198,9 +198,7 @@ pub fn check_sample(o: &Outputs, t: f64) -> Result<(), String> {
     if let Some(j) = first_non_finite(o.tau.as_slice()) {
         let joint = JOINT_NAMES[j];
         let bad = |v: &Vec4| !v[j].is_finite();
-        let theta_bad = [j, 4 + j, 8 + j]
-            .into_iter()
-            .find(|&p| !o.theta_hat[p].is_finite());
+        let theta_bad = [j, 4 + j, 8 + j].into_iter().find(|&p| !o.theta_hat[p].is_finite());
         let cause = if bad(&o.desired.q) || bad(&o.desired.qd) || bad(&o.desired.qdd) {
             "the desired trajectory q_d is not finite there (inverse kinematics of eq. 4.1 failed)"
                 .to_string()
@@ -223,9 +221,7 @@ pub fn check_sample(o: &Outputs, t: f64) -> Result<(), String> {
                 o.reference.s[j], o.reference.sd[j]
             )
         };
-        return Err(format!(
-            "at t = {t} s, joint {joint}: τ is not finite: {cause}"
-        ));
+        return Err(format!("at t = {t} s, joint {joint}: τ is not finite: {cause}"));
     }
     let named: [(&str, &[f64]); 6] = [
         ("s", o.reference.s.as_slice()),
@@ -277,11 +273,9 @@ pub fn check_state(
             ));
         }
     }
-    for (name, v) in [
-        ("index_s", &indices.s),
-        ("index_e", &indices.e),
-        ("index_e_sync", &indices.e_sync),
-    ] {
+    for (name, v) in
+        [("index_s", &indices.s), ("index_e", &indices.e), ("index_e_sync", &indices.e_sync)]
+    {
         if let Some(j) = first_non_finite(v.as_slice()) {
             return Err(format!(
                 "at t = {t} s, joint {}: the error index {name} overflowed (the errors are too large)",
@@ -354,10 +348,8 @@ impl ControllerModel {
             return Ok(());
         }
         let config = self.set.to_config()?;
-        self.ctrl = Controller::new(config).map_err(|source| SettingsError::Config {
-            names: "parameters".into(),
-            source,
-        })?;
+        self.ctrl = Controller::new(config)
+            .map_err(|source| SettingsError::Config { names: "parameters".into(), source })?;
         self.desired = None;
         self.dirty = false;
         Ok(())
@@ -373,8 +365,7 @@ impl ControllerModel {
 
     /// `compute` at the current point with the inputs now set (unchecked).
     fn compute_unchecked(&self) -> Outputs {
-        self.ctrl
-            .compute_with(self.t, &self.desired_now(), &self.inputs())
+        self.ctrl.compute_with(self.t, &self.desired_now(), &self.inputs())
     }
 
     /// `compute` at the current point with the inputs now set, checked.
@@ -535,9 +526,7 @@ impl Model for ControllerModel {
                 self.dirty = true;
                 Ok(())
             }
-            Ok(false) => Err(ModelError::Error(format!(
-                "Real value reference {vr} cannot be set"
-            ))),
+            Ok(false) => Err(ModelError::Error(format!("Real value reference {vr} cannot be set"))),
             Err(e) => Err(invalid(e)),
         }
     }
@@ -548,9 +537,9 @@ impl Model for ControllerModel {
                 self.dirty = true;
                 Ok(())
             }
-            Ok(false) => Err(ModelError::Error(format!(
-                "Integer value reference {vr} cannot be set"
-            ))),
+            Ok(false) => {
+                Err(ModelError::Error(format!("Integer value reference {vr} cannot be set")))
+            }
             Err(e) => Err(invalid(e)),
         }
     }
@@ -562,16 +551,12 @@ impl Model for ControllerModel {
                 self.dirty = true;
                 Ok(())
             }
-            _ => Err(ModelError::Error(format!(
-                "Boolean value reference {vr} cannot be set"
-            ))),
+            _ => Err(ModelError::Error(format!("Boolean value reference {vr} cannot be set"))),
         }
     }
 
     fn set_string(&mut self, vr: u32, _value: &str) -> Result<(), ModelError> {
-        Err(ModelError::Error(format!(
-            "the controller has no String variable (vr {vr})"
-        )))
+        Err(ModelError::Error(format!("the controller has no String variable (vr {vr})")))
     }
 
     fn values_set(&mut self) -> Result<(), ModelError> {
@@ -651,13 +636,9 @@ impl Model for ControllerModel {
         let t_next = t + h;
         // The outputs without feedthrough at t_{n+1}: no control law needed for them.
         let next = self.ctrl.state_outputs(t_next);
-        if let Err(m) = check_state(
-            &next.theta_hat,
-            &next.desired.q,
-            &next.desired.qd,
-            &next.indices,
-            t_next,
-        ) {
+        if let Err(m) =
+            check_state(&next.theta_hat, &next.desired.q, &next.desired.qd, &next.indices, t_next)
+        {
             self.ctrl.restore_state(&before);
             return Err(refused(m));
         }

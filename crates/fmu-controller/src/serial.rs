@@ -16,11 +16,11 @@
 //! The fields are written with fmi2-slave's `codec`.
 
 use cft_control::controller::ControllerState;
-use fmi2_slave::codec::{CodecError, StateReader as Reader, StateWriter as Writer};
 use cft_control::error_index::AccumulatorSums;
 use cft_control::velocity::{ChannelMemory, Estimate};
 use cft_control::{Controller, ErrorIndices, Window};
 use cft_model::Vec4;
+use fmi2_slave::codec::{CodecError, StateReader as Reader, StateWriter as Writer};
 use nalgebra::SVector;
 
 use crate::interface::*;
@@ -138,11 +138,7 @@ fn write_channel(w: &mut Writer<'_>, c: &ChannelMemory) {
 fn read_channel(r: &mut Reader<'_>) -> Result<ChannelMemory, ReadError> {
     Ok(ChannelMemory {
         last_y: r.vec4()?,
-        last: Estimate {
-            pos: r.vec4()?,
-            vel: r.vec4()?,
-            acc: r.vec4()?,
-        },
+        last: Estimate { pos: r.vec4()?, vel: r.vec4()?, acc: r.vec4()? },
         started: r.bool("channel started")?,
     })
 }
@@ -168,16 +164,11 @@ fn read_controller(r: &mut Reader<'_>) -> Result<ControllerState, ReadError> {
     let own = read_channel(r)?;
     let neighbours = read_channel(r)?;
     let n = r.u64()?;
-    let n_last = u32::try_from(n).map_err(|_| CodecError::Invalid {
-        field: "n_last",
-        value: n.to_string(),
-    })?;
+    let n_last = u32::try_from(n)
+        .map_err(|_| CodecError::Invalid { field: "n_last", value: n.to_string() })?;
     let theta_hat = SVector::<f64, 12>::from(r.f64s::<12>()?);
     let errors = AccumulatorSums {
-        window: Window {
-            t1: r.f64()?,
-            t2: r.f64()?,
-        },
+        window: Window { t1: r.f64()?, t2: r.f64()? },
         s: r.vec4()?,
         e: r.vec4()?,
         e_sync: r.vec4()?,
@@ -196,15 +187,7 @@ fn read_controller(r: &mut Reader<'_>) -> Result<ControllerState, ReadError> {
 }
 
 fn write_shown(w: &mut Writer<'_>, s: &Shown) {
-    for v in [
-        &s.tau,
-        &s.s,
-        &s.sd,
-        &s.e,
-        &s.e_sync,
-        &s.qd_est,
-        &s.friction_hat,
-    ] {
+    for v in [&s.tau, &s.s, &s.sd, &s.e, &s.e_sync, &s.qd_est, &s.friction_hat] {
         w.f64s(v.as_slice());
     }
     w.f64s(s.theta_hat.as_slice());
@@ -231,12 +214,7 @@ fn read_shown(r: &mut Reader<'_>) -> Result<Shown, ReadError> {
         q_d: r.vec4()?,
         qd_d: r.vec4()?,
         k: r.f64()?,
-        indices: ErrorIndices {
-            s: r.vec4()?,
-            e: r.vec4()?,
-            e_sync: r.vec4()?,
-            covered: r.f64()?,
-        },
+        indices: ErrorIndices { s: r.vec4()?, e: r.vec4()?, e_sync: r.vec4()?, covered: r.f64()? },
     })
 }
 
@@ -272,11 +250,7 @@ pub fn read(bytes: &[u8]) -> Result<ControllerModel, ReadError> {
         1 => Phase::Initializing,
         2 => Phase::Running,
         p => {
-            return Err(CodecError::Invalid {
-                field: "phase",
-                value: p.to_string(),
-            }
-            .into());
+            return Err(CodecError::Invalid { field: "phase", value: p.to_string() }.into());
         }
     };
     let t = r.f64()?;
@@ -291,10 +265,8 @@ pub fn read(bytes: &[u8]) -> Result<ControllerModel, ReadError> {
         Err(e) if !dirty => return Err(e.into()),
         Err(_) => Settings::default().to_config()?,
     };
-    let ctrl = Controller::from_state(config, &state).map_err(|e| CodecError::Invalid {
-        field: "configuration",
-        value: e.to_string(),
-    })?;
+    let ctrl = Controller::from_state(config, &state)
+        .map_err(|e| CodecError::Invalid { field: "configuration", value: e.to_string() })?;
     let sample = ctrl.compute(t, &set.inputs(&q, &q_other));
     Ok(ControllerModel {
         set,

@@ -31,18 +31,10 @@ use crate::interface::*;
 pub enum SettingsError {
     /// One value outside its domain.
     #[error("{name} = {value} is refused: {why}")]
-    Value {
-        name: String,
-        value: f64,
-        why: &'static str,
-    },
+    Value { name: String, value: f64, why: &'static str },
     /// The k schedule given by k_schedule_n, k_schedule_t, k_schedule_k.
     #[error("k schedule (k_schedule_n = {n}): {name}: {source}")]
-    Schedule {
-        n: usize,
-        name: String,
-        source: ScheduleError,
-    },
+    Schedule { n: usize, name: String, source: ScheduleError },
     /// The configuration check of cft-control.
     #[error("{names}: {source}")]
     Config { names: String, source: ConfigError },
@@ -130,10 +122,7 @@ fn name(base: &str, i: usize) -> String {
 pub(crate) fn real_name(vr: u32) -> String {
     INTERFACE
         .lookup(model_description::BaseType::Real, vr)
-        .map_or_else(
-            || format!("Real value reference {vr}"),
-            |(var, i)| var.element_name(i),
-        )
+        .map_or_else(|| format!("Real value reference {vr}"), |(var, i)| var.element_name(i))
 }
 
 fn refuse(name: String, value: f64, why: &'static str) -> SettingsError {
@@ -182,11 +171,7 @@ impl Settings {
             return Err(refuse(real_name(vr), value, "must be finite"));
         }
         let nonneg = |n: String| {
-            if value >= 0.0 {
-                Ok(())
-            } else {
-                Err(refuse(n, value, "must be >= 0"))
-            }
+            if value >= 0.0 { Ok(()) } else { Err(refuse(n, value, "must be >= 0")) }
         };
         let sentinel_or_nonneg = |n: String| {
             if value == -1.0 || value >= 0.0 {
@@ -196,11 +181,7 @@ impl Settings {
             }
         };
         let positive = |n: &str| {
-            if value > 0.0 {
-                Ok(())
-            } else {
-                Err(refuse(n.to_string(), value, "must be > 0"))
-            }
+            if value > 0.0 { Ok(()) } else { Err(refuse(n.to_string(), value, "must be > 0")) }
         };
         if vr == VR_K {
             self.k = value;
@@ -262,11 +243,7 @@ impl Settings {
     /// `Ok(false)` if `vr` is not an Integer parameter.
     pub fn set_integer(&mut self, vr: u32, value: i32) -> Result<bool, SettingsError> {
         let within = |n: String, lo: i32, hi: i32, why: &'static str| {
-            if (lo..=hi).contains(&value) {
-                Ok(())
-            } else {
-                Err(refuse(n, value.into(), why))
-            }
+            if (lo..=hi).contains(&value) { Ok(()) } else { Err(refuse(n, value.into(), why)) }
         };
         match vr {
             VR_ROBOT => {
@@ -278,12 +255,7 @@ impl Settings {
                 self.n_neighbours = value;
             }
             VR_K_SCHEDULE_N => {
-                within(
-                    "k_schedule_n".into(),
-                    0,
-                    K_SCHEDULE_LEN as i32,
-                    "must be in 0..=16",
-                )?;
+                within("k_schedule_n".into(), 0, K_SCHEDULE_LEN as i32, "must be in 0..=16")?;
                 self.k_schedule_n = value;
             }
             VR_LAW => {
@@ -295,21 +267,11 @@ impl Settings {
                 self.coupling = value;
             }
             VR_VELOCITY_ESTIMATOR => {
-                within(
-                    "velocity_estimator".into(),
-                    1,
-                    3,
-                    "must be one of the choices 1..=3",
-                )?;
+                within("velocity_estimator".into(), 1, 3, "must be one of the choices 1..=3")?;
                 self.velocity_estimator = value;
             }
             VR_FIRST_SAMPLE => {
-                within(
-                    "first_sample".into(),
-                    1,
-                    2,
-                    "must be one of the choices 1..=2",
-                )?;
+                within("first_sample".into(), 1, 2, "must be one of the choices 1..=2")?;
                 self.first_sample = value;
             }
             VR_BRANCH => {
@@ -318,12 +280,7 @@ impl Settings {
             }
             _ => match element(vr, VR_JOINT_MODE, 4) {
                 Some(i) => {
-                    within(
-                        name("joint_mode", i),
-                        1,
-                        4,
-                        "must be one of the choices 1..=4",
-                    )?;
+                    within(name("joint_mode", i), 1, 4, "must be one of the choices 1..=4")?;
                     self.joint_mode[i] = value;
                 }
                 None => return Ok(false),
@@ -351,25 +308,13 @@ impl Settings {
     /// Γ in effect: `Gamma`, with eq. 4.5 where it is 0.
     pub fn gamma_used(&self) -> Theta {
         let preset = gamma_eq_4_5(self.robot());
-        Theta::from_fn(|p, _| {
-            if self.gamma[p] > 0.0 {
-                self.gamma[p]
-            } else {
-                preset[p]
-            }
-        })
+        Theta::from_fn(|p, _| if self.gamma[p] > 0.0 { self.gamma[p] } else { preset[p] })
     }
 
     /// Λ in effect: `Lambda`, with eq. 5.16 where it is −1.
     pub fn lambda_used(&self) -> Vec4 {
         let preset = lambda_eq_5_16(self.robot());
-        Vec4::from_fn(|j, _| {
-            if self.lambda[j] >= 0.0 {
-                self.lambda[j]
-            } else {
-                preset
-            }
-        })
+        Vec4::from_fn(|j, _| if self.lambda[j] >= 0.0 { self.lambda[j] } else { preset })
     }
 
     /// The initial estimate as cft-control takes it.
@@ -383,19 +328,14 @@ impl Settings {
 
     /// θ̂(0) in effect.
     pub fn theta_hat0_used(&self) -> Theta {
-        self.initial_estimate()
-            .resolve(&self.parameters().linear_friction())
+        self.initial_estimate().resolve(&self.parameters().linear_friction())
     }
 
     /// The estimator of `velocity_estimator`.
     pub fn estimator(&self) -> VelocityEstimator {
         match self.velocity_estimator {
-            2 => VelocityEstimator::LowPass {
-                cutoff_hz: self.lowpass_cutoff,
-            },
-            3 => VelocityEstimator::Observer {
-                bandwidth_hz: self.observer_bandwidth,
-            },
+            2 => VelocityEstimator::LowPass { cutoff_hz: self.lowpass_cutoff },
+            3 => VelocityEstimator::Observer { bandwidth_hz: self.observer_bandwidth },
             _ => VelocityEstimator::BackwardDifference,
         }
     }
@@ -424,11 +364,7 @@ impl Settings {
             amplitude: Vec4::from(self.amplitude),
             omega: self.omega,
             phase: self.phase,
-            branch: if self.branch == 2 {
-                Branch::Q5Positive
-            } else {
-                Branch::Q5Negative
-            },
+            branch: if self.branch == 2 { Branch::Q5Positive } else { Branch::Q5Negative },
         }
     }
 
@@ -452,25 +388,19 @@ impl Settings {
             } else {
                 FirstSample::Trajectory
             },
-            window: Window {
-                t1: self.index_from,
-                t2: self.index_to,
-            },
+            window: Window { t1: self.index_from, t2: self.index_to },
             trajectory: self.trajectory(),
         };
-        config.validate().map_err(|source| SettingsError::Config {
-            names: self.names_of(&source),
-            source,
-        })?;
+        config
+            .validate()
+            .map_err(|source| SettingsError::Config { names: self.names_of(&source), source })?;
         Ok(config)
     }
 
     /// The FMI variables behind a `ConfigError`.
     fn names_of(&self, e: &ConfigError) -> String {
         match e {
-            ConfigError::NegativeOrNonFiniteGain {
-                name: field, index, ..
-            } => {
+            ConfigError::NegativeOrNonFiniteGain { name: field, index, .. } => {
                 let base = match *field {
                     "kp" => "Kp",
                     "kd" => "Kd",
@@ -505,17 +435,11 @@ impl Settings {
         let n = self.n_neighbours.max(0) as u32;
         cft_control::Inputs {
             q: *q,
-            neighbours_sum: if n == 0 {
-                Vec4::zeros()
-            } else {
-                q_other * f64::from(n)
-            },
+            neighbours_sum: if n == 0 { Vec4::zeros() } else { q_other * f64::from(n) },
             n_neighbours: n,
         }
     }
 }
 
-const _: () = assert!(
-    K_SCHEDULE_LEN == 16,
-    "the variable table declares 16 k schedule breakpoints"
-);
+const _: () =
+    assert!(K_SCHEDULE_LEN == 16, "the variable table declares 16 k schedule breakpoints");

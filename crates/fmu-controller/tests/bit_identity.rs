@@ -25,7 +25,6 @@ use support::{experiment, set_reals};
 
 const H: f64 = 0.5e-3;
 
-
 /// Every shown output as bit patterns (so that −0.0 ≠ 0.0).
 fn bits(s: &Shown) -> Vec<u64> {
     let mut v: Vec<f64> = Vec::new();
@@ -81,16 +80,7 @@ impl Former {
         let q_other = Vec4::from(std::array::from_fn(|i| m.get_real(VR_Q_OTHER + i as u32)));
         let t = m.time();
         let sample = ctrl.compute(t, &set.inputs(&q, &q_other));
-        Former {
-            shown: Shown::of(&sample),
-            set,
-            ctrl,
-            q,
-            q_other,
-            t,
-            fresh: true,
-            sample,
-        }
+        Former { shown: Shown::of(&sample), set, ctrl, q, q_other, t, fresh: true, sample }
     }
 
     fn inputs(&self) -> Inputs {
@@ -114,7 +104,8 @@ impl Former {
     /// compute, of which only the input-independent part is shown if no input is fresh.
     fn set_k(&mut self, k: f64) {
         assert!(self.set.set_real(VR_K, k).unwrap());
-        self.ctrl = Controller::from_state(self.set.to_config().unwrap(), &self.ctrl.state()).unwrap();
+        self.ctrl =
+            Controller::from_state(self.set.to_config().unwrap(), &self.ctrl.state()).unwrap();
         let next = self.ctrl.compute(self.t, &self.inputs());
         if self.fresh {
             self.sample = next;
@@ -128,11 +119,7 @@ impl Former {
     /// set), then a full compute at t_{n+1} with the old inputs for the state outputs.
     fn do_step(&mut self, t: f64, h: f64) {
         let inputs = self.inputs();
-        let sample = if self.fresh {
-            self.sample
-        } else {
-            self.ctrl.compute(self.t, &inputs)
-        };
+        let sample = if self.fresh { self.sample } else { self.ctrl.compute(self.t, &inputs) };
         self.ctrl.commit(self.t, h, &inputs, &sample);
         let next = self.ctrl.compute(t + h, &inputs);
         let sh = &mut self.shown;
@@ -237,10 +224,7 @@ fn run_case(case: Case, steps: usize) -> usize {
     let mut formers: Vec<Former> = Vec::new();
     let mut compared = 0;
     for i in 0..2 {
-        let context = InstanceContext {
-            instance_name: format!("c{i}"),
-            resource_dir: None,
-        };
+        let context = InstanceContext { instance_name: format!("c{i}"), resource_dir: None };
         let mut m = ControllerModel::instantiate(&context).unwrap();
         m.set_integer(VR_ROBOT, i as i32 + 1).unwrap();
         m.set_integer(VR_LAW, case.law).unwrap();
@@ -370,12 +354,7 @@ fn every_law_and_estimator_is_bit_identical_to_the_former_flow_in_a_closed_loop(
     for law in 1..=5 {
         for estimator in 1..=3 {
             for modes in mode_sets {
-                let case = Case {
-                    law,
-                    modes,
-                    estimator,
-                    coupling: MUTUAL,
-                };
+                let case = Case { law, modes, estimator, coupling: MUTUAL };
                 compared += run_case(case, 2000);
             }
         }
@@ -387,25 +366,10 @@ fn every_law_and_estimator_is_bit_identical_to_the_former_flow_in_a_closed_loop(
 fn other_joint_modes_and_couplings_are_bit_identical_to_the_former_flow() {
     let cases = [
         // q1 model-based, q2 pure PD, q4 adaptive, q5 PD.
-        Case {
-            law: 4,
-            modes: [2, 4, 1, 3],
-            estimator: 1,
-            coupling: MUTUAL,
-        },
+        Case { law: 4, modes: [2, 4, 1, 3], estimator: 1, coupling: MUTUAL },
         // Leader (robot 1) and follower (robot 2).
-        Case {
-            law: 1,
-            modes: [1, 2, 3, 3],
-            estimator: 1,
-            coupling: [2, 3],
-        },
-        Case {
-            law: 5,
-            modes: [1, 1, 1, 1],
-            estimator: 3,
-            coupling: [2, 3],
-        },
+        Case { law: 1, modes: [1, 2, 3, 3], estimator: 1, coupling: [2, 3] },
+        Case { law: 5, modes: [1, 1, 1, 1], estimator: 3, coupling: [2, 3] },
     ];
     for case in cases {
         run_case(case, 3000);

@@ -13,27 +13,19 @@ static GLOBAL: alloc_count::Counting = alloc_count::Counting;
 #[test]
 fn do_step_and_values_set_do_not_allocate() {
     const H: f64 = 0.5e-3;
-    let context = InstanceContext {
-        instance_name: "alloc".into(),
-        resource_dir: None,
-    };
+    let context = InstanceContext { instance_name: "alloc".into(), resource_dir: None };
     let mut m = ControllerModel::instantiate(&context).unwrap();
     for p in [0, 4, 8] {
         m.set_real(VR_THETA_REL_ERROR + p, 0.5).unwrap();
     }
     m.set_real(VR_K, 0.1).unwrap();
-    let experiment = Experiment {
-        start_time: 0.0,
-        stop_time: None,
-        tolerance: None,
-    };
+    let experiment = Experiment { start_time: 0.0, stop_time: None, tolerance: None };
     m.enter_initialization(&experiment, &mut NoLog).unwrap();
     m.exit_initialization(&mut NoLog).unwrap();
     let trajectory = SineTrajectory::table_4_1();
     // Precompute the inputs so that the armed loop does nothing but FMU calls.
-    let inputs: Vec<[f64; 4]> = (0..2000)
-        .map(|n| trajectory.joint(n as f64 * H).unwrap().q.into())
-        .collect();
+    let inputs: Vec<[f64; 4]> =
+        (0..2000).map(|n| trajectory.joint(n as f64 * H).unwrap().q.into()).collect();
     let mut tau_sum = 0.0;
     let ((), allocations) = alloc_count::allocations_in(|| {
         for (n, q) in inputs.iter().enumerate() {
@@ -47,9 +39,5 @@ fn do_step_and_values_set_do_not_allocate() {
         }
     });
     assert!(tau_sum.is_finite());
-    assert_eq!(
-        allocations,
-        0,
-        "allocations in values_set/do_step"
-    );
+    assert_eq!(allocations, 0, "allocations in values_set/do_step");
 }

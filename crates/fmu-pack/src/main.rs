@@ -37,8 +37,18 @@ struct Fmu {
 /// The FMUs this workspace produces.
 // FMU list: one entry per FMU crate (and its dependency in Cargo.toml).
 const FMUS: &[Fmu] = &[
-    Fmu { interface: &fmu_plant::INTERFACE, package: "fmu-plant", lib_stem: "fmu_plant", resources: &[] },
-    Fmu { interface: &fmu_controller::INTERFACE, package: "fmu-controller", lib_stem: "fmu_controller", resources: &[] },
+    Fmu {
+        interface: &fmu_plant::INTERFACE,
+        package: "fmu-plant",
+        lib_stem: "fmu_plant",
+        resources: &[],
+    },
+    Fmu {
+        interface: &fmu_controller::INTERFACE,
+        package: "fmu-controller",
+        lib_stem: "fmu_controller",
+        resources: &[],
+    },
 ];
 
 #[derive(Debug, thiserror::Error)]
@@ -71,7 +81,9 @@ const EXPORT_FEATURE: &str = "export";
 /// `<target>/fmu-pack`, the target directory of the exporting build: under
 /// `$CARGO_TARGET_DIR` (relative to the workspace root) or `<root>/target`.
 fn pack_target_dir(root: &Path) -> PathBuf {
-    let target = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| PathBuf::from("target"));
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("target"));
     root.join(target).join("fmu-pack")
 }
 
@@ -92,7 +104,8 @@ fn parse_args(args: &[String]) -> Result<Option<PathBuf>, PackError> {
 
 /// The arguments of the exporting build (after `cargo`).
 fn build_args(fmus: &[Fmu], root: &Path) -> Vec<String> {
-    let features: Vec<String> = fmus.iter().map(|f| format!("{}/{EXPORT_FEATURE}", f.package)).collect();
+    let features: Vec<String> =
+        fmus.iter().map(|f| format!("{}/{EXPORT_FEATURE}", f.package)).collect();
     let mut args = vec![
         "build".to_string(),
         "--release".to_string(),
@@ -115,7 +128,8 @@ fn build(fmus: &[Fmu], root: &Path) -> Result<(), PackError> {
     cmd.current_dir(root).args(&args);
     let command = format!("{cargo} {}", args.join(" "));
     eprintln!("fmu-pack: {command}");
-    let status = cmd.status().map_err(|source| PackError::Spawn { cargo: cargo.clone(), source })?;
+    let status =
+        cmd.status().map_err(|source| PackError::Spawn { cargo: cargo.clone(), source })?;
     if status.success() { Ok(()) } else { Err(PackError::Build { command, status }) }
 }
 
@@ -127,7 +141,8 @@ fn package_all(fmus: &[Fmu], release: &Path, out: &Path) -> Result<Vec<PathBuf>,
         if !library.is_file() {
             return Err(PackError::MissingLibrary { package: f.package, path: library });
         }
-        let resources: Vec<(String, Vec<u8>)> = f.resources.iter().map(|(p, b)| (p.to_string(), b.to_vec())).collect();
+        let resources: Vec<(String, Vec<u8>)> =
+            f.resources.iter().map(|(p, b)| (p.to_string(), b.to_vec())).collect();
         let path = out.join(format!("{}.fmu", f.interface.model_identifier));
         write_fmu(f.interface, &library, &resources, &path)
             .map_err(|source| PackError::Package { model: f.interface.model_identifier, source })?;
@@ -181,12 +196,24 @@ mod tests {
         version: "0",
         units: &[],
         log_categories: STANDARD_LOG_CATEGORIES,
-        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: None, tolerance: None, step_size: 1e-3 },
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: None,
+            tolerance: None,
+            step_size: 1e-3,
+        },
         capabilities: Capabilities::RUNTIME,
-        variables: &[Var::real("u").input().start(Start::Real(&[0.0])), Var::real("y").output().depends_on(&["u"])],
+        variables: &[
+            Var::real("u").input().start(Start::Real(&[0.0])),
+            Var::real("y").output().depends_on(&["u"]),
+        ],
     };
-    const DEMO_FMUS: &[Fmu] =
-        &[Fmu { interface: &DEMO, package: "demo-pkg", lib_stem: "demo_lib", resources: &[("note.txt", b"hello")] }];
+    const DEMO_FMUS: &[Fmu] = &[Fmu {
+        interface: &DEMO,
+        package: "demo-pkg",
+        lib_stem: "demo_lib",
+        resources: &[("note.txt", b"hello")],
+    }];
 
     fn scratch(tag: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("fmu-pack-test-{}-{tag}", std::process::id()));
@@ -201,7 +228,13 @@ mod tests {
         let args = build_args(DEMO_FMUS, root).join(" ");
         let dir = pack_target_dir(root);
         assert!(dir.ends_with("fmu-pack"), "{dir:?}");
-        assert_eq!(args, format!("build --release --target-dir {} --features demo-pkg/export -p demo-pkg", dir.display()));
+        assert_eq!(
+            args,
+            format!(
+                "build --release --target-dir {} --features demo-pkg/export -p demo-pkg",
+                dir.display()
+            )
+        );
         assert_eq!(release_dir(root), dir.join("release"));
     }
 
@@ -229,11 +262,17 @@ mod tests {
         let written = package_all(DEMO_FMUS, &release, &out).unwrap();
         assert_eq!(written, vec![out.join("demo.fmu")]);
         let zip = zip::ZipArchive::new(std::fs::File::open(&written[0]).unwrap()).unwrap();
-        let mut names: Vec<String> = zip.file_names().map(|n| n.expect("utf-8 entry name").into_owned()).collect();
+        let mut names: Vec<String> =
+            zip.file_names().map(|n| n.expect("utf-8 entry name").into_owned()).collect();
         names.sort();
         assert_eq!(
             names,
-            ["binaries/linux64/demo.so", "documentation/index.html", "modelDescription.xml", "resources/note.txt"]
+            [
+                "binaries/linux64/demo.so",
+                "documentation/index.html",
+                "modelDescription.xml",
+                "resources/note.txt"
+            ]
         );
         let _ = std::fs::remove_dir_all(&dir);
     }
@@ -242,7 +281,9 @@ mod tests {
     fn a_missing_library_is_reported_with_its_path() {
         let dir = scratch("missing");
         match package_all(DEMO_FMUS, &dir, &dir.join("fmus")) {
-            Err(PackError::MissingLibrary { path, .. }) => assert_eq!(path, dir.join("libdemo_lib.so")),
+            Err(PackError::MissingLibrary { path, .. }) => {
+                assert_eq!(path, dir.join("libdemo_lib.so"))
+            }
             other => panic!("{other:?}"),
         }
         let _ = std::fs::remove_dir_all(&dir);

@@ -16,16 +16,9 @@ const DO_STEP: &str = "plant/do_step_0.5ms";
 const FORWARD_DYNAMICS: &str = "plant/forward_dynamics";
 
 fn initialized() -> PlantModel {
-    let context = InstanceContext {
-        instance_name: "bench".into(),
-        resource_dir: None,
-    };
+    let context = InstanceContext { instance_name: "bench".into(), resource_dir: None };
     let mut p = PlantModel::instantiate(&context).unwrap();
-    let experiment = Experiment {
-        start_time: 0.0,
-        stop_time: None,
-        tolerance: None,
-    };
+    let experiment = Experiment { start_time: 0.0, stop_time: None, tolerance: None };
     p.enter_initialization(&experiment, &mut NoLog).unwrap();
     p.exit_initialization(&mut NoLog).unwrap();
     p
@@ -78,10 +71,7 @@ fn benches(c: &mut Criterion) {
 fn median_ns(id: &str) -> Option<f64> {
     let target = std::env::var("CARGO_TARGET_DIR")
         .unwrap_or_else(|_| concat!(env!("CARGO_MANIFEST_DIR"), "/../../target").to_string());
-    let path = format!(
-        "{target}/criterion/{}/new/estimates.json",
-        id.replace('/', "_")
-    );
+    let path = format!("{target}/criterion/{}/new/estimates.json", id.replace('/', "_"));
     let text = std::fs::read_to_string(&path).ok()?;
     let median = &text[text.find("\"median\"")?..];
     let value = &median[median.find("\"point_estimate\":")? + "\"point_estimate\":".len()..];

@@ -62,11 +62,7 @@ impl Encoder {
 
 /// `x` rounded to the nearest multiple of `step` (`x` itself for `step == 0`).
 pub fn quantise(x: f64, step: f64) -> f64 {
-    if step > 0.0 {
-        (x / step).round() * step
-    } else {
-        x
-    }
+    if step > 0.0 { (x / step).round() * step } else { x }
 }
 
 /// xoshiro256** (Blackman & Vigna), seeded by splitmix64: small, fast, reproducible.
@@ -85,9 +81,7 @@ impl Rng {
             v = (v ^ (v >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
             v ^ (v >> 31)
         };
-        Rng {
-            s: [next(), next(), next(), next()],
-        }
+        Rng { s: [next(), next(), next(), next()] }
     }
 
     /// The raw state (for serialization).
@@ -158,11 +152,7 @@ mod tests {
         while x < 1.3 {
             let y = quantise(x, step);
             assert!((y - x).abs() <= 0.5 * step * (1.0 + 1e-12));
-            assert_eq!(
-                y,
-                (y / step).round() * step,
-                "an exact multiple of the step"
-            );
+            assert_eq!(y, (y / step).round() * step, "an exact multiple of the step");
             x += 0.000_731;
         }
         assert_eq!(quantise(0.123, 0.0), 0.123);

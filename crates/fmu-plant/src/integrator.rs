@@ -148,12 +148,7 @@ pub enum StepError<E: std::error::Error + 'static> {
         "at t = {t} s: the tolerance cannot be met within {max_substeps} internal steps \
          (last step size {h:e} s, largest error in state component {component})"
     )]
-    TooManySubsteps {
-        t: f64,
-        max_substeps: u32,
-        h: f64,
-        component: usize,
-    },
+    TooManySubsteps { t: f64, max_substeps: u32, h: f64, component: usize },
     /// The step size fell below the resolution of the time axis.
     #[error(
         "at t = {t} s: the step size {h:e} s is too small to meet the tolerance \
@@ -184,15 +179,7 @@ const DP54: Tableau<7> = Tableau {
         [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
         [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0, 0.0],
         [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0, 0.0],
-        [
-            19372.0 / 6561.0,
-            -25360.0 / 2187.0,
-            64448.0 / 6561.0,
-            -212.0 / 729.0,
-            0.0,
-            0.0,
-            0.0,
-        ],
+        [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0, 0.0],
         [
             9017.0 / 3168.0,
             -355.0 / 33.0,
@@ -204,15 +191,7 @@ const DP54: Tableau<7> = Tableau {
         ],
         [0.0; 7], // the FSAL row equals b
     ],
-    b: [
-        35.0 / 384.0,
-        0.0,
-        500.0 / 1113.0,
-        125.0 / 192.0,
-        -2187.0 / 6784.0,
-        11.0 / 84.0,
-        0.0,
-    ],
+    b: [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0, 0.0],
     e: [
         71.0 / 57600.0,
         0.0,
@@ -253,10 +232,7 @@ pub struct Integrator {
 
 impl Integrator {
     pub const fn new(method: Method) -> Self {
-        Integrator {
-            method,
-            carried: None,
-        }
+        Integrator { method, carried: None }
     }
 
     /// Rebuild from a carried step size (for deserialization).
@@ -317,10 +293,7 @@ impl Integrator {
             *evaluations += 1;
             let k = f(t, y).map_err(|source| StepError::Rhs { t: t_step, source })?;
             match k.iter().position(|v| !v.is_finite()) {
-                Some(component) => Err(StepError::NonFinite {
-                    t: t_step,
-                    component,
-                }),
+                Some(component) => Err(StepError::NonFinite { t: t_step, component }),
                 None => Ok(k),
             }
         };
@@ -366,11 +339,7 @@ impl Integrator {
             let err_vec = combine(&k, &tab.e, S) * h;
 
             let (err, worst) = error_norm(&err_vec, &y, &y_new, settings);
-            let fac = if err == 0.0 {
-                FAC_MAX
-            } else {
-                SAFETY * err.powf(tab.exponent)
-            };
+            let fac = if err == 0.0 { FAC_MAX } else { SAFETY * err.powf(tab.exponent) };
             if err <= 1.0 {
                 accepted += 1;
                 let fac = if rejected_last { fac.min(1.0) } else { fac };
@@ -382,12 +351,7 @@ impl Integrator {
                 if last {
                     *x = y;
                     self.carried = Some(h_prop);
-                    return Ok(Stats {
-                        evaluations,
-                        accepted,
-                        rejected,
-                        last_stage: k[0],
-                    });
+                    return Ok(Stats { evaluations, accepted, rejected, last_stage: k[0] });
                 }
             } else {
                 rejected += 1;
@@ -456,11 +420,7 @@ mod tests {
     #[error("refused")]
     struct Refused;
 
-    const TIGHT: Settings = Settings {
-        rel_tol: 1e-10,
-        abs_tol: 1e-12,
-        max_substeps: 10_000,
-    };
+    const TIGHT: Settings = Settings { rel_tol: 1e-10, abs_tol: 1e-12, max_substeps: 10_000 };
 
     fn oscillator(_t: f64, x: &Vector2<f64>) -> Result<Vector2<f64>, Refused> {
         Ok(Vector2::new(x[1], -x[0]))
@@ -472,8 +432,7 @@ mod tests {
         let mut x = Vector2::new(1.0, 0.0);
         let mut t = 0.0;
         for _ in 0..100 {
-            dp.integrate(oscillator, t, t + 0.1, &mut x, None, &TIGHT)
-                .unwrap();
+            dp.integrate(oscillator, t, t + 0.1, &mut x, None, &TIGHT).unwrap();
             t += 0.1;
         }
         assert!((x[0] - t.cos()).abs() < 1e-8, "{}", x[0] - t.cos());
@@ -483,15 +442,9 @@ mod tests {
     #[test]
     fn global_error_shrinks_with_the_tolerance() {
         let run = |rel_tol: f64| {
-            let s = Settings {
-                rel_tol,
-                abs_tol: rel_tol,
-                max_substeps: 100_000,
-            };
+            let s = Settings { rel_tol, abs_tol: rel_tol, max_substeps: 100_000 };
             let mut x = Vector2::new(1.0, 0.0);
-            Integrator::new(DP)
-                .integrate(oscillator, 0.0, 10.0, &mut x, None, &s)
-                .unwrap();
+            Integrator::new(DP).integrate(oscillator, 0.0, 10.0, &mut x, None, &s).unwrap();
             (x[0] - 10f64.cos()).abs()
         };
         assert!(run(1e-10) < run(1e-6) / 100.0);
@@ -508,18 +461,11 @@ mod tests {
             Ok::<_, Refused>(SVector::<f64, 1>::new(1.0))
         };
         let stats = dp.integrate(slope, 1.0, 1.0005, &mut x, None, &TIGHT).unwrap();
-        assert_eq!(
-            latest, 1.0005,
-            "the FSAL stage is evaluated at t_end itself"
-        );
+        assert_eq!(latest, 1.0005, "the FSAL stage is evaluated at t_end itself");
         assert!((x[0] - 0.0005).abs() < 1e-15);
         assert_eq!(stats.rejected, 0);
         assert_eq!(stats.accepted, 2, "0.5 ms in pieces of at most 0.3 ms");
-        assert_eq!(
-            stats.evaluations,
-            1 + 6 * 2,
-            "FSAL: six new stages per step"
-        );
+        assert_eq!(stats.evaluations, 1 + 6 * 2, "FSAL: six new stages per step");
     }
 
     #[test]
@@ -529,9 +475,7 @@ mod tests {
         let lam = -2.0e4;
         let f = |_t: f64, x: &SVector<f64, 1>| Ok::<_, Refused>(x * lam);
         let mut x = SVector::<f64, 1>::new(1.0);
-        let stats = Integrator::new(DP)
-            .integrate(f, 0.0, 5e-4, &mut x, None, &TIGHT)
-            .unwrap();
+        let stats = Integrator::new(DP).integrate(f, 0.0, 5e-4, &mut x, None, &TIGHT).unwrap();
         let exact = (lam * 5e-4f64).exp();
         // Unstable steps would give errors of order 1 (or growth); error control keeps ~1e-9.
         assert!((x[0] - exact).abs() < 1e-7 * exact, "{} vs {exact}", x[0]);
@@ -543,11 +487,7 @@ mod tests {
         let mut dp = Integrator::with_carried_step(DP, Some(1e-4));
         let mut x = Vector2::new(1.0, 2.0);
         let f = |_t: f64, x: &Vector2<f64>| {
-            if x[0] > 1.0 {
-                Err(Refused)
-            } else {
-                Ok(Vector2::new(1.0, 0.0))
-            }
+            if x[0] > 1.0 { Err(Refused) } else { Ok(Vector2::new(1.0, 0.0)) }
         };
         let err = dp.integrate(f, 0.0, 1.0, &mut x, None, &TIGHT).unwrap_err();
         assert!(matches!(err, StepError::Rhs { .. }), "{err}");
@@ -561,36 +501,17 @@ mod tests {
         let mut x = Vector2::new(1.0, 2.0);
         let f = |_t: f64, _x: &Vector2<f64>| Ok::<_, Refused>(Vector2::new(0.0, f64::NAN));
         let err = dp.integrate(f, 0.0, 1.0, &mut x, None, &TIGHT).unwrap_err();
-        assert_eq!(
-            err,
-            StepError::NonFinite {
-                t: 0.0,
-                component: 1
-            }
-        );
+        assert_eq!(err, StepError::NonFinite { t: 0.0, component: 1 });
         assert_eq!(x, Vector2::new(1.0, 2.0));
     }
 
     #[test]
     fn too_few_substeps_for_the_tolerance_is_an_error() {
-        let s = Settings {
-            max_substeps: 3,
-            ..TIGHT
-        };
+        let s = Settings { max_substeps: 3, ..TIGHT };
         let mut x = Vector2::new(1.0, 0.0);
-        let err = Integrator::new(DP)
-            .integrate(oscillator, 0.0, 10.0, &mut x, None, &s)
-            .unwrap_err();
-        assert!(
-            matches!(
-                err,
-                StepError::TooManySubsteps {
-                    max_substeps: 3,
-                    ..
-                }
-            ),
-            "{err}"
-        );
+        let err =
+            Integrator::new(DP).integrate(oscillator, 0.0, 10.0, &mut x, None, &s).unwrap_err();
+        assert!(matches!(err, StepError::TooManySubsteps { max_substeps: 3, .. }), "{err}");
         assert_eq!(x, Vector2::new(1.0, 0.0));
     }
 
@@ -611,11 +532,7 @@ mod tests {
     fn each_method_converges_at_its_order_with_fixed_steps() {
         // One internal step per call (loose tolerance): the global error at t = 1 falls by
         // 2^p when the step halves, p = 5 (DP) and 3 (BS).
-        let loose = Settings {
-            rel_tol: 1.0,
-            abs_tol: 1.0,
-            max_substeps: 1,
-        };
+        let loose = Settings { rel_tol: 1.0, abs_tol: 1.0, max_substeps: 1 };
         for (method, order) in [(DP, 5.0), (BS, 3.0)] {
             let error = |n: u32| {
                 let mut x = Vector2::new(1.0, 0.0);
@@ -646,10 +563,16 @@ mod tests {
                 .unwrap();
             assert_eq!(a, b);
             assert_eq!(sa.evaluations, sb.evaluations + 1, "the handed-in stage is not evaluated");
-            assert_eq!(sa.last_stage, oscillator(0.01, &a).unwrap(), "last stage = f(t_end, x_end)");
-            assert_eq!(sa.evaluations, 1 + method.new_stages_per_step() * sa.accepted.max(1)
-                + method.new_stages_per_step() * sa.rejected);
+            assert_eq!(
+                sa.last_stage,
+                oscillator(0.01, &a).unwrap(),
+                "last stage = f(t_end, x_end)"
+            );
+            assert_eq!(
+                sa.evaluations,
+                1 + method.new_stages_per_step() * sa.accepted.max(1)
+                    + method.new_stages_per_step() * sa.rejected
+            );
         }
     }
 }
-

@@ -54,19 +54,10 @@ pub const MAX_ABS_TOL: f64 = 1.0;
 /// The Table 4.1 start on the q5 < 0 branch, at rest: the inverse of eq. 4.1 at
 /// x_c = [−0.1343, 0.2766, 2.4, −0.265], evaluated in f64. A test checks these digits
 /// against cft-model's inverse kinematics.
-pub const DEFAULT_Q0: [f64; 4] = [
-    -0.08000000000000002,
-    0.0,
-    -0.24391931045853377,
-    -1.1989270730660655,
-];
+pub const DEFAULT_Q0: [f64; 4] =
+    [-0.08000000000000002, 0.0, -0.24391931045853377, -1.1989270730660655];
 
-const JOINTS: &[&str] = &[
-    "q1: base translation",
-    "q2: base rotation",
-    "q4: link 4",
-    "q5: link 5",
-];
+const JOINTS: &[&str] = &["q1: base translation", "q2: base rotation", "q4: link 4", "q5: link 5"];
 const POSITION_UNITS: &[&str] = &["m", "rad", "rad", "rad"];
 const VELOCITY_UNITS: &[&str] = &["m/s", "rad/s", "rad/s", "rad/s"];
 const FORCE_UNITS: &[&str] = &["N", "N.m", "N.m", "N.m"];

@@ -9,7 +9,7 @@
 //! `max_substeps`) returns `ModelError::Discard` with a message naming the time, the joint and
 //! the cause, and the instance keeps the state it had at the start of the step.
 
-use cft_model::{Dynamics, DynamicsError, Mat4, MassFactor, Parameters, Robot, Vec4};
+use cft_model::{Dynamics, DynamicsError, MassFactor, Mat4, Parameters, Robot, Vec4};
 use fmi2_slave::{Experiment, InstanceContext, Log, Model, ModelError};
 use model_description::Interface;
 use nalgebra::SVector;
@@ -32,18 +32,10 @@ pub enum OdeError {
         "the mass matrix M(q) is not positive definite at q = {q:?} (smallest eigenvalue \
          {min_eig:.3e}, its eigenvector mostly along joint {joint}): the model is not valid there"
     )]
-    NotPositiveDefinite {
-        q: [f64; 4],
-        min_eig: f64,
-        joint: &'static str,
-    },
+    NotPositiveDefinite { q: [f64; 4], min_eig: f64, joint: &'static str },
     /// The dynamics produced (or were given) a NaN or infinite value.
     #[error("non-finite {quantity} in the robot dynamics at q = {q:?}, qd = {qd:?}")]
-    NonFinite {
-        quantity: &'static str,
-        q: [f64; 4],
-        qd: [f64; 4],
-    },
+    NonFinite { quantity: &'static str, q: [f64; 4], qd: [f64; 4] },
 }
 
 /// The user-settable parameters (everything the variable table calls a parameter).
@@ -70,10 +62,7 @@ impl Default for Settable {
             theta_scale: [1.0; 32],
             q0: DEFAULT_Q0,
             qd0: [0.0; 4],
-            encoder: Encoder {
-                resolution: encoder::DEFAULT_RESOLUTION,
-                noise_std: [0.0; 4],
-            },
+            encoder: Encoder { resolution: encoder::DEFAULT_RESOLUTION, noise_std: [0.0; 4] },
             noise_seed: 1,
             rel_tol: DEFAULT_REL_TOL,
             abs_tol: DEFAULT_ABS_TOL,
@@ -188,10 +177,7 @@ impl PlantModel {
             integrator: Integrator::new(set.integrator),
             last_stage: None,
             rng: Rng::from_seed(seed_of(set.noise_seed)),
-            out: Outputs {
-                q_meas: Vec4::zeros(),
-                rhs_evaluations: 0,
-            },
+            out: Outputs { q_meas: Vec4::zeros(), rhs_evaluations: 0 },
             set,
         };
         plant.restart();
@@ -205,11 +191,7 @@ impl PlantModel {
     }
 
     /// [`Self::ode`] and the LDLᵀ factor of M(q) it solved with.
-    pub fn ode_factored(
-        &self,
-        x: &State,
-        tau: &Vec4,
-    ) -> Result<(State, MassFactor), OdeError> {
+    pub fn ode_factored(&self, x: &State, tau: &Vec4) -> Result<(State, MassFactor), OdeError> {
         let q = x.fixed_rows::<4>(0).into_owned();
         let qd = x.fixed_rows::<4>(4).into_owned();
         match self.dynamics.forward_dynamics_factored(&q, &qd, tau) {
@@ -228,11 +210,9 @@ impl PlantModel {
                     joint: JOINT_NAMES[joint],
                 })
             }
-            Err(DynamicsError::NonFinite { quantity }) => Err(OdeError::NonFinite {
-                quantity,
-                q: q.into(),
-                qd: qd.into(),
-            }),
+            Err(DynamicsError::NonFinite { quantity }) => {
+                Err(OdeError::NonFinite { quantity, q: q.into(), qd: qd.into() })
+            }
         }
     }
 
@@ -302,11 +282,7 @@ impl PlantModel {
             Some(tol) => (tol, self.set.abs_tol * (tol / self.set.rel_tol)),
             None => (self.set.rel_tol, self.set.abs_tol),
         };
-        Settings {
-            rel_tol,
-            abs_tol,
-            max_substeps: self.set.max_substeps.max(1) as u32,
-        }
+        Settings { rel_tol, abs_tol, max_substeps: self.set.max_substeps.max(1) as u32 }
     }
 
     /// Back to the start: derived parameters, x = [q0; qd0], a fresh generator and
@@ -316,8 +292,7 @@ impl PlantModel {
         self.dynamics = Dynamics::new(&self.params);
         let mut x = State::zeros();
         x.fixed_rows_mut::<4>(0).copy_from(&Vec4::from(self.set.q0));
-        x.fixed_rows_mut::<4>(4)
-            .copy_from(&Vec4::from(self.set.qd0));
+        x.fixed_rows_mut::<4>(4).copy_from(&Vec4::from(self.set.qd0));
         self.x = x;
         self.integrator = Integrator::new(self.set.integrator);
         self.last_stage = None;
@@ -345,17 +320,9 @@ impl PlantModel {
         let cause = match e {
             StepError::Rhs { t, source } => format!("at t = {t} s: {source}"),
             StepError::NonFinite { t, component: c } => {
-                format!(
-                    "at t = {t} s: the derivative of {} is not finite",
-                    component(*c)
-                )
+                format!("at t = {t} s: the derivative of {} is not finite", component(*c))
             }
-            StepError::TooManySubsteps {
-                t,
-                max_substeps,
-                h,
-                component: c,
-            } => format!(
+            StepError::TooManySubsteps { t, max_substeps, h, component: c } => format!(
                 "at t = {t} s: the integrator tolerance cannot be met within max_substeps = \
                  {max_substeps} internal steps (last step size {h:.3e} s; largest error in {})",
                 component(*c)
@@ -519,9 +486,7 @@ impl Model for PlantModel {
             }
             s.abs_tol = value;
         } else {
-            return Err(domain_error(&format!(
-                "Real value reference {vr} cannot be set"
-            )));
+            return Err(domain_error(&format!("Real value reference {vr} cannot be set")));
         }
         // Parameters are settable only before initialization ends: start over from them.
         self.restart();
@@ -548,16 +513,12 @@ impl Model for PlantModel {
             }
             VR_MAX_SUBSTEPS => {
                 if value < 1 {
-                    return Err(domain_error(&format!(
-                        "max_substeps must be >= 1, not {value}"
-                    )));
+                    return Err(domain_error(&format!("max_substeps must be >= 1, not {value}")));
                 }
                 self.set.max_substeps = value;
             }
             _ => {
-                return Err(domain_error(&format!(
-                    "Integer value reference {vr} cannot be set"
-                )));
+                return Err(domain_error(&format!("Integer value reference {vr} cannot be set")));
             }
         }
         self.restart();
@@ -565,15 +526,11 @@ impl Model for PlantModel {
     }
 
     fn set_boolean(&mut self, vr: u32, _value: bool) -> Result<(), ModelError> {
-        Err(domain_error(&format!(
-            "the plant has no Boolean variable (vr {vr})"
-        )))
+        Err(domain_error(&format!("the plant has no Boolean variable (vr {vr})")))
     }
 
     fn set_string(&mut self, vr: u32, _value: &str) -> Result<(), ModelError> {
-        Err(domain_error(&format!(
-            "the plant has no String variable (vr {vr})"
-        )))
+        Err(domain_error(&format!("the plant has no String variable (vr {vr})")))
     }
 
     fn enter_initialization(
@@ -633,11 +590,8 @@ impl Model for PlantModel {
                 self.x = x;
                 self.integrator = integrator;
                 // The last evaluation of a successful call is its last stage, at x(t + h).
-                self.last_stage = factor.map(|factor| LastStage {
-                    derivative: stats.last_stage,
-                    tau,
-                    factor,
-                });
+                self.last_stage =
+                    factor.map(|factor| LastStage { derivative: stats.last_stage, tau, factor });
                 self.sample(true);
                 self.out.rhs_evaluations = stats.evaluations as i32;
                 Ok(())

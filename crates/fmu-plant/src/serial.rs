@@ -55,10 +55,7 @@ pub fn read(bytes: &[u8]) -> Result<PlantModel, ReadError> {
     let mut r = Reader::new(bytes, TAG)?;
     let robot = r.i32()?;
     if robot != 1 && robot != 2 {
-        return Err(ReadError::Invalid {
-            field: "robot",
-            value: robot.to_string(),
-        });
+        return Err(ReadError::Invalid { field: "robot", value: robot.to_string() });
     }
     let set = Settable {
         robot,
@@ -66,20 +63,15 @@ pub fn read(bytes: &[u8]) -> Result<PlantModel, ReadError> {
         theta_scale: r.f64s()?,
         q0: r.f64s()?,
         qd0: r.f64s()?,
-        encoder: Encoder {
-            resolution: r.f64s()?,
-            noise_std: r.f64s()?,
-        },
+        encoder: Encoder { resolution: r.f64s()?, noise_std: r.f64s()? },
         noise_seed: r.i32()?,
         rel_tol: r.f64()?,
         abs_tol: r.f64()?,
         max_substeps: r.i32()?,
         integrator: {
             let n = r.i32()?;
-            Method::from_number(n).ok_or(ReadError::Invalid {
-                field: "integrator",
-                value: n.to_string(),
-            })?
+            Method::from_number(n)
+                .ok_or(ReadError::Invalid { field: "integrator", value: n.to_string() })?
         },
     };
     let invalid = |field: &'static str, value: String| Err(ReadError::Invalid { field, value });
@@ -102,27 +94,17 @@ pub fn read(bytes: &[u8]) -> Result<PlantModel, ReadError> {
         let derivative = State::from(r.f64s::<8>()?);
         let tau = Vec4::from(r.f64s::<4>()?);
         let q = x.fixed_rows::<4>(0).into_owned();
-        let factor = dynamics.mass_factor(&q).map_err(|e| ReadError::Invalid {
-            field: "last stage",
-            value: e.to_string(),
-        })?;
-        Some(LastStage {
-            derivative,
-            tau,
-            factor,
-        })
+        let factor = dynamics
+            .mass_factor(&q)
+            .map_err(|e| ReadError::Invalid { field: "last stage", value: e.to_string() })?;
+        Some(LastStage { derivative, tau, factor })
     } else {
         None
     };
     let rng_state = [r.u64()?, r.u64()?, r.u64()?, r.u64()?];
-    let rng = Rng::from_state(rng_state).ok_or(ReadError::Invalid {
-        field: "generator state",
-        value: "all zero".into(),
-    })?;
-    let out = Outputs {
-        q_meas: Vec4::from(r.f64s::<4>()?),
-        rhs_evaluations: r.i32()?,
-    };
+    let rng = Rng::from_state(rng_state)
+        .ok_or(ReadError::Invalid { field: "generator state", value: "all zero".into() })?;
+    let out = Outputs { q_meas: Vec4::from(r.f64s::<4>()?), rhs_evaluations: r.i32()? };
     r.finish()?;
     Ok(PlantModel {
         set,

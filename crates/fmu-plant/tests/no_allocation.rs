@@ -12,19 +12,12 @@ static GLOBAL: alloc_count::Counting = alloc_count::Counting;
 
 #[test]
 fn do_step_does_not_allocate() {
-    let context = InstanceContext {
-        instance_name: "alloc".into(),
-        resource_dir: None,
-    };
+    let context = InstanceContext { instance_name: "alloc".into(), resource_dir: None };
     let mut p = PlantModel::instantiate(&context).unwrap();
     for j in 0..4 {
         p.set_real(VR_NOISE_STD + j, 1e-4).unwrap();
     }
-    let experiment = Experiment {
-        start_time: 0.0,
-        stop_time: None,
-        tolerance: None,
-    };
+    let experiment = Experiment { start_time: 0.0, stop_time: None, tolerance: None };
     p.enter_initialization(&experiment, &mut NoLog).unwrap();
     p.exit_initialization(&mut NoLog).unwrap();
     let kp = Vec4::new(1000.0, 1000.0, 12000.0, 12000.0);

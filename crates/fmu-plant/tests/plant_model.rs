@@ -25,18 +25,11 @@ impl Log for Recorder {
 const H: f64 = 0.5e-3;
 
 fn context() -> InstanceContext {
-    InstanceContext {
-        instance_name: "test".into(),
-        resource_dir: None,
-    }
+    InstanceContext { instance_name: "test".into(), resource_dir: None }
 }
 
 fn experiment(tolerance: Option<f64>) -> Experiment {
-    Experiment {
-        start_time: 0.0,
-        stop_time: None,
-        tolerance,
-    }
+    Experiment { start_time: 0.0, stop_time: None, tolerance }
 }
 
 /// An initialized plant: `configure` sets parameters between instantiation and
@@ -50,8 +43,7 @@ fn plant_with(
     p.set_integer(VR_ROBOT, robot).unwrap();
     configure(&mut p);
     let mut log = Recorder::default();
-    p.enter_initialization(&experiment(tolerance), &mut log)
-        .unwrap();
+    p.enter_initialization(&experiment(tolerance), &mut log).unwrap();
     p.exit_initialization(&mut log).unwrap();
     (p, log)
 }
@@ -103,17 +95,9 @@ fn default_q0_is_the_table_4_1_start_of_the_inverse_kinematics() {
     let x0 = Vec4::from(cft_model::trajectory::TABLE_4_1_X0);
     let q = cft_model::joint_coordinates(&x0, cft_model::Branch::Q5Negative).unwrap();
     for i in 0..4 {
-        assert!(
-            (q[i] - DEFAULT_Q0[i]).abs() <= 1e-15,
-            "joint {i}: {} vs {}",
-            q[i],
-            DEFAULT_Q0[i]
-        );
+        assert!((q[i] - DEFAULT_Q0[i]).abs() <= 1e-15, "joint {i}: {} vs {}", q[i], DEFAULT_Q0[i]);
     }
-    assert_eq!(
-        cft_model::Branch::of(&Vec4::from(DEFAULT_Q0)),
-        cft_model::Branch::Q5Negative
-    );
+    assert_eq!(cft_model::Branch::of(&Vec4::from(DEFAULT_Q0)), cft_model::Branch::Q5Negative);
     let x = cft_model::tool_coordinates(&Vec4::from(DEFAULT_Q0));
     assert!((x - x0).amax() < 1e-14);
 }
@@ -130,10 +114,7 @@ fn outputs_at_initialization_equal_the_parameters() {
     });
     assert_eq!(reals(&p, VR_Q), Vec4::from(q0));
     assert_eq!(reals(&p, VR_QD), Vec4::from(qd0));
-    assert_eq!(
-        reals(&p, VR_X_C),
-        cft_model::tool_coordinates(&Vec4::from(q0))
-    );
+    assert_eq!(reals(&p, VR_X_C), cft_model::tool_coordinates(&Vec4::from(q0)));
     let table = cft_model::Parameters::table_b1(cft_model::Robot::Two);
     for i in 0..32 {
         let scale = if i == 11 { 1.5 } else { 1.0 };
@@ -154,11 +135,7 @@ fn outputs_at_initialization_equal_the_parameters() {
 fn mass_matrix_is_positive_definite_at_the_default_start_of_both_robots() {
     for robot in [1, 2] {
         let p = plant(robot);
-        assert!(
-            p.get_real(VR_MIN_EIG_M) > 0.0,
-            "robot {robot}: {}",
-            p.get_real(VR_MIN_EIG_M)
-        );
+        assert!(p.get_real(VR_MIN_EIG_M) > 0.0, "robot {robot}: {}", p.get_real(VR_MIN_EIG_M));
     }
 }
 
@@ -209,13 +186,7 @@ fn indefinite_mass_matrix_at_the_start_is_discarded_and_the_state_kept() {
     // Table 4.1 start (smallest eigenvalue about -0.049).
     let (mut p, log) = plant_with(2, None, |p| set_reals(p, VR_ARMATURE, &[0.0; 4]));
     assert!(p.get_real(VR_MIN_EIG_M) < 0.0);
-    assert!(
-        log.warnings
-            .iter()
-            .any(|w| w.contains("not positive definite")),
-        "{:?}",
-        log.warnings
-    );
+    assert!(log.warnings.iter().any(|w| w.contains("not positive definite")), "{:?}", log.warnings);
     let tau = cft_model::gravity(p.parameters(), &cft_model::Trig::new(&reals(&p, VR_Q)));
     for h in [H, H / 10.0] {
         set_reals(&mut p, VR_TAU, tau.as_slice());
@@ -248,16 +219,10 @@ fn falling_into_an_indefinite_mass_matrix_is_discarded_at_the_last_good_point() 
             }
             Err(e) => panic!("{e}"),
         }
-        assert!(
-            t < 2.0,
-            "expected the fall to reach an indefinite M within 2 s"
-        );
+        assert!(t < 2.0, "expected the fall to reach an indefinite M within 2 s");
     };
     assert!(p.get_real(VR_MIN_EIG_M) > 0.0, "the kept state is valid");
-    assert!(
-        message.contains(&format!("stays at t = {t} s")),
-        "{message}"
-    );
+    assert!(message.contains(&format!("stays at t = {t} s")), "{message}");
     assert!(
         message.contains("not positive definite") || message.contains("tolerance"),
         "{message}"
@@ -289,19 +254,13 @@ fn the_experiment_tolerance_replaces_rel_tol_and_scales_abs_tol() {
         step_with(&mut p, 0.0, &tau).unwrap();
         let tol = tolerance.unwrap_or(DEFAULT_REL_TOL);
         assert_eq!(p.settings().rel_tol, tol);
-        assert_eq!(
-            p.settings().abs_tol,
-            DEFAULT_ABS_TOL * (tol / DEFAULT_REL_TOL)
-        );
+        assert_eq!(p.settings().abs_tol, DEFAULT_ABS_TOL * (tol / DEFAULT_REL_TOL));
         p.get_integer(VR_RHS_EVALUATIONS)
     };
     let loose = evaluations(Some(1e-4));
     let default = evaluations(None);
     let tight = evaluations(Some(1e-10));
-    assert!(
-        loose < default && default < tight,
-        "{loose} {default} {tight}"
-    );
+    assert!(loose < default && default < tight, "{loose} {default} {tight}");
 }
 
 #[test]
@@ -341,10 +300,7 @@ fn deserialize_rejects_bytes_that_are_not_a_plant_state() {
     assert!(PlantModel::deserialize(&bytes).is_ok());
     for cut in [0, 4, 8, 20, bytes.len() - 1] {
         assert!(
-            matches!(
-                PlantModel::deserialize(&bytes[..cut]),
-                Err(ModelError::Error(_))
-            ),
+            matches!(PlantModel::deserialize(&bytes[..cut]), Err(ModelError::Error(_))),
             "cut at {cut}"
         );
     }
@@ -470,11 +426,8 @@ fn both_integrators_agree_with_a_tight_dormand_prince_run() {
         let (reference, _) = run(robot, 1, 1e-12);
         for (method, tolerance) in [(2, DEFAULT_REL_TOL), (1, 1e-9)] {
             let (path, per_step) = run(robot, method, tolerance);
-            let worst = path
-                .iter()
-                .zip(&reference)
-                .map(|(a, b)| (a - b).abs().max())
-                .fold(0.0, f64::max);
+            let worst =
+                path.iter().zip(&reference).map(|(a, b)| (a - b).abs().max()).fold(0.0, f64::max);
             assert!(worst < 1e-9, "robot {robot}, integrator {method}: {worst:e}");
             assert!(per_step >= 3.0, "robot {robot}, integrator {method}: {per_step} evaluations");
         }

@@ -6,8 +6,8 @@
 
 use crate::interface::{Interface, Var};
 use crate::xml::{
-    GENERATION_TOOL, causality_name, element_start, fmt_bound, fmt_real, initial_name, scalar_description, type_name,
-    variability_name,
+    GENERATION_TOOL, causality_name, element_start, fmt_bound, fmt_real, initial_name,
+    scalar_description, type_name, variability_name,
 };
 use quick_xml::escape::escape;
 use std::fmt::Write;
@@ -117,9 +117,16 @@ fn write_units(h: &mut String, iface: &Interface) -> std::fmt::Result {
         if u.factor != 1.0 {
             parts.push(fmt_real(u.factor));
         }
-        for (sym, x) in
-            [("kg", u.kg), ("m", u.m), ("s", u.s), ("A", u.a), ("K", u.k), ("mol", u.mol), ("cd", u.cd), ("rad", u.rad)]
-        {
+        for (sym, x) in [
+            ("kg", u.kg),
+            ("m", u.m),
+            ("s", u.s),
+            ("A", u.a),
+            ("K", u.k),
+            ("mol", u.mol),
+            ("cd", u.cd),
+            ("rad", u.rad),
+        ] {
             match x {
                 0 => {}
                 1 => parts.push(sym.to_string()),
@@ -140,12 +147,21 @@ fn write_capabilities(h: &mut String, iface: &Interface) -> std::fmt::Result {
     writeln!(h, "<h2>Co-Simulation capabilities</h2>\n<table>")?;
     for (k, v) in [
         ("needsExecutionTool", c.needs_execution_tool.to_string()),
-        ("canHandleVariableCommunicationStepSize", c.can_handle_variable_communication_step_size.to_string()),
+        (
+            "canHandleVariableCommunicationStepSize",
+            c.can_handle_variable_communication_step_size.to_string(),
+        ),
         ("canInterpolateInputs", c.can_interpolate_inputs.to_string()),
         ("maxOutputDerivativeOrder", c.max_output_derivative_order.to_string()),
         ("canRunAsynchronuously", c.can_run_asynchronuously.to_string()),
-        ("canBeInstantiatedOnlyOncePerProcess", c.can_be_instantiated_only_once_per_process.to_string()),
-        ("canNotUseMemoryManagementFunctions", c.can_not_use_memory_management_functions.to_string()),
+        (
+            "canBeInstantiatedOnlyOncePerProcess",
+            c.can_be_instantiated_only_once_per_process.to_string(),
+        ),
+        (
+            "canNotUseMemoryManagementFunctions",
+            c.can_not_use_memory_management_functions.to_string(),
+        ),
         ("canGetAndSetFMUstate", c.can_get_and_set_fmu_state.to_string()),
         ("canSerializeFMUstate", c.can_serialize_fmu_state.to_string()),
         ("providesDirectionalDerivative", c.provides_directional_derivative.to_string()),
@@ -160,7 +176,11 @@ fn write_experiment(h: &mut String, iface: &Interface) -> std::fmt::Result {
     let opt = |o: Option<String>| o.unwrap_or_else(|| "not set".to_string());
     writeln!(h, "<h2>Default experiment</h2>\n<table>")?;
     writeln!(h, "<tr><th>startTime</th><td>{} s</td></tr>", fmt_real(x.start_time))?;
-    writeln!(h, "<tr><th>stopTime</th><td>{}</td></tr>", opt(x.stop_time.map(|t| format!("{} s", fmt_real(t)))))?;
+    writeln!(
+        h,
+        "<tr><th>stopTime</th><td>{}</td></tr>",
+        opt(x.stop_time.map(|t| format!("{} s", fmt_real(t))))
+    )?;
     writeln!(h, "<tr><th>tolerance</th><td>{}</td></tr>", opt(x.tolerance.map(fmt_real)))?;
     writeln!(h, "<tr><th>stepSize</th><td>{} s</td></tr>", fmt_real(x.step_size))?;
     writeln!(h, "</table>")

@@ -234,7 +234,19 @@ pub struct Unit {
 
 impl Unit {
     pub const fn si(name: &'static str) -> Unit {
-        Unit { name, kg: 0, m: 0, s: 0, a: 0, k: 0, mol: 0, cd: 0, rad: 0, factor: 1.0, offset: 0.0 }
+        Unit {
+            name,
+            kg: 0,
+            m: 0,
+            s: 0,
+            a: 0,
+            k: 0,
+            mol: 0,
+            cd: 0,
+            rad: 0,
+            factor: 1.0,
+            offset: 0.0,
+        }
     }
     pub const fn kg(self, e: i32) -> Unit {
         Unit { kg: e, ..self }
@@ -260,11 +272,17 @@ pub struct LogCategory {
 /// The log categories every FMU of this project has; the runtime logs under these names.
 pub const STANDARD_LOG_CATEGORIES: &[LogCategory] = &[
     LogCategory { name: "logStatusWarning", description: "fmi2Warning messages" },
-    LogCategory { name: "logStatusDiscard", description: "fmi2Discard messages: a step was refused" },
+    LogCategory {
+        name: "logStatusDiscard",
+        description: "fmi2Discard messages: a step was refused",
+    },
     LogCategory { name: "logStatusError", description: "fmi2Error messages: a call failed" },
     LogCategory { name: "logStatusFatal", description: "fmi2Fatal messages" },
     LogCategory { name: "logCalls", description: "every fmi2 function call, with its arguments" },
-    LogCategory { name: "logModel", description: "model events: integrator step control, diagnostics" },
+    LogCategory {
+        name: "logModel",
+        description: "model events: integrator step control, diagnostics",
+    },
 ];
 
 /// DefaultExperiment of the modelDescription.
@@ -432,7 +450,12 @@ mod tests {
         version: "0",
         units: &[],
         log_categories: STANDARD_LOG_CATEGORIES,
-        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: None, tolerance: None, step_size: 5e-4 },
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: None,
+            tolerance: None,
+            step_size: 5e-4,
+        },
         capabilities: Capabilities::RUNTIME,
         variables: &[
             Var::real("a").array(4).input(),

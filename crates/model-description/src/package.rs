@@ -29,7 +29,9 @@ pub enum PackageError {
     Io { action: &'static str, path: PathBuf, source: std::io::Error },
     #[error("writing the zip archive {path}: {source}")]
     Zip { path: PathBuf, source: zip::result::ZipError },
-    #[error("resource path {path:?} must be relative, '/'-separated, without '.', '..' or empty components")]
+    #[error(
+        "resource path {path:?} must be relative, '/'-separated, without '.', '..' or empty components"
+    )]
     BadResourcePath { path: String },
     #[error("resource path {path:?} is given twice")]
     DuplicateResource { path: String },
@@ -41,8 +43,9 @@ pub fn binary_entry(iface: &Interface) -> String {
 }
 
 fn check_resource_path(path: &str) -> Result<(), PackageError> {
-    let ok =
-        !path.is_empty() && !path.contains('\\') && path.split('/').all(|c| !c.is_empty() && c != "." && c != "..");
+    let ok = !path.is_empty()
+        && !path.contains('\\')
+        && path.split('/').all(|c| !c.is_empty() && c != "." && c != "..");
     if ok { Ok(()) } else { Err(PackageError::BadResourcePath { path: path.to_string() }) }
 }
 

@@ -82,7 +82,8 @@ fn node_of(start: &BytesStart) -> Node {
     for a in start.attributes() {
         let a = a.expect("well-formed attribute");
         let key = a.key.as_ref().to_string();
-        let value = a.normalized_value(quick_xml::XmlVersion::Explicit1_0).expect("unescapable value");
+        let value =
+            a.normalized_value(quick_xml::XmlVersion::Explicit1_0).expect("unescapable value");
         assert!(attrs.insert(key, value.into_owned()).is_none(), "duplicate attribute");
     }
     Node { name: start.name().as_ref().to_string(), attrs, children: Vec::new() }
@@ -92,7 +93,8 @@ fn node_of(start: &BytesStart) -> Node {
 fn parse(xml: &str) -> Node {
     let mut reader = quick_xml::Reader::from_str(xml);
     reader.config_mut().trim_text(true);
-    let mut stack: Vec<Node> = vec![Node { name: String::new(), attrs: BTreeMap::new(), children: Vec::new() }];
+    let mut stack: Vec<Node> =
+        vec![Node { name: String::new(), attrs: BTreeMap::new(), children: Vec::new() }];
     loop {
         match reader.read_event().expect("well-formed XML") {
             Event::Start(s) => stack.push(node_of(&s)),
@@ -125,7 +127,10 @@ fn scalar_variables(doc: &Node) -> Vec<&Node> {
 
 /// 1-based ScalarVariable index of the variable called `name`.
 fn index_of(doc: &Node, name: &str) -> usize {
-    1 + scalar_variables(doc).iter().position(|s| s.attr("name") == Some(name)).unwrap_or_else(|| panic!("{name}"))
+    1 + scalar_variables(doc)
+        .iter()
+        .position(|s| s.attr("name") == Some(name))
+        .unwrap_or_else(|| panic!("{name}"))
 }
 
 fn type_element(sv: &Node) -> &Node {
@@ -156,7 +161,10 @@ fn every_array_element_is_one_scalar_variable_with_its_table_value_reference() {
         assert_eq!(ty.attr("unit"), v.element_unit(i));
     }
     assert_eq!(index_of(&doc, "tau[4]") + 1, index_of(&doc, "robot"));
-    assert_eq!(svs[index_of(&doc, "tau[2]") - 1].attr("description"), Some("joint torque (eq. 3.1) <&\"> — q2"));
+    assert_eq!(
+        svs[index_of(&doc, "tau[2]") - 1].attr("description"),
+        Some("joint torque (eq. 3.1) <&\"> — q2")
+    );
 }
 
 #[test]
@@ -180,9 +188,12 @@ fn start_and_initial_follow_the_fmi_2_combination_rules() {
             Causality::Input | Causality::Independent => assert_eq!(initial, None, "{}", v.name),
             _ => assert!(initial.is_some(), "{}", v.name),
         }
-        let effective = initial.or(if v.causality == Causality::Input { None } else { Some("calculated") });
+        let effective =
+            initial.or(if v.causality == Causality::Input { None } else { Some("calculated") });
         match (v.causality, effective) {
-            (Causality::Input, _) | (_, Some("exact" | "approx")) => assert!(start.is_some(), "{} needs start", v.name),
+            (Causality::Input, _) | (_, Some("exact" | "approx")) => {
+                assert!(start.is_some(), "{} needs start", v.name)
+            }
             (_, Some("calculated")) => assert_eq!(start, None, "{} must not have start", v.name),
             _ => {}
         }
@@ -202,16 +213,22 @@ fn outputs_list_every_output_with_the_elements_of_the_inputs_it_depends_on() {
         .filter(|(v, _, _)| v.causality == Causality::Output)
         .map(|(v, i, _)| index_of(&doc, &v.element_name(i)))
         .collect();
-    let listed: Vec<usize> = outputs.iter().map(|u| u.attr("index").unwrap().parse().unwrap()).collect();
+    let listed: Vec<usize> =
+        outputs.iter().map(|u| u.attr("index").unwrap().parse().unwrap()).collect();
     assert_eq!(listed, expected);
 
     let deps_of = |name: &str| -> Vec<usize> {
-        let u = outputs.iter().find(|u| u.attr("index") == Some(index_of(&doc, name).to_string().as_str())).unwrap();
+        let u = outputs
+            .iter()
+            .find(|u| u.attr("index") == Some(index_of(&doc, name).to_string().as_str()))
+            .unwrap();
         let d = u.attr("dependencies").expect("dependencies always written for outputs");
         d.split_whitespace().map(|s| s.parse().unwrap()).collect()
     };
-    let mut feedthrough: Vec<usize> =
-        ["tau[1]", "tau[2]", "tau[3]", "tau[4]", "enable"].iter().map(|n| index_of(&doc, n)).collect();
+    let mut feedthrough: Vec<usize> = ["tau[1]", "tau[2]", "tau[3]", "tau[4]", "enable"]
+        .iter()
+        .map(|n| index_of(&doc, n))
+        .collect();
     feedthrough.sort_unstable();
     assert_eq!(deps_of("y"), feedthrough);
     assert!(deps_of("q[1]").is_empty() && deps_of("q[2]").is_empty() && deps_of("e").is_empty());
@@ -223,8 +240,10 @@ fn outputs_list_every_output_with_the_elements_of_the_inputs_it_depends_on() {
 #[test]
 fn initial_unknowns_are_the_calculated_outputs_and_calculated_parameters_in_index_order() {
     let doc = document();
-    let unknowns = doc.child("ModelStructure").unwrap().child("InitialUnknowns").unwrap().all("Unknown");
-    let listed: Vec<usize> = unknowns.iter().map(|u| u.attr("index").unwrap().parse().unwrap()).collect();
+    let unknowns =
+        doc.child("ModelStructure").unwrap().child("InitialUnknowns").unwrap().all("Unknown");
+    let listed: Vec<usize> =
+        unknowns.iter().map(|u| u.attr("index").unwrap().parse().unwrap()).collect();
     let expected: Vec<usize> = scalar_variables(&doc)
         .iter()
         .enumerate()
@@ -251,9 +270,14 @@ fn unit_definitions_hold_exactly_the_used_units_with_their_exponents() {
         }
     }
     assert!(!names.contains(&"unused"));
-    let torque = units.iter().find(|u| u.attr("name") == Some("N.m")).unwrap().child("BaseUnit").unwrap();
-    assert_eq!((torque.attr("kg"), torque.attr("m"), torque.attr("s")), (Some("1"), Some("2"), Some("-2")));
-    let deg = units.iter().find(|u| u.attr("name") == Some("deg")).unwrap().child("BaseUnit").unwrap();
+    let torque =
+        units.iter().find(|u| u.attr("name") == Some("N.m")).unwrap().child("BaseUnit").unwrap();
+    assert_eq!(
+        (torque.attr("kg"), torque.attr("m"), torque.attr("s")),
+        (Some("1"), Some("2"), Some("-2"))
+    );
+    let deg =
+        units.iter().find(|u| u.attr("name") == Some("deg")).unwrap().child("BaseUnit").unwrap();
     assert_eq!(deg.attr("factor").map(|f| f.parse::<f64>().unwrap()), Some(DEG.factor));
 }
 
@@ -273,22 +297,40 @@ fn header_co_simulation_and_default_experiment_say_what_the_table_says() {
     let c = T.capabilities;
     assert_eq!(flag("canGetAndSetFMUstate"), Some(c.can_get_and_set_fmu_state));
     assert_eq!(flag("canSerializeFMUstate"), Some(c.can_serialize_fmu_state));
-    assert_eq!(flag("canHandleVariableCommunicationStepSize"), Some(c.can_handle_variable_communication_step_size));
+    assert_eq!(
+        flag("canHandleVariableCommunicationStepSize"),
+        Some(c.can_handle_variable_communication_step_size)
+    );
     assert_eq!(flag("providesDirectionalDerivative"), Some(c.provides_directional_derivative));
-    assert_eq!(flag("canBeInstantiatedOnlyOncePerProcess"), Some(c.can_be_instantiated_only_once_per_process));
+    assert_eq!(
+        flag("canBeInstantiatedOnlyOncePerProcess"),
+        Some(c.can_be_instantiated_only_once_per_process)
+    );
     let de = doc.child("DefaultExperiment").unwrap();
     let num = |k: &str| de.attr(k).map(|v| v.parse::<f64>().unwrap());
     assert_eq!(num("stepSize"), Some(T.default_experiment.step_size));
     assert_eq!(num("stopTime"), T.default_experiment.stop_time);
     assert_eq!(num("tolerance"), T.default_experiment.tolerance);
-    let cats: Vec<&str> =
-        doc.child("LogCategories").unwrap().all("Category").iter().map(|c| c.attr("name").unwrap()).collect();
+    let cats: Vec<&str> = doc
+        .child("LogCategories")
+        .unwrap()
+        .all("Category")
+        .iter()
+        .map(|c| c.attr("name").unwrap())
+        .collect();
     assert_eq!(cats, T.log_categories.iter().map(|c| c.name).collect::<Vec<_>>());
     // Element order of the FMI 2.0 schema.
     let order: Vec<&str> = doc.children.iter().map(|c| c.name.as_str()).collect();
     assert_eq!(
         order,
-        ["CoSimulation", "UnitDefinitions", "LogCategories", "DefaultExperiment", "ModelVariables", "ModelStructure"]
+        [
+            "CoSimulation",
+            "UnitDefinitions",
+            "LogCategories",
+            "DefaultExperiment",
+            "ModelVariables",
+            "ModelStructure"
+        ]
     );
 }
 
@@ -299,7 +341,10 @@ fn enumeration_like_integers_list_their_choices_and_bounds_as_integers() {
     let d = robot.attr("description").unwrap();
     assert!(d.contains("1 = robot one") && d.contains("2 = robot two"), "{d}");
     let ty = type_element(robot);
-    assert_eq!((ty.attr("min"), ty.attr("max"), ty.attr("start")), (Some("1"), Some("2"), Some("1")));
+    assert_eq!(
+        (ty.attr("min"), ty.attr("max"), ty.attr("start")),
+        (Some("1"), Some("2"), Some("1"))
+    );
 }
 
 #[test]
@@ -313,14 +358,20 @@ fn special_characters_are_escaped_in_the_markup() {
 #[test]
 fn a_malformed_generation_date_is_rejected() {
     for bad in ["2024-01-02", "2024-01-02 03:04:05Z", "2024-01-02T03:04:05\"><x"] {
-        assert!(matches!(model_description_xml(&T, Some(bad)), Err(DescriptionError::BadDate { .. })), "{bad}");
+        assert!(
+            matches!(model_description_xml(&T, Some(bad)), Err(DescriptionError::BadDate { .. })),
+            "{bad}"
+        );
     }
 }
 
 #[test]
 fn the_writer_refuses_an_invalid_table() {
     let broken = with_extra(Var::real("nostart").input());
-    assert!(matches!(model_description_xml(&broken, None), Err(DescriptionError::MissingStart { .. })));
+    assert!(matches!(
+        model_description_xml(&broken, None),
+        Err(DescriptionError::MissingStart { .. })
+    ));
 }
 
 // ---------------------------------------------------------------- validate()
@@ -352,17 +403,27 @@ fn validate_rejects_each_malformed_table() {
     use DescriptionError as E;
     type Case = (&'static str, Interface, fn(&E) -> bool);
     let cases: Vec<Case> = vec![
-        ("duplicate name", with_extra(Var::real("q").output()), |e| matches!(e, E::DuplicateVariable { .. })),
-        ("bad name", with_extra(Var::real("q[1]").output()), |e| matches!(e, E::BadVariableName { .. })),
+        ("duplicate name", with_extra(Var::real("q").output()), |e| {
+            matches!(e, E::DuplicateVariable { .. })
+        }),
+        ("bad name", with_extra(Var::real("q[1]").output()), |e| {
+            matches!(e, E::BadVariableName { .. })
+        }),
         ("unit count", with_replaced("q", |v| v.units(&["m", "rad", "m"])), |e| {
             matches!(e, E::BadCount { what: "units", .. })
         }),
         ("start count", with_replaced("x", |v| v.start(Start::Real(&[1.0, 2.0, 3.0]))), |e| {
             matches!(e, E::BadCount { what: "start", .. })
         }),
-        ("note count", with_replaced("tau", |v| v.element_notes(&["a", "b"])), |e| matches!(e, E::BadNoteCount { .. })),
-        ("unknown unit", with_replaced("y", |v| v.units(&["furlong"])), |e| matches!(e, E::UnknownUnit { .. })),
-        ("unit on Integer", with_replaced("robot", |v| v.units(&["m"])), |e| matches!(e, E::UnitOnNonReal { .. })),
+        ("note count", with_replaced("tau", |v| v.element_notes(&["a", "b"])), |e| {
+            matches!(e, E::BadNoteCount { .. })
+        }),
+        ("unknown unit", with_replaced("y", |v| v.units(&["furlong"])), |e| {
+            matches!(e, E::UnknownUnit { .. })
+        }),
+        ("unit on Integer", with_replaced("robot", |v| v.units(&["m"])), |e| {
+            matches!(e, E::UnitOnNonReal { .. })
+        }),
         ("start of wrong type", with_replaced("gain", |v| v.start(Start::Integer(&[2]))), |e| {
             matches!(e, E::StartTypeMismatch { .. })
         }),
@@ -372,7 +433,9 @@ fn validate_rejects_each_malformed_table() {
         ("parameter without start", with_replaced("gain", |v| v.start(Start::None)), |e| {
             matches!(e, E::MissingStart { .. })
         }),
-        ("approx without start", with_replaced("x", |v| v.start(Start::None)), |e| matches!(e, E::MissingStart { .. })),
+        ("approx without start", with_replaced("x", |v| v.start(Start::None)), |e| {
+            matches!(e, E::MissingStart { .. })
+        }),
         ("calculated with start", with_replaced("q", |v| v.start(Start::Real(&[0.0]))), |e| {
             matches!(e, E::ForbiddenStart { .. })
         }),
@@ -393,7 +456,9 @@ fn validate_rejects_each_malformed_table() {
         (
             "continuous Integer",
             with_replaced("robot", |v| {
-                v.variability(Variability::Continuous).causality(Causality::Output).start(Start::None)
+                v.variability(Variability::Continuous)
+                    .causality(Causality::Output)
+                    .start(Start::None)
             }),
             |e| matches!(e, E::ContinuousNonReal { .. }),
         ),
@@ -412,17 +477,23 @@ fn validate_rejects_each_malformed_table() {
         ("start below min", with_replaced("robot", |v| v.start(Start::Integer(&[0]))), |e| {
             matches!(e, E::StartOutOfRange { .. })
         }),
-        ("min above max", with_replaced("gain", |v| v.min(20.0)), |e| matches!(e, E::MinAboveMax { .. })),
+        ("min above max", with_replaced("gain", |v| v.min(20.0)), |e| {
+            matches!(e, E::MinAboveMax { .. })
+        }),
         ("fractional Integer bound", with_replaced("robot", |v| v.max(2.5)), |e| {
             matches!(e, E::NonIntegerBound { .. })
         }),
-        ("bound on Boolean", with_replaced("enable", |v| v.max(1.0)), |e| matches!(e, E::BoundsOnNonNumeric { .. })),
+        ("bound on Boolean", with_replaced("enable", |v| v.max(1.0)), |e| {
+            matches!(e, E::BoundsOnNonNumeric { .. })
+        }),
         ("NaN start", with_replaced("gain", |v| v.start(Start::Real(&[f64::NAN]))), |e| {
             matches!(e, E::NotFinite { .. })
         }),
-        ("start not a choice", with_replaced("robot", |v| v.max(3.0).start(Start::Integer(&[3]))), |e| {
-            matches!(e, E::StartNotAChoice { .. })
-        }),
+        (
+            "start not a choice",
+            with_replaced("robot", |v| v.max(3.0).start(Start::Integer(&[3]))),
+            |e| matches!(e, E::StartNotAChoice { .. }),
+        ),
         ("duplicate choice", with_replaced("robot", |v| v.choices(&[(1, "a"), (1, "b")])), |e| {
             matches!(e, E::DuplicateChoice { .. })
         }),
@@ -432,15 +503,26 @@ fn validate_rejects_each_malformed_table() {
         ("bad identifier", Interface { model_identifier: "test-fmu", ..T }, |e| {
             matches!(e, E::BadModelIdentifier { .. })
         }),
-        ("duplicate unit", Interface { units: TWICE_M, variables: &[], ..T }, |e| matches!(e, E::DuplicateUnit { .. })),
+        ("duplicate unit", Interface { units: TWICE_M, variables: &[], ..T }, |e| {
+            matches!(e, E::DuplicateUnit { .. })
+        }),
         (
             "zero step",
-            Interface { default_experiment: DefaultExperiment { step_size: 0.0, ..T.default_experiment }, ..T },
+            Interface {
+                default_experiment: DefaultExperiment { step_size: 0.0, ..T.default_experiment },
+                ..T
+            },
             |e| matches!(e, E::BadDefaultExperiment { .. }),
         ),
         (
             "stop before start",
-            Interface { default_experiment: DefaultExperiment { stop_time: Some(-1.0), ..T.default_experiment }, ..T },
+            Interface {
+                default_experiment: DefaultExperiment {
+                    stop_time: Some(-1.0),
+                    ..T.default_experiment
+                },
+                ..T
+            },
             |e| matches!(e, E::BadDefaultExperiment { .. }),
         ),
     ];
@@ -474,8 +556,9 @@ fn documentation_lists_every_scalar_with_its_value_reference_and_escapes_text() 
     assert!(html.starts_with("<!DOCTYPE html>"));
     for (v, i, vr) in T.scalars() {
         let name = v.element_name(i);
-        let row_start =
-            html.find(&format!("<tr><td><code>{name}</code></td><td>{vr}</td>")).unwrap_or_else(|| panic!("{name}"));
+        let row_start = html
+            .find(&format!("<tr><td><code>{name}</code></td><td>{vr}</td>"))
+            .unwrap_or_else(|| panic!("{name}"));
         assert!(html[row_start..].contains("</tr>"));
     }
     assert!(html.contains("Test &lt;model&gt; &amp; &quot;friends&quot;"));
@@ -488,7 +571,8 @@ fn documentation_lists_every_scalar_with_its_value_reference_and_escapes_text() 
 // ---------------------------------------------------------------- the archive
 
 fn scratch_dir(tag: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("model-description-test-{}-{tag}", std::process::id()));
+    let d =
+        std::env::temp_dir().join(format!("model-description-test-{}-{tag}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
@@ -505,7 +589,8 @@ fn the_archive_holds_description_binary_documentation_and_resources() {
     write_fmu(&T, &lib, &resources, &out).expect("archive written");
 
     let mut zip = zip::ZipArchive::new(std::fs::File::open(&out).unwrap()).unwrap();
-    let mut names: Vec<String> = zip.file_names().map(|n| n.expect("utf-8 entry name").into_owned()).collect();
+    let mut names: Vec<String> =
+        zip.file_names().map(|n| n.expect("utf-8 entry name").into_owned()).collect();
     names.sort();
     assert_eq!(
         names,
@@ -525,7 +610,10 @@ fn the_archive_holds_description_binary_documentation_and_resources() {
     assert_eq!(read(&mut zip, "resources/params/table.txt"), b"theta = 1");
     let md = String::from_utf8(read(&mut zip, "modelDescription.xml")).unwrap();
     assert_eq!(parse(&md).attr("guid"), Some(T.guid().as_str()));
-    assert_eq!(String::from_utf8(read(&mut zip, "documentation/index.html")).unwrap(), documentation_html(&T));
+    assert_eq!(
+        String::from_utf8(read(&mut zip, "documentation/index.html")).unwrap(),
+        documentation_html(&T)
+    );
     assert!(!dir.join("out/test_fmu.fmu.partial").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -12,7 +12,9 @@ use std::collections::HashSet;
 /// Why an interface table cannot be written as a modelDescription.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum DescriptionError {
-    #[error("modelIdentifier {identifier:?} is not a C identifier (it names the .so and prefixes nothing else)")]
+    #[error(
+        "modelIdentifier {identifier:?} is not a C identifier (it names the .so and prefixes nothing else)"
+    )]
     BadModelIdentifier { identifier: String },
     #[error(
         "variable name {name:?} is not a structured FMI name (letters, digits, '_', '.'; not starting with a digit)"
@@ -26,7 +28,9 @@ pub enum DescriptionError {
     DuplicateLogCategory { name: String },
     #[error("variable {variable:?}: {what} has {given} entries, expected 0, 1 or {elements}")]
     BadCount { variable: String, what: &'static str, given: usize, elements: u32 },
-    #[error("variable {variable:?}: {what} has {given} entries, expected 0 or {elements} (one per element)")]
+    #[error(
+        "variable {variable:?}: {what} has {given} entries, expected 0 or {elements} (one per element)"
+    )]
     BadNoteCount { variable: String, what: &'static str, given: usize, elements: u32 },
     #[error("variable {variable:?}: unit {unit:?} is not in the interface's unit list")]
     UnknownUnit { variable: String, unit: String },
@@ -43,10 +47,17 @@ pub enum DescriptionError {
     #[error(
         "variable {variable:?}: initial={initial:?} is not allowed with causality {causality:?} and variability {variability:?} (FMI 2.0 §2.2.7)"
     )]
-    BadInitial { variable: String, initial: Initial, causality: Causality, variability: Variability },
+    BadInitial {
+        variable: String,
+        initial: Initial,
+        causality: Causality,
+        variability: Variability,
+    },
     #[error("variable {variable:?}: a start value is required (input, or initial exact/approx)")]
     MissingStart { variable: String },
-    #[error("variable {variable:?}: a start value is forbidden (initial calculated, or independent)")]
+    #[error(
+        "variable {variable:?}: a start value is forbidden (initial calculated, or independent)"
+    )]
     ForbiddenStart { variable: String },
     #[error("variable {variable:?}: depends_on is only meaningful for outputs")]
     DependsOnNotOutput { variable: String },
@@ -81,7 +92,10 @@ pub enum DescriptionError {
 /// The `initial` values FMI 2.0 §2.2.7 allows for a causality/variability combination, the
 /// default first. `None`: the combination itself is invalid. `Some(&[])`: valid, but no
 /// `initial` attribute may be given (inputs, the independent variable).
-pub const fn allowed_initials(causality: Causality, variability: Variability) -> Option<&'static [Initial]> {
+pub const fn allowed_initials(
+    causality: Causality,
+    variability: Variability,
+) -> Option<&'static [Initial]> {
     use Causality as C;
     use Initial::{Approx, Calculated, Exact};
     use Variability as V;
@@ -123,7 +137,9 @@ fn is_structured_base_name(s: &str) -> bool {
 /// Checks the whole table; the first problem found is returned.
 pub fn validate(iface: &Interface) -> Result<(), DescriptionError> {
     if !is_c_identifier(iface.model_identifier) {
-        return Err(DescriptionError::BadModelIdentifier { identifier: iface.model_identifier.to_string() });
+        return Err(DescriptionError::BadModelIdentifier {
+            identifier: iface.model_identifier.to_string(),
+        });
     }
     let mut unit_names = HashSet::new();
     for u in iface.units {
@@ -174,7 +190,11 @@ fn validate_default_experiment(iface: &Interface) -> Result<(), DescriptionError
     Ok(())
 }
 
-fn validate_var(iface: &Interface, v: &Var, unit_names: &HashSet<&str>) -> Result<(), DescriptionError> {
+fn validate_var(
+    iface: &Interface,
+    v: &Var,
+    unit_names: &HashSet<&str>,
+) -> Result<(), DescriptionError> {
     let variable = || v.name.to_string();
     let n = v.count();
     let count_ok = |given: usize| given == 0 || given == 1 || given == n as usize;
@@ -230,16 +250,26 @@ fn validate_var(iface: &Interface, v: &Var, unit_names: &HashSet<&str>) -> Resul
     // Start values: shape, type, required/forbidden.
     let (given, start_ty) = start_shape(&v.start);
     if !count_ok(given) {
-        return Err(DescriptionError::BadCount { variable: variable(), what: "start", given, elements: n });
+        return Err(DescriptionError::BadCount {
+            variable: variable(),
+            what: "start",
+            given,
+            elements: n,
+        });
     }
     if let Some(found) = start_ty
         && found != v.ty
     {
-        return Err(DescriptionError::StartTypeMismatch { variable: variable(), expected: v.ty, found });
+        return Err(DescriptionError::StartTypeMismatch {
+            variable: variable(),
+            expected: v.ty,
+            found,
+        });
     }
     let initial = v.effective_initial();
     let forbidden = initial == Some(Initial::Calculated) || v.causality == Causality::Independent;
-    let required = v.causality == Causality::Input || matches!(initial, Some(Initial::Exact | Initial::Approx));
+    let required = v.causality == Causality::Input
+        || matches!(initial, Some(Initial::Exact | Initial::Approx));
     if forbidden && given > 0 {
         return Err(DescriptionError::ForbiddenStart { variable: variable() });
     }
@@ -253,9 +283,17 @@ fn validate_var(iface: &Interface, v: &Var, unit_names: &HashSet<&str>) -> Resul
     }
     for &name in v.depends_on {
         match iface.variables.iter().find(|w| w.name == name) {
-            None => return Err(DescriptionError::UnknownDependency { variable: variable(), name: name.to_string() }),
+            None => {
+                return Err(DescriptionError::UnknownDependency {
+                    variable: variable(),
+                    name: name.to_string(),
+                });
+            }
             Some(w) if w.causality != Causality::Input => {
-                return Err(DescriptionError::DependencyNotInput { variable: variable(), name: name.to_string() });
+                return Err(DescriptionError::DependencyNotInput {
+                    variable: variable(),
+                    name: name.to_string(),
+                });
             }
             Some(_) => {}
         }
@@ -267,7 +305,8 @@ fn validate_var(iface: &Interface, v: &Var, unit_names: &HashSet<&str>) -> Resul
 
 fn validate_bounds(v: &Var) -> Result<(), DescriptionError> {
     let variable = || v.name.to_string();
-    if (v.min.is_some() || v.max.is_some()) && matches!(v.ty, BaseType::Boolean | BaseType::String) {
+    if (v.min.is_some() || v.max.is_some()) && matches!(v.ty, BaseType::Boolean | BaseType::String)
+    {
         return Err(DescriptionError::BoundsOnNonNumeric { variable: variable(), ty: v.ty });
     }
     for (what, bound) in [("min", v.min), ("max", v.max)] {
@@ -275,7 +314,9 @@ fn validate_bounds(v: &Var) -> Result<(), DescriptionError> {
             if !b.is_finite() {
                 return Err(DescriptionError::NotFinite { variable: variable(), what });
             }
-            if v.ty == BaseType::Integer && (b.fract() != 0.0 || b < i32::MIN as f64 || b > i32::MAX as f64) {
+            if v.ty == BaseType::Integer
+                && (b.fract() != 0.0 || b < i32::MIN as f64 || b > i32::MAX as f64)
+            {
                 return Err(DescriptionError::NonIntegerBound { variable: variable() });
             }
         }
@@ -294,7 +335,12 @@ fn validate_bounds(v: &Var) -> Result<(), DescriptionError> {
             return Err(DescriptionError::NotFinite { variable: variable(), what: "start" });
         }
         if start < min || start > max {
-            return Err(DescriptionError::StartOutOfRange { variable: variable(), start, min, max });
+            return Err(DescriptionError::StartOutOfRange {
+                variable: variable(),
+                start,
+                min,
+                max,
+            });
         }
     }
     Ok(())
@@ -325,7 +371,8 @@ fn validate_choices(v: &Var) -> Result<(), DescriptionError> {
 /// Checks that a generationDateAndTime looks like `YYYY-MM-DDThh:mm:ssZ` (an xs:dateTime).
 pub(crate) fn validate_date(date: &str) -> Result<(), DescriptionError> {
     let b = date.as_bytes();
-    let digits = |r: std::ops::Range<usize>| r.clone().all(|i| b.get(i).is_some_and(u8::is_ascii_digit));
+    let digits =
+        |r: std::ops::Range<usize>| r.clone().all(|i| b.get(i).is_some_and(u8::is_ascii_digit));
     let ok = b.len() == 20
         && digits(0..4)
         && b[4] == b'-'

@@ -86,7 +86,8 @@ pub(crate) fn fmt_bound(v: &Var, x: f64) -> String {
 pub fn scalar_description(v: &Var, i: u32) -> String {
     let mut d = v.element_description(i);
     if !v.choices.is_empty() {
-        let list: Vec<String> = v.choices.iter().map(|(value, text)| format!("{value} = {text}")).collect();
+        let list: Vec<String> =
+            v.choices.iter().map(|(value, text)| format!("{value} = {text}")).collect();
         if !d.is_empty() {
             d.push(' ');
         }
@@ -130,13 +131,17 @@ fn join(indices: &[usize]) -> String {
 
 /// Writes modelDescription.xml for `iface` after [`validate`]-ing it. `generation_date`, if
 /// given, must be `YYYY-MM-DDThh:mm:ssZ`; leave it `None` for reproducible output.
-pub fn model_description_xml(iface: &Interface, generation_date: Option<&str>) -> Result<String, DescriptionError> {
+pub fn model_description_xml(
+    iface: &Interface,
+    generation_date: Option<&str>,
+) -> Result<String, DescriptionError> {
     validate(iface)?;
     if let Some(date) = generation_date {
         validate_date(date)?;
     }
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
-    write_document(&mut w, iface, generation_date).map_err(|e| DescriptionError::Write { message: e.to_string() })?;
+    write_document(&mut w, iface, generation_date)
+        .map_err(|e| DescriptionError::Write { message: e.to_string() })?;
     let mut bytes = w.into_inner();
     bytes.push(b'\n');
     String::from_utf8(bytes).map_err(|e| DescriptionError::Write { message: e.to_string() })
@@ -178,12 +183,21 @@ fn write_co_simulation(w: &mut W, model_identifier: &str, c: &Capabilities) -> i
         .with_attributes([
             ("modelIdentifier", model_identifier),
             ("needsExecutionTool", fmt_bool(c.needs_execution_tool)),
-            ("canHandleVariableCommunicationStepSize", fmt_bool(c.can_handle_variable_communication_step_size)),
+            (
+                "canHandleVariableCommunicationStepSize",
+                fmt_bool(c.can_handle_variable_communication_step_size),
+            ),
             ("canInterpolateInputs", fmt_bool(c.can_interpolate_inputs)),
             ("maxOutputDerivativeOrder", order.as_str()),
             ("canRunAsynchronuously", fmt_bool(c.can_run_asynchronuously)),
-            ("canBeInstantiatedOnlyOncePerProcess", fmt_bool(c.can_be_instantiated_only_once_per_process)),
-            ("canNotUseMemoryManagementFunctions", fmt_bool(c.can_not_use_memory_management_functions)),
+            (
+                "canBeInstantiatedOnlyOncePerProcess",
+                fmt_bool(c.can_be_instantiated_only_once_per_process),
+            ),
+            (
+                "canNotUseMemoryManagementFunctions",
+                fmt_bool(c.can_not_use_memory_management_functions),
+            ),
             ("canGetAndSetFMUstate", fmt_bool(c.can_get_and_set_fmu_state)),
             ("canSerializeFMUstate", fmt_bool(c.can_serialize_fmu_state)),
             ("providesDirectionalDerivative", fmt_bool(c.provides_directional_derivative)),
@@ -194,8 +208,11 @@ fn write_co_simulation(w: &mut W, model_identifier: &str, c: &Capabilities) -> i
 
 /// Only the units some variable uses are written, in the order of `iface.units`.
 fn write_unit_definitions(w: &mut W, iface: &Interface) -> io::Result<()> {
-    let used: Vec<_> =
-        iface.units.iter().filter(|u| iface.variables.iter().any(|v| v.units.contains(&u.name))).collect();
+    let used: Vec<_> = iface
+        .units
+        .iter()
+        .filter(|u| iface.variables.iter().any(|v| v.units.contains(&u.name)))
+        .collect();
     if used.is_empty() {
         return Ok(());
     }
@@ -259,7 +276,9 @@ fn write_default_experiment(w: &mut W, iface: &Interface) -> io::Result<()> {
         attrs.push(("tolerance", fmt_real(tol)));
     }
     attrs.push(("stepSize", fmt_real(e.step_size)));
-    w.create_element("DefaultExperiment").with_attributes(attrs.iter().map(|(k, v)| (*k, v.as_str()))).write_empty()?;
+    w.create_element("DefaultExperiment")
+        .with_attributes(attrs.iter().map(|(k, v)| (*k, v.as_str())))
+        .write_empty()?;
     Ok(())
 }
 
@@ -274,7 +293,8 @@ fn write_model_variables(w: &mut W, iface: &Interface) -> io::Result<()> {
 }
 
 fn write_scalar_variable(w: &mut W, v: &Var, i: u32, vr: u32) -> io::Result<()> {
-    let mut attrs: Vec<(&str, String)> = vec![("name", v.element_name(i)), ("valueReference", vr.to_string())];
+    let mut attrs: Vec<(&str, String)> =
+        vec![("name", v.element_name(i)), ("valueReference", vr.to_string())];
     let description = scalar_description(v, i);
     if !description.is_empty() {
         attrs.push(("description", description));
@@ -283,7 +303,8 @@ fn write_scalar_variable(w: &mut W, v: &Var, i: u32, vr: u32) -> io::Result<()> 
     attrs.push(("variability", variability_name(v.variability).to_string()));
     // `initial` is written wherever the combination admits one (validate() has checked that
     // an explicit one is allowed); inputs and the independent variable must not have it.
-    let admits_initial = allowed_initials(v.causality, v.variability).is_some_and(|a| !a.is_empty());
+    let admits_initial =
+        allowed_initials(v.causality, v.variability).is_some_and(|a| !a.is_empty());
     if admits_initial && let Some(initial) = v.effective_initial() {
         attrs.push(("initial", initial_name(initial).to_string()));
     }
@@ -343,7 +364,10 @@ fn write_model_structure(w: &mut W, iface: &Interface) -> io::Result<()> {
                 for (index, deps) in &outputs {
                     let index = index.to_string();
                     w.create_element("Unknown")
-                        .with_attributes([("index", index.as_str()), ("dependencies", deps.as_str())])
+                        .with_attributes([
+                            ("index", index.as_str()),
+                            ("dependencies", deps.as_str()),
+                        ])
                         .write_empty()?;
                 }
                 Ok(())
@@ -353,7 +377,9 @@ fn write_model_structure(w: &mut W, iface: &Interface) -> io::Result<()> {
             w.create_element("InitialUnknowns").write_inner_content(|w| {
                 for index in &initial_unknowns {
                     let index = index.to_string();
-                    w.create_element("Unknown").with_attribute(("index", index.as_str())).write_empty()?;
+                    w.create_element("Unknown")
+                        .with_attribute(("index", index.as_str()))
+                        .write_empty()?;
                 }
                 Ok(())
             })?;

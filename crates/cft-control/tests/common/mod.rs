@@ -68,11 +68,8 @@ pub fn run(
         let total: Vec4 = qs.iter().sum();
         let mut inputs = Vec::with_capacity(m);
         for (i, ctrl) in ctrls.iter().enumerate() {
-            let inp = Inputs {
-                q: qs[i],
-                neighbours_sum: total - qs[i],
-                n_neighbours: (m - 1) as u32,
-            };
+            let inp =
+                Inputs { q: qs[i], neighbours_sum: total - qs[i], n_neighbours: (m - 1) as u32 };
             outs.push(ctrl.compute(t, &inp));
             inputs.push(inp);
         }

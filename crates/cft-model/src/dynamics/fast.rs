@@ -114,10 +114,7 @@ impl Sym4 {
         if !(d3 > 0.0) {
             return None;
         }
-        Some(MassFactor {
-            l: [l10, l20, l21, l30, l31, l32],
-            inv_d: [i0, i1, i2, 1.0 / d3],
-        })
+        Some(MassFactor { l: [l10, l20, l21, l30, l31, l32], inv_d: [i0, i1, i2, 1.0 / d3] })
     }
 }
 
@@ -187,12 +184,7 @@ impl Angles {
 
     #[inline(always)]
     fn from_trig(t: &Trig) -> Self {
-        Angles {
-            s2: t.s_q2,
-            c2: t.c_q2,
-            sh: t.harmonic_sines(),
-            ch: t.harmonic_cosines(),
-        }
+        Angles { s2: t.s_q2, c2: t.c_q2, sh: t.harmonic_sines(), ch: t.harmonic_cosines() }
     }
 }
 
@@ -327,17 +319,7 @@ impl Dynamics {
                 + (m.s[5] * sh[5] + m.c[5] * ch[5]),
         );
         let m44 = c0(s.m44.c0, s.m44.s[5] * sh[5] + s.m44.c[5] * ch[5]);
-        Block {
-            a12,
-            b13,
-            b14,
-            m22,
-            m23,
-            m24,
-            m33,
-            m34,
-            m44,
-        }
+        Block { a12, b13, b14, m22, m23, m24, m33, m34, m44 }
     }
 
     /// M(q) from the series values at q.
@@ -599,9 +581,7 @@ impl Dynamics {
         check_finite(qd, "qd")?;
         check_finite(tau, "tau")?;
         if !self.finite {
-            return Err(DynamicsError::NonFinite {
-                quantity: "parameters",
-            });
+            return Err(DynamicsError::NonFinite { quantity: "parameters" });
         }
         let a = Angles::new(q);
         let b = self.block::<true>(&a.sh, &a.ch);
@@ -617,9 +597,7 @@ impl Dynamics {
         if all_finite(&qdd) {
             Ok((qdd, factor))
         } else {
-            Err(DynamicsError::NonFinite {
-                quantity: "accelerations",
-            })
+            Err(DynamicsError::NonFinite { quantity: "accelerations" })
         }
     }
 
@@ -648,11 +626,7 @@ fn all_finite(v: &Vec4) -> bool {
 
 #[inline(always)]
 fn check_finite(v: &Vec4, quantity: &'static str) -> Result<(), DynamicsError> {
-    if all_finite(v) {
-        Ok(())
-    } else {
-        Err(DynamicsError::NonFinite { quantity })
-    }
+    if all_finite(v) { Ok(()) } else { Err(DynamicsError::NonFinite { quantity }) }
 }
 
 #[cfg(test)]

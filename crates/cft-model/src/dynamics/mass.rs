@@ -191,16 +191,10 @@ impl InertiaSeries {
             c: [0.0, kc, t10, 0.0, 0.0, 0.0],
         };
         let b12 = t2 + d6 * t11;
-        let b13 = Series {
-            c0: 0.0,
-            s: [0.0, kc, t10, 0.0, 0.0, 0.0],
-            c: [0.0, -kb, ka, 0.0, 0.0, 0.0],
-        };
-        let b14 = Series {
-            c0: 0.0,
-            s: [0.0, 0.0, t10, 0.0, 0.0, 0.0],
-            c: [0.0, 0.0, ka, 0.0, 0.0, 0.0],
-        };
+        let b13 =
+            Series { c0: 0.0, s: [0.0, kc, t10, 0.0, 0.0, 0.0], c: [0.0, -kb, ka, 0.0, 0.0, 0.0] };
+        let b14 =
+            Series { c0: 0.0, s: [0.0, 0.0, t10, 0.0, 0.0, 0.0], c: [0.0, 0.0, ka, 0.0, 0.0, 0.0] };
 
         let m22 = Series {
             c0: t4
@@ -230,11 +224,8 @@ impl InertiaSeries {
             s: [0.0, d6 * t8, 0.0, 0.0, 0.0, 0.0],
             c: [0.0, -d6 * t7, d6 * (L4 - L5) * t11, 0.0, 0.0, 0.0],
         };
-        let m24 = Series {
-            c0: 0.0,
-            s: [0.0; 6],
-            c: [0.0, 0.0, d6 * (L4 - L5) * t11, 0.0, 0.0, 0.0],
-        };
+        let m24 =
+            Series { c0: 0.0, s: [0.0; 6], c: [0.0, 0.0, d6 * (L4 - L5) * t11, 0.0, 0.0, 0.0] };
         let m33 = Series {
             c0: (L4 * L4 + (L6 - L5) * L4 + L5 * L5 + L6 * L6) * t12
                 + (L5 * L5 - L5 * L4 + L4 * L4) * t11
@@ -287,28 +278,9 @@ impl InertiaSeries {
         let m44 = Series {
             c0: (0.5 * L4 * L4 - L5 * L4 + L5 * L5) * t11_12 - L4 * t9,
             s: [0.0, 0.0, 0.0, 0.0, 0.0, L4 * t10],
-            c: [
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                (0.5 * L4 * L4 - L5 * L4) * t11_12 - L4 * t9,
-            ],
+            c: [0.0, 0.0, 0.0, 0.0, 0.0, (0.5 * L4 * L4 - L5 * L4) * t11_12 - L4 * t9],
         };
-        InertiaSeries {
-            m11: t1 + t11_12,
-            a12,
-            b12,
-            b13,
-            b14,
-            m22,
-            m23,
-            m24,
-            m33,
-            m34,
-            m44,
-        }
+        InertiaSeries { m11: t1 + t11_12, a12, b12, b13, b14, m22, m23, m24, m33, m34, m44 }
     }
 
     /// M(q) without armature, evaluated from the series.
@@ -391,10 +363,7 @@ mod tests {
                 let a = printed(&p, &t);
                 let b = series.value(&t);
                 let scale = a.abs().max();
-                assert!(
-                    (a - b).abs().max() <= 1e-13 * scale,
-                    "q = {q:?}: {a} vs {b}"
-                );
+                assert!((a - b).abs().max() <= 1e-13 * scale, "q = {q:?}: {a} vs {b}");
             }
         }
     }

@@ -81,9 +81,7 @@ impl Terms {
         if qdd.iter().all(|v| v.is_finite()) {
             Ok(qdd)
         } else {
-            Err(DynamicsError::NonFinite {
-                quantity: "accelerations",
-            })
+            Err(DynamicsError::NonFinite { quantity: "accelerations" })
         }
     }
 }
@@ -196,9 +194,7 @@ pub fn forward_dynamics(
     check_finite(qd, "qd")?;
     check_finite(tau, "tau")?;
     if !p.is_finite() {
-        return Err(DynamicsError::NonFinite {
-            quantity: "parameters",
-        });
+        return Err(DynamicsError::NonFinite { quantity: "parameters" });
     }
     terms(p, q, qd).accelerations(q, tau)
 }

@@ -62,7 +62,8 @@ unsafe extern "C" fn record_logger(
     let env = unsafe { &*env.cast::<Env>() };
     let format = text(format);
     // Only "%s" is a format whose one argument is a string we may read.
-    let message = if format == "%s" { text(message) } else { "<unreadable: not a %s format>".into() };
+    let message =
+        if format == "%s" { text(message) } else { "<unreadable: not a %s format>".into() };
     env.records.borrow_mut().push(Record {
         instance: text(instance),
         status,
@@ -74,9 +75,22 @@ unsafe extern "C" fn record_logger(
 
 /// The variadic logger type, pointing at [`record_logger`].
 pub fn logger() -> fmi2CallbackLogger {
-    type Fixed =
-        unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, fmi2String);
-    type Variadic = unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...);
+    type Fixed = unsafe extern "C" fn(
+        fmi2ComponentEnvironment,
+        fmi2String,
+        fmi2Status,
+        fmi2String,
+        fmi2String,
+        fmi2String,
+    );
+    type Variadic = unsafe extern "C" fn(
+        fmi2ComponentEnvironment,
+        fmi2String,
+        fmi2Status,
+        fmi2String,
+        fmi2String,
+        ...
+    );
     // SAFETY: both are function pointers (same size); calling through `Variadic` is sound
     // for the calls the runtime makes, as explained at `record_logger`.
     Some(unsafe { std::mem::transmute::<Fixed, Variadic>(record_logger) })
@@ -196,7 +210,11 @@ impl Fmu {
     pub fn assert_refused(&self, status: fmi2Status, parts: &[&str]) {
         assert_eq!(status, fmi2Error, "log: {:?}", self.records());
         let last = self.last();
-        assert_eq!((last.status, last.category.as_str()), (fmi2Error, "logStatusError"), "{last:?}");
+        assert_eq!(
+            (last.status, last.category.as_str()),
+            (fmi2Error, "logStatusError"),
+            "{last:?}"
+        );
         for p in parts {
             assert!(last.message.contains(p), "{:?} does not contain {p:?}", last.message);
         }
@@ -298,7 +316,12 @@ impl Fmu {
     pub fn get_state(&self) -> fmi2FMUstate {
         let mut s = null_mut();
         // SAFETY: `self.c` is our live instance; every array has the length passed.
-        assert_eq!(unsafe { crate::fmi2GetFMUstate(self.c, &mut s) }, fmi2OK, "{:?}", self.records());
+        assert_eq!(
+            unsafe { crate::fmi2GetFMUstate(self.c, &mut s) },
+            fmi2OK,
+            "{:?}",
+            self.records()
+        );
         assert!(!s.is_null());
         s
     }
@@ -316,14 +339,17 @@ impl Fmu {
         assert_eq!(unsafe { crate::fmi2SerializedFMUstateSize(self.c, s, &mut size) }, fmi2OK);
         let mut buf = vec![0u8; size];
         // SAFETY: `self.c` is our live instance; every array has the length passed.
-        let status = unsafe { crate::fmi2SerializeFMUstate(self.c, s, buf.as_mut_ptr().cast(), size) };
+        let status =
+            unsafe { crate::fmi2SerializeFMUstate(self.c, s, buf.as_mut_ptr().cast(), size) };
         assert_eq!(status, fmi2OK, "{:?}", self.records());
         buf
     }
     pub fn deserialize(&self, bytes: &[u8]) -> (fmi2Status, fmi2FMUstate) {
         let mut s = null_mut();
         // SAFETY: `self.c` is our live instance; every array has the length passed.
-        let status = unsafe { crate::fmi2DeSerializeFMUstate(self.c, bytes.as_ptr().cast(), bytes.len(), &mut s) };
+        let status = unsafe {
+            crate::fmi2DeSerializeFMUstate(self.c, bytes.as_ptr().cast(), bytes.len(), &mut s)
+        };
         (status, s)
     }
 

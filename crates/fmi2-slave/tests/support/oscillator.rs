@@ -4,7 +4,8 @@
 //! a constant, strings) and switches that make `do_step` discard, fail or panic.
 
 use fmi2_slave::model_description::{
-    Capabilities, DefaultExperiment, Initial, Interface, STANDARD_LOG_CATEGORIES, Start, Var, Variability,
+    Capabilities, DefaultExperiment, Initial, Interface, STANDARD_LOG_CATEGORIES, Start, Var,
+    Variability,
 };
 use fmi2_slave::{Experiment, InstanceContext, Log, Model, ModelError};
 
@@ -16,7 +17,12 @@ pub const INTERFACE: Interface = Interface {
     version: "1",
     units: &[],
     log_categories: STANDARD_LOG_CATEGORIES,
-    default_experiment: DefaultExperiment { start_time: 0.0, stop_time: None, tolerance: None, step_size: 0.01 },
+    default_experiment: DefaultExperiment {
+        start_time: 0.0,
+        stop_time: None,
+        tolerance: None,
+        step_size: 0.01,
+    },
     capabilities: Capabilities::RUNTIME,
     variables: &[
         Var::real("x0").fixed_parameter().start(Start::Real(&[1.0])),
@@ -26,7 +32,10 @@ pub const INTERFACE: Interface = Interface {
         Var::real("F").input().start(Start::Real(&[0.0])),
         Var::real("s").array(2).output(),
         Var::real("energy"),
-        Var::real("m").variability(Variability::Constant).initial(Initial::Exact).start(Start::Real(&[1.0])),
+        Var::real("m")
+            .variability(Variability::Constant)
+            .initial(Initial::Exact)
+            .start(Start::Real(&[1.0])),
         Var::real("tolerance_seen").output(),
         Var::integer("n_sub").fixed_parameter().start(Start::Integer(&[4])).min(1.0).max(1000.0),
         Var::integer("steps").output(),
@@ -81,7 +90,12 @@ impl Model for Oscillator {
     const INTERFACE: &'static Interface = &INTERFACE;
 
     fn instantiate(context: &InstanceContext) -> Result<Self, ModelError> {
-        let mut m = Oscillator { reals: [0.0; N_REAL], ints: [0; 2], bools: [false; 4], strings: Default::default() };
+        let mut m = Oscillator {
+            reals: [0.0; N_REAL],
+            ints: [0; 2],
+            bools: [false; 4],
+            strings: Default::default(),
+        };
         for (var, element, vr) in INTERFACE.scalars() {
             let i = vr as usize;
             let e = element as usize;
@@ -93,8 +107,11 @@ impl Model for Oscillator {
                 Start::None => {}
             }
         }
-        m.strings[RESOURCES as usize] =
-            context.resource_dir.as_ref().map(|p| p.to_string_lossy().into_owned()).unwrap_or_default();
+        m.strings[RESOURCES as usize] = context
+            .resource_dir
+            .as_ref()
+            .map(|p| p.to_string_lossy().into_owned())
+            .unwrap_or_default();
         Ok(m)
     }
 
@@ -131,7 +148,11 @@ impl Model for Oscillator {
         Ok(())
     }
 
-    fn enter_initialization(&mut self, experiment: &Experiment, log: &mut dyn Log) -> Result<(), ModelError> {
+    fn enter_initialization(
+        &mut self,
+        experiment: &Experiment,
+        log: &mut dyn Log,
+    ) -> Result<(), ModelError> {
         self.reals[TOLERANCE_SEEN as usize] = experiment.tolerance.unwrap_or(-1.0);
         log.model(&format!("initializing from t = {}", experiment.start_time));
         Ok(())
@@ -163,8 +184,12 @@ impl Model for Oscillator {
         }
         let n = self.ints[N_SUB as usize];
         let dt = h / f64::from(n);
-        let (k, d, m, force) =
-            (self.reals[K as usize], self.reals[D as usize], self.reals[M as usize], self.reals[F as usize]);
+        let (k, d, m, force) = (
+            self.reals[K as usize],
+            self.reals[D as usize],
+            self.reals[M as usize],
+            self.reals[F as usize],
+        );
         let (mut x, mut v) = (self.reals[S as usize], self.reals[S as usize + 1]);
         for _ in 0..n {
             v += dt * (force - k * x - d * v) / m;
@@ -192,14 +217,20 @@ impl Model for Oscillator {
     }
 
     fn deserialize(bytes: &[u8]) -> Result<Self, ModelError> {
-        let bad = || ModelError::Error(format!("{} bytes are not an oscillator state", bytes.len()));
+        let bad =
+            || ModelError::Error(format!("{} bytes are not an oscillator state", bytes.len()));
         let mut at = 0;
         let mut take = |n: usize| -> Result<&[u8], ModelError> {
             let s = bytes.get(at..at + n).ok_or_else(bad)?;
             at += n;
             Ok(s)
         };
-        let mut m = Oscillator { reals: [0.0; N_REAL], ints: [0; 2], bools: [false; 4], strings: Default::default() };
+        let mut m = Oscillator {
+            reals: [0.0; N_REAL],
+            ints: [0; 2],
+            bools: [false; 4],
+            strings: Default::default(),
+        };
         for x in &mut m.reals {
             *x = f64::from_bits(u64::from_le_bytes(take(8)?.try_into().map_err(|_| bad())?));
         }

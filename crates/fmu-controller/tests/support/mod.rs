@@ -5,11 +5,7 @@ use fmu_controller::ControllerModel;
 
 /// An experiment from t = 0 without stop time or tolerance.
 pub fn experiment() -> Experiment {
-    Experiment {
-        start_time: 0.0,
-        stop_time: None,
-        tolerance: None,
-    }
+    Experiment { start_time: 0.0, stop_time: None, tolerance: None }
 }
 
 /// Set Reals as one fmi2SetReal call does: store every value, then `values_set`.

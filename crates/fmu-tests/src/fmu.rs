@@ -1,0 +1,326 @@
+//! Loading a packaged FMU as a master does: open `<id>.fmu` (a zip archive, FMI 2.0 §2.4),
+//! read its `modelDescription.xml`, extract `binaries/linux64/<id>.so`, `dlopen` it with
+//! `libloading` and resolve the 34 fmi2 functions by their standard names.
+//!
+//! What is tested is therefore exactly what ships. A missing `.fmu` is a test failure with a
+//! message saying how to build it (`scripts/test.sh` packages the FMUs before testing).
+
+use std::collections::HashMap;
+use std::ffi::c_char;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::sync::{Mutex, OnceLock};
+
+use fmi2_slave::ffi::*;
+
+use crate::md::ModelDescription;
+
+/// The fmi2 functions of one loaded library (FMI 2.0 `fmi2FunctionTypes.h`).
+#[allow(clippy::type_complexity)]
+#[derive(Clone, Copy)]
+pub struct Api {
+    pub get_types_platform: unsafe extern "C" fn() -> *const c_char,
+    pub get_version: unsafe extern "C" fn() -> *const c_char,
+    pub set_debug_logging:
+        unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2Status,
+    pub instantiate: unsafe extern "C" fn(
+        fmi2String,
+        fmi2Type,
+        fmi2String,
+        fmi2String,
+        *const fmi2CallbackFunctions,
+        fmi2Boolean,
+        fmi2Boolean,
+    ) -> fmi2Component,
+    pub free_instance: unsafe extern "C" fn(fmi2Component),
+    pub setup_experiment: unsafe extern "C" fn(
+        fmi2Component,
+        fmi2Boolean,
+        fmi2Real,
+        fmi2Real,
+        fmi2Boolean,
+        fmi2Real,
+    ) -> fmi2Status,
+    pub enter_initialization_mode: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
+    pub exit_initialization_mode: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
+    pub terminate: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
+    pub reset: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
+    pub get_real: unsafe extern "C" fn(
+        fmi2Component,
+        *const fmi2ValueReference,
+        usize,
+        *mut fmi2Real,
+    ) -> fmi2Status,
+    pub get_integer: unsafe extern "C" fn(
+        fmi2Component,
+        *const fmi2ValueReference,
+        usize,
+        *mut fmi2Integer,
+    ) -> fmi2Status,
+    pub get_boolean: unsafe extern "C" fn(
+        fmi2Component,
+        *const fmi2ValueReference,
+        usize,
+        *mut fmi2Boolean,
+    ) -> fmi2Status,
+    pub get_string: unsafe extern "C" fn(
+        fmi2Component,
+        *const fmi2ValueReference,
+        usize,
+        *mut fmi2String,
+    ) -> fmi2Status,
+    pub set_real: unsafe extern "C" fn(
+        fmi2Component,
+        *const fmi2ValueReference,
+        usize,
+        *const fmi2Real,
+    ) -> fmi2Status,
+    pub set_integer: unsafe extern "C" fn(
+        fmi2Component,
+        *const fmi2ValueReference,
+        usize,
+        *const fmi2Integer,
+    ) -> fmi2Status,
+    pub set_boolean: unsafe extern "C" fn(
+        fmi2Component,
+        *const fmi2ValueReference,
+        usize,
+        *const fmi2Boolean,
+    ) -> fmi2Status,
+    pub set_string: unsafe extern "C" fn(
+        fmi2Component,
+        *const fmi2ValueReference,
+        usize,
+        *const fmi2String,
+    ) -> fmi2Status,
+    pub get_fmu_state: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
+    pub set_fmu_state: unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status,
+    pub free_fmu_state: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
+    pub serialized_fmu_state_size:
+        unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status,
+    pub serialize_fmu_state:
+        unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status,
+    pub de_serialize_fmu_state: unsafe extern "C" fn(
+        fmi2Component,
+        *const fmi2Byte,
+        usize,
+        *mut fmi2FMUstate,
+    ) -> fmi2Status,
+    pub get_directional_derivative: unsafe extern "C" fn(
+        fmi2Component,
+        *const fmi2ValueReference,
+        usize,
+        *const fmi2ValueReference,
+        usize,
+        *const fmi2Real,
+        *mut fmi2Real,
+    ) -> fmi2Status,
+    pub set_real_input_derivatives: unsafe extern "C" fn(
+        fmi2Component,
+        *const fmi2ValueReference,
+        usize,
+        *const fmi2Integer,
+        *const fmi2Real,
+    ) -> fmi2Status,
+    pub get_real_output_derivatives: unsafe extern "C" fn(
+        fmi2Component,
+        *const fmi2ValueReference,
+        usize,
+        *const fmi2Integer,
+        *mut fmi2Real,
+    ) -> fmi2Status,
+    pub do_step: unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status,
+    pub cancel_step: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
+    pub get_status:
+        unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Status) -> fmi2Status,
+    pub get_real_status:
+        unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Real) -> fmi2Status,
+    pub get_integer_status:
+        unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Integer) -> fmi2Status,
+    pub get_boolean_status:
+        unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Boolean) -> fmi2Status,
+    pub get_string_status:
+        unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2String) -> fmi2Status,
+}
+
+/// Why an FMU could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    #[error(
+        "{path} is missing: build and package the FMUs first with \
+         `cargo run -p fmu-pack --release -- --out {dir}` (scripts/test.sh does this before the tests; \
+         ${env} selects another folder)",
+        path = .0.display(), dir = .0.parent().map(|p| p.display().to_string()).unwrap_or_default(), env = crate::FMU_DIR_ENV
+    )]
+    Missing(PathBuf),
+    #[error("{path}: {what}", path = .path.display())]
+    Archive { path: PathBuf, what: String },
+    #[error("{path}: {source}", path = .path.display())]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("{0}")]
+    Description(#[from] crate::md::MdError),
+    #[error("{path}: cannot load the shared library: {source}", path = .path.display())]
+    Dlopen { path: PathBuf, source: libloading::Error },
+    #[error("{library}: the function {symbol} is not exported: {source}")]
+    Symbol { library: String, symbol: &'static str, source: libloading::Error },
+}
+
+/// A loaded FMU: its model description and its functions. The library stays loaded for
+/// the life of the process (the value is leaked by [`load`]).
+pub struct Fmu {
+    pub md: ModelDescription,
+    pub api: Api,
+    /// Where the archive was read from.
+    pub archive: PathBuf,
+    _library: libloading::Library,
+}
+
+fn archive_error(path: &Path, what: impl std::fmt::Display) -> LoadError {
+    LoadError::Archive { path: path.to_path_buf(), what: what.to_string() }
+}
+
+fn read_entry(
+    zip: &mut zip::ZipArchive<std::fs::File>,
+    path: &Path,
+    name: &str,
+) -> Result<Vec<u8>, LoadError> {
+    let mut entry =
+        zip.by_name(name).map_err(|e| archive_error(path, format!("no entry {name}: {e}")))?;
+    let mut bytes = Vec::new();
+    entry
+        .read_to_end(&mut bytes)
+        .map_err(|e| archive_error(path, format!("reading {name}: {e}")))?;
+    Ok(bytes)
+}
+
+fn symbol<T: Copy>(
+    library: &libloading::Library,
+    name: &'static str,
+    file: &str,
+) -> Result<T, LoadError> {
+    let mut c_name = name.as_bytes().to_vec();
+    c_name.push(0);
+    // SAFETY: every `T` requested in `resolve` is the function-pointer type that
+    // fmi2FunctionTypes.h gives the symbol `name`; the copied pointer is used only while
+    // the library stays loaded, which is forever (see `Fmu`).
+    unsafe { library.get::<T>(&c_name) }.map(|s| *s).map_err(|source| LoadError::Symbol {
+        library: file.to_string(),
+        symbol: name,
+        source,
+    })
+}
+
+fn resolve(library: &libloading::Library, file: &str) -> Result<Api, LoadError> {
+    Ok(Api {
+        get_types_platform: symbol(library, "fmi2GetTypesPlatform", file)?,
+        get_version: symbol(library, "fmi2GetVersion", file)?,
+        set_debug_logging: symbol(library, "fmi2SetDebugLogging", file)?,
+        instantiate: symbol(library, "fmi2Instantiate", file)?,
+        free_instance: symbol(library, "fmi2FreeInstance", file)?,
+        setup_experiment: symbol(library, "fmi2SetupExperiment", file)?,
+        enter_initialization_mode: symbol(library, "fmi2EnterInitializationMode", file)?,
+        exit_initialization_mode: symbol(library, "fmi2ExitInitializationMode", file)?,
+        terminate: symbol(library, "fmi2Terminate", file)?,
+        reset: symbol(library, "fmi2Reset", file)?,
+        get_real: symbol(library, "fmi2GetReal", file)?,
+        get_integer: symbol(library, "fmi2GetInteger", file)?,
+        get_boolean: symbol(library, "fmi2GetBoolean", file)?,
+        get_string: symbol(library, "fmi2GetString", file)?,
+        set_real: symbol(library, "fmi2SetReal", file)?,
+        set_integer: symbol(library, "fmi2SetInteger", file)?,
+        set_boolean: symbol(library, "fmi2SetBoolean", file)?,
+        set_string: symbol(library, "fmi2SetString", file)?,
+        get_fmu_state: symbol(library, "fmi2GetFMUstate", file)?,
+        set_fmu_state: symbol(library, "fmi2SetFMUstate", file)?,
+        free_fmu_state: symbol(library, "fmi2FreeFMUstate", file)?,
+        serialized_fmu_state_size: symbol(library, "fmi2SerializedFMUstateSize", file)?,
+        serialize_fmu_state: symbol(library, "fmi2SerializeFMUstate", file)?,
+        de_serialize_fmu_state: symbol(library, "fmi2DeSerializeFMUstate", file)?,
+        get_directional_derivative: symbol(library, "fmi2GetDirectionalDerivative", file)?,
+        set_real_input_derivatives: symbol(library, "fmi2SetRealInputDerivatives", file)?,
+        get_real_output_derivatives: symbol(library, "fmi2GetRealOutputDerivatives", file)?,
+        do_step: symbol(library, "fmi2DoStep", file)?,
+        cancel_step: symbol(library, "fmi2CancelStep", file)?,
+        get_status: symbol(library, "fmi2GetStatus", file)?,
+        get_real_status: symbol(library, "fmi2GetRealStatus", file)?,
+        get_integer_status: symbol(library, "fmi2GetIntegerStatus", file)?,
+        get_boolean_status: symbol(library, "fmi2GetBooleanStatus", file)?,
+        get_string_status: symbol(library, "fmi2GetStringStatus", file)?,
+    })
+}
+
+impl Fmu {
+    /// Opens `archive`, extracts its binary into a private temporary folder, loads it and
+    /// removes the extracted file again (the mapping stays valid on Linux).
+    pub fn open(archive: &Path) -> Result<Fmu, LoadError> {
+        if !archive.is_file() {
+            return Err(LoadError::Missing(archive.to_path_buf()));
+        }
+        let file = std::fs::File::open(archive)
+            .map_err(|source| LoadError::Io { path: archive.into(), source })?;
+        let mut zip = zip::ZipArchive::new(file).map_err(|e| archive_error(archive, e))?;
+        let xml = read_entry(&mut zip, archive, "modelDescription.xml")?;
+        let xml = String::from_utf8(xml)
+            .map_err(|e| archive_error(archive, format!("modelDescription.xml: {e}")))?;
+        let md = ModelDescription::parse(&xml)?;
+        let entry = format!("binaries/linux64/{}.so", md.model_identifier);
+        let binary = read_entry(&mut zip, archive, &entry)?;
+
+        let dir = std::env::temp_dir().join(format!(
+            "fmu-tests-{}-{}-{}",
+            std::process::id(),
+            md.model_identifier,
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_nanos())
+        ));
+        let io = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| LoadError::Io { path, source }
+        };
+        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+        let so = dir.join(format!("{}.so", md.model_identifier));
+        std::fs::write(&so, &binary).map_err(io(&so))?;
+        // SAFETY: loading runs the library's initializers; the FMU is a Rust cdylib of this
+        // workspace whose only initializers are those of the Rust runtime.
+        let library = unsafe { libloading::Library::new(&so) };
+        // The mapping keeps the code alive; the file is no longer needed.
+        let _ = std::fs::remove_file(&so);
+        let _ = std::fs::remove_dir(&dir);
+        let library = library.map_err(|source| LoadError::Dlopen { path: so.clone(), source })?;
+        let api = resolve(&library, &entry)?;
+        Ok(Fmu { md, api, archive: archive.to_path_buf(), _library: library })
+    }
+
+    pub fn id(&self) -> &str {
+        &self.md.model_identifier
+    }
+}
+
+/// The FMU `<model_identifier>.fmu` of [`crate::fmu_dir`], loaded once per process.
+///
+/// # Panics
+/// If the archive is missing or broken, with a message saying how to build it: a test
+/// that needs an FMU fails rather than skips.
+#[track_caller]
+pub fn load(model_identifier: &str) -> &'static Fmu {
+    static LOADED: OnceLock<Mutex<HashMap<String, &'static Fmu>>> = OnceLock::new();
+    let cache = LOADED.get_or_init(|| Mutex::new(HashMap::new()));
+    let mut cache = cache.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+    if let Some(fmu) = cache.get(model_identifier) {
+        return fmu;
+    }
+    let path = crate::fmu_path(model_identifier);
+    let fmu = match Fmu::open(&path) {
+        Ok(fmu) => &*Box::leak(Box::new(fmu)),
+        Err(e) => panic!("cannot load the FMU {model_identifier:?}: {e}"),
+    };
+    assert_eq!(
+        fmu.md.model_identifier,
+        model_identifier,
+        "{}: the archive holds another model",
+        path.display()
+    );
+    cache.insert(model_identifier.to_string(), fmu);
+    fmu
+}

@@ -1,0 +1,221 @@
+//! The C ABI against hostile masters: seeded random call sequences checked by the oracle of
+//! `fmu_tests::fuzz` (see its documentation for the list of checks), plus exhaustive checks
+//! of corrupted FMU-state blobs and of hostile fmi2Instantiate arguments.
+//!
+//! Environment: `CFT_FUZZ_SEQUENCES` (sequences per FMU, default `Case::fuzz_sequences`),
+//! `CFT_FUZZ_SEED` (first seed, default 1). A failure names its seed; replay it with
+//! `CFT_FUZZ_ECHO=1 target/release/fmu-hostile-master fuzz <model-id> <seed> 1` (every call
+//! printed), and look for other kinds of violations with
+//! `fmu-hostile-master survey <model-id> <first-seed> <count>`.
+//!
+//! Under valgrind (no sanitizer on stable Rust; `-Zsanitizer=address` needs nightly):
+//! `valgrind --error-exitcode=1 target/release/fmu-hostile-master fuzz cft_plant 1 200`, or
+//! the ignored test below. The longer libFuzzer target is fuzz/ (cargo-fuzz, nightly).
+
+use std::ffi::CString;
+use std::ptr::null;
+
+use fmi2_slave::ffi::*;
+use fmu_tests::cases::{CASES, CONTROLLER, Case, PLANT};
+use fmu_tests::fuzz::{self, Stats};
+use fmu_tests::instance::{Instance, LogBook, Record, callbacks};
+
+fn env_number(name: &str) -> Option<u64> {
+    std::env::var(name)
+        .ok()
+        .map(|v| v.parse().unwrap_or_else(|_| panic!("{name}={v:?} is not a number")))
+}
+
+/// The calls per sequence: 1 to this many, drawn per seed.
+const MAX_CALLS: usize = 60;
+
+fn fuzz_case(case: &'static Case) -> Stats {
+    let count = env_number("CFT_FUZZ_SEQUENCES").unwrap_or(case.fuzz_sequences);
+    let first = env_number("CFT_FUZZ_SEED").unwrap_or(1);
+    match fuzz::run_seeds(case.fmu(), case, first, count, MAX_CALLS) {
+        Ok(stats) => stats,
+        Err((seed, v)) => panic!(
+            "{}: seed {seed} broke the oracle (replay: CFT_FUZZ_ECHO=1 target/release/fmu-hostile-master fuzz {} {seed} 1)\n{v}",
+            case.id, case.id
+        ),
+    }
+}
+
+#[test]
+fn random_call_sequences_never_crash_and_every_answer_obeys_the_oracle() {
+    let results: Vec<(&Case, Stats)> = std::thread::scope(|s| {
+        let handles: Vec<_> =
+            CASES.iter().map(|&case| (case, s.spawn(move || fuzz_case(case)))).collect();
+        handles
+            .into_iter()
+            .map(|(case, h)| (case, h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))))
+            .collect()
+    });
+    for (case, stats) in results {
+        println!("{}: {stats:?}", case.id);
+        // The sequences went deep, not only into refusals: every kind of outcome occurred.
+        assert!(stats.sequences > 0 && stats.recoveries > 0, "{}: {stats:?}", case.id);
+        assert!(stats.refused > 0 && stats.statuses[fmi2OK as usize] > 0, "{}: {stats:?}", case.id);
+        assert!(stats.steps_ok > stats.sequences, "{}: few accepted steps: {stats:?}", case.id);
+        assert!(stats.statuses[fmi2Discard as usize] > 0, "{}: no fmi2Discard: {stats:?}", case.id);
+        assert!(stats.deserialized > 0, "{}: no state was deserialized: {stats:?}", case.id);
+    }
+}
+
+#[test]
+fn a_short_libfuzzer_input_is_a_valid_call_sequence_too() {
+    let inputs: [Vec<u8>; 4] = [
+        Vec::new(),
+        vec![0; 64],
+        (0..=255).collect(),
+        (0u32..4096).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect(),
+    ];
+    for case in CASES {
+        for input in &inputs {
+            if let Err(v) = fuzz::run_bytes(case.fmu(), case, input) {
+                panic!("{}: input of {} bytes: {v}", case.id, input.len());
+            }
+        }
+    }
+}
+
+/// An initialized instance after a few steps, and its state serialized.
+fn serialized_state(case: &Case) -> (Instance, Vec<u8>) {
+    let inst = case.start(0);
+    let h = case.step_size();
+    for n in 0..5 {
+        (case.inputs)(&inst, 0, n);
+        inst.step_ok(n as f64 * h, h);
+    }
+    let state = inst.get_state();
+    let blob = inst.serialize(state);
+    (inst, blob)
+}
+
+#[track_caller]
+fn assert_refused(inst: &Instance, bytes: &[u8], what: &str) {
+    let before = inst.log().len();
+    let (s, state) = inst.deserialize(bytes);
+    assert_eq!(s, fmi2Error, "{}: {what} was accepted", inst.fmu.id());
+    assert!(state.is_null(), "{what}: a refused blob produced a state");
+    let new = inst.log().since(before);
+    assert!(
+        new.iter()
+            .any(|r| r.status == fmi2Error && r.message.starts_with("fmi2DeSerializeFMUstate: ")),
+        "{what}: refused without saying why: {new:?}"
+    );
+}
+
+#[test]
+fn every_single_bit_flip_and_every_truncation_of_a_serialized_state_is_refused_with_a_message() {
+    for case in CASES {
+        let (inst, blob) = serialized_state(case);
+        for i in 0..blob.len() {
+            for bit in 0..8 {
+                let mut bad = blob.clone();
+                bad[i] ^= 1 << bit;
+                assert_refused(&inst, &bad, &format!("bit {bit} of byte {i} flipped"));
+            }
+            inst.log().clear();
+        }
+        for n in 0..blob.len() {
+            assert_refused(&inst, &blob[..n], &format!("the first {n} of {} bytes", blob.len()));
+        }
+        let mut longer = blob.clone();
+        longer.push(0);
+        assert_refused(&inst, &longer, "one byte appended");
+        // The intact blob is still accepted: the refusals were about the changes.
+        assert_eq!(inst.deserialize(&blob).0, fmi2OK, "{}", case.id);
+    }
+}
+
+#[test]
+fn a_state_of_one_model_is_refused_by_the_other_naming_both() {
+    let (plant, plant_blob) = serialized_state(&PLANT);
+    let (controller, controller_blob) = serialized_state(&CONTROLLER);
+    for (inst, foreign) in [(&plant, &controller_blob), (&controller, &plant_blob)] {
+        assert_refused(inst, foreign, "a state of the other FMU");
+        let message = inst.messages(fmi2Error).pop().expect("refused with a message");
+        assert!(message.contains("cft_plant") && message.contains("cft_controller"), "{message}");
+    }
+}
+
+/// fmi2Instantiate with the given arguments: the component (freed at once) and the log.
+fn instantiate(
+    fmu_type: fmi2Type,
+    guid: Option<&str>,
+    functions: Option<bool>,
+) -> (bool, Vec<Record>) {
+    let fmu = PLANT.fmu();
+    let book = Box::<LogBook>::default();
+    let mut cb = callbacks(&book);
+    if functions == Some(false) {
+        cb.logger = None;
+    }
+    let guid = guid.map(|g| CString::new(g).expect("no NUL"));
+    // SAFETY: every pointer is NULL or valid for the call; `book` outlives the instance,
+    // which is freed right away.
+    let created = unsafe {
+        let c = (fmu.api.instantiate)(
+            c"hostile".as_ptr(),
+            fmu_type,
+            guid.as_ref().map_or(null(), |g| g.as_ptr()),
+            null(),
+            if functions.is_none() { null() } else { &cb },
+            fmi2False,
+            fmi2False,
+        );
+        let created = !c.is_null();
+        (fmu.api.free_instance)(c);
+        created
+    };
+    (created, book.all())
+}
+
+#[test]
+fn hostile_instantiation_arguments_are_refused_with_a_logged_reason() {
+    let guid = PLANT.fmu().md.guid.clone();
+    let wrong = guid.replace(|c: char| c.is_ascii_hexdigit(), "0");
+    let error = |log: &[Record]| {
+        log.iter().find(|r| r.status == fmi2Error).map(|r| r.message.clone()).unwrap_or_default()
+    };
+
+    let (created, log) = instantiate(fmi2CoSimulation, Some(&guid), Some(true));
+    assert!(
+        created && log.iter().all(|r| r.status == fmi2OK),
+        "a correct instantiation failed: {log:?}"
+    );
+
+    let (created, log) = instantiate(fmi2CoSimulation, Some(&wrong), Some(true));
+    assert!(!created && error(&log).contains(&wrong) && error(&log).contains(&guid), "{log:?}");
+
+    let (created, log) = instantiate(fmi2CoSimulation, None, Some(true));
+    assert!(!created && error(&log).contains("fmuGUID"), "{log:?}");
+
+    let (created, log) = instantiate(fmi2ModelExchange, Some(&guid), Some(true));
+    assert!(!created && error(&log).contains("Co-Simulation"), "{log:?}");
+
+    // Without callbacks or logger there is nobody to tell; the FMU must still refuse.
+    assert!(!instantiate(fmi2CoSimulation, Some(&guid), None).0);
+    assert!(!instantiate(fmi2CoSimulation, Some(&guid), Some(false)).0);
+}
+
+#[test]
+#[ignore = "needs valgrind, ~2 min (1/20 of the CI sequences): cargo test -p fmu-tests --release --test fuzz_c_abi -- --ignored"]
+fn random_call_sequences_under_valgrind_memcheck_touch_no_invalid_memory() {
+    for case in CASES {
+        let out = std::process::Command::new("valgrind")
+            .args(["--error-exitcode=99", "--leak-check=full", "--errors-for-leak-kinds=definite"])
+            .arg(env!("CARGO_BIN_EXE_fmu-hostile-master"))
+            .args(["fuzz", case.id, "1", &(case.fuzz_sequences / 20).to_string()])
+            .output()
+            .expect("valgrind runs (apt-get install valgrind)");
+        let report = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            out.status.success() && report.contains("ERROR SUMMARY: 0 errors"),
+            "{}: {}\n{report}",
+            case.id,
+            out.status
+        );
+    }
+}
