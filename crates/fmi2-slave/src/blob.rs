@@ -53,19 +53,28 @@ const PAYLOAD_FIXED: usize = 44;
 pub enum BlobError {
     #[error("not a serialized FMU state of this runtime (bad magic bytes)")]
     BadMagic,
-    #[error("serialized FMU state has format version {found}; this FMU reads version {FORMAT_VERSION}")]
+    #[error(
+        "serialized FMU state has format version {found}; this FMU reads version {FORMAT_VERSION}"
+    )]
     UnsupportedVersion { found: u16 },
     #[error("serialized FMU state is truncated: {size} bytes given, {needed} needed")]
     Truncated { size: usize, needed: usize },
     #[error("serialized FMU state has {extra} trailing bytes after its checksum")]
     TrailingBytes { extra: usize },
-    #[error("serialized FMU state is corrupted: checksum {stored:#018x} stored, {computed:#018x} computed")]
+    #[error(
+        "serialized FMU state is corrupted: checksum {stored:#018x} stored, {computed:#018x} computed"
+    )]
     Checksum { stored: u64, computed: u64 },
     #[error(
         "serialized FMU state belongs to model {identifier:?} with GUID {guid}, \
          not to this model {expected_identifier:?} with GUID {expected_guid}"
     )]
-    ForeignModel { identifier: String, guid: String, expected_identifier: String, expected_guid: String },
+    ForeignModel {
+        identifier: String,
+        guid: String,
+        expected_identifier: String,
+        expected_guid: String,
+    },
     #[error("serialized FMU state has an invalid payload: {0}")]
     BadPayload(String),
 }
@@ -82,7 +91,9 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
 
 /// Writes the envelope around the runtime state `run` and the model's bytes.
 pub fn encode(identifier: &str, guid: &str, run: &Run, model_bytes: &[u8]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(22 + identifier.len() + guid.len() + PAYLOAD_FIXED + model_bytes.len() + 8);
+    let mut out = Vec::with_capacity(
+        22 + identifier.len() + guid.len() + PAYLOAD_FIXED + model_bytes.len() + 8,
+    );
     out.extend_from_slice(&MAGIC);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
     for text in [identifier, guid] {
@@ -94,7 +105,9 @@ pub fn encode(identifier: &str, guid: &str, run: &Run, model_bytes: &[u8]) -> Ve
     }
     let payload_len = PAYLOAD_FIXED + model_bytes.len();
     out.extend_from_slice(&(payload_len as u64).to_le_bytes());
-    let flags = u8::from(run.experiment.stop_time.is_some()) | (u8::from(run.experiment.tolerance.is_some()) << 1);
+    let flags = u8::from(run.experiment.stop_time.is_some())
+        | (u8::from(run.experiment.tolerance.is_some()) << 1)
+        | (u8::from(run.terminal) << 2);
     out.extend_from_slice(&[run.state.code(), run.last_step as u8, flags, 0]);
     for x in [
         run.time,
@@ -144,12 +157,17 @@ impl<'a> Reader<'a> {
     }
     fn len(&mut self) -> Result<usize, BlobError> {
         let n = self.u64()?;
-        usize::try_from(n).map_err(|_| BlobError::Truncated { size: self.bytes.len(), needed: usize::MAX })
+        usize::try_from(n)
+            .map_err(|_| BlobError::Truncated { size: self.bytes.len(), needed: usize::MAX })
     }
 }
 
 /// Checks the envelope and returns the runtime state and the model's bytes.
-pub fn decode<'a>(identifier: &str, guid: &str, bytes: &'a [u8]) -> Result<(Run, &'a [u8]), BlobError> {
+pub fn decode<'a>(
+    identifier: &str,
+    guid: &str,
+    bytes: &'a [u8],
+) -> Result<(Run, &'a [u8]), BlobError> {
     let mut r = Reader { bytes, at: 0 };
     if r.take(MAGIC.len()).map_err(|_| BlobError::BadMagic)? != MAGIC {
         return Err(BlobError::BadMagic);
@@ -187,13 +205,15 @@ pub fn decode<'a>(identifier: &str, guid: &str, bytes: &'a [u8]) -> Result<(Run,
 fn decode_payload(payload: &[u8]) -> Result<(Run, &[u8]), BlobError> {
     let bad = |what: String| BlobError::BadPayload(what);
     let mut r = Reader { bytes: payload, at: 0 };
-    let [state_code, last_step, flags, reserved] = r.array::<4>().map_err(|_| bad("too short".into()))?;
-    let state = State::from_code(state_code).ok_or_else(|| bad(format!("state code {state_code}")))?;
+    let [state_code, last_step, flags, reserved] =
+        r.array::<4>().map_err(|_| bad("too short".into()))?;
+    let state =
+        State::from_code(state_code).ok_or_else(|| bad(format!("state code {state_code}")))?;
     let last_step = match u32::from(last_step) {
         s @ (fmi2OK | fmi2Discard) => s,
         s => return Err(bad(format!("last step status {s}"))),
     };
-    if flags & !0b11 != 0 || reserved != 0 {
+    if flags & !0b111 != 0 || reserved != 0 {
         return Err(bad(format!("flags {flags:#04x}, reserved {reserved:#04x}")));
     }
     let short = |_| bad("too short".into());
@@ -201,7 +221,12 @@ fn decode_payload(payload: &[u8]) -> Result<(Run, &[u8]), BlobError> {
     let start_time = r.f64().map_err(short)?;
     let stop_time = r.f64().map_err(short)?;
     let tolerance = r.f64().map_err(short)?;
-    for (name, x) in [("time", time), ("startTime", start_time), ("stopTime", stop_time), ("tolerance", tolerance)] {
+    for (name, x) in [
+        ("time", time),
+        ("startTime", start_time),
+        ("stopTime", stop_time),
+        ("tolerance", tolerance),
+    ] {
         if !x.is_finite() {
             return Err(bad(format!("{name} is {x}")));
         }
@@ -216,7 +241,7 @@ fn decode_payload(payload: &[u8]) -> Result<(Run, &[u8]), BlobError> {
         stop_time: (flags & 1 != 0).then_some(stop_time),
         tolerance: (flags & 2 != 0).then_some(tolerance),
     };
-    Ok((Run { state, time, experiment, last_step }, model_bytes))
+    Ok((Run { state, time, experiment, last_step, terminal: flags & 4 != 0 }, model_bytes))
 }
 
 #[cfg(test)]
@@ -229,6 +254,7 @@ mod tests {
             time: 0.1 + 0.2,
             experiment: Experiment { start_time: -1.5, stop_time: Some(10.0), tolerance: None },
             last_step: fmi2Discard,
+            terminal: true,
         }
     }
 

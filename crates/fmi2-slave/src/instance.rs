@@ -21,9 +21,9 @@ use model_description::{BaseType, Var};
 use crate::access::{check_bounds, may_set, within_bounds};
 use crate::blob::{self, BlobError};
 use crate::ffi::*;
+use crate::index::Indexed;
 use crate::log::{Category, LogSink};
 use crate::state::{Run, State};
-use crate::index::Indexed;
 use crate::{Experiment, InstanceContext, Model, ModelError};
 
 /// An FMU state handed out by fmi2GetFMUstate / fmi2DeSerializeFMUstate: a clone of the
@@ -86,7 +86,8 @@ impl<M: Indexed> Instance<M> {
             format!("fmi2Instantiate(instanceName={name:?}, fmuType={fmu_type}, fmuGUID={guid:?}, fmuResourceLocation={resource_location:?})")
         });
         if fmu_type != fmi2CoSimulation {
-            let what = if fmu_type == fmi2ModelExchange { "fmi2ModelExchange" } else { "not an fmi2Type" };
+            let what =
+                if fmu_type == fmi2ModelExchange { "fmi2ModelExchange" } else { "not an fmi2Type" };
             log.error(&format!(
                 "fmi2Instantiate: fmuType {fmu_type} ({what}) is not supported; this FMU provides Co-Simulation only"
             ));
@@ -112,7 +113,10 @@ impl<M: Indexed> Instance<M> {
             Some(location) => match crate::resource::parse_resource_location(location) {
                 Ok(path) => Some(path),
                 Err(e) => {
-                    crate::Log::warning(&mut log, &format!("fmi2Instantiate: {e}; the model gets no resource folder"));
+                    crate::Log::warning(
+                        &mut log,
+                        &format!("fmi2Instantiate: {e}; the model gets no resource folder"),
+                    );
                     None
                 }
             },
@@ -142,15 +146,15 @@ impl<M: Indexed> Instance<M> {
         fmi2Error
     }
 
-    /// A model call failed: `Discard` → fmi2Discard (if the function may return it, else
-    /// treated as an error), `Error` → fmi2Error and state Error.
+    /// A model call failed outside fmi2DoStep: `Discard` or `Terminal` → fmi2Discard (if the
+    /// function may return it, else treated as an error), `Error` → fmi2Error and state Error.
     fn model_failed(&mut self, function: &str, e: ModelError, discard_allowed: bool) -> fmi2Status {
         match e {
-            ModelError::Discard(m) if discard_allowed => {
+            ModelError::Discard(m) | ModelError::Terminal(m) if discard_allowed => {
                 self.log.discard(&format!("{function}: {m}"));
                 fmi2Discard
             }
-            ModelError::Discard(m) | ModelError::Error(m) => {
+            ModelError::Discard(m) | ModelError::Terminal(m) | ModelError::Error(m) => {
                 self.run.state = State::Error;
                 self.log.error(&format!("{function}: {m}"));
                 fmi2Error
@@ -165,15 +169,18 @@ impl<M: Indexed> Instance<M> {
     }
 
     pub fn set_debug_logging(&mut self, logging_on: bool, categories: &[&str]) -> fmi2Status {
-        self.log.call(|| format!("fmi2SetDebugLogging(loggingOn={logging_on}, categories={categories:?})"));
+        self.log.call(|| {
+            format!("fmi2SetDebugLogging(loggingOn={logging_on}, categories={categories:?})")
+        });
         let mut parsed = Vec::with_capacity(categories.len());
         for name in categories {
             match Category::from_name(name) {
                 Some(c) => parsed.push(c),
                 None => {
                     let known: Vec<&str> = Category::ALL.iter().map(|c| c.name()).collect();
-                    return self
-                        .refuse(&format!("fmi2SetDebugLogging: unknown log category {name:?} (known: {known:?})"));
+                    return self.refuse(&format!(
+                        "fmi2SetDebugLogging: unknown log category {name:?} (known: {known:?})"
+                    ));
                 }
             }
         }
@@ -187,12 +194,18 @@ impl<M: Indexed> Instance<M> {
         fmi2OK
     }
 
-    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start_time: f64, stop_time: Option<f64>) -> fmi2Status {
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> fmi2Status {
         self.log.call(|| {
             format!("fmi2SetupExperiment(tolerance={tolerance:?}, startTime={start_time}, stopTime={stop_time:?})")
         });
         if !start_time.is_finite() {
-            return self.refuse(&format!("fmi2SetupExperiment: startTime {start_time} is not finite"));
+            return self
+                .refuse(&format!("fmi2SetupExperiment: startTime {start_time} is not finite"));
         }
         if let Some(stop) = stop_time
             && (!stop.is_finite() || stop < start_time)
@@ -204,7 +217,9 @@ impl<M: Indexed> Instance<M> {
         if let Some(tol) = tolerance
             && !(tol.is_finite() && tol > 0.0)
         {
-            return self.refuse(&format!("fmi2SetupExperiment: tolerance {tol} is not a positive finite number"));
+            return self.refuse(&format!(
+                "fmi2SetupExperiment: tolerance {tol} is not a positive finite number"
+            ));
         }
         self.run.experiment = Experiment { start_time, stop_time, tolerance };
         self.run.time = start_time;
@@ -259,18 +274,27 @@ impl<M: Indexed> Instance<M> {
 
     /// Finds the variable of a value reference or explains why there is none (constant time,
     /// [`crate::index`]).
-    fn lookup(&self, function: &str, ty: BaseType, vr: u32) -> Result<(&'static Var, u32), fmi2Status> {
+    fn lookup(
+        &self,
+        function: &str,
+        ty: BaseType,
+        vr: u32,
+    ) -> Result<(&'static Var, u32), fmi2Status> {
         M::VR_INDEX.lookup(ty, vr).ok_or_else(|| self.unknown(function, ty, vr))
     }
 
     #[cold]
     fn unknown(&self, function: &str, ty: BaseType, vr: u32) -> fmi2Status {
-        self.refuse(&format!("{function}: unknown value reference {vr} (no {ty:?} variable has it)"))
+        self.refuse(&format!(
+            "{function}: unknown value reference {vr} (no {ty:?} variable has it)"
+        ))
     }
 
     /// The FMI name of a Real value reference (for messages).
     fn real_name(vr: u32) -> String {
-        M::VR_INDEX.lookup(BaseType::Real, vr).map_or_else(|| vr.to_string(), |(v, e)| v.element_name(e))
+        M::VR_INDEX
+            .lookup(BaseType::Real, vr)
+            .map_or_else(|| vr.to_string(), |(v, e)| v.element_name(e))
     }
 
     /// Checks that every value reference exists (for getters): every value reference below
@@ -284,7 +308,12 @@ impl<M: Indexed> Instance<M> {
     }
 
     /// Checks that `vr` exists and may be set now; returns the variable and element index.
-    fn check_settable(&self, function: &str, ty: BaseType, vr: u32) -> Result<(&'static Var, u32), fmi2Status> {
+    fn check_settable(
+        &self,
+        function: &str,
+        ty: BaseType,
+        vr: u32,
+    ) -> Result<(&'static Var, u32), fmi2Status> {
         match M::VR_INDEX.slot(ty, vr) {
             Some(slot) if slot.settable & self.run.state.bit() as u8 != 0 => {
                 Ok((&M::INTERFACE.variables[slot.var as usize], u32::from(slot.element)))
@@ -300,8 +329,13 @@ impl<M: Indexed> Instance<M> {
             Ok(found) => found,
             Err(s) => return s,
         };
-        let why = may_set(var, self.run.state).err().unwrap_or_else(|| "the value-reference index disagrees with the table".into());
-        self.refuse(&format!("{function}: cannot set {} (vr {vr}): {why}", var.element_name(element)))
+        let why = may_set(var, self.run.state)
+            .err()
+            .unwrap_or_else(|| "the value-reference index disagrees with the table".into());
+        self.refuse(&format!(
+            "{function}: cannot set {} (vr {vr}): {why}",
+            var.element_name(element)
+        ))
     }
 
     /// Why a number is refused for a settable variable, logged: not finite, or outside
@@ -310,7 +344,8 @@ impl<M: Indexed> Instance<M> {
     fn bad_number(&self, function: &str, var: &Var, element: u32, vr: u32, x: f64) -> fmi2Status {
         let name = var.element_name(element);
         if !x.is_finite() {
-            return self.refuse(&format!("{function}: value {x} for {name} (vr {vr}) is not finite"));
+            return self
+                .refuse(&format!("{function}: value {x} for {name} (vr {vr}) is not finite"));
         }
         let why = check_bounds(var, x).err().unwrap_or_default();
         self.refuse(&format!("{function}: value {x} for {name} (vr {vr}) {why}"))
@@ -328,7 +363,10 @@ impl<M: Indexed> Instance<M> {
         // the cause (e.g. an extreme but finite parameter that overflowed a derived value).
         if let Some((&vr, &x)) = vrs.iter().zip(values.iter()).find(|(_, x)| !x.is_finite()) {
             let name = Self::real_name(vr);
-            let why = format!("the model computed the non-finite value {x} for {name} (vr {vr}) at t = {}", self.run.time);
+            let why = format!(
+                "the model computed the non-finite value {x} for {name} (vr {vr}) at t = {}",
+                self.run.time
+            );
             return self.model_failed("fmi2GetReal", ModelError::Error(why), false);
         }
         fmi2OK
@@ -469,10 +507,13 @@ impl<M: Indexed> Instance<M> {
             )
         });
         if !t.is_finite() {
-            return self.refuse(&format!("fmi2DoStep: currentCommunicationPoint {t} is not finite"));
+            return self
+                .refuse(&format!("fmi2DoStep: currentCommunicationPoint {t} is not finite"));
         }
         if !(h.is_finite() && h > 0.0) {
-            return self.refuse(&format!("fmi2DoStep: communicationStepSize {h} is not positive and finite"));
+            return self.refuse(&format!(
+                "fmi2DoStep: communicationStepSize {h} is not positive and finite"
+            ));
         }
         let now = self.run.time;
         let tol = time_tolerance(now);
@@ -487,7 +528,8 @@ impl<M: Indexed> Instance<M> {
         if let Some(stop) = self.run.experiment.stop_time
             && end > stop + time_tolerance(stop)
         {
-            return self.refuse(&format!("fmi2DoStep: the step ends at {end}, past stopTime {stop}"));
+            return self
+                .refuse(&format!("fmi2DoStep: the step ends at {end}, past stopTime {stop}"));
         }
         match self.model.do_step(t, h, &mut self.log) {
             Ok(()) => {
@@ -498,7 +540,19 @@ impl<M: Indexed> Instance<M> {
             Err(ModelError::Discard(m)) => {
                 self.run.state = State::StepFailed;
                 self.run.last_step = fmi2Discard;
-                self.log.discard(&format!("fmi2DoStep: step from {t} to {end} refused: {m}"));
+                self.log.discard(&format!(
+                    "fmi2DoStep: step from {t} to {end} refused: {m} (a smaller step may succeed)"
+                ));
+                fmi2Discard
+            }
+            Err(ModelError::Terminal(m)) => {
+                self.run.state = State::StepFailed;
+                self.run.last_step = fmi2Discard;
+                self.run.terminal = true;
+                self.log.discard(&format!(
+                    "fmi2DoStep: step from {t} to {end} refused: {m} (no smaller step can repair \
+                     this: fmi2Terminated is now true, call fmi2Terminate)"
+                ));
                 fmi2Discard
             }
             Err(e) => self.model_failed("fmi2DoStep", e, false),
@@ -536,7 +590,8 @@ impl<M: Indexed> Instance<M> {
         self.log.call(|| format!("fmi2GetBooleanStatus(s={kind})"));
         match kind {
             fmi2Terminated => {
-                *value = if self.run.state == State::Terminated { fmi2True } else { fmi2False };
+                let terminated = self.run.state == State::Terminated || self.run.terminal;
+                *value = if terminated { fmi2True } else { fmi2False };
                 fmi2OK
             }
             _ => self.status_not_available("fmi2GetBooleanStatus", kind),
@@ -563,7 +618,8 @@ impl<M: Indexed> Instance<M> {
             fmi2Terminated => "fmi2Terminated",
             _ => return self.refuse(&format!("{function}: {kind} is not an fmi2StatusKind")),
         };
-        self.log.discard(&format!("{function}: status kind {name} is not provided by this function"));
+        self.log
+            .discard(&format!("{function}: status kind {name} is not provided by this function"));
         fmi2Discard
     }
 
@@ -574,20 +630,28 @@ impl<M: Indexed> Instance<M> {
     }
 
     fn not_owned(&self, function: &str) -> fmi2Status {
-        self.refuse(&format!("{function}: the FMUstate was not created by this instance or was already freed"))
+        self.refuse(&format!(
+            "{function}: the FMUstate was not created by this instance or was already freed"
+        ))
     }
 
     /// What `*FMUstate` holds on input to fmi2GetFMUstate / fmi2DeSerializeFMUstate:
     /// `Ok(None)` for NULL (make a new state), `Ok(Some(p))` for one of our states (the
     /// standard lets the FMU overwrite it), an error for anything else.
-    fn slot_target(&self, slot: fmi2FMUstate, function: &str) -> Result<Option<*mut FmuState<M>>, fmi2Status> {
+    fn slot_target(
+        &self,
+        slot: fmi2FMUstate,
+        function: &str,
+    ) -> Result<Option<*mut FmuState<M>>, fmi2Status> {
         let existing = slot.cast::<FmuState<M>>();
         if existing.is_null() {
             Ok(None)
         } else if self.owns(existing) {
             Ok(Some(existing))
         } else {
-            Err(self.refuse(&format!("{function}: *FMUstate is neither NULL nor an FMU state of this instance")))
+            Err(self.refuse(&format!(
+                "{function}: *FMUstate is neither NULL nor an FMU state of this instance"
+            )))
         }
     }
 
@@ -692,19 +756,28 @@ impl<M: Indexed> Instance<M> {
     }
 
     pub fn deserialize_fmu_state(&mut self, bytes: &[u8], slot: &mut fmi2FMUstate) -> fmi2Status {
-        self.log.call(|| format!("fmi2DeSerializeFMUstate(size={}, *FMUstate={:?})", bytes.len(), *slot));
-        let decoded = blob::decode(M::INTERFACE.model_identifier, &self.guid, bytes).and_then(|(run, model_bytes)| {
-            let model = M::deserialize(model_bytes)
-                .map_err(|e| BlobError::BadPayload(format!("the model refused its bytes: {e}")))?;
-            // A state that would show a non-finite Real is refused here, where the cause is
-            // known, rather than at a later fmi2GetReal.
-            let reals = M::INTERFACE.count(BaseType::Real) as u32;
-            if let Some((vr, x)) = (0..reals).map(|vr| (vr, model.get_real(vr))).find(|(_, x)| !x.is_finite()) {
-                let name = Self::real_name(vr);
-                return Err(BlobError::BadPayload(format!("the state holds the non-finite value {x} for {name} (vr {vr})")));
-            }
-            Ok(FmuState { model, run })
+        self.log.call(|| {
+            format!("fmi2DeSerializeFMUstate(size={}, *FMUstate={:?})", bytes.len(), *slot)
         });
+        let decoded = blob::decode(M::INTERFACE.model_identifier, &self.guid, bytes).and_then(
+            |(run, model_bytes)| {
+                let model = M::deserialize(model_bytes).map_err(|e| {
+                    BlobError::BadPayload(format!("the model refused its bytes: {e}"))
+                })?;
+                // A state that would show a non-finite Real is refused here, where the cause is
+                // known, rather than at a later fmi2GetReal.
+                let reals = M::INTERFACE.count(BaseType::Real) as u32;
+                if let Some((vr, x)) =
+                    (0..reals).map(|vr| (vr, model.get_real(vr))).find(|(_, x)| !x.is_finite())
+                {
+                    let name = Self::real_name(vr);
+                    return Err(BlobError::BadPayload(format!(
+                        "the state holds the non-finite value {x} for {name} (vr {vr})"
+                    )));
+                }
+                Ok(FmuState { model, run })
+            },
+        );
         match decoded {
             Ok(state) => match self.slot_target(*slot, "fmi2DeSerializeFMUstate") {
                 Err(s) => s,

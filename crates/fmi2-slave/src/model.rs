@@ -25,12 +25,22 @@ pub struct Experiment {
     pub tolerance: Option<f64>,
 }
 
-/// Why a model call failed. `Discard` means "this step was refused, the state is the last
-/// good one, the master may retry"; `Error` means the instance is unusable until reset.
+/// Why a model call failed.
+///
+/// - `Discard`: this step was refused, the state is the last good one, and a smaller step
+///   may succeed (e.g. the integrator could not meet its tolerance); fmi2DoStep returns
+///   fmi2Discard and fmi2GetBooleanStatus(fmi2Terminated) stays fmi2False.
+/// - `Terminal`: this step was refused and no smaller step can repair it (M(q) not positive
+///   definite, a non-finite state, the model's valid region left); fmi2DoStep returns
+///   fmi2Discard, the state is the last good one, and fmi2GetBooleanStatus(fmi2Terminated)
+///   answers fmi2True, so that a generic master stops cleanly.
+/// - `Error`: the instance is unusable until reset.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ModelError {
     #[error("{0}")]
     Discard(String),
+    #[error("{0}")]
+    Terminal(String),
     #[error("{0}")]
     Error(String),
 }
@@ -89,7 +99,11 @@ pub trait Model: Sized + Send + Clone + 'static {
     }
 
     /// fmi2EnterInitializationMode: parameters are now those the master set.
-    fn enter_initialization(&mut self, experiment: &Experiment, log: &mut dyn Log) -> Result<(), ModelError>;
+    fn enter_initialization(
+        &mut self,
+        experiment: &Experiment,
+        log: &mut dyn Log,
+    ) -> Result<(), ModelError>;
 
     /// fmi2ExitInitializationMode: compute the initial outputs from parameters and inputs.
     fn exit_initialization(&mut self, log: &mut dyn Log) -> Result<(), ModelError>;
@@ -105,4 +119,13 @@ pub trait Model: Sized + Send + Clone + 'static {
     /// Rebuild an instance from bytes written by [`Model::serialize`]; reject anything else
     /// with an error, never panic.
     fn deserialize(bytes: &[u8]) -> Result<Self, ModelError>;
+
+    /// Check a complete state that fmi2SetFMUstate or fmi2DeSerializeFMUstate is about to
+    /// restore, by the same rules as the setters and fmi2ExitInitializationMode (value
+    /// domains, every derived quantity finite). On `Err` the runtime refuses the restore and
+    /// the instance stays as it was. The default accepts every state; a model whose
+    /// parameters have domains or derived quantities must override it.
+    fn validate_state(&self) -> Result<(), ModelError> {
+        Ok(())
+    }
 }

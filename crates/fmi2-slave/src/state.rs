@@ -82,14 +82,27 @@ pub struct Run {
     /// What the last fmi2DoStep returned (fmi2OK before the first step), for
     /// fmi2GetStatus(fmi2DoStepStatus).
     pub last_step: fmi2Status,
+    /// The last fmi2DoStep was refused with [`crate::ModelError::Terminal`]: no smaller step
+    /// can repair it, so fmi2GetBooleanStatus(fmi2Terminated) answers fmi2True.
+    pub terminal: bool,
 }
 
 impl Run {
     /// A freshly instantiated (or reset) instance; the experiment is the model's default one
     /// until fmi2SetupExperiment says otherwise.
     pub fn new(default_experiment: &DefaultExperiment) -> Run {
-        let experiment = Experiment { start_time: default_experiment.start_time, stop_time: None, tolerance: None };
-        Run { state: State::Instantiated, time: experiment.start_time, experiment, last_step: fmi2OK }
+        let experiment = Experiment {
+            start_time: default_experiment.start_time,
+            stop_time: None,
+            tolerance: None,
+        };
+        Run {
+            state: State::Instantiated,
+            time: experiment.start_time,
+            experiment,
+            last_step: fmi2OK,
+            terminal: false,
+        }
     }
 }
 
@@ -124,8 +137,10 @@ impl Call {
 pub const SET_DEBUG_LOGGING: Call = Call { name: "fmi2SetDebugLogging", allowed: ANY };
 pub const FREE_INSTANCE: Call = Call { name: "fmi2FreeInstance", allowed: ANY };
 pub const SETUP_EXPERIMENT: Call = Call { name: "fmi2SetupExperiment", allowed: INSTANTIATED };
-pub const ENTER_INITIALIZATION_MODE: Call = Call { name: "fmi2EnterInitializationMode", allowed: INSTANTIATED };
-pub const EXIT_INITIALIZATION_MODE: Call = Call { name: "fmi2ExitInitializationMode", allowed: INIT };
+pub const ENTER_INITIALIZATION_MODE: Call =
+    Call { name: "fmi2EnterInitializationMode", allowed: INSTANTIATED };
+pub const EXIT_INITIALIZATION_MODE: Call =
+    Call { name: "fmi2ExitInitializationMode", allowed: INIT };
 pub const TERMINATE: Call = Call { name: "fmi2Terminate", allowed: STEP_COMPLETE | STEP_FAILED };
 pub const RESET: Call = Call { name: "fmi2Reset", allowed: ANY };
 pub const GET_REAL: Call = Call { name: "fmi2GetReal", allowed: READABLE };
@@ -139,18 +154,25 @@ pub const SET_STRING: Call = Call { name: "fmi2SetString", allowed: WRITABLE };
 pub const GET_FMU_STATE: Call = Call { name: "fmi2GetFMUstate", allowed: ANY };
 pub const SET_FMU_STATE: Call = Call { name: "fmi2SetFMUstate", allowed: ANY };
 pub const FREE_FMU_STATE: Call = Call { name: "fmi2FreeFMUstate", allowed: ANY };
-pub const SERIALIZED_FMU_STATE_SIZE: Call = Call { name: "fmi2SerializedFMUstateSize", allowed: ANY };
+pub const SERIALIZED_FMU_STATE_SIZE: Call =
+    Call { name: "fmi2SerializedFMUstateSize", allowed: ANY };
 pub const SERIALIZE_FMU_STATE: Call = Call { name: "fmi2SerializeFMUstate", allowed: ANY };
 pub const DESERIALIZE_FMU_STATE: Call = Call { name: "fmi2DeSerializeFMUstate", allowed: ANY };
-pub const GET_DIRECTIONAL_DERIVATIVE: Call = Call { name: "fmi2GetDirectionalDerivative", allowed: READABLE };
-pub const SET_REAL_INPUT_DERIVATIVES: Call = Call { name: "fmi2SetRealInputDerivatives", allowed: WRITABLE };
-pub const GET_REAL_OUTPUT_DERIVATIVES: Call =
-    Call { name: "fmi2GetRealOutputDerivatives", allowed: STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR };
+pub const GET_DIRECTIONAL_DERIVATIVE: Call =
+    Call { name: "fmi2GetDirectionalDerivative", allowed: READABLE };
+pub const SET_REAL_INPUT_DERIVATIVES: Call =
+    Call { name: "fmi2SetRealInputDerivatives", allowed: WRITABLE };
+pub const GET_REAL_OUTPUT_DERIVATIVES: Call = Call {
+    name: "fmi2GetRealOutputDerivatives",
+    allowed: STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR,
+};
 pub const DO_STEP: Call = Call { name: "fmi2DoStep", allowed: STEP_COMPLETE };
 /// Only legal in *stepInProgress*, which a synchronous slave never enters.
 pub const CANCEL_STEP: Call = Call { name: "fmi2CancelStep", allowed: 0 };
-pub const GET_STATUS: Call = Call { name: "fmi2GetStatus", allowed: STEP_COMPLETE | STEP_FAILED | TERMINATED };
-pub const GET_REAL_STATUS: Call = Call { name: "fmi2GetRealStatus", allowed: STEP_COMPLETE | STEP_FAILED | TERMINATED };
+pub const GET_STATUS: Call =
+    Call { name: "fmi2GetStatus", allowed: STEP_COMPLETE | STEP_FAILED | TERMINATED };
+pub const GET_REAL_STATUS: Call =
+    Call { name: "fmi2GetRealStatus", allowed: STEP_COMPLETE | STEP_FAILED | TERMINATED };
 pub const GET_INTEGER_STATUS: Call =
     Call { name: "fmi2GetIntegerStatus", allowed: STEP_COMPLETE | STEP_FAILED | TERMINATED };
 pub const GET_BOOLEAN_STATUS: Call =

@@ -17,12 +17,8 @@ use support::{experiment, set_reals};
 const H: f64 = 0.5e-3;
 
 fn context() -> InstanceContext {
-    InstanceContext {
-        instance_name: "test".into(),
-        resource_dir: None,
-    }
+    InstanceContext { instance_name: "test".into(), resource_dir: None }
 }
-
 
 fn reals<const N: usize>(m: &ControllerModel, first: u32) -> [f64; N] {
     std::array::from_fn(|i| m.get_real(first + i as u32))
@@ -49,26 +45,14 @@ fn positions(n: usize) -> (Vec4, Vec4) {
     let t = n as f64 * H;
     let d = SineTrajectory::table_4_1().joint(t).unwrap().q;
     let x = n as f64;
-    let own = Vec4::new(
-        1e-3 * (0.3 * x).sin(),
-        -2e-3 + 1e-5 * x,
-        3e-3 * (0.1 * x).cos(),
-        -1e-3,
-    );
-    let other = Vec4::new(
-        -1e-3,
-        1e-3 * (0.2 * x).cos(),
-        -2e-3,
-        2e-3 * (0.05 * x).sin(),
-    );
+    let own = Vec4::new(1e-3 * (0.3 * x).sin(), -2e-3 + 1e-5 * x, 3e-3 * (0.1 * x).cos(), -1e-3);
+    let other = Vec4::new(-1e-3, 1e-3 * (0.2 * x).cos(), -2e-3, 2e-3 * (0.05 * x).sin());
     (d + own, d + other)
 }
 
 /// Every Real the table has, as bit patterns.
 fn all_real_bits(m: &ControllerModel) -> Vec<u64> {
-    (0..INTERFACE.count(BaseType::Real) as u32)
-        .map(|vr| m.get_real(vr).to_bits())
-        .collect()
+    (0..INTERFACE.count(BaseType::Real) as u32).map(|vr| m.get_real(vr).to_bits()).collect()
 }
 
 #[test]
@@ -114,35 +98,18 @@ fn interface_table_validates_and_names_the_contract_variables() {
         "branch",
         "n_neighbours",
     ] {
-        assert!(
-            INTERFACE.variables.iter().any(|v| v.name == name),
-            "{name} missing"
-        );
+        assert!(INTERFACE.variables.iter().any(|v| v.name == name), "{name} missing");
     }
-    let tau = INTERFACE
-        .variables
-        .iter()
-        .find(|v| v.name == "tau")
-        .unwrap();
+    let tau = INTERFACE.variables.iter().find(|v| v.name == "tau").unwrap();
     assert_eq!(tau.depends_on, ["q", "q_other"]);
-    let theta = INTERFACE
-        .variables
-        .iter()
-        .find(|v| v.name == "theta_hat")
-        .unwrap();
-    assert!(
-        theta.depends_on.is_empty(),
-        "θ̂ is a memory, not a feedthrough"
-    );
+    let theta = INTERFACE.variables.iter().find(|v| v.name == "theta_hat").unwrap();
+    assert!(theta.depends_on.is_empty(), "θ̂ is a memory, not a feedthrough");
 }
 
 #[test]
 fn default_input_start_is_the_start_of_the_default_trajectory() {
     let q0 = SineTrajectory::table_4_1().joint(0.0).unwrap().q;
-    assert!(
-        (Vec4::from(DEFAULT_Q0) - q0).amax() < 1e-15,
-        "{q0} vs {DEFAULT_Q0:?}"
-    );
+    assert!((Vec4::from(DEFAULT_Q0) - q0).amax() < 1e-15, "{q0} vs {DEFAULT_Q0:?}");
     let m = controller_with(|_| {}).unwrap();
     assert_eq!(vec4(&m, VR_Q_D), q0);
 }
@@ -176,10 +143,8 @@ fn defaults_and_documented_preset_values_reproduce_the_cft_control_presets() {
     for (robot, code) in [(Robot::One, 1), (Robot::Two, 2)] {
         // Defaults: chapter 4 with an exact θ̂(0).
         let m = controller_with(|m| m.set_integer(VR_ROBOT, code).unwrap()).unwrap();
-        let exact = Config {
-            theta0: cft_control::InitialEstimate::exact(),
-            ..Config::chapter4(robot)
-        };
+        let exact =
+            Config { theta0: cft_control::InitialEstimate::exact(), ..Config::chapter4(robot) };
         assert_same_config(m.controller().config(), &exact);
         // §4.1: + the 50 % error.
         let m = controller_with(|m| {
@@ -201,14 +166,10 @@ fn defaults_and_documented_preset_values_reproduce_the_cft_control_presets() {
         // §5.3.
         let m = controller_with(|m| {
             m.set_integer(VR_ROBOT, code).unwrap();
-            for (j, (kp, kd)) in [
-                (2000.0, 10.0),
-                (1000.0, 30.0),
-                (12000.0, 300.0),
-                (12000.0, 300.0),
-            ]
-            .iter()
-            .enumerate()
+            for (j, (kp, kd)) in
+                [(2000.0, 10.0), (1000.0, 30.0), (12000.0, 300.0), (12000.0, 300.0)]
+                    .iter()
+                    .enumerate()
             {
                 m.set_real(VR_KP + j as u32, *kp).unwrap();
                 m.set_real(VR_KD + j as u32, *kd).unwrap();
@@ -224,10 +185,7 @@ fn defaults_and_documented_preset_values_reproduce_the_cft_control_presets() {
         let c = Config::chapter5(robot);
         assert_eq!(reals::<12>(&m, VR_GAMMA_USED), <[f64; 12]>::from(c.gamma));
         assert_eq!(vec4(&m, VR_LAMBDA_USED), c.lambda);
-        assert_eq!(
-            reals::<12>(&m, VR_THETA_HAT0_USED),
-            <[f64; 12]>::from(c.initial_theta_hat())
-        );
+        assert_eq!(reals::<12>(&m, VR_THETA_HAT0_USED), <[f64; 12]>::from(c.initial_theta_hat()));
     }
 }
 
@@ -250,10 +208,7 @@ fn side_by_side(
         worst = worst.max((vec4(&m, VR_TAU) - out.tau).amax());
         assert_eq!(vec4(&m, VR_S), out.reference.s);
         assert_eq!(vec4(&m, VR_E_SYNC), out.reference.e_sync);
-        assert_eq!(
-            reals::<12>(&m, VR_THETA_HAT),
-            <[f64; 12]>::from(out.theta_hat)
-        );
+        assert_eq!(reals::<12>(&m, VR_THETA_HAT), <[f64; 12]>::from(out.theta_hat));
         reference.commit(t, H, &Inputs::with_neighbours(q, &[qj]), &out);
         m.do_step(t, H, &mut NoLog).unwrap();
     }
@@ -305,10 +260,7 @@ fn setting_q_changes_tau_before_any_step() {
     let tau1 = vec4(&m, VR_TAU);
     // Only the position changed: τ1 − τ0 on q1 is the proportional action −K_p,1 Δs (and
     // the model terms that depend on q1, none: M, C, g do not depend on q1).
-    assert!(
-        ((tau1[0] - tau0[0]) + 1000.0 * 1e-3).abs() < 1e-9,
-        "{tau0} -> {tau1}"
-    );
+    assert!(((tau1[0] - tau0[0]) + 1000.0 * 1e-3).abs() < 1e-9, "{tau0} -> {tau1}");
     let expected = m.controller().compute(0.0, &m.inputs()).tau;
     assert_eq!(tau1, expected);
 }
@@ -319,18 +271,11 @@ fn q_other_drives_tau_only_through_k() {
     let tau0 = vec4(&m, VR_TAU);
     let other = vec4(&m, VR_Q_OTHER) + Vec4::repeat(1e-3);
     set_reals(&mut m, VR_Q_OTHER, other.as_slice()).unwrap();
-    assert_eq!(
-        vec4(&m, VR_TAU),
-        tau0,
-        "k = 0: the neighbour does not enter τ"
-    );
+    assert_eq!(vec4(&m, VR_TAU), tau0, "k = 0: the neighbour does not enter τ");
     set_reals(&mut m, VR_K, &[0.5]).unwrap();
     assert_eq!(m.get_real(VR_K_NOW), 0.5);
     let tau1 = vec4(&m, VR_TAU);
-    assert!(
-        (tau1 - tau0).amax() > 1.0,
-        "k = 0.5: τ must react to q_other ({tau0} vs {tau1})"
-    );
+    assert!((tau1 - tau0).amax() > 1.0, "k = 0.5: τ must react to q_other ({tau0} vs {tau1})");
 }
 
 #[test]
@@ -356,14 +301,7 @@ fn theta_hat_evolves_only_on_adaptive_joints() {
     let theta = reals::<12>(&m, VR_THETA_HAT);
     for p in 0..12 {
         let adaptive = modes[p % 4] == 1;
-        assert_eq!(
-            theta[p] != theta0[p],
-            adaptive,
-            "θ̂[{}]: {} -> {}",
-            p + 1,
-            theta0[p],
-            theta[p]
-        );
+        assert_eq!(theta[p] != theta0[p], adaptive, "θ̂[{}]: {} -> {}", p + 1, theta0[p], theta[p]);
     }
 }
 
@@ -382,14 +320,8 @@ fn after_a_step_state_outputs_advance_and_feedthrough_outputs_hold_until_new_inp
         assert_eq!(vec4(&m, VR_TAU), tau_n);
         assert_eq!(vec4(&m, VR_S), s_n);
         // … while θ̂, q_d and the indices are those of t_{n+1}.
-        assert_eq!(
-            reals::<12>(&m, VR_THETA_HAT),
-            <[f64; 12]>::from(*m.controller().theta_hat())
-        );
-        assert_eq!(
-            vec4(&m, VR_Q_D),
-            SineTrajectory::table_4_1().joint(t1).unwrap().q
-        );
+        assert_eq!(reals::<12>(&m, VR_THETA_HAT), <[f64; 12]>::from(*m.controller().theta_hat()));
+        assert_eq!(vec4(&m, VR_Q_D), SineTrajectory::table_4_1().joint(t1).unwrap().q);
         assert_eq!(m.get_real(VR_INDEX_COVERED), (step + 1) as f64 * H);
     }
     // A step without new inputs holds the positions: the velocity estimate becomes zero.
@@ -442,10 +374,7 @@ fn serialize_deserialize_continues_bit_for_bit() {
     assert_eq!(run(&mut restored, 81, 100), run(&mut m, 81, 100));
     // Damaged bytes are refused, never a panic.
     for cut in [0, 7, 8, bytes.len() / 2, bytes.len() - 1] {
-        assert!(
-            ControllerModel::deserialize(&bytes[..cut]).is_err(),
-            "truncated at {cut}"
-        );
+        assert!(ControllerModel::deserialize(&bytes[..cut]).is_err(), "truncated at {cut}");
     }
     let mut bad_robot = bytes.clone();
     bad_robot[8..12].copy_from_slice(&7i32.to_le_bytes());
@@ -455,7 +384,7 @@ fn serialize_deserialize_continues_bit_for_bit() {
 
 fn error_text(r: Result<(), ModelError>) -> String {
     match r {
-        Err(ModelError::Error(m)) | Err(ModelError::Discard(m)) => m,
+        Err(ModelError::Error(m) | ModelError::Discard(m) | ModelError::Terminal(m)) => m,
         Ok(()) => panic!("accepted"),
     }
 }
@@ -508,17 +437,10 @@ fn a_non_finite_tau_is_refused_naming_time_joint_and_cause_and_inputs_stay_good(
     let tau = vec4(&m, VR_TAU);
     let text = error_text(set_reals(&mut m, VR_Q, &[1e306]));
     println!("refused: {text}");
-    assert!(
-        text.contains("t = 0 s") && text.contains("q1") && text.contains("unstable"),
-        "{text}"
-    );
+    assert!(text.contains("t = 0 s") && text.contains("q1") && text.contains("unstable"), "{text}");
     assert_eq!(vec4(&m, VR_Q), good);
     assert_eq!(vec4(&m, VR_TAU), tau);
-    assert!(
-        all_real_bits(&m)
-            .iter()
-            .all(|&b| f64::from_bits(b).is_finite())
-    );
+    assert!(all_real_bits(&m).iter().all(|&b| f64::from_bits(b).is_finite()));
 }
 
 #[test]
@@ -539,10 +461,7 @@ fn a_diverging_adaptation_is_refused_and_the_step_leaves_the_state_unchanged() {
     m.serialize(&mut before);
     let text = error_text(m.do_step(H, H, &mut NoLog));
     println!("refused: {text}");
-    assert!(
-        text.contains("B_v1") && text.contains("q1") && text.contains("t = "),
-        "{text}"
-    );
+    assert!(text.contains("B_v1") && text.contains("q1") && text.contains("t = "), "{text}");
     let mut after = Vec::new();
     m.serialize(&mut after);
     assert_eq!(before, after, "a refused step must keep the state of t_n");
@@ -560,20 +479,13 @@ fn tunable_k_changes_the_weight_between_steps_and_keeps_the_memories() {
     let state = m.controller().state();
     let tau_held = vec4(&m, VR_TAU);
     set_reals(&mut m, VR_K, &[0.2]).unwrap();
-    assert_eq!(
-        m.controller().state(),
-        state,
-        "the memories survive the change of k"
-    );
+    assert_eq!(m.controller().state(), state, "the memories survive the change of k");
     assert_eq!(m.get_real(VR_K_NOW), 0.2);
     assert_eq!(vec4(&m, VR_TAU), tau_held, "no new inputs yet: τ is held");
     let (q, qj) = positions(50);
     set_reals(&mut m, VR_Q, q.as_slice()).unwrap();
     set_reals(&mut m, VR_Q_OTHER, qj.as_slice()).unwrap();
-    let config = Config {
-        k: KSchedule::constant(0.2),
-        ..m.controller().config().clone()
-    };
+    let config = Config { k: KSchedule::constant(0.2), ..m.controller().config().clone() };
     let reference = Controller::from_state(config, &state).unwrap();
     let out = reference.compute(50.0 * H, &Inputs::with_neighbours(q, &[qj]));
     assert_eq!(vec4(&m, VR_TAU), out.tau);
