@@ -7,7 +7,7 @@
 //! 2. checks the state machine ([`crate::state`]): a call in a state where it is not allowed
 //!    is refused with fmi2Error and the log line `"fmi2Xxx called in state Yyy"`;
 //! 3. checks pointer arguments (NULL with a non-zero count is refused with fmi2Error);
-//! 4. runs inside `std::panic::catch_unwind`: a panic is logged as
+//! 4. runs inside the panic firewall (`fmi_runtime::firewall::catch`): a panic is logged as
 //!    `"panic in fmi2Xxx: <message>"`, returns fmi2Error and puts the instance into state
 //!    Error (fmi2Reset or fmi2SetFMUstate recover it). No panic crosses the C boundary.
 //!
@@ -24,34 +24,15 @@
 //!
 //! The runtime itself keeps no global state: everything lives in the `Instance` behind `c`.
 
-use std::any::Any;
 use std::ffi::{CStr, c_char};
-use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::ptr::null_mut;
+
+use fmi_runtime::firewall;
 
 use crate::ffi::*;
 use crate::index::Indexed;
 use crate::instance::Instance;
-use crate::log::LogSink;
 use crate::state::{self, Call};
-
-/// The text of a panic payload.
-fn panic_text(payload: &(dyn Any + Send)) -> String {
-    if let Some(s) = payload.downcast_ref::<&str>() {
-        (*s).to_string()
-    } else if let Some(s) = payload.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "(a panic payload that is not a string)".to_string()
-    }
-}
-
-/// Drops a panic payload; a payload whose destructor itself panics is leaked instead.
-fn drop_payload(payload: Box<dyn Any + Send>) {
-    if let Err(again) = catch_unwind(AssertUnwindSafe(|| drop(payload))) {
-        std::mem::forget(again);
-    }
-}
 
 /// Runs `body` on the instance behind `c`, after the state-machine check, catching panics.
 ///
@@ -69,25 +50,19 @@ unsafe fn with_instance<M: Indexed>(
     // `Instance<M>` in `instantiate::<M>` and is not freed; no other reference to it exists
     // during the call because the master does not call one instance concurrently.
     let inst = unsafe { &mut *c.cast::<Instance<M>>() };
-    let outcome = catch_unwind(AssertUnwindSafe(|| {
-        if !call.allows(inst.run.state) {
-            return inst.refuse(&format!(
-                "{} called in state {}",
-                call.name,
-                inst.run.state.name()
-            ));
+    let outcome = firewall::catch(|| {
+        if !call.allows(inst.state()) {
+            return inst.refuse(&format!("{} called in state {}", call.name, inst.state().name()));
         }
         inst.log.warned = false;
         let status = body(inst);
         if status == fmi2OK && inst.log.warned { fmi2Warning } else { status }
-    }));
+    });
     match outcome {
         Ok(status) => status,
-        Err(payload) => {
-            let text = panic_text(&*payload);
-            drop_payload(payload);
+        Err(text) => {
             // Logging allocates; should even that panic, swallow it rather than unwind into C.
-            let _ = catch_unwind(AssertUnwindSafe(|| inst.panicked(call.name, &text)));
+            let _ = firewall::catch(|| inst.panicked(call.name, &text));
             fmi2Error
         }
     }
@@ -233,8 +208,8 @@ pub unsafe fn instantiate<M: Indexed>(
         s.map_or_else(|raw| raw.to_string_lossy().into_owned(), str::to_string)
     };
     let name_text = name.map(lossy).unwrap_or_default();
-    let outcome = catch_unwind(AssertUnwindSafe(|| {
-        let mut log = LogSink::new(callbacks, &name_text, logging_on != fmi2False);
+    let outcome = firewall::catch(|| {
+        let mut log = crate::log::sink(callbacks, &name_text, logging_on != fmi2False);
         if name.is_none() {
             crate::Log::warning(&mut log, "fmi2Instantiate: instanceName is NULL; using \"\"");
         }
@@ -248,17 +223,15 @@ pub unsafe fn instantiate<M: Indexed>(
             guid.as_deref(),
             resource.as_deref(),
         )
-    }));
+    });
     match outcome {
         Ok(Some(instance)) => Box::into_raw(Box::new(instance)).cast(),
         Ok(None) => null_mut(),
-        Err(payload) => {
-            let text = panic_text(&*payload);
-            drop_payload(payload);
-            let _ = catch_unwind(AssertUnwindSafe(|| {
-                LogSink::new(callbacks, &name_text, false)
+        Err(text) => {
+            let _ = firewall::catch(|| {
+                crate::log::sink(callbacks, &name_text, false)
                     .error(&format!("panic in fmi2Instantiate: {text}"))
-            }));
+            });
             null_mut()
         }
     }
@@ -273,13 +246,13 @@ pub unsafe fn free_instance<M: Indexed>(c: fmi2Component) {
         return;
     }
     let ptr = c.cast::<Instance<M>>();
-    let _ = catch_unwind(AssertUnwindSafe(|| {
+    let _ = firewall::catch(|| {
         // SAFETY: `c` came from `Box::into_raw` in `instantiate::<M>`, and fmi2FreeInstance
         // is the last call on it, so the Box is reclaimed exactly once.
         let instance = unsafe { Box::from_raw(ptr) };
         instance.log.call(|| "fmi2FreeInstance()".into());
         drop(instance);
-    }));
+    });
 }
 
 /// fmi2SetupExperiment.

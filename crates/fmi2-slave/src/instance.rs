@@ -2,64 +2,40 @@
 //!
 //! [`crate::abi`] turns raw C arguments into slices and references, checks the state
 //! machine and catches panics; the methods here do the rest: argument checks, the
-//! variable access rules ([`crate::access`]), time keeping, FMU states, logging.
-//!
-//! Time keeping (fmi2DoStep): the step is accepted when `currentCommunicationPoint` equals
-//! the instance time within `1e-9·max(1, |t|)`; the model is stepped from the master's
-//! `currentCommunicationPoint`, and after success the instance time becomes
-//! `currentCommunicationPoint + communicationStepSize`, the value the master itself computes
-//! for the next point. So the slave never drifts from the master, whatever summation the
-//! master uses, and no error accumulates on the slave side.
+//! variable access rules (`fmi_runtime::access`, through the index's settable masks), and
+//! the FMI 2.0 side of what the version-neutral core (`fmi_runtime::instance::Core`: time
+//! rule, FMU states, restore path) decides: the fmi2Status, the log message, the state.
 
 // The fmi2 enumerators keep their C names, also in patterns.
 #![allow(non_upper_case_globals)]
 
 use std::ffi::{CStr, CString};
 
+use fmi_runtime::access::{check_bounds, may_set, within_bounds};
+use fmi_runtime::index::Indexed;
+use fmi_runtime::instance::{Core, Handle, Refusal, Saved};
 use model_description::{BaseType, Var};
 
-use crate::access::{check_bounds, may_set, within_bounds};
-use crate::blob::{self, BlobError};
+pub use fmi_runtime::instance::time_tolerance;
+
 use crate::ffi::*;
-use crate::index::Indexed;
 use crate::log::{Category, LogSink};
-use crate::state::{Run, State};
-use crate::{Experiment, InstanceContext, Model, ModelError};
+use crate::state::{Fmi2Machine, State};
+use crate::{InstanceContext, Model, ModelError};
 
 /// An FMU state handed out by fmi2GetFMUstate / fmi2DeSerializeFMUstate: a clone of the
 /// model plus the runtime's own state. The master holds it as an opaque pointer; the
-/// instance keeps a list of the ones it owns.
-pub struct FmuState<M> {
-    pub(crate) model: M,
-    pub(crate) run: Run,
-}
-
-/// Tolerance for comparing communication points: `1e-9·max(1, |t|)`.
-pub fn time_tolerance(t: f64) -> f64 {
-    1e-9 * t.abs().max(1.0)
-}
+/// instance's core keeps a list of the ones it owns.
+pub type FmuState<M> = Saved<M, Fmi2Machine>;
 
 /// What `fmi2Component` points to.
 pub struct Instance<M: Model> {
     pub(crate) log: LogSink,
     pub(crate) context: InstanceContext,
-    pub(crate) guid: String,
-    pub(crate) model: M,
-    pub(crate) run: Run,
+    /// The model, its clock, the FMI 2.0 state machine and the owned FMU states.
+    pub(crate) core: Core<M, Fmi2Machine>,
     /// Strings returned by the last fmi2GetString; valid until the next one.
     strings: Vec<CString>,
-    /// FMU states this instance has handed out and not yet freed (freed with the instance).
-    fmu_states: Vec<*mut FmuState<M>>,
-}
-
-impl<M: Model> Drop for Instance<M> {
-    fn drop(&mut self) {
-        for state in self.fmu_states.drain(..) {
-            // SAFETY: every pointer in `fmu_states` came from `Box::into_raw` in this
-            // instance and is removed from the list when freed, so it is live and owned here.
-            drop(unsafe { Box::from_raw(state) });
-        }
-    }
 }
 
 /// Values of one base type as the getters and setters see them.
@@ -110,7 +86,7 @@ impl<M: Indexed> Instance<M> {
         }
         let resource_dir = match resource_location {
             None | Some("") => None,
-            Some(location) => match crate::resource::parse_resource_location(location) {
+            Some(location) => match fmi_runtime::resource::parse_resource_location(location) {
                 Ok(path) => Some(path),
                 Err(e) => {
                     crate::Log::warning(
@@ -126,11 +102,8 @@ impl<M: Indexed> Instance<M> {
             Ok(model) => Some(Instance {
                 log,
                 context,
-                guid: expected,
-                model,
-                run: Run::new(&M::INTERFACE.default_experiment),
+                core: Core::new(model, Fmi2Machine::INSTANTIATED),
                 strings: Vec::new(),
-                fmu_states: Vec::new(),
             }),
             Err(e) => {
                 log.error(&format!("fmi2Instantiate: the model failed to instantiate: {e}"));
@@ -146,25 +119,46 @@ impl<M: Indexed> Instance<M> {
         fmi2Error
     }
 
-    /// A model call failed outside fmi2DoStep: `Discard` or `Terminal` → fmi2Discard (if the
-    /// function may return it, else treated as an error), `Error` → fmi2Error and state Error.
-    fn model_failed(&mut self, function: &str, e: ModelError, discard_allowed: bool) -> fmi2Status {
-        match e {
-            ModelError::Discard(m) | ModelError::Terminal(m) if discard_allowed => {
+    /// The state of the FMI 2.0 state machine.
+    pub(crate) fn state(&self) -> State {
+        self.core.machine.state
+    }
+
+    fn set_state(&mut self, state: State) {
+        self.core.machine.state = state;
+    }
+
+    /// A call failed outside fmi2DoStep: `Error` → fmi2Error, state unchanged; `Discard` or
+    /// `Terminal` → fmi2Discard (if the function may return it, else as `Broken`); `Broken`
+    /// → fmi2Error and state Error.
+    fn failed(&mut self, function: &str, r: Refusal, discard_allowed: bool) -> fmi2Status {
+        match r {
+            Refusal::Error(m) => self.refuse(&format!("{function}: {m}")),
+            Refusal::Discard(m) | Refusal::Terminal(m) if discard_allowed => {
                 self.log.discard(&format!("{function}: {m}"));
                 fmi2Discard
             }
-            ModelError::Discard(m) | ModelError::Terminal(m) | ModelError::Error(m) => {
-                self.run.state = State::Error;
+            Refusal::Discard(m) | Refusal::Terminal(m) | Refusal::Broken(m) => {
+                self.set_state(State::Error);
                 self.log.error(&format!("{function}: {m}"));
+                fmi2Error
+            }
+            _ => {
+                self.set_state(State::Error);
+                self.log.error(&format!("{function}: {r}"));
                 fmi2Error
             }
         }
     }
 
+    /// A model call failed outside fmi2DoStep (see [`Self::failed`]).
+    fn model_failed(&mut self, function: &str, e: ModelError, discard_allowed: bool) -> fmi2Status {
+        self.failed(function, e.into(), discard_allowed)
+    }
+
     /// After a panic in a call: the instance is in state Error.
     pub(crate) fn panicked(&mut self, function: &str, payload: &str) {
-        self.run.state = State::Error;
+        self.set_state(State::Error);
         self.log.error(&format!("panic in {function}: {payload}"));
     }
 
@@ -203,56 +197,37 @@ impl<M: Indexed> Instance<M> {
         self.log.call(|| {
             format!("fmi2SetupExperiment(tolerance={tolerance:?}, startTime={start_time}, stopTime={stop_time:?})")
         });
-        if !start_time.is_finite() {
-            return self
-                .refuse(&format!("fmi2SetupExperiment: startTime {start_time} is not finite"));
+        match self.core.setup_experiment(tolerance, start_time, stop_time) {
+            Ok(()) => fmi2OK,
+            Err(r) => self.failed("fmi2SetupExperiment", r, false),
         }
-        if let Some(stop) = stop_time
-            && (!stop.is_finite() || stop < start_time)
-        {
-            return self.refuse(&format!(
-                "fmi2SetupExperiment: stopTime {stop} is not a finite time at or after startTime {start_time}"
-            ));
-        }
-        if let Some(tol) = tolerance
-            && !(tol.is_finite() && tol > 0.0)
-        {
-            return self.refuse(&format!(
-                "fmi2SetupExperiment: tolerance {tol} is not a positive finite number"
-            ));
-        }
-        self.run.experiment = Experiment { start_time, stop_time, tolerance };
-        self.run.time = start_time;
-        fmi2OK
     }
 
     pub fn enter_initialization_mode(&mut self) -> fmi2Status {
         self.log.call(|| "fmi2EnterInitializationMode()".into());
-        let experiment = self.run.experiment;
-        match self.model.enter_initialization(&experiment, &mut self.log) {
+        match self.core.enter_initialization(&mut self.log) {
             Ok(()) => {
-                self.run.state = State::InitializationMode;
-                self.run.time = experiment.start_time;
+                self.set_state(State::InitializationMode);
                 fmi2OK
             }
-            Err(e) => self.model_failed("fmi2EnterInitializationMode", e, false),
+            Err(r) => self.failed("fmi2EnterInitializationMode", r, false),
         }
     }
 
     pub fn exit_initialization_mode(&mut self) -> fmi2Status {
         self.log.call(|| "fmi2ExitInitializationMode()".into());
-        match self.model.exit_initialization(&mut self.log) {
+        match self.core.exit_initialization(&mut self.log) {
             Ok(()) => {
-                self.run.state = State::StepComplete;
+                self.set_state(State::StepComplete);
                 fmi2OK
             }
-            Err(e) => self.model_failed("fmi2ExitInitializationMode", e, false),
+            Err(r) => self.failed("fmi2ExitInitializationMode", r, false),
         }
     }
 
     pub fn terminate(&mut self) -> fmi2Status {
         self.log.call(|| "fmi2Terminate()".into());
-        self.run.state = State::Terminated;
+        self.set_state(State::Terminated);
         fmi2OK
     }
 
@@ -260,13 +235,12 @@ impl<M: Indexed> Instance<M> {
         self.log.call(|| "fmi2Reset()".into());
         match M::instantiate(&self.context) {
             Ok(model) => {
-                self.model = model;
-                self.run = Run::new(&M::INTERFACE.default_experiment);
+                self.core.reset(model, Fmi2Machine::INSTANTIATED);
                 self.strings.clear();
                 fmi2OK
             }
             Err(e) => {
-                self.run.state = State::Error;
+                self.set_state(State::Error);
                 self.refuse(&format!("fmi2Reset: the model failed to re-instantiate: {e}"))
             }
         }
@@ -292,9 +266,7 @@ impl<M: Indexed> Instance<M> {
 
     /// The FMI name of a Real value reference (for messages).
     fn real_name(vr: u32) -> String {
-        M::VR_INDEX
-            .lookup(BaseType::Real, vr)
-            .map_or_else(|| vr.to_string(), |(v, e)| v.element_name(e))
+        fmi_runtime::instance::real_name::<M>(vr)
     }
 
     /// Checks that every value reference exists (for getters): every value reference below
@@ -315,7 +287,7 @@ impl<M: Indexed> Instance<M> {
         vr: u32,
     ) -> Result<(&'static Var, u32), fmi2Status> {
         match M::VR_INDEX.slot(ty, vr) {
-            Some(slot) if slot.settable & self.run.state.bit() as u8 != 0 => {
+            Some(slot) if slot.settable & self.state().phase_bit() != 0 => {
                 Ok((&M::INTERFACE.variables[slot.var as usize], u32::from(slot.element)))
             }
             _ => Err(self.not_settable(function, ty, vr)),
@@ -329,7 +301,8 @@ impl<M: Indexed> Instance<M> {
             Ok(found) => found,
             Err(s) => return s,
         };
-        let why = may_set(var, self.run.state)
+        let state = self.state();
+        let why = may_set(var, state.phase(), state.name())
             .err()
             .unwrap_or_else(|| "the value-reference index disagrees with the table".into());
         self.refuse(&format!(
@@ -356,7 +329,7 @@ impl<M: Indexed> Instance<M> {
             return s;
         }
         for (v, &vr) in values.iter_mut().zip(vrs) {
-            *v = self.model.get_real(vr);
+            *v = self.core.model.get_real(vr);
         }
         self.log.call(|| format!("fmi2GetReal(vr={vrs:?}) -> {values:?}"));
         // Never a silent NaN: a model that computed a non-finite value is broken, whatever
@@ -365,7 +338,7 @@ impl<M: Indexed> Instance<M> {
             let name = Self::real_name(vr);
             let why = format!(
                 "the model computed the non-finite value {x} for {name} (vr {vr}) at t = {}",
-                self.run.time
+                self.core.clock.time
             );
             return self.model_failed("fmi2GetReal", ModelError::Error(why), false);
         }
@@ -377,7 +350,7 @@ impl<M: Indexed> Instance<M> {
             return s;
         }
         for (v, &vr) in values.iter_mut().zip(vrs) {
-            *v = self.model.get_integer(vr);
+            *v = self.core.model.get_integer(vr);
         }
         self.log.call(|| format!("fmi2GetInteger(vr={vrs:?}) -> {values:?}"));
         fmi2OK
@@ -388,7 +361,7 @@ impl<M: Indexed> Instance<M> {
             return s;
         }
         for (v, &vr) in values.iter_mut().zip(vrs) {
-            *v = if self.model.get_boolean(vr) { fmi2True } else { fmi2False };
+            *v = if self.core.model.get_boolean(vr) { fmi2True } else { fmi2False };
         }
         self.log.call(|| format!("fmi2GetBoolean(vr={vrs:?}) -> {values:?}"));
         fmi2OK
@@ -402,7 +375,7 @@ impl<M: Indexed> Instance<M> {
         }
         self.strings.clear();
         for &vr in vrs {
-            let s = crate::log::to_c_string(self.model.get_string(vr));
+            let s = crate::log::to_c_string(self.core.model.get_string(vr));
             self.strings.push(s);
         }
         for (v, s) in values.iter_mut().zip(&self.strings) {
@@ -435,7 +408,7 @@ impl<M: Indexed> Instance<M> {
             }
         }
         for (&vr, &value) in vrs.iter().zip(values) {
-            if let Err(e) = store(&mut self.model, vr, value) {
+            if let Err(e) = store(&mut self.core.model, vr, value) {
                 return self.model_failed(function, e, true);
             }
         }
@@ -445,7 +418,7 @@ impl<M: Indexed> Instance<M> {
     /// After a successful setter: let the model update what depends on the new values
     /// (direct-feedthrough outputs), once per call rather than once per element.
     fn values_set(&mut self, function: &str) -> fmi2Status {
-        match self.model.values_set() {
+        match self.core.model.values_set() {
             Ok(()) => fmi2OK,
             Err(e) => self.model_failed(function, e, true),
         }
@@ -467,7 +440,7 @@ impl<M: Indexed> Instance<M> {
             }
         }
         for (&vr, &value) in vrs.iter().zip(values) {
-            if let Err(e) = self.model.set_boolean(vr, value != fmi2False) {
+            if let Err(e) = self.core.model.set_boolean(vr, value != fmi2False) {
                 return self.model_failed("fmi2SetBoolean", e, true);
             }
         }
@@ -492,7 +465,7 @@ impl<M: Indexed> Instance<M> {
         }
         for (&vr, value) in vrs.iter().zip(values) {
             let Ok(text) = value else { unreachable!("checked above") };
-            if let Err(e) = self.model.set_string(vr, text) {
+            if let Err(e) = self.core.model.set_string(vr, text) {
                 return self.model_failed("fmi2SetString", e, true);
             }
         }
@@ -506,56 +479,33 @@ impl<M: Indexed> Instance<M> {
                  noSetFMUStatePriorToCurrentPoint={no_set_prior})"
             )
         });
-        if !t.is_finite() {
-            return self
-                .refuse(&format!("fmi2DoStep: currentCommunicationPoint {t} is not finite"));
-        }
-        if !(h.is_finite() && h > 0.0) {
-            return self.refuse(&format!(
-                "fmi2DoStep: communicationStepSize {h} is not positive and finite"
-            ));
-        }
-        let now = self.run.time;
-        let tol = time_tolerance(now);
-        if (t - now).abs() > tol {
-            return self.refuse(&format!(
-                "fmi2DoStep: currentCommunicationPoint {t} does not match the instance time {now} \
-                 (difference {:e}, tolerance {tol:e})",
-                t - now
-            ));
-        }
-        let end = t + h;
-        if let Some(stop) = self.run.experiment.stop_time
-            && end > stop + time_tolerance(stop)
-        {
-            return self
-                .refuse(&format!("fmi2DoStep: the step ends at {end}, past stopTime {stop}"));
-        }
-        match self.model.do_step(t, h, &mut self.log) {
+        let end = match self.core.check_step(t, h) {
+            Ok(end) => end,
+            Err(r) => return self.failed("fmi2DoStep", r, false),
+        };
+        match self.core.step(t, h, &mut self.log) {
             Ok(()) => {
-                self.run.time = end;
-                self.run.last_step = fmi2OK;
+                self.core.machine.last_step = fmi2OK;
                 fmi2OK
             }
-            Err(ModelError::Discard(m)) => {
-                self.run.state = State::StepFailed;
-                self.run.last_step = fmi2Discard;
+            Err(Refusal::Discard(m)) => {
+                self.core.machine =
+                    Fmi2Machine { state: State::StepFailed, last_step: fmi2Discard };
                 self.log.discard(&format!(
                     "fmi2DoStep: step from {t} to {end} refused: {m} (a smaller step may succeed)"
                 ));
                 fmi2Discard
             }
-            Err(ModelError::Terminal(m)) => {
-                self.run.state = State::StepFailed;
-                self.run.last_step = fmi2Discard;
-                self.run.terminal = true;
+            Err(Refusal::Terminal(m)) => {
+                self.core.machine =
+                    Fmi2Machine { state: State::StepFailed, last_step: fmi2Discard };
                 self.log.discard(&format!(
                     "fmi2DoStep: step from {t} to {end} refused: {m} (no smaller step can repair \
                      this: fmi2Terminated is now true, call fmi2Terminate)"
                 ));
                 fmi2Discard
             }
-            Err(e) => self.model_failed("fmi2DoStep", e, false),
+            Err(r) => self.failed("fmi2DoStep", r, false),
         }
     }
 
@@ -563,7 +513,7 @@ impl<M: Indexed> Instance<M> {
         self.log.call(|| format!("fmi2GetStatus(s={kind})"));
         match kind {
             fmi2DoStepStatus => {
-                *value = self.run.last_step;
+                *value = self.core.machine.last_step;
                 fmi2OK
             }
             _ => self.status_not_available("fmi2GetStatus", kind),
@@ -574,7 +524,7 @@ impl<M: Indexed> Instance<M> {
         self.log.call(|| format!("fmi2GetRealStatus(s={kind})"));
         match kind {
             fmi2LastSuccessfulTime => {
-                *value = self.run.time;
+                *value = self.core.clock.time;
                 fmi2OK
             }
             _ => self.status_not_available("fmi2GetRealStatus", kind),
@@ -590,7 +540,7 @@ impl<M: Indexed> Instance<M> {
         self.log.call(|| format!("fmi2GetBooleanStatus(s={kind})"));
         match kind {
             fmi2Terminated => {
-                let terminated = self.run.state == State::Terminated || self.run.terminal;
+                let terminated = self.state() == State::Terminated || self.core.clock.terminal;
                 *value = if terminated { fmi2True } else { fmi2False };
                 fmi2OK
             }
@@ -625,10 +575,6 @@ impl<M: Indexed> Instance<M> {
 
     // --- FMU states ---------------------------------------------------------------------
 
-    fn owns(&self, state: *mut FmuState<M>) -> bool {
-        self.fmu_states.contains(&state)
-    }
-
     fn not_owned(&self, function: &str) -> fmi2Status {
         self.refuse(&format!(
             "{function}: the FMUstate was not created by this instance or was already freed"
@@ -642,24 +588,17 @@ impl<M: Indexed> Instance<M> {
         &self,
         slot: fmi2FMUstate,
         function: &str,
-    ) -> Result<Option<*mut FmuState<M>>, fmi2Status> {
-        let existing = slot.cast::<FmuState<M>>();
+    ) -> Result<Option<Handle>, fmi2Status> {
+        let existing = Handle::from_raw(slot);
         if existing.is_null() {
             Ok(None)
-        } else if self.owns(existing) {
+        } else if self.core.owns(existing) {
             Ok(Some(existing))
         } else {
             Err(self.refuse(&format!(
                 "{function}: *FMUstate is neither NULL nor an FMU state of this instance"
             )))
         }
-    }
-
-    /// Hands a new FMU state to the master; this instance keeps track of it.
-    fn adopt(&mut self, state: FmuState<M>) -> fmi2FMUstate {
-        let ptr = Box::into_raw(Box::new(state));
-        self.fmu_states.push(ptr);
-        ptr.cast()
     }
 
     /// Stores the current state into `*slot`: into the FMU state already there, or into a
@@ -669,16 +608,12 @@ impl<M: Indexed> Instance<M> {
         match self.slot_target(*slot, "fmi2GetFMUstate") {
             Err(s) => s,
             Ok(Some(existing)) => {
-                // SAFETY: `existing` is in `fmu_states`, so it is a live Box owned by this
-                // instance, a separate allocation from `self`; the master does not use it
-                // while it is passed to us.
-                let target = unsafe { &mut *existing };
-                target.model.clone_from(&self.model);
-                target.run = self.run;
+                self.core.save_into(existing);
                 fmi2OK
             }
             Ok(None) => {
-                *slot = self.adopt(FmuState { model: self.model.clone(), run: self.run });
+                let state = self.core.snapshot();
+                *slot = self.core.adopt(state).as_raw();
                 fmi2OK
             }
         }
@@ -686,45 +621,28 @@ impl<M: Indexed> Instance<M> {
 
     pub fn set_fmu_state(&mut self, state: fmi2FMUstate) -> fmi2Status {
         self.log.call(|| format!("fmi2SetFMUstate(FMUstate={state:?})"));
-        let state = state.cast::<FmuState<M>>();
-        if !self.owns(state) {
-            return self.not_owned("fmi2SetFMUstate");
+        match self.core.restore(Handle::from_raw(state)) {
+            Ok(true) => fmi2OK,
+            Ok(false) => self.not_owned("fmi2SetFMUstate"),
+            Err(r) => self.failed("fmi2SetFMUstate", r, false),
         }
-        // SAFETY: owned by this instance (see `slot_target`); only read here.
-        let saved = unsafe { &*state };
-        self.model.clone_from(&saved.model);
-        self.run = saved.run;
-        fmi2OK
     }
 
     pub fn free_fmu_state(&mut self, slot: &mut fmi2FMUstate) -> fmi2Status {
         self.log.call(|| format!("fmi2FreeFMUstate(*FMUstate={:?})", *slot));
-        let state = slot.cast::<FmuState<M>>();
-        if state.is_null() {
+        if slot.is_null() {
             return fmi2OK;
         }
-        let Some(i) = self.fmu_states.iter().position(|&p| p == state) else {
+        if !self.core.free(Handle::from_raw(*slot)) {
             return self.not_owned("fmi2FreeFMUstate");
-        };
-        self.fmu_states.swap_remove(i);
-        // SAFETY: it was in `fmu_states` (a live Box from `Box::into_raw`), and it has just
-        // been removed from the list, so it is freed exactly once.
-        drop(unsafe { Box::from_raw(state) });
+        }
         *slot = std::ptr::null_mut();
         fmi2OK
     }
 
     /// The serialized bytes of an FMU state of this instance.
     fn serialize(&self, function: &str, state: fmi2FMUstate) -> Result<Vec<u8>, fmi2Status> {
-        let state = state.cast::<FmuState<M>>();
-        if !self.owns(state) {
-            return Err(self.not_owned(function));
-        }
-        // SAFETY: owned by this instance (see `slot_target`); only read here.
-        let saved = unsafe { &*state };
-        let mut model_bytes = Vec::new();
-        saved.model.serialize(&mut model_bytes);
-        Ok(blob::encode(M::INTERFACE.model_identifier, &self.guid, &saved.run, &model_bytes))
+        self.core.serialize(Handle::from_raw(state)).ok_or_else(|| self.not_owned(function))
     }
 
     pub fn serialized_fmu_state_size(&self, state: fmi2FMUstate, size: &mut usize) -> fmi2Status {
@@ -759,35 +677,17 @@ impl<M: Indexed> Instance<M> {
         self.log.call(|| {
             format!("fmi2DeSerializeFMUstate(size={}, *FMUstate={:?})", bytes.len(), *slot)
         });
-        let decoded = blob::decode(M::INTERFACE.model_identifier, &self.guid, bytes).and_then(
-            |(run, model_bytes)| {
-                let model = M::deserialize(model_bytes).map_err(|e| {
-                    BlobError::BadPayload(format!("the model refused its bytes: {e}"))
-                })?;
-                // A state that would show a non-finite Real is refused here, where the cause is
-                // known, rather than at a later fmi2GetReal.
-                let reals = M::INTERFACE.count(BaseType::Real) as u32;
-                if let Some((vr, x)) =
-                    (0..reals).map(|vr| (vr, model.get_real(vr))).find(|(_, x)| !x.is_finite())
-                {
-                    let name = Self::real_name(vr);
-                    return Err(BlobError::BadPayload(format!(
-                        "the state holds the non-finite value {x} for {name} (vr {vr})"
-                    )));
-                }
-                Ok(FmuState { model, run })
-            },
-        );
-        match decoded {
+        match self.core.deserialize(bytes) {
             Ok(state) => match self.slot_target(*slot, "fmi2DeSerializeFMUstate") {
                 Err(s) => s,
                 Ok(Some(existing)) => {
-                    // SAFETY: as in `get_fmu_state`: a live Box owned by this instance.
-                    unsafe { *existing = state };
+                    if let Some(target) = self.core.saved_mut(existing) {
+                        *target = state;
+                    }
                     fmi2OK
                 }
                 Ok(None) => {
-                    *slot = self.adopt(state);
+                    *slot = self.core.adopt(state).as_raw();
                     fmi2OK
                 }
             },

@@ -11,28 +11,26 @@
 //!
 //! (A complete example is in the documentation of [`export_fmi2!`].)
 //!
-//! The runtime owns everything FMI: the C types ([`ffi`]), the state machine ([`state`]),
-//! value-reference and causality/variability checks ([`access`]), logging ([`log`]), time
-//! keeping and FMU states ([`instance`]), the serialized-state format ([`blob`]) and the
-//! decoding of `fmuResourceLocation` ([`resource`]). A model only stores values, steps and
-//! (de)serializes itself. There is no global mutable state: an `fmi2Component` is a leaked
-//! `Box` of one [`instance::Instance`], which owns everything of that instance.
+//! This crate is the FMI 2.0 side only: the C types ([`ffi`]), the FMI 2.0 state machine
+//! ([`state`]), the generic functions behind the exported symbols ([`abi`]), delivery of log
+//! messages through `fmi2CallbackLogger` ([`log`]) and the mapping of the shared core's
+//! decisions onto fmi2Status ([`instance`]). What both FMI versions share (the [`Model`]
+//! trait, the value-reference index, value validation, the time rule, FMU states and their
+//! serialized form, the logging core, the resource-folder decoders, the panic firewall) is
+//! the crate `fmi-runtime`, re-exported here as far as an FMU crate needs it. A model only
+//! stores values, steps and (de)serializes itself. There is no global mutable state: an
+//! `fmi2Component` is a leaked `Box` of one [`instance::Instance`], which owns everything of
+//! that instance.
 
 pub mod abi;
-pub mod access;
 pub mod blob;
-pub mod codec;
 pub mod ffi;
-pub mod index;
 pub mod instance;
 pub mod log;
-pub mod model;
-pub mod resource;
 pub mod state;
 
-pub use model::*;
-pub use model_description;
-
+pub use fmi_runtime::model::*;
+pub use fmi_runtime::{codec, index, model_description, resource, vr_index};
 /// Exports the FMI 2.0 Co-Simulation C API for a model type: invoke it once, at the crate
 /// root of the FMU's `cdylib`, as `fmi2_slave::export_fmi2!(MyModel);`.
 ///

@@ -12,10 +12,16 @@
 //! corrupt other instances; a failure of the model, including a panic, puts the one instance
 //! into [`State::Error`], from which fmi2Reset and fmi2SetFMUstate rebuild the model wholesale).
 
+// The fmi2 enumerators keep their C names, also in patterns.
+#![allow(non_upper_case_globals)]
+
+use fmi_runtime::access::Phase;
+use fmi_runtime::blob::Machine;
+use fmi_runtime::instance::Clock;
 use model_description::DefaultExperiment;
 
 use crate::Experiment;
-use crate::ffi::{fmi2OK, fmi2Status};
+use crate::ffi::{fmi2Discard, fmi2OK, fmi2Status};
 
 /// Where an instance is in the Co-Simulation state machine.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -69,9 +75,63 @@ impl State {
     pub fn from_code(code: u8) -> Option<State> {
         State::ALL.into_iter().find(|s| s.code() == code)
     }
+
+    /// The phase of the access rules (`fmi_runtime::access`) this state is in, if values
+    /// may be set in it at all.
+    pub const fn phase(self) -> Option<Phase> {
+        match self {
+            State::Instantiated => Some(Phase::Instantiated),
+            State::InitializationMode => Some(Phase::Initialization),
+            State::StepComplete => Some(Phase::Stepping),
+            State::StepFailed | State::Terminated | State::Error => None,
+        }
+    }
+
+    /// The [`Phase::bit`] of [`State::phase`], 0 if none: a variable whose settable mask
+    /// has this bit may be set now.
+    #[inline]
+    pub const fn phase_bit(self) -> u8 {
+        match self.phase() {
+            Some(p) => p.bit(),
+            None => 0,
+        }
+    }
 }
 
-/// The runtime's own part of an instance's state: what an FMU state saves besides the model.
+/// What an FMU state saves of the FMI 2.0 state machine: the state and the status of the
+/// last fmi2DoStep.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Fmi2Machine {
+    pub state: State,
+    /// What the last fmi2DoStep returned (fmi2OK before the first step), for
+    /// fmi2GetStatus(fmi2DoStepStatus).
+    pub last_step: fmi2Status,
+}
+
+impl Fmi2Machine {
+    pub const INSTANTIATED: Fmi2Machine =
+        Fmi2Machine { state: State::Instantiated, last_step: fmi2OK };
+}
+
+impl Machine for Fmi2Machine {
+    const MAGIC: [u8; 8] = *b"FMI2SLV\0";
+
+    fn codes(&self) -> [u8; 2] {
+        [self.state.code(), self.last_step as u8]
+    }
+
+    fn from_codes([state_code, last_step]: [u8; 2]) -> Result<Self, String> {
+        let state = State::from_code(state_code).ok_or(format!("state code {state_code}"))?;
+        let last_step = match u32::from(last_step) {
+            s @ (fmi2OK | fmi2Discard) => s,
+            s => return Err(format!("last step status {s}")),
+        };
+        Ok(Fmi2Machine { state, last_step })
+    }
+}
+
+/// The runtime's own part of an instance's state: what an FMU state saves besides the model
+/// (the [`Clock`] of the core and the [`Fmi2Machine`], in one record).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Run {
     pub state: State,
@@ -85,6 +145,25 @@ pub struct Run {
     /// The last fmi2DoStep was refused with [`crate::ModelError::Terminal`]: no smaller step
     /// can repair it, so fmi2GetBooleanStatus(fmi2Terminated) answers fmi2True.
     pub terminal: bool,
+}
+
+impl Run {
+    /// The record of a core's clock and state machine.
+    pub fn of(clock: Clock, machine: Fmi2Machine) -> Run {
+        Run {
+            state: machine.state,
+            time: clock.time,
+            experiment: clock.experiment,
+            last_step: machine.last_step,
+            terminal: clock.terminal,
+        }
+    }
+
+    /// The clock and the state machine of this record.
+    pub fn parts(self) -> (Clock, Fmi2Machine) {
+        let clock = Clock { time: self.time, experiment: self.experiment, terminal: self.terminal };
+        (clock, Fmi2Machine { state: self.state, last_step: self.last_step })
+    }
 }
 
 impl Run {

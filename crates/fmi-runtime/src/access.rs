@@ -1,23 +1,54 @@
 //! Which variable may be set when, and which values it accepts (FMI 2.0 §4.2.4, the
-//! footnotes on fmi2SetXXX in the Co-Simulation state table, and §2.2.7 on `min`/`max`).
+//! footnotes on fmi2SetXXX in the Co-Simulation state table, and §2.2.7 on `min`/`max`;
+//! FMI 3.0 §4.2.2 and §5.2.2 state the same rules for fmi3SetXXX).
 //!
-//! * *Instantiated*: variables with variability ≠ constant whose `initial` is exact or
-//!   approx (this includes every parameter), and inputs that have a start value.
-//! * *InitializationMode*: variables with variability ≠ constant and `initial = exact`, and
-//!   inputs.
-//! * *StepComplete*: inputs and tunable parameters.
+//! The rules are expressed over a version-neutral [`Phase`]; each slave maps its own
+//! state machine onto it (a state in which nothing may be set maps to no phase):
+//!
+//! * [`Phase::Instantiated`]: variables with variability ≠ constant whose `initial` is
+//!   exact or approx (this includes every parameter), and inputs that have a start value.
+//! * [`Phase::Initialization`]: variables with variability ≠ constant and
+//!   `initial = exact`, and inputs.
+//! * [`Phase::Stepping`] (FMI 2.0 *stepComplete*, FMI 3.0 *stepMode*): inputs and tunable
+//!   parameters.
 //!
 //! Hence an output, a calculated parameter or a local (initial calculated) is never
 //! settable, a constant and the independent variable never, a fixed parameter only before
-//! fmi2ExitInitializationMode.
+//! the end of initialization.
 
 use model_description::{Causality, Initial, Start, Var, Variability};
 
-use crate::state::State;
+/// Where an instance is, as far as setting values is concerned.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// After instantiation (and after a reset), before initialization.
+    Instantiated,
+    /// Between entering and leaving initialization mode.
+    Initialization,
+    /// Initialized, between steps.
+    Stepping,
+}
 
-/// May the variable be set in the state? The rule above, as a `const fn` so that
+impl Phase {
+    pub const ALL: [Phase; 3] = [Phase::Instantiated, Phase::Initialization, Phase::Stepping];
+
+    /// One bit per phase (for the settable masks of [`crate::index::Slot`]).
+    pub const fn bit(self) -> u8 {
+        1 << (self as u8)
+    }
+
+    pub const fn name(self) -> &'static str {
+        match self {
+            Phase::Instantiated => "Instantiated",
+            Phase::Initialization => "Initialization",
+            Phase::Stepping => "Stepping",
+        }
+    }
+}
+
+/// May the variable be set in the phase? The rule above, as a `const fn` so that
 /// [`crate::index`] can evaluate it at compile time.
-pub const fn may_set_in(var: &Var, state: State) -> bool {
+pub const fn may_set_in(var: &Var, phase: Phase) -> bool {
     if matches!(var.variability, Variability::Constant)
         || matches!(var.causality, Causality::Independent)
     {
@@ -25,33 +56,34 @@ pub const fn may_set_in(var: &Var, state: State) -> bool {
     }
     let is_input = matches!(var.causality, Causality::Input);
     let initial = var.effective_initial();
-    match state {
-        State::Instantiated => {
+    match phase {
+        Phase::Instantiated => {
             matches!(initial, Some(Initial::Exact | Initial::Approx))
                 || (is_input && !matches!(var.start, Start::None))
         }
-        State::InitializationMode => matches!(initial, Some(Initial::Exact)) || is_input,
-        State::StepComplete => {
+        Phase::Initialization => matches!(initial, Some(Initial::Exact)) || is_input,
+        Phase::Stepping => {
             is_input
                 || (matches!(var.causality, Causality::Parameter)
                     && matches!(var.variability, Variability::Tunable))
         }
-        _ => false,
     }
 }
 
-/// Why a variable cannot be set in a state: the text completes "cannot set <name>: …".
-pub fn may_set(var: &Var, state: State) -> Result<(), String> {
+/// Why a variable cannot be set: the text completes "cannot set <name>: …". `phase` is
+/// where the instance is (`None`: a state in which nothing may be set), `state` the name of
+/// the slave's state for the message.
+pub fn may_set(var: &Var, phase: Option<Phase>, state: &str) -> Result<(), String> {
     if var.variability == Variability::Constant {
         return Err("it is a constant".into());
     }
     if var.causality == Causality::Independent {
         return Err("it is the independent variable".into());
     }
-    if may_set_in(var, state) {
+    if phase.is_some_and(|p| may_set_in(var, p)) {
         Ok(())
     } else {
-        Err(format!("{} in state {}", describe(var), state.name()))
+        Err(format!("{} in state {state}", describe(var)))
     }
 }
 
@@ -82,8 +114,8 @@ fn describe(var: &Var) -> String {
     text
 }
 
-/// Whether a number lies within the variable's `min`/`max` (inclusive; NaN passes, finiteness is checked separately):
-/// the test of [`check_bounds`] without its message.
+/// Whether a number lies within the variable's `min`/`max` (inclusive; NaN passes,
+/// finiteness is checked separately): the test of [`check_bounds`] without its message.
 #[inline]
 pub fn within_bounds(var: &Var, value: f64) -> bool {
     !(var.min.is_some_and(|min| value < min) || var.max.is_some_and(|max| value > max))
@@ -116,33 +148,24 @@ mod tests {
     const CALCULATED: Var =
         Var::real("p").causality(Causality::CalculatedParameter).variability(Variability::Fixed);
 
-    fn settable(var: &Var) -> Vec<State> {
-        State::ALL.into_iter().filter(|&s| may_set(var, s).is_ok()).collect()
+    fn settable(var: &Var) -> Vec<Phase> {
+        Phase::ALL.into_iter().filter(|&p| may_set(var, Some(p), p.name()).is_ok()).collect()
     }
 
     #[test]
-    fn fixed_parameter_is_settable_only_before_exit_initialization() {
-        assert_eq!(settable(&FIXED), [State::Instantiated, State::InitializationMode]);
+    fn fixed_parameter_is_settable_only_before_the_end_of_initialization() {
+        assert_eq!(settable(&FIXED), [Phase::Instantiated, Phase::Initialization]);
     }
 
     #[test]
     fn tunable_parameter_is_settable_also_between_steps() {
-        assert_eq!(
-            settable(&TUNABLE),
-            [State::Instantiated, State::InitializationMode, State::StepComplete]
-        );
+        assert_eq!(settable(&TUNABLE), Phase::ALL);
     }
 
     #[test]
     fn input_is_settable_when_instantiated_only_if_it_has_a_start_value() {
-        assert_eq!(
-            settable(&INPUT_WITH_START),
-            [State::Instantiated, State::InitializationMode, State::StepComplete]
-        );
-        assert_eq!(
-            settable(&INPUT_WITHOUT_START),
-            [State::InitializationMode, State::StepComplete]
-        );
+        assert_eq!(settable(&INPUT_WITH_START), Phase::ALL);
+        assert_eq!(settable(&INPUT_WITHOUT_START), [Phase::Initialization, Phase::Stepping]);
     }
 
     #[test]
@@ -150,14 +173,19 @@ mod tests {
         assert!(settable(&OUTPUT).is_empty());
         assert!(settable(&CALCULATED).is_empty());
         assert!(settable(&CONSTANT).is_empty());
-        assert_eq!(may_set(&CONSTANT, State::Instantiated).unwrap_err(), "it is a constant");
-        let why = may_set(&OUTPUT, State::StepComplete).unwrap_err();
+        assert_eq!(
+            may_set(&CONSTANT, Some(Phase::Instantiated), "Instantiated").unwrap_err(),
+            "it is a constant"
+        );
+        let why = may_set(&OUTPUT, Some(Phase::Stepping), "StepComplete").unwrap_err();
         assert!(why.contains("causality=output") && why.contains("StepComplete"), "{why}");
+        let why = may_set(&TUNABLE, None, "Terminated").unwrap_err();
+        assert!(why.contains("in state Terminated"), "{why}");
     }
 
     #[test]
     fn approx_local_is_settable_only_as_a_guess_when_instantiated() {
-        assert_eq!(settable(&APPROX_LOCAL), [State::Instantiated]);
+        assert_eq!(settable(&APPROX_LOCAL), [Phase::Instantiated]);
     }
 
     #[test]

@@ -4,7 +4,7 @@
 //! trailing or out-of-domain bytes with an error value instead of panicking.
 //!
 //! ```
-//! use fmi2_slave::codec::{CodecError, StateReader, StateWriter};
+//! use fmi_runtime::codec::{CodecError, StateReader, StateWriter};
 //!
 //! let mut bytes = Vec::new();
 //! let mut w = StateWriter::new(&mut bytes, b"DEMOSTA1");

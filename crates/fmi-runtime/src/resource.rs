@@ -1,5 +1,10 @@
-//! Decoding fmi2Instantiate's `fmuResourceLocation` (FMI 2.0 §2.1.6: "an URI according to
-//! the IETF RFC3986 syntax to indicate the location to the resources directory").
+//! Where the FMU's resources folder is: FMI 2.0 passes a URI, FMI 3.0 a plain path.
+//!
+//! * [`parse_resource_location`] decodes fmi2Instantiate's `fmuResourceLocation` (FMI 2.0
+//!   §2.1.6: "an URI according to the IETF RFC3986 syntax to indicate the location to the
+//!   resources directory").
+//! * [`parse_resource_path`] checks fmi3Instantiate*'s `resourcePath` (FMI 3.0 §2.3.1: "the
+//!   absolute file path (with a trailing file separator) of the resources directory").
 //!
 //! Accepted forms, as masters write them in practice:
 //!
@@ -19,6 +24,7 @@ use std::path::PathBuf;
 
 /// Why a resource location could not be decoded.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ResourceError {
     #[error("resource location {location:?} is neither a file: URI nor an absolute path")]
     NotAFileUri { location: String },
@@ -71,6 +77,18 @@ pub fn parse_resource_location(location: &str) -> Result<PathBuf, ResourceError>
         Ok(path)
     } else {
         Err(ResourceError::NotAbsolute { location: location_owned() })
+    }
+}
+
+/// Checks an FMI 3.0 `resourcePath` (the C string's bytes): a plain absolute path, taken as
+/// it is (no escapes; on Unix the bytes need not be UTF-8).
+pub fn parse_resource_path(bytes: &[u8]) -> Result<PathBuf, ResourceError> {
+    let location = || String::from_utf8_lossy(bytes).into_owned();
+    let path = bytes_to_path(bytes.to_vec(), &location())?;
+    if path.is_absolute() || path.to_string_lossy().starts_with('/') {
+        Ok(path)
+    } else {
+        Err(ResourceError::NotAbsolute { location: location() })
     }
 }
 
@@ -187,5 +205,14 @@ mod tests {
             Err(ResourceError::NotAbsolute { .. })
         ));
         assert!(matches!(parse_resource_location(""), Err(ResourceError::NotAFileUri { .. })));
+    }
+
+    #[test]
+    fn an_fmi3_resource_path_is_taken_as_it_is_and_must_be_absolute() {
+        let path = |s: &str| parse_resource_path(s.as_bytes());
+        assert_eq!(path("/tmp/fmu/resources/"), Ok(PathBuf::from("/tmp/fmu/resources/")));
+        assert_eq!(path("/tmp/été/100%25/"), Ok(PathBuf::from("/tmp/été/100%25/")));
+        assert!(matches!(path("resources/"), Err(ResourceError::NotAbsolute { .. })));
+        assert!(matches!(path(""), Err(ResourceError::NotAbsolute { .. })));
     }
 }

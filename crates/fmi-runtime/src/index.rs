@@ -1,22 +1,27 @@
 //! Constant-time value-reference lookup: the variable table of a model, indexed by value
 //! reference per base type, computed at compile time.
 //!
-//! [`Interface::lookup`] scans the variable table; the runtime would do that for every
-//! element of every fmi2Get/fmi2Set call. Instead [`crate::export_fmi2!`] builds, as a
-//! `const` of the FMU crate, one [`Slot`] per value reference of each base type: which
-//! variable and element it is, and in which states it may be set (the rule of
-//! [`crate::access::may_set_in`], evaluated once per variable and state at compile time).
+//! [`Interface::lookup`] scans the variable table; a runtime would do that for every
+//! element of every get/set call. Instead the export macro of a slave runtime builds, with
+//! [`vr_index!`](crate::vr_index), as a `const` of the FMU crate, one [`Slot`] per value
+//! reference of each base type: which variable and element it is, and in which
+//! [`Phase`]s it may be set (the rule of [`crate::access::may_set_in`], evaluated once per
+//! variable and phase at compile time).
 //! The tables live in read-only memory: nothing is allocated, nothing is mutable, and they
 //! are shared by every instance and thread.
 //!
 //! A value reference is valid for a base type exactly when it is below the type's count,
 //! so a lookup is one bounds check and one load.
+//!
+//! These per-type value references are FMI 2.0's, and the ones every [`Model`] method takes.
+//! FMI 3.0 gives each variable one value reference of its own (an array is one variable);
+//! its runtime maps those onto a variable of the table and from there onto the per-type
+//! range of its elements here, so both versions share this index and its settable masks.
 
 use model_description::{BaseType, Interface, Var};
 
 use crate::Model;
-use crate::access::may_set_in;
-use crate::state::State;
+use crate::access::{Phase, may_set, may_set_in};
 
 /// What one value reference of a base type is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -25,7 +30,7 @@ pub struct Slot {
     pub var: u16,
     /// Element of the variable (0 for a scalar).
     pub element: u16,
-    /// The [`State::bit`]s of the states in which it may be set.
+    /// The [`Phase::bit`]s of the phases in which it may be set.
     pub settable: u8,
 }
 
@@ -43,18 +48,17 @@ pub struct VrIndex {
     pub string: &'static [Slot],
 }
 
-/// The states in which a variable may be set, as a mask of [`State::bit`]s.
+/// The phases in which a variable may be set, as a mask of [`Phase::bit`]s.
 pub const fn settable_mask(var: &Var) -> u8 {
-    let mut mask = 0u32;
+    let mut mask = 0u8;
     let mut i = 0;
-    while i < State::ALL.len() {
-        if may_set_in(var, State::ALL[i]) {
-            mask |= State::ALL[i].bit();
+    while i < Phase::ALL.len() {
+        if may_set_in(var, Phase::ALL[i]) {
+            mask |= Phase::ALL[i].bit();
         }
         i += 1;
     }
-    assert!(mask <= u8::MAX as u32, "a settable state beyond the first eight");
-    mask as u8
+    mask
 }
 
 /// The slots of the `N` value references of base type `ty` (a compile error in a `const`
@@ -84,8 +88,9 @@ pub const fn slots<const N: usize>(interface: &Interface, ty: BaseType) -> [Slot
 }
 
 /// The [`VrIndex`] of a constant `&'static` [`Interface`], as a constant expression:
-/// `const INDEX: VrIndex = fmi2_slave::vr_index!(&INTERFACE);` (the argument must not depend
-/// on generic parameters, e.g. `<MyModel as Model>::INTERFACE`). [`crate::export_fmi2!`] uses it.
+/// `const INDEX: VrIndex = fmi_runtime::vr_index!(&INTERFACE);` (the argument must not
+/// depend on generic parameters; `<MyModel as Model>::INTERFACE` for a concrete `MyModel` is
+/// fine). The export macros of the slave runtimes use it.
 #[macro_export]
 macro_rules! vr_index {
     ($interface:expr) => {
@@ -133,7 +138,7 @@ impl VrIndex {
     }
 
     /// Checks this index against its interface: every value reference of every base type
-    /// resolves to what [`Interface::lookup`] finds, with the settable states of
+    /// resolves to what [`Interface::lookup`] finds, with the settable phases of
     /// [`crate::access::may_set`], and none beyond. (For tests; the `const` construction
     /// makes it true by design.)
     pub fn agrees_with_interface(&self) -> Result<(), String> {
@@ -160,13 +165,14 @@ impl VrIndex {
                     ));
                 }
                 if let (Some((var, _)), Some(slot)) = (scanned, self.slot(ty, vr)) {
-                    for state in State::ALL {
-                        let rule = crate::access::may_set(var, state).is_ok();
-                        if rule != (slot.settable & state.bit() as u8 != 0) {
+                    for phase in Phase::ALL {
+                        let rule = may_set(var, Some(phase), phase.name()).is_ok();
+                        if rule != (slot.settable & phase.bit() != 0) {
                             return Err(format!(
-                                "{ty:?} vr {vr} ({}): settable in {} is {rule} by the rule, not by the index",
+                                "{ty:?} vr {vr} ({}): settable in {} is {rule} by the rule, \
+                                 not by the index",
                                 var.name,
-                                state.name()
+                                phase.name()
                             ));
                         }
                     }
@@ -177,8 +183,8 @@ impl VrIndex {
     }
 }
 
-/// A model whose C API [`crate::export_fmi2!`] exports: it adds the compile-time
-/// [`VrIndex`] of `Model::INTERFACE`.
+/// A model with the compile-time [`VrIndex`] of `Model::INTERFACE` (the export macro of a
+/// slave runtime implements it, with [`vr_index!`](crate::vr_index)).
 pub trait Indexed: Model {
     const VR_INDEX: &'static VrIndex;
 }
@@ -266,12 +272,12 @@ mod tests {
             let i = T.variables.iter().position(|v| v.name == name).unwrap();
             settable_mask(&T.variables[i])
         };
-        let bits = |states: &[State]| states.iter().fold(0u8, |m, s| m | s.bit() as u8);
-        use State::*;
-        assert_eq!(mask("u"), bits(&[Instantiated, InitializationMode, StepComplete]));
-        assert_eq!(mask("w"), bits(&[InitializationMode, StepComplete]));
-        assert_eq!(mask("n"), bits(&[Instantiated, InitializationMode]));
-        assert_eq!(mask("g"), bits(&[Instantiated, InitializationMode, StepComplete]));
+        let bits = |phases: &[Phase]| phases.iter().fold(0u8, |m, p| m | p.bit());
+        use Phase::*;
+        assert_eq!(mask("u"), bits(&[Instantiated, Initialization, Stepping]));
+        assert_eq!(mask("w"), bits(&[Initialization, Stepping]));
+        assert_eq!(mask("n"), bits(&[Instantiated, Initialization]));
+        assert_eq!(mask("g"), bits(&[Instantiated, Initialization, Stepping]));
         assert_eq!(mask("z"), bits(&[Instantiated]));
         for never in ["y", "c", "p", "t", "m"] {
             assert_eq!(mask(never), 0, "{never}");

@@ -1,14 +1,18 @@
-//! The contract between the FMI runtime and a model: the [`Model`] trait.
+//! The contract between an FMI runtime and a model: the [`Model`] trait.
 //!
 //! The runtime owns everything FMI (C types, the state machine, value-reference and
 //! causality checks, logging, time keeping, FMU-state blobs); a model only stores values,
 //! steps and (de)serializes itself. Every value reference passed to a `Model` method has
 //! already been checked against `Model::INTERFACE` (in range, right type, settable in the
 //! current state, finite for Reals).
+//!
+//! A value reference here is the one of FMI 2.0: numbered from 0 per base type, one per
+//! scalar element (see [`crate::index`]). The FMI 3.0 runtime maps its own value references
+//! onto these, so a model is written once for both versions.
 
 use model_description::Interface;
 
-/// Where and as what an instance runs (from fmi2Instantiate).
+/// Where and as what an instance runs (from fmi2Instantiate / fmi3InstantiateCoSimulation).
 #[derive(Clone, Debug, PartialEq)]
 pub struct InstanceContext {
     pub instance_name: String,
@@ -16,7 +20,8 @@ pub struct InstanceContext {
     pub resource_dir: Option<std::path::PathBuf>,
 }
 
-/// What fmi2SetupExperiment said.
+/// The experiment the master set up (fmi2SetupExperiment; in FMI 3.0 the arguments of
+/// fmi3EnterInitializationMode).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Experiment {
     pub start_time: f64,

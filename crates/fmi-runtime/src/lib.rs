@@ -1,0 +1,66 @@
+//! `fmi-runtime`: what the FMI 2.0 and FMI 3.0 Co-Simulation slave runtimes share.
+//!
+//! An FMU crate implements [`Model`] once; a slave runtime (`fmi2-slave`, `fmi3-slave`)
+//! exports the C API of its FMI version over it. Everything that is not specific to one
+//! version lives here, once:
+//!
+//! | module       | what                                                                  |
+//! |--------------|-----------------------------------------------------------------------|
+//! | [`model`]    | the [`Model`] trait and its types ([`ModelError`], [`Log`], ...)      |
+//! | [`index`]    | the compile-time value-reference index per base type ([`vr_index!`])  |
+//! | [`access`]   | which variable may be set in which [`access::Phase`], min/max checks  |
+//! | [`instance`] | one instance: model, time rule, FMU states, the restore path          |
+//! | [`codec`]    | fields of a model's serialized state                                  |
+//! | [`blob`]     | the envelope of a serialized FMU state                                |
+//! | [`log`]      | categories, filtering, delivery through the slave's [`log::Deliver`]  |
+//! | [`resource`] | the resources folder: FMI 2.0 URI, FMI 3.0 path                       |
+//! | [`firewall`] | the panic firewall                                                    |
+//!
+//! There is no global mutable state: an instance is one value that owns everything of it.
+//!
+//! # How a slave runtime uses it
+//!
+//! A slave runtime (this is how `fmi2-slave` is built, and how `fmi3-slave` is meant to be):
+//!
+//! 1. **Export macro.** Its `export_fmiN!(MyModel)` implements [`index::Indexed`] for the
+//!    model with `const VR_INDEX = &fmi_runtime::vr_index!(<MyModel as Model>::INTERFACE)`
+//!    and emits the `extern "C"` functions, each forwarding to a generic function of the
+//!    slave. (Two macros must not both implement `Indexed` for one type: a crate that
+//!    exports both versions from one library lets only one of them do it.)
+//! 2. **State machine.** The slave keeps its own states and allowed-state masks per
+//!    function (they differ between the versions), and implements [`blob::Machine`] for
+//!    what an FMU state saves of them (two bytes and the blob's magic). It maps each state
+//!    onto an [`access::Phase`] (or none) for the settable masks of the index: a variable
+//!    may be set when `slot.settable & phase.bit() != 0`.
+//! 3. **Instance.** Its instance holds a [`instance::Core<M, S>`] (model, [`instance::Clock`],
+//!    state machine, owned FMU states) and a [`log::LogSink`] over its own
+//!    [`log::Deliver`] (FMI 2.0: the variadic logger with `"%s"`; FMI 3.0:
+//!    `fmi3LogMessageCallback`). Each function checks its mask, calls the core, and maps the
+//!    [`instance::Refusal`]: `Error` → Error status with the state unchanged; `Discard` →
+//!    Discard; `Terminal` → Discard plus "terminated" (FMI 3.0: `terminateSimulation =
+//!    true`); `Broken` → Error status and the slave's error state. The message is logged
+//!    with the function's name in front (`"fmi3DoStep: " + message`).
+//! 4. **Value references.** FMI 2.0 value references are the per-type ones of the index,
+//!    which is also what every [`Model`] method takes. FMI 3.0 numbers variables uniquely
+//!    (an array is one variable with one value reference); its runtime maps each of its
+//!    value references onto the variable of the table and the per-type range of its
+//!    elements (`VrIndex::of(ty)` and the slot's `var`/`element`), and calls the model with
+//!    the per-type value reference of each element.
+//! 5. **Values.** The same rules for every setter and for every restored state:
+//!    [`access::within_bounds`] / [`access::check_bounds`], finiteness, and the model's own
+//!    checks.
+//! 6. **Panics.** Every exported function runs its body through [`firewall::catch`]; a panic
+//!    puts the instance into the error state and is reported through the master's logger.
+
+pub mod access;
+pub mod blob;
+pub mod codec;
+pub mod firewall;
+pub mod index;
+pub mod instance;
+pub mod log;
+pub mod model;
+pub mod resource;
+
+pub use model::*;
+pub use model_description;

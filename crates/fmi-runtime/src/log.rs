@@ -1,0 +1,208 @@
+//! The logging core both slave runtimes share: the categories, which messages are delivered,
+//! and the [`Log`] a model writes to. Delivery itself is the slave's: FMI 2.0 calls the
+//! master's variadic `fmi2CallbackLogger` with the format `"%s"`, FMI 3.0 calls
+//! `fmi3LogMessageCallback` with the message; each implements [`Deliver`].
+//!
+//! Categories are those of [`STANDARD_LOG_CATEGORIES`](model_description::STANDARD_LOG_CATEGORIES).
+//!
+//! Which messages are delivered:
+//! * level Error and Fatal: always (the standard expects the master to show them);
+//! * every other message: when its category is switched on. `loggingOn = true` at
+//!   instantiation switches every category on; `false` only `logStatusWarning` and
+//!   `logStatusDiscard` (warnings and the reason of a refused step are meant to be shown: a
+//!   master that rolls back or gives up needs the cause, and discards are rare). The
+//!   slave's set-debug-logging function switches the listed categories (all of them when the
+//!   list is empty) on or off.
+
+use std::ffi::{CStr, CString};
+
+use crate::Log;
+
+/// The log categories the runtimes write under (the names of `STANDARD_LOG_CATEGORIES`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Category {
+    StatusWarning,
+    StatusDiscard,
+    StatusError,
+    StatusFatal,
+    Calls,
+    Model,
+}
+
+impl Category {
+    pub const ALL: [Category; 6] = [
+        Category::StatusWarning,
+        Category::StatusDiscard,
+        Category::StatusError,
+        Category::StatusFatal,
+        Category::Calls,
+        Category::Model,
+    ];
+
+    pub const fn c_name(self) -> &'static CStr {
+        match self {
+            Category::StatusWarning => c"logStatusWarning",
+            Category::StatusDiscard => c"logStatusDiscard",
+            Category::StatusError => c"logStatusError",
+            Category::StatusFatal => c"logStatusFatal",
+            Category::Calls => c"logCalls",
+            Category::Model => c"logModel",
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        // The literals above are ASCII.
+        self.c_name().to_str().unwrap_or("")
+    }
+
+    pub fn from_name(name: &str) -> Option<Category> {
+        Category::ALL.into_iter().find(|c| c.name() == name)
+    }
+}
+
+/// The status a message is logged with, in both versions' order (fmi2Status and
+/// fmi3Status list OK, Warning, Discard, Error, Fatal in this order).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Level {
+    Ok,
+    Warning,
+    Discard,
+    Error,
+    Fatal,
+}
+
+/// How a slave hands one message to its master.
+pub trait Deliver {
+    /// Sends `message`; never fails, never panics on any text.
+    fn deliver(&self, level: Level, category: Category, message: &CStr);
+}
+
+/// The logger of one instance: the slave's [`Deliver`] and which categories are on.
+/// Implements [`Log`] for the model.
+pub struct LogSink<D> {
+    deliver: D,
+    enabled: [bool; Category::ALL.len()],
+    /// Set when a warning was logged during the current call, so that the call returns
+    /// a warning status instead of OK.
+    pub warned: bool,
+}
+
+impl<D: Deliver> LogSink<D> {
+    pub fn new(deliver: D, logging_on: bool) -> LogSink<D> {
+        let enabled = Category::ALL
+            .map(|c| logging_on || matches!(c, Category::StatusWarning | Category::StatusDiscard));
+        LogSink { deliver, enabled, warned: false }
+    }
+
+    pub fn deliverer(&self) -> &D {
+        &self.deliver
+    }
+
+    pub fn is_on(&self, category: Category) -> bool {
+        self.enabled[category as usize]
+    }
+
+    pub fn set(&mut self, category: Category, on: bool) {
+        self.enabled[category as usize] = on;
+    }
+
+    pub fn set_all(&mut self, on: bool) {
+        self.enabled = [on; Category::ALL.len()];
+    }
+
+    /// Sends one message if it is to be delivered (see the module documentation).
+    pub fn emit(&self, level: Level, category: Category, message: &str) {
+        if level < Level::Error && !self.is_on(category) {
+            return;
+        }
+        self.deliver.deliver(level, category, &to_c_string(message));
+    }
+
+    /// A failed call: level Error, category logStatusError, always delivered.
+    pub fn error(&self, message: &str) {
+        self.emit(Level::Error, Category::StatusError, message);
+    }
+
+    /// A refused step or status query: level Discard, category logStatusDiscard.
+    pub fn discard(&self, message: &str) {
+        self.emit(Level::Discard, Category::StatusDiscard, message);
+    }
+
+    /// A call trace line (category logCalls); the text is only built when the category is on.
+    pub fn call(&self, message: impl FnOnce() -> String) {
+        if self.is_on(Category::Calls) {
+            self.emit(Level::Ok, Category::Calls, &message());
+        }
+    }
+}
+
+impl<D: Deliver> Log for LogSink<D> {
+    fn model(&mut self, message: &str) {
+        self.emit(Level::Ok, Category::Model, message);
+    }
+
+    fn warning(&mut self, message: &str) {
+        self.warned = true;
+        self.emit(Level::Warning, Category::StatusWarning, message);
+    }
+
+    fn model_enabled(&self) -> bool {
+        self.is_on(Category::Model)
+    }
+}
+
+/// A C string of `s`; an interior NUL (which C cannot carry) is shown as `\0`.
+pub fn to_c_string(s: &str) -> CString {
+    CString::new(s).unwrap_or_else(|_| {
+        CString::new(s.replace('\0', "\\0")).expect("no NUL is left after replacing every NUL")
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use std::cell::RefCell;
+
+    use super::*;
+    use model_description::STANDARD_LOG_CATEGORIES;
+
+    #[derive(Default)]
+    struct Recorder(RefCell<Vec<(Level, Category, String)>>);
+
+    impl Deliver for Recorder {
+        fn deliver(&self, level: Level, category: Category, message: &CStr) {
+            self.0.borrow_mut().push((level, category, message.to_string_lossy().into_owned()));
+        }
+    }
+
+    #[test]
+    fn runtime_categories_are_exactly_the_standard_ones() {
+        let ours: Vec<&str> = Category::ALL.iter().map(|c| c.name()).collect();
+        let standard: Vec<&str> = STANDARD_LOG_CATEGORIES.iter().map(|c| c.name).collect();
+        assert_eq!(ours, standard);
+        for c in Category::ALL {
+            assert_eq!(Category::from_name(c.name()), Some(c));
+        }
+        assert_eq!(Category::from_name("logEvents"), None);
+    }
+
+    #[test]
+    fn interior_nul_is_made_visible_instead_of_truncating() {
+        assert_eq!(to_c_string("a\0b").to_str(), Ok("a\\0b"));
+        assert_eq!(to_c_string("100% sure").to_str(), Ok("100% sure"));
+    }
+
+    #[test]
+    fn errors_always_arrive_and_other_levels_only_when_their_category_is_on() {
+        let mut log = LogSink::new(Recorder::default(), false);
+        log.call(|| unreachable!("the call text is not built while logCalls is off"));
+        log.model("dropped");
+        log.discard("kept: discards are on by default");
+        log.set(Category::StatusError, false);
+        log.error("kept: errors cannot be switched off");
+        assert!(!log.warned);
+        log.warning("kept");
+        assert!(log.warned);
+        let got: Vec<Level> = log.deliverer().0.borrow().iter().map(|r| r.0).collect();
+        assert_eq!(got, [Level::Discard, Level::Error, Level::Warning]);
+    }
+}
