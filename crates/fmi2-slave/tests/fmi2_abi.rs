@@ -740,7 +740,8 @@ fn a_discarded_step_gives_step_failed_and_the_status_queries_report_it() {
     assert_eq!((last.status, last.category.as_str()), (fmi2Discard, "logStatusDiscard"));
     assert_eq!(
         last.message,
-        "fmi2DoStep: step from 0.1 to 0.2 refused: discard was set at t = 0.1"
+        "fmi2DoStep: step from 0.1 to 0.2 refused: discard was set at t = 0.1 \
+         (a smaller step may succeed)"
     );
     assert_eq!(fmu.status(fmi2DoStepStatus), (fmi2OK, fmi2Discard));
     assert_eq!(fmu.real_status(fmi2LastSuccessfulTime), (fmi2OK, 0.1));
