@@ -2020,7 +2020,8 @@ fn forge(base: &[u8], src: &mut impl Source) -> (Vec<u8>, &'static str, Outcome)
             )
         }
         7 => {
-            let flags = src.below(8) as u8;
+            // Bits 0..2 are defined (stopTime set, tolerance set, terminal step); bit 3 is not.
+            let flags = src.below(16) as u8;
             b[layout.field(2)] = flags;
             if src.chance(30) {
                 b[layout.field(3)] = 1;
@@ -2028,7 +2029,7 @@ fn forge(base: &[u8], src: &mut impl Source) -> (Vec<u8>, &'static str, Outcome)
                 return (b, "forged reserved byte", Outcome::Refuse);
             }
             blob::reseal(&mut b);
-            (b, "forged flags", if flags <= 3 { Outcome::Accept } else { Outcome::Refuse })
+            (b, "forged flags", if flags <= 7 { Outcome::Accept } else { Outcome::Refuse })
         }
         8 | 9 => {
             let field = src.pick(&[4, 12, 20, 28]);
