@@ -18,6 +18,8 @@
 
 use model_description::{Causality, Initial, Start, Var, Variability};
 
+use crate::text::num;
+
 /// Where an instance is, as far as setting values is concerned.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Phase {
@@ -125,8 +127,8 @@ pub fn within_bounds(var: &Var, value: f64) -> bool {
 /// "value <v> for <name> …".
 pub fn check_bounds(var: &Var, value: f64) -> Result<(), String> {
     if !within_bounds(var, value) {
-        let lo = var.min.map_or("-inf".to_string(), |m| m.to_string());
-        let hi = var.max.map_or("inf".to_string(), |m| m.to_string());
+        let lo = var.min.map_or("-inf".to_string(), |m| num(m).to_string());
+        let hi = var.max.map_or("inf".to_string(), |m| num(m).to_string());
         Err(format!("is outside [min, max] = [{lo}, {hi}]"))
     } else {
         Ok(())
@@ -196,5 +198,10 @@ mod tests {
         assert_eq!(check_bounds(&v, -1e-300).unwrap_err(), "is outside [min, max] = [0, 2.5]");
         assert!(check_bounds(&Var::real("e").max(1.0), 2.0).unwrap_err().contains("[-inf, 1]"));
         assert!(check_bounds(&Var::real("f"), f64::MAX).is_ok());
+        let tiny = Var::real("g").min(-5e-324).max(1e300);
+        assert_eq!(
+            check_bounds(&tiny, -1.0).unwrap_err(),
+            "is outside [min, max] = [-5e-324, 1e300]"
+        );
     }
 }

@@ -3,19 +3,42 @@
 //! each slave maps a [`Refusal`] onto its own status (fmi2Status, fmi3Status), logs the
 //! message with its own function name in front, and moves its own state machine.
 //!
-//! Time keeping (the step functions): the step is accepted when `currentCommunicationPoint`
-//! equals the instance time within [`time_tolerance`]; the model is stepped from the
-//! master's `currentCommunicationPoint`, and after success the instance time becomes
-//! `currentCommunicationPoint + communicationStepSize`, the value the master itself computes
-//! for the next point. So the slave never drifts from the master, whatever summation the
-//! master uses, and no error accumulates on the slave side.
+//! Time keeping follows the rule of [`crate::time`]: the model is stepped from the master's
+//! `currentCommunicationPoint`, and after success the instance time becomes
+//! `currentCommunicationPoint + communicationStepSize`.
+//!
+//! # The restore path
+//!
+//! Every state that is about to become the instance's state from outside the model's own
+//! stepping passes [`Core::check_state`], whichever function brings it (fmi2SetFMUstate and
+//! fmi2DeSerializeFMUstate in FMI 2.0; their fmi3 counterparts): the runtime's own fields by
+//! the rules of the experiment set-up (finite times, stopTime not before startTime nor before
+//! the instance time, a positive tolerance), every variable of the table by the rules of the
+//! setters (every Real finite; every variable a master may set within its `min`/`max`), then
+//! [`Model::validate_state`] (the model's domains and derived quantities). A refused state
+//! leaves the instance as it was. A deserialized state is checked when it is made, so a
+//! refused blob never becomes an FMU state, and again when it is set.
+//!
+//! The checksum of a blob is not a defence against forged content (see [`crate::blob`]):
+//! these checks are. A keyed checksum would add nothing they do not: its key would sit in
+//! the binary every user has, and a key per process would make blobs unreadable in another
+//! process, which is what serialization is for.
+//!
+//! # Setters
+//!
+//! [`Core::store`] stores a call's values one by one and lets the model update what depends
+//! on them; when the model refuses one, every value stored by that call is put back first,
+//! so a refused call changes nothing and the instance stays usable.
 
 use std::ffi::c_void;
 
 use model_description::{BaseType, DefaultExperiment};
 
+use crate::access::{check_bounds, within_bounds};
 use crate::blob::{self, BlobError, Header, Machine};
 use crate::index::Indexed;
+use crate::text::num;
+use crate::time::{self, point_tolerance};
 use crate::{Experiment, Log, Model, ModelError};
 
 /// Why a call was refused, in terms both FMI versions map onto their status.
@@ -51,11 +74,6 @@ impl From<ModelError> for Refusal {
             ModelError::Error(m) => Refusal::Broken(m),
         }
     }
-}
-
-/// Tolerance for comparing communication points: `1e-9·max(1, |t|)`.
-pub fn time_tolerance(t: f64) -> f64 {
-    1e-9 * t.abs().max(1.0)
 }
 
 /// The runtime's own time keeping, saved with every FMU state.
@@ -156,22 +174,9 @@ impl<M: Indexed, S: Machine> Core<M, S> {
         start_time: f64,
         stop_time: Option<f64>,
     ) -> Result<(), Refusal> {
-        if !start_time.is_finite() {
-            return Err(Refusal::Error(format!("startTime {start_time} is not finite")));
-        }
-        if let Some(stop) = stop_time
-            && (!stop.is_finite() || stop < start_time)
-        {
-            return Err(Refusal::Error(format!(
-                "stopTime {stop} is not a finite time at or after startTime {start_time}"
-            )));
-        }
-        if let Some(tol) = tolerance
-            && !(tol.is_finite() && tol > 0.0)
-        {
-            return Err(Refusal::Error(format!("tolerance {tol} is not a positive finite number")));
-        }
-        self.clock.experiment = Experiment { start_time, stop_time, tolerance };
+        let experiment = Experiment { start_time, stop_time, tolerance };
+        check_experiment(&experiment).map_err(Refusal::Error)?;
+        self.clock.experiment = experiment;
         self.clock.time = start_time;
         Ok(())
     }
@@ -189,33 +194,11 @@ impl<M: Indexed, S: Machine> Core<M, S> {
         Ok(self.model.exit_initialization(log)?)
     }
 
-    /// Whether a step from `t` by `h` may be taken now (the time rule of the module
-    /// documentation); the end of the step if so.
+    /// Whether a step from `t` by `h` may be taken now (the rule of [`crate::time`]); the
+    /// end of the step if so.
     pub fn check_step(&self, t: f64, h: f64) -> Result<f64, Refusal> {
-        if !t.is_finite() {
-            return Err(Refusal::Error(format!("currentCommunicationPoint {t} is not finite")));
-        }
-        if !(h.is_finite() && h > 0.0) {
-            return Err(Refusal::Error(format!(
-                "communicationStepSize {h} is not positive and finite"
-            )));
-        }
-        let now = self.clock.time;
-        let tol = time_tolerance(now);
-        if (t - now).abs() > tol {
-            return Err(Refusal::Error(format!(
-                "currentCommunicationPoint {t} does not match the instance time {now} \
-                 (difference {:e}, tolerance {tol:e})",
-                t - now
-            )));
-        }
-        let end = t + h;
-        if let Some(stop) = self.clock.experiment.stop_time
-            && end > stop + time_tolerance(stop)
-        {
-            return Err(Refusal::Error(format!("the step ends at {end}, past stopTime {stop}")));
-        }
-        Ok(end)
+        time::check_step(self.clock.time, self.clock.experiment.stop_time, t, h)
+            .map_err(|e| Refusal::Error(e.to_string()))
     }
 
     /// A step from `t` by `h` (accepted by [`Core::check_step`]). A refusal of the model is
@@ -299,11 +282,14 @@ impl<M: Indexed, S: Machine> Core<M, S> {
         true
     }
 
-    /// Restores an owned FMU state; `Ok(false)` if `handle` is not owned.
+    /// Restores an owned FMU state after [`Core::check_state`]; `Ok(false)` if `handle` is
+    /// not owned. A refused state leaves the instance as it was.
     pub fn restore(&mut self, handle: Handle) -> Result<bool, Refusal> {
         let Some(p) = self.find(handle) else { return Ok(false) };
         // SAFETY: owned (see `saved`); only read here.
         let saved = unsafe { &*p };
+        Self::check_state(&saved.model, &saved.clock)
+            .map_err(|why| Refusal::Error(format!("the FMU state cannot be restored: {why}")))?;
         self.model.clone_from(&saved.model);
         self.clock = saved.clock;
         self.machine = saved.machine;
@@ -330,20 +316,120 @@ impl<M: Indexed, S: Machine> Core<M, S> {
             blob::decode::<S>(M::INTERFACE.model_identifier, &self.guid, bytes)?;
         let model = M::deserialize(model_bytes)
             .map_err(|e| BlobError::BadPayload(format!("the model refused its bytes: {e}")))?;
-        // A state that would show a non-finite Real is refused here, where the cause is
-        // known, rather than at a later get.
-        let reals = M::INTERFACE.count(BaseType::Real) as u32;
-        if let Some((vr, x)) =
-            (0..reals).map(|vr| (vr, model.get_real(vr))).find(|(_, x)| !x.is_finite())
-        {
-            let name = real_name::<M>(vr);
-            return Err(BlobError::BadPayload(format!(
-                "the state holds the non-finite value {x} for {name} (vr {vr})"
-            )));
-        }
         let clock =
             Clock { time: header.time, experiment: header.experiment, terminal: header.terminal };
+        Self::check_state(&model, &clock).map_err(BlobError::BadPayload)?;
         Ok(Saved { model, clock, machine: header.machine })
+    }
+
+    /// The restore path's checks (see the module documentation): whether a model and clock
+    /// may become the instance's state. The text says what is wrong, naming the variable.
+    pub fn check_state(model: &M, clock: &Clock) -> Result<(), String> {
+        let e = &clock.experiment;
+        check_experiment(e)?;
+        let t = clock.time;
+        if !t.is_finite() {
+            return Err(format!("the instance time {t} is not finite"));
+        }
+        if t < e.start_time - point_tolerance(e.start_time) {
+            return Err(format!(
+                "the instance time {} is before startTime {}",
+                num(t),
+                num(e.start_time)
+            ));
+        }
+        if let Some(stop) = e.stop_time
+            && t > stop + point_tolerance(stop)
+        {
+            return Err(format!("stopTime {} is before the instance time {}", num(stop), num(t)));
+        }
+        let index = M::VR_INDEX;
+        let variables = M::INTERFACE.variables;
+        for (vr, slot) in (0u32..).zip(index.real) {
+            let x = model.get_real(vr);
+            let var = &variables[slot.var as usize];
+            if !x.is_finite() || (slot.settable != 0 && !within_bounds(var, x)) {
+                let why = if x.is_finite() {
+                    check_bounds(var, x).err().unwrap_or_default()
+                } else {
+                    "is not finite".to_string()
+                };
+                let name = var.element_name(u32::from(slot.element));
+                return Err(format!(
+                    "the state holds the value {} for {name} (vr {vr}), which {why}",
+                    num(x)
+                ));
+            }
+        }
+        for (vr, slot) in (0u32..).zip(index.integer) {
+            let n = f64::from(model.get_integer(vr));
+            let var = &variables[slot.var as usize];
+            if slot.settable != 0 && !within_bounds(var, n) {
+                let why = check_bounds(var, n).err().unwrap_or_default();
+                let name = var.element_name(u32::from(slot.element));
+                return Err(format!(
+                    "the state holds the value {n} for {name} (vr {vr}), which {why}"
+                ));
+            }
+        }
+        model.validate_state().map_err(|e| format!("the model refuses the state: {e}"))
+    }
+
+    /// Stores the values of one setter call: `value(i)` for the `i`-th of `n` value
+    /// references, through `set(model, i, value)`, then [`Model::values_set`]. If the model
+    /// refuses a value or the update, every value stored by this call is put back with the
+    /// one `get(model, i)` read before it was stored, and the refusal is `Error` (nothing
+    /// changed). Allocates nothing for calls of up to 64 values.
+    pub fn store<T: Copy + Default>(
+        &mut self,
+        n: usize,
+        value: impl Fn(usize) -> T,
+        get: impl Fn(&M, usize) -> T,
+        set: impl Fn(&mut M, usize, T) -> Result<(), ModelError>,
+    ) -> Result<(), Refusal> {
+        let mut stack = [T::default(); 64];
+        let mut heap = Vec::new();
+        let old: &mut [T] = if n <= stack.len() {
+            &mut stack[..n]
+        } else {
+            heap.resize(n, T::default());
+            &mut heap
+        };
+        for i in 0..n {
+            old[i] = get(&self.model, i);
+            if let Err(e) = set(&mut self.model, i, value(i)) {
+                return Err(self.put_back(old, i, &set, e));
+            }
+        }
+        match self.model.values_set() {
+            Ok(()) => Ok(()),
+            Err(e) => Err(self.put_back(old, n, &set, e)),
+        }
+    }
+
+    /// Puts back the first `stored` old values after the model refused a setter call with
+    /// `e`, and lets the model update what depends on them again.
+    #[cold]
+    fn put_back<T: Copy>(
+        &mut self,
+        old: &[T],
+        stored: usize,
+        set: &impl Fn(&mut M, usize, T) -> Result<(), ModelError>,
+        e: ModelError,
+    ) -> Refusal {
+        let why = match e {
+            ModelError::Discard(m) | ModelError::Terminal(m) | ModelError::Error(m) => m,
+        };
+        let mut restored = Ok(());
+        for i in (0..stored).rev() {
+            restored = restored.and(set(&mut self.model, i, old[i]));
+        }
+        match restored.and_then(|()| self.model.values_set()) {
+            Ok(()) => Refusal::Error(why),
+            Err(again) => Refusal::Broken(format!(
+                "{why}; putting back the earlier values failed too: {again}"
+            )),
+        }
     }
 }
 
@@ -352,4 +438,28 @@ pub fn real_name<M: Indexed>(vr: u32) -> String {
     M::VR_INDEX
         .lookup(BaseType::Real, vr)
         .map_or_else(|| vr.to_string(), |(v, e)| v.element_name(e))
+}
+
+/// The rules of an experiment: a finite startTime, a stopTime that is finite and not before
+/// it, a positive finite tolerance.
+pub fn check_experiment(e: &Experiment) -> Result<(), String> {
+    let start = e.start_time;
+    if !start.is_finite() {
+        return Err(format!("startTime {start} is not finite"));
+    }
+    if let Some(stop) = e.stop_time
+        && (!stop.is_finite() || stop < start)
+    {
+        return Err(format!(
+            "stopTime {} is not a finite time at or after startTime {}",
+            num(stop),
+            num(start)
+        ));
+    }
+    if let Some(tol) = e.tolerance
+        && !(tol.is_finite() && tol > 0.0)
+    {
+        return Err(format!("tolerance {} is not a positive finite number", num(tol)));
+    }
+    Ok(())
 }

@@ -15,6 +15,8 @@
 //! | [`log`]      | categories, filtering, delivery through the slave's [`log::Deliver`]  |
 //! | [`resource`] | the resources folder: FMI 2.0 URI, FMI 3.0 path                       |
 //! | [`firewall`] | the panic firewall                                                    |
+//! | [`time`]     | the time rule of the step functions                                   |
+//! | [`text`]     | numbers in messages                                                   |
 //!
 //! There is no global mutable state: an instance is one value that owns everything of it.
 //!
@@ -61,6 +63,8 @@ pub mod instance;
 pub mod log;
 pub mod model;
 pub mod resource;
+pub mod text;
+pub mod time;
 
 pub use model::*;
 pub use model_description;

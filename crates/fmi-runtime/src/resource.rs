@@ -16,6 +16,8 @@
 //! | `file:////server/share/resources` | `//server/share/resources` (UNC) |
 //! | `file://server/share/resources`   | `//server/share/resources` (UNC) |
 //! | `/tmp/fmu/resources` (no scheme)  | `/tmp/fmu/resources`   |
+//! | `file:///tmp/%C3%A9t%C3%A9`       | `/tmp/été`             |
+//! | `file:///tmp/été` (unescaped)     | `/tmp/été`             |
 //!
 //! The scheme is case-insensitive, `%XX` escapes are decoded (to bytes: a path need not be
 //! UTF-8 on Unix), a `?query` or `#fragment` is dropped.
@@ -42,8 +44,10 @@ pub fn parse_resource_location(location: &str) -> Result<PathBuf, ResourceError>
     let location_owned = || location.to_string();
     // Drop a query or a fragment (a literal '?' or '#' in a path must be escaped).
     let uri = location.split(['?', '#']).next().unwrap_or("");
-    let path_part = if uri.len() >= 5 && uri[..5].eq_ignore_ascii_case("file:") {
-        let rest = &uri[5..];
+    // `get` rather than slicing: the location may start with a multi-byte character.
+    let path_part = if let Some(rest) =
+        uri.get(..5).filter(|s| s.eq_ignore_ascii_case("file:")).map(|_| &uri[5..])
+    {
         if let Some(after) = rest.strip_prefix("//") {
             // An authority follows: empty (file:///p), "localhost", or a host (UNC), or
             // a fourth slash (file:////server/share, the UNC form some tools write).
@@ -60,7 +64,8 @@ pub fn parse_resource_location(location: &str) -> Result<PathBuf, ResourceError>
         } else {
             rest.to_string()
         }
-    } else if uri.starts_with('/') {
+    } else if uri.starts_with('/') || std::path::Path::new(uri).is_absolute() {
+        // A plain absolute path (some masters pass one; `C:\dir` on Windows).
         return Ok(PathBuf::from(uri));
     } else {
         return Err(ResourceError::NotAFileUri { location: location_owned() });
@@ -205,6 +210,21 @@ mod tests {
             Err(ResourceError::NotAbsolute { .. })
         ));
         assert!(matches!(parse_resource_location(""), Err(ResourceError::NotAFileUri { .. })));
+    }
+
+    /// `uri[..5]` sliced through the middle of a multi-byte character and panicked.
+    #[test]
+    fn non_ascii_locations_decode_or_are_refused_without_a_panic() {
+        assert_eq!(ok("/été/fmu/resources"), PathBuf::from("/été/fmu/resources"));
+        assert_eq!(ok("file:///été/fmu/resources"), PathBuf::from("/été/fmu/resources"));
+        assert_eq!(ok("file:///Users/Jos%C3%A9/fmu%20r"), PathBuf::from("/Users/José/fmu r"));
+        assert_eq!(ok("file:///tmp/%E2%82%AC%E2%82%AC"), PathBuf::from("/tmp/€€"));
+        for location in ["abcdé", "€€", "é", "filé:///x", "fil€"] {
+            assert!(
+                matches!(parse_resource_location(location), Err(ResourceError::NotAFileUri { .. })),
+                "{location}"
+            );
+        }
     }
 
     #[test]

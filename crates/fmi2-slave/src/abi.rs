@@ -111,6 +111,18 @@ fn check_array<M: Indexed>(
     }
 }
 
+/// An fmi2Boolean argument as a `bool`; anything but fmi2False (0) and fmi2True (1) is
+/// refused, naming the argument.
+fn flag<M: Indexed>(
+    inst: &Instance<M>,
+    function: &str,
+    what: &str,
+    value: fmi2Boolean,
+) -> Result<bool, fmi2Status> {
+    crate::instance::boolean(value)
+        .map_err(|why| inst.refuse(&format!("{function}: {what} {value} {why}")))
+}
+
 /// Refuses a NULL out-pointer.
 fn check_out<M: Indexed>(
     inst: &Instance<M>,
@@ -172,7 +184,10 @@ pub unsafe fn set_debug_logging<M: Indexed>(
                 Some(Ok(name)) => names.push(name),
             }
         }
-        inst.set_debug_logging(logging_on != fmi2False, &names)
+        match flag(inst, f, "loggingOn", logging_on) {
+            Ok(on) => inst.set_debug_logging(on, &names),
+            Err(s) => s,
+        }
     };
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, state::SET_DEBUG_LOGGING, body) }
@@ -267,14 +282,21 @@ pub unsafe fn setup_experiment<M: Indexed>(
     stop_time_defined: fmi2Boolean,
     stop_time: fmi2Real,
 ) -> fmi2Status {
-    let tolerance = (tolerance_defined != fmi2False).then_some(tolerance);
-    let stop_time = (stop_time_defined != fmi2False).then_some(stop_time);
+    let body = |inst: &mut Instance<M>| {
+        let f = "fmi2SetupExperiment";
+        let (tolerance_defined, stop_time_defined) = match (
+            flag(inst, f, "toleranceDefined", tolerance_defined),
+            flag(inst, f, "stopTimeDefined", stop_time_defined),
+        ) {
+            (Ok(a), Ok(b)) => (a, b),
+            (Err(s), _) | (_, Err(s)) => return s,
+        };
+        let tolerance = tolerance_defined.then_some(tolerance);
+        let stop_time = stop_time_defined.then_some(stop_time);
+        inst.setup_experiment(tolerance, start_time, stop_time)
+    };
     // SAFETY: `c` per the module contract.
-    unsafe {
-        with_instance(c, state::SETUP_EXPERIMENT, |inst: &mut Instance<M>| {
-            inst.setup_experiment(tolerance, start_time, stop_time)
-        })
-    }
+    unsafe { with_instance(c, state::SETUP_EXPERIMENT, body) }
 }
 
 /// fmi2EnterInitializationMode.
@@ -640,13 +662,20 @@ pub unsafe fn do_step<M: Indexed>(
     communication_step_size: fmi2Real,
     no_set_fmu_state_prior_to_current_point: fmi2Boolean,
 ) -> fmi2Status {
-    let no_set = no_set_fmu_state_prior_to_current_point != fmi2False;
+    let body = |inst: &mut Instance<M>| {
+        let no_set = match flag(
+            inst,
+            "fmi2DoStep",
+            "noSetFMUStatePriorToCurrentPoint",
+            no_set_fmu_state_prior_to_current_point,
+        ) {
+            Ok(b) => b,
+            Err(s) => return s,
+        };
+        inst.do_step(current_communication_point, communication_step_size, no_set)
+    };
     // SAFETY: `c` per the module contract.
-    unsafe {
-        with_instance(c, state::DO_STEP, |inst: &mut Instance<M>| {
-            inst.do_step(current_communication_point, communication_step_size, no_set)
-        })
-    }
+    unsafe { with_instance(c, state::DO_STEP, body) }
 }
 
 /// fmi2CancelStep: never legal, since no step is ever pending.
@@ -741,7 +770,7 @@ pub unsafe fn get_boolean_status<M: Indexed>(
     unsafe { with_instance(c, state::GET_BOOLEAN_STATUS, body) }
 }
 
-/// fmi2GetStringStatus: fmi2PendingStatus is an error (nothing is ever pending).
+/// fmi2GetStringStatus: fmi2PendingStatus gives fmi2Discard (nothing is ever pending).
 ///
 /// # Safety
 /// See the module documentation; `value` is NULL or writable.

@@ -16,12 +16,21 @@ use fmi_runtime::index::Indexed;
 use fmi_runtime::instance::{Core, Handle, Refusal, Saved};
 use model_description::{BaseType, Var};
 
-pub use fmi_runtime::instance::time_tolerance;
-
 use crate::ffi::*;
 use crate::log::{Category, LogSink};
 use crate::state::{Fmi2Machine, State};
 use crate::{InstanceContext, Model, ModelError};
+
+use fmi_runtime::text::num;
+
+/// Whether an fmi2Boolean is one: `Err` completes "value <v> for <name> …".
+pub fn boolean(value: fmi2Boolean) -> Result<bool, &'static str> {
+    match value {
+        fmi2False => Ok(false),
+        fmi2True => Ok(true),
+        _ => Err("is not an fmi2Boolean (fmi2False = 0 or fmi2True = 1)"),
+    }
+}
 
 /// An FMU state handed out by fmi2GetFMUstate / fmi2DeSerializeFMUstate: a clone of the
 /// model plus the runtime's own state. The master holds it as an opaque pointer; the
@@ -39,7 +48,7 @@ pub struct Instance<M: Model> {
 }
 
 /// Values of one base type as the getters and setters see them.
-pub trait Scalar: Copy + std::fmt::Debug {
+pub trait Scalar: Copy + Default + std::fmt::Debug {
     const TYPE: BaseType;
 }
 impl Scalar for f64 {
@@ -321,7 +330,7 @@ impl<M: Indexed> Instance<M> {
                 .refuse(&format!("{function}: value {x} for {name} (vr {vr}) is not finite"));
         }
         let why = check_bounds(var, x).err().unwrap_or_default();
-        self.refuse(&format!("{function}: value {x} for {name} (vr {vr}) {why}"))
+        self.refuse(&format!("{function}: value {} for {name} (vr {vr}) {why}", num(x)))
     }
 
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> fmi2Status {
@@ -393,6 +402,7 @@ impl<M: Indexed> Instance<M> {
         vrs: &[u32],
         values: &[T],
         to_f64: impl Fn(T) -> f64,
+        get: impl Fn(&M, u32) -> T,
         store: impl Fn(&mut M, u32, T) -> Result<(), ModelError>,
     ) -> fmi2Status {
         self.log.call(|| format!("{function}(vr={vrs:?}, value={values:?})"));
@@ -407,44 +417,69 @@ impl<M: Indexed> Instance<M> {
                 return self.bad_number(function, var, element, vr, x);
             }
         }
-        for (&vr, &value) in vrs.iter().zip(values) {
-            if let Err(e) = store(&mut self.core.model, vr, value) {
-                return self.model_failed(function, e, true);
-            }
-        }
-        self.values_set(function)
+        let stored = self.core.store(
+            vrs.len(),
+            |i| values[i],
+            |m, i| get(m, vrs[i]),
+            |m, i, x| store(m, vrs[i], x),
+        );
+        self.stored(function, stored)
     }
 
-    /// After a successful setter: let the model update what depends on the new values
-    /// (direct-feedthrough outputs), once per call rather than once per element.
-    fn values_set(&mut self, function: &str) -> fmi2Status {
-        match self.core.model.values_set() {
+    /// The status of a setter call after [`Core::store`]: a refusal of the model changed
+    /// nothing (fmi2Error, state unchanged), unless putting the old values back failed too
+    /// (fmi2Error, state Error).
+    fn stored(&mut self, function: &str, stored: Result<(), Refusal>) -> fmi2Status {
+        match stored {
             Ok(()) => fmi2OK,
-            Err(e) => self.model_failed(function, e, true),
+            Err(r) => self.failed(function, r, false),
         }
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi2Status {
-        self.set_numbers("fmi2SetReal", vrs, values, |x| x, |m, vr, x| m.set_real(vr, x))
+        self.set_numbers(
+            "fmi2SetReal",
+            vrs,
+            values,
+            |x| x,
+            |m, vr| m.get_real(vr),
+            |m, vr, x| m.set_real(vr, x),
+        )
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[fmi2Integer]) -> fmi2Status {
-        self.set_numbers("fmi2SetInteger", vrs, values, f64::from, |m, vr, x| m.set_integer(vr, x))
+        self.set_numbers(
+            "fmi2SetInteger",
+            vrs,
+            values,
+            f64::from,
+            |m, vr| m.get_integer(vr),
+            |m, vr, x| m.set_integer(vr, x),
+        )
     }
 
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[fmi2Boolean]) -> fmi2Status {
         self.log.call(|| format!("fmi2SetBoolean(vr={vrs:?}, value={values:?})"));
-        for &vr in vrs {
-            if let Err(s) = self.check_settable("fmi2SetBoolean", BaseType::Boolean, vr) {
-                return s;
-            }
-        }
         for (&vr, &value) in vrs.iter().zip(values) {
-            if let Err(e) = self.core.model.set_boolean(vr, value != fmi2False) {
-                return self.model_failed("fmi2SetBoolean", e, true);
+            let (var, element) = match self.check_settable("fmi2SetBoolean", BaseType::Boolean, vr)
+            {
+                Ok(found) => found,
+                Err(s) => return s,
+            };
+            if let Err(why) = boolean(value) {
+                return self.refuse(&format!(
+                    "fmi2SetBoolean: value {value} for {} (vr {vr}) {why}",
+                    var.element_name(element)
+                ));
             }
         }
-        self.values_set("fmi2SetBoolean")
+        let stored = self.core.store(
+            vrs.len(),
+            |i| values[i] == fmi2True,
+            |m, i| m.get_boolean(vrs[i]),
+            |m, i, b| m.set_boolean(vrs[i], b),
+        );
+        self.stored("fmi2SetBoolean", stored)
     }
 
     /// `values` are the master's strings, already checked to be non-null; `Err` marks a
@@ -463,13 +498,38 @@ impl<M: Indexed> Instance<M> {
                 ));
             }
         }
-        for (&vr, value) in vrs.iter().zip(values) {
+        // Strings are not on a hot path: the old values are copied, so that a refused call
+        // can put them back (as `Core::store` does for numbers).
+        let old: Vec<String> =
+            vrs.iter().map(|&vr| self.core.model.get_string(vr).to_string()).collect();
+        let mut refusal = None;
+        for (i, (&vr, value)) in vrs.iter().zip(values).enumerate() {
             let Ok(text) = value else { unreachable!("checked above") };
             if let Err(e) = self.core.model.set_string(vr, text) {
-                return self.model_failed("fmi2SetString", e, true);
+                refusal = Some((i, e));
+                break;
             }
         }
-        self.values_set("fmi2SetString")
+        let refusal = match refusal {
+            None => match self.core.model.values_set() {
+                Ok(()) => return fmi2OK,
+                Err(e) => (vrs.len(), e),
+            },
+            Some(r) => r,
+        };
+        let (stored, e) = refusal;
+        let mut restored = Ok(());
+        for i in (0..stored).rev() {
+            restored = restored.and(self.core.model.set_string(vrs[i], &old[i]));
+        }
+        let why = e.to_string();
+        let r = match restored.and_then(|()| self.core.model.values_set()) {
+            Ok(()) => Refusal::Error(why),
+            Err(again) => Refusal::Broken(format!(
+                "{why}; putting back the earlier values failed too: {again}"
+            )),
+        };
+        self.failed("fmi2SetString", r, false)
     }
 
     pub fn do_step(&mut self, t: f64, h: f64, no_set_prior: bool) -> fmi2Status {
@@ -516,6 +576,7 @@ impl<M: Indexed> Instance<M> {
                 *value = self.core.machine.last_step;
                 fmi2OK
             }
+            fmi2PendingStatus => self.nothing_pending("fmi2GetStatus"),
             _ => self.status_not_available("fmi2GetStatus", kind),
         }
     }
@@ -551,12 +612,20 @@ impl<M: Indexed> Instance<M> {
     pub fn get_string_status(&self, kind: fmi2StatusKind) -> fmi2Status {
         self.log.call(|| format!("fmi2GetStringStatus(s={kind})"));
         match kind {
-            fmi2PendingStatus => self.refuse(
-                "fmi2GetStringStatus: fmi2PendingStatus is only defined while an fmi2DoStep is pending, \
-                 and this slave never returns fmi2Pending",
-            ),
+            fmi2PendingStatus => self.nothing_pending("fmi2GetStringStatus"),
             _ => self.status_not_available("fmi2GetStringStatus", kind),
         }
+    }
+
+    /// FMI 2.0 §4.2.3: fmi2PendingStatus is only defined while an fmi2DoStep is pending, and
+    /// a status that is not available gives fmi2Discard; fmi2GetStatus and
+    /// fmi2GetStringStatus answer it alike.
+    fn nothing_pending(&self, function: &str) -> fmi2Status {
+        self.log.discard(&format!(
+            "{function}: fmi2PendingStatus is only defined while an fmi2DoStep is pending, and \
+             this slave never returns fmi2Pending"
+        ));
+        fmi2Discard
     }
 
     /// FMI 2.0 §4.2.3: a status kind a function does not provide gives fmi2Discard.
@@ -693,20 +762,5 @@ impl<M: Indexed> Instance<M> {
             },
             Err(e) => self.refuse(&format!("fmi2DeSerializeFMUstate: {e}")),
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn time_tolerance_is_absolute_near_zero_and_relative_for_large_times() {
-        assert_eq!(time_tolerance(0.0), 1e-9);
-        assert_eq!(time_tolerance(-0.5), 1e-9);
-        assert_eq!(time_tolerance(1e6), 1e-3);
-        // One ulp of a communication point far from zero is inside the tolerance.
-        let t = 123456.789_f64;
-        assert!((f64::from_bits(t.to_bits() + 1) - t).abs() < time_tolerance(t));
     }
 }

@@ -486,16 +486,14 @@ fn strings_from_get_string_stay_valid_until_the_next_get_string() {
 }
 
 #[test]
-fn a_value_the_model_rejects_puts_the_instance_into_error() {
+fn a_value_the_model_rejects_is_refused_and_leaves_the_instance_usable() {
     let fmu = Fmu::new();
     let s = fmu.set_strings(&[LABEL], &[""]);
     fmu.assert_refused(s, &[]);
     assert_eq!(fmu.last().message, "fmi2SetString: label must not be empty");
-    let s = fmu.enter();
-    fmu.assert_refused(s, &[]);
-    assert_eq!(fmu.last().message, "fmi2EnterInitializationMode called in state Error");
-    assert_eq!(fmu.reset(), fmi2OK);
+    // Nothing was changed, so the instance is not in state Error.
     fmu.init(0.0, None);
+    assert_eq!(fmu.get_strings(&[LABEL]).1, ["osc"]);
 }
 
 // --- logging ---------------------------------------------------------------------------
@@ -852,9 +850,13 @@ fn status_functions_answer_their_kinds_and_discard_the_others() {
     let mut text = null();
     // SAFETY: as above.
     let s = unsafe { fmi2GetStringStatus(fmu.c, fmi2PendingStatus, &mut text) };
-    fmu.assert_refused(
-        s,
-        &["fmi2GetStringStatus: fmi2PendingStatus is only defined while an fmi2DoStep is pending"],
+    assert_eq!(s, fmi2Discard);
+    assert!(
+        fmu.last().message.starts_with(
+            "fmi2GetStringStatus: fmi2PendingStatus is only defined while an fmi2DoStep is pending"
+        ),
+        "{:?}",
+        fmu.last()
     );
     let (s, _) = fmu.status(42);
     fmu.assert_refused(s, &["fmi2GetStatus: 42 is not an fmi2StatusKind"]);

@@ -69,6 +69,9 @@ pub const LABEL: u32 = INTERFACE.vr("label");
 pub const NOTE: u32 = INTERFACE.vr("note");
 pub const RESOURCES: u32 = INTERFACE.vr("resources");
 
+/// The largest |F| the model accepts (a domain the table does not declare).
+pub const F_LIMIT: f64 = 1e301;
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Oscillator {
     reals: [f64; N_REAL],
@@ -129,6 +132,11 @@ impl Model for Oscillator {
     }
 
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), ModelError> {
+        // A domain of the model that the table does not declare: the runtime must put back
+        // what the call stored before and leave the instance usable.
+        if vr == F && value.abs() > F_LIMIT {
+            return Err(ModelError::Error(format!("|F| must not exceed {F_LIMIT:e}")));
+        }
         self.reals[vr as usize] = value;
         Ok(())
     }
@@ -214,6 +222,14 @@ impl Model for Oscillator {
             out.extend_from_slice(&(s.len() as u32).to_le_bytes());
             out.extend_from_slice(s.as_bytes());
         }
+    }
+
+    /// The setters' rule, for restored states: the label is not empty.
+    fn validate_state(&self) -> Result<(), ModelError> {
+        if self.strings[LABEL as usize].is_empty() {
+            return Err(ModelError::Error("label must not be empty".into()));
+        }
+        Ok(())
     }
 
     fn deserialize(bytes: &[u8]) -> Result<Self, ModelError> {
