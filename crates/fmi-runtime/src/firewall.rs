@@ -33,7 +33,28 @@ thread_local! {
     static DEPTH: Cell<u32> = const { Cell::new(0) };
 }
 
+/// This thread is inside [`catch`] while an `Inside` lives (also while a panic unwinds to
+/// `catch_unwind`, which returns normally, so the count always comes back down).
+struct Inside;
+
+impl Inside {
+    #[inline]
+    fn enter() -> Inside {
+        install_quiet_hook();
+        DEPTH.with(|d| d.set(d.get() + 1));
+        Inside
+    }
+}
+
+impl Drop for Inside {
+    #[inline]
+    fn drop(&mut self) {
+        DEPTH.with(|d| d.set(d.get() - 1));
+    }
+}
+
 /// Installs the quiet hook (see the module documentation), once.
+#[inline]
 fn install_quiet_hook() {
     static INSTALL: Once = Once::new();
     INSTALL.call_once(|| {
@@ -72,10 +93,8 @@ fn drop_payload(payload: Box<dyn Any + Send>) {
 ///
 /// A panic inside `body` prints nothing (see the module documentation).
 pub fn catch<R>(body: impl FnOnce() -> R) -> Result<R, String> {
-    install_quiet_hook();
-    DEPTH.with(|d| d.set(d.get() + 1));
+    let _inside = Inside::enter();
     let outcome = catch_unwind(AssertUnwindSafe(body));
-    DEPTH.with(|d| d.set(d.get() - 1));
     outcome.map_err(|payload| {
         let text = panic_text(&*payload);
         drop_payload(payload);

@@ -31,6 +31,7 @@
 //! so a refused call changes nothing and the instance stays usable.
 
 use std::ffi::c_void;
+use std::mem::MaybeUninit;
 
 use model_description::{BaseType, DefaultExperiment};
 
@@ -387,33 +388,36 @@ impl<M: Indexed, S: Machine> Core<M, S> {
         get: impl Fn(&M, usize) -> T,
         set: impl Fn(&mut M, usize, T) -> Result<(), ModelError>,
     ) -> Result<(), Refusal> {
-        let mut stack = [T::default(); 64];
+        // The old values, read just before each is overwritten. Up to 64 on the stack and
+        // left uninitialized (this is every setter call's path; zeroing 512 bytes showed),
+        // more on the heap.
+        let mut stack = [const { MaybeUninit::<T>::uninit() }; 64];
         let mut heap = Vec::new();
-        let old: &mut [T] = if n <= stack.len() {
+        let old: &mut [MaybeUninit<T>] = if n <= stack.len() {
             &mut stack[..n]
         } else {
-            heap.resize(n, T::default());
+            heap.resize(n, MaybeUninit::new(T::default()));
             &mut heap
         };
         for i in 0..n {
-            old[i] = get(&self.model, i);
+            old[i].write(get(&self.model, i));
             if let Err(e) = set(&mut self.model, i, value(i)) {
-                return Err(self.put_back(old, i, &set, e));
+                return Err(self.put_back(&old[..i], &set, e));
             }
         }
         match self.model.values_set() {
             Ok(()) => Ok(()),
-            Err(e) => Err(self.put_back(old, n, &set, e)),
+            Err(e) => Err(self.put_back(old, &set, e)),
         }
     }
 
-    /// Puts back the first `stored` old values after the model refused a setter call with
-    /// `e`, and lets the model update what depends on them again.
+    /// Puts back the old values of the elements stored so far (`old[i]` for element `i`)
+    /// after the model refused a setter call with `e`, and lets the model update what
+    /// depends on them again.
     #[cold]
     fn put_back<T: Copy>(
         &mut self,
-        old: &[T],
-        stored: usize,
+        old: &[MaybeUninit<T>],
         set: &impl Fn(&mut M, usize, T) -> Result<(), ModelError>,
         e: ModelError,
     ) -> Refusal {
@@ -421,8 +425,12 @@ impl<M: Indexed, S: Machine> Core<M, S> {
             ModelError::Discard(m) | ModelError::Terminal(m) | ModelError::Error(m) => m,
         };
         let mut restored = Ok(());
-        for i in (0..stored).rev() {
-            restored = restored.and(set(&mut self.model, i, old[i]));
+        for (i, x) in old.iter().enumerate().rev() {
+            // SAFETY: `store` passes exactly the elements it wrote before storing the new
+            // value (`old[..i]` when element `i` was refused, all `n` when `values_set` was),
+            // so every one is initialized.
+            let x = unsafe { x.assume_init_read() };
+            restored = restored.and(set(&mut self.model, i, x));
         }
         match restored.and_then(|()| self.model.values_set()) {
             Ok(()) => Refusal::Error(why),
