@@ -85,7 +85,8 @@ pub enum BlobError {
     #[error("serialized FMU state has {extra} trailing bytes after its checksum")]
     TrailingBytes { extra: usize },
     #[error(
-        "serialized FMU state is corrupted: checksum {stored:#018x} stored, {computed:#018x} computed"
+        "serialized FMU state is corrupted: checksum {stored:#018x} stored, \
+         {computed:#018x} computed"
     )]
     Checksum { stored: u64, computed: u64 },
     #[error(

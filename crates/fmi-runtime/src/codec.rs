@@ -23,6 +23,7 @@
 
 /// Why bytes are not a state of this layout.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum CodecError {
     #[error("does not start with the tag {expected:?} (another model, or another layout version)")]
     Tag { expected: String },

@@ -39,7 +39,11 @@ pub struct Experiment {
 ///   definite, a non-finite state, the model's valid region left); fmi2DoStep returns
 ///   fmi2Discard, the state is the last good one, and fmi2GetBooleanStatus(fmi2Terminated)
 ///   answers fmi2True, so that a generic master stops cleanly.
-/// - `Error`: the instance is unusable until reset.
+/// - `Error`: the instance is unusable until reset. (In a setter, any refusal is rolled back
+///   by the runtime and leaves the instance usable.)
+///
+/// Not `#[non_exhaustive]`: models and their tests match on it, and a new kind of refusal
+/// would be a change of the contract every runtime and model must handle.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ModelError {
     #[error("{0}")]

@@ -608,7 +608,10 @@ pub unsafe fn get_directional_derivative<M: Indexed>(
     _dv_unknown: *mut fmi2Real,
 ) -> fmi2Status {
     let body = |inst: &mut Instance<M>| {
-        inst.refuse("fmi2GetDirectionalDerivative: not provided by this FMU (providesDirectionalDerivative=\"false\")")
+        inst.refuse(
+            "fmi2GetDirectionalDerivative: not provided by this FMU \
+             (providesDirectionalDerivative=\"false\")",
+        )
     };
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, state::GET_DIRECTIONAL_DERIVATIVE, body) }
@@ -628,7 +631,10 @@ pub unsafe fn set_real_input_derivatives<M: Indexed>(
     _value: *const fmi2Real,
 ) -> fmi2Status {
     let body = |inst: &mut Instance<M>| {
-        inst.refuse("fmi2SetRealInputDerivatives: not supported by this FMU (canInterpolateInputs=\"false\")")
+        inst.refuse(
+            "fmi2SetRealInputDerivatives: not supported by this FMU \
+             (canInterpolateInputs=\"false\")",
+        )
     };
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, state::SET_REAL_INPUT_DERIVATIVES, body) }
@@ -646,7 +652,10 @@ pub unsafe fn get_real_output_derivatives<M: Indexed>(
     _value: *mut fmi2Real,
 ) -> fmi2Status {
     let body = |inst: &mut Instance<M>| {
-        inst.refuse("fmi2GetRealOutputDerivatives: not supported by this FMU (maxOutputDerivativeOrder=\"0\")")
+        inst.refuse(
+            "fmi2GetRealOutputDerivatives: not supported by this FMU \
+             (maxOutputDerivativeOrder=\"0\")",
+        )
     };
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, state::GET_REAL_OUTPUT_DERIVATIVES, body) }

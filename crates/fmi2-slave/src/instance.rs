@@ -13,7 +13,7 @@ use std::ffi::{CStr, CString};
 
 use fmi_runtime::access::{check_bounds, may_set, within_bounds};
 use fmi_runtime::index::Indexed;
-use fmi_runtime::instance::{Core, Handle, Refusal, Saved};
+use fmi_runtime::instance::{Core, Handle, Refusal};
 use model_description::{BaseType, Var};
 
 use crate::ffi::*;
@@ -31,11 +31,6 @@ pub fn boolean(value: fmi2Boolean) -> Result<bool, &'static str> {
         _ => Err("is not an fmi2Boolean (fmi2False = 0 or fmi2True = 1)"),
     }
 }
-
-/// An FMU state handed out by fmi2GetFMUstate / fmi2DeSerializeFMUstate: a clone of the
-/// model plus the runtime's own state. The master holds it as an opaque pointer; the
-/// instance's core keeps a list of the ones it owns.
-pub type FmuState<M> = Saved<M, Fmi2Machine>;
 
 /// What `fmi2Component` points to.
 pub struct Instance<M: Model> {
@@ -68,13 +63,17 @@ impl<M: Indexed> Instance<M> {
         resource_location: Option<&str>,
     ) -> Option<Instance<M>> {
         log.call(|| {
-            format!("fmi2Instantiate(instanceName={name:?}, fmuType={fmu_type}, fmuGUID={guid:?}, fmuResourceLocation={resource_location:?})")
+            format!(
+                "fmi2Instantiate(instanceName={name:?}, fmuType={fmu_type}, fmuGUID={guid:?}, \
+                 fmuResourceLocation={resource_location:?})"
+            )
         });
         if fmu_type != fmi2CoSimulation {
             let what =
                 if fmu_type == fmi2ModelExchange { "fmi2ModelExchange" } else { "not an fmi2Type" };
             log.error(&format!(
-                "fmi2Instantiate: fmuType {fmu_type} ({what}) is not supported; this FMU provides Co-Simulation only"
+                "fmi2Instantiate: fmuType {fmu_type} ({what}) is not supported; this FMU provides \
+                 Co-Simulation only"
             ));
             return None;
         }
@@ -204,7 +203,10 @@ impl<M: Indexed> Instance<M> {
         stop_time: Option<f64>,
     ) -> fmi2Status {
         self.log.call(|| {
-            format!("fmi2SetupExperiment(tolerance={tolerance:?}, startTime={start_time}, stopTime={stop_time:?})")
+            format!(
+                "fmi2SetupExperiment(tolerance={tolerance:?}, startTime={start_time}, \
+                 stopTime={stop_time:?})"
+            )
         });
         match self.core.setup_experiment(tolerance, start_time, stop_time) {
             Ok(()) => fmi2OK,
@@ -733,8 +735,8 @@ impl<M: Indexed> Instance<M> {
                 fmi2OK
             }
             Ok(bytes) => self.refuse(&format!(
-                "fmi2SerializeFMUstate: the buffer of {} bytes is too small for the {}-byte FMU state \
-                 (ask fmi2SerializedFMUstateSize)",
+                "fmi2SerializeFMUstate: the buffer of {} bytes is too small for the {}-byte FMU \
+                 state (ask fmi2SerializedFMUstateSize)",
                 out.len(),
                 bytes.len()
             )),

@@ -19,23 +19,36 @@
 //! serialized form, the logging core, the resource-folder decoders, the panic firewall) is
 //! the crate `fmi-runtime`, re-exported here as far as an FMU crate needs it. A model only
 //! stores values, steps and (de)serializes itself. There is no global mutable state: an
-//! `fmi2Component` is a leaked `Box` of one [`instance::Instance`], which owns everything of
-//! that instance.
+//! `fmi2Component` is a leaked `Box` of one instance, which owns everything of that
+//! instance.
 
-pub mod abi;
-pub mod blob;
+// What a model author uses: the `Model` trait and its types, the state codec, the variable
+// table's types, the export macro, and the C types (a test master needs them too).
 pub mod ffi;
-pub mod instance;
-pub mod log;
+pub use fmi_runtime::model::*;
+pub use fmi_runtime::{codec, model_description};
+
+// What the export macro needs, at paths it can name; not an API.
+#[doc(hidden)]
+pub mod abi;
+#[doc(hidden)]
+pub use fmi_runtime::{index, vr_index};
+
+// The FMI 2.0 state machine and blob format: public only for the crate's C-ABI tests,
+// which build and take apart serialized states.
+#[doc(hidden)]
+pub mod blob;
+#[doc(hidden)]
 pub mod state;
 
-pub use fmi_runtime::model::*;
-pub use fmi_runtime::{codec, index, model_description, resource, vr_index};
+mod instance;
+mod log;
 /// Exports the FMI 2.0 Co-Simulation C API for a model type: invoke it once, at the crate
 /// root of the FMU's `cdylib`, as `fmi2_slave::export_fmi2!(MyModel);`.
 ///
 /// It implements [`index::Indexed`] for the model (the compile-time value-reference index of
-/// `Model::INTERFACE`) and defines the 34 functions `fmi2GetTypesPlatform` … `fmi2GetStringStatus` as
+/// `Model::INTERFACE`) and defines the 34 functions `fmi2GetTypesPlatform` …
+/// `fmi2GetStringStatus` as
 /// `#[unsafe(no_mangle)] pub unsafe extern "C" fn` with the exact signatures of
 /// `fmi2FunctionTypes.h`; each forwards to `fmi2_slave::abi::<function>::<MyModel>`.
 /// Model-Exchange-only functions are not exported (the FMU is Co-Simulation only).
@@ -61,7 +74,12 @@ pub use fmi_runtime::{codec, index, model_description, resource, vr_index};
 ///     version: "1",
 ///     units: &[],
 ///     log_categories: STANDARD_LOG_CATEGORIES,
-///     default_experiment: DefaultExperiment { start_time: 0.0, stop_time: None, tolerance: None, step_size: 0.1 },
+///     default_experiment: DefaultExperiment {
+///         start_time: 0.0,
+///         stop_time: None,
+///         tolerance: None,
+///         step_size: 0.1,
+///     },
 ///     capabilities: Capabilities::RUNTIME,
 ///     variables: &[
 ///         Var::real("rate").tunable_parameter().start(Start::Real(&[1.0])),
@@ -88,7 +106,11 @@ pub use fmi_runtime::{codec, index, model_description, resource, vr_index};
 ///     fn set_integer(&mut self, _: u32, _: i32) -> Result<(), ModelError> { unreachable!() }
 ///     fn set_boolean(&mut self, _: u32, _: bool) -> Result<(), ModelError> { unreachable!() }
 ///     fn set_string(&mut self, _: u32, _: &str) -> Result<(), ModelError> { unreachable!() }
-///     fn enter_initialization(&mut self, _: &Experiment, _: &mut dyn Log) -> Result<(), ModelError> {
+///     fn enter_initialization(
+///         &mut self,
+///         _: &Experiment,
+///         _: &mut dyn Log,
+///     ) -> Result<(), ModelError> {
 ///         Ok(())
 ///     }
 ///     fn exit_initialization(&mut self, _: &mut dyn Log) -> Result<(), ModelError> {
@@ -103,7 +125,8 @@ pub use fmi_runtime::{codec, index, model_description, resource, vr_index};
 ///         out.extend_from_slice(&self.y.to_le_bytes());
 ///     }
 ///     fn deserialize(bytes: &[u8]) -> Result<Self, ModelError> {
-///         let b: &[u8; 16] = bytes.try_into().map_err(|_| ModelError::Error("need 16 bytes".into()))?;
+///         let b: &[u8; 16] =
+///             bytes.try_into().map_err(|_| ModelError::Error("need 16 bytes".into()))?;
 ///         let f = |i: usize| f64::from_le_bytes(b[i..i + 8].try_into().unwrap());
 ///         Ok(Ramp { rate: f(0), y: f(8) })
 ///     }
@@ -125,306 +148,314 @@ macro_rules! export_fmi2 {
                 &$crate::vr_index!(<$model as $crate::Model>::INTERFACE);
         }
 
-        #[doc = "`fmi2GetTypesPlatform`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
+        /// `fmi2GetTypesPlatform`: the generic implementation in `fmi2_slave::abi`.
+        ///
+        /// # Safety
+        /// The FMI 2.0 calling contract.
         #[unsafe(no_mangle)]
         #[allow(non_snake_case)]
         pub unsafe extern "C" fn fmi2GetTypesPlatform() -> *const ::core::ffi::c_char {
             $crate::abi::get_types_platform()
         }
 
-        #[doc = "`fmi2GetVersion`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
+        /// `fmi2GetVersion`: the generic implementation in `fmi2_slave::abi`.
+        ///
+        /// # Safety
+        /// The FMI 2.0 calling contract.
         #[unsafe(no_mangle)]
         #[allow(non_snake_case)]
         pub unsafe extern "C" fn fmi2GetVersion() -> *const ::core::ffi::c_char {
             $crate::abi::get_version()
         }
 
-        #[doc = "`fmi2SetDebugLogging`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2SetDebugLogging(c: $crate::ffi::fmi2Component, loggingOn: $crate::ffi::fmi2Boolean, nCategories: usize, categories: *const $crate::ffi::fmi2String) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `set_debug_logging` documents.
-            unsafe { $crate::abi::set_debug_logging::<$model>(c, loggingOn, nCategories, categories) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2SetDebugLogging => set_debug_logging(
+                c: $crate::ffi::fmi2Component,
+                loggingOn: $crate::ffi::fmi2Boolean,
+                nCategories: usize,
+                categories: *const $crate::ffi::fmi2String,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2Instantiate`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2Instantiate(instanceName: $crate::ffi::fmi2String, fmuType: $crate::ffi::fmi2Type, fmuGUID: $crate::ffi::fmi2String, fmuResourceLocation: $crate::ffi::fmi2String, functions: *const $crate::ffi::fmi2CallbackFunctions, visible: $crate::ffi::fmi2Boolean, loggingOn: $crate::ffi::fmi2Boolean) -> $crate::ffi::fmi2Component {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `instantiate` documents.
-            unsafe { $crate::abi::instantiate::<$model>(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2Instantiate => instantiate(
+                instanceName: $crate::ffi::fmi2String,
+                fmuType: $crate::ffi::fmi2Type,
+                fmuGUID: $crate::ffi::fmi2String,
+                fmuResourceLocation: $crate::ffi::fmi2String,
+                functions: *const $crate::ffi::fmi2CallbackFunctions,
+                visible: $crate::ffi::fmi2Boolean,
+                loggingOn: $crate::ffi::fmi2Boolean,
+            ) -> $crate::ffi::fmi2Component
         }
 
-        #[doc = "`fmi2FreeInstance`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2FreeInstance(c: $crate::ffi::fmi2Component) {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `free_instance` documents.
-            unsafe { $crate::abi::free_instance::<$model>(c) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2FreeInstance => free_instance(
+                c: $crate::ffi::fmi2Component,
+            ) -> ()
         }
 
-        #[doc = "`fmi2SetupExperiment`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2SetupExperiment(c: $crate::ffi::fmi2Component, toleranceDefined: $crate::ffi::fmi2Boolean, tolerance: $crate::ffi::fmi2Real, startTime: $crate::ffi::fmi2Real, stopTimeDefined: $crate::ffi::fmi2Boolean, stopTime: $crate::ffi::fmi2Real) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `setup_experiment` documents.
-            unsafe { $crate::abi::setup_experiment::<$model>(c, toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2SetupExperiment => setup_experiment(
+                c: $crate::ffi::fmi2Component,
+                toleranceDefined: $crate::ffi::fmi2Boolean,
+                tolerance: $crate::ffi::fmi2Real,
+                startTime: $crate::ffi::fmi2Real,
+                stopTimeDefined: $crate::ffi::fmi2Boolean,
+                stopTime: $crate::ffi::fmi2Real,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2EnterInitializationMode`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2EnterInitializationMode(c: $crate::ffi::fmi2Component) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `enter_initialization_mode` documents.
-            unsafe { $crate::abi::enter_initialization_mode::<$model>(c) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2EnterInitializationMode => enter_initialization_mode(
+                c: $crate::ffi::fmi2Component,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2ExitInitializationMode`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2ExitInitializationMode(c: $crate::ffi::fmi2Component) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `exit_initialization_mode` documents.
-            unsafe { $crate::abi::exit_initialization_mode::<$model>(c) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2ExitInitializationMode => exit_initialization_mode(
+                c: $crate::ffi::fmi2Component,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2Terminate`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2Terminate(c: $crate::ffi::fmi2Component) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `terminate` documents.
-            unsafe { $crate::abi::terminate::<$model>(c) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2Terminate => terminate(
+                c: $crate::ffi::fmi2Component,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2Reset`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2Reset(c: $crate::ffi::fmi2Component) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `reset` documents.
-            unsafe { $crate::abi::reset::<$model>(c) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2Reset => reset(
+                c: $crate::ffi::fmi2Component,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2GetReal`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2GetReal(c: $crate::ffi::fmi2Component, vr: *const $crate::ffi::fmi2ValueReference, nvr: usize, value: *mut $crate::ffi::fmi2Real) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `get_real` documents.
-            unsafe { $crate::abi::get_real::<$model>(c, vr, nvr, value) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2GetReal => get_real(
+                c: $crate::ffi::fmi2Component,
+                vr: *const $crate::ffi::fmi2ValueReference,
+                nvr: usize,
+                value: *mut $crate::ffi::fmi2Real,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2GetInteger`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2GetInteger(c: $crate::ffi::fmi2Component, vr: *const $crate::ffi::fmi2ValueReference, nvr: usize, value: *mut $crate::ffi::fmi2Integer) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `get_integer` documents.
-            unsafe { $crate::abi::get_integer::<$model>(c, vr, nvr, value) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2GetInteger => get_integer(
+                c: $crate::ffi::fmi2Component,
+                vr: *const $crate::ffi::fmi2ValueReference,
+                nvr: usize,
+                value: *mut $crate::ffi::fmi2Integer,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2GetBoolean`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2GetBoolean(c: $crate::ffi::fmi2Component, vr: *const $crate::ffi::fmi2ValueReference, nvr: usize, value: *mut $crate::ffi::fmi2Boolean) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `get_boolean` documents.
-            unsafe { $crate::abi::get_boolean::<$model>(c, vr, nvr, value) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2GetBoolean => get_boolean(
+                c: $crate::ffi::fmi2Component,
+                vr: *const $crate::ffi::fmi2ValueReference,
+                nvr: usize,
+                value: *mut $crate::ffi::fmi2Boolean,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2GetString`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2GetString(c: $crate::ffi::fmi2Component, vr: *const $crate::ffi::fmi2ValueReference, nvr: usize, value: *mut $crate::ffi::fmi2String) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `get_string` documents.
-            unsafe { $crate::abi::get_string::<$model>(c, vr, nvr, value) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2GetString => get_string(
+                c: $crate::ffi::fmi2Component,
+                vr: *const $crate::ffi::fmi2ValueReference,
+                nvr: usize,
+                value: *mut $crate::ffi::fmi2String,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2SetReal`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2SetReal(c: $crate::ffi::fmi2Component, vr: *const $crate::ffi::fmi2ValueReference, nvr: usize, value: *const $crate::ffi::fmi2Real) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `set_real` documents.
-            unsafe { $crate::abi::set_real::<$model>(c, vr, nvr, value) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2SetReal => set_real(
+                c: $crate::ffi::fmi2Component,
+                vr: *const $crate::ffi::fmi2ValueReference,
+                nvr: usize,
+                value: *const $crate::ffi::fmi2Real,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2SetInteger`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2SetInteger(c: $crate::ffi::fmi2Component, vr: *const $crate::ffi::fmi2ValueReference, nvr: usize, value: *const $crate::ffi::fmi2Integer) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `set_integer` documents.
-            unsafe { $crate::abi::set_integer::<$model>(c, vr, nvr, value) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2SetInteger => set_integer(
+                c: $crate::ffi::fmi2Component,
+                vr: *const $crate::ffi::fmi2ValueReference,
+                nvr: usize,
+                value: *const $crate::ffi::fmi2Integer,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2SetBoolean`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2SetBoolean(c: $crate::ffi::fmi2Component, vr: *const $crate::ffi::fmi2ValueReference, nvr: usize, value: *const $crate::ffi::fmi2Boolean) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `set_boolean` documents.
-            unsafe { $crate::abi::set_boolean::<$model>(c, vr, nvr, value) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2SetBoolean => set_boolean(
+                c: $crate::ffi::fmi2Component,
+                vr: *const $crate::ffi::fmi2ValueReference,
+                nvr: usize,
+                value: *const $crate::ffi::fmi2Boolean,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2SetString`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2SetString(c: $crate::ffi::fmi2Component, vr: *const $crate::ffi::fmi2ValueReference, nvr: usize, value: *const $crate::ffi::fmi2String) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `set_string` documents.
-            unsafe { $crate::abi::set_string::<$model>(c, vr, nvr, value) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2SetString => set_string(
+                c: $crate::ffi::fmi2Component,
+                vr: *const $crate::ffi::fmi2ValueReference,
+                nvr: usize,
+                value: *const $crate::ffi::fmi2String,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2GetFMUstate`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2GetFMUstate(c: $crate::ffi::fmi2Component, FMUstate: *mut $crate::ffi::fmi2FMUstate) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `get_fmu_state` documents.
-            unsafe { $crate::abi::get_fmu_state::<$model>(c, FMUstate) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2GetFMUstate => get_fmu_state(
+                c: $crate::ffi::fmi2Component,
+                FMUstate: *mut $crate::ffi::fmi2FMUstate,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2SetFMUstate`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2SetFMUstate(c: $crate::ffi::fmi2Component, FMUstate: $crate::ffi::fmi2FMUstate) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `set_fmu_state` documents.
-            unsafe { $crate::abi::set_fmu_state::<$model>(c, FMUstate) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2SetFMUstate => set_fmu_state(
+                c: $crate::ffi::fmi2Component,
+                FMUstate: $crate::ffi::fmi2FMUstate,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2FreeFMUstate`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2FreeFMUstate(c: $crate::ffi::fmi2Component, FMUstate: *mut $crate::ffi::fmi2FMUstate) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `free_fmu_state` documents.
-            unsafe { $crate::abi::free_fmu_state::<$model>(c, FMUstate) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2FreeFMUstate => free_fmu_state(
+                c: $crate::ffi::fmi2Component,
+                FMUstate: *mut $crate::ffi::fmi2FMUstate,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2SerializedFMUstateSize`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: $crate::ffi::fmi2Component, FMUstate: $crate::ffi::fmi2FMUstate, size: *mut usize) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `serialized_fmu_state_size` documents.
-            unsafe { $crate::abi::serialized_fmu_state_size::<$model>(c, FMUstate, size) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2SerializedFMUstateSize => serialized_fmu_state_size(
+                c: $crate::ffi::fmi2Component,
+                FMUstate: $crate::ffi::fmi2FMUstate,
+                size: *mut usize,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2SerializeFMUstate`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2SerializeFMUstate(c: $crate::ffi::fmi2Component, FMUstate: $crate::ffi::fmi2FMUstate, serializedState: *mut $crate::ffi::fmi2Byte, size: usize) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `serialize_fmu_state` documents.
-            unsafe { $crate::abi::serialize_fmu_state::<$model>(c, FMUstate, serializedState, size) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2SerializeFMUstate => serialize_fmu_state(
+                c: $crate::ffi::fmi2Component,
+                FMUstate: $crate::ffi::fmi2FMUstate,
+                serializedState: *mut $crate::ffi::fmi2Byte,
+                size: usize,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2DeSerializeFMUstate`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: $crate::ffi::fmi2Component, serializedState: *const $crate::ffi::fmi2Byte, size: usize, FMUstate: *mut $crate::ffi::fmi2FMUstate) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `deserialize_fmu_state` documents.
-            unsafe { $crate::abi::deserialize_fmu_state::<$model>(c, serializedState, size, FMUstate) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2DeSerializeFMUstate => deserialize_fmu_state(
+                c: $crate::ffi::fmi2Component,
+                serializedState: *const $crate::ffi::fmi2Byte,
+                size: usize,
+                FMUstate: *mut $crate::ffi::fmi2FMUstate,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2GetDirectionalDerivative`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: $crate::ffi::fmi2Component, vUnknown_ref: *const $crate::ffi::fmi2ValueReference, nUnknown: usize, vKnown_ref: *const $crate::ffi::fmi2ValueReference, nKnown: usize, dvKnown: *const $crate::ffi::fmi2Real, dvUnknown: *mut $crate::ffi::fmi2Real) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `get_directional_derivative` documents.
-            unsafe { $crate::abi::get_directional_derivative::<$model>(c, vUnknown_ref, nUnknown, vKnown_ref, nKnown, dvKnown, dvUnknown) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2GetDirectionalDerivative => get_directional_derivative(
+                c: $crate::ffi::fmi2Component,
+                vUnknown_ref: *const $crate::ffi::fmi2ValueReference,
+                nUnknown: usize,
+                vKnown_ref: *const $crate::ffi::fmi2ValueReference,
+                nKnown: usize,
+                dvKnown: *const $crate::ffi::fmi2Real,
+                dvUnknown: *mut $crate::ffi::fmi2Real,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2SetRealInputDerivatives`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: $crate::ffi::fmi2Component, vr: *const $crate::ffi::fmi2ValueReference, nvr: usize, order: *const $crate::ffi::fmi2Integer, value: *const $crate::ffi::fmi2Real) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `set_real_input_derivatives` documents.
-            unsafe { $crate::abi::set_real_input_derivatives::<$model>(c, vr, nvr, order, value) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2SetRealInputDerivatives => set_real_input_derivatives(
+                c: $crate::ffi::fmi2Component,
+                vr: *const $crate::ffi::fmi2ValueReference,
+                nvr: usize,
+                order: *const $crate::ffi::fmi2Integer,
+                value: *const $crate::ffi::fmi2Real,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2GetRealOutputDerivatives`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: $crate::ffi::fmi2Component, vr: *const $crate::ffi::fmi2ValueReference, nvr: usize, order: *const $crate::ffi::fmi2Integer, value: *mut $crate::ffi::fmi2Real) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `get_real_output_derivatives` documents.
-            unsafe { $crate::abi::get_real_output_derivatives::<$model>(c, vr, nvr, order, value) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2GetRealOutputDerivatives => get_real_output_derivatives(
+                c: $crate::ffi::fmi2Component,
+                vr: *const $crate::ffi::fmi2ValueReference,
+                nvr: usize,
+                order: *const $crate::ffi::fmi2Integer,
+                value: *mut $crate::ffi::fmi2Real,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2DoStep`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2DoStep(c: $crate::ffi::fmi2Component, currentCommunicationPoint: $crate::ffi::fmi2Real, communicationStepSize: $crate::ffi::fmi2Real, noSetFMUStatePriorToCurrentPoint: $crate::ffi::fmi2Boolean) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `do_step` documents.
-            unsafe { $crate::abi::do_step::<$model>(c, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2DoStep => do_step(
+                c: $crate::ffi::fmi2Component,
+                currentCommunicationPoint: $crate::ffi::fmi2Real,
+                communicationStepSize: $crate::ffi::fmi2Real,
+                noSetFMUStatePriorToCurrentPoint: $crate::ffi::fmi2Boolean,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2CancelStep`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2CancelStep(c: $crate::ffi::fmi2Component) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `cancel_step` documents.
-            unsafe { $crate::abi::cancel_step::<$model>(c) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2CancelStep => cancel_step(
+                c: $crate::ffi::fmi2Component,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2GetStatus`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2GetStatus(c: $crate::ffi::fmi2Component, s: $crate::ffi::fmi2StatusKind, value: *mut $crate::ffi::fmi2Status) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `get_status` documents.
-            unsafe { $crate::abi::get_status::<$model>(c, s, value) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2GetStatus => get_status(
+                c: $crate::ffi::fmi2Component,
+                s: $crate::ffi::fmi2StatusKind,
+                value: *mut $crate::ffi::fmi2Status,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2GetRealStatus`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2GetRealStatus(c: $crate::ffi::fmi2Component, s: $crate::ffi::fmi2StatusKind, value: *mut $crate::ffi::fmi2Real) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `get_real_status` documents.
-            unsafe { $crate::abi::get_real_status::<$model>(c, s, value) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2GetRealStatus => get_real_status(
+                c: $crate::ffi::fmi2Component,
+                s: $crate::ffi::fmi2StatusKind,
+                value: *mut $crate::ffi::fmi2Real,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2GetIntegerStatus`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2GetIntegerStatus(c: $crate::ffi::fmi2Component, s: $crate::ffi::fmi2StatusKind, value: *mut $crate::ffi::fmi2Integer) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `get_integer_status` documents.
-            unsafe { $crate::abi::get_integer_status::<$model>(c, s, value) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2GetIntegerStatus => get_integer_status(
+                c: $crate::ffi::fmi2Component,
+                s: $crate::ffi::fmi2StatusKind,
+                value: *mut $crate::ffi::fmi2Integer,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2GetBooleanStatus`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
-        #[unsafe(no_mangle)]
-        #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2GetBooleanStatus(c: $crate::ffi::fmi2Component, s: $crate::ffi::fmi2StatusKind, value: *mut $crate::ffi::fmi2Boolean) -> $crate::ffi::fmi2Status {
-            // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `get_boolean_status` documents.
-            unsafe { $crate::abi::get_boolean_status::<$model>(c, s, value) }
+        $crate::__export_fmi2_function! {
+            $model, fmi2GetBooleanStatus => get_boolean_status(
+                c: $crate::ffi::fmi2Component,
+                s: $crate::ffi::fmi2StatusKind,
+                value: *mut $crate::ffi::fmi2Boolean,
+            ) -> $crate::ffi::fmi2Status
         }
 
-        #[doc = "`fmi2GetStringStatus`: the generic implementation in `fmi2_slave::abi`.\n\n# Safety\nThe FMI 2.0 calling contract."]
+        $crate::__export_fmi2_function! {
+            $model, fmi2GetStringStatus => get_string_status(
+                c: $crate::ffi::fmi2Component,
+                s: $crate::ffi::fmi2StatusKind,
+                value: *mut $crate::ffi::fmi2String,
+            ) -> $crate::ffi::fmi2Status
+        }
+    };
+}
+
+/// One exported fmi2 function of [`export_fmi2!`]: `name => generic(arguments) -> return`
+/// forwards its arguments unchanged to `fmi2_slave::abi::generic::<Model>`.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __export_fmi2_function {
+    ($model:ty, $name:ident => $generic:ident($($arg:ident: $ty:ty,)*) -> $ret:ty) => {
+        #[doc = concat!(
+            "`", stringify!($name), "`: the generic implementation in `fmi2_slave::abi`."
+        )]
+        ///
+        /// # Safety
+        /// The FMI 2.0 calling contract.
         #[unsafe(no_mangle)]
         #[allow(non_snake_case)]
-        pub unsafe extern "C" fn fmi2GetStringStatus(c: $crate::ffi::fmi2Component, s: $crate::ffi::fmi2StatusKind, value: *mut $crate::ffi::fmi2String) -> $crate::ffi::fmi2Status {
+        pub unsafe extern "C" fn $name($($arg: $ty),*) -> $ret {
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-            // upholds the contract `get_string_status` documents.
-            unsafe { $crate::abi::get_string_status::<$model>(c, s, value) }
+            // upholds the contract the generic function documents.
+            unsafe { $crate::abi::$generic::<$model>($($arg),*) }
         }
     };
 }

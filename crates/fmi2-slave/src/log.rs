@@ -41,12 +41,6 @@ pub fn sink(callbacks: fmi2CallbackFunctions, instance_name: &str, logging_on: b
     LogSink::new(Fmi2Logger { callbacks, instance_name }, logging_on)
 }
 
-impl Fmi2Logger {
-    pub fn callbacks(&self) -> fmi2CallbackFunctions {
-        self.callbacks
-    }
-}
-
 impl Deliver for Fmi2Logger {
     fn deliver(&self, level: Level, category: Category, message: &CStr) {
         let Some(logger) = self.callbacks.logger else { return };

@@ -357,7 +357,19 @@ fn the_exported_value_reference_index_agrees_with_the_variable_table() {
     use fmi2_slave::index::Indexed;
     use fmi2_slave::model_description::BaseType;
     let index = <Oscillator as Indexed>::VR_INDEX;
-    assert!(std::ptr::eq(index.interface, support::interface()));
+    let table = support::interface();
+    // The index was built from this table: the same variables, entry by entry, and every
+    // value reference of the table resolves in the index to its own variable and element.
+    // (Not pointer identity: each use of a `const` may be its own copy.)
+    assert_eq!(index.interface.guid(), table.guid());
+    assert_eq!(index.interface.variables.len(), table.variables.len());
+    for (a, b) in index.interface.variables.iter().zip(table.variables) {
+        assert_eq!((a.name, a.ty, a.count()), (b.name, b.ty, b.count()));
+    }
+    for (var, element, vr) in table.scalars() {
+        let (found, e) = index.lookup(var.ty, vr).expect("every scalar has a slot");
+        assert_eq!((found.name, e), (var.name, element), "{:?} vr {vr}", var.ty);
+    }
     assert_eq!(index.agrees_with_interface(), Ok(()));
     // Every value reference of every type reads through the C ABI; the first one past the
     // end of each type is refused.
@@ -541,7 +553,8 @@ fn debug_logging_switches_call_and_model_messages_per_category() {
     assert_eq!((log[0].status, log[0].category.as_str()), (fmi2OK, "logCalls"));
     assert_eq!(
         log[0].message,
-        "fmi2DoStep(currentCommunicationPoint=0, communicationStepSize=0.25, noSetFMUStatePriorToCurrentPoint=false)"
+        "fmi2DoStep(currentCommunicationPoint=0, communicationStepSize=0.25, \
+         noSetFMUStatePriorToCurrentPoint=false)"
     );
     assert_eq!(fmu.debug_logging(false, &["logCalls"]), fmi2OK);
     assert_eq!(fmu.debug_logging(true, &["logModel"]), fmi2OK);
