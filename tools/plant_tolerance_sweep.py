@@ -8,7 +8,7 @@ rel_tol = abs_tol, and reports for each the largest |q error| and |qd error| ove
 the right-hand-side evaluations per communication step (mean and largest). The reference
 trajectory does not depend on the FMU's tolerance, so it is computed once per robot.
 
-The accuracy contract of the plant issue is max |q error| <= 1e-8.
+The plant's accuracy contract is max |q error| <= 1e-8.
 
 Usage (from the repository root, with the FMUs packaged):
     .venv/bin/python tools/plant_tolerance_sweep.py [--fmus build/fmus]

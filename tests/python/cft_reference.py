@@ -1,14 +1,15 @@
 """An independent reference model of the CFT robot, for the plant FMU's accuracy test.
 
 Written from the report (Appendix A, Table B.1, eq. 2.3, eq. 4.1, Table 4.1) and the
-team's note on its OCR defects (shared/notes/cft-model.md), without looking at the Rust code:
+project's record of its OCR defects (crates/cft-model/docs/repairs.md), without looking at
+the Rust code:
 
-* M(q): the ten entries of Appendix A typed as sympy expressions, with the note's plain
+* M(q): the ten entries of Appendix A typed as sympy expressions, with the plain
   repairs R1-R4, R8 and the physics corrections P1 (M22 sign) and P3 (M34 tail); a constant
   diagonal armature (reflected rotor inertia) is added.
 * C(q, qd): derived from M by Christoffel symbols (symbolically). The printed, repaired C of
   Appendix A (R5-R7, P2) is typed too, only as a transcription check of M (C*qd must agree).
-* g(q): the gradient of the potential P(q) of the note; the printed g is kept as a check.
+* g(q): the gradient of the potential P(q) of docs/repairs.md; the printed g is kept as a check.
 * f(qd): eq. 2.3 / Appendix A in tanh form (R9: 1 - 2/(1+e^{2wx}) = tanh(wx)), with B_v*qd (R10).
 
 Joint order everywhere: q = [q1, q2, q4, q5] (m, rad, rad, rad).
@@ -271,7 +272,7 @@ def _printed_coriolis(q, qd, th):
 
 
 def _potential(q, th):
-    """P(q) of the note: g is its gradient."""
+    """P(q) of crates/cft-model/docs/repairs.md: g is its gradient."""
     _, _, q4, q5 = q
     t = (None,) + tuple(th)
     l4, l5, l6 = sp.Float(L4), sp.Float(L5), sp.Float(L6)

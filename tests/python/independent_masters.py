@@ -1,4 +1,4 @@
-"""The 2+2 system in two co-simulation masters that are not ours (issue 7): libcosim (the Open
+"""The 2+2 system in two co-simulation masters that are not ours: libcosim (the Open
 Simulation Platform's C++ library, through PyPI's libcosimpy) and ecos (PyPI's ecospy).
 
 Both are run in a separate process (`python independent_masters.py SPEC.json`), so that a

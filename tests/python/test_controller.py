@@ -291,7 +291,7 @@ def max_abs_s_exact_model(fmus, h, seconds=10.0):
 
 
 def test_plant_matching_the_model_leaves_only_the_first_order_sampling_error_in_s(fmus):
-    """The brief asked for |s| < 1e-6 over 10 s. At 2 kHz that is not reachable, through FMI
+    """A bound of |s| < 1e-6 over 10 s is not reachable at 2 kHz, through FMI
     as in cft-control's own closed-loop test: tau is held over the sample (zero-order hold)
     and the velocity is a backward difference, so the applied tau lags the exact inverse
     dynamics by about h dtau/dt, which is large where a velocity crosses zero (the friction

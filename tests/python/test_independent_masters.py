@@ -1,6 +1,6 @@
 """The 2+2 system in two independent co-simulation masters, libcosim (libcosimpy) and ecos
 (ecospy), 10 s at 2 kHz with scenario b's start values (variant "adaptive"), compared with
-the fmpy master of cosim_fmpy.py (issue 7).
+the fmpy master of cosim_fmpy.py.
 
 Both masters are Jacobi (see independent_masters.py for where in their sources): all
 instances step, then all outputs go to the connected inputs, so the controller's

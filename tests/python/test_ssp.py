@@ -1,4 +1,4 @@
-"""The whole system as an SSP 1.0 archive (systems/ssp, tools/tuning/ssp.py, issue 9), read
+"""The whole system as an SSP 1.0 archive (systems/ssp, tools/tuning/ssp.py), read
 and run by three independent masters, each compared with the Rust master (cft-cosim):
 
 * fmpy 0.3.32 (`fmpy.ssp`): reads and schema-validates the SSD and simulates it, but only
@@ -104,7 +104,7 @@ def test_archive_holds_the_ssd_the_two_fmus_and_every_parameter_set(archive, fmu
 
 
 def expected_connections() -> set[tuple[str, str, str, str]]:
-    """The wiring of the brief, written out independently of tools/tuning/ssp.py."""
+    """The wiring of the 2+2 system, written out independently of tools/tuning/ssp.py."""
     out = set()
     for i in (1, 2):
         for j in range(1, 5):

@@ -1,4 +1,4 @@
-"""The sweep and tuning tool (tools/tuning, issue 9) end to end: a grid file through the
+"""The sweep and tuning tool (tools/tuning) end to end: a grid file through the
 command line on a Dask LocalCluster (2 workers, 1 thread each), one Rust-master run per task,
 into a results table whose stability flag separates known-stable from known-unstable
 set-ups; and the tuner's bookkeeping on a tiny search.

@@ -311,7 +311,7 @@ mod tests {
         }
         for k in [KSchedule::constant(0.37), KSchedule::section_4_2()] {
             let mut config = ctrl.config().clone();
-            config.k = k.clone();
+            config.k = k;
             let rebuilt = Controller::from_state(config, &ctrl.state()).unwrap();
             let mut fast = ctrl.clone();
             fast.set_k(k);

@@ -14,8 +14,8 @@
 //! Options ([`VelocityEstimator`]):
 //! - `BackwardDifference` (the report's): v_n = (y_n − y_{n−1})/h, a_n = (v_n − v_{n−1})/h,
 //!   i.e. the position differenced twice. v_n lags the true velocity by h/2 and a_n the true
-//!   acceleration by h; issue 6 analyses the k-stability threshold as a function of this
-//!   delay.
+//!   acceleration by h; docs/reproduction.md analyses the k-stability threshold as a
+//!   function of this delay.
 //! - `LowPass { cutoff_hz }`: the backward differences passed through a first-order low
 //!   pass 1/(1 + s/ω_c), ω_c = 2π·cutoff_hz, discretized with the exactly mapped pole
 //!   z = a = e^{−ω_c h} and unit DC gain, fed with the current difference:

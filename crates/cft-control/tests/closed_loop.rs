@@ -37,7 +37,7 @@ fn max_abs_s(config: Config, seconds: f64) -> Vec4 {
     max_abs_s_at(config, H, seconds)
 }
 
-/// The brief asked for |s| < 1e−6 over 10 s. That bound is not reachable at 2 kHz: with τ
+/// A bound of |s| < 1e−6 over 10 s is not reachable at 2 kHz: with τ
 /// held over the sample (zero-order hold, h/2 of effective delay) and backward differences
 /// (another h/2), the applied τ lags the exact inverse dynamics by ≈ h·τ̇, and τ̇ is large
 /// where q̇ crosses zero (friction slope ~10³…10⁴ times q̈_d). What the exact model does

@@ -71,7 +71,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         ProgressStyle::with_template("{msg:>16} [{bar:40}] {percent:>3}% sim {prefix} eta {eta}")?;
     let runs = scenario.runs();
     // A failed run gives its message and, when it failed while stepping, what it recorded.
-    type Failure = (String, Option<RunResult>);
+    type Failure = (String, Option<Box<RunResult>>);
     let results: Vec<Result<RunResult, Failure>> = std::thread::scope(|scope| {
         let handles: Vec<_> = runs
             .iter()
@@ -93,7 +93,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                         .map_err(|e| {
                             let message = format!("{name}: {e}");
                             match e {
-                                run::RunError::Step { partial, .. } => (message, Some(*partial)),
+                                run::RunError::Step { partial, .. } => (message, Some(partial)),
                                 _ => (message, None),
                             }
                         })?;
@@ -111,7 +111,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     // not cost the others their results.
     let (results, failures): (Vec<_>, Vec<_>) = results.into_iter().partition(Result::is_ok);
     let results: Vec<RunResult> = results.into_iter().map(Result::unwrap).collect();
-    let (failures, partials): (Vec<String>, Vec<Option<RunResult>>) =
+    let (failures, partials): (Vec<String>, Vec<Option<Box<RunResult>>>) =
         failures.into_iter().map(|r| r.err().unwrap()).unzip();
     // What a failed run recorded before it failed, for looking at the failure.
     for r in partials.iter().flatten() {

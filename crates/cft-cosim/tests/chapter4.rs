@@ -1,5 +1,5 @@
 //! Chapter 4 of the report (*Adaptive mutual synchronization of a CFT robot system*, 2004)
-//! reproduced through the Rust master with the packaged FMUs (issue 6):
+//! reproduced through the Rust master with the packaged FMUs:
 //!
 //! - §4.2, Tables 4.1 and 4.2: the adaptation of q1's linear friction parameters (eq. 3.15,
 //!   Γ of eq. 4.5) lowers the error indices (eq. 4.7) of scenario (b);

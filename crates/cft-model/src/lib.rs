@@ -21,40 +21,11 @@
 //! assert!((fast - qdd).norm() < 1e-12);
 //! ```
 //!
-//! # Repairs of the printed appendix
+//! # Repairs of the printed appendix (R1–R10, P1–P3)
 //!
-//! The report is available as an OCR copy; Appendix A has defects. This crate uses the
-//! following readings (ids as in the project note `cft-model.md`).
+//! The same text is `crates/cft-model/docs/repairs.md`.
 //!
-//! Plain OCR repairs:
-//!
-//! | id | entry | reading used |
-//! |---|---|---|
-//! | R1 | M₁₂ | the line ½(θ7+θ5+θ12L6)(cos(−q2+q4) − cos(q2+q4)) is printed twice; it counts once |
-//! | R2 | M₂₂ | the one-line fragment "M₂₂ = ((L5−L4)(sin q5 + sin(q5−q2+q4))θ10" is dropped; the long M₂₂ is used |
-//! | R3 | M₂₂ | −2cos(q4 d₂,₀')θ8 is −2 d cos(q4) θ8 |
-//! | R4 | M₂₂ | stray `\end{cases}` and bullets "- +" are layout; the sign is + |
-//! | R5 | C₁₃, C₁₄ | unbalanced ")" at the "×" line breaks are dropped |
-//! | R6 | C₂₂ | the garbled last line is ½(L4(θ5+θ7) + L6θ12(L4−L5) − L5θ7)(q̇5 sin q5 − (2q̇4+q̇5) sin(2q4+q5)) − (q̇4+q̇5) cos(2q5+2q4) L4θ10 + d q̇4 (θ8+θ6) sin q4 |
-//! | R7 | C₄₃ | θ5 ÷ θ9 is θ5 + θ9 |
-//! | R8 | M₃₄ | θ11·(L5² + ½(cos q5 − cos(q5+2q4))L4L5 + ½(1+cos(2q5+2q4))(L4²−2L4L5)) |
-//! | R9 | f | 1 − 2/(1+e^{2wq̇}) = tanh(w q̇); the free functions evaluate it as libm tanh, [`Dynamics`] in the printed exponential form rearranged to be finite everywhere ([`tanh_exp_form`]) |
-//! | R10 | eq. 2.3 | B_v·q is B_v·q̇ |
-//!
-//! Corrections proved by the physics (printed C must be the Christoffel matrix of printed M):
-//!
-//! | id | entry | correction |
-//! |---|---|---|
-//! | P1 | M₂₂ | +(2 sin(q4+q5) d − (cos q5 **−** cos(q5+2q4)) L6) L4 θ12 (printed +) |
-//! | P2 | C₂₂ | add + d (q̇4+q̇5) θ10 sin(q4+q5) (lost in the R6 garble) |
-//! | P3 | M₃₄ | the last line is (cos q5 L6 − ½(2 + 2cos(2q5+2q4) + cos(q5+2q4) − cos q5) L4) L5 θ12 − ½(cos q5 + cos(q5+2q4)) L6 L4 θ12 |
-//!
-//! With these, the printed C (typed into the tests, R5–R7 and P2 applied) equals the
-//! Christoffel matrix computed here from the analytic ∂M/∂q (to rounding), Ṁ − 2C is
-//! skew-symmetric, g = ∇P, and M is the kinetic energy of a simple reconstruction (slider
-//! q3 = d + L4(sin(q4+q5) + sin q4), first moments θ5..θ10 on links 4, 6, 5, point masses θ11
-//! at the end of link 5 (offset d6 out of the arm plane) and θ12 at the tool, base mass θ1
-//! with first moments θ2, θ3 and inertia θ4): all checked in `tests/`.
+#![doc = include_str!("../docs/repairs.md")]
 //!
 //! # Armature
 #![doc = include_str!("../docs/armature.md")]

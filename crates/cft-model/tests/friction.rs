@@ -49,7 +49,7 @@ fn friction_is_odd_finite_and_has_the_stated_jacobian() {
     // huge velocities do not overflow (the printed 1 − 2/(1 + e^{2wq̇}) form would)
     let fast = friction(&p, &Vec4::repeat(1e3));
     assert!(fast.iter().all(|v| v.is_finite()));
-    // the identified slope at rest: negative on q1 for both robots (project note)
+    // the identified slope at rest: negative on q1 for both robots (docs/repairs.md)
     for robot in [Robot::One, Robot::Two] {
         let slope = friction_jacobian_diagonal(&Parameters::table_b1(robot), &Vec4::zeros());
         println!("{robot:?}: ∂f/∂q̇ at q̇ = 0: {:.1?}", slope.as_slice());

@@ -1,4 +1,4 @@
-//! g(q) = ∇P(q) (Appendix A gravity vector, P from the project note), the symmetry of ∂g/∂q,
+//! g(q) = ∇P(q) (Appendix A gravity vector, P from docs/repairs.md), the symmetry of ∂g/∂q,
 //! and energy conservation of eq. 2.2 without friction: with τ = g(q) the kinetic energy is
 //! constant, with τ = 0 the total energy ½q̇ᵀMq̇ + P is constant (accurate RK4 integration).
 

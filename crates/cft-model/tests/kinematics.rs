@@ -64,7 +64,7 @@ fn table_4_1_sine_is_reachable_over_a_full_period_but_one_minus_cosine_is_not() 
         let t = traj.period() * f64::from(k) / 2000.0;
         assert!(traj.joint(t).is_ok(), "t = {t}");
     }
-    // x0 + A(1 − cos ωt) leaves the workspace near t = 15.7 s (project note)
+    // x0 + A(1 − cos ωt) leaves the workspace near t = 15.7 s (docs/repairs.md)
     let a = Vec4::from(TABLE_4_1_AMPLITUDE);
     let x = Vec4::from(TABLE_4_1_X0) + a * (1.0 - (0.2f64 * 15.7).cos());
     match joint_coordinates(&x, Branch::Q5Negative) {

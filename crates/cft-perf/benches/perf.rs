@@ -1,4 +1,4 @@
-//! Criterion benches of issue 8, all measured in one run (docs/performance.md):
+//! Criterion benches, all measured in one run (docs/performance.md):
 //!
 //! - `dynamics/*`: one evaluation of `cft_model::forward_dynamics` and of the precomputed
 //!   `cft_model::Dynamics` against the C code

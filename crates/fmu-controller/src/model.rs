@@ -153,10 +153,14 @@ fn first_non_finite(v: &[f64]) -> Option<usize> {
 /// x − x is +0 for a finite x and NaN for ±∞ or NaN, so `acc` stays zero exactly while
 /// every value added is finite: a branch-free pass (two lanes at a time) for the common
 /// case, before the detailed checks that name the culprit.
+// `v - v` is the deliberate branch-free finiteness test described above, not a typo.
+#[allow(clippy::eq_op)]
 fn finite_into(acc: &mut Vec4, v: &Vec4) {
     *acc += v - v;
 }
 
+// `v - v` is the deliberate branch-free finiteness test described above, not a typo.
+#[allow(clippy::eq_op)]
 fn theta_finite_into(acc: &mut Vec4, v: &Theta) {
     for i in [0, 4, 8] {
         let part = v.fixed_rows::<4>(i);
@@ -164,6 +168,8 @@ fn theta_finite_into(acc: &mut Vec4, v: &Theta) {
     }
 }
 
+// `v - v` is the deliberate branch-free finiteness test described above, not a typo.
+#[allow(clippy::eq_op)]
 fn state_finite_into(
     acc: &mut Vec4,
     theta_hat: &Theta,

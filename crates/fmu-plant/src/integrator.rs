@@ -48,7 +48,7 @@
 //! # Cost and the plant's default
 //!
 //! The plant's accuracy contract is max |q error| ≤ 1e-8 in the 2 s closed-loop PD response
-//! of the plant issue (eqs. 4.3/4.4, both robots, against an independent sympy/DOP853
+//! of eqs. 4.3/4.4 (both robots, against an independent sympy/DOP853
 //! reference at 1e-12; `tests/python/test_plant_accuracy.py`, `tools/plant_tolerance_sweep.py`).
 //! Measured (evaluations per 0.5 ms communication step, mean, with the first stage derived
 //! from the previous step):

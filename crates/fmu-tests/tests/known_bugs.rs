@@ -4,9 +4,10 @@
 //! with `cargo test -p fmu-tests --release --test known_bugs -- --ignored`).
 //!
 //! B1 (extreme parameters) is fixed by physical ranges declared as min/max in the variable
-//! tables (refused at fmi2SetReal), the plant's domain check (encoder_resolution 0 or
-//! >= 1e-12) and its check of every derived quantity at fmi2ExitInitializationMode; B2 (forged states) by fmi2DeSerializeFMUstate refusing a
-//! state that would show a non-finite Real.
+//! tables (refused at fmi2SetReal), the plant's domain check (encoder_resolution 0 or at
+//! least 1e-12) and its check of every derived quantity at fmi2ExitInitializationMode; B2
+//! (forged states) by fmi2DeSerializeFMUstate refusing a state that would show a non-finite
+//! Real.
 
 use fmi2_slave::ffi::*;
 use fmu_tests::blob;

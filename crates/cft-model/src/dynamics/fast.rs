@@ -86,6 +86,8 @@ impl Sym4 {
     }
 
     /// M = L D Lᵀ (unit lower L); `None` unless every pivot is > 0 (so also for NaN).
+    // `!(d > 0.0)` is deliberate: it is true for NaN pivots as well as for d ≤ 0.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     #[inline(always)]
     fn ldlt(&self) -> Option<MassFactor> {
         let a = &self.a;
@@ -228,7 +230,7 @@ const N5: [f64; 6] = [1.0, 0.0, 1.0, 0.0, 1.0, 2.0];
 /// set (≈ 0.1 µs) and evaluate it as often as needed.
 ///
 /// Equal to the free functions ([`crate::forward_dynamics`], [`crate::mass_matrix`],
-/// [`crate::coriolis_matrix`], [`crate::gravity`], [`crate::friction`], …) to rounding; see the
+/// [`crate::coriolis_matrix`], [`crate::gravity`], [`crate::friction()`], …) to rounding; see the
 /// module documentation for how it is organised.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dynamics {
@@ -500,7 +502,7 @@ impl Dynamics {
         self.gravity_at(t.s_q4, t.c_q4, t.s_q45, t.c_q45)
     }
 
-    /// f(q̇) of eq. 2.3 (R9, R10) with [`tanh_exp_form`]; equals [`crate::friction`] to ~1 ulp
+    /// f(q̇) of eq. 2.3 (R9, R10) with [`tanh_exp_form`]; equals [`crate::friction()`] to ~1 ulp
     /// of the friction scale.
     #[inline]
     pub fn friction(&self, qd: &Vec4) -> Vec4 {
@@ -619,6 +621,8 @@ fn not_positive_definite(m: &Sym4, q: &Vec4) -> DynamicsError {
 }
 
 /// x − x is 0 for finite x and NaN otherwise; the sum is 0 exactly when all four are finite.
+// `x - x` is the deliberate branch-free finiteness test described above, not a typo.
+#[allow(clippy::eq_op)]
 #[inline(always)]
 fn all_finite(v: &Vec4) -> bool {
     (v[0] - v[0]) + (v[1] - v[1]) + (v[2] - v[2]) + (v[3] - v[3]) == 0.0

@@ -2,13 +2,13 @@
 //! partial derivatives ∂M/∂q_i, from which the Coriolis matrix is built (Christoffel symbols).
 //!
 //! [`printed`] types the ten independent entries the way the appendix prints them, with the
-//! repairs R1–R4, R8 and the physics corrections P1, P3 marked where they apply (the list is in
-//! the crate documentation). [`InertiaSeries`] regroups the same entries as trigonometric
-//! polynomials in the six (q4, q5) harmonics q5, q4, q4+q5, 2q4, 2q4+q5, 2q4+2q5; the
-//! derivative of each harmonic is read off directly, which gives ∂M/∂q4 and ∂M/∂q5 by hand
-//! without a term-by-term differentiation of the printed lines. M₁₂ = sin q2·A₁₂ + cos q2·B₁₂,
-//! M₁₃ = cos q2·B₁₃, M₁₄ = cos q2·B₁₄ carry the q2 dependence. A unit test checks that both
-//! forms agree.
+//! repairs R1–R4, R8 and the physics corrections P1, P3 marked where they apply (the list is
+//! in `crates/cft-model/docs/repairs.md`). [`InertiaSeries`] regroups the same entries as
+//! trigonometric polynomials in the six (q4, q5) harmonics q5, q4, q4+q5, 2q4, 2q4+q5,
+//! 2q4+2q5; the derivative of each harmonic is read off directly, which gives ∂M/∂q4 and
+//! ∂M/∂q5 by hand without a term-by-term differentiation of the printed lines.
+//! M₁₂ = sin q2·A₁₂ + cos q2·B₁₂, M₁₃ = cos q2·B₁₃, M₁₄ = cos q2·B₁₄ carry the q2 dependence.
+//! A unit test checks that both forms agree.
 
 use crate::parameters::{D, D6, L4, L5, L6, Parameters};
 use crate::{Mat4, Trig};
