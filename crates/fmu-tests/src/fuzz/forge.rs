@@ -1,0 +1,203 @@
+//! Forged serialized states: a valid blob altered in one named way ([`Mutation`]), and what
+//! the runtime must do with the result ([`Outcome`]).
+
+use super::oracle::Phase;
+use super::values::NASTY;
+use crate::blob;
+use crate::source::Source;
+
+/// What the runtime must do with a (possibly altered) blob.
+#[derive(Clone, Copy, Debug)]
+pub(super) enum Outcome {
+    Accept,
+    Refuse,
+    /// A forged blob with a valid envelope whose model bytes were altered: the model may
+    /// accept them (a different but valid state) or refuse them.
+    Either,
+}
+
+pub(super) fn random_bytes(src: &mut impl Source) -> Vec<u8> {
+    let n = src.below(200);
+    let mut b: Vec<u8> = (0..n).map(|_| src.byte()).collect();
+    if src.chance(30) && b.len() >= 8 {
+        b[..8].copy_from_slice(blob::MAGIC);
+    }
+    b
+}
+
+/// One way of altering a valid serialized state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mutation {
+    /// One to three bits flipped anywhere (the checksum no longer matches).
+    BitsFlipped,
+    /// Cut short at a random length.
+    Truncated,
+    /// Random bytes appended.
+    BytesAppended,
+    /// One byte changed to another value.
+    OneByteChanged,
+    /// No bytes at all.
+    Empty,
+    /// The state-machine code set to 0..9, checksum recomputed (1..6 are valid).
+    StateCode,
+    /// The stored last-step status set to 0..5, resealed (0 fmi2OK and 2 fmi2Discard are valid).
+    LastStepStatus,
+    /// The flags byte set to 0..15, resealed (0..7 are valid: bits 0..2 are defined);
+    /// sometimes the reserved byte set instead (never valid).
+    Flags,
+    /// The time, startTime, stopTime or tolerance field set to a hostile value, resealed
+    /// (finite values are accepted).
+    TimeField,
+    /// The model-length field set to a wrong value, resealed.
+    ModelLength,
+    /// Model bytes removed, lengths and checksum made consistent.
+    ModelBytesTruncated,
+    /// Model bytes added, lengths and checksum made consistent.
+    ModelBytesExtended,
+    /// Eight model bytes overwritten with a hostile f64, resealed: the model decides.
+    ModelBytesOverwritten,
+    /// One model bit flipped, resealed: the model decides.
+    ModelBitFlipped,
+}
+
+impl Mutation {
+    /// The mutations a forged blob is drawn from, with their weights (repeated entries).
+    pub const WEIGHTED: [Mutation; 16] = [
+        Mutation::BitsFlipped,
+        Mutation::Truncated,
+        Mutation::BytesAppended,
+        Mutation::OneByteChanged,
+        Mutation::Empty,
+        Mutation::StateCode,
+        Mutation::LastStepStatus,
+        Mutation::Flags,
+        Mutation::TimeField,
+        Mutation::TimeField,
+        Mutation::ModelLength,
+        Mutation::ModelBytesTruncated,
+        Mutation::ModelBytesExtended,
+        Mutation::ModelBytesOverwritten,
+        Mutation::ModelBytesOverwritten,
+        Mutation::ModelBitFlipped,
+    ];
+}
+
+/// An altered copy of a valid blob (a mutation drawn from [`Mutation::WEIGHTED`]), what was
+/// done, and what the runtime must do with it.
+pub(super) fn forge(base: &[u8], src: &mut impl Source) -> (Vec<u8>, &'static str, Outcome) {
+    let mutation = src.pick(&Mutation::WEIGHTED);
+    apply(mutation, base, src)
+}
+
+/// `base` altered by `mutation` (details drawn from `src`), a description, and what the
+/// runtime must do with it.
+pub(super) fn apply(
+    mutation: Mutation,
+    base: &[u8],
+    src: &mut impl Source,
+) -> (Vec<u8>, &'static str, Outcome) {
+    let mut b = base.to_vec();
+    let layout = blob::layout(&b).expect("blobs in the pool are valid");
+    let n = b.len();
+    match mutation {
+        Mutation::BitsFlipped => {
+            for _ in 0..1 + src.below(3) {
+                let i = src.below(n);
+                b[i] ^= 1 << src.below(8);
+            }
+            if b == base {
+                b[0] ^= 1;
+            }
+            (b, "bits flipped", Outcome::Refuse)
+        }
+        Mutation::Truncated => {
+            b.truncate(src.below(n));
+            (b, "truncated", Outcome::Refuse)
+        }
+        Mutation::BytesAppended => {
+            b.extend((0..1 + src.below(16)).map(|_| src.byte()));
+            (b, "bytes appended", Outcome::Refuse)
+        }
+        Mutation::OneByteChanged => {
+            let i = src.below(n);
+            b[i] = b[i].wrapping_add(1 + src.below(255) as u8);
+            (b, "one byte changed", Outcome::Refuse)
+        }
+        Mutation::Empty => (Vec::new(), "empty", Outcome::Refuse),
+        Mutation::StateCode => {
+            let code = src.below(10) as u8;
+            b[layout.field(0)] = code;
+            blob::reseal(&mut b);
+            let ok = Phase::from_code(code).is_some();
+            (b, "forged state code", if ok { Outcome::Accept } else { Outcome::Refuse })
+        }
+        Mutation::LastStepStatus => {
+            let v = src.below(6) as u8;
+            b[layout.field(1)] = v;
+            blob::reseal(&mut b);
+            (
+                b,
+                "forged last-step status",
+                if v == 0 || v == 2 { Outcome::Accept } else { Outcome::Refuse },
+            )
+        }
+        Mutation::Flags => {
+            // Bits 0..2 are defined (stopTime set, tolerance set, terminal step); bit 3 is not.
+            let flags = src.below(16) as u8;
+            b[layout.field(2)] = flags;
+            if src.chance(30) {
+                b[layout.field(3)] = 1;
+                blob::reseal(&mut b);
+                return (b, "forged reserved byte", Outcome::Refuse);
+            }
+            blob::reseal(&mut b);
+            (b, "forged flags", if flags <= 7 { Outcome::Accept } else { Outcome::Refuse })
+        }
+        Mutation::TimeField => {
+            let field = src.pick(&[4, 12, 20, 28]);
+            let x = src.pick(&NASTY);
+            let at = layout.field(field);
+            b[at..at + 8].copy_from_slice(&x.to_bits().to_le_bytes());
+            blob::reseal(&mut b);
+            (b, "forged time field", if x.is_finite() { Outcome::Accept } else { Outcome::Refuse })
+        }
+        Mutation::ModelLength => {
+            let at = layout.field(36);
+            let m = layout.model_len as u64;
+            let wrong = src.pick(&[m + 1, m.saturating_sub(1), 0, u64::MAX, 1 << 40]);
+            b[at..at + 8].copy_from_slice(&wrong.to_le_bytes());
+            blob::reseal(&mut b);
+            (b, "forged model length", if wrong == m { Outcome::Accept } else { Outcome::Refuse })
+        }
+        Mutation::ModelBytesTruncated => {
+            let cut = 1 + src.below(layout.model_len.max(1));
+            if blob::resize_model_bytes(&mut b, -(cut.min(layout.model_len) as isize)).is_none() {
+                return (Vec::new(), "empty", Outcome::Refuse);
+            }
+            (b, "model bytes truncated (resealed)", Outcome::Refuse)
+        }
+        Mutation::ModelBytesExtended => {
+            let _ = blob::resize_model_bytes(&mut b, 1 + src.below(16) as isize);
+            (b, "model bytes extended (resealed)", Outcome::Refuse)
+        }
+        Mutation::ModelBytesOverwritten => {
+            if layout.model_len < 8 {
+                return (b, "as serialized", Outcome::Accept);
+            }
+            let at = layout.model_at + src.below(layout.model_len - 7);
+            let x = src.pick(&NASTY);
+            b[at..at + 8].copy_from_slice(&x.to_bits().to_le_bytes());
+            blob::reseal(&mut b);
+            (b, "model bytes overwritten (resealed)", Outcome::Either)
+        }
+        Mutation::ModelBitFlipped => {
+            if layout.model_len == 0 {
+                return (b, "as serialized", Outcome::Accept);
+            }
+            let at = layout.model_at + src.below(layout.model_len);
+            b[at] ^= 1 << src.below(8);
+            blob::reseal(&mut b);
+            (b, "model bit flipped (resealed)", Outcome::Either)
+        }
+    }
+}

@@ -1,0 +1,230 @@
+//! Instantiation (hostile names, types, GUIDs, resource locations, callbacks) and the life
+//! cycle without values: fmi2SetupExperiment, enter/exit initialization mode, terminate,
+//! reset, and fmi2FreeInstance.
+
+use std::ffi::CString;
+use std::ptr::null;
+
+use fmi2_slave::ffi::*;
+
+use super::master::{Master, Tracked};
+use super::oracle::{Expect, Function, NO_DISCARD, Phase, Run, Violation, allowed};
+use crate::instance::{Instance, LogBook, callbacks};
+use crate::source::Source;
+
+impl Master {
+    // --- instantiation ------------------------------------------------------------------
+
+    /// fmi2Instantiate into `slot` (freeing what is there), with hostile arguments unless
+    /// `good`.
+    pub(super) fn instantiate(
+        &mut self,
+        slot: usize,
+        src: &mut impl Source,
+        good: bool,
+    ) -> Result<(), Violation> {
+        self.free(slot);
+        let md = &self.fmu.md;
+        let long = "n".repeat(300);
+        let names: [Option<&str>; 6] =
+            [Some("fuzz"), Some(""), None, Some(&long), Some("%s%n%d%%"), Some("ünïcode name")];
+        let name = if good { Some("fuzz") } else { src.pick(&names) };
+        let fmu_type = if good || src.chance(85) {
+            fmi2CoSimulation
+        } else {
+            src.pick(&[fmi2ModelExchange, 7, u32::MAX])
+        };
+        let mut wrong_guid = md.guid.clone().into_bytes();
+        if let Some(b) = wrong_guid.get_mut(3) {
+            *b = if *b == b'0' { b'1' } else { b'0' };
+        }
+        let guids: [Option<Vec<u8>>; 5] = [
+            Some(md.guid.clone().into_bytes()),
+            Some(wrong_guid),
+            None,
+            Some(Vec::new()),
+            Some(b"\xff\xfe{".to_vec()),
+        ];
+        let guid_choice = if good || src.chance(85) { 0 } else { src.below(guids.len()) };
+        let guid = guids[guid_choice].clone();
+        let resources: [Option<&[u8]>; 6] = [
+            None,
+            Some(b"file:///tmp/fmu-tests-no-such-folder/resources"),
+            Some(b""),
+            Some(b"http://example.com/resources"),
+            Some(b"file:%zz%"),
+            Some(b"file:///\xff\xfe"),
+        ];
+        let resource = if good { None } else { src.pick(&resources) };
+        let functions = if good || src.chance(94) { 0 } else { 1 + src.below(2) };
+        let visible = src.pick(&[fmi2False, fmi2True, 5]);
+        let logging_on = if src.chance(50) { fmi2False } else { src.pick(&[fmi2True, 7]) };
+
+        let c_name = name.map(|n| CString::new(n).expect("no NUL"));
+        let c_guid = guid.as_ref().map(|g| CString::new(g.clone()).expect("no NUL"));
+        let c_resource = resource.map(|r| CString::new(r).expect("no NUL"));
+        let ptr = |s: &Option<CString>| s.as_ref().map_or(null(), |s| s.as_ptr());
+        let book = Box::<LogBook>::default();
+        let mut cb = callbacks(&book);
+        if functions == 2 {
+            cb.logger = None;
+        }
+        let cb_ptr: *const fmi2CallbackFunctions = if functions == 1 { null() } else { &cb };
+        let what = format!(
+            "fmi2Instantiate(name={name:?}, type={fmu_type}, guid#{guid_choice}, resource={:?}, functions#{functions}, visible={visible}, loggingOn={logging_on})",
+            resource.map(String::from_utf8_lossy)
+        );
+        self.note(format!("[{slot}] {what}"));
+        // SAFETY: every pointer is NULL or valid for the call; the FMU copies `cb`, and
+        // `book` lives as long as the instance (it moves into the `Instance` below).
+        let c = unsafe {
+            (self.fmu.api.instantiate)(
+                ptr(&c_name),
+                fmu_type,
+                ptr(&c_guid),
+                ptr(&c_resource),
+                cb_ptr,
+                visible,
+                logging_on,
+            )
+        };
+        self.stats.calls += 1;
+        let valid = fmu_type == fmi2CoSimulation && guid_choice == 0 && functions == 0;
+        let log = book.all();
+        if !valid {
+            if !c.is_null() {
+                // Free it, so the violation does not leak.
+                // SAFETY: a live component that nobody else holds.
+                unsafe { (self.fmu.api.free_instance)(c) };
+                return Err(self.violation(
+                    format!("{what}: invalid arguments, yet an instance was created"),
+                    log,
+                ));
+            }
+            if functions == 0 && !log.iter().any(|r| r.status == fmi2Error) {
+                return Err(
+                    self.violation(format!("{what}: refused without logging an error"), log)
+                );
+            }
+            return Ok(());
+        }
+        if c.is_null() {
+            return Err(self.violation(format!("{what}: valid arguments, yet no instance"), log));
+        }
+        if let Some(r) = log.iter().find(|r| r.status > fmi2Warning) {
+            let r = r.clone();
+            // SAFETY: as above.
+            unsafe { (self.fmu.api.free_instance)(c) };
+            return Err(self.violation(format!("{what}: succeeded but logged {r:?}"), log));
+        }
+        self.stats.instantiations += 1;
+        let seen_name = name.unwrap_or("").to_string();
+        // SAFETY: `c` is a live component whose callbacks point at `book`; only the
+        // `Instance` frees it.
+        let inst = unsafe { Instance::adopt(self.fmu, c, book, seen_name) };
+        let on = logging_on != fmi2False;
+        // The runtime's documented default (fmi2_slave::log): everything with loggingOn,
+        // else warnings only.
+        let logging = md.log_categories.iter().map(|c| on || c == "logStatusWarning").collect();
+        self.slots[slot] =
+            Some(Tracked { inst, run: Run::fresh(md.default_start), logging, states: Vec::new() });
+        Ok(())
+    }
+
+    /// fmi2FreeInstance of `slot` (if occupied): exactly once, by dropping the `Instance`.
+    pub(super) fn free(&mut self, slot: usize) {
+        if let Some(t) = self.slots[slot].take() {
+            self.note(format!("[{slot}] fmi2FreeInstance"));
+            self.stats.calls += 1;
+            self.stale.extend(t.states.iter().map(|(p, _)| *p));
+            drop(t);
+        }
+    }
+
+    // --- life cycle ---------------------------------------------------------------------
+
+    pub(super) fn setup_experiment(
+        &mut self,
+        slot: usize,
+        src: &mut impl Source,
+        good: bool,
+    ) -> Result<(), Violation> {
+        let tolerance = if good || src.chance(50) {
+            None
+        } else {
+            Some(src.pick(&[
+                1e-6,
+                1e-9,
+                1e-3,
+                0.0,
+                -1.0,
+                f64::NAN,
+                f64::INFINITY,
+                1e-15,
+                1.0,
+                1e-300,
+            ]))
+        };
+        let start = if good || src.chance(60) {
+            self.fmu.md.default_start
+        } else {
+            src.pick(&[0.0, 1.5, -10.0, 1e9, 1e300, -1e300, f64::NAN, f64::INFINITY, 5e-324])
+        };
+        let stop = if good || src.chance(50) {
+            None
+        } else {
+            Some(start + src.pick(&[1e-3, 1.0, 10.0, 1e6, 0.0, -1.0, f64::NAN, f64::INFINITY]))
+        };
+        let invalid = !start.is_finite()
+            || stop.is_some_and(|s| !s.is_finite() || s < start)
+            || tolerance.is_some_and(|t| !(t.is_finite() && t > 0.0));
+        let legal = allowed(Function::SetupExperiment, self.phase(slot));
+        let expect = if !legal || invalid { Expect::Refused } else { Expect::Done(NO_DISCARD) };
+        let s = self.call(
+            slot,
+            format!("fmi2SetupExperiment(tol={tolerance:?}, start={start}, stop={stop:?})"),
+            expect,
+            |i| i.setup(tolerance, start, stop),
+        )?;
+        if matches!(expect, Expect::Done(_)) {
+            if s <= fmi2Warning {
+                let run = &mut self.tracked_mut(slot).run;
+                run.start = start;
+                run.time = start;
+                run.stop = stop;
+            }
+            self.after_model_call(slot, s);
+        }
+        Ok(())
+    }
+
+    /// Enter/exit initialization mode, terminate, reset: no arguments.
+    pub(super) fn lifecycle(&mut self, slot: usize, which: Function) -> Result<(), Violation> {
+        let legal = allowed(which, self.phase(slot));
+        let expect = if legal { Expect::Done(NO_DISCARD) } else { Expect::Refused };
+        let s = self.call(slot, format!("{which:?}"), expect, |i| match which {
+            Function::EnterInitializationMode => i.enter(),
+            Function::ExitInitializationMode => i.exit(),
+            Function::Terminate => i.terminate(),
+            _ => i.reset(),
+        })?;
+        if !legal {
+            return Ok(());
+        }
+        if s <= fmi2Warning {
+            let default_start = self.fmu.md.default_start;
+            let run = &mut self.tracked_mut(slot).run;
+            match which {
+                Function::EnterInitializationMode => {
+                    run.phase = Phase::InitializationMode;
+                    run.time = run.start;
+                }
+                Function::ExitInitializationMode => run.phase = Phase::StepComplete,
+                Function::Terminate => run.phase = Phase::Terminated,
+                _ => *run = Run::fresh(default_start),
+            }
+        }
+        self.after_model_call(slot, s);
+        self.check_reals(slot)
+    }
+}

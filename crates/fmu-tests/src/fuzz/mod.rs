@@ -1,0 +1,130 @@
+//! A hostile FMI master: random call sequences against a loaded FMU, checked call by call
+//! against a model of what the FMI 2.0 standard (and the runtime's documented choices)
+//! allow.
+//!
+//! Every decision is drawn from a [`Source`]: a seeded PRNG in CI, the input bytes under
+//! libFuzzer. A sequence works on two instance slots (so that states and pointers of one
+//! instance can be handed to the other) and mixes a well-behaved master's progress
+//! (instantiate, set up, initialize, step, roll back) with hostile calls: value references
+//! in and out of range, NULL arrays with a non-zero count, NULL out-pointers and NULL
+//! components, NaN, ±Inf, huge, tiny and negative values, negative, zero, subnormal and
+//! huge step sizes, communication points that do not match, every function in every state,
+//! foreign, stale and made-up FMU-state pointers, and serialized states with flipped bits,
+//! truncations, appended bytes, and forged contents behind a recomputed checksum.
+//!
+//! # What is checked after every call (the oracle)
+//!
+//! 1. The call returns (no crash) and the sequence is bounded: at most a fixed number of
+//!    calls, and settings that bound a step's work (`Case::work_caps`, e.g. the plant's
+//!    `max_substeps`) are capped.
+//! 2. The status is one of fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, and a
+//!    call the master must expect to be refused — not allowed in the current state (the
+//!    Co-Simulation state table of FMI 2.0 §4.2.4, encoded here independently in
+//!    [`allowed`]), or with arguments that are invalid (NULL, unknown value reference, a
+//!    variable not settable now, a non-finite or out-of-[min, max] value, a mismatching
+//!    communication point, a non-positive step, a state that is not the instance's own, a
+//!    corrupted blob, …) — returns fmi2Error and leaves the instance as it was.
+//! 3. Logging: every non-OK status comes with at least one logged line of that status for
+//!    that instance (fmi2Error and fmi2Fatal always; fmi2Warning and fmi2Discard when the
+//!    master has their category `logStatusWarning`/`logStatusDiscard` switched on, which
+//!    this runtime does by default for warnings, and for everything with loggingOn), no
+//!    line is more severe than the status returned, and every line carries the instance's
+//!    name and a category of the modelDescription.
+//! 4. Every Real read with fmi2OK/fmi2Warning is finite (also fmi2LastSuccessfulTime),
+//!    checked on every Real after every call that may change values; Booleans are 0 or 1.
+//!    A runtime that refuses to show a non-finite value (fmi2Error from a valid
+//!    fmi2GetReal, instance to Error) is right to, but the model then computed a
+//!    non-finite value: that is a violation too.
+//! 5. Time keeping and FMU states are tracked: fmi2LastSuccessfulTime is exactly the end of
+//!    the last accepted step, a refused step (fmi2Discard) leaves every value bit for bit as
+//!    it was, fmi2SetFMUstate and an accepted fmi2DeSerializeFMUstate restore the state
+//!    machine state stored in the blob, and an error of the model puts the instance into
+//!    the Error state, after which the calls that state does not allow are refused
+//!    ("reports Error consistently").
+//! 6. At the end of a sequence every live instance must recover: fmi2Reset, a fresh
+//!    initialization and three steps succeed with finite outputs; then it is freed (once).
+//!
+//! Everything above is enforced without exception. The two bugs found this way (extreme
+//! parameter values that overflowed derived values, forged FMU states with NaN model bytes)
+//! are fixed; `crates/fmu-tests/tests/known_bugs.rs` keeps their tests as regression tests.
+
+//!
+//! # Modules
+//!
+//! - [`oracle`]: what the master believes (the FMI 2.0 Co-Simulation state table, the
+//!   tracked run of an instance, the expected statuses), violations and statistics;
+//! - `master`: the [`Master`], its checked call and the sequence loop (a random call, the
+//!   well-behaved progress of a phase, the recovery at the end);
+//! - `lifecycle`: instantiation, fmi2SetupExperiment, enter/exit initialization, terminate,
+//!   reset;
+//! - `values`: fmi2Get/Set of every type and the value snapshots the oracle compares;
+//! - `stepping`: fmi2DoStep;
+//! - `states`: the FMU-state calls (get, set, free, serialize, deserialize);
+//! - `forge`: the named [`forge::Mutation`]s of a serialized state;
+//! - `status`: fmi2SetDebugLogging, the status functions, the functions not provided, and
+//!   every function with a NULL component.
+
+// The fmi2 enumerators keep their C names, also in patterns.
+#![allow(non_upper_case_globals)]
+
+mod forge;
+mod lifecycle;
+mod master;
+pub mod oracle;
+mod states;
+mod status;
+mod stepping;
+mod values;
+
+pub use forge::Mutation;
+pub use master::Master;
+pub use oracle::{Function, Phase, Run, Stats, Violation, allowed, time_tolerance};
+
+use crate::cases::Case;
+use crate::fmu::Fmu;
+use crate::source::{Bytes, Prng, Source};
+
+/// The longest sequence a byte input can drive (bounds the work of one fuzzer input).
+pub const MAX_CALLS_PER_INPUT: usize = 2000;
+
+/// One sequence of at most `max_calls` calls drawn from `src`, then the recovery check.
+pub fn run_sequence(
+    fmu: &'static Fmu,
+    case: &'static Case,
+    src: &mut impl Source,
+    max_calls: usize,
+) -> Result<Stats, Violation> {
+    let mut m = Master::new(fmu, case);
+    m.instantiate(0, src, true)?;
+    for _ in 0..max_calls {
+        if src.exhausted() {
+            break;
+        }
+        m.step(src)?;
+    }
+    m.finish()
+}
+
+/// `count` sequences from the seeds `first_seed..`, each of 1 to `max_calls` calls. The
+/// error names the seed that failed (rerun it with `count = 1`).
+pub fn run_seeds(
+    fmu: &'static Fmu,
+    case: &'static Case,
+    first_seed: u64,
+    count: u64,
+    max_calls: usize,
+) -> Result<Stats, (u64, Violation)> {
+    let mut total = Stats::default();
+    for seed in first_seed..first_seed + count {
+        let mut src = Prng::new(seed);
+        let n = 1 + src.below(max_calls);
+        let stats = run_sequence(fmu, case, &mut src, n).map_err(|v| (seed, v))?;
+        total.add(&stats);
+    }
+    Ok(total)
+}
+
+/// The libFuzzer entry: the input bytes are the decisions of one sequence.
+pub fn run_bytes(fmu: &'static Fmu, case: &'static Case, data: &[u8]) -> Result<Stats, Violation> {
+    run_sequence(fmu, case, &mut Bytes::new(data), MAX_CALLS_PER_INPUT)
+}

@@ -1,0 +1,116 @@
+//! fmi2DoStep with good and hostile communication points and step sizes; an accepted step
+//! moves the tracked time, a discarded one must leave every value as it was.
+
+use fmi2_slave::ffi::*;
+
+use super::master::Master;
+use super::oracle::{ANY_OUTCOME, Expect, Function, Phase, Violation, allowed, time_tolerance};
+use super::values::NASTY;
+use crate::md::BaseType;
+use crate::source::Source;
+
+pub(super) const STEP_SIZES: [f64; 20] = [
+    5e-4,
+    5e-4,
+    1e-3,
+    2.5e-4,
+    1e-6,
+    1e-9,
+    1e-2,
+    0.1,
+    1.0,
+    10.0,
+    1e3,
+    1e300,
+    0.0,
+    -0.0,
+    -5e-4,
+    5e-324,
+    f64::NAN,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+    f64::MAX,
+];
+
+impl Master {
+    pub(super) fn do_step(
+        &mut self,
+        slot: usize,
+        src: &mut impl Source,
+        good: bool,
+    ) -> Result<(), Violation> {
+        let run = self.tracked(slot).run;
+        let now = run.time;
+        let tol = time_tolerance(now);
+        let default_h = self.fmu.md.default_step.unwrap_or(1e-3);
+        let t = if good {
+            now
+        } else {
+            match src.below(100) {
+                0..=69 => now,
+                70..=74 => now + tol * 0.1 * (src.unit() - 0.5),
+                75..=84 => now + src.pick(&[1e-6, -1e-6, 1e-3, 1.0]) * now.abs().max(1.0),
+                85..=89 => run.start,
+                _ => src.pick(&NASTY),
+            }
+        };
+        let h = if good || src.chance(50) { default_h } else { src.pick(&STEP_SIZES) };
+        let no_prior = src.pick(&[fmi2False, fmi2True, 3]);
+        let end = t + h;
+        let invalid = !(t.is_finite() && h.is_finite() && h > 0.0)
+            || (t - now).abs() > tol
+            || run.stop.is_some_and(|stop| end > stop + time_tolerance(stop));
+        let legal = allowed(Function::DoStep, run.phase);
+        let expect = if !legal || invalid { Expect::Refused } else { Expect::Done(ANY_OUTCOME) };
+        let before =
+            if matches!(expect, Expect::Done(_)) { Some(self.snapshot(slot)?) } else { None };
+        let s = self.call(
+            slot,
+            format!("fmi2DoStep(t={t:e}, h={h:e}, noSetPrior={no_prior}) at time {now:e}"),
+            expect,
+            |i| {
+                // SAFETY: `c` is live.
+                unsafe { (i.api().do_step)(i.component(), t, h, no_prior) }
+            },
+        )?;
+        let Some(before) = before else { return Ok(()) };
+        match s {
+            fmi2OK | fmi2Warning => {
+                self.stats.steps_ok += 1;
+                let run = &mut self.tracked_mut(slot).run;
+                run.time = end;
+                run.last_step = fmi2OK;
+                run.terminal = Some(false);
+            }
+            fmi2Discard => {
+                self.stats.steps_discarded += 1;
+                let run = &mut self.tracked_mut(slot).run;
+                run.phase = Phase::StepFailed;
+                run.last_step = fmi2Discard;
+                run.terminal = None;
+                let after = self.snapshot(slot)?;
+                if let (Some(before), Some(after)) = (&before, &after)
+                    && after != before
+                {
+                    let md = &self.fmu.md;
+                    let names: Vec<String> = md
+                        .all(BaseType::Real)
+                        .iter()
+                        .chain(&md.all(BaseType::Integer))
+                        .zip(before.iter().zip(after))
+                        .filter(|(_, (a, b))| a != b)
+                        .map(|(vr, _)| format!("vr {vr}"))
+                        .collect();
+                    return Err(self.violation(
+                        format!(
+                            "a discarded step changed values it must leave as they were: {names:?}"
+                        ),
+                        Vec::new(),
+                    ));
+                }
+            }
+            _ => self.after_model_call(slot, s),
+        }
+        self.check_reals(slot)
+    }
+}

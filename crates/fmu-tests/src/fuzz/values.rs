@@ -1,0 +1,465 @@
+//! fmi2Get/fmi2Set of every base type with valid and hostile value references, counts,
+//! NULL arrays and values (NaN, ±Inf, the declared bounds and beyond), and the reads the
+//! oracle uses: every value as bits (unchanged after a refusal or a discarded step) and
+//! every Real finite.
+
+use std::ffi::CString;
+use std::ptr::{null, null_mut};
+
+use fmi2_slave::ffi::*;
+
+use super::master::Master;
+use super::oracle::{
+    ACCEPT_OR_REFUSE, ANY_OUTCOME, Expect, Function, OK_ONLY, Phase, Violation, allowed,
+};
+use crate::instance::Record;
+use crate::md::{BaseType, Variable};
+use crate::source::Source;
+
+/// Values a hostile master likes.
+pub(super) const NASTY: [f64; 20] = [
+    0.0,
+    -0.0,
+    1.0,
+    -1.0,
+    0.5,
+    2.0,
+    1e3,
+    -1e3,
+    1e6,
+    1e300,
+    -1e300,
+    1e-300,
+    f64::MAX,
+    f64::MIN,
+    f64::MIN_POSITIVE,
+    5e-324,
+    f64::NAN,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+    f64::EPSILON,
+];
+
+impl Master {
+    // --- values -------------------------------------------------------------------------
+
+    /// A value reference of type `ty`: mostly a valid one, sometimes out of range, of
+    /// another type, or huge.
+    pub(super) fn pick_vr(&self, src: &mut impl Source, ty: BaseType) -> u32 {
+        let md = &self.fmu.md;
+        let of = |t: BaseType| md.all(t);
+        match src.below(10) {
+            0..=6 => {
+                let valid = of(ty);
+                if valid.is_empty() { src.below(4) as u32 } else { src.pick(&valid) }
+            }
+            7 => md.vr_end(ty) + src.below(3) as u32,
+            8 => src.pick(&[u32::MAX, u32::MAX - 1, 1 << 31, 1 << 16]),
+            _ => {
+                let other = of(src.pick(&BaseType::ALL));
+                if other.is_empty() { 0 } else { src.pick(&other) }
+            }
+        }
+    }
+
+    /// A settable variable of type `ty` in the current phase, if there is one.
+    pub(super) fn pick_settable(
+        &self,
+        slot: usize,
+        src: &mut impl Source,
+        ty: BaseType,
+    ) -> Option<u32> {
+        let phase = self.phase(slot);
+        let vars: Vec<u32> =
+            self.fmu.md.of_type(ty).filter(|v| v.settable_in(phase)).map(|v| v.vr).collect();
+        (!vars.is_empty()).then(|| src.pick(&vars))
+    }
+
+    pub(super) fn vrs(
+        &self,
+        slot: usize,
+        src: &mut impl Source,
+        ty: BaseType,
+        for_set: bool,
+    ) -> Vec<u32> {
+        let n = match src.below(20) {
+            0 => 0,
+            1 => 40 + src.below(200),
+            _ => 1 + src.below(6),
+        };
+        (0..n)
+            .map(|_| {
+                if for_set && src.chance(50) {
+                    self.pick_settable(slot, src, ty).unwrap_or_else(|| self.pick_vr(src, ty))
+                } else {
+                    self.pick_vr(src, ty)
+                }
+            })
+            .collect()
+    }
+
+    /// Caps a value that would make a step's work unbounded (see `Case::work_caps`).
+    pub(super) fn capped(&self, var: Option<&Variable>, x: f64) -> f64 {
+        let Some(var) = var else { return x };
+        match self.case.work_caps.iter().find(|(name, _)| *name == var.name) {
+            Some(&(_, cap)) if x > cap => cap,
+            _ => x,
+        }
+    }
+
+    pub(super) fn pick_real(
+        &self,
+        src: &mut impl Source,
+        var: Option<&Variable>,
+        sane: bool,
+    ) -> f64 {
+        let start = var.and_then(Variable::start_number).unwrap_or(0.0);
+        let x = if sane || src.chance(30) {
+            start * (1.0 + 0.02 * (src.unit() - 0.5)) + 1e-3 * (src.unit() - 0.5)
+        } else {
+            match src.below(6) {
+                0 => var
+                    .and_then(|v| v.min)
+                    .map_or(start, |m| if src.chance(50) { m } else { m - 1.0 }),
+                1 => var
+                    .and_then(|v| v.max)
+                    .map_or(start, |m| if src.chance(50) { m } else { m + 1.0 }),
+                2 => 20.0 * (src.unit() - 0.5),
+                _ => src.pick(&NASTY),
+            }
+        };
+        self.capped(var, x)
+    }
+
+    pub(super) fn pick_integer(
+        &self,
+        src: &mut impl Source,
+        var: Option<&Variable>,
+        sane: bool,
+    ) -> i32 {
+        let start = var.and_then(Variable::start_number).unwrap_or(0.0) as i32;
+        let x = if sane || src.chance(30) {
+            start
+        } else {
+            match src.below(5) {
+                0 => var.and_then(|v| v.min).map_or(start, |m| m as i32 - src.below(2) as i32),
+                1 => var.and_then(|v| v.max).map_or(start, |m| m as i32 + src.below(2) as i32),
+                2 => src.below(20) as i32 - 2,
+                _ => src.pick(&[0, 1, 2, 3, 4, 5, -1, i32::MIN, i32::MAX, 1 << 20]),
+            }
+        };
+        self.capped(var, f64::from(x)) as i32
+    }
+
+    pub(super) fn get_values(
+        &mut self,
+        slot: usize,
+        src: &mut impl Source,
+    ) -> Result<(), Violation> {
+        let ty = src.pick(&BaseType::ALL);
+        // Often every variable of the type (nothing escapes the finiteness check), else a
+        // hostile selection.
+        let vrs = if src.chance(40) { self.fmu.md.all(ty) } else { self.vrs(slot, src, ty, false) };
+        let null_vr = src.chance(5);
+        let null_values = src.chance(5);
+        let md = &self.fmu.md;
+        let n = vrs.len();
+        let invalid = (n > 0 && (null_vr || null_values))
+            || vrs.iter().any(|&vr| md.lookup(ty, vr).is_none());
+        let legal = allowed(Function::Get, self.phase(slot));
+        let expect = if !legal || invalid {
+            Expect::Refused
+        } else if ty == BaseType::Real {
+            // fmi2Error: the runtime refuses to show a non-finite model value.
+            Expect::Done(ACCEPT_OR_REFUSE)
+        } else {
+            Expect::Done(OK_ONLY)
+        };
+        let vr_ptr = if null_vr { null() } else { vrs.as_ptr() };
+        let log_before = self.tracked(slot).inst.log().len();
+        let mut reals = vec![f64::NAN; n];
+        let mut ints = vec![i32::MIN; n];
+        let mut strings: Vec<fmi2String> = vec![null(); n];
+        let what =
+            format!("fmi2Get{ty:?}(vr={vrs:?}, null_vr={null_vr}, null_values={null_values})");
+        let api = self.fmu.api;
+        let s = self.call(slot, what.clone(), expect, |i| {
+            let c = i.component();
+            // SAFETY: `c` is live; the arrays have `n` elements unless passed as NULL, which
+            // the FMU must refuse for n > 0.
+            unsafe {
+                match ty {
+                    BaseType::Real => (api.get_real)(
+                        c,
+                        vr_ptr,
+                        n,
+                        if null_values { null_mut() } else { reals.as_mut_ptr() },
+                    ),
+                    BaseType::Integer => (api.get_integer)(
+                        c,
+                        vr_ptr,
+                        n,
+                        if null_values { null_mut() } else { ints.as_mut_ptr() },
+                    ),
+                    BaseType::Boolean => (api.get_boolean)(
+                        c,
+                        vr_ptr,
+                        n,
+                        if null_values { null_mut() } else { ints.as_mut_ptr() },
+                    ),
+                    BaseType::String => (api.get_string)(
+                        c,
+                        vr_ptr,
+                        n,
+                        if null_values { null_mut() } else { strings.as_mut_ptr() },
+                    ),
+                }
+            }
+        })?;
+        if s == fmi2Error && matches!(expect, Expect::Done(_)) {
+            let new = self.tracked(slot).inst.log().since(log_before);
+            return self.non_finite_refused(slot, &new);
+        }
+        if s != fmi2OK {
+            return Ok(());
+        }
+        let bad = match ty {
+            BaseType::Real => reals
+                .iter()
+                .zip(&vrs)
+                .find(|(x, _)| !x.is_finite())
+                .map(|(x, vr)| format!("vr {vr} = {x}")),
+            BaseType::Boolean => ints
+                .iter()
+                .zip(&vrs)
+                .find(|(b, _)| !matches!(**b, 0 | 1))
+                .map(|(b, vr)| format!("Boolean vr {vr} = {b}")),
+            BaseType::String => strings
+                .iter()
+                .zip(&vrs)
+                .find(|(p, _)| p.is_null())
+                .map(|(_, vr)| format!("String vr {vr} is NULL")),
+            BaseType::Integer => None,
+        };
+        if let Some(b) = bad.filter(|_| !self.tolerate_non_finite) {
+            let name = |vr: u32| md.lookup(ty, vr).map_or("?".into(), |v| v.name.clone());
+            let vr: u32 = b.split_whitespace().nth(1).and_then(|x| x.parse().ok()).unwrap_or(0);
+            return Err(self.violation(
+                format!("{what}: returned fmi2OK with {b} ({})", name(vr)),
+                Vec::new(),
+            ));
+        }
+        Ok(())
+    }
+
+    pub(super) fn set_values(
+        &mut self,
+        slot: usize,
+        src: &mut impl Source,
+        sane: bool,
+    ) -> Result<(), Violation> {
+        let ty = if sane { BaseType::Real } else { src.pick(&BaseType::ALL) };
+        let md = &self.fmu.md;
+        let phase = self.phase(slot);
+        let vrs = if sane {
+            let vars: Vec<u32> =
+                self.settable_reals.iter().filter(|v| v.settable_in(phase)).map(|v| v.vr).collect();
+            if vars.is_empty() {
+                return Ok(());
+            }
+            (0..1 + src.below(4)).map(|_| src.pick(&vars)).collect()
+        } else if src.chance(40) {
+            // One settable variable: a hostile value then meets the model, not a refusal
+            // caused by a neighbour in the same call.
+            self.pick_settable(slot, src, ty).into_iter().collect()
+        } else {
+            self.vrs(slot, src, ty, true)
+        };
+        let n = vrs.len();
+        let null_vr = !sane && src.chance(4);
+        let null_values = !sane && src.chance(4);
+        let vars: Vec<Option<&Variable>> = vrs.iter().map(|&vr| md.lookup(ty, vr)).collect();
+        let mut invalid = (n > 0 && (null_vr || null_values)) || vars.iter().any(Option::is_none);
+        invalid |= vars.iter().flatten().any(|v| !v.settable_in(phase));
+        let reals: Vec<f64> = vars.iter().map(|v| self.pick_real(src, *v, sane)).collect();
+        let ints: Vec<i32> = vars.iter().map(|v| self.pick_integer(src, *v, sane)).collect();
+        let bools: Vec<fmi2Boolean> =
+            (0..n).map(|_| src.pick(&[0, 1, 1, 2, -1, i32::MIN])).collect();
+        let texts: [Option<&[u8]>; 4] =
+            [Some(b""), Some(b"text"), Some(b"\xff\xfe not UTF-8"), None];
+        let string_choice: Vec<usize> = (0..n).map(|_| src.below(texts.len())).collect();
+        match ty {
+            BaseType::Real => {
+                invalid |= vars
+                    .iter()
+                    .zip(&reals)
+                    .any(|(v, x)| !x.is_finite() || v.is_some_and(|v| !v.within_bounds(*x)));
+            }
+            BaseType::Integer => {
+                invalid |= vars
+                    .iter()
+                    .zip(&ints)
+                    .any(|(v, x)| v.is_some_and(|v| !v.within_bounds(f64::from(*x))));
+            }
+            BaseType::Boolean => {}
+            BaseType::String => invalid |= string_choice.iter().any(|&c| c >= 2),
+        }
+        let legal = allowed(Function::Set, phase);
+        let expect = if !legal || invalid { Expect::Refused } else { Expect::Done(ANY_OUTCOME) };
+        let owned: Vec<Option<CString>> = string_choice
+            .iter()
+            .map(|&c| texts[c].map(|t| CString::new(t).expect("no NUL")))
+            .collect();
+        let ptrs: Vec<fmi2String> =
+            owned.iter().map(|s| s.as_ref().map_or(null(), |s| s.as_ptr())).collect();
+        let vr_ptr = if null_vr { null() } else { vrs.as_ptr() };
+        let shown = match ty {
+            BaseType::Real => format!("{reals:?}"),
+            BaseType::Integer => format!("{ints:?}"),
+            BaseType::Boolean => format!("{bools:?}"),
+            BaseType::String => format!("{string_choice:?}"),
+        };
+        let what = format!(
+            "fmi2Set{ty:?}(vr={vrs:?}, value={shown}, null_vr={null_vr}, null_values={null_values})"
+        );
+        let api = self.fmu.api;
+        let s = self.call(slot, what, expect, |i| {
+            let c = i.component();
+            // SAFETY: `c` is live; the arrays have `n` elements unless passed as NULL, which
+            // the FMU must refuse for n > 0.
+            unsafe {
+                match ty {
+                    BaseType::Real => (api.set_real)(
+                        c,
+                        vr_ptr,
+                        n,
+                        if null_values { null() } else { reals.as_ptr() },
+                    ),
+                    BaseType::Integer => (api.set_integer)(
+                        c,
+                        vr_ptr,
+                        n,
+                        if null_values { null() } else { ints.as_ptr() },
+                    ),
+                    BaseType::Boolean => (api.set_boolean)(
+                        c,
+                        vr_ptr,
+                        n,
+                        if null_values { null() } else { bools.as_ptr() },
+                    ),
+                    BaseType::String => (api.set_string)(
+                        c,
+                        vr_ptr,
+                        n,
+                        if null_values { null() } else { ptrs.as_ptr() },
+                    ),
+                }
+            }
+        })?;
+        if matches!(expect, Expect::Done(_)) {
+            self.after_model_call(slot, s);
+            self.check_reals(slot)?;
+        }
+        Ok(())
+    }
+
+    // --- reads of every value -------------------------------------------------------------
+
+    /// Every Real, Integer and Boolean value as bits (reads must succeed in `phase`).
+    pub(super) fn snapshot(&mut self, slot: usize) -> Result<Option<Vec<u64>>, Violation> {
+        let Some(reals) = self.read_reals(slot)? else {
+            return Ok(None);
+        };
+        let t = self.tracked(slot);
+        let md = &self.fmu.md;
+        let (s2, n) = t.inst.get_integers(&md.all(BaseType::Integer));
+        let (s3, b) = t.inst.get_booleans(&md.all(BaseType::Boolean));
+        if [s2, s3] != [fmi2OK; 2] {
+            return Err(self.violation(
+                format!(
+                    "reading every Integer and Boolean returned {:?}",
+                    [s2, s3].map(status_name)
+                ),
+                Vec::new(),
+            ));
+        }
+        let mut out: Vec<u64> = reals.iter().map(|x| x.to_bits()).collect();
+        out.extend(n.iter().chain(&b).map(|&x| u64::from(x as u32)));
+        Ok(Some(out))
+    }
+
+    /// Every Real of `slot` (which must be readable). `None` if the FMU refused to show a
+    /// non-finite value (fmi2Error, see [`Master::non_finite_refused`]).
+    pub(super) fn read_reals(&mut self, slot: usize) -> Result<Option<Vec<f64>>, Violation> {
+        let md = &self.fmu.md;
+        let vrs = md.all(BaseType::Real);
+        let t = self.tracked(slot);
+        let before = t.inst.log().len();
+        let (s, values) = t.inst.get_reals(&vrs);
+        let new = t.inst.log().since(before);
+        match s {
+            fmi2OK => {}
+            fmi2Error => {
+                self.note(format!("[{slot}] (reading every Real: fmi2Error)"));
+                self.non_finite_refused(slot, &new)?;
+                return Ok(None);
+            }
+            _ => {
+                return Err(
+                    self.violation(format!("reading every Real returned {}", status_name(s)), new)
+                );
+            }
+        }
+        let bad: Vec<String> = vrs
+            .iter()
+            .zip(&values)
+            .filter(|(_, x)| !x.is_finite())
+            .map(|(&vr, x)| {
+                format!("{} = {x}", md.lookup(BaseType::Real, vr).map_or("?", |v| v.name.as_str()))
+            })
+            .collect();
+        if bad.is_empty() || self.tolerate_non_finite {
+            Ok(Some(values))
+        } else {
+            Err(self.violation(
+                format!("fmi2GetReal returned fmi2OK with non-finite values: {bad:?}"),
+                Vec::new(),
+            ))
+        }
+    }
+
+    /// fmi2GetReal with valid arguments returned fmi2Error: the runtime refuses to show a
+    /// non-finite model value (no silent NaN) and puts the instance into Error. That is
+    /// right, but the model computed a non-finite value: a violation.
+    pub(super) fn non_finite_refused(
+        &mut self,
+        slot: usize,
+        new: &[Record],
+    ) -> Result<(), Violation> {
+        self.tracked_mut(slot).run.phase = Phase::Error;
+        if !new.iter().any(|r| r.status == fmi2Error) {
+            return Err(self.violation(
+                "fmi2GetReal returned fmi2Error without logging why".into(),
+                new.to_vec(),
+            ));
+        }
+        if self.tolerate_non_finite {
+            Ok(())
+        } else {
+            Err(self.violation(
+                "fmi2GetReal with valid arguments returned fmi2Error: the model computed a non-finite value".into(),
+                new.to_vec(),
+            ))
+        }
+    }
+
+    /// After a call that may change values: if values can be read now, every Real must be
+    /// finite (the invariant "no silent NaN", checked on all Reals, not only those the
+    /// sequence happens to read).
+    pub(super) fn check_reals(&mut self, slot: usize) -> Result<(), Violation> {
+        if allowed(Function::Get, self.phase(slot)) {
+            self.read_reals(slot)?;
+        }
+        Ok(())
+    }
+}
