@@ -1,7 +1,7 @@
 //! Forged serialized states: a valid blob altered in one named way ([`Mutation`]), and what
 //! the runtime must do with the result ([`Outcome`]).
 
-use super::oracle::Phase;
+use super::oracle::saved_is_valid;
 use super::values::NASTY;
 use crate::blob;
 use crate::source::Source;
@@ -46,8 +46,14 @@ pub enum Mutation {
     /// sometimes the reserved byte set instead (never valid).
     Flags,
     /// The time, startTime, stopTime or tolerance field set to a hostile value, resealed
-    /// (finite values are accepted).
+    /// (accepted when the fields still make a valid state, [`saved_is_valid`]).
     TimeField,
+    /// A stopTime before the instance time (flag set), resealed: refused.
+    StopBeforeNow,
+    /// A tolerance of zero or below (flag set), resealed: refused.
+    ToleranceNotPositive,
+    /// An instance time before startTime, resealed: refused.
+    TimeBeforeStart,
     /// The model-length field set to a wrong value, resealed.
     ModelLength,
     /// Model bytes removed, lengths and checksum made consistent.
@@ -62,7 +68,7 @@ pub enum Mutation {
 
 impl Mutation {
     /// The mutations a forged blob is drawn from, with their weights (repeated entries).
-    pub const WEIGHTED: [Mutation; 16] = [
+    pub const WEIGHTED: [Mutation; 19] = [
         Mutation::BitsFlipped,
         Mutation::Truncated,
         Mutation::BytesAppended,
@@ -73,6 +79,9 @@ impl Mutation {
         Mutation::Flags,
         Mutation::TimeField,
         Mutation::TimeField,
+        Mutation::StopBeforeNow,
+        Mutation::ToleranceNotPositive,
+        Mutation::TimeBeforeStart,
         Mutation::ModelLength,
         Mutation::ModelBytesTruncated,
         Mutation::ModelBytesExtended,
@@ -128,18 +137,15 @@ pub(super) fn apply(
             let code = src.below(10) as u8;
             b[layout.field(0)] = code;
             blob::reseal(&mut b);
-            let ok = Phase::from_code(code).is_some();
-            (b, "forged state code", if ok { Outcome::Accept } else { Outcome::Refuse })
+            let outcome = runtime_fields(&b);
+            (b, "forged state code", outcome)
         }
         Mutation::LastStepStatus => {
             let v = src.below(6) as u8;
             b[layout.field(1)] = v;
             blob::reseal(&mut b);
-            (
-                b,
-                "forged last-step status",
-                if v == 0 || v == 2 { Outcome::Accept } else { Outcome::Refuse },
-            )
+            let outcome = runtime_fields(&b);
+            (b, "forged last-step status", outcome)
         }
         Mutation::Flags => {
             // Bits 0..2 are defined (stopTime set, tolerance set, terminal step); bit 3 is not.
@@ -151,7 +157,8 @@ pub(super) fn apply(
                 return (b, "forged reserved byte", Outcome::Refuse);
             }
             blob::reseal(&mut b);
-            (b, "forged flags", if flags <= 7 { Outcome::Accept } else { Outcome::Refuse })
+            let outcome = runtime_fields(&b);
+            (b, "forged flags", outcome)
         }
         Mutation::TimeField => {
             let field = src.pick(&[4, 12, 20, 28]);
@@ -159,7 +166,29 @@ pub(super) fn apply(
             let at = layout.field(field);
             b[at..at + 8].copy_from_slice(&x.to_bits().to_le_bytes());
             blob::reseal(&mut b);
-            (b, "forged time field", if x.is_finite() { Outcome::Accept } else { Outcome::Refuse })
+            let outcome = runtime_fields(&b);
+            (b, "forged time field", outcome)
+        }
+        Mutation::StopBeforeNow => {
+            let time = f64_at(&b, layout.field(4));
+            let before = time - src.pick(&[1e-6, 1e-3, 1.0, 1e6]) * time.abs().max(1.0);
+            b[layout.field(2)] |= 1;
+            put_f64(&mut b, layout.field(20), before);
+            blob::reseal(&mut b);
+            (b, "forged stopTime before the instance time", Outcome::Refuse)
+        }
+        Mutation::ToleranceNotPositive => {
+            b[layout.field(2)] |= 2;
+            put_f64(&mut b, layout.field(28), src.pick(&[0.0, -0.0, -1.0, -1e-300, -5e-324]));
+            blob::reseal(&mut b);
+            (b, "forged tolerance <= 0", Outcome::Refuse)
+        }
+        Mutation::TimeBeforeStart => {
+            let start = f64_at(&b, layout.field(12));
+            let before = start - src.pick(&[1e-6, 1e-3, 1.0, 1e6]) * start.abs().max(1.0);
+            put_f64(&mut b, layout.field(4), before);
+            blob::reseal(&mut b);
+            (b, "forged instance time before startTime", Outcome::Refuse)
         }
         Mutation::ModelLength => {
             let at = layout.field(36);
@@ -167,7 +196,8 @@ pub(super) fn apply(
             let wrong = src.pick(&[m + 1, m.saturating_sub(1), 0, u64::MAX, 1 << 40]);
             b[at..at + 8].copy_from_slice(&wrong.to_le_bytes());
             blob::reseal(&mut b);
-            (b, "forged model length", if wrong == m { Outcome::Accept } else { Outcome::Refuse })
+            let outcome = runtime_fields(&b);
+            (b, "forged model length", outcome)
         }
         Mutation::ModelBytesTruncated => {
             let cut = 1 + src.below(layout.model_len.max(1));
@@ -200,4 +230,23 @@ pub(super) fn apply(
             (b, "model bit flipped (resealed)", Outcome::Either)
         }
     }
+}
+
+/// What the runtime must do with a resealed blob whose runtime fields were altered (the
+/// model's bytes as taken): accept it exactly when its envelope and codes are valid
+/// ([`blob::decode`]) and its times make a valid state ([`saved_is_valid`]).
+fn runtime_fields(b: &[u8]) -> Outcome {
+    if blob::decode(b).is_some_and(|s| saved_is_valid(&s)) {
+        Outcome::Accept
+    } else {
+        Outcome::Refuse
+    }
+}
+
+fn f64_at(b: &[u8], at: usize) -> f64 {
+    f64::from_le_bytes(b[at..at + 8].try_into().expect("eight bytes"))
+}
+
+fn put_f64(b: &mut [u8], at: usize, x: f64) {
+    b[at..at + 8].copy_from_slice(&x.to_le_bytes());
 }

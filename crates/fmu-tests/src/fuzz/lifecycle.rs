@@ -8,7 +8,9 @@ use std::ptr::null;
 use fmi2_slave::ffi::*;
 
 use super::master::{Master, Tracked};
-use super::oracle::{Expect, Function, NO_DISCARD, Phase, Run, Violation, allowed};
+use super::oracle::{
+    Expect, Function, NO_DISCARD, Phase, Run, Violation, allowed, experiment_is_valid, is_boolean,
+};
 use crate::instance::{Instance, LogBook, callbacks};
 use crate::source::Source;
 
@@ -47,13 +49,24 @@ impl Master {
         ];
         let guid_choice = if good || src.chance(85) { 0 } else { src.below(guids.len()) };
         let guid = guids[guid_choice].clone();
-        let resources: [Option<&[u8]>; 6] = [
+        // The resources are not needed by these FMUs: any location, however odd, must be
+        // taken (or ignored) without a panic. Non-ASCII and percent-encoded paths are
+        // common (user names with accents).
+        let resources: [Option<&[u8]>; 14] = [
             None,
             Some(b"file:///tmp/fmu-tests-no-such-folder/resources"),
             Some(b""),
             Some(b"http://example.com/resources"),
             Some(b"file:%zz%"),
             Some(b"file:///\xff\xfe"),
+            Some("/été/fmu/resources".as_bytes()),
+            Some("abcdé".as_bytes()),
+            Some("€€".as_bytes()),
+            Some("é".as_bytes()),
+            Some("file:///%C3%A9t%C3%A9/fmu/resources".as_bytes()),
+            Some("file:///été/fmu/resources".as_bytes()),
+            Some("file://€/x".as_bytes()),
+            Some(b"file:///%"),
         ];
         let resource = if good { None } else { src.pick(&resources) };
         let functions = if good || src.chance(94) { 0 } else { 1 + src.below(2) };
@@ -168,23 +181,62 @@ impl Master {
         let start = if good || src.chance(60) {
             self.fmu.md.default_start
         } else {
-            src.pick(&[0.0, 1.5, -10.0, 1e9, 1e300, -1e300, f64::NAN, f64::INFINITY, 5e-324])
+            src.pick(&[
+                0.0,
+                1.5,
+                -10.0,
+                5e5,
+                1e6,
+                1e9,
+                1e15,
+                1e300,
+                -1e300,
+                f64::NAN,
+                f64::INFINITY,
+                5e-324,
+            ])
         };
         let stop = if good || src.chance(50) {
             None
         } else {
             Some(start + src.pick(&[1e-3, 1.0, 10.0, 1e6, 0.0, -1.0, f64::NAN, f64::INFINITY]))
         };
-        let invalid = !start.is_finite()
-            || stop.is_some_and(|s| !s.is_finite() || s < start)
-            || tolerance.is_some_and(|t| !(t.is_finite() && t > 0.0));
+        // toleranceDefined and stopTimeDefined: sometimes an fmi2Boolean other than 0 and 1.
+        let mut defined = |is: bool| -> fmi2Boolean {
+            if !is {
+                fmi2False
+            } else if good || src.chance(85) {
+                fmi2True
+            } else {
+                src.pick(&[2, 7, 255, -1])
+            }
+        };
+        let tolerance_defined = defined(tolerance.is_some());
+        let stop_defined = defined(stop.is_some());
+        let invalid = !experiment_is_valid(start, stop, tolerance)
+            || !is_boolean(tolerance_defined)
+            || !is_boolean(stop_defined);
         let legal = allowed(Function::SetupExperiment, self.phase(slot));
         let expect = if !legal || invalid { Expect::Refused } else { Expect::Done(NO_DISCARD) };
         let s = self.call(
             slot,
-            format!("fmi2SetupExperiment(tol={tolerance:?}, start={start}, stop={stop:?})"),
+            format!(
+                "fmi2SetupExperiment(tol={tolerance:?} defined={tolerance_defined}, start={start}, stop={stop:?} defined={stop_defined})"
+            ),
             expect,
-            |i| i.setup(tolerance, start, stop),
+            |i| {
+                // SAFETY: `c` is live.
+                unsafe {
+                    (i.api().setup_experiment)(
+                        i.component(),
+                        tolerance_defined,
+                        tolerance.unwrap_or(0.0),
+                        start,
+                        stop_defined,
+                        stop.unwrap_or(0.0),
+                    )
+                }
+            },
         )?;
         if matches!(expect, Expect::Done(_)) {
             if s <= fmi2Warning {

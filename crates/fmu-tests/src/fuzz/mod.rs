@@ -7,10 +7,14 @@
 //! instance can be handed to the other) and mixes a well-behaved master's progress
 //! (instantiate, set up, initialize, step, roll back) with hostile calls: value references
 //! in and out of range, NULL arrays with a non-zero count, NULL out-pointers and NULL
-//! components, NaN, ±Inf, huge, tiny and negative values, negative, zero, subnormal and
-//! huge step sizes, communication points that do not match, every function in every state,
-//! foreign, stale and made-up FMU-state pointers, and serialized states with flipped bits,
-//! truncations, appended bytes, and forged contents behind a recomputed checksum.
+//! components, NaN, ±Inf, huge, tiny and negative values, values at and one ulp beyond the
+//! declared bounds, fmi2Boolean arguments from 2 to 255 and beyond, negative, zero,
+//! subnormal, huge (1e308) and unrepresentable step sizes (t + h == t) at start times up to
+//! 1e300, communication points that skip or repeat an interval, every function in every
+//! state, non-ASCII and percent-encoded resource locations, foreign, stale and made-up
+//! FMU-state pointers, and serialized states with flipped bits, truncations, appended
+//! bytes, and forged contents behind a recomputed checksum (stopTime before now,
+//! tolerance ≤ 0, time before startTime, hostile model bytes).
 //!
 //! # What is checked after every call (the oracle)
 //!
@@ -21,9 +25,14 @@
 //!    call the master must expect to be refused — not allowed in the current state (the
 //!    Co-Simulation state table of FMI 2.0 §4.2.4, encoded here independently in
 //!    [`allowed`]), or with arguments that are invalid (NULL, unknown value reference, a
-//!    variable not settable now, a non-finite or out-of-[min, max] value, a mismatching
-//!    communication point, a non-positive step, a state that is not the instance's own, a
-//!    corrupted blob, …) — returns fmi2Error and leaves the instance as it was.
+//!    variable not settable now, a non-finite or out-of-[min, max] value, an fmi2Boolean
+//!    other than 0 or 1, an invalid experiment ([`experiment_is_valid`]), a step the time
+//!    rule refuses ([`step_is_valid`]: t + h must advance t by at least two ulps, and the
+//!    communication point must be the instance time within a tolerance that does not grow
+//!    with |t|), a state that is not the instance's own, a corrupted blob or one whose
+//!    runtime fields make no valid state ([`saved_is_valid`]), …) — returns fmi2Error and
+//!    leaves the instance as it was. A status kind a status function does not provide gives
+//!    fmi2Discard, from every status function alike.
 //! 3. Logging: every non-OK status comes with at least one logged line of that status for
 //!    that instance (fmi2Error and fmi2Fatal always; fmi2Warning and fmi2Discard when the
 //!    master has their category `logStatusWarning`/`logStatusDiscard` switched on, which
@@ -38,7 +47,10 @@
 //! 5. Time keeping and FMU states are tracked: fmi2LastSuccessfulTime is exactly the end of
 //!    the last accepted step, a refused step (fmi2Discard) leaves every value bit for bit as
 //!    it was, fmi2SetFMUstate and an accepted fmi2DeSerializeFMUstate restore the state
-//!    machine state stored in the blob, and an error of the model puts the instance into
+//!    machine state stored in the blob, a restored state holds only values the setters
+//!    would accept (every settable variable within its declared bounds), fmi2Instantiate
+//!    creates an instance whatever the resource location (these FMUs need none), and an
+//!    error of the model puts the instance into
 //!    the Error state, after which the calls that state does not allow are refused
 //!    ("reports Error consistently").
 //! 6. At the end of a sequence every live instance must recover: fmi2Reset, a fresh
@@ -78,7 +90,10 @@ mod values;
 
 pub use forge::Mutation;
 pub use master::Master;
-pub use oracle::{Function, Phase, Run, Stats, Violation, allowed, time_tolerance};
+pub use oracle::{
+    Function, Phase, Run, Stats, Violation, allowed, experiment_is_valid, is_boolean,
+    point_tolerance, saved_is_valid, step_is_valid, ulp,
+};
 
 use crate::cases::Case;
 use crate::fmu::Fmu;

@@ -82,10 +82,63 @@ pub fn allowed(f: Function, p: Phase) -> bool {
     }
 }
 
-/// The tolerance of the runtime for communication points (documented in
-/// `fmi2_slave::instance`): `1e-9·max(1, |t|)`.
-pub fn time_tolerance(t: f64) -> f64 {
-    1e-9 * t.abs().max(1.0)
+/// The spacing of doubles at `x`: from `|x|` to the next larger double (at the largest
+/// double, to the next smaller one); NaN for a non-finite `x`.
+pub fn ulp(x: f64) -> f64 {
+    let a = x.abs();
+    if !a.is_finite() {
+        f64::NAN
+    } else if a == f64::MAX {
+        a - a.next_down()
+    } else {
+        a.next_up() - a
+    }
+}
+
+/// How far a communication point may be from a reference time `x` (the instance time, or
+/// stopTime) and still be `x`: `max(1e-9 s, 4·ulp(x))`. It does not grow with `|x|` beyond
+/// a few ulps, so no step is ever skipped or repeated unseen.
+pub fn point_tolerance(x: f64) -> f64 {
+    1e-9_f64.max(4.0 * ulp(x))
+}
+
+/// Is fmi2DoStep(t, h) a valid step for an instance at time `now` with stopTime `stop`?
+/// The time rule the runtime documents (`fmi_runtime::time`), written out independently:
+/// finite t; finite, positive h; a finite end t + h; h at least two ulps of t (else t + h
+/// is t, or t plus one ulp); |t − now| within `point_tolerance(now)` and within half a
+/// step; the end not past stopTime (up to `point_tolerance(stop)`).
+pub fn step_is_valid(now: f64, stop: Option<f64>, t: f64, h: f64) -> bool {
+    let end = t + h;
+    t.is_finite()
+        && h.is_finite()
+        && h > 0.0
+        && end.is_finite()
+        && h >= 2.0 * ulp(t)
+        && (t - now).abs() <= point_tolerance(now).min(0.5 * h)
+        && stop.is_none_or(|stop| end <= stop + point_tolerance(stop))
+}
+
+/// Are these the settings of a valid experiment? A finite startTime, a finite stopTime not
+/// before it, a finite positive tolerance (fmi2SetupExperiment, and a restored state).
+pub fn experiment_is_valid(start: f64, stop: Option<f64>, tolerance: Option<f64>) -> bool {
+    start.is_finite()
+        && stop.is_none_or(|s| s.is_finite() && s >= start)
+        && tolerance.is_none_or(|t| t.is_finite() && t > 0.0)
+}
+
+/// May a restored state hold these runtime fields? A valid experiment, and a finite
+/// instance time neither before startTime nor after stopTime (each up to
+/// `point_tolerance`). The model's own checks come on top.
+pub fn saved_is_valid(s: &blob::Saved) -> bool {
+    experiment_is_valid(s.start, s.stop, s.tolerance)
+        && s.time.is_finite()
+        && s.time >= s.start - point_tolerance(s.start)
+        && s.stop.is_none_or(|stop| s.time <= stop + point_tolerance(stop))
+}
+
+/// Is `b` an fmi2Boolean (fmi2False = 0 or fmi2True = 1)? Anything else is refused.
+pub fn is_boolean(b: fmi2Boolean) -> bool {
+    b == fmi2False || b == fmi2True
 }
 
 /// What the master believes about the runtime state of an instance (or of a saved state).
@@ -210,7 +263,9 @@ pub(super) const ANY_OUTCOME: &[fmi2Status] =
 pub(super) const OK_ONLY: &[fmi2Status] = &[fmi2OK];
 pub(super) const NO_DISCARD: &[fmi2Status] = &[fmi2OK, fmi2Warning, fmi2Error, fmi2Fatal];
 pub(super) const ACCEPT_OR_REFUSE: &[fmi2Status] = &[fmi2OK, fmi2Error];
-pub(super) const NOT_PROVIDED: &[fmi2Status] = &[fmi2Discard, fmi2Error];
+/// A status kind a status function does not provide: fmi2Discard (FMI 2.0 §4.2.3), the same
+/// from every status function (also fmi2PendingStatus, since nothing is ever pending).
+pub(super) const NOT_PROVIDED: &[fmi2Status] = &[fmi2Discard];
 
 pub(super) fn severity(s: fmi2Status) -> u32 {
     // fmi2Status is ordered by severity up to fmi2Fatal; fmi2Pending is not a severity.

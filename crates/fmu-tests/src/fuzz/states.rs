@@ -11,6 +11,7 @@ use super::forge::{Outcome, forge, random_bytes};
 use super::master::Master;
 use super::oracle::{
     ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Run, Violation, allowed, runs_match,
+    saved_is_valid,
 };
 use crate::blob;
 use crate::source::Source;
@@ -143,6 +144,7 @@ impl Master {
         if let (fmi2OK, Some(run)) = (s, saved) {
             self.tracked_mut(slot).run = run;
             self.check_reals(slot)?;
+            self.check_settable_bounds(slot)?;
         }
         Ok(())
     }
@@ -336,6 +338,14 @@ impl Master {
                 Vec::new(),
             ));
         };
+        if !saved_is_valid(&decoded) {
+            return Err(self.violation(
+                format!(
+                    "fmi2DeSerializeFMUstate accepted runtime fields that make no valid state ({kind}): {decoded:?}"
+                ),
+                Vec::new(),
+            ));
+        }
         self.stats.deserialized += 1;
         if matches!(outcome, Outcome::Either) {
             self.stats.forged_accepted += 1;

@@ -8,7 +8,9 @@ use std::ptr::{null, null_mut};
 use fmi2_slave::ffi::*;
 
 use super::master::Master;
-use super::oracle::{Expect, Function, NOT_PROVIDED, OK_ONLY, Phase, Violation, allowed};
+use super::oracle::{
+    Expect, Function, NOT_PROVIDED, OK_ONLY, Phase, Violation, allowed, is_boolean,
+};
 use crate::source::Source;
 
 impl Master {
@@ -19,7 +21,7 @@ impl Master {
         slot: usize,
         src: &mut impl Source,
     ) -> Result<(), Violation> {
-        let on = src.pick(&[fmi2False, fmi2True, 9]);
+        let on = src.pick(&[fmi2False, fmi2True, fmi2True, 9, 255]);
         let cats = &self.fmu.md.log_categories;
         let mode = src.below(10);
         let mut names: Vec<Option<CString>> = Vec::new();
@@ -37,8 +39,9 @@ impl Master {
             names.iter().map(|s| s.as_ref().map_or(null(), |s| s.as_ptr())).collect();
         let listed: Vec<Option<String>> =
             names.iter().map(|s| s.as_ref().map(|s| s.to_string_lossy().into_owned())).collect();
-        let invalid =
-            null_array || listed.iter().any(|l| l.as_ref().is_none_or(|l| !cats.contains(l)));
+        let invalid = null_array
+            || !is_boolean(on)
+            || listed.iter().any(|l| l.as_ref().is_none_or(|l| !cats.contains(l)));
         let legal = allowed(Function::SetDebugLogging, self.phase(slot));
         let expect = if legal && !invalid { Expect::Done(OK_ONLY) } else { Expect::Refused };
         let s = self.call(

@@ -4,12 +4,17 @@
 use fmi2_slave::ffi::*;
 
 use super::master::Master;
-use super::oracle::{ANY_OUTCOME, Expect, Function, Phase, Violation, allowed, time_tolerance};
+use super::oracle::{
+    ANY_OUTCOME, Expect, Function, Phase, Violation, allowed, is_boolean, point_tolerance,
+    step_is_valid, ulp,
+};
 use super::values::NASTY;
 use crate::md::BaseType;
 use crate::source::Source;
 
-pub(super) const STEP_SIZES: [f64; 20] = [
+/// Step sizes a hostile master likes: the default, small and large ones, 1e308 (an end that
+/// is still finite), and invalid ones.
+pub(super) const STEP_SIZES: [f64; 24] = [
     5e-4,
     5e-4,
     1e-3,
@@ -22,6 +27,10 @@ pub(super) const STEP_SIZES: [f64; 20] = [
     10.0,
     1e3,
     1e300,
+    1e308,
+    1e-12,
+    1e-20,
+    1e-300,
     0.0,
     -0.0,
     -5e-4,
@@ -41,25 +50,36 @@ impl Master {
     ) -> Result<(), Violation> {
         let run = self.tracked(slot).run;
         let now = run.time;
-        let tol = time_tolerance(now);
         let default_h = self.fmu.md.default_step.unwrap_or(1e-3);
+        let h = if good || src.chance(50) {
+            default_h
+        } else if src.chance(20) {
+            // Steps at the edge of what the instance time can represent: t + h == t, or t
+            // plus one ulp, or just enough.
+            src.pick(&[0.5, 1.0, 1.9, 2.0, 4.0]) * ulp(now)
+        } else {
+            src.pick(&STEP_SIZES)
+        };
+        // How far a communication point may be from the instance time (`step_is_valid`):
+        // points are drawn well inside (a tenth) or well outside (ten times, a whole step).
+        let tol = point_tolerance(now).min(0.5 * h.abs());
         let t = if good {
             now
         } else {
             match src.below(100) {
-                0..=69 => now,
-                70..=74 => now + tol * 0.1 * (src.unit() - 0.5),
-                75..=84 => now + src.pick(&[1e-6, -1e-6, 1e-3, 1.0]) * now.abs().max(1.0),
+                0..=64 => now,
+                65..=69 => now + tol * 0.1 * (src.unit() - 0.5),
+                70..=72 => now + src.pick(&[10.0, -10.0]) * tol,
+                // A skipped or a repeated interval.
+                73..=77 => now + src.pick(&[1.0, -1.0, 2.0]) * h,
+                78..=84 => now + src.pick(&[1e-6, -1e-6, 1e-3, 1.0]) * now.abs().max(1.0),
                 85..=89 => run.start,
                 _ => src.pick(&NASTY),
             }
         };
-        let h = if good || src.chance(50) { default_h } else { src.pick(&STEP_SIZES) };
-        let no_prior = src.pick(&[fmi2False, fmi2True, 3]);
+        let no_prior = src.pick(&[fmi2False, fmi2True, fmi2True, 3, 255, -1]);
         let end = t + h;
-        let invalid = !(t.is_finite() && h.is_finite() && h > 0.0)
-            || (t - now).abs() > tol
-            || run.stop.is_some_and(|stop| end > stop + time_tolerance(stop));
+        let invalid = !step_is_valid(now, run.stop, t, h) || !is_boolean(no_prior);
         let legal = allowed(Function::DoStep, run.phase);
         let expect = if !legal || invalid { Expect::Refused } else { Expect::Done(ANY_OUTCOME) };
         let before =

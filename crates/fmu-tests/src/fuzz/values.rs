@@ -10,7 +10,7 @@ use fmi2_slave::ffi::*;
 
 use super::master::Master;
 use super::oracle::{
-    ACCEPT_OR_REFUSE, ANY_OUTCOME, Expect, Function, OK_ONLY, Phase, Violation, allowed,
+    ACCEPT_OR_REFUSE, ANY_OUTCOME, Expect, Function, OK_ONLY, Phase, Violation, allowed, is_boolean,
 };
 use crate::instance::Record;
 use crate::md::{BaseType, Variable};
@@ -118,12 +118,13 @@ impl Master {
             start * (1.0 + 0.02 * (src.unit() - 0.5)) + 1e-3 * (src.unit() - 0.5)
         } else {
             match src.below(6) {
+                // The declared bounds, one ulp inside and outside, and well outside.
                 0 => var
                     .and_then(|v| v.min)
-                    .map_or(start, |m| if src.chance(50) { m } else { m - 1.0 }),
+                    .map_or(start, |m| src.pick(&[m, m, m.next_up(), m.next_down(), m - 1.0])),
                 1 => var
                     .and_then(|v| v.max)
-                    .map_or(start, |m| if src.chance(50) { m } else { m + 1.0 }),
+                    .map_or(start, |m| src.pick(&[m, m, m.next_down(), m.next_up(), m + 1.0])),
                 2 => 20.0 * (src.unit() - 0.5),
                 _ => src.pick(&NASTY),
             }
@@ -283,8 +284,14 @@ impl Master {
         invalid |= vars.iter().flatten().any(|v| !v.settable_in(phase));
         let reals: Vec<f64> = vars.iter().map(|v| self.pick_real(src, *v, sane)).collect();
         let ints: Vec<i32> = vars.iter().map(|v| self.pick_integer(src, *v, sane)).collect();
-        let bools: Vec<fmi2Boolean> =
-            (0..n).map(|_| src.pick(&[0, 1, 1, 2, -1, i32::MIN])).collect();
+        // Mostly fmi2False and fmi2True; else anything from 2 to 255 and beyond.
+        let bools: Vec<fmi2Boolean> = (0..n)
+            .map(|_| match src.below(10) {
+                0..=6 => src.pick(&[fmi2False, fmi2True]),
+                7 | 8 => 2 + src.below(254) as fmi2Boolean,
+                _ => src.pick(&[256, -1, i32::MIN, i32::MAX]),
+            })
+            .collect();
         let texts: [Option<&[u8]>; 4] =
             [Some(b""), Some(b"text"), Some(b"\xff\xfe not UTF-8"), None];
         let string_choice: Vec<usize> = (0..n).map(|_| src.below(texts.len())).collect();
@@ -301,7 +308,7 @@ impl Master {
                     .zip(&ints)
                     .any(|(v, x)| v.is_some_and(|v| !v.within_bounds(f64::from(*x))));
             }
-            BaseType::Boolean => {}
+            BaseType::Boolean => invalid |= bools.iter().any(|&b| !is_boolean(b)),
             BaseType::String => invalid |= string_choice.iter().any(|&c| c >= 2),
         }
         let legal = allowed(Function::Set, phase);
@@ -461,5 +468,53 @@ impl Master {
             self.read_reals(slot)?;
         }
         Ok(())
+    }
+
+    /// After a restored state: every variable a master may set holds a value the setters
+    /// would accept (within its declared `min`/`max`). A state that fails the setters'
+    /// checks must not be restorable.
+    pub(super) fn check_settable_bounds(&mut self, slot: usize) -> Result<(), Violation> {
+        if !allowed(Function::Get, self.phase(slot)) {
+            return Ok(());
+        }
+        let md = &self.fmu.md;
+        let t = self.tracked(slot);
+        let mut outside = Vec::new();
+        for ty in [BaseType::Real, BaseType::Integer] {
+            let vars: Vec<&Variable> = md
+                .of_type(ty)
+                .filter(|v| {
+                    v.settable_in(Phase::Instantiated) || v.settable_in(Phase::InitializationMode)
+                })
+                .collect();
+            let vrs: Vec<u32> = vars.iter().map(|v| v.vr).collect();
+            let values: Vec<f64> = if ty == BaseType::Real {
+                let (s, x) = t.inst.get_reals(&vrs);
+                if s != fmi2OK {
+                    return Ok(()); // read_reals has judged this already
+                }
+                x
+            } else {
+                let (s, n) = t.inst.get_integers(&vrs);
+                if s != fmi2OK {
+                    return Ok(());
+                }
+                n.into_iter().map(f64::from).collect()
+            };
+            outside.extend(
+                vars.iter()
+                    .zip(values)
+                    .filter(|(v, x)| !v.within_bounds(*x))
+                    .map(|(v, x)| format!("{} = {x:e} (min {:?}, max {:?})", v.name, v.min, v.max)),
+            );
+        }
+        if outside.is_empty() {
+            Ok(())
+        } else {
+            Err(self.violation(
+                format!("a restored state holds values no setter would accept: {outside:?}"),
+                Vec::new(),
+            ))
+        }
     }
 }
