@@ -48,6 +48,10 @@ if ((${#missing[@]})); then
     "${SUDO[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
 
+# ---------------------------------------------------------------- Rust components
+# rustfmt and clippy: the fmt and clippy gates of scripts/test.sh (a no-op when present).
+if command -v rustup >/dev/null 2>&1; then rustup component add rustfmt clippy >/dev/null 2>&1 || log "warning: rustup could not add rustfmt/clippy"; fi
+
 # ---------------------------------------------------------------- Python venv
 if [[ ! -x "$VENV/bin/python" ]] || ! "$VENV/bin/python" -c 'import sys' >/dev/null 2>&1; then
     log "creating $VENV with $PYTHON"

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The whole test suite: setup, build + package the FMUs, the Rust tests, the Python tests.
+# The whole test suite: setup, the fmt and clippy gates, build + package the FMUs, the Rust
+# tests, the Python tests.
 # Runs every step even after a failure (so each prints its summary) and exits non-zero if
 # any failed; on success the last line is pytest's summary. Safe to run from any folder.
 #
@@ -26,6 +27,10 @@ step() {
 }
 
 step "setup" bash "$ROOT/scripts/setup.sh"
+# The gates: formatting (rustfmt.toml) and clippy with every warning an error, on every
+# target of the workspace (a check build in the dev profile, about 1-2 minutes).
+step "cargo fmt --check" cargo fmt --all --check
+step "cargo clippy" cargo clippy --workspace --all-targets --quiet -- -D warnings
 # Release everywhere: the FMUs need the release build anyway, and the tests then reuse it.
 step "fmu-pack" cargo run -p fmu-pack --release -- --out "$CFT_FMU_DIR"
 step "cargo test" cargo test --workspace --release

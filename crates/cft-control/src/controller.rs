@@ -263,7 +263,7 @@ impl Controller {
     /// `Controller::from_state` with the configuration's `k` replaced. Nothing needs
     /// validating again (a [`KSchedule`] is valid by construction; `Config::validate` does
     /// not depend on k), so a master may change k at every sample; a full rebuild validates
-    /// the trajectory at 2000 points (about 0.4 ms).
+    /// the trajectory at 2000 points.
     pub fn set_k(&mut self, k: KSchedule) {
         self.config.k = k;
     }

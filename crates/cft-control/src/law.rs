@@ -32,10 +32,10 @@
 //!   q5 carry the arm's weight, and with the eq. 4.3 gain K_p = 12000 a pure PD would sit
 //!   at a static offset g_j/K_p,j from the trajectory, while with gravity compensation
 //!   s = 0 is the equilibrium of the regulation problem (Takegaki–Arimoto) and only the
-//!   inertia and friction terms act as disturbances. Measured on the Table 4.1 path with
-//!   the eq. 4.3/4.4 gains (test `pd_joints_track_with_gravity_compensation_and_sag_without`,
-//!   10 s, robot 1): max |s| of q4, q5 = 3.6e−4, 7.4e−5 rad with gravity compensation
-//!   against 1.2e−3, 1.2e−3 rad for pure PD.
+//!   inertia and friction terms act as disturbances. The test
+//!   `pd_joints_track_with_gravity_compensation_and_sag_without` shows the difference on the
+//!   Table 4.1 path with the eq. 4.3/4.4 gains (its figures: docs/reproduction.md, "PD with
+//!   gravity compensation").
 //! - `PurePd`: τ_j = −K_d,j ṡ_j − K_p,j s_j (for comparison).
 //!
 //! Coupling through the model rows: the vector M a + C v' is formed with all four joints'

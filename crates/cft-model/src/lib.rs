@@ -37,8 +37,8 @@
 //! - [`dynamics`]: M, C, g, forward/inverse dynamics, energies. The free functions are the
 //!   reference transcription of Appendix A; [`Dynamics`] is the same model with every
 //!   parameter-only quantity precomputed (one harmonic-series representation for M, Ṁ,
-//!   C q̇ and C v, exp-form friction, a 4×4 LDLᵀ solve): about 2.2× faster per
-//!   forward-dynamics evaluation, equal to rounding. Use it in loops.
+//!   C q̇ and C v, exp-form friction, a 4×4 LDLᵀ solve): faster per forward-dynamics
+//!   evaluation (measured in docs/performance.md), equal to rounding. Use it in loops.
 //! - [`friction`](mod@friction): f(q̇) and the regressor W(q̇).
 //! - [`kinematics`]: eq. 4.1, its inverse, eq. 2.1.
 //! - [`trajectory`]: Table 4.1 in joint space.

@@ -50,22 +50,14 @@
 //! The plant's accuracy contract is max |q error| ≤ 1e-8 in the 2 s closed-loop PD response
 //! of eqs. 4.3/4.4 (both robots, against an independent sympy/DOP853
 //! reference at 1e-12; `tests/python/test_plant_accuracy.py`, `tools/plant_tolerance_sweep.py`).
-//! Measured (evaluations per 0.5 ms communication step, mean, with the first stage derived
-//! from the previous step):
-//!
-//! | pair, rel_tol = abs_tol | PD response: max q error (robot 1 / 2) | evaluations | scenario (b) |
-//! |---|---|---|---|
-//! | Bogacki–Shampine 3(2), 1e-7 | 3.5e-9 / 3.1e-9 | 3.03 / 3.03 | 3.01 |
-//! | **Bogacki–Shampine 3(2), 1e-8 (default)** | 4.6e-10 / 2.9e-10 | 4.55 / 3.49 | 3.10 |
-//! | Bogacki–Shampine 3(2), 1e-9 | 4.4e-11 / 4.7e-11 | 9.0 / 6.1 | 3.75 |
-//! | Dormand–Prince 5(4), 1e-8 | 9.3e-12 / 3.5e-10 | 6.01 / 6.02 | 6.00 |
-//! | Dormand–Prince 5(4), 1e-9 (the former default) | 2.9e-12 / 8.1e-13 | 6.02 / 6.03 | 6.00 |
+//! The errors and evaluations per step of each pair and tolerance are measured in
+//! docs/performance.md ("Accuracy against cost", with the commands that reproduce them).
 //!
 //! The cost floor of a pair is its number of new stages per step (3 or 6), reached wherever
 //! the motion is smooth; the extra sub-steps go to the short intervals in which a joint
 //! velocity crosses the steep tanh friction. The default, Bogacki–Shampine at 1e-8, meets the
-//! contract with a margin of 22× / 35× at about half the evaluations of Dormand–Prince;
-//! Dormand–Prince stays available (`integrator = 1`) for tighter tolerances, where a 3rd-order
+//! contract with a margin at about half the evaluations of Dormand–Prince; Dormand–Prince
+//! stays available (`integrator = 1`) for tighter tolerances, where a 3rd-order
 //! pair needs many sub-steps (at 1e-12 it exceeds the default `max_substeps`).
 
 use nalgebra::SVector;

@@ -15,9 +15,9 @@ use crate::integrator::Method;
 
 /// Default relative tolerance of the internal integrator (see [`crate::integrator`]). With
 /// [`DEFAULT_INTEGRATOR`] it keeps the plant's accuracy contract (max |q error| ≤ 1e-8 in the
-/// 2 s PD response against an independent reference) with a margin of 22× (robot 1) and 35×
-/// (robot 2), at 4.6 / 3.5 evaluations per 0.5 ms step there and 3.1 in scenario (b)
-/// (`tools/plant_tolerance_sweep.py`, `cft-perf tolerance`; docs/performance.md).
+/// 2 s PD response against an independent reference) at the fewest evaluations per step; the
+/// margins and costs are measured in docs/performance.md ("Accuracy against cost", with
+/// `tools/plant_tolerance_sweep.py` and `cft-perf tolerance`).
 pub const DEFAULT_REL_TOL: f64 = 1e-8;
 /// Default absolute tolerance of the internal integrator, in the state's units (m, rad,
 /// m/s, rad/s).

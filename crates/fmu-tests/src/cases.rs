@@ -98,7 +98,7 @@ pub const CONTROLLER: Case = Case {
     id: "cft_controller",
     work_caps: &[],
     // fmi2Instantiate, fmi2Reset and fmi2EnterInitializationMode each validate the
-    // configuration, sampling the desired trajectory (about 1 ms): fewer, equally long
+    // configuration, sampling the desired trajectory at 2000 points: fewer, equally long
     // sequences.
     fuzz_sequences: 600,
     configure: |i, k| {

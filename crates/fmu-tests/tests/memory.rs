@@ -10,8 +10,8 @@
 //! * precisely, under valgrind's memcheck, which replaces malloc for the whole process
 //!   (these tests are `#[ignore]`d; run them with
 //!   `cargo test -p fmu-tests --release --test memory -- --ignored`: the leak test takes
-//!   about 40 s for the plant and 5-8 min for the controller, whose every fmi2Instantiate
-//!   validates its configuration; the step test about 30 s). They
+//!   minutes, most of them for the controller, whose every fmi2Instantiate validates its
+//!   configuration). They
 //!   drive the `fmu-hostile-master` binary of this crate:
 //!   ```text
 //!   valgrind --leak-check=full --errors-for-leak-kinds=definite,indirect --error-exitcode=99 \

@@ -227,7 +227,7 @@ const N5: [f64; 6] = [1.0, 0.0, 1.0, 0.0, 1.0, 2.0];
 /// parameter-only quantity precomputed once from a [`Parameters`]: the harmonic series of M
 /// (armature included), the gravity groups, the friction coefficients and widths, and whether
 /// the parameters are finite. `Copy`, fixed size, no allocation; build it once per parameter
-/// set (≈ 0.1 µs) and evaluate it as often as needed.
+/// set and evaluate it as often as needed.
 ///
 /// Equal to the free functions ([`crate::forward_dynamics`], [`crate::mass_matrix`],
 /// [`crate::coriolis_matrix`], [`crate::gravity`], [`crate::friction()`], …) to rounding; see the
