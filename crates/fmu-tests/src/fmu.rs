@@ -172,7 +172,8 @@ pub struct Fmu {
     pub api: Api,
     /// Where the archive was read from.
     pub archive: PathBuf,
-    _library: libloading::Library,
+    /// The loaded library; `None` for a model linked into the process ([`Fmu::linked`]).
+    _library: Option<libloading::Library>,
 }
 
 fn archive_error(path: &Path, what: impl std::fmt::Display) -> LoadError {
@@ -289,7 +290,26 @@ impl Fmu {
         let _ = std::fs::remove_dir(&dir);
         let library = library.map_err(|source| LoadError::Dlopen { path: so.clone(), source })?;
         let api = resolve(&library, &entry)?;
-        Ok(Fmu { md, api, archive: archive.to_path_buf(), _library: library })
+        Ok(Fmu { md, api, archive: archive.to_path_buf(), _library: Some(library) })
+    }
+
+    /// The FMU of `archive` with the functions of a model linked into this process
+    /// (the FMU crate with its feature `export`, see [`linked_api!`]) instead of its
+    /// shared library: the modelDescription is the packaged one, the code is compiled
+    /// with the caller's flags (e.g. the coverage instrumentation of libFuzzer, and
+    /// AddressSanitizer), and it is called through the same C ABI.
+    pub fn linked(archive: &Path, api: Api) -> Result<Fmu, LoadError> {
+        if !archive.is_file() {
+            return Err(LoadError::Missing(archive.to_path_buf()));
+        }
+        let file = std::fs::File::open(archive)
+            .map_err(|source| LoadError::Io { path: archive.into(), source })?;
+        let mut zip = zip::ZipArchive::new(file).map_err(|e| archive_error(archive, e))?;
+        let xml = read_entry(&mut zip, archive, "modelDescription.xml")?;
+        let xml = String::from_utf8(xml)
+            .map_err(|e| archive_error(archive, format!("modelDescription.xml: {e}")))?;
+        let md = ModelDescription::parse(&xml)?;
+        Ok(Fmu { md, api, archive: archive.to_path_buf(), _library: None })
     }
 
     pub fn id(&self) -> &str {
@@ -323,4 +343,50 @@ pub fn load(model_identifier: &str) -> &'static Fmu {
     );
     cache.insert(model_identifier.to_string(), fmu);
     fmu
+}
+
+/// The [`Api`] of an FMU crate linked into this process with its feature `export` (whose
+/// `fmi2_slave::export_fmi2!` defines the fmi2 functions at the crate root), e.g.
+/// `fmu_tests::linked_api!(fmu_plant)`. Only one FMU crate can be linked this way per
+/// binary: the symbols have the standard names.
+#[macro_export]
+macro_rules! linked_api {
+    ($krate:ident) => {
+        $crate::fmu::Api {
+            get_types_platform: $krate::fmi2GetTypesPlatform,
+            get_version: $krate::fmi2GetVersion,
+            set_debug_logging: $krate::fmi2SetDebugLogging,
+            instantiate: $krate::fmi2Instantiate,
+            free_instance: $krate::fmi2FreeInstance,
+            setup_experiment: $krate::fmi2SetupExperiment,
+            enter_initialization_mode: $krate::fmi2EnterInitializationMode,
+            exit_initialization_mode: $krate::fmi2ExitInitializationMode,
+            terminate: $krate::fmi2Terminate,
+            reset: $krate::fmi2Reset,
+            get_real: $krate::fmi2GetReal,
+            get_integer: $krate::fmi2GetInteger,
+            get_boolean: $krate::fmi2GetBoolean,
+            get_string: $krate::fmi2GetString,
+            set_real: $krate::fmi2SetReal,
+            set_integer: $krate::fmi2SetInteger,
+            set_boolean: $krate::fmi2SetBoolean,
+            set_string: $krate::fmi2SetString,
+            get_fmu_state: $krate::fmi2GetFMUstate,
+            set_fmu_state: $krate::fmi2SetFMUstate,
+            free_fmu_state: $krate::fmi2FreeFMUstate,
+            serialized_fmu_state_size: $krate::fmi2SerializedFMUstateSize,
+            serialize_fmu_state: $krate::fmi2SerializeFMUstate,
+            de_serialize_fmu_state: $krate::fmi2DeSerializeFMUstate,
+            get_directional_derivative: $krate::fmi2GetDirectionalDerivative,
+            set_real_input_derivatives: $krate::fmi2SetRealInputDerivatives,
+            get_real_output_derivatives: $krate::fmi2GetRealOutputDerivatives,
+            do_step: $krate::fmi2DoStep,
+            cancel_step: $krate::fmi2CancelStep,
+            get_status: $krate::fmi2GetStatus,
+            get_real_status: $krate::fmi2GetRealStatus,
+            get_integer_status: $krate::fmi2GetIntegerStatus,
+            get_boolean_status: $krate::fmi2GetBooleanStatus,
+            get_string_status: $krate::fmi2GetStringStatus,
+        }
+    };
 }

@@ -549,3 +549,37 @@ fn no_fmu_call_of_a_hostile_master_writes_to_the_process_stderr() {
         );
     }
 }
+
+#[test]
+fn a_setter_refused_by_the_model_leaves_every_value_as_it_was() {
+    // Found by the fuzzer once setters put back what a refused call stored: a neighbour
+    // position so large that the law's terms overflow is refused, but the controller's
+    // outputs (τ, s, ṡ, …) came back recomputed, not as they were.
+    for case in CASES {
+        let h = case.step_size();
+        let inst = case.start(0);
+        for n in 0..3 {
+            (case.inputs)(&inst, 0, n);
+            inst.step_ok(n as f64 * h, h);
+        }
+        let md = &inst.fmu.md;
+        for var in md.of_type(BaseType::Real).filter(|v| v.causality == "input") {
+            // The declared bounds, or the largest doubles where none is declared.
+            for x in [var.min.unwrap_or(f64::MIN), var.max.unwrap_or(f64::MAX)] {
+                let (from, before) = (inst.log().len(), inst.snapshot());
+                let s = inst.set_reals(&[var.vr], &[x]);
+                if s == fmi2Error {
+                    assert_refused(&inst, s, from, &before, &format!("{} = {x:e}", var.name));
+                } else {
+                    assert!(
+                        s <= fmi2Warning,
+                        "{}: {} = {x:e}: {}",
+                        case.id,
+                        var.name,
+                        status_name(s)
+                    );
+                }
+            }
+        }
+    }
+}

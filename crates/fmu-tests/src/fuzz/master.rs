@@ -111,8 +111,8 @@ impl Master {
     ) -> Result<fmi2Status, Violation> {
         self.note(format!("[{slot}] {what}"));
         // A refused call must leave every value as it was.
-        let refused = matches!(expect, Expect::Refused);
-        let unchanged = if refused && allowed(Function::Get, self.phase(slot)) {
+        let may_refuse = matches!(expect, Expect::Refused | Expect::SetOrRefused);
+        let unchanged = if may_refuse && allowed(Function::Get, self.phase(slot)) {
             Some(self.snapshot(slot)?)
         } else {
             None
@@ -136,6 +136,18 @@ impl Master {
                     return fail(
                         self,
                         format!("must be refused with fmi2Error, returned {}", status_name(status)),
+                    );
+                }
+            }
+            Expect::SetOrRefused => {
+                if !matches!(status, fmi2OK | fmi2Warning | fmi2Error) {
+                    return fail(
+                        self,
+                        format!(
+                            "a setter returned {}: expected fmi2OK, fmi2Warning, or fmi2Error \
+                             that changes nothing",
+                            status_name(status)
+                        ),
                     );
                 }
             }
@@ -186,11 +198,34 @@ impl Master {
             );
         }
         if let Some(Some(before)) = unchanged
-            && self.snapshot(slot)? != Some(before)
+            && (status == fmi2Error || matches!(expect, Expect::Refused))
+            && let Some(after) = self.snapshot(slot)?
+            && after != before
         {
-            return fail(self, "was refused but changed values".into());
+            let changed = self.changed(&before, &after);
+            return fail(self, format!("was refused but changed values: {changed:?}"));
         }
         Ok(status)
+    }
+
+    /// The variables whose values differ between two snapshots (see `snapshot`), with the
+    /// value before and after.
+    pub(super) fn changed(&self, before: &[u64], after: &[u64]) -> Vec<String> {
+        let md = &self.fmu.md;
+        let vars: Vec<(&str, BaseType)> = [BaseType::Real, BaseType::Integer, BaseType::Boolean]
+            .into_iter()
+            .flat_map(|ty| md.of_type(ty).map(move |v| (v.name.as_str(), ty)))
+            .collect();
+        vars.iter()
+            .zip(before.iter().zip(after))
+            .filter(|(_, (a, b))| a != b)
+            .map(|((name, ty), (&a, &b))| match ty {
+                BaseType::Real => {
+                    format!("{name}: {:e} -> {:e}", f64::from_bits(a), f64::from_bits(b))
+                }
+                _ => format!("{name}: {} -> {}", a as u32 as i32, b as u32 as i32),
+            })
+            .collect()
     }
 
     /// A model failure (fmi2Error or fmi2Fatal from a call with valid arguments) changes the

@@ -256,6 +256,10 @@ pub(super) enum Expect {
     Refused,
     /// Carried out: one of these statuses.
     Done(&'static [fmi2Status]),
+    /// A setter with valid arguments: carried out (fmi2OK, fmi2Warning), or refused by the
+    /// model with fmi2Error, which then changes nothing (values and state as they were: the
+    /// runtime puts back what the call stored). Never fmi2Discard.
+    SetOrRefused,
 }
 
 pub(super) const ANY_OUTCOME: &[fmi2Status] =

@@ -10,7 +10,7 @@ use fmi2_slave::ffi::*;
 
 use super::master::Master;
 use super::oracle::{
-    ACCEPT_OR_REFUSE, ANY_OUTCOME, Expect, Function, OK_ONLY, Phase, Violation, allowed, is_boolean,
+    ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Phase, Violation, allowed, is_boolean,
 };
 use crate::instance::Record;
 use crate::md::{BaseType, Variable};
@@ -312,7 +312,7 @@ impl Master {
             BaseType::String => invalid |= string_choice.iter().any(|&c| c >= 2),
         }
         let legal = allowed(Function::Set, phase);
-        let expect = if !legal || invalid { Expect::Refused } else { Expect::Done(ANY_OUTCOME) };
+        let expect = if !legal || invalid { Expect::Refused } else { Expect::SetOrRefused };
         let owned: Vec<Option<CString>> = string_choice
             .iter()
             .map(|&c| texts[c].map(|t| CString::new(t).expect("no NUL")))
@@ -363,8 +363,8 @@ impl Master {
                 }
             }
         })?;
-        if matches!(expect, Expect::Done(_)) {
-            self.after_model_call(slot, s);
+        // A model's refusal (fmi2Error) changed nothing, which `call` has checked.
+        if matches!(expect, Expect::SetOrRefused) && s != fmi2Error {
             self.check_reals(slot)?;
         }
         Ok(())
