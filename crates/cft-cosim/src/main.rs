@@ -1,156 +1,461 @@
-//! `cft-cosim run <scenario.toml> [--fmus DIR] [--out DIR] [--duration SECONDS]`
+//! `cft-cosim`: run, list and check co-simulation scenarios (`cft-cosim --help`).
 //!
-//! Runs every variant of the scenario, prints the error-index table and writes
-//! `<out>/<scenario>/<variant>/signals.csv`, the report's figures as PNG, and
-//! `<out>/<scenario>/indices.md`.
+//! `run` runs the variants of a scenario in parallel and writes
+//! `<out>/<scenario>/<variant>/signals.csv` (streamed while running), the report's figures
+//! as PNG, and `<out>/<scenario>/indices.md`, and prints the error-index table.
 
-use std::path::PathBuf;
+use std::num::NonZeroUsize;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
-use cft_cosim::{RunResult, Scenario, index_table, plot, run, slave::Fmu};
-use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use cft_cosim::output::OutputDir;
+use cft_cosim::run::{Options, RunError, check_setup};
+use cft_cosim::scenario::Setup;
+use cft_cosim::{RunResult, Scenario, index_table, interrupt, plot, slave::Fmu};
+use clap::{Args, Parser, Subcommand};
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-struct Args {
-    scenario: PathBuf,
+const EXIT_CODES: &str = "\
+Exit codes:
+  0    every run completed
+  1    a run failed (its message is on standard error; what it recorded is kept)
+  2    bad usage or a scenario that does not pass its checks (nothing was run)
+  130  interrupted (SIGINT or SIGTERM): what the runs recorded so far is kept";
+
+/// The co-simulation master of N CFT robots (FMI 2.0 Co-Simulation FMUs at 2 kHz).
+#[derive(Parser)]
+#[command(name = "cft-cosim", version, after_help = EXIT_CODES)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario: every variant (or those named with --variant), in parallel
+    #[command(after_help = EXIT_CODES)]
+    Run(RunArgs),
+    /// List scenarios and their variants
+    #[command(after_help = EXIT_CODES)]
+    List {
+        /// Scenario files or folders of them
+        #[arg(default_value = "scenarios")]
+        paths: Vec<PathBuf>,
+    },
+    /// Check a scenario (bounds, names, and its start values against the FMUs) without
+    /// running it
+    #[command(after_help = EXIT_CODES)]
+    Check {
+        scenario: PathBuf,
+        #[command(flatten)]
+        common: Common,
+    },
+}
+
+#[derive(Args)]
+struct Common {
+    /// Folder holding cft_plant.fmu and cft_controller.fmu
+    #[arg(long, value_name = "DIR", default_value = "build/fmus")]
     fmus: PathBuf,
-    out: PathBuf,
+    /// Run only the first SECONDS of the scenario (windows are cut or dropped to fit)
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     duration: Option<f64>,
 }
 
-const USAGE: &str =
-    "usage: cft-cosim run <scenario.toml> [--fmus DIR] [--out DIR] [--duration SECONDS]";
+#[derive(Args)]
+struct RunArgs {
+    scenario: PathBuf,
+    #[command(flatten)]
+    common: Common,
+    /// Results go to OUT/<scenario name>/<variant>/
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    out: PathBuf,
+    /// Run only this variant (repeatable)
+    #[arg(long = "variant", value_name = "NAME")]
+    variants: Vec<String>,
+    /// Runs at a time (default: all)
+    #[arg(long, short, value_name = "N")]
+    jobs: Option<NonZeroUsize>,
+    /// No progress bars and no per-run lines (the index table and errors still print)
+    #[arg(long, short)]
+    quiet: bool,
+}
 
-fn parse_args() -> Result<Args, String> {
-    let mut it = std::env::args().skip(1);
-    if it.next().as_deref() != Some("run") {
-        return Err(USAGE.into());
-    }
-    let scenario = it.next().ok_or(USAGE)?.into();
-    let mut args = Args { scenario, fmus: "build/fmus".into(), out: "out".into(), duration: None };
-    while let Some(flag) = it.next() {
-        let value = it.next().ok_or_else(|| format!("{flag} needs a value\n{USAGE}"))?;
-        match flag.as_str() {
-            "--fmus" => args.fmus = value.into(),
-            "--out" => args.out = value.into(),
-            "--duration" => {
-                args.duration =
-                    Some(value.parse().map_err(|_| format!("--duration: not a number: {value}"))?)
-            }
-            _ => return Err(format!("unknown option {flag}\n{USAGE}")),
-        }
-    }
-    Ok(args)
+/// A refusal before anything ran (exit 2) or a failure (exit 1).
+enum Failure {
+    Usage(String),
+    Run(String),
 }
 
 fn main() -> ExitCode {
-    match real_main() {
+    let cli = Cli::parse();
+    cft_cosim::fmu_log::install();
+    let result = match cli.command {
+        Command::Run(args) => run(args),
+        Command::List { paths } => list(&paths),
+        Command::Check { scenario, common } => check(&scenario, &common),
+    };
+    match result {
+        Ok(()) if interrupt::requested() => ExitCode::from(interrupt::EXIT_INTERRUPTED),
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("cft-cosim: {e}");
-            ExitCode::FAILURE
+        Err(failure) => {
+            let (message, code) = match failure {
+                Failure::Usage(m) => (m, 2),
+                Failure::Run(m) => (m, 1),
+            };
+            eprintln!("cft-cosim: {message}");
+            if interrupt::requested() {
+                ExitCode::from(interrupt::EXIT_INTERRUPTED)
+            } else {
+                ExitCode::from(code)
+            }
         }
     }
 }
 
-fn real_main() -> Result<(), Box<dyn std::error::Error>> {
-    cft_cosim::fmu_log::install();
-    let args = parse_args()?;
-    let mut scenario = Scenario::from_file(&args.scenario)?;
-    if let Some(d) = args.duration {
-        scenario = scenario.shortened(d);
+/// The scenario file, checked, cut to `--duration`.
+fn load_scenario(path: &Path, common: &Common) -> Result<Scenario, Failure> {
+    let s = Scenario::from_file(path).map_err(|e| Failure::Usage(e.to_string()))?;
+    match common.duration {
+        Some(d) => s.with_duration(d).map_err(|e| Failure::Usage(e.to_string())),
+        None => Ok(s),
     }
-    let plant_path = args.fmus.join("cft_plant.fmu");
-    let controller_path = args.fmus.join("cft_controller.fmu");
-    let dir = args.out.join(&scenario.name);
-    std::fs::create_dir_all(&dir)?;
-    println!("scenario {}: {}", scenario.name, scenario.description);
-    // The variants are independent co-simulations: run them on parallel threads, each with
-    // its own unpacked copies of the FMUs.
-    let bars = MultiProgress::new();
-    let style =
-        ProgressStyle::with_template("{msg:>16} [{bar:40}] {percent:>3}% sim {prefix} eta {eta}")?;
-    let runs = scenario.runs();
-    // A failed run gives its message and, when it failed while stepping, what it recorded.
-    type Failure = (String, Option<RunResult>);
-    let results: Vec<Result<RunResult, Failure>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = runs
-            .iter()
-            .map(|(name, setup)| {
-                let bar = bars.add(
-                    ProgressBar::new(1000).with_message(name.clone()).with_style(style.clone()),
-                );
-                let (scenario, plant_path, controller_path) =
-                    (&scenario, &plant_path, &controller_path);
-                scope.spawn(move || -> Result<RunResult, Failure> {
-                    let plant = Fmu::load(plant_path).map_err(|e| (e.to_string(), None))?;
-                    let controller =
-                        Fmu::load(controller_path).map_err(|e| (e.to_string(), None))?;
-                    let mut progress = |t: f64, stop: f64| {
-                        bar.set_position((1000.0 * t / stop) as u64);
-                        bar.set_prefix(format!("{t:.0}/{stop:.0} s"));
-                    };
-                    let r = run::run(scenario, name, setup, &plant, &controller, &mut progress)
-                        .map_err(|e| {
-                            let message = format!("{name}: {e}");
-                            match e {
-                                run::RunError::Step { partial, .. } => (message, Some(*partial)),
-                                _ => (message, None),
-                            }
-                        })?;
-                    bar.finish_and_clear();
-                    Ok(r)
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().unwrap_or_else(|_| Err(("a run panicked".into(), None))))
-            .collect()
+}
+
+/// Loads both FMUs of `dir`.
+fn load_fmus(dir: &Path) -> Result<(Fmu, Fmu), String> {
+    let plant = Fmu::load(&dir.join("cft_plant.fmu")).map_err(|e| e.to_string())?;
+    let controller = Fmu::load(&dir.join("cft_controller.fmu")).map_err(|e| e.to_string())?;
+    Ok((plant, controller))
+}
+
+/// Every run's start values against the FMUs; all problems in one message.
+fn check_runs(runs: &[(String, Setup)], plant: &Fmu, controller: &Fmu) -> Result<(), Failure> {
+    let problems: Vec<String> =
+        runs.iter().flat_map(|(name, setup)| check_setup(name, setup, plant, controller)).collect();
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure::Usage(format!(
+            "the scenario's start values do not fit the FMUs:\n  {}",
+            problems.join("\n  ")
+        )))
+    }
+}
+
+fn check(path: &Path, common: &Common) -> Result<(), Failure> {
+    let s = load_scenario(path, common)?;
+    let runs = s.runs();
+    let (plant, controller) = load_fmus(&common.fmus).map_err(Failure::Usage)?;
+    check_runs(&runs, &plant, &controller)?;
+    println!(
+        "{}: ok — {} run(s), {} robots ({}), {} steps of {} s, {} window(s); start values match {}",
+        path.display(),
+        runs.len(),
+        s.setup.robots.len(),
+        s.setup.topology.name(),
+        s.steps(),
+        s.step,
+        s.windows.len(),
+        common.fmus.display()
+    );
+    Ok(())
+}
+
+fn list(paths: &[PathBuf]) -> Result<(), Failure> {
+    let mut files = vec![];
+    for p in paths {
+        if p.is_dir() {
+            let entries = std::fs::read_dir(p)
+                .map_err(|e| Failure::Usage(format!("cannot list {}: {e}", p.display())))?;
+            let mut found: Vec<PathBuf> = entries
+                .flatten()
+                .map(|e| e.path())
+                .filter(|f| f.extension().is_some_and(|x| x == "toml"))
+                .collect();
+            found.sort();
+            files.extend(found);
+        } else {
+            files.push(p.clone());
+        }
+    }
+    let mut bad = 0;
+    for f in &files {
+        match Scenario::from_file(f) {
+            Ok(s) => {
+                let robots: Vec<String> = std::iter::once(&s.setup)
+                    .chain(s.variants.iter().map(|v| &v.setup))
+                    .map(|x| format!("{} robots ({})", x.robots.len(), x.topology.name()))
+                    .collect();
+                let mut shapes = robots.clone();
+                shapes.dedup();
+                println!("{}: {} — {} s, {}", f.display(), s.name, s.duration, shapes.join(" / "));
+                if !s.description.is_empty() {
+                    println!("    {}", s.description);
+                }
+                for v in &s.variants {
+                    println!("    variant {:?}", v.name);
+                }
+            }
+            Err(e) => {
+                bad += 1;
+                println!("{}: INVALID: {e}", f.display());
+            }
+        }
+    }
+    if bad > 0 {
+        return Err(Failure::Usage(format!("{bad} of {} scenario(s) are not valid", files.len())));
+    }
+    Ok(())
+}
+
+/// How one run ended.
+enum Outcome {
+    Done(RunResult),
+    Failed { message: String, partial: Option<RunResult> },
+    Interrupted(RunResult),
+}
+
+fn run(args: RunArgs) -> Result<(), Failure> {
+    interrupt::install()
+        .map_err(|e| Failure::Run(format!("cannot install the signal handler: {e}")))?;
+    let scenario = load_scenario(&args.scenario, &args.common)?;
+    let mut runs = scenario.runs();
+    if !args.variants.is_empty() {
+        let known: Vec<String> = runs.iter().map(|(n, _)| n.clone()).collect();
+        if let Some(v) = args.variants.iter().find(|v| !known.contains(v)) {
+            return Err(Failure::Usage(format!(
+                "scenario {} has no variant {v:?} (it has {})",
+                scenario.name,
+                known.iter().map(|k| format!("{k:?}")).collect::<Vec<_>>().join(", ")
+            )));
+        }
+        runs.retain(|(n, _)| args.variants.contains(n));
+    }
+    {
+        let (plant, controller) = load_fmus(&args.common.fmus).map_err(Failure::Usage)?;
+        check_runs(&runs, &plant, &controller)?;
+    } // the checked copies are removed here
+    let quiet = args.quiet;
+    let output = OutputDir::open(&args.out, &scenario.name, interrupt::flag(), |lock| {
+        eprintln!(
+            "cft-cosim: another cft-cosim is writing {}; waiting for it (lock {})",
+            args.out.join(&scenario.name).display(),
+            lock.display()
+        )
+    })
+    .map_err(|e| Failure::Run(e.to_string()))?;
+    if !quiet {
+        println!("scenario {}: {}", scenario.name, scenario.description);
+    }
+    let bars = MultiProgress::with_draw_target(if quiet {
+        ProgressDrawTarget::hidden()
+    } else {
+        ProgressDrawTarget::stderr()
     });
-    // A failed variant (e.g. an unstable k that drives a plant out of its valid model) does
-    // not cost the others their results.
-    let (results, failures): (Vec<_>, Vec<_>) = results.into_iter().partition(Result::is_ok);
-    let results: Vec<RunResult> = results.into_iter().map(Result::unwrap).collect();
-    let (failures, partials): (Vec<String>, Vec<Option<RunResult>>) =
-        failures.into_iter().map(|r| r.err().unwrap()).unzip();
-    // What a failed run recorded before it failed, for looking at the failure.
-    for r in partials.iter().flatten() {
-        let rdir = dir.join(&r.name);
-        std::fs::create_dir_all(&rdir)?;
-        r.write_csv(&rdir.join("signals.csv"))?;
-        for fig in plot::FIGURES {
-            plot::draw(r, fig, &rdir)?;
+    let style =
+        ProgressStyle::with_template("{msg:>16} [{bar:40}] {percent:>3}% sim {prefix} eta {eta}")
+            .map_err(|e| Failure::Run(e.to_string()))?;
+    let jobs = args.jobs.map_or(runs.len(), NonZeroUsize::get).min(runs.len()).max(1);
+    let next = AtomicUsize::new(0);
+    let outcomes: Mutex<Vec<Option<Outcome>>> = Mutex::new((0..runs.len()).map(|_| None).collect());
+    // Each worker loads its own copies of the FMUs and takes runs until none is left.
+    std::thread::scope(|scope| {
+        for _ in 0..jobs {
+            scope.spawn(|| {
+                let fmus = load_fmus(&args.common.fmus);
+                loop {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    let Some((name, setup)) = runs.get(k) else { break };
+                    let outcome = match &fmus {
+                        Err(e) => {
+                            Outcome::Failed { message: format!("{name}: {e}"), partial: None }
+                        }
+                        Ok((plant, controller)) => {
+                            let bar = bars.add(
+                                ProgressBar::new(1000)
+                                    .with_message(name.clone())
+                                    .with_style(style.clone()),
+                            );
+                            let o =
+                                one_run(&scenario, name, setup, plant, controller, &output, &bar);
+                            bar.finish_and_clear();
+                            o
+                        }
+                    };
+                    outcomes.lock().unwrap_or_else(|p| p.into_inner())[k] = Some(outcome);
+                }
+            });
         }
-        let until = r.rows.last().map_or(0.0, |row| row[0]);
-        println!(
-            "  {}: FAILED; what it recorded up to t = {until} s is in {}",
-            r.name,
-            rdir.display()
-        );
-    }
-    for r in &results {
-        let rdir = dir.join(&r.name);
-        std::fs::create_dir_all(&rdir)?;
-        r.write_csv(&rdir.join("signals.csv"))?;
-        for fig in plot::FIGURES {
-            plot::draw(r, fig, &rdir)?;
+    });
+    let outcomes: Vec<Outcome> = outcomes
+        .into_inner()
+        .unwrap_or_else(|p| p.into_inner())
+        .into_iter()
+        .map(|o| o.unwrap_or(Outcome::Failed { message: "the run panicked".into(), partial: None }))
+        .collect();
+    report(&scenario, outcomes, output, quiet)
+}
+
+/// One run into its staging folder: the CSV streamed, then the plots.
+fn one_run(
+    scenario: &Scenario,
+    name: &str,
+    setup: &Setup,
+    plant: &Fmu,
+    controller: &Fmu,
+    output: &OutputDir,
+    bar: &ProgressBar,
+) -> Outcome {
+    let dir = match output.run_dir(name) {
+        Ok(d) => d,
+        Err(e) => return Outcome::Failed { message: format!("{name}: {e}"), partial: None },
+    };
+    let csv = dir.join("signals.csv");
+    let mut progress = |t: f64, stop: f64| {
+        bar.set_position((1000.0 * t / stop) as u64);
+        bar.set_prefix(format!("{t:.0}/{stop:.0} s"));
+    };
+    let options = Options {
+        progress: Some(&mut progress),
+        stop: Some(interrupt::flag()),
+        csv: Some(&csv),
+        ..Options::default()
+    };
+    let outcome = match cft_cosim::run::run_with(scenario, name, setup, plant, controller, options)
+    {
+        Ok(r) => Outcome::Done(r),
+        Err(RunError::Interrupted { partial, .. }) => Outcome::Interrupted(*partial),
+        Err(e) => {
+            let message = format!("{name}: {e}");
+            let partial = match e {
+                RunError::Step { partial, .. } => Some(*partial),
+                RunError::Io { partial, .. } => partial.map(|p| *p),
+                _ => None,
+            };
+            Outcome::Failed { message, partial }
         }
-        println!(
-            "  {}: {} steps of {} s in {:.1} s wall ({:.0}x real time); results in {}",
-            r.name,
-            r.steps,
-            scenario.step,
-            r.wall_seconds,
-            scenario.duration / r.wall_seconds,
-            rdir.display()
-        );
+    };
+    let drawn = match &outcome {
+        Outcome::Done(r) | Outcome::Interrupted(r) => draw(r, &dir),
+        Outcome::Failed { partial: Some(r), .. } => draw(r, &dir),
+        Outcome::Failed { partial: None, .. } => Ok(()),
+    };
+    match (outcome, drawn) {
+        (Outcome::Done(r), Err(e)) => {
+            Outcome::Failed { message: format!("{name}: {e}"), partial: Some(r) }
+        }
+        (o, _) => o,
     }
-    let table = index_table(&scenario, &results);
-    std::fs::write(dir.join("indices.md"), &table)?;
-    println!("\nError indices (eq. 4.7):\n{table}");
+}
+
+fn draw(r: &RunResult, dir: &Path) -> Result<(), String> {
+    for fig in plot::figures(r.robots) {
+        plot::draw(r, &fig, dir)
+            .map_err(|e| format!("cannot draw {}: {e}", dir.join(&fig.file).display()))?;
+    }
+    Ok(())
+}
+
+/// Writes the index table, swaps the output folder in and prints where everything is.
+fn report(
+    scenario: &Scenario,
+    outcomes: Vec<Outcome>,
+    output: OutputDir,
+    quiet: bool,
+) -> Result<(), Failure> {
+    let kept = outcomes.iter().any(|o| !matches!(o, Outcome::Failed { partial: None, .. }));
+    let mut failures = vec![];
+    let mut tabled = vec![];
+    // (always shown, shown unless --quiet)
+    let mut lines: Vec<(bool, String)> = vec![];
+    let final_dir = output.final_dir().to_owned();
+    for o in outcomes {
+        match o {
+            Outcome::Failed { message, partial } => {
+                if let Some(r) = partial {
+                    lines.push((
+                        true,
+                        format!(
+                            "  {}: FAILED; what it recorded up to t = {} s is in {}",
+                            r.name,
+                            r.reached(),
+                            final_dir.join(&r.name).display()
+                        ),
+                    ));
+                }
+                failures.push(message);
+            }
+            Outcome::Interrupted(r) => {
+                lines.push((
+                    true,
+                    format!(
+                        "  {}: INTERRUPTED at t = {} s; what it recorded ({} rows, indices of the \
+                     windows begun) is in {}",
+                        r.name,
+                        r.reached(),
+                        r.recorded,
+                        final_dir.join(&r.name).display()
+                    ),
+                ));
+                tabled.push(r);
+            }
+            Outcome::Done(r) => {
+                lines.push((
+                    false,
+                    format!(
+                        "  {}: {} steps of {} s in {:.1} s wall ({:.0}x real time); results in {}",
+                        r.name,
+                        r.steps,
+                        scenario.step,
+                        r.wall_seconds,
+                        r.steps as f64 * scenario.step / r.wall_seconds,
+                        final_dir.join(&r.name).display()
+                    ),
+                ));
+                tabled.push(r);
+            }
+        }
+    }
+    if !kept {
+        // Nothing ran far enough to record anything: no table, the previous results stay.
+        drop(output);
+        return Err(Failure::Run(format!(
+            "{} run(s) failed before recording anything:\n  {}",
+            failures.len(),
+            failures.join("\n  ")
+        )));
+    }
+    let table = if tabled.iter().any(|r| !r.indices.is_empty()) {
+        let t = index_table(scenario, &tabled);
+        let path = output.staging().join("indices.md");
+        std::fs::write(&path, &t)
+            .map_err(|e| Failure::Run(format!("cannot write {}: {e}", path.display())))?;
+        Some(t)
+    } else {
+        None
+    };
+    let committed = output.commit().map_err(|e| Failure::Run(e.to_string()))?;
+    for (always, l) in &lines {
+        if *always || !quiet {
+            println!("{l}");
+        }
+    }
+    match table {
+        Some(t) => println!("\nError indices (eq. 4.7):\n{t}"),
+        None if !quiet && scenario.windows.is_empty() => {
+            println!("(the scenario has no [[window]]: no error indices)")
+        }
+        None => {}
+    }
+    if interrupt::requested() {
+        println!("interrupted: the results so far are in {}", committed.display());
+    }
     if failures.is_empty() {
         Ok(())
     } else {
-        Err(format!("{} run(s) failed:\n  {}", failures.len(), failures.join("\n  ")).into())
+        Err(Failure::Run(format!("{} run(s) failed:\n  {}", failures.len(), failures.join("\n  "))))
     }
 }

@@ -1,48 +1,88 @@
-//! The co-simulation loop: 2 plants and 2 controllers, Gauss–Seidel at a fixed step.
+//! The co-simulation loop: N plants and N controllers, Gauss–Seidel at a fixed step.
 //!
 //! At each communication point t_n the master
 //! 1. reads each plant's measured position `q_meas` (the plant's state at t_n),
-//! 2. gives controller i its robot's position as `q` and the other robot's as `q_other`,
+//! 2. gives controller i its robot's position as `q` and the MEAN of its neighbours'
+//!    positions as `q_other` (one set of 8 values; `n_neighbours` = their number is set at
+//!    start), so that the controller's coupling Σ_{j ∈ N_i} (q_i − q_j) of eq. 4.6 is
+//!    n_neighbours · (q_i − q_other),
 //! 3. reads each controller's `tau` — a direct-feedthrough output computed from the
 //!    positions at t_n (the controller FMU declares that dependency) — and sets it on its
 //!    plant, to be held over [t_n, t_n + h),
-//! 4. steps all four instances from t_n to t_n + h.
+//! 4. if the scenario has windows, reads `e`, `e_sync`, `s` of the index joint from every
+//!    controller and accumulates their squares (eq. 4.7),
+//! 5. every `record_every` samples (and at the end), reads every Real output of every
+//!    instance into a row,
+//! 6. steps the plants, then the controllers, from t_n to t_n + h.
 //!
 //! So τ over [t_n, t_n + h) is computed from the positions at t_n with no extra delay, as on
-//! the report's dSPACE system at 2 kHz. Time is t_n = n·h (no accumulated drift).
+//! the report's dSPACE system at 2 kHz. Time is t_n = n·h (no accumulated drift). For two
+//! robots this is, call for call, the report's pair: each robot's only neighbour is the
+//! other, and the mean of one position is that position, bit for bit.
 //!
 //! Error indices (eq. 4.7), (1/(t2 − t1)) ∫ e(τ)² dτ, are accumulated at every sample by the
 //! rectangle rule over the samples t_n ∈ [t1, t2), for one joint (the scenario's
-//! `index_joint`; the report's tables are for q1).
+//! `index_joint`; the report's tables are for q1), per robot: e_ii (its tracking error),
+//! e_sync,i, s_i, and d_i = q_i − q̄, the distance of its position from the mean position of
+//! all robots (which, unlike e_sync, does not depend on the topology).
+//!
+//! The loop is generic over [`Component`] and [`Participant`]: FMUs of any FMI version or
+//! models linked into the process run through the same code.
 
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 
+use crate::participant::{Component, Kind, Participant, SlaveError};
+use crate::record::{CsvWriter, IoError, Recorder};
 use crate::scenario::{Params, Scenario, Setup, Window};
-use crate::slave::{Fmu, Slave, SlaveError};
 
-/// The signals of the report's error tables, in this order: e11 = q1 − q_d of robot 1,
-/// e22 = q2 − q_d of robot 2, e21 = q2 − q1 (robot 2's e_sync), s1, s2 (eqs. 3.3–3.5).
+/// The signals of the report's two-robot error tables, in this order: e11 = q1 − q_d of
+/// robot 1, e22 = q2 − q_d of robot 2, e21 = q2 − q1 (robot 2's e_sync), s1, s2 (eqs.
+/// 3.3–3.5).
 pub const INDEX_SIGNALS: [&str; 5] = ["e11", "e22", "e21", "s1", "s2"];
+
+/// The per-robot index signals, in the order of [`RobotIndices`].
+pub const ROBOT_SIGNALS: [&str; 4] = ["e_ii", "e_sync,i", "s_i", "q_i − q̄"];
+
+/// Error indices of robot i over one window: e_ii, e_sync,i, s_i, q_i − q̄ (see the module
+/// documentation).
+pub type RobotIndices = [f64; 4];
 
 /// Error indices of one window.
 #[derive(Clone, Debug, PartialEq)]
 pub struct WindowIndices {
+    /// The window (cut at the time reached, for an interrupted run).
     pub window: Window,
-    /// In the order of [`INDEX_SIGNALS`].
+    /// In the order of [`INDEX_SIGNALS`], from robots 1 and 2 (NaN with one robot).
     pub values: [f64; 5],
+    /// Per robot.
+    pub robots: Vec<RobotIndices>,
 }
 
 /// What one run produced.
 pub struct RunResult {
     pub name: String,
-    /// `instance.variable` for every recorded Real output, after `time`.
+    /// `instance.variable` for every recorded Real output, after `time`: every plant's
+    /// outputs (plant1, plant2, …), then every controller's.
     pub columns: Vec<String>,
-    /// Recorded samples (every `record_every`-th), each `[time, columns...]`.
+    /// Recorded samples, each `[time, columns...]`: every `record_every`-th and the last,
+    /// thinned evenly if there are more than fit in memory (see [`crate::record`]; the CSV
+    /// has them all). The last recorded row is always here.
     pub rows: Vec<Vec<f64>>,
+    /// Rows written to the CSV (all recorded rows).
+    pub recorded: u64,
     pub indices: Vec<WindowIndices>,
     /// Wall-clock seconds the stepping loop took.
     pub wall_seconds: f64,
+    /// CPU seconds of the stepping loop, if [`Options::cpu_clock`] was given.
+    pub cpu_seconds: Option<f64>,
+    /// Communication steps made.
     pub steps: usize,
+    /// The number of robots.
+    pub robots: usize,
+    /// The sum over all plants and steps of the counted Integer output, if
+    /// [`Options::plant_counter`] was given.
+    pub counted: Option<u64>,
 }
 
 impl RunResult {
@@ -56,39 +96,19 @@ impl RunResult {
         self.rows.iter().map(|r| r[0]).collect()
     }
 
-    pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
-        use std::io::Write;
-        let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-        write!(w, "time")?;
-        for c in &self.columns {
-            write!(w, ",{c}")?;
-        }
-        writeln!(w)?;
-        for r in &self.rows {
-            let mut first = true;
-            for x in r {
-                if !first {
-                    write!(w, ",")?;
-                }
-                first = false;
-                write!(w, "{x:e}")?;
-            }
-            writeln!(w)?;
-        }
-        w.flush()
+    /// Simulated time of the last recorded row.
+    pub fn reached(&self) -> f64 {
+        self.rows.last().map_or(0.0, |r| r[0])
     }
-}
 
-#[derive(Debug, thiserror::Error)]
-pub enum RunError {
-    #[error(transparent)]
-    Slave(#[from] SlaveError),
-    /// A call failed during the stepping loop. `partial` holds the rows recorded before `t`
-    /// (every `record_every`-th communication point, as in a successful run; no row is added
-    /// at `t`, where the instances stepped before the failing one are already at t + h), so
-    /// that the run that failed can still be looked at; its `indices` are empty.
-    #[error("at t = {t:.6} s: {source}")]
-    Step { t: f64, source: SlaveError, partial: Box<RunResult> },
+    /// Writes the kept rows as CSV (the CLI streams the CSV while running instead).
+    pub fn write_csv(&self, path: &Path) -> Result<(), IoError> {
+        let mut w = CsvWriter::create(path, &self.columns)?;
+        for r in &self.rows {
+            w.write_row(r)?;
+        }
+        w.finish()
+    }
 }
 
 impl std::fmt::Debug for RunResult {
@@ -102,177 +122,428 @@ impl std::fmt::Debug for RunResult {
     }
 }
 
-fn names(base: &str) -> Vec<String> {
-    (1..=4).map(|i| format!("{base}[{i}]")).collect()
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// Before the first step (instantiation, start values, initialization).
+    #[error(transparent)]
+    Slave(#[from] SlaveError),
+    /// A call failed during the stepping loop. `partial` holds the rows recorded before `t`
+    /// (every `record_every`-th communication point, as in a successful run; no row is added
+    /// at `t`, where the instances stepped before the failing one are already at t + h), so
+    /// that the run that failed can still be looked at; its `indices` are empty.
+    #[error("at t = {t:.6} s: {source}")]
+    Step { t: f64, source: SlaveError, partial: Box<RunResult> },
+    /// The stop flag was raised (SIGINT, SIGTERM): `partial` holds the rows up to `t` and the
+    /// indices of the windows begun, over the part of them that was run.
+    #[error("interrupted at t = {t:.6} s")]
+    Interrupted { t: f64, partial: Box<RunResult> },
+    /// Writing the CSV failed; `partial` is what was recorded.
+    #[error("at t = {t:.6} s: {source}")]
+    Io { t: f64, source: IoError, partial: Option<Box<RunResult>> },
+    #[error("{what}")]
+    Setup { what: String },
 }
 
-fn configure(slave: &mut Slave<'_>, params: &Params, stop: f64) -> Result<(), SlaveError> {
-    for (name, value) in params {
-        slave.set_start(name, value)?;
+impl RunError {
+    /// What the run recorded before it stopped, if it got so far.
+    pub fn partial(&self) -> Option<&RunResult> {
+        match self {
+            RunError::Step { partial, .. } | RunError::Interrupted { partial, .. } => Some(partial),
+            RunError::Io { partial, .. } => partial.as_deref(),
+            _ => None,
+        }
     }
-    slave.setup(stop)?;
-    slave.enter_initialization()?;
-    Ok(())
 }
 
 /// Progress callback: (simulated time, duration).
 pub type Progress<'a> = &'a mut dyn FnMut(f64, f64);
 
-/// Run one setup of a scenario with the two FMUs.
-pub fn run(
+/// How a run is driven, beyond its scenario and setup.
+#[derive(Default)]
+pub struct Options<'a> {
+    /// Called every 2000 steps with (t, stop time).
+    pub progress: Option<Progress<'a>>,
+    /// Checked before every step; when it is raised the run ends with
+    /// [`RunError::Interrupted`].
+    pub stop: Option<&'a AtomicBool>,
+    /// Stream every recorded row to this CSV file.
+    pub csv: Option<&'a Path>,
+    /// A CPU clock (seconds) to time the stepping loop with (e.g. the thread's CPU time).
+    pub cpu_clock: Option<fn() -> f64>,
+    /// An Integer output of the plant to read after every step and sum over all plants
+    /// (e.g. `rhs_evaluations`; extra calls, so not for timing).
+    pub plant_counter: Option<&'a str>,
+}
+
+fn four(base: &str) -> Vec<String> {
+    (1..=4).map(|i| format!("{base}[{i}]")).collect()
+}
+
+/// Instance name of robot i's plant (0-based i): `plant{i+1}`.
+pub fn plant_name(i: usize) -> String {
+    format!("plant{}", i + 1)
+}
+
+/// Instance name of robot i's controller (0-based i): `controller{i+1}`.
+pub fn controller_name(i: usize) -> String {
+    format!("controller{}", i + 1)
+}
+
+fn configure<P: Participant>(
+    p: &mut P,
+    params: &Params,
+    extra: Option<(&str, i64)>,
+    stop: f64,
+) -> Result<(), SlaveError> {
+    if let Some((name, value)) = extra {
+        p.set_start(name, &toml::Value::Integer(value))?;
+    }
+    for (name, value) in params {
+        p.set_start(name, value)?;
+    }
+    p.setup(stop)?;
+    p.enter_initialization()
+}
+
+/// Every start value of `setup` checked against the variables of the two components
+/// (name and kind), all problems at once; nothing is instantiated.
+pub fn check_setup<P: Component, C: Component>(
+    run: &str,
+    setup: &Setup,
+    plant: &P,
+    controller: &C,
+) -> Vec<String> {
+    let mut problems = vec![];
+    let mut check = |instance: String,
+                     params: &Params,
+                     component: &dyn Fn(&str) -> Option<Kind>| {
+        for (name, value) in params {
+            match component(name) {
+                None => problems.push(format!("{run}: {instance}: no variable named {name:?}")),
+                Some(kind) => {
+                    if crate::participant::StartValue::convert(kind, value).is_none() {
+                        problems.push(format!(
+                            "{run}: {instance}: variable {name:?} is {kind:?}, the scenario gives {value}"
+                        ));
+                    }
+                }
+            }
+        }
+    };
+    for (i, r) in setup.robots.iter().enumerate() {
+        check(plant_name(i), &r.plant, &|n| plant.kind_of(n));
+        check(controller_name(i), &r.controller, &|n| controller.kind_of(n));
+    }
+    problems
+}
+
+/// Run one setup of a scenario with the two FMUs, in memory (no CSV, no stop flag).
+pub fn run<P: Component, C: Component>(
     scenario: &Scenario,
     name: &str,
     setup: &Setup,
-    plant: &Fmu,
-    controller: &Fmu,
+    plant: &P,
+    controller: &C,
     progress: Progress<'_>,
 ) -> Result<RunResult, RunError> {
+    run_with(
+        scenario,
+        name,
+        setup,
+        plant,
+        controller,
+        Options { progress: Some(progress), ..Options::default() },
+    )
+}
+
+/// The value references the loop uses, resolved once.
+struct Vrs {
+    q_meas: Vec<u32>,
+    plant_tau: Vec<u32>,
+    controller_in: Vec<u32>,
+    controller_tau: Vec<u32>,
+    index: Vec<u32>,
+    plant_out: Vec<u32>,
+    controller_out: Vec<u32>,
+    counter: Option<u32>,
+}
+
+/// Run one setup of a scenario (see the module documentation).
+pub fn run_with<P: Component, C: Component>(
+    scenario: &Scenario,
+    name: &str,
+    setup: &Setup,
+    plant: &P,
+    controller: &C,
+    mut options: Options<'_>,
+) -> Result<RunResult, RunError> {
+    let n = setup.robots.len();
+    if n == 0 {
+        return Err(RunError::Setup { what: format!("{name}: a run needs at least one robot") });
+    }
     let h = scenario.step;
     let steps = (scenario.duration / h).round() as usize;
     let stop = steps as f64 * h;
+    let neighbours: Vec<Vec<usize>> = (0..n).map(|i| setup.topology.neighbours(n, i)).collect();
 
-    let mut p1 = plant.instantiate("plant1")?;
-    let mut p2 = plant.instantiate("plant2")?;
-    let mut c1 = controller.instantiate("controller1")?;
-    let mut c2 = controller.instantiate("controller2")?;
-    configure(&mut p1, &setup.plant1, stop)?;
-    configure(&mut p2, &setup.plant2, stop)?;
-    configure(&mut c1, &setup.controller1, stop)?;
-    configure(&mut c2, &setup.controller2, stop)?;
+    let mut plants = Vec::with_capacity(n);
+    let mut controllers = Vec::with_capacity(n);
+    for (i, robot) in setup.robots.iter().enumerate() {
+        let mut p = plant.instantiate(&plant_name(i))?;
+        configure(&mut p, &robot.plant, None, stop)?;
+        plants.push(p);
+    }
+    for (i, robot) in setup.robots.iter().enumerate() {
+        let mut c = controller.instantiate(&controller_name(i))?;
+        let count = neighbours[i].len() as i64;
+        configure(&mut c, &robot.controller, Some(("n_neighbours", count)), stop)?;
+        controllers.push(c);
+    }
 
-    let q_meas = p1.real_vrs(&names("q_meas"))?;
-    let plant_tau = p1.real_vrs(&names("tau"))?;
-    let mut controller_in = c1.real_vrs(&names("q"))?;
-    controller_in.extend(c1.real_vrs(&names("q_other"))?);
-    let controller_tau = c1.real_vrs(&names("tau"))?;
     let j = scenario.index_joint;
-    let idx_vrs = c1.real_vrs(&[format!("e[{j}]"), format!("e_sync[{j}]"), format!("s[{j}]")])?;
-
-    // Every Real output of every instance is recorded.
+    let (p0, c0) = (&plants[0], &controllers[0]);
     let plant_outputs = plant.real_outputs();
     let controller_outputs = controller.real_outputs();
-    let plant_out_vrs = p1.real_vrs(&plant_outputs)?;
-    let controller_out_vrs = c1.real_vrs(&controller_outputs)?;
+    let vrs = Vrs {
+        q_meas: p0.real_vrs(&four("q_meas"))?,
+        plant_tau: p0.real_vrs(&four("tau"))?,
+        controller_in: [c0.real_vrs(&four("q"))?, c0.real_vrs(&four("q_other"))?].concat(),
+        controller_tau: c0.real_vrs(&four("tau"))?,
+        index: c0.real_vrs(&[format!("e[{j}]"), format!("e_sync[{j}]"), format!("s[{j}]")])?,
+        plant_out: p0.real_vrs(&plant_outputs)?,
+        controller_out: c0.real_vrs(&controller_outputs)?,
+        counter: match options.plant_counter {
+            Some(c) => Some(p0.vr_of(Kind::Integer, c)?),
+            None => None,
+        },
+    };
     let mut columns = vec![];
-    for inst in ["plant1", "plant2"] {
-        columns.extend(plant_outputs.iter().map(|n| format!("{inst}.{n}")));
+    for i in 0..n {
+        columns.extend(plant_outputs.iter().map(|o| format!("{}.{o}", plant_name(i))));
     }
-    for inst in ["controller1", "controller2"] {
-        columns.extend(controller_outputs.iter().map(|n| format!("{inst}.{n}")));
+    for i in 0..n {
+        columns.extend(controller_outputs.iter().map(|o| format!("{}.{o}", controller_name(i))));
     }
+    let csv = match options.csv {
+        Some(path) => Some(CsvWriter::create(path, &columns).map_err(|source| RunError::Io {
+            t: 0.0,
+            source,
+            partial: None,
+        })?),
+        None => None,
+    };
+    let row_len = 1 + columns.len();
+    let mut recorder = Recorder::new(row_len, csv);
 
-    let mut q1 = [0.0; 4];
-    let mut q2 = [0.0; 4];
+    let mut q = vec![[0.0f64; 4]; n];
     let mut inputs = [0.0; 8];
     let mut tau = [0.0; 4];
-    let mut idx1 = [0.0; 3];
-    let mut idx2 = [0.0; 3];
-    let mut sums = vec![[0.0f64; 5]; scenario.windows.len()];
-    let mut rows = Vec::with_capacity(steps / scenario.record_every + 2);
-    let mut pbuf = vec![0.0; plant_out_vrs.len()];
-    let mut cbuf = vec![0.0; controller_out_vrs.len()];
+    let mut idx = [0.0; 3];
+    // Per window, per robot: Σ e², Σ e_sync², Σ s², Σ (q − q̄)² (times h).
+    let mut sums = vec![vec![[0.0f64; 4]; n]; scenario.windows.len()];
+    let mut samples = vec![[0.0f64; 4]; n];
+    let mut pbuf = vec![0.0; vrs.plant_out.len()];
+    let mut cbuf = vec![0.0; vrs.controller_out.len()];
+    let mut counted = 0u64;
+    let mut count = [0i32; 1];
+
+    // q_other = the mean of the neighbours' positions (the robot's own when it has none;
+    // the controller then ignores it). Summed from the first neighbour, so that one
+    // neighbour's mean is its position exactly.
+    let set_inputs = |c: &mut C::Instance<'_>, i: usize, q: &[[f64; 4]], inputs: &mut [f64; 8]| {
+        inputs[..4].copy_from_slice(&q[i]);
+        let mut mean = q[i];
+        if let Some((&first, rest)) = neighbours[i].split_first() {
+            mean = q[first];
+            for &k in rest {
+                for (m, x) in mean.iter_mut().zip(&q[k]) {
+                    *m += x;
+                }
+            }
+            if !rest.is_empty() {
+                let w = 1.0 / neighbours[i].len() as f64;
+                for m in &mut mean {
+                    *m *= w;
+                }
+            }
+        }
+        inputs[4..].copy_from_slice(&mean);
+        c.set_real(&vrs.controller_in, inputs)
+    };
 
     // Inputs must be valid before initialization ends: give the controllers the plants'
     // initial positions (the plants' outputs are available in initialization mode).
-    p1.exit_initialization()?;
-    p2.exit_initialization()?;
-    p1.get_real(&q_meas, &mut q1)?;
-    p2.get_real(&q_meas, &mut q2)?;
-    set_positions(&mut c1, &controller_in, &q1, &q2, &mut inputs)?;
-    set_positions(&mut c2, &controller_in, &q2, &q1, &mut inputs)?;
-    c1.exit_initialization()?;
-    c2.exit_initialization()?;
+    for p in &mut plants {
+        p.exit_initialization()?;
+    }
+    for (i, p) in plants.iter_mut().enumerate() {
+        p.get_real(&vrs.q_meas, &mut q[i])?;
+    }
+    for (i, c) in controllers.iter_mut().enumerate() {
+        set_inputs(c, i, &q, &mut inputs)?;
+    }
+    for c in &mut controllers {
+        c.exit_initialization()?;
+    }
 
     let started = std::time::Instant::now();
-    // The stepping loop; a failure leaves the rows recorded so far in `rows`.
-    let mut stepping = || -> Result<(), (f64, SlaveError)> {
-        for n in 0..=steps {
-            let t = n as f64 * h;
-            let at = |source| (t, source);
-            p1.get_real(&q_meas, &mut q1).map_err(at)?;
-            p2.get_real(&q_meas, &mut q2).map_err(at)?;
-            set_positions(&mut c1, &controller_in, &q1, &q2, &mut inputs).map_err(at)?;
-            set_positions(&mut c2, &controller_in, &q2, &q1, &mut inputs).map_err(at)?;
-            c1.get_real(&controller_tau, &mut tau).map_err(at)?;
-            p1.set_real(&plant_tau, &tau).map_err(at)?;
-            c2.get_real(&controller_tau, &mut tau).map_err(at)?;
-            p2.set_real(&plant_tau, &tau).map_err(at)?;
-
+    let cpu_started = options.cpu_clock.map(|clock| clock());
+    let index_joint = j - 1;
+    // How the stepping loop ended early: at t, why.
+    enum Stop {
+        Failed(SlaveError),
+        Interrupted,
+        Io(IoError),
+    }
+    // The stepping loop; returns the last step begun.
+    let mut stepping = || -> Result<(), (f64, usize, Stop)> {
+        for step in 0..=steps {
+            let t = step as f64 * h;
+            let at = |source| (t, step, Stop::Failed(source));
+            if options.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+                return Err((t, step, Stop::Interrupted));
+            }
+            for (i, p) in plants.iter_mut().enumerate() {
+                p.get_real(&vrs.q_meas, &mut q[i]).map_err(at)?;
+            }
+            for (i, c) in controllers.iter_mut().enumerate() {
+                set_inputs(c, i, &q, &mut inputs).map_err(at)?;
+            }
+            for (c, p) in controllers.iter_mut().zip(plants.iter_mut()) {
+                c.get_real(&vrs.controller_tau, &mut tau).map_err(at)?;
+                p.set_real(&vrs.plant_tau, &tau).map_err(at)?;
+            }
             if !scenario.windows.is_empty() {
-                c1.get_real(&idx_vrs, &mut idx1).map_err(at)?;
-                c2.get_real(&idx_vrs, &mut idx2).map_err(at)?;
-                let sample = [idx1[0], idx2[0], idx2[1], idx1[2], idx2[2]];
+                let mean = q.iter().map(|x| x[index_joint]).sum::<f64>() / n as f64;
+                for (i, c) in controllers.iter_mut().enumerate() {
+                    c.get_real(&vrs.index, &mut idx).map_err(at)?;
+                    samples[i] = [idx[0], idx[1], idx[2], q[i][index_joint] - mean];
+                }
                 for (w, sum) in scenario.windows.iter().zip(sums.iter_mut()) {
                     if t >= w.from && t < w.to {
-                        for (s, e) in sum.iter_mut().zip(sample) {
-                            *s += e * e * h;
+                        for (robot, sample) in sum.iter_mut().zip(&samples) {
+                            for (s, e) in robot.iter_mut().zip(sample) {
+                                *s += e * e * h;
+                            }
                         }
                     }
                 }
             }
-            if n % scenario.record_every == 0 || n == steps {
-                let mut row = Vec::with_capacity(columns.len() + 1);
+            if step % scenario.record_every == 0 || step == steps {
+                let mut row = Vec::with_capacity(row_len);
                 row.push(t);
-                for p in [&mut p1, &mut p2] {
-                    p.get_real(&plant_out_vrs, &mut pbuf).map_err(at)?;
+                for p in &mut plants {
+                    p.get_real(&vrs.plant_out, &mut pbuf).map_err(at)?;
                     row.extend_from_slice(&pbuf);
                 }
-                for c in [&mut c1, &mut c2] {
-                    c.get_real(&controller_out_vrs, &mut cbuf).map_err(at)?;
+                for c in &mut controllers {
+                    c.get_real(&vrs.controller_out, &mut cbuf).map_err(at)?;
                     row.extend_from_slice(&cbuf);
                 }
-                rows.push(row);
+                recorder.push(row).map_err(|e| (t, step, Stop::Io(e)))?;
             }
-            if n == steps {
+            if step == steps {
                 break;
             }
-            for s in [&mut p1, &mut p2, &mut c1, &mut c2] {
-                s.do_step(t, h).map_err(at)?;
+            for p in &mut plants {
+                p.do_step(t, h).map_err(at)?;
+                if let Some(vr) = vrs.counter {
+                    p.get_integer(&[vr], &mut count).map_err(at)?;
+                    counted += count[0].max(0) as u64;
+                }
             }
-            if n % 2000 == 0 {
-                progress(t, stop);
+            for c in &mut controllers {
+                c.do_step(t, h).map_err(at)?;
+            }
+            if step % 2000 == 0 {
+                if let Some(progress) = options.progress.as_mut() {
+                    progress(t, stop);
+                }
             }
         }
         Ok(())
     };
-    if let Err((t, source)) = stepping() {
-        let wall_seconds = started.elapsed().as_secs_f64();
-        let steps_done = (t / h).round() as usize;
-        let partial = RunResult {
-            name: name.to_string(),
-            columns,
-            rows,
-            indices: vec![],
-            wall_seconds,
-            steps: steps_done,
-        };
-        return Err(RunError::Step { t, source, partial: Box::new(partial) });
-    }
+    let ended = stepping();
     let wall_seconds = started.elapsed().as_secs_f64();
-    progress(stop, stop);
-    for s in [&mut p1, &mut p2, &mut c1, &mut c2] {
-        s.terminate()?;
+    let cpu_seconds = options.cpu_clock.zip(cpu_started).map(|(clock, c0)| clock() - c0);
+    let recorded = recorder.recorded();
+    let (rows, flushed) = recorder.finish();
+    let indices_until = |reached: f64| -> Vec<WindowIndices> {
+        scenario
+            .windows
+            .iter()
+            .zip(&sums)
+            .filter(|(w, _)| w.from < reached)
+            .map(|(w, sum)| {
+                let window = Window { from: w.from, to: w.to.min(reached) };
+                let length = window.to - window.from;
+                let robots: Vec<RobotIndices> = sum.iter().map(|s| s.map(|x| x / length)).collect();
+                let values = pair_values(&robots);
+                WindowIndices { window, values, robots }
+            })
+            .collect()
+    };
+    let result = |steps_done: usize, indices: Vec<WindowIndices>, rows: Vec<Vec<f64>>| RunResult {
+        name: name.to_string(),
+        columns: columns.clone(),
+        rows,
+        recorded,
+        indices,
+        wall_seconds,
+        cpu_seconds,
+        steps: steps_done,
+        robots: n,
+        counted: vrs.counter.map(|_| counted),
+    };
+    match ended {
+        Ok(()) => {}
+        Err((t, step, why)) => {
+            return Err(match why {
+                Stop::Failed(source) => {
+                    let partial = Box::new(result(step, vec![], rows));
+                    match flushed {
+                        Ok(()) => RunError::Step { t, source, partial },
+                        Err(e) => RunError::Io { t, source: e, partial: Some(partial) },
+                    }
+                }
+                Stop::Interrupted => {
+                    let partial = Box::new(result(step, indices_until(t), rows));
+                    match flushed {
+                        Ok(()) => RunError::Interrupted { t, partial },
+                        Err(e) => RunError::Io { t, source: e, partial: Some(partial) },
+                    }
+                }
+                Stop::Io(source) => {
+                    RunError::Io { t, source, partial: Some(Box::new(result(step, vec![], rows))) }
+                }
+            });
+        }
     }
-    let indices = scenario
-        .windows
-        .iter()
-        .zip(sums)
-        .map(|(w, sum)| WindowIndices {
-            window: w.clone(),
-            values: sum.map(|s| s / (w.to - w.from)),
-        })
-        .collect();
-    Ok(RunResult { name: name.to_string(), columns, rows, indices, wall_seconds, steps })
+    if let Some(progress) = options.progress.as_mut() {
+        progress(stop, stop);
+    }
+    if let Err(source) = flushed {
+        return Err(RunError::Io {
+            t: stop,
+            source,
+            partial: Some(Box::new(result(steps, vec![], rows))),
+        });
+    }
+    for p in &mut plants {
+        p.terminate()?;
+    }
+    for c in &mut controllers {
+        c.terminate()?;
+    }
+    let indices = indices_until(f64::INFINITY);
+    Ok(result(steps, indices, rows))
 }
 
-fn set_positions(
-    c: &mut Slave<'_>,
-    vrs: &[u32],
-    own: &[f64; 4],
-    other: &[f64; 4],
-    buf: &mut [f64; 8],
-) -> Result<(), SlaveError> {
-    buf[..4].copy_from_slice(own);
-    buf[4..].copy_from_slice(other);
-    c.set_real(vrs, buf)
+/// The report's five two-robot indices from the per-robot ones (see [`INDEX_SIGNALS`]).
+fn pair_values(robots: &[RobotIndices]) -> [f64; 5] {
+    match robots {
+        [r1, r2, ..] => [r1[0], r2[0], r2[1], r1[2], r2[2]],
+        [r1] => [r1[0], f64::NAN, f64::NAN, r1[2], f64::NAN],
+        [] => [f64::NAN; 5],
+    }
 }

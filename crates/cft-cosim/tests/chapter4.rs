@@ -33,7 +33,7 @@ use std::time::Instant;
 
 use cft_cosim::scenario::{Params, Setup, Window};
 use cft_cosim::slave::{Fmu, Slave, SlaveError};
-use cft_cosim::{INDEX_SIGNALS, RunResult, Scenario, run};
+use cft_cosim::{INDEX_SIGNALS, Participant, RunResult, Scenario, run};
 
 // ---------------------------------------------------------------- locating the FMUs
 
@@ -105,8 +105,9 @@ fn set(params: &mut Params, name: &str, value: impl Into<toml::Value>) {
 
 /// Set the same controller parameter on both robots.
 fn set_controllers(setup: &mut Setup, name: &str, value: impl Into<toml::Value> + Clone) {
-    set(&mut setup.controller1, name, value.clone());
-    set(&mut setup.controller2, name, value);
+    for robot in &mut setup.robots {
+        set(&mut robot.controller, name, value.clone());
+    }
 }
 
 /// The indices of `r` over the window starting at `from`, in the order of [`INDEX_SIGNALS`].
@@ -325,10 +326,11 @@ fn co_simulate(s: &Scenario, setup: &Setup, f: &Fmus, feed: Feed) -> Result<Loop
     let mut p2 = f.plant.instantiate("plant2")?;
     let mut c1 = f.controller.instantiate("controller1")?;
     let mut c2 = f.controller.instantiate("controller2")?;
-    configure(&mut p1, &setup.plant1, stop)?;
-    configure(&mut p2, &setup.plant2, stop)?;
-    configure(&mut c1, &setup.controller1, stop)?;
-    configure(&mut c2, &setup.controller2, stop)?;
+    let [r1, r2] = &setup.robots[..] else { panic!("a two-robot setup") };
+    configure(&mut p1, &r1.plant, stop)?;
+    configure(&mut p2, &r2.plant, stop)?;
+    configure(&mut c1, &r1.controller, stop)?;
+    configure(&mut c2, &r2.controller, stop)?;
     let q_meas = p1.real_vrs(&four("q_meas"))?;
     let qd = p1.real_vrs(&four("qd"))?;
     let plant_tau = p1.real_vrs(&four("tau"))?;
@@ -726,7 +728,7 @@ fn k_threshold_of_the_chapter_3_law() {
     }
     // The ramp fails in its first segment whose k is past the boundary.
     let first_past = |boundary: f64| {
-        let k = &ramp.setup.controller1;
+        let k = &ramp.setup.robots[0].controller;
         (1..=6)
             .map(|i| {
                 (

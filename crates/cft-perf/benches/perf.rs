@@ -1,4 +1,4 @@
-//! Criterion benches of issue 8, all measured in one run (docs/performance.md):
+//! Criterion benches, all measured in one run (docs/performance.md):
 //!
 //! - `dynamics/*`: one evaluation of `cft_model::forward_dynamics` and of the precomputed
 //!   `cft_model::Dynamics` against the C code
@@ -7,8 +7,9 @@
 //! - `plant/*`: one plant communication step (h = 0.5 ms, default tolerances, the PD loop of
 //!   the accuracy test) and one forward-dynamics evaluation at the same kind of state;
 //! - `cosim_1s/*`: 1 s simulated (2000 steps) of the 2+2 system of scenario (b) through
-//!   `cft_cosim::run::run`, through this crate's FMI loop with loggingOn on and off, and
-//!   natively (skipped with a message when the packaged FMUs are missing).
+//!   the master's one loop (`cft_cosim::run::run_with`): as the `cft-cosim` binary runs it
+//!   (CSV streamed), through FMI in memory with loggingOn on and off, and natively (skipped
+//!   with a message when the packaged FMUs are missing).
 //!
 //! Time is the calling thread's CPU time (`clock_gettime(CLOCK_THREAD_CPUTIME_ID)`), not
 //! wall time: the machine is shared, and a thread waiting for a core is not computing.
@@ -18,9 +19,7 @@ use std::hint::black_box;
 
 use cft_model::{Parameters, Robot, SineTrajectory, Trig, Vec4};
 use cft_perf::csym::{self, Variant};
-use cft_perf::{
-    CosimFmus, Fmus, LoopOptions, Topology, first_setup, fmu_dir, run_cosim, run_fmi, run_native,
-};
+use cft_perf::{Fmus, LoopOptions, Topology, first_setup, fmu_dir, run_cosim, run_fmi, run_native};
 use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::{Criterion, Throughput};
 use fmi2_slave::{Experiment, InstanceContext, Model, NoLog};
@@ -333,7 +332,7 @@ fn plant(c: &mut C) {
 
 fn cosim(c: &mut C) {
     let dir = fmu_dir();
-    let (Ok(cosim_fmus), Ok(fmus)) = (CosimFmus::load(&dir), Fmus::load(&dir)) else {
+    let Ok(fmus) = Fmus::load(&dir) else {
         eprintln!(
             "cosim_1s: no packaged FMUs in {} (cargo run -p fmu-pack --release, or set CFT_FMU_DIR): skipped",
             dir.display()
@@ -344,9 +343,7 @@ fn cosim(c: &mut C) {
     let setup = first_setup(&sc);
     let mut g = c.benchmark_group("cosim_1s");
     g.sample_size(10);
-    g.bench_function("cosim_run_run", |b| {
-        b.iter(|| run_cosim(&cosim_fmus, &sc, &setup).expect("runs"))
-    });
+    g.bench_function("cosim_run_run", |b| b.iter(|| run_cosim(&fmus, &sc, &setup).expect("runs")));
     g.bench_function("fmi_loop_logging_off", |b| {
         b.iter(|| {
             run_fmi(&fmus, &sc, &setup, 2, Topology::Ring, false, LoopOptions::default())

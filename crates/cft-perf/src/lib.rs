@@ -1,15 +1,15 @@
-//! `cft-perf`: what the 2 kHz two-robot co-simulation costs, and where the time goes.
+//! `cft-perf`: what the 2 kHz co-simulation of N robots costs, and where the time goes.
 //!
-//! The system is the report's (chapter 4): two CFT robots (eq. 2.2, Appendix A, Table B.1),
-//! each under the mutual synchronization controller (eqs. 3.2–3.6, 3.15), sampled at 2 kHz.
-//! This crate measures it four ways, in one process, so that every comparison is a ratio
-//! of one run on one machine:
+//! The system is the report's (chapter 4): CFT robots (eq. 2.2, Appendix A, Table B.1),
+//! each under the mutual synchronization controller (eqs. 3.2–3.6, 3.15), sampled at 2 kHz,
+//! coupled by the master's one loop, `cft_cosim::run::run_with`. This crate drives that loop
+//! four ways, in one process, so that every comparison is a ratio of one run on one machine:
 //!
-//! - through FMI with the project's master, `cft_cosim::run::run` ([`run_cosim`]);
-//! - through FMI with this crate's loop ([`system::run`] over [`slave::FmiSlave`]), which
-//!   makes the same calls as `cft_cosim::run::run` but lets fmi2Instantiate's `loggingOn`
-//!   be chosen ([`run_fmi`]);
-//! - natively: the same loop over [`slave::NativeSlave`], i.e. `fmu_plant::PlantModel` and
+//! - as the `cft-cosim` binary does: the packaged FMUs, with the CSV streamed to a file
+//!   ([`run_cosim`]);
+//! - through the packaged FMUs (`cft_cosim::fmi2`) in memory, with fmi2Instantiate's
+//!   `loggingOn` chosen ([`run_fmi`]);
+//! - natively: the same loop over [`native::Native`], i.e. `fmu_plant::PlantModel` and
 //!   `fmu_controller::ControllerModel` called through the `fmi2_slave::Model` trait in one
 //!   process — the same numerics as the FMUs with no C ABI, no runtime checks and no
 //!   logging ([`run_native`]);
@@ -20,18 +20,19 @@
 //! robots) in the `cft-perf` binary. Results and commands: `docs/performance.md`.
 
 pub mod csym;
+pub mod native;
 pub mod proto;
-pub mod slave;
-pub mod system;
 
 use std::path::{Path, PathBuf};
 
+pub use cft_cosim::Topology;
+use cft_cosim::participant::{Component, SlaveError};
+use cft_cosim::run::{Options, RunError, RunResult};
 use cft_cosim::scenario::{Scenario, ScenarioError, Setup};
+use cft_cosim::slave::{Fmu, Slave};
 use fmu_controller::ControllerModel;
 use fmu_plant::PlantModel;
-
-pub use slave::{FmiSlave, FmuFile, NativeSlave, Participant, SlaveError};
-pub use system::{LoopError, LoopOptions, LoopResult, Topology};
+use native::Native;
 
 /// The workspace root (this crate lives in `<root>/crates/cft-perf`).
 pub fn workspace_root() -> PathBuf {
@@ -55,44 +56,135 @@ pub fn first_setup(scenario: &Scenario) -> Setup {
     scenario.runs().into_iter().next().map(|(_, s)| s).unwrap_or_default()
 }
 
-/// The two packaged FMUs, loaded (and unpacked) once.
-pub struct Fmus {
-    pub plant: FmuFile,
-    pub controller: FmuFile,
+/// Options of one loop run beyond the scenario.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LoopOptions {
+    /// Read every plant's `rhs_evaluations` after every step (extra calls: not for timing).
+    pub count_evaluations: bool,
 }
 
-impl Fmus {
-    /// `dir/cft_plant.fmu` and `dir/cft_controller.fmu`.
-    pub fn load(dir: &Path) -> Result<Fmus, SlaveError> {
-        Ok(Fmus {
-            plant: FmuFile::load(&dir.join("cft_plant.fmu"), &fmu_plant::INTERFACE)?,
-            controller: FmuFile::load(&dir.join("cft_controller.fmu"), &fmu_controller::INTERFACE)?,
-        })
+/// What one loop run produced.
+#[derive(Clone, Debug)]
+pub struct LoopResult {
+    /// Wall-clock seconds of the stepping loop only.
+    pub wall_seconds: f64,
+    /// CPU seconds of the stepping loop ([`thread_cpu_seconds`]).
+    pub cpu_seconds: f64,
+    pub steps: usize,
+    /// Simulated seconds.
+    pub simulated: f64,
+    /// Recorded rows `[t, plant outputs..., controller outputs...]`.
+    pub rows: Vec<Vec<f64>>,
+    /// Right-hand-side evaluations of all plants together, if they were counted.
+    pub rhs_evaluations: Option<u64>,
+}
+
+impl LoopResult {
+    fn from_run(r: RunResult, step: f64) -> LoopResult {
+        LoopResult {
+            wall_seconds: r.wall_seconds,
+            cpu_seconds: r.cpu_seconds.unwrap_or(f64::NAN),
+            steps: r.steps,
+            simulated: r.steps as f64 * step,
+            rows: r.rows,
+            rhs_evaluations: r.counted,
+        }
+    }
+
+    /// Simulated seconds per wall second.
+    pub fn real_time_factor(&self) -> f64 {
+        self.simulated / self.wall_seconds
+    }
+
+    /// Simulated seconds per CPU second.
+    pub fn cpu_real_time_factor(&self) -> f64 {
+        self.simulated / self.cpu_seconds
+    }
+
+    /// CPU seconds per simulated second.
+    pub fn cost_per_simulated_second(&self) -> f64 {
+        self.cpu_seconds / self.simulated
     }
 }
 
-/// The loop of [`system::run`] over the models called directly (no FMI).
+/// The master's loop over `robots` robots of `setup` (robot i with the start values of
+/// robot i mod its robots) in `topology`.
+fn drive<P: Component, C: Component>(
+    scenario: &Scenario,
+    setup: &Setup,
+    robots: usize,
+    topology: Topology,
+    plant: &P,
+    controller: &C,
+    options: LoopOptions,
+    csv: Option<&Path>,
+) -> Result<LoopResult, RunError> {
+    let setup = setup.resized(robots, topology);
+    let options = Options {
+        cpu_clock: Some(thread_cpu_seconds),
+        plant_counter: options.count_evaluations.then_some("rhs_evaluations"),
+        csv,
+        ..Options::default()
+    };
+    let r = cft_cosim::run::run_with(scenario, "perf", &setup, plant, controller, options)?;
+    Ok(LoopResult::from_run(r, scenario.step))
+}
+
+/// The master's loop over the models called directly (no FMI).
 pub fn run_native(
     scenario: &Scenario,
     setup: &Setup,
     robots: usize,
     topology: Topology,
     options: LoopOptions,
-) -> Result<LoopResult, LoopError> {
-    let stop = (scenario.duration / scenario.step).round() * scenario.step;
-    let (plants, controllers) = system::build(
-        robots,
-        topology,
-        setup,
-        stop,
-        NativeSlave::<PlantModel>::instantiate,
-        NativeSlave::<ControllerModel>::instantiate,
-    )?;
-    system::run(scenario, topology, plants, controllers, options)
+) -> Result<LoopResult, RunError> {
+    let (plant, controller) = (Native::<PlantModel>::new(), Native::<ControllerModel>::new());
+    drive(scenario, setup, robots, topology, &plant, &controller, options, None)
 }
 
-/// The loop of [`system::run`] through the packaged FMUs; `logging_on` is fmi2Instantiate's
-/// `loggingOn` for every instance (`cft-cosim` passes `true`).
+/// The two packaged FMUs, loaded (and unpacked) once.
+pub struct Fmus {
+    pub plant: Fmu,
+    pub controller: Fmu,
+}
+
+impl Fmus {
+    /// `dir/cft_plant.fmu` and `dir/cft_controller.fmu`.
+    pub fn load(dir: &Path) -> Result<Fmus, SlaveError> {
+        Ok(Fmus {
+            plant: Fmu::load(&dir.join("cft_plant.fmu"))?,
+            controller: Fmu::load(&dir.join("cft_controller.fmu"))?,
+        })
+    }
+}
+
+/// An FMU whose instances get fmi2Instantiate's `loggingOn` = `on`.
+struct Logging<'f> {
+    fmu: &'f Fmu,
+    on: bool,
+}
+
+impl Component for Logging<'_> {
+    type Instance<'a>
+        = Slave<'a>
+    where
+        Self: 'a;
+
+    fn instantiate(&self, name: &str) -> Result<Slave<'_>, SlaveError> {
+        self.fmu.instantiate_with_logging(name, self.on)
+    }
+
+    fn real_outputs(&self) -> Vec<String> {
+        self.fmu.real_outputs()
+    }
+
+    fn kind_of(&self, name: &str) -> Option<cft_cosim::Kind> {
+        self.fmu.kind_of(name)
+    }
+}
+
+/// The master's loop through the packaged FMUs, in memory; `logging_on` is
+/// fmi2Instantiate's `loggingOn` for every instance (`cft-cosim` passes `false`).
 pub fn run_fmi(
     fmus: &Fmus,
     scenario: &Scenario,
@@ -101,68 +193,47 @@ pub fn run_fmi(
     topology: Topology,
     logging_on: bool,
     options: LoopOptions,
-) -> Result<LoopResult, LoopError> {
-    let stop = (scenario.duration / scenario.step).round() * scenario.step;
-    let (plants, controllers) = system::build(
-        robots,
-        topology,
-        setup,
-        stop,
-        |name| fmus.plant.instantiate(name, logging_on),
-        |name| fmus.controller.instantiate(name, logging_on),
-    )?;
-    system::run(scenario, topology, plants, controllers, options)
+) -> Result<LoopResult, RunError> {
+    let plant = Logging { fmu: &fmus.plant, on: logging_on };
+    let controller = Logging { fmu: &fmus.controller, on: logging_on };
+    drive(scenario, setup, robots, topology, &plant, &controller, options, None)
 }
 
-/// Why a run of the project's master failed.
+/// Why a run as the `cft-cosim` binary makes it failed.
 #[derive(Debug, thiserror::Error)]
 pub enum CosimError {
     #[error(transparent)]
-    Slave(#[from] cft_cosim::slave::SlaveError),
-    #[error(transparent)]
-    Run(#[from] cft_cosim::run::RunError),
+    Run(#[from] RunError),
+    #[error("cannot create a temporary folder for the CSV: {0}")]
+    Temp(std::io::Error),
 }
 
-/// The project's FMUs as `cft-cosim` loads them.
-pub struct CosimFmus {
-    pub plant: cft_cosim::slave::Fmu,
-    pub controller: cft_cosim::slave::Fmu,
-}
-
-impl CosimFmus {
-    pub fn load(dir: &Path) -> Result<CosimFmus, CosimError> {
-        Ok(CosimFmus {
-            plant: cft_cosim::slave::Fmu::load(&dir.join("cft_plant.fmu"))?,
-            controller: cft_cosim::slave::Fmu::load(&dir.join("cft_controller.fmu"))?,
-        })
-    }
-}
-
-/// One run of `cft_cosim::run::run` (the project's master, two robots), as a [`LoopResult`].
+/// One run of the report's two robots as the `cft-cosim` binary makes it: the packaged
+/// FMUs (loggingOn false), the CSV streamed to a file (in a temporary folder, removed).
 pub fn run_cosim(
-    fmus: &CosimFmus,
+    fmus: &Fmus,
     scenario: &Scenario,
     setup: &Setup,
 ) -> Result<LoopResult, CosimError> {
-    let cpu = thread_cpu_seconds();
-    let r = cft_cosim::run::run(
+    let dir = std::env::temp_dir().join(format!(
+        "cft-perf-{}-{:?}",
+        std::process::id(),
+        std::thread::current().id()
+    ));
+    std::fs::create_dir_all(&dir).map_err(CosimError::Temp)?;
+    let csv = dir.join("signals.csv");
+    let r = drive(
         scenario,
-        "perf",
         setup,
+        setup.robots.len(),
+        setup.topology.clone(),
         &fmus.plant,
         &fmus.controller,
-        &mut |_, _| {},
-    )?;
-    let cpu_seconds = thread_cpu_seconds() - cpu;
-    Ok(LoopResult {
-        wall_seconds: r.wall_seconds,
-        cpu_seconds,
-        steps: r.steps,
-        simulated: r.steps as f64 * scenario.step,
-        rows: r.rows,
-        index_sums: vec![],
-        rhs_evaluations: None,
-    })
+        LoopOptions::default(),
+        Some(&csv),
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(r?)
 }
 
 /// `struct timespec` of `<time.h>` on 64-bit Linux.
@@ -243,6 +314,9 @@ mod tests {
             run_native(&sc, &setup, 2, Topology::Ring, LoopOptions::default()).expect("runs");
         let all =
             run_native(&sc, &setup, 2, Topology::AllToAll, LoopOptions::default()).expect("runs");
+        let chain =
+            run_native(&sc, &setup, 2, Topology::Chain, LoopOptions::default()).expect("runs");
+        assert_eq!(ring.rows, chain.rows);
         assert_eq!(ring.rows, all.rows);
         assert_eq!(ring.steps, 100);
         let (first, last) = (&ring.rows[0], ring.rows.last().expect("rows"));

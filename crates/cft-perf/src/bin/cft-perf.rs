@@ -2,9 +2,10 @@
 //!
 //! ```text
 //! cft-perf overhead   [--duration S] [--repeat N] [--scenario FILE]
-//!     the 2+2 loop through cft_cosim::run::run, through this crate's FMI loop with
-//!     loggingOn = true and = false, and natively; medians of N interleaved repetitions
-//! cft-perf scaling    [--durations 10,100,1000] [--robots 2,4,8] [--duration S] [--repeat N] [--fmi]
+//!     the 2+2 system through the master's one loop (cft_cosim::run::run_with): as the
+//!     cft-cosim binary runs it (CSV streamed), through FMI in memory with loggingOn = true
+//!     and = false, and natively; medians of N interleaved repetitions
+//! cft-perf scaling    [--durations 10,100,1000] [--robots 2,4,8,16] [--duration S] [--repeat N] [--fmi]
 //!     cost per simulated second against duration (2 robots), then against the number of
 //!     robots in a ring and all-to-all (native loop; --fmi: through the FMUs, logging off)
 //! cft-perf tolerance  [--duration S] [--tolerances 1e-6,1e-7,1e-8,1e-9,1e-10]
@@ -34,8 +35,8 @@ use std::process::ExitCode;
 
 use cft_cosim::scenario::{Scenario, Setup};
 use cft_perf::{
-    CosimFmus, Fmus, LoopOptions, LoopResult, Topology, first_setup, fmu_dir, last_row_difference,
-    median, run_cosim, run_fmi, run_native, scenario,
+    Fmus, LoopOptions, LoopResult, Topology, first_setup, fmu_dir, last_row_difference, median,
+    run_cosim, run_fmi, run_native, scenario,
 };
 
 type Error = Box<dyn std::error::Error>;
@@ -102,7 +103,7 @@ fn real_main() -> Result<(), Error> {
         "scaling" => scaling(
             &file,
             &args.list("--durations", "10,100,1000")?,
-            &args.list("--robots", "2,4,8")?,
+            &args.list("--robots", "2,4,8,16")?,
             args.number("--duration", 10.0)?,
             args.number("--repeat", 3.0)? as usize,
             args.switches.iter().any(|s| s == "--fmi"),
@@ -151,7 +152,6 @@ fn overhead(file: &str, duration: f64, repeat: usize) -> Result<(), Error> {
     let sc = scenario(file, duration)?;
     let setup = first_setup(&sc);
     let dir = fmu_dir();
-    let cosim_fmus = CosimFmus::load(&dir)?;
     let fmus = Fmus::load(&dir)?;
     let mut runs: [Vec<LoopResult>; 4] = Default::default();
     for k in 0..repeat.max(1) {
@@ -159,7 +159,7 @@ fn overhead(file: &str, duration: f64, repeat: usize) -> Result<(), Error> {
         for v in 0..4 {
             let which = (v + k) % 4;
             let r = match which {
-                0 => run_cosim(&cosim_fmus, &sc, &setup)?,
+                0 => run_cosim(&fmus, &sc, &setup)?,
                 1 => run_fmi(&fmus, &sc, &setup, 2, Topology::Ring, true, LoopOptions::default())?,
                 2 => run_fmi(&fmus, &sc, &setup, 2, Topology::Ring, false, LoopOptions::default())?,
                 _ => run_native(&sc, &setup, 2, Topology::Ring, LoopOptions::default())?,
@@ -183,10 +183,10 @@ fn overhead(file: &str, duration: f64, repeat: usize) -> Result<(), Error> {
         "| loop | wall [s] | CPU [s] | RTF (wall) | RTF (CPU) | CPU µs per step (2+2) | CPU / native | wall / native |"
     );
     println!("|---|---|---|---|---|---|---|---|");
-    report("cft_cosim::run::run (the project's master)", &runs[0], native);
-    report("cft-perf FMI loop, loggingOn = true", &runs[1], native);
-    report("cft-perf FMI loop, loggingOn = false", &runs[2], native);
-    report("native (Model trait, same code, no ABI)", &runs[3], native);
+    report("cft-cosim as the binary runs it (loggingOn = false, CSV streamed)", &runs[0], native);
+    report("the master's loop through FMI, loggingOn = true, in memory", &runs[1], native);
+    report("the master's loop through FMI, loggingOn = false, in memory", &runs[2], native);
+    report("the master's loop, native (Model trait, no ABI)", &runs[3], native);
     println!(
         "largest difference of the last recorded row against native: cosim {:e}, FMI log on {:e}, FMI log off {:e}",
         last_row_difference(&runs[0][0], &runs[3][0]),
@@ -207,8 +207,10 @@ fn timed(
     let mut cost = vec![];
     for _ in 0..repeat.max(1) {
         let r = match fmus {
-            Some(f) => run_fmi(f, sc, setup, robots, topology, false, LoopOptions::default())?,
-            None => run_native(sc, setup, robots, topology, LoopOptions::default())?,
+            Some(f) => {
+                run_fmi(f, sc, setup, robots, topology.clone(), false, LoopOptions::default())?
+            }
+            None => run_native(sc, setup, robots, topology.clone(), LoopOptions::default())?,
         };
         cost.push(r.cost_per_simulated_second());
     }
@@ -253,7 +255,7 @@ fn scaling(
         let mut first_per_robot = None;
         for &n in robots {
             let n = n as usize;
-            let c = timed(&sc, &setup, n, topology, fmus.as_ref(), repeat)?;
+            let c = timed(&sc, &setup, n, topology.clone(), fmus.as_ref(), repeat)?;
             let per_robot = c / n as f64;
             let base = *first_per_robot.get_or_insert(per_robot);
             println!(
@@ -272,25 +274,21 @@ fn scaling(
 
 fn with_tolerance(setup: &Setup, tol: f64) -> Setup {
     let mut s = setup.clone();
-    for p in [&mut s.plant1, &mut s.plant2] {
-        p.insert("rel_tol".into(), toml::Value::Float(tol));
-        p.insert("abs_tol".into(), toml::Value::Float(tol));
-    }
+    s.set_plants("rel_tol", toml::Value::Float(tol));
+    s.set_plants("abs_tol", toml::Value::Float(tol));
     s
 }
 
 /// `setup` with the plants' `integrator` parameter set (1 Dormand–Prince, 2 Bogacki–Shampine).
 fn with_integrator(setup: &Setup, method: i64) -> Setup {
     let mut s = setup.clone();
-    for p in [&mut s.plant1, &mut s.plant2] {
-        p.insert("integrator".into(), toml::Value::Integer(method));
-    }
+    s.set_plants("integrator", toml::Value::Integer(method));
     s
 }
 
 /// The plant positions q[1..4] of both robots in every recorded row.
 fn positions(r: &LoopResult) -> Vec<[f64; 8]> {
-    let plant_outputs = cft_perf::slave::real_outputs(&fmu_plant::INTERFACE);
+    let plant_outputs = cft_perf::native::real_outputs(&fmu_plant::INTERFACE);
     let q0 = plant_outputs.iter().position(|n| n == "q[1]").expect("the plant outputs q");
     let width = plant_outputs.len();
     r.rows
@@ -364,7 +362,7 @@ fn once(file: &str, which: &str, duration: f64, robots: usize, count: bool) -> R
             let fmus = Fmus::load(&fmu_dir())?;
             run_fmi(&fmus, &sc, &setup, robots, Topology::Ring, which == "fmi", options)?
         }
-        "cosim" => run_cosim(&CosimFmus::load(&fmu_dir())?, &sc, &setup)?,
+        "cosim" => run_cosim(&Fmus::load(&fmu_dir())?, &sc, &setup)?,
         other => {
             return Err(format!("--loop {other}: expected native, fmi, fmi-quiet or cosim").into());
         }
