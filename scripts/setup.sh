@@ -20,6 +20,14 @@ log() { printf 'setup: %s\n' "$*" >&2; }
 
 # ---------------------------------------------------------------- Debian packages
 APT_PACKAGES=(libclang-dev binutils pkg-config libfontconfig1-dev libfreetype-dev fonts-dejavu-core libtbb12)
+
+# `setup.sh --build-only` (scripts/run-main.sh): only the Debian packages that building the
+# FMUs and the master needs; no Python, no venv.
+BUILD_ONLY=0
+if [[ "${1:-}" == "--build-only" ]]; then
+    BUILD_ONLY=1
+    APT_PACKAGES=(libclang-dev binutils pkg-config libfontconfig1-dev libfreetype-dev fonts-dejavu-core)
+fi
 missing=()
 for pkg in "${APT_PACKAGES[@]}"; do
     if [[ "$(dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null || true)" != "install ok installed" ]]; then
@@ -27,6 +35,7 @@ for pkg in "${APT_PACKAGES[@]}"; do
     fi
 done
 
+if ((BUILD_ONLY == 0)); then
 if [[ -z "${PYTHON:-}" ]]; then
     if command -v python3.11 >/dev/null 2>&1; then PYTHON=python3.11; else PYTHON=python3; fi
 fi
@@ -34,6 +43,7 @@ command -v "$PYTHON" >/dev/null 2>&1 || { log "error: $PYTHON not found"; exit 1
 # Debian splits venv/ensurepip into python3-venv.
 if ! "$PYTHON" -c 'import ensurepip, venv' >/dev/null 2>&1; then
     missing+=(python3-venv)
+fi
 fi
 
 if ((${#missing[@]})); then
@@ -47,6 +57,8 @@ if ((${#missing[@]})); then
     "${SUDO[@]}" apt-get update -q
     "${SUDO[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
+
+((BUILD_ONLY)) && exit 0
 
 # ---------------------------------------------------------------- Python venv
 if [[ ! -x "$VENV/bin/python" ]] || ! "$VENV/bin/python" -c 'import sys' >/dev/null 2>&1; then

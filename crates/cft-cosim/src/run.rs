@@ -455,10 +455,10 @@ pub fn run_with<P: Component, C: Component>(
             for c in &mut controllers {
                 c.do_step(t, h).map_err(at)?;
             }
-            if step % 2000 == 0 {
-                if let Some(progress) = options.progress.as_mut() {
-                    progress(t, stop);
-                }
+            if step % 2000 == 0
+                && let Some(progress) = options.progress.as_mut()
+            {
+                progress(t, stop);
             }
         }
         Ok(())

@@ -107,30 +107,27 @@ impl LoopResult {
     }
 }
 
-/// The master's loop over `robots` robots of `setup` (robot i with the start values of
-/// robot i mod its robots) in `topology`.
+/// The master's loop over `setup`.
 fn drive<P: Component, C: Component>(
     scenario: &Scenario,
     setup: &Setup,
-    robots: usize,
-    topology: Topology,
     plant: &P,
     controller: &C,
     options: LoopOptions,
     csv: Option<&Path>,
 ) -> Result<LoopResult, RunError> {
-    let setup = setup.resized(robots, topology);
     let options = Options {
         cpu_clock: Some(thread_cpu_seconds),
         plant_counter: options.count_evaluations.then_some("rhs_evaluations"),
         csv,
         ..Options::default()
     };
-    let r = cft_cosim::run::run_with(scenario, "perf", &setup, plant, controller, options)?;
+    let r = cft_cosim::run::run_with(scenario, "perf", setup, plant, controller, options)?;
     Ok(LoopResult::from_run(r, scenario.step))
 }
 
-/// The master's loop over the models called directly (no FMI).
+/// The master's loop over the models called directly (no FMI), with `robots` robots of
+/// `setup` (robot i with the start values of robot i mod its robots) in `topology`.
 pub fn run_native(
     scenario: &Scenario,
     setup: &Setup,
@@ -139,7 +136,8 @@ pub fn run_native(
     options: LoopOptions,
 ) -> Result<LoopResult, RunError> {
     let (plant, controller) = (Native::<PlantModel>::new(), Native::<ControllerModel>::new());
-    drive(scenario, setup, robots, topology, &plant, &controller, options, None)
+    let setup = setup.resized(robots, topology);
+    drive(scenario, &setup, &plant, &controller, options, None)
 }
 
 /// The two packaged FMUs, loaded (and unpacked) once.
@@ -183,7 +181,8 @@ impl Component for Logging<'_> {
     }
 }
 
-/// The master's loop through the packaged FMUs, in memory; `logging_on` is
+/// The master's loop through the packaged FMUs, in memory, with `robots` robots of `setup`
+/// in `topology` (as [`run_native`]); `logging_on` is
 /// fmi2Instantiate's `loggingOn` for every instance (`cft-cosim` passes `false`).
 pub fn run_fmi(
     fmus: &Fmus,
@@ -196,7 +195,8 @@ pub fn run_fmi(
 ) -> Result<LoopResult, RunError> {
     let plant = Logging { fmu: &fmus.plant, on: logging_on };
     let controller = Logging { fmu: &fmus.controller, on: logging_on };
-    drive(scenario, setup, robots, topology, &plant, &controller, options, None)
+    let setup = setup.resized(robots, topology);
+    drive(scenario, &setup, &plant, &controller, options, None)
 }
 
 /// Why a run as the `cft-cosim` binary makes it failed.
@@ -222,16 +222,8 @@ pub fn run_cosim(
     ));
     std::fs::create_dir_all(&dir).map_err(CosimError::Temp)?;
     let csv = dir.join("signals.csv");
-    let r = drive(
-        scenario,
-        setup,
-        setup.robots.len(),
-        setup.topology.clone(),
-        &fmus.plant,
-        &fmus.controller,
-        LoopOptions::default(),
-        Some(&csv),
-    );
+    let r =
+        drive(scenario, setup, &fmus.plant, &fmus.controller, LoopOptions::default(), Some(&csv));
     let _ = std::fs::remove_dir_all(&dir);
     Ok(r?)
 }
