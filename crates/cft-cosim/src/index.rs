@@ -46,7 +46,8 @@ fn pair_table(scenario: &Scenario, runs: &[RunResult]) -> String {
         }
     }
     if let [a, b] = runs {
-        for (wa, wb) in a.indices.iter().zip(&b.indices) {
+        // (An interrupted run's windows are cut where it stopped: only equal windows compare.)
+        for (wa, wb) in a.indices.iter().zip(&b.indices).filter(|(x, y)| x.window == y.window) {
             let v: Vec<String> =
                 wa.values.iter().zip(&wb.values).map(|(x, y)| format!("{:.3}×", x / y)).collect();
             let _ = writeln!(
@@ -87,4 +88,70 @@ fn robot_table(scenario: &Scenario, runs: &[RunResult]) -> String {
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run::WindowIndices;
+    use crate::scenario::Window;
+
+    fn result(name: &str, robots: Vec<[f64; 4]>, window: (f64, f64)) -> RunResult {
+        let values = match &robots[..] {
+            [a, b, ..] => [a[0], b[0], b[1], a[2], b[2]],
+            _ => [f64::NAN; 5],
+        };
+        RunResult {
+            name: name.into(),
+            columns: vec![],
+            rows: vec![],
+            recorded: 0,
+            indices: vec![WindowIndices {
+                window: Window { from: window.0, to: window.1 },
+                values,
+                robots: robots.clone(),
+            }],
+            wall_seconds: 1.0,
+            cpu_seconds: None,
+            steps: 0,
+            robots: robots.len(),
+            counted: None,
+        }
+    }
+
+    fn scenario() -> Scenario {
+        Scenario::parse("name = \"t\"\nduration = 1.0\n").unwrap()
+    }
+
+    #[test]
+    fn two_robots_give_the_reports_table_with_a_ratio_row_for_equal_windows_only() {
+        let a = result("a", vec![[1.0, 2.0, 3.0, 0.0], [4.0, 5.0, 6.0, 0.0]], (0.0, 1.0));
+        let b = result("b", vec![[2.0, 2.0, 2.0, 0.0], [2.0, 2.0, 2.0, 0.0]], (0.0, 1.0));
+        let t = index_table(&scenario(), &[a, b]);
+        assert!(t.starts_with("| run | window [s] | e11 (q1) | e22 (q1) | e21 (q1) | s1 (q1) |"));
+        assert!(
+            t.contains("| a | 0–1 | 1.0000e0 | 4.0000e0 | 5.0000e0 | 3.0000e0 | 6.0000e0 |"),
+            "{t}"
+        );
+        assert!(
+            t.contains("| ratio a / b | 0–1 | 0.500× | 2.000× | 2.500× | 1.500× | 3.000× |"),
+            "{t}"
+        );
+        let cut = result("b", vec![[2.0; 4], [2.0; 4]], (0.0, 0.5));
+        let a = result("a", vec![[1.0; 4], [1.0; 4]], (0.0, 1.0));
+        assert!(!index_table(&scenario(), &[a, cut]).contains("ratio"), "windows differ");
+    }
+
+    #[test]
+    fn more_robots_give_a_row_per_robot_and_their_mean() {
+        let r =
+            result("ring", vec![[1.0, 2.0, 3.0, 4.0], [3.0, 4.0, 5.0, 6.0], [5.0; 4]], (0.0, 1.0));
+        let t = index_table(&scenario(), &[r]);
+        assert!(t.contains("| robot | e_ii (q1) |"), "{t}");
+        assert!(t.contains("| ring | 0–1 | 3 | 5.0000e0 |"), "{t}");
+        assert!(
+            t.contains("| ring | 0–1 | mean | 3.0000e0 | 3.6667e0 | 4.3333e0 | 5.0000e0 |"),
+            "{t}"
+        );
+    }
 }

@@ -13,7 +13,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use cft_cosim::output::OutputDir;
 use cft_cosim::run::{Options, RunError, check_setup};
 use cft_cosim::scenario::Setup;
-use cft_cosim::{RunResult, Scenario, index_table, interrupt, plot, slave::Fmu};
+use cft_cosim::{Component, RunResult, Scenario, index_table, interrupt, plot, slave::Fmu};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
@@ -48,6 +48,7 @@ enum Command {
     /// running it
     #[command(after_help = EXIT_CODES)]
     Check {
+        /// The scenario file (TOML)
         scenario: PathBuf,
         #[command(flatten)]
         common: Common,
@@ -66,6 +67,7 @@ struct Common {
 
 #[derive(Args)]
 struct RunArgs {
+    /// The scenario file (TOML; `cft-cosim list` shows those in scenarios/)
     scenario: PathBuf,
     #[command(flatten)]
     common: Common,
@@ -299,13 +301,14 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     report(&scenario, outcomes, output, quiet)
 }
 
-/// One run into its staging folder: the CSV streamed, then the plots.
-fn one_run(
+/// One run into its staging folder: the CSV streamed, then the plots. Generic over the
+/// participants, so that FMUs of another FMI version run through the same code.
+fn one_run<P: Component, C: Component>(
     scenario: &Scenario,
     name: &str,
     setup: &Setup,
-    plant: &Fmu,
-    controller: &Fmu,
+    plant: &P,
+    controller: &C,
     output: &OutputDir,
     bar: &ProgressBar,
 ) -> Outcome {
@@ -428,15 +431,13 @@ fn report(
             failures.join("\n  ")
         )));
     }
-    let table = if tabled.iter().any(|r| !r.indices.is_empty()) {
-        let t = index_table(scenario, &tabled);
-        let path = output.staging().join("indices.md");
-        std::fs::write(&path, &t)
-            .map_err(|e| Failure::Run(format!("cannot write {}: {e}", path.display())))?;
-        Some(t)
-    } else {
-        None
-    };
+    // indices.md is written whenever a run recorded something (only its header when no
+    // window lies in the run); the table is printed when it has rows.
+    let t = index_table(scenario, &tabled);
+    let path = output.staging().join("indices.md");
+    std::fs::write(&path, &t)
+        .map_err(|e| Failure::Run(format!("cannot write {}: {e}", path.display())))?;
+    let table = tabled.iter().any(|r| !r.indices.is_empty()).then_some(t);
     let committed = output.commit().map_err(|e| Failure::Run(e.to_string()))?;
     for (always, l) in &lines {
         if *always || !quiet {
@@ -445,9 +446,7 @@ fn report(
     }
     match table {
         Some(t) => println!("\nError indices (eq. 4.7):\n{t}"),
-        None if !quiet && scenario.windows.is_empty() => {
-            println!("(the scenario has no [[window]]: no error indices)")
-        }
+        None if !quiet => println!("\n(no [[window]] lies in the run: no error indices)"),
         None => {}
     }
     if interrupt::requested() {
