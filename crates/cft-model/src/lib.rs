@@ -74,6 +74,7 @@
 
 pub mod dynamics;
 pub mod friction;
+pub mod joints;
 pub mod kinematics;
 pub mod parameters;
 pub mod trajectory;
@@ -92,6 +93,7 @@ pub use dynamics::{
     potential_energy, smallest_eigenvalue, tanh_exp_form, terms,
 };
 pub use friction::{friction, friction_jacobian_diagonal, friction_regressor};
+pub use joints::JOINT_NAMES;
 pub use kinematics::{
     Branch, ConstrainedCoordinates, KinematicsError, constrained_coordinates, joint_coordinates,
     joint_derivatives, tool_coordinates, tool_jacobian, tool_jacobian_dot_qd,

@@ -16,6 +16,11 @@ pub const TABLE_4_1_X0: [f64; 4] = [-0.1343, 0.2766, 2.4, -0.265];
 pub const TABLE_4_1_AMPLITUDE: [f64; 4] = [0.08, 0.1, 0.9420, 0.1];
 /// Angular frequency of the Table 4.1 sine (rad/s).
 pub const TABLE_4_1_OMEGA: f64 = 0.2;
+/// The Table 4.1 start on the q5 < 0 branch, at rest: the inverse of eq. 4.1 at x0 (the
+/// digits of [`crate::kinematics::joint_coordinates`] in f64, checked by a test), i.e.
+/// q_d(0) of the Table 4.1 trajectory.
+pub const TABLE_4_1_Q0: [f64; 4] =
+    [-0.08000000000000002, 0.0, -0.24391931045853377, -1.1989270730660655];
 
 /// Tool-space sample of the desired trajectory.
 #[derive(Debug, Clone, Copy, PartialEq)]

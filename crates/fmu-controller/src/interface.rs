@@ -1,5 +1,10 @@
 //! The controller FMU's variable table: the single source of the value references, the XML
-//! and the documentation.
+//! and the documentation; and [`BINDINGS`], which binds each variable of the table to the
+//! model's field or method (in table order, checked at compile time), from which the
+//! value-reference dispatch of [`ControllerModel`]'s getters and setters is built.
+//!
+//! A new variable is its row in [`INTERFACE`], its row in [`BINDINGS`] and the field that
+//! holds it; its value references, length and position come from the table alone.
 //!
 //! Joint order everywhere: `[q1, q2, q4, q5]` (base translation m, base rotation rad, link-4
 //! and link-5 rotations rad). θ̂ is in the order of eq. 3.10: B_v1, B_v2, B_v4, B_v5,
@@ -13,16 +18,18 @@
 //! `theta_hat0_absolute` is true (`theta_hat0_used`).
 
 use cft_model::trajectory::{TABLE_4_1_AMPLITUDE, TABLE_4_1_OMEGA, TABLE_4_1_X0};
+use model_description::binding::{Binding, Slot, boolean_slots, integer_slots, real_slots};
 use model_description::{
-    Capabilities, Causality, DefaultExperiment, Interface, STANDARD_LOG_CATEGORIES, Start, Unit,
-    Var, Variability,
+    BaseType, Capabilities, Causality, DefaultExperiment, Interface, STANDARD_LOG_CATEGORIES,
+    Start, Unit, Var, Variability,
 };
+
+use crate::model::ControllerModel;
 
 /// The Table 4.1 start on the q5 < 0 branch: the inverse of eq. 4.1 at
 /// x_c = [−0.1343, 0.2766, 2.4, −0.265] (= q_d(0) of the default trajectory), the start
 /// value of the inputs `q` and `q_other`. A test checks these digits against cft-model.
-pub const DEFAULT_Q0: [f64; 4] =
-    [-0.08000000000000002, 0.0, -0.24391931045853377, -1.1989270730660655];
+pub const DEFAULT_Q0: [f64; 4] = cft_model::trajectory::TABLE_4_1_Q0;
 
 /// diag(K_p) of eq. 4.3.
 pub const DEFAULT_KP: [f64; 4] = [1000.0, 1000.0, 12000.0, 12000.0];
@@ -122,14 +129,14 @@ pub const BRANCH_CHOICES: &[(i32, &str)] = &[
     (2, "q5 > 0 (q0 = [-0.08, 0, -1.4428, 1.1989])"),
 ];
 
-const JOINTS: &[&str] = &["q1: base translation", "q2: base rotation", "q4: link 4", "q5: link 5"];
-const POSITION_UNITS: &[&str] = &["m", "rad", "rad", "rad"];
-const VELOCITY_UNITS: &[&str] = &["m/s", "rad/s", "rad/s", "rad/s"];
-const FORCE_UNITS: &[&str] = &["N", "N.m", "N.m", "N.m"];
+const JOINTS: &[&str] = &cft_model::joints::JOINT_NOTES;
+const POSITION_UNITS: &[&str] = &cft_model::joints::POSITION_UNITS;
+const VELOCITY_UNITS: &[&str] = &cft_model::joints::VELOCITY_UNITS;
+const FORCE_UNITS: &[&str] = &cft_model::joints::FORCE_UNITS;
 const SQUARED_POSITION_UNITS: &[&str] = &["m2", "rad2", "rad2", "rad2"];
 const KP_UNITS: &[&str] = &["N/m", "N.m/rad", "N.m/rad", "N.m/rad"];
 const KD_UNITS: &[&str] = &["N.s/m", "N.m.s/rad", "N.m.s/rad", "N.m.s/rad"];
-const INERTIA_UNITS: &[&str] = &["kg", "kg.m2", "kg.m2", "kg.m2"];
+const INERTIA_UNITS: &[&str] = &cft_model::joints::INERTIA_UNITS;
 const TOOL_UNITS: &[&str] = &["m", "m", "rad", "m"];
 const TOOL_NOTES: &[&str] = &[
     "x_c1: up/down",
@@ -430,6 +437,163 @@ pub const INTERFACE: Interface = Interface {
             .choices(BRANCH_CHOICES),
     ],
 };
+
+/// One controller variable bound to [`ControllerModel`].
+pub type Bind = Binding<ControllerModel>;
+
+/// How [`ControllerModel`] reads and writes each variable of [`INTERFACE`], in table order
+/// (`i` is the element). Setting an input stores it (`ControllerModel::set_input`); setting
+/// a parameter stores it in the settings, from which the controller is rebuilt before its
+/// next use (`ControllerModel::set_parameter`).
+pub const BINDINGS: &[Bind] = &[
+    // ---- inputs
+    Bind::real("q", |m, i| m.q[i], |m, i, v| m.set_input(|m| m.q[i] = v)),
+    Bind::real("q_other", |m, i| m.q_other[i], |m, i, v| m.set_input(|m| m.q_other[i] = v)),
+    // ---- outputs
+    Bind::real_out("tau", |m, i| m.shown.tau[i]),
+    Bind::real_out("s", |m, i| m.shown.s[i]),
+    Bind::real_out("sd", |m, i| m.shown.sd[i]),
+    Bind::real_out("e", |m, i| m.shown.e[i]),
+    Bind::real_out("e_sync", |m, i| m.shown.e_sync[i]),
+    Bind::real_out("qd_est", |m, i| m.shown.qd_est[i]),
+    Bind::real_out("friction_hat", |m, i| m.shown.friction_hat[i]),
+    Bind::real_out("theta_hat", |m, i| m.shown.theta_hat[i]),
+    Bind::real_out("q_d", |m, i| m.shown.q_d[i]),
+    Bind::real_out("qd_d", |m, i| m.shown.qd_d[i]),
+    Bind::real_out("k_now", |m, _| m.shown.k),
+    Bind::real_out("index_s", |m, i| m.shown.indices.s[i]),
+    Bind::real_out("index_e", |m, i| m.shown.indices.e[i]),
+    Bind::real_out("index_e_sync", |m, i| m.shown.indices.e_sync[i]),
+    Bind::real_out("index_covered", |m, _| m.shown.indices.covered),
+    // ---- parameters
+    Bind::real("k", |m, _| m.set.k, |m, _, v| m.set_parameter(|s| s.k = v)),
+    Bind::real("Kp", |m, i| m.set.kp[i], |m, i, v| m.set_parameter(|s| s.kp[i] = v))
+        .domain(non_negative),
+    Bind::real("Kd", |m, i| m.set.kd[i], |m, i, v| m.set_parameter(|s| s.kd[i] = v))
+        .domain(non_negative),
+    Bind::real("Gamma", |m, i| m.set.gamma[i], |m, i, v| m.set_parameter(|s| s.gamma[i] = v))
+        .domain(|v| {
+            if v >= 0.0 { Ok(()) } else { Err("must be 0 (the robot's eq. 4.5 value) or > 0") }
+        }),
+    Bind::real("Lambda", |m, i| m.set.lambda[i], |m, i, v| m.set_parameter(|s| s.lambda[i] = v))
+        .domain(robot_value_or_non_negative),
+    Bind::real(
+        "k_schedule_t",
+        |m, i| m.set.k_schedule_t[i],
+        |m, i, v| m.set_parameter(|s| s.k_schedule_t[i] = v),
+    ),
+    Bind::real(
+        "k_schedule_k",
+        |m, i| m.set.k_schedule_k[i],
+        |m, i, v| m.set_parameter(|s| s.k_schedule_k[i] = v),
+    ),
+    Bind::real(
+        "theta_rel_error",
+        |m, i| m.set.theta_rel_error[i],
+        |m, i, v| m.set_parameter(|s| s.theta_rel_error[i] = v),
+    ),
+    Bind::real(
+        "theta_hat0",
+        |m, i| m.set.theta_hat0[i],
+        |m, i, v| m.set_parameter(|s| s.theta_hat0[i] = v),
+    ),
+    Bind::boolean(
+        "theta_hat0_absolute",
+        |m, _| m.set.theta_hat0_absolute,
+        |m, _, v| m.set_parameter(|s| s.theta_hat0_absolute = v),
+    ),
+    Bind::real(
+        "lowpass_cutoff",
+        |m, _| m.set.lowpass_cutoff,
+        |m, _, v| m.set_parameter(|s| s.lowpass_cutoff = v),
+    )
+    .domain(positive),
+    Bind::real(
+        "observer_bandwidth",
+        |m, _| m.set.observer_bandwidth,
+        |m, _, v| m.set_parameter(|s| s.observer_bandwidth = v),
+    )
+    .domain(positive),
+    Bind::real("x0", |m, i| m.set.x0[i], |m, i, v| m.set_parameter(|s| s.x0[i] = v)),
+    Bind::real(
+        "amplitude",
+        |m, i| m.set.amplitude[i],
+        |m, i, v| m.set_parameter(|s| s.amplitude[i] = v),
+    ),
+    Bind::real("omega", |m, _| m.set.omega, |m, _, v| m.set_parameter(|s| s.omega = v))
+        .domain(positive),
+    Bind::real("phase", |m, _| m.set.phase, |m, _, v| m.set_parameter(|s| s.phase = v)),
+    Bind::real(
+        "index_from",
+        |m, _| m.set.index_from,
+        |m, _, v| m.set_parameter(|s| s.index_from = v),
+    ),
+    Bind::real("index_to", |m, _| m.set.index_to, |m, _, v| m.set_parameter(|s| s.index_to = v)),
+    Bind::real(
+        "armature",
+        |m, i| m.set.armature[i],
+        |m, i, v| m.set_parameter(|s| s.armature[i] = v),
+    )
+    .domain(robot_value_or_non_negative),
+    // ---- calculated parameters
+    Bind::real_out("Gamma_used", |m, i| m.set.gamma_used()[i]),
+    Bind::real_out("Lambda_used", |m, i| m.set.lambda_used()[i]),
+    Bind::real_out("theta_hat0_used", |m, i| m.set.theta_hat0_used()[i]),
+    Bind::real_out("armature_used", |m, i| m.set.parameters().armature[i]),
+    // ---- integer parameters (their domain is the declared [min, max])
+    Bind::integer("robot", |m, _| m.set.robot, |m, _, v| m.set_parameter(|s| s.robot = v)),
+    Bind::integer(
+        "n_neighbours",
+        |m, _| m.set.n_neighbours,
+        |m, _, v| m.set_parameter(|s| s.n_neighbours = v),
+    ),
+    Bind::integer(
+        "k_schedule_n",
+        |m, _| m.set.k_schedule_n,
+        |m, _, v| m.set_parameter(|s| s.k_schedule_n = v),
+    ),
+    Bind::integer("law", |m, _| m.set.law, |m, _, v| m.set_parameter(|s| s.law = v)),
+    Bind::integer(
+        "joint_mode",
+        |m, i| m.set.joint_mode[i],
+        |m, i, v| m.set_parameter(|s| s.joint_mode[i] = v),
+    ),
+    Bind::integer("coupling", |m, _| m.set.coupling, |m, _, v| m.set_parameter(|s| s.coupling = v)),
+    Bind::integer(
+        "velocity_estimator",
+        |m, _| m.set.velocity_estimator,
+        |m, _, v| m.set_parameter(|s| s.velocity_estimator = v),
+    ),
+    Bind::integer(
+        "first_sample",
+        |m, _| m.set.first_sample,
+        |m, _, v| m.set_parameter(|s| s.first_sample = v),
+    ),
+    Bind::integer("branch", |m, _| m.set.branch, |m, _, v| m.set_parameter(|s| s.branch = v)),
+];
+
+fn non_negative(v: f64) -> Result<(), &'static str> {
+    if v >= 0.0 { Ok(()) } else { Err("must be >= 0") }
+}
+
+fn positive(v: f64) -> Result<(), &'static str> {
+    if v > 0.0 { Ok(()) } else { Err("must be > 0") }
+}
+
+fn robot_value_or_non_negative(v: f64) -> Result<(), &'static str> {
+    if v == -1.0 || v >= 0.0 { Ok(()) } else { Err("must be -1 (the robot's value) or >= 0") }
+}
+
+/// The Real value references, each bound to its accessors (built from [`BINDINGS`] at
+/// compile time).
+pub static REAL: [Slot<ControllerModel, f64>; INTERFACE.count(BaseType::Real)] =
+    real_slots(&INTERFACE, BINDINGS);
+/// The Integer value references, each bound to its accessors.
+pub static INTEGER: [Slot<ControllerModel, i32>; INTERFACE.count(BaseType::Integer)] =
+    integer_slots(&INTERFACE, BINDINGS);
+/// The Boolean value references, each bound to its accessors.
+pub static BOOLEAN: [Slot<ControllerModel, bool>; INTERFACE.count(BaseType::Boolean)] =
+    boolean_slots(&INTERFACE, BINDINGS);
 
 pub const VR_Q: u32 = INTERFACE.vr("q");
 pub const VR_Q_OTHER: u32 = INTERFACE.vr("q_other");

@@ -30,10 +30,10 @@ use fmi2_slave::{Experiment, InstanceContext, Log, Model, ModelError};
 use model_description::Interface;
 
 use crate::interface::*;
-use crate::settings::{Settings, SettingsError, element};
+use crate::settings::{Settings, SettingsError};
 
 /// Joint names in the order of the vectors, for messages.
-pub const JOINT_NAMES: [&str; 4] = ["q1", "q2", "q4", "q5"];
+pub use cft_model::JOINT_NAMES;
 /// Names of the θ̂ entries (eq. 3.10), for messages.
 pub const THETA_NAMES: [&str; 12] = [
     "B_v1", "B_v2", "B_v4", "B_v5", "B_f1,1", "B_f1,2", "B_f1,4", "B_f1,5", "B_f2,1", "B_f2,2",
@@ -143,6 +143,10 @@ pub struct ControllerModel {
 
 fn invalid(e: SettingsError) -> ModelError {
     ModelError::Error(format!("invalid controller parameters: {e}"))
+}
+
+fn invalid_value(why: String) -> ModelError {
+    ModelError::Error(format!("invalid controller parameters: {why}"))
 }
 
 /// Is every component of a vector finite? The index of the first that is not otherwise.
@@ -312,6 +316,27 @@ impl ControllerModel {
         })
     }
 
+    /// Store an input (the direct-feedthrough outputs follow in `values_set`).
+    pub(crate) fn set_input(&mut self, store: impl FnOnce(&mut Self)) {
+        store(self);
+        self.inputs_set = true;
+    }
+
+    /// Store a parameter; the controller is rebuilt from the settings before its next use.
+    pub(crate) fn set_parameter(&mut self, store: impl FnOnce(&mut Settings)) {
+        store(&mut self.set);
+        self.dirty = true;
+    }
+
+    /// Would the setters accept every parameter and input value now held? (The check of a
+    /// restored state; the message names the first value refused.)
+    pub(crate) fn check_values(&self) -> Result<(), String> {
+        match model_description::binding::first_refusal(&INTERFACE, &REAL, &INTEGER, self) {
+            None => Ok(()),
+            Some(why) => Err(why),
+        }
+    }
+
     /// The parameters as set.
     pub fn settings(&self) -> &Settings {
         &self.set
@@ -429,81 +454,15 @@ impl Model for ControllerModel {
     }
 
     fn get_real(&self, vr: u32) -> f64 {
-        let sh = &self.shown;
-        let s = &self.set;
-        let vec = |first: u32, v: &Vec4| element(vr, first, 4).map(|i| v[i]);
-        let theta = |first: u32, v: &Theta| element(vr, first, 12).map(|i| v[i]);
-        let arr4 = |first: u32, v: &[f64; 4]| element(vr, first, 4).map(|i| v[i]);
-        let arr12 = |first: u32, v: &[f64; 12]| element(vr, first, 12).map(|i| v[i]);
-        let arr16 = |first: u32, v: &[f64; K_SCHEDULE_LEN]| {
-            element(vr, first, K_SCHEDULE_LEN).map(|i| v[i])
-        };
-        let scalar = |this: u32, v: f64| (vr == this).then_some(v);
-        None.or_else(|| vec(VR_Q, &self.q))
-            .or_else(|| vec(VR_Q_OTHER, &self.q_other))
-            .or_else(|| vec(VR_TAU, &sh.tau))
-            .or_else(|| vec(VR_S, &sh.s))
-            .or_else(|| vec(VR_SD, &sh.sd))
-            .or_else(|| vec(VR_E, &sh.e))
-            .or_else(|| vec(VR_E_SYNC, &sh.e_sync))
-            .or_else(|| vec(VR_QD_EST, &sh.qd_est))
-            .or_else(|| vec(VR_FRICTION_HAT, &sh.friction_hat))
-            .or_else(|| theta(VR_THETA_HAT, &sh.theta_hat))
-            .or_else(|| vec(VR_Q_D, &sh.q_d))
-            .or_else(|| vec(VR_QD_D, &sh.qd_d))
-            .or_else(|| scalar(VR_K_NOW, sh.k))
-            .or_else(|| vec(VR_INDEX_S, &sh.indices.s))
-            .or_else(|| vec(VR_INDEX_E, &sh.indices.e))
-            .or_else(|| vec(VR_INDEX_E_SYNC, &sh.indices.e_sync))
-            .or_else(|| scalar(VR_INDEX_COVERED, sh.indices.covered))
-            .or_else(|| scalar(VR_K, s.k))
-            .or_else(|| arr4(VR_KP, &s.kp))
-            .or_else(|| arr4(VR_KD, &s.kd))
-            .or_else(|| arr12(VR_GAMMA, &s.gamma))
-            .or_else(|| arr4(VR_LAMBDA, &s.lambda))
-            .or_else(|| arr16(VR_K_SCHEDULE_T, &s.k_schedule_t))
-            .or_else(|| arr16(VR_K_SCHEDULE_K, &s.k_schedule_k))
-            .or_else(|| arr12(VR_THETA_REL_ERROR, &s.theta_rel_error))
-            .or_else(|| arr12(VR_THETA_HAT0, &s.theta_hat0))
-            .or_else(|| scalar(VR_LOWPASS_CUTOFF, s.lowpass_cutoff))
-            .or_else(|| scalar(VR_OBSERVER_BANDWIDTH, s.observer_bandwidth))
-            .or_else(|| arr4(VR_X0, &s.x0))
-            .or_else(|| arr4(VR_AMPLITUDE, &s.amplitude))
-            .or_else(|| scalar(VR_OMEGA, s.omega))
-            .or_else(|| scalar(VR_PHASE, s.phase))
-            .or_else(|| scalar(VR_INDEX_FROM, s.index_from))
-            .or_else(|| scalar(VR_INDEX_TO, s.index_to))
-            .or_else(|| arr4(VR_ARMATURE, &s.armature))
-            .or_else(|| theta(VR_GAMMA_USED, &s.gamma_used()))
-            .or_else(|| vec(VR_LAMBDA_USED, &s.lambda_used()))
-            .or_else(|| theta(VR_THETA_HAT0_USED, &s.theta_hat0_used()))
-            .or_else(|| arr4(VR_ARMATURE_USED, &s.parameters().armature))
-            .unwrap_or_else(|| unreachable!("the runtime checked Real value reference {vr}"))
+        REAL[vr as usize].get(self)
     }
 
     fn get_integer(&self, vr: u32) -> i32 {
-        let s = &self.set;
-        match vr {
-            VR_ROBOT => s.robot,
-            VR_N_NEIGHBOURS => s.n_neighbours,
-            VR_K_SCHEDULE_N => s.k_schedule_n,
-            VR_LAW => s.law,
-            VR_COUPLING => s.coupling,
-            VR_VELOCITY_ESTIMATOR => s.velocity_estimator,
-            VR_FIRST_SAMPLE => s.first_sample,
-            VR_BRANCH => s.branch,
-            _ => match element(vr, VR_JOINT_MODE, 4) {
-                Some(i) => s.joint_mode[i],
-                None => unreachable!("the runtime checked Integer value reference {vr}"),
-            },
-        }
+        INTEGER[vr as usize].get(self)
     }
 
     fn get_boolean(&self, vr: u32) -> bool {
-        match vr {
-            VR_THETA_HAT0_ABSOLUTE => self.set.theta_hat0_absolute,
-            _ => unreachable!("the runtime checked Boolean value reference {vr}"),
-        }
+        BOOLEAN[vr as usize].get(self)
     }
 
     fn get_string(&self, vr: u32) -> &str {
@@ -511,48 +470,15 @@ impl Model for ControllerModel {
     }
 
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), ModelError> {
-        if let Some(i) = element(vr, VR_Q, 4) {
-            self.q[i] = value;
-            self.inputs_set = true;
-            return Ok(());
-        }
-        if let Some(i) = element(vr, VR_Q_OTHER, 4) {
-            self.q_other[i] = value;
-            self.inputs_set = true;
-            return Ok(());
-        }
-        match self.set.set_real(vr, value) {
-            Ok(true) => {
-                self.dirty = true;
-                Ok(())
-            }
-            Ok(false) => Err(ModelError::Error(format!("Real value reference {vr} cannot be set"))),
-            Err(e) => Err(invalid(e)),
-        }
+        REAL[vr as usize].store(self, value, &INTERFACE, invalid_value)
     }
 
     fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), ModelError> {
-        match self.set.set_integer(vr, value) {
-            Ok(true) => {
-                self.dirty = true;
-                Ok(())
-            }
-            Ok(false) => {
-                Err(ModelError::Error(format!("Integer value reference {vr} cannot be set")))
-            }
-            Err(e) => Err(invalid(e)),
-        }
+        INTEGER[vr as usize].store(self, value, &INTERFACE, invalid_value)
     }
 
     fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), ModelError> {
-        match vr {
-            VR_THETA_HAT0_ABSOLUTE => {
-                self.set.theta_hat0_absolute = value;
-                self.dirty = true;
-                Ok(())
-            }
-            _ => Err(ModelError::Error(format!("Boolean value reference {vr} cannot be set"))),
-        }
+        BOOLEAN[vr as usize].store(self, value, &INTERFACE, invalid_value)
     }
 
     fn set_string(&mut self, vr: u32, _value: &str) -> Result<(), ModelError> {

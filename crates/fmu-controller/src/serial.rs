@@ -10,8 +10,9 @@
 //! (used by the next step only while the inputs are fresh) is recomputed with the pure
 //! `Controller::compute`.
 //!
-//! Reading replays every parameter through the same setters the FMI calls use, so a
-//! parameter outside its domain is refused as it would be by fmi2SetReal/fmi2SetInteger.
+//! Reading checks every parameter and input by the same rules as the setters
+//! (`ControllerModel::check_values`), so a value outside its domain is refused as it would
+//! be by fmi2SetReal/fmi2SetInteger.
 //!
 //! The fields are written with fmi2-slave's `codec`.
 
@@ -23,7 +24,6 @@ use cft_model::Vec4;
 use fmi2_slave::codec::{CodecError, StateReader as Reader, StateWriter as Writer};
 use nalgebra::SVector;
 
-use crate::interface::*;
 use crate::model::{ControllerModel, Phase, Shown};
 use crate::settings::{Settings, SettingsError};
 
@@ -36,6 +36,8 @@ pub enum ReadError {
     Codec(#[from] CodecError),
     #[error("a stored parameter is refused: {0}")]
     Parameter(#[from] SettingsError),
+    #[error("a stored parameter is refused: {0}")]
+    Value(String),
 }
 
 /// Vec4 fields of the controller's state.
@@ -82,49 +84,36 @@ fn write_settings(w: &mut Writer<'_>, s: &Settings) {
 }
 
 fn read_settings(r: &mut Reader<'_>) -> Result<Settings, ReadError> {
-    let mut s = Settings::default();
-    let real = |s: &mut Settings, vr: u32, n: usize, r: &mut Reader<'_>| -> Result<(), ReadError> {
-        for i in 0..n as u32 {
-            s.set_real(vr + i, r.f64()?)?;
-        }
-        Ok(())
-    };
-    let integer =
-        |s: &mut Settings, vr: u32, n: usize, r: &mut Reader<'_>| -> Result<(), ReadError> {
-            for i in 0..n as u32 {
-                s.set_integer(vr + i, r.i32()?)?;
-            }
-            Ok(())
-        };
-    integer(&mut s, VR_ROBOT, 1, r)?;
-    real(&mut s, VR_ARMATURE, 4, r)?;
-    real(&mut s, VR_K, 1, r)?;
-    integer(&mut s, VR_K_SCHEDULE_N, 1, r)?;
-    real(&mut s, VR_K_SCHEDULE_T, K_SCHEDULE_LEN, r)?;
-    real(&mut s, VR_K_SCHEDULE_K, K_SCHEDULE_LEN, r)?;
-    real(&mut s, VR_KP, 4, r)?;
-    real(&mut s, VR_KD, 4, r)?;
-    real(&mut s, VR_GAMMA, 12, r)?;
-    real(&mut s, VR_LAMBDA, 4, r)?;
-    real(&mut s, VR_THETA_REL_ERROR, 12, r)?;
-    real(&mut s, VR_THETA_HAT0, 12, r)?;
-    s.theta_hat0_absolute = r.bool("theta_hat0_absolute")?;
-    integer(&mut s, VR_LAW, 1, r)?;
-    integer(&mut s, VR_JOINT_MODE, 4, r)?;
-    integer(&mut s, VR_COUPLING, 1, r)?;
-    integer(&mut s, VR_N_NEIGHBOURS, 1, r)?;
-    integer(&mut s, VR_VELOCITY_ESTIMATOR, 1, r)?;
-    real(&mut s, VR_LOWPASS_CUTOFF, 1, r)?;
-    real(&mut s, VR_OBSERVER_BANDWIDTH, 1, r)?;
-    integer(&mut s, VR_FIRST_SAMPLE, 1, r)?;
-    real(&mut s, VR_X0, 4, r)?;
-    real(&mut s, VR_AMPLITUDE, 4, r)?;
-    real(&mut s, VR_OMEGA, 1, r)?;
-    real(&mut s, VR_PHASE, 1, r)?;
-    integer(&mut s, VR_BRANCH, 1, r)?;
-    real(&mut s, VR_INDEX_FROM, 1, r)?;
-    real(&mut s, VR_INDEX_TO, 1, r)?;
-    Ok(s)
+    Ok(Settings {
+        robot: r.i32()?,
+        armature: r.f64s()?,
+        k: r.f64()?,
+        k_schedule_n: r.i32()?,
+        k_schedule_t: r.f64s()?,
+        k_schedule_k: r.f64s()?,
+        kp: r.f64s()?,
+        kd: r.f64s()?,
+        gamma: r.f64s()?,
+        lambda: r.f64s()?,
+        theta_rel_error: r.f64s()?,
+        theta_hat0: r.f64s()?,
+        theta_hat0_absolute: r.bool("theta_hat0_absolute")?,
+        law: r.i32()?,
+        joint_mode: r.i32s()?,
+        coupling: r.i32()?,
+        n_neighbours: r.i32()?,
+        velocity_estimator: r.i32()?,
+        lowpass_cutoff: r.f64()?,
+        observer_bandwidth: r.f64()?,
+        first_sample: r.i32()?,
+        x0: r.f64s()?,
+        amplitude: r.f64s()?,
+        omega: r.f64()?,
+        phase: r.f64()?,
+        branch: r.i32()?,
+        index_from: r.f64()?,
+        index_to: r.f64()?,
+    })
 }
 
 fn write_channel(w: &mut Writer<'_>, c: &ChannelMemory) {
@@ -268,7 +257,7 @@ pub fn read(bytes: &[u8]) -> Result<ControllerModel, ReadError> {
     let ctrl = Controller::from_state(config, &state)
         .map_err(|e| CodecError::Invalid { field: "configuration", value: e.to_string() })?;
     let sample = ctrl.compute(t, &set.inputs(&q, &q_other));
-    Ok(ControllerModel {
+    let m = ControllerModel {
         set,
         dirty,
         q,
@@ -283,5 +272,7 @@ pub fn read(bytes: &[u8]) -> Result<ControllerModel, ReadError> {
         sample,
         desired: None,
         shown,
-    })
+    };
+    m.check_values().map_err(ReadError::Value)?;
+    Ok(m)
 }

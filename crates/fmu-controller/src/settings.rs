@@ -1,8 +1,8 @@
 //! The parameter values as the master set them ([`Settings`]), their checks, and their
 //! translation into a `cft_control::Config` ([`Settings::to_config`]).
 //!
-//! Single values are checked when they are set ([`Settings::set_real`] and friends: e.g.
-//! `Lambda[j]` must be −1 or >= 0, `omega` > 0); what involves several parameters (the k
+//! Single values are checked when they are set (the domain rules of the bindings in
+//! `interface.rs`: e.g. `Lambda[j]` must be −1 or >= 0, `omega` > 0); what involves several parameters (the k
 //! schedule, the error-index window, the reachability of the desired trajectory, checked by
 //! `Config::validate` over one period) is checked when the configuration is built, at
 //! fmi2ExitInitializationMode. Every error names the FMI variable (`Gamma[5]`,
@@ -29,9 +29,6 @@ use crate::interface::*;
 /// Why a parameter value or combination is refused; always names the FMI variable.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SettingsError {
-    /// One value outside its domain.
-    #[error("{name} = {value} is refused: {why}")]
-    Value { name: String, value: f64, why: &'static str },
     /// The k schedule given by k_schedule_n, k_schedule_t, k_schedule_k.
     #[error("k schedule (k_schedule_n = {n}): {name}: {source}")]
     Schedule { n: usize, name: String, source: ScheduleError },
@@ -109,29 +106,8 @@ impl Default for Settings {
     }
 }
 
-/// Which element of an array variable `vr` is, if it lies in `[first, first + n)`.
-pub(crate) fn element(vr: u32, first: u32, n: usize) -> Option<usize> {
-    (vr >= first && vr < first + n as u32).then(|| (vr - first) as usize)
-}
-
 fn name(base: &str, i: usize) -> String {
     format!("{base}[{}]", i + 1)
-}
-
-/// The FMI name of Real value reference `vr` (`Kp[2]`).
-pub(crate) fn real_name(vr: u32) -> String {
-    INTERFACE
-        .lookup(model_description::BaseType::Real, vr)
-        .map_or_else(|| format!("Real value reference {vr}"), |(var, i)| var.element_name(i))
-}
-
-fn refuse(name: String, value: f64, why: &'static str) -> SettingsError {
-    SettingsError::Value { name, value, why }
-}
-
-fn robot_of(robot: i32) -> Robot {
-    // `robot` is checked to be 1 or 2 when set.
-    if robot == 2 { Robot::Two } else { Robot::One }
 }
 
 const fn law_of(code: i32) -> Law {
@@ -162,136 +138,10 @@ const fn coupling_of(code: i32) -> Coupling {
 }
 
 impl Settings {
-    /// Store a Real parameter after checking its domain (inputs and outputs are not handled
-    /// here). Returns `Ok(false)` if `vr` is not a Real parameter.
-    pub fn set_real(&mut self, vr: u32, value: f64) -> Result<bool, SettingsError> {
-        if !value.is_finite() {
-            // The FMI runtime refuses non-finite values before the model sees them; this
-            // keeps `Settings` sound on its own (tests, FMU-state bytes).
-            return Err(refuse(real_name(vr), value, "must be finite"));
-        }
-        let nonneg = |n: String| {
-            if value >= 0.0 { Ok(()) } else { Err(refuse(n, value, "must be >= 0")) }
-        };
-        let sentinel_or_nonneg = |n: String| {
-            if value == -1.0 || value >= 0.0 {
-                Ok(())
-            } else {
-                Err(refuse(n, value, "must be -1 (the robot's value) or >= 0"))
-            }
-        };
-        let positive = |n: &str| {
-            if value > 0.0 { Ok(()) } else { Err(refuse(n.to_string(), value, "must be > 0")) }
-        };
-        if vr == VR_K {
-            self.k = value;
-        } else if let Some(i) = element(vr, VR_KP, 4) {
-            nonneg(name("Kp", i))?;
-            self.kp[i] = value;
-        } else if let Some(i) = element(vr, VR_KD, 4) {
-            nonneg(name("Kd", i))?;
-            self.kd[i] = value;
-        } else if let Some(i) = element(vr, VR_GAMMA, 12) {
-            if value < 0.0 {
-                return Err(refuse(
-                    name("Gamma", i),
-                    value,
-                    "must be 0 (the robot's eq. 4.5 value) or > 0",
-                ));
-            }
-            self.gamma[i] = value;
-        } else if let Some(i) = element(vr, VR_LAMBDA, 4) {
-            sentinel_or_nonneg(name("Lambda", i))?;
-            self.lambda[i] = value;
-        } else if let Some(i) = element(vr, VR_K_SCHEDULE_T, K_SCHEDULE_LEN) {
-            self.k_schedule_t[i] = value;
-        } else if let Some(i) = element(vr, VR_K_SCHEDULE_K, K_SCHEDULE_LEN) {
-            self.k_schedule_k[i] = value;
-        } else if let Some(i) = element(vr, VR_THETA_REL_ERROR, 12) {
-            self.theta_rel_error[i] = value;
-        } else if let Some(i) = element(vr, VR_THETA_HAT0, 12) {
-            self.theta_hat0[i] = value;
-        } else if vr == VR_LOWPASS_CUTOFF {
-            positive("lowpass_cutoff")?;
-            self.lowpass_cutoff = value;
-        } else if vr == VR_OBSERVER_BANDWIDTH {
-            positive("observer_bandwidth")?;
-            self.observer_bandwidth = value;
-        } else if let Some(i) = element(vr, VR_X0, 4) {
-            self.x0[i] = value;
-        } else if let Some(i) = element(vr, VR_AMPLITUDE, 4) {
-            self.amplitude[i] = value;
-        } else if vr == VR_OMEGA {
-            positive("omega")?;
-            self.omega = value;
-        } else if vr == VR_PHASE {
-            self.phase = value;
-        } else if vr == VR_INDEX_FROM {
-            self.index_from = value;
-        } else if vr == VR_INDEX_TO {
-            self.index_to = value;
-        } else if let Some(i) = element(vr, VR_ARMATURE, 4) {
-            sentinel_or_nonneg(name("armature", i))?;
-            self.armature[i] = value;
-        } else {
-            return Ok(false);
-        }
-        Ok(true)
-    }
-
-    /// Store an Integer parameter after checking it against its choices. Returns
-    /// `Ok(false)` if `vr` is not an Integer parameter.
-    pub fn set_integer(&mut self, vr: u32, value: i32) -> Result<bool, SettingsError> {
-        let within = |n: String, lo: i32, hi: i32, why: &'static str| {
-            if (lo..=hi).contains(&value) { Ok(()) } else { Err(refuse(n, value.into(), why)) }
-        };
-        match vr {
-            VR_ROBOT => {
-                within("robot".into(), 1, 2, "must be 1 or 2")?;
-                self.robot = value;
-            }
-            VR_N_NEIGHBOURS => {
-                within("n_neighbours".into(), 0, i32::MAX, "must be >= 0")?;
-                self.n_neighbours = value;
-            }
-            VR_K_SCHEDULE_N => {
-                within("k_schedule_n".into(), 0, K_SCHEDULE_LEN as i32, "must be in 0..=16")?;
-                self.k_schedule_n = value;
-            }
-            VR_LAW => {
-                within("law".into(), 1, 5, "must be one of the choices 1..=5")?;
-                self.law = value;
-            }
-            VR_COUPLING => {
-                within("coupling".into(), 1, 3, "must be one of the choices 1..=3")?;
-                self.coupling = value;
-            }
-            VR_VELOCITY_ESTIMATOR => {
-                within("velocity_estimator".into(), 1, 3, "must be one of the choices 1..=3")?;
-                self.velocity_estimator = value;
-            }
-            VR_FIRST_SAMPLE => {
-                within("first_sample".into(), 1, 2, "must be one of the choices 1..=2")?;
-                self.first_sample = value;
-            }
-            VR_BRANCH => {
-                within("branch".into(), 1, 2, "must be one of the choices 1..=2")?;
-                self.branch = value;
-            }
-            _ => match element(vr, VR_JOINT_MODE, 4) {
-                Some(i) => {
-                    within(name("joint_mode", i), 1, 4, "must be one of the choices 1..=4")?;
-                    self.joint_mode[i] = value;
-                }
-                None => return Ok(false),
-            },
-        }
-        Ok(true)
-    }
-
     /// The robot whose Table B.1 column the controller's model uses.
     pub fn robot(&self) -> Robot {
-        robot_of(self.robot)
+        // `robot` is 1 or 2 (its declared range, checked when set and when restored).
+        Robot::from_number(self.robot.into()).unwrap_or(Robot::One)
     }
 
     /// The controller's model: Table B.1 of `robot`, with the armature in effect.

@@ -103,7 +103,7 @@ impl Former {
     /// The former values_set after the tunable k was set: rebuild with the memories; a full
     /// compute, of which only the input-independent part is shown if no input is fresh.
     fn set_k(&mut self, k: f64) {
-        assert!(self.set.set_real(VR_K, k).unwrap());
+        self.set.k = k;
         self.ctrl =
             Controller::from_state(self.set.to_config().unwrap(), &self.ctrl.state()).unwrap();
         let next = self.ctrl.compute(self.t, &self.inputs());

@@ -1,17 +1,24 @@
 //! The plant FMU's variable table: the single source of the value references, the XML and
-//! the documentation.
+//! the documentation; and [`BINDINGS`], which binds each variable of the table to the
+//! model's field or method (in table order, checked at compile time), from which the
+//! value-reference dispatch of [`PlantModel`]'s getters and setters is built.
+//!
+//! A new variable is its row in [`INTERFACE`], its row in [`BINDINGS`] and the field that
+//! holds it; its value references, length and position come from the table alone.
 //!
 //! Joint order everywhere: `[q1, q2, q4, q5]` (base translation m, base rotation rad, link-4
 //! and link-5 rotations rad), as in Appendix A. The plant is eq. 2.2 with M, C, g, f of
 //! Appendix A, the parameters of Table B.1 and a reflected rotor inertia ("armature") on
 //! the diagonal of M; `x_c` is eq. 4.1; the default start is Table 4.1.
 
+use model_description::binding::{Binding, Slot, integer_slots, real_slots};
 use model_description::{
-    Capabilities, DefaultExperiment, Interface, STANDARD_LOG_CATEGORIES, Start, Unit, Var,
+    BaseType, Capabilities, DefaultExperiment, Interface, STANDARD_LOG_CATEGORIES, Start, Unit, Var,
 };
 
 use crate::encoder;
 use crate::integrator::Method;
+use crate::plant::PlantModel;
 
 /// Default relative tolerance of the internal integrator (see [`crate::integrator`]). With
 /// [`DEFAULT_INTEGRATOR`] it keeps the plant's accuracy contract (max |q error| ≤ 1e-8 in the
@@ -54,14 +61,13 @@ pub const MAX_ABS_TOL: f64 = 1.0;
 /// The Table 4.1 start on the q5 < 0 branch, at rest: the inverse of eq. 4.1 at
 /// x_c = [−0.1343, 0.2766, 2.4, −0.265], evaluated in f64. A test checks these digits
 /// against cft-model's inverse kinematics.
-pub const DEFAULT_Q0: [f64; 4] =
-    [-0.08000000000000002, 0.0, -0.24391931045853377, -1.1989270730660655];
+pub const DEFAULT_Q0: [f64; 4] = cft_model::trajectory::TABLE_4_1_Q0;
 
-const JOINTS: &[&str] = &["q1: base translation", "q2: base rotation", "q4: link 4", "q5: link 5"];
-const POSITION_UNITS: &[&str] = &["m", "rad", "rad", "rad"];
-const VELOCITY_UNITS: &[&str] = &["m/s", "rad/s", "rad/s", "rad/s"];
-const FORCE_UNITS: &[&str] = &["N", "N.m", "N.m", "N.m"];
-const INERTIA_UNITS: &[&str] = &["kg", "kg.m2", "kg.m2", "kg.m2"];
+const JOINTS: &[&str] = &cft_model::joints::JOINT_NOTES;
+const POSITION_UNITS: &[&str] = &cft_model::joints::POSITION_UNITS;
+const VELOCITY_UNITS: &[&str] = &cft_model::joints::VELOCITY_UNITS;
+const FORCE_UNITS: &[&str] = &cft_model::joints::FORCE_UNITS;
+const INERTIA_UNITS: &[&str] = &cft_model::joints::INERTIA_UNITS;
 
 const THETA_UNITS: &[&str] = &cft_model::parameters::THETA_UNITS;
 const THETA_NOTES: &[&str] = &cft_model::parameters::THETA_NAMES;
@@ -309,6 +315,90 @@ pub const INTERFACE: Interface = Interface {
             ]),
     ],
 };
+
+/// One plant variable bound to [`PlantModel`].
+pub type Bind = Binding<PlantModel>;
+
+/// How [`PlantModel`] reads and writes each variable of [`INTERFACE`], in table order
+/// (`i` is the element). Setting an input stores it; setting a parameter stores it and
+/// starts over from the parameters (`PlantModel::set_parameter`).
+pub const BINDINGS: &[Bind] = &[
+    Bind::real("tau", |m, i| m.tau[i], |m, i, v| m.tau[i] = v), // an input: no restart
+    Bind::real_out("q", |m, i| m.x[i]),
+    Bind::real_out("qd", |m, i| m.x[4 + i]),
+    Bind::real_out("q_meas", |m, i| m.out.q_meas[i]),
+    Bind::real_out("x_c", |m, i| m.x_c()[i]),
+    Bind::real_out("min_eig_M", |m, _| m.min_eig_m()),
+    Bind::real_out("energy", |m, _| m.energy()),
+    Bind::real_out("kinetic_energy", |m, _| m.kinetic_energy()),
+    Bind::real(
+        "armature",
+        |m, i| m.set.armature[i],
+        |m, i, v| m.set_parameter(|s| s.armature[i] = v),
+    ),
+    Bind::real(
+        "theta_scale",
+        |m, i| m.set.theta_scale[i],
+        |m, i, v| m.set_parameter(|s| s.theta_scale[i] = v),
+    ),
+    Bind::real("q0", |m, i| m.set.q0[i], |m, i, v| m.set_parameter(|s| s.q0[i] = v)),
+    Bind::real("qd0", |m, i| m.set.qd0[i], |m, i, v| m.set_parameter(|s| s.qd0[i] = v)),
+    Bind::real(
+        "encoder_resolution",
+        |m, i| m.set.encoder.resolution[i],
+        |m, i, v| m.set_parameter(|s| s.encoder.resolution[i] = v),
+    )
+    .domain(encoder_resolution_domain),
+    Bind::real(
+        "noise_std",
+        |m, i| m.set.encoder.noise_std[i],
+        |m, i, v| m.set_parameter(|s| s.encoder.noise_std[i] = v),
+    )
+    .domain(|v| if v >= 0.0 { Ok(()) } else { Err("must be >= 0") }),
+    Bind::real("rel_tol", |m, _| m.set.rel_tol, |m, _, v| m.set_parameter(|s| s.rel_tol = v))
+        .domain(|v| if v > 0.0 { Ok(()) } else { Err("must be > 0") }),
+    Bind::real("abs_tol", |m, _| m.set.abs_tol, |m, _, v| m.set_parameter(|s| s.abs_tol = v))
+        .domain(|v| if v >= 0.0 { Ok(()) } else { Err("must be >= 0") }),
+    Bind::real_out("theta", |m, i| m.params.theta[i]),
+    Bind::real_out("armature_used", |m, i| m.params.armature[i]),
+    Bind::integer("robot", |m, _| m.set.robot, |m, _, v| m.set_parameter(|s| s.robot = v)),
+    Bind::integer(
+        "noise_seed",
+        |m, _| m.set.noise_seed,
+        |m, _, v| m.set_parameter(|s| s.noise_seed = v),
+    ),
+    Bind::integer(
+        "max_substeps",
+        |m, _| m.set.max_substeps,
+        |m, _, v| m.set_parameter(|s| s.max_substeps = v),
+    ),
+    Bind::integer_out("rhs_evaluations", |m, _| m.out.rhs_evaluations),
+    Bind::integer(
+        "integrator",
+        |m, _| m.set.integrator.number(),
+        |m, _, v| {
+            // Within the declared [1, 2] (checked before any setter), so always a method.
+            let method = Method::from_number(v).unwrap_or(DEFAULT_INTEGRATOR);
+            m.set_parameter(|s| s.integrator = method)
+        },
+    ),
+];
+
+fn encoder_resolution_domain(v: f64) -> Result<(), &'static str> {
+    if v == 0.0 || v >= MIN_ENCODER_RESOLUTION {
+        Ok(())
+    } else {
+        Err("must be 0 (no quantisation) or >= 1e-12")
+    }
+}
+
+/// The Real value references, each bound to its accessors (built from [`BINDINGS`] at
+/// compile time).
+pub static REAL: [Slot<PlantModel, f64>; INTERFACE.count(BaseType::Real)] =
+    real_slots(&INTERFACE, BINDINGS);
+/// The Integer value references, each bound to its accessors.
+pub static INTEGER: [Slot<PlantModel, i32>; INTERFACE.count(BaseType::Integer)] =
+    integer_slots(&INTERFACE, BINDINGS);
 
 pub const VR_TAU: u32 = INTERFACE.vr("tau");
 pub const VR_Q: u32 = INTERFACE.vr("q");

@@ -22,7 +22,7 @@ use crate::interface::*;
 pub type State = SVector<f64, 8>;
 
 /// Joint names in state order, for messages.
-pub const JOINT_NAMES: [&str; 4] = ["q1", "q2", "q4", "q5"];
+pub use cft_model::JOINT_NAMES;
 
 /// Why the right-hand side cannot be evaluated at a state.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -124,18 +124,10 @@ pub struct PlantModel {
     pub(crate) out: Outputs,
 }
 
-fn robot_of(robot: i32) -> Option<Robot> {
-    match robot {
-        1 => Some(Robot::One),
-        2 => Some(Robot::Two),
-        _ => None,
-    }
-}
-
 /// Table B.1 × `theta_scale`, with the armature in effect (the robot's default where the
 /// setting is negative).
 pub fn derive_parameters(set: &Settable) -> Parameters {
-    let robot = robot_of(set.robot).unwrap_or(Robot::One);
+    let robot = Robot::from_number(set.robot.into()).unwrap_or(Robot::One);
     let mut p = Parameters::table_b1(robot);
     for (theta, scale) in p.theta.iter_mut().zip(&set.theta_scale) {
         *theta *= scale;
@@ -164,6 +156,13 @@ pub fn min_eigen(m: &Mat4) -> (f64, usize) {
 }
 
 impl PlantModel {
+    /// Store a parameter (settable only before initialization ends) and start over from the
+    /// parameters.
+    pub(crate) fn set_parameter(&mut self, store: impl FnOnce(&mut Settable)) {
+        store(&mut self.set);
+        self.restart();
+    }
+
     /// A new instance with every variable at its start value.
     pub fn new() -> Self {
         let set = Settable::default();
@@ -347,11 +346,6 @@ fn seed_of(seed: i32) -> u64 {
     seed as u32 as u64
 }
 
-/// Which element of an array variable `vr` is, if it lies in `[first, first + n)`.
-fn element(vr: u32, first: u32, n: u32) -> Option<usize> {
-    (vr >= first && vr < first + n).then(|| (vr - first) as usize)
-}
-
 /// The parameter ranges of the variable table keep everything derived from them finite;
 /// this is the safety net: a derived quantity that is not finite refuses the
 /// initialization, naming it (rather than a later fmi2GetReal).
@@ -387,57 +381,11 @@ impl Model for PlantModel {
     }
 
     fn get_real(&self, vr: u32) -> f64 {
-        let s = &self.set;
-        if let Some(i) = element(vr, VR_TAU, 4) {
-            self.tau[i]
-        } else if let Some(i) = element(vr, VR_Q, 4) {
-            self.x[i]
-        } else if let Some(i) = element(vr, VR_QD, 4) {
-            self.x[4 + i]
-        } else if let Some(i) = element(vr, VR_Q_MEAS, 4) {
-            self.out.q_meas[i]
-        } else if let Some(i) = element(vr, VR_X_C, 4) {
-            self.x_c()[i]
-        } else if vr == VR_MIN_EIG_M {
-            self.min_eig_m()
-        } else if vr == VR_ENERGY {
-            self.energy()
-        } else if vr == VR_KINETIC_ENERGY {
-            self.kinetic_energy()
-        } else if let Some(i) = element(vr, VR_ARMATURE, 4) {
-            s.armature[i]
-        } else if let Some(i) = element(vr, VR_THETA_SCALE, 32) {
-            s.theta_scale[i]
-        } else if let Some(i) = element(vr, VR_Q0, 4) {
-            s.q0[i]
-        } else if let Some(i) = element(vr, VR_QD0, 4) {
-            s.qd0[i]
-        } else if let Some(i) = element(vr, VR_ENCODER_RESOLUTION, 4) {
-            s.encoder.resolution[i]
-        } else if let Some(i) = element(vr, VR_NOISE_STD, 4) {
-            s.encoder.noise_std[i]
-        } else if vr == VR_REL_TOL {
-            s.rel_tol
-        } else if vr == VR_ABS_TOL {
-            s.abs_tol
-        } else if let Some(i) = element(vr, VR_THETA, 32) {
-            self.params.theta[i]
-        } else if let Some(i) = element(vr, VR_ARMATURE_USED, 4) {
-            self.params.armature[i]
-        } else {
-            unreachable!("the runtime checked Real value reference {vr}")
-        }
+        REAL[vr as usize].get(self)
     }
 
     fn get_integer(&self, vr: u32) -> i32 {
-        match vr {
-            VR_ROBOT => self.set.robot,
-            VR_NOISE_SEED => self.set.noise_seed,
-            VR_MAX_SUBSTEPS => self.set.max_substeps,
-            VR_RHS_EVALUATIONS => self.out.rhs_evaluations,
-            VR_INTEGRATOR => self.set.integrator.number(),
-            _ => unreachable!("the runtime checked Integer value reference {vr}"),
-        }
+        INTEGER[vr as usize].get(self)
     }
 
     fn get_boolean(&self, vr: u32) -> bool {
@@ -449,80 +397,11 @@ impl Model for PlantModel {
     }
 
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), ModelError> {
-        if let Some(i) = element(vr, VR_TAU, 4) {
-            self.tau[i] = value; // an input: no restart
-            return Ok(());
-        }
-        let s = &mut self.set;
-        if let Some(i) = element(vr, VR_ARMATURE, 4) {
-            s.armature[i] = value;
-        } else if let Some(i) = element(vr, VR_THETA_SCALE, 32) {
-            s.theta_scale[i] = value;
-        } else if let Some(i) = element(vr, VR_Q0, 4) {
-            s.q0[i] = value;
-        } else if let Some(i) = element(vr, VR_QD0, 4) {
-            s.qd0[i] = value;
-        } else if let Some(i) = element(vr, VR_ENCODER_RESOLUTION, 4) {
-            if value < 0.0 || (value > 0.0 && value < MIN_ENCODER_RESOLUTION) {
-                return Err(domain_error(&format!(
-                    "encoder_resolution = {value:e} is refused: must be 0 (no quantisation) or \
-                     >= {MIN_ENCODER_RESOLUTION:e}"
-                )));
-            }
-            s.encoder.resolution[i] = value;
-        } else if let Some(i) = element(vr, VR_NOISE_STD, 4) {
-            if value < 0.0 {
-                return Err(domain_error("noise_std must be >= 0"));
-            }
-            s.encoder.noise_std[i] = value;
-        } else if vr == VR_REL_TOL {
-            if value <= 0.0 {
-                return Err(domain_error("rel_tol must be > 0"));
-            }
-            s.rel_tol = value;
-        } else if vr == VR_ABS_TOL {
-            if value < 0.0 {
-                return Err(domain_error("abs_tol must be >= 0"));
-            }
-            s.abs_tol = value;
-        } else {
-            return Err(domain_error(&format!("Real value reference {vr} cannot be set")));
-        }
-        // Parameters are settable only before initialization ends: start over from them.
-        self.restart();
-        Ok(())
+        REAL[vr as usize].store(self, value, &INTERFACE, ModelError::Error)
     }
 
     fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), ModelError> {
-        match vr {
-            VR_ROBOT => {
-                if robot_of(value).is_none() {
-                    return Err(domain_error(&format!("robot must be 1 or 2, not {value}")));
-                }
-                self.set.robot = value;
-            }
-            VR_NOISE_SEED => self.set.noise_seed = value,
-            VR_INTEGRATOR => {
-                let Some(method) = Method::from_number(value) else {
-                    return Err(domain_error(&format!(
-                        "integrator must be 1 (Dormand-Prince 5(4)) or 2 (Bogacki-Shampine \
-                         3(2)), not {value}"
-                    )));
-                };
-                self.set.integrator = method;
-            }
-            VR_MAX_SUBSTEPS => {
-                if value < 1 {
-                    return Err(domain_error(&format!("max_substeps must be >= 1, not {value}")));
-                }
-                self.set.max_substeps = value;
-            }
-            _ => {
-                return Err(domain_error(&format!("Integer value reference {vr} cannot be set")));
-            }
-        }
-        self.restart();
-        Ok(())
+        INTEGER[vr as usize].store(self, value, &INTERFACE, ModelError::Error)
     }
 
     fn set_boolean(&mut self, vr: u32, _value: bool) -> Result<(), ModelError> {

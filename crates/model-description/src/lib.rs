@@ -6,6 +6,7 @@
 //! The runtime (`fmi2-slave`) uses only [`interface`]; the writer and packager are used by
 //! `fmu-pack` at build time.
 
+pub mod binding;
 pub mod html;
 pub mod interface;
 pub mod package;
