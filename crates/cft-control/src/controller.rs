@@ -289,6 +289,77 @@ impl Controller {
     }
 }
 
+/// Everything a [`Controller`] remembers between samples, as plain values (its
+/// configuration aside), to save and restore it bit for bit (FMU states) or to carry the
+/// memories over to a changed configuration (a tunable k). Added for `fmu-controller`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerState {
+    /// The own-position estimator channel.
+    pub own: crate::velocity::ChannelMemory,
+    /// The neighbours'-sum estimator channel.
+    pub neighbours: crate::velocity::ChannelMemory,
+    /// The number of neighbours of the last committed sample.
+    pub n_last: u32,
+    /// θ̂ for the next sample.
+    pub theta_hat: Theta,
+    /// The error-index accumulators.
+    pub errors: crate::error_index::AccumulatorSums,
+    /// The step of the last commit (used by the next differences).
+    pub h_last: f64,
+    /// The time of the last committed sample (NaN before the first).
+    pub t_last: f64,
+    /// The number of committed samples.
+    pub samples: u64,
+}
+
+impl Controller {
+    /// The memories.
+    pub fn state(&self) -> ControllerState {
+        ControllerState {
+            own: self.own.memory(),
+            neighbours: self.neighbours.memory(),
+            n_last: self.n_last,
+            theta_hat: self.theta_hat,
+            errors: self.errors.sums(),
+            h_last: self.h_last,
+            t_last: self.t_last.unwrap_or(f64::NAN),
+            samples: self.samples,
+        }
+    }
+
+    /// Put back memories taken with [`Controller::state`] from this controller (same
+    /// configuration), e.g. to undo a `commit` whose result was refused. No validation.
+    pub fn restore_state(&mut self, state: &ControllerState) {
+        self.own = Channel::from_memory(&state.own);
+        self.neighbours = Channel::from_memory(&state.neighbours);
+        self.n_last = state.n_last;
+        self.theta_hat = state.theta_hat;
+        self.errors = ErrorAccumulator::from_sums(&state.errors);
+        self.h_last = state.h_last;
+        self.t_last = Some(state.t_last).filter(|t| !t.is_nan());
+        self.samples = state.samples;
+    }
+
+    /// A controller for `config` with the memories `state` (the inverse of
+    /// [`Controller::state`] for the same configuration). The error accumulators keep the
+    /// window stored in `state`.
+    pub fn from_state(config: Config, state: &ControllerState) -> Result<Self, ConfigError> {
+        config.validate()?;
+        Ok(Self {
+            dynamics: cft_model::Dynamics::new(&config.params),
+            config,
+            own: Channel::from_memory(&state.own),
+            neighbours: Channel::from_memory(&state.neighbours),
+            n_last: state.n_last,
+            theta_hat: state.theta_hat,
+            errors: ErrorAccumulator::from_sums(&state.errors),
+            h_last: state.h_last,
+            t_last: Some(state.t_last).filter(|t| !t.is_nan()),
+            samples: state.samples,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -562,76 +633,5 @@ mod tests {
         assert!((idx.covered - 3.0 * H).abs() < 1e-15);
         assert_close(&idx.s, &(sum_s / 3.0), "s index");
         assert_close(&idx.e_sync, &(sum_sync / 3.0), "e_sync index");
-    }
-}
-
-/// Everything a [`Controller`] remembers between samples, as plain values (its
-/// configuration aside), to save and restore it bit for bit (FMU states) or to carry the
-/// memories over to a changed configuration (a tunable k). Added for `fmu-controller`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ControllerState {
-    /// The own-position estimator channel.
-    pub own: crate::velocity::ChannelMemory,
-    /// The neighbours'-sum estimator channel.
-    pub neighbours: crate::velocity::ChannelMemory,
-    /// The number of neighbours of the last committed sample.
-    pub n_last: u32,
-    /// θ̂ for the next sample.
-    pub theta_hat: Theta,
-    /// The error-index accumulators.
-    pub errors: crate::error_index::AccumulatorSums,
-    /// The step of the last commit (used by the next differences).
-    pub h_last: f64,
-    /// The time of the last committed sample (NaN before the first).
-    pub t_last: f64,
-    /// The number of committed samples.
-    pub samples: u64,
-}
-
-impl Controller {
-    /// The memories.
-    pub fn state(&self) -> ControllerState {
-        ControllerState {
-            own: self.own.memory(),
-            neighbours: self.neighbours.memory(),
-            n_last: self.n_last,
-            theta_hat: self.theta_hat,
-            errors: self.errors.sums(),
-            h_last: self.h_last,
-            t_last: self.t_last.unwrap_or(f64::NAN),
-            samples: self.samples,
-        }
-    }
-
-    /// Put back memories taken with [`Controller::state`] from this controller (same
-    /// configuration), e.g. to undo a `commit` whose result was refused. No validation.
-    pub fn restore_state(&mut self, state: &ControllerState) {
-        self.own = Channel::from_memory(&state.own);
-        self.neighbours = Channel::from_memory(&state.neighbours);
-        self.n_last = state.n_last;
-        self.theta_hat = state.theta_hat;
-        self.errors = ErrorAccumulator::from_sums(&state.errors);
-        self.h_last = state.h_last;
-        self.t_last = Some(state.t_last).filter(|t| !t.is_nan());
-        self.samples = state.samples;
-    }
-
-    /// A controller for `config` with the memories `state` (the inverse of
-    /// [`Controller::state`] for the same configuration). The error accumulators keep the
-    /// window stored in `state`.
-    pub fn from_state(config: Config, state: &ControllerState) -> Result<Self, ConfigError> {
-        config.validate()?;
-        Ok(Self {
-            dynamics: cft_model::Dynamics::new(&config.params),
-            config,
-            own: Channel::from_memory(&state.own),
-            neighbours: Channel::from_memory(&state.neighbours),
-            n_last: state.n_last,
-            theta_hat: state.theta_hat,
-            errors: ErrorAccumulator::from_sums(&state.errors),
-            h_last: state.h_last,
-            t_last: Some(state.t_last).filter(|t| !t.is_nan()),
-            samples: state.samples,
-        })
     }
 }

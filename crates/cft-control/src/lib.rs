@@ -39,7 +39,7 @@ pub mod velocity;
 
 pub use adaptation::{InitialEstimate, Theta};
 pub use config::{Config, ConfigError, FirstSample};
-pub use controller::{Controller, Inputs, Outputs, StateOutputs};
+pub use controller::{Controller, ControllerState, Inputs, Outputs, StateOutputs};
 pub use error_index::{ErrorIndices, Window};
 pub use law::{JointMode, Law};
 pub use reference::Coupling;

@@ -81,7 +81,7 @@ mod serial;
 pub mod settings;
 
 pub use interface::INTERFACE;
-pub use model::{ControllerModel, Phase, Shown};
+pub use model::{ControllerModel, Phase, Sample, Shown};
 pub use settings::{Settings, SettingsError};
 
 // The fmi2* C functions, only in the build fmu-pack packages (feature `export`, see

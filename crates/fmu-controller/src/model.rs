@@ -40,15 +40,45 @@ pub const THETA_NAMES: [&str; 12] = [
     "B_f2,4", "B_f2,5",
 ];
 
-/// Where the instance is in the FMI life cycle.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Where the instance is in the FMI life cycle, and what it holds for the current
+/// communication point: the one value the control flow branches on.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Phase {
-    /// Instantiated: parameters and inputs are only stored.
+    /// Instantiated: parameters and inputs are only stored; the controller is built at
+    /// fmi2EnterInitializationMode.
     Instantiated,
-    /// Initialization mode: outputs follow the inputs when the parameters are valid.
-    Initializing,
-    /// After fmi2ExitInitializationMode.
-    Running,
+    /// Initialization mode, at the start time: the controller follows the parameters and the
+    /// outputs follow the inputs, where they are valid (errors wait for
+    /// fmi2ExitInitializationMode).
+    Initializing {
+        /// The settings changed since the controller was built from them: it is rebuilt
+        /// before its next use (and stays as it was while they are invalid).
+        stale: bool,
+    },
+    /// After fmi2ExitInitializationMode, at the communication point t.
+    Running {
+        /// What the last full sample (`ControllerModel::sample`) is.
+        sample: Sample,
+        /// q_d, q̇_d, q̈_d at t, kept from the step that reached t (or from the state
+        /// refresh at t) for the computes at t; `None` after initialization and after a
+        /// restore, when they are computed again (bit for bit the same).
+        desired: Option<Desired>,
+    },
+}
+
+/// What the last full sample of a running controller is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sample {
+    /// `compute(t, inputs)` with the inputs now set: the inputs were set at t (or
+    /// initialization just ended). fmi2DoStep commits it.
+    Fresh,
+    /// Of the previous point: a step reached t and no input has been set since.
+    /// fmi2DoStep first computes sample t with the inputs held.
+    Held,
+    /// An input was set in the current fmi2Set* call: `values_set` computes the sample.
+    /// If it is refused, the inputs go back to their last good values and the sample is
+    /// again what it was before (`Held` if `held`, else `Fresh`).
+    InputsSet { held: bool },
 }
 
 /// What the output variables show.
@@ -116,28 +146,18 @@ impl Shown {
 #[derive(Clone, Debug)]
 pub struct ControllerModel {
     pub(crate) set: Settings,
-    /// The settings changed since `ctrl` was built from them.
-    pub(crate) dirty: bool,
     /// The inputs as set: own position and the neighbours' mean position.
     pub(crate) q: Vec4,
     pub(crate) q_other: Vec4,
     /// The inputs of the last sample that computed to finite outputs.
     pub(crate) good_q: Vec4,
     pub(crate) good_q_other: Vec4,
-    /// An input was set in the current fmi2Set* call.
-    pub(crate) inputs_set: bool,
     pub(crate) phase: Phase,
     /// The current communication point.
     pub(crate) t: f64,
-    /// The inputs were set at `t` (after the last step): `sample` is `compute(t, inputs)`.
-    pub(crate) fresh: bool,
     pub(crate) ctrl: Controller,
-    /// The last full `compute` result (meaningful for do_step only while `fresh`).
+    /// The last full `compute` result (what it is: [`Phase::Running`]'s `sample`).
     pub(crate) sample: Outputs,
-    /// The desired-trajectory sample kept by the last step (or state refresh) and the time
-    /// it is for; `compute_now` reuses it while that time is `t` and the configuration has
-    /// not been rebuilt. Derived (not serialized).
-    pub(crate) desired: Option<(f64, Desired)>,
     pub(crate) shown: Shown,
 }
 
@@ -306,16 +326,12 @@ impl ControllerModel {
         let sample = ctrl.compute(0.0, &set.inputs(&q, &q));
         Ok(ControllerModel {
             set,
-            dirty: false,
             q,
             q_other: q,
             good_q: q,
             good_q_other: q,
-            inputs_set: false,
             phase: Phase::Instantiated,
             t: 0.0,
-            fresh: true,
-            desired: None,
             shown: Shown::of(&sample),
             sample,
             ctrl,
@@ -325,13 +341,30 @@ impl ControllerModel {
     /// Store an input (the direct-feedthrough outputs follow in `values_set`).
     pub(crate) fn set_input(&mut self, store: impl FnOnce(&mut Self)) {
         store(self);
-        self.inputs_set = true;
+        if let Phase::Running { sample: sample @ (Sample::Fresh | Sample::Held), .. } =
+            &mut self.phase
+        {
+            *sample = Sample::InputsSet { held: *sample == Sample::Held };
+        }
     }
 
-    /// Store a parameter; the controller is rebuilt from the settings before its next use.
+    /// Store a parameter. Before initialization ends the controller is rebuilt from the
+    /// settings before its next use; while running, the runtime lets the master set only the
+    /// tunable `k`, so only the weight is replaced and every memory is kept
+    /// (`Controller::set_k`, no revalidation: k may change at every sample).
     pub(crate) fn set_parameter(&mut self, store: impl FnOnce(&mut Settings)) {
         store(&mut self.set);
-        self.dirty = true;
+        match &mut self.phase {
+            Phase::Instantiated => {}
+            Phase::Initializing { stale } => *stale = true,
+            Phase::Running { .. } => {
+                // The schedule was checked when initialization ended (Config::validate) and
+                // its breakpoints are fixed parameters, so it cannot fail now.
+                if let Ok(k) = self.set.k_schedule() {
+                    self.ctrl.set_k(k);
+                }
+            }
+        }
     }
 
     /// Would the setters accept every parameter and input value now held? (The check of a
@@ -368,28 +401,22 @@ impl ControllerModel {
         self.set.inputs(&self.q, &self.q_other)
     }
 
-    /// Build the controller from the settings; the controller starts at its initial state.
-    /// While running, the runtime lets the master set only the tunable parameter `k`, so only
-    /// the weight is replaced and every memory is kept (`Controller::set_k`, no revalidation:
-    /// k may change at every sample).
+    /// Build the controller from the settings (before initialization ends); the controller
+    /// starts at its initial state.
     fn rebuild(&mut self) -> Result<(), SettingsError> {
-        if self.phase == Phase::Running {
-            self.ctrl.set_k(self.set.k_schedule()?);
-            self.dirty = false;
-            return Ok(());
-        }
         let config = self.set.to_config()?;
         self.ctrl = Controller::new(config)
             .map_err(|source| SettingsError::Config { names: "parameters".into(), source })?;
-        self.desired = None;
-        self.dirty = false;
+        if let Phase::Initializing { stale } = &mut self.phase {
+            *stale = false;
+        }
         Ok(())
     }
 
-    /// q_d(t), q̇_d(t), q̈_d(t) at the current point: the kept sample if it is for `t`.
+    /// q_d(t), q̇_d(t), q̈_d(t) at the current point: the kept sample if there is one.
     fn desired_now(&self) -> Desired {
-        match self.desired {
-            Some((t, d)) if t.to_bits() == self.t.to_bits() => d,
+        match self.phase {
+            Phase::Running { desired: Some(d), .. } => d,
             _ => self.ctrl.desired_at(self.t),
         }
     }
@@ -412,13 +439,15 @@ impl ControllerModel {
         self.shown = Shown::of(out);
         self.good_q = self.q;
         self.good_q_other = self.q_other;
-        self.fresh = true;
+        if let Phase::Running { sample, .. } = &mut self.phase {
+            *sample = Sample::Fresh;
+        }
     }
 
     /// In initialization mode: follow parameters and inputs where they are valid; errors
     /// wait for fmi2ExitInitializationMode.
     fn refresh_initializing(&mut self) {
-        if self.dirty && self.rebuild().is_err() {
+        if self.phase == (Phase::Initializing { stale: true }) && self.rebuild().is_err() {
             return;
         }
         if let Ok(out) = self.compute_now() {
@@ -492,26 +521,21 @@ impl Model for ControllerModel {
     }
 
     fn values_set(&mut self) -> Result<(), ModelError> {
-        let inputs_set = std::mem::take(&mut self.inputs_set);
         match self.phase {
             Phase::Instantiated => Ok(()),
-            Phase::Initializing => {
+            Phase::Initializing { .. } => {
                 self.refresh_initializing();
                 Ok(())
             }
-            Phase::Running => {
-                if self.dirty {
-                    // Only tunable parameters (k) can be set now.
-                    self.rebuild().map_err(invalid)?;
-                }
-                if !(inputs_set || self.fresh) {
-                    // A parameter changed after a step, before the new inputs: hold the
-                    // direct-feedthrough outputs of the last sample.
-                    let next = self.ctrl.state_outputs(self.t);
-                    self.desired = Some((self.t, next.desired));
-                    self.shown.state_from(&next);
-                    return Ok(());
-                }
+            Phase::Running { sample: Sample::Held, .. } => {
+                // A parameter (k) changed after a step, before the new inputs: hold the
+                // direct-feedthrough outputs of the last sample.
+                let next = self.ctrl.state_outputs(self.t);
+                self.phase = Phase::Running { sample: Sample::Held, desired: Some(next.desired) };
+                self.shown.state_from(&next);
+                Ok(())
+            }
+            Phase::Running { sample: before, desired } => {
                 // Checked in place (no Result around the large Outputs).
                 let out = self.compute_unchecked();
                 match check_sample(&out, self.t) {
@@ -522,6 +546,11 @@ impl Model for ControllerModel {
                     Err(message) => {
                         self.q = self.good_q;
                         self.q_other = self.good_q_other;
+                        let sample = match before {
+                            Sample::InputsSet { held: true } => Sample::Held,
+                            _ => Sample::Fresh,
+                        };
+                        self.phase = Phase::Running { sample, desired };
                         Err(ModelError::Discard(format!(
                             "{message}; the inputs stay at their last good values"
                         )))
@@ -536,9 +565,9 @@ impl Model for ControllerModel {
         experiment: &Experiment,
         _log: &mut dyn Log,
     ) -> Result<(), ModelError> {
-        self.phase = Phase::Initializing;
+        // The controller restarts at the start time.
+        self.phase = Phase::Initializing { stale: true };
         self.t = experiment.start_time;
-        self.dirty = true; // the controller restarts at the start time
         self.refresh_initializing();
         Ok(())
     }
@@ -548,8 +577,8 @@ impl Model for ControllerModel {
         let out = self
             .compute_now()
             .map_err(|m| ModelError::Error(format!("the initial sample fails: {m}")))?;
+        self.phase = Phase::Running { sample: Sample::Fresh, desired: None };
         self.accept(&out);
-        self.phase = Phase::Running;
         self.log_configuration(log);
         Ok(())
     }
@@ -557,9 +586,9 @@ impl Model for ControllerModel {
     fn do_step(&mut self, t: f64, h: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
         let refused =
             |m: String| ModelError::Discard(format!("{m}; the step from t = {t} s is refused"));
-        if !self.fresh {
+        if !matches!(self.phase, Phase::Running { sample: Sample::Fresh, .. }) {
             // No input set since the last step: sample n with the inputs held. (`sample`
-            // is only used while `fresh`, so overwriting it before a refusal is harmless.)
+            // is only used while fresh, so overwriting it before a refusal is harmless.)
             self.sample = self.compute_now().map_err(refused)?;
         }
         let inputs = self.inputs();
@@ -577,9 +606,8 @@ impl Model for ControllerModel {
         let sample = &self.sample;
         self.shown.feedthrough_from(sample);
         self.shown.state_from(&next);
-        self.desired = Some((t_next, next.desired));
+        self.phase = Phase::Running { sample: Sample::Held, desired: Some(next.desired) };
         self.t = t_next;
-        self.fresh = false;
         Ok(())
     }
 

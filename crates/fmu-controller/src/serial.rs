@@ -2,8 +2,8 @@
 //! derived, as little-endian bit patterns, so that a restored instance continues bit for bit.
 //!
 //! Layout (version 1): the tag `CFTCTRL1`; the settings (every parameter, in the order of
-//! [`write_settings`]); the inputs and the last good inputs; the phase, the time and the
-//! flags; the controller's memories (`cft_control::controller::ControllerState`: both
+//! [`write_settings`]); the inputs and the last good inputs; the phase (a code and two
+//! flags, [`phase_fields`]) and the time; the controller's memories (`cft_control::controller::ControllerState`: both
 //! estimator channels, the number of neighbours of the last sample, θ̂, the eq. 4.7
 //! accumulators, the last step size and time, the sample count); the shown outputs. The
 //! configuration is rebuilt from the settings, and the full sample of the current point
@@ -24,13 +24,14 @@ use cft_model::Vec4;
 use fmi2_slave::codec::{CodecError, StateReader as Reader, StateWriter as Writer};
 use nalgebra::SVector;
 
-use crate::model::{ControllerModel, Phase, Shown};
+use crate::model::{ControllerModel, Phase, Sample, Shown};
 use crate::settings::{Settings, SettingsError};
 
 const TAG: &[u8; 8] = b"CFTCTRL1";
 
 /// Why bytes are not a controller state.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ReadError {
     #[error(transparent)]
     Codec(#[from] CodecError),
@@ -207,24 +208,31 @@ fn read_shown(r: &mut Reader<'_>) -> Result<Shown, ReadError> {
     })
 }
 
-fn phase_code(p: Phase) -> i32 {
+/// The phase as stored: a code, "the settings may be inconsistent (rebuild before use)",
+/// and "the sample is compute(t, inputs)". (The desired-trajectory sample kept while running
+/// is derived: not stored.)
+fn phase_fields(p: Phase) -> (i32, bool, bool) {
     match p {
-        Phase::Instantiated => 0,
-        Phase::Initializing => 1,
-        Phase::Running => 2,
+        Phase::Instantiated => (0, true, true),
+        Phase::Initializing { stale } => (1, stale, true),
+        Phase::Running { sample, .. } => {
+            let held = matches!(sample, Sample::Held | Sample::InputsSet { held: true });
+            (2, false, !held)
+        }
     }
 }
 
 pub fn write(m: &ControllerModel, out: &mut Vec<u8>) {
     let mut w = Writer::new(out, TAG);
     write_settings(&mut w, &m.set);
-    w.bool(m.dirty);
+    let (code, stale, fresh) = phase_fields(m.phase);
+    w.bool(stale);
     for v in [&m.q, &m.q_other, &m.good_q, &m.good_q_other] {
         w.f64s(v.as_slice());
     }
-    w.i32(phase_code(m.phase));
+    w.i32(code);
     w.f64(m.t);
-    w.bool(m.fresh);
+    w.bool(fresh);
     write_controller(&mut w, &m.ctrl.state());
     write_shown(&mut w, &m.shown);
 }
@@ -232,47 +240,37 @@ pub fn write(m: &ControllerModel, out: &mut Vec<u8>) {
 pub fn read(bytes: &[u8]) -> Result<ControllerModel, ReadError> {
     let mut r = Reader::new(bytes, TAG)?;
     let set = read_settings(&mut r)?;
-    let dirty = r.bool("dirty")?;
+    let stale = r.bool("stale")?;
     let (q, q_other, good_q, good_q_other) = (r.vec4()?, r.vec4()?, r.vec4()?, r.vec4()?);
-    let phase = match r.i32()? {
+    let code = r.i32()?;
+    let t = r.f64()?;
+    let fresh = r.bool("fresh")?;
+    let phase = match code {
         0 => Phase::Instantiated,
-        1 => Phase::Initializing,
-        2 => Phase::Running,
+        1 => Phase::Initializing { stale },
+        2 => Phase::Running {
+            sample: if fresh { Sample::Fresh } else { Sample::Held },
+            desired: None,
+        },
         p => {
             return Err(CodecError::Invalid { field: "phase", value: p.to_string() }.into());
         }
     };
-    let t = r.f64()?;
-    let fresh = r.bool("fresh")?;
     let state = read_controller(&mut r)?;
     let shown = read_shown(&mut r)?;
     r.finish()?;
     // While the settings are being changed (before initialization ends) they may be
-    // inconsistent; `dirty` then makes the next use rebuild the controller from them.
+    // inconsistent; `stale` then makes the next use rebuild the controller from them.
     let config = match set.to_config() {
         Ok(c) => c,
-        Err(e) if !dirty => return Err(e.into()),
+        Err(e) if !stale => return Err(e.into()),
         Err(_) => Settings::default().to_config()?,
     };
     let ctrl = Controller::from_state(config, &state)
         .map_err(|e| CodecError::Invalid { field: "configuration", value: e.to_string() })?;
     let sample = ctrl.compute(t, &set.inputs(&q, &q_other));
-    let m = ControllerModel {
-        set,
-        dirty,
-        q,
-        q_other,
-        good_q,
-        good_q_other,
-        inputs_set: false,
-        phase,
-        t,
-        fresh,
-        ctrl,
-        sample,
-        desired: None,
-        shown,
-    };
+    let m =
+        ControllerModel { set, q, q_other, good_q, good_q_other, phase, t, ctrl, sample, shown };
     m.check_values().map_err(ReadError::Value)?;
     Ok(m)
 }

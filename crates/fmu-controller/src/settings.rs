@@ -28,6 +28,7 @@ use crate::interface::*;
 
 /// Why a parameter value or combination is refused; always names the FMI variable.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum SettingsError {
     /// The k schedule given by k_schedule_n, k_schedule_t, k_schedule_k.
     #[error("k schedule (k_schedule_n = {n}): {name}: {source}")]

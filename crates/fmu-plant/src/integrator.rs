@@ -131,6 +131,7 @@ pub struct Stats<const N: usize> {
 
 /// Why an integration call failed; the caller's state was not changed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum StepError<E: std::error::Error + 'static> {
     /// The right-hand side refused a stage state.
     #[error("at t = {t} s: {source}")]

@@ -26,6 +26,7 @@ pub use cft_model::JOINT_NAMES;
 
 /// Why the right-hand side cannot be evaluated at a state.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum OdeError {
     /// M(q) is not positive definite: the model is not valid at `q`.
     #[error(
