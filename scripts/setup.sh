@@ -4,9 +4,14 @@
 #   - Debian packages: libclang-dev (bindgen in the fmi-sys crate), pkg-config, libfontconfig1-dev,
 #     libfreetype-dev and fonts-dejavu-core (PNG plots with text), binutils (nm, used by the
 #     Python tests), libtbb12 (the ecos co-simulation library of PyPI's ecospy, used by the
-#     Python tests); `apt-get update` runs only when something is missing.
-#   - <repo>/.venv with tests/python/requirements.txt, reinstalled only when that file (or
-#     the interpreter) changed: a stamp with their hash is kept inside .venv.
+#     Python tests), llvm (llvm-nm, llvm-objdump: read the win64 and darwin64 binaries),
+#     wine64 (runs the win64 binaries in crates/fmu-pack/tests/wine.rs; wine64 alone needs no
+#     X server for console programs); `apt-get update` runs only when something is missing.
+#   - the Rust targets fmu-pack builds for (rustup target add, only those missing):
+#     x86_64-unknown-linux-gnu, x86_64-pc-windows-gnu, x86_64-apple-darwin, aarch64-apple-darwin.
+#   - <repo>/.venv with tests/python/requirements.txt and scripts/cross-requirements.txt
+#     (cargo-zigbuild and ziglang, pinned: fmu-pack's cross builds), reinstalled only when one
+#     of those files (or the interpreter) changed: a stamp with their hash is kept inside .venv.
 #
 # Environment: PYTHON (default: python3.11 if present, else python3).
 set -euo pipefail
@@ -14,12 +19,14 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="$ROOT/.venv"
 REQUIREMENTS="$ROOT/tests/python/requirements.txt"
+CROSS_REQUIREMENTS="$ROOT/scripts/cross-requirements.txt"
+RUST_TARGETS=(x86_64-unknown-linux-gnu x86_64-pc-windows-gnu x86_64-apple-darwin aarch64-apple-darwin)
 STAMP="$VENV/.requirements.sha256"
 
 log() { printf 'setup: %s\n' "$*" >&2; }
 
 # ---------------------------------------------------------------- Debian packages
-APT_PACKAGES=(libclang-dev binutils pkg-config libfontconfig1-dev libfreetype-dev fonts-dejavu-core libtbb12)
+APT_PACKAGES=(libclang-dev binutils pkg-config libfontconfig1-dev libfreetype-dev fonts-dejavu-core libtbb12 llvm wine64)
 missing=()
 for pkg in "${APT_PACKAGES[@]}"; do
     if [[ "$(dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null || true)" != "install ok installed" ]]; then
@@ -48,6 +55,21 @@ if ((${#missing[@]})); then
     "${SUDO[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
 
+# ---------------------------------------------------------------- Rust targets
+if command -v rustup >/dev/null 2>&1; then
+    installed="$(rustup target list --installed)"
+    wanted=()
+    for t in "${RUST_TARGETS[@]}"; do
+        grep -qx "$t" <<<"$installed" || wanted+=("$t")
+    done
+    if ((${#wanted[@]})); then
+        log "rustup target add ${wanted[*]}"
+        rustup target add "${wanted[@]}"
+    fi
+else
+    log "warning: rustup not found; fmu-pack needs the Rust targets ${RUST_TARGETS[*]}"
+fi
+
 # ---------------------------------------------------------------- Python venv
 if [[ ! -x "$VENV/bin/python" ]] || ! "$VENV/bin/python" -c 'import sys' >/dev/null 2>&1; then
     log "creating $VENV with $PYTHON"
@@ -55,11 +77,12 @@ if [[ ! -x "$VENV/bin/python" ]] || ! "$VENV/bin/python" -c 'import sys' >/dev/n
     "$PYTHON" -m venv "$VENV"
 fi
 
-want="$( { sha256sum "$REQUIREMENTS" | cut -d' ' -f1; "$VENV/bin/python" -c 'import sys; print(sys.version)'; } | sha256sum | cut -d' ' -f1)"
+want="$( { sha256sum "$REQUIREMENTS" "$CROSS_REQUIREMENTS" | cut -d' ' -f1; "$VENV/bin/python" -c 'import sys; print(sys.version)'; } | sha256sum | cut -d' ' -f1)"
 have="$(cat "$STAMP" 2>/dev/null || true)"
 if [[ "$want" != "$have" ]]; then
-    log "installing tests/python/requirements.txt into .venv"
-    "$VENV/bin/python" -m pip install --disable-pip-version-check --no-input -q -r "$REQUIREMENTS"
+    log "installing tests/python/requirements.txt and scripts/cross-requirements.txt into .venv"
+    "$VENV/bin/python" -m pip install --disable-pip-version-check --no-input -q \
+        -r "$REQUIREMENTS" -r "$CROSS_REQUIREMENTS"
     printf '%s\n' "$want" >"$STAMP"
 else
     log ".venv is up to date"

@@ -1,34 +1,31 @@
-//! `fmu-pack`: builds the FMU crates' release shared libraries and packages each as an FMI 2.0
-//! Co-Simulation archive (FMI 2.0 §2.4) with `model_description::write_fmu`.
+//! The `fmu-pack` command (see the library documentation for what it does and how):
 //!
 //! ```text
-//! cargo run -p fmu-pack --release -- [--out DIR]      (default DIR: <workspace>/build/fmus)
+//! cargo run -p fmu-pack --release -- [--out DIR] [--platforms linux64,win64,darwin64]
 //! ```
 //!
-//! 1. `cargo build --release --target-dir <target>/fmu-pack --features <package>/export
-//!    -p <package> …` for every entry of [`FMUS`] (with `$CARGO`, the cargo that runs us, or
-//!    `cargo`), in the workspace root. The feature `export` makes the library export the
-//!    fmi2* C API; it is off everywhere else, so that the FMU crates' rlibs define no C
-//!    symbols (a binary may link both models). Its own target directory keeps the two
-//!    builds of each FMU crate (with and without `export`) from replacing each other's
-//!    `lib<stem>.so`/`.rlib`, whose file names carry no hash for a cdylib crate, and from
-//!    rebuilding each other at every switch;
-//! 2. for each entry, `<target>/fmu-pack/release/lib<stem>.so` + the crate's `INTERFACE`
-//!    table → `DIR/<modelIdentifier>.fmu`, whose path is printed.
+//! 1. for each platform (default: all), `build::build_platform` of every entry of [`FMUS`]
+//!    with its `export` feature, in `<target>/fmu-pack` (under `$CARGO_TARGET_DIR`, relative
+//!    to the workspace root, or `<root>/target`), profile `fmu`;
+//! 2. for each entry, its binaries for every platform + the crate's `INTERFACE` table →
+//!    `DIR/<modelIdentifier>.fmu`, whose path is printed.
 //!
 //! Any failure stops the run with a message on stderr and exit status 1 (2 for bad usage).
 
-use model_description::{Interface, PackageError, write_fmu};
+use fmu_pack::build::{self, BuildError, Built, Package, Request, Tools};
+use fmu_pack::platform::{self, PLATFORMS, Platform};
+use fmu_pack::{EXPORT_FEATURE, PROFILE, exports};
+use model_description::{Binary, Interface, PackageError, write_fmu};
 use std::path::{Path, PathBuf};
-use std::process::{Command, ExitCode};
+use std::process::ExitCode;
 
 /// One FMU to build and package.
 struct Fmu {
     /// The crate's variable table (`<crate>::INTERFACE`).
     interface: &'static Interface,
-    /// The cargo package to build (`cargo build --release -p <package>`).
+    /// The cargo package to build (`-p <package>`).
     package: &'static str,
-    /// The shared library's file stem: `<target>/release/lib<stem>.so`.
+    /// The crate's library name: `lib<stem>.so`, `<stem>.dll`, `lib<stem>.dylib`.
     lib_stem: &'static str,
     /// Files shipped under `resources/` in the archive: (path inside resources/, bytes).
     resources: &'static [(&'static str, &'static [u8])],
@@ -51,20 +48,27 @@ const FMUS: &[Fmu] = &[
     },
 ];
 
+const USAGE: &str = "usage: fmu-pack [--out DIR] [--platforms linux64,win64,darwin64]";
+
 #[derive(Debug, thiserror::Error)]
 enum PackError {
-    #[error("usage: fmu-pack [--out DIR]   ({0})")]
+    #[error("{USAGE}   ({0})")]
     Usage(String),
     #[error("the FMU list (FMUS in crates/fmu-pack/src/main.rs) is empty: nothing to package")]
     NoFmus,
-    #[error("could not run {cargo:?}: {source}")]
-    Spawn { cargo: String, source: std::io::Error },
-    #[error("`{command}` failed ({status})")]
-    Build { command: String, status: std::process::ExitStatus },
-    #[error("{package}: the shared library {path} is missing after the build")]
-    MissingLibrary { package: &'static str, path: PathBuf },
+    #[error(transparent)]
+    Build(#[from] BuildError),
+    #[error("{package}: no binary was built for {platform}")]
+    MissingBinary { package: &'static str, platform: &'static str },
     #[error("{model}: {source}")]
     Package { model: &'static str, source: PackageError },
+}
+
+/// The parsed command line.
+#[derive(Debug, PartialEq)]
+struct Args {
+    out: Option<PathBuf>,
+    platforms: Vec<&'static Platform>,
 }
 
 /// The workspace root (this crate lives in `<root>/crates/fmu-pack`).
@@ -75,10 +79,7 @@ fn workspace_root() -> PathBuf {
     })
 }
 
-/// The cargo feature of every FMU crate that exports the fmi2* C API.
-const EXPORT_FEATURE: &str = "export";
-
-/// `<target>/fmu-pack`, the target directory of the exporting build: under
+/// `<target>/fmu-pack`, the target directory of the exporting builds: under
 /// `$CARGO_TARGET_DIR` (relative to the workspace root) or `<root>/target`.
 fn pack_target_dir(root: &Path) -> PathBuf {
     let target = std::env::var_os("CARGO_TARGET_DIR")
@@ -87,64 +88,65 @@ fn pack_target_dir(root: &Path) -> PathBuf {
     root.join(target).join("fmu-pack")
 }
 
-/// Where the exporting build puts the shared libraries.
-fn release_dir(root: &Path) -> PathBuf {
-    pack_target_dir(root).join("release")
-}
-
-/// Parses `[--out DIR]`; `None` means the default.
-fn parse_args(args: &[String]) -> Result<Option<PathBuf>, PackError> {
-    match args {
-        [] => Ok(None),
-        [flag, dir] if flag == "--out" => Ok(Some(PathBuf::from(dir))),
-        [flag] if flag == "--out" => Err(PackError::Usage("--out needs a folder".to_string())),
-        [other, ..] => Err(PackError::Usage(format!("unexpected argument {other:?}"))),
+/// Parses `[--out DIR] [--platforms LIST]` (each at most once, in any order).
+fn parse_args(args: &[String]) -> Result<Args, PackError> {
+    let mut out = None;
+    let mut platforms = None;
+    let mut rest = args.iter();
+    while let Some(flag) = rest.next() {
+        let mut value = |what: &str| {
+            rest.next().cloned().ok_or_else(|| PackError::Usage(format!("{flag} needs {what}")))
+        };
+        match flag.as_str() {
+            "--out" if out.is_none() => out = Some(PathBuf::from(value("a folder")?)),
+            "--platforms" if platforms.is_none() => {
+                platforms = Some(platform::parse_list(&value("a list")?).map_err(PackError::Usage)?)
+            }
+            "--out" | "--platforms" => {
+                return Err(PackError::Usage(format!("{flag} is given twice")));
+            }
+            other => return Err(PackError::Usage(format!("unexpected argument {other:?}"))),
+        }
     }
+    Ok(Args { out, platforms: platforms.unwrap_or_else(|| PLATFORMS.iter().collect()) })
 }
 
-/// The arguments of the exporting build (after `cargo`).
-fn build_args(fmus: &[Fmu], root: &Path) -> Vec<String> {
-    let features: Vec<String> =
-        fmus.iter().map(|f| format!("{}/{EXPORT_FEATURE}", f.package)).collect();
-    let mut args = vec![
-        "build".to_string(),
-        "--release".to_string(),
-        "--target-dir".to_string(),
-        pack_target_dir(root).display().to_string(),
-        "--features".to_string(),
-        features.join(","),
-    ];
-    for f in fmus {
-        args.extend(["-p".to_string(), f.package.to_string()]);
-    }
-    args
+fn packages(fmus: &[Fmu]) -> Vec<Package> {
+    fmus.iter()
+        .map(|f| Package {
+            name: f.package.to_string(),
+            lib_stem: f.lib_stem.to_string(),
+            features: vec![format!("{}/{EXPORT_FEATURE}", f.package)],
+        })
+        .collect()
 }
 
-/// Runs the exporting `cargo build` of every package in the workspace root, once for all.
-fn build(fmus: &[Fmu], root: &Path) -> Result<(), PackError> {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
-    let args = build_args(fmus, root);
-    let mut cmd = Command::new(&cargo);
-    cmd.current_dir(root).args(&args);
-    let command = format!("{cargo} {}", args.join(" "));
-    eprintln!("fmu-pack: {command}");
-    let status =
-        cmd.status().map_err(|source| PackError::Spawn { cargo: cargo.clone(), source })?;
-    if status.success() { Ok(()) } else { Err(PackError::Build { command, status }) }
-}
-
-/// Packages every FMU from the libraries in `release`, writing `out/<modelIdentifier>.fmu`.
-fn package_all(fmus: &[Fmu], release: &Path, out: &Path) -> Result<Vec<PathBuf>, PackError> {
+/// Packages every FMU from its binaries, writing `out/<modelIdentifier>.fmu`. `built` holds,
+/// per platform, what `build_platform` returned for the packages of `fmus`.
+fn package_all(
+    fmus: &[Fmu],
+    built: &[(&'static Platform, Vec<Built>)],
+    out: &Path,
+) -> Result<Vec<PathBuf>, PackError> {
     let mut written = Vec::new();
     for f in fmus {
-        let library = release.join(format!("lib{}.so", f.lib_stem));
-        if !library.is_file() {
-            return Err(PackError::MissingLibrary { package: f.package, path: library });
+        let mut binaries = Vec::new();
+        for (platform, libs) in built {
+            let lib =
+                libs.iter().find(|b| b.package == f.package).ok_or(PackError::MissingBinary {
+                    package: f.package,
+                    platform: platform.fmi2_folder,
+                })?;
+            binaries.push(Binary {
+                platform: platform.fmi2_folder,
+                extension: platform.extension(),
+                path: &lib.fmi2_binary,
+            });
         }
         let resources: Vec<(String, Vec<u8>)> =
             f.resources.iter().map(|(p, b)| (p.to_string(), b.to_vec())).collect();
         let path = out.join(format!("{}.fmu", f.interface.model_identifier));
-        write_fmu(f.interface, &library, &resources, &path)
+        write_fmu(f.interface, &binaries, &resources, &path)
             .map_err(|source| PackError::Package { model: f.interface.model_identifier, source })?;
         written.push(path);
     }
@@ -152,14 +154,27 @@ fn package_all(fmus: &[Fmu], release: &Path, out: &Path) -> Result<Vec<PathBuf>,
 }
 
 fn run(fmus: &[Fmu], args: &[String]) -> Result<Vec<PathBuf>, PackError> {
-    let out = parse_args(args)?;
+    let args = parse_args(args)?;
     if fmus.is_empty() {
         return Err(PackError::NoFmus);
     }
     let root = workspace_root();
-    let out = out.unwrap_or_else(|| root.join("build/fmus"));
-    build(fmus, &root)?;
-    package_all(fmus, &release_dir(&root), &out)
+    let out = args.out.unwrap_or_else(|| root.join("build/fmus"));
+    let tools = Tools::discover(&build::cross_venv(&root), &args.platforms)?;
+    let packages = packages(fmus);
+    let target_dir = pack_target_dir(&root);
+    let req = Request {
+        packages: &packages,
+        profile: PROFILE,
+        exports: &exports::FMI2_FUNCTIONS,
+        target_dir: &target_dir,
+        root: &root,
+    };
+    let mut built = Vec::new();
+    for p in &args.platforms {
+        built.push((*p, build::build_platform(&tools, &req, p)?));
+    }
+    package_all(fmus, &built, &out)
 }
 
 fn main() -> ExitCode {
@@ -185,6 +200,7 @@ fn main() -> ExitCode {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use fmu_pack::platform::{DARWIN64, LINUX64, WIN64};
     use model_description::{Capabilities, DefaultExperiment, STANDARD_LOG_CATEGORIES, Start, Var};
 
     /// A tiny built-in interface standing in for the real FMU crates.
@@ -222,29 +238,34 @@ mod tests {
         d
     }
 
-    #[test]
-    fn the_build_turns_on_each_packages_export_feature_in_its_own_target_dir() {
-        let root = Path::new("/ws");
-        let args = build_args(DEMO_FMUS, root).join(" ");
-        let dir = pack_target_dir(root);
-        assert!(dir.ends_with("fmu-pack"), "{dir:?}");
-        assert_eq!(
-            args,
-            format!(
-                "build --release --target-dir {} --features demo-pkg/export -p demo-pkg",
-                dir.display()
-            )
-        );
-        assert_eq!(release_dir(root), dir.join("release"));
+    fn strings(a: &[&str]) -> Vec<String> {
+        a.iter().map(|s| s.to_string()).collect()
     }
 
     #[test]
-    fn arguments_are_an_optional_output_folder() {
-        assert!(matches!(parse_args(&[]), Ok(None)));
-        let out = parse_args(&["--out".to_string(), "x/y".to_string()]).unwrap();
-        assert_eq!(out, Some(PathBuf::from("x/y")));
-        assert!(matches!(parse_args(&["--out".to_string()]), Err(PackError::Usage(_))));
-        assert!(matches!(parse_args(&["--release".to_string()]), Err(PackError::Usage(_))));
+    fn each_package_is_built_with_its_own_export_feature() {
+        let p = packages(DEMO_FMUS);
+        assert_eq!(p.len(), 1);
+        assert_eq!((p[0].name.as_str(), p[0].lib_stem.as_str()), ("demo-pkg", "demo_lib"));
+        assert_eq!(p[0].features, ["demo-pkg/export"]);
+        assert!(pack_target_dir(Path::new("/ws")).ends_with("fmu-pack"));
+    }
+
+    #[test]
+    fn arguments_are_an_optional_output_folder_and_platform_list() {
+        let all: Vec<&Platform> = PLATFORMS.iter().collect();
+        assert_eq!(parse_args(&[]).unwrap(), Args { out: None, platforms: all });
+        let a = parse_args(&strings(&["--platforms", "win64,linux64", "--out", "x/y"])).unwrap();
+        assert_eq!(a, Args { out: Some(PathBuf::from("x/y")), platforms: vec![&WIN64, &LINUX64] });
+        for bad in [
+            &["--out"][..],
+            &["--release"],
+            &["--platforms", "linux32"],
+            &["--platforms"],
+            &["--out", "a", "--out", "b"],
+        ] {
+            assert!(matches!(parse_args(&strings(bad)), Err(PackError::Usage(_))), "{bad:?}");
+        }
     }
 
     #[test]
@@ -253,36 +274,55 @@ mod tests {
     }
 
     #[test]
-    fn each_library_becomes_an_fmu_named_after_its_model_identifier() {
+    fn each_fmu_holds_one_binary_per_platform_named_after_its_model_identifier() {
         let dir = scratch("package");
-        let release = dir.join("release");
-        std::fs::create_dir_all(&release).unwrap();
-        std::fs::write(release.join("libdemo_lib.so"), b"not really ELF").unwrap();
+        let lib = |name: &str| {
+            let p = dir.join(name);
+            std::fs::write(&p, name.as_bytes()).unwrap();
+            p
+        };
+        let built = |path: PathBuf| {
+            vec![Built { package: "demo-pkg".to_string(), slices: vec![], fmi2_binary: path }]
+        };
+        let all = [
+            (&LINUX64, built(lib("libdemo_lib.so"))),
+            (&WIN64, built(lib("demo_lib.dll"))),
+            (&DARWIN64, built(lib("libdemo_lib.dylib"))),
+        ];
         let out = dir.join("fmus");
-        let written = package_all(DEMO_FMUS, &release, &out).unwrap();
+        let written = package_all(DEMO_FMUS, &all, &out).unwrap();
         assert_eq!(written, vec![out.join("demo.fmu")]);
-        let zip = zip::ZipArchive::new(std::fs::File::open(&written[0]).unwrap()).unwrap();
+        let mut zip = zip::ZipArchive::new(std::fs::File::open(&written[0]).unwrap()).unwrap();
         let mut names: Vec<String> =
             zip.file_names().map(|n| n.expect("utf-8 entry name").into_owned()).collect();
         names.sort();
         assert_eq!(
             names,
             [
+                "binaries/darwin64/demo.dylib",
                 "binaries/linux64/demo.so",
+                "binaries/win64/demo.dll",
                 "documentation/index.html",
                 "modelDescription.xml",
                 "resources/note.txt"
             ]
         );
+        let mut dll = String::new();
+        std::io::Read::read_to_string(
+            &mut zip.by_name("binaries/win64/demo.dll").unwrap(),
+            &mut dll,
+        )
+        .unwrap();
+        assert_eq!(dll, "demo_lib.dll");
         let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
-    fn a_missing_library_is_reported_with_its_path() {
+    fn a_platform_without_the_packages_binary_is_an_error() {
         let dir = scratch("missing");
-        match package_all(DEMO_FMUS, &dir, &dir.join("fmus")) {
-            Err(PackError::MissingLibrary { path, .. }) => {
-                assert_eq!(path, dir.join("libdemo_lib.so"))
+        match package_all(DEMO_FMUS, &[(&LINUX64, vec![])], &dir.join("fmus")) {
+            Err(PackError::MissingBinary { package, platform }) => {
+                assert_eq!((package, platform), ("demo-pkg", "linux64"))
             }
             other => panic!("{other:?}"),
         }
@@ -290,8 +330,9 @@ mod tests {
     }
 
     #[test]
-    fn the_workspace_root_holds_the_workspace_manifest() {
+    fn the_workspace_root_holds_the_workspace_manifest_with_the_fmu_profile() {
         let manifest = std::fs::read_to_string(workspace_root().join("Cargo.toml")).unwrap();
         assert!(manifest.contains("[workspace]"));
+        assert!(manifest.contains(&format!("[profile.{PROFILE}]")));
     }
 }

@@ -329,7 +329,7 @@ impl Capabilities {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Interface {
     pub model_name: &'static str,
-    /// Also the file name of the shared library, `binaries/linux64/<model_identifier>.so`.
+    /// Also the file name of the shared libraries, `binaries/<platform>/<model_identifier>.<ext>`.
     pub model_identifier: &'static str,
     pub description: &'static str,
     pub author: &'static str,

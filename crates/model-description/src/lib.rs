@@ -14,7 +14,7 @@ pub mod xml;
 
 pub use html::documentation_html;
 pub use interface::*;
-pub use package::{PackageError, write_fmu};
+pub use package::{Binary, PackageError, binary_entry, write_fmu};
 pub use validate::{DescriptionError, allowed_initials, validate};
 pub use xml::model_description_xml;
 

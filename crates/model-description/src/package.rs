@@ -2,9 +2,10 @@
 //!
 //! ```text
 //! modelDescription.xml
-//! binaries/linux64/<modelIdentifier>.so
+//! binaries/<platform>/<modelIdentifier>.<extension>   (one entry per given binary, e.g.
+//!                                                       linux64/….so, win64/….dll, darwin64/….dylib)
 //! documentation/index.html
-//! resources/<path>            (one entry per given resource)
+//! resources/<path>                                     (one entry per given resource)
 //! ```
 //!
 //! Entries are deflated and carry a fixed timestamp, so the archive depends only on its
@@ -35,11 +36,31 @@ pub enum PackageError {
     BadResourcePath { path: String },
     #[error("resource path {path:?} is given twice")]
     DuplicateResource { path: String },
+    #[error("no shared library given: an FMU needs at least one binary")]
+    NoBinary,
+    #[error("binary platform {platform:?} or extension {extension:?} is not a plain name")]
+    BadBinaryName { platform: String, extension: String },
+    #[error("the binary for platform {platform:?} is given twice")]
+    DuplicateBinary { platform: String },
 }
 
-/// The archive path of the shared library: `binaries/linux64/<modelIdentifier>.so`.
-pub fn binary_entry(iface: &Interface) -> String {
-    format!("binaries/linux64/{}.so", iface.model_identifier)
+/// One shared library to ship: the file at `path` becomes
+/// `binaries/<platform>/<modelIdentifier>.<extension>` (FMI 2.0 §2.4, e.g. platform `win64`,
+/// extension `dll`).
+#[derive(Clone, Copy, Debug)]
+pub struct Binary<'a> {
+    pub platform: &'a str,
+    pub extension: &'a str,
+    pub path: &'a Path,
+}
+
+/// The archive path of a shared library: `binaries/<platform>/<modelIdentifier>.<extension>`.
+pub fn binary_entry(iface: &Interface, platform: &str, extension: &str) -> String {
+    format!("binaries/{platform}/{}.{extension}", iface.model_identifier)
+}
+
+fn is_plain_name(s: &str) -> bool {
+    !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
 }
 
 fn check_resource_path(path: &str) -> Result<(), PackageError> {
@@ -50,17 +71,34 @@ fn check_resource_path(path: &str) -> Result<(), PackageError> {
 }
 
 /// Writes the .fmu for `iface` to `out` (its parent folder is created if needed):
-/// modelDescription.xml and documentation/index.html from the table, `shared_library` as
-/// `binaries/linux64/<modelIdentifier>.so`, and each `(path, bytes)` of `resources` as
-/// `resources/<path>`.
+/// modelDescription.xml and documentation/index.html from the table, each of `binaries` as
+/// `binaries/<platform>/<modelIdentifier>.<extension>`, and each `(path, bytes)` of
+/// `resources` as `resources/<path>`.
 pub fn write_fmu(
     iface: &Interface,
-    shared_library: &Path,
+    binaries: &[Binary<'_>],
     resources: &[(String, Vec<u8>)],
     out: &Path,
 ) -> Result<(), PackageError> {
     let xml = model_description_xml(iface, None)?;
-    let html = documentation_html(iface);
+    if binaries.is_empty() {
+        return Err(PackageError::NoBinary);
+    }
+    let mut platforms = std::collections::HashSet::new();
+    for b in binaries {
+        if !is_plain_name(b.platform) || !is_plain_name(b.extension) {
+            return Err(PackageError::BadBinaryName {
+                platform: b.platform.to_string(),
+                extension: b.extension.to_string(),
+            });
+        }
+        if !platforms.insert(b.platform) {
+            return Err(PackageError::DuplicateBinary { platform: b.platform.to_string() });
+        }
+    }
+    let entries: Vec<String> =
+        binaries.iter().map(|b| binary_entry(iface, b.platform, b.extension)).collect();
+    let html = documentation_html(iface, &entries);
     let mut seen = std::collections::HashSet::new();
     for (path, _) in resources {
         check_resource_path(path)?;
@@ -68,11 +106,15 @@ pub fn write_fmu(
             return Err(PackageError::DuplicateResource { path: path.clone() });
         }
     }
-    let library = std::fs::read(shared_library).map_err(|source| PackageError::Io {
-        action: "reading the shared library",
-        path: shared_library.to_path_buf(),
-        source,
-    })?;
+    let mut libraries = Vec::with_capacity(binaries.len());
+    for (b, entry) in binaries.iter().zip(entries) {
+        let bytes = std::fs::read(b.path).map_err(|source| PackageError::Io {
+            action: "reading the shared library",
+            path: b.path.to_path_buf(),
+            source,
+        })?;
+        libraries.push((entry, bytes));
+    }
 
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|source| PackageError::Io {
@@ -85,7 +127,7 @@ pub fn write_fmu(
     tmp_name.push(".partial");
     let tmp = PathBuf::from(tmp_name);
 
-    let result = write_archive(&tmp, iface, &xml, &html, &library, resources).and_then(|()| {
+    let result = write_archive(&tmp, &xml, &html, &libraries, resources).and_then(|()| {
         std::fs::rename(&tmp, out).map_err(|source| PackageError::Io {
             action: "renaming the archive into place at",
             path: out.to_path_buf(),
@@ -101,10 +143,9 @@ pub fn write_fmu(
 
 fn write_archive(
     path: &Path,
-    iface: &Interface,
     xml: &str,
     html: &str,
-    library: &[u8],
+    libraries: &[(String, Vec<u8>)],
     resources: &[(String, Vec<u8>)],
 ) -> Result<(), PackageError> {
     let io_err = |source| PackageError::Io { action: "writing", path: path.to_path_buf(), source };
@@ -118,11 +159,12 @@ fn write_archive(
         .unix_permissions(0o644);
     let executable = data.unix_permissions(0o755);
 
-    let mut entries: Vec<(String, &[u8], SimpleFileOptions)> = vec![
-        ("modelDescription.xml".to_string(), xml.as_bytes(), data),
-        (binary_entry(iface), library, executable),
-        ("documentation/index.html".to_string(), html.as_bytes(), data),
-    ];
+    let mut entries: Vec<(String, &[u8], SimpleFileOptions)> =
+        vec![("modelDescription.xml".to_string(), xml.as_bytes(), data)];
+    for (entry, bytes) in libraries {
+        entries.push((entry.clone(), bytes, executable));
+    }
+    entries.push(("documentation/index.html".to_string(), html.as_bytes(), data));
     for (p, bytes) in resources {
         entries.push((format!("resources/{p}"), bytes, data));
     }

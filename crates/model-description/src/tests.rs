@@ -552,8 +552,9 @@ fn allowed_initials_put_the_default_first_and_agree_with_effective_initial() {
 
 #[test]
 fn documentation_lists_every_scalar_with_its_value_reference_and_escapes_text() {
-    let html = documentation_html(&T);
+    let html = documentation_html(&T, &["binaries/linux64/test_fmu.so".to_string()]);
     assert!(html.starts_with("<!DOCTYPE html>"));
+    assert!(html.contains("binaries/linux64/test_fmu.so"));
     for (v, i, vr) in T.scalars() {
         let name = v.element_name(i);
         let row_start = html
@@ -579,14 +580,20 @@ fn scratch_dir(tag: &str) -> std::path::PathBuf {
 }
 
 #[test]
-fn the_archive_holds_description_binary_documentation_and_resources() {
+fn the_archive_holds_description_binaries_documentation_and_resources() {
     let dir = scratch_dir("archive");
-    let lib = dir.join("libtest_fmu.so");
-    let lib_bytes: Vec<u8> = (0..=255u8).cycle().take(10_000).collect();
-    std::fs::write(&lib, &lib_bytes).unwrap();
+    let so = dir.join("libtest_fmu.so");
+    let so_bytes: Vec<u8> = (0..=255u8).cycle().take(10_000).collect();
+    std::fs::write(&so, &so_bytes).unwrap();
+    let dll = dir.join("test_fmu.dll");
+    std::fs::write(&dll, b"MZ not really").unwrap();
     let out = dir.join("out/test_fmu.fmu");
     let resources = vec![("params/table.txt".to_string(), b"theta = 1".to_vec())];
-    write_fmu(&T, &lib, &resources, &out).expect("archive written");
+    let binaries = [
+        Binary { platform: "linux64", extension: "so", path: &so },
+        Binary { platform: "win64", extension: "dll", path: &dll },
+    ];
+    write_fmu(&T, &binaries, &resources, &out).expect("archive written");
 
     let mut zip = zip::ZipArchive::new(std::fs::File::open(&out).unwrap()).unwrap();
     let mut names: Vec<String> =
@@ -596,6 +603,7 @@ fn the_archive_holds_description_binary_documentation_and_resources() {
         names,
         [
             "binaries/linux64/test_fmu.so",
+            "binaries/win64/test_fmu.dll",
             "documentation/index.html",
             "modelDescription.xml",
             "resources/params/table.txt"
@@ -606,13 +614,16 @@ fn the_archive_holds_description_binary_documentation_and_resources() {
         std::io::Read::read_to_end(&mut zip.by_name(name).unwrap(), &mut buf).unwrap();
         buf
     };
-    assert_eq!(read(&mut zip, "binaries/linux64/test_fmu.so"), lib_bytes);
+    assert_eq!(read(&mut zip, "binaries/linux64/test_fmu.so"), so_bytes);
+    assert_eq!(read(&mut zip, "binaries/win64/test_fmu.dll"), b"MZ not really");
     assert_eq!(read(&mut zip, "resources/params/table.txt"), b"theta = 1");
     let md = String::from_utf8(read(&mut zip, "modelDescription.xml")).unwrap();
     assert_eq!(parse(&md).attr("guid"), Some(T.guid().as_str()));
+    let entries =
+        ["binaries/linux64/test_fmu.so".to_string(), "binaries/win64/test_fmu.dll".to_string()];
     assert_eq!(
         String::from_utf8(read(&mut zip, "documentation/index.html")).unwrap(),
-        documentation_html(&T)
+        documentation_html(&T, &entries)
     );
     assert!(!dir.join("out/test_fmu.fmu.partial").exists());
     let _ = std::fs::remove_dir_all(&dir);
@@ -622,12 +633,17 @@ fn the_archive_holds_description_binary_documentation_and_resources() {
 fn packaging_fails_cleanly_on_a_missing_library_or_a_bad_resource_path() {
     let dir = scratch_dir("failures");
     let out = dir.join("x.fmu");
-    let missing = write_fmu(&T, &dir.join("no-such.so"), &[], &out);
+    fn linux(path: &std::path::Path) -> [Binary<'_>; 1] {
+        [Binary { platform: "linux64", extension: "so", path }]
+    }
+    let no_such = dir.join("no-such.so");
+    let missing = write_fmu(&T, &linux(&no_such), &[], &out);
     assert!(matches!(missing, Err(PackageError::Io { .. })), "{missing:?}");
     assert!(!out.exists());
 
     let lib = dir.join("lib.so");
     std::fs::write(&lib, b"\x7fELF").unwrap();
+    let lib = linux(&lib);
     for bad in ["../escape", "/abs", "a//b", "a\\b", "", "./a"] {
         let r = write_fmu(&T, &lib, &[(bad.to_string(), vec![])], &out);
         assert!(matches!(r, Err(PackageError::BadResourcePath { .. })), "{bad}: {r:?}");
@@ -636,6 +652,14 @@ fn packaging_fails_cleanly_on_a_missing_library_or_a_bad_resource_path() {
     assert!(matches!(write_fmu(&T, &lib, &dup, &out), Err(PackageError::DuplicateResource { .. })));
     let invalid = with_extra(Var::real("nostart").input());
     assert!(matches!(write_fmu(&invalid, &lib, &[], &out), Err(PackageError::Description(_))));
+    assert!(matches!(write_fmu(&T, &[], &[], &out), Err(PackageError::NoBinary)));
+    let twice = [lib[0], lib[0]];
+    assert!(matches!(write_fmu(&T, &twice, &[], &out), Err(PackageError::DuplicateBinary { .. })));
+    for (platform, extension) in [("../x", "so"), ("linux64", "s/o"), ("", "so")] {
+        let bad = [Binary { platform, extension, ..lib[0] }];
+        let r = write_fmu(&T, &bad, &[], &out);
+        assert!(matches!(r, Err(PackageError::BadBinaryName { .. })), "{platform}: {r:?}");
+    }
     assert!(!out.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,0 +1,104 @@
+//! The C symbols an FMU's shared library exports, and the module-definition (.def) file that
+//! makes a Windows DLL export exactly those.
+//!
+//! rustc hands the linker an export list on every platform (a version script for ELF,
+//! `-exported_symbols_list` for Mach-O, a `.def` file for PE). zig's Windows linker drops the
+//! `.def` that rustc passes as `-Wl,<file>.def`, and lld in MinGW mode then exports every
+//! global symbol of the DLL (thousands of Rust std symbols). A `.def` given as a plain input
+//! file is honoured, so fmu-pack writes one from [`FMI2_FUNCTIONS`] and passes it to the
+//! final link with `-C link-arg=<file>`.
+
+use std::path::{Path, PathBuf};
+
+/// The FMI 2.0 Co-Simulation functions (FMI 2.0 §2.1 common functions, §4.2 Co-Simulation
+/// functions): exactly what each FMU's shared library exports, on every platform.
+pub const FMI2_FUNCTIONS: [&str; 34] = [
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];
+
+/// The text of a module-definition file exporting `names`.
+pub fn def_text(names: &[&str]) -> String {
+    let mut s = String::from("EXPORTS\n");
+    for n in names {
+        s.push_str("    ");
+        s.push_str(n);
+        s.push('\n');
+    }
+    s
+}
+
+/// A 64-bit FNV-1a hash: names the .def file after its contents, so that a changed export
+/// list is a changed linker argument, which cargo sees and relinks for.
+fn fnv1a(text: &str) -> u64 {
+    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(b)).wrapping_mul(0x1_0000_01b3))
+}
+
+/// Writes `<dir>/exports-<hash>.def` for `names` (if not there yet) and returns its path.
+pub fn write_def(dir: &Path, names: &[&str]) -> std::io::Result<PathBuf> {
+    let text = def_text(names);
+    let path = dir.join(format!("exports-{:016x}.def", fnv1a(&text)));
+    if std::fs::read_to_string(&path).ok().as_deref() != Some(text.as_str()) {
+        std::fs::create_dir_all(dir)?;
+        std::fs::write(&path, text)?;
+    }
+    Ok(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_fmi2_list_has_34_distinct_names() {
+        let mut names = FMI2_FUNCTIONS.to_vec();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), 34);
+        assert!(names.iter().all(|n| n.starts_with("fmi2")));
+    }
+
+    #[test]
+    fn the_def_file_is_named_after_its_contents() {
+        let dir = std::env::temp_dir().join(format!("fmu-pack-def-{}", std::process::id()));
+        let a = write_def(&dir, &["fmi2A", "fmi2B"]).unwrap();
+        let again = write_def(&dir, &["fmi2A", "fmi2B"]).unwrap();
+        let b = write_def(&dir, &["fmi2A"]).unwrap();
+        assert_eq!(a, again);
+        assert_ne!(a, b);
+        assert_eq!(std::fs::read_to_string(&a).unwrap(), "EXPORTS\n    fmi2A\n    fmi2B\n");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
