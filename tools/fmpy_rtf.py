@@ -1,4 +1,3 @@
-#!/usr/bin/env python3
 """Real-time factor of the 2+2 co-simulation with fmpy as the master.
 
 Runs one scenario (default scenarios/b-adaptation.toml, its first variant) with the packaged
@@ -19,7 +18,7 @@ the script under `perf record -e cpu-clock` and `perf report --sort dso`
 (docs/performance.md).
 
 Usage (the project venv has fmpy):
-    .venv/bin/python tools/fmpy_rtf.py [--fmus build/fmus] [--scenario FILE] [--duration 10]
+    .venv/bin/python -m tools.fmpy_rtf [--fmus build/fmus] [--scenario FILE] [--duration 10]
                                        [--variant NAME] [--profile]
 """
 
@@ -29,90 +28,46 @@ import argparse
 import cProfile
 import pathlib
 import pstats
-import shutil
-import tempfile
 import time
-import tomllib
 
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
-
-REPO = pathlib.Path(__file__).resolve().parents[1]
+from .cftsync import scenario
+from .cftsync.fmu import Fmu, Instance, four
+from .cftsync.paths import FMU_FILES, SCENARIOS, fmu_dir
 
 
 def load_scenario(path, duration, variant):
-    sc = tomllib.loads(pathlib.Path(path).read_text())
-    setup = {k: dict(sc.get(k, {})) for k in ("plant1", "plant2", "controller1", "controller2")}
-    variants = sc.get("variant", [])
-    if variants:
-        chosen = next((v for v in variants if v["name"] == variant), None) if variant else variants[0]
-        if chosen is None:
-            raise SystemExit(f"no variant {variant!r} in {path}")
-        for k in setup:
-            setup[k].update(chosen.get(k, {}))
+    """The run's settings: a variant of the scenario (default its first), cut to `duration`."""
+    sc = scenario.load(path)
+    if variant is None and sc.variants:
+        variant = next(iter(sc.variants))
     if duration is None:
-        duration = sc["duration"]
-    windows = [w for w in sc.get("window", []) if w["from"] < duration]
+        duration = sc.duration
     return {
-        "step": sc.get("step", 5e-4),
+        "step": sc.step,
         "duration": duration,
-        "record_every": sc.get("record_every", 20),
-        "index_joint": sc.get("index_joint", 1),
-        "windows": windows,
-        "setup": setup,
+        "record_every": sc.record_every,
+        "index_joint": sc.index_joint,
+        "windows": [{"from": a, "to": b} for a, b in sc.windows if a < duration],
+        "setup": sc.variant(variant),
     }
 
 
-class Fmu:
-    """One unpacked FMU: its model description and a name -> (type, vr) map."""
-
-    def __init__(self, path):
-        self.tmp = tempfile.mkdtemp(prefix="fmpy_rtf_")
-        self.dir = extract(str(path), unzipdir=self.tmp)
-        self.md = read_model_description(self.dir)
-        self.vars = {v.name: v for v in self.md.modelVariables}
-        self.real_outputs = [v.valueReference for v in self.md.modelVariables
-                             if v.causality == "output" and v.type == "Real"]
-
-    def instance(self, name, params, stop):
-        s = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
-                      modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
-        s.instantiate(loggingOn=False)
-        for key, value in params.items():
-            v = self.vars[key]
-            if v.type == "Real":
-                s.setReal([v.valueReference], [float(value)])
-            elif v.type in ("Integer", "Enumeration"):
-                s.setInteger([v.valueReference], [int(value)])
-            elif v.type == "Boolean":
-                s.setBoolean([v.valueReference], [bool(value)])
-            else:
-                raise SystemExit(f"{name}: cannot set {key} of type {v.type}")
-        s.setupExperiment(startTime=0.0, stopTime=stop)
-        s.enterInitializationMode()
-        return s
-
-    def vrs(self, names):
-        return [self.vars[n].valueReference for n in names]
-
-    def close(self):
-        shutil.rmtree(self.tmp, ignore_errors=True)
+def vrs(fmu, names):
+    return [fmu.vars[n].valueReference for n in names]
 
 
-def names(base):
-    return [f"{base}[{i}]" for i in range(1, 5)]
+def real_outputs(fmu):
+    return vrs(fmu, fmu.real_outputs)
 
 
 def build(plant, controller, sc):
+    """The four instances in initialization mode; fmpy's high-level FMU2Slave API drives them."""
     h = sc["step"]
-    steps = round(sc["duration"] / h)
-    stop = steps * h
+    stop = round(sc["duration"] / h) * h
     setup = sc["setup"]
-    p1 = plant.instance("plant1", setup["plant1"], stop)
-    p2 = plant.instance("plant2", setup["plant2"], stop)
-    c1 = controller.instance("controller1", setup["controller1"], stop)
-    c2 = controller.instance("controller2", setup["controller2"], stop)
-    return p1, p2, c1, c2
+    return tuple(Instance.initializing(plant if name.startswith("plant") else controller, name,
+                                       setup[name], stop).slave
+                 for name in ("plant1", "plant2", "controller1", "controller2"))
 
 
 def run(plant, controller, instances, sc):
@@ -120,12 +75,13 @@ def run(plant, controller, instances, sc):
     p1, p2, c1, c2 = instances
     h = sc["step"]
     steps = round(sc["duration"] / h)
-    q_meas = plant.vrs(names("q_meas"))
-    plant_tau = plant.vrs(names("tau"))
-    controller_in = controller.vrs(names("q") + names("q_other"))
-    controller_tau = controller.vrs(names("tau"))
+    q_meas = vrs(plant, four("q_meas"))
+    plant_tau = vrs(plant, four("tau"))
+    controller_in = vrs(controller, four("q") + four("q_other"))
+    controller_tau = vrs(controller, four("tau"))
     j = sc["index_joint"]
-    idx_vrs = controller.vrs([f"e[{j}]", f"e_sync[{j}]", f"s[{j}]"])
+    idx_vrs = vrs(controller, [f"e[{j}]", f"e_sync[{j}]", f"s[{j}]"])
+    outputs = {"plant": real_outputs(plant), "controller": real_outputs(controller)}
     windows = sc["windows"]
     sums = [[0.0] * 5 for _ in windows]
     record_every = sc["record_every"]
@@ -160,9 +116,9 @@ def run(plant, controller, instances, sc):
         if n % record_every == 0 or n == steps:
             row = [t]
             for p in (p1, p2):
-                row += p.getReal(plant.real_outputs)
+                row += p.getReal(outputs["plant"])
             for c in (c1, c2):
-                row += c.getReal(controller.real_outputs)
+                row += c.getReal(outputs["controller"])
             rows.append(row)
         if n == steps:
             break
@@ -204,16 +160,16 @@ def profile_report(profiler, total):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--fmus", type=pathlib.Path, default=REPO / "build" / "fmus")
-    parser.add_argument("--scenario", type=pathlib.Path, default=REPO / "scenarios" / "b-adaptation.toml")
+    parser.add_argument("--fmus", type=pathlib.Path, default=fmu_dir())
+    parser.add_argument("--scenario", type=pathlib.Path, default=SCENARIOS / "b-adaptation.toml")
     parser.add_argument("--duration", type=float, default=10.0)
     parser.add_argument("--variant", default=None)
     parser.add_argument("--profile", action="store_true")
     args = parser.parse_args()
 
     sc = load_scenario(args.scenario, args.duration, args.variant)
-    plant = Fmu(args.fmus / "cft_plant.fmu")
-    controller = Fmu(args.fmus / "cft_controller.fmu")
+    plant = Fmu(args.fmus / FMU_FILES["plant"])
+    controller = Fmu(args.fmus / FMU_FILES["controller"])
     try:
         wall, cpu, steps, rows = run(plant, controller, build(plant, controller, sc), sc)
         simulated = steps * sc["step"]

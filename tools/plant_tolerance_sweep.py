@@ -1,9 +1,8 @@
-#!/usr/bin/env python3
 """Accuracy against cost of the plant FMU's integrator tolerance.
 
 Repeats the accuracy test of tests/python/test_plant_accuracy.py (both robots, 2 s of the
 PD set-point response at 2 kHz, gains of eqs. 4.3/4.4, against the independent reference of
-cft_reference.py integrated with DOP853 at rtol = atol = 1e-12) for several plant tolerances
+tools/cftsync/reference.py integrated with DOP853 at rtol = atol = 1e-12) for several plant tolerances
 rel_tol = abs_tol, and reports for each the largest |q error| and |qd error| over the run and
 the right-hand-side evaluations per communication step (mean and largest). The reference
 trajectory does not depend on the FMU's tolerance, so it is computed once per robot.
@@ -11,7 +10,7 @@ trajectory does not depend on the FMU's tolerance, so it is computed once per ro
 The accuracy contract of the plant issue is max |q error| <= 1e-8.
 
 Usage (from the repository root, with the FMUs packaged):
-    .venv/bin/python tools/plant_tolerance_sweep.py [--fmus build/fmus]
+    .venv/bin/python -m tools.plant_tolerance_sweep [--fmus build/fmus]
         [--tolerances 1e-5,1e-6,1e-7,1e-8,1e-9] [--duration 2]
 """
 
@@ -24,18 +23,16 @@ import time
 
 import numpy as np
 
-REPO = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "tests" / "python"))
-
-import cft_reference as ref  # noqa: E402
-from test_plant_accuracy import H, SETPOINT_STEP, Plant, controller  # noqa: E402
-
-from fmpy import extract, read_model_description  # noqa: E402
+from .cftsync import reference as ref
+from .cftsync.fmu import H, Fmu, Plant
+from .cftsync.paths import FMU_FILES, fmu_dir
+from .cftsync.reference import SETPOINT_STEP
+from .cftsync.reference import pd_controller as controller
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--fmus", type=pathlib.Path, default=REPO / "build" / "fmus")
+    parser.add_argument("--fmus", type=pathlib.Path, default=fmu_dir())
     parser.add_argument("--tolerances", default="1e-5,1e-6,1e-7,1e-8,1e-9")
     parser.add_argument("--duration", type=float, default=2.0)
     parser.add_argument("--integrator", type=int, default=None,
@@ -43,10 +40,7 @@ def main():
     args = parser.parse_args()
     tolerances = [float(x) for x in args.tolerances.split(",")]
 
-    import tempfile
-    tmp = tempfile.mkdtemp(prefix="cft_sweep_")
-    directory = extract(str(args.fmus / "cft_plant.fmu"), unzipdir=tmp)
-    unpacked = (directory, read_model_description(directory))
+    unpacked = Fmu(args.fmus / FMU_FILES["plant"])
     n = round(args.duration / H)
     print(f"{args.duration} s of the PD response, {n} steps of {H} s; reference DOP853 rtol = atol = 1e-12")
     print("| robot | rel_tol = abs_tol | max abs q error | max abs qd error | RHS evaluations per step (mean / max) | FMU CPU s |")
@@ -77,7 +71,7 @@ def main():
                     plant.step(tau)
                     cpu += time.process_time() - c0
                     x = plant.state()
-                    evaluations.append(plant.fmu.getInteger([plant.vr["rhs_evaluations"]])[0])
+                    evaluations.append(plant.integer("rhs_evaluations"))
                     worst_q = max(worst_q, float(np.max(np.abs(x[:4] - reference[k + 1][:4]))))
                     worst_qd = max(worst_qd, float(np.max(np.abs(x[4:] - reference[k + 1][4:]))))
                 print(f"| {robot} | {tol:.0e} | {worst_q:.2e} | {worst_qd:.2e} | "

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="utf-8"?>
-<!-- Scenario b-adaptation, variant adaptive: written by tests/python/cosim_systems.py from the scenario file; do not edit by hand. -->
+<!-- Scenario b-adaptation, variant adaptive: written by tools/systems.py from the scenario file; do not edit by hand. -->
 <OspSystemStructure xmlns="http://opensimulationplatform.com/MSMI/OSPSystemStructure" version="0.1">
   <StartTime>0.0</StartTime>
   <BaseStepSize>0.0005</BaseStepSize>

@@ -1,15 +1,15 @@
-"""The 2+2 system in two co-simulation masters that are not ours (issue 7): libcosim (the Open
+"""The 2+2 system in two co-simulation masters that are not ours: libcosim (the Open
 Simulation Platform's C++ library, through PyPI's libcosimpy) and ecos (PyPI's ecospy).
 
-Both are run in a separate process (`python independent_masters.py SPEC.json`), so that a
+Both are run in a separate process (`python independent_masters.py SPEC.json`, with the repository root on PYTHONPATH), so that a
 master that cannot be loaded, or that crashes on our FMUs, fails the calling test with its
 own message instead of taking pytest down.
 
-* libcosim reads an OSP system structure (OspSystemStructure.xml, see cosim_systems.py) and
+* libcosim reads an OSP system structure (OspSystemStructure.xml, see tools/systems.py) and
   steps with its fixed-step algorithm; the signals come from a time-series observer, one
   sample per step, taken after fmi2DoStep (and before the next inputs are set).
 * ecos is built with its own structure API (ecospy.EcosSimulationStructure: the four models,
-  the 24 connections of cosim_systems.connections(), the scenario's start values as a
+  the 24 connections of tools.systems.connections(), the scenario's start values as a
   parameter set); signals are read with EcosSimulation.get_real after each step (ecos reads
   every output again after it has set the new inputs).
 
@@ -34,10 +34,9 @@ import sys
 
 import numpy as np
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-
-from cosim_fmpy import INSTANCES, load_fmus  # noqa: E402
-from cosim_systems import connections  # noqa: E402
+from tools.cftsync.fmu import load_fmus
+from tools.cftsync.scenario import INSTANCES
+from tools.systems import connections
 
 
 def run_libcosim(spec: dict) -> dict:

@@ -28,91 +28,24 @@ build/fmus of the repository).
 from __future__ import annotations
 
 import ctypes
-import os
-import pathlib
-import shutil
-import tempfile
 import time
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave, fmi2OK
+from fmpy.fmi2 import fmi2OK
+
+from tools.cftsync.fmu import Instance, four
 
 H = 0.5e-3  # communication step = controller sample time (2 kHz)
-REPO = pathlib.Path(__file__).resolve().parents[2]
-FMU_DIR = pathlib.Path(os.environ.get("CFT_FMU_DIR", REPO / "build" / "fmus"))
 EXACT_POSITIONS = {f"encoder_resolution[{j}]": 0.0 for j in range(1, 5)}
 SECTION_4_1_ERROR = {"theta_rel_error[1]": 0.5, "theta_rel_error[5]": 0.5, "theta_rel_error[9]": 0.5}
 Real4 = ctypes.c_double * 4
 Real8 = ctypes.c_double * 8
 
 
-def unpack(name):
-    path = FMU_DIR / name
-    if not path.is_file():
-        pytest.fail(f"{path} not found: build the FMUs first (cargo run -p fmu-pack --release)")
-    tmp = tempfile.mkdtemp(prefix="cft_ctrl_test_")
-    directory = extract(str(path), unzipdir=tmp)
-    return tmp, directory, read_model_description(directory)
-
-
-@pytest.fixture(scope="module")
-def fmus():
-    unpacked = {name: unpack(name) for name in ("cft_plant.fmu", "cft_controller.fmu")}
-    yield {name: (directory, md) for name, (_, directory, md) in unpacked.items()}
-    for tmp, _, _ in unpacked.values():
-        shutil.rmtree(tmp, ignore_errors=True)
-
-
-class Instance:
-    """One FMU instance; parameters are set by name with the type the modelDescription gives."""
-
-    def __init__(self, unpacked, name, parameters):
-        directory, md = unpacked
-        self.vars = {v.name: v for v in md.modelVariables}
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=directory,
-                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-        self.fmu.instantiate()
-        self.fmu.setupExperiment(startTime=0.0)
-        for key, value in parameters.items():
-            v = self.vars[key]
-            if v.type == "Real":
-                self.fmu.setReal([v.valueReference], [float(value)])
-            elif v.type == "Integer":
-                self.fmu.setInteger([v.valueReference], [int(value)])
-            else:
-                self.fmu.setBoolean([v.valueReference], [bool(value)])
-        self.fmu.enterInitializationMode()
-        self.c = self.fmu.component
-        self._get = self.fmu.fmi2GetReal
-        self._set = self.fmu.fmi2SetReal
-        self._step = self.fmu.fmi2DoStep
-
-    def vrs(self, name, n=4):
-        names = [name] if n == 0 else [f"{name}[{i}]" for i in range(1, n + 1)]
-        refs = [self.vars[k].valueReference for k in names]
-        return (ctypes.c_uint * len(refs))(*refs), len(refs)
-
-    def reals(self, name, n=4):
-        return np.array(self.fmu.getReal([self.vars[f"{name}[{i}]"].valueReference for i in range(1, n + 1)]))
-
-    def real(self, name):
-        return self.fmu.getReal([self.vars[name].valueReference])[0]
-
-    def get(self, vrs, values):
-        self._get(self.c, vrs[0], vrs[1], values)
-
-    def set(self, vrs, values):
-        self._set(self.c, vrs[0], vrs[1], values)
-
-    def step(self, t, h):
-        status = self._step(self.c, t, h, 1)
-        assert status == fmi2OK, f"{self.fmu.instanceName}: fmi2DoStep at t = {t} returned {status}"
-
-    def close(self):
-        self.fmu.terminate()
-        self.fmu.freeInstance()
+def step_ok(inst, t, h):
+    status = inst.step(t, h)
+    assert status == fmi2OK, f"{inst.name}: fmi2DoStep at t = {t} returned {status}"
 
 
 class TwoRobots:
@@ -121,23 +54,23 @@ class TwoRobots:
 
     def __init__(self, fmus, controller_parameters, h=H):
         self.h = h
-        self.plants = [Instance(fmus["cft_plant.fmu"], f"plant{i}", {"robot": i, **EXACT_POSITIONS})
+        plant, controller = fmus
+        self.plants = [Instance.initializing(plant, f"plant{i}", {"robot": i, **EXACT_POSITIONS})
                        for i in (1, 2)]
-        self.controllers = [Instance(fmus["cft_controller.fmu"], f"controller{i}",
-                                     {"robot": i, **controller_parameters}) for i in (1, 2)]
+        self.controllers = [Instance.initializing(controller, f"controller{i}",
+                                                  {"robot": i, **controller_parameters}) for i in (1, 2)]
         # Start the plants on the trajectory: q0 is the Table 4.1 start (checked), qd0 = qd_d(0).
         for plant, ctrl in zip(self.plants, self.controllers):
             q_d0 = ctrl.reals("q_d")
             assert np.allclose(plant.reals("q0"), q_d0, rtol=0, atol=1e-15), (plant.reals("q0"), q_d0)
             qd_d0 = ctrl.reals("qd_d")
-            plant.fmu.setReal([plant.vars[f"qd0[{j}]"].valueReference for j in range(1, 5)], list(qd_d0))
+            plant.set_reals(four("qd0"), qd_d0)
         for plant in self.plants:
-            plant.fmu.exitInitializationMode()
-        self.q_meas = self.plants[0].vrs("q_meas")
-        self.plant_tau = self.plants[0].vrs("tau")
-        ctrl_in = list(self.controllers[0].vrs("q")[0]) + list(self.controllers[0].vrs("q_other")[0])
-        self.ctrl_in = ((ctypes.c_uint * 8)(*ctrl_in), 8)
-        self.ctrl_tau = self.controllers[0].vrs("tau")
+            plant.exit_initialization()
+        self.q_meas = self.plants[0].vrs(four("q_meas"))
+        self.plant_tau = self.plants[0].vrs(four("tau"))
+        self.ctrl_in = self.controllers[0].vrs(four("q") + four("q_other"))
+        self.ctrl_tau = self.controllers[0].vrs(four("tau"))
         # Controller i's inputs are [q_i, q_j]; the plants write q_meas straight into the
         # first half of their own controller's inputs, which is then copied to the other's.
         self.inputs = [Real8(), Real8()]
@@ -146,7 +79,7 @@ class TwoRobots:
         self.tau = [Real4(), Real4()]
         self.exchange()
         for ctrl in self.controllers:
-            ctrl.fmu.exitInitializationMode()
+            ctrl.exit_initialization()
         self.t = 0.0
         self.n = 0
 
@@ -173,7 +106,7 @@ class TwoRobots:
                 observe(self)
             t = self.n * self.h
             for inst in instances:
-                inst.step(t, self.h)
+                step_ok(inst, t, self.h)
             self.n += 1
             self.exchange()
         self.t = self.n * self.h

@@ -1,6 +1,6 @@
 """The 2+2 system in two independent co-simulation masters, libcosim (libcosimpy) and ecos
 (ecospy), 10 s at 2 kHz with scenario b's start values (variant "adaptive"), compared with
-the fmpy master of cosim_fmpy.py (issue 7).
+the fmpy master of tools/cftsync/master.py.
 
 Both masters are Jacobi (see independent_masters.py for where in their sources): all
 instances step, then all outputs go to the connected inputs, so the controller's
@@ -23,6 +23,7 @@ installed, loaded or run here FAILS the test with its own error (never a skip).
 from __future__ import annotations
 
 import json
+import os
 import pathlib
 import subprocess
 import sys
@@ -31,8 +32,9 @@ import time
 import numpy as np
 import pytest
 
-import cosim_fmpy as cf
-import cosim_systems as cs
+from tools import systems as cs
+from tools.cftsync import master as cf
+from tools.cftsync import paths, scenario
 
 DURATION = 10.0
 TOL = 1e-9
@@ -58,19 +60,8 @@ POSITIONS = [j for j, s in enumerate(SIGNALS) if s.startswith("plant") and ".q["
 
 
 @pytest.fixture(scope="module")
-def fmus():
-    try:
-        plant, controller = cf.load_fmus()
-    except FileNotFoundError as e:
-        pytest.fail(str(e))
-    yield plant, controller
-    plant.close()
-    controller.close()
-
-
-@pytest.fixture(scope="module")
 def setup():
-    return cf.load_scenario(cs.SHIPPED_SCENARIO).variant(cs.SHIPPED_VARIANT)
+    return scenario.load(cs.SHIPPED_SCENARIO).variant(cs.SHIPPED_VARIANT)
 
 
 @pytest.fixture(scope="module")
@@ -90,7 +81,9 @@ class Master:
         path = tmp / f"{name}.json"
         path.write_text(json.dumps(spec))
         self.start = time.perf_counter()
-        self.proc = subprocess.Popen([sys.executable, str(DRIVER), str(path)],
+        # The driver imports tools.cftsync: the repository root on its path.
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(paths.REPO), os.environ.get("PYTHONPATH")]))}
+        self.proc = subprocess.Popen([sys.executable, str(DRIVER), str(path)], env=env,
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
     def result(self) -> dict:
@@ -119,9 +112,9 @@ def max_diff(a: np.ndarray, b: np.ndarray, cols=slice(None)) -> tuple[float, str
 
 def osp_file(fmus, tmp: pathlib.Path) -> pathlib.Path:
     """The shipped file when the FMUs are where it points, else a copy pointing at them."""
-    if cf.fmu_dir().resolve() == (cf.REPO / "build" / "fmus").resolve():
+    if paths.fmu_dir().resolve() == (paths.REPO / "build" / "fmus").resolve():
         return cs.SHIPPED_OSP
-    text = cs.osp_system_structure(cf.load_scenario(cs.SHIPPED_SCENARIO), cs.SHIPPED_VARIANT, *fmus,
+    text = cs.osp_system_structure(scenario.load(cs.SHIPPED_SCENARIO), cs.SHIPPED_VARIANT, *fmus,
                                    {"plant": fmus[0].path.resolve().as_uri(),
                                     "controller": fmus[1].path.resolve().as_uri()})
     path = tmp / "OspSystemStructure.xml"
@@ -131,10 +124,10 @@ def osp_file(fmus, tmp: pathlib.Path) -> pathlib.Path:
 
 def test_shipped_osp_system_structure_is_written_from_scenario_b(fmus):
     """systems/b-adaptation/OspSystemStructure.xml holds scenario b's start values (variant
-    "adaptive") and the report's wiring; regenerate it with `python tests/python/cosim_systems.py`."""
+    "adaptive") and the report's wiring; regenerate it with `python -m tools.systems`."""
     shipped = cs.SHIPPED_OSP.read_text()
     assert shipped == cs.shipped_osp_text(*fmus), (
-        f"{cs.SHIPPED_OSP} is not what cosim_systems.py writes from scenarios/{cs.SHIPPED_SCENARIO}.toml")
+        f"{cs.SHIPPED_OSP} is not what tools/systems.py writes from scenarios/{cs.SHIPPED_SCENARIO}.toml")
     assert shipped.count("<VariableConnection>") == 24
 
 
@@ -163,7 +156,7 @@ def test_libcosim_is_a_jacobi_master_and_matches_fmpy_in_its_ordering(fmus, setu
 
 
 def test_ecos_is_a_jacobi_master_and_matches_fmpy_in_its_ordering(fmus, setup, gauss_seidel, tmp_path):
-    master = Master("ecos", {"fmu_dir": str(cf.fmu_dir()), "setup": setup, "every": ECOS_EVERY}, tmp_path)
+    master = Master("ecos", {"fmu_dir": str(paths.fmu_dir()), "setup": setup, "every": ECOS_EVERY}, tmp_path)
     same, wall = timed_sim(fmus, setup, ordering="jacobi", sample_point="after-inputs",
                            clock=cf.accumulating_clock(cf.H), every=ECOS_EVERY)
     plain = cf.simulate(*fmus, setup, DURATION, signals=SIGNALS, ordering="jacobi",

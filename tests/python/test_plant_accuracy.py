@@ -1,92 +1,32 @@
 """Accuracy of the plant FMU (cft_plant.fmu) against an independent reference integration.
 
-The reference (cft_reference.py) is the same model written independently in sympy and
+The reference (tools/cftsync/reference.py) is the same model written independently in sympy and
 integrated with scipy's DOP853 at rtol = atol = 1e-12 within every 0.5 ms sample. Both plants
 are closed in the same discrete controller (PD with gravity compensation at 2 kHz, gains of
 eqs. 4.3/4.4, acting on the true state), because replaying a recorded torque sequence
 open-loop is ill-conditioned. The FMU runs at its default tolerance.
 
-The FMU is taken from $CFT_FMU_DIR/cft_plant.fmu (default: build/fmus of the repository).
+The FMU is taken from $CFT_FMU_DIR/cft_plant.fmu (default: build/fmus of the repository;
+relative paths from the repository root).
 """
 
 from __future__ import annotations
 
-import os
-import pathlib
-import shutil
-import tempfile
-
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
 
-import cft_reference as ref
+from tools.cftsync import reference as ref
+from tools.cftsync.fmu import H, Plant
+from tools.cftsync.reference import SETPOINT_STEP
+from tools.cftsync.reference import pd_controller as controller
 
-H = 0.5e-3  # communication step = controller sample time (2 kHz)
-REPO = pathlib.Path(__file__).resolve().parents[2]
-FMU_DIR = pathlib.Path(os.environ.get("CFT_FMU_DIR", REPO / "build" / "fmus"))
-FMU_PATH = FMU_DIR / "cft_plant.fmu"
-SETPOINT_STEP = np.array([0.01, 0.02, 0.02, -0.02])
 ACCURACY = 1e-8
 
 
 @pytest.fixture(scope="module")
-def unpacked():
-    if not FMU_PATH.is_file():
-        pytest.fail(f"{FMU_PATH} not found: build the FMUs first (cargo run -p fmu-pack --release)")
-    tmp = tempfile.mkdtemp(prefix="cft_plant_")
-    directory = extract(str(FMU_PATH), unzipdir=tmp)
-    md = read_model_description(directory)
-    yield directory, md
-    shutil.rmtree(tmp, ignore_errors=True)
-
-
-class Plant:
-    """One instance of the plant FMU driven through fmpy's FMU2Slave."""
-
-    def __init__(self, unpacked, name, robot, parameters=None):
-        directory, md = unpacked
-        self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=directory,
-                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-        self.fmu.instantiate()
-        self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.setInteger([self.vr["robot"]], [robot])
-        for name_, value in (parameters or {}).items():
-            if isinstance(value, int):
-                self.fmu.setInteger([self.vr[name_]], [value])
-            else:
-                self.fmu.setReal([self.vr[name_]], [value])
-        self.fmu.enterInitializationMode()
-        self.fmu.exitInitializationMode()
-        self.t = 0.0
-
-    def reals(self, name, n=4):
-        return np.array(self.fmu.getReal([self.vr[f"{name}[{i}]"] for i in range(1, n + 1)]))
-
-    def real(self, name):
-        return self.fmu.getReal([self.vr[name]])[0]
-
-    def state(self):
-        return np.concatenate([self.reals("q"), self.reals("qd")])
-
-    def step(self, tau):
-        self.fmu.setReal([self.vr[f"tau[{i}]"] for i in range(1, 5)], list(tau))
-        self.fmu.doStep(currentCommunicationPoint=self.t, communicationStepSize=H)
-        self.t += H
-
-    def close(self):
-        self.fmu.terminate()
-        self.fmu.freeInstance()
-
-
-def controller(model, q_ref):
-    """tau_n = g(q_n) + Kp (q_ref - q_n) - Kd qd_n (eqs. 4.3, 4.4), from the true state."""
-    def tau(x):
-        q, qd = x[:4], x[4:]
-        return model.gravity(q) + ref.KP @ (q_ref - q) - ref.KD @ qd
-    return tau
+def unpacked(fmus):
+    """The plant FMU, unpacked."""
+    return fmus[0]
 
 
 def test_reference_model_is_a_faithful_transcription():
@@ -140,7 +80,7 @@ def test_closed_loop_pd_response_matches_the_reference_to_1e_8(unpacked, robot):
             plant.step(tau_of(x_fmu))
             x_ref = model.step(x_ref, tau_of(x_ref), H)
             x_fmu = plant.state()
-            evaluations.append(plant.fmu.getInteger([plant.vr["rhs_evaluations"]])[0])
+            evaluations.append(plant.integer("rhs_evaluations"))
             worst_q = max(worst_q, np.max(np.abs(x_fmu[:4] - x_ref[:4])))
             worst_qd = max(worst_qd, np.max(np.abs(x_fmu[4:] - x_ref[4:])))
         travel = np.max(np.abs(x_ref[:4] - ref.table_4_1_start()))

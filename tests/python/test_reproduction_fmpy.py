@@ -1,4 +1,4 @@
-"""The report's findings reproduced through FMI with the fmpy master of cosim_fmpy.py, and the
+"""The report's findings reproduced through FMI with the fmpy master of tools/cftsync/master.py, and the
 Rust master (crates/cft-cosim) checked against that master.
 
 1. The Rust master and the fmpy master make the same calls in the same order (Gauss-Seidel),
@@ -22,30 +22,18 @@ The FMUs come from $CFT_FMU_DIR (default <repo>/build/fmus); a missing FMU fails
 
 from __future__ import annotations
 
-import os
-import pathlib
 import subprocess
 import time
 
 import numpy as np
 import pytest
 
-import cosim_fmpy as cf
+from tools.cftsync import master as cf
+from tools.cftsync import paths, scenario
 
 TOL = 1e-9
 SECTION_4_2 = 40.0  # s simulated
 WINDOW = (30.0, 40.0)  # the last 10 s
-
-
-@pytest.fixture(scope="module")
-def fmus():
-    try:
-        plant, controller = cf.load_fmus()
-    except FileNotFoundError as e:
-        pytest.fail(str(e))
-    yield plant, controller
-    plant.close()
-    controller.close()
 
 
 def timed(f, *args, **kwargs):
@@ -59,11 +47,11 @@ def timed(f, *args, **kwargs):
 
 def test_every_start_value_of_every_shipped_scenario_names_a_variable_of_the_fmus(fmus):
     plant, controller = fmus
-    scenarios = sorted(cf.SCENARIOS.glob("*.toml"))
-    assert scenarios, f"no scenario in {cf.SCENARIOS}"
+    scenarios = sorted(paths.SCENARIOS.glob("*.toml"))
+    assert scenarios, f"no scenario in {paths.SCENARIOS}"
     types = {"Real": (int, float), "Integer": (int,), "Enumeration": (int,), "Boolean": (bool,), "String": (str,)}
     for path in scenarios:
-        sc = cf.load_scenario(path)
+        sc = scenario.load(path)
         for run, setup in sc.runs():
             for inst, values in setup.items():
                 fmu = plant if inst.startswith("plant") else controller
@@ -78,7 +66,7 @@ def test_every_start_value_of_every_shipped_scenario_names_a_variable_of_the_fmu
 def test_jacobi_ordering_applies_the_torque_of_the_previous_sample(fmus):
     """At t_n the plant's tau input is the controller's tau of t_n under Gauss-Seidel and
     that of t_{n-1} under Jacobi (the first step excepted: both get tau_0)."""
-    setup = cf.load_scenario("b-adaptation").variant("adaptive")
+    setup = scenario.load("b-adaptation").variant("adaptive")
     signals = [f"{i}.tau[{k}]" for i in ("plant1", "plant2", "controller1", "controller2") for k in range(1, 5)]
     gs = cf.simulate(*fmus, setup, 0.5, signals=signals)
     jac = cf.simulate(*fmus, setup, 0.5, signals=signals, ordering="jacobi")
@@ -94,26 +82,13 @@ def test_jacobi_ordering_applies_the_torque_of_the_previous_sample(fmus):
 # ------------------------------------------------------------------------ Rust vs fmpy
 
 
-def rust_binary() -> pathlib.Path:
-    target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", cf.REPO / "target"))
-    if not target.is_absolute():
-        target = cf.REPO / target
-    exe = target / "release" / "cft-cosim"
-    if not exe.is_file():
-        build = subprocess.run(["cargo", "build", "--release", "-p", "cft-cosim"], cwd=cf.REPO,
-                               capture_output=True, text=True)
-        if build.returncode != 0 or not exe.is_file():
-            pytest.fail(f"cannot build the Rust master ({exe}):\n{build.stderr[-3000:]}")
-    return exe
-
-
-def test_rust_master_and_fmpy_agree_on_every_recorded_column(fmus, tmp_path):
-    sc = cf.load_scenario(cf.SCENARIOS / "agreement.toml")
-    exe = rust_binary()
+def test_rust_master_and_fmpy_agree_on_every_recorded_column(fmus, cosim, tmp_path):
+    sc = scenario.load(paths.SCENARIOS / "agreement.toml")
+    exe = cosim
     proc, wall_rust = timed(subprocess.run,
-                            [str(exe), "run", str(cf.SCENARIOS / "agreement.toml"),
-                             "--fmus", str(cf.fmu_dir()), "--out", str(tmp_path)],
-                            cwd=cf.REPO, capture_output=True, text=True)
+                            [str(exe), "run", str(paths.SCENARIOS / "agreement.toml"),
+                             "--fmus", str(paths.fmu_dir()), "--out", str(tmp_path)],
+                            cwd=paths.REPO, capture_output=True, text=True)
     assert proc.returncode == 0, f"cft-cosim failed:\n{proc.stdout}\n{proc.stderr}"
     columns = cf.all_outputs(*fmus)
     print(f"\nRust master: 2 variants x {sc.duration} s in {wall_rust:.1f} s wall (with plots)")
@@ -146,11 +121,11 @@ def k_from_start(k: float) -> dict[str, dict]:
 @pytest.fixture(scope="module")
 def section_4_2(fmus):
     """Scenario b for 40 s: without adaptation (k = 0), with (k = 0), with (k = 0.1)."""
-    sc = cf.load_scenario("b-adaptation")
+    sc = scenario.load("b-adaptation")
     signals = list(cf.index_signals(1).values())
     runs = {"non-adaptive, k = 0": sc.variant("non-adaptive"),
             "adaptive, k = 0": sc.variant("adaptive"),
-            "adaptive, k = 0.1": cf.merge(sc.variant("adaptive"), k_from_start(0.1))}
+            "adaptive, k = 0.1": scenario.merge(sc.variant("adaptive"), k_from_start(0.1))}
     out = {}
     for name, setup in runs.items():
         rec, wall = timed(cf.simulate, *fmus, setup, SECTION_4_2, signals=signals)
@@ -183,7 +158,7 @@ def test_robust_law_keeps_theta_hat_bounded_under_noise_where_the_chapter_3_law_
     5.10/5.11 with Lambda 5 / 2), 10 s with adaptation. theta_hat(0) = 1.5 theta already; the
     robust law keeps every adapted entry within +-50 % of its start, while the same run with
     the chapter-3 law (law = 1) moves them by more than 10 times their size."""
-    sc = cf.load_scenario("c-robust-noise")
+    sc = scenario.load("c-robust-noise")
     adapted = [f"controller{i}.theta_hat[{k}]" for i in (1, 2) for k in (1, 5, 9)]
     signals = adapted + ["controller1.s[1]", "controller2.s[1]", "controller1.tau[1]", "controller2.tau[1]"]
     law1 = {f"controller{i}": {"law": 1} for i in (1, 2)}
@@ -191,8 +166,8 @@ def test_robust_law_keeps_theta_hat_bounded_under_noise_where_the_chapter_3_law_
     # file itself uses the low-pass estimator for its 700 s runs).
     raw = {f"controller{i}": {"velocity_estimator": 1} for i in (1, 2)}
     result = {}
-    for name, setup in (("robust law 5.10/5.11", cf.merge(sc.variant("adaptive"), raw)),
-                        ("chapter-3 law 3.15", cf.merge(cf.merge(sc.variant("adaptive"), raw), law1))):
+    for name, setup in (("robust law 5.10/5.11", scenario.merge(sc.variant("adaptive"), raw)),
+                        ("chapter-3 law 3.15", scenario.merge(scenario.merge(sc.variant("adaptive"), raw), law1))):
         rec, wall = timed(cf.simulate, *fmus, setup, 10.0, signals=signals, every=20)
         assert np.isfinite(rec.values).all(), name
         th = rec.values[:, :6]

@@ -1,4 +1,4 @@
-"""The whole system as an SSP 1.0 archive (systems/ssp, tools/tuning/ssp.py, issue 9), read
+"""The whole system as an SSP 1.0 archive (systems/ssp, tools/tuning/ssp.py), read
 and run by three independent masters, each compared with the Rust master (cft-cosim):
 
 * fmpy 0.3.32 (`fmpy.ssp`): reads and schema-validates the SSD and simulates it, but only
@@ -20,46 +20,34 @@ import csv
 import inspect
 import math
 import pathlib
-import sys
 import zipfile
 
 import numpy as np
 import pytest
 
-REPO = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO))
-
-from tools.tuning import runner, scenario, ssp  # noqa: E402
+from tools.cftsync import scenario
+from tools.cftsync.paths import REPO
+from tools.tuning import runner, ssp
 
 T_END = 1.0  # simulated seconds of every run here
 H = 5e-4
 
 
 @pytest.fixture(scope="module")
-def fmus() -> pathlib.Path:
-    d = runner.default_fmus()
-    for f in ssp.FMU_FILES.values():
-        if not (d / f).is_file():
-            pytest.fail(f"{d / f} missing: cargo run -p fmu-pack --release -- --out {d}")
-    return d
-
-
-@pytest.fixture(scope="module")
-def archive(fmus) -> pathlib.Path:
+def archive(fmu_dir) -> pathlib.Path:
     """build/cft.ssp, packed from the committed sources and the current FMUs."""
-    return ssp.pack(REPO / "build" / "cft.ssp", fmus)
+    return ssp.pack(REPO / "build" / "cft.ssp", fmu_dir)
 
 
 @pytest.fixture(scope="module")
-def rust(tmp_path_factory, fmus) -> dict[str, dict[str, np.ndarray]]:
+def rust(tmp_path_factory, fmu_dir, cosim) -> dict[str, dict[str, np.ndarray]]:
     """The Rust master's signals of sets b-adaptive and b-non-adaptive over T_END, every sample."""
-    cosim = str(runner.ensure_cosim())
     out = {}
     for set_name in ("b-adaptive", "b-non-adaptive"):
         scen, variant = ssp.SETS[set_name]
         keep = tmp_path_factory.mktemp(set_name)
         row = runner.run_case({"scenario": f"scenarios/{scen}.toml", "variant": variant, "duration": T_END,
-                               "windows": [], "record_every": 1}, cosim=cosim, fmus=str(fmus), keep=str(keep))
+                               "windows": [], "record_every": 1}, cosim=cosim, fmus=str(fmu_dir), keep=str(keep))
         assert row["status"] == "ok", row
         with open(keep / "case0" / "case0" / "signals.csv", newline="") as f:
             rows = list(csv.reader(f))
@@ -83,8 +71,8 @@ JACOBI_TOL = 1e-3
 # ------------------------------------------------------------------------------ the files
 
 
-def test_committed_sources_are_what_the_generator_writes_from_the_scenarios(fmus):
-    want = ssp.sources(fmus)
+def test_committed_sources_are_what_the_generator_writes_from_the_scenarios(fmu_dir):
+    want = ssp.sources(fmu_dir)
     have = {p.relative_to(ssp.SOURCES).as_posix(): p.read_bytes()
             for p in ssp.SOURCES.rglob("*") if p.is_file()}
     assert sorted(have) == sorted(want), "run `python -m tools.tuning ssp --sources`"
@@ -92,12 +80,12 @@ def test_committed_sources_are_what_the_generator_writes_from_the_scenarios(fmus
         assert have[rel] == want[rel], f"{rel} is stale: run `python -m tools.tuning ssp --sources`"
 
 
-def test_archive_holds_the_ssd_the_two_fmus_and_every_parameter_set(archive, fmus):
+def test_archive_holds_the_ssd_the_two_fmus_and_every_parameter_set(archive, fmu_dir):
     with zipfile.ZipFile(archive) as z:
         names = set(z.namelist())
         assert "SystemStructure.ssd" in names
         for f in ssp.FMU_FILES.values():
-            assert z.read(f"resources/{f}") == (fmus / f).read_bytes()
+            assert z.read(f"resources/{f}") == (fmu_dir / f).read_bytes()
         for set_name in ssp.SETS:
             for comp in ssp.COMPONENTS:
                 assert f"resources/{set_name}/{comp}.ssv" in names
@@ -136,7 +124,7 @@ def test_every_parameter_set_carries_its_scenarios_start_values(archive):
         assert [s.name for s in sets] == list(ssp.SETS), comp.name
         for s in sets:
             scen, variant = ssp.SETS[s.name]
-            given = scenario.load(REPO / "scenarios" / f"{scen}.toml").start_values(variant)[comp.name]
+            given = scenario.load(REPO / "scenarios" / f"{scen}.toml").variant(variant)[comp.name]
             values = {p.name: p for p in s.parameters}
             for name, value in given.items():
                 p = values[name]

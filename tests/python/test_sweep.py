@@ -1,4 +1,4 @@
-"""The sweep and tuning tool (tools/tuning, issue 9) end to end: a grid file through the
+"""The sweep and tuning tool (tools/tuning) end to end: a grid file through the
 command line on a Dask LocalCluster (2 workers, 1 thread each), one Rust-master run per task,
 into a results table whose stability flag separates known-stable from known-unstable
 set-ups; and the tuner's bookkeeping on a tiny search.
@@ -23,25 +23,15 @@ import tomllib
 
 import pytest
 
-REPO = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO))
-
-from tools.tuning import runner, scenario, sweep, tune  # noqa: E402
-
-
-@pytest.fixture(scope="module")
-def cosim() -> str:
-    """The Rust master ($CFT_COSIM, else target/release/cft-cosim, built if missing)."""
-    return str(runner.ensure_cosim())
+from tools.cftsync import scenario
+from tools.cftsync.paths import REPO
+from tools.tuning import runner, sweep, tune
 
 
 @pytest.fixture(scope="module")
-def fmus() -> str:
-    d = runner.default_fmus()
-    for f in ("cft_plant.fmu", "cft_controller.fmu"):
-        if not (d / f).is_file():
-            pytest.fail(f"{d / f} missing: cargo run -p fmu-pack --release -- --out {d}")
-    return str(d)
+def fmus(fmu_dir) -> str:
+    """The FMU folder as the tools take it (a string)."""
+    return str(fmu_dir)
 
 
 GRID = """
@@ -120,7 +110,7 @@ def test_stability_map_is_a_png(table):
 
 def test_overrides_write_a_scenario_the_toml_reader_gives_back():
     base = scenario.load(REPO / "scenarios" / "b-adaptation.toml")
-    values = base.start_values("non-adaptive")
+    values = base.variant("non-adaptive")
     scenario.apply_overrides(values, {"k": [[0.0, 0.0], [5.0, 0.3]], "Kp[1]": 1500.0,
                                       "plant2.noise_std[1]": 1e-4, "controller.law": 4})
     text = scenario.to_toml("t", "d", 10.0, 5e-4, 7, 1, [(1.0, 2.0)], values)
@@ -132,7 +122,7 @@ def test_overrides_write_a_scenario_the_toml_reader_gives_back():
         assert doc[c]["joint_mode[1]"] == 2  # the variant's override survives
     assert doc["plant2"]["noise_std[1]"] == 1e-4 and "noise_std[1]" not in doc["plant1"]
     assert doc["window"] == [{"from": 1.0, "to": 2.0}] and doc["record_every"] == 7
-    constant = base.start_values("adaptive")
+    constant = base.variant("adaptive")
     scenario.apply_overrides(constant, {"k": 0.4})
     assert constant["controller1"]["k_schedule_n"] == 0 and constant["controller1"]["k"] == 0.4
     assert not any(key.startswith("k_schedule_t") for key in constant["controller1"])

@@ -1,4 +1,4 @@
-"""Gain tuning at scale for the two-robot CFT co-simulation (issue 9).
+"""Gain tuning at scale for the two-robot CFT co-simulation.
 
 `python -m tools.tuning sweep --grid grid.toml --out results.csv` evaluates a grid of gains,
 k and laws; `python -m tools.tuning tune --spec tune.toml --out results.csv` searches gains

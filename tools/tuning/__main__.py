@@ -1,4 +1,4 @@
-"""Command line: `python -m tools.tuning {sweep,tune,plot,ssp} ...` from the repository root."""
+"""Command line: `python -m tools.tuning {sweep,tune,plot,sensitivity,ssp} ...` from the repository root."""
 
 from __future__ import annotations
 
@@ -15,8 +15,16 @@ def _dask_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scheduler", help="tcp://host:port of a running Dask scheduler (default: a LocalCluster)")
     p.add_argument("--workers", type=int, default=2, help="LocalCluster workers (default 2)")
     p.add_argument("--threads", type=int, default=1, help="threads per LocalCluster worker (default 1)")
+    p.add_argument("--no-ship", action="store_true",
+                   help="with --scheduler: the workers use the client's paths (a shared file system) instead of "
+                        "receiving the code, the master and the FMUs through Dask")
     p.add_argument("--cosim", help=f"the Rust master (default $CFT_COSIM or {runner.default_cosim()})")
     p.add_argument("--fmus", help=f"folder of the .fmu files (default $CFT_FMU_DIR or {runner.default_fmus()})")
+
+
+def ship(a: argparse.Namespace) -> bool:
+    """Ship code, master and FMUs through Dask: with --scheduler, unless --no-ship."""
+    return bool(a.scheduler) and not a.no_ship
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -50,6 +58,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--compare-plot", help="PNG: |column| of the --signals runs over time")
     p.add_argument("--title", default="", help="title of --compare-plot")
 
+    p = sub.add_parser("sensitivity", help="adaptation factors of scenario (b) against omega, Gamma, run length")
+    p.add_argument("--out", default="docs/sensitivity/runs.csv", help="runs table (CSV, appended; done ids skipped)")
+    p.add_argument("--keep", default="build/sensitivity", help="folder for the long runs' outputs")
+    p.add_argument("--factors", default="docs/sensitivity/factors.csv", help="factor table (CSV)")
+    p.add_argument("--plot", default="docs/img/sensitivity.png", help="figure (PNG)")
+    p.add_argument("--no-run", action="store_true", help="only reduce an existing --out")
+    _dask_args(p)
+
     p = sub.add_parser("ssp", help="build the SSP archive (systems/ssp + FMUs)")
     p.add_argument("--out", default=str(runner.REPO / "build" / "cft.ssp"))
     p.add_argument("--fmus", help=f"folder of the .fmu files (default {runner.default_fmus()})")
@@ -82,10 +98,22 @@ def main(argv: list[str] | None = None) -> int:
         return 0
 
     started = time.monotonic()
+    if a.cmd == "sensitivity":
+        from . import sensitivity as sn
+        out = pathlib.Path(a.out)
+        if not a.no_run:
+            with sweep.dask_client(a.scheduler, a.workers, a.threads) as client:
+                sn.run(client, out, pathlib.Path(a.keep).resolve(), a.cosim, a.fmus,
+                       sweep.progress(len(sn.plan())), ship(a))
+        items = sn.factors(sn.read_runs(out))
+        sn.write_factors(items, pathlib.Path(a.factors))
+        sn.plot(items, pathlib.Path(a.plot))
+        print(f"{len(items)} factor lines in {a.factors}, figure {a.plot} ({time.monotonic() - started:.0f} s)")
+        return 0
     if a.cmd == "sweep":
         cases = sweep.expand_grid(sweep.load_spec(a.grid))
         with sweep.dask_client(a.scheduler, a.workers, a.threads) as client:
-            rows = sweep.run_cases(client, cases, a.cosim, a.fmus, sweep.progress(len(cases)))
+            rows = sweep.run_cases(client, cases, a.cosim, a.fmus, sweep.progress(len(cases)), ship(a))
         sweep.write_csv(rows, a.out)
         if a.stability_map:
             plots.stability_map(rows, a.stability_map)
@@ -97,12 +125,12 @@ def main(argv: list[str] | None = None) -> int:
     total = int(spec.get("batch", 6)) * int(spec.get("generations", 6)) + 2
     report = sweep.progress(total)
     with sweep.dask_client(a.scheduler, a.workers, a.threads) as client:
-        rows = tune.search(client, spec, a.cosim, a.fmus, report)
+        rows = tune.search(client, spec, a.cosim, a.fmus, report, ship(a))
         sweep.write_csv(rows, a.out)
         best = tune.best_row(rows)
         checked = ratios = None
         if best is not None and "verify" in spec:
-            checked, ratios = tune.verify(client, spec, best, a.cosim, a.fmus, report)
+            checked, ratios = tune.verify(client, spec, best, a.cosim, a.fmus, report, ship(a))
             if a.verify_out:
                 sweep.write_csv(checked, a.verify_out)
     text = tune.summary(spec, rows, checked, ratios)

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import csv
 import math
-import os
 import pathlib
 import re
 import shutil
@@ -32,9 +31,9 @@ import tempfile
 import time
 from typing import Any
 
-from . import scenario as sc
+from ..cftsync import paths
+from ..cftsync import scenario as sc
 
-REPO = pathlib.Path(__file__).resolve().parents[2]
 INDEX_SIGNALS = ("e11", "e22", "e21", "s1", "s2")
 
 #: Limits of the stability checks: |s| and |e| beyond several times the trajectory's
@@ -42,29 +41,9 @@ INDEX_SIGNALS = ("e11", "e22", "e21", "s1", "s2")
 #: (or of the wrong sign). Stable runs stay far below: the largest |s| seen in a finished,
 #: non-drifting run was 0.052 (scenario (b) non-adaptive, i.e. frozen estimates, 1000 s).
 LIMITS = {"s_max": 0.5, "e_max": 1.0, "theta_ratio": 10.0}
-
-
-def default_cosim() -> pathlib.Path:
-    """$CFT_COSIM, else <$CARGO_TARGET_DIR or <repo>/target>/release/cft-cosim."""
-    if "CFT_COSIM" in os.environ:
-        return pathlib.Path(os.environ["CFT_COSIM"])
-    target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", REPO / "target"))
-    return (target if target.is_absolute() else REPO / target) / "release" / "cft-cosim"
-
-
-def ensure_cosim() -> pathlib.Path:
-    """default_cosim(), built with `cargo build --release -p cft-cosim` if it is missing."""
-    exe = default_cosim()
-    if not exe.is_file():
-        subprocess.run(["cargo", "build", "--release", "-q", "-p", "cft-cosim"], cwd=REPO, check=True)
-        if not exe.is_file():
-            raise FileNotFoundError(f"{exe}: not there after cargo build")
-    return exe
-
-
-def default_fmus() -> pathlib.Path:
-    given = os.environ.get("CFT_FMU_DIR")
-    return (REPO / given) if given else REPO / "build" / "fmus"
+default_cosim = paths.cosim_binary
+ensure_cosim = paths.ensure_cosim
+default_fmus = paths.fmu_dir
 
 
 def window_label(w: tuple[float, float]) -> str:
@@ -83,17 +62,27 @@ def case_windows(base: sc.Scenario, duration: float, windows: list | None) -> li
 
 
 def build_scenario(case: dict[str, Any]) -> tuple[str, str, list[tuple[float, float]]]:
-    """(scenario name, TOML text, windows) of a case dict (see :func:`run_case`)."""
-    base = sc.load(REPO / case["scenario"] if not os.path.isabs(case["scenario"]) else case["scenario"])
+    """(scenario name, TOML text, windows) of a case dict (see :func:`run_case`): the case's
+    own ``toml`` if it has one (written by :func:`prepare` where the scenario files are)."""
+    if "toml" in case:
+        name, text, windows = case["toml"]
+        return name, text, [(float(a), float(b)) for a, b in windows]
+    base = sc.load(paths.from_root(case["scenario"]))
     duration = float(case.get("duration") or base.duration)
     windows = case_windows(base, duration, case.get("windows"))
-    values = base.start_values(case.get("variant"))
+    values = base.variant(case.get("variant"))
     sc.apply_overrides(values, case.get("params", {}))
     name = f"case{int(case.get('id', 0))}"
     text = sc.to_toml(name, f"{base.name} {case.get('variant') or ''} {case.get('params', {})}",
                       duration, base.step, int(case.get("record_every") or base.record_every),
                       base.index_joint, windows, values)
     return name, text, windows
+
+
+def prepare(case: dict[str, Any]) -> dict[str, Any]:
+    """A copy of `case` that carries its scenario file's text (``toml``), so that the worker
+    that runs it needs no scenario file: built on the client, where the repository is."""
+    return {**case, "toml": build_scenario(case)}
 
 
 _FAIL = re.compile(r"at t = ([0-9.eE+-]+) s: (\S+): (.*)")
@@ -147,9 +136,11 @@ def run_case(case: dict[str, Any], cosim: str | None = None, fmus: str | None = 
     `case`: ``scenario`` (path, relative to the repository root or absolute), ``variant``
     (a variant name of the scenario, or None for the base), ``duration`` (s, default the
     scenario's), ``windows`` (list of [from, to], default the scenario's cut to the
-    duration), ``params`` (overrides, see tools.tuning.scenario), ``record_every``,
-    ``id``. `keep`: a folder to copy the run's output to (signals.csv, plots).
+    duration), ``params`` (overrides, see tools.cftsync.scenario), ``record_every``,
+    ``id``, ``keep`` (as the argument), ``toml`` (see :func:`prepare`). `keep`: a folder to copy the run's output to
+    (signals.csv, plots).
     """
+    keep = keep if keep is not None else case.get("keep")
     cosim = str(cosim or default_cosim())
     fmus = str(fmus or default_fmus())
     name, text, windows = build_scenario(case)
@@ -191,3 +182,12 @@ def is_stable(row: dict[str, Any], cols: list[str]) -> bool:
     if not all(math.isfinite(row[c]) for c in cols):
         return False
     return all(row[k] <= limit for k, limit in LIMITS.items())
+
+
+def run_case_shipped(case: dict[str, Any], bundle: Any, timeout: float = 3600.0) -> dict[str, Any]:
+    """run_case with the binary and FMUs of a shipped bundle (tools.tuning.shipping), unpacked
+    into this worker's cache on first use: for workers that share no file system with the client."""
+    from . import shipping
+
+    cosim, fmus = shipping.unpack(bundle)
+    return run_case(case, cosim=cosim, fmus=fmus, timeout=timeout)

@@ -34,11 +34,10 @@ import xml.etree.ElementTree as ET
 import zipfile
 from typing import Any
 
-from . import scenario as sc
-from .runner import REPO
+from ..cftsync import scenario as sc
+from ..cftsync.paths import FMU_FILES, REPO
 
 SOURCES = REPO / "systems" / "ssp"
-FMU_FILES = {"plant": "cft_plant.fmu", "controller": "cft_controller.fmu"}
 COMPONENTS = {"plant1": "plant", "plant2": "plant", "controller1": "controller", "controller2": "controller"}
 JOINTS = range(1, 5)
 STEP = 5e-4
@@ -193,7 +192,7 @@ def set_values() -> dict[str, dict[str, dict[str, Any]]]:
     """set name -> component -> the scenario's start values (as in the TOML files)."""
     out = {}
     for set_name, (scen_name, variant) in SETS.items():
-        out[set_name] = sc.load(REPO / "scenarios" / f"{scen_name}.toml").start_values(variant)
+        out[set_name] = sc.load(REPO / "scenarios" / f"{scen_name}.toml").variant(variant)
     return out
 
 

@@ -8,7 +8,7 @@ A grid file (TOML)::
     windows = [[30.0, 60.0]]                   # optional; default: the scenario's, cut
     record_every = 200                         # optional
 
-    [grid]                 # the cartesian product of these lists (names: tools.tuning.scenario)
+    [grid]                 # the cartesian product of these lists (names: tools.cftsync.scenario)
     law = [1, 4]
     k = [0.0, 0.5, 1.0]
     variant = ["adaptive", "non-adaptive"]     # a variant axis is allowed too
@@ -18,8 +18,12 @@ A grid file (TOML)::
 
 Each case is one `cft-cosim run` (tools.tuning.runner.run_case) submitted to a Dask
 scheduler: a LocalCluster (default 2 workers with 1 thread each, processes) or a running
-scheduler (``tcp://host:port``), whose workers must see the same repository path, master
-binary and FMUs (a shared file system) and have this repository on PYTHONPATH.
+scheduler (``tcp://host:port``). The client writes every case's scenario file itself
+(runner.prepare), so the workers never read scenarios/. With ``ship=True`` (the command
+line's default with ``--scheduler``) the code, the master binary and the FMUs are shipped
+through Dask (tools.tuning.shipping): the workers need neither this repository nor the
+files at the client's paths, only the Python packages of tests/python/requirements.txt.
+Without it (a LocalCluster, or ``--no-ship``) they use the client's paths.
 """
 
 from __future__ import annotations
@@ -85,15 +89,23 @@ def dask_client(scheduler: str | None = None, workers: int = 2, threads: int = 1
 
 
 def run_cases(client: Any, cases: list[dict[str, Any]], cosim: str | None = None,
-              fmus: str | None = None, on_row: Callable[[dict[str, Any]], None] | None = None
-              ) -> list[dict[str, Any]]:
-    """Run every case as one Dask task; rows in case order. `on_row` sees each as it lands."""
+              fmus: str | None = None, on_row: Callable[[dict[str, Any]], None] | None = None,
+              ship: bool = False) -> list[dict[str, Any]]:
+    """Run every case as one Dask task; rows in case order. `on_row` sees each as it lands.
+    `ship`: send the code, binary and FMUs through Dask (see the module doc)."""
     from dask.distributed import as_completed
 
     cosim = str(pathlib.Path(cosim or runner.default_cosim()).resolve())
     fmus = str(pathlib.Path(fmus or runner.default_fmus()).resolve())
-    futures = client.map(runner.run_case, cases, cosim=cosim, fmus=fmus, pure=False,
-                         key=[f"cft-case-{c['id']}-{id(cases)}" for c in cases])
+    prepared = [runner.prepare(c) for c in cases]
+    keys = [f"cft-case-{c['id']}-{id(cases)}" for c in cases]
+    if ship:
+        from . import shipping
+
+        bundle = shipping.ship(client, cosim, fmus)
+        futures = client.map(runner.run_case_shipped, prepared, bundle=bundle, pure=False, key=keys)
+    else:
+        futures = client.map(runner.run_case, prepared, cosim=cosim, fmus=fmus, pure=False, key=keys)
     rows = []
     for fut in as_completed(futures):
         row = fut.result()

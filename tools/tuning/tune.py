@@ -26,7 +26,7 @@ A tuning file (TOML)::
     shrink = 0.7
     seed = 1
 
-    [params."Kp[1]"]                    # any override name of tools.tuning.scenario
+    [params."Kp[1]"]                    # any override name of tools.cftsync.scenario
     low = 300.0
     high = 10000.0
     log = true
@@ -102,7 +102,7 @@ def case(spec: dict[str, Any], cid: int, params: dict[str, Any], **over: Any) ->
 
 
 def search(client: Any, spec: dict[str, Any], cosim: str | None = None, fmus: str | None = None,
-           on_row: Callable[[dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
+           on_row: Callable[[dict[str, Any]], None] | None = None, ship: bool = False) -> list[dict[str, Any]]:
     """Every evaluation of the search, with `generation`, `role` and `objective` columns."""
     params = parse_params(spec)
     signals = list(spec.get("objective", ["e11", "e22", "e21"]))
@@ -130,7 +130,7 @@ def search(client: Any, spec: dict[str, Any], cosim: str | None = None, fmus: st
         for role, u in points:
             values = {} if u is None else {p.name: p.value(x) for p, x in zip(params, u)}
             cases.append(case(spec, len(rows) + len(cases), values))
-        results = sweep.run_cases(client, cases, cosim, fmus, on_row)
+        results = sweep.run_cases(client, cases, cosim, fmus, on_row, ship)
         for (role, u), row in zip(points, results):
             row["generation"], row["role"] = g, role
             row["objective"] = objective(row, signals, window)
@@ -146,13 +146,14 @@ def best_row(rows: list[dict[str, Any]]) -> dict[str, Any] | None:
 
 
 def verify(client: Any, spec: dict[str, Any], best: dict[str, Any], cosim: str | None = None,
-           fmus: str | None = None, on_row: Callable[[dict[str, Any]], None] | None = None
-           ) -> tuple[list[dict[str, Any]], dict[str, float]]:
+           fmus: str | None = None, on_row: Callable[[dict[str, Any]], None] | None = None,
+           ship: bool = False) -> tuple[list[dict[str, Any]], dict[str, float]]:
     """Baseline and `best` on the [verify] settings: (their two rows, baseline/tuned per index)."""
     names = [p.name for p in parse_params(spec)]
     over = {k: v for k, v in spec.get("verify", {}).items() if k in sweep.CASE_KEYS}
     tuned = {n: best[n] for n in names}
-    rows = sweep.run_cases(client, [case(spec, 0, {}, **over), case(spec, 1, tuned, **over)], cosim, fmus, on_row)
+    rows = sweep.run_cases(client, [case(spec, 0, {}, **over), case(spec, 1, tuned, **over)], cosim, fmus, on_row,
+                           ship)
     rows[0]["role"], rows[1]["role"] = "baseline", "tuned"
     ratios = {}
     for col in [c for c in rows[0] if "@" in c]:

@@ -8,7 +8,7 @@ from a scenario file so that the scenario stays the one source of the start valu
   plant i's tau) and the step size.
 * `connections()` is that wiring as (source, sink) pairs of "instance.variable" names.
 
-`python tests/python/cosim_systems.py` rewrites the shipped file
+`python -m tools.systems` (from the repository root) rewrites the shipped file
 systems/b-adaptation/OspSystemStructure.xml (scenario b, variant "adaptive"); the test
 suite checks that the shipped file is what this module writes.
 """
@@ -19,7 +19,9 @@ import os
 import pathlib
 from xml.sax.saxutils import quoteattr
 
-from cosim_fmpy import INSTANCES, REPO, Fmu, Scenario, fmu_dir, load_fmus, load_scenario
+from .cftsync.fmu import Fmu, load_fmus
+from .cftsync.paths import REPO, fmu_dir
+from .cftsync.scenario import INSTANCES, Scenario, load
 
 SYSTEMS = REPO / "systems"
 SHIPPED_OSP = SYSTEMS / "b-adaptation" / "OspSystemStructure.xml"
@@ -59,7 +61,7 @@ def osp_system_structure(scenario: Scenario, variant: str | None, plant: Fmu, co
     setup = scenario.variant(variant)
     step = repr(scenario.step)
     out = ['<?xml version="1.0" encoding="utf-8"?>',
-           f"<!-- Scenario {scenario.name}, variant {variant}: written by tests/python/cosim_systems.py"
+           f"<!-- Scenario {scenario.name}, variant {variant}: written by tools/systems.py"
            " from the scenario file; do not edit by hand. -->",
            '<OspSystemStructure xmlns="http://opensimulationplatform.com/MSMI/OSPSystemStructure" version="0.1">',
            "  <StartTime>0.0</StartTime>",
@@ -94,10 +96,10 @@ def shipped_osp_text(plant: Fmu, controller: Fmu) -> str:
     relative to it, in <repo>/build/fmus."""
     rel = pathlib.Path(os.path.relpath(REPO / "build" / "fmus", SHIPPED_OSP.parent))
     sources = {"plant": (rel / "cft_plant.fmu").as_posix(), "controller": (rel / "cft_controller.fmu").as_posix()}
-    return osp_system_structure(load_scenario(SHIPPED_SCENARIO), SHIPPED_VARIANT, plant, controller, sources)
+    return osp_system_structure(load(SHIPPED_SCENARIO), SHIPPED_VARIANT, plant, controller, sources)
 
 
-if __name__ == "__main__":
+def main() -> None:
     p, c = load_fmus(fmu_dir())
     try:
         SHIPPED_OSP.parent.mkdir(parents=True, exist_ok=True)
@@ -106,3 +108,7 @@ if __name__ == "__main__":
     finally:
         p.close()
         c.close()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,8 +1,11 @@
-"""Scenario files (scenarios/*.toml, the format of crates/cft-cosim/src/scenario.rs): reading,
-overriding with sweep parameters, and writing them back for one `cft-cosim run`.
+"""The one reader (and writer) of the scenario files: scenarios/*.toml, the format of
+crates/cft-cosim/src/scenario.rs, with the same fields and defaults.
 
-A *case* is one co-simulation: a base scenario, one of its variants (or the base alone), a
-duration, error-index windows (eq. 4.7) and parameter overrides. Override names:
+A scenario is a base setup (start values per instance: plant1, plant2, controller1,
+controller2), optional variants (overrides of the base, one run each), a duration, a step,
+a record interval, the joint of the error indices and their windows (eq. 4.7).
+
+Sweeps (tools.tuning) override start values by name:
 
 * ``"Kp[1]"`` (no instance): both controllers;
 * ``"controller1.Kp[1]"``, ``"plant2.noise_std[1]"``: one instance;
@@ -14,14 +17,19 @@ duration, error-index windows (eq. 4.7) and parameter overrides. Override names:
 from __future__ import annotations
 
 import math
+import os
 import pathlib
 import tomllib
 from dataclasses import dataclass, field
 from typing import Any
 
+from .paths import SCENARIOS
+
 INSTANCES = ("plant1", "plant2", "controller1", "controller2")
 GROUPS = {"plant": ("plant1", "plant2"), "controller": ("controller1", "controller2")}
 K_SCHEDULE_MAX = 16  # breakpoints the controller FMU holds (k_schedule_t[1..16])
+H = 5e-4  # the report's 2 kHz sample time; the scenario files' default step
+KEYS = {"name", "description", "duration", "step", "record_every", "index_joint", "window", "variant"}
 
 
 @dataclass
@@ -36,35 +44,68 @@ class Scenario:
     index_joint: int
     windows: list[tuple[float, float]]
     setup: dict[str, dict[str, Any]]
+    #: variant name -> {instance: overrides}, in file order.
     variants: dict[str, dict[str, dict[str, Any]]] = field(default_factory=dict)
 
-    def start_values(self, variant: str | None) -> dict[str, dict[str, Any]]:
-        """The start values of a variant (base + its overrides), the base alone for None."""
-        out = {inst: dict(self.setup.get(inst, {})) for inst in INSTANCES}
-        if variant is not None:
-            if variant not in self.variants:
-                raise KeyError(f"scenario {self.name} has no variant {variant!r} "
-                               f"(it has {sorted(self.variants)})")
-            for inst, values in self.variants[variant].items():
-                out[inst].update(values)
-        return out
+    def variant(self, name: str | None = None) -> dict[str, dict[str, Any]]:
+        """The start values of a variant (base + its overrides); the base alone for None."""
+        if name is None:
+            return merge(self.setup)
+        if name not in self.variants:
+            raise KeyError(f"scenario {self.name} has no variant {name!r} (it has {list(self.variants)})")
+        return merge(self.setup, self.variants[name])
+
+    def runs(self) -> list[tuple[str, dict[str, dict[str, Any]]]]:
+        """As the Rust master: one run per variant, or the base alone (named after the scenario)."""
+        if not self.variants:
+            return [(self.name, self.variant())]
+        return [(v, self.variant(v)) for v in self.variants]
 
 
-def load(path: str | pathlib.Path) -> Scenario:
+def merge(setup: dict[str, dict[str, Any]], *overrides: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """A copy of `setup` with every value of each override put on top, per instance."""
+    out = {inst: dict(setup.get(inst, {})) for inst in INSTANCES}
+    for over in overrides:
+        for inst, values in over.items():
+            if inst not in INSTANCES:
+                raise KeyError(f"unknown instance {inst!r} (expected one of {INSTANCES})")
+            out[inst].update(values)
+    return out
+
+
+def resolve(path: str | os.PathLike) -> pathlib.Path:
+    """A scenario path: a bare name means <root>/scenarios/<name>.toml."""
     path = pathlib.Path(path)
-    with open(path, "rb") as f:
-        doc = tomllib.load(f)
+    return SCENARIOS / f"{path}.toml" if not path.suffix and len(path.parts) == 1 else path
+
+
+def parse(doc: dict[str, Any], origin: str = "scenario") -> Scenario:
+    """A Scenario from a parsed TOML document; unknown top-level keys are an error."""
+    unknown = set(doc) - KEYS - set(INSTANCES)
+    if unknown:
+        raise ValueError(f"{origin}: unknown keys {sorted(unknown)}")
     return Scenario(
         name=doc["name"],
         description=doc.get("description", ""),
         duration=float(doc["duration"]),
-        step=float(doc.get("step", 5e-4)),
+        step=float(doc.get("step", H)),
         record_every=int(doc.get("record_every", 20)),
         index_joint=int(doc.get("index_joint", 1)),
         windows=[(float(w["from"]), float(w["to"])) for w in doc.get("window", [])],
         setup={inst: dict(doc.get(inst, {})) for inst in INSTANCES},
         variants={v["name"]: {i: dict(v[i]) for i in INSTANCES if i in v} for v in doc.get("variant", [])},
     )
+
+
+def load(path: str | os.PathLike) -> Scenario:
+    """Read a scenario file (a bare name means <root>/scenarios/<name>.toml)."""
+    path = resolve(path)
+    with open(path, "rb") as f:
+        return parse(tomllib.load(f), str(path))
+
+
+def loads(text: str) -> Scenario:
+    return parse(tomllib.loads(text))
 
 
 def targets(name: str) -> tuple[tuple[str, ...], str]:

@@ -1,7 +1,9 @@
-"""An independent reference model of the CFT robot, for the plant FMU's accuracy test.
+"""An independent reference model of the CFT robot, for the plant FMU's accuracy test
+(tests/python/test_plant_accuracy.py) and the code generator tools/dynamics_codegen.py.
 
-Written from the report (Appendix A, Table B.1, eq. 2.3, eq. 4.1, Table 4.1) and the
-team's note on its OCR defects (shared/notes/cft-model.md), without looking at the Rust code:
+Written from the report (Appendix A, Table B.1, eq. 2.3, eq. 4.1, Table 4.1) and the list
+of its OCR defects and their repairs (R1-R10, P1-P3, the ones crates/cft-model cites), without
+looking at the Rust code:
 
 * M(q): the ten entries of Appendix A typed as sympy expressions, with the note's plain
   repairs R1-R4, R8 and the physics corrections P1 (M22 sign) and P3 (M34 tail); a constant
@@ -414,3 +416,16 @@ def inverse_kinematics(xc, elbow_sign=-1.0):
 def table_4_1_start():
     """The Table 4.1 start on the q5 < 0 branch."""
     return inverse_kinematics(TABLE_4_1_X0, -1.0)
+
+
+#: The set-point step of the closed-loop accuracy check (tests/python/test_plant_accuracy.py,
+#: tools/plant_tolerance_sweep.py): q_ref = Table 4.1 start + this, per joint (m, rad, rad, rad).
+SETPOINT_STEP = np.array([0.01, 0.02, 0.02, -0.02])
+
+
+def pd_controller(model, q_ref):
+    """tau_n = g(q_n) + Kp (q_ref - q_n) - Kd qd_n (eqs. 4.3, 4.4), from the true state."""
+    def tau(x):
+        q, qd = x[:4], x[4:]
+        return model.gravity(q) + KP @ (q_ref - q) - KD @ qd
+    return tau
