@@ -8,6 +8,7 @@ import pathlib
 import sys
 import time
 
+from ..cftsync import paths
 from . import plots, runner, sweep, tune
 
 
@@ -67,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     _dask_args(p)
 
     p = sub.add_parser("ssp", help="build the SSP archive (systems/ssp + FMUs)")
-    p.add_argument("--out", default=str(runner.REPO / "build" / "cft.ssp"))
+    p.add_argument("--out", default=str(paths.REPO / "build" / "cft.ssp"))
     p.add_argument("--fmus", help=f"folder of the .fmu files (default {runner.default_fmus()})")
     p.add_argument("--sources", action="store_true",
                    help="first regenerate systems/ssp/*.ssd/*.ssv from scenarios/*.toml and the FMUs")

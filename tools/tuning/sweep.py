@@ -90,19 +90,21 @@ def dask_client(scheduler: str | None = None, workers: int = 2, threads: int = 1
 
 def run_cases(client: Any, cases: list[dict[str, Any]], cosim: str | None = None,
               fmus: str | None = None, on_row: Callable[[dict[str, Any]], None] | None = None,
-              ship: bool = False) -> list[dict[str, Any]]:
+              ship: bool = False, bundle: Any = None) -> list[dict[str, Any]]:
     """Run every case as one Dask task; rows in case order. `on_row` sees each as it lands.
-    `ship`: send the code, binary and FMUs through Dask (see the module doc)."""
+    `ship`: send the code, binary and FMUs through Dask (see the module doc); `bundle`: a
+    bundle already shipped (the Future of tools.tuning.shipping.ship), implies `ship`."""
     from dask.distributed import as_completed
 
     cosim = str(pathlib.Path(cosim or runner.default_cosim()).resolve())
     fmus = str(pathlib.Path(fmus or runner.default_fmus()).resolve())
     prepared = [runner.prepare(c) for c in cases]
     keys = [f"cft-case-{c['id']}-{id(cases)}" for c in cases]
-    if ship:
+    if ship and bundle is None:
         from . import shipping
 
         bundle = shipping.ship(client, cosim, fmus)
+    if bundle is not None:
         futures = client.map(runner.run_case_shipped, prepared, bundle=bundle, pure=False, key=keys)
     else:
         futures = client.map(runner.run_case, prepared, cosim=cosim, fmus=fmus, pure=False, key=keys)
