@@ -25,6 +25,7 @@ needs no Python; regenerate it with
 from __future__ import annotations
 
 import argparse
+import pathlib
 import time
 
 import sympy as sp
