@@ -12,7 +12,6 @@ For each .fmu in $CFT_FMU_DIR (relative paths from the repository root; default
 An empty or missing folder is a failure, never a skip: no FMU means nothing was tested.
 """
 
-import os
 import pathlib
 import shutil
 import subprocess
@@ -24,13 +23,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
-REPO_ROOT = pathlib.Path(__file__).resolve().parents[2]
-
-
-def fmu_dir() -> pathlib.Path:
-    given = os.environ.get("CFT_FMU_DIR")
-    return REPO_ROOT / given if given else REPO_ROOT / "build" / "fmus"
-
+from tools.cftsync.paths import fmu_dir
 
 FMUS = sorted(fmu_dir().glob("*.fmu"))
 # With no FMU, one placeholder parameter makes every test run and fail (instead of pytest

@@ -28,12 +28,6 @@ from tools.cftsync.paths import REPO
 from tools.tuning import runner, sweep, tune
 
 
-@pytest.fixture(scope="module")
-def fmus(fmu_dir) -> str:
-    """The FMU folder as the tools take it (a string)."""
-    return str(fmu_dir)
-
-
 GRID = """
 scenario = "scenarios/b-adaptation.toml"
 variant = "adaptive"
@@ -49,13 +43,13 @@ k = [0.0, 1.5]
 
 
 @pytest.fixture(scope="module")
-def table(tmp_path_factory, cosim, fmus) -> tuple[list[dict], pathlib.Path]:
+def table(tmp_path_factory, cosim, fmu_dir) -> tuple[list[dict], pathlib.Path]:
     tmp = tmp_path_factory.mktemp("sweep")
     (tmp / "grid.toml").write_text(GRID)
     out, png = tmp / "results.csv", tmp / "map.png"
     subprocess.run([sys.executable, "-m", "tools.tuning", "sweep", "--grid", str(tmp / "grid.toml"),
                     "--out", str(out), "--stability-map", str(png), "--workers", "2", "--threads", "1",
-                    "--cosim", cosim, "--fmus", fmus], cwd=REPO, check=True)
+                    "--cosim", cosim, "--fmus", str(fmu_dir)], cwd=REPO, check=True)
     return sweep.read_csv(out), png
 
 
@@ -159,12 +153,12 @@ windows = [[3.0, 4.0]]
 """
 
 
-def test_tuner_evaluates_baseline_and_proposals_and_verifies_the_best(tmp_path, cosim, fmus):
+def test_tuner_evaluates_baseline_and_proposals_and_verifies_the_best(tmp_path, cosim, fmu_dir):
     spec = tomllib.loads(TUNE)
     with sweep.dask_client(workers=2, threads=1) as client:
-        rows = tune.search(client, spec, cosim, fmus)
+        rows = tune.search(client, spec, cosim, str(fmu_dir))
         best = tune.best_row(rows)
-        checked, ratios = tune.verify(client, spec, best, cosim, fmus)
+        checked, ratios = tune.verify(client, spec, best, cosim, str(fmu_dir))
     assert len(rows) == 6
     assert [r["role"] for r in rows].count("baseline") == 1
     assert [r["generation"] for r in rows] == [0, 0, 0, 1, 1, 1]

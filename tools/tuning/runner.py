@@ -75,7 +75,7 @@ def build_scenario(case: dict[str, Any]) -> tuple[str, str, list[tuple[float, fl
     name = f"case{int(case.get('id', 0))}"
     text = sc.to_toml(name, f"{base.name} {case.get('variant') or ''} {case.get('params', {})}",
                       duration, base.step, int(case.get("record_every") or base.record_every),
-                      base.index_joint, windows, values)
+                      base.index_joint, windows, values, base.robots(case.get("variant")))
     return name, text, windows
 
 
