@@ -92,7 +92,7 @@ def test_archive_holds_the_ssd_the_two_fmus_and_every_parameter_set(archive, fmu
 
 
 def expected_connections() -> set[tuple[str, str, str, str]]:
-    """The wiring of the brief, written out independently of tools/tuning/ssp.py."""
+    """The wiring of the 2+2 system, written out independently of tools/tuning/ssp.py."""
     out = set()
     for i in (1, 2):
         for j in range(1, 5):
