@@ -7,8 +7,8 @@ one line of Dask tasks (one `cft-cosim run` per task, tools.tuning.runner):
 
 * ``omega``: the angular frequency ω of the desired trajectory in both controllers, 1000 s
   runs, both variants (the printed text: 0.2 rad/s; the 0.2 Hz reading: 2π·0.2 = 1.2566 rad/s);
-* ``gamma``: every q1 entry of Γ (eq. 4.5, both robots) times one scale, at ω = 0.2 rad/s,
-  1000 s, adaptive only (the non-adaptive run freezes θ̂, so Γ does not enter it); also the
+* ``gamma``: every q1 entry of Γ (eq. 4.5, both robots) times one scale, at ω = 0.2 rad/s
+  and at ω = 2π·0.2 rad/s, 1000 s, adaptive only (the non-adaptive run freezes θ̂, so Γ does not enter it); also the
   case ``bf-rate``: only Γ[5] = Γ[9] = 4e-4 (B_f adapted 10× faster), B_v as printed;
 * ``length``: 5000 s runs at both readings, both variants, with error-index windows
   [L − 50, L] for L = 1000, 1500, …, 5000, so that one long run gives every length. These
@@ -80,6 +80,9 @@ def plan() -> list[dict[str, Any]]:
     add("gamma", "adaptive", OMEGA_PRINTED, 1000.0, [[950.0, 1000.0]],
         {"controller1.Gamma[5]": 4e-4, "controller1.Gamma[9]": 4e-4,
          "controller2.Gamma[5]": 4e-4, "controller2.Gamma[9]": 4e-4}, "bf-rate")
+    for scale in GAMMA_SCALES:  # the Γ axis again under the 0.2 Hz reading
+        if scale != 1.0:
+            add("gamma", "adaptive", OMEGA_HZ, 1000.0, [[950.0, 1000.0]], gamma_params(scale), scale)
     return cases
 
 
@@ -175,6 +178,8 @@ def factors(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
         line("omega", omega, "1.0", 1000.0)
     for scale in [*GAMMA_SCALES, "bf-rate"]:
         line("gamma", OMEGA_PRINTED, str(float(scale)) if scale != "bf-rate" else scale, 1000.0)
+    for scale in GAMMA_SCALES:
+        line("gamma", OMEGA_HZ, str(float(scale)), 1000.0)
     for omega in (OMEGA_PRINTED, OMEGA_HZ):
         for length in LENGTHS:
             line("length", omega, "1.0", length)
@@ -245,10 +250,12 @@ def plot(items: list[dict[str, Any]], path: pathlib.Path) -> None:
     ax.set_xlabel("ω [rad/s] (dashed: 0.2 printed, 2π·0.2 the 0.2 Hz reading)")
     ax.set_title("against ω (1000 s, Γ of eq. 4.5)")
     ax = axes[1]
-    curves(ax, [it for it in items if it["axis"] == "gamma" and it["gamma_scale"] != "bf-rate"], "gamma_scale")
+    gamma = [it for it in items if it["axis"] == "gamma" and it["gamma_scale"] != "bf-rate"]
+    curves(ax, [it for it in gamma if math.isclose(it["omega"], OMEGA_PRINTED)], "gamma_scale", " (0.2 rad/s)")
+    curves(ax, [it for it in gamma if math.isclose(it["omega"], OMEGA_HZ)], "gamma_scale", " (0.2 Hz)", style="--s")
     ax.set_xscale("log")
     ax.set_xlabel("Γ scale (× eq. 4.5; the adaptation rate is Γ⁻¹)")
-    ax.set_title("against Γ (ω = 0.2 rad/s, 1000 s)")
+    ax.set_title("against Γ (1000 s)")
     ax = axes[2]
     curves(ax, [it for it in items if it["axis"] == "length" and math.isclose(it["omega"], OMEGA_PRINTED)],
            "length", " (0.2 rad/s)")
@@ -261,6 +268,7 @@ def plot(items: list[dict[str, Any]], path: pathlib.Path) -> None:
         report_lines(ax)
         ax.grid(True, which="both", alpha=0.3)
     axes[0].set_ylabel("factor: non-adaptive / adaptive index (dotted: the report's)")
+    axes[1].legend(fontsize=7, ncol=2)
     axes[2].legend(fontsize=7, ncol=2)
     axes[0].legend(fontsize=8)
     fig.suptitle("Scenario (b): adaptation factors of Table 4.1 (e11, e22, e21 over the last 50 s)")
