@@ -272,6 +272,10 @@ fn run(args: RunArgs) -> Result<(), Failure> {
                     let k = next.fetch_add(1, Ordering::Relaxed);
                     let Some((name, setup)) = runs.get(k) else { break };
                     let outcome = match &fmus {
+                        _ if interrupt::requested() => Outcome::Failed {
+                            message: format!("{name}: not run (interrupted before it started)"),
+                            partial: None,
+                        },
                         Err(e) => {
                             Outcome::Failed { message: format!("{name}: {e}"), partial: None }
                         }
