@@ -37,14 +37,15 @@
 //! - [`dynamics`]: M, C, g, forward/inverse dynamics, energies. The free functions are the
 //!   reference transcription of Appendix A; [`Dynamics`] is the same model with every
 //!   parameter-only quantity precomputed (one harmonic-series representation for M, Ṁ,
-//!   C q̇ and C v, exp-form friction, a 4×4 LDLᵀ solve): about 2.2× faster per
-//!   forward-dynamics evaluation, equal to rounding. Use it in loops.
+//!   C q̇ and C v, exp-form friction, a 4×4 LDLᵀ solve): faster per forward-dynamics
+//!   evaluation (measured in docs/performance.md), equal to rounding. Use it in loops.
 //! - [`friction`](mod@friction): f(q̇) and the regressor W(q̇).
 //! - [`kinematics`]: eq. 4.1, its inverse, eq. 2.1.
 //! - [`trajectory`]: Table 4.1 in joint space.
 
 pub mod dynamics;
 pub mod friction;
+pub mod joints;
 pub mod kinematics;
 pub mod parameters;
 pub mod trajectory;
@@ -63,6 +64,7 @@ pub use dynamics::{
     potential_energy, smallest_eigenvalue, tanh_exp_form, terms,
 };
 pub use friction::{friction, friction_jacobian_diagonal, friction_regressor};
+pub use joints::JOINT_NAMES;
 pub use kinematics::{
     Branch, ConstrainedCoordinates, KinematicsError, constrained_coordinates, joint_coordinates,
     joint_derivatives, tool_coordinates, tool_jacobian, tool_jacobian_dot_qd,
