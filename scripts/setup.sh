@@ -29,11 +29,11 @@ log() { printf 'setup: %s\n' "$*" >&2; }
 APT_PACKAGES=(libclang-dev binutils pkg-config libfontconfig1-dev libfreetype-dev fonts-dejavu-core libtbb12 llvm wine64)
 
 # `setup.sh --build-only` (scripts/run-main.sh): only the Debian packages that building the
-# FMUs and the master needs; no Python, no venv.
+# FMUs and the master needs (python3-venv for fmu-pack's cross-build tools); no test venv.
 BUILD_ONLY=0
 if [[ "${1:-}" == "--build-only" ]]; then
     BUILD_ONLY=1
-    APT_PACKAGES=(libclang-dev binutils pkg-config libfontconfig1-dev libfreetype-dev fonts-dejavu-core)
+    APT_PACKAGES=(libclang-dev binutils pkg-config libfontconfig1-dev libfreetype-dev fonts-dejavu-core python3-venv)
 fi
 missing=()
 for pkg in "${APT_PACKAGES[@]}"; do
