@@ -43,10 +43,15 @@ pub const DEFAULT_LOWPASS_CUTOFF: f64 = 50.0;
 pub const DEFAULT_OBSERVER_BANDWIDTH: f64 = 50.0;
 /// Default end of the error-index window: the largest double, i.e. "to the end of the run".
 pub const DEFAULT_INDEX_TO: f64 = f64::MAX;
-// Physical ranges of the parameters (declared as min/max below, so the runtime refuses a
-// value outside them at fmi2SetReal and the XML shows them). Each is orders of magnitude
-// wider than the report's values and narrow enough that nothing derived from it (θ̂(0), τ,
-// the trajectory) can overflow.
+// The parameters' domains, declared as min/max below: the runtime refuses a value outside
+// them at fmi2SetReal, the XML shows them, and every value inside is one the model accepts
+// (tests/declared_ranges.rs walks each bound and the next double on either side). Each is
+// orders of magnitude wider than the report's values and narrow enough that nothing derived
+// from it (θ̂(0), τ, the trajectory) can overflow. What involves several parameters at once
+// cannot be said by FMI 2.0 min/max and is checked at fmi2ExitInitializationMode
+// (`Config::validate`, naming the variables): the desired trajectory must stay in reach
+// (x0, amplitude, omega, phase, branch), the error-index window must not be empty
+// (index_from < index_to), the first k_schedule_n breakpoints must increase.
 /// Largest |k| (and |k_schedule_k|): the report uses 0 … 1, the chapter-3 law is unstable
 /// beyond k ≈ 1.
 pub const MAX_ABS_K: f64 = 100.0;
@@ -63,11 +68,17 @@ pub const MAX_LAMBDA: f64 = 1e4;
 pub const MAX_ABS_THETA_REL_ERROR: f64 = 1e3;
 /// Largest |theta_hat0| in the units of θ13..θ24 (Table B.1: 0.1 … 100).
 pub const MAX_ABS_THETA_HAT0: f64 = 1e6;
+/// Smallest estimator cut-off or observer bandwidth, Hz (a time constant of 5 years; 0 would
+/// be no estimator at all).
+pub const MIN_ESTIMATOR_HZ: f64 = 1e-9;
 /// Largest estimator cut-off or observer bandwidth, Hz (far above any sample rate).
 pub const MAX_ESTIMATOR_HZ: f64 = 1e6;
 /// Largest |x0| and |amplitude| of the desired tool trajectory, m or rad (the robot reaches
 /// less than 1 m).
 pub const MAX_ABS_TOOL: f64 = 100.0;
+/// Smallest ω, rad/s (a period of 200 years; 0 is no trajectory, and the reachability check
+/// of `Config::validate` samples one period).
+pub const MIN_OMEGA: f64 = 1e-9;
 /// Largest ω, rad/s (section 4.1: 0.2).
 pub const MAX_OMEGA: f64 = 1e4;
 /// Largest armature, kg or kg·m² (as in the plant FMU).
@@ -321,8 +332,8 @@ pub const INTERFACE: Interface = Interface {
             .element_notes(THETA_NOTES),
         Var::real("Lambda").array(4).fixed_parameter().start(Start::Real(&[-1.0])).min(-1.0).max(MAX_LAMBDA).units(&["1/s"])
             .describe("diag(Λ) of ż = ṡ + Λ s (eq. 5.5), used by the robust laws (law 2-5). −1 (the \
-                start) means the robot's eq. 5.16 value on every joint (robot 1: 5, robot 2: 2); \
-                otherwise the value, which must be >= 0. In effect: Lambda_used")
+                start) means the robot's eq. 5.16 value on every joint (robot 1: 5, robot 2: 2), as does \
+                every negative value; otherwise the value. In effect: Lambda_used")
             .element_notes(JOINTS),
         Var::real("k_schedule_t").array(16).fixed_parameter().start(Start::Real(&[0.0])).units(&["s"])
             .describe("Breakpoint times of the k schedule (strictly increasing over the first \
@@ -349,11 +360,11 @@ pub const INTERFACE: Interface = Interface {
             .describe("true: θ̂(0) = theta_hat0; false (the start): θ̂(0) from theta_rel_error"),
         // ---- parameters: velocity estimation (sections 4.1, 5.1, 6.2)
         Var::real("lowpass_cutoff").fixed_parameter().start(Start::Real(&[DEFAULT_LOWPASS_CUTOFF]))
-            .min(0.0).max(MAX_ESTIMATOR_HZ).units(&["Hz"])
+            .min(MIN_ESTIMATOR_HZ).max(MAX_ESTIMATOR_HZ).units(&["Hz"])
             .describe("Cut-off frequency of the low-pass velocity estimator (velocity_estimator = 2), \
                 > 0; the default is not from the report"),
         Var::real("observer_bandwidth").fixed_parameter().start(Start::Real(&[DEFAULT_OBSERVER_BANDWIDTH]))
-            .min(0.0).max(MAX_ESTIMATOR_HZ).units(&["Hz"])
+            .min(MIN_ESTIMATOR_HZ).max(MAX_ESTIMATOR_HZ).units(&["Hz"])
             .describe("Bandwidth of the alpha-beta-gamma observer (velocity_estimator = 3): its error \
                 dynamics have a triple pole at exp(-2 pi bandwidth h), > 0; the default is not from \
                 the report"),
@@ -368,7 +379,7 @@ pub const INTERFACE: Interface = Interface {
             .units(TOOL_UNITS)
             .describe("Amplitudes A of the desired tool trajectory (Table 4.1)")
             .element_notes(TOOL_NOTES),
-        Var::real("omega").fixed_parameter().start(Start::Real(&[TABLE_4_1_OMEGA])).min(0.0).max(MAX_OMEGA)
+        Var::real("omega").fixed_parameter().start(Start::Real(&[TABLE_4_1_OMEGA])).min(MIN_OMEGA).max(MAX_OMEGA)
             .units(&["rad/s"])
             .describe("Angular frequency ω of the desired trajectory, > 0 (section 4.1: 0.2 rad/s)"),
         Var::real("phase").fixed_parameter().start(Start::Real(&[0.0])).units(&["rad"])
@@ -386,7 +397,7 @@ pub const INTERFACE: Interface = Interface {
             .units(INERTIA_UNITS)
             .describe("Reflected rotor inertia the controller's model adds to the diagonal of M (as \
                 in the plant FMU). −1 (the start) means the robot's documented default (cft-model \
-                Parameters::table_b1); otherwise the value, which must be >= 0. In effect: \
+                Parameters::table_b1), as does every negative value; otherwise the value. In effect: \
                 armature_used")
             .element_notes(JOINTS),
         // ---- calculated parameters: what is in effect
@@ -580,8 +591,9 @@ fn positive(v: f64) -> Result<(), &'static str> {
     if v > 0.0 { Ok(()) } else { Err("must be > 0") }
 }
 
+/// A sentinel −1 (and every negative value above it) for the robot's value, else the value.
 fn robot_value_or_non_negative(v: f64) -> Result<(), &'static str> {
-    if v == -1.0 || v >= 0.0 { Ok(()) } else { Err("must be -1 (the robot's value) or >= 0") }
+    if v >= -1.0 { Ok(()) } else { Err("must be >= -1 (negative: the robot's value)") }
 }
 
 /// The Real value references, each bound to its accessors (built from [`BINDINGS`] at

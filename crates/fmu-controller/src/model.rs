@@ -28,6 +28,7 @@ use cft_control::{Controller, ErrorIndices, Inputs, Outputs, StateOutputs, Theta
 use cft_model::Vec4;
 use fmi2_slave::{Experiment, InstanceContext, Log, Model, ModelError};
 use model_description::Interface;
+use model_description::binding::Num;
 
 use crate::interface::*;
 use crate::settings::{Settings, SettingsError};
@@ -239,7 +240,8 @@ pub fn check_sample(o: &Outputs, t: f64) -> Result<(), String> {
         } else if let Some(p) = theta_bad {
             format!(
                 "the friction estimate θ̂ {} = {} is not finite (the adaptation diverged)",
-                THETA_NAMES[p], o.theta_hat[p]
+                THETA_NAMES[p],
+                Num(o.theta_hat[p])
             )
         } else if bad(&o.friction_hat) {
             "the friction compensation W θ̂ overflowed (θ̂ grew without bound)".to_string()
@@ -251,7 +253,7 @@ pub fn check_sample(o: &Outputs, t: f64) -> Result<(), String> {
                 o.reference.s[j], o.reference.sd[j]
             )
         };
-        return Err(format!("at t = {t} s, joint {joint}: τ is not finite: {cause}"));
+        return Err(format!("at t = {} s, joint {joint}: τ is not finite: {cause}", Num(t)));
     }
     let named: [(&str, &[f64]); 6] = [
         ("s", o.reference.s.as_slice()),
@@ -264,7 +266,8 @@ pub fn check_sample(o: &Outputs, t: f64) -> Result<(), String> {
     for (name, values) in named {
         if let Some(j) = first_non_finite(values) {
             return Err(format!(
-                "at t = {t} s, joint {}: output {name}[{}] is not finite",
+                "at t = {} s, joint {}: output {name}[{}] is not finite",
+                Num(t),
                 JOINT_NAMES[j],
                 j + 1
             ));
@@ -288,17 +291,19 @@ pub fn check_state(
     }
     if let Some(p) = first_non_finite(theta_hat.as_slice()) {
         return Err(format!(
-            "at t = {t} s, joint {}: the friction estimate θ̂ {} = {} is not finite (the adaptation diverged)",
+            "at t = {} s, joint {}: the friction estimate θ̂ {} = {} is not finite (the adaptation diverged)",
+            Num(t),
             JOINT_NAMES[p % 4],
             THETA_NAMES[p],
-            theta_hat[p]
+            Num(theta_hat[p])
         ));
     }
     for (name, v) in [("q_d", q_d), ("qd_d", qd_d)] {
         if let Some(j) = first_non_finite(v.as_slice()) {
             return Err(format!(
-                "at t = {t} s, joint {}: the desired trajectory ({name}) is not finite (inverse kinematics of \
+                "at t = {} s, joint {}: the desired trajectory ({name}) is not finite (inverse kinematics of \
                  eq. 4.1 failed)",
+                Num(t),
                 JOINT_NAMES[j]
             ));
         }
@@ -308,7 +313,8 @@ pub fn check_state(
     {
         if let Some(j) = first_non_finite(v.as_slice()) {
             return Err(format!(
-                "at t = {t} s, joint {}: the error index {name} overflowed (the errors are too large)",
+                "at t = {} s, joint {}: the error index {name} overflowed (the errors are too large)",
+                Num(t),
                 JOINT_NAMES[j]
             ));
         }
@@ -364,6 +370,77 @@ impl ControllerModel {
                     self.ctrl.set_k(k);
                 }
             }
+        }
+    }
+
+    /// The one check of an instance's content, by the rules of the setters and of
+    /// fmi2ExitInitializationMode: used by both, and by every restored FMU state
+    /// ([`Model::validate_state`]), so that the three cannot drift apart.
+    ///
+    /// - every parameter and input: finite, within its declared `[min, max]`, within the
+    ///   model's own rule (the bindings of `interface.rs`); the last good inputs finite;
+    /// - once the configuration is in use (running, or initializing with the controller
+    ///   built): the settings make a valid `Config` (`Config::validate`: k schedule,
+    ///   error-index window, reachability of the desired trajectory), as at
+    ///   fmi2ExitInitializationMode;
+    /// - the time, the controller's memories (θ̂, estimator channels, eq. 4.7 sums, last step)
+    ///   and every output shown: finite.
+    fn validate(&self) -> Result<(), ModelError> {
+        self.check_values().map_err(invalid_value)?;
+        let bad = |what: &str| Err(ModelError::Error(format!("{what} is not finite")));
+        if !self.good_q.iter().chain(self.good_q_other.iter()).all(|x| x.is_finite()) {
+            return bad("the last good inputs");
+        }
+        if !self.t.is_finite() {
+            return bad("the time");
+        }
+        if matches!(self.phase, Phase::Running { .. } | Phase::Initializing { stale: false }) {
+            self.set.to_config().map_err(invalid)?;
+        }
+        let c = self.ctrl.state();
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        let channel = |m: &cft_control::velocity::ChannelMemory| {
+            [&m.last_y, &m.last.pos, &m.last.vel, &m.last.acc].iter().all(|v| finite(v.as_slice()))
+        };
+        if !(channel(&c.own) && channel(&c.neighbours)) {
+            return bad("a velocity estimator's memory");
+        }
+        let e = &c.errors;
+        let sums = [e.s.as_slice(), e.e.as_slice(), e.e_sync.as_slice(), &[e.covered, c.h_last]];
+        if !sums.iter().all(|v| finite(v)) {
+            return bad("an error-index sum or the last step size");
+        }
+        check_state(&c.theta_hat, &self.shown.q_d, &self.shown.qd_d, &self.shown.indices, self.t)
+            .map_err(ModelError::Error)?;
+        let sh = &self.shown;
+        let shown = [&sh.tau, &sh.s, &sh.sd, &sh.e, &sh.e_sync, &sh.qd_est, &sh.friction_hat];
+        if !(shown.iter().all(|v| finite(v.as_slice()))
+            && finite(sh.theta_hat.as_slice())
+            && sh.k.is_finite())
+        {
+            return bad("an output shown");
+        }
+        Ok(())
+    }
+
+    /// The inputs that differ from the last good ones, named with their values
+    /// ("q_other[2] = 1e308 is refused"), for the message of a refused sample.
+    #[cold]
+    fn inputs_changed(&self) -> String {
+        let mut changed = vec![];
+        for (name, now, good) in
+            [("q", &self.q, &self.good_q), ("q_other", &self.q_other, &self.good_q_other)]
+        {
+            for j in 0..4 {
+                if now[j].to_bits() != good[j].to_bits() {
+                    changed.push(format!("{name}[{}] = {}", j + 1, Num(now[j])));
+                }
+            }
+        }
+        match changed.len() {
+            0 => "the sample with the inputs held is refused".to_string(),
+            1 => format!("{} is refused", changed[0]),
+            _ => format!("{} are refused", changed.join(", ")),
         }
     }
 
@@ -544,6 +621,9 @@ impl Model for ControllerModel {
                         Ok(())
                     }
                     Err(message) => {
+                        // A setter refuses (fmi2Error, the instance stays usable): FMI 2.0
+                        // keeps fmi2Discard for fmi2DoStep.
+                        let refused = self.inputs_changed();
                         self.q = self.good_q;
                         self.q_other = self.good_q_other;
                         let sample = match before {
@@ -551,8 +631,8 @@ impl Model for ControllerModel {
                             _ => Sample::Fresh,
                         };
                         self.phase = Phase::Running { sample, desired };
-                        Err(ModelError::Discard(format!(
-                            "{message}; the inputs stay at their last good values"
+                        Err(ModelError::Error(format!(
+                            "{refused}: {message}; the inputs stay at their last good values"
                         )))
                     }
                 }
@@ -573,6 +653,7 @@ impl Model for ControllerModel {
     }
 
     fn exit_initialization(&mut self, log: &mut dyn Log) -> Result<(), ModelError> {
+        self.check_values().map_err(invalid_value)?;
         self.rebuild().map_err(invalid)?;
         let out = self
             .compute_now()
@@ -613,6 +694,10 @@ impl Model for ControllerModel {
 
     fn serialize(&self, out: &mut Vec<u8>) {
         crate::serial::write(self, out);
+    }
+
+    fn validate_state(&self) -> Result<(), ModelError> {
+        self.validate().map_err(|e| ModelError::Error(format!("the FMU state is refused: {e}")))
     }
 
     fn deserialize(bytes: &[u8]) -> Result<Self, ModelError> {

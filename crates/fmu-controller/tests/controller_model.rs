@@ -394,7 +394,7 @@ fn bad_parameters_are_rejected_with_the_parameter_name() {
     let mut m = ControllerModel::instantiate(&context()).unwrap();
     let cases: [(Result<(), ModelError>, &str); 7] = [
         (m.set_integer(VR_ROBOT, 3), "robot"),
-        (m.set_real(VR_LAMBDA + 1, -0.5), "Lambda[2]"),
+        (m.set_real(VR_LAMBDA + 1, -1.5), "Lambda[2]"),
         (m.set_real(VR_GAMMA + 4, -1e-3), "Gamma[5]"),
         (m.set_real(VR_OMEGA, 0.0), "omega"),
         (m.set_real(VR_LOWPASS_CUTOFF, 0.0), "lowpass_cutoff"),
@@ -490,4 +490,26 @@ fn tunable_k_changes_the_weight_between_steps_and_keeps_the_memories() {
     let out = reference.compute(50.0 * H, &Inputs::with_neighbours(q, &[qj]));
     assert_eq!(vec4(&m, VR_TAU), out.tau);
     assert_eq!(vec4(&m, VR_S), out.reference.s);
+}
+
+/// Regression: `fmi2SetReal(q_other[2] = 1e308)` on a running controller returned
+/// fmi2Discard from a setter (FMI 2.0 keeps fmi2Discard for fmi2DoStep), and the message
+/// blamed "joint q1" without naming the input. A refused input is now an `Error` (the runtime
+/// answers fmi2Error and puts the old values back) that names the input, its value and the
+/// cause; the instance keeps its good inputs and steps on.
+#[test]
+fn bug_an_input_that_makes_tau_non_finite_is_refused_with_error_naming_the_input() {
+    // k ≠ 0, so that q_other enters τ (eq. 4.6).
+    let mut m = controller_with(|m| m.set_real(VR_K, 0.1).unwrap()).unwrap();
+    let good = vec4(&m, VR_Q_OTHER);
+    let tau = vec4(&m, VR_TAU);
+    let refused = m.set_real(VR_Q_OTHER + 1, 1e308).and_then(|()| m.values_set());
+    let Err(ModelError::Error(text)) = refused else {
+        panic!("a refused input must be an Error, got {refused:?}");
+    };
+    assert!(text.contains("q_other[2] = 1e308") && text.contains("τ is not finite"), "{text}");
+    assert_eq!(vec4(&m, VR_Q_OTHER), good);
+    assert_eq!(vec4(&m, VR_TAU), tau);
+    m.do_step(0.0, H, &mut NoLog).unwrap();
+    assert!(all_real_bits(&m).iter().all(|&b| f64::from_bits(b).is_finite()));
 }

@@ -60,9 +60,14 @@ impl Encoder {
     }
 }
 
-/// `x` rounded to the nearest multiple of `step` (`x` itself for `step == 0`).
+/// `x` rounded to the nearest multiple of `step` (`x` itself for `step == 0`). A step finer
+/// than the doubles near `x` (|x / step| ≥ 2⁵², where every double is a whole number of
+/// steps, or x / step beyond the doubles) leaves `x` as it is: every `step` in [0, 1] is a
+/// valid resolution, down to the smallest double.
 pub fn quantise(x: f64, step: f64) -> f64 {
-    if step > 0.0 { (x / step).round() * step } else { x }
+    const EXACT: f64 = 4_503_599_627_370_496.0; // 2^52
+    let counts = x / step;
+    if step > 0.0 && counts.abs() < EXACT { counts.round() * step } else { x }
 }
 
 /// xoshiro256** (Blackman & Vigna), seeded by splitmix64: small, fast, reproducible.

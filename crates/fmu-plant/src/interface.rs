@@ -35,23 +35,31 @@ pub const DEFAULT_MAX_SUBSTEPS: i32 = 500;
 /// accuracy contract with the fewest evaluations (see [`DEFAULT_REL_TOL`]).
 pub const DEFAULT_INTEGRATOR: Method = Method::BogackiShampine32;
 
-// Physical ranges of the parameters (declared as min/max below, so the runtime refuses a
-// value outside them at fmi2SetReal and the XML shows them). They are far wider than any
-// use of the model (the CFT robot's links weigh kilograms, its base rail is a few metres
-// long, it moves at about 1 m/s or rad/s) and narrow enough that nothing derived from them
-// (θ, M, the energies, the encoder reading) can overflow.
-/// Largest armature, kg or kg·m²: three orders of magnitude above the robot's own links.
+// The parameters' domains, declared as min/max below: the runtime refuses a value outside
+// them at fmi2SetReal, the XML shows them, and every value inside is one the model accepts
+// (tests/declared_ranges.rs walks each bound and the next double on either side). They are
+// far wider than any use of the model (the CFT robot's links weigh kilograms, its base rail
+// is a few metres long, it moves at about 1 m/s or rad/s) and narrow enough that nothing
+// derived from them (θ, M, the energies, the encoder reading) can overflow. Two conditions
+// are joint, not per value, and FMI 2.0 min/max cannot state them: M(q) must be positive
+// definite at q0 and along the motion (it depends on q0 and on the inertial factors
+// theta_scale[1..12] together: refused by the first step, naming the joint), and a tight
+// tolerance or a small max_substeps may need a smaller communication step (fmi2Discard).
+/// Largest armature, kg or kg·m²: three orders of magnitude above the robot's own links. A
+/// negative value, down to the start −1, means the robot's default.
 pub const MAX_ARMATURE: f64 = 1e3;
-/// Largest relative factor on a Table B.1 parameter (0 switches the term off).
-pub const MAX_THETA_SCALE: f64 = 1e3;
+/// Largest relative factor on a Table B.1 parameter (0 switches the term off). Beyond it a
+/// friction factor (θ22, θ30 at 1e3) makes one default step need more than the default
+/// max_substeps.
+pub const MAX_THETA_SCALE: f64 = 1e2;
 /// Largest |q0|, m or rad (a 1 km rail, 160 turns).
 pub const MAX_ABS_Q0: f64 = 1e3;
-/// Largest |qd0|, m/s or rad/s.
-pub const MAX_ABS_QD0: f64 = 1e3;
-/// Finest non-zero encoder resolution, m or rad (1 pm; a finer one is no quantisation at
-/// all, and q / resolution would overflow). 0 switches quantisation off.
-pub const MIN_ENCODER_RESOLUTION: f64 = 1e-12;
-/// Coarsest encoder resolution, m or rad: one count per metre or radian.
+/// Largest |qd0|, m/s or rad/s: 100 times the robot's speed. At 300 rad/s on q5 the default
+/// step needs more than the default max_substeps.
+pub const MAX_ABS_QD0: f64 = 1e2;
+/// Coarsest encoder resolution, m or rad: one count per metre or radian. Every resolution
+/// down to 0 (no quantisation) is valid; one finer than the doubles near q quantises nothing
+/// (`encoder::quantise`).
 pub const MAX_ENCODER_RESOLUTION: f64 = 1.0;
 /// Largest encoder noise standard deviation, m or rad.
 pub const MAX_NOISE_STD: f64 = 1.0;
@@ -160,10 +168,7 @@ pub const INTERFACE: Interface = Interface {
             .output()
             .units(&["J"])
             .describe("Total energy K + P = ½ qdᵀ M(q) qd + P(q) (g = ∇P)"),
-        Var::real("kinetic_energy")
-            .output()
-            .units(&["J"])
-            .describe("K = ½ qdᵀ M(q) qd"),
+        Var::real("kinetic_energy").output().units(&["J"]).describe("K = ½ qdᵀ M(q) qd"),
         // ---- parameters
         Var::real("armature")
             .array(4)
@@ -219,7 +224,8 @@ pub const INTERFACE: Interface = Interface {
             .max(MAX_ENCODER_RESOLUTION)
             .units(POSITION_UNITS)
             .describe(
-                "Joint motion per encoder count: 0 (no quantisation) or at least 1e-12. Default from \
+                "Joint motion per encoder count, 0 for no quantisation (a resolution finer than \
+                the doubles near q quantises nothing). Default from \
                 section 2.1: 2000 counts per motor revolution and ±0.5 mm accuracy, i.e. one \
                 count moves the tool 1 mm: 1 mm / lever, levers 1, 0.70 m, 0.70 m, 0.35 m \
                 (transmissions: 2 m per motor revolution for q1; 2.20, 2.20, 1.10 motor \
@@ -278,17 +284,11 @@ pub const INTERFACE: Interface = Interface {
             .min(1.0)
             .max(2.0)
             .describe("Which robot: the Table B.1 column")
-            .choices(&[
-                (1, "robot 1 (plate number 669358)"),
-                (2, "robot 2 (plate number 677528)"),
-            ]),
-        Var::integer("noise_seed")
-            .fixed_parameter()
-            .start(Start::Integer(&[1]))
-            .describe(
-                "Seed of the instance's own noise generator (xoshiro256**, seeded by \
+            .choices(&[(1, "robot 1 (plate number 669358)"), (2, "robot 2 (plate number 677528)")]),
+        Var::integer("noise_seed").fixed_parameter().start(Start::Integer(&[1])).describe(
+            "Seed of the instance's own noise generator (xoshiro256**, seeded by \
                 splitmix64); the same seed reproduces the same noise",
-            ),
+        ),
         Var::integer("max_substeps")
             .fixed_parameter()
             .start(Start::Integer(&[DEFAULT_MAX_SUBSTEPS]))
@@ -297,12 +297,10 @@ pub const INTERFACE: Interface = Interface {
                 "Most internal steps (accepted + rejected) in one communication step; \
                 more makes fmi2DoStep return fmi2Discard",
             ),
-        Var::integer("rhs_evaluations")
-            .output()
-            .describe(
-                "Right-hand-side evaluations used by the last communication step (the first \
+        Var::integer("rhs_evaluations").output().describe(
+            "Right-hand-side evaluations used by the last communication step (the first \
                 stage is derived from the previous step's last one when the state was not reset)",
-            ),
+        ),
         Var::integer("integrator")
             .fixed_parameter()
             .start(Start::Integer(&[DEFAULT_INTEGRATOR.number()]))
@@ -348,17 +346,17 @@ pub const BINDINGS: &[Bind] = &[
         |m, i| m.set.encoder.resolution[i],
         |m, i, v| m.set_parameter(|s| s.encoder.resolution[i] = v),
     )
-    .domain(encoder_resolution_domain),
+    .domain(non_negative),
     Bind::real(
         "noise_std",
         |m, i| m.set.encoder.noise_std[i],
         |m, i, v| m.set_parameter(|s| s.encoder.noise_std[i] = v),
     )
-    .domain(|v| if v >= 0.0 { Ok(()) } else { Err("must be >= 0") }),
+    .domain(non_negative),
     Bind::real("rel_tol", |m, _| m.set.rel_tol, |m, _, v| m.set_parameter(|s| s.rel_tol = v))
         .domain(|v| if v > 0.0 { Ok(()) } else { Err("must be > 0") }),
     Bind::real("abs_tol", |m, _| m.set.abs_tol, |m, _, v| m.set_parameter(|s| s.abs_tol = v))
-        .domain(|v| if v >= 0.0 { Ok(()) } else { Err("must be >= 0") }),
+        .domain(non_negative),
     Bind::real_out("theta", |m, i| m.params.theta[i]),
     Bind::real_out("armature_used", |m, i| m.params.armature[i]),
     Bind::integer("robot", |m, _| m.set.robot, |m, _, v| m.set_parameter(|s| s.robot = v)),
@@ -384,12 +382,11 @@ pub const BINDINGS: &[Bind] = &[
     ),
 ];
 
-fn encoder_resolution_domain(v: f64) -> Result<(), &'static str> {
-    if v == 0.0 || v >= MIN_ENCODER_RESOLUTION {
-        Ok(())
-    } else {
-        Err("must be 0 (no quantisation) or >= 1e-12")
-    }
+/// The model's own rule where a value must not be negative (the declared minimum, which the
+/// runtime checks, is the same or stricter; this keeps the model sound for direct callers of
+/// the `Model` trait).
+fn non_negative(v: f64) -> Result<(), &'static str> {
+    if v >= 0.0 { Ok(()) } else { Err("must be >= 0") }
 }
 
 /// The Real value references, each bound to its accessors (built from [`BINDINGS`] at

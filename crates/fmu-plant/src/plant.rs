@@ -12,6 +12,7 @@
 use cft_model::{Dynamics, DynamicsError, MassFactor, Mat4, Parameters, Robot, Vec4};
 use fmi2_slave::{Experiment, InstanceContext, Log, Model, ModelError};
 use model_description::Interface;
+use model_description::binding::Num;
 use nalgebra::SVector;
 
 use crate::encoder::{self, Encoder, Rng};
@@ -318,22 +319,24 @@ impl PlantModel {
             format!("the {what} of joint {}", JOINT_NAMES[c % 4])
         };
         let cause = match e {
-            StepError::Rhs { t, source } => format!("at t = {t} s: {source}"),
+            StepError::Rhs { t, source } => format!("at t = {} s: {source}", Num(*t)),
             StepError::NonFinite { t, component: c } => {
-                format!("at t = {t} s: the derivative of {} is not finite", component(*c))
+                format!("at t = {} s: the derivative of {} is not finite", Num(*t), component(*c))
             }
             StepError::TooManySubsteps { t, max_substeps, h, component: c } => format!(
-                "at t = {t} s: the integrator tolerance cannot be met within max_substeps = \
+                "at t = {} s: the integrator tolerance cannot be met within max_substeps = \
                  {max_substeps} internal steps (last step size {h:.3e} s; largest error in {})",
+                Num(*t),
                 component(*c)
             ),
             StepError::StepTooSmall { t, h, component: c } => format!(
-                "at t = {t} s: the internal step size fell to {h:.3e} s without meeting the \
+                "at t = {} s: the internal step size fell to {h:.3e} s without meeting the \
                  tolerance (largest error in {})",
+                Num(*t),
                 component(*c)
             ),
         };
-        format!("{cause}; the state stays at t = {t} s (step of {h} s refused)")
+        format!("{cause}; the state stays at t = {} s (step of {} s refused)", Num(t), Num(h))
     }
 }
 
@@ -347,9 +350,54 @@ fn seed_of(seed: i32) -> u64 {
     seed as u32 as u64
 }
 
+/// The one check of an instance's content, by the rules of the setters and of
+/// fmi2ExitInitializationMode: used by both, and by every restored FMU state
+/// ([`Model::validate_state`]), so that the three cannot drift apart.
+///
+/// - every parameter and input: finite, within its declared `[min, max]`, and within the
+///   model's own rule (the bindings of `interface.rs`);
+/// - the experiment tolerance, if any: finite and > 0 (as fmi2SetupExperiment requires);
+/// - the state x = [q; q̇], the kept last stage and the integrator's carried step: finite
+///   (the step > 0); the step statistics: not negative;
+/// - every derived quantity finite ([`check_derived`]).
+fn validate(p: &PlantModel) -> Result<(), ModelError> {
+    let refuse = |why: String| Err(ModelError::Error(why));
+    if let Some(why) = model_description::binding::first_refusal(&INTERFACE, &REAL, &INTEGER, p) {
+        return refuse(why);
+    }
+    if let Some(tol) = p.experiment_tolerance
+        && !(tol.is_finite() && tol > 0.0)
+    {
+        return refuse(format!("the experiment tolerance {} must be finite and > 0", Num(tol)));
+    }
+    if let Some(c) = p.x.iter().position(|x| !x.is_finite()) {
+        let what = if c < 4 { "position" } else { "velocity" };
+        return refuse(format!(
+            "the {what} of joint {} is {}: the state must be finite",
+            JOINT_NAMES[c % 4],
+            Num(p.x[c])
+        ));
+    }
+    if let Some(stage) = &p.last_stage {
+        let finite = stage.derivative.iter().chain(stage.tau.iter()).all(|x| x.is_finite());
+        if !finite {
+            return refuse("the kept last stage of the previous step is not finite".into());
+        }
+    }
+    if let Some(h) = p.integrator.carried_step()
+        && !(h.is_finite() && h > 0.0)
+    {
+        return refuse(format!("the integrator's carried step {} must be finite and > 0", Num(h)));
+    }
+    if p.out.rhs_evaluations < 0 {
+        return refuse(format!("rhs_evaluations = {} must be >= 0", p.out.rhs_evaluations));
+    }
+    check_derived(p)
+}
+
 /// The parameter ranges of the variable table keep everything derived from them finite;
 /// this is the safety net: a derived quantity that is not finite refuses the
-/// initialization, naming it (rather than a later fmi2GetReal).
+/// initialization (or the restored state), naming it (rather than a later fmi2GetReal).
 fn check_derived(p: &PlantModel) -> Result<(), ModelError> {
     // In this order, each check only once the ones before it passed (no eigenvalues of a
     // non-finite M).
@@ -365,7 +413,7 @@ fn check_derived(p: &PlantModel) -> Result<(), ModelError> {
     match derived.iter().find(|(_, ok)| !ok()) {
         None => Ok(()),
         Some((what, _)) => Err(ModelError::Error(format!(
-            "the parameters give a non-finite {what} at the start: refused"
+            "the parameters and the state give a non-finite {what}: refused"
         ))),
     }
 }
@@ -433,7 +481,7 @@ impl Model for PlantModel {
     fn exit_initialization(&mut self, log: &mut dyn Log) -> Result<(), ModelError> {
         self.restart();
         self.sample(true);
-        check_derived(self)?;
+        validate(self)?;
         let min_eig = self.min_eig_m();
         if min_eig <= 0.0 {
             log.warning(&format!(
@@ -486,5 +534,9 @@ impl Model for PlantModel {
 
     fn deserialize(bytes: &[u8]) -> Result<Self, ModelError> {
         crate::serial::read(bytes).map_err(|e| ModelError::Error(format!("plant state: {e}")))
+    }
+
+    fn validate_state(&self) -> Result<(), ModelError> {
+        validate(self).map_err(|e| ModelError::Error(format!("the FMU state is refused: {e}")))
     }
 }

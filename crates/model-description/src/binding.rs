@@ -44,7 +44,7 @@
 //! assert_eq!(REAL[1].var, 0);
 //! assert_eq!(REAL[1].element, 1);
 //! let why = REAL[0].store(&mut lamp, 2.0, &LAMP, |why| why).unwrap_err();
-//! assert_eq!(why, "brightness[1] = 2e0 is refused: must be in [0, 1]");
+//! assert_eq!(why, "brightness[1] = 2 is refused: must be in [0, 1]");
 //! ```
 
 use crate::interface::{BaseType, Causality, Interface, Var, Variability, str_eq};
@@ -173,7 +173,25 @@ impl<M> Slot<M, f64> {
     #[inline]
     pub fn refusal(&self, interface: &Interface, value: f64) -> Option<String> {
         let why = self.check(value).err()?;
-        Some(self.refused(interface, &format!("{value:e}"), why))
+        Some(self.refused(interface, &Num(value).to_string(), why))
+    }
+
+    /// Why `value` is not a valid value of this element at all: not finite, outside the
+    /// declared `[min, max]` (the runtime's check before any setter), or outside the model's
+    /// own rule. `None` when it is valid. The check of a value that came through neither
+    /// (a restored state).
+    pub fn invalid(&self, interface: &Interface, value: f64) -> Option<String> {
+        let var = self.variable(interface);
+        let why = if !value.is_finite() {
+            "must be finite".to_string()
+        } else if var.min.is_some_and(|min| value < min) || var.max.is_some_and(|max| value > max) {
+            let bound =
+                |b: Option<f64>, none: &str| b.map_or(none.to_string(), |b| Num(b).to_string());
+            format!("must be in [{}, {}]", bound(var.min, "-inf"), bound(var.max, "inf"))
+        } else {
+            return self.refusal(interface, value);
+        };
+        Some(self.refused(interface, &Num(value).to_string(), &why))
     }
 
     /// Store `value` in this element if the setters' check accepts it (see
@@ -274,9 +292,10 @@ impl<M, T> Slot<M, T> {
     }
 }
 
-/// The first settable element of `model` whose value its setter would refuse (see
-/// [`Slot::refusal`]), as the refusal message: the check of a state that did not come
-/// through the setters (restored bytes). `None` when every value would be accepted.
+/// The first settable element of `model` whose value is not valid (see [`Slot::invalid`];
+/// for an Integer [`Slot::refusal`]), as the refusal message: the check of a state that did
+/// not come through the runtime and the setters (restored bytes). `None` when every value
+/// is valid.
 pub fn first_refusal<M>(
     interface: &Interface,
     reals: &[Slot<M, f64>],
@@ -284,13 +303,30 @@ pub fn first_refusal<M>(
     model: &M,
 ) -> Option<String> {
     let settable = |s: &&Slot<M, f64>| s.setter.is_some();
-    let real = reals.iter().filter(settable).find_map(|s| s.refusal(interface, s.get(model)));
+    let real = reals.iter().filter(settable).find_map(|s| s.invalid(interface, s.get(model)));
     real.or_else(|| {
         integers
             .iter()
             .filter(|s| s.setter.is_some())
             .find_map(|s| s.refusal(interface, s.get(model)))
     })
+}
+
+/// A number for a message: as Rust writes it (`0.0005`, `-0.08`, `12000`) between 1e-4
+/// and 1e15 in magnitude, in exponent form (`5e-324`, `1e308`, `NaN`, `inf`) beyond, so that
+/// no message holds hundreds of digits. Both forms are the shortest that read back exactly.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Num(pub f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0;
+        if x == 0.0 || (1e-4..1e15).contains(&x.abs()) {
+            write!(f, "{x}")
+        } else {
+            write!(f, "{x:e}")
+        }
+    }
 }
 
 const fn unbound<M, T>(_: &M, _: usize) -> T {
