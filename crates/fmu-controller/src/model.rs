@@ -78,8 +78,13 @@ pub enum Sample {
     Held,
     /// An input was set in the current fmi2Set* call: `values_set` computes the sample.
     /// If it is refused, the inputs go back to their last good values and the sample is
-    /// again what it was before (`Held` if `held`, else `Fresh`).
+    /// `Refused`.
     InputsSet { held: bool },
+    /// The inputs of the last fmi2Set* call were refused and went back to their last good
+    /// values: the sample is what it was before (`Held` if `held`, else `Fresh`). The
+    /// runtime then sets the old values again and calls `values_set`, which changes nothing
+    /// while the inputs are the good ones (a refused call leaves every value as it was).
+    Refused { held: bool },
 }
 
 /// What the output variables show.
@@ -352,6 +357,8 @@ impl ControllerModel {
         {
             *sample = Sample::InputsSet { held: *sample == Sample::Held };
         }
+        // After a refusal (`Sample::Refused`) `values_set` compares the inputs with the good
+        // ones.
     }
 
     /// Store a parameter. Before initialization ends the controller is rebuilt from the
@@ -421,6 +428,13 @@ impl ControllerModel {
             return bad("an output shown");
         }
         Ok(())
+    }
+
+    /// Are the inputs (bit for bit) those of the last good sample?
+    fn inputs_are_good(&self) -> bool {
+        let same =
+            |a: &Vec4, b: &Vec4| a.iter().zip(b.iter()).all(|(x, y)| x.to_bits() == y.to_bits());
+        same(&self.q, &self.good_q) && same(&self.q_other, &self.good_q_other)
     }
 
     /// The inputs that differ from the last good ones, named with their values
@@ -612,6 +626,14 @@ impl Model for ControllerModel {
                 self.shown.state_from(&next);
                 Ok(())
             }
+            Phase::Running { sample: Sample::Refused { held }, desired }
+                if self.inputs_are_good() =>
+            {
+                // The old values put back after a refused call: nothing changes.
+                let sample = if held { Sample::Held } else { Sample::Fresh };
+                self.phase = Phase::Running { sample, desired };
+                Ok(())
+            }
             Phase::Running { sample: before, desired } => {
                 // Checked in place (no Result around the large Outputs).
                 let out = self.compute_unchecked();
@@ -626,11 +648,11 @@ impl Model for ControllerModel {
                         let refused = self.inputs_changed();
                         self.q = self.good_q;
                         self.q_other = self.good_q_other;
-                        let sample = match before {
-                            Sample::InputsSet { held: true } => Sample::Held,
-                            _ => Sample::Fresh,
-                        };
-                        self.phase = Phase::Running { sample, desired };
+                        let held = matches!(
+                            before,
+                            Sample::InputsSet { held: true } | Sample::Refused { held: true }
+                        );
+                        self.phase = Phase::Running { sample: Sample::Refused { held }, desired };
                         Err(ModelError::Error(format!(
                             "{refused}: {message}; the inputs stay at their last good values"
                         )))

@@ -216,7 +216,10 @@ fn phase_fields(p: Phase) -> (i32, bool, bool) {
         Phase::Instantiated => (0, true, true),
         Phase::Initializing { stale } => (1, stale, true),
         Phase::Running { sample, .. } => {
-            let held = matches!(sample, Sample::Held | Sample::InputsSet { held: true });
+            let held = matches!(
+                sample,
+                Sample::Held | Sample::InputsSet { held: true } | Sample::Refused { held: true }
+            );
             (2, false, !held)
         }
     }

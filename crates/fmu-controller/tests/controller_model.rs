@@ -501,15 +501,19 @@ fn tunable_k_changes_the_weight_between_steps_and_keeps_the_memories() {
 fn bug_an_input_that_makes_tau_non_finite_is_refused_with_error_naming_the_input() {
     // k ≠ 0, so that q_other enters τ (eq. 4.6).
     let mut m = controller_with(|m| m.set_real(VR_K, 0.1).unwrap()).unwrap();
+    m.do_step(0.0, H, &mut NoLog).unwrap();
     let good = vec4(&m, VR_Q_OTHER);
-    let tau = vec4(&m, VR_TAU);
+    let before = all_real_bits(&m);
     let refused = m.set_real(VR_Q_OTHER + 1, 1e308).and_then(|()| m.values_set());
     let Err(ModelError::Error(text)) = refused else {
         panic!("a refused input must be an Error, got {refused:?}");
     };
     assert!(text.contains("q_other[2] = 1e308") && text.contains("τ is not finite"), "{text}");
     assert_eq!(vec4(&m, VR_Q_OTHER), good);
-    assert_eq!(vec4(&m, VR_TAU), tau);
-    m.do_step(0.0, H, &mut NoLog).unwrap();
+    assert_eq!(all_real_bits(&m), before, "a refused input changes no value");
+    // The runtime puts the old value back and lets the model update: still nothing changes.
+    m.set_real(VR_Q_OTHER + 1, good[1]).and_then(|()| m.values_set()).unwrap();
+    assert_eq!(all_real_bits(&m), before, "putting the old value back changes no value");
+    m.do_step(H, H, &mut NoLog).unwrap();
     assert!(all_real_bits(&m).iter().all(|&b| f64::from_bits(b).is_finite()));
 }

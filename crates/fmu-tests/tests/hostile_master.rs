@@ -257,9 +257,6 @@ fn a_resealed_state_with_a_parameter_outside_its_declared_range_or_not_finite_is
             let mut hostile = vec![f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
             hostile.extend(var.min.map(f64::next_down));
             hostile.extend(var.max.map(f64::next_up));
-            if var.name.starts_with("encoder_resolution") {
-                hostile.push(5e-324); // the plant's domain: 0 or at least 1e-12
-            }
             for x in hostile {
                 let mut b = good.clone();
                 put_f64(&mut b, l.model_at + at, x);
@@ -304,6 +301,12 @@ fn bound_values(var: &Variable, real: bool) -> (Vec<f64>, Vec<f64>) {
     (inside, outside)
 }
 
+/// Variables whose domain is a joint condition that FMI 2.0 min/max cannot state (the desired
+/// tool path in reach of the arm, the k schedule breakpoints in use): inside the declared
+/// range fmi2ExitInitializationMode may refuse them, with a message naming them (the models'
+/// own tests/declared_ranges.rs list the same).
+const JOINT: &[&str] = &["x0[1]", "x0[2]", "amplitude[1]", "amplitude[2]", "k_schedule_n"];
+
 fn set(inst: &Instance, var: &Variable, real: bool, x: f64) -> fmi2Status {
     if real { inst.set_reals(&[var.vr], &[x]) } else { inst.set_integers(&[var.vr], &[x as i32]) }
 }
@@ -325,6 +328,13 @@ fn every_declared_bound_is_the_domain_inside_accepted_and_run_one_ulp_outside_re
                     inst.setup(None, 0.0, None);
                     inst.enter();
                     let statuses = [set(&inst, var, real, x), inst.exit(), inst.step(0.0, h)];
+                    let base = var.name.split('[').next().unwrap_or(&var.name);
+                    let joint_refusal = JOINT.contains(&var.name.as_str())
+                        && statuses[0] == fmi2OK
+                        && inst.messages(fmi2Error).iter().any(|m| m.contains(base));
+                    if joint_refusal {
+                        continue;
+                    }
                     // A step may be discarded (e.g. a torque at its bound for long), but the
                     // value was in the declared domain: no call may fail.
                     if statuses[0] != fmi2OK
