@@ -579,10 +579,12 @@ impl Model for ControllerModel {
         ControllerModel::new()
     }
 
+    #[inline]
     fn get_real(&self, vr: u32) -> f64 {
         REAL[vr as usize].get(self)
     }
 
+    #[inline]
     fn get_integer(&self, vr: u32) -> i32 {
         INTEGER[vr as usize].get(self)
     }
@@ -595,10 +597,12 @@ impl Model for ControllerModel {
         unreachable!("the controller has no String variable (vr {vr})")
     }
 
+    #[inline]
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), ModelError> {
         REAL[vr as usize].store(self, value, &INTERFACE, invalid_value)
     }
 
+    #[inline]
     fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), ModelError> {
         INTEGER[vr as usize].store(self, value, &INTERFACE, invalid_value)
     }
