@@ -30,25 +30,55 @@ use fmi2_slave::{Experiment, InstanceContext, Log, Model, ModelError};
 use model_description::Interface;
 
 use crate::interface::*;
-use crate::settings::{Settings, SettingsError, element};
+use crate::settings::{Settings, SettingsError};
 
 /// Joint names in the order of the vectors, for messages.
-pub const JOINT_NAMES: [&str; 4] = ["q1", "q2", "q4", "q5"];
+pub use cft_model::JOINT_NAMES;
 /// Names of the θ̂ entries (eq. 3.10), for messages.
 pub const THETA_NAMES: [&str; 12] = [
     "B_v1", "B_v2", "B_v4", "B_v5", "B_f1,1", "B_f1,2", "B_f1,4", "B_f1,5", "B_f2,1", "B_f2,2",
     "B_f2,4", "B_f2,5",
 ];
 
-/// Where the instance is in the FMI life cycle.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Where the instance is in the FMI life cycle, and what it holds for the current
+/// communication point: the one value the control flow branches on.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Phase {
-    /// Instantiated: parameters and inputs are only stored.
+    /// Instantiated: parameters and inputs are only stored; the controller is built at
+    /// fmi2EnterInitializationMode.
     Instantiated,
-    /// Initialization mode: outputs follow the inputs when the parameters are valid.
-    Initializing,
-    /// After fmi2ExitInitializationMode.
-    Running,
+    /// Initialization mode, at the start time: the controller follows the parameters and the
+    /// outputs follow the inputs, where they are valid (errors wait for
+    /// fmi2ExitInitializationMode).
+    Initializing {
+        /// The settings changed since the controller was built from them: it is rebuilt
+        /// before its next use (and stays as it was while they are invalid).
+        stale: bool,
+    },
+    /// After fmi2ExitInitializationMode, at the communication point t.
+    Running {
+        /// What the last full sample (`ControllerModel::sample`) is.
+        sample: Sample,
+        /// q_d, q̇_d, q̈_d at t, kept from the step that reached t (or from the state
+        /// refresh at t) for the computes at t; `None` after initialization and after a
+        /// restore, when they are computed again (bit for bit the same).
+        desired: Option<Desired>,
+    },
+}
+
+/// What the last full sample of a running controller is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sample {
+    /// `compute(t, inputs)` with the inputs now set: the inputs were set at t (or
+    /// initialization just ended). fmi2DoStep commits it.
+    Fresh,
+    /// Of the previous point: a step reached t and no input has been set since.
+    /// fmi2DoStep first computes sample t with the inputs held.
+    Held,
+    /// An input was set in the current fmi2Set* call: `values_set` computes the sample.
+    /// If it is refused, the inputs go back to their last good values and the sample is
+    /// again what it was before (`Held` if `held`, else `Fresh`).
+    InputsSet { held: bool },
 }
 
 /// What the output variables show.
@@ -116,33 +146,27 @@ impl Shown {
 #[derive(Clone, Debug)]
 pub struct ControllerModel {
     pub(crate) set: Settings,
-    /// The settings changed since `ctrl` was built from them.
-    pub(crate) dirty: bool,
     /// The inputs as set: own position and the neighbours' mean position.
     pub(crate) q: Vec4,
     pub(crate) q_other: Vec4,
     /// The inputs of the last sample that computed to finite outputs.
     pub(crate) good_q: Vec4,
     pub(crate) good_q_other: Vec4,
-    /// An input was set in the current fmi2Set* call.
-    pub(crate) inputs_set: bool,
     pub(crate) phase: Phase,
     /// The current communication point.
     pub(crate) t: f64,
-    /// The inputs were set at `t` (after the last step): `sample` is `compute(t, inputs)`.
-    pub(crate) fresh: bool,
     pub(crate) ctrl: Controller,
-    /// The last full `compute` result (meaningful for do_step only while `fresh`).
+    /// The last full `compute` result (what it is: [`Phase::Running`]'s `sample`).
     pub(crate) sample: Outputs,
-    /// The desired-trajectory sample kept by the last step (or state refresh) and the time
-    /// it is for; `compute_now` reuses it while that time is `t` and the configuration has
-    /// not been rebuilt. Derived (not serialized).
-    pub(crate) desired: Option<(f64, Desired)>,
     pub(crate) shown: Shown,
 }
 
 fn invalid(e: SettingsError) -> ModelError {
     ModelError::Error(format!("invalid controller parameters: {e}"))
+}
+
+fn invalid_value(why: String) -> ModelError {
+    ModelError::Error(format!("invalid controller parameters: {why}"))
 }
 
 /// Is every component of a vector finite? The index of the first that is not otherwise.
@@ -302,20 +326,54 @@ impl ControllerModel {
         let sample = ctrl.compute(0.0, &set.inputs(&q, &q));
         Ok(ControllerModel {
             set,
-            dirty: false,
             q,
             q_other: q,
             good_q: q,
             good_q_other: q,
-            inputs_set: false,
             phase: Phase::Instantiated,
             t: 0.0,
-            fresh: true,
-            desired: None,
             shown: Shown::of(&sample),
             sample,
             ctrl,
         })
+    }
+
+    /// Store an input (the direct-feedthrough outputs follow in `values_set`).
+    pub(crate) fn set_input(&mut self, store: impl FnOnce(&mut Self)) {
+        store(self);
+        if let Phase::Running { sample: sample @ (Sample::Fresh | Sample::Held), .. } =
+            &mut self.phase
+        {
+            *sample = Sample::InputsSet { held: *sample == Sample::Held };
+        }
+    }
+
+    /// Store a parameter. Before initialization ends the controller is rebuilt from the
+    /// settings before its next use; while running, the runtime lets the master set only the
+    /// tunable `k`, so only the weight is replaced and every memory is kept
+    /// (`Controller::set_k`, no revalidation: k may change at every sample).
+    pub(crate) fn set_parameter(&mut self, store: impl FnOnce(&mut Settings)) {
+        store(&mut self.set);
+        match &mut self.phase {
+            Phase::Instantiated => {}
+            Phase::Initializing { stale } => *stale = true,
+            Phase::Running { .. } => {
+                // The schedule was checked when initialization ended (Config::validate) and
+                // its breakpoints are fixed parameters, so it cannot fail now.
+                if let Ok(k) = self.set.k_schedule() {
+                    self.ctrl.set_k(k);
+                }
+            }
+        }
+    }
+
+    /// Would the setters accept every parameter and input value now held? (The check of a
+    /// restored state; the message names the first value refused.)
+    pub(crate) fn check_values(&self) -> Result<(), String> {
+        match model_description::binding::first_refusal(&INTERFACE, &REAL, &INTEGER, self) {
+            None => Ok(()),
+            Some(why) => Err(why),
+        }
     }
 
     /// The parameters as set.
@@ -343,28 +401,22 @@ impl ControllerModel {
         self.set.inputs(&self.q, &self.q_other)
     }
 
-    /// Build the controller from the settings; the controller starts at its initial state.
-    /// While running, the runtime lets the master set only the tunable parameter `k`, so only
-    /// the weight is replaced and every memory is kept (`Controller::set_k`, no revalidation:
-    /// k may change at every sample).
+    /// Build the controller from the settings (before initialization ends); the controller
+    /// starts at its initial state.
     fn rebuild(&mut self) -> Result<(), SettingsError> {
-        if self.phase == Phase::Running {
-            self.ctrl.set_k(self.set.k_schedule()?);
-            self.dirty = false;
-            return Ok(());
-        }
         let config = self.set.to_config()?;
         self.ctrl = Controller::new(config)
             .map_err(|source| SettingsError::Config { names: "parameters".into(), source })?;
-        self.desired = None;
-        self.dirty = false;
+        if let Phase::Initializing { stale } = &mut self.phase {
+            *stale = false;
+        }
         Ok(())
     }
 
-    /// q_d(t), q̇_d(t), q̈_d(t) at the current point: the kept sample if it is for `t`.
+    /// q_d(t), q̇_d(t), q̈_d(t) at the current point: the kept sample if there is one.
     fn desired_now(&self) -> Desired {
-        match self.desired {
-            Some((t, d)) if t.to_bits() == self.t.to_bits() => d,
+        match self.phase {
+            Phase::Running { desired: Some(d), .. } => d,
             _ => self.ctrl.desired_at(self.t),
         }
     }
@@ -387,13 +439,15 @@ impl ControllerModel {
         self.shown = Shown::of(out);
         self.good_q = self.q;
         self.good_q_other = self.q_other;
-        self.fresh = true;
+        if let Phase::Running { sample, .. } = &mut self.phase {
+            *sample = Sample::Fresh;
+        }
     }
 
     /// In initialization mode: follow parameters and inputs where they are valid; errors
     /// wait for fmi2ExitInitializationMode.
     fn refresh_initializing(&mut self) {
-        if self.dirty && self.rebuild().is_err() {
+        if self.phase == (Phase::Initializing { stale: true }) && self.rebuild().is_err() {
             return;
         }
         if let Ok(out) = self.compute_now() {
@@ -435,81 +489,15 @@ impl Model for ControllerModel {
     }
 
     fn get_real(&self, vr: u32) -> f64 {
-        let sh = &self.shown;
-        let s = &self.set;
-        let vec = |first: u32, v: &Vec4| element(vr, first, 4).map(|i| v[i]);
-        let theta = |first: u32, v: &Theta| element(vr, first, 12).map(|i| v[i]);
-        let arr4 = |first: u32, v: &[f64; 4]| element(vr, first, 4).map(|i| v[i]);
-        let arr12 = |first: u32, v: &[f64; 12]| element(vr, first, 12).map(|i| v[i]);
-        let arr16 = |first: u32, v: &[f64; K_SCHEDULE_LEN]| {
-            element(vr, first, K_SCHEDULE_LEN).map(|i| v[i])
-        };
-        let scalar = |this: u32, v: f64| (vr == this).then_some(v);
-        None.or_else(|| vec(VR_Q, &self.q))
-            .or_else(|| vec(VR_Q_OTHER, &self.q_other))
-            .or_else(|| vec(VR_TAU, &sh.tau))
-            .or_else(|| vec(VR_S, &sh.s))
-            .or_else(|| vec(VR_SD, &sh.sd))
-            .or_else(|| vec(VR_E, &sh.e))
-            .or_else(|| vec(VR_E_SYNC, &sh.e_sync))
-            .or_else(|| vec(VR_QD_EST, &sh.qd_est))
-            .or_else(|| vec(VR_FRICTION_HAT, &sh.friction_hat))
-            .or_else(|| theta(VR_THETA_HAT, &sh.theta_hat))
-            .or_else(|| vec(VR_Q_D, &sh.q_d))
-            .or_else(|| vec(VR_QD_D, &sh.qd_d))
-            .or_else(|| scalar(VR_K_NOW, sh.k))
-            .or_else(|| vec(VR_INDEX_S, &sh.indices.s))
-            .or_else(|| vec(VR_INDEX_E, &sh.indices.e))
-            .or_else(|| vec(VR_INDEX_E_SYNC, &sh.indices.e_sync))
-            .or_else(|| scalar(VR_INDEX_COVERED, sh.indices.covered))
-            .or_else(|| scalar(VR_K, s.k))
-            .or_else(|| arr4(VR_KP, &s.kp))
-            .or_else(|| arr4(VR_KD, &s.kd))
-            .or_else(|| arr12(VR_GAMMA, &s.gamma))
-            .or_else(|| arr4(VR_LAMBDA, &s.lambda))
-            .or_else(|| arr16(VR_K_SCHEDULE_T, &s.k_schedule_t))
-            .or_else(|| arr16(VR_K_SCHEDULE_K, &s.k_schedule_k))
-            .or_else(|| arr12(VR_THETA_REL_ERROR, &s.theta_rel_error))
-            .or_else(|| arr12(VR_THETA_HAT0, &s.theta_hat0))
-            .or_else(|| scalar(VR_LOWPASS_CUTOFF, s.lowpass_cutoff))
-            .or_else(|| scalar(VR_OBSERVER_BANDWIDTH, s.observer_bandwidth))
-            .or_else(|| arr4(VR_X0, &s.x0))
-            .or_else(|| arr4(VR_AMPLITUDE, &s.amplitude))
-            .or_else(|| scalar(VR_OMEGA, s.omega))
-            .or_else(|| scalar(VR_PHASE, s.phase))
-            .or_else(|| scalar(VR_INDEX_FROM, s.index_from))
-            .or_else(|| scalar(VR_INDEX_TO, s.index_to))
-            .or_else(|| arr4(VR_ARMATURE, &s.armature))
-            .or_else(|| theta(VR_GAMMA_USED, &s.gamma_used()))
-            .or_else(|| vec(VR_LAMBDA_USED, &s.lambda_used()))
-            .or_else(|| theta(VR_THETA_HAT0_USED, &s.theta_hat0_used()))
-            .or_else(|| arr4(VR_ARMATURE_USED, &s.parameters().armature))
-            .unwrap_or_else(|| unreachable!("the runtime checked Real value reference {vr}"))
+        REAL[vr as usize].get(self)
     }
 
     fn get_integer(&self, vr: u32) -> i32 {
-        let s = &self.set;
-        match vr {
-            VR_ROBOT => s.robot,
-            VR_N_NEIGHBOURS => s.n_neighbours,
-            VR_K_SCHEDULE_N => s.k_schedule_n,
-            VR_LAW => s.law,
-            VR_COUPLING => s.coupling,
-            VR_VELOCITY_ESTIMATOR => s.velocity_estimator,
-            VR_FIRST_SAMPLE => s.first_sample,
-            VR_BRANCH => s.branch,
-            _ => match element(vr, VR_JOINT_MODE, 4) {
-                Some(i) => s.joint_mode[i],
-                None => unreachable!("the runtime checked Integer value reference {vr}"),
-            },
-        }
+        INTEGER[vr as usize].get(self)
     }
 
     fn get_boolean(&self, vr: u32) -> bool {
-        match vr {
-            VR_THETA_HAT0_ABSOLUTE => self.set.theta_hat0_absolute,
-            _ => unreachable!("the runtime checked Boolean value reference {vr}"),
-        }
+        BOOLEAN[vr as usize].get(self)
     }
 
     fn get_string(&self, vr: u32) -> &str {
@@ -517,48 +505,15 @@ impl Model for ControllerModel {
     }
 
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), ModelError> {
-        if let Some(i) = element(vr, VR_Q, 4) {
-            self.q[i] = value;
-            self.inputs_set = true;
-            return Ok(());
-        }
-        if let Some(i) = element(vr, VR_Q_OTHER, 4) {
-            self.q_other[i] = value;
-            self.inputs_set = true;
-            return Ok(());
-        }
-        match self.set.set_real(vr, value) {
-            Ok(true) => {
-                self.dirty = true;
-                Ok(())
-            }
-            Ok(false) => Err(ModelError::Error(format!("Real value reference {vr} cannot be set"))),
-            Err(e) => Err(invalid(e)),
-        }
+        REAL[vr as usize].store(self, value, &INTERFACE, invalid_value)
     }
 
     fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), ModelError> {
-        match self.set.set_integer(vr, value) {
-            Ok(true) => {
-                self.dirty = true;
-                Ok(())
-            }
-            Ok(false) => {
-                Err(ModelError::Error(format!("Integer value reference {vr} cannot be set")))
-            }
-            Err(e) => Err(invalid(e)),
-        }
+        INTEGER[vr as usize].store(self, value, &INTERFACE, invalid_value)
     }
 
     fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), ModelError> {
-        match vr {
-            VR_THETA_HAT0_ABSOLUTE => {
-                self.set.theta_hat0_absolute = value;
-                self.dirty = true;
-                Ok(())
-            }
-            _ => Err(ModelError::Error(format!("Boolean value reference {vr} cannot be set"))),
-        }
+        BOOLEAN[vr as usize].store(self, value, &INTERFACE, invalid_value)
     }
 
     fn set_string(&mut self, vr: u32, _value: &str) -> Result<(), ModelError> {
@@ -566,26 +521,21 @@ impl Model for ControllerModel {
     }
 
     fn values_set(&mut self) -> Result<(), ModelError> {
-        let inputs_set = std::mem::take(&mut self.inputs_set);
         match self.phase {
             Phase::Instantiated => Ok(()),
-            Phase::Initializing => {
+            Phase::Initializing { .. } => {
                 self.refresh_initializing();
                 Ok(())
             }
-            Phase::Running => {
-                if self.dirty {
-                    // Only tunable parameters (k) can be set now.
-                    self.rebuild().map_err(invalid)?;
-                }
-                if !(inputs_set || self.fresh) {
-                    // A parameter changed after a step, before the new inputs: hold the
-                    // direct-feedthrough outputs of the last sample.
-                    let next = self.ctrl.state_outputs(self.t);
-                    self.desired = Some((self.t, next.desired));
-                    self.shown.state_from(&next);
-                    return Ok(());
-                }
+            Phase::Running { sample: Sample::Held, .. } => {
+                // A parameter (k) changed after a step, before the new inputs: hold the
+                // direct-feedthrough outputs of the last sample.
+                let next = self.ctrl.state_outputs(self.t);
+                self.phase = Phase::Running { sample: Sample::Held, desired: Some(next.desired) };
+                self.shown.state_from(&next);
+                Ok(())
+            }
+            Phase::Running { sample: before, desired } => {
                 // Checked in place (no Result around the large Outputs).
                 let out = self.compute_unchecked();
                 match check_sample(&out, self.t) {
@@ -596,6 +546,11 @@ impl Model for ControllerModel {
                     Err(message) => {
                         self.q = self.good_q;
                         self.q_other = self.good_q_other;
+                        let sample = match before {
+                            Sample::InputsSet { held: true } => Sample::Held,
+                            _ => Sample::Fresh,
+                        };
+                        self.phase = Phase::Running { sample, desired };
                         Err(ModelError::Discard(format!(
                             "{message}; the inputs stay at their last good values"
                         )))
@@ -610,9 +565,9 @@ impl Model for ControllerModel {
         experiment: &Experiment,
         _log: &mut dyn Log,
     ) -> Result<(), ModelError> {
-        self.phase = Phase::Initializing;
+        // The controller restarts at the start time.
+        self.phase = Phase::Initializing { stale: true };
         self.t = experiment.start_time;
-        self.dirty = true; // the controller restarts at the start time
         self.refresh_initializing();
         Ok(())
     }
@@ -622,8 +577,8 @@ impl Model for ControllerModel {
         let out = self
             .compute_now()
             .map_err(|m| ModelError::Error(format!("the initial sample fails: {m}")))?;
+        self.phase = Phase::Running { sample: Sample::Fresh, desired: None };
         self.accept(&out);
-        self.phase = Phase::Running;
         self.log_configuration(log);
         Ok(())
     }
@@ -631,9 +586,9 @@ impl Model for ControllerModel {
     fn do_step(&mut self, t: f64, h: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
         let refused =
             |m: String| ModelError::Discard(format!("{m}; the step from t = {t} s is refused"));
-        if !self.fresh {
+        if !matches!(self.phase, Phase::Running { sample: Sample::Fresh, .. }) {
             // No input set since the last step: sample n with the inputs held. (`sample`
-            // is only used while `fresh`, so overwriting it before a refusal is harmless.)
+            // is only used while fresh, so overwriting it before a refusal is harmless.)
             self.sample = self.compute_now().map_err(refused)?;
         }
         let inputs = self.inputs();
@@ -651,9 +606,8 @@ impl Model for ControllerModel {
         let sample = &self.sample;
         self.shown.feedthrough_from(sample);
         self.shown.state_from(&next);
-        self.desired = Some((t_next, next.desired));
+        self.phase = Phase::Running { sample: Sample::Held, desired: Some(next.desired) };
         self.t = t_next;
-        self.fresh = false;
         Ok(())
     }
 

@@ -6,6 +6,7 @@
 //! The runtime (`fmi2-slave`) uses only [`interface`]; the writer and packager are used by
 //! `fmu-pack` at build time.
 
+pub mod binding;
 pub mod html;
 pub mod interface;
 pub mod package;
@@ -14,7 +15,7 @@ pub mod xml;
 
 pub use html::documentation_html;
 pub use interface::*;
-pub use package::{PackageError, write_fmu};
+pub use package::{Binary, PackageError, binary_entry, write_fmu};
 pub use validate::{DescriptionError, allowed_initials, validate};
 pub use xml::model_description_xml;
 
