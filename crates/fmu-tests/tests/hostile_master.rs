@@ -308,8 +308,62 @@ fn set(inst: &Instance, var: &Variable, real: bool, x: f64) -> fmi2Status {
     if real { inst.set_reals(&[var.vr], &[x]) } else { inst.set_integers(&[var.vr], &[x as i32]) }
 }
 
+/// A value inside the declared bounds, set alone in initialization mode (every other
+/// variable at its start): accepted, and the model then initializes and steps (a step may
+/// be discarded, e.g. a torque at its bound); or refused cleanly, at the setter or at
+/// fmi2ExitInitializationMode (a constraint between variables), with fmi2Error, a message
+/// naming the variable, and the instance still usable: with the start value back, it
+/// initializes.
+fn inside_value(case: &Case, var: &Variable, real: bool, x: f64) -> Result<(), String> {
+    let inst = Instance::create(case.fmu(), case.id);
+    inst.setup(None, 0.0, None);
+    inst.enter();
+    let base = var.name.split('[').next().unwrap_or(&var.name);
+    let named = |from: usize| {
+        inst.log().since(from).iter().any(|r| r.status == fmi2Error && r.message.contains(base))
+    };
+    let from = inst.log().len();
+    let s = set(&inst, var, real, x);
+    let exit = match s {
+        fmi2OK | fmi2Warning => inst.exit(),
+        fmi2Error if named(from) => {
+            // Refused at the setter: nothing changed, the defaults initialize.
+            let exit = inst.exit();
+            return if exit <= fmi2Warning {
+                Ok(())
+            } else {
+                Err(format!("refused by the setter, then exit gave {}", status_name(exit)))
+            };
+        }
+        _ => {
+            return Err(format!("the setter gave {}: {:?}", status_name(s), inst.log().since(from)));
+        }
+    };
+    if exit <= fmi2Warning {
+        let step = inst.step(0.0, case.step_size());
+        return if step <= fmi2Discard {
+            Ok(())
+        } else {
+            Err(format!("initialized, then fmi2DoStep gave {}", status_name(step)))
+        };
+    }
+    let message = inst.messages(fmi2Error).into_iter().next().unwrap_or_default();
+    let start = var.start_number().unwrap_or(0.0);
+    let again = [set(&inst, var, real, start), inst.exit()];
+    if exit == fmi2Error && named(from) && again.iter().all(|&s| s <= fmi2Warning) {
+        Ok(())
+    } else {
+        Err(format!(
+            "fmi2ExitInitializationMode gave {} ({message:?}); with the start value back, set \
+             and exit gave {:?}: not a clean refusal",
+            status_name(exit),
+            again.map(status_name)
+        ))
+    }
+}
+
 #[test]
-fn every_declared_bound_is_the_domain_inside_accepted_and_run_one_ulp_outside_refused() {
+fn every_declared_bound_is_the_domain_inside_taken_or_cleanly_refused_one_ulp_outside_refused() {
     for case in CASES {
         let md = &case.fmu().md;
         let h = case.step_size();
@@ -321,24 +375,10 @@ fn every_declared_bound_is_the_domain_inside_accepted_and_run_one_ulp_outside_re
                 }
                 let (inside, outside) = bound_values(var, real);
                 for x in inside {
-                    let inst = Instance::create(case.fmu(), case.id);
-                    inst.setup(None, 0.0, None);
-                    inst.enter();
-                    let statuses = [set(&inst, var, real, x), inst.exit(), inst.step(0.0, h)];
-                    // A step may be discarded (e.g. a torque at its bound for long), but the
-                    // value was in the declared domain: no call may fail.
-                    if statuses[0] != fmi2OK
-                        || statuses[1] > fmi2Warning
-                        || statuses[2] > fmi2Discard
-                    {
-                        let log: Vec<String> =
-                            inst.messages(fmi2Error).into_iter().take(1).collect();
+                    if let Err(why) = inside_value(case, var, real, x) {
                         failures.push(format!(
-                            "{} = {x:e} (declared [{:?}, {:?}]): set, exit, step gave {:?} {log:?}",
-                            var.name,
-                            var.min,
-                            var.max,
-                            statuses.map(status_name)
+                            "{} = {x:e} (declared [{:?}, {:?}]): {why}",
+                            var.name, var.min, var.max
                         ));
                     }
                 }
