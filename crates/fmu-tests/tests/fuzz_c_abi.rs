@@ -8,9 +8,10 @@
 //! printed), and look for other kinds of violations with
 //! `fmu-hostile-master survey <model-id> <first-seed> <count>`.
 //!
-//! Under valgrind (no sanitizer on stable Rust; `-Zsanitizer=address` needs nightly):
-//! `valgrind --error-exitcode=1 target/release/fmu-hostile-master fuzz cft_plant 1 200`, or
-//! the ignored test below. The longer libFuzzer target is fuzz/ (cargo-fuzz, nightly).
+//! Under valgrind: `valgrind --error-exitcode=1 target/release/fmu-hostile-master fuzz
+//! cft_plant 1 200`, or the ignored test below. The longer libFuzzer runs, with the FMU
+//! linked in, coverage-instrumented and under AddressSanitizer, are in fuzz/ (cargo-fuzz
+//! with `RUSTC_BOOTSTRAP=1` on the stable toolchain; see fuzz/README.md).
 
 use std::ffi::CString;
 use std::ptr::null;

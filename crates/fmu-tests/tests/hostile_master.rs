@@ -336,7 +336,11 @@ fn inside_value(case: &Case, var: &Variable, real: bool, x: f64) -> Result<(), S
             };
         }
         _ => {
-            return Err(format!("the setter gave {}: {:?}", status_name(s), inst.log().since(from)));
+            return Err(format!(
+                "the setter gave {}: {:?}",
+                status_name(s),
+                inst.log().since(from)
+            ));
         }
     };
     if exit <= fmi2Warning {
