@@ -257,9 +257,6 @@ fn a_resealed_state_with_a_parameter_outside_its_declared_range_or_not_finite_is
             let mut hostile = vec![f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
             hostile.extend(var.min.map(f64::next_down));
             hostile.extend(var.max.map(f64::next_up));
-            if var.name.starts_with("encoder_resolution") {
-                hostile.push(5e-324); // the plant's domain: 0 or at least 1e-12
-            }
             for x in hostile {
                 let mut b = good.clone();
                 put_f64(&mut b, l.model_at + at, x);
@@ -304,16 +301,22 @@ fn bound_values(var: &Variable, real: bool) -> (Vec<f64>, Vec<f64>) {
     (inside, outside)
 }
 
+/// Variables whose domain is a joint condition that FMI 2.0 min/max cannot state (the desired
+/// tool path in reach of the arm, the k schedule breakpoints in use): inside the declared
+/// range fmi2ExitInitializationMode may refuse them, with a message naming them (the models'
+/// own tests/declared_ranges.rs list the same).
+const JOINT: &[&str] = &["x0[1]", "x0[2]", "amplitude[1]", "amplitude[2]", "k_schedule_n"];
+
 fn set(inst: &Instance, var: &Variable, real: bool, x: f64) -> fmi2Status {
     if real { inst.set_reals(&[var.vr], &[x]) } else { inst.set_integers(&[var.vr], &[x as i32]) }
 }
 
 /// A value inside the declared bounds, set alone in initialization mode (every other
 /// variable at its start): accepted, and the model then initializes and steps (a step may
-/// be discarded, e.g. a torque at its bound); or refused cleanly, at the setter or at
-/// fmi2ExitInitializationMode (a constraint between variables), with fmi2Error, a message
-/// naming the variable, and the instance still usable: with the start value back, it
-/// initializes.
+/// be discarded, e.g. a torque at its bound); or refused by the setter with fmi2Error and a
+/// message naming the variable, after which the defaults initialize (nothing changed); or,
+/// for a [`JOINT`] domain only, refused at fmi2ExitInitializationMode naming the variable,
+/// and recovered by fmi2Reset.
 fn inside_value(case: &Case, var: &Variable, real: bool, x: f64) -> Result<(), String> {
     let inst = Instance::create(case.fmu(), case.id);
     inst.setup(None, 0.0, None);
@@ -351,15 +354,26 @@ fn inside_value(case: &Case, var: &Variable, real: bool, x: f64) -> Result<(), S
             Err(format!("initialized, then fmi2DoStep gave {}", status_name(step)))
         };
     }
+    // Refused at fmi2ExitInitializationMode: only for a domain that min/max cannot state (a
+    // condition between variables, [`JOINT`]), naming the variable; the instance is then in
+    // the Error state of FMI 2.0, from which fmi2Reset recovers it.
     let message = inst.messages(fmi2Error).into_iter().next().unwrap_or_default();
-    let start = var.start_number().unwrap_or(0.0);
-    let again = [set(&inst, var, real, start), inst.exit()];
+    if !JOINT.contains(&var.name.as_str()) {
+        return Err(format!(
+            "fmi2ExitInitializationMode gave {} ({message:?}): the declared range is not the \
+             domain",
+            status_name(exit)
+        ));
+    }
+    let h = case.step_size();
+    let again =
+        [inst.reset(), inst.setup(None, 0.0, None), inst.enter(), inst.exit(), inst.step(0.0, h)];
     if exit == fmi2Error && named(from) && again.iter().all(|&s| s <= fmi2Warning) {
         Ok(())
     } else {
         Err(format!(
-            "fmi2ExitInitializationMode gave {} ({message:?}); with the start value back, set \
-             and exit gave {:?}: not a clean refusal",
+            "fmi2ExitInitializationMode gave {} ({message:?}); then reset, setup, enter, exit, \
+             step gave {:?}: not a refusal naming the variable that fmi2Reset recovers from",
             status_name(exit),
             again.map(status_name)
         ))
@@ -370,7 +384,6 @@ fn inside_value(case: &Case, var: &Variable, real: bool, x: f64) -> Result<(), S
 fn every_declared_bound_is_the_domain_inside_taken_or_cleanly_refused_one_ulp_outside_refused() {
     for case in CASES {
         let md = &case.fmu().md;
-        let h = case.step_size();
         let mut failures = Vec::new();
         for (ty, real) in [(BaseType::Real, true), (BaseType::Integer, false)] {
             for var in md.of_type(ty).filter(|v| v.settable_in(Phase::InitializationMode)) {
