@@ -208,6 +208,7 @@ mod tests {
             step_size: 1e-3,
         },
         capabilities: Capabilities::RUNTIME,
+        step_refusals: &[],
         variables: &[
             Var::real("u").array(3).input().start(Start::Real(&[0.0])),
             Var::integer("n").fixed_parameter().start(Start::Integer(&[1])),

@@ -65,6 +65,7 @@ pub use model_description;
 ///     log_categories: STANDARD_LOG_CATEGORIES,
 ///     default_experiment: DefaultExperiment { start_time: 0.0, stop_time: None, tolerance: None, step_size: 0.1 },
 ///     capabilities: Capabilities::RUNTIME,
+///     step_refusals: &[],
 ///     variables: &[
 ///         Var::real("rate").tunable_parameter().start(Start::Real(&[1.0])),
 ///         Var::real("y").output(),

@@ -14,8 +14,8 @@
 
 use cft_model::trajectory::{TABLE_4_1_AMPLITUDE, TABLE_4_1_OMEGA, TABLE_4_1_X0};
 use model_description::{
-    Capabilities, Causality, DefaultExperiment, Interface, STANDARD_LOG_CATEGORIES, Start, Unit,
-    Var, Variability,
+    Capabilities, Causality, DefaultExperiment, Interface, STANDARD_LOG_CATEGORIES, Start,
+    StepRefusal, Unit, Var, Variability,
 };
 
 /// The Table 4.1 start on the q5 < 0 branch: the inverse of eq. 4.1 at
@@ -225,6 +225,21 @@ pub const INTERFACE: Interface = Interface {
     log_categories: STANDARD_LOG_CATEGORIES,
     default_experiment: DefaultExperiment { start_time: 0.0, stop_time: None, tolerance: None, step_size: 5e-4 },
     capabilities: Capabilities::RUNTIME,
+    // The classification is made where the refusal is produced: ControllerModel::do_step.
+    step_refusals: &[
+        StepRefusal {
+            cause: "the controller's own state is no longer finite after the step: the \
+                friction estimate theta_hat (the adaptation diverged) or an error index \
+                (eq. 4.7) overflowed",
+            terminal: true,
+        },
+        StepRefusal {
+            cause: "the desired trajectory or the torque for the held inputs is not finite at \
+                the new time (inputs that make tau non-finite are refused when they are set, \
+                by fmi2SetReal with fmi2Discard, and the last good inputs stay)",
+            terminal: true,
+        },
+    ],
     variables: &[
         // ---- inputs
         Var::real("q").array(4).input().start(Start::Real(&DEFAULT_Q0)).units(POSITION_UNITS)

@@ -623,8 +623,14 @@ impl Model for ControllerModel {
     }
 
     fn do_step(&mut self, t: f64, h: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
+        // Every refusal of a step is terminal: θ̂ or an error index that is no longer finite
+        // (the adaptation or the loop diverged), a desired trajectory that is not finite at
+        // the new time, τ not finite for the held inputs. None of them depends on the step
+        // size in a way a smaller step could repair, so fmi2Terminated becomes true. (τ not
+        // finite for newly set inputs is refused in `values_set` as a Discard of those
+        // inputs: other inputs may be fine, and the step size has no part in it.)
         let refused =
-            |m: String| ModelError::Discard(format!("{m}; the step from t = {t} s is refused"));
+            |m: String| ModelError::Terminal(format!("{m}; the step from t = {t} s is refused"));
         if !self.fresh {
             // No input set since the last step: sample n with the inputs held. (`sample`
             // is only used while `fresh`, so overwriting it before a refusal is harmless.)

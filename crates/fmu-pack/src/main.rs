@@ -219,6 +219,7 @@ mod tests {
             step_size: 1e-3,
         },
         capabilities: Capabilities::RUNTIME,
+        step_refusals: &[],
         variables: &[
             Var::real("u").input().start(Start::Real(&[0.0])),
             Var::real("y").output().depends_on(&["u"]),

@@ -7,7 +7,8 @@
 //! the diagonal of M; `x_c` is eq. 4.1; the default start is Table 4.1.
 
 use model_description::{
-    Capabilities, DefaultExperiment, Interface, STANDARD_LOG_CATEGORIES, Start, Unit, Var,
+    Capabilities, DefaultExperiment, Interface, STANDARD_LOG_CATEGORIES, Start, StepRefusal, Unit,
+    Var,
 };
 
 use crate::encoder;
@@ -103,6 +104,25 @@ pub const INTERFACE: Interface = Interface {
         step_size: 5e-4,
     },
     capabilities: Capabilities::RUNTIME,
+    // The classification is made where the refusal is produced: plant::refusal_is_terminal.
+    step_refusals: &[
+        StepRefusal {
+            cause: "the mass matrix M(q) is not positive definite at a state the step reaches \
+                (the published model is not valid there; robot 2 with tau = 0 falls into such \
+                a configuration after about 0.4 s)",
+            terminal: true,
+        },
+        StepRefusal {
+            cause: "the dynamics or a state derivative are not finite (NaN or infinite)",
+            terminal: true,
+        },
+        StepRefusal {
+            cause: "the integrator could not meet its tolerance (rel_tol, abs_tol) within \
+                max_substeps internal steps, or its step size fell to the resolution of the \
+                time axis",
+            terminal: false,
+        },
+    ],
     variables: &[
         // ---- inputs
         Var::real("tau")

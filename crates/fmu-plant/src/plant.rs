@@ -5,9 +5,11 @@
 //!
 //! State `x = [q; q̇]` (8 components, joint order q1, q2, q4, q5). The right-hand side is
 //! written once, [`PlantModel::ode`]. A step that leaves the valid model (M not positive
-//! definite, a non-finite derivative, or a tolerance that cannot be met within
-//! `max_substeps`) returns `ModelError::Discard` with a message naming the time, the joint and
-//! the cause, and the instance keeps the state it had at the start of the step.
+//! definite, a non-finite derivative) returns `ModelError::Terminal` (no smaller step can
+//! repair it: fmi2Terminated becomes true), one whose tolerance cannot be met within
+//! `max_substeps` returns `ModelError::Discard` (a smaller step may succeed); both with a
+//! message naming the time, the joint and the cause, and the instance keeps the state it had
+//! at the start of the step ([`refusal_is_terminal`]).
 
 use cft_model::{Dynamics, DynamicsError, MassFactor, Mat4, Parameters, Robot, Vec4};
 use fmi2_slave::{Experiment, InstanceContext, Log, Model, ModelError};
@@ -343,6 +345,18 @@ impl Default for PlantModel {
     }
 }
 
+/// Whether a refused step is one that no smaller step can repair (`ModelError::Terminal`:
+/// fmi2Terminated becomes true): the model is not valid at a state the step reaches — M(q)
+/// not positive definite or non-finite dynamics (`Rhs`), a non-finite derivative
+/// (`NonFinite`). A tolerance that was not met (`TooManySubsteps`, `StepTooSmall`) is a
+/// `ModelError::Discard`: a smaller communication step may succeed.
+pub fn refusal_is_terminal(e: &StepError<OdeError>) -> bool {
+    match e {
+        StepError::Rhs { .. } | StepError::NonFinite { .. } => true,
+        StepError::TooManySubsteps { .. } | StepError::StepTooSmall { .. } => false,
+    }
+}
+
 fn seed_of(seed: i32) -> u64 {
     seed as u32 as u64
 }
@@ -596,7 +610,14 @@ impl Model for PlantModel {
                 self.out.rhs_evaluations = stats.evaluations as i32;
                 Ok(())
             }
-            Err(e) => Err(ModelError::Discard(self.describe_failure(t, h, &e))),
+            Err(e) => {
+                let message = self.describe_failure(t, h, &e);
+                Err(if refusal_is_terminal(&e) {
+                    ModelError::Terminal(message)
+                } else {
+                    ModelError::Discard(message)
+                })
+            }
         }
     }
 

@@ -181,7 +181,7 @@ fn energy_is_conserved_without_friction_under_a_constant_torque() {
 }
 
 #[test]
-fn indefinite_mass_matrix_at_the_start_is_discarded_and_the_state_kept() {
+fn indefinite_mass_matrix_at_the_start_is_a_terminal_refusal_and_the_state_kept() {
     // Robot 2 with the literal published model (armature 0): M is indefinite at the
     // Table 4.1 start (smallest eigenvalue about -0.049).
     let (mut p, log) = plant_with(2, None, |p| set_reals(p, VR_ARMATURE, &[0.0; 4]));
@@ -191,20 +191,21 @@ fn indefinite_mass_matrix_at_the_start_is_discarded_and_the_state_kept() {
     for h in [H, H / 10.0] {
         set_reals(&mut p, VR_TAU, tau.as_slice());
         let before_inputs = snapshot(&p);
+        // No smaller step can repair it (both step sizes are refused alike).
         match p.do_step(0.0, h, &mut Recorder::default()) {
-            Err(ModelError::Discard(m)) => {
+            Err(ModelError::Terminal(m)) => {
                 assert!(m.contains("not positive definite"), "{m}");
                 assert!(m.contains("t = 0 s"), "{m}");
                 assert!(m.contains("joint q"), "{m}");
             }
-            other => panic!("expected a discard, got {other:?}"),
+            other => panic!("expected a terminal refusal, got {other:?}"),
         }
         assert_eq!(snapshot(&p), before_inputs, "the last good state is kept");
     }
 }
 
 #[test]
-fn falling_into_an_indefinite_mass_matrix_is_discarded_at_the_last_good_point() {
+fn falling_into_an_indefinite_mass_matrix_is_refused_at_the_last_good_point() {
     // Robot 1 without armature is (barely) valid at the start and falls with τ = 0.
     let (mut p, _) = plant_with(1, None, |p| set_reals(p, VR_ARMATURE, &[0.0; 4]));
     assert!(p.get_real(VR_MIN_EIG_M) > 0.0);
@@ -213,24 +214,27 @@ fn falling_into_an_indefinite_mass_matrix_is_discarded_at_the_last_good_point() 
         let before = snapshot(&p);
         match step_with(&mut p, t, &Vec4::zeros()) {
             Ok(()) => t += H,
-            Err(ModelError::Discard(m)) => {
+            Err(e @ (ModelError::Terminal(_) | ModelError::Discard(_))) => {
                 assert_eq!(snapshot(&p), before, "the last good state is kept");
-                break m;
+                break e;
             }
             Err(e) => panic!("{e}"),
         }
         assert!(t < 2.0, "expected the fall to reach an indefinite M within 2 s");
     };
     assert!(p.get_real(VR_MIN_EIG_M) > 0.0, "the kept state is valid");
-    assert!(message.contains(&format!("stays at t = {t} s")), "{message}");
-    assert!(
-        message.contains("not positive definite") || message.contains("tolerance"),
-        "{message}"
-    );
+    // Leaving the valid model is terminal; a tolerance that was not met is a plain discard.
+    match &message {
+        ModelError::Terminal(m) => assert!(m.contains("not positive definite"), "{m}"),
+        ModelError::Discard(m) => assert!(m.contains("tolerance"), "{m}"),
+        ModelError::Error(m) => panic!("{m}"),
+    }
+    let text = message.to_string();
+    assert!(text.contains(&format!("stays at t = {t} s")), "{text}");
 }
 
 #[test]
-fn a_tolerance_that_cannot_be_met_in_max_substeps_is_discarded() {
+fn a_tolerance_that_cannot_be_met_in_max_substeps_is_discarded_not_terminal() {
     let (mut p, _) = plant_with(1, None, |p| p.set_integer(VR_MAX_SUBSTEPS, 1).unwrap());
     let tau = pd_torque(&p, &q_ref());
     set_reals(&mut p, VR_TAU, tau.as_slice());

@@ -66,6 +66,7 @@ fn write_page(h: &mut String, iface: &Interface, binaries: &[String]) -> std::fm
     write_variables(h, iface)?;
     write_units(h, iface)?;
     write_capabilities(h, iface)?;
+    write_step_refusals(h, iface)?;
     write_experiment(h, iface)?;
 
     writeln!(h, "<h2>Log categories</h2>\n<table>\n<tr><th>Category</th><th>Meaning</th></tr>")?;
@@ -168,6 +169,44 @@ fn write_capabilities(h: &mut String, iface: &Interface) -> std::fmt::Result {
         ("providesDirectionalDerivative", c.provides_directional_derivative.to_string()),
     ] {
         writeln!(h, "<tr><th>{k}</th><td>{v}</td></tr>")?;
+    }
+    writeln!(h, "</table>")
+}
+
+fn write_step_refusals(h: &mut String, iface: &Interface) -> std::fmt::Result {
+    if iface.step_refusals.is_empty() {
+        return Ok(());
+    }
+    writeln!(h, "<h2>When fmi2DoStep refuses a step</h2>")?;
+    writeln!(
+        h,
+        "<p>A refused step returns <code>fmi2Discard</code> with a message naming the time and \
+         the cause, and the instance keeps the state of the last accepted step \
+         (<code>fmi2GetRealStatus(fmi2LastSuccessfulTime)</code>). If no smaller step can \
+         repair the refusal, <code>fmi2GetBooleanStatus(fmi2Terminated)</code> then answers \
+         <code>fmi2True</code>: the simulation cannot go on, and the master should call \
+         <code>fmi2Terminate</code> (generic masters such as fmusim, fmpy's \
+         <code>simulate_fmu</code> and the FMI Compliance Checker then end the run cleanly at \
+         that time). Otherwise it answers <code>fmi2False</code>: a smaller communication step \
+         may succeed.</p>"
+    )?;
+    writeln!(
+        h,
+        "<table>\n<tr><th>Cause</th><th>fmi2DoStep</th><th>fmi2Terminated</th>\
+         <th>A smaller step</th></tr>"
+    )?;
+    for r in iface.step_refusals {
+        let (terminated, smaller) = if r.terminal {
+            ("fmi2True", "cannot repair it")
+        } else {
+            ("fmi2False", "may succeed")
+        };
+        writeln!(
+            h,
+            "<tr><td>{}</td><td><code>fmi2Discard</code></td><td><code>{terminated}</code></td>\
+             <td>{smaller}</td></tr>",
+            e(r.cause)
+        )?;
     }
     writeln!(h, "</table>")
 }

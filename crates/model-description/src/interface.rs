@@ -325,6 +325,21 @@ impl Capabilities {
     };
 }
 
+/// One reason why fmi2DoStep may refuse a step, for documentation/index.html.
+///
+/// The rule a master can rely on: a refused step returns fmi2Discard and keeps the state of
+/// the last accepted step; when no smaller step can repair the refusal (`terminal`),
+/// fmi2GetBooleanStatus(fmi2Terminated) then answers fmi2True and the master should call
+/// fmi2Terminate; otherwise it answers fmi2False and the master may retry with a smaller
+/// step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepRefusal {
+    /// What happened, in the model's own terms.
+    pub cause: &'static str,
+    /// No smaller step can repair it: fmi2Terminated becomes fmi2True.
+    pub terminal: bool,
+}
+
 /// Everything the modelDescription.xml says about one FMU.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Interface {
@@ -338,6 +353,8 @@ pub struct Interface {
     pub log_categories: &'static [LogCategory],
     pub default_experiment: DefaultExperiment,
     pub capabilities: Capabilities,
+    /// Why fmi2DoStep may refuse a step (documentation only; empty: it never does).
+    pub step_refusals: &'static [StepRefusal],
     pub variables: &'static [Var],
 }
 
@@ -457,6 +474,7 @@ mod tests {
             step_size: 5e-4,
         },
         capabilities: Capabilities::RUNTIME,
+        step_refusals: &[],
         variables: &[
             Var::real("a").array(4).input(),
             Var::integer("n").fixed_parameter(),

@@ -30,6 +30,10 @@ const T: Interface = Interface {
         step_size: 5e-4,
     },
     capabilities: Capabilities::RUNTIME,
+    step_refusals: &[
+        StepRefusal { cause: "the state left the model's valid region", terminal: true },
+        StepRefusal { cause: "the tolerance was not met <in time>", terminal: false },
+    ],
     variables: &[
         Var::real("tau")
             .array(4)
@@ -555,6 +559,15 @@ fn documentation_lists_every_scalar_with_its_value_reference_and_escapes_text() 
     let html = documentation_html(&T, &["binaries/linux64/test_fmu.so".to_string()]);
     assert!(html.starts_with("<!DOCTYPE html>"));
     assert!(html.contains("binaries/linux64/test_fmu.so"));
+    // The step-refusal rule and one row per cause, escaped.
+    assert!(html.contains("When fmi2DoStep refuses a step"));
+    assert!(html.contains(
+        "<tr><td>the state left the model's valid region</td><td><code>fmi2Discard</code></td>\
+         <td><code>fmi2True</code></td><td>cannot repair it</td></tr>"
+    ));
+    assert!(html.contains("the tolerance was not met &lt;in time&gt;</td><td><code>fmi2Discard</code></td><td><code>fmi2False</code>"));
+    let none = documentation_html(&Interface { step_refusals: &[], ..T }, &[]);
+    assert!(!none.contains("refuses a step"));
     for (v, i, vr) in T.scalars() {
         let name = v.element_name(i);
         let row_start = html

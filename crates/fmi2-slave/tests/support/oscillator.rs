@@ -24,6 +24,7 @@ pub const INTERFACE: Interface = Interface {
         step_size: 0.01,
     },
     capabilities: Capabilities::RUNTIME,
+    step_refusals: &[],
     variables: &[
         Var::real("x0").fixed_parameter().start(Start::Real(&[1.0])),
         Var::real("v0").fixed_parameter().start(Start::Real(&[0.0])),
