@@ -81,6 +81,7 @@ mod log;
 ///         step_size: 0.1,
 ///     },
 ///     capabilities: Capabilities::RUNTIME,
+///     step_refusals: &[],
 ///     variables: &[
 ///         Var::real("rate").tunable_parameter().start(Start::Real(&[1.0])),
 ///         Var::real("y").output(),
