@@ -379,8 +379,8 @@ impl<M: Indexed, S: Machine> Core<M, S> {
     /// Stores the values of one setter call: `value(i)` for the `i`-th of `n` value
     /// references, through `set(model, i, value)`, then [`Model::values_set`]. If the model
     /// refuses a value or the update, every value stored by this call is put back with the
-    /// one `get(model, i)` read before it was stored, and the refusal is `Error` (nothing
-    /// changed). Allocates nothing for calls of up to 64 values.
+    /// one `get(model, i)` read before it was stored (see [`Core::put_back`]), and the
+    /// refusal is `Error` (nothing changed). Allocates nothing for calls of up to 64 values.
     pub fn store<T: Copy + Default>(
         &mut self,
         n: usize,
@@ -412,8 +412,13 @@ impl<M: Indexed, S: Machine> Core<M, S> {
     }
 
     /// Puts back the old values of the elements stored so far (`old[i]` for element `i`)
-    /// after the model refused a setter call with `e`, and lets the model update what
-    /// depends on them again.
+    /// after the model refused a setter call with `e`.
+    ///
+    /// [`Model::values_set`] is not called again: it has not run for the refused values
+    /// when a setter refused one, and when it refused itself it left what depends on the
+    /// inputs as it was (its contract), so putting the inputs back restores the state before
+    /// the call exactly. (Running it again would recompute those values from the current
+    /// state, which need not be what the master saw before the call.)
     #[cold]
     fn put_back<T: Copy>(
         &mut self,
@@ -432,7 +437,7 @@ impl<M: Indexed, S: Machine> Core<M, S> {
             let x = unsafe { x.assume_init_read() };
             restored = restored.and(set(&mut self.model, i, x));
         }
-        match restored.and_then(|()| self.model.values_set()) {
+        match restored {
             Ok(()) => Refusal::Error(why),
             Err(again) => Refusal::Broken(format!(
                 "{why}; putting back the earlier values failed too: {again}"

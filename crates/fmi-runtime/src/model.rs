@@ -94,7 +94,8 @@ pub trait Model: Sized + Send + Clone + 'static {
     fn get_string(&self, vr: u32) -> &str;
 
     /// Store a value. The runtime has checked that `vr` is in range and may be set now;
-    /// the model checks the value's domain (e.g. `robot` must be 1 or 2).
+    /// the model checks the value's domain (e.g. `robot` must be 1 or 2). On `Err` it
+    /// stores nothing.
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), ModelError>;
     fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), ModelError>;
     fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), ModelError>;
@@ -103,6 +104,9 @@ pub trait Model: Sized + Send + Clone + 'static {
     /// Called once after every successful fmi2Set* call (all values stored): update what
     /// depends directly on inputs, so that a following fmi2Get* sees it (direct feedthrough,
     /// declared in ModelStructure). The default does nothing.
+    ///
+    /// On `Err` it must leave the model as it was (compute, then commit): the runtime then
+    /// puts back the values the call stored, so that a refused call changes nothing.
     fn values_set(&mut self) -> Result<(), ModelError> {
         Ok(())
     }

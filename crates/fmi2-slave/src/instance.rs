@@ -524,8 +524,9 @@ impl<M: Indexed> Instance<M> {
         for i in (0..stored).rev() {
             restored = restored.and(self.core.model.set_string(vrs[i], &old[i]));
         }
+        // As in `Core::store`: `values_set` is not run again (see `Core::put_back`).
         let why = e.to_string();
-        let r = match restored.and_then(|()| self.core.model.values_set()) {
+        let r = match restored {
             Ok(()) => Refusal::Error(why),
             Err(again) => Refusal::Broken(format!(
                 "{why}; putting back the earlier values failed too: {again}"
