@@ -42,25 +42,26 @@ fn fuzz_case(case: &'static Case) -> Stats {
     }
 }
 
+/// The CI seeds of `case`, with proof that the sequences went deep, not only into
+/// refusals: every kind of outcome occurred.
+fn random_call_sequences_obey_the_oracle(case: &'static Case) {
+    let stats = fuzz_case(case);
+    println!("{}: {stats:?}", case.id);
+    assert!(stats.sequences > 0 && stats.recoveries > 0, "{}: {stats:?}", case.id);
+    assert!(stats.refused > 0 && stats.statuses[fmi2OK as usize] > 0, "{}: {stats:?}", case.id);
+    assert!(stats.steps_ok > stats.sequences, "{}: few accepted steps: {stats:?}", case.id);
+    assert!(stats.statuses[fmi2Discard as usize] > 0, "{}: no fmi2Discard: {stats:?}", case.id);
+    assert!(stats.deserialized > 0, "{}: no state was deserialized: {stats:?}", case.id);
+}
+
 #[test]
-fn random_call_sequences_never_crash_and_every_answer_obeys_the_oracle() {
-    let results: Vec<(&Case, Stats)> = std::thread::scope(|s| {
-        let handles: Vec<_> =
-            CASES.iter().map(|&case| (case, s.spawn(move || fuzz_case(case)))).collect();
-        handles
-            .into_iter()
-            .map(|(case, h)| (case, h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))))
-            .collect()
-    });
-    for (case, stats) in results {
-        println!("{}: {stats:?}", case.id);
-        // The sequences went deep, not only into refusals: every kind of outcome occurred.
-        assert!(stats.sequences > 0 && stats.recoveries > 0, "{}: {stats:?}", case.id);
-        assert!(stats.refused > 0 && stats.statuses[fmi2OK as usize] > 0, "{}: {stats:?}", case.id);
-        assert!(stats.steps_ok > stats.sequences, "{}: few accepted steps: {stats:?}", case.id);
-        assert!(stats.statuses[fmi2Discard as usize] > 0, "{}: no fmi2Discard: {stats:?}", case.id);
-        assert!(stats.deserialized > 0, "{}: no state was deserialized: {stats:?}", case.id);
-    }
+fn random_call_sequences_against_the_plant_never_crash_and_every_answer_obeys_the_oracle() {
+    random_call_sequences_obey_the_oracle(&PLANT);
+}
+
+#[test]
+fn random_call_sequences_against_the_controller_never_crash_and_every_answer_obeys_the_oracle() {
+    random_call_sequences_obey_the_oracle(&CONTROLLER);
 }
 
 #[test]
