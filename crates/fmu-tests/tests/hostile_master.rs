@@ -20,6 +20,9 @@
 //! The randomized counterpart is the fuzzer (`fmu_tests::fuzz`), whose oracle knows the
 //! same rules.
 
+// The fmi2 enumerators keep their C names, also in patterns.
+#![allow(non_upper_case_globals)]
+
 use std::ptr::null;
 
 use fmi2_slave::ffi::*;
