@@ -579,10 +579,12 @@ impl Model for ControllerModel {
         ControllerModel::new()
     }
 
+    #[inline]
     fn get_real(&self, vr: u32) -> f64 {
         REAL[vr as usize].get(self)
     }
 
+    #[inline]
     fn get_integer(&self, vr: u32) -> i32 {
         INTEGER[vr as usize].get(self)
     }
@@ -595,10 +597,12 @@ impl Model for ControllerModel {
         unreachable!("the controller has no String variable (vr {vr})")
     }
 
+    #[inline]
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), ModelError> {
         REAL[vr as usize].store(self, value, &INTERFACE, invalid_value)
     }
 
+    #[inline]
     fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), ModelError> {
         INTEGER[vr as usize].store(self, value, &INTERFACE, invalid_value)
     }
@@ -687,8 +691,14 @@ impl Model for ControllerModel {
     }
 
     fn do_step(&mut self, t: f64, h: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
+        // Every refusal of a step is terminal: θ̂ or an error index that is no longer finite
+        // (the adaptation or the loop diverged), a desired trajectory that is not finite at
+        // the new time, τ not finite for the held inputs. None of them depends on the step
+        // size in a way a smaller step could repair, so fmi2Terminated becomes true. (τ not
+        // finite for newly set inputs is refused in `values_set`, naming those inputs: other
+        // inputs may be fine, and the step size has no part in it.)
         let refused =
-            |m: String| ModelError::Discard(format!("{m}; the step from t = {t} s is refused"));
+            |m: String| ModelError::Terminal(format!("{m}; the step from t = {t} s is refused"));
         if !matches!(self.phase, Phase::Running { sample: Sample::Fresh, .. }) {
             // No input set since the last step: sample n with the inputs held. (`sample`
             // is only used while fresh, so overwriting it before a refusal is harmless.)
