@@ -108,8 +108,9 @@ fn inputs_that_make_tau_non_finite_are_refused_at_fmi2_set_real_not_as_a_termina
     let q = CONTROLLER.fmu().md.array("q", 4);
     let h = CONTROLLER.step_size();
     ctl.step_ok(0.0, h);
+    // A refused setter: fmi2Error, and nothing changed (never fmi2Discard from a setter).
     let status = ctl.set_reals(&q, &[1e307; 4]);
-    assert_eq!(status, fmi2Discard, "{:?}", ctl.log().all());
+    assert_eq!(status, fmi2Error, "{:?}", ctl.log().all());
     assert_eq!(terminated(&ctl), (fmi2OK, fmi2False));
     // The inputs stay at their last good values: the next step runs.
     ctl.step_ok(h, h);
