@@ -20,7 +20,7 @@
 //! The randomized counterpart is the fuzzer (`fmu_tests::fuzz`), whose oracle knows the
 //! same rules.
 
-// The fmi2 status constants keep their C names, also in patterns.
+// The fmi2 enumerators keep their C names, also in patterns.
 #![allow(non_upper_case_globals)]
 
 use std::ptr::null;
