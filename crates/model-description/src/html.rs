@@ -185,9 +185,8 @@ fn write_step_refusals(h: &mut String, iface: &Interface) -> std::fmt::Result {
          (<code>fmi2GetRealStatus(fmi2LastSuccessfulTime)</code>). If no smaller step can \
          repair the refusal, <code>fmi2GetBooleanStatus(fmi2Terminated)</code> then answers \
          <code>fmi2True</code>: the simulation cannot go on, and the master should call \
-         <code>fmi2Terminate</code> (generic masters such as fmusim, fmpy's \
-         <code>simulate_fmu</code> and the FMI Compliance Checker then end the run cleanly at \
-         that time). Otherwise it answers <code>fmi2False</code>: a smaller communication step \
+         <code>fmi2Terminate</code> (generic masters such as fmusim and fmpy's \
+         <code>simulate_fmu</code> then end the run cleanly at that time). Otherwise it answers <code>fmi2False</code>: a smaller communication step \
          may succeed.</p>"
     )?;
     writeln!(
