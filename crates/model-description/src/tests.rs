@@ -31,7 +31,7 @@ const T: Interface = Interface {
     },
     capabilities: Capabilities::RUNTIME,
     step_refusals: &[
-        StepRefusal { cause: "the state left the model's valid region", terminal: true },
+        StepRefusal { cause: "the state left the valid region", terminal: true },
         StepRefusal { cause: "the tolerance was not met <in time>", terminal: false },
     ],
     variables: &[
@@ -562,7 +562,7 @@ fn documentation_lists_every_scalar_with_its_value_reference_and_escapes_text() 
     // The step-refusal rule and one row per cause, escaped.
     assert!(html.contains("When fmi2DoStep refuses a step"));
     assert!(html.contains(
-        "<tr><td>the state left the model's valid region</td><td><code>fmi2Discard</code></td>\
+        "<tr><td>the state left the valid region</td><td><code>fmi2Discard</code></td>\
          <td><code>fmi2True</code></td><td>cannot repair it</td></tr>"
     ));
     assert!(html.contains("the tolerance was not met &lt;in time&gt;</td><td><code>fmi2Discard</code></td><td><code>fmi2False</code>"));
