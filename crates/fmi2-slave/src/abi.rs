@@ -7,7 +7,7 @@
 //! 2. checks the state machine ([`crate::state`]): a call in a state where it is not allowed
 //!    is refused with fmi2Error and the log line `"fmi2Xxx called in state Yyy"`;
 //! 3. checks pointer arguments (NULL with a non-zero count is refused with fmi2Error);
-//! 4. runs inside `std::panic::catch_unwind`: a panic is logged as
+//! 4. runs inside the panic firewall (`fmi_runtime::firewall::catch`): a panic is logged as
 //!    `"panic in fmi2Xxx: <message>"`, returns fmi2Error and puts the instance into state
 //!    Error (fmi2Reset or fmi2SetFMUstate recover it). No panic crosses the C boundary.
 //!
@@ -24,34 +24,15 @@
 //!
 //! The runtime itself keeps no global state: everything lives in the `Instance` behind `c`.
 
-use std::any::Any;
 use std::ffi::{CStr, c_char};
-use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::ptr::null_mut;
+
+use fmi_runtime::firewall;
 
 use crate::ffi::*;
 use crate::index::Indexed;
 use crate::instance::Instance;
-use crate::log::LogSink;
 use crate::state::{self, Call};
-
-/// The text of a panic payload.
-fn panic_text(payload: &(dyn Any + Send)) -> String {
-    if let Some(s) = payload.downcast_ref::<&str>() {
-        (*s).to_string()
-    } else if let Some(s) = payload.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "(a panic payload that is not a string)".to_string()
-    }
-}
-
-/// Drops a panic payload; a payload whose destructor itself panics is leaked instead.
-fn drop_payload(payload: Box<dyn Any + Send>) {
-    if let Err(again) = catch_unwind(AssertUnwindSafe(|| drop(payload))) {
-        std::mem::forget(again);
-    }
-}
 
 /// Runs `body` on the instance behind `c`, after the state-machine check, catching panics.
 ///
@@ -69,25 +50,19 @@ unsafe fn with_instance<M: Indexed>(
     // `Instance<M>` in `instantiate::<M>` and is not freed; no other reference to it exists
     // during the call because the master does not call one instance concurrently.
     let inst = unsafe { &mut *c.cast::<Instance<M>>() };
-    let outcome = catch_unwind(AssertUnwindSafe(|| {
-        if !call.allows(inst.run.state) {
-            return inst.refuse(&format!(
-                "{} called in state {}",
-                call.name,
-                inst.run.state.name()
-            ));
+    let outcome = firewall::catch(|| {
+        if !call.allows(inst.state()) {
+            return inst.refuse(&format!("{} called in state {}", call.name, inst.state().name()));
         }
         inst.log.warned = false;
         let status = body(inst);
         if status == fmi2OK && inst.log.warned { fmi2Warning } else { status }
-    }));
+    });
     match outcome {
         Ok(status) => status,
-        Err(payload) => {
-            let text = panic_text(&*payload);
-            drop_payload(payload);
+        Err(text) => {
             // Logging allocates; should even that panic, swallow it rather than unwind into C.
-            let _ = catch_unwind(AssertUnwindSafe(|| inst.panicked(call.name, &text)));
+            let _ = firewall::catch(|| inst.panicked(call.name, &text));
             fmi2Error
         }
     }
@@ -134,6 +109,18 @@ fn check_array<M: Indexed>(
     } else {
         Ok(())
     }
+}
+
+/// An fmi2Boolean argument as a `bool`; anything but fmi2False (0) and fmi2True (1) is
+/// refused, naming the argument.
+fn flag<M: Indexed>(
+    inst: &Instance<M>,
+    function: &str,
+    what: &str,
+    value: fmi2Boolean,
+) -> Result<bool, fmi2Status> {
+    crate::instance::boolean(value)
+        .map_err(|why| inst.refuse(&format!("{function}: {what} {value} {why}")))
 }
 
 /// Refuses a NULL out-pointer.
@@ -197,7 +184,10 @@ pub unsafe fn set_debug_logging<M: Indexed>(
                 Some(Ok(name)) => names.push(name),
             }
         }
-        inst.set_debug_logging(logging_on != fmi2False, &names)
+        match flag(inst, f, "loggingOn", logging_on) {
+            Ok(on) => inst.set_debug_logging(on, &names),
+            Err(s) => s,
+        }
     };
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, state::SET_DEBUG_LOGGING, body) }
@@ -233,8 +223,8 @@ pub unsafe fn instantiate<M: Indexed>(
         s.map_or_else(|raw| raw.to_string_lossy().into_owned(), str::to_string)
     };
     let name_text = name.map(lossy).unwrap_or_default();
-    let outcome = catch_unwind(AssertUnwindSafe(|| {
-        let mut log = LogSink::new(callbacks, &name_text, logging_on != fmi2False);
+    let outcome = firewall::catch(|| {
+        let mut log = crate::log::sink(callbacks, &name_text, logging_on != fmi2False);
         if name.is_none() {
             crate::Log::warning(&mut log, "fmi2Instantiate: instanceName is NULL; using \"\"");
         }
@@ -248,17 +238,15 @@ pub unsafe fn instantiate<M: Indexed>(
             guid.as_deref(),
             resource.as_deref(),
         )
-    }));
+    });
     match outcome {
         Ok(Some(instance)) => Box::into_raw(Box::new(instance)).cast(),
         Ok(None) => null_mut(),
-        Err(payload) => {
-            let text = panic_text(&*payload);
-            drop_payload(payload);
-            let _ = catch_unwind(AssertUnwindSafe(|| {
-                LogSink::new(callbacks, &name_text, false)
+        Err(text) => {
+            let _ = firewall::catch(|| {
+                crate::log::sink(callbacks, &name_text, false)
                     .error(&format!("panic in fmi2Instantiate: {text}"))
-            }));
+            });
             null_mut()
         }
     }
@@ -273,13 +261,13 @@ pub unsafe fn free_instance<M: Indexed>(c: fmi2Component) {
         return;
     }
     let ptr = c.cast::<Instance<M>>();
-    let _ = catch_unwind(AssertUnwindSafe(|| {
+    let _ = firewall::catch(|| {
         // SAFETY: `c` came from `Box::into_raw` in `instantiate::<M>`, and fmi2FreeInstance
         // is the last call on it, so the Box is reclaimed exactly once.
         let instance = unsafe { Box::from_raw(ptr) };
         instance.log.call(|| "fmi2FreeInstance()".into());
         drop(instance);
-    }));
+    });
 }
 
 /// fmi2SetupExperiment.
@@ -294,14 +282,21 @@ pub unsafe fn setup_experiment<M: Indexed>(
     stop_time_defined: fmi2Boolean,
     stop_time: fmi2Real,
 ) -> fmi2Status {
-    let tolerance = (tolerance_defined != fmi2False).then_some(tolerance);
-    let stop_time = (stop_time_defined != fmi2False).then_some(stop_time);
+    let body = |inst: &mut Instance<M>| {
+        let f = "fmi2SetupExperiment";
+        let (tolerance_defined, stop_time_defined) = match (
+            flag(inst, f, "toleranceDefined", tolerance_defined),
+            flag(inst, f, "stopTimeDefined", stop_time_defined),
+        ) {
+            (Ok(a), Ok(b)) => (a, b),
+            (Err(s), _) | (_, Err(s)) => return s,
+        };
+        let tolerance = tolerance_defined.then_some(tolerance);
+        let stop_time = stop_time_defined.then_some(stop_time);
+        inst.setup_experiment(tolerance, start_time, stop_time)
+    };
     // SAFETY: `c` per the module contract.
-    unsafe {
-        with_instance(c, state::SETUP_EXPERIMENT, |inst: &mut Instance<M>| {
-            inst.setup_experiment(tolerance, start_time, stop_time)
-        })
-    }
+    unsafe { with_instance(c, state::SETUP_EXPERIMENT, body) }
 }
 
 /// fmi2EnterInitializationMode.
@@ -613,7 +608,10 @@ pub unsafe fn get_directional_derivative<M: Indexed>(
     _dv_unknown: *mut fmi2Real,
 ) -> fmi2Status {
     let body = |inst: &mut Instance<M>| {
-        inst.refuse("fmi2GetDirectionalDerivative: not provided by this FMU (providesDirectionalDerivative=\"false\")")
+        inst.refuse(
+            "fmi2GetDirectionalDerivative: not provided by this FMU \
+             (providesDirectionalDerivative=\"false\")",
+        )
     };
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, state::GET_DIRECTIONAL_DERIVATIVE, body) }
@@ -633,7 +631,10 @@ pub unsafe fn set_real_input_derivatives<M: Indexed>(
     _value: *const fmi2Real,
 ) -> fmi2Status {
     let body = |inst: &mut Instance<M>| {
-        inst.refuse("fmi2SetRealInputDerivatives: not supported by this FMU (canInterpolateInputs=\"false\")")
+        inst.refuse(
+            "fmi2SetRealInputDerivatives: not supported by this FMU \
+             (canInterpolateInputs=\"false\")",
+        )
     };
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, state::SET_REAL_INPUT_DERIVATIVES, body) }
@@ -651,7 +652,10 @@ pub unsafe fn get_real_output_derivatives<M: Indexed>(
     _value: *mut fmi2Real,
 ) -> fmi2Status {
     let body = |inst: &mut Instance<M>| {
-        inst.refuse("fmi2GetRealOutputDerivatives: not supported by this FMU (maxOutputDerivativeOrder=\"0\")")
+        inst.refuse(
+            "fmi2GetRealOutputDerivatives: not supported by this FMU \
+             (maxOutputDerivativeOrder=\"0\")",
+        )
     };
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, state::GET_REAL_OUTPUT_DERIVATIVES, body) }
@@ -667,13 +671,20 @@ pub unsafe fn do_step<M: Indexed>(
     communication_step_size: fmi2Real,
     no_set_fmu_state_prior_to_current_point: fmi2Boolean,
 ) -> fmi2Status {
-    let no_set = no_set_fmu_state_prior_to_current_point != fmi2False;
+    let body = |inst: &mut Instance<M>| {
+        let no_set = match flag(
+            inst,
+            "fmi2DoStep",
+            "noSetFMUStatePriorToCurrentPoint",
+            no_set_fmu_state_prior_to_current_point,
+        ) {
+            Ok(b) => b,
+            Err(s) => return s,
+        };
+        inst.do_step(current_communication_point, communication_step_size, no_set)
+    };
     // SAFETY: `c` per the module contract.
-    unsafe {
-        with_instance(c, state::DO_STEP, |inst: &mut Instance<M>| {
-            inst.do_step(current_communication_point, communication_step_size, no_set)
-        })
-    }
+    unsafe { with_instance(c, state::DO_STEP, body) }
 }
 
 /// fmi2CancelStep: never legal, since no step is ever pending.
@@ -768,7 +779,7 @@ pub unsafe fn get_boolean_status<M: Indexed>(
     unsafe { with_instance(c, state::GET_BOOLEAN_STATUS, body) }
 }
 
-/// fmi2GetStringStatus: fmi2PendingStatus is an error (nothing is ever pending).
+/// fmi2GetStringStatus: fmi2PendingStatus gives fmi2Discard (nothing is ever pending).
 ///
 /// # Safety
 /// See the module documentation; `value` is NULL or writable.

@@ -2,68 +2,48 @@
 //!
 //! [`crate::abi`] turns raw C arguments into slices and references, checks the state
 //! machine and catches panics; the methods here do the rest: argument checks, the
-//! variable access rules ([`crate::access`]), time keeping, FMU states, logging.
-//!
-//! Time keeping (fmi2DoStep): the step is accepted when `currentCommunicationPoint` equals
-//! the instance time within `1e-9·max(1, |t|)`; the model is stepped from the master's
-//! `currentCommunicationPoint`, and after success the instance time becomes
-//! `currentCommunicationPoint + communicationStepSize`, the value the master itself computes
-//! for the next point. So the slave never drifts from the master, whatever summation the
-//! master uses, and no error accumulates on the slave side.
+//! variable access rules (`fmi_runtime::access`, through the index's settable masks), and
+//! the FMI 2.0 side of what the version-neutral core (`fmi_runtime::instance::Core`: time
+//! rule, FMU states, restore path) decides: the fmi2Status, the log message, the state.
 
 // The fmi2 enumerators keep their C names, also in patterns.
 #![allow(non_upper_case_globals)]
 
 use std::ffi::{CStr, CString};
 
+use fmi_runtime::access::{check_bounds, may_set, within_bounds};
+use fmi_runtime::index::Indexed;
+use fmi_runtime::instance::{Core, Handle, Refusal};
 use model_description::{BaseType, Var};
 
-use crate::access::{check_bounds, may_set, within_bounds};
-use crate::blob::{self, BlobError};
 use crate::ffi::*;
-use crate::index::Indexed;
 use crate::log::{Category, LogSink};
-use crate::state::{Run, State};
-use crate::{Experiment, InstanceContext, Model, ModelError};
+use crate::state::{Fmi2Machine, State};
+use crate::{InstanceContext, Model, ModelError};
 
-/// An FMU state handed out by fmi2GetFMUstate / fmi2DeSerializeFMUstate: a clone of the
-/// model plus the runtime's own state. The master holds it as an opaque pointer; the
-/// instance keeps a list of the ones it owns.
-pub struct FmuState<M> {
-    pub(crate) model: M,
-    pub(crate) run: Run,
-}
+use fmi_runtime::text::num;
 
-/// Tolerance for comparing communication points: `1e-9·max(1, |t|)`.
-pub fn time_tolerance(t: f64) -> f64 {
-    1e-9 * t.abs().max(1.0)
+/// Whether an fmi2Boolean is one: `Err` completes "value <v> for <name> …".
+pub fn boolean(value: fmi2Boolean) -> Result<bool, &'static str> {
+    match value {
+        fmi2False => Ok(false),
+        fmi2True => Ok(true),
+        _ => Err("is not an fmi2Boolean (fmi2False = 0 or fmi2True = 1)"),
+    }
 }
 
 /// What `fmi2Component` points to.
 pub struct Instance<M: Model> {
     pub(crate) log: LogSink,
     pub(crate) context: InstanceContext,
-    pub(crate) guid: String,
-    pub(crate) model: M,
-    pub(crate) run: Run,
+    /// The model, its clock, the FMI 2.0 state machine and the owned FMU states.
+    pub(crate) core: Core<M, Fmi2Machine>,
     /// Strings returned by the last fmi2GetString; valid until the next one.
     strings: Vec<CString>,
-    /// FMU states this instance has handed out and not yet freed (freed with the instance).
-    fmu_states: Vec<*mut FmuState<M>>,
-}
-
-impl<M: Model> Drop for Instance<M> {
-    fn drop(&mut self) {
-        for state in self.fmu_states.drain(..) {
-            // SAFETY: every pointer in `fmu_states` came from `Box::into_raw` in this
-            // instance and is removed from the list when freed, so it is live and owned here.
-            drop(unsafe { Box::from_raw(state) });
-        }
-    }
 }
 
 /// Values of one base type as the getters and setters see them.
-pub trait Scalar: Copy + std::fmt::Debug {
+pub trait Scalar: Copy + Default + std::fmt::Debug {
     const TYPE: BaseType;
 }
 impl Scalar for f64 {
@@ -83,13 +63,17 @@ impl<M: Indexed> Instance<M> {
         resource_location: Option<&str>,
     ) -> Option<Instance<M>> {
         log.call(|| {
-            format!("fmi2Instantiate(instanceName={name:?}, fmuType={fmu_type}, fmuGUID={guid:?}, fmuResourceLocation={resource_location:?})")
+            format!(
+                "fmi2Instantiate(instanceName={name:?}, fmuType={fmu_type}, fmuGUID={guid:?}, \
+                 fmuResourceLocation={resource_location:?})"
+            )
         });
         if fmu_type != fmi2CoSimulation {
             let what =
                 if fmu_type == fmi2ModelExchange { "fmi2ModelExchange" } else { "not an fmi2Type" };
             log.error(&format!(
-                "fmi2Instantiate: fmuType {fmu_type} ({what}) is not supported; this FMU provides Co-Simulation only"
+                "fmi2Instantiate: fmuType {fmu_type} ({what}) is not supported; this FMU provides \
+                 Co-Simulation only"
             ));
             return None;
         }
@@ -110,7 +94,7 @@ impl<M: Indexed> Instance<M> {
         }
         let resource_dir = match resource_location {
             None | Some("") => None,
-            Some(location) => match crate::resource::parse_resource_location(location) {
+            Some(location) => match fmi_runtime::resource::parse_resource_location(location) {
                 Ok(path) => Some(path),
                 Err(e) => {
                     crate::Log::warning(
@@ -126,11 +110,8 @@ impl<M: Indexed> Instance<M> {
             Ok(model) => Some(Instance {
                 log,
                 context,
-                guid: expected,
-                model,
-                run: Run::new(&M::INTERFACE.default_experiment),
+                core: Core::new(model, Fmi2Machine::INSTANTIATED),
                 strings: Vec::new(),
-                fmu_states: Vec::new(),
             }),
             Err(e) => {
                 log.error(&format!("fmi2Instantiate: the model failed to instantiate: {e}"));
@@ -146,25 +127,46 @@ impl<M: Indexed> Instance<M> {
         fmi2Error
     }
 
-    /// A model call failed outside fmi2DoStep: `Discard` or `Terminal` → fmi2Discard (if the
-    /// function may return it, else treated as an error), `Error` → fmi2Error and state Error.
-    fn model_failed(&mut self, function: &str, e: ModelError, discard_allowed: bool) -> fmi2Status {
-        match e {
-            ModelError::Discard(m) | ModelError::Terminal(m) if discard_allowed => {
+    /// The state of the FMI 2.0 state machine.
+    pub(crate) fn state(&self) -> State {
+        self.core.machine.state
+    }
+
+    fn set_state(&mut self, state: State) {
+        self.core.machine.state = state;
+    }
+
+    /// A call failed outside fmi2DoStep: `Error` → fmi2Error, state unchanged; `Discard` or
+    /// `Terminal` → fmi2Discard (if the function may return it, else as `Broken`); `Broken`
+    /// → fmi2Error and state Error.
+    fn failed(&mut self, function: &str, r: Refusal, discard_allowed: bool) -> fmi2Status {
+        match r {
+            Refusal::Error(m) => self.refuse(&format!("{function}: {m}")),
+            Refusal::Discard(m) | Refusal::Terminal(m) if discard_allowed => {
                 self.log.discard(&format!("{function}: {m}"));
                 fmi2Discard
             }
-            ModelError::Discard(m) | ModelError::Terminal(m) | ModelError::Error(m) => {
-                self.run.state = State::Error;
+            Refusal::Discard(m) | Refusal::Terminal(m) | Refusal::Broken(m) => {
+                self.set_state(State::Error);
                 self.log.error(&format!("{function}: {m}"));
+                fmi2Error
+            }
+            _ => {
+                self.set_state(State::Error);
+                self.log.error(&format!("{function}: {r}"));
                 fmi2Error
             }
         }
     }
 
+    /// A model call failed outside fmi2DoStep (see [`Self::failed`]).
+    fn model_failed(&mut self, function: &str, e: ModelError, discard_allowed: bool) -> fmi2Status {
+        self.failed(function, e.into(), discard_allowed)
+    }
+
     /// After a panic in a call: the instance is in state Error.
     pub(crate) fn panicked(&mut self, function: &str, payload: &str) {
-        self.run.state = State::Error;
+        self.set_state(State::Error);
         self.log.error(&format!("panic in {function}: {payload}"));
     }
 
@@ -201,58 +203,42 @@ impl<M: Indexed> Instance<M> {
         stop_time: Option<f64>,
     ) -> fmi2Status {
         self.log.call(|| {
-            format!("fmi2SetupExperiment(tolerance={tolerance:?}, startTime={start_time}, stopTime={stop_time:?})")
+            format!(
+                "fmi2SetupExperiment(tolerance={tolerance:?}, startTime={start_time}, \
+                 stopTime={stop_time:?})"
+            )
         });
-        if !start_time.is_finite() {
-            return self
-                .refuse(&format!("fmi2SetupExperiment: startTime {start_time} is not finite"));
+        match self.core.setup_experiment(tolerance, start_time, stop_time) {
+            Ok(()) => fmi2OK,
+            Err(r) => self.failed("fmi2SetupExperiment", r, false),
         }
-        if let Some(stop) = stop_time
-            && (!stop.is_finite() || stop < start_time)
-        {
-            return self.refuse(&format!(
-                "fmi2SetupExperiment: stopTime {stop} is not a finite time at or after startTime {start_time}"
-            ));
-        }
-        if let Some(tol) = tolerance
-            && !(tol.is_finite() && tol > 0.0)
-        {
-            return self.refuse(&format!(
-                "fmi2SetupExperiment: tolerance {tol} is not a positive finite number"
-            ));
-        }
-        self.run.experiment = Experiment { start_time, stop_time, tolerance };
-        self.run.time = start_time;
-        fmi2OK
     }
 
     pub fn enter_initialization_mode(&mut self) -> fmi2Status {
         self.log.call(|| "fmi2EnterInitializationMode()".into());
-        let experiment = self.run.experiment;
-        match self.model.enter_initialization(&experiment, &mut self.log) {
+        match self.core.enter_initialization(&mut self.log) {
             Ok(()) => {
-                self.run.state = State::InitializationMode;
-                self.run.time = experiment.start_time;
+                self.set_state(State::InitializationMode);
                 fmi2OK
             }
-            Err(e) => self.model_failed("fmi2EnterInitializationMode", e, false),
+            Err(r) => self.failed("fmi2EnterInitializationMode", r, false),
         }
     }
 
     pub fn exit_initialization_mode(&mut self) -> fmi2Status {
         self.log.call(|| "fmi2ExitInitializationMode()".into());
-        match self.model.exit_initialization(&mut self.log) {
+        match self.core.exit_initialization(&mut self.log) {
             Ok(()) => {
-                self.run.state = State::StepComplete;
+                self.set_state(State::StepComplete);
                 fmi2OK
             }
-            Err(e) => self.model_failed("fmi2ExitInitializationMode", e, false),
+            Err(r) => self.failed("fmi2ExitInitializationMode", r, false),
         }
     }
 
     pub fn terminate(&mut self) -> fmi2Status {
         self.log.call(|| "fmi2Terminate()".into());
-        self.run.state = State::Terminated;
+        self.set_state(State::Terminated);
         fmi2OK
     }
 
@@ -260,13 +246,12 @@ impl<M: Indexed> Instance<M> {
         self.log.call(|| "fmi2Reset()".into());
         match M::instantiate(&self.context) {
             Ok(model) => {
-                self.model = model;
-                self.run = Run::new(&M::INTERFACE.default_experiment);
+                self.core.reset(model, Fmi2Machine::INSTANTIATED);
                 self.strings.clear();
                 fmi2OK
             }
             Err(e) => {
-                self.run.state = State::Error;
+                self.set_state(State::Error);
                 self.refuse(&format!("fmi2Reset: the model failed to re-instantiate: {e}"))
             }
         }
@@ -292,9 +277,7 @@ impl<M: Indexed> Instance<M> {
 
     /// The FMI name of a Real value reference (for messages).
     fn real_name(vr: u32) -> String {
-        M::VR_INDEX
-            .lookup(BaseType::Real, vr)
-            .map_or_else(|| vr.to_string(), |(v, e)| v.element_name(e))
+        fmi_runtime::instance::real_name::<M>(vr)
     }
 
     /// Checks that every value reference exists (for getters): every value reference below
@@ -315,7 +298,7 @@ impl<M: Indexed> Instance<M> {
         vr: u32,
     ) -> Result<(&'static Var, u32), fmi2Status> {
         match M::VR_INDEX.slot(ty, vr) {
-            Some(slot) if slot.settable & self.run.state.bit() as u8 != 0 => {
+            Some(slot) if slot.settable & self.state().phase_bit() != 0 => {
                 Ok((&M::INTERFACE.variables[slot.var as usize], u32::from(slot.element)))
             }
             _ => Err(self.not_settable(function, ty, vr)),
@@ -329,7 +312,8 @@ impl<M: Indexed> Instance<M> {
             Ok(found) => found,
             Err(s) => return s,
         };
-        let why = may_set(var, self.run.state)
+        let state = self.state();
+        let why = may_set(var, state.phase(), state.name())
             .err()
             .unwrap_or_else(|| "the value-reference index disagrees with the table".into());
         self.refuse(&format!(
@@ -348,7 +332,7 @@ impl<M: Indexed> Instance<M> {
                 .refuse(&format!("{function}: value {x} for {name} (vr {vr}) is not finite"));
         }
         let why = check_bounds(var, x).err().unwrap_or_default();
-        self.refuse(&format!("{function}: value {x} for {name} (vr {vr}) {why}"))
+        self.refuse(&format!("{function}: value {} for {name} (vr {vr}) {why}", num(x)))
     }
 
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> fmi2Status {
@@ -356,7 +340,7 @@ impl<M: Indexed> Instance<M> {
             return s;
         }
         for (v, &vr) in values.iter_mut().zip(vrs) {
-            *v = self.model.get_real(vr);
+            *v = self.core.model.get_real(vr);
         }
         self.log.call(|| format!("fmi2GetReal(vr={vrs:?}) -> {values:?}"));
         // Never a silent NaN: a model that computed a non-finite value is broken, whatever
@@ -365,7 +349,7 @@ impl<M: Indexed> Instance<M> {
             let name = Self::real_name(vr);
             let why = format!(
                 "the model computed the non-finite value {x} for {name} (vr {vr}) at t = {}",
-                self.run.time
+                self.core.clock.time
             );
             return self.model_failed("fmi2GetReal", ModelError::Error(why), false);
         }
@@ -377,7 +361,7 @@ impl<M: Indexed> Instance<M> {
             return s;
         }
         for (v, &vr) in values.iter_mut().zip(vrs) {
-            *v = self.model.get_integer(vr);
+            *v = self.core.model.get_integer(vr);
         }
         self.log.call(|| format!("fmi2GetInteger(vr={vrs:?}) -> {values:?}"));
         fmi2OK
@@ -388,7 +372,7 @@ impl<M: Indexed> Instance<M> {
             return s;
         }
         for (v, &vr) in values.iter_mut().zip(vrs) {
-            *v = if self.model.get_boolean(vr) { fmi2True } else { fmi2False };
+            *v = if self.core.model.get_boolean(vr) { fmi2True } else { fmi2False };
         }
         self.log.call(|| format!("fmi2GetBoolean(vr={vrs:?}) -> {values:?}"));
         fmi2OK
@@ -402,7 +386,7 @@ impl<M: Indexed> Instance<M> {
         }
         self.strings.clear();
         for &vr in vrs {
-            let s = crate::log::to_c_string(self.model.get_string(vr));
+            let s = crate::log::to_c_string(self.core.model.get_string(vr));
             self.strings.push(s);
         }
         for (v, s) in values.iter_mut().zip(&self.strings) {
@@ -420,6 +404,7 @@ impl<M: Indexed> Instance<M> {
         vrs: &[u32],
         values: &[T],
         to_f64: impl Fn(T) -> f64,
+        get: impl Fn(&M, u32) -> T,
         store: impl Fn(&mut M, u32, T) -> Result<(), ModelError>,
     ) -> fmi2Status {
         self.log.call(|| format!("{function}(vr={vrs:?}, value={values:?})"));
@@ -434,44 +419,69 @@ impl<M: Indexed> Instance<M> {
                 return self.bad_number(function, var, element, vr, x);
             }
         }
-        for (&vr, &value) in vrs.iter().zip(values) {
-            if let Err(e) = store(&mut self.model, vr, value) {
-                return self.model_failed(function, e, true);
-            }
-        }
-        self.values_set(function)
+        let stored = self.core.store(
+            vrs.len(),
+            |i| values[i],
+            |m, i| get(m, vrs[i]),
+            |m, i, x| store(m, vrs[i], x),
+        );
+        self.stored(function, stored)
     }
 
-    /// After a successful setter: let the model update what depends on the new values
-    /// (direct-feedthrough outputs), once per call rather than once per element.
-    fn values_set(&mut self, function: &str) -> fmi2Status {
-        match self.model.values_set() {
+    /// The status of a setter call after [`Core::store`]: a refusal of the model changed
+    /// nothing (fmi2Error, state unchanged), unless putting the old values back failed too
+    /// (fmi2Error, state Error).
+    fn stored(&mut self, function: &str, stored: Result<(), Refusal>) -> fmi2Status {
+        match stored {
             Ok(()) => fmi2OK,
-            Err(e) => self.model_failed(function, e, true),
+            Err(r) => self.failed(function, r, false),
         }
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi2Status {
-        self.set_numbers("fmi2SetReal", vrs, values, |x| x, |m, vr, x| m.set_real(vr, x))
+        self.set_numbers(
+            "fmi2SetReal",
+            vrs,
+            values,
+            |x| x,
+            |m, vr| m.get_real(vr),
+            |m, vr, x| m.set_real(vr, x),
+        )
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[fmi2Integer]) -> fmi2Status {
-        self.set_numbers("fmi2SetInteger", vrs, values, f64::from, |m, vr, x| m.set_integer(vr, x))
+        self.set_numbers(
+            "fmi2SetInteger",
+            vrs,
+            values,
+            f64::from,
+            |m, vr| m.get_integer(vr),
+            |m, vr, x| m.set_integer(vr, x),
+        )
     }
 
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[fmi2Boolean]) -> fmi2Status {
         self.log.call(|| format!("fmi2SetBoolean(vr={vrs:?}, value={values:?})"));
-        for &vr in vrs {
-            if let Err(s) = self.check_settable("fmi2SetBoolean", BaseType::Boolean, vr) {
-                return s;
-            }
-        }
         for (&vr, &value) in vrs.iter().zip(values) {
-            if let Err(e) = self.model.set_boolean(vr, value != fmi2False) {
-                return self.model_failed("fmi2SetBoolean", e, true);
+            let (var, element) = match self.check_settable("fmi2SetBoolean", BaseType::Boolean, vr)
+            {
+                Ok(found) => found,
+                Err(s) => return s,
+            };
+            if let Err(why) = boolean(value) {
+                return self.refuse(&format!(
+                    "fmi2SetBoolean: value {value} for {} (vr {vr}) {why}",
+                    var.element_name(element)
+                ));
             }
         }
-        self.values_set("fmi2SetBoolean")
+        let stored = self.core.store(
+            vrs.len(),
+            |i| values[i] == fmi2True,
+            |m, i| m.get_boolean(vrs[i]),
+            |m, i, b| m.set_boolean(vrs[i], b),
+        );
+        self.stored("fmi2SetBoolean", stored)
     }
 
     /// `values` are the master's strings, already checked to be non-null; `Err` marks a
@@ -490,13 +500,38 @@ impl<M: Indexed> Instance<M> {
                 ));
             }
         }
-        for (&vr, value) in vrs.iter().zip(values) {
+        // Strings are not on a hot path: the old values are copied, so that a refused call
+        // can put them back (as `Core::store` does for numbers).
+        let old: Vec<String> =
+            vrs.iter().map(|&vr| self.core.model.get_string(vr).to_string()).collect();
+        let mut refusal = None;
+        for (i, (&vr, value)) in vrs.iter().zip(values).enumerate() {
             let Ok(text) = value else { unreachable!("checked above") };
-            if let Err(e) = self.model.set_string(vr, text) {
-                return self.model_failed("fmi2SetString", e, true);
+            if let Err(e) = self.core.model.set_string(vr, text) {
+                refusal = Some((i, e));
+                break;
             }
         }
-        self.values_set("fmi2SetString")
+        let refusal = match refusal {
+            None => match self.core.model.values_set() {
+                Ok(()) => return fmi2OK,
+                Err(e) => (vrs.len(), e),
+            },
+            Some(r) => r,
+        };
+        let (stored, e) = refusal;
+        let mut restored = Ok(());
+        for i in (0..stored).rev() {
+            restored = restored.and(self.core.model.set_string(vrs[i], &old[i]));
+        }
+        let why = e.to_string();
+        let r = match restored.and_then(|()| self.core.model.values_set()) {
+            Ok(()) => Refusal::Error(why),
+            Err(again) => Refusal::Broken(format!(
+                "{why}; putting back the earlier values failed too: {again}"
+            )),
+        };
+        self.failed("fmi2SetString", r, false)
     }
 
     pub fn do_step(&mut self, t: f64, h: f64, no_set_prior: bool) -> fmi2Status {
@@ -506,56 +541,33 @@ impl<M: Indexed> Instance<M> {
                  noSetFMUStatePriorToCurrentPoint={no_set_prior})"
             )
         });
-        if !t.is_finite() {
-            return self
-                .refuse(&format!("fmi2DoStep: currentCommunicationPoint {t} is not finite"));
-        }
-        if !(h.is_finite() && h > 0.0) {
-            return self.refuse(&format!(
-                "fmi2DoStep: communicationStepSize {h} is not positive and finite"
-            ));
-        }
-        let now = self.run.time;
-        let tol = time_tolerance(now);
-        if (t - now).abs() > tol {
-            return self.refuse(&format!(
-                "fmi2DoStep: currentCommunicationPoint {t} does not match the instance time {now} \
-                 (difference {:e}, tolerance {tol:e})",
-                t - now
-            ));
-        }
-        let end = t + h;
-        if let Some(stop) = self.run.experiment.stop_time
-            && end > stop + time_tolerance(stop)
-        {
-            return self
-                .refuse(&format!("fmi2DoStep: the step ends at {end}, past stopTime {stop}"));
-        }
-        match self.model.do_step(t, h, &mut self.log) {
+        let end = match self.core.check_step(t, h) {
+            Ok(end) => end,
+            Err(r) => return self.failed("fmi2DoStep", r, false),
+        };
+        match self.core.step(t, h, &mut self.log) {
             Ok(()) => {
-                self.run.time = end;
-                self.run.last_step = fmi2OK;
+                self.core.machine.last_step = fmi2OK;
                 fmi2OK
             }
-            Err(ModelError::Discard(m)) => {
-                self.run.state = State::StepFailed;
-                self.run.last_step = fmi2Discard;
+            Err(Refusal::Discard(m)) => {
+                self.core.machine =
+                    Fmi2Machine { state: State::StepFailed, last_step: fmi2Discard };
                 self.log.discard(&format!(
                     "fmi2DoStep: step from {t} to {end} refused: {m} (a smaller step may succeed)"
                 ));
                 fmi2Discard
             }
-            Err(ModelError::Terminal(m)) => {
-                self.run.state = State::StepFailed;
-                self.run.last_step = fmi2Discard;
-                self.run.terminal = true;
+            Err(Refusal::Terminal(m)) => {
+                self.core.machine =
+                    Fmi2Machine { state: State::StepFailed, last_step: fmi2Discard };
                 self.log.discard(&format!(
                     "fmi2DoStep: step from {t} to {end} refused: {m} (no smaller step can repair \
                      this: fmi2Terminated is now true, call fmi2Terminate)"
                 ));
                 fmi2Discard
             }
-            Err(e) => self.model_failed("fmi2DoStep", e, false),
+            Err(r) => self.failed("fmi2DoStep", r, false),
         }
     }
 
@@ -563,9 +575,10 @@ impl<M: Indexed> Instance<M> {
         self.log.call(|| format!("fmi2GetStatus(s={kind})"));
         match kind {
             fmi2DoStepStatus => {
-                *value = self.run.last_step;
+                *value = self.core.machine.last_step;
                 fmi2OK
             }
+            fmi2PendingStatus => self.nothing_pending("fmi2GetStatus"),
             _ => self.status_not_available("fmi2GetStatus", kind),
         }
     }
@@ -574,7 +587,7 @@ impl<M: Indexed> Instance<M> {
         self.log.call(|| format!("fmi2GetRealStatus(s={kind})"));
         match kind {
             fmi2LastSuccessfulTime => {
-                *value = self.run.time;
+                *value = self.core.clock.time;
                 fmi2OK
             }
             _ => self.status_not_available("fmi2GetRealStatus", kind),
@@ -590,7 +603,7 @@ impl<M: Indexed> Instance<M> {
         self.log.call(|| format!("fmi2GetBooleanStatus(s={kind})"));
         match kind {
             fmi2Terminated => {
-                let terminated = self.run.state == State::Terminated || self.run.terminal;
+                let terminated = self.state() == State::Terminated || self.core.clock.terminal;
                 *value = if terminated { fmi2True } else { fmi2False };
                 fmi2OK
             }
@@ -601,12 +614,20 @@ impl<M: Indexed> Instance<M> {
     pub fn get_string_status(&self, kind: fmi2StatusKind) -> fmi2Status {
         self.log.call(|| format!("fmi2GetStringStatus(s={kind})"));
         match kind {
-            fmi2PendingStatus => self.refuse(
-                "fmi2GetStringStatus: fmi2PendingStatus is only defined while an fmi2DoStep is pending, \
-                 and this slave never returns fmi2Pending",
-            ),
+            fmi2PendingStatus => self.nothing_pending("fmi2GetStringStatus"),
             _ => self.status_not_available("fmi2GetStringStatus", kind),
         }
+    }
+
+    /// FMI 2.0 §4.2.3: fmi2PendingStatus is only defined while an fmi2DoStep is pending, and
+    /// a status that is not available gives fmi2Discard; fmi2GetStatus and
+    /// fmi2GetStringStatus answer it alike.
+    fn nothing_pending(&self, function: &str) -> fmi2Status {
+        self.log.discard(&format!(
+            "{function}: fmi2PendingStatus is only defined while an fmi2DoStep is pending, and \
+             this slave never returns fmi2Pending"
+        ));
+        fmi2Discard
     }
 
     /// FMI 2.0 §4.2.3: a status kind a function does not provide gives fmi2Discard.
@@ -625,10 +646,6 @@ impl<M: Indexed> Instance<M> {
 
     // --- FMU states ---------------------------------------------------------------------
 
-    fn owns(&self, state: *mut FmuState<M>) -> bool {
-        self.fmu_states.contains(&state)
-    }
-
     fn not_owned(&self, function: &str) -> fmi2Status {
         self.refuse(&format!(
             "{function}: the FMUstate was not created by this instance or was already freed"
@@ -642,24 +659,17 @@ impl<M: Indexed> Instance<M> {
         &self,
         slot: fmi2FMUstate,
         function: &str,
-    ) -> Result<Option<*mut FmuState<M>>, fmi2Status> {
-        let existing = slot.cast::<FmuState<M>>();
+    ) -> Result<Option<Handle>, fmi2Status> {
+        let existing = Handle::from_raw(slot);
         if existing.is_null() {
             Ok(None)
-        } else if self.owns(existing) {
+        } else if self.core.owns(existing) {
             Ok(Some(existing))
         } else {
             Err(self.refuse(&format!(
                 "{function}: *FMUstate is neither NULL nor an FMU state of this instance"
             )))
         }
-    }
-
-    /// Hands a new FMU state to the master; this instance keeps track of it.
-    fn adopt(&mut self, state: FmuState<M>) -> fmi2FMUstate {
-        let ptr = Box::into_raw(Box::new(state));
-        self.fmu_states.push(ptr);
-        ptr.cast()
     }
 
     /// Stores the current state into `*slot`: into the FMU state already there, or into a
@@ -669,16 +679,12 @@ impl<M: Indexed> Instance<M> {
         match self.slot_target(*slot, "fmi2GetFMUstate") {
             Err(s) => s,
             Ok(Some(existing)) => {
-                // SAFETY: `existing` is in `fmu_states`, so it is a live Box owned by this
-                // instance, a separate allocation from `self`; the master does not use it
-                // while it is passed to us.
-                let target = unsafe { &mut *existing };
-                target.model.clone_from(&self.model);
-                target.run = self.run;
+                self.core.save_into(existing);
                 fmi2OK
             }
             Ok(None) => {
-                *slot = self.adopt(FmuState { model: self.model.clone(), run: self.run });
+                let state = self.core.snapshot();
+                *slot = self.core.adopt(state).as_raw();
                 fmi2OK
             }
         }
@@ -686,45 +692,28 @@ impl<M: Indexed> Instance<M> {
 
     pub fn set_fmu_state(&mut self, state: fmi2FMUstate) -> fmi2Status {
         self.log.call(|| format!("fmi2SetFMUstate(FMUstate={state:?})"));
-        let state = state.cast::<FmuState<M>>();
-        if !self.owns(state) {
-            return self.not_owned("fmi2SetFMUstate");
+        match self.core.restore(Handle::from_raw(state)) {
+            Ok(true) => fmi2OK,
+            Ok(false) => self.not_owned("fmi2SetFMUstate"),
+            Err(r) => self.failed("fmi2SetFMUstate", r, false),
         }
-        // SAFETY: owned by this instance (see `slot_target`); only read here.
-        let saved = unsafe { &*state };
-        self.model.clone_from(&saved.model);
-        self.run = saved.run;
-        fmi2OK
     }
 
     pub fn free_fmu_state(&mut self, slot: &mut fmi2FMUstate) -> fmi2Status {
         self.log.call(|| format!("fmi2FreeFMUstate(*FMUstate={:?})", *slot));
-        let state = slot.cast::<FmuState<M>>();
-        if state.is_null() {
+        if slot.is_null() {
             return fmi2OK;
         }
-        let Some(i) = self.fmu_states.iter().position(|&p| p == state) else {
+        if !self.core.free(Handle::from_raw(*slot)) {
             return self.not_owned("fmi2FreeFMUstate");
-        };
-        self.fmu_states.swap_remove(i);
-        // SAFETY: it was in `fmu_states` (a live Box from `Box::into_raw`), and it has just
-        // been removed from the list, so it is freed exactly once.
-        drop(unsafe { Box::from_raw(state) });
+        }
         *slot = std::ptr::null_mut();
         fmi2OK
     }
 
     /// The serialized bytes of an FMU state of this instance.
     fn serialize(&self, function: &str, state: fmi2FMUstate) -> Result<Vec<u8>, fmi2Status> {
-        let state = state.cast::<FmuState<M>>();
-        if !self.owns(state) {
-            return Err(self.not_owned(function));
-        }
-        // SAFETY: owned by this instance (see `slot_target`); only read here.
-        let saved = unsafe { &*state };
-        let mut model_bytes = Vec::new();
-        saved.model.serialize(&mut model_bytes);
-        Ok(blob::encode(M::INTERFACE.model_identifier, &self.guid, &saved.run, &model_bytes))
+        self.core.serialize(Handle::from_raw(state)).ok_or_else(|| self.not_owned(function))
     }
 
     pub fn serialized_fmu_state_size(&self, state: fmi2FMUstate, size: &mut usize) -> fmi2Status {
@@ -746,8 +735,8 @@ impl<M: Indexed> Instance<M> {
                 fmi2OK
             }
             Ok(bytes) => self.refuse(&format!(
-                "fmi2SerializeFMUstate: the buffer of {} bytes is too small for the {}-byte FMU state \
-                 (ask fmi2SerializedFMUstateSize)",
+                "fmi2SerializeFMUstate: the buffer of {} bytes is too small for the {}-byte FMU \
+                 state (ask fmi2SerializedFMUstateSize)",
                 out.len(),
                 bytes.len()
             )),
@@ -759,54 +748,21 @@ impl<M: Indexed> Instance<M> {
         self.log.call(|| {
             format!("fmi2DeSerializeFMUstate(size={}, *FMUstate={:?})", bytes.len(), *slot)
         });
-        let decoded = blob::decode(M::INTERFACE.model_identifier, &self.guid, bytes).and_then(
-            |(run, model_bytes)| {
-                let model = M::deserialize(model_bytes).map_err(|e| {
-                    BlobError::BadPayload(format!("the model refused its bytes: {e}"))
-                })?;
-                // A state that would show a non-finite Real is refused here, where the cause is
-                // known, rather than at a later fmi2GetReal.
-                let reals = M::INTERFACE.count(BaseType::Real) as u32;
-                if let Some((vr, x)) =
-                    (0..reals).map(|vr| (vr, model.get_real(vr))).find(|(_, x)| !x.is_finite())
-                {
-                    let name = Self::real_name(vr);
-                    return Err(BlobError::BadPayload(format!(
-                        "the state holds the non-finite value {x} for {name} (vr {vr})"
-                    )));
-                }
-                Ok(FmuState { model, run })
-            },
-        );
-        match decoded {
+        match self.core.deserialize(bytes) {
             Ok(state) => match self.slot_target(*slot, "fmi2DeSerializeFMUstate") {
                 Err(s) => s,
                 Ok(Some(existing)) => {
-                    // SAFETY: as in `get_fmu_state`: a live Box owned by this instance.
-                    unsafe { *existing = state };
+                    if let Some(target) = self.core.saved_mut(existing) {
+                        *target = state;
+                    }
                     fmi2OK
                 }
                 Ok(None) => {
-                    *slot = self.adopt(state);
+                    *slot = self.core.adopt(state).as_raw();
                     fmi2OK
                 }
             },
             Err(e) => self.refuse(&format!("fmi2DeSerializeFMUstate: {e}")),
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn time_tolerance_is_absolute_near_zero_and_relative_for_large_times() {
-        assert_eq!(time_tolerance(0.0), 1e-9);
-        assert_eq!(time_tolerance(-0.5), 1e-9);
-        assert_eq!(time_tolerance(1e6), 1e-3);
-        // One ulp of a communication point far from zero is inside the tolerance.
-        let t = 123456.789_f64;
-        assert!((f64::from_bits(t.to_bits() + 1) - t).abs() < time_tolerance(t));
     }
 }

@@ -357,7 +357,19 @@ fn the_exported_value_reference_index_agrees_with_the_variable_table() {
     use fmi2_slave::index::Indexed;
     use fmi2_slave::model_description::BaseType;
     let index = <Oscillator as Indexed>::VR_INDEX;
-    assert!(std::ptr::eq(index.interface, support::interface()));
+    let table = support::interface();
+    // The index was built from this table: the same variables, entry by entry, and every
+    // value reference of the table resolves in the index to its own variable and element.
+    // (Not pointer identity: each use of a `const` may be its own copy.)
+    assert_eq!(index.interface.guid(), table.guid());
+    assert_eq!(index.interface.variables.len(), table.variables.len());
+    for (a, b) in index.interface.variables.iter().zip(table.variables) {
+        assert_eq!((a.name, a.ty, a.count()), (b.name, b.ty, b.count()));
+    }
+    for (var, element, vr) in table.scalars() {
+        let (found, e) = index.lookup(var.ty, vr).expect("every scalar has a slot");
+        assert_eq!((found.name, e), (var.name, element), "{:?} vr {vr}", var.ty);
+    }
     assert_eq!(index.agrees_with_interface(), Ok(()));
     // Every value reference of every type reads through the C ABI; the first one past the
     // end of each type is refused.
@@ -486,16 +498,14 @@ fn strings_from_get_string_stay_valid_until_the_next_get_string() {
 }
 
 #[test]
-fn a_value_the_model_rejects_puts_the_instance_into_error() {
+fn a_value_the_model_rejects_is_refused_and_leaves_the_instance_usable() {
     let fmu = Fmu::new();
     let s = fmu.set_strings(&[LABEL], &[""]);
     fmu.assert_refused(s, &[]);
     assert_eq!(fmu.last().message, "fmi2SetString: label must not be empty");
-    let s = fmu.enter();
-    fmu.assert_refused(s, &[]);
-    assert_eq!(fmu.last().message, "fmi2EnterInitializationMode called in state Error");
-    assert_eq!(fmu.reset(), fmi2OK);
+    // Nothing was changed, so the instance is not in state Error.
     fmu.init(0.0, None);
+    assert_eq!(fmu.get_strings(&[LABEL]).1, ["osc"]);
 }
 
 // --- logging ---------------------------------------------------------------------------
@@ -543,7 +553,8 @@ fn debug_logging_switches_call_and_model_messages_per_category() {
     assert_eq!((log[0].status, log[0].category.as_str()), (fmi2OK, "logCalls"));
     assert_eq!(
         log[0].message,
-        "fmi2DoStep(currentCommunicationPoint=0, communicationStepSize=0.25, noSetFMUStatePriorToCurrentPoint=false)"
+        "fmi2DoStep(currentCommunicationPoint=0, communicationStepSize=0.25, \
+         noSetFMUStatePriorToCurrentPoint=false)"
     );
     assert_eq!(fmu.debug_logging(false, &["logCalls"]), fmi2OK);
     assert_eq!(fmu.debug_logging(true, &["logModel"]), fmi2OK);
@@ -740,7 +751,8 @@ fn a_discarded_step_gives_step_failed_and_the_status_queries_report_it() {
     assert_eq!((last.status, last.category.as_str()), (fmi2Discard, "logStatusDiscard"));
     assert_eq!(
         last.message,
-        "fmi2DoStep: step from 0.1 to 0.2 refused: discard was set at t = 0.1"
+        "fmi2DoStep: step from 0.1 to 0.2 refused: discard was set at t = 0.1 \
+         (a smaller step may succeed)"
     );
     assert_eq!(fmu.status(fmi2DoStepStatus), (fmi2OK, fmi2Discard));
     assert_eq!(fmu.real_status(fmi2LastSuccessfulTime), (fmi2OK, 0.1));
@@ -851,9 +863,13 @@ fn status_functions_answer_their_kinds_and_discard_the_others() {
     let mut text = null();
     // SAFETY: as above.
     let s = unsafe { fmi2GetStringStatus(fmu.c, fmi2PendingStatus, &mut text) };
-    fmu.assert_refused(
-        s,
-        &["fmi2GetStringStatus: fmi2PendingStatus is only defined while an fmi2DoStep is pending"],
+    assert_eq!(s, fmi2Discard);
+    assert!(
+        fmu.last().message.starts_with(
+            "fmi2GetStringStatus: fmi2PendingStatus is only defined while an fmi2DoStep is pending"
+        ),
+        "{:?}",
+        fmu.last()
     );
     let (s, _) = fmu.status(42);
     fmu.assert_refused(s, &["fmi2GetStatus: 42 is not an fmi2StatusKind"]);

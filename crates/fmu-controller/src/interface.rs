@@ -1,5 +1,10 @@
 //! The controller FMU's variable table: the single source of the value references, the XML
-//! and the documentation.
+//! and the documentation; and [`BINDINGS`], which binds each variable of the table to the
+//! model's field or method (in table order, checked at compile time), from which the
+//! value-reference dispatch of [`ControllerModel`]'s getters and setters is built.
+//!
+//! A new variable is its row in [`INTERFACE`], its row in [`BINDINGS`] and the field that
+//! holds it; its value references, length and position come from the table alone.
 //!
 //! Joint order everywhere: `[q1, q2, q4, q5]` (base translation m, base rotation rad, link-4
 //! and link-5 rotations rad). θ̂ is in the order of eq. 3.10: B_v1, B_v2, B_v4, B_v5,
@@ -13,16 +18,18 @@
 //! `theta_hat0_absolute` is true (`theta_hat0_used`).
 
 use cft_model::trajectory::{TABLE_4_1_AMPLITUDE, TABLE_4_1_OMEGA, TABLE_4_1_X0};
+use model_description::binding::{Binding, Slot, boolean_slots, integer_slots, real_slots};
 use model_description::{
-    Capabilities, Causality, DefaultExperiment, Interface, STANDARD_LOG_CATEGORIES, Start,
-    StepRefusal, Unit, Var, Variability,
+    BaseType, Capabilities, Causality, DefaultExperiment, Interface, STANDARD_LOG_CATEGORIES,
+    Start, StepRefusal, Unit, Var, Variability,
 };
+
+use crate::model::ControllerModel;
 
 /// The Table 4.1 start on the q5 < 0 branch: the inverse of eq. 4.1 at
 /// x_c = [−0.1343, 0.2766, 2.4, −0.265] (= q_d(0) of the default trajectory), the start
 /// value of the inputs `q` and `q_other`. A test checks these digits against cft-model.
-pub const DEFAULT_Q0: [f64; 4] =
-    [-0.08000000000000002, 0.0, -0.24391931045853377, -1.1989270730660655];
+pub const DEFAULT_Q0: [f64; 4] = cft_model::trajectory::TABLE_4_1_Q0;
 
 /// diag(K_p) of eq. 4.3.
 pub const DEFAULT_KP: [f64; 4] = [1000.0, 1000.0, 12000.0, 12000.0];
@@ -36,10 +43,15 @@ pub const DEFAULT_LOWPASS_CUTOFF: f64 = 50.0;
 pub const DEFAULT_OBSERVER_BANDWIDTH: f64 = 50.0;
 /// Default end of the error-index window: the largest double, i.e. "to the end of the run".
 pub const DEFAULT_INDEX_TO: f64 = f64::MAX;
-// Physical ranges of the parameters (declared as min/max below, so the runtime refuses a
-// value outside them at fmi2SetReal and the XML shows them). Each is orders of magnitude
-// wider than the report's values and narrow enough that nothing derived from it (θ̂(0), τ,
-// the trajectory) can overflow.
+// The parameters' domains, declared as min/max below: the runtime refuses a value outside
+// them at fmi2SetReal, the XML shows them, and every value inside is one the model accepts
+// (tests/declared_ranges.rs walks each bound and the next double on either side). Each is
+// orders of magnitude wider than the report's values and narrow enough that nothing derived
+// from it (θ̂(0), τ, the trajectory) can overflow. What involves several parameters at once
+// cannot be said by FMI 2.0 min/max and is checked at fmi2ExitInitializationMode
+// (`Config::validate`, naming the variables): the desired trajectory must stay in reach
+// (x0, amplitude, omega, phase, branch), the error-index window must not be empty
+// (index_from < index_to), the first k_schedule_n breakpoints must increase.
 /// Largest |k| (and |k_schedule_k|): the report uses 0 … 1, the chapter-3 law is unstable
 /// beyond k ≈ 1.
 pub const MAX_ABS_K: f64 = 100.0;
@@ -56,11 +68,17 @@ pub const MAX_LAMBDA: f64 = 1e4;
 pub const MAX_ABS_THETA_REL_ERROR: f64 = 1e3;
 /// Largest |theta_hat0| in the units of θ13..θ24 (Table B.1: 0.1 … 100).
 pub const MAX_ABS_THETA_HAT0: f64 = 1e6;
+/// Smallest estimator cut-off or observer bandwidth, Hz (a time constant of 5 years; 0 would
+/// be no estimator at all).
+pub const MIN_ESTIMATOR_HZ: f64 = 1e-9;
 /// Largest estimator cut-off or observer bandwidth, Hz (far above any sample rate).
 pub const MAX_ESTIMATOR_HZ: f64 = 1e6;
 /// Largest |x0| and |amplitude| of the desired tool trajectory, m or rad (the robot reaches
 /// less than 1 m).
 pub const MAX_ABS_TOOL: f64 = 100.0;
+/// Smallest ω, rad/s (a period of 200 years; 0 is no trajectory, and the reachability check
+/// of `Config::validate` samples one period).
+pub const MIN_OMEGA: f64 = 1e-9;
 /// Largest ω, rad/s (section 4.1: 0.2).
 pub const MAX_OMEGA: f64 = 1e4;
 /// Largest armature, kg or kg·m² (as in the plant FMU).
@@ -122,14 +140,14 @@ pub const BRANCH_CHOICES: &[(i32, &str)] = &[
     (2, "q5 > 0 (q0 = [-0.08, 0, -1.4428, 1.1989])"),
 ];
 
-const JOINTS: &[&str] = &["q1: base translation", "q2: base rotation", "q4: link 4", "q5: link 5"];
-const POSITION_UNITS: &[&str] = &["m", "rad", "rad", "rad"];
-const VELOCITY_UNITS: &[&str] = &["m/s", "rad/s", "rad/s", "rad/s"];
-const FORCE_UNITS: &[&str] = &["N", "N.m", "N.m", "N.m"];
+const JOINTS: &[&str] = &cft_model::joints::JOINT_NOTES;
+const POSITION_UNITS: &[&str] = &cft_model::joints::POSITION_UNITS;
+const VELOCITY_UNITS: &[&str] = &cft_model::joints::VELOCITY_UNITS;
+const FORCE_UNITS: &[&str] = &cft_model::joints::FORCE_UNITS;
 const SQUARED_POSITION_UNITS: &[&str] = &["m2", "rad2", "rad2", "rad2"];
 const KP_UNITS: &[&str] = &["N/m", "N.m/rad", "N.m/rad", "N.m/rad"];
 const KD_UNITS: &[&str] = &["N.s/m", "N.m.s/rad", "N.m.s/rad", "N.m.s/rad"];
-const INERTIA_UNITS: &[&str] = &["kg", "kg.m2", "kg.m2", "kg.m2"];
+const INERTIA_UNITS: &[&str] = &cft_model::joints::INERTIA_UNITS;
 const TOOL_UNITS: &[&str] = &["m", "m", "rad", "m"];
 const TOOL_NOTES: &[&str] = &[
     "x_c1: up/down",
@@ -329,8 +347,8 @@ pub const INTERFACE: Interface = Interface {
             .element_notes(THETA_NOTES),
         Var::real("Lambda").array(4).fixed_parameter().start(Start::Real(&[-1.0])).min(-1.0).max(MAX_LAMBDA).units(&["1/s"])
             .describe("diag(Λ) of ż = ṡ + Λ s (eq. 5.5), used by the robust laws (law 2-5). −1 (the \
-                start) means the robot's eq. 5.16 value on every joint (robot 1: 5, robot 2: 2); \
-                otherwise the value, which must be >= 0. In effect: Lambda_used")
+                start) means the robot's eq. 5.16 value on every joint (robot 1: 5, robot 2: 2), as does \
+                every negative value; otherwise the value. In effect: Lambda_used")
             .element_notes(JOINTS),
         Var::real("k_schedule_t").array(16).fixed_parameter().start(Start::Real(&[0.0])).units(&["s"])
             .describe("Breakpoint times of the k schedule (strictly increasing over the first \
@@ -357,11 +375,11 @@ pub const INTERFACE: Interface = Interface {
             .describe("true: θ̂(0) = theta_hat0; false (the start): θ̂(0) from theta_rel_error"),
         // ---- parameters: velocity estimation (sections 4.1, 5.1, 6.2)
         Var::real("lowpass_cutoff").fixed_parameter().start(Start::Real(&[DEFAULT_LOWPASS_CUTOFF]))
-            .min(0.0).max(MAX_ESTIMATOR_HZ).units(&["Hz"])
+            .min(MIN_ESTIMATOR_HZ).max(MAX_ESTIMATOR_HZ).units(&["Hz"])
             .describe("Cut-off frequency of the low-pass velocity estimator (velocity_estimator = 2), \
                 > 0; the default is not from the report"),
         Var::real("observer_bandwidth").fixed_parameter().start(Start::Real(&[DEFAULT_OBSERVER_BANDWIDTH]))
-            .min(0.0).max(MAX_ESTIMATOR_HZ).units(&["Hz"])
+            .min(MIN_ESTIMATOR_HZ).max(MAX_ESTIMATOR_HZ).units(&["Hz"])
             .describe("Bandwidth of the alpha-beta-gamma observer (velocity_estimator = 3): its error \
                 dynamics have a triple pole at exp(-2 pi bandwidth h), > 0; the default is not from \
                 the report"),
@@ -376,7 +394,7 @@ pub const INTERFACE: Interface = Interface {
             .units(TOOL_UNITS)
             .describe("Amplitudes A of the desired tool trajectory (Table 4.1)")
             .element_notes(TOOL_NOTES),
-        Var::real("omega").fixed_parameter().start(Start::Real(&[TABLE_4_1_OMEGA])).min(0.0).max(MAX_OMEGA)
+        Var::real("omega").fixed_parameter().start(Start::Real(&[TABLE_4_1_OMEGA])).min(MIN_OMEGA).max(MAX_OMEGA)
             .units(&["rad/s"])
             .describe("Angular frequency ω of the desired trajectory, > 0 (section 4.1: 0.2 rad/s)"),
         Var::real("phase").fixed_parameter().start(Start::Real(&[0.0])).units(&["rad"])
@@ -394,7 +412,7 @@ pub const INTERFACE: Interface = Interface {
             .units(INERTIA_UNITS)
             .describe("Reflected rotor inertia the controller's model adds to the diagonal of M (as \
                 in the plant FMU). −1 (the start) means the robot's documented default (cft-model \
-                Parameters::table_b1); otherwise the value, which must be >= 0. In effect: \
+                Parameters::table_b1), as does every negative value; otherwise the value. In effect: \
                 armature_used")
             .element_notes(JOINTS),
         // ---- calculated parameters: what is in effect
@@ -445,6 +463,164 @@ pub const INTERFACE: Interface = Interface {
             .choices(BRANCH_CHOICES),
     ],
 };
+
+/// One controller variable bound to [`ControllerModel`].
+pub type Bind = Binding<ControllerModel>;
+
+/// How [`ControllerModel`] reads and writes each variable of [`INTERFACE`], in table order
+/// (`i` is the element). Setting an input stores it (`ControllerModel::set_input`); setting
+/// a parameter stores it in the settings, from which the controller is rebuilt before its
+/// next use (`ControllerModel::set_parameter`).
+pub const BINDINGS: &[Bind] = &[
+    // ---- inputs
+    Bind::real("q", |m, i| m.q[i], |m, i, v| m.set_input(|m| m.q[i] = v)),
+    Bind::real("q_other", |m, i| m.q_other[i], |m, i, v| m.set_input(|m| m.q_other[i] = v)),
+    // ---- outputs
+    Bind::real_out("tau", |m, i| m.shown.tau[i]),
+    Bind::real_out("s", |m, i| m.shown.s[i]),
+    Bind::real_out("sd", |m, i| m.shown.sd[i]),
+    Bind::real_out("e", |m, i| m.shown.e[i]),
+    Bind::real_out("e_sync", |m, i| m.shown.e_sync[i]),
+    Bind::real_out("qd_est", |m, i| m.shown.qd_est[i]),
+    Bind::real_out("friction_hat", |m, i| m.shown.friction_hat[i]),
+    Bind::real_out("theta_hat", |m, i| m.shown.theta_hat[i]),
+    Bind::real_out("q_d", |m, i| m.shown.q_d[i]),
+    Bind::real_out("qd_d", |m, i| m.shown.qd_d[i]),
+    Bind::real_out("k_now", |m, _| m.shown.k),
+    Bind::real_out("index_s", |m, i| m.shown.indices.s[i]),
+    Bind::real_out("index_e", |m, i| m.shown.indices.e[i]),
+    Bind::real_out("index_e_sync", |m, i| m.shown.indices.e_sync[i]),
+    Bind::real_out("index_covered", |m, _| m.shown.indices.covered),
+    // ---- parameters
+    Bind::real("k", |m, _| m.set.k, |m, _, v| m.set_parameter(|s| s.k = v)),
+    Bind::real("Kp", |m, i| m.set.kp[i], |m, i, v| m.set_parameter(|s| s.kp[i] = v))
+        .domain(non_negative),
+    Bind::real("Kd", |m, i| m.set.kd[i], |m, i, v| m.set_parameter(|s| s.kd[i] = v))
+        .domain(non_negative),
+    Bind::real("Gamma", |m, i| m.set.gamma[i], |m, i, v| m.set_parameter(|s| s.gamma[i] = v))
+        .domain(|v| {
+            if v >= 0.0 { Ok(()) } else { Err("must be 0 (the robot's eq. 4.5 value) or > 0") }
+        }),
+    Bind::real("Lambda", |m, i| m.set.lambda[i], |m, i, v| m.set_parameter(|s| s.lambda[i] = v))
+        .domain(robot_value_or_non_negative),
+    Bind::real(
+        "k_schedule_t",
+        |m, i| m.set.k_schedule_t[i],
+        |m, i, v| m.set_parameter(|s| s.k_schedule_t[i] = v),
+    ),
+    Bind::real(
+        "k_schedule_k",
+        |m, i| m.set.k_schedule_k[i],
+        |m, i, v| m.set_parameter(|s| s.k_schedule_k[i] = v),
+    ),
+    Bind::real(
+        "theta_rel_error",
+        |m, i| m.set.theta_rel_error[i],
+        |m, i, v| m.set_parameter(|s| s.theta_rel_error[i] = v),
+    ),
+    Bind::real(
+        "theta_hat0",
+        |m, i| m.set.theta_hat0[i],
+        |m, i, v| m.set_parameter(|s| s.theta_hat0[i] = v),
+    ),
+    Bind::boolean(
+        "theta_hat0_absolute",
+        |m, _| m.set.theta_hat0_absolute,
+        |m, _, v| m.set_parameter(|s| s.theta_hat0_absolute = v),
+    ),
+    Bind::real(
+        "lowpass_cutoff",
+        |m, _| m.set.lowpass_cutoff,
+        |m, _, v| m.set_parameter(|s| s.lowpass_cutoff = v),
+    )
+    .domain(positive),
+    Bind::real(
+        "observer_bandwidth",
+        |m, _| m.set.observer_bandwidth,
+        |m, _, v| m.set_parameter(|s| s.observer_bandwidth = v),
+    )
+    .domain(positive),
+    Bind::real("x0", |m, i| m.set.x0[i], |m, i, v| m.set_parameter(|s| s.x0[i] = v)),
+    Bind::real(
+        "amplitude",
+        |m, i| m.set.amplitude[i],
+        |m, i, v| m.set_parameter(|s| s.amplitude[i] = v),
+    ),
+    Bind::real("omega", |m, _| m.set.omega, |m, _, v| m.set_parameter(|s| s.omega = v))
+        .domain(positive),
+    Bind::real("phase", |m, _| m.set.phase, |m, _, v| m.set_parameter(|s| s.phase = v)),
+    Bind::real(
+        "index_from",
+        |m, _| m.set.index_from,
+        |m, _, v| m.set_parameter(|s| s.index_from = v),
+    ),
+    Bind::real("index_to", |m, _| m.set.index_to, |m, _, v| m.set_parameter(|s| s.index_to = v)),
+    Bind::real(
+        "armature",
+        |m, i| m.set.armature[i],
+        |m, i, v| m.set_parameter(|s| s.armature[i] = v),
+    )
+    .domain(robot_value_or_non_negative),
+    // ---- calculated parameters
+    Bind::real_out("Gamma_used", |m, i| m.set.gamma_used()[i]),
+    Bind::real_out("Lambda_used", |m, i| m.set.lambda_used()[i]),
+    Bind::real_out("theta_hat0_used", |m, i| m.set.theta_hat0_used()[i]),
+    Bind::real_out("armature_used", |m, i| m.set.parameters().armature[i]),
+    // ---- integer parameters (their domain is the declared [min, max])
+    Bind::integer("robot", |m, _| m.set.robot, |m, _, v| m.set_parameter(|s| s.robot = v)),
+    Bind::integer(
+        "n_neighbours",
+        |m, _| m.set.n_neighbours,
+        |m, _, v| m.set_parameter(|s| s.n_neighbours = v),
+    ),
+    Bind::integer(
+        "k_schedule_n",
+        |m, _| m.set.k_schedule_n,
+        |m, _, v| m.set_parameter(|s| s.k_schedule_n = v),
+    ),
+    Bind::integer("law", |m, _| m.set.law, |m, _, v| m.set_parameter(|s| s.law = v)),
+    Bind::integer(
+        "joint_mode",
+        |m, i| m.set.joint_mode[i],
+        |m, i, v| m.set_parameter(|s| s.joint_mode[i] = v),
+    ),
+    Bind::integer("coupling", |m, _| m.set.coupling, |m, _, v| m.set_parameter(|s| s.coupling = v)),
+    Bind::integer(
+        "velocity_estimator",
+        |m, _| m.set.velocity_estimator,
+        |m, _, v| m.set_parameter(|s| s.velocity_estimator = v),
+    ),
+    Bind::integer(
+        "first_sample",
+        |m, _| m.set.first_sample,
+        |m, _, v| m.set_parameter(|s| s.first_sample = v),
+    ),
+    Bind::integer("branch", |m, _| m.set.branch, |m, _, v| m.set_parameter(|s| s.branch = v)),
+];
+
+fn non_negative(v: f64) -> Result<(), &'static str> {
+    if v >= 0.0 { Ok(()) } else { Err("must be >= 0") }
+}
+
+fn positive(v: f64) -> Result<(), &'static str> {
+    if v > 0.0 { Ok(()) } else { Err("must be > 0") }
+}
+
+/// A sentinel −1 (and every negative value above it) for the robot's value, else the value.
+fn robot_value_or_non_negative(v: f64) -> Result<(), &'static str> {
+    if v >= -1.0 { Ok(()) } else { Err("must be >= -1 (negative: the robot's value)") }
+}
+
+/// The Real value references, each bound to its accessors (built from [`BINDINGS`] at
+/// compile time).
+pub static REAL: [Slot<ControllerModel, f64>; INTERFACE.count(BaseType::Real)] =
+    real_slots(&INTERFACE, BINDINGS);
+/// The Integer value references, each bound to its accessors.
+pub static INTEGER: [Slot<ControllerModel, i32>; INTERFACE.count(BaseType::Integer)] =
+    integer_slots(&INTERFACE, BINDINGS);
+/// The Boolean value references, each bound to its accessors.
+pub static BOOLEAN: [Slot<ControllerModel, bool>; INTERFACE.count(BaseType::Boolean)] =
+    boolean_slots(&INTERFACE, BINDINGS);
 
 pub const VR_Q: u32 = INTERFACE.vr("q");
 pub const VR_Q_OTHER: u32 = INTERFACE.vr("q_other");

@@ -1,24 +1,31 @@
 //! The plant FMU's variable table: the single source of the value references, the XML and
-//! the documentation.
+//! the documentation; and [`BINDINGS`], which binds each variable of the table to the
+//! model's field or method (in table order, checked at compile time), from which the
+//! value-reference dispatch of [`PlantModel`]'s getters and setters is built.
+//!
+//! A new variable is its row in [`INTERFACE`], its row in [`BINDINGS`] and the field that
+//! holds it; its value references, length and position come from the table alone.
 //!
 //! Joint order everywhere: `[q1, q2, q4, q5]` (base translation m, base rotation rad, link-4
 //! and link-5 rotations rad), as in Appendix A. The plant is eq. 2.2 with M, C, g, f of
 //! Appendix A, the parameters of Table B.1 and a reflected rotor inertia ("armature") on
 //! the diagonal of M; `x_c` is eq. 4.1; the default start is Table 4.1.
 
+use model_description::binding::{Binding, Slot, integer_slots, real_slots};
 use model_description::{
-    Capabilities, DefaultExperiment, Interface, STANDARD_LOG_CATEGORIES, Start, StepRefusal, Unit,
-    Var,
+    BaseType, Capabilities, DefaultExperiment, Interface, STANDARD_LOG_CATEGORIES, Start,
+    StepRefusal, Unit, Var,
 };
 
 use crate::encoder;
 use crate::integrator::Method;
+use crate::plant::PlantModel;
 
 /// Default relative tolerance of the internal integrator (see [`crate::integrator`]). With
 /// [`DEFAULT_INTEGRATOR`] it keeps the plant's accuracy contract (max |q error| ≤ 1e-8 in the
-/// 2 s PD response against an independent reference) with a margin of 22× (robot 1) and 35×
-/// (robot 2), at 4.6 / 3.5 evaluations per 0.5 ms step there and 3.1 in scenario (b)
-/// (`tools/plant_tolerance_sweep.py`, `cft-perf tolerance`; docs/performance.md).
+/// 2 s PD response against an independent reference) at the fewest evaluations per step; the
+/// margins and costs are measured in docs/performance.md ("Accuracy against cost", with
+/// `tools/plant_tolerance_sweep.py` and `cft-perf tolerance`).
 pub const DEFAULT_REL_TOL: f64 = 1e-8;
 /// Default absolute tolerance of the internal integrator, in the state's units (m, rad,
 /// m/s, rad/s).
@@ -29,23 +36,31 @@ pub const DEFAULT_MAX_SUBSTEPS: i32 = 500;
 /// accuracy contract with the fewest evaluations (see [`DEFAULT_REL_TOL`]).
 pub const DEFAULT_INTEGRATOR: Method = Method::BogackiShampine32;
 
-// Physical ranges of the parameters (declared as min/max below, so the runtime refuses a
-// value outside them at fmi2SetReal and the XML shows them). They are far wider than any
-// use of the model (the CFT robot's links weigh kilograms, its base rail is a few metres
-// long, it moves at about 1 m/s or rad/s) and narrow enough that nothing derived from them
-// (θ, M, the energies, the encoder reading) can overflow.
-/// Largest armature, kg or kg·m²: three orders of magnitude above the robot's own links.
+// The parameters' domains, declared as min/max below: the runtime refuses a value outside
+// them at fmi2SetReal, the XML shows them, and every value inside is one the model accepts
+// (tests/declared_ranges.rs walks each bound and the next double on either side). They are
+// far wider than any use of the model (the CFT robot's links weigh kilograms, its base rail
+// is a few metres long, it moves at about 1 m/s or rad/s) and narrow enough that nothing
+// derived from them (θ, M, the energies, the encoder reading) can overflow. Two conditions
+// are joint, not per value, and FMI 2.0 min/max cannot state them: M(q) must be positive
+// definite at q0 and along the motion (it depends on q0 and on the inertial factors
+// theta_scale[1..12] together: refused by the first step, naming the joint), and a tight
+// tolerance or a small max_substeps may need a smaller communication step (fmi2Discard).
+/// Largest armature, kg or kg·m²: three orders of magnitude above the robot's own links. A
+/// negative value, down to the start −1, means the robot's default.
 pub const MAX_ARMATURE: f64 = 1e3;
-/// Largest relative factor on a Table B.1 parameter (0 switches the term off).
-pub const MAX_THETA_SCALE: f64 = 1e3;
+/// Largest relative factor on a Table B.1 parameter (0 switches the term off). Beyond it a
+/// friction factor (θ22, θ30 at 1e3) makes one default step need more than the default
+/// max_substeps.
+pub const MAX_THETA_SCALE: f64 = 1e2;
 /// Largest |q0|, m or rad (a 1 km rail, 160 turns).
 pub const MAX_ABS_Q0: f64 = 1e3;
-/// Largest |qd0|, m/s or rad/s.
-pub const MAX_ABS_QD0: f64 = 1e3;
-/// Finest non-zero encoder resolution, m or rad (1 pm; a finer one is no quantisation at
-/// all, and q / resolution would overflow). 0 switches quantisation off.
-pub const MIN_ENCODER_RESOLUTION: f64 = 1e-12;
-/// Coarsest encoder resolution, m or rad: one count per metre or radian.
+/// Largest |qd0|, m/s or rad/s: 100 times the robot's speed. At 300 rad/s on q5 the default
+/// step needs more than the default max_substeps.
+pub const MAX_ABS_QD0: f64 = 1e2;
+/// Coarsest encoder resolution, m or rad: one count per metre or radian. Every resolution
+/// down to 0 (no quantisation) is valid; one finer than the doubles near q quantises nothing
+/// (`encoder::quantise`).
 pub const MAX_ENCODER_RESOLUTION: f64 = 1.0;
 /// Largest encoder noise standard deviation, m or rad.
 pub const MAX_NOISE_STD: f64 = 1.0;
@@ -55,14 +70,13 @@ pub const MAX_ABS_TOL: f64 = 1.0;
 /// The Table 4.1 start on the q5 < 0 branch, at rest: the inverse of eq. 4.1 at
 /// x_c = [−0.1343, 0.2766, 2.4, −0.265], evaluated in f64. A test checks these digits
 /// against cft-model's inverse kinematics.
-pub const DEFAULT_Q0: [f64; 4] =
-    [-0.08000000000000002, 0.0, -0.24391931045853377, -1.1989270730660655];
+pub const DEFAULT_Q0: [f64; 4] = cft_model::trajectory::TABLE_4_1_Q0;
 
-const JOINTS: &[&str] = &["q1: base translation", "q2: base rotation", "q4: link 4", "q5: link 5"];
-const POSITION_UNITS: &[&str] = &["m", "rad", "rad", "rad"];
-const VELOCITY_UNITS: &[&str] = &["m/s", "rad/s", "rad/s", "rad/s"];
-const FORCE_UNITS: &[&str] = &["N", "N.m", "N.m", "N.m"];
-const INERTIA_UNITS: &[&str] = &["kg", "kg.m2", "kg.m2", "kg.m2"];
+const JOINTS: &[&str] = &cft_model::joints::JOINT_NOTES;
+const POSITION_UNITS: &[&str] = &cft_model::joints::POSITION_UNITS;
+const VELOCITY_UNITS: &[&str] = &cft_model::joints::VELOCITY_UNITS;
+const FORCE_UNITS: &[&str] = &cft_model::joints::FORCE_UNITS;
+const INERTIA_UNITS: &[&str] = &cft_model::joints::INERTIA_UNITS;
 
 const THETA_UNITS: &[&str] = &cft_model::parameters::THETA_UNITS;
 const THETA_NOTES: &[&str] = &cft_model::parameters::THETA_NAMES;
@@ -174,10 +188,7 @@ pub const INTERFACE: Interface = Interface {
             .output()
             .units(&["J"])
             .describe("Total energy K + P = ½ qdᵀ M(q) qd + P(q) (g = ∇P)"),
-        Var::real("kinetic_energy")
-            .output()
-            .units(&["J"])
-            .describe("K = ½ qdᵀ M(q) qd"),
+        Var::real("kinetic_energy").output().units(&["J"]).describe("K = ½ qdᵀ M(q) qd"),
         // ---- parameters
         Var::real("armature")
             .array(4)
@@ -233,7 +244,8 @@ pub const INTERFACE: Interface = Interface {
             .max(MAX_ENCODER_RESOLUTION)
             .units(POSITION_UNITS)
             .describe(
-                "Joint motion per encoder count: 0 (no quantisation) or at least 1e-12. Default from \
+                "Joint motion per encoder count, 0 for no quantisation (a resolution finer than \
+                the doubles near q quantises nothing). Default from \
                 section 2.1: 2000 counts per motor revolution and ±0.5 mm accuracy, i.e. one \
                 count moves the tool 1 mm: 1 mm / lever, levers 1, 0.70 m, 0.70 m, 0.35 m \
                 (transmissions: 2 m per motor revolution for q1; 2.20, 2.20, 1.10 motor \
@@ -292,17 +304,11 @@ pub const INTERFACE: Interface = Interface {
             .min(1.0)
             .max(2.0)
             .describe("Which robot: the Table B.1 column")
-            .choices(&[
-                (1, "robot 1 (plate number 669358)"),
-                (2, "robot 2 (plate number 677528)"),
-            ]),
-        Var::integer("noise_seed")
-            .fixed_parameter()
-            .start(Start::Integer(&[1]))
-            .describe(
-                "Seed of the instance's own noise generator (xoshiro256**, seeded by \
+            .choices(&[(1, "robot 1 (plate number 669358)"), (2, "robot 2 (plate number 677528)")]),
+        Var::integer("noise_seed").fixed_parameter().start(Start::Integer(&[1])).describe(
+            "Seed of the instance's own noise generator (xoshiro256**, seeded by \
                 splitmix64); the same seed reproduces the same noise",
-            ),
+        ),
         Var::integer("max_substeps")
             .fixed_parameter()
             .start(Start::Integer(&[DEFAULT_MAX_SUBSTEPS]))
@@ -311,12 +317,10 @@ pub const INTERFACE: Interface = Interface {
                 "Most internal steps (accepted + rejected) in one communication step; \
                 more makes fmi2DoStep return fmi2Discard",
             ),
-        Var::integer("rhs_evaluations")
-            .output()
-            .describe(
-                "Right-hand-side evaluations used by the last communication step (the first \
+        Var::integer("rhs_evaluations").output().describe(
+            "Right-hand-side evaluations used by the last communication step (the first \
                 stage is derived from the previous step's last one when the state was not reset)",
-            ),
+        ),
         Var::integer("integrator")
             .fixed_parameter()
             .start(Start::Integer(&[DEFAULT_INTEGRATOR.number()]))
@@ -329,6 +333,89 @@ pub const INTERFACE: Interface = Interface {
             ]),
     ],
 };
+
+/// One plant variable bound to [`PlantModel`].
+pub type Bind = Binding<PlantModel>;
+
+/// How [`PlantModel`] reads and writes each variable of [`INTERFACE`], in table order
+/// (`i` is the element). Setting an input stores it; setting a parameter stores it and
+/// starts over from the parameters (`PlantModel::set_parameter`).
+pub const BINDINGS: &[Bind] = &[
+    Bind::real("tau", |m, i| m.tau[i], |m, i, v| m.tau[i] = v), // an input: no restart
+    Bind::real_out("q", |m, i| m.x[i]),
+    Bind::real_out("qd", |m, i| m.x[4 + i]),
+    Bind::real_out("q_meas", |m, i| m.out.q_meas[i]),
+    Bind::real_out("x_c", |m, i| m.x_c()[i]),
+    Bind::real_out("min_eig_M", |m, _| m.min_eig_m()),
+    Bind::real_out("energy", |m, _| m.energy()),
+    Bind::real_out("kinetic_energy", |m, _| m.kinetic_energy()),
+    Bind::real(
+        "armature",
+        |m, i| m.set.armature[i],
+        |m, i, v| m.set_parameter(|s| s.armature[i] = v),
+    ),
+    Bind::real(
+        "theta_scale",
+        |m, i| m.set.theta_scale[i],
+        |m, i, v| m.set_parameter(|s| s.theta_scale[i] = v),
+    ),
+    Bind::real("q0", |m, i| m.set.q0[i], |m, i, v| m.set_parameter(|s| s.q0[i] = v)),
+    Bind::real("qd0", |m, i| m.set.qd0[i], |m, i, v| m.set_parameter(|s| s.qd0[i] = v)),
+    Bind::real(
+        "encoder_resolution",
+        |m, i| m.set.encoder.resolution[i],
+        |m, i, v| m.set_parameter(|s| s.encoder.resolution[i] = v),
+    )
+    .domain(non_negative),
+    Bind::real(
+        "noise_std",
+        |m, i| m.set.encoder.noise_std[i],
+        |m, i, v| m.set_parameter(|s| s.encoder.noise_std[i] = v),
+    )
+    .domain(non_negative),
+    Bind::real("rel_tol", |m, _| m.set.rel_tol, |m, _, v| m.set_parameter(|s| s.rel_tol = v))
+        .domain(|v| if v > 0.0 { Ok(()) } else { Err("must be > 0") }),
+    Bind::real("abs_tol", |m, _| m.set.abs_tol, |m, _, v| m.set_parameter(|s| s.abs_tol = v))
+        .domain(non_negative),
+    Bind::real_out("theta", |m, i| m.params.theta[i]),
+    Bind::real_out("armature_used", |m, i| m.params.armature[i]),
+    Bind::integer("robot", |m, _| m.set.robot, |m, _, v| m.set_parameter(|s| s.robot = v)),
+    Bind::integer(
+        "noise_seed",
+        |m, _| m.set.noise_seed,
+        |m, _, v| m.set_parameter(|s| s.noise_seed = v),
+    ),
+    Bind::integer(
+        "max_substeps",
+        |m, _| m.set.max_substeps,
+        |m, _, v| m.set_parameter(|s| s.max_substeps = v),
+    ),
+    Bind::integer_out("rhs_evaluations", |m, _| m.out.rhs_evaluations),
+    Bind::integer(
+        "integrator",
+        |m, _| m.set.integrator.number(),
+        |m, _, v| {
+            // Within the declared [1, 2] (checked before any setter), so always a method.
+            let method = Method::from_number(v).unwrap_or(DEFAULT_INTEGRATOR);
+            m.set_parameter(|s| s.integrator = method)
+        },
+    ),
+];
+
+/// The model's own rule where a value must not be negative (the declared minimum, which the
+/// runtime checks, is the same or stricter; this keeps the model sound for direct callers of
+/// the `Model` trait).
+fn non_negative(v: f64) -> Result<(), &'static str> {
+    if v >= 0.0 { Ok(()) } else { Err("must be >= 0") }
+}
+
+/// The Real value references, each bound to its accessors (built from [`BINDINGS`] at
+/// compile time).
+pub static REAL: [Slot<PlantModel, f64>; INTERFACE.count(BaseType::Real)] =
+    real_slots(&INTERFACE, BINDINGS);
+/// The Integer value references, each bound to its accessors.
+pub static INTEGER: [Slot<PlantModel, i32>; INTERFACE.count(BaseType::Integer)] =
+    integer_slots(&INTERFACE, BINDINGS);
 
 pub const VR_TAU: u32 = INTERFACE.vr("tau");
 pub const VR_Q: u32 = INTERFACE.vr("q");

@@ -14,6 +14,7 @@
 use cft_model::{Dynamics, DynamicsError, MassFactor, Mat4, Parameters, Robot, Vec4};
 use fmi2_slave::{Experiment, InstanceContext, Log, Model, ModelError};
 use model_description::Interface;
+use model_description::binding::Num;
 use nalgebra::SVector;
 
 use crate::encoder::{self, Encoder, Rng};
@@ -24,10 +25,11 @@ use crate::interface::*;
 pub type State = SVector<f64, 8>;
 
 /// Joint names in state order, for messages.
-pub const JOINT_NAMES: [&str; 4] = ["q1", "q2", "q4", "q5"];
+pub use cft_model::JOINT_NAMES;
 
 /// Why the right-hand side cannot be evaluated at a state.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum OdeError {
     /// M(q) is not positive definite: the model is not valid at `q`.
     #[error(
@@ -126,18 +128,10 @@ pub struct PlantModel {
     pub(crate) out: Outputs,
 }
 
-fn robot_of(robot: i32) -> Option<Robot> {
-    match robot {
-        1 => Some(Robot::One),
-        2 => Some(Robot::Two),
-        _ => None,
-    }
-}
-
 /// Table B.1 × `theta_scale`, with the armature in effect (the robot's default where the
 /// setting is negative).
 pub fn derive_parameters(set: &Settable) -> Parameters {
-    let robot = robot_of(set.robot).unwrap_or(Robot::One);
+    let robot = Robot::from_number(set.robot.into()).unwrap_or(Robot::One);
     let mut p = Parameters::table_b1(robot);
     for (theta, scale) in p.theta.iter_mut().zip(&set.theta_scale) {
         *theta *= scale;
@@ -166,6 +160,13 @@ pub fn min_eigen(m: &Mat4) -> (f64, usize) {
 }
 
 impl PlantModel {
+    /// Store a parameter (settable only before initialization ends) and start over from the
+    /// parameters.
+    pub(crate) fn set_parameter(&mut self, store: impl FnOnce(&mut Settable)) {
+        store(&mut self.set);
+        self.restart();
+    }
+
     /// A new instance with every variable at its start value.
     pub fn new() -> Self {
         let set = Settable::default();
@@ -320,22 +321,24 @@ impl PlantModel {
             format!("the {what} of joint {}", JOINT_NAMES[c % 4])
         };
         let cause = match e {
-            StepError::Rhs { t, source } => format!("at t = {t} s: {source}"),
+            StepError::Rhs { t, source } => format!("at t = {} s: {source}", Num(*t)),
             StepError::NonFinite { t, component: c } => {
-                format!("at t = {t} s: the derivative of {} is not finite", component(*c))
+                format!("at t = {} s: the derivative of {} is not finite", Num(*t), component(*c))
             }
             StepError::TooManySubsteps { t, max_substeps, h, component: c } => format!(
-                "at t = {t} s: the integrator tolerance cannot be met within max_substeps = \
+                "at t = {} s: the integrator tolerance cannot be met within max_substeps = \
                  {max_substeps} internal steps (last step size {h:.3e} s; largest error in {})",
+                Num(*t),
                 component(*c)
             ),
             StepError::StepTooSmall { t, h, component: c } => format!(
-                "at t = {t} s: the internal step size fell to {h:.3e} s without meeting the \
+                "at t = {} s: the internal step size fell to {h:.3e} s without meeting the \
                  tolerance (largest error in {})",
+                Num(*t),
                 component(*c)
             ),
         };
-        format!("{cause}; the state stays at t = {t} s (step of {h} s refused)")
+        format!("{cause}; the state stays at t = {} s (step of {} s refused)", Num(t), Num(h))
     }
 }
 
@@ -361,14 +364,54 @@ fn seed_of(seed: i32) -> u64 {
     seed as u32 as u64
 }
 
-/// Which element of an array variable `vr` is, if it lies in `[first, first + n)`.
-fn element(vr: u32, first: u32, n: u32) -> Option<usize> {
-    (vr >= first && vr < first + n).then(|| (vr - first) as usize)
+/// The one check of an instance's content, by the rules of the setters and of
+/// fmi2ExitInitializationMode: used by both, and by every restored FMU state
+/// ([`Model::validate_state`]), so that the three cannot drift apart.
+///
+/// - every parameter and input: finite, within its declared `[min, max]`, and within the
+///   model's own rule (the bindings of `interface.rs`);
+/// - the experiment tolerance, if any: finite and > 0 (as fmi2SetupExperiment requires);
+/// - the state x = [q; q̇], the kept last stage and the integrator's carried step: finite
+///   (the step > 0); the step statistics: not negative;
+/// - every derived quantity finite ([`check_derived`]).
+fn validate(p: &PlantModel) -> Result<(), ModelError> {
+    let refuse = |why: String| Err(ModelError::Error(why));
+    if let Some(why) = model_description::binding::first_refusal(&INTERFACE, &REAL, &INTEGER, p) {
+        return refuse(why);
+    }
+    if let Some(tol) = p.experiment_tolerance
+        && !(tol.is_finite() && tol > 0.0)
+    {
+        return refuse(format!("the experiment tolerance {} must be finite and > 0", Num(tol)));
+    }
+    if let Some(c) = p.x.iter().position(|x| !x.is_finite()) {
+        let what = if c < 4 { "position" } else { "velocity" };
+        return refuse(format!(
+            "the {what} of joint {} is {}: the state must be finite",
+            JOINT_NAMES[c % 4],
+            Num(p.x[c])
+        ));
+    }
+    if let Some(stage) = &p.last_stage {
+        let finite = stage.derivative.iter().chain(stage.tau.iter()).all(|x| x.is_finite());
+        if !finite {
+            return refuse("the kept last stage of the previous step is not finite".into());
+        }
+    }
+    if let Some(h) = p.integrator.carried_step()
+        && !(h.is_finite() && h > 0.0)
+    {
+        return refuse(format!("the integrator's carried step {} must be finite and > 0", Num(h)));
+    }
+    if p.out.rhs_evaluations < 0 {
+        return refuse(format!("rhs_evaluations = {} must be >= 0", p.out.rhs_evaluations));
+    }
+    check_derived(p)
 }
 
 /// The parameter ranges of the variable table keep everything derived from them finite;
 /// this is the safety net: a derived quantity that is not finite refuses the
-/// initialization, naming it (rather than a later fmi2GetReal).
+/// initialization (or the restored state), naming it (rather than a later fmi2GetReal).
 fn check_derived(p: &PlantModel) -> Result<(), ModelError> {
     // In this order, each check only once the ones before it passed (no eigenvalues of a
     // non-finite M).
@@ -384,7 +427,7 @@ fn check_derived(p: &PlantModel) -> Result<(), ModelError> {
     match derived.iter().find(|(_, ok)| !ok()) {
         None => Ok(()),
         Some((what, _)) => Err(ModelError::Error(format!(
-            "the parameters give a non-finite {what} at the start: refused"
+            "the parameters and the state give a non-finite {what}: refused"
         ))),
     }
 }
@@ -400,58 +443,14 @@ impl Model for PlantModel {
         Ok(PlantModel::new())
     }
 
+    #[inline]
     fn get_real(&self, vr: u32) -> f64 {
-        let s = &self.set;
-        if let Some(i) = element(vr, VR_TAU, 4) {
-            self.tau[i]
-        } else if let Some(i) = element(vr, VR_Q, 4) {
-            self.x[i]
-        } else if let Some(i) = element(vr, VR_QD, 4) {
-            self.x[4 + i]
-        } else if let Some(i) = element(vr, VR_Q_MEAS, 4) {
-            self.out.q_meas[i]
-        } else if let Some(i) = element(vr, VR_X_C, 4) {
-            self.x_c()[i]
-        } else if vr == VR_MIN_EIG_M {
-            self.min_eig_m()
-        } else if vr == VR_ENERGY {
-            self.energy()
-        } else if vr == VR_KINETIC_ENERGY {
-            self.kinetic_energy()
-        } else if let Some(i) = element(vr, VR_ARMATURE, 4) {
-            s.armature[i]
-        } else if let Some(i) = element(vr, VR_THETA_SCALE, 32) {
-            s.theta_scale[i]
-        } else if let Some(i) = element(vr, VR_Q0, 4) {
-            s.q0[i]
-        } else if let Some(i) = element(vr, VR_QD0, 4) {
-            s.qd0[i]
-        } else if let Some(i) = element(vr, VR_ENCODER_RESOLUTION, 4) {
-            s.encoder.resolution[i]
-        } else if let Some(i) = element(vr, VR_NOISE_STD, 4) {
-            s.encoder.noise_std[i]
-        } else if vr == VR_REL_TOL {
-            s.rel_tol
-        } else if vr == VR_ABS_TOL {
-            s.abs_tol
-        } else if let Some(i) = element(vr, VR_THETA, 32) {
-            self.params.theta[i]
-        } else if let Some(i) = element(vr, VR_ARMATURE_USED, 4) {
-            self.params.armature[i]
-        } else {
-            unreachable!("the runtime checked Real value reference {vr}")
-        }
+        REAL[vr as usize].get(self)
     }
 
+    #[inline]
     fn get_integer(&self, vr: u32) -> i32 {
-        match vr {
-            VR_ROBOT => self.set.robot,
-            VR_NOISE_SEED => self.set.noise_seed,
-            VR_MAX_SUBSTEPS => self.set.max_substeps,
-            VR_RHS_EVALUATIONS => self.out.rhs_evaluations,
-            VR_INTEGRATOR => self.set.integrator.number(),
-            _ => unreachable!("the runtime checked Integer value reference {vr}"),
-        }
+        INTEGER[vr as usize].get(self)
     }
 
     fn get_boolean(&self, vr: u32) -> bool {
@@ -462,81 +461,14 @@ impl Model for PlantModel {
         unreachable!("the plant has no String variable (vr {vr})")
     }
 
+    #[inline]
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), ModelError> {
-        if let Some(i) = element(vr, VR_TAU, 4) {
-            self.tau[i] = value; // an input: no restart
-            return Ok(());
-        }
-        let s = &mut self.set;
-        if let Some(i) = element(vr, VR_ARMATURE, 4) {
-            s.armature[i] = value;
-        } else if let Some(i) = element(vr, VR_THETA_SCALE, 32) {
-            s.theta_scale[i] = value;
-        } else if let Some(i) = element(vr, VR_Q0, 4) {
-            s.q0[i] = value;
-        } else if let Some(i) = element(vr, VR_QD0, 4) {
-            s.qd0[i] = value;
-        } else if let Some(i) = element(vr, VR_ENCODER_RESOLUTION, 4) {
-            if value < 0.0 || (value > 0.0 && value < MIN_ENCODER_RESOLUTION) {
-                return Err(domain_error(&format!(
-                    "encoder_resolution = {value:e} is refused: must be 0 (no quantisation) or \
-                     >= {MIN_ENCODER_RESOLUTION:e}"
-                )));
-            }
-            s.encoder.resolution[i] = value;
-        } else if let Some(i) = element(vr, VR_NOISE_STD, 4) {
-            if value < 0.0 {
-                return Err(domain_error("noise_std must be >= 0"));
-            }
-            s.encoder.noise_std[i] = value;
-        } else if vr == VR_REL_TOL {
-            if value <= 0.0 {
-                return Err(domain_error("rel_tol must be > 0"));
-            }
-            s.rel_tol = value;
-        } else if vr == VR_ABS_TOL {
-            if value < 0.0 {
-                return Err(domain_error("abs_tol must be >= 0"));
-            }
-            s.abs_tol = value;
-        } else {
-            return Err(domain_error(&format!("Real value reference {vr} cannot be set")));
-        }
-        // Parameters are settable only before initialization ends: start over from them.
-        self.restart();
-        Ok(())
+        REAL[vr as usize].store(self, value, &INTERFACE, ModelError::Error)
     }
 
+    #[inline]
     fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), ModelError> {
-        match vr {
-            VR_ROBOT => {
-                if robot_of(value).is_none() {
-                    return Err(domain_error(&format!("robot must be 1 or 2, not {value}")));
-                }
-                self.set.robot = value;
-            }
-            VR_NOISE_SEED => self.set.noise_seed = value,
-            VR_INTEGRATOR => {
-                let Some(method) = Method::from_number(value) else {
-                    return Err(domain_error(&format!(
-                        "integrator must be 1 (Dormand-Prince 5(4)) or 2 (Bogacki-Shampine \
-                         3(2)), not {value}"
-                    )));
-                };
-                self.set.integrator = method;
-            }
-            VR_MAX_SUBSTEPS => {
-                if value < 1 {
-                    return Err(domain_error(&format!("max_substeps must be >= 1, not {value}")));
-                }
-                self.set.max_substeps = value;
-            }
-            _ => {
-                return Err(domain_error(&format!("Integer value reference {vr} cannot be set")));
-            }
-        }
-        self.restart();
-        Ok(())
+        INTEGER[vr as usize].store(self, value, &INTERFACE, ModelError::Error)
     }
 
     fn set_boolean(&mut self, vr: u32, _value: bool) -> Result<(), ModelError> {
@@ -567,7 +499,7 @@ impl Model for PlantModel {
     fn exit_initialization(&mut self, log: &mut dyn Log) -> Result<(), ModelError> {
         self.restart();
         self.sample(true);
-        check_derived(self)?;
+        validate(self)?;
         let min_eig = self.min_eig_m();
         if min_eig <= 0.0 {
             log.warning(&format!(
@@ -627,5 +559,9 @@ impl Model for PlantModel {
 
     fn deserialize(bytes: &[u8]) -> Result<Self, ModelError> {
         crate::serial::read(bytes).map_err(|e| ModelError::Error(format!("plant state: {e}")))
+    }
+
+    fn validate_state(&self) -> Result<(), ModelError> {
+        validate(self).map_err(|e| ModelError::Error(format!("the FMU state is refused: {e}")))
     }
 }

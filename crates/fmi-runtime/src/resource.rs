@@ -1,5 +1,10 @@
-//! Decoding fmi2Instantiate's `fmuResourceLocation` (FMI 2.0 §2.1.6: "an URI according to
-//! the IETF RFC3986 syntax to indicate the location to the resources directory").
+//! Where the FMU's resources folder is: FMI 2.0 passes a URI, FMI 3.0 a plain path.
+//!
+//! * [`parse_resource_location`] decodes fmi2Instantiate's `fmuResourceLocation` (FMI 2.0
+//!   §2.1.6: "an URI according to the IETF RFC3986 syntax to indicate the location to the
+//!   resources directory").
+//! * [`parse_resource_path`] checks fmi3Instantiate*'s `resourcePath` (FMI 3.0 §2.3.1: "the
+//!   absolute file path (with a trailing file separator) of the resources directory").
 //!
 //! Accepted forms, as masters write them in practice:
 //!
@@ -11,6 +16,8 @@
 //! | `file:////server/share/resources` | `//server/share/resources` (UNC) |
 //! | `file://server/share/resources`   | `//server/share/resources` (UNC) |
 //! | `/tmp/fmu/resources` (no scheme)  | `/tmp/fmu/resources`   |
+//! | `file:///tmp/%C3%A9t%C3%A9`       | `/tmp/été`             |
+//! | `file:///tmp/été` (unescaped)     | `/tmp/été`             |
 //!
 //! The scheme is case-insensitive, `%XX` escapes are decoded (to bytes: a path need not be
 //! UTF-8 on Unix), a `?query` or `#fragment` is dropped.
@@ -19,6 +26,7 @@ use std::path::PathBuf;
 
 /// Why a resource location could not be decoded.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ResourceError {
     #[error("resource location {location:?} is neither a file: URI nor an absolute path")]
     NotAFileUri { location: String },
@@ -36,8 +44,10 @@ pub fn parse_resource_location(location: &str) -> Result<PathBuf, ResourceError>
     let location_owned = || location.to_string();
     // Drop a query or a fragment (a literal '?' or '#' in a path must be escaped).
     let uri = location.split(['?', '#']).next().unwrap_or("");
-    let path_part = if uri.len() >= 5 && uri[..5].eq_ignore_ascii_case("file:") {
-        let rest = &uri[5..];
+    // `get` rather than slicing: the location may start with a multi-byte character.
+    let path_part = if let Some(rest) =
+        uri.get(..5).filter(|s| s.eq_ignore_ascii_case("file:")).map(|_| &uri[5..])
+    {
         if let Some(after) = rest.strip_prefix("//") {
             // An authority follows: empty (file:///p), "localhost", or a host (UNC), or
             // a fourth slash (file:////server/share, the UNC form some tools write).
@@ -54,7 +64,8 @@ pub fn parse_resource_location(location: &str) -> Result<PathBuf, ResourceError>
         } else {
             rest.to_string()
         }
-    } else if uri.starts_with('/') {
+    } else if uri.starts_with('/') || std::path::Path::new(uri).is_absolute() {
+        // A plain absolute path (some masters pass one; `C:\dir` on Windows).
         return Ok(PathBuf::from(uri));
     } else {
         return Err(ResourceError::NotAFileUri { location: location_owned() });
@@ -71,6 +82,18 @@ pub fn parse_resource_location(location: &str) -> Result<PathBuf, ResourceError>
         Ok(path)
     } else {
         Err(ResourceError::NotAbsolute { location: location_owned() })
+    }
+}
+
+/// Checks an FMI 3.0 `resourcePath` (the C string's bytes): a plain absolute path, taken as
+/// it is (no escapes; on Unix the bytes need not be UTF-8).
+pub fn parse_resource_path(bytes: &[u8]) -> Result<PathBuf, ResourceError> {
+    let location = || String::from_utf8_lossy(bytes).into_owned();
+    let path = bytes_to_path(bytes.to_vec(), &location())?;
+    if path.is_absolute() || path.to_string_lossy().starts_with('/') {
+        Ok(path)
+    } else {
+        Err(ResourceError::NotAbsolute { location: location() })
     }
 }
 
@@ -187,5 +210,29 @@ mod tests {
             Err(ResourceError::NotAbsolute { .. })
         ));
         assert!(matches!(parse_resource_location(""), Err(ResourceError::NotAFileUri { .. })));
+    }
+
+    /// `uri[..5]` sliced through the middle of a multi-byte character and panicked.
+    #[test]
+    fn non_ascii_locations_decode_or_are_refused_without_a_panic() {
+        assert_eq!(ok("/été/fmu/resources"), PathBuf::from("/été/fmu/resources"));
+        assert_eq!(ok("file:///été/fmu/resources"), PathBuf::from("/été/fmu/resources"));
+        assert_eq!(ok("file:///Users/Jos%C3%A9/fmu%20r"), PathBuf::from("/Users/José/fmu r"));
+        assert_eq!(ok("file:///tmp/%E2%82%AC%E2%82%AC"), PathBuf::from("/tmp/€€"));
+        for location in ["abcdé", "€€", "é", "filé:///x", "fil€"] {
+            assert!(
+                matches!(parse_resource_location(location), Err(ResourceError::NotAFileUri { .. })),
+                "{location}"
+            );
+        }
+    }
+
+    #[test]
+    fn an_fmi3_resource_path_is_taken_as_it_is_and_must_be_absolute() {
+        let path = |s: &str| parse_resource_path(s.as_bytes());
+        assert_eq!(path("/tmp/fmu/resources/"), Ok(PathBuf::from("/tmp/fmu/resources/")));
+        assert_eq!(path("/tmp/été/100%25/"), Ok(PathBuf::from("/tmp/été/100%25/")));
+        assert!(matches!(path("resources/"), Err(ResourceError::NotAbsolute { .. })));
+        assert!(matches!(path(""), Err(ResourceError::NotAbsolute { .. })));
     }
 }

@@ -1,14 +1,18 @@
-//! The contract between the FMI runtime and a model: the [`Model`] trait.
+//! The contract between an FMI runtime and a model: the [`Model`] trait.
 //!
 //! The runtime owns everything FMI (C types, the state machine, value-reference and
 //! causality checks, logging, time keeping, FMU-state blobs); a model only stores values,
 //! steps and (de)serializes itself. Every value reference passed to a `Model` method has
 //! already been checked against `Model::INTERFACE` (in range, right type, settable in the
 //! current state, finite for Reals).
+//!
+//! A value reference here is the one of FMI 2.0: numbered from 0 per base type, one per
+//! scalar element (see [`crate::index`]). The FMI 3.0 runtime maps its own value references
+//! onto these, so a model is written once for both versions.
 
 use model_description::Interface;
 
-/// Where and as what an instance runs (from fmi2Instantiate).
+/// Where and as what an instance runs (from fmi2Instantiate / fmi3InstantiateCoSimulation).
 #[derive(Clone, Debug, PartialEq)]
 pub struct InstanceContext {
     pub instance_name: String,
@@ -16,7 +20,8 @@ pub struct InstanceContext {
     pub resource_dir: Option<std::path::PathBuf>,
 }
 
-/// What fmi2SetupExperiment said.
+/// The experiment the master set up (fmi2SetupExperiment; in FMI 3.0 the arguments of
+/// fmi3EnterInitializationMode).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Experiment {
     pub start_time: f64,
@@ -34,7 +39,11 @@ pub struct Experiment {
 ///   definite, a non-finite state, the model's valid region left); fmi2DoStep returns
 ///   fmi2Discard, the state is the last good one, and fmi2GetBooleanStatus(fmi2Terminated)
 ///   answers fmi2True, so that a generic master stops cleanly.
-/// - `Error`: the instance is unusable until reset.
+/// - `Error`: the instance is unusable until reset. (In a setter, any refusal is rolled back
+///   by the runtime and leaves the instance usable.)
+///
+/// Not `#[non_exhaustive]`: models and their tests match on it, and a new kind of refusal
+/// would be a change of the contract every runtime and model must handle.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ModelError {
     #[error("{0}")]
