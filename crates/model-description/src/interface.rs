@@ -427,15 +427,60 @@ impl Interface {
     /// the interface does): a 128-bit FNV-1a hash of the interface's debug rendering,
     /// formatted as a UUID.
     pub fn guid(&self) -> String {
-        let text = format!("{self:?}");
-        let mut h: u128 = 0x6c62272e07bb014262b821756295c58d;
-        for b in text.bytes() {
-            h ^= b as u128;
-            h = h.wrapping_mul(0x0000000001000000000000000000013B);
-        }
-        let x = format!("{h:032x}");
-        format!("{{{}-{}-{}-{}-{}}}", &x[0..8], &x[8..12], &x[12..16], &x[16..20], &x[20..32])
+        uuid_of_text(&format!("{self:?}"))
     }
+
+    /// The FMI 3.0 `instantiationToken` (§2.4.1), derived like [`Interface::guid`] from
+    /// the table, but from a text prefixed with "fmi3", so that the FMI 2.0 and FMI 3.0
+    /// variants of one FMU never accept each other's token.
+    pub fn instantiation_token(&self) -> String {
+        uuid_of_text(&format!("fmi3 {self:?}"))
+    }
+
+    /// The FMI 3.0 value reference of variable `name`: see [`fmi3_vr_of_index`].
+    /// Panics (a compile error in a `const`) if there is no such variable.
+    pub const fn vr3(&self, name: &str) -> u32 {
+        let vars = self.variables;
+        let mut i = 0;
+        while i < vars.len() {
+            if str_eq(vars[i].name, name) {
+                return fmi3_vr_of_index(i);
+            }
+            i += 1;
+        }
+        panic!("no variable of that name in the table");
+    }
+
+    /// The table variable of an FMI 3.0 value reference, with its index in
+    /// `variables` (`None` for [`FMI3_TIME_VR`] and for unknown value references).
+    pub fn variable_of_vr3(&self, vr3: u32) -> Option<(usize, &'static Var)> {
+        let index = (vr3 as usize).checked_sub(1)?;
+        self.variables.get(index).map(|v| (index, v))
+    }
+}
+
+/// The FMI 3.0 value reference of the independent variable `time`, which FMI 3.0 requires
+/// (§2.4.7: exactly one variable has causality independent) and the table does not list.
+pub const FMI3_TIME_VR: u32 = 0;
+
+/// FMI 3.0 value references (§2.4.7: unique across the FMU, one per variable, an array is
+/// one variable): `time` is 0, and `variables[i]` is `i + 1`, in table order. The elements
+/// of the array `variables[i]` are elements 0, 1, … of that one value reference, and
+/// element `e` is the FMI 2.0 value reference `vr_of_index(i) + e` of the variable's base
+/// type (FMI 2.0 numbers elements per base type, FMI 3.0 numbers variables).
+pub const fn fmi3_vr_of_index(index: usize) -> u32 {
+    index as u32 + 1
+}
+
+/// A 128-bit FNV-1a hash of `text`, formatted as a braced UUID.
+fn uuid_of_text(text: &str) -> String {
+    let mut h: u128 = 0x6c62272e07bb014262b821756295c58d;
+    for b in text.bytes() {
+        h ^= b as u128;
+        h = h.wrapping_mul(0x0000000001000000000000000000013B);
+    }
+    let x = format!("{h:032x}");
+    format!("{{{}-{}-{}-{}-{}}}", &x[0..8], &x[8..12], &x[12..16], &x[16..20], &x[20..32])
 }
 
 #[cfg(test)]
@@ -485,5 +530,17 @@ mod tests {
         assert_ne!(T.guid(), other.guid());
         assert_eq!(T.guid(), T.guid());
         assert_eq!(T.guid().len(), 38);
+    }
+
+    #[test]
+    fn fmi3_value_references_number_variables_after_time_and_differ_from_the_fmi2_token() {
+        assert_eq!(T.vr3("a"), 1);
+        assert_eq!(T.vr3("n"), 2);
+        assert_eq!(T.vr3("c"), 4);
+        assert_eq!(T.variable_of_vr3(4).map(|(i, v)| (i, v.name)), Some((3, "c")));
+        assert!(T.variable_of_vr3(FMI3_TIME_VR).is_none());
+        assert!(T.variable_of_vr3(5).is_none());
+        assert_ne!(T.instantiation_token(), T.guid());
+        assert_eq!(T.instantiation_token().len(), 38);
     }
 }

@@ -1,6 +1,7 @@
 //! The `modelDescription` crate: an FMU's interface as Rust data ([`Interface`], [`Var`]),
 //! its consistency check ([`validate()`]), the modelDescription.xml writer
-//! ([`model_description_xml`], FMI 2.0 §2.2), the documentation page
+//! ([`model_description_xml`], FMI 2.0 §2.2), its FMI 3.0 counterpart
+//! ([`model_description_xml3`], FMI 3.0 §2.4, arrays as array variables), the documentation page
 //! ([`documentation_html`]) and the .fmu packager ([`write_fmu`], FMI 2.0 §2.4).
 //!
 //! The runtime (`fmi2-slave`) uses only [`interface`]; the writer and packager are used by
@@ -11,12 +12,16 @@ pub mod interface;
 pub mod package;
 pub mod validate;
 pub mod xml;
+pub mod xml3;
 
-pub use html::documentation_html;
+pub use html::{documentation_html, documentation_html_for};
 pub use interface::*;
-pub use package::{PackageError, write_fmu};
+pub use package::{Binary, FmiVersion, PackageError, write_fmu, write_fmu_for};
 pub use validate::{DescriptionError, allowed_initials, validate};
 pub use xml::model_description_xml;
+pub use xml3::model_description_xml3;
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests3;

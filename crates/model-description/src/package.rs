@@ -1,4 +1,5 @@
-//! The .fmu packager: a zip archive laid out as FMI 2.0 §2.4 prescribes.
+//! The .fmu packager: a zip archive laid out as FMI 2.0 §2.4 (and FMI 3.0 §2.5, with its
+//! platform tuples as binary folders, [`write_fmu_for`]) prescribes.
 //!
 //! ```text
 //! modelDescription.xml
@@ -11,10 +12,11 @@
 //! contents. The archive is written next to `out` under a temporary name and renamed into
 //! place, so a failed run never leaves a truncated .fmu behind.
 
-use crate::html::documentation_html;
+use crate::html::documentation_html_for;
 use crate::interface::Interface;
 use crate::validate::DescriptionError;
 use crate::xml::model_description_xml;
+use crate::xml3::model_description_xml3;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use zip::write::SimpleFileOptions;
@@ -42,6 +44,34 @@ pub fn binary_entry(iface: &Interface) -> String {
     format!("binaries/linux64/{}.so", iface.model_identifier)
 }
 
+/// Which FMI version an archive is written for: it decides the modelDescription.xml writer,
+/// the documentation page and the names of the binaries' folders.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FmiVersion {
+    /// FMI 2.0 (§2.4: `binaries/linux64`, `win64`, `darwin64`).
+    Fmi2,
+    /// FMI 3.0 (§2.5.1: `binaries/<arch>-<os>`, e.g. `x86_64-linux`, `aarch64-darwin`).
+    Fmi3,
+}
+
+/// One shared library of an archive: `binaries/<folder>/<modelIdentifier>.<extension>`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Binary<'a> {
+    /// The platform folder of the FMI version: `linux64` (FMI 2.0), `x86_64-linux` (3.0), ….
+    pub folder: &'a str,
+    /// `so`, `dll` or `dylib`.
+    pub extension: &'a str,
+    /// Where the built library is.
+    pub library: &'a Path,
+}
+
+impl Binary<'_> {
+    /// Its path inside the archive.
+    pub fn entry(&self, iface: &Interface) -> String {
+        format!("binaries/{}/{}.{}", self.folder, iface.model_identifier, self.extension)
+    }
+}
+
 fn check_resource_path(path: &str) -> Result<(), PackageError> {
     let ok = !path.is_empty()
         && !path.contains('\\')
@@ -59,8 +89,26 @@ pub fn write_fmu(
     resources: &[(String, Vec<u8>)],
     out: &Path,
 ) -> Result<(), PackageError> {
-    let xml = model_description_xml(iface, None)?;
-    let html = documentation_html(iface);
+    let binary = Binary { folder: "linux64", extension: "so", library: shared_library };
+    write_fmu_for(iface, FmiVersion::Fmi2, &[binary], resources, out)
+}
+
+/// Writes the .fmu of one FMI version for `iface` to `out`: modelDescription.xml
+/// ([`model_description_xml`] or [`model_description_xml3`]) and documentation/index.html
+/// from the table, every binary at [`Binary::entry`], and each `(path, bytes)` of
+/// `resources` as `resources/<path>`.
+pub fn write_fmu_for(
+    iface: &Interface,
+    version: FmiVersion,
+    binaries: &[Binary<'_>],
+    resources: &[(String, Vec<u8>)],
+    out: &Path,
+) -> Result<(), PackageError> {
+    let xml = match version {
+        FmiVersion::Fmi2 => model_description_xml(iface, None)?,
+        FmiVersion::Fmi3 => model_description_xml3(iface, None)?,
+    };
+    let html = documentation_html_for(iface, version);
     let mut seen = std::collections::HashSet::new();
     for (path, _) in resources {
         check_resource_path(path)?;
@@ -68,11 +116,15 @@ pub fn write_fmu(
             return Err(PackageError::DuplicateResource { path: path.clone() });
         }
     }
-    let library = std::fs::read(shared_library).map_err(|source| PackageError::Io {
-        action: "reading the shared library",
-        path: shared_library.to_path_buf(),
-        source,
-    })?;
+    let mut libraries = Vec::with_capacity(binaries.len());
+    for b in binaries {
+        let bytes = std::fs::read(b.library).map_err(|source| PackageError::Io {
+            action: "reading the shared library",
+            path: b.library.to_path_buf(),
+            source,
+        })?;
+        libraries.push((b.entry(iface), bytes));
+    }
 
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|source| PackageError::Io {
@@ -85,7 +137,7 @@ pub fn write_fmu(
     tmp_name.push(".partial");
     let tmp = PathBuf::from(tmp_name);
 
-    let result = write_archive(&tmp, iface, &xml, &html, &library, resources).and_then(|()| {
+    let result = write_archive(&tmp, &xml, &html, &libraries, resources).and_then(|()| {
         std::fs::rename(&tmp, out).map_err(|source| PackageError::Io {
             action: "renaming the archive into place at",
             path: out.to_path_buf(),
@@ -101,10 +153,9 @@ pub fn write_fmu(
 
 fn write_archive(
     path: &Path,
-    iface: &Interface,
     xml: &str,
     html: &str,
-    library: &[u8],
+    libraries: &[(String, Vec<u8>)],
     resources: &[(String, Vec<u8>)],
 ) -> Result<(), PackageError> {
     let io_err = |source| PackageError::Io { action: "writing", path: path.to_path_buf(), source };
@@ -118,11 +169,12 @@ fn write_archive(
         .unix_permissions(0o644);
     let executable = data.unix_permissions(0o755);
 
-    let mut entries: Vec<(String, &[u8], SimpleFileOptions)> = vec![
-        ("modelDescription.xml".to_string(), xml.as_bytes(), data),
-        (binary_entry(iface), library, executable),
-        ("documentation/index.html".to_string(), html.as_bytes(), data),
-    ];
+    let mut entries: Vec<(String, &[u8], SimpleFileOptions)> =
+        vec![("modelDescription.xml".to_string(), xml.as_bytes(), data)];
+    for (entry, bytes) in libraries {
+        entries.push((entry.clone(), bytes, executable));
+    }
+    entries.push(("documentation/index.html".to_string(), html.as_bytes(), data));
     for (p, bytes) in resources {
         entries.push((format!("resources/{p}"), bytes, data));
     }

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 
 const DEG: Unit = Unit { factor: std::f64::consts::PI / 180.0, ..Unit::si("deg").rad(1) };
 
-const T: Interface = Interface {
+pub(crate) const T: Interface = Interface {
     model_name: "Test <model> & \"friends\"",
     model_identifier: "test_fmu",
     description: "A table for the writer's tests: <&\">",
@@ -59,20 +59,20 @@ const T: Interface = Interface {
 // ---------------------------------------------------------------- a tiny DOM for reading
 
 #[derive(Debug)]
-struct Node {
-    name: String,
-    attrs: BTreeMap<String, String>,
-    children: Vec<Node>,
+pub(crate) struct Node {
+    pub(crate) name: String,
+    pub(crate) attrs: BTreeMap<String, String>,
+    pub(crate) children: Vec<Node>,
 }
 
 impl Node {
-    fn child(&self, name: &str) -> Option<&Node> {
+    pub(crate) fn child(&self, name: &str) -> Option<&Node> {
         self.children.iter().find(|c| c.name == name)
     }
-    fn all(&self, name: &str) -> Vec<&Node> {
+    pub(crate) fn all(&self, name: &str) -> Vec<&Node> {
         self.children.iter().filter(|c| c.name == name).collect()
     }
-    fn attr(&self, key: &str) -> Option<&str> {
+    pub(crate) fn attr(&self, key: &str) -> Option<&str> {
         self.attrs.get(key).map(String::as_str)
     }
 }
@@ -90,7 +90,7 @@ fn node_of(start: &BytesStart) -> Node {
 }
 
 /// Parses the document with quick-xml's reader; panics on any well-formedness error.
-fn parse(xml: &str) -> Node {
+pub(crate) fn parse(xml: &str) -> Node {
     let mut reader = quick_xml::Reader::from_str(xml);
     reader.config_mut().trim_text(true);
     let mut stack: Vec<Node> =
@@ -570,7 +570,7 @@ fn documentation_lists_every_scalar_with_its_value_reference_and_escapes_text() 
 
 // ---------------------------------------------------------------- the archive
 
-fn scratch_dir(tag: &str) -> std::path::PathBuf {
+pub(crate) fn scratch_dir(tag: &str) -> std::path::PathBuf {
     let d =
         std::env::temp_dir().join(format!("model-description-test-{}-{tag}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);

@@ -1,0 +1,385 @@
+//! The FMI 3.0 modelDescription.xml writer (Co-Simulation, FMI 3.0 §2.4 and §4.2), from the
+//! same [`Interface`] table as the FMI 2.0 writer ([`crate::xml`]).
+//!
+//! What differs from FMI 2.0:
+//! - A table array is one array variable (`<Float64 name="tau">` with `<Dimension
+//!   start="4"/>`, §2.4.7.4), with one start value per element, space-separated (§2.4.7.5);
+//!   a String array has one `<Start value="…"/>` per element.
+//! - Types are `Float64`, `Int32`, `Boolean`, `String` (the FMI 2.0 Real, Integer, Boolean,
+//!   String). The `unit` of an array applies to all of its elements; an array whose
+//!   elements have different units (e.g. `[N, N.m, N.m, N.m]`) carries no `unit` attribute,
+//!   and its description lists each element's unit.
+//! - Value references are unique across the FMU (see [`crate::fmi3_vr_of_index`]):
+//!   `time` (the independent variable FMI 3.0 requires) is 0, `variables[i]` is `i + 1`.
+//! - `ModelStructure` lists `<Output>` and `<InitialUnknown>` elements by value reference;
+//!   with `providesPerElementDependencies="false"` an array output depends on whole arrays
+//!   (§2.4.8), exactly the table's `depends_on`.
+//! - The token is [`Interface::instantiation_token`].
+//!
+//! Per-element descriptions (the table's `element_notes`) are joined into the one
+//! description of the array, as `[1] q1: base translation; [2] …`.
+
+use crate::interface::{
+    BaseType, Capabilities, Causality, FMI3_TIME_VR, Initial, Interface, Start, Var,
+    fmi3_vr_of_index,
+};
+use crate::validate::{DescriptionError, allowed_initials, validate, validate_date};
+use crate::xml::{
+    GENERATION_TOOL, causality_name, element_start, fmt_bound, fmt_real, initial_name,
+    variability_name,
+};
+use quick_xml::Writer;
+use quick_xml::events::{BytesDecl, Event};
+use std::io;
+
+/// The name of the independent variable of every FMI 3.0 FMU of this project.
+pub const TIME_NAME: &str = "time";
+
+/// The FMI 3.0 element name of a base type.
+pub fn fmi3_type_name(t: BaseType) -> &'static str {
+    match t {
+        BaseType::Real => "Float64",
+        BaseType::Integer => "Int32",
+        BaseType::Boolean => "Boolean",
+        BaseType::String => "String",
+    }
+}
+
+fn fmt_bool(b: bool) -> &'static str {
+    if b { "true" } else { "false" }
+}
+
+/// The one unit of a variable, if all of its elements have the same one.
+pub fn common_unit(v: &Var) -> Option<&'static str> {
+    let first = v.element_unit(0)?;
+    (0..v.count()).all(|i| v.element_unit(i) == Some(first)).then_some(first)
+}
+
+/// The start values of every element, space-separated (not for String variables, whose
+/// starts are child elements), if the variable has start values.
+pub fn start_list(v: &Var) -> Option<String> {
+    if matches!(v.start, Start::None | Start::String(_)) {
+        return None;
+    }
+    let values: Option<Vec<String>> = (0..v.count()).map(|i| element_start(v, i)).collect();
+    values.map(|v| v.join(" "))
+}
+
+/// The description of the FMI 3.0 variable: the table's description, the meaning of each
+/// value of an enumeration-like Integer, and, for an array, each element's note and (where
+/// the elements' units differ) unit.
+pub fn variable_description(v: &Var) -> String {
+    let mut d = v.description.to_string();
+    let push = |d: &mut String, text: &str| {
+        if !d.is_empty() {
+            d.push(' ');
+        }
+        d.push_str(text);
+    };
+    if !v.choices.is_empty() {
+        let list: Vec<String> =
+            v.choices.iter().map(|(value, text)| format!("{value} = {text}")).collect();
+        push(&mut d, &format!("(values: {})", list.join("; ")));
+    }
+    let per_element_units = !v.units.is_empty() && common_unit(v).is_none();
+    if v.len > 0 && (!v.element_notes.is_empty() || per_element_units) {
+        let elements: Vec<String> = (0..v.count())
+            .map(|i| {
+                let note = v.element_notes.get(i as usize).copied().unwrap_or("");
+                let unit = if per_element_units { v.element_unit(i) } else { None };
+                match (note.is_empty(), unit) {
+                    (false, Some(u)) => format!("[{}] {note} ({u})", i + 1),
+                    (false, None) => format!("[{}] {note}", i + 1),
+                    (true, Some(u)) => format!("[{}] {u}", i + 1),
+                    (true, None) => format!("[{}]", i + 1),
+                }
+            })
+            .collect();
+        push(&mut d, &format!("Elements: {}.", elements.join("; ")));
+    }
+    d
+}
+
+/// The FMI 3.0 value references of the inputs an output depends on (ModelStructure/Output
+/// `dependencies`), ascending.
+pub fn output_dependencies3(iface: &Interface, v: &Var) -> Vec<u32> {
+    iface
+        .variables
+        .iter()
+        .enumerate()
+        .filter(|(_, w)| v.depends_on.contains(&w.name))
+        .map(|(j, _)| fmi3_vr_of_index(j))
+        .collect()
+}
+
+/// Writes the FMI 3.0 modelDescription.xml for `iface` after [`validate`]-ing it (and
+/// checking that no table variable is called [`TIME_NAME`]). `generation_date`, if given,
+/// must be `YYYY-MM-DDThh:mm:ssZ`; leave it `None` for reproducible output.
+pub fn model_description_xml3(
+    iface: &Interface,
+    generation_date: Option<&str>,
+) -> Result<String, DescriptionError> {
+    validate(iface)?;
+    if iface.variables.iter().any(|v| v.name == TIME_NAME) {
+        return Err(DescriptionError::DuplicateVariable { name: TIME_NAME.to_string() });
+    }
+    if let Some(date) = generation_date {
+        validate_date(date)?;
+    }
+    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
+    write_document(&mut w, iface, generation_date)
+        .map_err(|e| DescriptionError::Write { message: e.to_string() })?;
+    let mut bytes = w.into_inner();
+    bytes.push(b'\n');
+    String::from_utf8(bytes).map_err(|e| DescriptionError::Write { message: e.to_string() })
+}
+
+type W = Writer<Vec<u8>>;
+
+fn write_document(w: &mut W, iface: &Interface, generation_date: Option<&str>) -> io::Result<()> {
+    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
+    let token = iface.instantiation_token();
+    let mut attrs: Vec<(&str, &str)> = vec![
+        ("fmiVersion", "3.0"),
+        ("modelName", iface.model_name),
+        ("instantiationToken", &token),
+        ("description", iface.description),
+        ("author", iface.author),
+        ("version", iface.version),
+        ("generationTool", GENERATION_TOOL),
+    ];
+    if let Some(date) = generation_date {
+        attrs.push(("generationDateAndTime", date));
+    }
+    attrs.push(("variableNamingConvention", "structured"));
+    w.create_element("fmiModelDescription").with_attributes(attrs).write_inner_content(|w| {
+        write_co_simulation(w, iface.model_identifier, &iface.capabilities)?;
+        write_unit_definitions(w, iface)?;
+        write_log_categories(w, iface)?;
+        write_default_experiment(w, iface)?;
+        write_model_variables(w, iface)?;
+        write_model_structure(w, iface)
+    })?;
+    Ok(())
+}
+
+/// The Co-Simulation capabilities (§4.2.1). The shared ones come from the table; the FMI 3.0
+/// features this runtime does not provide (event mode, intermediate update, early return,
+/// adjoint and per-element dependencies) are written as `false` explicitly.
+fn write_co_simulation(w: &mut W, model_identifier: &str, c: &Capabilities) -> io::Result<()> {
+    let order = c.max_output_derivative_order.to_string();
+    w.create_element("CoSimulation")
+        .with_attributes([
+            ("modelIdentifier", model_identifier),
+            ("needsExecutionTool", fmt_bool(c.needs_execution_tool)),
+            (
+                "canBeInstantiatedOnlyOncePerProcess",
+                fmt_bool(c.can_be_instantiated_only_once_per_process),
+            ),
+            ("canGetAndSetFMUState", fmt_bool(c.can_get_and_set_fmu_state)),
+            ("canSerializeFMUState", fmt_bool(c.can_serialize_fmu_state)),
+            ("providesDirectionalDerivatives", fmt_bool(c.provides_directional_derivative)),
+            ("providesAdjointDerivatives", "false"),
+            ("providesPerElementDependencies", "false"),
+            (
+                "canHandleVariableCommunicationStepSize",
+                fmt_bool(c.can_handle_variable_communication_step_size),
+            ),
+            ("maxOutputDerivativeOrder", order.as_str()),
+            ("providesIntermediateUpdate", "false"),
+            ("mightReturnEarlyFromDoStep", "false"),
+            ("canReturnEarlyAfterIntermediateUpdate", "false"),
+            ("hasEventMode", "false"),
+            ("providesEvaluateDiscreteStates", "false"),
+        ])
+        .write_empty()?;
+    Ok(())
+}
+
+/// Only the units some variable uses are written, in the order of `iface.units`.
+fn write_unit_definitions(w: &mut W, iface: &Interface) -> io::Result<()> {
+    let used: Vec<_> = iface
+        .units
+        .iter()
+        .filter(|u| iface.variables.iter().any(|v| v.units.contains(&u.name)))
+        .collect();
+    if used.is_empty() {
+        return Ok(());
+    }
+    w.create_element("UnitDefinitions").write_inner_content(|w| {
+        for u in used {
+            let mut base: Vec<(&str, String)> = Vec::new();
+            for (key, e) in [
+                ("kg", u.kg),
+                ("m", u.m),
+                ("s", u.s),
+                ("A", u.a),
+                ("K", u.k),
+                ("mol", u.mol),
+                ("cd", u.cd),
+                ("rad", u.rad),
+            ] {
+                if e != 0 {
+                    base.push((key, e.to_string()));
+                }
+            }
+            if u.factor != 1.0 {
+                base.push(("factor", fmt_real(u.factor)));
+            }
+            if u.offset != 0.0 {
+                base.push(("offset", fmt_real(u.offset)));
+            }
+            w.create_element("Unit").with_attribute(("name", u.name)).write_inner_content(|w| {
+                w.create_element("BaseUnit")
+                    .with_attributes(base.iter().map(|(k, v)| (*k, v.as_str())))
+                    .write_empty()?;
+                Ok(())
+            })?;
+        }
+        Ok(())
+    })?;
+    Ok(())
+}
+
+fn write_log_categories(w: &mut W, iface: &Interface) -> io::Result<()> {
+    if iface.log_categories.is_empty() {
+        return Ok(());
+    }
+    w.create_element("LogCategories").write_inner_content(|w| {
+        for c in iface.log_categories {
+            w.create_element("Category")
+                .with_attributes([("name", c.name), ("description", c.description)])
+                .write_empty()?;
+        }
+        Ok(())
+    })?;
+    Ok(())
+}
+
+fn write_default_experiment(w: &mut W, iface: &Interface) -> io::Result<()> {
+    let e = &iface.default_experiment;
+    let mut attrs = vec![("startTime", fmt_real(e.start_time))];
+    if let Some(stop) = e.stop_time {
+        attrs.push(("stopTime", fmt_real(stop)));
+    }
+    if let Some(tol) = e.tolerance {
+        attrs.push(("tolerance", fmt_real(tol)));
+    }
+    attrs.push(("stepSize", fmt_real(e.step_size)));
+    w.create_element("DefaultExperiment")
+        .with_attributes(attrs.iter().map(|(k, v)| (*k, v.as_str())))
+        .write_empty()?;
+    Ok(())
+}
+
+fn write_model_variables(w: &mut W, iface: &Interface) -> io::Result<()> {
+    w.create_element("ModelVariables").write_inner_content(|w| {
+        let time_vr = FMI3_TIME_VR.to_string();
+        w.create_element("Float64")
+            .with_attributes([
+                ("name", TIME_NAME),
+                ("valueReference", time_vr.as_str()),
+                ("description", "Simulation time"),
+                ("causality", "independent"),
+                ("variability", "continuous"),
+            ])
+            .write_empty()?;
+        for (i, v) in iface.variables.iter().enumerate() {
+            write_variable(w, v, fmi3_vr_of_index(i))?;
+        }
+        Ok(())
+    })?;
+    Ok(())
+}
+
+fn write_variable(w: &mut W, v: &Var, vr: u32) -> io::Result<()> {
+    let mut attrs: Vec<(&str, String)> =
+        vec![("name", v.name.to_string()), ("valueReference", vr.to_string())];
+    let description = variable_description(v);
+    if !description.is_empty() {
+        attrs.push(("description", description));
+    }
+    attrs.push(("causality", causality_name(v.causality).to_string()));
+    attrs.push(("variability", variability_name(v.variability).to_string()));
+    // As in FMI 2.0: `initial` wherever the combination admits one; inputs have none.
+    let admits_initial =
+        allowed_initials(v.causality, v.variability).is_some_and(|a| !a.is_empty());
+    if admits_initial && let Some(initial) = v.effective_initial() {
+        attrs.push(("initial", initial_name(initial).to_string()));
+    }
+    if let Some(unit) = common_unit(v) {
+        attrs.push(("unit", unit.to_string()));
+    }
+    if let Some(min) = v.min {
+        attrs.push(("min", fmt_bound(v, min)));
+    }
+    if let Some(max) = v.max {
+        attrs.push(("max", fmt_bound(v, max)));
+    }
+    if let Some(start) = start_list(v) {
+        attrs.push(("start", start));
+    }
+    let string_starts: Vec<String> = match v.start {
+        Start::String(_) => (0..v.count()).filter_map(|i| element_start(v, i)).collect(),
+        _ => Vec::new(),
+    };
+    let element = w
+        .create_element(fmi3_type_name(v.ty))
+        .with_attributes(attrs.iter().map(|(k, v)| (*k, v.as_str())));
+    if v.len == 0 && string_starts.is_empty() {
+        element.write_empty()?;
+        return Ok(());
+    }
+    element.write_inner_content(|w| {
+        // The schema's order: Dimension (of every arrayable variable), then the String's
+        // Start elements.
+        if v.len > 0 {
+            let n = v.len.to_string();
+            w.create_element("Dimension").with_attribute(("start", n.as_str())).write_empty()?;
+        }
+        for s in &string_starts {
+            w.create_element("Start").with_attribute(("value", s.as_str())).write_empty()?;
+        }
+        Ok(())
+    })?;
+    Ok(())
+}
+
+/// ModelStructure (§2.4.8): one `<Output>` per output variable in value-reference order,
+/// `dependencies` the inputs of `depends_on` (empty: no direct feedthrough); one
+/// `<InitialUnknown>` per output with initial approx/calculated and per calculated
+/// parameter, without `dependencies` ("may depend on all knowns", as in the FMI 2.0 writer).
+fn write_model_structure(w: &mut W, iface: &Interface) -> io::Result<()> {
+    let mut outputs: Vec<(u32, String)> = Vec::new();
+    let mut initial_unknowns: Vec<u32> = Vec::new();
+    for (j, v) in iface.variables.iter().enumerate() {
+        let vr = fmi3_vr_of_index(j);
+        if v.causality == Causality::Output {
+            let deps: Vec<String> =
+                output_dependencies3(iface, v).iter().map(u32::to_string).collect();
+            outputs.push((vr, deps.join(" ")));
+            if matches!(v.effective_initial(), Some(Initial::Approx | Initial::Calculated)) {
+                initial_unknowns.push(vr);
+            }
+        }
+        if v.causality == Causality::CalculatedParameter {
+            initial_unknowns.push(vr);
+        }
+    }
+    w.create_element("ModelStructure").write_inner_content(|w| {
+        for (vr, deps) in &outputs {
+            let vr = vr.to_string();
+            w.create_element("Output")
+                .with_attributes([("valueReference", vr.as_str()), ("dependencies", deps.as_str())])
+                .write_empty()?;
+        }
+        for vr in &initial_unknowns {
+            let vr = vr.to_string();
+            w.create_element("InitialUnknown")
+                .with_attribute(("valueReference", vr.as_str()))
+                .write_empty()?;
+        }
+        Ok(())
+    })?;
+    Ok(())
+}
