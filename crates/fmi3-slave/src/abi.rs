@@ -1,0 +1,750 @@
+//! The generic implementations behind the exported fmi3 functions (FMI 3.0 §2.3, §4).
+//!
+//! [`crate::export_fmi3!`] emits, for a model type `M`, one `#[unsafe(no_mangle)] extern "C"`
+//! function per name of `fmi3Functions.h` that calls the function here with `M`. Every
+//! function here:
+//! 1. returns fmi3Error (without logging: there is no logger) for a NULL `fmi3Instance`;
+//! 2. checks the state machine ([`crate::state`]): a call in a state where it is not allowed
+//!    is refused with fmi3Error and the log line `"fmi3Xxx called in state Yyy"`;
+//! 3. checks pointer arguments (NULL with a non-zero count, NULL out-pointers: fmi3Error);
+//! 4. runs inside the panic firewall (`fmi_runtime::firewall`): a panic is logged as
+//!    `"panic in fmi3Xxx: <message>"`, returns fmi3Error and puts the instance into state
+//!    Error (fmi3Reset or fmi3SetFMUState recover it). No panic crosses the C boundary.
+//!
+//! A call that returns fmi3OK after the model logged a warning returns fmi3Warning.
+//!
+//! The functions of what this FMU does not provide (Model Exchange, Scheduled Execution,
+//! event mode, clocks, configuration mode, derivatives, dependencies, Binary and the
+//! integer and float types other than Int32 and Float64) are exported too, because a master
+//! may look every symbol up; they go through [`unsupported`] (fmi3Error with a message, the
+//! state unchanged), and the getters and setters of the absent types find no variable of
+//! their type (every value reference is unknown to them; zero value references is a call
+//! that does nothing, fmi3OK).
+//!
+//! # Safety contract (the FMI standard's, which the master upholds)
+//!
+//! * `instance` is NULL or a pointer returned by this FMU's fmi3InstantiateCoSimulation and
+//!   not yet passed to fmi3FreeInstance; calls on one instance are not concurrent (FMI 3.0
+//!   §2.2.1; distinct instances may run on distinct threads).
+//! * An array argument with a count `n > 0` points to `n` valid elements (we check it is
+//!   non-NULL); a string argument is NULL or NUL-terminated; an out-pointer is NULL or
+//!   writable.
+//!
+//! The runtime keeps no global state: everything lives in the `Instance` behind `instance`.
+
+use std::ffi::{CStr, c_char};
+use std::ptr::null_mut;
+
+use fmi_runtime::firewall::catch;
+use fmi_runtime::log::LogSink;
+
+use crate::ffi::*;
+use crate::instance::{Instance, StepOutcome};
+use crate::log::Logger;
+use crate::state::{self, Call};
+use crate::vr3::Indexed3;
+
+/// Runs `body` on the instance behind `c`, after the state-machine check, catching panics.
+///
+/// # Safety
+/// `c` is NULL or a live instance of model `M` not in use by another thread.
+unsafe fn with_instance<M: Indexed3>(
+    c: fmi3Instance,
+    call: Call,
+    body: impl FnOnce(&mut Instance<M>) -> fmi3Status,
+) -> fmi3Status {
+    if c.is_null() {
+        return fmi3Error;
+    }
+    // SAFETY: per this function's contract `c` came from `Box::into_raw` of an
+    // `Instance<M>` in `instantiate_co_simulation::<M>` and is not freed; no other reference
+    // to it exists during the call because the master does not call one instance
+    // concurrently.
+    let inst = unsafe { &mut *c.cast::<Instance<M>>() };
+    let outcome = catch(|| {
+        let state = inst.state();
+        if !call.allows(state) {
+            return inst.refuse(&format!("{} called in state {}", call.name, state.name()));
+        }
+        inst.log.warned = false;
+        let status = body(inst);
+        if status == fmi3OK && inst.log.warned { fmi3Warning } else { status }
+    });
+    match outcome {
+        Ok(status) => status,
+        Err(text) => {
+            // Logging allocates; should even that panic, swallow it rather than unwind into C.
+            let _ = catch(|| inst.panicked(call.name, &text));
+            fmi3Error
+        }
+    }
+}
+
+/// A slice of `n` elements at `ptr` (empty for `n == 0`, whatever `ptr` is).
+///
+/// # Safety
+/// For `n > 0`, `ptr` is non-NULL, aligned and points to `n` initialized elements that stay
+/// valid and unmodified for `'a`.
+unsafe fn slice<'a, T>(ptr: *const T, n: usize) -> &'a [T] {
+    if n == 0 {
+        &[]
+    } else {
+        // SAFETY: guaranteed by the caller.
+        unsafe { std::slice::from_raw_parts(ptr, n) }
+    }
+}
+
+/// A mutable slice of `n` elements at `ptr` (empty for `n == 0`).
+///
+/// # Safety
+/// For `n > 0`, `ptr` is non-NULL, aligned and points to `n` elements writable for `'a`
+/// and not otherwise accessed meanwhile.
+unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize) -> &'a mut [T] {
+    if n == 0 {
+        &mut []
+    } else {
+        // SAFETY: guaranteed by the caller.
+        unsafe { std::slice::from_raw_parts_mut(ptr, n) }
+    }
+}
+
+/// Refuses a NULL array pointer with a non-zero count.
+fn check_array<M: Indexed3>(
+    inst: &Instance<M>,
+    function: &str,
+    what: &str,
+    is_null: bool,
+    n: usize,
+) -> Result<(), fmi3Status> {
+    if is_null && n > 0 {
+        Err(inst.refuse(&format!("{function}: {what} is NULL but its length is {n}")))
+    } else {
+        Ok(())
+    }
+}
+
+/// Refuses a NULL out-pointer.
+fn check_out<M: Indexed3>(
+    inst: &Instance<M>,
+    function: &str,
+    what: &str,
+    is_null: bool,
+) -> Result<(), fmi3Status> {
+    if is_null { Err(inst.refuse(&format!("{function}: {what} is NULL"))) } else { Ok(()) }
+}
+
+/// A C string as UTF-8, or the raw string if it is not UTF-8; `None` for NULL.
+///
+/// # Safety
+/// `p` is NULL or a NUL-terminated string valid for `'a`.
+unsafe fn c_str<'a>(p: *const c_char) -> Option<Result<&'a str, &'a CStr>> {
+    if p.is_null() {
+        return None;
+    }
+    // SAFETY: non-NULL and NUL-terminated by the caller's contract.
+    let s = unsafe { CStr::from_ptr(p) };
+    Some(s.to_str().map_err(|_| s))
+}
+
+// --- common functions (FMI 3.0 §2.3) -------------------------------------------------------
+
+pub fn get_version() -> *const c_char {
+    c"3.0".as_ptr()
+}
+
+/// fmi3SetDebugLogging.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_debug_logging<M: Indexed3>(
+    c: fmi3Instance,
+    logging_on: fmi3Boolean,
+    n_categories: usize,
+    categories: *const fmi3String,
+) -> fmi3Status {
+    let body = |inst: &mut Instance<M>| {
+        let f = "fmi3SetDebugLogging";
+        if let Err(s) = check_array(inst, f, "categories", categories.is_null(), n_categories) {
+            return s;
+        }
+        // SAFETY: non-NULL for n > 0 (checked); the master passes n category strings.
+        let raw = unsafe { slice(categories, n_categories) };
+        let mut names = Vec::with_capacity(raw.len());
+        for (i, &p) in raw.iter().enumerate() {
+            // SAFETY: each element is NULL or a NUL-terminated string (FMI contract).
+            match unsafe { c_str(p) } {
+                None => return inst.refuse(&format!("{f}: categories[{i}] is NULL")),
+                Some(Err(raw)) => {
+                    return inst.refuse(&format!("{f}: unknown log category {raw:?}"));
+                }
+                Some(Ok(name)) => names.push(name),
+            }
+        }
+        inst.set_debug_logging(logging_on, &names)
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::SET_DEBUG_LOGGING, body) }
+}
+
+/// The resource folder of `resourcePath` (FMI 3.0 §2.3.1: a native absolute path, not a
+/// URI), or `None` for NULL or empty; a path the shared rule refuses gives no folder and a
+/// warning.
+fn resource_dir(
+    log: &mut crate::log::Sink,
+    raw: Option<Result<&str, &CStr>>,
+) -> Option<std::path::PathBuf> {
+    let bytes = match raw? {
+        Ok("") => return None,
+        Ok(text) => text.as_bytes(),
+        Err(raw) => raw.to_bytes(),
+    };
+    match fmi_runtime::resource::parse_resource_path(bytes) {
+        Ok(path) => Some(path),
+        Err(e) => {
+            fmi_runtime::Log::warning(
+                log,
+                &format!("fmi3InstantiateCoSimulation: {e}; the model gets no resource folder"),
+            );
+            None
+        }
+    }
+}
+
+/// fmi3InstantiateCoSimulation: a new instance, or NULL (after logging why, if there is a
+/// logger).
+///
+/// # Safety
+/// Every string argument is NULL or NUL-terminated; `required_intermediate` points to
+/// `n_required` value references (or is NULL with 0); `log_message` is NULL or the
+/// master's callback, callable with `environment` until fmi3FreeInstance.
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn instantiate_co_simulation<M: Indexed3>(
+    instance_name: fmi3String,
+    instantiation_token: fmi3String,
+    resource_path: fmi3String,
+    visible: fmi3Boolean,
+    logging_on: fmi3Boolean,
+    event_mode_used: fmi3Boolean,
+    early_return_allowed: fmi3Boolean,
+    _required_intermediate: *const fmi3ValueReference,
+    n_required: usize,
+    environment: fmi3InstanceEnvironment,
+    log_message: fmi3LogMessageCallback,
+    _intermediate_update: fmi3IntermediateUpdateCallback,
+) -> fmi3Instance {
+    // SAFETY: each string is NULL or NUL-terminated by the contract, valid during this call.
+    let (name, token, resource) =
+        unsafe { (c_str(instance_name), c_str(instantiation_token), c_str(resource_path)) };
+    let lossy = |s: Result<&str, &CStr>| {
+        s.map_or_else(|raw| raw.to_string_lossy().into_owned(), str::to_string)
+    };
+    let name_text = name.map(lossy).unwrap_or_default();
+    let outcome = catch(|| {
+        let mut log = LogSink::new(Logger { environment, callback: log_message }, logging_on);
+        if name.is_none() {
+            fmi_runtime::Log::warning(
+                &mut log,
+                "fmi3InstantiateCoSimulation: instanceName is NULL; using \"\"",
+            );
+        }
+        log.call(|| {
+            format!(
+                "fmi3InstantiateCoSimulation: visible={visible}, loggingOn={logging_on}, \
+                 eventModeUsed={event_mode_used}, earlyReturnAllowed={early_return_allowed}, \
+                 nRequiredIntermediateVariables={n_required}"
+            )
+        });
+        if event_mode_used {
+            fmi_runtime::Log::warning(
+                &mut log,
+                "fmi3InstantiateCoSimulation: eventModeUsed = true, but this FMU has no event \
+                 mode (hasEventMode = false); fmi3DoStep never asks for event handling",
+            );
+        }
+        if n_required > 0 {
+            fmi_runtime::Log::warning(
+                &mut log,
+                "fmi3InstantiateCoSimulation: requiredIntermediateVariables are ignored: this \
+                 FMU provides no intermediate update (providesIntermediateUpdate = false)",
+            );
+        }
+        let token = token.map(lossy);
+        let resource = resource_dir(&mut log, resource);
+        Instance::<M>::create(log, name_text.clone(), token.as_deref(), resource)
+    });
+    match outcome {
+        Ok(Some(instance)) => Box::into_raw(Box::new(instance)).cast(),
+        Ok(None) => null_mut(),
+        Err(text) => {
+            let _ = catch(|| {
+                LogSink::new(Logger { environment, callback: log_message }, false)
+                    .error(&format!("panic in fmi3InstantiateCoSimulation: {text}"))
+            });
+            null_mut()
+        }
+    }
+}
+
+/// fmi3InstantiateModelExchange and fmi3InstantiateScheduledExecution: NULL, after telling
+/// the master why (this FMU is Co-Simulation only).
+///
+/// # Safety
+/// `log_message` is NULL or the master's callback, callable with `environment`.
+pub unsafe fn instantiate_other(
+    function: &str,
+    environment: fmi3InstanceEnvironment,
+    log_message: fmi3LogMessageCallback,
+) -> fmi3Instance {
+    let _ = catch(|| {
+        LogSink::new(Logger { environment, callback: log_message }, false).error(&format!(
+            "{function}: this FMU provides Co-Simulation only (fmi3InstantiateCoSimulation)"
+        ))
+    });
+    null_mut()
+}
+
+/// fmi3FreeInstance: frees the instance and every FMU state it still owns.
+///
+/// # Safety
+/// `c` is NULL or a live instance of `M`; it is not used afterwards.
+pub unsafe fn free_instance<M: Indexed3>(c: fmi3Instance) {
+    if c.is_null() {
+        return;
+    }
+    let ptr = c.cast::<Instance<M>>();
+    let _ = catch(|| {
+        // SAFETY: `c` came from `Box::into_raw` in `instantiate_co_simulation::<M>`, and
+        // fmi3FreeInstance is the last call on it, so the Box is reclaimed exactly once.
+        let instance = unsafe { Box::from_raw(ptr) };
+        instance.log.call(|| "fmi3FreeInstance()".into());
+        drop(instance);
+    });
+}
+
+/// fmi3EnterInitializationMode.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn enter_initialization_mode<M: Indexed3>(
+    c: fmi3Instance,
+    tolerance_defined: fmi3Boolean,
+    tolerance: fmi3Float64,
+    start_time: fmi3Float64,
+    stop_time_defined: fmi3Boolean,
+    stop_time: fmi3Float64,
+) -> fmi3Status {
+    let tolerance = tolerance_defined.then_some(tolerance);
+    let stop_time = stop_time_defined.then_some(stop_time);
+    // SAFETY: `c` per the module contract.
+    unsafe {
+        with_instance(c, state::ENTER_INITIALIZATION_MODE, |inst: &mut Instance<M>| {
+            inst.enter_initialization_mode(tolerance, start_time, stop_time)
+        })
+    }
+}
+
+/// fmi3ExitInitializationMode: into StepMode (there is no event mode).
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn exit_initialization_mode<M: Indexed3>(c: fmi3Instance) -> fmi3Status {
+    // SAFETY: `c` per the module contract.
+    unsafe {
+        with_instance(c, state::EXIT_INITIALIZATION_MODE, Instance::<M>::exit_initialization_mode)
+    }
+}
+
+/// fmi3Terminate.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn terminate<M: Indexed3>(c: fmi3Instance) -> fmi3Status {
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::TERMINATE, Instance::<M>::terminate) }
+}
+
+/// fmi3Reset: back to Instantiated with every variable at its start value; the logger,
+/// debug-logging settings and owned FMU states are kept.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn reset<M: Indexed3>(c: fmi3Instance) -> fmi3Status {
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::RESET, Instance::<M>::reset) }
+}
+
+/// A function this FMU does not provide: fmi3Error and the message `"<function>: <why>"`,
+/// the state unchanged.
+///
+/// # Safety
+/// `c` is NULL or a live instance of `M` (see the module documentation).
+pub unsafe fn unsupported<M: Indexed3>(
+    c: fmi3Instance,
+    function: &'static str,
+    why: &str,
+) -> fmi3Status {
+    let call = Call { name: function, allowed: state::ANY };
+    // SAFETY: `c` per the module contract.
+    unsafe {
+        with_instance(c, call, |inst: &mut Instance<M>| inst.refuse(&format!("{function}: {why}")))
+    }
+}
+
+// --- getting and setting values (FMI 3.0 §2.3.6.2) -----------------------------------------
+
+macro_rules! getter {
+    ($(#[$doc:meta])* $fn:ident, $name:literal, $t:ty, $method:ident) => {
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// See the module documentation.
+        pub unsafe fn $fn<M: Indexed3>(
+            c: fmi3Instance,
+            vr: *const fmi3ValueReference,
+            nvr: usize,
+            values: *mut $t,
+            n_values: usize,
+        ) -> fmi3Status {
+            let body = |inst: &mut Instance<M>| {
+                if let Err(s) = check_array(inst, $name, "valueReferences", vr.is_null(), nvr)
+                    .and_then(|()| check_array(inst, $name, "values", values.is_null(), n_values))
+                {
+                    return s;
+                }
+                // SAFETY: both non-NULL for counts > 0 (checked); the master passes nvr value
+                // references and room for nValues values, in distinct arrays.
+                let (vrs, values) = unsafe { (slice(vr, nvr), slice_mut(values, n_values)) };
+                inst.$method(vrs, values)
+            };
+            // SAFETY: `c` per the module contract.
+            unsafe { with_instance(c, state::getter($name), body) }
+        }
+    };
+}
+
+getter!(
+    /// fmi3GetFloat64 (value reference 0 is `time`).
+    get_float64, "fmi3GetFloat64", fmi3Float64, get_float64
+);
+getter!(
+    /// fmi3GetInt32.
+    get_int32, "fmi3GetInt32", fmi3Int32, get_int32
+);
+getter!(
+    /// fmi3GetBoolean.
+    get_boolean, "fmi3GetBoolean", fmi3Boolean, get_boolean
+);
+getter!(
+    /// fmi3GetString: the strings stay valid until the next fmi3GetString on this instance.
+    get_string, "fmi3GetString", fmi3String, get_string
+);
+
+/// fmi3SetFloat64.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_float64<M: Indexed3>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    values: *const fmi3Float64,
+    n_values: usize,
+) -> fmi3Status {
+    let f = "fmi3SetFloat64";
+    let body = |inst: &mut Instance<M>| {
+        if let Err(s) = check_array(inst, f, "valueReferences", vr.is_null(), nvr)
+            .and_then(|()| check_array(inst, f, "values", values.is_null(), n_values))
+        {
+            return s;
+        }
+        // SAFETY: both non-NULL for counts > 0 (checked); the master passes the arrays.
+        let (vrs, values) = unsafe { (slice(vr, nvr), slice(values, n_values)) };
+        inst.set_float64(vrs, values)
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::setter(f), body) }
+}
+
+/// fmi3SetInt32.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_int32<M: Indexed3>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    values: *const fmi3Int32,
+    n_values: usize,
+) -> fmi3Status {
+    let f = "fmi3SetInt32";
+    let body = |inst: &mut Instance<M>| {
+        if let Err(s) = check_array(inst, f, "valueReferences", vr.is_null(), nvr)
+            .and_then(|()| check_array(inst, f, "values", values.is_null(), n_values))
+        {
+            return s;
+        }
+        // SAFETY: both non-NULL for counts > 0 (checked); the master passes the arrays.
+        let (vrs, values) = unsafe { (slice(vr, nvr), slice(values, n_values)) };
+        inst.set_int32(vrs, values)
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::setter(f), body) }
+}
+
+/// fmi3SetBoolean. The values are read as bytes, so that a byte other than 0 or 1 from a
+/// master is refused instead of becoming an invalid Rust `bool`.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_boolean<M: Indexed3>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    values: *const fmi3Boolean,
+    n_values: usize,
+) -> fmi3Status {
+    let f = "fmi3SetBoolean";
+    let body = |inst: &mut Instance<M>| {
+        if let Err(s) = check_array(inst, f, "valueReferences", vr.is_null(), nvr)
+            .and_then(|()| check_array(inst, f, "values", values.is_null(), n_values))
+        {
+            return s;
+        }
+        // SAFETY: both non-NULL for counts > 0 (checked); a C bool is one byte, so the
+        // values are read as the bytes they are (`u8` has no invalid bit patterns).
+        let (vrs, bytes) = unsafe { (slice(vr, nvr), slice(values.cast::<u8>(), n_values)) };
+        inst.set_boolean(vrs, bytes)
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::setter(f), body) }
+}
+
+/// fmi3SetString.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_string<M: Indexed3>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    values: *const fmi3String,
+    n_values: usize,
+) -> fmi3Status {
+    let f = "fmi3SetString";
+    let body = |inst: &mut Instance<M>| {
+        if let Err(s) = check_array(inst, f, "valueReferences", vr.is_null(), nvr)
+            .and_then(|()| check_array(inst, f, "values", values.is_null(), n_values))
+        {
+            return s;
+        }
+        // SAFETY: both non-NULL for counts > 0 (checked); the master passes the arrays.
+        let (vrs, raw) = unsafe { (slice(vr, nvr), slice(values, n_values)) };
+        let mut texts = Vec::with_capacity(raw.len());
+        for (i, &p) in raw.iter().enumerate() {
+            // SAFETY: each element is NULL or a NUL-terminated string (FMI contract).
+            match unsafe { c_str(p) } {
+                None => return inst.refuse(&format!("{f}: values[{i}] is NULL")),
+                Some(text) => texts.push(text),
+            }
+        }
+        inst.set_string(vrs, &texts)
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::setter(f), body) }
+}
+
+/// A getter or setter of a type this FMU has no variable of (Float32, Int8 … UInt64 except
+/// Int32, Binary, Clock): every value reference is unknown; none is a call that does nothing.
+///
+/// # Safety
+/// See the module documentation; `vr` points to `nvr` value references.
+pub unsafe fn no_variables_of_type<M: Indexed3>(
+    c: fmi3Instance,
+    call: Call,
+    type_name: &'static str,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+) -> fmi3Status {
+    let body = |inst: &mut Instance<M>| {
+        if let Err(s) = check_array(inst, call.name, "valueReferences", vr.is_null(), nvr) {
+            return s;
+        }
+        // SAFETY: non-NULL for nvr > 0 (checked).
+        let vrs = unsafe { slice(vr, nvr) };
+        match vrs.first() {
+            None => fmi3OK,
+            Some(vr) => inst.refuse(&format!(
+                "{}: unknown value reference {vr}: this FMU has no {type_name} variables (its \
+                 types are Float64, Int32, Boolean and String)",
+                call.name
+            )),
+        }
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, call, body) }
+}
+
+// --- Co-Simulation (FMI 3.0 §4.3) ----------------------------------------------------------
+
+/// fmi3DoStep: never early, never asks for event handling; an unrecoverable refusal of the
+/// model sets `terminateSimulation`.
+///
+/// # Safety
+/// See the module documentation; the four out-pointers are writable.
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn do_step<M: Indexed3>(
+    c: fmi3Instance,
+    t: fmi3Float64,
+    h: fmi3Float64,
+    no_set_prior: fmi3Boolean,
+    event_handling_needed: *mut fmi3Boolean,
+    terminate_simulation: *mut fmi3Boolean,
+    early_return: *mut fmi3Boolean,
+    last_successful_time: *mut fmi3Float64,
+) -> fmi3Status {
+    let f = "fmi3DoStep";
+    let body = |inst: &mut Instance<M>| {
+        for (what, null) in [
+            ("eventHandlingNeeded", event_handling_needed.is_null()),
+            ("terminateSimulation", terminate_simulation.is_null()),
+            ("earlyReturn", early_return.is_null()),
+            ("lastSuccessfulTime", last_successful_time.is_null()),
+        ] {
+            if let Err(s) = check_out(inst, f, what, null) {
+                return s;
+            }
+        }
+        let mut out = StepOutcome {
+            event_handling_needed: false,
+            terminate_simulation: false,
+            early_return: false,
+            last_successful_time: 0.0,
+        };
+        let status = inst.do_step(t, h, no_set_prior, &mut out);
+        // SAFETY: the four out-pointers are non-NULL (checked) and writable (contract).
+        unsafe {
+            event_handling_needed.write(out.event_handling_needed);
+            terminate_simulation.write(out.terminate_simulation);
+            early_return.write(out.early_return);
+            last_successful_time.write(out.last_successful_time);
+        }
+        status
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::DO_STEP, body) }
+}
+
+// --- FMU states (FMI 3.0 §2.3.8) -----------------------------------------------------------
+
+/// fmi3GetFMUState.
+///
+/// # Safety
+/// See the module documentation; `state` is NULL or writable.
+pub unsafe fn get_fmu_state<M: Indexed3>(c: fmi3Instance, state: *mut fmi3FMUState) -> fmi3Status {
+    let f = "fmi3GetFMUState";
+    let body = |inst: &mut Instance<M>| {
+        if let Err(s) = check_out(inst, f, "FMUState", state.is_null()) {
+            return s;
+        }
+        // SAFETY: non-NULL (checked) and writable by the contract.
+        inst.get_fmu_state(unsafe { &mut *state })
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::GET_FMU_STATE, body) }
+}
+
+/// fmi3SetFMUState.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_fmu_state<M: Indexed3>(c: fmi3Instance, state: fmi3FMUState) -> fmi3Status {
+    // SAFETY: `c` per the module contract; `state` is only compared with owned pointers.
+    unsafe {
+        with_instance(c, state::SET_FMU_STATE, |inst: &mut Instance<M>| inst.set_fmu_state(state))
+    }
+}
+
+/// fmi3FreeFMUState.
+///
+/// # Safety
+/// See the module documentation; `state` is NULL or writable.
+pub unsafe fn free_fmu_state<M: Indexed3>(c: fmi3Instance, state: *mut fmi3FMUState) -> fmi3Status {
+    let body = |inst: &mut Instance<M>| {
+        if state.is_null() {
+            return fmi3OK;
+        }
+        // SAFETY: non-NULL (checked) and writable by the contract.
+        inst.free_fmu_state(unsafe { &mut *state })
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::FREE_FMU_STATE, body) }
+}
+
+/// fmi3SerializedFMUStateSize.
+///
+/// # Safety
+/// See the module documentation; `size` is NULL or writable.
+pub unsafe fn serialized_fmu_state_size<M: Indexed3>(
+    c: fmi3Instance,
+    state: fmi3FMUState,
+    size: *mut usize,
+) -> fmi3Status {
+    let f = "fmi3SerializedFMUStateSize";
+    let body = |inst: &mut Instance<M>| {
+        if let Err(s) = check_out(inst, f, "size", size.is_null()) {
+            return s;
+        }
+        // SAFETY: non-NULL (checked) and writable by the contract.
+        inst.serialized_fmu_state_size(state, unsafe { &mut *size })
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::SERIALIZED_FMU_STATE_SIZE, body) }
+}
+
+/// fmi3SerializeFMUState.
+///
+/// # Safety
+/// See the module documentation; `out` points to `size` writable bytes.
+pub unsafe fn serialize_fmu_state<M: Indexed3>(
+    c: fmi3Instance,
+    state: fmi3FMUState,
+    out: *mut fmi3Byte,
+    size: usize,
+) -> fmi3Status {
+    let f = "fmi3SerializeFMUState";
+    let body = |inst: &mut Instance<M>| {
+        if let Err(s) = check_array(inst, f, "serializedState", out.is_null(), size) {
+            return s;
+        }
+        // SAFETY: non-NULL for size > 0 (checked); `size` writable bytes by the contract.
+        inst.serialize_fmu_state(state, unsafe { slice_mut(out, size) })
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::SERIALIZE_FMU_STATE, body) }
+}
+
+/// fmi3DeserializeFMUState.
+///
+/// # Safety
+/// See the module documentation; `bytes` points to `size` bytes, `state` is NULL or
+/// writable.
+pub unsafe fn deserialize_fmu_state<M: Indexed3>(
+    c: fmi3Instance,
+    bytes: *const fmi3Byte,
+    size: usize,
+    state: *mut fmi3FMUState,
+) -> fmi3Status {
+    let f = "fmi3DeserializeFMUState";
+    let body = |inst: &mut Instance<M>| {
+        if let Err(s) = check_array(inst, f, "serializedState", bytes.is_null(), size)
+            .and_then(|()| check_out(inst, f, "FMUState", state.is_null()))
+        {
+            return s;
+        }
+        // SAFETY: non-NULL (checked); `size` readable bytes and a writable slot (contract).
+        let (bytes, slot) = unsafe { (slice(bytes, size), &mut *state) };
+        inst.deserialize_fmu_state(bytes, slot)
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::DESERIALIZE_FMU_STATE, body) }
+}

@@ -1,0 +1,698 @@
+//! One FMI 3.0 instance and the safe implementation of every supported fmi3 function on it.
+//!
+//! [`crate::abi`] turns raw C arguments into slices and references, checks the state
+//! machine ([`crate::state`]) and catches panics; the methods here do the rest on top of the
+//! version-neutral core (`fmi_runtime::instance`: time rule, steps, FMU states and their one
+//! restore path, blobs): array-aware value access by FMI 3.0 value reference
+//! ([`crate::vr3`]), the variable access rules (`fmi_runtime::access`), logging.
+//!
+//! Arrays: a getter or setter takes `nValueReferences` value references and `nValues`
+//! values, the elements of every variable in turn (FMI 3.0 §2.2.6.2); `nValues` must be the
+//! sum of the variables' element counts, else the call is refused with fmi3Error and a
+//! message giving both numbers.
+
+// The fmi3 enumerators keep their C names, also in patterns.
+#![allow(non_upper_case_globals)]
+
+use std::ffi::{CStr, CString};
+
+use fmi_runtime::access::{check_bounds, may_set, within_bounds};
+use fmi_runtime::instance::{Core, Handle, Refusal, Saved};
+use fmi_runtime::{InstanceContext, Model};
+use model_description::{BaseType, Var};
+
+use crate::ffi::*;
+use crate::log::Sink;
+use crate::state::State;
+use crate::vr3::{Indexed3, Target};
+
+/// An FMU state handed out by fmi3GetFMUState / fmi3DeserializeFMUState.
+pub type FmuState<M> = Saved<M, State>;
+
+/// What `fmi3Instance` points to.
+pub struct Instance<M: Model> {
+    pub(crate) log: Sink,
+    pub(crate) context: InstanceContext,
+    pub(crate) core: Core<M, State>,
+    /// Strings returned by the last fmi3GetString; valid until the next one.
+    strings: Vec<CString>,
+}
+
+/// The out-arguments of fmi3DoStep.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepOutcome {
+    pub event_handling_needed: bool,
+    pub terminate_simulation: bool,
+    pub early_return: bool,
+    pub last_successful_time: f64,
+}
+
+/// The FMI 3.0 name of a base type.
+fn type_name(ty: BaseType) -> &'static str {
+    model_description::xml3::fmi3_type_name(ty)
+}
+
+impl<M: Indexed3> Instance<M> {
+    /// fmi3InstantiateCoSimulation after the C arguments were read; logs its failure.
+    pub fn create(
+        log: Sink,
+        name: String,
+        token: Option<&str>,
+        resource_path: Option<std::path::PathBuf>,
+    ) -> Option<Instance<M>> {
+        log.call(|| {
+            format!(
+                "fmi3InstantiateCoSimulation(instanceName={name:?}, instantiationToken={token:?}, \
+                 resourcePath={resource_path:?})"
+            )
+        });
+        let expected = M::INTERFACE.instantiation_token();
+        match token {
+            None => {
+                log.error("fmi3InstantiateCoSimulation: instantiationToken is NULL");
+                return None;
+            }
+            Some(t) if t != expected => {
+                log.error(&format!(
+                    "fmi3InstantiateCoSimulation: instantiationToken {t:?} does not match this \
+                     FMU's token {expected:?} (modelDescription.xml and binary come from \
+                     different builds, or an FMI 2.0 GUID was passed)"
+                ));
+                return None;
+            }
+            Some(_) => {}
+        }
+        let context = InstanceContext { instance_name: name, resource_dir: resource_path };
+        match M::instantiate(&context) {
+            Ok(model) => {
+                let mut core = Core::new(model, State::Instantiated);
+                core.guid = expected;
+                Some(Instance { log, context, core, strings: Vec::new() })
+            }
+            Err(e) => {
+                log.error(&format!(
+                    "fmi3InstantiateCoSimulation: the model failed to instantiate: {e}"
+                ));
+                None
+            }
+        }
+    }
+
+    pub(crate) fn state(&self) -> State {
+        self.core.machine
+    }
+
+    /// Logs `message` as an error and returns fmi3Error; the state is unchanged (nothing
+    /// was done: the call was refused before the model saw it).
+    pub(crate) fn refuse(&self, message: &str) -> fmi3Status {
+        self.log.error(message);
+        fmi3Error
+    }
+
+    /// A refusal of the core or the model, logged as `"<function>: <message>"` and mapped
+    /// onto fmi3Status: `Error` → fmi3Error (state unchanged), `Discard` and `Terminal` →
+    /// fmi3Discard (state unchanged: FMI 3.0 §2.3.1), `Broken` → fmi3Error and state Error.
+    fn refused(&mut self, function: &str, refusal: Refusal) -> fmi3Status {
+        match refusal {
+            Refusal::Discard(m) | Refusal::Terminal(m) => {
+                self.log.discard(&format!("{function}: {m}"));
+                fmi3Discard
+            }
+            Refusal::Broken(m) => {
+                self.core.machine = State::Error;
+                self.log.error(&format!("{function}: {m}"));
+                fmi3Error
+            }
+            Refusal::Error(m) => self.refuse(&format!("{function}: {m}")),
+            other => {
+                self.core.machine = State::Error;
+                self.log.error(&format!("{function}: {other}"));
+                fmi3Error
+            }
+        }
+    }
+
+    /// After a panic in a call: the instance is in state Error.
+    pub(crate) fn panicked(&mut self, function: &str, payload: &str) {
+        self.core.machine = State::Error;
+        self.log.error(&format!("panic in {function}: {payload}"));
+    }
+
+    pub fn set_debug_logging(&mut self, logging_on: bool, categories: &[&str]) -> fmi3Status {
+        use fmi_runtime::log::Category;
+        self.log.call(|| {
+            format!("fmi3SetDebugLogging(loggingOn={logging_on}, categories={categories:?})")
+        });
+        let mut parsed = Vec::with_capacity(categories.len());
+        for name in categories {
+            match Category::from_name(name) {
+                Some(c) => parsed.push(c),
+                None => {
+                    let known: Vec<&str> = Category::ALL.iter().map(|c| c.name()).collect();
+                    return self.refuse(&format!(
+                        "fmi3SetDebugLogging: unknown log category {name:?} (known: {known:?})"
+                    ));
+                }
+            }
+        }
+        if parsed.is_empty() {
+            self.log.set_all(logging_on);
+        } else {
+            for c in parsed {
+                self.log.set(c, logging_on);
+            }
+        }
+        fmi3OK
+    }
+
+    /// fmi3EnterInitializationMode: the experiment (FMI 2.0's fmi2SetupExperiment) and the
+    /// entry into initialization in one call.
+    pub fn enter_initialization_mode(
+        &mut self,
+        tolerance: Option<f64>,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> fmi3Status {
+        let f = "fmi3EnterInitializationMode";
+        self.log.call(|| {
+            format!("{f}(tolerance={tolerance:?}, startTime={start_time}, stopTime={stop_time:?})")
+        });
+        if let Err(r) = self.core.setup_experiment(tolerance, start_time, stop_time) {
+            return self.refused(f, r);
+        }
+        match self.core.enter_initialization(&mut self.log) {
+            Ok(()) => {
+                self.core.machine = State::InitializationMode;
+                fmi3OK
+            }
+            Err(r) => self.refused(f, as_broken(r)),
+        }
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> fmi3Status {
+        self.log.call(|| "fmi3ExitInitializationMode()".into());
+        match self.core.exit_initialization(&mut self.log) {
+            Ok(()) => {
+                self.core.machine = State::StepMode;
+                fmi3OK
+            }
+            Err(r) => self.refused("fmi3ExitInitializationMode", as_broken(r)),
+        }
+    }
+
+    pub fn terminate(&mut self) -> fmi3Status {
+        self.log.call(|| "fmi3Terminate()".into());
+        self.core.machine = State::Terminated;
+        fmi3OK
+    }
+
+    pub fn reset(&mut self) -> fmi3Status {
+        self.log.call(|| "fmi3Reset()".into());
+        match M::instantiate(&self.context) {
+            Ok(model) => {
+                self.core.reset(model, State::Instantiated);
+                self.strings.clear();
+                fmi3OK
+            }
+            Err(e) => {
+                self.core.machine = State::Error;
+                self.refuse(&format!("fmi3Reset: the model failed to re-instantiate: {e}"))
+            }
+        }
+    }
+
+    // --- values ---------------------------------------------------------------------------
+
+    /// The variables of `vrs`, checked to exist and to be of type `ty` (`time` is a Float64),
+    /// and the total number of values they take; `n_values` must equal it.
+    fn resolve(
+        &self,
+        function: &str,
+        ty: BaseType,
+        vrs: &[u32],
+        n_values: usize,
+    ) -> Result<(), fmi3Status> {
+        let mut total = 0usize;
+        for &vr in vrs {
+            match M::VR3_INDEX.target(vr) {
+                Some(Target::Time) if ty == BaseType::Real => total += 1,
+                Some(Target::Variable { var, .. }) if var.ty == ty => total += var.count() as usize,
+                Some(Target::Time) => {
+                    return Err(self.refuse(&format!(
+                        "{function}: value reference {vr} is time, a Float64, not {}",
+                        type_name(ty)
+                    )));
+                }
+                Some(Target::Variable { var, .. }) => {
+                    return Err(self.refuse(&format!(
+                        "{function}: value reference {vr} is {} (a {}), not a {} variable",
+                        var.name,
+                        type_name(var.ty),
+                        type_name(ty)
+                    )));
+                }
+                None => return Err(self.unknown(function, vr)),
+            }
+        }
+        if total != n_values {
+            return Err(self.refuse(&format!(
+                "{function}: nValues is {n_values}, but the {} value reference(s) {vrs:?} have \
+                 {total} element(s) in all (the sum of their dimensions)",
+                vrs.len()
+            )));
+        }
+        Ok(())
+    }
+
+    #[cold]
+    fn unknown(&self, function: &str, vr: u32) -> fmi3Status {
+        let n = M::INTERFACE.variables.len();
+        self.refuse(&format!(
+            "{function}: unknown value reference {vr} (this FMU's are 0 = time and 1..={n})"
+        ))
+    }
+
+    /// Calls `each(element, position in values)` for every element of every variable of
+    /// `vrs` (resolved already): `Some(per-type value reference)`, or `None` for `time`.
+    fn for_elements(vrs: &[u32], mut each: impl FnMut(Option<u32>, usize)) {
+        let mut k = 0;
+        for &vr in vrs {
+            match M::VR3_INDEX.target(vr) {
+                Some(Target::Time) => {
+                    each(None, k);
+                    k += 1;
+                }
+                Some(Target::Variable { var, first, .. }) => {
+                    for e in 0..var.count() {
+                        each(Some(first + e), k);
+                        k += 1;
+                    }
+                }
+                None => {}
+            }
+        }
+    }
+
+    pub fn get_float64(&mut self, vrs: &[u32], values: &mut [f64]) -> fmi3Status {
+        let f = "fmi3GetFloat64";
+        if let Err(s) = self.resolve(f, BaseType::Real, vrs, values.len()) {
+            return s;
+        }
+        let (model, time) = (&self.core.model, self.core.clock.time);
+        let mut bad = None;
+        Self::for_elements(vrs, |element, k| {
+            values[k] = match element {
+                None => time,
+                Some(vr) => {
+                    let x = model.get_real(vr);
+                    if !x.is_finite() && bad.is_none() {
+                        bad = Some((vr, x));
+                    }
+                    x
+                }
+            };
+        });
+        self.log.call(|| format!("{f}(vr={vrs:?}) -> {values:?}"));
+        // Never a silent NaN: a model that computed a non-finite value is broken.
+        if let Some((vr, x)) = bad {
+            let name = fmi_runtime::instance::real_name::<M>(vr);
+            let why =
+                format!("the model computed the non-finite value {x} for {name} at t = {time}");
+            return self.refused(f, Refusal::Broken(why));
+        }
+        fmi3OK
+    }
+
+    pub fn get_int32(&mut self, vrs: &[u32], values: &mut [i32]) -> fmi3Status {
+        let f = "fmi3GetInt32";
+        if let Err(s) = self.resolve(f, BaseType::Integer, vrs, values.len()) {
+            return s;
+        }
+        let model = &self.core.model;
+        Self::for_elements(vrs, |element, k| {
+            if let Some(vr) = element {
+                values[k] = model.get_integer(vr);
+            }
+        });
+        self.log.call(|| format!("{f}(vr={vrs:?}) -> {values:?}"));
+        fmi3OK
+    }
+
+    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> fmi3Status {
+        let f = "fmi3GetBoolean";
+        if let Err(s) = self.resolve(f, BaseType::Boolean, vrs, values.len()) {
+            return s;
+        }
+        let model = &self.core.model;
+        Self::for_elements(vrs, |element, k| {
+            if let Some(vr) = element {
+                values[k] = model.get_boolean(vr);
+            }
+        });
+        self.log.call(|| format!("{f}(vr={vrs:?}) -> {values:?}"));
+        fmi3OK
+    }
+
+    /// The strings stay valid until the next fmi3GetString on this instance.
+    pub fn get_string(&mut self, vrs: &[u32], values: &mut [fmi3String]) -> fmi3Status {
+        let f = "fmi3GetString";
+        if let Err(s) = self.resolve(f, BaseType::String, vrs, values.len()) {
+            return s;
+        }
+        let model = &self.core.model;
+        let strings = &mut self.strings;
+        strings.clear();
+        Self::for_elements(vrs, |element, _| {
+            if let Some(vr) = element {
+                strings.push(fmi_runtime::log::to_c_string(model.get_string(vr)));
+            }
+        });
+        for (v, s) in values.iter_mut().zip(&self.strings) {
+            *v = s.as_ptr();
+        }
+        self.log.call(|| format!("{f}(vr={vrs:?}) -> {:?}", self.strings));
+        fmi3OK
+    }
+
+    /// Checks that every variable of `vrs` (resolved already) may be set now, and that
+    /// `number(k)` (the k-th value as a number, for Float64 and Int32) is finite and within
+    /// the variable's bounds.
+    fn check_settable(
+        &self,
+        function: &str,
+        ty: BaseType,
+        vrs: &[u32],
+        number: impl Fn(usize) -> Option<f64>,
+    ) -> Result<(), fmi3Status> {
+        let state = self.state();
+        let phase = state.phase();
+        let mut k = 0usize;
+        for &vr in vrs {
+            let Some(Target::Variable { var, first, .. }) = M::VR3_INDEX.target(vr) else {
+                return Err(self.refuse(&format!(
+                    "{function}: cannot set time (vr {vr}): it is the independent variable"
+                )));
+            };
+            // Every element of a variable has the settable mask of the variable.
+            let settable = M::VR_INDEX.slot(ty, first).map_or(0, |s| s.settable);
+            if !phase.is_some_and(|p| settable & p.bit() != 0) {
+                let why = may_set(var, phase, state.name())
+                    .err()
+                    .unwrap_or_else(|| "the value-reference index disagrees with the table".into());
+                return Err(
+                    self.refuse(&format!("{function}: cannot set {} (vr {vr}): {why}", var.name))
+                );
+            }
+            for e in 0..var.count() {
+                if let Some(x) = number(k)
+                    && !(x.is_finite() && within_bounds(var, x))
+                {
+                    return Err(self.bad_number(function, var, e, vr, x));
+                }
+                k += 1;
+            }
+        }
+        Ok(())
+    }
+
+    #[cold]
+    fn bad_number(&self, function: &str, var: &Var, element: u32, vr: u32, x: f64) -> fmi3Status {
+        let name = if var.len == 0 {
+            var.name.to_string()
+        } else {
+            format!("{} element {} of {}", var.name, element + 1, var.len)
+        };
+        if !x.is_finite() {
+            return self
+                .refuse(&format!("{function}: value {x} for {name} (vr {vr}) is not finite"));
+        }
+        let why = check_bounds(var, x).err().unwrap_or_default();
+        self.refuse(&format!("{function}: value {x} for {name} (vr {vr}) {why}"))
+    }
+
+    /// Stores the values (checked already) through `set`, then tells the model.
+    fn store(
+        &mut self,
+        function: &str,
+        vrs: &[u32],
+        mut set: impl FnMut(&mut M, u32, usize) -> Result<(), fmi_runtime::ModelError>,
+    ) -> fmi3Status {
+        let model = &mut self.core.model;
+        let mut failed = None;
+        Self::for_elements(vrs, |element, k| {
+            if let Some(vr) = element
+                && failed.is_none()
+                && let Err(e) = set(model, vr, k)
+            {
+                failed = Some(e);
+            }
+        });
+        if let Some(e) = failed {
+            return self.refused(function, e.into());
+        }
+        match self.core.model.values_set() {
+            Ok(()) => fmi3OK,
+            Err(e) => self.refused(function, e.into()),
+        }
+    }
+
+    pub fn set_float64(&mut self, vrs: &[u32], values: &[f64]) -> fmi3Status {
+        let f = "fmi3SetFloat64";
+        self.log.call(|| format!("{f}(vr={vrs:?}, value={values:?})"));
+        if let Err(s) = self
+            .resolve(f, BaseType::Real, vrs, values.len())
+            .and_then(|()| self.check_settable(f, BaseType::Real, vrs, |k| Some(values[k])))
+        {
+            return s;
+        }
+        self.store(f, vrs, |m, vr, k| m.set_real(vr, values[k]))
+    }
+
+    pub fn set_int32(&mut self, vrs: &[u32], values: &[i32]) -> fmi3Status {
+        let f = "fmi3SetInt32";
+        self.log.call(|| format!("{f}(vr={vrs:?}, value={values:?})"));
+        if let Err(s) = self.resolve(f, BaseType::Integer, vrs, values.len()).and_then(|()| {
+            self.check_settable(f, BaseType::Integer, vrs, |k| Some(f64::from(values[k])))
+        }) {
+            return s;
+        }
+        self.store(f, vrs, |m, vr, k| m.set_integer(vr, values[k]))
+    }
+
+    /// `values` are the master's bytes; each must be 0 (false) or 1 (true), the only values
+    /// of a C `bool`.
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[u8]) -> fmi3Status {
+        let f = "fmi3SetBoolean";
+        self.log.call(|| format!("{f}(vr={vrs:?}, value={values:?})"));
+        if let Err(s) = self
+            .resolve(f, BaseType::Boolean, vrs, values.len())
+            .and_then(|()| self.check_settable(f, BaseType::Boolean, vrs, |_| None))
+        {
+            return s;
+        }
+        if let Some((k, b)) = values.iter().enumerate().find(|(_, b)| **b > 1) {
+            return self.refuse(&format!(
+                "{f}: value {k} is the byte {b}, not a C bool (0 = false or 1 = true)"
+            ));
+        }
+        self.store(f, vrs, |m, vr, k| m.set_boolean(vr, values[k] == 1))
+    }
+
+    /// `values` are the master's strings, already checked to be non-null; `Err` marks a
+    /// value that is not UTF-8.
+    pub fn set_string(&mut self, vrs: &[u32], values: &[Result<&str, &CStr>]) -> fmi3Status {
+        let f = "fmi3SetString";
+        self.log.call(|| format!("{f}(vr={vrs:?}, value={values:?})"));
+        if let Err(s) = self
+            .resolve(f, BaseType::String, vrs, values.len())
+            .and_then(|()| self.check_settable(f, BaseType::String, vrs, |_| None))
+        {
+            return s;
+        }
+        if let Some((k, Err(raw))) = values.iter().enumerate().find(|(_, v)| v.is_err()) {
+            return self.refuse(&format!("{f}: value {k} ({raw:?}) is not UTF-8"));
+        }
+        self.store(f, vrs, |m, vr, k| match values[k] {
+            Ok(text) => m.set_string(vr, text),
+            Err(_) => unreachable!("checked above"),
+        })
+    }
+
+    // --- stepping -------------------------------------------------------------------------
+
+    pub fn do_step(
+        &mut self,
+        t: f64,
+        h: f64,
+        no_set_prior: bool,
+        out: &mut StepOutcome,
+    ) -> fmi3Status {
+        let f = "fmi3DoStep";
+        self.log.call(|| {
+            format!(
+                "{f}(currentCommunicationPoint={t}, communicationStepSize={h}, \
+                 noSetFMUStatePriorToCurrentPoint={no_set_prior})"
+            )
+        });
+        *out = StepOutcome {
+            event_handling_needed: false,
+            terminate_simulation: self.core.clock.terminal,
+            early_return: false,
+            last_successful_time: self.core.clock.time,
+        };
+        if self.core.clock.terminal {
+            return self.refuse(&format!(
+                "{f}: an earlier step ended with terminateSimulation = true (no step can repair \
+                 it): call fmi3Terminate, or restore an FMU state, or fmi3Reset"
+            ));
+        }
+        let end = match self.core.check_step(t, h) {
+            Ok(end) => end,
+            Err(r) => return self.refused(f, r),
+        };
+        match self.core.step(t, h, &mut self.log) {
+            Ok(()) => {
+                out.last_successful_time = self.core.clock.time;
+                fmi3OK
+            }
+            Err(Refusal::Discard(m)) => {
+                self.log.discard(&format!(
+                    "{f}: step from {t} to {end} refused: {m} (a smaller step may succeed; \
+                     lastSuccessfulTime = {t})"
+                ));
+                fmi3Discard
+            }
+            Err(Refusal::Terminal(m)) => {
+                out.terminate_simulation = true;
+                self.log.discard(&format!(
+                    "{f}: step from {t} to {end} refused: {m} (no smaller step can repair this: \
+                     terminateSimulation = true, call fmi3Terminate)"
+                ));
+                fmi3Discard
+            }
+            Err(r) => self.refused(f, r),
+        }
+    }
+
+    // --- FMU states -----------------------------------------------------------------------
+
+    fn not_owned(&self, function: &str) -> fmi3Status {
+        self.refuse(&format!(
+            "{function}: the FMUState was not created by this instance or was already freed"
+        ))
+    }
+
+    /// Stores the current state into `*slot`: into the FMU state already there (which the
+    /// standard lets the FMU overwrite), or into a new one.
+    pub fn get_fmu_state(&mut self, slot: &mut fmi3FMUState) -> fmi3Status {
+        let f = "fmi3GetFMUState";
+        self.log.call(|| format!("{f}(*FMUState={:?})", *slot));
+        let existing = Handle::from_raw(*slot);
+        if existing.is_null() {
+            let snapshot = self.core.snapshot();
+            *slot = self.core.adopt(snapshot).as_raw();
+            fmi3OK
+        } else if self.core.save_into(existing) {
+            fmi3OK
+        } else {
+            self.refuse(&format!(
+                "{f}: *FMUState is neither NULL nor an FMU state of this instance"
+            ))
+        }
+    }
+
+    pub fn set_fmu_state(&mut self, state: fmi3FMUState) -> fmi3Status {
+        let f = "fmi3SetFMUState";
+        self.log.call(|| format!("{f}(FMUState={state:?})"));
+        match self.core.restore(Handle::from_raw(state)) {
+            Ok(true) => {
+                self.strings.clear();
+                fmi3OK
+            }
+            Ok(false) => self.not_owned(f),
+            Err(r) => self.refused(f, as_error(r)),
+        }
+    }
+
+    pub fn free_fmu_state(&mut self, slot: &mut fmi3FMUState) -> fmi3Status {
+        let f = "fmi3FreeFMUState";
+        self.log.call(|| format!("{f}(*FMUState={:?})", *slot));
+        if slot.is_null() {
+            return fmi3OK;
+        }
+        if self.core.free(Handle::from_raw(*slot)) {
+            *slot = std::ptr::null_mut();
+            fmi3OK
+        } else {
+            self.not_owned(f)
+        }
+    }
+
+    pub fn serialized_fmu_state_size(&self, state: fmi3FMUState, size: &mut usize) -> fmi3Status {
+        let f = "fmi3SerializedFMUStateSize";
+        self.log.call(|| format!("{f}(FMUState={state:?})"));
+        match self.core.serialize(Handle::from_raw(state)) {
+            Some(bytes) => {
+                *size = bytes.len();
+                fmi3OK
+            }
+            None => self.not_owned(f),
+        }
+    }
+
+    pub fn serialize_fmu_state(&self, state: fmi3FMUState, out: &mut [u8]) -> fmi3Status {
+        let f = "fmi3SerializeFMUState";
+        self.log.call(|| format!("{f}(FMUState={state:?}, size={})", out.len()));
+        match self.core.serialize(Handle::from_raw(state)) {
+            Some(bytes) if bytes.len() <= out.len() => {
+                out[..bytes.len()].copy_from_slice(&bytes);
+                fmi3OK
+            }
+            Some(bytes) => self.refuse(&format!(
+                "{f}: the buffer of {} bytes is too small for the {}-byte FMU state (ask \
+                 fmi3SerializedFMUStateSize)",
+                out.len(),
+                bytes.len()
+            )),
+            None => self.not_owned(f),
+        }
+    }
+
+    pub fn deserialize_fmu_state(&mut self, bytes: &[u8], slot: &mut fmi3FMUState) -> fmi3Status {
+        let f = "fmi3DeserializeFMUState";
+        self.log.call(|| format!("{f}(size={}, *FMUState={:?})", bytes.len(), *slot));
+        let existing = Handle::from_raw(*slot);
+        if !existing.is_null() && !self.core.owns(existing) {
+            return self.refuse(&format!(
+                "{f}: *FMUState is neither NULL nor an FMU state of this instance"
+            ));
+        }
+        let state = match self.core.deserialize(bytes) {
+            Ok(state) => state,
+            Err(e) => return self.refuse(&format!("{f}: {e}")),
+        };
+        if existing.is_null() {
+            *slot = self.core.adopt(state).as_raw();
+        } else if let Some(target) = self.core.saved_mut(existing) {
+            *target = state;
+        }
+        fmi3OK
+    }
+}
+
+/// A model refusal outside a step: nothing smaller can be retried, so any refusal leaves
+/// the instance unusable (as in FMI 2.0's initialization functions).
+fn as_broken(r: Refusal) -> Refusal {
+    match r {
+        Refusal::Discard(m) | Refusal::Terminal(m) => Refusal::Broken(m),
+        other => other,
+    }
+}
+
+/// A refused restore: the instance stays as it was.
+fn as_error(r: Refusal) -> Refusal {
+    match r {
+        Refusal::Discard(m) | Refusal::Terminal(m) | Refusal::Broken(m) => Refusal::Error(m),
+        other => other,
+    }
+}

@@ -1,0 +1,53 @@
+//! Delivery of log messages to the master's `fmi3LogMessageCallback` (FMI 3.0 §2.3.5).
+//!
+//! Which messages are delivered, the categories and the [`fmi_runtime::Log`] a model writes
+//! to are the shared logging core's ([`fmi_runtime::log`]); this module only calls the
+//! callback: `logMessage(instanceEnvironment, status, category, message)`. FMI 3.0's
+//! callback is not variadic, so the message text is passed as it is and never read as a
+//! format string. A NULL callback (allowed by FMI 3.0) delivers nothing.
+
+use std::ffi::CStr;
+
+use fmi_runtime::log::{Category, Deliver, Level, LogSink};
+
+use crate::ffi::{
+    fmi3Discard, fmi3Error, fmi3Fatal, fmi3InstanceEnvironment, fmi3LogMessageCallback, fmi3OK,
+    fmi3Status, fmi3Warning,
+};
+
+/// The master's callback and its environment pointer.
+pub struct Logger {
+    pub environment: fmi3InstanceEnvironment,
+    pub callback: fmi3LogMessageCallback,
+}
+
+/// The logger of one FMI 3.0 instance.
+pub type Sink = LogSink<Logger>;
+
+/// The fmi3Status a message is logged with.
+pub const fn status_of(level: Level) -> fmi3Status {
+    match level {
+        Level::Ok => fmi3OK,
+        Level::Warning => fmi3Warning,
+        Level::Discard => fmi3Discard,
+        Level::Error => fmi3Error,
+        Level::Fatal => fmi3Fatal,
+    }
+}
+
+impl Deliver for Logger {
+    fn deliver(&self, level: Level, category: Category, message: &CStr) {
+        if let Some(log) = self.callback {
+            // SAFETY: the callback is the master's fmi3LogMessageCallback, called with the
+            // environment it gave us and two NUL-terminated strings that outlive the call.
+            unsafe {
+                log(
+                    self.environment,
+                    status_of(level),
+                    category.c_name().as_ptr(),
+                    message.as_ptr(),
+                )
+            }
+        }
+    }
+}

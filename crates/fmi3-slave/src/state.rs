@@ -1,0 +1,236 @@
+//! The Co-Simulation state machine of FMI 3.0 (§4.2 "Common States" and the Co-Simulation
+//! states of §4.3) as far as this runtime enters it, and the table of states in which each
+//! function may be called.
+//!
+//! Each [`State`] is one bit; each [`Call`] carries the mask of the states it is allowed in.
+//! A call outside its mask is refused with fmi3Error and the log line
+//! `"<function> called in state <State>"` (category `logStatusError`), and the state is left
+//! as it was.
+//!
+//! | function | Instantiated | InitializationMode | StepMode | Terminated | Error |
+//! |---|---|---|---|---|---|
+//! | fmi3SetDebugLogging, fmi3Reset, fmi3FreeInstance | ✓ | ✓ | ✓ | ✓ | ✓ |
+//! | FMU-state functions (get, set, free, size, serialize, deserialize) | ✓ | ✓ | ✓ | ✓ | ✓ |
+//! | fmi3EnterInitializationMode | ✓ | | | | |
+//! | fmi3ExitInitializationMode | | ✓ | | | |
+//! | fmi3Get{Float64,Int32,Boolean,String} (and the other types) | | ✓ | ✓ | ✓ | ✓ |
+//! | fmi3Set{Float64,Int32,Boolean,String} (and the other types) | ✓ | ✓ | ✓ | | |
+//! | fmi3DoStep, fmi3Terminate | | | ✓ | | |
+//!
+//! Which variables a setter may change in a state is decided per variable by the shared rule
+//! of `fmi_runtime::access` (Instantiated → `Phase::Instantiated`, InitializationMode →
+//! `Phase::Initialization`, StepMode → `Phase::Stepping`).
+//!
+//! States of the standard this runtime never enters: *ConfigurationMode* and
+//! *ReconfigurationMode* (no structural parameters), *EventMode* (hasEventMode = false:
+//! fmi3ExitInitializationMode leads straight to StepMode, and fmi3DoStep never asks for
+//! event handling), *IntermediateUpdateMode* (providesIntermediateUpdate = false). Their
+//! functions are exported and refuse with fmi3Error and a message saying why, without
+//! changing the state.
+//!
+//! A step refused with fmi3Discard leaves the instance in StepMode at its last good time
+//! (`lastSuccessfulTime`): the master may retry a smaller step from there, or restore an FMU
+//! state. A step refused as unrecoverable (`terminateSimulation = true`) leaves it in
+//! StepMode too, but refuses every further fmi3DoStep: the master calls fmi3Terminate,
+//! restores an FMU state, or resets. [`State::Error`] is where a failure of the model (or a
+//! panic) leaves the instance: only diagnostics, FMU-state functions, fmi3Reset and
+//! fmi3FreeInstance are allowed there (FMI 3.0 §2.3.1: after fmi3Error, fmi3SetFMUState,
+//! fmi3Reset or fmi3FreeInstance). Refused arguments leave the state unchanged.
+
+use fmi_runtime::access::Phase;
+use fmi_runtime::blob::Machine;
+
+/// Where an instance is in the Co-Simulation state machine.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum State {
+    /// After fmi3InstantiateCoSimulation (and after fmi3Reset).
+    Instantiated,
+    /// Between fmi3EnterInitializationMode and fmi3ExitInitializationMode.
+    InitializationMode,
+    /// Initialized: steps, and values between steps.
+    StepMode,
+    /// After fmi3Terminate.
+    Terminated,
+    /// After a failure of the model (or a panic).
+    Error,
+}
+
+impl State {
+    pub const ALL: [State; 5] = [
+        State::Instantiated,
+        State::InitializationMode,
+        State::StepMode,
+        State::Terminated,
+        State::Error,
+    ];
+
+    pub const fn bit(self) -> u32 {
+        1 << (self as u32)
+    }
+
+    pub const fn name(self) -> &'static str {
+        match self {
+            State::Instantiated => "Instantiated",
+            State::InitializationMode => "InitializationMode",
+            State::StepMode => "StepMode",
+            State::Terminated => "Terminated",
+            State::Error => "Error",
+        }
+    }
+
+    /// Where setters may change which variables (`None`: nothing may be set).
+    pub const fn phase(self) -> Option<Phase> {
+        match self {
+            State::Instantiated => Some(Phase::Instantiated),
+            State::InitializationMode => Some(Phase::Initialization),
+            State::StepMode => Some(Phase::Stepping),
+            State::Terminated | State::Error => None,
+        }
+    }
+
+    /// Code used in serialized FMU states.
+    pub const fn code(self) -> u8 {
+        self as u8 + 1
+    }
+
+    pub fn from_code(code: u8) -> Option<State> {
+        State::ALL.into_iter().find(|s| s.code() == code)
+    }
+}
+
+impl Machine for State {
+    /// `cft-fmi3`: blobs of the FMI 2.0 runtime are refused by magic, and vice versa.
+    const MAGIC: [u8; 8] = *b"cft-fmi3";
+
+    fn codes(&self) -> [u8; 2] {
+        [self.code(), 0]
+    }
+
+    fn from_codes(codes: [u8; 2]) -> Result<State, String> {
+        match (State::from_code(codes[0]), codes[1]) {
+            (Some(state), 0) => Ok(state),
+            (None, _) => Err(format!("{} is not an FMI 3.0 state code", codes[0])),
+            (Some(_), flags) => Err(format!("unknown state flags {flags:#04x}")),
+        }
+    }
+}
+
+const INSTANTIATED: u32 = State::Instantiated.bit();
+const INIT: u32 = State::InitializationMode.bit();
+const STEP_MODE: u32 = State::StepMode.bit();
+const TERMINATED: u32 = State::Terminated.bit();
+const ERROR: u32 = State::Error.bit();
+
+/// Every state an instance can be in.
+pub const ANY: u32 = INSTANTIATED | INIT | STEP_MODE | TERMINATED | ERROR;
+/// Where values can be read: not before initialization mode.
+pub const READABLE: u32 = INIT | STEP_MODE | TERMINATED | ERROR;
+/// Where some variables can be written; which ones is decided per variable.
+pub const WRITABLE: u32 = INSTANTIATED | INIT | STEP_MODE;
+
+/// An fmi3 function with an instance argument: its name and the states it is allowed in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Call {
+    pub name: &'static str,
+    pub allowed: u32,
+}
+
+impl Call {
+    pub const fn allows(&self, state: State) -> bool {
+        self.allowed & state.bit() != 0
+    }
+}
+
+pub const SET_DEBUG_LOGGING: Call = Call { name: "fmi3SetDebugLogging", allowed: ANY };
+pub const ENTER_INITIALIZATION_MODE: Call =
+    Call { name: "fmi3EnterInitializationMode", allowed: INSTANTIATED };
+pub const EXIT_INITIALIZATION_MODE: Call =
+    Call { name: "fmi3ExitInitializationMode", allowed: INIT };
+pub const TERMINATE: Call = Call { name: "fmi3Terminate", allowed: STEP_MODE };
+pub const RESET: Call = Call { name: "fmi3Reset", allowed: ANY };
+pub const DO_STEP: Call = Call { name: "fmi3DoStep", allowed: STEP_MODE };
+pub const GET_FMU_STATE: Call = Call { name: "fmi3GetFMUState", allowed: ANY };
+pub const SET_FMU_STATE: Call = Call { name: "fmi3SetFMUState", allowed: ANY };
+pub const FREE_FMU_STATE: Call = Call { name: "fmi3FreeFMUState", allowed: ANY };
+pub const SERIALIZED_FMU_STATE_SIZE: Call =
+    Call { name: "fmi3SerializedFMUStateSize", allowed: ANY };
+pub const SERIALIZE_FMU_STATE: Call = Call { name: "fmi3SerializeFMUState", allowed: ANY };
+pub const DESERIALIZE_FMU_STATE: Call = Call { name: "fmi3DeserializeFMUState", allowed: ANY };
+
+/// A getter of a type (`fmi3GetFloat64`, …): readable states.
+pub const fn getter(name: &'static str) -> Call {
+    Call { name, allowed: READABLE }
+}
+
+/// A setter of a type (`fmi3SetFloat64`, …): writable states.
+pub const fn setter(name: &'static str) -> Call {
+    Call { name, allowed: WRITABLE }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn state_bits_are_distinct_and_codes_round_trip_through_the_blob_machine() {
+        let mut seen = 0;
+        for s in State::ALL {
+            assert_eq!(seen & s.bit(), 0, "{s:?}");
+            seen |= s.bit();
+            assert_eq!(State::from_code(s.code()), Some(s));
+            assert_eq!(State::from_codes(s.codes()), Ok(s));
+        }
+        assert_eq!(seen, ANY);
+        assert!(State::from_codes([0, 0]).is_err());
+        assert!(State::from_codes([State::ALL.len() as u8 + 1, 0]).is_err());
+        assert!(State::from_codes([State::StepMode.code(), 1]).is_err());
+    }
+
+    #[test]
+    fn do_step_and_terminate_are_allowed_only_in_step_mode() {
+        for s in State::ALL {
+            assert_eq!(DO_STEP.allows(s), s == State::StepMode, "{s:?}");
+            assert_eq!(TERMINATE.allows(s), s == State::StepMode, "{s:?}");
+        }
+    }
+
+    #[test]
+    fn initialization_is_entered_from_instantiated_and_left_from_initialization_mode() {
+        for s in State::ALL {
+            assert_eq!(ENTER_INITIALIZATION_MODE.allows(s), s == State::Instantiated, "{s:?}");
+            assert_eq!(EXIT_INITIALIZATION_MODE.allows(s), s == State::InitializationMode);
+        }
+    }
+
+    #[test]
+    fn error_state_allows_only_diagnostics_reset_and_the_fmu_state_functions() {
+        let allowed = [
+            SET_DEBUG_LOGGING,
+            RESET,
+            getter("fmi3GetFloat64"),
+            GET_FMU_STATE,
+            SET_FMU_STATE,
+            FREE_FMU_STATE,
+            SERIALIZED_FMU_STATE_SIZE,
+            SERIALIZE_FMU_STATE,
+            DESERIALIZE_FMU_STATE,
+        ];
+        let refused = [
+            ENTER_INITIALIZATION_MODE,
+            EXIT_INITIALIZATION_MODE,
+            TERMINATE,
+            DO_STEP,
+            setter("fmi3SetFloat64"),
+        ];
+        assert!(allowed.iter().all(|c| c.allows(State::Error)));
+        assert!(refused.iter().all(|c| !c.allows(State::Error)));
+    }
+
+    #[test]
+    fn setters_work_where_a_phase_exists_and_nowhere_else() {
+        for s in State::ALL {
+            assert_eq!(setter("x").allows(s), s.phase().is_some(), "{s:?}");
+        }
+        assert_eq!(State::StepMode.phase(), Some(Phase::Stepping));
+    }
+}
