@@ -1,24 +1,29 @@
 //! `fmu-pack`: builds the FMU crates' release shared libraries and packages each as an FMI 2.0
-//! Co-Simulation archive (FMI 2.0 §2.4) with `model_description::write_fmu`.
+//! Co-Simulation archive (FMI 2.0 §2.4) and as an FMI 3.0 one (FMI 3.0 §2.5) with
+//! `model_description::write_fmu_for`.
 //!
 //! ```text
 //! cargo run -p fmu-pack --release -- [--out DIR]      (default DIR: <workspace>/build/fmus)
 //! ```
 //!
-//! 1. `cargo build --release --target-dir <target>/fmu-pack --features <package>/export
+//! For each FMI version of [`VERSIONS`] (FMI 2.0 into `DIR`, FMI 3.0 into `DIR/fmi3`):
+//!
+//! 1. `cargo build --release --target-dir <target>/<dir> --features <package>/<feature>
 //!    -p <package> …` for every entry of [`FMUS`] (with `$CARGO`, the cargo that runs us, or
-//!    `cargo`), in the workspace root. The feature `export` makes the library export the
-//!    fmi2* C API; it is off everywhere else, so that the FMU crates' rlibs define no C
-//!    symbols (a binary may link both models). Its own target directory keeps the two
-//!    builds of each FMU crate (with and without `export`) from replacing each other's
+//!    `cargo`), in the workspace root. The feature (`export` for FMI 2.0, `export3` for FMI
+//!    3.0) makes the library export that version's C API; both are off everywhere else, so
+//!    that the FMU crates' rlibs define no C symbols (a binary may link both models), and
+//!    the FMI 2.0 library exports the fmi2 functions only. Each version has its own target
+//!    directory (`fmu-pack`, `fmu-pack3`), which keeps the builds of each FMU crate (without
+//!    a feature, with `export`, with `export3`) from replacing each other's
 //!    `lib<stem>.so`/`.rlib`, whose file names carry no hash for a cdylib crate, and from
 //!    rebuilding each other at every switch;
-//! 2. for each entry, `<target>/fmu-pack/release/lib<stem>.so` + the crate's `INTERFACE`
-//!    table → `DIR/<modelIdentifier>.fmu`, whose path is printed.
+//! 2. for each entry, `<target>/<dir>/release/lib<stem>.so` + the crate's `INTERFACE`
+//!    table → `DIR[/fmi3]/<modelIdentifier>.fmu`, whose path is printed.
 //!
 //! Any failure stops the run with a message on stderr and exit status 1 (2 for bad usage).
 
-use model_description::{Interface, PackageError, write_fmu};
+use model_description::{Binary, FmiVersion, Interface, PackageError, write_fmu_for};
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
@@ -75,21 +80,53 @@ fn workspace_root() -> PathBuf {
     })
 }
 
-/// The cargo feature of every FMU crate that exports the fmi2* C API.
-const EXPORT_FEATURE: &str = "export";
+/// How the FMUs of one FMI version are built and where they go.
+struct Version {
+    version: FmiVersion,
+    /// The cargo feature of every FMU crate that exports this version's C API.
+    feature: &'static str,
+    /// The exporting build's target directory, under `<target>`.
+    target_subdir: &'static str,
+    /// Where the archives go, under the output folder ("" for the folder itself).
+    out_subdir: &'static str,
+    /// The binaries' folder in the archive (FMI 2.0 platform name, FMI 3.0 platform tuple).
+    platform: &'static str,
+}
 
-/// `<target>/fmu-pack`, the target directory of the exporting build: under
+/// The FMI versions every FMU is packaged for.
+const VERSIONS: &[Version] = &[
+    Version {
+        version: FmiVersion::Fmi2,
+        feature: "export",
+        target_subdir: "fmu-pack",
+        out_subdir: "",
+        platform: "linux64",
+    },
+    Version {
+        version: FmiVersion::Fmi3,
+        feature: "export3",
+        target_subdir: "fmu-pack3",
+        out_subdir: "fmi3",
+        platform: "x86_64-linux",
+    },
+];
+
+/// The FMI 2.0 entry of [`VERSIONS`].
+#[cfg(test)]
+const FMI2: &Version = &VERSIONS[0];
+
+/// `<target>/<version's dir>`, the target directory of the exporting build: under
 /// `$CARGO_TARGET_DIR` (relative to the workspace root) or `<root>/target`.
-fn pack_target_dir(root: &Path) -> PathBuf {
+fn pack_target_dir(root: &Path, v: &Version) -> PathBuf {
     let target = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from("target"));
-    root.join(target).join("fmu-pack")
+    root.join(target).join(v.target_subdir)
 }
 
 /// Where the exporting build puts the shared libraries.
-fn release_dir(root: &Path) -> PathBuf {
-    pack_target_dir(root).join("release")
+fn release_dir(root: &Path, v: &Version) -> PathBuf {
+    pack_target_dir(root, v).join("release")
 }
 
 /// Parses `[--out DIR]`; `None` means the default.
@@ -103,14 +140,14 @@ fn parse_args(args: &[String]) -> Result<Option<PathBuf>, PackError> {
 }
 
 /// The arguments of the exporting build (after `cargo`).
-fn build_args(fmus: &[Fmu], root: &Path) -> Vec<String> {
+fn build_args(fmus: &[Fmu], root: &Path, v: &Version) -> Vec<String> {
     let features: Vec<String> =
-        fmus.iter().map(|f| format!("{}/{EXPORT_FEATURE}", f.package)).collect();
+        fmus.iter().map(|f| format!("{}/{}", f.package, v.feature)).collect();
     let mut args = vec![
         "build".to_string(),
         "--release".to_string(),
         "--target-dir".to_string(),
-        pack_target_dir(root).display().to_string(),
+        pack_target_dir(root, v).display().to_string(),
         "--features".to_string(),
         features.join(","),
     ];
@@ -121,9 +158,9 @@ fn build_args(fmus: &[Fmu], root: &Path) -> Vec<String> {
 }
 
 /// Runs the exporting `cargo build` of every package in the workspace root, once for all.
-fn build(fmus: &[Fmu], root: &Path) -> Result<(), PackError> {
+fn build(fmus: &[Fmu], root: &Path, v: &Version) -> Result<(), PackError> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
-    let args = build_args(fmus, root);
+    let args = build_args(fmus, root, v);
     let mut cmd = Command::new(&cargo);
     cmd.current_dir(root).args(&args);
     let command = format!("{cargo} {}", args.join(" "));
@@ -133,8 +170,14 @@ fn build(fmus: &[Fmu], root: &Path) -> Result<(), PackError> {
     if status.success() { Ok(()) } else { Err(PackError::Build { command, status }) }
 }
 
-/// Packages every FMU from the libraries in `release`, writing `out/<modelIdentifier>.fmu`.
-fn package_all(fmus: &[Fmu], release: &Path, out: &Path) -> Result<Vec<PathBuf>, PackError> {
+/// Packages every FMU from the libraries in `release`, writing
+/// `out[/<version's dir>]/<modelIdentifier>.fmu`.
+fn package_all(
+    fmus: &[Fmu],
+    release: &Path,
+    out: &Path,
+    v: &Version,
+) -> Result<Vec<PathBuf>, PackError> {
     let mut written = Vec::new();
     for f in fmus {
         let library = release.join(format!("lib{}.so", f.lib_stem));
@@ -143,8 +186,9 @@ fn package_all(fmus: &[Fmu], release: &Path, out: &Path) -> Result<Vec<PathBuf>,
         }
         let resources: Vec<(String, Vec<u8>)> =
             f.resources.iter().map(|(p, b)| (p.to_string(), b.to_vec())).collect();
-        let path = out.join(format!("{}.fmu", f.interface.model_identifier));
-        write_fmu(f.interface, &library, &resources, &path)
+        let path = out.join(v.out_subdir).join(format!("{}.fmu", f.interface.model_identifier));
+        let binary = Binary { folder: v.platform, extension: "so", library: &library };
+        write_fmu_for(f.interface, v.version, &[binary], &resources, &path)
             .map_err(|source| PackError::Package { model: f.interface.model_identifier, source })?;
         written.push(path);
     }
@@ -158,8 +202,12 @@ fn run(fmus: &[Fmu], args: &[String]) -> Result<Vec<PathBuf>, PackError> {
     }
     let root = workspace_root();
     let out = out.unwrap_or_else(|| root.join("build/fmus"));
-    build(fmus, &root)?;
-    package_all(fmus, &release_dir(&root), &out)
+    let mut written = Vec::new();
+    for v in VERSIONS {
+        build(fmus, &root, v)?;
+        written.extend(package_all(fmus, &release_dir(&root, v), &out, v)?);
+    }
+    Ok(written)
 }
 
 fn main() -> ExitCode {
@@ -225,8 +273,8 @@ mod tests {
     #[test]
     fn the_build_turns_on_each_packages_export_feature_in_its_own_target_dir() {
         let root = Path::new("/ws");
-        let args = build_args(DEMO_FMUS, root).join(" ");
-        let dir = pack_target_dir(root);
+        let args = build_args(DEMO_FMUS, root, FMI2).join(" ");
+        let dir = pack_target_dir(root, FMI2);
         assert!(dir.ends_with("fmu-pack"), "{dir:?}");
         assert_eq!(
             args,
@@ -235,7 +283,18 @@ mod tests {
                 dir.display()
             )
         );
-        assert_eq!(release_dir(root), dir.join("release"));
+        assert_eq!(release_dir(root, FMI2), dir.join("release"));
+    }
+
+    #[test]
+    fn the_fmi3_build_uses_export3_in_a_target_dir_of_its_own() {
+        let root = Path::new("/ws");
+        let fmi3 = VERSIONS.iter().find(|v| v.version == FmiVersion::Fmi3).unwrap();
+        let args = build_args(DEMO_FMUS, root, fmi3).join(" ");
+        assert!(args.contains("--features demo-pkg/export3 "), "{args}");
+        assert_ne!(pack_target_dir(root, fmi3), pack_target_dir(root, FMI2));
+        let dirs: std::collections::HashSet<_> = VERSIONS.iter().map(|v| v.target_subdir).collect();
+        assert_eq!(dirs.len(), VERSIONS.len(), "one target directory per FMI version");
     }
 
     #[test]
@@ -259,7 +318,7 @@ mod tests {
         std::fs::create_dir_all(&release).unwrap();
         std::fs::write(release.join("libdemo_lib.so"), b"not really ELF").unwrap();
         let out = dir.join("fmus");
-        let written = package_all(DEMO_FMUS, &release, &out).unwrap();
+        let written = package_all(DEMO_FMUS, &release, &out, FMI2).unwrap();
         assert_eq!(written, vec![out.join("demo.fmu")]);
         let zip = zip::ZipArchive::new(std::fs::File::open(&written[0]).unwrap()).unwrap();
         let mut names: Vec<String> =
@@ -278,9 +337,28 @@ mod tests {
     }
 
     #[test]
+    fn the_fmi3_archive_goes_to_the_fmi3_folder_with_the_platform_tuple() {
+        let dir = scratch("package3");
+        let release = dir.join("release");
+        std::fs::create_dir_all(&release).unwrap();
+        std::fs::write(release.join("libdemo_lib.so"), b"not really ELF").unwrap();
+        let out = dir.join("fmus");
+        let fmi3 = VERSIONS.iter().find(|v| v.version == FmiVersion::Fmi3).unwrap();
+        let written = package_all(DEMO_FMUS, &release, &out, fmi3).unwrap();
+        assert_eq!(written, vec![out.join("fmi3/demo.fmu")]);
+        let mut zip = zip::ZipArchive::new(std::fs::File::open(&written[0]).unwrap()).unwrap();
+        assert!(zip.by_name("binaries/x86_64-linux/demo.so").is_ok());
+        let mut md = String::new();
+        std::io::Read::read_to_string(&mut zip.by_name("modelDescription.xml").unwrap(), &mut md)
+            .unwrap();
+        assert!(md.contains("fmiVersion=\"3.0\""), "{md}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn a_missing_library_is_reported_with_its_path() {
         let dir = scratch("missing");
-        match package_all(DEMO_FMUS, &dir, &dir.join("fmus")) {
+        match package_all(DEMO_FMUS, &dir, &dir.join("fmus"), FMI2) {
             Err(PackError::MissingLibrary { path, .. }) => {
                 assert_eq!(path, dir.join("libdemo_lib.so"))
             }

@@ -27,3 +27,9 @@ pub use plant::{OdeError, PlantModel, State};
 // Cargo.toml): the rlib must not define them.
 #[cfg(feature = "export")]
 fmi2_slave::export_fmi2!(PlantModel);
+
+// The fmi3* C functions, only in the FMI 3.0 build fmu-pack packages (feature `export3`).
+#[cfg(all(feature = "export", feature = "export3"))]
+compile_error!("features `export` (FMI 2.0) and `export3` (FMI 3.0) build different libraries");
+#[cfg(all(feature = "export3", not(feature = "export")))]
+fmi3_slave::export_fmi3!(PlantModel);
