@@ -395,7 +395,7 @@ impl<M: Indexed3> Instance<M> {
             };
             // Every element of a variable has the settable mask of the variable.
             let settable = M::VR_INDEX.slot(ty, first).map_or(0, |s| s.settable);
-            if !phase.is_some_and(|p| settable & p.bit() != 0) {
+            if phase.is_none_or(|p| settable & p.bit() == 0) {
                 let why = may_set(var, phase, state.name())
                     .err()
                     .unwrap_or_else(|| "the value-reference index disagrees with the table".into());
