@@ -1,39 +1,39 @@
-//! `fmu-pack`: builds the FMU crates' release shared libraries and packages each as an FMI 2.0
-//! Co-Simulation archive (FMI 2.0 §2.4) and as an FMI 3.0 one (FMI 3.0 §2.5) with
-//! `model_description::write_fmu_for`.
+//! The `fmu-pack` command (see the library documentation for what it does and how):
 //!
 //! ```text
-//! cargo run -p fmu-pack --release -- [--out DIR]      (default DIR: <workspace>/build/fmus)
+//! cargo run -p fmu-pack --release -- [--out DIR] [--platforms linux64,win64,darwin64]
 //! ```
 //!
-//! For each FMI version of [`VERSIONS`] (FMI 2.0 into `DIR`, FMI 3.0 into `DIR/fmi3`):
+//! For each FMI version of [`VERSIONS`] (FMI 2.0, then FMI 3.0):
 //!
-//! 1. `cargo build --release --target-dir <target>/<dir> --features <package>/<feature>
-//!    -p <package> …` for every entry of [`FMUS`] (with `$CARGO`, the cargo that runs us, or
-//!    `cargo`), in the workspace root. The feature (`export` for FMI 2.0, `export3` for FMI
-//!    3.0) makes the library export that version's C API; both are off everywhere else, so
-//!    that the FMU crates' rlibs define no C symbols (a binary may link both models), and
-//!    the FMI 2.0 library exports the fmi2 functions only. Each version has its own target
-//!    directory (`fmu-pack`, `fmu-pack3`), which keeps the builds of each FMU crate (without
-//!    a feature, with `export`, with `export3`) from replacing each other's
-//!    `lib<stem>.so`/`.rlib`, whose file names carry no hash for a cdylib crate, and from
-//!    rebuilding each other at every switch;
-//! 2. for each entry, `<target>/<dir>/release/lib<stem>.so` + the crate's `INTERFACE`
-//!    table → `DIR[/fmi3]/<modelIdentifier>.fmu`, whose path is printed.
+//! 1. for each platform (default: all), `build::build_platform` of every entry of [`FMUS`]
+//!    with the version's feature (`export` for FMI 2.0, `export3` for FMI 3.0), in the
+//!    version's own target directory `<target>/fmu-pack` or `<target>/fmu-pack3` (under
+//!    `$CARGO_TARGET_DIR`, relative to the workspace root, or `<root>/target`), profile
+//!    `fmu`: the two builds of a crate differ only in the feature and must not replace each
+//!    other's files;
+//! 2. for each entry, its binaries for every platform + the crate's `INTERFACE` table →
+//!    `DIR/<modelIdentifier>.fmu` (FMI 2.0: `binaries/linux64`, `win64`, `darwin64` with the
+//!    universal Mach-O) and `DIR/fmi3/<modelIdentifier>.fmu` (FMI 3.0: `binaries/x86_64-linux`,
+//!    `x86_64-windows`, `x86_64-darwin`, `aarch64-darwin`, one thin binary each), whose paths
+//!    are printed.
 //!
 //! Any failure stops the run with a message on stderr and exit status 1 (2 for bad usage).
 
+use fmu_pack::build::{self, BuildError, Built, Package, Request, Tools};
+use fmu_pack::platform::{self, PLATFORMS, Platform};
+use fmu_pack::{EXPORT_FEATURE, EXPORT3_FEATURE, PROFILE, exports};
 use model_description::{Binary, FmiVersion, Interface, PackageError, write_fmu_for};
 use std::path::{Path, PathBuf};
-use std::process::{Command, ExitCode};
+use std::process::ExitCode;
 
 /// One FMU to build and package.
 struct Fmu {
     /// The crate's variable table (`<crate>::INTERFACE`).
     interface: &'static Interface,
-    /// The cargo package to build (`cargo build --release -p <package>`).
+    /// The cargo package to build (`-p <package>`).
     package: &'static str,
-    /// The shared library's file stem: `<target>/release/lib<stem>.so`.
+    /// The crate's library name: `lib<stem>.so`, `<stem>.dll`, `lib<stem>.dylib`.
     lib_stem: &'static str,
     /// Files shipped under `resources/` in the archive: (path inside resources/, bytes).
     resources: &'static [(&'static str, &'static [u8])],
@@ -56,21 +56,59 @@ const FMUS: &[Fmu] = &[
     },
 ];
 
+const USAGE: &str = "usage: fmu-pack [--out DIR] [--platforms linux64,win64,darwin64]";
+
 #[derive(Debug, thiserror::Error)]
 enum PackError {
-    #[error("usage: fmu-pack [--out DIR]   ({0})")]
+    #[error("{USAGE}   ({0})")]
     Usage(String),
     #[error("the FMU list (FMUS in crates/fmu-pack/src/main.rs) is empty: nothing to package")]
     NoFmus,
-    #[error("could not run {cargo:?}: {source}")]
-    Spawn { cargo: String, source: std::io::Error },
-    #[error("`{command}` failed ({status})")]
-    Build { command: String, status: std::process::ExitStatus },
-    #[error("{package}: the shared library {path} is missing after the build")]
-    MissingLibrary { package: &'static str, path: PathBuf },
+    #[error(transparent)]
+    Build(#[from] BuildError),
+    #[error("{package}: no binary was built for {platform}")]
+    MissingBinary { package: &'static str, platform: &'static str },
     #[error("{model}: {source}")]
     Package { model: &'static str, source: PackageError },
 }
+
+/// The parsed command line.
+#[derive(Debug, PartialEq)]
+struct Args {
+    out: Option<PathBuf>,
+    platforms: Vec<&'static Platform>,
+}
+
+/// How the FMUs of one FMI version are built and where they go.
+struct Version {
+    version: FmiVersion,
+    /// The cargo feature of every FMU crate that exports this version's C API.
+    feature: &'static str,
+    /// The exporting builds' target directory, under `<target>`.
+    target_subdir: &'static str,
+    /// Where the archives go, under the output folder ("" for the folder itself).
+    out_subdir: &'static str,
+    /// The functions every library of this version exports (the Windows .def).
+    exports: &'static [&'static str],
+}
+
+/// The FMI versions every FMU is packaged for.
+const VERSIONS: &[Version] = &[
+    Version {
+        version: FmiVersion::Fmi2,
+        feature: EXPORT_FEATURE,
+        target_subdir: "fmu-pack",
+        out_subdir: "",
+        exports: &exports::FMI2_FUNCTIONS,
+    },
+    Version {
+        version: FmiVersion::Fmi3,
+        feature: EXPORT3_FEATURE,
+        target_subdir: "fmu-pack3",
+        out_subdir: "fmi3",
+        exports: &exports::FMI3_FUNCTIONS,
+    },
+];
 
 /// The workspace root (this crate lives in `<root>/crates/fmu-pack`).
 fn workspace_root() -> PathBuf {
@@ -80,43 +118,8 @@ fn workspace_root() -> PathBuf {
     })
 }
 
-/// How the FMUs of one FMI version are built and where they go.
-struct Version {
-    version: FmiVersion,
-    /// The cargo feature of every FMU crate that exports this version's C API.
-    feature: &'static str,
-    /// The exporting build's target directory, under `<target>`.
-    target_subdir: &'static str,
-    /// Where the archives go, under the output folder ("" for the folder itself).
-    out_subdir: &'static str,
-    /// The binaries' folder in the archive (FMI 2.0 platform name, FMI 3.0 platform tuple).
-    platform: &'static str,
-}
-
-/// The FMI versions every FMU is packaged for.
-const VERSIONS: &[Version] = &[
-    Version {
-        version: FmiVersion::Fmi2,
-        feature: "export",
-        target_subdir: "fmu-pack",
-        out_subdir: "",
-        platform: "linux64",
-    },
-    Version {
-        version: FmiVersion::Fmi3,
-        feature: "export3",
-        target_subdir: "fmu-pack3",
-        out_subdir: "fmi3",
-        platform: "x86_64-linux",
-    },
-];
-
-/// The FMI 2.0 entry of [`VERSIONS`].
-#[cfg(test)]
-const FMI2: &Version = &VERSIONS[0];
-
-/// `<target>/<version's dir>`, the target directory of the exporting build: under
-/// `$CARGO_TARGET_DIR` (relative to the workspace root) or `<root>/target`.
+/// `<target>/<version's folder>`, the target directory of the exporting builds of one FMI
+/// version: under `$CARGO_TARGET_DIR` (relative to the workspace root) or `<root>/target`.
 fn pack_target_dir(root: &Path, v: &Version) -> PathBuf {
     let target = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
@@ -124,71 +127,85 @@ fn pack_target_dir(root: &Path, v: &Version) -> PathBuf {
     root.join(target).join(v.target_subdir)
 }
 
-/// Where the exporting build puts the shared libraries.
-fn release_dir(root: &Path, v: &Version) -> PathBuf {
-    pack_target_dir(root, v).join("release")
-}
-
-/// Parses `[--out DIR]`; `None` means the default.
-fn parse_args(args: &[String]) -> Result<Option<PathBuf>, PackError> {
-    match args {
-        [] => Ok(None),
-        [flag, dir] if flag == "--out" => Ok(Some(PathBuf::from(dir))),
-        [flag] if flag == "--out" => Err(PackError::Usage("--out needs a folder".to_string())),
-        [other, ..] => Err(PackError::Usage(format!("unexpected argument {other:?}"))),
+/// Parses `[--out DIR] [--platforms LIST]` (each at most once, in any order).
+fn parse_args(args: &[String]) -> Result<Args, PackError> {
+    let mut out = None;
+    let mut platforms = None;
+    let mut rest = args.iter();
+    while let Some(flag) = rest.next() {
+        let mut value = |what: &str| {
+            rest.next().cloned().ok_or_else(|| PackError::Usage(format!("{flag} needs {what}")))
+        };
+        match flag.as_str() {
+            "--out" if out.is_none() => out = Some(PathBuf::from(value("a folder")?)),
+            "--platforms" if platforms.is_none() => {
+                platforms = Some(platform::parse_list(&value("a list")?).map_err(PackError::Usage)?)
+            }
+            "--out" | "--platforms" => {
+                return Err(PackError::Usage(format!("{flag} is given twice")));
+            }
+            other => return Err(PackError::Usage(format!("unexpected argument {other:?}"))),
+        }
     }
+    Ok(Args { out, platforms: platforms.unwrap_or_else(|| PLATFORMS.iter().collect()) })
 }
 
-/// The arguments of the exporting build (after `cargo`).
-fn build_args(fmus: &[Fmu], root: &Path, v: &Version) -> Vec<String> {
-    let features: Vec<String> =
-        fmus.iter().map(|f| format!("{}/{}", f.package, v.feature)).collect();
-    let mut args = vec![
-        "build".to_string(),
-        "--release".to_string(),
-        "--target-dir".to_string(),
-        pack_target_dir(root, v).display().to_string(),
-        "--features".to_string(),
-        features.join(","),
-    ];
-    for f in fmus {
-        args.extend(["-p".to_string(), f.package.to_string()]);
-    }
-    args
+fn packages(fmus: &[Fmu], v: &Version) -> Vec<Package> {
+    fmus.iter()
+        .map(|f| Package {
+            name: f.package.to_string(),
+            lib_stem: f.lib_stem.to_string(),
+            features: vec![format!("{}/{}", f.package, v.feature)],
+        })
+        .collect()
 }
 
-/// Runs the exporting `cargo build` of every package in the workspace root, once for all.
-fn build(fmus: &[Fmu], root: &Path, v: &Version) -> Result<(), PackError> {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
-    let args = build_args(fmus, root, v);
-    let mut cmd = Command::new(&cargo);
-    cmd.current_dir(root).args(&args);
-    let command = format!("{cargo} {}", args.join(" "));
-    eprintln!("fmu-pack: {command}");
-    let status =
-        cmd.status().map_err(|source| PackError::Spawn { cargo: cargo.clone(), source })?;
-    if status.success() { Ok(()) } else { Err(PackError::Build { command, status }) }
-}
-
-/// Packages every FMU from the libraries in `release`, writing
-/// `out[/<version's dir>]/<modelIdentifier>.fmu`.
+/// Packages every FMU from its binaries, writing `out[/<version's folder>]/<modelIdentifier>.fmu`.
+/// `built` holds, per platform, what `build_platform` returned for the packages of `fmus`:
+/// FMI 2.0 ships one binary per platform (darwin64 universal), FMI 3.0 one per slice, under
+/// the slice's platform tuple.
 fn package_all(
     fmus: &[Fmu],
-    release: &Path,
+    built: &[(&'static Platform, Vec<Built>)],
     out: &Path,
     v: &Version,
 ) -> Result<Vec<PathBuf>, PackError> {
     let mut written = Vec::new();
     for f in fmus {
-        let library = release.join(format!("lib{}.so", f.lib_stem));
-        if !library.is_file() {
-            return Err(PackError::MissingLibrary { package: f.package, path: library });
+        let mut binaries = Vec::new();
+        for (platform, libs) in built {
+            let lib =
+                libs.iter().find(|b| b.package == f.package).ok_or(PackError::MissingBinary {
+                    package: f.package,
+                    platform: platform.fmi2_folder,
+                })?;
+            match v.version {
+                FmiVersion::Fmi2 => binaries.push(Binary {
+                    platform: platform.fmi2_folder,
+                    extension: platform.extension(),
+                    path: &lib.fmi2_binary,
+                }),
+                FmiVersion::Fmi3 => {
+                    if lib.slices.is_empty() {
+                        return Err(PackError::MissingBinary {
+                            package: f.package,
+                            platform: platform.fmi2_folder,
+                        });
+                    }
+                    for (slice, path) in &lib.slices {
+                        binaries.push(Binary {
+                            platform: slice.fmi3_tuple,
+                            extension: platform.extension(),
+                            path,
+                        });
+                    }
+                }
+            }
         }
         let resources: Vec<(String, Vec<u8>)> =
             f.resources.iter().map(|(p, b)| (p.to_string(), b.to_vec())).collect();
         let path = out.join(v.out_subdir).join(format!("{}.fmu", f.interface.model_identifier));
-        let binary = Binary { folder: v.platform, extension: "so", library: &library };
-        write_fmu_for(f.interface, v.version, &[binary], &resources, &path)
+        write_fmu_for(f.interface, v.version, &binaries, &resources, &path)
             .map_err(|source| PackError::Package { model: f.interface.model_identifier, source })?;
         written.push(path);
     }
@@ -196,16 +213,29 @@ fn package_all(
 }
 
 fn run(fmus: &[Fmu], args: &[String]) -> Result<Vec<PathBuf>, PackError> {
-    let out = parse_args(args)?;
+    let args = parse_args(args)?;
     if fmus.is_empty() {
         return Err(PackError::NoFmus);
     }
     let root = workspace_root();
-    let out = out.unwrap_or_else(|| root.join("build/fmus"));
+    let out = args.out.unwrap_or_else(|| root.join("build/fmus"));
+    let tools = Tools::discover(&build::cross_venv(&root), &args.platforms)?;
     let mut written = Vec::new();
     for v in VERSIONS {
-        build(fmus, &root, v)?;
-        written.extend(package_all(fmus, &release_dir(&root, v), &out, v)?);
+        let packages = packages(fmus, v);
+        let target_dir = pack_target_dir(&root, v);
+        let req = Request {
+            packages: &packages,
+            profile: PROFILE,
+            exports: v.exports,
+            target_dir: &target_dir,
+            root: &root,
+        };
+        let mut built = Vec::new();
+        for p in &args.platforms {
+            built.push((*p, build::build_platform(&tools, &req, p)?));
+        }
+        written.extend(package_all(fmus, &built, &out, v)?);
     }
     Ok(written)
 }
@@ -233,6 +263,7 @@ fn main() -> ExitCode {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use fmu_pack::platform::{DARWIN64, LINUX64, WIN64};
     use model_description::{Capabilities, DefaultExperiment, STANDARD_LOG_CATEGORIES, Start, Var};
 
     /// A tiny built-in interface standing in for the real FMU crates.
@@ -270,40 +301,39 @@ mod tests {
         d
     }
 
-    #[test]
-    fn the_build_turns_on_each_packages_export_feature_in_its_own_target_dir() {
-        let root = Path::new("/ws");
-        let args = build_args(DEMO_FMUS, root, FMI2).join(" ");
-        let dir = pack_target_dir(root, FMI2);
-        assert!(dir.ends_with("fmu-pack"), "{dir:?}");
-        assert_eq!(
-            args,
-            format!(
-                "build --release --target-dir {} --features demo-pkg/export -p demo-pkg",
-                dir.display()
-            )
-        );
-        assert_eq!(release_dir(root, FMI2), dir.join("release"));
+    fn strings(a: &[&str]) -> Vec<String> {
+        a.iter().map(|s| s.to_string()).collect()
     }
 
     #[test]
-    fn the_fmi3_build_uses_export3_in_a_target_dir_of_its_own() {
+    fn each_package_is_built_with_its_own_export_feature() {
+        let p = packages(DEMO_FMUS, &VERSIONS[0]);
+        assert_eq!(p.len(), 1);
+        assert_eq!((p[0].name.as_str(), p[0].lib_stem.as_str()), ("demo-pkg", "demo_lib"));
+        assert_eq!(p[0].features, ["demo-pkg/export"]);
+        assert_eq!(packages(DEMO_FMUS, &VERSIONS[1])[0].features, ["demo-pkg/export3"]);
         let root = Path::new("/ws");
-        let fmi3 = VERSIONS.iter().find(|v| v.version == FmiVersion::Fmi3).unwrap();
-        let args = build_args(DEMO_FMUS, root, fmi3).join(" ");
-        assert!(args.contains("--features demo-pkg/export3 "), "{args}");
-        assert_ne!(pack_target_dir(root, fmi3), pack_target_dir(root, FMI2));
-        let dirs: std::collections::HashSet<_> = VERSIONS.iter().map(|v| v.target_subdir).collect();
-        assert_eq!(dirs.len(), VERSIONS.len(), "one target directory per FMI version");
+        assert!(pack_target_dir(root, &VERSIONS[0]).ends_with("fmu-pack"));
+        assert!(pack_target_dir(root, &VERSIONS[1]).ends_with("fmu-pack3"));
+        let versions: Vec<FmiVersion> = VERSIONS.iter().map(|v| v.version).collect();
+        assert_eq!(versions, [FmiVersion::Fmi2, FmiVersion::Fmi3]);
     }
 
     #[test]
-    fn arguments_are_an_optional_output_folder() {
-        assert!(matches!(parse_args(&[]), Ok(None)));
-        let out = parse_args(&["--out".to_string(), "x/y".to_string()]).unwrap();
-        assert_eq!(out, Some(PathBuf::from("x/y")));
-        assert!(matches!(parse_args(&["--out".to_string()]), Err(PackError::Usage(_))));
-        assert!(matches!(parse_args(&["--release".to_string()]), Err(PackError::Usage(_))));
+    fn arguments_are_an_optional_output_folder_and_platform_list() {
+        let all: Vec<&Platform> = PLATFORMS.iter().collect();
+        assert_eq!(parse_args(&[]).unwrap(), Args { out: None, platforms: all });
+        let a = parse_args(&strings(&["--platforms", "win64,linux64", "--out", "x/y"])).unwrap();
+        assert_eq!(a, Args { out: Some(PathBuf::from("x/y")), platforms: vec![&WIN64, &LINUX64] });
+        for bad in [
+            &["--out"][..],
+            &["--release"],
+            &["--platforms", "linux32"],
+            &["--platforms"],
+            &["--out", "a", "--out", "b"],
+        ] {
+            assert!(matches!(parse_args(&strings(bad)), Err(PackError::Usage(_))), "{bad:?}");
+        }
     }
 
     #[test]
@@ -312,55 +342,107 @@ mod tests {
     }
 
     #[test]
-    fn each_library_becomes_an_fmu_named_after_its_model_identifier() {
+    fn each_fmu_holds_one_binary_per_platform_named_after_its_model_identifier() {
         let dir = scratch("package");
-        let release = dir.join("release");
-        std::fs::create_dir_all(&release).unwrap();
-        std::fs::write(release.join("libdemo_lib.so"), b"not really ELF").unwrap();
+        let lib = |name: &str| {
+            let p = dir.join(name);
+            std::fs::write(&p, name.as_bytes()).unwrap();
+            p
+        };
+        let built = |path: PathBuf| {
+            vec![Built { package: "demo-pkg".to_string(), slices: vec![], fmi2_binary: path }]
+        };
+        let all = [
+            (&LINUX64, built(lib("libdemo_lib.so"))),
+            (&WIN64, built(lib("demo_lib.dll"))),
+            (&DARWIN64, built(lib("libdemo_lib.dylib"))),
+        ];
         let out = dir.join("fmus");
-        let written = package_all(DEMO_FMUS, &release, &out, FMI2).unwrap();
+        let written = package_all(DEMO_FMUS, &all, &out, &VERSIONS[0]).unwrap();
         assert_eq!(written, vec![out.join("demo.fmu")]);
-        let zip = zip::ZipArchive::new(std::fs::File::open(&written[0]).unwrap()).unwrap();
+        let mut zip = zip::ZipArchive::new(std::fs::File::open(&written[0]).unwrap()).unwrap();
         let mut names: Vec<String> =
             zip.file_names().map(|n| n.expect("utf-8 entry name").into_owned()).collect();
         names.sort();
         assert_eq!(
             names,
             [
+                "binaries/darwin64/demo.dylib",
                 "binaries/linux64/demo.so",
+                "binaries/win64/demo.dll",
                 "documentation/index.html",
                 "modelDescription.xml",
                 "resources/note.txt"
             ]
         );
+        let mut dll = String::new();
+        std::io::Read::read_to_string(
+            &mut zip.by_name("binaries/win64/demo.dll").unwrap(),
+            &mut dll,
+        )
+        .unwrap();
+        assert_eq!(dll, "demo_lib.dll");
         let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
-    fn the_fmi3_archive_goes_to_the_fmi3_folder_with_the_platform_tuple() {
+    fn the_fmi3_fmu_holds_one_thin_binary_per_platform_tuple_in_the_fmi3_folder() {
         let dir = scratch("package3");
-        let release = dir.join("release");
-        std::fs::create_dir_all(&release).unwrap();
-        std::fs::write(release.join("libdemo_lib.so"), b"not really ELF").unwrap();
+        let lib = |name: &str| {
+            let p = dir.join(name);
+            std::fs::write(&p, name.as_bytes()).unwrap();
+            p
+        };
+        let built = |platform: &'static Platform, names: &[&str]| {
+            let slices: Vec<_> =
+                platform.slices.iter().zip(names).map(|(s, n)| (s, lib(n))).collect();
+            let fmi2_binary = slices[0].1.clone();
+            (platform, vec![Built { package: "demo-pkg".to_string(), slices, fmi2_binary }])
+        };
+        let all = [
+            built(&LINUX64, &["libdemo_lib.so"]),
+            built(&WIN64, &["demo_lib.dll"]),
+            built(&DARWIN64, &["x86_64.dylib", "arm64.dylib"]),
+        ];
         let out = dir.join("fmus");
-        let fmi3 = VERSIONS.iter().find(|v| v.version == FmiVersion::Fmi3).unwrap();
-        let written = package_all(DEMO_FMUS, &release, &out, fmi3).unwrap();
+        let written = package_all(DEMO_FMUS, &all, &out, &VERSIONS[1]).unwrap();
         assert_eq!(written, vec![out.join("fmi3/demo.fmu")]);
         let mut zip = zip::ZipArchive::new(std::fs::File::open(&written[0]).unwrap()).unwrap();
-        assert!(zip.by_name("binaries/x86_64-linux/demo.so").is_ok());
+        let mut names: Vec<String> =
+            zip.file_names().map(|n| n.expect("utf-8 entry name").into_owned()).collect();
+        names.sort();
+        assert_eq!(
+            names,
+            [
+                "binaries/aarch64-darwin/demo.dylib",
+                "binaries/x86_64-darwin/demo.dylib",
+                "binaries/x86_64-linux/demo.so",
+                "binaries/x86_64-windows/demo.dll",
+                "documentation/index.html",
+                "modelDescription.xml",
+                "resources/note.txt"
+            ]
+        );
+        let mut arm = String::new();
+        std::io::Read::read_to_string(
+            &mut zip.by_name("binaries/aarch64-darwin/demo.dylib").unwrap(),
+            &mut arm,
+        )
+        .unwrap();
+        assert_eq!(arm, "arm64.dylib", "the thin arm64 slice, not the universal binary");
         let mut md = String::new();
         std::io::Read::read_to_string(&mut zip.by_name("modelDescription.xml").unwrap(), &mut md)
             .unwrap();
-        assert!(md.contains("fmiVersion=\"3.0\""), "{md}");
+        assert!(md.contains("fmiVersion=\"3.0\""));
         let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
-    fn a_missing_library_is_reported_with_its_path() {
+    fn a_platform_without_the_packages_binary_is_an_error() {
         let dir = scratch("missing");
-        match package_all(DEMO_FMUS, &dir, &dir.join("fmus"), FMI2) {
-            Err(PackError::MissingLibrary { path, .. }) => {
-                assert_eq!(path, dir.join("libdemo_lib.so"))
+        match package_all(DEMO_FMUS, &[(&LINUX64, vec![])], &dir.join("fmus"), &VERSIONS[0]) {
+            Err(PackError::MissingBinary { package, platform }) => {
+                assert_eq!((package, platform), ("demo-pkg", "linux64"))
             }
             other => panic!("{other:?}"),
         }
@@ -368,8 +450,9 @@ mod tests {
     }
 
     #[test]
-    fn the_workspace_root_holds_the_workspace_manifest() {
+    fn the_workspace_root_holds_the_workspace_manifest_with_the_fmu_profile() {
         let manifest = std::fs::read_to_string(workspace_root().join("Cargo.toml")).unwrap();
         assert!(manifest.contains("[workspace]"));
+        assert!(manifest.contains(&format!("[profile.{PROFILE}]")));
     }
 }

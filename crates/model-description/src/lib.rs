@@ -16,7 +16,7 @@ pub mod xml3;
 
 pub use html::{documentation_html, documentation_html_for};
 pub use interface::*;
-pub use package::{Binary, FmiVersion, PackageError, write_fmu, write_fmu_for};
+pub use package::{Binary, FmiVersion, PackageError, binary_entry, write_fmu, write_fmu_for};
 pub use validate::{DescriptionError, allowed_initials, validate};
 pub use xml::model_description_xml;
 pub use xml3::model_description_xml3;

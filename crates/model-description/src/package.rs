@@ -1,11 +1,13 @@
-//! The .fmu packager: a zip archive laid out as FMI 2.0 §2.4 (and FMI 3.0 §2.5, with its
-//! platform tuples as binary folders, [`write_fmu_for`]) prescribes.
+//! The .fmu packager: a zip archive laid out as FMI 2.0 §2.4 (and FMI 3.0 §2.5, with the
+//! platform tuples as binary folders and the FMI 3.0 modelDescription, [`write_fmu_for`])
+//! prescribes.
 //!
 //! ```text
 //! modelDescription.xml
-//! binaries/linux64/<modelIdentifier>.so
+//! binaries/<platform>/<modelIdentifier>.<extension>   (one entry per given binary, e.g.
+//!                                                       linux64/….so, win64/….dll, darwin64/….dylib)
 //! documentation/index.html
-//! resources/<path>            (one entry per given resource)
+//! resources/<path>                                     (one entry per given resource)
 //! ```
 //!
 //! Entries are deflated and carry a fixed timestamp, so the archive depends only on its
@@ -37,39 +39,41 @@ pub enum PackageError {
     BadResourcePath { path: String },
     #[error("resource path {path:?} is given twice")]
     DuplicateResource { path: String },
+    #[error("no shared library given: an FMU needs at least one binary")]
+    NoBinary,
+    #[error("binary platform {platform:?} or extension {extension:?} is not a plain name")]
+    BadBinaryName { platform: String, extension: String },
+    #[error("the binary for platform {platform:?} is given twice")]
+    DuplicateBinary { platform: String },
 }
 
-/// The archive path of the shared library: `binaries/linux64/<modelIdentifier>.so`.
-pub fn binary_entry(iface: &Interface) -> String {
-    format!("binaries/linux64/{}.so", iface.model_identifier)
-}
-
-/// Which FMI version an archive is written for: it decides the modelDescription.xml writer,
-/// the documentation page and the names of the binaries' folders.
+/// Which FMI version an archive is written for: it decides the modelDescription.xml writer
+/// and the documentation page; the binaries' folders are given with them ([`Binary`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum FmiVersion {
     /// FMI 2.0 (§2.4: `binaries/linux64`, `win64`, `darwin64`).
     Fmi2,
-    /// FMI 3.0 (§2.5.1: `binaries/<arch>-<os>`, e.g. `x86_64-linux`, `aarch64-darwin`).
+    /// FMI 3.0 (§2.5.1.4: `binaries/<arch>-<os>`, e.g. `x86_64-linux`, `aarch64-darwin`).
     Fmi3,
 }
 
-/// One shared library of an archive: `binaries/<folder>/<modelIdentifier>.<extension>`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// One shared library to ship: the file at `path` becomes
+/// `binaries/<platform>/<modelIdentifier>.<extension>` (FMI 2.0 §2.4, e.g. platform `win64`,
+/// extension `dll`).
+#[derive(Clone, Copy, Debug)]
 pub struct Binary<'a> {
-    /// The platform folder of the FMI version: `linux64` (FMI 2.0), `x86_64-linux` (3.0), ….
-    pub folder: &'a str,
-    /// `so`, `dll` or `dylib`.
+    pub platform: &'a str,
     pub extension: &'a str,
-    /// Where the built library is.
-    pub library: &'a Path,
+    pub path: &'a Path,
 }
 
-impl Binary<'_> {
-    /// Its path inside the archive.
-    pub fn entry(&self, iface: &Interface) -> String {
-        format!("binaries/{}/{}.{}", self.folder, iface.model_identifier, self.extension)
-    }
+/// The archive path of a shared library: `binaries/<platform>/<modelIdentifier>.<extension>`.
+pub fn binary_entry(iface: &Interface, platform: &str, extension: &str) -> String {
+    format!("binaries/{platform}/{}.{extension}", iface.model_identifier)
+}
+
+fn is_plain_name(s: &str) -> bool {
+    !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
 }
 
 fn check_resource_path(path: &str) -> Result<(), PackageError> {
@@ -80,23 +84,21 @@ fn check_resource_path(path: &str) -> Result<(), PackageError> {
 }
 
 /// Writes the .fmu for `iface` to `out` (its parent folder is created if needed):
-/// modelDescription.xml and documentation/index.html from the table, `shared_library` as
-/// `binaries/linux64/<modelIdentifier>.so`, and each `(path, bytes)` of `resources` as
-/// `resources/<path>`.
+/// modelDescription.xml and documentation/index.html from the table, each of `binaries` as
+/// `binaries/<platform>/<modelIdentifier>.<extension>`, and each `(path, bytes)` of
+/// `resources` as `resources/<path>`.
 pub fn write_fmu(
     iface: &Interface,
-    shared_library: &Path,
+    binaries: &[Binary<'_>],
     resources: &[(String, Vec<u8>)],
     out: &Path,
 ) -> Result<(), PackageError> {
-    let binary = Binary { folder: "linux64", extension: "so", library: shared_library };
-    write_fmu_for(iface, FmiVersion::Fmi2, &[binary], resources, out)
+    write_fmu_for(iface, FmiVersion::Fmi2, binaries, resources, out)
 }
 
-/// Writes the .fmu of one FMI version for `iface` to `out`: modelDescription.xml
-/// ([`model_description_xml`] or [`model_description_xml3`]) and documentation/index.html
-/// from the table, every binary at [`Binary::entry`], and each `(path, bytes)` of
-/// `resources` as `resources/<path>`.
+/// [`write_fmu`] for either FMI version: the modelDescription.xml of [`model_description_xml`]
+/// or [`model_description_xml3`] and that version's documentation page; the binaries'
+/// platforms are the version's folder names (`linux64` or `x86_64-linux`, …).
 pub fn write_fmu_for(
     iface: &Interface,
     version: FmiVersion,
@@ -108,7 +110,24 @@ pub fn write_fmu_for(
         FmiVersion::Fmi2 => model_description_xml(iface, None)?,
         FmiVersion::Fmi3 => model_description_xml3(iface, None)?,
     };
-    let html = documentation_html_for(iface, version);
+    if binaries.is_empty() {
+        return Err(PackageError::NoBinary);
+    }
+    let mut platforms = std::collections::HashSet::new();
+    for b in binaries {
+        if !is_plain_name(b.platform) || !is_plain_name(b.extension) {
+            return Err(PackageError::BadBinaryName {
+                platform: b.platform.to_string(),
+                extension: b.extension.to_string(),
+            });
+        }
+        if !platforms.insert(b.platform) {
+            return Err(PackageError::DuplicateBinary { platform: b.platform.to_string() });
+        }
+    }
+    let entries: Vec<String> =
+        binaries.iter().map(|b| binary_entry(iface, b.platform, b.extension)).collect();
+    let html = documentation_html_for(iface, version, &entries);
     let mut seen = std::collections::HashSet::new();
     for (path, _) in resources {
         check_resource_path(path)?;
@@ -117,13 +136,13 @@ pub fn write_fmu_for(
         }
     }
     let mut libraries = Vec::with_capacity(binaries.len());
-    for b in binaries {
-        let bytes = std::fs::read(b.library).map_err(|source| PackageError::Io {
+    for (b, entry) in binaries.iter().zip(entries) {
+        let bytes = std::fs::read(b.path).map_err(|source| PackageError::Io {
             action: "reading the shared library",
-            path: b.library.to_path_buf(),
+            path: b.path.to_path_buf(),
             source,
         })?;
-        libraries.push((b.entry(iface), bytes));
+        libraries.push((entry, bytes));
     }
 
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {

@@ -218,7 +218,8 @@ fn a_table_variable_called_time_is_refused_because_fmi3_needs_that_name() {
 
 #[test]
 fn the_fmi3_documentation_lists_each_variable_once_with_its_fmi3_value_reference() {
-    let html = documentation_html_for(&T, FmiVersion::Fmi3);
+    let entries = ["binaries/x86_64-linux/test_fmu.so".to_string()];
+    let html = documentation_html_for(&T, FmiVersion::Fmi3, &entries);
     assert!(html.contains("3.0 (Co-Simulation)"));
     assert!(html.contains(&T.instantiation_token()));
     assert!(html.contains("binaries/x86_64-linux/test_fmu.so"));
@@ -228,7 +229,10 @@ fn the_fmi3_documentation_lists_each_variable_once_with_its_fmi3_value_reference
     assert!(html.contains(&tau), "{html}");
     assert!(!html.contains("tau[1]"), "arrays are not split into elements");
     assert!(html.contains("joint torque (eq. 3.1) &lt;&amp;&quot;&gt;"), "text is escaped");
-    assert_eq!(documentation_html_for(&T, FmiVersion::Fmi2), documentation_html(&T));
+    assert_eq!(
+        documentation_html_for(&T, FmiVersion::Fmi2, &entries),
+        documentation_html(&T, &entries)
+    );
 }
 
 #[test]
@@ -240,8 +244,8 @@ fn the_fmi3_archive_holds_one_binary_per_platform_tuple() {
     std::fs::write(&dll, b"MZ windows").unwrap();
     let out = dir.join("fmi3/test_fmu.fmu");
     let binaries = [
-        Binary { folder: "x86_64-linux", extension: "so", library: &so },
-        Binary { folder: "x86_64-windows", extension: "dll", library: &dll },
+        Binary { platform: "x86_64-linux", extension: "so", path: &so },
+        Binary { platform: "x86_64-windows", extension: "dll", path: &dll },
     ];
     write_fmu_for(&T, FmiVersion::Fmi3, &binaries, &[], &out).expect("archive written");
     let mut zip = zip::ZipArchive::new(std::fs::File::open(&out).unwrap()).unwrap();
