@@ -2,16 +2,17 @@
 //! derived, as little-endian bit patterns, so that a restored instance continues bit for bit.
 //!
 //! Layout (version 1): the tag `CFTCTRL1`; the settings (every parameter, in the order of
-//! [`write_settings`]); the inputs and the last good inputs; the phase, the time and the
-//! flags; the controller's memories (`cft_control::controller::ControllerState`: both
+//! [`write_settings`]); the inputs and the last good inputs; the phase (a code and two
+//! flags, [`phase_fields`]) and the time; the controller's memories (`cft_control::controller::ControllerState`: both
 //! estimator channels, the number of neighbours of the last sample, θ̂, the eq. 4.7
 //! accumulators, the last step size and time, the sample count); the shown outputs. The
 //! configuration is rebuilt from the settings, and the full sample of the current point
 //! (used by the next step only while the inputs are fresh) is recomputed with the pure
 //! `Controller::compute`.
 //!
-//! Reading replays every parameter through the same setters the FMI calls use, so a
-//! parameter outside its domain is refused as it would be by fmi2SetReal/fmi2SetInteger.
+//! Reading checks every parameter and input by the same rules as the setters
+//! (`ControllerModel::check_values`), so a value outside its domain is refused as it would
+//! be by fmi2SetReal/fmi2SetInteger.
 //!
 //! The fields are written with fmi2-slave's `codec`.
 
@@ -23,19 +24,21 @@ use cft_model::Vec4;
 use fmi2_slave::codec::{CodecError, StateReader as Reader, StateWriter as Writer};
 use nalgebra::SVector;
 
-use crate::interface::*;
-use crate::model::{ControllerModel, Phase, Shown};
+use crate::model::{ControllerModel, Phase, Sample, Shown};
 use crate::settings::{Settings, SettingsError};
 
 const TAG: &[u8; 8] = b"CFTCTRL1";
 
 /// Why bytes are not a controller state.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ReadError {
     #[error(transparent)]
     Codec(#[from] CodecError),
     #[error("a stored parameter is refused: {0}")]
     Parameter(#[from] SettingsError),
+    #[error("a stored parameter is refused: {0}")]
+    Value(String),
 }
 
 /// Vec4 fields of the controller's state.
@@ -82,49 +85,36 @@ fn write_settings(w: &mut Writer<'_>, s: &Settings) {
 }
 
 fn read_settings(r: &mut Reader<'_>) -> Result<Settings, ReadError> {
-    let mut s = Settings::default();
-    let real = |s: &mut Settings, vr: u32, n: usize, r: &mut Reader<'_>| -> Result<(), ReadError> {
-        for i in 0..n as u32 {
-            s.set_real(vr + i, r.f64()?)?;
-        }
-        Ok(())
-    };
-    let integer =
-        |s: &mut Settings, vr: u32, n: usize, r: &mut Reader<'_>| -> Result<(), ReadError> {
-            for i in 0..n as u32 {
-                s.set_integer(vr + i, r.i32()?)?;
-            }
-            Ok(())
-        };
-    integer(&mut s, VR_ROBOT, 1, r)?;
-    real(&mut s, VR_ARMATURE, 4, r)?;
-    real(&mut s, VR_K, 1, r)?;
-    integer(&mut s, VR_K_SCHEDULE_N, 1, r)?;
-    real(&mut s, VR_K_SCHEDULE_T, K_SCHEDULE_LEN, r)?;
-    real(&mut s, VR_K_SCHEDULE_K, K_SCHEDULE_LEN, r)?;
-    real(&mut s, VR_KP, 4, r)?;
-    real(&mut s, VR_KD, 4, r)?;
-    real(&mut s, VR_GAMMA, 12, r)?;
-    real(&mut s, VR_LAMBDA, 4, r)?;
-    real(&mut s, VR_THETA_REL_ERROR, 12, r)?;
-    real(&mut s, VR_THETA_HAT0, 12, r)?;
-    s.theta_hat0_absolute = r.bool("theta_hat0_absolute")?;
-    integer(&mut s, VR_LAW, 1, r)?;
-    integer(&mut s, VR_JOINT_MODE, 4, r)?;
-    integer(&mut s, VR_COUPLING, 1, r)?;
-    integer(&mut s, VR_N_NEIGHBOURS, 1, r)?;
-    integer(&mut s, VR_VELOCITY_ESTIMATOR, 1, r)?;
-    real(&mut s, VR_LOWPASS_CUTOFF, 1, r)?;
-    real(&mut s, VR_OBSERVER_BANDWIDTH, 1, r)?;
-    integer(&mut s, VR_FIRST_SAMPLE, 1, r)?;
-    real(&mut s, VR_X0, 4, r)?;
-    real(&mut s, VR_AMPLITUDE, 4, r)?;
-    real(&mut s, VR_OMEGA, 1, r)?;
-    real(&mut s, VR_PHASE, 1, r)?;
-    integer(&mut s, VR_BRANCH, 1, r)?;
-    real(&mut s, VR_INDEX_FROM, 1, r)?;
-    real(&mut s, VR_INDEX_TO, 1, r)?;
-    Ok(s)
+    Ok(Settings {
+        robot: r.i32()?,
+        armature: r.f64s()?,
+        k: r.f64()?,
+        k_schedule_n: r.i32()?,
+        k_schedule_t: r.f64s()?,
+        k_schedule_k: r.f64s()?,
+        kp: r.f64s()?,
+        kd: r.f64s()?,
+        gamma: r.f64s()?,
+        lambda: r.f64s()?,
+        theta_rel_error: r.f64s()?,
+        theta_hat0: r.f64s()?,
+        theta_hat0_absolute: r.bool("theta_hat0_absolute")?,
+        law: r.i32()?,
+        joint_mode: r.i32s()?,
+        coupling: r.i32()?,
+        n_neighbours: r.i32()?,
+        velocity_estimator: r.i32()?,
+        lowpass_cutoff: r.f64()?,
+        observer_bandwidth: r.f64()?,
+        first_sample: r.i32()?,
+        x0: r.f64s()?,
+        amplitude: r.f64s()?,
+        omega: r.f64()?,
+        phase: r.f64()?,
+        branch: r.i32()?,
+        index_from: r.f64()?,
+        index_to: r.f64()?,
+    })
 }
 
 fn write_channel(w: &mut Writer<'_>, c: &ChannelMemory) {
@@ -218,24 +208,31 @@ fn read_shown(r: &mut Reader<'_>) -> Result<Shown, ReadError> {
     })
 }
 
-fn phase_code(p: Phase) -> i32 {
+/// The phase as stored: a code, "the settings may be inconsistent (rebuild before use)",
+/// and "the sample is compute(t, inputs)". (The desired-trajectory sample kept while running
+/// is derived: not stored.)
+fn phase_fields(p: Phase) -> (i32, bool, bool) {
     match p {
-        Phase::Instantiated => 0,
-        Phase::Initializing => 1,
-        Phase::Running => 2,
+        Phase::Instantiated => (0, true, true),
+        Phase::Initializing { stale } => (1, stale, true),
+        Phase::Running { sample, .. } => {
+            let held = matches!(sample, Sample::Held | Sample::InputsSet { held: true });
+            (2, false, !held)
+        }
     }
 }
 
 pub fn write(m: &ControllerModel, out: &mut Vec<u8>) {
     let mut w = Writer::new(out, TAG);
     write_settings(&mut w, &m.set);
-    w.bool(m.dirty);
+    let (code, stale, fresh) = phase_fields(m.phase);
+    w.bool(stale);
     for v in [&m.q, &m.q_other, &m.good_q, &m.good_q_other] {
         w.f64s(v.as_slice());
     }
-    w.i32(phase_code(m.phase));
+    w.i32(code);
     w.f64(m.t);
-    w.bool(m.fresh);
+    w.bool(fresh);
     write_controller(&mut w, &m.ctrl.state());
     write_shown(&mut w, &m.shown);
 }
@@ -243,45 +240,37 @@ pub fn write(m: &ControllerModel, out: &mut Vec<u8>) {
 pub fn read(bytes: &[u8]) -> Result<ControllerModel, ReadError> {
     let mut r = Reader::new(bytes, TAG)?;
     let set = read_settings(&mut r)?;
-    let dirty = r.bool("dirty")?;
+    let stale = r.bool("stale")?;
     let (q, q_other, good_q, good_q_other) = (r.vec4()?, r.vec4()?, r.vec4()?, r.vec4()?);
-    let phase = match r.i32()? {
+    let code = r.i32()?;
+    let t = r.f64()?;
+    let fresh = r.bool("fresh")?;
+    let phase = match code {
         0 => Phase::Instantiated,
-        1 => Phase::Initializing,
-        2 => Phase::Running,
+        1 => Phase::Initializing { stale },
+        2 => Phase::Running {
+            sample: if fresh { Sample::Fresh } else { Sample::Held },
+            desired: None,
+        },
         p => {
             return Err(CodecError::Invalid { field: "phase", value: p.to_string() }.into());
         }
     };
-    let t = r.f64()?;
-    let fresh = r.bool("fresh")?;
     let state = read_controller(&mut r)?;
     let shown = read_shown(&mut r)?;
     r.finish()?;
     // While the settings are being changed (before initialization ends) they may be
-    // inconsistent; `dirty` then makes the next use rebuild the controller from them.
+    // inconsistent; `stale` then makes the next use rebuild the controller from them.
     let config = match set.to_config() {
         Ok(c) => c,
-        Err(e) if !dirty => return Err(e.into()),
+        Err(e) if !stale => return Err(e.into()),
         Err(_) => Settings::default().to_config()?,
     };
     let ctrl = Controller::from_state(config, &state)
         .map_err(|e| CodecError::Invalid { field: "configuration", value: e.to_string() })?;
     let sample = ctrl.compute(t, &set.inputs(&q, &q_other));
-    Ok(ControllerModel {
-        set,
-        dirty,
-        q,
-        q_other,
-        good_q,
-        good_q_other,
-        inputs_set: false,
-        phase,
-        t,
-        fresh,
-        ctrl,
-        sample,
-        desired: None,
-        shown,
-    })
+    let m =
+        ControllerModel { set, q, q_other, good_q, good_q_other, phase, t, ctrl, sample, shown };
+    m.check_values().map_err(ReadError::Value)?;
+    Ok(m)
 }
