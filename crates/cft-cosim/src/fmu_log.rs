@@ -1,7 +1,8 @@
 //! What the FMUs say through fmi2CallbackLogger, made visible to the master's user.
 //!
-//! The `fmi` crate forwards every FMU message to the `log` facade (target = the instance
-//! name, module path "logger"; fmi2Discard arrives as `Trace`, fmi2Warning as `Warn`,
+//! The `fmi` crate forwards every FMU message to the `log` facade (FMI 2.0: target = the
+//! instance name, module path "logger"; FMI 3.0: target = the category, module path "fmu",
+//! fmi3Discard as `Warn`, kept under [`FMI3_SOURCE`]; fmi2Discard arrives as `Trace`, fmi2Warning as `Warn`,
 //! fmi2Error/fmi2Fatal as `Error`). [`install`] sets a logger that prints warnings and errors
 //! to standard error and keeps, per thread and instance, the last refused-call message, which
 //! [`take_last`] hands to the error of the failed call: "plant2: fmi2DoStep failed: Discard"
@@ -24,10 +25,13 @@ impl log::Log for FmuLogger {
     }
 
     fn log(&self, record: &log::Record) {
-        if record.module_path() != Some("logger") {
-            return; // the fmi crate's own tracing
-        }
-        let instance = record.target();
+        let instance = match record.module_path() {
+            Some("logger") => record.target(),
+            // The fmi crate's FMI 3.0 callback: target = the log category, no instance name
+            // (it passes no instanceEnvironment).
+            Some("fmu") => FMI3_SOURCE,
+            _ => return, // the fmi crate's own tracing
+        };
         let message = record.args().to_string();
         match record.level() {
             log::Level::Error | log::Level::Warn => {
@@ -36,13 +40,19 @@ impl log::Log for FmuLogger {
             log::Level::Trace => {}
             _ => return, // model and call-trace messages (logging on)
         }
-        if record.level() != log::Level::Warn {
+        // FMI 3.0 discards arrive as warnings: keep those too.
+        if record.level() != log::Level::Warn || instance == FMI3_SOURCE {
             LAST.with(|last| last.borrow_mut().insert(instance.to_string(), message));
         }
     }
 
     fn flush(&self) {}
 }
+
+/// The key under which FMI 3.0 messages are kept: the `fmi` crate's FMI 3.0 logger does not
+/// say which instance spoke, so the last FMI 3.0 message of this thread is the one of the call
+/// that just failed (each run is one thread, its instances are called one at a time).
+pub const FMI3_SOURCE: &str = "fmi3";
 
 /// Installs the logger (once per process; if another logger is already installed, the FMU
 /// messages go to that one instead).

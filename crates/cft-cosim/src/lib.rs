@@ -1,6 +1,7 @@
 //! `cft-cosim`: the co-simulation master of N CFT robots.
 //!
-//! Loads the packaged `cft_plant.fmu` and `cft_controller.fmu` (FMI 2.0, [`fmi2`]),
+//! Loads the packaged `cft_plant.fmu` and `cft_controller.fmu` (FMI 2.0, [`fmi2`], or with
+//! `--fmi 3` the FMI 3.0 ones of `<fmus>/fmi3/`, [`fmi3`]),
 //! instantiates one plant and one controller per robot, couples them Gauss–Seidel at the
 //! scenario's step (2 kHz by default, see [`run`]) with each controller seeing the mean of its
 //! neighbours ([`topology`], eq. 4.6), and writes per run a CSV of every output (streamed),
@@ -8,6 +9,7 @@
 //! folder that is swapped in whole ([`output`]).
 
 pub mod fmi2;
+pub mod fmi3;
 pub mod fmu_log;
 pub mod index;
 pub mod interrupt;

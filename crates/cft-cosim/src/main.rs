@@ -13,7 +13,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use cft_cosim::output::OutputDir;
 use cft_cosim::run::{Options, RunError, check_setup};
 use cft_cosim::scenario::Setup;
-use cft_cosim::{Component, RunResult, Scenario, index_table, interrupt, plot, slave::Fmu};
+use cft_cosim::{Component, RunResult, Scenario, SlaveError, index_table, interrupt, plot};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
@@ -24,7 +24,7 @@ Exit codes:
   2    bad usage or a scenario that does not pass its checks (nothing was run)
   130  interrupted (SIGINT or SIGTERM): what the runs recorded so far is kept";
 
-/// The co-simulation master of N CFT robots (FMI 2.0 Co-Simulation FMUs at 2 kHz).
+/// The co-simulation master of N CFT robots (FMI 2.0 or FMI 3.0 Co-Simulation FMUs at 2 kHz).
 #[derive(Parser)]
 #[command(name = "cft-cosim", version, after_help = EXIT_CODES)]
 struct Cli {
@@ -57,9 +57,12 @@ enum Command {
 
 #[derive(Args)]
 struct Common {
-    /// Folder holding cft_plant.fmu and cft_controller.fmu
+    /// Folder holding cft_plant.fmu and cft_controller.fmu (the FMI 3.0 ones in DIR/fmi3)
     #[arg(long, value_name = "DIR", default_value = "build/fmus")]
     fmus: PathBuf,
+    /// FMI version of the FMUs to run: 2 (DIR/*.fmu) or 3 (DIR/fmi3/*.fmu)
+    #[arg(long, value_name = "VERSION", default_value_t = 2, value_parser = clap::value_parser!(u8).range(2..=3))]
+    fmi: u8,
     /// Run only the first SECONDS of the scenario (windows are cut or dropped to fit)
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     duration: Option<f64>,
@@ -95,9 +98,13 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     cft_cosim::fmu_log::install();
     let result = match cli.command {
-        Command::Run(args) => run(args),
+        Command::Run(args) if args.common.fmi == 3 => run::<cft_cosim::fmi3::Fmu>(args),
+        Command::Run(args) => run::<cft_cosim::fmi2::Fmu>(args),
         Command::List { paths } => list(&paths),
-        Command::Check { scenario, common } => check(&scenario, &common),
+        Command::Check { scenario, common } if common.fmi == 3 => {
+            check::<cft_cosim::fmi3::Fmu>(&scenario, &common)
+        }
+        Command::Check { scenario, common } => check::<cft_cosim::fmi2::Fmu>(&scenario, &common),
     };
     match result {
         Ok(()) if interrupt::requested() => ExitCode::from(interrupt::EXIT_INTERRUPTED),
@@ -126,15 +133,45 @@ fn load_scenario(path: &Path, common: &Common) -> Result<Scenario, Failure> {
     }
 }
 
-/// Loads both FMUs of `dir`.
-fn load_fmus(dir: &Path) -> Result<(Fmu, Fmu), String> {
-    let plant = Fmu::load(&dir.join("cft_plant.fmu")).map_err(|e| e.to_string())?;
-    let controller = Fmu::load(&dir.join("cft_controller.fmu")).map_err(|e| e.to_string())?;
+/// An FMU of one FMI version, loaded from its .fmu file.
+trait Load: Component + Sized {
+    /// Where this version's FMUs are, in the `--fmus` folder.
+    fn folder(fmus: &Path) -> PathBuf;
+    fn load(path: &Path) -> Result<Self, SlaveError>;
+}
+
+impl Load for cft_cosim::fmi2::Fmu {
+    fn folder(fmus: &Path) -> PathBuf {
+        fmus.to_path_buf()
+    }
+    fn load(path: &Path) -> Result<Self, SlaveError> {
+        cft_cosim::fmi2::Fmu::load(path)
+    }
+}
+
+impl Load for cft_cosim::fmi3::Fmu {
+    fn folder(fmus: &Path) -> PathBuf {
+        fmus.join("fmi3")
+    }
+    fn load(path: &Path) -> Result<Self, SlaveError> {
+        cft_cosim::fmi3::Fmu::load(path)
+    }
+}
+
+/// Loads both FMUs of the FMI version `F` from the `--fmus` folder `dir`.
+fn load_fmus<F: Load>(dir: &Path) -> Result<(F, F), String> {
+    let dir = F::folder(dir);
+    let plant = F::load(&dir.join("cft_plant.fmu")).map_err(|e| e.to_string())?;
+    let controller = F::load(&dir.join("cft_controller.fmu")).map_err(|e| e.to_string())?;
     Ok((plant, controller))
 }
 
 /// Every run's start values against the FMUs; all problems in one message.
-fn check_runs(runs: &[(String, Setup)], plant: &Fmu, controller: &Fmu) -> Result<(), Failure> {
+fn check_runs<F: Component>(
+    runs: &[(String, Setup)],
+    plant: &F,
+    controller: &F,
+) -> Result<(), Failure> {
     let problems: Vec<String> =
         runs.iter().flat_map(|(name, setup)| check_setup(name, setup, plant, controller)).collect();
     if problems.is_empty() {
@@ -147,10 +184,10 @@ fn check_runs(runs: &[(String, Setup)], plant: &Fmu, controller: &Fmu) -> Result
     }
 }
 
-fn check(path: &Path, common: &Common) -> Result<(), Failure> {
+fn check<F: Load>(path: &Path, common: &Common) -> Result<(), Failure> {
     let s = load_scenario(path, common)?;
     let runs = s.runs();
-    let (plant, controller) = load_fmus(&common.fmus).map_err(Failure::Usage)?;
+    let (plant, controller) = load_fmus::<F>(&common.fmus).map_err(Failure::Usage)?;
     check_runs(&runs, &plant, &controller)?;
     println!(
         "{}: ok — {} run(s), {} robots ({}), {} steps of {} s, {} window(s); start values match {}",
@@ -161,7 +198,7 @@ fn check(path: &Path, common: &Common) -> Result<(), Failure> {
         s.steps(),
         s.step,
         s.windows.len(),
-        common.fmus.display()
+        F::folder(&common.fmus).display()
     );
     Ok(())
 }
@@ -220,7 +257,7 @@ enum Outcome {
     Interrupted(RunResult),
 }
 
-fn run(args: RunArgs) -> Result<(), Failure> {
+fn run<F: Load>(args: RunArgs) -> Result<(), Failure> {
     interrupt::install()
         .map_err(|e| Failure::Run(format!("cannot install the signal handler: {e}")))?;
     let scenario = load_scenario(&args.scenario, &args.common)?;
@@ -237,7 +274,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         runs.retain(|(n, _)| args.variants.contains(n));
     }
     {
-        let (plant, controller) = load_fmus(&args.common.fmus).map_err(Failure::Usage)?;
+        let (plant, controller) = load_fmus::<F>(&args.common.fmus).map_err(Failure::Usage)?;
         check_runs(&runs, &plant, &controller)?;
     } // the checked copies are removed here
     let quiet = args.quiet;
@@ -267,7 +304,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     std::thread::scope(|scope| {
         for _ in 0..jobs {
             scope.spawn(|| {
-                let fmus = load_fmus(&args.common.fmus);
+                let fmus = load_fmus::<F>(&args.common.fmus);
                 loop {
                     let k = next.fetch_add(1, Ordering::Relaxed);
                     let Some((name, setup)) = runs.get(k) else { break };
