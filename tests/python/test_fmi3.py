@@ -4,13 +4,13 @@
   problem, and their modelDescription.xml declares every table array as one array variable.
 * A 2+2 Gauss-Seidel co-simulation of scenario (b) through fmpy's ``FMU3Slave`` gives bit for
   bit the plant and controller outputs of the same run of the FMI 2.0 FMUs through
-  ``FMU2Slave`` (``cosim_fmpy.simulate``), at every sample, for both variants.
+  ``FMU2Slave`` (``tools.cftsync.master.simulate``), at every sample, for both variants.
 * FMU states: rolling the four FMI 3.0 instances back with fmi3GetFMUState/fmi3SetFMUState,
   or moving them into new instances with fmi3SerializeFMUState/fmi3DeserializeFMUState,
   continues the run bit for bit.
 
 The FMI 3.0 master here makes the FMI 2.0 master's calls in the same order (see
-``cosim_fmpy``): start values by name (an FMI 2.0 element name ``x[i]`` sets element i of the
+``tools.cftsync.master``): start values by name (an FMI 2.0 element name ``x[i]`` sets element i of the
 array ``x``; the other elements keep their start values), fmi3EnterInitializationMode(start 0,
 stop = steps * h), exit initialization of the plants, the controllers' inputs from the plants'
 ``q_meas``, exit initialization of the controllers, then at t_n = n * h: plants' ``q_meas`` →
@@ -32,7 +32,23 @@ from fmpy import extract, read_model_description
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
-import cosim_fmpy as cf
+from tools.cftsync import fmu as cf_fmu
+from tools.cftsync import master as cf_master
+from tools.cftsync import paths as cf_paths
+from tools.cftsync import scenario as cf_scenario
+
+
+class cf:
+    """The support package's pieces this file uses (the FMI 2.0 side of the comparison)."""
+
+    H = cf_fmu.H
+    INSTANCES = cf_scenario.INSTANCES
+    Real4 = cf_master.Real4
+    Real8 = cf_master.Real8
+    fmu_dir = staticmethod(cf_paths.fmu_dir)
+    load_fmus = staticmethod(cf_fmu.load_fmus)
+    load_scenario = staticmethod(cf_scenario.load)
+    simulate = staticmethod(cf_master.simulate)
 
 #: The shortest stretch of scenario (b) compared (the acceptance criterion is >= 10 s).
 SECONDS = 10.0
@@ -94,7 +110,7 @@ class Fmu3:
 
     def output_names(self) -> list[str]:
         """The FMI 2.0 names of every Float64 output element, in modelDescription order (the
-        order of cosim_fmpy.Fmu.real_outputs)."""
+        order of tools.cftsync.fmu.Fmu.real_outputs)."""
         names = []
         for v in self.float64_outputs():
             n = self.size(v)

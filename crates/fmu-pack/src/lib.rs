@@ -36,5 +36,5 @@ pub const PROFILE: &str = "fmu";
 pub const EXPORT_FEATURE: &str = "export";
 
 /// The cargo feature of every FMU crate that exports the fmi3* C API instead (the FMI 3.0
-/// FMUs, built in `<target>/fmu-pack3`).
+/// FMUs, built after the FMI 2.0 ones have been packaged, in the same target directory).
 pub const EXPORT3_FEATURE: &str = "export3";

@@ -7,11 +7,12 @@
 //! For each FMI version of [`VERSIONS`] (FMI 2.0, then FMI 3.0):
 //!
 //! 1. for each platform (default: all), `build::build_platform` of every entry of [`FMUS`]
-//!    with the version's feature (`export` for FMI 2.0, `export3` for FMI 3.0), in the
-//!    version's own target directory `<target>/fmu-pack` or `<target>/fmu-pack3` (under
-//!    `$CARGO_TARGET_DIR`, relative to the workspace root, or `<root>/target`), profile
-//!    `fmu`: the two builds of a crate differ only in the feature and must not replace each
-//!    other's files;
+//!    with the version's feature (`export` for FMI 2.0, `export3` for FMI 3.0), in
+//!    `<target>/fmu-pack` (under `$CARGO_TARGET_DIR`, relative to the workspace root, or
+//!    `<root>/target`), profile `fmu`. Both versions share that directory, so the
+//!    dependencies are built once per platform; the FMU crates' libraries have the same file
+//!    names in both builds, so each version is packaged (step 2) before the next one is
+//!    built;
 //! 2. for each entry, its binaries for every platform + the crate's `INTERFACE` table →
 //!    `DIR/<modelIdentifier>.fmu` (FMI 2.0: `binaries/linux64`, `win64`, `darwin64` with the
 //!    universal Mach-O) and `DIR/fmi3/<modelIdentifier>.fmu` (FMI 3.0: `binaries/x86_64-linux`,
@@ -104,7 +105,7 @@ const VERSIONS: &[Version] = &[
     Version {
         version: FmiVersion::Fmi3,
         feature: EXPORT3_FEATURE,
-        target_subdir: "fmu-pack3",
+        target_subdir: "fmu-pack",
         out_subdir: "fmi3",
         exports: &exports::FMI3_FUNCTIONS,
     },
@@ -314,7 +315,7 @@ mod tests {
         assert_eq!(packages(DEMO_FMUS, &VERSIONS[1])[0].features, ["demo-pkg/export3"]);
         let root = Path::new("/ws");
         assert!(pack_target_dir(root, &VERSIONS[0]).ends_with("fmu-pack"));
-        assert!(pack_target_dir(root, &VERSIONS[1]).ends_with("fmu-pack3"));
+        assert_eq!(pack_target_dir(root, &VERSIONS[1]), pack_target_dir(root, &VERSIONS[0]));
         let versions: Vec<FmiVersion> = VERSIONS.iter().map(|v| v.version).collect();
         assert_eq!(versions, [FmiVersion::Fmi2, FmiVersion::Fmi3]);
     }

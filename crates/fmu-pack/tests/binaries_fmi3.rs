@@ -1,0 +1,99 @@
+//! Every binary of every packaged FMI 3.0 .fmu (`$CFT_FMU_DIR/fmi3/`, default
+//! `<workspace>/build/fmus/fmi3`) is what it claims, read with the `object` crate:
+//!
+//! - each FMU holds one thin binary per FMI 3.0 platform tuple of the platform table
+//!   (`x86_64-linux`, `x86_64-windows`, `x86_64-darwin`, `aarch64-darwin`), of that
+//!   architecture;
+//! - each exports exactly the 75 FMI 3.0 functions ([`FMI3_FUNCTIONS`]) and no fmi2 function
+//!   (ELF dynamic symbols, the PE export table, the Mach-O external symbols).
+//!
+//! The stripping, size, glibc and DLL-import rules are the same build's as FMI 2.0's and are
+//! checked on the FMI 2.0 binaries (tests/binaries.rs). A missing FMU is a failure.
+
+use fmu_pack::exports::FMI3_FUNCTIONS;
+use fmu_pack::platform::PLATFORMS;
+use object::read::elf::ElfFile64;
+use object::read::macho::MachOFile64;
+use object::read::pe::PeFile64;
+use object::{Architecture, Endianness, Object, ObjectSymbol};
+use std::collections::BTreeSet;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+const MODEL_IDENTIFIERS: &[&str] = &["cft_plant", "cft_controller"];
+
+fn fmi3_dir() -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    match std::env::var_os("CFT_FMU_DIR") {
+        Some(d) => root.join(d).join("fmi3"),
+        None => root.join("build/fmus/fmi3"),
+    }
+}
+
+/// (archive entry, FMI 3.0 tuple, extension, bytes) of every binary the platform table
+/// promises, for every FMU; a missing entry panics.
+fn binaries() -> Vec<(String, &'static str, &'static str, Vec<u8>)> {
+    let mut out = Vec::new();
+    for id in MODEL_IDENTIFIERS {
+        let path = fmi3_dir().join(format!("{id}.fmu"));
+        let file = std::fs::File::open(&path).unwrap_or_else(|e| {
+            panic!("{}: {e} (run `cargo run -p fmu-pack --release` first)", path.display())
+        });
+        let mut zip = zip::ZipArchive::new(file).expect("a zip archive");
+        for p in PLATFORMS {
+            for tuple in p.fmi3_tuples() {
+                let entry = format!("binaries/{tuple}/{id}.{}", p.extension());
+                let mut bytes = Vec::new();
+                zip.by_name(&entry)
+                    .unwrap_or_else(|e| panic!("{}: {entry}: {e}", path.display()))
+                    .read_to_end(&mut bytes)
+                    .unwrap();
+                out.push((entry, tuple, p.extension(), bytes));
+            }
+        }
+    }
+    out
+}
+
+fn exported<'a>(file: &impl Object<'a>, dynamic: bool) -> BTreeSet<String> {
+    let symbols: Vec<_> =
+        if dynamic { file.dynamic_symbols().collect() } else { file.symbols().collect() };
+    symbols
+        .into_iter()
+        .filter(|s| s.is_definition() && s.is_global())
+        .map(|s| s.name().unwrap().trim_start_matches('_').to_string())
+        .collect()
+}
+
+#[test]
+fn every_fmi3_binary_is_its_tuples_architecture_and_exports_exactly_the_fmi3_functions() {
+    let want: BTreeSet<String> = FMI3_FUNCTIONS.iter().map(|s| s.to_string()).collect();
+    let all = binaries();
+    assert_eq!(all.len(), MODEL_IDENTIFIERS.len() * 4, "four platform tuples per FMU");
+    for (entry, tuple, extension, bytes) in &all {
+        let arch =
+            if tuple.starts_with("aarch64") { Architecture::Aarch64 } else { Architecture::X86_64 };
+        let (found, got) = match *extension {
+            "so" => {
+                let elf = ElfFile64::<Endianness>::parse(&**bytes).expect("a 64-bit ELF file");
+                (elf.architecture(), exported(&elf, true))
+            }
+            "dll" => {
+                let pe = PeFile64::parse(&**bytes).expect("a PE32+ file");
+                let names = pe
+                    .exports()
+                    .unwrap()
+                    .iter()
+                    .map(|e| String::from_utf8_lossy(e.name()).into_owned())
+                    .collect();
+                (pe.architecture(), names)
+            }
+            _ => {
+                let m = MachOFile64::<Endianness>::parse(&**bytes).expect("a thin 64-bit Mach-O");
+                (m.architecture(), exported(&m, false))
+            }
+        };
+        assert_eq!(found, arch, "{entry}");
+        assert_eq!(got, want, "{entry}");
+    }
+}
