@@ -4,18 +4,27 @@
 //! cargo run -p fmu-pack --release -- [--out DIR] [--platforms linux64,win64,darwin64]
 //! ```
 //!
+//! For each FMI version of [`VERSIONS`] (FMI 2.0, then FMI 3.0):
+//!
 //! 1. for each platform (default: all), `build::build_platform` of every entry of [`FMUS`]
-//!    with its `export` feature, in `<target>/fmu-pack` (under `$CARGO_TARGET_DIR`, relative
-//!    to the workspace root, or `<root>/target`), profile `fmu`;
+//!    with the version's feature (`export` for FMI 2.0, `export3` for FMI 3.0), in
+//!    `<target>/fmu-pack` (under `$CARGO_TARGET_DIR`, relative to the workspace root, or
+//!    `<root>/target`), profile `fmu`. Both versions share that directory, so the
+//!    dependencies are built once per platform; the FMU crates' libraries have the same file
+//!    names in both builds, so each version is packaged (step 2) before the next one is
+//!    built;
 //! 2. for each entry, its binaries for every platform + the crate's `INTERFACE` table →
-//!    `DIR/<modelIdentifier>.fmu`, whose path is printed.
+//!    `DIR/<modelIdentifier>.fmu` (FMI 2.0: `binaries/linux64`, `win64`, `darwin64` with the
+//!    universal Mach-O) and `DIR/fmi3/<modelIdentifier>.fmu` (FMI 3.0: `binaries/x86_64-linux`,
+//!    `x86_64-windows`, `x86_64-darwin`, `aarch64-darwin`, one thin binary each), whose paths
+//!    are printed.
 //!
 //! Any failure stops the run with a message on stderr and exit status 1 (2 for bad usage).
 
 use fmu_pack::build::{self, BuildError, Built, Package, Request, Tools};
 use fmu_pack::platform::{self, PLATFORMS, Platform};
-use fmu_pack::{EXPORT_FEATURE, PROFILE, exports};
-use model_description::{Binary, Interface, PackageError, write_fmu};
+use fmu_pack::{EXPORT_FEATURE, EXPORT3_FEATURE, PROFILE, exports};
+use model_description::{Binary, FmiVersion, Interface, PackageError, write_fmu_for};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -71,6 +80,37 @@ struct Args {
     platforms: Vec<&'static Platform>,
 }
 
+/// How the FMUs of one FMI version are built and where they go.
+struct Version {
+    version: FmiVersion,
+    /// The cargo feature of every FMU crate that exports this version's C API.
+    feature: &'static str,
+    /// The exporting builds' target directory, under `<target>`.
+    target_subdir: &'static str,
+    /// Where the archives go, under the output folder ("" for the folder itself).
+    out_subdir: &'static str,
+    /// The functions every library of this version exports (the Windows .def).
+    exports: &'static [&'static str],
+}
+
+/// The FMI versions every FMU is packaged for.
+const VERSIONS: &[Version] = &[
+    Version {
+        version: FmiVersion::Fmi2,
+        feature: EXPORT_FEATURE,
+        target_subdir: "fmu-pack",
+        out_subdir: "",
+        exports: &exports::FMI2_FUNCTIONS,
+    },
+    Version {
+        version: FmiVersion::Fmi3,
+        feature: EXPORT3_FEATURE,
+        target_subdir: "fmu-pack",
+        out_subdir: "fmi3",
+        exports: &exports::FMI3_FUNCTIONS,
+    },
+];
+
 /// The workspace root (this crate lives in `<root>/crates/fmu-pack`).
 fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap_or_else(|_| {
@@ -79,13 +119,13 @@ fn workspace_root() -> PathBuf {
     })
 }
 
-/// `<target>/fmu-pack`, the target directory of the exporting builds: under
-/// `$CARGO_TARGET_DIR` (relative to the workspace root) or `<root>/target`.
-fn pack_target_dir(root: &Path) -> PathBuf {
+/// `<target>/<version's folder>`, the target directory of the exporting builds of one FMI
+/// version: under `$CARGO_TARGET_DIR` (relative to the workspace root) or `<root>/target`.
+fn pack_target_dir(root: &Path, v: &Version) -> PathBuf {
     let target = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from("target"));
-    root.join(target).join("fmu-pack")
+    root.join(target).join(v.target_subdir)
 }
 
 /// Parses `[--out DIR] [--platforms LIST]` (each at most once, in any order).
@@ -111,22 +151,25 @@ fn parse_args(args: &[String]) -> Result<Args, PackError> {
     Ok(Args { out, platforms: platforms.unwrap_or_else(|| PLATFORMS.iter().collect()) })
 }
 
-fn packages(fmus: &[Fmu]) -> Vec<Package> {
+fn packages(fmus: &[Fmu], v: &Version) -> Vec<Package> {
     fmus.iter()
         .map(|f| Package {
             name: f.package.to_string(),
             lib_stem: f.lib_stem.to_string(),
-            features: vec![format!("{}/{EXPORT_FEATURE}", f.package)],
+            features: vec![format!("{}/{}", f.package, v.feature)],
         })
         .collect()
 }
 
-/// Packages every FMU from its binaries, writing `out/<modelIdentifier>.fmu`. `built` holds,
-/// per platform, what `build_platform` returned for the packages of `fmus`.
+/// Packages every FMU from its binaries, writing `out[/<version's folder>]/<modelIdentifier>.fmu`.
+/// `built` holds, per platform, what `build_platform` returned for the packages of `fmus`:
+/// FMI 2.0 ships one binary per platform (darwin64 universal), FMI 3.0 one per slice, under
+/// the slice's platform tuple.
 fn package_all(
     fmus: &[Fmu],
     built: &[(&'static Platform, Vec<Built>)],
     out: &Path,
+    v: &Version,
 ) -> Result<Vec<PathBuf>, PackError> {
     let mut written = Vec::new();
     for f in fmus {
@@ -137,16 +180,33 @@ fn package_all(
                     package: f.package,
                     platform: platform.fmi2_folder,
                 })?;
-            binaries.push(Binary {
-                platform: platform.fmi2_folder,
-                extension: platform.extension(),
-                path: &lib.fmi2_binary,
-            });
+            match v.version {
+                FmiVersion::Fmi2 => binaries.push(Binary {
+                    platform: platform.fmi2_folder,
+                    extension: platform.extension(),
+                    path: &lib.fmi2_binary,
+                }),
+                FmiVersion::Fmi3 => {
+                    if lib.slices.is_empty() {
+                        return Err(PackError::MissingBinary {
+                            package: f.package,
+                            platform: platform.fmi2_folder,
+                        });
+                    }
+                    for (slice, path) in &lib.slices {
+                        binaries.push(Binary {
+                            platform: slice.fmi3_tuple,
+                            extension: platform.extension(),
+                            path,
+                        });
+                    }
+                }
+            }
         }
         let resources: Vec<(String, Vec<u8>)> =
             f.resources.iter().map(|(p, b)| (p.to_string(), b.to_vec())).collect();
-        let path = out.join(format!("{}.fmu", f.interface.model_identifier));
-        write_fmu(f.interface, &binaries, &resources, &path)
+        let path = out.join(v.out_subdir).join(format!("{}.fmu", f.interface.model_identifier));
+        write_fmu_for(f.interface, v.version, &binaries, &resources, &path)
             .map_err(|source| PackError::Package { model: f.interface.model_identifier, source })?;
         written.push(path);
     }
@@ -161,20 +221,24 @@ fn run(fmus: &[Fmu], args: &[String]) -> Result<Vec<PathBuf>, PackError> {
     let root = workspace_root();
     let out = args.out.unwrap_or_else(|| root.join("build/fmus"));
     let tools = Tools::discover(&build::cross_venv(&root), &args.platforms)?;
-    let packages = packages(fmus);
-    let target_dir = pack_target_dir(&root);
-    let req = Request {
-        packages: &packages,
-        profile: PROFILE,
-        exports: &exports::FMI2_FUNCTIONS,
-        target_dir: &target_dir,
-        root: &root,
-    };
-    let mut built = Vec::new();
-    for p in &args.platforms {
-        built.push((*p, build::build_platform(&tools, &req, p)?));
+    let mut written = Vec::new();
+    for v in VERSIONS {
+        let packages = packages(fmus, v);
+        let target_dir = pack_target_dir(&root, v);
+        let req = Request {
+            packages: &packages,
+            profile: PROFILE,
+            exports: v.exports,
+            target_dir: &target_dir,
+            root: &root,
+        };
+        let mut built = Vec::new();
+        for p in &args.platforms {
+            built.push((*p, build::build_platform(&tools, &req, p)?));
+        }
+        written.extend(package_all(fmus, &built, &out, v)?);
     }
-    package_all(fmus, &built, &out)
+    Ok(written)
 }
 
 fn main() -> ExitCode {
@@ -245,11 +309,16 @@ mod tests {
 
     #[test]
     fn each_package_is_built_with_its_own_export_feature() {
-        let p = packages(DEMO_FMUS);
+        let p = packages(DEMO_FMUS, &VERSIONS[0]);
         assert_eq!(p.len(), 1);
         assert_eq!((p[0].name.as_str(), p[0].lib_stem.as_str()), ("demo-pkg", "demo_lib"));
         assert_eq!(p[0].features, ["demo-pkg/export"]);
-        assert!(pack_target_dir(Path::new("/ws")).ends_with("fmu-pack"));
+        assert_eq!(packages(DEMO_FMUS, &VERSIONS[1])[0].features, ["demo-pkg/export3"]);
+        let root = Path::new("/ws");
+        assert!(pack_target_dir(root, &VERSIONS[0]).ends_with("fmu-pack"));
+        assert_eq!(pack_target_dir(root, &VERSIONS[1]), pack_target_dir(root, &VERSIONS[0]));
+        let versions: Vec<FmiVersion> = VERSIONS.iter().map(|v| v.version).collect();
+        assert_eq!(versions, [FmiVersion::Fmi2, FmiVersion::Fmi3]);
     }
 
     #[test]
@@ -291,7 +360,7 @@ mod tests {
             (&DARWIN64, built(lib("libdemo_lib.dylib"))),
         ];
         let out = dir.join("fmus");
-        let written = package_all(DEMO_FMUS, &all, &out).unwrap();
+        let written = package_all(DEMO_FMUS, &all, &out, &VERSIONS[0]).unwrap();
         assert_eq!(written, vec![out.join("demo.fmu")]);
         let mut zip = zip::ZipArchive::new(std::fs::File::open(&written[0]).unwrap()).unwrap();
         let mut names: Vec<String> =
@@ -319,9 +388,61 @@ mod tests {
     }
 
     #[test]
+    fn the_fmi3_fmu_holds_one_thin_binary_per_platform_tuple_in_the_fmi3_folder() {
+        let dir = scratch("package3");
+        let lib = |name: &str| {
+            let p = dir.join(name);
+            std::fs::write(&p, name.as_bytes()).unwrap();
+            p
+        };
+        let built = |platform: &'static Platform, names: &[&str]| {
+            let slices: Vec<_> =
+                platform.slices.iter().zip(names).map(|(s, n)| (s, lib(n))).collect();
+            let fmi2_binary = slices[0].1.clone();
+            (platform, vec![Built { package: "demo-pkg".to_string(), slices, fmi2_binary }])
+        };
+        let all = [
+            built(&LINUX64, &["libdemo_lib.so"]),
+            built(&WIN64, &["demo_lib.dll"]),
+            built(&DARWIN64, &["x86_64.dylib", "arm64.dylib"]),
+        ];
+        let out = dir.join("fmus");
+        let written = package_all(DEMO_FMUS, &all, &out, &VERSIONS[1]).unwrap();
+        assert_eq!(written, vec![out.join("fmi3/demo.fmu")]);
+        let mut zip = zip::ZipArchive::new(std::fs::File::open(&written[0]).unwrap()).unwrap();
+        let mut names: Vec<String> =
+            zip.file_names().map(|n| n.expect("utf-8 entry name").into_owned()).collect();
+        names.sort();
+        assert_eq!(
+            names,
+            [
+                "binaries/aarch64-darwin/demo.dylib",
+                "binaries/x86_64-darwin/demo.dylib",
+                "binaries/x86_64-linux/demo.so",
+                "binaries/x86_64-windows/demo.dll",
+                "documentation/index.html",
+                "modelDescription.xml",
+                "resources/note.txt"
+            ]
+        );
+        let mut arm = String::new();
+        std::io::Read::read_to_string(
+            &mut zip.by_name("binaries/aarch64-darwin/demo.dylib").unwrap(),
+            &mut arm,
+        )
+        .unwrap();
+        assert_eq!(arm, "arm64.dylib", "the thin arm64 slice, not the universal binary");
+        let mut md = String::new();
+        std::io::Read::read_to_string(&mut zip.by_name("modelDescription.xml").unwrap(), &mut md)
+            .unwrap();
+        assert!(md.contains("fmiVersion=\"3.0\""));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn a_platform_without_the_packages_binary_is_an_error() {
         let dir = scratch("missing");
-        match package_all(DEMO_FMUS, &[(&LINUX64, vec![])], &dir.join("fmus")) {
+        match package_all(DEMO_FMUS, &[(&LINUX64, vec![])], &dir.join("fmus"), &VERSIONS[0]) {
             Err(PackError::MissingBinary { package, platform }) => {
                 assert_eq!((package, platform), ("demo-pkg", "linux64"))
             }

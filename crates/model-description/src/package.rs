@@ -1,4 +1,6 @@
-//! The .fmu packager: a zip archive laid out as FMI 2.0 §2.4 prescribes.
+//! The .fmu packager: a zip archive laid out as FMI 2.0 §2.4 (and FMI 3.0 §2.5, with the
+//! platform tuples as binary folders and the FMI 3.0 modelDescription, [`write_fmu_for`])
+//! prescribes.
 //!
 //! ```text
 //! modelDescription.xml
@@ -12,10 +14,11 @@
 //! contents. The archive is written next to `out` under a temporary name and renamed into
 //! place, so a failed run never leaves a truncated .fmu behind.
 
-use crate::html::documentation_html;
+use crate::html::documentation_html_for;
 use crate::interface::Interface;
 use crate::validate::DescriptionError;
 use crate::xml::model_description_xml;
+use crate::xml3::model_description_xml3;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use zip::write::SimpleFileOptions;
@@ -42,6 +45,16 @@ pub enum PackageError {
     BadBinaryName { platform: String, extension: String },
     #[error("the binary for platform {platform:?} is given twice")]
     DuplicateBinary { platform: String },
+}
+
+/// Which FMI version an archive is written for: it decides the modelDescription.xml writer
+/// and the documentation page; the binaries' folders are given with them ([`Binary`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FmiVersion {
+    /// FMI 2.0 (§2.4: `binaries/linux64`, `win64`, `darwin64`).
+    Fmi2,
+    /// FMI 3.0 (§2.5.1.4: `binaries/<arch>-<os>`, e.g. `x86_64-linux`, `aarch64-darwin`).
+    Fmi3,
 }
 
 /// One shared library to ship: the file at `path` becomes
@@ -80,7 +93,23 @@ pub fn write_fmu(
     resources: &[(String, Vec<u8>)],
     out: &Path,
 ) -> Result<(), PackageError> {
-    let xml = model_description_xml(iface, None)?;
+    write_fmu_for(iface, FmiVersion::Fmi2, binaries, resources, out)
+}
+
+/// [`write_fmu`] for either FMI version: the modelDescription.xml of [`model_description_xml`]
+/// or [`model_description_xml3`] and that version's documentation page; the binaries'
+/// platforms are the version's folder names (`linux64` or `x86_64-linux`, …).
+pub fn write_fmu_for(
+    iface: &Interface,
+    version: FmiVersion,
+    binaries: &[Binary<'_>],
+    resources: &[(String, Vec<u8>)],
+    out: &Path,
+) -> Result<(), PackageError> {
+    let xml = match version {
+        FmiVersion::Fmi2 => model_description_xml(iface, None)?,
+        FmiVersion::Fmi3 => model_description_xml3(iface, None)?,
+    };
     if binaries.is_empty() {
         return Err(PackageError::NoBinary);
     }
@@ -98,7 +127,7 @@ pub fn write_fmu(
     }
     let entries: Vec<String> =
         binaries.iter().map(|b| binary_entry(iface, b.platform, b.extension)).collect();
-    let html = documentation_html(iface, &entries);
+    let html = documentation_html_for(iface, version, &entries);
     let mut seen = std::collections::HashSet::new();
     for (path, _) in resources {
         check_resource_path(path)?;
