@@ -478,7 +478,10 @@ mod tests {
             let args = inv.args.join(" ");
             assert!(args.contains(&format!("--target {}", slice.rust_target)), "{args}");
             assert!(
-                args.ends_with("-- -C linker=/tc/rust-lld -C linker-flavor=ld64.lld"),
+                args.ends_with(
+                    "-- -C linker=/tc/rust-lld -C linker-flavor=ld64.lld \
+                     -C link-arg=-install_name -C link-arg=@rpath/libdemo_lib.dylib"
+                ),
                 "{args}"
             );
             assert_eq!(inv.envs, [("SDKROOT".to_string(), "/t/macos-sdk".to_string())]);

@@ -27,6 +27,7 @@
 //!         start_time: 0.0, stop_time: None, tolerance: None, step_size: 1.0,
 //!     },
 //!     capabilities: Capabilities::RUNTIME,
+//!     step_refusals: &[],
 //!     variables: &[Var::real("brightness").array(2).input(), Var::boolean("on").output()],
 //! };
 //!
