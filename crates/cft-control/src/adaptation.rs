@@ -20,9 +20,10 @@
 //! would). The τ of sample n uses θ̂_n.
 //!
 //! Behaviour (closed-loop tests, robot 1, k = 0, +50 % error in q1's three parameters):
-//! with 3.15 the Lyapunov function 3.12 decreases by exactly the dissipated ∫ṡᵀK_dṡ (to
-//! 0.7 % over 60 s), and the s1 error index over 50–60 s is 44× smaller than without
-//! adaptation (where the over-compensated Coulomb friction drives q1 into a limit cycle).
+//! with 3.15 the Lyapunov function 3.12 decreases by the dissipated ∫ṡᵀK_dṡ, and the s1
+//! error index falls well below its value without adaptation (where the over-compensated
+//! Coulomb friction drives q1 into a limit cycle); `tests/closed_loop.rs` checks both, and
+//! docs/reproduction.md gives the measured figures.
 //! The parameters themselves are poorly excited: where tanh(w q̇) saturates, W is constant
 //! and 3.15 stops (ṡ ≈ 0 at a constant offset K_p s = W e_θ), and across a velocity
 //! reversal the quasi-static change of e_θ integrates to about zero; after 60 s the
