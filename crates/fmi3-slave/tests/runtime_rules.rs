@@ -40,6 +40,7 @@ const INTERFACE: Interface = Interface {
         step_size: 0.1,
     },
     capabilities: Capabilities::RUNTIME,
+    step_refusals: &[],
     variables: &[
         Var::integer("mode").tunable_parameter().start(Start::Integer(&[0])).min(0.0).max(4.0),
         Var::real("y").output(),
