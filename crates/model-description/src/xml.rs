@@ -147,7 +147,7 @@ pub fn model_description_xml(
     String::from_utf8(bytes).map_err(|e| DescriptionError::Write { message: e.to_string() })
 }
 
-type W = Writer<Vec<u8>>;
+pub(crate) type W = Writer<Vec<u8>>;
 
 fn write_document(w: &mut W, iface: &Interface, generation_date: Option<&str>) -> io::Result<()> {
     w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
@@ -207,7 +207,7 @@ fn write_co_simulation(w: &mut W, model_identifier: &str, c: &Capabilities) -> i
 }
 
 /// Only the units some variable uses are written, in the order of `iface.units`.
-fn write_unit_definitions(w: &mut W, iface: &Interface) -> io::Result<()> {
+pub(crate) fn write_unit_definitions(w: &mut W, iface: &Interface) -> io::Result<()> {
     let used: Vec<_> = iface
         .units
         .iter()
@@ -251,7 +251,7 @@ fn write_unit_definitions(w: &mut W, iface: &Interface) -> io::Result<()> {
     Ok(())
 }
 
-fn write_log_categories(w: &mut W, iface: &Interface) -> io::Result<()> {
+pub(crate) fn write_log_categories(w: &mut W, iface: &Interface) -> io::Result<()> {
     if iface.log_categories.is_empty() {
         return Ok(());
     }
@@ -266,7 +266,7 @@ fn write_log_categories(w: &mut W, iface: &Interface) -> io::Result<()> {
     Ok(())
 }
 
-fn write_default_experiment(w: &mut W, iface: &Interface) -> io::Result<()> {
+pub(crate) fn write_default_experiment(w: &mut W, iface: &Interface) -> io::Result<()> {
     let e = &iface.default_experiment;
     let mut attrs = vec![("startTime", fmt_real(e.start_time))];
     if let Some(stop) = e.stop_time {

@@ -24,9 +24,11 @@ use crate::interface::{
     fmi3_vr_of_index,
 };
 use crate::validate::{DescriptionError, allowed_initials, validate, validate_date};
+// The unit definitions, log categories and default experiment are the same elements in
+// FMI 2.0 and FMI 3.0: written by the FMI 2.0 writer's functions.
 use crate::xml::{
-    GENERATION_TOOL, causality_name, element_start, fmt_bound, fmt_real, initial_name,
-    variability_name,
+    GENERATION_TOOL, causality_name, element_start, fmt_bound, initial_name, variability_name,
+    write_default_experiment, write_log_categories, write_unit_definitions,
 };
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, Event};
@@ -192,82 +194,6 @@ fn write_co_simulation(w: &mut W, model_identifier: &str, c: &Capabilities) -> i
             ("hasEventMode", "false"),
             ("providesEvaluateDiscreteStates", "false"),
         ])
-        .write_empty()?;
-    Ok(())
-}
-
-/// Only the units some variable uses are written, in the order of `iface.units`.
-fn write_unit_definitions(w: &mut W, iface: &Interface) -> io::Result<()> {
-    let used: Vec<_> = iface
-        .units
-        .iter()
-        .filter(|u| iface.variables.iter().any(|v| v.units.contains(&u.name)))
-        .collect();
-    if used.is_empty() {
-        return Ok(());
-    }
-    w.create_element("UnitDefinitions").write_inner_content(|w| {
-        for u in used {
-            let mut base: Vec<(&str, String)> = Vec::new();
-            for (key, e) in [
-                ("kg", u.kg),
-                ("m", u.m),
-                ("s", u.s),
-                ("A", u.a),
-                ("K", u.k),
-                ("mol", u.mol),
-                ("cd", u.cd),
-                ("rad", u.rad),
-            ] {
-                if e != 0 {
-                    base.push((key, e.to_string()));
-                }
-            }
-            if u.factor != 1.0 {
-                base.push(("factor", fmt_real(u.factor)));
-            }
-            if u.offset != 0.0 {
-                base.push(("offset", fmt_real(u.offset)));
-            }
-            w.create_element("Unit").with_attribute(("name", u.name)).write_inner_content(|w| {
-                w.create_element("BaseUnit")
-                    .with_attributes(base.iter().map(|(k, v)| (*k, v.as_str())))
-                    .write_empty()?;
-                Ok(())
-            })?;
-        }
-        Ok(())
-    })?;
-    Ok(())
-}
-
-fn write_log_categories(w: &mut W, iface: &Interface) -> io::Result<()> {
-    if iface.log_categories.is_empty() {
-        return Ok(());
-    }
-    w.create_element("LogCategories").write_inner_content(|w| {
-        for c in iface.log_categories {
-            w.create_element("Category")
-                .with_attributes([("name", c.name), ("description", c.description)])
-                .write_empty()?;
-        }
-        Ok(())
-    })?;
-    Ok(())
-}
-
-fn write_default_experiment(w: &mut W, iface: &Interface) -> io::Result<()> {
-    let e = &iface.default_experiment;
-    let mut attrs = vec![("startTime", fmt_real(e.start_time))];
-    if let Some(stop) = e.stop_time {
-        attrs.push(("stopTime", fmt_real(stop)));
-    }
-    if let Some(tol) = e.tolerance {
-        attrs.push(("tolerance", fmt_real(tol)));
-    }
-    attrs.push(("stepSize", fmt_real(e.step_size)));
-    w.create_element("DefaultExperiment")
-        .with_attributes(attrs.iter().map(|(k, v)| (*k, v.as_str())))
         .write_empty()?;
     Ok(())
 }
