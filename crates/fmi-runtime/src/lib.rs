@@ -17,6 +17,7 @@
 //! | [`firewall`] | the panic firewall                                                    |
 //! | [`time`]     | the time rule of the step functions                                   |
 //! | [`text`]     | numbers in messages                                                   |
+//! | `declared_ranges` | test support (feature `test-support`): the walk over declared min/max |
 //!
 //! There is no global mutable state: an instance is one value that owns everything of it.
 //!
@@ -57,6 +58,8 @@
 pub mod access;
 pub mod blob;
 pub mod codec;
+#[cfg(feature = "test-support")]
+pub mod declared_ranges;
 pub mod firewall;
 pub mod index;
 pub mod instance;
