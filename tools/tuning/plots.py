@@ -1,7 +1,8 @@
 """PNG plots of results tables (matplotlib, Agg backend).
 
 * :func:`stability_map`: stable / unstable over k and the control law, with the error index
-  of s over the last window against k (section 4.1's k boundary);
+  of s over the last window against k (section 4.1's k boundary): s1 + s2 for two robots,
+  the mean over the robots of s_i for N;
 * :func:`error_vs_gains`: the objective (or one index) of every run against each tuned gain.
 """
 
@@ -30,7 +31,10 @@ def _last_window_cols(rows: list[dict[str, Any]], signal: str) -> str:
 def stability_map(rows: list[dict[str, Any]], path: str | pathlib.Path, k_key: str = "k",
                   law_key: str = "law") -> None:
     laws = sorted({int(r[law_key]) for r in rows})
-    col1, col2 = _last_window_cols(rows, "s1"), _last_window_cols(rows, "s2")
+    if any(c.startswith("s1@") for c in rows[0]):
+        cols, label = [_last_window_cols(rows, "s1"), _last_window_cols(rows, "s2")], "s1 + s2"
+    else:
+        cols, label = [_last_window_cols(rows, "mean.s_i")], "mean s_i"
     fig, (ax0, ax1) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True,
                                    gridspec_kw={"height_ratios": [1, 2]})
     for i, law in enumerate(laws):
@@ -41,7 +45,7 @@ def stability_map(rows: list[dict[str, Any]], path: str | pathlib.Path, k_key: s
                     label="stable" if i == 0 else None)
         ax0.scatter([k for k, s in zip(ks, ok) if not s], [i] * (len(ok) - sum(ok)), marker="x",
                     color="tab:red", label="unstable" if i == 0 else None)
-        vals = [r[col1] + r[col2] if r["stable"] else math.nan for r in sub]
+        vals = [sum(r[c] for c in cols) if r["stable"] else math.nan for r in sub]
         ax1.semilogy(ks, vals, "o-", label=LAW_NAMES.get(law, f"law {law}"))
         unstable = [k for k, s in zip(ks, ok) if not s]
         if unstable:
@@ -56,7 +60,7 @@ def stability_map(rows: list[dict[str, Any]], path: str | pathlib.Path, k_key: s
     ax0.legend(loc="center left", fontsize=8)
     ax0.set_title("Stability over constant k (section 4.1)")
     ax1.set_xlabel("k")
-    ax1.set_ylabel(f"index s1 + s2 over {col1.split('@')[1]} s [m²]")
+    ax1.set_ylabel(f"index {label} over {cols[0].split('@')[1]} s [m²]")
     ax1.legend(fontsize=8)
     ax1.grid(True, which="both", alpha=0.3)
     fig.tight_layout()

@@ -8,8 +8,8 @@ else, with the simulated time of the failure), the error indices of eq. 4.7 per 
 s1, s2, all for the scenario's index joint, q1 by default) as the master computes them at
 every sample, and three signal checks read from signals.csv:
 
-* ``s_max``: max |s_i| over both robots and all four joints in the last quarter of the run;
-* ``e_max``: max |e_ii| (q_i − q_d) over both robots and all joints, the whole run;
+* ``s_max``: max |s_i| over all robots and all four joints in the last quarter of the run;
+* ``e_max``: max |e_ii| (q_i − q_d) over all robots and all joints, the whole run;
 * ``theta_ratio``: the largest factor by which an estimate θ̂_p moved away from its initial
   value (max over p of max(|θ̂/θ̂0|, |θ̂0/θ̂|), or inf if its sign flipped).
 
@@ -17,6 +17,12 @@ every sample, and three signal checks read from signals.csv:
 exceeds its limit (:data:`LIMITS`): an exploding s or drifting θ̂ (section 4.1: "the error s
 exploded and the friction parameters drift away") marks a run unstable even when the plant
 integrated to the end.
+
+A scenario of N ≠ 2 robots (``[robots]``, e.g. scenarios/e-ring-8.toml) has the master's
+per-robot table instead: its index columns are ``robot<i>.<signal>@<window>`` for every robot
+i and ``mean.<signal>@<window>`` (the master's mean over the robots), with the signals
+:data:`ROBOT_SIGNALS`: e_ii (q_i − q_d), e_sync (eq. 4.6's sum over the neighbours), s_i and
+d_i = q_i − q̄ (the distance to the mean position of all robots).
 """
 
 from __future__ import annotations
@@ -35,6 +41,10 @@ from ..cftsync import paths
 from ..cftsync import scenario as sc
 
 INDEX_SIGNALS = ("e11", "e22", "e21", "s1", "s2")
+#: The per-robot signals of the master's N-robot table, in its column order, and the
+#: master's heading of each (crates/cft-cosim/src/run.rs, ROBOT_SIGNALS).
+ROBOT_SIGNALS = ("e_ii", "e_sync", "s_i", "d_i")
+_ROBOT_HEADINGS = {"e_ii": "e_ii", "e_sync,i": "e_sync", "s_i": "s_i", "q_i − q̄": "d_i"}
 
 #: Limits of the stability checks: |s| and |e| beyond several times the trajectory's
 #: amplitudes (0.08-0.94 per coordinate, Table 4.1), or an estimate off by a factor of 10
@@ -50,8 +60,17 @@ def window_label(w: tuple[float, float]) -> str:
     return f"{w[0]:g}-{w[1]:g}"
 
 
-def index_columns(windows: list[tuple[float, float]]) -> list[str]:
-    return [f"{s}@{window_label(w)}" for w in windows for s in INDEX_SIGNALS]
+def index_columns(windows: list[tuple[float, float]], robots: int = 2) -> list[str]:
+    """The index columns of a run of `robots` robots over `windows` (see the module doc)."""
+    if robots == 2:
+        return [f"{s}@{window_label(w)}" for w in windows for s in INDEX_SIGNALS]
+    who = [f"robot{i}" for i in range(1, robots + 1)] + ["mean"]
+    return [f"{r}.{s}@{window_label(w)}" for w in windows for r in who for s in ROBOT_SIGNALS]
+
+
+def robot_count(text: str) -> int:
+    """The number of robots of a scenario file's text (one run: no variant)."""
+    return sc.loads(text).robots()["count"]
 
 
 def case_windows(base: sc.Scenario, duration: float, windows: list | None) -> list[tuple[float, float]]:
@@ -89,7 +108,7 @@ _FAIL = re.compile(r"at t = ([0-9.eE+-]+) s: (\S+): (.*)")
 
 
 def parse_indices(md: str) -> dict[str, list[float]]:
-    """The rows of indices.md: run name -> the index values, windows in order."""
+    """The rows of a two-robot indices.md: run name -> the index values, windows in order."""
     out: dict[str, list[float]] = {}
     for line in md.splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
@@ -103,6 +122,32 @@ def parse_indices(md: str) -> dict[str, list[float]]:
     return out
 
 
+def parse_robot_indices(md: str) -> dict[str, dict[str, float]]:
+    """The rows of an N-robot indices.md (header ``| run | window [s] | robot | e_ii (q1) |
+    …``, one row per run, window and robot, and a ``mean`` row): run name -> {column:
+    value}, the columns of :func:`index_columns`. The master's window "A–B" becomes the label
+    of (A, B), so the columns are those of the case's windows."""
+    lines = [line.strip() for line in md.splitlines() if line.strip().startswith("|")]
+    if not lines:
+        return {}
+    head = [c.strip() for c in lines[0].strip("|").split("|")]
+    if head[:3] != ["run", "window [s]", "robot"]:
+        raise ValueError(f"indices.md: not an N-robot table: {lines[0]}")
+    signals = [_ROBOT_HEADINGS[re.sub(r" \(q[0-9]\)$", "", h)] for h in head[3:]]
+    out: dict[str, dict[str, float]] = {}
+    for line in lines[1:]:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if cells[0].startswith("-"):
+            continue
+        run, window, robot, values = cells[0], cells[1], cells[2], cells[3:]
+        a, b = (float(x) for x in window.split("–"))
+        who = "mean" if robot == "mean" else f"robot{int(robot)}"
+        row = out.setdefault(run, {})
+        for name, v in zip(signals, values, strict=True):
+            row[f"{who}.{name}@{window_label((a, b))}"] = float(v)
+    return out
+
+
 def signal_checks(csv_path: pathlib.Path) -> dict[str, float]:
     """s_max, e_max and theta_ratio (see the module doc) from a run's signals.csv."""
     with open(csv_path, newline="") as f:
@@ -111,8 +156,8 @@ def signal_checks(csv_path: pathlib.Path) -> dict[str, float]:
     col = {n: i for i, n in enumerate(head)}
     t_end = data[-1][0]
     tail = [r for r in data if r[0] >= 0.75 * t_end] or data[-1:]
-    s_cols = [col[f"controller{i}.s[{j}]"] for i in (1, 2) for j in range(1, 5)]
-    e_cols = [col[f"controller{i}.e[{j}]"] for i in (1, 2) for j in range(1, 5)]
+    s_cols = [i for n, i in col.items() if re.fullmatch(r"controller[0-9]+\.s\[[1-4]\]", n)]
+    e_cols = [i for n, i in col.items() if re.fullmatch(r"controller[0-9]+\.e\[[1-4]\]", n)]
     th_cols = [i for n, i in col.items() if ".theta_hat[" in n]
     s_max = max(abs(r[c]) for r in tail for c in s_cols)
     e_max = max(abs(r[c]) for r in data for c in e_cols)
@@ -144,9 +189,10 @@ def run_case(case: dict[str, Any], cosim: str | None = None, fmus: str | None = 
     cosim = str(cosim or default_cosim())
     fmus = str(fmus or default_fmus())
     name, text, windows = build_scenario(case)
+    robots = robot_count(text)
     row: dict[str, Any] = {"id": case.get("id", 0), "scenario": case["scenario"],
                            "variant": case.get("variant") or "", **case.get("params", {})}
-    cols = index_columns(windows)
+    cols = index_columns(windows, robots)
     with tempfile.TemporaryDirectory(prefix="cft_tune_") as tmp:
         path = pathlib.Path(tmp) / f"{name}.toml"
         path.write_text(text)
@@ -157,10 +203,17 @@ def run_case(case: dict[str, Any], cosim: str | None = None, fmus: str | None = 
         out = pathlib.Path(tmp) / name
         if proc.returncode == 0:
             row["status"], row["fail_time"], row["message"] = "ok", math.nan, ""
-            values = parse_indices((out / "indices.md").read_text()).get(name, [])
-            if len(values) != len(cols):
-                raise RuntimeError(f"{name}: expected {len(cols)} indices, got {values}")
-            row.update(zip(cols, values))
+            md = (out / "indices.md").read_text()
+            if robots == 2:
+                values = parse_indices(md).get(name, [])
+                if len(values) != len(cols):
+                    raise RuntimeError(f"{name}: expected {len(cols)} indices, got {values}")
+                row.update(zip(cols, values))
+            else:
+                table = parse_robot_indices(md).get(name, {})
+                if sorted(table) != sorted(cols):
+                    raise RuntimeError(f"{name}: expected the indices {cols}, got {sorted(table)}")
+                row.update((c, table[c]) for c in cols)
             row.update(signal_checks(out / name / "signals.csv"))
         else:
             err = proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else f"exit {proc.returncode}"
