@@ -19,7 +19,7 @@ needs no Python; regenerate it with
 
     .venv/bin/python -m tools.dynamics_codegen            # from the repository root
 
-(it takes about a minute: the Christoffel symbols are differentiated symbolically).
+(it takes a few seconds: the Christoffel symbols are differentiated symbolically).
 """
 
 from __future__ import annotations
