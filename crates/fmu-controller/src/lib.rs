@@ -1,5 +1,5 @@
-//! `fmu-controller`: the controller of one CFT robot as an FMI 2.0 Co-Simulation FMU (model
-//! identifier `cft_controller`, model name "CFT adaptive mutual synchronization
+//! `fmu-controller`: the controller of one CFT robot as an FMI 2.0 and FMI 3.0 Co-Simulation
+//! FMU (model identifier `cft_controller`, model name "CFT adaptive mutual synchronization
 //! controller").
 //!
 //! The laws are cft-control's (chapters 3–5 of the report): the mutual synchronization
@@ -9,7 +9,7 @@
 //! running error indices of eq. 4.7. The variable table is [`INTERFACE`]
 //! ([`interface`]); parameters map onto `cft_control::Config` in [`settings`]; the
 //! [`Model`](fmi2_slave::Model) implementation is [`model`]; the FMI functions come from
-//! `fmi2_slave::export_fmi2!`.
+//! `fmi2_slave::export_fmi2!` (feature `export`) or `fmi3_slave::export_fmi3!` (`export3`).
 //!
 //! # Inputs and neighbours
 //!

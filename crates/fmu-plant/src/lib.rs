@@ -1,4 +1,4 @@
-//! `fmu-plant`: one CFT robot as an FMI 2.0 Co-Simulation FMU (model identifier
+//! `fmu-plant`: one CFT robot as an FMI 2.0 and FMI 3.0 Co-Simulation FMU (model identifier
 //! `cft_plant`).
 //!
 //! The plant is eq. 2.2, `M(q) q̈ + C(q, q̇) q̇ + g(q) + f(q̇) = τ`, with M, C, g, f of
@@ -8,7 +8,7 @@
 //! embedded Runge–Kutta pair ([`integrator`]: Bogacki–Shampine 3(2) by default, Dormand–Prince
 //! 5(4) on request); `q_meas` is the encoder reading of §2.1
 //! ([`encoder`]). The variable table is [`INTERFACE`]; the FMI functions come from
-//! `fmi2_slave::export_fmi2!`.
+//! `fmi2_slave::export_fmi2!` (feature `export`) or `fmi3_slave::export_fmi3!` (`export3`).
 //!
 //! Modules: [`interface`] (variable table, defaults), [`plant`] (the [`Model`](fmi2_slave::Model)
 //! implementation and the right-hand side), [`integrator`], [`encoder`], `serial` (FMU-state
