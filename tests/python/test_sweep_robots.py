@@ -4,7 +4,8 @@ topologies (variants) and a constant k of 0 or 0.3, four 4 s runs on a Dask Loca
 master wrote in its own indices.md (read here cell by cell, kept with each run's output), the
 signal checks must cover every robot's controller, and the numbers must behave as the
 physics says: without coupling the topology changes nothing but e_sync (the sum over more
-neighbours), and k = 0.3 pulls the robots towards their mean.
+neighbours), and k = 0.3 pulls the robots towards their mean. And the tuner takes an N-robot
+objective (mean.d_i) on a tiny search over k.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import pathlib
 
 import pytest
 
-from tools.tuning import plots, runner, sweep
+from tools.tuning import plots, runner, sweep, tune
 
 N = 4
 WINDOW = "2-4"
@@ -156,3 +157,21 @@ def test_the_stability_map_of_an_n_robot_sweep_is_a_png(swept, tmp_path):
     rows, _ = swept
     plots.stability_map(rows, tmp_path / "map.png")
     assert (tmp_path / "map.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_tuner_minimises_an_n_robot_objective(tmp_path, cosim, fmu_dir):
+    (tmp_path / "ring-4.toml").write_text(SCENARIO)
+    spec = {"scenario": str(tmp_path / "ring-4.toml"), "variant": "ring", "duration": 2.0,
+            "windows": [[1.0, 2.0]], "record_every": 200, "objective": ["mean.d_i"],
+            "batch": 2, "generations": 2, "seed": 2, "params": {"k": {"low": 0.01, "high": 0.4}}}
+    with sweep.dask_client(workers=2, threads=1) as client:
+        rows = tune.search(client, spec, cosim, str(fmu_dir))
+    assert len(rows) == 4 and rows[0]["role"] == "baseline"
+    for r in rows:
+        assert r["stable"] and r["objective"] == r["mean.d_i@1-2"], r
+    best = tune.best_row(rows)
+    # the baseline is uncoupled (k = 0): any k of the search pulls the robots together (k up
+    # to 0.4: the chapter-3 law's bound ≈ 2/λ_max = 0.5 of the ring's Laplacian is above it)
+    assert best["objective"] < rows[0]["objective"], best
+    with pytest.raises(ValueError, match="objective"):
+        tune.search(None, {**spec, "objective": ["mean.e21"]})

@@ -19,7 +19,7 @@ A tuning file (TOML)::
     variant = "adaptive"
     duration = 250.0
     windows = [[200.0, 250.0]]
-    objective = ["e11", "e22", "e21"]   # summed over the last window
+    objective = ["e11", "e22", "e21"]   # summed over the last window; N robots: e.g. "mean.d_i"
     batch = 6
     generations = 7
     sigma = 0.25
@@ -42,12 +42,15 @@ from __future__ import annotations
 
 import math
 import random
+import re
 from dataclasses import dataclass
 from typing import Any, Callable
 
 from . import runner, sweep
 
 INDEX_SIGNALS = runner.INDEX_SIGNALS
+#: An objective name of an N-robot scenario: robot<i>.<signal> or mean.<signal>.
+_ROBOT_OBJECTIVE = re.compile(r"(robot[1-9][0-9]*|mean)\.(" + "|".join(runner.ROBOT_SIGNALS) + ")")
 
 
 @dataclass
@@ -106,8 +109,10 @@ def search(client: Any, spec: dict[str, Any], cosim: str | None = None, fmus: st
     """Every evaluation of the search, with `generation`, `role` and `objective` columns."""
     params = parse_params(spec)
     signals = list(spec.get("objective", ["e11", "e22", "e21"]))
-    if not set(signals) <= set(INDEX_SIGNALS):
-        raise ValueError(f"objective: expected names of {INDEX_SIGNALS}, got {signals}")
+    if not all(s in INDEX_SIGNALS or _ROBOT_OBJECTIVE.fullmatch(s) for s in signals):
+        raise ValueError(f"objective: expected names of {INDEX_SIGNALS} (two robots) or "
+                         f"robot<i>.<signal> / mean.<signal> with a signal of {runner.ROBOT_SIGNALS} "
+                         f"(N robots), got {signals}")
     window = last_window(spec)
     batch = int(spec.get("batch", 6))
     generations = int(spec.get("generations", 6))
