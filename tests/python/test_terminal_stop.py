@@ -6,8 +6,8 @@ refuses that step with fmi2Discard and answers fmi2Terminated = true, so fmpy's
 `simulate_fmu` (which asks fmi2GetBooleanStatus(fmi2Terminated) after a discard) ends the
 run at the last accepted time instead of calling fmi2DoStep again and failing with fmi2Error.
 
-The optional tools of `test_reference_tools.py` check the same with fmusim and the FMI
-Compliance Checker.
+The optional tools check the same with fmusim (`test_reference_tools.py`) and the FMI
+Compliance Checker (`test_compliance_checker.py`).
 """
 
 import os
