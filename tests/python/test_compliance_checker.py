@@ -9,8 +9,11 @@ What these tests pin:
   the checker or from the FMU through its logger), a CSV file on the 0.5 ms grid with finite
   values; the plant's file agrees with fmpy's `simulate_fmu` of the same FMU with the same
   settings, and a 1 % change of one Table B.1 parameter in the fmpy run breaks that agreement.
-  The plant (robot 1, tau = 0) runs to 0.6 s: unactuated, it falls until its inertia matrix
-  is nearly singular at 0.6546 s, where no master with a fixed step can go on.
+  The plant (robot 1, tau = 0) runs to 0.6 s here: unactuated, it falls until its inertia
+  matrix is nearly singular at 0.6546 s, where its integrator's step collapses.
+- that collapse is a terminal refusal: run to 1 s, the plant refuses the step from 0.6545 s
+  with fmi2Discard and fmi2Terminated = true (no smaller communication step gets past that
+  instant), and the checker ends the simulation there as a success (exit status 0).
 - the terminal refusal: robot 1 pushed by tau[4] = -30 N.m (from an input file) reaches a
   configuration where M(q) is not positive definite; the plant refuses the step from
   0.2485 s with fmi2Discard and fmi2Terminated = true, and the checker ends the simulation
@@ -182,6 +185,26 @@ def test_checker_ends_the_run_at_the_plants_terminal_refusal_without_an_error(
     # fmpy repeats its last row too (at 0.2485 s): compare the rows up to 0.2485 s.
     worst = disagreement(run, result, n=len(run.table) - 1)
     assert max(worst.values()) < AGREE, worst
+
+
+def test_checker_ends_the_unactuated_plant_where_its_integrator_step_collapses(
+        tmp_path, fmu_dir):
+    fmu = fmu_dir / "cft_plant.fmu"
+    run = Run(tmp_path, fmu, stop_time=1.0)
+    assert run.returncode == 0, run.problems
+    assert len(run.problems) == 1, run.problems
+    refusal = run.problems[0]
+    # The checker sums its steps, so the refused step starts at 0.6545 s up to rounding.
+    start = re.search(r"\[FMU status:Discard\] fmi2DoStep: step from (\S+) to", refusal)
+    assert start and abs(float(start.group(1)) - 0.6545) < 1e-12, refusal
+    assert "step size fell" in refusal and "fmi2Terminated is now true" in refusal, refusal
+    assert "FMU requests to terminate simulation at time 0.6545" in run.log, run.log
+    assert "Simulation finished successfully at time 0.6545" in run.log, run.log
+    assert "Checker reported:\n\t0 Warning(s)\n\t0 Error(s)" in run.log, run.log
+    # Up to the last accepted time, then the checker's repeated row at the refused step's end.
+    assert_on_the_grid(run.column("time"), 0.6550)
+    np.testing.assert_array_equal(run.table[-1, 1:], run.table[-2, 1:])
+    assert np.all(np.isfinite(run.table))
 
 
 def test_checker_cannot_set_the_fixed_parameter_robot_which_the_plant_refuses_after_start(

@@ -142,12 +142,14 @@ pub enum StepError<E: std::error::Error + 'static> {
          (last step size {h:e} s, largest error in state component {component})"
     )]
     TooManySubsteps { t: f64, max_substeps: u32, h: f64, component: usize },
-    /// The step size fell below the resolution of the time axis.
+    /// The step size fell below the resolution of the time axis: after `rejected` internal
+    /// steps of this call were rejected for their error (the integrator shrank its step to
+    /// the wall), or at once (`rejected` = 0: the span to integrate is itself that short).
     #[error(
         "at t = {t} s: the step size {h:e} s is too small to meet the tolerance \
-         (largest error in state component {component})"
+         (largest error in state component {component}, {rejected} rejected steps)"
     )]
-    StepTooSmall { t: f64, h: f64, component: usize },
+    StepTooSmall { t: f64, h: f64, component: usize, rejected: u32 },
 }
 
 /// An explicit FSAL pair with `S` stages: stage `S − 1` is evaluated at the new solution
@@ -311,7 +313,7 @@ impl Integrator {
             let last = pieces <= 1.0;
             let h = if last { remaining } else { remaining / pieces };
             if h <= f64::EPSILON * t.abs().max(1.0) * 4.0 {
-                return Err(StepError::StepTooSmall { t, h, component });
+                return Err(StepError::StepTooSmall { t, h, component, rejected });
             }
             if accepted + rejected >= settings.max_substeps {
                 return Err(StepError::TooManySubsteps {

@@ -131,9 +131,17 @@ pub const INTERFACE: Interface = Interface {
             terminal: true,
         },
         StepRefusal {
+            cause: "the integrator's step size fell to the resolution of the time axis \
+                without meeting its tolerance (rel_tol, abs_tol) inside the communication \
+                step: the dynamics are too stiff to integrate at that state, whatever the \
+                communication step (robot 1 with tau = 0 reaches such a state, M(q) close to \
+                singular, after about 0.65 s)",
+            terminal: true,
+        },
+        StepRefusal {
             cause: "the integrator could not meet its tolerance (rel_tol, abs_tol) within \
-                max_substeps internal steps, or its step size fell to the resolution of the \
-                time axis",
+                max_substeps internal steps, or the communication step itself is no longer \
+                than the integrator's resolution",
             terminal: false,
         },
     ],

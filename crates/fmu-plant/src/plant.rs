@@ -5,8 +5,9 @@
 //!
 //! State `x = [q; q̇]` (8 components, joint order q1, q2, q4, q5). The right-hand side is
 //! written once, [`PlantModel::ode`]. A step that leaves the valid model (M not positive
-//! definite, a non-finite derivative) returns `ModelError::Terminal` (no smaller step can
-//! repair it: fmi2Terminated becomes true), one whose tolerance cannot be met within
+//! definite, a non-finite derivative, an internal step that shrinks to the resolution of the
+//! time axis without meeting the tolerance) returns `ModelError::Terminal` (no smaller step
+//! can repair it: fmi2Terminated becomes true), one whose tolerance cannot be met within
 //! `max_substeps` returns `ModelError::Discard` (a smaller step may succeed); both with a
 //! message naming the time, the joint and the cause, and the instance keeps the state it had
 //! at the start of the step ([`refusal_is_terminal`]).
@@ -331,7 +332,7 @@ impl PlantModel {
                 Num(*t),
                 component(*c)
             ),
-            StepError::StepTooSmall { t, h, component: c } => format!(
+            StepError::StepTooSmall { t, h, component: c, .. } => format!(
                 "at t = {} s: the internal step size fell to {h:.3e} s without meeting the \
                  tolerance (largest error in {})",
                 Num(*t),
@@ -348,15 +349,27 @@ impl Default for PlantModel {
     }
 }
 
-/// Whether a refused step is one that no smaller step can repair (`ModelError::Terminal`:
-/// fmi2Terminated becomes true): the model is not valid at a state the step reaches — M(q)
-/// not positive definite or non-finite dynamics (`Rhs`), a non-finite derivative
-/// (`NonFinite`). A tolerance that was not met (`TooManySubsteps`, `StepTooSmall`) is a
-/// `ModelError::Discard`: a smaller communication step may succeed.
+/// Whether a refused step is one that no smaller step can repair
+/// (`ModelError::Terminal`: fmi2Terminated becomes true):
+///
+/// - the model is not valid at a state the step reaches: M(q) not positive definite or
+///   non-finite dynamics (`Rhs`), a non-finite derivative (`NonFinite`);
+/// - the integrator shrank its own step, after rejecting steps of this call for their
+///   error, to the resolution of the time axis without meeting the tolerance
+///   (`StepTooSmall` with `rejected` > 0). That wall is where the state is, not where the
+///   communication step ends: a smaller communication step from the same point meets it at
+///   the same instant (robot 1 with tau = 0 reaches it at t ≈ 0.6546 s, where M(q) is close
+///   to singular, with communication steps of 5e-4, 1e-5 and 1e-6 s alike).
+///
+/// A tolerance that was not met within `max_substeps` internal steps (`TooManySubsteps`) is a
+/// `ModelError::Discard`: a smaller communication step needs fewer of them and may succeed.
+/// So is a span that is itself no longer than the integrator's resolution (`StepTooSmall`
+/// before any rejection): a longer communication step may succeed.
 pub fn refusal_is_terminal(e: &StepError<OdeError>) -> bool {
     match e {
         StepError::Rhs { .. } | StepError::NonFinite { .. } => true,
-        StepError::TooManySubsteps { .. } | StepError::StepTooSmall { .. } => false,
+        StepError::StepTooSmall { rejected, .. } => *rejected > 0,
+        StepError::TooManySubsteps { .. } => false,
     }
 }
 

@@ -2,11 +2,12 @@
 //! fmi2DoStep returns fmi2Discard, fmi2GetBooleanStatus(fmi2Terminated) answers
 //!
 //! - fmi2True when no smaller step can repair the refusal (the plant leaves its valid model:
-//!   M(q) not positive definite; the controller's state or trajectory is no longer finite),
+//!   M(q) not positive definite; its integrator's step collapses to the resolution of the
+//!   time axis; the controller's state or trajectory is no longer finite),
 //!   so that fmusim, fmpy's `simulate_fmu` or the FMI Compliance Checker end the run there
 //!   with fmi2Terminate instead of calling fmi2DoStep again;
 //! - fmi2False when a smaller step may succeed (the plant's integrator could not meet its
-//!   tolerance), and the message says so.
+//!   tolerance within `max_substeps` internal steps), and the message says so.
 //!
 //! The same holds for the inputs of the controller: τ not finite for the inputs just set is
 //! a refusal of those inputs (fmi2SetReal → fmi2Discard), not of a step.
@@ -56,6 +57,41 @@ fn robot_2_unactuated_ends_at_its_first_refused_step_with_fmi2_terminated_true()
     assert_eq!(plant.real_status(fmi2LastSuccessfulTime), (fmi2OK, t));
     // The clean end a generic master takes.
     assert_eq!(plant.terminate(), fmi2OK, "{:?}", plant.log().all());
+}
+
+/// The instant named in a refusal message: the number after its first "at t = ".
+fn instant_in(message: &str) -> f64 {
+    let rest = &message[message.find("at t = ").expect("the message names an instant") + 7..];
+    let end = rest.find(' ').unwrap_or(rest.len());
+    rest[..end].parse().unwrap_or_else(|_| panic!("no instant in {message:?}"))
+}
+
+#[test]
+fn an_integrator_step_that_collapses_is_terminal_whatever_the_communication_step() {
+    // Robot 1 with tau = 0 falls until M(q) is close to singular (about 0.6546 s): there the
+    // integrator shrinks its step to the resolution of the time axis without meeting its
+    // tolerance. A smaller communication step meets the same wall at the same instant, so
+    // the refusal must end the run (fmi2Terminated = true), not invite a smaller step.
+    let mut walls = Vec::new();
+    for h in [5e-4, 1e-5] {
+        let plant = Instance::new(PLANT.fmu(), "robot1-tau0", true).expect("instantiates");
+        plant.initialize(0.0);
+        let (t, status) = step_until_refused(&plant, h, 2.0);
+        assert_eq!(status, fmi2Discard, "h = {h}: {:?}", plant.log().all());
+        assert_eq!(terminated(&plant), (fmi2OK, fmi2True), "h = {h}, refused at t = {t}");
+        let message = plant.messages(fmi2Discard).pop().expect("the refusal is logged");
+        assert!(
+            message.contains("step size fell") && message.contains("fmi2Terminated"),
+            "{message}"
+        );
+        let wall = instant_in(&message);
+        assert!(t <= wall && wall < t + h, "h = {h}: the wall {wall} is not in [{t}, {t} + h]");
+        assert_eq!(plant.real_status(fmi2LastSuccessfulTime), (fmi2OK, t));
+        assert_eq!(plant.terminate(), fmi2OK, "{:?}", plant.log().all());
+        walls.push(wall);
+    }
+    assert!((0.65..0.66).contains(&walls[0]), "{walls:?}");
+    assert!((walls[0] - walls[1]).abs() < 1e-9, "the wall moved with the step: {walls:?}");
 }
 
 #[test]
