@@ -88,7 +88,7 @@ impl Fmu {
     /// Loads (unpacks) `path`, an FMI 3.0 FMU.
     pub fn load(path: &Path) -> Result<Fmu, SlaveError> {
         let load = |message: String| SlaveError::Load { path: path.display().to_string(), message };
-        let archive = without_float_units(path).map_err(load)?;
+        let archive = crate::fmi3_schema::readable_archive(path).map_err(load)?;
         let import: Fmi3Import = fmi::import::new(std::io::Cursor::new(archive))
             .map_err(|source| load(source.to_string()))?;
         let mut arrays = Vec::new();
@@ -192,60 +192,6 @@ impl Fmu {
             vrs: Vec::new(),
         })
     }
-}
-
-/// The archive at `path`, in memory, with the `unit` attribute of every `<Float64>` removed
-/// from its modelDescription.xml: the `fmi` crate's FMI 3.0 schema (fmi-schema 0.8) parses
-/// strictly and does not know that attribute of the standard (FMI 3.0 §2.4.7.4), so it would
-/// refuse the file. The master needs no units; everything else is passed on unchanged.
-fn without_float_units(path: &Path) -> Result<Vec<u8>, String> {
-    use std::io::{Read, Write};
-    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
-    let mut zin = zip::ZipArchive::new(file).map_err(|e| e.to_string())?;
-    let mut out = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
-    for i in 0..zin.len() {
-        let mut entry = zin.by_index(i).map_err(|e| e.to_string())?;
-        let name = entry.name().map_err(|e| e.to_string())?.into_owned();
-        let mut bytes = Vec::new();
-        entry.read_to_end(&mut bytes).map_err(|e| e.to_string())?;
-        if name == "modelDescription.xml" {
-            bytes = strip_float_units(&bytes)?;
-        }
-        let options = zip::write::SimpleFileOptions::default()
-            .compression_method(zip::CompressionMethod::Stored)
-            .unix_permissions(entry.unix_mode().unwrap_or(0o644));
-        out.start_file(name, options).map_err(|e| e.to_string())?;
-        out.write_all(&bytes).map_err(|e| e.to_string())?;
-    }
-    Ok(out.finish().map_err(|e| e.to_string())?.into_inner())
-}
-
-/// `xml` with the `unit` attribute of every `Float64` element removed.
-fn strip_float_units(xml: &[u8]) -> Result<Vec<u8>, String> {
-    use quick_xml::events::{BytesStart, Event};
-    let mut reader = quick_xml::Reader::from_reader(xml);
-    let mut writer = quick_xml::Writer::new(Vec::new());
-    let strip = |e: &BytesStart| -> Result<BytesStart<'static>, String> {
-        let mut copy = BytesStart::new(e.name().into_inner().to_string());
-        for a in e.attributes() {
-            let a = a.map_err(|e| e.to_string())?;
-            if a.key.into_inner() != "unit" {
-                copy.push_attribute(a);
-            }
-        }
-        Ok(copy)
-    };
-    loop {
-        let event = reader.read_event().map_err(|e| e.to_string())?;
-        let event = match event {
-            Event::Eof => break,
-            Event::Start(e) if e.name().into_inner() == "Float64" => Event::Start(strip(&e)?),
-            Event::Empty(e) if e.name().into_inner() == "Float64" => Event::Empty(strip(&e)?),
-            other => other,
-        };
-        writer.write_event(event).map_err(|e| e.to_string())?;
-    }
-    Ok(writer.into_inner())
 }
 
 fn other_name(v: &Variable) -> String {

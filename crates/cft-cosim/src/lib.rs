@@ -10,6 +10,7 @@
 
 pub mod fmi2;
 pub mod fmi3;
+pub mod fmi3_schema;
 pub mod fmu_log;
 pub mod index;
 pub mod interrupt;
