@@ -1,5 +1,6 @@
 //! The win64 binaries run for real: a Windows build of a small C master
-//! (`tests/wine/cosim.c`, built with `zig cc -target x86_64-windows-gnu`) runs 10 s of the
+//! (`tests/wine/cosim.c` for FMI 2.0, `tests/wine/cosim3.c` for FMI 3.0, the same master in
+//! each standard's calls, built with `zig cc -target x86_64-windows-gnu`) runs 10 s of the
 //! 2+2 system (robots 1 and 2, their controllers, defaults, 0.5 ms) from the win64 DLLs of
 //! the packaged FMUs under wine, and the same C code built for Linux runs it from the linux64
 //! binaries. The two runs must agree:
@@ -10,17 +11,23 @@
 //! - with the default encoder (quantized positions) over the first second; later a last-bit
 //!   difference decides an encoder count and the runs part (printed, not asserted).
 //!
+//! The FMI 3.0 FMUs (`<fmus>/fmi3/`, `binaries/x86_64-windows`, `binaries/x86_64-linux`) are
+//! run the same way and must also print, bit for bit, what the FMI 2.0 FMUs print on the
+//! same platform (the same model code behind both ABIs): FMI 3.0 under wine what FMI 2.0
+//! under wine prints, FMI 3.0 on Linux what FMI 2.0 on Linux prints.
+//!
 //! Wine is Debian's `wine64` (`scripts/setup.sh` installs it), or the program named by
-//! `$CFT_WINE`. Without wine the test prints that it was skipped and why. Debian 12's wine
+//! `$CFT_WINE`. Without wine the tests print that they were skipped and why. Debian 12's wine
 //! 8.0 has no `bcryptprimitives.dll`, which Rust's std imports (`ProcessPrng`): a test-only
 //! stand-in (`tests/wine/bcryptprimitives.c`) is built next to the FMU's DLL; real Windows
-//! needs none and no FMU ships it.
+//! needs none and no FMU ships it. The runs under wine take one at a time (one wine prefix).
 
 use fmu_pack::build::{Tools, cross_venv};
-use fmu_pack::platform::WIN64;
+use fmu_pack::platform::{LINUX64, WIN64};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::Mutex;
 
 fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -99,88 +106,164 @@ fn largest_difference(a: &[Vec<f64>], b: &[Vec<f64>], until: f64) -> (f64, f64) 
     (q, tau)
 }
 
-#[test]
-fn the_win64_binaries_under_wine_run_the_2_plus_2_system_like_linux64() {
-    let Some(wine) = find_wine() else {
-        eprintln!(
-            "SKIPPED: no wine found (CFT_WINE, wine64/wine on PATH, /usr/lib/wine/wine64): the \
-             win64 binaries were NOT run. Install Debian's wine64 (bash scripts/setup.sh)."
-        );
-        return;
-    };
-    let root = workspace_root();
-    let tools = Tools::discover(&cross_venv(&root), &[&WIN64]).expect("zig (scripts/setup.sh)");
-    let zig = tools.ziglang.expect("zig").join("zig");
+/// The FMI version of a run: which FMUs, binaries, master and value references.
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Fmi {
+    Two,
+    Three,
+}
 
-    let work = Path::new(env!("CARGO_TARGET_TMPDIR")).join("wine-cosim");
-    let _ = std::fs::remove_dir_all(&work);
-    let (win, linux) = (work.join("win64"), work.join("linux64"));
-    std::fs::create_dir_all(&win).unwrap();
-    std::fs::create_dir_all(&linux).unwrap();
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/wine");
-    let cosim_c = src.join("cosim.c").display().to_string();
-    let shim_c = src.join("bcryptprimitives.c").display().to_string();
-    let exe = win.join("cosim.exe").display().to_string();
-    let elf = linux.join("cosim").display().to_string();
-    let shim = win.join("bcryptprimitives.dll").display().to_string();
-    zig_cc(&zig, &["-target", "x86_64-windows-gnu", "-O2", "-o", &exe, &cosim_c]);
-    zig_cc(
-        &zig,
-        &["-target", "x86_64-windows-gnu", "-O2", "-shared", "-o", &shim, &shim_c, "-ladvapi32"],
-    );
-    zig_cc(&zig, &["-target", "x86_64-linux-gnu", "-O2", "-o", &elf, &cosim_c, "-ldl"]);
-
-    let (plant, controller) = (&fmu_plant::INTERFACE, &fmu_controller::INTERFACE);
-    for (iface, dir, folder, ext) in [
-        (plant, &win, "win64", "dll"),
-        (controller, &win, "win64", "dll"),
-        (plant, &linux, "linux64", "so"),
-        (controller, &linux, "linux64", "so"),
-    ] {
-        let id = iface.model_identifier;
-        let fmu = fmu_dir().join(format!("{id}.fmu"));
-        extract(&fmu, &format!("binaries/{folder}/{id}.{ext}"), &dir.join(format!("{id}.{ext}")));
+impl Fmi {
+    fn fmu(self, id: &str) -> PathBuf {
+        match self {
+            Fmi::Two => fmu_dir().join(format!("{id}.fmu")),
+            Fmi::Three => fmu_dir().join("fmi3").join(format!("{id}.fmu")),
+        }
     }
 
-    let steps = "20000"; // 10 s at 0.5 ms
-    let vrs: Vec<String> = [
-        plant.vr("robot"),
-        plant.vr("tau"),
-        plant.vr("q_meas"),
-        plant.vr("q"),
-        controller.vr("robot"),
-        controller.vr("q"),
-        controller.vr("q_other"),
-        controller.vr("tau"),
-    ]
-    .iter()
-    .map(u32::to_string)
-    .collect();
-    let ideal_encoder: Vec<String> =
-        (0..4).map(|j| format!("{}=0", plant.vr("encoder_resolution") + j)).collect();
-    // Both masters get the libraries as paths: "<id>.dll" beside the .exe (Windows searches
-    // the executable's folder; the shim sits there too), "<dir>/<id>.so" for dlopen.
-    let run = |program: &Path, runner: Option<&Path>, dir: &Path, extra: &[String]| {
-        let lib = |id: &str| match runner {
-            Some(_) => format!("{id}.dll"),
-            None => dir.join(format!("{id}.so")).display().to_string(),
-        };
-        let mut cmd = match runner {
-            Some(w) => {
-                let mut c = Command::new(w);
-                c.arg(program)
-                    .env("WINEPREFIX", Path::new(env!("CARGO_TARGET_TMPDIR")).join("wineprefix"))
-                    .env("WINEDEBUG", "-all");
-                c
+    /// The binaries' folders under `binaries/`: (win64, linux64).
+    fn folders(self) -> (&'static str, &'static str) {
+        match self {
+            Fmi::Two => (WIN64.fmi2_folder, LINUX64.fmi2_folder),
+            Fmi::Three => (WIN64.slices[0].fmi3_tuple, LINUX64.slices[0].fmi3_tuple),
+        }
+    }
+
+    fn master_source(self) -> &'static str {
+        match self {
+            Fmi::Two => "cosim.c",
+            Fmi::Three => "cosim3.c",
+        }
+    }
+
+    fn vr(self, iface: &model_description::Interface, name: &str) -> u32 {
+        match self {
+            Fmi::Two => iface.vr(name),
+            Fmi::Three => iface.vr3(name),
+        }
+    }
+
+    fn token(self, iface: &model_description::Interface) -> String {
+        match self {
+            Fmi::Two => iface.guid(),
+            Fmi::Three => iface.instantiation_token(),
+        }
+    }
+
+    /// The master's trailing arguments for `encoder_resolution` = 0 on both plants: its four
+    /// FMI 2.0 elements, or the FMI 3.0 array (cosim3 sets all four elements).
+    fn ideal_encoder(self) -> Vec<String> {
+        let plant = &fmu_plant::INTERFACE;
+        match self {
+            Fmi::Two => {
+                (0..4).map(|j| format!("{}=0", plant.vr("encoder_resolution") + j)).collect()
             }
-            None => Command::new(program),
+            Fmi::Three => vec![format!("{}=0", plant.vr3("encoder_resolution"))],
+        }
+    }
+}
+
+/// One wine run at a time: the runs share one wine prefix, and the machine's cores.
+static WINE_RUNS: Mutex<()> = Mutex::new(());
+
+/// The C master built for Windows and Linux and the packaged binaries of one FMI version
+/// beside them, in `<tmp>/<name>/{win64,linux64}`.
+struct Harness {
+    fmi: Fmi,
+    wine: PathBuf,
+    win: PathBuf,
+    linux: PathBuf,
+    exe: PathBuf,
+    elf: PathBuf,
+}
+
+impl Harness {
+    fn prepare(name: &str, fmi: Fmi, wine: &Path) -> Harness {
+        let root = workspace_root();
+        let tools = Tools::discover(&cross_venv(&root), &[&WIN64]).expect("zig (scripts/setup.sh)");
+        let zig = tools.ziglang.expect("zig").join("zig");
+        let work = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+        let _ = std::fs::remove_dir_all(&work);
+        let (win, linux) = (work.join("win64"), work.join("linux64"));
+        std::fs::create_dir_all(&win).unwrap();
+        std::fs::create_dir_all(&linux).unwrap();
+        let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/wine");
+        let master_c = src.join(fmi.master_source()).display().to_string();
+        let shim_c = src.join("bcryptprimitives.c").display().to_string();
+        let (exe, elf) = (win.join("cosim.exe"), linux.join("cosim"));
+        let shim = win.join("bcryptprimitives.dll").display().to_string();
+        let (exe_s, elf_s) = (exe.display().to_string(), elf.display().to_string());
+        zig_cc(&zig, &["-target", "x86_64-windows-gnu", "-O2", "-o", &exe_s, &master_c]);
+        zig_cc(
+            &zig,
+            &[
+                "-target",
+                "x86_64-windows-gnu",
+                "-O2",
+                "-shared",
+                "-o",
+                &shim,
+                &shim_c,
+                "-ladvapi32",
+            ],
+        );
+        zig_cc(&zig, &["-target", "x86_64-linux-gnu", "-O2", "-o", &elf_s, &master_c, "-ldl"]);
+        let (win_folder, linux_folder) = fmi.folders();
+        for iface in [&fmu_plant::INTERFACE, &fmu_controller::INTERFACE] {
+            let id = iface.model_identifier;
+            for (dir, folder, ext) in [(&win, win_folder, "dll"), (&linux, linux_folder, "so")] {
+                let entry = format!("binaries/{folder}/{id}.{ext}");
+                extract(&fmi.fmu(id), &entry, &dir.join(format!("{id}.{ext}")));
+            }
+        }
+        Harness { fmi, wine: wine.to_path_buf(), win, linux, exe, elf }
+    }
+
+    /// The rows the master prints: on Linux from the .so files, or under wine from the DLLs.
+    fn run(&self, under_wine: bool, extra: &[String]) -> Vec<Vec<f64>> {
+        let (plant, controller) = (&fmu_plant::INTERFACE, &fmu_controller::INTERFACE);
+        let fmi = self.fmi;
+        let vrs: Vec<String> = [
+            fmi.vr(plant, "robot"),
+            fmi.vr(plant, "tau"),
+            fmi.vr(plant, "q_meas"),
+            fmi.vr(plant, "q"),
+            fmi.vr(controller, "robot"),
+            fmi.vr(controller, "q"),
+            fmi.vr(controller, "q_other"),
+            fmi.vr(controller, "tau"),
+        ]
+        .iter()
+        .map(u32::to_string)
+        .collect();
+        // Both masters get the libraries as paths: "<id>.dll" beside the .exe (Windows
+        // searches the executable's folder; the shim sits there too), "<dir>/<id>.so" for
+        // dlopen.
+        let lib = |id: &str| {
+            if under_wine {
+                format!("{id}.dll")
+            } else {
+                self.linux.join(format!("{id}.so")).display().to_string()
+            }
         };
-        cmd.current_dir(dir)
-            .arg(lib(plant.model_identifier))
-            .arg(plant.guid())
+        let (mut cmd, program, _turn) = if under_wine {
+            let mut c = Command::new(&self.wine);
+            c.arg(&self.exe)
+                .current_dir(&self.win)
+                .env("WINEPREFIX", Path::new(env!("CARGO_TARGET_TMPDIR")).join("wineprefix"))
+                .env("WINEDEBUG", "-all");
+            let turn = WINE_RUNS.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+            (c, &self.exe, Some(turn))
+        } else {
+            let mut c = Command::new(&self.elf);
+            c.current_dir(&self.linux);
+            (c, &self.elf, None)
+        };
+        cmd.arg(lib(plant.model_identifier))
+            .arg(fmi.token(plant))
             .arg(lib(controller.model_identifier))
-            .arg(controller.guid())
-            .args([steps, "0.0005", "2000"])
+            .arg(fmi.token(controller))
+            .args(["20000", "0.0005", "2000"]) // 10 s at 0.5 ms, a row per second
             .args(&vrs)
             .args(extra);
         let started = std::time::Instant::now();
@@ -192,24 +275,82 @@ fn the_win64_binaries_under_wine_run_the_2_plus_2_system_like_linux64() {
             out.status,
             String::from_utf8_lossy(&out.stderr)
         );
-        eprintln!("{}: {:.1} s wall", program.display(), started.elapsed().as_secs_f64());
-        rows(&out.stdout)
-    };
-
-    for (what, extra) in [("ideal encoder", &ideal_encoder[..]), ("default encoder", &[][..])] {
-        let on_linux = run(Path::new(&elf), None, &linux, extra);
-        let on_wine = run(Path::new(&exe), Some(&wine), &win, extra);
-        assert_eq!(on_linux.len(), 11, "rows at t = 0, 1, …, 10 s");
-        let (q, tau) = largest_difference(&on_linux, &on_wine, 10.0);
-        let (q1, tau1) = largest_difference(&on_linux, &on_wine, 1.0);
         eprintln!(
-            "{what}: largest |win64 - linux64| over 10 s: q {q:.3e}, tau {tau:.3e}; over the \
-             first second: q {q1:.3e}, tau {tau1:.3e}"
+            "FMI {fmi:?}, {}: {:.1} s wall",
+            if under_wine { "win64 under wine" } else { "linux64" },
+            started.elapsed().as_secs_f64()
         );
-        assert!(q1 <= 1e-9, "{what}: q differs by {q1:e} within the first second");
-        if what == "ideal encoder" {
-            assert!(q <= 1e-9, "{what}: q differs by {q:e} over 10 s");
-            assert!(tau <= 1e-6, "{what}: tau differs by {tau:e} N over 10 s");
-        }
+        let rows = rows(&out.stdout);
+        assert_eq!(rows.len(), 11, "rows at t = 0, 1, …, 10 s");
+        rows
+    }
+}
+
+fn wine_or_skip() -> Option<PathBuf> {
+    let wine = find_wine();
+    if wine.is_none() {
+        eprintln!(
+            "SKIPPED: no wine found (CFT_WINE, wine64/wine on PATH, /usr/lib/wine/wine64): the \
+             win64 binaries were NOT run. Install Debian's wine64 (bash scripts/setup.sh)."
+        );
+    }
+    wine
+}
+
+const ENCODERS: [&str; 2] = ["ideal encoder", "default encoder"];
+
+/// win64 under wine against linux64, the tolerances of the module documentation.
+fn assert_win64_like_linux64(fmi: Fmi, what: &str, on_linux: &[Vec<f64>], on_wine: &[Vec<f64>]) {
+    let (q, tau) = largest_difference(on_linux, on_wine, 10.0);
+    let (q1, tau1) = largest_difference(on_linux, on_wine, 1.0);
+    eprintln!(
+        "FMI {fmi:?}, {what}: largest |win64 - linux64| over 10 s: q {q:.3e}, tau {tau:.3e}; \
+         over the first second: q {q1:.3e}, tau {tau1:.3e}"
+    );
+    assert!(q1 <= 1e-9, "FMI {fmi:?}, {what}: q differs by {q1:e} within the first second");
+    if what == "ideal encoder" {
+        assert!(q <= 1e-9, "FMI {fmi:?}, {what}: q differs by {q:e} over 10 s");
+        assert!(tau <= 1e-6, "FMI {fmi:?}, {what}: tau differs by {tau:e} N over 10 s");
+    }
+}
+
+fn bits(rows: &[Vec<f64>]) -> Vec<Vec<u64>> {
+    rows.iter().map(|r| r.iter().map(|x| x.to_bits()).collect()).collect()
+}
+
+#[test]
+fn the_win64_binaries_under_wine_run_the_2_plus_2_system_like_linux64() {
+    let Some(wine) = wine_or_skip() else { return };
+    let fmi2 = Harness::prepare("wine-cosim", Fmi::Two, &wine);
+    for (what, extra) in ENCODERS.iter().zip([Fmi::Two.ideal_encoder(), Vec::new()]) {
+        let on_linux = fmi2.run(false, &extra);
+        let on_wine = fmi2.run(true, &extra);
+        assert_win64_like_linux64(Fmi::Two, what, &on_linux, &on_wine);
+    }
+}
+
+#[test]
+fn the_fmi3_win64_binaries_under_wine_run_the_2_plus_2_system_like_fmi3_linux64_and_fmi2_win64() {
+    let Some(wine) = wine_or_skip() else { return };
+    let fmi3 = Harness::prepare("wine-cosim3", Fmi::Three, &wine);
+    let fmi2 = Harness::prepare("wine-cosim3-fmi2", Fmi::Two, &wine);
+    for (k, what) in ENCODERS.iter().enumerate() {
+        let (extra3, extra2) = match k {
+            0 => (Fmi::Three.ideal_encoder(), Fmi::Two.ideal_encoder()),
+            _ => (Vec::new(), Vec::new()),
+        };
+        let on_linux = fmi3.run(false, &extra3);
+        let on_wine = fmi3.run(true, &extra3);
+        assert_win64_like_linux64(Fmi::Three, what, &on_linux, &on_wine);
+        assert_eq!(
+            bits(&on_linux),
+            bits(&fmi2.run(false, &extra2)),
+            "{what}: FMI 3.0 = FMI 2.0 on linux64"
+        );
+        assert_eq!(
+            bits(&on_wine),
+            bits(&fmi2.run(true, &extra2)),
+            "{what}: FMI 3.0 = FMI 2.0 under wine"
+        );
     }
 }
