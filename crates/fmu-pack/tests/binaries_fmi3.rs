@@ -5,10 +5,16 @@
 //!   (`x86_64-linux`, `x86_64-windows`, `x86_64-darwin`, `aarch64-darwin`), of that
 //!   architecture;
 //! - each exports exactly the 75 FMI 3.0 functions ([`FMI3_FUNCTIONS`]) and no fmi2 function
-//!   (ELF dynamic symbols, the PE export table, the Mach-O external symbols).
+//!   (ELF dynamic symbols, the PE export table, the Mach-O external symbols; both darwin
+//!   tuples);
+//! - the rules of the FMI 2.0 binaries (tests/binaries.rs, the checks in `common`), since
+//!   these are binaries of their own (the FMU crates built with feature `export3`): the ELF
+//!   needs no glibc symbol version above GLIBC_2.17, the DLL imports only Windows system
+//!   DLLs, every binary is at most 3 MB and stripped, the aarch64-darwin one is signed.
 //!
-//! The stripping, size, glibc and DLL-import rules are the same build's as FMI 2.0's and are
-//! checked on the FMI 2.0 binaries (tests/binaries.rs). A missing FMU is a failure.
+//! A missing FMU is a failure.
+
+mod common;
 
 use fmu_pack::exports::FMI3_FUNCTIONS;
 use fmu_pack::platform::PLATFORMS;
@@ -95,5 +101,48 @@ fn every_fmi3_binary_is_its_tuples_architecture_and_exports_exactly_the_fmi3_fun
         };
         assert_eq!(found, arch, "{entry}");
         assert_eq!(got, want, "{entry}");
+    }
+}
+
+/// The binaries of one extension (`so`, `dll`, `dylib`): one per FMU and tuple of it.
+fn with_extension(extension: &str) -> Vec<(String, &'static str, Vec<u8>)> {
+    let found: Vec<_> = binaries()
+        .into_iter()
+        .filter(|(_, _, e, _)| *e == extension)
+        .map(|(entry, tuple, _, bytes)| (entry, tuple, bytes))
+        .collect();
+    assert!(!found.is_empty(), "no .{extension} binary");
+    found
+}
+
+#[test]
+fn the_fmi3_elf_needs_no_glibc_symbol_version_above_2_17() {
+    for (entry, _, bytes) in with_extension("so") {
+        common::assert_glibc_floor(&entry, &bytes);
+    }
+}
+
+#[test]
+fn the_fmi3_dll_imports_only_windows_system_dlls() {
+    for (entry, _, bytes) in with_extension("dll") {
+        common::assert_imports_only_windows_system_dlls(&entry, &bytes);
+    }
+}
+
+#[test]
+fn every_fmi3_binary_is_stripped_and_small_and_the_aarch64_darwin_one_signed() {
+    for (entry, _, bytes) in with_extension("so") {
+        common::assert_elf_stripped_and_small(&entry, &bytes);
+    }
+    for (entry, _, bytes) in with_extension("dll") {
+        common::assert_dll_stripped_and_small(&entry, &bytes);
+    }
+    let darwin = with_extension("dylib");
+    assert_eq!(darwin.len(), MODEL_IDENTIFIERS.len() * 2, "x86_64-darwin and aarch64-darwin");
+    for (entry, tuple, bytes) in darwin {
+        let signed = common::assert_mach_o_stripped_and_small(&entry, tuple, &bytes);
+        if tuple == "aarch64-darwin" {
+            assert!(signed, "{entry}: the aarch64-darwin binary has no code signature");
+        }
     }
 }
