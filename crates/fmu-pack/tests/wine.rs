@@ -297,7 +297,10 @@ fn wine_or_skip() -> Option<PathBuf> {
     wine
 }
 
-const ENCODERS: [&str; 2] = ["ideal encoder", "default encoder"];
+/// The two cases, with the master's trailing arguments for `fmi`.
+fn encoders(fmi: Fmi) -> [(&'static str, Vec<String>); 2] {
+    [("ideal encoder", fmi.ideal_encoder()), ("default encoder", Vec::new())]
+}
 
 /// win64 under wine against linux64, the tolerances of the module documentation.
 fn assert_win64_like_linux64(fmi: Fmi, what: &str, on_linux: &[Vec<f64>], on_wine: &[Vec<f64>]) {
@@ -314,15 +317,22 @@ fn assert_win64_like_linux64(fmi: Fmi, what: &str, on_linux: &[Vec<f64>], on_win
     }
 }
 
-fn bits(rows: &[Vec<f64>]) -> Vec<Vec<u64>> {
-    rows.iter().map(|r| r.iter().map(|x| x.to_bits()).collect()).collect()
+/// The two runs printed the same rows, bit for bit; else the first value that differs.
+fn assert_same_bits(a: &[Vec<f64>], b: &[Vec<f64>], what: &str) {
+    assert_eq!(a.len(), b.len(), "{what}: the number of rows");
+    for (x, y) in a.iter().zip(b) {
+        assert_eq!(x.len(), y.len(), "{what}: the number of columns");
+        for (k, (u, v)) in x.iter().zip(y).enumerate() {
+            assert!(u.to_bits() == v.to_bits(), "{what}: t = {}, column {k}: {u:e} != {v:e}", x[0]);
+        }
+    }
 }
 
 #[test]
 fn the_win64_binaries_under_wine_run_the_2_plus_2_system_like_linux64() {
     let Some(wine) = wine_or_skip() else { return };
     let fmi2 = Harness::prepare("wine-cosim", Fmi::Two, &wine);
-    for (what, extra) in ENCODERS.iter().zip([Fmi::Two.ideal_encoder(), Vec::new()]) {
+    for (what, extra) in encoders(Fmi::Two) {
         let on_linux = fmi2.run(false, &extra);
         let on_wine = fmi2.run(true, &extra);
         assert_win64_like_linux64(Fmi::Two, what, &on_linux, &on_wine);
@@ -334,23 +344,13 @@ fn the_fmi3_win64_binaries_under_wine_run_the_2_plus_2_system_like_fmi3_linux64_
     let Some(wine) = wine_or_skip() else { return };
     let fmi3 = Harness::prepare("wine-cosim3", Fmi::Three, &wine);
     let fmi2 = Harness::prepare("wine-cosim3-fmi2", Fmi::Two, &wine);
-    for (k, what) in ENCODERS.iter().enumerate() {
-        let (extra3, extra2) = match k {
-            0 => (Fmi::Three.ideal_encoder(), Fmi::Two.ideal_encoder()),
-            _ => (Vec::new(), Vec::new()),
-        };
+    for ((what, extra3), (_, extra2)) in encoders(Fmi::Three).into_iter().zip(encoders(Fmi::Two)) {
         let on_linux = fmi3.run(false, &extra3);
         let on_wine = fmi3.run(true, &extra3);
         assert_win64_like_linux64(Fmi::Three, what, &on_linux, &on_wine);
-        assert_eq!(
-            bits(&on_linux),
-            bits(&fmi2.run(false, &extra2)),
-            "{what}: FMI 3.0 = FMI 2.0 on linux64"
-        );
-        assert_eq!(
-            bits(&on_wine),
-            bits(&fmi2.run(true, &extra2)),
-            "{what}: FMI 3.0 = FMI 2.0 under wine"
-        );
+        let fmi2_linux = fmi2.run(false, &extra2);
+        assert_same_bits(&on_linux, &fmi2_linux, &format!("{what}: FMI 3.0 = FMI 2.0 on linux64"));
+        let fmi2_wine = fmi2.run(true, &extra2);
+        assert_same_bits(&on_wine, &fmi2_wine, &format!("{what}: FMI 3.0 = FMI 2.0 under wine"));
     }
 }
