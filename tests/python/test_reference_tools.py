@@ -234,7 +234,10 @@ def test_fmusim_records_the_falling_fmi3_plant_as_the_fmi2_plant(fmusim, tmp_pat
 
 
 def fmusim_clock(n: int) -> tuple[float, float]:
-    """fmusim's (and fmpy's) communication points: t_n = n * h, the step t_{n+1} - t_n."""
+    """fmusim's (and fmpy's) communication points: t_n = n * h, the step t_{n+1} - t_n. That
+    step is not h in its last bit at 992 of the first 1000 points, and the plant's error
+    control sees it: with the Rust master's steps of exactly h the 2+2 run differs from this
+    one in the last bits (up to 1.6e-9 N in tau over 0.5 s)."""
     return n * H, (n + 1) * H - n * H
 
 
