@@ -262,7 +262,7 @@ impl Unit {
     }
 }
 
-/// A log category (FMI 2.0 §2.2.4).
+/// A log category (FMI 2.0 §2.2.4; the same element in FMI 3.0), described in terms of both.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct LogCategory {
     pub name: &'static str,
@@ -271,14 +271,17 @@ pub struct LogCategory {
 
 /// The log categories every FMU of this project has; the runtime logs under these names.
 pub const STANDARD_LOG_CATEGORIES: &[LogCategory] = &[
-    LogCategory { name: "logStatusWarning", description: "fmi2Warning messages" },
+    LogCategory { name: "logStatusWarning", description: "messages of calls that return Warning" },
     LogCategory {
         name: "logStatusDiscard",
-        description: "fmi2Discard messages: a step was refused",
+        description: "messages of calls that return Discard: a step was refused",
     },
-    LogCategory { name: "logStatusError", description: "fmi2Error messages: a call failed" },
-    LogCategory { name: "logStatusFatal", description: "fmi2Fatal messages" },
-    LogCategory { name: "logCalls", description: "every fmi2 function call, with its arguments" },
+    LogCategory {
+        name: "logStatusError",
+        description: "messages of calls that return Error: a call failed",
+    },
+    LogCategory { name: "logStatusFatal", description: "messages of calls that return Fatal" },
+    LogCategory { name: "logCalls", description: "every FMI function call, with its arguments" },
     LogCategory {
         name: "logModel",
         description: "model events: integrator step control, diagnostics",
