@@ -6,7 +6,9 @@
 //! 1. returns fmi2Error (without logging: there is no logger) for a NULL `fmi2Component`;
 //! 2. checks the state machine ([`crate::state`]): a call in a state where it is not allowed
 //!    is refused with fmi2Error and the log line `"fmi2Xxx called in state Yyy"`;
-//! 3. checks pointer arguments (NULL with a non-zero count is refused with fmi2Error);
+//! 3. checks pointer arguments (NULL with a non-zero count is refused with fmi2Error) and
+//!    fmi2Boolean arguments (anything but 0 and 1 is refused with fmi2Error, fmi2Instantiate
+//!    returns NULL, and the message names the argument);
 //! 4. runs inside the panic firewall (`fmi_runtime::firewall::catch`): a panic is logged as
 //!    `"panic in fmi2Xxx: <message>"`, returns fmi2Error and puts the instance into state
 //!    Error (fmi2Reset or fmi2SetFMUstate recover it). No panic crosses the C boundary.
@@ -194,6 +196,7 @@ pub unsafe fn set_debug_logging<M: Indexed>(
 }
 
 /// fmi2Instantiate: a new instance, or NULL (after logging why, if there is a logger).
+/// `visible` and `loggingOn` must be fmi2Booleans (0 or 1), like every fmi2Boolean argument.
 ///
 /// # Safety
 /// Every string argument is NULL or NUL-terminated; `functions` is NULL or points to a
@@ -224,7 +227,13 @@ pub unsafe fn instantiate<M: Indexed>(
     };
     let name_text = name.map(lossy).unwrap_or_default();
     let outcome = firewall::catch(|| {
-        let mut log = crate::log::sink(callbacks, &name_text, logging_on != fmi2False);
+        let mut log = crate::log::sink(callbacks, &name_text, logging_on == fmi2True);
+        for (what, value) in [("visible", visible), ("loggingOn", logging_on)] {
+            if let Err(why) = crate::instance::boolean(value) {
+                log.error(&format!("fmi2Instantiate: {what} {value} {why}"));
+                return None;
+            }
+        }
         if name.is_none() {
             crate::Log::warning(&mut log, "fmi2Instantiate: instanceName is NULL; using \"\"");
         }

@@ -254,6 +254,49 @@ fn booleans_other_than_0_and_1_are_refused_naming_the_variable() {
     assert_eq!(fmu.step(0.0, 0.1), fmi2OK);
 }
 
+#[test]
+fn instantiate_refuses_visible_or_logging_on_other_than_0_and_1() {
+    let (name, guid) = (CString::new("osc1").unwrap(), support::guid());
+    let instantiate = |visible: fmi2Boolean, logging_on: fmi2Boolean| {
+        let env = Box::<support::Env>::default();
+        let cb = support::callbacks(&env);
+        // SAFETY: valid strings and callbacks; `cb` is copied, `env` outlives the instance.
+        let c = unsafe {
+            fmi2Instantiate(
+                name.as_ptr(),
+                fmi2CoSimulation,
+                guid.as_ptr(),
+                null(),
+                &cb,
+                visible,
+                logging_on,
+            )
+        };
+        let records = env.records.borrow().clone();
+        // SAFETY: NULL or our live instance, freed once.
+        unsafe { fmi2FreeInstance(c) };
+        (!c.is_null(), records)
+    };
+    for (visible, logging_on, what, value) in [
+        (5, fmi2False, "visible", 5),
+        (-1, fmi2True, "visible", -1),
+        (fmi2True, 7, "loggingOn", 7),
+        (fmi2False, 2, "loggingOn", 2),
+    ] {
+        let (created, records) = instantiate(visible, logging_on);
+        assert!(!created, "visible={visible}, loggingOn={logging_on}: {records:?}");
+        let expected = format!("fmi2Instantiate: {what} {value} is not an fmi2Boolean");
+        assert!(
+            records.iter().any(|r| r.status == fmi2Error && r.message.contains(&expected)),
+            "{expected:?} not in {records:?}"
+        );
+    }
+    for (visible, logging_on) in [(fmi2False, fmi2False), (fmi2True, fmi2True)] {
+        let (created, records) = instantiate(visible, logging_on);
+        assert!(created, "{records:?}");
+    }
+}
+
 // --- messages --------------------------------------------------------------------------
 
 #[test]

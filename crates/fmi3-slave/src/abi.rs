@@ -6,7 +6,10 @@
 //! 1. returns fmi3Error (without logging: there is no logger) for a NULL `fmi3Instance`;
 //! 2. checks the state machine ([`crate::state`]): a call in a state where it is not allowed
 //!    is refused with fmi3Error and the log line `"fmi3Xxx called in state Yyy"`;
-//! 3. checks pointer arguments (NULL with a non-zero count, NULL out-pointers: fmi3Error);
+//! 3. checks pointer arguments (NULL with a non-zero count, NULL out-pointers: fmi3Error)
+//!    and scalar fmi3Boolean arguments, received as bytes ([`fmi3BooleanByte`]): anything
+//!    but 0 and 1 is refused with fmi3Error (fmi3Instantiate*: NULL) and a message naming
+//!    the argument;
 //! 4. runs inside the panic firewall (`fmi_runtime::firewall`): a panic is logged as
 //!    `"panic in fmi3Xxx: <message>"`, returns fmi3Error and puts the instance into state
 //!    Error (fmi3Reset or fmi3SetFMUState recover it). No panic crosses the C boundary.
@@ -39,7 +42,7 @@ use fmi_runtime::firewall::catch;
 use fmi_runtime::log::LogSink;
 
 use crate::ffi::*;
-use crate::instance::{Instance, StepOutcome};
+use crate::instance::Instance;
 use crate::log::Logger;
 use crate::state::{self, Call};
 use crate::vr3::Indexed3;
@@ -123,6 +126,19 @@ fn check_array<M: Indexed3>(
     }
 }
 
+/// A scalar fmi3Boolean argument as `bool`. It arrives as the byte the master passed
+/// ([`fmi3BooleanByte`]); anything but 0 (false) and 1 (true) is refused with a message
+/// naming the argument.
+fn boolean(function: &str, what: &str, value: fmi3BooleanByte) -> Result<bool, String> {
+    match value {
+        0 => Ok(false),
+        1 => Ok(true),
+        _ => {
+            Err(format!("{function}: {what} {value} is not an fmi3Boolean (false = 0 or true = 1)"))
+        }
+    }
+}
+
 /// Refuses a NULL out-pointer.
 fn check_out<M: Indexed3>(
     inst: &Instance<M>,
@@ -158,7 +174,7 @@ pub fn get_version() -> *const c_char {
 /// See the module documentation.
 pub unsafe fn set_debug_logging<M: Indexed3>(
     c: fmi3Instance,
-    logging_on: fmi3Boolean,
+    logging_on: fmi3BooleanByte,
     n_categories: usize,
     categories: *const fmi3String,
 ) -> fmi3Status {
@@ -180,7 +196,10 @@ pub unsafe fn set_debug_logging<M: Indexed3>(
                 Some(Ok(name)) => names.push(name),
             }
         }
-        inst.set_debug_logging(logging_on, &names)
+        match boolean(f, "loggingOn", logging_on) {
+            Ok(on) => inst.set_debug_logging(on, &names),
+            Err(why) => inst.refuse(&why),
+        }
     };
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, state::SET_DEBUG_LOGGING, body) }
@@ -222,10 +241,10 @@ pub unsafe fn instantiate_co_simulation<M: Indexed3>(
     instance_name: fmi3String,
     instantiation_token: fmi3String,
     resource_path: fmi3String,
-    visible: fmi3Boolean,
-    logging_on: fmi3Boolean,
-    event_mode_used: fmi3Boolean,
-    early_return_allowed: fmi3Boolean,
+    visible: fmi3BooleanByte,
+    logging_on: fmi3BooleanByte,
+    event_mode_used: fmi3BooleanByte,
+    early_return_allowed: fmi3BooleanByte,
     _required_intermediate: *const fmi3ValueReference,
     n_required: usize,
     environment: fmi3InstanceEnvironment,
@@ -240,7 +259,24 @@ pub unsafe fn instantiate_co_simulation<M: Indexed3>(
     };
     let name_text = name.map(lossy).unwrap_or_default();
     let outcome = catch(|| {
-        let mut log = LogSink::new(Logger { environment, callback: log_message }, logging_on);
+        let mut log = LogSink::new(Logger { environment, callback: log_message }, logging_on == 1);
+        let f = "fmi3InstantiateCoSimulation";
+        let mut flags = [false; 4];
+        for (flag, (what, value)) in flags.iter_mut().zip([
+            ("visible", visible),
+            ("loggingOn", logging_on),
+            ("eventModeUsed", event_mode_used),
+            ("earlyReturnAllowed", early_return_allowed),
+        ]) {
+            match boolean(f, what, value) {
+                Ok(b) => *flag = b,
+                Err(why) => {
+                    log.error(&why);
+                    return None;
+                }
+            }
+        }
+        let [visible, logging_on, event_mode_used, early_return_allowed] = flags;
         if name.is_none() {
             fmi_runtime::Log::warning(
                 &mut log,
@@ -286,17 +322,26 @@ pub unsafe fn instantiate_co_simulation<M: Indexed3>(
 }
 
 /// fmi3InstantiateModelExchange and fmi3InstantiateScheduledExecution: NULL, after telling
-/// the master why (this FMU is Co-Simulation only).
+/// the master why (this FMU is Co-Simulation only; and `visible` or `loggingOn` if either is
+/// not 0 or 1).
 ///
 /// # Safety
 /// `log_message` is NULL or the master's callback, callable with `environment`.
 pub unsafe fn instantiate_other(
     function: &str,
+    visible: fmi3BooleanByte,
+    logging_on: fmi3BooleanByte,
     environment: fmi3InstanceEnvironment,
     log_message: fmi3LogMessageCallback,
 ) -> fmi3Instance {
     let _ = catch(|| {
-        LogSink::new(Logger { environment, callback: log_message }, false).error(&format!(
+        let log = LogSink::new(Logger { environment, callback: log_message }, false);
+        for (what, value) in [("visible", visible), ("loggingOn", logging_on)] {
+            if let Err(why) = boolean(function, what, value) {
+                log.error(&why);
+            }
+        }
+        log.error(&format!(
             "{function}: this FMU provides Co-Simulation only (fmi3InstantiateCoSimulation)"
         ))
     });
@@ -327,20 +372,27 @@ pub unsafe fn free_instance<M: Indexed3>(c: fmi3Instance) {
 /// See the module documentation.
 pub unsafe fn enter_initialization_mode<M: Indexed3>(
     c: fmi3Instance,
-    tolerance_defined: fmi3Boolean,
+    tolerance_defined: fmi3BooleanByte,
     tolerance: fmi3Float64,
     start_time: fmi3Float64,
-    stop_time_defined: fmi3Boolean,
+    stop_time_defined: fmi3BooleanByte,
     stop_time: fmi3Float64,
 ) -> fmi3Status {
-    let tolerance = tolerance_defined.then_some(tolerance);
-    let stop_time = stop_time_defined.then_some(stop_time);
+    let f = "fmi3EnterInitializationMode";
+    let body = |inst: &mut Instance<M>| {
+        let (tolerance_defined, stop_time_defined) = match (
+            boolean(f, "toleranceDefined", tolerance_defined),
+            boolean(f, "stopTimeDefined", stop_time_defined),
+        ) {
+            (Ok(a), Ok(b)) => (a, b),
+            (Err(why), _) | (_, Err(why)) => return inst.refuse(&why),
+        };
+        let tolerance = tolerance_defined.then_some(tolerance);
+        let stop_time = stop_time_defined.then_some(stop_time);
+        inst.enter_initialization_mode(tolerance, start_time, stop_time)
+    };
     // SAFETY: `c` per the module contract.
-    unsafe {
-        with_instance(c, state::ENTER_INITIALIZATION_MODE, |inst: &mut Instance<M>| {
-            inst.enter_initialization_mode(tolerance, start_time, stop_time)
-        })
-    }
+    unsafe { with_instance(c, state::ENTER_INITIALIZATION_MODE, body) }
 }
 
 /// fmi3ExitInitializationMode: into StepMode (there is no event mode).
@@ -596,7 +648,7 @@ pub unsafe fn do_step<M: Indexed3>(
     c: fmi3Instance,
     t: fmi3Float64,
     h: fmi3Float64,
-    no_set_prior: fmi3Boolean,
+    no_set_prior: fmi3BooleanByte,
     event_handling_needed: *mut fmi3Boolean,
     terminate_simulation: *mut fmi3Boolean,
     early_return: *mut fmi3Boolean,
@@ -614,13 +666,11 @@ pub unsafe fn do_step<M: Indexed3>(
                 return s;
             }
         }
-        let mut out = StepOutcome {
-            event_handling_needed: false,
-            terminate_simulation: false,
-            early_return: false,
-            last_successful_time: 0.0,
+        let mut out = inst.unstepped();
+        let status = match boolean(f, "noSetFMUStatePriorToCurrentPoint", no_set_prior) {
+            Ok(no_set_prior) => inst.do_step(t, h, no_set_prior, &mut out),
+            Err(why) => inst.refuse(&why),
         };
-        let status = inst.do_step(t, h, no_set_prior, &mut out);
         // SAFETY: the four out-pointers are non-NULL (checked) and writable (contract).
         unsafe {
             event_handling_needed.write(out.event_handling_needed);

@@ -4,9 +4,12 @@
 //! C enums (`fmi3Status`, `fmi3DependencyKind`, `fmi3IntervalQualifier`) are `c_uint` with
 //! one constant per enumerator, as in the FMI 2.0 runtime: a value from C that is not an
 //! enumerator is an ordinary number the runtime can reject. `fmi3Boolean` is C's `bool`
-//! (Rust `bool`, as bindgen declares it, so that the signatures can be checked against
-//! `fmi-sys`); arrays of booleans coming from the master are read as bytes and checked to
-//! be 0 or 1 before they become `bool` (see [`crate::abi`]).
+//! (Rust `bool`, as bindgen declares it). What the FMU writes (out-arguments, getters) is
+//! `fmi3Boolean`; what the master passes in is read as bytes and checked to be 0 or 1
+//! before it becomes `bool`: a scalar argument is an [`fmi3BooleanByte`], an array of
+//! fmi3SetBoolean is read through a `*const u8` (see [`crate::abi`]). A Rust `bool` that is
+//! neither 0 nor 1 is undefined behaviour, and a master can pass any byte: a C master
+//! through a cast or another prototype, a ctypes master with `c_uint8`, ...
 
 #![allow(non_camel_case_types, non_upper_case_globals, non_snake_case)]
 
@@ -27,6 +30,17 @@ pub type fmi3UInt32 = u32;
 pub type fmi3Int64 = i64;
 pub type fmi3UInt64 = u64;
 pub type fmi3Boolean = bool;
+/// A scalar `fmi3Boolean` argument as the FMU receives it: the byte the master passed,
+/// checked by the runtime to be 0 (false) or 1 (true).
+///
+/// ABI: C `bool` (`_Bool`) and `unsigned char` (`u8`) have the same size (1), alignment (1)
+/// and argument-passing class on every target this project builds for (x86-64 System V:
+/// Linux and macOS; x86-64 Windows; AArch64 macOS): an integer argument of one byte, in a
+/// register or stack slot, bits 0-7 carrying the value and the same rule for the bits above
+/// (undefined, or zero-extended by the caller on AArch64 macOS, for both types). So a
+/// function taking `u8` where the header says `fmi3Boolean` is called correctly by every
+/// master compiled against the header, and receives every byte a master may pass.
+pub type fmi3BooleanByte = u8;
 pub type fmi3Char = c_char;
 pub type fmi3String = *const fmi3Char;
 pub type fmi3Byte = u8;

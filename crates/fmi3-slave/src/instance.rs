@@ -520,6 +520,17 @@ impl<M: Indexed3> Instance<M> {
 
     // --- stepping -------------------------------------------------------------------------
 
+    /// The out-arguments of an fmi3DoStep that did not step (refused before the model was
+    /// asked): the instance time, and `terminateSimulation` if an earlier step ended it.
+    pub fn unstepped(&self) -> StepOutcome {
+        StepOutcome {
+            event_handling_needed: false,
+            terminate_simulation: self.core.clock.terminal,
+            early_return: false,
+            last_successful_time: self.core.clock.time,
+        }
+    }
+
     pub fn do_step(
         &mut self,
         t: f64,
@@ -534,12 +545,7 @@ impl<M: Indexed3> Instance<M> {
                  noSetFMUStatePriorToCurrentPoint={no_set_prior})"
             )
         });
-        *out = StepOutcome {
-            event_handling_needed: false,
-            terminate_simulation: self.core.clock.terminal,
-            early_return: false,
-            last_successful_time: self.core.clock.time,
-        };
+        *out = self.unstepped();
         if self.core.clock.terminal {
             return self.refuse(&format!(
                 "{f}: an earlier step ended with terminateSimulation = true (no step can repair \

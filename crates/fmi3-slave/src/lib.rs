@@ -31,10 +31,12 @@ pub use model_description;
 /// It implements `fmi_runtime::index::Indexed` (the per-type value-reference index) and
 /// [`vr3::Indexed3`] (the FMI 3.0 value references) for the model, and defines every
 /// function of `fmi3FunctionTypes.h` (`fmi3GetVersion` … `fmi3ActivateModelPartition`) as
-/// `#[unsafe(no_mangle)] pub unsafe extern "C" fn` with the exact signatures of the header
-/// (checked against `fmi-sys` by the test suite). Those this FMU does not provide refuse
-/// with fmi3Error and a message ([`abi`]). Do not invoke it together with
-/// `fmi2_slave::export_fmi2!` in one crate: both implement `Indexed`.
+/// `#[unsafe(no_mangle)] pub unsafe extern "C" fn` with the signatures of the header
+/// (checked against `fmi-sys` by the test suite), except that a scalar `fmi3Boolean`
+/// argument is received as [`ffi::fmi3BooleanByte`] (the same ABI; see there) and refused
+/// unless it is 0 or 1. Those this FMU does not provide refuse with fmi3Error and a message
+/// ([`abi`]). Do not invoke it together with `fmi2_slave::export_fmi2!` in one crate: both
+/// implement `Indexed`.
 #[macro_export]
 macro_rules! export_fmi3 {
     ($model:ty) => {
@@ -57,7 +59,7 @@ macro_rules! export_fmi3 {
         #[doc = "`fmi3SetDebugLogging`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
-        pub unsafe extern "C" fn fmi3SetDebugLogging(instance: $crate::ffi::fmi3Instance, loggingOn: $crate::ffi::fmi3Boolean, nCategories: usize, categories: *const $crate::ffi::fmi3String) -> $crate::ffi::fmi3Status {
+        pub unsafe extern "C" fn fmi3SetDebugLogging(instance: $crate::ffi::fmi3Instance, loggingOn: $crate::ffi::fmi3BooleanByte, nCategories: usize, categories: *const $crate::ffi::fmi3String) -> $crate::ffi::fmi3Status {
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
             unsafe { $crate::abi::set_debug_logging::<$model>(instance, loggingOn, nCategories, categories) }
@@ -66,17 +68,17 @@ macro_rules! export_fmi3 {
         #[doc = "`fmi3InstantiateModelExchange`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
-        pub unsafe extern "C" fn fmi3InstantiateModelExchange(instanceName: $crate::ffi::fmi3String, instantiationToken: $crate::ffi::fmi3String, resourcePath: $crate::ffi::fmi3String, visible: $crate::ffi::fmi3Boolean, loggingOn: $crate::ffi::fmi3Boolean, instanceEnvironment: $crate::ffi::fmi3InstanceEnvironment, logMessage: $crate::ffi::fmi3LogMessageCallback) -> $crate::ffi::fmi3Instance {
-            let _ = (instanceName, instantiationToken, resourcePath, visible, loggingOn);
+        pub unsafe extern "C" fn fmi3InstantiateModelExchange(instanceName: $crate::ffi::fmi3String, instantiationToken: $crate::ffi::fmi3String, resourcePath: $crate::ffi::fmi3String, visible: $crate::ffi::fmi3BooleanByte, loggingOn: $crate::ffi::fmi3BooleanByte, instanceEnvironment: $crate::ffi::fmi3InstanceEnvironment, logMessage: $crate::ffi::fmi3LogMessageCallback) -> $crate::ffi::fmi3Instance {
+            let _ = (instanceName, instantiationToken, resourcePath);
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::instantiate_other("fmi3InstantiateModelExchange", instanceEnvironment, logMessage) }
+            unsafe { $crate::abi::instantiate_other("fmi3InstantiateModelExchange", visible, loggingOn, instanceEnvironment, logMessage) }
         }
 
         #[doc = "`fmi3InstantiateCoSimulation`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
-        pub unsafe extern "C" fn fmi3InstantiateCoSimulation(instanceName: $crate::ffi::fmi3String, instantiationToken: $crate::ffi::fmi3String, resourcePath: $crate::ffi::fmi3String, visible: $crate::ffi::fmi3Boolean, loggingOn: $crate::ffi::fmi3Boolean, eventModeUsed: $crate::ffi::fmi3Boolean, earlyReturnAllowed: $crate::ffi::fmi3Boolean, requiredIntermediateVariables: *const $crate::ffi::fmi3ValueReference, nRequiredIntermediateVariables: usize, instanceEnvironment: $crate::ffi::fmi3InstanceEnvironment, logMessage: $crate::ffi::fmi3LogMessageCallback, intermediateUpdate: $crate::ffi::fmi3IntermediateUpdateCallback) -> $crate::ffi::fmi3Instance {
+        pub unsafe extern "C" fn fmi3InstantiateCoSimulation(instanceName: $crate::ffi::fmi3String, instantiationToken: $crate::ffi::fmi3String, resourcePath: $crate::ffi::fmi3String, visible: $crate::ffi::fmi3BooleanByte, loggingOn: $crate::ffi::fmi3BooleanByte, eventModeUsed: $crate::ffi::fmi3BooleanByte, earlyReturnAllowed: $crate::ffi::fmi3BooleanByte, requiredIntermediateVariables: *const $crate::ffi::fmi3ValueReference, nRequiredIntermediateVariables: usize, instanceEnvironment: $crate::ffi::fmi3InstanceEnvironment, logMessage: $crate::ffi::fmi3LogMessageCallback, intermediateUpdate: $crate::ffi::fmi3IntermediateUpdateCallback) -> $crate::ffi::fmi3Instance {
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
             unsafe { $crate::abi::instantiate_co_simulation::<$model>(instanceName, instantiationToken, resourcePath, visible, loggingOn, eventModeUsed, earlyReturnAllowed, requiredIntermediateVariables, nRequiredIntermediateVariables, instanceEnvironment, logMessage, intermediateUpdate) }
@@ -85,11 +87,11 @@ macro_rules! export_fmi3 {
         #[doc = "`fmi3InstantiateScheduledExecution`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
-        pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(instanceName: $crate::ffi::fmi3String, instantiationToken: $crate::ffi::fmi3String, resourcePath: $crate::ffi::fmi3String, visible: $crate::ffi::fmi3Boolean, loggingOn: $crate::ffi::fmi3Boolean, instanceEnvironment: $crate::ffi::fmi3InstanceEnvironment, logMessage: $crate::ffi::fmi3LogMessageCallback, clockUpdate: $crate::ffi::fmi3ClockUpdateCallback, lockPreemption: $crate::ffi::fmi3LockPreemptionCallback, unlockPreemption: $crate::ffi::fmi3UnlockPreemptionCallback) -> $crate::ffi::fmi3Instance {
-            let _ = (instanceName, instantiationToken, resourcePath, visible, loggingOn, clockUpdate, lockPreemption, unlockPreemption);
+        pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(instanceName: $crate::ffi::fmi3String, instantiationToken: $crate::ffi::fmi3String, resourcePath: $crate::ffi::fmi3String, visible: $crate::ffi::fmi3BooleanByte, loggingOn: $crate::ffi::fmi3BooleanByte, instanceEnvironment: $crate::ffi::fmi3InstanceEnvironment, logMessage: $crate::ffi::fmi3LogMessageCallback, clockUpdate: $crate::ffi::fmi3ClockUpdateCallback, lockPreemption: $crate::ffi::fmi3LockPreemptionCallback, unlockPreemption: $crate::ffi::fmi3UnlockPreemptionCallback) -> $crate::ffi::fmi3Instance {
+            let _ = (instanceName, instantiationToken, resourcePath, clockUpdate, lockPreemption, unlockPreemption);
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::instantiate_other("fmi3InstantiateScheduledExecution", instanceEnvironment, logMessage) }
+            unsafe { $crate::abi::instantiate_other("fmi3InstantiateScheduledExecution", visible, loggingOn, instanceEnvironment, logMessage) }
         }
 
         #[doc = "`fmi3FreeInstance`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
@@ -104,7 +106,7 @@ macro_rules! export_fmi3 {
         #[doc = "`fmi3EnterInitializationMode`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
-        pub unsafe extern "C" fn fmi3EnterInitializationMode(instance: $crate::ffi::fmi3Instance, toleranceDefined: $crate::ffi::fmi3Boolean, tolerance: $crate::ffi::fmi3Float64, startTime: $crate::ffi::fmi3Float64, stopTimeDefined: $crate::ffi::fmi3Boolean, stopTime: $crate::ffi::fmi3Float64) -> $crate::ffi::fmi3Status {
+        pub unsafe extern "C" fn fmi3EnterInitializationMode(instance: $crate::ffi::fmi3Instance, toleranceDefined: $crate::ffi::fmi3BooleanByte, tolerance: $crate::ffi::fmi3Float64, startTime: $crate::ffi::fmi3Float64, stopTimeDefined: $crate::ffi::fmi3BooleanByte, stopTime: $crate::ffi::fmi3Float64) -> $crate::ffi::fmi3Status {
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
             unsafe { $crate::abi::enter_initialization_mode::<$model>(instance, toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime) }
@@ -641,7 +643,7 @@ macro_rules! export_fmi3 {
         #[doc = "`fmi3CompletedIntegratorStep`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
-        pub unsafe extern "C" fn fmi3CompletedIntegratorStep(instance: $crate::ffi::fmi3Instance, noSetFMUStatePriorToCurrentPoint: $crate::ffi::fmi3Boolean, enterEventMode: *mut $crate::ffi::fmi3Boolean, terminateSimulation: *mut $crate::ffi::fmi3Boolean) -> $crate::ffi::fmi3Status {
+        pub unsafe extern "C" fn fmi3CompletedIntegratorStep(instance: $crate::ffi::fmi3Instance, noSetFMUStatePriorToCurrentPoint: $crate::ffi::fmi3BooleanByte, enterEventMode: *mut $crate::ffi::fmi3Boolean, terminateSimulation: *mut $crate::ffi::fmi3Boolean) -> $crate::ffi::fmi3Status {
             let _ = (noSetFMUStatePriorToCurrentPoint, enterEventMode, terminateSimulation);
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
@@ -750,7 +752,7 @@ macro_rules! export_fmi3 {
         #[doc = "`fmi3DoStep`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
-        pub unsafe extern "C" fn fmi3DoStep(instance: $crate::ffi::fmi3Instance, currentCommunicationPoint: $crate::ffi::fmi3Float64, communicationStepSize: $crate::ffi::fmi3Float64, noSetFMUStatePriorToCurrentPoint: $crate::ffi::fmi3Boolean, eventHandlingNeeded: *mut $crate::ffi::fmi3Boolean, terminateSimulation: *mut $crate::ffi::fmi3Boolean, earlyReturn: *mut $crate::ffi::fmi3Boolean, lastSuccessfulTime: *mut $crate::ffi::fmi3Float64) -> $crate::ffi::fmi3Status {
+        pub unsafe extern "C" fn fmi3DoStep(instance: $crate::ffi::fmi3Instance, currentCommunicationPoint: $crate::ffi::fmi3Float64, communicationStepSize: $crate::ffi::fmi3Float64, noSetFMUStatePriorToCurrentPoint: $crate::ffi::fmi3BooleanByte, eventHandlingNeeded: *mut $crate::ffi::fmi3Boolean, terminateSimulation: *mut $crate::ffi::fmi3Boolean, earlyReturn: *mut $crate::ffi::fmi3Boolean, lastSuccessfulTime: *mut $crate::ffi::fmi3Float64) -> $crate::ffi::fmi3Status {
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
             unsafe { $crate::abi::do_step::<$model>(instance, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint, eventHandlingNeeded, terminateSimulation, earlyReturn, lastSuccessfulTime) }

@@ -40,10 +40,10 @@ fn new() -> Inst {
             ptr(&name),
             ptr(&token),
             null(),
-            false,
-            false,
-            false,
-            false,
+            0,
+            0,
+            0,
+            0,
             null(),
             0,
             env(&log),
@@ -92,7 +92,7 @@ fn booleans_are_0_or_1_and_any_other_byte_is_refused() {
     assert_eq!(i.set_bool_bytes(VR_ABSOLUTE, &[1, 0]), fmi3Error, "one element, two values");
     assert_eq!(i.set_bool_bytes(VR_ABSOLUTE, &[1]), fmi3OK);
     // SAFETY: a live instance.
-    unsafe { assert_eq!(fmi3EnterInitializationMode(i.c, false, 0.0, 0.0, false, 0.0), fmi3OK) };
+    unsafe { assert_eq!(fmi3EnterInitializationMode(i.c, 0, 0.0, 0.0, 0, 0.0), fmi3OK) };
     assert_eq!(i.get_bool(VR_ABSOLUTE), (fmi3OK, true));
     assert_eq!(i.set_bool_bytes(VR_ABSOLUTE, &[0]), fmi3OK);
     assert_eq!(i.get_bool(VR_ABSOLUTE), (fmi3OK, false));
@@ -110,7 +110,7 @@ fn int32_arrays_take_all_their_elements_and_their_bounds_apply_per_element() {
     assert!(last_error(&i.log).unwrap().contains("joint_mode element 3 of 4"));
     assert_eq!(set(&[1, 1, 1, 1]), fmi3OK);
     // SAFETY: a live instance.
-    unsafe { assert_eq!(fmi3EnterInitializationMode(i.c, false, 0.0, 0.0, false, 0.0), fmi3OK) };
+    unsafe { assert_eq!(fmi3EnterInitializationMode(i.c, 0, 0.0, 0.0, 0, 0.0), fmi3OK) };
     let mut modes = [0i32; 4];
     // SAFETY: room for four values.
     let s = unsafe { fmi3GetInt32(i.c, [VR_JOINT_MODE].as_ptr(), 1, modes.as_mut_ptr(), 4) };
@@ -122,7 +122,7 @@ fn setting_the_positions_in_step_mode_changes_tau_without_a_step() {
     let i = new();
     // SAFETY: a live instance.
     unsafe {
-        assert_eq!(fmi3EnterInitializationMode(i.c, false, 0.0, 0.0, false, 0.0), fmi3OK);
+        assert_eq!(fmi3EnterInitializationMode(i.c, 0, 0.0, 0.0, 0, 0.0), fmi3OK);
         assert_eq!(fmi3ExitInitializationMode(i.c), fmi3OK);
     }
     let start = i.get(&[VR_Q, VR_Q_OTHER], 8);

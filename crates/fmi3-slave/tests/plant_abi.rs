@@ -46,10 +46,10 @@ fn instantiate_with(token: &str, log: &Messages) -> fmi3Instance {
             ptr(&name),
             ptr(&token),
             null(),
-            false,
-            false,
-            false,
-            false,
+            0,
+            0,
+            0,
+            0,
             null(),
             0,
             env(log),
@@ -69,7 +69,7 @@ fn new() -> Inst {
 impl Inst {
     fn enter(&self) -> fmi3Status {
         // SAFETY: a live instance.
-        unsafe { fmi3EnterInitializationMode(self.c, false, 0.0, 0.0, false, 0.0) }
+        unsafe { fmi3EnterInitializationMode(self.c, 0, 0.0, 0.0, 0, 0.0) }
     }
     fn exit(&self) -> fmi3Status {
         // SAFETY: a live instance.
@@ -95,16 +95,7 @@ impl Inst {
         let mut o = Step::default();
         // SAFETY: four writable out-arguments.
         let s = unsafe {
-            fmi3DoStep(
-                self.c,
-                t,
-                h,
-                true,
-                &mut o.event,
-                &mut o.terminate,
-                &mut o.early,
-                &mut o.last,
-            )
+            fmi3DoStep(self.c, t, h, 1, &mut o.event, &mut o.terminate, &mut o.early, &mut o.last)
         };
         (s, o)
     }
@@ -149,8 +140,8 @@ fn instantiation_refuses_a_wrong_token_the_fmi2_guid_and_the_other_interface_typ
             ptr(&token),
             ptr(&token),
             null(),
-            false,
-            false,
+            0,
+            0,
             env(&log),
             Some(record),
         )
@@ -163,8 +154,8 @@ fn instantiation_refuses_a_wrong_token_the_fmi2_guid_and_the_other_interface_typ
             ptr(&token),
             ptr(&token),
             null(),
-            false,
-            false,
+            0,
+            0,
             env(&log),
             Some(record),
             None,
@@ -181,10 +172,10 @@ fn instantiation_refuses_a_wrong_token_the_fmi2_guid_and_the_other_interface_typ
             ptr(&name),
             ptr(&token),
             null(),
-            false,
-            false,
-            false,
-            false,
+            0,
+            0,
+            0,
+            0,
             null(),
             0,
             null_mut(),
@@ -327,14 +318,14 @@ fn null_pointers_with_nonzero_counts_are_refused() {
     unsafe {
         assert_eq!(fmi3GetFloat64(i.c, [VR_Q].as_ptr(), 1, null_mut(), 4), fmi3Error);
         assert_eq!(fmi3SetFloat64(i.c, null(), 1, [0.0; 4].as_ptr(), 4), fmi3Error);
-        let s = fmi3DoStep(i.c, 0.0, H, true, &mut o.event, null_mut(), &mut o.early, &mut o.last);
+        let s = fmi3DoStep(i.c, 0.0, H, 1, &mut o.event, null_mut(), &mut o.early, &mut o.last);
         assert_eq!(s, fmi3Error);
         assert!(i.error().contains("terminateSimulation is NULL"));
         assert_eq!(fmi3GetFMUState(i.c, null_mut()), fmi3Error);
-        assert_eq!(fmi3SetDebugLogging(i.c, true, 1, null()), fmi3Error);
+        assert_eq!(fmi3SetDebugLogging(i.c, 1, 1, null()), fmi3Error);
         let unknown = [c("logEvents")];
         let cats = [ptr(&unknown[0])];
-        assert_eq!(fmi3SetDebugLogging(i.c, true, 1, cats.as_ptr()), fmi3Error);
+        assert_eq!(fmi3SetDebugLogging(i.c, 1, 1, cats.as_ptr()), fmi3Error);
         assert!(i.error().contains("unknown log category"));
     }
     assert_eq!(i.step(0.0, H).0, fmi3OK);
@@ -344,10 +335,7 @@ fn null_pointers_with_nonzero_counts_are_refused() {
 fn do_step_follows_the_time_rule_and_reports_the_last_successful_time() {
     let i = new();
     // SAFETY: a live instance.
-    assert_eq!(
-        unsafe { fmi3EnterInitializationMode(i.c, false, 0.0, 1.0, true, 1.0 + 2.0 * H) },
-        fmi3OK
-    );
+    assert_eq!(unsafe { fmi3EnterInitializationMode(i.c, 0, 0.0, 1.0, 1, 1.0 + 2.0 * H) }, fmi3OK);
     assert_eq!(i.exit(), fmi3OK);
     assert_eq!(i.step(0.5, H).0, fmi3Error, "the instance is at 1.0, not 0.5");
     assert!(i.error().contains("does not match the instance time"), "{}", i.error());

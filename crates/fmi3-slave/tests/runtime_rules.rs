@@ -133,10 +133,10 @@ impl Inst {
                 ptr(&name),
                 ptr(&token),
                 null(),
-                false,
-                false,
-                false,
-                false,
+                0,
+                0,
+                0,
+                0,
                 null(),
                 0,
                 env(&log),
@@ -147,7 +147,7 @@ impl Inst {
         assert!(!c.is_null());
         // SAFETY: a live instance.
         unsafe {
-            assert_eq!(fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0), fmi3OK);
+            assert_eq!(fmi3EnterInitializationMode(c, 0, 0.0, 0.0, 0, 0.0), fmi3OK);
             assert_eq!(fmi3ExitInitializationMode(c), fmi3OK);
         }
         Inst { c, log }
@@ -160,16 +160,7 @@ impl Inst {
         let mut o = Step::default();
         // SAFETY: writable out-arguments.
         let s = unsafe {
-            fmi3DoStep(
-                self.c,
-                t,
-                0.1,
-                false,
-                &mut o.event,
-                &mut o.terminate,
-                &mut o.early,
-                &mut o.last,
-            )
+            fmi3DoStep(self.c, t, 0.1, 0, &mut o.event, &mut o.terminate, &mut o.early, &mut o.last)
         };
         (s, o)
     }
@@ -248,7 +239,7 @@ fn a_model_error_or_a_panic_leaves_state_error_until_reset_or_a_restored_state()
         // SAFETY: a live instance.
         unsafe {
             assert_eq!(fmi3Reset(i.c), fmi3OK);
-            assert_eq!(fmi3EnterInitializationMode(i.c, false, 0.0, 0.0, false, 0.0), fmi3OK);
+            assert_eq!(fmi3EnterInitializationMode(i.c, 0, 0.0, 0.0, 0, 0.0), fmi3OK);
             assert_eq!(fmi3ExitInitializationMode(i.c), fmi3OK);
         }
         assert_eq!((i.step(0.0).0, i.y()), (fmi3OK, 0.1), "reset to the start values");
@@ -265,10 +256,10 @@ fn warnings_of_instantiation_are_logged_and_the_call_still_succeeds() {
             ptr(&name),
             ptr(&token),
             null(),
-            false,
-            true,
-            true,
-            true,
+            0,
+            1,
+            1,
+            1,
             [VR_Y].as_ptr(),
             1,
             env(&log),
@@ -285,15 +276,266 @@ fn warnings_of_instantiation_are_logged_and_the_call_still_succeeds() {
     unsafe { fmi3FreeInstance(inst) };
 }
 
+// --- scalar fmi3Boolean arguments ----------------------------------------------------------
+
+// The functions with scalar fmi3Boolean arguments as a master sees them that passes bytes
+// (a C master through a cast or its own prototype, ctypes with `c_uint8`). Each is checked
+// below to be the header's type with `u8` for `bool` (`boolean_bytes!`).
+type InstantiateBytes = unsafe extern "C" fn(
+    fmi3String,
+    fmi3String,
+    fmi3String,
+    u8,
+    u8,
+    u8,
+    u8,
+    *const fmi3ValueReference,
+    usize,
+    fmi3InstanceEnvironment,
+    fmi3LogMessageCallback,
+    fmi3IntermediateUpdateCallback,
+) -> fmi3Instance;
+type InstantiateOtherBytes = unsafe extern "C" fn(
+    fmi3String,
+    fmi3String,
+    fmi3String,
+    u8,
+    u8,
+    fmi3InstanceEnvironment,
+    fmi3LogMessageCallback,
+) -> fmi3Instance;
+type EnterInitializationBytes =
+    unsafe extern "C" fn(fmi3Instance, u8, f64, f64, u8, f64) -> fmi3Status;
+type SetDebugLoggingBytes =
+    unsafe extern "C" fn(fmi3Instance, u8, usize, *const fmi3String) -> fmi3Status;
+type ScheduledExecutionBytes = unsafe extern "C" fn(
+    fmi3String,
+    fmi3String,
+    fmi3String,
+    u8,
+    u8,
+    fmi3InstanceEnvironment,
+    fmi3LogMessageCallback,
+    fmi3ClockUpdateCallback,
+    fmi3LockPreemptionCallback,
+    fmi3UnlockPreemptionCallback,
+) -> fmi3Instance;
+type CompletedIntegratorStepBytes =
+    unsafe extern "C" fn(fmi3Instance, u8, *mut bool, *mut bool) -> fmi3Status;
+type DoStepBytes = unsafe extern "C" fn(
+    fmi3Instance,
+    f64,
+    f64,
+    u8,
+    *mut bool,
+    *mut bool,
+    *mut bool,
+    *mut f64,
+) -> fmi3Status;
+
+/// The exported function `f` called through the byte-taking pointer type `T`.
+///
+/// # Safety
+/// `T` is an `unsafe extern "C" fn` type with the ABI of `f` (C `bool` and `u8` are passed
+/// alike: see `fmi3BooleanByte`).
+unsafe fn through_bytes<T: Copy>(f: *const ()) -> T {
+    assert_eq!(size_of::<T>(), size_of::<*const ()>());
+    // SAFETY: `f` is a function of this ABI (the caller's contract); a function pointer has
+    // the size and representation of a data pointer on every target of this project.
+    unsafe { std::mem::transmute_copy(&f) }
+}
+
+/// A fresh instance (state Instantiated) with the given boolean bytes, or NULL.
+fn instantiate_bytes(log: &Messages, flags: [u8; 4]) -> fmi3Instance {
+    let (name, token) = (c("faulty"), c(&INTERFACE.instantiation_token()));
+    // SAFETY: the exported function, whose scalar booleans are bytes.
+    let instantiate: InstantiateBytes =
+        unsafe { through_bytes(fmi3InstantiateCoSimulation as *const ()) };
+    let [visible, logging_on, event_mode_used, early_return_allowed] = flags;
+    // SAFETY: valid strings and logger; the environment outlives the instance.
+    unsafe {
+        instantiate(
+            ptr(&name),
+            ptr(&token),
+            null(),
+            visible,
+            logging_on,
+            event_mode_used,
+            early_return_allowed,
+            null(),
+            0,
+            env(log),
+            Some(record),
+            None,
+        )
+    }
+}
+
+#[test]
+fn instantiation_refuses_a_boolean_byte_other_than_0_or_1_naming_the_argument() {
+    let names = ["visible", "loggingOn", "eventModeUsed", "earlyReturnAllowed"];
+    for (k, what) in names.into_iter().enumerate() {
+        for byte in [2, 5, 255] {
+            let log = Messages::default();
+            let mut flags = [0; 4];
+            flags[k] = byte;
+            let inst = instantiate_bytes(&log, flags);
+            if !inst.is_null() {
+                // SAFETY: the instance just created, freed once.
+                unsafe { fmi3FreeInstance(inst) };
+            }
+            let expected =
+                format!("fmi3InstantiateCoSimulation: {what} {byte} is not an fmi3Boolean");
+            let error = last_error(&log).unwrap_or_default();
+            assert!(inst.is_null() && error.contains(&expected), "{expected:?}: {:?}", take(&log));
+        }
+    }
+    // Model Exchange is refused anyway; a bad byte is named too.
+    let log = Messages::default();
+    let (name, token) = (c("faulty"), c(&INTERFACE.instantiation_token()));
+    // SAFETY: the exported function, whose scalar booleans are bytes.
+    let me: InstantiateOtherBytes =
+        unsafe { through_bytes(fmi3InstantiateModelExchange as *const ()) };
+    // SAFETY: valid strings and logger.
+    let inst = unsafe { me(ptr(&name), ptr(&token), null(), 3, 0, env(&log), Some(record)) };
+    assert!(inst.is_null());
+    let errors: Vec<String> = take(&log).into_iter().map(|m| m.2).collect();
+    assert!(
+        errors.iter().any(|e| e.contains("fmi3InstantiateModelExchange: visible 3 is not")),
+        "{errors:?}"
+    );
+    let log = Messages::default();
+    let inst = instantiate_bytes(&log, [1, 1, 0, 1]);
+    assert!(!inst.is_null(), "0 and 1 are accepted: {:?}", take(&log));
+    // SAFETY: the instance just created, freed once.
+    unsafe { fmi3FreeInstance(inst) };
+}
+
+#[test]
+fn boolean_bytes_other_than_0_or_1_are_refused_and_change_nothing() {
+    // SAFETY (all three): the exported functions, whose scalar booleans are bytes.
+    let enter: EnterInitializationBytes =
+        unsafe { through_bytes(fmi3EnterInitializationMode as *const ()) };
+    let debug: SetDebugLoggingBytes = unsafe { through_bytes(fmi3SetDebugLogging as *const ()) };
+    let step: DoStepBytes = unsafe { through_bytes(fmi3DoStep as *const ()) };
+    let log = Box::new(Messages::default());
+    let inst = instantiate_bytes(&log, [0; 4]);
+    let i = Inst { c: inst, log };
+    assert!(!i.c.is_null());
+    let refused = |status: fmi3Status, expected: &str| {
+        assert_eq!(status, fmi3Error, "{expected}");
+        let error = last_error(&i.log).unwrap_or_default();
+        assert!(error.contains(expected), "{expected:?} not in {error:?}");
+    };
+    // SAFETY: a live instance; no categories.
+    refused(
+        unsafe { debug(i.c, 2, 0, null()) },
+        "fmi3SetDebugLogging: loggingOn 2 is not an fmi3Boolean",
+    );
+    // SAFETY: a live instance.
+    unsafe {
+        refused(
+            enter(i.c, 2, 1e-6, 0.0, 0, 0.0),
+            "fmi3EnterInitializationMode: toleranceDefined 2 is not an fmi3Boolean",
+        );
+        refused(
+            enter(i.c, 0, 0.0, 0.0, 255, 1.0),
+            "fmi3EnterInitializationMode: stopTimeDefined 255 is not an fmi3Boolean",
+        );
+        // Still Instantiated: the refused calls changed nothing.
+        assert_eq!(enter(i.c, 0, 0.0, 0.0, 1, 1.0), fmi3OK);
+        assert_eq!(fmi3ExitInitializationMode(i.c), fmi3OK);
+    }
+    let mut o = Step::default();
+    // SAFETY: a live instance; writable out-arguments.
+    let s = unsafe {
+        step(i.c, 0.0, 0.1, 7, &mut o.event, &mut o.terminate, &mut o.early, &mut o.last)
+    };
+    refused(s, "fmi3DoStep: noSetFMUStatePriorToCurrentPoint 7 is not an fmi3Boolean");
+    assert_eq!((o.terminate, o.last), (false, 0.0), "the out-arguments say: not stepped");
+    assert_eq!(i.y(), 0.0, "no step was taken");
+    assert_eq!(i.step(0.0).0, fmi3OK, "the instance steps on");
+    assert_eq!(i.y(), 0.1);
+}
+
 // --- signatures: each exported function coerces to the fmi-sys typedef --------------------
+//
+// Except where a scalar fmi3Boolean argument is received as a byte (`fmi3BooleanByte`):
+// those functions are checked to have the header's signature with `u8` in place of `bool`
+// and nowhere else (`boolean_bytes!`).
+
+/// An argument of type `Self` is passed as a `T` of the header: the same type, or the byte
+/// of a C `bool` (same size, alignment and passing class: see `fmi3BooleanByte`).
+trait PassedAs<T> {}
+impl<T> PassedAs<T> for T {}
+impl PassedAs<bool> for u8 {}
+const _: () = assert!(size_of::<bool>() == 1 && align_of::<bool>() == align_of::<u8>());
+
+/// Each argument of the tuple `Self` is [`PassedAs`] the one of `T`.
+trait ArgsPassedAs<T> {}
+
+/// The arguments and the result of an optional `unsafe extern "C"` function pointer (the
+/// form of fmi-sys's `…TYPE` typedefs).
+trait Signature {
+    type Args;
+    type Ret;
+}
+
+macro_rules! arity {
+    ($($a:ident $b:ident),*) => {
+        impl<R, $($a),*> Signature for Option<unsafe extern "C" fn($($a),*) -> R> {
+            type Args = ($($a,)*);
+            type Ret = R;
+        }
+        impl<$($a: PassedAs<$b>, $b),*> ArgsPassedAs<($($b,)*)> for ($($a,)*) {}
+    };
+}
+arity!(A1 B1, A2 B2, A3 B3, A4 B4);
+arity!(A1 B1, A2 B2, A3 B3, A4 B4, A5 B5, A6 B6);
+arity!(A1 B1, A2 B2, A3 B3, A4 B4, A5 B5, A6 B6, A7 B7);
+arity!(A1 B1, A2 B2, A3 B3, A4 B4, A5 B5, A6 B6, A7 B7, A8 B8);
+arity!(A1 B1, A2 B2, A3 B3, A4 B4, A5 B5, A6 B6, A7 B7, A8 B8, A9 B9, A10 B10);
+arity!(A1 B1, A2 B2, A3 B3, A4 B4, A5 B5, A6 B6, A7 B7, A8 B8, A9 B9, A10 B10, A11 B11, A12 B12);
+
+/// Compiles only if `Export` has the result of `Header` and each argument is passed as the
+/// header's.
+const fn passed_as<Export: Signature, Header: Signature<Ret = Export::Ret>>()
+where
+    Export::Args: ArgsPassedAs<Header::Args>,
+{
+}
+
+/// `(fmi3Xxx, Bytes, sys::fmi3XxxTYPE)`: the export coerces to the function-pointer type
+/// `Bytes`, and `Bytes` is fmi-sys's `fmi3XxxTYPE` with `u8` for some of its `bool`
+/// arguments.
+macro_rules! boolean_bytes {
+    ($export:ident, $bytes:ty, $header:ty) => {
+        const _: () = {
+            const _: Option<$bytes> = Some($export);
+            passed_as::<Option<$bytes>, $header>()
+        };
+    };
+}
 
 const _: sys::fmi3GetVersionTYPE = Some(fmi3GetVersion);
-const _: sys::fmi3SetDebugLoggingTYPE = Some(fmi3SetDebugLogging);
-const _: sys::fmi3InstantiateModelExchangeTYPE = Some(fmi3InstantiateModelExchange);
-const _: sys::fmi3InstantiateCoSimulationTYPE = Some(fmi3InstantiateCoSimulation);
-const _: sys::fmi3InstantiateScheduledExecutionTYPE = Some(fmi3InstantiateScheduledExecution);
+boolean_bytes!(fmi3SetDebugLogging, SetDebugLoggingBytes, sys::fmi3SetDebugLoggingTYPE);
+boolean_bytes!(
+    fmi3InstantiateModelExchange,
+    InstantiateOtherBytes,
+    sys::fmi3InstantiateModelExchangeTYPE
+);
+boolean_bytes!(fmi3InstantiateCoSimulation, InstantiateBytes, sys::fmi3InstantiateCoSimulationTYPE);
+boolean_bytes!(
+    fmi3InstantiateScheduledExecution,
+    ScheduledExecutionBytes,
+    sys::fmi3InstantiateScheduledExecutionTYPE
+);
 const _: sys::fmi3FreeInstanceTYPE = Some(fmi3FreeInstance);
-const _: sys::fmi3EnterInitializationModeTYPE = Some(fmi3EnterInitializationMode);
+boolean_bytes!(
+    fmi3EnterInitializationMode,
+    EnterInitializationBytes,
+    sys::fmi3EnterInitializationModeTYPE
+);
 const _: sys::fmi3ExitInitializationModeTYPE = Some(fmi3ExitInitializationMode);
 const _: sys::fmi3EnterEventModeTYPE = Some(fmi3EnterEventMode);
 const _: sys::fmi3TerminateTYPE = Some(fmi3Terminate);
@@ -349,7 +591,11 @@ const _: sys::fmi3SetShiftFractionTYPE = Some(fmi3SetShiftFraction);
 const _: sys::fmi3EvaluateDiscreteStatesTYPE = Some(fmi3EvaluateDiscreteStates);
 const _: sys::fmi3UpdateDiscreteStatesTYPE = Some(fmi3UpdateDiscreteStates);
 const _: sys::fmi3EnterContinuousTimeModeTYPE = Some(fmi3EnterContinuousTimeMode);
-const _: sys::fmi3CompletedIntegratorStepTYPE = Some(fmi3CompletedIntegratorStep);
+boolean_bytes!(
+    fmi3CompletedIntegratorStep,
+    CompletedIntegratorStepBytes,
+    sys::fmi3CompletedIntegratorStepTYPE
+);
 const _: sys::fmi3SetTimeTYPE = Some(fmi3SetTime);
 const _: sys::fmi3SetContinuousStatesTYPE = Some(fmi3SetContinuousStates);
 const _: sys::fmi3GetContinuousStateDerivativesTYPE = Some(fmi3GetContinuousStateDerivatives);
@@ -360,7 +606,7 @@ const _: sys::fmi3GetNumberOfEventIndicatorsTYPE = Some(fmi3GetNumberOfEventIndi
 const _: sys::fmi3GetNumberOfContinuousStatesTYPE = Some(fmi3GetNumberOfContinuousStates);
 const _: sys::fmi3EnterStepModeTYPE = Some(fmi3EnterStepMode);
 const _: sys::fmi3GetOutputDerivativesTYPE = Some(fmi3GetOutputDerivatives);
-const _: sys::fmi3DoStepTYPE = Some(fmi3DoStep);
+boolean_bytes!(fmi3DoStep, DoStepBytes, sys::fmi3DoStepTYPE);
 const _: sys::fmi3ActivateModelPartitionTYPE = Some(fmi3ActivateModelPartition);
 
 // The enumerations and the status codes are the header's.

@@ -70,8 +70,19 @@ impl Master {
         ];
         let resource = if good { None } else { src.pick(&resources) };
         let functions = if good || src.chance(94) { 0 } else { 1 + src.below(2) };
-        let visible = src.pick(&[fmi2False, fmi2True, 5]);
-        let logging_on = if src.chance(50) { fmi2False } else { src.pick(&[fmi2True, 7]) };
+        // Anything but 0 and 1 is refused (fmi2Instantiate returns NULL), so rarely.
+        let visible = if good || src.chance(90) {
+            src.pick(&[fmi2False, fmi2True])
+        } else {
+            src.pick(&[5, -1])
+        };
+        let logging_on = if src.chance(50) {
+            fmi2False
+        } else if good || src.chance(80) {
+            fmi2True
+        } else {
+            src.pick(&[7, 2])
+        };
 
         let c_name = name.map(|n| CString::new(n).expect("no NUL"));
         let c_guid = guid.as_ref().map(|g| CString::new(g.clone()).expect("no NUL"));
@@ -102,7 +113,11 @@ impl Master {
             )
         };
         self.stats.calls += 1;
-        let valid = fmu_type == fmi2CoSimulation && guid_choice == 0 && functions == 0;
+        let valid = fmu_type == fmi2CoSimulation
+            && guid_choice == 0
+            && functions == 0
+            && is_boolean(visible)
+            && is_boolean(logging_on);
         let log = book.all();
         if !valid {
             if !c.is_null() {
