@@ -28,7 +28,10 @@
 //!
 //! [`Core::store`] stores a call's values one by one and lets the model update what depends
 //! on them; when the model refuses one, every value stored by that call is put back first,
-//! so a refused call changes nothing and the instance stays usable.
+//! so a refused call changes nothing and the instance stays usable. Both slaves set every
+//! Real, Integer and Boolean through it. The previous values are read only when the model
+//! may refuse the call ([`Model::may_refuse`]): the plant's inputs, which it cannot refuse,
+//! are stored without reading anything back.
 
 use std::ffi::c_void;
 use std::mem::MaybeUninit;
@@ -376,32 +379,44 @@ impl<M: Indexed, S: Machine> Core<M, S> {
         model.validate_state().map_err(|e| format!("the model refuses the state: {e}"))
     }
 
-    /// Stores the values of one setter call: `value(i)` for the `i`-th of `n` value
-    /// references, through `set(model, i, value)`, then [`Model::values_set`]. If the model
-    /// refuses a value or the update, every value stored by this call is put back with the
-    /// one `get(model, i)` read before it was stored (see [`Core::put_back`]), and the
-    /// refusal is `Error` (nothing changed). Allocates nothing for calls of up to 64 values.
+    /// Stores the values of one setter call, `(vr, value)` for each of its `n` elements
+    /// (per-type value references of base type `ty`, in the call's order), through
+    /// `set(model, vr, value)`, then [`Model::values_set`].
+    ///
+    /// If the model may refuse one of them ([`Model::may_refuse`]), the previous value of
+    /// each element is read with `get(model, vr)` just before it is stored; when the model
+    /// refuses a value or the update, every value stored by this call is put back (see
+    /// [`Core::put_back`]) and the refusal is `Error` (nothing changed). If it may refuse
+    /// none, nothing is read, and a refusal all the same is `Broken` (the model broke its
+    /// word; nothing can be put back). Allocates nothing for calls of up to 64 elements.
     pub fn store<T: Copy + Default>(
         &mut self,
+        ty: BaseType,
         n: usize,
-        value: impl Fn(usize) -> T,
-        get: impl Fn(&M, usize) -> T,
-        set: impl Fn(&mut M, usize, T) -> Result<(), ModelError>,
+        elements: impl Iterator<Item = (u32, T)> + Clone,
+        get: impl Fn(&M, u32) -> T,
+        set: impl Fn(&mut M, u32, T) -> Result<(), ModelError>,
     ) -> Result<(), Refusal> {
-        // The old values, read just before each is overwritten. Up to 64 on the stack and
-        // left uninitialized (this is every setter call's path; zeroing 512 bytes showed),
-        // more on the heap.
-        let mut stack = [const { MaybeUninit::<T>::uninit() }; 64];
+        if !elements.clone().any(|(vr, _)| M::may_refuse(ty, vr)) {
+            for (vr, x) in elements {
+                set(&mut self.model, vr, x).map_err(unexpected_refusal)?;
+            }
+            return self.model.values_set().map_err(unexpected_refusal);
+        }
+        // The old values with their value references, read just before each is
+        // overwritten. Up to 64 on the stack and left uninitialized (this is a setter call's
+        // path; zeroing the buffer showed), more on the heap.
+        let mut stack = [const { MaybeUninit::<(u32, T)>::uninit() }; 64];
         let mut heap = Vec::new();
-        let old: &mut [MaybeUninit<T>] = if n <= stack.len() {
+        let old: &mut [MaybeUninit<(u32, T)>] = if n <= stack.len() {
             &mut stack[..n]
         } else {
-            heap.resize(n, MaybeUninit::new(T::default()));
+            heap.resize(n, MaybeUninit::new((0, T::default())));
             &mut heap
         };
-        for i in 0..n {
-            old[i].write(get(&self.model, i));
-            if let Err(e) = set(&mut self.model, i, value(i)) {
+        for (i, (vr, x)) in elements.take(n).enumerate() {
+            old[i].write((vr, get(&self.model, vr)));
+            if let Err(e) = set(&mut self.model, vr, x) {
                 return Err(self.put_back(&old[..i], &set, e));
             }
         }
@@ -411,8 +426,9 @@ impl<M: Indexed, S: Machine> Core<M, S> {
         }
     }
 
-    /// Puts back the old values of the elements stored so far (`old[i]` for element `i`)
-    /// after the model refused a setter call with `e`.
+    /// Puts back the old values of the elements stored so far (`old[i]`: the value
+    /// reference of element `i` and its value before the call) after the model refused a
+    /// setter call with `e`.
     ///
     /// [`Model::values_set`] is not called again: it has not run for the refused values
     /// when a setter refused one, and when it refused itself it left what depends on the
@@ -422,20 +438,20 @@ impl<M: Indexed, S: Machine> Core<M, S> {
     #[cold]
     fn put_back<T: Copy>(
         &mut self,
-        old: &[MaybeUninit<T>],
-        set: &impl Fn(&mut M, usize, T) -> Result<(), ModelError>,
+        old: &[MaybeUninit<(u32, T)>],
+        set: &impl Fn(&mut M, u32, T) -> Result<(), ModelError>,
         e: ModelError,
     ) -> Refusal {
         let why = match e {
             ModelError::Discard(m) | ModelError::Terminal(m) | ModelError::Error(m) => m,
         };
         let mut restored = Ok(());
-        for (i, x) in old.iter().enumerate().rev() {
+        for x in old.iter().rev() {
             // SAFETY: `store` passes exactly the elements it wrote before storing the new
             // value (`old[..i]` when element `i` was refused, all `n` when `values_set` was),
             // so every one is initialized.
-            let x = unsafe { x.assume_init_read() };
-            restored = restored.and(set(&mut self.model, i, x));
+            let (vr, x) = unsafe { x.assume_init_read() };
+            restored = restored.and(set(&mut self.model, vr, x));
         }
         match restored {
             Ok(()) => Refusal::Error(why),
@@ -444,6 +460,17 @@ impl<M: Indexed, S: Machine> Core<M, S> {
             )),
         }
     }
+}
+
+/// A setter call refused by a model that said it could not refuse it
+/// ([`Model::may_refuse`]): the values stored before the refusal are not known, so the
+/// instance is unusable.
+#[cold]
+fn unexpected_refusal(e: ModelError) -> Refusal {
+    Refusal::Broken(format!(
+        "{e} (the model had declared that it accepts this call, so the values it stored \
+         before refusing cannot be put back)"
+    ))
 }
 
 /// The FMI name of a Real value reference (for messages), e.g. `q[2]`.
@@ -475,4 +502,201 @@ pub fn check_experiment(e: &Experiment) -> Result<(), String> {
         return Err(format!("tolerance {} is not a positive finite number", num(tol)));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use model_description::{Capabilities, Interface, STANDARD_LOG_CATEGORIES, Start, Var};
+
+    use super::*;
+    use crate::InstanceContext;
+
+    const INTERFACE: Interface = Interface {
+        model_name: "three",
+        model_identifier: "three",
+        description: "three inputs",
+        author: "tests",
+        version: "0",
+        units: &[],
+        log_categories: STANDARD_LOG_CATEGORIES,
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: None,
+            tolerance: None,
+            step_size: 0.1,
+        },
+        capabilities: Capabilities::RUNTIME,
+        step_refusals: &[],
+        variables: &[Var::real("u").array(3).input().start(Start::Real(&[1.0, 2.0, 3.0]))],
+    };
+
+    /// Three inputs `u`; `set_real` refuses a negative value, `values_set` a sum above 100
+    /// (leaving `sum` as it was). `PROMISE`: whether it declares that it never refuses
+    /// ([`Model::may_refuse`] false), which it then breaks.
+    #[derive(Clone, Debug, PartialEq)]
+    struct Three<const PROMISE: bool> {
+        u: [f64; 3],
+        sum: f64,
+        stores: u32,
+        reads: std::cell::Cell<u32>,
+    }
+
+    impl<const PROMISE: bool> Model for Three<PROMISE> {
+        const INTERFACE: &'static Interface = &INTERFACE;
+        fn instantiate(_: &InstanceContext) -> Result<Self, ModelError> {
+            Ok(Three { u: [1.0, 2.0, 3.0], sum: 6.0, stores: 0, reads: Default::default() })
+        }
+        fn get_real(&self, vr: u32) -> f64 {
+            self.reads.set(self.reads.get() + 1);
+            self.u[vr as usize]
+        }
+        fn get_integer(&self, _: u32) -> i32 {
+            unreachable!()
+        }
+        fn get_boolean(&self, _: u32) -> bool {
+            unreachable!()
+        }
+        fn get_string(&self, _: u32) -> &str {
+            unreachable!()
+        }
+        fn set_real(&mut self, vr: u32, value: f64) -> Result<(), ModelError> {
+            if value < 0.0 {
+                return Err(ModelError::Error(format!("u[{}] must not be negative", vr + 1)));
+            }
+            self.u[vr as usize] = value;
+            self.stores += 1;
+            Ok(())
+        }
+        fn set_integer(&mut self, _: u32, _: i32) -> Result<(), ModelError> {
+            unreachable!()
+        }
+        fn set_boolean(&mut self, _: u32, _: bool) -> Result<(), ModelError> {
+            unreachable!()
+        }
+        fn set_string(&mut self, _: u32, _: &str) -> Result<(), ModelError> {
+            unreachable!()
+        }
+        fn values_set(&mut self) -> Result<(), ModelError> {
+            let sum = self.u.iter().sum();
+            if sum > 100.0 {
+                return Err(ModelError::Error(format!("the sum {sum} is above 100")));
+            }
+            self.sum = sum;
+            Ok(())
+        }
+        fn may_refuse(_: BaseType, _: u32) -> bool {
+            !PROMISE
+        }
+        fn enter_initialization(
+            &mut self,
+            _: &Experiment,
+            _: &mut dyn Log,
+        ) -> Result<(), ModelError> {
+            Ok(())
+        }
+        fn exit_initialization(&mut self, _: &mut dyn Log) -> Result<(), ModelError> {
+            Ok(())
+        }
+        fn do_step(&mut self, _: f64, _: f64, _: &mut dyn Log) -> Result<(), ModelError> {
+            Ok(())
+        }
+        fn serialize(&self, _: &mut Vec<u8>) {}
+        fn deserialize(_: &[u8]) -> Result<Self, ModelError> {
+            unreachable!()
+        }
+    }
+
+    impl<const PROMISE: bool> Indexed for Three<PROMISE> {
+        const VR_INDEX: &'static crate::index::VrIndex = &crate::vr_index!(&INTERFACE);
+    }
+
+    #[derive(Clone, Copy)]
+    struct NoMachine;
+
+    impl Machine for NoMachine {
+        const MAGIC: [u8; 8] = *b"TESTSLV\0";
+        fn codes(&self) -> [u8; 2] {
+            [0; 2]
+        }
+        fn from_codes(_: [u8; 2]) -> Result<Self, String> {
+            Ok(NoMachine)
+        }
+    }
+
+    fn core<const PROMISE: bool>() -> Core<Three<PROMISE>, NoMachine> {
+        let context = InstanceContext { instance_name: "t".into(), resource_dir: None };
+        Core::new(Three::instantiate(&context).unwrap(), NoMachine)
+    }
+
+    fn set<const PROMISE: bool>(
+        core: &mut Core<Three<PROMISE>, NoMachine>,
+        vrs: &[u32],
+        values: &[f64],
+    ) -> Result<(), Refusal> {
+        let elements = vrs.iter().copied().zip(values.iter().copied());
+        core.store(BaseType::Real, vrs.len(), elements, Three::get_real, Three::set_real)
+    }
+
+    #[test]
+    fn a_call_whose_third_element_is_refused_puts_back_the_first_two() {
+        let mut c = core::<false>();
+        let before = c.model.clone();
+        let r = set(&mut c, &[2, 0, 1], &[30.0, 10.0, -1.0]);
+        assert_eq!(r, Err(Refusal::Error("u[2] must not be negative".into())));
+        assert_eq!(c.model.u, before.u, "u[3] and u[1] were stored, then put back");
+        assert_eq!(c.model.sum, before.sum);
+        assert_eq!(set(&mut c, &[2, 0, 1], &[30.0, 10.0, 1.0]), Ok(()), "still usable");
+        assert_eq!((c.model.u, c.model.sum), ([10.0, 1.0, 30.0], 41.0));
+    }
+
+    #[test]
+    fn a_refused_update_puts_back_every_element_also_a_value_reference_set_twice() {
+        let mut c = core::<false>();
+        let before = c.model.clone();
+        let r = set(&mut c, &[0, 1, 0], &[50.0, 60.0, 70.0]);
+        assert_eq!(r, Err(Refusal::Error("the sum 133 is above 100".into())));
+        assert_eq!(c.model.u, before.u, "u[1] is back at its value before the call");
+        assert_eq!(c.model.sum, before.sum);
+    }
+
+    #[test]
+    fn a_call_of_more_than_64_elements_is_put_back_too() {
+        let mut c = core::<false>();
+        let before = c.model.u;
+        let vrs: Vec<u32> = (0..100).map(|i| i % 3).collect();
+        let mut values = vec![0.5; 100];
+        values[99] = -1.0;
+        assert!(matches!(set(&mut c, &vrs, &values), Err(Refusal::Error(_))));
+        assert_eq!(c.model.u, before);
+    }
+
+    #[test]
+    fn a_model_that_declared_it_never_refuses_and_refuses_is_broken_not_silently_changed() {
+        let mut c = core::<true>();
+        assert_eq!(set(&mut c, &[0, 1], &[5.0, 6.0]), Ok(()));
+        assert_eq!((c.model.u, c.model.sum, c.model.stores), ([5.0, 6.0, 3.0], 14.0, 2));
+        match set(&mut c, &[0, 1], &[7.0, -1.0]) {
+            Err(Refusal::Broken(m)) => {
+                assert!(m.contains("u[2] must not be negative") && m.contains("cannot be put back"))
+            }
+            other => panic!("expected Broken, got {other:?}"),
+        }
+        let r = set(&mut c, &[2], &[200.0]);
+        assert!(matches!(r, Err(Refusal::Broken(m)) if m.contains("above 100")));
+    }
+
+    #[test]
+    fn previous_values_are_read_only_when_the_model_may_refuse() {
+        let (mut promised, mut checked) = (core::<true>(), core::<false>());
+        for c in [&mut promised.model.reads, &mut checked.model.reads] {
+            c.set(0);
+        }
+        assert_eq!(set(&mut promised, &[0, 2], &[4.0, 8.0]), Ok(()));
+        assert_eq!(set(&mut checked, &[0, 2], &[4.0, 8.0]), Ok(()));
+        assert_eq!((promised.model.reads.get(), checked.model.reads.get()), (0, 2));
+        assert_eq!(
+            (promised.model.u, promised.model.sum, promised.model.stores),
+            (checked.model.u, checked.model.sum, checked.model.stores)
+        );
+    }
 }

@@ -10,7 +10,7 @@
 //! scalar element (see [`crate::index`]). The FMI 3.0 runtime maps its own value references
 //! onto these, so a model is written once for both versions.
 
-use model_description::Interface;
+use model_description::{BaseType, Interface};
 
 /// Where and as what an instance runs (from fmi2Instantiate / fmi3InstantiateCoSimulation).
 #[derive(Clone, Debug, PartialEq)]
@@ -109,6 +109,21 @@ pub trait Model: Sized + Send + Clone + 'static {
     /// puts back the values the call stored, so that a refused call changes nothing.
     fn values_set(&mut self) -> Result<(), ModelError> {
         Ok(())
+    }
+
+    /// Whether a setter call that stores the value reference `vr` of base type `ty` can be
+    /// refused by the model once the runtime has accepted the value (settable now, finite,
+    /// within the declared `min`/`max`): by its `set_*` or by [`Model::values_set`].
+    ///
+    /// The runtime reads the previous value of each element of a call before storing it,
+    /// so that a refused call can be put back, only when this is `true` for some element
+    /// of the call (see `instance::Core::store`). The default, `true`, is always right; a
+    /// model answers `false` only where neither can refuse (e.g. an input without a domain
+    /// of its own, with the default `values_set`). A model that refuses such a call anyway
+    /// leaves its instance unusable (the runtime's `Broken`), never silently changed.
+    fn may_refuse(ty: BaseType, vr: u32) -> bool {
+        let _ = (ty, vr);
+        true
     }
 
     /// fmi2EnterInitializationMode: parameters are now those the master set.

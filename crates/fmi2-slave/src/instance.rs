@@ -419,12 +419,8 @@ impl<M: Indexed> Instance<M> {
                 return self.bad_number(function, var, element, vr, x);
             }
         }
-        let stored = self.core.store(
-            vrs.len(),
-            |i| values[i],
-            |m, i| get(m, vrs[i]),
-            |m, i, x| store(m, vrs[i], x),
-        );
+        let elements = vrs.iter().copied().zip(values.iter().copied());
+        let stored = self.core.store(T::TYPE, vrs.len(), elements, get, store);
         self.stored(function, stored)
     }
 
@@ -475,11 +471,13 @@ impl<M: Indexed> Instance<M> {
                 ));
             }
         }
+        let elements = vrs.iter().copied().zip(values.iter().map(|&b| b == fmi2True));
         let stored = self.core.store(
+            BaseType::Boolean,
             vrs.len(),
-            |i| values[i] == fmi2True,
-            |m, i| m.get_boolean(vrs[i]),
-            |m, i, b| m.set_boolean(vrs[i], b),
+            elements,
+            |m, vr| m.get_boolean(vr),
+            |m, vr, b| m.set_boolean(vr, b),
         );
         self.stored("fmi2SetBoolean", stored)
     }

@@ -430,7 +430,35 @@ impl<M: Indexed3> Instance<M> {
         self.refuse(&format!("{function}: value {x} for {name} (vr {vr}) {why}"))
     }
 
-    /// Stores the values (checked already) through `set`, then tells the model.
+    /// The per-type value references of the elements of `vrs` (resolved already), in
+    /// order: the elements of every variable in turn.
+    fn elements(vrs: &[u32]) -> impl Iterator<Item = u32> + Clone + '_ {
+        vrs.iter().flat_map(|&vr| match M::VR3_INDEX.target(vr) {
+            Some(Target::Variable { first, var, .. }) => first..first + var.count(),
+            Some(Target::Time) | None => 0..0,
+        })
+    }
+
+    /// Stores the values (checked already) of the elements of `vrs` through the core's one
+    /// setter path (a refused call is put back and changes nothing: `Core::store`).
+    fn store_values<T: Copy + Default>(
+        &mut self,
+        function: &str,
+        ty: BaseType,
+        vrs: &[u32],
+        values: impl ExactSizeIterator<Item = T> + Clone,
+        get: impl Fn(&M, u32) -> T,
+        set: impl Fn(&mut M, u32, T) -> Result<(), fmi_runtime::ModelError>,
+    ) -> fmi3Status {
+        let n = values.len();
+        let elements = Self::elements(vrs).zip(values);
+        match self.core.store(ty, n, elements, get, set) {
+            Ok(()) => fmi3OK,
+            Err(r) => self.refused(function, r),
+        }
+    }
+
+    /// Stores strings (checked already) through `set`, then tells the model.
     fn store(
         &mut self,
         function: &str,
@@ -465,7 +493,8 @@ impl<M: Indexed3> Instance<M> {
         {
             return s;
         }
-        self.store(f, vrs, |m, vr, k| m.set_real(vr, values[k]))
+        let (get, set) = (|m: &M, vr| m.get_real(vr), |m: &mut M, vr, x| m.set_real(vr, x));
+        self.store_values(f, BaseType::Real, vrs, values.iter().copied(), get, set)
     }
 
     pub fn set_int32(&mut self, vrs: &[u32], values: &[i32]) -> fmi3Status {
@@ -476,7 +505,8 @@ impl<M: Indexed3> Instance<M> {
         }) {
             return s;
         }
-        self.store(f, vrs, |m, vr, k| m.set_integer(vr, values[k]))
+        let (get, set) = (|m: &M, vr| m.get_integer(vr), |m: &mut M, vr, x| m.set_integer(vr, x));
+        self.store_values(f, BaseType::Integer, vrs, values.iter().copied(), get, set)
     }
 
     /// `values` are the master's bytes; each must be 0 (false) or 1 (true), the only values
@@ -495,7 +525,9 @@ impl<M: Indexed3> Instance<M> {
                 "{f}: value {k} is the byte {b}, not a C bool (0 = false or 1 = true)"
             ));
         }
-        self.store(f, vrs, |m, vr, k| m.set_boolean(vr, values[k] == 1))
+        let bools = values.iter().map(|&b| b == 1);
+        let (get, set) = (|m: &M, vr| m.get_boolean(vr), |m: &mut M, vr, b| m.set_boolean(vr, b));
+        self.store_values(f, BaseType::Boolean, vrs, bools, get, set)
     }
 
     /// `values` are the master's strings, already checked to be non-null; `Err` marks a

@@ -135,3 +135,32 @@ fn setting_the_positions_in_step_mode_changes_tau_without_a_step() {
     assert_eq!(i.set(&[VR_Q, VR_Q_OTHER], &start), fmi3OK);
     assert_eq!(i.get(&[VR_TAU], 4), tau0, "and goes back with it");
 }
+
+#[test]
+fn inputs_the_controller_refuses_change_nothing_and_the_instance_steps_on() {
+    let i = new();
+    // SAFETY: a live instance.
+    unsafe {
+        assert_eq!(fmi3EnterInitializationMode(i.c, 0, 0.0, 0.0, 0, 0.0), fmi3OK);
+        assert_eq!(fmi3ExitInitializationMode(i.c), fmi3OK);
+    }
+    let step = |t: f64| {
+        let mut o = Step::default();
+        // SAFETY: a live instance; writable out-arguments.
+        unsafe {
+            fmi3DoStep(i.c, t, 5e-4, 0, &mut o.event, &mut o.terminate, &mut o.early, &mut o.last)
+        }
+    };
+    assert_eq!(step(0.0), fmi3OK);
+    let before = i.get(&[VR_Q, VR_Q_OTHER, VR_TAU], 12);
+    // q_other is stored first and accepted; q makes τ non-finite, which the controller's
+    // update refuses: both are put back.
+    let mut inputs = before[..8].to_vec();
+    inputs[4] += 0.01;
+    inputs[..4].copy_from_slice(&[1e307; 4]);
+    assert_eq!(i.set(&[VR_Q_OTHER, VR_Q], &[&inputs[4..], &inputs[..4]].concat()), fmi3Error);
+    let error = last_error(&i.log).unwrap_or_default();
+    assert!(error.starts_with("fmi3SetFloat64: ") && error.contains("not finite"), "{error}");
+    assert_eq!(i.get(&[VR_Q, VR_Q_OTHER, VR_TAU], 12), before, "nothing changed");
+    assert_eq!(step(5e-4), fmi3OK, "not in state Error: {:?}", last_error(&i.log));
+}

@@ -13,8 +13,8 @@
 
 use cft_model::{Dynamics, DynamicsError, MassFactor, Mat4, Parameters, Robot, Vec4};
 use fmi2_slave::{Experiment, InstanceContext, Log, Model, ModelError};
-use model_description::Interface;
 use model_description::binding::Num;
+use model_description::{BaseType, Interface};
 use nalgebra::SVector;
 
 use crate::encoder::{self, Encoder, Rng};
@@ -473,6 +473,21 @@ impl Model for PlantModel {
 
     fn set_boolean(&mut self, vr: u32, _value: bool) -> Result<(), ModelError> {
         Err(domain_error(&format!("the plant has no Boolean variable (vr {vr})")))
+    }
+
+    /// `values_set` is the default one (it never refuses), so a call can be refused only
+    /// by a setter: a Real's by its binding's domain, an Integer's by its declared range,
+    /// which the runtime has checked already (`Slot::store`). The inputs `tau` have no
+    /// domain: setting them needs no roll-back.
+    #[inline]
+    fn may_refuse(ty: BaseType, vr: u32) -> bool {
+        match ty {
+            BaseType::Real => {
+                REAL.get(vr as usize).is_none_or(|s| s.setter.is_none() || s.domain.is_some())
+            }
+            BaseType::Integer => INTEGER.get(vr as usize).is_none_or(|s| s.setter.is_none()),
+            BaseType::Boolean | BaseType::String => true,
+        }
     }
 
     fn set_string(&mut self, vr: u32, _value: &str) -> Result<(), ModelError> {
