@@ -458,30 +458,46 @@ impl<M: Indexed3> Instance<M> {
         }
     }
 
-    /// Stores strings (checked already) through `set`, then tells the model.
-    fn store(
+    /// Stores strings (checked already; `texts(k)` is the `k`-th element's), then tells the
+    /// model. Strings are not on a hot path: the old values are copied, so that a refused
+    /// call is put back (as `Core::store` does for numbers) and changes nothing.
+    fn store_strings<'t>(
         &mut self,
         function: &str,
         vrs: &[u32],
-        mut set: impl FnMut(&mut M, u32, usize) -> Result<(), fmi_runtime::ModelError>,
+        texts: impl Fn(usize) -> &'t str,
     ) -> fmi3Status {
+        let elements: Vec<u32> = Self::elements(vrs).collect();
         let model = &mut self.core.model;
-        let mut failed = None;
-        Self::for_elements(vrs, |element, k| {
-            if let Some(vr) = element
-                && failed.is_none()
-                && let Err(e) = set(model, vr, k)
-            {
-                failed = Some(e);
+        let old: Vec<String> =
+            elements.iter().map(|&vr| model.get_string(vr).to_string()).collect();
+        let mut refusal = None;
+        for (k, &vr) in elements.iter().enumerate() {
+            if let Err(e) = model.set_string(vr, texts(k)) {
+                refusal = Some((k, e));
+                break;
             }
-        });
-        if let Some(e) = failed {
-            return self.refused(function, e.into());
         }
-        match self.core.model.values_set() {
-            Ok(()) => fmi3OK,
-            Err(e) => self.refused(function, e.into()),
+        let (stored, e) = match refusal {
+            None => match model.values_set() {
+                Ok(()) => return fmi3OK,
+                Err(e) => (elements.len(), e),
+            },
+            Some(r) => r,
+        };
+        let mut restored = Ok(());
+        for k in (0..stored).rev() {
+            restored = restored.and(model.set_string(elements[k], &old[k]));
         }
+        // As in `Core::store`: `values_set` is not run again.
+        let why = e.to_string();
+        let refusal = match restored {
+            Ok(()) => Refusal::Error(why),
+            Err(again) => Refusal::Broken(format!(
+                "{why}; putting back the earlier values failed too: {again}"
+            )),
+        };
+        self.refused(function, refusal)
     }
 
     pub fn set_float64(&mut self, vrs: &[u32], values: &[f64]) -> fmi3Status {
@@ -544,8 +560,8 @@ impl<M: Indexed3> Instance<M> {
         if let Some((k, Err(raw))) = values.iter().enumerate().find(|(_, v)| v.is_err()) {
             return self.refuse(&format!("{f}: value {k} ({raw:?}) is not UTF-8"));
         }
-        self.store(f, vrs, |m, vr, k| match values[k] {
-            Ok(text) => m.set_string(vr, text),
+        self.store_strings(f, vrs, |k| match values[k] {
+            Ok(text) => text,
             Err(_) => unreachable!("checked above"),
         })
     }

@@ -18,11 +18,14 @@ use fmi3_slave::model_description::{
 use support::*;
 
 /// `y' = 1`; the tunable `mode` decides what the next step does: 0 steps, 1 refuses
-/// (a smaller step may succeed), 2 refuses for good, 3 fails, 4 panics.
+/// (a smaller step may succeed), 2 refuses for good, 3 fails, 4 panics. Two tunable
+/// strings, `note` (anything) and `label` (not empty); they are not part of the serialized
+/// state (no test here serializes them).
 #[derive(Clone)]
 struct Faulty {
     mode: i32,
     y: f64,
+    strings: [String; 2],
 }
 
 const INTERFACE: Interface = Interface {
@@ -44,15 +47,19 @@ const INTERFACE: Interface = Interface {
     variables: &[
         Var::integer("mode").tunable_parameter().start(Start::Integer(&[0])).min(0.0).max(4.0),
         Var::real("y").output(),
+        Var::string("note").tunable_parameter().start(Start::String(&[""])),
+        Var::string("label").tunable_parameter().start(Start::String(&["faulty"])),
     ],
 };
 const VR_MODE: u32 = INTERFACE.vr3("mode");
 const VR_Y: u32 = INTERFACE.vr3("y");
+const VR_NOTE: u32 = INTERFACE.vr3("note");
+const VR_LABEL: u32 = INTERFACE.vr3("label");
 
 impl Model for Faulty {
     const INTERFACE: &'static Interface = &INTERFACE;
     fn instantiate(_: &InstanceContext) -> Result<Self, ModelError> {
-        Ok(Faulty { mode: 0, y: 0.0 })
+        Ok(Faulty { mode: 0, y: 0.0, strings: [String::new(), "faulty".into()] })
     }
     fn get_real(&self, _: u32) -> f64 {
         self.y
@@ -63,8 +70,8 @@ impl Model for Faulty {
     fn get_boolean(&self, _: u32) -> bool {
         unreachable!("no Boolean variables")
     }
-    fn get_string(&self, _: u32) -> &str {
-        unreachable!("no String variables")
+    fn get_string(&self, vr: u32) -> &str {
+        &self.strings[vr as usize]
     }
     fn set_real(&mut self, _: u32, _: f64) -> Result<(), ModelError> {
         unreachable!("no settable Real")
@@ -76,8 +83,12 @@ impl Model for Faulty {
     fn set_boolean(&mut self, _: u32, _: bool) -> Result<(), ModelError> {
         unreachable!()
     }
-    fn set_string(&mut self, _: u32, _: &str) -> Result<(), ModelError> {
-        unreachable!()
+    fn set_string(&mut self, vr: u32, value: &str) -> Result<(), ModelError> {
+        if vr == 1 && value.is_empty() {
+            return Err(ModelError::Error("label must not be empty".into()));
+        }
+        self.strings[vr as usize] = value.to_string();
+        Ok(())
     }
     fn enter_initialization(&mut self, _: &Experiment, _: &mut dyn Log) -> Result<(), ModelError> {
         Ok(())
@@ -105,7 +116,7 @@ impl Model for Faulty {
         let b: &[u8; 12] = bytes.try_into().map_err(|_| ModelError::Error("12 bytes".into()))?;
         let mode = i32::from_le_bytes(b[..4].try_into().unwrap());
         let y = f64::from_le_bytes(b[4..].try_into().unwrap());
-        Ok(Faulty { mode, y })
+        Ok(Faulty { mode, y, strings: [String::new(), "faulty".into()] })
     }
 }
 
@@ -274,6 +285,28 @@ fn warnings_of_instantiation_are_logged_and_the_call_still_succeeds() {
     assert!(warnings.iter().any(|w| w.contains("requiredIntermediateVariables")));
     // SAFETY: freed once.
     unsafe { fmi3FreeInstance(inst) };
+}
+
+#[test]
+fn a_refused_string_call_puts_back_the_strings_stored_before_and_changes_nothing() {
+    let i = Inst::new();
+    let strings = |i: &Inst| {
+        let mut out = [null(); 2];
+        // SAFETY: room for two strings; they stay valid until the next fmi3GetString.
+        let s = unsafe { fmi3GetString(i.c, [VR_NOTE, VR_LABEL].as_ptr(), 2, out.as_mut_ptr(), 2) };
+        assert_eq!(s, fmi3OK);
+        // SAFETY: two NUL-terminated strings of the instance.
+        out.map(|p| unsafe { std::ffi::CStr::from_ptr(p) }.to_string_lossy().into_owned())
+    };
+    let (note, empty) = (c("changed"), c(""));
+    let values = [ptr(&note), ptr(&empty)];
+    // SAFETY: two value references and two strings.
+    let s = unsafe { fmi3SetString(i.c, [VR_NOTE, VR_LABEL].as_ptr(), 2, values.as_ptr(), 2) };
+    assert_eq!(s, fmi3Error);
+    let error = last_error(&i.log).unwrap_or_default();
+    assert_eq!(error, "fmi3SetString: label must not be empty");
+    assert_eq!(strings(&i), ["", "faulty"], "note was stored, then put back");
+    assert_eq!(i.step(0.0).0, fmi3OK, "not in state Error");
 }
 
 // --- scalar fmi3Boolean arguments ----------------------------------------------------------
