@@ -476,16 +476,16 @@ impl Model for PlantModel {
     }
 
     /// `values_set` is the default one (it never refuses), so a call can be refused only
-    /// by a setter: a Real's by its binding's domain, an Integer's by its declared range,
-    /// which the runtime has checked already (`Slot::store`). The inputs `tau` have no
-    /// domain: setting them needs no roll-back.
+    /// by a setter (`Slot::store`): a Real's by its binding's domain, an Integer's by its
+    /// declared range, which the runtime has checked already, and either for want of a
+    /// setter, which only a variable has that the master may never set (the bindings are
+    /// checked for that at compile time) and the runtime refuses first. The inputs `tau`
+    /// have no domain: setting them needs no roll-back.
     #[inline]
     fn may_refuse(ty: BaseType, vr: u32) -> bool {
         match ty {
-            BaseType::Real => {
-                REAL.get(vr as usize).is_none_or(|s| s.setter.is_none() || s.domain.is_some())
-            }
-            BaseType::Integer => INTEGER.get(vr as usize).is_none_or(|s| s.setter.is_none()),
+            BaseType::Real => REAL.get(vr as usize).is_none_or(|s| s.domain.is_some()),
+            BaseType::Integer => INTEGER.get(vr as usize).is_none(),
             BaseType::Boolean | BaseType::String => true,
         }
     }
