@@ -430,30 +430,74 @@ impl<M: Indexed3> Instance<M> {
         self.refuse(&format!("{function}: value {x} for {name} (vr {vr}) {why}"))
     }
 
-    /// Stores the values (checked already) through `set`, then tells the model.
-    fn store(
+    /// The per-type value references of the elements of `vrs` (resolved already), in
+    /// order: the elements of every variable in turn.
+    fn elements(vrs: &[u32]) -> impl Iterator<Item = u32> + Clone + '_ {
+        vrs.iter().flat_map(|&vr| match M::VR3_INDEX.target(vr) {
+            Some(Target::Variable { first, var, .. }) => first..first + var.count(),
+            Some(Target::Time) | None => 0..0,
+        })
+    }
+
+    /// Stores the values (checked already) of the elements of `vrs` through the core's one
+    /// setter path (a refused call is put back and changes nothing: `Core::store`).
+    fn store_values<T: Copy + Default>(
+        &mut self,
+        function: &str,
+        ty: BaseType,
+        vrs: &[u32],
+        values: impl ExactSizeIterator<Item = T> + Clone,
+        get: impl Fn(&M, u32) -> T,
+        set: impl Fn(&mut M, u32, T) -> Result<(), fmi_runtime::ModelError>,
+    ) -> fmi3Status {
+        let n = values.len();
+        let elements = Self::elements(vrs).zip(values);
+        match self.core.store(ty, n, elements, get, set) {
+            Ok(()) => fmi3OK,
+            Err(r) => self.refused(function, r),
+        }
+    }
+
+    /// Stores strings (checked already; `texts(k)` is the `k`-th element's), then tells the
+    /// model. Strings are not on a hot path: the old values are copied, so that a refused
+    /// call is put back (as `Core::store` does for numbers) and changes nothing.
+    fn store_strings<'t>(
         &mut self,
         function: &str,
         vrs: &[u32],
-        mut set: impl FnMut(&mut M, u32, usize) -> Result<(), fmi_runtime::ModelError>,
+        texts: impl Fn(usize) -> &'t str,
     ) -> fmi3Status {
+        let elements: Vec<u32> = Self::elements(vrs).collect();
         let model = &mut self.core.model;
-        let mut failed = None;
-        Self::for_elements(vrs, |element, k| {
-            if let Some(vr) = element
-                && failed.is_none()
-                && let Err(e) = set(model, vr, k)
-            {
-                failed = Some(e);
+        let old: Vec<String> =
+            elements.iter().map(|&vr| model.get_string(vr).to_string()).collect();
+        let mut refusal = None;
+        for (k, &vr) in elements.iter().enumerate() {
+            if let Err(e) = model.set_string(vr, texts(k)) {
+                refusal = Some((k, e));
+                break;
             }
-        });
-        if let Some(e) = failed {
-            return self.refused(function, e.into());
         }
-        match self.core.model.values_set() {
-            Ok(()) => fmi3OK,
-            Err(e) => self.refused(function, e.into()),
+        let (stored, e) = match refusal {
+            None => match model.values_set() {
+                Ok(()) => return fmi3OK,
+                Err(e) => (elements.len(), e),
+            },
+            Some(r) => r,
+        };
+        let mut restored = Ok(());
+        for k in (0..stored).rev() {
+            restored = restored.and(model.set_string(elements[k], &old[k]));
         }
+        // As in `Core::store`: `values_set` is not run again.
+        let why = e.to_string();
+        let refusal = match restored {
+            Ok(()) => Refusal::Error(why),
+            Err(again) => Refusal::Broken(format!(
+                "{why}; putting back the earlier values failed too: {again}"
+            )),
+        };
+        self.refused(function, refusal)
     }
 
     pub fn set_float64(&mut self, vrs: &[u32], values: &[f64]) -> fmi3Status {
@@ -465,7 +509,8 @@ impl<M: Indexed3> Instance<M> {
         {
             return s;
         }
-        self.store(f, vrs, |m, vr, k| m.set_real(vr, values[k]))
+        let (get, set) = (|m: &M, vr| m.get_real(vr), |m: &mut M, vr, x| m.set_real(vr, x));
+        self.store_values(f, BaseType::Real, vrs, values.iter().copied(), get, set)
     }
 
     pub fn set_int32(&mut self, vrs: &[u32], values: &[i32]) -> fmi3Status {
@@ -476,7 +521,8 @@ impl<M: Indexed3> Instance<M> {
         }) {
             return s;
         }
-        self.store(f, vrs, |m, vr, k| m.set_integer(vr, values[k]))
+        let (get, set) = (|m: &M, vr| m.get_integer(vr), |m: &mut M, vr, x| m.set_integer(vr, x));
+        self.store_values(f, BaseType::Integer, vrs, values.iter().copied(), get, set)
     }
 
     /// `values` are the master's bytes; each must be 0 (false) or 1 (true), the only values
@@ -495,7 +541,9 @@ impl<M: Indexed3> Instance<M> {
                 "{f}: value {k} is the byte {b}, not a C bool (0 = false or 1 = true)"
             ));
         }
-        self.store(f, vrs, |m, vr, k| m.set_boolean(vr, values[k] == 1))
+        let bools = values.iter().map(|&b| b == 1);
+        let (get, set) = (|m: &M, vr| m.get_boolean(vr), |m: &mut M, vr, b| m.set_boolean(vr, b));
+        self.store_values(f, BaseType::Boolean, vrs, bools, get, set)
     }
 
     /// `values` are the master's strings, already checked to be non-null; `Err` marks a
@@ -512,13 +560,24 @@ impl<M: Indexed3> Instance<M> {
         if let Some((k, Err(raw))) = values.iter().enumerate().find(|(_, v)| v.is_err()) {
             return self.refuse(&format!("{f}: value {k} ({raw:?}) is not UTF-8"));
         }
-        self.store(f, vrs, |m, vr, k| match values[k] {
-            Ok(text) => m.set_string(vr, text),
+        self.store_strings(f, vrs, |k| match values[k] {
+            Ok(text) => text,
             Err(_) => unreachable!("checked above"),
         })
     }
 
     // --- stepping -------------------------------------------------------------------------
+
+    /// The out-arguments of an fmi3DoStep that did not step (refused before the model was
+    /// asked): the instance time, and `terminateSimulation` if an earlier step ended it.
+    pub fn unstepped(&self) -> StepOutcome {
+        StepOutcome {
+            event_handling_needed: false,
+            terminate_simulation: self.core.clock.terminal,
+            early_return: false,
+            last_successful_time: self.core.clock.time,
+        }
+    }
 
     pub fn do_step(
         &mut self,
@@ -534,12 +593,7 @@ impl<M: Indexed3> Instance<M> {
                  noSetFMUStatePriorToCurrentPoint={no_set_prior})"
             )
         });
-        *out = StepOutcome {
-            event_handling_needed: false,
-            terminate_simulation: self.core.clock.terminal,
-            early_return: false,
-            last_successful_time: self.core.clock.time,
-        };
+        *out = self.unstepped();
         if self.core.clock.terminal {
             return self.refuse(&format!(
                 "{f}: an earlier step ended with terminateSimulation = true (no step can repair \

@@ -40,10 +40,10 @@ fn new() -> Inst {
             ptr(&name),
             ptr(&token),
             null(),
-            false,
-            false,
-            false,
-            false,
+            0,
+            0,
+            0,
+            0,
             null(),
             0,
             env(&log),
@@ -92,7 +92,7 @@ fn booleans_are_0_or_1_and_any_other_byte_is_refused() {
     assert_eq!(i.set_bool_bytes(VR_ABSOLUTE, &[1, 0]), fmi3Error, "one element, two values");
     assert_eq!(i.set_bool_bytes(VR_ABSOLUTE, &[1]), fmi3OK);
     // SAFETY: a live instance.
-    unsafe { assert_eq!(fmi3EnterInitializationMode(i.c, false, 0.0, 0.0, false, 0.0), fmi3OK) };
+    unsafe { assert_eq!(fmi3EnterInitializationMode(i.c, 0, 0.0, 0.0, 0, 0.0), fmi3OK) };
     assert_eq!(i.get_bool(VR_ABSOLUTE), (fmi3OK, true));
     assert_eq!(i.set_bool_bytes(VR_ABSOLUTE, &[0]), fmi3OK);
     assert_eq!(i.get_bool(VR_ABSOLUTE), (fmi3OK, false));
@@ -110,7 +110,7 @@ fn int32_arrays_take_all_their_elements_and_their_bounds_apply_per_element() {
     assert!(last_error(&i.log).unwrap().contains("joint_mode element 3 of 4"));
     assert_eq!(set(&[1, 1, 1, 1]), fmi3OK);
     // SAFETY: a live instance.
-    unsafe { assert_eq!(fmi3EnterInitializationMode(i.c, false, 0.0, 0.0, false, 0.0), fmi3OK) };
+    unsafe { assert_eq!(fmi3EnterInitializationMode(i.c, 0, 0.0, 0.0, 0, 0.0), fmi3OK) };
     let mut modes = [0i32; 4];
     // SAFETY: room for four values.
     let s = unsafe { fmi3GetInt32(i.c, [VR_JOINT_MODE].as_ptr(), 1, modes.as_mut_ptr(), 4) };
@@ -122,7 +122,7 @@ fn setting_the_positions_in_step_mode_changes_tau_without_a_step() {
     let i = new();
     // SAFETY: a live instance.
     unsafe {
-        assert_eq!(fmi3EnterInitializationMode(i.c, false, 0.0, 0.0, false, 0.0), fmi3OK);
+        assert_eq!(fmi3EnterInitializationMode(i.c, 0, 0.0, 0.0, 0, 0.0), fmi3OK);
         assert_eq!(fmi3ExitInitializationMode(i.c), fmi3OK);
     }
     let start = i.get(&[VR_Q, VR_Q_OTHER], 8);
@@ -134,4 +134,33 @@ fn setting_the_positions_in_step_mode_changes_tau_without_a_step() {
     assert_ne!(tau0[0], tau1[0], "tau depends directly on q (ModelStructure dependencies)");
     assert_eq!(i.set(&[VR_Q, VR_Q_OTHER], &start), fmi3OK);
     assert_eq!(i.get(&[VR_TAU], 4), tau0, "and goes back with it");
+}
+
+#[test]
+fn inputs_the_controller_refuses_change_nothing_and_the_instance_steps_on() {
+    let i = new();
+    // SAFETY: a live instance.
+    unsafe {
+        assert_eq!(fmi3EnterInitializationMode(i.c, 0, 0.0, 0.0, 0, 0.0), fmi3OK);
+        assert_eq!(fmi3ExitInitializationMode(i.c), fmi3OK);
+    }
+    let step = |t: f64| {
+        let mut o = Step::default();
+        // SAFETY: a live instance; writable out-arguments.
+        unsafe {
+            fmi3DoStep(i.c, t, 5e-4, 0, &mut o.event, &mut o.terminate, &mut o.early, &mut o.last)
+        }
+    };
+    assert_eq!(step(0.0), fmi3OK);
+    let before = i.get(&[VR_Q, VR_Q_OTHER, VR_TAU], 12);
+    // q_other is stored first and accepted; q makes τ non-finite, which the controller's
+    // update refuses: both are put back.
+    let mut inputs = before[..8].to_vec();
+    inputs[4] += 0.01;
+    inputs[..4].copy_from_slice(&[1e307; 4]);
+    assert_eq!(i.set(&[VR_Q_OTHER, VR_Q], &[&inputs[4..], &inputs[..4]].concat()), fmi3Error);
+    let error = last_error(&i.log).unwrap_or_default();
+    assert!(error.starts_with("fmi3SetFloat64: ") && error.contains("not finite"), "{error}");
+    assert_eq!(i.get(&[VR_Q, VR_Q_OTHER, VR_TAU], 12), before, "nothing changed");
+    assert_eq!(step(5e-4), fmi3OK, "not in state Error: {:?}", last_error(&i.log));
 }
