@@ -226,7 +226,7 @@ pub unsafe fn instantiate_co_simulation<M: Indexed3>(
     logging_on: fmi3Boolean,
     event_mode_used: fmi3Boolean,
     early_return_allowed: fmi3Boolean,
-    _required_intermediate: *const fmi3ValueReference,
+    required_intermediate: *const fmi3ValueReference,
     n_required: usize,
     environment: fmi3InstanceEnvironment,
     log_message: fmi3LogMessageCallback,
@@ -241,6 +241,13 @@ pub unsafe fn instantiate_co_simulation<M: Indexed3>(
     let name_text = name.map(lossy).unwrap_or_default();
     let outcome = catch(|| {
         let mut log = LogSink::new(Logger { environment, callback: log_message }, logging_on);
+        if required_intermediate.is_null() && n_required > 0 {
+            log.error(&format!(
+                "fmi3InstantiateCoSimulation: requiredIntermediateVariables is NULL but \
+                 nRequiredIntermediateVariables is {n_required}"
+            ));
+            return None;
+        }
         if name.is_none() {
             fmi_runtime::Log::warning(
                 &mut log,
@@ -554,7 +561,9 @@ pub unsafe fn set_string<M: Indexed3>(
 }
 
 /// A getter or setter of a type this FMU has no variable of (Float32, Int8 … UInt64 except
-/// Int32, Binary, Clock): every value reference is unknown; none is a call that does nothing.
+/// Int32, Binary, Clock): every value reference is unknown; none, with `nValues` = 0 (the
+/// sum of no dimensions), is a call that does nothing. (Clocks have no `nValues`: the
+/// export passes `nValueReferences`.)
 ///
 /// # Safety
 /// See the module documentation; `vr` points to `nvr` value references.
@@ -564,6 +573,7 @@ pub unsafe fn no_variables_of_type<M: Indexed3>(
     type_name: &'static str,
     vr: *const fmi3ValueReference,
     nvr: usize,
+    n_values: usize,
 ) -> fmi3Status {
     let body = |inst: &mut Instance<M>| {
         if let Err(s) = check_array(inst, call.name, "valueReferences", vr.is_null(), nvr) {
@@ -572,6 +582,10 @@ pub unsafe fn no_variables_of_type<M: Indexed3>(
         // SAFETY: non-NULL for nvr > 0 (checked).
         let vrs = unsafe { slice(vr, nvr) };
         match vrs.first() {
+            None if n_values != 0 => inst.refuse(&format!(
+                "{}: nValues is {n_values}, but no value reference was given (0 elements)",
+                call.name
+            )),
             None => fmi3OK,
             Some(vr) => inst.refuse(&format!(
                 "{}: unknown value reference {vr}: this FMU has no {type_name} variables (its \

@@ -430,8 +430,49 @@ impl<M: Indexed3> Instance<M> {
         self.refuse(&format!("{function}: value {x} for {name} (vr {vr}) {why}"))
     }
 
-    /// Stores the values (checked already) through `set`, then tells the model.
-    fn store(
+    /// The per-type value reference of element `k` of the values of `vrs` (resolved and
+    /// checked settable already, so none is `time`).
+    fn element_vr(vrs: &[u32], k: usize) -> u32 {
+        let mut at = 0;
+        for &vr in vrs {
+            if let Some(Target::Variable { var, first, .. }) = M::VR3_INDEX.target(vr) {
+                let n = var.count() as usize;
+                if k < at + n {
+                    return first + (k - at) as u32;
+                }
+                at += n;
+            }
+        }
+        unreachable!("element {k} of {vrs:?} was resolved")
+    }
+
+    /// Stores the values (checked already) through the core's one setter path
+    /// (`Core::store`): if the model refuses a value or the update, every value this call
+    /// stored is put back, and the call is refused with nothing changed (as in FMI 2.0).
+    fn store<T: Copy + Default>(
+        &mut self,
+        function: &str,
+        vrs: &[u32],
+        n_values: usize,
+        value: impl Fn(usize) -> T,
+        get: impl Fn(&M, u32) -> T,
+        set: impl Fn(&mut M, u32, T) -> Result<(), fmi_runtime::ModelError>,
+    ) -> fmi3Status {
+        let stored = self.core.store(
+            n_values,
+            value,
+            |m, k| get(m, Self::element_vr(vrs, k)),
+            |m, k, x| set(m, Self::element_vr(vrs, k), x),
+        );
+        match stored {
+            Ok(()) => fmi3OK,
+            Err(r) => self.refused(function, r),
+        }
+    }
+
+    /// Stores strings (checked already) through `set`, then tells the model; a refusal
+    /// puts nothing back (these FMUs have no String variable).
+    fn store_strings(
         &mut self,
         function: &str,
         vrs: &[u32],
@@ -465,7 +506,14 @@ impl<M: Indexed3> Instance<M> {
         {
             return s;
         }
-        self.store(f, vrs, |m, vr, k| m.set_real(vr, values[k]))
+        self.store(
+            f,
+            vrs,
+            values.len(),
+            |k| values[k],
+            |m, vr| m.get_real(vr),
+            |m, vr, x| m.set_real(vr, x),
+        )
     }
 
     pub fn set_int32(&mut self, vrs: &[u32], values: &[i32]) -> fmi3Status {
@@ -476,7 +524,14 @@ impl<M: Indexed3> Instance<M> {
         }) {
             return s;
         }
-        self.store(f, vrs, |m, vr, k| m.set_integer(vr, values[k]))
+        self.store(
+            f,
+            vrs,
+            values.len(),
+            |k| values[k],
+            |m, vr| m.get_integer(vr),
+            |m, vr, x| m.set_integer(vr, x),
+        )
     }
 
     /// `values` are the master's bytes; each must be 0 (false) or 1 (true), the only values
@@ -495,7 +550,14 @@ impl<M: Indexed3> Instance<M> {
                 "{f}: value {k} is the byte {b}, not a C bool (0 = false or 1 = true)"
             ));
         }
-        self.store(f, vrs, |m, vr, k| m.set_boolean(vr, values[k] == 1))
+        self.store(
+            f,
+            vrs,
+            values.len(),
+            |k| values[k] == 1,
+            |m, vr| m.get_boolean(vr),
+            |m, vr, x| m.set_boolean(vr, x),
+        )
     }
 
     /// `values` are the master's strings, already checked to be non-null; `Err` marks a
@@ -512,7 +574,7 @@ impl<M: Indexed3> Instance<M> {
         if let Some((k, Err(raw))) = values.iter().enumerate().find(|(_, v)| v.is_err()) {
             return self.refuse(&format!("{f}: value {k} ({raw:?}) is not UTF-8"));
         }
-        self.store(f, vrs, |m, vr, k| match values[k] {
+        self.store_strings(f, vrs, |m, vr, k| match values[k] {
             Ok(text) => m.set_string(vr, text),
             Err(_) => unreachable!("checked above"),
         })

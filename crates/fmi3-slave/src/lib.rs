@@ -150,10 +150,10 @@ macro_rules! export_fmi3 {
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
         pub unsafe extern "C" fn fmi3GetFloat32(instance: $crate::ffi::fmi3Instance, valueReferences: *const $crate::ffi::fmi3ValueReference, nValueReferences: usize, values: *mut $crate::ffi::fmi3Float32, nValues: usize) -> $crate::ffi::fmi3Status {
-            let _ = (values, nValues);
+            let _ = values;
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::getter("fmi3GetFloat32"), "Float32", valueReferences, nValueReferences) }
+            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::getter("fmi3GetFloat32"), "Float32", valueReferences, nValueReferences, nValues) }
         }
 
         #[doc = "`fmi3GetFloat64`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
@@ -169,40 +169,40 @@ macro_rules! export_fmi3 {
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
         pub unsafe extern "C" fn fmi3GetInt8(instance: $crate::ffi::fmi3Instance, valueReferences: *const $crate::ffi::fmi3ValueReference, nValueReferences: usize, values: *mut $crate::ffi::fmi3Int8, nValues: usize) -> $crate::ffi::fmi3Status {
-            let _ = (values, nValues);
+            let _ = values;
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::getter("fmi3GetInt8"), "Int8", valueReferences, nValueReferences) }
+            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::getter("fmi3GetInt8"), "Int8", valueReferences, nValueReferences, nValues) }
         }
 
         #[doc = "`fmi3GetUInt8`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
         pub unsafe extern "C" fn fmi3GetUInt8(instance: $crate::ffi::fmi3Instance, valueReferences: *const $crate::ffi::fmi3ValueReference, nValueReferences: usize, values: *mut $crate::ffi::fmi3UInt8, nValues: usize) -> $crate::ffi::fmi3Status {
-            let _ = (values, nValues);
+            let _ = values;
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::getter("fmi3GetUInt8"), "UInt8", valueReferences, nValueReferences) }
+            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::getter("fmi3GetUInt8"), "UInt8", valueReferences, nValueReferences, nValues) }
         }
 
         #[doc = "`fmi3GetInt16`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
         pub unsafe extern "C" fn fmi3GetInt16(instance: $crate::ffi::fmi3Instance, valueReferences: *const $crate::ffi::fmi3ValueReference, nValueReferences: usize, values: *mut $crate::ffi::fmi3Int16, nValues: usize) -> $crate::ffi::fmi3Status {
-            let _ = (values, nValues);
+            let _ = values;
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::getter("fmi3GetInt16"), "Int16", valueReferences, nValueReferences) }
+            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::getter("fmi3GetInt16"), "Int16", valueReferences, nValueReferences, nValues) }
         }
 
         #[doc = "`fmi3GetUInt16`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
         pub unsafe extern "C" fn fmi3GetUInt16(instance: $crate::ffi::fmi3Instance, valueReferences: *const $crate::ffi::fmi3ValueReference, nValueReferences: usize, values: *mut $crate::ffi::fmi3UInt16, nValues: usize) -> $crate::ffi::fmi3Status {
-            let _ = (values, nValues);
+            let _ = values;
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::getter("fmi3GetUInt16"), "UInt16", valueReferences, nValueReferences) }
+            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::getter("fmi3GetUInt16"), "UInt16", valueReferences, nValueReferences, nValues) }
         }
 
         #[doc = "`fmi3GetInt32`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
@@ -218,30 +218,30 @@ macro_rules! export_fmi3 {
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
         pub unsafe extern "C" fn fmi3GetUInt32(instance: $crate::ffi::fmi3Instance, valueReferences: *const $crate::ffi::fmi3ValueReference, nValueReferences: usize, values: *mut $crate::ffi::fmi3UInt32, nValues: usize) -> $crate::ffi::fmi3Status {
-            let _ = (values, nValues);
+            let _ = values;
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::getter("fmi3GetUInt32"), "UInt32", valueReferences, nValueReferences) }
+            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::getter("fmi3GetUInt32"), "UInt32", valueReferences, nValueReferences, nValues) }
         }
 
         #[doc = "`fmi3GetInt64`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
         pub unsafe extern "C" fn fmi3GetInt64(instance: $crate::ffi::fmi3Instance, valueReferences: *const $crate::ffi::fmi3ValueReference, nValueReferences: usize, values: *mut $crate::ffi::fmi3Int64, nValues: usize) -> $crate::ffi::fmi3Status {
-            let _ = (values, nValues);
+            let _ = values;
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::getter("fmi3GetInt64"), "Int64", valueReferences, nValueReferences) }
+            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::getter("fmi3GetInt64"), "Int64", valueReferences, nValueReferences, nValues) }
         }
 
         #[doc = "`fmi3GetUInt64`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
         pub unsafe extern "C" fn fmi3GetUInt64(instance: $crate::ffi::fmi3Instance, valueReferences: *const $crate::ffi::fmi3ValueReference, nValueReferences: usize, values: *mut $crate::ffi::fmi3UInt64, nValues: usize) -> $crate::ffi::fmi3Status {
-            let _ = (values, nValues);
+            let _ = values;
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::getter("fmi3GetUInt64"), "UInt64", valueReferences, nValueReferences) }
+            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::getter("fmi3GetUInt64"), "UInt64", valueReferences, nValueReferences, nValues) }
         }
 
         #[doc = "`fmi3GetBoolean`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
@@ -266,10 +266,10 @@ macro_rules! export_fmi3 {
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
         pub unsafe extern "C" fn fmi3GetBinary(instance: $crate::ffi::fmi3Instance, valueReferences: *const $crate::ffi::fmi3ValueReference, nValueReferences: usize, valueSizes: *mut usize, values: *mut $crate::ffi::fmi3Binary, nValues: usize) -> $crate::ffi::fmi3Status {
-            let _ = (valueSizes, values, nValues);
+            let _ = (valueSizes, values);
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::getter("fmi3GetBinary"), "Binary", valueReferences, nValueReferences) }
+            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::getter("fmi3GetBinary"), "Binary", valueReferences, nValueReferences, nValues) }
         }
 
         #[doc = "`fmi3GetClock`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
@@ -279,17 +279,17 @@ macro_rules! export_fmi3 {
             let _ = (values);
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::getter("fmi3GetClock"), "Clock", valueReferences, nValueReferences) }
+            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::getter("fmi3GetClock"), "Clock", valueReferences, nValueReferences, nValueReferences) }
         }
 
         #[doc = "`fmi3SetFloat32`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
         pub unsafe extern "C" fn fmi3SetFloat32(instance: $crate::ffi::fmi3Instance, valueReferences: *const $crate::ffi::fmi3ValueReference, nValueReferences: usize, values: *const $crate::ffi::fmi3Float32, nValues: usize) -> $crate::ffi::fmi3Status {
-            let _ = (values, nValues);
+            let _ = values;
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::setter("fmi3SetFloat32"), "Float32", valueReferences, nValueReferences) }
+            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::setter("fmi3SetFloat32"), "Float32", valueReferences, nValueReferences, nValues) }
         }
 
         #[doc = "`fmi3SetFloat64`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
@@ -305,40 +305,40 @@ macro_rules! export_fmi3 {
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
         pub unsafe extern "C" fn fmi3SetInt8(instance: $crate::ffi::fmi3Instance, valueReferences: *const $crate::ffi::fmi3ValueReference, nValueReferences: usize, values: *const $crate::ffi::fmi3Int8, nValues: usize) -> $crate::ffi::fmi3Status {
-            let _ = (values, nValues);
+            let _ = values;
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::setter("fmi3SetInt8"), "Int8", valueReferences, nValueReferences) }
+            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::setter("fmi3SetInt8"), "Int8", valueReferences, nValueReferences, nValues) }
         }
 
         #[doc = "`fmi3SetUInt8`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
         pub unsafe extern "C" fn fmi3SetUInt8(instance: $crate::ffi::fmi3Instance, valueReferences: *const $crate::ffi::fmi3ValueReference, nValueReferences: usize, values: *const $crate::ffi::fmi3UInt8, nValues: usize) -> $crate::ffi::fmi3Status {
-            let _ = (values, nValues);
+            let _ = values;
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::setter("fmi3SetUInt8"), "UInt8", valueReferences, nValueReferences) }
+            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::setter("fmi3SetUInt8"), "UInt8", valueReferences, nValueReferences, nValues) }
         }
 
         #[doc = "`fmi3SetInt16`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
         pub unsafe extern "C" fn fmi3SetInt16(instance: $crate::ffi::fmi3Instance, valueReferences: *const $crate::ffi::fmi3ValueReference, nValueReferences: usize, values: *const $crate::ffi::fmi3Int16, nValues: usize) -> $crate::ffi::fmi3Status {
-            let _ = (values, nValues);
+            let _ = values;
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::setter("fmi3SetInt16"), "Int16", valueReferences, nValueReferences) }
+            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::setter("fmi3SetInt16"), "Int16", valueReferences, nValueReferences, nValues) }
         }
 
         #[doc = "`fmi3SetUInt16`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
         pub unsafe extern "C" fn fmi3SetUInt16(instance: $crate::ffi::fmi3Instance, valueReferences: *const $crate::ffi::fmi3ValueReference, nValueReferences: usize, values: *const $crate::ffi::fmi3UInt16, nValues: usize) -> $crate::ffi::fmi3Status {
-            let _ = (values, nValues);
+            let _ = values;
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::setter("fmi3SetUInt16"), "UInt16", valueReferences, nValueReferences) }
+            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::setter("fmi3SetUInt16"), "UInt16", valueReferences, nValueReferences, nValues) }
         }
 
         #[doc = "`fmi3SetInt32`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
@@ -354,30 +354,30 @@ macro_rules! export_fmi3 {
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
         pub unsafe extern "C" fn fmi3SetUInt32(instance: $crate::ffi::fmi3Instance, valueReferences: *const $crate::ffi::fmi3ValueReference, nValueReferences: usize, values: *const $crate::ffi::fmi3UInt32, nValues: usize) -> $crate::ffi::fmi3Status {
-            let _ = (values, nValues);
+            let _ = values;
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::setter("fmi3SetUInt32"), "UInt32", valueReferences, nValueReferences) }
+            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::setter("fmi3SetUInt32"), "UInt32", valueReferences, nValueReferences, nValues) }
         }
 
         #[doc = "`fmi3SetInt64`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
         pub unsafe extern "C" fn fmi3SetInt64(instance: $crate::ffi::fmi3Instance, valueReferences: *const $crate::ffi::fmi3ValueReference, nValueReferences: usize, values: *const $crate::ffi::fmi3Int64, nValues: usize) -> $crate::ffi::fmi3Status {
-            let _ = (values, nValues);
+            let _ = values;
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::setter("fmi3SetInt64"), "Int64", valueReferences, nValueReferences) }
+            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::setter("fmi3SetInt64"), "Int64", valueReferences, nValueReferences, nValues) }
         }
 
         #[doc = "`fmi3SetUInt64`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
         pub unsafe extern "C" fn fmi3SetUInt64(instance: $crate::ffi::fmi3Instance, valueReferences: *const $crate::ffi::fmi3ValueReference, nValueReferences: usize, values: *const $crate::ffi::fmi3UInt64, nValues: usize) -> $crate::ffi::fmi3Status {
-            let _ = (values, nValues);
+            let _ = values;
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::setter("fmi3SetUInt64"), "UInt64", valueReferences, nValueReferences) }
+            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::setter("fmi3SetUInt64"), "UInt64", valueReferences, nValueReferences, nValues) }
         }
 
         #[doc = "`fmi3SetBoolean`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
@@ -402,10 +402,10 @@ macro_rules! export_fmi3 {
         #[unsafe(no_mangle)]
         #[allow(non_snake_case, clippy::too_many_arguments)]
         pub unsafe extern "C" fn fmi3SetBinary(instance: $crate::ffi::fmi3Instance, valueReferences: *const $crate::ffi::fmi3ValueReference, nValueReferences: usize, valueSizes: *const usize, values: *const $crate::ffi::fmi3Binary, nValues: usize) -> $crate::ffi::fmi3Status {
-            let _ = (valueSizes, values, nValues);
+            let _ = (valueSizes, values);
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::setter("fmi3SetBinary"), "Binary", valueReferences, nValueReferences) }
+            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::setter("fmi3SetBinary"), "Binary", valueReferences, nValueReferences, nValues) }
         }
 
         #[doc = "`fmi3SetClock`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]
@@ -415,7 +415,7 @@ macro_rules! export_fmi3 {
             let _ = (values);
             // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
             // upholds the FMI 3.0 calling contract that `fmi3_slave::abi` documents.
-            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::setter("fmi3SetClock"), "Clock", valueReferences, nValueReferences) }
+            unsafe { $crate::abi::no_variables_of_type::<$model>(instance, $crate::state::setter("fmi3SetClock"), "Clock", valueReferences, nValueReferences, nValueReferences) }
         }
 
         #[doc = "`fmi3GetNumberOfVariableDependencies`: see `fmi3_slave::abi`.\n\n# Safety\nThe FMI 3.0 calling contract."]

@@ -135,3 +135,36 @@ fn setting_the_positions_in_step_mode_changes_tau_without_a_step() {
     assert_eq!(i.set(&[VR_Q, VR_Q_OTHER], &start), fmi3OK);
     assert_eq!(i.get(&[VR_TAU], 4), tau0, "and goes back with it");
 }
+
+/// Found by the FMI 3.0 hostile master (crates/fmu-tests/src/fuzz3): a setter call that
+/// the model refused (a huge position makes τ non-finite) kept the tunable `k` stored by
+/// the same call and left the instance in state Error; FMI 2.0 put everything back.
+#[test]
+fn regression_a_setter_refused_by_the_model_kept_the_values_stored_before_the_refusal() {
+    let i = new();
+    // SAFETY: a live instance.
+    unsafe {
+        assert_eq!(fmi3EnterInitializationMode(i.c, false, 0.0, 0.0, false, 0.0), fmi3OK);
+        assert_eq!(fmi3ExitInitializationMode(i.c), fmi3OK);
+    }
+    let vr_k = INTERFACE.vr3("k");
+    let before = i.get(&[vr_k, VR_Q, VR_Q_OTHER, VR_TAU], 13);
+    let mut values = vec![0.5];
+    values.extend([f64::MAX, 0.0, 0.0, 0.0]);
+    values.extend(&before[5..9]);
+    assert_eq!(i.set(&[vr_k, VR_Q, VR_Q_OTHER], &values), fmi3Error);
+    assert!(last_error(&i.log).unwrap().contains("not finite"), "{:?}", last_error(&i.log));
+    let after = i.get(&[vr_k, VR_Q, VR_Q_OTHER, VR_TAU], 13);
+    assert_eq!(after.map_bits(), before.map_bits(), "every value as it was");
+    assert_eq!(i.set(&[vr_k], &[0.5]), fmi3OK, "still in step mode, not Error");
+}
+
+trait Bits {
+    fn map_bits(&self) -> Vec<u64>;
+}
+
+impl Bits for Vec<f64> {
+    fn map_bits(&self) -> Vec<u64> {
+        self.iter().map(|x| x.to_bits()).collect()
+    }
+}

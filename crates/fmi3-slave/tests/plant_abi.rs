@@ -483,3 +483,43 @@ fn the_value_reference_tables_agree_with_the_interface() {
     use fmi3_slave::fmi_runtime::index::Indexed;
     <Plant as Indexed>::VR_INDEX.agrees_with_interface().unwrap();
 }
+
+// --- regressions found by the FMI 3.0 hostile master (crates/fmu-tests/src/fuzz3) ---------
+
+#[test]
+fn regression_an_absent_type_getter_with_no_value_references_accepted_n_values_1() {
+    let i = Inst::initialized();
+    let mut out = [0f32; 2];
+    // SAFETY: room for 2 values; no value references.
+    unsafe {
+        assert_eq!(fmi3GetFloat32(i.c, null(), 0, out.as_mut_ptr(), 1), fmi3Error);
+        assert!(i.error().contains("nValues is 1"), "{}", i.error());
+        assert_eq!(fmi3SetUInt64(i.c, null(), 0, [7u64].as_ptr(), 1), fmi3Error);
+        assert_eq!(fmi3GetFloat32(i.c, null(), 0, out.as_mut_ptr(), 0), fmi3OK, "a no-op");
+    }
+}
+
+#[test]
+fn regression_instantiation_accepted_null_required_intermediate_variables_with_a_count() {
+    let log = Messages::default();
+    let (name, token) = (c("plant"), c(&INTERFACE.instantiation_token()));
+    // SAFETY: valid strings and logger; the NULL array with a count must be refused.
+    let inst = unsafe {
+        fmi3InstantiateCoSimulation(
+            ptr(&name),
+            ptr(&token),
+            null(),
+            false,
+            false,
+            false,
+            false,
+            null(),
+            2,
+            env(&log),
+            Some(record),
+            None,
+        )
+    };
+    assert!(inst.is_null());
+    assert!(last_error(&log).unwrap().contains("requiredIntermediateVariables is NULL"));
+}
