@@ -1,8 +1,10 @@
-//! Reading the serialized FMU states of the fmi2-slave runtime from the outside, after the
-//! format documented in `crates/fmi2-slave/src/blob.rs`: magic `FMI2SLV\0`, format version
-//! 1, model identifier, GUID, a payload (the runtime's state-machine state, last step
-//! status, flags, instance time, start/stop time, tolerance, then the model's bytes) and an
-//! FNV-1a 64 checksum over everything before it.
+//! Reading the serialized FMU states of the slave runtimes from the outside, after the
+//! format documented in `crates/fmi-runtime/src/blob.rs`: a magic of the runtime
+//! (`FMI2SLV\0` for FMI 2.0, `cft-fmi3` for FMI 3.0, see [`Format`]), format version 1,
+//! model identifier, GUID (FMI 3.0: the instantiation token), a payload (the runtime's two
+//! state-machine codes, flags, instance time, start/stop time, tolerance, then the model's
+//! bytes) and an FNV-1a 64 checksum over everything before it. Both runtimes share the
+//! envelope; only the magic and the meaning of the two codes differ.
 //!
 //! The fuzzer uses this to know what state an accepted blob restores, and to forge blobs
 //! whose checksum is right but whose contents are hostile ([`reseal`]), so that the checks
@@ -11,6 +13,48 @@
 use crate::fuzz::Phase;
 
 pub const MAGIC: &[u8; 8] = b"FMI2SLV\0";
+/// The magic of the FMI 3.0 runtime's states.
+pub const MAGIC3: &[u8; 8] = b"cft-fmi3";
+
+/// Whose serialized states: the envelope is shared, the magic and the two state-machine
+/// codes are the runtime's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// fmi2-slave: state 1 Instantiated … 6 Error, then the last step's status (0 or 2).
+    Fmi2,
+    /// fmi3-slave: state 1 Instantiated, 2 InitializationMode, 3 StepMode, 4 Terminated,
+    /// 5 Error, then 0.
+    Fmi3,
+}
+
+impl Format {
+    pub fn magic(self) -> &'static [u8; 8] {
+        match self {
+            Format::Fmi2 => MAGIC,
+            Format::Fmi3 => MAGIC3,
+        }
+    }
+
+    /// Are these the two state-machine codes of a state of this runtime?
+    pub fn codes_valid(self, codes: [u8; 2]) -> bool {
+        match self {
+            Format::Fmi2 => Phase::from_code(codes[0]).is_some() && matches!(codes[1], 0 | 2),
+            Format::Fmi3 => (1..=5).contains(&codes[0]) && codes[1] == 0,
+        }
+    }
+}
+
+/// The runtime part of a serialized state, whatever the runtime.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Header {
+    pub codes: [u8; 2],
+    pub time: f64,
+    pub start: f64,
+    pub stop: Option<f64>,
+    pub tolerance: Option<f64>,
+    /// Flag bit 2: the last step was refused as terminal.
+    pub terminal: bool,
+}
 
 /// The runtime part of a serialized state.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -65,9 +109,15 @@ fn f64_at(b: &[u8], at: usize) -> Option<f64> {
     u64_at(b, at).map(f64::from_bits)
 }
 
-/// The layout of a blob whose lengths are consistent (the checksum is not checked).
+/// The layout of an FMI 2.0 blob whose lengths are consistent (the checksum is not checked).
 pub fn layout(b: &[u8]) -> Option<Layout> {
-    if b.get(..8)? != MAGIC {
+    layout_in(Format::Fmi2, b)
+}
+
+/// The layout of a blob of `format` whose lengths are consistent (the checksum is not
+/// checked).
+pub fn layout_in(format: Format, b: &[u8]) -> Option<Layout> {
+    if b.get(..8)? != format.magic() {
         return None;
     }
     let id_len = u16_at(b, 10)?;
@@ -86,10 +136,26 @@ pub fn layout(b: &[u8]) -> Option<Layout> {
     Some(Layout { payload_len_at, payload_at, model_at: payload_at + 44, model_len })
 }
 
-/// The runtime state a blob restores, if the runtime must accept its envelope: consistent
-/// lengths, right version and checksum, valid codes and finite times.
+/// The runtime state an FMI 2.0 blob restores, if the runtime must accept its envelope:
+/// consistent lengths, right version and checksum, valid codes and finite times.
 pub fn decode(b: &[u8]) -> Option<Saved> {
-    let l = layout(b)?;
+    let h = decode_header(Format::Fmi2, b)?;
+    Some(Saved {
+        phase: Phase::from_code(h.codes[0])?,
+        last_step: u32::from(h.codes[1]),
+        time: h.time,
+        start: h.start,
+        stop: h.stop,
+        tolerance: h.tolerance,
+        terminal: h.terminal,
+    })
+}
+
+/// The runtime part of a blob of `format`, if the runtime must accept its envelope:
+/// consistent lengths, right version and checksum, codes of the runtime, defined flags, a
+/// zero reserved byte and finite times.
+pub fn decode_header(format: Format, b: &[u8]) -> Option<Header> {
+    let l = layout_in(format, b)?;
     if u16_at(b, 8)? != 1 {
         return None;
     }
@@ -98,10 +164,9 @@ pub fn decode(b: &[u8]) -> Option<Saved> {
         return None;
     }
     let p = l.payload_at;
-    let phase = Phase::from_code(b[p])?;
-    let last_step = u32::from(b[p + 1]);
+    let codes = [b[p], b[p + 1]];
     let (flags, reserved) = (b[p + 2], b[p + 3]);
-    if !(last_step == 0 || last_step == 2) || flags & !0b111 != 0 || reserved != 0 {
+    if !format.codes_valid(codes) || flags & !0b111 != 0 || reserved != 0 {
         return None;
     }
     let [time, start, stop, tolerance] =
@@ -109,9 +174,8 @@ pub fn decode(b: &[u8]) -> Option<Saved> {
     if ![time, start, stop, tolerance].iter().all(|x| x.is_finite()) {
         return None;
     }
-    Some(Saved {
-        phase,
-        last_step,
+    Some(Header {
+        codes,
         time,
         start,
         stop: (flags & 1 != 0).then_some(stop),
@@ -129,10 +193,15 @@ pub fn reseal(b: &mut [u8]) {
     }
 }
 
+/// The layout of a blob of either runtime.
+fn layout_any(b: &[u8]) -> Option<Layout> {
+    layout_in(Format::Fmi2, b).or_else(|| layout_in(Format::Fmi3, b))
+}
+
 /// Changes the length of the model's bytes by removing (`delta < 0`) or appending zero
 /// bytes at their end, keeping every length field consistent, and reseals.
 pub fn resize_model_bytes(b: &mut Vec<u8>, delta: isize) -> Option<()> {
-    let l = layout(b)?;
+    let l = layout_any(b)?;
     let new_len = l.model_len.checked_add_signed(delta)?;
     let end = l.model_at + l.model_len;
     if delta < 0 {

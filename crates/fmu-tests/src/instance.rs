@@ -51,6 +51,13 @@ impl LogBook {
     pub fn clear(&self) {
         self.records.borrow_mut().clear();
     }
+
+    /// Records one line (the FMI 3.0 logger of [`crate::instance3`] writes here too).
+    pub fn push(&self, record: Record) {
+        if let Ok(mut records) = self.records.try_borrow_mut() {
+            records.push(record);
+        }
+    }
 }
 
 fn text(p: *const c_char) -> String {

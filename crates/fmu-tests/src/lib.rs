@@ -12,6 +12,10 @@
 //! * [`fuzz`]: a hostile master with an oracle, driven by a [`source::Source`] (a seeded
 //!   PRNG in CI, the input bytes under libFuzzer); [`blob`] reads and forges serialized
 //!   FMU states;
+//! * [`fmu3`], [`md3`], [`instance3`], [`cases3`], [`fuzz3`]: the same for the FMI 3.0
+//!   FMUs (`fmi3/<id>.fmu`): loading, the FMI 3.0 modelDescription (arrays), an instance
+//!   with a recording `fmi3LogMessageCallback`, the cases, and the FMI 3.0 hostile master
+//!   with its own oracle (the serialized-state envelope of [`blob`] is shared);
 //! * [`workload`]: the instantiate…free cycle and the allocation-free step loop of the
 //!   memory tests (also run by the `fmu-hostile-master` binary under valgrind).
 //!
@@ -22,10 +26,15 @@
 
 pub mod blob;
 pub mod cases;
+pub mod cases3;
 pub mod fmu;
+pub mod fmu3;
 pub mod fuzz;
+pub mod fuzz3;
 pub mod instance;
+pub mod instance3;
 pub mod md;
+pub mod md3;
 pub mod source;
 pub mod workload;
 

@@ -4,11 +4,14 @@
 //! ```text
 //! fmu-hostile-master fuzz   <model-id> <first-seed> <sequences> [max-calls]
 //! fmu-hostile-master survey <model-id> <first-seed> <sequences>   every violation kind
+//! fmu-hostile-master fuzz3  <model-id> <first-seed> <sequences> [max-calls]   FMI 3.0
+//! fmu-hostile-master survey3 <model-id> <first-seed> <sequences>  FMI 3.0, every kind
 //! fmu-hostile-master cycles <model-id> <n>     n instantiate … fmi2FreeInstance cycles
 //! fmu-hostile-master steps  <model-id> <n>     one instance, n communication steps
 //! ```
 //!
-//! The FMUs are read from `$CFT_FMU_DIR` (default `<workspace>/build/fmus`). Exit status 0
+//! The FMUs are read from `$CFT_FMU_DIR` (default `<workspace>/build/fmus`; the FMI 3.0
+//! ones from its `fmi3/` folder). Exit status 0
 //! on success, 1 on a failed check (the violation is printed), 2 on bad usage.
 //!
 //! Under valgrind (see crates/fmu-tests/tests/memory.rs and crates/fmu-tests/tests/fuzz_c_abi.rs):
@@ -21,11 +24,14 @@
 
 use std::process::ExitCode;
 
-use fmu_tests::{cases, fuzz, workload};
+use fmu_tests::{cases, cases3, fuzz, fuzz3, workload};
 
 fn usage() -> ExitCode {
     eprintln!(
         "usage: fmu-hostile-master fuzz <model-id> <first-seed> <sequences> [max-calls]\n       \
+         fmu-hostile-master survey <model-id> <first-seed> <sequences>\n       \
+         fmu-hostile-master fuzz3 <model-id> <first-seed> <sequences> [max-calls]\n       \
+         fmu-hostile-master survey3 <model-id> <first-seed> <sequences>\n       \
          fmu-hostile-master cycles <model-id> <n>\n       fmu-hostile-master steps <model-id> <n>"
     );
     ExitCode::from(2)
@@ -33,6 +39,24 @@ fn usage() -> ExitCode {
 
 fn number(s: &str) -> Option<u64> {
     s.parse().ok()
+}
+
+/// Counts a violation under its kind (digits blanked), keeping the first seed that shows it.
+fn tally(kinds: &mut Vec<(String, u64, usize)>, what: &str, seed: u64) {
+    let kind: String =
+        what.chars().map(|c| if c.is_ascii_digit() { '#' } else { c }).take(110).collect();
+    match kinds.iter_mut().find(|k| k.0 == kind) {
+        Some(k) => k.2 += 1,
+        None => kinds.push((kind, seed, 1)),
+    }
+}
+
+/// One line per violation kind; success if there is none.
+fn report(kinds: &[(String, u64, usize)]) -> ExitCode {
+    for (kind, first, n) in kinds {
+        println!("{n:6} × seed {first:6}: {kind}");
+    }
+    if kinds.is_empty() { ExitCode::SUCCESS } else { ExitCode::FAILURE }
 }
 
 fn main() -> ExitCode {
@@ -56,6 +80,36 @@ fn main() -> ExitCode {
                 }
             }
         }
+        ["fuzz3", id, seed, count, rest @ ..] => {
+            let (Some(seed), Some(count)) = (number(seed), number(count)) else {
+                return usage();
+            };
+            let max_calls = rest.first().and_then(|m| number(m)).unwrap_or(60) as usize;
+            let case = cases3::case3(id);
+            match fuzz3::run_seeds3(case.fmu(), case, seed, count, max_calls) {
+                Ok(stats) => {
+                    println!("{id} (FMI 3.0): {stats:?}");
+                    ExitCode::SUCCESS
+                }
+                Err((seed, v)) => {
+                    eprintln!("{id} (FMI 3.0): seed {seed}: {v}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+        ["survey3", id, seed, count] => {
+            let (Some(seed), Some(count)) = (number(seed), number(count)) else {
+                return usage();
+            };
+            let case = cases3::case3(id);
+            let mut kinds: Vec<(String, u64, usize)> = Vec::new();
+            for s in seed..seed + count {
+                if let Err((_, v)) = fuzz3::run_seeds3(case.fmu(), case, s, 1, 60) {
+                    tally(&mut kinds, &v.what, s);
+                }
+            }
+            report(&kinds)
+        }
         ["survey", id, seed, count] => {
             // Every violation, not only the first: one line per kind (digits blanked), with
             // the first seed that shows it.
@@ -66,22 +120,10 @@ fn main() -> ExitCode {
             let mut kinds: Vec<(String, u64, usize)> = Vec::new();
             for s in seed..seed + count {
                 if let Err((_, v)) = fuzz::run_seeds(case.fmu(), case, s, 1, 60) {
-                    let kind: String = v
-                        .what
-                        .chars()
-                        .map(|c| if c.is_ascii_digit() { '#' } else { c })
-                        .take(110)
-                        .collect();
-                    match kinds.iter_mut().find(|k| k.0 == kind) {
-                        Some(k) => k.2 += 1,
-                        None => kinds.push((kind, s, 1)),
-                    }
+                    tally(&mut kinds, &v.what, s);
                 }
             }
-            for (kind, first, n) in &kinds {
-                println!("{n:6} × seed {first:6}: {kind}");
-            }
-            if kinds.is_empty() { ExitCode::SUCCESS } else { ExitCode::FAILURE }
+            report(&kinds)
         }
         ["cycles", id, n] => {
             let Some(n) = number(n) else { return usage() };

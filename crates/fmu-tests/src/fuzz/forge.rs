@@ -1,14 +1,14 @@
 //! Forged serialized states: a valid blob altered in one named way ([`Mutation`]), and what
 //! the runtime must do with the result ([`Outcome`]).
 
-use super::oracle::saved_is_valid;
+use super::oracle::times_are_valid;
 use super::values::NASTY;
-use crate::blob;
+use crate::blob::{self, Format};
 use crate::source::Source;
 
 /// What the runtime must do with a (possibly altered) blob.
 #[derive(Clone, Copy, Debug)]
-pub(super) enum Outcome {
+pub(crate) enum Outcome {
     Accept,
     Refuse,
     /// A forged blob with a valid envelope whose model bytes were altered: the model may
@@ -17,10 +17,15 @@ pub(super) enum Outcome {
 }
 
 pub(super) fn random_bytes(src: &mut impl Source) -> Vec<u8> {
+    random_bytes_in(Format::Fmi2, src)
+}
+
+/// Random bytes, sometimes behind the magic of `format`.
+pub(crate) fn random_bytes_in(format: Format, src: &mut impl Source) -> Vec<u8> {
     let n = src.below(200);
     let mut b: Vec<u8> = (0..n).map(|_| src.byte()).collect();
     if src.chance(30) && b.len() >= 8 {
-        b[..8].copy_from_slice(blob::MAGIC);
+        b[..8].copy_from_slice(format.magic());
     }
     b
 }
@@ -40,13 +45,14 @@ pub enum Mutation {
     Empty,
     /// The state-machine code set to 0..9, checksum recomputed (1..6 are valid).
     StateCode,
-    /// The stored last-step status set to 0..5, resealed (0 fmi2OK and 2 fmi2Discard are valid).
+    /// The second state-machine code set to 0..5, resealed (FMI 2.0: the stored last-step
+    /// status, 0 fmi2OK and 2 fmi2Discard are valid; FMI 3.0: only 0 is).
     LastStepStatus,
     /// The flags byte set to 0..15, resealed (0..7 are valid: bits 0..2 are defined);
     /// sometimes the reserved byte set instead (never valid).
     Flags,
     /// The time, startTime, stopTime or tolerance field set to a hostile value, resealed
-    /// (accepted when the fields still make a valid state, [`saved_is_valid`]).
+    /// (accepted when the fields still make a valid state, [`times_are_valid`]).
     TimeField,
     /// A stopTime before the instance time (flag set), resealed: refused.
     StopBeforeNow,
@@ -94,19 +100,29 @@ impl Mutation {
 /// An altered copy of a valid blob (a mutation drawn from [`Mutation::WEIGHTED`]), what was
 /// done, and what the runtime must do with it.
 pub(super) fn forge(base: &[u8], src: &mut impl Source) -> (Vec<u8>, &'static str, Outcome) {
-    let mutation = src.pick(&Mutation::WEIGHTED);
-    apply(mutation, base, src)
+    forge_in(Format::Fmi2, base, src)
 }
 
-/// `base` altered by `mutation` (details drawn from `src`), a description, and what the
-/// runtime must do with it.
-pub(super) fn apply(
+/// [`forge`] for a blob of either runtime (the envelope is shared, see [`blob::Format`]).
+pub(crate) fn forge_in(
+    format: Format,
+    base: &[u8],
+    src: &mut impl Source,
+) -> (Vec<u8>, &'static str, Outcome) {
+    let mutation = src.pick(&Mutation::WEIGHTED);
+    apply_in(format, mutation, base, src)
+}
+
+/// `base` (a blob of `format`) altered by `mutation` (details drawn from `src`), a
+/// description, and what the runtime must do with it.
+pub(crate) fn apply_in(
+    format: Format,
     mutation: Mutation,
     base: &[u8],
     src: &mut impl Source,
 ) -> (Vec<u8>, &'static str, Outcome) {
     let mut b = base.to_vec();
-    let layout = blob::layout(&b).expect("blobs in the pool are valid");
+    let layout = blob::layout_in(format, &b).expect("blobs in the pool are valid");
     let n = b.len();
     match mutation {
         Mutation::BitsFlipped => {
@@ -137,14 +153,14 @@ pub(super) fn apply(
             let code = src.below(10) as u8;
             b[layout.field(0)] = code;
             blob::reseal(&mut b);
-            let outcome = runtime_fields(&b);
+            let outcome = runtime_fields(format, &b);
             (b, "forged state code", outcome)
         }
         Mutation::LastStepStatus => {
             let v = src.below(6) as u8;
             b[layout.field(1)] = v;
             blob::reseal(&mut b);
-            let outcome = runtime_fields(&b);
+            let outcome = runtime_fields(format, &b);
             (b, "forged last-step status", outcome)
         }
         Mutation::Flags => {
@@ -157,7 +173,7 @@ pub(super) fn apply(
                 return (b, "forged reserved byte", Outcome::Refuse);
             }
             blob::reseal(&mut b);
-            let outcome = runtime_fields(&b);
+            let outcome = runtime_fields(format, &b);
             (b, "forged flags", outcome)
         }
         Mutation::TimeField => {
@@ -166,7 +182,7 @@ pub(super) fn apply(
             let at = layout.field(field);
             b[at..at + 8].copy_from_slice(&x.to_bits().to_le_bytes());
             blob::reseal(&mut b);
-            let outcome = runtime_fields(&b);
+            let outcome = runtime_fields(format, &b);
             (b, "forged time field", outcome)
         }
         Mutation::StopBeforeNow => {
@@ -196,7 +212,7 @@ pub(super) fn apply(
             let wrong = src.pick(&[m + 1, m.saturating_sub(1), 0, u64::MAX, 1 << 40]);
             b[at..at + 8].copy_from_slice(&wrong.to_le_bytes());
             blob::reseal(&mut b);
-            let outcome = runtime_fields(&b);
+            let outcome = runtime_fields(format, &b);
             (b, "forged model length", outcome)
         }
         Mutation::ModelBytesTruncated => {
@@ -234,9 +250,11 @@ pub(super) fn apply(
 
 /// What the runtime must do with a resealed blob whose runtime fields were altered (the
 /// model's bytes as taken): accept it exactly when its envelope and codes are valid
-/// ([`blob::decode`]) and its times make a valid state ([`saved_is_valid`]).
-fn runtime_fields(b: &[u8]) -> Outcome {
-    if blob::decode(b).is_some_and(|s| saved_is_valid(&s)) {
+/// ([`blob::decode_header`]) and its times make a valid state ([`times_are_valid`]).
+fn runtime_fields(format: Format, b: &[u8]) -> Outcome {
+    if blob::decode_header(format, b)
+        .is_some_and(|h| times_are_valid(h.time, h.start, h.stop, h.tolerance))
+    {
         Outcome::Accept
     } else {
         Outcome::Refuse

@@ -79,7 +79,7 @@
 // The fmi2 enumerators keep their C names, also in patterns.
 #![allow(non_upper_case_globals)]
 
-mod forge;
+pub(crate) mod forge;
 mod lifecycle;
 mod master;
 pub mod oracle;
@@ -92,8 +92,10 @@ pub use forge::Mutation;
 pub use master::Master;
 pub use oracle::{
     Function, Phase, Run, Stats, Violation, allowed, experiment_is_valid, is_boolean,
-    point_tolerance, saved_is_valid, step_is_valid, ulp,
+    point_tolerance, saved_is_valid, step_is_valid, times_are_valid, ulp,
 };
+pub(crate) use stepping::STEP_SIZES;
+pub(crate) use values::NASTY;
 
 use crate::cases::Case;
 use crate::fmu::Fmu;

@@ -130,10 +130,16 @@ pub fn experiment_is_valid(start: f64, stop: Option<f64>, tolerance: Option<f64>
 /// instance time neither before startTime nor after stopTime (each up to
 /// `point_tolerance`). The model's own checks come on top.
 pub fn saved_is_valid(s: &blob::Saved) -> bool {
-    experiment_is_valid(s.start, s.stop, s.tolerance)
-        && s.time.is_finite()
-        && s.time >= s.start - point_tolerance(s.start)
-        && s.stop.is_none_or(|stop| s.time <= stop + point_tolerance(stop))
+    times_are_valid(s.time, s.start, s.stop, s.tolerance)
+}
+
+/// The rule of [`saved_is_valid`] on the fields themselves (shared by both FMI versions,
+/// whose runtimes restore states through the same path).
+pub fn times_are_valid(time: f64, start: f64, stop: Option<f64>, tolerance: Option<f64>) -> bool {
+    experiment_is_valid(start, stop, tolerance)
+        && time.is_finite()
+        && time >= start - point_tolerance(start)
+        && stop.is_none_or(|stop| time <= stop + point_tolerance(stop))
 }
 
 /// Is `b` an fmi2Boolean (fmi2False = 0 or fmi2True = 1)? Anything else is refused.

@@ -14,7 +14,7 @@ use crate::source::Source;
 
 /// Step sizes a hostile master likes: the default, small and large ones, 1e308 (an end that
 /// is still finite), and invalid ones.
-pub(super) const STEP_SIZES: [f64; 24] = [
+pub(crate) const STEP_SIZES: [f64; 24] = [
     5e-4,
     5e-4,
     1e-3,

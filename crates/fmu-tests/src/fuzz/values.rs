@@ -17,7 +17,7 @@ use crate::md::{BaseType, Variable};
 use crate::source::Source;
 
 /// Values a hostile master likes.
-pub(super) const NASTY: [f64; 20] = [
+pub(crate) const NASTY: [f64; 20] = [
     0.0,
     -0.0,
     1.0,

@@ -1,0 +1,277 @@
+//! Loading a packaged FMI 3.0 FMU as a master does: open `fmi3/<id>.fmu` of
+//! [`crate::fmu_dir`] (a zip archive, FMI 3.0 §2.5), read its `modelDescription.xml`
+//! ([`crate::md3`]), extract `binaries/x86_64-linux/<id>.so`, `dlopen` it with `libloading`
+//! and resolve every function of `fmi3FunctionTypes.h` by its standard name.
+//!
+//! The C types are declared here, by hand, for a master that wants to pass hostile bytes:
+//! every `fmi3Boolean` argument and array is a [`Bool`] (`u8`), so that 2..255 can be sent
+//! (C's `bool` is one byte with the same calling convention on x86-64, so the ABI is the
+//! header's); `fmi3Status` is a plain `u32`.
+
+use std::collections::HashMap;
+use std::ffi::{c_char, c_void};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::sync::{Mutex, OnceLock};
+
+use crate::fmu::LoadError;
+use crate::md3::ModelDescription3;
+
+#[allow(non_camel_case_types, non_upper_case_globals)]
+pub mod types {
+    //! The fmi3 C types as this master passes them.
+    use std::ffi::{c_char, c_void};
+
+    pub type fmi3Instance = *mut c_void;
+    pub type fmi3InstanceEnvironment = *mut c_void;
+    pub type fmi3FMUState = *mut c_void;
+    pub type fmi3ValueReference = u32;
+    pub type fmi3Status = u32;
+    /// `fmi3Boolean` (C `bool`) as the byte it is.
+    pub type Bool = u8;
+    pub type fmi3String = *const c_char;
+
+    pub const fmi3OK: fmi3Status = 0;
+    pub const fmi3Warning: fmi3Status = 1;
+    pub const fmi3Discard: fmi3Status = 2;
+    pub const fmi3Error: fmi3Status = 3;
+    pub const fmi3Fatal: fmi3Status = 4;
+
+    /// `fmi3LogMessageCallback`: not variadic in FMI 3.0.
+    pub type LogMessage =
+        Option<unsafe extern "C" fn(fmi3InstanceEnvironment, fmi3Status, fmi3String, fmi3String)>;
+
+    /// The name of a status (`"fmi3OK"` …), or `"fmi3Status(n)"` for anything else.
+    pub fn status_name(s: fmi3Status) -> String {
+        match s {
+            0 => "fmi3OK".into(),
+            1 => "fmi3Warning".into(),
+            2 => "fmi3Discard".into(),
+            3 => "fmi3Error".into(),
+            4 => "fmi3Fatal".into(),
+            n => format!("fmi3Status({n})"),
+        }
+    }
+}
+
+use types::*;
+
+type Vr = fmi3ValueReference;
+type Inst = fmi3Instance;
+type Env = fmi3InstanceEnvironment;
+type Str = fmi3String;
+
+macro_rules! api3 {
+    ($($field:ident: $symbol:literal => $ty:ty;)*) => {
+        /// The fmi3 functions of one loaded library (FMI 3.0 `fmi3FunctionTypes.h`, all of
+        /// them: also those the FMU does not provide, which a master may still look up).
+        #[allow(clippy::type_complexity)]
+        #[derive(Clone, Copy)]
+        pub struct Api3 {
+            $(pub $field: $ty,)*
+        }
+
+        /// The number of functions in [`Api3`].
+        pub const FUNCTIONS: usize = [$($symbol),*].len();
+
+        fn resolve(library: &libloading::Library, file: &str) -> Result<Api3, LoadError> {
+            Ok(Api3 { $($field: symbol(library, $symbol, file)?,)* })
+        }
+    };
+}
+
+api3! {
+    get_version: "fmi3GetVersion" => unsafe extern "C" fn() -> *const c_char;
+    set_debug_logging: "fmi3SetDebugLogging" => unsafe extern "C" fn(Inst, Bool, usize, *const Str) -> fmi3Status;
+    instantiate_model_exchange: "fmi3InstantiateModelExchange" => unsafe extern "C" fn(Str, Str, Str, Bool, Bool, Env, LogMessage) -> Inst;
+    instantiate_co_simulation: "fmi3InstantiateCoSimulation" => unsafe extern "C" fn(Str, Str, Str, Bool, Bool, Bool, Bool, *const Vr, usize, Env, LogMessage, *const c_void) -> Inst;
+    instantiate_scheduled_execution: "fmi3InstantiateScheduledExecution" => unsafe extern "C" fn(Str, Str, Str, Bool, Bool, Env, LogMessage, *const c_void, *const c_void, *const c_void) -> Inst;
+    free_instance: "fmi3FreeInstance" => unsafe extern "C" fn(Inst);
+    enter_initialization_mode: "fmi3EnterInitializationMode" => unsafe extern "C" fn(Inst, Bool, f64, f64, Bool, f64) -> fmi3Status;
+    exit_initialization_mode: "fmi3ExitInitializationMode" => unsafe extern "C" fn(Inst) -> fmi3Status;
+    enter_event_mode: "fmi3EnterEventMode" => unsafe extern "C" fn(Inst) -> fmi3Status;
+    terminate: "fmi3Terminate" => unsafe extern "C" fn(Inst) -> fmi3Status;
+    reset: "fmi3Reset" => unsafe extern "C" fn(Inst) -> fmi3Status;
+    get_float32: "fmi3GetFloat32" => unsafe extern "C" fn(Inst, *const Vr, usize, *mut f32, usize) -> fmi3Status;
+    get_float64: "fmi3GetFloat64" => unsafe extern "C" fn(Inst, *const Vr, usize, *mut f64, usize) -> fmi3Status;
+    get_int8: "fmi3GetInt8" => unsafe extern "C" fn(Inst, *const Vr, usize, *mut i8, usize) -> fmi3Status;
+    get_uint8: "fmi3GetUInt8" => unsafe extern "C" fn(Inst, *const Vr, usize, *mut u8, usize) -> fmi3Status;
+    get_int16: "fmi3GetInt16" => unsafe extern "C" fn(Inst, *const Vr, usize, *mut i16, usize) -> fmi3Status;
+    get_uint16: "fmi3GetUInt16" => unsafe extern "C" fn(Inst, *const Vr, usize, *mut u16, usize) -> fmi3Status;
+    get_int32: "fmi3GetInt32" => unsafe extern "C" fn(Inst, *const Vr, usize, *mut i32, usize) -> fmi3Status;
+    get_uint32: "fmi3GetUInt32" => unsafe extern "C" fn(Inst, *const Vr, usize, *mut u32, usize) -> fmi3Status;
+    get_int64: "fmi3GetInt64" => unsafe extern "C" fn(Inst, *const Vr, usize, *mut i64, usize) -> fmi3Status;
+    get_uint64: "fmi3GetUInt64" => unsafe extern "C" fn(Inst, *const Vr, usize, *mut u64, usize) -> fmi3Status;
+    get_boolean: "fmi3GetBoolean" => unsafe extern "C" fn(Inst, *const Vr, usize, *mut Bool, usize) -> fmi3Status;
+    get_string: "fmi3GetString" => unsafe extern "C" fn(Inst, *const Vr, usize, *mut Str, usize) -> fmi3Status;
+    get_binary: "fmi3GetBinary" => unsafe extern "C" fn(Inst, *const Vr, usize, *mut usize, *mut *const u8, usize) -> fmi3Status;
+    get_clock: "fmi3GetClock" => unsafe extern "C" fn(Inst, *const Vr, usize, *mut Bool) -> fmi3Status;
+    set_float32: "fmi3SetFloat32" => unsafe extern "C" fn(Inst, *const Vr, usize, *const f32, usize) -> fmi3Status;
+    set_float64: "fmi3SetFloat64" => unsafe extern "C" fn(Inst, *const Vr, usize, *const f64, usize) -> fmi3Status;
+    set_int8: "fmi3SetInt8" => unsafe extern "C" fn(Inst, *const Vr, usize, *const i8, usize) -> fmi3Status;
+    set_uint8: "fmi3SetUInt8" => unsafe extern "C" fn(Inst, *const Vr, usize, *const u8, usize) -> fmi3Status;
+    set_int16: "fmi3SetInt16" => unsafe extern "C" fn(Inst, *const Vr, usize, *const i16, usize) -> fmi3Status;
+    set_uint16: "fmi3SetUInt16" => unsafe extern "C" fn(Inst, *const Vr, usize, *const u16, usize) -> fmi3Status;
+    set_int32: "fmi3SetInt32" => unsafe extern "C" fn(Inst, *const Vr, usize, *const i32, usize) -> fmi3Status;
+    set_uint32: "fmi3SetUInt32" => unsafe extern "C" fn(Inst, *const Vr, usize, *const u32, usize) -> fmi3Status;
+    set_int64: "fmi3SetInt64" => unsafe extern "C" fn(Inst, *const Vr, usize, *const i64, usize) -> fmi3Status;
+    set_uint64: "fmi3SetUInt64" => unsafe extern "C" fn(Inst, *const Vr, usize, *const u64, usize) -> fmi3Status;
+    set_boolean: "fmi3SetBoolean" => unsafe extern "C" fn(Inst, *const Vr, usize, *const Bool, usize) -> fmi3Status;
+    set_string: "fmi3SetString" => unsafe extern "C" fn(Inst, *const Vr, usize, *const Str, usize) -> fmi3Status;
+    set_binary: "fmi3SetBinary" => unsafe extern "C" fn(Inst, *const Vr, usize, *const usize, *const *const u8, usize) -> fmi3Status;
+    set_clock: "fmi3SetClock" => unsafe extern "C" fn(Inst, *const Vr, usize, *const Bool) -> fmi3Status;
+    get_number_of_variable_dependencies: "fmi3GetNumberOfVariableDependencies" => unsafe extern "C" fn(Inst, Vr, *mut usize) -> fmi3Status;
+    get_variable_dependencies: "fmi3GetVariableDependencies" => unsafe extern "C" fn(Inst, Vr, *mut usize, *mut Vr, *mut usize, *mut u32, usize) -> fmi3Status;
+    get_fmu_state: "fmi3GetFMUState" => unsafe extern "C" fn(Inst, *mut fmi3FMUState) -> fmi3Status;
+    set_fmu_state: "fmi3SetFMUState" => unsafe extern "C" fn(Inst, fmi3FMUState) -> fmi3Status;
+    free_fmu_state: "fmi3FreeFMUState" => unsafe extern "C" fn(Inst, *mut fmi3FMUState) -> fmi3Status;
+    serialized_fmu_state_size: "fmi3SerializedFMUStateSize" => unsafe extern "C" fn(Inst, fmi3FMUState, *mut usize) -> fmi3Status;
+    serialize_fmu_state: "fmi3SerializeFMUState" => unsafe extern "C" fn(Inst, fmi3FMUState, *mut u8, usize) -> fmi3Status;
+    deserialize_fmu_state: "fmi3DeserializeFMUState" => unsafe extern "C" fn(Inst, *const u8, usize, *mut fmi3FMUState) -> fmi3Status;
+    get_directional_derivative: "fmi3GetDirectionalDerivative" => unsafe extern "C" fn(Inst, *const Vr, usize, *const Vr, usize, *const f64, usize, *mut f64, usize) -> fmi3Status;
+    get_adjoint_derivative: "fmi3GetAdjointDerivative" => unsafe extern "C" fn(Inst, *const Vr, usize, *const Vr, usize, *const f64, usize, *mut f64, usize) -> fmi3Status;
+    enter_configuration_mode: "fmi3EnterConfigurationMode" => unsafe extern "C" fn(Inst) -> fmi3Status;
+    exit_configuration_mode: "fmi3ExitConfigurationMode" => unsafe extern "C" fn(Inst) -> fmi3Status;
+    get_interval_decimal: "fmi3GetIntervalDecimal" => unsafe extern "C" fn(Inst, *const Vr, usize, *mut f64, *mut u32) -> fmi3Status;
+    get_interval_fraction: "fmi3GetIntervalFraction" => unsafe extern "C" fn(Inst, *const Vr, usize, *mut u64, *mut u64, *mut u32) -> fmi3Status;
+    get_shift_decimal: "fmi3GetShiftDecimal" => unsafe extern "C" fn(Inst, *const Vr, usize, *mut f64) -> fmi3Status;
+    get_shift_fraction: "fmi3GetShiftFraction" => unsafe extern "C" fn(Inst, *const Vr, usize, *mut u64, *mut u64) -> fmi3Status;
+    set_interval_decimal: "fmi3SetIntervalDecimal" => unsafe extern "C" fn(Inst, *const Vr, usize, *const f64) -> fmi3Status;
+    set_interval_fraction: "fmi3SetIntervalFraction" => unsafe extern "C" fn(Inst, *const Vr, usize, *const u64, *const u64) -> fmi3Status;
+    set_shift_decimal: "fmi3SetShiftDecimal" => unsafe extern "C" fn(Inst, *const Vr, usize, *const f64) -> fmi3Status;
+    set_shift_fraction: "fmi3SetShiftFraction" => unsafe extern "C" fn(Inst, *const Vr, usize, *const u64, *const u64) -> fmi3Status;
+    evaluate_discrete_states: "fmi3EvaluateDiscreteStates" => unsafe extern "C" fn(Inst) -> fmi3Status;
+    update_discrete_states: "fmi3UpdateDiscreteStates" => unsafe extern "C" fn(Inst, *mut Bool, *mut Bool, *mut Bool, *mut Bool, *mut Bool, *mut f64) -> fmi3Status;
+    enter_continuous_time_mode: "fmi3EnterContinuousTimeMode" => unsafe extern "C" fn(Inst) -> fmi3Status;
+    completed_integrator_step: "fmi3CompletedIntegratorStep" => unsafe extern "C" fn(Inst, Bool, *mut Bool, *mut Bool) -> fmi3Status;
+    set_time: "fmi3SetTime" => unsafe extern "C" fn(Inst, f64) -> fmi3Status;
+    set_continuous_states: "fmi3SetContinuousStates" => unsafe extern "C" fn(Inst, *const f64, usize) -> fmi3Status;
+    get_continuous_state_derivatives: "fmi3GetContinuousStateDerivatives" => unsafe extern "C" fn(Inst, *mut f64, usize) -> fmi3Status;
+    get_event_indicators: "fmi3GetEventIndicators" => unsafe extern "C" fn(Inst, *mut f64, usize) -> fmi3Status;
+    get_continuous_states: "fmi3GetContinuousStates" => unsafe extern "C" fn(Inst, *mut f64, usize) -> fmi3Status;
+    get_nominals_of_continuous_states: "fmi3GetNominalsOfContinuousStates" => unsafe extern "C" fn(Inst, *mut f64, usize) -> fmi3Status;
+    get_number_of_event_indicators: "fmi3GetNumberOfEventIndicators" => unsafe extern "C" fn(Inst, *mut usize) -> fmi3Status;
+    get_number_of_continuous_states: "fmi3GetNumberOfContinuousStates" => unsafe extern "C" fn(Inst, *mut usize) -> fmi3Status;
+    enter_step_mode: "fmi3EnterStepMode" => unsafe extern "C" fn(Inst) -> fmi3Status;
+    get_output_derivatives: "fmi3GetOutputDerivatives" => unsafe extern "C" fn(Inst, *const Vr, usize, *const i32, *mut f64, usize) -> fmi3Status;
+    do_step: "fmi3DoStep" => unsafe extern "C" fn(Inst, f64, f64, Bool, *mut Bool, *mut Bool, *mut Bool, *mut f64) -> fmi3Status;
+    activate_model_partition: "fmi3ActivateModelPartition" => unsafe extern "C" fn(Inst, Vr, f64) -> fmi3Status;
+}
+
+fn symbol<T: Copy>(
+    library: &libloading::Library,
+    name: &'static str,
+    file: &str,
+) -> Result<T, LoadError> {
+    let mut c_name = name.as_bytes().to_vec();
+    c_name.push(0);
+    // SAFETY: every `T` requested in `resolve` is the function-pointer type that
+    // fmi3FunctionTypes.h gives the symbol `name` (with `bool` as `u8`, the same ABI); the
+    // copied pointer is used only while the library stays loaded, which is forever.
+    unsafe { library.get::<T>(&c_name) }.map(|s| *s).map_err(|source| LoadError::Symbol {
+        library: file.to_string(),
+        symbol: name,
+        source,
+    })
+}
+
+/// A loaded FMI 3.0 FMU: its model description and its functions. The library stays loaded
+/// for the life of the process (the value is leaked by [`load3`]).
+pub struct Fmu3 {
+    pub md: ModelDescription3,
+    pub api: Api3,
+    /// Where the archive was read from.
+    pub archive: PathBuf,
+    _library: libloading::Library,
+}
+
+fn archive_error(path: &Path, what: impl std::fmt::Display) -> LoadError {
+    LoadError::Archive { path: path.to_path_buf(), what: what.to_string() }
+}
+
+fn read_entry(
+    zip: &mut zip::ZipArchive<std::fs::File>,
+    path: &Path,
+    name: &str,
+) -> Result<Vec<u8>, LoadError> {
+    let mut entry =
+        zip.by_name(name).map_err(|e| archive_error(path, format!("no entry {name}: {e}")))?;
+    let mut bytes = Vec::new();
+    entry
+        .read_to_end(&mut bytes)
+        .map_err(|e| archive_error(path, format!("reading {name}: {e}")))?;
+    Ok(bytes)
+}
+
+impl Fmu3 {
+    /// Opens `archive`, extracts its binary into a private temporary folder, loads it and
+    /// removes the extracted file again (the mapping stays valid on Linux).
+    pub fn open(archive: &Path) -> Result<Fmu3, LoadError> {
+        if !archive.is_file() {
+            return Err(LoadError::Missing(archive.to_path_buf()));
+        }
+        let file = std::fs::File::open(archive)
+            .map_err(|source| LoadError::Io { path: archive.into(), source })?;
+        let mut zip = zip::ZipArchive::new(file).map_err(|e| archive_error(archive, e))?;
+        let xml = read_entry(&mut zip, archive, "modelDescription.xml")?;
+        let xml = String::from_utf8(xml)
+            .map_err(|e| archive_error(archive, format!("modelDescription.xml: {e}")))?;
+        let md = ModelDescription3::parse(&xml)?;
+        let entry = format!("binaries/x86_64-linux/{}.so", md.model_identifier);
+        let binary = read_entry(&mut zip, archive, &entry)?;
+        let dir = std::env::temp_dir().join(format!(
+            "fmu-tests3-{}-{}-{}",
+            std::process::id(),
+            md.model_identifier,
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_nanos())
+        ));
+        let io = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| LoadError::Io { path, source }
+        };
+        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+        let so = dir.join(format!("{}.so", md.model_identifier));
+        std::fs::write(&so, &binary).map_err(io(&so))?;
+        // SAFETY: loading runs the library's initializers; the FMU is a Rust cdylib of this
+        // workspace whose only initializers are those of the Rust runtime.
+        let library = unsafe { libloading::Library::new(&so) };
+        let _ = std::fs::remove_file(&so);
+        let _ = std::fs::remove_dir(&dir);
+        let library = library.map_err(|source| LoadError::Dlopen { path: so.clone(), source })?;
+        let api = resolve(&library, &entry)?;
+        Ok(Fmu3 { md, api, archive: archive.to_path_buf(), _library: library })
+    }
+
+    pub fn id(&self) -> &str {
+        &self.md.model_identifier
+    }
+}
+
+/// The path of the FMI 3.0 `<model_identifier>.fmu`: `fmi3/` in [`crate::fmu_dir`].
+pub fn fmu3_path(model_identifier: &str) -> PathBuf {
+    crate::fmu_dir().join("fmi3").join(format!("{model_identifier}.fmu"))
+}
+
+/// The FMI 3.0 FMU `<model_identifier>` ([`fmu3_path`]), loaded once per process.
+///
+/// # Panics
+/// If the archive is missing or broken, with a message saying how to build it.
+#[track_caller]
+pub fn load3(model_identifier: &str) -> &'static Fmu3 {
+    static LOADED: OnceLock<Mutex<HashMap<String, &'static Fmu3>>> = OnceLock::new();
+    let cache = LOADED.get_or_init(|| Mutex::new(HashMap::new()));
+    let mut cache = cache.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+    if let Some(fmu) = cache.get(model_identifier) {
+        return fmu;
+    }
+    let path = fmu3_path(model_identifier);
+    let fmu = match Fmu3::open(&path) {
+        Ok(fmu) => &*Box::leak(Box::new(fmu)),
+        Err(e) => panic!("cannot load the FMI 3.0 FMU {model_identifier:?}: {e}"),
+    };
+    assert_eq!(fmu.md.model_identifier, model_identifier, "{}: another model", path.display());
+    cache.insert(model_identifier.to_string(), fmu);
+    fmu
+}

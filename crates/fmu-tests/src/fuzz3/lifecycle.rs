@@ -1,0 +1,368 @@
+//! fmi3InstantiateCoSimulation (hostile names, tokens, resource paths, a NULL logger,
+//! eventModeUsed, earlyReturnAllowed, requiredIntermediateVariables, boolean bytes), the life
+//! cycle without values (fmi3EnterInitializationMode with its experiment, exit, terminate,
+//! reset), fmi3SetDebugLogging and fmi3FreeInstance.
+
+use std::ffi::CString;
+use std::ptr::null;
+
+use super::master::{Master3, Tracked3};
+use super::oracle::{
+    Expect, Function3, NO_DISCARD, OK_ONLY, Run3, STRICT_SCALAR_BOOLEANS, State3, Violation3,
+    allowed3, is_bool,
+};
+use crate::fmu3::types::*;
+use crate::fuzz::experiment_is_valid;
+use crate::instance::LogBook;
+use crate::instance3::{Instance3, environment, logger3};
+use crate::source::Source;
+
+/// A scalar boolean argument: mostly `value`, and under [`STRICT_SCALAR_BOOLEANS`]
+/// sometimes a byte from 2 to 255.
+pub(super) fn scalar_bool(src: &mut impl Source, value: bool, hostile_percent: usize) -> Bool {
+    if STRICT_SCALAR_BOOLEANS && src.chance(hostile_percent) {
+        2 + src.below(254) as Bool
+    } else {
+        u8::from(value)
+    }
+}
+
+impl Master3 {
+    // --- instantiation ------------------------------------------------------------------
+
+    /// fmi3InstantiateCoSimulation into `slot` (freeing what is there), with hostile
+    /// arguments unless `good`.
+    pub(super) fn instantiate(
+        &mut self,
+        slot: usize,
+        src: &mut impl Source,
+        good: bool,
+    ) -> Result<(), Violation3> {
+        self.free(slot);
+        let md = &self.fmu.md;
+        let names: [Option<&[u8]>; 4] =
+            [Some(b"fuzz3"), None, Some(b""), Some(b"\xff\xfe instance")];
+        let name = if good || src.chance(80) { names[0] } else { src.pick(&names) };
+        let mut wrong = md.instantiation_token.clone().into_bytes();
+        if let Some(b) = wrong.get_mut(3) {
+            *b = if *b == b'0' { b'1' } else { b'0' };
+        }
+        let tokens: [Option<Vec<u8>>; 6] = [
+            Some(md.instantiation_token.clone().into_bytes()),
+            Some(wrong),
+            None,
+            Some(Vec::new()),
+            Some(b"\xff\xfe{".to_vec()),
+            Some(format!("{} ", md.instantiation_token).into_bytes()),
+        ];
+        let token_choice = if good || src.chance(85) { 0 } else { src.below(tokens.len()) };
+        // FMI 3.0 resourcePath: an absolute native path (not a URI). Nothing these FMUs do
+        // needs it: any value, however odd, is taken or ignored (with a warning).
+        let resources: [Option<&[u8]>; 9] = [
+            None,
+            Some(b""),
+            Some(b"/tmp/fmu-tests-no-such-folder/resources/"),
+            Some(b"file:///tmp/resources"),
+            Some(b"relative/path"),
+            Some(b"/\xff\xfe/"),
+            Some("/été/fmu/resources/".as_bytes()),
+            Some(b"%zz%"),
+            Some(b"/"),
+        ];
+        let resource = if good { None } else { src.pick(&resources) };
+        let has_logger = good || src.chance(92);
+        let flags =
+            [src.chance(20), src.chance(40), !good && src.chance(10), !good && src.chance(10)];
+        let [visible, logging_on, event_mode_used, early_return_allowed] =
+            flags.map(|f| scalar_bool(src, f, 5));
+        // requiredIntermediateVariables: none, a list (of valid or unknown value references),
+        // or a NULL array with a non-zero count.
+        let list: Vec<u32> = vec![1, 2, 9999];
+        let required = if good || src.chance(80) { 0 } else { 1 + src.below(3) };
+        let (req_ptr, n_req) = match required {
+            0 => (null(), 0),
+            1 => (list.as_ptr(), 2),
+            2 => (list.as_ptr(), 3),
+            _ => (null(), 1 + src.below(3)),
+        };
+        let c_name = name.map(|n| CString::new(n).expect("no NUL"));
+        let c_token = tokens[token_choice].clone().map(|t| CString::new(t).expect("no NUL"));
+        let c_resource = resource.map(|r| CString::new(r).expect("no NUL"));
+        let ptr = |s: &Option<CString>| s.as_ref().map_or(null(), |s| s.as_ptr());
+        let book = Box::<LogBook>::default();
+        let what = format!(
+            "fmi3InstantiateCoSimulation(name={:?}, token#{token_choice}, resource={:?}, \
+             logger={has_logger}, visible={visible}, loggingOn={logging_on}, \
+             eventModeUsed={event_mode_used}, earlyReturnAllowed={early_return_allowed}, \
+             required#{required} n={n_req})",
+            name.map(String::from_utf8_lossy),
+            resource.map(String::from_utf8_lossy)
+        );
+        self.note(format!("[{slot}] {what}"));
+        // SAFETY: every pointer is NULL or valid for the call (`req_ptr` is NULL only to be
+        // refused, or with n = 0); `book` lives as long as the instance (it moves into the
+        // `Instance3` below).
+        let c = unsafe {
+            (self.fmu.api.instantiate_co_simulation)(
+                ptr(&c_name),
+                ptr(&c_token),
+                ptr(&c_resource),
+                visible,
+                logging_on,
+                event_mode_used,
+                early_return_allowed,
+                req_ptr,
+                n_req,
+                environment(&book),
+                if has_logger { logger3() } else { None },
+                null(),
+            )
+        };
+        self.stats.calls += 1;
+        let booleans = [visible, logging_on, event_mode_used, early_return_allowed];
+        let valid = token_choice == 0
+            && booleans.iter().all(|&b| is_bool(b))
+            && !(req_ptr.is_null() && n_req > 0);
+        let log = book.all();
+        if !valid {
+            if !c.is_null() {
+                // SAFETY: a live instance nobody else holds; freed so the violation leaks
+                // nothing.
+                unsafe { (self.fmu.api.free_instance)(c) };
+                return Err(self.violation(
+                    format!("{what}: invalid arguments, yet an instance was created"),
+                    log,
+                ));
+            }
+            if has_logger && !log.iter().any(|r| r.status == fmi3Error) {
+                return Err(
+                    self.violation(format!("{what}: refused without logging an error"), log)
+                );
+            }
+            if let Err(why) = self.check_lines(None, fmi3Error, &log) {
+                return Err(self.violation(format!("{what}: {why}"), log));
+            }
+            self.stats.refused += 1;
+            return Ok(());
+        }
+        if c.is_null() {
+            return Err(self.violation(format!("{what}: valid arguments, yet no instance"), log));
+        }
+        if let Err(why) = self.check_lines(None, fmi3Warning, &log) {
+            // SAFETY: as above.
+            unsafe { (self.fmu.api.free_instance)(c) };
+            return Err(self.violation(format!("{what}: succeeded but {why}"), log));
+        }
+        self.stats.instantiations += 1;
+        // SAFETY: `c` is a live instance whose environment is `book`; only the `Instance3`
+        // frees it.
+        let inst = unsafe { Instance3::adopt(self.fmu, c, book) };
+        let on = logging_on == 1;
+        // The runtime's documented default (fmi_runtime::log): every category with
+        // loggingOn, else the warnings and the reasons of refused steps.
+        let logging = md
+            .log_categories
+            .iter()
+            .map(|c| on || c == "logStatusWarning" || c == "logStatusDiscard")
+            .collect();
+        self.slots[slot] = Some(Tracked3 {
+            inst,
+            run: Run3::fresh(md.default_start),
+            has_logger,
+            logging,
+            states: Vec::new(),
+        });
+        Ok(())
+    }
+
+    /// fmi3FreeInstance of `slot` (if occupied): exactly once, by dropping the `Instance3`.
+    pub(super) fn free(&mut self, slot: usize) {
+        if let Some(t) = self.slots[slot].take() {
+            self.note(format!("[{slot}] fmi3FreeInstance"));
+            self.stats.calls += 1;
+            self.stale.extend(t.states.iter().map(|(p, _)| *p));
+            drop(t);
+        }
+    }
+
+    // --- life cycle ---------------------------------------------------------------------
+
+    /// fmi3EnterInitializationMode: the experiment (tolerance, start, stop) and the entry.
+    pub(super) fn enter_initialization_mode(
+        &mut self,
+        slot: usize,
+        src: &mut impl Source,
+        good: bool,
+    ) -> Result<(), Violation3> {
+        let md = &self.fmu.md;
+        let tolerance = if good || src.chance(50) {
+            None
+        } else {
+            Some(src.pick(&[
+                1e-6,
+                1e-9,
+                1e-3,
+                0.0,
+                -1.0,
+                f64::NAN,
+                f64::INFINITY,
+                1e-15,
+                1.0,
+                1e-300,
+            ]))
+        };
+        let start = if good || src.chance(60) {
+            md.default_start
+        } else {
+            src.pick(&[
+                0.0,
+                1.5,
+                -10.0,
+                5e5,
+                1e9,
+                1e15,
+                1e300,
+                -1e300,
+                f64::NAN,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                5e-324,
+            ])
+        };
+        let stop = if good || src.chance(50) {
+            None
+        } else {
+            Some(
+                start
+                    + src.pick(&[1e-3, 1.0, 10.0, 1e6, 0.0, -1.0, -1e-3, f64::NAN, f64::INFINITY]),
+            )
+        };
+        let tolerance_defined = scalar_bool(src, tolerance.is_some(), 10);
+        let stop_defined = scalar_bool(src, stop.is_some(), 10);
+        // A defined flag of 0 hides the value whatever it is.
+        let tolerance_seen = tolerance.filter(|_| tolerance_defined != 0);
+        let stop_seen = stop.filter(|_| stop_defined != 0);
+        let invalid = !experiment_is_valid(start, stop_seen, tolerance_seen)
+            || !is_bool(tolerance_defined)
+            || !is_bool(stop_defined);
+        let legal = allowed3(Function3::EnterInitializationMode, self.state(slot));
+        let expect = if !legal || invalid { Expect::Refused } else { Expect::Done(NO_DISCARD) };
+        let s = self.call(
+            slot,
+            format!(
+                "fmi3EnterInitializationMode(tol={tolerance:?} defined={tolerance_defined}, \
+                 start={start}, stop={stop:?} defined={stop_defined})"
+            ),
+            expect,
+            |i| {
+                // SAFETY: `c` is live.
+                unsafe {
+                    (i.api().enter_initialization_mode)(
+                        i.instance(),
+                        tolerance_defined,
+                        tolerance.unwrap_or(0.0),
+                        start,
+                        stop_defined,
+                        stop.unwrap_or(0.0),
+                    )
+                }
+            },
+        )?;
+        if matches!(expect, Expect::Done(_)) {
+            if s <= fmi3Warning {
+                let run = &mut self.tracked_mut(slot).run;
+                run.state = State3::InitializationMode;
+                run.start = start;
+                run.time = start;
+                run.stop = stop_seen;
+            }
+            self.after_model_call(slot, s);
+        }
+        self.check_values_now(slot)
+    }
+
+    /// Exit initialization mode, terminate, reset: no arguments.
+    pub(super) fn lifecycle(&mut self, slot: usize, which: Function3) -> Result<(), Violation3> {
+        let legal = allowed3(which, self.state(slot));
+        let expect = if legal { Expect::Done(NO_DISCARD) } else { Expect::Refused };
+        let s = self.call(slot, format!("{which:?}"), expect, |i| match which {
+            Function3::ExitInitializationMode => i.exit(),
+            Function3::Terminate => i.terminate(),
+            _ => i.reset(),
+        })?;
+        if !legal {
+            return Ok(());
+        }
+        if s <= fmi3Warning {
+            let default_start = self.fmu.md.default_start;
+            let run = &mut self.tracked_mut(slot).run;
+            match which {
+                Function3::ExitInitializationMode => run.state = State3::StepMode,
+                Function3::Terminate => {
+                    run.state = State3::Terminated;
+                    run.terminal = false;
+                }
+                _ => *run = Run3::fresh(default_start),
+            }
+        }
+        self.after_model_call(slot, s);
+        self.check_values_now(slot)
+    }
+
+    /// fmi3SetDebugLogging with valid, unknown, NULL and non-UTF-8 category names.
+    pub(super) fn set_debug_logging(
+        &mut self,
+        slot: usize,
+        src: &mut impl Source,
+    ) -> Result<(), Violation3> {
+        let on_value = src.chance(60);
+        let on = scalar_bool(src, on_value, 15);
+        let cats = self.fmu.md.log_categories.clone();
+        let n = if src.chance(10) { 0 } else { 1 + src.below(4) };
+        let mut names: Vec<Option<Vec<u8>>> = Vec::new();
+        for _ in 0..n {
+            names.push(match src.below(20) {
+                0 => None,
+                1 => Some(b"logNonsense".to_vec()),
+                2 => Some(b"logCalls\xff".to_vec()),
+                _ => Some(cats[src.below(cats.len())].clone().into_bytes()),
+            });
+        }
+        let null_array = n > 0 && src.chance(5);
+        let owned: Vec<Option<CString>> =
+            names.iter().map(|s| s.clone().map(|s| CString::new(s).expect("no NUL"))).collect();
+        let ptrs: Vec<fmi3String> =
+            owned.iter().map(|s| s.as_ref().map_or(null(), |s| s.as_ptr())).collect();
+        let listed: Vec<Option<String>> = names
+            .iter()
+            .map(|s| s.as_ref().map(|s| String::from_utf8_lossy(s).into_owned()))
+            .collect();
+        let invalid = null_array
+            || !is_bool(on)
+            || names.iter().any(|l| {
+                l.as_ref().is_none_or(|l| !cats.iter().any(|c| c.as_bytes() == l.as_slice()))
+            });
+        let legal = allowed3(Function3::SetDebugLogging, self.state(slot));
+        let expect = if legal && !invalid { Expect::Done(OK_ONLY) } else { Expect::Refused };
+        let s = self.call(
+            slot,
+            format!("fmi3SetDebugLogging(on={on}, {listed:?}, null_array={null_array})"),
+            expect,
+            |i| {
+                let arr = if null_array { null() } else { ptrs.as_ptr() };
+                // SAFETY: `c` is live; `arr` is NULL or has `n` string pointers, each NULL or a
+                // C string.
+                unsafe { (i.api().set_debug_logging)(i.instance(), on, n, arr) }
+            },
+        )?;
+        if s == fmi3OK {
+            let t = self.tracked_mut(slot);
+            for (c, flag) in cats.iter().zip(t.logging.iter_mut()) {
+                if listed.is_empty() || listed.iter().any(|l| l.as_deref() == Some(c.as_str())) {
+                    *flag = on == 1;
+                }
+            }
+        }
+        Ok(())
+    }
+}

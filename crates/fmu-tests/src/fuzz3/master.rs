@@ -1,0 +1,491 @@
+//! The [`Master3`]: two instance slots, the checked call that every fmi3 call goes through
+//! (status, log lines, unchanged values after a refusal), the reads the oracle makes, and
+//! the sequence loop: one random call, the next step of a well-behaved master, and the
+//! recovery check at the end.
+
+use super::oracle::{
+    Expect, Function3, Run3, State3, Stats3, Violation3, allowed3, names, severity,
+};
+use crate::cases3::Case3;
+use crate::fmu3::Fmu3;
+use crate::fmu3::types::*;
+use crate::instance::Record;
+use crate::instance3::Instance3;
+use crate::md3::{Ty3, Variable3};
+use crate::source::Source;
+
+/// One instance and what the master knows about it.
+pub(super) struct Tracked3 {
+    pub(super) inst: Instance3,
+    pub(super) run: Run3,
+    /// Whether the instance has a logger (fmi3InstantiateCoSimulation may get NULL).
+    pub(super) has_logger: bool,
+    /// Which log categories (in the order of the modelDescription) are switched on.
+    pub(super) logging: Vec<bool>,
+    /// The FMU states this instance owns, with the state each one holds.
+    pub(super) states: Vec<(usize, Run3)>,
+}
+
+/// A hostile FMI 3.0 master working on one FMU.
+pub struct Master3 {
+    pub(super) fmu: &'static Fmu3,
+    pub(super) case: &'static Case3,
+    pub(super) slots: [Option<Tracked3>; 2],
+    /// FMU-state pointers that were freed (directly or with their instance).
+    pub(super) stale: Vec<usize>,
+    /// Serialized states, with what they hold.
+    pub(super) blobs: Vec<(Vec<u8>, Run3)>,
+    pub(super) trace: Vec<String>,
+    pub stats: Stats3,
+    /// Float64 inputs and parameters, for the well-behaved part of the sequence.
+    pub(super) settable_floats: Vec<&'static Variable3>,
+    /// Print every call to stderr (`CFT_FUZZ_ECHO=1`), to follow a sequence.
+    pub(super) echo: bool,
+}
+
+const TRACE_LEN: usize = 40;
+
+impl Master3 {
+    pub fn new(fmu: &'static Fmu3, case: &'static Case3) -> Master3 {
+        let settable_floats = fmu
+            .md
+            .of_type(Ty3::Float64)
+            .filter(|v| v.causality == "input" || v.causality == "parameter")
+            .collect();
+        Master3 {
+            fmu,
+            case,
+            slots: [None, None],
+            stale: Vec::new(),
+            blobs: Vec::new(),
+            trace: Vec::new(),
+            stats: Stats3::default(),
+            settable_floats,
+            echo: std::env::var_os("CFT_FUZZ_ECHO").is_some(),
+        }
+    }
+
+    pub(super) fn note(&mut self, what: String) {
+        if self.echo {
+            eprintln!("{what}");
+        }
+        if self.trace.len() == TRACE_LEN {
+            self.trace.remove(0);
+        }
+        self.trace.push(what);
+    }
+
+    pub(super) fn violation(&self, what: String, log: Vec<Record>) -> Violation3 {
+        Violation3 { what, trace: self.trace.clone(), log }
+    }
+
+    pub(super) fn tracked(&self, slot: usize) -> &Tracked3 {
+        self.slots[slot].as_ref().expect("the slot is occupied")
+    }
+
+    pub(super) fn tracked_mut(&mut self, slot: usize) -> &mut Tracked3 {
+        self.slots[slot].as_mut().expect("the slot is occupied")
+    }
+
+    pub(super) fn state(&self, slot: usize) -> State3 {
+        self.tracked(slot).run.state
+    }
+
+    fn category_on(&self, slot: usize, name: &str) -> bool {
+        let t = self.tracked(slot);
+        self.fmu.md.log_categories.iter().zip(&t.logging).any(|(c, &on)| c == name && on)
+    }
+
+    /// Is a line of `status` required in the log?
+    pub(super) fn line_required(&self, slot: usize, status: fmi3Status) -> bool {
+        if !self.tracked(slot).has_logger {
+            return false;
+        }
+        match status {
+            fmi3Error | fmi3Fatal => true,
+            fmi3Warning => self.category_on(slot, "logStatusWarning"),
+            fmi3Discard => self.category_on(slot, "logStatusDiscard"),
+            _ => false,
+        }
+    }
+
+    /// Checks the lines one call logged: a declared category, a message, none more severe
+    /// than the status returned, and a line of that status where one is required.
+    pub(super) fn check_lines(
+        &self,
+        slot: Option<usize>,
+        status: fmi3Status,
+        lines: &[Record],
+    ) -> Result<(), String> {
+        for r in lines {
+            if !self.fmu.md.log_categories.contains(&r.category) {
+                return Err(format!("logged under the undeclared category {:?}", r.category));
+            }
+            if r.message.is_empty() {
+                return Err("logged an empty message".into());
+            }
+            if severity(r.status) > severity(status) {
+                return Err(format!(
+                    "logged a line of status {} but returned {}",
+                    status_name(r.status),
+                    status_name(status)
+                ));
+            }
+        }
+        let required = slot.is_some_and(|s| self.line_required(s, status));
+        if required && !lines.iter().any(|r| r.status == status) {
+            return Err(format!(
+                "returned {} without logging a line of that status",
+                status_name(status)
+            ));
+        }
+        Ok(())
+    }
+
+    /// Runs one call on the instance in `slot` and checks status and log against `expect`;
+    /// a refused call (and a setter's fmi3Error) must leave every value as it was.
+    pub(super) fn call(
+        &mut self,
+        slot: usize,
+        what: String,
+        expect: Expect,
+        f: impl FnOnce(&Instance3) -> fmi3Status,
+    ) -> Result<fmi3Status, Violation3> {
+        self.note(format!("[{slot}] {what}"));
+        let may_refuse = matches!(expect, Expect::Refused | Expect::SetOrRefused);
+        let unchanged = if may_refuse && allowed3(Function3::Get, self.state(slot)) {
+            self.snapshot(slot)?
+        } else {
+            None
+        };
+        let (status, new) = {
+            let t = self.tracked(slot);
+            let before = t.inst.log().len();
+            let status = f(&t.inst);
+            (status, t.inst.log().since(before))
+        };
+        self.stats.calls += 1;
+        if let Some(n) = self.stats.statuses.get_mut(status as usize) {
+            *n += 1;
+        }
+        let fail = |m: &Master3, why: String| {
+            Err(m.violation(format!("[{slot}] {what}: {why}"), new.clone()))
+        };
+        match expect {
+            Expect::Refused => {
+                self.stats.refused += 1;
+                if status != fmi3Error {
+                    return fail(
+                        self,
+                        format!("must be refused with fmi3Error, returned {}", status_name(status)),
+                    );
+                }
+            }
+            Expect::SetOrRefused => {
+                if !matches!(status, fmi3OK | fmi3Warning | fmi3Error) {
+                    return fail(
+                        self,
+                        format!(
+                            "a setter returned {}: expected fmi3OK, fmi3Warning, or fmi3Error \
+                             that changes nothing",
+                            status_name(status)
+                        ),
+                    );
+                }
+            }
+            Expect::Done(ok) => {
+                if !ok.contains(&status) {
+                    return fail(
+                        self,
+                        format!(
+                            "returned {}, expected one of {:?}",
+                            status_name(status),
+                            names(ok)
+                        ),
+                    );
+                }
+            }
+        }
+        if let Err(why) = self.check_lines(Some(slot), status, &new) {
+            return fail(self, why);
+        }
+        if let Some(before) = unchanged
+            && (status == fmi3Error || matches!(expect, Expect::Refused))
+            && let Some(after) = self.snapshot(slot)?
+            && after != before
+        {
+            let changed = self.changed(&before, &after);
+            return fail(self, format!("was refused but changed values: {changed:?}"));
+        }
+        Ok(status)
+    }
+
+    /// The name and type of every element of a snapshot, in its order.
+    pub(super) fn element_names(&self) -> Vec<(String, Ty3)> {
+        let md = &self.fmu.md;
+        let mut out = Vec::new();
+        for ty in [Ty3::Float64, Ty3::Int32, Ty3::Boolean] {
+            for v in md.of_type(ty) {
+                for k in 0..v.count() {
+                    let name =
+                        if v.dims.is_empty() { v.name.clone() } else { format!("{}[{k}]", v.name) };
+                    out.push((name, ty));
+                }
+            }
+        }
+        out
+    }
+
+    /// The elements whose values differ between two snapshots, with before and after.
+    pub(super) fn changed(&self, before: &[u64], after: &[u64]) -> Vec<String> {
+        self.element_names()
+            .iter()
+            .zip(before.iter().zip(after))
+            .filter(|(_, (a, b))| a != b)
+            .map(|((name, ty), (&a, &b))| match ty {
+                Ty3::Float64 => {
+                    format!("{name}: {:e} -> {:e}", f64::from_bits(a), f64::from_bits(b))
+                }
+                _ => format!("{name}: {} -> {}", a as u32 as i32, b as u32 as i32),
+            })
+            .collect()
+    }
+
+    /// A model failure (fmi3Error from a call with valid arguments) puts the instance into
+    /// Error.
+    pub(super) fn after_model_call(&mut self, slot: usize, status: fmi3Status) {
+        if status == fmi3Error {
+            self.stats.model_errors += 1;
+            self.tracked_mut(slot).run.state = State3::Error;
+        }
+    }
+
+    // --- reads of every value -------------------------------------------------------------
+
+    /// Every Float64, Int32 and Boolean value as bits, when values are readable (`None` if
+    /// not). Every read must succeed; Float64s must be finite and Booleans 0 or 1.
+    pub(super) fn snapshot(&mut self, slot: usize) -> Result<Option<Vec<u64>>, Violation3> {
+        if !allowed3(Function3::Get, self.state(slot)) {
+            return Ok(None);
+        }
+        let t = self.tracked(slot);
+        let before = t.inst.log().len();
+        match t.inst.snapshot() {
+            Ok(bits) => {
+                self.check_values(&bits)?;
+                Ok(Some(bits))
+            }
+            Err(statuses) => {
+                let new = t.inst.log().since(before);
+                Err(self.violation(
+                    format!(
+                        "reading every value (valid arguments) returned {:?}",
+                        statuses.map(status_name)
+                    ),
+                    new,
+                ))
+            }
+        }
+    }
+
+    /// Float64s finite, Booleans 0 or 1, in a snapshot.
+    fn check_values(&self, bits: &[u64]) -> Result<(), Violation3> {
+        for ((name, ty), &b) in self.element_names().iter().zip(bits) {
+            let bad = match ty {
+                Ty3::Float64 => !f64::from_bits(b).is_finite(),
+                Ty3::Boolean => b > 1,
+                _ => false,
+            };
+            if bad {
+                let shown = if *ty == Ty3::Float64 {
+                    format!("{:e}", f64::from_bits(b))
+                } else {
+                    b.to_string()
+                };
+                return Err(self.violation(
+                    format!("a read with fmi3OK gave {name} = {shown} (not finite / not 0 or 1)"),
+                    Vec::new(),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// After a call that may change values: if values can be read, every one is checked.
+    pub(super) fn check_values_now(&mut self, slot: usize) -> Result<(), Violation3> {
+        self.snapshot(slot).map(|_| ())
+    }
+
+    /// After a restored state: every variable a master may set before the end of
+    /// initialization holds a value the setters would accept (within its `min`/`max`).
+    pub(super) fn check_settable_bounds(&mut self, slot: usize) -> Result<(), Violation3> {
+        if !allowed3(Function3::Get, self.state(slot)) {
+            return Ok(());
+        }
+        use crate::md3::SetPhase;
+        let md = &self.fmu.md;
+        let t = self.tracked(slot);
+        let mut outside = Vec::new();
+        for ty in [Ty3::Float64, Ty3::Int32] {
+            let vars: Vec<&Variable3> = md
+                .of_type(ty)
+                .filter(|v| {
+                    v.settable_in(SetPhase::Instantiated)
+                        || v.settable_in(SetPhase::InitializationMode)
+                })
+                .collect();
+            let vrs: Vec<u32> = vars.iter().map(|v| v.vr).collect();
+            let values: Vec<f64> = if ty == Ty3::Float64 {
+                t.inst.get_float64(&vrs).1
+            } else {
+                t.inst.get_int32(&vrs).1.into_iter().map(f64::from).collect()
+            };
+            let mut k = 0;
+            for v in vars {
+                for e in 0..v.count() {
+                    let x = values[k];
+                    k += 1;
+                    if !v.within_bounds(x) {
+                        outside.push(format!(
+                            "{}[{e}] = {x:e} (min {:?}, max {:?})",
+                            v.name, v.min, v.max
+                        ));
+                    }
+                }
+            }
+        }
+        if outside.is_empty() {
+            Ok(())
+        } else {
+            Err(self.violation(
+                format!("a restored state holds values no setter would accept: {outside:?}"),
+                Vec::new(),
+            ))
+        }
+    }
+
+    // --- the sequence ---------------------------------------------------------------------
+
+    /// One call, chosen by `src`.
+    pub fn step(&mut self, src: &mut impl Source) -> Result<(), Violation3> {
+        let slot = if src.chance(75) { 0 } else { 1 };
+        if self.slots[slot].is_none() {
+            let good = src.chance(80);
+            return self.instantiate(slot, src, good);
+        }
+        if src.chance(40) {
+            return self.progress(slot, src);
+        }
+        match src.below(22) {
+            0 => {
+                let good = src.chance(20);
+                self.instantiate(slot, src, good)
+            }
+            1 => {
+                self.free(slot);
+                Ok(())
+            }
+            2 | 3 => self.enter_initialization_mode(slot, src, false),
+            4 => self.lifecycle(slot, Function3::ExitInitializationMode),
+            5 => self.lifecycle(slot, Function3::Terminate),
+            6 => self.lifecycle(slot, Function3::Reset),
+            7 | 8 => self.get_values(slot, src),
+            9 | 10 => self.set_values(slot, src, false),
+            11 | 12 => self.do_step(slot, src, false),
+            13 => self.get_fmu_state(slot, src),
+            14 => self.set_fmu_state(slot, src, false),
+            15 => self.free_fmu_state(slot, src),
+            16 => self.serialize(slot, src),
+            17 => self.deserialize(slot, src, false),
+            18 => self.set_debug_logging(slot, src),
+            19 | 20 => self.not_provided(slot, src),
+            _ => self.null_instance(src),
+        }
+    }
+
+    /// What a well-behaved master would do next in this state.
+    pub(super) fn progress(
+        &mut self,
+        slot: usize,
+        src: &mut impl Source,
+    ) -> Result<(), Violation3> {
+        let t = self.tracked(slot);
+        let has_states = !t.states.is_empty();
+        let terminal = t.run.terminal;
+        match t.run.state {
+            State3::Instantiated => match src.below(3) {
+                0 => self.set_values(slot, src, true),
+                _ => self.enter_initialization_mode(slot, src, true),
+            },
+            State3::InitializationMode => {
+                if src.chance(30) {
+                    self.set_values(slot, src, true)
+                } else {
+                    self.lifecycle(slot, Function3::ExitInitializationMode)
+                }
+            }
+            State3::StepMode if terminal => {
+                if has_states && src.chance(50) {
+                    self.set_fmu_state(slot, src, true)
+                } else {
+                    self.lifecycle(slot, Function3::Terminate)
+                }
+            }
+            State3::StepMode => match src.below(10) {
+                0..=2 => self.set_values(slot, src, true),
+                3 if self.tracked(slot).states.len() < 6 => self.get_fmu_state(slot, src),
+                4 => self.serialize(slot, src),
+                5 if !self.blobs.is_empty() => self.deserialize(slot, src, true),
+                _ => self.do_step(slot, src, true),
+            },
+            State3::Terminated | State3::Error if has_states && src.chance(70) => {
+                self.set_fmu_state(slot, src, true)
+            }
+            _ => self.lifecycle(slot, Function3::Reset),
+        }
+    }
+
+    /// The end of a sequence: every live instance must recover through fmi3Reset and run
+    /// again (initialization, three steps, every value readable and finite); then it is
+    /// freed.
+    pub fn finish(mut self) -> Result<Stats3, Violation3> {
+        for slot in 0..2 {
+            if self.slots[slot].is_none() {
+                continue;
+            }
+            self.lifecycle(slot, Function3::Reset)?;
+            let t = self.tracked(slot);
+            let h = self.fmu.md.default_step.unwrap_or(1e-3);
+            let start = self.fmu.md.default_start;
+            let before = t.inst.log().len();
+            let mut statuses = vec![t.inst.enter(None, start, None), t.inst.exit()];
+            let mut last = Vec::new();
+            for n in 0..3 {
+                let (s, out) = t.inst.step(start + n as f64 * h, h);
+                statuses.push(s);
+                last.push(out.last_successful_time);
+            }
+            let snapshot = t.inst.snapshot();
+            let finite = snapshot.as_ref().is_ok_and(|bits| {
+                let n: usize = self.fmu.md.of_type(Ty3::Float64).map(Variable3::count).sum();
+                bits[..n].iter().all(|&b| f64::from_bits(b).is_finite())
+            });
+            if statuses.iter().any(|&s| s > fmi3Warning) || !finite {
+                let log = t.inst.log().since(before);
+                return Err(self.violation(
+                    format!(
+                        "[{slot}] the instance did not recover after fmi3Reset: statuses {:?}, \
+                         lastSuccessfulTime {last:?}, read {:?}",
+                        statuses.iter().map(|&s| status_name(s)).collect::<Vec<_>>(),
+                        snapshot.err().map(|e| e.map(status_name))
+                    ),
+                    log[log.len().saturating_sub(10)..].to_vec(),
+                ));
+            }
+            self.stats.recoveries += 1;
+            self.free(slot);
+        }
+        self.stats.sequences += 1;
+        Ok(self.stats)
+    }
+}

@@ -1,0 +1,132 @@
+//! A hostile FMI 3.0 master: random call sequences against a loaded FMI 3.0 FMU
+//! ([`crate::fmu3`]), checked call by call against a model of what the FMI 3.0 standard
+//! (and the runtime's documented choices) allow. The FMI 3.0 counterpart of
+//! [`crate::fuzz`], with its own oracle ([`oracle`]: the Co-Simulation state machine of
+//! FMI 3.0, encoded independently of the runtime's masks) and the rules both versions share
+//! taken from there (the time rule, the experiment rule, the mutations of a serialized
+//! state: the envelope of both runtimes is one format).
+//!
+//! Every decision is drawn from a [`Source`]: a seeded PRNG in CI, the input bytes under
+//! libFuzzer. A sequence works on two instance slots and mixes a well-behaved master's
+//! progress (instantiate, enter and exit initialization, step, save and restore states)
+//! with hostile calls: fmi3InstantiateCoSimulation with bad tokens, NULL and non-UTF-8
+//! names, odd resource paths, a NULL logger, eventModeUsed and earlyReturnAllowed true,
+//! requiredIntermediateVariables (also NULL with a count); fmi3EnterInitializationMode with
+//! non-finite or negative tolerances and start times, stop before start; every function in
+//! every state, also all of those the FMU does not provide (Model Exchange, Scheduled
+//! Execution, event mode, clocks, configuration mode, derivatives, dependencies) and the
+//! getters and setters of the types it has no variable of; fmi3Get/Set of Float64, Int32,
+//! Boolean and String with value-reference arrays that mix arrays, scalars and `time`,
+//! nValues too small or too large, unknown value references and those of another type,
+//! NULL arrays with non-zero counts, NaN, ±Inf, huge and out-of-[min, max] values, boolean
+//! bytes 2..255, Strings NULL, long or not UTF-8; fmi3DoStep under the time rule (starts up
+//! to 1e300, t + h == t, skipped and repeated intervals) with NULL out-pointers;
+//! fmi3SetDebugLogging with unknown, NULL and non-UTF-8 categories; FMU states with
+//! foreign, stale and made-up pointers and forged blobs; and every function with a NULL
+//! instance. Scalar boolean arguments other than 0 and 1 are sent only under
+//! [`oracle::STRICT_SCALAR_BOOLEANS`].
+//!
+//! # What is checked after every call (the oracle)
+//!
+//! 1. The call returns (no crash), the status is fmi3OK, fmi3Warning, fmi3Discard or
+//!    fmi3Error (never fmi3Fatal: nothing is shared between instances), and a call the
+//!    master must expect to be refused — not allowed in the current state ([`allowed3`]),
+//!    or with invalid arguments — returns fmi3Error and leaves every value as it was, bit
+//!    for bit; so does a setter the model refuses. fmi3Discard only from fmi3DoStep.
+//! 2. Logging: every line has a category of the modelDescription and a message, none is
+//!    more severe than the status returned, and every non-OK status comes with a line of
+//!    that status (fmi3Error always; fmi3Warning and fmi3Discard while their categories
+//!    are on: the runtime's default, and what fmi3SetDebugLogging made of it); a refused
+//!    instantiation logs an error; a refused function that is not provided names itself.
+//! 3. Every Float64 read with fmi3OK is finite (all of them, after every call that may
+//!    change values), Booleans are 0 or 1, no getter writes beyond nValues, no refused
+//!    call writes an out-argument.
+//! 4. fmi3DoStep: accepted ⇒ eventHandlingNeeded, earlyReturn and terminateSimulation
+//!    false and lastSuccessfulTime = t + h exactly; fmi3Discard ⇒ no value changed and
+//!    lastSuccessfulTime = the end of the last accepted step; terminateSimulation = true ⇒
+//!    every further fmi3DoStep is refused until fmi3Terminate, fmi3SetFMUState (of a state
+//!    taken before) or fmi3Reset.
+//! 5. FMU states: a serialized state holds the state machine state, times and terminal
+//!    flag it was taken with; fmi3SetFMUState and an accepted deserialization restore
+//!    them; a forged blob is accepted only if its envelope and runtime fields make a valid
+//!    state, and a restored state holds only values the setters would accept.
+//! 6. At the end of a sequence every live instance recovers through fmi3Reset: a fresh
+//!    initialization and three steps succeed with finite values.
+//!
+//! # Modules
+//!
+//! - [`oracle`]: the state table, the tracked run, statistics, violations;
+//! - `master`: the [`Master3`], its checked call, the reads, the sequence loop;
+//! - `lifecycle`: instantiation, enter/exit initialization, terminate, reset, logging;
+//! - `values`: fmi3Get/Set of every type;
+//! - `stepping`: fmi3DoStep;
+//! - `states`: the FMU-state functions;
+//! - `others`: the functions not provided, and the NULL instance.
+
+// The fmi3 enumerators keep their C names, also in patterns.
+#![allow(non_upper_case_globals)]
+
+mod lifecycle;
+mod master;
+pub mod oracle;
+mod others;
+mod states;
+mod stepping;
+mod values;
+
+pub use master::Master3;
+pub use oracle::{Function3, Run3, STRICT_SCALAR_BOOLEANS, State3, Stats3, Violation3, allowed3};
+pub use others::NOT_PROVIDED;
+
+use crate::cases3::Case3;
+use crate::fmu3::Fmu3;
+use crate::source::{Bytes, Prng, Source};
+
+/// The longest sequence a byte input can drive (bounds the work of one fuzzer input).
+pub const MAX_CALLS_PER_INPUT: usize = 2000;
+
+/// One sequence of at most `max_calls` calls drawn from `src`, then the recovery check.
+pub fn run_sequence3(
+    fmu: &'static Fmu3,
+    case: &'static Case3,
+    src: &mut impl Source,
+    max_calls: usize,
+) -> Result<Stats3, Violation3> {
+    let mut m = Master3::new(fmu, case);
+    m.instantiate(0, src, true)?;
+    for _ in 0..max_calls {
+        if src.exhausted() {
+            break;
+        }
+        m.step(src)?;
+    }
+    m.finish()
+}
+
+/// `count` sequences from the seeds `first_seed..`, each of 1 to `max_calls` calls. The
+/// error names the seed that failed (rerun it with `count = 1`).
+pub fn run_seeds3(
+    fmu: &'static Fmu3,
+    case: &'static Case3,
+    first_seed: u64,
+    count: u64,
+    max_calls: usize,
+) -> Result<Stats3, (u64, Violation3)> {
+    let mut total = Stats3::default();
+    for seed in first_seed..first_seed + count {
+        let mut src = Prng::new(seed);
+        let n = 1 + src.below(max_calls);
+        let stats = run_sequence3(fmu, case, &mut src, n).map_err(|v| (seed, v))?;
+        total.add(&stats);
+    }
+    Ok(total)
+}
+
+/// The libFuzzer entry: the input bytes are the decisions of one sequence.
+pub fn run_bytes3(
+    fmu: &'static Fmu3,
+    case: &'static Case3,
+    data: &[u8],
+) -> Result<Stats3, Violation3> {
+    run_sequence3(fmu, case, &mut Bytes::new(data), MAX_CALLS_PER_INPUT)
+}

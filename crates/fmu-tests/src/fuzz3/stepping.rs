@@ -1,0 +1,138 @@
+//! fmi3DoStep with good and hostile communication points and step sizes (the time rule of
+//! the FMI 2.0 oracle, [`step_is_valid`]) and NULL out-pointers. An accepted step moves the
+//! tracked time and must report no event, no early return, no termination and
+//! lastSuccessfulTime = t + h; a discarded one (fmi3Discard) must leave every value bit for
+//! bit as it was and report lastSuccessfulTime = the end of the last accepted step; one
+//! with terminateSimulation = true makes every further fmi3DoStep a refusal until
+//! fmi3Terminate, fmi3SetFMUState or fmi3Reset.
+
+use super::lifecycle::scalar_bool;
+use super::master::Master3;
+use super::oracle::{ANY_OUTCOME, Expect, Function3, Violation3, allowed3, is_bool};
+use crate::fmu3::types::*;
+use crate::fuzz::{NASTY, STEP_SIZES, point_tolerance, step_is_valid, ulp};
+use crate::source::Source;
+
+impl Master3 {
+    pub(super) fn do_step(
+        &mut self,
+        slot: usize,
+        src: &mut impl Source,
+        good: bool,
+    ) -> Result<(), Violation3> {
+        let run = self.tracked(slot).run;
+        let now = run.time;
+        let default_h = self.fmu.md.default_step.unwrap_or(1e-3);
+        let h = if good || src.chance(50) {
+            default_h
+        } else if src.chance(20) {
+            src.pick(&[0.5, 1.0, 1.9, 2.0, 4.0]) * ulp(now)
+        } else {
+            src.pick(&STEP_SIZES)
+        };
+        let tol = point_tolerance(now).min(0.5 * h.abs());
+        let t = if good {
+            now
+        } else {
+            match src.below(100) {
+                0..=64 => now,
+                65..=69 => now + tol * 0.1 * (src.unit() - 0.5),
+                70..=72 => now + src.pick(&[10.0, -10.0]) * tol,
+                // A skipped or a repeated interval.
+                73..=77 => now + src.pick(&[1.0, -1.0, 2.0]) * h,
+                78..=84 => now + src.pick(&[1e-6, -1e-6, 1e-3, 1.0]) * now.abs().max(1.0),
+                85..=89 => run.start,
+                _ => src.pick(&NASTY),
+            }
+        };
+        let no_prior_value = src.chance(50);
+        let no_prior = scalar_bool(src, no_prior_value, 5);
+        // Each out-pointer NULL now and then.
+        let nulls: [bool; 4] = std::array::from_fn(|_| !good && src.chance(3));
+        let invalid = !step_is_valid(now, run.stop, t, h)
+            || !is_bool(no_prior)
+            || nulls.iter().any(|&n| n)
+            || run.terminal;
+        let legal = allowed3(Function3::DoStep, run.state);
+        let expect = if !legal || invalid { Expect::Refused } else { Expect::Done(ANY_OUTCOME) };
+        let before = if matches!(expect, Expect::Done(_)) { self.snapshot(slot)? } else { None };
+        let mut out = [7u8; 3];
+        let mut last = f64::from_bits(0x7ff8_0000_0000_0bad);
+        let s = self.call(
+            slot,
+            format!(
+                "fmi3DoStep(t={t:e}, h={h:e}, noSetPrior={no_prior}, null={nulls:?}) at time {now:e}{}",
+                if run.terminal { " after terminateSimulation" } else { "" }
+            ),
+            expect,
+            |i| {
+                let [e, ts, er] = &mut out;
+                let p = |null: bool, x: *mut u8| if null { std::ptr::null_mut() } else { x };
+                // SAFETY: `c` is live; every out-pointer is NULL or our variable.
+                unsafe {
+                    (i.api().do_step)(
+                        i.instance(),
+                        t,
+                        h,
+                        no_prior,
+                        p(nulls[0], e),
+                        p(nulls[1], ts),
+                        p(nulls[2], er),
+                        if nulls[3] { std::ptr::null_mut() } else { &mut last },
+                    )
+                }
+            },
+        )?;
+        if !matches!(expect, Expect::Done(_)) {
+            return Ok(());
+        }
+        let [event, terminate, early] = out;
+        let what = format!("fmi3DoStep(t={t:e}, h={h:e}) at time {now:e}");
+        match s {
+            fmi3OK | fmi3Warning => {
+                self.stats.steps_ok += 1;
+                if [event, terminate, early] != [0, 0, 0] || last.to_bits() != (t + h).to_bits() {
+                    return Err(self.violation(
+                        format!(
+                            "{what}: accepted with eventHandlingNeeded={event}, terminateSimulation={terminate}, \
+                             earlyReturn={early}, lastSuccessfulTime={last:e}: expected 0, 0, 0 and t + h = {:e}",
+                            t + h
+                        ),
+                        Vec::new(),
+                    ));
+                }
+                self.tracked_mut(slot).run.time = t + h;
+            }
+            fmi3Discard => {
+                if event != 0 || early != 0 || terminate > 1 || last.to_bits() != now.to_bits() {
+                    return Err(self.violation(
+                        format!(
+                            "{what}: discarded with eventHandlingNeeded={event}, terminateSimulation={terminate}, \
+                             earlyReturn={early}, lastSuccessfulTime={last:e}: expected 0, a boolean, 0 and \
+                             the end of the last accepted step {now:e}"
+                        ),
+                        Vec::new(),
+                    ));
+                }
+                if terminate == 1 {
+                    self.stats.steps_terminal += 1;
+                    self.tracked_mut(slot).run.terminal = true;
+                } else {
+                    self.stats.steps_discarded += 1;
+                }
+                let after = self.snapshot(slot)?;
+                if let (Some(before), Some(after)) = (&before, &after)
+                    && after != before
+                {
+                    let changed = self.changed(before, after);
+                    return Err(self.violation(
+                        format!("{what}: a discarded step changed values: {changed:?}"),
+                        Vec::new(),
+                    ));
+                }
+            }
+            _ => self.after_model_call(slot, s),
+        }
+        self.check_values_now(slot)
+    }
+}

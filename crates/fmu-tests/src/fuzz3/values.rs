@@ -1,0 +1,458 @@
+//! fmi3Get/fmi3Set of every type: value-reference arrays that mix variables (arrays and
+//! scalars, `time`), nValues that does not match the sum of the dimensions, unknown value
+//! references and those of another type, NULL arrays with non-zero counts, NaN, ±Inf, huge
+//! and out-of-[min, max] values, booleans 2..255, Strings NULL and not UTF-8; and the types
+//! the FMU has no variable of (Float32, Int8 … UInt64, Binary, Clock).
+
+use std::ffi::CString;
+use std::ptr::{null, null_mut};
+
+use super::master::Master3;
+use super::oracle::{ACCEPT_OR_REFUSE, Expect, Function3, OK_ONLY, Violation3, allowed3};
+use crate::fmu3::types::*;
+use crate::fuzz::NASTY;
+use crate::md3::{Ty3, Variable3};
+use crate::source::Source;
+
+/// Elements around a buffer that the FMU must never write.
+const GUARD: usize = 2;
+
+impl Master3 {
+    /// A value reference for a call of type `ty`: mostly one of that type, sometimes `time`
+    /// (0, a Float64), one of another type, unknown, or huge.
+    fn pick_vr(&self, src: &mut impl Source, ty: Ty3) -> u32 {
+        let md = &self.fmu.md;
+        match src.below(10) {
+            0..=6 => {
+                let valid = md.all(ty);
+                if valid.is_empty() { src.below(4) as u32 } else { src.pick(&valid) }
+            }
+            7 => md.vr_end() + src.below(3) as u32,
+            8 => src.pick(&[u32::MAX, u32::MAX - 1, 1 << 31, 0]),
+            _ => src.below(md.vr_end() as usize) as u32,
+        }
+    }
+
+    /// Value references for a call of type `ty` (for a setter: often settable ones).
+    fn pick_vrs(&self, slot: usize, src: &mut impl Source, ty: Ty3, for_set: bool) -> Vec<u32> {
+        let n = match src.below(20) {
+            0 => 0,
+            1 => 10 + src.below(40),
+            _ => 1 + src.below(5),
+        };
+        let phase = self.state(slot).set_phase();
+        let settable: Vec<u32> = self
+            .fmu
+            .md
+            .of_type(ty)
+            .filter(|v| phase.is_some_and(|p| v.settable_in(p)))
+            .map(|v| v.vr)
+            .collect();
+        (0..n)
+            .map(|_| {
+                if for_set && !settable.is_empty() && src.chance(60) {
+                    src.pick(&settable)
+                } else {
+                    self.pick_vr(src, ty)
+                }
+            })
+            .collect()
+    }
+
+    /// The variable behind `vr` in a call of type `ty`: `Ok(None)` for `time` in a Float64
+    /// call, `Err` if the value reference is unknown or of another type.
+    fn target(&self, ty: Ty3, vr: u32) -> Result<Option<&'static Variable3>, ()> {
+        match self.fmu.md.lookup(vr) {
+            Some(v) if v.causality == "independent" && ty == Ty3::Float64 => Ok(None),
+            Some(v) if v.ty == ty && v.causality != "independent" => Ok(Some(v)),
+            _ => Err(()),
+        }
+    }
+
+    /// nValues for these value references: mostly the sum of their element counts, else
+    /// too small, too large, or zero.
+    fn pick_n_values(src: &mut impl Source, right: usize) -> usize {
+        match src.below(10) {
+            0 => right.saturating_sub(1 + src.below(4)),
+            1 => right + 1 + src.below(4),
+            2 if right > 0 => 0,
+            _ => right,
+        }
+    }
+
+    /// Caps a value that would make a step's work unbounded (see `Case3::work_caps`).
+    fn capped(&self, var: Option<&Variable3>, x: f64) -> f64 {
+        let Some(var) = var else { return x };
+        match self.case.work_caps.iter().find(|(name, _)| *name == var.name) {
+            Some(&(_, cap)) if x > cap => cap,
+            _ => x,
+        }
+    }
+
+    fn pick_float(
+        &self,
+        src: &mut impl Source,
+        var: Option<&Variable3>,
+        k: usize,
+        sane: bool,
+    ) -> f64 {
+        let start = var.and_then(|v| v.start_number(k)).unwrap_or(0.0);
+        let x = if sane || src.chance(40) {
+            start * (1.0 + 0.02 * (src.unit() - 0.5)) + 1e-3 * (src.unit() - 0.5)
+        } else {
+            match src.below(6) {
+                0 => var
+                    .and_then(|v| v.min)
+                    .map_or(start, |m| src.pick(&[m, m, m.next_up(), m.next_down(), m - 1.0])),
+                1 => var
+                    .and_then(|v| v.max)
+                    .map_or(start, |m| src.pick(&[m, m, m.next_down(), m.next_up(), m + 1.0])),
+                2 => 20.0 * (src.unit() - 0.5),
+                _ => src.pick(&NASTY),
+            }
+        };
+        self.capped(var, x)
+    }
+
+    fn pick_int(&self, src: &mut impl Source, var: Option<&Variable3>, sane: bool) -> i32 {
+        let start = var.and_then(|v| v.start_number(0)).unwrap_or(0.0) as i32;
+        let x = if sane || src.chance(40) {
+            start
+        } else {
+            match src.below(5) {
+                0 => var.and_then(|v| v.min).map_or(start, |m| m as i32 - src.below(2) as i32),
+                1 => var.and_then(|v| v.max).map_or(start, |m| m as i32 + src.below(2) as i32),
+                2 => src.below(20) as i32 - 2,
+                _ => src.pick(&[0, 1, 2, 3, 4, -1, i32::MIN, i32::MAX, 1 << 20]),
+            }
+        };
+        self.capped(var, f64::from(x)) as i32
+    }
+
+    pub(super) fn get_values(
+        &mut self,
+        slot: usize,
+        src: &mut impl Source,
+    ) -> Result<(), Violation3> {
+        if src.chance(15) {
+            return self.absent_type(slot, src, false);
+        }
+        let ty = src.pick(&Ty3::DRIVEN);
+        let md = &self.fmu.md;
+        let vrs = if src.chance(40) { md.all(ty) } else { self.pick_vrs(slot, src, ty, false) };
+        let targets: Vec<_> = vrs.iter().map(|&vr| self.target(ty, vr)).collect();
+        let right: usize =
+            targets.iter().map(|t| t.map_or(1, |v| v.map_or(1, Variable3::count))).sum();
+        let n_values = Self::pick_n_values(src, right);
+        let null_vr = src.chance(4);
+        let null_values = src.chance(4);
+        let invalid = (null_vr && !vrs.is_empty())
+            || (null_values && n_values > 0)
+            || targets.iter().any(Result::is_err)
+            || n_values != right;
+        let legal = allowed3(Function3::Get, self.state(slot));
+        let expect = if !legal || invalid {
+            Expect::Refused
+        } else if ty == Ty3::Float64 {
+            // fmi3Error: the runtime refuses to show a non-finite model value (a violation
+            // below).
+            Expect::Done(ACCEPT_OR_REFUSE)
+        } else {
+            Expect::Done(OK_ONLY)
+        };
+        let len = n_values + GUARD;
+        let mut floats = vec![f64::from_bits(0x7ff8_dead_beef_0001); len];
+        let mut ints = vec![0x5a5a_5a5a_i32; len];
+        let mut bools = vec![0xa5u8; len];
+        let mut strings: Vec<fmi3String> = vec![1 as fmi3String; len];
+        let vr_ptr = if null_vr { null() } else { vrs.as_ptr() };
+        let what = format!(
+            "fmi3Get{ty:?}(vr={vrs:?}, nValues={n_values} (sum {right}), null_vr={null_vr}, null_values={null_values})"
+        );
+        let api = self.fmu.api;
+        let s = self.call(slot, what.clone(), expect, |i| {
+            let c = i.instance();
+            let nvr = vrs.len();
+            // SAFETY: `c` is live; `vr_ptr` has `nvr` elements and each values buffer
+            // `n_values` + GUARD, unless passed as NULL (refused for counts > 0).
+            unsafe {
+                match ty {
+                    Ty3::Float64 => (api.get_float64)(
+                        c,
+                        vr_ptr,
+                        nvr,
+                        if null_values { null_mut() } else { floats.as_mut_ptr() },
+                        n_values,
+                    ),
+                    Ty3::Int32 => (api.get_int32)(
+                        c,
+                        vr_ptr,
+                        nvr,
+                        if null_values { null_mut() } else { ints.as_mut_ptr() },
+                        n_values,
+                    ),
+                    Ty3::Boolean => (api.get_boolean)(
+                        c,
+                        vr_ptr,
+                        nvr,
+                        if null_values { null_mut() } else { bools.as_mut_ptr() },
+                        n_values,
+                    ),
+                    _ => (api.get_string)(
+                        c,
+                        vr_ptr,
+                        nvr,
+                        if null_values { null_mut() } else { strings.as_mut_ptr() },
+                        n_values,
+                    ),
+                }
+            }
+        })?;
+        let guards_intact = floats[n_values..].iter().all(|x| x.to_bits() == 0x7ff8_dead_beef_0001)
+            && ints[n_values..].iter().all(|&x| x == 0x5a5a_5a5a)
+            && bools[n_values..].iter().all(|&x| x == 0xa5)
+            && strings[n_values..].iter().all(|&p| p == 1 as fmi3String);
+        if !guards_intact {
+            return Err(self.violation(format!("{what}: wrote beyond nValues"), Vec::new()));
+        }
+        if s == fmi3Error && matches!(expect, Expect::Done(_)) {
+            return Err(self.violation(
+                format!(
+                    "{what}: valid arguments, yet fmi3Error: the model computed a non-finite value"
+                ),
+                self.tracked(slot).inst.log().all().into_iter().rev().take(3).collect(),
+            ));
+        }
+        if s != fmi3OK {
+            return Ok(());
+        }
+        let bad = match ty {
+            Ty3::Float64 => floats[..n_values].iter().position(|x| !x.is_finite()),
+            Ty3::Boolean => bools[..n_values].iter().position(|&b| b > 1),
+            Ty3::String => strings[..n_values].iter().position(|p| p.is_null()),
+            _ => None,
+        };
+        if let Some(k) = bad {
+            return Err(self.violation(
+                format!(
+                    "{what}: returned fmi3OK with a bad element {k} (non-finite, not 0/1, or NULL)"
+                ),
+                Vec::new(),
+            ));
+        }
+        Ok(())
+    }
+
+    pub(super) fn set_values(
+        &mut self,
+        slot: usize,
+        src: &mut impl Source,
+        sane: bool,
+    ) -> Result<(), Violation3> {
+        if !sane && src.chance(15) {
+            return self.absent_type(slot, src, true);
+        }
+        let ty = if sane { Ty3::Float64 } else { src.pick(&Ty3::DRIVEN) };
+        let state = self.state(slot);
+        let phase = state.set_phase();
+        let vrs: Vec<u32> = if sane {
+            let vars: Vec<u32> = self
+                .settable_floats
+                .iter()
+                .filter(|v| phase.is_some_and(|p| v.settable_in(p)))
+                .map(|v| v.vr)
+                .collect();
+            if vars.is_empty() {
+                return Ok(());
+            }
+            (0..1 + src.below(3)).map(|_| src.pick(&vars)).collect()
+        } else {
+            self.pick_vrs(slot, src, ty, true)
+        };
+        let targets: Vec<_> = vrs.iter().map(|&vr| self.target(ty, vr)).collect();
+        let right: usize =
+            targets.iter().map(|t| t.map_or(1, |v| v.map_or(1, Variable3::count))).sum();
+        let n_values = if sane { right } else { Self::pick_n_values(src, right) };
+        let null_vr = !sane && src.chance(4);
+        let null_values = !sane && src.chance(4);
+        let mut invalid = (null_vr && !vrs.is_empty())
+            || (null_values && n_values > 0)
+            || n_values != right
+            || targets.iter().any(|t| !matches!(t, Ok(Some(_))));
+        invalid |=
+            targets.iter().flatten().flatten().any(|v| phase.is_none_or(|p| !v.settable_in(p)));
+        // The variable of every value position (where the counts agree).
+        let per_value: Vec<(Option<&Variable3>, usize)> = targets
+            .iter()
+            .flat_map(|t| {
+                let v = t.ok().flatten();
+                (0..v.map_or(1, Variable3::count)).map(move |k| (v, k))
+            })
+            .chain(std::iter::repeat((None, 0)))
+            .take(n_values)
+            .collect();
+        let floats: Vec<f64> =
+            per_value.iter().map(|&(v, k)| self.pick_float(src, v, k, sane)).collect();
+        let ints: Vec<i32> = per_value.iter().map(|&(v, _)| self.pick_int(src, v, sane)).collect();
+        let bools: Vec<Bool> = (0..n_values)
+            .map(|_| if src.chance(75) { src.below(2) as Bool } else { 2 + src.below(254) as Bool })
+            .collect();
+        let long = "x".repeat(5000).into_bytes();
+        let texts: [Option<&[u8]>; 5] =
+            [Some(b""), Some(b"text"), Some(&long), Some(b"\xff\xfe not UTF-8"), None];
+        let string_choice: Vec<usize> = (0..n_values).map(|_| src.below(texts.len())).collect();
+        match ty {
+            Ty3::Float64 => {
+                invalid |= per_value
+                    .iter()
+                    .zip(&floats)
+                    .any(|((v, _), x)| !x.is_finite() || v.is_some_and(|v| !v.within_bounds(*x)));
+            }
+            Ty3::Int32 => {
+                invalid |= per_value
+                    .iter()
+                    .zip(&ints)
+                    .any(|((v, _), x)| v.is_some_and(|v| !v.within_bounds(f64::from(*x))));
+            }
+            Ty3::Boolean => invalid |= bools.iter().any(|&b| b > 1),
+            _ => invalid |= string_choice.iter().any(|&c| c >= 3),
+        }
+        let legal = allowed3(Function3::Set, state);
+        let expect = if !legal || invalid { Expect::Refused } else { Expect::SetOrRefused };
+        let owned: Vec<Option<CString>> = string_choice
+            .iter()
+            .map(|&c| texts[c].map(|t| CString::new(t).expect("no NUL")))
+            .collect();
+        let ptrs: Vec<fmi3String> =
+            owned.iter().map(|s| s.as_ref().map_or(null(), |s| s.as_ptr())).collect();
+        let vr_ptr = if null_vr { null() } else { vrs.as_ptr() };
+        let shown = match ty {
+            Ty3::Float64 => format!("{floats:?}"),
+            Ty3::Int32 => format!("{ints:?}"),
+            Ty3::Boolean => format!("{bools:?}"),
+            _ => format!("{string_choice:?}"),
+        };
+        let what = format!(
+            "fmi3Set{ty:?}(vr={vrs:?}, nValues={n_values} (sum {right}), value={shown}, null_vr={null_vr}, null_values={null_values})"
+        );
+        let api = self.fmu.api;
+        let s = self.call(slot, what, expect, |i| {
+            let c = i.instance();
+            let nvr = vrs.len();
+            // SAFETY: `c` is live; the arrays have `nvr` and `n_values` elements unless passed
+            // as NULL, which the FMU must refuse for counts > 0.
+            unsafe {
+                match ty {
+                    Ty3::Float64 => (api.set_float64)(
+                        c,
+                        vr_ptr,
+                        nvr,
+                        if null_values { null() } else { floats.as_ptr() },
+                        n_values,
+                    ),
+                    Ty3::Int32 => (api.set_int32)(
+                        c,
+                        vr_ptr,
+                        nvr,
+                        if null_values { null() } else { ints.as_ptr() },
+                        n_values,
+                    ),
+                    Ty3::Boolean => (api.set_boolean)(
+                        c,
+                        vr_ptr,
+                        nvr,
+                        if null_values { null() } else { bools.as_ptr() },
+                        n_values,
+                    ),
+                    _ => (api.set_string)(
+                        c,
+                        vr_ptr,
+                        nvr,
+                        if null_values { null() } else { ptrs.as_ptr() },
+                        n_values,
+                    ),
+                }
+            }
+        })?;
+        if matches!(expect, Expect::SetOrRefused) && s != fmi3Error {
+            self.check_values_now(slot)?;
+        }
+        Ok(())
+    }
+
+    /// A getter or setter of a type the FMU has no variable of: any value reference is
+    /// unknown (refused); none, with nValues 0, is a call that does nothing.
+    fn absent_type(
+        &mut self,
+        slot: usize,
+        src: &mut impl Source,
+        set: bool,
+    ) -> Result<(), Violation3> {
+        let which = src.below(10);
+        let names = [
+            "Float32", "Int8", "UInt8", "Int16", "UInt16", "UInt32", "Int64", "UInt64", "Binary",
+            "Clock",
+        ];
+        let nvr = if src.chance(25) { 0 } else { 1 + src.below(3) };
+        let vrs: Vec<u32> = (0..nvr).map(|_| self.pick_vr(src, Ty3::Float64)).collect();
+        // Clocks have no nValues argument.
+        let n_values = if which == 9 || src.chance(70) { nvr } else { nvr + 1 };
+        let function = if set { Function3::Set } else { Function3::Get };
+        let legal = allowed3(function, self.state(slot));
+        let expect = if legal && nvr == 0 && n_values == 0 {
+            Expect::Done(OK_ONLY)
+        } else {
+            Expect::Refused
+        };
+        let mut buf = [0u64; 8];
+        let mut sizes = [0usize; 8];
+        let mut binaries: [*const u8; 8] = [null(); 8];
+        let api = self.fmu.api;
+        let what = format!(
+            "fmi3{}{}(vr={vrs:?}, nValues={n_values})",
+            if set { "Set" } else { "Get" },
+            names[which]
+        );
+        self.call(slot, what, expect, |i| {
+            let c = i.instance();
+            let v = vrs.as_ptr();
+            let out = buf.as_mut_ptr();
+            // SAFETY: `c` is live; every buffer has room for 8 ≥ n_values elements of any
+            // of the types (u64 is the widest).
+            unsafe {
+                match (set, which) {
+                    (false, 0) => (api.get_float32)(c, v, nvr, out.cast(), n_values),
+                    (false, 1) => (api.get_int8)(c, v, nvr, out.cast(), n_values),
+                    (false, 2) => (api.get_uint8)(c, v, nvr, out.cast(), n_values),
+                    (false, 3) => (api.get_int16)(c, v, nvr, out.cast(), n_values),
+                    (false, 4) => (api.get_uint16)(c, v, nvr, out.cast(), n_values),
+                    (false, 5) => (api.get_uint32)(c, v, nvr, out.cast(), n_values),
+                    (false, 6) => (api.get_int64)(c, v, nvr, out.cast(), n_values),
+                    (false, 7) => (api.get_uint64)(c, v, nvr, out, n_values),
+                    (false, 8) => (api.get_binary)(
+                        c,
+                        v,
+                        nvr,
+                        sizes.as_mut_ptr(),
+                        binaries.as_mut_ptr(),
+                        n_values,
+                    ),
+                    (false, _) => (api.get_clock)(c, v, nvr, out.cast()),
+                    (true, 0) => (api.set_float32)(c, v, nvr, out.cast(), n_values),
+                    (true, 1) => (api.set_int8)(c, v, nvr, out.cast(), n_values),
+                    (true, 2) => (api.set_uint8)(c, v, nvr, out.cast(), n_values),
+                    (true, 3) => (api.set_int16)(c, v, nvr, out.cast(), n_values),
+                    (true, 4) => (api.set_uint16)(c, v, nvr, out.cast(), n_values),
+                    (true, 5) => (api.set_uint32)(c, v, nvr, out.cast(), n_values),
+                    (true, 6) => (api.set_int64)(c, v, nvr, out.cast(), n_values),
+                    (true, 7) => (api.set_uint64)(c, v, nvr, out, n_values),
+                    (true, 8) => {
+                        (api.set_binary)(c, v, nvr, sizes.as_ptr(), binaries.as_ptr(), n_values)
+                    }
+                    (true, _) => (api.set_clock)(c, v, nvr, out.cast()),
+                }
+            }
+        })?;
+        Ok(())
+    }
+}

@@ -1,0 +1,320 @@
+//! The FMI 3.0 C ABI of the packaged binaries (`fmi3/<id>.fmu`) against hostile masters:
+//! seeded random call sequences checked by the oracle of `fmu_tests::fuzz3` (see its
+//! documentation for the list of checks), plus exhaustive checks of corrupted FMU-state
+//! blobs, of hostile fmi3InstantiateCoSimulation arguments and of several instances on
+//! several threads.
+//!
+//! Environment: `CFT_FUZZ_SEQUENCES` (sequences per FMU, default `Case3::fuzz_sequences`),
+//! `CFT_FUZZ_SEED` (first seed, default 1). A failure names its seed; replay it with
+//! `CFT_FUZZ_ECHO=1 target/release/fmu-hostile-master fuzz3 <model-id> <seed> 1` (every
+//! call printed).
+
+use std::ffi::CString;
+use std::ptr::null;
+
+use fmu_tests::cases3::{CASES3, CONTROLLER3, Case3, PLANT3};
+use fmu_tests::fmu3::types::*;
+use fmu_tests::fuzz3::{self, Stats3};
+use fmu_tests::instance::{LogBook, Record};
+use fmu_tests::instance3::{Instance3, environment, logger3};
+
+fn env_number(name: &str) -> Option<u64> {
+    std::env::var(name)
+        .ok()
+        .map(|v| v.parse().unwrap_or_else(|_| panic!("{name}={v:?} is not a number")))
+}
+
+/// The calls per sequence: 1 to this many, drawn per seed.
+const MAX_CALLS: usize = 60;
+
+fn fuzz_case(case: &'static Case3) -> Stats3 {
+    let count = env_number("CFT_FUZZ_SEQUENCES").unwrap_or(case.fuzz_sequences);
+    let first = env_number("CFT_FUZZ_SEED").unwrap_or(1);
+    match fuzz3::run_seeds3(case.fmu(), case, first, count, MAX_CALLS) {
+        Ok(stats) => stats,
+        Err((seed, v)) => panic!(
+            "{} (FMI 3.0): seed {seed} broke the oracle (replay: CFT_FUZZ_ECHO=1 \
+             target/release/fmu-hostile-master fuzz3 {} {seed} 1)\n{v}",
+            case.id, case.id
+        ),
+    }
+}
+
+/// The CI seeds of `case`, with proof that the sequences went deep, not only into
+/// refusals: every kind of outcome occurred (fmi3Discard where the model can refuse a step:
+/// the plant; in FMI 3.0 only fmi3DoStep may return it).
+fn random_call_sequences_obey_the_oracle(case: &'static Case3, discards: bool) {
+    let stats = fuzz_case(case);
+    println!("{} (FMI 3.0): {stats:?}", case.id);
+    let ok = stats.statuses[fmi3OK as usize];
+    assert!(stats.sequences > 0 && stats.recoveries > 0, "{}: {stats:?}", case.id);
+    assert!(stats.refused > 0 && ok > stats.refused / 4, "{}: {stats:?}", case.id);
+    assert!(stats.steps_ok > stats.sequences, "{}: few accepted steps: {stats:?}", case.id);
+    if discards {
+        assert!(stats.steps_discarded > 0, "{}: no recoverable fmi3Discard: {stats:?}", case.id);
+        assert!(stats.steps_terminal > 0, "{}: no terminateSimulation: {stats:?}", case.id);
+    }
+    assert!(stats.deserialized > 0, "{}: no state was deserialized: {stats:?}", case.id);
+    assert!(stats.instantiations > stats.sequences, "{}: {stats:?}", case.id);
+}
+
+#[test]
+fn random_fmi3_call_sequences_against_the_plant_never_crash_and_every_answer_obeys_the_oracle() {
+    random_call_sequences_obey_the_oracle(&PLANT3, true);
+}
+
+#[test]
+fn random_fmi3_call_sequences_against_the_controller_never_crash_and_every_answer_obeys_the_oracle()
+{
+    random_call_sequences_obey_the_oracle(&CONTROLLER3, false);
+}
+
+#[test]
+fn a_short_libfuzzer_input_is_a_valid_fmi3_call_sequence_too() {
+    let inputs: [Vec<u8>; 4] = [
+        Vec::new(),
+        vec![0; 64],
+        (0..=255).collect(),
+        (0u32..4096).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect(),
+    ];
+    for case in CASES3 {
+        for input in &inputs {
+            if let Err(v) = fuzz3::run_bytes3(case.fmu(), case, input) {
+                panic!("{}: input of {} bytes: {v}", case.id, input.len());
+            }
+        }
+    }
+}
+
+/// An initialized instance after a few steps, and its state serialized.
+fn serialized_state(case: &Case3) -> (Instance3, Vec<u8>) {
+    let inst = case.start(0);
+    let h = case.step_size();
+    for n in 0..5 {
+        (case.inputs)(&inst, 0, n);
+        inst.step_ok(n as f64 * h, h);
+    }
+    let state = inst.get_state();
+    let blob = inst.serialize(state);
+    (inst, blob)
+}
+
+#[track_caller]
+fn assert_refused(inst: &Instance3, bytes: &[u8], what: &str) {
+    let before = inst.log().len();
+    let (s, state) = inst.deserialize(bytes);
+    assert_eq!(s, fmi3Error, "{}: {what} was accepted", inst.fmu.id());
+    assert!(state.is_null(), "{what}: a refused blob produced a state");
+    let new = inst.log().since(before);
+    assert!(
+        new.iter().any(|r| r.status == fmi3Error
+            && r.category == "logStatusError"
+            && r.message.starts_with("fmi3DeserializeFMUState: ")),
+        "{what}: refused without saying why: {new:?}"
+    );
+}
+
+#[test]
+fn every_single_bit_flip_and_every_truncation_of_an_fmi3_state_is_refused_with_a_message() {
+    for case in CASES3 {
+        let (inst, blob) = serialized_state(case);
+        let values = inst.snapshot().expect("readable");
+        for i in 0..blob.len() {
+            for bit in 0..8 {
+                let mut bad = blob.clone();
+                bad[i] ^= 1 << bit;
+                assert_refused(&inst, &bad, &format!("bit {bit} of byte {i} flipped"));
+            }
+            inst.log().clear();
+        }
+        for n in 0..blob.len() {
+            assert_refused(&inst, &blob[..n], &format!("the first {n} of {} bytes", blob.len()));
+        }
+        let mut longer = blob.clone();
+        longer.push(0);
+        assert_refused(&inst, &longer, "one byte appended");
+        assert_eq!(
+            inst.snapshot().expect("readable"),
+            values,
+            "{}: refusals changed values",
+            case.id
+        );
+        // The intact blob is still accepted: the refusals were about the changes.
+        assert_eq!(inst.deserialize(&blob).0, fmi3OK, "{}", case.id);
+    }
+}
+
+#[test]
+fn an_fmi3_state_of_one_model_is_refused_by_the_other_and_an_fmi2_state_by_both() {
+    let (plant, plant_blob) = serialized_state(&PLANT3);
+    let (controller, controller_blob) = serialized_state(&CONTROLLER3);
+    for (inst, foreign) in [(&plant, &controller_blob), (&controller, &plant_blob)] {
+        assert_refused(inst, foreign, "a state of the other FMU");
+        let message = inst.messages(fmi3Error).pop().expect("refused with a message");
+        assert!(message.contains("cft_plant") && message.contains("cft_controller"), "{message}");
+    }
+    // The FMI 2.0 binary of the same model writes the same envelope with its own magic.
+    let fmi2 = fmu_tests::cases::PLANT.start(0);
+    let fmi2_blob = fmi2.serialize(fmi2.get_state());
+    assert_eq!(&fmi2_blob[..8], fmu_tests::blob::MAGIC);
+    assert_refused(&plant, &fmi2_blob, "a state of the FMI 2.0 plant");
+    assert!(plant.messages(fmi3Error).pop().unwrap().contains("magic"));
+}
+
+/// fmi3InstantiateCoSimulation of the plant with these arguments: whether an instance was
+/// created (it is freed at once) and what was logged.
+struct Args<'a> {
+    token: Option<&'a str>,
+    resource: Option<&'a str>,
+    logger: bool,
+    required: (*const u32, usize),
+    booleans: [Bool; 4],
+}
+
+impl Default for Args<'_> {
+    fn default() -> Self {
+        Args { token: None, resource: None, logger: true, required: (null(), 0), booleans: [0; 4] }
+    }
+}
+
+fn instantiate(args: Args<'_>) -> (bool, Vec<Record>) {
+    let fmu = PLANT3.fmu();
+    let book = Box::<LogBook>::default();
+    let token = args.token.map(|g| CString::new(g).expect("no NUL"));
+    let resource = args.resource.map(|r| CString::new(r).expect("no NUL"));
+    let [visible, logging_on, event_mode, early_return] = args.booleans;
+    // SAFETY: every pointer is NULL or valid for the call (`required` is NULL only with a
+    // count the FMU must refuse); `book` outlives the instance, which is freed right away.
+    let created = unsafe {
+        let c = (fmu.api.instantiate_co_simulation)(
+            c"hostile".as_ptr(),
+            token.as_ref().map_or(null(), |g| g.as_ptr()),
+            resource.as_ref().map_or(null(), |r| r.as_ptr()),
+            visible,
+            logging_on,
+            event_mode,
+            early_return,
+            args.required.0,
+            args.required.1,
+            environment(&book),
+            if args.logger { logger3() } else { None },
+            null(),
+        );
+        let created = !c.is_null();
+        (fmu.api.free_instance)(c);
+        created
+    };
+    (created, book.all())
+}
+
+#[test]
+fn hostile_fmi3_instantiation_arguments_are_refused_with_a_logged_reason() {
+    let token = PLANT3.fmu().md.instantiation_token.clone();
+    let wrong = token.replace(|c: char| c.is_ascii_hexdigit(), "0");
+    let fmi2_guid = fmu_tests::cases::PLANT.fmu().md.guid.clone();
+    let error = |log: &[Record]| {
+        log.iter().find(|r| r.status == fmi3Error).map(|r| r.message.clone()).unwrap_or_default()
+    };
+    let (created, log) = instantiate(Args { token: Some(&token), ..Args::default() });
+    assert!(created && log.iter().all(|r| r.status == fmi3OK), "a correct one failed: {log:?}");
+
+    for bad in [wrong.as_str(), fmi2_guid.as_str(), "", "{"] {
+        let (created, log) = instantiate(Args { token: Some(bad), ..Args::default() });
+        assert!(!created && error(&log).contains("instantiationToken"), "{bad:?}: {log:?}");
+        assert!(error(&log).contains(&token), "names the expected token: {log:?}");
+    }
+    let (created, log) = instantiate(Args::default());
+    assert!(!created && error(&log).contains("instantiationToken is NULL"), "{log:?}");
+    let (created, log) =
+        instantiate(Args { token: Some(&token), required: (null(), 3), ..Args::default() });
+    assert!(!created && error(&log).contains("requiredIntermediateVariables"), "{log:?}");
+    // Without a logger there is nobody to tell; the FMU must still refuse.
+    assert!(!instantiate(Args { logger: false, ..Args::default() }).0);
+
+    // Accepted with a warning: what this FMU cannot use (event mode, intermediate
+    // variables), and a resource path that is not an absolute native path.
+    let vrs = [1u32, 2];
+    for (args, says) in [
+        (Args { token: Some(&token), booleans: [0, 0, 1, 0], ..Args::default() }, "eventModeUsed"),
+        (
+            Args { token: Some(&token), required: (vrs.as_ptr(), 2), ..Args::default() },
+            "requiredIntermediateVariables",
+        ),
+        (
+            Args { token: Some(&token), resource: Some("file:///tmp/r"), ..Args::default() },
+            "resource",
+        ),
+    ] {
+        let (created, log) = instantiate(args);
+        assert!(created, "{says}: {log:?}");
+        assert!(
+            log.iter().any(|r| r.status == fmi3Warning && r.message.contains(says)),
+            "{says}: {log:?}"
+        );
+    }
+    // earlyReturnAllowed is a permission the FMU need not use: accepted silently.
+    let (created, log) =
+        instantiate(Args { token: Some(&token), booleans: [1, 1, 0, 1], ..Args::default() });
+    assert!(created && log.iter().all(|r| r.status == fmi3OK), "{log:?}");
+    if fuzz3::STRICT_SCALAR_BOOLEANS {
+        for (k, name) in
+            ["visible", "loggingOn", "eventModeUsed", "earlyReturnAllowed"].iter().enumerate()
+        {
+            let mut booleans = [0; 4];
+            booleans[k] = 2;
+            let (created, log) =
+                instantiate(Args { token: Some(&token), booleans, ..Args::default() });
+            assert!(!created && error(&log).contains(name), "{name} = 2: {log:?}");
+        }
+    }
+}
+
+const INSTANCES: usize = 6;
+const STEPS: usize = 300;
+
+/// Instance `k` of `case` for `STEPS` steps: the bits of every value after every step.
+fn run(case: &Case3, k: usize, sync: Option<&std::sync::Barrier>) -> Vec<Vec<u64>> {
+    let inst = case.start(k);
+    let h = case.step_size();
+    let mut trace = Vec::with_capacity(STEPS);
+    for n in 0..STEPS {
+        if n % 50 == 0
+            && let Some(b) = sync
+        {
+            b.wait();
+        }
+        (case.inputs)(&inst, k, n);
+        inst.step_ok(n as f64 * h, h);
+        trace.push(inst.snapshot().expect("readable"));
+    }
+    trace
+}
+
+#[test]
+fn fmi3_instances_on_several_threads_match_a_sequential_run_bit_for_bit() {
+    for case in CASES3 {
+        let sequential: Vec<_> = (0..INSTANCES).map(|k| run(case, k, None)).collect();
+        let barrier = std::sync::Barrier::new(INSTANCES);
+        let concurrent: Vec<_> = std::thread::scope(|s| {
+            let handles: Vec<_> = (0..INSTANCES)
+                .map(|k| {
+                    let barrier = &barrier;
+                    s.spawn(move || run(case, k, Some(barrier)))
+                })
+                .collect();
+            handles.into_iter().map(|h| h.join().expect("a stepping thread panicked")).collect()
+        });
+        for k in 0..INSTANCES {
+            let first = sequential[k].iter().zip(&concurrent[k]).position(|(a, b)| a != b);
+            assert_eq!(first, None, "{}: instance {k} differs at step {first:?}", case.id);
+        }
+        for k in 1..INSTANCES {
+            assert_ne!(
+                sequential[k].last(),
+                sequential[0].last(),
+                "{}: instance {k} ran like 0",
+                case.id
+            );
+        }
+    }
+}
