@@ -139,6 +139,10 @@ impl Master3 {
                     self.violation(format!("{what}: refused without logging an error"), log)
                 );
             }
+            let arguments = ["visible", "loggingOn", "eventModeUsed", "earlyReturnAllowed"];
+            if has_logger && let Some(k) = booleans.iter().position(|&b| !is_bool(b)) {
+                self.check_named(&log, arguments[k], &what)?;
+            }
             if let Err(why) = self.check_lines(None, fmi3Error, &log) {
                 return Err(self.violation(format!("{what}: {why}"), log));
             }
@@ -247,6 +251,10 @@ impl Master3 {
             || !is_bool(stop_defined);
         let legal = allowed3(Function3::EnterInitializationMode, self.state(slot));
         let expect = if !legal || invalid { Expect::Refused } else { Expect::Done(NO_DISCARD) };
+        let before = self.tracked(slot).inst.log().len();
+        let what = format!(
+            "fmi3EnterInitializationMode (defined flags {tolerance_defined}, {stop_defined})"
+        );
         let s = self.call(
             slot,
             format!(
@@ -268,6 +276,16 @@ impl Master3 {
                 }
             },
         )?;
+        if legal && self.tracked(slot).has_logger {
+            for (flag, name) in
+                [(tolerance_defined, "toleranceDefined"), (stop_defined, "stopTimeDefined")]
+            {
+                if !is_bool(flag) {
+                    self.check_named(&self.lines_since(slot, before), name, &what)?;
+                    break;
+                }
+            }
+        }
         if matches!(expect, Expect::Done(_)) {
             if s <= fmi3Warning {
                 let run = &mut self.tracked_mut(slot).run;
@@ -284,7 +302,9 @@ impl Master3 {
     /// Exit initialization mode, terminate, reset: no arguments.
     pub(super) fn lifecycle(&mut self, slot: usize, which: Function3) -> Result<(), Violation3> {
         let legal = allowed3(which, self.state(slot));
-        let expect = if legal { Expect::Done(NO_DISCARD) } else { Expect::Refused };
+        // fmi3Terminate involves no model code here: nothing can fail.
+        let done = if which == Function3::Terminate { OK_ONLY } else { NO_DISCARD };
+        let expect = if legal { Expect::Done(done) } else { Expect::Refused };
         let s = self.call(slot, format!("{which:?}"), expect, |i| match which {
             Function3::ExitInitializationMode => i.exit(),
             Function3::Terminate => i.terminate(),
@@ -344,6 +364,12 @@ impl Master3 {
             });
         let legal = allowed3(Function3::SetDebugLogging, self.state(slot));
         let expect = if legal && !invalid { Expect::Done(OK_ONLY) } else { Expect::Refused };
+        let before = self.tracked(slot).inst.log().len();
+        let only_the_byte = !is_bool(on)
+            && !null_array
+            && names.iter().all(|l| {
+                l.as_ref().is_some_and(|l| cats.iter().any(|c| c.as_bytes() == l.as_slice()))
+            });
         let s = self.call(
             slot,
             format!("fmi3SetDebugLogging(on={on}, {listed:?}, null_array={null_array})"),
@@ -355,6 +381,9 @@ impl Master3 {
                 unsafe { (i.api().set_debug_logging)(i.instance(), on, n, arr) }
             },
         )?;
+        if only_the_byte && self.tracked(slot).has_logger {
+            self.check_named(&self.lines_since(slot, before), "loggingOn", "fmi3SetDebugLogging")?;
+        }
         if s == fmi3OK {
             let t = self.tracked_mut(slot);
             for (c, flag) in cats.iter().zip(t.logging.iter_mut()) {

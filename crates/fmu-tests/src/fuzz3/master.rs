@@ -209,6 +209,21 @@ impl Master3 {
         if let Err(why) = self.check_lines(Some(slot), status, &new) {
             return fail(self, why);
         }
+        // A call the table allows must not be refused for the state it is in (the
+        // runtime's message for that is "<function> called in state <State>").
+        if !matches!(expect, Expect::Refused)
+            && status == fmi3Error
+            && let Some(r) = new.iter().find(|r| r.message.contains(" called in state "))
+        {
+            return fail(
+                self,
+                format!(
+                    "allowed in {:?} by the state table, refused: {}",
+                    self.state(slot),
+                    r.message
+                ),
+            );
+        }
         if let Some(before) = unchanged
             && (status == fmi3Error || matches!(expect, Expect::Refused))
             && let Some(after) = self.snapshot(slot)?
@@ -218,6 +233,29 @@ impl Master3 {
             return fail(self, format!("was refused but changed values: {changed:?}"));
         }
         Ok(status)
+    }
+
+    /// A call refused for one reason only, a boolean byte other than 0 or 1: one of its
+    /// error lines (logged since `before`) must name the argument.
+    pub(super) fn check_named(
+        &self,
+        lines: &[Record],
+        argument: &str,
+        what: &str,
+    ) -> Result<(), Violation3> {
+        if lines.iter().any(|r| r.status == fmi3Error && r.message.contains(argument)) {
+            Ok(())
+        } else {
+            Err(self.violation(
+                format!("{what}: refused a boolean byte without naming {argument}"),
+                lines.to_vec(),
+            ))
+        }
+    }
+
+    /// The lines `slot` logged since `before`.
+    pub(super) fn lines_since(&self, slot: usize, before: usize) -> Vec<Record> {
+        self.tracked(slot).inst.log().since(before)
     }
 
     /// The name and type of every element of a snapshot, in its order.

@@ -22,7 +22,7 @@ use crate::md3::SetPhase;
 /// is on. Off, the master sends 0 and 1 only (an FMU that reads such an argument as a Rust
 /// `bool` has undefined behaviour for other bytes). Arrays of booleans (fmi3SetBoolean) are
 /// always hostile.
-pub const STRICT_SCALAR_BOOLEANS: bool = false;
+pub const STRICT_SCALAR_BOOLEANS: bool = true;
 
 /// Where an instance is in the Co-Simulation state machine (FMI 3.0 §4.3 with the common
 /// states of §2.3), as the master believes it to be. The FMU has no event mode, no

@@ -56,6 +56,7 @@ impl Master3 {
         let legal = allowed3(Function3::DoStep, run.state);
         let expect = if !legal || invalid { Expect::Refused } else { Expect::Done(ANY_OUTCOME) };
         let before = if matches!(expect, Expect::Done(_)) { self.snapshot(slot)? } else { None };
+        let before_log = self.tracked(slot).inst.log().len();
         let mut out = [7u8; 3];
         let mut last = f64::from_bits(0x7ff8_0000_0000_0bad);
         let s = self.call(
@@ -83,6 +84,11 @@ impl Master3 {
                 }
             },
         )?;
+        if legal && !is_bool(no_prior) && !nulls.iter().any(|&n| n) && self.tracked(slot).has_logger
+        {
+            let lines = self.lines_since(slot, before_log);
+            self.check_named(&lines, "noSetFMUStatePriorToCurrentPoint", "fmi3DoStep")?;
+        }
         if !matches!(expect, Expect::Done(_)) {
             return Ok(());
         }
