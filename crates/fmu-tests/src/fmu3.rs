@@ -158,6 +158,103 @@ api3! {
     activate_model_partition: "fmi3ActivateModelPartition" => unsafe extern "C" fn(Inst, Vr, f64) -> fmi3Status;
 }
 
+/// The [`Api3`] of an FMU crate linked into this process with its feature `export3` (whose
+/// `fmi3_slave::export_fmi3!` defines the fmi3 functions at the crate root), e.g.
+/// `linked_api3!(fmu_plant)`: for the libFuzzer targets, which instrument the FMU's code.
+///
+/// The exports declare `fmi3Boolean` arrays and out-arguments as Rust `bool` where [`Api3`]
+/// has `u8`: the same ABI (one byte, passed and returned like an unsigned char), so each
+/// function pointer is cast to the type of its field.
+#[macro_export]
+macro_rules! linked_api3 {
+    ($krate:ident) => {{
+        macro_rules! cast {
+            ($name:ident) => {
+                // SAFETY: a function pointer cast to the fmi3FunctionTypes.h type of the
+                // same symbol with `bool` read as `u8` (identical ABI, see above).
+                unsafe { ::std::mem::transmute::<*const (), _>($krate::$name as *const ()) }
+            };
+        }
+        $crate::fmu3::Api3 {
+            get_version: cast!(fmi3GetVersion),
+            set_debug_logging: cast!(fmi3SetDebugLogging),
+            instantiate_model_exchange: cast!(fmi3InstantiateModelExchange),
+            instantiate_co_simulation: cast!(fmi3InstantiateCoSimulation),
+            instantiate_scheduled_execution: cast!(fmi3InstantiateScheduledExecution),
+            free_instance: cast!(fmi3FreeInstance),
+            enter_initialization_mode: cast!(fmi3EnterInitializationMode),
+            exit_initialization_mode: cast!(fmi3ExitInitializationMode),
+            enter_event_mode: cast!(fmi3EnterEventMode),
+            terminate: cast!(fmi3Terminate),
+            reset: cast!(fmi3Reset),
+            get_float32: cast!(fmi3GetFloat32),
+            get_float64: cast!(fmi3GetFloat64),
+            get_int8: cast!(fmi3GetInt8),
+            get_uint8: cast!(fmi3GetUInt8),
+            get_int16: cast!(fmi3GetInt16),
+            get_uint16: cast!(fmi3GetUInt16),
+            get_int32: cast!(fmi3GetInt32),
+            get_uint32: cast!(fmi3GetUInt32),
+            get_int64: cast!(fmi3GetInt64),
+            get_uint64: cast!(fmi3GetUInt64),
+            get_boolean: cast!(fmi3GetBoolean),
+            get_string: cast!(fmi3GetString),
+            get_binary: cast!(fmi3GetBinary),
+            get_clock: cast!(fmi3GetClock),
+            set_float32: cast!(fmi3SetFloat32),
+            set_float64: cast!(fmi3SetFloat64),
+            set_int8: cast!(fmi3SetInt8),
+            set_uint8: cast!(fmi3SetUInt8),
+            set_int16: cast!(fmi3SetInt16),
+            set_uint16: cast!(fmi3SetUInt16),
+            set_int32: cast!(fmi3SetInt32),
+            set_uint32: cast!(fmi3SetUInt32),
+            set_int64: cast!(fmi3SetInt64),
+            set_uint64: cast!(fmi3SetUInt64),
+            set_boolean: cast!(fmi3SetBoolean),
+            set_string: cast!(fmi3SetString),
+            set_binary: cast!(fmi3SetBinary),
+            set_clock: cast!(fmi3SetClock),
+            get_number_of_variable_dependencies: cast!(fmi3GetNumberOfVariableDependencies),
+            get_variable_dependencies: cast!(fmi3GetVariableDependencies),
+            get_fmu_state: cast!(fmi3GetFMUState),
+            set_fmu_state: cast!(fmi3SetFMUState),
+            free_fmu_state: cast!(fmi3FreeFMUState),
+            serialized_fmu_state_size: cast!(fmi3SerializedFMUStateSize),
+            serialize_fmu_state: cast!(fmi3SerializeFMUState),
+            deserialize_fmu_state: cast!(fmi3DeserializeFMUState),
+            get_directional_derivative: cast!(fmi3GetDirectionalDerivative),
+            get_adjoint_derivative: cast!(fmi3GetAdjointDerivative),
+            enter_configuration_mode: cast!(fmi3EnterConfigurationMode),
+            exit_configuration_mode: cast!(fmi3ExitConfigurationMode),
+            get_interval_decimal: cast!(fmi3GetIntervalDecimal),
+            get_interval_fraction: cast!(fmi3GetIntervalFraction),
+            get_shift_decimal: cast!(fmi3GetShiftDecimal),
+            get_shift_fraction: cast!(fmi3GetShiftFraction),
+            set_interval_decimal: cast!(fmi3SetIntervalDecimal),
+            set_interval_fraction: cast!(fmi3SetIntervalFraction),
+            set_shift_decimal: cast!(fmi3SetShiftDecimal),
+            set_shift_fraction: cast!(fmi3SetShiftFraction),
+            evaluate_discrete_states: cast!(fmi3EvaluateDiscreteStates),
+            update_discrete_states: cast!(fmi3UpdateDiscreteStates),
+            enter_continuous_time_mode: cast!(fmi3EnterContinuousTimeMode),
+            completed_integrator_step: cast!(fmi3CompletedIntegratorStep),
+            set_time: cast!(fmi3SetTime),
+            set_continuous_states: cast!(fmi3SetContinuousStates),
+            get_continuous_state_derivatives: cast!(fmi3GetContinuousStateDerivatives),
+            get_event_indicators: cast!(fmi3GetEventIndicators),
+            get_continuous_states: cast!(fmi3GetContinuousStates),
+            get_nominals_of_continuous_states: cast!(fmi3GetNominalsOfContinuousStates),
+            get_number_of_event_indicators: cast!(fmi3GetNumberOfEventIndicators),
+            get_number_of_continuous_states: cast!(fmi3GetNumberOfContinuousStates),
+            enter_step_mode: cast!(fmi3EnterStepMode),
+            get_output_derivatives: cast!(fmi3GetOutputDerivatives),
+            do_step: cast!(fmi3DoStep),
+            activate_model_partition: cast!(fmi3ActivateModelPartition),
+        }
+    }};
+}
+
 fn symbol<T: Copy>(
     library: &libloading::Library,
     name: &'static str,
@@ -182,7 +279,8 @@ pub struct Fmu3 {
     pub api: Api3,
     /// Where the archive was read from.
     pub archive: PathBuf,
-    _library: libloading::Library,
+    /// The loaded library; `None` for a model linked into the process ([`Fmu3::linked`]).
+    _library: Option<libloading::Library>,
 }
 
 fn archive_error(path: &Path, what: impl std::fmt::Display) -> LoadError {
@@ -241,7 +339,25 @@ impl Fmu3 {
         let _ = std::fs::remove_dir(&dir);
         let library = library.map_err(|source| LoadError::Dlopen { path: so.clone(), source })?;
         let api = resolve(&library, &entry)?;
-        Ok(Fmu3 { md, api, archive: archive.to_path_buf(), _library: library })
+        Ok(Fmu3 { md, api, archive: archive.to_path_buf(), _library: Some(library) })
+    }
+
+    /// The FMU of `archive` with the functions of a model linked into this process (the FMU
+    /// crate with its feature `export3`, see [`linked_api3!`]) instead of its shared
+    /// library: the modelDescription is the packaged one, the code is compiled with the
+    /// caller's flags (libFuzzer's coverage instrumentation, AddressSanitizer).
+    pub fn linked(archive: &Path, api: Api3) -> Result<Fmu3, LoadError> {
+        if !archive.is_file() {
+            return Err(LoadError::Missing(archive.to_path_buf()));
+        }
+        let file = std::fs::File::open(archive)
+            .map_err(|source| LoadError::Io { path: archive.into(), source })?;
+        let mut zip = zip::ZipArchive::new(file).map_err(|e| archive_error(archive, e))?;
+        let xml = read_entry(&mut zip, archive, "modelDescription.xml")?;
+        let xml = String::from_utf8(xml)
+            .map_err(|e| archive_error(archive, format!("modelDescription.xml: {e}")))?;
+        let md = ModelDescription3::parse(&xml)?;
+        Ok(Fmu3 { md, api, archive: archive.to_path_buf(), _library: None })
     }
 
     pub fn id(&self) -> &str {

@@ -70,6 +70,16 @@ fn random_fmi3_call_sequences_against_the_controller_never_crash_and_every_answe
 }
 
 #[test]
+fn the_same_seeds_give_the_same_fmi3_statistics() {
+    for case in CASES3 {
+        let run = || fuzz3::run_seeds3(case.fmu(), case, 7, 40, MAX_CALLS).expect("no violation");
+        let (a, b) = (run(), run());
+        assert_eq!(a, b, "{}", case.id);
+        assert!(a.calls > 40 * 5, "{}: {a:?}", case.id);
+    }
+}
+
+#[test]
 fn a_short_libfuzzer_input_is_a_valid_fmi3_call_sequence_too() {
     let inputs: [Vec<u8>; 4] = [
         Vec::new(),

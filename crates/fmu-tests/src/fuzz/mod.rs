@@ -2,6 +2,12 @@
 //! against a model of what the FMI 2.0 standard (and the runtime's documented choices)
 //! allow.
 //!
+//! This module drives the FMI 2.0 binaries. The FMI 3.0 ones are driven by
+//! [`crate::fuzz3`], with its own state table, which takes from here what both runtimes
+//! share: the time rule ([`step_is_valid`]), the experiment rule, the rule for a restored
+//! state's times ([`times_are_valid`]), and the forgeries of a serialized state (`forge`,
+//! on either runtime's magic).
+//!
 //! Every decision is drawn from a [`Source`]: a seeded PRNG in CI, the input bytes under
 //! libFuzzer. A sequence works on two instance slots (so that states and pointers of one
 //! instance can be handed to the other) and mixes a well-behaved master's progress
