@@ -256,6 +256,26 @@ mod tests {
     }
 
     #[test]
+    fn an_fmi3_blob_has_its_own_magic_and_state_codes() {
+        let mut b = sample(b"model");
+        b[..8].copy_from_slice(MAGIC3);
+        reseal(&mut b);
+        assert_eq!(decode(&b), None, "not an FMI 2.0 state");
+        let h = decode_header(Format::Fmi3, &b).unwrap();
+        assert_eq!((h.codes, h.time, h.stop), ([3, 0], 0.25, Some(10.0)));
+        assert_eq!(layout_in(Format::Fmi3, &b).map(|l| l.model_len), Some(5));
+        let p = layout_in(Format::Fmi3, &b).unwrap().payload_at;
+        for (codes, valid) in [([5, 0], true), ([6, 0], false), ([0, 0], false), ([3, 2], false)] {
+            let mut c = b.clone();
+            c[p..p + 2].copy_from_slice(&codes);
+            reseal(&mut c);
+            assert_eq!(decode_header(Format::Fmi3, &c).is_some(), valid, "{codes:?}");
+        }
+        // [3, 2] is a valid FMI 2.0 state (StepComplete after a discarded step).
+        assert!(Format::Fmi2.codes_valid([3, 2]) && !Format::Fmi2.codes_valid([7, 0]));
+    }
+
+    #[test]
     fn resizing_the_model_bytes_keeps_the_envelope_consistent() {
         let mut b = sample(b"0123456789");
         resize_model_bytes(&mut b, -3).unwrap();
