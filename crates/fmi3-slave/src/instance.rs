@@ -430,49 +430,36 @@ impl<M: Indexed3> Instance<M> {
         self.refuse(&format!("{function}: value {x} for {name} (vr {vr}) {why}"))
     }
 
-    /// The per-type value reference of element `k` of the values of `vrs` (resolved and
-    /// checked settable already, so none is `time`).
-    fn element_vr(vrs: &[u32], k: usize) -> u32 {
-        let mut at = 0;
-        for &vr in vrs {
-            if let Some(Target::Variable { var, first, .. }) = M::VR3_INDEX.target(vr) {
-                let n = var.count() as usize;
-                if k < at + n {
-                    return first + (k - at) as u32;
-                }
-                at += n;
-            }
-        }
-        unreachable!("element {k} of {vrs:?} was resolved")
+    /// The per-type value references of the elements of `vrs` (resolved already), in
+    /// order: the elements of every variable in turn.
+    fn elements(vrs: &[u32]) -> impl Iterator<Item = u32> + Clone + '_ {
+        vrs.iter().flat_map(|&vr| match M::VR3_INDEX.target(vr) {
+            Some(Target::Variable { first, var, .. }) => first..first + var.count(),
+            Some(Target::Time) | None => 0..0,
+        })
     }
 
-    /// Stores the values (checked already) through the core's one setter path
-    /// (`Core::store`): if the model refuses a value or the update, every value this call
-    /// stored is put back, and the call is refused with nothing changed (as in FMI 2.0).
-    fn store<T: Copy + Default>(
+    /// Stores the values (checked already) of the elements of `vrs` through the core's one
+    /// setter path (a refused call is put back and changes nothing: `Core::store`).
+    fn store_values<T: Copy + Default>(
         &mut self,
         function: &str,
+        ty: BaseType,
         vrs: &[u32],
-        n_values: usize,
-        value: impl Fn(usize) -> T,
+        values: impl ExactSizeIterator<Item = T> + Clone,
         get: impl Fn(&M, u32) -> T,
         set: impl Fn(&mut M, u32, T) -> Result<(), fmi_runtime::ModelError>,
     ) -> fmi3Status {
-        let stored = self.core.store(
-            n_values,
-            value,
-            |m, k| get(m, Self::element_vr(vrs, k)),
-            |m, k, x| set(m, Self::element_vr(vrs, k), x),
-        );
-        match stored {
+        let n = values.len();
+        let elements = Self::elements(vrs).zip(values);
+        match self.core.store(ty, n, elements, get, set) {
             Ok(()) => fmi3OK,
             Err(r) => self.refused(function, r),
         }
     }
 
-    /// Stores strings (checked already) through `set`, then tells the model; a refusal
-    /// puts nothing back (these FMUs have no String variable).
-    fn store_strings(
+    /// Stores strings (checked already) through `set`, then tells the model.
+    fn store(
         &mut self,
         function: &str,
         vrs: &[u32],
@@ -506,14 +493,8 @@ impl<M: Indexed3> Instance<M> {
         {
             return s;
         }
-        self.store(
-            f,
-            vrs,
-            values.len(),
-            |k| values[k],
-            |m, vr| m.get_real(vr),
-            |m, vr, x| m.set_real(vr, x),
-        )
+        let (get, set) = (|m: &M, vr| m.get_real(vr), |m: &mut M, vr, x| m.set_real(vr, x));
+        self.store_values(f, BaseType::Real, vrs, values.iter().copied(), get, set)
     }
 
     pub fn set_int32(&mut self, vrs: &[u32], values: &[i32]) -> fmi3Status {
@@ -524,14 +505,8 @@ impl<M: Indexed3> Instance<M> {
         }) {
             return s;
         }
-        self.store(
-            f,
-            vrs,
-            values.len(),
-            |k| values[k],
-            |m, vr| m.get_integer(vr),
-            |m, vr, x| m.set_integer(vr, x),
-        )
+        let (get, set) = (|m: &M, vr| m.get_integer(vr), |m: &mut M, vr, x| m.set_integer(vr, x));
+        self.store_values(f, BaseType::Integer, vrs, values.iter().copied(), get, set)
     }
 
     /// `values` are the master's bytes; each must be 0 (false) or 1 (true), the only values
@@ -550,14 +525,9 @@ impl<M: Indexed3> Instance<M> {
                 "{f}: value {k} is the byte {b}, not a C bool (0 = false or 1 = true)"
             ));
         }
-        self.store(
-            f,
-            vrs,
-            values.len(),
-            |k| values[k] == 1,
-            |m, vr| m.get_boolean(vr),
-            |m, vr, x| m.set_boolean(vr, x),
-        )
+        let bools = values.iter().map(|&b| b == 1);
+        let (get, set) = (|m: &M, vr| m.get_boolean(vr), |m: &mut M, vr, b| m.set_boolean(vr, b));
+        self.store_values(f, BaseType::Boolean, vrs, bools, get, set)
     }
 
     /// `values` are the master's strings, already checked to be non-null; `Err` marks a
@@ -574,7 +544,7 @@ impl<M: Indexed3> Instance<M> {
         if let Some((k, Err(raw))) = values.iter().enumerate().find(|(_, v)| v.is_err()) {
             return self.refuse(&format!("{f}: value {k} ({raw:?}) is not UTF-8"));
         }
-        self.store_strings(f, vrs, |m, vr, k| match values[k] {
+        self.store(f, vrs, |m, vr, k| match values[k] {
             Ok(text) => m.set_string(vr, text),
             Err(_) => unreachable!("checked above"),
         })
