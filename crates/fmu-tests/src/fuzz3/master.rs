@@ -236,7 +236,7 @@ impl Master3 {
     }
 
     /// A call refused for one reason only, a boolean byte other than 0 or 1: one of its
-    /// error lines (logged since `before`) must name the argument.
+    /// error lines (`lines`, what the call logged) must name the argument.
     pub(super) fn check_named(
         &self,
         lines: &[Record],
