@@ -2,6 +2,12 @@
 //! against a model of what the FMI 2.0 standard (and the runtime's documented choices)
 //! allow.
 //!
+//! This module drives the FMI 2.0 binaries. The FMI 3.0 ones are driven by
+//! [`crate::fuzz3`], with its own state table, which takes from here what both runtimes
+//! share: the time rule ([`step_is_valid`]), the experiment rule, the rule for a restored
+//! state's times ([`times_are_valid`]), and the forgeries of a serialized state (`forge`,
+//! on either runtime's magic).
+//!
 //! Every decision is drawn from a [`Source`]: a seeded PRNG in CI, the input bytes under
 //! libFuzzer. A sequence works on two instance slots (so that states and pointers of one
 //! instance can be handed to the other) and mixes a well-behaved master's progress
@@ -79,7 +85,7 @@
 // The fmi2 enumerators keep their C names, also in patterns.
 #![allow(non_upper_case_globals)]
 
-mod forge;
+pub(crate) mod forge;
 mod lifecycle;
 mod master;
 pub mod oracle;
@@ -92,8 +98,10 @@ pub use forge::Mutation;
 pub use master::Master;
 pub use oracle::{
     Function, Phase, Run, Stats, Violation, allowed, experiment_is_valid, is_boolean,
-    point_tolerance, saved_is_valid, step_is_valid, ulp,
+    point_tolerance, saved_is_valid, step_is_valid, times_are_valid, ulp,
 };
+pub(crate) use stepping::STEP_SIZES;
+pub(crate) use values::NASTY;
 
 use crate::cases::Case;
 use crate::fmu::Fmu;
