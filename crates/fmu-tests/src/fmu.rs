@@ -176,34 +176,95 @@ pub struct Fmu {
     _library: Option<libloading::Library>,
 }
 
+/// An opened `.fmu` archive, of either FMI version: its modelDescription.xml and the shared
+/// library of one of its binaries.
+pub(crate) struct Archive {
+    path: PathBuf,
+    zip: zip::ZipArchive<std::fs::File>,
+}
+
+impl Archive {
+    pub(crate) fn open(path: &Path) -> Result<Archive, LoadError> {
+        if !path.is_file() {
+            return Err(LoadError::Missing(path.to_path_buf()));
+        }
+        let file = std::fs::File::open(path)
+            .map_err(|source| LoadError::Io { path: path.into(), source })?;
+        let zip = zip::ZipArchive::new(file).map_err(|e| archive_error(path, e))?;
+        Ok(Archive { path: path.to_path_buf(), zip })
+    }
+
+    fn entry(&mut self, name: &str) -> Result<Vec<u8>, LoadError> {
+        let path = &self.path;
+        let mut entry = self
+            .zip
+            .by_name(name)
+            .map_err(|e| archive_error(path, format!("no entry {name}: {e}")))?;
+        let mut bytes = Vec::new();
+        entry
+            .read_to_end(&mut bytes)
+            .map_err(|e| archive_error(path, format!("reading {name}: {e}")))?;
+        Ok(bytes)
+    }
+
+    /// The text of modelDescription.xml.
+    pub(crate) fn model_description(&mut self) -> Result<String, LoadError> {
+        let xml = self.entry("modelDescription.xml")?;
+        String::from_utf8(xml)
+            .map_err(|e| archive_error(&self.path, format!("modelDescription.xml: {e}")))
+    }
+
+    /// Extracts the binary `entry` (e.g. `binaries/linux64/<id>.so`) into a private
+    /// temporary folder, loads it and removes the extracted file again (the mapping stays
+    /// valid on Linux).
+    pub(crate) fn load_library(
+        &mut self,
+        entry: &str,
+        model_identifier: &str,
+    ) -> Result<libloading::Library, LoadError> {
+        let binary = self.entry(entry)?;
+        let dir = std::env::temp_dir().join(format!(
+            "fmu-tests-{}-{}-{}",
+            std::process::id(),
+            model_identifier,
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_nanos())
+        ));
+        let io = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| LoadError::Io { path, source }
+        };
+        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+        let so = dir.join(format!("{model_identifier}.so"));
+        std::fs::write(&so, &binary).map_err(io(&so))?;
+        // SAFETY: loading runs the library's initializers; the FMU is a Rust cdylib of this
+        // workspace whose only initializers are those of the Rust runtime.
+        let library = unsafe { libloading::Library::new(&so) };
+        // The mapping keeps the code alive; the file is no longer needed.
+        let _ = std::fs::remove_file(&so);
+        let _ = std::fs::remove_dir(&dir);
+        library.map_err(|source| LoadError::Dlopen { path: so.clone(), source })
+    }
+}
+
 fn archive_error(path: &Path, what: impl std::fmt::Display) -> LoadError {
     LoadError::Archive { path: path.to_path_buf(), what: what.to_string() }
 }
 
-fn read_entry(
-    zip: &mut zip::ZipArchive<std::fs::File>,
-    path: &Path,
-    name: &str,
-) -> Result<Vec<u8>, LoadError> {
-    let mut entry =
-        zip.by_name(name).map_err(|e| archive_error(path, format!("no entry {name}: {e}")))?;
-    let mut bytes = Vec::new();
-    entry
-        .read_to_end(&mut bytes)
-        .map_err(|e| archive_error(path, format!("reading {name}: {e}")))?;
-    Ok(bytes)
-}
-
-fn symbol<T: Copy>(
+/// The function `name` of `library`, copied out as a `T`. Only for the `resolve` functions
+/// of this module and of [`crate::fmu3`].
+pub(crate) fn symbol<T: Copy>(
     library: &libloading::Library,
     name: &'static str,
     file: &str,
 ) -> Result<T, LoadError> {
     let mut c_name = name.as_bytes().to_vec();
     c_name.push(0);
-    // SAFETY: every `T` requested in `resolve` is the function-pointer type that
-    // fmi2FunctionTypes.h gives the symbol `name`; the copied pointer is used only while
-    // the library stays loaded, which is forever (see `Fmu`).
+    // SAFETY: every `T` requested by a `resolve` is the function-pointer type that the FMI
+    // headers (fmi2FunctionTypes.h, fmi3FunctionTypes.h, with `bool` as `u8`: the same ABI)
+    // give the symbol `name`; the copied pointer is used only while the library stays
+    // loaded, which is forever (see `Fmu`, `Fmu3`).
     unsafe { library.get::<T>(&c_name) }.map(|s| *s).map_err(|source| LoadError::Symbol {
         library: file.to_string(),
         symbol: name,
@@ -254,41 +315,10 @@ impl Fmu {
     /// Opens `archive`, extracts its binary into a private temporary folder, loads it and
     /// removes the extracted file again (the mapping stays valid on Linux).
     pub fn open(archive: &Path) -> Result<Fmu, LoadError> {
-        if !archive.is_file() {
-            return Err(LoadError::Missing(archive.to_path_buf()));
-        }
-        let file = std::fs::File::open(archive)
-            .map_err(|source| LoadError::Io { path: archive.into(), source })?;
-        let mut zip = zip::ZipArchive::new(file).map_err(|e| archive_error(archive, e))?;
-        let xml = read_entry(&mut zip, archive, "modelDescription.xml")?;
-        let xml = String::from_utf8(xml)
-            .map_err(|e| archive_error(archive, format!("modelDescription.xml: {e}")))?;
-        let md = ModelDescription::parse(&xml)?;
+        let mut zip = Archive::open(archive)?;
+        let md = ModelDescription::parse(&zip.model_description()?)?;
         let entry = format!("binaries/linux64/{}.so", md.model_identifier);
-        let binary = read_entry(&mut zip, archive, &entry)?;
-
-        let dir = std::env::temp_dir().join(format!(
-            "fmu-tests-{}-{}-{}",
-            std::process::id(),
-            md.model_identifier,
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0, |d| d.as_nanos())
-        ));
-        let io = |path: &Path| {
-            let path = path.to_path_buf();
-            move |source| LoadError::Io { path, source }
-        };
-        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
-        let so = dir.join(format!("{}.so", md.model_identifier));
-        std::fs::write(&so, &binary).map_err(io(&so))?;
-        // SAFETY: loading runs the library's initializers; the FMU is a Rust cdylib of this
-        // workspace whose only initializers are those of the Rust runtime.
-        let library = unsafe { libloading::Library::new(&so) };
-        // The mapping keeps the code alive; the file is no longer needed.
-        let _ = std::fs::remove_file(&so);
-        let _ = std::fs::remove_dir(&dir);
-        let library = library.map_err(|source| LoadError::Dlopen { path: so.clone(), source })?;
+        let library = zip.load_library(&entry, &md.model_identifier)?;
         let api = resolve(&library, &entry)?;
         Ok(Fmu { md, api, archive: archive.to_path_buf(), _library: Some(library) })
     }
@@ -299,16 +329,7 @@ impl Fmu {
     /// with the caller's flags (e.g. the coverage instrumentation of libFuzzer, and
     /// AddressSanitizer), and it is called through the same C ABI.
     pub fn linked(archive: &Path, api: Api) -> Result<Fmu, LoadError> {
-        if !archive.is_file() {
-            return Err(LoadError::Missing(archive.to_path_buf()));
-        }
-        let file = std::fs::File::open(archive)
-            .map_err(|source| LoadError::Io { path: archive.into(), source })?;
-        let mut zip = zip::ZipArchive::new(file).map_err(|e| archive_error(archive, e))?;
-        let xml = read_entry(&mut zip, archive, "modelDescription.xml")?;
-        let xml = String::from_utf8(xml)
-            .map_err(|e| archive_error(archive, format!("modelDescription.xml: {e}")))?;
-        let md = ModelDescription::parse(&xml)?;
+        let md = ModelDescription::parse(&Archive::open(archive)?.model_description()?)?;
         Ok(Fmu { md, api, archive: archive.to_path_buf(), _library: None })
     }
 

@@ -10,11 +10,10 @@
 
 use std::collections::HashMap;
 use std::ffi::{c_char, c_void};
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
 
-use crate::fmu::LoadError;
+use crate::fmu::{Archive, LoadError, symbol};
 use crate::md3::ModelDescription3;
 
 #[allow(non_camel_case_types, non_upper_case_globals)]
@@ -255,23 +254,6 @@ macro_rules! linked_api3 {
     }};
 }
 
-fn symbol<T: Copy>(
-    library: &libloading::Library,
-    name: &'static str,
-    file: &str,
-) -> Result<T, LoadError> {
-    let mut c_name = name.as_bytes().to_vec();
-    c_name.push(0);
-    // SAFETY: every `T` requested in `resolve` is the function-pointer type that
-    // fmi3FunctionTypes.h gives the symbol `name` (with `bool` as `u8`, the same ABI); the
-    // copied pointer is used only while the library stays loaded, which is forever.
-    unsafe { library.get::<T>(&c_name) }.map(|s| *s).map_err(|source| LoadError::Symbol {
-        library: file.to_string(),
-        symbol: name,
-        source,
-    })
-}
-
 /// A loaded FMI 3.0 FMU: its model description and its functions. The library stays loaded
 /// for the life of the process (the value is leaked by [`load3`]).
 pub struct Fmu3 {
@@ -283,61 +265,14 @@ pub struct Fmu3 {
     _library: Option<libloading::Library>,
 }
 
-fn archive_error(path: &Path, what: impl std::fmt::Display) -> LoadError {
-    LoadError::Archive { path: path.to_path_buf(), what: what.to_string() }
-}
-
-fn read_entry(
-    zip: &mut zip::ZipArchive<std::fs::File>,
-    path: &Path,
-    name: &str,
-) -> Result<Vec<u8>, LoadError> {
-    let mut entry =
-        zip.by_name(name).map_err(|e| archive_error(path, format!("no entry {name}: {e}")))?;
-    let mut bytes = Vec::new();
-    entry
-        .read_to_end(&mut bytes)
-        .map_err(|e| archive_error(path, format!("reading {name}: {e}")))?;
-    Ok(bytes)
-}
-
 impl Fmu3 {
     /// Opens `archive`, extracts its binary into a private temporary folder, loads it and
     /// removes the extracted file again (the mapping stays valid on Linux).
     pub fn open(archive: &Path) -> Result<Fmu3, LoadError> {
-        if !archive.is_file() {
-            return Err(LoadError::Missing(archive.to_path_buf()));
-        }
-        let file = std::fs::File::open(archive)
-            .map_err(|source| LoadError::Io { path: archive.into(), source })?;
-        let mut zip = zip::ZipArchive::new(file).map_err(|e| archive_error(archive, e))?;
-        let xml = read_entry(&mut zip, archive, "modelDescription.xml")?;
-        let xml = String::from_utf8(xml)
-            .map_err(|e| archive_error(archive, format!("modelDescription.xml: {e}")))?;
-        let md = ModelDescription3::parse(&xml)?;
+        let mut zip = Archive::open(archive)?;
+        let md = ModelDescription3::parse(&zip.model_description()?)?;
         let entry = format!("binaries/x86_64-linux/{}.so", md.model_identifier);
-        let binary = read_entry(&mut zip, archive, &entry)?;
-        let dir = std::env::temp_dir().join(format!(
-            "fmu-tests3-{}-{}-{}",
-            std::process::id(),
-            md.model_identifier,
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0, |d| d.as_nanos())
-        ));
-        let io = |path: &Path| {
-            let path = path.to_path_buf();
-            move |source| LoadError::Io { path, source }
-        };
-        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
-        let so = dir.join(format!("{}.so", md.model_identifier));
-        std::fs::write(&so, &binary).map_err(io(&so))?;
-        // SAFETY: loading runs the library's initializers; the FMU is a Rust cdylib of this
-        // workspace whose only initializers are those of the Rust runtime.
-        let library = unsafe { libloading::Library::new(&so) };
-        let _ = std::fs::remove_file(&so);
-        let _ = std::fs::remove_dir(&dir);
-        let library = library.map_err(|source| LoadError::Dlopen { path: so.clone(), source })?;
+        let library = zip.load_library(&entry, &md.model_identifier)?;
         let api = resolve(&library, &entry)?;
         Ok(Fmu3 { md, api, archive: archive.to_path_buf(), _library: Some(library) })
     }
@@ -347,16 +282,7 @@ impl Fmu3 {
     /// library: the modelDescription is the packaged one, the code is compiled with the
     /// caller's flags (libFuzzer's coverage instrumentation, AddressSanitizer).
     pub fn linked(archive: &Path, api: Api3) -> Result<Fmu3, LoadError> {
-        if !archive.is_file() {
-            return Err(LoadError::Missing(archive.to_path_buf()));
-        }
-        let file = std::fs::File::open(archive)
-            .map_err(|source| LoadError::Io { path: archive.into(), source })?;
-        let mut zip = zip::ZipArchive::new(file).map_err(|e| archive_error(archive, e))?;
-        let xml = read_entry(&mut zip, archive, "modelDescription.xml")?;
-        let xml = String::from_utf8(xml)
-            .map_err(|e| archive_error(archive, format!("modelDescription.xml: {e}")))?;
-        let md = ModelDescription3::parse(&xml)?;
+        let md = ModelDescription3::parse(&Archive::open(archive)?.model_description()?)?;
         Ok(Fmu3 { md, api, archive: archive.to_path_buf(), _library: None })
     }
 
