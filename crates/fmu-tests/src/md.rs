@@ -133,7 +133,8 @@ pub struct ModelDescription {
     pub variables: Vec<Variable>,
 }
 
-fn attributes(e: &BytesStart<'_>) -> Result<Vec<(String, String)>, MdError> {
+/// The attributes of an element, as (name, value) pairs (both FMI versions).
+pub(crate) fn attributes(e: &BytesStart<'_>) -> Result<Vec<(String, String)>, MdError> {
     let mut out = Vec::new();
     for a in e.attributes() {
         let a = a.map_err(|err| MdError::Attribute(err.to_string()))?;
@@ -144,7 +145,8 @@ fn attributes(e: &BytesStart<'_>) -> Result<Vec<(String, String)>, MdError> {
     Ok(out)
 }
 
-fn get(attrs: &[(String, String)], key: &str) -> Option<String> {
+/// The value of the attribute `key`, if present.
+pub(crate) fn get(attrs: &[(String, String)], key: &str) -> Option<String> {
     attrs.iter().find(|(k, _)| k == key).map(|(_, v)| v.clone())
 }
 

@@ -5,10 +5,9 @@
 //!
 //! The tests read the XML that ships in the `.fmu`, not the Rust tables it was written from.
 
-use quick_xml::XmlVersion;
-use quick_xml::events::{BytesStart, Event};
+use quick_xml::events::Event;
 
-use crate::md::MdError;
+use crate::md::{MdError, attributes, get};
 
 /// The variable types of FMI 3.0 these FMUs use; every other type element is `Other`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -139,21 +138,6 @@ pub struct ModelDescription3 {
     /// The names of `<LogCategories>`.
     pub log_categories: Vec<String>,
     pub variables: Vec<Variable3>,
-}
-
-fn attributes(e: &BytesStart<'_>) -> Result<Vec<(String, String)>, MdError> {
-    let mut out = Vec::new();
-    for a in e.attributes() {
-        let a = a.map_err(|err| MdError::Attribute(err.to_string()))?;
-        let key = a.key.as_ref().to_string();
-        let value = a.normalized_value(XmlVersion::Implicit1_0)?.into_owned();
-        out.push((key, value));
-    }
-    Ok(out)
-}
-
-fn get(attrs: &[(String, String)], key: &str) -> Option<String> {
-    attrs.iter().find(|(k, _)| k == key).map(|(_, v)| v.clone())
 }
 
 impl ModelDescription3 {
