@@ -109,6 +109,28 @@ impl Source for Bytes<'_> {
     }
 }
 
+/// Four short libFuzzer-like inputs (empty, zeros, every byte value, a spread of bytes):
+/// each must make a valid call sequence, for either FMI version's fuzzer.
+pub fn sample_inputs() -> [Vec<u8>; 4] {
+    [
+        Vec::new(),
+        vec![0; 64],
+        (0..=255).collect(),
+        (0u32..4096).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect(),
+    ]
+}
+
+/// The number in the environment variable `name`, if set (the fuzz tests' sequence count
+/// and first seed).
+///
+/// # Panics
+/// If the variable is set but not a number.
+pub fn env_number(name: &str) -> Option<u64> {
+    std::env::var(name)
+        .ok()
+        .map(|v| v.parse().unwrap_or_else(|_| panic!("{name}={v:?} is not a number")))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

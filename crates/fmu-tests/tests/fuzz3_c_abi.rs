@@ -17,12 +17,7 @@ use fmu_tests::fmu3::types::*;
 use fmu_tests::fuzz3::{self, Stats3};
 use fmu_tests::instance::{LogBook, Record};
 use fmu_tests::instance3::{Instance3, environment, logger3};
-
-fn env_number(name: &str) -> Option<u64> {
-    std::env::var(name)
-        .ok()
-        .map(|v| v.parse().unwrap_or_else(|_| panic!("{name}={v:?} is not a number")))
-}
+use fmu_tests::source::{env_number, sample_inputs};
 
 /// The calls per sequence: 1 to this many, drawn per seed.
 const MAX_CALLS: usize = 60;
@@ -81,12 +76,7 @@ fn the_same_seeds_give_the_same_fmi3_statistics() {
 
 #[test]
 fn a_short_libfuzzer_input_is_a_valid_fmi3_call_sequence_too() {
-    let inputs: [Vec<u8>; 4] = [
-        Vec::new(),
-        vec![0; 64],
-        (0..=255).collect(),
-        (0u32..4096).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect(),
-    ];
+    let inputs = sample_inputs();
     for case in CASES3 {
         for input in &inputs {
             if let Err(v) = fuzz3::run_bytes3(case.fmu(), case, input) {

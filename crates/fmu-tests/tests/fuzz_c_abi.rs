@@ -20,12 +20,7 @@ use fmi2_slave::ffi::*;
 use fmu_tests::cases::{CASES, CONTROLLER, Case, PLANT};
 use fmu_tests::fuzz::{self, Stats};
 use fmu_tests::instance::{Instance, LogBook, Record, callbacks};
-
-fn env_number(name: &str) -> Option<u64> {
-    std::env::var(name)
-        .ok()
-        .map(|v| v.parse().unwrap_or_else(|_| panic!("{name}={v:?} is not a number")))
-}
+use fmu_tests::source::{env_number, sample_inputs};
 
 /// The calls per sequence: 1 to this many, drawn per seed.
 const MAX_CALLS: usize = 60;
@@ -66,12 +61,7 @@ fn random_call_sequences_against_the_controller_never_crash_and_every_answer_obe
 
 #[test]
 fn a_short_libfuzzer_input_is_a_valid_call_sequence_too() {
-    let inputs: [Vec<u8>; 4] = [
-        Vec::new(),
-        vec![0; 64],
-        (0..=255).collect(),
-        (0u32..4096).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect(),
-    ];
+    let inputs = sample_inputs();
     for case in CASES {
         for input in &inputs {
             if let Err(v) = fuzz::run_bytes(case.fmu(), case, input) {
