@@ -100,7 +100,7 @@ pub use oracle::{
     Function, Phase, Run, Stats, Violation, allowed, experiment_is_valid, is_boolean,
     point_tolerance, saved_is_valid, step_is_valid, times_are_valid, ulp,
 };
-pub(crate) use stepping::STEP_SIZES;
+pub(crate) use stepping::communication_step;
 pub(crate) use values::NASTY;
 
 use crate::cases::Case;

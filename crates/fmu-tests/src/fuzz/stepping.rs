@@ -41,6 +41,44 @@ pub(crate) const STEP_SIZES: [f64; 24] = [
     f64::MAX,
 ];
 
+/// The communication point and step size of an fmi2DoStep / fmi3DoStep for an instance at
+/// time `now` (started at `start`): the default step at `now` when `good`, else now and then
+/// hostile. Step sizes at the edge of what `now` can represent (t + h == t, or t plus one
+/// ulp, or just enough), or from [`STEP_SIZES`]; points well inside (a tenth) or well
+/// outside (ten times, a whole step) the tolerance of `step_is_valid`, skipped or repeated
+/// intervals, the start time, or [`NASTY`] values.
+pub(crate) fn communication_step(
+    src: &mut impl Source,
+    now: f64,
+    start: f64,
+    default_h: f64,
+    good: bool,
+) -> (f64, f64) {
+    let h = if good || src.chance(50) {
+        default_h
+    } else if src.chance(20) {
+        src.pick(&[0.5, 1.0, 1.9, 2.0, 4.0]) * ulp(now)
+    } else {
+        src.pick(&STEP_SIZES)
+    };
+    let tol = point_tolerance(now).min(0.5 * h.abs());
+    let t = if good {
+        now
+    } else {
+        match src.below(100) {
+            0..=64 => now,
+            65..=69 => now + tol * 0.1 * (src.unit() - 0.5),
+            70..=72 => now + src.pick(&[10.0, -10.0]) * tol,
+            // A skipped or a repeated interval.
+            73..=77 => now + src.pick(&[1.0, -1.0, 2.0]) * h,
+            78..=84 => now + src.pick(&[1e-6, -1e-6, 1e-3, 1.0]) * now.abs().max(1.0),
+            85..=89 => start,
+            _ => src.pick(&NASTY),
+        }
+    };
+    (t, h)
+}
+
 impl Master {
     pub(super) fn do_step(
         &mut self,
@@ -51,32 +89,7 @@ impl Master {
         let run = self.tracked(slot).run;
         let now = run.time;
         let default_h = self.fmu.md.default_step.unwrap_or(1e-3);
-        let h = if good || src.chance(50) {
-            default_h
-        } else if src.chance(20) {
-            // Steps at the edge of what the instance time can represent: t + h == t, or t
-            // plus one ulp, or just enough.
-            src.pick(&[0.5, 1.0, 1.9, 2.0, 4.0]) * ulp(now)
-        } else {
-            src.pick(&STEP_SIZES)
-        };
-        // How far a communication point may be from the instance time (`step_is_valid`):
-        // points are drawn well inside (a tenth) or well outside (ten times, a whole step).
-        let tol = point_tolerance(now).min(0.5 * h.abs());
-        let t = if good {
-            now
-        } else {
-            match src.below(100) {
-                0..=64 => now,
-                65..=69 => now + tol * 0.1 * (src.unit() - 0.5),
-                70..=72 => now + src.pick(&[10.0, -10.0]) * tol,
-                // A skipped or a repeated interval.
-                73..=77 => now + src.pick(&[1.0, -1.0, 2.0]) * h,
-                78..=84 => now + src.pick(&[1e-6, -1e-6, 1e-3, 1.0]) * now.abs().max(1.0),
-                85..=89 => run.start,
-                _ => src.pick(&NASTY),
-            }
-        };
+        let (t, h) = communication_step(src, now, run.start, default_h, good);
         let no_prior = src.pick(&[fmi2False, fmi2True, fmi2True, 3, 255, -1]);
         let end = t + h;
         let invalid = !step_is_valid(now, run.stop, t, h) || !is_boolean(no_prior);

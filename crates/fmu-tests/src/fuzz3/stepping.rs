@@ -10,7 +10,7 @@ use super::lifecycle::scalar_bool;
 use super::master::Master3;
 use super::oracle::{ANY_OUTCOME, Expect, Function3, Violation3, allowed3, is_bool};
 use crate::fmu3::types::*;
-use crate::fuzz::{NASTY, STEP_SIZES, point_tolerance, step_is_valid, ulp};
+use crate::fuzz::{communication_step, step_is_valid};
 use crate::source::Source;
 
 impl Master3 {
@@ -23,28 +23,7 @@ impl Master3 {
         let run = self.tracked(slot).run;
         let now = run.time;
         let default_h = self.fmu.md.default_step.unwrap_or(1e-3);
-        let h = if good || src.chance(50) {
-            default_h
-        } else if src.chance(20) {
-            src.pick(&[0.5, 1.0, 1.9, 2.0, 4.0]) * ulp(now)
-        } else {
-            src.pick(&STEP_SIZES)
-        };
-        let tol = point_tolerance(now).min(0.5 * h.abs());
-        let t = if good {
-            now
-        } else {
-            match src.below(100) {
-                0..=64 => now,
-                65..=69 => now + tol * 0.1 * (src.unit() - 0.5),
-                70..=72 => now + src.pick(&[10.0, -10.0]) * tol,
-                // A skipped or a repeated interval.
-                73..=77 => now + src.pick(&[1.0, -1.0, 2.0]) * h,
-                78..=84 => now + src.pick(&[1e-6, -1e-6, 1e-3, 1.0]) * now.abs().max(1.0),
-                85..=89 => run.start,
-                _ => src.pick(&NASTY),
-            }
-        };
+        let (t, h) = communication_step(src, now, run.start, default_h, good);
         let no_prior_value = src.chance(50);
         let no_prior = scalar_bool(src, no_prior_value, 5);
         // Each out-pointer NULL now and then.
