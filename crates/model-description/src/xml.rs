@@ -139,23 +139,35 @@ pub fn model_description_xml(
     if let Some(date) = generation_date {
         validate_date(date)?;
     }
+    render(|w| write_document(w, iface, generation_date))
+}
+
+pub(crate) type W = Writer<Vec<u8>>;
+
+/// The text `write` produces, indented by two spaces, with a final newline (both versions).
+pub(crate) fn render(
+    write: impl FnOnce(&mut W) -> io::Result<()>,
+) -> Result<String, DescriptionError> {
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
-    write_document(&mut w, iface, generation_date)
-        .map_err(|e| DescriptionError::Write { message: e.to_string() })?;
+    write(&mut w).map_err(|e| DescriptionError::Write { message: e.to_string() })?;
     let mut bytes = w.into_inner();
     bytes.push(b'\n');
     String::from_utf8(bytes).map_err(|e| DescriptionError::Write { message: e.to_string() })
 }
 
-pub(crate) type W = Writer<Vec<u8>>;
-
-fn write_document(w: &mut W, iface: &Interface, generation_date: Option<&str>) -> io::Result<()> {
-    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
-    let guid = iface.guid();
-    let mut attrs: Vec<(&str, &str)> = vec![
-        ("fmiVersion", "2.0"),
+/// The attributes of `<fmiModelDescription>` that both versions write, in order: the
+/// version, the model name, its identity (`guid` in FMI 2.0, `instantiationToken` in FMI
+/// 3.0), description, author, version, generation tool and date, naming convention.
+pub(crate) fn root_attributes<'a>(
+    iface: &'a Interface,
+    fmi_version: &'a str,
+    identity: (&'a str, &'a str),
+    generation_date: Option<&'a str>,
+) -> Vec<(&'a str, &'a str)> {
+    let mut attrs = vec![
+        ("fmiVersion", fmi_version),
         ("modelName", iface.model_name),
-        ("guid", &guid),
+        identity,
         ("description", iface.description),
         ("author", iface.author),
         ("version", iface.version),
@@ -165,6 +177,13 @@ fn write_document(w: &mut W, iface: &Interface, generation_date: Option<&str>) -
         attrs.push(("generationDateAndTime", date));
     }
     attrs.push(("variableNamingConvention", "structured"));
+    attrs
+}
+
+fn write_document(w: &mut W, iface: &Interface, generation_date: Option<&str>) -> io::Result<()> {
+    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
+    let guid = iface.guid();
+    let mut attrs = root_attributes(iface, "2.0", ("guid", &guid), generation_date);
     attrs.push(("numberOfEventIndicators", "0"));
     w.create_element("fmiModelDescription").with_attributes(attrs).write_inner_content(|w| {
         write_co_simulation(w, iface.model_identifier, &iface.capabilities)?;

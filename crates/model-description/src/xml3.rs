@@ -24,13 +24,12 @@ use crate::interface::{
     fmi3_vr_of_index,
 };
 use crate::validate::{DescriptionError, allowed_initials, validate, validate_date};
-// The unit definitions, log categories and default experiment are the same elements in
-// FMI 2.0 and FMI 3.0: written by the FMI 2.0 writer's functions.
+// The unit definitions, log categories, default experiment and the shared root attributes
+// are the same in FMI 2.0 and FMI 3.0: written by the FMI 2.0 writer's functions.
 use crate::xml::{
-    GENERATION_TOOL, causality_name, element_start, fmt_bound, initial_name, variability_name,
-    write_default_experiment, write_log_categories, write_unit_definitions,
+    W, causality_name, element_start, fmt_bound, initial_name, render, root_attributes,
+    variability_name, write_default_experiment, write_log_categories, write_unit_definitions,
 };
-use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, Event};
 use std::io;
 
@@ -128,32 +127,13 @@ pub fn model_description_xml3(
     if let Some(date) = generation_date {
         validate_date(date)?;
     }
-    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
-    write_document(&mut w, iface, generation_date)
-        .map_err(|e| DescriptionError::Write { message: e.to_string() })?;
-    let mut bytes = w.into_inner();
-    bytes.push(b'\n');
-    String::from_utf8(bytes).map_err(|e| DescriptionError::Write { message: e.to_string() })
+    render(|w| write_document(w, iface, generation_date))
 }
-
-type W = Writer<Vec<u8>>;
 
 fn write_document(w: &mut W, iface: &Interface, generation_date: Option<&str>) -> io::Result<()> {
     w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
     let token = iface.instantiation_token();
-    let mut attrs: Vec<(&str, &str)> = vec![
-        ("fmiVersion", "3.0"),
-        ("modelName", iface.model_name),
-        ("instantiationToken", &token),
-        ("description", iface.description),
-        ("author", iface.author),
-        ("version", iface.version),
-        ("generationTool", GENERATION_TOOL),
-    ];
-    if let Some(date) = generation_date {
-        attrs.push(("generationDateAndTime", date));
-    }
-    attrs.push(("variableNamingConvention", "structured"));
+    let attrs = root_attributes(iface, "3.0", ("instantiationToken", &token), generation_date);
     w.create_element("fmiModelDescription").with_attributes(attrs).write_inner_content(|w| {
         write_co_simulation(w, iface.model_identifier, &iface.capabilities)?;
         write_unit_definitions(w, iface)?;
