@@ -14,6 +14,7 @@
 //! | [`blob`]     | the envelope of a serialized FMU state                                |
 //! | [`log`]      | categories, filtering, delivery through the slave's [`log::Deliver`]  |
 //! | [`resource`] | the resources folder: FMI 2.0 URI, FMI 3.0 path                       |
+//! | [`ffi`]      | the master's arrays as slices                                         |
 //! | [`firewall`] | the panic firewall                                                    |
 //! | [`time`]     | the time rule of the step functions                                   |
 //! | [`text`]     | numbers in messages                                                   |
@@ -23,7 +24,7 @@
 //!
 //! # How a slave runtime uses it
 //!
-//! A slave runtime (this is how `fmi2-slave` is built, and how `fmi3-slave` is meant to be):
+//! A slave runtime (this is how `fmi2-slave` and `fmi3-slave` are built):
 //!
 //! 1. **Export macro.** Its `export_fmiN!(MyModel)` implements [`index::Indexed`] for the
 //!    model with `const VR_INDEX = &fmi_runtime::vr_index!(<MyModel as Model>::INTERFACE)`
@@ -60,6 +61,7 @@ pub mod blob;
 pub mod codec;
 #[cfg(feature = "test-support")]
 pub mod declared_ranges;
+pub mod ffi;
 pub mod firewall;
 pub mod index;
 pub mod instance;

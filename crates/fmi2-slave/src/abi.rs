@@ -29,6 +29,7 @@
 use std::ffi::{CStr, c_char};
 use std::ptr::null_mut;
 
+use fmi_runtime::ffi::{slice, slice_mut};
 use fmi_runtime::firewall;
 
 use crate::ffi::*;
@@ -67,34 +68,6 @@ unsafe fn with_instance<M: Indexed>(
             let _ = firewall::catch(|| inst.panicked(call.name, &text));
             fmi2Error
         }
-    }
-}
-
-/// A slice of `n` elements at `ptr` (empty for `n == 0`, whatever `ptr` is).
-///
-/// # Safety
-/// For `n > 0`, `ptr` is non-NULL, aligned and points to `n` initialized elements that stay
-/// valid and unmodified for `'a`.
-unsafe fn slice<'a, T>(ptr: *const T, n: usize) -> &'a [T] {
-    if n == 0 {
-        &[]
-    } else {
-        // SAFETY: guaranteed by the caller.
-        unsafe { std::slice::from_raw_parts(ptr, n) }
-    }
-}
-
-/// A mutable slice of `n` elements at `ptr` (empty for `n == 0`).
-///
-/// # Safety
-/// For `n > 0`, `ptr` is non-NULL, aligned and points to `n` elements writable for `'a`
-/// and not otherwise accessed meanwhile.
-unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize) -> &'a mut [T] {
-    if n == 0 {
-        &mut []
-    } else {
-        // SAFETY: guaranteed by the caller.
-        unsafe { std::slice::from_raw_parts_mut(ptr, n) }
     }
 }
 
