@@ -7,6 +7,7 @@
 //! | module       | what                                                                  |
 //! |--------------|-----------------------------------------------------------------------|
 //! | [`model`]    | the [`Model`] trait and its types ([`ModelError`], [`Log`], ...)      |
+//! | [`names`]    | the one list of exported function names per FMI version               |
 //! | [`index`]    | the compile-time value-reference index per base type ([`vr_index!`])  |
 //! | [`access`]   | which variable may be set in which [`access::Phase`], min/max checks  |
 //! | [`instance`] | one instance: model, time rule, FMU states, the restore path          |
@@ -72,6 +73,7 @@ pub mod index;
 pub mod instance;
 pub mod log;
 pub mod model;
+pub mod names;
 pub mod resource;
 /// Numbers in messages: the one formatter of the workspace, shared with the model
 /// tables' refusals (`model_description::binding`).
