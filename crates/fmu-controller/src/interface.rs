@@ -17,6 +17,8 @@
 //! (`armature_used`), and θ̂(0) is Table B.1 times (1 + `theta_rel_error`) unless
 //! `theta_hat0_absolute` is true (`theta_hat0_used`).
 
+use cft_control::{Coupling, FirstSample, JointMode, Law};
+use cft_model::kinematics::Branch;
 use cft_model::trajectory::{TABLE_4_1_AMPLITUDE, TABLE_4_1_OMEGA, TABLE_4_1_X0};
 use model_description::binding::{Binding, Slot, boolean_slots, integer_slots, real_slots};
 use model_description::{
@@ -87,58 +89,87 @@ pub const MAX_ARMATURE: f64 = 1e3;
 /// Breakpoints a k schedule can hold (cft-control's `schedule::MAX_BREAKPOINTS`).
 pub const K_SCHEDULE_LEN: usize = cft_control::schedule::MAX_BREAKPOINTS;
 
-/// Integer codes of `law`.
-pub const LAW_CHOICES: &[(i32, &str)] = &[
-    (1, "Chapter3: eq. 3.6 with adaptation 3.15 (q̈_r, C(q, q̇) q̇_r, F̂(q̇), adapt with ṡ)"),
-    (2, "RobustQr: eqs. 5.6 and 5.7 (q̈_r, C(q, q̇_r) q̇_r, F̂(q̇_r), adapt with ż = ṡ + Λ s, eq. 5.5)"),
-    (3, "RobustQd: eq. 5.8 (q̈_r, C(q, q̇_d) q̇_d, F̂(q̇_d), adapt with ż)"),
-    (4, "RobustQddD: eqs. 5.10 and 5.11 (q̈_d, C(q, q̇_r) q̇_r, F̂(q̇_r), adapt with ż)"),
-    (5, "RobustQdQddD: eq. 5.8 combined with 5.10 (q̈_d, C(q, q̇_d) q̇_d, F̂(q̇_d), adapt with ż)"),
-];
-/// Integer codes of `joint_mode`.
-pub const JOINT_MODE_CHOICES: &[(i32, &str)] = &[
-    (1, "Adaptive: full model row of the law, θ̂ of the joint adapted (eqs. 3.15, 5.7, 5.11)"),
-    (2, "ModelBased: full model row, θ̂ of the joint frozen at θ̂(0) (chapter 4, q2)"),
-    (
-        3,
-        "Pd: τ_j = g_j(q) − K_d,j ṡ_j − K_p,j s_j, PD with gravity compensation (chapter 4, q4, q5)",
-    ),
-    (4, "PurePd: τ_j = −K_d,j ṡ_j − K_p,j s_j"),
-];
-/// Integer codes of `coupling`.
-pub const COUPLING_CHOICES: &[(i32, &str)] = &[
-    (1, "Mutual: q_r = q_d − k Σ_j (q_i − q_j) (eqs. 3.2, 4.6)"),
-    (2, "Leader: q_r = q_d, the neighbours are ignored and k is 0 (section 3.1)"),
-    (
-        3,
-        "Follower: q_r = the neighbours' mean position q_other and its estimated derivatives (section 3.1)",
-    ),
-];
-/// Integer codes of `velocity_estimator`.
-pub const VELOCITY_ESTIMATOR_CHOICES: &[(i32, &str)] = &[
-    (1, "BackwardDifference: the measured position differenced twice (section 4.1)"),
-    (
-        2,
-        "LowPass: backward differences through a first-order low pass of cut-off lowpass_cutoff (section 5.1, recommendation 6.2)",
-    ),
-    (
-        3,
-        "Observer: alpha-beta-gamma observer with a triple error pole at exp(-2 pi observer_bandwidth h) (recommendation 6.2)",
-    ),
-];
-/// Integer codes of `first_sample`.
-pub const FIRST_SAMPLE_CHOICES: &[(i32, &str)] = &[
-    (
-        1,
-        "Trajectory: at the first sample the velocity and acceleration estimates are q̇_d(t0), q̈_d(t0)",
-    ),
-    (2, "Zero: at the first sample the estimates are zero"),
-];
-/// Integer codes of `branch`.
-pub const BRANCH_CHOICES: &[(i32, &str)] = &[
-    (1, "q5 < 0 (the Table 4.1 start q0 = [-0.08, 0, -0.2439, -1.1989])"),
-    (2, "q5 > 0 (q0 = [-0.08, 0, -1.4428, 1.1989])"),
-];
+/// One table per enumeration-valued Integer parameter: each code with the typed value it
+/// stands for and its label. The labels are the variable's `choices` in the modelDescription
+/// (`NAME_CHOICES`), the values are what [`decode`] returns (`NAME_CODES`); both come from
+/// the one list, so a code cannot have a label without a value or the reverse.
+macro_rules! codes {
+    ($(#[$doc:meta])* $choices:ident, $codes:ident: $ty:ty = [
+        $(($code:literal, $value:expr, $label:expr)),+ $(,)?
+    ]) => {
+        $(#[$doc])*
+        pub const $choices: &[(i32, &str)] = &[$(($code, $label)),+];
+        #[doc = concat!("The value of each code of [`", stringify!($choices), "`], in its order.")]
+        pub const $codes: &[(i32, $ty)] = &[$(($code, $value)),+];
+    };
+}
+
+/// The value a code stands for in `codes`, `None` if it stands for none.
+pub fn decode<T: Copy>(codes: &[(i32, T)], code: i32) -> Option<T> {
+    codes.iter().find(|&&(c, _)| c == code).map(|&(_, value)| value)
+}
+
+/// How velocities and accelerations are estimated (`velocity_estimator`); the frequency of
+/// each estimator is its own parameter (`lowpass_cutoff`, `observer_bandwidth`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EstimatorKind {
+    /// Backward differences of the measured positions (section 4.1).
+    BackwardDifference,
+    /// Backward differences through a first-order low pass (section 5.1).
+    LowPass,
+    /// An alpha-beta-gamma observer (recommendation 6.2).
+    Observer,
+}
+
+codes! {
+    /// Integer codes of `law`.
+    LAW_CHOICES, LAW_CODES: Law = [
+        (1, Law::Chapter3, "Chapter3: eq. 3.6 with adaptation 3.15 (q̈_r, C(q, q̇) q̇_r, F̂(q̇), adapt with ṡ)"),
+        (2, Law::RobustQr, "RobustQr: eqs. 5.6 and 5.7 (q̈_r, C(q, q̇_r) q̇_r, F̂(q̇_r), adapt with ż = ṡ + Λ s, eq. 5.5)"),
+        (3, Law::RobustQd, "RobustQd: eq. 5.8 (q̈_r, C(q, q̇_d) q̇_d, F̂(q̇_d), adapt with ż)"),
+        (4, Law::RobustQddD, "RobustQddD: eqs. 5.10 and 5.11 (q̈_d, C(q, q̇_r) q̇_r, F̂(q̇_r), adapt with ż)"),
+        (5, Law::RobustQdQddD, "RobustQdQddD: eq. 5.8 combined with 5.10 (q̈_d, C(q, q̇_d) q̇_d, F̂(q̇_d), adapt with ż)"),
+    ]
+}
+codes! {
+    /// Integer codes of `joint_mode`.
+    JOINT_MODE_CHOICES, JOINT_MODE_CODES: JointMode = [
+        (1, JointMode::Adaptive, "Adaptive: full model row of the law, θ̂ of the joint adapted (eqs. 3.15, 5.7, 5.11)"),
+        (2, JointMode::ModelBased, "ModelBased: full model row, θ̂ of the joint frozen at θ̂(0) (chapter 4, q2)"),
+        (3, JointMode::Pd, "Pd: τ_j = g_j(q) − K_d,j ṡ_j − K_p,j s_j, PD with gravity compensation (chapter 4, q4, q5)"),
+        (4, JointMode::PurePd, "PurePd: τ_j = −K_d,j ṡ_j − K_p,j s_j"),
+    ]
+}
+codes! {
+    /// Integer codes of `coupling`.
+    COUPLING_CHOICES, COUPLING_CODES: Coupling = [
+        (1, Coupling::Mutual, "Mutual: q_r = q_d − k Σ_j (q_i − q_j) (eqs. 3.2, 4.6)"),
+        (2, Coupling::Leader, "Leader: q_r = q_d, the neighbours are ignored and k is 0 (section 3.1)"),
+        (3, Coupling::Follower, "Follower: q_r = the neighbours' mean position q_other and its estimated derivatives (section 3.1)"),
+    ]
+}
+codes! {
+    /// Integer codes of `velocity_estimator`.
+    VELOCITY_ESTIMATOR_CHOICES, VELOCITY_ESTIMATOR_CODES: EstimatorKind = [
+        (1, EstimatorKind::BackwardDifference, "BackwardDifference: the measured position differenced twice (section 4.1)"),
+        (2, EstimatorKind::LowPass, "LowPass: backward differences through a first-order low pass of cut-off lowpass_cutoff (section 5.1, recommendation 6.2)"),
+        (3, EstimatorKind::Observer, "Observer: alpha-beta-gamma observer with a triple error pole at exp(-2 pi observer_bandwidth h) (recommendation 6.2)"),
+    ]
+}
+codes! {
+    /// Integer codes of `first_sample`.
+    FIRST_SAMPLE_CHOICES, FIRST_SAMPLE_CODES: FirstSample = [
+        (1, FirstSample::Trajectory, "Trajectory: at the first sample the velocity and acceleration estimates are q̇_d(t0), q̈_d(t0)"),
+        (2, FirstSample::Zero, "Zero: at the first sample the estimates are zero"),
+    ]
+}
+codes! {
+    /// Integer codes of `branch`.
+    BRANCH_CHOICES, BRANCH_CODES: Branch = [
+        (1, Branch::Q5Negative, "q5 < 0 (the Table 4.1 start q0 = [-0.08, 0, -0.2439, -1.1989])"),
+        (2, Branch::Q5Positive, "q5 > 0 (q0 = [-0.08, 0, -1.4428, 1.1989])"),
+    ]
+}
 
 const JOINTS: &[&str] = &cft_model::joints::JOINT_NOTES;
 const POSITION_UNITS: &[&str] = &cft_model::joints::POSITION_UNITS;
@@ -671,3 +702,61 @@ pub const VR_VELOCITY_ESTIMATOR: u32 = INTERFACE.vr("velocity_estimator");
 pub const VR_FIRST_SAMPLE: u32 = INTERFACE.vr("first_sample");
 pub const VR_BRANCH: u32 = INTERFACE.vr("branch");
 pub const VR_THETA_HAT0_ABSOLUTE: u32 = INTERFACE.vr("theta_hat0_absolute");
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The variable named `name` of the table.
+    fn var(name: &str) -> &'static Var {
+        INTERFACE.variables.iter().find(|v| v.name == name).expect(name)
+    }
+
+    /// An enumeration parameter's codes and labels, whatever the value type.
+    fn check<T: Copy + PartialEq + std::fmt::Debug>(
+        name: &str,
+        choices: &[(i32, &str)],
+        codes: &[(i32, T)],
+    ) {
+        let v = var(name);
+        assert_eq!(v.choices, choices, "{name}: the modelDescription lists the table's labels");
+        let listed: Vec<i32> = choices.iter().map(|c| c.0).collect();
+        let valued: Vec<i32> = codes.iter().map(|c| c.0).collect();
+        assert_eq!(listed, valued, "{name}: a value for every label, in the same order");
+        let (lo, hi) = (v.min.expect("min") as i32, v.max.expect("max") as i32);
+        assert_eq!(
+            valued,
+            (lo..=hi).collect::<Vec<_>>(),
+            "{name}: [min, max] is exactly its codes"
+        );
+        for &(code, value) in codes {
+            assert_eq!(decode(codes, code), Some(value), "{name} = {code}");
+        }
+        assert_eq!(decode(codes, lo - 1), None);
+        assert_eq!(decode(codes, hi + 1), None);
+        for (i, a) in codes.iter().enumerate() {
+            assert!(codes[i + 1..].iter().all(|b| b.1 != a.1), "{name}: {a:?} has a twin");
+        }
+    }
+
+    #[test]
+    fn every_enumeration_parameter_declares_exactly_its_codes_and_each_code_one_typed_value() {
+        check("law", LAW_CHOICES, LAW_CODES);
+        check("joint_mode", JOINT_MODE_CHOICES, JOINT_MODE_CODES);
+        check("coupling", COUPLING_CHOICES, COUPLING_CODES);
+        check("velocity_estimator", VELOCITY_ESTIMATOR_CHOICES, VELOCITY_ESTIMATOR_CODES);
+        check("first_sample", FIRST_SAMPLE_CHOICES, FIRST_SAMPLE_CODES);
+        check("branch", BRANCH_CHOICES, BRANCH_CODES);
+        let with_choices: Vec<&str> = INTERFACE
+            .variables
+            .iter()
+            .filter(|v| !v.choices.is_empty() && v.name != "robot")
+            .map(|v| v.name)
+            .collect();
+        assert_eq!(
+            with_choices,
+            ["law", "joint_mode", "coupling", "velocity_estimator", "first_sample", "branch"],
+            "every enumeration parameter but robot (decoded by cft_model::Robot) has a code table"
+        );
+    }
+}

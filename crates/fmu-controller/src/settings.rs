@@ -18,10 +18,9 @@ use cft_control::adaptation::gamma_eq_4_5;
 use cft_control::config::lambda_eq_5_16;
 use cft_control::controller::ControllerState;
 use cft_control::{
-    Config, ConfigError, Controller, Coupling, FirstSample, InitialEstimate, JointMode, KSchedule,
-    Law, ScheduleError, Theta, VelocityEstimator, Window,
+    Config, ConfigError, Controller, InitialEstimate, JointMode, KSchedule, ScheduleError, Theta,
+    VelocityEstimator, Window,
 };
-use cft_model::kinematics::Branch;
 use cft_model::trajectory::{SineTrajectory, TABLE_4_1_AMPLITUDE, TABLE_4_1_OMEGA, TABLE_4_1_X0};
 use cft_model::{Parameters, Robot, Vec4};
 
@@ -37,6 +36,9 @@ pub enum SettingsError {
     /// The configuration check of cft-control.
     #[error("{names}: {source}")]
     Config { names: String, source: ConfigError },
+    /// An enumeration parameter holds a code that stands for nothing.
+    #[error("{name} = {code} is not one of its codes")]
+    Code { name: String, code: i32 },
 }
 
 /// Every parameter of the FMU, as set.
@@ -112,31 +114,16 @@ fn name(base: &str, i: usize) -> String {
     format!("{base}[{}]", i + 1)
 }
 
-const fn law_of(code: i32) -> Law {
-    match code {
-        2 => Law::RobustQr,
-        3 => Law::RobustQd,
-        4 => Law::RobustQddD,
-        5 => Law::RobustQdQddD,
-        _ => Law::Chapter3,
-    }
-}
-
-const fn mode_of(code: i32) -> JointMode {
-    match code {
-        1 => JointMode::Adaptive,
-        2 => JointMode::ModelBased,
-        3 => JointMode::Pd,
-        _ => JointMode::PurePd,
-    }
-}
-
-const fn coupling_of(code: i32) -> Coupling {
-    match code {
-        2 => Coupling::Leader,
-        3 => Coupling::Follower,
-        _ => Coupling::Mutual,
-    }
+/// The typed value of an enumeration parameter's code, or the refusal naming the variable
+/// (the declared `[min, max]` of every such parameter is exactly its codes, checked by the
+/// runtime before a value is stored, so the refusal is for direct callers and restored
+/// states that bypass it).
+fn coded<T: Copy>(
+    codes: &[(i32, T)],
+    name: impl Fn() -> String,
+    code: i32,
+) -> Result<T, SettingsError> {
+    decode(codes, code).ok_or_else(|| SettingsError::Code { name: name(), code })
 }
 
 impl Settings {
@@ -183,13 +170,20 @@ impl Settings {
         self.initial_estimate().resolve(&self.parameters().linear_friction())
     }
 
-    /// The estimator of `velocity_estimator`.
-    pub fn estimator(&self) -> VelocityEstimator {
-        match self.velocity_estimator {
-            2 => VelocityEstimator::LowPass { cutoff_hz: self.lowpass_cutoff },
-            3 => VelocityEstimator::Observer { bandwidth_hz: self.observer_bandwidth },
-            _ => VelocityEstimator::BackwardDifference,
-        }
+    /// The kind of estimator `velocity_estimator` names.
+    pub fn estimator_kind(&self) -> Result<EstimatorKind, SettingsError> {
+        coded(VELOCITY_ESTIMATOR_CODES, || "velocity_estimator".into(), self.velocity_estimator)
+    }
+
+    /// The estimator of `velocity_estimator`, with its frequency parameter.
+    pub fn estimator(&self) -> Result<VelocityEstimator, SettingsError> {
+        Ok(match self.estimator_kind()? {
+            EstimatorKind::BackwardDifference => VelocityEstimator::BackwardDifference,
+            EstimatorKind::LowPass => VelocityEstimator::LowPass { cutoff_hz: self.lowpass_cutoff },
+            EstimatorKind::Observer => {
+                VelocityEstimator::Observer { bandwidth_hz: self.observer_bandwidth }
+            }
+        })
     }
 
     /// The k schedule: the constant `k` when `k_schedule_n` is 0, else the first
@@ -210,14 +204,14 @@ impl Settings {
     }
 
     /// The desired trajectory of Table 4.1 with these parameters.
-    pub fn trajectory(&self) -> SineTrajectory {
-        SineTrajectory {
+    pub fn trajectory(&self) -> Result<SineTrajectory, SettingsError> {
+        Ok(SineTrajectory {
             x0: Vec4::from(self.x0),
             amplitude: Vec4::from(self.amplitude),
             omega: self.omega,
             phase: self.phase,
-            branch: if self.branch == 2 { Branch::Q5Positive } else { Branch::Q5Negative },
-        }
+            branch: coded(BRANCH_CODES, || "branch".into(), self.branch)?,
+        })
     }
 
     /// The cft-control configuration, checked by `Config::validate`.
@@ -243,6 +237,10 @@ impl Settings {
     /// schedule is, being built): what a controller built from them holds
     /// ([`Controller::config`]).
     pub fn assemble(&self) -> Result<Config, SettingsError> {
+        let mut modes = [JointMode::Adaptive; 4];
+        for (j, (mode, &code)) in modes.iter_mut().zip(&self.joint_mode).enumerate() {
+            *mode = coded(JOINT_MODE_CODES, || name("joint_mode", j), code)?;
+        }
         Ok(Config {
             robot: self.robot(),
             params: self.parameters(),
@@ -250,19 +248,15 @@ impl Settings {
             kd: Vec4::from(self.kd),
             gamma: self.gamma_used(),
             lambda: self.lambda_used(),
-            law: law_of(self.law),
-            modes: self.joint_mode.map(mode_of),
-            coupling: coupling_of(self.coupling),
+            law: coded(LAW_CODES, || "law".into(), self.law)?,
+            modes,
+            coupling: coded(COUPLING_CODES, || "coupling".into(), self.coupling)?,
             k: self.k_schedule()?,
             theta0: self.initial_estimate(),
-            estimator: self.estimator(),
-            first_sample: if self.first_sample == 2 {
-                FirstSample::Zero
-            } else {
-                FirstSample::Trajectory
-            },
+            estimator: self.estimator()?,
+            first_sample: coded(FIRST_SAMPLE_CODES, || "first_sample".into(), self.first_sample)?,
             window: Window { t1: self.index_from, t2: self.index_to },
-            trajectory: self.trajectory(),
+            trajectory: self.trajectory()?,
         })
     }
 
@@ -291,8 +285,8 @@ impl Settings {
                     name("theta_rel_error", *index)
                 }
             }
-            ConfigError::NonPositiveFrequency { .. } => match self.velocity_estimator {
-                2 => "lowpass_cutoff".into(),
+            ConfigError::NonPositiveFrequency { .. } => match self.estimator_kind() {
+                Ok(EstimatorKind::LowPass) => "lowpass_cutoff".into(),
                 _ => "observer_bandwidth".into(),
             },
             ConfigError::BadWindow { .. } => "index_from, index_to".into(),
@@ -317,3 +311,37 @@ impl Settings {
 
 const _: () =
     assert!(K_SCHEDULE_LEN == 16, "the variable table declares 16 k schedule breakpoints");
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_code_that_stands_for_nothing_is_refused_naming_the_variable_not_read_as_a_default() {
+        let bad = |edit: fn(&mut Settings)| {
+            let mut s = Settings::default();
+            edit(&mut s);
+            s.assemble().map(|_| ()).unwrap_err().to_string()
+        };
+        assert_eq!(bad(|s| s.law = 6), "law = 6 is not one of its codes");
+        assert_eq!(bad(|s| s.joint_mode[2] = 0), "joint_mode[3] = 0 is not one of its codes");
+        assert_eq!(bad(|s| s.coupling = 4), "coupling = 4 is not one of its codes");
+        assert_eq!(
+            bad(|s| s.velocity_estimator = -1),
+            "velocity_estimator = -1 is not one of its codes"
+        );
+        assert_eq!(bad(|s| s.first_sample = 3), "first_sample = 3 is not one of its codes");
+        assert_eq!(bad(|s| s.branch = 0), "branch = 0 is not one of its codes");
+    }
+
+    #[test]
+    fn the_default_codes_give_the_chapter_4_configuration() {
+        let c = Settings::default().assemble().unwrap();
+        assert_eq!(c.law, cft_control::Law::Chapter3);
+        assert_eq!(c.coupling, cft_control::Coupling::Mutual);
+        assert_eq!(c.estimator, VelocityEstimator::BackwardDifference);
+        assert_eq!(c.first_sample, cft_control::FirstSample::Trajectory);
+        assert_eq!(c.trajectory.branch, cft_model::kinematics::Branch::Q5Negative);
+        assert_eq!(c.modes, DEFAULT_JOINT_MODE.map(|m| decode(JOINT_MODE_CODES, m).unwrap()));
+    }
+}
