@@ -463,24 +463,14 @@ fn validate(p: &PlantModel) -> Result<(), ModelError> {
 }
 
 /// The parameter ranges of the variable table keep everything derived from them finite;
-/// this is the safety net: a derived quantity that is not finite refuses the
+/// this is the safety net: a derived quantity (every Real the model computes, from the
+/// table: `model_description::binding::first_non_finite`) that is not finite refuses the
 /// initialization (or the restored state), naming it (rather than a later fmi2GetReal).
 fn check_derived(p: &PlantModel) -> Result<(), ModelError> {
-    // In this order, each check only once the ones before it passed (no eigenvalues of a
-    // non-finite M).
-    let derived: [(&str, &dyn Fn() -> bool); 7] = [
-        ("theta (Table B.1 × theta_scale)", &|| p.params.theta.iter().all(|x| x.is_finite())),
-        ("armature_used", &|| p.params.armature.iter().all(|x| x.is_finite())),
-        ("min_eig_M (M(q0))", &|| p.min_eig_m().is_finite()),
-        ("kinetic_energy", &|| p.kinetic_energy().is_finite()),
-        ("energy", &|| p.energy().is_finite()),
-        ("x_c", &|| p.x_c().iter().all(|x| x.is_finite())),
-        ("q_meas", &|| p.out.q_meas.iter().all(|x| x.is_finite())),
-    ];
-    match derived.iter().find(|(_, ok)| !ok()) {
+    match model_description::binding::first_non_finite(&INTERFACE, &REAL, p) {
         None => Ok(()),
-        Some((what, _)) => Err(ModelError::Error(format!(
-            "the parameters and the state give a non-finite {what}: refused"
+        Some(name) => Err(ModelError::Error(format!(
+            "the parameters and the state give a non-finite {name}: refused"
         ))),
     }
 }

@@ -313,6 +313,30 @@ pub fn first_refusal<M>(
     })
 }
 
+/// The first element the model computes (a Real without a setter: calculated parameters,
+/// outputs, locals) whose value in `model` is not finite, by its element name (`theta[3]`):
+/// the check that nothing derived from a state is NaN or infinite, derived from the table so
+/// that a new output is covered without being listed. Calculated parameters come first (they
+/// depend on the parameters alone, and the outputs are computed from them: no eigenvalues of
+/// a non-finite matrix are asked for), then the rest, each in table order; only the first
+/// failure is evaluated past.
+pub fn first_non_finite<M>(
+    interface: &Interface,
+    reals: &[Slot<M, f64>],
+    model: &M,
+) -> Option<String> {
+    let computed = reals.iter().filter(|s| s.setter.is_none());
+    let calculated = |s: &&Slot<M, f64>| {
+        matches!(s.variable(interface).causality, Causality::CalculatedParameter)
+    };
+    computed
+        .clone()
+        .filter(calculated)
+        .chain(computed.filter(|s| !calculated(s)))
+        .find(|s| !s.get(model).is_finite())
+        .map(|s| s.variable(interface).element_name(s.element.into()))
+}
+
 /// A number for a message: [`crate::text::Num`], the one formatter of the messages of the
 /// tables, the models and the runtimes.
 pub use crate::text::Num;
@@ -385,3 +409,60 @@ macro_rules! slots_fn {
 slots_fn!(real_slots, f64, Real, Access::Real(get, set, domain) => (get, set, domain));
 slots_fn!(integer_slots, i32, Integer, Access::Integer(get, set) => (get, set, None));
 slots_fn!(boolean_slots, bool, Boolean, Access::Boolean(get, set) => (get, set, None));
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{BaseType, Capabilities, DefaultExperiment, Var};
+
+    /// A sensor: a gain set by the master, a calculated parameter and outputs derived from it.
+    struct Sensor {
+        gain: f64,
+        reading: [f64; 2],
+    }
+
+    const SENSOR: Interface = Interface {
+        model_name: "sensor",
+        model_identifier: "sensor",
+        description: "",
+        author: "",
+        version: "1",
+        units: &[],
+        log_categories: &[],
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: None,
+            tolerance: None,
+            step_size: 1.0,
+        },
+        capabilities: Capabilities::RUNTIME,
+        step_refusals: &[],
+        variables: &[
+            Var::real("reading").array(2).output(),
+            Var::real("gain").fixed_parameter(),
+            Var::real("inverse_gain").causality(Causality::CalculatedParameter),
+        ],
+    };
+
+    type Bind = Binding<Sensor>;
+    const BINDINGS: &[Bind] = &[
+        Bind::real_out("reading", |m, i| m.reading[i] * m.gain),
+        Bind::real("gain", |m, _| m.gain, |m, _, v| m.gain = v),
+        Bind::real_out("inverse_gain", |m, _| 1.0 / m.gain),
+    ];
+    const REAL: [Slot<Sensor, f64>; SENSOR.count(BaseType::Real)] = real_slots(&SENSOR, BINDINGS);
+
+    #[test]
+    fn the_non_finite_check_covers_every_computed_real_calculated_parameters_first() {
+        let check = |gain: f64, reading: [f64; 2]| {
+            first_non_finite(&SENSOR, &REAL, &Sensor { gain, reading })
+        };
+        assert_eq!(check(2.0, [1.0, 3.0]), None);
+        assert_eq!(check(2.0, [1.0, f64::NAN]).as_deref(), Some("reading[2]"));
+        // 1/0 is infinite: the calculated parameter is named, although the output comes first
+        // in the table (and the outputs are then 0 · reading, finite).
+        assert_eq!(check(0.0, [1.0, 3.0]).as_deref(), Some("inverse_gain"));
+        // What the master sets is not this check's (it has its own, `first_refusal`).
+        assert_eq!(check(f64::INFINITY, [0.0, 0.0]).as_deref(), Some("reading[1]"));
+    }
+}
