@@ -28,6 +28,7 @@ pub mod record;
 pub mod report;
 pub mod run;
 pub mod scenario;
+pub mod sci;
 pub mod timing;
 pub mod topology;
 

@@ -32,14 +32,19 @@ impl IoError {
 pub struct CsvWriter {
     path: PathBuf,
     out: BufWriter<File>,
+    /// The row being formatted (kept, so that a row costs no allocation).
+    line: Vec<u8>,
 }
 
 impl CsvWriter {
     /// Creates `path` and writes the header `time,<columns>`.
     pub fn create(path: &Path, columns: &[String]) -> Result<CsvWriter, IoError> {
         let file = File::create(path).map_err(IoError::new("create", path))?;
-        let mut w =
-            CsvWriter { path: path.to_owned(), out: BufWriter::with_capacity(1 << 16, file) };
+        let mut w = CsvWriter {
+            path: path.to_owned(),
+            out: BufWriter::with_capacity(1 << 16, file),
+            line: Vec::new(),
+        };
         let mut header = String::from("time");
         for c in columns {
             header.push(',');
@@ -54,18 +59,17 @@ impl CsvWriter {
         &self.path
     }
 
-    /// Appends one row (numbers in `{:e}` form, as before streaming).
+    /// Appends one row (numbers in `{:e}` form, [`crate::sci`]).
     pub fn write_row(&mut self, row: &[f64]) -> Result<(), IoError> {
-        let r = (|| {
-            for (i, x) in row.iter().enumerate() {
-                if i > 0 {
-                    self.out.write_all(b",")?;
-                }
-                write!(self.out, "{x:e}")?;
+        self.line.clear();
+        for (i, &x) in row.iter().enumerate() {
+            if i > 0 {
+                self.line.push(b',');
             }
-            self.out.write_all(b"\n")
-        })();
-        r.map_err(IoError::new("write", &self.path))
+            crate::sci::write(&mut self.line, x);
+        }
+        self.line.push(b'\n');
+        self.out.write_all(&self.line).map_err(IoError::new("write", &self.path))
     }
 
     /// Flushes the buffer and the file's data to disk.
