@@ -141,7 +141,7 @@ pub fn model_description_xml(
     if let Some(date) = generation_date {
         validate_date(date)?;
     }
-    render(|w| write_document(w, iface, generation_date))
+    render(|w| write_document(w, iface, generation_date, &FMI2))
 }
 
 pub(crate) type W = Writer<Vec<u8>>;
@@ -183,19 +183,56 @@ pub(crate) fn root_attributes<'a>(
     attrs
 }
 
-fn write_document(w: &mut W, iface: &Interface, generation_date: Option<&str>) -> io::Result<()> {
+/// What one FMI version writes its own way into the document both versions lay out alike
+/// ([`write_document`]): its capability element and its variables and structure.
+pub(crate) struct Sections {
+    pub version: FmiVersion,
+    pub co_simulation: fn(&mut W, &str, &Capabilities) -> io::Result<()>,
+    pub model_variables: fn(&mut W, &Interface) -> io::Result<()>,
+    pub model_structure: fn(&mut W, &Interface) -> io::Result<()>,
+}
+
+/// The FMI 2.0 sections.
+const FMI2: Sections = Sections {
+    version: FmiVersion::Fmi2,
+    co_simulation: write_co_simulation,
+    model_variables: write_model_variables,
+    model_structure: write_model_structure,
+};
+
+/// The document of either version: the declaration, `<fmiModelDescription>` with the
+/// version's identity (`guid` and `numberOfEventIndicators` in FMI 2.0, `instantiationToken`
+/// in FMI 3.0) and its children in the order both schemas give: the interface type, units,
+/// log categories, default experiment, variables, structure.
+pub(crate) fn write_document(
+    w: &mut W,
+    iface: &Interface,
+    generation_date: Option<&str>,
+    sections: &Sections,
+) -> io::Result<()> {
     w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
-    let guid = iface.guid();
-    let description = wording::render(iface.description, FmiVersion::Fmi2);
-    let mut attrs = root_attributes(iface, "2.0", ("guid", &guid), &description, generation_date);
-    attrs.push(("numberOfEventIndicators", "0"));
+    let description = wording::render(iface.description, sections.version);
+    let (fmi_version, identity_name, identity) = match sections.version {
+        FmiVersion::Fmi2 => ("2.0", "guid", iface.guid()),
+        FmiVersion::Fmi3 => ("3.0", "instantiationToken", iface.instantiation_token()),
+    };
+    let mut attrs = root_attributes(
+        iface,
+        fmi_version,
+        (identity_name, &identity),
+        &description,
+        generation_date,
+    );
+    if sections.version == FmiVersion::Fmi2 {
+        attrs.push(("numberOfEventIndicators", "0"));
+    }
     w.create_element("fmiModelDescription").with_attributes(attrs).write_inner_content(|w| {
-        write_co_simulation(w, iface.model_identifier, &iface.capabilities)?;
+        (sections.co_simulation)(w, iface.model_identifier, &iface.capabilities)?;
         write_unit_definitions(w, iface)?;
         write_log_categories(w, iface)?;
         write_default_experiment(w, iface)?;
-        write_model_variables(w, iface)?;
-        write_model_structure(w, iface)
+        (sections.model_variables)(w, iface)?;
+        (sections.model_structure)(w, iface)
     })?;
     Ok(())
 }

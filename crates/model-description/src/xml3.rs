@@ -26,13 +26,12 @@ use crate::interface::{
 use crate::package::FmiVersion;
 use crate::validate::{DescriptionError, allowed_initials, validate, validate_date};
 use crate::wording;
-// The unit definitions, log categories, default experiment and the shared root attributes
-// are the same in FMI 2.0 and FMI 3.0: written by the FMI 2.0 writer's functions.
+// The document's layout, the unit definitions, log categories, default experiment and root
+// attributes are the same in FMI 2.0 and FMI 3.0: written once, in `crate::xml`.
 use crate::xml::{
-    W, causality_name, element_start, fmt_bound, initial_name, render, root_attributes,
-    variability_name, write_default_experiment, write_log_categories, write_unit_definitions,
+    Sections, W, causality_name, element_start, fmt_bound, initial_name, render, variability_name,
+    write_document,
 };
-use quick_xml::events::{BytesDecl, Event};
 use std::io;
 
 /// The name of the independent variable of every FMI 3.0 FMU of this project.
@@ -129,30 +128,16 @@ pub fn model_description_xml3(
     if let Some(date) = generation_date {
         validate_date(date)?;
     }
-    render(|w| write_document(w, iface, generation_date))
+    render(|w| write_document(w, iface, generation_date, &FMI3))
 }
 
-fn write_document(w: &mut W, iface: &Interface, generation_date: Option<&str>) -> io::Result<()> {
-    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
-    let token = iface.instantiation_token();
-    let description = wording::render(iface.description, FmiVersion::Fmi3);
-    let attrs = root_attributes(
-        iface,
-        "3.0",
-        ("instantiationToken", &token),
-        &description,
-        generation_date,
-    );
-    w.create_element("fmiModelDescription").with_attributes(attrs).write_inner_content(|w| {
-        write_co_simulation(w, iface.model_identifier, &iface.capabilities)?;
-        write_unit_definitions(w, iface)?;
-        write_log_categories(w, iface)?;
-        write_default_experiment(w, iface)?;
-        write_model_variables(w, iface)?;
-        write_model_structure(w, iface)
-    })?;
-    Ok(())
-}
+/// The FMI 3.0 sections of the document both versions lay out alike.
+const FMI3: Sections = Sections {
+    version: FmiVersion::Fmi3,
+    co_simulation: write_co_simulation,
+    model_variables: write_model_variables,
+    model_structure: write_model_structure,
+};
 
 /// The Co-Simulation capabilities (§4.2.1). The shared ones come from the table; the FMI 3.0
 /// features this runtime does not provide (event mode, intermediate update, early return,
