@@ -592,28 +592,70 @@ pub(crate) fn scratch_dir(tag: &str) -> std::path::PathBuf {
     d
 }
 
+/// One archive of the test table, written for `version` into a scratch folder: its entries'
+/// names, sorted, and their contents.
+pub(crate) struct Written {
+    pub names: Vec<String>,
+    zip: zip::ZipArchive<std::fs::File>,
+    /// The scratch folder, removed when the archive is dropped.
+    dir: std::path::PathBuf,
+}
+
+impl Drop for Written {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+impl Written {
+    /// Writes the archive with `binaries` (platform folder, extension, bytes) and
+    /// `resources`, and checks that no partial file is left beside it.
+    pub(crate) fn new(
+        tag: &str,
+        version: FmiVersion,
+        binaries: &[(&'static str, &'static str, &[u8])],
+        resources: &[(String, Vec<u8>)],
+    ) -> Written {
+        let dir = scratch_dir(tag);
+        let paths: Vec<_> = binaries
+            .iter()
+            .map(|&(platform, extension, bytes)| {
+                let path = dir.join(format!("{platform}.{extension}"));
+                std::fs::write(&path, bytes).unwrap();
+                path
+            })
+            .collect();
+        let list: Vec<Binary> = binaries
+            .iter()
+            .zip(&paths)
+            .map(|(&(platform, extension, _), path)| Binary { platform, extension, path })
+            .collect();
+        let out = dir.join("out/test_fmu.fmu");
+        write_fmu_for(&T, version, &list, resources, &out).expect("archive written");
+        assert!(!dir.join("out/test_fmu.fmu.partial").exists());
+        let zip = zip::ZipArchive::new(std::fs::File::open(&out).unwrap()).unwrap();
+        let mut names: Vec<String> =
+            zip.file_names().map(|n| n.expect("utf-8 entry name").into_owned()).collect();
+        names.sort();
+        Written { names, zip, dir }
+    }
+
+    /// The bytes of entry `name`.
+    pub(crate) fn read(&mut self, name: &str) -> Vec<u8> {
+        let mut buf = Vec::new();
+        std::io::Read::read_to_end(&mut self.zip.by_name(name).unwrap(), &mut buf).unwrap();
+        buf
+    }
+}
+
 #[test]
 fn the_archive_holds_description_binaries_documentation_and_resources() {
-    let dir = scratch_dir("archive");
-    let so = dir.join("libtest_fmu.so");
     let so_bytes: Vec<u8> = (0..=255u8).cycle().take(10_000).collect();
-    std::fs::write(&so, &so_bytes).unwrap();
-    let dll = dir.join("test_fmu.dll");
-    std::fs::write(&dll, b"MZ not really").unwrap();
-    let out = dir.join("out/test_fmu.fmu");
     let resources = vec![("params/table.txt".to_string(), b"theta = 1".to_vec())];
-    let binaries = [
-        Binary { platform: "linux64", extension: "so", path: &so },
-        Binary { platform: "win64", extension: "dll", path: &dll },
-    ];
-    write_fmu(&T, &binaries, &resources, &out).expect("archive written");
-
-    let mut zip = zip::ZipArchive::new(std::fs::File::open(&out).unwrap()).unwrap();
-    let mut names: Vec<String> =
-        zip.file_names().map(|n| n.expect("utf-8 entry name").into_owned()).collect();
-    names.sort();
+    let binaries = [("linux64", "so", &so_bytes[..]), ("win64", "dll", b"MZ not really")];
+    let mut zip = Written::new("archive", FmiVersion::Fmi2, &binaries, &resources);
     assert_eq!(
-        names,
+        zip.names,
         [
             "binaries/linux64/test_fmu.so",
             "binaries/win64/test_fmu.dll",
@@ -622,24 +664,18 @@ fn the_archive_holds_description_binaries_documentation_and_resources() {
             "resources/params/table.txt"
         ]
     );
-    let read = |zip: &mut zip::ZipArchive<std::fs::File>, name: &str| {
-        let mut buf = Vec::new();
-        std::io::Read::read_to_end(&mut zip.by_name(name).unwrap(), &mut buf).unwrap();
-        buf
-    };
-    assert_eq!(read(&mut zip, "binaries/linux64/test_fmu.so"), so_bytes);
-    assert_eq!(read(&mut zip, "binaries/win64/test_fmu.dll"), b"MZ not really");
-    assert_eq!(read(&mut zip, "resources/params/table.txt"), b"theta = 1");
-    let md = String::from_utf8(read(&mut zip, "modelDescription.xml")).unwrap();
+    assert_eq!(zip.read("binaries/linux64/test_fmu.so"), so_bytes);
+    assert_eq!(zip.read("binaries/win64/test_fmu.dll"), b"MZ not really");
+    assert_eq!(zip.read("resources/params/table.txt"), b"theta = 1");
+    let md = String::from_utf8(zip.read("modelDescription.xml")).unwrap();
+    assert_eq!(md, model_description_xml(&T, None).unwrap());
     assert_eq!(parse(&md).attr("guid"), Some(T.guid().as_str()));
     let entries =
         ["binaries/linux64/test_fmu.so".to_string(), "binaries/win64/test_fmu.dll".to_string()];
     assert_eq!(
-        String::from_utf8(read(&mut zip, "documentation/index.html")).unwrap(),
+        String::from_utf8(zip.read("documentation/index.html")).unwrap(),
         documentation_html(&T, &entries)
     );
-    assert!(!dir.join("out/test_fmu.fmu.partial").exists());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

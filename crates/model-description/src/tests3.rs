@@ -1,7 +1,7 @@
 //! Tests of the FMI 3.0 writer, the FMI 3.0 documentation page and the FMI 3.0 archive,
 //! against the same test table as the FMI 2.0 tests (`tests::T`).
 
-use crate::tests::{Node, T, parse, scratch_dir};
+use crate::tests::{Node, T, Written, parse};
 use crate::*;
 
 fn document3() -> Node {
@@ -237,23 +237,11 @@ fn the_fmi3_documentation_lists_each_variable_once_with_its_fmi3_value_reference
 
 #[test]
 fn the_fmi3_archive_holds_one_binary_per_platform_tuple() {
-    let dir = scratch_dir("archive3");
-    let so = dir.join("libtest_fmu.so");
-    let dll = dir.join("test_fmu.dll");
-    std::fs::write(&so, b"\x7fELF linux").unwrap();
-    std::fs::write(&dll, b"MZ windows").unwrap();
-    let out = dir.join("fmi3/test_fmu.fmu");
-    let binaries = [
-        Binary { platform: "x86_64-linux", extension: "so", path: &so },
-        Binary { platform: "x86_64-windows", extension: "dll", path: &dll },
-    ];
-    write_fmu_for(&T, FmiVersion::Fmi3, &binaries, &[], &out).expect("archive written");
-    let mut zip = zip::ZipArchive::new(std::fs::File::open(&out).unwrap()).unwrap();
-    let mut names: Vec<String> =
-        zip.file_names().map(|n| n.expect("utf-8 entry name").into_owned()).collect();
-    names.sort();
+    let binaries =
+        [("x86_64-linux", "so", &b"\x7fELF linux"[..]), ("x86_64-windows", "dll", b"MZ windows")];
+    let mut zip = Written::new("archive3", FmiVersion::Fmi3, &binaries, &[]);
     assert_eq!(
-        names,
+        zip.names,
         [
             "binaries/x86_64-linux/test_fmu.so",
             "binaries/x86_64-windows/test_fmu.dll",
@@ -261,18 +249,10 @@ fn the_fmi3_archive_holds_one_binary_per_platform_tuple() {
             "modelDescription.xml",
         ]
     );
-    let mut md = String::new();
-    std::io::Read::read_to_string(&mut zip.by_name("modelDescription.xml").unwrap(), &mut md)
-        .unwrap();
+    let md = String::from_utf8(zip.read("modelDescription.xml")).unwrap();
     assert_eq!(md, model_description_xml3(&T, None).unwrap());
-    let mut dll_back = Vec::new();
-    std::io::Read::read_to_end(
-        &mut zip.by_name("binaries/x86_64-windows/test_fmu.dll").unwrap(),
-        &mut dll_back,
-    )
-    .unwrap();
-    assert_eq!(dll_back, b"MZ windows");
-    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(zip.read("binaries/x86_64-windows/test_fmu.dll"), b"MZ windows");
+    assert_eq!(zip.read("binaries/x86_64-linux/test_fmu.so"), b"\x7fELF linux");
 }
 
 const WORDED_VARIABLES: &[Var] = &[Var::integer("n")
