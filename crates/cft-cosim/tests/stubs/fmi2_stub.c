@@ -8,6 +8,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 
+#include "record.h"
+
 typedef void (*logger_t)(void *, const char *, int, const char *, const char *, ...);
 typedef struct {
   logger_t logger;
@@ -27,12 +29,7 @@ typedef struct {
 void *fmi2Instantiate(const char *name, int type, const char *guid, const char *resources,
                       const callbacks_t *cb, int visible, int logging_on) {
   instance_t *i = calloc(1, sizeof *i);
-  const char *path = getenv("CFT_STUB_DEBUG_LOGGING");
-  FILE *out = path != NULL ? fopen(path, "a") : NULL;
-  if (out != NULL) {
-    fprintf(out, "loggingOn %d\n", (int)logging_on);
-    fclose(out);
-  }
+  record_instantiation((int)logging_on);
   i->cb = *cb;
 #ifdef LOG_STATUS
   cb->logger(cb->environment, name, LOG_STATUS, "logStatusError", "stub says %s %d", "hello", 42);
@@ -40,17 +37,9 @@ void *fmi2Instantiate(const char *name, int type, const char *guid, const char *
   return i;
 }
 void fmi2FreeInstance(void *c) { free(c); }
-/* Each call appends "<on> <category> …" to the file $CFT_STUB_DEBUG_LOGGING names
- * (instantiation appends "loggingOn <on>"). */
+/* Recorded (record.h), as instantiation is. */
 int fmi2SetDebugLogging(void *c, int on, size_t n, const char *const *categories) {
-  const char *path = getenv("CFT_STUB_DEBUG_LOGGING");
-  FILE *out = path != NULL ? fopen(path, "a") : NULL;
-  if (out != NULL) {
-    fprintf(out, "%d", (int)on);
-    for (size_t k = 0; k < n; k++) fprintf(out, " %s", categories[k]);
-    fputs("\n", out);
-    fclose(out);
-  }
+  record_debug_logging((int)on, n, categories);
   return 0;
 }
 int fmi2SetupExperiment(void *c, int td, double tol, double t0, int sd, double t1) { return 0; }

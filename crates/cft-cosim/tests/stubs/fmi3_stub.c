@@ -9,6 +9,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 
+#include "record.h"
+
 typedef void (*log_t)(void *, int, const char *, const char *);
 typedef struct {
   void *environment;
@@ -24,12 +26,7 @@ void *fmi3InstantiateCoSimulation(const char *name, const char *token, const cha
                                   bool early_return, const uint32_t *required, size_t n_required,
                                   void *environment, log_t log, void *intermediate) {
   instance_t *i = calloc(1, sizeof *i);
-  const char *path = getenv("CFT_STUB_DEBUG_LOGGING");
-  FILE *out = path != NULL ? fopen(path, "a") : NULL;
-  if (out != NULL) {
-    fprintf(out, "loggingOn %d\n", (int)logging_on);
-    fclose(out);
-  }
+  record_instantiation((int)logging_on);
   i->environment = environment;
   i->log = log;
 #ifdef LOG_STATUS
@@ -38,17 +35,9 @@ void *fmi3InstantiateCoSimulation(const char *name, const char *token, const cha
   return i;
 }
 void fmi3FreeInstance(void *c) { free(c); }
-/* Each call appends "<on> <category> …" to the file $CFT_STUB_DEBUG_LOGGING names
- * (instantiation appends "loggingOn <on>"). */
+/* Recorded (record.h), as instantiation is. */
 int fmi3SetDebugLogging(void *c, bool on, size_t n, const char *const *categories) {
-  const char *path = getenv("CFT_STUB_DEBUG_LOGGING");
-  FILE *out = path != NULL ? fopen(path, "a") : NULL;
-  if (out != NULL) {
-    fprintf(out, "%d", (int)on);
-    for (size_t k = 0; k < n; k++) fprintf(out, " %s", categories[k]);
-    fputs("\n", out);
-    fclose(out);
-  }
+  record_debug_logging((int)on, n, categories);
   return 0;
 }
 int fmi3EnterInitializationMode(void *c, bool td, double tol, double t0, bool sd, double t1) {
