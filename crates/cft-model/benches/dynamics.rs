@@ -1,9 +1,10 @@
 //! One evaluation of the robot dynamics (Appendix A): `forward_dynamics`, `terms`,
-//! `mass_matrix`, at the Table 4.1 start with a non-zero velocity.
+//! `mass_matrix` (the reference path) and `Dynamics::forward_dynamics` (the precomputed path
+//! the plant integrates), at the Table 4.1 start with a non-zero velocity.
 
 use cft_model::{
-    Parameters, Robot, SineTrajectory, Trig, Vec4, coriolis_vector, forward_dynamics, friction,
-    mass_matrix, terms,
+    Dynamics, Parameters, Robot, SineTrajectory, Trig, Vec4, coriolis_vector, forward_dynamics,
+    friction, mass_matrix, terms,
 };
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -15,6 +16,10 @@ fn bench_dynamics(c: &mut Criterion) {
     let tau = Vec4::new(1.0, 0.5, -2.0, 3.0);
     c.bench_function("forward_dynamics", |b| {
         b.iter(|| forward_dynamics(black_box(&p), black_box(&q), black_box(&qd), black_box(&tau)))
+    });
+    let fast = Dynamics::new(&p);
+    c.bench_function("Dynamics::forward_dynamics", |b| {
+        b.iter(|| black_box(&fast).forward_dynamics(black_box(&q), black_box(&qd), black_box(&tau)))
     });
     c.bench_function("terms", |b| b.iter(|| terms(black_box(&p), black_box(&q), black_box(&qd))));
     c.bench_function("coriolis_vector (incl. Trig::new)", |b| {

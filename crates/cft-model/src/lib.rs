@@ -34,6 +34,8 @@
 //!
 //! - [`parameters`]: Table B.1, Table 2.1, armature defaults.
 //! - [`trig`]: the shared sines and cosines of one q.
+//! - [`dual`]: the scalars [`Dynamics`] is generic over: `f64`, and [`Dual`] numbers for
+//!   exact derivatives by forward-mode automatic differentiation.
 //! - [`dynamics`]: M, C, g, forward/inverse dynamics, energies. The free functions are the
 //!   reference transcription of Appendix A; [`Dynamics`] is the same model with every
 //!   parameter-only quantity precomputed (one harmonic-series representation for M, Ṁ,
@@ -43,6 +45,7 @@
 //! - [`kinematics`]: eq. 4.1, its inverse, eq. 2.1.
 //! - [`trajectory`]: Table 4.1 in joint space.
 
+pub mod dual;
 pub mod dynamics;
 pub mod friction;
 pub mod joints;
@@ -58,6 +61,7 @@ pub type Mat4 = nalgebra::SMatrix<f64, 4, 4>;
 /// The friction regressor W(q̇) of eq. 3.11, 4×12, with f = W θ_lin.
 pub type Regressor = nalgebra::SMatrix<f64, 4, 12>;
 
+pub use dual::{Dual, Real};
 pub use dynamics::{
     Dynamics, DynamicsError, MassFactor, Terms, coriolis_matrix, coriolis_vector, forward_dynamics,
     gravity, inverse_dynamics, kinetic_energy, mass_matrix, mass_matrix_dot, mass_matrix_partials,
