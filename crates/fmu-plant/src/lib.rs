@@ -10,13 +10,15 @@
 //! ([`encoder`]). The variable table is [`INTERFACE`]; the FMI functions come from
 //! `fmi2_slave::export_fmi2!` (feature `export`) or `fmi3_slave::export_fmi3!` (`export3`).
 //!
-//! Modules: [`interface`] (variable table, defaults), [`plant`] (the [`Model`](fmi2_slave::Model)
+//! Modules: [`interface`] (variable table, defaults), [`ode`] (the plant as an ODE with
+//! exact derivatives and event indicators, for Model Exchange), [`plant`] (the [`Model`](fmi2_slave::Model)
 //! implementation and the right-hand side), [`integrator`], [`encoder`], `serial` (FMU-state
 //! bytes).
 
 pub mod encoder;
 pub mod integrator;
 pub mod interface;
+pub mod ode;
 pub mod plant;
 mod serial;
 

@@ -14,7 +14,7 @@
 //! both with a message naming the time, the joint and the cause, and the instance keeps the
 //! state it had at the start of the step ([`refusal_is_terminal`]).
 
-use cft_model::{Dynamics, DynamicsError, MassFactor, Mat4, Parameters, Robot, Vec4};
+use cft_model::{Dynamics, MassFactor, Mat4, Parameters, Robot, Vec4};
 use fmi2_slave::{Experiment, InstanceContext, Log, Model, ModelError};
 use model_description::binding::Num;
 use model_description::{BaseType, Interface};
@@ -43,6 +43,17 @@ pub enum OdeError {
     /// The dynamics produced (or were given) a NaN or infinite value.
     #[error("non-finite {quantity} in the robot dynamics at q = {q:?}, qd = {qd:?}")]
     NonFinite { quantity: &'static str, q: [f64; 4], qd: [f64; 4] },
+    /// A value of one joint is NaN or infinite (the ODE interface, [`crate::ode`], names it):
+    /// `what` is "position", "velocity", "torque", "acceleration" or a derivative.
+    #[error("the {what} of joint {joint} is {value}: the model needs finite values")]
+    NonFiniteValue { what: &'static str, joint: &'static str, value: f64 },
+    /// M(q) is positive definite but its smallest LDLᵀ pivot is within the margin the ODE
+    /// interface was given ([`crate::ode::PlantOde::with_pivot_margin`]).
+    #[error(
+        "the smallest LDLᵀ pivot of the mass matrix M(q) at q = {q:?} is {pivot:.3e}, within \
+         the margin {margin:.3e}: the model is close to losing positive definiteness there"
+    )]
+    PivotMargin { q: [f64; 4], pivot: f64, margin: f64 },
 }
 
 /// The user-settable parameters (everything the variable table calls a parameter).
@@ -198,28 +209,7 @@ impl PlantModel {
 
     /// [`Self::ode`] and the LDLᵀ factor of M(q) it solved with.
     pub fn ode_factored(&self, x: &State, tau: &Vec4) -> Result<(State, MassFactor), OdeError> {
-        let q = x.fixed_rows::<4>(0).into_owned();
-        let qd = x.fixed_rows::<4>(4).into_owned();
-        match self.dynamics.forward_dynamics_factored(&q, &qd, tau) {
-            Ok((qdd, factor)) => {
-                let mut dx = State::zeros();
-                dx.fixed_rows_mut::<4>(0).copy_from(&qd);
-                dx.fixed_rows_mut::<4>(4).copy_from(&qdd);
-                Ok((dx, factor))
-            }
-            Err(DynamicsError::NotPositiveDefinite { min_eigenvalue, q }) => {
-                let m = self.dynamics.mass_matrix(&cft_model::Trig::new(&Vec4::from(q)));
-                let (_, joint) = min_eigen(&m);
-                Err(OdeError::NotPositiveDefinite {
-                    q,
-                    min_eig: min_eigenvalue,
-                    joint: JOINT_NAMES[joint],
-                })
-            }
-            Err(DynamicsError::NonFinite { quantity }) => {
-                Err(OdeError::NonFinite { quantity, q: q.into(), qd: qd.into() })
-            }
-        }
+        crate::ode::rhs_factored(&self.dynamics, x, tau)
     }
 
     /// The parameters in effect.

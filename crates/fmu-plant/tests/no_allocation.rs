@@ -45,3 +45,27 @@ fn do_step_does_not_allocate() {
     assert!(evaluations >= 400 * per_step, "the loop really stepped");
     assert_eq!(allocations, 0);
 }
+
+#[test]
+fn the_ode_interface_does_not_allocate() {
+    use fmu_plant::State;
+    use fmu_plant::ode::PlantOde;
+    let ode = PlantOde::new(&cft_model::Parameters::table_b1(cft_model::Robot::Two));
+    let x = State::from_fn(|i, _| if i < 4 { DEFAULT_Q0[i] } else { 0.1 * i as f64 - 0.5 });
+    let tau = Vec4::new(5.0, -1.0, 2.0, 0.5);
+    let w = State::from_fn(|i, _| i as f64);
+    let (sum, allocations) = alloc_count::allocations_in(|| {
+        let mut sum = 0.0;
+        for _ in 0..100 {
+            sum += ode.derivatives(&x, &tau).unwrap()[5];
+            sum += ode.event_indicators(&x).unwrap()[0];
+            sum += ode.directional(&x, &tau, &w, &tau).unwrap().1[6];
+            sum += ode.jacobian(&x, &tau).unwrap().a[(5, 2)];
+            sum += ode.adjoint(&x, &tau, &w).unwrap().0[3];
+            sum += ode.outputs(&x)[13] + ode.output_jacobian(&x)[(12, 3)];
+        }
+        sum
+    });
+    assert!(sum.is_finite());
+    assert_eq!(allocations, 0);
+}
