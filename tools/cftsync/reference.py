@@ -336,6 +336,55 @@ def _compiled():
     }
 
 
+def _friction_symbolic(qd, th):
+    """f(qd) of eq. 2.3 (R9, R10) as sympy expressions."""
+    t = th
+    return sp.Matrix([
+        t[12 + j] * qd[j] + t[16 + j] * sp.tanh(t[24 + j] * qd[j])
+        + t[20 + j] * sp.tanh(t[28 + j] * qd[j])
+        for j in range(4)
+    ])
+
+
+def _tool_coordinates_symbolic(q):
+    """Eq. 4.1 as sympy expressions."""
+    q1, q2, q4, q5 = q
+    l4, l6 = sp.Float(L4), sp.Float(L6)
+    return sp.Matrix([
+        sp.Float(0.25) - (l4 + l6) * (sp.cos(q4 + q5) + sp.cos(q4)),
+        sp.Float(D20) - sp.Float(DS) - l6 * (sp.sin(q4 + q5) + sp.sin(q4)),
+        q2 + sp.Float(2.4),
+        q1 - sp.Float(DS),
+    ])
+
+
+@functools.cache
+def _compiled_derivatives():
+    """The symbolic partial derivatives of the model's terms (sympy `diff`), lambdified once
+    per process, for the exact Jacobian of the first-order ODE (CftReference.linearisation)."""
+    q, qd, th, arm = _symbols()
+    m = _mass_matrix_appendix_a(q, th) + sp.diag(*arm)
+    qdv = sp.Matrix(qd)
+    cqd = _christoffel_coriolis(m, q, qd) * qdv
+    p = _potential(q, th)
+    g = sp.Matrix([p.diff(qi) for qi in q])
+    f = _friction_symbolic(qd, th)
+    kin = (qdv.T * m * qdv)[0, 0] / 2
+    args = (q, qd, th, arm)
+    lam = functools.partial(sp.lambdify, modules="numpy", cse=True)
+    return {
+        "dM": lam((q, th, arm), [m.diff(qi) for qi in q]),
+        "dCqd_dq": lam(args, cqd.jacobian(q)),
+        "dCqd_dqd": lam(args, cqd.jacobian(qd)),
+        "dg_dq": lam((q, th), g.jacobian(q)),
+        "df_dqd": lam((qd, th), f.jacobian(qd)),
+        "dK_dq": lam(args, sp.Matrix([kin]).jacobian(q)),
+        "dK_dqd": lam(args, sp.Matrix([kin]).jacobian(qd)),
+        "dP_dq": lam((q, th), sp.Matrix([p]).jacobian(q)),
+        "dxc_dq": lam((q,), _tool_coordinates_symbolic(q).jacobian(q)),
+    }
+
+
 class CftReference:
     """The reference plant of one robot: M, C, g, f and an accurate integrator."""
 
@@ -376,6 +425,53 @@ class CftReference:
         rhs = np.asarray(tau, dtype=float) - self.coriolis_times_qd(q, qd) - self.gravity(q) \
             - self.friction(qd)
         return np.linalg.solve(self.mass_matrix(q), rhs)
+
+    def linearisation(self, x, tau):
+        """A = dF/dx (8x8) and B = dF/dtau (8x4) of xdot = F(x, tau) = [qd; qdd], from the
+        symbolic partial derivatives: M qdd = tau - C qd - g - f gives
+        dqdd/dz = M^-1 (d(tau - C qd - g - f)/dz - (dM/dz) qdd) for z in (q, qd), and M^-1
+        for tau."""
+        d = _compiled_derivatives()
+        x = np.asarray(x, dtype=float)
+        q, qd = x[:4], x[4:]
+        th, arm = self.theta, self.armature
+        m = self.mass_matrix(q)
+        qdd = self.acceleration(q, qd, tau)
+        dm = [np.array(mi, dtype=float) for mi in d["dM"](q, th, arm)]
+        drhs_dq = -(np.array(d["dCqd_dq"](q, qd, th, arm), dtype=float)
+                    + np.array(d["dg_dq"](q, th), dtype=float))
+        drhs_dqd = -(np.array(d["dCqd_dqd"](q, qd, th, arm), dtype=float)
+                     + np.array(d["df_dqd"](qd, th), dtype=float))
+        dm_qdd = np.column_stack([dmi @ qdd for dmi in dm])
+        a = np.zeros((8, 8))
+        a[:4, 4:] = np.eye(4)
+        a[4:, :4] = np.linalg.solve(m, drhs_dq - dm_qdd)
+        a[4:, 4:] = np.linalg.solve(m, drhs_dqd)
+        b = np.zeros((8, 4))
+        b[4:, :] = np.linalg.inv(m)
+        return a, b
+
+    def output_jacobian(self, x):
+        """d y/dx of the outputs [q, qd, x_c (eq. 4.1), smallest eigenvalue of M, K + P, K]
+        (15x8), from the symbolic derivatives (the eigenvalue's by v^T (dM/dq_i) v with the
+        unit eigenvector v of a simple smallest eigenvalue)."""
+        d = _compiled_derivatives()
+        x = np.asarray(x, dtype=float)
+        q, qd = x[:4], x[4:]
+        th, arm = self.theta, self.armature
+        c = np.zeros((15, 8))
+        c[:8, :8] = np.eye(8)
+        c[8:12, :4] = np.array(d["dxc_dq"](q), dtype=float)
+        _, vectors = np.linalg.eigh(self.mass_matrix(q))
+        v = vectors[:, 0]
+        c[12, :4] = [v @ np.array(mi, dtype=float) @ v for mi in d["dM"](q, th, arm)]
+        dk_dq = np.array(d["dK_dq"](q, qd, th, arm), dtype=float).ravel()
+        dk_dqd = np.array(d["dK_dqd"](q, qd, th, arm), dtype=float).ravel()
+        c[13, :4] = dk_dq + np.array(d["dP_dq"](q, th), dtype=float).ravel()
+        c[13, 4:] = dk_dqd
+        c[14, :4] = dk_dq
+        c[14, 4:] = dk_dqd
+        return c
 
     def rhs(self, _t, x, tau):
         q, qd = x[:4], x[4:]
