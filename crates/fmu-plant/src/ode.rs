@@ -29,9 +29,11 @@
 //!   x_c of eq. 4.1, the smallest eigenvalue of M, the total and the kinetic energy) and
 //!   their exact Jacobian `∂y/∂x` ([`PlantOde::output_jacobian`], analytic: eq. 4.1's tool
 //!   Jacobian, `∂K/∂q = ½ ∇_q(q̇ᵀ M q̇)`, `∂K/∂q̇ = M q̇`, `∂P/∂q = g`, and for a simple
-//!   eigenvalue λ of M with unit eigenvector v, `∂λ/∂q = ∇_q(vᵀ M v)`). No output depends on
-//!   τ directly (`∂y/∂τ = 0`). The encoder reading `q_meas` is not among them: it is
-//!   quantised (piecewise constant in q) and noisy, not a differentiable function of x.
+//!   eigenvalue λ of M with unit eigenvector v, `∂λ/∂q = ∇_q(vᵀ M v)`), and its directional
+//!   and adjoint products ([`PlantOde::output_directional`], [`PlantOde::output_adjoint`]).
+//!   No output depends on τ directly (`∂y/∂τ = 0`). The encoder reading `q_meas` is not
+//!   among them: it is quantised (piecewise constant in q) and noisy, not a differentiable
+//!   function of x.
 //!
 //! Everything is fixed size and on the stack; no function allocates.
 
@@ -303,6 +305,16 @@ impl PlantOde {
             c[(14, 4 + j)] = d_kin_qd[j];
         }
         c
+    }
+
+    /// The outputs' directional derivative `(∂y/∂x) dx` at x (`∂y/∂τ = 0`).
+    pub fn output_directional(&self, x: &State, dx: &State) -> Outputs {
+        self.output_jacobian(x) * dx
+    }
+
+    /// The outputs' adjoint `wᵀ ∂y/∂x` at x, as the column `(∂y/∂x)ᵀ w`.
+    pub fn output_adjoint(&self, x: &State, w: &Outputs) -> State {
+        self.output_jacobian(x).tr_mul(w)
     }
 
     /// q̈ over dual numbers, with the errors of [`PlantOde::derivatives`].

@@ -269,6 +269,21 @@ fn output_jacobian_matches_central_differences() {
 }
 
 #[test]
+fn output_adjoint_is_the_transpose_of_the_output_directional_derivative() {
+    let ode = PlantOde::new(&Parameters::table_b1(Robot::Two));
+    let mut rng = Uniform(41);
+    for (x, _) in random_points(&ode, 20, 43) {
+        let dx = State::from_fn(|_, _| rng.next(-1.0, 1.0));
+        let w = fmu_plant::ode::Outputs::from_fn(|_, _| rng.next(-1.0, 1.0));
+        let forward = w.dot(&ode.output_directional(&x, &dx));
+        let adjoint = ode.output_adjoint(&x, &w).dot(&dx);
+        let c = ode.output_jacobian(&x);
+        let scale = w.abs().dot(&(c.abs() * dx.abs()));
+        assert!((forward - adjoint).abs() <= 1e-13 * scale, "{forward} vs {adjoint}");
+    }
+}
+
+#[test]
 fn outputs_equal_the_plant_getters_bit_for_bit() {
     for robot in [1, 2] {
         let mut plant = initialized(robot);
