@@ -1,14 +1,14 @@
-//! Forward-mode automatic differentiation for the dynamics of eq. 2.2: the [`Real`] scalars
-//! the precomputed path ([`crate::Dynamics`]) is written over, and [`Dual`], a dual number
-//! with `N` derivative directions.
+//! Forward-mode automatic differentiation for the dynamics of eq. 2.2: the [`Real`]
+//! scalars the generic evaluation of [`crate::Dynamics`] is written over
+//! ([`crate::Dynamics::forward_dynamics_real`], [`crate::Dynamics::inverse_dynamics_real`]),
+//! and [`Dual`], a dual number with `N` derivative directions.
 //!
 //! A dual number a + Σ_i b_i ε_i (ε_i ε_j = 0) carries a value and its derivatives along `N`
 //! directions; evaluating M(q), C(q, q̇) q̇, g(q) and f(q̇) of Appendix A and eq. 2.3, and the
 //! LDLᵀ solve of eq. 2.2, with duals gives the exact derivatives of the computed expression
 //! (no truncation error, no step size: rounding only), e.g. ∂q̈/∂(q, q̇, τ) of the forward
-//! dynamics. With `f64` the same generic code is the plain evaluation, operation for
-//! operation: the value part of a dual evaluation equals the `f64` evaluation bit for bit
-//! (tested).
+//! dynamics. The value part of a dual evaluation is the `f64` evaluation of the same
+//! operations, bit for bit (tested against the `f64` path).
 //!
 //! Fixed size (`[f64; N]`), `Copy`, no allocation.
 

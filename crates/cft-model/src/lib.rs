@@ -34,8 +34,9 @@
 //!
 //! - [`parameters`]: Table B.1, Table 2.1, armature defaults.
 //! - [`trig`]: the shared sines and cosines of one q.
-//! - [`dual`]: the scalars [`Dynamics`] is generic over: `f64`, and [`Dual`] numbers for
-//!   exact derivatives by forward-mode automatic differentiation.
+//! - [`dual`]: [`Dual`] numbers and the [`Real`] scalars for exact derivatives by
+//!   forward-mode automatic differentiation ([`Dynamics::forward_dynamics_real`],
+//!   [`Dynamics::inverse_dynamics_real`]).
 //! - [`dynamics`]: M, C, g, forward/inverse dynamics, energies. The free functions are the
 //!   reference transcription of Appendix A; [`Dynamics`] is the same model with every
 //!   parameter-only quantity precomputed (one harmonic-series representation for M, Ṁ,

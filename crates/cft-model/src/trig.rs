@@ -61,21 +61,19 @@ pub struct Trig {
 /// Sines and cosines of the six (q4, q5) harmonics [q5, q4, q4+q5, 2q4, 2q4+q5, 2q4+2q5]
 /// from those of q4 and q5, by the addition theorems (the one place they are written; the
 /// fast dynamics path uses it directly).
-/// Generic over the scalar ([`crate::Real`]); `2.0 * x` is written `x * 2.0` (the same IEEE
-/// operation).
 #[inline(always)]
-pub(crate) fn harmonics<S: crate::Real>(s4: S, c4: S, s5: S, c5: S) -> ([S; 6], [S; 6]) {
+pub(crate) fn harmonics(s4: f64, c4: f64, s5: f64, c5: f64) -> ([f64; 6], [f64; 6]) {
     // q4 + q5
     let s45 = s4 * c5 + c4 * s5;
     let c45 = c4 * c5 - s4 * s5;
     // 2 q4
-    let s2q4 = s4 * 2.0 * c4;
+    let s2q4 = 2.0 * s4 * c4;
     let c2q4 = c4 * c4 - s4 * s4;
     // 2 q4 + q5 = q4 + (q4 + q5)
     let s2q4q5 = s4 * c45 + c4 * s45;
     let c2q4q5 = c4 * c45 - s4 * s45;
     // 2 q4 + 2 q5
-    let s2q45 = s45 * 2.0 * c45;
+    let s2q45 = 2.0 * s45 * c45;
     let c2q45 = c45 * c45 - s45 * s45;
     ([s5, s4, s45, s2q4, s2q4q5, s2q45], [c5, c4, c45, c2q4, c2q4q5, c2q45])
 }

@@ -65,8 +65,8 @@ fn inverse_dynamics_derivatives_are_the_mass_matrix_and_twice_the_christoffel_ma
             let m = d.mass_matrix(&t);
             let c = d.coriolis_matrix(&t, &qd);
             let fprime = friction_jacobian_diagonal(&p, &qd);
-            let by_qdd = d.inverse_dynamics(&constant(&q), &constant(&qd), &seeded(&qdd));
-            let by_qd = d.inverse_dynamics(&constant(&q), &seeded(&qd), &constant(&qdd));
+            let by_qdd = d.inverse_dynamics_real(&constant(&q), &constant(&qd), &seeded(&qdd));
+            let by_qd = d.inverse_dynamics_real(&constant(&q), &seeded(&qd), &constant(&qdd));
             let scale_m = m.amax();
             let scale_c = (2.0 * c).amax() + fprime.amax();
             for i in 0..4 {
@@ -78,7 +78,7 @@ fn inverse_dynamics_derivatives_are_the_mass_matrix_and_twice_the_christoffel_ma
                 }
             }
             // At q̇ = 0 and q̈ = 0, ∂τ/∂q = ∂g/∂q: symmetric (g = ∇P).
-            let g = d.inverse_dynamics(
+            let g = d.inverse_dynamics_real(
                 &seeded(&q),
                 &constant(&Vec4::zeros()),
                 &constant(&Vec4::zeros()),
@@ -106,7 +106,7 @@ fn forward_dynamics_derivative_is_the_inverse_dynamics_derivative_solved_with_m(
                     (seeded(&q), constant(&qd))
                 };
                 let (fd, _) = d.forward_dynamics_real(&sq, &sqd, &constant(&tau)).unwrap();
-                let id = d.inverse_dynamics(&sq, &sqd, &constant(&qdd));
+                let id = d.inverse_dynamics_real(&sq, &sqd, &constant(&qdd));
                 for j in 0..4 {
                     let column = -factor.solve(&Vec4::from_fn(|i, _| id[i].eps[j]));
                     let forward = Vec4::from_fn(|i, _| fd[i].eps[j]);

@@ -79,6 +79,27 @@ pub type Outputs = SVector<f64, NY>;
 /// ∂y/∂x of the outputs.
 pub type OutputMatrix = SMatrix<f64, NY, NX>;
 
+/// Why the ODE interface cannot evaluate at a point.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum EvalError {
+    /// The Co-Simulation step's refusal, with its message: M(q) not positive definite
+    /// ([`OdeError::NotPositiveDefinite`]), or non-finite dynamics.
+    #[error(transparent)]
+    Refused(#[from] OdeError),
+    /// A value of one joint is NaN or infinite: `what` is "position", "velocity", "torque",
+    /// "acceleration" or a derivative.
+    #[error("the {what} of joint {joint} is {value}: the model needs finite values")]
+    NonFiniteValue { what: &'static str, joint: &'static str, value: f64 },
+    /// M(q) is positive definite but its smallest LDLᵀ pivot is within the margin of
+    /// [`PlantOde::with_pivot_margin`].
+    #[error(
+        "the smallest LDLᵀ pivot of the mass matrix M(q) at q = {q:?} is {pivot:.3e}, within \
+         the margin {margin:.3e}: the model is close to losing positive definiteness there"
+    )]
+    PivotMargin { q: [f64; 4], pivot: f64, margin: f64 },
+}
+
 /// The linearisation of the plant at one point: `ẋ ≈ F(x₀, τ₀) + A (x − x₀) + B (τ − τ₀)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Linearisation {
@@ -132,9 +153,9 @@ impl PlantOde {
     /// ẋ = F(x, τ), bit for bit the right-hand side of the Co-Simulation integrator.
     ///
     /// Errors: [`OdeError::NotPositiveDefinite`] (the Co-Simulation refusal, same message)
-    /// where M(q) has no factor; [`OdeError::NonFiniteValue`] naming the joint and the
+    /// where M(q) has no factor; [`EvalError::NonFiniteValue`] naming the joint and the
     /// quantity (position, velocity, torque or acceleration) for a NaN or infinite value.
-    pub fn derivatives(&self, x: &State, tau: &Vec4) -> Result<State, OdeError> {
+    pub fn derivatives(&self, x: &State, tau: &Vec4) -> Result<State, EvalError> {
         rhs_factored(&self.dynamics, x, tau)
             .map(|(dx, _)| dx)
             .map_err(|e| self.name_the_joint(e, x, tau))
@@ -145,17 +166,17 @@ impl PlantOde {
     /// [`PlantOde::derivatives`] (and the Co-Simulation step) accept q, continuous while
     /// M(q) is positive definite and crossing zero where it stops being so.
     ///
-    /// Error: [`OdeError::NonFiniteValue`] for a NaN or infinite state component.
-    pub fn event_indicators(&self, x: &State) -> Result<[f64; NZ], OdeError> {
+    /// Error: [`EvalError::NonFiniteValue`] for a NaN or infinite state component.
+    pub fn event_indicators(&self, x: &State) -> Result<[f64; NZ], EvalError> {
         check_state(x)?;
         Ok([self.dynamics.smallest_pivot(&position(x)) - self.pivot_margin])
     }
 
     /// `Some(refusal)` when x lies outside the valid model: an indicator of
     /// [`PlantOde::event_indicators`] is not > 0. The refusal is the Co-Simulation one
-    /// ([`OdeError::NotPositiveDefinite`], with the same message) or, for a margin that is
-    /// not yet reached by M itself, [`OdeError::PivotMargin`].
-    pub fn leaves_valid_model(&self, x: &State) -> Option<OdeError> {
+    /// ([`EvalError::Refused`], with the same message) or, for a margin that is
+    /// not yet reached by M itself, [`EvalError::PivotMargin`].
+    pub fn leaves_valid_model(&self, x: &State) -> Option<EvalError> {
         let z = match self.event_indicators(x) {
             Ok(z) => z,
             Err(e) => return Some(e),
@@ -165,8 +186,8 @@ impl PlantOde {
         }
         let q = position(x);
         Some(match self.dynamics.mass_factor(&q) {
-            Err(e) => not_positive_definite(&self.dynamics, e),
-            Ok(_) => OdeError::PivotMargin {
+            Err(e) => not_positive_definite(&self.dynamics, e).into(),
+            Ok(_) => EvalError::PivotMargin {
                 q: q.into(),
                 pivot: z[0] + self.pivot_margin,
                 margin: self.pivot_margin,
@@ -182,7 +203,7 @@ impl PlantOde {
         tau: &Vec4,
         dx: &State,
         dtau: &Vec4,
-    ) -> Result<(State, State), OdeError> {
+    ) -> Result<(State, State), EvalError> {
         let seed = |i: usize| Dual::<1>::new(x[i], [dx[i]]);
         let q = SVector::<Dual<1>, 4>::from_fn(|i, _| seed(i));
         let qd = SVector::<Dual<1>, 4>::from_fn(|i, _| seed(4 + i));
@@ -201,7 +222,7 @@ impl PlantOde {
 
     /// A = ∂F/∂x and B = ∂F/∂τ at (x, τ), with F: the eight directions of x in one dual
     /// evaluation, and B's lower block M(q)⁻¹ by four solves with the factor of M(q).
-    pub fn jacobian(&self, x: &State, tau: &Vec4) -> Result<Linearisation, OdeError> {
+    pub fn jacobian(&self, x: &State, tau: &Vec4) -> Result<Linearisation, EvalError> {
         let q = SVector::<Dual<NX>, 4>::from_fn(|i, _| Dual::variable(x[i], i));
         let qd = SVector::<Dual<NX>, 4>::from_fn(|i, _| Dual::variable(x[4 + i], 4 + i));
         let u = tau.map(Dual::<NX>::from);
@@ -229,7 +250,7 @@ impl PlantOde {
 
     /// The adjoint `wᵀ [A B]` at (x, τ), as the columns `(Aᵀ w, Bᵀ w)`; computed by the
     /// inverse-dynamics identity of the module documentation (not from [`PlantOde::jacobian`]).
-    pub fn adjoint(&self, x: &State, tau: &Vec4, w: &State) -> Result<(State, Vec4), OdeError> {
+    pub fn adjoint(&self, x: &State, tau: &Vec4, w: &State) -> Result<(State, Vec4), EvalError> {
         let (dx, factor) =
             rhs_factored(&self.dynamics, x, tau).map_err(|e| self.name_the_joint(e, x, tau))?;
         let qdd = dx.fixed_rows::<4>(4).into_owned();
@@ -237,7 +258,7 @@ impl PlantOde {
         let lambda = factor.solve(&w_acc);
         let q = SVector::<Dual<NX>, 4>::from_fn(|i, _| Dual::variable(x[i], i));
         let qd = SVector::<Dual<NX>, 4>::from_fn(|i, _| Dual::variable(x[4 + i], 4 + i));
-        let tau_id = self.dynamics.inverse_dynamics(&q, &qd, &qdd.map(Dual::<NX>::from));
+        let tau_id = self.dynamics.inverse_dynamics_real(&q, &qd, &qdd.map(Dual::<NX>::from));
         let mut at_w = State::zeros();
         for j in 0..NX {
             let mut s = 0.0;
@@ -250,7 +271,7 @@ impl PlantOde {
             at_w[4 + i] += w[i];
         }
         if let Some(c) = at_w.iter().chain(lambda.iter()).position(|v| !v.is_finite()) {
-            return Err(OdeError::NonFiniteValue {
+            return Err(EvalError::NonFiniteValue {
                 what: "adjoint derivative",
                 joint: JOINT_NAMES[c % 4],
                 value: at_w.iter().chain(lambda.iter()).nth(c).copied().unwrap_or(f64::NAN),
@@ -325,13 +346,13 @@ impl PlantOde {
         tau: &SVector<Dual<N>, 4>,
         x: &State,
         tau_re: &Vec4,
-    ) -> Result<(SVector<Dual<N>, 4>, MassFactor<Dual<N>>), OdeError> {
+    ) -> Result<(SVector<Dual<N>, 4>, MassFactor<Dual<N>>), EvalError> {
         let (qdd, factor) = self.dynamics.forward_dynamics_real(q, qd, tau).map_err(|e| {
             self.name_the_joint(map_dynamics_error(&self.dynamics, e, x), x, tau_re)
         })?;
         for (j, a) in qdd.iter().enumerate() {
             if let Some(&value) = a.eps.iter().find(|v| !v.is_finite()) {
-                return Err(OdeError::NonFiniteValue {
+                return Err(EvalError::NonFiniteValue {
                     what: "derivative of the acceleration",
                     joint: JOINT_NAMES[j],
                     value,
@@ -341,18 +362,18 @@ impl PlantOde {
         Ok((qdd, factor))
     }
 
-    /// A non-finite evaluation as [`OdeError::NonFiniteValue`] naming the joint (cold path:
+    /// A non-finite evaluation as [`EvalError::NonFiniteValue`] naming the joint (cold path:
     /// the inputs are checked in turn, then the accelerations evaluated without the check).
     #[cold]
-    fn name_the_joint(&self, e: OdeError, x: &State, tau: &Vec4) -> OdeError {
+    fn name_the_joint(&self, e: OdeError, x: &State, tau: &Vec4) -> EvalError {
         if !matches!(e, OdeError::NonFinite { .. }) {
-            return e;
+            return e.into();
         }
         if let Err(named) = check_state(x) {
             return named;
         }
         if let Some(j) = tau.iter().position(|v| !v.is_finite()) {
-            return OdeError::NonFiniteValue {
+            return EvalError::NonFiniteValue {
                 what: "torque",
                 joint: JOINT_NAMES[j],
                 value: tau[j],
@@ -362,29 +383,29 @@ impl PlantOde {
         let terms = self.dynamics.terms(&q, &qd);
         let qdd = match self.dynamics.mass_factor(&q) {
             Ok(factor) => factor.solve(&(tau - terms.c_qd - terms.g - terms.f)),
-            Err(_) => return e,
+            Err(_) => return e.into(),
         };
         match qdd.iter().position(|v| !v.is_finite()) {
-            Some(j) => OdeError::NonFiniteValue {
+            Some(j) => EvalError::NonFiniteValue {
                 what: "acceleration",
                 joint: JOINT_NAMES[j],
                 value: qdd[j],
             },
-            None => e,
+            None => e.into(),
         }
     }
 }
 
 /// The right-hand side and the LDLᵀ factor of M(q): the one evaluation behind both
 /// [`PlantOde::derivatives`] and the Co-Simulation integrator ([`PlantModel::ode_factored`]).
-#[inline]
+#[inline(always)]
 pub(crate) fn rhs_factored(
     dynamics: &Dynamics,
     x: &State,
     tau: &Vec4,
 ) -> Result<(State, MassFactor), OdeError> {
-    let q = position(x);
-    let qd = velocity(x);
+    let q = x.fixed_rows::<4>(0).into_owned();
+    let qd = x.fixed_rows::<4>(4).into_owned();
     match dynamics.forward_dynamics_factored(&q, &qd, tau) {
         Ok((qdd, factor)) => {
             let mut dx = State::zeros();
@@ -392,7 +413,18 @@ pub(crate) fn rhs_factored(
             dx.fixed_rows_mut::<4>(4).copy_from(&qdd);
             Ok((dx, factor))
         }
-        Err(e) => Err(map_dynamics_error(dynamics, e, x)),
+        Err(DynamicsError::NotPositiveDefinite { min_eigenvalue, q }) => {
+            let m = dynamics.mass_matrix(&Trig::new(&Vec4::from(q)));
+            let (_, joint) = min_eigen(&m);
+            Err(OdeError::NotPositiveDefinite {
+                q,
+                min_eig: min_eigenvalue,
+                joint: JOINT_NAMES[joint],
+            })
+        }
+        Err(DynamicsError::NonFinite { quantity }) => {
+            Err(OdeError::NonFinite { quantity, q: q.into(), qd: qd.into() })
+        }
     }
 }
 
@@ -422,10 +454,10 @@ fn not_positive_definite(dynamics: &Dynamics, e: DynamicsError) -> OdeError {
     }
 }
 
-fn check_state(x: &State) -> Result<(), OdeError> {
+fn check_state(x: &State) -> Result<(), EvalError> {
     match x.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
-        Some(c) => Err(OdeError::NonFiniteValue {
+        Some(c) => Err(EvalError::NonFiniteValue {
             what: if c < 4 { "position" } else { "velocity" },
             joint: JOINT_NAMES[c % 4],
             value: x[c],

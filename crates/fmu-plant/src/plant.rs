@@ -43,17 +43,6 @@ pub enum OdeError {
     /// The dynamics produced (or were given) a NaN or infinite value.
     #[error("non-finite {quantity} in the robot dynamics at q = {q:?}, qd = {qd:?}")]
     NonFinite { quantity: &'static str, q: [f64; 4], qd: [f64; 4] },
-    /// A value of one joint is NaN or infinite (the ODE interface, [`crate::ode`], names it):
-    /// `what` is "position", "velocity", "torque", "acceleration" or a derivative.
-    #[error("the {what} of joint {joint} is {value}: the model needs finite values")]
-    NonFiniteValue { what: &'static str, joint: &'static str, value: f64 },
-    /// M(q) is positive definite but its smallest LDLᵀ pivot is within the margin the ODE
-    /// interface was given ([`crate::ode::PlantOde::with_pivot_margin`]).
-    #[error(
-        "the smallest LDLᵀ pivot of the mass matrix M(q) at q = {q:?} is {pivot:.3e}, within \
-         the margin {margin:.3e}: the model is close to losing positive definiteness there"
-    )]
-    PivotMargin { q: [f64; 4], pivot: f64, margin: f64 },
 }
 
 /// The user-settable parameters (everything the variable table calls a parameter).

@@ -14,7 +14,7 @@
 use cft_model::{Parameters, Robot, Vec4};
 use fmi2_slave::{Experiment, InstanceContext, Model, NoLog};
 use fmu_plant::interface::*;
-use fmu_plant::ode::{NX, NY, PlantOde};
+use fmu_plant::ode::{EvalError, NX, NY, PlantOde};
 use fmu_plant::{OdeError, PlantModel, State};
 
 /// A small deterministic generator (splitmix64) for the random states.
@@ -327,7 +327,10 @@ fn the_event_indicator_is_positive_exactly_where_the_co_simulation_accepts_the_s
                 Err(e) => {
                     refused += 1;
                     assert!(z <= 0.0, "{x}: {z}");
-                    assert!(matches!(e, OdeError::NotPositiveDefinite { .. }), "{e}");
+                    assert!(
+                        matches!(e, EvalError::Refused(OdeError::NotPositiveDefinite { .. })),
+                        "{e}"
+                    );
                     let message = ode.leaves_valid_model(&x).unwrap().to_string();
                     assert_eq!(message, e.to_string());
                     assert!(message.contains("not positive definite"), "{message}");
@@ -347,7 +350,7 @@ fn a_pivot_margin_ends_the_valid_model_before_the_mass_matrix_is_singular() {
     let tight = ode.with_pivot_margin(2.0 * z);
     assert!((tight.event_indicators(&x).unwrap()[0] + z).abs() <= 1e-12 * z);
     let refusal = tight.leaves_valid_model(&x).unwrap();
-    assert!(matches!(refusal, OdeError::PivotMargin { .. }), "{refusal}");
+    assert!(matches!(refusal, EvalError::PivotMargin { .. }), "{refusal}");
 }
 
 #[test]
@@ -392,18 +395,18 @@ fn non_finite_values_are_errors_naming_the_joint() {
     let mut x = x0;
     x[1] = f64::INFINITY;
     let e = ode.derivatives(&x, &Vec4::zeros()).unwrap_err();
-    assert!(matches!(e, OdeError::NonFiniteValue { what: "position", joint: "q2", .. }), "{e}");
+    assert!(matches!(e, EvalError::NonFiniteValue { what: "position", joint: "q2", .. }), "{e}");
     let tau = Vec4::new(0.0, 0.0, 0.0, f64::NEG_INFINITY);
     let e = ode.directional(&x0, &tau, &State::zeros(), &Vec4::zeros()).unwrap_err();
-    assert!(matches!(e, OdeError::NonFiniteValue { what: "torque", joint: "q5", .. }), "{e}");
+    assert!(matches!(e, EvalError::NonFiniteValue { what: "torque", joint: "q5", .. }), "{e}");
     // Finite inputs whose accelerations overflow.
     let e = ode.derivatives(&x0, &Vec4::new(0.0, f64::MAX, -f64::MAX, f64::MAX)).unwrap_err();
-    assert!(matches!(e, OdeError::NonFiniteValue { what: "acceleration", .. }), "{e}");
+    assert!(matches!(e, EvalError::NonFiniteValue { what: "acceleration", .. }), "{e}");
     // A direction that is not finite.
     let dx = State::from_fn(|i, _| if i == 5 { f64::INFINITY } else { 0.0 });
     let e = ode.directional(&x0, &Vec4::zeros(), &dx, &Vec4::zeros()).unwrap_err();
     assert!(
-        matches!(e, OdeError::NonFiniteValue { what: "derivative of the acceleration", .. }),
+        matches!(e, EvalError::NonFiniteValue { what: "derivative of the acceleration", .. }),
         "{e}"
     );
 }

@@ -26,36 +26,17 @@
 //! - M q̈ = rhs by a hand-written 4×4 LDLᵀ factorisation ([`MassFactor`]); a non-positive pivot
 //!   is reported as [`DynamicsError::NotPositiveDefinite`] with the smallest eigenvalue.
 //!
-//! The evaluation is written once, generic over the scalar ([`Real`]): with `f64` it is the
-//! plain evaluation, with [`crate::Dual`] it carries exact derivatives along with the values
-//! (forward-mode automatic differentiation: [`Dynamics::forward_dynamics_real`],
-//! [`Dynamics::inverse_dynamics`]). Coefficients (parameter-only `f64`) multiply from the
-//! right, `x * c`; for `f64` this is the same IEEE operation as `c * x`, so the `f64` path is
-//! bit for bit what it was before the generalisation.
+//! The same evaluation over any [`crate::Real`] scalar (e.g. [`crate::Dual`] numbers, for
+//! exact derivatives by forward-mode automatic differentiation) is module `generic`:
+//! [`Dynamics::forward_dynamics_real`], [`Dynamics::inverse_dynamics_real`].
 //!
 //! Fixed-size values only; nothing allocates.
-
-use nalgebra::{SMatrix, SVector};
 
 use super::mass::InertiaSeries;
 use super::{DynamicsError, Terms, smallest_eigenvalue};
 use crate::dual::Real;
 use crate::parameters::{GRAVITY, L4, L5, L6, Parameters};
 use crate::{Mat4, Regressor, Trig, Vec4};
-
-/// A joint-space 4-vector over the scalar `S`.
-type V4<S> = SVector<S, 4>;
-
-/// `v · c` component by component (for `f64` the same operation as `c * v`).
-#[inline(always)]
-fn scale<S: Real>(v: V4<S>, c: f64) -> V4<S> {
-    v.map(|x| x * c)
-}
-
-#[inline(always)]
-fn zero<S: Real>() -> S {
-    S::constant(0.0)
-}
 
 /// Below this |x|, [`tanh_exp_form`] uses `expm1` (relative accuracy near 0); above, one `exp`.
 const TANH_EXPM1_BELOW: f64 = 1.0;
@@ -67,33 +48,30 @@ const TANH_EXPM1_BELOW: f64 = 1.0;
 ///
 /// Finite for every finite or infinite x (±1 for |x| ≳ 19, exactly 0 at 0, odd); NaN stays
 /// NaN. Agrees with libm `tanh` to ~1 ulp relative (tested).
-///
-/// Generic over the scalar: with a [`crate::Dual`] it also gives the derivative
-/// (1 − tanh²) x′.
 #[inline]
-pub fn tanh_exp_form<S: Real>(x: S) -> S {
+pub fn tanh_exp_form(x: f64) -> f64 {
     let a = x.abs();
-    let t = if a.re() >= TANH_EXPM1_BELOW {
-        let e = (a * -2.0).exp();
-        S::constant(1.0) - e * 2.0 / (e + 1.0)
+    let t = if a >= TANH_EXPM1_BELOW {
+        let e = (-2.0 * a).exp();
+        1.0 - 2.0 * e / (1.0 + e)
     } else {
-        let m = (a * -2.0).exp_m1();
-        -m / (m + 2.0)
+        let m = (-2.0 * a).exp_m1();
+        -m / (2.0 + m)
     };
     t.copysign(x)
 }
 
 /// A symmetric 4×4 matrix by its upper triangle (row-major: 00 01 02 03 11 12 13 22 23 33).
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Sym4<S = f64> {
-    a: [S; 10],
+struct Sym4 {
+    a: [f64; 10],
 }
 
-impl<S: Real> Sym4<S> {
+impl Sym4 {
     #[inline(always)]
-    fn mul_vec(&self, x: &V4<S>) -> V4<S> {
+    fn mul_vec(&self, x: &Vec4) -> Vec4 {
         let a = &self.a;
-        V4::new(
+        Vec4::new(
             a[0] * x[0] + a[1] * x[1] + a[2] * x[2] + a[3] * x[3],
             a[1] * x[0] + a[4] * x[1] + a[5] * x[2] + a[6] * x[3],
             a[2] * x[0] + a[5] * x[1] + a[7] * x[2] + a[8] * x[3],
@@ -102,9 +80,9 @@ impl<S: Real> Sym4<S> {
     }
 
     #[inline(always)]
-    fn to_mat4(self) -> SMatrix<S, 4, 4> {
+    fn to_mat4(self) -> Mat4 {
         let a = self.a;
-        SMatrix::<S, 4, 4>::new(
+        Mat4::new(
             a[0], a[1], a[2], a[3], //
             a[1], a[4], a[5], a[6], //
             a[2], a[5], a[7], a[8], //
@@ -116,34 +94,34 @@ impl<S: Real> Sym4<S> {
     // `!(d > 0.0)` is deliberate: it is true for NaN pivots as well as for d ≤ 0.
     #[allow(clippy::neg_cmp_op_on_partial_ord)]
     #[inline(always)]
-    fn ldlt(&self) -> Option<MassFactor<S>> {
+    fn ldlt(&self) -> Option<MassFactor> {
         let a = &self.a;
         let d0 = a[0];
-        if !(d0.re() > 0.0) {
+        if !(d0 > 0.0) {
             return None;
         }
-        let i0 = d0.recip();
+        let i0 = 1.0 / d0;
         let (l10, l20, l30) = (a[1] * i0, a[2] * i0, a[3] * i0);
         let d1 = a[4] - l10 * a[1];
-        if !(d1.re() > 0.0) {
+        if !(d1 > 0.0) {
             return None;
         }
-        let i1 = d1.recip();
+        let i1 = 1.0 / d1;
         let t21 = a[5] - l20 * a[1];
         let t31 = a[6] - l30 * a[1];
         let (l21, l31) = (t21 * i1, t31 * i1);
         let d2 = a[7] - l20 * a[2] - l21 * t21;
-        if !(d2.re() > 0.0) {
+        if !(d2 > 0.0) {
             return None;
         }
-        let i2 = d2.recip();
+        let i2 = 1.0 / d2;
         let t32 = a[8] - l30 * a[2] - l31 * t21;
         let l32 = t32 * i2;
         let d3 = a[9] - l30 * a[3] - l31 * t31 - l32 * t32;
-        if !(d3.re() > 0.0) {
+        if !(d3 > 0.0) {
             return None;
         }
-        Some(MassFactor { l: [l10, l20, l21, l30, l31, l32], inv_d: [i0, i1, i2, d3.recip()] })
+        Some(MassFactor { l: [l10, l20, l21, l30, l31, l32], inv_d: [i0, i1, i2, 1.0 / d3] })
     }
 }
 
@@ -194,19 +172,22 @@ pub struct MassFactor<S = f64> {
 }
 
 impl<S: Real> MassFactor<S> {
-    /// x = M⁻¹ b.
-    #[inline]
-    pub fn solve(&self, b: &V4<S>) -> V4<S> {
-        let [l10, l20, l21, l30, l31, l32] = self.l;
-        let y0 = b[0];
-        let y1 = b[1] - l10 * y0;
-        let y2 = b[2] - l20 * y0 - l21 * y1;
-        let y3 = b[3] - l30 * y0 - l31 * y1 - l32 * y2;
-        let x3 = y3 * self.inv_d[3];
-        let x2 = y2 * self.inv_d[2] - l32 * x3;
-        let x1 = y1 * self.inv_d[1] - l21 * x2 - l31 * x3;
-        let x0 = y0 * self.inv_d[0] - l10 * x1 - l20 * x2 - l30 * x3;
-        V4::new(x0, x1, x2, x3)
+    /// The factor from the strict lower triangle of L (row by row) and 1 / D_ii.
+    #[inline(always)]
+    pub(super) fn from_parts(l: [S; 6], inv_d: [S; 4]) -> Self {
+        MassFactor { l, inv_d }
+    }
+
+    /// The strict lower triangle of L, row by row.
+    #[inline(always)]
+    pub(super) fn lower(&self) -> [S; 6] {
+        self.l
+    }
+
+    /// 1 / D_ii.
+    #[inline(always)]
+    pub(super) fn inverse_pivots(&self) -> [S; 4] {
+        self.inv_d
     }
 
     /// The values of the factor (for a factor over [`crate::Dual`]: the `f64` factor of the
@@ -217,6 +198,21 @@ impl<S: Real> MassFactor<S> {
 }
 
 impl MassFactor {
+    /// x = M⁻¹ b.
+    #[inline]
+    pub fn solve(&self, b: &Vec4) -> Vec4 {
+        let [l10, l20, l21, l30, l31, l32] = self.l;
+        let y0 = b[0];
+        let y1 = b[1] - l10 * y0;
+        let y2 = b[2] - l20 * y0 - l21 * y1;
+        let y3 = b[3] - l30 * y0 - l31 * y1 - l32 * y2;
+        let x3 = y3 * self.inv_d[3];
+        let x2 = y2 * self.inv_d[2] - l32 * x3;
+        let x1 = y1 * self.inv_d[1] - l21 * x2 - l31 * x3;
+        let x0 = y0 * self.inv_d[0] - l10 * x1 - l20 * x2 - l30 * x3;
+        Vec4::new(x0, x1, x2, x3)
+    }
+
     /// The pivots D_ii of M = L D Lᵀ (all > 0; their product is det M).
     pub fn pivots(&self) -> Vec4 {
         Vec4::from_fn(|i, _| 1.0 / self.inv_d[i])
@@ -237,25 +233,23 @@ impl MassFactor {
 
 /// sin q2, cos q2 and the six (q4, q5) harmonics, by the same addition theorems as [`Trig`].
 #[derive(Clone, Copy)]
-struct Angles<S = f64> {
-    s2: S,
-    c2: S,
-    sh: [S; 6],
-    ch: [S; 6],
+struct Angles {
+    s2: f64,
+    c2: f64,
+    sh: [f64; 6],
+    ch: [f64; 6],
 }
 
-impl<S: Real> Angles<S> {
+impl Angles {
     #[inline(always)]
-    fn new(q: &V4<S>) -> Self {
+    fn new(q: &Vec4) -> Self {
         let (s2, c2) = q[1].sin_cos();
         let (s4, c4) = q[2].sin_cos();
         let (s5, c5) = q[3].sin_cos();
         let (sh, ch) = crate::trig::harmonics(s4, c4, s5, c5);
         Angles { s2, c2, sh, ch }
     }
-}
 
-impl Angles {
     #[inline(always)]
     fn from_trig(t: &Trig) -> Self {
         Angles { s2: t.s_q2, c2: t.c_q2, sh: t.harmonic_sines(), ch: t.harmonic_cosines() }
@@ -264,16 +258,16 @@ impl Angles {
 
 /// The q2-free series values: A₁₂, B₁₃, B₁₄ and the (q2, q4, q5) block of M (or of M'_u).
 #[derive(Clone, Copy)]
-struct Block<S = f64> {
-    a12: S,
-    b13: S,
-    b14: S,
-    m22: S,
-    m23: S,
-    m24: S,
-    m33: S,
-    m34: S,
-    m44: S,
+struct Block {
+    a12: f64,
+    b13: f64,
+    b14: f64,
+    m22: f64,
+    m23: f64,
+    m24: f64,
+    m33: f64,
+    m34: f64,
+    m44: f64,
 }
 
 /// Structurally non-zero harmonics (bit h) of the sine and cosine coefficients of each series,
@@ -307,20 +301,20 @@ const N5: [f64; 6] = [1.0, 0.0, 1.0, 0.0, 1.0, 2.0];
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dynamics {
     /// Series of M with the armature added to the constant terms of the diagonal.
-    s: InertiaSeries,
+    pub(super) s: InertiaSeries,
     /// g4 = −ga sin(q4+q5) − gb cos(q4+q5); g3 = g4 − gc cos q4 − gd sin q4.
-    ga: f64,
-    gb: f64,
-    gc: f64,
-    gd: f64,
+    pub(super) ga: f64,
+    pub(super) gb: f64,
+    pub(super) gc: f64,
+    pub(super) gd: f64,
     /// B_v, B_f1, B_f2, w_1, w_2 per joint (θ13..θ32).
-    bv: [f64; 4],
-    bf1: [f64; 4],
-    bf2: [f64; 4],
-    w1: [f64; 4],
-    w2: [f64; 4],
+    pub(super) bv: [f64; 4],
+    pub(super) bf1: [f64; 4],
+    pub(super) bf2: [f64; 4],
+    pub(super) w1: [f64; 4],
+    pub(super) w2: [f64; 4],
     /// Every θ and armature value is finite.
-    finite: bool,
+    pub(super) finite: bool,
 }
 
 impl Dynamics {
@@ -356,52 +350,52 @@ impl Dynamics {
 
     /// The series values at the given harmonics (with the constant terms or without).
     #[inline(always)]
-    fn block<S: Real, const WITH_CONST: bool>(&self, sh: &[S; 6], ch: &[S; 6]) -> Block<S> {
+    fn block<const WITH_CONST: bool>(&self, sh: &[f64; 6], ch: &[f64; 6]) -> Block {
         let s = &self.s;
-        let c0 = |c: f64, sum: S| if WITH_CONST { sum + c } else { sum };
+        let c0 = |c: f64, sum: f64| if WITH_CONST { c + sum } else { sum };
         let a12 = c0(
             s.a12.c0,
-            sh[1] * s.a12.s[1] + ch[1] * s.a12.c[1] + sh[2] * s.a12.s[2] + ch[2] * s.a12.c[2],
+            s.a12.s[1] * sh[1] + s.a12.c[1] * ch[1] + s.a12.s[2] * sh[2] + s.a12.c[2] * ch[2],
         );
-        let b13 = sh[1] * s.b13.s[1] + ch[1] * s.b13.c[1] + sh[2] * s.b13.s[2] + ch[2] * s.b13.c[2];
-        let b14 = sh[2] * s.b14.s[2] + ch[2] * s.b14.c[2];
+        let b13 = s.b13.s[1] * sh[1] + s.b13.c[1] * ch[1] + s.b13.s[2] * sh[2] + s.b13.c[2] * ch[2];
+        let b14 = s.b14.s[2] * sh[2] + s.b14.c[2] * ch[2];
         let m = &s.m22;
         let m22 = c0(
             m.c0,
-            (sh[0] * m.s[0] + ch[0] * m.c[0])
-                + (sh[1] * m.s[1] + ch[1] * m.c[1])
-                + (sh[2] * m.s[2] + ch[2] * m.c[2])
-                + (sh[3] * m.s[3] + ch[3] * m.c[3])
-                + (sh[4] * m.s[4] + ch[4] * m.c[4])
-                + (sh[5] * m.s[5] + ch[5] * m.c[5]),
+            (m.s[0] * sh[0] + m.c[0] * ch[0])
+                + (m.s[1] * sh[1] + m.c[1] * ch[1])
+                + (m.s[2] * sh[2] + m.c[2] * ch[2])
+                + (m.s[3] * sh[3] + m.c[3] * ch[3])
+                + (m.s[4] * sh[4] + m.c[4] * ch[4])
+                + (m.s[5] * sh[5] + m.c[5] * ch[5]),
         );
-        let m23 = sh[1] * s.m23.s[1] + ch[1] * s.m23.c[1] + ch[2] * s.m23.c[2];
-        let m24 = ch[2] * s.m24.c[2];
+        let m23 = s.m23.s[1] * sh[1] + s.m23.c[1] * ch[1] + s.m23.c[2] * ch[2];
+        let m24 = s.m24.c[2] * ch[2];
         let m = &s.m33;
         let m33 = c0(
             m.c0,
-            (sh[0] * m.s[0] + ch[0] * m.c[0])
-                + (sh[3] * m.s[3] + ch[3] * m.c[3])
-                + (sh[4] * m.s[4] + ch[4] * m.c[4])
-                + (sh[5] * m.s[5] + ch[5] * m.c[5]),
+            (m.s[0] * sh[0] + m.c[0] * ch[0])
+                + (m.s[3] * sh[3] + m.c[3] * ch[3])
+                + (m.s[4] * sh[4] + m.c[4] * ch[4])
+                + (m.s[5] * sh[5] + m.c[5] * ch[5]),
         );
         let m = &s.m34;
         let m34 = c0(
             m.c0,
-            (sh[0] * m.s[0] + ch[0] * m.c[0])
-                + (sh[4] * m.s[4] + ch[4] * m.c[4])
-                + (sh[5] * m.s[5] + ch[5] * m.c[5]),
+            (m.s[0] * sh[0] + m.c[0] * ch[0])
+                + (m.s[4] * sh[4] + m.c[4] * ch[4])
+                + (m.s[5] * sh[5] + m.c[5] * ch[5]),
         );
-        let m44 = c0(s.m44.c0, sh[5] * s.m44.s[5] + ch[5] * s.m44.c[5]);
+        let m44 = c0(s.m44.c0, s.m44.s[5] * sh[5] + s.m44.c[5] * ch[5]);
         Block { a12, b13, b14, m22, m23, m24, m33, m34, m44 }
     }
 
     /// M(q) from the series values at q.
     #[inline(always)]
-    fn assemble<S: Real>(&self, a: &Angles<S>, b: &Block<S>) -> Sym4<S> {
+    fn assemble(&self, a: &Angles, b: &Block) -> Sym4 {
         Sym4 {
             a: [
-                S::constant(self.s.m11),
+                self.s.m11,
                 a.s2 * b.a12 + a.c2 * self.s.b12,
                 a.c2 * b.b13,
                 a.c2 * b.b14,
@@ -417,21 +411,21 @@ impl Dynamics {
 
     /// M'_u = Σ_i (∂M/∂q_i) u_i (Ṁ for u = q̇); `b` is the series at q (with constants).
     #[inline(always)]
-    fn rate<S: Real>(&self, a: &Angles<S>, b: &Block<S>, u: &V4<S>) -> Sym4<S> {
+    fn rate(&self, a: &Angles, b: &Block, u: &Vec4) -> Sym4 {
         let (u4, u5) = (u[2], u[3]);
         let u45 = u4 + u5;
-        let w = [u5, u4, u45, u4 * 2.0, u4 * 2.0 + u5, u45 * 2.0];
-        let mut sd = [zero::<S>(); 6];
-        let mut cd = [zero::<S>(); 6];
+        let w = [u5, u4, u45, 2.0 * u4, 2.0 * u4 + u5, 2.0 * u45];
+        let mut sd = [0.0; 6];
+        let mut cd = [0.0; 6];
         for h in 0..6 {
             sd[h] = w[h] * a.ch[h];
             cd[h] = -w[h] * a.sh[h];
         }
-        let d = self.block::<S, false>(&sd, &cd);
+        let d = self.block::<false>(&sd, &cd);
         let u2 = u[1];
         Sym4 {
             a: [
-                zero(),
+                0.0,
                 u2 * (a.c2 * b.a12 - a.s2 * self.s.b12) + a.s2 * d.a12,
                 a.c2 * d.b13 - u2 * a.s2 * b.b13,
                 a.c2 * d.b14 - u2 * a.s2 * b.b14,
@@ -447,13 +441,7 @@ impl Dynamics {
 
     /// ∇_q (uᵀ M(q) w) (component 0, ∂/∂q1, is zero); `b` is the series at q.
     #[inline(always)]
-    fn bilinear_gradient<S: Real>(
-        &self,
-        a: &Angles<S>,
-        b: &Block<S>,
-        u: &V4<S>,
-        w: &V4<S>,
-    ) -> V4<S> {
+    fn bilinear_gradient(&self, a: &Angles, b: &Block, u: &Vec4, w: &Vec4) -> Vec4 {
         let s = &self.s;
         // Weights of the entries of M in uᵀ M w (off-diagonal entries count twice).
         let p01 = u[0] * w[1] + u[1] * w[0];
@@ -495,52 +483,52 @@ impl Dynamics {
             p11 * m22.c[5] + p22 * m33.c[5] + p23 * m34.c[5] + p33 * s.m44.c[5],
         ];
         // d/dφ_h of the harmonic h.
-        let mut dh = [zero::<S>(); 6];
+        let mut dh = [0.0; 6];
         for h in 0..6 {
             dh[h] = sw[h] * a.ch[h] - cw[h] * a.sh[h];
         }
-        let mut g4 = zero::<S>();
-        let mut g5 = zero::<S>();
+        let mut g4 = 0.0;
+        let mut g5 = 0.0;
         for h in 0..6 {
-            g4 += dh[h] * N4[h];
-            g5 += dh[h] * N5[h];
+            g4 += N4[h] * dh[h];
+            g5 += N5[h] * dh[h];
         }
-        V4::new(zero(), g2, g4, g5)
+        Vec4::new(0.0, g2, g4, g5)
     }
 
     /// C(q, q̇) q̇ = Ṁ q̇ − ½ ∇_q(q̇ᵀ M q̇).
     #[inline(always)]
-    fn coriolis_qd<S: Real>(&self, a: &Angles<S>, b: &Block<S>, qd: &V4<S>) -> V4<S> {
+    fn coriolis_qd(&self, a: &Angles, b: &Block, qd: &Vec4) -> Vec4 {
         let mdot = self.rate(a, b, qd);
-        mdot.mul_vec(qd) - scale(self.bilinear_gradient(a, b, qd, qd), 0.5)
+        mdot.mul_vec(qd) - 0.5 * self.bilinear_gradient(a, b, qd, qd)
     }
 
     /// C(q, q̇) v = ½ (Ṁ v + M'_v q̇ − ∇_q(vᵀ M q̇)).
     #[inline(always)]
-    fn coriolis_v<S: Real>(&self, a: &Angles<S>, b: &Block<S>, qd: &V4<S>, v: &V4<S>) -> V4<S> {
+    fn coriolis_v(&self, a: &Angles, b: &Block, qd: &Vec4, v: &Vec4) -> Vec4 {
         let mdot_v = self.rate(a, b, qd).mul_vec(v);
         let mv_qd = self.rate(a, b, v).mul_vec(qd);
-        scale(mdot_v + mv_qd - self.bilinear_gradient(a, b, v, qd), 0.5)
+        0.5 * (mdot_v + mv_qd - self.bilinear_gradient(a, b, v, qd))
     }
 
     #[inline(always)]
-    fn gravity_at<S: Real>(&self, s4: S, c4: S, s45: S, c45: S) -> V4<S> {
-        let g4 = s45 * -self.ga - c45 * self.gb;
-        let g3 = g4 - c4 * self.gc - s4 * self.gd;
-        V4::new(zero(), zero(), g3, g4)
+    fn gravity_at(&self, s4: f64, c4: f64, s45: f64, c45: f64) -> Vec4 {
+        let g4 = -self.ga * s45 - self.gb * c45;
+        let g3 = g4 - self.gc * c4 - self.gd * s4;
+        Vec4::new(0.0, 0.0, g3, g4)
     }
 
     /// M(q) of Appendix A (repaired) plus the armature; equals [`crate::mass_matrix`].
     #[inline]
     pub fn mass_matrix(&self, t: &Trig) -> Mat4 {
         let a = Angles::from_trig(t);
-        self.assemble(&a, &self.block::<f64, true>(&a.sh, &a.ch)).to_mat4()
+        self.assemble(&a, &self.block::<true>(&a.sh, &a.ch)).to_mat4()
     }
 
     /// Ṁ(q, q̇) = Σ_i (∂M/∂q_i) q̇_i; equals [`crate::mass_matrix_dot`].
     pub fn mass_matrix_dot(&self, t: &Trig, qd: &Vec4) -> Mat4 {
         let a = Angles::from_trig(t);
-        let b = self.block::<f64, true>(&a.sh, &a.ch);
+        let b = self.block::<true>(&a.sh, &a.ch);
         self.rate(&a, &b, qd).to_mat4()
     }
 
@@ -548,7 +536,7 @@ impl Dynamics {
     #[inline]
     pub fn coriolis_vector(&self, t: &Trig, qd: &Vec4) -> Vec4 {
         let a = Angles::from_trig(t);
-        let b = self.block::<f64, true>(&a.sh, &a.ch);
+        let b = self.block::<true>(&a.sh, &a.ch);
         self.coriolis_qd(&a, &b, qd)
     }
 
@@ -557,7 +545,7 @@ impl Dynamics {
     #[inline]
     pub fn coriolis_times(&self, t: &Trig, qd: &Vec4, v: &Vec4) -> Vec4 {
         let a = Angles::from_trig(t);
-        let b = self.block::<f64, true>(&a.sh, &a.ch);
+        let b = self.block::<true>(&a.sh, &a.ch);
         self.coriolis_v(&a, &b, qd, v)
     }
 
@@ -565,7 +553,7 @@ impl Dynamics {
     /// [`crate::coriolis_matrix`]. Prefer [`Dynamics::coriolis_times`] for one product.
     pub fn coriolis_matrix(&self, t: &Trig, qd: &Vec4) -> Mat4 {
         let a = Angles::from_trig(t);
-        let b = self.block::<f64, true>(&a.sh, &a.ch);
+        let b = self.block::<true>(&a.sh, &a.ch);
         let mut c = Mat4::zeros();
         for j in 0..4 {
             let e = Vec4::from_fn(|i, _| if i == j { 1.0 } else { 0.0 });
@@ -582,15 +570,13 @@ impl Dynamics {
 
     /// f(q̇) of eq. 2.3 (R9, R10) with [`tanh_exp_form`]; equals [`crate::friction()`] to ~1 ulp
     /// of the friction scale.
-    ///
-    /// Generic over the scalar (e.g. [`crate::Dual`] velocities for ∂f/∂q̇).
     #[inline]
-    pub fn friction<S: Real>(&self, qd: &V4<S>) -> V4<S> {
-        V4::from_fn(|j, _| {
+    pub fn friction(&self, qd: &Vec4) -> Vec4 {
+        Vec4::from_fn(|j, _| {
             let v = qd[j];
-            v * self.bv[j]
-                + tanh_exp_form(v * self.w1[j]) * self.bf1[j]
-                + tanh_exp_form(v * self.w2[j]) * self.bf2[j]
+            self.bv[j] * v
+                + self.bf1[j] * tanh_exp_form(self.w1[j] * v)
+                + self.bf2[j] * tanh_exp_form(self.w2[j] * v)
         })
     }
 
@@ -609,7 +595,7 @@ impl Dynamics {
     /// M, C q̇, g and f at one state (as [`crate::terms`]).
     pub fn terms(&self, q: &Vec4, qd: &Vec4) -> Terms {
         let a = Angles::new(q);
-        let b = self.block::<f64, true>(&a.sh, &a.ch);
+        let b = self.block::<true>(&a.sh, &a.ch);
         Terms {
             m: self.assemble(&a, &b).to_mat4(),
             c_qd: self.coriolis_qd(&a, &b, qd),
@@ -624,20 +610,17 @@ impl Dynamics {
     #[inline]
     pub fn inverse_terms(&self, t: &Trig, qd: &Vec4, acc: &Vec4, v: &Vec4) -> (Vec4, Vec4) {
         let a = Angles::from_trig(t);
-        let b = self.block::<f64, true>(&a.sh, &a.ch);
+        let b = self.block::<true>(&a.sh, &a.ch);
         let m = self.assemble(&a, &b);
         let ff = m.mul_vec(acc) + self.coriolis_v(&a, &b, qd, v);
         (ff, self.gravity(t))
     }
 
     /// τ = M(q) q̈ + C(q, q̇) q̇ + g(q) + f(q̇) (eq. 2.2); equals [`crate::inverse_dynamics`].
-    ///
-    /// Generic over the scalar: over [`crate::Dual`] it gives the exact derivatives of τ, e.g.
-    /// ∂τ/∂(q, q̇) at a fixed q̈.
     #[inline]
-    pub fn inverse_dynamics<S: Real>(&self, q: &V4<S>, qd: &V4<S>, qdd: &V4<S>) -> V4<S> {
+    pub fn inverse_dynamics(&self, q: &Vec4, qd: &Vec4, qdd: &Vec4) -> Vec4 {
         let a = Angles::new(q);
-        let b = self.block::<S, true>(&a.sh, &a.ch);
+        let b = self.block::<true>(&a.sh, &a.ch);
         self.assemble(&a, &b).mul_vec(qdd)
             + self.coriolis_qd(&a, &b, qd)
             + self.gravity_at(a.sh[1], a.ch[1], a.sh[2], a.ch[2])
@@ -668,7 +651,13 @@ impl Dynamics {
         if !self.finite {
             return Err(DynamicsError::NonFinite { quantity: "parameters" });
         }
-        let (m, rhs) = self.mass_and_rhs(q, qd, tau);
+        let a = Angles::new(q);
+        let b = self.block::<true>(&a.sh, &a.ch);
+        let m = self.assemble(&a, &b);
+        let rhs = tau
+            - self.coriolis_qd(&a, &b, qd)
+            - self.gravity_at(a.sh[1], a.ch[1], a.sh[2], a.ch[2])
+            - self.friction(qd);
         let Some(factor) = m.ldlt() else {
             return Err(not_positive_definite(&m, q));
         };
@@ -680,57 +669,12 @@ impl Dynamics {
         }
     }
 
-    /// M(q) and τ − C(q, q̇) q̇ − g(q) − f(q̇): the two sides of eq. 2.2 before the solve.
-    #[inline(always)]
-    fn mass_and_rhs<S: Real>(&self, q: &V4<S>, qd: &V4<S>, tau: &V4<S>) -> (Sym4<S>, V4<S>) {
-        let a = Angles::new(q);
-        let b = self.block::<S, true>(&a.sh, &a.ch);
-        let m = self.assemble(&a, &b);
-        let rhs = tau
-            - self.coriolis_qd(&a, &b, qd)
-            - self.gravity_at(a.sh[1], a.ch[1], a.sh[2], a.ch[2])
-            - self.friction(qd);
-        (m, rhs)
-    }
-
-    /// [`Dynamics::forward_dynamics_factored`] over any [`Real`] scalar: over
-    /// [`crate::Dual`] the accelerations carry their exact derivatives along the seeded
-    /// directions of q, q̇ and τ (forward-mode automatic differentiation through M, C q̇, g,
-    /// f and the LDLᵀ solve), and the factor carries those of M. The values are the `f64`
-    /// evaluation bit for bit; the errors are those of the `f64` path, decided on the
-    /// values (the derivatives are not checked: the caller knows what they are).
-    pub fn forward_dynamics_real<S: Real>(
-        &self,
-        q: &V4<S>,
-        qd: &V4<S>,
-        tau: &V4<S>,
-    ) -> Result<(V4<S>, MassFactor<S>), DynamicsError> {
-        let values = |v: &V4<S>| v.map(Real::re);
-        let (q_re, qd_re, tau_re) = (values(q), values(qd), values(tau));
-        check_finite(&q_re, "q")?;
-        check_finite(&qd_re, "qd")?;
-        check_finite(&tau_re, "tau")?;
-        if !self.finite {
-            return Err(DynamicsError::NonFinite { quantity: "parameters" });
-        }
-        let (m, rhs) = self.mass_and_rhs(q, qd, tau);
-        let Some(factor) = m.ldlt() else {
-            let m_re = Sym4 { a: m.a.map(Real::re) };
-            return Err(not_positive_definite(&m_re, &q_re));
-        };
-        let qdd = factor.solve(&rhs);
-        if !all_finite(&values(&qdd)) {
-            return Err(DynamicsError::NonFinite { quantity: "accelerations" });
-        }
-        Ok((qdd, factor))
-    }
-
     /// ∇_q(uᵀ M(q) w) (component 0, ∂/∂q1, is zero), e.g. ∂K/∂q = ½ ∇_q(q̇ᵀ M q̇) for the
     /// kinetic energy, or ∂λ/∂q = ∇_q(vᵀ M v) for a simple eigenvalue λ of M with unit
     /// eigenvector v.
     pub fn bilinear_gradient_at(&self, t: &Trig, u: &Vec4, w: &Vec4) -> Vec4 {
         let a = Angles::from_trig(t);
-        let b = self.block::<f64, true>(&a.sh, &a.ch);
+        let b = self.block::<true>(&a.sh, &a.ch);
         self.bilinear_gradient(&a, &b, u, w)
     }
 
@@ -741,13 +685,13 @@ impl Dynamics {
     /// model: it crosses zero where M(q) loses positive definiteness.
     pub fn smallest_pivot(&self, q: &Vec4) -> f64 {
         let a = Angles::new(q);
-        self.assemble(&a, &self.block::<f64, true>(&a.sh, &a.ch)).smallest_pivot()
+        self.assemble(&a, &self.block::<true>(&a.sh, &a.ch)).smallest_pivot()
     }
 
     /// The factorisation of M(q) alone (e.g. to apply M⁻¹ to several right-hand sides).
     pub fn mass_factor(&self, q: &Vec4) -> Result<MassFactor, DynamicsError> {
         let a = Angles::new(q);
-        let m = self.assemble(&a, &self.block::<f64, true>(&a.sh, &a.ch));
+        let m = self.assemble(&a, &self.block::<true>(&a.sh, &a.ch));
         m.ldlt().ok_or_else(|| not_positive_definite(&m, q))
     }
 }
@@ -761,16 +705,22 @@ fn not_positive_definite(m: &Sym4, q: &Vec4) -> DynamicsError {
     }
 }
 
+/// [`DynamicsError::NotPositiveDefinite`] for the upper triangle `a` of M at `q`.
+#[cold]
+pub(super) fn not_positive_definite_upper(a: [f64; 10], q: &Vec4) -> DynamicsError {
+    not_positive_definite(&Sym4 { a }, q)
+}
+
 /// x − x is 0 for finite x and NaN otherwise; the sum is 0 exactly when all four are finite.
 // `x - x` is the deliberate branch-free finiteness test described above, not a typo.
 #[allow(clippy::eq_op)]
 #[inline(always)]
-fn all_finite(v: &Vec4) -> bool {
+pub(super) fn all_finite(v: &Vec4) -> bool {
     (v[0] - v[0]) + (v[1] - v[1]) + (v[2] - v[2]) + (v[3] - v[3]) == 0.0
 }
 
 #[inline(always)]
-fn check_finite(v: &Vec4, quantity: &'static str) -> Result<(), DynamicsError> {
+pub(super) fn check_finite(v: &Vec4, quantity: &'static str) -> Result<(), DynamicsError> {
     if all_finite(v) { Ok(()) } else { Err(DynamicsError::NonFinite { quantity }) }
 }
 

@@ -22,6 +22,7 @@
 //! `tests/fast_dynamics.rs` check that both paths agree to rounding.
 
 mod fast;
+mod generic;
 mod mass;
 
 pub use fast::{Dynamics, MassFactor, tanh_exp_form};
