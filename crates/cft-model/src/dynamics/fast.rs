@@ -26,10 +26,15 @@
 //! - M q̈ = rhs by a hand-written 4×4 LDLᵀ factorisation ([`MassFactor`]); a non-positive pivot
 //!   is reported as [`DynamicsError::NotPositiveDefinite`] with the smallest eigenvalue.
 //!
+//! The same evaluation over any [`crate::Real`] scalar (e.g. [`crate::Dual`] numbers, for
+//! exact derivatives by forward-mode automatic differentiation) is module `generic`:
+//! [`Dynamics::forward_dynamics_real`], [`Dynamics::inverse_dynamics_real`].
+//!
 //! Fixed-size values only; nothing allocates.
 
 use super::mass::InertiaSeries;
 use super::{DynamicsError, Terms, smallest_eigenvalue};
+use crate::dual::Real;
 use crate::parameters::{GRAVITY, L4, L5, L6, Parameters};
 use crate::{Mat4, Regressor, Trig, Vec4};
 
@@ -120,15 +125,76 @@ impl Sym4 {
     }
 }
 
+impl Sym4 {
+    /// The smallest pivot of the LDLᵀ factorisation, by the arithmetic of [`Sym4::ldlt`]:
+    /// the first pivot that is not > 0 if there is one (the later ones do not exist), the
+    /// smallest of the four otherwise. So it is > 0 exactly when `ldlt` succeeds.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    fn smallest_pivot(&self) -> f64 {
+        let a = &self.a;
+        let d0 = a[0];
+        if !(d0 > 0.0) {
+            return d0;
+        }
+        let i0 = 1.0 / d0;
+        let (l10, l20, l30) = (a[1] * i0, a[2] * i0, a[3] * i0);
+        let d1 = a[4] - l10 * a[1];
+        if !(d1 > 0.0) {
+            return d1;
+        }
+        let i1 = 1.0 / d1;
+        let t21 = a[5] - l20 * a[1];
+        let t31 = a[6] - l30 * a[1];
+        let (l21, l31) = (t21 * i1, t31 * i1);
+        let d2 = a[7] - l20 * a[2] - l21 * t21;
+        if !(d2 > 0.0) {
+            return d2;
+        }
+        let i2 = 1.0 / d2;
+        let t32 = a[8] - l30 * a[2] - l31 * t21;
+        let l32 = t32 * i2;
+        let d3 = a[9] - l30 * a[3] - l31 * t31 - l32 * t32;
+        d0.min(d1).min(d2).min(d3)
+    }
+}
+
 /// The factorisation M(q) = L D Lᵀ of a positive definite mass matrix (L unit lower
 /// triangular, D diagonal > 0), as returned by [`Dynamics::forward_dynamics_factored`]: keeps
 /// M(q)⁻¹ at hand, e.g. for an integrator that only changes τ (M⁻¹ Δτ for 32 flops).
+/// Over [`crate::Dual`] scalars (from [`Dynamics::forward_dynamics_real`]) it carries the
+/// derivatives of the factor.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MassFactor {
+pub struct MassFactor<S = f64> {
     /// Strict lower triangle of L, row by row: l10, l20, l21, l30, l31, l32.
-    l: [f64; 6],
+    l: [S; 6],
     /// 1 / D_ii.
-    inv_d: [f64; 4],
+    inv_d: [S; 4],
+}
+
+impl<S: Real> MassFactor<S> {
+    /// The factor from the strict lower triangle of L (row by row) and 1 / D_ii.
+    #[inline(always)]
+    pub(super) fn from_parts(l: [S; 6], inv_d: [S; 4]) -> Self {
+        MassFactor { l, inv_d }
+    }
+
+    /// The strict lower triangle of L, row by row.
+    #[inline(always)]
+    pub(super) fn lower(&self) -> [S; 6] {
+        self.l
+    }
+
+    /// 1 / D_ii.
+    #[inline(always)]
+    pub(super) fn inverse_pivots(&self) -> [S; 4] {
+        self.inv_d
+    }
+
+    /// The values of the factor (for a factor over [`crate::Dual`]: the `f64` factor of the
+    /// same M, bit for bit).
+    pub fn value(&self) -> MassFactor {
+        MassFactor { l: self.l.map(Real::re), inv_d: self.inv_d.map(Real::re) }
+    }
 }
 
 impl MassFactor {
@@ -235,20 +301,20 @@ const N5: [f64; 6] = [1.0, 0.0, 1.0, 0.0, 1.0, 2.0];
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dynamics {
     /// Series of M with the armature added to the constant terms of the diagonal.
-    s: InertiaSeries,
+    pub(super) s: InertiaSeries,
     /// g4 = −ga sin(q4+q5) − gb cos(q4+q5); g3 = g4 − gc cos q4 − gd sin q4.
-    ga: f64,
-    gb: f64,
-    gc: f64,
-    gd: f64,
+    pub(super) ga: f64,
+    pub(super) gb: f64,
+    pub(super) gc: f64,
+    pub(super) gd: f64,
     /// B_v, B_f1, B_f2, w_1, w_2 per joint (θ13..θ32).
-    bv: [f64; 4],
-    bf1: [f64; 4],
-    bf2: [f64; 4],
-    w1: [f64; 4],
-    w2: [f64; 4],
+    pub(super) bv: [f64; 4],
+    pub(super) bf1: [f64; 4],
+    pub(super) bf2: [f64; 4],
+    pub(super) w1: [f64; 4],
+    pub(super) w2: [f64; 4],
     /// Every θ and armature value is finite.
-    finite: bool,
+    pub(super) finite: bool,
 }
 
 impl Dynamics {
@@ -603,6 +669,25 @@ impl Dynamics {
         }
     }
 
+    /// ∇_q(uᵀ M(q) w) (component 0, ∂/∂q1, is zero), e.g. ∂K/∂q = ½ ∇_q(q̇ᵀ M q̇) for the
+    /// kinetic energy, or ∂λ/∂q = ∇_q(vᵀ M v) for a simple eigenvalue λ of M with unit
+    /// eigenvector v.
+    pub fn bilinear_gradient_at(&self, t: &Trig, u: &Vec4, w: &Vec4) -> Vec4 {
+        let a = Angles::from_trig(t);
+        let b = self.block::<true>(&a.sh, &a.ch);
+        self.bilinear_gradient(&a, &b, u, w)
+    }
+
+    /// The smallest pivot of the LDLᵀ factorisation of M(q) (mixed units: kg for q1,
+    /// kg·m² for the rotations), continuous in q while M(q) is positive definite: > 0
+    /// exactly when [`Dynamics::forward_dynamics`] factors M(q) (the same arithmetic), and
+    /// otherwise the first pivot that is not > 0. An event indicator for leaving the valid
+    /// model: it crosses zero where M(q) loses positive definiteness.
+    pub fn smallest_pivot(&self, q: &Vec4) -> f64 {
+        let a = Angles::new(q);
+        self.assemble(&a, &self.block::<true>(&a.sh, &a.ch)).smallest_pivot()
+    }
+
     /// The factorisation of M(q) alone (e.g. to apply M⁻¹ to several right-hand sides).
     pub fn mass_factor(&self, q: &Vec4) -> Result<MassFactor, DynamicsError> {
         let a = Angles::new(q);
@@ -620,16 +705,22 @@ fn not_positive_definite(m: &Sym4, q: &Vec4) -> DynamicsError {
     }
 }
 
+/// [`DynamicsError::NotPositiveDefinite`] for the upper triangle `a` of M at `q`.
+#[cold]
+pub(super) fn not_positive_definite_upper(a: [f64; 10], q: &Vec4) -> DynamicsError {
+    not_positive_definite(&Sym4 { a }, q)
+}
+
 /// x − x is 0 for finite x and NaN otherwise; the sum is 0 exactly when all four are finite.
 // `x - x` is the deliberate branch-free finiteness test described above, not a typo.
 #[allow(clippy::eq_op)]
 #[inline(always)]
-fn all_finite(v: &Vec4) -> bool {
+pub(super) fn all_finite(v: &Vec4) -> bool {
     (v[0] - v[0]) + (v[1] - v[1]) + (v[2] - v[2]) + (v[3] - v[3]) == 0.0
 }
 
 #[inline(always)]
-fn check_finite(v: &Vec4, quantity: &'static str) -> Result<(), DynamicsError> {
+pub(super) fn check_finite(v: &Vec4, quantity: &'static str) -> Result<(), DynamicsError> {
     if all_finite(v) { Ok(()) } else { Err(DynamicsError::NonFinite { quantity }) }
 }
 
