@@ -16,7 +16,7 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     let id = std::env::var("CFT_FUZZ_FMU").unwrap_or_else(|_| "cft_plant".to_string());
-    let case = fmu_tests::cases3::case3(&id);
+    let case = fmu_tests::cases::case(fmu_tests::cases::fmi3::CASES, &id);
     if let Err(violation) = fmu_tests::fuzz3::run_bytes3(case.fmu(), case, data) {
         panic!("{id} (FMI 3.0): {violation}");
     }

@@ -15,15 +15,16 @@
 
 use std::sync::OnceLock;
 
-use fmu_tests::cases::PLANT;
-use fmu_tests::fmu::Fmu;
+use fmu_tests::cases::fmi2::PLANT;
+use fmu_tests::fmi2::Fmi2;
+use fmu_tests::fmu::{Fmi, Fmu};
 use libfuzzer_sys::fuzz_target;
 
-fn fmu() -> &'static Fmu {
-    static FMU: OnceLock<Fmu> = OnceLock::new();
+fn fmu() -> &'static Fmu<Fmi2> {
+    static FMU: OnceLock<Fmu<Fmi2>> = OnceLock::new();
     FMU.get_or_init(|| {
-        let archive = fmu_tests::fmu_path(PLANT.id);
-        Fmu::linked(&archive, fmu_tests::linked_api!(fmu_plant))
+        let archive = Fmi2::path(PLANT.id);
+        Fmu::linked(&archive, fmu_tests::linked_api!(fmi2, fmu_plant))
             .unwrap_or_else(|e| panic!("{}: {e}", PLANT.id))
     })
 }

@@ -14,21 +14,22 @@
 
 use std::sync::OnceLock;
 
-use fmu_tests::cases3::PLANT3;
-use fmu_tests::fmu3::Fmu3;
+use fmu_tests::cases::fmi3::PLANT;
+use fmu_tests::fmi3::Fmi3;
+use fmu_tests::fmu::{Fmi, Fmu};
 use libfuzzer_sys::fuzz_target;
 
-fn fmu() -> &'static Fmu3 {
-    static FMU: OnceLock<Fmu3> = OnceLock::new();
+fn fmu() -> &'static Fmu<Fmi3> {
+    static FMU: OnceLock<Fmu<Fmi3>> = OnceLock::new();
     FMU.get_or_init(|| {
-        let archive = fmu_tests::fmu3::fmu3_path(PLANT3.id);
-        Fmu3::linked(&archive, fmu_tests::linked_api3!(fmu_plant3))
-            .unwrap_or_else(|e| panic!("{}: {e}", PLANT3.id))
+        let archive = Fmi3::path(PLANT.id);
+        Fmu::linked(&archive, fmu_tests::linked_api!(fmi3, fmu_plant3))
+            .unwrap_or_else(|e| panic!("{}: {e}", PLANT.id))
     })
 }
 
 fuzz_target!(|data: &[u8]| {
-    if let Err(violation) = fmu_tests::fuzz3::run_bytes3(fmu(), &PLANT3, data) {
-        panic!("{} (FMI 3.0): {violation}", PLANT3.id);
+    if let Err(violation) = fmu_tests::fuzz3::run_bytes3(fmu(), &PLANT, data) {
+        panic!("{} (FMI 3.0): {violation}", PLANT.id);
     }
 });

@@ -1,29 +1,33 @@
-//! The FMUs under test and how a test drives each one: [`CASES`] is the one list the
-//! generic tests (fuzzing, threads, rollback, memory) iterate over, so covering another FMU
-//! is one line there.
+//! The FMUs under test and how a test drives each one, per FMI version: `CASES` of
+//! [`fmi2`] and of [`fmi3`] are the lists the generic tests (fuzzing, threads, rollback,
+//! memory) iterate over, so covering another FMU is one line there. The two versions drive
+//! the same models with the same settings; FMI 3.0 through its array variables (`tau` is one
+//! variable of four elements).
 //!
 //! A [`Case`] says how to give instance `k` of a group its own parameters and how to set
 //! its inputs before step `n`, using only variable names of the packaged
 //! modelDescription.xml.
 
+use crate::fmu::Fmi;
 use crate::instance::Instance;
 
-/// How the tests drive one FMU.
-pub struct Case {
-    /// The model identifier: the archive is `<id>.fmu` in [`crate::fmu_dir`].
+/// How the tests drive one FMU of version `V`.
+pub struct Case<V: Fmi> {
+    /// The model identifier: the archive is `<id>.fmu` in the version's folder
+    /// ([`Fmi::path`]).
     pub id: &'static str,
-    /// Settings whose value bounds the work of one fmi2DoStep, with the largest value the
+    /// Settings whose value bounds the work of one step, with the largest value the
     /// fuzzer gives them (a master that asks a plant for 2^31 internal steps per
     /// communication step gets them: that is a request, not an attack).
     pub work_caps: &'static [(&'static str, f64)],
     /// How many random sequences the CI fuzz test runs (sized to the FMU's cost per call).
     pub fuzz_sequences: u64,
     /// Gives instance `k` its own parameters; called in initialization mode.
-    pub configure: fn(&Instance, usize),
+    pub configure: fn(&Instance<V>, usize),
     /// Sets the inputs of instance `k` before step `n`.
-    pub inputs: fn(&Instance, usize, usize),
+    pub inputs: fn(&Instance<V>, usize, usize),
     /// For a plant: a PD law that holds it at its start for long runs
-    /// ([`crate::workload::StepLoop`]); without it a plant falls under gravity.
+    /// ([`crate::workload::StepLoop`], FMI 2.0); without it a plant falls under gravity.
     pub hold: Option<Hold>,
 }
 
@@ -36,19 +40,11 @@ pub struct Hold {
     pub kd: [f64; 4],
 }
 
-impl Case {
+impl<V: Fmi> Case<V> {
     /// The loaded FMU (panics with instructions if its archive is missing).
     #[track_caller]
-    pub fn fmu(&self) -> &'static crate::fmu::Fmu {
-        crate::fmu::load(self.id)
-    }
-
-    /// Instance `k`: instantiated, configured, initialized at t = 0.
-    #[track_caller]
-    pub fn start(&self, k: usize) -> Instance {
-        let inst = Instance::create(self.fmu(), &format!("{}{k}", self.id));
-        inst.initialize_with(0.0, |i| (self.configure)(i, k));
-        inst
+    pub fn fmu(&self) -> &'static crate::fmu::Fmu<V> {
+        crate::fmu::load::<V>(self.id)
     }
 
     /// The communication step size of the modelDescription's DefaultExperiment.
@@ -57,80 +53,171 @@ impl Case {
     }
 }
 
-/// The plant: instance k is robot 1 + k mod 2, with encoder noise of its own seed, driven
-/// by small torques that differ per instance.
-pub const PLANT: Case = Case {
-    id: "cft_plant",
-    work_caps: &[("max_substeps", 2000.0)],
-    fuzz_sequences: 3000,
-    configure: |i, k| {
-        i.set_integer("robot", 1 + (k % 2) as i32);
-        i.set_integer("noise_seed", 1 + k as i32);
-        for j in 1..=4 {
-            i.set_real(&format!("noise_std[{j}]"), 1e-5);
-        }
-    },
-    inputs: |i, k, n| {
-        let amplitude = [20.0, 5.0, 5.0, 2.0];
-        let vrs: Vec<u32> = (1..=4).map(|j| i.vr(&format!("tau[{j}]"))).collect();
-        let tau: Vec<f64> = (0..4)
-            .map(|j| {
-                amplitude[j]
-                    * (1.0 + 0.1 * k as f64)
-                    * (0.02 * n as f64 + k as f64 + j as f64).sin()
-            })
-            .collect();
-        assert!(i.set_reals(&vrs, &tau) <= fmi2_slave::ffi::fmi2Warning, "{:?}", i.log().all());
-    },
-    // The PD gains of eqs. 4.3 and 4.4.
-    hold: Some(Hold {
-        input: "tau",
-        position: "q",
-        velocity: "qd",
-        kp: [1000.0, 1000.0, 12000.0, 12000.0],
-        kd: [60.0, 30.0, 300.0, 300.0],
-    }),
-};
-
-/// The controller: instance k is robot 1 + k mod 2 with the weight k = 0.1·k, fed positions
-/// that wobble around the start by an instance-dependent phase.
-pub const CONTROLLER: Case = Case {
-    id: "cft_controller",
-    work_caps: &[],
-    // fmi2Instantiate, fmi2Reset and fmi2EnterInitializationMode each validate the
-    // configuration, sampling the desired trajectory at 2000 points: fewer, equally long
-    // sequences.
-    fuzz_sequences: 600,
-    configure: |i, k| {
-        i.set_integer("robot", 1 + (k % 2) as i32);
-        i.set_real("k", 0.1 * k as f64);
-    },
-    inputs: |i, k, n| {
-        let md = &i.fmu.md;
-        let mut vrs = Vec::with_capacity(8);
-        let mut values = Vec::with_capacity(8);
-        for (base, shift) in [("q", 0.0), ("q_other", 1.0)] {
-            for j in 1..=4 {
-                let var = md.var(&format!("{base}[{j}]"));
-                let q0 = var.start_number().unwrap_or(0.0);
-                let phase = 0.01 * n as f64 + k as f64 + j as f64 + shift;
-                vrs.push(var.vr);
-                values.push(q0 + 1e-3 * phase.sin());
+/// Instance `k`: instantiated, configured, initialized at t = 0 (the versions initialize
+/// differently, see [`Instance::initialize_with`]).
+macro_rules! start {
+    ($version:ty) => {
+        impl Case<$version> {
+            /// Instance `k`: instantiated, configured, initialized at t = 0.
+            #[track_caller]
+            pub fn start(&self, k: usize) -> Instance<$version> {
+                let inst = Instance::create(self.fmu(), &format!("{}{k}", self.id));
+                inst.initialize_with(0.0, |i| (self.configure)(i, k));
+                inst
             }
         }
-        assert!(i.set_reals(&vrs, &values) <= fmi2_slave::ffi::fmi2Warning, "{:?}", i.log().all());
-    },
-    hold: None,
-};
+    };
+}
+start!(crate::fmi2::Fmi2);
+start!(crate::fmi3::Fmi3);
 
-/// Every FMU the generic tests cover.
-pub const CASES: &[&Case] = &[&PLANT, &CONTROLLER];
-
-/// The case of `id`.
+/// The case of `id` among `cases`.
 #[track_caller]
-pub fn case(id: &str) -> &'static Case {
-    [&PLANT, &CONTROLLER]
-        .into_iter()
+pub fn case<V: Fmi>(cases: &[&'static Case<V>], id: &str) -> &'static Case<V> {
+    cases
+        .iter()
+        .copied()
         .find(|c| c.id == id)
-        .unwrap_or_else(|| panic!("no test case for {id:?}"))
+        .unwrap_or_else(|| panic!("no {} test case for {id:?}", V::NAME))
+}
+
+/// The FMI 2.0 FMUs.
+pub mod fmi2 {
+    use super::{Case, Hold};
+    use crate::fmi2::Fmi2;
+    use crate::fmu::Fmi;
+
+    /// The plant: instance k is robot 1 + k mod 2, with encoder noise of its own seed, driven
+    /// by small torques that differ per instance.
+    pub const PLANT: Case<Fmi2> = Case {
+        id: "cft_plant",
+        work_caps: &[("max_substeps", 2000.0)],
+        fuzz_sequences: 3000,
+        configure: |i, k| {
+            i.set_integer("robot", 1 + (k % 2) as i32);
+            i.set_integer("noise_seed", 1 + k as i32);
+            for j in 1..=4 {
+                i.set_real(&format!("noise_std[{j}]"), 1e-5);
+            }
+        },
+        inputs: |i, k, n| {
+            let amplitude = [20.0, 5.0, 5.0, 2.0];
+            let vrs: Vec<u32> = (1..=4).map(|j| i.vr(&format!("tau[{j}]"))).collect();
+            let tau: Vec<f64> = (0..4)
+                .map(|j| {
+                    amplitude[j]
+                        * (1.0 + 0.1 * k as f64)
+                        * (0.02 * n as f64 + k as f64 + j as f64).sin()
+                })
+                .collect();
+            assert!(i.set_reals(&vrs, &tau) <= Fmi2::WARNING, "{:?}", i.log().all());
+        },
+        // The PD gains of eqs. 4.3 and 4.4.
+        hold: Some(Hold {
+            input: "tau",
+            position: "q",
+            velocity: "qd",
+            kp: [1000.0, 1000.0, 12000.0, 12000.0],
+            kd: [60.0, 30.0, 300.0, 300.0],
+        }),
+    };
+
+    /// The controller: instance k is robot 1 + k mod 2 with the weight k = 0.1·k, fed positions
+    /// that wobble around the start by an instance-dependent phase.
+    pub const CONTROLLER: Case<Fmi2> = Case {
+        id: "cft_controller",
+        work_caps: &[],
+        // fmi2Instantiate, fmi2Reset and fmi2EnterInitializationMode each validate the
+        // configuration, sampling the desired trajectory at 2000 points: fewer, equally long
+        // sequences.
+        fuzz_sequences: 600,
+        configure: |i, k| {
+            i.set_integer("robot", 1 + (k % 2) as i32);
+            i.set_real("k", 0.1 * k as f64);
+        },
+        inputs: |i, k, n| {
+            let md = &i.fmu.md;
+            let mut vrs = Vec::with_capacity(8);
+            let mut values = Vec::with_capacity(8);
+            for (base, shift) in [("q", 0.0), ("q_other", 1.0)] {
+                for j in 1..=4 {
+                    let var = md.var(&format!("{base}[{j}]"));
+                    let q0 = var.start_number(0).unwrap_or(0.0);
+                    let phase = 0.01 * n as f64 + k as f64 + j as f64 + shift;
+                    vrs.push(var.vr);
+                    values.push(q0 + 1e-3 * phase.sin());
+                }
+            }
+            assert!(i.set_reals(&vrs, &values) <= Fmi2::WARNING, "{:?}", i.log().all());
+        },
+        hold: None,
+    };
+
+    /// Every FMI 2.0 FMU the generic tests cover.
+    pub const CASES: &[&Case<Fmi2>] = &[&PLANT, &CONTROLLER];
+}
+
+/// The FMI 3.0 FMUs.
+pub mod fmi3 {
+    use super::Case;
+    use crate::fmi3::Fmi3;
+    use crate::fmu::Fmi;
+
+    /// The plant: instance k is robot 1 + k mod 2, with encoder noise of its own seed, driven
+    /// by small torques that differ per instance (as [`super::fmi2::PLANT`]).
+    pub const PLANT: Case<Fmi3> = Case {
+        id: "cft_plant",
+        work_caps: &[("max_substeps", 2000.0)],
+        fuzz_sequences: 5000,
+        configure: |i, k| {
+            i.set_int32_ok("robot", 1 + (k % 2) as i32);
+            i.set_int32_ok("noise_seed", 1 + k as i32);
+            i.set_float64_ok("noise_std", &[1e-5; 4]);
+        },
+        inputs: |i, k, n| {
+            let amplitude = [20.0, 5.0, 5.0, 2.0];
+            let tau: Vec<f64> = (0..4)
+                .map(|j| {
+                    amplitude[j]
+                        * (1.0 + 0.1 * k as f64)
+                        * (0.02 * n as f64 + k as f64 + j as f64).sin()
+                })
+                .collect();
+            let s = i.set_float64(&[i.vr("tau")], &tau);
+            assert!(s <= Fmi3::WARNING, "{:?}", i.log().all());
+        },
+        hold: None,
+    };
+
+    /// The controller: instance k is robot 1 + k mod 2 with the weight k = 0.1·k, fed positions
+    /// that wobble around the start by an instance-dependent phase.
+    pub const CONTROLLER: Case<Fmi3> = Case {
+        id: "cft_controller",
+        work_caps: &[],
+        // Instantiation, fmi3Reset and fmi3EnterInitializationMode each sample the desired
+        // trajectory at 2000 points: fewer sequences.
+        fuzz_sequences: 800,
+        configure: |i, k| {
+            i.set_int32_ok("robot", 1 + (k % 2) as i32);
+            i.set_float64_ok("k", &[0.1 * k as f64]);
+        },
+        inputs: |i, k, n| {
+            let md = &i.fmu.md;
+            let mut values = Vec::with_capacity(8);
+            for (base, shift) in [("q", 0.0), ("q_other", 1.0)] {
+                let var = md.var(base);
+                for j in 0..4 {
+                    let q0 = var.start_number(j).unwrap_or(0.0);
+                    let phase = 0.01 * n as f64 + k as f64 + (j + 1) as f64 + shift;
+                    values.push(q0 + 1e-3 * phase.sin());
+                }
+            }
+            let s = i.set_float64(&[md.vr("q"), md.vr("q_other")], &values);
+            assert!(s <= Fmi3::WARNING, "{:?}", i.log().all());
+        },
+        hold: None,
+    };
+
+    /// Every FMI 3.0 FMU the generic tests cover.
+    pub const CASES: &[&Case<Fmi3>] = &[&PLANT, &CONTROLLER];
 }

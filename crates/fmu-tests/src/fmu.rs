@@ -1,146 +1,193 @@
-//! Loading a packaged FMU as a master does: open `<id>.fmu` (a zip archive, FMI 2.0 §2.4),
-//! read its `modelDescription.xml`, extract `binaries/linux64/<id>.so`, `dlopen` it with
-//! `libloading` and resolve the 34 fmi2 functions by their standard names.
+//! Loading a packaged FMU as a master does, for either FMI version ([`Fmi`]): open
+//! `<id>.fmu` (a zip archive, FMI 2.0 §2.4, FMI 3.0 §2.5), read its `modelDescription.xml`
+//! ([`crate::md`]), extract the version's binary (`binaries/linux64/<id>.so`,
+//! `binaries/x86_64-linux/<id>.so`), `dlopen` it with `libloading` and resolve the
+//! version's functions by their standard names ([`fmi_runtime::names`]).
+//!
+//! One library may export the functions of both versions; an [`Fmu<V>`] resolves only
+//! those of `V`, so the FMI 2.0 and the FMI 3.0 view of one binary are two loaded FMUs.
 //!
 //! What is tested is therefore exactly what ships. A missing `.fmu` is a test failure with a
 //! message saying how to build it (`scripts/test.sh` packages the FMUs before testing).
 
+use std::any::Any;
 use std::collections::HashMap;
-use std::ffi::c_char;
+use std::ffi::{CStr, c_void};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
 
-use fmi2_slave::ffi::*;
+use crate::instance::LogBook;
+use crate::md::{Element, ModelDescription};
 
-use crate::md::ModelDescription;
+/// An instance pointer of either version (`fmi2Component`, `fmi3Instance`).
+pub type Instance = *mut c_void;
+/// An FMU-state pointer of either version (`fmi2FMUstate`, `fmi3FMUState`).
+pub type State = *mut c_void;
 
-/// The fmi2 functions of one loaded library (FMI 2.0 `fmi2FunctionTypes.h`).
-#[allow(clippy::type_complexity)]
+/// The functions that FMI 2.0 and FMI 3.0 declare with the same C signature (statuses as
+/// `u32`, serialized bytes as `u8`), taken out of a version's [`Fmi::Api`].
 #[derive(Clone, Copy)]
-pub struct Api {
-    pub get_types_platform: unsafe extern "C" fn() -> *const c_char,
-    pub get_version: unsafe extern "C" fn() -> *const c_char,
-    pub set_debug_logging:
-        unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2Status,
-    pub instantiate: unsafe extern "C" fn(
-        fmi2String,
-        fmi2Type,
-        fmi2String,
-        fmi2String,
-        *const fmi2CallbackFunctions,
-        fmi2Boolean,
-        fmi2Boolean,
-    ) -> fmi2Component,
-    pub free_instance: unsafe extern "C" fn(fmi2Component),
-    pub setup_experiment: unsafe extern "C" fn(
-        fmi2Component,
-        fmi2Boolean,
-        fmi2Real,
-        fmi2Real,
-        fmi2Boolean,
-        fmi2Real,
-    ) -> fmi2Status,
-    pub enter_initialization_mode: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    pub exit_initialization_mode: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    pub terminate: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    pub reset: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    pub get_real: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2ValueReference,
-        usize,
-        *mut fmi2Real,
-    ) -> fmi2Status,
-    pub get_integer: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2ValueReference,
-        usize,
-        *mut fmi2Integer,
-    ) -> fmi2Status,
-    pub get_boolean: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2ValueReference,
-        usize,
-        *mut fmi2Boolean,
-    ) -> fmi2Status,
-    pub get_string: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2ValueReference,
-        usize,
-        *mut fmi2String,
-    ) -> fmi2Status,
-    pub set_real: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2ValueReference,
-        usize,
-        *const fmi2Real,
-    ) -> fmi2Status,
-    pub set_integer: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2ValueReference,
-        usize,
-        *const fmi2Integer,
-    ) -> fmi2Status,
-    pub set_boolean: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2ValueReference,
-        usize,
-        *const fmi2Boolean,
-    ) -> fmi2Status,
-    pub set_string: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2ValueReference,
-        usize,
-        *const fmi2String,
-    ) -> fmi2Status,
-    pub get_fmu_state: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
-    pub set_fmu_state: unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status,
-    pub free_fmu_state: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
-    pub serialized_fmu_state_size:
-        unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status,
-    pub serialize_fmu_state:
-        unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status,
-    pub de_serialize_fmu_state: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2Byte,
-        usize,
-        *mut fmi2FMUstate,
-    ) -> fmi2Status,
-    pub get_directional_derivative: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2ValueReference,
-        usize,
-        *const fmi2ValueReference,
-        usize,
-        *const fmi2Real,
-        *mut fmi2Real,
-    ) -> fmi2Status,
-    pub set_real_input_derivatives: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2ValueReference,
-        usize,
-        *const fmi2Integer,
-        *const fmi2Real,
-    ) -> fmi2Status,
-    pub get_real_output_derivatives: unsafe extern "C" fn(
-        fmi2Component,
-        *const fmi2ValueReference,
-        usize,
-        *const fmi2Integer,
-        *mut fmi2Real,
-    ) -> fmi2Status,
-    pub do_step: unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status,
-    pub cancel_step: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    pub get_status:
-        unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Status) -> fmi2Status,
-    pub get_real_status:
-        unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Real) -> fmi2Status,
-    pub get_integer_status:
-        unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Integer) -> fmi2Status,
-    pub get_boolean_status:
-        unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Boolean) -> fmi2Status,
-    pub get_string_status:
-        unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2String) -> fmi2Status,
+pub struct Common {
+    pub free_instance: unsafe extern "C" fn(Instance),
+    pub exit_initialization_mode: unsafe extern "C" fn(Instance) -> u32,
+    pub terminate: unsafe extern "C" fn(Instance) -> u32,
+    pub reset: unsafe extern "C" fn(Instance) -> u32,
+    pub get_fmu_state: unsafe extern "C" fn(Instance, *mut State) -> u32,
+    pub set_fmu_state: unsafe extern "C" fn(Instance, State) -> u32,
+    pub free_fmu_state: unsafe extern "C" fn(Instance, *mut State) -> u32,
+    pub serialized_fmu_state_size: unsafe extern "C" fn(Instance, State, *mut usize) -> u32,
+    pub serialize_fmu_state: unsafe extern "C" fn(Instance, State, *mut u8, usize) -> u32,
+    pub deserialize_fmu_state: unsafe extern "C" fn(Instance, *const u8, usize, *mut State) -> u32,
+}
+
+/// [`Common`] of an [`Fmi::Api`] whose fields have these names (the FMI 2.0 table spells
+/// the last one `de_serialize_fmu_state`).
+macro_rules! common {
+    ($api:expr, $deserialize:ident) => {{
+        let a = $api;
+        $crate::fmu::Common {
+            free_instance: a.free_instance,
+            exit_initialization_mode: a.exit_initialization_mode,
+            terminate: a.terminate,
+            reset: a.reset,
+            get_fmu_state: a.get_fmu_state,
+            set_fmu_state: a.set_fmu_state,
+            free_fmu_state: a.free_fmu_state,
+            serialized_fmu_state_size: a.serialized_fmu_state_size,
+            serialize_fmu_state: a.serialize_fmu_state,
+            deserialize_fmu_state: a.$deserialize,
+        }
+    }};
+}
+pub(crate) use common;
+
+/// What an FMI version contributes to the generic loader, modelDescription reader and
+/// instance: its function table, where its archives and binaries are, and how its
+/// modelDescription spells identity and variables. Implemented by [`crate::fmi2::Fmi2`] and
+/// [`crate::fmi3::Fmi3`].
+pub trait Fmi: Copy + std::fmt::Debug + Default + Send + Sync + 'static {
+    /// `"FMI 2.0"`, `"FMI 3.0"`: for messages.
+    const NAME: &'static str;
+    /// The folder of this version's archives inside [`crate::fmu_dir`] (`""`: the folder
+    /// itself).
+    const FOLDER: &'static str;
+    /// The archive folder of the x86-64 Linux binary.
+    const BINARIES: &'static str;
+    /// The attribute of `<fmiModelDescription>` that holds the token instantiation checks.
+    const TOKEN: &'static str;
+    /// The version's functions, resolved by name.
+    type Api: Copy + Send + Sync + 'static;
+    /// The variable types of the modelDescription.
+    type Type: Copy + std::fmt::Debug + PartialEq + Eq + std::hash::Hash + Send + Sync + 'static;
+
+    /// `fmi2OK`/`fmi3OK` and `fmi2Warning`/`fmi3Warning` (both versions' statuses are C
+    /// enums passed as `u32`).
+    const OK: u32;
+    const WARNING: u32;
+    const ERROR: u32;
+    /// The field of [`Fmi::Api`] that instantiates for Co-Simulation.
+    const INSTANTIATE: &'static str;
+
+    /// Every function of [`Fmi::Api`] from `library` (`file` names it in errors).
+    fn resolve(library: &libloading::Library, file: &str) -> Result<Self::Api, LoadError>;
+    /// The C symbol of the field `field` of [`Fmi::Api`] (e.g. `"get_fmu_state"`).
+    fn symbol(field: &str) -> &'static str;
+    /// The functions both versions declare alike.
+    fn common(api: &Self::Api) -> Common;
+    /// A status's name (`"fmi2OK"` …), for messages.
+    fn status_name(status: u32) -> String;
+    /// The version's Co-Simulation instantiation as a well-behaved master: the token of the
+    /// packaged modelDescription, no resource location, no optional features; its logger
+    /// records into `book`, which the caller keeps alive as long as the instance. NULL if
+    /// the FMU refuses.
+    fn instantiate(fmu: &Fmu<Self>, name: &CStr, logging_on: bool, book: &LogBook) -> Instance;
+    /// What the element `name` of `<ModelVariables>` is.
+    fn element(name: &str) -> Element<Self::Type>;
+    /// The variability of a variable of type `ty` that does not write one.
+    fn default_variability(ty: Self::Type) -> &'static str;
+    /// A `start` attribute as the start values of the variable's elements.
+    fn start_values(start: &str) -> Vec<String>;
+
+    /// The path of `<model_identifier>.fmu` of this version (it may not exist yet).
+    fn path(model_identifier: &str) -> PathBuf {
+        crate::fmu_dir().join(Self::FOLDER).join(format!("{model_identifier}.fmu"))
+    }
+}
+
+/// The struct of one version's functions and its `resolve`, from the version's table
+/// (`fmi2_functions!`, `fmi3_functions!`).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! api_struct {
+    ($(#[$doc:meta])* Api = $names:path; $($field:ident: $symbol:ident => $ty:ty;)*) => {
+        $(#[$doc])*
+        #[allow(clippy::type_complexity)]
+        #[derive(Clone, Copy)]
+        pub struct Api {
+            $(pub $field: $ty,)*
+        }
+
+        impl Api {
+            /// The C symbols of the table, in its order (equal to the one list of names,
+            /// which a unit test checks).
+            pub const SYMBOLS: &[&str] = &[$(stringify!($symbol)),*];
+
+            /// The C symbol of the field `field`, for messages.
+            ///
+            /// # Panics
+            /// If the table has no such field.
+            pub fn symbol(field: &str) -> &'static str {
+                let fields = [$(stringify!($field)),*];
+                let k = fields.iter().position(|f| *f == field).expect("a field of the table");
+                Self::SYMBOLS[k]
+            }
+
+            /// Every function from `library`, looked up by the names of the one list.
+            pub fn resolve(
+                library: &libloading::Library,
+                file: &str,
+            ) -> Result<Api, $crate::fmu::LoadError> {
+                let mut names = $names.iter().copied();
+                let mut next = || names.next().expect("the table and the list have one length");
+                Ok(Api { $($field: $crate::fmu::symbol(library, next(), file)?,)* })
+            }
+        }
+    };
+}
+
+/// The [`Fmi::Api`] of version `$version` (`fmi2` or `fmi3`) of an FMU crate linked into
+/// this process with its exports, e.g. `fmu_tests::linked_api!(fmi3, fmu_plant)`: for the
+/// libFuzzer targets, which instrument the FMU's code. Only one FMU crate can be linked per
+/// binary: the symbols have the standard names.
+///
+/// The exports may declare `fmi3Boolean` as Rust `bool` where the table has `u8`: the same
+/// ABI (one byte, passed and returned like an unsigned char), so each function pointer is
+/// cast to the type of its field.
+#[macro_export]
+macro_rules! linked_api {
+    (fmi2, $krate:ident) => {
+        $crate::fmi2_functions!(linked_struct $crate::fmi2::Api, $krate)
+    };
+    (fmi3, $krate:ident) => {
+        $crate::fmi3_functions!(linked_struct $crate::fmi3::Api, $krate)
+    };
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! linked_struct {
+    ($api:path, $krate:ident; $($field:ident: $symbol:ident => $ty:ty;)*) => {
+        $api {
+            $(
+                // SAFETY: the function the linked crate exports under the standard name,
+                // cast to the header's type of that symbol (identical ABI, see above).
+                $field: unsafe {
+                    ::std::mem::transmute::<*const (), _>($krate::$symbol as *const ())
+                },
+            )*
+        }
+    };
 }
 
 /// Why an FMU could not be loaded.
@@ -163,17 +210,6 @@ pub enum LoadError {
     Dlopen { path: PathBuf, source: libloading::Error },
     #[error("{library}: the function {symbol} is not exported: {source}")]
     Symbol { library: String, symbol: &'static str, source: libloading::Error },
-}
-
-/// A loaded FMU: its model description and its functions. The library stays loaded for
-/// the life of the process (the value is leaked by [`load`]).
-pub struct Fmu {
-    pub md: ModelDescription,
-    pub api: Api,
-    /// Where the archive was read from.
-    pub archive: PathBuf,
-    /// The loaded library; `None` for a model linked into the process ([`Fmu::linked`]).
-    _library: Option<libloading::Library>,
 }
 
 /// An opened `.fmu` archive, of either FMI version: its modelDescription.xml and the shared
@@ -252,9 +288,10 @@ fn archive_error(path: &Path, what: impl std::fmt::Display) -> LoadError {
     LoadError::Archive { path: path.to_path_buf(), what: what.to_string() }
 }
 
-/// The function `name` of `library`, copied out as a `T`. Only for the `resolve` functions
-/// of this module and of [`crate::fmu3`].
-pub(crate) fn symbol<T: Copy>(
+/// The function `name` of `library`, copied out as a `T`. Only for the `resolve` of the
+/// [`Fmi::Api`] tables.
+#[doc(hidden)]
+pub fn symbol<T: Copy>(
     library: &libloading::Library,
     name: &'static str,
     file: &str,
@@ -264,7 +301,7 @@ pub(crate) fn symbol<T: Copy>(
     // SAFETY: every `T` requested by a `resolve` is the function-pointer type that the FMI
     // headers (fmi2FunctionTypes.h, fmi3FunctionTypes.h, with `bool` as `u8`: the same ABI)
     // give the symbol `name`; the copied pointer is used only while the library stays
-    // loaded, which is forever (see `Fmu`, `Fmu3`).
+    // loaded, which is forever (see `Fmu`).
     unsafe { library.get::<T>(&c_name) }.map(|s| *s).map_err(|source| LoadError::Symbol {
         library: file.to_string(),
         symbol: name,
@@ -272,64 +309,35 @@ pub(crate) fn symbol<T: Copy>(
     })
 }
 
-fn resolve(library: &libloading::Library, file: &str) -> Result<Api, LoadError> {
-    Ok(Api {
-        get_types_platform: symbol(library, "fmi2GetTypesPlatform", file)?,
-        get_version: symbol(library, "fmi2GetVersion", file)?,
-        set_debug_logging: symbol(library, "fmi2SetDebugLogging", file)?,
-        instantiate: symbol(library, "fmi2Instantiate", file)?,
-        free_instance: symbol(library, "fmi2FreeInstance", file)?,
-        setup_experiment: symbol(library, "fmi2SetupExperiment", file)?,
-        enter_initialization_mode: symbol(library, "fmi2EnterInitializationMode", file)?,
-        exit_initialization_mode: symbol(library, "fmi2ExitInitializationMode", file)?,
-        terminate: symbol(library, "fmi2Terminate", file)?,
-        reset: symbol(library, "fmi2Reset", file)?,
-        get_real: symbol(library, "fmi2GetReal", file)?,
-        get_integer: symbol(library, "fmi2GetInteger", file)?,
-        get_boolean: symbol(library, "fmi2GetBoolean", file)?,
-        get_string: symbol(library, "fmi2GetString", file)?,
-        set_real: symbol(library, "fmi2SetReal", file)?,
-        set_integer: symbol(library, "fmi2SetInteger", file)?,
-        set_boolean: symbol(library, "fmi2SetBoolean", file)?,
-        set_string: symbol(library, "fmi2SetString", file)?,
-        get_fmu_state: symbol(library, "fmi2GetFMUstate", file)?,
-        set_fmu_state: symbol(library, "fmi2SetFMUstate", file)?,
-        free_fmu_state: symbol(library, "fmi2FreeFMUstate", file)?,
-        serialized_fmu_state_size: symbol(library, "fmi2SerializedFMUstateSize", file)?,
-        serialize_fmu_state: symbol(library, "fmi2SerializeFMUstate", file)?,
-        de_serialize_fmu_state: symbol(library, "fmi2DeSerializeFMUstate", file)?,
-        get_directional_derivative: symbol(library, "fmi2GetDirectionalDerivative", file)?,
-        set_real_input_derivatives: symbol(library, "fmi2SetRealInputDerivatives", file)?,
-        get_real_output_derivatives: symbol(library, "fmi2GetRealOutputDerivatives", file)?,
-        do_step: symbol(library, "fmi2DoStep", file)?,
-        cancel_step: symbol(library, "fmi2CancelStep", file)?,
-        get_status: symbol(library, "fmi2GetStatus", file)?,
-        get_real_status: symbol(library, "fmi2GetRealStatus", file)?,
-        get_integer_status: symbol(library, "fmi2GetIntegerStatus", file)?,
-        get_boolean_status: symbol(library, "fmi2GetBooleanStatus", file)?,
-        get_string_status: symbol(library, "fmi2GetStringStatus", file)?,
-    })
+/// A loaded FMU of version `V`: its model description and its functions. The library stays
+/// loaded for the life of the process (the value is leaked by [`load`]).
+pub struct Fmu<V: Fmi> {
+    pub md: ModelDescription<V>,
+    pub api: V::Api,
+    /// Where the archive was read from.
+    pub archive: PathBuf,
+    /// The loaded library; `None` for a model linked into the process ([`Fmu::linked`]).
+    _library: Option<libloading::Library>,
 }
 
-impl Fmu {
+impl<V: Fmi> Fmu<V> {
     /// Opens `archive`, extracts its binary into a private temporary folder, loads it and
     /// removes the extracted file again (the mapping stays valid on Linux).
-    pub fn open(archive: &Path) -> Result<Fmu, LoadError> {
+    pub fn open(archive: &Path) -> Result<Fmu<V>, LoadError> {
         let mut zip = Archive::open(archive)?;
-        let md = ModelDescription::parse(&zip.model_description()?)?;
-        let entry = format!("binaries/linux64/{}.so", md.model_identifier);
+        let md = ModelDescription::<V>::parse(&zip.model_description()?)?;
+        let entry = format!("{}/{}.so", V::BINARIES, md.model_identifier);
         let library = zip.load_library(&entry, &md.model_identifier)?;
-        let api = resolve(&library, &entry)?;
+        let api = V::resolve(&library, &entry)?;
         Ok(Fmu { md, api, archive: archive.to_path_buf(), _library: Some(library) })
     }
 
-    /// The FMU of `archive` with the functions of a model linked into this process
-    /// (the FMU crate with its feature `export`, see [`linked_api!`]) instead of its
-    /// shared library: the modelDescription is the packaged one, the code is compiled
-    /// with the caller's flags (e.g. the coverage instrumentation of libFuzzer, and
-    /// AddressSanitizer), and it is called through the same C ABI.
-    pub fn linked(archive: &Path, api: Api) -> Result<Fmu, LoadError> {
-        let md = ModelDescription::parse(&Archive::open(archive)?.model_description()?)?;
+    /// The FMU of `archive` with the functions of a model linked into this process (see
+    /// [`linked_api!`]) instead of its shared library: the modelDescription is the packaged
+    /// one, the code is compiled with the caller's flags (e.g. the coverage instrumentation
+    /// of libFuzzer, and AddressSanitizer), and it is called through the same C ABI.
+    pub fn linked(archive: &Path, api: V::Api) -> Result<Fmu<V>, LoadError> {
+        let md = ModelDescription::<V>::parse(&Archive::open(archive)?.model_description()?)?;
         Ok(Fmu { md, api, archive: archive.to_path_buf(), _library: None })
     }
 
@@ -338,23 +346,26 @@ impl Fmu {
     }
 }
 
-/// The FMU `<model_identifier>.fmu` of [`crate::fmu_dir`], loaded once per process.
+/// The FMU `<model_identifier>` of version `V` ([`Fmi::path`]), loaded once per process.
 ///
 /// # Panics
 /// If the archive is missing or broken, with a message saying how to build it: a test
 /// that needs an FMU fails rather than skips.
 #[track_caller]
-pub fn load(model_identifier: &str) -> &'static Fmu {
-    static LOADED: OnceLock<Mutex<HashMap<String, &'static Fmu>>> = OnceLock::new();
+pub fn load<V: Fmi>(model_identifier: &str) -> &'static Fmu<V> {
+    // One cache for every version (a static is not per instantiation of a generic function).
+    type Cache = HashMap<(&'static str, String), &'static (dyn Any + Send + Sync)>;
+    static LOADED: OnceLock<Mutex<Cache>> = OnceLock::new();
     let cache = LOADED.get_or_init(|| Mutex::new(HashMap::new()));
     let mut cache = cache.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
-    if let Some(fmu) = cache.get(model_identifier) {
-        return fmu;
+    let key = (V::NAME, model_identifier.to_string());
+    if let Some(fmu) = cache.get(&key) {
+        return fmu.downcast_ref().expect("cached under its version");
     }
-    let path = crate::fmu_path(model_identifier);
-    let fmu = match Fmu::open(&path) {
-        Ok(fmu) => &*Box::leak(Box::new(fmu)),
-        Err(e) => panic!("cannot load the FMU {model_identifier:?}: {e}"),
+    let path = V::path(model_identifier);
+    let fmu: &'static Fmu<V> = match Fmu::open(&path) {
+        Ok(fmu) => Box::leak(Box::new(fmu)),
+        Err(e) => panic!("cannot load the {} FMU {model_identifier:?}: {e}", V::NAME),
     };
     assert_eq!(
         fmu.md.model_identifier,
@@ -362,52 +373,17 @@ pub fn load(model_identifier: &str) -> &'static Fmu {
         "{}: the archive holds another model",
         path.display()
     );
-    cache.insert(model_identifier.to_string(), fmu);
+    cache.insert(key, fmu);
     fmu
 }
 
-/// The [`Api`] of an FMU crate linked into this process with its feature `export` (whose
-/// `fmi2_slave::export_fmi2!` defines the fmi2 functions at the crate root), e.g.
-/// `fmu_tests::linked_api!(fmu_plant)`. Only one FMU crate can be linked this way per
-/// binary: the symbols have the standard names.
-#[macro_export]
-macro_rules! linked_api {
-    ($krate:ident) => {
-        $crate::fmu::Api {
-            get_types_platform: $krate::fmi2GetTypesPlatform,
-            get_version: $krate::fmi2GetVersion,
-            set_debug_logging: $krate::fmi2SetDebugLogging,
-            instantiate: $krate::fmi2Instantiate,
-            free_instance: $krate::fmi2FreeInstance,
-            setup_experiment: $krate::fmi2SetupExperiment,
-            enter_initialization_mode: $krate::fmi2EnterInitializationMode,
-            exit_initialization_mode: $krate::fmi2ExitInitializationMode,
-            terminate: $krate::fmi2Terminate,
-            reset: $krate::fmi2Reset,
-            get_real: $krate::fmi2GetReal,
-            get_integer: $krate::fmi2GetInteger,
-            get_boolean: $krate::fmi2GetBoolean,
-            get_string: $krate::fmi2GetString,
-            set_real: $krate::fmi2SetReal,
-            set_integer: $krate::fmi2SetInteger,
-            set_boolean: $krate::fmi2SetBoolean,
-            set_string: $krate::fmi2SetString,
-            get_fmu_state: $krate::fmi2GetFMUstate,
-            set_fmu_state: $krate::fmi2SetFMUstate,
-            free_fmu_state: $krate::fmi2FreeFMUstate,
-            serialized_fmu_state_size: $krate::fmi2SerializedFMUstateSize,
-            serialize_fmu_state: $krate::fmi2SerializeFMUstate,
-            de_serialize_fmu_state: $krate::fmi2DeSerializeFMUstate,
-            get_directional_derivative: $krate::fmi2GetDirectionalDerivative,
-            set_real_input_derivatives: $krate::fmi2SetRealInputDerivatives,
-            get_real_output_derivatives: $krate::fmi2GetRealOutputDerivatives,
-            do_step: $krate::fmi2DoStep,
-            cancel_step: $krate::fmi2CancelStep,
-            get_status: $krate::fmi2GetStatus,
-            get_real_status: $krate::fmi2GetRealStatus,
-            get_integer_status: $krate::fmi2GetIntegerStatus,
-            get_boolean_status: $krate::fmi2GetBooleanStatus,
-            get_string_status: $krate::fmi2GetStringStatus,
-        }
-    };
+#[cfg(test)]
+mod tests {
+    use fmi_runtime::names::{FMI2_FUNCTIONS, FMI3_FUNCTIONS};
+
+    #[test]
+    fn the_function_tables_are_the_one_list_of_names_in_its_order() {
+        assert_eq!(crate::fmi2::Api::SYMBOLS, FMI2_FUNCTIONS);
+        assert_eq!(crate::fmi3::Api::SYMBOLS, FMI3_FUNCTIONS);
+    }
 }

@@ -1,29 +1,34 @@
-//! One FMU instance seen from the master's side: the component pointer, the log book its
-//! logger callback writes into (through `componentEnvironment`, no global state), and thin
-//! wrappers over the C functions of [`crate::fmu::Api`].
+//! One FMU instance of either FMI version seen from the master's side: the instance
+//! pointer, the log book its logger writes into (through componentEnvironment or
+//! instanceEnvironment, no global state), and thin wrappers over the C functions of the
+//! version's [`Fmi::Api`]: what both versions declare alike once here, the rest in an
+//! `impl Instance<Fmi2>` and an `impl Instance<Fmi3>`.
 //!
 //! The wrappers pass well-formed arguments; the fuzzer ([`crate::fuzz`]) calls the raw
 //! functions itself when it wants to pass hostile ones.
 
 use std::cell::RefCell;
-use std::ffi::{CStr, CString, c_char, c_void};
-use std::ptr::{null, null_mut};
+use std::ffi::{CStr, CString, c_char};
+use std::ptr::null_mut;
 
-use fmi2_slave::ffi::*;
-
-use crate::fmu::{Api, Fmu};
-use crate::md::BaseType;
+use crate::fmi2::types::*;
+use crate::fmi2::{BaseType, Fmi2};
+use crate::fmi3::types::{Bool, fmi3Instance, fmi3Status};
+use crate::fmi3::{Fmi3, Ty};
+use crate::fmu::{Common, Fmi, Fmu, State};
 
 /// One call of the logger.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Record {
+    /// The instance name the logger was given (FMI 2.0); empty in FMI 3.0, whose logger is
+    /// not given one.
     pub instance: String,
-    pub status: fmi2Status,
+    pub status: u32,
     pub category: String,
     pub message: String,
 }
 
-/// What `componentEnvironment` points to: the log of one instance. It lives in a `Box`
+/// What the instance environment points to: the log of one instance. It lives in a `Box`
 /// owned by the [`Instance`], so its address is stable for the instance's life.
 #[derive(Debug, Default)]
 pub struct LogBook {
@@ -52,15 +57,21 @@ impl LogBook {
         self.records.borrow_mut().clear();
     }
 
-    /// Records one line (the FMI 3.0 logger of [`crate::instance3`] writes here too).
+    /// Records one line (the loggers of both versions write here).
     pub fn push(&self, record: Record) {
         if let Ok(mut records) = self.records.try_borrow_mut() {
             records.push(record);
         }
     }
+
+    /// The environment pointer that makes a version's recording logger write here.
+    pub fn environment(&self) -> *mut std::ffi::c_void {
+        std::ptr::from_ref(self).cast_mut().cast()
+    }
 }
 
-fn text(p: *const c_char) -> String {
+/// The NUL-terminated text at `p` (`"<NULL>"` for NULL), for the loggers.
+pub(crate) fn text(p: *const c_char) -> String {
     if p.is_null() {
         "<NULL>".into()
     } else {
@@ -70,135 +81,44 @@ fn text(p: *const c_char) -> String {
     }
 }
 
-/// The logger as a non-variadic function that takes the one variadic argument of the
-/// runtime's calls as a sixth fixed parameter.
-///
-/// SAFETY (ABI): the runtime always calls `logger(env, name, status, category, "%s", msg)`,
-/// a C-variadic call whose only variadic argument is a pointer. On x86-64 System V (the
-/// only target these tests are built for, see the `cfg` in lib.rs) the first variadic
-/// integer/pointer argument travels in the same register as a sixth fixed one (r9); the
-/// caller also sets %al (the number of vector registers used), which a non-variadic
-/// callee ignores. So `message` is received correctly. A format other than "%s" is
-/// recorded without reading the argument.
-unsafe extern "C" fn record_logger(
-    env: fmi2ComponentEnvironment,
-    instance: fmi2String,
-    status: fmi2Status,
-    category: fmi2String,
-    format: fmi2String,
-    message: fmi2String,
-) {
-    if env.is_null() {
-        return;
-    }
-    // SAFETY: `env` is the `LogBook` the master put into componentEnvironment; it outlives
-    // the instance, and the logger runs on the thread that is calling into the instance,
-    // which is the only thread touching this `LogBook` meanwhile.
-    let book = unsafe { &*env.cast::<LogBook>() };
-    let format = text(format);
-    let message =
-        if format == "%s" { text(message) } else { format!("<not read: format {format:?}>") };
-    let record = Record { instance: text(instance), status, category: text(category), message };
-    if let Ok(mut records) = book.records.try_borrow_mut() {
-        records.push(record);
-    }
-}
-
-/// A logger written with the fixed arguments `(env, instance, status, category, message)`
-/// (it reads only the "%s" argument), as the variadic fmi2CallbackLogger.
-pub type FixedLogger = unsafe extern "C" fn(
-    fmi2ComponentEnvironment,
-    fmi2String,
-    fmi2Status,
-    fmi2String,
-    fmi2String,
-    fmi2String,
-);
-
-/// `f` as the variadic fmi2CallbackLogger.
-pub fn as_logger(f: FixedLogger) -> fmi2CallbackLogger {
-    type Variadic = unsafe extern "C" fn(
-        fmi2ComponentEnvironment,
-        fmi2String,
-        fmi2Status,
-        fmi2String,
-        fmi2String,
-        ...
-    );
-    // SAFETY: both are plain function pointers of the same size; calling through
-    // `Variadic` is sound for the calls the runtime makes (see `record_logger`: the FMUs
-    // log with a "%s" format).
-    Some(unsafe { std::mem::transmute::<FixedLogger, Variadic>(f) })
-}
-
-/// The variadic logger type, pointing at [`record_logger`].
-pub fn logger() -> fmi2CallbackLogger {
-    as_logger(record_logger)
-}
-
-/// Callbacks whose logger records into `book`.
-pub fn callbacks(book: &LogBook) -> fmi2CallbackFunctions {
-    fmi2CallbackFunctions {
-        logger: logger(),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::from_ref(book).cast_mut().cast::<c_void>(),
-    }
-}
-
-/// A live instance. Dropping it calls fmi2FreeInstance exactly once.
-pub struct Instance {
-    pub fmu: &'static Fmu,
-    c: fmi2Component,
+/// A live instance of version `V`. Dropping it frees it exactly once.
+pub struct Instance<V: Fmi> {
+    pub fmu: &'static Fmu<V>,
+    c: crate::fmu::Instance,
     book: Box<LogBook>,
     name: String,
 }
 
-// SAFETY: FMI 2.0 §2.1.1 lets distinct instances run on distinct threads; an `Instance`
-// is used through `&self`/`&mut self` from one thread at a time (it is not `Sync`), and it
+// SAFETY: both standards let distinct instances run on distinct threads; an `Instance` is
+// used through `&self`/`&mut self` from one thread at a time (it is not `Sync`), and it
 // owns its `LogBook`, which the FMU's logger touches only on the calling thread.
-unsafe impl Send for Instance {}
+unsafe impl<V: Fmi> Send for Instance<V> {}
 
-impl Drop for Instance {
+impl<V: Fmi> Drop for Instance<V> {
     fn drop(&mut self) {
-        // SAFETY: `c` is our live component; nothing uses it after this.
-        unsafe { (self.fmu.api.free_instance)(self.c) };
+        // SAFETY: `c` is our live instance; nothing uses it after this.
+        unsafe { (self.common().free_instance)(self.c) };
     }
 }
 
-/// Asserts that a well-formed call succeeded (fmi2OK or fmi2Warning), showing the log if not.
+/// Asserts that a well-formed call succeeded (OK or Warning), showing the log if not.
 #[track_caller]
-fn expect_ok(status: fmi2Status, what: &str, book: &LogBook) {
+fn expect_ok<V: Fmi>(status: u32, what: &str, book: &LogBook) {
     assert!(
-        status == fmi2OK || status == fmi2Warning,
+        status == V::OK || status == V::WARNING,
         "{what} returned {}: {:#?}",
-        status_name(status),
+        V::status_name(status),
         book.all()
     );
 }
 
-impl Instance {
-    /// fmi2Instantiate as a well-behaved master: Co-Simulation, the GUID of the packaged
-    /// modelDescription.xml, no resource folder. `Err` holds what was logged.
-    pub fn new(fmu: &'static Fmu, name: &str, logging_on: bool) -> Result<Instance, Vec<Record>> {
+impl<V: Fmi> Instance<V> {
+    /// The version's Co-Simulation instantiation as a well-behaved master
+    /// ([`Fmi::instantiate`]). `Err` holds what was logged.
+    pub fn new(fmu: &'static Fmu<V>, name: &str, logging_on: bool) -> Result<Self, Vec<Record>> {
         let book = Box::<LogBook>::default();
-        let cb = callbacks(&book);
         let c_name = CString::new(name).expect("instance names have no NUL");
-        let guid = CString::new(fmu.md.guid.as_str()).expect("GUIDs have no NUL");
-        // SAFETY: every pointer is valid for the call; the FMU copies `cb`, and `book`
-        // (behind componentEnvironment) lives as long as the instance.
-        let c = unsafe {
-            (fmu.api.instantiate)(
-                c_name.as_ptr(),
-                fmi2CoSimulation,
-                guid.as_ptr(),
-                null(),
-                &cb,
-                fmi2False,
-                if logging_on { fmi2True } else { fmi2False },
-            )
-        };
+        let c = V::instantiate(fmu, &c_name, logging_on, &book);
         if c.is_null() {
             Err(book.all())
         } else {
@@ -206,34 +126,39 @@ impl Instance {
         }
     }
 
-    /// Wraps a component the caller instantiated with `book` behind its componentEnvironment.
+    /// Wraps an instance the caller created with `book` behind its environment.
     ///
     /// # Safety
-    /// `c` is a live, non-NULL component of `fmu` whose callbacks point at `book`, and
+    /// `c` is a live, non-NULL instance of `fmu` whose logger's environment is `book`, and
     /// nothing else will free it.
     pub unsafe fn adopt(
-        fmu: &'static Fmu,
-        c: fmi2Component,
+        fmu: &'static Fmu<V>,
+        c: crate::fmu::Instance,
         book: Box<LogBook>,
         name: String,
-    ) -> Instance {
+    ) -> Self {
         assert!(!c.is_null());
         Instance { fmu, c, book, name }
     }
 
     /// [`Instance::new`], panicking with the log if the FMU refuses.
     #[track_caller]
-    pub fn create(fmu: &'static Fmu, name: &str) -> Instance {
+    pub fn create(fmu: &'static Fmu<V>, name: &str) -> Self {
         Instance::new(fmu, name, false)
-            .unwrap_or_else(|log| panic!("fmi2Instantiate({name}) failed: {log:#?}"))
+            .unwrap_or_else(|log| panic!("{}({name}) failed: {log:#?}", V::symbol(V::INSTANTIATE)))
     }
 
-    pub fn component(&self) -> fmi2Component {
+    /// The instance pointer (`fmi2Component`, `fmi3Instance`).
+    pub fn component(&self) -> crate::fmu::Instance {
         self.c
     }
 
-    pub fn api(&self) -> &'static Api {
+    pub fn api(&self) -> &'static V::Api {
         &self.fmu.api
+    }
+
+    fn common(&self) -> Common {
+        V::common(&self.fmu.api)
     }
 
     pub fn name(&self) -> &str {
@@ -245,7 +170,7 @@ impl Instance {
     }
 
     /// The messages logged with `status`.
-    pub fn messages(&self, status: fmi2Status) -> Vec<String> {
+    pub fn messages(&self, status: u32) -> Vec<String> {
         self.book.all().into_iter().filter(|r| r.status == status).map(|r| r.message).collect()
     }
 
@@ -254,8 +179,85 @@ impl Instance {
         self.fmu.md.vr(name)
     }
 
+    #[track_caller]
+    fn expect_ok(&self, status: u32, field: &str) {
+        expect_ok::<V>(status, V::symbol(field), &self.book);
+    }
+
     // --- life cycle ---------------------------------------------------------------------
 
+    pub fn exit(&self) -> u32 {
+        // SAFETY: `self.c` is our live instance.
+        unsafe { (self.common().exit_initialization_mode)(self.c) }
+    }
+    pub fn terminate(&self) -> u32 {
+        // SAFETY: `self.c` is our live instance.
+        unsafe { (self.common().terminate)(self.c) }
+    }
+    pub fn reset(&self) -> u32 {
+        // SAFETY: `self.c` is our live instance.
+        unsafe { (self.common().reset)(self.c) }
+    }
+
+    // --- FMU states ---------------------------------------------------------------------
+
+    /// Get the FMU state into a new state.
+    #[track_caller]
+    pub fn get_state(&self) -> State {
+        let mut s = null_mut();
+        // SAFETY: `self.c` is our live instance; `s` is our writable variable.
+        let status = unsafe { (self.common().get_fmu_state)(self.c, &mut s) };
+        self.expect_ok(status, "get_fmu_state");
+        assert!(!s.is_null(), "{} returned OK but no state", V::symbol("get_fmu_state"));
+        s
+    }
+    /// Get the FMU state into an existing state of this instance.
+    #[track_caller]
+    pub fn update_state(&self, s: &mut State) {
+        // SAFETY: `self.c` is our live instance; `s` is our writable variable.
+        let status = unsafe { (self.common().get_fmu_state)(self.c, s) };
+        self.expect_ok(status, "get_fmu_state");
+    }
+    // The FMU must only compare a state pointer that is not its own (and refuse it), never
+    // dereference it: handing it arbitrary pointers is what the tests do on purpose.
+    #[allow(clippy::not_unsafe_ptr_arg_deref)]
+    pub fn set_state(&self, s: State) -> u32 {
+        // SAFETY: `self.c` is our live instance; `s` is only compared by the FMU unless it
+        // is one of its own states.
+        unsafe { (self.common().set_fmu_state)(self.c, s) }
+    }
+    pub fn free_state(&self, s: &mut State) -> u32 {
+        // SAFETY: `self.c` is our live instance; `s` is our writable variable.
+        unsafe { (self.common().free_fmu_state)(self.c, s) }
+    }
+    /// The serialized size, then the serialization of `s`.
+    #[allow(clippy::not_unsafe_ptr_arg_deref)]
+    #[track_caller]
+    pub fn serialize(&self, s: State) -> Vec<u8> {
+        let mut size = 0;
+        // SAFETY: `self.c` is our live instance; `size` is writable.
+        let status = unsafe { (self.common().serialized_fmu_state_size)(self.c, s, &mut size) };
+        self.expect_ok(status, "serialized_fmu_state_size");
+        let mut buf = vec![0u8; size];
+        // SAFETY: `buf` has `size` writable bytes.
+        let status =
+            unsafe { (self.common().serialize_fmu_state)(self.c, s, buf.as_mut_ptr(), size) };
+        self.expect_ok(status, "serialize_fmu_state");
+        buf
+    }
+    pub fn deserialize(&self, bytes: &[u8]) -> (u32, State) {
+        let mut s = null_mut();
+        // SAFETY: `bytes` has the length passed; `s` is our writable variable.
+        let status = unsafe {
+            (self.common().deserialize_fmu_state)(self.c, bytes.as_ptr(), bytes.len(), &mut s)
+        };
+        (status, s)
+    }
+}
+
+/// FMI 2.0: fmi2SetupExperiment before initialization, scalar variables of four base types,
+/// the status functions.
+impl Instance<Fmi2> {
     pub fn setup(&self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> fmi2Status {
         // SAFETY: `self.c` is our live component.
         unsafe {
@@ -273,18 +275,6 @@ impl Instance {
         // SAFETY: `self.c` is our live component.
         unsafe { (self.api().enter_initialization_mode)(self.c) }
     }
-    pub fn exit(&self) -> fmi2Status {
-        // SAFETY: `self.c` is our live component.
-        unsafe { (self.api().exit_initialization_mode)(self.c) }
-    }
-    pub fn terminate(&self) -> fmi2Status {
-        // SAFETY: `self.c` is our live component.
-        unsafe { (self.api().terminate)(self.c) }
-    }
-    pub fn reset(&self) -> fmi2Status {
-        // SAFETY: `self.c` is our live component.
-        unsafe { (self.api().reset)(self.c) }
-    }
     pub fn step(&self, t: f64, h: f64) -> fmi2Status {
         // SAFETY: `self.c` is our live component.
         unsafe { (self.api().do_step)(self.c, t, h, fmi2False) }
@@ -293,11 +283,11 @@ impl Instance {
     /// Setup (no tolerance, no stop time), enter and exit initialization mode, with
     /// `configure` run in initialization mode (where parameters and inputs may be set).
     #[track_caller]
-    pub fn initialize_with(&self, start: f64, configure: impl FnOnce(&Instance)) {
-        expect_ok(self.setup(None, start, None), "fmi2SetupExperiment", &self.book);
-        expect_ok(self.enter(), "fmi2EnterInitializationMode", &self.book);
+    pub fn initialize_with(&self, start: f64, configure: impl FnOnce(&Self)) {
+        self.expect_ok(self.setup(None, start, None), "setup_experiment");
+        self.expect_ok(self.enter(), "enter_initialization_mode");
         configure(self);
-        expect_ok(self.exit(), "fmi2ExitInitializationMode", &self.book);
+        self.expect_ok(self.exit(), "exit_initialization_mode");
     }
 
     #[track_caller]
@@ -308,7 +298,7 @@ impl Instance {
     /// fmi2DoStep, asserting fmi2OK (or fmi2Warning).
     #[track_caller]
     pub fn step_ok(&self, t: f64, h: f64) {
-        expect_ok(self.step(t, h), &format!("fmi2DoStep({t}, {h})"), &self.book);
+        expect_ok::<Fmi2>(self.step(t, h), &format!("fmi2DoStep({t}, {h})"), &self.book);
     }
 
     pub fn set_debug_logging(&self, on: bool, categories: &[&str]) -> fmi2Status {
@@ -319,8 +309,6 @@ impl Instance {
         unsafe { (self.api().set_debug_logging)(self.c, on.into(), ptrs.len(), ptrs.as_ptr()) }
     }
 
-    // --- values -------------------------------------------------------------------------
-
     pub fn get_reals(&self, vrs: &[u32]) -> (fmi2Status, Vec<f64>) {
         let mut v = vec![f64::NAN; vrs.len()];
         // SAFETY: `self.c` is our live component; both arrays have the length passed.
@@ -330,7 +318,7 @@ impl Instance {
     #[track_caller]
     pub fn reals(&self, vrs: &[u32]) -> Vec<f64> {
         let (s, v) = self.get_reals(vrs);
-        expect_ok(s, "fmi2GetReal", &self.book);
+        self.expect_ok(s, "get_real");
         v
     }
     #[track_caller]
@@ -344,11 +332,8 @@ impl Instance {
     }
     #[track_caller]
     pub fn set_real(&self, name: &str, value: f64) {
-        expect_ok(
-            self.set_reals(&[self.vr(name)], &[value]),
-            &format!("fmi2SetReal({name} = {value})"),
-            &self.book,
-        );
+        let s = self.set_reals(&[self.vr(name)], &[value]);
+        expect_ok::<Fmi2>(s, &format!("fmi2SetReal({name} = {value})"), &self.book);
     }
     pub fn get_integers(&self, vrs: &[u32]) -> (fmi2Status, Vec<i32>) {
         let mut v = vec![i32::MIN; vrs.len()];
@@ -365,7 +350,7 @@ impl Instance {
     #[track_caller]
     pub fn set_integer(&self, name: &str, value: i32) {
         let s = self.set_integers(&[self.vr(name)], &[value]);
-        expect_ok(s, &format!("fmi2SetInteger({name} = {value})"), &self.book);
+        expect_ok::<Fmi2>(s, &format!("fmi2SetInteger({name} = {value})"), &self.book);
     }
     pub fn get_booleans(&self, vrs: &[u32]) -> (fmi2Status, Vec<fmi2Boolean>) {
         let mut v = vec![-1; vrs.len()];
@@ -383,73 +368,14 @@ impl Instance {
         let (s1, r) = self.get_reals(&md.all(BaseType::Real));
         let (s2, n) = self.get_integers(&md.all(BaseType::Integer));
         let (s3, b) = self.get_booleans(&md.all(BaseType::Boolean));
-        for (s, what) in [(s1, "fmi2GetReal"), (s2, "fmi2GetInteger"), (s3, "fmi2GetBoolean")] {
-            expect_ok(s, what, &self.book);
+        for (s, what) in [(s1, "get_real"), (s2, "get_integer"), (s3, "get_boolean")] {
+            self.expect_ok(s, what);
         }
         let mut out: Vec<u64> = r.iter().map(|x| x.to_bits()).collect();
         out.extend(n.iter().map(|&x| u64::from(x as u32)));
         out.extend(b.iter().map(|&x| u64::from(x as u32)));
         out
     }
-
-    // --- FMU states ---------------------------------------------------------------------
-
-    /// fmi2GetFMUstate into a new state.
-    #[track_caller]
-    pub fn get_state(&self) -> fmi2FMUstate {
-        let mut s = null_mut();
-        // SAFETY: `self.c` is our live component; `s` is our writable variable.
-        let status = unsafe { (self.api().get_fmu_state)(self.c, &mut s) };
-        expect_ok(status, "fmi2GetFMUstate", &self.book);
-        assert!(!s.is_null(), "fmi2GetFMUstate returned OK but no state");
-        s
-    }
-    /// fmi2GetFMUstate into an existing state of this instance.
-    #[track_caller]
-    pub fn update_state(&self, s: &mut fmi2FMUstate) {
-        // SAFETY: `self.c` is our live component; `s` is our writable variable.
-        let status = unsafe { (self.api().get_fmu_state)(self.c, s) };
-        expect_ok(status, "fmi2GetFMUstate (update)", &self.book);
-    }
-    // The FMU must only compare a state pointer that is not its own (and refuse it), never
-    // dereference it: handing it arbitrary pointers is what the tests do on purpose.
-    #[allow(clippy::not_unsafe_ptr_arg_deref)]
-    pub fn set_state(&self, s: fmi2FMUstate) -> fmi2Status {
-        // SAFETY: `self.c` is our live component; `s` is only compared by the FMU unless
-        // it is one of its own states.
-        unsafe { (self.api().set_fmu_state)(self.c, s) }
-    }
-    pub fn free_state(&self, s: &mut fmi2FMUstate) -> fmi2Status {
-        // SAFETY: `self.c` is our live component; `s` is our writable variable.
-        unsafe { (self.api().free_fmu_state)(self.c, s) }
-    }
-    /// fmi2SerializedFMUstateSize + fmi2SerializeFMUstate.
-    // The FMU must only compare a state pointer that is not its own (and refuse it), never
-    // dereference it: handing it arbitrary pointers is what the tests do on purpose.
-    #[allow(clippy::not_unsafe_ptr_arg_deref)]
-    #[track_caller]
-    pub fn serialize(&self, s: fmi2FMUstate) -> Vec<u8> {
-        let mut size = 0;
-        // SAFETY: `self.c` is our live component; `size` is writable.
-        let status = unsafe { (self.api().serialized_fmu_state_size)(self.c, s, &mut size) };
-        expect_ok(status, "fmi2SerializedFMUstateSize", &self.book);
-        let mut buf = vec![0u8; size];
-        // SAFETY: `buf` has `size` writable bytes.
-        let status =
-            unsafe { (self.api().serialize_fmu_state)(self.c, s, buf.as_mut_ptr().cast(), size) };
-        expect_ok(status, "fmi2SerializeFMUstate", &self.book);
-        buf
-    }
-    pub fn deserialize(&self, bytes: &[u8]) -> (fmi2Status, fmi2FMUstate) {
-        let mut s = null_mut();
-        // SAFETY: `bytes` has the length passed; `s` is our writable variable.
-        let status = unsafe {
-            (self.api().de_serialize_fmu_state)(self.c, bytes.as_ptr().cast(), bytes.len(), &mut s)
-        };
-        (status, s)
-    }
-
-    // --- status -------------------------------------------------------------------------
 
     pub fn real_status(&self, kind: fmi2StatusKind) -> (fmi2Status, f64) {
         let mut v = f64::NAN;
@@ -462,5 +388,139 @@ impl Instance {
         // SAFETY: `self.c` is our live component; `v` is writable.
         let s = unsafe { (self.api().get_status)(self.c, kind, &mut v) };
         (s, v)
+    }
+}
+
+/// The out-arguments of fmi3DoStep, as bytes (a value other than 0 or 1 is visible).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepOut {
+    pub event_handling_needed: Bool,
+    pub terminate_simulation: Bool,
+    pub early_return: Bool,
+    pub last_successful_time: f64,
+}
+
+/// FMI 3.0: the experiment given to fmi3EnterInitializationMode, fmi3DoStep's
+/// out-arguments, array variables (nValues).
+impl Instance<Fmi3> {
+    /// The instance pointer.
+    pub fn instance(&self) -> fmi3Instance {
+        self.c
+    }
+
+    pub fn enter(&self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> fmi3Status {
+        // SAFETY: `self.c` is our live instance.
+        unsafe {
+            (self.api().enter_initialization_mode)(
+                self.c,
+                u8::from(tolerance.is_some()),
+                tolerance.unwrap_or(0.0),
+                start,
+                u8::from(stop.is_some()),
+                stop.unwrap_or(0.0),
+            )
+        }
+    }
+
+    /// fmi3DoStep with writable out-arguments.
+    pub fn step(&self, t: f64, h: f64) -> (fmi3Status, StepOut) {
+        let mut o = StepOut {
+            event_handling_needed: 7,
+            terminate_simulation: 7,
+            early_return: 7,
+            last_successful_time: f64::NAN,
+        };
+        // SAFETY: `self.c` is our live instance; the four out-pointers are our variables.
+        let s = unsafe {
+            (self.api().do_step)(
+                self.c,
+                t,
+                h,
+                0,
+                &mut o.event_handling_needed,
+                &mut o.terminate_simulation,
+                &mut o.early_return,
+                &mut o.last_successful_time,
+            )
+        };
+        (s, o)
+    }
+
+    /// fmi3DoStep, asserting fmi3OK (or fmi3Warning).
+    #[track_caller]
+    pub fn step_ok(&self, t: f64, h: f64) {
+        expect_ok::<Fmi3>(self.step(t, h).0, &format!("fmi3DoStep({t}, {h})"), &self.book);
+    }
+
+    /// Enter (no tolerance, no stop time) and exit initialization mode, with `configure`
+    /// run in initialization mode.
+    #[track_caller]
+    pub fn initialize_with(&self, start: f64, configure: impl FnOnce(&Self)) {
+        self.expect_ok(self.enter(None, start, None), "enter_initialization_mode");
+        configure(self);
+        self.expect_ok(self.exit(), "exit_initialization_mode");
+    }
+
+    pub fn get_float64(&self, vrs: &[u32]) -> (fmi3Status, Vec<f64>) {
+        let mut v = vec![f64::NAN; self.fmu.md.values_of(vrs)];
+        // SAFETY: `self.c` is our live instance; both arrays have the lengths passed.
+        let s = unsafe {
+            (self.api().get_float64)(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr(), v.len())
+        };
+        (s, v)
+    }
+    pub fn set_float64(&self, vrs: &[u32], values: &[f64]) -> fmi3Status {
+        // SAFETY: `self.c` is our live instance; both arrays have the lengths passed.
+        unsafe {
+            (self.api().set_float64)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr(), values.len())
+        }
+    }
+    #[track_caller]
+    pub fn set_float64_ok(&self, name: &str, values: &[f64]) {
+        let s = self.set_float64(&[self.vr(name)], values);
+        expect_ok::<Fmi3>(s, &format!("fmi3SetFloat64({name} = {values:?})"), &self.book);
+    }
+    pub fn get_int32(&self, vrs: &[u32]) -> (fmi3Status, Vec<i32>) {
+        let mut v = vec![i32::MIN; self.fmu.md.values_of(vrs)];
+        // SAFETY: `self.c` is our live instance; both arrays have the lengths passed.
+        let s = unsafe {
+            (self.api().get_int32)(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr(), v.len())
+        };
+        (s, v)
+    }
+    pub fn set_int32(&self, vrs: &[u32], values: &[i32]) -> fmi3Status {
+        // SAFETY: `self.c` is our live instance; both arrays have the lengths passed.
+        unsafe {
+            (self.api().set_int32)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr(), values.len())
+        }
+    }
+    #[track_caller]
+    pub fn set_int32_ok(&self, name: &str, value: i32) {
+        let s = self.set_int32(&[self.vr(name)], &[value]);
+        expect_ok::<Fmi3>(s, &format!("fmi3SetInt32({name} = {value})"), &self.book);
+    }
+    pub fn get_boolean(&self, vrs: &[u32]) -> (fmi3Status, Vec<Bool>) {
+        let mut v = vec![0xa5; self.fmu.md.values_of(vrs)];
+        // SAFETY: `self.c` is our live instance; both arrays have the lengths passed.
+        let s = unsafe {
+            (self.api().get_boolean)(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr(), v.len())
+        };
+        (s, v)
+    }
+
+    /// Every Float64, Int32 and Boolean value as bits, in table order (elements in turn):
+    /// the whole visible state, for bit-for-bit comparisons. `Err` holds the statuses.
+    pub fn snapshot(&self) -> Result<Vec<u64>, [fmi3Status; 3]> {
+        let md = &self.fmu.md;
+        let (s1, r) = self.get_float64(&md.all(Ty::Float64));
+        let (s2, n) = self.get_int32(&md.all(Ty::Int32));
+        let (s3, b) = self.get_boolean(&md.all(Ty::Boolean));
+        if [s1, s2, s3] != [Fmi3::OK; 3] {
+            return Err([s1, s2, s3]);
+        }
+        let mut out: Vec<u64> = r.iter().map(|x| x.to_bits()).collect();
+        out.extend(n.iter().map(|&x| u64::from(x as u32)));
+        out.extend(b.iter().map(|&x| u64::from(x)));
+        Ok(out)
     }
 }

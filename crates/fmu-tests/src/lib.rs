@@ -5,36 +5,38 @@
 //! would. This library only holds the helpers the tests share; the tests themselves live in
 //! `tests/*.rs` of this crate. The Python side (fmpy, fmutool) is in `tests/python/`.
 //!
-//! * [`fmu`]: open a `.fmu`, extract and `dlopen` its binary, resolve the fmi2 functions;
-//! * [`md`]: the parts of its modelDescription.xml a master needs;
-//! * [`instance`]: one instance with a recording logger (through componentEnvironment);
-//! * [`cases`]: the FMUs under test and how to drive each ([`cases::CASES`]);
-//! * [`fuzz`]: a hostile master with an oracle, driven by a [`source::Source`] (a seeded
-//!   PRNG in CI, the input bytes under libFuzzer); [`blob`] reads and forges serialized
-//!   FMU states;
-//! * [`fmu3`], [`md3`], [`instance3`], [`cases3`], [`fuzz3`]: the same for the FMI 3.0
-//!   FMUs (`fmi3/<id>.fmu`): loading, the FMI 3.0 modelDescription (arrays), an instance
-//!   with a recording `fmi3LogMessageCallback`, the cases, and the FMI 3.0 hostile master
-//!   with its own oracle (the serialized-state envelope of [`blob`] is shared);
+//! Everything is written once over the FMI version, a type parameter `V: `[`fmu::Fmi`];
+//! the version modules [`fmi2`] and [`fmi3`] hold what truly differs (C types, the table of
+//! functions, loggers, where the archives and binaries are, how the modelDescription spells
+//! identity and variables):
+//!
+//! * [`fmu`]: open a `.fmu` (`<id>.fmu`, `fmi3/<id>.fmu`), extract and `dlopen` its
+//!   binary, resolve the version's functions by the names of `fmi_runtime::names`;
+//! * [`md`]: the parts of its modelDescription.xml a master needs (one reader for both
+//!   schemas; FMI 3.0 arrays);
+//! * [`instance`]: one instance with a recording logger (through the instance environment);
+//! * [`cases`]: the FMUs under test and how to drive each (`cases::fmi2::CASES`,
+//!   `cases::fmi3::CASES`);
+//! * [`fuzz`], [`fuzz3`]: a hostile master per version, each with its own oracle (state
+//!   table), driven by a [`source::Source`] (a seeded PRNG in CI, the input bytes under
+//!   libFuzzer); [`blob`] reads and forges serialized FMU states (one envelope for both);
 //! * [`workload`]: the instantiate…free cycle and the allocation-free step loop of the
 //!   memory tests (also run by the `fmu-hostile-master` binary under valgrind).
 //!
 //! The logger receives the runtime's `"%s"` message as a fixed sixth argument, which is
-//! sound on x86-64 System V only (see [`instance`]); hence the `cfg` below.
+//! sound on x86-64 System V only (see [`fmi2`]); hence the `cfg` below.
 
 #![cfg(all(target_os = "linux", target_arch = "x86_64"))]
 
 pub mod blob;
 pub mod cases;
-pub mod cases3;
+pub mod fmi2;
+pub mod fmi3;
 pub mod fmu;
-pub mod fmu3;
 pub mod fuzz;
 pub mod fuzz3;
 pub mod instance;
-pub mod instance3;
 pub mod md;
-pub mod md3;
 pub mod source;
 pub mod workload;
 
@@ -58,11 +60,6 @@ pub fn fmu_dir() -> PathBuf {
     }
 }
 
-/// The path of `<modelIdentifier>.fmu` in [`fmu_dir`] (it may not exist yet).
-pub fn fmu_path(model_identifier: &str) -> PathBuf {
-    fmu_dir().join(format!("{model_identifier}.fmu"))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -74,6 +71,8 @@ mod tests {
             assert_eq!(fmu_dir(), workspace_root().join("build/fmus"));
         }
         assert!(workspace_root().join("Cargo.toml").is_file());
-        assert_eq!(fmu_path("plant").file_name().and_then(|n| n.to_str()), Some("plant.fmu"));
+        use fmu::Fmi;
+        assert_eq!(fmi2::Fmi2::path("plant"), fmu_dir().join("plant.fmu"));
+        assert_eq!(fmi3::Fmi3::path("plant"), fmu_dir().join("fmi3/plant.fmu"));
     }
 }

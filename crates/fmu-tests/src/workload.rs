@@ -1,11 +1,11 @@
 //! Repeatable workloads for the memory checks, shared by the tests and the
 //! `fmu-hostile-master` binary that runs them under valgrind.
 
-use fmi2_slave::ffi::*;
+use crate::fmi2::types::*;
+use crate::fmi2::{BaseType, Fmi2};
 
-use crate::cases::Case;
-use crate::instance::Instance;
-use crate::md::BaseType;
+type Case = crate::cases::Case<Fmi2>;
+type Instance = crate::instance::Instance<Fmi2>;
 
 /// The instance name of [`cycle`]: long, so that an instance (which keeps its name) that
 /// leaks is visible in the resident set (see the memory test).
@@ -79,7 +79,7 @@ impl StepLoop {
         let held = |vr: u32| hold.as_ref().is_some_and(|h| h.inputs.contains(&vr));
         let wobbled = md.of_type(BaseType::Real).filter(|v| v.causality == "input" && !held(v.vr));
         let (inputs, start): (Vec<u32>, Vec<f64>) =
-            wobbled.map(|v| (v.vr, v.start_number().unwrap_or(0.0))).unzip();
+            wobbled.map(|v| (v.vr, v.start_number(0).unwrap_or(0.0))).unzip();
         let outputs = md.real_outputs();
         StepLoop {
             values: vec![0.0; inputs.len()],

@@ -9,13 +9,14 @@
 //!   weight k (eq. 3.2: q_r = q_d − k Σ (q_i − q_j) then amplifies the robots' difference)
 //!   diverge, where the same loop with k = 0 runs.
 
-use fmi2_slave::ffi::*;
-use fmu_tests::cases::{CONTROLLER, PLANT};
+use fmu_tests::cases::fmi2::{CONTROLLER, PLANT};
+use fmu_tests::fmi2::BaseType;
+use fmu_tests::fmi2::Fmi2;
+use fmu_tests::fmi2::types::*;
 use fmu_tests::instance::Instance;
-use fmu_tests::md::BaseType;
 
 #[track_caller]
-fn assert_all_reals_finite(inst: &Instance, when: &str) {
+fn assert_all_reals_finite(inst: &Instance<Fmi2>, when: &str) {
     let md = &inst.fmu.md;
     let vrs = md.all(BaseType::Real);
     let values = inst.reals(&vrs);
@@ -32,7 +33,7 @@ struct Failure {
 }
 
 #[track_caller]
-fn failure(inst: &Instance, status: fmi2Status) -> Failure {
+fn failure(inst: &Instance<Fmi2>, status: fmi2Status) -> Failure {
     assert!(
         status == fmi2Discard || status == fmi2Error,
         "{} returned {}",
@@ -88,14 +89,14 @@ fn literal_robot_2_model_at_the_table_4_1_start_is_refused_naming_positive_defin
 /// first failure, with which instance failed and how.
 fn closed_loop(k: f64, steps: usize) -> Option<(f64, String, Failure, f64)> {
     let h = PLANT.step_size();
-    let plants: Vec<Instance> = (1..=2)
+    let plants: Vec<Instance<Fmi2>> = (1..=2)
         .map(|r| {
             let i = Instance::new(PLANT.fmu(), &format!("plant{r}"), true).expect("instantiates");
             i.initialize_with(0.0, |i| i.set_integer("robot", r));
             i
         })
         .collect();
-    let controllers: Vec<Instance> = (1..=2)
+    let controllers: Vec<Instance<Fmi2>> = (1..=2)
         .map(|r| {
             let i = Instance::new(CONTROLLER.fmu(), &format!("controller{r}"), true)
                 .expect("instantiates");

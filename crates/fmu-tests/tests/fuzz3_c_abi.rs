@@ -4,7 +4,7 @@
 //! blobs, of hostile fmi3InstantiateCoSimulation arguments and of several instances on
 //! several threads.
 //!
-//! Environment: `CFT_FUZZ_SEQUENCES` (sequences per FMU, default `Case3::fuzz_sequences`),
+//! Environment: `CFT_FUZZ_SEQUENCES` (sequences per FMU, default `Case<Fmi3>::fuzz_sequences`),
 //! `CFT_FUZZ_SEED` (first seed, default 1). A failure names its seed; replay it with
 //! `CFT_FUZZ_ECHO=1 target/release/fmu-hostile-master fuzz3 <model-id> <seed> 1` (every
 //! call printed).
@@ -12,17 +12,19 @@
 use std::ffi::CString;
 use std::ptr::null;
 
-use fmu_tests::cases3::{CASES3, CONTROLLER3, Case3, PLANT3};
-use fmu_tests::fmu3::types::*;
+use fmu_tests::cases::Case;
+use fmu_tests::cases::fmi3::{CASES, CONTROLLER, PLANT};
+use fmu_tests::fmi3::Fmi3;
+use fmu_tests::fmi3::logger;
+use fmu_tests::fmi3::types::*;
 use fmu_tests::fuzz3::{self, Stats3};
-use fmu_tests::instance::{LogBook, Record};
-use fmu_tests::instance3::{Instance3, environment, logger3};
+use fmu_tests::instance::{Instance, LogBook, Record};
 use fmu_tests::source::{env_number, sample_inputs};
 
 /// The calls per sequence: 1 to this many, drawn per seed.
 const MAX_CALLS: usize = 60;
 
-fn fuzz_case(case: &'static Case3) -> Stats3 {
+fn fuzz_case(case: &'static Case<Fmi3>) -> Stats3 {
     let count = env_number("CFT_FUZZ_SEQUENCES").unwrap_or(case.fuzz_sequences);
     let first = env_number("CFT_FUZZ_SEED").unwrap_or(1);
     match fuzz3::run_seeds3(case.fmu(), case, first, count, MAX_CALLS) {
@@ -38,7 +40,7 @@ fn fuzz_case(case: &'static Case3) -> Stats3 {
 /// The CI seeds of `case`, with proof that the sequences went deep, not only into
 /// refusals: every kind of outcome occurred (fmi3Discard where the model can refuse a step:
 /// the plant; in FMI 3.0 only fmi3DoStep may return it).
-fn random_call_sequences_obey_the_oracle(case: &'static Case3, discards: bool) {
+fn random_call_sequences_obey_the_oracle(case: &'static Case<Fmi3>, discards: bool) {
     let stats = fuzz_case(case);
     println!("{} (FMI 3.0): {stats:?}", case.id);
     let ok = stats.statuses[fmi3OK as usize];
@@ -55,18 +57,18 @@ fn random_call_sequences_obey_the_oracle(case: &'static Case3, discards: bool) {
 
 #[test]
 fn random_fmi3_call_sequences_against_the_plant_never_crash_and_every_answer_obeys_the_oracle() {
-    random_call_sequences_obey_the_oracle(&PLANT3, true);
+    random_call_sequences_obey_the_oracle(&PLANT, true);
 }
 
 #[test]
 fn random_fmi3_call_sequences_against_the_controller_never_crash_and_every_answer_obeys_the_oracle()
 {
-    random_call_sequences_obey_the_oracle(&CONTROLLER3, false);
+    random_call_sequences_obey_the_oracle(&CONTROLLER, false);
 }
 
 #[test]
 fn the_same_seeds_give_the_same_fmi3_statistics() {
-    for case in CASES3 {
+    for case in CASES {
         let run = || fuzz3::run_seeds3(case.fmu(), case, 7, 40, MAX_CALLS).expect("no violation");
         let (a, b) = (run(), run());
         assert_eq!(a, b, "{}", case.id);
@@ -77,7 +79,7 @@ fn the_same_seeds_give_the_same_fmi3_statistics() {
 #[test]
 fn a_short_libfuzzer_input_is_a_valid_fmi3_call_sequence_too() {
     let inputs = sample_inputs();
-    for case in CASES3 {
+    for case in CASES {
         for input in &inputs {
             if let Err(v) = fuzz3::run_bytes3(case.fmu(), case, input) {
                 panic!("{}: input of {} bytes: {v}", case.id, input.len());
@@ -87,7 +89,7 @@ fn a_short_libfuzzer_input_is_a_valid_fmi3_call_sequence_too() {
 }
 
 /// An initialized instance after a few steps, and its state serialized.
-fn serialized_state(case: &Case3) -> (Instance3, Vec<u8>) {
+fn serialized_state(case: &Case<Fmi3>) -> (Instance<Fmi3>, Vec<u8>) {
     let inst = case.start(0);
     let h = case.step_size();
     for n in 0..5 {
@@ -100,7 +102,7 @@ fn serialized_state(case: &Case3) -> (Instance3, Vec<u8>) {
 }
 
 #[track_caller]
-fn assert_refused(inst: &Instance3, bytes: &[u8], what: &str) {
+fn assert_refused(inst: &Instance<Fmi3>, bytes: &[u8], what: &str) {
     let before = inst.log().len();
     let (s, state) = inst.deserialize(bytes);
     assert_eq!(s, fmi3Error, "{}: {what} was accepted", inst.fmu.id());
@@ -116,7 +118,7 @@ fn assert_refused(inst: &Instance3, bytes: &[u8], what: &str) {
 
 #[test]
 fn every_single_bit_flip_and_every_truncation_of_an_fmi3_state_is_refused_with_a_message() {
-    for case in CASES3 {
+    for case in CASES {
         let (inst, blob) = serialized_state(case);
         let values = inst.snapshot().expect("readable");
         for i in 0..blob.len() {
@@ -146,15 +148,15 @@ fn every_single_bit_flip_and_every_truncation_of_an_fmi3_state_is_refused_with_a
 
 #[test]
 fn an_fmi3_state_of_one_model_is_refused_by_the_other_and_an_fmi2_state_by_both() {
-    let (plant, plant_blob) = serialized_state(&PLANT3);
-    let (controller, controller_blob) = serialized_state(&CONTROLLER3);
+    let (plant, plant_blob) = serialized_state(&PLANT);
+    let (controller, controller_blob) = serialized_state(&CONTROLLER);
     for (inst, foreign) in [(&plant, &controller_blob), (&controller, &plant_blob)] {
         assert_refused(inst, foreign, "a state of the other FMU");
         let message = inst.messages(fmi3Error).pop().expect("refused with a message");
         assert!(message.contains("cft_plant") && message.contains("cft_controller"), "{message}");
     }
     // The FMI 2.0 binary of the same model writes the same envelope with its own magic.
-    let fmi2 = fmu_tests::cases::PLANT.start(0);
+    let fmi2 = fmu_tests::cases::fmi2::PLANT.start(0);
     let fmi2_blob = fmi2.serialize(fmi2.get_state());
     assert_eq!(&fmi2_blob[..8], fmu_tests::blob::MAGIC);
     assert_refused(&plant, &fmi2_blob, "a state of the FMI 2.0 plant");
@@ -186,7 +188,7 @@ impl Default for Args<'_> {
 }
 
 fn instantiate(args: Args<'_>) -> (bool, Vec<Record>) {
-    let fmu = PLANT3.fmu();
+    let fmu = PLANT.fmu();
     let book = Box::<LogBook>::default();
     let token = args.token.map(|g| CString::new(g).expect("no NUL"));
     let resource = args.resource.map(|r| CString::new(r).expect("no NUL"));
@@ -204,8 +206,8 @@ fn instantiate(args: Args<'_>) -> (bool, Vec<Record>) {
             early_return,
             args.required.0,
             args.required.1,
-            environment(&book),
-            if args.logger { logger3() } else { None },
+            book.environment(),
+            if args.logger { logger() } else { None },
             null(),
         );
         let created = !c.is_null();
@@ -217,9 +219,9 @@ fn instantiate(args: Args<'_>) -> (bool, Vec<Record>) {
 
 #[test]
 fn hostile_fmi3_instantiation_arguments_are_refused_with_a_logged_reason() {
-    let token = PLANT3.fmu().md.instantiation_token.clone();
+    let token = PLANT.fmu().md.token.clone();
     let wrong = token.replace(|c: char| c.is_ascii_hexdigit(), "0");
-    let fmi2_guid = fmu_tests::cases::PLANT.fmu().md.guid.clone();
+    let fmi2_guid = fmu_tests::cases::fmi2::PLANT.fmu().md.token.clone();
     let error = |log: &[Record]| {
         log.iter().find(|r| r.status == fmi3Error).map(|r| r.message.clone()).unwrap_or_default()
     };
@@ -305,7 +307,7 @@ const INSTANCES: usize = 6;
 const STEPS: usize = 300;
 
 /// Instance `k` of `case` for `STEPS` steps: the bits of every value after every step.
-fn run(case: &Case3, k: usize, sync: Option<&std::sync::Barrier>) -> Vec<Vec<u64>> {
+fn run(case: &Case<Fmi3>, k: usize, sync: Option<&std::sync::Barrier>) -> Vec<Vec<u64>> {
     let inst = case.start(k);
     let h = case.step_size();
     let mut trace = Vec::with_capacity(STEPS);
@@ -324,7 +326,7 @@ fn run(case: &Case3, k: usize, sync: Option<&std::sync::Barrier>) -> Vec<Vec<u64
 
 #[test]
 fn fmi3_instances_on_several_threads_match_a_sequential_run_bit_for_bit() {
-    for case in CASES3 {
+    for case in CASES {
         let sequential: Vec<_> = (0..INSTANCES).map(|k| run(case, k, None)).collect();
         let barrier = std::sync::Barrier::new(INSTANCES);
         let concurrent: Vec<_> = std::thread::scope(|s| {

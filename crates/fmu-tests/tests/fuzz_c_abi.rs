@@ -2,7 +2,7 @@
 //! `fmu_tests::fuzz` (see its documentation for the list of checks), plus exhaustive checks
 //! of corrupted FMU-state blobs and of hostile fmi2Instantiate arguments.
 //!
-//! Environment: `CFT_FUZZ_SEQUENCES` (sequences per FMU, default `Case::fuzz_sequences`),
+//! Environment: `CFT_FUZZ_SEQUENCES` (sequences per FMU, default `Case<Fmi2>::fuzz_sequences`),
 //! `CFT_FUZZ_SEED` (first seed, default 1). A failure names its seed; replay it with
 //! `CFT_FUZZ_ECHO=1 target/release/fmu-hostile-master fuzz <model-id> <seed> 1` (every call
 //! printed), and look for other kinds of violations with
@@ -16,16 +16,19 @@
 use std::ffi::CString;
 use std::ptr::null;
 
-use fmi2_slave::ffi::*;
-use fmu_tests::cases::{CASES, CONTROLLER, Case, PLANT};
+use fmu_tests::cases::Case;
+use fmu_tests::cases::fmi2::{CASES, CONTROLLER, PLANT};
+use fmu_tests::fmi2::Fmi2;
+use fmu_tests::fmi2::callbacks;
+use fmu_tests::fmi2::types::*;
 use fmu_tests::fuzz::{self, Stats};
-use fmu_tests::instance::{Instance, LogBook, Record, callbacks};
+use fmu_tests::instance::{Instance, LogBook, Record};
 use fmu_tests::source::{env_number, sample_inputs};
 
 /// The calls per sequence: 1 to this many, drawn per seed.
 const MAX_CALLS: usize = 60;
 
-fn fuzz_case(case: &'static Case) -> Stats {
+fn fuzz_case(case: &'static Case<Fmi2>) -> Stats {
     let count = env_number("CFT_FUZZ_SEQUENCES").unwrap_or(case.fuzz_sequences);
     let first = env_number("CFT_FUZZ_SEED").unwrap_or(1);
     match fuzz::run_seeds(case.fmu(), case, first, count, MAX_CALLS) {
@@ -39,7 +42,7 @@ fn fuzz_case(case: &'static Case) -> Stats {
 
 /// The CI seeds of `case`, with proof that the sequences went deep, not only into
 /// refusals: every kind of outcome occurred.
-fn random_call_sequences_obey_the_oracle(case: &'static Case) {
+fn random_call_sequences_obey_the_oracle(case: &'static Case<Fmi2>) {
     let stats = fuzz_case(case);
     println!("{}: {stats:?}", case.id);
     assert!(stats.sequences > 0 && stats.recoveries > 0, "{}: {stats:?}", case.id);
@@ -72,7 +75,7 @@ fn a_short_libfuzzer_input_is_a_valid_call_sequence_too() {
 }
 
 /// An initialized instance after a few steps, and its state serialized.
-fn serialized_state(case: &Case) -> (Instance, Vec<u8>) {
+fn serialized_state(case: &Case<Fmi2>) -> (Instance<Fmi2>, Vec<u8>) {
     let inst = case.start(0);
     let h = case.step_size();
     for n in 0..5 {
@@ -85,7 +88,7 @@ fn serialized_state(case: &Case) -> (Instance, Vec<u8>) {
 }
 
 #[track_caller]
-fn assert_refused(inst: &Instance, bytes: &[u8], what: &str) {
+fn assert_refused(inst: &Instance<Fmi2>, bytes: &[u8], what: &str) {
     let before = inst.log().len();
     let (s, state) = inst.deserialize(bytes);
     assert_eq!(s, fmi2Error, "{}: {what} was accepted", inst.fmu.id());
@@ -166,7 +169,7 @@ fn instantiate(
 
 #[test]
 fn hostile_instantiation_arguments_are_refused_with_a_logged_reason() {
-    let guid = PLANT.fmu().md.guid.clone();
+    let guid = PLANT.fmu().md.token.clone();
     let wrong = guid.replace(|c: char| c.is_ascii_hexdigit(), "0");
     let error = |log: &[Record]| {
         log.iter().find(|r| r.status == fmi2Error).map(|r| r.message.clone()).unwrap_or_default()

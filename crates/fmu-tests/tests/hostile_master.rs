@@ -25,17 +25,25 @@
 
 use std::ptr::null;
 
-use fmi2_slave::ffi::*;
 use fmu_tests::blob;
-use fmu_tests::cases::{CASES, Case};
+use fmu_tests::cases::Case;
+use fmu_tests::cases::fmi2::CASES;
+use fmu_tests::fmi2::BaseType;
+use fmu_tests::fmi2::Fmi2;
+use fmu_tests::fmi2::callbacks;
+use fmu_tests::fmi2::types::*;
 use fmu_tests::fuzz::{Phase, ulp};
-use fmu_tests::instance::{Instance, LogBook, callbacks};
-use fmu_tests::md::{BaseType, Variable};
+use fmu_tests::instance::{Instance, LogBook};
+use fmu_tests::md::Variable;
 
 /// An instance set up at `start`, configured in initialization mode by `configure`, and
 /// initialized.
 #[track_caller]
-fn started(case: &Case, start: f64, configure: impl FnOnce(&Instance)) -> Instance {
+fn started(
+    case: &Case<Fmi2>,
+    start: f64,
+    configure: impl FnOnce(&Instance<Fmi2>),
+) -> Instance<Fmi2> {
     let inst = Instance::create(case.fmu(), case.id);
     inst.initialize_with(start, configure);
     inst
@@ -43,7 +51,7 @@ fn started(case: &Case, start: f64, configure: impl FnOnce(&Instance)) -> Instan
 
 /// The controller with the observer velocity estimator (`velocity_estimator = 3`), which
 /// divides by the step size; the plant as it is.
-fn dividing_by_h(i: &Instance) {
+fn dividing_by_h(i: &Instance<Fmi2>) {
     if i.fmu.md.of_type(BaseType::Integer).any(|v| v.name == "velocity_estimator") {
         i.set_integer("velocity_estimator", 3);
     }
@@ -51,7 +59,7 @@ fn dividing_by_h(i: &Instance) {
 
 /// fmi2LastSuccessfulTime.
 #[track_caller]
-fn time_of(inst: &Instance) -> f64 {
+fn time_of(inst: &Instance<Fmi2>) -> f64 {
     let (s, t) = inst.real_status(fmi2LastSuccessfulTime);
     assert_eq!(s, fmi2OK, "fmi2GetRealStatus(fmi2LastSuccessfulTime): {:?}", inst.log().all());
     t
@@ -61,7 +69,7 @@ fn time_of(inst: &Instance) -> f64 {
 /// instance is as it was (`before` is its snapshot).
 #[track_caller]
 fn assert_refused(
-    inst: &Instance,
+    inst: &Instance<Fmi2>,
     status: fmi2Status,
     log_from: usize,
     before: &[u64],
@@ -160,7 +168,10 @@ fn a_communication_point_one_step_ahead_or_behind_is_refused_at_every_start_time
 }
 
 /// An instance after a few steps and its state serialized.
-fn stepped_blob(case: &Case, configure: impl FnOnce(&Instance)) -> (Instance, Vec<u8>) {
+fn stepped_blob(
+    case: &Case<Fmi2>,
+    configure: impl FnOnce(&Instance<Fmi2>),
+) -> (Instance<Fmi2>, Vec<u8>) {
     let inst = started(case, 0.0, configure);
     let h = case.step_size();
     for n in 0..5 {
@@ -175,7 +186,7 @@ fn stepped_blob(case: &Case, configure: impl FnOnce(&Instance)) -> (Instance, Ve
 /// Deserializing `forged` is refused with a message, changes nothing, and the instance
 /// steps on.
 #[track_caller]
-fn assert_forgery_refused(case: &Case, inst: &Instance, forged: &[u8], what: &str) {
+fn assert_forgery_refused(case: &Case<Fmi2>, inst: &Instance<Fmi2>, forged: &[u8], what: &str) {
     let (from, before) = (inst.log().len(), inst.snapshot());
     let (s, state) = inst.deserialize(forged);
     assert!(state.is_null(), "{}: {what}: a refused blob produced a state", case.id);
@@ -215,8 +226,8 @@ fn a_resealed_state_whose_runtime_fields_are_out_of_domain_is_refused() {
 
 /// A value of `var` that marks it in a serialized state: a bit pattern the model's bytes
 /// are unlikely to hold elsewhere, inside its declared range.
-fn marker(var: &Variable) -> f64 {
-    let start = var.start_number().unwrap_or(0.0);
+fn marker(var: &Variable<Fmi2>) -> f64 {
+    let start = var.start_number(0).unwrap_or(0.0);
     let (lo, hi) = (var.min.unwrap_or(f64::MIN), var.max.unwrap_or(f64::MAX));
     let x = if start != 0.0 { start * (1.0 + 3.7e-9) } else { 0.37 * hi.min(1.0).max(lo) };
     if x > lo && x < hi { x } else { 0.5 * (start + if start < hi { hi } else { lo }) }
@@ -234,14 +245,14 @@ fn unique_offset(b: &[u8], x: f64) -> Option<usize> {
 fn a_resealed_state_with_a_parameter_outside_its_declared_range_or_not_finite_is_refused() {
     for case in CASES {
         let md = &case.fmu().md;
-        let params: Vec<&Variable> = md
+        let params: Vec<&Variable<Fmi2>> = md
             .of_type(BaseType::Real)
-            .filter(|v| v.causality == "parameter" && v.settable_in(Phase::InitializationMode))
+            .filter(|v| v.causality == "parameter" && Phase::InitializationMode.may_set(v))
             .collect();
         let mut located = Vec::new();
         for var in &params {
             let m = marker(var);
-            let configured = |i: &Instance| {
+            let configured = |i: &Instance<Fmi2>| {
                 assert_eq!(i.set_reals(&[var.vr], &[m]), fmi2OK, "{} = {m:e}", var.name);
             };
             let inst = Instance::create(case.fmu(), case.id);
@@ -281,7 +292,7 @@ fn a_resealed_state_with_a_parameter_outside_its_declared_range_or_not_finite_is
 
 /// The values of `var` just inside its declared bounds and just outside (one ulp for a
 /// Real, one for an Integer).
-fn bound_values(var: &Variable, real: bool) -> (Vec<f64>, Vec<f64>) {
+fn bound_values(var: &Variable<Fmi2>, real: bool) -> (Vec<f64>, Vec<f64>) {
     let (mut inside, mut outside) = (Vec::new(), Vec::new());
     if let Some(m) = var.min {
         inside.push(m);
@@ -310,7 +321,7 @@ fn bound_values(var: &Variable, real: bool) -> (Vec<f64>, Vec<f64>) {
 /// own tests/declared_ranges.rs list the same).
 const JOINT: &[&str] = &["x0[1]", "x0[2]", "amplitude[1]", "amplitude[2]", "k_schedule_n"];
 
-fn set(inst: &Instance, var: &Variable, real: bool, x: f64) -> fmi2Status {
+fn set(inst: &Instance<Fmi2>, var: &Variable<Fmi2>, real: bool, x: f64) -> fmi2Status {
     if real { inst.set_reals(&[var.vr], &[x]) } else { inst.set_integers(&[var.vr], &[x as i32]) }
 }
 
@@ -320,7 +331,7 @@ fn set(inst: &Instance, var: &Variable, real: bool, x: f64) -> fmi2Status {
 /// message naming the variable, after which the defaults initialize (nothing changed); or,
 /// for a [`JOINT`] domain only, refused at fmi2ExitInitializationMode naming the variable,
 /// and recovered by fmi2Reset.
-fn inside_value(case: &Case, var: &Variable, real: bool, x: f64) -> Result<(), String> {
+fn inside_value(case: &Case<Fmi2>, var: &Variable<Fmi2>, real: bool, x: f64) -> Result<(), String> {
     let inst = Instance::create(case.fmu(), case.id);
     inst.setup(None, 0.0, None);
     inst.enter();
@@ -389,7 +400,7 @@ fn every_declared_bound_is_the_domain_inside_taken_or_cleanly_refused_one_ulp_ou
         let md = &case.fmu().md;
         let mut failures = Vec::new();
         for (ty, real) in [(BaseType::Real, true), (BaseType::Integer, false)] {
-            for var in md.of_type(ty).filter(|v| v.settable_in(Phase::InitializationMode)) {
+            for var in md.of_type(ty).filter(|v| Phase::InitializationMode.may_set(v)) {
                 if case.work_caps.iter().any(|(name, _)| *name == var.name) {
                     continue; // a bound on work, not on the domain (max_substeps)
                 }
@@ -487,7 +498,7 @@ fn fmi2boolean_arguments_other_than_0_and_1_are_refused_naming_the_argument() {
                 );
                 inst.initialize(0.0);
                 let (_, now) = inst.get_booleans(&all);
-                let start = var.start.as_deref() == Some("true");
+                let start = var.start.first().map(String::as_str) == Some("true");
                 let i = all.iter().position(|&vr| vr == var.vr).expect("listed");
                 assert_eq!(now[i], fmi2Boolean::from(start), "{}: {} changed", case.id, var.name);
             }
@@ -565,7 +576,7 @@ fn non_ascii_and_percent_encoded_resource_locations_instantiate_without_a_panic(
         for location in RESOURCE_LOCATIONS {
             let book = Box::<LogBook>::default();
             let cb = callbacks(&book);
-            let guid = std::ffi::CString::new(fmu.md.guid.as_str()).expect("no NUL");
+            let guid = std::ffi::CString::new(fmu.md.token.as_str()).expect("no NUL");
             let resource = std::ffi::CString::new(location).expect("no NUL");
             // SAFETY: every pointer is valid for the call; the instance is freed at once.
             let created = unsafe {
@@ -648,7 +659,7 @@ fn a_setter_refused_by_the_model_leaves_every_value_as_it_was() {
 fn regression_fmi2_setup_experiment_accepted_a_tolerance_outside_rel_tols_range() {
     // The tolerance replaces the plant's rel_tol; a tolerance of 10 used to be taken at
     // fmi2SetupExperiment (and ran with q1 22 % off), then refused only one call later.
-    let plant = fmu_tests::cases::case("cft_plant");
+    let plant = fmu_tests::cases::case(CASES, "cft_plant");
     for tol in [10.0, 1.0 + f64::EPSILON, 1e-16] {
         let inst = Instance::create(plant.fmu(), plant.id);
         let from = inst.log().len();

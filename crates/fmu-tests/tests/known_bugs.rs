@@ -9,18 +9,19 @@
 //! (forged states) by fmi2DeSerializeFMUstate refusing a state that would show a non-finite
 //! Real.
 
-use fmi2_slave::ffi::*;
 use fmu_tests::blob;
-use fmu_tests::cases::{CASES, CONTROLLER, PLANT};
+use fmu_tests::cases::fmi2::{CASES, CONTROLLER, PLANT};
+use fmu_tests::fmi2::BaseType;
+use fmu_tests::fmi2::Fmi2;
+use fmu_tests::fmi2::types::*;
 use fmu_tests::instance::Instance;
-use fmu_tests::md::BaseType;
 
 /// What is wrong with the Reals: the non-finite ones (if fmi2GetReal returns them with
 /// fmi2OK, as it did before the runtime checked its outputs), or fmi2GetReal's refusal
 /// (the runtime now returns fmi2Error naming the non-finite variable and the instance goes
 /// to Error: no longer silent, but the value that caused it was accepted earlier without
 /// complaint).
-fn non_finite(inst: &Instance) -> Vec<String> {
+fn non_finite(inst: &Instance<Fmi2>) -> Vec<String> {
     let md = &inst.fmu.md;
     let vrs = md.all(BaseType::Real);
     let before = inst.log().len();
@@ -46,7 +47,7 @@ fn bug_extreme_parameter_values_give_non_finite_reals_with_fmi2ok() {
     let mut broken = Vec::new();
     // A refusal must be fmi2Error with an error logged that names the variable.
     let check_refusal =
-        |fmu: &str, inst: &Instance, before: usize, s: fmi2Status, name: &str, x: f64| {
+        |fmu: &str, inst: &Instance<Fmi2>, before: usize, s: fmi2Status, name: &str, x: f64| {
             let base = name.split('[').next().unwrap_or(name);
             let logged = inst.log().since(before);
             let named = logged.iter().any(|r| r.status == fmi2Error && r.message.contains(base));

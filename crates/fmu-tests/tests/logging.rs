@@ -8,16 +8,15 @@ use std::cell::{Cell, RefCell};
 use std::ffi::{CStr, c_char};
 use std::ptr::null;
 
-use fmi2_slave::ffi::*;
-use fmu_tests::cases::{CONTROLLER, PLANT};
-use fmu_tests::cases3::{CONTROLLER3, PLANT3};
-use fmu_tests::fmu3::types::*;
-use fmu_tests::instance::{Instance, LogBook, callbacks};
-use fmu_tests::instance3::{Instance3, environment, logger3};
+use fmu_tests::cases::{fmi2, fmi3};
+use fmu_tests::fmi2::callbacks;
+use fmu_tests::fmi2::types::*;
+use fmu_tests::fmi3::types::*;
+use fmu_tests::instance::{Instance, LogBook};
 
 /// Steps robot 2 of `step` (unactuated: it falls) until a step is refused; the status.
 fn fall(mut step: impl FnMut(f64) -> u32, refused: u32) -> u32 {
-    let h = PLANT.step_size();
+    let h = fmi2::PLANT.step_size();
     for n in 0..4000 {
         let s = step(n as f64 * h);
         if s == refused {
@@ -32,9 +31,9 @@ fn fall(mut step: impl FnMut(f64) -> u32, refused: u32) -> u32 {
 
 #[test]
 fn fmi3_with_logging_off_only_errors_reach_the_logger_until_categories_are_switched_on() {
-    let plant = Instance3::new(PLANT3.fmu(), "quiet", false).expect("instantiates");
+    let plant = Instance::new(fmi3::PLANT.fmu(), "quiet", false).expect("instantiates");
     plant.initialize_with(0.0, |i| i.set_int32_ok("robot", 2));
-    let s = fall(|t| plant.step(t, PLANT.step_size()).0, fmi3Discard);
+    let s = fall(|t| plant.step(t, fmi2::PLANT.step_size()).0, fmi3Discard);
     assert_eq!(s, fmi3Discard);
     let log = plant.log().all();
     assert!(log.is_empty(), "logged with loggingOn = false: {log:?}");
@@ -44,13 +43,13 @@ fn fmi3_with_logging_off_only_errors_reach_the_logger_until_categories_are_switc
     assert_eq!(log.len(), 1, "{log:?}");
     assert_eq!((log[0].status, log[0].category.as_str()), (fmi3Error, "logStatusError"));
     // Switched on, the reason of a refused step arrives (and nothing of another category).
-    let plant = Instance3::new(PLANT3.fmu(), "told", false).expect("instantiates");
+    let plant = Instance::new(fmi3::PLANT.fmu(), "told", false).expect("instantiates");
     let categories = [c"logStatusDiscard".as_ptr()];
     // SAFETY: a live instance and one category name.
     let s = unsafe { (plant.api().set_debug_logging)(plant.instance(), 1, 1, categories.as_ptr()) };
     assert_eq!(s, fmi3OK);
     plant.initialize_with(0.0, |i| i.set_int32_ok("robot", 2));
-    fall(|t| plant.step(t, PLANT.step_size()).0, fmi3Discard);
+    fall(|t| plant.step(t, fmi2::PLANT.step_size()).0, fmi3Discard);
     let log = plant.log().all();
     assert_eq!(log.len(), 1, "{log:?}");
     assert_eq!((log[0].status, log[0].category.as_str()), (fmi3Discard, "logStatusDiscard"));
@@ -59,9 +58,9 @@ fn fmi3_with_logging_off_only_errors_reach_the_logger_until_categories_are_switc
 
 #[test]
 fn fmi3_instantiation_refuses_event_mode_and_unusable_names_with_an_error() {
-    for case in [&PLANT3, &CONTROLLER3] {
+    for case in [&fmi3::PLANT, &fmi3::CONTROLLER] {
         let fmu = case.fmu();
-        let token = std::ffi::CString::new(fmu.md.instantiation_token.as_str()).expect("no NUL");
+        let token = std::ffi::CString::new(fmu.md.token.as_str()).expect("no NUL");
         for (name, event_mode, says) in [
             (Some(c"a"), 1, "eventModeUsed = true"),
             (None, 0, "instanceName is NULL"),
@@ -82,8 +81,8 @@ fn fmi3_instantiation_refuses_event_mode_and_unusable_names_with_an_error() {
                     0,
                     null(),
                     0,
-                    environment(&book),
-                    logger3(),
+                    book.environment(),
+                    fmu_tests::fmi3::logger(),
                     null(),
                 );
                 (fmu.api.free_instance)(c);
@@ -113,8 +112,8 @@ enum Back {
 #[derive(Default)]
 struct Reentry {
     instance: Cell<usize>,
-    api2: Cell<Option<&'static fmu_tests::fmu::Api>>,
-    api3: Cell<Option<&'static fmu_tests::fmu3::Api3>>,
+    api2: Cell<Option<&'static fmu_tests::fmi2::Api>>,
+    api3: Cell<Option<&'static fmu_tests::fmi3::Api>>,
     armed: Cell<Option<Back>>,
     statuses: RefCell<Vec<u32>>,
     errors: RefCell<Vec<String>>,
@@ -160,9 +159,9 @@ unsafe extern "C" fn reentrant3(
 
 #[test]
 fn fmi3_a_call_from_inside_the_logger_is_refused_and_a_free_from_there_frees_nothing() {
-    for case in [&PLANT3, &CONTROLLER3] {
+    for case in [&fmi3::PLANT, &fmi3::CONTROLLER] {
         let fmu = case.fmu();
-        let token = std::ffi::CString::new(fmu.md.instantiation_token.as_str()).expect("no NUL");
+        let token = std::ffi::CString::new(fmu.md.token.as_str()).expect("no NUL");
         for back in [Back::Free, Back::Step, Back::Get] {
             let r = Box::new(Reentry::default());
             r.api3.set(Some(&fmu.api));
@@ -215,19 +214,19 @@ fn fmi3_a_call_from_inside_the_logger_is_refused_and_a_free_from_there_frees_not
 
 #[test]
 fn fmi2_with_logging_off_warnings_and_discards_reach_the_logger_but_no_call_or_model_line() {
-    let plant = Instance::new(PLANT.fmu(), "quiet", false).expect("instantiates");
+    let plant = Instance::new(fmi2::PLANT.fmu(), "quiet", false).expect("instantiates");
     plant.initialize_with(0.0, |i| i.set_integer("robot", 2));
     assert!(plant.log().is_empty(), "{:?}", plant.log().all());
-    let s = fall(|t| plant.step(t, PLANT.step_size()), fmi2Discard);
+    let s = fall(|t| plant.step(t, fmi2::PLANT.step_size()), fmi2Discard);
     assert_eq!(s, fmi2Discard);
     let log = plant.log().all();
     assert_eq!(log.len(), 1, "{log:?}");
     assert_eq!((log[0].status, log[0].category.as_str()), (fmi2Discard, "logStatusDiscard"));
     // fmi2SetDebugLogging(fmi2False) with no categories switches them off; errors remain.
-    let plant = Instance::new(PLANT.fmu(), "silenced", false).expect("instantiates");
+    let plant = Instance::new(fmi2::PLANT.fmu(), "silenced", false).expect("instantiates");
     assert_eq!(plant.set_debug_logging(false, &[]), fmi2OK);
     plant.initialize_with(0.0, |i| i.set_integer("robot", 2));
-    fall(|t| plant.step(t, PLANT.step_size()), fmi2Discard);
+    fall(|t| plant.step(t, fmi2::PLANT.step_size()), fmi2Discard);
     assert!(plant.log().is_empty(), "{:?}", plant.log().all());
     assert_eq!(plant.set_reals(&[9999], &[0.0]), fmi2Error);
     let log = plant.log().all();
@@ -236,9 +235,9 @@ fn fmi2_with_logging_off_warnings_and_discards_reach_the_logger_but_no_call_or_m
 
 #[test]
 fn fmi2_instantiation_refuses_unusable_names_with_an_error() {
-    for case in [&PLANT, &CONTROLLER] {
+    for case in [&fmi2::PLANT, &fmi2::CONTROLLER] {
         let fmu = case.fmu();
-        let guid = std::ffi::CString::new(fmu.md.guid.as_str()).expect("no NUL");
+        let guid = std::ffi::CString::new(fmu.md.token.as_str()).expect("no NUL");
         for (name, says) in [
             (None, "instanceName is NULL"),
             (Some(c""), "instanceName is empty"),
@@ -307,15 +306,15 @@ unsafe extern "C" fn reentrant2(
 
 #[test]
 fn fmi2_a_call_from_inside_the_logger_is_refused_and_a_free_from_there_frees_nothing() {
-    for case in [&PLANT, &CONTROLLER] {
+    for case in [&fmi2::PLANT, &fmi2::CONTROLLER] {
         let fmu = case.fmu();
-        let guid = std::ffi::CString::new(fmu.md.guid.as_str()).expect("no NUL");
+        let guid = std::ffi::CString::new(fmu.md.token.as_str()).expect("no NUL");
         for back in [Back::Free, Back::Step, Back::Get] {
             let r = Box::new(Reentry::default());
             r.api2.set(Some(&fmu.api));
             let book = LogBook::default();
             let cb = fmi2CallbackFunctions {
-                logger: fmu_tests::instance::as_logger(reentrant2),
+                logger: fmu_tests::fmi2::as_logger(reentrant2),
                 componentEnvironment: std::ptr::from_ref(&*r).cast_mut().cast(),
                 ..callbacks(&book)
             };

@@ -7,12 +7,10 @@
 //! Robot 1 with τ = 0, through the C ABI of both FMI versions: one step of 0.4 s reaches
 //! the state that two steps of 0.2 s reach, to the integrator's tolerance.
 
-use fmi2_slave::ffi::*;
-use fmu_tests::cases::PLANT;
-use fmu_tests::cases3::PLANT3;
-use fmu_tests::fmu3::types::fmi3OK;
+use fmu_tests::cases::{fmi2, fmi3};
+use fmu_tests::fmi2::types::*;
+use fmu_tests::fmi3::types::fmi3OK;
 use fmu_tests::instance::Instance;
-use fmu_tests::instance3::Instance3;
 
 /// How far the two ways may differ: the integrator bounds each internal step's local error
 /// by abs_tol + rel_tol·|x| (1e-8 each by default); the two ways take different internal
@@ -30,7 +28,7 @@ fn assert_close(one: &[f64], two: &[f64], what: &str) {
 
 /// q and q̇ of robot 1 with τ = 0 at 0.4 s, after the communication steps `steps`.
 fn fmi2_state_after(steps: &[f64]) -> Vec<f64> {
-    let plant = Instance::new(PLANT.fmu(), "robot1-long-step", true).expect("instantiates");
+    let plant = Instance::new(fmi2::PLANT.fmu(), "robot1-long-step", true).expect("instantiates");
     plant.initialize(0.0);
     let mut t = 0.0;
     for &h in steps {
@@ -38,7 +36,7 @@ fn fmi2_state_after(steps: &[f64]) -> Vec<f64> {
         assert_eq!(status, fmi2OK, "fmi2DoStep({t}, {h}): {:?}", plant.log().all());
         t += h;
     }
-    let md = &PLANT.fmu().md;
+    let md = &fmi2::PLANT.fmu().md;
     let mut vrs = md.array("q", 4);
     vrs.extend(md.array("qd", 4));
     plant.reals(&vrs)
@@ -56,7 +54,7 @@ fn fmi2_a_long_step_whose_trial_stages_leave_the_model_is_integrated_not_refused
 }
 
 fn fmi3_state_after(steps: &[f64]) -> Vec<f64> {
-    let plant = Instance3::new(PLANT3.fmu(), "robot1-long-step", true).expect("instantiates");
+    let plant = Instance::new(fmi3::PLANT.fmu(), "robot1-long-step", true).expect("instantiates");
     plant.initialize_with(0.0, |_| {});
     let mut t = 0.0;
     for &h in steps {

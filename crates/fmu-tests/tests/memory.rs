@@ -27,7 +27,7 @@
 
 use std::process::Command;
 
-use fmu_tests::cases::CASES;
+use fmu_tests::cases::fmi2::CASES;
 use fmu_tests::workload::{CYCLE_NAME_LEN, cycle, cycle_name};
 
 /// The resident set of this process in bytes (`VmRSS` of /proc/self/status).

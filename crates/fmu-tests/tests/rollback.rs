@@ -6,12 +6,14 @@
 // The fmi2 enumerators keep their C names, also in patterns.
 #![allow(non_upper_case_globals)]
 
-use fmi2_slave::ffi::*;
-use fmu_tests::cases::{CASES, Case, PLANT};
+use fmu_tests::cases::Case;
+use fmu_tests::cases::fmi2::{CASES, PLANT};
+use fmu_tests::fmi2::Fmi2;
+use fmu_tests::fmi2::types::*;
 use fmu_tests::instance::Instance;
 
-/// Instance `k` of `case` after `steps` steps of the default size.
-fn warmed_up(case: &Case, k: usize, steps: usize) -> Instance {
+/// Instance<Fmi2> `k` of `case` after `steps` steps of the default size.
+fn warmed_up(case: &Case<Fmi2>, k: usize, steps: usize) -> Instance<Fmi2> {
     let inst = case.start(k);
     let h = case.step_size();
     for n in 0..steps {
@@ -22,7 +24,7 @@ fn warmed_up(case: &Case, k: usize, steps: usize) -> Instance {
 }
 
 #[track_caller]
-fn last_successful_time(inst: &Instance) -> f64 {
+fn last_successful_time(inst: &Instance<Fmi2>) -> f64 {
     let (s, t) = inst.real_status(fmi2LastSuccessfulTime);
     assert_eq!(s, fmi2OK, "{:?}", inst.log().all());
     t
@@ -76,7 +78,7 @@ fn rolling_back_a_step_and_redoing_it_in_two_halves_matches_a_fresh_run() {
 /// discarded; the master halves the step until it is accepted.
 #[test]
 fn halving_the_step_after_a_discard_matches_a_run_of_the_accepted_steps() {
-    let configure = |i: &Instance| {
+    let configure = |i: &Instance<Fmi2>| {
         (PLANT.configure)(i, 0);
         i.set_integer("max_substeps", 3);
     };

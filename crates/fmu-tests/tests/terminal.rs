@@ -12,11 +12,12 @@
 //! The same holds for the inputs of the controller: τ not finite for the inputs just set is
 //! a refusal of those inputs (fmi2SetReal → fmi2Discard), not of a step.
 
-use fmi2_slave::ffi::*;
-use fmu_tests::cases::{CONTROLLER, PLANT};
+use fmu_tests::cases::fmi2::{CONTROLLER, PLANT};
+use fmu_tests::fmi2::Fmi2;
+use fmu_tests::fmi2::types::*;
 use fmu_tests::instance::Instance;
 
-fn terminated(inst: &Instance) -> (fmi2Status, fmi2Boolean) {
+fn terminated(inst: &Instance<Fmi2>) -> (fmi2Status, fmi2Boolean) {
     let mut v: fmi2Boolean = 99;
     // SAFETY: the component is live; `v` is writable.
     let s = unsafe { (inst.api().get_boolean_status)(inst.component(), fmi2Terminated, &mut v) };
@@ -25,7 +26,7 @@ fn terminated(inst: &Instance) -> (fmi2Status, fmi2Boolean) {
 
 /// Steps `inst` by `h` from 0 until a step is not fmi2OK (at most `limit` s); returns the
 /// start time of that step and its status.
-fn step_until_refused(inst: &Instance, h: f64, limit: f64) -> (f64, fmi2Status) {
+fn step_until_refused(inst: &Instance<Fmi2>, h: f64, limit: f64) -> (f64, fmi2Status) {
     let mut t = 0.0;
     loop {
         assert!(t < limit, "{}: no refused step within {limit} s", inst.name());

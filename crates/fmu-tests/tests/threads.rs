@@ -5,15 +5,17 @@
 
 use std::sync::Barrier;
 
-use fmu_tests::cases::{CASES, Case};
+use fmu_tests::cases::Case;
+use fmu_tests::cases::fmi2::CASES;
+use fmu_tests::fmi2::Fmi2;
 
 const INSTANCES: usize = 8;
 const STEPS: usize = 300;
 
-/// Instance `k` of `case` for `STEPS` steps: the bits of every value after every step.
+/// Instance<Fmi2> `k` of `case` for `STEPS` steps: the bits of every value after every step.
 /// `sync` (when concurrent) makes the threads start stepping together and meet after every
 /// 50 steps, so that their calls interleave.
-fn run(case: &Case, k: usize, sync: Option<&Barrier>) -> Vec<Vec<u64>> {
+fn run(case: &Case<Fmi2>, k: usize, sync: Option<&Barrier>) -> Vec<Vec<u64>> {
     let inst = case.start(k);
     let h = case.step_size();
     let mut trace = Vec::with_capacity(STEPS);

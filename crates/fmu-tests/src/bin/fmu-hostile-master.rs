@@ -24,7 +24,8 @@
 
 use std::process::ExitCode;
 
-use fmu_tests::{cases, cases3, fuzz, fuzz3, workload};
+use fmu_tests::cases::{case, fmi2, fmi3};
+use fmu_tests::{fuzz, fuzz3, workload};
 
 fn usage() -> ExitCode {
     eprintln!(
@@ -68,7 +69,7 @@ fn main() -> ExitCode {
                 return usage();
             };
             let max_calls = rest.first().and_then(|m| number(m)).unwrap_or(60) as usize;
-            let case = cases::case(id);
+            let case = case(fmi2::CASES, id);
             match fuzz::run_seeds(case.fmu(), case, seed, count, max_calls) {
                 Ok(stats) => {
                     println!("{id}: {stats:?}");
@@ -85,7 +86,7 @@ fn main() -> ExitCode {
                 return usage();
             };
             let max_calls = rest.first().and_then(|m| number(m)).unwrap_or(60) as usize;
-            let case = cases3::case3(id);
+            let case = case(fmi3::CASES, id);
             match fuzz3::run_seeds3(case.fmu(), case, seed, count, max_calls) {
                 Ok(stats) => {
                     println!("{id} (FMI 3.0): {stats:?}");
@@ -101,7 +102,7 @@ fn main() -> ExitCode {
             let (Some(seed), Some(count)) = (number(seed), number(count)) else {
                 return usage();
             };
-            let case = cases3::case3(id);
+            let case = case(fmi3::CASES, id);
             let mut kinds: Vec<(String, u64, usize)> = Vec::new();
             for s in seed..seed + count {
                 if let Err((_, v)) = fuzz3::run_seeds3(case.fmu(), case, s, 1, 60) {
@@ -116,7 +117,7 @@ fn main() -> ExitCode {
             let (Some(seed), Some(count)) = (number(seed), number(count)) else {
                 return usage();
             };
-            let case = cases::case(id);
+            let case = case(fmi2::CASES, id);
             let mut kinds: Vec<(String, u64, usize)> = Vec::new();
             for s in seed..seed + count {
                 if let Err((_, v)) = fuzz::run_seeds(case.fmu(), case, s, 1, 60) {
@@ -127,7 +128,7 @@ fn main() -> ExitCode {
         }
         ["cycles", id, n] => {
             let Some(n) = number(n) else { return usage() };
-            let case = cases::case(id);
+            let case = case(fmi2::CASES, id);
             let name = workload::cycle_name();
             for _ in 0..n {
                 workload::cycle(case, &name);
@@ -137,7 +138,7 @@ fn main() -> ExitCode {
         }
         ["steps", id, n] => {
             let Some(n) = number(n) else { return usage() };
-            let mut run = workload::StepLoop::new(cases::case(id));
+            let mut run = workload::StepLoop::new(case(fmi2::CASES, id));
             run.run(n as usize);
             println!("{id}: {n} steps");
             ExitCode::SUCCESS

@@ -5,14 +5,16 @@
 use std::ffi::CString;
 use std::ptr::null;
 
-use fmi2_slave::ffi::*;
+use crate::fmi2::types::*;
 
 use super::master::{Master, Tracked};
 use super::oracle::{
     Expect, Function, NO_DISCARD, Phase, Run, Violation, allowed, experiment_is_valid, is_boolean,
     tolerance_is_taken,
 };
-use crate::instance::{Instance, LogBook, Record, callbacks};
+use crate::fmi2::callbacks;
+use crate::instance::{LogBook, Record};
+type Instance = crate::instance::Instance<crate::fmi2::Fmi2>;
 use crate::source::Source;
 
 impl Master {
@@ -37,12 +39,12 @@ impl Master {
         } else {
             src.pick(&[fmi2ModelExchange, 7, u32::MAX])
         };
-        let mut wrong_guid = md.guid.clone().into_bytes();
+        let mut wrong_guid = md.token.clone().into_bytes();
         if let Some(b) = wrong_guid.get_mut(3) {
             *b = if *b == b'0' { b'1' } else { b'0' };
         }
         let guids: [Option<Vec<u8>>; 5] = [
-            Some(md.guid.clone().into_bytes()),
+            Some(md.token.clone().into_bytes()),
             Some(wrong_guid),
             None,
             Some(Vec::new()),

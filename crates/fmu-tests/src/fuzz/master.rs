@@ -2,13 +2,15 @@
 //! (status, log lines, unchanged values after a refusal), and the sequence loop: one random
 //! call, the next step of a well-behaved master, and the recovery check at the end.
 
-use fmi2_slave::ffi::*;
+use crate::fmi2::types::*;
 
 use super::oracle::{Expect, Function, Phase, Run, Stats, Violation, allowed, names, severity};
-use crate::cases::Case;
-use crate::fmu::Fmu;
-use crate::instance::{Instance, Record};
-use crate::md::{BaseType, Variable};
+type Case = crate::cases::Case<crate::fmi2::Fmi2>;
+type Fmu = crate::fmu::Fmu<crate::fmi2::Fmi2>;
+use crate::instance::Record;
+type Instance = crate::instance::Instance<crate::fmi2::Fmi2>;
+use crate::fmi2::BaseType;
+type Variable = crate::md::Variable<crate::fmi2::Fmi2>;
 use crate::source::Source;
 
 /// One instance and what the master knows about it.

@@ -104,8 +104,8 @@ pub use oracle::{
 pub(crate) use stepping::communication_step;
 pub(crate) use values::NASTY;
 
-use crate::cases::Case;
-use crate::fmu::Fmu;
+type Case = crate::cases::Case<crate::fmi2::Fmi2>;
+type Fmu = crate::fmu::Fmu<crate::fmi2::Fmi2>;
 use crate::source::{Bytes, Prng, Source};
 
 /// The longest sequence a byte input can drive (bounds the work of one fuzzer input).

@@ -5,10 +5,12 @@
 
 use std::fmt;
 
-use fmi2_slave::ffi::*;
+use crate::fmi2::types::*;
 
 use crate::blob;
+use crate::fmi2::Fmi2;
 use crate::instance::Record;
+use crate::md::{SetPhase, Variable};
 
 /// Where an instance is in the Co-Simulation state machine (FMI 2.0 §4.2.4), as the master
 /// believes it to be. (*stepInProgress* and *stepCanceled* do not occur: the slave never
@@ -25,6 +27,21 @@ pub enum Phase {
 }
 
 impl Phase {
+    /// The phase as far as setting values goes (`None`: no variable may be set).
+    pub fn set_phase(self) -> Option<SetPhase> {
+        match self {
+            Phase::Instantiated => Some(SetPhase::Instantiated),
+            Phase::InitializationMode => Some(SetPhase::InitializationMode),
+            Phase::StepComplete => Some(SetPhase::StepMode),
+            _ => None,
+        }
+    }
+
+    /// May a setter set `var` in this phase?
+    pub fn may_set(self, var: &Variable<Fmi2>) -> bool {
+        self.set_phase().is_some_and(|p| var.settable_in(p))
+    }
+
     /// The state codes of the serialized-state format (1 Instantiated … 6 Error).
     pub fn from_code(code: u8) -> Option<Phase> {
         Some(match code {

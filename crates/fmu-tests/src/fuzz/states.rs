@@ -5,7 +5,7 @@
 
 use std::ptr::{null, null_mut};
 
-use fmi2_slave::ffi::*;
+use crate::fmi2::types::*;
 
 use super::forge::{Outcome, forge, random_bytes};
 use super::master::Master;

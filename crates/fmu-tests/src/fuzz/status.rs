@@ -5,7 +5,7 @@
 use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
-use fmi2_slave::ffi::*;
+use crate::fmi2::types::*;
 
 use super::master::Master;
 use super::oracle::{

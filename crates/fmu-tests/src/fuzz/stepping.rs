@@ -1,7 +1,7 @@
 //! fmi2DoStep with good and hostile communication points and step sizes; an accepted step
 //! moves the tracked time, a discarded one must leave every value as it was.
 
-use fmi2_slave::ffi::*;
+use crate::fmi2::types::*;
 
 use super::master::Master;
 use super::oracle::{
@@ -9,7 +9,7 @@ use super::oracle::{
     step_is_valid, ulp,
 };
 use super::values::NASTY;
-use crate::md::BaseType;
+use crate::fmi2::BaseType;
 use crate::source::Source;
 
 /// Step sizes a hostile master likes: the default, small and large ones, 1e308 (an end that

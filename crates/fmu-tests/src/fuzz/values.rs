@@ -6,14 +6,15 @@
 use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
-use fmi2_slave::ffi::*;
+use crate::fmi2::types::*;
 
 use super::master::Master;
 use super::oracle::{
     ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Phase, Violation, allowed, is_boolean,
 };
+use crate::fmi2::BaseType;
 use crate::instance::Record;
-use crate::md::{BaseType, Variable};
+type Variable = crate::md::Variable<crate::fmi2::Fmi2>;
 use crate::source::Source;
 
 /// Values a hostile master likes.
@@ -71,7 +72,7 @@ impl Master {
     ) -> Option<u32> {
         let phase = self.phase(slot);
         let vars: Vec<u32> =
-            self.fmu.md.of_type(ty).filter(|v| v.settable_in(phase)).map(|v| v.vr).collect();
+            self.fmu.md.of_type(ty).filter(|v| phase.may_set(v)).map(|v| v.vr).collect();
         (!vars.is_empty()).then(|| src.pick(&vars))
     }
 
@@ -113,7 +114,7 @@ impl Master {
         var: Option<&Variable>,
         sane: bool,
     ) -> f64 {
-        let start = var.and_then(Variable::start_number).unwrap_or(0.0);
+        let start = var.and_then(|v| v.start_number(0)).unwrap_or(0.0);
         let x = if sane || src.chance(30) {
             start * (1.0 + 0.02 * (src.unit() - 0.5)) + 1e-3 * (src.unit() - 0.5)
         } else {
@@ -138,7 +139,7 @@ impl Master {
         var: Option<&Variable>,
         sane: bool,
     ) -> i32 {
-        let start = var.and_then(Variable::start_number).unwrap_or(0.0) as i32;
+        let start = var.and_then(|v| v.start_number(0)).unwrap_or(0.0) as i32;
         let x = if sane || src.chance(30) {
             start
         } else {
@@ -264,7 +265,7 @@ impl Master {
         let phase = self.phase(slot);
         let vrs = if sane {
             let vars: Vec<u32> =
-                self.settable_reals.iter().filter(|v| v.settable_in(phase)).map(|v| v.vr).collect();
+                self.settable_reals.iter().filter(|v| phase.may_set(v)).map(|v| v.vr).collect();
             if vars.is_empty() {
                 return Ok(());
             }
@@ -281,7 +282,7 @@ impl Master {
         let null_values = !sane && src.chance(4);
         let vars: Vec<Option<&Variable>> = vrs.iter().map(|&vr| md.lookup(ty, vr)).collect();
         let mut invalid = (n > 0 && (null_vr || null_values)) || vars.iter().any(Option::is_none);
-        invalid |= vars.iter().flatten().any(|v| !v.settable_in(phase));
+        invalid |= vars.iter().flatten().any(|v| !phase.may_set(v));
         let reals: Vec<f64> = vars.iter().map(|v| self.pick_real(src, *v, sane)).collect();
         let ints: Vec<i32> = vars.iter().map(|v| self.pick_integer(src, *v, sane)).collect();
         // Mostly fmi2False and fmi2True; else anything from 2 to 255 and beyond.
@@ -483,9 +484,7 @@ impl Master {
         for ty in [BaseType::Real, BaseType::Integer] {
             let vars: Vec<&Variable> = md
                 .of_type(ty)
-                .filter(|v| {
-                    v.settable_in(Phase::Instantiated) || v.settable_in(Phase::InitializationMode)
-                })
+                .filter(|v| Phase::Instantiated.may_set(v) || Phase::InitializationMode.may_set(v))
                 .collect();
             let vrs: Vec<u32> = vars.iter().map(|v| v.vr).collect();
             let values: Vec<f64> = if ty == BaseType::Real {

@@ -11,10 +11,11 @@ use super::oracle::{
     Expect, Function3, NO_DISCARD, OK_ONLY, Run3, STRICT_SCALAR_BOOLEANS, State3, Violation3,
     allowed3, is_bool,
 };
-use crate::fmu3::types::*;
+use crate::fmi3::logger as logger3;
+use crate::fmi3::types::*;
 use crate::fuzz::{experiment_is_valid, tolerance_is_taken};
 use crate::instance::LogBook;
-use crate::instance3::{Instance3, environment, logger3};
+type Instance3 = crate::instance::Instance<crate::fmi3::Fmi3>;
 use crate::source::Source;
 
 /// A scalar boolean argument: mostly `value`, and under [`STRICT_SCALAR_BOOLEANS`]
@@ -43,17 +44,17 @@ impl Master3 {
         let names: [Option<&[u8]>; 4] =
             [Some(b"fuzz3"), None, Some(b""), Some(b"\xff\xfe instance")];
         let name = if good || src.chance(80) { names[0] } else { src.pick(&names) };
-        let mut wrong = md.instantiation_token.clone().into_bytes();
+        let mut wrong = md.token.clone().into_bytes();
         if let Some(b) = wrong.get_mut(3) {
             *b = if *b == b'0' { b'1' } else { b'0' };
         }
         let tokens: [Option<Vec<u8>>; 6] = [
-            Some(md.instantiation_token.clone().into_bytes()),
+            Some(md.token.clone().into_bytes()),
             Some(wrong),
             None,
             Some(Vec::new()),
             Some(b"\xff\xfe{".to_vec()),
-            Some(format!("{} ", md.instantiation_token).into_bytes()),
+            Some(format!("{} ", md.token).into_bytes()),
         ];
         let token_choice = if good || src.chance(85) { 0 } else { src.below(tokens.len()) };
         // FMI 3.0 resourcePath: an absolute native path (not a URI). Nothing these FMUs do
@@ -113,7 +114,7 @@ impl Master3 {
                 early_return_allowed,
                 req_ptr,
                 n_req,
-                environment(&book),
+                book.environment(),
                 if has_logger { logger3() } else { None },
                 null(),
             )
@@ -170,7 +171,7 @@ impl Master3 {
         self.stats.instantiations += 1;
         // SAFETY: `c` is a live instance whose environment is `book`; only the `Instance3`
         // frees it.
-        let inst = unsafe { Instance3::adopt(self.fmu, c, book) };
+        let inst = unsafe { Instance3::adopt(self.fmu, c, book, String::new()) };
         self.slots[slot] = Some(Tracked3 {
             inst,
             run: Run3::fresh(md.default_start),

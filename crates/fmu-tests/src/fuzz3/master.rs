@@ -6,12 +6,13 @@
 use super::oracle::{
     Expect, Function3, Run3, State3, Stats3, Violation3, allowed3, names, severity,
 };
-use crate::cases3::Case3;
-use crate::fmu3::Fmu3;
-use crate::fmu3::types::*;
+type Case3 = crate::cases::Case<crate::fmi3::Fmi3>;
+type Fmu3 = crate::fmu::Fmu<crate::fmi3::Fmi3>;
+use crate::fmi3::types::*;
 use crate::instance::Record;
-use crate::instance3::Instance3;
-use crate::md3::{Ty3, Variable3};
+type Instance3 = crate::instance::Instance<crate::fmi3::Fmi3>;
+use crate::fmi3::Ty as Ty3;
+type Variable3 = crate::md::Variable<crate::fmi3::Fmi3>;
 use crate::source::Source;
 
 /// One instance and what the master knows about it.
@@ -375,7 +376,7 @@ impl Master3 {
         if !allowed3(Function3::Get, self.state(slot)) {
             return Ok(());
         }
-        use crate::md3::SetPhase;
+        use crate::md::SetPhase;
         let md = &self.fmu.md;
         let t = self.tracked(slot);
         let mut outside = Vec::new();

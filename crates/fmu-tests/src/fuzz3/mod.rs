@@ -1,5 +1,5 @@
 //! A hostile FMI 3.0 master: random call sequences against a loaded FMI 3.0 FMU
-//! ([`crate::fmu3`]), checked call by call against a model of what the FMI 3.0 standard
+//! ([`crate::fmu::Fmu`]`<Fmi3>`), checked call by call against a model of what the FMI 3.0 standard
 //! (and the runtime's documented choices) allow. The FMI 3.0 counterpart of
 //! [`crate::fuzz`], with its own oracle ([`oracle`]: the Co-Simulation state machine of
 //! FMI 3.0, encoded independently of the runtime's masks) and the rules both versions share
@@ -81,8 +81,8 @@ pub use master::Master3;
 pub use oracle::{Function3, Run3, STRICT_SCALAR_BOOLEANS, State3, Stats3, Violation3, allowed3};
 pub use others::NOT_PROVIDED;
 
-use crate::cases3::Case3;
-use crate::fmu3::Fmu3;
+type Case3 = crate::cases::Case<crate::fmi3::Fmi3>;
+type Fmu3 = crate::fmu::Fmu<crate::fmi3::Fmi3>;
 use crate::source::{Bytes, Prng, Source};
 
 /// The longest sequence a byte input can drive (bounds the work of one fuzzer input).

@@ -11,9 +11,9 @@
 use std::fmt;
 
 use crate::blob;
-use crate::fmu3::types::*;
+use crate::fmi3::types::*;
 use crate::instance::Record;
-use crate::md3::SetPhase;
+use crate::md::SetPhase;
 
 /// Scalar `fmi3Boolean` arguments other than 0 and 1 (`visible`, `loggingOn`,
 /// `eventModeUsed`, `earlyReturnAllowed`, `toleranceDefined`, `stopTimeDefined`,
@@ -83,7 +83,7 @@ pub enum Function3 {
 /// mode: fmi3EnterInitializationMode from Instantiated, fmi3ExitInitializationMode from
 /// Initialization Mode (into Step Mode), fmi3DoStep and fmi3Terminate in Step Mode, getters
 /// from Initialization Mode on (also Terminated), setters before Terminated (which
-/// variables: [`crate::md3::Variable3::settable_in`]), the FMU-state functions, fmi3Reset
+/// variables: [`crate::md::Variable::settable_in`]), the FMU-state functions, fmi3Reset
 /// and fmi3SetDebugLogging everywhere. In *Error* the standard allows fmi3SetFMUState,
 /// fmi3Reset and fmi3FreeInstance; this runtime also documents getters, the other
 /// FMU-state functions and fmi3SetDebugLogging there (for diagnosis), and refuses

@@ -8,9 +8,9 @@ use std::ptr::{null, null_mut};
 
 use super::master::Master3;
 use super::oracle::{Expect, Violation3};
-use crate::fmu3::types::*;
+use crate::fmi3::logger as logger3;
+use crate::fmi3::types::*;
 use crate::instance::LogBook;
-use crate::instance3::{environment, logger3};
 use crate::source::Source;
 
 /// The functions [`Master3::not_provided`] calls, by index.
@@ -85,7 +85,7 @@ impl Outs {
 /// # Safety
 /// `c` is NULL or a live instance of the FMU of `api`.
 unsafe fn call_not_provided(
-    api: &crate::fmu3::Api3,
+    api: &crate::fmi3::Api,
     c: fmi3Instance,
     which: usize,
     n: usize,
@@ -202,8 +202,7 @@ impl Master3 {
     fn other_interface_type(&mut self, src: &mut impl Source) -> Result<(), Violation3> {
         let scheduled = src.chance(50);
         let book = LogBook::default();
-        let token =
-            std::ffi::CString::new(self.fmu.md.instantiation_token.as_str()).expect("no NUL");
+        let token = std::ffi::CString::new(self.fmu.md.token.as_str()).expect("no NUL");
         let name = c"other";
         let what = if scheduled {
             "fmi3InstantiateScheduledExecution"
@@ -223,7 +222,7 @@ impl Master3 {
                     null(),
                     0,
                     0,
-                    environment(&book),
+                    book.environment(),
                     logger3(),
                     null(),
                     null(),
@@ -236,7 +235,7 @@ impl Master3 {
                     null(),
                     0,
                     0,
-                    environment(&book),
+                    book.environment(),
                     logger3(),
                 )
             }

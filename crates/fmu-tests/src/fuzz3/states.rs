@@ -11,7 +11,7 @@ use super::oracle::{
     ACCEPT_OR_REFUSE, Expect, Function3, OK_ONLY, Run3, Violation3, allowed3, runs_match,
 };
 use crate::blob::{self, Format};
-use crate::fmu3::types::*;
+use crate::fmi3::types::*;
 use crate::fuzz::forge::{Outcome, forge_in, random_bytes_in};
 use crate::fuzz::times_are_valid;
 use crate::source::Source;

@@ -9,7 +9,7 @@
 use super::lifecycle::scalar_bool;
 use super::master::Master3;
 use super::oracle::{ANY_OUTCOME, Expect, Function3, Violation3, allowed3, is_bool};
-use crate::fmu3::types::*;
+use crate::fmi3::types::*;
 use crate::fuzz::{communication_step, step_is_valid};
 use crate::source::Source;
 

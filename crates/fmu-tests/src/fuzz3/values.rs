@@ -9,9 +9,10 @@ use std::ptr::{null, null_mut};
 
 use super::master::Master3;
 use super::oracle::{ACCEPT_OR_REFUSE, Expect, Function3, OK_ONLY, Violation3, allowed3};
-use crate::fmu3::types::*;
+use crate::fmi3::Ty as Ty3;
+use crate::fmi3::types::*;
 use crate::fuzz::NASTY;
-use crate::md3::{Ty3, Variable3};
+type Variable3 = crate::md::Variable<crate::fmi3::Fmi3>;
 use crate::source::Source;
 
 /// Elements around a buffer that the FMU must never write.

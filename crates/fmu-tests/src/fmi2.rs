@@ -1,0 +1,315 @@
+//! FMI 2.0: what this version contributes to the generic master — its C types (declared
+//! here, after `fmi2TypesPlatform.h` and `fmi2FunctionTypes.h`, for a master that wants to
+//! pass hostile values), the table of its functions ([`Api`]), where its archives and
+//! binaries are, and how its modelDescription spells identity and variables.
+//!
+//! C enums (`fmi2Status`, `fmi2Type`, `fmi2StatusKind`) are plain `u32` with one constant
+//! per enumerator, so that a value that is no enumerator stays an ordinary number.
+
+#![allow(non_camel_case_types, non_upper_case_globals)]
+
+use std::ffi::{CStr, c_char, c_int, c_uint, c_void};
+use std::ptr::null;
+
+use crate::fmu::{Common, Fmi, Fmu, LoadError};
+use crate::instance::{LogBook, Record, text};
+use crate::md::Element;
+
+#[allow(non_snake_case)]
+pub mod types {
+    //! The fmi2 C types as this master passes them.
+    use super::*;
+
+    pub type fmi2Component = *mut c_void;
+    pub type fmi2ComponentEnvironment = *mut c_void;
+    pub type fmi2FMUstate = *mut c_void;
+    pub type fmi2ValueReference = c_uint;
+    pub type fmi2Real = f64;
+    pub type fmi2Integer = c_int;
+    pub type fmi2Boolean = c_int;
+    pub type fmi2Char = c_char;
+    pub type fmi2String = *const fmi2Char;
+    /// `fmi2Byte` is C `char`; bytes of a serialized state are read as `u8` (the same ABI).
+    pub type fmi2Byte = u8;
+
+    pub const fmi2True: fmi2Boolean = 1;
+    pub const fmi2False: fmi2Boolean = 0;
+
+    pub type fmi2Status = c_uint;
+    pub const fmi2OK: fmi2Status = 0;
+    pub const fmi2Warning: fmi2Status = 1;
+    pub const fmi2Discard: fmi2Status = 2;
+    pub const fmi2Error: fmi2Status = 3;
+    pub const fmi2Fatal: fmi2Status = 4;
+    pub const fmi2Pending: fmi2Status = 5;
+
+    pub type fmi2Type = c_uint;
+    pub const fmi2ModelExchange: fmi2Type = 0;
+    pub const fmi2CoSimulation: fmi2Type = 1;
+
+    pub type fmi2StatusKind = c_uint;
+    pub const fmi2DoStepStatus: fmi2StatusKind = 0;
+    pub const fmi2PendingStatus: fmi2StatusKind = 1;
+    pub const fmi2LastSuccessfulTime: fmi2StatusKind = 2;
+    pub const fmi2Terminated: fmi2StatusKind = 3;
+
+    /// The master's logger (C-variadic; the runtime calls it with the format `"%s"`).
+    pub type fmi2CallbackLogger = Option<
+        unsafe extern "C" fn(
+            fmi2ComponentEnvironment,
+            fmi2String,
+            fmi2Status,
+            fmi2String,
+            fmi2String,
+            ...
+        ),
+    >;
+    pub type fmi2CallbackAllocateMemory =
+        Option<unsafe extern "C" fn(nobj: usize, size: usize) -> *mut c_void>;
+    pub type fmi2CallbackFreeMemory = Option<unsafe extern "C" fn(obj: *mut c_void)>;
+    pub type fmi2StepFinished = Option<unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2Status)>;
+
+    /// `fmi2CallbackFunctions` (FMI 2.0 §2.1.5).
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug)]
+    pub struct fmi2CallbackFunctions {
+        pub logger: fmi2CallbackLogger,
+        pub allocateMemory: fmi2CallbackAllocateMemory,
+        pub freeMemory: fmi2CallbackFreeMemory,
+        pub stepFinished: fmi2StepFinished,
+        pub componentEnvironment: fmi2ComponentEnvironment,
+    }
+
+    /// The status as text, for messages.
+    pub fn status_name(status: fmi2Status) -> &'static str {
+        match status {
+            fmi2OK => "fmi2OK",
+            fmi2Warning => "fmi2Warning",
+            fmi2Discard => "fmi2Discard",
+            fmi2Error => "fmi2Error",
+            fmi2Fatal => "fmi2Fatal",
+            fmi2Pending => "fmi2Pending",
+            _ => "(not an fmi2Status)",
+        }
+    }
+}
+
+use types::*;
+
+type C = fmi2Component;
+type Vr = fmi2ValueReference;
+type Kind = fmi2StatusKind;
+type Status = fmi2Status;
+
+/// The table of the FMI 2.0 functions: field of [`Api`], C symbol, signature, in the
+/// order of [`fmi_runtime::names::FMI2_FUNCTIONS`] (which a unit test checks). The one place that
+/// pairs each name with its signature: [`Api`] and [`crate::linked_api!`] are made from it.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! fmi2_functions {
+    ($then:ident $($args:tt)*) => {
+        $crate::$then! { $($args)*;
+        get_types_platform: fmi2GetTypesPlatform => unsafe extern "C" fn() -> *const c_char;
+        get_version: fmi2GetVersion => unsafe extern "C" fn() -> *const c_char;
+        set_debug_logging: fmi2SetDebugLogging => unsafe extern "C" fn(C, fmi2Boolean, usize, *const fmi2String) -> Status;
+        instantiate: fmi2Instantiate => unsafe extern "C" fn(fmi2String, fmi2Type, fmi2String, fmi2String, *const fmi2CallbackFunctions, fmi2Boolean, fmi2Boolean) -> C;
+        free_instance: fmi2FreeInstance => unsafe extern "C" fn(C);
+        setup_experiment: fmi2SetupExperiment => unsafe extern "C" fn(C, fmi2Boolean, f64, f64, fmi2Boolean, f64) -> Status;
+        enter_initialization_mode: fmi2EnterInitializationMode => unsafe extern "C" fn(C) -> Status;
+        exit_initialization_mode: fmi2ExitInitializationMode => unsafe extern "C" fn(C) -> Status;
+        terminate: fmi2Terminate => unsafe extern "C" fn(C) -> Status;
+        reset: fmi2Reset => unsafe extern "C" fn(C) -> Status;
+        get_real: fmi2GetReal => unsafe extern "C" fn(C, *const Vr, usize, *mut f64) -> Status;
+        get_integer: fmi2GetInteger => unsafe extern "C" fn(C, *const Vr, usize, *mut fmi2Integer) -> Status;
+        get_boolean: fmi2GetBoolean => unsafe extern "C" fn(C, *const Vr, usize, *mut fmi2Boolean) -> Status;
+        get_string: fmi2GetString => unsafe extern "C" fn(C, *const Vr, usize, *mut fmi2String) -> Status;
+        set_real: fmi2SetReal => unsafe extern "C" fn(C, *const Vr, usize, *const f64) -> Status;
+        set_integer: fmi2SetInteger => unsafe extern "C" fn(C, *const Vr, usize, *const fmi2Integer) -> Status;
+        set_boolean: fmi2SetBoolean => unsafe extern "C" fn(C, *const Vr, usize, *const fmi2Boolean) -> Status;
+        set_string: fmi2SetString => unsafe extern "C" fn(C, *const Vr, usize, *const fmi2String) -> Status;
+        get_fmu_state: fmi2GetFMUstate => unsafe extern "C" fn(C, *mut fmi2FMUstate) -> Status;
+        set_fmu_state: fmi2SetFMUstate => unsafe extern "C" fn(C, fmi2FMUstate) -> Status;
+        free_fmu_state: fmi2FreeFMUstate => unsafe extern "C" fn(C, *mut fmi2FMUstate) -> Status;
+        serialized_fmu_state_size: fmi2SerializedFMUstateSize => unsafe extern "C" fn(C, fmi2FMUstate, *mut usize) -> Status;
+        serialize_fmu_state: fmi2SerializeFMUstate => unsafe extern "C" fn(C, fmi2FMUstate, *mut fmi2Byte, usize) -> Status;
+        de_serialize_fmu_state: fmi2DeSerializeFMUstate => unsafe extern "C" fn(C, *const fmi2Byte, usize, *mut fmi2FMUstate) -> Status;
+        get_directional_derivative: fmi2GetDirectionalDerivative => unsafe extern "C" fn(C, *const Vr, usize, *const Vr, usize, *const f64, *mut f64) -> Status;
+        set_real_input_derivatives: fmi2SetRealInputDerivatives => unsafe extern "C" fn(C, *const Vr, usize, *const fmi2Integer, *const f64) -> Status;
+        get_real_output_derivatives: fmi2GetRealOutputDerivatives => unsafe extern "C" fn(C, *const Vr, usize, *const fmi2Integer, *mut f64) -> Status;
+        do_step: fmi2DoStep => unsafe extern "C" fn(C, f64, f64, fmi2Boolean) -> Status;
+        cancel_step: fmi2CancelStep => unsafe extern "C" fn(C) -> Status;
+        get_status: fmi2GetStatus => unsafe extern "C" fn(C, Kind, *mut fmi2Status) -> Status;
+        get_real_status: fmi2GetRealStatus => unsafe extern "C" fn(C, Kind, *mut f64) -> Status;
+        get_integer_status: fmi2GetIntegerStatus => unsafe extern "C" fn(C, Kind, *mut fmi2Integer) -> Status;
+        get_boolean_status: fmi2GetBooleanStatus => unsafe extern "C" fn(C, Kind, *mut fmi2Boolean) -> Status;
+        get_string_status: fmi2GetStringStatus => unsafe extern "C" fn(C, Kind, *mut fmi2String) -> Status;
+        }
+    };
+}
+
+crate::fmi2_functions! {
+    api_struct
+    /// The fmi2 functions of one library (FMI 2.0 `fmi2FunctionTypes.h`), in the order of
+    /// [`fmi_runtime::names::FMI2_FUNCTIONS`].
+    Api = fmi_runtime::names::FMI2_FUNCTIONS
+}
+
+/// The four base types of FMI 2.0 variables.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum BaseType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+impl BaseType {
+    pub const ALL: [BaseType; 4] =
+        [BaseType::Real, BaseType::Integer, BaseType::Boolean, BaseType::String];
+}
+
+/// FMI 2.0 (the type parameter of [`crate::fmu::Fmu`], [`crate::md::ModelDescription`], …).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Fmi2;
+
+impl Fmi for Fmi2 {
+    const NAME: &'static str = "FMI 2.0";
+    const FOLDER: &'static str = "";
+    const BINARIES: &'static str = "binaries/linux64";
+    const TOKEN: &'static str = "guid";
+    const OK: u32 = fmi2OK;
+    const WARNING: u32 = fmi2Warning;
+    const ERROR: u32 = fmi2Error;
+    const INSTANTIATE: &'static str = "instantiate";
+    type Api = Api;
+    type Type = BaseType;
+
+    fn resolve(library: &libloading::Library, file: &str) -> Result<Api, LoadError> {
+        Api::resolve(library, file)
+    }
+
+    fn symbol(field: &str) -> &'static str {
+        Api::symbol(field)
+    }
+
+    fn common(api: &Api) -> Common {
+        crate::fmu::common!(api, de_serialize_fmu_state)
+    }
+
+    fn status_name(status: u32) -> String {
+        status_name(status).into()
+    }
+
+    fn instantiate(fmu: &Fmu<Fmi2>, name: &CStr, logging_on: bool, book: &LogBook) -> C {
+        let cb = callbacks(book);
+        let guid = std::ffi::CString::new(fmu.md.token.as_str()).expect("GUIDs have no NUL");
+        // SAFETY: every pointer is valid for the call; the FMU copies `cb`, and `book`
+        // (behind componentEnvironment) lives as long as the instance (the caller's duty).
+        unsafe {
+            (fmu.api.instantiate)(
+                name.as_ptr(),
+                fmi2CoSimulation,
+                guid.as_ptr(),
+                null(),
+                &cb,
+                fmi2False,
+                if logging_on { fmi2True } else { fmi2False },
+            )
+        }
+    }
+
+    fn element(name: &str) -> Element<BaseType> {
+        match name {
+            "ScalarVariable" => Element::Variable,
+            "Real" => Element::Type(BaseType::Real),
+            "Integer" => Element::Type(BaseType::Integer),
+            "Boolean" => Element::Type(BaseType::Boolean),
+            "String" => Element::Type(BaseType::String),
+            // FMI 2.0 has enumerations too; these FMUs declare none.
+            _ => Element::Other,
+        }
+    }
+
+    fn default_variability(_: BaseType) -> &'static str {
+        "continuous"
+    }
+
+    fn start_values(start: &str) -> Vec<String> {
+        // A scalar: one start value, also for a String with spaces.
+        vec![start.to_string()]
+    }
+}
+
+/// The logger as a non-variadic function that takes the one variadic argument of the
+/// runtime's calls as a sixth fixed parameter.
+///
+/// SAFETY (ABI): the runtime always calls `logger(env, name, status, category, "%s", msg)`,
+/// a C-variadic call whose only variadic argument is a pointer. On x86-64 System V (the
+/// only target these tests are built for, see the `cfg` in lib.rs) the first variadic
+/// integer/pointer argument travels in the same register as a sixth fixed one (r9); the
+/// caller also sets %al (the number of vector registers used), which a non-variadic
+/// callee ignores. So `message` is received correctly. A format other than "%s" is
+/// recorded without reading the argument.
+unsafe extern "C" fn record_logger(
+    env: fmi2ComponentEnvironment,
+    instance: fmi2String,
+    status: fmi2Status,
+    category: fmi2String,
+    format: fmi2String,
+    message: fmi2String,
+) {
+    if env.is_null() {
+        return;
+    }
+    // SAFETY: `env` is the `LogBook` the master put into componentEnvironment; it outlives
+    // the instance, and the logger runs on the thread that is calling into the instance,
+    // which is the only thread touching this `LogBook` meanwhile.
+    let book = unsafe { &*env.cast::<LogBook>() };
+    let format = text(format);
+    let message =
+        if format == "%s" { text(message) } else { format!("<not read: format {format:?}>") };
+    book.push(Record { instance: text(instance), status, category: text(category), message });
+}
+
+/// A logger written with the fixed arguments `(env, instance, status, category, message)`
+/// (it reads only the "%s" argument), as the variadic fmi2CallbackLogger.
+pub type FixedLogger = unsafe extern "C" fn(
+    fmi2ComponentEnvironment,
+    fmi2String,
+    fmi2Status,
+    fmi2String,
+    fmi2String,
+    fmi2String,
+);
+
+/// `f` as the variadic fmi2CallbackLogger.
+pub fn as_logger(f: FixedLogger) -> fmi2CallbackLogger {
+    type Variadic = unsafe extern "C" fn(
+        fmi2ComponentEnvironment,
+        fmi2String,
+        fmi2Status,
+        fmi2String,
+        fmi2String,
+        ...
+    );
+    // SAFETY: both are plain function pointers of the same size; calling through
+    // `Variadic` is sound for the calls the runtime makes (see `record_logger`: the FMUs
+    // log with a "%s" format).
+    Some(unsafe { std::mem::transmute::<FixedLogger, Variadic>(f) })
+}
+
+/// The variadic logger type, pointing at [`record_logger`].
+pub fn logger() -> fmi2CallbackLogger {
+    as_logger(record_logger)
+}
+
+/// Callbacks whose logger records into `book`.
+pub fn callbacks(book: &LogBook) -> fmi2CallbackFunctions {
+    fmi2CallbackFunctions {
+        logger: logger(),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: book.environment(),
+    }
+}
