@@ -1,5 +1,5 @@
 //! libFuzzer target: the input bytes are the decisions of one call sequence of the FMI 3.0
-//! hostile master of `fmu_tests::fuzz3`, against the packaged FMI 3.0 FMU `$CFT_FUZZ_FMU`
+//! hostile master of `fmu_tests::fuzz`, against the packaged FMI 3.0 FMU `$CFT_FUZZ_FMU`
 //! (default `cft_plant`) read from `$CFT_FMU_DIR/fmi3`. Every call is checked by the same
 //! oracle as the CI fuzz test (`crates/fmu-tests/tests/fuzz3_c_abi.rs`); a violation
 //! panics, which libFuzzer reports as a crash and saves the input. Coverage feedback comes
@@ -17,7 +17,7 @@ use libfuzzer_sys::fuzz_target;
 fuzz_target!(|data: &[u8]| {
     let id = std::env::var("CFT_FUZZ_FMU").unwrap_or_else(|_| "cft_plant".to_string());
     let case = fmu_tests::cases::case(fmu_tests::cases::fmi3::CASES, &id);
-    if let Err(violation) = fmu_tests::fuzz3::run_bytes3(case.fmu(), case, data) {
+    if let Err(violation) = fmu_tests::fuzz::run_bytes(case.fmu(), case, data) {
         panic!("{id} (FMI 3.0): {violation}");
     }
 });

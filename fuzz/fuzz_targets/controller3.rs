@@ -2,7 +2,7 @@
 //! `export3`) and called through its fmi3 C ABI, so that the runtime (fmi3-slave,
 //! fmi-runtime) and the model are compiled with the fuzzer's coverage instrumentation (and
 //! AddressSanitizer). The input bytes are the decisions of one call sequence of the FMI 3.0
-//! hostile master of `fmu_tests::fuzz3`, checked call by call by the same oracle as the CI
+//! hostile master of `fmu_tests::fuzz`, checked call by call by the same oracle as the CI
 //! fuzz test; a violation panics. The modelDescription is read from the packaged
 //! `fmi3/cft_controller.fmu` in `$CFT_FMU_DIR`.
 //!
@@ -29,7 +29,7 @@ fn fmu() -> &'static Fmu<Fmi3> {
 }
 
 fuzz_target!(|data: &[u8]| {
-    if let Err(violation) = fmu_tests::fuzz3::run_bytes3(fmu(), &CONTROLLER, data) {
+    if let Err(violation) = fmu_tests::fuzz::run_bytes(fmu(), &CONTROLLER, data) {
         panic!("{} (FMI 3.0): {violation}", CONTROLLER.id);
     }
 });

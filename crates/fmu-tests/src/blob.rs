@@ -10,7 +10,7 @@
 //! whose checksum is right but whose contents are hostile ([`reseal`]), so that the checks
 //! behind the checksum are exercised too.
 
-use crate::fuzz::Phase;
+use crate::fuzz::fmi2::Phase;
 
 pub const MAGIC: &[u8; 8] = b"FMI2SLV\0";
 /// The magic of the FMI 3.0 runtime's states.

@@ -17,9 +17,10 @@
 //! * [`instance`]: one instance with a recording logger (through the instance environment);
 //! * [`cases`]: the FMUs under test and how to drive each (`cases::fmi2::CASES`,
 //!   `cases::fmi3::CASES`);
-//! * [`fuzz`], [`fuzz3`]: a hostile master per version, each with its own oracle (state
-//!   table), driven by a [`source::Source`] (a seeded PRNG in CI, the input bytes under
-//!   libFuzzer); [`blob`] reads and forges serialized FMU states (one envelope for both);
+//! * [`fuzz`]: the hostile master with its oracle, one framework over the version, each
+//!   version ([`fuzz::fmi2`], [`fuzz::fmi3`]) contributing its own state table and calls;
+//!   driven by a [`source::Source`] (a seeded PRNG in CI, the input bytes under libFuzzer);
+//!   [`blob`] reads and forges serialized FMU states (one envelope for both);
 //! * [`workload`]: the instantiate…free cycle and the allocation-free step loop of the
 //!   memory tests (also run by the `fmu-hostile-master` binary under valgrind).
 //!
@@ -34,7 +35,6 @@ pub mod fmi2;
 pub mod fmi3;
 pub mod fmu;
 pub mod fuzz;
-pub mod fuzz3;
 pub mod instance;
 pub mod md;
 pub mod source;

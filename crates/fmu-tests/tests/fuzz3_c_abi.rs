@@ -1,12 +1,12 @@
 //! The FMI 3.0 C ABI of the packaged binaries (`fmi3/<id>.fmu`) against hostile masters:
-//! seeded random call sequences checked by the oracle of `fmu_tests::fuzz3` (see its
-//! documentation for the list of checks), plus exhaustive checks of corrupted FMU-state
+//! seeded random call sequences checked by the FMI 3.0 oracle of `fmu_tests::fuzz::fmi3` (see
+//! its documentation for the list of checks), plus exhaustive checks of corrupted FMU-state
 //! blobs, of hostile fmi3InstantiateCoSimulation arguments and of several instances on
 //! several threads.
 //!
-//! Environment: `CFT_FUZZ_SEQUENCES` (sequences per FMU, default `Case<Fmi3>::fuzz_sequences`),
+//! Environment: `CFT_FUZZ_SEQUENCES` (sequences per FMU, default `Case::fuzz_sequences`),
 //! `CFT_FUZZ_SEED` (first seed, default 1). A failure names its seed; replay it with
-//! `CFT_FUZZ_ECHO=1 target/release/fmu-hostile-master fuzz3 <model-id> <seed> 1` (every
+//! `CFT_FUZZ_ECHO=1 target/release/fmu-hostile-master --fmi3 fuzz <model-id> <seed> 1` (every
 //! call printed).
 
 use std::ffi::CString;
@@ -17,21 +17,21 @@ use fmu_tests::cases::fmi3::{CASES, CONTROLLER, PLANT};
 use fmu_tests::fmi3::Fmi3;
 use fmu_tests::fmi3::logger;
 use fmu_tests::fmi3::types::*;
-use fmu_tests::fuzz3::{self, Stats3};
+use fmu_tests::fuzz::{self, Stats};
 use fmu_tests::instance::{Instance, LogBook, Record};
 use fmu_tests::source::{env_number, sample_inputs};
 
 /// The calls per sequence: 1 to this many, drawn per seed.
 const MAX_CALLS: usize = 60;
 
-fn fuzz_case(case: &'static Case<Fmi3>) -> Stats3 {
+fn fuzz_case(case: &'static Case<Fmi3>) -> Stats {
     let count = env_number("CFT_FUZZ_SEQUENCES").unwrap_or(case.fuzz_sequences);
     let first = env_number("CFT_FUZZ_SEED").unwrap_or(1);
-    match fuzz3::run_seeds3(case.fmu(), case, first, count, MAX_CALLS) {
+    match fuzz::run_seeds(case.fmu(), case, first, count, MAX_CALLS) {
         Ok(stats) => stats,
         Err((seed, v)) => panic!(
             "{} (FMI 3.0): seed {seed} broke the oracle (replay: CFT_FUZZ_ECHO=1 \
-             target/release/fmu-hostile-master fuzz3 {} {seed} 1)\n{v}",
+             target/release/fmu-hostile-master --fmi3 fuzz {} {seed} 1)\n{v}",
             case.id, case.id
         ),
     }
@@ -69,7 +69,7 @@ fn random_fmi3_call_sequences_against_the_controller_never_crash_and_every_answe
 #[test]
 fn the_same_seeds_give_the_same_fmi3_statistics() {
     for case in CASES {
-        let run = || fuzz3::run_seeds3(case.fmu(), case, 7, 40, MAX_CALLS).expect("no violation");
+        let run = || fuzz::run_seeds(case.fmu(), case, 7, 40, MAX_CALLS).expect("no violation");
         let (a, b) = (run(), run());
         assert_eq!(a, b, "{}", case.id);
         assert!(a.calls > 40 * 5, "{}: {a:?}", case.id);
@@ -81,7 +81,7 @@ fn a_short_libfuzzer_input_is_a_valid_fmi3_call_sequence_too() {
     let inputs = sample_inputs();
     for case in CASES {
         for input in &inputs {
-            if let Err(v) = fuzz3::run_bytes3(case.fmu(), case, input) {
+            if let Err(v) = fuzz::run_bytes(case.fmu(), case, input) {
                 panic!("{}: input of {} bytes: {v}", case.id, input.len());
             }
         }
@@ -290,7 +290,7 @@ fn hostile_fmi3_instantiation_arguments_are_refused_with_a_logged_reason() {
     let (created, log) =
         instantiate(Args { token: Some(&token), booleans: [1, 1, 0, 1], ..Args::default() });
     assert!(created && log.iter().all(|r| r.status == fmi3OK), "{log:?}");
-    if fuzz3::STRICT_SCALAR_BOOLEANS {
+    if fuzz::fmi3::STRICT_SCALAR_BOOLEANS {
         for (k, name) in
             ["visible", "loggingOn", "eventModeUsed", "earlyReturnAllowed"].iter().enumerate()
         {

@@ -32,7 +32,8 @@ use fmu_tests::fmi2::BaseType;
 use fmu_tests::fmi2::Fmi2;
 use fmu_tests::fmi2::callbacks;
 use fmu_tests::fmi2::types::*;
-use fmu_tests::fuzz::{Phase, ulp};
+use fmu_tests::fuzz::fmi2::Phase;
+use fmu_tests::fuzz::ulp;
 use fmu_tests::instance::{Instance, LogBook};
 use fmu_tests::md::Variable;
 

@@ -2,16 +2,15 @@
 //! valgrind (the memory tests spawn it) or by hand.
 //!
 //! ```text
-//! fmu-hostile-master fuzz   <model-id> <first-seed> <sequences> [max-calls]
-//! fmu-hostile-master survey <model-id> <first-seed> <sequences>   every violation kind
-//! fmu-hostile-master fuzz3  <model-id> <first-seed> <sequences> [max-calls]   FMI 3.0
-//! fmu-hostile-master survey3 <model-id> <first-seed> <sequences>  FMI 3.0, every kind
+//! fmu-hostile-master [--fmi3] fuzz   <model-id> <first-seed> <sequences> [max-calls]
+//! fmu-hostile-master [--fmi3] survey <model-id> <first-seed> <sequences>   every violation kind
 //! fmu-hostile-master cycles <model-id> <n>     n instantiate … fmi2FreeInstance cycles
 //! fmu-hostile-master steps  <model-id> <n>     one instance, n communication steps
 //! ```
 //!
-//! The FMUs are read from `$CFT_FMU_DIR` (default `<workspace>/build/fmus`; the FMI 3.0
-//! ones from its `fmi3/` folder). Exit status 0
+//! `--fmi3` drives the FMI 3.0 binaries with the FMI 3.0 master (default: FMI 2.0). The
+//! FMUs are read from `$CFT_FMU_DIR` (default `<workspace>/build/fmus`; the FMI 3.0 ones
+//! from its `fmi3/` folder). Exit status 0
 //! on success, 1 on a failed check (the violation is printed), 2 on bad usage.
 //!
 //! Under valgrind (see crates/fmu-tests/tests/memory.rs and crates/fmu-tests/tests/fuzz_c_abi.rs):
@@ -24,15 +23,16 @@
 
 use std::process::ExitCode;
 
-use fmu_tests::cases::{case, fmi2, fmi3};
-use fmu_tests::{fuzz, fuzz3, workload};
+use fmu_tests::cases::{Case, case, fmi2, fmi3};
+use fmu_tests::fmi2::Fmi2;
+use fmu_tests::fmi3::Fmi3;
+use fmu_tests::fuzz::{self, Hostile};
+use fmu_tests::workload;
 
 fn usage() -> ExitCode {
     eprintln!(
-        "usage: fmu-hostile-master fuzz <model-id> <first-seed> <sequences> [max-calls]\n       \
-         fmu-hostile-master survey <model-id> <first-seed> <sequences>\n       \
-         fmu-hostile-master fuzz3 <model-id> <first-seed> <sequences> [max-calls]\n       \
-         fmu-hostile-master survey3 <model-id> <first-seed> <sequences>\n       \
+        "usage: fmu-hostile-master [--fmi3] fuzz <model-id> <first-seed> <sequences> [max-calls]\n       \
+         fmu-hostile-master [--fmi3] survey <model-id> <first-seed> <sequences>\n       \
          fmu-hostile-master cycles <model-id> <n>\n       fmu-hostile-master steps <model-id> <n>"
     );
     ExitCode::from(2)
@@ -60,56 +60,25 @@ fn report(kinds: &[(String, u64, usize)]) -> ExitCode {
     if kinds.is_empty() { ExitCode::SUCCESS } else { ExitCode::FAILURE }
 }
 
-fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    match args.as_slice() {
+/// `fuzz` and `survey` of version `V` on the case `id` of `cases`.
+fn hostile<V: Hostile>(cases: &[&'static Case<V>], args: &[&str]) -> ExitCode {
+    match args {
         ["fuzz", id, seed, count, rest @ ..] => {
             let (Some(seed), Some(count)) = (number(seed), number(count)) else {
                 return usage();
             };
             let max_calls = rest.first().and_then(|m| number(m)).unwrap_or(60) as usize;
-            let case = case(fmi2::CASES, id);
+            let case = case(cases, id);
             match fuzz::run_seeds(case.fmu(), case, seed, count, max_calls) {
                 Ok(stats) => {
-                    println!("{id}: {stats:?}");
+                    println!("{id} ({}): {stats:?}", V::NAME);
                     ExitCode::SUCCESS
                 }
                 Err((seed, v)) => {
-                    eprintln!("{id}: seed {seed}: {v}");
+                    eprintln!("{id} ({}): seed {seed}: {v}", V::NAME);
                     ExitCode::FAILURE
                 }
             }
-        }
-        ["fuzz3", id, seed, count, rest @ ..] => {
-            let (Some(seed), Some(count)) = (number(seed), number(count)) else {
-                return usage();
-            };
-            let max_calls = rest.first().and_then(|m| number(m)).unwrap_or(60) as usize;
-            let case = case(fmi3::CASES, id);
-            match fuzz3::run_seeds3(case.fmu(), case, seed, count, max_calls) {
-                Ok(stats) => {
-                    println!("{id} (FMI 3.0): {stats:?}");
-                    ExitCode::SUCCESS
-                }
-                Err((seed, v)) => {
-                    eprintln!("{id} (FMI 3.0): seed {seed}: {v}");
-                    ExitCode::FAILURE
-                }
-            }
-        }
-        ["survey3", id, seed, count] => {
-            let (Some(seed), Some(count)) = (number(seed), number(count)) else {
-                return usage();
-            };
-            let case = case(fmi3::CASES, id);
-            let mut kinds: Vec<(String, u64, usize)> = Vec::new();
-            for s in seed..seed + count {
-                if let Err((_, v)) = fuzz3::run_seeds3(case.fmu(), case, s, 1, 60) {
-                    tally(&mut kinds, &v.what, s);
-                }
-            }
-            report(&kinds)
         }
         ["survey", id, seed, count] => {
             // Every violation, not only the first: one line per kind (digits blanked), with
@@ -117,7 +86,7 @@ fn main() -> ExitCode {
             let (Some(seed), Some(count)) = (number(seed), number(count)) else {
                 return usage();
             };
-            let case = case(fmi2::CASES, id);
+            let case = case(cases, id);
             let mut kinds: Vec<(String, u64, usize)> = Vec::new();
             for s in seed..seed + count {
                 if let Err((_, v)) = fuzz::run_seeds(case.fmu(), case, s, 1, 60) {
@@ -126,6 +95,15 @@ fn main() -> ExitCode {
             }
             report(&kinds)
         }
+        _ => usage(),
+    }
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    match args.as_slice() {
+        ["--fmi3", rest @ ..] => hostile::<Fmi3>(fmi3::CASES, rest),
         ["cycles", id, n] => {
             let Some(n) = number(n) else { return usage() };
             let case = case(fmi2::CASES, id);
@@ -143,6 +121,6 @@ fn main() -> ExitCode {
             println!("{id}: {n} steps");
             ExitCode::SUCCESS
         }
-        _ => usage(),
+        rest => hostile::<Fmi2>(fmi2::CASES, rest),
     }
 }

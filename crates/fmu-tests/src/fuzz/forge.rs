@@ -1,8 +1,8 @@
 //! Forged serialized states: a valid blob altered in one named way ([`Mutation`]), and what
 //! the runtime must do with the result ([`Outcome`]).
 
-use super::oracle::times_are_valid;
-use super::values::NASTY;
+use super::rules::NASTY;
+use super::rules::times_are_valid;
 use crate::blob::{self, Format};
 use crate::source::Source;
 

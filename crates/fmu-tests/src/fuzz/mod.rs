@@ -1,139 +1,187 @@
-//! A hostile FMI master: random call sequences against a loaded FMU, checked call by call
-//! against a model of what the FMI 2.0 standard (and the runtime's documented choices)
-//! allow.
+//! Hostile FMI masters: random call sequences against a loaded FMU, checked call by call
+//! against a model of what the standard (and the runtime's documented choices) allow — one
+//! framework over the FMI version.
 //!
-//! This module drives the FMI 2.0 binaries. The FMI 3.0 ones are driven by
-//! [`crate::fuzz3`], with its own state table, which takes from here what both runtimes
-//! share: the time rule ([`step_is_valid`]), the experiment rule, the rule for a restored
-//! state's times ([`times_are_valid`]), and the forgeries of a serialized state (`forge`,
-//! on either runtime's magic).
+//! Shared by both versions: the [`Master`] with its two instance slots, trace, FMU-state
+//! pointers (own, foreign, stale, made-up) and serialized states; the [`Stats`] of a run
+//! and the [`Violation`] that ends one; what a call must do (`Expect`); the sequence
+//! drivers [`run_sequence`], [`run_seeds`] and [`run_bytes`]; the [`rules`] both runtimes
+//! share (the time rule, the experiment rule, the rule for a restored state's times, the
+//! hostile values); and the forgeries of a serialized state ([`Mutation`], on either
+//! runtime's magic). Each version contributes, through [`Hostile`], its oracle — its own
+//! state table, encoded independently of the runtime ([`fmi2::allowed`], [`fmi3::allowed`])
+//! — and its calls: [`fmi2`] drives the FMI 2.0 binaries, [`fmi3`] the FMI 3.0 ones (their
+//! documentation lists what is sent and what is checked).
 //!
 //! Every decision is drawn from a [`Source`]: a seeded PRNG in CI, the input bytes under
-//! libFuzzer. A sequence works on two instance slots (so that states and pointers of one
-//! instance can be handed to the other) and mixes a well-behaved master's progress
-//! (instantiate, set up, initialize, step, roll back) with hostile calls: value references
-//! in and out of range, NULL arrays with a non-zero count, NULL out-pointers and NULL
-//! components, NaN, ±Inf, huge, tiny and negative values, values at and one ulp beyond the
-//! declared bounds, fmi2Boolean arguments from 2 to 255 and beyond, negative, zero,
-//! subnormal, huge (1e308) and unrepresentable step sizes (t + h == t) at start times up to
-//! 1e300, communication points that skip or repeat an interval, every function in every
-//! state, non-ASCII and percent-encoded resource locations, foreign, stale and made-up
-//! FMU-state pointers, and serialized states with flipped bits, truncations, appended
-//! bytes, and forged contents behind a recomputed checksum (stopTime before now,
-//! tolerance ≤ 0, time before startTime, hostile model bytes).
-//!
-//! # What is checked after every call (the oracle)
-//!
-//! 1. The call returns (no crash) and the sequence is bounded: at most a fixed number of
-//!    calls, and settings that bound a step's work (`Case::work_caps`, e.g. the plant's
-//!    `max_substeps`) are capped.
-//! 2. The status is one of fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, and a
-//!    call the master must expect to be refused — not allowed in the current state (the
-//!    Co-Simulation state table of FMI 2.0 §4.2.4, encoded here independently in
-//!    [`allowed`]), or with arguments that are invalid (NULL, unknown value reference, a
-//!    variable not settable now, a non-finite or out-of-[min, max] value, an fmi2Boolean
-//!    other than 0 or 1, an invalid experiment ([`experiment_is_valid`]), a step the time
-//!    rule refuses ([`step_is_valid`]: t + h must advance t by at least two ulps, and the
-//!    communication point must be the instance time within a tolerance that does not grow
-//!    with |t|), a state that is not the instance's own, a corrupted blob or one whose
-//!    runtime fields make no valid state ([`saved_is_valid`]), …) — returns fmi2Error and
-//!    leaves the instance as it was. A status kind a status function does not provide gives
-//!    fmi2Discard, from every status function alike.
-//! 3. Logging: every non-OK status comes with at least one logged line of that status for
-//!    that instance (fmi2Error and fmi2Fatal always; fmi2Warning and fmi2Discard when the
-//!    master has their category `logStatusWarning`/`logStatusDiscard` switched on, which
-//!    this runtime does by default, and for everything with loggingOn), no line below
-//!    fmi2Error is in a category that is off (FMI 2.0 §2.1.5), no line is more severe than
-//!    the status returned, and every line carries the instance's name and a category of the
-//!    modelDescription. An instanceName that is NULL or blank is refused with an error.
-//! 4. Every Real read with fmi2OK/fmi2Warning is finite (also fmi2LastSuccessfulTime),
-//!    checked on every Real after every call that may change values; Booleans are 0 or 1.
-//!    A runtime that refuses to show a non-finite value (fmi2Error from a valid
-//!    fmi2GetReal, instance to Error) is right to, but the model then computed a
-//!    non-finite value: that is a violation too.
-//! 5. Time keeping and FMU states are tracked: fmi2LastSuccessfulTime is exactly the end of
-//!    the last accepted step, a refused step (fmi2Discard) leaves every value bit for bit as
-//!    it was, fmi2SetFMUstate and an accepted fmi2DeSerializeFMUstate restore the state
-//!    machine state stored in the blob, a restored state holds only values the setters
-//!    would accept (every settable variable within its declared bounds), fmi2Instantiate
-//!    creates an instance whatever the resource location (these FMUs need none), and an
-//!    error of the model puts the instance into
-//!    the Error state, after which the calls that state does not allow are refused
-//!    ("reports Error consistently").
-//! 6. At the end of a sequence every live instance must recover: fmi2Reset, a fresh
-//!    initialization and three steps succeed with finite outputs; then it is freed (once).
-//!
-//! Everything above is enforced without exception. The two bugs found this way (extreme
-//! parameter values that overflowed derived values, forged FMU states with NaN model bytes)
-//! are fixed; `crates/fmu-tests/tests/known_bugs.rs` keeps their tests as regression tests.
+//! libFuzzer. The same seeds give the same statistics within a process; across builds they
+//! may differ a little, because a freed FMU state's address (which the master keeps to
+//! hand back as a stale pointer) can be reused by the allocator for a new state, which the
+//! oracle then rightly takes as the instance's own: the draws follow the heap layout.
 
-//!
-//! # Modules
-//!
-//! - [`oracle`]: what the master believes (the FMI 2.0 Co-Simulation state table, the
-//!   tracked run of an instance, the expected statuses), violations and statistics;
-//! - `master`: the [`Master`], its checked call and the sequence loop (a random call, the
-//!   well-behaved progress of a phase, the recovery at the end);
-//! - `lifecycle`: instantiation, fmi2SetupExperiment, enter/exit initialization, terminate,
-//!   reset;
-//! - `values`: fmi2Get/Set of every type and the value snapshots the oracle compares;
-//! - `stepping`: fmi2DoStep;
-//! - `states`: the FMU-state calls (get, set, free, serialize, deserialize);
-//! - `forge`: the named [`forge::Mutation`]s of a serialized state;
-//! - `status`: fmi2SetDebugLogging, the status functions, the functions not provided, and
-//!   every function with a NULL component.
+use std::fmt;
 
-// The fmi2 enumerators keep their C names, also in patterns.
-#![allow(non_upper_case_globals)]
+use crate::cases::Case;
+use crate::fmu::{Fmi, Fmu};
+use crate::instance::Record;
+use crate::source::{Bytes, Prng, Source};
 
+pub mod fmi2;
+pub mod fmi3;
 pub(crate) mod forge;
-mod lifecycle;
 mod master;
-pub mod oracle;
-mod states;
-mod status;
-mod stepping;
-mod values;
+pub mod rules;
 
 pub use forge::Mutation;
-pub use master::Master;
-pub use oracle::{
-    Function, Phase, Run, Stats, Violation, allowed, experiment_is_valid, is_boolean,
-    point_tolerance, saved_is_valid, step_is_valid, times_are_valid, tolerance_is_taken, ulp,
+pub use master::{Master, Tracked};
+pub(crate) use rules::{NASTY, communication_step};
+pub use rules::{
+    experiment_is_valid, point_tolerance, step_is_valid, times_are_valid, tolerance_is_taken, ulp,
 };
-pub(crate) use stepping::communication_step;
-pub(crate) use values::NASTY;
 
-type Case = crate::cases::Case<crate::fmi2::Fmi2>;
-type Fmu = crate::fmu::Fmu<crate::fmi2::Fmi2>;
-use crate::source::{Bytes, Prng, Source};
+/// What a version contributes to the hostile master: the oracle's belief about a run (a
+/// state of the version's state table, times, …) and the calls of a sequence.
+pub trait Hostile: Fmi {
+    /// What the master believes about an instance's run (or a saved state's).
+    type Run: Copy + fmt::Debug;
+    /// The number of statuses the version defines (the length of [`Stats::statuses`] that
+    /// it counts).
+    const STATUSES: usize;
+    /// The variable type of the master's well-behaved Real/Float64 inputs and parameters.
+    const FLOAT: Self::Type;
+
+    /// The first instantiation of a sequence (in slot 0, well-behaved).
+    fn begin(m: &mut Master<Self>, src: &mut impl Source) -> Result<(), Violation>;
+    /// One call (or a few) of the sequence.
+    fn step(m: &mut Master<Self>, src: &mut impl Source) -> Result<(), Violation>;
+    /// The recovery check at the end of a sequence, and its statistics.
+    fn finish(m: Master<Self>) -> Result<Stats, Violation>;
+}
+
+/// A broken expectation, with what led to it.
+#[derive(Debug)]
+pub struct Violation {
+    pub what: String,
+    /// The last calls of the sequence, oldest first.
+    pub trace: Vec<String>,
+    /// What the instance logged during the offending call.
+    pub log: Vec<Record>,
+    /// The version's status names, for the log.
+    pub(crate) status_name: fn(u32) -> String,
+}
+
+impl fmt::Display for Violation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "{}", self.what)?;
+        writeln!(f, "last calls (oldest first):")?;
+        for t in &self.trace {
+            writeln!(f, "  {t}")?;
+        }
+        writeln!(f, "logged during the offending call:")?;
+        for r in &self.log {
+            // An FMI 3.0 logger is not given the instance name.
+            let instance =
+                if r.instance.is_empty() { String::new() } else { r.instance.clone() + " " };
+            let status = (self.status_name)(r.status);
+            writeln!(f, "  [{instance}{status} {}] {}", r.category, r.message)?;
+        }
+        Ok(())
+    }
+}
+
+/// Counts of what a fuzz run did, to show that it reached deep states.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Stats {
+    pub sequences: u64,
+    pub calls: u64,
+    /// Returned statuses, indexed by status (OK … Fatal, and FMI 2.0's Pending; a version
+    /// counts its [`Hostile::STATUSES`]).
+    pub statuses: [u64; 6],
+    /// Calls the oracle predicted to be refused (all returned Error).
+    pub refused: u64,
+    pub steps_ok: u64,
+    /// Discarded steps (FMI 3.0: with terminateSimulation = false, a smaller step may
+    /// succeed).
+    pub steps_discarded: u64,
+    /// FMI 3.0: fmi3Discard with terminateSimulation = true (0 in FMI 2.0).
+    pub steps_terminal: u64,
+    /// Model errors: Error from a call with valid arguments.
+    pub model_errors: u64,
+    pub deserialized: u64,
+    pub forged_accepted: u64,
+    pub instantiations: u64,
+    pub recoveries: u64,
+}
+
+impl Stats {
+    pub fn add(&mut self, o: &Stats) {
+        self.sequences += o.sequences;
+        self.calls += o.calls;
+        for (a, b) in self.statuses.iter_mut().zip(o.statuses) {
+            *a += b;
+        }
+        self.refused += o.refused;
+        self.steps_ok += o.steps_ok;
+        self.steps_discarded += o.steps_discarded;
+        self.steps_terminal += o.steps_terminal;
+        self.model_errors += o.model_errors;
+        self.deserialized += o.deserialized;
+        self.forged_accepted += o.forged_accepted;
+        self.instantiations += o.instantiations;
+        self.recoveries += o.recoveries;
+    }
+}
+
+/// What a call must do.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Expect {
+    /// Refused: Error, nothing changes.
+    Refused,
+    /// Carried out: one of these statuses.
+    Done(&'static [u32]),
+    /// A setter with valid arguments: carried out (OK, Warning), or refused by the model
+    /// with Error, which then changes nothing (values and state as they were: the runtime
+    /// puts back what the call stored). Never Discard.
+    SetOrRefused,
+}
+
+/// A status's severity: both versions order their statuses by severity up to Fatal (4);
+/// anything beyond (FMI 2.0's Pending, a number that is no status) is not a severity.
+pub(crate) fn severity(s: u32) -> u32 {
+    if s <= 4 { s } else { u32::MAX }
+}
+
+/// The names of `statuses`, for messages.
+pub(crate) fn names<V: Fmi>(statuses: &[u32]) -> Vec<String> {
+    statuses.iter().map(|&s| V::status_name(s)).collect()
+}
 
 /// The longest sequence a byte input can drive (bounds the work of one fuzzer input).
 pub const MAX_CALLS_PER_INPUT: usize = 2000;
 
 /// One sequence of at most `max_calls` calls drawn from `src`, then the recovery check.
-pub fn run_sequence(
-    fmu: &'static Fmu,
-    case: &'static Case,
+pub fn run_sequence<V: Hostile>(
+    fmu: &'static Fmu<V>,
+    case: &'static Case<V>,
     src: &mut impl Source,
     max_calls: usize,
 ) -> Result<Stats, Violation> {
     let mut m = Master::new(fmu, case);
-    m.instantiate(0, src, true)?;
+    V::begin(&mut m, src)?;
     for _ in 0..max_calls {
         if src.exhausted() {
             break;
         }
-        m.step(src)?;
+        V::step(&mut m, src)?;
     }
-    m.finish()
+    V::finish(m)
 }
 
 /// `count` sequences from the seeds `first_seed..`, each of 1 to `max_calls` calls. The
 /// error names the seed that failed (rerun it with `count = 1`).
-pub fn run_seeds(
-    fmu: &'static Fmu,
-    case: &'static Case,
+pub fn run_seeds<V: Hostile>(
+    fmu: &'static Fmu<V>,
+    case: &'static Case<V>,
     first_seed: u64,
     count: u64,
     max_calls: usize,
@@ -149,6 +197,10 @@ pub fn run_seeds(
 }
 
 /// The libFuzzer entry: the input bytes are the decisions of one sequence.
-pub fn run_bytes(fmu: &'static Fmu, case: &'static Case, data: &[u8]) -> Result<Stats, Violation> {
+pub fn run_bytes<V: Hostile>(
+    fmu: &'static Fmu<V>,
+    case: &'static Case<V>,
+    data: &[u8],
+) -> Result<Stats, Violation> {
     run_sequence(fmu, case, &mut Bytes::new(data), MAX_CALLS_PER_INPUT)
 }

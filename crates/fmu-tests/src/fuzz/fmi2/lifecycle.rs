@@ -2,22 +2,23 @@
 //! cycle without values: fmi2SetupExperiment, enter/exit initialization mode, terminate,
 //! reset, and fmi2FreeInstance.
 
+use crate::instance::Instance;
 use std::ffi::CString;
 use std::ptr::null;
 
 use crate::fmi2::types::*;
 
-use super::master::{Master, Tracked};
 use super::oracle::{
     Expect, Function, NO_DISCARD, Phase, Run, Violation, allowed, experiment_is_valid, is_boolean,
     tolerance_is_taken,
 };
+use crate::fmi2::Fmi2;
 use crate::fmi2::callbacks;
+use crate::fuzz::{Master, Tracked};
 use crate::instance::{LogBook, Record};
-type Instance = crate::instance::Instance<crate::fmi2::Fmi2>;
 use crate::source::Source;
 
-impl Master {
+impl Master<Fmi2> {
     // --- instantiation ------------------------------------------------------------------
 
     /// fmi2Instantiate into `slot` (freeing what is there), with hostile arguments unless
@@ -103,7 +104,7 @@ impl Master {
         );
         self.note(format!("[{slot}] {what}"));
         // SAFETY: every pointer is NULL or valid for the call; the FMU copies `cb`, and
-        // `book` lives as long as the instance (it moves into the `Instance` below).
+        // `book` lives as long as the instance (it moves into the `Instance<Fmi2>` below).
         let c = unsafe {
             (self.fmu.api.instantiate)(
                 ptr(&c_name),
@@ -165,14 +166,19 @@ impl Master {
         self.stats.instantiations += 1;
         let seen_name = name.unwrap_or("").to_string();
         // SAFETY: `c` is a live component whose callbacks point at `book`; only the
-        // `Instance` frees it.
+        // `Instance<Fmi2>` frees it.
         let inst = unsafe { Instance::adopt(self.fmu, c, book, seen_name) };
-        self.slots[slot] =
-            Some(Tracked { inst, run: Run::fresh(md.default_start), logging, states: Vec::new() });
+        self.slots[slot] = Some(Tracked {
+            has_logger: true,
+            inst,
+            run: Run::fresh(md.default_start),
+            logging,
+            states: Vec::new(),
+        });
         Ok(())
     }
 
-    /// fmi2FreeInstance of `slot` (if occupied): exactly once, by dropping the `Instance`.
+    /// fmi2FreeInstance of `slot` (if occupied): exactly once, by dropping the `Instance<Fmi2>`.
     pub(super) fn free(&mut self, slot: usize) {
         if let Some(t) = self.slots[slot].take() {
             self.note(format!("[{slot}] fmi2FreeInstance"));

@@ -3,19 +3,20 @@
 //! cycle without values (fmi3EnterInitializationMode with its experiment, exit, terminate,
 //! reset), fmi3SetDebugLogging and fmi3FreeInstance.
 
+use crate::instance::Instance;
 use std::ffi::CString;
 use std::ptr::null;
 
-use super::master::{Master3, Tracked3};
 use super::oracle::{
-    Expect, Function3, NO_DISCARD, OK_ONLY, Run3, STRICT_SCALAR_BOOLEANS, State3, Violation3,
-    allowed3, is_bool,
+    Expect, Function, NO_DISCARD, OK_ONLY, Run, STRICT_SCALAR_BOOLEANS, State, Violation, allowed,
+    is_bool,
 };
-use crate::fmi3::logger as logger3;
+use crate::fmi3::Fmi3;
+use crate::fmi3::logger;
 use crate::fmi3::types::*;
+use crate::fuzz::{Master, Tracked};
 use crate::fuzz::{experiment_is_valid, tolerance_is_taken};
 use crate::instance::LogBook;
-type Instance3 = crate::instance::Instance<crate::fmi3::Fmi3>;
 use crate::source::Source;
 
 /// A scalar boolean argument: mostly `value`, and under [`STRICT_SCALAR_BOOLEANS`]
@@ -28,7 +29,7 @@ pub(super) fn scalar_bool(src: &mut impl Source, value: bool, hostile_percent: u
     }
 }
 
-impl Master3 {
+impl Master<Fmi3> {
     // --- instantiation ------------------------------------------------------------------
 
     /// fmi3InstantiateCoSimulation into `slot` (freeing what is there), with hostile
@@ -38,7 +39,7 @@ impl Master3 {
         slot: usize,
         src: &mut impl Source,
         good: bool,
-    ) -> Result<(), Violation3> {
+    ) -> Result<(), Violation> {
         self.free(slot);
         let md = &self.fmu.md;
         let names: [Option<&[u8]>; 4] =
@@ -102,7 +103,7 @@ impl Master3 {
         self.note(format!("[{slot}] {what}"));
         // SAFETY: every pointer is NULL or valid for the call (`req_ptr` is NULL only to be
         // refused, or with n = 0); `book` lives as long as the instance (it moves into the
-        // `Instance3` below).
+        // `Instance<Fmi3>` below).
         let c = unsafe {
             (self.fmu.api.instantiate_co_simulation)(
                 ptr(&c_name),
@@ -115,7 +116,7 @@ impl Master3 {
                 req_ptr,
                 n_req,
                 book.environment(),
-                if has_logger { logger3() } else { None },
+                if has_logger { logger() } else { None },
                 null(),
             )
         };
@@ -169,12 +170,12 @@ impl Master3 {
             return Err(self.violation(format!("{what}: succeeded but {why}"), log));
         }
         self.stats.instantiations += 1;
-        // SAFETY: `c` is a live instance whose environment is `book`; only the `Instance3`
+        // SAFETY: `c` is a live instance whose environment is `book`; only the `Instance<Fmi3>`
         // frees it.
-        let inst = unsafe { Instance3::adopt(self.fmu, c, book, String::new()) };
-        self.slots[slot] = Some(Tracked3 {
+        let inst = unsafe { Instance::adopt(self.fmu, c, book, String::new()) };
+        self.slots[slot] = Some(Tracked {
             inst,
-            run: Run3::fresh(md.default_start),
+            run: Run::fresh(md.default_start),
             has_logger,
             logging,
             states: Vec::new(),
@@ -182,7 +183,7 @@ impl Master3 {
         Ok(())
     }
 
-    /// fmi3FreeInstance of `slot` (if occupied): exactly once, by dropping the `Instance3`.
+    /// fmi3FreeInstance of `slot` (if occupied): exactly once, by dropping the `Instance<Fmi3>`.
     pub(super) fn free(&mut self, slot: usize) {
         if let Some(t) = self.slots[slot].take() {
             self.note(format!("[{slot}] fmi3FreeInstance"));
@@ -200,7 +201,7 @@ impl Master3 {
         slot: usize,
         src: &mut impl Source,
         good: bool,
-    ) -> Result<(), Violation3> {
+    ) -> Result<(), Violation> {
         let md = &self.fmu.md;
         let tolerance = if good || src.chance(50) {
             None
@@ -254,7 +255,7 @@ impl Master3 {
             || !tolerance_is_taken(rel_tol.map(|v| (v.min, v.max)), tolerance_seen)
             || !is_bool(tolerance_defined)
             || !is_bool(stop_defined);
-        let legal = allowed3(Function3::EnterInitializationMode, self.state(slot));
+        let legal = allowed(Function::EnterInitializationMode, self.state(slot));
         let expect = if !legal || invalid { Expect::Refused } else { Expect::Done(NO_DISCARD) };
         let before = self.tracked(slot).inst.log().len();
         let what = format!(
@@ -294,7 +295,7 @@ impl Master3 {
         if matches!(expect, Expect::Done(_)) {
             if s <= fmi3Warning {
                 let run = &mut self.tracked_mut(slot).run;
-                run.state = State3::InitializationMode;
+                run.state = State::InitializationMode;
                 run.start = start;
                 run.time = start;
                 run.stop = stop_seen;
@@ -305,14 +306,14 @@ impl Master3 {
     }
 
     /// Exit initialization mode, terminate, reset: no arguments.
-    pub(super) fn lifecycle(&mut self, slot: usize, which: Function3) -> Result<(), Violation3> {
-        let legal = allowed3(which, self.state(slot));
+    pub(super) fn lifecycle(&mut self, slot: usize, which: Function) -> Result<(), Violation> {
+        let legal = allowed(which, self.state(slot));
         // fmi3Terminate involves no model code here: nothing can fail.
-        let done = if which == Function3::Terminate { OK_ONLY } else { NO_DISCARD };
+        let done = if which == Function::Terminate { OK_ONLY } else { NO_DISCARD };
         let expect = if legal { Expect::Done(done) } else { Expect::Refused };
         let s = self.call(slot, format!("{which:?}"), expect, |i| match which {
-            Function3::ExitInitializationMode => i.exit(),
-            Function3::Terminate => i.terminate(),
+            Function::ExitInitializationMode => i.exit(),
+            Function::Terminate => i.terminate(),
             _ => i.reset(),
         })?;
         if !legal {
@@ -322,12 +323,12 @@ impl Master3 {
             let default_start = self.fmu.md.default_start;
             let run = &mut self.tracked_mut(slot).run;
             match which {
-                Function3::ExitInitializationMode => run.state = State3::StepMode,
-                Function3::Terminate => {
-                    run.state = State3::Terminated;
+                Function::ExitInitializationMode => run.state = State::StepMode,
+                Function::Terminate => {
+                    run.state = State::Terminated;
                     run.terminal = false;
                 }
-                _ => *run = Run3::fresh(default_start),
+                _ => *run = Run::fresh(default_start),
             }
         }
         self.after_model_call(slot, s);
@@ -339,7 +340,7 @@ impl Master3 {
         &mut self,
         slot: usize,
         src: &mut impl Source,
-    ) -> Result<(), Violation3> {
+    ) -> Result<(), Violation> {
         let on_value = src.chance(60);
         let on = scalar_bool(src, on_value, 15);
         let cats = self.fmu.md.log_categories.clone();
@@ -367,7 +368,7 @@ impl Master3 {
             || names.iter().any(|l| {
                 l.as_ref().is_none_or(|l| !cats.iter().any(|c| c.as_bytes() == l.as_slice()))
             });
-        let legal = allowed3(Function3::SetDebugLogging, self.state(slot));
+        let legal = allowed(Function::SetDebugLogging, self.state(slot));
         let expect = if legal && !invalid { Expect::Done(OK_ONLY) } else { Expect::Refused };
         let before = self.tracked(slot).inst.log().len();
         let only_the_byte = !is_bool(on)

@@ -1,76 +1,25 @@
 //! The FMU-state calls: fmi2GetFMUstate, fmi2SetFMUstate, fmi2FreeFMUstate,
 //! fmi2SerializedFMUstateSize, fmi2SerializeFMUstate and fmi2DeSerializeFMUstate, with own,
 //! foreign (the other slot's), stale (freed) and made-up state pointers, and serialized
-//! states as taken, forged ([`super::forge`]) or random.
+//! states as taken, forged ([`crate::fuzz::forge`]) or random.
 
+use crate::fuzz::master::Pointer;
 use std::ptr::{null, null_mut};
 
 use crate::fmi2::types::*;
 
-use super::forge::{Outcome, forge, random_bytes};
-use super::master::Master;
 use super::oracle::{
     ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Run, Violation, allowed, runs_match,
     saved_is_valid,
 };
 use crate::blob;
+use crate::fmi2::Fmi2;
+use crate::fuzz::Master;
+use crate::fuzz::forge::{Outcome, forge, random_bytes};
 use crate::source::Source;
 
-pub(super) const GARBAGE_POINTERS: [usize; 4] = [1, 8, 0xd_eadb_eef0, usize::MAX - 7];
-
-/// How a pointer argument for an FMU state is chosen.
-#[derive(Clone, Copy, Debug)]
-pub(super) enum Pointer {
-    Null,
-    Own,
-    Other,
-    Stale,
-    Garbage,
-}
-
-impl Master {
+impl Master<Fmi2> {
     // --- FMU states ---------------------------------------------------------------------
-
-    pub(super) fn pointer(&self, slot: usize, src: &mut impl Source, choice: Pointer) -> usize {
-        let own = &self.tracked(slot).states;
-        let other = self.slots[1 - slot].as_ref().map(|t| &t.states);
-        match choice {
-            Pointer::Null => 0,
-            Pointer::Own if !own.is_empty() => own[src.below(own.len())].0,
-            Pointer::Other if other.is_some_and(|o| !o.is_empty()) => {
-                let o = other.expect("checked");
-                o[src.below(o.len())].0
-            }
-            Pointer::Stale if !self.stale.is_empty() => self.stale[src.below(self.stale.len())],
-            Pointer::Garbage => src.pick(&GARBAGE_POINTERS),
-            _ => 0,
-        }
-    }
-
-    pub(super) fn pick_pointer(
-        &self,
-        slot: usize,
-        src: &mut impl Source,
-        null_weight: usize,
-    ) -> usize {
-        let choice = if src.chance(null_weight) {
-            Pointer::Null
-        } else {
-            src.pick(&[
-                Pointer::Own,
-                Pointer::Own,
-                Pointer::Own,
-                Pointer::Other,
-                Pointer::Stale,
-                Pointer::Garbage,
-            ])
-        };
-        self.pointer(slot, src, choice)
-    }
-
-    pub(super) fn owned(&self, slot: usize, p: usize) -> Option<Run> {
-        self.tracked(slot).states.iter().find(|(q, _)| *q == p).map(|(_, r)| *r)
-    }
 
     pub(super) fn get_fmu_state(
         &mut self,

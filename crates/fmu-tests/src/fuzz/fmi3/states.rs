@@ -4,76 +4,30 @@
 //! states as taken, forged (the mutations of [`crate::fuzz::Mutation`], on the FMI 3.0
 //! magic: the envelope is shared) or random.
 
+use crate::fuzz::master::Pointer;
 use std::ptr::{null, null_mut};
 
-use super::master::Master3;
 use super::oracle::{
-    ACCEPT_OR_REFUSE, Expect, Function3, OK_ONLY, Run3, Violation3, allowed3, runs_match,
+    ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Run, Violation, allowed, runs_match,
 };
 use crate::blob::{self, Format};
+use crate::fmi3::Fmi3;
 use crate::fmi3::types::*;
+use crate::fuzz::Master;
 use crate::fuzz::forge::{Outcome, forge_in, random_bytes_in};
 use crate::fuzz::times_are_valid;
 use crate::source::Source;
 
-const GARBAGE_POINTERS: [usize; 4] = [1, 8, 0xd_eadb_eef0, usize::MAX - 7];
-
-/// How a pointer argument for an FMU state is chosen.
-#[derive(Clone, Copy, Debug)]
-enum Pointer {
-    Null,
-    Own,
-    Other,
-    Stale,
-    Garbage,
-}
-
-impl Master3 {
-    fn pointer(&self, slot: usize, src: &mut impl Source, choice: Pointer) -> usize {
-        let own = &self.tracked(slot).states;
-        let other = self.slots[1 - slot].as_ref().map(|t| &t.states);
-        match choice {
-            Pointer::Null => 0,
-            Pointer::Own if !own.is_empty() => own[src.below(own.len())].0,
-            Pointer::Other if other.is_some_and(|o| !o.is_empty()) => {
-                let o = other.expect("checked");
-                o[src.below(o.len())].0
-            }
-            Pointer::Stale if !self.stale.is_empty() => self.stale[src.below(self.stale.len())],
-            Pointer::Garbage => src.pick(&GARBAGE_POINTERS),
-            _ => 0,
-        }
-    }
-
-    fn pick_pointer(&self, slot: usize, src: &mut impl Source, null_weight: usize) -> usize {
-        let choice = if src.chance(null_weight) {
-            Pointer::Null
-        } else {
-            src.pick(&[
-                Pointer::Own,
-                Pointer::Own,
-                Pointer::Own,
-                Pointer::Other,
-                Pointer::Stale,
-                Pointer::Garbage,
-            ])
-        };
-        self.pointer(slot, src, choice)
-    }
-
-    fn owned(&self, slot: usize, p: usize) -> Option<Run3> {
-        self.tracked(slot).states.iter().find(|(q, _)| *q == p).map(|(_, r)| *r)
-    }
-
+impl Master<Fmi3> {
     pub(super) fn get_fmu_state(
         &mut self,
         slot: usize,
         src: &mut impl Source,
-    ) -> Result<(), Violation3> {
+    ) -> Result<(), Violation> {
         let null_out = src.chance(5);
         let mut var = self.pick_pointer(slot, src, 60) as fmi3FMUState;
         let start = var as usize;
-        let legal = allowed3(Function3::FmuState, self.state(slot));
+        let legal = allowed(Function::FmuState, self.state(slot));
         let valid = !null_out && (start == 0 || self.owned(slot, start).is_some());
         let expect = if legal && valid { Expect::Done(OK_ONLY) } else { Expect::Refused };
         let s = self.call(
@@ -122,14 +76,14 @@ impl Master3 {
         slot: usize,
         src: &mut impl Source,
         good: bool,
-    ) -> Result<(), Violation3> {
+    ) -> Result<(), Violation> {
         let p = if good {
             self.pointer(slot, src, Pointer::Own)
         } else {
             self.pick_pointer(slot, src, 10)
         };
         let saved = self.owned(slot, p);
-        let legal = allowed3(Function3::FmuState, self.state(slot));
+        let legal = allowed(Function::FmuState, self.state(slot));
         let expect = if legal && saved.is_some() { Expect::Done(OK_ONLY) } else { Expect::Refused };
         let s = self.call(slot, format!("fmi3SetFMUState({p:#x})"), expect, |i| {
             i.set_state(p as fmi3FMUState)
@@ -148,12 +102,12 @@ impl Master3 {
         &mut self,
         slot: usize,
         src: &mut impl Source,
-    ) -> Result<(), Violation3> {
+    ) -> Result<(), Violation> {
         let null_out = src.chance(5);
         let p = self.pick_pointer(slot, src, 10);
         let mut var = p as fmi3FMUState;
         let owned = self.owned(slot, p).is_some();
-        let legal = allowed3(Function3::FmuState, self.state(slot));
+        let legal = allowed(Function::FmuState, self.state(slot));
         // No pointer to a state pointer is an error (as fmi2FreeFMUstate); a pointer to a
         // NULL state is ignored.
         let expect = if legal && !null_out && (p == 0 || owned) {
@@ -191,10 +145,10 @@ impl Master3 {
         &mut self,
         slot: usize,
         src: &mut impl Source,
-    ) -> Result<(), Violation3> {
+    ) -> Result<(), Violation> {
         let p = self.pick_pointer(slot, src, 5);
         let saved = self.owned(slot, p);
-        let legal = allowed3(Function3::FmuState, self.state(slot));
+        let legal = allowed(Function::FmuState, self.state(slot));
         let null_size = src.chance(5);
         let mut size = usize::MAX;
         let expect = if legal && saved.is_some() && !null_size {
@@ -249,7 +203,7 @@ impl Master3 {
             return Ok(());
         }
         buf.truncate(size);
-        match blob::decode_header(Format::Fmi3, &buf).and_then(|h| Run3::from_header(&h)) {
+        match blob::decode_header(Format::Fmi3, &buf).and_then(|h| Run::from_header(&h)) {
             Some(d) if runs_match(&d, &saved) => {}
             other => {
                 return Err(self.violation(
@@ -274,7 +228,7 @@ impl Master3 {
         slot: usize,
         src: &mut impl Source,
         good: bool,
-    ) -> Result<(), Violation3> {
+    ) -> Result<(), Violation> {
         if self.blobs.is_empty() && !src.chance(10) {
             return Ok(());
         }
@@ -300,7 +254,7 @@ impl Master3 {
         } else {
             outcome
         };
-        let legal = allowed3(Function3::FmuState, self.state(slot));
+        let legal = allowed(Function::FmuState, self.state(slot));
         let expect = match outcome {
             _ if !legal => Expect::Refused,
             Outcome::Refuse => Expect::Refused,
@@ -336,7 +290,7 @@ impl Master3 {
                 Vec::new(),
             ));
         };
-        let Some(run) = Run3::from_header(&header)
+        let Some(run) = Run::from_header(&header)
             .filter(|_| times_are_valid(header.time, header.start, header.stop, header.tolerance))
         else {
             return Err(self.violation(

@@ -6,14 +6,15 @@
 
 use std::ptr::{null, null_mut};
 
-use super::master::Master3;
-use super::oracle::{Expect, Violation3};
-use crate::fmi3::logger as logger3;
+use super::oracle::{Expect, Violation};
+use crate::fmi3::Fmi3;
+use crate::fmi3::logger;
 use crate::fmi3::types::*;
+use crate::fuzz::Master;
 use crate::instance::LogBook;
 use crate::source::Source;
 
-/// The functions [`Master3::not_provided`] calls, by index.
+/// The functions [`Master<Fmi3>::not_provided`] calls, by index.
 pub const NOT_PROVIDED: [&str; 30] = [
     "fmi3EnterEventMode",
     "fmi3GetNumberOfVariableDependencies",
@@ -158,14 +159,14 @@ unsafe fn call_not_provided(
     }
 }
 
-impl Master3 {
+impl Master<Fmi3> {
     /// A function the FMU does not provide (or another interface type's instantiation):
     /// always refused, nothing changed.
     pub(super) fn not_provided(
         &mut self,
         slot: usize,
         src: &mut impl Source,
-    ) -> Result<(), Violation3> {
+    ) -> Result<(), Violation> {
         if src.chance(10) {
             return self.other_interface_type(src);
         }
@@ -199,7 +200,7 @@ impl Master3 {
 
     /// fmi3InstantiateModelExchange or fmi3InstantiateScheduledExecution: NULL, with an
     /// error logged (the FMU is Co-Simulation only).
-    fn other_interface_type(&mut self, src: &mut impl Source) -> Result<(), Violation3> {
+    fn other_interface_type(&mut self, src: &mut impl Source) -> Result<(), Violation> {
         let scheduled = src.chance(50);
         let book = LogBook::default();
         let token = std::ffi::CString::new(self.fmu.md.token.as_str()).expect("no NUL");
@@ -223,7 +224,7 @@ impl Master3 {
                     0,
                     0,
                     book.environment(),
-                    logger3(),
+                    logger(),
                     null(),
                     null(),
                     null(),
@@ -236,7 +237,7 @@ impl Master3 {
                     0,
                     0,
                     book.environment(),
-                    logger3(),
+                    logger(),
                 )
             }
         };
@@ -255,7 +256,7 @@ impl Master3 {
 
     /// A function called with a NULL instance: fmi3Error (fmi3FreeInstance: nothing), no
     /// log line anywhere, no out-argument written.
-    pub(super) fn null_instance(&mut self, src: &mut impl Source) -> Result<(), Violation3> {
+    pub(super) fn null_instance(&mut self, src: &mut impl Source) -> Result<(), Violation> {
         let which = src.below(22 + NOT_PROVIDED.len());
         let api = self.fmu.api;
         let c = null_mut();

@@ -7,13 +7,14 @@ use std::ptr::{null, null_mut};
 
 use crate::fmi2::types::*;
 
-use super::master::Master;
 use super::oracle::{
     Expect, Function, NOT_PROVIDED, OK_ONLY, Phase, Violation, allowed, is_boolean,
 };
+use crate::fmi2::Fmi2;
+use crate::fuzz::Master;
 use crate::source::Source;
 
-impl Master {
+impl Master<Fmi2> {
     // --- logging, status, the rest --------------------------------------------------------
 
     pub(super) fn set_debug_logging(

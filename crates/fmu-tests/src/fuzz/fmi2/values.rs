@@ -3,45 +3,23 @@
 //! oracle uses: every value as bits (unchanged after a refusal or a discarded step) and
 //! every Real finite.
 
+use crate::fuzz::NASTY;
+use crate::md::Variable;
 use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
 use crate::fmi2::types::*;
 
-use super::master::Master;
 use super::oracle::{
     ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Phase, Violation, allowed, is_boolean,
 };
 use crate::fmi2::BaseType;
+use crate::fmi2::Fmi2;
+use crate::fuzz::Master;
 use crate::instance::Record;
-type Variable = crate::md::Variable<crate::fmi2::Fmi2>;
 use crate::source::Source;
 
-/// Values a hostile master likes.
-pub(crate) const NASTY: [f64; 20] = [
-    0.0,
-    -0.0,
-    1.0,
-    -1.0,
-    0.5,
-    2.0,
-    1e3,
-    -1e3,
-    1e6,
-    1e300,
-    -1e300,
-    1e-300,
-    f64::MAX,
-    f64::MIN,
-    f64::MIN_POSITIVE,
-    5e-324,
-    f64::NAN,
-    f64::INFINITY,
-    f64::NEG_INFINITY,
-    f64::EPSILON,
-];
-
-impl Master {
+impl Master<Fmi2> {
     // --- values -------------------------------------------------------------------------
 
     /// A value reference of type `ty`: mostly a valid one, sometimes out of range, of
@@ -100,7 +78,7 @@ impl Master {
     }
 
     /// Caps a value that would make a step's work unbounded (see `Case::work_caps`).
-    pub(super) fn capped(&self, var: Option<&Variable>, x: f64) -> f64 {
+    pub(super) fn capped(&self, var: Option<&Variable<Fmi2>>, x: f64) -> f64 {
         let Some(var) = var else { return x };
         match self.case.work_caps.iter().find(|(name, _)| *name == var.name) {
             Some(&(_, cap)) if x > cap => cap,
@@ -111,7 +89,7 @@ impl Master {
     pub(super) fn pick_real(
         &self,
         src: &mut impl Source,
-        var: Option<&Variable>,
+        var: Option<&Variable<Fmi2>>,
         sane: bool,
     ) -> f64 {
         let start = var.and_then(|v| v.start_number(0)).unwrap_or(0.0);
@@ -136,7 +114,7 @@ impl Master {
     pub(super) fn pick_integer(
         &self,
         src: &mut impl Source,
-        var: Option<&Variable>,
+        var: Option<&Variable<Fmi2>>,
         sane: bool,
     ) -> i32 {
         let start = var.and_then(|v| v.start_number(0)).unwrap_or(0.0) as i32;
@@ -265,7 +243,7 @@ impl Master {
         let phase = self.phase(slot);
         let vrs = if sane {
             let vars: Vec<u32> =
-                self.settable_reals.iter().filter(|v| phase.may_set(v)).map(|v| v.vr).collect();
+                self.settable.iter().filter(|v| phase.may_set(v)).map(|v| v.vr).collect();
             if vars.is_empty() {
                 return Ok(());
             }
@@ -280,7 +258,7 @@ impl Master {
         let n = vrs.len();
         let null_vr = !sane && src.chance(4);
         let null_values = !sane && src.chance(4);
-        let vars: Vec<Option<&Variable>> = vrs.iter().map(|&vr| md.lookup(ty, vr)).collect();
+        let vars: Vec<Option<&Variable<Fmi2>>> = vrs.iter().map(|&vr| md.lookup(ty, vr)).collect();
         let mut invalid = (n > 0 && (null_vr || null_values)) || vars.iter().any(Option::is_none);
         invalid |= vars.iter().flatten().any(|v| !phase.may_set(v));
         let reals: Vec<f64> = vars.iter().map(|v| self.pick_real(src, *v, sane)).collect();
@@ -482,7 +460,7 @@ impl Master {
         let t = self.tracked(slot);
         let mut outside = Vec::new();
         for ty in [BaseType::Real, BaseType::Integer] {
-            let vars: Vec<&Variable> = md
+            let vars: Vec<&Variable<Fmi2>> = md
                 .of_type(ty)
                 .filter(|v| Phase::Instantiated.may_set(v) || Phase::InitializationMode.may_set(v))
                 .collect();

@@ -7,19 +7,20 @@
 //! fmi3Terminate, fmi3SetFMUState or fmi3Reset.
 
 use super::lifecycle::scalar_bool;
-use super::master::Master3;
-use super::oracle::{ANY_OUTCOME, Expect, Function3, Violation3, allowed3, is_bool};
+use super::oracle::{ANY_OUTCOME, Expect, Function, Violation, allowed, is_bool};
+use crate::fmi3::Fmi3;
 use crate::fmi3::types::*;
+use crate::fuzz::Master;
 use crate::fuzz::{communication_step, step_is_valid};
 use crate::source::Source;
 
-impl Master3 {
+impl Master<Fmi3> {
     pub(super) fn do_step(
         &mut self,
         slot: usize,
         src: &mut impl Source,
         good: bool,
-    ) -> Result<(), Violation3> {
+    ) -> Result<(), Violation> {
         let run = self.tracked(slot).run;
         let now = run.time;
         let default_h = self.fmu.md.default_step.unwrap_or(1e-3);
@@ -32,7 +33,7 @@ impl Master3 {
             || !is_bool(no_prior)
             || nulls.iter().any(|&n| n)
             || run.terminal;
-        let legal = allowed3(Function3::DoStep, run.state);
+        let legal = allowed(Function::DoStep, run.state);
         let expect = if !legal || invalid { Expect::Refused } else { Expect::Done(ANY_OUTCOME) };
         let before = if matches!(expect, Expect::Done(_)) { self.snapshot(slot)? } else { None };
         let before_log = self.tracked(slot).inst.log().len();

@@ -1,10 +1,10 @@
-//! A hostile FMI 3.0 master: random call sequences against a loaded FMI 3.0 FMU
-//! ([`crate::fmu::Fmu`]`<Fmi3>`), checked call by call against a model of what the FMI 3.0 standard
-//! (and the runtime's documented choices) allow. The FMI 3.0 counterpart of
-//! [`crate::fuzz`], with its own oracle ([`oracle`]: the Co-Simulation state machine of
-//! FMI 3.0, encoded independently of the runtime's masks) and the rules both versions share
-//! taken from there (the time rule, the experiment rule, the mutations of a serialized
-//! state: the envelope of both runtimes is one format).
+//! The FMI 3.0 part of the hostile master of [`crate::fuzz`]: random call sequences against
+//! a loaded FMI 3.0 FMU, checked call by call against a model of what the FMI 3.0 standard
+//! (and the runtime's documented choices) allow, with its own oracle ([`oracle`]: the
+//! Co-Simulation state machine of FMI 3.0, encoded independently of the runtime's masks).
+//! What both versions share is in [`crate::fuzz`] (the master's slots and state pointers,
+//! the time rule, the experiment rule, the mutations of a serialized state — the envelope
+//! of both runtimes is one format —, the statistics, the sequence drivers).
 //!
 //! Every decision is drawn from a [`Source`]: a seeded PRNG in CI, the input bytes under
 //! libFuzzer. A sequence works on two instance slots and mixes a well-behaved master's
@@ -30,7 +30,7 @@
 //!
 //! 1. The call returns (no crash), the status is fmi3OK, fmi3Warning, fmi3Discard or
 //!    fmi3Error (never fmi3Fatal: nothing is shared between instances), and a call the
-//!    master must expect to be refused — not allowed in the current state ([`allowed3`]),
+//!    master must expect to be refused — not allowed in the current state ([`allowed`]),
 //!    or with invalid arguments — returns fmi3Error and leaves every value as it was, bit
 //!    for bit; so does a setter the model refuses. fmi3Discard only from fmi3DoStep.
 //! 2. Logging: every line has a category of the modelDescription and a message, none is
@@ -59,7 +59,7 @@
 //! # Modules
 //!
 //! - [`oracle`]: the state table, the tracked run, statistics, violations;
-//! - `master`: the [`Master3`], its checked call, the reads, the sequence loop;
+//! - `master`: the [`Master<Fmi3>`], its checked call, the reads, the sequence loop;
 //! - `lifecycle`: instantiation, enter/exit initialization, terminate, reset, logging;
 //! - `values`: fmi3Get/Set of every type;
 //! - `stepping`: fmi3DoStep;
@@ -77,59 +77,27 @@ mod states;
 mod stepping;
 mod values;
 
-pub use master::Master3;
-pub use oracle::{Function3, Run3, STRICT_SCALAR_BOOLEANS, State3, Stats3, Violation3, allowed3};
+pub use oracle::{Function, Run, STRICT_SCALAR_BOOLEANS, State, allowed};
 pub use others::NOT_PROVIDED;
 
-type Case3 = crate::cases::Case<crate::fmi3::Fmi3>;
-type Fmu3 = crate::fmu::Fmu<crate::fmi3::Fmi3>;
-use crate::source::{Bytes, Prng, Source};
+use super::{Hostile, Master, Stats, Violation};
+use crate::fmi3::{Fmi3, Ty};
+use crate::source::Source;
 
-/// The longest sequence a byte input can drive (bounds the work of one fuzzer input).
-pub const MAX_CALLS_PER_INPUT: usize = 2000;
+impl Hostile for Fmi3 {
+    type Run = Run;
+    const STATUSES: usize = 5;
+    const FLOAT: Ty = Ty::Float64;
 
-/// One sequence of at most `max_calls` calls drawn from `src`, then the recovery check.
-pub fn run_sequence3(
-    fmu: &'static Fmu3,
-    case: &'static Case3,
-    src: &mut impl Source,
-    max_calls: usize,
-) -> Result<Stats3, Violation3> {
-    let mut m = Master3::new(fmu, case);
-    m.instantiate(0, src, true)?;
-    for _ in 0..max_calls {
-        if src.exhausted() {
-            break;
-        }
-        m.step(src)?;
+    fn begin(m: &mut Master<Fmi3>, src: &mut impl Source) -> Result<(), Violation> {
+        m.instantiate(0, src, true)
     }
-    m.finish()
-}
 
-/// `count` sequences from the seeds `first_seed..`, each of 1 to `max_calls` calls. The
-/// error names the seed that failed (rerun it with `count = 1`).
-pub fn run_seeds3(
-    fmu: &'static Fmu3,
-    case: &'static Case3,
-    first_seed: u64,
-    count: u64,
-    max_calls: usize,
-) -> Result<Stats3, (u64, Violation3)> {
-    let mut total = Stats3::default();
-    for seed in first_seed..first_seed + count {
-        let mut src = Prng::new(seed);
-        let n = 1 + src.below(max_calls);
-        let stats = run_sequence3(fmu, case, &mut src, n).map_err(|v| (seed, v))?;
-        total.add(&stats);
+    fn step(m: &mut Master<Fmi3>, src: &mut impl Source) -> Result<(), Violation> {
+        m.step(src)
     }
-    Ok(total)
-}
 
-/// The libFuzzer entry: the input bytes are the decisions of one sequence.
-pub fn run_bytes3(
-    fmu: &'static Fmu3,
-    case: &'static Case3,
-    data: &[u8],
-) -> Result<Stats3, Violation3> {
-    run_sequence3(fmu, case, &mut Bytes::new(data), MAX_CALLS_PER_INPUT)
+    fn finish(m: Master<Fmi3>) -> Result<Stats, Violation> {
+        m.finish()
+    }
 }

@@ -4,24 +4,25 @@
 //! and out-of-[min, max] values, booleans 2..255, Strings NULL and not UTF-8; and the types
 //! the FMU has no variable of (Float32, Int8 … UInt64, Binary, Clock).
 
+use crate::md::Variable;
 use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
-use super::master::Master3;
-use super::oracle::{ACCEPT_OR_REFUSE, Expect, Function3, OK_ONLY, Violation3, allowed3};
-use crate::fmi3::Ty as Ty3;
+use super::oracle::{ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Violation, allowed};
+use crate::fmi3::Fmi3;
+use crate::fmi3::Ty;
 use crate::fmi3::types::*;
+use crate::fuzz::Master;
 use crate::fuzz::NASTY;
-type Variable3 = crate::md::Variable<crate::fmi3::Fmi3>;
 use crate::source::Source;
 
 /// Elements around a buffer that the FMU must never write.
 const GUARD: usize = 2;
 
-impl Master3 {
+impl Master<Fmi3> {
     /// A value reference for a call of type `ty`: mostly one of that type, sometimes `time`
     /// (0, a Float64), one of another type, unknown, or huge.
-    fn pick_vr(&self, src: &mut impl Source, ty: Ty3) -> u32 {
+    fn pick_vr(&self, src: &mut impl Source, ty: Ty) -> u32 {
         let md = &self.fmu.md;
         match src.below(10) {
             0..=6 => {
@@ -35,7 +36,7 @@ impl Master3 {
     }
 
     /// Value references for a call of type `ty` (for a setter: often settable ones).
-    fn pick_vrs(&self, slot: usize, src: &mut impl Source, ty: Ty3, for_set: bool) -> Vec<u32> {
+    fn pick_vrs(&self, slot: usize, src: &mut impl Source, ty: Ty, for_set: bool) -> Vec<u32> {
         let n = match src.below(20) {
             0 => 0,
             1 => 10 + src.below(40),
@@ -62,9 +63,9 @@ impl Master3 {
 
     /// The variable behind `vr` in a call of type `ty`: `Ok(None)` for `time` in a Float64
     /// call, `Err` if the value reference is unknown or of another type.
-    fn target(&self, ty: Ty3, vr: u32) -> Result<Option<&'static Variable3>, ()> {
+    fn target(&self, ty: Ty, vr: u32) -> Result<Option<&'static Variable<Fmi3>>, ()> {
         match self.fmu.md.lookup(vr) {
-            Some(v) if v.causality == "independent" && ty == Ty3::Float64 => Ok(None),
+            Some(v) if v.causality == "independent" && ty == Ty::Float64 => Ok(None),
             Some(v) if v.ty == ty && v.causality != "independent" => Ok(Some(v)),
             _ => Err(()),
         }
@@ -82,7 +83,7 @@ impl Master3 {
     }
 
     /// Caps a value that would make a step's work unbounded (see `Case3::work_caps`).
-    fn capped(&self, var: Option<&Variable3>, x: f64) -> f64 {
+    fn capped(&self, var: Option<&Variable<Fmi3>>, x: f64) -> f64 {
         let Some(var) = var else { return x };
         match self.case.work_caps.iter().find(|(name, _)| *name == var.name) {
             Some(&(_, cap)) if x > cap => cap,
@@ -93,7 +94,7 @@ impl Master3 {
     fn pick_float(
         &self,
         src: &mut impl Source,
-        var: Option<&Variable3>,
+        var: Option<&Variable<Fmi3>>,
         k: usize,
         sane: bool,
     ) -> f64 {
@@ -115,7 +116,7 @@ impl Master3 {
         self.capped(var, x)
     }
 
-    fn pick_int(&self, src: &mut impl Source, var: Option<&Variable3>, sane: bool) -> i32 {
+    fn pick_int(&self, src: &mut impl Source, var: Option<&Variable<Fmi3>>, sane: bool) -> i32 {
         let start = var.and_then(|v| v.start_number(0)).unwrap_or(0.0) as i32;
         let x = if sane || src.chance(40) {
             start
@@ -134,16 +135,16 @@ impl Master3 {
         &mut self,
         slot: usize,
         src: &mut impl Source,
-    ) -> Result<(), Violation3> {
+    ) -> Result<(), Violation> {
         if src.chance(15) {
             return self.absent_type(slot, src, false);
         }
-        let ty = src.pick(&Ty3::DRIVEN);
+        let ty = src.pick(&Ty::DRIVEN);
         let md = &self.fmu.md;
         let vrs = if src.chance(40) { md.all(ty) } else { self.pick_vrs(slot, src, ty, false) };
         let targets: Vec<_> = vrs.iter().map(|&vr| self.target(ty, vr)).collect();
         let right: usize =
-            targets.iter().map(|t| t.map_or(1, |v| v.map_or(1, Variable3::count))).sum();
+            targets.iter().map(|t| t.map_or(1, |v| v.map_or(1, Variable::count))).sum();
         let n_values = Self::pick_n_values(src, right);
         let null_vr = src.chance(4);
         let null_values = src.chance(4);
@@ -151,10 +152,10 @@ impl Master3 {
             || (null_values && n_values > 0)
             || targets.iter().any(Result::is_err)
             || n_values != right;
-        let legal = allowed3(Function3::Get, self.state(slot));
+        let legal = allowed(Function::Get, self.state(slot));
         let expect = if !legal || invalid {
             Expect::Refused
-        } else if ty == Ty3::Float64 {
+        } else if ty == Ty::Float64 {
             // fmi3Error: the runtime refuses to show a non-finite model value (a violation
             // below).
             Expect::Done(ACCEPT_OR_REFUSE)
@@ -178,21 +179,21 @@ impl Master3 {
             // `n_values` + GUARD, unless passed as NULL (refused for counts > 0).
             unsafe {
                 match ty {
-                    Ty3::Float64 => (api.get_float64)(
+                    Ty::Float64 => (api.get_float64)(
                         c,
                         vr_ptr,
                         nvr,
                         if null_values { null_mut() } else { floats.as_mut_ptr() },
                         n_values,
                     ),
-                    Ty3::Int32 => (api.get_int32)(
+                    Ty::Int32 => (api.get_int32)(
                         c,
                         vr_ptr,
                         nvr,
                         if null_values { null_mut() } else { ints.as_mut_ptr() },
                         n_values,
                     ),
-                    Ty3::Boolean => (api.get_boolean)(
+                    Ty::Boolean => (api.get_boolean)(
                         c,
                         vr_ptr,
                         nvr,
@@ -228,9 +229,9 @@ impl Master3 {
             return Ok(());
         }
         let bad = match ty {
-            Ty3::Float64 => floats[..n_values].iter().position(|x| !x.is_finite()),
-            Ty3::Boolean => bools[..n_values].iter().position(|&b| b > 1),
-            Ty3::String => strings[..n_values].iter().position(|p| p.is_null()),
+            Ty::Float64 => floats[..n_values].iter().position(|x| !x.is_finite()),
+            Ty::Boolean => bools[..n_values].iter().position(|&b| b > 1),
+            Ty::String => strings[..n_values].iter().position(|p| p.is_null()),
             _ => None,
         };
         if let Some(k) = bad {
@@ -249,16 +250,16 @@ impl Master3 {
         slot: usize,
         src: &mut impl Source,
         sane: bool,
-    ) -> Result<(), Violation3> {
+    ) -> Result<(), Violation> {
         if !sane && src.chance(15) {
             return self.absent_type(slot, src, true);
         }
-        let ty = if sane { Ty3::Float64 } else { src.pick(&Ty3::DRIVEN) };
+        let ty = if sane { Ty::Float64 } else { src.pick(&Ty::DRIVEN) };
         let state = self.state(slot);
         let phase = state.set_phase();
         let vrs: Vec<u32> = if sane {
             let vars: Vec<u32> = self
-                .settable_floats
+                .settable
                 .iter()
                 .filter(|v| phase.is_some_and(|p| v.settable_in(p)))
                 .map(|v| v.vr)
@@ -272,7 +273,7 @@ impl Master3 {
         };
         let targets: Vec<_> = vrs.iter().map(|&vr| self.target(ty, vr)).collect();
         let right: usize =
-            targets.iter().map(|t| t.map_or(1, |v| v.map_or(1, Variable3::count))).sum();
+            targets.iter().map(|t| t.map_or(1, |v| v.map_or(1, Variable::count))).sum();
         let n_values = if sane { right } else { Self::pick_n_values(src, right) };
         let null_vr = !sane && src.chance(4);
         let null_values = !sane && src.chance(4);
@@ -283,11 +284,11 @@ impl Master3 {
         invalid |=
             targets.iter().flatten().flatten().any(|v| phase.is_none_or(|p| !v.settable_in(p)));
         // The variable of every value position (where the counts agree).
-        let per_value: Vec<(Option<&Variable3>, usize)> = targets
+        let per_value: Vec<(Option<&Variable<Fmi3>>, usize)> = targets
             .iter()
             .flat_map(|t| {
                 let v = t.ok().flatten();
-                (0..v.map_or(1, Variable3::count)).map(move |k| (v, k))
+                (0..v.map_or(1, Variable::count)).map(move |k| (v, k))
             })
             .chain(std::iter::repeat((None, 0)))
             .take(n_values)
@@ -303,22 +304,22 @@ impl Master3 {
             [Some(b""), Some(b"text"), Some(&long), Some(b"\xff\xfe not UTF-8"), None];
         let string_choice: Vec<usize> = (0..n_values).map(|_| src.below(texts.len())).collect();
         match ty {
-            Ty3::Float64 => {
+            Ty::Float64 => {
                 invalid |= per_value
                     .iter()
                     .zip(&floats)
                     .any(|((v, _), x)| !x.is_finite() || v.is_some_and(|v| !v.within_bounds(*x)));
             }
-            Ty3::Int32 => {
+            Ty::Int32 => {
                 invalid |= per_value
                     .iter()
                     .zip(&ints)
                     .any(|((v, _), x)| v.is_some_and(|v| !v.within_bounds(f64::from(*x))));
             }
-            Ty3::Boolean => invalid |= bools.iter().any(|&b| b > 1),
+            Ty::Boolean => invalid |= bools.iter().any(|&b| b > 1),
             _ => invalid |= string_choice.iter().any(|&c| c >= 3),
         }
-        let legal = allowed3(Function3::Set, state);
+        let legal = allowed(Function::Set, state);
         let expect = if !legal || invalid { Expect::Refused } else { Expect::SetOrRefused };
         let owned: Vec<Option<CString>> = string_choice
             .iter()
@@ -328,9 +329,9 @@ impl Master3 {
             owned.iter().map(|s| s.as_ref().map_or(null(), |s| s.as_ptr())).collect();
         let vr_ptr = if null_vr { null() } else { vrs.as_ptr() };
         let shown = match ty {
-            Ty3::Float64 => format!("{floats:?}"),
-            Ty3::Int32 => format!("{ints:?}"),
-            Ty3::Boolean => format!("{bools:?}"),
+            Ty::Float64 => format!("{floats:?}"),
+            Ty::Int32 => format!("{ints:?}"),
+            Ty::Boolean => format!("{bools:?}"),
             _ => format!("{string_choice:?}"),
         };
         let what = format!(
@@ -344,21 +345,21 @@ impl Master3 {
             // as NULL, which the FMU must refuse for counts > 0.
             unsafe {
                 match ty {
-                    Ty3::Float64 => (api.set_float64)(
+                    Ty::Float64 => (api.set_float64)(
                         c,
                         vr_ptr,
                         nvr,
                         if null_values { null() } else { floats.as_ptr() },
                         n_values,
                     ),
-                    Ty3::Int32 => (api.set_int32)(
+                    Ty::Int32 => (api.set_int32)(
                         c,
                         vr_ptr,
                         nvr,
                         if null_values { null() } else { ints.as_ptr() },
                         n_values,
                     ),
-                    Ty3::Boolean => (api.set_boolean)(
+                    Ty::Boolean => (api.set_boolean)(
                         c,
                         vr_ptr,
                         nvr,
@@ -388,18 +389,18 @@ impl Master3 {
         slot: usize,
         src: &mut impl Source,
         set: bool,
-    ) -> Result<(), Violation3> {
+    ) -> Result<(), Violation> {
         let which = src.below(10);
         let names = [
             "Float32", "Int8", "UInt8", "Int16", "UInt16", "UInt32", "Int64", "UInt64", "Binary",
             "Clock",
         ];
         let nvr = if src.chance(25) { 0 } else { 1 + src.below(3) };
-        let vrs: Vec<u32> = (0..nvr).map(|_| self.pick_vr(src, Ty3::Float64)).collect();
+        let vrs: Vec<u32> = (0..nvr).map(|_| self.pick_vr(src, Ty::Float64)).collect();
         // Clocks have no nValues argument.
         let n_values = if which == 9 || src.chance(70) { nvr } else { nvr + 1 };
-        let function = if set { Function3::Set } else { Function3::Get };
-        let legal = allowed3(function, self.state(slot));
+        let function = if set { Function::Set } else { Function::Get };
+        let legal = allowed(function, self.state(slot));
         let expect = if legal && nvr == 0 && n_values == 0 {
             Expect::Done(OK_ONLY)
         } else {

@@ -1,113 +1,21 @@
-//! The [`Master3`]: two instance slots, the checked call that every fmi3 call goes through
+//! The [`Master<Fmi3>`]: two instance slots, the checked call that every fmi3 call goes through
 //! (status, log lines, unchanged values after a refusal), the reads the oracle makes, and
 //! the sequence loop: one random call, the next step of a well-behaved master, and the
 //! recovery check at the end.
 
-use super::oracle::{
-    Expect, Function3, Run3, State3, Stats3, Violation3, allowed3, names, severity,
-};
-type Case3 = crate::cases::Case<crate::fmi3::Fmi3>;
-type Fmu3 = crate::fmu::Fmu<crate::fmi3::Fmi3>;
+use super::oracle::{Expect, Function, State, Stats, Violation, allowed, names, severity};
+use crate::fmi3::Fmi3;
+use crate::fmi3::Ty;
 use crate::fmi3::types::*;
+use crate::fuzz::Master;
+use crate::instance::Instance;
 use crate::instance::Record;
-type Instance3 = crate::instance::Instance<crate::fmi3::Fmi3>;
-use crate::fmi3::Ty as Ty3;
-type Variable3 = crate::md::Variable<crate::fmi3::Fmi3>;
+use crate::md::Variable;
 use crate::source::Source;
 
-/// One instance and what the master knows about it.
-pub(super) struct Tracked3 {
-    pub(super) inst: Instance3,
-    pub(super) run: Run3,
-    /// Whether the instance has a logger (fmi3InstantiateCoSimulation may get NULL).
-    pub(super) has_logger: bool,
-    /// Which log categories (in the order of the modelDescription) are switched on.
-    pub(super) logging: Vec<bool>,
-    /// The FMU states this instance owns, with the state each one holds.
-    pub(super) states: Vec<(usize, Run3)>,
-}
-
-/// A hostile FMI 3.0 master working on one FMU.
-pub struct Master3 {
-    pub(super) fmu: &'static Fmu3,
-    pub(super) case: &'static Case3,
-    pub(super) slots: [Option<Tracked3>; 2],
-    /// FMU-state pointers that were freed (directly or with their instance).
-    pub(super) stale: Vec<usize>,
-    /// Serialized states, with what they hold.
-    pub(super) blobs: Vec<(Vec<u8>, Run3)>,
-    pub(super) trace: Vec<String>,
-    pub stats: Stats3,
-    /// Float64 inputs and parameters, for the well-behaved part of the sequence.
-    pub(super) settable_floats: Vec<&'static Variable3>,
-    /// Print every call to stderr (`CFT_FUZZ_ECHO=1`), to follow a sequence.
-    pub(super) echo: bool,
-}
-
-const TRACE_LEN: usize = 40;
-
-impl Master3 {
-    pub fn new(fmu: &'static Fmu3, case: &'static Case3) -> Master3 {
-        let settable_floats = fmu
-            .md
-            .of_type(Ty3::Float64)
-            .filter(|v| v.causality == "input" || v.causality == "parameter")
-            .collect();
-        Master3 {
-            fmu,
-            case,
-            slots: [None, None],
-            stale: Vec::new(),
-            blobs: Vec::new(),
-            trace: Vec::new(),
-            stats: Stats3::default(),
-            settable_floats,
-            echo: std::env::var_os("CFT_FUZZ_ECHO").is_some(),
-        }
-    }
-
-    pub(super) fn note(&mut self, what: String) {
-        if self.echo {
-            eprintln!("{what}");
-        }
-        if self.trace.len() == TRACE_LEN {
-            self.trace.remove(0);
-        }
-        self.trace.push(what);
-    }
-
-    pub(super) fn violation(&self, what: String, log: Vec<Record>) -> Violation3 {
-        Violation3 { what, trace: self.trace.clone(), log }
-    }
-
-    pub(super) fn tracked(&self, slot: usize) -> &Tracked3 {
-        self.slots[slot].as_ref().expect("the slot is occupied")
-    }
-
-    pub(super) fn tracked_mut(&mut self, slot: usize) -> &mut Tracked3 {
-        self.slots[slot].as_mut().expect("the slot is occupied")
-    }
-
-    pub(super) fn state(&self, slot: usize) -> State3 {
+impl Master<Fmi3> {
+    pub(super) fn state(&self, slot: usize) -> State {
         self.tracked(slot).run.state
-    }
-
-    fn category_on(&self, slot: usize, name: &str) -> bool {
-        let t = self.tracked(slot);
-        self.fmu.md.log_categories.iter().zip(&t.logging).any(|(c, &on)| c == name && on)
-    }
-
-    /// Is a line of `status` required in the log?
-    pub(super) fn line_required(&self, slot: usize, status: fmi3Status) -> bool {
-        if !self.tracked(slot).has_logger {
-            return false;
-        }
-        match status {
-            fmi3Error | fmi3Fatal => true,
-            fmi3Warning => self.category_on(slot, "logStatusWarning"),
-            fmi3Discard => self.category_on(slot, "logStatusDiscard"),
-            _ => false,
-        }
     }
 
     /// Checks the lines one call logged: a declared category, a message, none more severe
@@ -164,11 +72,11 @@ impl Master3 {
         slot: usize,
         what: String,
         expect: Expect,
-        f: impl FnOnce(&Instance3) -> fmi3Status,
-    ) -> Result<fmi3Status, Violation3> {
+        f: impl FnOnce(&Instance<Fmi3>) -> fmi3Status,
+    ) -> Result<fmi3Status, Violation> {
         self.note(format!("[{slot}] {what}"));
         let may_refuse = matches!(expect, Expect::Refused | Expect::SetOrRefused);
-        let unchanged = if may_refuse && allowed3(Function3::Get, self.state(slot)) {
+        let unchanged = if may_refuse && allowed(Function::Get, self.state(slot)) {
             self.snapshot(slot)?
         } else {
             None
@@ -180,10 +88,8 @@ impl Master3 {
             (status, t.inst.log().since(before))
         };
         self.stats.calls += 1;
-        if let Some(n) = self.stats.statuses.get_mut(status as usize) {
-            *n += 1;
-        }
-        let fail = |m: &Master3, why: String| {
+        self.count_status(status);
+        let fail = |m: &Master<Fmi3>, why: String| {
             Err(m.violation(format!("[{slot}] {what}: {why}"), new.clone()))
         };
         match expect {
@@ -258,7 +164,7 @@ impl Master3 {
         lines: &[Record],
         argument: &str,
         what: &str,
-    ) -> Result<(), Violation3> {
+    ) -> Result<(), Violation> {
         if lines.iter().any(|r| r.status == fmi3Error && r.message.contains(argument)) {
             Ok(())
         } else {
@@ -275,10 +181,10 @@ impl Master3 {
     }
 
     /// The name and type of every element of a snapshot, in its order.
-    pub(super) fn element_names(&self) -> Vec<(String, Ty3)> {
+    pub(super) fn element_names(&self) -> Vec<(String, Ty)> {
         let md = &self.fmu.md;
         let mut out = Vec::new();
-        for ty in [Ty3::Float64, Ty3::Int32, Ty3::Boolean] {
+        for ty in [Ty::Float64, Ty::Int32, Ty::Boolean] {
             for v in md.of_type(ty) {
                 for k in 0..v.count() {
                     let name =
@@ -297,7 +203,7 @@ impl Master3 {
             .zip(before.iter().zip(after))
             .filter(|(_, (a, b))| a != b)
             .map(|((name, ty), (&a, &b))| match ty {
-                Ty3::Float64 => {
+                Ty::Float64 => {
                     format!("{name}: {:e} -> {:e}", f64::from_bits(a), f64::from_bits(b))
                 }
                 _ => format!("{name}: {} -> {}", a as u32 as i32, b as u32 as i32),
@@ -310,7 +216,7 @@ impl Master3 {
     pub(super) fn after_model_call(&mut self, slot: usize, status: fmi3Status) {
         if status == fmi3Error {
             self.stats.model_errors += 1;
-            self.tracked_mut(slot).run.state = State3::Error;
+            self.tracked_mut(slot).run.state = State::Error;
         }
     }
 
@@ -318,8 +224,8 @@ impl Master3 {
 
     /// Every Float64, Int32 and Boolean value as bits, when values are readable (`None` if
     /// not). Every read must succeed; Float64s must be finite and Booleans 0 or 1.
-    pub(super) fn snapshot(&mut self, slot: usize) -> Result<Option<Vec<u64>>, Violation3> {
-        if !allowed3(Function3::Get, self.state(slot)) {
+    pub(super) fn snapshot(&mut self, slot: usize) -> Result<Option<Vec<u64>>, Violation> {
+        if !allowed(Function::Get, self.state(slot)) {
             return Ok(None);
         }
         let t = self.tracked(slot);
@@ -343,15 +249,15 @@ impl Master3 {
     }
 
     /// Float64s finite, Booleans 0 or 1, in a snapshot.
-    fn check_values(&self, bits: &[u64]) -> Result<(), Violation3> {
+    fn check_values(&self, bits: &[u64]) -> Result<(), Violation> {
         for ((name, ty), &b) in self.element_names().iter().zip(bits) {
             let bad = match ty {
-                Ty3::Float64 => !f64::from_bits(b).is_finite(),
-                Ty3::Boolean => b > 1,
+                Ty::Float64 => !f64::from_bits(b).is_finite(),
+                Ty::Boolean => b > 1,
                 _ => false,
             };
             if bad {
-                let shown = if *ty == Ty3::Float64 {
+                let shown = if *ty == Ty::Float64 {
                     format!("{:e}", f64::from_bits(b))
                 } else {
                     b.to_string()
@@ -366,22 +272,22 @@ impl Master3 {
     }
 
     /// After a call that may change values: if values can be read, every one is checked.
-    pub(super) fn check_values_now(&mut self, slot: usize) -> Result<(), Violation3> {
+    pub(super) fn check_values_now(&mut self, slot: usize) -> Result<(), Violation> {
         self.snapshot(slot).map(|_| ())
     }
 
     /// After a restored state: every variable a master may set before the end of
     /// initialization holds a value the setters would accept (within its `min`/`max`).
-    pub(super) fn check_settable_bounds(&mut self, slot: usize) -> Result<(), Violation3> {
-        if !allowed3(Function3::Get, self.state(slot)) {
+    pub(super) fn check_settable_bounds(&mut self, slot: usize) -> Result<(), Violation> {
+        if !allowed(Function::Get, self.state(slot)) {
             return Ok(());
         }
         use crate::md::SetPhase;
         let md = &self.fmu.md;
         let t = self.tracked(slot);
         let mut outside = Vec::new();
-        for ty in [Ty3::Float64, Ty3::Int32] {
-            let vars: Vec<&Variable3> = md
+        for ty in [Ty::Float64, Ty::Int32] {
+            let vars: Vec<&Variable<Fmi3>> = md
                 .of_type(ty)
                 .filter(|v| {
                     v.settable_in(SetPhase::Instantiated)
@@ -389,7 +295,7 @@ impl Master3 {
                 })
                 .collect();
             let vrs: Vec<u32> = vars.iter().map(|v| v.vr).collect();
-            let values: Vec<f64> = if ty == Ty3::Float64 {
+            let values: Vec<f64> = if ty == Ty::Float64 {
                 t.inst.get_float64(&vrs).1
             } else {
                 t.inst.get_int32(&vrs).1.into_iter().map(f64::from).collect()
@@ -421,7 +327,7 @@ impl Master3 {
     // --- the sequence ---------------------------------------------------------------------
 
     /// One call, chosen by `src`.
-    pub fn step(&mut self, src: &mut impl Source) -> Result<(), Violation3> {
+    pub fn step(&mut self, src: &mut impl Source) -> Result<(), Violation> {
         let slot = if src.chance(75) { 0 } else { 1 };
         if self.slots[slot].is_none() {
             let good = src.chance(80);
@@ -440,9 +346,9 @@ impl Master3 {
                 Ok(())
             }
             2 | 3 => self.enter_initialization_mode(slot, src, false),
-            4 => self.lifecycle(slot, Function3::ExitInitializationMode),
-            5 => self.lifecycle(slot, Function3::Terminate),
-            6 => self.lifecycle(slot, Function3::Reset),
+            4 => self.lifecycle(slot, Function::ExitInitializationMode),
+            5 => self.lifecycle(slot, Function::Terminate),
+            6 => self.lifecycle(slot, Function::Reset),
             7 | 8 => self.get_values(slot, src),
             9 | 10 => self.set_values(slot, src, false),
             11 | 12 => self.do_step(slot, src, false),
@@ -458,56 +364,52 @@ impl Master3 {
     }
 
     /// What a well-behaved master would do next in this state.
-    pub(super) fn progress(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation3> {
+    pub(super) fn progress(&mut self, slot: usize, src: &mut impl Source) -> Result<(), Violation> {
         let t = self.tracked(slot);
         let has_states = !t.states.is_empty();
         let terminal = t.run.terminal;
         match t.run.state {
-            State3::Instantiated => match src.below(3) {
+            State::Instantiated => match src.below(3) {
                 0 => self.set_values(slot, src, true),
                 _ => self.enter_initialization_mode(slot, src, true),
             },
-            State3::InitializationMode => {
+            State::InitializationMode => {
                 if src.chance(30) {
                     self.set_values(slot, src, true)
                 } else {
-                    self.lifecycle(slot, Function3::ExitInitializationMode)
+                    self.lifecycle(slot, Function::ExitInitializationMode)
                 }
             }
-            State3::StepMode if terminal => {
+            State::StepMode if terminal => {
                 if has_states && src.chance(50) {
                     self.set_fmu_state(slot, src, true)
                 } else {
-                    self.lifecycle(slot, Function3::Terminate)
+                    self.lifecycle(slot, Function::Terminate)
                 }
             }
-            State3::StepMode => match src.below(10) {
+            State::StepMode => match src.below(10) {
                 0..=2 => self.set_values(slot, src, true),
                 3 if self.tracked(slot).states.len() < 6 => self.get_fmu_state(slot, src),
                 4 => self.serialize(slot, src),
                 5 if !self.blobs.is_empty() => self.deserialize(slot, src, true),
                 _ => self.do_step(slot, src, true),
             },
-            State3::Terminated | State3::Error if has_states && src.chance(70) => {
+            State::Terminated | State::Error if has_states && src.chance(70) => {
                 self.set_fmu_state(slot, src, true)
             }
-            _ => self.lifecycle(slot, Function3::Reset),
+            _ => self.lifecycle(slot, Function::Reset),
         }
     }
 
     /// The end of a sequence: every live instance must recover through fmi3Reset and run
     /// again (initialization, three steps, every value readable and finite); then it is
     /// freed.
-    pub fn finish(mut self) -> Result<Stats3, Violation3> {
+    pub fn finish(mut self) -> Result<Stats, Violation> {
         for slot in 0..2 {
             if self.slots[slot].is_none() {
                 continue;
             }
-            self.lifecycle(slot, Function3::Reset)?;
+            self.lifecycle(slot, Function::Reset)?;
             let t = self.tracked(slot);
             let h = self.fmu.md.default_step.unwrap_or(1e-3);
             let start = self.fmu.md.default_start;
@@ -521,7 +423,7 @@ impl Master3 {
             }
             let snapshot = t.inst.snapshot();
             let finite = snapshot.as_ref().is_ok_and(|bits| {
-                let n: usize = self.fmu.md.of_type(Ty3::Float64).map(Variable3::count).sum();
+                let n: usize = self.fmu.md.of_type(Ty::Float64).map(Variable::count).sum();
                 bits[..n].iter().all(|&b| f64::from_bits(b).is_finite())
             });
             if statuses.iter().any(|&s| s > fmi3Warning) || !finite {
