@@ -20,12 +20,8 @@
 
 #![no_main]
 
-use libfuzzer_sys::fuzz_target;
+#[macro_use]
+#[path = "target.rs"]
+mod target;
 
-fuzz_target!(|data: &[u8]| {
-    let id = std::env::var("CFT_FUZZ_FMU").unwrap_or_else(|_| "cft_plant".to_string());
-    let case = fmu_tests::cases::case(fmu_tests::cases::fmi2::CASES, &id);
-    if let Err(violation) = fmu_tests::fuzz::run_bytes(case.fmu(), case, data) {
-        panic!("{id}: {violation}");
-    }
-});
+packaged_target!(fmi2);

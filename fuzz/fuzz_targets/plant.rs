@@ -13,24 +13,8 @@
 
 #![no_main]
 
-use std::sync::OnceLock;
+#[macro_use]
+#[path = "target.rs"]
+mod target;
 
-use fmu_tests::cases::fmi2::PLANT;
-use fmu_tests::fmi2::Fmi2;
-use fmu_tests::fmu::{Fmi, Fmu};
-use libfuzzer_sys::fuzz_target;
-
-fn fmu() -> &'static Fmu<Fmi2> {
-    static FMU: OnceLock<Fmu<Fmi2>> = OnceLock::new();
-    FMU.get_or_init(|| {
-        let archive = Fmi2::path(PLANT.id);
-        Fmu::linked(&archive, fmu_tests::linked_api!(fmi2, fmu_plant))
-            .unwrap_or_else(|e| panic!("{}: {e}", PLANT.id))
-    })
-}
-
-fuzz_target!(|data: &[u8]| {
-    if let Err(violation) = fmu_tests::fuzz::run_bytes(fmu(), &PLANT, data) {
-        panic!("{}: {violation}", PLANT.id);
-    }
-});
+linked_target!(fmi2::Fmi2, fmu_plant, PLANT);

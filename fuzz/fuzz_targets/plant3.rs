@@ -12,24 +12,8 @@
 
 #![no_main]
 
-use std::sync::OnceLock;
+#[macro_use]
+#[path = "target.rs"]
+mod target;
 
-use fmu_tests::cases::fmi3::PLANT;
-use fmu_tests::fmi3::Fmi3;
-use fmu_tests::fmu::{Fmi, Fmu};
-use libfuzzer_sys::fuzz_target;
-
-fn fmu() -> &'static Fmu<Fmi3> {
-    static FMU: OnceLock<Fmu<Fmi3>> = OnceLock::new();
-    FMU.get_or_init(|| {
-        let archive = Fmi3::path(PLANT.id);
-        Fmu::linked(&archive, fmu_tests::linked_api!(fmi3, fmu_plant3))
-            .unwrap_or_else(|e| panic!("{}: {e}", PLANT.id))
-    })
-}
-
-fuzz_target!(|data: &[u8]| {
-    if let Err(violation) = fmu_tests::fuzz::run_bytes(fmu(), &PLANT, data) {
-        panic!("{} (FMI 3.0): {violation}", PLANT.id);
-    }
-});
+linked_target!(fmi3::Fmi3, fmu_plant3, PLANT);

@@ -177,8 +177,9 @@ macro_rules! linked_api {
 #[doc(hidden)]
 #[macro_export]
 macro_rules! linked_struct {
-    ($api:path, $krate:ident; $($field:ident: $symbol:ident => $ty:ty;)*) => {
-        $api {
+    ($api:path, $krate:ident; $($field:ident: $symbol:ident => $ty:ty;)*) => {{
+        type Api = $api;
+        Api {
             $(
                 // SAFETY: the function the linked crate exports under the standard name,
                 // cast to the header's type of that symbol (identical ABI, see above).
@@ -187,7 +188,7 @@ macro_rules! linked_struct {
                 },
             )*
         }
-    };
+    }};
 }
 
 /// Why an FMU could not be loaded.
