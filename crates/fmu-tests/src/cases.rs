@@ -47,29 +47,19 @@ impl<V: Fmi> Case<V> {
         crate::fmu::load::<V>(self.id)
     }
 
+    /// Instance `k`: instantiated, configured, initialized at t = 0.
+    #[track_caller]
+    pub fn start(&self, k: usize) -> Instance<V> {
+        let inst = Instance::create(self.fmu(), &format!("{}{k}", self.id));
+        inst.initialize_with(0.0, |i| (self.configure)(i, k));
+        inst
+    }
+
     /// The communication step size of the modelDescription's DefaultExperiment.
     pub fn step_size(&self) -> f64 {
         self.fmu().md.default_step.unwrap_or(1e-3)
     }
 }
-
-/// Instance `k`: instantiated, configured, initialized at t = 0 (the versions initialize
-/// differently, see [`Instance::initialize_with`]).
-macro_rules! start {
-    ($version:ty) => {
-        impl Case<$version> {
-            /// Instance `k`: instantiated, configured, initialized at t = 0.
-            #[track_caller]
-            pub fn start(&self, k: usize) -> Instance<$version> {
-                let inst = Instance::create(self.fmu(), &format!("{}{k}", self.id));
-                inst.initialize_with(0.0, |i| (self.configure)(i, k));
-                inst
-            }
-        }
-    };
-}
-start!(crate::fmi2::Fmi2);
-start!(crate::fmi3::Fmi3);
 
 /// The case of `id` among `cases`.
 #[track_caller]

@@ -12,7 +12,7 @@ use std::ffi::{CStr, c_char, c_int, c_uint, c_void};
 use std::ptr::null;
 
 use crate::fmu::{Common, Fmi, Fmu, LoadError};
-use crate::instance::{LogBook, Record, text};
+use crate::instance::{Instance, LogBook, Record, text};
 use crate::md::Element;
 
 #[allow(non_snake_case)]
@@ -180,6 +180,7 @@ impl Fmi for Fmi2 {
     const OK: u32 = fmi2OK;
     const WARNING: u32 = fmi2Warning;
     const ERROR: u32 = fmi2Error;
+    const DESERIALIZE: &'static str = "de_serialize_fmu_state";
     const INSTANTIATE: &'static str = "instantiate";
     type Api = Api;
     type Type = BaseType;
@@ -216,6 +217,25 @@ impl Fmi for Fmi2 {
                 if logging_on { fmi2True } else { fmi2False },
             )
         }
+    }
+
+    fn initialize_with(
+        inst: &Instance<Fmi2>,
+        start: f64,
+        configure: &mut dyn FnMut(&Instance<Fmi2>),
+    ) {
+        inst.expect_ok(inst.setup(None, start, None), "setup_experiment");
+        inst.expect_ok(inst.enter(), "enter_initialization_mode");
+        configure(inst);
+        inst.expect_ok(inst.exit(), "exit_initialization_mode");
+    }
+
+    fn step_ok(inst: &Instance<Fmi2>, t: f64, h: f64) {
+        inst.expect_ok_as(inst.step(t, h), &format!("fmi2DoStep({t}, {h})"));
+    }
+
+    fn bits(inst: &Instance<Fmi2>) -> Vec<u64> {
+        inst.snapshot()
     }
 
     fn element(name: &str) -> Element<BaseType> {

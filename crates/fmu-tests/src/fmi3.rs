@@ -11,7 +11,7 @@ use std::ffi::{CStr, CString, c_char, c_void};
 use std::ptr::null;
 
 use crate::fmu::{Common, Fmi, Fmu, LoadError};
-use crate::instance::{LogBook, Record, text};
+use crate::instance::{Instance, LogBook, Record, text};
 use crate::md::Element;
 
 #[allow(non_camel_case_types, non_upper_case_globals)]
@@ -180,6 +180,7 @@ impl Fmi for Fmi3 {
     const OK: u32 = fmi3OK;
     const WARNING: u32 = fmi3Warning;
     const ERROR: u32 = fmi3Error;
+    const DESERIALIZE: &'static str = "deserialize_fmu_state";
     const INSTANTIATE: &'static str = "instantiate_co_simulation";
     type Api = Api;
     type Type = Ty;
@@ -220,6 +221,24 @@ impl Fmi for Fmi3 {
                 null(),
             )
         }
+    }
+
+    fn initialize_with(
+        inst: &Instance<Fmi3>,
+        start: f64,
+        configure: &mut dyn FnMut(&Instance<Fmi3>),
+    ) {
+        inst.expect_ok(inst.enter(None, start, None), "enter_initialization_mode");
+        configure(inst);
+        inst.expect_ok(inst.exit(), "exit_initialization_mode");
+    }
+
+    fn step_ok(inst: &Instance<Fmi3>, t: f64, h: f64) {
+        inst.expect_ok_as(inst.step(t, h).0, &format!("fmi3DoStep({t}, {h})"));
+    }
+
+    fn bits(inst: &Instance<Fmi3>) -> Vec<u64> {
+        inst.snapshot().unwrap_or_else(|s| panic!("the values are not readable: {s:?}"))
     }
 
     fn element(name: &str) -> Element<Ty> {

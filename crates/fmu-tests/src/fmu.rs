@@ -88,6 +88,8 @@ pub trait Fmi: Copy + std::fmt::Debug + Default + Send + Sync + 'static {
     const ERROR: u32;
     /// The field of [`Fmi::Api`] that instantiates for Co-Simulation.
     const INSTANTIATE: &'static str;
+    /// The field of [`Fmi::Api`] that deserializes an FMU state.
+    const DESERIALIZE: &'static str;
 
     /// Every function of [`Fmi::Api`] from `library` (`file` names it in errors).
     fn resolve(library: &libloading::Library, file: &str) -> Result<Self::Api, LoadError>;
@@ -102,6 +104,19 @@ pub trait Fmi: Copy + std::fmt::Debug + Default + Send + Sync + 'static {
     /// records into `book`, which the caller keeps alive as long as the instance. NULL if
     /// the FMU refuses.
     fn instantiate(fmu: &Fmu<Self>, name: &CStr, logging_on: bool, book: &LogBook) -> Instance;
+    /// Initialization as a well-behaved master at `start` (no tolerance, no stop time),
+    /// with `configure` run in initialization mode (where parameters and inputs may be
+    /// set), asserting that every call succeeds.
+    fn initialize_with(
+        inst: &crate::instance::Instance<Self>,
+        start: f64,
+        configure: &mut dyn FnMut(&crate::instance::Instance<Self>),
+    );
+    /// One communication step from `t` by `h`, asserting OK (or Warning).
+    fn step_ok(inst: &crate::instance::Instance<Self>, t: f64, h: f64);
+    /// Every number the instance shows (its Real/Float64, Integer/Int32 and Boolean
+    /// values, in table order) as bits, asserting that they are readable.
+    fn bits(inst: &crate::instance::Instance<Self>) -> Vec<u64>;
     /// What the element `name` of `<ModelVariables>` is.
     fn element(name: &str) -> Element<Self::Type>;
     /// The variability of a variable of type `ty` that does not write one.

@@ -179,9 +179,45 @@ impl<V: Fmi> Instance<V> {
         self.fmu.md.vr(name)
     }
 
+    /// Asserts that a well-formed call of the function `field` of [`Fmi::Api`] succeeded.
     #[track_caller]
-    fn expect_ok(&self, status: u32, field: &str) {
+    pub(crate) fn expect_ok(&self, status: u32, field: &str) {
         expect_ok::<V>(status, V::symbol(field), &self.book);
+    }
+
+    /// Asserts that a well-formed call succeeded, `what` naming it.
+    #[track_caller]
+    pub(crate) fn expect_ok_as(&self, status: u32, what: &str) {
+        expect_ok::<V>(status, what, &self.book);
+    }
+
+    /// Initialization as a well-behaved master at `start` ([`Fmi::initialize_with`]), with
+    /// `configure` run in initialization mode.
+    #[track_caller]
+    pub fn initialize_with(&self, start: f64, configure: impl FnOnce(&Self)) {
+        let mut configure = Some(configure);
+        V::initialize_with(self, start, &mut |i| {
+            if let Some(f) = configure.take() {
+                f(i);
+            }
+        });
+    }
+
+    #[track_caller]
+    pub fn initialize(&self, start: f64) {
+        self.initialize_with(start, |_| {});
+    }
+
+    /// One communication step, asserting OK (or Warning).
+    #[track_caller]
+    pub fn step_ok(&self, t: f64, h: f64) {
+        V::step_ok(self, t, h);
+    }
+
+    /// Every value as bits, for bit-for-bit comparisons ([`Fmi::bits`]).
+    #[track_caller]
+    pub fn bits(&self) -> Vec<u64> {
+        V::bits(self)
     }
 
     // --- life cycle ---------------------------------------------------------------------
@@ -278,27 +314,6 @@ impl Instance<Fmi2> {
     pub fn step(&self, t: f64, h: f64) -> fmi2Status {
         // SAFETY: `self.c` is our live component.
         unsafe { (self.api().do_step)(self.c, t, h, fmi2False) }
-    }
-
-    /// Setup (no tolerance, no stop time), enter and exit initialization mode, with
-    /// `configure` run in initialization mode (where parameters and inputs may be set).
-    #[track_caller]
-    pub fn initialize_with(&self, start: f64, configure: impl FnOnce(&Self)) {
-        self.expect_ok(self.setup(None, start, None), "setup_experiment");
-        self.expect_ok(self.enter(), "enter_initialization_mode");
-        configure(self);
-        self.expect_ok(self.exit(), "exit_initialization_mode");
-    }
-
-    #[track_caller]
-    pub fn initialize(&self, start: f64) {
-        self.initialize_with(start, |_| {});
-    }
-
-    /// fmi2DoStep, asserting fmi2OK (or fmi2Warning).
-    #[track_caller]
-    pub fn step_ok(&self, t: f64, h: f64) {
-        expect_ok::<Fmi2>(self.step(t, h), &format!("fmi2DoStep({t}, {h})"), &self.book);
     }
 
     pub fn set_debug_logging(&self, on: bool, categories: &[&str]) -> fmi2Status {
@@ -444,21 +459,6 @@ impl Instance<Fmi3> {
             )
         };
         (s, o)
-    }
-
-    /// fmi3DoStep, asserting fmi3OK (or fmi3Warning).
-    #[track_caller]
-    pub fn step_ok(&self, t: f64, h: f64) {
-        expect_ok::<Fmi3>(self.step(t, h).0, &format!("fmi3DoStep({t}, {h})"), &self.book);
-    }
-
-    /// Enter (no tolerance, no stop time) and exit initialization mode, with `configure`
-    /// run in initialization mode.
-    #[track_caller]
-    pub fn initialize_with(&self, start: f64, configure: impl FnOnce(&Self)) {
-        self.expect_ok(self.enter(None, start, None), "enter_initialization_mode");
-        configure(self);
-        self.expect_ok(self.exit(), "exit_initialization_mode");
     }
 
     pub fn get_float64(&self, vrs: &[u32]) -> (fmi3Status, Vec<f64>) {

@@ -12,7 +12,7 @@ use fmu_tests::fmi2::Fmi2;
 use fmu_tests::fmi2::types::*;
 use fmu_tests::instance::Instance;
 
-/// Instance<Fmi2> `k` of `case` after `steps` steps of the default size.
+/// Instance `k` of `case` after `steps` steps of the default size.
 fn warmed_up(case: &Case<Fmi2>, k: usize, steps: usize) -> Instance<Fmi2> {
     let inst = case.start(k);
     let h = case.step_size();

@@ -1,21 +1,20 @@
-//! Instances are independent (FMI 2.0 §2.1.1: distinct instances may run on distinct
-//! threads; the runtime keeps no global state): eight instances of each FMU, each with its
-//! own parameters and inputs, stepped concurrently on eight threads, give bit for bit the
-//! results of the same eight runs done one after the other.
+//! Instances are independent (FMI 2.0 §2.1.1, FMI 3.0 §2.3.1: distinct instances may run on
+//! distinct threads; the runtime keeps no global state): eight instances of each FMI 2.0 FMU
+//! (six of each FMI 3.0 FMU), each with its own parameters and inputs, stepped concurrently
+//! on as many threads, give bit for bit the results of the same runs done one after the
+//! other.
 
 use std::sync::Barrier;
 
-use fmu_tests::cases::Case;
-use fmu_tests::cases::fmi2::CASES;
-use fmu_tests::fmi2::Fmi2;
+use fmu_tests::cases::{Case, fmi2, fmi3};
+use fmu_tests::fmu::Fmi;
 
-const INSTANCES: usize = 8;
 const STEPS: usize = 300;
 
-/// Instance<Fmi2> `k` of `case` for `STEPS` steps: the bits of every value after every step.
+/// Instance `k` of `case` for `STEPS` steps: the bits of every value after every step.
 /// `sync` (when concurrent) makes the threads start stepping together and meet after every
 /// 50 steps, so that their calls interleave.
-fn run(case: &Case<Fmi2>, k: usize, sync: Option<&Barrier>) -> Vec<Vec<u64>> {
+fn run<V: Fmi>(case: &Case<V>, k: usize, sync: Option<&Barrier>) -> Vec<Vec<u64>> {
     let inst = case.start(k);
     let h = case.step_size();
     let mut trace = Vec::with_capacity(STEPS);
@@ -27,18 +26,18 @@ fn run(case: &Case<Fmi2>, k: usize, sync: Option<&Barrier>) -> Vec<Vec<u64>> {
         }
         (case.inputs)(&inst, k, n);
         inst.step_ok(n as f64 * h, h);
-        trace.push(inst.snapshot());
+        trace.push(inst.bits());
     }
     trace
 }
 
-#[test]
-fn eight_instances_on_eight_threads_match_a_sequential_run_bit_for_bit() {
-    for case in CASES {
-        let sequential: Vec<_> = (0..INSTANCES).map(|k| run(case, k, None)).collect();
-        let barrier = Barrier::new(INSTANCES);
+/// `instances` instances of each of `cases`, concurrently and one after the other.
+fn concurrent_runs_match_sequential_ones<V: Fmi>(cases: &[&'static Case<V>], instances: usize) {
+    for case in cases {
+        let sequential: Vec<_> = (0..instances).map(|k| run(case, k, None)).collect();
+        let barrier = Barrier::new(instances);
         let concurrent: Vec<_> = std::thread::scope(|s| {
-            let handles: Vec<_> = (0..INSTANCES)
+            let handles: Vec<_> = (0..instances)
                 .map(|k| {
                     s.spawn({
                         let barrier = &barrier;
@@ -48,7 +47,7 @@ fn eight_instances_on_eight_threads_match_a_sequential_run_bit_for_bit() {
                 .collect();
             handles.into_iter().map(|h| h.join().expect("a stepping thread panicked")).collect()
         });
-        for k in 0..INSTANCES {
+        for k in 0..instances {
             let first = sequential[k].iter().zip(&concurrent[k]).position(|(a, b)| a != b);
             assert_eq!(
                 first, None,
@@ -57,8 +56,8 @@ fn eight_instances_on_eight_threads_match_a_sequential_run_bit_for_bit() {
             );
         }
         // The instances really differ from each other (different parameters and inputs),
-        // so equality above is not the equality of eight copies of one run.
-        for k in 1..INSTANCES {
+        // so equality above is not the equality of copies of one run.
+        for k in 1..instances {
             assert_ne!(
                 sequential[k].last(),
                 sequential[0].last(),
@@ -67,4 +66,14 @@ fn eight_instances_on_eight_threads_match_a_sequential_run_bit_for_bit() {
             );
         }
     }
+}
+
+#[test]
+fn eight_instances_on_eight_threads_match_a_sequential_run_bit_for_bit() {
+    concurrent_runs_match_sequential_ones(fmi2::CASES, 8);
+}
+
+#[test]
+fn fmi3_instances_on_several_threads_match_a_sequential_run_bit_for_bit() {
+    concurrent_runs_match_sequential_ones(fmi3::CASES, 6);
 }

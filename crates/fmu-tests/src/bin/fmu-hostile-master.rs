@@ -13,7 +13,7 @@
 //! from its `fmi3/` folder). Exit status 0
 //! on success, 1 on a failed check (the violation is printed), 2 on bad usage.
 //!
-//! Under valgrind (see crates/fmu-tests/tests/memory.rs and crates/fmu-tests/tests/fuzz_c_abi.rs):
+//! Under valgrind (see crates/fmu-tests/tests/memory.rs and crates/fmu-tests/tests/fuzz_c_abi_fmi2.rs):
 //! ```text
 //! valgrind --error-exitcode=1 target/release/fmu-hostile-master fuzz cft_plant 1 200
 //! valgrind --leak-check=full --errors-for-leak-kinds=definite,indirect --error-exitcode=1 \

@@ -49,6 +49,8 @@ pub trait Hostile: Fmi {
     const STATUSES: usize;
     /// The variable type of the master's well-behaved Real/Float64 inputs and parameters.
     const FLOAT: Self::Type;
+    /// The option of `fmu-hostile-master` that selects this version (with its space).
+    const FLAG: &'static str;
 
     /// The first instantiation of a sequence (in slot 0, well-behaved).
     fn begin(m: &mut Master<Self>, src: &mut impl Source) -> Result<(), Violation>;

@@ -1,6 +1,6 @@
-//! The [`Master`]: two instance slots, the checked call that every FMI call goes through
-//! (status, log lines, unchanged values after a refusal), and the sequence loop: one random
-//! call, the next step of a well-behaved master, and the recovery check at the end.
+//! The FMI 2.0 part of [`crate::fuzz::Master`]: the checked call that every fmi2 call goes
+//! through (status, log lines, unchanged values after a refusal), and the sequence loop: one
+//! random call, the next step of a well-behaved master, and the recovery check at the end.
 
 use crate::fmi2::Fmi2;
 use crate::fmi2::types::*;

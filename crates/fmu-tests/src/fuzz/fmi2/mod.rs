@@ -101,6 +101,7 @@ use crate::source::Source;
 
 impl Hostile for Fmi2 {
     type Run = Run;
+    const FLAG: &'static str = "";
     const STATUSES: usize = 6;
     const FLOAT: BaseType = BaseType::Real;
 

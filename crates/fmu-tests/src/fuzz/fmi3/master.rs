@@ -1,7 +1,7 @@
-//! The [`Master<Fmi3>`]: two instance slots, the checked call that every fmi3 call goes through
-//! (status, log lines, unchanged values after a refusal), the reads the oracle makes, and
-//! the sequence loop: one random call, the next step of a well-behaved master, and the
-//! recovery check at the end.
+//! The FMI 3.0 part of [`crate::fuzz::Master`]: the checked call that every fmi3 call goes
+//! through (status, log lines, unchanged values after a refusal), the reads the oracle
+//! makes, and the sequence loop: one random call, the next step of a well-behaved master,
+//! and the recovery check at the end.
 
 use super::oracle::{Expect, Function, State, Stats, Violation, allowed, names, severity};
 use crate::fmi3::Fmi3;

@@ -59,7 +59,8 @@
 //! # Modules
 //!
 //! - [`oracle`]: the state table, the tracked run, statistics, violations;
-//! - `master`: the [`Master<Fmi3>`], its checked call, the reads, the sequence loop;
+//! - `master`: the checked call of [`crate::fuzz::Master`]`<Fmi3>`, the reads, the sequence
+//!   loop;
 //! - `lifecycle`: instantiation, enter/exit initialization, terminate, reset, logging;
 //! - `values`: fmi3Get/Set of every type;
 //! - `stepping`: fmi3DoStep;
@@ -86,6 +87,7 @@ use crate::source::Source;
 
 impl Hostile for Fmi3 {
     type Run = Run;
+    const FLAG: &'static str = "--fmi3 ";
     const STATUSES: usize = 5;
     const FLOAT: Ty = Ty::Float64;
 

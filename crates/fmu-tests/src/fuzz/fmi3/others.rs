@@ -14,7 +14,7 @@ use crate::fuzz::Master;
 use crate::instance::LogBook;
 use crate::source::Source;
 
-/// The functions [`Master<Fmi3>::not_provided`] calls, by index.
+/// The functions `Master<Fmi3>::not_provided` calls, by index.
 pub const NOT_PROVIDED: [&str; 30] = [
     "fmi3EnterEventMode",
     "fmi3GetNumberOfVariableDependencies",

@@ -1,8 +1,9 @@
-//! The C ABI against hostile masters: seeded random call sequences checked by the oracle of
-//! `fmu_tests::fuzz` (see its documentation for the list of checks), plus exhaustive checks
-//! of corrupted FMU-state blobs and of hostile fmi2Instantiate arguments.
+//! The FMI 2.0 C ABI of the packaged binaries (`<id>.fmu`) against hostile masters: seeded
+//! random call sequences checked by the FMI 2.0 oracle of `fmu_tests::fuzz` (see
+//! `fuzz::fmi2` for the list of checks), plus exhaustive checks of corrupted FMU-state
+//! blobs and of hostile fmi2Instantiate arguments.
 //!
-//! Environment: `CFT_FUZZ_SEQUENCES` (sequences per FMU, default `Case<Fmi2>::fuzz_sequences`),
+//! Environment: `CFT_FUZZ_SEQUENCES` (sequences per FMU, default `Case::fuzz_sequences`),
 //! `CFT_FUZZ_SEED` (first seed, default 1). A failure names its seed; replay it with
 //! `CFT_FUZZ_ECHO=1 target/release/fmu-hostile-master fuzz <model-id> <seed> 1` (every call
 //! printed), and look for other kinds of violations with
@@ -13,32 +14,19 @@
 //! linked in, coverage-instrumented and under AddressSanitizer, are in fuzz/ (cargo-fuzz
 //! with `RUSTC_BOOTSTRAP=1` on the stable toolchain; see fuzz/README.md).
 
+mod common;
+
 use std::ffi::CString;
 use std::ptr::null;
 
 use fmu_tests::cases::Case;
 use fmu_tests::cases::fmi2::{CASES, CONTROLLER, PLANT};
-use fmu_tests::fmi2::Fmi2;
-use fmu_tests::fmi2::callbacks;
 use fmu_tests::fmi2::types::*;
-use fmu_tests::fuzz::{self, Stats};
-use fmu_tests::instance::{Instance, LogBook, Record};
-use fmu_tests::source::{env_number, sample_inputs};
+use fmu_tests::fmi2::{Fmi2, callbacks};
+use fmu_tests::instance::{LogBook, Record};
 
-/// The calls per sequence: 1 to this many, drawn per seed.
-const MAX_CALLS: usize = 60;
-
-fn fuzz_case(case: &'static Case<Fmi2>) -> Stats {
-    let count = env_number("CFT_FUZZ_SEQUENCES").unwrap_or(case.fuzz_sequences);
-    let first = env_number("CFT_FUZZ_SEED").unwrap_or(1);
-    match fuzz::run_seeds(case.fmu(), case, first, count, MAX_CALLS) {
-        Ok(stats) => stats,
-        Err((seed, v)) => panic!(
-            "{}: seed {seed} broke the oracle (replay: CFT_FUZZ_ECHO=1 target/release/fmu-hostile-master fuzz {} {seed} 1)\n{v}",
-            case.id, case.id
-        ),
-    }
-}
+use common::short_inputs_are_valid_call_sequences;
+use common::{assert_refused, every_corruption_is_refused, fuzz_case, serialized_state};
 
 /// The CI seeds of `case`, with proof that the sequences went deep, not only into
 /// refusals: every kind of outcome occurred.
@@ -64,61 +52,14 @@ fn random_call_sequences_against_the_controller_never_crash_and_every_answer_obe
 
 #[test]
 fn a_short_libfuzzer_input_is_a_valid_call_sequence_too() {
-    let inputs = sample_inputs();
-    for case in CASES {
-        for input in &inputs {
-            if let Err(v) = fuzz::run_bytes(case.fmu(), case, input) {
-                panic!("{}: input of {} bytes: {v}", case.id, input.len());
-            }
-        }
-    }
-}
-
-/// An initialized instance after a few steps, and its state serialized.
-fn serialized_state(case: &Case<Fmi2>) -> (Instance<Fmi2>, Vec<u8>) {
-    let inst = case.start(0);
-    let h = case.step_size();
-    for n in 0..5 {
-        (case.inputs)(&inst, 0, n);
-        inst.step_ok(n as f64 * h, h);
-    }
-    let state = inst.get_state();
-    let blob = inst.serialize(state);
-    (inst, blob)
-}
-
-#[track_caller]
-fn assert_refused(inst: &Instance<Fmi2>, bytes: &[u8], what: &str) {
-    let before = inst.log().len();
-    let (s, state) = inst.deserialize(bytes);
-    assert_eq!(s, fmi2Error, "{}: {what} was accepted", inst.fmu.id());
-    assert!(state.is_null(), "{what}: a refused blob produced a state");
-    let new = inst.log().since(before);
-    assert!(
-        new.iter()
-            .any(|r| r.status == fmi2Error && r.message.starts_with("fmi2DeSerializeFMUstate: ")),
-        "{what}: refused without saying why: {new:?}"
-    );
+    short_inputs_are_valid_call_sequences(CASES);
 }
 
 #[test]
 fn every_single_bit_flip_and_every_truncation_of_a_serialized_state_is_refused_with_a_message() {
     for case in CASES {
         let (inst, blob) = serialized_state(case);
-        for i in 0..blob.len() {
-            for bit in 0..8 {
-                let mut bad = blob.clone();
-                bad[i] ^= 1 << bit;
-                assert_refused(&inst, &bad, &format!("bit {bit} of byte {i} flipped"));
-            }
-            inst.log().clear();
-        }
-        for n in 0..blob.len() {
-            assert_refused(&inst, &blob[..n], &format!("the first {n} of {} bytes", blob.len()));
-        }
-        let mut longer = blob.clone();
-        longer.push(0);
-        assert_refused(&inst, &longer, "one byte appended");
+        every_corruption_is_refused(&inst, &blob, None);
         // The intact blob is still accepted: the refusals were about the changes.
         assert_eq!(inst.deserialize(&blob).0, fmi2OK, "{}", case.id);
     }
@@ -129,7 +70,7 @@ fn a_state_of_one_model_is_refused_by_the_other_naming_both() {
     let (plant, plant_blob) = serialized_state(&PLANT);
     let (controller, controller_blob) = serialized_state(&CONTROLLER);
     for (inst, foreign) in [(&plant, &controller_blob), (&controller, &plant_blob)] {
-        assert_refused(inst, foreign, "a state of the other FMU");
+        assert_refused(inst, foreign, "a state of the other FMU", None);
         let message = inst.messages(fmi2Error).pop().expect("refused with a message");
         assert!(message.contains("cft_plant") && message.contains("cft_controller"), "{message}");
     }
@@ -196,7 +137,7 @@ fn hostile_instantiation_arguments_are_refused_with_a_logged_reason() {
 }
 
 #[test]
-#[ignore = "needs valgrind, ~2 min (1/20 of the CI sequences): cargo test -p fmu-tests --release --test fuzz_c_abi -- --ignored"]
+#[ignore = "needs valgrind, ~2 min (1/20 of the CI sequences): cargo test -p fmu-tests --release --test fuzz_c_abi_fmi2 -- --ignored"]
 fn random_call_sequences_under_valgrind_memcheck_touch_no_invalid_memory() {
     for case in CASES {
         let out = std::process::Command::new("valgrind")

@@ -1,41 +1,27 @@
 //! The FMI 3.0 C ABI of the packaged binaries (`fmi3/<id>.fmu`) against hostile masters:
-//! seeded random call sequences checked by the FMI 3.0 oracle of `fmu_tests::fuzz::fmi3` (see
-//! its documentation for the list of checks), plus exhaustive checks of corrupted FMU-state
-//! blobs, of hostile fmi3InstantiateCoSimulation arguments and of several instances on
-//! several threads.
+//! seeded random call sequences checked by the FMI 3.0 oracle of `fmu_tests::fuzz` (see
+//! `fuzz::fmi3` for the list of checks), plus exhaustive checks of corrupted FMU-state
+//! blobs and of hostile fmi3InstantiateCoSimulation arguments.
 //!
 //! Environment: `CFT_FUZZ_SEQUENCES` (sequences per FMU, default `Case::fuzz_sequences`),
 //! `CFT_FUZZ_SEED` (first seed, default 1). A failure names its seed; replay it with
-//! `CFT_FUZZ_ECHO=1 target/release/fmu-hostile-master --fmi3 fuzz <model-id> <seed> 1` (every
-//! call printed).
+//! `CFT_FUZZ_ECHO=1 target/release/fmu-hostile-master --fmi3 fuzz <model-id> <seed> 1`
+//! (every call printed).
+
+mod common;
 
 use std::ffi::CString;
 use std::ptr::null;
 
 use fmu_tests::cases::Case;
 use fmu_tests::cases::fmi3::{CASES, CONTROLLER, PLANT};
-use fmu_tests::fmi3::Fmi3;
-use fmu_tests::fmi3::logger;
 use fmu_tests::fmi3::types::*;
-use fmu_tests::fuzz::{self, Stats};
-use fmu_tests::instance::{Instance, LogBook, Record};
-use fmu_tests::source::{env_number, sample_inputs};
+use fmu_tests::fmi3::{Fmi3, logger};
+use fmu_tests::fuzz;
+use fmu_tests::instance::{LogBook, Record};
 
-/// The calls per sequence: 1 to this many, drawn per seed.
-const MAX_CALLS: usize = 60;
-
-fn fuzz_case(case: &'static Case<Fmi3>) -> Stats {
-    let count = env_number("CFT_FUZZ_SEQUENCES").unwrap_or(case.fuzz_sequences);
-    let first = env_number("CFT_FUZZ_SEED").unwrap_or(1);
-    match fuzz::run_seeds(case.fmu(), case, first, count, MAX_CALLS) {
-        Ok(stats) => stats,
-        Err((seed, v)) => panic!(
-            "{} (FMI 3.0): seed {seed} broke the oracle (replay: CFT_FUZZ_ECHO=1 \
-             target/release/fmu-hostile-master --fmi3 fuzz {} {seed} 1)\n{v}",
-            case.id, case.id
-        ),
-    }
-}
+use common::{MAX_CALLS, assert_refused, every_corruption_is_refused, fuzz_case};
+use common::{serialized_state, short_inputs_are_valid_call_sequences};
 
 /// The CI seeds of `case`, with proof that the sequences went deep, not only into
 /// refusals: every kind of outcome occurred (fmi3Discard where the model can refuse a step:
@@ -78,42 +64,7 @@ fn the_same_seeds_give_the_same_fmi3_statistics() {
 
 #[test]
 fn a_short_libfuzzer_input_is_a_valid_fmi3_call_sequence_too() {
-    let inputs = sample_inputs();
-    for case in CASES {
-        for input in &inputs {
-            if let Err(v) = fuzz::run_bytes(case.fmu(), case, input) {
-                panic!("{}: input of {} bytes: {v}", case.id, input.len());
-            }
-        }
-    }
-}
-
-/// An initialized instance after a few steps, and its state serialized.
-fn serialized_state(case: &Case<Fmi3>) -> (Instance<Fmi3>, Vec<u8>) {
-    let inst = case.start(0);
-    let h = case.step_size();
-    for n in 0..5 {
-        (case.inputs)(&inst, 0, n);
-        inst.step_ok(n as f64 * h, h);
-    }
-    let state = inst.get_state();
-    let blob = inst.serialize(state);
-    (inst, blob)
-}
-
-#[track_caller]
-fn assert_refused(inst: &Instance<Fmi3>, bytes: &[u8], what: &str) {
-    let before = inst.log().len();
-    let (s, state) = inst.deserialize(bytes);
-    assert_eq!(s, fmi3Error, "{}: {what} was accepted", inst.fmu.id());
-    assert!(state.is_null(), "{what}: a refused blob produced a state");
-    let new = inst.log().since(before);
-    assert!(
-        new.iter().any(|r| r.status == fmi3Error
-            && r.category == "logStatusError"
-            && r.message.starts_with("fmi3DeserializeFMUState: ")),
-        "{what}: refused without saying why: {new:?}"
-    );
+    short_inputs_are_valid_call_sequences(CASES);
 }
 
 #[test]
@@ -121,20 +72,7 @@ fn every_single_bit_flip_and_every_truncation_of_an_fmi3_state_is_refused_with_a
     for case in CASES {
         let (inst, blob) = serialized_state(case);
         let values = inst.snapshot().expect("readable");
-        for i in 0..blob.len() {
-            for bit in 0..8 {
-                let mut bad = blob.clone();
-                bad[i] ^= 1 << bit;
-                assert_refused(&inst, &bad, &format!("bit {bit} of byte {i} flipped"));
-            }
-            inst.log().clear();
-        }
-        for n in 0..blob.len() {
-            assert_refused(&inst, &blob[..n], &format!("the first {n} of {} bytes", blob.len()));
-        }
-        let mut longer = blob.clone();
-        longer.push(0);
-        assert_refused(&inst, &longer, "one byte appended");
+        every_corruption_is_refused(&inst, &blob, Some("logStatusError"));
         assert_eq!(
             inst.snapshot().expect("readable"),
             values,
@@ -151,7 +89,7 @@ fn an_fmi3_state_of_one_model_is_refused_by_the_other_and_an_fmi2_state_by_both(
     let (plant, plant_blob) = serialized_state(&PLANT);
     let (controller, controller_blob) = serialized_state(&CONTROLLER);
     for (inst, foreign) in [(&plant, &controller_blob), (&controller, &plant_blob)] {
-        assert_refused(inst, foreign, "a state of the other FMU");
+        assert_refused(inst, foreign, "a state of the other FMU", Some("logStatusError"));
         let message = inst.messages(fmi3Error).pop().expect("refused with a message");
         assert!(message.contains("cft_plant") && message.contains("cft_controller"), "{message}");
     }
@@ -159,7 +97,7 @@ fn an_fmi3_state_of_one_model_is_refused_by_the_other_and_an_fmi2_state_by_both(
     let fmi2 = fmu_tests::cases::fmi2::PLANT.start(0);
     let fmi2_blob = fmi2.serialize(fmi2.get_state());
     assert_eq!(&fmi2_blob[..8], fmu_tests::blob::MAGIC);
-    assert_refused(&plant, &fmi2_blob, "a state of the FMI 2.0 plant");
+    assert_refused(&plant, &fmi2_blob, "a state of the FMI 2.0 plant", Some("logStatusError"));
     assert!(plant.messages(fmi3Error).pop().unwrap().contains("magic"));
 }
 
@@ -299,56 +237,6 @@ fn hostile_fmi3_instantiation_arguments_are_refused_with_a_logged_reason() {
             let (created, log) =
                 instantiate(Args { token: Some(&token), booleans, ..Args::default() });
             assert!(!created && error(&log).contains(name), "{name} = 2: {log:?}");
-        }
-    }
-}
-
-const INSTANCES: usize = 6;
-const STEPS: usize = 300;
-
-/// Instance `k` of `case` for `STEPS` steps: the bits of every value after every step.
-fn run(case: &Case<Fmi3>, k: usize, sync: Option<&std::sync::Barrier>) -> Vec<Vec<u64>> {
-    let inst = case.start(k);
-    let h = case.step_size();
-    let mut trace = Vec::with_capacity(STEPS);
-    for n in 0..STEPS {
-        if n % 50 == 0
-            && let Some(b) = sync
-        {
-            b.wait();
-        }
-        (case.inputs)(&inst, k, n);
-        inst.step_ok(n as f64 * h, h);
-        trace.push(inst.snapshot().expect("readable"));
-    }
-    trace
-}
-
-#[test]
-fn fmi3_instances_on_several_threads_match_a_sequential_run_bit_for_bit() {
-    for case in CASES {
-        let sequential: Vec<_> = (0..INSTANCES).map(|k| run(case, k, None)).collect();
-        let barrier = std::sync::Barrier::new(INSTANCES);
-        let concurrent: Vec<_> = std::thread::scope(|s| {
-            let handles: Vec<_> = (0..INSTANCES)
-                .map(|k| {
-                    let barrier = &barrier;
-                    s.spawn(move || run(case, k, Some(barrier)))
-                })
-                .collect();
-            handles.into_iter().map(|h| h.join().expect("a stepping thread panicked")).collect()
-        });
-        for k in 0..INSTANCES {
-            let first = sequential[k].iter().zip(&concurrent[k]).position(|(a, b)| a != b);
-            assert_eq!(first, None, "{}: instance {k} differs at step {first:?}", case.id);
-        }
-        for k in 1..INSTANCES {
-            assert_ne!(
-                sequential[k].last(),
-                sequential[0].last(),
-                "{}: instance {k} ran like 0",
-                case.id
-            );
         }
     }
 }
