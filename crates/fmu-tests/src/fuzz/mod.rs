@@ -23,7 +23,7 @@ use std::fmt;
 
 use crate::cases::Case;
 use crate::fmu::{Fmi, Fmu};
-use crate::instance::Record;
+use crate::instance::{Instance, Record};
 use crate::source::{Bytes, Prng, Source};
 
 pub mod fmi2;
@@ -31,6 +31,7 @@ pub mod fmi3;
 pub(crate) mod forge;
 mod master;
 pub mod rules;
+mod states;
 
 pub use forge::Mutation;
 pub use master::{Master, Tracked};
@@ -58,6 +59,21 @@ pub trait Hostile: Fmi {
     fn step(m: &mut Master<Self>, src: &mut impl Source) -> Result<(), Violation>;
     /// The recovery check at the end of a sequence, and its statistics.
     fn finish(m: Master<Self>) -> Result<Stats, Violation>;
+    /// The checked call: runs `f` on the instance in `slot` (`what` describes it) and checks
+    /// status and log against `expect`, and that a refusal changed nothing.
+    fn call(
+        m: &mut Master<Self>,
+        slot: usize,
+        what: String,
+        expect: Expect,
+        f: impl FnOnce(&Instance<Self>) -> u32,
+    ) -> Result<u32, Violation>;
+    /// May the FMU-state functions be called where the instance in `slot` is (the state
+    /// table)?
+    fn states_allowed(m: &Master<Self>, slot: usize) -> bool;
+    /// After a state was restored: every value reads as valid and every settable one lies
+    /// within its bounds.
+    fn check_restored(m: &mut Master<Self>, slot: usize) -> Result<(), Violation>;
 }
 
 /// A broken expectation, with what led to it.
@@ -136,7 +152,7 @@ impl Stats {
 
 /// What a call must do.
 #[derive(Clone, Copy, Debug)]
-pub(crate) enum Expect {
+pub enum Expect {
     /// Refused: Error, nothing changes.
     Refused,
     /// Carried out: one of these statuses.
@@ -146,6 +162,10 @@ pub(crate) enum Expect {
     /// puts back what the call stored). Never Discard.
     SetOrRefused,
 }
+
+/// Only OK (fmi2OK and fmi3OK are both 0).
+pub(crate) const OK_ONLY: &[u32] = &[0];
+const _: () = assert!(crate::fmi2::types::fmi2OK == 0 && crate::fmi3::types::fmi3OK == 0);
 
 /// A status's severity: both versions order their statuses by severity up to Fatal (4);
 /// anything beyond (FMI 2.0's Pending, a number that is no status) is not a severity.

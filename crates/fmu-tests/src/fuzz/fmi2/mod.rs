@@ -95,8 +95,9 @@ mod values;
 
 pub use oracle::{Function, Phase, Run, allowed, is_boolean, saved_is_valid};
 
-use super::{Hostile, Master, Stats, Violation};
+use super::{Expect, Hostile, Master, Stats, Violation};
 use crate::fmi2::{BaseType, Fmi2};
+use crate::instance::Instance;
 use crate::source::Source;
 
 impl Hostile for Fmi2 {
@@ -115,5 +116,24 @@ impl Hostile for Fmi2 {
 
     fn finish(m: Master<Fmi2>) -> Result<Stats, Violation> {
         m.finish()
+    }
+
+    fn call(
+        m: &mut Master<Fmi2>,
+        slot: usize,
+        what: String,
+        expect: Expect,
+        f: impl FnOnce(&Instance<Fmi2>) -> u32,
+    ) -> Result<u32, Violation> {
+        m.call(slot, what, expect, f)
+    }
+
+    fn states_allowed(m: &Master<Fmi2>, slot: usize) -> bool {
+        allowed(Function::FmuState, m.phase(slot))
+    }
+
+    fn check_restored(m: &mut Master<Fmi2>, slot: usize) -> Result<(), Violation> {
+        m.check_reals(slot)?;
+        m.check_settable_bounds(slot)
     }
 }

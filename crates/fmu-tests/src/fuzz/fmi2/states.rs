@@ -3,7 +3,6 @@
 //! foreign (the other slot's), stale (freed) and made-up state pointers, and serialized
 //! states as taken, forged ([`crate::fuzz::forge`]) or random.
 
-use crate::fuzz::master::Pointer;
 use std::ptr::{null, null_mut};
 
 use crate::fmi2::types::*;
@@ -20,123 +19,6 @@ use crate::source::Source;
 
 impl Master<Fmi2> {
     // --- FMU states ---------------------------------------------------------------------
-
-    pub(super) fn get_fmu_state(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
-        let null_out = src.chance(5);
-        let mut var = self.pick_pointer(slot, src, 60) as fmi2FMUstate;
-        let start = var as usize;
-        let legal = allowed(Function::FmuState, self.phase(slot));
-        let valid = !null_out && (start == 0 || self.owned(slot, start).is_some());
-        let expect = if legal && valid { Expect::Done(OK_ONLY) } else { Expect::Refused };
-        let s = self.call(
-            slot,
-            format!("fmi2GetFMUstate(*state={start:#x}, null_out={null_out})"),
-            expect,
-            |i| {
-                let out: *mut fmi2FMUstate = if null_out { null_mut() } else { &mut var };
-                // SAFETY: `c` is live; `out` is NULL or our variable.
-                unsafe { (i.api().get_fmu_state)(i.component(), out) }
-            },
-        )?;
-        let got = var as usize;
-        if s != fmi2OK {
-            if got != start {
-                return Err(self.violation(
-                    format!("a refused fmi2GetFMUstate changed *FMUstate to {got:#x}"),
-                    Vec::new(),
-                ));
-            }
-            return Ok(());
-        }
-        let run = self.tracked(slot).run;
-        let t = self.tracked_mut(slot);
-        if start == 0 {
-            if got == 0 || t.states.iter().any(|(p, _)| *p == got) {
-                return Err(self.violation(
-                    format!("fmi2GetFMUstate gave {got:#x}, not a new state"),
-                    Vec::new(),
-                ));
-            }
-            t.states.push((got, run));
-        } else if got != start {
-            return Err(self.violation(
-                format!("fmi2GetFMUstate into {start:#x} replaced it by {got:#x}"),
-                Vec::new(),
-            ));
-        } else if let Some(entry) = t.states.iter_mut().find(|(p, _)| *p == got) {
-            entry.1 = run;
-        }
-        Ok(())
-    }
-
-    pub(super) fn set_fmu_state(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-        good: bool,
-    ) -> Result<(), Violation> {
-        let p = if good {
-            self.pointer(slot, src, Pointer::Own)
-        } else {
-            self.pick_pointer(slot, src, 10)
-        };
-        let saved = self.owned(slot, p);
-        let legal = allowed(Function::FmuState, self.phase(slot));
-        let expect = if legal && saved.is_some() { Expect::Done(OK_ONLY) } else { Expect::Refused };
-        let s = self.call(slot, format!("fmi2SetFMUstate({p:#x})"), expect, |i| {
-            i.set_state(p as fmi2FMUstate)
-        })?;
-        if let (fmi2OK, Some(run)) = (s, saved) {
-            self.tracked_mut(slot).run = run;
-            self.check_reals(slot)?;
-            self.check_settable_bounds(slot)?;
-        }
-        Ok(())
-    }
-
-    pub(super) fn free_fmu_state(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
-        let null_out = src.chance(5);
-        let p = self.pick_pointer(slot, src, 10);
-        let mut var = p as fmi2FMUstate;
-        let owned = self.owned(slot, p).is_some();
-        let legal = allowed(Function::FmuState, self.phase(slot));
-        let expect = if legal && !null_out && (p == 0 || owned) {
-            Expect::Done(OK_ONLY)
-        } else {
-            Expect::Refused
-        };
-        let s = self.call(
-            slot,
-            format!("fmi2FreeFMUstate(*state={p:#x}, null_out={null_out})"),
-            expect,
-            |i| {
-                let out: *mut fmi2FMUstate = if null_out { null_mut() } else { &mut var };
-                // SAFETY: `c` is live; `out` is NULL or our variable.
-                unsafe { (i.api().free_fmu_state)(i.component(), out) }
-            },
-        )?;
-        if s == fmi2OK {
-            if !var.is_null() {
-                return Err(self.violation(
-                    format!("fmi2FreeFMUstate left *FMUstate = {var:?}, not NULL"),
-                    Vec::new(),
-                ));
-            }
-            if owned {
-                self.tracked_mut(slot).states.retain(|(q, _)| *q != p);
-                self.stale.push(p);
-            }
-        }
-        Ok(())
-    }
 
     /// fmi2SerializedFMUstateSize and fmi2SerializeFMUstate with various buffers.
     pub(super) fn serialize(

@@ -81,8 +81,9 @@ mod values;
 pub use oracle::{Function, Run, STRICT_SCALAR_BOOLEANS, State, allowed};
 pub use others::NOT_PROVIDED;
 
-use super::{Hostile, Master, Stats, Violation};
+use super::{Expect, Hostile, Master, Stats, Violation};
 use crate::fmi3::{Fmi3, Ty};
+use crate::instance::Instance;
 use crate::source::Source;
 
 impl Hostile for Fmi3 {
@@ -101,5 +102,24 @@ impl Hostile for Fmi3 {
 
     fn finish(m: Master<Fmi3>) -> Result<Stats, Violation> {
         m.finish()
+    }
+
+    fn call(
+        m: &mut Master<Fmi3>,
+        slot: usize,
+        what: String,
+        expect: Expect,
+        f: impl FnOnce(&Instance<Fmi3>) -> u32,
+    ) -> Result<u32, Violation> {
+        m.call(slot, what, expect, f)
+    }
+
+    fn states_allowed(m: &Master<Fmi3>, slot: usize) -> bool {
+        allowed(Function::FmuState, m.state(slot))
+    }
+
+    fn check_restored(m: &mut Master<Fmi3>, slot: usize) -> Result<(), Violation> {
+        m.check_values_now(slot)?;
+        m.check_settable_bounds(slot)
     }
 }

@@ -4,7 +4,6 @@
 //! states as taken, forged (the mutations of [`crate::fuzz::Mutation`], on the FMI 3.0
 //! magic: the envelope is shared) or random.
 
-use crate::fuzz::master::Pointer;
 use std::ptr::{null, null_mut};
 
 use super::oracle::{
@@ -19,127 +18,6 @@ use crate::fuzz::times_are_valid;
 use crate::source::Source;
 
 impl Master<Fmi3> {
-    pub(super) fn get_fmu_state(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
-        let null_out = src.chance(5);
-        let mut var = self.pick_pointer(slot, src, 60) as fmi3FMUState;
-        let start = var as usize;
-        let legal = allowed(Function::FmuState, self.state(slot));
-        let valid = !null_out && (start == 0 || self.owned(slot, start).is_some());
-        let expect = if legal && valid { Expect::Done(OK_ONLY) } else { Expect::Refused };
-        let s = self.call(
-            slot,
-            format!("fmi3GetFMUState(*state={start:#x}, null_out={null_out})"),
-            expect,
-            |i| {
-                let out: *mut fmi3FMUState = if null_out { null_mut() } else { &mut var };
-                // SAFETY: `c` is live; `out` is NULL or our variable.
-                unsafe { (i.api().get_fmu_state)(i.instance(), out) }
-            },
-        )?;
-        let got = var as usize;
-        if s != fmi3OK {
-            if got != start {
-                return Err(self.violation(
-                    format!("a refused fmi3GetFMUState changed *FMUState to {got:#x}"),
-                    Vec::new(),
-                ));
-            }
-            return Ok(());
-        }
-        let run = self.tracked(slot).run;
-        let t = self.tracked_mut(slot);
-        if start == 0 {
-            if got == 0 || t.states.iter().any(|(p, _)| *p == got) {
-                return Err(self.violation(
-                    format!("fmi3GetFMUState gave {got:#x}, not a new state"),
-                    Vec::new(),
-                ));
-            }
-            t.states.push((got, run));
-        } else if got != start {
-            return Err(self.violation(
-                format!("fmi3GetFMUState into {start:#x} replaced it by {got:#x}"),
-                Vec::new(),
-            ));
-        } else if let Some(entry) = t.states.iter_mut().find(|(p, _)| *p == got) {
-            entry.1 = run;
-        }
-        Ok(())
-    }
-
-    pub(super) fn set_fmu_state(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-        good: bool,
-    ) -> Result<(), Violation> {
-        let p = if good {
-            self.pointer(slot, src, Pointer::Own)
-        } else {
-            self.pick_pointer(slot, src, 10)
-        };
-        let saved = self.owned(slot, p);
-        let legal = allowed(Function::FmuState, self.state(slot));
-        let expect = if legal && saved.is_some() { Expect::Done(OK_ONLY) } else { Expect::Refused };
-        let s = self.call(slot, format!("fmi3SetFMUState({p:#x})"), expect, |i| {
-            i.set_state(p as fmi3FMUState)
-        })?;
-        if let (fmi3OK, Some(run)) = (s, saved) {
-            self.tracked_mut(slot).run = run;
-            self.check_values_now(slot)?;
-            self.check_settable_bounds(slot)?;
-        }
-        Ok(())
-    }
-
-    /// fmi3FreeFMUState: a NULL argument and a NULL *FMUState are ignored (FMI 3.0
-    /// §2.3.8: "If a null pointer is provided, the call is ignored").
-    pub(super) fn free_fmu_state(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
-        let null_out = src.chance(5);
-        let p = self.pick_pointer(slot, src, 10);
-        let mut var = p as fmi3FMUState;
-        let owned = self.owned(slot, p).is_some();
-        let legal = allowed(Function::FmuState, self.state(slot));
-        // No pointer to a state pointer is an error (as fmi2FreeFMUstate); a pointer to a
-        // NULL state is ignored.
-        let expect = if legal && !null_out && (p == 0 || owned) {
-            Expect::Done(OK_ONLY)
-        } else {
-            Expect::Refused
-        };
-        let s = self.call(
-            slot,
-            format!("fmi3FreeFMUState(*state={p:#x}, null_out={null_out})"),
-            expect,
-            |i| {
-                let out: *mut fmi3FMUState = if null_out { null_mut() } else { &mut var };
-                // SAFETY: `c` is live; `out` is NULL or our variable.
-                unsafe { (i.api().free_fmu_state)(i.instance(), out) }
-            },
-        )?;
-        if s == fmi3OK && !null_out {
-            if !var.is_null() {
-                return Err(self.violation(
-                    format!("fmi3FreeFMUState left *FMUState = {var:?}, not NULL"),
-                    Vec::new(),
-                ));
-            }
-            if owned {
-                self.tracked_mut(slot).states.retain(|(q, _)| *q != p);
-                self.stale.push(p);
-            }
-        }
-        Ok(())
-    }
-
     /// fmi3SerializedFMUStateSize and fmi3SerializeFMUState with various buffers.
     pub(super) fn serialize(
         &mut self,
