@@ -11,7 +11,7 @@
 use std::ffi::{CStr, c_char, c_int, c_uint, c_void};
 use std::ptr::null;
 
-use crate::fmu::{Common, Fmi, Fmu, LoadError};
+use crate::fmu::{Common, Fmi, Fmu};
 use crate::instance::{Instance, LogBook, Record, text};
 use crate::md::Element;
 
@@ -184,14 +184,6 @@ impl Fmi for Fmi2 {
     const INSTANTIATE: &'static str = "instantiate";
     type Api = Api;
     type Type = BaseType;
-
-    fn resolve(library: &libloading::Library, file: &str) -> Result<Api, LoadError> {
-        Api::resolve(library, file)
-    }
-
-    fn symbol(field: &str) -> &'static str {
-        Api::symbol(field)
-    }
 
     fn common(api: &Api) -> Common {
         crate::fmu::common!(api, de_serialize_fmu_state)

@@ -10,7 +10,7 @@
 use std::ffi::{CStr, CString, c_char, c_void};
 use std::ptr::null;
 
-use crate::fmu::{Common, Fmi, Fmu, LoadError};
+use crate::fmu::{Common, Fmi, Fmu};
 use crate::instance::{Instance, LogBook, Record, text};
 use crate::md::Element;
 
@@ -184,14 +184,6 @@ impl Fmi for Fmi3 {
     const INSTANTIATE: &'static str = "instantiate_co_simulation";
     type Api = Api;
     type Type = Ty;
-
-    fn resolve(library: &libloading::Library, file: &str) -> Result<Api, LoadError> {
-        Api::resolve(library, file)
-    }
-
-    fn symbol(field: &str) -> &'static str {
-        Api::symbol(field)
-    }
 
     fn common(api: &Api) -> Common {
         crate::fmu::common!(api, deserialize_fmu_state)

@@ -77,7 +77,7 @@ pub trait Fmi: Copy + std::fmt::Debug + Default + Send + Sync + 'static {
     /// The attribute of `<fmiModelDescription>` that holds the token instantiation checks.
     const TOKEN: &'static str;
     /// The version's functions, resolved by name.
-    type Api: Copy + Send + Sync + 'static;
+    type Api: FunctionTable;
     /// The variable types of the modelDescription.
     type Type: Copy + std::fmt::Debug + PartialEq + Eq + std::hash::Hash + Send + Sync + 'static;
 
@@ -91,10 +91,10 @@ pub trait Fmi: Copy + std::fmt::Debug + Default + Send + Sync + 'static {
     /// The field of [`Fmi::Api`] that deserializes an FMU state.
     const DESERIALIZE: &'static str;
 
-    /// Every function of [`Fmi::Api`] from `library` (`file` names it in errors).
-    fn resolve(library: &libloading::Library, file: &str) -> Result<Self::Api, LoadError>;
     /// The C symbol of the field `field` of [`Fmi::Api`] (e.g. `"get_fmu_state"`).
-    fn symbol(field: &str) -> &'static str;
+    fn symbol(field: &str) -> &'static str {
+        Self::Api::symbol(field)
+    }
     /// The functions both versions declare alike.
     fn common(api: &Self::Api) -> Common;
     /// A status's name (`"fmi2OK"` …), for messages.
@@ -130,6 +130,28 @@ pub trait Fmi: Copy + std::fmt::Debug + Default + Send + Sync + 'static {
     }
 }
 
+/// A version's table of functions ([`Fmi::Api`]), made by `api_struct!`.
+pub trait FunctionTable: Sized + Copy + Send + Sync + 'static {
+    /// The C symbols of the table, in its order (equal to the one list of names, which a
+    /// unit test checks).
+    const SYMBOLS: &[&str];
+    /// The fields of the table, in its order.
+    const FIELDS: &[&str];
+
+    /// Every function from `library` (`file` names it in errors), looked up by the names
+    /// of the one list.
+    fn resolve(library: &libloading::Library, file: &str) -> Result<Self, LoadError>;
+
+    /// The C symbol of the field `field`, for messages.
+    ///
+    /// # Panics
+    /// If the table has no such field.
+    fn symbol(field: &str) -> &'static str {
+        let k = Self::FIELDS.iter().position(|f| *f == field).expect("a field of the table");
+        Self::SYMBOLS[k]
+    }
+}
+
 /// The struct of one version's functions and its `resolve`, from the version's table
 /// (`fmi2_functions!`, `fmi3_functions!`).
 #[doc(hidden)]
@@ -143,23 +165,11 @@ macro_rules! api_struct {
             $(pub $field: $ty,)*
         }
 
-        impl Api {
-            /// The C symbols of the table, in its order (equal to the one list of names,
-            /// which a unit test checks).
-            pub const SYMBOLS: &[&str] = &[$(stringify!($symbol)),*];
+        impl $crate::fmu::FunctionTable for Api {
+            const SYMBOLS: &[&str] = &[$(stringify!($symbol)),*];
+            const FIELDS: &[&str] = &[$(stringify!($field)),*];
 
-            /// The C symbol of the field `field`, for messages.
-            ///
-            /// # Panics
-            /// If the table has no such field.
-            pub fn symbol(field: &str) -> &'static str {
-                let fields = [$(stringify!($field)),*];
-                let k = fields.iter().position(|f| *f == field).expect("a field of the table");
-                Self::SYMBOLS[k]
-            }
-
-            /// Every function from `library`, looked up by the names of the one list.
-            pub fn resolve(
+            fn resolve(
                 library: &libloading::Library,
                 file: &str,
             ) -> Result<Api, $crate::fmu::LoadError> {
@@ -344,7 +354,7 @@ impl<V: Fmi> Fmu<V> {
         let md = ModelDescription::<V>::parse(&zip.model_description()?)?;
         let entry = format!("{}/{}.so", V::BINARIES, md.model_identifier);
         let library = zip.load_library(&entry, &md.model_identifier)?;
-        let api = V::resolve(&library, &entry)?;
+        let api = V::Api::resolve(&library, &entry)?;
         Ok(Fmu { md, api, archive: archive.to_path_buf(), _library: Some(library) })
     }
 
@@ -396,6 +406,8 @@ pub fn load<V: Fmi>(model_identifier: &str) -> &'static Fmu<V> {
 #[cfg(test)]
 mod tests {
     use fmi_runtime::names::{FMI2_FUNCTIONS, FMI3_FUNCTIONS};
+
+    use super::FunctionTable;
 
     #[test]
     fn the_function_tables_are_the_one_list_of_names_in_its_order() {

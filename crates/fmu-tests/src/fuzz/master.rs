@@ -4,7 +4,7 @@
 //! calls themselves and the sequence loop are the version's (`impl Master<Fmi2>` in
 //! [`super::fmi2`], `impl Master<Fmi3>` in [`super::fmi3`]).
 
-use super::{Hostile, Stats, Violation};
+use super::{Expect, Hostile, Stats, Violation};
 use crate::cases::Case;
 use crate::fmu::Fmu;
 use crate::instance::{Instance, Record};
@@ -102,11 +102,60 @@ impl<V: Hostile> Master<V> {
         self.slots[slot].as_mut().expect("the slot is occupied")
     }
 
+    /// Frees the instance in `slot` (if occupied): exactly once, by dropping its
+    /// [`Instance`]; its FMU states become stale pointers.
+    pub(crate) fn free(&mut self, slot: usize) {
+        if let Some(t) = self.slots[slot].take() {
+            self.note(format!("[{slot}] {}", V::symbol("free_instance")));
+            self.stats.calls += 1;
+            self.stale.extend(t.states.iter().map(|(p, _)| *p));
+            drop(t);
+        }
+    }
+
     /// Counts a returned status (one the version defines).
     pub(crate) fn count_status(&mut self, status: u32) {
         if let Some(n) = self.stats.statuses[..V::STATUSES].get_mut(status as usize) {
             *n += 1;
         }
+    }
+
+    /// Does `status` meet `expect`? Counts a predicted refusal; `Err` says why not.
+    pub(crate) fn meets(&mut self, expect: Expect, status: u32) -> Result<(), String> {
+        let name = V::status_name;
+        match expect {
+            Expect::Refused => {
+                self.stats.refused += 1;
+                if status != V::ERROR {
+                    return Err(format!(
+                        "must be refused with {}, returned {}",
+                        name(V::ERROR),
+                        name(status)
+                    ));
+                }
+            }
+            Expect::SetOrRefused => {
+                if ![V::OK, V::WARNING, V::ERROR].contains(&status) {
+                    return Err(format!(
+                        "a setter returned {}: expected {}, {}, or {} that changes nothing",
+                        name(status),
+                        name(V::OK),
+                        name(V::WARNING),
+                        name(V::ERROR)
+                    ));
+                }
+            }
+            Expect::Done(ok) => {
+                if !ok.contains(&status) {
+                    return Err(format!(
+                        "returned {}, expected one of {:?}",
+                        name(status),
+                        super::names::<V>(ok)
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     pub(crate) fn category_on(&self, slot: usize, name: &str) -> bool {

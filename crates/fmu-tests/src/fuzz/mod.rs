@@ -32,6 +32,7 @@ pub(crate) mod forge;
 mod master;
 pub mod rules;
 mod states;
+mod values;
 
 pub use forge::Mutation;
 pub use master::{Master, Tracked};
@@ -52,6 +53,10 @@ pub trait Hostile: Fmi {
     const FLOAT: Self::Type;
     /// The option of `fmu-hostile-master` that selects this version (with its space).
     const FLAG: &'static str;
+    /// The percentage of hostile draws of a value that keep near the start value anyway.
+    const KEEP_START: usize;
+    /// The special Integer (Int32) values a hostile draw picks from.
+    const INTEGERS: &'static [i32];
 
     /// The first instantiation of a sequence (in slot 0, well-behaved).
     fn begin(m: &mut Master<Self>, src: &mut impl Source) -> Result<(), Violation>;

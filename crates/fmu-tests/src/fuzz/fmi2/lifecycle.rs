@@ -178,16 +178,6 @@ impl Master<Fmi2> {
         Ok(())
     }
 
-    /// fmi2FreeInstance of `slot` (if occupied): exactly once, by dropping the `Instance<Fmi2>`.
-    pub(super) fn free(&mut self, slot: usize) {
-        if let Some(t) = self.slots[slot].take() {
-            self.note(format!("[{slot}] fmi2FreeInstance"));
-            self.stats.calls += 1;
-            self.stale.extend(t.states.iter().map(|(p, _)| *p));
-            drop(t);
-        }
-    }
-
     // --- life cycle ---------------------------------------------------------------------
 
     pub(super) fn setup_experiment(

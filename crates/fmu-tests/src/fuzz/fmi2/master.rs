@@ -7,7 +7,7 @@ use crate::fmi2::types::*;
 use crate::fuzz::Master;
 use crate::instance::Instance;
 
-use super::oracle::{Expect, Function, Phase, Stats, Violation, allowed, names, severity};
+use super::oracle::{Expect, Function, Phase, Stats, Violation, allowed, severity};
 use crate::fmi2::BaseType;
 use crate::source::Source;
 
@@ -38,40 +38,8 @@ impl Master<Fmi2> {
         self.count_status(status);
         let fail =
             |m: &Master<Fmi2>, why: String| Err(m.violation(format!("{what}: {why}"), new.clone()));
-        match expect {
-            Expect::Refused => {
-                self.stats.refused += 1;
-                if status != fmi2Error {
-                    return fail(
-                        self,
-                        format!("must be refused with fmi2Error, returned {}", status_name(status)),
-                    );
-                }
-            }
-            Expect::SetOrRefused => {
-                if !matches!(status, fmi2OK | fmi2Warning | fmi2Error) {
-                    return fail(
-                        self,
-                        format!(
-                            "a setter returned {}: expected fmi2OK, fmi2Warning, or fmi2Error \
-                             that changes nothing",
-                            status_name(status)
-                        ),
-                    );
-                }
-            }
-            Expect::Done(ok) => {
-                if !ok.contains(&status) {
-                    return fail(
-                        self,
-                        format!(
-                            "returned {}, expected one of {:?}",
-                            status_name(status),
-                            names(ok)
-                        ),
-                    );
-                }
-            }
+        if let Err(why) = self.meets(expect, status) {
+            return fail(self, why);
         }
         for r in &new {
             if r.instance != name {

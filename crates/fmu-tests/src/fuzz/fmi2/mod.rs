@@ -103,6 +103,8 @@ use crate::source::Source;
 impl Hostile for Fmi2 {
     type Run = Run;
     const FLAG: &'static str = "";
+    const KEEP_START: usize = 30;
+    const INTEGERS: &'static [i32] = &[0, 1, 2, 3, 4, 5, -1, i32::MIN, i32::MAX, 1 << 20];
     const STATUSES: usize = 6;
     const FLOAT: BaseType = BaseType::Real;
 

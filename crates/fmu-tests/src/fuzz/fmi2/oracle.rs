@@ -14,11 +14,6 @@ pub use crate::fuzz::rules::{
 };
 pub(crate) use crate::fuzz::{Expect, Stats, Violation, severity};
 
-/// The names of `statuses`, for messages.
-pub(super) fn names(statuses: &[fmi2Status]) -> Vec<String> {
-    crate::fuzz::names::<Fmi2>(statuses)
-}
-
 /// Where an instance is in the Co-Simulation state machine (FMI 2.0 §4.2.4), as the master
 /// believes it to be. (*stepInProgress* and *stepCanceled* do not occur: the slave never
 /// returns fmi2Pending.)

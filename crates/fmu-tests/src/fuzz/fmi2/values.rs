@@ -3,7 +3,6 @@
 //! oracle uses: every value as bits (unchanged after a refusal or a discarded step) and
 //! every Real finite.
 
-use crate::fuzz::NASTY;
 use crate::md::Variable;
 use std::ffi::CString;
 use std::ptr::{null, null_mut};
@@ -75,60 +74,6 @@ impl Master<Fmi2> {
                 }
             })
             .collect()
-    }
-
-    /// Caps a value that would make a step's work unbounded (see `Case::work_caps`).
-    pub(super) fn capped(&self, var: Option<&Variable<Fmi2>>, x: f64) -> f64 {
-        let Some(var) = var else { return x };
-        match self.case.work_caps.iter().find(|(name, _)| *name == var.name) {
-            Some(&(_, cap)) if x > cap => cap,
-            _ => x,
-        }
-    }
-
-    pub(super) fn pick_real(
-        &self,
-        src: &mut impl Source,
-        var: Option<&Variable<Fmi2>>,
-        sane: bool,
-    ) -> f64 {
-        let start = var.and_then(|v| v.start_number(0)).unwrap_or(0.0);
-        let x = if sane || src.chance(30) {
-            start * (1.0 + 0.02 * (src.unit() - 0.5)) + 1e-3 * (src.unit() - 0.5)
-        } else {
-            match src.below(6) {
-                // The declared bounds, one ulp inside and outside, and well outside.
-                0 => var
-                    .and_then(|v| v.min)
-                    .map_or(start, |m| src.pick(&[m, m, m.next_up(), m.next_down(), m - 1.0])),
-                1 => var
-                    .and_then(|v| v.max)
-                    .map_or(start, |m| src.pick(&[m, m, m.next_down(), m.next_up(), m + 1.0])),
-                2 => 20.0 * (src.unit() - 0.5),
-                _ => src.pick(&NASTY),
-            }
-        };
-        self.capped(var, x)
-    }
-
-    pub(super) fn pick_integer(
-        &self,
-        src: &mut impl Source,
-        var: Option<&Variable<Fmi2>>,
-        sane: bool,
-    ) -> i32 {
-        let start = var.and_then(|v| v.start_number(0)).unwrap_or(0.0) as i32;
-        let x = if sane || src.chance(30) {
-            start
-        } else {
-            match src.below(5) {
-                0 => var.and_then(|v| v.min).map_or(start, |m| m as i32 - src.below(2) as i32),
-                1 => var.and_then(|v| v.max).map_or(start, |m| m as i32 + src.below(2) as i32),
-                2 => src.below(20) as i32 - 2,
-                _ => src.pick(&[0, 1, 2, 3, 4, 5, -1, i32::MIN, i32::MAX, 1 << 20]),
-            }
-        };
-        self.capped(var, f64::from(x)) as i32
     }
 
     pub(super) fn get_values(
@@ -261,8 +206,8 @@ impl Master<Fmi2> {
         let vars: Vec<Option<&Variable<Fmi2>>> = vrs.iter().map(|&vr| md.lookup(ty, vr)).collect();
         let mut invalid = (n > 0 && (null_vr || null_values)) || vars.iter().any(Option::is_none);
         invalid |= vars.iter().flatten().any(|v| !phase.may_set(v));
-        let reals: Vec<f64> = vars.iter().map(|v| self.pick_real(src, *v, sane)).collect();
-        let ints: Vec<i32> = vars.iter().map(|v| self.pick_integer(src, *v, sane)).collect();
+        let reals: Vec<f64> = vars.iter().map(|v| self.pick_float(src, *v, 0, sane)).collect();
+        let ints: Vec<i32> = vars.iter().map(|v| self.pick_int(src, *v, sane)).collect();
         // Mostly fmi2False and fmi2True; else anything from 2 to 255 and beyond.
         let bools: Vec<fmi2Boolean> = (0..n)
             .map(|_| match src.below(10) {

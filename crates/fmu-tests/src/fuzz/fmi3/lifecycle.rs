@@ -183,16 +183,6 @@ impl Master<Fmi3> {
         Ok(())
     }
 
-    /// fmi3FreeInstance of `slot` (if occupied): exactly once, by dropping the `Instance<Fmi3>`.
-    pub(super) fn free(&mut self, slot: usize) {
-        if let Some(t) = self.slots[slot].take() {
-            self.note(format!("[{slot}] fmi3FreeInstance"));
-            self.stats.calls += 1;
-            self.stale.extend(t.states.iter().map(|(p, _)| *p));
-            drop(t);
-        }
-    }
-
     // --- life cycle ---------------------------------------------------------------------
 
     /// fmi3EnterInitializationMode: the experiment (tolerance, start, stop) and the entry.

@@ -3,7 +3,7 @@
 //! makes, and the sequence loop: one random call, the next step of a well-behaved master,
 //! and the recovery check at the end.
 
-use super::oracle::{Expect, Function, State, Stats, Violation, allowed, names, severity};
+use super::oracle::{Expect, Function, State, Stats, Violation, allowed, severity};
 use crate::fmi3::Fmi3;
 use crate::fmi3::Ty;
 use crate::fmi3::types::*;
@@ -92,40 +92,8 @@ impl Master<Fmi3> {
         let fail = |m: &Master<Fmi3>, why: String| {
             Err(m.violation(format!("[{slot}] {what}: {why}"), new.clone()))
         };
-        match expect {
-            Expect::Refused => {
-                self.stats.refused += 1;
-                if status != fmi3Error {
-                    return fail(
-                        self,
-                        format!("must be refused with fmi3Error, returned {}", status_name(status)),
-                    );
-                }
-            }
-            Expect::SetOrRefused => {
-                if !matches!(status, fmi3OK | fmi3Warning | fmi3Error) {
-                    return fail(
-                        self,
-                        format!(
-                            "a setter returned {}: expected fmi3OK, fmi3Warning, or fmi3Error \
-                             that changes nothing",
-                            status_name(status)
-                        ),
-                    );
-                }
-            }
-            Expect::Done(ok) => {
-                if !ok.contains(&status) {
-                    return fail(
-                        self,
-                        format!(
-                            "returned {}, expected one of {:?}",
-                            status_name(status),
-                            names(ok)
-                        ),
-                    );
-                }
-            }
+        if let Err(why) = self.meets(expect, status) {
+            return fail(self, why);
         }
         let on = self.tracked(slot).logging.clone();
         if let Err(why) = self.check_lines(Some(slot), &on, status, &new) {

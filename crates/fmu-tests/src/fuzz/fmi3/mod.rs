@@ -89,6 +89,8 @@ use crate::source::Source;
 impl Hostile for Fmi3 {
     type Run = Run;
     const FLAG: &'static str = "--fmi3 ";
+    const KEEP_START: usize = 40;
+    const INTEGERS: &'static [i32] = &[0, 1, 2, 3, 4, -1, i32::MIN, i32::MAX, 1 << 20];
     const STATUSES: usize = 5;
     const FLOAT: Ty = Ty::Float64;
 

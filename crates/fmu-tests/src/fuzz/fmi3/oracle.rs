@@ -9,16 +9,10 @@
 //! [`crate::fuzz::times_are_valid`]): both runtimes share them, and so does this master.
 
 use crate::blob;
-use crate::fmi3::Fmi3;
 use crate::fmi3::types::*;
 use crate::md::SetPhase;
 
 pub(crate) use crate::fuzz::{Expect, Stats, Violation, severity};
-
-/// The names of `statuses`, for messages.
-pub(super) fn names(statuses: &[fmi3Status]) -> Vec<String> {
-    crate::fuzz::names::<Fmi3>(statuses)
-}
 
 /// Scalar `fmi3Boolean` arguments other than 0 and 1 (`visible`, `loggingOn`,
 /// `eventModeUsed`, `earlyReturnAllowed`, `toleranceDefined`, `stopTimeDefined`,

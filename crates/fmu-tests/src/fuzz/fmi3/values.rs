@@ -13,7 +13,6 @@ use crate::fmi3::Fmi3;
 use crate::fmi3::Ty;
 use crate::fmi3::types::*;
 use crate::fuzz::Master;
-use crate::fuzz::NASTY;
 use crate::source::Source;
 
 /// Elements around a buffer that the FMU must never write.
@@ -80,55 +79,6 @@ impl Master<Fmi3> {
             2 if right > 0 => 0,
             _ => right,
         }
-    }
-
-    /// Caps a value that would make a step's work unbounded (see `Case3::work_caps`).
-    fn capped(&self, var: Option<&Variable<Fmi3>>, x: f64) -> f64 {
-        let Some(var) = var else { return x };
-        match self.case.work_caps.iter().find(|(name, _)| *name == var.name) {
-            Some(&(_, cap)) if x > cap => cap,
-            _ => x,
-        }
-    }
-
-    fn pick_float(
-        &self,
-        src: &mut impl Source,
-        var: Option<&Variable<Fmi3>>,
-        k: usize,
-        sane: bool,
-    ) -> f64 {
-        let start = var.and_then(|v| v.start_number(k)).unwrap_or(0.0);
-        let x = if sane || src.chance(40) {
-            start * (1.0 + 0.02 * (src.unit() - 0.5)) + 1e-3 * (src.unit() - 0.5)
-        } else {
-            match src.below(6) {
-                0 => var
-                    .and_then(|v| v.min)
-                    .map_or(start, |m| src.pick(&[m, m, m.next_up(), m.next_down(), m - 1.0])),
-                1 => var
-                    .and_then(|v| v.max)
-                    .map_or(start, |m| src.pick(&[m, m, m.next_down(), m.next_up(), m + 1.0])),
-                2 => 20.0 * (src.unit() - 0.5),
-                _ => src.pick(&NASTY),
-            }
-        };
-        self.capped(var, x)
-    }
-
-    fn pick_int(&self, src: &mut impl Source, var: Option<&Variable<Fmi3>>, sane: bool) -> i32 {
-        let start = var.and_then(|v| v.start_number(0)).unwrap_or(0.0) as i32;
-        let x = if sane || src.chance(40) {
-            start
-        } else {
-            match src.below(5) {
-                0 => var.and_then(|v| v.min).map_or(start, |m| m as i32 - src.below(2) as i32),
-                1 => var.and_then(|v| v.max).map_or(start, |m| m as i32 + src.below(2) as i32),
-                2 => src.below(20) as i32 - 2,
-                _ => src.pick(&[0, 1, 2, 3, 4, -1, i32::MIN, i32::MAX, 1 << 20]),
-            }
-        };
-        self.capped(var, f64::from(x)) as i32
     }
 
     pub(super) fn get_values(
