@@ -310,7 +310,7 @@ pub fn as_logger(f: FixedLogger) -> fmi2CallbackLogger {
     Some(unsafe { std::mem::transmute::<FixedLogger, Variadic>(f) })
 }
 
-/// The variadic logger type, pointing at [`record_logger`].
+/// The variadic logger type, pointing at `record_logger`.
 pub fn logger() -> fmi2CallbackLogger {
     as_logger(record_logger)
 }

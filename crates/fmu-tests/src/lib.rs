@@ -1,7 +1,7 @@
 //! `fmu-tests`: C-ABI integration tests against the built FMU shared libraries.
 //!
 //! The tests here load the `.fmu` archives that `fmu-pack` writes (or the release `.so`
-//! files inside them) and drive them through the FMI 2.0 C functions, as an importing tool
+//! files inside them) and drive them through the FMI 2.0 and FMI 3.0 C functions, as an importing tool
 //! would. This library only holds the helpers the tests share; the tests themselves live in
 //! `tests/*.rs` of this crate. The Python side (fmpy, fmutool) is in `tests/python/`.
 //!

@@ -32,8 +32,8 @@
 //!    Co-Simulation state table of FMI 2.0 §4.2.4, encoded here independently in
 //!    [`allowed`]), or with arguments that are invalid (NULL, unknown value reference, a
 //!    variable not settable now, a non-finite or out-of-[min, max] value, an fmi2Boolean
-//!    other than 0 or 1, an invalid experiment ([`experiment_is_valid`]), a step the time
-//!    rule refuses ([`step_is_valid`]: t + h must advance t by at least two ulps, and the
+//!    other than 0 or 1, an invalid experiment ([`crate::fuzz::experiment_is_valid`]), a step the time
+//!    rule refuses ([`crate::fuzz::step_is_valid`]: t + h must advance t by at least two ulps, and the
 //!    communication point must be the instance time within a tolerance that does not grow
 //!    with |t|), a state that is not the instance's own, a corrupted blob or one whose
 //!    runtime fields make no valid state ([`saved_is_valid`]), …) — returns fmi2Error and
