@@ -79,7 +79,7 @@ mod stepping;
 mod values;
 
 pub use oracle::{Function, Run, STRICT_SCALAR_BOOLEANS, State, allowed};
-pub use others::NOT_PROVIDED;
+pub use others::not_provided;
 
 use super::{Expect, Hostile, Master, Stats, Violation};
 use crate::fmi3::{Fmi3, Ty};

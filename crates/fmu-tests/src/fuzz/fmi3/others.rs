@@ -10,43 +10,50 @@ use super::oracle::{Expect, Violation};
 use crate::fmi3::Fmi3;
 use crate::fmi3::logger;
 use crate::fmi3::types::*;
+use crate::fmu::Fmi;
 use crate::fuzz::Master;
 use crate::instance::LogBook;
 use crate::source::Source;
 
-/// The functions `Master<Fmi3>::not_provided` calls, by index.
-pub const NOT_PROVIDED: [&str; 30] = [
-    "fmi3EnterEventMode",
-    "fmi3GetNumberOfVariableDependencies",
-    "fmi3GetVariableDependencies",
-    "fmi3GetDirectionalDerivative",
-    "fmi3GetAdjointDerivative",
-    "fmi3EnterConfigurationMode",
-    "fmi3ExitConfigurationMode",
-    "fmi3GetIntervalDecimal",
-    "fmi3GetIntervalFraction",
-    "fmi3GetShiftDecimal",
-    "fmi3GetShiftFraction",
-    "fmi3SetIntervalDecimal",
-    "fmi3SetIntervalFraction",
-    "fmi3SetShiftDecimal",
-    "fmi3SetShiftFraction",
-    "fmi3EvaluateDiscreteStates",
-    "fmi3UpdateDiscreteStates",
-    "fmi3EnterContinuousTimeMode",
-    "fmi3CompletedIntegratorStep",
-    "fmi3SetTime",
-    "fmi3SetContinuousStates",
-    "fmi3GetContinuousStateDerivatives",
-    "fmi3GetEventIndicators",
-    "fmi3GetContinuousStates",
-    "fmi3GetNominalsOfContinuousStates",
-    "fmi3GetNumberOfEventIndicators",
-    "fmi3GetNumberOfContinuousStates",
-    "fmi3EnterStepMode",
-    "fmi3GetOutputDerivatives",
-    "fmi3ActivateModelPartition",
+/// The functions `Master<Fmi3>::not_provided` calls, by index: fields of the function
+/// table ([`crate::fmi3::Api`]), whose C names come from the one list (`not_provided`).
+const NOT_PROVIDED: [&str; 30] = [
+    "enter_event_mode",
+    "get_number_of_variable_dependencies",
+    "get_variable_dependencies",
+    "get_directional_derivative",
+    "get_adjoint_derivative",
+    "enter_configuration_mode",
+    "exit_configuration_mode",
+    "get_interval_decimal",
+    "get_interval_fraction",
+    "get_shift_decimal",
+    "get_shift_fraction",
+    "set_interval_decimal",
+    "set_interval_fraction",
+    "set_shift_decimal",
+    "set_shift_fraction",
+    "evaluate_discrete_states",
+    "update_discrete_states",
+    "enter_continuous_time_mode",
+    "completed_integrator_step",
+    "set_time",
+    "set_continuous_states",
+    "get_continuous_state_derivatives",
+    "get_event_indicators",
+    "get_continuous_states",
+    "get_nominals_of_continuous_states",
+    "get_number_of_event_indicators",
+    "get_number_of_continuous_states",
+    "enter_step_mode",
+    "get_output_derivatives",
+    "activate_model_partition",
 ];
+
+/// The C name of function `which` of `NOT_PROVIDED`.
+pub fn not_provided(which: usize) -> &'static str {
+    Fmi3::symbol(NOT_PROVIDED[which])
+}
 
 /// Out-arguments of the calls below, filled with a pattern the FMU must leave alone.
 struct Outs {
@@ -175,7 +182,7 @@ impl Master<Fmi3> {
         let null_arrays = src.chance(30);
         let mut o = Outs::new();
         let api = self.fmu.api;
-        let what = format!("{}(n={n}, null={null_arrays})", NOT_PROVIDED[which]);
+        let what = format!("{}(n={n}, null={null_arrays})", not_provided(which));
         let before = self.tracked(slot).inst.log().len();
         self.call(slot, what.clone(), Expect::Refused, |i| {
             // SAFETY: `i.instance()` is live.
@@ -188,7 +195,7 @@ impl Master<Fmi3> {
         }
         let log = self.tracked(slot).inst.log().since(before);
         if self.tracked(slot).has_logger
-            && !log.iter().any(|r| r.status == fmi3Error && r.message.contains(NOT_PROVIDED[which]))
+            && !log.iter().any(|r| r.status == fmi3Error && r.message.contains(not_provided(which)))
         {
             return Err(self.violation(
                 format!("{what}: the refusal's message does not name the function"),
