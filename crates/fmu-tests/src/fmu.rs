@@ -17,11 +17,11 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
 
-use crate::instance::LogBook;
+use crate::instance::{Instance, LogBook};
 use crate::md::{Element, ModelDescription};
 
 /// An instance pointer of either version (`fmi2Component`, `fmi3Instance`).
-pub type Instance = *mut c_void;
+pub type Handle = *mut c_void;
 /// An FMU-state pointer of either version (`fmi2FMUstate`, `fmi3FMUState`).
 pub type State = *mut c_void;
 
@@ -29,16 +29,16 @@ pub type State = *mut c_void;
 /// `u32`, serialized bytes as `u8`), taken out of a version's [`Fmi::Api`].
 #[derive(Clone, Copy)]
 pub struct Common {
-    pub free_instance: unsafe extern "C" fn(Instance),
-    pub exit_initialization_mode: unsafe extern "C" fn(Instance) -> u32,
-    pub terminate: unsafe extern "C" fn(Instance) -> u32,
-    pub reset: unsafe extern "C" fn(Instance) -> u32,
-    pub get_fmu_state: unsafe extern "C" fn(Instance, *mut State) -> u32,
-    pub set_fmu_state: unsafe extern "C" fn(Instance, State) -> u32,
-    pub free_fmu_state: unsafe extern "C" fn(Instance, *mut State) -> u32,
-    pub serialized_fmu_state_size: unsafe extern "C" fn(Instance, State, *mut usize) -> u32,
-    pub serialize_fmu_state: unsafe extern "C" fn(Instance, State, *mut u8, usize) -> u32,
-    pub deserialize_fmu_state: unsafe extern "C" fn(Instance, *const u8, usize, *mut State) -> u32,
+    pub free_instance: unsafe extern "C" fn(Handle),
+    pub exit_initialization_mode: unsafe extern "C" fn(Handle) -> u32,
+    pub terminate: unsafe extern "C" fn(Handle) -> u32,
+    pub reset: unsafe extern "C" fn(Handle) -> u32,
+    pub get_fmu_state: unsafe extern "C" fn(Handle, *mut State) -> u32,
+    pub set_fmu_state: unsafe extern "C" fn(Handle, State) -> u32,
+    pub free_fmu_state: unsafe extern "C" fn(Handle, *mut State) -> u32,
+    pub serialized_fmu_state_size: unsafe extern "C" fn(Handle, State, *mut usize) -> u32,
+    pub serialize_fmu_state: unsafe extern "C" fn(Handle, State, *mut u8, usize) -> u32,
+    pub deserialize_fmu_state: unsafe extern "C" fn(Handle, *const u8, usize, *mut State) -> u32,
 }
 
 /// [`Common`] of an [`Fmi::Api`] whose fields have these names (the FMI 2.0 table spells
@@ -103,20 +103,20 @@ pub trait Fmi: Copy + std::fmt::Debug + Default + Send + Sync + 'static {
     /// packaged modelDescription, no resource location, no optional features; its logger
     /// records into `book`, which the caller keeps alive as long as the instance. NULL if
     /// the FMU refuses.
-    fn instantiate(fmu: &Fmu<Self>, name: &CStr, logging_on: bool, book: &LogBook) -> Instance;
+    fn instantiate(fmu: &Fmu<Self>, name: &CStr, logging_on: bool, book: &LogBook) -> Handle;
     /// Initialization as a well-behaved master at `start` (no tolerance, no stop time),
     /// with `configure` run in initialization mode (where parameters and inputs may be
     /// set), asserting that every call succeeds.
     fn initialize_with(
-        inst: &crate::instance::Instance<Self>,
+        inst: &Instance<Self>,
         start: f64,
-        configure: &mut dyn FnMut(&crate::instance::Instance<Self>),
+        configure: &mut dyn FnMut(&Instance<Self>),
     );
     /// One communication step from `t` by `h`, asserting OK (or Warning).
-    fn step_ok(inst: &crate::instance::Instance<Self>, t: f64, h: f64);
+    fn step_ok(inst: &Instance<Self>, t: f64, h: f64);
     /// Every number the instance shows (its Real/Float64, Integer/Int32 and Boolean
     /// values, in table order) as bits, asserting that they are readable.
-    fn bits(inst: &crate::instance::Instance<Self>) -> Vec<u64>;
+    fn bits(inst: &Instance<Self>) -> Vec<u64>;
     /// What the element `name` of `<ModelVariables>` is.
     fn element(name: &str) -> Element<Self::Type>;
     /// The variability of a variable of type `ty` that does not write one.

@@ -84,7 +84,7 @@ pub(crate) fn text(p: *const c_char) -> String {
 /// A live instance of version `V`. Dropping it frees it exactly once.
 pub struct Instance<V: Fmi> {
     pub fmu: &'static Fmu<V>,
-    c: crate::fmu::Instance,
+    c: crate::fmu::Handle,
     book: Box<LogBook>,
     name: String,
 }
@@ -133,7 +133,7 @@ impl<V: Fmi> Instance<V> {
     /// nothing else will free it.
     pub unsafe fn adopt(
         fmu: &'static Fmu<V>,
-        c: crate::fmu::Instance,
+        c: crate::fmu::Handle,
         book: Box<LogBook>,
         name: String,
     ) -> Self {
@@ -149,7 +149,7 @@ impl<V: Fmi> Instance<V> {
     }
 
     /// The instance pointer (`fmi2Component`, `fmi3Instance`).
-    pub fn component(&self) -> crate::fmu::Instance {
+    pub fn component(&self) -> crate::fmu::Handle {
         self.c
     }
 
