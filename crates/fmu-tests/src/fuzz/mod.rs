@@ -51,6 +51,8 @@ pub trait Hostile: Fmi {
     const STATUSES: usize;
     /// The variable type of the master's well-behaved Real/Float64 inputs and parameters.
     const FLOAT: Self::Type;
+    /// The variable type of Integer/Int32 values.
+    const INTEGER: Self::Type;
     /// The option of `fmu-hostile-master` that selects this version (with its space).
     const FLAG: &'static str;
     /// The percentage of hostile draws of a value that keep near the start value anyway.
@@ -76,6 +78,11 @@ pub trait Hostile: Fmi {
     /// May the FMU-state functions be called where the instance in `slot` is (the state
     /// table)?
     fn states_allowed(m: &Master<Self>, slot: usize) -> bool;
+    /// May getters be called where the instance in `slot` is (the state table)?
+    fn gets_allowed(m: &Master<Self>, slot: usize) -> bool;
+    /// The values of `vrs` (of type `ty`, FLOAT or INTEGER) as numbers, element by element;
+    /// `None` where the version's reads have judged a refusal already.
+    fn numbers(inst: &Instance<Self>, ty: Self::Type, vrs: &[u32]) -> Option<Vec<f64>>;
     /// After a state was restored: every value reads as valid and every settable one lies
     /// within its bounds.
     fn check_restored(m: &mut Master<Self>, slot: usize) -> Result<(), Violation>;

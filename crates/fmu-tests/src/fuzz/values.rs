@@ -2,8 +2,8 @@
 //! (Int32) near the start value, at and beyond the declared bounds, or hostile, capped
 //! where a setting bounds a step's work.
 
-use super::{Hostile, Master, NASTY};
-use crate::md::Variable;
+use super::{Hostile, Master, NASTY, Violation};
+use crate::md::{SetPhase, Variable};
 use crate::source::Source;
 
 impl<V: Hostile> Master<V> {
@@ -59,5 +59,53 @@ impl<V: Hostile> Master<V> {
             }
         };
         self.capped(var, f64::from(x)) as i32
+    }
+
+    /// After a restored state: every variable a master may set before the end of
+    /// initialization holds a value the setters would accept (within its declared
+    /// `min`/`max`). A state that fails the setters' checks must not be restorable.
+    pub(crate) fn check_settable_bounds(&mut self, slot: usize) -> Result<(), Violation> {
+        if !V::gets_allowed(self, slot) {
+            return Ok(());
+        }
+        let md = &self.fmu.md;
+        let t = self.tracked(slot);
+        let mut outside = Vec::new();
+        for ty in [V::FLOAT, V::INTEGER] {
+            let vars: Vec<&Variable<V>> = md
+                .of_type(ty)
+                .filter(|v| {
+                    v.settable_in(SetPhase::Instantiated)
+                        || v.settable_in(SetPhase::InitializationMode)
+                })
+                .collect();
+            let vrs: Vec<u32> = vars.iter().map(|v| v.vr).collect();
+            let Some(values) = V::numbers(&t.inst, ty, &vrs) else {
+                return Ok(()); // the version's reads have judged this already
+            };
+            let mut k = 0;
+            for v in vars {
+                for e in 0..v.count() {
+                    let x = values[k];
+                    k += 1;
+                    if !v.within_bounds(x) {
+                        let name = if v.dims.is_empty() {
+                            v.name.clone()
+                        } else {
+                            format!("{}[{e}]", v.name)
+                        };
+                        outside.push(format!("{name} = {x:e} (min {:?}, max {:?})", v.min, v.max));
+                    }
+                }
+            }
+        }
+        if outside.is_empty() {
+            Ok(())
+        } else {
+            Err(self.violation(
+                format!("a restored state holds values no setter would accept: {outside:?}"),
+                Vec::new(),
+            ))
+        }
     }
 }

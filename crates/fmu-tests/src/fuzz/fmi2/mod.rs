@@ -96,6 +96,7 @@ mod values;
 pub use oracle::{Function, Phase, Run, allowed, is_boolean, saved_is_valid};
 
 use super::{Expect, Hostile, Master, Stats, Violation};
+use crate::fmi2::types::fmi2OK;
 use crate::fmi2::{BaseType, Fmi2};
 use crate::instance::Instance;
 use crate::source::Source;
@@ -106,6 +107,7 @@ impl Hostile for Fmi2 {
     const KEEP_START: usize = 30;
     const INTEGERS: &'static [i32] = &[0, 1, 2, 3, 4, 5, -1, i32::MIN, i32::MAX, 1 << 20];
     const STATUSES: usize = 6;
+    const INTEGER: BaseType = BaseType::Integer;
     const FLOAT: BaseType = BaseType::Real;
 
     fn begin(m: &mut Master<Fmi2>, src: &mut impl Source) -> Result<(), Violation> {
@@ -132,6 +134,20 @@ impl Hostile for Fmi2 {
 
     fn states_allowed(m: &Master<Fmi2>, slot: usize) -> bool {
         allowed(Function::FmuState, m.phase(slot))
+    }
+
+    fn gets_allowed(m: &Master<Fmi2>, slot: usize) -> bool {
+        allowed(Function::Get, m.phase(slot))
+    }
+
+    fn numbers(inst: &Instance<Fmi2>, ty: BaseType, vrs: &[u32]) -> Option<Vec<f64>> {
+        let (s, x) = if ty == BaseType::Real {
+            inst.get_reals(vrs)
+        } else {
+            let (s, n) = inst.get_integers(vrs);
+            (s, n.into_iter().map(f64::from).collect())
+        };
+        (s == fmi2OK).then_some(x)
     }
 
     fn check_restored(m: &mut Master<Fmi2>, slot: usize) -> Result<(), Violation> {

@@ -244,54 +244,6 @@ impl Master<Fmi3> {
         self.snapshot(slot).map(|_| ())
     }
 
-    /// After a restored state: every variable a master may set before the end of
-    /// initialization holds a value the setters would accept (within its `min`/`max`).
-    pub(super) fn check_settable_bounds(&mut self, slot: usize) -> Result<(), Violation> {
-        if !allowed(Function::Get, self.state(slot)) {
-            return Ok(());
-        }
-        use crate::md::SetPhase;
-        let md = &self.fmu.md;
-        let t = self.tracked(slot);
-        let mut outside = Vec::new();
-        for ty in [Ty::Float64, Ty::Int32] {
-            let vars: Vec<&Variable<Fmi3>> = md
-                .of_type(ty)
-                .filter(|v| {
-                    v.settable_in(SetPhase::Instantiated)
-                        || v.settable_in(SetPhase::InitializationMode)
-                })
-                .collect();
-            let vrs: Vec<u32> = vars.iter().map(|v| v.vr).collect();
-            let values: Vec<f64> = if ty == Ty::Float64 {
-                t.inst.get_float64(&vrs).1
-            } else {
-                t.inst.get_int32(&vrs).1.into_iter().map(f64::from).collect()
-            };
-            let mut k = 0;
-            for v in vars {
-                for e in 0..v.count() {
-                    let x = values[k];
-                    k += 1;
-                    if !v.within_bounds(x) {
-                        outside.push(format!(
-                            "{}[{e}] = {x:e} (min {:?}, max {:?})",
-                            v.name, v.min, v.max
-                        ));
-                    }
-                }
-            }
-        }
-        if outside.is_empty() {
-            Ok(())
-        } else {
-            Err(self.violation(
-                format!("a restored state holds values no setter would accept: {outside:?}"),
-                Vec::new(),
-            ))
-        }
-    }
-
     // --- the sequence ---------------------------------------------------------------------
 
     /// One call, chosen by `src`.

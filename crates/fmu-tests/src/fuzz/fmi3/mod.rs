@@ -92,6 +92,7 @@ impl Hostile for Fmi3 {
     const KEEP_START: usize = 40;
     const INTEGERS: &'static [i32] = &[0, 1, 2, 3, 4, -1, i32::MIN, i32::MAX, 1 << 20];
     const STATUSES: usize = 5;
+    const INTEGER: Ty = Ty::Int32;
     const FLOAT: Ty = Ty::Float64;
 
     fn begin(m: &mut Master<Fmi3>, src: &mut impl Source) -> Result<(), Violation> {
@@ -118,6 +119,19 @@ impl Hostile for Fmi3 {
 
     fn states_allowed(m: &Master<Fmi3>, slot: usize) -> bool {
         allowed(Function::FmuState, m.state(slot))
+    }
+
+    fn gets_allowed(m: &Master<Fmi3>, slot: usize) -> bool {
+        allowed(Function::Get, m.state(slot))
+    }
+
+    fn numbers(inst: &Instance<Fmi3>, ty: Ty, vrs: &[u32]) -> Option<Vec<f64>> {
+        // A refused read leaves NaN or i32::MIN, which the bounds then judge.
+        Some(if ty == Ty::Float64 {
+            inst.get_float64(vrs).1
+        } else {
+            inst.get_int32(vrs).1.into_iter().map(f64::from).collect()
+        })
     }
 
     fn check_restored(m: &mut Master<Fmi3>, slot: usize) -> Result<(), Violation> {
