@@ -13,23 +13,8 @@
 
 #![no_main]
 
-use std::sync::OnceLock;
+#[macro_use]
+#[path = "target.rs"]
+mod target;
 
-use fmu_tests::cases::CONTROLLER;
-use fmu_tests::fmu::Fmu;
-use libfuzzer_sys::fuzz_target;
-
-fn fmu() -> &'static Fmu {
-    static FMU: OnceLock<Fmu> = OnceLock::new();
-    FMU.get_or_init(|| {
-        let archive = fmu_tests::fmu_path(CONTROLLER.id);
-        Fmu::linked(&archive, fmu_tests::linked_api!(fmu_controller))
-            .unwrap_or_else(|e| panic!("{}: {e}", CONTROLLER.id))
-    })
-}
-
-fuzz_target!(|data: &[u8]| {
-    if let Err(violation) = fmu_tests::fuzz::run_bytes(fmu(), &CONTROLLER, data) {
-        panic!("{}: {violation}", CONTROLLER.id);
-    }
-});
+linked_target!(fmi2::Fmi2, fmu_controller, CONTROLLER);

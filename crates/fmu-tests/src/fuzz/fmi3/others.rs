@@ -6,46 +6,54 @@
 
 use std::ptr::{null, null_mut};
 
-use super::master::Master3;
-use super::oracle::{Expect, Violation3};
-use crate::fmu3::types::*;
+use super::oracle::{Expect, Violation};
+use crate::fmi3::Fmi3;
+use crate::fmi3::logger;
+use crate::fmi3::types::*;
+use crate::fmu::Fmi;
+use crate::fuzz::Master;
 use crate::instance::LogBook;
-use crate::instance3::{environment, logger3};
 use crate::source::Source;
 
-/// The functions [`Master3::not_provided`] calls, by index.
-pub const NOT_PROVIDED: [&str; 30] = [
-    "fmi3EnterEventMode",
-    "fmi3GetNumberOfVariableDependencies",
-    "fmi3GetVariableDependencies",
-    "fmi3GetDirectionalDerivative",
-    "fmi3GetAdjointDerivative",
-    "fmi3EnterConfigurationMode",
-    "fmi3ExitConfigurationMode",
-    "fmi3GetIntervalDecimal",
-    "fmi3GetIntervalFraction",
-    "fmi3GetShiftDecimal",
-    "fmi3GetShiftFraction",
-    "fmi3SetIntervalDecimal",
-    "fmi3SetIntervalFraction",
-    "fmi3SetShiftDecimal",
-    "fmi3SetShiftFraction",
-    "fmi3EvaluateDiscreteStates",
-    "fmi3UpdateDiscreteStates",
-    "fmi3EnterContinuousTimeMode",
-    "fmi3CompletedIntegratorStep",
-    "fmi3SetTime",
-    "fmi3SetContinuousStates",
-    "fmi3GetContinuousStateDerivatives",
-    "fmi3GetEventIndicators",
-    "fmi3GetContinuousStates",
-    "fmi3GetNominalsOfContinuousStates",
-    "fmi3GetNumberOfEventIndicators",
-    "fmi3GetNumberOfContinuousStates",
-    "fmi3EnterStepMode",
-    "fmi3GetOutputDerivatives",
-    "fmi3ActivateModelPartition",
+/// The functions `Master<Fmi3>::not_provided` calls, by index: fields of the function
+/// table ([`crate::fmi3::Api`]), whose C names come from the one list (`not_provided`).
+const NOT_PROVIDED: [&str; 30] = [
+    "enter_event_mode",
+    "get_number_of_variable_dependencies",
+    "get_variable_dependencies",
+    "get_directional_derivative",
+    "get_adjoint_derivative",
+    "enter_configuration_mode",
+    "exit_configuration_mode",
+    "get_interval_decimal",
+    "get_interval_fraction",
+    "get_shift_decimal",
+    "get_shift_fraction",
+    "set_interval_decimal",
+    "set_interval_fraction",
+    "set_shift_decimal",
+    "set_shift_fraction",
+    "evaluate_discrete_states",
+    "update_discrete_states",
+    "enter_continuous_time_mode",
+    "completed_integrator_step",
+    "set_time",
+    "set_continuous_states",
+    "get_continuous_state_derivatives",
+    "get_event_indicators",
+    "get_continuous_states",
+    "get_nominals_of_continuous_states",
+    "get_number_of_event_indicators",
+    "get_number_of_continuous_states",
+    "enter_step_mode",
+    "get_output_derivatives",
+    "activate_model_partition",
 ];
+
+/// The C name of function `which` of `NOT_PROVIDED`.
+pub fn not_provided(which: usize) -> &'static str {
+    Fmi3::symbol(NOT_PROVIDED[which])
+}
 
 /// Out-arguments of the calls below, filled with a pattern the FMU must leave alone.
 struct Outs {
@@ -85,7 +93,7 @@ impl Outs {
 /// # Safety
 /// `c` is NULL or a live instance of the FMU of `api`.
 unsafe fn call_not_provided(
-    api: &crate::fmu3::Api3,
+    api: &crate::fmi3::Api,
     c: fmi3Instance,
     which: usize,
     n: usize,
@@ -158,14 +166,14 @@ unsafe fn call_not_provided(
     }
 }
 
-impl Master3 {
+impl Master<Fmi3> {
     /// A function the FMU does not provide (or another interface type's instantiation):
     /// always refused, nothing changed.
     pub(super) fn not_provided(
         &mut self,
         slot: usize,
         src: &mut impl Source,
-    ) -> Result<(), Violation3> {
+    ) -> Result<(), Violation> {
         if src.chance(10) {
             return self.other_interface_type(src);
         }
@@ -174,7 +182,7 @@ impl Master3 {
         let null_arrays = src.chance(30);
         let mut o = Outs::new();
         let api = self.fmu.api;
-        let what = format!("{}(n={n}, null={null_arrays})", NOT_PROVIDED[which]);
+        let what = format!("{}(n={n}, null={null_arrays})", not_provided(which));
         let before = self.tracked(slot).inst.log().len();
         self.call(slot, what.clone(), Expect::Refused, |i| {
             // SAFETY: `i.instance()` is live.
@@ -187,7 +195,7 @@ impl Master3 {
         }
         let log = self.tracked(slot).inst.log().since(before);
         if self.tracked(slot).has_logger
-            && !log.iter().any(|r| r.status == fmi3Error && r.message.contains(NOT_PROVIDED[which]))
+            && !log.iter().any(|r| r.status == fmi3Error && r.message.contains(not_provided(which)))
         {
             return Err(self.violation(
                 format!("{what}: the refusal's message does not name the function"),
@@ -199,11 +207,10 @@ impl Master3 {
 
     /// fmi3InstantiateModelExchange or fmi3InstantiateScheduledExecution: NULL, with an
     /// error logged (the FMU is Co-Simulation only).
-    fn other_interface_type(&mut self, src: &mut impl Source) -> Result<(), Violation3> {
+    fn other_interface_type(&mut self, src: &mut impl Source) -> Result<(), Violation> {
         let scheduled = src.chance(50);
         let book = LogBook::default();
-        let token =
-            std::ffi::CString::new(self.fmu.md.instantiation_token.as_str()).expect("no NUL");
+        let token = std::ffi::CString::new(self.fmu.md.token.as_str()).expect("no NUL");
         let name = c"other";
         let what = if scheduled {
             "fmi3InstantiateScheduledExecution"
@@ -223,8 +230,8 @@ impl Master3 {
                     null(),
                     0,
                     0,
-                    environment(&book),
-                    logger3(),
+                    book.environment(),
+                    logger(),
                     null(),
                     null(),
                     null(),
@@ -236,8 +243,8 @@ impl Master3 {
                     null(),
                     0,
                     0,
-                    environment(&book),
-                    logger3(),
+                    book.environment(),
+                    logger(),
                 )
             }
         };
@@ -256,7 +263,7 @@ impl Master3 {
 
     /// A function called with a NULL instance: fmi3Error (fmi3FreeInstance: nothing), no
     /// log line anywhere, no out-argument written.
-    pub(super) fn null_instance(&mut self, src: &mut impl Source) -> Result<(), Violation3> {
+    pub(super) fn null_instance(&mut self, src: &mut impl Source) -> Result<(), Violation> {
         let which = src.below(22 + NOT_PROVIDED.len());
         let api = self.fmu.api;
         let c = null_mut();

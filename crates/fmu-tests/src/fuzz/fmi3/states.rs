@@ -6,195 +6,27 @@
 
 use std::ptr::{null, null_mut};
 
-use super::master::Master3;
 use super::oracle::{
-    ACCEPT_OR_REFUSE, Expect, Function3, OK_ONLY, Run3, Violation3, allowed3, runs_match,
+    ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Run, Violation, allowed, runs_match,
 };
 use crate::blob::{self, Format};
-use crate::fmu3::types::*;
+use crate::fmi3::Fmi3;
+use crate::fmi3::types::*;
+use crate::fuzz::Master;
 use crate::fuzz::forge::{Outcome, forge_in, random_bytes_in};
 use crate::fuzz::times_are_valid;
 use crate::source::Source;
 
-const GARBAGE_POINTERS: [usize; 4] = [1, 8, 0xd_eadb_eef0, usize::MAX - 7];
-
-/// How a pointer argument for an FMU state is chosen.
-#[derive(Clone, Copy, Debug)]
-enum Pointer {
-    Null,
-    Own,
-    Other,
-    Stale,
-    Garbage,
-}
-
-impl Master3 {
-    fn pointer(&self, slot: usize, src: &mut impl Source, choice: Pointer) -> usize {
-        let own = &self.tracked(slot).states;
-        let other = self.slots[1 - slot].as_ref().map(|t| &t.states);
-        match choice {
-            Pointer::Null => 0,
-            Pointer::Own if !own.is_empty() => own[src.below(own.len())].0,
-            Pointer::Other if other.is_some_and(|o| !o.is_empty()) => {
-                let o = other.expect("checked");
-                o[src.below(o.len())].0
-            }
-            Pointer::Stale if !self.stale.is_empty() => self.stale[src.below(self.stale.len())],
-            Pointer::Garbage => src.pick(&GARBAGE_POINTERS),
-            _ => 0,
-        }
-    }
-
-    fn pick_pointer(&self, slot: usize, src: &mut impl Source, null_weight: usize) -> usize {
-        let choice = if src.chance(null_weight) {
-            Pointer::Null
-        } else {
-            src.pick(&[
-                Pointer::Own,
-                Pointer::Own,
-                Pointer::Own,
-                Pointer::Other,
-                Pointer::Stale,
-                Pointer::Garbage,
-            ])
-        };
-        self.pointer(slot, src, choice)
-    }
-
-    fn owned(&self, slot: usize, p: usize) -> Option<Run3> {
-        self.tracked(slot).states.iter().find(|(q, _)| *q == p).map(|(_, r)| *r)
-    }
-
-    pub(super) fn get_fmu_state(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation3> {
-        let null_out = src.chance(5);
-        let mut var = self.pick_pointer(slot, src, 60) as fmi3FMUState;
-        let start = var as usize;
-        let legal = allowed3(Function3::FmuState, self.state(slot));
-        let valid = !null_out && (start == 0 || self.owned(slot, start).is_some());
-        let expect = if legal && valid { Expect::Done(OK_ONLY) } else { Expect::Refused };
-        let s = self.call(
-            slot,
-            format!("fmi3GetFMUState(*state={start:#x}, null_out={null_out})"),
-            expect,
-            |i| {
-                let out: *mut fmi3FMUState = if null_out { null_mut() } else { &mut var };
-                // SAFETY: `c` is live; `out` is NULL or our variable.
-                unsafe { (i.api().get_fmu_state)(i.instance(), out) }
-            },
-        )?;
-        let got = var as usize;
-        if s != fmi3OK {
-            if got != start {
-                return Err(self.violation(
-                    format!("a refused fmi3GetFMUState changed *FMUState to {got:#x}"),
-                    Vec::new(),
-                ));
-            }
-            return Ok(());
-        }
-        let run = self.tracked(slot).run;
-        let t = self.tracked_mut(slot);
-        if start == 0 {
-            if got == 0 || t.states.iter().any(|(p, _)| *p == got) {
-                return Err(self.violation(
-                    format!("fmi3GetFMUState gave {got:#x}, not a new state"),
-                    Vec::new(),
-                ));
-            }
-            t.states.push((got, run));
-        } else if got != start {
-            return Err(self.violation(
-                format!("fmi3GetFMUState into {start:#x} replaced it by {got:#x}"),
-                Vec::new(),
-            ));
-        } else if let Some(entry) = t.states.iter_mut().find(|(p, _)| *p == got) {
-            entry.1 = run;
-        }
-        Ok(())
-    }
-
-    pub(super) fn set_fmu_state(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-        good: bool,
-    ) -> Result<(), Violation3> {
-        let p = if good {
-            self.pointer(slot, src, Pointer::Own)
-        } else {
-            self.pick_pointer(slot, src, 10)
-        };
-        let saved = self.owned(slot, p);
-        let legal = allowed3(Function3::FmuState, self.state(slot));
-        let expect = if legal && saved.is_some() { Expect::Done(OK_ONLY) } else { Expect::Refused };
-        let s = self.call(slot, format!("fmi3SetFMUState({p:#x})"), expect, |i| {
-            i.set_state(p as fmi3FMUState)
-        })?;
-        if let (fmi3OK, Some(run)) = (s, saved) {
-            self.tracked_mut(slot).run = run;
-            self.check_values_now(slot)?;
-            self.check_settable_bounds(slot)?;
-        }
-        Ok(())
-    }
-
-    /// fmi3FreeFMUState: a NULL argument and a NULL *FMUState are ignored (FMI 3.0
-    /// §2.3.8: "If a null pointer is provided, the call is ignored").
-    pub(super) fn free_fmu_state(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation3> {
-        let null_out = src.chance(5);
-        let p = self.pick_pointer(slot, src, 10);
-        let mut var = p as fmi3FMUState;
-        let owned = self.owned(slot, p).is_some();
-        let legal = allowed3(Function3::FmuState, self.state(slot));
-        // No pointer to a state pointer is an error (as fmi2FreeFMUstate); a pointer to a
-        // NULL state is ignored.
-        let expect = if legal && !null_out && (p == 0 || owned) {
-            Expect::Done(OK_ONLY)
-        } else {
-            Expect::Refused
-        };
-        let s = self.call(
-            slot,
-            format!("fmi3FreeFMUState(*state={p:#x}, null_out={null_out})"),
-            expect,
-            |i| {
-                let out: *mut fmi3FMUState = if null_out { null_mut() } else { &mut var };
-                // SAFETY: `c` is live; `out` is NULL or our variable.
-                unsafe { (i.api().free_fmu_state)(i.instance(), out) }
-            },
-        )?;
-        if s == fmi3OK && !null_out {
-            if !var.is_null() {
-                return Err(self.violation(
-                    format!("fmi3FreeFMUState left *FMUState = {var:?}, not NULL"),
-                    Vec::new(),
-                ));
-            }
-            if owned {
-                self.tracked_mut(slot).states.retain(|(q, _)| *q != p);
-                self.stale.push(p);
-            }
-        }
-        Ok(())
-    }
-
+impl Master<Fmi3> {
     /// fmi3SerializedFMUStateSize and fmi3SerializeFMUState with various buffers.
     pub(super) fn serialize(
         &mut self,
         slot: usize,
         src: &mut impl Source,
-    ) -> Result<(), Violation3> {
+    ) -> Result<(), Violation> {
         let p = self.pick_pointer(slot, src, 5);
         let saved = self.owned(slot, p);
-        let legal = allowed3(Function3::FmuState, self.state(slot));
+        let legal = allowed(Function::FmuState, self.state(slot));
         let null_size = src.chance(5);
         let mut size = usize::MAX;
         let expect = if legal && saved.is_some() && !null_size {
@@ -249,7 +81,7 @@ impl Master3 {
             return Ok(());
         }
         buf.truncate(size);
-        match blob::decode_header(Format::Fmi3, &buf).and_then(|h| Run3::from_header(&h)) {
+        match blob::decode_header(Format::Fmi3, &buf).and_then(|h| Run::from_header(&h)) {
             Some(d) if runs_match(&d, &saved) => {}
             other => {
                 return Err(self.violation(
@@ -274,7 +106,7 @@ impl Master3 {
         slot: usize,
         src: &mut impl Source,
         good: bool,
-    ) -> Result<(), Violation3> {
+    ) -> Result<(), Violation> {
         if self.blobs.is_empty() && !src.chance(10) {
             return Ok(());
         }
@@ -300,7 +132,7 @@ impl Master3 {
         } else {
             outcome
         };
-        let legal = allowed3(Function3::FmuState, self.state(slot));
+        let legal = allowed(Function::FmuState, self.state(slot));
         let expect = match outcome {
             _ if !legal => Expect::Refused,
             Outcome::Refuse => Expect::Refused,
@@ -336,7 +168,7 @@ impl Master3 {
                 Vec::new(),
             ));
         };
-        let Some(run) = Run3::from_header(&header)
+        let Some(run) = Run::from_header(&header)
             .filter(|_| times_are_valid(header.time, header.start, header.stop, header.tolerance))
         else {
             return Err(self.violation(
