@@ -68,10 +68,12 @@ impl CsvWriter {
         r.map_err(IoError::new("write", &self.path))
     }
 
-    /// Flushes the buffer and the file's data to disk.
+    /// Writes out what is buffered. (The file is not synced to disk: no other file of a
+    /// run is, and a commit of the results is a rename that readers see whole, not a
+    /// promise that they survive a power cut; the sync cost as much as the run of a short
+    /// scenario.)
     pub fn finish(mut self) -> Result<(), IoError> {
-        self.out.flush().map_err(IoError::new("write", &self.path))?;
-        self.out.get_ref().sync_data().map_err(IoError::new("sync", &self.path))
+        self.out.flush().map_err(IoError::new("write", &self.path))
     }
 }
 
