@@ -604,35 +604,47 @@ fn one_run<P: Component, C: Component>(
     (outcome, paced.or(timed))
 }
 
-/// The run's figures, each drawn in its own thread (they share nothing but the run); the
-/// first failure in figure order is reported.
+/// The run's figures, drawn by as many threads as there are CPUs (at most one per figure),
+/// each taking the next figure not yet drawn and reusing its pixel memory
+/// ([`plot::Canvas`]); the first failure in figure order is reported.
 fn draw(r: &RunResult, dir: &Path) -> Result<(), String> {
     let figures = plot::figures(r.robots);
-    let drawn: Vec<Result<(), String>> = std::thread::scope(|s| {
-        let workers: Vec<_> = figures
-            .iter()
-            .map(|fig| {
-                s.spawn(move || {
-                    plot::draw(r, fig, dir)
-                        .map(|_| ())
-                        .map_err(|e| format!("cannot draw {}: {e}", dir.join(&fig.file).display()))
-                })
-            })
-            .collect();
-        workers
-            .into_iter()
-            .zip(&figures)
-            .map(|(w, fig)| {
-                w.join().unwrap_or_else(|_| {
-                    Err(format!(
-                        "cannot draw {}: the drawing panicked",
-                        dir.join(&fig.file).display()
-                    ))
-                })
-            })
-            .collect()
+    let cpus = std::thread::available_parallelism().map_or(1, NonZeroUsize::get);
+    let workers = cpus.min(figures.len()).max(1);
+    let next = AtomicUsize::new(0);
+    let drawn: Mutex<Vec<Option<Result<(), String>>>> =
+        Mutex::new(figures.iter().map(|_| None).collect());
+    let worker = || {
+        let mut canvas = plot::Canvas::new();
+        loop {
+            let k = next.fetch_add(1, Ordering::Relaxed);
+            let Some(fig) = figures.get(k) else { break };
+            let shown = dir.join(&fig.file).display().to_string();
+            // (A drawing that panics is reported as such; the canvas is plain memory.)
+            let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                plot::draw_on(&mut canvas, r, fig, dir).map(|_| ()).map_err(|e| e.to_string())
+            }))
+            .unwrap_or_else(|_| Err("the drawing panicked".into()))
+            .map_err(|e| format!("cannot draw {shown}: {e}"));
+            drawn.lock().unwrap_or_else(|p| p.into_inner())[k] = Some(result);
+        }
+    };
+    std::thread::scope(|s| {
+        for _ in 1..workers {
+            s.spawn(worker);
+        }
+        worker(); // this thread draws too
     });
-    drawn.into_iter().collect()
+    let drawn = drawn.into_inner().unwrap_or_else(|p| p.into_inner());
+    drawn
+        .into_iter()
+        .zip(&figures)
+        .map(|(d, fig)| {
+            d.unwrap_or_else(|| {
+                Err(format!("cannot draw {}: not drawn", dir.join(&fig.file).display()))
+            })
+        })
+        .collect()
 }
 
 /// What the runs of one scenario gave, before it is written.

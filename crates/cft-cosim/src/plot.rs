@@ -209,9 +209,141 @@ fn label_size(dim: (u32, u32)) -> f64 {
     f64::from(12.percent().max(12).in_pixels(&dim))
 }
 
-/// An image of `size` pixels, white, drawn on by `paint` in memory, written to `path` as 8-bit RGB
-/// PNG with fast compression and one filter for every row.
-fn png<F>(path: &Path, size: (u32, u32), paint: F) -> Result<(), Box<dyn std::error::Error>>
+/// Pixel memory for figures drawn one after another (in one thread): allocated once, at the
+/// size of the largest figure so far, so that each later figure costs no new pages. On
+/// Linux the memory is asked to be backed by transparent huge pages (2 MiB each), which
+/// turns the first touch of a figure's pixels from hundreds of page faults into a few.
+pub struct Canvas {
+    pixels: Pixels,
+}
+
+impl Canvas {
+    pub fn new() -> Canvas {
+        Canvas { pixels: Pixels::new(0) }
+    }
+
+    /// The first `len` bytes, white (0xff), growing the memory if needed.
+    fn white(&mut self, len: usize) -> &mut [u8] {
+        if self.pixels.len() < len {
+            self.pixels = Pixels::new(len);
+        }
+        let pixels = &mut self.pixels.as_mut_slice()[..len];
+        pixels.fill(0xff);
+        pixels
+    }
+}
+
+impl Default for Canvas {
+    fn default() -> Self {
+        Canvas::new()
+    }
+}
+
+/// Anonymous memory of a fixed length, aligned to 2 MiB and advised for huge pages.
+#[cfg(target_os = "linux")]
+struct Pixels {
+    /// The mapping (`map_len` bytes from `map`), of which `len` bytes from `start` are used.
+    map: *mut libc::c_void,
+    map_len: usize,
+    start: *mut u8,
+    len: usize,
+}
+
+#[cfg(target_os = "linux")]
+const HUGE_PAGE: usize = 2 << 20;
+
+#[cfg(target_os = "linux")]
+impl Pixels {
+    fn new(len: usize) -> Pixels {
+        if len == 0 {
+            return Pixels {
+                map: std::ptr::null_mut(),
+                map_len: 0,
+                start: std::ptr::null_mut(),
+                len,
+            };
+        }
+        let map_len = len.next_multiple_of(HUGE_PAGE) + HUGE_PAGE;
+        // SAFETY: a new private anonymous mapping; no existing memory is touched.
+        let map = unsafe {
+            libc::mmap(
+                std::ptr::null_mut(),
+                map_len,
+                libc::PROT_READ | libc::PROT_WRITE,
+                libc::MAP_PRIVATE | libc::MAP_ANONYMOUS,
+                -1,
+                0,
+            )
+        };
+        if map == libc::MAP_FAILED {
+            std::alloc::handle_alloc_error(
+                std::alloc::Layout::from_size_align(len, 1)
+                    .unwrap_or(std::alloc::Layout::new::<u8>()),
+            );
+        }
+        let offset = (map as usize).next_multiple_of(HUGE_PAGE) - map as usize;
+        // SAFETY: `offset < HUGE_PAGE` and `offset + len <= map_len`: inside the mapping.
+        let start = unsafe { map.cast::<u8>().add(offset) };
+        // SAFETY: advice on memory of this mapping only; a refusal (huge pages off) changes
+        // nothing but the page size, so its result is ignored.
+        unsafe {
+            libc::madvise(start.cast(), len.next_multiple_of(HUGE_PAGE), libc::MADV_HUGEPAGE);
+        }
+        Pixels { map, map_len, start, len }
+    }
+
+    fn len(&self) -> usize {
+        self.len
+    }
+
+    fn as_mut_slice(&mut self) -> &mut [u8] {
+        if self.len == 0 {
+            return &mut [];
+        }
+        // SAFETY: `start..start + len` lies inside the mapping, which lives as long as
+        // `self`, is readable and writable, and is reached only through `&mut self`.
+        unsafe { std::slice::from_raw_parts_mut(self.start, self.len) }
+    }
+}
+
+#[cfg(target_os = "linux")]
+impl Drop for Pixels {
+    fn drop(&mut self) {
+        if self.map_len > 0 {
+            // SAFETY: the mapping made in `new`, unmapped once; no slice of it outlives
+            // `self`.
+            unsafe {
+                libc::munmap(self.map, self.map_len);
+            }
+        }
+    }
+}
+
+/// Plain heap memory where huge pages are not asked for.
+#[cfg(not(target_os = "linux"))]
+struct Pixels(Vec<u8>);
+
+#[cfg(not(target_os = "linux"))]
+impl Pixels {
+    fn new(len: usize) -> Pixels {
+        Pixels(vec![0; len])
+    }
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+    fn as_mut_slice(&mut self) -> &mut [u8] {
+        &mut self.0
+    }
+}
+
+/// An image of `size` pixels, white, drawn on by `paint` in `canvas`, written to `path` as
+/// 8-bit RGB PNG with fast compression and one filter for every row.
+fn png<F>(
+    canvas: &mut Canvas,
+    path: &Path,
+    size: (u32, u32),
+    paint: F,
+) -> Result<(), Box<dyn std::error::Error>>
 where
     F: FnOnce(
         DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
@@ -220,9 +352,9 @@ where
     register_font()?;
     // White from the start (the figures' background): filling it again would cost as much
     // as drawing everything else.
-    let mut pixels = vec![0xffu8; size.0 as usize * size.1 as usize * 3];
+    let pixels = canvas.white(size.0 as usize * size.1 as usize * 3);
     {
-        let root = BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area();
+        let root = BitMapBackend::with_buffer(pixels, size).into_drawing_area();
         paint(root.clone())?;
         root.present()?;
     }
@@ -236,7 +368,7 @@ where
     encoder.set_filter(::png::FilterType::Sub);
     encoder.set_adaptive_filter(::png::AdaptiveFilterType::NonAdaptive);
     let mut writer = encoder.write_header()?;
-    writer.write_image_data(&pixels)?;
+    writer.write_image_data(pixels)?;
     writer.finish()?;
     Ok(())
 }
@@ -249,6 +381,16 @@ fn text(size: f64) -> TextStyle<'static> {
 /// Draw one figure of a run; panels whose columns are absent are skipped. Returns whether
 /// anything was drawn.
 pub fn draw(run: &RunResult, fig: &Figure, dir: &Path) -> Result<bool, Box<dyn std::error::Error>> {
+    draw_on(&mut Canvas::new(), run, fig, dir)
+}
+
+/// [`draw`], with the pixels in `canvas` (reused by the figures a thread draws in turn).
+pub fn draw_on(
+    canvas: &mut Canvas,
+    run: &RunResult,
+    fig: &Figure,
+    dir: &Path,
+) -> Result<bool, Box<dyn std::error::Error>> {
     let t = run.time();
     let panels: Vec<Panel<'_>> = fig
         .panels
@@ -275,7 +417,7 @@ pub fn draw(run: &RunResult, fig: &Figure, dir: &Path) -> Result<bool, Box<dyn s
         return Ok(false);
     }
     let size = (1000, 260 * panels.len() as u32 + 40);
-    png(&dir.join(&fig.file), size, |root| draw_panels(root, run, fig, &t, &panels))?;
+    png(canvas, &dir.join(&fig.file), size, |root| draw_panels(root, run, fig, &t, &panels))?;
     Ok(true)
 }
 
@@ -386,7 +528,7 @@ pub fn histogram(
     run: &str,
     path: &Path,
 ) -> Result<(), Box<dyn std::error::Error>> {
-    png(path, (1000, 420), |root| draw_histogram(root, bins, stats, run))
+    png(&mut Canvas::new(), path, (1000, 420), |root| draw_histogram(root, bins, stats, run))
 }
 
 /// The histogram of [`histogram`] on `root`.
