@@ -155,8 +155,17 @@ impl Fmu {
     /// Instances are made with `loggingOn = true` and only the status log categories on
     /// (see [`crate::fmu_log`]).
     pub fn load(path: &Path) -> Result<Fmu, SlaveError> {
+        Fmu::load_cached(path, None)
+    }
+
+    /// [`Fmu::load`], with the binary taken from (or stored in) `cache` if given
+    /// ([`crate::binary_cache`]).
+    pub fn load_cached(
+        path: &Path,
+        cache: Option<&crate::binary_cache::BinaryCache>,
+    ) -> Result<Fmu, SlaveError> {
         let fail = |message: String| SlaveError::Load { path: path.display().to_string(), message };
-        let loaded = crate::loaded::load(path, Version::Fmi2)?;
+        let loaded = crate::loaded::load(path, Version::Fmi2, cache)?;
         let api = Api::load(&loaded.library).map_err(fail)?;
         let guid = CString::new(loaded.md.token.as_str()).map_err(|e| fail(e.to_string()))?;
         let resource_uri =
@@ -176,6 +185,11 @@ impl Fmu {
     pub fn with_logging(mut self, on: bool) -> Fmu {
         self.logging = if on { Logging::All } else { Logging::Off };
         self
+    }
+
+    /// Where its binary came from (the binary cache or the unpack folder).
+    pub fn cached(&self) -> &crate::fmu_archive::Cached {
+        &self.loaded.unpacked.cached
     }
 
     /// What the master read of the FMU's modelDescription.xml.

@@ -28,6 +28,8 @@ use std::fs::File;
 use std::io::{Read, Write};
 use std::path::{Component, Path, PathBuf};
 
+use crate::binary_cache::{BinaryCache, EntryError, Found};
+
 /// Largest `modelDescription.xml` read (bytes).
 pub const MAX_DESCRIPTION_BYTES: u64 = 16 << 20;
 /// Largest single entry unpacked (the binary, or one resource file), in bytes.
@@ -185,11 +187,13 @@ impl Archive {
     }
 
     /// Unpacks this platform's binary of `model_identifier` (a C identifier, checked by the
-    /// modelDescription reader) and `resources/` into a new [`UnpackDir`].
+    /// modelDescription reader) and `resources/` into a new [`UnpackDir`]; with a `cache`,
+    /// the binary is taken from it, or inflated into it, instead ([`BinaryCache::binary`]).
     pub fn unpack(
         &mut self,
         version: Version,
         model_identifier: &str,
+        cache: Option<&BinaryCache>,
     ) -> Result<Unpacked, ArchiveError> {
         let (folder, ext) = platform(version).ok_or(ArchiveError::NoPlatform {
             os: std::env::consts::OS,
@@ -216,9 +220,28 @@ impl Archive {
         let root = dir.path().to_path_buf();
         std::fs::create_dir(root.join("resources")).map_err(io("cannot create resources/"))?;
         let mut total = 0u64;
-        let binary = self.extract(binary_index, &root, &mut total)?;
+        let (from_cache, cached) = match cache {
+            Some(cache) => match self.cached(binary_index, &binary_name, ext, cache)? {
+                Ok(Some((path, found))) => (Some(path), Cached::from(found)),
+                Ok(None) => (None, Cached::Off),
+                Err(e) => (None, Cached::Failed(e.to_string())),
+            },
+            None => (None, Cached::Off),
+        };
+        let binary = match from_cache {
+            Some(path) => {
+                total += self.zip.by_index_raw(binary_index).map_err(zip_error)?.size();
+                path
+            }
+            None => self.extract(binary_index, &root, &mut total)?,
+        };
         for i in resources {
             self.extract(i, &root, &mut total)?;
+        }
+        if cached.from_cache() {
+            // Checked by the cache: a private regular file whose content is what the entry
+            // inflates to.
+            return Ok(Unpacked { resources: root.join("resources"), binary, dir, cached });
         }
         // The binary was written by `extract` as a new regular file: check it once more where
         // it is loaded from, without following links.
@@ -230,7 +253,33 @@ impl Archive {
         if !meta.file_type().is_file() || !canonical.starts_with(&canonical_root) {
             return Err(ArchiveError::Outside(shown));
         }
-        Ok(Unpacked { resources: root.join("resources"), binary, dir })
+        Ok(Unpacked { resources: root.join("resources"), binary, dir, cached })
+    }
+
+    /// The binary entry `index` (`name`) from `cache`, after the checks [`Archive::extract`]
+    /// makes of the entry itself (the outer error: refused); the inner error or `None` (it
+    /// inflates beyond the limit) leaves it to be unpacked as without a cache.
+    #[allow(clippy::type_complexity)]
+    fn cached(
+        &mut self,
+        index: usize,
+        name: &str,
+        ext: &str,
+        cache: &BinaryCache,
+    ) -> Result<Result<Option<(PathBuf, Found)>, EntryError>, ArchiveError> {
+        {
+            let entry = self.zip.by_index_raw(index).map_err(zip_error)?;
+            if entry.is_symlink() {
+                return Err(ArchiveError::Symlink(name.into()));
+            }
+            if entry.is_dir() {
+                return Err(ArchiveError::NotAFile(name.into()));
+            }
+            if entry.size() > MAX_ENTRY_BYTES {
+                return Err(ArchiveError::TooLarge { entry: name.into(), limit: MAX_ENTRY_BYTES });
+            }
+        }
+        Ok(cache.binary(&mut self.zip, index, ext, MAX_ENTRY_BYTES))
     }
 
     /// Streams entry `index` to its file under `root` (its name was checked safe at open);
@@ -284,12 +333,43 @@ impl Archive {
 
 /// What [`Archive::unpack`] wrote.
 pub struct Unpacked {
-    /// The binary, a regular file inside [`Unpacked::dir`].
+    /// The binary: a regular file inside [`Unpacked::dir`], or in the binary cache.
     pub binary: PathBuf,
     /// The `resources/` folder (empty when the archive has none).
     pub resources: PathBuf,
     /// The unpack folder, removed when dropped.
     pub dir: UnpackDir,
+    /// Whether the binary came from the binary cache.
+    pub cached: Cached,
+}
+
+/// Where the loaded binary came from.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Cached {
+    /// Unpacked into the unpack folder (no cache, or an entry beyond the unpack limits).
+    Off,
+    /// From the binary cache, its content checked.
+    Hit,
+    /// Inflated into the binary cache now.
+    Stored,
+    /// Unpacked into the unpack folder because the cache failed (why).
+    Failed(String),
+}
+
+impl Cached {
+    /// Whether the binary is the cache's.
+    pub fn from_cache(&self) -> bool {
+        matches!(self, Cached::Hit | Cached::Stored)
+    }
+}
+
+impl From<Found> for Cached {
+    fn from(found: Found) -> Cached {
+        match found {
+            Found::Cached => Cached::Hit,
+            Found::Stored => Cached::Stored,
+        }
+    }
 }
 
 /// The prefix of unpack folder names.

@@ -9,6 +9,7 @@
 //! folder that is swapped in whole ([`output`]).
 
 pub mod axis;
+pub mod binary_cache;
 pub mod declared;
 pub mod fmi2;
 pub mod fmi3;

@@ -13,6 +13,7 @@
 
 use std::path::Path;
 
+use crate::binary_cache::BinaryCache;
 use crate::fmu_archive::{Archive, Unpacked, Version};
 use crate::model_description::{self, ModelDescription};
 use crate::participant::SlaveError;
@@ -26,8 +27,12 @@ pub struct Loaded {
 }
 
 /// Opens `path`, reads and checks its modelDescription for FMI `version`, unpacks what a run
-/// needs and loads the binary.
-pub fn load(path: &Path, version: Version) -> Result<Loaded, SlaveError> {
+/// needs (the binary from `cache` if given, [`crate::binary_cache`]) and loads the binary.
+pub fn load(
+    path: &Path,
+    version: Version,
+    cache: Option<&BinaryCache>,
+) -> Result<Loaded, SlaveError> {
     let fail = |message: String| SlaveError::Load { path: path.display().to_string(), message };
     let mut archive = Archive::open(path).map_err(|e| fail(e.to_string()))?;
     let xml = archive.model_description().map_err(|e| fail(e.to_string()))?;
@@ -43,10 +48,10 @@ pub fn load(path: &Path, version: Version) -> Result<Loaded, SlaveError> {
         )));
     }
     let unpacked =
-        archive.unpack(version, &md.model_identifier).map_err(|e| fail(e.to_string()))?;
+        archive.unpack(version, &md.model_identifier, cache).map_err(|e| fail(e.to_string()))?;
     // SAFETY: loading a library runs its initialisers: this is the FMU's binary, unpacked by
-    // this master as a regular file inside its own folder (checked by `unpack`), which the
-    // user asked to run.
+    // this master as a regular file inside its own folder (checked by `unpack`) or taken from
+    // the user's binary cache after its content was checked, which the user asked to run.
     let library = unsafe { libloading::Library::new(&unpacked.binary) }
         .map_err(|e| fail(format!("cannot load its binary: {e}")))?;
     Ok(Loaded { md, library, unpacked })

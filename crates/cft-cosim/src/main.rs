@@ -13,7 +13,9 @@ use std::process::ExitCode;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
+use cft_cosim::binary_cache::{BinaryCache, CacheError};
 use cft_cosim::declared::Declared;
+use cft_cosim::fmu_archive::Cached;
 use cft_cosim::model_description::ModelDescription;
 use cft_cosim::output::{OutputDir, OutputError};
 use cft_cosim::overrides::{self, Override};
@@ -215,20 +217,25 @@ fn load_scenario(path: &Path, common: &Common) -> Result<Scenario, Failure> {
 trait Load: Component + Sized + Sync {
     /// Where this version's FMUs are, in the `--fmus` folder.
     fn folder(fmus: &Path) -> PathBuf;
-    fn load(path: &Path) -> Result<Self, SlaveError>;
+    fn load(path: &Path, cache: Option<&BinaryCache>) -> Result<Self, SlaveError>;
     /// The modelDescription.xml read when the FMU was loaded.
     fn model_description(&self) -> &ModelDescription;
+    /// Where its binary came from.
+    fn cached(&self) -> &Cached;
 }
 
 impl Load for cft_cosim::fmi2::Fmu {
     fn folder(fmus: &Path) -> PathBuf {
         fmus.to_path_buf()
     }
-    fn load(path: &Path) -> Result<Self, SlaveError> {
-        cft_cosim::fmi2::Fmu::load(path)
+    fn load(path: &Path, cache: Option<&BinaryCache>) -> Result<Self, SlaveError> {
+        cft_cosim::fmi2::Fmu::load_cached(path, cache)
     }
     fn model_description(&self) -> &ModelDescription {
         cft_cosim::fmi2::Fmu::model_description(self)
+    }
+    fn cached(&self) -> &Cached {
+        cft_cosim::fmi2::Fmu::cached(self)
     }
 }
 
@@ -236,20 +243,47 @@ impl Load for cft_cosim::fmi3::Fmu {
     fn folder(fmus: &Path) -> PathBuf {
         fmus.join("fmi3")
     }
-    fn load(path: &Path) -> Result<Self, SlaveError> {
-        cft_cosim::fmi3::Fmu::load(path)
+    fn load(path: &Path, cache: Option<&BinaryCache>) -> Result<Self, SlaveError> {
+        cft_cosim::fmi3::Fmu::load_cached(path, cache)
     }
     fn model_description(&self) -> &ModelDescription {
         cft_cosim::fmi3::Fmu::model_description(self)
     }
+    fn cached(&self) -> &Cached {
+        cft_cosim::fmi3::Fmu::cached(self)
+    }
 }
 
-/// Loads both FMUs of the FMI version `F` from the `--fmus` folder `dir`.
-fn load_fmus<F: Load>(dir: &Path) -> Result<(F, F), String> {
+/// Loads both FMUs of the FMI version `F` from the `--fmus` folder `dir`, their binaries
+/// through the user's binary cache ([`cft_cosim::binary_cache`]); unless `quiet`, says once
+/// why the cache is not used, if it is not (switched off: nothing), and for which FMU it
+/// failed.
+fn load_fmus<F: Load>(dir: &Path, quiet: bool) -> Result<(F, F), String> {
+    let cache = match BinaryCache::open() {
+        Ok(c) => Some(c),
+        Err(CacheError::Off) => None,
+        Err(e) => {
+            if !quiet {
+                errln!("cft-cosim: not using the binary cache ({e}): unpacking the binaries");
+            }
+            None
+        }
+    };
     let dir = F::folder(dir);
-    let plant = F::load(&dir.join("cft_plant.fmu")).map_err(|e| e.to_string())?;
-    let controller = F::load(&dir.join("cft_controller.fmu")).map_err(|e| e.to_string())?;
-    Ok((plant, controller))
+    let load = |name: &str| -> Result<F, String> {
+        let path = dir.join(name);
+        let fmu = F::load(&path, cache.as_ref()).map_err(|e| e.to_string())?;
+        if let Cached::Failed(why) = fmu.cached()
+            && !quiet
+        {
+            errln!(
+                "cft-cosim: the binary cache failed for {} ({why}): unpacked its binary instead",
+                path.display()
+            );
+        }
+        Ok(fmu)
+    };
+    Ok((load("cft_plant.fmu")?, load("cft_controller.fmu")?))
 }
 
 // ---- the scenario's rules (`check`, and `run` before it starts)
@@ -284,7 +318,7 @@ fn check_runs<F: Load>(
 fn check<F: Load>(path: &Path, common: &Common) -> Result<(), Failure> {
     let s = load_scenario(path, common)?;
     let runs = s.runs();
-    let (plant, controller) = load_fmus::<F>(&common.fmus).map_err(Failure::Usage)?;
+    let (plant, controller) = load_fmus::<F>(&common.fmus, false).map_err(Failure::Usage)?;
     check_runs(&s, &runs, &plant, &controller)?;
     outln!(
         "{}: ok — {} run(s), {} robots ({}), {} steps of {} s, {} window(s); start values match {}",
@@ -406,7 +440,8 @@ fn run<F: Load>(args: RunArgs) -> Result<(), Failure> {
         loaded.push((scenario, runs));
     }
     // Each FMU archive is opened and unpacked once per process; every run shares it.
-    let (plant, controller) = load_fmus::<F>(&args.common.fmus).map_err(Failure::Usage)?;
+    let (plant, controller) =
+        load_fmus::<F>(&args.common.fmus, args.quiet).map_err(Failure::Usage)?;
     for (scenario, runs) in &loaded {
         check_runs(scenario, runs, &plant, &controller)?;
     }
@@ -636,15 +671,11 @@ fn draw(r: &RunResult, dir: &Path) -> Result<(), String> {
         worker(); // this thread draws too
     });
     let drawn = drawn.into_inner().unwrap_or_else(|p| p.into_inner());
-    drawn
-        .into_iter()
-        .zip(&figures)
-        .map(|(d, fig)| {
-            d.unwrap_or_else(|| {
-                Err(format!("cannot draw {}: not drawn", dir.join(&fig.file).display()))
-            })
+    drawn.into_iter().zip(&figures).try_for_each(|(d, fig)| {
+        d.unwrap_or_else(|| {
+            Err(format!("cannot draw {}: not drawn", dir.join(&fig.file).display()))
         })
-        .collect()
+    })
 }
 
 /// What the runs of one scenario gave, before it is written.

@@ -50,7 +50,37 @@ impl Scratch {
         let mut c = Command::new(env!("CARGO_BIN_EXE_cft-cosim"));
         c.arg("run").arg(scenario).args(extra).arg("--fmus").arg(fmu_dir());
         c.arg("--out").arg(self.out()).arg("--quiet").env("TMPDIR", self.tmp());
+        c.env("XDG_CACHE_HOME", self.cache()).env_remove("CFT_COSIM_CACHE");
         c
+    }
+
+    /// The scratch binary cache's home (`XDG_CACHE_HOME`).
+    fn cache(&self) -> PathBuf {
+        self.dir.join("cache")
+    }
+
+    /// Every file of the run folder `out/<name>/<name>`, sorted by name, with its bytes.
+    fn run_files(&self, name: &str) -> Vec<(String, Vec<u8>)> {
+        let dir = self.out().join(name).join(name);
+        let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(&dir)
+            .unwrap()
+            .flatten()
+            .map(|e| {
+                (e.file_name().to_string_lossy().into_owned(), std::fs::read(e.path()).unwrap())
+            })
+            .collect();
+        files.sort();
+        files
+    }
+
+    /// The names in the binary cache's folder, sorted.
+    fn cached(&self) -> Vec<String> {
+        let dir = self.cache().join("cft-cosim/binaries");
+        let Ok(entries) = std::fs::read_dir(dir) else { return vec![] };
+        let mut names: Vec<String> =
+            entries.map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        names.sort();
+        names
     }
 
     fn run(&self, scenario: &Path) -> Output {
@@ -299,4 +329,66 @@ fn a_closed_standard_error_ends_no_run_with_a_panic() {
         let out = run.stdout(Stdio::null()).stderr(writer).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "FMI {version}: {:?}", out.status);
     }
+}
+
+#[test]
+fn a_run_with_and_without_the_binary_cache_writes_identical_results() {
+    let s = Scratch::new("cache");
+    let path = s.scenario("cached", "0.05", "");
+    let run = |cache: bool| {
+        let mut c = s.command(&path, &[]);
+        if !cache {
+            c.env("CFT_COSIM_CACHE", "off");
+        }
+        assert_exit(&c.output().unwrap(), 0);
+        s.run_files("cached")
+    };
+    let without = run(false);
+    assert_eq!(s.cached(), Vec::<String>::new(), "switched off, the cache is not even created");
+    let stored = run(true);
+    let names = s.cached();
+    assert_eq!(names.iter().filter(|n| n.ends_with(".so")).count(), 2, "{names:?}");
+    assert_eq!(names.iter().filter(|n| n.ends_with(".entry")).count(), 2, "{names:?}");
+    let binary = s
+        .cache()
+        .join("cft-cosim/binaries")
+        .join(names.iter().find(|n| n.ends_with(".so")).unwrap());
+    let modified = std::fs::metadata(&binary).unwrap().modified().unwrap();
+    let hit = run(true);
+    assert_eq!(s.cached(), names, "a second run stores nothing new");
+    assert_eq!(std::fs::metadata(&binary).unwrap().modified().unwrap(), modified);
+    assert!(without.len() > 5 && without.iter().any(|(n, _)| n == "signals.csv"));
+    for (a, b) in [(&without, &stored), (&without, &hit)] {
+        assert_eq!(a.len(), b.len());
+        for ((na, ba), (nb, bb)) in a.iter().zip(b) {
+            assert_eq!(na, nb);
+            assert!(ba == bb, "{na} differs with the cache");
+        }
+    }
+    assert!(std::fs::read_dir(s.tmp()).unwrap().next().is_none(), "no FMU left unpacked");
+}
+
+#[cfg(unix)]
+#[test]
+fn a_cache_folder_writable_by_others_is_not_used_and_the_run_says_so() {
+    use std::os::unix::fs::PermissionsExt;
+    let s = Scratch::new("cache-open");
+    let path = s.scenario("open", "0.01", "");
+    assert_exit(&s.run(&path), 0);
+    let dir = s.cache().join("cft-cosim/binaries");
+    let before = s.cached();
+    // A planted file that would be a hit if the folder were trusted.
+    std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o777)).unwrap();
+    let mut c = Command::new(env!("CARGO_BIN_EXE_cft-cosim"));
+    c.arg("run").arg(&path).arg("--fmus").arg(fmu_dir()).arg("--out").arg(s.out());
+    c.env("TMPDIR", s.tmp()).env("XDG_CACHE_HOME", s.cache()).env_remove("CFT_COSIM_CACHE");
+    let out = c.output().unwrap();
+    assert_exit(&out, 0);
+    let err = text(&out.stderr);
+    assert_eq!(err.matches("not using the binary cache").count(), 1, "{err}");
+    assert!(err.contains("writable by its group or others"), "{err}");
+    assert_eq!(s.cached(), before, "nothing is written into it");
+    // Quiet, it says nothing.
+    assert_exit(&s.run(&path), 0);
+    std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700)).unwrap();
 }
