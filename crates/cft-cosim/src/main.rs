@@ -10,8 +10,8 @@ use std::io::Write;
 use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Condvar, Mutex, OnceLock};
 
 use cft_cosim::binary_cache::{BinaryCache, CacheError};
 use cft_cosim::declared::Declared;
@@ -21,7 +21,7 @@ use cft_cosim::output::{OutputDir, OutputError};
 use cft_cosim::overrides::{self, Override};
 use cft_cosim::realtime::{self, Pacer};
 use cft_cosim::report::{self, Reading};
-use cft_cosim::run::{Options, RunError};
+use cft_cosim::run::{self, Options, RunError, StartedRun};
 use cft_cosim::scenario::{Setup, escaped};
 use cft_cosim::timing::{FmuClock, Timed, Timing};
 use cft_cosim::{Component, RunResult, Scenario, SlaveError, index_table, interrupt, page, plot};
@@ -288,6 +288,29 @@ fn load_fmus<F: Load>(dir: &Path, quiet: bool) -> Result<(F, F), String> {
 
 // ---- the scenario's rules (`check`, and `run` before it starts)
 
+/// The start values of `runs` that the FMUs' declarations refuse (nothing instantiated).
+fn start_value_problems<F: Load>(
+    runs: &[(String, Setup)],
+    plant: &F,
+    controller: &F,
+) -> Vec<String> {
+    let plant_declared = Declared::new(plant.model_description());
+    let controller_declared = Declared::new(controller.model_description());
+    runs.iter()
+        .flat_map(|(name, setup)| {
+            cft_cosim::run::check_start_values(name, setup, &plant_declared, &controller_declared)
+        })
+        .collect()
+}
+
+/// The one message of a scenario's refusal.
+fn refusal_of(problems: Vec<String>) -> Failure {
+    Failure::Usage(format!(
+        "the scenario's start values do not fit the FMUs:\n  {}",
+        problems.join("\n  ")
+    ))
+}
+
 /// The rules of [`cft_cosim::run::check_runs`] for `runs` with the loaded FMUs (judged on
 /// the descriptions they were loaded with): the one check `check` and `run` make, with one
 /// message for every refusal.
@@ -305,12 +328,7 @@ fn check_runs<F: Load>(
         (plant, &plant_declared),
         (controller, &controller_declared),
     )
-    .map_err(|refused| {
-        Failure::Usage(format!(
-            "the scenario's start values do not fit the FMUs:\n  {}",
-            refused.problems.join("\n  ")
-        ))
-    })
+    .map_err(|refused| refusal_of(refused.problems))
 }
 
 // ---- end of the scenario's rules
@@ -389,10 +407,9 @@ enum Outcome {
     Interrupted(RunResult),
 }
 
-/// One scenario of a `run`: its runs and its output folder.
+/// One scenario of a `run`, with its output folder.
 struct Plan {
     scenario: Scenario,
-    runs: Vec<(String, Setup)>,
     output: OutputDir,
 }
 
@@ -442,27 +459,30 @@ fn run<F: Load>(args: RunArgs) -> Result<(), Failure> {
     // Each FMU archive is opened and unpacked once per process; every run shares it.
     let (plant, controller) =
         load_fmus::<F>(&args.common.fmus, args.quiet).map_err(Failure::Usage)?;
-    for (scenario, runs) in &loaded {
-        check_runs(scenario, runs, &plant, &controller)?;
-    }
     let quiet = args.quiet;
-    let mut plans = vec![];
-    for (scenario, runs) in loaded {
-        let output = OutputDir::open(&args.out, &scenario.name, interrupt::flag(), |lock| {
-            errln!(
-                "cft-cosim: another cft-cosim is writing {}; waiting for it (lock {})",
-                args.out.join(&scenario.name).display(),
-                lock.display()
-            )
-        })
-        .map_err(|e| match e {
-            OutputError::NotOurs { .. } => Failure::Usage(e.to_string()),
-            _ => Failure::Run(e.to_string()),
-        })?;
-        if !quiet {
-            outln!("scenario {}: {}", scenario.name, escaped(&scenario.description));
+    // Every run of every scenario, as (scenario, run) pairs.
+    let jobs_list: Vec<(usize, usize)> = loaded
+        .iter()
+        .enumerate()
+        .flat_map(|(p, (_, runs))| (0..runs.len()).map(move |r| (p, r)))
+        .collect();
+    let several = loaded.len() > 1;
+    // (The runs share the loaded FMUs and are CPU-bound: more jobs than CPUs gain nothing.)
+    let cpus = std::thread::available_parallelism().map_or(1, NonZeroUsize::get);
+    let jobs = args.jobs.map_or(cpus, NonZeroUsize::get).min(jobs_list.len()).max(1);
+    // The scenario's rules, as `check` applies them: the start values against the FMUs'
+    // declarations, then every run started (and the FMUs judge the rest). So that the first
+    // run of each worker is not started twice, the workers start the runs, each keeps its
+    // first one started and runs it once the output folders are open. (With --timing the
+    // runs are started by timed participants, and a scenario whose start values are refused
+    // is refused exactly as `check` refuses it: both are checked here, as `check` does.)
+    let values_fit =
+        loaded.iter().all(|(_, runs)| start_value_problems(runs, &plant, &controller).is_empty());
+    let keep = values_fit && !args.timing;
+    if !keep {
+        for (scenario, runs) in &loaded {
+            check_runs(scenario, runs, &plant, &controller)?;
         }
-        plans.push(Plan { scenario, runs, output });
     }
     let bars = MultiProgress::with_draw_target(if quiet {
         ProgressDrawTarget::hidden()
@@ -472,65 +492,184 @@ fn run<F: Load>(args: RunArgs) -> Result<(), Failure> {
     let style =
         ProgressStyle::with_template("{msg:>16} [{bar:40}] {percent:>3}% sim {prefix} eta {eta}")
             .map_err(|e| Failure::Run(e.to_string()))?;
-    // Every run of every scenario, as (scenario, run) pairs.
-    let jobs_list: Vec<(usize, usize)> = plans
-        .iter()
-        .enumerate()
-        .flat_map(|(p, plan)| (0..plan.runs.len()).map(move |r| (p, r)))
-        .collect();
-    let several = plans.len() > 1;
-    // (The runs share the loaded FMUs and are CPU-bound: more jobs than CPUs gain nothing.)
-    let cpus = std::thread::available_parallelism().map_or(1, NonZeroUsize::get);
-    let jobs = args.jobs.map_or(cpus, NonZeroUsize::get).min(jobs_list.len()).max(1);
     let next = AtomicUsize::new(0);
+    // Per run: why it cannot start (a refusal), once a worker started it.
+    let refusals: Mutex<(usize, Vec<Option<String>>)> =
+        Mutex::new((0, jobs_list.iter().map(|_| None).collect()));
+    let started_all = Condvar::new();
+    let kept: Vec<AtomicBool> = jobs_list.iter().map(|_| AtomicBool::new(false)).collect();
+    // Whether the runs go ahead (set once, when the output folders are open, or not).
+    let go: Mutex<Option<bool>> = Mutex::new(None);
+    let decided = Condvar::new();
+    let outputs: OnceLock<Vec<OutputDir>> = OnceLock::new();
     type Slot = Option<(Outcome, Option<String>)>;
     let outcomes: Mutex<Vec<Slot>> = Mutex::new((0..jobs_list.len()).map(|_| None).collect());
     // Each worker takes runs until none is left; all share the loaded FMUs.
     let (plant, controller) = (&plant, &controller);
-    std::thread::scope(|scope| {
-        for _ in 0..jobs {
-            scope.spawn(|| {
-                loop {
-                    let k = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(&(p, r)) = jobs_list.get(k) else { break };
-                    let plan = &plans[p];
-                    let (name, setup) = &plan.runs[r];
-                    let outcome = if interrupt::requested() {
-                        (
-                            Outcome::Failed {
-                                message: format!("{name}: not run (interrupted before it started)"),
-                                partial: None,
-                            },
-                            None,
-                        )
-                    } else {
-                        let label = if several {
-                            format!("{}/{name}", plan.scenario.name)
-                        } else {
-                            name.clone()
-                        };
-                        let bar = bars.add(
-                            ProgressBar::new(1000).with_message(label).with_style(style.clone()),
-                        );
-                        let o = one_run(
-                            &plan.scenario,
-                            name,
-                            setup,
-                            plant,
-                            controller,
-                            &plan.output,
-                            &bar,
-                            pacing,
-                            args.timing,
-                        );
-                        bar.finish_and_clear();
-                        o
-                    };
-                    outcomes.lock().unwrap_or_else(|p| p.into_inner())[k] = Some(outcome);
-                }
-            });
+    let run_one = |k: usize, started: Option<_>, outputs: &[OutputDir]| {
+        let (p, r) = jobs_list[k];
+        let (scenario, runs) = &loaded[p];
+        let (name, setup) = &runs[r];
+        let outcome = if interrupt::requested() {
+            if let Some(s) = started {
+                let _ = StartedRun::<F, F>::terminate(s);
+            }
+            (
+                Outcome::Failed {
+                    message: format!("{name}: not run (interrupted before it started)"),
+                    partial: None,
+                },
+                None,
+            )
+        } else {
+            let label = if several { format!("{}/{name}", scenario.name) } else { name.clone() };
+            let bar =
+                bars.add(ProgressBar::new(1000).with_message(label).with_style(style.clone()));
+            let o = one_run(
+                scenario,
+                name,
+                setup,
+                (plant, controller, started),
+                &outputs[p],
+                &bar,
+                pacing,
+                args.timing,
+            );
+            bar.finish_and_clear();
+            o
+        };
+        outcomes.lock().unwrap_or_else(|p| p.into_inner())[k] = Some(outcome);
+    };
+    // Worker `w` starts runs w, w + jobs, w + 2 jobs, … and keeps run w started.
+    let worker = |w: usize| {
+        let mut mine: Option<(usize, StartedRun<'_, F, F>)> = None;
+        if keep {
+            for k in (w..jobs_list.len()).step_by(jobs) {
+                let (p, r) = jobs_list[k];
+                let (scenario, runs) = &loaded[p];
+                let (name, setup) = &runs[r];
+                // (A panic while starting is a refusal here, not a wait without end below.)
+                let started = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    run::start_run(scenario, name, setup, plant, controller, None)
+                }));
+                let refusal = match started.unwrap_or_else(|_| {
+                    Err(RunError::Setup { what: format!("{name}: the start panicked") })
+                }) {
+                    Ok(started) if mine.is_none() => {
+                        kept[k].store(true, Ordering::Relaxed);
+                        mine = Some((k, started));
+                        None
+                    }
+                    Ok(started) => started.terminate().err().map(|e| run::start_refusal(name, &e)),
+                    Err(e) => Some(run::start_refusal(name, &e)),
+                };
+                let mut r = refusals.lock().unwrap_or_else(|p| p.into_inner());
+                r.0 += 1;
+                r.1[k] = refusal;
+                started_all.notify_all();
+            }
         }
+        let mut decision = go.lock().unwrap_or_else(|p| p.into_inner());
+        while decision.is_none() {
+            decision = decided.wait(decision).unwrap_or_else(|p| p.into_inner());
+        }
+        let (ahead, outputs) = (*decision == Some(true), outputs.get());
+        drop(decision);
+        let Some(outputs) = outputs.filter(|_| ahead) else {
+            if let Some((_, s)) = mine {
+                let _ = s.terminate();
+            }
+            return;
+        };
+        if let Some((k, started)) = mine {
+            run_one(k, Some(started), outputs);
+        }
+        loop {
+            let k = next.fetch_add(1, Ordering::Relaxed);
+            if k >= jobs_list.len() {
+                break;
+            }
+            if !kept[k].load(Ordering::Relaxed) {
+                run_one(k, None, outputs);
+            }
+        }
+    };
+    let refused = std::thread::scope(|scope| {
+        let worker = &worker;
+        for w in 0..jobs {
+            scope.spawn(move || worker(w));
+        }
+        let decide = |ahead: bool| {
+            *go.lock().unwrap_or_else(|p| p.into_inner()) = Some(ahead);
+            decided.notify_all();
+        };
+        // Should this thread panic before it decides, the workers are told not to go ahead
+        // (they would wait for ever, and the scope with them).
+        struct Undecided<'g>(&'g Mutex<Option<bool>>, &'g Condvar);
+        impl Drop for Undecided<'_> {
+            fn drop(&mut self) {
+                let mut go = self.0.lock().unwrap_or_else(|p| p.into_inner());
+                if go.is_none() {
+                    *go = Some(false);
+                    self.1.notify_all();
+                }
+            }
+        }
+        let _undecided = Undecided(&go, &decided);
+        if keep {
+            let mut r = refusals.lock().unwrap_or_else(|p| p.into_inner());
+            while r.0 < jobs_list.len() {
+                r = started_all.wait(r).unwrap_or_else(|p| p.into_inner());
+            }
+            // The first scenario with a run that cannot start is refused, as `check` does.
+            for p in 0..loaded.len() {
+                let problems: Vec<String> = jobs_list
+                    .iter()
+                    .zip(&r.1)
+                    .filter(|((q, _), _)| *q == p)
+                    .filter_map(|(_, refusal)| refusal.clone())
+                    .collect();
+                if !problems.is_empty() {
+                    decide(false);
+                    return Some(refusal_of(problems));
+                }
+            }
+        }
+        let mut opened = vec![];
+        for (scenario, _) in &loaded {
+            let output = OutputDir::open(&args.out, &scenario.name, interrupt::flag(), |lock| {
+                errln!(
+                    "cft-cosim: another cft-cosim is writing {}; waiting for it (lock {})",
+                    args.out.join(&scenario.name).display(),
+                    lock.display()
+                )
+            });
+            match output {
+                Ok(o) => opened.push(o),
+                Err(e) => {
+                    decide(false);
+                    return Some(match e {
+                        OutputError::NotOurs { .. } => Failure::Usage(e.to_string()),
+                        _ => Failure::Run(e.to_string()),
+                    });
+                }
+            }
+            if !quiet {
+                outln!("scenario {}: {}", scenario.name, escaped(&scenario.description));
+            }
+        }
+        let _ = outputs.set(opened);
+        decide(true);
+        None
     });
+    if let Some(failure) = refused {
+        return Err(failure);
+    }
+    let plans: Vec<Plan> = loaded
+        .into_iter()
+        .zip(outputs.into_inner().unwrap_or_default())
+        .map(|((scenario, _), output)| Plan { scenario, output })
+        .collect();
     let mut outcomes: Vec<Slot> = outcomes.into_inner().unwrap_or_else(|p| p.into_inner());
     let mut summaries = vec![];
     for (p, plan) in plans.into_iter().enumerate() {
@@ -554,12 +693,11 @@ fn run<F: Load>(args: RunArgs) -> Result<(), Failure> {
 /// the lateness statistics, whose line is returned). Generic over the participants, so that
 /// FMUs of another FMI version run through the same code.
 #[allow(clippy::too_many_arguments)]
-fn one_run<P: Component, C: Component>(
+fn one_run<'a, P: Component, C: Component>(
     scenario: &Scenario,
     name: &str,
     setup: &Setup,
-    plant: &P,
-    controller: &C,
+    (plant, controller, started): (&'a P, &'a C, Option<StartedRun<'a, P, C>>),
     output: &OutputDir,
     bar: &ProgressBar,
     pacing: Option<Pacing>,
@@ -590,9 +728,11 @@ fn one_run<P: Component, C: Component>(
     let clock = FmuClock::new();
     let ran = if timing {
         let (p, c) = (Timed::new(plant, &clock), Timed::new(controller, &clock));
-        cft_cosim::run::run_with(scenario, name, setup, &p, &c, options)
+        run::run_with(scenario, name, setup, &p, &c, options)
+    } else if let Some(started) = started {
+        run::run_started(scenario, name, setup, plant, controller, started, options)
     } else {
-        cft_cosim::run::run_with(scenario, name, setup, plant, controller, options)
+        run::run_with(scenario, name, setup, plant, controller, options)
     };
     let timed = match (&ran, timing) {
         (Ok(r), true) => {

@@ -255,7 +255,7 @@ pub fn check_runs<P: Component, C: Component>(
     if problems.is_empty() {
         for (name, setup) in runs {
             if let Err(e) = preflight(scenario, name, setup, plant.0, controller.0) {
-                problems.push(format!("{}: {e}", shortened(name)));
+                problems.push(start_refusal(name, &e));
             }
         }
     }
@@ -508,6 +508,44 @@ fn start<'a, P: Component, C: Component>(
     Ok(Started { plants, controllers, vrs, neighbours, q })
 }
 
+/// A run started by [`start_run`]: its instances made, given their start values and
+/// initialized, ready for [`run_started`]. (Not `Send`: it runs on the thread that started
+/// it.)
+pub struct StartedRun<'a, P: Component + 'a, C: Component + 'a>(Started<'a, P, C>);
+
+impl<P: Component, C: Component> StartedRun<'_, P, C> {
+    /// Ends the run without a step, as [`preflight`] does.
+    pub fn terminate(self) -> Result<(), RunError> {
+        let mut started = self.0;
+        for p in &mut started.plants {
+            p.terminate()?;
+        }
+        for c in &mut started.controllers {
+            c.terminate()?;
+        }
+        Ok(())
+    }
+}
+
+/// Starts one run as [`run_with`] does (what [`preflight`] checks), to be run by
+/// [`run_started`] (so that a run checked by starting it is not started twice). `counter` is
+/// [`Options::plant_counter`] of the run.
+pub fn start_run<'a, P: Component, C: Component>(
+    scenario: &Scenario,
+    name: &str,
+    setup: &Setup,
+    plant: &'a P,
+    controller: &'a C,
+    counter: Option<&str>,
+) -> Result<StartedRun<'a, P, C>, RunError> {
+    start(scenario, name, setup, plant, controller, counter).map(StartedRun)
+}
+
+/// The refusal line of [`check_runs`] for a run that cannot be started.
+pub fn start_refusal(name: &str, e: &RunError) -> String {
+    format!("{}: {e}", shortened(name))
+}
+
 /// Run one setup of a scenario (see the module documentation).
 pub fn run_with<P: Component, C: Component>(
     scenario: &Scenario,
@@ -515,10 +553,24 @@ pub fn run_with<P: Component, C: Component>(
     setup: &Setup,
     plant: &P,
     controller: &C,
+    options: Options<'_>,
+) -> Result<RunResult, RunError> {
+    let started = start_run(scenario, name, setup, plant, controller, options.plant_counter)?;
+    run_started(scenario, name, setup, plant, controller, started, options)
+}
+
+/// [`run_with`] from a run [`start_run`] started with the same scenario, setup and FMUs
+/// (its plant counter is the one given to [`start_run`]).
+pub fn run_started<'a, P: Component, C: Component>(
+    scenario: &Scenario,
+    name: &str,
+    setup: &Setup,
+    plant: &'a P,
+    controller: &'a C,
+    started: StartedRun<'a, P, C>,
     mut options: Options<'_>,
 ) -> Result<RunResult, RunError> {
-    let Started { mut plants, mut controllers, vrs, neighbours, mut q } =
-        start(scenario, name, setup, plant, controller, options.plant_counter)?;
+    let Started { mut plants, mut controllers, vrs, neighbours, mut q } = started.0;
     let n = setup.robots.len();
     let h = scenario.step;
     let steps = (scenario.duration / h).round() as usize;

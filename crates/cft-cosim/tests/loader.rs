@@ -182,6 +182,8 @@ fn master(command: &str, v: V, fmus: &Path, dir: &Path, envs: &[(&str, &Path)]) 
         .args(["--fmi", v.flag(), "--fmus"])
         .arg(fmus)
         .env("TMPDIR", &tmp)
+        .env("XDG_CACHE_HOME", dir.join("cache"))
+        .env_remove("CFT_COSIM_CACHE")
         .env_remove("RUST_BACKTRACE");
     if command == "run" {
         // One run at a time, so that what a stub records comes in the order of its calls.
@@ -533,8 +535,9 @@ fn the_master_switches_on_exactly_the_status_log_categories() {
         let recorded = std::fs::read_to_string(&calls).unwrap_or_default();
         let per_instance =
             "loggingOn 1\n0\n1 logStatusWarning logStatusDiscard logStatusError logStatusFatal\n";
-        // Scenario (b): two plants in each of its two variants, each instantiated twice:
-        // by the rule check before the runs start (its preflight) and for the run.
-        assert_eq!(recorded, per_instance.repeat(8), "{v:?}");
+        // Scenario (b): two plants in each of its two variants, each instantiated by the
+        // rule check before the runs start (it starts every run); the first run of the one
+        // job (`--jobs 1`) is run as the check started it, the second is started again.
+        assert_eq!(recorded, per_instance.repeat(6), "{v:?}");
     }
 }
