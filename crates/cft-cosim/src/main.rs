@@ -256,12 +256,13 @@ impl Load for cft_cosim::fmi3::Fmu {
 
 /// Loads both FMUs of the FMI version `F` from the `--fmus` folder `dir`, their binaries
 /// through the user's binary cache ([`cft_cosim::binary_cache`]); unless `quiet`, says once
-/// why the cache is not used, if it is not (switched off: nothing), and for which FMU it
-/// failed.
+/// why the cache is not used, if it is not (switched off, or no cache on this platform:
+/// nothing), and for which FMU it failed.
 fn load_fmus<F: Load>(dir: &Path, quiet: bool) -> Result<(F, F), String> {
     let cache = match BinaryCache::open() {
         Ok(c) => Some(c),
-        Err(CacheError::Off) => None,
+        // (Switched off, or a platform without one: nothing to say.)
+        Err(CacheError::Off | CacheError::Unsupported) => None,
         Err(e) => {
             if !quiet {
                 errln!("cft-cosim: not using the binary cache ({e}): unpacking the binaries");
