@@ -214,7 +214,7 @@ fn load_scenario(path: &Path, common: &Common) -> Result<Scenario, Failure> {
 }
 
 /// An FMU of one FMI version, loaded from its .fmu file.
-trait Load: Component + Sized + Sync {
+trait Load: Component + Sized + Send + Sync {
     /// Where this version's FMUs are, in the `--fmus` folder.
     fn folder(fmus: &Path) -> PathBuf;
     fn load(path: &Path, cache: Option<&BinaryCache>) -> Result<Self, SlaveError>;
@@ -284,7 +284,17 @@ fn load_fmus<F: Load>(dir: &Path, quiet: bool) -> Result<(F, F), String> {
         }
         Ok(fmu)
     };
-    Ok((load("cft_plant.fmu")?, load("cft_controller.fmu")?))
+    // The two at once (each is mostly hashing or inflating its binary and reading its
+    // description); the plant's error first if both fail, as one after the other.
+    let (plant, controller) = std::thread::scope(|s| {
+        let controller = s.spawn(|| load("cft_controller.fmu"));
+        let plant = load("cft_plant.fmu");
+        let controller = controller
+            .join()
+            .unwrap_or_else(|_| Err("loading cft_controller.fmu panicked".to_string()));
+        (plant, controller)
+    });
+    Ok((plant?, controller?))
 }
 
 // ---- the scenario's rules (`check`, and `run` before it starts)
