@@ -495,6 +495,11 @@ pub const fn fmi3_vr_of_index(index: usize) -> u32 {
     index as u32 + 1
 }
 
+/// [`uuid_of_text`] of `text` in `version`'s wording ([`wording::render`]).
+pub(crate) fn uuid_of_rendered(text: &str, version: FmiVersion) -> String {
+    uuid_of_text(&wording::render(text, version))
+}
+
 /// A 128-bit FNV-1a hash of `text`, formatted as a braced UUID.
 fn uuid_of_text(text: &str) -> String {
     let mut h: u128 = 0x6c62272e07bb014262b821756295c58d;

@@ -4,6 +4,13 @@
 //! ([`model_description_xml3`], FMI 3.0 §2.4, arrays as array variables), the documentation page
 //! ([`documentation_html`]) and the .fmu packager ([`write_fmu`], FMI 2.0 §2.4).
 //!
+//! A table is Co-Simulation only; an optional [`ModelExchange`] declaration beside it (the
+//! continuous states and their derivatives, event indicators, exact dependencies, the Model
+//! Exchange flags; [`model_exchange`] says what it means in each version) makes the writers
+//! ([`model_description_xml_with_me`], [`model_description_xml3_with_me`]) declare Model
+//! Exchange beside Co-Simulation in one document. Without it the documents are exactly the
+//! Co-Simulation ones.
+//!
 //! The tables are declared once for both standards: a text that names an FMI call writes a
 //! placeholder that each writer renders in its standard's words ([`wording`]). [`text`] is
 //! the one formatter of numbers in messages (the runtimes re-export it).
@@ -14,6 +21,7 @@
 pub mod binding;
 pub mod html;
 pub mod interface;
+pub mod model_exchange;
 pub mod package;
 pub mod text;
 pub mod validate;
@@ -23,10 +31,14 @@ pub mod xml3;
 
 pub use html::{documentation_html, documentation_html_for};
 pub use interface::*;
+pub use model_exchange::{
+    Dependency, DependencyKind, Elements, MeCapabilities, ModelExchange, OutputDependencies,
+    StateDerivative, validate_model_exchange,
+};
 pub use package::{Binary, FmiVersion, PackageError, binary_entry, write_fmu, write_fmu_for};
 pub use validate::{DescriptionError, allowed_initials, validate};
-pub use xml::model_description_xml;
-pub use xml3::model_description_xml3;
+pub use xml::{model_description_xml, model_description_xml_with_me};
+pub use xml3::{model_description_xml3, model_description_xml3_with_me};
 
 #[cfg(test)]
 mod tests;

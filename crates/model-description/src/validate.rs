@@ -90,6 +90,43 @@ pub enum DescriptionError {
     BadDefaultExperiment { what: &'static str },
     #[error("generationDateAndTime {given:?} is not of the form YYYY-MM-DDThh:mm:ssZ")]
     BadDate { given: String },
+    #[error("Model Exchange: the {role} {variable:?} is not a variable of the table")]
+    MeUnknownVariable { role: &'static str, variable: String },
+    #[error(
+        "Model Exchange: the {role} {variable:?} must be a continuous Real local or output, not a {variability:?} {causality:?} {ty:?} (FMI 2.0 §2.2.7, FMI 3.0 §2.4.7)"
+    )]
+    MeNotContinuousUnknown {
+        role: &'static str,
+        variable: String,
+        ty: BaseType,
+        causality: Causality,
+        variability: Variability,
+    },
+    #[error("Model Exchange: {variable:?} is declared as a state twice")]
+    MeStateTwice { variable: String },
+    #[error("Model Exchange: {variable:?} is declared as the derivative of two states")]
+    MeDerivativeTwice { variable: String },
+    #[error("Model Exchange: {variable:?} is declared as its own derivative")]
+    MeOwnDerivative { variable: String },
+    #[error(
+        "Model Exchange: {variable:?} has {elements} elements, but {of:?} has {expected} (element i must correspond to element i)"
+    )]
+    MeLengthMismatch { variable: String, of: String, elements: u32, expected: u32 },
+    #[error(
+        "Model Exchange: {variable:?} depends on {on:?}, which is not a declared state{}",
+        if *inputs_allowed { " or an input" } else { " (an output's inputs are its depends_on)" }
+    )]
+    MeBadDependency { variable: String, on: String, inputs_allowed: bool },
+    #[error("Model Exchange: {variable:?} lists its dependency on {on:?} twice")]
+    MeDependencyTwice { variable: String, on: String },
+    #[error("Model Exchange: {variable:?} is declared as an event indicator twice")]
+    MeEventIndicatorTwice { variable: String },
+    #[error(
+        "Model Exchange: the dependencies of {variable:?} are declared, but it is not an output"
+    )]
+    MeNotAnOutput { variable: String },
+    #[error("Model Exchange: the dependencies of the output {variable:?} are declared twice")]
+    MeOutputTwice { variable: String },
     #[error("writing the XML failed: {message}")]
     Write { message: String },
 }

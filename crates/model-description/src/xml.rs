@@ -6,6 +6,10 @@
 //! through quick-xml's attribute escaping; nothing is concatenated into markup by hand.
 
 use crate::interface::{BaseType, Capabilities, Causality, Initial, Interface, Start, Var};
+use crate::model_exchange::{
+    Dependency, Elements, MeCapabilities, ModelExchange, find, guid_with_me,
+    validate_model_exchange,
+};
 use crate::package::FmiVersion;
 use crate::validate::{DescriptionError, allowed_initials, validate, validate_date};
 use crate::wording;
@@ -137,11 +141,25 @@ pub fn model_description_xml(
     iface: &Interface,
     generation_date: Option<&str>,
 ) -> Result<String, DescriptionError> {
+    model_description_xml_with_me(iface, None, generation_date)
+}
+
+/// Writes modelDescription.xml for `iface` with Model Exchange beside Co-Simulation when
+/// `model_exchange` is given (see [`crate::model_exchange`]), after validating both; with
+/// `None` it is [`model_description_xml`].
+pub fn model_description_xml_with_me(
+    iface: &Interface,
+    model_exchange: Option<&ModelExchange>,
+    generation_date: Option<&str>,
+) -> Result<String, DescriptionError> {
     validate(iface)?;
+    if let Some(me) = model_exchange {
+        validate_model_exchange(iface, me)?;
+    }
     if let Some(date) = generation_date {
         validate_date(date)?;
     }
-    render(|w| write_document(w, iface, generation_date, &FMI2))
+    render(|w| write_document(w, iface, model_exchange, generation_date, &FMI2))
 }
 
 pub(crate) type W = Writer<Vec<u8>>;
@@ -184,17 +202,20 @@ pub(crate) fn root_attributes<'a>(
 }
 
 /// What one FMI version writes its own way into the document both versions lay out alike
-/// ([`write_document`]): its capability element and its variables and structure.
+/// ([`write_document`]): its capability elements and its variables and structure, the last
+/// two with the Model Exchange declaration if there is one.
 pub(crate) struct Sections {
     pub version: FmiVersion,
+    pub model_exchange: fn(&mut W, &str, &MeCapabilities) -> io::Result<()>,
     pub co_simulation: fn(&mut W, &str, &Capabilities) -> io::Result<()>,
-    pub model_variables: fn(&mut W, &Interface) -> io::Result<()>,
-    pub model_structure: fn(&mut W, &Interface) -> io::Result<()>,
+    pub model_variables: fn(&mut W, &Interface, Option<&ModelExchange>) -> io::Result<()>,
+    pub model_structure: fn(&mut W, &Interface, Option<&ModelExchange>) -> io::Result<()>,
 }
 
 /// The FMI 2.0 sections.
 const FMI2: Sections = Sections {
     version: FmiVersion::Fmi2,
+    model_exchange: write_model_exchange,
     co_simulation: write_co_simulation,
     model_variables: write_model_variables,
     model_structure: write_model_structure,
@@ -203,18 +224,28 @@ const FMI2: Sections = Sections {
 /// The document of either version: the declaration, `<fmiModelDescription>` with the
 /// version's identity (`guid` and `numberOfEventIndicators` in FMI 2.0, `instantiationToken`
 /// in FMI 3.0) and its children in the order both schemas give: the interface type, units,
-/// log categories, default experiment, variables, structure.
+/// log categories, default experiment, variables, structure. With a Model Exchange
+/// declaration, `<ModelExchange>` comes first (both schemas order it before
+/// `<CoSimulation>`) with the same modelIdentifier, and the identity is derived from the
+/// declaration too.
 pub(crate) fn write_document(
     w: &mut W,
     iface: &Interface,
+    me: Option<&ModelExchange>,
     generation_date: Option<&str>,
     sections: &Sections,
 ) -> io::Result<()> {
     w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
     let description = wording::render(iface.description, sections.version);
-    let (fmi_version, identity_name, identity) = match sections.version {
-        FmiVersion::Fmi2 => ("2.0", "guid", iface.guid()),
-        FmiVersion::Fmi3 => ("3.0", "instantiationToken", iface.instantiation_token()),
+    let (fmi_version, identity_name, identity) = match (sections.version, me) {
+        (FmiVersion::Fmi2, None) => ("2.0", "guid", iface.guid()),
+        (FmiVersion::Fmi2, Some(me)) => ("2.0", "guid", guid_with_me(iface, me)),
+        (FmiVersion::Fmi3, None) => ("3.0", "instantiationToken", iface.instantiation_token()),
+        (FmiVersion::Fmi3, Some(me)) => (
+            "3.0",
+            "instantiationToken",
+            crate::model_exchange::instantiation_token_with_me(iface, me),
+        ),
     };
     let mut attrs = root_attributes(
         iface,
@@ -223,17 +254,44 @@ pub(crate) fn write_document(
         &description,
         generation_date,
     );
+    let indicators = me.map_or(0, |me| me.number_of_event_indicators(iface)).to_string();
     if sections.version == FmiVersion::Fmi2 {
-        attrs.push(("numberOfEventIndicators", "0"));
+        attrs.push(("numberOfEventIndicators", &indicators));
     }
     w.create_element("fmiModelDescription").with_attributes(attrs).write_inner_content(|w| {
+        if let Some(me) = me {
+            (sections.model_exchange)(w, iface.model_identifier, &me.capabilities)?;
+        }
         (sections.co_simulation)(w, iface.model_identifier, &iface.capabilities)?;
         write_unit_definitions(w, iface)?;
         write_log_categories(w, iface)?;
         write_default_experiment(w, iface)?;
-        (sections.model_variables)(w, iface)?;
-        (sections.model_structure)(w, iface)
+        (sections.model_variables)(w, iface, me)?;
+        (sections.model_structure)(w, iface, me)
     })?;
+    Ok(())
+}
+
+/// The Model Exchange capabilities (§3.3.1): the FMI 2.0 ones of [`MeCapabilities`].
+fn write_model_exchange(w: &mut W, model_identifier: &str, c: &MeCapabilities) -> io::Result<()> {
+    w.create_element("ModelExchange")
+        .with_attributes([
+            ("modelIdentifier", model_identifier),
+            ("needsExecutionTool", fmt_bool(c.needs_execution_tool)),
+            ("completedIntegratorStepNotNeeded", fmt_bool(!c.needs_completed_integrator_step)),
+            (
+                "canBeInstantiatedOnlyOncePerProcess",
+                fmt_bool(c.can_be_instantiated_only_once_per_process),
+            ),
+            (
+                "canNotUseMemoryManagementFunctions",
+                fmt_bool(c.can_not_use_memory_management_functions),
+            ),
+            ("canGetAndSetFMUstate", fmt_bool(c.can_get_and_set_fmu_state)),
+            ("canSerializeFMUstate", fmt_bool(c.can_serialize_fmu_state)),
+            ("providesDirectionalDerivative", fmt_bool(c.provides_directional_derivatives)),
+        ])
+        .write_empty()?;
     Ok(())
 }
 
@@ -342,17 +400,35 @@ pub(crate) fn write_default_experiment(w: &mut W, iface: &Interface) -> io::Resu
     Ok(())
 }
 
-fn write_model_variables(w: &mut W, iface: &Interface) -> io::Result<()> {
+fn write_model_variables(
+    w: &mut W,
+    iface: &Interface,
+    me: Option<&ModelExchange>,
+) -> io::Result<()> {
+    let first = first_indices(iface);
+    // The 1-based index of the first element of the state a variable is the derivative of.
+    let state_first = |v: &Var| {
+        let state = me?.state_of(v.name)?;
+        find(iface, state).map(|(j, _)| first[j])
+    };
     w.create_element("ModelVariables").write_inner_content(|w| {
         for (v, i, vr) in iface.scalars() {
-            write_scalar_variable(w, v, i, vr)?;
+            let derivative = state_first(v).map(|f| f + i as usize);
+            write_scalar_variable(w, v, i, vr, derivative)?;
         }
         Ok(())
     })?;
     Ok(())
 }
 
-fn write_scalar_variable(w: &mut W, v: &Var, i: u32, vr: u32) -> io::Result<()> {
+/// One ScalarVariable; `derivative`: the index of the state this element is the derivative of.
+fn write_scalar_variable(
+    w: &mut W,
+    v: &Var,
+    i: u32,
+    vr: u32,
+    derivative: Option<usize>,
+) -> io::Result<()> {
     let mut attrs: Vec<(&str, String)> =
         vec![("name", v.element_name(i)), ("valueReference", vr.to_string())];
     let description = scalar_description(v, i);
@@ -382,6 +458,9 @@ fn write_scalar_variable(w: &mut W, v: &Var, i: u32, vr: u32) -> io::Result<()> 
     if let Some(start) = element_start(v, i) {
         type_attrs.push(("start", start));
     }
+    if let Some(state) = derivative {
+        type_attrs.push(("derivative", state.to_string()));
+    }
 
     w.create_element("ScalarVariable")
         .with_attributes(attrs.iter().map(|(k, v)| (*k, v.as_str())))
@@ -394,44 +473,131 @@ fn write_scalar_variable(w: &mut W, v: &Var, i: u32, vr: u32) -> io::Result<()> 
     Ok(())
 }
 
+/// The ScalarVariable indices element `element` of an unknown depends on, ascending, with
+/// their kinds: the inputs of `inputs` (every element, dependent) and `dependencies`.
+pub(crate) fn element_dependencies(
+    iface: &Interface,
+    first: &[usize],
+    element: u32,
+    inputs: &[&str],
+    dependencies: &[Dependency],
+) -> Vec<(usize, &'static str)> {
+    let mut deps: Vec<(usize, &'static str)> = Vec::new();
+    for (j, w) in iface.variables.iter().enumerate() {
+        let all = first[j]..first[j] + w.count() as usize;
+        if inputs.contains(&w.name) {
+            deps.extend(all.clone().map(|index| (index, "dependent")));
+        }
+        if let Some(d) = dependencies.iter().find(|d| d.on == w.name) {
+            match d.elements {
+                Elements::All => deps.extend(all.map(|index| (index, d.kind.name()))),
+                Elements::Same => deps.push((first[j] + element as usize, d.kind.name())),
+            }
+        }
+    }
+    deps.sort_unstable();
+    deps.dedup_by_key(|(index, _)| *index);
+    deps
+}
+
+/// One `<Unknown>`: `index`, and, if known, `dependencies` with (in a Model Exchange
+/// document) their `dependenciesKind`.
+struct Unknown {
+    index: usize,
+    dependencies: Option<String>,
+    kinds: Option<String>,
+}
+
+impl Unknown {
+    fn with(index: usize, deps: &[(usize, &str)]) -> Unknown {
+        let indices: Vec<usize> = deps.iter().map(|(i, _)| *i).collect();
+        let kinds: Vec<&str> = deps.iter().map(|(_, k)| *k).collect();
+        Unknown { index, dependencies: Some(join(&indices)), kinds: Some(kinds.join(" ")) }
+    }
+
+    fn write(&self, w: &mut W) -> io::Result<()> {
+        let index = self.index.to_string();
+        let mut attrs = vec![("index", index.as_str())];
+        if let Some(d) = &self.dependencies {
+            attrs.push(("dependencies", d));
+        }
+        if let Some(k) = &self.kinds {
+            attrs.push(("dependenciesKind", k));
+        }
+        w.create_element("Unknown").with_attributes(attrs).write_empty()?;
+        Ok(())
+    }
+}
+
 /// ModelStructure (§2.2.8). Outputs: every output element, with the elements of the inputs
 /// named in `depends_on` (empty: no direct feedthrough). InitialUnknowns: outputs with
 /// initial approx/calculated and calculated parameters, without a `dependencies` attribute,
 /// which by §2.2.8 means "may depend on all knowns" — the table does not record which
 /// parameters an initial value is computed from, so nothing narrower would be a true claim.
-fn write_model_structure(w: &mut W, iface: &Interface) -> io::Result<()> {
+///
+/// With a Model Exchange declaration the knowns of Continuous-Time Mode include the states:
+/// an output declared in [`ModelExchange::outputs`] lists its inputs and states with their
+/// kinds, any other output has no `dependencies` ("depends on every known"); `Derivatives`
+/// lists each derivative element with its declared dependencies, in state order; and
+/// InitialUnknowns adds the states and derivatives with initial approx/calculated.
+fn write_model_structure(
+    w: &mut W,
+    iface: &Interface,
+    me: Option<&ModelExchange>,
+) -> io::Result<()> {
     let first = first_indices(iface);
-    let mut outputs: Vec<(usize, String)> = Vec::new();
+    let mut outputs: Vec<Unknown> = Vec::new();
     let mut initial_unknowns: Vec<usize> = Vec::new();
     for (j, v) in iface.variables.iter().enumerate() {
         let elements = first[j]..first[j] + v.count() as usize;
         if v.causality == Causality::Output {
-            let deps = join(&output_dependencies(iface, v));
-            outputs.extend(elements.clone().map(|index| (index, deps.clone())));
+            for (e, index) in elements.clone().enumerate() {
+                outputs.push(match me {
+                    None => Unknown {
+                        index,
+                        dependencies: Some(join(&output_dependencies(iface, v))),
+                        kinds: None,
+                    },
+                    Some(me) => match me.output(v.name) {
+                        Some(o) => Unknown::with(
+                            index,
+                            &element_dependencies(iface, &first, e as u32, v.depends_on, o.states),
+                        ),
+                        None => Unknown { index, dependencies: None, kinds: None },
+                    },
+                });
+            }
             if matches!(v.effective_initial(), Some(Initial::Approx | Initial::Calculated)) {
                 initial_unknowns.extend(elements.clone());
             }
         }
         if v.causality == Causality::CalculatedParameter {
+            initial_unknowns.extend(elements.clone());
+        }
+        if me.is_some_and(|me| me.is_initial_unknown(v)) {
             initial_unknowns.extend(elements);
         }
     }
     initial_unknowns.sort_unstable();
+    initial_unknowns.dedup();
+    let mut derivatives: Vec<Unknown> = Vec::new();
+    for s in me.map_or(&[][..], |me| me.states) {
+        if let Some((j, v)) = find(iface, s.derivative) {
+            for e in 0..v.count() {
+                let deps = element_dependencies(iface, &first, e, &[], s.dependencies);
+                derivatives.push(Unknown::with(first[j] + e as usize, &deps));
+            }
+        }
+    }
 
     w.create_element("ModelStructure").write_inner_content(|w| {
         if !outputs.is_empty() {
-            w.create_element("Outputs").write_inner_content(|w| {
-                for (index, deps) in &outputs {
-                    let index = index.to_string();
-                    w.create_element("Unknown")
-                        .with_attributes([
-                            ("index", index.as_str()),
-                            ("dependencies", deps.as_str()),
-                        ])
-                        .write_empty()?;
-                }
-                Ok(())
-            })?;
+            w.create_element("Outputs")
+                .write_inner_content(|w| outputs.iter().try_for_each(|u| u.write(w)))?;
+        }
+        if !derivatives.is_empty() {
+            w.create_element("Derivatives")
+                .write_inner_content(|w| derivatives.iter().try_for_each(|u| u.write(w)))?;
         }
         if !initial_unknowns.is_empty() {
             w.create_element("InitialUnknowns").write_inner_content(|w| {

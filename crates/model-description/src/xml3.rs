@@ -16,12 +16,20 @@
 //!   (§2.4.8), exactly the table's `depends_on`.
 //! - The token is [`Interface::instantiation_token`].
 //!
+//! - Model Exchange (with a [`ModelExchange`] declaration, see [`crate::model_exchange`]):
+//!   `<ModelExchange>` (§3.4.1) before `<CoSimulation>`, `derivative` as the state's value
+//!   reference, `<ContinuousStateDerivative>` per derivative variable and `<EventIndicator>`
+//!   per event-indicator variable in ModelStructure; no `numberOfEventIndicators`.
+//!
 //! Per-element descriptions (the table's `element_notes`) are joined into the one
 //! description of the array, as `[1] q1: base translation; [2] …`.
 
 use crate::interface::{
     BaseType, Capabilities, Causality, FMI3_TIME_VR, Initial, Interface, Start, Var,
     fmi3_vr_of_index,
+};
+use crate::model_exchange::{
+    Dependency, MeCapabilities, ModelExchange, find, validate_model_exchange,
 };
 use crate::package::FmiVersion;
 use crate::validate::{DescriptionError, allowed_initials, validate, validate_date};
@@ -121,23 +129,61 @@ pub fn model_description_xml3(
     iface: &Interface,
     generation_date: Option<&str>,
 ) -> Result<String, DescriptionError> {
+    model_description_xml3_with_me(iface, None, generation_date)
+}
+
+/// Writes the FMI 3.0 modelDescription.xml for `iface` with Model Exchange beside
+/// Co-Simulation when `model_exchange` is given (see [`crate::model_exchange`]), after
+/// validating both; with `None` it is [`model_description_xml3`].
+pub fn model_description_xml3_with_me(
+    iface: &Interface,
+    model_exchange: Option<&ModelExchange>,
+    generation_date: Option<&str>,
+) -> Result<String, DescriptionError> {
     validate(iface)?;
     if iface.variables.iter().any(|v| v.name == TIME_NAME) {
         return Err(DescriptionError::DuplicateVariable { name: TIME_NAME.to_string() });
     }
+    if let Some(me) = model_exchange {
+        validate_model_exchange(iface, me)?;
+    }
     if let Some(date) = generation_date {
         validate_date(date)?;
     }
-    render(|w| write_document(w, iface, generation_date, &FMI3))
+    render(|w| write_document(w, iface, model_exchange, generation_date, &FMI3))
 }
 
 /// The FMI 3.0 sections of the document both versions lay out alike.
 const FMI3: Sections = Sections {
     version: FmiVersion::Fmi3,
+    model_exchange: write_model_exchange,
     co_simulation: write_co_simulation,
     model_variables: write_model_variables,
     model_structure: write_model_structure,
 };
+
+/// The Model Exchange capabilities (§3.4.1). Per-element dependencies are not provided
+/// (as in Co-Simulation).
+fn write_model_exchange(w: &mut W, model_identifier: &str, c: &MeCapabilities) -> io::Result<()> {
+    w.create_element("ModelExchange")
+        .with_attributes([
+            ("modelIdentifier", model_identifier),
+            ("needsExecutionTool", fmt_bool(c.needs_execution_tool)),
+            (
+                "canBeInstantiatedOnlyOncePerProcess",
+                fmt_bool(c.can_be_instantiated_only_once_per_process),
+            ),
+            ("canGetAndSetFMUState", fmt_bool(c.can_get_and_set_fmu_state)),
+            ("canSerializeFMUState", fmt_bool(c.can_serialize_fmu_state)),
+            ("providesDirectionalDerivatives", fmt_bool(c.provides_directional_derivatives)),
+            ("providesAdjointDerivatives", fmt_bool(c.provides_adjoint_derivatives)),
+            ("providesPerElementDependencies", "false"),
+            ("needsCompletedIntegratorStep", fmt_bool(c.needs_completed_integrator_step)),
+            ("providesEvaluateDiscreteStates", fmt_bool(c.provides_evaluate_discrete_states)),
+        ])
+        .write_empty()?;
+    Ok(())
+}
 
 /// The Co-Simulation capabilities (§4.2.1). The shared ones come from the table; the FMI 3.0
 /// features this runtime does not provide (event mode, intermediate update, early return,
@@ -172,7 +218,11 @@ fn write_co_simulation(w: &mut W, model_identifier: &str, c: &Capabilities) -> i
     Ok(())
 }
 
-fn write_model_variables(w: &mut W, iface: &Interface) -> io::Result<()> {
+fn write_model_variables(
+    w: &mut W,
+    iface: &Interface,
+    me: Option<&ModelExchange>,
+) -> io::Result<()> {
     w.create_element("ModelVariables").write_inner_content(|w| {
         let time_vr = FMI3_TIME_VR.to_string();
         w.create_element("Float64")
@@ -185,14 +235,16 @@ fn write_model_variables(w: &mut W, iface: &Interface) -> io::Result<()> {
             ])
             .write_empty()?;
         for (i, v) in iface.variables.iter().enumerate() {
-            write_variable(w, v, fmi3_vr_of_index(i))?;
+            let state = me.and_then(|me| me.state_of(v.name)).and_then(|s| find(iface, s));
+            write_variable(w, v, fmi3_vr_of_index(i), state.map(|(j, _)| fmi3_vr_of_index(j)))?;
         }
         Ok(())
     })?;
     Ok(())
 }
 
-fn write_variable(w: &mut W, v: &Var, vr: u32) -> io::Result<()> {
+/// One variable; `derivative`: the value reference of the state it is the derivative of.
+fn write_variable(w: &mut W, v: &Var, vr: u32, derivative: Option<u32>) -> io::Result<()> {
     let mut attrs: Vec<(&str, String)> =
         vec![("name", v.name.to_string()), ("valueReference", vr.to_string())];
     let description = variable_description(v);
@@ -218,6 +270,9 @@ fn write_variable(w: &mut W, v: &Var, vr: u32) -> io::Result<()> {
     }
     if let Some(start) = start_list(v) {
         attrs.push(("start", start));
+    }
+    if let Some(state) = derivative {
+        attrs.push(("derivative", state.to_string()));
     }
     let string_starts: Vec<String> = match v.start {
         Start::String(_) => (0..v.count()).filter_map(|i| element_start(v, i)).collect(),
@@ -245,19 +300,80 @@ fn write_variable(w: &mut W, v: &Var, vr: u32) -> io::Result<()> {
     Ok(())
 }
 
+/// The value references an unknown depends on, ascending, with their kinds: the inputs of
+/// `inputs` (dependent) and `dependencies` (per variable: without per-element dependencies
+/// an element-wise dependence is one on the whole variable).
+fn variable_dependencies(
+    iface: &Interface,
+    inputs: &[&str],
+    dependencies: &[Dependency],
+) -> (String, String) {
+    let mut deps: Vec<(u32, &str)> = Vec::new();
+    for (j, w) in iface.variables.iter().enumerate() {
+        if inputs.contains(&w.name) {
+            deps.push((fmi3_vr_of_index(j), "dependent"));
+        } else if let Some(d) = dependencies.iter().find(|d| d.on == w.name) {
+            deps.push((fmi3_vr_of_index(j), d.kind.name()));
+        }
+    }
+    let vrs: Vec<String> = deps.iter().map(|(vr, _)| vr.to_string()).collect();
+    let kinds: Vec<&str> = deps.iter().map(|(_, k)| *k).collect();
+    (vrs.join(" "), kinds.join(" "))
+}
+
+/// One ModelStructure entry by value reference, with `dependencies` and
+/// `dependenciesKind` when they are known.
+fn write_unknown(
+    w: &mut W,
+    element: &str,
+    vr: u32,
+    dependencies: Option<&str>,
+    kinds: Option<&str>,
+) -> io::Result<()> {
+    let vr = vr.to_string();
+    let mut attrs = vec![("valueReference", vr.as_str())];
+    if let Some(d) = dependencies {
+        attrs.push(("dependencies", d));
+    }
+    if let Some(k) = kinds {
+        attrs.push(("dependenciesKind", k));
+    }
+    w.create_element(element).with_attributes(attrs).write_empty()?;
+    Ok(())
+}
+
 /// ModelStructure (§2.4.8): one `<Output>` per output variable in value-reference order,
 /// `dependencies` the inputs of `depends_on` (empty: no direct feedthrough); one
 /// `<InitialUnknown>` per output with initial approx/calculated and per calculated
 /// parameter, without `dependencies` ("may depend on all knowns", as in the FMI 2.0 writer).
-fn write_model_structure(w: &mut W, iface: &Interface) -> io::Result<()> {
-    let mut outputs: Vec<(u32, String)> = Vec::new();
+///
+/// With a Model Exchange declaration, as in the FMI 2.0 writer: an output declared in
+/// [`ModelExchange::outputs`] lists its inputs and states with their kinds, any other has
+/// no `dependencies`; one `<ContinuousStateDerivative>` per derivative in state order; the
+/// states and derivatives with initial approx/calculated among the `<InitialUnknown>`s; one
+/// `<EventIndicator>` per event-indicator variable.
+fn write_model_structure(
+    w: &mut W,
+    iface: &Interface,
+    me: Option<&ModelExchange>,
+) -> io::Result<()> {
+    let mut outputs: Vec<(u32, Option<(String, Option<String>)>)> = Vec::new();
     let mut initial_unknowns: Vec<u32> = Vec::new();
     for (j, v) in iface.variables.iter().enumerate() {
         let vr = fmi3_vr_of_index(j);
         if v.causality == Causality::Output {
-            let deps: Vec<String> =
-                output_dependencies3(iface, v).iter().map(u32::to_string).collect();
-            outputs.push((vr, deps.join(" ")));
+            let deps = match me {
+                None => {
+                    let deps: Vec<String> =
+                        output_dependencies3(iface, v).iter().map(u32::to_string).collect();
+                    Some((deps.join(" "), None))
+                }
+                Some(me) => me.output(v.name).map(|o| {
+                    let (d, k) = variable_dependencies(iface, v.depends_on, o.states);
+                    (d, Some(k))
+                }),
+            };
+            outputs.push((vr, deps));
             if matches!(v.effective_initial(), Some(Initial::Approx | Initial::Calculated)) {
                 initial_unknowns.push(vr);
             }
@@ -265,19 +381,40 @@ fn write_model_structure(w: &mut W, iface: &Interface) -> io::Result<()> {
         if v.causality == Causality::CalculatedParameter {
             initial_unknowns.push(vr);
         }
+        if me.is_some_and(|me| me.is_initial_unknown(v)) {
+            initial_unknowns.push(vr);
+        }
     }
+    initial_unknowns.dedup();
+    let states = me.map_or(&[][..], |me| me.states);
+    let indicators = me.map_or(&[][..], |me| me.event_indicators);
     w.create_element("ModelStructure").write_inner_content(|w| {
         for (vr, deps) in &outputs {
-            let vr = vr.to_string();
-            w.create_element("Output")
-                .with_attributes([("valueReference", vr.as_str()), ("dependencies", deps.as_str())])
-                .write_empty()?;
+            let (d, k) = match deps {
+                Some((d, k)) => (Some(d.as_str()), k.as_deref()),
+                None => (None, None),
+            };
+            write_unknown(w, "Output", *vr, d, k)?;
+        }
+        for s in states {
+            if let Some((j, _)) = find(iface, s.derivative) {
+                let (d, k) = variable_dependencies(iface, &[], s.dependencies);
+                write_unknown(
+                    w,
+                    "ContinuousStateDerivative",
+                    fmi3_vr_of_index(j),
+                    Some(&d),
+                    Some(&k),
+                )?;
+            }
         }
         for vr in &initial_unknowns {
-            let vr = vr.to_string();
-            w.create_element("InitialUnknown")
-                .with_attribute(("valueReference", vr.as_str()))
-                .write_empty()?;
+            write_unknown(w, "InitialUnknown", *vr, None, None)?;
+        }
+        for name in indicators {
+            if let Some((j, _)) = find(iface, name) {
+                write_unknown(w, "EventIndicator", fmi3_vr_of_index(j), None, None)?;
+            }
         }
         Ok(())
     })?;
