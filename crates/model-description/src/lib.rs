@@ -23,6 +23,7 @@ pub mod html;
 pub mod interface;
 pub mod model_exchange;
 pub mod package;
+pub mod schema;
 pub mod text;
 pub mod validate;
 pub mod wording;
@@ -44,3 +45,5 @@ pub use xml3::{model_description_xml3, model_description_xml3_with_me};
 mod tests;
 #[cfg(test)]
 mod tests3;
+#[cfg(test)]
+mod tests_me;

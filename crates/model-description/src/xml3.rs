@@ -357,23 +357,26 @@ fn write_model_structure(
     iface: &Interface,
     me: Option<&ModelExchange>,
 ) -> io::Result<()> {
-    let mut outputs: Vec<(u32, Option<(String, Option<String>)>)> = Vec::new();
+    // (value reference, dependencies, dependenciesKind)
+    let mut outputs: Vec<(u32, Option<String>, Option<String>)> = Vec::new();
     let mut initial_unknowns: Vec<u32> = Vec::new();
     for (j, v) in iface.variables.iter().enumerate() {
         let vr = fmi3_vr_of_index(j);
         if v.causality == Causality::Output {
-            let deps = match me {
+            match me {
                 None => {
                     let deps: Vec<String> =
                         output_dependencies3(iface, v).iter().map(u32::to_string).collect();
-                    Some((deps.join(" "), None))
+                    outputs.push((vr, Some(deps.join(" ")), None));
                 }
-                Some(me) => me.output(v.name).map(|o| {
-                    let (d, k) = variable_dependencies(iface, v.depends_on, o.states);
-                    (d, Some(k))
-                }),
-            };
-            outputs.push((vr, deps));
+                Some(me) => match me.output(v.name) {
+                    Some(o) => {
+                        let (d, k) = variable_dependencies(iface, v.depends_on, o.states);
+                        outputs.push((vr, Some(d), Some(k)));
+                    }
+                    None => outputs.push((vr, None, None)),
+                },
+            }
             if matches!(v.effective_initial(), Some(Initial::Approx | Initial::Calculated)) {
                 initial_unknowns.push(vr);
             }
@@ -389,12 +392,8 @@ fn write_model_structure(
     let states = me.map_or(&[][..], |me| me.states);
     let indicators = me.map_or(&[][..], |me| me.event_indicators);
     w.create_element("ModelStructure").write_inner_content(|w| {
-        for (vr, deps) in &outputs {
-            let (d, k) = match deps {
-                Some((d, k)) => (Some(d.as_str()), k.as_deref()),
-                None => (None, None),
-            };
-            write_unknown(w, "Output", *vr, d, k)?;
+        for (vr, d, k) in &outputs {
+            write_unknown(w, "Output", *vr, d.as_deref(), k.as_deref())?;
         }
         for s in states {
             if let Some((j, _)) = find(iface, s.derivative) {
