@@ -14,7 +14,7 @@
 //! | declaration | FMI 2.0 (§2.2.7, §2.2.8, §3.3.1) | FMI 3.0 (§2.4.7, §2.4.8, §3.4.1) |
 //! |---|---|---|
 //! | [`StateDerivative`] `{state, derivative}` | each element of `derivative` is a `ScalarVariable` whose `<Real derivative="i">` is the 1-based index of the same element of `state`; one `<Derivatives>/<Unknown>` per element, in declaration order (the order of the state vector of `fmi2GetContinuousStates`) | the `<Float64>` array `derivative` has `derivative="vr"`, the value reference of `state`; one `<ContinuousStateDerivative>` per declaration, in declaration order |
-//! | [`StateDerivative::dependencies`] | `dependencies`/`dependenciesKind` per element ([`Elements::Same`]: element i on element i only) | `dependencies`/`dependenciesKind` per variable (`providesPerElementDependencies="false"`) |
+//! | [`StateDerivative::dependencies`] | `dependencies`/`dependenciesKind` per element, exactly as declared ([`Elements`]: all, element i on element i, listed elements, a list per element) | `dependencies`/`dependenciesKind` per variable (`providesPerElementDependencies="false"`) |
 //! | [`ModelExchange::event_indicators`] | `numberOfEventIndicators` = their number of elements (FMI 2.0 names no variable for them; the variables are ordinary ScalarVariables, in the order of `fmi2GetEventIndicators`) | one `<EventIndicator valueReference>` per variable, without `dependencies` ("may depend on every known") |
 //! | [`ModelExchange::outputs`] | `<Outputs>` dependencies: the table's `depends_on` inputs plus the declared states | the same, per variable |
 //! | an output not in [`ModelExchange::outputs`] | no `dependencies` attribute: "may depend on every known" | the same |
@@ -114,15 +114,22 @@ impl DependencyKind {
     }
 }
 
-/// Which elements of the known an element of the unknown depends on.
+/// Which elements of the known an element of the unknown depends on. In FMI 3.0 without
+/// per-element dependencies (`providesPerElementDependencies="false"`), every pattern is a
+/// dependence on the whole known variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Elements {
     /// Every element of the known.
     All,
     /// Element i of the unknown on element i of the known only (both have the same length):
-    /// e.g. `der(q)[i] = q̇[i]`. In FMI 3.0 without per-element dependencies this is a
-    /// dependence on the whole known variable.
+    /// e.g. `der(q)[i] = q̇[i]`.
     Same,
+    /// Every element of the unknown on these elements of the known (1-based, as in the
+    /// element names `q[1]`…): e.g. accelerations that do not depend on a base translation.
+    Listed(&'static [u32]),
+    /// Element i of the unknown on the elements `rows[i]` of the known (1-based; one list
+    /// per element of the unknown, possibly empty).
+    PerElement(&'static [&'static [u32]]),
 }
 
 /// One known (a state or an input) an unknown depends on, and how.
@@ -346,13 +353,42 @@ fn validate_dependencies(
                 on: d.on.to_string(),
             });
         }
-        if d.elements == Elements::Same && on.count() != unknown_len {
-            return Err(DescriptionError::MeLengthMismatch {
-                variable: unknown.to_string(),
-                of: d.on.to_string(),
-                elements: unknown_len,
-                expected: on.count(),
-            });
+        let mismatch = |elements, expected| DescriptionError::MeLengthMismatch {
+            variable: unknown.to_string(),
+            of: d.on.to_string(),
+            elements,
+            expected,
+        };
+        let check_list = |list: &[u32]| {
+            let mut seen = HashSet::new();
+            match list.iter().find(|&&n| n == 0 || n > on.count() || !seen.insert(n)) {
+                Some(&element) => Err(DescriptionError::MeBadElement {
+                    variable: unknown.to_string(),
+                    on: d.on.to_string(),
+                    element,
+                    elements: on.count(),
+                }),
+                None => Ok(()),
+            }
+        };
+        match d.elements {
+            Elements::All => {}
+            Elements::Same if on.count() != unknown_len => {
+                return Err(mismatch(unknown_len, on.count()));
+            }
+            Elements::Same => {}
+            Elements::Listed(list) => check_list(list)?,
+            Elements::PerElement(rows) => {
+                if rows.len() != unknown_len as usize {
+                    return Err(DescriptionError::MeRowCount {
+                        variable: unknown.to_string(),
+                        on: d.on.to_string(),
+                        rows: rows.len(),
+                        elements: unknown_len,
+                    });
+                }
+                rows.iter().try_for_each(|r| check_list(r))?;
+            }
         }
     }
     Ok(())

@@ -41,7 +41,15 @@ const ME: ModelExchange = ModelExchange {
         StateDerivative {
             state: "qd",
             derivative: "qdd",
-            dependencies: &[Dependency::all("q"), Dependency::all("qd"), Dependency::all("tau")],
+            dependencies: &[
+                Dependency {
+                    on: "q",
+                    elements: Elements::Listed(&[2]),
+                    kind: DependencyKind::Dependent,
+                },
+                Dependency::all("qd"),
+                Dependency::all("tau"),
+            ],
         },
     ],
     event_indicators: &["pivot"],
@@ -57,6 +65,14 @@ const ME: ModelExchange = ModelExchange {
         OutputDependencies {
             output: "energy",
             states: &[Dependency::all("q"), Dependency::all("qd")],
+        },
+        OutputDependencies {
+            output: "q_meas",
+            states: &[Dependency {
+                on: "q",
+                elements: Elements::PerElement(&[&[2], &[1, 2]]),
+                kind: DependencyKind::Dependent,
+            }],
         },
         OutputDependencies { output: "y", states: &[] },
     ],
@@ -132,16 +148,8 @@ fn fmi2_model_structure_lists_exact_dependencies_and_the_initial_unknowns_of_the
         [
             ("6", Some("6"), c),
             ("7", Some("7"), c),
-            (
-                "8",
-                Some("1 2 4 5 6 7"),
-                Some("dependent dependent dependent dependent dependent dependent")
-            ),
-            (
-                "9",
-                Some("1 2 4 5 6 7"),
-                Some("dependent dependent dependent dependent dependent dependent")
-            ),
+            ("8", Some("1 2 5 6 7"), Some("dependent dependent dependent dependent dependent")),
+            ("9", Some("1 2 5 6 7"), Some("dependent dependent dependent dependent dependent")),
         ]
     );
     assert_eq!(
@@ -152,8 +160,8 @@ fn fmi2_model_structure_lists_exact_dependencies_and_the_initial_unknowns_of_the
             ("6", Some("6"), c),
             ("7", Some("7"), c),
             ("11", Some("4 5 6 7"), d4),
-            ("12", None, None),
-            ("13", None, None),
+            ("12", Some("5"), Some("dependent")),
+            ("13", Some("4 5"), Some("dependent dependent")),
             ("14", Some("1 2"), Some("dependent dependent")),
             ("15", None, None),
         ]
@@ -211,7 +219,7 @@ fn fmi3_declares_model_exchange_with_derivatives_by_value_reference_and_event_in
             ("3", Some("3"), Some("constant")),
             ("4", Some("4"), Some("constant")),
             ("7", Some("3 4"), Some("dependent dependent")),
-            ("8", None, None),
+            ("8", Some("3"), Some("dependent")),
             ("9", Some("1"), Some("dependent")),
             ("10", None, None),
         ]
@@ -426,4 +434,40 @@ fn output_dependencies_of_a_non_output_twice_or_on_an_input_are_refused() {
 fn every_refusal_names_the_variable_in_its_message() {
     let e = validate_model_exchange(&M, &with_states(vec![state("m", "qd")])).unwrap_err();
     assert!(e.to_string().contains("\"m\""), "{e}");
+}
+
+#[test]
+fn a_listed_element_outside_the_known_or_twice_is_refused() {
+    for list in [&[0u32][..], &[3], &[1, 1]] {
+        let states = vec![StateDerivative {
+            state: "q",
+            derivative: "qd",
+            dependencies: leak(vec![Dependency {
+                on: "q",
+                elements: Elements::Listed(list),
+                kind: DependencyKind::Dependent,
+            }]),
+        }];
+        refused(
+            with_states(states),
+            |e| matches!(e, DescriptionError::MeBadElement { variable, on, elements: 2, .. } if variable == "qd" && on == "q"),
+        );
+    }
+}
+
+#[test]
+fn per_element_dependencies_need_one_row_per_element() {
+    let states = vec![StateDerivative {
+        state: "q",
+        derivative: "qd",
+        dependencies: &[Dependency {
+            on: "q",
+            elements: Elements::PerElement(&[&[1]]),
+            kind: DependencyKind::Constant,
+        }],
+    }];
+    refused(
+        with_states(states),
+        |e| matches!(e, DescriptionError::MeRowCount { variable, rows: 1, elements: 2, .. } if variable == "qd"),
+    );
 }

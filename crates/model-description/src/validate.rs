@@ -117,6 +117,14 @@ pub enum DescriptionError {
         if *inputs_allowed { " or an input" } else { " (an output's inputs are its depends_on)" }
     )]
     MeBadDependency { variable: String, on: String, inputs_allowed: bool },
+    #[error(
+        "Model Exchange: {variable:?} depends on element {element} of {on:?}, which has elements 1 to {elements} (or lists it twice)"
+    )]
+    MeBadElement { variable: String, on: String, element: u32, elements: u32 },
+    #[error(
+        "Model Exchange: {variable:?} lists {rows} rows of dependencies on {on:?}, one per element expected ({elements})"
+    )]
+    MeRowCount { variable: String, on: String, rows: usize, elements: u32 },
     #[error("Model Exchange: {variable:?} lists its dependency on {on:?} twice")]
     MeDependencyTwice { variable: String, on: String },
     #[error("Model Exchange: {variable:?} is declared as an event indicator twice")]

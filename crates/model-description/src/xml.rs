@@ -492,6 +492,13 @@ pub(crate) fn element_dependencies(
             match d.elements {
                 Elements::All => deps.extend(all.map(|index| (index, d.kind.name()))),
                 Elements::Same => deps.push((first[j] + element as usize, d.kind.name())),
+                Elements::Listed(list) => {
+                    deps.extend(list.iter().map(|&n| (first[j] + n as usize - 1, d.kind.name())))
+                }
+                Elements::PerElement(rows) => {
+                    let row = rows.get(element as usize).copied().unwrap_or(&[]);
+                    deps.extend(row.iter().map(|&n| (first[j] + n as usize - 1, d.kind.name())))
+                }
             }
         }
     }
