@@ -18,6 +18,7 @@
 pub mod encoder;
 pub mod integrator;
 pub mod interface;
+pub mod model_exchange;
 pub mod ode;
 pub mod plant;
 mod serial;
