@@ -6,6 +6,7 @@
 //! which is sufficient for HTML text and quoted attribute values.
 
 use crate::interface::{FMI3_TIME_VR, Interface, Start, Var, fmi3_vr_of_index};
+use crate::model_exchange::{Elements, ModelExchange, guid_with_me, instantiation_token_with_me};
 use crate::package::FmiVersion;
 use crate::wording;
 use crate::xml::{
@@ -45,15 +46,31 @@ pub fn documentation_html_for(
     version: FmiVersion,
     binaries: &[String],
 ) -> String {
+    documentation_html_with_me(iface, None, version, binaries)
+}
+
+/// The documentation page of an FMU with Model Exchange beside Co-Simulation when
+/// `model_exchange` is given: the version line says both, the token is the one of the
+/// document with the declaration, and a section lists the Model Exchange capabilities, the
+/// continuous states with their derivatives and dependencies, and the event indicators.
+/// With `None` it is [`documentation_html_for`]. Run [`crate::validate_model_exchange`]
+/// first.
+pub fn documentation_html_with_me(
+    iface: &Interface,
+    model_exchange: Option<&ModelExchange>,
+    version: FmiVersion,
+    binaries: &[String],
+) -> String {
     let mut h = String::new();
     // Writing to a String cannot fail; the `let _ =` below discards an always-Ok result.
-    let _ = write_page(&mut h, iface, version, binaries);
+    let _ = write_page(&mut h, iface, model_exchange, version, binaries);
     h
 }
 
 fn write_page(
     h: &mut String,
     iface: &Interface,
+    me: Option<&ModelExchange>,
     version: FmiVersion,
     binaries: &[String],
 ) -> std::fmt::Result {
@@ -71,11 +88,19 @@ fn write_page(
     writeln!(h, "<h1>{title}</h1>")?;
     writeln!(h, "<p>{}</p>", e(&wording::render(iface.description, version)))?;
     writeln!(h, "<table>")?;
-    let (fmi, token_name, token) = match version {
-        FmiVersion::Fmi2 => ("2.0 (Co-Simulation)", "GUID", iface.guid()),
-        FmiVersion::Fmi3 => {
+    let (fmi, token_name, token) = match (version, me) {
+        (FmiVersion::Fmi2, None) => ("2.0 (Co-Simulation)", "GUID", iface.guid()),
+        (FmiVersion::Fmi2, Some(me)) => {
+            ("2.0 (Model Exchange and Co-Simulation)", "GUID", guid_with_me(iface, me))
+        }
+        (FmiVersion::Fmi3, None) => {
             ("3.0 (Co-Simulation)", "instantiationToken", iface.instantiation_token())
         }
+        (FmiVersion::Fmi3, Some(me)) => (
+            "3.0 (Model Exchange and Co-Simulation)",
+            "instantiationToken",
+            instantiation_token_with_me(iface, me),
+        ),
     };
     for (k, v) in [
         ("FMI version", fmi.to_string()),
@@ -95,6 +120,9 @@ fn write_page(
         FmiVersion::Fmi3 => write_variables3(h, iface)?,
     }
     write_units(h, iface)?;
+    if let Some(me) = me {
+        write_model_exchange(h, me, version)?;
+    }
     write_capabilities(h, iface)?;
     write_step_refusals(h, iface, version)?;
     write_experiment(h, iface)?;
@@ -223,6 +251,84 @@ fn write_units(h: &mut String, iface: &Interface) -> std::fmt::Result {
         writeln!(h, "<tr><td><code>{}</code></td><td>{}</td></tr>", e(u.name), e(&text))?;
     }
     writeln!(h, "</table>")
+}
+
+/// A dependency pattern in words: which elements of the known.
+fn elements_text(elements: &Elements) -> String {
+    let list = |l: &[u32]| l.iter().map(u32::to_string).collect::<Vec<_>>().join(", ");
+    match elements {
+        Elements::All => "every element".to_string(),
+        Elements::Same => "the same element".to_string(),
+        Elements::Listed(l) => format!("elements {}", list(l)),
+        Elements::PerElement(rows) => {
+            let rows: Vec<String> =
+                rows.iter().enumerate().map(|(i, r)| format!("[{}]: {}", i + 1, list(r))).collect();
+            format!("per element ({})", rows.join("; "))
+        }
+    }
+}
+
+fn write_model_exchange(
+    h: &mut String,
+    me: &ModelExchange,
+    version: FmiVersion,
+) -> std::fmt::Result {
+    let c = &me.capabilities;
+    writeln!(h, "<h2>Model Exchange capabilities</h2>\n<table>")?;
+    let mut flags: Vec<(&str, bool)> = vec![("needsExecutionTool", c.needs_execution_tool)];
+    match version {
+        FmiVersion::Fmi2 => flags.extend([
+            ("completedIntegratorStepNotNeeded", !c.needs_completed_integrator_step),
+            ("canBeInstantiatedOnlyOncePerProcess", c.can_be_instantiated_only_once_per_process),
+            ("canNotUseMemoryManagementFunctions", c.can_not_use_memory_management_functions),
+            ("canGetAndSetFMUstate", c.can_get_and_set_fmu_state),
+            ("canSerializeFMUstate", c.can_serialize_fmu_state),
+            ("providesDirectionalDerivative", c.provides_directional_derivatives),
+        ]),
+        FmiVersion::Fmi3 => flags.extend([
+            ("canBeInstantiatedOnlyOncePerProcess", c.can_be_instantiated_only_once_per_process),
+            ("canGetAndSetFMUState", c.can_get_and_set_fmu_state),
+            ("canSerializeFMUState", c.can_serialize_fmu_state),
+            ("providesDirectionalDerivatives", c.provides_directional_derivatives),
+            ("providesAdjointDerivatives", c.provides_adjoint_derivatives),
+            ("needsCompletedIntegratorStep", c.needs_completed_integrator_step),
+            ("providesEvaluateDiscreteStates", c.provides_evaluate_discrete_states),
+        ]),
+    }
+    for (k, v) in flags {
+        writeln!(h, "<tr><th>{k}</th><td>{v}</td></tr>")?;
+    }
+    writeln!(h, "</table>")?;
+    writeln!(h, "<h3>Continuous states</h3>\n<table>")?;
+    writeln!(h, "<tr><th>State</th><th>Derivative</th><th>The derivative depends on</th></tr>")?;
+    for s in me.states {
+        let deps: Vec<String> = s
+            .dependencies
+            .iter()
+            .map(|d| {
+                format!(
+                    "<code>{}</code>: {}, {}",
+                    e(d.on),
+                    elements_text(&d.elements),
+                    d.kind.name()
+                )
+            })
+            .collect();
+        writeln!(
+            h,
+            "<tr><td><code>{}</code></td><td><code>{}</code></td><td>{}</td></tr>",
+            e(s.state),
+            e(s.derivative),
+            deps.join("<br>")
+        )?;
+    }
+    writeln!(h, "</table>")?;
+    if !me.event_indicators.is_empty() {
+        let list: Vec<String> =
+            me.event_indicators.iter().map(|n| format!("<code>{}</code>", e(n))).collect();
+        writeln!(h, "<p>Event indicators, in order: {}.</p>", list.join(", "))?;
+    }
+    Ok(())
 }
 
 fn write_capabilities(h: &mut String, iface: &Interface) -> std::fmt::Result {

@@ -30,7 +30,7 @@ pub mod wording;
 pub mod xml;
 pub mod xml3;
 
-pub use html::{documentation_html, documentation_html_for};
+pub use html::{documentation_html, documentation_html_for, documentation_html_with_me};
 pub use interface::*;
 pub use model_exchange::{
     Dependency, DependencyKind, Elements, MeCapabilities, ModelExchange, OutputDependencies,

@@ -471,3 +471,20 @@ fn per_element_dependencies_need_one_row_per_element() {
         |e| matches!(e, DescriptionError::MeRowCount { variable, rows: 1, elements: 2, .. } if variable == "qd"),
     );
 }
+
+#[test]
+fn the_documentation_page_lists_the_model_exchange_declaration_and_its_token() {
+    let cs = documentation_html_for(&M, FmiVersion::Fmi2, &[]);
+    assert_eq!(documentation_html_with_me(&M, None, FmiVersion::Fmi2, &[]), cs);
+    assert!(!cs.contains("Model Exchange"));
+    let page = documentation_html_with_me(&M, Some(&ME), FmiVersion::Fmi2, &[]);
+    assert!(page.contains("2.0 (Model Exchange and Co-Simulation)"));
+    assert!(page.contains(&guid_with_me(&M, &ME)));
+    assert!(page.contains("<th>providesDirectionalDerivative</th><td>true</td>"));
+    assert!(page.contains("<tr><td><code>qd</code></td><td><code>qdd</code></td>"));
+    assert!(page.contains("<code>q</code>: elements 2, dependent"));
+    assert!(page.contains("Event indicators, in order: <code>pivot</code>."));
+    let page3 = documentation_html_with_me(&M, Some(&ME), FmiVersion::Fmi3, &[]);
+    assert!(page3.contains(&instantiation_token_with_me(&M, &ME)));
+    assert!(page3.contains("<th>providesAdjointDerivatives</th><td>true</td>"));
+}
