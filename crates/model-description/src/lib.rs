@@ -23,6 +23,7 @@ pub mod html;
 pub mod interface;
 pub mod model_exchange;
 pub mod package;
+#[cfg(any(test, feature = "schema-check"))]
 pub mod schema;
 pub mod text;
 pub mod validate;
