@@ -56,7 +56,7 @@ pub type Getter<M, T> = fn(&M, usize) -> T;
 /// is refused by the variable's [`Domain`] (Reals) or declared range (Integers) first.
 pub type Setter<M, T> = fn(&mut M, usize, T);
 /// A Real value's domain as the model needs it, where that is wider than (or cannot be said
-/// by) the declared `[min, max]`: `Err(why)` completes "<name> = <value> is refused: …"
+/// by) the declared `[min, max]`: `Err(why)` completes "`<name> = <value>` is refused: …"
 /// (e.g. "must be > 0"). An Integer's domain is its declared `[min, max]`.
 pub type Domain<T> = fn(T) -> Result<(), &'static str>;
 
