@@ -3,7 +3,7 @@
 //! compares it with cft-model's `forward_dynamics`.
 //!
 //! (The native loop links both models into one executable; their rlibs define no fmi2*
-//! symbols, since `fmi2_slave::export_fmi2!` is behind the FMU crates' feature `export`,
+//! symbols, since `fmi_runtime::export_fmi2!` is behind the FMU crates' feature `export`,
 //! which only fmu-pack turns on.)
 
 fn main() {

@@ -1,5 +1,5 @@
 //! libFuzzer target: the plant FMU linked into the fuzzer and called through its C ABI, so
-//! that the runtime (fmi2-slave, fmi-runtime) and the model are compiled with the fuzzer's
+//! that the runtime (fmi-runtime) and the model are compiled with the fuzzer's
 //! coverage instrumentation (and AddressSanitizer) and libFuzzer steers toward new paths in
 //! them, not only in the master. The input bytes are the decisions of one call sequence of
 //! the hostile master of `fmu_tests::fuzz`, checked call by call by the same oracle as the

@@ -1,6 +1,6 @@
 //! libFuzzer target: the plant FMU linked into the fuzzer with its FMI 3.0 exports (feature
-//! `export3`) and called through its fmi3 C ABI, so that the runtime (fmi3-slave,
-//! fmi-runtime) and the model are compiled with the fuzzer's coverage instrumentation (and
+//! `export3`) and called through its fmi3 C ABI, so that the runtime (fmi-runtime)
+//! and the model are compiled with the fuzzer's coverage instrumentation (and
 //! AddressSanitizer). The input bytes are the decisions of one call sequence of the FMI 3.0
 //! hostile master of `fmu_tests::fuzz3`, checked call by call by the same oracle as the CI
 //! fuzz test; a violation panics. The modelDescription is read from the packaged

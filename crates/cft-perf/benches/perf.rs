@@ -22,7 +22,7 @@ use cft_perf::csym::{self, Variant};
 use cft_perf::{Fmus, LoopOptions, Topology, first_setup, fmu_dir, run_cosim, run_fmi, run_native};
 use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::{Criterion, Throughput};
-use fmi2_slave::{Experiment, InstanceContext, Model, NoLog};
+use fmi_runtime::{Experiment, InstanceContext, Model, NoLog};
 use fmu_plant::PlantModel;
 use fmu_plant::integrator::Integrator;
 use fmu_plant::interface::{DEFAULT_INTEGRATOR, DEFAULT_Q0, VR_Q, VR_TAU};

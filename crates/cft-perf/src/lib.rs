@@ -10,7 +10,7 @@
 //! - through the packaged FMUs (`cft_cosim::fmi2`) in memory, with fmi2Instantiate's
 //!   `loggingOn` chosen ([`run_fmi`]);
 //! - natively: the same loop over [`native::Native`], i.e. `fmu_plant::PlantModel` and
-//!   `fmu_controller::ControllerModel` called through the `fmi2_slave::Model` trait in one
+//!   `fmu_controller::ControllerModel` called through the `fmi_runtime::Model` trait in one
 //!   process — the same numerics as the FMUs with no C ABI, no runtime checks and no
 //!   logging ([`run_native`]);
 //! - the dynamics alone: `cft_model::forward_dynamics` against the C code generated from the

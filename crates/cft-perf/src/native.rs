@@ -1,4 +1,4 @@
-//! The native participant: an `fmi2_slave::Model` (the plant's `PlantModel`, the
+//! The native participant: an `fmi_runtime::Model` (the plant's `PlantModel`, the
 //! controller's `ControllerModel`) called directly, in this process, with no C ABI, no
 //! runtime checks and no logging — the same numerics as the FMU, because it is the code the
 //! FMU's `fmi2DoStep` ends up in. It implements `cft_cosim`'s participant traits, so the
@@ -12,7 +12,7 @@ use std::collections::HashMap;
 use std::marker::PhantomData;
 
 use cft_cosim::participant::{Component, Kind, Participant, SlaveError, StartValue};
-use fmi2_slave::{Experiment, InstanceContext, Model, NoLog};
+use fmi_runtime::{Experiment, InstanceContext, Model, NoLog};
 use model_description::{BaseType, Causality, Interface};
 
 fn kind(ty: BaseType) -> Kind {
@@ -94,7 +94,7 @@ impl<M: Model> NativeSlave<'_, M> {
         &self.model
     }
 
-    fn failed(&self, call: &'static str, e: fmi2_slave::ModelError) -> SlaveError {
+    fn failed(&self, call: &'static str, e: fmi_runtime::ModelError) -> SlaveError {
         SlaveError::Call {
             instance: self.name.clone(),
             call,

@@ -2,7 +2,7 @@
 //! footnotes on fmi2SetXXX in the Co-Simulation state table, and §2.2.7 on `min`/`max`;
 //! FMI 3.0 §4.2.2 and §5.2.2 state the same rules for fmi3SetXXX).
 //!
-//! The rules are expressed over a version-neutral [`Phase`]; each slave maps its own
+//! The rules are expressed over a version-neutral [`Phase`]; each version maps its own
 //! state machine onto it (a state in which nothing may be set maps to no phase):
 //!
 //! * [`Phase::Instantiated`]: variables with variability ≠ constant whose `initial` is
@@ -74,7 +74,7 @@ pub const fn may_set_in(var: &Var, phase: Phase) -> bool {
 
 /// Why a variable cannot be set: the text completes "cannot set <name>: …". `phase` is
 /// where the instance is (`None`: a state in which nothing may be set), `state` the name of
-/// the slave's state for the message.
+/// the version's state for the message.
 pub fn may_set(var: &Var, phase: Option<Phase>, state: &str) -> Result<(), String> {
     if var.variability == Variability::Constant {
         return Err("it is a constant".into());

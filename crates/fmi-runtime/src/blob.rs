@@ -8,7 +8,7 @@
 //!
 //! ```text
 //! offset  size  field
-//! 0       8     magic            the slave runtime's Machine::MAGIC, e.g. b"FMI2SLV\0"
+//! 0       8     magic            the version module's Machine::MAGIC, e.g. b"FMI2SLV\0"
 //! 8       2     format version   u16 = 1
 //! 10      2     a = length of the modelIdentifier, u16
 //! 12      a     modelIdentifier  (UTF-8)
@@ -19,7 +19,7 @@
 //! 22+a+g+p 8    checksum: FNV-1a 64 of every byte before it, u64
 //!
 //! payload:
-//! 0       2     the slave's state-machine codes (Machine::codes; for FMI 2.0: the
+//! 0       2     the version's state-machine codes (Machine::codes; for FMI 2.0: the
 //!               state 1 Instantiated, 2 InitializationMode, 3 StepComplete, 4 StepFailed,
 //!               5 Terminated, 6 Error, then the status of the last fmi2DoStep, 0 fmi2OK or
 //!               2 fmi2Discard)
@@ -49,10 +49,10 @@ use crate::Experiment;
 pub const FORMAT_VERSION: u16 = 1;
 const PAYLOAD_FIXED: usize = 44;
 
-/// The version-specific part of the runtime's state that an FMU state saves: the slave's
+/// The version-specific part of the runtime's state that an FMU state saves: the version's
 /// state machine, as two bytes.
 pub trait Machine: Copy {
-    /// The first eight bytes of every blob of this slave runtime.
+    /// The first eight bytes of every blob of this version module.
     const MAGIC: [u8; 8];
     /// The two state-machine bytes of the payload.
     fn codes(&self) -> [u8; 2];
@@ -361,7 +361,7 @@ mod tests {
     }
 
     #[test]
-    fn state_machine_codes_the_slave_does_not_know_are_refused() {
+    fn state_machine_codes_the_version_does_not_know_are_refused() {
         let mut header = sample();
         header.machine = Test([9, 0]);
         let blob = encode("m", "g", &header, b"");

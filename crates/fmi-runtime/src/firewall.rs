@@ -1,6 +1,6 @@
 //! The panic firewall: no panic crosses the C boundary, and none prints on the host's
 //! stderr. Every exported function runs its body through [`catch`]; a panic becomes an
-//! error value with the panic's message, which the slave logs through the master's logger
+//! error value with the panic's message, which the version module logs through the master's logger
 //! (the only channel an FMU reports through) and maps onto its error status.
 //!
 //! # Why a panic hook, and why it is sound
@@ -67,7 +67,7 @@ fn drop_payload(payload: Box<dyn Any + Send>) {
 
 /// Runs `body`; a panic in it is caught and returned as its message.
 ///
-/// The body is treated as unwind-safe: after a panic the slave puts the instance into its
+/// The body is treated as unwind-safe: after a panic the version module puts the instance into its
 /// error state, from which only a reset or a restored FMU state (both of which replace the
 /// model wholesale) lead on, so no half-updated value is used again.
 ///

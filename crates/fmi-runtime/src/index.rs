@@ -2,7 +2,7 @@
 //! reference per base type, computed at compile time.
 //!
 //! [`Interface::lookup`] scans the variable table; a runtime would do that for every
-//! element of every get/set call. Instead the export macro of a slave runtime builds, with
+//! element of every get/set call. Instead the export macro of a version module builds, with
 //! [`vr_index!`](crate::vr_index), as a `const` of the FMU crate, one [`Slot`] per value
 //! reference of each base type: which variable and element it is, and in which
 //! [`Phase`]s it may be set (the rule of [`crate::access::may_set_in`], evaluated once per
@@ -90,7 +90,7 @@ pub const fn slots<const N: usize>(interface: &Interface, ty: BaseType) -> [Slot
 /// The [`VrIndex`] of a constant `&'static` [`Interface`], as a constant expression:
 /// `const INDEX: VrIndex = fmi_runtime::vr_index!(&INTERFACE);` (the argument must not
 /// depend on generic parameters; `<MyModel as Model>::INTERFACE` for a concrete `MyModel` is
-/// fine). The export macros of the slave runtimes use it.
+/// fine). The export macros of the version modules use it.
 #[macro_export]
 macro_rules! vr_index {
     ($interface:expr) => {
@@ -184,7 +184,7 @@ impl VrIndex {
 }
 
 /// A model with the compile-time [`VrIndex`] of `Model::INTERFACE` (the export macro of a
-/// slave runtime implements it, with [`vr_index!`](crate::vr_index)).
+/// version module implements it, with [`vr_index!`](crate::vr_index)).
 pub trait Indexed: Model {
     const VR_INDEX: &'static VrIndex;
 }

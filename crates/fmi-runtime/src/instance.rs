@@ -1,6 +1,6 @@
 //! The version-neutral core of one FMU instance: the model, the time keeping, the FMU states
 //! the instance owns, and the one restore path. Its methods return `Result<_, Refusal>`;
-//! each slave maps a [`Refusal`] onto its own status (fmi2Status, fmi3Status), logs the
+//! each version maps a [`Refusal`] onto its own status (fmi2Status, fmi3Status), logs the
 //! message with its own function name in front, and moves its own state machine.
 //!
 //! Time keeping follows the rule of [`crate::time`]: the model is stepped from the master's
@@ -28,7 +28,7 @@
 //!
 //! [`Core::store`] stores a call's values one by one and lets the model update what depends
 //! on them; when the model refuses one, every value stored by that call is put back first,
-//! so a refused call changes nothing and the instance stays usable. Both slaves set every
+//! so a refused call changes nothing and the instance stays usable. Both versions set every
 //! Real, Integer and Boolean through it. The previous values are read only when the model
 //! may refuse the call ([`Model::may_refuse`]): the plant's inputs, which it cannot refuse,
 //! are stored without reading anything back.
@@ -130,7 +130,7 @@ pub struct Saved<M, S> {
     pub machine: S,
 }
 
-/// The version-neutral part of an instance. `S` is the slave's state machine (what an FMU
+/// The version-neutral part of an instance. `S` is the version's state machine (what an FMU
 /// state saves of it, [`Machine`]).
 pub struct Core<M: Model, S> {
     pub model: M,

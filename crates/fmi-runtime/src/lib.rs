@@ -1,19 +1,23 @@
-//! `fmi-runtime`: what the FMI 2.0 and FMI 3.0 Co-Simulation slave runtimes share.
+//! `fmi-runtime`: the FMI 2.0 and FMI 3.0 Co-Simulation runtime of an FMU written in Rust.
 //!
-//! An FMU crate implements [`Model`] once; a slave runtime (`fmi2-slave`, `fmi3-slave`)
-//! exports the C API of its FMI version over it. Everything that is not specific to one
-//! version lives here, once:
+//! An FMU crate implements [`Model`] once and exports the C API of a version with
+//! [`export_fmi2!`] or [`export_fmi3!`]. Everything that is the same in both standards is
+//! written once, at the top of this crate; a version module ([`fmi2`], [`fmi3`]) holds only
+//! what differs: the C types and signatures, the state table, the status enums, the
+//! delivery of log messages, the version's export table.
 //!
 //! | module       | what                                                                  |
 //! |--------------|-----------------------------------------------------------------------|
 //! | [`model`]    | the [`Model`] trait and its types ([`ModelError`], [`Log`], ...)      |
+//! | [`fmi2`], [`fmi3`] | per version: C types, state machine, `abi`, instance, export macro |
 //! | [`names`]    | the one list of exported function names per FMI version               |
+//! | `export`     | the machinery of the export tables (one entry per C function)         |
 //! | [`index`]    | the compile-time value-reference index per base type ([`vr_index!`])  |
 //! | [`access`]   | which variable may be set in which [`access::Phase`], min/max checks  |
 //! | [`instance`] | one instance: model, time rule, FMU states, the restore path          |
 //! | [`codec`]    | fields of a model's serialized state                                  |
 //! | [`blob`]     | the envelope of a serialized FMU state                                |
-//! | [`log`]      | categories, filtering, delivery through the slave's [`log::Deliver`]  |
+//! | [`log`]      | categories, filtering, delivery through the version's [`log::Deliver`]  |
 //! | [`entry`]    | the in-call flag: calls from inside a call on one instance are refused |
 //! | [`resource`] | the resources folder: FMI 2.0 URI, FMI 3.0 path                       |
 //! | [`ffi`]      | the master's arrays as slices                                         |
@@ -24,16 +28,15 @@
 //!
 //! There is no global mutable state: an instance is one value that owns everything of it.
 //!
-//! # How a slave runtime uses it
+//! # How a version module uses the shared parts
 //!
-//! A slave runtime (this is how `fmi2-slave` and `fmi3-slave` are built):
-//!
-//! 1. **Export macro.** Its `export_fmiN!(MyModel)` implements [`index::Indexed`] for the
+//! 1. **Export macro.** `export_fmiN!(MyModel)` implements [`index::Indexed`] for the
 //!    model with `const VR_INDEX = &fmi_runtime::vr_index!(<MyModel as Model>::INTERFACE)`
-//!    and emits the `extern "C"` functions, each forwarding to a generic function of the
-//!    slave. (Two macros must not both implement `Indexed` for one type: a crate that
-//!    exports both versions from one library lets only one of them do it.)
-//! 2. **State machine.** The slave keeps its own states and allowed-state masks per
+//!    and emits the `extern "C"` functions of its table through `export`, each forwarding to
+//!    a generic function of the version's `abi`. (Two macros must not both implement
+//!    `Indexed` for one type: a crate that exports both versions from one library lets only
+//!    one of them do it.)
+//! 2. **State machine.** The version module keeps its own states and allowed-state masks per
 //!    function (they differ between the versions), and implements [`blob::Machine`] for
 //!    what an FMU state saves of them (two bytes and the blob's magic). It maps each state
 //!    onto an [`access::Phase`] (or none) for the settable masks of the index: a variable
@@ -47,7 +50,7 @@
 //!    Each function checks its mask, calls the core, and maps the
 //!    [`instance::Refusal`]: `Error` → Error status with the state unchanged; `Discard` →
 //!    Discard; `Terminal` → Discard plus "terminated" (FMI 3.0: `terminateSimulation =
-//!    true`); `Broken` → Error status and the slave's error state. The message is logged
+//!    true`); `Broken` → Error status and the version's error state. The message is logged
 //!    with the function's name in front (`"fmi3DoStep: " + message`).
 //! 4. **Value references.** FMI 2.0 value references are the per-type ones of the index,
 //!    which is also what every [`Model`] method takes. FMI 3.0 numbers variables uniquely
@@ -67,8 +70,12 @@ pub mod codec;
 #[cfg(feature = "test-support")]
 pub mod declared_ranges;
 pub mod entry;
+#[doc(hidden)]
+pub mod export;
 pub mod ffi;
 pub mod firewall;
+pub mod fmi2;
+pub mod fmi3;
 pub mod index;
 pub mod instance;
 pub mod log;

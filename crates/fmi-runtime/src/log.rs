@@ -1,5 +1,5 @@
-//! The logging core both slave runtimes share: the categories, which messages are delivered,
-//! and the [`Log`] a model writes to. Delivery itself is the slave's: FMI 2.0 calls the
+//! The logging core both version modules share: the categories, which messages are delivered,
+//! and the [`Log`] a model writes to. Delivery itself is the version's: FMI 2.0 calls the
 //! master's variadic `fmi2CallbackLogger` with the format `"%s"`, FMI 3.0 calls
 //! `fmi3LogMessageCallback` with the message; each implements [`Deliver`].
 //!
@@ -85,7 +85,7 @@ pub trait Deliver {
     fn deliver(&self, level: Level, category: Category, message: &CStr);
 }
 
-/// The logger of one instance: the slave's [`Deliver`] and which categories are on.
+/// The logger of one instance: the version's [`Deliver`] and which categories are on.
 /// Implements [`Log`] for the model.
 pub struct LogSink<D> {
     deliver: D,

@@ -44,7 +44,7 @@ pub const FMI2_FUNCTIONS: [&str; 34] = [
 ];
 
 /// The FMI 3.0 functions (every function of `fmi3FunctionTypes.h`, FMI 3.0 §2.3, §3, §4, §5):
-/// what the FMI 3.0 libraries export (`fmi3_slave::export_fmi3!`), on every platform; those
+/// what the FMI 3.0 libraries export (`fmi_runtime::export_fmi3!`), on every platform; those
 /// the FMU does not provide refuse with fmi3Error.
 pub const FMI3_FUNCTIONS: [&str; 75] = [
     "fmi3GetVersion",

@@ -11,7 +11,7 @@ use std::hint::black_box;
 
 use cft_model::Vec4;
 use criterion::Criterion;
-use fmi2_slave::{Experiment, InstanceContext, Model, NoLog};
+use fmi_runtime::{Experiment, InstanceContext, Model, NoLog};
 use fmu_controller::ControllerModel;
 use fmu_controller::interface::*;
 

@@ -10,7 +10,7 @@
 use std::hint::black_box;
 
 use cft_model::Vec4;
-use fmi2_slave::{Experiment, InstanceContext, Model, NoLog};
+use fmi_runtime::{Experiment, InstanceContext, Model, NoLog};
 use fmu_controller::ControllerModel;
 use fmu_controller::interface::*;
 

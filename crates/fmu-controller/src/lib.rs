@@ -8,8 +8,8 @@
 //! friction parameters (eqs. 3.15, 5.7, 5.11) with Γ of eq. 4.5, the weight k(t) and the
 //! running error indices of eq. 4.7. The variable table is [`INTERFACE`]
 //! ([`interface`]); parameters map onto `cft_control::Config` in [`settings`]; the
-//! [`Model`](fmi2_slave::Model) implementation is [`model`]; the FMI functions come from
-//! `fmi2_slave::export_fmi2!` (feature `export`) or `fmi3_slave::export_fmi3!` (`export3`).
+//! [`Model`](fmi_runtime::Model) implementation is [`model`]; the FMI functions come from
+//! `fmi_runtime::export_fmi2!` (feature `export`) or `fmi_runtime::export_fmi3!` (`export3`).
 //!
 //! # Inputs and neighbours
 //!
@@ -87,10 +87,10 @@ pub use settings::{Settings, SettingsError};
 // The fmi2* C functions, only in the build fmu-pack packages (feature `export`, see
 // Cargo.toml): the rlib must not define them.
 #[cfg(feature = "export")]
-fmi2_slave::export_fmi2!(ControllerModel);
+fmi_runtime::export_fmi2!(ControllerModel);
 
 // The fmi3* C functions, only in the FMI 3.0 build fmu-pack packages (feature `export3`).
 #[cfg(all(feature = "export", feature = "export3"))]
 compile_error!("features `export` (FMI 2.0) and `export3` (FMI 3.0) build different libraries");
 #[cfg(all(feature = "export3", not(feature = "export")))]
-fmi3_slave::export_fmi3!(ControllerModel);
+fmi_runtime::export_fmi3!(ControllerModel);

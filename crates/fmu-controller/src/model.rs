@@ -26,7 +26,7 @@
 use cft_control::reference::Desired;
 use cft_control::{Controller, ErrorIndices, Inputs, Outputs, StateOutputs, Theta};
 use cft_model::Vec4;
-use fmi2_slave::{Experiment, InstanceContext, Log, Model, ModelError};
+use fmi_runtime::{Experiment, InstanceContext, Log, Model, ModelError};
 use model_description::Interface;
 use model_description::binding::Num;
 

@@ -14,14 +14,14 @@
 //! (`ControllerModel::check_values`), so a value outside its domain is refused as it would
 //! be by fmi2SetReal/fmi2SetInteger.
 //!
-//! The fields are written with fmi2-slave's `codec`.
+//! The fields are written with fmi-runtime's `codec`.
 
 use cft_control::controller::ControllerState;
 use cft_control::error_index::AccumulatorSums;
 use cft_control::velocity::{ChannelMemory, Estimate};
 use cft_control::{ErrorIndices, Window};
 use cft_model::Vec4;
-use fmi2_slave::codec::{CodecError, StateReader as Reader, StateWriter as Writer};
+use fmi_runtime::codec::{CodecError, StateReader as Reader, StateWriter as Writer};
 use nalgebra::SVector;
 
 use crate::model::{ControllerModel, Phase, Sample, Shown};

@@ -16,7 +16,7 @@ use cft_control::controller::ControllerState;
 use cft_control::{Controller, Inputs, Outputs};
 use cft_model::trajectory::SineTrajectory;
 use cft_model::{Parameters, Robot, Vec4};
-use fmi2_slave::{InstanceContext, Model, NoLog};
+use fmi_runtime::{InstanceContext, Model, NoLog};
 use fmu_controller::interface::*;
 use fmu_controller::{ControllerModel, Settings, Shown};
 

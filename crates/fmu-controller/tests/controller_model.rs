@@ -6,7 +6,7 @@
 use cft_control::{Config, Controller, Inputs, JointMode, KSchedule, Law, Outputs};
 use cft_model::trajectory::SineTrajectory;
 use cft_model::{Robot, Vec4};
-use fmi2_slave::{InstanceContext, Model, ModelError, NoLog};
+use fmi_runtime::{InstanceContext, Model, ModelError, NoLog};
 use fmu_controller::interface::*;
 use fmu_controller::{ControllerModel, INTERFACE};
 use model_description::BaseType;

@@ -3,7 +3,7 @@
 //! with changing inputs. Its own test binary, so no other test shares the allocator.
 
 use cft_model::trajectory::SineTrajectory;
-use fmi2_slave::{Experiment, InstanceContext, Model, NoLog};
+use fmi_runtime::{Experiment, InstanceContext, Model, NoLog};
 use fmu_controller::ControllerModel;
 use fmu_controller::interface::*;
 

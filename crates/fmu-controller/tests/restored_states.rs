@@ -3,7 +3,7 @@
 //! out-of-domain field, forged into the bytes of a valid state (so that only the content is
 //! wrong), is refused, naming it; the untouched state is accepted.
 
-use fmi2_slave::{InstanceContext, Model, NoLog};
+use fmi_runtime::{InstanceContext, Model, NoLog};
 use fmu_controller::ControllerModel;
 use fmu_controller::interface::*;
 

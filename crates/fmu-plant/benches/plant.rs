@@ -7,7 +7,7 @@ use std::hint::black_box;
 
 use cft_model::Vec4;
 use criterion::Criterion;
-use fmi2_slave::{Experiment, InstanceContext, Model, NoLog};
+use fmi_runtime::{Experiment, InstanceContext, Model, NoLog};
 use fmu_plant::PlantModel;
 use fmu_plant::interface::*;
 

@@ -8,9 +8,9 @@
 //! embedded Runge–Kutta pair ([`integrator`]: Bogacki–Shampine 3(2) by default, Dormand–Prince
 //! 5(4) on request); `q_meas` is the encoder reading of §2.1
 //! ([`encoder`]). The variable table is [`INTERFACE`]; the FMI functions come from
-//! `fmi2_slave::export_fmi2!` (feature `export`) or `fmi3_slave::export_fmi3!` (`export3`).
+//! `fmi_runtime::export_fmi2!` (feature `export`) or `fmi_runtime::export_fmi3!` (`export3`).
 //!
-//! Modules: [`interface`] (variable table, defaults), [`plant`] (the [`Model`](fmi2_slave::Model)
+//! Modules: [`interface`] (variable table, defaults), [`plant`] (the [`Model`](fmi_runtime::Model)
 //! implementation and the right-hand side), [`integrator`], [`encoder`], `serial` (FMU-state
 //! bytes).
 
@@ -26,10 +26,10 @@ pub use plant::{OdeError, PlantModel, State};
 // The fmi2* C functions, only in the build fmu-pack packages (feature `export`, see
 // Cargo.toml): the rlib must not define them.
 #[cfg(feature = "export")]
-fmi2_slave::export_fmi2!(PlantModel);
+fmi_runtime::export_fmi2!(PlantModel);
 
 // The fmi3* C functions, only in the FMI 3.0 build fmu-pack packages (feature `export3`).
 #[cfg(all(feature = "export", feature = "export3"))]
 compile_error!("features `export` (FMI 2.0) and `export3` (FMI 3.0) build different libraries");
 #[cfg(all(feature = "export3", not(feature = "export")))]
-fmi3_slave::export_fmi3!(PlantModel);
+fmi_runtime::export_fmi3!(PlantModel);

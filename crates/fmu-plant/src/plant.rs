@@ -15,7 +15,7 @@
 //! state it had at the start of the step ([`refusal_is_terminal`]).
 
 use cft_model::{Dynamics, DynamicsError, MassFactor, Mat4, Parameters, Robot, Vec4};
-use fmi2_slave::{Experiment, InstanceContext, Log, Model, ModelError};
+use fmi_runtime::{Experiment, InstanceContext, Log, Model, ModelError};
 use model_description::binding::Num;
 use model_description::{BaseType, Interface};
 use nalgebra::SVector;

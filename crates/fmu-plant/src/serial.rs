@@ -9,7 +9,7 @@
 //! (Table B.1 × theta_scale, armature) and the LDLᵀ factor of M(q) kept with the last
 //! stage are recomputed, deterministically, from the stored values.
 
-use fmi2_slave::codec::{CodecError, StateReader as Reader, StateWriter as Writer};
+use fmi_runtime::codec::{CodecError, StateReader as Reader, StateWriter as Writer};
 
 use crate::encoder::{Encoder, Rng};
 use crate::integrator::{Integrator, Method};

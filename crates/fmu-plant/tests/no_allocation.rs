@@ -3,7 +3,7 @@
 //! the encoder noise on. Its own test binary, so no other test shares the allocator.
 
 use cft_model::Vec4;
-use fmi2_slave::{Experiment, InstanceContext, Model, NoLog};
+use fmi_runtime::{Experiment, InstanceContext, Model, NoLog};
 use fmu_plant::PlantModel;
 use fmu_plant::interface::*;
 

@@ -3,7 +3,7 @@
 //! that leave the valid model, FMU-state round trips, and the encoder model (§2.1).
 
 use cft_model::Vec4;
-use fmi2_slave::{Experiment, InstanceContext, Log, Model, ModelError};
+use fmi_runtime::{Experiment, InstanceContext, Log, Model, ModelError};
 use fmu_plant::PlantModel;
 use fmu_plant::interface::*;
 

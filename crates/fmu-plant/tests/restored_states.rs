@@ -3,7 +3,7 @@
 //! the bytes of a valid state (so that only the content is wrong), is refused, naming it; the
 //! untouched state is accepted.
 
-use fmi2_slave::{Experiment, InstanceContext, Model, NoLog};
+use fmi_runtime::{Experiment, InstanceContext, Model, NoLog};
 use fmu_plant::PlantModel;
 use fmu_plant::interface::*;
 

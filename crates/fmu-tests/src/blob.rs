@@ -20,9 +20,9 @@ pub const MAGIC3: &[u8; 8] = b"cft-fmi3";
 /// codes are the runtime's.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
-    /// fmi2-slave: state 1 Instantiated … 6 Error, then the last step's status (0 or 2).
+    /// FMI 2.0: state 1 Instantiated … 6 Error, then the last step's status (0 or 2).
     Fmi2,
-    /// fmi3-slave: state 1 Instantiated, 2 InitializationMode, 3 StepMode, 4 Terminated,
+    /// FMI 3.0: state 1 Instantiated, 2 InitializationMode, 3 StepMode, 4 Terminated,
     /// 5 Error, then 0.
     Fmi3,
 }

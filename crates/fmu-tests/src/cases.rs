@@ -80,7 +80,11 @@ pub const PLANT: Case = Case {
                     * (0.02 * n as f64 + k as f64 + j as f64).sin()
             })
             .collect();
-        assert!(i.set_reals(&vrs, &tau) <= fmi2_slave::ffi::fmi2Warning, "{:?}", i.log().all());
+        assert!(
+            i.set_reals(&vrs, &tau) <= fmi_runtime::fmi2::ffi::fmi2Warning,
+            "{:?}",
+            i.log().all()
+        );
     },
     // The PD gains of eqs. 4.3 and 4.4.
     hold: Some(Hold {
@@ -118,7 +122,11 @@ pub const CONTROLLER: Case = Case {
                 values.push(q0 + 1e-3 * phase.sin());
             }
         }
-        assert!(i.set_reals(&vrs, &values) <= fmi2_slave::ffi::fmi2Warning, "{:?}", i.log().all());
+        assert!(
+            i.set_reals(&vrs, &values) <= fmi_runtime::fmi2::ffi::fmi2Warning,
+            "{:?}",
+            i.log().all()
+        );
     },
     hold: None,
 };

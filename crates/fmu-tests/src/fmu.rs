@@ -11,7 +11,7 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
 
-use fmi2_slave::ffi::*;
+use fmi_runtime::fmi2::ffi::*;
 
 use crate::md::ModelDescription;
 
@@ -367,7 +367,7 @@ pub fn load(model_identifier: &str) -> &'static Fmu {
 }
 
 /// The [`Api`] of an FMU crate linked into this process with its feature `export` (whose
-/// `fmi2_slave::export_fmi2!` defines the fmi2 functions at the crate root), e.g.
+/// `fmi_runtime::export_fmi2!` defines the fmi2 functions at the crate root), e.g.
 /// `fmu_tests::linked_api!(fmu_plant)`. Only one FMU crate can be linked this way per
 /// binary: the symbols have the standard names.
 #[macro_export]

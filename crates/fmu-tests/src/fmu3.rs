@@ -158,7 +158,7 @@ api3! {
 }
 
 /// The [`Api3`] of an FMU crate linked into this process with its feature `export3` (whose
-/// `fmi3_slave::export_fmi3!` defines the fmi3 functions at the crate root), e.g.
+/// `fmi_runtime::export_fmi3!` defines the fmi3 functions at the crate root), e.g.
 /// `linked_api3!(fmu_plant)`: for the libFuzzer targets, which instrument the FMU's code.
 ///
 /// The exports declare `fmi3Boolean` arrays and out-arguments as Rust `bool` where [`Api3`]

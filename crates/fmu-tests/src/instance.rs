@@ -9,7 +9,7 @@ use std::cell::RefCell;
 use std::ffi::{CStr, CString, c_char, c_void};
 use std::ptr::{null, null_mut};
 
-use fmi2_slave::ffi::*;
+use fmi_runtime::fmi2::ffi::*;
 
 use crate::fmu::{Api, Fmu};
 use crate::md::BaseType;

@@ -1,7 +1,7 @@
 //! Repeatable workloads for the memory checks, shared by the tests and the
 //! `fmu-hostile-master` binary that runs them under valgrind.
 
-use fmi2_slave::ffi::*;
+use fmi_runtime::fmi2::ffi::*;
 
 use crate::cases::Case;
 use crate::instance::Instance;

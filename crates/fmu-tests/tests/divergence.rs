@@ -9,7 +9,7 @@
 //!   weight k (eq. 3.2: q_r = q_d − k Σ (q_i − q_j) then amplifies the robots' difference)
 //!   diverge, where the same loop with k = 0 runs.
 
-use fmi2_slave::ffi::*;
+use fmi_runtime::fmi2::ffi::*;
 use fmu_tests::cases::{CONTROLLER, PLANT};
 use fmu_tests::instance::Instance;
 use fmu_tests::md::BaseType;

@@ -16,7 +16,7 @@
 use std::ffi::CString;
 use std::ptr::null;
 
-use fmi2_slave::ffi::*;
+use fmi_runtime::fmi2::ffi::*;
 use fmu_tests::cases::{CASES, CONTROLLER, Case, PLANT};
 use fmu_tests::fuzz::{self, Stats};
 use fmu_tests::instance::{Instance, LogBook, Record, callbacks};

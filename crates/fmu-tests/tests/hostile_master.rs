@@ -25,7 +25,7 @@
 
 use std::ptr::null;
 
-use fmi2_slave::ffi::*;
+use fmi_runtime::fmi2::ffi::*;
 use fmu_tests::blob;
 use fmu_tests::cases::{CASES, Case};
 use fmu_tests::fuzz::{Phase, ulp};

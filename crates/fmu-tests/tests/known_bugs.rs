@@ -9,7 +9,7 @@
 //! (forged states) by fmi2DeSerializeFMUstate refusing a state that would show a non-finite
 //! Real.
 
-use fmi2_slave::ffi::*;
+use fmi_runtime::fmi2::ffi::*;
 use fmu_tests::blob;
 use fmu_tests::cases::{CASES, CONTROLLER, PLANT};
 use fmu_tests::instance::Instance;

@@ -1,14 +1,14 @@
 //! The packaged binaries' logging rules and instance rules through their C ABI, both
 //! versions: what reaches the master's logger with `loggingOn = false` (FMI 3.0: only
 //! errors, §2.3.1; FMI 2.0: errors, warnings and the reasons of refused steps, §2.1.3 and
-//! §2.1.5, see `fmi2_slave::log`), instance names, and calls made from inside the logger
+//! §2.1.5, see `fmi_runtime::fmi2::log`), instance names, and calls made from inside the logger
 //! (refused; a FreeInstance from there frees nothing).
 
 use std::cell::{Cell, RefCell};
 use std::ffi::{CStr, c_char};
 use std::ptr::null;
 
-use fmi2_slave::ffi::*;
+use fmi_runtime::fmi2::ffi::*;
 use fmu_tests::cases::{CONTROLLER, PLANT};
 use fmu_tests::cases3::{CONTROLLER3, PLANT3};
 use fmu_tests::fmu3::types::*;

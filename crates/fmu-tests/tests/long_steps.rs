@@ -7,7 +7,7 @@
 //! Robot 1 with τ = 0, through the C ABI of both FMI versions: one step of 0.4 s reaches
 //! the state that two steps of 0.2 s reach, to the integrator's tolerance.
 
-use fmi2_slave::ffi::*;
+use fmi_runtime::fmi2::ffi::*;
 use fmu_tests::cases::PLANT;
 use fmu_tests::cases3::PLANT3;
 use fmu_tests::fmu3::types::fmi3OK;

@@ -6,7 +6,7 @@
 // The fmi2 enumerators keep their C names, also in patterns.
 #![allow(non_upper_case_globals)]
 
-use fmi2_slave::ffi::*;
+use fmi_runtime::fmi2::ffi::*;
 use fmu_tests::cases::{CASES, Case, PLANT};
 use fmu_tests::instance::Instance;
 

@@ -12,7 +12,7 @@
 //! The same holds for the inputs of the controller: τ not finite for the inputs just set is
 //! a refusal of those inputs (fmi2SetReal → fmi2Discard), not of a step.
 
-use fmi2_slave::ffi::*;
+use fmi_runtime::fmi2::ffi::*;
 use fmu_tests::cases::{CONTROLLER, PLANT};
 use fmu_tests::instance::Instance;
 

@@ -316,7 +316,7 @@ pub struct Capabilities {
 }
 
 impl Capabilities {
-    /// What the shared runtime (`fmi2-slave`) provides for every model.
+    /// What the runtime (`fmi-runtime`) provides for every model.
     pub const RUNTIME: Capabilities = Capabilities {
         needs_execution_tool: false,
         can_handle_variable_communication_step_size: true,
@@ -426,7 +426,7 @@ impl Interface {
 
     /// Finds the variable and element index of a value reference of a base type, by
     /// scanning the table (for tools and tests; the runtime uses the constant-time index of
-    /// `fmi2_slave::index`, built from the table at compile time).
+    /// `fmi_runtime::index`, built from the table at compile time).
     pub fn lookup(&self, ty: BaseType, vr: u32) -> Option<(&'static Var, u32)> {
         let mut first = 0u32;
         for v in self.variables.iter().filter(|v| v.ty == ty) {

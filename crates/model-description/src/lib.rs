@@ -8,7 +8,7 @@
 //! placeholder that each writer renders in its standard's words ([`wording`]). [`text`] is
 //! the one formatter of numbers in messages (the runtimes re-export it).
 //!
-//! The runtime (`fmi2-slave`) uses only [`interface`]; the writer and packager are used by
+//! The runtime (`fmi-runtime`) uses only [`interface`]; the writer and packager are used by
 //! `fmu-pack` at build time.
 
 pub mod binding;

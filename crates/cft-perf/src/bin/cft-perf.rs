@@ -501,7 +501,7 @@ fn dynamics_forward(
 
 fn plant(rounds: usize) -> Result<(), Error> {
     use cft_perf::thread_cpu_seconds;
-    use fmi2_slave::{Experiment, InstanceContext, Model, NoLog};
+    use fmi_runtime::{Experiment, InstanceContext, Model, NoLog};
     use fmu_plant::PlantModel;
     use fmu_plant::interface::{VR_ABS_TOL, VR_INTEGRATOR, VR_REL_TOL, VR_RHS_EVALUATIONS, VR_TAU};
     use std::hint::black_box;
@@ -612,7 +612,7 @@ fn plant(rounds: usize) -> Result<(), Error> {
 fn controller(rounds: usize, steps: usize, only: Option<&str>) -> Result<(), Error> {
     use cft_control::{Controller, Inputs};
     use cft_perf::thread_cpu_seconds;
-    use fmi2_slave::{Experiment, InstanceContext, Model, NoLog};
+    use fmi_runtime::{Experiment, InstanceContext, Model, NoLog};
     use fmu_controller::ControllerModel;
     use fmu_controller::interface::{VR_K, VR_Q, VR_TAU, VR_THETA_REL_ERROR};
     use std::hint::black_box;

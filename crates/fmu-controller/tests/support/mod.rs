@@ -1,6 +1,6 @@
 //! Helpers shared by the controller's `Model`-trait tests (`mod support;` in each file).
 
-use fmi2_slave::{Experiment, Model, ModelError};
+use fmi_runtime::{Experiment, Model, ModelError};
 use fmu_controller::ControllerModel;
 
 /// An experiment from t = 0 without stop time or tolerance.

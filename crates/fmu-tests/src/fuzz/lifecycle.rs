@@ -5,7 +5,7 @@
 use std::ffi::CString;
 use std::ptr::null;
 
-use fmi2_slave::ffi::*;
+use fmi_runtime::fmi2::ffi::*;
 
 use super::master::{Master, Tracked};
 use super::oracle::{
@@ -144,7 +144,7 @@ impl Master {
             return Err(self.violation(format!("{what}: valid arguments, yet no instance"), log));
         }
         let on = logging_on != fmi2False;
-        // The runtime's rule (fmi2_slave::log): everything with loggingOn, else the warnings
+        // The runtime's rule (fmi_runtime::fmi2::log): everything with loggingOn, else the warnings
         // and the reasons of refused steps.
         let logging: Vec<bool> = md
             .log_categories

@@ -2,7 +2,7 @@
 //! (status, log lines, unchanged values after a refusal), and the sequence loop: one random
 //! call, the next step of a well-behaved master, and the recovery check at the end.
 
-use fmi2_slave::ffi::*;
+use fmi_runtime::fmi2::ffi::*;
 
 use super::oracle::{Expect, Function, Phase, Run, Stats, Violation, allowed, names, severity};
 use crate::cases::Case;

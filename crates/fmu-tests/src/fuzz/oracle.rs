@@ -5,7 +5,7 @@
 
 use std::fmt;
 
-use fmi2_slave::ffi::*;
+use fmi_runtime::fmi2::ffi::*;
 
 use crate::blob;
 use crate::instance::Record;

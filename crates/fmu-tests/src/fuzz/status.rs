@@ -5,7 +5,7 @@
 use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
-use fmi2_slave::ffi::*;
+use fmi_runtime::fmi2::ffi::*;
 
 use super::master::Master;
 use super::oracle::{

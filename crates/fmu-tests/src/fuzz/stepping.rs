@@ -1,7 +1,7 @@
 //! fmi2DoStep with good and hostile communication points and step sizes; an accepted step
 //! moves the tracked time, a discarded one must leave every value as it was.
 
-use fmi2_slave::ffi::*;
+use fmi_runtime::fmi2::ffi::*;
 
 use super::master::Master;
 use super::oracle::{

@@ -2,16 +2,17 @@
 //! not a C bool, and the direct feedthrough the modelDescription declares (setting `q` in
 //! step mode changes `tau` without a step).
 
+#[path = "support_fmi3/mod.rs"]
 mod support;
 
 use std::ptr::null;
 
-use fmi3_slave::ffi::*;
+use fmi_runtime::fmi3::ffi::*;
 use fmu_controller::INTERFACE;
 use support::*;
 
 delegate_model!(Controller, fmu_controller::ControllerModel);
-fmi3_slave::export_fmi3!(Controller);
+fmi_runtime::export_fmi3!(Controller);
 
 const VR_Q: u32 = INTERFACE.vr3("q");
 const VR_Q_OTHER: u32 = INTERFACE.vr3("q_other");

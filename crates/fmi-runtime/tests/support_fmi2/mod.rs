@@ -1,7 +1,7 @@
 //! The test master: a recording logger behind `componentEnvironment`, and a thin wrapper
 //! that calls the exported `fmi2*` functions of the test binary through their C ABI.
 //!
-//! The test binary must invoke `fmi2_slave::export_fmi2!(support::oscillator::Oscillator)`
+//! The test binary must invoke `fmi_runtime::export_fmi2!(support::oscillator::Oscillator)`
 //! at its root; this module calls those functions as `crate::fmi2Xxx`.
 
 #![allow(dead_code)] // each test binary uses a different part of the harness
@@ -12,8 +12,8 @@ use std::cell::RefCell;
 use std::ffi::{CStr, CString, c_char, c_void};
 use std::ptr::{null, null_mut};
 
-use fmi2_slave::ffi::*;
-use fmi2_slave::model_description::Interface;
+use fmi_runtime::fmi2::ffi::*;
+use fmi_runtime::model_description::Interface;
 
 /// One call of the logger.
 #[derive(Clone, Debug, PartialEq)]
@@ -384,7 +384,7 @@ impl Fmu {
     /// Every Real, Integer, Boolean and String value as bits, for bit-for-bit comparisons.
     pub fn snapshot(&self) -> Vec<u64> {
         let i = interface();
-        use fmi2_slave::model_description::BaseType::*;
+        use fmi_runtime::model_description::BaseType::*;
         let vrs = |t| (0..i.count(t) as u32).collect::<Vec<_>>();
         let (s1, r) = self.get_reals(&vrs(Real));
         let (s2, n) = self.get_integers(&vrs(Integer));

@@ -1,12 +1,12 @@
 //! The serialized FMU state of this runtime (fmi2SerializeFMUstate / fmi2DeSerializeFMUstate,
-//! FMI 2.0 §2.1.8): the envelope of `fmi_runtime::blob` with the magic `b"FMI2SLV\0"` and the
+//! FMI 2.0 §2.1.8): the envelope of `crate::blob` with the magic `b"FMI2SLV\0"` and the
 //! FMI 2.0 state machine as its two state bytes (see [`Fmi2Machine`]). The layout is
-//! documented in `fmi_runtime::blob`.
+//! documented in `crate::blob`.
 
-pub use fmi_runtime::blob::{BlobError, FORMAT_VERSION, fnv1a64};
-use fmi_runtime::blob::{Header, Machine};
+pub use crate::blob::{BlobError, FORMAT_VERSION, fnv1a64};
+use crate::blob::{Header, Machine};
 
-use crate::state::{Fmi2Machine, Run};
+use crate::fmi2::state::{Fmi2Machine, Run};
 
 pub const MAGIC: [u8; 8] = Fmi2Machine::MAGIC;
 
@@ -19,7 +19,7 @@ pub fn encode(identifier: &str, guid: &str, run: &Run, model_bytes: &[u8]) -> Ve
         experiment: clock.experiment,
         terminal: clock.terminal,
     };
-    fmi_runtime::blob::encode(identifier, guid, &header, model_bytes)
+    crate::blob::encode(identifier, guid, &header, model_bytes)
 }
 
 /// Checks the envelope and returns the runtime state and the model's bytes.
@@ -28,7 +28,7 @@ pub fn decode<'a>(
     guid: &str,
     bytes: &'a [u8],
 ) -> Result<(Run, &'a [u8]), BlobError> {
-    let (h, model_bytes) = fmi_runtime::blob::decode::<Fmi2Machine>(identifier, guid, bytes)?;
+    let (h, model_bytes) = crate::blob::decode::<Fmi2Machine>(identifier, guid, bytes)?;
     let run = Run {
         state: h.machine.state,
         time: h.time,
@@ -43,8 +43,8 @@ pub fn decode<'a>(
 mod tests {
     use super::*;
     use crate::Experiment;
-    use crate::ffi::fmi2Discard;
-    use crate::state::State;
+    use crate::fmi2::ffi::fmi2Discard;
+    use crate::fmi2::state::State;
 
     fn sample_run() -> Run {
         Run {

@@ -3,16 +3,17 @@
 //! Each test checks the returned status and the logged message.
 #![cfg(all(target_os = "linux", any(target_arch = "x86_64", target_arch = "aarch64")))]
 
+#[path = "support_fmi2/mod.rs"]
 mod support;
 
 use std::ffi::{CStr, CString};
 use std::ptr::{null, null_mut};
 
-use fmi2_slave::ffi::*;
+use fmi_runtime::fmi2::ffi::*;
 use support::oscillator::*;
 use support::{Args, Fmu};
 
-fmi2_slave::export_fmi2!(support::oscillator::Oscillator);
+fmi_runtime::export_fmi2!(support::oscillator::Oscillator);
 
 // --- identity --------------------------------------------------------------------------
 
@@ -447,7 +448,7 @@ fn an_input_with_a_start_value_can_be_set_when_instantiated() {
 #[test]
 fn unknown_value_references_are_refused_naming_them() {
     let fmu = Fmu::initialized();
-    let n_real = support::interface().count(fmi2_slave::model_description::BaseType::Real) as u32;
+    let n_real = support::interface().count(fmi_runtime::model_description::BaseType::Real) as u32;
     let (s, _) = fmu.get_reals(&[S, n_real]);
     fmu.assert_refused(
         s,
@@ -467,8 +468,8 @@ fn unknown_value_references_are_refused_naming_them() {
 
 #[test]
 fn the_exported_value_reference_index_agrees_with_the_variable_table() {
-    use fmi2_slave::index::Indexed;
-    use fmi2_slave::model_description::BaseType;
+    use fmi_runtime::index::Indexed;
+    use fmi_runtime::model_description::BaseType;
     let index = <Oscillator as Indexed>::VR_INDEX;
     let table = support::interface();
     // The index was built from this table: the same variables, entry by entry, and every

@@ -1,5 +1,5 @@
 //! Logging through the master's `fmi2CallbackLogger` (FMI 2.0 §2.1.5): the FMI 2.0
-//! [`Deliver`] of the shared logging core (`fmi_runtime::log`, which decides what is
+//! [`Deliver`] of the shared logging core (`crate::log`, which decides what is
 //! delivered: errors always, everything else by category). With `loggingOn = false` the
 //! categories [`KEPT_WHEN_OFF`] stay on: warnings and the reasons of refused steps, which
 //! FMI 2.0 §2.1.3 says the logger was called with ("Function logger was called in the
@@ -15,15 +15,15 @@
 
 use std::ffi::{CStr, CString};
 
-use fmi_runtime::log::Deliver;
-pub use fmi_runtime::log::{Category, Level, to_c_string};
+use crate::log::Deliver;
+pub use crate::log::{Category, Level, to_c_string};
 
-use crate::ffi::{
+use crate::fmi2::ffi::{
     fmi2CallbackFunctions, fmi2Discard, fmi2Error, fmi2Fatal, fmi2OK, fmi2Status, fmi2Warning,
 };
 
-/// The logger of one instance (see `fmi_runtime::log::LogSink`).
-pub type LogSink = fmi_runtime::log::LogSink<Fmi2Logger>;
+/// The logger of one instance (see `crate::log::LogSink`).
+pub type LogSink = crate::log::LogSink<Fmi2Logger>;
 
 /// The categories that stay on with `loggingOn = false` (see the module documentation).
 pub const KEPT_WHEN_OFF: &[Category] = &[Category::StatusWarning, Category::StatusDiscard];

@@ -7,7 +7,7 @@
 //! (Rust `bool`, as bindgen declares it). What the FMU writes (out-arguments, getters) is
 //! `fmi3Boolean`; what the master passes in is read as bytes and checked to be 0 or 1
 //! before it becomes `bool`: a scalar argument is an [`fmi3BooleanByte`], an array of
-//! fmi3SetBoolean is read through a `*const u8` (see [`crate::abi`]). A Rust `bool` that is
+//! fmi3SetBoolean is read through a `*const u8` (see [`crate::fmi3::abi`]). A Rust `bool` that is
 //! neither 0 nor 1 is undefined behaviour, and a master can pass any byte: a C master
 //! through a cast or another prototype, a ctypes master with `c_uint8`, ...
 

@@ -7,7 +7,7 @@
 use std::ffi::{CStr, c_char, c_void};
 use std::sync::Mutex;
 
-use fmi3_slave::ffi::*;
+use fmi_runtime::fmi3::ffi::*;
 
 /// Wraps a model type in a newtype that implements `Model` by delegation.
 #[macro_export]
@@ -16,13 +16,13 @@ macro_rules! delegate_model {
         #[derive(Clone)]
         pub struct $wrapper(pub $inner);
 
-        impl fmi3_slave::fmi_runtime::Model for $wrapper {
-            const INTERFACE: &'static fmi3_slave::model_description::Interface =
-                <$inner as fmi3_slave::fmi_runtime::Model>::INTERFACE;
+        impl fmi_runtime::Model for $wrapper {
+            const INTERFACE: &'static fmi_runtime::model_description::Interface =
+                <$inner as fmi_runtime::Model>::INTERFACE;
             fn instantiate(
-                context: &fmi3_slave::fmi_runtime::InstanceContext,
-            ) -> Result<Self, fmi3_slave::fmi_runtime::ModelError> {
-                <$inner as fmi3_slave::fmi_runtime::Model>::instantiate(context).map($wrapper)
+                context: &fmi_runtime::InstanceContext,
+            ) -> Result<Self, fmi_runtime::ModelError> {
+                <$inner as fmi_runtime::Model>::instantiate(context).map($wrapper)
             }
             fn get_real(&self, vr: u32) -> f64 {
                 self.0.get_real(vr)
@@ -36,65 +36,49 @@ macro_rules! delegate_model {
             fn get_string(&self, vr: u32) -> &str {
                 self.0.get_string(vr)
             }
-            fn set_real(
-                &mut self,
-                vr: u32,
-                value: f64,
-            ) -> Result<(), fmi3_slave::fmi_runtime::ModelError> {
+            fn set_real(&mut self, vr: u32, value: f64) -> Result<(), fmi_runtime::ModelError> {
                 self.0.set_real(vr, value)
             }
-            fn set_integer(
-                &mut self,
-                vr: u32,
-                value: i32,
-            ) -> Result<(), fmi3_slave::fmi_runtime::ModelError> {
+            fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), fmi_runtime::ModelError> {
                 self.0.set_integer(vr, value)
             }
-            fn set_boolean(
-                &mut self,
-                vr: u32,
-                value: bool,
-            ) -> Result<(), fmi3_slave::fmi_runtime::ModelError> {
+            fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), fmi_runtime::ModelError> {
                 self.0.set_boolean(vr, value)
             }
-            fn set_string(
-                &mut self,
-                vr: u32,
-                value: &str,
-            ) -> Result<(), fmi3_slave::fmi_runtime::ModelError> {
+            fn set_string(&mut self, vr: u32, value: &str) -> Result<(), fmi_runtime::ModelError> {
                 self.0.set_string(vr, value)
             }
-            fn values_set(&mut self) -> Result<(), fmi3_slave::fmi_runtime::ModelError> {
+            fn values_set(&mut self) -> Result<(), fmi_runtime::ModelError> {
                 self.0.values_set()
             }
             fn enter_initialization(
                 &mut self,
-                experiment: &fmi3_slave::fmi_runtime::Experiment,
-                log: &mut dyn fmi3_slave::fmi_runtime::Log,
-            ) -> Result<(), fmi3_slave::fmi_runtime::ModelError> {
+                experiment: &fmi_runtime::Experiment,
+                log: &mut dyn fmi_runtime::Log,
+            ) -> Result<(), fmi_runtime::ModelError> {
                 self.0.enter_initialization(experiment, log)
             }
             fn exit_initialization(
                 &mut self,
-                log: &mut dyn fmi3_slave::fmi_runtime::Log,
-            ) -> Result<(), fmi3_slave::fmi_runtime::ModelError> {
+                log: &mut dyn fmi_runtime::Log,
+            ) -> Result<(), fmi_runtime::ModelError> {
                 self.0.exit_initialization(log)
             }
             fn do_step(
                 &mut self,
                 t: f64,
                 h: f64,
-                log: &mut dyn fmi3_slave::fmi_runtime::Log,
-            ) -> Result<(), fmi3_slave::fmi_runtime::ModelError> {
+                log: &mut dyn fmi_runtime::Log,
+            ) -> Result<(), fmi_runtime::ModelError> {
                 self.0.do_step(t, h, log)
             }
             fn serialize(&self, out: &mut Vec<u8>) {
                 self.0.serialize(out)
             }
-            fn deserialize(bytes: &[u8]) -> Result<Self, fmi3_slave::fmi_runtime::ModelError> {
-                <$inner as fmi3_slave::fmi_runtime::Model>::deserialize(bytes).map($wrapper)
+            fn deserialize(bytes: &[u8]) -> Result<Self, fmi_runtime::ModelError> {
+                <$inner as fmi_runtime::Model>::deserialize(bytes).map($wrapper)
             }
-            fn validate_state(&self) -> Result<(), fmi3_slave::fmi_runtime::ModelError> {
+            fn validate_state(&self) -> Result<(), fmi_runtime::ModelError> {
                 self.0.validate_state()
             }
         }

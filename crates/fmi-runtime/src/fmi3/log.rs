@@ -7,17 +7,17 @@
 //! with fmi3SetDebugLogging (a master that needs the reason of a refused step switches on
 //! `logStatusDiscard`, or instantiates with `loggingOn = true`).
 //!
-//! Which messages are delivered, the categories and the [`fmi_runtime::Log`] a model writes
-//! to are the shared logging core's ([`fmi_runtime::log`]); this module only calls the
+//! Which messages are delivered, the categories and the [`crate::Log`] a model writes
+//! to are the shared logging core's ([`crate::log`]); this module only calls the
 //! callback: `logMessage(instanceEnvironment, status, category, message)`. FMI 3.0's
 //! callback is not variadic, so the message text is passed as it is and never read as a
 //! format string. A NULL callback (allowed by FMI 3.0) delivers nothing.
 
 use std::ffi::CStr;
 
-use fmi_runtime::log::{Category, Deliver, Level, LogSink};
+use crate::log::{Category, Deliver, Level, LogSink};
 
-use crate::ffi::{
+use crate::fmi3::ffi::{
     fmi3Discard, fmi3Error, fmi3Fatal, fmi3InstanceEnvironment, fmi3LogMessageCallback, fmi3OK,
     fmi3Status, fmi3Warning,
 };

@@ -15,13 +15,13 @@
 // The fmi2 enumerators keep their C names, also in patterns.
 #![allow(non_upper_case_globals)]
 
-use fmi_runtime::access::Phase;
-use fmi_runtime::blob::Machine;
-use fmi_runtime::instance::Clock;
+use crate::access::Phase;
+use crate::blob::Machine;
+use crate::instance::Clock;
 use model_description::DefaultExperiment;
 
 use crate::Experiment;
-use crate::ffi::{fmi2Discard, fmi2OK, fmi2Status};
+use crate::fmi2::ffi::{fmi2Discard, fmi2OK, fmi2Status};
 
 /// Where an instance is in the Co-Simulation state machine.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -76,7 +76,7 @@ impl State {
         State::ALL.into_iter().find(|s| s.code() == code)
     }
 
-    /// The phase of the access rules (`fmi_runtime::access`) this state is in, if values
+    /// The phase of the access rules (`crate::access`) this state is in, if values
     /// may be set in it at all.
     pub const fn phase(self) -> Option<Phase> {
         match self {

@@ -4,7 +4,7 @@
 //! attribute and differing units are listed per element in the description; the
 //! controller's direct feedthrough is in ModelStructure.
 
-use fmi3_slave::model_description::{
+use fmi_runtime::model_description::{
     BaseType, Causality, Interface, Start, Var, model_description_xml3,
 };
 use quick_xml::events::Event;

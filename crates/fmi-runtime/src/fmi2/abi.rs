@@ -4,12 +4,12 @@
 //! function per standard name that calls the function of the same name here with `M`.
 //! Every function here:
 //! 1. returns fmi2Error (without logging: there is no logger) for a NULL `fmi2Component`;
-//! 2. checks the state machine ([`crate::state`]): a call in a state where it is not allowed
+//! 2. checks the state machine ([`crate::fmi2::state`]): a call in a state where it is not allowed
 //!    is refused with fmi2Error and the log line `"fmi2Xxx called in state Yyy"`;
 //! 3. checks pointer arguments (NULL with a non-zero count is refused with fmi2Error) and
 //!    fmi2Boolean arguments (anything but 0 and 1 is refused with fmi2Error, fmi2Instantiate
 //!    returns NULL, and the message names the argument);
-//! 4. runs inside the panic firewall (`fmi_runtime::firewall::catch`): a panic is logged as
+//! 4. runs inside the panic firewall (`crate::firewall::catch`): a panic is logged as
 //!    `"panic in fmi2Xxx: <message>"`, returns fmi2Error and puts the instance into state
 //!    Error (fmi2Reset or fmi2SetFMUstate recover it). No panic crosses the C boundary.
 //!
@@ -29,22 +29,22 @@
 use std::ffi::{CStr, c_char};
 use std::ptr::null_mut;
 
-use fmi_runtime::entry::Entry;
-use fmi_runtime::ffi::{slice, slice_mut};
-use fmi_runtime::firewall;
+use crate::entry::Entry;
+use crate::ffi::{slice, slice_mut};
+use crate::firewall;
 
-use crate::ffi::*;
+use crate::fmi2::ffi::*;
+use crate::fmi2::instance::Instance;
+use crate::fmi2::log::Fmi2Logger;
+use crate::fmi2::state::{self, Call};
 use crate::index::Indexed;
-use crate::instance::Instance;
-use crate::log::Fmi2Logger;
-use crate::state::{self, Call};
 
 /// What an `fmi2Component` points to: the instance behind its in-call flag.
 type Component<M> = Entry<Instance<M>, Fmi2Logger>;
 
 /// Runs `body` on the instance behind `c`, after the in-call and state-machine checks,
 /// catching panics. A call from inside a call on the same instance (from the master's logger)
-/// is refused with fmi2Error (`fmi_runtime::entry`).
+/// is refused with fmi2Error (`crate::entry`).
 ///
 /// # Safety
 /// `c` is NULL or a live component of model `M` not in use by another thread.
@@ -114,7 +114,7 @@ fn flag<M: Indexed>(
     what: &str,
     value: fmi2Boolean,
 ) -> Result<bool, fmi2Status> {
-    crate::instance::boolean(value).map_err(|_| bad_flag(inst, function, what, value))
+    crate::fmi2::instance::boolean(value).map_err(|_| bad_flag(inst, function, what, value))
 }
 
 /// The refusal of [`flag`].
@@ -126,7 +126,7 @@ fn bad_flag<M: Indexed>(
     what: &str,
     value: fmi2Boolean,
 ) -> fmi2Status {
-    let why = crate::instance::boolean(value).err().unwrap_or_default();
+    let why = crate::fmi2::instance::boolean(value).err().unwrap_or_default();
     inst.refuse(&format!("{function}: {what} {value} {why}"))
 }
 
@@ -240,9 +240,9 @@ pub unsafe fn instantiate<M: Indexed>(
     };
     let name_text = name.map(lossy).unwrap_or_default();
     let outcome = firewall::catch(|| {
-        let log = crate::log::sink(callbacks, &name_text, logging_on == fmi2True);
+        let log = crate::fmi2::log::sink(callbacks, &name_text, logging_on == fmi2True);
         for (what, value) in [("visible", visible), ("loggingOn", logging_on)] {
-            if let Err(why) = crate::instance::boolean(value) {
+            if let Err(why) = crate::fmi2::instance::boolean(value) {
                 log.error(&format!("fmi2Instantiate: {what} {value} {why}"));
                 return None;
             }
@@ -250,7 +250,7 @@ pub unsafe fn instantiate<M: Indexed>(
         // FMI 2.0 §2.1.5: "It is not allowed to provide a null pointer and this string must
         // be non-empty (in other words, must have at least one character that is no white
         // space)."
-        if let Some(why) = fmi_runtime::instance::unusable_name(name.is_some(), &name_text) {
+        if let Some(why) = crate::instance::unusable_name(name.is_some(), &name_text) {
             log.error(&format!("fmi2Instantiate: instanceName {why}"));
             return None;
         }
@@ -273,7 +273,7 @@ pub unsafe fn instantiate<M: Indexed>(
         Ok(None) => null_mut(),
         Err(text) => {
             let _ = firewall::catch(|| {
-                crate::log::sink(callbacks, &name_text, false)
+                crate::fmi2::log::sink(callbacks, &name_text, false)
                     .error(&format!("panic in fmi2Instantiate: {text}"))
             });
             null_mut()

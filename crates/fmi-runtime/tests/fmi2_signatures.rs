@@ -4,15 +4,16 @@
 //! `fmi2CallbackFunctions`, whose layout and field types are checked against fmi-sys's.
 #![cfg(all(target_os = "linux", any(target_arch = "x86_64", target_arch = "aarch64")))]
 
+#[path = "support_fmi2/mod.rs"]
 mod support;
 
 use std::mem::{align_of, offset_of, size_of};
 use std::ptr::null_mut;
 
+use fmi_runtime::fmi2::ffi;
 use fmi_sys::fmi2 as sys;
-use fmi2_slave::ffi;
 
-fmi2_slave::export_fmi2!(support::oscillator::Oscillator);
+fmi_runtime::export_fmi2!(support::oscillator::Oscillator);
 
 const _: sys::fmi2GetTypesPlatformTYPE = Some(fmi2GetTypesPlatform);
 const _: sys::fmi2GetVersionTYPE = Some(fmi2GetVersion);
@@ -167,3 +168,9 @@ type SysInstantiateFn = unsafe extern "C" fn(
     sys::fmi2Boolean,
     sys::fmi2Boolean,
 ) -> sys::fmi2Component;
+
+#[test]
+fn export_fmi2_defines_exactly_the_functions_of_names_in_their_order() {
+    // The list is emitted by the expansion that defines the functions (`fmi_runtime::export`).
+    assert_eq!(FMI2_EXPORTED_FUNCTIONS, fmi_runtime::names::FMI2_FUNCTIONS);
+}

@@ -1,9 +1,9 @@
 //! One FMU instance and the safe implementation of every fmi2 function on it.
 //!
-//! [`crate::abi`] turns raw C arguments into slices and references, checks the state
+//! [`crate::fmi2::abi`] turns raw C arguments into slices and references, checks the state
 //! machine and catches panics; the methods here do the rest: argument checks, the
-//! variable access rules (`fmi_runtime::access`, through the index's settable masks), and
-//! the FMI 2.0 side of what the version-neutral core (`fmi_runtime::instance::Core`: time
+//! variable access rules (`crate::access`, through the index's settable masks), and
+//! the FMI 2.0 side of what the version-neutral core (`crate::instance::Core`: time
 //! rule, FMU states, restore path) decides: the fmi2Status, the log message, the state.
 
 // The fmi2 enumerators keep their C names, also in patterns.
@@ -11,17 +11,17 @@
 
 use std::ffi::{CStr, CString};
 
-use fmi_runtime::access::{check_bounds, may_set, within_bounds};
-use fmi_runtime::index::Indexed;
-use fmi_runtime::instance::{Core, Handle, Refusal};
+use crate::access::{check_bounds, may_set, within_bounds};
+use crate::index::Indexed;
+use crate::instance::{Core, Handle, Refusal};
 use model_description::{BaseType, Var};
 
-use crate::ffi::*;
-use crate::log::{Category, LogSink};
-use crate::state::{Fmi2Machine, State};
+use crate::fmi2::ffi::*;
+use crate::fmi2::log::{Category, LogSink};
+use crate::fmi2::state::{Fmi2Machine, State};
 use crate::{InstanceContext, Model, ModelError};
 
-use fmi_runtime::text::num;
+use crate::text::num;
 
 /// Whether an fmi2Boolean is one: `Err` completes "value <v> for <name> …".
 pub fn boolean(value: fmi2Boolean) -> Result<bool, &'static str> {
@@ -94,7 +94,7 @@ impl<M: Indexed> Instance<M> {
         }
         let resource_dir = match resource_location {
             None | Some("") => None,
-            Some(location) => match fmi_runtime::resource::parse_resource_location(location) {
+            Some(location) => match crate::resource::parse_resource_location(location) {
                 Ok(path) => Some(path),
                 Err(e) => {
                     crate::Log::warning(
@@ -149,11 +149,6 @@ impl<M: Indexed> Instance<M> {
             Refusal::Discard(m) | Refusal::Terminal(m) | Refusal::Broken(m) => {
                 self.set_state(State::Error);
                 self.log.error(&format!("{function}: {m}"));
-                fmi2Error
-            }
-            _ => {
-                self.set_state(State::Error);
-                self.log.error(&format!("{function}: {r}"));
                 fmi2Error
             }
         }
@@ -277,7 +272,7 @@ impl<M: Indexed> Instance<M> {
 
     /// The FMI name of a Real value reference (for messages).
     fn real_name(vr: u32) -> String {
-        fmi_runtime::instance::real_name::<M>(vr)
+        crate::instance::real_name::<M>(vr)
     }
 
     /// Checks that every value reference exists (for getters): every value reference below
@@ -386,7 +381,7 @@ impl<M: Indexed> Instance<M> {
         }
         self.strings.clear();
         for &vr in vrs {
-            let s = crate::log::to_c_string(self.core.model.get_string(vr));
+            let s = crate::fmi2::log::to_c_string(self.core.model.get_string(vr));
             self.strings.push(s);
         }
         for (v, s) in values.iter_mut().zip(&self.strings) {

@@ -1,10 +1,10 @@
 //! One FMI 3.0 instance and the safe implementation of every supported fmi3 function on it.
 //!
-//! [`crate::abi`] turns raw C arguments into slices and references, checks the state
-//! machine ([`crate::state`]) and catches panics; the methods here do the rest on top of the
-//! version-neutral core (`fmi_runtime::instance`: time rule, steps, FMU states and their one
+//! [`crate::fmi3::abi`] turns raw C arguments into slices and references, checks the state
+//! machine ([`crate::fmi3::state`]) and catches panics; the methods here do the rest on top of the
+//! version-neutral core (`crate::instance`: time rule, steps, FMU states and their one
 //! restore path, blobs): array-aware value access by FMI 3.0 value reference
-//! ([`crate::vr3`]), the variable access rules (`fmi_runtime::access`), logging.
+//! ([`crate::fmi3::vr3`]), the variable access rules (`crate::access`), logging.
 //!
 //! Arrays: a getter or setter takes `nValueReferences` value references and `nValues`
 //! values, the elements of every variable in turn (FMI 3.0 §2.2.6.2); `nValues` must be the
@@ -16,16 +16,16 @@
 
 use std::ffi::{CStr, CString};
 
-use fmi_runtime::access::{check_bounds, may_set, within_bounds};
-use fmi_runtime::instance::{Core, Handle, Refusal, Saved};
-use fmi_runtime::text::num;
-use fmi_runtime::{InstanceContext, Model};
+use crate::access::{check_bounds, may_set, within_bounds};
+use crate::instance::{Core, Handle, Refusal, Saved};
+use crate::text::num;
+use crate::{InstanceContext, Model};
 use model_description::{BaseType, Var};
 
-use crate::ffi::*;
-use crate::log::Sink;
-use crate::state::State;
-use crate::vr3::{Indexed3, Target};
+use crate::fmi3::ffi::*;
+use crate::fmi3::log::Sink;
+use crate::fmi3::state::State;
+use crate::fmi3::vr3::{Indexed3, Target};
 
 /// An FMU state handed out by fmi3GetFMUState / fmi3DeserializeFMUState.
 pub type FmuState<M> = Saved<M, State>;
@@ -125,11 +125,6 @@ impl<M: Indexed3> Instance<M> {
                 fmi3Error
             }
             Refusal::Error(m) => self.refuse(&format!("{function}: {m}")),
-            other => {
-                self.core.machine = State::Error;
-                self.log.error(&format!("{function}: {other}"));
-                fmi3Error
-            }
         }
     }
 
@@ -140,7 +135,7 @@ impl<M: Indexed3> Instance<M> {
     }
 
     pub fn set_debug_logging(&mut self, logging_on: bool, categories: &[&str]) -> fmi3Status {
-        use fmi_runtime::log::Category;
+        use crate::log::Category;
         self.log.call(|| {
             format!("fmi3SetDebugLogging(loggingOn={logging_on}, categories={categories:?})")
         });
@@ -316,7 +311,7 @@ impl<M: Indexed3> Instance<M> {
         self.log.call(|| format!("{f}(vr={vrs:?}) -> {values:?}"));
         // Never a silent NaN: a model that computed a non-finite value is broken.
         if let Some((vr, x)) = bad {
-            let name = fmi_runtime::instance::real_name::<M>(vr);
+            let name = crate::instance::real_name::<M>(vr);
             let why =
                 format!("the model computed the non-finite value {x} for {name} at t = {time}");
             return self.refused(f, Refusal::Broken(why));
@@ -365,7 +360,7 @@ impl<M: Indexed3> Instance<M> {
         strings.clear();
         Self::for_elements(vrs, |element, _| {
             if let Some(vr) = element {
-                strings.push(fmi_runtime::log::to_c_string(model.get_string(vr)));
+                strings.push(crate::log::to_c_string(model.get_string(vr)));
             }
         });
         for (v, s) in values.iter_mut().zip(&self.strings) {
@@ -449,7 +444,7 @@ impl<M: Indexed3> Instance<M> {
         vrs: &[u32],
         values: impl ExactSizeIterator<Item = T> + Clone,
         get: impl Fn(&M, u32) -> T,
-        set: impl Fn(&mut M, u32, T) -> Result<(), fmi_runtime::ModelError>,
+        set: impl Fn(&mut M, u32, T) -> Result<(), crate::ModelError>,
     ) -> fmi3Status {
         let n = values.len();
         let elements = Self::elements(vrs).zip(values);

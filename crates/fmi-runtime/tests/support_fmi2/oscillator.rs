@@ -3,16 +3,16 @@
 //! kind the runtime distinguishes (fixed and tunable parameters, an input, outputs, a local,
 //! a constant, strings) and switches that make `do_step` discard, fail or panic.
 
-use fmi2_slave::model_description::{
+use fmi_runtime::model_description::{
     Capabilities, DefaultExperiment, Initial, Interface, STANDARD_LOG_CATEGORIES, Start, Var,
     Variability,
 };
-use fmi2_slave::{Experiment, InstanceContext, Log, Model, ModelError};
+use fmi_runtime::{Experiment, InstanceContext, Log, Model, ModelError};
 
 pub const INTERFACE: Interface = Interface {
     model_name: "Oscillator",
     model_identifier: "oscillator",
-    description: "damped oscillator for the fmi2-slave tests",
+    description: "damped oscillator for the fmi-runtime FMI 2.0 tests",
     author: "",
     version: "1",
     units: &[],
@@ -59,7 +59,7 @@ pub const S: u32 = INTERFACE.vr("s");
 pub const ENERGY: u32 = INTERFACE.vr("energy");
 pub const M: u32 = INTERFACE.vr("m");
 pub const TOLERANCE_SEEN: u32 = INTERFACE.vr("tolerance_seen");
-pub const N_REAL: usize = INTERFACE.count(fmi2_slave::model_description::BaseType::Real);
+pub const N_REAL: usize = INTERFACE.count(fmi_runtime::model_description::BaseType::Real);
 pub const N_SUB: u32 = INTERFACE.vr("n_sub");
 pub const STEPS: u32 = INTERFACE.vr("steps");
 pub const DISCARD: u32 = INTERFACE.vr("discard");

@@ -4,17 +4,18 @@
 //! (round trips, forged blobs, foreign pointers), and several instances on several threads,
 //! bit for bit equal to the model driven directly through its `Model` trait.
 
+#[path = "support_fmi3/mod.rs"]
 mod support;
 
 use std::ptr::{null, null_mut};
 
-use fmi3_slave::ffi::*;
-use fmi3_slave::fmi_runtime::{Experiment, InstanceContext, Model, NoLog};
+use fmi_runtime::fmi3::ffi::*;
+use fmi_runtime::{Experiment, InstanceContext, Model, NoLog};
 use fmu_plant::INTERFACE;
 use support::*;
 
 delegate_model!(Plant, fmu_plant::PlantModel);
-fmi3_slave::export_fmi3!(Plant);
+fmi_runtime::export_fmi3!(Plant);
 
 const VR_TIME: u32 = 0;
 const VR_TAU: u32 = INTERFACE.vr3("tau");
@@ -466,9 +467,9 @@ fn several_instances_on_several_threads_equal_the_model_driven_directly_bit_for_
 
 #[test]
 fn the_value_reference_tables_agree_with_the_interface() {
-    use fmi3_slave::vr3::Indexed3;
+    use fmi_runtime::fmi3::vr3::Indexed3;
     <Plant as Indexed3>::VR3_INDEX.agrees_with_interface().unwrap();
-    use fmi3_slave::fmi_runtime::index::Indexed;
+    use fmi_runtime::index::Indexed;
     <Plant as Indexed>::VR_INDEX.agrees_with_interface().unwrap();
 }
 

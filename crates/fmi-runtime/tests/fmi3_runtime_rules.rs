@@ -5,16 +5,17 @@
 //! and the exported functions' signatures, checked at compile time against the typedefs
 //! bindgen generates from `fmi3FunctionTypes.h` (crate `fmi-sys`).
 
+#[path = "support_fmi3/mod.rs"]
 mod support;
 
 use std::ptr::{null, null_mut};
 
-use fmi_sys::fmi3 as sys;
-use fmi3_slave::ffi::*;
-use fmi3_slave::fmi_runtime::{Experiment, InstanceContext, Log, Model, ModelError};
-use fmi3_slave::model_description::{
+use fmi_runtime::fmi3::ffi::*;
+use fmi_runtime::model_description::{
     Capabilities, DefaultExperiment, Interface, STANDARD_LOG_CATEGORIES, Start, Var,
 };
+use fmi_runtime::{Experiment, InstanceContext, Log, Model, ModelError};
+use fmi_sys::fmi3 as sys;
 use support::*;
 
 /// `y' = 1`; the tunable `mode` decides what the next step does: 0 steps, 1 refuses
@@ -120,7 +121,7 @@ impl Model for Faulty {
     }
 }
 
-fmi3_slave::export_fmi3!(Faulty);
+fmi_runtime::export_fmi3!(Faulty);
 
 struct Inst {
     c: fmi3Instance,
@@ -892,4 +893,10 @@ const _: () =
 fn the_version_is_3_0() {
     // SAFETY: a static string.
     assert_eq!(unsafe { std::ffi::CStr::from_ptr(fmi3GetVersion()) }, c"3.0");
+}
+
+#[test]
+fn export_fmi3_defines_exactly_the_functions_of_names_in_their_order() {
+    // The list is emitted by the expansion that defines the functions (`fmi_runtime::export`).
+    assert_eq!(FMI3_EXPORTED_FUNCTIONS, fmi_runtime::names::FMI3_FUNCTIONS);
 }

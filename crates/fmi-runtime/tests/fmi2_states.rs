@@ -3,16 +3,17 @@
 //! functions are in `fmi2_abi.rs`).
 #![cfg(all(target_os = "linux", any(target_arch = "x86_64", target_arch = "aarch64")))]
 
+#[path = "support_fmi2/mod.rs"]
 mod support;
 
 use std::ffi::CString;
 use std::ptr::null_mut;
 
-use fmi2_slave::ffi::*;
+use fmi_runtime::fmi2::ffi::*;
 use support::oscillator::*;
 use support::{Args, Fmu};
 
-fmi2_slave::export_fmi2!(support::oscillator::Oscillator);
+fmi_runtime::export_fmi2!(support::oscillator::Oscillator);
 
 // --- FMU states ------------------------------------------------------------------------
 
@@ -135,12 +136,13 @@ fn truncated_altered_or_foreign_blobs_are_refused_with_a_reason() {
     fmu.assert_refused(s, &["not a serialized FMU state of this runtime (bad magic bytes)"]);
 
     let guid = support::interface().guid();
-    let run_state = fmi2_slave::state::Run::new(&support::interface().default_experiment);
-    let other_model = fmi2_slave::blob::encode("pendulum", "{0000}", &run_state, b"");
+    let run_state = fmi_runtime::fmi2::state::Run::new(&support::interface().default_experiment);
+    let other_model = fmi_runtime::fmi2::blob::encode("pendulum", "{0000}", &run_state, b"");
     let (s, _) = fmu.deserialize(&other_model);
     fmu.assert_refused(s, &["belongs to model \"pendulum\" with GUID {0000}", &guid]);
 
-    let bad_model_bytes = fmi2_slave::blob::encode("oscillator", &guid, &run_state, b"\x01\x02");
+    let bad_model_bytes =
+        fmi_runtime::fmi2::blob::encode("oscillator", &guid, &run_state, b"\x01\x02");
     let (s, _) = fmu.deserialize(&bad_model_bytes);
     fmu.assert_refused(s, &["the model refused its bytes: 2 bytes are not an oscillator state"]);
 
@@ -186,7 +188,7 @@ fn a_serialized_state_restores_bit_for_bit_in_another_process() {
     run(&fmu, 0.0, 10, 0.05);
     let blob = fmu.serialize(fmu.get_state());
     let expected = encode(&run(&fmu, 0.5, 30, 0.05));
-    let dir = std::env::temp_dir().join(format!("fmi2-slave-child-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("fmi-runtime-fmi2-child-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let (blob_path, out_path) = (dir.join("state.bin"), dir.join("out.txt"));
     std::fs::write(&blob_path, &blob).unwrap();

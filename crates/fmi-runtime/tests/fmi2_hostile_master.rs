@@ -5,17 +5,18 @@
 //! fix.
 #![cfg(all(target_os = "linux", any(target_arch = "x86_64", target_arch = "aarch64")))]
 
+#[path = "support_fmi2/mod.rs"]
 mod support;
 
 use std::ffi::CString;
 use std::ptr::null;
 
-use fmi2_slave::Model;
-use fmi2_slave::ffi::*;
+use fmi_runtime::Model;
+use fmi_runtime::fmi2::ffi::*;
 use support::oscillator::*;
 use support::{Args, Fmu};
 
-fmi2_slave::export_fmi2!(support::oscillator::Oscillator);
+fmi_runtime::export_fmi2!(support::oscillator::Oscillator);
 
 const H: f64 = 5e-4;
 
@@ -84,19 +85,22 @@ fn a_skipped_or_repeated_step_is_refused_at_large_times() {
 // --- the restore path ------------------------------------------------------------------
 
 /// A change to a state's model and runtime record.
-type Forge = Box<dyn Fn(&mut Oscillator, &mut fmi2_slave::state::Run)>;
+type Forge = Box<dyn Fn(&mut Oscillator, &mut fmi_runtime::fmi2::state::Run)>;
 
 /// The serialized state of `fmu` with the model's state and the runtime record changed by
 /// `forge`, resealed with a valid checksum (what anyone can do to a blob).
-fn forged(fmu: &Fmu, forge: impl FnOnce(&mut Oscillator, &mut fmi2_slave::state::Run)) -> Vec<u8> {
+fn forged(
+    fmu: &Fmu,
+    forge: impl FnOnce(&mut Oscillator, &mut fmi_runtime::fmi2::state::Run),
+) -> Vec<u8> {
     let blob = fmu.serialize(fmu.get_state());
     let guid = support::interface().guid();
-    let (mut run, bytes) = fmi2_slave::blob::decode("oscillator", &guid, &blob).unwrap();
+    let (mut run, bytes) = fmi_runtime::fmi2::blob::decode("oscillator", &guid, &blob).unwrap();
     let mut model = Oscillator::deserialize(bytes).unwrap();
     forge(&mut model, &mut run);
     let mut bytes = Vec::new();
     model.serialize(&mut bytes);
-    fmi2_slave::blob::encode("oscillator", &guid, &run, &bytes)
+    fmi_runtime::fmi2::blob::encode("oscillator", &guid, &run, &bytes)
 }
 
 #[test]

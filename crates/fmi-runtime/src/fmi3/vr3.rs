@@ -3,7 +3,7 @@
 //! FMI 3.0 gives every variable one value reference (an array is one variable, FMI 3.0
 //! §2.4.7); the table's numbering is [`model_description::fmi3_vr_of_index`]: `time` is
 //! [`FMI3_TIME_VR`] = 0 and `variables[i]` is `i + 1`. The model's methods take the FMI 2.0
-//! per-type value references of the elements (`fmi_runtime::index`), so the runtime needs,
+//! per-type value references of the elements (`crate::index`), so the runtime needs,
 //! for each FMI 3.0 value reference, the per-type value reference of its element 0: the
 //! elements of `variables[i]` are `first[i]`, `first[i] + 1`, …, `first[i] + count − 1`.
 //! [`export_fmi3!`](crate::export_fmi3) computes that table at compile time
@@ -48,9 +48,9 @@ pub const fn first_vrs<const N: usize>(interface: &Interface) -> [u32; N] {
 #[macro_export]
 macro_rules! vr3_index {
     ($interface:expr) => {
-        $crate::vr3::Vr3Index {
+        $crate::fmi3::vr3::Vr3Index {
             interface: $interface,
-            first: &$crate::vr3::first_vrs::<{ $interface.variables.len() }>($interface),
+            first: &$crate::fmi3::vr3::first_vrs::<{ $interface.variables.len() }>($interface),
         }
     };
 }
@@ -96,6 +96,6 @@ impl Vr3Index {
 
 /// A model with the compile-time FMI 3.0 value-reference table of `Model::INTERFACE`
 /// (implemented by [`crate::export_fmi3!`]).
-pub trait Indexed3: fmi_runtime::index::Indexed {
+pub trait Indexed3: crate::index::Indexed {
     const VR3_INDEX: &'static Vr3Index;
 }

@@ -4,13 +4,13 @@
 //! function per name of `fmi3Functions.h` that calls the function here with `M`. Every
 //! function here:
 //! 1. returns fmi3Error (without logging: there is no logger) for a NULL `fmi3Instance`;
-//! 2. checks the state machine ([`crate::state`]): a call in a state where it is not allowed
+//! 2. checks the state machine ([`crate::fmi3::state`]): a call in a state where it is not allowed
 //!    is refused with fmi3Error and the log line `"fmi3Xxx called in state Yyy"`;
 //! 3. checks pointer arguments (NULL with a non-zero count, NULL out-pointers: fmi3Error)
 //!    and scalar fmi3Boolean arguments, received as bytes ([`fmi3BooleanByte`]): anything
 //!    but 0 and 1 is refused with fmi3Error (fmi3Instantiate*: NULL) and a message naming
 //!    the argument;
-//! 4. runs inside the panic firewall (`fmi_runtime::firewall`): a panic is logged as
+//! 4. runs inside the panic firewall (`crate::firewall`): a panic is logged as
 //!    `"panic in fmi3Xxx: <message>"`, returns fmi3Error and puts the instance into state
 //!    Error (fmi3Reset or fmi3SetFMUState recover it). No panic crosses the C boundary.
 //!
@@ -38,15 +38,15 @@
 use std::ffi::{CStr, c_char};
 use std::ptr::null_mut;
 
-use fmi_runtime::entry::Entry;
-use fmi_runtime::ffi::{slice, slice_mut};
-use fmi_runtime::firewall::catch;
+use crate::entry::Entry;
+use crate::ffi::{slice, slice_mut};
+use crate::firewall::catch;
 
-use crate::ffi::*;
-use crate::instance::Instance;
-use crate::log::{Logger, sink};
-use crate::state::{self, Call};
-use crate::vr3::Indexed3;
+use crate::fmi3::ffi::*;
+use crate::fmi3::instance::Instance;
+use crate::fmi3::log::{Logger, sink};
+use crate::fmi3::state::{self, Call};
+use crate::fmi3::vr3::Indexed3;
 
 /// What an `fmi3Instance` points to: the instance behind its in-call flag.
 type Component<M> = Entry<Instance<M>, Logger>;
@@ -54,7 +54,7 @@ type Component<M> = Entry<Instance<M>, Logger>;
 /// Runs `body` on the instance behind `c`, after the in-call and state-machine checks,
 /// catching panics. A call from inside a call on the same instance (from the master's
 /// logMessage, which FMI 3.0 §2.2.1 forbids to call back into the FMU) is refused with
-/// fmi3Error (`fmi_runtime::entry`).
+/// fmi3Error (`crate::entry`).
 ///
 /// # Safety
 /// `c` is NULL or a live instance of model `M` not in use by another thread.
@@ -192,7 +192,7 @@ pub unsafe fn set_debug_logging<M: Indexed3>(
 /// URI), or `None` for NULL or empty; a path the shared rule refuses gives no folder and a
 /// warning.
 fn resource_dir(
-    log: &mut crate::log::Sink,
+    log: &mut crate::fmi3::log::Sink,
     raw: Option<Result<&str, &CStr>>,
 ) -> Option<std::path::PathBuf> {
     let bytes = match raw? {
@@ -200,10 +200,10 @@ fn resource_dir(
         Ok(text) => text.as_bytes(),
         Err(raw) => raw.to_bytes(),
     };
-    match fmi_runtime::resource::parse_resource_path(bytes) {
+    match crate::resource::parse_resource_path(bytes) {
         Ok(path) => Some(path),
         Err(e) => {
-            fmi_runtime::Log::warning(
+            crate::Log::warning(
                 log,
                 &format!("fmi3InstantiateCoSimulation: {e}; the model gets no resource folder"),
             );
@@ -278,7 +278,7 @@ pub unsafe fn instantiate_co_simulation<M: Indexed3>(
         }
         // FMI 3.0 §2.3.1: "The argument instanceName must be a non empty string (in other
         // words, must have at least one character that is not a white space)."
-        if let Some(why) = fmi_runtime::instance::unusable_name(name.is_some(), &name_text) {
+        if let Some(why) = crate::instance::unusable_name(name.is_some(), &name_text) {
             log.error(&format!("{f}: instanceName {why}"));
             return None;
         }
@@ -290,7 +290,7 @@ pub unsafe fn instantiate_co_simulation<M: Indexed3>(
             )
         });
         if n_required > 0 {
-            fmi_runtime::Log::warning(
+            crate::Log::warning(
                 &mut log,
                 "fmi3InstantiateCoSimulation: requiredIntermediateVariables are ignored: this \
                  FMU provides no intermediate update (providesIntermediateUpdate = false)",

@@ -18,7 +18,7 @@
 //! | fmi3DoStep, fmi3Terminate | | | ✓ | | |
 //!
 //! Which variables a setter may change in a state is decided per variable by the shared rule
-//! of `fmi_runtime::access` (Instantiated → `Phase::Instantiated`, InitializationMode →
+//! of `crate::access` (Instantiated → `Phase::Instantiated`, InitializationMode →
 //! `Phase::Initialization`, StepMode → `Phase::Stepping`).
 //!
 //! States of the standard this runtime never enters: *ConfigurationMode* and
@@ -37,8 +37,8 @@
 //! fmi3FreeInstance are allowed there (FMI 3.0 §2.3.1: after fmi3Error, fmi3SetFMUState,
 //! fmi3Reset or fmi3FreeInstance). Refused arguments leave the state unchanged.
 
-use fmi_runtime::access::Phase;
-use fmi_runtime::blob::Machine;
+use crate::access::Phase;
+use crate::blob::Machine;
 
 /// Where an instance is in the Co-Simulation state machine.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

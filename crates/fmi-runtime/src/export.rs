@@ -1,0 +1,154 @@
+//! The machinery of the export macros [`export_fmi2!`](crate::export_fmi2) and
+//! [`export_fmi3!`](crate::export_fmi3), written once for both versions.
+//!
+//! A version's export macro is a table: one entry per exported C function, in the order of
+//! [`names`](crate::names), each naming its family, the C signature and what the family
+//! needs. [`__export_functions!`](crate::__export_functions) turns every entry into one
+//! `#[unsafe(no_mangle)] pub unsafe extern "C" fn` through the family's arm of
+//! [`__export_function!`](crate::__export_function), and emits the names of the functions it
+//! defined as a hidden constant (`FMI2_EXPORTED_FUNCTIONS`, `FMI3_EXPORTED_FUNCTIONS`), so
+//! that a test can compare them with [`names`](crate::names): the list is made by the same
+//! expansion that defines the functions, and cannot drift from them.
+//!
+//! The families (`$v` is the version module, `fmi2` or `fmi3`):
+//!
+//! - `plain { f }`: `$v::abi::f()`, no instance and no model (the version strings);
+//! - `forward { f }`: `$v::abi::f::<Model>(the arguments unchanged)`;
+//! - `unsupported { why }`: refused with the version's Error status and `"<name>: why"`;
+//! - `absent { direction "Type" vr nvr n }`: a getter or setter of a type the FMU has no
+//!   variables of (`$v::abi::no_variables_of_type`);
+//! - `refused_instantiate { visible loggingOn environment logger }`: the instantiation of an
+//!   interface type the FMU does not provide (`$v::abi::instantiate_other`).
+//!
+//! A new interface type (Model Exchange) adds its functions as entries of the same families
+//! (or one new family here), in both versions' tables.
+
+/// Defines the exported functions of one version's table; see the [module](self).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __export_functions {
+    (
+        version: $v:ident,
+        contract: $contract:literal,
+        model: $model:ty,
+        list: $list:ident;
+        $(
+            $family:ident $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? {
+                $($how:tt)*
+            }
+        )*
+    ) => {
+        $(
+            $crate::__export_function! {
+                $family, $v, $contract, $model,
+                $name($($arg: $ty),*) $(-> $ret)? { $($how)* }
+            }
+        )*
+
+        /// The names of the C functions this crate exports for one FMI version, in the order
+        /// of their definition: made by the expansion that defines them.
+        #[doc(hidden)]
+        pub const $list: &[&str] = &[$(stringify!($name)),*];
+    };
+}
+
+/// One exported function of a version's table, by family; see the [module](self).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __export_function {
+    (
+        plain, $v:ident, $contract:literal, $model:ty,
+        $name:ident() -> $ret:ty { $generic:ident }
+    ) => {
+        $crate::__export_function! {
+            @define $v, $contract, $name() -> $ret {
+                $crate::$v::abi::$generic()
+            }
+        }
+    };
+    (
+        forward, $v:ident, $contract:literal, $model:ty,
+        $name:ident($($arg:ident: $ty:ty),*) $(-> $ret:ty)? { $generic:ident }
+    ) => {
+        $crate::__export_function! {
+            @define $v, $contract, $name($($arg: $ty),*) $(-> $ret)? {
+                // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
+                // upholds the contract the generic function documents.
+                unsafe { $crate::$v::abi::$generic::<$model>($($arg),*) }
+            }
+        }
+    };
+    (
+        unsupported, $v:ident, $contract:literal, $model:ty,
+        $name:ident($instance:ident: $ity:ty $(, $arg:ident: $ty:ty)*) $(-> $ret:ty)? {
+            $why:expr
+        }
+    ) => {
+        $crate::__export_function! {
+            @define $v, $contract, $name($instance: $ity $(, $arg: $ty)*) $(-> $ret)? {
+                $(let _ = $arg;)*
+                // SAFETY: the instance is forwarded unchanged; the caller (the FMI master)
+                // upholds the contract `unsupported` documents.
+                unsafe {
+                    $crate::$v::abi::unsupported::<$model>($instance, stringify!($name), $why)
+                }
+            }
+        }
+    };
+    (
+        absent, $v:ident, $contract:literal, $model:ty,
+        $name:ident($instance:ident: $ity:ty $(, $arg:ident: $ty:ty)*) $(-> $ret:ty)? {
+            $direction:ident $type_name:literal $vr:ident $nvr:ident $n:ident
+        }
+    ) => {
+        $crate::__export_function! {
+            @define $v, $contract, $name($instance: $ity $(, $arg: $ty)*) $(-> $ret)? {
+                $(let _ = $arg;)*
+                let call = $crate::$v::state::$direction(stringify!($name));
+                // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
+                // upholds the contract `no_variables_of_type` documents.
+                unsafe {
+                    $crate::$v::abi::no_variables_of_type::<$model>(
+                        $instance, call, $type_name, $vr, $nvr, $n,
+                    )
+                }
+            }
+        }
+    };
+    (
+        refused_instantiate, $v:ident, $contract:literal, $model:ty,
+        $name:ident($($arg:ident: $ty:ty),*) $(-> $ret:ty)? {
+            $visible:ident $logging_on:ident $environment:ident $logger:ident
+        }
+    ) => {
+        $crate::__export_function! {
+            @define $v, $contract, $name($($arg: $ty),*) $(-> $ret)? {
+                $(let _ = $arg;)*
+                // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
+                // upholds the contract `instantiate_other` documents.
+                unsafe {
+                    $crate::$v::abi::instantiate_other(
+                        stringify!($name), $visible, $logging_on, $environment, $logger,
+                    )
+                }
+            }
+        }
+    };
+    (
+        @define $v:ident, $contract:literal,
+        $name:ident($($arg:ident: $ty:ty),*) $(-> $ret:ty)? { $($body:tt)* }
+    ) => {
+        #[doc = concat!(
+            "`", stringify!($name), "`: the generic implementation in `fmi_runtime::",
+            stringify!($v), "::abi`."
+        )]
+        ///
+        /// # Safety
+        #[doc = concat!("The ", $contract, " calling contract.")]
+        #[unsafe(no_mangle)]
+        #[allow(non_snake_case, clippy::too_many_arguments)]
+        pub unsafe extern "C" fn $name($($arg: $ty),*) $(-> $ret)? {
+            $($body)*
+        }
+    };
+}
