@@ -24,6 +24,7 @@ const VR_QD: u32 = INTERFACE.vr3("qd");
 const VR_Q0: u32 = INTERFACE.vr3("q0");
 const VR_ROBOT: u32 = INTERFACE.vr3("robot");
 const VR_THETA_SCALE: u32 = INTERFACE.vr3("theta_scale");
+const VR_THETA: u32 = INTERFACE.vr3("theta");
 const H: f64 = 5e-4;
 
 /// One instance with its own logger.
@@ -199,7 +200,7 @@ fn calls_outside_their_states_are_refused_and_leave_the_state_as_it_was() {
     assert_eq!(i.step(0.0, H).0, fmi3Error);
     assert!(i.error().contains("fmi3DoStep called in state Instantiated"), "{}", i.error());
     assert_eq!(i.get(&[VR_Q], 4).0, fmi3Error);
-    assert!(i.error().contains("fmi3GetFloat64 called in state Instantiated"));
+    assert!(i.error().contains("fmi3GetFloat64: cannot get q (vr"), "{}", i.error());
     assert_eq!(i.exit(), fmi3Error);
     // SAFETY: a live instance.
     assert_eq!(unsafe { fmi3Terminate(i.c) }, fmi3Error);
@@ -511,4 +512,58 @@ fn regression_instantiation_accepted_null_required_intermediate_variables_with_a
     };
     assert!(inst.is_null());
     assert!(last_error(&log).unwrap().contains("requiredIntermediateVariables is NULL"));
+}
+
+// --- getters in Instantiated -------------------------------------------------------------
+
+#[test]
+fn in_instantiated_every_variable_with_a_start_reads_its_declared_start() {
+    use fmi_runtime::model_description::{BaseType, Start};
+    let i = new();
+    let mut checked = 0;
+    for var in INTERFACE.variables.iter().filter(|v| v.ty == BaseType::Real) {
+        let Start::Real(start) = var.start else { continue };
+        let n = var.count() as usize;
+        let (s, got) = i.get(&[INTERFACE.vr3(var.name)], n);
+        assert_eq!(s, fmi3OK, "{}: {}", var.name, i.error());
+        let want: Vec<f64> = (0..n).map(|k| start[if start.len() == 1 { 0 } else { k }]).collect();
+        assert_eq!(got, want, "{}", var.name);
+        checked += 1;
+    }
+    assert!(checked > 5, "only {checked} Float64 variables with a start");
+}
+
+#[test]
+fn in_instantiated_a_getter_reads_the_value_set_since_instantiation() {
+    let i = new();
+    let q0 = [0.1, -0.2, 0.3, -0.4];
+    assert_eq!(i.set(&[VR_Q0], &q0), fmi3OK, "{}", i.error());
+    assert_eq!(i.get(&[VR_Q0], 4), (fmi3OK, q0.to_vec()));
+    let mut scale = [1.0; 32];
+    scale[3] = 0.5;
+    assert_eq!(i.set(&[VR_THETA_SCALE], &scale), fmi3OK, "{}", i.error());
+    assert_eq!(i.get(&[VR_THETA_SCALE], 32), (fmi3OK, scale.to_vec()));
+}
+
+#[test]
+fn in_instantiated_outputs_calculated_parameters_and_time_are_refused_by_name() {
+    let i = new();
+    for (vr, n, name) in [(VR_Q, 4, "q"), (VR_QD, 4, "qd"), (VR_THETA, 32, "theta")] {
+        let (s, got) = i.get(&[vr], n);
+        assert_eq!(s, fmi3Error, "{name}");
+        let want = format!(
+            "fmi3GetFloat64: cannot get {name} (vr {vr}) in state Instantiated: it has no start \
+             value, and its value is calculated from fmi3EnterInitializationMode on"
+        );
+        assert_eq!(i.error(), want);
+        assert!(got.iter().all(|x| x.is_nan()), "{name}: nothing written");
+    }
+    // One variable without a start refuses the whole call, also beside one with a start.
+    assert_eq!(i.get(&[VR_Q0, VR_Q], 8).0, fmi3Error);
+    assert!(i.error().contains("cannot get q (vr"), "{}", i.error());
+    assert_eq!(i.get(&[VR_TIME], 1).0, fmi3Error);
+    assert!(i.error().contains("cannot get time (vr 0) in state Instantiated"), "{}", i.error());
+    // Initialization gives them values; the refusals changed nothing.
+    assert_eq!(i.enter(), fmi3OK);
+    assert_eq!(i.get(&[VR_Q, VR_QD, VR_TIME], 9).0, fmi3OK, "{}", i.error());
 }

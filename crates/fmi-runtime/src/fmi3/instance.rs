@@ -20,7 +20,7 @@ use crate::access::{check_bounds, may_set, within_bounds};
 use crate::instance::{Core, Handle, Refusal, Saved};
 use crate::text::num;
 use crate::{InstanceContext, Model};
-use model_description::{BaseType, Var};
+use model_description::{BaseType, Start, Var};
 
 use crate::fmi3::ffi::*;
 use crate::fmi3::log::Sink;
@@ -260,6 +260,39 @@ impl<M: Indexed3> Instance<M> {
         Ok(())
     }
 
+    /// In Instantiated a getter reads only variables with a start value (FMI 3.0 lists
+    /// getting start values there): the value set since instantiation, else the declared
+    /// start. The others (outputs, calculated parameters, `time`) have no value before
+    /// initialization, and a getter naming one is refused with fmi3Error and a message
+    /// naming it. In the other readable states every variable can be read.
+    fn check_readable(&self, function: &str, vrs: &[u32]) -> Result<(), fmi3Status> {
+        if self.state() != State::Instantiated {
+            return Ok(());
+        }
+        for &vr in vrs {
+            match M::VR3_INDEX.target(vr) {
+                Some(Target::Variable { var, .. }) if !matches!(var.start, Start::None) => {}
+                Some(Target::Variable { var, .. }) => {
+                    return Err(self.refuse(&format!(
+                        "{function}: cannot get {} (vr {vr}) in state Instantiated: it has no \
+                         start value, and its value is calculated from \
+                         fmi3EnterInitializationMode on",
+                        var.name
+                    )));
+                }
+                Some(Target::Time) => {
+                    return Err(self.refuse(&format!(
+                        "{function}: cannot get time (vr {vr}) in state Instantiated: it has no \
+                         value before fmi3EnterInitializationMode sets the start time"
+                    )));
+                }
+                // Refused by `resolve` already.
+                None => {}
+            }
+        }
+        Ok(())
+    }
+
     #[cold]
     fn unknown(&self, function: &str, vr: u32) -> fmi3Status {
         let n = M::INTERFACE.variables.len();
@@ -291,7 +324,10 @@ impl<M: Indexed3> Instance<M> {
 
     pub fn get_float64(&mut self, vrs: &[u32], values: &mut [f64]) -> fmi3Status {
         let f = "fmi3GetFloat64";
-        if let Err(s) = self.resolve(f, BaseType::Real, vrs, values.len()) {
+        if let Err(s) = self
+            .resolve(f, BaseType::Real, vrs, values.len())
+            .and_then(|()| self.check_readable(f, vrs))
+        {
             return s;
         }
         let (model, time) = (&self.core.model, self.core.clock.time);
@@ -321,7 +357,10 @@ impl<M: Indexed3> Instance<M> {
 
     pub fn get_int32(&mut self, vrs: &[u32], values: &mut [i32]) -> fmi3Status {
         let f = "fmi3GetInt32";
-        if let Err(s) = self.resolve(f, BaseType::Integer, vrs, values.len()) {
+        if let Err(s) = self
+            .resolve(f, BaseType::Integer, vrs, values.len())
+            .and_then(|()| self.check_readable(f, vrs))
+        {
             return s;
         }
         let model = &self.core.model;
@@ -336,7 +375,10 @@ impl<M: Indexed3> Instance<M> {
 
     pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> fmi3Status {
         let f = "fmi3GetBoolean";
-        if let Err(s) = self.resolve(f, BaseType::Boolean, vrs, values.len()) {
+        if let Err(s) = self
+            .resolve(f, BaseType::Boolean, vrs, values.len())
+            .and_then(|()| self.check_readable(f, vrs))
+        {
             return s;
         }
         let model = &self.core.model;
@@ -352,7 +394,10 @@ impl<M: Indexed3> Instance<M> {
     /// The strings stay valid until the next fmi3GetString on this instance.
     pub fn get_string(&mut self, vrs: &[u32], values: &mut [fmi3String]) -> fmi3Status {
         let f = "fmi3GetString";
-        if let Err(s) = self.resolve(f, BaseType::String, vrs, values.len()) {
+        if let Err(s) = self
+            .resolve(f, BaseType::String, vrs, values.len())
+            .and_then(|()| self.check_readable(f, vrs))
+        {
             return s;
         }
         let model = &self.core.model;

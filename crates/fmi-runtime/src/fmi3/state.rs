@@ -13,11 +13,14 @@
 //! | FMU-state functions (get, set, free, size, serialize, deserialize) | ✓ | ✓ | ✓ | ✓ | ✓ |
 //! | fmi3EnterInitializationMode | ✓ | | | | |
 //! | fmi3ExitInitializationMode | | ✓ | | | |
-//! | fmi3Get{Float64,Int32,Boolean,String} (and the other types) | | ✓ | ✓ | ✓ | ✓ |
+//! | fmi3Get{Float64,Int32,Boolean,String} (and the other types) | ✓ | ✓ | ✓ | ✓ | ✓ |
 //! | fmi3Set{Float64,Int32,Boolean,String} (and the other types) | ✓ | ✓ | ✓ | | |
 //! | fmi3DoStep, fmi3Terminate | | | ✓ | | |
 //!
-//! Which variables a setter may change in a state is decided per variable by the shared rule
+//! In Instantiated a getter reads only the variables that have a start value (the value set
+//! since instantiation, else the declared start); which ones is decided per variable by the
+//! instance (`Instance::check_readable`). Which variables a setter may change in a state is
+//! decided per variable by the shared rule
 //! of `crate::access` (Instantiated → `Phase::Instantiated`, InitializationMode →
 //! `Phase::Initialization`, StepMode → `Phase::Stepping`).
 //!
@@ -123,8 +126,9 @@ const ERROR: u32 = State::Error.bit();
 
 /// Every state an instance can be in.
 pub const ANY: u32 = INSTANTIATED | INIT | STEP_MODE | TERMINATED | ERROR;
-/// Where values can be read: not before initialization mode.
-pub const READABLE: u32 = INIT | STEP_MODE | TERMINATED | ERROR;
+/// Where values can be read: everywhere (in Instantiated only the variables with a start
+/// value; which ones is decided per variable).
+pub const READABLE: u32 = ANY;
 /// Where some variables can be written; which ones is decided per variable.
 pub const WRITABLE: u32 = INSTANTIATED | INIT | STEP_MODE;
 

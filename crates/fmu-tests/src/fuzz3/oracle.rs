@@ -82,7 +82,8 @@ pub enum Function3 {
 /// May `f` be called in `s`? The Co-Simulation state machine of FMI 3.0 without event
 /// mode: fmi3EnterInitializationMode from Instantiated, fmi3ExitInitializationMode from
 /// Initialization Mode (into Step Mode), fmi3DoStep and fmi3Terminate in Step Mode, getters
-/// from Initialization Mode on (also Terminated), setters before Terminated (which
+/// of every variable from Initialization Mode on (also Terminated; in Instantiated those of
+/// variables with a start value, [`readable3`]), setters before Terminated (which
 /// variables: [`crate::md3::Variable3::settable_in`]), the FMU-state functions, fmi3Reset
 /// and fmi3SetDebugLogging everywhere. In *Error* the standard allows fmi3SetFMUState,
 /// fmi3Reset and fmi3FreeInstance; this runtime also documents getters, the other
@@ -99,6 +100,13 @@ pub fn allowed3(f: Function3, s: State3) -> bool {
         Function3::Set => matches!(s, Instantiated | InitializationMode | StepMode),
         Function3::NotProvided => false,
     }
+}
+
+/// May a getter of these variables be called in `s`? Where [`allowed3`] allows getters,
+/// always; in Instantiated too if every variable named has a start value
+/// (`all_have_start`; `time` has none), since FMI 3.0 lists getting start values there.
+pub fn readable3(s: State3, all_have_start: bool) -> bool {
+    allowed3(Function3::Get, s) || (s == State3::Instantiated && all_have_start)
 }
 
 /// Is `b` an fmi3Boolean (false = 0 or true = 1)?

@@ -8,7 +8,9 @@ use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
 use super::master::Master3;
-use super::oracle::{ACCEPT_OR_REFUSE, Expect, Function3, OK_ONLY, Violation3, allowed3};
+use super::oracle::{
+    ACCEPT_OR_REFUSE, Expect, Function3, OK_ONLY, Violation3, allowed3, readable3,
+};
 use crate::fmu3::types::*;
 use crate::fuzz::NASTY;
 use crate::md3::{Ty3, Variable3};
@@ -150,7 +152,8 @@ impl Master3 {
             || (null_values && n_values > 0)
             || targets.iter().any(Result::is_err)
             || n_values != right;
-        let legal = allowed3(Function3::Get, self.state(slot));
+        let have_start = targets.iter().all(|t| matches!(t, Ok(Some(v)) if !v.start.is_empty()));
+        let legal = readable3(self.state(slot), have_start);
         let expect = if !legal || invalid {
             Expect::Refused
         } else if ty == Ty3::Float64 {
@@ -397,8 +400,11 @@ impl Master3 {
         let vrs: Vec<u32> = (0..nvr).map(|_| self.pick_vr(src, Ty3::Float64)).collect();
         // Clocks have no nValues argument.
         let n_values = if which == 9 || src.chance(70) { nvr } else { nvr + 1 };
-        let function = if set { Function3::Set } else { Function3::Get };
-        let legal = allowed3(function, self.state(slot));
+        let legal = if set {
+            allowed3(Function3::Set, self.state(slot))
+        } else {
+            readable3(self.state(slot), nvr == 0)
+        };
         let expect = if legal && nvr == 0 && n_values == 0 {
             Expect::Done(OK_ONLY)
         } else {
