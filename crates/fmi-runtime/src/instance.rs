@@ -45,7 +45,12 @@ use crate::text::num;
 use crate::time::{self, point_tolerance};
 use crate::{Experiment, Log, Model, ModelError};
 
-/// Why a call was refused, in terms both FMI versions map onto their status.
+/// Why a call was refused, in terms both FMI versions map onto their status (fmi2Status,
+/// fmi3Status; the version's instance does the mapping).
+///
+/// Not the model's [`ModelError`]: this adds what only the runtime can say, that a call
+/// was refused and nothing changed (`Error`), beside the model's failures (`Broken`); see
+/// [`ModelError`] for why the two are kept apart.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum Refusal {

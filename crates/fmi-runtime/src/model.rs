@@ -30,17 +30,29 @@ pub struct Experiment {
     pub tolerance: Option<f64>,
 }
 
-/// Why a model call failed.
+/// Why a model call failed, in the same words for FMI 2.0 and FMI 3.0.
 ///
 /// - `Discard`: this step was refused, the state is the last good one, and a smaller step
-///   may succeed (e.g. the integrator could not meet its tolerance); fmi2DoStep returns
-///   fmi2Discard and fmi2GetBooleanStatus(fmi2Terminated) stays fmi2False.
+///   may succeed (e.g. the integrator could not meet its tolerance): fmi2DoStep returns
+///   fmi2Discard with fmi2GetBooleanStatus(fmi2Terminated) = fmi2False; fmi3DoStep returns
+///   fmi3Discard with `terminateSimulation = false`.
 /// - `Terminal`: this step was refused and no smaller step can repair it (M(q) not positive
-///   definite, a non-finite state, the model's valid region left); fmi2DoStep returns
-///   fmi2Discard, the state is the last good one, and fmi2GetBooleanStatus(fmi2Terminated)
-///   answers fmi2True, so that a generic master stops cleanly.
-/// - `Error`: the instance is unusable until reset. (In a setter, any refusal is rolled back
-///   by the runtime and leaves the instance usable.)
+///   definite, a non-finite state, the model's valid region left); the state is the last
+///   good one, and the step returns fmi2Discard with fmi2GetBooleanStatus(fmi2Terminated) =
+///   fmi2True, or fmi3Discard with `terminateSimulation = true`, so that a generic master
+///   stops cleanly.
+/// - `Error`: the instance is unusable until reset (fmi2Error or fmi3Error, and the
+///   version's state Error). In a setter, any refusal is rolled back by the runtime and
+///   leaves the instance usable (fmi2Error or fmi3Error with the state unchanged).
+///
+/// This is not a copy of the runtime's [`Refusal`](crate::instance::Refusal): a model says
+/// what went wrong in the model (three outcomes), and the runtime decides what that means
+/// for the instance in the call it was made in (four outcomes). A model cannot say "refused,
+/// nothing changed" for a step or an initialization, since only the runtime knows whether
+/// it can undo what the model did (it can in a setter: `Error` there becomes the runtime's
+/// `Refusal::Error`; it cannot in a step: `Error` becomes `Refusal::Broken`); and the
+/// runtime's own refusals (arguments, the time rule, FMU states) are not the model's.
+/// `From<ModelError> for Refusal` is the one mapping outside setters.
 ///
 /// Not `#[non_exhaustive]`: models and their tests match on it, and a new kind of refusal
 /// would be a change of the contract every runtime and model must handle.

@@ -12,8 +12,8 @@
 //!
 //! This module is the FMI 2.0 side only: the C types ([`ffi`]), the FMI 2.0 state machine
 //! ([`state`]), the generic functions behind the exported symbols ([`abi`]), delivery of log
-//! messages through `fmi2CallbackLogger` ([`log`]) and the mapping of the shared core's
-//! decisions onto fmi2Status ([`instance`]). What both FMI versions share (the
+//! messages through `fmi2CallbackLogger` (`log`) and the mapping of the shared core's
+//! decisions onto fmi2Status (`instance`). What both FMI versions share (the
 //! [`Model`](crate::Model) trait, the value-reference index, value validation, the time rule,
 //! FMU states and their serialized form, the logging core, the resource-folder decoders, the
 //! panic firewall) is the rest of the crate. There is no global mutable state: an
