@@ -18,6 +18,7 @@
 //! | [`codec`]    | fields of a model's serialized state                                  |
 //! | [`blob`]     | the envelope of a serialized FMU state                                |
 //! | [`log`]      | categories, filtering, delivery through the version's [`log::Deliver`]  |
+//! | [`machine`]  | the state-machine engine: allowed-state masks, in-call flag, firewall |
 //! | [`entry`]    | the in-call flag: calls from inside a call on one instance are refused |
 //! | [`resource`] | the resources folder: FMI 2.0 URI, FMI 3.0 path                       |
 //! | [`ffi`]      | the master's arrays as slices                                         |
@@ -79,6 +80,7 @@ pub mod fmi3;
 pub mod index;
 pub mod instance;
 pub mod log;
+pub mod machine;
 pub mod model;
 pub mod names;
 pub mod resource;

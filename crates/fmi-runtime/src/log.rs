@@ -138,6 +138,31 @@ impl<D: Deliver> LogSink<D> {
         self.emit(Level::Discard, Category::StatusDiscard, message);
     }
 
+    /// The set-debug-logging function of both versions after its arguments were read:
+    /// `logging_on` for the listed categories, or for all when none is listed (FMI 2.0
+    /// §2.1.5, FMI 3.0 §2.3.1). An unknown name changes nothing; `Err` is the refusal's
+    /// message (the caller puts the function's name in front).
+    pub fn set_debug_logging(&mut self, logging_on: bool, names: &[&str]) -> Result<(), String> {
+        let mut parsed = Vec::with_capacity(names.len());
+        for name in names {
+            match Category::from_name(name) {
+                Some(c) => parsed.push(c),
+                None => {
+                    let known: Vec<&str> = Category::ALL.iter().map(|c| c.name()).collect();
+                    return Err(format!("unknown log category {name:?} (known: {known:?})"));
+                }
+            }
+        }
+        if parsed.is_empty() {
+            self.set_all(logging_on);
+        } else {
+            for c in parsed {
+                self.set(c, logging_on);
+            }
+        }
+        Ok(())
+    }
+
     /// A call trace line (category logCalls); the text is only built when the category is on.
     #[inline]
     pub fn call(&self, message: impl FnOnce() -> String) {

@@ -32,6 +32,7 @@ use std::ptr::null_mut;
 use crate::entry::Entry;
 use crate::ffi::{slice, slice_mut};
 use crate::firewall;
+use crate::machine::{self, check_array, check_out};
 
 use crate::fmi2::ffi::*;
 use crate::fmi2::instance::Instance;
@@ -42,67 +43,20 @@ use crate::index::Indexed;
 /// What an `fmi2Component` points to: the instance behind its in-call flag.
 type Component<M> = Entry<Instance<M>, Fmi2Logger>;
 
-/// Runs `body` on the instance behind `c`, after the in-call and state-machine checks,
-/// catching panics. A call from inside a call on the same instance (from the master's logger)
-/// is refused with fmi2Error (`crate::entry`).
+/// Runs `body` on the instance behind `c` through the shared engine
+/// ([`crate::machine::guarded`]: in-call flag, state mask, firewall, warnings).
 ///
 /// # Safety
 /// `c` is NULL or a live component of model `M` not in use by another thread.
+#[inline(always)]
 unsafe fn with_instance<M: Indexed>(
     c: fmi2Component,
     call: Call,
     body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
 ) -> fmi2Status {
-    if c.is_null() {
-        return fmi2Error;
-    }
-    // SAFETY: per this function's contract `c` came from `Box::into_raw` of a
-    // `Component<M>` in `instantiate::<M>` and is not freed, and no other thread uses it; a
-    // shared reference is all we form (the instance inside is reached through `enter`).
-    let component = unsafe { &*c.cast::<Component<M>>() };
-    let entered = component.enter(call.name, |inst| {
-        let outcome = firewall::catch(|| {
-            if !call.allows(inst.state()) {
-                return inst.refuse(&format!(
-                    "{} called in state {}",
-                    call.name,
-                    inst.state().name()
-                ));
-            }
-            inst.log.warned = false;
-            let status = body(inst);
-            if status == fmi2OK && inst.log.warned { fmi2Warning } else { status }
-        });
-        match outcome {
-            Ok(status) => status,
-            Err(text) => {
-                // Logging allocates; should even that panic, swallow it rather than unwind
-                // into C.
-                let _ = firewall::catch(|| inst.panicked(call.name, &text));
-                fmi2Error
-            }
-        }
-    });
-    entered.unwrap_or(fmi2Error)
-}
-
-/// Refuses a NULL array pointer with a non-zero count.
-#[inline(always)]
-fn check_array<M: Indexed>(
-    inst: &Instance<M>,
-    function: &str,
-    what: &str,
-    is_null: bool,
-    n: usize,
-) -> Result<(), fmi2Status> {
-    if is_null && n > 0 { Err(null_array(inst, function, what, n)) } else { Ok(()) }
-}
-
-/// The refusal of [`check_array`] (kept out of the callers' hot path).
-#[cold]
-#[inline(never)]
-fn null_array<M: Indexed>(inst: &Instance<M>, function: &str, what: &str, n: usize) -> fmi2Status {
-    inst.refuse(&format!("{function}: {what} is NULL but its length is {n}"))
+    // SAFETY: a live component is a `Component<M>` from `Box::into_raw` in
+    // `instantiate::<M>` (this function's contract).
+    unsafe { machine::guarded::<Instance<M>, Fmi2Logger>(c, call, body) }
 }
 
 /// An fmi2Boolean argument as a `bool`; anything but fmi2False (0) and fmi2True (1) is
@@ -128,24 +82,6 @@ fn bad_flag<M: Indexed>(
 ) -> fmi2Status {
     let why = crate::fmi2::instance::boolean(value).err().unwrap_or_default();
     inst.refuse(&format!("{function}: {what} {value} {why}"))
-}
-
-/// Refuses a NULL out-pointer.
-#[inline(always)]
-fn check_out<M: Indexed>(
-    inst: &Instance<M>,
-    function: &str,
-    what: &str,
-    is_null: bool,
-) -> Result<(), fmi2Status> {
-    if is_null { Err(null_out(inst, function, what)) } else { Ok(()) }
-}
-
-/// The refusal of [`check_out`].
-#[cold]
-#[inline(never)]
-fn null_out<M: Indexed>(inst: &Instance<M>, function: &str, what: &str) -> fmi2Status {
-    inst.refuse(&format!("{function}: {what} is NULL"))
 }
 
 /// A C string as UTF-8, or the raw string if it is not UTF-8; `None` for NULL.

@@ -17,7 +17,7 @@ use crate::instance::{Core, Handle, Refusal};
 use model_description::{BaseType, Var};
 
 use crate::fmi2::ffi::*;
-use crate::fmi2::log::{Category, LogSink};
+use crate::fmi2::log::LogSink;
 use crate::fmi2::state::{Fmi2Machine, State};
 use crate::{InstanceContext, Model, ModelError};
 
@@ -166,29 +166,12 @@ impl<M: Indexed> Instance<M> {
     }
 
     pub fn set_debug_logging(&mut self, logging_on: bool, categories: &[&str]) -> fmi2Status {
-        self.log.call(|| {
-            format!("fmi2SetDebugLogging(loggingOn={logging_on}, categories={categories:?})")
-        });
-        let mut parsed = Vec::with_capacity(categories.len());
-        for name in categories {
-            match Category::from_name(name) {
-                Some(c) => parsed.push(c),
-                None => {
-                    let known: Vec<&str> = Category::ALL.iter().map(|c| c.name()).collect();
-                    return self.refuse(&format!(
-                        "fmi2SetDebugLogging: unknown log category {name:?} (known: {known:?})"
-                    ));
-                }
-            }
+        let f = "fmi2SetDebugLogging";
+        self.log.call(|| format!("{f}(loggingOn={logging_on}, categories={categories:?})"));
+        match self.log.set_debug_logging(logging_on, categories) {
+            Ok(()) => fmi2OK,
+            Err(why) => self.refuse(&format!("{f}: {why}")),
         }
-        if parsed.is_empty() {
-            self.log.set_all(logging_on);
-        } else {
-            for c in parsed {
-                self.log.set(c, logging_on);
-            }
-        }
-        fmi2OK
     }
 
     pub fn setup_experiment(
@@ -762,5 +745,26 @@ impl<M: Indexed> Instance<M> {
             },
             Err(e) => self.refuse(&format!("fmi2DeSerializeFMUstate: {e}")),
         }
+    }
+}
+
+impl<M: Indexed> crate::machine::Guarded for Instance<M> {
+    type Status = fmi2Status;
+    type State = State;
+    const OK: fmi2Status = fmi2OK;
+    const WARNING: fmi2Status = fmi2Warning;
+    const ERROR: fmi2Status = fmi2Error;
+
+    fn state(&self) -> State {
+        Instance::state(self)
+    }
+    fn refuse(&self, message: &str) -> fmi2Status {
+        Instance::refuse(self, message)
+    }
+    fn warned(&mut self) -> &mut bool {
+        &mut self.log.warned
+    }
+    fn panicked(&mut self, function: &str, payload: &str) {
+        Instance::panicked(self, function, payload)
     }
 }

@@ -200,16 +200,16 @@ const READABLE: u32 = INIT | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR;
 /// ([`crate::access::may_set`]).
 const WRITABLE: u32 = INSTANTIATED | INIT | STEP_COMPLETE;
 
-/// An fmi2 function with a component argument: its name and the states it is allowed in.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Call {
-    pub name: &'static str,
-    pub allowed: u32,
-}
+/// An fmi2 function with a component argument: its name and the states it is allowed in (the
+/// engine is shared: [`crate::machine`]).
+pub use crate::machine::Call;
 
-impl Call {
-    pub const fn allows(&self, state: State) -> bool {
-        self.allowed & state.bit() != 0
+impl crate::machine::StateBit for State {
+    fn bit(self) -> u32 {
+        State::bit(self)
+    }
+    fn name(self) -> &'static str {
+        State::name(self)
     }
 }
 

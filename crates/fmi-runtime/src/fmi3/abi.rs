@@ -41,6 +41,7 @@ use std::ptr::null_mut;
 use crate::entry::Entry;
 use crate::ffi::{slice, slice_mut};
 use crate::firewall::catch;
+use crate::machine::{self, check_array, check_out};
 
 use crate::fmi3::ffi::*;
 use crate::fmi3::instance::Instance;
@@ -51,62 +52,22 @@ use crate::fmi3::vr3::Indexed3;
 /// What an `fmi3Instance` points to: the instance behind its in-call flag.
 type Component<M> = Entry<Instance<M>, Logger>;
 
-/// Runs `body` on the instance behind `c`, after the in-call and state-machine checks,
-/// catching panics. A call from inside a call on the same instance (from the master's
-/// logMessage, which FMI 3.0 §2.2.1 forbids to call back into the FMU) is refused with
-/// fmi3Error (`crate::entry`).
+/// Runs `body` on the instance behind `c` through the shared engine
+/// ([`crate::machine::guarded`]: in-call flag, state mask, firewall, warnings). A call from
+/// inside a call on the same instance (from the master's logMessage, which FMI 3.0 §2.2.1
+/// forbids to call back into the FMU) is refused with fmi3Error.
 ///
 /// # Safety
 /// `c` is NULL or a live instance of model `M` not in use by another thread.
+#[inline(always)]
 unsafe fn with_instance<M: Indexed3>(
     c: fmi3Instance,
     call: Call,
     body: impl FnOnce(&mut Instance<M>) -> fmi3Status,
 ) -> fmi3Status {
-    if c.is_null() {
-        return fmi3Error;
-    }
-    // SAFETY: per this function's contract `c` came from `Box::into_raw` of a
-    // `Component<M>` in `instantiate_co_simulation::<M>` and is not freed, and no other
-    // thread uses it; a shared reference is all we form (the instance inside is reached
-    // through `enter`).
-    let component = unsafe { &*c.cast::<Component<M>>() };
-    let entered = component.enter(call.name, |inst| {
-        let outcome = catch(|| {
-            let state = inst.state();
-            if !call.allows(state) {
-                return inst.refuse(&format!("{} called in state {}", call.name, state.name()));
-            }
-            inst.log.warned = false;
-            let status = body(inst);
-            if status == fmi3OK && inst.log.warned { fmi3Warning } else { status }
-        });
-        match outcome {
-            Ok(status) => status,
-            Err(text) => {
-                // Logging allocates; should even that panic, swallow it rather than unwind
-                // into C.
-                let _ = catch(|| inst.panicked(call.name, &text));
-                fmi3Error
-            }
-        }
-    });
-    entered.unwrap_or(fmi3Error)
-}
-
-/// Refuses a NULL array pointer with a non-zero count.
-fn check_array<M: Indexed3>(
-    inst: &Instance<M>,
-    function: &str,
-    what: &str,
-    is_null: bool,
-    n: usize,
-) -> Result<(), fmi3Status> {
-    if is_null && n > 0 {
-        Err(inst.refuse(&format!("{function}: {what} is NULL but its length is {n}")))
-    } else {
-        Ok(())
-    }
+    // SAFETY: a live instance is a `Component<M>` from `Box::into_raw` in
+    // `instantiate_co_simulation::<M>` (this function's contract).
+    unsafe { machine::guarded::<Instance<M>, Logger>(c, call, body) }
 }
 
 /// A scalar fmi3Boolean argument as `bool`. It arrives as the byte the master passed
@@ -120,16 +81,6 @@ fn boolean(function: &str, what: &str, value: fmi3BooleanByte) -> Result<bool, S
             Err(format!("{function}: {what} {value} is not an fmi3Boolean (false = 0 or true = 1)"))
         }
     }
-}
-
-/// Refuses a NULL out-pointer.
-fn check_out<M: Indexed3>(
-    inst: &Instance<M>,
-    function: &str,
-    what: &str,
-    is_null: bool,
-) -> Result<(), fmi3Status> {
-    if is_null { Err(inst.refuse(&format!("{function}: {what} is NULL"))) } else { Ok(()) }
 }
 
 /// A C string as UTF-8, or the raw string if it is not UTF-8; `None` for NULL.

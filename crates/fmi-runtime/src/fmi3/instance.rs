@@ -135,30 +135,12 @@ impl<M: Indexed3> Instance<M> {
     }
 
     pub fn set_debug_logging(&mut self, logging_on: bool, categories: &[&str]) -> fmi3Status {
-        use crate::log::Category;
-        self.log.call(|| {
-            format!("fmi3SetDebugLogging(loggingOn={logging_on}, categories={categories:?})")
-        });
-        let mut parsed = Vec::with_capacity(categories.len());
-        for name in categories {
-            match Category::from_name(name) {
-                Some(c) => parsed.push(c),
-                None => {
-                    let known: Vec<&str> = Category::ALL.iter().map(|c| c.name()).collect();
-                    return self.refuse(&format!(
-                        "fmi3SetDebugLogging: unknown log category {name:?} (known: {known:?})"
-                    ));
-                }
-            }
+        let f = "fmi3SetDebugLogging";
+        self.log.call(|| format!("{f}(loggingOn={logging_on}, categories={categories:?})"));
+        match self.log.set_debug_logging(logging_on, categories) {
+            Ok(()) => fmi3OK,
+            Err(why) => self.refuse(&format!("{f}: {why}")),
         }
-        if parsed.is_empty() {
-            self.log.set_all(logging_on);
-        } else {
-            for c in parsed {
-                self.log.set(c, logging_on);
-            }
-        }
-        fmi3OK
     }
 
     /// fmi3EnterInitializationMode: the experiment (FMI 2.0's fmi2SetupExperiment) and the
@@ -794,5 +776,26 @@ fn as_error(r: Refusal) -> Refusal {
     match r {
         Refusal::Discard(m) | Refusal::Terminal(m) | Refusal::Broken(m) => Refusal::Error(m),
         other => other,
+    }
+}
+
+impl<M: Indexed3> crate::machine::Guarded for Instance<M> {
+    type Status = fmi3Status;
+    type State = State;
+    const OK: fmi3Status = fmi3OK;
+    const WARNING: fmi3Status = fmi3Warning;
+    const ERROR: fmi3Status = fmi3Error;
+
+    fn state(&self) -> State {
+        Instance::state(self)
+    }
+    fn refuse(&self, message: &str) -> fmi3Status {
+        Instance::refuse(self, message)
+    }
+    fn warned(&mut self) -> &mut bool {
+        &mut self.log.warned
+    }
+    fn panicked(&mut self, function: &str, payload: &str) {
+        Instance::panicked(self, function, payload)
     }
 }

@@ -132,16 +132,16 @@ pub const READABLE: u32 = ANY;
 /// Where some variables can be written; which ones is decided per variable.
 pub const WRITABLE: u32 = INSTANTIATED | INIT | STEP_MODE;
 
-/// An fmi3 function with an instance argument: its name and the states it is allowed in.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Call {
-    pub name: &'static str,
-    pub allowed: u32,
-}
+/// An fmi3 function with an instance argument: its name and the states it is allowed in (the
+/// engine is shared: [`crate::machine`]).
+pub use crate::machine::Call;
 
-impl Call {
-    pub const fn allows(&self, state: State) -> bool {
-        self.allowed & state.bit() != 0
+impl crate::machine::StateBit for State {
+    fn bit(self) -> u32 {
+        State::bit(self)
+    }
+    fn name(self) -> &'static str {
+        State::name(self)
     }
 }
 
