@@ -23,6 +23,59 @@ pub trait StateBit: Copy {
     fn name(self) -> &'static str;
 }
 
+/// Defines a version's state enum from its states in the order of their codes: the enum
+/// (`Clone, Copy, Debug, PartialEq, Eq`), `ALL`, `bit` (one bit each, for the masks of
+/// [`Call`]), `name` (the variant's name, as the standard spells the state), `code` /
+/// `from_code` (1, 2, … in serialized FMU states) and [`StateBit`].
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __states {
+    (
+        $(#[$meta:meta])*
+        pub enum $state:ident {
+            $($(#[$variant_meta:meta])* $variant:ident,)*
+        }
+    ) => {
+        $(#[$meta])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum $state {
+            $($(#[$variant_meta])* $variant,)*
+        }
+
+        impl $state {
+            pub const ALL: [$state; [$(stringify!($variant)),*].len()] = [$($state::$variant),*];
+
+            pub const fn bit(self) -> u32 {
+                1 << (self as u32)
+            }
+
+            pub const fn name(self) -> &'static str {
+                match self {
+                    $($state::$variant => stringify!($variant),)*
+                }
+            }
+
+            /// Code used in serialized FMU states.
+            pub const fn code(self) -> u8 {
+                self as u8 + 1
+            }
+
+            pub fn from_code(code: u8) -> Option<$state> {
+                $state::ALL.into_iter().find(|s| s.code() == code)
+            }
+        }
+
+        impl $crate::machine::StateBit for $state {
+            fn bit(self) -> u32 {
+                $state::bit(self)
+            }
+            fn name(self) -> &'static str {
+                $state::name(self)
+            }
+        }
+    };
+}
+
 /// A function with an instance argument: its name and the mask of the states it is
 /// allowed in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

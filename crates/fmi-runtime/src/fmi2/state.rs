@@ -23,59 +23,27 @@ use model_description::DefaultExperiment;
 use crate::Experiment;
 use crate::fmi2::ffi::{fmi2Discard, fmi2OK, fmi2Status};
 
-/// Where an instance is in the Co-Simulation state machine.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum State {
-    /// After fmi2Instantiate (and after fmi2Reset).
-    Instantiated,
-    /// Between fmi2EnterInitializationMode and fmi2ExitInitializationMode.
-    InitializationMode,
-    /// Slave initialized, the last fmi2DoStep (if any) succeeded.
-    StepComplete,
-    /// The last fmi2DoStep returned fmi2Discard; the model holds the state at the start of
-    /// that step. Only fmi2SetFMUstate (roll back) or fmi2Terminate lead on.
-    StepFailed,
-    /// After fmi2Terminate.
-    Terminated,
-    /// After an fmi2Error of the model (or a panic): only diagnostics, fmi2Reset,
-    /// fmi2SetFMUstate and fmi2FreeInstance.
-    Error,
+crate::__states! {
+    /// Where an instance is in the Co-Simulation state machine.
+    pub enum State {
+        /// After fmi2Instantiate (and after fmi2Reset).
+        Instantiated,
+        /// Between fmi2EnterInitializationMode and fmi2ExitInitializationMode.
+        InitializationMode,
+        /// Slave initialized, the last fmi2DoStep (if any) succeeded.
+        StepComplete,
+        /// The last fmi2DoStep returned fmi2Discard; the model holds the state at the start of
+        /// that step. Only fmi2SetFMUstate (roll back) or fmi2Terminate lead on.
+        StepFailed,
+        /// After fmi2Terminate.
+        Terminated,
+        /// After an fmi2Error of the model (or a panic): only diagnostics, fmi2Reset,
+        /// fmi2SetFMUstate and fmi2FreeInstance.
+        Error,
+    }
 }
 
 impl State {
-    pub const ALL: [State; 6] = [
-        State::Instantiated,
-        State::InitializationMode,
-        State::StepComplete,
-        State::StepFailed,
-        State::Terminated,
-        State::Error,
-    ];
-
-    pub const fn bit(self) -> u32 {
-        1 << (self as u32)
-    }
-
-    pub const fn name(self) -> &'static str {
-        match self {
-            State::Instantiated => "Instantiated",
-            State::InitializationMode => "InitializationMode",
-            State::StepComplete => "StepComplete",
-            State::StepFailed => "StepFailed",
-            State::Terminated => "Terminated",
-            State::Error => "Error",
-        }
-    }
-
-    /// Code used in serialized FMU states.
-    pub const fn code(self) -> u8 {
-        self as u8 + 1
-    }
-
-    pub fn from_code(code: u8) -> Option<State> {
-        State::ALL.into_iter().find(|s| s.code() == code)
-    }
-
     /// The phase of the access rules (`crate::access`) this state is in, if values
     /// may be set in it at all.
     pub const fn phase(self) -> Option<Phase> {
@@ -203,15 +171,6 @@ const WRITABLE: u32 = INSTANTIATED | INIT | STEP_COMPLETE;
 /// An fmi2 function with a component argument: its name and the states it is allowed in (the
 /// engine is shared: [`crate::machine`]).
 pub use crate::machine::Call;
-
-impl crate::machine::StateBit for State {
-    fn bit(self) -> u32 {
-        State::bit(self)
-    }
-    fn name(self) -> &'static str {
-        State::name(self)
-    }
-}
 
 pub const SET_DEBUG_LOGGING: Call = Call { name: "fmi2SetDebugLogging", allowed: ANY };
 pub const FREE_INSTANCE: Call = Call { name: "fmi2FreeInstance", allowed: ANY };

@@ -43,44 +43,23 @@
 use crate::access::Phase;
 use crate::blob::Machine;
 
-/// Where an instance is in the Co-Simulation state machine.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum State {
-    /// After fmi3InstantiateCoSimulation (and after fmi3Reset).
-    Instantiated,
-    /// Between fmi3EnterInitializationMode and fmi3ExitInitializationMode.
-    InitializationMode,
-    /// Initialized: steps, and values between steps.
-    StepMode,
-    /// After fmi3Terminate.
-    Terminated,
-    /// After a failure of the model (or a panic).
-    Error,
+crate::__states! {
+    /// Where an instance is in the Co-Simulation state machine.
+    pub enum State {
+        /// After fmi3InstantiateCoSimulation (and after fmi3Reset).
+        Instantiated,
+        /// Between fmi3EnterInitializationMode and fmi3ExitInitializationMode.
+        InitializationMode,
+        /// Initialized: steps, and values between steps.
+        StepMode,
+        /// After fmi3Terminate.
+        Terminated,
+        /// After a failure of the model (or a panic).
+        Error,
+    }
 }
 
 impl State {
-    pub const ALL: [State; 5] = [
-        State::Instantiated,
-        State::InitializationMode,
-        State::StepMode,
-        State::Terminated,
-        State::Error,
-    ];
-
-    pub const fn bit(self) -> u32 {
-        1 << (self as u32)
-    }
-
-    pub const fn name(self) -> &'static str {
-        match self {
-            State::Instantiated => "Instantiated",
-            State::InitializationMode => "InitializationMode",
-            State::StepMode => "StepMode",
-            State::Terminated => "Terminated",
-            State::Error => "Error",
-        }
-    }
-
     /// Where setters may change which variables (`None`: nothing may be set).
     pub const fn phase(self) -> Option<Phase> {
         match self {
@@ -89,15 +68,6 @@ impl State {
             State::StepMode => Some(Phase::Stepping),
             State::Terminated | State::Error => None,
         }
-    }
-
-    /// Code used in serialized FMU states.
-    pub const fn code(self) -> u8 {
-        self as u8 + 1
-    }
-
-    pub fn from_code(code: u8) -> Option<State> {
-        State::ALL.into_iter().find(|s| s.code() == code)
     }
 }
 
@@ -135,15 +105,6 @@ pub const WRITABLE: u32 = INSTANTIATED | INIT | STEP_MODE;
 /// An fmi3 function with an instance argument: its name and the states it is allowed in (the
 /// engine is shared: [`crate::machine`]).
 pub use crate::machine::Call;
-
-impl crate::machine::StateBit for State {
-    fn bit(self) -> u32 {
-        State::bit(self)
-    }
-    fn name(self) -> &'static str {
-        State::name(self)
-    }
-}
 
 pub const SET_DEBUG_LOGGING: Call = Call { name: "fmi3SetDebugLogging", allowed: ANY };
 pub const ENTER_INITIALIZATION_MODE: Call =
