@@ -23,6 +23,33 @@
 //! A new interface type (Model Exchange) adds its functions as entries of the same families
 //! (or one new family here), in both versions' tables.
 
+/// Exports the FMI 2.0 and the FMI 3.0 Co-Simulation C API of a model from one library
+/// (the `fmi2*` and `fmi3*` names do not clash): [`export_fmi2!`](crate::export_fmi2) and
+/// [`export_fmi3!`](crate::export_fmi3) with the value-reference index implemented once.
+/// Invoke it once, at the crate root of the FMU's `cdylib`, as
+/// `fmi_runtime::export_fmi!(MyModel);`.
+#[macro_export]
+macro_rules! export_fmi {
+    ($model:ty) => {
+        $crate::__export_index!($model);
+        $crate::__export_fmi2_functions!($model);
+        $crate::__export_fmi3_functions!($model);
+    };
+}
+
+/// The value-reference index of the model's variable table, computed at compile time (see
+/// [`index`](crate::index)): what every version's export needs once.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __export_index {
+    ($model:ty) => {
+        impl $crate::index::Indexed for $model {
+            const VR_INDEX: &'static $crate::index::VrIndex =
+                &$crate::vr_index!(<$model as $crate::Model>::INTERFACE);
+        }
+    };
+}
+
 /// Defines the exported functions of one version's table; see the [module](self).
 #[doc(hidden)]
 #[macro_export]

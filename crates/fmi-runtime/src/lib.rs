@@ -1,7 +1,7 @@
 //! `fmi-runtime`: the FMI 2.0 and FMI 3.0 Co-Simulation runtime of an FMU written in Rust.
 //!
 //! An FMU crate implements [`Model`] once and exports the C API of a version with
-//! [`export_fmi2!`] or [`export_fmi3!`]. Everything that is the same in both standards is
+//! [`export_fmi2!`] or [`export_fmi3!`], or of both from one library with [`export_fmi!`]. Everything that is the same in both standards is
 //! written once, at the top of this crate; a version module ([`fmi2`], [`fmi3`]) holds only
 //! what differs: the C types and signatures, the state table, the status enums, the
 //! delivery of log messages, the version's export table.
@@ -34,9 +34,8 @@
 //! 1. **Export macro.** `export_fmiN!(MyModel)` implements [`index::Indexed`] for the
 //!    model with `const VR_INDEX = &fmi_runtime::vr_index!(<MyModel as Model>::INTERFACE)`
 //!    and emits the `extern "C"` functions of its table through `export`, each forwarding to
-//!    a generic function of the version's `abi`. (Two macros must not both implement
-//!    `Indexed` for one type: a crate that exports both versions from one library lets only
-//!    one of them do it.)
+//!    a generic function of the version's `abi`. (`Indexed` is implemented once per
+//!    type: a crate that exports both versions from one library invokes [`export_fmi!`].)
 //! 2. **State machine.** The version module keeps its own states and allowed-state masks per
 //!    function (they differ between the versions), and implements [`blob::Machine`] for
 //!    what an FMU state saves of them (two bytes and the blob's magic). It maps each state

@@ -138,13 +138,17 @@ mod log;
 #[macro_export]
 macro_rules! export_fmi2 {
     ($model:ty) => {
-        // The value-reference index of the model's variable table, computed at compile time
-        // (see `fmi_runtime::index`).
-        impl $crate::index::Indexed for $model {
-            const VR_INDEX: &'static $crate::index::VrIndex =
-                &$crate::vr_index!(<$model as $crate::Model>::INTERFACE);
-        }
+        $crate::__export_index!($model);
+        $crate::__export_fmi2_functions!($model);
+    };
+}
 
+/// The fmi2 functions of [`export_fmi2!`](crate::export_fmi2), without the value-reference
+/// index (which [`export_fmi!`](crate::export_fmi) implements once for both versions).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __export_fmi2_functions {
+    ($model:ty) => {
         $crate::__export_functions! {
             version: fmi2,
             contract: "FMI 2.0",

@@ -33,14 +33,23 @@ pub mod vr3;
 /// fmi3Error and a message ([`abi`]). The table is expanded by the shared machinery of
 /// [`export`](crate::export) (one entry per function, by family), which also emits the
 /// hidden constant `FMI3_EXPORTED_FUNCTIONS`: the names it defined. Both `export_fmi2!` and
-/// `export_fmi3!` implement `Indexed`, so one crate invokes only one of them.
+/// `export_fmi3!` implement `Indexed`, so one crate invokes only one of them, or
+/// [`export_fmi!`](crate::export_fmi) for both versions from one library.
 #[macro_export]
 macro_rules! export_fmi3 {
     ($model:ty) => {
-        impl $crate::index::Indexed for $model {
-            const VR_INDEX: &'static $crate::index::VrIndex =
-                &$crate::vr_index!(<$model as $crate::Model>::INTERFACE);
-        }
+        $crate::__export_index!($model);
+        $crate::__export_fmi3_functions!($model);
+    };
+}
+
+/// The fmi3 functions of [`export_fmi3!`](crate::export_fmi3) and the FMI 3.0 value
+/// references, without the per-type value-reference index (which
+/// [`export_fmi!`](crate::export_fmi) implements once for both versions).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __export_fmi3_functions {
+    ($model:ty) => {
         impl $crate::fmi3::vr3::Indexed3 for $model {
             const VR3_INDEX: &'static $crate::fmi3::vr3::Vr3Index =
                 &$crate::vr3_index!(<$model as $crate::Model>::INTERFACE);
