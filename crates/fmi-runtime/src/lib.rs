@@ -1,10 +1,11 @@
 //! `fmi-runtime`: the FMI 2.0 and FMI 3.0 Co-Simulation runtime of an FMU written in Rust.
 //!
 //! An FMU crate implements [`Model`] once and exports the C API of a version with
-//! [`export_fmi2!`] or [`export_fmi3!`], or of both from one library with [`export_fmi!`]. Everything that is the same in both standards is
-//! written once, at the top of this crate; a version module ([`fmi2`], [`fmi3`]) holds only
-//! what differs: the C types and signatures, the state table, the status enums, the
-//! delivery of log messages, the version's export table.
+//! [`export_fmi2!`] or [`export_fmi3!`], or of both from one library with [`export_fmi!`].
+//! Everything that is the same in both standards is written once, at the top of this crate;
+//! a version module ([`fmi2`], [`fmi3`]) holds only what differs: the C types and
+//! signatures, the state table, the status enums, the delivery of log messages, the
+//! version's export table.
 //!
 //! | module       | what                                                                  |
 //! |--------------|-----------------------------------------------------------------------|
