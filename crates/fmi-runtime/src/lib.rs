@@ -16,6 +16,7 @@
 //! | [`index`]    | the compile-time value-reference index per base type ([`vr_index!`])  |
 //! | [`access`]   | which variable may be set in which [`access::Phase`], min/max checks  |
 //! | [`instance`] | one instance: model, time rule, FMU states, the restore path          |
+//! | [`fmu_state`] | the FMU-state functions both versions share (get, free, size, serialize) |
 //! | [`codec`]    | fields of a model's serialized state                                  |
 //! | [`blob`]     | the envelope of a serialized FMU state                                |
 //! | [`log`]      | categories, filtering, delivery through the version's [`log::Deliver`]  |
@@ -77,6 +78,7 @@ pub mod ffi;
 pub mod firewall;
 pub mod fmi2;
 pub mod fmi3;
+pub mod fmu_state;
 pub mod index;
 pub mod instance;
 pub mod log;

@@ -628,12 +628,10 @@ impl<M: Indexed> Instance<M> {
     // --- FMU states ---------------------------------------------------------------------
 
     fn not_owned(&self, function: &str) -> fmi2Status {
-        self.refuse(&format!(
-            "{function}: the FMUstate was not created by this instance or was already freed"
-        ))
+        crate::fmu_state::not_owned(self, function)
     }
 
-    /// What `*FMUstate` holds on input to fmi2GetFMUstate / fmi2DeSerializeFMUstate:
+    /// What `*FMUstate` holds on input to fmi2DeSerializeFMUstate:
     /// `Ok(None)` for NULL (make a new state), `Ok(Some(p))` for one of our states (the
     /// standard lets the FMU overwrite it), an error for anything else.
     fn slot_target(
@@ -656,19 +654,7 @@ impl<M: Indexed> Instance<M> {
     /// Stores the current state into `*slot`: into the FMU state already there, or into a
     /// new one.
     pub fn get_fmu_state(&mut self, slot: &mut fmi2FMUstate) -> fmi2Status {
-        self.log.call(|| format!("fmi2GetFMUstate(*FMUstate={:?})", *slot));
-        match self.slot_target(*slot, "fmi2GetFMUstate") {
-            Err(s) => s,
-            Ok(Some(existing)) => {
-                self.core.save_into(existing);
-                fmi2OK
-            }
-            Ok(None) => {
-                let state = self.core.snapshot();
-                *slot = self.core.adopt(state).as_raw();
-                fmi2OK
-            }
-        }
+        crate::fmu_state::get(self, "fmi2GetFMUstate", slot)
     }
 
     pub fn set_fmu_state(&mut self, state: fmi2FMUstate) -> fmi2Status {
@@ -681,48 +667,16 @@ impl<M: Indexed> Instance<M> {
     }
 
     pub fn free_fmu_state(&mut self, slot: &mut fmi2FMUstate) -> fmi2Status {
-        self.log.call(|| format!("fmi2FreeFMUstate(*FMUstate={:?})", *slot));
-        if slot.is_null() {
-            return fmi2OK;
-        }
-        if !self.core.free(Handle::from_raw(*slot)) {
-            return self.not_owned("fmi2FreeFMUstate");
-        }
-        *slot = std::ptr::null_mut();
-        fmi2OK
-    }
-
-    /// The serialized bytes of an FMU state of this instance.
-    fn serialize(&self, function: &str, state: fmi2FMUstate) -> Result<Vec<u8>, fmi2Status> {
-        self.core.serialize(Handle::from_raw(state)).ok_or_else(|| self.not_owned(function))
+        crate::fmu_state::free(self, "fmi2FreeFMUstate", slot)
     }
 
     pub fn serialized_fmu_state_size(&self, state: fmi2FMUstate, size: &mut usize) -> fmi2Status {
-        self.log.call(|| format!("fmi2SerializedFMUstateSize(FMUstate={state:?})"));
-        match self.serialize("fmi2SerializedFMUstateSize", state) {
-            Ok(bytes) => {
-                *size = bytes.len();
-                fmi2OK
-            }
-            Err(s) => s,
-        }
+        crate::fmu_state::serialized_size(self, "fmi2SerializedFMUstateSize", state, size)
     }
 
     pub fn serialize_fmu_state(&self, state: fmi2FMUstate, out: &mut [u8]) -> fmi2Status {
-        self.log.call(|| format!("fmi2SerializeFMUstate(FMUstate={state:?}, size={})", out.len()));
-        match self.serialize("fmi2SerializeFMUstate", state) {
-            Ok(bytes) if bytes.len() <= out.len() => {
-                out[..bytes.len()].copy_from_slice(&bytes);
-                fmi2OK
-            }
-            Ok(bytes) => self.refuse(&format!(
-                "fmi2SerializeFMUstate: the buffer of {} bytes is too small for the {}-byte FMU \
-                 state (ask fmi2SerializedFMUstateSize)",
-                out.len(),
-                bytes.len()
-            )),
-            Err(s) => s,
-        }
+        let (f, size) = ("fmi2SerializeFMUstate", "fmi2SerializedFMUstateSize");
+        crate::fmu_state::serialize(self, f, size, state, out)
     }
 
     pub fn deserialize_fmu_state(&mut self, bytes: &[u8], slot: &mut fmi2FMUstate) -> fmi2Status {
@@ -766,5 +720,21 @@ impl<M: Indexed> crate::machine::Guarded for Instance<M> {
     }
     fn panicked(&mut self, function: &str, payload: &str) {
         Instance::panicked(self, function, payload)
+    }
+}
+
+impl<M: Indexed> crate::fmu_state::HoldsStates for Instance<M> {
+    type Model = M;
+    type Machine = Fmi2Machine;
+    const FMU_STATE: &'static str = "FMUstate";
+
+    fn core(&self) -> &Core<M, Fmi2Machine> {
+        &self.core
+    }
+    fn core_mut(&mut self) -> &mut Core<M, Fmi2Machine> {
+        &mut self.core
+    }
+    fn log_call(&self, message: impl FnOnce() -> String) {
+        self.log.call(message)
     }
 }

@@ -659,28 +659,13 @@ impl<M: Indexed3> Instance<M> {
     // --- FMU states -----------------------------------------------------------------------
 
     fn not_owned(&self, function: &str) -> fmi3Status {
-        self.refuse(&format!(
-            "{function}: the FMUState was not created by this instance or was already freed"
-        ))
+        crate::fmu_state::not_owned(self, function)
     }
 
     /// Stores the current state into `*slot`: into the FMU state already there (which the
     /// standard lets the FMU overwrite), or into a new one.
     pub fn get_fmu_state(&mut self, slot: &mut fmi3FMUState) -> fmi3Status {
-        let f = "fmi3GetFMUState";
-        self.log.call(|| format!("{f}(*FMUState={:?})", *slot));
-        let existing = Handle::from_raw(*slot);
-        if existing.is_null() {
-            let snapshot = self.core.snapshot();
-            *slot = self.core.adopt(snapshot).as_raw();
-            fmi3OK
-        } else if self.core.save_into(existing) {
-            fmi3OK
-        } else {
-            self.refuse(&format!(
-                "{f}: *FMUState is neither NULL nor an FMU state of this instance"
-            ))
-        }
+        crate::fmu_state::get(self, "fmi3GetFMUState", slot)
     }
 
     pub fn set_fmu_state(&mut self, state: fmi3FMUState) -> fmi3Status {
@@ -697,47 +682,16 @@ impl<M: Indexed3> Instance<M> {
     }
 
     pub fn free_fmu_state(&mut self, slot: &mut fmi3FMUState) -> fmi3Status {
-        let f = "fmi3FreeFMUState";
-        self.log.call(|| format!("{f}(*FMUState={:?})", *slot));
-        if slot.is_null() {
-            return fmi3OK;
-        }
-        if self.core.free(Handle::from_raw(*slot)) {
-            *slot = std::ptr::null_mut();
-            fmi3OK
-        } else {
-            self.not_owned(f)
-        }
+        crate::fmu_state::free(self, "fmi3FreeFMUState", slot)
     }
 
     pub fn serialized_fmu_state_size(&self, state: fmi3FMUState, size: &mut usize) -> fmi3Status {
-        let f = "fmi3SerializedFMUStateSize";
-        self.log.call(|| format!("{f}(FMUState={state:?})"));
-        match self.core.serialize(Handle::from_raw(state)) {
-            Some(bytes) => {
-                *size = bytes.len();
-                fmi3OK
-            }
-            None => self.not_owned(f),
-        }
+        crate::fmu_state::serialized_size(self, "fmi3SerializedFMUStateSize", state, size)
     }
 
     pub fn serialize_fmu_state(&self, state: fmi3FMUState, out: &mut [u8]) -> fmi3Status {
-        let f = "fmi3SerializeFMUState";
-        self.log.call(|| format!("{f}(FMUState={state:?}, size={})", out.len()));
-        match self.core.serialize(Handle::from_raw(state)) {
-            Some(bytes) if bytes.len() <= out.len() => {
-                out[..bytes.len()].copy_from_slice(&bytes);
-                fmi3OK
-            }
-            Some(bytes) => self.refuse(&format!(
-                "{f}: the buffer of {} bytes is too small for the {}-byte FMU state (ask \
-                 fmi3SerializedFMUStateSize)",
-                out.len(),
-                bytes.len()
-            )),
-            None => self.not_owned(f),
-        }
+        let (f, size) = ("fmi3SerializeFMUState", "fmi3SerializedFMUStateSize");
+        crate::fmu_state::serialize(self, f, size, state, out)
     }
 
     pub fn deserialize_fmu_state(&mut self, bytes: &[u8], slot: &mut fmi3FMUState) -> fmi3Status {
@@ -797,5 +751,21 @@ impl<M: Indexed3> crate::machine::Guarded for Instance<M> {
     }
     fn panicked(&mut self, function: &str, payload: &str) {
         Instance::panicked(self, function, payload)
+    }
+}
+
+impl<M: Indexed3> crate::fmu_state::HoldsStates for Instance<M> {
+    type Model = M;
+    type Machine = State;
+    const FMU_STATE: &'static str = "FMUState";
+
+    fn core(&self) -> &Core<M, State> {
+        &self.core
+    }
+    fn core_mut(&mut self) -> &mut Core<M, State> {
+        &mut self.core
+    }
+    fn log_call(&self, message: impl FnOnce() -> String) {
+        self.log.call(message)
     }
 }
