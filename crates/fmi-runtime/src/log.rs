@@ -1,5 +1,5 @@
-//! The logging core both slave runtimes share: the categories, which messages are delivered,
-//! and the [`Log`] a model writes to. Delivery itself is the slave's: FMI 2.0 calls the
+//! The logging core both version modules share: the categories, which messages are delivered,
+//! and the [`Log`] a model writes to. Delivery itself is the version's: FMI 2.0 calls the
 //! master's variadic `fmi2CallbackLogger` with the format `"%s"`, FMI 3.0 calls
 //! `fmi3LogMessageCallback` with the message; each implements [`Deliver`].
 //!
@@ -85,7 +85,7 @@ pub trait Deliver {
     fn deliver(&self, level: Level, category: Category, message: &CStr);
 }
 
-/// The logger of one instance: the slave's [`Deliver`] and which categories are on.
+/// The logger of one instance: the version's [`Deliver`] and which categories are on.
 /// Implements [`Log`] for the model.
 pub struct LogSink<D> {
     deliver: D,
@@ -136,6 +136,31 @@ impl<D: Deliver> LogSink<D> {
     /// A refused step or status query: level Discard, category logStatusDiscard.
     pub fn discard(&self, message: &str) {
         self.emit(Level::Discard, Category::StatusDiscard, message);
+    }
+
+    /// The set-debug-logging function of both versions after its arguments were read:
+    /// `logging_on` for the listed categories, or for all when none is listed (FMI 2.0
+    /// §2.1.5, FMI 3.0 §2.3.1). An unknown name changes nothing; `Err` is the refusal's
+    /// message (the caller puts the function's name in front).
+    pub fn set_debug_logging(&mut self, logging_on: bool, names: &[&str]) -> Result<(), String> {
+        let mut parsed = Vec::with_capacity(names.len());
+        for name in names {
+            match Category::from_name(name) {
+                Some(c) => parsed.push(c),
+                None => {
+                    let known: Vec<&str> = Category::ALL.iter().map(|c| c.name()).collect();
+                    return Err(format!("unknown log category {name:?} (known: {known:?})"));
+                }
+            }
+        }
+        if parsed.is_empty() {
+            self.set_all(logging_on);
+        } else {
+            for c in parsed {
+                self.set(c, logging_on);
+            }
+        }
+        Ok(())
     }
 
     /// A call trace line (category logCalls); the text is only built when the category is on.

@@ -12,7 +12,7 @@
 //! with the finer difference to 1e-6 relative, in the maximum norm of the column.
 
 use cft_model::{Parameters, Robot, Vec4};
-use fmi2_slave::{Experiment, InstanceContext, Model, NoLog};
+use fmi_runtime::{Experiment, InstanceContext, Model, NoLog};
 use fmu_plant::interface::*;
 use fmu_plant::ode::{EvalError, NX, NY, PlantOde};
 use fmu_plant::{OdeError, PlantModel, State};

@@ -81,7 +81,8 @@ pub enum Function {
 /// May `f` be called in `s`? The Co-Simulation state machine of FMI 3.0 without event
 /// mode: fmi3EnterInitializationMode from Instantiated, fmi3ExitInitializationMode from
 /// Initialization Mode (into Step Mode), fmi3DoStep and fmi3Terminate in Step Mode, getters
-/// from Initialization Mode on (also Terminated), setters before Terminated (which
+/// of every variable from Initialization Mode on (also Terminated; in Instantiated those of
+/// variables with a start value, [`readable`]), setters before Terminated (which
 /// variables: [`crate::md::Variable::settable_in`]), the FMU-state functions, fmi3Reset
 /// and fmi3SetDebugLogging everywhere. In *Error* the standard allows fmi3SetFMUState,
 /// fmi3Reset and fmi3FreeInstance; this runtime also documents getters, the other
@@ -98,6 +99,13 @@ pub fn allowed(f: Function, s: State) -> bool {
         Function::Set => matches!(s, Instantiated | InitializationMode | StepMode),
         Function::NotProvided => false,
     }
+}
+
+/// May a getter of these variables be called in `s`? Where [`allowed`] allows getters,
+/// always; in Instantiated too if every variable named has a start value
+/// (`all_have_start`; `time` has none), since FMI 3.0 lists getting start values there.
+pub fn readable(s: State, all_have_start: bool) -> bool {
+    allowed(Function::Get, s) || (s == State::Instantiated && all_have_start)
 }
 
 /// Is `b` an fmi3Boolean (false = 0 or true = 1)?

@@ -8,7 +8,7 @@ use crate::md::Variable;
 use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
-use super::oracle::{ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Violation, allowed};
+use super::oracle::{ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Violation, allowed, readable};
 use crate::fmi3::Fmi3;
 use crate::fmi3::Ty;
 use crate::fmi3::types::*;
@@ -102,7 +102,8 @@ impl Master<Fmi3> {
             || (null_values && n_values > 0)
             || targets.iter().any(Result::is_err)
             || n_values != right;
-        let legal = allowed(Function::Get, self.state(slot));
+        let have_start = targets.iter().all(|t| matches!(t, Ok(Some(v)) if !v.start.is_empty()));
+        let legal = readable(self.state(slot), have_start);
         let expect = if !legal || invalid {
             Expect::Refused
         } else if ty == Ty::Float64 {
@@ -349,8 +350,11 @@ impl Master<Fmi3> {
         let vrs: Vec<u32> = (0..nvr).map(|_| self.pick_vr(src, Ty::Float64)).collect();
         // Clocks have no nValues argument.
         let n_values = if which == 9 || src.chance(70) { nvr } else { nvr + 1 };
-        let function = if set { Function::Set } else { Function::Get };
-        let legal = allowed(function, self.state(slot));
+        let legal = if set {
+            allowed(Function::Set, self.state(slot))
+        } else {
+            readable(self.state(slot), nvr == 0)
+        };
         let expect = if legal && nvr == 0 && n_values == 0 {
             Expect::Done(OK_ONLY)
         } else {
