@@ -5,9 +5,12 @@
 #     used by the Python tests), libtbb12 (the ecos co-simulation library of PyPI's ecospy,
 #     used by the Python tests), no font (the master's plots carry their own), llvm (llvm-nm, llvm-objdump: read the win64 and darwin64 binaries),
 #     wine64 (runs the win64 binaries in crates/fmu-pack/tests/wine.rs; wine64 alone needs no
-#     X server for console programs); `apt-get update` runs only when something is missing.
+#     X server for console programs), qemu-user and libc6-arm64-cross (qemu-aarch64 and the
+#     aarch64 glibc it runs the aarch64 master and FMUs with, crates/cft-cosim/tests/aarch64.rs);
+#     `apt-get update` runs only when something is missing.
 #   - the Rust targets fmu-pack builds for (rustup target add, only those missing):
-#     x86_64-unknown-linux-gnu, x86_64-pc-windows-gnu, x86_64-apple-darwin, aarch64-apple-darwin.
+#     x86_64-unknown-linux-gnu, x86_64-pc-windows-gnu, x86_64-apple-darwin, aarch64-apple-darwin,
+#     aarch64-unknown-linux-gnu.
 #   - <repo>/.venv with tests/python/requirements.txt and scripts/cross-requirements.txt
 #     (cargo-zigbuild and ziglang, pinned: fmu-pack's cross builds), reinstalled only when one
 #     of those files (or the interpreter) changed: a stamp with their hash is kept inside .venv.
@@ -19,13 +22,14 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="$ROOT/.venv"
 REQUIREMENTS="$ROOT/tests/python/requirements.txt"
 CROSS_REQUIREMENTS="$ROOT/scripts/cross-requirements.txt"
-RUST_TARGETS=(x86_64-unknown-linux-gnu x86_64-pc-windows-gnu x86_64-apple-darwin aarch64-apple-darwin)
+RUST_TARGETS=(x86_64-unknown-linux-gnu x86_64-pc-windows-gnu x86_64-apple-darwin aarch64-apple-darwin
+    aarch64-unknown-linux-gnu)
 STAMP="$VENV/.requirements.sha256"
 
 log() { printf 'setup: %s\n' "$*" >&2; }
 
 # ---------------------------------------------------------------- Debian packages
-APT_PACKAGES=(libclang-dev binutils pkg-config libtbb12 llvm wine64)
+APT_PACKAGES=(libclang-dev binutils pkg-config libtbb12 llvm wine64 qemu-user libc6-arm64-cross)
 
 # `setup.sh --build-only` (scripts/run-main.sh): only the Debian packages that building the
 # FMUs and the master needs (python3-venv for fmu-pack's cross-build tools); no test venv.

@@ -1,5 +1,5 @@
-//! libFuzzer target: the controller FMU linked into the fuzzer with its FMI 3.0 exports (feature
-//! `export3`) and called through its fmi3 C ABI, so that the runtime (fmi3-slave,
+//! libFuzzer target: the controller FMU linked into the fuzzer with its exports (feature
+//! `export`: fmi2 and fmi3) and called through its fmi3 C ABI, so that the runtime (fmi3-slave,
 //! fmi-runtime) and the model are compiled with the fuzzer's coverage instrumentation (and
 //! AddressSanitizer). The input bytes are the decisions of one call sequence of the FMI 3.0
 //! hostile master of `fmu_tests::fuzz3`, checked call by call by the same oracle as the CI
@@ -22,7 +22,7 @@ fn fmu() -> &'static Fmu3 {
     static FMU: OnceLock<Fmu3> = OnceLock::new();
     FMU.get_or_init(|| {
         let archive = fmu_tests::fmu3::fmu3_path(CONTROLLER3.id);
-        Fmu3::linked(&archive, fmu_tests::linked_api3!(fmu_controller3))
+        Fmu3::linked(&archive, fmu_tests::linked_api3!(fmu_controller))
             .unwrap_or_else(|e| panic!("{}: {e}", CONTROLLER3.id))
     })
 }

@@ -7,12 +7,15 @@ For each .fmu in $CFT_FMU_DIR (relative paths from the repository root; default
 * `fmutool -input X -check` (fmu-manipulation-toolbox) says it is compliant;
 * fmpy's FMU2Slave loads the shared library, finds every FMI 2.0 Co-Simulation function
   and instantiates it;
-* the shared library exports the FMI 2.0 Co-Simulation functions and nothing else.
+* the shared library exports the FMI 2.0 Co-Simulation functions and, since the same file
+  serves the FMI 3.0 archive, the FMI 3.0 functions (the one list of their names,
+  `FMI3_FUNCTIONS` in crates/fmi-runtime/src/names.rs), and nothing else.
 
 An empty or missing folder is a failure, never a skip: no FMU means nothing was tested.
 """
 
 import pathlib
+import re
 import shutil
 import subprocess
 import sys
@@ -23,7 +26,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
-from tools.cftsync.paths import fmu_dir
+from tools.cftsync.paths import REPO, fmu_dir
 
 FMUS = sorted(fmu_dir().glob("*.fmu"))
 # With no FMU, one placeholder parameter makes every test run and fail (instead of pytest
@@ -48,6 +51,17 @@ FMI2_CS_FUNCTIONS = [
     "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus",
     "fmi2GetBooleanStatus", "fmi2GetStringStatus",
 ]
+
+
+def fmi3_functions() -> list[str]:
+    """The names of `FMI3_FUNCTIONS` in crates/fmi-runtime/src/names.rs, as the runtime
+    exports them (checked there against the count the array declares)."""
+    text = (REPO / "crates" / "fmi-runtime" / "src" / "names.rs").read_text()
+    match = re.search(r"pub const FMI3_FUNCTIONS: \[&str; (\d+)\] = \[(.*?)\];", text, re.S)
+    assert match, "FMI3_FUNCTIONS not found in crates/fmi-runtime/src/names.rs"
+    names = re.findall(r'"(fmi3\w+)"', match.group(2))
+    assert len(names) == int(match.group(1)), names
+    return names
 
 
 def require(fmu):
@@ -104,7 +118,7 @@ def test_fmpy_loads_every_function_and_instantiates(fmu, tmp_path):
 
 
 @pytest.mark.parametrize("fmu", PARAMS, ids=IDS)
-def test_shared_library_exports_only_fmi2_functions(fmu, tmp_path):
+def test_shared_library_exports_only_the_fmi2_and_fmi3_functions(fmu, tmp_path):
     fmu = require(fmu)
     entry = shared_library_entry(fmu)
     with zipfile.ZipFile(fmu) as z:
@@ -122,8 +136,9 @@ def test_shared_library_exports_only_fmi2_functions(fmu, tmp_path):
     # A Rust cdylib's version script exports only #[no_mangle] items; nothing else should
     # appear. Absolute symbols ("A") would only be version-node names, not code or data, so
     # they are the one kind tolerated here.
-    leaked = sorted(name for name, kind in exported.items() if kind != "A" and name not in FMI2_CS_FUNCTIONS)
-    assert leaked == [], f"symbols other than the FMI 2.0 Co-Simulation functions exported: {leaked}"
+    wanted = FMI2_CS_FUNCTIONS + fmi3_functions()
+    leaked = sorted(name for name, kind in exported.items() if kind != "A" and name not in wanted)
+    assert leaked == [], f"symbols other than the FMI 2.0 and FMI 3.0 functions exported: {leaked}"
     text = {name for name, kind in exported.items() if kind in "TtWi"}
-    missing = [name for name in FMI2_CS_FUNCTIONS if name not in text]
-    assert missing == [], f"fmi2 functions not exported as code: {missing}"
+    missing = [name for name in wanted if name not in text]
+    assert missing == [], f"fmi2/fmi3 functions not exported as code: {missing}"

@@ -4,9 +4,10 @@
 //! core, panic firewall).
 //!
 //! An FMU crate that implements `fmi_runtime::Model` invokes [`export_fmi3!`] once (behind
-//! a feature of its own, so that its FMI 2.0 binary exports only the fmi2 functions); the
-//! macro emits every function of `fmi3Functions.h` under its standard name, each delegating
-//! to the generic, panic-catching implementation in [`abi`].
+//! a feature, so that its rlib defines no C symbols; beside `fmi2_slave::export_fmi2!`, so
+//! that one library exports both versions); the macro emits every function of
+//! `fmi3Functions.h` under its standard name, each delegating to the generic,
+//! panic-catching implementation in [`abi`].
 //!
 //! What is FMI 3.0-specific lives here: the C types ([`ffi`]), the state machine and its
 //! allowed-state masks ([`state`]), the FMI 3.0 value references and array access
@@ -28,15 +29,21 @@ pub use model_description;
 /// Exports the FMI 3.0 Co-Simulation C API for a model type: invoke it once, at the crate
 /// root of the FMU's `cdylib`, as `fmi3_slave::export_fmi3!(MyModel);`.
 ///
-/// It implements `fmi_runtime::index::Indexed` (the per-type value-reference index) and
-/// [`vr3::Indexed3`] (the FMI 3.0 value references) for the model, and defines every
-/// function of `fmi3FunctionTypes.h` (`fmi3GetVersion` … `fmi3ActivateModelPartition`) as
+/// It implements `fmi_runtime::index::Indexed` (the per-type value-reference index; not in
+/// the `shared_index` form below) and [`vr3::Indexed3`] (the FMI 3.0 value references) for
+/// the model, and defines every function of `fmi3FunctionTypes.h` (`fmi3GetVersion` …
+/// `fmi3ActivateModelPartition`) as
 /// `#[unsafe(no_mangle)] pub unsafe extern "C" fn` with the signatures of the header
 /// (checked against `fmi-sys` by the test suite), except that a scalar `fmi3Boolean`
 /// argument is received as [`ffi::fmi3BooleanByte`] (the same ABI; see there) and refused
 /// unless it is 0 or 1. Those this FMU does not provide refuse with fmi3Error and a message
-/// ([`abi`]). Do not invoke it together with `fmi2_slave::export_fmi2!` in one crate: both
-/// implement `Indexed`.
+/// ([`abi`]).
+///
+/// A library that exports both versions (the FMU crates: one binary serves the FMI 2.0 and
+/// the FMI 3.0 archive) invokes `fmi2_slave::export_fmi2!(MyModel);` and
+/// `fmi3_slave::export_fmi3!(MyModel, shared_index);`: the second form leaves
+/// `fmi_runtime::index::Indexed`, which `export_fmi2!` implements, to that macro (a type
+/// implements a trait once).
 #[macro_export]
 macro_rules! export_fmi3 {
     ($model:ty) => {
@@ -44,6 +51,9 @@ macro_rules! export_fmi3 {
             const VR_INDEX: &'static $crate::fmi_runtime::index::VrIndex =
                 &$crate::fmi_runtime::vr_index!(<$model as $crate::fmi_runtime::Model>::INTERFACE);
         }
+        $crate::export_fmi3!($model, shared_index);
+    };
+    ($model:ty, shared_index) => {
         impl $crate::vr3::Indexed3 for $model {
             const VR3_INDEX: &'static $crate::vr3::Vr3Index =
                 &$crate::vr3_index!(<$model as $crate::fmi_runtime::Model>::INTERFACE);

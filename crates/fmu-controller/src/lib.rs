@@ -9,7 +9,8 @@
 //! running error indices of eq. 4.7. The variable table is [`INTERFACE`]
 //! ([`interface`]); parameters map onto `cft_control::Config` in [`settings`]; the
 //! [`Model`](fmi2_slave::Model) implementation is [`model`]; the FMI functions come from
-//! `fmi2_slave::export_fmi2!` (feature `export`) or `fmi3_slave::export_fmi3!` (`export3`).
+//! `fmi2_slave::export_fmi2!` and `fmi3_slave::export_fmi3!`, both in one library (feature
+//! `export`).
 //!
 //! # Inputs and neighbours
 //!
@@ -84,13 +85,11 @@ pub use interface::INTERFACE;
 pub use model::{ControllerModel, Phase, Sample, Shown};
 pub use settings::{Settings, SettingsError};
 
-// The fmi2* C functions, only in the build fmu-pack packages (feature `export`, see
-// Cargo.toml): the rlib must not define them.
+// The fmi2* and fmi3* C functions, only in the build fmu-pack packages (feature `export`,
+// see Cargo.toml): the rlib must not define them. One library exports both versions (the
+// names do not clash), so the FMI 2.0 and the FMI 3.0 archive carry the same file;
+// `export_fmi2!` implements the value-reference index, which the FMI 3.0 exports share.
 #[cfg(feature = "export")]
 fmi2_slave::export_fmi2!(ControllerModel);
-
-// The fmi3* C functions, only in the FMI 3.0 build fmu-pack packages (feature `export3`).
-#[cfg(all(feature = "export", feature = "export3"))]
-compile_error!("features `export` (FMI 2.0) and `export3` (FMI 3.0) build different libraries");
-#[cfg(all(feature = "export3", not(feature = "export")))]
-fmi3_slave::export_fmi3!(ControllerModel);
+#[cfg(feature = "export")]
+fmi3_slave::export_fmi3!(ControllerModel, shared_index);

@@ -1,6 +1,7 @@
 //! Building one set of packages for one platform: [`build_platform`] runs one `cargo rustc`
 //! per (slice, package) and returns the shared libraries it produced, merging the darwin
-//! slices into one universal binary for FMI 2.0.
+//! slices into one universal binary for FMI 2.0. Each library exports the FMI 2.0 and the
+//! FMI 3.0 functions, so one build per slice serves both versions' archives.
 //!
 //! The tools are found by [`Tools::discover`], explicitly:
 //!
@@ -152,6 +153,10 @@ pub struct Package {
     pub name: String,
     /// The crate's library name: the cdylib is `lib<stem>.so`, `<stem>.dll`, `lib<stem>.dylib`.
     pub lib_stem: String,
+    /// The binary's name in the archives without extension (the model identifier): a darwin
+    /// library's install name (`LC_ID_DYLIB`) is `@rpath/<file_stem>.dylib`, the name it is
+    /// shipped under.
+    pub file_stem: String,
     /// Its cargo features (`fmu-plant/export`).
     pub features: Vec<String>,
 }
@@ -162,7 +167,7 @@ pub struct Request<'a> {
     pub packages: &'a [Package],
     /// The cargo profile (`fmu`: release without debug info, stripped).
     pub profile: &'a str,
-    /// The exported C functions (the PE export table is made from this list).
+    /// The exported C functions, both versions' (the PE export table is made from this list).
     pub exports: &'a [&'a str],
     /// cargo's target directory for these builds.
     pub target_dir: &'a Path,
@@ -176,7 +181,8 @@ pub struct Built {
     pub package: String,
     /// One thin library per slice, in the platform's slice order (FMI 3.0 ships these).
     pub slices: Vec<(&'static Slice, PathBuf)>,
-    /// The library FMI 2.0 ships: the only slice, or the universal binary of all slices.
+    /// The library FMI 2.0 ships: the only slice itself (the same file as FMI 3.0's), or
+    /// the universal binary made of exactly the slices above.
     pub fmi2_binary: PathBuf,
 }
 
@@ -223,8 +229,10 @@ pub fn macos_sdk_dir(target_dir: &Path) -> PathBuf {
 }
 
 /// The text-based stub of macOS's `/usr/lib/libiconv.2.dylib` (present on every macOS). The
-/// `libc` crate links `-liconv` on Apple targets; the FMUs call none of its functions, so the
-/// stub only has to name the library and its entry points.
+/// `libc` crate links `-liconv` on Apple targets, so the link needs the library to exist;
+/// the FMUs call none of its functions, so the stub only has to name the library and its
+/// entry points, and `-dead_strip_dylibs` ([`slice_invocation`]) leaves it out of the
+/// binary's load commands.
 pub const LIBICONV_TBD: &str = "--- !tapi-tbd
 tbd-version:     4
 targets:         [ x86_64-macos, arm64-macos ]
@@ -308,13 +316,17 @@ pub fn slice_invocation(
         }
         Route::Ld64 => {
             let lld = tools.rust_lld.as_ref().map(|p| p.display().to_string()).unwrap_or_default();
-            // The install name would otherwise be the absolute path of the build folder.
-            let install_name = format!("@rpath/lib{}.dylib", package.lib_stem);
+            // The install name (`LC_ID_DYLIB`) would otherwise be the absolute path of the
+            // build folder; it is the name the binary has in the archives.
+            let install_name = format!("@rpath/{}.dylib", package.file_stem);
             for a in [
                 format!("linker={lld}"),
                 "linker-flavor=ld64.lld".to_string(),
                 "link-arg=-install_name".to_string(),
                 format!("link-arg={install_name}"),
+                // No load command for a library none of whose symbols is used (libiconv,
+                // which the `libc` crate links on Apple targets).
+                "link-arg=-dead_strip_dylibs".to_string(),
             ] {
                 args.extend(["-C".to_string(), a]);
             }
@@ -410,7 +422,7 @@ pub fn build_platform(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::platform::{DARWIN64, LINUX64, WIN64};
+    use crate::platform::{AARCH64_LINUX, DARWIN64, LINUX64, WIN64};
 
     fn tools() -> Tools {
         Tools {
@@ -425,6 +437,7 @@ mod tests {
         Package {
             name: "demo-pkg".into(),
             lib_stem: "demo_lib".into(),
+            file_stem: "demo".into(),
             features: vec!["demo-pkg/export".into()],
         }
     }
@@ -449,6 +462,15 @@ mod tests {
             "rustc --profile fmu --target-dir /t --target x86_64-unknown-linux-gnu.2.17 -p demo-pkg \
              --lib --features demo-pkg/export --"
         );
+        let arm =
+            slice_invocation(&tools(), &request(&p), &p[0], &AARCH64_LINUX.slices[0], None, None);
+        assert_eq!(arm.program, "/v/bin/cargo-zigbuild");
+        assert!(
+            arm.args.join(" ").contains("--target aarch64-unknown-linux-gnu.2.17 -p demo-pkg"),
+            "{:?}",
+            arm.args
+        );
+        assert_eq!(arm.envs, inv.envs);
         assert_eq!(
             inv.envs,
             [("CARGO_ZIGBUILD_ZIG_PATH".to_string(), "/v/ziglang/zig".to_string())]
@@ -469,7 +491,7 @@ mod tests {
     }
 
     #[test]
-    fn darwin_links_each_slice_with_rust_lld_against_the_stub_sdk() {
+    fn darwin_links_each_slice_with_rust_lld_against_the_stub_sdk_under_its_archive_name() {
         let p = [package()];
         let sdk = Path::new("/t/macos-sdk");
         for slice in DARWIN64.slices {
@@ -480,7 +502,8 @@ mod tests {
             assert!(
                 args.ends_with(
                     "-- -C linker=/tc/rust-lld -C linker-flavor=ld64.lld \
-                     -C link-arg=-install_name -C link-arg=@rpath/libdemo_lib.dylib"
+                     -C link-arg=-install_name -C link-arg=@rpath/demo.dylib \
+                     -C link-arg=-dead_strip_dylibs"
                 ),
                 "{args}"
             );
@@ -498,6 +521,10 @@ mod tests {
         assert_eq!(
             slice_output(t, "fmu", &WIN64, &WIN64.slices[0], "x"),
             Path::new("/t/x86_64-pc-windows-gnu/fmu/x.dll")
+        );
+        assert_eq!(
+            slice_output(t, "fmu", &AARCH64_LINUX, &AARCH64_LINUX.slices[0], "x"),
+            Path::new("/t/aarch64-unknown-linux-gnu/fmu/libx.so")
         );
         assert_eq!(
             universal_output(t, "fmu", &DARWIN64, "x"),

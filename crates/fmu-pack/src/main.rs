@@ -1,29 +1,28 @@
 //! The `fmu-pack` command (see the library documentation for what it does and how):
 //!
 //! ```text
-//! cargo run -p fmu-pack --release -- [--out DIR] [--platforms linux64,win64,darwin64]
+//! cargo run -p fmu-pack --release -- [--out DIR] [--platforms linux64,win64,darwin64,aarch64-linux]
 //! ```
 //!
-//! For each FMI version of [`VERSIONS`] (FMI 2.0, then FMI 3.0):
-//!
 //! 1. for each platform (default: all), `build::build_platform` of every entry of [`FMUS`]
-//!    with the version's feature (`export` for FMI 2.0, `export3` for FMI 3.0), in
-//!    `<target>/fmu-pack` (under `$CARGO_TARGET_DIR`, relative to the workspace root, or
-//!    `<root>/target`), profile `fmu`. Both versions share that directory, so the
-//!    dependencies are built once per platform; the FMU crates' libraries have the same file
-//!    names in both builds, so each version is packaged (step 2) before the next one is
-//!    built;
-//! 2. for each entry, its binaries for every platform + the crate's `INTERFACE` table →
-//!    `DIR/<modelIdentifier>.fmu` (FMI 2.0: `binaries/linux64`, `win64`, `darwin64` with the
-//!    universal Mach-O) and `DIR/fmi3/<modelIdentifier>.fmu` (FMI 3.0: `binaries/x86_64-linux`,
-//!    `x86_64-windows`, `x86_64-darwin`, `aarch64-darwin`, one thin binary each), whose paths
-//!    are printed.
+//!    with the feature `export` (the library exports the FMI 2.0 and the FMI 3.0 functions),
+//!    in `<target>/fmu-pack` (under `$CARGO_TARGET_DIR`, relative to the workspace root, or
+//!    `<root>/target`), profile `fmu`: each model is compiled once per Rust target;
+//! 2. for each entry, its binaries + the crate's `INTERFACE` table → the FMI 2.0 archive
+//!    `DIR/<modelIdentifier>.fmu` (`binaries/linux64`, `win64`, `darwin64` with the universal
+//!    Mach-O), the FMI 2.0 archive for aarch64 hosts `DIR/aarch64-linux/<modelIdentifier>.fmu`
+//!    (`binaries/linux64` holding the aarch64 binary, see [`platform`]) and the FMI 3.0
+//!    archive `DIR/fmi3/<modelIdentifier>.fmu` (`binaries/x86_64-linux`, `x86_64-windows`,
+//!    `x86_64-darwin`, `aarch64-darwin`, `aarch64-linux`, one thin binary each: the same
+//!    files as FMI 2.0's, the darwin ones the slices of its universal binary), whose paths are
+//!    printed. An archive is written only with the platforms asked for, and the FMI 2.0
+//!    archives of a set only if one of its platforms was asked for.
 //!
 //! Any failure stops the run with a message on stderr and exit status 1 (2 for bad usage).
 
 use fmu_pack::build::{self, BuildError, Built, Package, Request, Tools};
 use fmu_pack::platform::{self, PLATFORMS, Platform};
-use fmu_pack::{EXPORT_FEATURE, EXPORT3_FEATURE, PROFILE, exports};
+use fmu_pack::{EXPORT_FEATURE, FMI3_ARCHIVES, PROFILE, exports};
 use model_description::{Binary, FmiVersion, Interface, PackageError, write_fmu_for};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -57,7 +56,8 @@ const FMUS: &[Fmu] = &[
     },
 ];
 
-const USAGE: &str = "usage: fmu-pack [--out DIR] [--platforms linux64,win64,darwin64]";
+const USAGE: &str =
+    "usage: fmu-pack [--out DIR] [--platforms linux64,win64,darwin64,aarch64-linux]";
 
 #[derive(Debug, thiserror::Error)]
 enum PackError {
@@ -80,37 +80,6 @@ struct Args {
     platforms: Vec<&'static Platform>,
 }
 
-/// How the FMUs of one FMI version are built and where they go.
-struct Version {
-    version: FmiVersion,
-    /// The cargo feature of every FMU crate that exports this version's C API.
-    feature: &'static str,
-    /// The exporting builds' target directory, under `<target>`.
-    target_subdir: &'static str,
-    /// Where the archives go, under the output folder ("" for the folder itself).
-    out_subdir: &'static str,
-    /// The functions every library of this version exports (the Windows .def).
-    exports: &'static [&'static str],
-}
-
-/// The FMI versions every FMU is packaged for.
-const VERSIONS: &[Version] = &[
-    Version {
-        version: FmiVersion::Fmi2,
-        feature: EXPORT_FEATURE,
-        target_subdir: "fmu-pack",
-        out_subdir: "",
-        exports: &exports::FMI2_FUNCTIONS,
-    },
-    Version {
-        version: FmiVersion::Fmi3,
-        feature: EXPORT3_FEATURE,
-        target_subdir: "fmu-pack",
-        out_subdir: "fmi3",
-        exports: &exports::FMI3_FUNCTIONS,
-    },
-];
-
 /// The workspace root (this crate lives in `<root>/crates/fmu-pack`).
 fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap_or_else(|_| {
@@ -119,13 +88,13 @@ fn workspace_root() -> PathBuf {
     })
 }
 
-/// `<target>/<version's folder>`, the target directory of the exporting builds of one FMI
-/// version: under `$CARGO_TARGET_DIR` (relative to the workspace root) or `<root>/target`.
-fn pack_target_dir(root: &Path, v: &Version) -> PathBuf {
+/// `<target>/fmu-pack`, the target directory of the exporting builds: under
+/// `$CARGO_TARGET_DIR` (relative to the workspace root) or `<root>/target`.
+fn pack_target_dir(root: &Path) -> PathBuf {
     let target = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from("target"));
-    root.join(target).join(v.target_subdir)
+    root.join(target).join("fmu-pack")
 }
 
 /// Parses `[--out DIR] [--platforms LIST]` (each at most once, in any order).
@@ -151,63 +120,90 @@ fn parse_args(args: &[String]) -> Result<Args, PackError> {
     Ok(Args { out, platforms: platforms.unwrap_or_else(|| PLATFORMS.iter().collect()) })
 }
 
-fn packages(fmus: &[Fmu], v: &Version) -> Vec<Package> {
+fn packages(fmus: &[Fmu]) -> Vec<Package> {
     fmus.iter()
         .map(|f| Package {
             name: f.package.to_string(),
             lib_stem: f.lib_stem.to_string(),
-            features: vec![format!("{}/{}", f.package, v.feature)],
+            file_stem: f.interface.model_identifier.to_string(),
+            features: vec![format!("{}/{EXPORT_FEATURE}", f.package)],
         })
         .collect()
 }
 
-/// Packages every FMU from its binaries, writing `out[/<version's folder>]/<modelIdentifier>.fmu`.
-/// `built` holds, per platform, what `build_platform` returned for the packages of `fmus`:
-/// FMI 2.0 ships one binary per platform (darwin64 universal), FMI 3.0 one per slice, under
-/// the slice's platform tuple.
+/// The binaries of package `f` built for one platform.
+fn built_for<'a>(
+    f: &Fmu,
+    platform: &'static Platform,
+    libs: &'a [Built],
+) -> Result<&'a Built, PackError> {
+    let missing = || PackError::MissingBinary { package: f.package, platform: platform.name };
+    let lib = libs.iter().find(|b| b.package == f.package).ok_or_else(missing)?;
+    if lib.slices.is_empty() {
+        return Err(missing());
+    }
+    Ok(lib)
+}
+
+fn write_one(
+    f: &Fmu,
+    version: FmiVersion,
+    binaries: &[Binary<'_>],
+    path: &Path,
+) -> Result<(), PackError> {
+    let resources: Vec<(String, Vec<u8>)> =
+        f.resources.iter().map(|(p, b)| (p.to_string(), b.to_vec())).collect();
+    write_fmu_for(f.interface, version, binaries, &resources, path)
+        .map_err(|source| PackError::Package { model: f.interface.model_identifier, source })
+}
+
+/// Packages every FMU from its binaries. `built` holds, per platform, what `build_platform`
+/// returned for the packages of `fmus`. Written, for each FMU:
+///
+/// - per set of FMI 2.0 archives ([`Platform::fmi2_archives`], in the order of `built`):
+///   `out/<set>/<modelIdentifier>.fmu` with one binary per platform of the set
+///   ([`Built::fmi2_binary`], darwin64 universal) in the platform's FMI 2.0 folder;
+/// - `out/fmi3/<modelIdentifier>.fmu` with every slice under its FMI 3.0 platform tuple.
 fn package_all(
     fmus: &[Fmu],
     built: &[(&'static Platform, Vec<Built>)],
     out: &Path,
-    v: &Version,
 ) -> Result<Vec<PathBuf>, PackError> {
+    let mut sets: Vec<&'static str> = Vec::new();
+    for (platform, _) in built {
+        if !sets.contains(&platform.fmi2_archives) {
+            sets.push(platform.fmi2_archives);
+        }
+    }
     let mut written = Vec::new();
+    for set in sets {
+        for f in fmus {
+            let mut binaries = Vec::new();
+            for (platform, libs) in built.iter().filter(|(p, _)| p.fmi2_archives == set) {
+                binaries.push(Binary {
+                    platform: platform.fmi2_folder,
+                    extension: platform.extension(),
+                    path: &built_for(f, platform, libs)?.fmi2_binary,
+                });
+            }
+            let path = out.join(set).join(format!("{}.fmu", f.interface.model_identifier));
+            write_one(f, FmiVersion::Fmi2, &binaries, &path)?;
+            written.push(path);
+        }
+    }
     for f in fmus {
         let mut binaries = Vec::new();
         for (platform, libs) in built {
-            let lib =
-                libs.iter().find(|b| b.package == f.package).ok_or(PackError::MissingBinary {
-                    package: f.package,
-                    platform: platform.fmi2_folder,
-                })?;
-            match v.version {
-                FmiVersion::Fmi2 => binaries.push(Binary {
-                    platform: platform.fmi2_folder,
+            for (slice, path) in &built_for(f, platform, libs)?.slices {
+                binaries.push(Binary {
+                    platform: slice.fmi3_tuple,
                     extension: platform.extension(),
-                    path: &lib.fmi2_binary,
-                }),
-                FmiVersion::Fmi3 => {
-                    if lib.slices.is_empty() {
-                        return Err(PackError::MissingBinary {
-                            package: f.package,
-                            platform: platform.fmi2_folder,
-                        });
-                    }
-                    for (slice, path) in &lib.slices {
-                        binaries.push(Binary {
-                            platform: slice.fmi3_tuple,
-                            extension: platform.extension(),
-                            path,
-                        });
-                    }
-                }
+                    path,
+                });
             }
         }
-        let resources: Vec<(String, Vec<u8>)> =
-            f.resources.iter().map(|(p, b)| (p.to_string(), b.to_vec())).collect();
-        let path = out.join(v.out_subdir).join(format!("{}.fmu", f.interface.model_identifier));
-        write_fmu_for(f.interface, v.version, &binaries, &resources, &path)
-            .map_err(|source| PackError::Package { model: f.interface.model_identifier, source })?;
+        let path = out.join(FMI3_ARCHIVES).join(format!("{}.fmu", f.interface.model_identifier));
+        write_one(f, FmiVersion::Fmi3, &binaries, &path)?;
         written.push(path);
     }
     Ok(written)
@@ -221,26 +217,22 @@ fn run(fmus: &[Fmu], args: &[String]) -> Result<Vec<PathBuf>, PackError> {
     let root = workspace_root();
     let out = args.out.unwrap_or_else(|| root.join("build/fmus"));
     let tools = Tools::discover(&build::cross_venv(&root), &args.platforms)?;
-    let mut written = Vec::new();
-    for v in VERSIONS {
-        let packages = packages(fmus, v);
-        let target_dir = pack_target_dir(&root, v);
-        let req = Request {
-            packages: &packages,
-            profile: PROFILE,
-            exports: v.exports,
-            target_dir: &target_dir,
-            root: &root,
-        };
-        let mut built = Vec::new();
-        for p in &args.platforms {
-            built.push((*p, build::build_platform(&tools, &req, p)?));
-        }
-        written.extend(package_all(fmus, &built, &out, v)?);
+    let packages = packages(fmus);
+    let target_dir = pack_target_dir(&root);
+    let exports = exports::exported_functions();
+    let req = Request {
+        packages: &packages,
+        profile: PROFILE,
+        exports: &exports,
+        target_dir: &target_dir,
+        root: &root,
+    };
+    let mut built = Vec::new();
+    for p in &args.platforms {
+        built.push((*p, build::build_platform(&tools, &req, p)?));
     }
-    Ok(written)
+    package_all(fmus, &built, &out)
 }
-
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match run(FMUS, &args) {
@@ -264,7 +256,7 @@ fn main() -> ExitCode {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fmu_pack::platform::{DARWIN64, LINUX64, WIN64};
+    use fmu_pack::platform::{AARCH64_LINUX, DARWIN64, LINUX64, WIN64};
     use model_description::{Capabilities, DefaultExperiment, STANDARD_LOG_CATEGORIES, Start, Var};
 
     /// A tiny built-in interface standing in for the real FMU crates.
@@ -308,17 +300,13 @@ mod tests {
     }
 
     #[test]
-    fn each_package_is_built_with_its_own_export_feature() {
-        let p = packages(DEMO_FMUS, &VERSIONS[0]);
+    fn each_package_is_built_once_with_the_one_export_feature_and_named_after_its_model() {
+        let p = packages(DEMO_FMUS);
         assert_eq!(p.len(), 1);
         assert_eq!((p[0].name.as_str(), p[0].lib_stem.as_str()), ("demo-pkg", "demo_lib"));
+        assert_eq!(p[0].file_stem, "demo");
         assert_eq!(p[0].features, ["demo-pkg/export"]);
-        assert_eq!(packages(DEMO_FMUS, &VERSIONS[1])[0].features, ["demo-pkg/export3"]);
-        let root = Path::new("/ws");
-        assert!(pack_target_dir(root, &VERSIONS[0]).ends_with("fmu-pack"));
-        assert_eq!(pack_target_dir(root, &VERSIONS[1]), pack_target_dir(root, &VERSIONS[0]));
-        let versions: Vec<FmiVersion> = VERSIONS.iter().map(|v| v.version).collect();
-        assert_eq!(versions, [FmiVersion::Fmi2, FmiVersion::Fmi3]);
+        assert!(pack_target_dir(Path::new("/ws")).ends_with("fmu-pack"));
     }
 
     #[test]
@@ -351,17 +339,18 @@ mod tests {
             std::fs::write(&p, name.as_bytes()).unwrap();
             p
         };
-        let built = |path: PathBuf| {
-            vec![Built { package: "demo-pkg".to_string(), slices: vec![], fmi2_binary: path }]
+        let built = |platform: &'static Platform, path: PathBuf| {
+            let slices = vec![(&platform.slices[0], path.clone())];
+            (platform, vec![Built { package: "demo-pkg".to_string(), slices, fmi2_binary: path }])
         };
         let all = [
-            (&LINUX64, built(lib("libdemo_lib.so"))),
-            (&WIN64, built(lib("demo_lib.dll"))),
-            (&DARWIN64, built(lib("libdemo_lib.dylib"))),
+            built(&LINUX64, lib("libdemo_lib.so")),
+            built(&WIN64, lib("demo_lib.dll")),
+            built(&DARWIN64, lib("libdemo_lib.dylib")),
         ];
         let out = dir.join("fmus");
-        let written = package_all(DEMO_FMUS, &all, &out, &VERSIONS[0]).unwrap();
-        assert_eq!(written, vec![out.join("demo.fmu")]);
+        let written = package_all(DEMO_FMUS, &all, &out).unwrap();
+        assert_eq!(written, vec![out.join("demo.fmu"), out.join("fmi3/demo.fmu")]);
         let mut zip = zip::ZipArchive::new(std::fs::File::open(&written[0]).unwrap()).unwrap();
         let mut names: Vec<String> =
             zip.file_names().map(|n| n.expect("utf-8 entry name").into_owned()).collect();
@@ -388,7 +377,7 @@ mod tests {
     }
 
     #[test]
-    fn the_fmi3_fmu_holds_one_thin_binary_per_platform_tuple_in_the_fmi3_folder() {
+    fn every_slice_goes_under_its_fmi3_tuple_and_the_aarch64_linux_one_into_fmi2_fmus_of_its_own() {
         let dir = scratch("package3");
         let lib = |name: &str| {
             let p = dir.join(name);
@@ -405,11 +394,44 @@ mod tests {
             built(&LINUX64, &["libdemo_lib.so"]),
             built(&WIN64, &["demo_lib.dll"]),
             built(&DARWIN64, &["x86_64.dylib", "arm64.dylib"]),
+            built(&AARCH64_LINUX, &["aarch64.so"]),
         ];
         let out = dir.join("fmus");
-        let written = package_all(DEMO_FMUS, &all, &out, &VERSIONS[1]).unwrap();
-        assert_eq!(written, vec![out.join("fmi3/demo.fmu")]);
-        let mut zip = zip::ZipArchive::new(std::fs::File::open(&written[0]).unwrap()).unwrap();
+        let written = package_all(DEMO_FMUS, &all, &out).unwrap();
+        assert_eq!(
+            written,
+            vec![
+                out.join("demo.fmu"),
+                out.join("aarch64-linux/demo.fmu"),
+                out.join("fmi3/demo.fmu")
+            ]
+        );
+        let read = |zip: &mut zip::ZipArchive<std::fs::File>, name: &str| {
+            let mut text = String::new();
+            std::io::Read::read_to_string(&mut zip.by_name(name).unwrap(), &mut text).unwrap();
+            text
+        };
+        let entries = |zip: &zip::ZipArchive<std::fs::File>| {
+            let mut names: Vec<String> =
+                zip.file_names().map(|n| n.expect("utf-8 entry name").into_owned()).collect();
+            names.sort();
+            names
+        };
+        let mut arm2 = zip::ZipArchive::new(std::fs::File::open(&written[1]).unwrap()).unwrap();
+        assert_eq!(
+            entries(&arm2),
+            [
+                "binaries/linux64/demo.so",
+                "documentation/index.html",
+                "modelDescription.xml",
+                "resources/note.txt"
+            ]
+        );
+        assert_eq!(read(&mut arm2, "binaries/linux64/demo.so"), "aarch64.so");
+        let mut x86 = zip::ZipArchive::new(std::fs::File::open(&written[0]).unwrap()).unwrap();
+        assert_eq!(read(&mut x86, "binaries/linux64/demo.so"), "libdemo_lib.so");
+        assert_eq!(read(&mut x86, "modelDescription.xml"), read(&mut arm2, "modelDescription.xml"));
+        let mut zip = zip::ZipArchive::new(std::fs::File::open(&written[2]).unwrap()).unwrap();
         let mut names: Vec<String> =
             zip.file_names().map(|n| n.expect("utf-8 entry name").into_owned()).collect();
         names.sort();
@@ -417,6 +439,7 @@ mod tests {
             names,
             [
                 "binaries/aarch64-darwin/demo.dylib",
+                "binaries/aarch64-linux/demo.so",
                 "binaries/x86_64-darwin/demo.dylib",
                 "binaries/x86_64-linux/demo.so",
                 "binaries/x86_64-windows/demo.dll",
@@ -432,6 +455,7 @@ mod tests {
         )
         .unwrap();
         assert_eq!(arm, "arm64.dylib", "the thin arm64 slice, not the universal binary");
+        assert_eq!(read(&mut zip, "binaries/aarch64-linux/demo.so"), "aarch64.so");
         let mut md = String::new();
         std::io::Read::read_to_string(&mut zip.by_name("modelDescription.xml").unwrap(), &mut md)
             .unwrap();
@@ -442,7 +466,7 @@ mod tests {
     #[test]
     fn a_platform_without_the_packages_binary_is_an_error() {
         let dir = scratch("missing");
-        match package_all(DEMO_FMUS, &[(&LINUX64, vec![])], &dir.join("fmus"), &VERSIONS[0]) {
+        match package_all(DEMO_FMUS, &[(&LINUX64, vec![])], &dir.join("fmus")) {
             Err(PackError::MissingBinary { package, platform }) => {
                 assert_eq!((package, platform), ("demo-pkg", "linux64"))
             }

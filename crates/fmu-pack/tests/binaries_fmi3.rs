@@ -2,21 +2,27 @@
 //! `<workspace>/build/fmus/fmi3`) is what it claims, read with the `object` crate:
 //!
 //! - each FMU holds one thin binary per FMI 3.0 platform tuple of the platform table
-//!   (`x86_64-linux`, `x86_64-windows`, `x86_64-darwin`, `aarch64-darwin`), of that
-//!   architecture;
-//! - each exports exactly the 75 FMI 3.0 functions ([`FMI3_FUNCTIONS`]) and no fmi2 function
-//!   (ELF dynamic symbols, the PE export table, the Mach-O external symbols; both darwin
-//!   tuples);
-//! - the rules of the FMI 2.0 binaries (tests/binaries.rs, the checks in `common`), since
-//!   these are binaries of their own (the FMU crates built with feature `export3`): the ELF
-//!   needs no glibc symbol version above GLIBC_2.17, the DLL imports only Windows system
-//!   DLLs, every binary is at most 3 MB and stripped, the aarch64-darwin one is signed.
+//!   (`x86_64-linux`, `x86_64-windows`, `x86_64-darwin`, `aarch64-darwin`, `aarch64-linux`),
+//!   of that architecture;
+//! - each exports exactly the 75 FMI 3.0 and the 34 FMI 2.0 functions
+//!   ([`exported_functions`]: ELF dynamic symbols, the PE export table, the Mach-O external
+//!   symbols; both darwin tuples);
+//! - each is the very file the FMI 2.0 FMUs ship for that platform: `x86_64-linux` is
+//!   `linux64`, `x86_64-windows` is `win64`, `aarch64-linux` is the `linux64` of the FMUs for
+//!   aarch64 hosts (`aarch64-linux/<id>.fmu`), and `darwin64` is the universal binary of
+//!   exactly `x86_64-darwin` and `aarch64-darwin`, in that order;
+//! - the rules of the FMI 2.0 binaries (tests/binaries.rs, the checks in `common`), checked
+//!   here on each thin binary: the ELFs need no glibc symbol version above GLIBC_2.17, the
+//!   DLL imports only Windows system DLLs, every binary is at most 3 MB and stripped, the
+//!   Mach-O ones are named `@rpath/<id>.dylib` and load only libSystem, the aarch64-darwin one
+//!   is signed.
 //!
 //! A missing FMU is a failure.
 
 mod common;
 
-use fmu_pack::exports::FMI3_FUNCTIONS;
+use fmu_pack::exports::exported_functions;
+use fmu_pack::fat;
 use fmu_pack::platform::PLATFORMS;
 use object::read::elf::ElfFile64;
 use object::read::macho::MachOFile64;
@@ -28,12 +34,30 @@ use std::path::{Path, PathBuf};
 
 const MODEL_IDENTIFIERS: &[&str] = &["cft_plant", "cft_controller"];
 
-fn fmi3_dir() -> PathBuf {
+fn fmu_dir() -> PathBuf {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     match std::env::var_os("CFT_FMU_DIR") {
-        Some(d) => root.join(d).join("fmi3"),
-        None => root.join("build/fmus/fmi3"),
+        Some(d) => root.join(d),
+        None => root.join("build/fmus"),
     }
+}
+
+fn fmi3_dir() -> PathBuf {
+    fmu_dir().join(fmu_pack::FMI3_ARCHIVES)
+}
+
+/// The bytes of `entry` in the archive `path`; a missing archive or entry panics.
+fn entry_bytes(path: &Path, entry: &str) -> Vec<u8> {
+    let file = std::fs::File::open(path).unwrap_or_else(|e| {
+        panic!("{}: {e} (run `cargo run -p fmu-pack --release` first)", path.display())
+    });
+    let mut zip = zip::ZipArchive::new(file).expect("a zip archive");
+    let mut bytes = Vec::new();
+    zip.by_name(entry)
+        .unwrap_or_else(|e| panic!("{}: {entry}: {e}", path.display()))
+        .read_to_end(&mut bytes)
+        .unwrap();
+    bytes
 }
 
 /// (archive entry, FMI 3.0 tuple, extension, bytes) of every binary the platform table
@@ -72,10 +96,21 @@ fn exported<'a>(file: &impl Object<'a>, dynamic: bool) -> BTreeSet<String> {
 }
 
 #[test]
-fn every_fmi3_binary_is_its_tuples_architecture_and_exports_exactly_the_fmi3_functions() {
-    let want: BTreeSet<String> = FMI3_FUNCTIONS.iter().map(|s| s.to_string()).collect();
+fn every_fmi3_binary_is_its_tuples_architecture_and_exports_exactly_the_fmi2_and_fmi3_functions() {
+    let want: BTreeSet<String> = exported_functions().iter().map(|s| s.to_string()).collect();
     let all = binaries();
-    assert_eq!(all.len(), MODEL_IDENTIFIERS.len() * 4, "four platform tuples per FMU");
+    let tuples: BTreeSet<&str> = all.iter().map(|(_, t, _, _)| *t).collect();
+    assert_eq!(
+        tuples,
+        BTreeSet::from([
+            "x86_64-linux",
+            "x86_64-windows",
+            "x86_64-darwin",
+            "aarch64-darwin",
+            "aarch64-linux"
+        ])
+    );
+    assert_eq!(all.len(), MODEL_IDENTIFIERS.len() * tuples.len(), "every tuple in every FMU");
     for (entry, tuple, extension, bytes) in &all {
         let arch =
             if tuple.starts_with("aarch64") { Architecture::Aarch64 } else { Architecture::X86_64 };
@@ -141,8 +176,39 @@ fn every_fmi3_binary_is_stripped_and_small_and_the_aarch64_darwin_one_signed() {
     assert_eq!(darwin.len(), MODEL_IDENTIFIERS.len() * 2, "x86_64-darwin and aarch64-darwin");
     for (entry, tuple, bytes) in darwin {
         let signed = common::assert_mach_o_stripped_and_small(&entry, tuple, &bytes);
+        common::assert_dylib_names(&entry, &entry, &bytes);
         if tuple == "aarch64-darwin" {
             assert!(signed, "{entry}: the aarch64-darwin binary has no code signature");
+        }
+    }
+}
+
+#[test]
+fn the_fmi2_fmus_ship_the_very_files_of_the_fmi3_fmu_and_darwin64_is_made_of_its_two_slices() {
+    for id in MODEL_IDENTIFIERS {
+        let fmi3 = fmi3_dir().join(format!("{id}.fmu"));
+        for p in PLATFORMS {
+            let thin: Vec<(PathBuf, Vec<u8>)> = p
+                .fmi3_tuples()
+                .map(|t| {
+                    let entry = format!("binaries/{t}/{id}.{}", p.extension());
+                    (PathBuf::from(&entry), entry_bytes(&fmi3, &entry))
+                })
+                .collect();
+            let fmi2 = fmu_dir().join(p.fmi2_archives).join(format!("{id}.fmu"));
+            let entry = format!("binaries/{}/{id}.{}", p.fmi2_folder, p.extension());
+            let shipped = entry_bytes(&fmi2, &entry);
+            let expected = match thin.as_slice() {
+                [(_, only)] => only.clone(),
+                several => fat::universal(several).expect("thin Mach-O slices"),
+            };
+            assert!(
+                shipped == expected,
+                "{}: {entry} is not made of exactly {:?} of {}",
+                fmi2.display(),
+                thin.iter().map(|(e, _)| e.display().to_string()).collect::<Vec<_>>(),
+                fmi3.display()
+            );
         }
     }
 }

@@ -11,10 +11,11 @@
 //! - with the default encoder (quantized positions) over the first second; later a last-bit
 //!   difference decides an encoder count and the runs part (printed, not asserted).
 //!
-//! The FMI 3.0 FMUs (`<fmus>/fmi3/`, `binaries/x86_64-windows`, `binaries/x86_64-linux`) are
-//! run the same way and must also print, bit for bit, what the FMI 2.0 FMUs print on the
-//! same platform (the same model code behind both ABIs): FMI 3.0 under wine what FMI 2.0
-//! under wine prints, FMI 3.0 on Linux what FMI 2.0 on Linux prints.
+//! The FMI 3.0 FMUs (`<fmus>/fmi3/`, `binaries/x86_64-windows`, `binaries/x86_64-linux`: the
+//! same files as the FMI 2.0 FMUs' `win64` and `linux64`, which export both APIs) are run the
+//! same way, through their fmi3 functions, and must also print, bit for bit, what the FMI 2.0
+//! FMUs print on the same platform (the same model code behind both ABIs): FMI 3.0 under wine
+//! what FMI 2.0 under wine prints, FMI 3.0 on Linux what FMI 2.0 on Linux prints.
 //!
 //! Wine is Debian's `wine64` (`scripts/setup.sh` installs it), or the program named by
 //! `$CFT_WINE`. Without wine the tests print that they were skipped and why. Debian 12's wine

@@ -8,7 +8,8 @@
 //! embedded Runge–Kutta pair ([`integrator`]: Bogacki–Shampine 3(2) by default, Dormand–Prince
 //! 5(4) on request); `q_meas` is the encoder reading of §2.1
 //! ([`encoder`]). The variable table is [`INTERFACE`]; the FMI functions come from
-//! `fmi2_slave::export_fmi2!` (feature `export`) or `fmi3_slave::export_fmi3!` (`export3`).
+//! `fmi2_slave::export_fmi2!` and `fmi3_slave::export_fmi3!`, both in one library (feature
+//! `export`).
 //!
 //! Modules: [`interface`] (variable table, defaults), [`plant`] (the [`Model`](fmi2_slave::Model)
 //! implementation and the right-hand side), [`integrator`], [`encoder`], `serial` (FMU-state
@@ -23,13 +24,11 @@ mod serial;
 pub use interface::INTERFACE;
 pub use plant::{OdeError, PlantModel, State};
 
-// The fmi2* C functions, only in the build fmu-pack packages (feature `export`, see
-// Cargo.toml): the rlib must not define them.
+// The fmi2* and fmi3* C functions, only in the build fmu-pack packages (feature `export`,
+// see Cargo.toml): the rlib must not define them. One library exports both versions (the
+// names do not clash), so the FMI 2.0 and the FMI 3.0 archive carry the same file;
+// `export_fmi2!` implements the value-reference index, which the FMI 3.0 exports share.
 #[cfg(feature = "export")]
 fmi2_slave::export_fmi2!(PlantModel);
-
-// The fmi3* C functions, only in the FMI 3.0 build fmu-pack packages (feature `export3`).
-#[cfg(all(feature = "export", feature = "export3"))]
-compile_error!("features `export` (FMI 2.0) and `export3` (FMI 3.0) build different libraries");
-#[cfg(all(feature = "export3", not(feature = "export")))]
-fmi3_slave::export_fmi3!(PlantModel);
+#[cfg(feature = "export")]
+fmi3_slave::export_fmi3!(PlantModel, shared_index);

@@ -157,7 +157,7 @@ api3! {
     activate_model_partition: "fmi3ActivateModelPartition" => unsafe extern "C" fn(Inst, Vr, f64) -> fmi3Status;
 }
 
-/// The [`Api3`] of an FMU crate linked into this process with its feature `export3` (whose
+/// The [`Api3`] of an FMU crate linked into this process with its feature `export` (whose
 /// `fmi3_slave::export_fmi3!` defines the fmi3 functions at the crate root), e.g.
 /// `linked_api3!(fmu_plant)`: for the libFuzzer targets, which instrument the FMU's code.
 ///
@@ -278,7 +278,7 @@ impl Fmu3 {
     }
 
     /// The FMU of `archive` with the functions of a model linked into this process (the FMU
-    /// crate with its feature `export3`, see [`linked_api3!`]) instead of its shared
+    /// crate with its feature `export`, see [`linked_api3!`]) instead of its shared
     /// library: the modelDescription is the packaged one, the code is compiled with the
     /// caller's flags (libFuzzer's coverage instrumentation, AddressSanitizer).
     pub fn linked(archive: &Path, api: Api3) -> Result<Fmu3, LoadError> {

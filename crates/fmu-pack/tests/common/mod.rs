@@ -1,6 +1,6 @@
 //! What the binary tests of both FMI versions check alike (tests/binaries.rs for FMI 2.0,
 //! tests/binaries_fmi3.rs for FMI 3.0): size, stripping, the glibc floor, the DLLs a win64
-//! binary may import, the arm64 code signature.
+//! binary may import, the arm64 code signature, a dylib's own name and the libraries it loads.
 
 use object::read::elf::ElfFile64;
 use object::read::macho::MachOFile64;
@@ -11,7 +11,8 @@ use std::collections::BTreeSet;
 /// At most this many bytes per binary slice.
 pub const MAX_SLICE_BYTES: usize = 3 * 1024 * 1024;
 
-/// The newest glibc symbol version the linux64 binary may need (glibc 2.17: CentOS/RHEL 7).
+/// The newest glibc symbol version a Linux binary (x86_64 or aarch64) may need (glibc 2.17:
+/// CentOS/RHEL 7, and the first glibc for aarch64).
 pub const GLIBC_FLOOR: (u32, u32) = (2, 17);
 
 /// The DLLs a win64 binary may import, compared case-insensitively. Each ships with every
@@ -105,7 +106,7 @@ pub fn assert_imports_only_windows_system_dlls(entry: &str, bytes: &[u8]) {
     assert!(dlls.iter().any(|d| d.eq_ignore_ascii_case("kernel32.dll")), "{dlls:?}");
 }
 
-/// The linux64 rule: some glibc version needed, none above [`GLIBC_FLOOR`].
+/// The Linux rule: some glibc version needed, none above [`GLIBC_FLOOR`].
 pub fn assert_glibc_floor(entry: &str, bytes: &[u8]) {
     let needed = glibc_versions_needed(bytes);
     let glibc: Vec<(u32, u32)> = needed.iter().filter_map(|n| glibc_version(n)).collect();
@@ -146,4 +147,38 @@ pub fn assert_mach_o_stripped_and_small(entry: &str, what: &str, slice: &[u8]) -
         signed |= c.cmd() == object::macho::LC_CODE_SIGNATURE;
     }
     signed
+}
+
+/// The only library a darwin binary may load: macOS's libSystem (the C library, libm,
+/// pthreads, the unwinder). Not libiconv, which the `libc` crate asks the link for and the
+/// FMUs never call.
+pub const DARWIN_LOADS: &[&str] = &["/usr/lib/libSystem.B.dylib"];
+
+/// (`LC_ID_DYLIB`, every `LC_LOAD_DYLIB`-like command's library) of a thin Mach-O.
+pub fn dylib_names(slice: &[u8]) -> (Option<String>, Vec<String>) {
+    use object::read::macho::LoadCommandVariant;
+    let m = MachOFile64::<Endianness>::parse(slice).expect("a thin 64-bit Mach-O");
+    let endian = m.endian();
+    let mut commands = m.macho_load_commands().unwrap();
+    let (mut id, mut loads) = (None, Vec::new());
+    while let Some(c) = commands.next().unwrap() {
+        let name = |d: &object::macho::DylibCommand<Endianness>| {
+            String::from_utf8_lossy(c.string(endian, d.dylib.name).unwrap()).into_owned()
+        };
+        match c.variant().unwrap() {
+            LoadCommandVariant::IdDylib(d) => id = Some(name(d)),
+            LoadCommandVariant::Dylib(d) => loads.push(name(d)),
+            _ => {}
+        }
+    }
+    (id, loads)
+}
+
+/// The darwin rule: the dylib's install name is `@rpath/<file name of entry>` (the name it
+/// is shipped under), and it loads only [`DARWIN_LOADS`].
+pub fn assert_dylib_names(what: &str, entry: &str, slice: &[u8]) {
+    let file = entry.rsplit('/').next().unwrap_or(entry);
+    let (id, loads) = dylib_names(slice);
+    assert_eq!(id.as_deref(), Some(format!("@rpath/{file}").as_str()), "{what}: LC_ID_DYLIB");
+    assert_eq!(loads, DARWIN_LOADS, "{what}: the libraries it loads");
 }
