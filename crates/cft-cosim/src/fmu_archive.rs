@@ -43,20 +43,27 @@ pub enum Version {
 }
 
 /// This platform's binary folder and file extension under FMI `version`, if the standard
-/// names one.
+/// names one ([`platform_of`] for this program's operating system and architecture).
 pub fn platform(version: Version) -> Option<(&'static str, &'static str)> {
-    let ext = if cfg!(target_os = "windows") {
-        "dll"
-    } else if cfg!(target_os = "macos") {
-        "dylib"
-    } else {
-        "so"
+    platform_of(version, std::env::consts::OS, std::env::consts::ARCH)
+}
+
+/// The binary folder and file extension of the platform `os`, `arch` (the names of
+/// `std::env::consts`) under FMI `version`, if there is one.
+///
+/// FMI 2.0 names no folder for aarch64 Linux; like the other importers there (fmpy, fmusim,
+/// the `fmi` crate) the master reads `linux64`, so on an aarch64 host it needs FMI 2.0
+/// archives whose `linux64` holds aarch64 binaries (fmu-pack writes them to
+/// `<fmus>/aarch64-linux/`). FMI 3.0 has a tuple for it: `aarch64-linux`.
+pub fn platform_of(version: Version, os: &str, arch: &str) -> Option<(&'static str, &'static str)> {
+    let ext = match os {
+        "windows" => "dll",
+        "macos" => "dylib",
+        _ => "so",
     };
-    let arch = std::env::consts::ARCH;
-    let os = std::env::consts::OS;
     let folder = match version {
         Version::Fmi2 => match (os, arch) {
-            ("linux", "x86_64") => "linux64",
+            ("linux", "x86_64" | "aarch64") => "linux64",
             ("linux", "x86") => "linux32",
             ("windows", "x86_64") => "win64",
             ("windows", "x86") => "win32",
@@ -413,6 +420,26 @@ fn owned_by_me(_meta: &std::fs::Metadata) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn each_host_reads_its_standard_folder_and_aarch64_linux_reads_linux64_under_fmi2() {
+        let rows = [
+            ("linux", "x86_64", ("linux64", "so"), ("x86_64-linux", "so")),
+            ("linux", "aarch64", ("linux64", "so"), ("aarch64-linux", "so")),
+            ("windows", "x86_64", ("win64", "dll"), ("x86_64-windows", "dll")),
+            ("macos", "x86_64", ("darwin64", "dylib"), ("x86_64-darwin", "dylib")),
+            ("macos", "aarch64", ("darwin64", "dylib"), ("aarch64-darwin", "dylib")),
+        ];
+        for (os, arch, two, three) in rows {
+            assert_eq!(platform_of(Version::Fmi2, os, arch), Some(two), "{os} {arch}");
+            assert_eq!(platform_of(Version::Fmi3, os, arch), Some(three), "{os} {arch}");
+        }
+        assert_eq!(platform_of(Version::Fmi3, "linux", "riscv64"), None);
+        assert_eq!(
+            platform(Version::Fmi3),
+            platform_of(Version::Fmi3, std::env::consts::OS, std::env::consts::ARCH)
+        );
+    }
 
     #[test]
     fn unsafe_entry_names_are_recognised() {
