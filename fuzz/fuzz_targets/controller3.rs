@@ -1,5 +1,5 @@
-//! libFuzzer target: the controller FMU linked into the fuzzer with its FMI 3.0 exports (feature
-//! `export3`) and called through its fmi3 C ABI, so that the runtime (fmi-runtime)
+//! libFuzzer target: the controller FMU linked into the fuzzer with its exports (feature
+//! `export`: fmi2 and fmi3) and called through its fmi3 C ABI, so that the runtime (fmi-runtime)
 //! and the model are compiled with the fuzzer's coverage instrumentation (and
 //! AddressSanitizer). The input bytes are the decisions of one call sequence of the FMI 3.0
 //! hostile master of `fmu_tests::fuzz`, checked call by call by the same oracle as the CI
@@ -16,4 +16,4 @@
 #[path = "target.rs"]
 mod target;
 
-linked_target!(fmi3::Fmi3, fmu_controller3, CONTROLLER);
+linked_target!(fmi3::Fmi3, fmu_controller, CONTROLLER);

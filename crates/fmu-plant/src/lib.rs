@@ -8,7 +8,7 @@
 //! embedded Runge–Kutta pair ([`integrator`]: Bogacki–Shampine 3(2) by default, Dormand–Prince
 //! 5(4) on request); `q_meas` is the encoder reading of §2.1
 //! ([`encoder`]). The variable table is [`INTERFACE`]; the FMI functions come from
-//! `fmi_runtime::export_fmi2!` (feature `export`) or `fmi_runtime::export_fmi3!` (`export3`).
+//! `fmi_runtime::export_fmi!` (feature `export`: the fmi2* and fmi3* functions in one library).
 //!
 //! Modules: [`interface`] (variable table, defaults), [`ode`] (the plant as an ODE with
 //! exact derivatives and event indicators, for Model Exchange), [`plant`] (the [`Model`](fmi_runtime::Model)
@@ -26,13 +26,9 @@ mod serial;
 pub use interface::INTERFACE;
 pub use plant::{OdeError, PlantModel, State};
 
-// The fmi2* C functions, only in the build fmu-pack packages (feature `export`, see
-// Cargo.toml): the rlib must not define them.
+// The fmi2* and fmi3* C functions, only in the build fmu-pack packages (feature `export`,
+// see Cargo.toml): the rlib must not define them. One library exports both versions (the
+// names do not clash), so the FMI 2.0 and the FMI 3.0 archive carry the same file;
+// `export_fmi!` implements the value-reference index once, for both.
 #[cfg(feature = "export")]
-fmi_runtime::export_fmi2!(PlantModel);
-
-// The fmi3* C functions, only in the FMI 3.0 build fmu-pack packages (feature `export3`).
-#[cfg(all(feature = "export", feature = "export3"))]
-compile_error!("features `export` (FMI 2.0) and `export3` (FMI 3.0) build different libraries");
-#[cfg(all(feature = "export3", not(feature = "export")))]
-fmi_runtime::export_fmi3!(PlantModel);
+fmi_runtime::export_fmi!(PlantModel);
