@@ -6,16 +6,11 @@ use std::collections::HashMap;
 use std::ffi::{CString, c_char, c_int, c_void};
 use std::path::Path;
 
-use crate::fmu_archive::Version;
-use crate::fmu_log::LogContext;
-use crate::loaded::{Loaded, file_uri, symbol};
+use crate::fmi::{Instance, Library, Logging, Plain, RawInstance, Status, load_error};
+use crate::loaded::{file_uri, symbol};
 use crate::model_description::{Causality, Type};
 use crate::participant::{Component, Participant, StartValue};
 pub use crate::participant::{Kind, SlaveError};
-
-type Instance = *mut c_void;
-/// `fmi2Status`, as the int it is (a C enum): any value an FMU returns is representable.
-type Status = c_int;
 
 /// `fmi2CallbackLogger` (variadic).
 type Logger =
@@ -56,23 +51,37 @@ struct Api {
         *const Callbacks,
         c_int,
         c_int,
-    ) -> Instance,
-    free_instance: unsafe extern "C" fn(Instance),
-    set_debug_logging: unsafe extern "C" fn(Instance, c_int, usize, *const *const c_char) -> Status,
-    setup_experiment: unsafe extern "C" fn(Instance, c_int, f64, f64, c_int, f64) -> Status,
-    enter_initialization_mode: unsafe extern "C" fn(Instance) -> Status,
-    exit_initialization_mode: unsafe extern "C" fn(Instance) -> Status,
-    terminate: unsafe extern "C" fn(Instance) -> Status,
-    get_real: unsafe extern "C" fn(Instance, *const u32, usize, *mut f64) -> Status,
-    set_real: unsafe extern "C" fn(Instance, *const u32, usize, *const f64) -> Status,
-    get_integer: unsafe extern "C" fn(Instance, *const u32, usize, *mut c_int) -> Status,
-    set_integer: unsafe extern "C" fn(Instance, *const u32, usize, *const c_int) -> Status,
-    set_boolean: unsafe extern "C" fn(Instance, *const u32, usize, *const c_int) -> Status,
-    set_string: unsafe extern "C" fn(Instance, *const u32, usize, *const *const c_char) -> Status,
-    do_step: unsafe extern "C" fn(Instance, f64, f64, c_int) -> Status,
+    ) -> RawInstance,
+    free_instance: unsafe extern "C" fn(RawInstance),
+    set_debug_logging:
+        unsafe extern "C" fn(RawInstance, c_int, usize, *const *const c_char) -> Status,
+    setup_experiment: unsafe extern "C" fn(RawInstance, c_int, f64, f64, c_int, f64) -> Status,
+    enter_initialization_mode: unsafe extern "C" fn(RawInstance) -> Status,
+    exit_initialization_mode: Plain,
+    terminate: Plain,
+    get_real: unsafe extern "C" fn(RawInstance, *const u32, usize, *mut f64) -> Status,
+    set_real: unsafe extern "C" fn(RawInstance, *const u32, usize, *const f64) -> Status,
+    get_integer: unsafe extern "C" fn(RawInstance, *const u32, usize, *mut c_int) -> Status,
+    set_integer: unsafe extern "C" fn(RawInstance, *const u32, usize, *const c_int) -> Status,
+    set_boolean: unsafe extern "C" fn(RawInstance, *const u32, usize, *const c_int) -> Status,
+    set_string:
+        unsafe extern "C" fn(RawInstance, *const u32, usize, *const *const c_char) -> Status,
+    do_step: unsafe extern "C" fn(RawInstance, f64, f64, c_int) -> Status,
 }
 
-impl Api {
+impl crate::fmi::Version for Api {
+    const NAME: &'static str = "FMI 2.0";
+    const ARCHIVE: crate::fmu_archive::Version = crate::fmu_archive::Version::Fmi2;
+    const PENDING: bool = true;
+    const SET_DEBUG_LOGGING: &'static str = "fmi2SetDebugLogging";
+    const GET_FLOAT64: &'static str = "fmi2GetReal";
+    const SET_FLOAT64: &'static str = "fmi2SetReal";
+    const EXIT_INITIALIZATION_MODE: &'static str = "fmi2ExitInitializationMode";
+    const TERMINATE: &'static str = "fmi2Terminate";
+    /// The callbacks struct: the FMU may keep its pointer until fmi2FreeInstance (FMI 2.0
+    /// §2.1.5).
+    type Keep = Box<Callbacks>;
+
     fn load(library: &libloading::Library) -> Result<Api, String> {
         // SAFETY: each type is the one fmi2FunctionTypes.h declares for the name.
         unsafe {
@@ -94,44 +103,55 @@ impl Api {
             })
         }
     }
-}
 
-/// What a status means to the master: OK and Warning go on, everything else is the text of
-/// the failure (an undefined status included).
-pub(crate) fn status_failure(status: Status) -> Option<String> {
-    match status {
-        0 | 1 => None,
-        2 => Some("Discard".into()),
-        3 => Some("Error".into()),
-        4 => Some("Fatal".into()),
-        5 => Some("Pending (this master does not run steps asynchronously)".into()),
-        other => Some(format!("status {other}, which FMI 2.0 does not define")),
+    fn free_instance(&self) -> unsafe extern "C" fn(RawInstance) {
+        self.free_instance
     }
-}
 
-/// How new instances log.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Logging {
-    /// `loggingOn = true`, then only the status categories ([`crate::fmu_log`]).
-    Status,
-    /// `loggingOn = true`: every category.
-    All,
-    /// `loggingOn = false`.
-    Off,
+    fn exit_initialization_mode(&self) -> Plain {
+        self.exit_initialization_mode
+    }
+
+    fn terminate(&self) -> Plain {
+        self.terminate
+    }
+
+    unsafe fn set_debug_logging(
+        &self,
+        instance: RawInstance,
+        on: bool,
+        categories: &[*const c_char],
+    ) -> Status {
+        // SAFETY: the caller's contract.
+        unsafe {
+            (self.set_debug_logging)(
+                instance,
+                c_int::from(on),
+                categories.len(),
+                categories.as_ptr(),
+            )
+        }
+    }
+
+    unsafe fn get_float64(&self, instance: RawInstance, vrs: &[u32], values: &mut [f64]) -> Status {
+        // SAFETY: the caller's contract: room for one value per value reference.
+        unsafe { (self.get_real)(instance, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) }
+    }
+
+    unsafe fn set_float64(&self, instance: RawInstance, vrs: &[u32], values: &[f64]) -> Status {
+        // SAFETY: the caller's contract: one value per value reference.
+        unsafe { (self.set_real)(instance, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
 }
 
 /// A loaded FMU archive: its binary and resources unpacked into a folder of the master's,
 /// removed when the `Fmu` is dropped; instances borrow it, so it outlives them. One `Fmu` is
 /// shared by all runs of a process (instances of it may run on different threads).
 pub struct Fmu {
-    api: Api,
-    loaded: Loaded,
+    library: Library<Api>,
     guid: CString,
     resource_uri: CString,
     variables: HashMap<String, (Kind, u32)>,
-    /// The declared categories of [`crate::fmu_log::WANTED_CATEGORIES`].
-    wanted: Vec<CString>,
-    logging: Logging,
 }
 
 // SAFETY: the function pointers and the library handle may be used from any thread (an FMI
@@ -164,9 +184,9 @@ impl Fmu {
         path: &Path,
         cache: Option<&crate::binary_cache::BinaryCache>,
     ) -> Result<Fmu, SlaveError> {
-        let fail = |message: String| SlaveError::Load { path: path.display().to_string(), message };
-        let loaded = crate::loaded::load(path, Version::Fmi2, cache)?;
-        let api = Api::load(&loaded.library).map_err(fail)?;
+        let fail = |message: String| load_error(path, message);
+        let library = Library::<Api>::load(path, cache)?;
+        let loaded = &library.loaded;
         let guid = CString::new(loaded.md.token.as_str()).map_err(|e| fail(e.to_string()))?;
         let resource_uri =
             CString::new(file_uri(&loaded.unpacked.resources)).map_err(|e| fail(e.to_string()))?;
@@ -176,30 +196,30 @@ impl Fmu {
             .iter()
             .map(|v| (v.name.clone(), (kind_of_type(v.ty), v.value_reference)))
             .collect();
-        let wanted = crate::fmu_log::wanted_of(&loaded.md.log_categories);
-        Ok(Fmu { api, loaded, guid, resource_uri, variables, wanted, logging: Logging::Status })
+        Ok(Fmu { library, guid, resource_uri, variables })
     }
 
     /// The same FMU, with `loggingOn` = `on` for new instances: `true` switches every
     /// category on (call trace included), `false` instantiates with logging off.
     pub fn with_logging(mut self, on: bool) -> Fmu {
-        self.logging = if on { Logging::All } else { Logging::Off };
+        self.library.logging = Logging::all_or_off(on);
         self
     }
 
     /// Where its binary came from (the binary cache or the unpack folder).
     pub fn cached(&self) -> &crate::fmu_archive::Cached {
-        &self.loaded.unpacked.cached
+        &self.library.loaded.unpacked.cached
     }
 
     /// What the master read of the FMU's modelDescription.xml.
     pub fn model_description(&self) -> &crate::model_description::ModelDescription {
-        &self.loaded.md
+        &self.library.loaded.md
     }
 
     /// Names of the Real outputs, in modelDescription order.
     pub fn real_outputs(&self) -> Vec<String> {
-        self.loaded
+        self.library
+            .loaded
             .md
             .variables
             .iter()
@@ -209,7 +229,7 @@ impl Fmu {
     }
 
     pub fn instantiate(&self, name: &str) -> Result<Slave<'_>, SlaveError> {
-        self.instantiate_as(name, self.logging)
+        self.instantiate_as(name, self.library.logging)
     }
 
     /// A new instance with fmi2Instantiate's `loggingOn` = `logging_on` (every category on,
@@ -219,57 +239,37 @@ impl Fmu {
         name: &str,
         logging_on: bool,
     ) -> Result<Slave<'_>, SlaveError> {
-        self.instantiate_as(name, if logging_on { Logging::All } else { Logging::Off })
+        self.instantiate_as(name, Logging::all_or_off(logging_on))
     }
 
     fn instantiate_as(&self, name: &str, logging: Logging) -> Result<Slave<'_>, SlaveError> {
-        let fail =
-            |message: String| SlaveError::Instantiate { instance: name.to_string(), message };
-        let c_name = CString::new(name).map_err(|e| fail(e.to_string()))?;
-        let log = LogContext::new(name);
-        let callbacks = Box::new(Callbacks {
-            logger: cft_cosim_fmi2_logger,
-            allocate_memory: calloc,
-            free_memory: free,
-            step_finished: None,
-            component_environment: &*log as *const LogContext as *mut c_void,
-        });
-        // SAFETY: every pointer is a C string or the callbacks struct, alive for the call;
-        // the callbacks and the log context stay alive (boxed in the Slave) until
-        // fmi2FreeInstance (FMI 2.0 §2.1.5: the FMU may keep the pointer).
-        let instance = unsafe {
-            (self.api.instantiate)(
-                c_name.as_ptr(),
-                1, // fmi2CoSimulation
-                self.guid.as_ptr(),
-                self.resource_uri.as_ptr(),
-                &*callbacks,
-                0,
-                c_int::from(logging != Logging::Off),
-            )
-        };
-        if instance.is_null() {
-            let said = log.take_last().map(|m| format!(": {m}")).unwrap_or_default();
-            return Err(fail(format!("fmi2Instantiate returned NULL{said}")));
-        }
-        let slave =
-            Slave { fmu: self, name: name.to_string(), instance, log, _callbacks: callbacks };
-        if logging == Logging::Status {
-            // Every category off, then the wanted ones on (FMI 2.0 §2.1.5: with
-            // nCategories = 0 the switch applies to all categories).
-            // SAFETY: a live instance; no categories.
-            let r = unsafe { (self.api.set_debug_logging)(slave.instance, 0, 0, std::ptr::null()) };
-            slave.check("fmi2SetDebugLogging", r)?;
-            if !self.wanted.is_empty() {
-                let list: Vec<*const c_char> = self.wanted.iter().map(|c| c.as_ptr()).collect();
-                // SAFETY: a live instance and `list.len()` C strings alive for the call.
-                let r = unsafe {
-                    (self.api.set_debug_logging)(slave.instance, 1, list.len(), list.as_ptr())
+        let library = &self.library;
+        let instance =
+            library.instantiate(name, logging, "fmi2Instantiate", |c_name, on, environment| {
+                let callbacks = Box::new(Callbacks {
+                    logger: cft_cosim_fmi2_logger,
+                    allocate_memory: calloc,
+                    free_memory: free,
+                    step_finished: None,
+                    component_environment: environment,
+                });
+                // SAFETY: every pointer is a C string or the callbacks struct, alive for the
+                // call; the callbacks and the log context stay alive (kept in the instance)
+                // until fmi2FreeInstance (FMI 2.0 §2.1.5: the FMU may keep the pointer).
+                let raw = unsafe {
+                    (library.api.instantiate)(
+                        c_name.as_ptr(),
+                        1, // fmi2CoSimulation
+                        self.guid.as_ptr(),
+                        self.resource_uri.as_ptr(),
+                        &*callbacks,
+                        0,
+                        c_int::from(on),
+                    )
                 };
-                slave.check("fmi2SetDebugLogging", r)?;
-            }
-        }
-        Ok(slave)
+                (raw, callbacks)
+            })?;
+        Ok(Slave { fmu: self, instance })
     }
 }
 
@@ -292,42 +292,19 @@ impl Component for Fmu {
 /// One instance of an FMU.
 pub struct Slave<'f> {
     fmu: &'f Fmu,
-    pub name: String,
-    instance: Instance,
-    log: Box<LogContext>,
-    _callbacks: Box<Callbacks>,
-}
-
-impl Drop for Slave<'_> {
-    fn drop(&mut self) {
-        // SAFETY: the instance is live and freed once; the callbacks outlive the call.
-        unsafe { (self.fmu.api.free_instance)(self.instance) };
-    }
+    instance: Instance<'f, Api>,
 }
 
 impl Slave<'_> {
     #[inline]
     fn check(&self, call: &'static str, status: Status) -> Result<(), SlaveError> {
-        match status {
-            0 | 1 => Ok(()),
-            other => Err(self.failed(call, other)),
-        }
-    }
-
-    #[cold]
-    fn failed(&self, call: &'static str, status: Status) -> SlaveError {
-        SlaveError::Call {
-            instance: self.name.clone(),
-            call,
-            status: status_failure(status).unwrap_or_default(),
-            said: self.log.take_last(),
-        }
+        self.instance.check(call, status)
     }
 }
 
 impl Participant for Slave<'_> {
     fn name(&self) -> &str {
-        &self.name
+        &self.instance.name
     }
 
     fn variable(&self, name: &str) -> Option<(Kind, u32)> {
@@ -335,8 +312,8 @@ impl Participant for Slave<'_> {
     }
 
     fn set_value(&mut self, vr: u32, value: &StartValue) -> Result<(), SlaveError> {
-        let api = &self.fmu.api;
-        let i = self.instance;
+        let api = &self.fmu.library.api;
+        let i = self.instance.raw;
         // SAFETY (each call): a live instance, one value reference and one value.
         match value {
             StartValue::Real(x) => {
@@ -364,45 +341,44 @@ impl Participant for Slave<'_> {
 
     fn setup(&mut self, stop_time: f64) -> Result<(), SlaveError> {
         // SAFETY: a live instance.
-        let r =
-            unsafe { (self.fmu.api.setup_experiment)(self.instance, 0, 0.0, 0.0, 1, stop_time) };
+        let r = unsafe {
+            (self.fmu.library.api.setup_experiment)(self.instance.raw, 0, 0.0, 0.0, 1, stop_time)
+        };
         self.check("fmi2SetupExperiment", r)
     }
 
     fn enter_initialization(&mut self) -> Result<(), SlaveError> {
         // SAFETY: a live instance.
-        let r = unsafe { (self.fmu.api.enter_initialization_mode)(self.instance) };
+        let r = unsafe { (self.fmu.library.api.enter_initialization_mode)(self.instance.raw) };
         self.check("fmi2EnterInitializationMode", r)
     }
 
     fn exit_initialization(&mut self) -> Result<(), SlaveError> {
-        // SAFETY: a live instance.
-        let r = unsafe { (self.fmu.api.exit_initialization_mode)(self.instance) };
-        self.check("fmi2ExitInitializationMode", r)
+        self.instance.exit_initialization()
     }
 
     #[inline]
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), SlaveError> {
         let n = vrs.len().min(values.len());
-        // SAFETY: a live instance, n value references and room for n values.
-        let r =
-            unsafe { (self.fmu.api.get_real)(self.instance, vrs.as_ptr(), n, values.as_mut_ptr()) };
-        self.check("fmi2GetReal", r)
+        self.instance.get_float64(&vrs[..n], &mut values[..n])
     }
 
     #[inline]
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), SlaveError> {
         let n = vrs.len().min(values.len());
-        // SAFETY: a live instance, n value references and n values.
-        let r = unsafe { (self.fmu.api.set_real)(self.instance, vrs.as_ptr(), n, values.as_ptr()) };
-        self.check("fmi2SetReal", r)
+        self.instance.set_float64(&vrs[..n], &values[..n])
     }
 
     fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), SlaveError> {
         let n = vrs.len().min(values.len());
         // SAFETY: a live instance, n value references and room for n values.
         let r = unsafe {
-            (self.fmu.api.get_integer)(self.instance, vrs.as_ptr(), n, values.as_mut_ptr())
+            (self.fmu.library.api.get_integer)(
+                self.instance.raw,
+                vrs.as_ptr(),
+                n,
+                values.as_mut_ptr(),
+            )
         };
         self.check("fmi2GetInteger", r)
     }
@@ -410,13 +386,11 @@ impl Participant for Slave<'_> {
     #[inline]
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), SlaveError> {
         // SAFETY: a live instance.
-        let r = unsafe { (self.fmu.api.do_step)(self.instance, t, h, 1) };
+        let r = unsafe { (self.fmu.library.api.do_step)(self.instance.raw, t, h, 1) };
         self.check("fmi2DoStep", r)
     }
 
     fn terminate(&mut self) -> Result<(), SlaveError> {
-        // SAFETY: a live instance.
-        let r = unsafe { (self.fmu.api.terminate)(self.instance) };
-        self.check("fmi2Terminate", r)
+        self.instance.terminate()
     }
 }

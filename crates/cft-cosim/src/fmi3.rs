@@ -14,19 +14,15 @@
 //! last set or the start values (a copy the slave keeps, since FMI 3.0 sets whole arrays).
 
 use std::collections::HashMap;
-use std::ffi::{CString, c_char, c_int, c_void};
+use std::ffi::{CString, c_char, c_void};
 use std::path::Path;
 
-use crate::fmu_archive::Version;
-use crate::fmu_log::LogContext;
-use crate::loaded::{Loaded, resource_path, symbol};
+use crate::fmi::{Instance, Library, Logging, Plain, RawInstance, Status, load_error};
+use crate::loaded::{resource_path, symbol};
 use crate::model_description::{Causality, Type, parse_bool, parse_f64, parse_i32};
 use crate::participant::{Component, Participant, StartValue};
 pub use crate::participant::{Kind, SlaveError};
 
-type Instance = *mut c_void;
-/// `fmi3Status`, as the int it is (a C enum): any value an FMU returns is representable.
-type Status = c_int;
 /// `fmi3Boolean` (C `bool`, one byte): read as a byte, so any value an FMU writes is sound.
 type Boolean = u8;
 
@@ -49,21 +45,22 @@ struct Api {
         *mut c_void,
         Option<LogMessage>,
         *const c_void,
-    ) -> Instance,
-    free_instance: unsafe extern "C" fn(Instance),
+    ) -> RawInstance,
+    free_instance: unsafe extern "C" fn(RawInstance),
     set_debug_logging:
-        unsafe extern "C" fn(Instance, Boolean, usize, *const *const c_char) -> Status,
+        unsafe extern "C" fn(RawInstance, Boolean, usize, *const *const c_char) -> Status,
     enter_initialization_mode:
-        unsafe extern "C" fn(Instance, Boolean, f64, f64, Boolean, f64) -> Status,
-    exit_initialization_mode: unsafe extern "C" fn(Instance) -> Status,
-    terminate: unsafe extern "C" fn(Instance) -> Status,
-    get_float64: unsafe extern "C" fn(Instance, *const u32, usize, *mut f64, usize) -> Status,
-    set_float64: unsafe extern "C" fn(Instance, *const u32, usize, *const f64, usize) -> Status,
-    get_int32: unsafe extern "C" fn(Instance, *const u32, usize, *mut i32, usize) -> Status,
-    set_int32: unsafe extern "C" fn(Instance, *const u32, usize, *const i32, usize) -> Status,
-    set_boolean: unsafe extern "C" fn(Instance, *const u32, usize, *const Boolean, usize) -> Status,
+        unsafe extern "C" fn(RawInstance, Boolean, f64, f64, Boolean, f64) -> Status,
+    exit_initialization_mode: Plain,
+    terminate: Plain,
+    get_float64: unsafe extern "C" fn(RawInstance, *const u32, usize, *mut f64, usize) -> Status,
+    set_float64: unsafe extern "C" fn(RawInstance, *const u32, usize, *const f64, usize) -> Status,
+    get_int32: unsafe extern "C" fn(RawInstance, *const u32, usize, *mut i32, usize) -> Status,
+    set_int32: unsafe extern "C" fn(RawInstance, *const u32, usize, *const i32, usize) -> Status,
+    set_boolean:
+        unsafe extern "C" fn(RawInstance, *const u32, usize, *const Boolean, usize) -> Status,
     do_step: unsafe extern "C" fn(
-        Instance,
+        RawInstance,
         f64,
         f64,
         Boolean,
@@ -74,7 +71,18 @@ struct Api {
     ) -> Status,
 }
 
-impl Api {
+impl crate::fmi::Version for Api {
+    const NAME: &'static str = "FMI 3.0";
+    const ARCHIVE: crate::fmu_archive::Version = crate::fmu_archive::Version::Fmi3;
+    const PENDING: bool = false;
+    const SET_DEBUG_LOGGING: &'static str = "fmi3SetDebugLogging";
+    const GET_FLOAT64: &'static str = "fmi3GetFloat64";
+    const SET_FLOAT64: &'static str = "fmi3SetFloat64";
+    const EXIT_INITIALIZATION_MODE: &'static str = "fmi3ExitInitializationMode";
+    const TERMINATE: &'static str = "fmi3Terminate";
+    /// Nothing: the log callback is a function, its environment the log context.
+    type Keep = ();
+
     fn load(library: &libloading::Library) -> Result<Api, String> {
         // SAFETY: each type is the one fmi3FunctionTypes.h declares for the name (fmi3Boolean
         // as a byte, fmi3Status as an int).
@@ -95,15 +103,50 @@ impl Api {
             })
         }
     }
-}
 
-/// The text of a failed status (OK and Warning go on).
-fn status_failure(status: Status) -> String {
-    match status {
-        2 => "Discard".into(),
-        3 => "Error".into(),
-        4 => "Fatal".into(),
-        other => format!("status {other}, which FMI 3.0 does not define"),
+    fn free_instance(&self) -> unsafe extern "C" fn(RawInstance) {
+        self.free_instance
+    }
+
+    fn exit_initialization_mode(&self) -> Plain {
+        self.exit_initialization_mode
+    }
+
+    fn terminate(&self) -> Plain {
+        self.terminate
+    }
+
+    unsafe fn set_debug_logging(
+        &self,
+        instance: RawInstance,
+        on: bool,
+        categories: &[*const c_char],
+    ) -> Status {
+        // SAFETY: the caller's contract.
+        unsafe {
+            (self.set_debug_logging)(
+                instance,
+                Boolean::from(on),
+                categories.len(),
+                categories.as_ptr(),
+            )
+        }
+    }
+
+    unsafe fn get_float64(&self, instance: RawInstance, vrs: &[u32], values: &mut [f64]) -> Status {
+        // SAFETY: the caller's contract: `vrs.len()` value references and room for
+        // `values.len()` values (the FMU checks that the arrays have that many elements).
+        unsafe {
+            (self.get_float64)(instance, vrs.as_ptr(), vrs.len(), values.as_mut_ptr(), values.len())
+        }
+    }
+
+    unsafe fn set_float64(&self, instance: RawInstance, vrs: &[u32], values: &[f64]) -> Status {
+        // SAFETY: the caller's contract: `vrs.len()` value references and `values.len()`
+        // values.
+        unsafe {
+            (self.set_float64)(instance, vrs.as_ptr(), vrs.len(), values.as_ptr(), values.len())
+        }
     }
 }
 
@@ -130,23 +173,11 @@ struct Starts {
     boolean: Vec<bool>,
 }
 
-/// How new instances log (see [`crate::fmi2`]'s counterpart).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Logging {
-    /// `loggingOn = true`, then only the status categories ([`crate::fmu_log`]).
-    Status,
-    /// `loggingOn = true`: every category.
-    All,
-    /// `loggingOn = false`.
-    Off,
-}
-
 /// A loaded FMI 3.0 FMU archive (its binary and resources unpacked into a folder of the
 /// master's, removed when the `Fmu` is dropped; instances borrow it). One `Fmu` is shared by
 /// all runs of a process.
 pub struct Fmu {
-    api: Api,
-    loaded: Loaded,
+    library: Library<Api>,
     token: CString,
     resource_path: CString,
     arrays: Vec<Array>,
@@ -155,9 +186,6 @@ pub struct Fmu {
     /// Per kind, handle → (array index, element).
     by_handle: [Vec<(usize, usize)>; 4],
     starts: Starts,
-    /// The declared categories of [`crate::fmu_log::WANTED_CATEGORIES`].
-    wanted: Vec<CString>,
-    logging: Logging,
 }
 
 // SAFETY: the function pointers and the library handle may be used from any thread (the
@@ -190,9 +218,9 @@ impl Fmu {
         path: &Path,
         cache: Option<&crate::binary_cache::BinaryCache>,
     ) -> Result<Fmu, SlaveError> {
-        let fail = |message: String| SlaveError::Load { path: path.display().to_string(), message };
-        let loaded = crate::loaded::load(path, Version::Fmi3, cache)?;
-        let api = Api::load(&loaded.library).map_err(fail)?;
+        let fail = |message: String| load_error(path, message);
+        let library = Library::<Api>::load(path, cache)?;
+        let loaded = &library.loaded;
         let token = CString::new(loaded.md.token.as_str()).map_err(|e| fail(e.to_string()))?;
         let resource_path = resource_path(&loaded.unpacked.resources);
         let mut arrays = Vec::new();
@@ -247,36 +275,24 @@ impl Fmu {
                 output: v.causality == Causality::Output,
             });
         }
-        let wanted = crate::fmu_log::wanted_of(&loaded.md.log_categories);
-        Ok(Fmu {
-            api,
-            loaded,
-            token,
-            resource_path,
-            arrays,
-            elements,
-            by_handle,
-            starts,
-            wanted,
-            logging: Logging::Status,
-        })
+        Ok(Fmu { library, token, resource_path, arrays, elements, by_handle, starts })
     }
 
     /// The same FMU, with `loggingOn` = `on` for new instances: `true` switches every
     /// category on (call trace included), `false` instantiates with logging off.
     pub fn with_logging(mut self, on: bool) -> Fmu {
-        self.logging = if on { Logging::All } else { Logging::Off };
+        self.library.logging = Logging::all_or_off(on);
         self
     }
 
     /// Where its binary came from (the binary cache or the unpack folder).
     pub fn cached(&self) -> &crate::fmu_archive::Cached {
-        &self.loaded.unpacked.cached
+        &self.library.loaded.unpacked.cached
     }
 
     /// What the master read of the FMU's modelDescription.xml.
     pub fn model_description(&self) -> &crate::model_description::ModelDescription {
-        &self.loaded.md
+        &self.library.loaded.md
     }
 
     /// FMI 2.0-style names of the Float64 output elements, in modelDescription order (the
@@ -294,58 +310,40 @@ impl Fmu {
     }
 
     pub fn instantiate(&self, name: &str) -> Result<Slave<'_>, SlaveError> {
-        let fail =
-            |message: String| SlaveError::Instantiate { instance: name.to_string(), message };
-        let c_name = CString::new(name).map_err(|e| fail(e.to_string()))?;
-        let log = LogContext::new(name);
-        let logging_on = Boolean::from(self.logging != Logging::Off);
-        // SAFETY: C strings alive for the call, no intermediate variables, the log context
-        // stays alive (boxed in the Slave) until fmi3FreeInstance.
-        let instance = unsafe {
-            (self.api.instantiate_co_simulation)(
-                c_name.as_ptr(),
-                self.token.as_ptr(),
-                self.resource_path.as_ptr(),
-                0, // visible
-                logging_on,
-                0, // eventModeUsed
-                0, // earlyReturnAllowed
-                std::ptr::null(),
-                0,
-                &*log as *const LogContext as *mut c_void,
-                Some(crate::fmu_log::fmi3_log_message),
-                std::ptr::null(),
-            )
-        };
-        if instance.is_null() {
-            let said = log.take_last().map(|m| format!(": {m}")).unwrap_or_default();
-            return Err(fail(format!("fmi3InstantiateCoSimulation returned NULL{said}")));
-        }
-        let slave = Slave {
+        let library = &self.library;
+        let instance = library.instantiate(
+            name,
+            library.logging,
+            "fmi3InstantiateCoSimulation",
+            |c_name, on, environment| {
+                // SAFETY: C strings alive for the call, no intermediate variables, the log
+                // context stays alive (kept in the instance) until fmi3FreeInstance.
+                let raw = unsafe {
+                    (library.api.instantiate_co_simulation)(
+                        c_name.as_ptr(),
+                        self.token.as_ptr(),
+                        self.resource_path.as_ptr(),
+                        0, // visible
+                        Boolean::from(on),
+                        0, // eventModeUsed
+                        0, // earlyReturnAllowed
+                        std::ptr::null(),
+                        0,
+                        environment,
+                        Some(crate::fmu_log::fmi3_log_message),
+                        std::ptr::null(),
+                    )
+                };
+                (raw, ())
+            },
+        )?;
+        Ok(Slave {
             fmu: self,
-            name: name.to_string(),
             instance,
-            log,
             shadow: self.starts.clone(),
             stop_time: None,
             vrs: Vec::new(),
-        };
-        if self.logging == Logging::Status {
-            // Every category off, then the wanted ones on (FMI 3.0 §2.3.5: with
-            // nCategories = 0 the switch applies to all categories).
-            // SAFETY: a live instance; no categories.
-            let r = unsafe { (self.api.set_debug_logging)(slave.instance, 0, 0, std::ptr::null()) };
-            slave.check("fmi3SetDebugLogging", r)?;
-            if !self.wanted.is_empty() {
-                let list: Vec<*const c_char> = self.wanted.iter().map(|c| c.as_ptr()).collect();
-                // SAFETY: a live instance and `list.len()` C strings alive for the call.
-                let r = unsafe {
-                    (self.api.set_debug_logging)(slave.instance, 1, list.len(), list.as_ptr())
-                };
-                slave.check("fmi3SetDebugLogging", r)?;
-            }
-        }
-        Ok(slave)
+        })
     }
 }
 
@@ -368,9 +366,7 @@ impl Component for Fmu {
 /// One instance of an FMI 3.0 FMU.
 pub struct Slave<'f> {
     fmu: &'f Fmu,
-    pub name: String,
-    instance: Instance,
-    log: Box<LogContext>,
+    instance: Instance<'f, Api>,
     /// The values last set (or the start values), per kind in handle order: the other
     /// elements of an array a call sets only in part.
     shadow: Starts,
@@ -379,30 +375,10 @@ pub struct Slave<'f> {
     vrs: Vec<u32>,
 }
 
-impl Drop for Slave<'_> {
-    fn drop(&mut self) {
-        // SAFETY: the instance is live and freed once; its log context outlives the call.
-        unsafe { (self.fmu.api.free_instance)(self.instance) };
-    }
-}
-
 impl Slave<'_> {
     #[inline]
     fn check(&self, call: &'static str, status: Status) -> Result<(), SlaveError> {
-        match status {
-            0 | 1 => Ok(()),
-            other => Err(self.failed(call, other)),
-        }
-    }
-
-    #[cold]
-    fn failed(&self, call: &'static str, status: Status) -> SlaveError {
-        SlaveError::Call {
-            instance: self.name.clone(),
-            call,
-            status: status_failure(status),
-            said: self.log.take_last(),
-        }
+        self.instance.check(call, status)
     }
 
     /// Fills `self.vrs` with the arrays that `handles` (of `kind`) cover whole and in order;
@@ -441,49 +417,18 @@ impl Slave<'_> {
         Ok(arrays)
     }
 
-    /// fmi3GetFloat64 of the arrays `vrs`, `values.len()` values.
-    fn get_float64(&self, vrs: &[u32], values: &mut [f64]) -> Result<(), SlaveError> {
-        // SAFETY: a live instance, `vrs.len()` value references and room for `values.len()`
-        // values (the FMU checks that the arrays have that many elements).
-        let r = unsafe {
-            (self.fmu.api.get_float64)(
-                self.instance,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-                values.len(),
-            )
-        };
-        self.check("fmi3GetFloat64", r)
-    }
-
-    /// fmi3SetFloat64 of the arrays `vrs`, `values.len()` values.
-    fn set_float64(&self, vrs: &[u32], values: &[f64]) -> Result<(), SlaveError> {
-        // SAFETY: a live instance, `vrs.len()` value references and `values.len()` values.
-        let r = unsafe {
-            (self.fmu.api.set_float64)(
-                self.instance,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_ptr(),
-                values.len(),
-            )
-        };
-        self.check("fmi3SetFloat64", r)
-    }
-
     fn set_reals_from_shadow(&mut self, arrays: &[usize]) -> Result<(), SlaveError> {
         for &a in arrays {
             let array = &self.fmu.arrays[a];
             let values = &self.shadow.real[array.first..array.first + array.len];
-            self.set_float64(&[array.vr], values)?;
+            self.instance.set_float64(&[array.vr], values)?;
         }
         Ok(())
     }
 
     fn unknown(&self, handle: u32) -> SlaveError {
         SlaveError::UnknownVariable {
-            instance: self.name.clone(),
+            instance: self.instance.name.clone(),
             name: format!("element {handle}"),
         }
     }
@@ -491,7 +436,7 @@ impl Slave<'_> {
 
 impl Participant for Slave<'_> {
     fn name(&self) -> &str {
-        &self.name
+        &self.instance.name
     }
 
     fn variable(&self, name: &str) -> Option<(Kind, u32)> {
@@ -509,8 +454,8 @@ impl Participant for Slave<'_> {
                 let values = &self.shadow.integer[array.first..array.first + array.len];
                 // SAFETY: a live instance, one value reference and its array's values.
                 let r = unsafe {
-                    (self.fmu.api.set_int32)(
-                        self.instance,
+                    (self.fmu.library.api.set_int32)(
+                        self.instance.raw,
                         &array.vr,
                         1,
                         values.as_ptr(),
@@ -530,8 +475,8 @@ impl Participant for Slave<'_> {
                     .collect();
                 // SAFETY: a live instance, one value reference and its array's values.
                 let r = unsafe {
-                    (self.fmu.api.set_boolean)(
-                        self.instance,
+                    (self.fmu.library.api.set_boolean)(
+                        self.instance.raw,
                         &array.vr,
                         1,
                         values.as_ptr(),
@@ -541,7 +486,7 @@ impl Participant for Slave<'_> {
                 self.check("fmi3SetBoolean", r)
             }
             StartValue::String(_) => Err(SlaveError::BadValue {
-                instance: self.name.clone(),
+                instance: self.instance.name.clone(),
                 name: format!("String element {handle}"),
                 kind: Kind::String,
                 value: "(this master sets no FMI 3.0 String)".into(),
@@ -563,15 +508,20 @@ impl Participant for Slave<'_> {
         };
         // SAFETY: a live instance.
         let r = unsafe {
-            (self.fmu.api.enter_initialization_mode)(self.instance, 0, 0.0, 0.0, defined, stop)
+            (self.fmu.library.api.enter_initialization_mode)(
+                self.instance.raw,
+                0,
+                0.0,
+                0.0,
+                defined,
+                stop,
+            )
         };
         self.check("fmi3EnterInitializationMode", r)
     }
 
     fn exit_initialization(&mut self) -> Result<(), SlaveError> {
-        // SAFETY: a live instance.
-        let r = unsafe { (self.fmu.api.exit_initialization_mode)(self.instance) };
-        self.check("fmi3ExitInitializationMode", r)
+        self.instance.exit_initialization()
     }
 
     #[inline]
@@ -580,7 +530,7 @@ impl Participant for Slave<'_> {
         let (handles, values) = (&handles[..n], &mut values[..n]);
         if self.whole_arrays(Kind::Real, handles) {
             let vrs = std::mem::take(&mut self.vrs);
-            let r = self.get_float64(&vrs, values);
+            let r = self.instance.get_float64(&vrs, values);
             self.vrs = vrs;
             return r;
         }
@@ -589,7 +539,7 @@ impl Participant for Slave<'_> {
         for a in arrays {
             let array = &self.fmu.arrays[a];
             let mut buf = vec![0.0; array.len];
-            self.get_float64(&[array.vr], &mut buf)?;
+            self.instance.get_float64(&[array.vr], &mut buf)?;
             whole.insert(a, buf);
         }
         for (v, &h) in values.iter_mut().zip(handles) {
@@ -610,7 +560,7 @@ impl Participant for Slave<'_> {
         }
         if self.whole_arrays(Kind::Real, handles) {
             let vrs = std::mem::take(&mut self.vrs);
-            let r = self.set_float64(&vrs, values);
+            let r = self.instance.set_float64(&vrs, values);
             self.vrs = vrs;
             return r;
         }
@@ -626,7 +576,13 @@ impl Participant for Slave<'_> {
             let mut buf = vec![0; array.len];
             // SAFETY: a live instance, one value reference and room for its array's values.
             let r = unsafe {
-                (self.fmu.api.get_int32)(self.instance, &array.vr, 1, buf.as_mut_ptr(), buf.len())
+                (self.fmu.library.api.get_int32)(
+                    self.instance.raw,
+                    &array.vr,
+                    1,
+                    buf.as_mut_ptr(),
+                    buf.len(),
+                )
             };
             self.check("fmi3GetInt32", r)?;
             whole.insert(a, buf);
@@ -644,8 +600,8 @@ impl Participant for Slave<'_> {
             (0, 0, 0, t);
         // SAFETY: a live instance and four out-parameters the FMU writes.
         let r = unsafe {
-            (self.fmu.api.do_step)(
-                self.instance,
+            (self.fmu.library.api.do_step)(
+                self.instance.raw,
                 t,
                 h,
                 1,
@@ -658,22 +614,18 @@ impl Participant for Slave<'_> {
         self.check("fmi3DoStep", r)?;
         let (terminate, early) = (terminate != 0, early != 0);
         if terminate || early || last != t + h {
-            return Err(SlaveError::Call {
-                instance: self.name.clone(),
-                call: "fmi3DoStep",
-                status: format!(
+            return Err(self.instance.refused(
+                "fmi3DoStep",
+                format!(
                     "OK with terminateSimulation = {terminate}, earlyReturn = {early}, \
                      lastSuccessfulTime = {last}"
                 ),
-                said: self.log.take_last(),
-            });
+            ));
         }
         Ok(())
     }
 
     fn terminate(&mut self) -> Result<(), SlaveError> {
-        // SAFETY: a live instance.
-        let r = unsafe { (self.fmu.api.terminate)(self.instance) };
-        self.check("fmi3Terminate", r)
+        self.instance.terminate()
     }
 }

@@ -11,6 +11,7 @@
 pub mod axis;
 pub mod binary_cache;
 pub mod declared;
+pub mod fmi;
 pub mod fmi2;
 pub mod fmi3;
 pub mod fmu_archive;
