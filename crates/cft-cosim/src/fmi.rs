@@ -12,7 +12,7 @@ use std::path::Path;
 
 use crate::fmu_archive;
 use crate::fmu_log::LogContext;
-use crate::loaded::Loaded;
+use crate::loaded::{Loaded, symbol};
 use crate::participant::SlaveError;
 
 /// An instance handle (`fmi2Component`, `fmi3Instance`).
@@ -34,17 +34,14 @@ pub(crate) trait Version: Sized {
     const SET_DEBUG_LOGGING: &'static str;
     const GET_FLOAT64: &'static str;
     const SET_FLOAT64: &'static str;
-    const EXIT_INITIALIZATION_MODE: &'static str;
-    const TERMINATE: &'static str;
     /// What an instance keeps alive until it is freed besides its log context (FMI 2.0's
     /// callbacks struct).
     type Keep;
 
     /// Looks the functions up in `library`.
     fn load(library: &libloading::Library) -> Result<Self, String>;
-    fn free_instance(&self) -> unsafe extern "C" fn(RawInstance);
-    fn exit_initialization_mode(&self) -> Plain;
-    fn terminate(&self) -> Plain;
+    /// The calls both versions declare alike.
+    fn calls(&self) -> &Calls;
 
     /// `SetDebugLogging(instance, on, categories)`.
     ///
@@ -66,6 +63,34 @@ pub(crate) trait Version: Sized {
     /// # Safety
     /// `instance` is live; `values` holds what `vrs` stand for.
     unsafe fn set_float64(&self, instance: RawInstance, vrs: &[u32], values: &[f64]) -> Status;
+}
+
+/// The calls that both versions declare with the same signature: the version's names for
+/// them (in messages) and the functions.
+#[derive(Clone, Copy)]
+pub(crate) struct Calls {
+    free_instance: unsafe extern "C" fn(RawInstance),
+    exit_initialization_mode: (&'static str, Plain),
+    terminate: (&'static str, Plain),
+}
+
+impl Calls {
+    /// Looks up `[free_instance, exit_initialization_mode, terminate]`, as the version names
+    /// them, in `library`.
+    pub(crate) fn load(
+        library: &libloading::Library,
+        [free, exit, terminate]: [&'static str; 3],
+    ) -> Result<Calls, String> {
+        // SAFETY: both versions' function types headers declare `void (instance)` for the
+        // first and `status (instance)` for the other two.
+        unsafe {
+            Ok(Calls {
+                free_instance: symbol(library, free)?,
+                exit_initialization_mode: (exit, symbol(library, exit)?),
+                terminate: (terminate, symbol(library, terminate)?),
+            })
+        }
+    }
 }
 
 /// The text of a failed status of version `V`: None for OK and Warning (they go on),
@@ -179,7 +204,7 @@ impl<V: Version> Drop for Instance<'_, V> {
     fn drop(&mut self) {
         // SAFETY: the instance is live and freed once; the log context and what it keeps are
         // fields, dropped after this call.
-        unsafe { (self.api.free_instance())(self.raw) };
+        unsafe { (self.api.calls().free_instance)(self.raw) };
     }
 }
 
@@ -205,18 +230,18 @@ impl<V: Version> Instance<'_, V> {
     }
 
     /// A call that takes only the instance, checked.
-    fn plain(&self, f: Plain, call: &'static str) -> Result<(), SlaveError> {
+    fn plain(&self, (call, f): (&'static str, Plain)) -> Result<(), SlaveError> {
         // SAFETY: a live instance.
         let r = unsafe { f(self.raw) };
         self.check(call, r)
     }
 
     pub(crate) fn exit_initialization(&self) -> Result<(), SlaveError> {
-        self.plain(self.api.exit_initialization_mode(), V::EXIT_INITIALIZATION_MODE)
+        self.plain(self.api.calls().exit_initialization_mode)
     }
 
     pub(crate) fn terminate(&self) -> Result<(), SlaveError> {
-        self.plain(self.api.terminate(), V::TERMINATE)
+        self.plain(self.api.calls().terminate)
     }
 
     /// The Float64 (Real) values of `vrs` into `values`, checked.

@@ -6,7 +6,7 @@ use std::collections::HashMap;
 use std::ffi::{CString, c_char, c_int, c_void};
 use std::path::Path;
 
-use crate::fmi::{Instance, Library, Logging, Plain, RawInstance, Status, load_error};
+use crate::fmi::{Calls, Instance, Library, Logging, RawInstance, Status, load_error};
 use crate::loaded::{file_uri, symbol};
 use crate::model_description::{Causality, Type};
 use crate::participant::{Component, Participant, StartValue};
@@ -52,13 +52,12 @@ struct Api {
         c_int,
         c_int,
     ) -> RawInstance,
-    free_instance: unsafe extern "C" fn(RawInstance),
+    /// FreeInstance, ExitInitializationMode, Terminate.
+    calls: Calls,
     set_debug_logging:
         unsafe extern "C" fn(RawInstance, c_int, usize, *const *const c_char) -> Status,
     setup_experiment: unsafe extern "C" fn(RawInstance, c_int, f64, f64, c_int, f64) -> Status,
     enter_initialization_mode: unsafe extern "C" fn(RawInstance) -> Status,
-    exit_initialization_mode: Plain,
-    terminate: Plain,
     get_real: unsafe extern "C" fn(RawInstance, *const u32, usize, *mut f64) -> Status,
     set_real: unsafe extern "C" fn(RawInstance, *const u32, usize, *const f64) -> Status,
     get_integer: unsafe extern "C" fn(RawInstance, *const u32, usize, *mut c_int) -> Status,
@@ -76,8 +75,6 @@ impl crate::fmi::Version for Api {
     const SET_DEBUG_LOGGING: &'static str = "fmi2SetDebugLogging";
     const GET_FLOAT64: &'static str = "fmi2GetReal";
     const SET_FLOAT64: &'static str = "fmi2SetReal";
-    const EXIT_INITIALIZATION_MODE: &'static str = "fmi2ExitInitializationMode";
-    const TERMINATE: &'static str = "fmi2Terminate";
     /// The callbacks struct: the FMU may keep its pointer until fmi2FreeInstance (FMI 2.0
     /// §2.1.5).
     type Keep = Box<Callbacks>;
@@ -87,12 +84,13 @@ impl crate::fmi::Version for Api {
         unsafe {
             Ok(Api {
                 instantiate: symbol(library, "fmi2Instantiate")?,
-                free_instance: symbol(library, "fmi2FreeInstance")?,
+                calls: Calls::load(
+                    library,
+                    ["fmi2FreeInstance", "fmi2ExitInitializationMode", "fmi2Terminate"],
+                )?,
                 set_debug_logging: symbol(library, "fmi2SetDebugLogging")?,
                 setup_experiment: symbol(library, "fmi2SetupExperiment")?,
                 enter_initialization_mode: symbol(library, "fmi2EnterInitializationMode")?,
-                exit_initialization_mode: symbol(library, "fmi2ExitInitializationMode")?,
-                terminate: symbol(library, "fmi2Terminate")?,
                 get_real: symbol(library, "fmi2GetReal")?,
                 set_real: symbol(library, "fmi2SetReal")?,
                 get_integer: symbol(library, "fmi2GetInteger")?,
@@ -104,16 +102,8 @@ impl crate::fmi::Version for Api {
         }
     }
 
-    fn free_instance(&self) -> unsafe extern "C" fn(RawInstance) {
-        self.free_instance
-    }
-
-    fn exit_initialization_mode(&self) -> Plain {
-        self.exit_initialization_mode
-    }
-
-    fn terminate(&self) -> Plain {
-        self.terminate
+    fn calls(&self) -> &Calls {
+        &self.calls
     }
 
     unsafe fn set_debug_logging(

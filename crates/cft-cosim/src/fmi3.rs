@@ -17,7 +17,7 @@ use std::collections::HashMap;
 use std::ffi::{CString, c_char, c_void};
 use std::path::Path;
 
-use crate::fmi::{Instance, Library, Logging, Plain, RawInstance, Status, load_error};
+use crate::fmi::{Calls, Instance, Library, Logging, RawInstance, Status, load_error};
 use crate::loaded::{resource_path, symbol};
 use crate::model_description::{Causality, Type, parse_bool, parse_f64, parse_i32};
 use crate::participant::{Component, Participant, StartValue};
@@ -46,13 +46,12 @@ struct Api {
         Option<LogMessage>,
         *const c_void,
     ) -> RawInstance,
-    free_instance: unsafe extern "C" fn(RawInstance),
+    /// FreeInstance, ExitInitializationMode, Terminate.
+    calls: Calls,
     set_debug_logging:
         unsafe extern "C" fn(RawInstance, Boolean, usize, *const *const c_char) -> Status,
     enter_initialization_mode:
         unsafe extern "C" fn(RawInstance, Boolean, f64, f64, Boolean, f64) -> Status,
-    exit_initialization_mode: Plain,
-    terminate: Plain,
     get_float64: unsafe extern "C" fn(RawInstance, *const u32, usize, *mut f64, usize) -> Status,
     set_float64: unsafe extern "C" fn(RawInstance, *const u32, usize, *const f64, usize) -> Status,
     get_int32: unsafe extern "C" fn(RawInstance, *const u32, usize, *mut i32, usize) -> Status,
@@ -78,8 +77,6 @@ impl crate::fmi::Version for Api {
     const SET_DEBUG_LOGGING: &'static str = "fmi3SetDebugLogging";
     const GET_FLOAT64: &'static str = "fmi3GetFloat64";
     const SET_FLOAT64: &'static str = "fmi3SetFloat64";
-    const EXIT_INITIALIZATION_MODE: &'static str = "fmi3ExitInitializationMode";
-    const TERMINATE: &'static str = "fmi3Terminate";
     /// Nothing: the log callback is a function, its environment the log context.
     type Keep = ();
 
@@ -89,11 +86,12 @@ impl crate::fmi::Version for Api {
         unsafe {
             Ok(Api {
                 instantiate_co_simulation: symbol(library, "fmi3InstantiateCoSimulation")?,
-                free_instance: symbol(library, "fmi3FreeInstance")?,
+                calls: Calls::load(
+                    library,
+                    ["fmi3FreeInstance", "fmi3ExitInitializationMode", "fmi3Terminate"],
+                )?,
                 set_debug_logging: symbol(library, "fmi3SetDebugLogging")?,
                 enter_initialization_mode: symbol(library, "fmi3EnterInitializationMode")?,
-                exit_initialization_mode: symbol(library, "fmi3ExitInitializationMode")?,
-                terminate: symbol(library, "fmi3Terminate")?,
                 get_float64: symbol(library, "fmi3GetFloat64")?,
                 set_float64: symbol(library, "fmi3SetFloat64")?,
                 get_int32: symbol(library, "fmi3GetInt32")?,
@@ -104,16 +102,8 @@ impl crate::fmi::Version for Api {
         }
     }
 
-    fn free_instance(&self) -> unsafe extern "C" fn(RawInstance) {
-        self.free_instance
-    }
-
-    fn exit_initialization_mode(&self) -> Plain {
-        self.exit_initialization_mode
-    }
-
-    fn terminate(&self) -> Plain {
-        self.terminate
+    fn calls(&self) -> &Calls {
+        &self.calls
     }
 
     unsafe fn set_debug_logging(
