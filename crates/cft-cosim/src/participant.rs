@@ -4,8 +4,9 @@
 //! The loop is generic over two traits: [`Component`] makes instances (a loaded FMU, or a
 //! model type linked into the process) and [`Participant`] is one instance. The FMI 2.0 and
 //! FMI 3.0 implementations are [`crate::fmi2`] and [`crate::fmi3`] (the packaged FMUs through
-//! [`crate::loaded`]); `cft-perf` adds a native one (the models called directly). Another FMI
-//! version or interface type is one more pair of implementations, not another loop.
+//! [`crate::loaded`]), both over what [`crate::fmi`] writes once for every version; `cft-perf`
+//! adds a native one (the models called directly). Another FMI version or interface type is
+//! one more small module over [`crate::fmi`], not another loop.
 
 /// Base type of a variable, as the master needs it to pick a setter.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
