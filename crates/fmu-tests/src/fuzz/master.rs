@@ -189,7 +189,14 @@ impl<V: Hostile> Master<V> {
                 let o = other.expect("checked");
                 o[src.below(o.len())].0
             }
-            Pointer::Stale if !self.stale.is_empty() => self.stale[src.below(self.stale.len())],
+            Pointer::Stale if !self.stale.is_empty() => {
+                let p = self.stale[src.below(self.stale.len())];
+                // The allocator may have given a freed state's address to a new state (of
+                // either slot), which makes it no longer stale. Whether it did depends on the
+                // heap's history (the other threads of the process), not on the seed, so a
+                // made-up pointer, refused alike, stands in: a seed gives one sequence.
+                if self.is_live(p) { GARBAGE_POINTERS[0] } else { p }
+            }
             Pointer::Garbage => src.pick(&GARBAGE_POINTERS),
             _ => 0,
         }
@@ -216,8 +223,44 @@ impl<V: Hostile> Master<V> {
         self.pointer(slot, src, choice)
     }
 
+    /// Whether `p` is a state one of the slots owns now.
+    fn is_live(&self, p: usize) -> bool {
+        self.slots.iter().flatten().any(|t| t.states.iter().any(|(q, _)| *q == p))
+    }
+
     /// What the state `p` holds, if it is one of the instance's own.
     pub(crate) fn owned(&self, slot: usize, p: usize) -> Option<V::Run> {
         self.tracked(slot).states.iter().find(|(q, _)| *q == p).map(|(_, r)| *r)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Master, Pointer};
+    use crate::cases::fmi2::PLANT;
+    use crate::fuzz::Hostile;
+    use crate::source::Prng;
+
+    /// The same seeds gave other statistics in one process of the test suite (CI): a freed
+    /// FMU state's address, reused by the allocator for a new state, was offered as a
+    /// stale pointer and accepted, depending on what other threads had allocated.
+    #[test]
+    fn a_freed_state_address_that_a_live_state_now_has_is_never_offered_as_stale() {
+        let mut m = Master::new(PLANT.fmu(), &PLANT);
+        let mut src = Prng::new(3);
+        crate::fmi2::Fmi2::begin(&mut m, &mut src).expect("instantiated");
+        for _ in 0..200 {
+            if !m.tracked(0).states.is_empty() {
+                break;
+            }
+            m.get_fmu_state(0, &mut src).expect("no violation");
+        }
+        let own = m.tracked(0).states.first().expect("a state was taken").0;
+        // What the allocator does when it reuses the address of a freed state.
+        m.stale.push(own);
+        for _ in 0..50 {
+            let p = m.pointer(0, &mut src, Pointer::Stale);
+            assert!(p != own && m.owned(0, p).is_none(), "{p:#x} is live");
+        }
     }
 }
