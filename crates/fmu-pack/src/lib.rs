@@ -1,7 +1,8 @@
 //! `fmu-pack`: builds the FMU crates' shared libraries for every platform and packages each
 //! FMU as an FMI 2.0 Co-Simulation archive (FMI 2.0 §2.4), as an FMI 2.0 archive for aarch64
 //! Linux hosts (in `<out>/aarch64-linux/`) and as an FMI 3.0 one (FMI 3.0 §2.5, in
-//! `<out>/fmi3/`) with `model_description::write_fmu_for`.
+//! `<out>/fmi3/`) with `model_description::write_fmu_documented` (the aarch64 hosts' archives
+//! with a page `documentation/aarch64-linux-hosts.txt` saying what they are for).
 //!
 //! ```text
 //! cargo run -p fmu-pack --release -- [--out DIR] [--platforms linux64,win64,darwin64,aarch64-linux]

@@ -21,9 +21,9 @@
 //! Any failure stops the run with a message on stderr and exit status 1 (2 for bad usage).
 
 use fmu_pack::build::{self, BuildError, Built, Package, Request, Tools};
-use fmu_pack::platform::{self, PLATFORMS, Platform};
+use fmu_pack::platform::{self, PLATFORMS, Platform, fmi2_archives_note};
 use fmu_pack::{EXPORT_FEATURE, FMI3_ARCHIVES, PROFILE, exports};
-use model_description::{Binary, FmiVersion, Interface, PackageError, write_fmu_for};
+use model_description::{Binary, FmiVersion, Interface, PackageError, write_fmu_documented};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -149,11 +149,12 @@ fn write_one(
     f: &Fmu,
     version: FmiVersion,
     binaries: &[Binary<'_>],
+    documentation: &[(&str, &str)],
     path: &Path,
 ) -> Result<(), PackError> {
     let resources: Vec<(String, Vec<u8>)> =
         f.resources.iter().map(|(p, b)| (p.to_string(), b.to_vec())).collect();
-    write_fmu_for(f.interface, version, binaries, &resources, path)
+    write_fmu_documented(f.interface, version, binaries, &resources, documentation, path)
         .map_err(|source| PackError::Package { model: f.interface.model_identifier, source })
 }
 
@@ -186,8 +187,12 @@ fn package_all(
                     path: &built_for(f, platform, libs)?.fmi2_binary,
                 });
             }
-            let path = out.join(set).join(format!("{}.fmu", f.interface.model_identifier));
-            write_one(f, FmiVersion::Fmi2, &binaries, &path)?;
+            let id = f.interface.model_identifier;
+            let note = fmi2_archives_note(set, id);
+            let pages: Vec<(&str, &str)> =
+                note.iter().map(|(name, text)| (*name, text.as_str())).collect();
+            let path = out.join(set).join(format!("{id}.fmu"));
+            write_one(f, FmiVersion::Fmi2, &binaries, &pages, &path)?;
             written.push(path);
         }
     }
@@ -203,7 +208,7 @@ fn package_all(
             }
         }
         let path = out.join(FMI3_ARCHIVES).join(format!("{}.fmu", f.interface.model_identifier));
-        write_one(f, FmiVersion::Fmi3, &binaries, &path)?;
+        write_one(f, FmiVersion::Fmi3, &binaries, &[], &path)?;
         written.push(path);
     }
     Ok(written)
@@ -422,13 +427,21 @@ mod tests {
             entries(&arm2),
             [
                 "binaries/linux64/demo.so",
+                "documentation/aarch64-linux-hosts.txt",
                 "documentation/index.html",
                 "modelDescription.xml",
                 "resources/note.txt"
             ]
         );
         assert_eq!(read(&mut arm2, "binaries/linux64/demo.so"), "aarch64.so");
+        let note = read(&mut arm2, "documentation/aarch64-linux-hosts.txt");
+        assert!(note.contains("aarch64 (ARM64) Linux hosts only"), "{note}");
+        assert!(note.contains("binaries/linux64/demo.so is an aarch64 ELF"), "{note}");
         let mut x86 = zip::ZipArchive::new(std::fs::File::open(&written[0]).unwrap()).unwrap();
+        assert!(
+            !entries(&x86).iter().any(|e| e.ends_with("hosts.txt")),
+            "the standard archives need no host note"
+        );
         assert_eq!(read(&mut x86, "binaries/linux64/demo.so"), "libdemo_lib.so");
         assert_eq!(read(&mut x86, "modelDescription.xml"), read(&mut arm2, "modelDescription.xml"));
         let mut zip = zip::ZipArchive::new(std::fs::File::open(&written[2]).unwrap()).unwrap();

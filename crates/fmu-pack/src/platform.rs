@@ -156,6 +156,34 @@ pub const AARCH64_LINUX: Platform = Platform {
     }],
 };
 
+/// The page `documentation/<name>` of the FMI 2.0 archives of a set other than the standard
+/// one (`<out>/<set>/<id>.fmu`), saying which hosts it is for, so that an archive copied out
+/// of its folder is not mistaken for the x86_64 one of the same name.
+pub fn fmi2_archives_note(set: &str, model_identifier: &str) -> Option<(&'static str, String)> {
+    match set {
+        "" => None,
+        "aarch64-linux" => Some((
+            "aarch64-linux-hosts.txt",
+            format!(
+                "This FMI 2.0 archive of {model_identifier} is for aarch64 (ARM64) Linux hosts \
+                 only.\n\n\
+                 Its binaries/linux64/{model_identifier}.so is an aarch64 ELF shared library \
+                 (glibc 2.17 or newer), not an x86_64 one: FMI 2.0 names no platform for \
+                 aarch64 Linux, and importers on such a host (fmpy, fmusim, the Rust fmi \
+                 crate) load binaries/linux64/.\n\n\
+                 On x86_64 Linux, Windows or macOS use the archive of the same name one \
+                 folder up ({model_identifier}.fmu). The FMI 3.0 archive \
+                 (fmi3/{model_identifier}.fmu) carries every platform under its own \
+                 folder, this binary as binaries/aarch64-linux/.\n"
+            ),
+        )),
+        other => Some((
+            "hosts.txt",
+            format!("This FMI 2.0 archive of {model_identifier} is for {other} hosts only.\n"),
+        )),
+    }
+}
+
 /// Every platform, in the order fmu-pack builds them by default.
 pub const PLATFORMS: &[Platform] = &[LINUX64, WIN64, DARWIN64, AARCH64_LINUX];
 

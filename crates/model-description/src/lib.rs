@@ -37,7 +37,9 @@ pub use model_exchange::{
     Dependency, DependencyKind, Elements, MeCapabilities, ModelExchange, OutputDependencies,
     StateDerivative, validate_model_exchange,
 };
-pub use package::{Binary, FmiVersion, PackageError, binary_entry, write_fmu, write_fmu_for};
+pub use package::{
+    Binary, FmiVersion, PackageError, binary_entry, write_fmu, write_fmu_documented, write_fmu_for,
+};
 pub use validate::{DescriptionError, allowed_initials, validate};
 pub use xml::{model_description_xml, model_description_xml_with_me};
 pub use xml3::{model_description_xml3, model_description_xml3_with_me};

@@ -45,6 +45,11 @@ pub enum PackageError {
     BadBinaryName { platform: String, extension: String },
     #[error("the binary for platform {platform:?} is given twice")]
     DuplicateBinary { platform: String },
+    #[error(
+        "documentation page {name:?}: a name and an extension of letters, digits, '_' or '-', \
+         other than index.html"
+    )]
+    BadDocumentationName { name: String },
 }
 
 /// Which FMI version an archive is written for: it decides the modelDescription.xml writer
@@ -74,6 +79,13 @@ pub fn binary_entry(iface: &Interface, platform: &str, extension: &str) -> Strin
 
 fn is_plain_name(s: &str) -> bool {
     !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+}
+
+/// A page beside `documentation/index.html`: `<stem>.<extension>`, both plain names, and
+/// not `index.html` itself.
+fn is_page_name(name: &str) -> bool {
+    name != "index.html"
+        && name.split_once('.').is_some_and(|(stem, ext)| is_plain_name(stem) && is_plain_name(ext))
 }
 
 fn check_resource_path(path: &str) -> Result<(), PackageError> {
@@ -106,6 +118,19 @@ pub fn write_fmu_for(
     resources: &[(String, Vec<u8>)],
     out: &Path,
 ) -> Result<(), PackageError> {
+    write_fmu_documented(iface, version, binaries, resources, &[], out)
+}
+
+/// [`write_fmu_for`] with more pages under `documentation/` beside `index.html`, each a
+/// plain file name and its text (e.g. a note saying which hosts an archive is for).
+pub fn write_fmu_documented(
+    iface: &Interface,
+    version: FmiVersion,
+    binaries: &[Binary<'_>],
+    resources: &[(String, Vec<u8>)],
+    documentation: &[(&str, &str)],
+    out: &Path,
+) -> Result<(), PackageError> {
     let xml = match version {
         FmiVersion::Fmi2 => model_description_xml(iface, None)?,
         FmiVersion::Fmi3 => model_description_xml3(iface, None)?,
@@ -128,6 +153,11 @@ pub fn write_fmu_for(
     let entries: Vec<String> =
         binaries.iter().map(|b| binary_entry(iface, b.platform, b.extension)).collect();
     let html = documentation_html_for(iface, version, &entries);
+    for (name, _) in documentation {
+        if !is_page_name(name) {
+            return Err(PackageError::BadDocumentationName { name: name.to_string() });
+        }
+    }
     let mut seen = std::collections::HashSet::new();
     for (path, _) in resources {
         check_resource_path(path)?;
@@ -156,13 +186,14 @@ pub fn write_fmu_for(
     tmp_name.push(".partial");
     let tmp = PathBuf::from(tmp_name);
 
-    let result = write_archive(&tmp, &xml, &html, &libraries, resources).and_then(|()| {
-        std::fs::rename(&tmp, out).map_err(|source| PackageError::Io {
-            action: "renaming the archive into place at",
-            path: out.to_path_buf(),
-            source,
-        })
-    });
+    let result =
+        write_archive(&tmp, &xml, &html, documentation, &libraries, resources).and_then(|()| {
+            std::fs::rename(&tmp, out).map_err(|source| PackageError::Io {
+                action: "renaming the archive into place at",
+                path: out.to_path_buf(),
+                source,
+            })
+        });
     if result.is_err() {
         // Best effort: the temporary file may not even exist; the original error matters.
         let _ = std::fs::remove_file(&tmp);
@@ -174,6 +205,7 @@ fn write_archive(
     path: &Path,
     xml: &str,
     html: &str,
+    documentation: &[(&str, &str)],
     libraries: &[(String, Vec<u8>)],
     resources: &[(String, Vec<u8>)],
 ) -> Result<(), PackageError> {
@@ -194,6 +226,9 @@ fn write_archive(
         entries.push((entry.clone(), bytes, executable));
     }
     entries.push(("documentation/index.html".to_string(), html.as_bytes(), data));
+    for (name, text) in documentation {
+        entries.push((format!("documentation/{name}"), text.as_bytes(), data));
+    }
     for (p, bytes) in resources {
         entries.push((format!("resources/{p}"), bytes, data));
     }
@@ -204,4 +239,21 @@ fn write_archive(
     let mut inner = zip.finish().map_err(zip_err)?;
     inner.flush().map_err(io_err)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod page_names {
+    use super::is_page_name;
+
+    #[test]
+    fn a_documentation_page_is_a_plain_file_name_other_than_index_html() {
+        for good in ["aarch64-linux-hosts.txt", "notes.md", "a_b.html"] {
+            assert!(is_page_name(good), "{good}");
+        }
+        for bad in
+            ["index.html", "", "notes", ".txt", "a.", "../x.txt", "a/b.txt", "a.b.c", "é.txt"]
+        {
+            assert!(!is_page_name(bad), "{bad}");
+        }
+    }
 }
