@@ -16,10 +16,6 @@ pub(crate) enum Outcome {
     Either,
 }
 
-pub(super) fn random_bytes(src: &mut impl Source) -> Vec<u8> {
-    random_bytes_in(Format::Fmi2, src)
-}
-
 /// Random bytes, sometimes behind the magic of `format`.
 pub(crate) fn random_bytes_in(format: Format, src: &mut impl Source) -> Vec<u8> {
     let n = src.below(200);
@@ -97,13 +93,9 @@ impl Mutation {
     ];
 }
 
-/// An altered copy of a valid blob (a mutation drawn from [`Mutation::WEIGHTED`]), what was
-/// done, and what the runtime must do with it.
-pub(super) fn forge(base: &[u8], src: &mut impl Source) -> (Vec<u8>, &'static str, Outcome) {
-    forge_in(Format::Fmi2, base, src)
-}
-
-/// [`forge`] for a blob of either runtime (the envelope is shared, see [`blob::Format`]).
+/// An altered copy of a valid blob of either runtime (the envelope is shared, see
+/// [`blob::Format`]): a mutation drawn from [`Mutation::WEIGHTED`], what was done, and what
+/// the runtime must do with it.
 pub(crate) fn forge_in(
     format: Format,
     base: &[u8],

@@ -1,13 +1,16 @@
 //! The [`Master`] both versions share: two instance slots with what the master knows about
 //! each ([`Tracked`]), the trace of the last calls, the FMU-state pointers it hands out
-//! (own, foreign, stale, made-up) and the serialized states it keeps. The checked call, the
-//! calls themselves and the sequence loop are the version's (`impl Master<Fmi2>` in
-//! [`super::fmi2`], `impl Master<Fmi3>` in [`super::fmi3`]).
+//! (own, foreign, stale, made-up) and the serialized states it keeps; the checked call that
+//! every call on an instance goes through (status, log lines, unchanged values after a
+//! refusal), the life cycle without arguments, and the sequence loop: one random call, the
+//! next step of a well-behaved master ([`Hostile::progress`]), and the recovery check at
+//! the end. The version's own calls are in [`super::fmi2`] and [`super::fmi3`].
 
-use super::{Expect, Hostile, Stats, Violation};
+use super::rules::{TOLERANCES, communication_step, experiment_is_valid, tolerance_is_taken};
+use super::{Expect, Hostile, Stats, Violation, severity};
 use crate::cases::Case;
-use crate::fmu::Fmu;
-use crate::instance::{Instance, Record};
+use crate::fmu::{Fmu, Handle};
+use crate::instance::{Instance, LogBook, Record};
 use crate::md::Variable;
 use crate::source::Source;
 
@@ -158,6 +161,162 @@ impl<V: Hostile> Master<V> {
         Ok(())
     }
 
+    /// May `f` be called where the instance in `slot` is (the version's state table)?
+    pub(crate) fn allows(&self, slot: usize, f: V::Function) -> bool {
+        V::allowed(f, &self.tracked(slot).run)
+    }
+
+    /// Runs one call on the instance in `slot` (`what` describes it) and checks status and
+    /// log against `expect`; a refused call (and a setter's Error) must leave every value as
+    /// it was, and a call the state table allows must not be refused for the state it is
+    /// in.
+    pub(crate) fn call(
+        &mut self,
+        slot: usize,
+        what: String,
+        expect: Expect,
+        f: impl FnOnce(&Instance<V>) -> u32,
+    ) -> Result<u32, Violation> {
+        self.note(format!("[{slot}] {what}"));
+        let may_refuse = matches!(expect, Expect::Refused | Expect::SetOrRefused);
+        let unchanged = if may_refuse { V::snapshot(self, slot)? } else { None };
+        let (status, new) = {
+            let t = self.tracked(slot);
+            let before = t.inst.log().len();
+            let status = f(&t.inst);
+            (status, t.inst.log().since(before))
+        };
+        self.stats.calls += 1;
+        self.count_status(status);
+        let fail = |m: &Master<V>, why: String| {
+            Err(m.violation(format!("[{slot}] {what}: {why}"), new.clone()))
+        };
+        if let Err(why) = self.meets(expect, status) {
+            return fail(self, why);
+        }
+        let t = self.tracked(slot);
+        if let Err(why) = self.check_lines(&t.logging, t.inst.name(), status, &new) {
+            return fail(self, why);
+        }
+        if self.line_required(slot, status) && !new.iter().any(|r| r.status == status) {
+            return fail(
+                self,
+                format!(
+                    "returned {} without logging a line of that status",
+                    V::status_name(status)
+                ),
+            );
+        }
+        // The runtime's message for a refusal by its state machine is "<function> called in
+        // state <State>".
+        if !matches!(expect, Expect::Refused)
+            && status == V::ERROR
+            && let Some(r) = new.iter().find(|r| r.message.contains(" called in state "))
+        {
+            let run = self.tracked(slot).run;
+            return fail(
+                self,
+                format!("allowed in {run:?} by the state table, refused: {}", r.message),
+            );
+        }
+        if let Some(before) = unchanged
+            && (status == V::ERROR || matches!(expect, Expect::Refused))
+            && let Some(after) = V::snapshot(self, slot)?
+            && after != before
+        {
+            let changed = self.changed(&before, &after);
+            return fail(self, format!("was refused but changed values: {changed:?}"));
+        }
+        Ok(status)
+    }
+
+    /// Checks the lines one call logged: the instance's name (`name`; an FMI 3.0 logger is
+    /// given none), a declared category, a message, none more severe than the status
+    /// returned, and none below Error in a category that is off (`on`: the categories
+    /// switched on, in the order of the modelDescription). FMI 2.0 §2.1.5: "logger should
+    /// only be called for log categories that were enabled"; FMI 3.0 §2.3.1 alike; errors
+    /// are always sent.
+    pub(crate) fn check_lines(
+        &self,
+        on: &[bool],
+        name: &str,
+        status: u32,
+        lines: &[Record],
+    ) -> Result<(), String> {
+        let cats = &self.fmu.md.log_categories;
+        let named = V::status_name;
+        for r in lines {
+            if r.instance != name {
+                return Err(format!(
+                    "logged under the instance name {:?}, not {name:?}",
+                    r.instance
+                ));
+            }
+            let Some(k) = cats.iter().position(|c| *c == r.category) else {
+                return Err(format!("logged under the undeclared category {:?}", r.category));
+            };
+            if severity(r.status) < severity(V::ERROR) && !on.get(k).copied().unwrap_or(false) {
+                return Err(format!(
+                    "logged a line of status {} under {:?}, a category that is off",
+                    named(r.status),
+                    r.category
+                ));
+            }
+            if r.message.is_empty() {
+                return Err("logged an empty message".into());
+            }
+            if severity(r.status) > severity(status) {
+                return Err(format!(
+                    "logged a line of status {} but returned {}",
+                    named(r.status),
+                    named(status)
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The name and type of every element of a snapshot ([`Hostile::snapshot`]), in its
+    /// order.
+    pub(crate) fn element_names(&self) -> Vec<(String, V::Type)> {
+        let mut out = Vec::new();
+        for ty in [V::FLOAT, V::INTEGER, V::BOOLEAN] {
+            for v in self.fmu.md.of_type(ty) {
+                for k in 0..v.count() {
+                    let name =
+                        if v.dims.is_empty() { v.name.clone() } else { format!("{}[{k}]", v.name) };
+                    out.push((name, ty));
+                }
+            }
+        }
+        out
+    }
+
+    /// The elements whose values differ between two snapshots, with before and after.
+    pub(crate) fn changed(&self, before: &[u64], after: &[u64]) -> Vec<String> {
+        self.element_names()
+            .iter()
+            .zip(before.iter().zip(after))
+            .filter(|(_, (a, b))| a != b)
+            .map(|((name, ty), (&a, &b))| {
+                if *ty == V::FLOAT {
+                    format!("{name}: {:e} -> {:e}", f64::from_bits(a), f64::from_bits(b))
+                } else {
+                    format!("{name}: {} -> {}", a as u32 as i32, b as u32 as i32)
+                }
+            })
+            .collect()
+    }
+
+    /// A model failure (Error, or FMI 2.0's Fatal, from a call with valid arguments) moves
+    /// the instance into the version's Error (Fatal) state; an Error counts.
+    pub(crate) fn after_model_call(&mut self, slot: usize, status: u32) {
+        if status == V::ERROR {
+            self.stats.model_errors += 1;
+        }
+        V::after_failure(&mut self.tracked_mut(slot).run, status);
+    }
+
     pub(crate) fn category_on(&self, slot: usize, name: &str) -> bool {
         let t = self.tracked(slot);
         self.fmu.md.log_categories.iter().zip(&t.logging).any(|(c, &on)| c == name && on)
@@ -232,13 +391,260 @@ impl<V: Hostile> Master<V> {
     pub(crate) fn owned(&self, slot: usize, p: usize) -> Option<V::Run> {
         self.tracked(slot).states.iter().find(|(q, _)| *q == p).map(|(_, r)| *r)
     }
+
+    // --- instantiation ------------------------------------------------------------------
+
+    /// An instantiation with invalid arguments (`what`) returned `c`: it must be NULL, with
+    /// an error logged (`log`) where there is a `logger` to tell.
+    pub(crate) fn check_refused_instantiation(
+        &self,
+        what: &str,
+        c: Handle,
+        log: &[Record],
+        logger: bool,
+    ) -> Result<(), Violation> {
+        if !c.is_null() {
+            // Freed, so that the violation leaks nothing.
+            // SAFETY: a live instance that nobody else holds.
+            unsafe { (V::common(&self.fmu.api).free_instance)(c) };
+            return Err(self.violation(
+                format!("{what}: invalid arguments, yet an instance was created"),
+                log.to_vec(),
+            ));
+        }
+        if logger && !log.iter().any(|r| r.status == V::ERROR) {
+            return Err(
+                self.violation(format!("{what}: refused without logging an error"), log.to_vec())
+            );
+        }
+        Ok(())
+    }
+
+    /// An instantiation with valid arguments (`what`) returned `c`, whose logger records
+    /// into `book`: an instance (named `name` in its log lines) that logged nothing above
+    /// Warning nor in a category that is off (`logging`: those switched on), in a new
+    /// [`Tracked`] at the default start.
+    ///
+    /// # Safety
+    /// `c` is NULL or a live instance of this FMU whose logger records into `book`, and
+    /// nobody else frees it.
+    pub(crate) unsafe fn adopt(
+        &mut self,
+        what: &str,
+        c: Handle,
+        book: Box<LogBook>,
+        name: String,
+        has_logger: bool,
+        logging: Vec<bool>,
+    ) -> Result<Tracked<V>, Violation> {
+        let log = book.all();
+        if c.is_null() {
+            return Err(self.violation(format!("{what}: valid arguments, yet no instance"), log));
+        }
+        if let Err(why) = self.check_lines(&logging, &name, V::WARNING, &log) {
+            // SAFETY: as the caller promised.
+            unsafe { (V::common(&self.fmu.api).free_instance)(c) };
+            return Err(self.violation(format!("{what}: succeeded but {why}"), log));
+        }
+        self.stats.instantiations += 1;
+        // SAFETY: as the caller promised; only the `Instance` frees it now.
+        let inst = unsafe { Instance::adopt(self.fmu, c, book, name) };
+        let run = V::fresh(self.fmu.md.default_start);
+        Ok(Tracked { inst, run, has_logger, logging, states: Vec::new() })
+    }
+
+    // --- the life cycle without arguments -----------------------------------------------
+
+    /// Exit initialization mode, terminate, reset (and the version's own calls without
+    /// arguments, such as fmi2EnterInitializationMode).
+    pub(crate) fn lifecycle(&mut self, slot: usize, which: V::Function) -> Result<(), Violation> {
+        let legal = self.allows(slot, which);
+        let expect =
+            if legal { Expect::Done(V::lifecycle_outcomes(which)) } else { Expect::Refused };
+        let s = self.call(slot, format!("{which:?}"), expect, |i| V::lifecycle_call(i, which))?;
+        if !legal {
+            return Ok(());
+        }
+        if s <= V::WARNING {
+            let fresh = V::fresh(self.fmu.md.default_start);
+            V::after_lifecycle(&mut self.tracked_mut(slot).run, which, fresh);
+        }
+        self.after_model_call(slot, s);
+        V::check_now(self, slot)
+    }
+
+    /// The experiment of fmi2SetupExperiment or fmi3EnterInitializationMode, hostile unless
+    /// `good`: tolerance, start time and stop time (drawn in this order).
+    pub(crate) fn draw_experiment(
+        &self,
+        src: &mut impl Source,
+        good: bool,
+    ) -> (Option<f64>, f64, Option<f64>) {
+        let tolerance = if good || src.chance(50) { None } else { Some(src.pick(&TOLERANCES)) };
+        let start = if good || src.chance(60) {
+            self.fmu.md.default_start
+        } else {
+            src.pick(V::START_TIMES)
+        };
+        let stop =
+            if good || src.chance(50) { None } else { Some(start + src.pick(V::STOP_OFFSETS)) };
+        (tolerance, start, stop)
+    }
+
+    /// Does the FMU take this experiment? A valid one ([`super::experiment_is_valid`]) whose
+    /// tolerance it can take ([`super::tolerance_is_taken`], after its `rel_tol`).
+    pub(crate) fn takes_experiment(
+        &self,
+        start: f64,
+        stop: Option<f64>,
+        tolerance: Option<f64>,
+    ) -> bool {
+        let rel_tol = self.fmu.md.variables.iter().find(|v| v.name == "rel_tol");
+        experiment_is_valid(start, stop, tolerance)
+            && tolerance_is_taken(rel_tol.map(|v| (v.min, v.max)), tolerance)
+    }
+
+    /// Is one of `listed` (the names given to fmi2SetDebugLogging or fmi3SetDebugLogging) NULL
+    /// or no category of the modelDescription?
+    pub(crate) fn unknown_category(&self, listed: &[Option<String>]) -> bool {
+        let cats = &self.fmu.md.log_categories;
+        listed.iter().any(|l| l.as_ref().is_none_or(|l| !cats.contains(l)))
+    }
+
+    /// After an accepted fmi2SetDebugLogging or fmi3SetDebugLogging: the categories `listed`
+    /// (every one if none is) are switched `on` (or off).
+    pub(crate) fn switch_logging(&mut self, slot: usize, listed: &[Option<String>], on: bool) {
+        let cats = &self.fmu.md.log_categories;
+        let t = self.slots[slot].as_mut().expect("the slot is occupied");
+        for (c, flag) in cats.iter().zip(t.logging.iter_mut()) {
+            if listed.is_empty() || listed.iter().any(|l| l.as_deref() == Some(c.as_str())) {
+                *flag = on;
+            }
+        }
+    }
+
+    /// The communication point and step size of a step from `now` (the instance started at
+    /// `start`): the default step if `good`, else now and then hostile
+    /// ([`super::communication_step`]).
+    pub(crate) fn draw_step(
+        &self,
+        src: &mut impl Source,
+        now: f64,
+        start: f64,
+        good: bool,
+    ) -> (f64, f64) {
+        let default_h = self.fmu.md.default_step.unwrap_or(1e-3);
+        communication_step(src, now, start, default_h, good)
+    }
+
+    // --- NULL instances -------------------------------------------------------------------
+
+    /// How many lines each live instance has logged (to show that a call with a NULL
+    /// instance logged nothing).
+    pub(crate) fn log_lengths(&self) -> Vec<usize> {
+        self.slots.iter().flatten().map(|t| t.inst.log().len()).collect()
+    }
+
+    /// Function `which` called with a NULL instance (`handle`: what the version calls it)
+    /// returned `status`: Error, no out-argument written (`wrote`), and no line logged into
+    /// an instance (`books`: [`Master::log_lengths`] before the call).
+    pub(crate) fn check_null_call(
+        &self,
+        handle: &str,
+        which: usize,
+        status: u32,
+        wrote: bool,
+        books: &[usize],
+    ) -> Result<(), Violation> {
+        let what = format!("function #{which} with a NULL {handle}");
+        let why = if status != V::ERROR {
+            format!("returned {}", V::status_name(status))
+        } else if wrote {
+            "wrote an out-argument".to_string()
+        } else if self.log_lengths() != books {
+            "logged into an instance".to_string()
+        } else {
+            return Ok(());
+        };
+        Err(self.violation(format!("{what} {why}"), Vec::new()))
+    }
+
+    // --- the sequence ---------------------------------------------------------------------
+
+    /// One call, chosen by `src` (the draws 2, 3 and 18 to 21 are the version's own,
+    /// [`Hostile::own_call`]).
+    pub fn step(&mut self, src: &mut impl Source) -> Result<(), Violation> {
+        let slot = if src.chance(75) { 0 } else { 1 };
+        if self.slots[slot].is_none() {
+            let good = src.chance(80);
+            return V::instantiate_into(self, slot, src, good);
+        }
+        if src.chance(40) {
+            return V::progress(self, slot, src);
+        }
+        match src.below(22) {
+            0 => {
+                let good = src.chance(20);
+                V::instantiate_into(self, slot, src, good)
+            }
+            1 => {
+                self.free(slot);
+                Ok(())
+            }
+            4 => self.lifecycle(slot, V::EXIT_INITIALIZATION_MODE),
+            5 => self.lifecycle(slot, V::TERMINATE),
+            6 => self.lifecycle(slot, V::RESET),
+            7 | 8 => V::get_values(self, slot, src),
+            9 | 10 => V::set_values(self, slot, src, false),
+            11 | 12 => V::do_step(self, slot, src, false),
+            13 => self.get_fmu_state(slot, src),
+            14 => self.set_fmu_state(slot, src, false),
+            15 => self.free_fmu_state(slot, src),
+            16 => self.serialize(slot, src),
+            17 => self.deserialize(slot, src, false),
+            which => V::own_call(self, slot, which, src),
+        }
+    }
+
+    /// What a well-behaved master does in Step Mode (FMI 2.0: stepComplete): mostly steps,
+    /// with inputs set, states taken and serialized, and serialized states restored.
+    pub(crate) fn progress_in_step_mode(
+        &mut self,
+        slot: usize,
+        src: &mut impl Source,
+    ) -> Result<(), Violation> {
+        match src.below(10) {
+            0..=2 => V::set_values(self, slot, src, true),
+            3 if self.tracked(slot).states.len() < 6 => self.get_fmu_state(slot, src),
+            4 => self.serialize(slot, src),
+            5 if !self.blobs.is_empty() => self.deserialize(slot, src, true),
+            _ => V::do_step(self, slot, src, true),
+        }
+    }
+
+    /// The end of a sequence: every live instance must recover through fmi2Reset/fmi3Reset
+    /// and run again ([`Hostile::recover`]); then it is freed (a lost one at once).
+    pub fn finish(mut self) -> Result<Stats, Violation> {
+        for slot in 0..2 {
+            if self.slots[slot].as_ref().is_none_or(|t| V::lost(&t.run)) {
+                self.free(slot);
+                continue;
+            }
+            self.lifecycle(slot, V::RESET)?;
+            V::recover(&mut self, slot)?;
+            self.stats.recoveries += 1;
+            self.free(slot);
+        }
+        self.stats.sequences += 1;
+        Ok(self.stats)
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::{Master, Pointer};
     use crate::cases::fmi2::PLANT;
-    use crate::fuzz::Hostile;
+    use crate::fuzz::Instantiation;
     use crate::source::Prng;
 
     /// The same seeds gave other statistics in one process of the test suite (CI): a freed
@@ -248,7 +654,7 @@ mod tests {
     fn a_freed_state_address_that_a_live_state_now_has_is_never_offered_as_stale() {
         let mut m = Master::new(PLANT.fmu(), &PLANT);
         let mut src = Prng::new(3);
-        crate::fmi2::Fmi2::begin(&mut m, &mut src).expect("instantiated");
+        crate::fmi2::Fmi2::instantiate_into(&mut m, 0, &mut src, true).expect("instantiated");
         for _ in 0..200 {
             if !m.tracked(0).states.is_empty() {
                 break;

@@ -21,6 +21,7 @@
 
 use std::fmt;
 
+use crate::blob::Format;
 use crate::cases::Case;
 use crate::fmu::{Fmi, Fmu};
 use crate::instance::{Instance, Record};
@@ -36,16 +37,33 @@ mod values;
 
 pub use forge::Mutation;
 pub use master::{Master, Tracked};
-pub(crate) use rules::{NASTY, communication_step};
+pub(crate) use rules::NASTY;
 pub use rules::{
     experiment_is_valid, point_tolerance, step_is_valid, times_are_valid, tolerance_is_taken, ulp,
 };
 
-/// What a version contributes to the hostile master: the oracle's belief about a run (a
-/// state of the version's state table, times, …) and the calls of a sequence.
-pub trait Hostile: Fmi {
-    /// What the master believes about an instance's run (or a saved state's).
+/// What a version contributes to the hostile master: its oracle (the state table, what the
+/// master believes about a run, what a serialized state holds, read independently of the
+/// runtime), its constants, and the calls of a sequence that are the version's own. The
+/// calls both versions make alike (the checked call, the life cycle without arguments, the
+/// FMU-state functions, the sequence loop and its recovery) are written once over this trait
+/// in [`Master`]; the version's calls are its [`Instantiation`], [`Values`] and [`Stepping`].
+pub trait Hostile: Fmi + Instantiation + Values + Stepping {
+    /// What the master believes about an instance's run (or a saved state's): where it is in
+    /// the version's state table, its times, ….
     type Run: Copy + fmt::Debug;
+    /// The groups of the version's functions that share a row of its state table.
+    type Function: Copy + fmt::Debug + PartialEq;
+    /// The rows of the calls both versions make: getters, setters, the FMU-state functions,
+    /// exit initialization mode, terminate and reset.
+    const GET: Self::Function;
+    const SET: Self::Function;
+    const FMU_STATE: Self::Function;
+    const EXIT_INITIALIZATION_MODE: Self::Function;
+    const TERMINATE: Self::Function;
+    const RESET: Self::Function;
+    /// What a call with valid arguments may return, other than Discard.
+    const NO_DISCARD: &'static [u32];
     /// The number of statuses the version defines (the length of [`Stats::statuses`] that
     /// it counts).
     const STATUSES: usize;
@@ -53,39 +71,123 @@ pub trait Hostile: Fmi {
     const FLOAT: Self::Type;
     /// The variable type of Integer/Int32 values.
     const INTEGER: Self::Type;
+    /// The variable type of Boolean values.
+    const BOOLEAN: Self::Type;
     /// The option of `fmu-hostile-master` that selects this version (with its space).
     const FLAG: &'static str;
     /// The percentage of hostile draws of a value that keep near the start value anyway.
     const KEEP_START: usize;
     /// The special Integer (Int32) values a hostile draw picks from.
     const INTEGERS: &'static [i32];
+    /// Start times of a hostile experiment.
+    const START_TIMES: &'static [f64];
+    /// How far after the start a hostile experiment stops.
+    const STOP_OFFSETS: &'static [f64];
+    /// The runtime's serialized-state format (its magic and state codes).
+    const FORMAT: Format;
+    /// Whether the FMI 2.0 master replaces half of the forgeries that came out empty by random
+    /// bytes (the FMI 3.0 one sends them as they are; both are refused).
+    const REPLACE_EMPTY_FORGERIES: bool;
 
-    /// The first instantiation of a sequence (in slot 0, well-behaved).
-    fn begin(m: &mut Master<Self>, src: &mut impl Source) -> Result<(), Violation>;
-    /// One call (or a few) of the sequence.
-    fn step(m: &mut Master<Self>, src: &mut impl Source) -> Result<(), Violation>;
-    /// The recovery check at the end of a sequence, and its statistics.
-    fn finish(m: Master<Self>) -> Result<Stats, Violation>;
-    /// The checked call: runs `f` on the instance in `slot` (`what` describes it) and checks
-    /// status and log against `expect`, and that a refusal changed nothing.
-    fn call(
+    /// May `f` be called where `run` is (the version's state table)?
+    fn allowed(f: Self::Function, run: &Self::Run) -> bool;
+    /// A new instance's run, at the default start time `start`.
+    fn fresh(start: f64) -> Self::Run;
+    /// Two runs are the same state (times compared bit for bit).
+    fn runs_match(a: &Self::Run, b: &Self::Run) -> bool;
+    /// What the serialized state `bytes` holds: `None` if its envelope is not one of this
+    /// runtime's, `Err` (the fields shown) if its runtime fields make no valid state.
+    fn saved_run(bytes: &[u8]) -> Option<Result<Self::Run, String>>;
+    /// The life-cycle call `which` (no arguments: one of the rows above, or a version's own)
+    /// on `inst`.
+    fn lifecycle_call(inst: &Instance<Self>, which: Self::Function) -> u32;
+    /// What `which` may return when the state table allows it.
+    fn lifecycle_outcomes(which: Self::Function) -> &'static [u32];
+    /// Where an accepted life-cycle call `which` leaves `run` (`fresh`: a reset's run).
+    fn after_lifecycle(run: &mut Self::Run, which: Self::Function, fresh: Self::Run);
+    /// Where a model failure (`status` Error or Fatal from a call with valid arguments)
+    /// leaves `run`.
+    fn after_failure(run: &mut Self::Run, status: u32);
+    /// Is the instance lost (FMI 2.0's Fatal): not worth a call, not to be recovered?
+    fn lost(run: &Self::Run) -> bool;
+
+    /// What a well-behaved master would do next where the instance in `slot` is.
+    fn progress(m: &mut Master<Self>, slot: usize, src: &mut impl Source) -> Result<(), Violation>;
+    /// The draws `which` of [`Master::step`] that make the version's own calls (the
+    /// experiment and the entry into initialization mode, fmi3SetDebugLogging or
+    /// fmi2SetDebugLogging, the status functions or the functions not provided, a NULL
+    /// instance).
+    fn own_call(
         m: &mut Master<Self>,
         slot: usize,
-        what: String,
-        expect: Expect,
-        f: impl FnOnce(&Instance<Self>) -> u32,
-    ) -> Result<u32, Violation>;
-    /// May the FMU-state functions be called where the instance in `slot` is (the state
-    /// table)?
-    fn states_allowed(m: &Master<Self>, slot: usize) -> bool;
-    /// May getters be called where the instance in `slot` is (the state table)?
-    fn gets_allowed(m: &Master<Self>, slot: usize) -> bool;
+        which: usize,
+        src: &mut impl Source,
+    ) -> Result<(), Violation>;
+    /// After fmi2Reset/fmi3Reset at the end of a sequence: a fresh initialization and three
+    /// steps must succeed with finite values.
+    fn recover(m: &mut Master<Self>, slot: usize) -> Result<(), Violation>;
+}
+
+/// The version's instantiation (its arguments differ): fmi2Instantiate,
+/// fmi3InstantiateCoSimulation.
+pub trait Instantiation: Fmi {
+    /// Instantiates into `slot` (freeing what is there), with hostile arguments unless
+    /// `good`.
+    fn instantiate_into(
+        m: &mut Master<Self>,
+        slot: usize,
+        src: &mut impl Source,
+        good: bool,
+    ) -> Result<(), Violation>
+    where
+        Self: Hostile;
+}
+
+/// The version's getters and setters, and the reads the oracle makes.
+pub trait Values: Fmi {
+    /// A getter of a type drawn by `src`, with valid or hostile arguments.
+    fn get_values(
+        m: &mut Master<Self>,
+        slot: usize,
+        src: &mut impl Source,
+    ) -> Result<(), Violation>
+    where
+        Self: Hostile;
+    /// A setter, with well-behaved values if `sane`.
+    fn set_values(
+        m: &mut Master<Self>,
+        slot: usize,
+        src: &mut impl Source,
+        sane: bool,
+    ) -> Result<(), Violation>
+    where
+        Self: Hostile;
+    /// Every Real/Float64, Integer/Int32 and Boolean value as bits, in table order, if values
+    /// can be read where the instance is (`None` if not, or where the version's reads have
+    /// judged a refusal already); every read is checked.
+    fn snapshot(m: &mut Master<Self>, slot: usize) -> Result<Option<Vec<u64>>, Violation>
+    where
+        Self: Hostile;
+    /// After a call that may change values: the values that can be read now are checked.
+    fn check_now(m: &mut Master<Self>, slot: usize) -> Result<(), Violation>
+    where
+        Self: Hostile;
     /// The values of `vrs` (of type `ty`, FLOAT or INTEGER) as numbers, element by element;
     /// `None` where the version's reads have judged a refusal already.
     fn numbers(inst: &Instance<Self>, ty: Self::Type, vrs: &[u32]) -> Option<Vec<f64>>;
-    /// After a state was restored: every value reads as valid and every settable one lies
-    /// within its bounds.
-    fn check_restored(m: &mut Master<Self>, slot: usize) -> Result<(), Violation>;
+}
+
+/// The version's communication step: fmi2DoStep, fmi3DoStep (with its out-arguments).
+pub trait Stepping: Fmi {
+    /// A step from the instance's time, by the default step size if `good`.
+    fn do_step(
+        m: &mut Master<Self>,
+        slot: usize,
+        src: &mut impl Source,
+        good: bool,
+    ) -> Result<(), Violation>
+    where
+        Self: Hostile;
 }
 
 /// A broken expectation, with what led to it.
@@ -177,7 +279,10 @@ pub enum Expect {
 
 /// Only OK (fmi2OK and fmi3OK are both 0).
 pub(crate) const OK_ONLY: &[u32] = &[0];
+/// Accepted (OK) or refused (Error: fmi2Error and fmi3Error are both 3).
+pub(crate) const ACCEPT_OR_REFUSE: &[u32] = &[0, 3];
 const _: () = assert!(crate::fmi2::types::fmi2OK == 0 && crate::fmi3::types::fmi3OK == 0);
+const _: () = assert!(crate::fmi2::types::fmi2Error == 3 && crate::fmi3::types::fmi3Error == 3);
 
 /// A status's severity: both versions order their statuses by severity up to Fatal (4);
 /// anything beyond (FMI 2.0's Pending, a number that is no status) is not a severity.
@@ -201,14 +306,14 @@ pub fn run_sequence<V: Hostile>(
     max_calls: usize,
 ) -> Result<Stats, Violation> {
     let mut m = Master::new(fmu, case);
-    V::begin(&mut m, src)?;
+    V::instantiate_into(&mut m, 0, src, true)?;
     for _ in 0..max_calls {
         if src.exhausted() {
             break;
         }
-        V::step(&mut m, src)?;
+        m.step(src)?;
     }
-    V::finish(m)
+    m.finish()
 }
 
 /// `count` sequences from the seeds `first_seed..`, each of 1 to `max_calls` calls. The

@@ -28,6 +28,10 @@ pub(crate) const NASTY: [f64; 20] = [
     f64::EPSILON,
 ];
 
+/// Tolerances of a hostile experiment.
+pub(crate) const TOLERANCES: [f64; 10] =
+    [1e-6, 1e-9, 1e-3, 0.0, -1.0, f64::NAN, f64::INFINITY, 1e-15, 1.0, 1e-300];
+
 /// Step sizes a hostile master likes: the default, small and large ones, 1e308 (an end that
 /// is still finite), and invalid ones.
 pub(crate) const STEP_SIZES: [f64; 24] = [

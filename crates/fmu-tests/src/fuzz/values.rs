@@ -65,7 +65,7 @@ impl<V: Hostile> Master<V> {
     /// initialization holds a value the setters would accept (within its declared
     /// `min`/`max`). A state that fails the setters' checks must not be restorable.
     pub(crate) fn check_settable_bounds(&mut self, slot: usize) -> Result<(), Violation> {
-        if !V::gets_allowed(self, slot) {
+        if !self.allows(slot, V::GET) {
             return Ok(());
         }
         let md = &self.fmu.md;

@@ -1,36 +1,30 @@
-//! Instantiation (hostile names, types, GUIDs, resource locations, callbacks) and the life
-//! cycle without values: fmi2SetupExperiment, enter/exit initialization mode, terminate,
-//! reset, and fmi2FreeInstance.
+//! fmi2Instantiate (hostile names, types, GUIDs, resource locations, callbacks) and
+//! fmi2SetupExperiment. (The life cycle without arguments, enter/exit initialization mode,
+//! terminate and reset, is [`crate::fuzz::Master::lifecycle`].)
 
-use crate::instance::Instance;
 use std::ffi::CString;
 use std::ptr::null;
 
 use crate::fmi2::types::*;
 
-use super::oracle::{
-    Expect, Function, NO_DISCARD, Phase, Run, Violation, allowed, experiment_is_valid, is_boolean,
-    tolerance_is_taken,
-};
+use super::oracle::{Expect, Function, NO_DISCARD, Violation, is_boolean};
 use crate::fmi2::Fmi2;
 use crate::fmi2::callbacks;
-use crate::fuzz::{Master, Tracked};
-use crate::instance::{LogBook, Record};
+use crate::fuzz::{Instantiation, Master};
+use crate::instance::LogBook;
 use crate::source::Source;
 
-impl Master<Fmi2> {
-    // --- instantiation ------------------------------------------------------------------
-
+impl Instantiation for Fmi2 {
     /// fmi2Instantiate into `slot` (freeing what is there), with hostile arguments unless
     /// `good`.
-    pub(super) fn instantiate(
-        &mut self,
+    fn instantiate_into(
+        m: &mut Master<Fmi2>,
         slot: usize,
         src: &mut impl Source,
         good: bool,
     ) -> Result<(), Violation> {
-        self.free(slot);
-        let md = &self.fmu.md;
+        m.free(slot);
+        let md = &m.fmu.md;
         let long = "n".repeat(300);
         let names: [Option<&str>; 6] =
             [Some("fuzz"), Some(""), None, Some(&long), Some("%s%n%d%%"), Some("ünïcode name")];
@@ -102,11 +96,11 @@ impl Master<Fmi2> {
             "fmi2Instantiate(name={name:?}, type={fmu_type}, guid#{guid_choice}, resource={:?}, functions#{functions}, visible={visible}, loggingOn={logging_on})",
             resource.map(String::from_utf8_lossy)
         );
-        self.note(format!("[{slot}] {what}"));
+        m.note(format!("[{slot}] {what}"));
         // SAFETY: every pointer is NULL or valid for the call; the FMU copies `cb`, and
         // `book` lives as long as the instance (it moves into the `Instance<Fmi2>` below).
         let c = unsafe {
-            (self.fmu.api.instantiate)(
+            (m.fmu.api.instantiate)(
                 ptr(&c_name),
                 fmu_type,
                 ptr(&c_guid),
@@ -116,7 +110,7 @@ impl Master<Fmi2> {
                 logging_on,
             )
         };
-        self.stats.calls += 1;
+        m.stats.calls += 1;
         // FMI 2.0 §2.1.5: a non-empty instanceName with a character that is no white space.
         let name_ok = name.is_some_and(|n| !n.chars().all(char::is_whitespace));
         let valid = fmu_type == fmi2CoSimulation
@@ -125,26 +119,8 @@ impl Master<Fmi2> {
             && functions == 0
             && is_boolean(visible)
             && is_boolean(logging_on);
-        let log = book.all();
         if !valid {
-            if !c.is_null() {
-                // Free it, so the violation does not leak.
-                // SAFETY: a live component that nobody else holds.
-                unsafe { (self.fmu.api.free_instance)(c) };
-                return Err(self.violation(
-                    format!("{what}: invalid arguments, yet an instance was created"),
-                    log,
-                ));
-            }
-            if functions == 0 && !log.iter().any(|r| r.status == fmi2Error) {
-                return Err(
-                    self.violation(format!("{what}: refused without logging an error"), log)
-                );
-            }
-            return Ok(());
-        }
-        if c.is_null() {
-            return Err(self.violation(format!("{what}: valid arguments, yet no instance"), log));
+            return m.check_refused_instantiation(&what, c, &book.all(), functions == 0);
         }
         let on = logging_on != fmi2False;
         // The runtime's rule (fmi_runtime::fmi2::log): everything with loggingOn, else the warnings
@@ -154,77 +130,22 @@ impl Master<Fmi2> {
             .iter()
             .map(|c| on || c == "logStatusWarning" || c == "logStatusDiscard")
             .collect();
-        let off = |r: &&Record| {
-            !md.log_categories.iter().zip(&logging).any(|(c, &on)| *c == r.category && on)
-        };
-        if let Some(r) = log.iter().find(|r| r.status > fmi2Warning).or(log.iter().find(off)) {
-            let r = r.clone();
-            // SAFETY: as above.
-            unsafe { (self.fmu.api.free_instance)(c) };
-            return Err(self.violation(format!("{what}: succeeded but logged {r:?}"), log));
-        }
-        self.stats.instantiations += 1;
         let seen_name = name.unwrap_or("").to_string();
-        // SAFETY: `c` is a live component whose callbacks point at `book`; only the
-        // `Instance<Fmi2>` frees it.
-        let inst = unsafe { Instance::adopt(self.fmu, c, book, seen_name) };
-        self.slots[slot] = Some(Tracked {
-            has_logger: true,
-            inst,
-            run: Run::fresh(md.default_start),
-            logging,
-            states: Vec::new(),
-        });
+        // SAFETY: `c` is NULL or a live component whose callbacks point at `book`; only the
+        // `Instance<Fmi2>` made of it frees it.
+        m.slots[slot] = Some(unsafe { m.adopt(&what, c, book, seen_name, true, logging) }?);
         Ok(())
     }
+}
 
-    // --- life cycle ---------------------------------------------------------------------
-
+impl Master<Fmi2> {
     pub(super) fn setup_experiment(
         &mut self,
         slot: usize,
         src: &mut impl Source,
         good: bool,
     ) -> Result<(), Violation> {
-        let tolerance = if good || src.chance(50) {
-            None
-        } else {
-            Some(src.pick(&[
-                1e-6,
-                1e-9,
-                1e-3,
-                0.0,
-                -1.0,
-                f64::NAN,
-                f64::INFINITY,
-                1e-15,
-                1.0,
-                1e-300,
-            ]))
-        };
-        let start = if good || src.chance(60) {
-            self.fmu.md.default_start
-        } else {
-            src.pick(&[
-                0.0,
-                1.5,
-                -10.0,
-                5e5,
-                1e6,
-                1e9,
-                1e15,
-                1e300,
-                -1e300,
-                f64::NAN,
-                f64::INFINITY,
-                5e-324,
-            ])
-        };
-        let stop = if good || src.chance(50) {
-            None
-        } else {
-            Some(start + src.pick(&[1e-3, 1.0, 10.0, 1e6, 0.0, -1.0, f64::NAN, f64::INFINITY]))
-        };
+        let (tolerance, start, stop) = self.draw_experiment(src, good);
         // toleranceDefined and stopTimeDefined: sometimes an fmi2Boolean other than 0 and 1.
         let mut defined = |is: bool| -> fmi2Boolean {
             if !is {
@@ -237,12 +158,10 @@ impl Master<Fmi2> {
         };
         let tolerance_defined = defined(tolerance.is_some());
         let stop_defined = defined(stop.is_some());
-        let rel_tol = self.fmu.md.variables.iter().find(|v| v.name == "rel_tol");
-        let invalid = !experiment_is_valid(start, stop, tolerance)
-            || !tolerance_is_taken(rel_tol.map(|v| (v.min, v.max)), tolerance)
+        let invalid = !self.takes_experiment(start, stop, tolerance)
             || !is_boolean(tolerance_defined)
             || !is_boolean(stop_defined);
-        let legal = allowed(Function::SetupExperiment, self.phase(slot));
+        let legal = self.allows(slot, Function::SetupExperiment);
         let expect = if !legal || invalid { Expect::Refused } else { Expect::Done(NO_DISCARD) };
         let s = self.call(
             slot,
@@ -274,35 +193,5 @@ impl Master<Fmi2> {
             self.after_model_call(slot, s);
         }
         Ok(())
-    }
-
-    /// Enter/exit initialization mode, terminate, reset: no arguments.
-    pub(super) fn lifecycle(&mut self, slot: usize, which: Function) -> Result<(), Violation> {
-        let legal = allowed(which, self.phase(slot));
-        let expect = if legal { Expect::Done(NO_DISCARD) } else { Expect::Refused };
-        let s = self.call(slot, format!("{which:?}"), expect, |i| match which {
-            Function::EnterInitializationMode => i.enter(),
-            Function::ExitInitializationMode => i.exit(),
-            Function::Terminate => i.terminate(),
-            _ => i.reset(),
-        })?;
-        if !legal {
-            return Ok(());
-        }
-        if s <= fmi2Warning {
-            let default_start = self.fmu.md.default_start;
-            let run = &mut self.tracked_mut(slot).run;
-            match which {
-                Function::EnterInitializationMode => {
-                    run.phase = Phase::InitializationMode;
-                    run.time = run.start;
-                }
-                Function::ExitInitializationMode => run.phase = Phase::StepComplete,
-                Function::Terminate => run.phase = Phase::Terminated,
-                _ => *run = Run::fresh(default_start),
-            }
-        }
-        self.after_model_call(slot, s);
-        self.check_reals(slot)
     }
 }

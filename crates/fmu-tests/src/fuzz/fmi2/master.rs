@@ -1,256 +1,183 @@
-//! The FMI 2.0 part of [`crate::fuzz::Master`]: the checked call that every fmi2 call goes
-//! through (status, log lines, unchanged values after a refusal), and the sequence loop: one
-//! random call, the next step of a well-behaved master, and the recovery check at the end.
+//! What FMI 2.0 contributes to [`crate::fuzz::Master`] ([`Hostile`]): its state table and
+//! runs (from [`super::oracle`]), its constants, and its part of the sequence: the
+//! version's own draws, the next step of a well-behaved master in each phase, and the
+//! recovery at the end.
 
-use crate::fmi2::Fmi2;
+use crate::blob::{self, Format};
 use crate::fmi2::types::*;
-use crate::fuzz::Master;
+use crate::fmi2::{BaseType, Fmi2};
+use crate::fuzz::{Hostile, Master, Values, Violation};
 use crate::instance::Instance;
-
-use super::oracle::{Expect, Function, Phase, Stats, Violation, allowed, severity};
-use crate::fmi2::BaseType;
 use crate::source::Source;
 
-impl Master<Fmi2> {
-    /// Runs one call on the instance in `slot` and checks status and log against `expect`.
-    pub(super) fn call(
-        &mut self,
-        slot: usize,
-        what: String,
-        expect: Expect,
-        f: impl FnOnce(&Instance<Fmi2>) -> fmi2Status,
-    ) -> Result<fmi2Status, Violation> {
-        self.note(format!("[{slot}] {what}"));
-        // A refused call must leave every value as it was.
-        let may_refuse = matches!(expect, Expect::Refused | Expect::SetOrRefused);
-        let unchanged = if may_refuse && allowed(Function::Get, self.phase(slot)) {
-            Some(self.snapshot(slot)?)
+use super::oracle::{self, Function, NO_DISCARD, Phase, Run, allowed, saved_is_valid};
+
+impl Hostile for Fmi2 {
+    type Run = Run;
+    type Function = Function;
+    const GET: Function = Function::Get;
+    const SET: Function = Function::Set;
+    const FMU_STATE: Function = Function::FmuState;
+    const EXIT_INITIALIZATION_MODE: Function = Function::ExitInitializationMode;
+    const TERMINATE: Function = Function::Terminate;
+    const RESET: Function = Function::Reset;
+    const NO_DISCARD: &'static [u32] = NO_DISCARD;
+    const STATUSES: usize = 6;
+    const FLOAT: BaseType = BaseType::Real;
+    const INTEGER: BaseType = BaseType::Integer;
+    const BOOLEAN: BaseType = BaseType::Boolean;
+    const FLAG: &'static str = "";
+    const KEEP_START: usize = 30;
+    const INTEGERS: &'static [i32] = &[0, 1, 2, 3, 4, 5, -1, i32::MIN, i32::MAX, 1 << 20];
+    const START_TIMES: &'static [f64] =
+        &[0.0, 1.5, -10.0, 5e5, 1e6, 1e9, 1e15, 1e300, -1e300, f64::NAN, f64::INFINITY, 5e-324];
+    const STOP_OFFSETS: &'static [f64] =
+        &[1e-3, 1.0, 10.0, 1e6, 0.0, -1.0, f64::NAN, f64::INFINITY];
+    const FORMAT: Format = Format::Fmi2;
+    const REPLACE_EMPTY_FORGERIES: bool = true;
+
+    fn allowed(f: Function, run: &Run) -> bool {
+        allowed(f, run.phase)
+    }
+
+    fn fresh(start: f64) -> Run {
+        Run::fresh(start)
+    }
+
+    fn runs_match(a: &Run, b: &Run) -> bool {
+        oracle::runs_match(a, b)
+    }
+
+    fn saved_run(bytes: &[u8]) -> Option<Result<Run, String>> {
+        let saved = blob::decode(bytes)?;
+        Some(if saved_is_valid(&saved) {
+            Ok(Run::from_saved(&saved))
         } else {
-            None
-        };
-        let (status, new, name) = {
-            let t = self.tracked(slot);
-            let before = t.inst.log().len();
-            let status = f(&t.inst);
-            (status, t.inst.log().since(before), t.inst.name().to_string())
-        };
-        self.stats.calls += 1;
-        self.count_status(status);
-        let fail =
-            |m: &Master<Fmi2>, why: String| Err(m.violation(format!("{what}: {why}"), new.clone()));
-        if let Err(why) = self.meets(expect, status) {
-            return fail(self, why);
-        }
-        for r in &new {
-            if r.instance != name {
-                return fail(
-                    self,
-                    format!("logged under the instance name {:?}, not {name:?}", r.instance),
-                );
-            }
-            if !self.fmu.md.log_categories.contains(&r.category) {
-                return fail(
-                    self,
-                    format!("logged under the undeclared category {:?}", r.category),
-                );
-            }
-            // FMI 2.0 §2.1.5: "logger should only be called for log categories that were
-            // enabled"; errors are always sent.
-            if severity(r.status) < severity(fmi2Error) && !self.category_on(slot, &r.category) {
-                return fail(
-                    self,
-                    format!(
-                        "logged a line of status {} under {:?}, a category that is off",
-                        status_name(r.status),
-                        r.category
-                    ),
-                );
-            }
-            if r.message.is_empty() {
-                return fail(self, "logged an empty message".into());
-            }
-            if severity(r.status) > severity(status) {
-                return fail(
-                    self,
-                    format!(
-                        "logged a line of status {} but returned {}",
-                        status_name(r.status),
-                        status_name(status)
-                    ),
-                );
-            }
-        }
-        if self.line_required(slot, status) && !new.iter().any(|r| r.status == status) {
-            return fail(
-                self,
-                format!("returned {} without logging a line of that status", status_name(status)),
-            );
-        }
-        if let Some(Some(before)) = unchanged
-            && (status == fmi2Error || matches!(expect, Expect::Refused))
-            && let Some(after) = self.snapshot(slot)?
-            && after != before
-        {
-            let changed = self.changed(&before, &after);
-            return fail(self, format!("was refused but changed values: {changed:?}"));
-        }
-        Ok(status)
+            Err(format!("{saved:?}"))
+        })
     }
 
-    /// The variables whose values differ between two snapshots (see `snapshot`), with the
-    /// value before and after.
-    pub(super) fn changed(&self, before: &[u64], after: &[u64]) -> Vec<String> {
-        let md = &self.fmu.md;
-        let vars: Vec<(&str, BaseType)> = [BaseType::Real, BaseType::Integer, BaseType::Boolean]
-            .into_iter()
-            .flat_map(|ty| md.of_type(ty).map(move |v| (v.name.as_str(), ty)))
-            .collect();
-        vars.iter()
-            .zip(before.iter().zip(after))
-            .filter(|(_, (a, b))| a != b)
-            .map(|((name, ty), (&a, &b))| match ty {
-                BaseType::Real => {
-                    format!("{name}: {:e} -> {:e}", f64::from_bits(a), f64::from_bits(b))
-                }
-                _ => format!("{name}: {} -> {}", a as u32 as i32, b as u32 as i32),
-            })
-            .collect()
+    fn lifecycle_call(inst: &Instance<Fmi2>, which: Function) -> u32 {
+        match which {
+            Function::EnterInitializationMode => inst.enter(),
+            Function::ExitInitializationMode => inst.exit(),
+            Function::Terminate => inst.terminate(),
+            _ => inst.reset(),
+        }
     }
 
-    /// A model failure (fmi2Error or fmi2Fatal from a call with valid arguments) changes the
-    /// state; everything else is handled by the caller.
-    pub(super) fn after_model_call(&mut self, slot: usize, status: fmi2Status) {
+    fn lifecycle_outcomes(_: Function) -> &'static [u32] {
+        NO_DISCARD
+    }
+
+    fn after_lifecycle(run: &mut Run, which: Function, fresh: Run) {
+        match which {
+            Function::EnterInitializationMode => {
+                run.phase = Phase::InitializationMode;
+                run.time = run.start;
+            }
+            Function::ExitInitializationMode => run.phase = Phase::StepComplete,
+            Function::Terminate => run.phase = Phase::Terminated,
+            _ => *run = fresh,
+        }
+    }
+
+    fn after_failure(run: &mut Run, status: u32) {
         match status {
-            fmi2Error => {
-                self.stats.model_errors += 1;
-                self.tracked_mut(slot).run.phase = Phase::Error;
-            }
-            fmi2Fatal => self.tracked_mut(slot).run.phase = Phase::Fatal,
+            fmi2Error => run.phase = Phase::Error,
+            fmi2Fatal => run.phase = Phase::Fatal,
             _ => {}
         }
     }
 
-    pub(super) fn phase(&self, slot: usize) -> Phase {
-        self.tracked(slot).run.phase
-    }
-
-    // --- the sequence ---------------------------------------------------------------------
-
-    /// One call, chosen by `src`.
-    pub fn step(&mut self, src: &mut impl Source) -> Result<(), Violation> {
-        let slot = if src.chance(75) { 0 } else { 1 };
-        if self.slots[slot].is_none() {
-            let good = src.chance(80);
-            return self.instantiate(slot, src, good);
-        }
-        if src.chance(40) {
-            return self.progress(slot, src);
-        }
-        match src.below(22) {
-            0 => {
-                let good = src.chance(20);
-                self.instantiate(slot, src, good)
-            }
-            1 => {
-                self.free(slot);
-                Ok(())
-            }
-            2 => self.setup_experiment(slot, src, false),
-            3 => self.lifecycle(slot, Function::EnterInitializationMode),
-            4 => self.lifecycle(slot, Function::ExitInitializationMode),
-            5 => self.lifecycle(slot, Function::Terminate),
-            6 => self.lifecycle(slot, Function::Reset),
-            7 | 8 => self.get_values(slot, src),
-            9 | 10 => self.set_values(slot, src, false),
-            11 | 12 => self.do_step(slot, src, false),
-            13 => self.get_fmu_state(slot, src),
-            14 => self.set_fmu_state(slot, src, false),
-            15 => self.free_fmu_state(slot, src),
-            16 => self.serialize(slot, src),
-            17 => self.deserialize(slot, src, false),
-            18 => self.set_debug_logging(slot, src),
-            19 => self.get_status(slot, src),
-            20 => self.unprovided(slot, src),
-            _ => self.null_component(src),
-        }
+    fn lost(run: &Run) -> bool {
+        run.phase == Phase::Fatal
     }
 
     /// What a well-behaved master would do next in this phase.
-    pub(super) fn progress(&mut self, slot: usize, src: &mut impl Source) -> Result<(), Violation> {
-        let has_states = !self.tracked(slot).states.is_empty();
-        match self.phase(slot) {
+    fn progress(m: &mut Master<Fmi2>, slot: usize, src: &mut impl Source) -> Result<(), Violation> {
+        let has_states = !m.tracked(slot).states.is_empty();
+        match m.phase(slot) {
             Phase::Instantiated => match src.below(4) {
-                0 => self.set_values(slot, src, true),
-                1 => self.setup_experiment(slot, src, true),
-                _ => self.lifecycle(slot, Function::EnterInitializationMode),
+                0 => Fmi2::set_values(m, slot, src, true),
+                1 => m.setup_experiment(slot, src, true),
+                _ => m.lifecycle(slot, Function::EnterInitializationMode),
             },
             Phase::InitializationMode => {
                 if src.chance(30) {
-                    self.set_values(slot, src, true)
+                    Fmi2::set_values(m, slot, src, true)
                 } else {
-                    self.lifecycle(slot, Function::ExitInitializationMode)
+                    m.lifecycle(slot, Function::ExitInitializationMode)
                 }
             }
-            Phase::StepComplete => match src.below(10) {
-                0..=2 => self.set_values(slot, src, true),
-                3 if self.tracked(slot).states.len() < 6 => self.get_fmu_state(slot, src),
-                4 => self.serialize(slot, src),
-                5 if !self.blobs.is_empty() => self.deserialize(slot, src, true),
-                _ => self.do_step(slot, src, true),
-            },
+            Phase::StepComplete => m.progress_in_step_mode(slot, src),
             Phase::StepFailed | Phase::Terminated | Phase::Error
                 if has_states && src.chance(70) =>
             {
-                self.set_fmu_state(slot, src, true)
+                m.set_fmu_state(slot, src, true)
             }
             Phase::Fatal => {
-                self.free(slot);
+                m.free(slot);
                 Ok(())
             }
-            _ => self.lifecycle(slot, Function::Reset),
+            _ => m.lifecycle(slot, Function::Reset),
         }
     }
 
-    /// The end of a sequence: every live instance must recover through fmi2Reset and run
-    /// again; then it is freed.
-    pub fn finish(mut self) -> Result<Stats, Violation> {
-        for slot in 0..2 {
-            if self.slots[slot].as_ref().is_none_or(|t| t.run.phase == Phase::Fatal) {
-                self.free(slot);
-                continue;
-            }
-            self.lifecycle(slot, Function::Reset)?;
-            let t = self.tracked(slot);
-            let h = self.fmu.md.default_step.unwrap_or(1e-3);
-            let start = self.fmu.md.default_start;
-            let statuses = [
-                t.inst.setup(None, start, None),
-                t.inst.enter(),
-                t.inst.exit(),
-                t.inst.step(start, h),
-                t.inst.step(start + h, h),
-                t.inst.step(start + 2.0 * h, h),
-            ];
-            let (s, values) = t.inst.get_reals(&self.fmu.md.all(BaseType::Real));
-            let log = t.inst.log().all();
-            if statuses.iter().any(|&s| s > fmi2Warning)
-                || s != fmi2OK
-                || values.iter().any(|x| !x.is_finite())
-            {
-                let n = log.len();
-                return Err(self.violation(
-                    format!(
-                        "the instance did not recover after fmi2Reset: statuses {:?}, read {}, values {values:?}",
-                        statuses.map(status_name),
-                        status_name(s)
-                    ),
-                    log[n.saturating_sub(10)..].to_vec(),
-                ));
-            }
-            self.stats.recoveries += 1;
-            self.free(slot);
+    /// fmi2SetupExperiment, fmi2EnterInitializationMode, fmi2SetDebugLogging, the status
+    /// functions, the functions not provided, a NULL component.
+    fn own_call(
+        m: &mut Master<Fmi2>,
+        slot: usize,
+        which: usize,
+        src: &mut impl Source,
+    ) -> Result<(), Violation> {
+        match which {
+            2 => m.setup_experiment(slot, src, false),
+            3 => m.lifecycle(slot, Function::EnterInitializationMode),
+            18 => m.set_debug_logging(slot, src),
+            19 => m.get_status(slot, src),
+            20 => m.unprovided(slot, src),
+            _ => m.null_component(src),
         }
-        self.stats.sequences += 1;
-        Ok(self.stats)
+    }
+
+    /// fmi2SetupExperiment at the default start, enter and exit initialization mode, three
+    /// steps, and every Real readable and finite.
+    fn recover(m: &mut Master<Fmi2>, slot: usize) -> Result<(), Violation> {
+        let t = m.tracked(slot);
+        let h = m.fmu.md.default_step.unwrap_or(1e-3);
+        let start = m.fmu.md.default_start;
+        let statuses = [
+            t.inst.setup(None, start, None),
+            t.inst.enter(),
+            t.inst.exit(),
+            t.inst.step(start, h),
+            t.inst.step(start + h, h),
+            t.inst.step(start + 2.0 * h, h),
+        ];
+        let (s, values) = t.inst.get_reals(&m.fmu.md.all(BaseType::Real));
+        let log = t.inst.log().all();
+        if statuses.iter().any(|&s| s > fmi2Warning)
+            || s != fmi2OK
+            || values.iter().any(|x| !x.is_finite())
+        {
+            let n = log.len();
+            return Err(m.violation(
+                format!(
+                    "the instance did not recover after fmi2Reset: statuses {:?}, read {}, values {values:?}",
+                    statuses.map(status_name),
+                    status_name(s)
+                ),
+                log[n.saturating_sub(10)..].to_vec(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl Master<Fmi2> {
+    pub(super) fn phase(&self, slot: usize) -> Phase {
+        self.tracked(slot).run.phase
     }
 }

@@ -72,13 +72,13 @@
 //!
 //! - [`oracle`]: what the master believes (the FMI 2.0 Co-Simulation state table, the
 //!   tracked run of an instance, the expected statuses);
-//! - `master`: the checked call of [`crate::fuzz::Master`]`<Fmi2>` and the sequence loop (a
-//!   random call, the well-behaved progress of a phase, the recovery at the end);
+//! - `master`: what FMI 2.0 contributes to [`crate::fuzz::Master`] ([`crate::fuzz::Hostile`]:
+//!   the state table and runs, the version's own draws of a sequence, the well-behaved
+//!   progress of a phase, the recovery at the end);
 //! - `lifecycle`: instantiation, fmi2SetupExperiment, enter/exit initialization, terminate,
 //!   reset;
 //! - `values`: fmi2Get/Set of every type and the value snapshots the oracle compares;
 //! - `stepping`: fmi2DoStep;
-//! - `states`: the FMU-state calls (get, set, free, serialize, deserialize);
 //! - `status`: fmi2SetDebugLogging, the status functions, the functions not provided, and
 //!   every function with a NULL component.
 
@@ -88,70 +88,8 @@
 mod lifecycle;
 mod master;
 pub mod oracle;
-mod states;
 mod status;
 mod stepping;
 mod values;
 
 pub use oracle::{Function, Phase, Run, allowed, is_boolean, saved_is_valid};
-
-use super::{Expect, Hostile, Master, Stats, Violation};
-use crate::fmi2::types::fmi2OK;
-use crate::fmi2::{BaseType, Fmi2};
-use crate::instance::Instance;
-use crate::source::Source;
-
-impl Hostile for Fmi2 {
-    type Run = Run;
-    const FLAG: &'static str = "";
-    const KEEP_START: usize = 30;
-    const INTEGERS: &'static [i32] = &[0, 1, 2, 3, 4, 5, -1, i32::MIN, i32::MAX, 1 << 20];
-    const STATUSES: usize = 6;
-    const INTEGER: BaseType = BaseType::Integer;
-    const FLOAT: BaseType = BaseType::Real;
-
-    fn begin(m: &mut Master<Fmi2>, src: &mut impl Source) -> Result<(), Violation> {
-        m.instantiate(0, src, true)
-    }
-
-    fn step(m: &mut Master<Fmi2>, src: &mut impl Source) -> Result<(), Violation> {
-        m.step(src)
-    }
-
-    fn finish(m: Master<Fmi2>) -> Result<Stats, Violation> {
-        m.finish()
-    }
-
-    fn call(
-        m: &mut Master<Fmi2>,
-        slot: usize,
-        what: String,
-        expect: Expect,
-        f: impl FnOnce(&Instance<Fmi2>) -> u32,
-    ) -> Result<u32, Violation> {
-        m.call(slot, what, expect, f)
-    }
-
-    fn states_allowed(m: &Master<Fmi2>, slot: usize) -> bool {
-        allowed(Function::FmuState, m.phase(slot))
-    }
-
-    fn gets_allowed(m: &Master<Fmi2>, slot: usize) -> bool {
-        allowed(Function::Get, m.phase(slot))
-    }
-
-    fn numbers(inst: &Instance<Fmi2>, ty: BaseType, vrs: &[u32]) -> Option<Vec<f64>> {
-        let (s, x) = if ty == BaseType::Real {
-            inst.get_reals(vrs)
-        } else {
-            let (s, n) = inst.get_integers(vrs);
-            (s, n.into_iter().map(f64::from).collect())
-        };
-        (s == fmi2OK).then_some(x)
-    }
-
-    fn check_restored(m: &mut Master<Fmi2>, slot: usize) -> Result<(), Violation> {
-        m.check_reals(slot)?;
-        m.check_settable_bounds(slot)
-    }
-}

@@ -12,7 +12,7 @@ use crate::md::{SetPhase, Variable};
 pub use crate::fuzz::rules::{
     experiment_is_valid, point_tolerance, step_is_valid, times_are_valid, tolerance_is_taken, ulp,
 };
-pub(crate) use crate::fuzz::{Expect, Stats, Violation, severity};
+pub(crate) use crate::fuzz::{ACCEPT_OR_REFUSE, Expect, OK_ONLY, Violation};
 
 /// Where an instance is in the Co-Simulation state machine (FMI 2.0 §4.2.4), as the master
 /// believes it to be. (*stepInProgress* and *stepCanceled* do not occur: the slave never
@@ -154,9 +154,7 @@ impl Run {
 
 pub(super) const ANY_OUTCOME: &[fmi2Status] =
     &[fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal];
-pub(super) const OK_ONLY: &[fmi2Status] = &[fmi2OK];
-pub(super) const NO_DISCARD: &[fmi2Status] = &[fmi2OK, fmi2Warning, fmi2Error, fmi2Fatal];
-pub(super) const ACCEPT_OR_REFUSE: &[fmi2Status] = &[fmi2OK, fmi2Error];
+pub(crate) const NO_DISCARD: &[fmi2Status] = &[fmi2OK, fmi2Warning, fmi2Error, fmi2Fatal];
 /// A status kind a status function does not provide: fmi2Discard (FMI 2.0 §4.2.3), the same
 /// from every status function (also fmi2PendingStatus, since nothing is ever pending).
 pub(super) const NOT_PROVIDED: &[fmi2Status] = &[fmi2Discard];

@@ -7,9 +7,7 @@ use std::ptr::{null, null_mut};
 
 use crate::fmi2::types::*;
 
-use super::oracle::{
-    Expect, Function, NOT_PROVIDED, OK_ONLY, Phase, Violation, allowed, is_boolean,
-};
+use super::oracle::{Expect, Function, NOT_PROVIDED, OK_ONLY, Phase, Violation, is_boolean};
 use crate::fmi2::Fmi2;
 use crate::fuzz::Master;
 use crate::source::Source;
@@ -40,10 +38,8 @@ impl Master<Fmi2> {
             names.iter().map(|s| s.as_ref().map_or(null(), |s| s.as_ptr())).collect();
         let listed: Vec<Option<String>> =
             names.iter().map(|s| s.as_ref().map(|s| s.to_string_lossy().into_owned())).collect();
-        let invalid = null_array
-            || !is_boolean(on)
-            || listed.iter().any(|l| l.as_ref().is_none_or(|l| !cats.contains(l)));
-        let legal = allowed(Function::SetDebugLogging, self.phase(slot));
+        let invalid = null_array || !is_boolean(on) || self.unknown_category(&listed);
+        let legal = self.allows(slot, Function::SetDebugLogging);
         let expect = if legal && !invalid { Expect::Done(OK_ONLY) } else { Expect::Refused };
         let s = self.call(
             slot,
@@ -57,13 +53,7 @@ impl Master<Fmi2> {
             },
         )?;
         if s == fmi2OK {
-            let cats = cats.clone();
-            let t = self.tracked_mut(slot);
-            for (c, flag) in cats.iter().zip(t.logging.iter_mut()) {
-                if listed.is_empty() || listed.iter().any(|l| l.as_deref() == Some(c.as_str())) {
-                    *flag = on != fmi2False;
-                }
-            }
+            self.switch_logging(slot, &listed, on != fmi2False);
         }
         Ok(())
     }
@@ -85,7 +75,7 @@ impl Master<Fmi2> {
         ]);
         let null_out = src.chance(8);
         let run = self.tracked(slot).run;
-        let legal = allowed(Function::GetStatus, run.phase);
+        let legal = self.allows(slot, Function::GetStatus);
         let provided = matches!(
             (which, kind),
             (0, fmi2DoStepStatus) | (1, fmi2LastSuccessfulTime) | (3, fmi2Terminated)
@@ -232,7 +222,7 @@ impl Master<Fmi2> {
         let mut size = 0usize;
         let mut status_out: fmi2Status = 0;
         let bytes = [0u8; 4];
-        let books: Vec<usize> = self.slots.iter().flatten().map(|t| t.inst.log().len()).collect();
+        let books = self.log_lengths();
         self.note(format!("NULL component, function #{which}"));
         self.stats.calls += 1;
         // SAFETY: a NULL component must be refused before anything is read; every other
@@ -292,25 +282,6 @@ impl Master<Fmi2> {
                 }
             }
         };
-        if s != fmi2Error {
-            return Err(self.violation(
-                format!("function #{which} with a NULL component returned {}", status_name(s)),
-                Vec::new(),
-            ));
-        }
-        if !state.is_null() || size != 0 {
-            return Err(self.violation(
-                format!("function #{which} with a NULL component wrote an out-argument"),
-                Vec::new(),
-            ));
-        }
-        let now: Vec<usize> = self.slots.iter().flatten().map(|t| t.inst.log().len()).collect();
-        if now != books {
-            return Err(self.violation(
-                format!("function #{which} with a NULL component logged into an instance"),
-                Vec::new(),
-            ));
-        }
-        Ok(())
+        self.check_null_call("component", which, s, !state.is_null() || size != 0, &books)
     }
 }

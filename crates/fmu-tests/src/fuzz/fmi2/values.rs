@@ -14,9 +14,272 @@ use super::oracle::{
 };
 use crate::fmi2::BaseType;
 use crate::fmi2::Fmi2;
-use crate::fuzz::Master;
-use crate::instance::Record;
+use crate::fuzz::{Master, Values};
+use crate::instance::{Instance, Record};
 use crate::source::Source;
+
+impl Values for Fmi2 {
+    fn get_values(
+        m: &mut Master<Fmi2>,
+        slot: usize,
+        src: &mut impl Source,
+    ) -> Result<(), Violation> {
+        let ty = src.pick(&BaseType::ALL);
+        // Often every variable of the type (nothing escapes the finiteness check), else a
+        // hostile selection.
+        let vrs = if src.chance(40) { m.fmu.md.all(ty) } else { m.vrs(slot, src, ty, false) };
+        let null_vr = src.chance(5);
+        let null_values = src.chance(5);
+        let md = &m.fmu.md;
+        let n = vrs.len();
+        let invalid = (n > 0 && (null_vr || null_values))
+            || vrs.iter().any(|&vr| md.lookup(ty, vr).is_none());
+        let legal = allowed(Function::Get, m.phase(slot));
+        let expect = if !legal || invalid {
+            Expect::Refused
+        } else if ty == BaseType::Real {
+            // fmi2Error: the runtime refuses to show a non-finite model value.
+            Expect::Done(ACCEPT_OR_REFUSE)
+        } else {
+            Expect::Done(OK_ONLY)
+        };
+        let vr_ptr = if null_vr { null() } else { vrs.as_ptr() };
+        let log_before = m.tracked(slot).inst.log().len();
+        let mut reals = vec![f64::NAN; n];
+        let mut ints = vec![i32::MIN; n];
+        let mut strings: Vec<fmi2String> = vec![null(); n];
+        let what =
+            format!("fmi2Get{ty:?}(vr={vrs:?}, null_vr={null_vr}, null_values={null_values})");
+        let api = m.fmu.api;
+        let s = m.call(slot, what.clone(), expect, |i| {
+            let c = i.component();
+            // SAFETY: `c` is live; the arrays have `n` elements unless passed as NULL, which
+            // the FMU must refuse for n > 0.
+            unsafe {
+                match ty {
+                    BaseType::Real => (api.get_real)(
+                        c,
+                        vr_ptr,
+                        n,
+                        if null_values { null_mut() } else { reals.as_mut_ptr() },
+                    ),
+                    BaseType::Integer => (api.get_integer)(
+                        c,
+                        vr_ptr,
+                        n,
+                        if null_values { null_mut() } else { ints.as_mut_ptr() },
+                    ),
+                    BaseType::Boolean => (api.get_boolean)(
+                        c,
+                        vr_ptr,
+                        n,
+                        if null_values { null_mut() } else { ints.as_mut_ptr() },
+                    ),
+                    BaseType::String => (api.get_string)(
+                        c,
+                        vr_ptr,
+                        n,
+                        if null_values { null_mut() } else { strings.as_mut_ptr() },
+                    ),
+                }
+            }
+        })?;
+        if s == fmi2Error && matches!(expect, Expect::Done(_)) {
+            let new = m.tracked(slot).inst.log().since(log_before);
+            return m.non_finite_refused(slot, &new);
+        }
+        if s != fmi2OK {
+            return Ok(());
+        }
+        let bad = match ty {
+            BaseType::Real => reals
+                .iter()
+                .zip(&vrs)
+                .find(|(x, _)| !x.is_finite())
+                .map(|(x, vr)| format!("vr {vr} = {x}")),
+            BaseType::Boolean => ints
+                .iter()
+                .zip(&vrs)
+                .find(|(b, _)| !matches!(**b, 0 | 1))
+                .map(|(b, vr)| format!("Boolean vr {vr} = {b}")),
+            BaseType::String => strings
+                .iter()
+                .zip(&vrs)
+                .find(|(p, _)| p.is_null())
+                .map(|(_, vr)| format!("String vr {vr} is NULL")),
+            BaseType::Integer => None,
+        };
+        if let Some(b) = bad.filter(|_| !m.tolerate_non_finite) {
+            let name = |vr: u32| md.lookup(ty, vr).map_or("?".into(), |v| v.name.clone());
+            let vr: u32 = b.split_whitespace().nth(1).and_then(|x| x.parse().ok()).unwrap_or(0);
+            return Err(m.violation(
+                format!("{what}: returned fmi2OK with {b} ({})", name(vr)),
+                Vec::new(),
+            ));
+        }
+        Ok(())
+    }
+
+    fn set_values(
+        m: &mut Master<Fmi2>,
+        slot: usize,
+        src: &mut impl Source,
+        sane: bool,
+    ) -> Result<(), Violation> {
+        let ty = if sane { BaseType::Real } else { src.pick(&BaseType::ALL) };
+        let md = &m.fmu.md;
+        let phase = m.phase(slot);
+        let vrs = if sane {
+            let vars: Vec<u32> =
+                m.settable.iter().filter(|v| phase.may_set(v)).map(|v| v.vr).collect();
+            if vars.is_empty() {
+                return Ok(());
+            }
+            (0..1 + src.below(4)).map(|_| src.pick(&vars)).collect()
+        } else if src.chance(40) {
+            // One settable variable: a hostile value then meets the model, not a refusal
+            // caused by a neighbour in the same call.
+            m.pick_settable(slot, src, ty).into_iter().collect()
+        } else {
+            m.vrs(slot, src, ty, true)
+        };
+        let n = vrs.len();
+        let null_vr = !sane && src.chance(4);
+        let null_values = !sane && src.chance(4);
+        let vars: Vec<Option<&Variable<Fmi2>>> = vrs.iter().map(|&vr| md.lookup(ty, vr)).collect();
+        let mut invalid = (n > 0 && (null_vr || null_values)) || vars.iter().any(Option::is_none);
+        invalid |= vars.iter().flatten().any(|v| !phase.may_set(v));
+        let reals: Vec<f64> = vars.iter().map(|v| m.pick_float(src, *v, 0, sane)).collect();
+        let ints: Vec<i32> = vars.iter().map(|v| m.pick_int(src, *v, sane)).collect();
+        // Mostly fmi2False and fmi2True; else anything from 2 to 255 and beyond.
+        let bools: Vec<fmi2Boolean> = (0..n)
+            .map(|_| match src.below(10) {
+                0..=6 => src.pick(&[fmi2False, fmi2True]),
+                7 | 8 => 2 + src.below(254) as fmi2Boolean,
+                _ => src.pick(&[256, -1, i32::MIN, i32::MAX]),
+            })
+            .collect();
+        let texts: [Option<&[u8]>; 4] =
+            [Some(b""), Some(b"text"), Some(b"\xff\xfe not UTF-8"), None];
+        let string_choice: Vec<usize> = (0..n).map(|_| src.below(texts.len())).collect();
+        match ty {
+            BaseType::Real => {
+                invalid |= vars
+                    .iter()
+                    .zip(&reals)
+                    .any(|(v, x)| !x.is_finite() || v.is_some_and(|v| !v.within_bounds(*x)));
+            }
+            BaseType::Integer => {
+                invalid |= vars
+                    .iter()
+                    .zip(&ints)
+                    .any(|(v, x)| v.is_some_and(|v| !v.within_bounds(f64::from(*x))));
+            }
+            BaseType::Boolean => invalid |= bools.iter().any(|&b| !is_boolean(b)),
+            BaseType::String => invalid |= string_choice.iter().any(|&c| c >= 2),
+        }
+        let legal = allowed(Function::Set, phase);
+        let expect = if !legal || invalid { Expect::Refused } else { Expect::SetOrRefused };
+        let owned: Vec<Option<CString>> = string_choice
+            .iter()
+            .map(|&c| texts[c].map(|t| CString::new(t).expect("no NUL")))
+            .collect();
+        let ptrs: Vec<fmi2String> =
+            owned.iter().map(|s| s.as_ref().map_or(null(), |s| s.as_ptr())).collect();
+        let vr_ptr = if null_vr { null() } else { vrs.as_ptr() };
+        let shown = match ty {
+            BaseType::Real => format!("{reals:?}"),
+            BaseType::Integer => format!("{ints:?}"),
+            BaseType::Boolean => format!("{bools:?}"),
+            BaseType::String => format!("{string_choice:?}"),
+        };
+        let what = format!(
+            "fmi2Set{ty:?}(vr={vrs:?}, value={shown}, null_vr={null_vr}, null_values={null_values})"
+        );
+        let api = m.fmu.api;
+        let s = m.call(slot, what, expect, |i| {
+            let c = i.component();
+            // SAFETY: `c` is live; the arrays have `n` elements unless passed as NULL, which
+            // the FMU must refuse for n > 0.
+            unsafe {
+                match ty {
+                    BaseType::Real => (api.set_real)(
+                        c,
+                        vr_ptr,
+                        n,
+                        if null_values { null() } else { reals.as_ptr() },
+                    ),
+                    BaseType::Integer => (api.set_integer)(
+                        c,
+                        vr_ptr,
+                        n,
+                        if null_values { null() } else { ints.as_ptr() },
+                    ),
+                    BaseType::Boolean => (api.set_boolean)(
+                        c,
+                        vr_ptr,
+                        n,
+                        if null_values { null() } else { bools.as_ptr() },
+                    ),
+                    BaseType::String => (api.set_string)(
+                        c,
+                        vr_ptr,
+                        n,
+                        if null_values { null() } else { ptrs.as_ptr() },
+                    ),
+                }
+            }
+        })?;
+        // A model's refusal (fmi2Error) changed nothing, which `call` has checked.
+        if matches!(expect, Expect::SetOrRefused) && s != fmi2Error {
+            m.check_reals(slot)?;
+        }
+        Ok(())
+    }
+
+    /// Every Real, Integer and Boolean value as bits, where getters are allowed (every read
+    /// must succeed).
+    fn snapshot(m: &mut Master<Fmi2>, slot: usize) -> Result<Option<Vec<u64>>, Violation> {
+        if !m.allows(slot, Function::Get) {
+            return Ok(None);
+        }
+        let Some(reals) = m.read_reals(slot)? else {
+            return Ok(None);
+        };
+        let t = m.tracked(slot);
+        let md = &m.fmu.md;
+        let (s2, n) = t.inst.get_integers(&md.all(BaseType::Integer));
+        let (s3, b) = t.inst.get_booleans(&md.all(BaseType::Boolean));
+        if [s2, s3] != [fmi2OK; 2] {
+            return Err(m.violation(
+                format!(
+                    "reading every Integer and Boolean returned {:?}",
+                    [s2, s3].map(status_name)
+                ),
+                Vec::new(),
+            ));
+        }
+        let mut out: Vec<u64> = reals.iter().map(|x| x.to_bits()).collect();
+        out.extend(n.iter().chain(&b).map(|&x| u64::from(x as u32)));
+        Ok(Some(out))
+    }
+
+    /// Every Real, checked (the invariant "no silent NaN", checked on all Reals, not only
+    /// those the sequence happens to read).
+    fn check_now(m: &mut Master<Fmi2>, slot: usize) -> Result<(), Violation> {
+        m.check_reals(slot)
+    }
+
+    fn numbers(inst: &Instance<Fmi2>, ty: BaseType, vrs: &[u32]) -> Option<Vec<f64>> {
+        let (s, x) = if ty == BaseType::Real {
+            inst.get_reals(vrs)
+        } else {
+            let (s, n) = inst.get_integers(vrs);
+            (s, n.into_iter().map(f64::from).collect())
+        };
+        (s == fmi2OK).then_some(x)
+    }
+}
 
 impl Master<Fmi2> {
     // --- values -------------------------------------------------------------------------
@@ -74,249 +337,6 @@ impl Master<Fmi2> {
                 }
             })
             .collect()
-    }
-
-    pub(super) fn get_values(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
-        let ty = src.pick(&BaseType::ALL);
-        // Often every variable of the type (nothing escapes the finiteness check), else a
-        // hostile selection.
-        let vrs = if src.chance(40) { self.fmu.md.all(ty) } else { self.vrs(slot, src, ty, false) };
-        let null_vr = src.chance(5);
-        let null_values = src.chance(5);
-        let md = &self.fmu.md;
-        let n = vrs.len();
-        let invalid = (n > 0 && (null_vr || null_values))
-            || vrs.iter().any(|&vr| md.lookup(ty, vr).is_none());
-        let legal = allowed(Function::Get, self.phase(slot));
-        let expect = if !legal || invalid {
-            Expect::Refused
-        } else if ty == BaseType::Real {
-            // fmi2Error: the runtime refuses to show a non-finite model value.
-            Expect::Done(ACCEPT_OR_REFUSE)
-        } else {
-            Expect::Done(OK_ONLY)
-        };
-        let vr_ptr = if null_vr { null() } else { vrs.as_ptr() };
-        let log_before = self.tracked(slot).inst.log().len();
-        let mut reals = vec![f64::NAN; n];
-        let mut ints = vec![i32::MIN; n];
-        let mut strings: Vec<fmi2String> = vec![null(); n];
-        let what =
-            format!("fmi2Get{ty:?}(vr={vrs:?}, null_vr={null_vr}, null_values={null_values})");
-        let api = self.fmu.api;
-        let s = self.call(slot, what.clone(), expect, |i| {
-            let c = i.component();
-            // SAFETY: `c` is live; the arrays have `n` elements unless passed as NULL, which
-            // the FMU must refuse for n > 0.
-            unsafe {
-                match ty {
-                    BaseType::Real => (api.get_real)(
-                        c,
-                        vr_ptr,
-                        n,
-                        if null_values { null_mut() } else { reals.as_mut_ptr() },
-                    ),
-                    BaseType::Integer => (api.get_integer)(
-                        c,
-                        vr_ptr,
-                        n,
-                        if null_values { null_mut() } else { ints.as_mut_ptr() },
-                    ),
-                    BaseType::Boolean => (api.get_boolean)(
-                        c,
-                        vr_ptr,
-                        n,
-                        if null_values { null_mut() } else { ints.as_mut_ptr() },
-                    ),
-                    BaseType::String => (api.get_string)(
-                        c,
-                        vr_ptr,
-                        n,
-                        if null_values { null_mut() } else { strings.as_mut_ptr() },
-                    ),
-                }
-            }
-        })?;
-        if s == fmi2Error && matches!(expect, Expect::Done(_)) {
-            let new = self.tracked(slot).inst.log().since(log_before);
-            return self.non_finite_refused(slot, &new);
-        }
-        if s != fmi2OK {
-            return Ok(());
-        }
-        let bad = match ty {
-            BaseType::Real => reals
-                .iter()
-                .zip(&vrs)
-                .find(|(x, _)| !x.is_finite())
-                .map(|(x, vr)| format!("vr {vr} = {x}")),
-            BaseType::Boolean => ints
-                .iter()
-                .zip(&vrs)
-                .find(|(b, _)| !matches!(**b, 0 | 1))
-                .map(|(b, vr)| format!("Boolean vr {vr} = {b}")),
-            BaseType::String => strings
-                .iter()
-                .zip(&vrs)
-                .find(|(p, _)| p.is_null())
-                .map(|(_, vr)| format!("String vr {vr} is NULL")),
-            BaseType::Integer => None,
-        };
-        if let Some(b) = bad.filter(|_| !self.tolerate_non_finite) {
-            let name = |vr: u32| md.lookup(ty, vr).map_or("?".into(), |v| v.name.clone());
-            let vr: u32 = b.split_whitespace().nth(1).and_then(|x| x.parse().ok()).unwrap_or(0);
-            return Err(self.violation(
-                format!("{what}: returned fmi2OK with {b} ({})", name(vr)),
-                Vec::new(),
-            ));
-        }
-        Ok(())
-    }
-
-    pub(super) fn set_values(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-        sane: bool,
-    ) -> Result<(), Violation> {
-        let ty = if sane { BaseType::Real } else { src.pick(&BaseType::ALL) };
-        let md = &self.fmu.md;
-        let phase = self.phase(slot);
-        let vrs = if sane {
-            let vars: Vec<u32> =
-                self.settable.iter().filter(|v| phase.may_set(v)).map(|v| v.vr).collect();
-            if vars.is_empty() {
-                return Ok(());
-            }
-            (0..1 + src.below(4)).map(|_| src.pick(&vars)).collect()
-        } else if src.chance(40) {
-            // One settable variable: a hostile value then meets the model, not a refusal
-            // caused by a neighbour in the same call.
-            self.pick_settable(slot, src, ty).into_iter().collect()
-        } else {
-            self.vrs(slot, src, ty, true)
-        };
-        let n = vrs.len();
-        let null_vr = !sane && src.chance(4);
-        let null_values = !sane && src.chance(4);
-        let vars: Vec<Option<&Variable<Fmi2>>> = vrs.iter().map(|&vr| md.lookup(ty, vr)).collect();
-        let mut invalid = (n > 0 && (null_vr || null_values)) || vars.iter().any(Option::is_none);
-        invalid |= vars.iter().flatten().any(|v| !phase.may_set(v));
-        let reals: Vec<f64> = vars.iter().map(|v| self.pick_float(src, *v, 0, sane)).collect();
-        let ints: Vec<i32> = vars.iter().map(|v| self.pick_int(src, *v, sane)).collect();
-        // Mostly fmi2False and fmi2True; else anything from 2 to 255 and beyond.
-        let bools: Vec<fmi2Boolean> = (0..n)
-            .map(|_| match src.below(10) {
-                0..=6 => src.pick(&[fmi2False, fmi2True]),
-                7 | 8 => 2 + src.below(254) as fmi2Boolean,
-                _ => src.pick(&[256, -1, i32::MIN, i32::MAX]),
-            })
-            .collect();
-        let texts: [Option<&[u8]>; 4] =
-            [Some(b""), Some(b"text"), Some(b"\xff\xfe not UTF-8"), None];
-        let string_choice: Vec<usize> = (0..n).map(|_| src.below(texts.len())).collect();
-        match ty {
-            BaseType::Real => {
-                invalid |= vars
-                    .iter()
-                    .zip(&reals)
-                    .any(|(v, x)| !x.is_finite() || v.is_some_and(|v| !v.within_bounds(*x)));
-            }
-            BaseType::Integer => {
-                invalid |= vars
-                    .iter()
-                    .zip(&ints)
-                    .any(|(v, x)| v.is_some_and(|v| !v.within_bounds(f64::from(*x))));
-            }
-            BaseType::Boolean => invalid |= bools.iter().any(|&b| !is_boolean(b)),
-            BaseType::String => invalid |= string_choice.iter().any(|&c| c >= 2),
-        }
-        let legal = allowed(Function::Set, phase);
-        let expect = if !legal || invalid { Expect::Refused } else { Expect::SetOrRefused };
-        let owned: Vec<Option<CString>> = string_choice
-            .iter()
-            .map(|&c| texts[c].map(|t| CString::new(t).expect("no NUL")))
-            .collect();
-        let ptrs: Vec<fmi2String> =
-            owned.iter().map(|s| s.as_ref().map_or(null(), |s| s.as_ptr())).collect();
-        let vr_ptr = if null_vr { null() } else { vrs.as_ptr() };
-        let shown = match ty {
-            BaseType::Real => format!("{reals:?}"),
-            BaseType::Integer => format!("{ints:?}"),
-            BaseType::Boolean => format!("{bools:?}"),
-            BaseType::String => format!("{string_choice:?}"),
-        };
-        let what = format!(
-            "fmi2Set{ty:?}(vr={vrs:?}, value={shown}, null_vr={null_vr}, null_values={null_values})"
-        );
-        let api = self.fmu.api;
-        let s = self.call(slot, what, expect, |i| {
-            let c = i.component();
-            // SAFETY: `c` is live; the arrays have `n` elements unless passed as NULL, which
-            // the FMU must refuse for n > 0.
-            unsafe {
-                match ty {
-                    BaseType::Real => (api.set_real)(
-                        c,
-                        vr_ptr,
-                        n,
-                        if null_values { null() } else { reals.as_ptr() },
-                    ),
-                    BaseType::Integer => (api.set_integer)(
-                        c,
-                        vr_ptr,
-                        n,
-                        if null_values { null() } else { ints.as_ptr() },
-                    ),
-                    BaseType::Boolean => (api.set_boolean)(
-                        c,
-                        vr_ptr,
-                        n,
-                        if null_values { null() } else { bools.as_ptr() },
-                    ),
-                    BaseType::String => (api.set_string)(
-                        c,
-                        vr_ptr,
-                        n,
-                        if null_values { null() } else { ptrs.as_ptr() },
-                    ),
-                }
-            }
-        })?;
-        // A model's refusal (fmi2Error) changed nothing, which `call` has checked.
-        if matches!(expect, Expect::SetOrRefused) && s != fmi2Error {
-            self.check_reals(slot)?;
-        }
-        Ok(())
-    }
-
-    // --- reads of every value -------------------------------------------------------------
-
-    /// Every Real, Integer and Boolean value as bits (reads must succeed in `phase`).
-    pub(super) fn snapshot(&mut self, slot: usize) -> Result<Option<Vec<u64>>, Violation> {
-        let Some(reals) = self.read_reals(slot)? else {
-            return Ok(None);
-        };
-        let t = self.tracked(slot);
-        let md = &self.fmu.md;
-        let (s2, n) = t.inst.get_integers(&md.all(BaseType::Integer));
-        let (s3, b) = t.inst.get_booleans(&md.all(BaseType::Boolean));
-        if [s2, s3] != [fmi2OK; 2] {
-            return Err(self.violation(
-                format!(
-                    "reading every Integer and Boolean returned {:?}",
-                    [s2, s3].map(status_name)
-                ),
-                Vec::new(),
-            ));
-        }
-        let mut out: Vec<u64> = reals.iter().map(|x| x.to_bits()).collect();
-        out.extend(n.iter().chain(&b).map(|&x| u64::from(x as u32)));
-        Ok(Some(out))
     }
 
     /// Every Real of `slot` (which must be readable). `None` if the FMU refused to show a

@@ -1,21 +1,18 @@
 //! fmi3InstantiateCoSimulation (hostile names, tokens, resource paths, a NULL logger,
-//! eventModeUsed, earlyReturnAllowed, requiredIntermediateVariables, boolean bytes), the life
-//! cycle without values (fmi3EnterInitializationMode with its experiment, exit, terminate,
-//! reset), fmi3SetDebugLogging and fmi3FreeInstance.
+//! eventModeUsed, earlyReturnAllowed, requiredIntermediateVariables, boolean bytes),
+//! fmi3EnterInitializationMode with its experiment, and fmi3SetDebugLogging. (The life cycle
+//! without arguments, exit, terminate and reset, is [`crate::fuzz::Master::lifecycle`].)
 
-use crate::instance::Instance;
 use std::ffi::CString;
 use std::ptr::null;
 
 use super::oracle::{
-    Expect, Function, NO_DISCARD, OK_ONLY, Run, STRICT_SCALAR_BOOLEANS, State, Violation, allowed,
-    is_bool,
+    Expect, Function, NO_DISCARD, OK_ONLY, STRICT_SCALAR_BOOLEANS, State, Violation, is_bool,
 };
 use crate::fmi3::Fmi3;
 use crate::fmi3::logger;
 use crate::fmi3::types::*;
-use crate::fuzz::{Master, Tracked};
-use crate::fuzz::{experiment_is_valid, tolerance_is_taken};
+use crate::fuzz::{Instantiation, Master, Values};
 use crate::instance::LogBook;
 use crate::source::Source;
 
@@ -29,19 +26,17 @@ pub(super) fn scalar_bool(src: &mut impl Source, value: bool, hostile_percent: u
     }
 }
 
-impl Master<Fmi3> {
-    // --- instantiation ------------------------------------------------------------------
-
+impl Instantiation for Fmi3 {
     /// fmi3InstantiateCoSimulation into `slot` (freeing what is there), with hostile
     /// arguments unless `good`.
-    pub(super) fn instantiate(
-        &mut self,
+    fn instantiate_into(
+        m: &mut Master<Fmi3>,
         slot: usize,
         src: &mut impl Source,
         good: bool,
     ) -> Result<(), Violation> {
-        self.free(slot);
-        let md = &self.fmu.md;
+        m.free(slot);
+        let md = &m.fmu.md;
         let names: [Option<&[u8]>; 4] =
             [Some(b"fuzz3"), None, Some(b""), Some(b"\xff\xfe instance")];
         let name = if good || src.chance(80) { names[0] } else { src.pick(&names) };
@@ -100,12 +95,12 @@ impl Master<Fmi3> {
             name.map(String::from_utf8_lossy),
             resource.map(String::from_utf8_lossy)
         );
-        self.note(format!("[{slot}] {what}"));
+        m.note(format!("[{slot}] {what}"));
         // SAFETY: every pointer is NULL or valid for the call (`req_ptr` is NULL only to be
         // refused, or with n = 0); `book` lives as long as the instance (it moves into the
         // `Instance<Fmi3>` below).
         let c = unsafe {
-            (self.fmu.api.instantiate_co_simulation)(
+            (m.fmu.api.instantiate_co_simulation)(
                 ptr(&c_name),
                 ptr(&c_token),
                 ptr(&c_resource),
@@ -120,7 +115,7 @@ impl Master<Fmi3> {
                 null(),
             )
         };
-        self.stats.calls += 1;
+        m.stats.calls += 1;
         let booleans = [visible, logging_on, event_mode_used, early_return_allowed];
         // FMI 3.0 §2.3.1: a non-empty instanceName with a character that is not white space
         // (the non-UTF-8 one has such characters), and eventModeUsed only with hasEventMode
@@ -135,56 +130,28 @@ impl Master<Fmi3> {
         // category (only errors are sent).
         let on = logging_on == 1;
         let logging: Vec<bool> = md.log_categories.iter().map(|_| on).collect();
-        let log = book.all();
         if !valid {
-            if !c.is_null() {
-                // SAFETY: a live instance nobody else holds; freed so the violation leaks
-                // nothing.
-                unsafe { (self.fmu.api.free_instance)(c) };
-                return Err(self.violation(
-                    format!("{what}: invalid arguments, yet an instance was created"),
-                    log,
-                ));
-            }
-            if has_logger && !log.iter().any(|r| r.status == fmi3Error) {
-                return Err(
-                    self.violation(format!("{what}: refused without logging an error"), log)
-                );
-            }
+            let log = book.all();
+            m.check_refused_instantiation(&what, c, &log, has_logger)?;
             let arguments = ["visible", "loggingOn", "eventModeUsed", "earlyReturnAllowed"];
             if has_logger && let Some(k) = booleans.iter().position(|&b| !is_bool(b)) {
-                self.check_named(&log, arguments[k], &what)?;
+                m.check_named(&log, arguments[k], &what)?;
             }
-            if let Err(why) = self.check_lines(None, &logging, fmi3Error, &log) {
-                return Err(self.violation(format!("{what}: {why}"), log));
+            if let Err(why) = m.check_lines(&logging, "", fmi3Error, &log) {
+                return Err(m.violation(format!("{what}: {why}"), log));
             }
-            self.stats.refused += 1;
+            m.stats.refused += 1;
             return Ok(());
         }
-        if c.is_null() {
-            return Err(self.violation(format!("{what}: valid arguments, yet no instance"), log));
-        }
-        if let Err(why) = self.check_lines(None, &logging, fmi3Warning, &log) {
-            // SAFETY: as above.
-            unsafe { (self.fmu.api.free_instance)(c) };
-            return Err(self.violation(format!("{what}: succeeded but {why}"), log));
-        }
-        self.stats.instantiations += 1;
-        // SAFETY: `c` is a live instance whose environment is `book`; only the `Instance<Fmi3>`
-        // frees it.
-        let inst = unsafe { Instance::adopt(self.fmu, c, book, String::new()) };
-        self.slots[slot] = Some(Tracked {
-            inst,
-            run: Run::fresh(md.default_start),
-            has_logger,
-            logging,
-            states: Vec::new(),
-        });
+        // SAFETY: `c` is NULL or a live instance whose environment is `book`; only the
+        // `Instance<Fmi3>` made of it frees it.
+        m.slots[slot] =
+            Some(unsafe { m.adopt(&what, c, book, String::new(), has_logger, logging) }?);
         Ok(())
     }
+}
 
-    // --- life cycle ---------------------------------------------------------------------
-
+impl Master<Fmi3> {
     /// fmi3EnterInitializationMode: the experiment (tolerance, start, stop) and the entry.
     pub(super) fn enter_initialization_mode(
         &mut self,
@@ -192,60 +159,16 @@ impl Master<Fmi3> {
         src: &mut impl Source,
         good: bool,
     ) -> Result<(), Violation> {
-        let md = &self.fmu.md;
-        let tolerance = if good || src.chance(50) {
-            None
-        } else {
-            Some(src.pick(&[
-                1e-6,
-                1e-9,
-                1e-3,
-                0.0,
-                -1.0,
-                f64::NAN,
-                f64::INFINITY,
-                1e-15,
-                1.0,
-                1e-300,
-            ]))
-        };
-        let start = if good || src.chance(60) {
-            md.default_start
-        } else {
-            src.pick(&[
-                0.0,
-                1.5,
-                -10.0,
-                5e5,
-                1e9,
-                1e15,
-                1e300,
-                -1e300,
-                f64::NAN,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                5e-324,
-            ])
-        };
-        let stop = if good || src.chance(50) {
-            None
-        } else {
-            Some(
-                start
-                    + src.pick(&[1e-3, 1.0, 10.0, 1e6, 0.0, -1.0, -1e-3, f64::NAN, f64::INFINITY]),
-            )
-        };
+        let (tolerance, start, stop) = self.draw_experiment(src, good);
         let tolerance_defined = scalar_bool(src, tolerance.is_some(), 10);
         let stop_defined = scalar_bool(src, stop.is_some(), 10);
         // A defined flag of 0 hides the value whatever it is.
         let tolerance_seen = tolerance.filter(|_| tolerance_defined != 0);
         let stop_seen = stop.filter(|_| stop_defined != 0);
-        let rel_tol = self.fmu.md.variables.iter().find(|v| v.name == "rel_tol");
-        let invalid = !experiment_is_valid(start, stop_seen, tolerance_seen)
-            || !tolerance_is_taken(rel_tol.map(|v| (v.min, v.max)), tolerance_seen)
+        let invalid = !self.takes_experiment(start, stop_seen, tolerance_seen)
             || !is_bool(tolerance_defined)
             || !is_bool(stop_defined);
-        let legal = allowed(Function::EnterInitializationMode, self.state(slot));
+        let legal = self.allows(slot, Function::EnterInitializationMode);
         let expect = if !legal || invalid { Expect::Refused } else { Expect::Done(NO_DISCARD) };
         let before = self.tracked(slot).inst.log().len();
         let what = format!(
@@ -292,37 +215,7 @@ impl Master<Fmi3> {
             }
             self.after_model_call(slot, s);
         }
-        self.check_values_now(slot)
-    }
-
-    /// Exit initialization mode, terminate, reset: no arguments.
-    pub(super) fn lifecycle(&mut self, slot: usize, which: Function) -> Result<(), Violation> {
-        let legal = allowed(which, self.state(slot));
-        // fmi3Terminate involves no model code here: nothing can fail.
-        let done = if which == Function::Terminate { OK_ONLY } else { NO_DISCARD };
-        let expect = if legal { Expect::Done(done) } else { Expect::Refused };
-        let s = self.call(slot, format!("{which:?}"), expect, |i| match which {
-            Function::ExitInitializationMode => i.exit(),
-            Function::Terminate => i.terminate(),
-            _ => i.reset(),
-        })?;
-        if !legal {
-            return Ok(());
-        }
-        if s <= fmi3Warning {
-            let default_start = self.fmu.md.default_start;
-            let run = &mut self.tracked_mut(slot).run;
-            match which {
-                Function::ExitInitializationMode => run.state = State::StepMode,
-                Function::Terminate => {
-                    run.state = State::Terminated;
-                    run.terminal = false;
-                }
-                _ => *run = Run::fresh(default_start),
-            }
-        }
-        self.after_model_call(slot, s);
-        self.check_values_now(slot)
+        Fmi3::check_now(self, slot)
     }
 
     /// fmi3SetDebugLogging with valid, unknown, NULL and non-UTF-8 category names.
@@ -353,19 +246,11 @@ impl Master<Fmi3> {
             .iter()
             .map(|s| s.as_ref().map(|s| String::from_utf8_lossy(s).into_owned()))
             .collect();
-        let invalid = null_array
-            || !is_bool(on)
-            || names.iter().any(|l| {
-                l.as_ref().is_none_or(|l| !cats.iter().any(|c| c.as_bytes() == l.as_slice()))
-            });
-        let legal = allowed(Function::SetDebugLogging, self.state(slot));
+        let invalid = null_array || !is_bool(on) || self.unknown_category(&listed);
+        let legal = self.allows(slot, Function::SetDebugLogging);
         let expect = if legal && !invalid { Expect::Done(OK_ONLY) } else { Expect::Refused };
         let before = self.tracked(slot).inst.log().len();
-        let only_the_byte = !is_bool(on)
-            && !null_array
-            && names.iter().all(|l| {
-                l.as_ref().is_some_and(|l| cats.iter().any(|c| c.as_bytes() == l.as_slice()))
-            });
+        let only_the_byte = !is_bool(on) && !null_array && !self.unknown_category(&listed);
         let s = self.call(
             slot,
             format!("fmi3SetDebugLogging(on={on}, {listed:?}, null_array={null_array})"),
@@ -381,12 +266,7 @@ impl Master<Fmi3> {
             self.check_named(&self.lines_since(slot, before), "loggingOn", "fmi3SetDebugLogging")?;
         }
         if s == fmi3OK {
-            let t = self.tracked_mut(slot);
-            for (c, flag) in cats.iter().zip(t.logging.iter_mut()) {
-                if listed.is_empty() || listed.iter().any(|l| l.as_deref() == Some(c.as_str())) {
-                    *flag = on == 1;
-                }
-            }
+            self.switch_logging(slot, &listed, on == 1);
         }
         Ok(())
     }

@@ -59,12 +59,12 @@
 //! # Modules
 //!
 //! - [`oracle`]: the state table, the tracked run, statistics, violations;
-//! - `master`: the checked call of [`crate::fuzz::Master`]`<Fmi3>`, the reads, the sequence
-//!   loop;
-//! - `lifecycle`: instantiation, enter/exit initialization, terminate, reset, logging;
-//! - `values`: fmi3Get/Set of every type;
+//! - `master`: what FMI 3.0 contributes to [`crate::fuzz::Master`]
+//!   ([`crate::fuzz::Hostile`]: the state table and runs, the version's own draws of a
+//!   sequence, the well-behaved progress of a state, the recovery at the end);
+//! - `lifecycle`: instantiation, fmi3EnterInitializationMode, fmi3SetDebugLogging;
+//! - `values`: fmi3Get/Set of every type, and the reads of every value the oracle makes;
 //! - `stepping`: fmi3DoStep;
-//! - `states`: the FMU-state functions;
 //! - `others`: the functions not provided, and the NULL instance.
 
 // The fmi3 enumerators keep their C names, also in patterns.
@@ -74,68 +74,8 @@ mod lifecycle;
 mod master;
 pub mod oracle;
 mod others;
-mod states;
 mod stepping;
 mod values;
 
 pub use oracle::{Function, Run, STRICT_SCALAR_BOOLEANS, State, allowed};
 pub use others::not_provided;
-
-use super::{Expect, Hostile, Master, Stats, Violation};
-use crate::fmi3::{Fmi3, Ty};
-use crate::instance::Instance;
-use crate::source::Source;
-
-impl Hostile for Fmi3 {
-    type Run = Run;
-    const FLAG: &'static str = "--fmi3 ";
-    const KEEP_START: usize = 40;
-    const INTEGERS: &'static [i32] = &[0, 1, 2, 3, 4, -1, i32::MIN, i32::MAX, 1 << 20];
-    const STATUSES: usize = 5;
-    const INTEGER: Ty = Ty::Int32;
-    const FLOAT: Ty = Ty::Float64;
-
-    fn begin(m: &mut Master<Fmi3>, src: &mut impl Source) -> Result<(), Violation> {
-        m.instantiate(0, src, true)
-    }
-
-    fn step(m: &mut Master<Fmi3>, src: &mut impl Source) -> Result<(), Violation> {
-        m.step(src)
-    }
-
-    fn finish(m: Master<Fmi3>) -> Result<Stats, Violation> {
-        m.finish()
-    }
-
-    fn call(
-        m: &mut Master<Fmi3>,
-        slot: usize,
-        what: String,
-        expect: Expect,
-        f: impl FnOnce(&Instance<Fmi3>) -> u32,
-    ) -> Result<u32, Violation> {
-        m.call(slot, what, expect, f)
-    }
-
-    fn states_allowed(m: &Master<Fmi3>, slot: usize) -> bool {
-        allowed(Function::FmuState, m.state(slot))
-    }
-
-    fn gets_allowed(m: &Master<Fmi3>, slot: usize) -> bool {
-        allowed(Function::Get, m.state(slot))
-    }
-
-    fn numbers(inst: &Instance<Fmi3>, ty: Ty, vrs: &[u32]) -> Option<Vec<f64>> {
-        // A refused read leaves NaN or i32::MIN, which the bounds then judge.
-        Some(if ty == Ty::Float64 {
-            inst.get_float64(vrs).1
-        } else {
-            inst.get_int32(vrs).1.into_iter().map(f64::from).collect()
-        })
-    }
-
-    fn check_restored(m: &mut Master<Fmi3>, slot: usize) -> Result<(), Violation> {
-        m.check_values_now(slot)?;
-        m.check_settable_bounds(slot)
-    }
-}

@@ -12,7 +12,7 @@ use crate::blob;
 use crate::fmi3::types::*;
 use crate::md::SetPhase;
 
-pub(crate) use crate::fuzz::{Expect, Stats, Violation, severity};
+pub(crate) use crate::fuzz::{ACCEPT_OR_REFUSE, Expect, OK_ONLY, Violation};
 
 /// Scalar `fmi3Boolean` arguments other than 0 and 1 (`visible`, `loggingOn`,
 /// `eventModeUsed`, `earlyReturnAllowed`, `toleranceDefined`, `stopTimeDefined`,
@@ -152,6 +152,4 @@ pub(super) fn runs_match(a: &Run, b: &Run) -> bool {
 }
 
 pub(super) const ANY_OUTCOME: &[fmi3Status] = &[fmi3OK, fmi3Warning, fmi3Discard, fmi3Error];
-pub(super) const OK_ONLY: &[fmi3Status] = &[fmi3OK];
-pub(super) const NO_DISCARD: &[fmi3Status] = &[fmi3OK, fmi3Warning, fmi3Error];
-pub(super) const ACCEPT_OR_REFUSE: &[fmi3Status] = &[fmi3OK, fmi3Error];
+pub(crate) const NO_DISCARD: &[fmi3Status] = &[fmi3OK, fmi3Warning, fmi3Error];

@@ -271,7 +271,7 @@ impl Master<Fmi3> {
         let mut o = Outs::new();
         let mut state: fmi3FMUState = null_mut();
         let bytes = [0u8; 4];
-        let books: Vec<usize> = self.slots.iter().flatten().map(|t| t.inst.log().len()).collect();
+        let books = self.log_lengths();
         self.note(format!("NULL instance, function #{which}"));
         self.stats.calls += 1;
         let f = o.floats.as_mut_ptr();
@@ -309,25 +309,6 @@ impl Master<Fmi3> {
                 k => call_not_provided(&api, c, k - 22, 1, false, &mut o),
             }
         };
-        if s != fmi3Error {
-            return Err(self.violation(
-                format!("function #{which} with a NULL instance returned {}", status_name(s)),
-                Vec::new(),
-            ));
-        }
-        if !state.is_null() || !o.untouched() {
-            return Err(self.violation(
-                format!("function #{which} with a NULL instance wrote an out-argument"),
-                Vec::new(),
-            ));
-        }
-        let now: Vec<usize> = self.slots.iter().flatten().map(|t| t.inst.log().len()).collect();
-        if now != books {
-            return Err(self.violation(
-                format!("function #{which} with a NULL instance logged into an instance"),
-                Vec::new(),
-            ));
-        }
-        Ok(())
+        self.check_null_call("instance", which, s, !state.is_null() || !o.untouched(), &books)
     }
 }

@@ -7,24 +7,23 @@
 //! fmi3Terminate, fmi3SetFMUState or fmi3Reset.
 
 use super::lifecycle::scalar_bool;
-use super::oracle::{ANY_OUTCOME, Expect, Function, Violation, allowed, is_bool};
+use super::oracle::{ANY_OUTCOME, Expect, Function, Violation, is_bool};
 use crate::fmi3::Fmi3;
 use crate::fmi3::types::*;
-use crate::fuzz::Master;
-use crate::fuzz::{communication_step, step_is_valid};
+use crate::fuzz::step_is_valid;
+use crate::fuzz::{Master, Stepping, Values};
 use crate::source::Source;
 
-impl Master<Fmi3> {
-    pub(super) fn do_step(
-        &mut self,
+impl Stepping for Fmi3 {
+    fn do_step(
+        m: &mut Master<Fmi3>,
         slot: usize,
         src: &mut impl Source,
         good: bool,
     ) -> Result<(), Violation> {
-        let run = self.tracked(slot).run;
+        let run = m.tracked(slot).run;
         let now = run.time;
-        let default_h = self.fmu.md.default_step.unwrap_or(1e-3);
-        let (t, h) = communication_step(src, now, run.start, default_h, good);
+        let (t, h) = m.draw_step(src, now, run.start, good);
         let no_prior_value = src.chance(50);
         let no_prior = scalar_bool(src, no_prior_value, 5);
         // Each out-pointer NULL now and then.
@@ -33,13 +32,14 @@ impl Master<Fmi3> {
             || !is_bool(no_prior)
             || nulls.iter().any(|&n| n)
             || run.terminal;
-        let legal = allowed(Function::DoStep, run.state);
+        let legal = m.allows(slot, Function::DoStep);
         let expect = if !legal || invalid { Expect::Refused } else { Expect::Done(ANY_OUTCOME) };
-        let before = if matches!(expect, Expect::Done(_)) { self.snapshot(slot)? } else { None };
-        let before_log = self.tracked(slot).inst.log().len();
+        let before =
+            if matches!(expect, Expect::Done(_)) { Fmi3::snapshot(m, slot)? } else { None };
+        let before_log = m.tracked(slot).inst.log().len();
         let mut out = [7u8; 3];
         let mut last = f64::from_bits(0x7ff8_0000_0000_0bad);
-        let s = self.call(
+        let s = m.call(
             slot,
             format!(
                 "fmi3DoStep(t={t:e}, h={h:e}, noSetPrior={no_prior}, null={nulls:?}) at time {now:e}{}",
@@ -64,10 +64,9 @@ impl Master<Fmi3> {
                 }
             },
         )?;
-        if legal && !is_bool(no_prior) && !nulls.iter().any(|&n| n) && self.tracked(slot).has_logger
-        {
-            let lines = self.lines_since(slot, before_log);
-            self.check_named(&lines, "noSetFMUStatePriorToCurrentPoint", "fmi3DoStep")?;
+        if legal && !is_bool(no_prior) && !nulls.iter().any(|&n| n) && m.tracked(slot).has_logger {
+            let lines = m.lines_since(slot, before_log);
+            m.check_named(&lines, "noSetFMUStatePriorToCurrentPoint", "fmi3DoStep")?;
         }
         if !matches!(expect, Expect::Done(_)) {
             return Ok(());
@@ -76,9 +75,9 @@ impl Master<Fmi3> {
         let what = format!("fmi3DoStep(t={t:e}, h={h:e}) at time {now:e}");
         match s {
             fmi3OK | fmi3Warning => {
-                self.stats.steps_ok += 1;
+                m.stats.steps_ok += 1;
                 if [event, terminate, early] != [0, 0, 0] || last.to_bits() != (t + h).to_bits() {
-                    return Err(self.violation(
+                    return Err(m.violation(
                         format!(
                             "{what}: accepted with eventHandlingNeeded={event}, terminateSimulation={terminate}, \
                              earlyReturn={early}, lastSuccessfulTime={last:e}: expected 0, 0, 0 and t + h = {:e}",
@@ -87,11 +86,11 @@ impl Master<Fmi3> {
                         Vec::new(),
                     ));
                 }
-                self.tracked_mut(slot).run.time = t + h;
+                m.tracked_mut(slot).run.time = t + h;
             }
             fmi3Discard => {
                 if event != 0 || early != 0 || terminate > 1 || last.to_bits() != now.to_bits() {
-                    return Err(self.violation(
+                    return Err(m.violation(
                         format!(
                             "{what}: discarded with eventHandlingNeeded={event}, terminateSimulation={terminate}, \
                              earlyReturn={early}, lastSuccessfulTime={last:e}: expected 0, a boolean, 0 and \
@@ -101,24 +100,24 @@ impl Master<Fmi3> {
                     ));
                 }
                 if terminate == 1 {
-                    self.stats.steps_terminal += 1;
-                    self.tracked_mut(slot).run.terminal = true;
+                    m.stats.steps_terminal += 1;
+                    m.tracked_mut(slot).run.terminal = true;
                 } else {
-                    self.stats.steps_discarded += 1;
+                    m.stats.steps_discarded += 1;
                 }
-                let after = self.snapshot(slot)?;
+                let after = Fmi3::snapshot(m, slot)?;
                 if let (Some(before), Some(after)) = (&before, &after)
                     && after != before
                 {
-                    let changed = self.changed(before, after);
-                    return Err(self.violation(
+                    let changed = m.changed(before, after);
+                    return Err(m.violation(
                         format!("{what}: a discarded step changed values: {changed:?}"),
                         Vec::new(),
                     ));
                 }
             }
-            _ => self.after_model_call(slot, s),
+            _ => m.after_model_call(slot, s),
         }
-        self.check_values_now(slot)
+        Fmi3::check_now(m, slot)
     }
 }

@@ -12,11 +12,305 @@ use super::oracle::{ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Violation, allo
 use crate::fmi3::Fmi3;
 use crate::fmi3::Ty;
 use crate::fmi3::types::*;
-use crate::fuzz::Master;
+use crate::fuzz::{Master, Values};
+use crate::instance::Instance;
 use crate::source::Source;
 
 /// Elements around a buffer that the FMU must never write.
 const GUARD: usize = 2;
+
+impl Values for Fmi3 {
+    fn get_values(
+        m: &mut Master<Fmi3>,
+        slot: usize,
+        src: &mut impl Source,
+    ) -> Result<(), Violation> {
+        if src.chance(15) {
+            return m.absent_type(slot, src, false);
+        }
+        let ty = src.pick(&Ty::DRIVEN);
+        let md = &m.fmu.md;
+        let vrs = if src.chance(40) { md.all(ty) } else { m.pick_vrs(slot, src, ty, false) };
+        let targets: Vec<_> = vrs.iter().map(|&vr| m.target(ty, vr)).collect();
+        let right: usize =
+            targets.iter().map(|t| t.map_or(1, |v| v.map_or(1, Variable::count))).sum();
+        let n_values = Master::<Fmi3>::pick_n_values(src, right);
+        let null_vr = src.chance(4);
+        let null_values = src.chance(4);
+        let invalid = (null_vr && !vrs.is_empty())
+            || (null_values && n_values > 0)
+            || targets.iter().any(Result::is_err)
+            || n_values != right;
+        let have_start = targets.iter().all(|t| matches!(t, Ok(Some(v)) if !v.start.is_empty()));
+        let legal = readable(m.state(slot), have_start);
+        let expect = if !legal || invalid {
+            Expect::Refused
+        } else if ty == Ty::Float64 {
+            // fmi3Error: the runtime refuses to show a non-finite model value (a violation
+            // below).
+            Expect::Done(ACCEPT_OR_REFUSE)
+        } else {
+            Expect::Done(OK_ONLY)
+        };
+        let len = n_values + GUARD;
+        let mut floats = vec![f64::from_bits(0x7ff8_dead_beef_0001); len];
+        let mut ints = vec![0x5a5a_5a5a_i32; len];
+        let mut bools = vec![0xa5u8; len];
+        let mut strings: Vec<fmi3String> = vec![1 as fmi3String; len];
+        let vr_ptr = if null_vr { null() } else { vrs.as_ptr() };
+        let what = format!(
+            "fmi3Get{ty:?}(vr={vrs:?}, nValues={n_values} (sum {right}), null_vr={null_vr}, null_values={null_values})"
+        );
+        let api = m.fmu.api;
+        let s = m.call(slot, what.clone(), expect, |i| {
+            let c = i.instance();
+            let nvr = vrs.len();
+            // SAFETY: `c` is live; `vr_ptr` has `nvr` elements and each values buffer
+            // `n_values` + GUARD, unless passed as NULL (refused for counts > 0).
+            unsafe {
+                match ty {
+                    Ty::Float64 => (api.get_float64)(
+                        c,
+                        vr_ptr,
+                        nvr,
+                        if null_values { null_mut() } else { floats.as_mut_ptr() },
+                        n_values,
+                    ),
+                    Ty::Int32 => (api.get_int32)(
+                        c,
+                        vr_ptr,
+                        nvr,
+                        if null_values { null_mut() } else { ints.as_mut_ptr() },
+                        n_values,
+                    ),
+                    Ty::Boolean => (api.get_boolean)(
+                        c,
+                        vr_ptr,
+                        nvr,
+                        if null_values { null_mut() } else { bools.as_mut_ptr() },
+                        n_values,
+                    ),
+                    _ => (api.get_string)(
+                        c,
+                        vr_ptr,
+                        nvr,
+                        if null_values { null_mut() } else { strings.as_mut_ptr() },
+                        n_values,
+                    ),
+                }
+            }
+        })?;
+        let guards_intact = floats[n_values..].iter().all(|x| x.to_bits() == 0x7ff8_dead_beef_0001)
+            && ints[n_values..].iter().all(|&x| x == 0x5a5a_5a5a)
+            && bools[n_values..].iter().all(|&x| x == 0xa5)
+            && strings[n_values..].iter().all(|&p| p == 1 as fmi3String);
+        if !guards_intact {
+            return Err(m.violation(format!("{what}: wrote beyond nValues"), Vec::new()));
+        }
+        if s == fmi3Error && matches!(expect, Expect::Done(_)) {
+            return Err(m.violation(
+                format!(
+                    "{what}: valid arguments, yet fmi3Error: the model computed a non-finite value"
+                ),
+                m.tracked(slot).inst.log().all().into_iter().rev().take(3).collect(),
+            ));
+        }
+        if s != fmi3OK {
+            return Ok(());
+        }
+        let bad = match ty {
+            Ty::Float64 => floats[..n_values].iter().position(|x| !x.is_finite()),
+            Ty::Boolean => bools[..n_values].iter().position(|&b| b > 1),
+            Ty::String => strings[..n_values].iter().position(|p| p.is_null()),
+            _ => None,
+        };
+        if let Some(k) = bad {
+            return Err(m.violation(
+                format!(
+                    "{what}: returned fmi3OK with a bad element {k} (non-finite, not 0/1, or NULL)"
+                ),
+                Vec::new(),
+            ));
+        }
+        Ok(())
+    }
+
+    fn set_values(
+        m: &mut Master<Fmi3>,
+        slot: usize,
+        src: &mut impl Source,
+        sane: bool,
+    ) -> Result<(), Violation> {
+        if !sane && src.chance(15) {
+            return m.absent_type(slot, src, true);
+        }
+        let ty = if sane { Ty::Float64 } else { src.pick(&Ty::DRIVEN) };
+        let state = m.state(slot);
+        let phase = state.set_phase();
+        let vrs: Vec<u32> = if sane {
+            let vars: Vec<u32> = m
+                .settable
+                .iter()
+                .filter(|v| phase.is_some_and(|p| v.settable_in(p)))
+                .map(|v| v.vr)
+                .collect();
+            if vars.is_empty() {
+                return Ok(());
+            }
+            (0..1 + src.below(3)).map(|_| src.pick(&vars)).collect()
+        } else {
+            m.pick_vrs(slot, src, ty, true)
+        };
+        let targets: Vec<_> = vrs.iter().map(|&vr| m.target(ty, vr)).collect();
+        let right: usize =
+            targets.iter().map(|t| t.map_or(1, |v| v.map_or(1, Variable::count))).sum();
+        let n_values = if sane { right } else { Master::<Fmi3>::pick_n_values(src, right) };
+        let null_vr = !sane && src.chance(4);
+        let null_values = !sane && src.chance(4);
+        let mut invalid = (null_vr && !vrs.is_empty())
+            || (null_values && n_values > 0)
+            || n_values != right
+            || targets.iter().any(|t| !matches!(t, Ok(Some(_))));
+        invalid |=
+            targets.iter().flatten().flatten().any(|v| phase.is_none_or(|p| !v.settable_in(p)));
+        // The variable of every value position (where the counts agree).
+        let per_value: Vec<(Option<&Variable<Fmi3>>, usize)> = targets
+            .iter()
+            .flat_map(|t| {
+                let v = t.ok().flatten();
+                (0..v.map_or(1, Variable::count)).map(move |k| (v, k))
+            })
+            .chain(std::iter::repeat((None, 0)))
+            .take(n_values)
+            .collect();
+        let floats: Vec<f64> =
+            per_value.iter().map(|&(v, k)| m.pick_float(src, v, k, sane)).collect();
+        let ints: Vec<i32> = per_value.iter().map(|&(v, _)| m.pick_int(src, v, sane)).collect();
+        let bools: Vec<Bool> = (0..n_values)
+            .map(|_| if src.chance(75) { src.below(2) as Bool } else { 2 + src.below(254) as Bool })
+            .collect();
+        let long = "x".repeat(5000).into_bytes();
+        let texts: [Option<&[u8]>; 5] =
+            [Some(b""), Some(b"text"), Some(&long), Some(b"\xff\xfe not UTF-8"), None];
+        let string_choice: Vec<usize> = (0..n_values).map(|_| src.below(texts.len())).collect();
+        match ty {
+            Ty::Float64 => {
+                invalid |= per_value
+                    .iter()
+                    .zip(&floats)
+                    .any(|((v, _), x)| !x.is_finite() || v.is_some_and(|v| !v.within_bounds(*x)));
+            }
+            Ty::Int32 => {
+                invalid |= per_value
+                    .iter()
+                    .zip(&ints)
+                    .any(|((v, _), x)| v.is_some_and(|v| !v.within_bounds(f64::from(*x))));
+            }
+            Ty::Boolean => invalid |= bools.iter().any(|&b| b > 1),
+            _ => invalid |= string_choice.iter().any(|&c| c >= 3),
+        }
+        let legal = allowed(Function::Set, state);
+        let expect = if !legal || invalid { Expect::Refused } else { Expect::SetOrRefused };
+        let owned: Vec<Option<CString>> = string_choice
+            .iter()
+            .map(|&c| texts[c].map(|t| CString::new(t).expect("no NUL")))
+            .collect();
+        let ptrs: Vec<fmi3String> =
+            owned.iter().map(|s| s.as_ref().map_or(null(), |s| s.as_ptr())).collect();
+        let vr_ptr = if null_vr { null() } else { vrs.as_ptr() };
+        let shown = match ty {
+            Ty::Float64 => format!("{floats:?}"),
+            Ty::Int32 => format!("{ints:?}"),
+            Ty::Boolean => format!("{bools:?}"),
+            _ => format!("{string_choice:?}"),
+        };
+        let what = format!(
+            "fmi3Set{ty:?}(vr={vrs:?}, nValues={n_values} (sum {right}), value={shown}, null_vr={null_vr}, null_values={null_values})"
+        );
+        let api = m.fmu.api;
+        let s = m.call(slot, what, expect, |i| {
+            let c = i.instance();
+            let nvr = vrs.len();
+            // SAFETY: `c` is live; the arrays have `nvr` and `n_values` elements unless passed
+            // as NULL, which the FMU must refuse for counts > 0.
+            unsafe {
+                match ty {
+                    Ty::Float64 => (api.set_float64)(
+                        c,
+                        vr_ptr,
+                        nvr,
+                        if null_values { null() } else { floats.as_ptr() },
+                        n_values,
+                    ),
+                    Ty::Int32 => (api.set_int32)(
+                        c,
+                        vr_ptr,
+                        nvr,
+                        if null_values { null() } else { ints.as_ptr() },
+                        n_values,
+                    ),
+                    Ty::Boolean => (api.set_boolean)(
+                        c,
+                        vr_ptr,
+                        nvr,
+                        if null_values { null() } else { bools.as_ptr() },
+                        n_values,
+                    ),
+                    _ => (api.set_string)(
+                        c,
+                        vr_ptr,
+                        nvr,
+                        if null_values { null() } else { ptrs.as_ptr() },
+                        n_values,
+                    ),
+                }
+            }
+        })?;
+        if matches!(expect, Expect::SetOrRefused) && s != fmi3Error {
+            Fmi3::check_now(m, slot)?;
+        }
+        Ok(())
+    }
+
+    /// Every Float64, Int32 and Boolean value as bits, when values are readable (`None` if
+    /// not). Every read must succeed; Float64s must be finite and Booleans 0 or 1.
+    fn snapshot(m: &mut Master<Fmi3>, slot: usize) -> Result<Option<Vec<u64>>, Violation> {
+        if !m.allows(slot, Function::Get) {
+            return Ok(None);
+        }
+        let t = m.tracked(slot);
+        let before = t.inst.log().len();
+        match t.inst.snapshot() {
+            Ok(bits) => {
+                m.check_values(&bits)?;
+                Ok(Some(bits))
+            }
+            Err(statuses) => {
+                let new = t.inst.log().since(before);
+                Err(m.violation(
+                    format!(
+                        "reading every value (valid arguments) returned {:?}",
+                        statuses.map(status_name)
+                    ),
+                    new,
+                ))
+            }
+        }
+    }
+
+    fn check_now(m: &mut Master<Fmi3>, slot: usize) -> Result<(), Violation> {
+        Fmi3::snapshot(m, slot).map(|_| ())
+    }
+
+    fn numbers(inst: &Instance<Fmi3>, ty: Ty, vrs: &[u32]) -> Option<Vec<f64>> {
+        // A refused read leaves NaN or i32::MIN, which the bounds then judge.
+        Some(if ty == Ty::Float64 {
+            inst.get_float64(vrs).1
+        } else {
+            inst.get_int32(vrs).1.into_iter().map(f64::from).collect()
+        })
+    }
+}
 
 impl Master<Fmi3> {
     /// A value reference for a call of type `ty`: mostly one of that type, sometimes `time`
@@ -79,258 +373,6 @@ impl Master<Fmi3> {
             2 if right > 0 => 0,
             _ => right,
         }
-    }
-
-    pub(super) fn get_values(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
-        if src.chance(15) {
-            return self.absent_type(slot, src, false);
-        }
-        let ty = src.pick(&Ty::DRIVEN);
-        let md = &self.fmu.md;
-        let vrs = if src.chance(40) { md.all(ty) } else { self.pick_vrs(slot, src, ty, false) };
-        let targets: Vec<_> = vrs.iter().map(|&vr| self.target(ty, vr)).collect();
-        let right: usize =
-            targets.iter().map(|t| t.map_or(1, |v| v.map_or(1, Variable::count))).sum();
-        let n_values = Self::pick_n_values(src, right);
-        let null_vr = src.chance(4);
-        let null_values = src.chance(4);
-        let invalid = (null_vr && !vrs.is_empty())
-            || (null_values && n_values > 0)
-            || targets.iter().any(Result::is_err)
-            || n_values != right;
-        let have_start = targets.iter().all(|t| matches!(t, Ok(Some(v)) if !v.start.is_empty()));
-        let legal = readable(self.state(slot), have_start);
-        let expect = if !legal || invalid {
-            Expect::Refused
-        } else if ty == Ty::Float64 {
-            // fmi3Error: the runtime refuses to show a non-finite model value (a violation
-            // below).
-            Expect::Done(ACCEPT_OR_REFUSE)
-        } else {
-            Expect::Done(OK_ONLY)
-        };
-        let len = n_values + GUARD;
-        let mut floats = vec![f64::from_bits(0x7ff8_dead_beef_0001); len];
-        let mut ints = vec![0x5a5a_5a5a_i32; len];
-        let mut bools = vec![0xa5u8; len];
-        let mut strings: Vec<fmi3String> = vec![1 as fmi3String; len];
-        let vr_ptr = if null_vr { null() } else { vrs.as_ptr() };
-        let what = format!(
-            "fmi3Get{ty:?}(vr={vrs:?}, nValues={n_values} (sum {right}), null_vr={null_vr}, null_values={null_values})"
-        );
-        let api = self.fmu.api;
-        let s = self.call(slot, what.clone(), expect, |i| {
-            let c = i.instance();
-            let nvr = vrs.len();
-            // SAFETY: `c` is live; `vr_ptr` has `nvr` elements and each values buffer
-            // `n_values` + GUARD, unless passed as NULL (refused for counts > 0).
-            unsafe {
-                match ty {
-                    Ty::Float64 => (api.get_float64)(
-                        c,
-                        vr_ptr,
-                        nvr,
-                        if null_values { null_mut() } else { floats.as_mut_ptr() },
-                        n_values,
-                    ),
-                    Ty::Int32 => (api.get_int32)(
-                        c,
-                        vr_ptr,
-                        nvr,
-                        if null_values { null_mut() } else { ints.as_mut_ptr() },
-                        n_values,
-                    ),
-                    Ty::Boolean => (api.get_boolean)(
-                        c,
-                        vr_ptr,
-                        nvr,
-                        if null_values { null_mut() } else { bools.as_mut_ptr() },
-                        n_values,
-                    ),
-                    _ => (api.get_string)(
-                        c,
-                        vr_ptr,
-                        nvr,
-                        if null_values { null_mut() } else { strings.as_mut_ptr() },
-                        n_values,
-                    ),
-                }
-            }
-        })?;
-        let guards_intact = floats[n_values..].iter().all(|x| x.to_bits() == 0x7ff8_dead_beef_0001)
-            && ints[n_values..].iter().all(|&x| x == 0x5a5a_5a5a)
-            && bools[n_values..].iter().all(|&x| x == 0xa5)
-            && strings[n_values..].iter().all(|&p| p == 1 as fmi3String);
-        if !guards_intact {
-            return Err(self.violation(format!("{what}: wrote beyond nValues"), Vec::new()));
-        }
-        if s == fmi3Error && matches!(expect, Expect::Done(_)) {
-            return Err(self.violation(
-                format!(
-                    "{what}: valid arguments, yet fmi3Error: the model computed a non-finite value"
-                ),
-                self.tracked(slot).inst.log().all().into_iter().rev().take(3).collect(),
-            ));
-        }
-        if s != fmi3OK {
-            return Ok(());
-        }
-        let bad = match ty {
-            Ty::Float64 => floats[..n_values].iter().position(|x| !x.is_finite()),
-            Ty::Boolean => bools[..n_values].iter().position(|&b| b > 1),
-            Ty::String => strings[..n_values].iter().position(|p| p.is_null()),
-            _ => None,
-        };
-        if let Some(k) = bad {
-            return Err(self.violation(
-                format!(
-                    "{what}: returned fmi3OK with a bad element {k} (non-finite, not 0/1, or NULL)"
-                ),
-                Vec::new(),
-            ));
-        }
-        Ok(())
-    }
-
-    pub(super) fn set_values(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-        sane: bool,
-    ) -> Result<(), Violation> {
-        if !sane && src.chance(15) {
-            return self.absent_type(slot, src, true);
-        }
-        let ty = if sane { Ty::Float64 } else { src.pick(&Ty::DRIVEN) };
-        let state = self.state(slot);
-        let phase = state.set_phase();
-        let vrs: Vec<u32> = if sane {
-            let vars: Vec<u32> = self
-                .settable
-                .iter()
-                .filter(|v| phase.is_some_and(|p| v.settable_in(p)))
-                .map(|v| v.vr)
-                .collect();
-            if vars.is_empty() {
-                return Ok(());
-            }
-            (0..1 + src.below(3)).map(|_| src.pick(&vars)).collect()
-        } else {
-            self.pick_vrs(slot, src, ty, true)
-        };
-        let targets: Vec<_> = vrs.iter().map(|&vr| self.target(ty, vr)).collect();
-        let right: usize =
-            targets.iter().map(|t| t.map_or(1, |v| v.map_or(1, Variable::count))).sum();
-        let n_values = if sane { right } else { Self::pick_n_values(src, right) };
-        let null_vr = !sane && src.chance(4);
-        let null_values = !sane && src.chance(4);
-        let mut invalid = (null_vr && !vrs.is_empty())
-            || (null_values && n_values > 0)
-            || n_values != right
-            || targets.iter().any(|t| !matches!(t, Ok(Some(_))));
-        invalid |=
-            targets.iter().flatten().flatten().any(|v| phase.is_none_or(|p| !v.settable_in(p)));
-        // The variable of every value position (where the counts agree).
-        let per_value: Vec<(Option<&Variable<Fmi3>>, usize)> = targets
-            .iter()
-            .flat_map(|t| {
-                let v = t.ok().flatten();
-                (0..v.map_or(1, Variable::count)).map(move |k| (v, k))
-            })
-            .chain(std::iter::repeat((None, 0)))
-            .take(n_values)
-            .collect();
-        let floats: Vec<f64> =
-            per_value.iter().map(|&(v, k)| self.pick_float(src, v, k, sane)).collect();
-        let ints: Vec<i32> = per_value.iter().map(|&(v, _)| self.pick_int(src, v, sane)).collect();
-        let bools: Vec<Bool> = (0..n_values)
-            .map(|_| if src.chance(75) { src.below(2) as Bool } else { 2 + src.below(254) as Bool })
-            .collect();
-        let long = "x".repeat(5000).into_bytes();
-        let texts: [Option<&[u8]>; 5] =
-            [Some(b""), Some(b"text"), Some(&long), Some(b"\xff\xfe not UTF-8"), None];
-        let string_choice: Vec<usize> = (0..n_values).map(|_| src.below(texts.len())).collect();
-        match ty {
-            Ty::Float64 => {
-                invalid |= per_value
-                    .iter()
-                    .zip(&floats)
-                    .any(|((v, _), x)| !x.is_finite() || v.is_some_and(|v| !v.within_bounds(*x)));
-            }
-            Ty::Int32 => {
-                invalid |= per_value
-                    .iter()
-                    .zip(&ints)
-                    .any(|((v, _), x)| v.is_some_and(|v| !v.within_bounds(f64::from(*x))));
-            }
-            Ty::Boolean => invalid |= bools.iter().any(|&b| b > 1),
-            _ => invalid |= string_choice.iter().any(|&c| c >= 3),
-        }
-        let legal = allowed(Function::Set, state);
-        let expect = if !legal || invalid { Expect::Refused } else { Expect::SetOrRefused };
-        let owned: Vec<Option<CString>> = string_choice
-            .iter()
-            .map(|&c| texts[c].map(|t| CString::new(t).expect("no NUL")))
-            .collect();
-        let ptrs: Vec<fmi3String> =
-            owned.iter().map(|s| s.as_ref().map_or(null(), |s| s.as_ptr())).collect();
-        let vr_ptr = if null_vr { null() } else { vrs.as_ptr() };
-        let shown = match ty {
-            Ty::Float64 => format!("{floats:?}"),
-            Ty::Int32 => format!("{ints:?}"),
-            Ty::Boolean => format!("{bools:?}"),
-            _ => format!("{string_choice:?}"),
-        };
-        let what = format!(
-            "fmi3Set{ty:?}(vr={vrs:?}, nValues={n_values} (sum {right}), value={shown}, null_vr={null_vr}, null_values={null_values})"
-        );
-        let api = self.fmu.api;
-        let s = self.call(slot, what, expect, |i| {
-            let c = i.instance();
-            let nvr = vrs.len();
-            // SAFETY: `c` is live; the arrays have `nvr` and `n_values` elements unless passed
-            // as NULL, which the FMU must refuse for counts > 0.
-            unsafe {
-                match ty {
-                    Ty::Float64 => (api.set_float64)(
-                        c,
-                        vr_ptr,
-                        nvr,
-                        if null_values { null() } else { floats.as_ptr() },
-                        n_values,
-                    ),
-                    Ty::Int32 => (api.set_int32)(
-                        c,
-                        vr_ptr,
-                        nvr,
-                        if null_values { null() } else { ints.as_ptr() },
-                        n_values,
-                    ),
-                    Ty::Boolean => (api.set_boolean)(
-                        c,
-                        vr_ptr,
-                        nvr,
-                        if null_values { null() } else { bools.as_ptr() },
-                        n_values,
-                    ),
-                    _ => (api.set_string)(
-                        c,
-                        vr_ptr,
-                        nvr,
-                        if null_values { null() } else { ptrs.as_ptr() },
-                        n_values,
-                    ),
-                }
-            }
-        })?;
-        if matches!(expect, Expect::SetOrRefused) && s != fmi3Error {
-            self.check_values_now(slot)?;
-        }
-        Ok(())
     }
 
     /// A getter or setter of a type the FMU has no variable of: any value reference is
@@ -409,6 +451,29 @@ impl Master<Fmi3> {
                 }
             }
         })?;
+        Ok(())
+    }
+
+    /// Float64s finite, Booleans 0 or 1, in a snapshot.
+    fn check_values(&self, bits: &[u64]) -> Result<(), Violation> {
+        for ((name, ty), &b) in self.element_names().iter().zip(bits) {
+            let bad = match ty {
+                Ty::Float64 => !f64::from_bits(b).is_finite(),
+                Ty::Boolean => b > 1,
+                _ => false,
+            };
+            if bad {
+                let shown = if *ty == Ty::Float64 {
+                    format!("{:e}", f64::from_bits(b))
+                } else {
+                    b.to_string()
+                };
+                return Err(self.violation(
+                    format!("a read with fmi3OK gave {name} = {shown} (not finite / not 0 or 1)"),
+                    Vec::new(),
+                ));
+            }
+        }
         Ok(())
     }
 }
