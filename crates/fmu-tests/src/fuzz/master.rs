@@ -7,7 +7,7 @@
 //! the end. The version's own calls are in [`super::fmi2`] and [`super::fmi3`].
 
 use super::rules::{TOLERANCES, communication_step, experiment_is_valid, tolerance_is_taken};
-use super::{Expect, Hostile, Stats, Violation, severity};
+use super::{Expect, Function, Hostile, Stats, Violation, severity};
 use crate::cases::Case;
 use crate::fmu::{Fmu, Handle};
 use crate::instance::{Instance, LogBook, Record};
@@ -162,7 +162,7 @@ impl<V: Hostile> Master<V> {
     }
 
     /// May `f` be called where the instance in `slot` is (the version's state table)?
-    pub(crate) fn allows(&self, slot: usize, f: V::Function) -> bool {
+    pub(crate) fn allows(&self, slot: usize, f: Function) -> bool {
         V::allowed(f, &self.tracked(slot).run)
     }
 
@@ -457,7 +457,7 @@ impl<V: Hostile> Master<V> {
 
     /// Exit initialization mode, terminate, reset (and the version's own calls without
     /// arguments, such as fmi2EnterInitializationMode).
-    pub(crate) fn lifecycle(&mut self, slot: usize, which: V::Function) -> Result<(), Violation> {
+    pub(crate) fn lifecycle(&mut self, slot: usize, which: Function) -> Result<(), Violation> {
         let legal = self.allows(slot, which);
         let expect =
             if legal { Expect::Done(V::lifecycle_outcomes(which)) } else { Expect::Refused };
@@ -591,9 +591,9 @@ impl<V: Hostile> Master<V> {
                 self.free(slot);
                 Ok(())
             }
-            4 => self.lifecycle(slot, V::EXIT_INITIALIZATION_MODE),
-            5 => self.lifecycle(slot, V::TERMINATE),
-            6 => self.lifecycle(slot, V::RESET),
+            4 => self.lifecycle(slot, Function::ExitInitializationMode),
+            5 => self.lifecycle(slot, Function::Terminate),
+            6 => self.lifecycle(slot, Function::Reset),
             7 | 8 => V::get_values(self, slot, src),
             9 | 10 => V::set_values(self, slot, src, false),
             11 | 12 => V::do_step(self, slot, src, false),
@@ -630,7 +630,7 @@ impl<V: Hostile> Master<V> {
                 self.free(slot);
                 continue;
             }
-            self.lifecycle(slot, V::RESET)?;
+            self.lifecycle(slot, Function::Reset)?;
             V::recover(&mut self, slot)?;
             self.stats.recoveries += 1;
             self.free(slot);

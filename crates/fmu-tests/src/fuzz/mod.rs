@@ -52,16 +52,6 @@ pub trait Hostile: Fmi + Instantiation + Values + Stepping {
     /// What the master believes about an instance's run (or a saved state's): where it is in
     /// the version's state table, its times, ….
     type Run: Copy + fmt::Debug;
-    /// The groups of the version's functions that share a row of its state table.
-    type Function: Copy + fmt::Debug + PartialEq;
-    /// The rows of the calls both versions make: getters, setters, the FMU-state functions,
-    /// exit initialization mode, terminate and reset.
-    const GET: Self::Function;
-    const SET: Self::Function;
-    const FMU_STATE: Self::Function;
-    const EXIT_INITIALIZATION_MODE: Self::Function;
-    const TERMINATE: Self::Function;
-    const RESET: Self::Function;
     /// What a call with valid arguments may return, other than Discard.
     const NO_DISCARD: &'static [u32];
     /// The number of statuses the version defines (the length of [`Stats::statuses`] that
@@ -90,7 +80,7 @@ pub trait Hostile: Fmi + Instantiation + Values + Stepping {
     const REPLACE_EMPTY_FORGERIES: bool;
 
     /// May `f` be called where `run` is (the version's state table)?
-    fn allowed(f: Self::Function, run: &Self::Run) -> bool;
+    fn allowed(f: Function, run: &Self::Run) -> bool;
     /// A new instance's run, at the default start time `start`.
     fn fresh(start: f64) -> Self::Run;
     /// Two runs are the same state (times compared bit for bit).
@@ -100,11 +90,11 @@ pub trait Hostile: Fmi + Instantiation + Values + Stepping {
     fn saved_run(bytes: &[u8]) -> Option<Result<Self::Run, String>>;
     /// The life-cycle call `which` (no arguments: one of the rows above, or a version's own)
     /// on `inst`.
-    fn lifecycle_call(inst: &Instance<Self>, which: Self::Function) -> u32;
+    fn lifecycle_call(inst: &Instance<Self>, which: Function) -> u32;
     /// What `which` may return when the state table allows it.
-    fn lifecycle_outcomes(which: Self::Function) -> &'static [u32];
+    fn lifecycle_outcomes(which: Function) -> &'static [u32];
     /// Where an accepted life-cycle call `which` leaves `run` (`fresh`: a reset's run).
-    fn after_lifecycle(run: &mut Self::Run, which: Self::Function, fresh: Self::Run);
+    fn after_lifecycle(run: &mut Self::Run, which: Function, fresh: Self::Run);
     /// Where a model failure (`status` Error or Fatal from a call with valid arguments)
     /// leaves `run`.
     fn after_failure(run: &mut Self::Run, status: u32);
@@ -188,6 +178,34 @@ pub trait Stepping: Fmi {
     ) -> Result<(), Violation>
     where
         Self: Hostile;
+}
+
+/// The groups of FMI functions that share a row of a state table, of either version. Each
+/// version's table ([`fmi2::allowed`], [`fmi3::allowed`]) answers every row: it refuses the
+/// rows of functions the version does not have.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Function {
+    SetDebugLogging,
+    Reset,
+    /// FMI 2.0 (FMI 3.0 passes the experiment to fmi3EnterInitializationMode).
+    SetupExperiment,
+    EnterInitializationMode,
+    ExitInitializationMode,
+    Terminate,
+    Get,
+    Set,
+    FmuState,
+    DoStep,
+    /// FMI 2.0's derivative functions, fmi2CancelStep and the status functions.
+    GetDirectionalDerivative,
+    SetRealInputDerivatives,
+    GetRealOutputDerivatives,
+    CancelStep,
+    GetStatus,
+    /// FMI 3.0: every function of what the FMU does not provide (Model Exchange, Scheduled
+    /// Execution, event mode, clocks, configuration mode, derivatives, dependencies,
+    /// fmi3EnterStepMode).
+    NotProvided,
 }
 
 /// A broken expectation, with what led to it.

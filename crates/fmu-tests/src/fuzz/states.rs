@@ -8,7 +8,7 @@ use std::ptr::{null, null_mut};
 
 use super::forge::{Outcome, forge_in, random_bytes_in};
 use super::master::Pointer;
-use super::{ACCEPT_OR_REFUSE, Expect, Hostile, Master, OK_ONLY, Violation};
+use super::{ACCEPT_OR_REFUSE, Expect, Function, Hostile, Master, OK_ONLY, Violation};
 use crate::fmu::State;
 use crate::source::Source;
 
@@ -21,7 +21,7 @@ impl<V: Hostile> Master<V> {
         let null_out = src.chance(5);
         let mut var = self.pick_pointer(slot, src, 60) as State;
         let start = var as usize;
-        let legal = self.allows(slot, V::FMU_STATE);
+        let legal = self.allows(slot, Function::FmuState);
         let valid = !null_out && (start == 0 || self.owned(slot, start).is_some());
         let expect = if legal && valid { Expect::Done(OK_ONLY) } else { Expect::Refused };
         let s = self.call(
@@ -92,7 +92,7 @@ impl<V: Hostile> Master<V> {
             self.pick_pointer(slot, src, 10)
         };
         let saved = self.owned(slot, p);
-        let legal = self.allows(slot, V::FMU_STATE);
+        let legal = self.allows(slot, Function::FmuState);
         let expect = if legal && saved.is_some() { Expect::Done(OK_ONLY) } else { Expect::Refused };
         let s =
             self.call(slot, format!("{}({p:#x})", V::symbol("set_fmu_state")), expect, |i| {
@@ -116,7 +116,7 @@ impl<V: Hostile> Master<V> {
         let p = self.pick_pointer(slot, src, 10);
         let mut var = p as State;
         let owned = self.owned(slot, p).is_some();
-        let legal = self.allows(slot, V::FMU_STATE);
+        let legal = self.allows(slot, Function::FmuState);
         let expect = if legal && !null_out && (p == 0 || owned) {
             Expect::Done(OK_ONLY)
         } else {
@@ -157,7 +157,7 @@ impl<V: Hostile> Master<V> {
     ) -> Result<(), Violation> {
         let p = self.pick_pointer(slot, src, 5);
         let saved = self.owned(slot, p);
-        let legal = self.allows(slot, V::FMU_STATE);
+        let legal = self.allows(slot, Function::FmuState);
         let null_size = src.chance(5);
         let mut size = usize::MAX;
         let expect = if legal && saved.is_some() && !null_size {
@@ -266,7 +266,7 @@ impl<V: Hostile> Master<V> {
         } else {
             outcome
         };
-        let legal = self.allows(slot, V::FMU_STATE);
+        let legal = self.allows(slot, Function::FmuState);
         let expect = match outcome {
             _ if !legal => Expect::Refused,
             Outcome::Refuse => Expect::Refused,

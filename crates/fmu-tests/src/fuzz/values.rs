@@ -2,7 +2,7 @@
 //! (Int32) near the start value, at and beyond the declared bounds, or hostile, capped
 //! where a setting bounds a step's work.
 
-use super::{Hostile, Master, NASTY, Violation};
+use super::{Function, Hostile, Master, NASTY, Violation};
 use crate::md::{SetPhase, Variable};
 use crate::source::Source;
 
@@ -65,7 +65,7 @@ impl<V: Hostile> Master<V> {
     /// initialization holds a value the setters would accept (within its declared
     /// `min`/`max`). A state that fails the setters' checks must not be restorable.
     pub(crate) fn check_settable_bounds(&mut self, slot: usize) -> Result<(), Violation> {
-        if !self.allows(slot, V::GET) {
+        if !self.allows(slot, Function::Get) {
             return Ok(());
         }
         let md = &self.fmu.md;

@@ -14,13 +14,6 @@ use super::oracle::{self, Function, NO_DISCARD, Phase, Run, allowed, saved_is_va
 
 impl Hostile for Fmi2 {
     type Run = Run;
-    type Function = Function;
-    const GET: Function = Function::Get;
-    const SET: Function = Function::Set;
-    const FMU_STATE: Function = Function::FmuState;
-    const EXIT_INITIALIZATION_MODE: Function = Function::ExitInitializationMode;
-    const TERMINATE: Function = Function::Terminate;
-    const RESET: Function = Function::Reset;
     const NO_DISCARD: &'static [u32] = NO_DISCARD;
     const STATUSES: usize = 6;
     const FLOAT: BaseType = BaseType::Real;

@@ -92,4 +92,4 @@ mod status;
 mod stepping;
 mod values;
 
-pub use oracle::{Function, Phase, Run, allowed, is_boolean, saved_is_valid};
+pub use oracle::{Phase, Run, allowed, is_boolean, saved_is_valid};

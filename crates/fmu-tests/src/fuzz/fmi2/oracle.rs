@@ -12,7 +12,7 @@ use crate::md::{SetPhase, Variable};
 pub use crate::fuzz::rules::{
     experiment_is_valid, point_tolerance, step_is_valid, times_are_valid, tolerance_is_taken, ulp,
 };
-pub(crate) use crate::fuzz::{ACCEPT_OR_REFUSE, Expect, OK_ONLY, Violation};
+pub(crate) use crate::fuzz::{ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Violation};
 
 /// Where an instance is in the Co-Simulation state machine (FMI 2.0 §4.2.4), as the master
 /// believes it to be. (*stepInProgress* and *stepCanceled* do not occur: the slave never
@@ -58,26 +58,6 @@ impl Phase {
     }
 }
 
-/// The groups of fmi2 functions that share a row of the state table.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Function {
-    SetDebugLogging,
-    Reset,
-    SetupExperiment,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    Terminate,
-    Get,
-    Set,
-    FmuState,
-    GetDirectionalDerivative,
-    SetRealInputDerivatives,
-    GetRealOutputDerivatives,
-    DoStep,
-    CancelStep,
-    GetStatus,
-}
-
 /// May `f` be called in `p`? The Co-Simulation state table of FMI 2.0 §4.2.4.
 pub fn allowed(f: Function, p: Phase) -> bool {
     use Phase::*;
@@ -98,6 +78,8 @@ pub fn allowed(f: Function, p: Phase) -> bool {
         Function::DoStep => p == StepComplete,
         Function::CancelStep => false,
         Function::GetStatus => matches!(p, StepComplete | StepFailed | Terminated),
+        // FMI 3.0's group.
+        Function::NotProvided => false,
     }
 }
 

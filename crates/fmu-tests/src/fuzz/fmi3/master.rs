@@ -16,13 +16,6 @@ use crate::source::Source;
 
 impl Hostile for Fmi3 {
     type Run = Run;
-    type Function = Function;
-    const GET: Function = Function::Get;
-    const SET: Function = Function::Set;
-    const FMU_STATE: Function = Function::FmuState;
-    const EXIT_INITIALIZATION_MODE: Function = Function::ExitInitializationMode;
-    const TERMINATE: Function = Function::Terminate;
-    const RESET: Function = Function::Reset;
     const NO_DISCARD: &'static [u32] = NO_DISCARD;
     const STATUSES: usize = 5;
     const FLOAT: Ty = Ty::Float64;

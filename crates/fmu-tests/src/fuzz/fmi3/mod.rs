@@ -77,5 +77,5 @@ mod others;
 mod stepping;
 mod values;
 
-pub use oracle::{Function, Run, STRICT_SCALAR_BOOLEANS, State, allowed};
+pub use oracle::{Run, STRICT_SCALAR_BOOLEANS, State, allowed};
 pub use others::not_provided;

@@ -12,7 +12,7 @@ use crate::blob;
 use crate::fmi3::types::*;
 use crate::md::SetPhase;
 
-pub(crate) use crate::fuzz::{ACCEPT_OR_REFUSE, Expect, OK_ONLY, Violation};
+pub(crate) use crate::fuzz::{ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Violation};
 
 /// Scalar `fmi3Boolean` arguments other than 0 and 1 (`visible`, `loggingOn`,
 /// `eventModeUsed`, `earlyReturnAllowed`, `toleranceDefined`, `stopTimeDefined`,
@@ -60,24 +60,6 @@ impl State {
     }
 }
 
-/// The groups of fmi3 functions that share a row of the state table.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Function {
-    SetDebugLogging,
-    Reset,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    Terminate,
-    Get,
-    Set,
-    FmuState,
-    DoStep,
-    /// Every function of what the FMU does not provide (Model Exchange, Scheduled
-    /// Execution, event mode, clocks, configuration mode, derivatives, dependencies,
-    /// fmi3EnterStepMode).
-    NotProvided,
-}
-
 /// May `f` be called in `s`? The Co-Simulation state machine of FMI 3.0 without event
 /// mode: fmi3EnterInitializationMode from Instantiated, fmi3ExitInitializationMode from
 /// Initialization Mode (into Step Mode), fmi3DoStep and fmi3Terminate in Step Mode, getters
@@ -97,7 +79,15 @@ pub fn allowed(f: Function, s: State) -> bool {
         Function::Terminate | Function::DoStep => s == StepMode,
         Function::Get => matches!(s, InitializationMode | StepMode | Terminated | Error),
         Function::Set => matches!(s, Instantiated | InitializationMode | StepMode),
-        Function::NotProvided => false,
+        // What the FMU does not provide, and the functions of FMI 2.0 only (its derivative
+        // functions are FMI 3.0's too, and among those not provided).
+        Function::NotProvided
+        | Function::SetupExperiment
+        | Function::GetDirectionalDerivative
+        | Function::SetRealInputDerivatives
+        | Function::GetRealOutputDerivatives
+        | Function::CancelStep
+        | Function::GetStatus => false,
     }
 }
 
