@@ -491,6 +491,47 @@ impl<V: Hostile> Master<V> {
         (tolerance, start, stop)
     }
 
+    /// The call that takes the experiment ([`Hostile::EXPERIMENT`]) with an experiment drawn
+    /// by [`Master::draw_experiment`] and its defined flags ([`Hostile::defined_flag`]; a
+    /// flag of 0 hides its value, whatever it is). Refused unless the state table allows
+    /// it, the FMU takes the experiment, and the flags are 0 or 1; accepted, the experiment
+    /// is the instance's. Returns the flags, whether the state table allowed the call, and
+    /// the length of the instance's log before it (for a version's checks of the refusal).
+    pub(crate) fn experiment(
+        &mut self,
+        slot: usize,
+        src: &mut impl Source,
+        good: bool,
+    ) -> Result<([i32; 2], bool, usize), Violation> {
+        let (tolerance, start, stop) = self.draw_experiment(src, good);
+        let defined =
+            [tolerance.is_some(), stop.is_some()].map(|is| V::defined_flag(src, good, is));
+        let tolerance_seen = tolerance.filter(|_| defined[0] != 0);
+        let stop_seen = stop.filter(|_| defined[1] != 0);
+        let invalid = !self.takes_experiment(start, stop_seen, tolerance_seen)
+            || defined.iter().any(|d| !matches!(d, 0 | 1));
+        let (row, field) = V::EXPERIMENT;
+        let legal = self.allows(slot, row);
+        let expect = if !legal || invalid { Expect::Refused } else { Expect::Done(V::NO_DISCARD) };
+        let before = self.tracked(slot).inst.log().len();
+        let [tolerance_defined, stop_defined] = defined;
+        let what = format!(
+            "{}(tol={tolerance:?} defined={tolerance_defined}, start={start}, stop={stop:?} \
+             defined={stop_defined})",
+            V::symbol(field)
+        );
+        let (t, e) = (tolerance.unwrap_or(0.0), stop.unwrap_or(0.0));
+        let s = self.call(slot, what, expect, |i| V::experiment_call(i, defined, t, start, e))?;
+        if matches!(expect, Expect::Done(_)) {
+            if s <= V::WARNING {
+                V::take_experiment(&mut self.tracked_mut(slot).run, start, stop_seen);
+            }
+            self.after_model_call(slot, s);
+        }
+        V::check_now(self, slot)?;
+        Ok((defined, legal, before))
+    }
+
     /// Does the FMU take this experiment? A valid one ([`super::experiment_is_valid`]) whose
     /// tolerance it can take ([`super::tolerance_is_taken`], after its `rel_tol`).
     pub(crate) fn takes_experiment(

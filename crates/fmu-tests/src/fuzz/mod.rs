@@ -100,6 +100,23 @@ pub trait Hostile: Fmi + Instantiation + Values + Stepping {
     fn after_failure(run: &mut Self::Run, status: u32);
     /// Is the instance lost (FMI 2.0's Fatal): not worth a call, not to be recovered?
     fn lost(run: &Self::Run) -> bool;
+    /// The row and the field of the function table of the call that takes the experiment
+    /// (fmi2SetupExperiment, fmi3EnterInitializationMode).
+    const EXPERIMENT: (Function, &'static str);
+    /// A toleranceDefined or stopTimeDefined flag for a value that is (`is`) or is not given:
+    /// mostly 0 or 1, unless `good` now and then another byte.
+    fn defined_flag(src: &mut impl Source, good: bool, is: bool) -> i32;
+    /// The experiment call on `inst` with the flags `defined` (toleranceDefined,
+    /// stopTimeDefined, cast to the version's boolean).
+    fn experiment_call(
+        inst: &Instance<Self>,
+        defined: [i32; 2],
+        tolerance: f64,
+        start: f64,
+        stop: f64,
+    ) -> u32;
+    /// Where an accepted experiment leaves `run`.
+    fn take_experiment(run: &mut Self::Run, start: f64, stop: Option<f64>);
 
     /// What a well-behaved master would do next where the instance in `slot` is.
     fn progress(m: &mut Master<Self>, slot: usize, src: &mut impl Source) -> Result<(), Violation>;

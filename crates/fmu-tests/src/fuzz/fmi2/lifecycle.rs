@@ -7,7 +7,7 @@ use std::ptr::null;
 
 use crate::fmi2::types::*;
 
-use super::oracle::{Expect, Function, NO_DISCARD, Violation, is_boolean};
+use super::oracle::{Violation, is_boolean};
 use crate::fmi2::Fmi2;
 use crate::fmi2::callbacks;
 use crate::fuzz::{Instantiation, Master};
@@ -134,64 +134,6 @@ impl Instantiation for Fmi2 {
         // SAFETY: `c` is NULL or a live component whose callbacks point at `book`; only the
         // `Instance<Fmi2>` made of it frees it.
         m.slots[slot] = Some(unsafe { m.adopt(&what, c, book, seen_name, true, logging) }?);
-        Ok(())
-    }
-}
-
-impl Master<Fmi2> {
-    pub(super) fn setup_experiment(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-        good: bool,
-    ) -> Result<(), Violation> {
-        let (tolerance, start, stop) = self.draw_experiment(src, good);
-        // toleranceDefined and stopTimeDefined: sometimes an fmi2Boolean other than 0 and 1.
-        let mut defined = |is: bool| -> fmi2Boolean {
-            if !is {
-                fmi2False
-            } else if good || src.chance(85) {
-                fmi2True
-            } else {
-                src.pick(&[2, 7, 255, -1])
-            }
-        };
-        let tolerance_defined = defined(tolerance.is_some());
-        let stop_defined = defined(stop.is_some());
-        let invalid = !self.takes_experiment(start, stop, tolerance)
-            || !is_boolean(tolerance_defined)
-            || !is_boolean(stop_defined);
-        let legal = self.allows(slot, Function::SetupExperiment);
-        let expect = if !legal || invalid { Expect::Refused } else { Expect::Done(NO_DISCARD) };
-        let s = self.call(
-            slot,
-            format!(
-                "fmi2SetupExperiment(tol={tolerance:?} defined={tolerance_defined}, start={start}, stop={stop:?} defined={stop_defined})"
-            ),
-            expect,
-            |i| {
-                // SAFETY: `c` is live.
-                unsafe {
-                    (i.api().setup_experiment)(
-                        i.component(),
-                        tolerance_defined,
-                        tolerance.unwrap_or(0.0),
-                        start,
-                        stop_defined,
-                        stop.unwrap_or(0.0),
-                    )
-                }
-            },
-        )?;
-        if matches!(expect, Expect::Done(_)) {
-            if s <= fmi2Warning {
-                let run = &mut self.tracked_mut(slot).run;
-                run.start = start;
-                run.time = start;
-                run.stop = stop;
-            }
-            self.after_model_call(slot, s);
-        }
         Ok(())
     }
 }

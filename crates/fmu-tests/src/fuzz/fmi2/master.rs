@@ -87,13 +87,37 @@ impl Hostile for Fmi2 {
         run.phase == Phase::Fatal
     }
 
+    const EXPERIMENT: (Function, &'static str) = (Function::SetupExperiment, "setup_experiment");
+
+    /// Sometimes an fmi2Boolean other than 0 and 1.
+    fn defined_flag(src: &mut impl Source, good: bool, is: bool) -> i32 {
+        if !is {
+            fmi2False
+        } else if good || src.chance(85) {
+            fmi2True
+        } else {
+            src.pick(&[2, 7, 255, -1])
+        }
+    }
+
+    fn experiment_call(inst: &Instance<Fmi2>, d: [i32; 2], tol: f64, start: f64, stop: f64) -> u32 {
+        // SAFETY: the instance is live.
+        unsafe { (inst.api().setup_experiment)(inst.component(), d[0], tol, start, d[1], stop) }
+    }
+
+    fn take_experiment(run: &mut Run, start: f64, stop: Option<f64>) {
+        run.start = start;
+        run.time = start;
+        run.stop = stop;
+    }
+
     /// What a well-behaved master would do next in this phase.
     fn progress(m: &mut Master<Fmi2>, slot: usize, src: &mut impl Source) -> Result<(), Violation> {
         let has_states = !m.tracked(slot).states.is_empty();
         match m.phase(slot) {
             Phase::Instantiated => match src.below(4) {
                 0 => Fmi2::set_values(m, slot, src, true),
-                1 => m.setup_experiment(slot, src, true),
+                1 => m.experiment(slot, src, true).map(drop),
                 _ => m.lifecycle(slot, Function::EnterInitializationMode),
             },
             Phase::InitializationMode => {
@@ -126,7 +150,7 @@ impl Hostile for Fmi2 {
         src: &mut impl Source,
     ) -> Result<(), Violation> {
         match which {
-            2 => m.setup_experiment(slot, src, false),
+            2 => m.experiment(slot, src, false).map(drop),
             3 => m.lifecycle(slot, Function::EnterInitializationMode),
             18 => m.set_debug_logging(slot, src),
             19 => m.get_status(slot, src),

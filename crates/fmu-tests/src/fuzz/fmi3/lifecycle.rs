@@ -6,13 +6,11 @@
 use std::ffi::CString;
 use std::ptr::null;
 
-use super::oracle::{
-    Expect, Function, NO_DISCARD, OK_ONLY, STRICT_SCALAR_BOOLEANS, State, Violation, is_bool,
-};
+use super::oracle::{Expect, Function, OK_ONLY, STRICT_SCALAR_BOOLEANS, Violation, is_bool};
 use crate::fmi3::Fmi3;
 use crate::fmi3::logger;
 use crate::fmi3::types::*;
-use crate::fuzz::{Instantiation, Master, Values};
+use crate::fuzz::{Instantiation, Master};
 use crate::instance::LogBook;
 use crate::source::Source;
 
@@ -152,70 +150,23 @@ impl Instantiation for Fmi3 {
 }
 
 impl Master<Fmi3> {
-    /// fmi3EnterInitializationMode: the experiment (tolerance, start, stop) and the entry.
+    /// fmi3EnterInitializationMode ([`Master::experiment`]): a refusal for a defined flag
+    /// other than 0 or 1 names it.
     pub(super) fn enter_initialization_mode(
         &mut self,
         slot: usize,
         src: &mut impl Source,
         good: bool,
     ) -> Result<(), Violation> {
-        let (tolerance, start, stop) = self.draw_experiment(src, good);
-        let tolerance_defined = scalar_bool(src, tolerance.is_some(), 10);
-        let stop_defined = scalar_bool(src, stop.is_some(), 10);
-        // A defined flag of 0 hides the value whatever it is.
-        let tolerance_seen = tolerance.filter(|_| tolerance_defined != 0);
-        let stop_seen = stop.filter(|_| stop_defined != 0);
-        let invalid = !self.takes_experiment(start, stop_seen, tolerance_seen)
-            || !is_bool(tolerance_defined)
-            || !is_bool(stop_defined);
-        let legal = self.allows(slot, Function::EnterInitializationMode);
-        let expect = if !legal || invalid { Expect::Refused } else { Expect::Done(NO_DISCARD) };
-        let before = self.tracked(slot).inst.log().len();
-        let what = format!(
-            "fmi3EnterInitializationMode (defined flags {tolerance_defined}, {stop_defined})"
-        );
-        let s = self.call(
-            slot,
-            format!(
-                "fmi3EnterInitializationMode(tol={tolerance:?} defined={tolerance_defined}, \
-                 start={start}, stop={stop:?} defined={stop_defined})"
-            ),
-            expect,
-            |i| {
-                // SAFETY: `c` is live.
-                unsafe {
-                    (i.api().enter_initialization_mode)(
-                        i.instance(),
-                        tolerance_defined,
-                        tolerance.unwrap_or(0.0),
-                        start,
-                        stop_defined,
-                        stop.unwrap_or(0.0),
-                    )
-                }
-            },
-        )?;
+        let (defined, legal, before) = self.experiment(slot, src, good)?;
         if legal && self.tracked(slot).has_logger {
-            for (flag, name) in
-                [(tolerance_defined, "toleranceDefined"), (stop_defined, "stopTimeDefined")]
-            {
-                if !is_bool(flag) {
-                    self.check_named(&self.lines_since(slot, before), name, &what)?;
-                    break;
-                }
+            let what = format!("fmi3EnterInitializationMode (defined flags {defined:?})");
+            let names = ["toleranceDefined", "stopTimeDefined"];
+            if let Some(k) = defined.iter().position(|d| !matches!(d, 0 | 1)) {
+                self.check_named(&self.lines_since(slot, before), names[k], &what)?;
             }
         }
-        if matches!(expect, Expect::Done(_)) {
-            if s <= fmi3Warning {
-                let run = &mut self.tracked_mut(slot).run;
-                run.state = State::InitializationMode;
-                run.start = start;
-                run.time = start;
-                run.stop = stop_seen;
-            }
-            self.after_model_call(slot, s);
-        }
-        Fmi3::check_now(self, slot)
+        Ok(())
     }
 
     /// fmi3SetDebugLogging with valid, unknown, NULL and non-UTF-8 category names.

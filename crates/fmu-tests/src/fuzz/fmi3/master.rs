@@ -3,6 +3,7 @@
 //! draws, the next step of a well-behaved master in each state, the recovery at the end),
 //! and the checks of a refusal's message.
 
+use super::lifecycle::scalar_bool;
 use super::oracle::{self, Function, NO_DISCARD, OK_ONLY, Run, State, Violation, allowed};
 use crate::blob::{self, Format};
 use crate::fmi3::Fmi3;
@@ -93,6 +94,36 @@ impl Hostile for Fmi3 {
 
     fn lost(_: &Run) -> bool {
         false
+    }
+
+    const EXPERIMENT: (Function, &'static str) =
+        (Function::EnterInitializationMode, "enter_initialization_mode");
+
+    /// Under [`super::STRICT_SCALAR_BOOLEANS`] sometimes a byte from 2 to 255.
+    fn defined_flag(src: &mut impl Source, _: bool, is: bool) -> i32 {
+        i32::from(scalar_bool(src, is, 10))
+    }
+
+    fn experiment_call(inst: &Instance<Fmi3>, d: [i32; 2], tol: f64, start: f64, stop: f64) -> u32 {
+        let [tolerance_defined, stop_defined] = d.map(|b| b as Bool);
+        // SAFETY: the instance is live.
+        unsafe {
+            (inst.api().enter_initialization_mode)(
+                inst.instance(),
+                tolerance_defined,
+                tol,
+                start,
+                stop_defined,
+                stop,
+            )
+        }
+    }
+
+    fn take_experiment(run: &mut Run, start: f64, stop: Option<f64>) {
+        run.state = State::InitializationMode;
+        run.start = start;
+        run.time = start;
+        run.stop = stop;
     }
 
     /// What a well-behaved master would do next in this state.
