@@ -7,12 +7,14 @@
 //! the end. The version's own calls are in [`super::fmi2`] and [`super::fmi3`].
 
 use super::rules::{TOLERANCES, communication_step, experiment_is_valid, tolerance_is_taken};
-use super::{Expect, Function, Hostile, Stats, Violation, severity};
+use super::values::CStrings;
+use super::{Expect, Function, Hostile, OK_ONLY, Stats, Violation, severity};
 use crate::cases::Case;
 use crate::fmu::{Fmu, Handle};
 use crate::instance::{Instance, LogBook, Record};
 use crate::md::Variable;
 use crate::source::Source;
+use std::ptr::null;
 
 /// One instance and what the master knows about it.
 pub struct Tracked<V: Hostile> {
@@ -545,23 +547,51 @@ impl<V: Hostile> Master<V> {
             && tolerance_is_taken(rel_tol.map(|v| (v.min, v.max)), tolerance)
     }
 
-    /// Is one of `listed` (the names given to fmi2SetDebugLogging or fmi3SetDebugLogging) NULL
-    /// or no category of the modelDescription?
-    pub(crate) fn unknown_category(&self, listed: &[Option<String>]) -> bool {
+    /// fmi2SetDebugLogging or fmi3SetDebugLogging ([`Hostile::debug_logging_call`]) with
+    /// `on` and the category names `names` (passed as a NULL array if `null_array`): refused
+    /// for a byte other than 0 or 1, a NULL, unknown or non-UTF-8 name, or a NULL array;
+    /// accepted, the categories named (every one if none is) are switched on or off. Returns
+    /// the length of the instance's log before the call if it was refused for the byte
+    /// alone (for a version's check of the message).
+    pub(crate) fn debug_logging(
+        &mut self,
+        slot: usize,
+        on: i32,
+        names: &[Option<Vec<u8>>],
+        null_array: bool,
+    ) -> Result<Option<usize>, Violation> {
         let cats = &self.fmu.md.log_categories;
-        listed.iter().any(|l| l.as_ref().is_none_or(|l| !cats.contains(l)))
-    }
-
-    /// After an accepted fmi2SetDebugLogging or fmi3SetDebugLogging: the categories `listed`
-    /// (every one if none is) are switched `on` (or off).
-    pub(crate) fn switch_logging(&mut self, slot: usize, listed: &[Option<String>], on: bool) {
-        let cats = &self.fmu.md.log_categories;
-        let t = self.slots[slot].as_mut().expect("the slot is occupied");
-        for (c, flag) in cats.iter().zip(t.logging.iter_mut()) {
-            if listed.is_empty() || listed.iter().any(|l| l.as_deref() == Some(c.as_str())) {
-                *flag = on;
+        let strings = CStrings::new(names.iter().map(|n| n.as_deref()));
+        let listed: Vec<Option<String>> = names
+            .iter()
+            .map(|n| n.as_ref().map(|n| String::from_utf8_lossy(n).into_owned()))
+            .collect();
+        let unknown = listed.iter().any(|l| l.as_ref().is_none_or(|l| !cats.contains(l)));
+        let byte = !matches!(on, 0 | 1);
+        let legal = self.allows(slot, Function::SetDebugLogging);
+        let expect = if legal && !(null_array || byte || unknown) {
+            Expect::Done(OK_ONLY)
+        } else {
+            Expect::Refused
+        };
+        let before = self.tracked(slot).inst.log().len();
+        let what = format!(
+            "{}(on={on}, {listed:?}, null_array={null_array})",
+            V::symbol("set_debug_logging")
+        );
+        let arr = if null_array { null() } else { strings.ptrs.as_ptr() };
+        let s =
+            self.call(slot, what, expect, |i| V::debug_logging_call(i, on, names.len(), arr))?;
+        if s == V::OK {
+            let cats = &self.fmu.md.log_categories;
+            let t = self.slots[slot].as_mut().expect("the slot is occupied");
+            for (c, flag) in cats.iter().zip(t.logging.iter_mut()) {
+                if listed.is_empty() || listed.iter().any(|l| l.as_deref() == Some(c.as_str())) {
+                    *flag = on != 0;
+                }
             }
         }
+        Ok((byte && !null_array && !unknown).then_some(before))
     }
 
     /// The communication point and step size of a step from `now` (the instance started at

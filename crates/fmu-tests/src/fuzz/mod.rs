@@ -19,6 +19,7 @@
 //! hand back as a stale pointer) can be reused by the allocator for a new state, which the
 //! oracle then rightly takes as the instance's own: the draws follow the heap layout.
 
+use std::ffi::c_char;
 use std::fmt;
 
 use crate::blob::Format;
@@ -33,7 +34,7 @@ pub(crate) mod forge;
 mod master;
 pub mod rules;
 mod states;
-mod values;
+pub(crate) mod values;
 
 pub use forge::Mutation;
 pub use master::{Master, Tracked};
@@ -117,6 +118,14 @@ pub trait Hostile: Fmi + Instantiation + Values + Stepping {
     ) -> u32;
     /// Where an accepted experiment leaves `run`.
     fn take_experiment(run: &mut Self::Run, start: f64, stop: Option<f64>);
+    /// SetDebugLogging on `inst` with `on` (cast to the version's boolean) and the `n`
+    /// category names at `names` (NULL, or `n` pointers each NULL or a C string).
+    fn debug_logging_call(
+        inst: &Instance<Self>,
+        on: i32,
+        n: usize,
+        names: *const *const c_char,
+    ) -> u32;
 
     /// What a well-behaved master would do next where the instance in `slot` is.
     fn progress(m: &mut Master<Self>, slot: usize, src: &mut impl Source) -> Result<(), Violation>;

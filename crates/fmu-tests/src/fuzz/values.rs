@@ -1,10 +1,44 @@
 //! The values both versions draw alike for their setters: a Real (Float64) or Integer
 //! (Int32) near the start value, at and beyond the declared bounds, or hostile, capped
-//! where a setting bounds a step's work.
+//! where a setting bounds a step's work; which of them a setter must refuse; the C strings
+//! of a string array; and the check of a restored state's values.
+
+use std::ffi::{CString, c_char};
+use std::ptr::null;
 
 use super::{Function, Hostile, Master, NASTY, Violation};
+use crate::fmu::Fmi;
 use crate::md::{SetPhase, Variable};
 use crate::source::Source;
+
+/// Must a setter refuse one of the Real (Float64) `values`: not finite, or outside the
+/// bounds of its variable in `vars` (element by element; `None`: no variable)?
+pub(crate) fn floats_refused<V: Fmi>(vars: &[Option<&Variable<V>>], values: &[f64]) -> bool {
+    vars.iter().zip(values).any(|(v, x)| !x.is_finite() || v.is_some_and(|v| !v.within_bounds(*x)))
+}
+
+/// Must a setter refuse one of the Integer (Int32) `values`: outside the bounds of its
+/// variable in `vars`?
+pub(crate) fn ints_refused<V: Fmi>(vars: &[Option<&Variable<V>>], values: &[i32]) -> bool {
+    vars.iter().zip(values).any(|(v, x)| v.is_some_and(|v| !v.within_bounds(f64::from(*x))))
+}
+
+/// The C strings of a string-array argument (fmi2SetString, fmi3SetString, the categories
+/// of SetDebugLogging): each NULL or a copy of its bytes, and the pointers to them.
+pub(crate) struct CStrings {
+    /// What `ptrs` points into.
+    _owned: Vec<Option<CString>>,
+    pub(crate) ptrs: Vec<*const c_char>,
+}
+
+impl CStrings {
+    pub(crate) fn new<'a>(texts: impl IntoIterator<Item = Option<&'a [u8]>>) -> CStrings {
+        let owned: Vec<Option<CString>> =
+            texts.into_iter().map(|t| t.map(|t| CString::new(t).expect("no NUL"))).collect();
+        let ptrs = owned.iter().map(|s| s.as_ref().map_or(null(), |s| s.as_ptr())).collect();
+        CStrings { _owned: owned, ptrs }
+    }
+}
 
 impl<V: Hostile> Master<V> {
     /// Caps a value that would make a step's work unbounded (see `Case::work_caps`).

@@ -9,6 +9,7 @@ use crate::fmi2::{BaseType, Fmi2};
 use crate::fuzz::{Hostile, Master, Values, Violation};
 use crate::instance::Instance;
 use crate::source::Source;
+use std::ffi::c_char;
 
 use super::oracle::{self, Function, NO_DISCARD, Phase, Run, allowed, saved_is_valid};
 
@@ -109,6 +110,17 @@ impl Hostile for Fmi2 {
         run.start = start;
         run.time = start;
         run.stop = stop;
+    }
+
+    fn debug_logging_call(
+        inst: &Instance<Fmi2>,
+        on: i32,
+        n: usize,
+        names: *const *const c_char,
+    ) -> u32 {
+        // SAFETY: the instance is live; `names` is NULL or has `n` pointers, each NULL or a C
+        // string.
+        unsafe { (inst.api().set_debug_logging)(inst.component(), on, n, names) }
     }
 
     /// What a well-behaved master would do next in this phase.

@@ -2,12 +2,11 @@
 //! String}Status), the functions the FMU does not provide (fmi2CancelStep, derivatives),
 //! and every function called with a NULL component.
 
-use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
 use crate::fmi2::types::*;
 
-use super::oracle::{Expect, Function, NOT_PROVIDED, OK_ONLY, Phase, Violation, is_boolean};
+use super::oracle::{Expect, Function, NOT_PROVIDED, OK_ONLY, Phase, Violation};
 use crate::fmi2::Fmi2;
 use crate::fuzz::Master;
 use crate::source::Source;
@@ -15,6 +14,8 @@ use crate::source::Source;
 impl Master<Fmi2> {
     // --- logging, status, the rest --------------------------------------------------------
 
+    /// fmi2SetDebugLogging ([`Master::debug_logging`]) with valid, unknown and NULL
+    /// category names.
     pub(super) fn set_debug_logging(
         &mut self,
         slot: usize,
@@ -23,39 +24,16 @@ impl Master<Fmi2> {
         let on = src.pick(&[fmi2False, fmi2True, fmi2True, 9, 255]);
         let cats = &self.fmu.md.log_categories;
         let mode = src.below(10);
-        let mut names: Vec<Option<CString>> = Vec::new();
         let n = if mode == 0 { 0 } else { 1 + src.below(4) };
-        for _ in 0..n {
-            let name = match src.below(20) {
+        let names: Vec<Option<Vec<u8>>> = (0..n)
+            .map(|_| match src.below(20) {
                 0 => None,
-                1 => Some("logNonsense".to_string()),
-                _ => Some(cats[src.below(cats.len())].clone()),
-            };
-            names.push(name.map(|s| CString::new(s).expect("no NUL")));
-        }
+                1 => Some(b"logNonsense".to_vec()),
+                _ => Some(cats[src.below(cats.len())].clone().into_bytes()),
+            })
+            .collect();
         let null_array = n > 0 && src.chance(5);
-        let ptrs: Vec<fmi2String> =
-            names.iter().map(|s| s.as_ref().map_or(null(), |s| s.as_ptr())).collect();
-        let listed: Vec<Option<String>> =
-            names.iter().map(|s| s.as_ref().map(|s| s.to_string_lossy().into_owned())).collect();
-        let invalid = null_array || !is_boolean(on) || self.unknown_category(&listed);
-        let legal = self.allows(slot, Function::SetDebugLogging);
-        let expect = if legal && !invalid { Expect::Done(OK_ONLY) } else { Expect::Refused };
-        let s = self.call(
-            slot,
-            format!("fmi2SetDebugLogging(on={on}, {listed:?}, null_array={null_array})"),
-            expect,
-            |i| {
-                let arr = if null_array { null() } else { ptrs.as_ptr() };
-                // SAFETY: `c` is live; `arr` is NULL or has `n` string pointers, each NULL or a
-                // C string.
-                unsafe { (i.api().set_debug_logging)(i.component(), on, n, arr) }
-            },
-        )?;
-        if s == fmi2OK {
-            self.switch_logging(slot, &listed, on != fmi2False);
-        }
-        Ok(())
+        self.debug_logging(slot, on, &names, null_array).map(drop)
     }
 
     pub(super) fn get_status(

@@ -4,7 +4,6 @@
 //! every Real finite.
 
 use crate::md::Variable;
-use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
 use crate::fmi2::types::*;
@@ -14,6 +13,7 @@ use super::oracle::{
 };
 use crate::fmi2::BaseType;
 use crate::fmi2::Fmi2;
+use crate::fuzz::values::{CStrings, floats_refused, ints_refused};
 use crate::fuzz::{Master, Values};
 use crate::instance::{Instance, Record};
 use crate::source::Source;
@@ -163,29 +163,14 @@ impl Values for Fmi2 {
             [Some(b""), Some(b"text"), Some(b"\xff\xfe not UTF-8"), None];
         let string_choice: Vec<usize> = (0..n).map(|_| src.below(texts.len())).collect();
         match ty {
-            BaseType::Real => {
-                invalid |= vars
-                    .iter()
-                    .zip(&reals)
-                    .any(|(v, x)| !x.is_finite() || v.is_some_and(|v| !v.within_bounds(*x)));
-            }
-            BaseType::Integer => {
-                invalid |= vars
-                    .iter()
-                    .zip(&ints)
-                    .any(|(v, x)| v.is_some_and(|v| !v.within_bounds(f64::from(*x))));
-            }
+            BaseType::Real => invalid |= floats_refused(&vars, &reals),
+            BaseType::Integer => invalid |= ints_refused(&vars, &ints),
             BaseType::Boolean => invalid |= bools.iter().any(|&b| !is_boolean(b)),
             BaseType::String => invalid |= string_choice.iter().any(|&c| c >= 2),
         }
         let legal = allowed(Function::Set, phase);
         let expect = if !legal || invalid { Expect::Refused } else { Expect::SetOrRefused };
-        let owned: Vec<Option<CString>> = string_choice
-            .iter()
-            .map(|&c| texts[c].map(|t| CString::new(t).expect("no NUL")))
-            .collect();
-        let ptrs: Vec<fmi2String> =
-            owned.iter().map(|s| s.as_ref().map_or(null(), |s| s.as_ptr())).collect();
+        let strings = CStrings::new(string_choice.iter().map(|&c| texts[c]));
         let vr_ptr = if null_vr { null() } else { vrs.as_ptr() };
         let shown = match ty {
             BaseType::Real => format!("{reals:?}"),
@@ -225,7 +210,7 @@ impl Values for Fmi2 {
                         c,
                         vr_ptr,
                         n,
-                        if null_values { null() } else { ptrs.as_ptr() },
+                        if null_values { null() } else { strings.ptrs.as_ptr() },
                     ),
                 }
             }

@@ -6,7 +6,7 @@
 use std::ffi::CString;
 use std::ptr::null;
 
-use super::oracle::{Expect, Function, OK_ONLY, STRICT_SCALAR_BOOLEANS, Violation, is_bool};
+use super::oracle::{STRICT_SCALAR_BOOLEANS, Violation, is_bool};
 use crate::fmi3::Fmi3;
 use crate::fmi3::logger;
 use crate::fmi3::types::*;
@@ -189,35 +189,11 @@ impl Master<Fmi3> {
             });
         }
         let null_array = n > 0 && src.chance(5);
-        let owned: Vec<Option<CString>> =
-            names.iter().map(|s| s.clone().map(|s| CString::new(s).expect("no NUL"))).collect();
-        let ptrs: Vec<fmi3String> =
-            owned.iter().map(|s| s.as_ref().map_or(null(), |s| s.as_ptr())).collect();
-        let listed: Vec<Option<String>> = names
-            .iter()
-            .map(|s| s.as_ref().map(|s| String::from_utf8_lossy(s).into_owned()))
-            .collect();
-        let invalid = null_array || !is_bool(on) || self.unknown_category(&listed);
-        let legal = self.allows(slot, Function::SetDebugLogging);
-        let expect = if legal && !invalid { Expect::Done(OK_ONLY) } else { Expect::Refused };
-        let before = self.tracked(slot).inst.log().len();
-        let only_the_byte = !is_bool(on) && !null_array && !self.unknown_category(&listed);
-        let s = self.call(
-            slot,
-            format!("fmi3SetDebugLogging(on={on}, {listed:?}, null_array={null_array})"),
-            expect,
-            |i| {
-                let arr = if null_array { null() } else { ptrs.as_ptr() };
-                // SAFETY: `c` is live; `arr` is NULL or has `n` string pointers, each NULL or a
-                // C string.
-                unsafe { (i.api().set_debug_logging)(i.instance(), on, n, arr) }
-            },
-        )?;
-        if only_the_byte && self.tracked(slot).has_logger {
+        let refused_for_the_byte = self.debug_logging(slot, i32::from(on), &names, null_array)?;
+        if let Some(before) = refused_for_the_byte
+            && self.tracked(slot).has_logger
+        {
             self.check_named(&self.lines_since(slot, before), "loggingOn", "fmi3SetDebugLogging")?;
-        }
-        if s == fmi3OK {
-            self.switch_logging(slot, &listed, on == 1);
         }
         Ok(())
     }

@@ -14,6 +14,7 @@ use crate::instance::Instance;
 use crate::instance::Record;
 use crate::md::Variable;
 use crate::source::Source;
+use std::ffi::c_char;
 
 impl Hostile for Fmi3 {
     type Run = Run;
@@ -124,6 +125,17 @@ impl Hostile for Fmi3 {
         run.start = start;
         run.time = start;
         run.stop = stop;
+    }
+
+    fn debug_logging_call(
+        inst: &Instance<Fmi3>,
+        on: i32,
+        n: usize,
+        names: *const *const c_char,
+    ) -> u32 {
+        // SAFETY: the instance is live; `names` is NULL or has `n` pointers, each NULL or a C
+        // string.
+        unsafe { (inst.api().set_debug_logging)(inst.instance(), on as Bool, n, names) }
     }
 
     /// What a well-behaved master would do next in this state.

@@ -5,13 +5,13 @@
 //! the FMU has no variable of (Float32, Int8 … UInt64, Binary, Clock).
 
 use crate::md::Variable;
-use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
 use super::oracle::{ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Violation, allowed, readable};
 use crate::fmi3::Fmi3;
 use crate::fmi3::Ty;
 use crate::fmi3::types::*;
+use crate::fuzz::values::{CStrings, floats_refused, ints_refused};
 use crate::fuzz::{Master, Values};
 use crate::instance::Instance;
 use crate::source::Source;
@@ -193,30 +193,16 @@ impl Values for Fmi3 {
         let texts: [Option<&[u8]>; 5] =
             [Some(b""), Some(b"text"), Some(&long), Some(b"\xff\xfe not UTF-8"), None];
         let string_choice: Vec<usize> = (0..n_values).map(|_| src.below(texts.len())).collect();
+        let vars: Vec<Option<&Variable<Fmi3>>> = per_value.iter().map(|&(v, _)| v).collect();
         match ty {
-            Ty::Float64 => {
-                invalid |= per_value
-                    .iter()
-                    .zip(&floats)
-                    .any(|((v, _), x)| !x.is_finite() || v.is_some_and(|v| !v.within_bounds(*x)));
-            }
-            Ty::Int32 => {
-                invalid |= per_value
-                    .iter()
-                    .zip(&ints)
-                    .any(|((v, _), x)| v.is_some_and(|v| !v.within_bounds(f64::from(*x))));
-            }
+            Ty::Float64 => invalid |= floats_refused(&vars, &floats),
+            Ty::Int32 => invalid |= ints_refused(&vars, &ints),
             Ty::Boolean => invalid |= bools.iter().any(|&b| b > 1),
             _ => invalid |= string_choice.iter().any(|&c| c >= 3),
         }
         let legal = allowed(Function::Set, state);
         let expect = if !legal || invalid { Expect::Refused } else { Expect::SetOrRefused };
-        let owned: Vec<Option<CString>> = string_choice
-            .iter()
-            .map(|&c| texts[c].map(|t| CString::new(t).expect("no NUL")))
-            .collect();
-        let ptrs: Vec<fmi3String> =
-            owned.iter().map(|s| s.as_ref().map_or(null(), |s| s.as_ptr())).collect();
+        let strings = CStrings::new(string_choice.iter().map(|&c| texts[c]));
         let vr_ptr = if null_vr { null() } else { vrs.as_ptr() };
         let shown = match ty {
             Ty::Float64 => format!("{floats:?}"),
@@ -260,7 +246,7 @@ impl Values for Fmi3 {
                         c,
                         vr_ptr,
                         nvr,
-                        if null_values { null() } else { ptrs.as_ptr() },
+                        if null_values { null() } else { strings.ptrs.as_ptr() },
                         n_values,
                     ),
                 }
