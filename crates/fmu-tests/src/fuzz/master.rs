@@ -580,8 +580,10 @@ impl<V: Hostile> Master<V> {
             V::symbol("set_debug_logging")
         );
         let arr = if null_array { null() } else { strings.ptrs.as_ptr() };
-        let s =
-            self.call(slot, what, expect, |i| V::debug_logging_call(i, on, names.len(), arr))?;
+        let n = names.len();
+        // SAFETY: `arr` is NULL or has the `n` pointers of `strings`, each NULL or a C string.
+        let call = |i: &Instance<V>| unsafe { V::debug_logging_call(i, on, n, arr) };
+        let s = self.call(slot, what, expect, call)?;
         if s == V::OK {
             let cats = &self.fmu.md.log_categories;
             let t = self.slots[slot].as_mut().expect("the slot is occupied");

@@ -119,8 +119,11 @@ pub trait Hostile: Fmi + Instantiation + Values + Stepping {
     /// Where an accepted experiment leaves `run`.
     fn take_experiment(run: &mut Self::Run, start: f64, stop: Option<f64>);
     /// SetDebugLogging on `inst` with `on` (cast to the version's boolean) and the `n`
-    /// category names at `names` (NULL, or `n` pointers each NULL or a C string).
-    fn debug_logging_call(
+    /// category names at `names`.
+    ///
+    /// # Safety
+    /// `names` is NULL or points to `n` pointers, each NULL or a C string.
+    unsafe fn debug_logging_call(
         inst: &Instance<Self>,
         on: i32,
         n: usize,

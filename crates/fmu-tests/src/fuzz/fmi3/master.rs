@@ -127,14 +127,14 @@ impl Hostile for Fmi3 {
         run.stop = stop;
     }
 
-    fn debug_logging_call(
+    unsafe fn debug_logging_call(
         inst: &Instance<Fmi3>,
         on: i32,
         n: usize,
         names: *const *const c_char,
     ) -> u32 {
         // SAFETY: the instance is live; `names` is NULL or has `n` pointers, each NULL or a C
-        // string.
+        // string (the caller's promise).
         unsafe { (inst.api().set_debug_logging)(inst.instance(), on as Bool, n, names) }
     }
 
