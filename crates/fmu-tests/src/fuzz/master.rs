@@ -396,6 +396,17 @@ impl<V: Hostile> Master<V> {
 
     // --- instantiation ------------------------------------------------------------------
 
+    /// The instantiation tokens (FMI 2.0: GUIDs) a hostile master sends: the right one first,
+    /// then one with a digit changed, NULL, an empty one, and one that is not UTF-8.
+    pub(crate) fn hostile_tokens(&self) -> Vec<Option<Vec<u8>>> {
+        let token = self.fmu.md.token.as_bytes();
+        let mut wrong = token.to_vec();
+        if let Some(b) = wrong.get_mut(3) {
+            *b = if *b == b'0' { b'1' } else { b'0' };
+        }
+        vec![Some(token.to_vec()), Some(wrong), None, Some(Vec::new()), Some(b"\xff\xfe{".to_vec())]
+    }
+
     /// An instantiation with invalid arguments (`what`) returned `c`: it must be NULL, with
     /// an error logged (`log`) where there is a `logger` to tell.
     pub(crate) fn check_refused_instantiation(
@@ -545,6 +556,24 @@ impl<V: Hostile> Master<V> {
         let rel_tol = self.fmu.md.variables.iter().find(|v| v.name == "rel_tol");
         experiment_is_valid(start, stop, tolerance)
             && tolerance_is_taken(rel_tol.map(|v| (v.min, v.max)), tolerance)
+    }
+
+    /// `n` category names for SetDebugLogging: mostly declared ones, sometimes NULL or one of
+    /// `odd`.
+    pub(crate) fn draw_categories(
+        &self,
+        src: &mut impl Source,
+        n: usize,
+        odd: &[&[u8]],
+    ) -> Vec<Option<Vec<u8>>> {
+        let cats = &self.fmu.md.log_categories;
+        (0..n)
+            .map(|_| match src.below(20) {
+                0 => None,
+                k if k <= odd.len() => Some(odd[k - 1].to_vec()),
+                _ => Some(cats[src.below(cats.len())].clone().into_bytes()),
+            })
+            .collect()
     }
 
     /// fmi2SetDebugLogging or fmi3SetDebugLogging ([`Hostile::debug_logging_call`]) with

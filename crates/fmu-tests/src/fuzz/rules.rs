@@ -168,3 +168,9 @@ pub fn times_are_valid(time: f64, start: f64, stop: Option<f64>, tolerance: Opti
         && time >= start - point_tolerance(start)
         && stop.is_none_or(|stop| time <= stop + point_tolerance(stop))
 }
+
+/// Are two runs' times (instance time, start time, stop time) the same, bit for bit?
+pub(crate) fn same_times(a: (f64, f64, Option<f64>), b: (f64, f64, Option<f64>)) -> bool {
+    let bits = |(t, s, e): (f64, f64, Option<f64>)| (t.to_bits(), s.to_bits(), e.map(f64::to_bits));
+    bits(a) == bits(b)
+}

@@ -2,7 +2,6 @@
 //! fmi2SetupExperiment. (The life cycle without arguments, enter/exit initialization mode,
 //! terminate and reset, is [`crate::fuzz::Master::lifecycle`].)
 
-use std::ffi::CString;
 use std::ptr::null;
 
 use crate::fmi2::types::*;
@@ -10,6 +9,7 @@ use crate::fmi2::types::*;
 use super::oracle::{Violation, is_boolean};
 use crate::fmi2::Fmi2;
 use crate::fmi2::callbacks;
+use crate::fuzz::values::CStrings;
 use crate::fuzz::{Instantiation, Master};
 use crate::instance::LogBook;
 use crate::source::Source;
@@ -34,17 +34,7 @@ impl Instantiation for Fmi2 {
         } else {
             src.pick(&[fmi2ModelExchange, 7, u32::MAX])
         };
-        let mut wrong_guid = md.token.clone().into_bytes();
-        if let Some(b) = wrong_guid.get_mut(3) {
-            *b = if *b == b'0' { b'1' } else { b'0' };
-        }
-        let guids: [Option<Vec<u8>>; 5] = [
-            Some(md.token.clone().into_bytes()),
-            Some(wrong_guid),
-            None,
-            Some(Vec::new()),
-            Some(b"\xff\xfe{".to_vec()),
-        ];
+        let guids = m.hostile_tokens();
         let guid_choice = if good || src.chance(85) { 0 } else { src.below(guids.len()) };
         let guid = guids[guid_choice].clone();
         // The resources are not needed by these FMUs: any location, however odd, must be
@@ -82,10 +72,8 @@ impl Instantiation for Fmi2 {
             src.pick(&[7, 2])
         };
 
-        let c_name = name.map(|n| CString::new(n).expect("no NUL"));
-        let c_guid = guid.as_ref().map(|g| CString::new(g.clone()).expect("no NUL"));
-        let c_resource = resource.map(|r| CString::new(r).expect("no NUL"));
-        let ptr = |s: &Option<CString>| s.as_ref().map_or(null(), |s| s.as_ptr());
+        let strings = CStrings::new([name.map(str::as_bytes), guid.as_deref(), resource]);
+        let [c_name, c_guid, c_resource] = strings.ptrs[..] else { unreachable!() };
         let book = Box::<LogBook>::default();
         let mut cb = callbacks(&book);
         if functions == 2 {
@@ -101,13 +89,7 @@ impl Instantiation for Fmi2 {
         // `book` lives as long as the instance (it moves into the `Instance<Fmi2>` below).
         let c = unsafe {
             (m.fmu.api.instantiate)(
-                ptr(&c_name),
-                fmu_type,
-                ptr(&c_guid),
-                ptr(&c_resource),
-                cb_ptr,
-                visible,
-                logging_on,
+                c_name, fmu_type, c_guid, c_resource, cb_ptr, visible, logging_on,
             )
         };
         m.stats.calls += 1;

@@ -7,6 +7,7 @@ use crate::fmi2::types::*;
 
 use crate::blob;
 use crate::fmi2::Fmi2;
+use crate::fuzz::rules::same_times;
 use crate::md::{SetPhase, Variable};
 
 pub use crate::fuzz::rules::{
@@ -144,9 +145,7 @@ pub(super) const NOT_PROVIDED: &[fmi2Status] = &[fmi2Discard];
 /// Two runs are the same state (times compared bit for bit).
 pub(super) fn runs_match(a: &Run, b: &Run) -> bool {
     a.phase == b.phase
-        && a.time.to_bits() == b.time.to_bits()
-        && a.start.to_bits() == b.start.to_bits()
-        && a.stop.map(f64::to_bits) == b.stop.map(f64::to_bits)
+        && same_times((a.time, a.start, a.stop), (b.time, b.start, b.stop))
         && a.last_step == b.last_step
         && match (a.terminal, b.terminal) {
             (Some(x), Some(y)) => x == y,

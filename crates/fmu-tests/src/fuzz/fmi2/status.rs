@@ -22,16 +22,9 @@ impl Master<Fmi2> {
         src: &mut impl Source,
     ) -> Result<(), Violation> {
         let on = src.pick(&[fmi2False, fmi2True, fmi2True, 9, 255]);
-        let cats = &self.fmu.md.log_categories;
         let mode = src.below(10);
         let n = if mode == 0 { 0 } else { 1 + src.below(4) };
-        let names: Vec<Option<Vec<u8>>> = (0..n)
-            .map(|_| match src.below(20) {
-                0 => None,
-                1 => Some(b"logNonsense".to_vec()),
-                _ => Some(cats[src.below(cats.len())].clone().into_bytes()),
-            })
-            .collect();
+        let names = self.draw_categories(src, n, &[b"logNonsense"]);
         let null_array = n > 0 && src.chance(5);
         self.debug_logging(slot, on, &names, null_array).map(drop)
     }

@@ -3,13 +3,13 @@
 //! fmi3EnterInitializationMode with its experiment, and fmi3SetDebugLogging. (The life cycle
 //! without arguments, exit, terminate and reset, is [`crate::fuzz::Master::lifecycle`].)
 
-use std::ffi::CString;
 use std::ptr::null;
 
 use super::oracle::{STRICT_SCALAR_BOOLEANS, Violation, is_bool};
 use crate::fmi3::Fmi3;
 use crate::fmi3::logger;
 use crate::fmi3::types::*;
+use crate::fuzz::values::CStrings;
 use crate::fuzz::{Instantiation, Master};
 use crate::instance::LogBook;
 use crate::source::Source;
@@ -38,18 +38,8 @@ impl Instantiation for Fmi3 {
         let names: [Option<&[u8]>; 4] =
             [Some(b"fuzz3"), None, Some(b""), Some(b"\xff\xfe instance")];
         let name = if good || src.chance(80) { names[0] } else { src.pick(&names) };
-        let mut wrong = md.token.clone().into_bytes();
-        if let Some(b) = wrong.get_mut(3) {
-            *b = if *b == b'0' { b'1' } else { b'0' };
-        }
-        let tokens: [Option<Vec<u8>>; 6] = [
-            Some(md.token.clone().into_bytes()),
-            Some(wrong),
-            None,
-            Some(Vec::new()),
-            Some(b"\xff\xfe{".to_vec()),
-            Some(format!("{} ", md.token).into_bytes()),
-        ];
+        let mut tokens = m.hostile_tokens();
+        tokens.push(Some(format!("{} ", md.token).into_bytes()));
         let token_choice = if good || src.chance(85) { 0 } else { src.below(tokens.len()) };
         // FMI 3.0 resourcePath: an absolute native path (not a URI). Nothing these FMUs do
         // needs it: any value, however odd, is taken or ignored (with a warning).
@@ -80,10 +70,8 @@ impl Instantiation for Fmi3 {
             2 => (list.as_ptr(), 3),
             _ => (null(), 1 + src.below(3)),
         };
-        let c_name = name.map(|n| CString::new(n).expect("no NUL"));
-        let c_token = tokens[token_choice].clone().map(|t| CString::new(t).expect("no NUL"));
-        let c_resource = resource.map(|r| CString::new(r).expect("no NUL"));
-        let ptr = |s: &Option<CString>| s.as_ref().map_or(null(), |s| s.as_ptr());
+        let strings = CStrings::new([name, tokens[token_choice].as_deref(), resource]);
+        let [c_name, c_token, c_resource] = strings.ptrs[..] else { unreachable!() };
         let book = Box::<LogBook>::default();
         let what = format!(
             "fmi3InstantiateCoSimulation(name={:?}, token#{token_choice}, resource={:?}, \
@@ -99,9 +87,9 @@ impl Instantiation for Fmi3 {
         // `Instance<Fmi3>` below).
         let c = unsafe {
             (m.fmu.api.instantiate_co_simulation)(
-                ptr(&c_name),
-                ptr(&c_token),
-                ptr(&c_resource),
+                c_name,
+                c_token,
+                c_resource,
                 visible,
                 logging_on,
                 event_mode_used,
@@ -177,17 +165,8 @@ impl Master<Fmi3> {
     ) -> Result<(), Violation> {
         let on_value = src.chance(60);
         let on = scalar_bool(src, on_value, 15);
-        let cats = self.fmu.md.log_categories.clone();
         let n = if src.chance(10) { 0 } else { 1 + src.below(4) };
-        let mut names: Vec<Option<Vec<u8>>> = Vec::new();
-        for _ in 0..n {
-            names.push(match src.below(20) {
-                0 => None,
-                1 => Some(b"logNonsense".to_vec()),
-                2 => Some(b"logCalls\xff".to_vec()),
-                _ => Some(cats[src.below(cats.len())].clone().into_bytes()),
-            });
-        }
+        let names = self.draw_categories(src, n, &[b"logNonsense", b"logCalls\xff"]);
         let null_array = n > 0 && src.chance(5);
         let refused_for_the_byte = self.debug_logging(slot, i32::from(on), &names, null_array)?;
         if let Some(before) = refused_for_the_byte

@@ -10,6 +10,7 @@
 
 use crate::blob;
 use crate::fmi3::types::*;
+use crate::fuzz::rules::same_times;
 use crate::md::SetPhase;
 
 pub(crate) use crate::fuzz::{ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Violation};
@@ -135,9 +136,7 @@ impl Run {
 /// Two runs are the same state (times compared bit for bit).
 pub(super) fn runs_match(a: &Run, b: &Run) -> bool {
     a.state == b.state
-        && a.time.to_bits() == b.time.to_bits()
-        && a.start.to_bits() == b.start.to_bits()
-        && a.stop.map(f64::to_bits) == b.stop.map(f64::to_bits)
+        && same_times((a.time, a.start, a.stop), (b.time, b.start, b.stop))
         && a.terminal == b.terminal
 }
 
