@@ -27,6 +27,7 @@ use fmu_tests::instance::{LogBook, Record};
 
 use common::short_inputs_are_valid_call_sequences;
 use common::{assert_refused, every_corruption_is_refused, fuzz_case, serialized_state};
+use common::{error_message, instantiated, wrong_token};
 
 /// The CI seeds of `case`, with proof that the sequences went deep, not only into
 /// refusals: every kind of outcome occurred.
@@ -89,32 +90,28 @@ fn instantiate(
         cb.logger = None;
     }
     let guid = guid.map(|g| CString::new(g).expect("no NUL"));
-    // SAFETY: every pointer is NULL or valid for the call; `book` outlives the instance,
-    // which is freed right away.
-    let created = unsafe {
-        let c = (fmu.api.instantiate)(
-            c"hostile".as_ptr(),
-            fmu_type,
-            guid.as_ref().map_or(null(), |g| g.as_ptr()),
-            null(),
-            if functions.is_none() { null() } else { &cb },
-            fmi2False,
-            fmi2False,
-        );
-        let created = !c.is_null();
-        (fmu.api.free_instance)(c);
-        created
-    };
-    (created, book.all())
+    instantiated(fmu, &book, || {
+        // SAFETY: every pointer is NULL or valid for the call; `book` outlives the instance,
+        // which `instantiated` frees right away.
+        unsafe {
+            (fmu.api.instantiate)(
+                c"hostile".as_ptr(),
+                fmu_type,
+                guid.as_ref().map_or(null(), |g| g.as_ptr()),
+                null(),
+                if functions.is_none() { null() } else { &cb },
+                fmi2False,
+                fmi2False,
+            )
+        }
+    })
 }
 
 #[test]
 fn hostile_instantiation_arguments_are_refused_with_a_logged_reason() {
     let guid = PLANT.fmu().md.token.clone();
-    let wrong = guid.replace(|c: char| c.is_ascii_hexdigit(), "0");
-    let error = |log: &[Record]| {
-        log.iter().find(|r| r.status == fmi2Error).map(|r| r.message.clone()).unwrap_or_default()
-    };
+    let wrong = wrong_token(&guid);
+    let error = error_message::<Fmi2>;
 
     let (created, log) = instantiate(fmi2CoSimulation, Some(&guid), Some(true));
     assert!(

@@ -21,6 +21,7 @@ use fmu_tests::fuzz;
 use fmu_tests::instance::{LogBook, Record};
 
 use common::{MAX_CALLS, assert_refused, every_corruption_is_refused, fuzz_case};
+use common::{error_message, instantiated, wrong_token};
 use common::{serialized_state, short_inputs_are_valid_call_sequences};
 
 /// The CI seeds of `case`, with proof that the sequences went deep, not only into
@@ -131,38 +132,35 @@ fn instantiate(args: Args<'_>) -> (bool, Vec<Record>) {
     let token = args.token.map(|g| CString::new(g).expect("no NUL"));
     let resource = args.resource.map(|r| CString::new(r).expect("no NUL"));
     let [visible, logging_on, event_mode, early_return] = args.booleans;
-    // SAFETY: every pointer is NULL or valid for the call (`required` is NULL only with a
-    // count the FMU must refuse); `book` outlives the instance, which is freed right away.
-    let created = unsafe {
-        let c = (fmu.api.instantiate_co_simulation)(
-            args.name.map_or(null(), |n| n.as_ptr()),
-            token.as_ref().map_or(null(), |g| g.as_ptr()),
-            resource.as_ref().map_or(null(), |r| r.as_ptr()),
-            visible,
-            logging_on,
-            event_mode,
-            early_return,
-            args.required.0,
-            args.required.1,
-            book.environment(),
-            if args.logger { logger() } else { None },
-            null(),
-        );
-        let created = !c.is_null();
-        (fmu.api.free_instance)(c);
-        created
-    };
-    (created, book.all())
+    instantiated(fmu, &book, || {
+        // SAFETY: every pointer is NULL or valid for the call (`required` is NULL only with a
+        // count the FMU must refuse); `book` outlives the instance, which `instantiated`
+        // frees right away.
+        unsafe {
+            (fmu.api.instantiate_co_simulation)(
+                args.name.map_or(null(), |n| n.as_ptr()),
+                token.as_ref().map_or(null(), |g| g.as_ptr()),
+                resource.as_ref().map_or(null(), |r| r.as_ptr()),
+                visible,
+                logging_on,
+                event_mode,
+                early_return,
+                args.required.0,
+                args.required.1,
+                book.environment(),
+                if args.logger { logger() } else { None },
+                null(),
+            )
+        }
+    })
 }
 
 #[test]
 fn hostile_fmi3_instantiation_arguments_are_refused_with_a_logged_reason() {
     let token = PLANT.fmu().md.token.clone();
-    let wrong = token.replace(|c: char| c.is_ascii_hexdigit(), "0");
+    let wrong = wrong_token(&token);
     let fmi2_guid = fmu_tests::cases::fmi2::PLANT.fmu().md.token.clone();
-    let error = |log: &[Record]| {
-        log.iter().find(|r| r.status == fmi3Error).map(|r| r.message.clone()).unwrap_or_default()
-    };
+    let error = error_message::<Fmi3>;
     let (created, log) = instantiate(Args { token: Some(&token), ..Args::default() });
     assert!(created && log.iter().all(|r| r.status == fmi3OK), "a correct one failed: {log:?}");
 

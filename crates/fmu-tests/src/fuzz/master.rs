@@ -8,7 +8,7 @@
 
 use super::rules::{TOLERANCES, communication_step, experiment_is_valid, tolerance_is_taken};
 use super::values::CStrings;
-use super::{Expect, Function, Hostile, OK_ONLY, Stats, Violation, severity};
+use super::{Checked, Expect, Function, Hostile, OK_ONLY, Stats, Violation, severity};
 use crate::cases::Case;
 use crate::fmu::{Fmu, Handle};
 use crate::instance::{Instance, LogBook, Record};
@@ -470,7 +470,7 @@ impl<V: Hostile> Master<V> {
 
     /// Exit initialization mode, terminate, reset (and the version's own calls without
     /// arguments, such as fmi2EnterInitializationMode).
-    pub(crate) fn lifecycle(&mut self, slot: usize, which: Function) -> Result<(), Violation> {
+    pub(crate) fn lifecycle(&mut self, slot: usize, which: Function) -> Checked {
         let legal = self.allows(slot, which);
         let expect =
             if legal { Expect::Done(V::lifecycle_outcomes(which)) } else { Expect::Refused };
@@ -675,11 +675,11 @@ impl<V: Hostile> Master<V> {
 
     /// One call, chosen by `src` (the draws 2, 3 and 18 to 21 are the version's own,
     /// [`Hostile::own_call`]).
-    pub fn step(&mut self, src: &mut impl Source) -> Result<(), Violation> {
+    pub fn step(&mut self, src: &mut impl Source) -> Checked {
         let slot = if src.chance(75) { 0 } else { 1 };
         if self.slots[slot].is_none() {
             let good = src.chance(80);
-            return V::instantiate_into(self, slot, src, good);
+            return V::create(self, slot, src, good);
         }
         if src.chance(40) {
             return V::progress(self, slot, src);
@@ -687,7 +687,7 @@ impl<V: Hostile> Master<V> {
         match src.below(22) {
             0 => {
                 let good = src.chance(20);
-                V::instantiate_into(self, slot, src, good)
+                V::create(self, slot, src, good)
             }
             1 => {
                 self.free(slot);
@@ -710,11 +710,7 @@ impl<V: Hostile> Master<V> {
 
     /// What a well-behaved master does in Step Mode (FMI 2.0: stepComplete): mostly steps,
     /// with inputs set, states taken and serialized, and serialized states restored.
-    pub(crate) fn progress_in_step_mode(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
+    pub(crate) fn progress_in_step_mode(&mut self, slot: usize, src: &mut impl Source) -> Checked {
         match src.below(10) {
             0..=2 => V::set_values(self, slot, src, true),
             3 if self.tracked(slot).states.len() < 6 => self.get_fmu_state(slot, src),
@@ -756,7 +752,7 @@ mod tests {
     fn a_freed_state_address_that_a_live_state_now_has_is_never_offered_as_stale() {
         let mut m = Master::new(PLANT.fmu(), &PLANT);
         let mut src = Prng::new(3);
-        crate::fmi2::Fmi2::instantiate_into(&mut m, 0, &mut src, true).expect("instantiated");
+        crate::fmi2::Fmi2::create(&mut m, 0, &mut src, true).expect("instantiated");
         for _ in 0..200 {
             if !m.tracked(0).states.is_empty() {
                 break;

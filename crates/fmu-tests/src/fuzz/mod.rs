@@ -131,20 +131,15 @@ pub trait Hostile: Fmi + Instantiation + Values + Stepping {
     ) -> u32;
 
     /// What a well-behaved master would do next where the instance in `slot` is.
-    fn progress(m: &mut Master<Self>, slot: usize, src: &mut impl Source) -> Result<(), Violation>;
+    fn progress(m: &mut Master<Self>, slot: usize, src: &mut impl Source) -> Checked;
     /// The draws `which` of [`Master::step`] that make the version's own calls (the
     /// experiment and the entry into initialization mode, fmi3SetDebugLogging or
     /// fmi2SetDebugLogging, the status functions or the functions not provided, a NULL
     /// instance).
-    fn own_call(
-        m: &mut Master<Self>,
-        slot: usize,
-        which: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation>;
+    fn own_call(m: &mut Master<Self>, slot: usize, which: usize, src: &mut impl Source) -> Checked;
     /// After fmi2Reset/fmi3Reset at the end of a sequence: a fresh initialization and three
     /// steps must succeed with finite values.
-    fn recover(m: &mut Master<Self>, slot: usize) -> Result<(), Violation>;
+    fn recover(m: &mut Master<Self>, slot: usize) -> Checked;
 }
 
 /// The version's instantiation (its arguments differ): fmi2Instantiate,
@@ -152,12 +147,7 @@ pub trait Hostile: Fmi + Instantiation + Values + Stepping {
 pub trait Instantiation: Fmi {
     /// Instantiates into `slot` (freeing what is there), with hostile arguments unless
     /// `good`.
-    fn instantiate_into(
-        m: &mut Master<Self>,
-        slot: usize,
-        src: &mut impl Source,
-        good: bool,
-    ) -> Result<(), Violation>
+    fn create(m: &mut Master<Self>, slot: usize, src: &mut impl Source, good: bool) -> Checked
     where
         Self: Hostile;
 }
@@ -165,20 +155,11 @@ pub trait Instantiation: Fmi {
 /// The version's getters and setters, and the reads the oracle makes.
 pub trait Values: Fmi {
     /// A getter of a type drawn by `src`, with valid or hostile arguments.
-    fn get_values(
-        m: &mut Master<Self>,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation>
+    fn get_values(m: &mut Master<Self>, slot: usize, src: &mut impl Source) -> Checked
     where
         Self: Hostile;
     /// A setter, with well-behaved values if `sane`.
-    fn set_values(
-        m: &mut Master<Self>,
-        slot: usize,
-        src: &mut impl Source,
-        sane: bool,
-    ) -> Result<(), Violation>
+    fn set_values(m: &mut Master<Self>, slot: usize, src: &mut impl Source, sane: bool) -> Checked
     where
         Self: Hostile;
     /// Every Real/Float64, Integer/Int32 and Boolean value as bits, in table order, if values
@@ -188,7 +169,7 @@ pub trait Values: Fmi {
     where
         Self: Hostile;
     /// After a call that may change values: the values that can be read now are checked.
-    fn check_now(m: &mut Master<Self>, slot: usize) -> Result<(), Violation>
+    fn check_now(m: &mut Master<Self>, slot: usize) -> Checked
     where
         Self: Hostile;
     /// The values of `vrs` (of type `ty`, FLOAT or INTEGER) as numbers, element by element;
@@ -199,12 +180,7 @@ pub trait Values: Fmi {
 /// The version's communication step: fmi2DoStep, fmi3DoStep (with its out-arguments).
 pub trait Stepping: Fmi {
     /// A step from the instance's time, by the default step size if `good`.
-    fn do_step(
-        m: &mut Master<Self>,
-        slot: usize,
-        src: &mut impl Source,
-        good: bool,
-    ) -> Result<(), Violation>
+    fn do_step(m: &mut Master<Self>, slot: usize, src: &mut impl Source, good: bool) -> Checked
     where
         Self: Hostile;
 }
@@ -236,6 +212,10 @@ pub enum Function {
     /// fmi3EnterStepMode).
     NotProvided,
 }
+
+/// What a checked call (or a step of a sequence) comes to: nothing, or the violation that
+/// ends the sequence.
+pub type Checked = Result<(), Violation>;
 
 /// A broken expectation, with what led to it.
 #[derive(Debug)]
@@ -353,7 +333,7 @@ pub fn run_sequence<V: Hostile>(
     max_calls: usize,
 ) -> Result<Stats, Violation> {
     let mut m = Master::new(fmu, case);
-    V::instantiate_into(&mut m, 0, src, true)?;
+    V::create(&mut m, 0, src, true)?;
     for _ in 0..max_calls {
         if src.exhausted() {
             break;

@@ -10,9 +10,9 @@
 #![allow(dead_code)]
 
 use fmu_tests::cases::Case;
-use fmu_tests::fmu::Fmi;
+use fmu_tests::fmu::{Fmi, Fmu, Handle};
 use fmu_tests::fuzz::{self, Hostile, Stats};
-use fmu_tests::instance::Instance;
+use fmu_tests::instance::{Instance, LogBook, Record};
 use fmu_tests::source::{env_number, sample_inputs};
 
 /// The calls per sequence: 1 to this many, drawn per seed.
@@ -105,4 +105,27 @@ pub fn every_corruption_is_refused<V: Fmi>(
     let mut longer = blob.to_vec();
     longer.push(0);
     assert_refused(inst, &longer, "one byte appended", category);
+}
+
+/// Whether `instantiate` (the version's instantiation, logging into `book`) created an
+/// instance, which is freed at once, and what was logged.
+pub fn instantiated<V: Fmi>(
+    fmu: &Fmu<V>,
+    book: &LogBook,
+    instantiate: impl FnOnce() -> Handle,
+) -> (bool, Vec<Record>) {
+    let c = instantiate();
+    // SAFETY: NULL (which the FMU ignores) or a live instance that nobody else holds.
+    unsafe { (V::common(&fmu.api).free_instance)(c) };
+    (!c.is_null(), book.all())
+}
+
+/// The message of the first line of status Error in `log` (empty if there is none).
+pub fn error_message<V: Fmi>(log: &[Record]) -> String {
+    log.iter().find(|r| r.status == V::ERROR).map(|r| r.message.clone()).unwrap_or_default()
+}
+
+/// `token` with every hex digit made 0: the right length and form, the wrong token.
+pub fn wrong_token(token: &str) -> String {
+    token.replace(|c: char| c.is_ascii_hexdigit(), "0")
 }

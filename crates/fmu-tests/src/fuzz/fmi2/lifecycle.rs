@@ -6,23 +6,18 @@ use std::ptr::null;
 
 use crate::fmi2::types::*;
 
-use super::oracle::{Violation, is_boolean};
+use super::oracle::is_boolean;
 use crate::fmi2::Fmi2;
 use crate::fmi2::callbacks;
 use crate::fuzz::values::CStrings;
-use crate::fuzz::{Instantiation, Master};
+use crate::fuzz::{Checked, Instantiation, Master};
 use crate::instance::LogBook;
 use crate::source::Source;
 
 impl Instantiation for Fmi2 {
     /// fmi2Instantiate into `slot` (freeing what is there), with hostile arguments unless
     /// `good`.
-    fn instantiate_into(
-        m: &mut Master<Fmi2>,
-        slot: usize,
-        src: &mut impl Source,
-        good: bool,
-    ) -> Result<(), Violation> {
+    fn create(m: &mut Master<Fmi2>, slot: usize, src: &mut impl Source, good: bool) -> Checked {
         m.free(slot);
         let md = &m.fmu.md;
         let long = "n".repeat(300);

@@ -6,7 +6,7 @@
 use crate::blob::{self, Format};
 use crate::fmi2::types::*;
 use crate::fmi2::{BaseType, Fmi2};
-use crate::fuzz::{Hostile, Master, Values, Violation};
+use crate::fuzz::{Checked, Hostile, Master, Values};
 use crate::instance::Instance;
 use crate::source::Source;
 use std::ffi::c_char;
@@ -124,7 +124,7 @@ impl Hostile for Fmi2 {
     }
 
     /// What a well-behaved master would do next in this phase.
-    fn progress(m: &mut Master<Fmi2>, slot: usize, src: &mut impl Source) -> Result<(), Violation> {
+    fn progress(m: &mut Master<Fmi2>, slot: usize, src: &mut impl Source) -> Checked {
         let has_states = !m.tracked(slot).states.is_empty();
         match m.phase(slot) {
             Phase::Instantiated => match src.below(4) {
@@ -155,12 +155,7 @@ impl Hostile for Fmi2 {
 
     /// fmi2SetupExperiment, fmi2EnterInitializationMode, fmi2SetDebugLogging, the status
     /// functions, the functions not provided, a NULL component.
-    fn own_call(
-        m: &mut Master<Fmi2>,
-        slot: usize,
-        which: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
+    fn own_call(m: &mut Master<Fmi2>, slot: usize, which: usize, src: &mut impl Source) -> Checked {
         match which {
             2 => m.experiment(slot, src, false).map(drop),
             3 => m.lifecycle(slot, Function::EnterInitializationMode),
@@ -173,7 +168,7 @@ impl Hostile for Fmi2 {
 
     /// fmi2SetupExperiment at the default start, enter and exit initialization mode, three
     /// steps, and every Real readable and finite.
-    fn recover(m: &mut Master<Fmi2>, slot: usize) -> Result<(), Violation> {
+    fn recover(m: &mut Master<Fmi2>, slot: usize) -> Checked {
         let t = m.tracked(slot);
         let h = m.fmu.md.default_step.unwrap_or(1e-3);
         let start = m.fmu.md.default_start;

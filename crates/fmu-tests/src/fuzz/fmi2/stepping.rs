@@ -3,18 +3,13 @@
 
 use crate::fmi2::types::*;
 
-use super::oracle::{ANY_OUTCOME, Expect, Function, Phase, Violation, is_boolean, step_is_valid};
+use super::oracle::{ANY_OUTCOME, Expect, Function, Phase, is_boolean, step_is_valid};
 use crate::fmi2::Fmi2;
-use crate::fuzz::{Master, Stepping, Values};
+use crate::fuzz::{Checked, Master, Stepping, Values};
 use crate::source::Source;
 
 impl Stepping for Fmi2 {
-    fn do_step(
-        m: &mut Master<Fmi2>,
-        slot: usize,
-        src: &mut impl Source,
-        good: bool,
-    ) -> Result<(), Violation> {
+    fn do_step(m: &mut Master<Fmi2>, slot: usize, src: &mut impl Source, good: bool) -> Checked {
         let run = m.tracked(slot).run;
         let now = run.time;
         let (t, h) = m.draw_step(src, now, run.start, good);

@@ -14,16 +14,12 @@ use super::oracle::{
 use crate::fmi2::BaseType;
 use crate::fmi2::Fmi2;
 use crate::fuzz::values::{CStrings, floats_refused, ints_refused};
-use crate::fuzz::{Master, Values};
+use crate::fuzz::{Checked, Master, Values};
 use crate::instance::{Instance, Record};
 use crate::source::Source;
 
 impl Values for Fmi2 {
-    fn get_values(
-        m: &mut Master<Fmi2>,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
+    fn get_values(m: &mut Master<Fmi2>, slot: usize, src: &mut impl Source) -> Checked {
         let ty = src.pick(&BaseType::ALL);
         // Often every variable of the type (nothing escapes the finiteness check), else a
         // hostile selection.
@@ -120,12 +116,7 @@ impl Values for Fmi2 {
         Ok(())
     }
 
-    fn set_values(
-        m: &mut Master<Fmi2>,
-        slot: usize,
-        src: &mut impl Source,
-        sane: bool,
-    ) -> Result<(), Violation> {
+    fn set_values(m: &mut Master<Fmi2>, slot: usize, src: &mut impl Source, sane: bool) -> Checked {
         let ty = if sane { BaseType::Real } else { src.pick(&BaseType::ALL) };
         let md = &m.fmu.md;
         let phase = m.phase(slot);
@@ -251,7 +242,7 @@ impl Values for Fmi2 {
 
     /// Every Real, checked (the invariant "no silent NaN", checked on all Reals, not only
     /// those the sequence happens to read).
-    fn check_now(m: &mut Master<Fmi2>, slot: usize) -> Result<(), Violation> {
+    fn check_now(m: &mut Master<Fmi2>, slot: usize) -> Checked {
         m.check_reals(slot)
     }
 

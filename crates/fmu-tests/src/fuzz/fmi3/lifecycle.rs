@@ -10,7 +10,7 @@ use crate::fmi3::Fmi3;
 use crate::fmi3::logger;
 use crate::fmi3::types::*;
 use crate::fuzz::values::CStrings;
-use crate::fuzz::{Instantiation, Master};
+use crate::fuzz::{Checked, Instantiation, Master};
 use crate::instance::LogBook;
 use crate::source::Source;
 
@@ -27,12 +27,7 @@ pub(super) fn scalar_bool(src: &mut impl Source, value: bool, hostile_percent: u
 impl Instantiation for Fmi3 {
     /// fmi3InstantiateCoSimulation into `slot` (freeing what is there), with hostile
     /// arguments unless `good`.
-    fn instantiate_into(
-        m: &mut Master<Fmi3>,
-        slot: usize,
-        src: &mut impl Source,
-        good: bool,
-    ) -> Result<(), Violation> {
+    fn create(m: &mut Master<Fmi3>, slot: usize, src: &mut impl Source, good: bool) -> Checked {
         m.free(slot);
         let md = &m.fmu.md;
         let names: [Option<&[u8]>; 4] =

@@ -9,7 +9,7 @@ use crate::blob::{self, Format};
 use crate::fmi3::Fmi3;
 use crate::fmi3::Ty;
 use crate::fmi3::types::*;
-use crate::fuzz::{Hostile, Master, Values, times_are_valid};
+use crate::fuzz::{Checked, Hostile, Master, Values, times_are_valid};
 use crate::instance::Instance;
 use crate::instance::Record;
 use crate::md::Variable;
@@ -139,7 +139,7 @@ impl Hostile for Fmi3 {
     }
 
     /// What a well-behaved master would do next in this state.
-    fn progress(m: &mut Master<Fmi3>, slot: usize, src: &mut impl Source) -> Result<(), Violation> {
+    fn progress(m: &mut Master<Fmi3>, slot: usize, src: &mut impl Source) -> Checked {
         let t = m.tracked(slot);
         let has_states = !t.states.is_empty();
         let terminal = t.run.terminal;
@@ -172,12 +172,7 @@ impl Hostile for Fmi3 {
 
     /// fmi3EnterInitializationMode, fmi3SetDebugLogging, the functions not provided, a NULL
     /// instance.
-    fn own_call(
-        m: &mut Master<Fmi3>,
-        slot: usize,
-        which: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
+    fn own_call(m: &mut Master<Fmi3>, slot: usize, which: usize, src: &mut impl Source) -> Checked {
         match which {
             2 | 3 => m.enter_initialization_mode(slot, src, false),
             18 => m.set_debug_logging(slot, src),
@@ -187,7 +182,7 @@ impl Hostile for Fmi3 {
     }
 
     /// A fresh initialization, three steps, and every value readable and finite.
-    fn recover(m: &mut Master<Fmi3>, slot: usize) -> Result<(), Violation> {
+    fn recover(m: &mut Master<Fmi3>, slot: usize) -> Checked {
         let t = m.tracked(slot);
         let h = m.fmu.md.default_step.unwrap_or(1e-3);
         let start = m.fmu.md.default_start;

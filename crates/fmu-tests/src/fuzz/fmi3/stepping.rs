@@ -7,20 +7,15 @@
 //! fmi3Terminate, fmi3SetFMUState or fmi3Reset.
 
 use super::lifecycle::scalar_bool;
-use super::oracle::{ANY_OUTCOME, Expect, Function, Violation, is_bool};
+use super::oracle::{ANY_OUTCOME, Expect, Function, is_bool};
 use crate::fmi3::Fmi3;
 use crate::fmi3::types::*;
 use crate::fuzz::step_is_valid;
-use crate::fuzz::{Master, Stepping, Values};
+use crate::fuzz::{Checked, Master, Stepping, Values};
 use crate::source::Source;
 
 impl Stepping for Fmi3 {
-    fn do_step(
-        m: &mut Master<Fmi3>,
-        slot: usize,
-        src: &mut impl Source,
-        good: bool,
-    ) -> Result<(), Violation> {
+    fn do_step(m: &mut Master<Fmi3>, slot: usize, src: &mut impl Source, good: bool) -> Checked {
         let run = m.tracked(slot).run;
         let now = run.time;
         let (t, h) = m.draw_step(src, now, run.start, good);

@@ -12,7 +12,7 @@ use crate::fmi3::Fmi3;
 use crate::fmi3::Ty;
 use crate::fmi3::types::*;
 use crate::fuzz::values::{CStrings, floats_refused, ints_refused};
-use crate::fuzz::{Master, Values};
+use crate::fuzz::{Checked, Master, Values};
 use crate::instance::Instance;
 use crate::source::Source;
 
@@ -20,11 +20,7 @@ use crate::source::Source;
 const GUARD: usize = 2;
 
 impl Values for Fmi3 {
-    fn get_values(
-        m: &mut Master<Fmi3>,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
+    fn get_values(m: &mut Master<Fmi3>, slot: usize, src: &mut impl Source) -> Checked {
         if src.chance(15) {
             return m.absent_type(slot, src, false);
         }
@@ -135,12 +131,7 @@ impl Values for Fmi3 {
         Ok(())
     }
 
-    fn set_values(
-        m: &mut Master<Fmi3>,
-        slot: usize,
-        src: &mut impl Source,
-        sane: bool,
-    ) -> Result<(), Violation> {
+    fn set_values(m: &mut Master<Fmi3>, slot: usize, src: &mut impl Source, sane: bool) -> Checked {
         if !sane && src.chance(15) {
             return m.absent_type(slot, src, true);
         }
@@ -284,7 +275,7 @@ impl Values for Fmi3 {
         }
     }
 
-    fn check_now(m: &mut Master<Fmi3>, slot: usize) -> Result<(), Violation> {
+    fn check_now(m: &mut Master<Fmi3>, slot: usize) -> Checked {
         Fmi3::snapshot(m, slot).map(|_| ())
     }
 
