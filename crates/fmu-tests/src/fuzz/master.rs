@@ -8,7 +8,7 @@
 
 use super::rules::{TOLERANCES, communication_step, experiment_is_valid, tolerance_is_taken};
 use super::values::CStrings;
-use super::{Checked, Expect, Function, Hostile, OK_ONLY, Stats, Violation, severity};
+use super::{Belief, Checked, Expect, Function, Hostile, OK_ONLY, Stats, Violation, severity};
 use crate::cases::Case;
 use crate::fmu::{Fmu, Handle};
 use crate::instance::{Instance, LogBook, Record};
@@ -165,7 +165,7 @@ impl<V: Hostile> Master<V> {
 
     /// May `f` be called where the instance in `slot` is (the version's state table)?
     pub(crate) fn allows(&self, slot: usize, f: Function) -> bool {
-        V::allowed(f, &self.tracked(slot).run)
+        self.tracked(slot).run.allows(f)
     }
 
     /// Runs one call on the instance in `slot` (`what` describes it) and checks status and
@@ -415,7 +415,7 @@ impl<V: Hostile> Master<V> {
         c: Handle,
         log: &[Record],
         logger: bool,
-    ) -> Result<(), Violation> {
+    ) -> Checked {
         if !c.is_null() {
             // Freed, so that the violation leaks nothing.
             // SAFETY: a live instance that nobody else holds.
@@ -462,7 +462,7 @@ impl<V: Hostile> Master<V> {
         self.stats.instantiations += 1;
         // SAFETY: as the caller promised; only the `Instance` frees it now.
         let inst = unsafe { Instance::adopt(self.fmu, c, book, name) };
-        let run = V::fresh(self.fmu.md.default_start);
+        let run = V::Run::fresh(self.fmu.md.default_start);
         Ok(Tracked { inst, run, has_logger, logging, states: Vec::new() })
     }
 
@@ -479,7 +479,7 @@ impl<V: Hostile> Master<V> {
             return Ok(());
         }
         if s <= V::WARNING {
-            let fresh = V::fresh(self.fmu.md.default_start);
+            let fresh = V::Run::fresh(self.fmu.md.default_start);
             V::after_lifecycle(&mut self.tracked_mut(slot).run, which, fresh);
         }
         self.after_model_call(slot, s);
@@ -657,7 +657,7 @@ impl<V: Hostile> Master<V> {
         status: u32,
         wrote: bool,
         books: &[usize],
-    ) -> Result<(), Violation> {
+    ) -> Checked {
         let what = format!("function #{which} with a NULL {handle}");
         let why = if status != V::ERROR {
             format!("returned {}", V::status_name(status))

@@ -50,9 +50,8 @@ pub use rules::{
 /// FMU-state functions, the sequence loop and its recovery) are written once over this trait
 /// in [`Master`]; the version's calls are its [`Instantiation`], [`Values`] and [`Stepping`].
 pub trait Hostile: Fmi + Instantiation + Values + Stepping {
-    /// What the master believes about an instance's run (or a saved state's): where it is in
-    /// the version's state table, its times, ….
-    type Run: Copy + fmt::Debug;
+    /// What the master believes about an instance's run (or a saved state's).
+    type Run: Belief;
     /// What a call with valid arguments may return, other than Discard.
     const NO_DISCARD: &'static [u32];
     /// The number of statuses the version defines (the length of [`Stats::statuses`] that
@@ -80,12 +79,6 @@ pub trait Hostile: Fmi + Instantiation + Values + Stepping {
     /// bytes (the FMI 3.0 one sends them as they are; both are refused).
     const REPLACE_EMPTY_FORGERIES: bool;
 
-    /// May `f` be called where `run` is (the version's state table)?
-    fn allowed(f: Function, run: &Self::Run) -> bool;
-    /// A new instance's run, at the default start time `start`.
-    fn fresh(start: f64) -> Self::Run;
-    /// Two runs are the same state (times compared bit for bit).
-    fn runs_match(a: &Self::Run, b: &Self::Run) -> bool;
     /// What the serialized state `bytes` holds: `None` if its envelope is not one of this
     /// runtime's, `Err` (the fields shown) if its runtime fields make no valid state.
     fn saved_run(bytes: &[u8]) -> Option<Result<Self::Run, String>>;
@@ -140,6 +133,17 @@ pub trait Hostile: Fmi + Instantiation + Values + Stepping {
     /// After fmi2Reset/fmi3Reset at the end of a sequence: a fresh initialization and three
     /// steps must succeed with finite values.
     fn recover(m: &mut Master<Self>, slot: usize) -> Checked;
+}
+
+/// What the master believes about an instance's run (or a saved state's), in a version's
+/// terms: where it is in the version's state table, its times, ….
+pub trait Belief: Copy + fmt::Debug {
+    /// A new instance's run, at the default start time `start`.
+    fn fresh(start: f64) -> Self;
+    /// May `f` be called where the run is (the version's state table)?
+    fn allows(&self, f: Function) -> bool;
+    /// Is it the same state as `other` (times compared bit for bit)?
+    fn matches(&self, other: &Self) -> bool;
 }
 
 /// The version's instantiation (its arguments differ): fmi2Instantiate,

@@ -8,16 +8,12 @@ use std::ptr::{null, null_mut};
 
 use super::forge::{Outcome, forge_in, random_bytes_in};
 use super::master::Pointer;
-use super::{ACCEPT_OR_REFUSE, Expect, Function, Hostile, Master, OK_ONLY, Violation};
+use super::{ACCEPT_OR_REFUSE, Belief, Checked, Expect, Function, Hostile, Master, OK_ONLY};
 use crate::fmu::State;
 use crate::source::Source;
 
 impl<V: Hostile> Master<V> {
-    pub(crate) fn get_fmu_state(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
+    pub(crate) fn get_fmu_state(&mut self, slot: usize, src: &mut impl Source) -> Checked {
         let null_out = src.chance(5);
         let mut var = self.pick_pointer(slot, src, 60) as State;
         let start = var as usize;
@@ -61,7 +57,7 @@ impl<V: Hostile> Master<V> {
         start: usize,
         got: usize,
         run: V::Run,
-    ) -> Result<(), Violation> {
+    ) -> Checked {
         let t = self.tracked_mut(slot);
         if start == 0 {
             if got == 0 || t.states.iter().any(|(p, _)| *p == got) {
@@ -85,7 +81,7 @@ impl<V: Hostile> Master<V> {
         slot: usize,
         src: &mut impl Source,
         good: bool,
-    ) -> Result<(), Violation> {
+    ) -> Checked {
         let p = if good {
             self.pointer(slot, src, Pointer::Own)
         } else {
@@ -107,11 +103,7 @@ impl<V: Hostile> Master<V> {
 
     /// Free an FMU state: a NULL *FMUState is ignored (FMI 3.0 §2.3.8: "If a null pointer
     /// is provided, the call is ignored"; FMI 2.0 alike), a NULL pointer to it refused.
-    pub(crate) fn free_fmu_state(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
+    pub(crate) fn free_fmu_state(&mut self, slot: usize, src: &mut impl Source) -> Checked {
         let null_out = src.chance(5);
         let p = self.pick_pointer(slot, src, 10);
         let mut var = p as State;
@@ -150,11 +142,7 @@ impl<V: Hostile> Master<V> {
     /// The size and the serialization of a state, with various buffers (too small, NULL,
     /// larger): what is written is the state it was taken from, and nothing beyond the
     /// buffer.
-    pub(crate) fn serialize(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
+    pub(crate) fn serialize(&mut self, slot: usize, src: &mut impl Source) -> Checked {
         let p = self.pick_pointer(slot, src, 5);
         let saved = self.owned(slot, p);
         let legal = self.allows(slot, Function::FmuState);
@@ -207,7 +195,7 @@ impl<V: Hostile> Master<V> {
         }
         buf.truncate(size);
         match V::saved_run(&buf) {
-            Some(Ok(d)) if V::runs_match(&d, &saved) => {}
+            Some(Ok(d)) if d.matches(&saved) => {}
             other => {
                 return Err(self.violation(
                     format!(
@@ -235,7 +223,7 @@ impl<V: Hostile> Master<V> {
         slot: usize,
         src: &mut impl Source,
         good: bool,
-    ) -> Result<(), Violation> {
+    ) -> Checked {
         if self.blobs.is_empty() && !src.chance(10) {
             return Ok(());
         }
@@ -324,7 +312,7 @@ impl<V: Hostile> Master<V> {
 
     /// After a state was restored: every value reads as valid and every settable one lies
     /// within its bounds.
-    fn check_restored(&mut self, slot: usize) -> Result<(), Violation> {
+    fn check_restored(&mut self, slot: usize) -> Checked {
         V::check_now(self, slot)?;
         self.check_settable_bounds(slot)
     }

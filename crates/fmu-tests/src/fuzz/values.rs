@@ -6,7 +6,7 @@
 use std::ffi::{CString, c_char};
 use std::ptr::null;
 
-use super::{Function, Hostile, Master, NASTY, Violation};
+use super::{Checked, Function, Hostile, Master, NASTY};
 use crate::fmu::Fmi;
 use crate::md::{SetPhase, Variable};
 use crate::source::Source;
@@ -98,7 +98,7 @@ impl<V: Hostile> Master<V> {
     /// After a restored state: every variable a master may set before the end of
     /// initialization holds a value the setters would accept (within its declared
     /// `min`/`max`). A state that fails the setters' checks must not be restorable.
-    pub(crate) fn check_settable_bounds(&mut self, slot: usize) -> Result<(), Violation> {
+    pub(crate) fn check_settable_bounds(&mut self, slot: usize) -> Checked {
         if !self.allows(slot, Function::Get) {
             return Ok(());
         }

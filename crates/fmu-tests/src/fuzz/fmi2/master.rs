@@ -11,7 +11,7 @@ use crate::instance::Instance;
 use crate::source::Source;
 use std::ffi::c_char;
 
-use super::oracle::{self, Function, NO_DISCARD, Phase, Run, allowed, saved_is_valid};
+use super::oracle::{Function, NO_DISCARD, Phase, Run, saved_is_valid};
 
 impl Hostile for Fmi2 {
     type Run = Run;
@@ -29,18 +29,6 @@ impl Hostile for Fmi2 {
         &[1e-3, 1.0, 10.0, 1e6, 0.0, -1.0, f64::NAN, f64::INFINITY];
     const FORMAT: Format = Format::Fmi2;
     const REPLACE_EMPTY_FORGERIES: bool = true;
-
-    fn allowed(f: Function, run: &Run) -> bool {
-        allowed(f, run.phase)
-    }
-
-    fn fresh(start: f64) -> Run {
-        Run::fresh(start)
-    }
-
-    fn runs_match(a: &Run, b: &Run) -> bool {
-        oracle::runs_match(a, b)
-    }
 
     fn saved_run(bytes: &[u8]) -> Option<Result<Run, String>> {
         let saved = blob::decode(bytes)?;

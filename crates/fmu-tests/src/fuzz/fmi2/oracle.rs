@@ -13,7 +13,7 @@ use crate::md::{SetPhase, Variable};
 pub use crate::fuzz::rules::{
     experiment_is_valid, point_tolerance, step_is_valid, times_are_valid, tolerance_is_taken, ulp,
 };
-pub(crate) use crate::fuzz::{ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Violation};
+pub(crate) use crate::fuzz::{ACCEPT_OR_REFUSE, Belief, Expect, Function, OK_ONLY, Violation};
 
 /// Where an instance is in the Co-Simulation state machine (FMI 2.0 §4.2.4), as the master
 /// believes it to be. (*stepInProgress* and *stepCanceled* do not occur: the slave never
@@ -112,17 +112,6 @@ pub struct Run {
 }
 
 impl Run {
-    pub(super) fn fresh(start: f64) -> Run {
-        Run {
-            phase: Phase::Instantiated,
-            time: start,
-            start,
-            stop: None,
-            last_step: fmi2OK,
-            terminal: Some(false),
-        }
-    }
-
     pub(super) fn from_saved(s: &blob::Saved) -> Run {
         Run {
             phase: s.phase,
@@ -135,20 +124,34 @@ impl Run {
     }
 }
 
+impl Belief for Run {
+    fn fresh(start: f64) -> Run {
+        Run {
+            phase: Phase::Instantiated,
+            time: start,
+            start,
+            stop: None,
+            last_step: fmi2OK,
+            terminal: Some(false),
+        }
+    }
+
+    fn allows(&self, f: Function) -> bool {
+        allowed(f, self.phase)
+    }
+
+    /// A terminal flag that only the model knows (`None`) matches either.
+    fn matches(&self, b: &Run) -> bool {
+        self.phase == b.phase
+            && same_times((self.time, self.start, self.stop), (b.time, b.start, b.stop))
+            && self.last_step == b.last_step
+            && self.terminal.zip(b.terminal).is_none_or(|(x, y)| x == y)
+    }
+}
+
 pub(super) const ANY_OUTCOME: &[fmi2Status] =
     &[fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal];
 pub(crate) const NO_DISCARD: &[fmi2Status] = &[fmi2OK, fmi2Warning, fmi2Error, fmi2Fatal];
 /// A status kind a status function does not provide: fmi2Discard (FMI 2.0 §4.2.3), the same
 /// from every status function (also fmi2PendingStatus, since nothing is ever pending).
 pub(super) const NOT_PROVIDED: &[fmi2Status] = &[fmi2Discard];
-
-/// Two runs are the same state (times compared bit for bit).
-pub(super) fn runs_match(a: &Run, b: &Run) -> bool {
-    a.phase == b.phase
-        && same_times((a.time, a.start, a.stop), (b.time, b.start, b.stop))
-        && a.last_step == b.last_step
-        && match (a.terminal, b.terminal) {
-            (Some(x), Some(y)) => x == y,
-            _ => true,
-        }
-}

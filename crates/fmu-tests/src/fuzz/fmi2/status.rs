@@ -6,9 +6,9 @@ use std::ptr::{null, null_mut};
 
 use crate::fmi2::types::*;
 
-use super::oracle::{Expect, Function, NOT_PROVIDED, OK_ONLY, Phase, Violation};
+use super::oracle::{Expect, Function, NOT_PROVIDED, OK_ONLY, Phase};
 use crate::fmi2::Fmi2;
-use crate::fuzz::Master;
+use crate::fuzz::{Checked, Master};
 use crate::source::Source;
 
 impl Master<Fmi2> {
@@ -16,11 +16,7 @@ impl Master<Fmi2> {
 
     /// fmi2SetDebugLogging ([`Master::debug_logging`]) with valid, unknown and NULL
     /// category names.
-    pub(super) fn set_debug_logging(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
+    pub(super) fn set_debug_logging(&mut self, slot: usize, src: &mut impl Source) -> Checked {
         let on = src.pick(&[fmi2False, fmi2True, fmi2True, 9, 255]);
         let mode = src.below(10);
         let n = if mode == 0 { 0 } else { 1 + src.below(4) };
@@ -29,11 +25,7 @@ impl Master<Fmi2> {
         self.debug_logging(slot, on, &names, null_array).map(drop)
     }
 
-    pub(super) fn get_status(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
+    pub(super) fn get_status(&mut self, slot: usize, src: &mut impl Source) -> Checked {
         let which = src.below(5);
         let kind = src.pick(&[
             fmi2DoStepStatus,
@@ -140,11 +132,7 @@ impl Master<Fmi2> {
     }
 
     /// The functions this FMU does not provide, and fmi2CancelStep: always refused.
-    pub(super) fn unprovided(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
+    pub(super) fn unprovided(&mut self, slot: usize, src: &mut impl Source) -> Checked {
         let which = src.below(4);
         let f = [
             Function::CancelStep,
@@ -181,7 +169,7 @@ impl Master<Fmi2> {
 
     /// A function called with a NULL component: fmi2Error (fmi2FreeInstance: nothing), no
     /// log line anywhere.
-    pub(super) fn null_component(&mut self, src: &mut impl Source) -> Result<(), Violation> {
+    pub(super) fn null_component(&mut self, src: &mut impl Source) -> Checked {
         let which = src.below(30);
         let api = self.fmu.api;
         let c = null_mut();

@@ -358,11 +358,7 @@ impl Master<Fmi2> {
     /// fmi2GetReal with valid arguments returned fmi2Error: the runtime refuses to show a
     /// non-finite model value (no silent NaN) and puts the instance into Error. That is
     /// right, but the model computed a non-finite value: a violation.
-    pub(super) fn non_finite_refused(
-        &mut self,
-        slot: usize,
-        new: &[Record],
-    ) -> Result<(), Violation> {
+    pub(super) fn non_finite_refused(&mut self, slot: usize, new: &[Record]) -> Checked {
         self.tracked_mut(slot).run.phase = Phase::Error;
         if !new.iter().any(|r| r.status == fmi2Error) {
             return Err(self.violation(
@@ -383,7 +379,7 @@ impl Master<Fmi2> {
     /// After a call that may change values: if values can be read now, every Real must be
     /// finite (the invariant "no silent NaN", checked on all Reals, not only those the
     /// sequence happens to read).
-    pub(super) fn check_reals(&mut self, slot: usize) -> Result<(), Violation> {
+    pub(super) fn check_reals(&mut self, slot: usize) -> Checked {
         if allowed(Function::Get, self.phase(slot)) {
             self.read_reals(slot)?;
         }

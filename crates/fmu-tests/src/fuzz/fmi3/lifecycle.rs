@@ -5,7 +5,7 @@
 
 use std::ptr::null;
 
-use super::oracle::{STRICT_SCALAR_BOOLEANS, Violation, is_bool};
+use super::oracle::{STRICT_SCALAR_BOOLEANS, is_bool};
 use crate::fmi3::Fmi3;
 use crate::fmi3::logger;
 use crate::fmi3::types::*;
@@ -140,7 +140,7 @@ impl Master<Fmi3> {
         slot: usize,
         src: &mut impl Source,
         good: bool,
-    ) -> Result<(), Violation> {
+    ) -> Checked {
         let (defined, legal, before) = self.experiment(slot, src, good)?;
         if legal && self.tracked(slot).has_logger {
             let what = format!("fmi3EnterInitializationMode (defined flags {defined:?})");
@@ -153,11 +153,7 @@ impl Master<Fmi3> {
     }
 
     /// fmi3SetDebugLogging with valid, unknown, NULL and non-UTF-8 category names.
-    pub(super) fn set_debug_logging(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
+    pub(super) fn set_debug_logging(&mut self, slot: usize, src: &mut impl Source) -> Checked {
         let on_value = src.chance(60);
         let on = scalar_bool(src, on_value, 15);
         let n = if src.chance(10) { 0 } else { 1 + src.below(4) };

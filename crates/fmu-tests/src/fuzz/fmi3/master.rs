@@ -4,7 +4,7 @@
 //! and the checks of a refusal's message.
 
 use super::lifecycle::scalar_bool;
-use super::oracle::{self, Function, NO_DISCARD, OK_ONLY, Run, State, Violation, allowed};
+use super::oracle::{Function, NO_DISCARD, OK_ONLY, Run, State};
 use crate::blob::{self, Format};
 use crate::fmi3::Fmi3;
 use crate::fmi3::Ty;
@@ -44,18 +44,6 @@ impl Hostile for Fmi3 {
         &[1e-3, 1.0, 10.0, 1e6, 0.0, -1.0, -1e-3, f64::NAN, f64::INFINITY];
     const FORMAT: Format = Format::Fmi3;
     const REPLACE_EMPTY_FORGERIES: bool = false;
-
-    fn allowed(f: Function, run: &Run) -> bool {
-        allowed(f, run.state)
-    }
-
-    fn fresh(start: f64) -> Run {
-        Run::fresh(start)
-    }
-
-    fn runs_match(a: &Run, b: &Run) -> bool {
-        oracle::runs_match(a, b)
-    }
 
     fn saved_run(bytes: &[u8]) -> Option<Result<Run, String>> {
         let h = blob::decode_header(Format::Fmi3, bytes)?;
@@ -222,12 +210,7 @@ impl Master<Fmi3> {
 
     /// A call refused for one reason only, a boolean byte other than 0 or 1: one of its
     /// error lines (`lines`, what the call logged) must name the argument.
-    pub(super) fn check_named(
-        &self,
-        lines: &[Record],
-        argument: &str,
-        what: &str,
-    ) -> Result<(), Violation> {
+    pub(super) fn check_named(&self, lines: &[Record], argument: &str, what: &str) -> Checked {
         if lines.iter().any(|r| r.status == fmi3Error && r.message.contains(argument)) {
             Ok(())
         } else {

@@ -13,7 +13,7 @@ use crate::fmi3::types::*;
 use crate::fuzz::rules::same_times;
 use crate::md::SetPhase;
 
-pub(crate) use crate::fuzz::{ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Violation};
+pub(crate) use crate::fuzz::{ACCEPT_OR_REFUSE, Belief, Expect, Function, OK_ONLY, Violation};
 
 /// Scalar `fmi3Boolean` arguments other than 0 and 1 (`visible`, `loggingOn`,
 /// `eventModeUsed`, `earlyReturnAllowed`, `toleranceDefined`, `stopTimeDefined`,
@@ -118,10 +118,6 @@ pub struct Run {
 }
 
 impl Run {
-    pub(super) fn fresh(start: f64) -> Run {
-        Run { state: State::Instantiated, time: start, start, stop: None, terminal: false }
-    }
-
     pub(super) fn from_header(h: &blob::Header) -> Option<Run> {
         Some(Run {
             state: State::from_code(h.codes[0])?,
@@ -133,11 +129,20 @@ impl Run {
     }
 }
 
-/// Two runs are the same state (times compared bit for bit).
-pub(super) fn runs_match(a: &Run, b: &Run) -> bool {
-    a.state == b.state
-        && same_times((a.time, a.start, a.stop), (b.time, b.start, b.stop))
-        && a.terminal == b.terminal
+impl Belief for Run {
+    fn fresh(start: f64) -> Run {
+        Run { state: State::Instantiated, time: start, start, stop: None, terminal: false }
+    }
+
+    fn allows(&self, f: Function) -> bool {
+        allowed(f, self.state)
+    }
+
+    fn matches(&self, b: &Run) -> bool {
+        self.state == b.state
+            && same_times((self.time, self.start, self.stop), (b.time, b.start, b.stop))
+            && self.terminal == b.terminal
+    }
 }
 
 pub(super) const ANY_OUTCOME: &[fmi3Status] = &[fmi3OK, fmi3Warning, fmi3Discard, fmi3Error];

@@ -6,12 +6,12 @@
 
 use std::ptr::{null, null_mut};
 
-use super::oracle::{Expect, Violation};
+use super::oracle::Expect;
 use crate::fmi3::Fmi3;
 use crate::fmi3::logger;
 use crate::fmi3::types::*;
 use crate::fmu::Fmi;
-use crate::fuzz::Master;
+use crate::fuzz::{Checked, Master};
 use crate::instance::LogBook;
 use crate::source::Source;
 
@@ -169,11 +169,7 @@ unsafe fn call_not_provided(
 impl Master<Fmi3> {
     /// A function the FMU does not provide (or another interface type's instantiation):
     /// always refused, nothing changed.
-    pub(super) fn not_provided(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
+    pub(super) fn not_provided(&mut self, slot: usize, src: &mut impl Source) -> Checked {
         if src.chance(10) {
             return self.other_interface_type(src);
         }
@@ -207,7 +203,7 @@ impl Master<Fmi3> {
 
     /// fmi3InstantiateModelExchange or fmi3InstantiateScheduledExecution: NULL, with an
     /// error logged (the FMU is Co-Simulation only).
-    fn other_interface_type(&mut self, src: &mut impl Source) -> Result<(), Violation> {
+    fn other_interface_type(&mut self, src: &mut impl Source) -> Checked {
         let scheduled = src.chance(50);
         let book = LogBook::default();
         let token = std::ffi::CString::new(self.fmu.md.token.as_str()).expect("no NUL");
@@ -263,7 +259,7 @@ impl Master<Fmi3> {
 
     /// A function called with a NULL instance: fmi3Error (fmi3FreeInstance: nothing), no
     /// log line anywhere, no out-argument written.
-    pub(super) fn null_instance(&mut self, src: &mut impl Source) -> Result<(), Violation> {
+    pub(super) fn null_instance(&mut self, src: &mut impl Source) -> Checked {
         let which = src.below(22 + NOT_PROVIDED.len());
         let api = self.fmu.api;
         let c = null_mut();

@@ -354,12 +354,7 @@ impl Master<Fmi3> {
 
     /// A getter or setter of a type the FMU has no variable of: any value reference is
     /// unknown (refused); none, with nValues 0, is a call that does nothing.
-    fn absent_type(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-        set: bool,
-    ) -> Result<(), Violation> {
+    fn absent_type(&mut self, slot: usize, src: &mut impl Source, set: bool) -> Checked {
         let which = src.below(10);
         let names = [
             "Float32", "Int8", "UInt8", "Int16", "UInt16", "UInt32", "Int64", "UInt64", "Binary",
@@ -432,7 +427,7 @@ impl Master<Fmi3> {
     }
 
     /// Float64s finite, Booleans 0 or 1, in a snapshot.
-    fn check_values(&self, bits: &[u64]) -> Result<(), Violation> {
+    fn check_values(&self, bits: &[u64]) -> Checked {
         for ((name, ty), &b) in self.element_names().iter().zip(bits) {
             let bad = match ty {
                 Ty::Float64 => !f64::from_bits(b).is_finite(),
