@@ -26,8 +26,8 @@ use fmu_tests::fmi2::{Fmi2, callbacks};
 use fmu_tests::instance::{LogBook, Record};
 
 use common::short_inputs_are_valid_call_sequences;
-use common::{assert_refused, every_corruption_is_refused, fuzz_case, serialized_state};
-use common::{error_message, instantiated, wrong_token};
+use common::{a_state_of_the_other_model_is_refused, error_message, instantiated, wrong_token};
+use common::{every_corruption_of_a_state_is_refused, fuzz_case};
 
 /// The CI seeds of `case`, with proof that the sequences went deep, not only into
 /// refusals: every kind of outcome occurred.
@@ -58,23 +58,12 @@ fn a_short_libfuzzer_input_is_a_valid_call_sequence_too() {
 
 #[test]
 fn every_single_bit_flip_and_every_truncation_of_a_serialized_state_is_refused_with_a_message() {
-    for case in CASES {
-        let (inst, blob) = serialized_state(case);
-        every_corruption_is_refused(&inst, &blob, None);
-        // The intact blob is still accepted: the refusals were about the changes.
-        assert_eq!(inst.deserialize(&blob).0, fmi2OK, "{}", case.id);
-    }
+    every_corruption_of_a_state_is_refused(CASES, None);
 }
 
 #[test]
 fn a_state_of_one_model_is_refused_by_the_other_naming_both() {
-    let (plant, plant_blob) = serialized_state(&PLANT);
-    let (controller, controller_blob) = serialized_state(&CONTROLLER);
-    for (inst, foreign) in [(&plant, &controller_blob), (&controller, &plant_blob)] {
-        assert_refused(inst, foreign, "a state of the other FMU", None);
-        let message = inst.messages(fmi2Error).pop().expect("refused with a message");
-        assert!(message.contains("cft_plant") && message.contains("cft_controller"), "{message}");
-    }
+    a_state_of_the_other_model_is_refused(&PLANT, &CONTROLLER, None);
 }
 
 /// fmi2Instantiate with the given arguments: the component (freed at once) and the log.

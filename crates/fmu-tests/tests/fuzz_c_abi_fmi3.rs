@@ -20,9 +20,9 @@ use fmu_tests::fmi3::{Fmi3, logger};
 use fmu_tests::fuzz;
 use fmu_tests::instance::{LogBook, Record};
 
-use common::{MAX_CALLS, assert_refused, every_corruption_is_refused, fuzz_case};
-use common::{error_message, instantiated, wrong_token};
-use common::{serialized_state, short_inputs_are_valid_call_sequences};
+use common::short_inputs_are_valid_call_sequences;
+use common::{MAX_CALLS, assert_refused, every_corruption_of_a_state_is_refused, fuzz_case};
+use common::{a_state_of_the_other_model_is_refused, error_message, instantiated, wrong_token};
 
 /// The CI seeds of `case`, with proof that the sequences went deep, not only into
 /// refusals: every kind of outcome occurred (fmi3Discard where the model can refuse a step:
@@ -70,30 +70,12 @@ fn a_short_libfuzzer_input_is_a_valid_fmi3_call_sequence_too() {
 
 #[test]
 fn every_single_bit_flip_and_every_truncation_of_an_fmi3_state_is_refused_with_a_message() {
-    for case in CASES {
-        let (inst, blob) = serialized_state(case);
-        let values = inst.snapshot().expect("readable");
-        every_corruption_is_refused(&inst, &blob, Some("logStatusError"));
-        assert_eq!(
-            inst.snapshot().expect("readable"),
-            values,
-            "{}: refusals changed values",
-            case.id
-        );
-        // The intact blob is still accepted: the refusals were about the changes.
-        assert_eq!(inst.deserialize(&blob).0, fmi3OK, "{}", case.id);
-    }
+    every_corruption_of_a_state_is_refused(CASES, Some("logStatusError"));
 }
 
 #[test]
 fn an_fmi3_state_of_one_model_is_refused_by_the_other_and_an_fmi2_state_by_both() {
-    let (plant, plant_blob) = serialized_state(&PLANT);
-    let (controller, controller_blob) = serialized_state(&CONTROLLER);
-    for (inst, foreign) in [(&plant, &controller_blob), (&controller, &plant_blob)] {
-        assert_refused(inst, foreign, "a state of the other FMU", Some("logStatusError"));
-        let message = inst.messages(fmi3Error).pop().expect("refused with a message");
-        assert!(message.contains("cft_plant") && message.contains("cft_controller"), "{message}");
-    }
+    let plant = a_state_of_the_other_model_is_refused(&PLANT, &CONTROLLER, Some("logStatusError"));
     // The FMI 2.0 binary of the same model writes the same envelope with its own magic.
     let fmi2 = fmu_tests::cases::fmi2::PLANT.start(0);
     let fmi2_blob = fmi2.serialize(fmi2.get_state());

@@ -84,6 +84,36 @@ pub fn assert_refused<V: Fmi>(
     );
 }
 
+/// A serialized state of the plant is refused by the controller and the other way round,
+/// with an error that names both models; the plant's instance is returned.
+pub fn a_state_of_the_other_model_is_refused<V: Fmi>(
+    plant: &Case<V>,
+    controller: &Case<V>,
+    category: Option<&str>,
+) -> Instance<V> {
+    let (plant, plant_blob) = serialized_state(plant);
+    let (controller, controller_blob) = serialized_state(controller);
+    for (inst, foreign) in [(&plant, &controller_blob), (&controller, &plant_blob)] {
+        assert_refused(inst, foreign, "a state of the other FMU", category);
+        let message = inst.messages(V::ERROR).pop().expect("refused with a message");
+        assert!(message.contains("cft_plant") && message.contains("cft_controller"), "{message}");
+    }
+    plant
+}
+
+/// For every case: each corruption of a serialized state is refused
+/// ([`every_corruption_is_refused`]) and changes no value, and the intact state is still
+/// accepted (the refusals were about the changes).
+pub fn every_corruption_of_a_state_is_refused<V: Fmi>(cases: &[&Case<V>], category: Option<&str>) {
+    for case in cases {
+        let (inst, blob) = serialized_state(case);
+        let values = inst.bits();
+        every_corruption_is_refused(&inst, &blob, category);
+        assert_eq!(inst.bits(), values, "{}: refusals changed values", case.id);
+        assert_eq!(inst.deserialize(&blob).0, V::OK, "{}", case.id);
+    }
+}
+
 /// Every single bit flip, every truncation and one appended byte of `blob` are refused.
 pub fn every_corruption_is_refused<V: Fmi>(
     inst: &Instance<V>,
