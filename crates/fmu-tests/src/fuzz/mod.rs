@@ -2,16 +2,24 @@
 //! against a model of what the standard (and the runtime's documented choices) allow — one
 //! framework over the FMI version.
 //!
-//! Shared by both versions: the [`Master`] with its two instance slots, trace, FMU-state
-//! pointers (own, foreign, stale, made-up) and serialized states; the [`Stats`] of a run
-//! and the [`Violation`] that ends one; what a call must do (`Expect`); the sequence
-//! drivers [`run_sequence`], [`run_seeds`] and [`run_bytes`]; the [`rules`] both runtimes
-//! share (the time rule, the experiment rule, the rule for a restored state's times, the
-//! hostile values); and the forgeries of a serialized state ([`Mutation`], on either
-//! runtime's magic). Each version contributes, through [`Hostile`], its oracle — its own
-//! state table, encoded independently of the runtime ([`fmi2::allowed`], [`fmi3::allowed`])
-//! — and its calls: [`fmi2`] drives the FMI 2.0 binaries, [`fmi3`] the FMI 3.0 ones (their
-//! documentation lists what is sent and what is checked).
+//! Written once, over the version: the [`Master`] with its two instance slots, trace,
+//! FMU-state pointers (own, foreign, stale, made-up) and serialized states; the checked
+//! call every call on an instance goes through (`Master::call`: status, log lines,
+//! unchanged values after a refusal, no refusal by the state machine where the table
+//! allows the call); the life cycle without arguments, the experiment, SetDebugLogging,
+//! the FMU-state functions (get, set, free, size, serialize, deserialize), the sequence
+//! loop ([`Master::step`]) and the recovery at its end ([`Master::finish`]); the [`Stats`]
+//! of a run and the [`Violation`] that ends one; what a call must do (`Expect`); the
+//! sequence drivers [`run_sequence`], [`run_seeds`] and [`run_bytes`]; the [`rules`] both
+//! runtimes share (the time rule, the experiment rule, the rule for a restored state's
+//! times, the hostile values); and the forgeries of a serialized state ([`Mutation`], on
+//! either runtime's magic).
+//!
+//! Each version contributes, through [`Hostile`], its oracle — its own state table, encoded
+//! independently of the runtime ([`fmi2::allowed`], [`fmi3::allowed`]), and its [`Belief`]
+//! about a run — its constants, and its own calls ([`Instantiation`], [`Values`],
+//! [`Stepping`], [`Hostile::own_call`]): [`fmi2`] drives the FMI 2.0 binaries, [`fmi3`] the
+//! FMI 3.0 ones (their documentation lists what is sent and what is checked).
 //!
 //! Every decision is drawn from a [`Source`]: a seeded PRNG in CI, the input bytes under
 //! libFuzzer. The same seeds give the same statistics within a process; across builds they

@@ -2,14 +2,15 @@
 //! against a model of what the FMI 2.0 standard (and the runtime's documented choices)
 //! allow.
 //!
-//! This module is the FMI 2.0 part of [`crate::fuzz`]: its state table and its calls. What
-//! both versions share (the master's slots and state pointers, the time rule
+//! This module is the FMI 2.0 part of [`crate::fuzz`]: its state table and its own calls.
+//! What both versions share (the master's slots and state pointers, the checked call, the
+//! life cycle, the experiment, the FMU-state calls, the sequence loop, the time rule
 //! ([`crate::fuzz::step_is_valid`]), the experiment rule, the rule for a restored state's
 //! times ([`crate::fuzz::times_are_valid`]), the forgeries of a serialized state, the
 //! statistics and violations, the sequence drivers) is there.
 //!
-//! Every decision is drawn from a [`Source`]: a seeded PRNG in CI, the input bytes under
-//! libFuzzer. A sequence works on two instance slots (so that states and pointers of one
+//! Every decision is drawn from a [`Source`](crate::source::Source): a seeded PRNG in CI,
+//! the input bytes under libFuzzer. A sequence works on two instance slots (so that states and pointers of one
 //! instance can be handed to the other) and mixes a well-behaved master's progress
 //! (instantiate, set up, initialize, step, roll back) with hostile calls: value references
 //! in and out of range, NULL arrays with a non-zero count, NULL out-pointers and NULL

@@ -3,11 +3,12 @@
 //! (and the runtime's documented choices) allow, with its own oracle ([`oracle`]: the
 //! Co-Simulation state machine of FMI 3.0, encoded independently of the runtime's masks).
 //! What both versions share is in [`crate::fuzz`] (the master's slots and state pointers,
+//! the checked call, the life cycle, the experiment, the FMU-state calls, the sequence loop,
 //! the time rule, the experiment rule, the mutations of a serialized state — the envelope
 //! of both runtimes is one format —, the statistics, the sequence drivers).
 //!
-//! Every decision is drawn from a [`Source`]: a seeded PRNG in CI, the input bytes under
-//! libFuzzer. A sequence works on two instance slots and mixes a well-behaved master's
+//! Every decision is drawn from a [`Source`](crate::source::Source): a seeded PRNG in CI,
+//! the input bytes under libFuzzer. A sequence works on two instance slots and mixes a well-behaved master's
 //! progress (instantiate, enter and exit initialization, step, save and restore states)
 //! with hostile calls: fmi3InstantiateCoSimulation with bad tokens, NULL and non-UTF-8
 //! names, odd resource paths, a NULL logger, eventModeUsed and earlyReturnAllowed true,
