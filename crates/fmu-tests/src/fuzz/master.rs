@@ -14,7 +14,6 @@ use crate::fmu::{Fmu, Handle};
 use crate::instance::{Instance, LogBook, Record};
 use crate::md::Variable;
 use crate::source::Source;
-use std::ptr::null;
 
 /// One instance and what the master knows about it.
 pub struct Tracked<V: Hostile> {
@@ -165,7 +164,7 @@ impl<V: Hostile> Master<V> {
 
     /// May `f` be called where the instance in `slot` is (the version's state table)?
     pub(crate) fn allows(&self, slot: usize, f: Function) -> bool {
-        self.tracked(slot).run.allows(f)
+        (V::STATE_TABLE)(f, &self.tracked(slot).run)
     }
 
     /// Runs one call on the instance in `slot` (`what` describes it) and checks status and
@@ -590,7 +589,7 @@ impl<V: Hostile> Master<V> {
         null_array: bool,
     ) -> Result<Option<usize>, Violation> {
         let cats = &self.fmu.md.log_categories;
-        let strings = CStrings::new(names.iter().map(|n| n.as_deref()));
+        let c_names = CStrings::new(names.iter().map(|n| n.as_deref()));
         let listed: Vec<Option<String>> = names
             .iter()
             .map(|n| n.as_ref().map(|n| String::from_utf8_lossy(n).into_owned()))
@@ -608,10 +607,7 @@ impl<V: Hostile> Master<V> {
             "{}(on={on}, {listed:?}, null_array={null_array})",
             V::symbol("set_debug_logging")
         );
-        let arr = if null_array { null() } else { strings.ptrs.as_ptr() };
-        let n = names.len();
-        // SAFETY: `arr` is NULL or has the `n` pointers of `strings`, each NULL or a C string.
-        let call = |i: &Instance<V>| unsafe { V::debug_logging_call(i, on, n, arr) };
+        let call = |i: &Instance<V>| V::set_logging(i, on, &c_names, null_array);
         let s = self.call(slot, what, expect, call)?;
         if s == V::OK {
             let cats = &self.fmu.md.log_categories;

@@ -27,7 +27,6 @@
 //! hand back as a stale pointer) can be reused by the allocator for a new state, which the
 //! oracle then rightly takes as the instance's own: the draws follow the heap layout.
 
-use std::ffi::c_char;
 use std::fmt;
 
 use crate::blob::Format;
@@ -35,6 +34,7 @@ use crate::cases::Case;
 use crate::fmu::{Fmi, Fmu};
 use crate::instance::{Instance, Record};
 use crate::source::{Bytes, Prng, Source};
+use values::CStrings;
 
 pub mod fmi2;
 pub mod fmi3;
@@ -42,7 +42,7 @@ pub(crate) mod forge;
 mod master;
 pub mod rules;
 mod states;
-pub(crate) mod values;
+pub mod values;
 
 pub use forge::Mutation;
 pub use master::{Master, Tracked};
@@ -60,6 +60,8 @@ pub use rules::{
 pub trait Hostile: Fmi + Instantiation + Values + Stepping {
     /// What the master believes about an instance's run (or a saved state's).
     type Run: Belief;
+    /// The version's state table: may a function of the row be called where the run is?
+    const STATE_TABLE: fn(Function, &Self::Run) -> bool;
     /// What a call with valid arguments may return, other than Discard.
     const NO_DISCARD: &'static [u32];
     /// The number of statuses the version defines (the length of [`Stats::statuses`] that
@@ -100,6 +102,8 @@ pub trait Hostile: Fmi + Instantiation + Values + Stepping {
     /// Where a model failure (`status` Error or Fatal from a call with valid arguments)
     /// leaves `run`.
     fn after_failure(run: &mut Self::Run, status: u32);
+    /// Where an accepted experiment ([`Hostile::EXPERIMENT`]) leaves `run`.
+    fn take_experiment(run: &mut Self::Run, start: f64, stop: Option<f64>);
     /// Is the instance lost (FMI 2.0's Fatal): not worth a call, not to be recovered?
     fn lost(run: &Self::Run) -> bool;
     /// The row and the field of the function table of the call that takes the experiment
@@ -117,19 +121,9 @@ pub trait Hostile: Fmi + Instantiation + Values + Stepping {
         start: f64,
         stop: f64,
     ) -> u32;
-    /// Where an accepted experiment leaves `run`.
-    fn take_experiment(run: &mut Self::Run, start: f64, stop: Option<f64>);
-    /// SetDebugLogging on `inst` with `on` (cast to the version's boolean) and the `n`
-    /// category names at `names`.
-    ///
-    /// # Safety
-    /// `names` is NULL or points to `n` pointers, each NULL or a C string.
-    unsafe fn debug_logging_call(
-        inst: &Instance<Self>,
-        on: i32,
-        n: usize,
-        names: *const *const c_char,
-    ) -> u32;
+    /// SetDebugLogging on `inst` with `on` (cast to the version's boolean) and the category
+    /// names `names` (as a NULL array, with their count, if `null_array`).
+    fn set_logging(inst: &Instance<Self>, on: i32, names: &CStrings, null_array: bool) -> u32;
 
     /// What a well-behaved master would do next where the instance in `slot` is.
     fn progress(m: &mut Master<Self>, slot: usize, src: &mut impl Source) -> Checked;
@@ -148,8 +142,6 @@ pub trait Hostile: Fmi + Instantiation + Values + Stepping {
 pub trait Belief: Copy + fmt::Debug {
     /// A new instance's run, at the default start time `start`.
     fn fresh(start: f64) -> Self;
-    /// May `f` be called where the run is (the version's state table)?
-    fn allows(&self, f: Function) -> bool;
     /// Is it the same state as `other` (times compared bit for bit)?
     fn matches(&self, other: &Self) -> bool;
 }

@@ -25,7 +25,7 @@ pub(crate) fn ints_refused<V: Fmi>(vars: &[Option<&Variable<V>>], values: &[i32]
 
 /// The C strings of a string-array argument (fmi2SetString, fmi3SetString, the categories
 /// of SetDebugLogging): each NULL or a copy of its bytes, and the pointers to them.
-pub(crate) struct CStrings {
+pub struct CStrings {
     /// What `ptrs` points into.
     _owned: Vec<Option<CString>>,
     pub(crate) ptrs: Vec<*const c_char>,
@@ -37,6 +37,12 @@ impl CStrings {
             texts.into_iter().map(|t| t.map(|t| CString::new(t).expect("no NUL"))).collect();
         let ptrs = owned.iter().map(|s| s.as_ref().map_or(null(), |s| s.as_ptr())).collect();
         CStrings { _owned: owned, ptrs }
+    }
+
+    /// The array argument: its length, and its pointer (NULL if `null`, with that length
+    /// all the same).
+    pub(crate) fn array(&self, null: bool) -> (usize, *const *const c_char) {
+        (self.ptrs.len(), if null { std::ptr::null() } else { self.ptrs.as_ptr() })
     }
 }
 

@@ -6,15 +6,16 @@
 use crate::blob::{self, Format};
 use crate::fmi2::types::*;
 use crate::fmi2::{BaseType, Fmi2};
+use crate::fuzz::values::CStrings;
 use crate::fuzz::{Checked, Hostile, Master, Values};
 use crate::instance::Instance;
 use crate::source::Source;
-use std::ffi::c_char;
 
-use super::oracle::{Function, NO_DISCARD, Phase, Run, saved_is_valid};
+use super::oracle::{Function, NO_DISCARD, Phase, Run, allowed, saved_is_valid};
 
 impl Hostile for Fmi2 {
     type Run = Run;
+    const STATE_TABLE: fn(Function, &Run) -> bool = allowed;
     const NO_DISCARD: &'static [u32] = NO_DISCARD;
     const STATUSES: usize = 6;
     const FLOAT: BaseType = BaseType::Real;
@@ -72,6 +73,12 @@ impl Hostile for Fmi2 {
         }
     }
 
+    fn take_experiment(run: &mut Run, start: f64, stop: Option<f64>) {
+        run.start = start;
+        run.time = start;
+        run.stop = stop;
+    }
+
     fn lost(run: &Run) -> bool {
         run.phase == Phase::Fatal
     }
@@ -94,21 +101,10 @@ impl Hostile for Fmi2 {
         unsafe { (inst.api().setup_experiment)(inst.component(), d[0], tol, start, d[1], stop) }
     }
 
-    fn take_experiment(run: &mut Run, start: f64, stop: Option<f64>) {
-        run.start = start;
-        run.time = start;
-        run.stop = stop;
-    }
-
-    unsafe fn debug_logging_call(
-        inst: &Instance<Fmi2>,
-        on: i32,
-        n: usize,
-        names: *const *const c_char,
-    ) -> u32 {
-        // SAFETY: the instance is live; `names` is NULL or has `n` pointers, each NULL or a C
-        // string (the caller's promise).
-        unsafe { (inst.api().set_debug_logging)(inst.component(), on, n, names) }
+    fn set_logging(inst: &Instance<Fmi2>, on: i32, names: &CStrings, null_array: bool) -> u32 {
+        let (n, arr) = names.array(null_array);
+        // SAFETY: the instance is live; `arr` is NULL or has `n` pointers, each NULL or a C string.
+        unsafe { (inst.api().set_debug_logging)(inst.component(), on, n, arr) }
     }
 
     /// What a well-behaved master would do next in this phase.

@@ -59,9 +59,10 @@ impl Phase {
     }
 }
 
-/// May `f` be called in `p`? The Co-Simulation state table of FMI 2.0 §4.2.4.
-pub fn allowed(f: Function, p: Phase) -> bool {
+/// May `f` be called where `run` is? The Co-Simulation state table of FMI 2.0 §4.2.4.
+pub fn allowed(f: Function, run: &Run) -> bool {
     use Phase::*;
+    let p = run.phase;
     match f {
         Function::SetDebugLogging | Function::Reset | Function::FmuState => p != Fatal,
         Function::SetupExperiment | Function::EnterInitializationMode => p == Instantiated,
@@ -134,10 +135,6 @@ impl Belief for Run {
             last_step: fmi2OK,
             terminal: Some(false),
         }
-    }
-
-    fn allows(&self, f: Function) -> bool {
-        allowed(f, self.phase)
     }
 
     /// A terminal flag that only the model knows (`None`) matches either.

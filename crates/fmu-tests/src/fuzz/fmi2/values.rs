@@ -8,9 +8,7 @@ use std::ptr::{null, null_mut};
 
 use crate::fmi2::types::*;
 
-use super::oracle::{
-    ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Phase, Violation, allowed, is_boolean,
-};
+use super::oracle::{ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Phase, Violation, is_boolean};
 use crate::fmi2::BaseType;
 use crate::fmi2::Fmi2;
 use crate::fuzz::values::{CStrings, floats_refused, ints_refused};
@@ -30,7 +28,7 @@ impl Values for Fmi2 {
         let n = vrs.len();
         let invalid = (n > 0 && (null_vr || null_values))
             || vrs.iter().any(|&vr| md.lookup(ty, vr).is_none());
-        let legal = allowed(Function::Get, m.phase(slot));
+        let legal = m.allows(slot, Function::Get);
         let expect = if !legal || invalid {
             Expect::Refused
         } else if ty == BaseType::Real {
@@ -159,7 +157,7 @@ impl Values for Fmi2 {
             BaseType::Boolean => invalid |= bools.iter().any(|&b| !is_boolean(b)),
             BaseType::String => invalid |= string_choice.iter().any(|&c| c >= 2),
         }
-        let legal = allowed(Function::Set, phase);
+        let legal = m.allows(slot, Function::Set);
         let expect = if !legal || invalid { Expect::Refused } else { Expect::SetOrRefused };
         let strings = CStrings::new(string_choice.iter().map(|&c| texts[c]));
         let vr_ptr = if null_vr { null() } else { vrs.as_ptr() };
@@ -380,7 +378,7 @@ impl Master<Fmi2> {
     /// finite (the invariant "no silent NaN", checked on all Reals, not only those the
     /// sequence happens to read).
     pub(super) fn check_reals(&mut self, slot: usize) -> Checked {
-        if allowed(Function::Get, self.phase(slot)) {
+        if self.allows(slot, Function::Get) {
             self.read_reals(slot)?;
         }
         Ok(())

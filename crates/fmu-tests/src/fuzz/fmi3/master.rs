@@ -4,20 +4,21 @@
 //! and the checks of a refusal's message.
 
 use super::lifecycle::scalar_bool;
-use super::oracle::{Function, NO_DISCARD, OK_ONLY, Run, State};
+use super::oracle::{Function, NO_DISCARD, OK_ONLY, Run, State, allowed};
 use crate::blob::{self, Format};
 use crate::fmi3::Fmi3;
 use crate::fmi3::Ty;
 use crate::fmi3::types::*;
+use crate::fuzz::values::CStrings;
 use crate::fuzz::{Checked, Hostile, Master, Values, times_are_valid};
 use crate::instance::Instance;
 use crate::instance::Record;
 use crate::md::Variable;
 use crate::source::Source;
-use std::ffi::c_char;
 
 impl Hostile for Fmi3 {
     type Run = Run;
+    const STATE_TABLE: fn(Function, &Run) -> bool = allowed;
     const NO_DISCARD: &'static [u32] = NO_DISCARD;
     const STATUSES: usize = 5;
     const FLOAT: Ty = Ty::Float64;
@@ -81,6 +82,13 @@ impl Hostile for Fmi3 {
         }
     }
 
+    fn take_experiment(run: &mut Run, start: f64, stop: Option<f64>) {
+        run.state = State::InitializationMode;
+        run.start = start;
+        run.time = start;
+        run.stop = stop;
+    }
+
     fn lost(_: &Run) -> bool {
         false
     }
@@ -108,22 +116,10 @@ impl Hostile for Fmi3 {
         }
     }
 
-    fn take_experiment(run: &mut Run, start: f64, stop: Option<f64>) {
-        run.state = State::InitializationMode;
-        run.start = start;
-        run.time = start;
-        run.stop = stop;
-    }
-
-    unsafe fn debug_logging_call(
-        inst: &Instance<Fmi3>,
-        on: i32,
-        n: usize,
-        names: *const *const c_char,
-    ) -> u32 {
-        // SAFETY: the instance is live; `names` is NULL or has `n` pointers, each NULL or a C
-        // string (the caller's promise).
-        unsafe { (inst.api().set_debug_logging)(inst.instance(), on as Bool, n, names) }
+    fn set_logging(inst: &Instance<Fmi3>, on: i32, names: &CStrings, null_array: bool) -> u32 {
+        let (n, arr) = names.array(null_array);
+        // SAFETY: the instance is live; `arr` is NULL or has `n` pointers, each NULL or a C string.
+        unsafe { (inst.api().set_debug_logging)(inst.instance(), on as Bool, n, arr) }
     }
 
     /// What a well-behaved master would do next in this state.

@@ -61,7 +61,7 @@ impl State {
     }
 }
 
-/// May `f` be called in `s`? The Co-Simulation state machine of FMI 3.0 without event
+/// May `f` be called where `run` is? The Co-Simulation state machine of FMI 3.0 without event
 /// mode: fmi3EnterInitializationMode from Instantiated, fmi3ExitInitializationMode from
 /// Initialization Mode (into Step Mode), fmi3DoStep and fmi3Terminate in Step Mode, getters
 /// of every variable from Initialization Mode on (also Terminated; in Instantiated those of
@@ -71,8 +71,9 @@ impl State {
 /// fmi3Reset and fmi3FreeInstance; this runtime also documents getters, the other
 /// FMU-state functions and fmi3SetDebugLogging there (for diagnosis), and refuses
 /// everything else.
-pub fn allowed(f: Function, s: State) -> bool {
+pub fn allowed(f: Function, run: &Run) -> bool {
     use State::*;
+    let s = run.state;
     match f {
         Function::SetDebugLogging | Function::Reset | Function::FmuState => true,
         Function::EnterInitializationMode => s == Instantiated,
@@ -92,11 +93,11 @@ pub fn allowed(f: Function, s: State) -> bool {
     }
 }
 
-/// May a getter of these variables be called in `s`? Where [`allowed`] allows getters,
+/// May a getter of these variables be called where `run` is? Where [`allowed`] allows getters,
 /// always; in Instantiated too if every variable named has a start value
 /// (`all_have_start`; `time` has none), since FMI 3.0 lists getting start values there.
-pub fn readable(s: State, all_have_start: bool) -> bool {
-    allowed(Function::Get, s) || (s == State::Instantiated && all_have_start)
+pub fn readable(run: &Run, all_have_start: bool) -> bool {
+    allowed(Function::Get, run) || (run.state == State::Instantiated && all_have_start)
 }
 
 /// Is `b` an fmi3Boolean (false = 0 or true = 1)?
@@ -132,10 +133,6 @@ impl Run {
 impl Belief for Run {
     fn fresh(start: f64) -> Run {
         Run { state: State::Instantiated, time: start, start, stop: None, terminal: false }
-    }
-
-    fn allows(&self, f: Function) -> bool {
-        allowed(f, self.state)
     }
 
     fn matches(&self, b: &Run) -> bool {

@@ -7,7 +7,7 @@
 use crate::md::Variable;
 use std::ptr::{null, null_mut};
 
-use super::oracle::{ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Violation, allowed, readable};
+use super::oracle::{ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Violation, readable};
 use crate::fmi3::Fmi3;
 use crate::fmi3::Ty;
 use crate::fmi3::types::*;
@@ -38,7 +38,7 @@ impl Values for Fmi3 {
             || targets.iter().any(Result::is_err)
             || n_values != right;
         let have_start = targets.iter().all(|t| matches!(t, Ok(Some(v)) if !v.start.is_empty()));
-        let legal = readable(m.state(slot), have_start);
+        let legal = readable(&m.tracked(slot).run, have_start);
         let expect = if !legal || invalid {
             Expect::Refused
         } else if ty == Ty::Float64 {
@@ -191,7 +191,7 @@ impl Values for Fmi3 {
             Ty::Boolean => invalid |= bools.iter().any(|&b| b > 1),
             _ => invalid |= string_choice.iter().any(|&c| c >= 3),
         }
-        let legal = allowed(Function::Set, state);
+        let legal = m.allows(slot, Function::Set);
         let expect = if !legal || invalid { Expect::Refused } else { Expect::SetOrRefused };
         let strings = CStrings::new(string_choice.iter().map(|&c| texts[c]));
         let vr_ptr = if null_vr { null() } else { vrs.as_ptr() };
@@ -365,9 +365,9 @@ impl Master<Fmi3> {
         // Clocks have no nValues argument.
         let n_values = if which == 9 || src.chance(70) { nvr } else { nvr + 1 };
         let legal = if set {
-            allowed(Function::Set, self.state(slot))
+            self.allows(slot, Function::Set)
         } else {
-            readable(self.state(slot), nvr == 0)
+            readable(&self.tracked(slot).run, nvr == 0)
         };
         let expect = if legal && nvr == 0 && n_values == 0 {
             Expect::Done(OK_ONLY)
