@@ -524,7 +524,11 @@ impl<V: Hostile> Master<V> {
             || defined.iter().any(|d| !matches!(d, 0 | 1));
         let (row, field) = V::EXPERIMENT;
         let legal = self.allows(slot, row);
-        let expect = if !legal || invalid { Expect::Refused } else { Expect::Done(V::NO_DISCARD) };
+        let expect = if !legal || invalid {
+            Expect::Refused
+        } else {
+            Expect::Done(V::lifecycle_outcomes(row))
+        };
         let before = self.tracked(slot).inst.log().len();
         let [tolerance_defined, stop_defined] = defined;
         let what = format!(

@@ -62,23 +62,11 @@ pub trait Hostile: Fmi + Instantiation + Values + Stepping {
     type Run: Belief;
     /// The version's state table: may a function of the row be called where the run is?
     const STATE_TABLE: fn(Function, &Self::Run) -> bool;
-    /// What a call with valid arguments may return, other than Discard.
-    const NO_DISCARD: &'static [u32];
     /// The number of statuses the version defines (the length of [`Stats::statuses`] that
     /// it counts).
     const STATUSES: usize;
-    /// The variable type of the master's well-behaved Real/Float64 inputs and parameters.
-    const FLOAT: Self::Type;
-    /// The variable type of Integer/Int32 values.
-    const INTEGER: Self::Type;
-    /// The variable type of Boolean values.
-    const BOOLEAN: Self::Type;
     /// The option of `fmu-hostile-master` that selects this version (with its space).
     const FLAG: &'static str;
-    /// The percentage of hostile draws of a value that keep near the start value anyway.
-    const KEEP_START: usize;
-    /// The special Integer (Int32) values a hostile draw picks from.
-    const INTEGERS: &'static [i32];
     /// Start times of a hostile experiment.
     const START_TIMES: &'static [f64];
     /// How far after the start a hostile experiment stops.
@@ -158,6 +146,16 @@ pub trait Instantiation: Fmi {
 
 /// The version's getters and setters, and the reads the oracle makes.
 pub trait Values: Fmi {
+    /// The variable type of the master's well-behaved Real/Float64 inputs and parameters.
+    const FLOAT: Self::Type;
+    /// The variable type of Integer/Int32 values.
+    const INTEGER: Self::Type;
+    /// The variable type of Boolean values.
+    const BOOLEAN: Self::Type;
+    /// The percentage of hostile draws of a value that keep near the start value anyway.
+    const KEEP_START: usize;
+    /// The special Integer (Int32) values a hostile draw picks from.
+    const INTEGERS: &'static [i32];
     /// A getter of a type drawn by `src`, with valid or hostile arguments.
     fn get_values(m: &mut Master<Self>, slot: usize, src: &mut impl Source) -> Checked
     where

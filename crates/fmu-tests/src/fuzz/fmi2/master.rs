@@ -16,14 +16,8 @@ use super::oracle::{Function, NO_DISCARD, Phase, Run, allowed, saved_is_valid};
 impl Hostile for Fmi2 {
     type Run = Run;
     const STATE_TABLE: fn(Function, &Run) -> bool = allowed;
-    const NO_DISCARD: &'static [u32] = NO_DISCARD;
     const STATUSES: usize = 6;
-    const FLOAT: BaseType = BaseType::Real;
-    const INTEGER: BaseType = BaseType::Integer;
-    const BOOLEAN: BaseType = BaseType::Boolean;
     const FLAG: &'static str = "";
-    const KEEP_START: usize = 30;
-    const INTEGERS: &'static [i32] = &[0, 1, 2, 3, 4, 5, -1, i32::MIN, i32::MAX, 1 << 20];
     const START_TIMES: &'static [f64] =
         &[0.0, 1.5, -10.0, 5e5, 1e6, 1e9, 1e15, 1e300, -1e300, f64::NAN, f64::INFINITY, 5e-324];
     const STOP_OFFSETS: &'static [f64] =

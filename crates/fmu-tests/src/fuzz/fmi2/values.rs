@@ -17,6 +17,12 @@ use crate::instance::{Instance, Record};
 use crate::source::Source;
 
 impl Values for Fmi2 {
+    const FLOAT: BaseType = BaseType::Real;
+    const INTEGER: BaseType = BaseType::Integer;
+    const BOOLEAN: BaseType = BaseType::Boolean;
+    const KEEP_START: usize = 30;
+    const INTEGERS: &'static [i32] = &[0, 1, 2, 3, 4, 5, -1, i32::MIN, i32::MAX, 1 << 20];
+
     fn get_values(m: &mut Master<Fmi2>, slot: usize, src: &mut impl Source) -> Checked {
         let ty = src.pick(&BaseType::ALL);
         // Often every variable of the type (nothing escapes the finiteness check), else a

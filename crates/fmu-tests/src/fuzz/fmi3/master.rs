@@ -19,14 +19,8 @@ use crate::source::Source;
 impl Hostile for Fmi3 {
     type Run = Run;
     const STATE_TABLE: fn(Function, &Run) -> bool = allowed;
-    const NO_DISCARD: &'static [u32] = NO_DISCARD;
     const STATUSES: usize = 5;
-    const FLOAT: Ty = Ty::Float64;
-    const INTEGER: Ty = Ty::Int32;
-    const BOOLEAN: Ty = Ty::Boolean;
     const FLAG: &'static str = "--fmi3 ";
-    const KEEP_START: usize = 40;
-    const INTEGERS: &'static [i32] = &[0, 1, 2, 3, 4, -1, i32::MIN, i32::MAX, 1 << 20];
     const START_TIMES: &'static [f64] = &[
         0.0,
         1.5,

@@ -20,6 +20,12 @@ use crate::source::Source;
 const GUARD: usize = 2;
 
 impl Values for Fmi3 {
+    const FLOAT: Ty = Ty::Float64;
+    const INTEGER: Ty = Ty::Int32;
+    const BOOLEAN: Ty = Ty::Boolean;
+    const KEEP_START: usize = 40;
+    const INTEGERS: &'static [i32] = &[0, 1, 2, 3, 4, -1, i32::MIN, i32::MAX, 1 << 20];
+
     fn get_values(m: &mut Master<Fmi3>, slot: usize, src: &mut impl Source) -> Checked {
         if src.chance(15) {
             return m.absent_type(slot, src, false);
