@@ -2,16 +2,24 @@
 //! against a model of what the standard (and the runtime's documented choices) allow — one
 //! framework over the FMI version.
 //!
-//! Shared by both versions: the [`Master`] with its two instance slots, trace, FMU-state
-//! pointers (own, foreign, stale, made-up) and serialized states; the [`Stats`] of a run
-//! and the [`Violation`] that ends one; what a call must do (`Expect`); the sequence
-//! drivers [`run_sequence`], [`run_seeds`] and [`run_bytes`]; the [`rules`] both runtimes
-//! share (the time rule, the experiment rule, the rule for a restored state's times, the
-//! hostile values); and the forgeries of a serialized state ([`Mutation`], on either
-//! runtime's magic). Each version contributes, through [`Hostile`], its oracle — its own
-//! state table, encoded independently of the runtime ([`fmi2::allowed`], [`fmi3::allowed`])
-//! — and its calls: [`fmi2`] drives the FMI 2.0 binaries, [`fmi3`] the FMI 3.0 ones (their
-//! documentation lists what is sent and what is checked).
+//! Written once, over the version: the [`Master`] with its two instance slots, trace,
+//! FMU-state pointers (own, foreign, stale, made-up) and serialized states; the checked
+//! call every call on an instance goes through (`Master::call`: status, log lines,
+//! unchanged values after a refusal, no refusal by the state machine where the table
+//! allows the call); the life cycle without arguments, the experiment, SetDebugLogging,
+//! the FMU-state functions (get, set, free, size, serialize, deserialize), the sequence
+//! loop ([`Master::step`]) and the recovery at its end ([`Master::finish`]); the [`Stats`]
+//! of a run and the [`Violation`] that ends one; what a call must do (`Expect`); the
+//! sequence drivers [`run_sequence`], [`run_seeds`] and [`run_bytes`]; the [`rules`] both
+//! runtimes share (the time rule, the experiment rule, the rule for a restored state's
+//! times, the hostile values); and the forgeries of a serialized state ([`Mutation`], on
+//! either runtime's magic).
+//!
+//! Each version contributes, through [`Hostile`], its oracle — its own state table, encoded
+//! independently of the runtime ([`fmi2::allowed`], [`fmi3::allowed`]), and its [`Belief`]
+//! about a run — its constants, and its own calls ([`Instantiation`], [`Values`],
+//! [`Stepping`], [`Hostile::own_call`]): [`fmi2`] drives the FMI 2.0 binaries, [`fmi3`] the
+//! FMI 3.0 ones (their documentation lists what is sent and what is checked).
 //!
 //! Every decision is drawn from a [`Source`]: a seeded PRNG in CI, the input bytes under
 //! libFuzzer. The same seeds give the same statistics within a process; across builds they
@@ -21,10 +29,12 @@
 
 use std::fmt;
 
+use crate::blob::Format;
 use crate::cases::Case;
 use crate::fmu::{Fmi, Fmu};
 use crate::instance::{Instance, Record};
 use crate::source::{Bytes, Prng, Source};
+use values::CStrings;
 
 pub mod fmi2;
 pub mod fmi3;
@@ -32,61 +42,182 @@ pub(crate) mod forge;
 mod master;
 pub mod rules;
 mod states;
-mod values;
+pub mod values;
 
 pub use forge::Mutation;
 pub use master::{Master, Tracked};
-pub(crate) use rules::{NASTY, communication_step};
+pub(crate) use rules::NASTY;
 pub use rules::{
     experiment_is_valid, point_tolerance, step_is_valid, times_are_valid, tolerance_is_taken, ulp,
 };
 
-/// What a version contributes to the hostile master: the oracle's belief about a run (a
-/// state of the version's state table, times, …) and the calls of a sequence.
-pub trait Hostile: Fmi {
+/// What a version contributes to the hostile master: its oracle (the state table, what the
+/// master believes about a run, what a serialized state holds, read independently of the
+/// runtime), its constants, and the calls of a sequence that are the version's own. The
+/// calls both versions make alike (the checked call, the life cycle without arguments, the
+/// FMU-state functions, the sequence loop and its recovery) are written once over this trait
+/// in [`Master`]; the version's calls are its [`Instantiation`], [`Values`] and [`Stepping`].
+pub trait Hostile: Fmi + Instantiation + Values + Stepping {
     /// What the master believes about an instance's run (or a saved state's).
-    type Run: Copy + fmt::Debug;
+    type Run: Belief;
+    /// The version's state table: may a function of the row be called where the run is?
+    const STATE_TABLE: fn(Function, &Self::Run) -> bool;
     /// The number of statuses the version defines (the length of [`Stats::statuses`] that
     /// it counts).
     const STATUSES: usize;
+    /// The option of `fmu-hostile-master` that selects this version (with its space).
+    const FLAG: &'static str;
+    /// Start times of a hostile experiment.
+    const START_TIMES: &'static [f64];
+    /// How far after the start a hostile experiment stops.
+    const STOP_OFFSETS: &'static [f64];
+    /// The runtime's serialized-state format (its magic and state codes).
+    const FORMAT: Format;
+    /// Whether the FMI 2.0 master replaces half of the forgeries that came out empty by random
+    /// bytes (the FMI 3.0 one sends them as they are; both are refused).
+    const REPLACE_EMPTY_FORGERIES: bool;
+
+    /// What the serialized state `bytes` holds: `None` if its envelope is not one of this
+    /// runtime's, `Err` (the fields shown) if its runtime fields make no valid state.
+    fn saved_run(bytes: &[u8]) -> Option<Result<Self::Run, String>>;
+    /// The life-cycle call `which` (no arguments: one of the rows above, or a version's own)
+    /// on `inst`.
+    fn lifecycle_call(inst: &Instance<Self>, which: Function) -> u32;
+    /// What `which` may return when the state table allows it.
+    fn lifecycle_outcomes(which: Function) -> &'static [u32];
+    /// Where an accepted life-cycle call `which` leaves `run` (`fresh`: a reset's run).
+    fn after_lifecycle(run: &mut Self::Run, which: Function, fresh: Self::Run);
+    /// Where a model failure (`status` Error or Fatal from a call with valid arguments)
+    /// leaves `run`.
+    fn after_failure(run: &mut Self::Run, status: u32);
+    /// Where an accepted experiment ([`Hostile::EXPERIMENT`]) leaves `run`.
+    fn take_experiment(run: &mut Self::Run, start: f64, stop: Option<f64>);
+    /// Is the instance lost (FMI 2.0's Fatal): not worth a call, not to be recovered?
+    fn lost(run: &Self::Run) -> bool;
+    /// The row and the field of the function table of the call that takes the experiment
+    /// (fmi2SetupExperiment, fmi3EnterInitializationMode).
+    const EXPERIMENT: (Function, &'static str);
+    /// A toleranceDefined or stopTimeDefined flag for a value that is (`is`) or is not given:
+    /// mostly 0 or 1, unless `good` now and then another byte.
+    fn defined_flag(src: &mut impl Source, good: bool, is: bool) -> i32;
+    /// The experiment call on `inst` with the flags `defined` (toleranceDefined,
+    /// stopTimeDefined, cast to the version's boolean).
+    fn experiment_call(
+        inst: &Instance<Self>,
+        defined: [i32; 2],
+        tolerance: f64,
+        start: f64,
+        stop: f64,
+    ) -> u32;
+    /// SetDebugLogging on `inst` with `on` (cast to the version's boolean) and the category
+    /// names `names` (as a NULL array, with their count, if `null_array`).
+    fn set_logging(inst: &Instance<Self>, on: i32, names: &CStrings, null_array: bool) -> u32;
+
+    /// What a well-behaved master would do next where the instance in `slot` is.
+    fn progress(m: &mut Master<Self>, slot: usize, src: &mut impl Source) -> Checked;
+    /// The draws `which` of [`Master::step`] that make the version's own calls (the
+    /// experiment and the entry into initialization mode, fmi3SetDebugLogging or
+    /// fmi2SetDebugLogging, the status functions or the functions not provided, a NULL
+    /// instance).
+    fn own_call(m: &mut Master<Self>, slot: usize, which: usize, src: &mut impl Source) -> Checked;
+    /// After fmi2Reset/fmi3Reset at the end of a sequence: a fresh initialization and three
+    /// steps must succeed with finite values.
+    fn recover(m: &mut Master<Self>, slot: usize) -> Checked;
+}
+
+/// What the master believes about an instance's run (or a saved state's), in a version's
+/// terms: where it is in the version's state table, its times, ….
+pub trait Belief: Copy + fmt::Debug {
+    /// A new instance's run, at the default start time `start`.
+    fn fresh(start: f64) -> Self;
+    /// Is it the same state as `other` (times compared bit for bit)?
+    fn matches(&self, other: &Self) -> bool;
+}
+
+/// The version's instantiation (its arguments differ): fmi2Instantiate,
+/// fmi3InstantiateCoSimulation.
+pub trait Instantiation: Fmi {
+    /// Instantiates into `slot` (freeing what is there), with hostile arguments unless
+    /// `good`.
+    fn create(m: &mut Master<Self>, slot: usize, src: &mut impl Source, good: bool) -> Checked
+    where
+        Self: Hostile;
+}
+
+/// The version's getters and setters, and the reads the oracle makes.
+pub trait Values: Fmi {
     /// The variable type of the master's well-behaved Real/Float64 inputs and parameters.
     const FLOAT: Self::Type;
     /// The variable type of Integer/Int32 values.
     const INTEGER: Self::Type;
-    /// The option of `fmu-hostile-master` that selects this version (with its space).
-    const FLAG: &'static str;
+    /// The variable type of Boolean values.
+    const BOOLEAN: Self::Type;
     /// The percentage of hostile draws of a value that keep near the start value anyway.
     const KEEP_START: usize;
     /// The special Integer (Int32) values a hostile draw picks from.
     const INTEGERS: &'static [i32];
-
-    /// The first instantiation of a sequence (in slot 0, well-behaved).
-    fn begin(m: &mut Master<Self>, src: &mut impl Source) -> Result<(), Violation>;
-    /// One call (or a few) of the sequence.
-    fn step(m: &mut Master<Self>, src: &mut impl Source) -> Result<(), Violation>;
-    /// The recovery check at the end of a sequence, and its statistics.
-    fn finish(m: Master<Self>) -> Result<Stats, Violation>;
-    /// The checked call: runs `f` on the instance in `slot` (`what` describes it) and checks
-    /// status and log against `expect`, and that a refusal changed nothing.
-    fn call(
-        m: &mut Master<Self>,
-        slot: usize,
-        what: String,
-        expect: Expect,
-        f: impl FnOnce(&Instance<Self>) -> u32,
-    ) -> Result<u32, Violation>;
-    /// May the FMU-state functions be called where the instance in `slot` is (the state
-    /// table)?
-    fn states_allowed(m: &Master<Self>, slot: usize) -> bool;
-    /// May getters be called where the instance in `slot` is (the state table)?
-    fn gets_allowed(m: &Master<Self>, slot: usize) -> bool;
+    /// A getter of a type drawn by `src`, with valid or hostile arguments.
+    fn get_values(m: &mut Master<Self>, slot: usize, src: &mut impl Source) -> Checked
+    where
+        Self: Hostile;
+    /// A setter, with well-behaved values if `sane`.
+    fn set_values(m: &mut Master<Self>, slot: usize, src: &mut impl Source, sane: bool) -> Checked
+    where
+        Self: Hostile;
+    /// Every Real/Float64, Integer/Int32 and Boolean value as bits, in table order, if values
+    /// can be read where the instance is (`None` if not, or where the version's reads have
+    /// judged a refusal already); every read is checked.
+    fn snapshot(m: &mut Master<Self>, slot: usize) -> Result<Option<Vec<u64>>, Violation>
+    where
+        Self: Hostile;
+    /// After a call that may change values: the values that can be read now are checked.
+    fn check_now(m: &mut Master<Self>, slot: usize) -> Checked
+    where
+        Self: Hostile;
     /// The values of `vrs` (of type `ty`, FLOAT or INTEGER) as numbers, element by element;
     /// `None` where the version's reads have judged a refusal already.
     fn numbers(inst: &Instance<Self>, ty: Self::Type, vrs: &[u32]) -> Option<Vec<f64>>;
-    /// After a state was restored: every value reads as valid and every settable one lies
-    /// within its bounds.
-    fn check_restored(m: &mut Master<Self>, slot: usize) -> Result<(), Violation>;
 }
+
+/// The version's communication step: fmi2DoStep, fmi3DoStep (with its out-arguments).
+pub trait Stepping: Fmi {
+    /// A step from the instance's time, by the default step size if `good`.
+    fn do_step(m: &mut Master<Self>, slot: usize, src: &mut impl Source, good: bool) -> Checked
+    where
+        Self: Hostile;
+}
+
+/// The groups of FMI functions that share a row of a state table, of either version. Each
+/// version's table ([`fmi2::allowed`], [`fmi3::allowed`]) answers every row: it refuses the
+/// rows of functions the version does not have.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Function {
+    SetDebugLogging,
+    Reset,
+    /// FMI 2.0 (FMI 3.0 passes the experiment to fmi3EnterInitializationMode).
+    SetupExperiment,
+    EnterInitializationMode,
+    ExitInitializationMode,
+    Terminate,
+    Get,
+    Set,
+    FmuState,
+    DoStep,
+    /// FMI 2.0's derivative functions, fmi2CancelStep and the status functions.
+    GetDirectionalDerivative,
+    SetRealInputDerivatives,
+    GetRealOutputDerivatives,
+    CancelStep,
+    GetStatus,
+    /// FMI 3.0: every function of what the FMU does not provide (Model Exchange, Scheduled
+    /// Execution, event mode, clocks, configuration mode, derivatives, dependencies,
+    /// fmi3EnterStepMode).
+    NotProvided,
+}
+
+/// What a checked call (or a step of a sequence) comes to: nothing, or the violation that
+/// ends the sequence.
+pub type Checked = Result<(), Violation>;
 
 /// A broken expectation, with what led to it.
 #[derive(Debug)]
@@ -177,7 +308,10 @@ pub enum Expect {
 
 /// Only OK (fmi2OK and fmi3OK are both 0).
 pub(crate) const OK_ONLY: &[u32] = &[0];
+/// Accepted (OK) or refused (Error: fmi2Error and fmi3Error are both 3).
+pub(crate) const ACCEPT_OR_REFUSE: &[u32] = &[0, 3];
 const _: () = assert!(crate::fmi2::types::fmi2OK == 0 && crate::fmi3::types::fmi3OK == 0);
+const _: () = assert!(crate::fmi2::types::fmi2Error == 3 && crate::fmi3::types::fmi3Error == 3);
 
 /// A status's severity: both versions order their statuses by severity up to Fatal (4);
 /// anything beyond (FMI 2.0's Pending, a number that is no status) is not a severity.
@@ -201,14 +335,14 @@ pub fn run_sequence<V: Hostile>(
     max_calls: usize,
 ) -> Result<Stats, Violation> {
     let mut m = Master::new(fmu, case);
-    V::begin(&mut m, src)?;
+    V::create(&mut m, 0, src, true)?;
     for _ in 0..max_calls {
         if src.exhausted() {
             break;
         }
-        V::step(&mut m, src)?;
+        m.step(src)?;
     }
-    V::finish(m)
+    m.finish()
 }
 
 /// `count` sequences from the seeds `first_seed..`, each of 1 to `max_calls` calls. The

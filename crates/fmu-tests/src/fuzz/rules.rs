@@ -28,6 +28,10 @@ pub(crate) const NASTY: [f64; 20] = [
     f64::EPSILON,
 ];
 
+/// Tolerances of a hostile experiment.
+pub(crate) const TOLERANCES: [f64; 10] =
+    [1e-6, 1e-9, 1e-3, 0.0, -1.0, f64::NAN, f64::INFINITY, 1e-15, 1.0, 1e-300];
+
 /// Step sizes a hostile master likes: the default, small and large ones, 1e308 (an end that
 /// is still finite), and invalid ones.
 pub(crate) const STEP_SIZES: [f64; 24] = [
@@ -163,4 +167,10 @@ pub fn times_are_valid(time: f64, start: f64, stop: Option<f64>, tolerance: Opti
         && time.is_finite()
         && time >= start - point_tolerance(start)
         && stop.is_none_or(|stop| time <= stop + point_tolerance(stop))
+}
+
+/// Are two runs' times (instance time, start time, stop time) the same, bit for bit?
+pub(crate) fn same_times(a: (f64, f64, Option<f64>), b: (f64, f64, Option<f64>)) -> bool {
+    let bits = |(t, s, e): (f64, f64, Option<f64>)| (t.to_bits(), s.to_bits(), e.map(f64::to_bits));
+    bits(a) == bits(b)
 }

@@ -10,9 +10,9 @@
 #![allow(dead_code)]
 
 use fmu_tests::cases::Case;
-use fmu_tests::fmu::Fmi;
+use fmu_tests::fmu::{Fmi, Fmu, Handle};
 use fmu_tests::fuzz::{self, Hostile, Stats};
-use fmu_tests::instance::Instance;
+use fmu_tests::instance::{Instance, LogBook, Record};
 use fmu_tests::source::{env_number, sample_inputs};
 
 /// The calls per sequence: 1 to this many, drawn per seed.
@@ -84,6 +84,36 @@ pub fn assert_refused<V: Fmi>(
     );
 }
 
+/// A serialized state of the plant is refused by the controller and the other way round,
+/// with an error that names both models; the plant's instance is returned.
+pub fn a_state_of_the_other_model_is_refused<V: Fmi>(
+    plant: &Case<V>,
+    controller: &Case<V>,
+    category: Option<&str>,
+) -> Instance<V> {
+    let (plant, plant_blob) = serialized_state(plant);
+    let (controller, controller_blob) = serialized_state(controller);
+    for (inst, foreign) in [(&plant, &controller_blob), (&controller, &plant_blob)] {
+        assert_refused(inst, foreign, "a state of the other FMU", category);
+        let message = inst.messages(V::ERROR).pop().expect("refused with a message");
+        assert!(message.contains("cft_plant") && message.contains("cft_controller"), "{message}");
+    }
+    plant
+}
+
+/// For every case: each corruption of a serialized state is refused
+/// ([`every_corruption_is_refused`]) and changes no value, and the intact state is still
+/// accepted (the refusals were about the changes).
+pub fn every_corruption_of_a_state_is_refused<V: Fmi>(cases: &[&Case<V>], category: Option<&str>) {
+    for case in cases {
+        let (inst, blob) = serialized_state(case);
+        let values = inst.bits();
+        every_corruption_is_refused(&inst, &blob, category);
+        assert_eq!(inst.bits(), values, "{}: refusals changed values", case.id);
+        assert_eq!(inst.deserialize(&blob).0, V::OK, "{}", case.id);
+    }
+}
+
 /// Every single bit flip, every truncation and one appended byte of `blob` are refused.
 pub fn every_corruption_is_refused<V: Fmi>(
     inst: &Instance<V>,
@@ -105,4 +135,27 @@ pub fn every_corruption_is_refused<V: Fmi>(
     let mut longer = blob.to_vec();
     longer.push(0);
     assert_refused(inst, &longer, "one byte appended", category);
+}
+
+/// Whether `instantiate` (the version's instantiation, logging into `book`) created an
+/// instance, which is freed at once, and what was logged.
+pub fn instantiated<V: Fmi>(
+    fmu: &Fmu<V>,
+    book: &LogBook,
+    instantiate: impl FnOnce() -> Handle,
+) -> (bool, Vec<Record>) {
+    let c = instantiate();
+    // SAFETY: NULL (which the FMU ignores) or a live instance that nobody else holds.
+    unsafe { (V::common(&fmu.api).free_instance)(c) };
+    (!c.is_null(), book.all())
+}
+
+/// The message of the first line of status Error in `log` (empty if there is none).
+pub fn error_message<V: Fmi>(log: &[Record]) -> String {
+    log.iter().find(|r| r.status == V::ERROR).map(|r| r.message.clone()).unwrap_or_default()
+}
+
+/// `token` with every hex digit made 0: the right length and form, the wrong token.
+pub fn wrong_token(token: &str) -> String {
+    token.replace(|c: char| c.is_ascii_hexdigit(), "0")
 }

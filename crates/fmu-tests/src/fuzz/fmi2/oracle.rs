@@ -7,12 +7,13 @@ use crate::fmi2::types::*;
 
 use crate::blob;
 use crate::fmi2::Fmi2;
+use crate::fuzz::rules::same_times;
 use crate::md::{SetPhase, Variable};
 
 pub use crate::fuzz::rules::{
     experiment_is_valid, point_tolerance, step_is_valid, times_are_valid, tolerance_is_taken, ulp,
 };
-pub(crate) use crate::fuzz::{Expect, Stats, Violation, severity};
+pub(crate) use crate::fuzz::{ACCEPT_OR_REFUSE, Belief, Expect, Function, OK_ONLY, Violation};
 
 /// Where an instance is in the Co-Simulation state machine (FMI 2.0 §4.2.4), as the master
 /// believes it to be. (*stepInProgress* and *stepCanceled* do not occur: the slave never
@@ -58,29 +59,10 @@ impl Phase {
     }
 }
 
-/// The groups of fmi2 functions that share a row of the state table.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Function {
-    SetDebugLogging,
-    Reset,
-    SetupExperiment,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    Terminate,
-    Get,
-    Set,
-    FmuState,
-    GetDirectionalDerivative,
-    SetRealInputDerivatives,
-    GetRealOutputDerivatives,
-    DoStep,
-    CancelStep,
-    GetStatus,
-}
-
-/// May `f` be called in `p`? The Co-Simulation state table of FMI 2.0 §4.2.4.
-pub fn allowed(f: Function, p: Phase) -> bool {
+/// May `f` be called where `run` is? The Co-Simulation state table of FMI 2.0 §4.2.4.
+pub fn allowed(f: Function, run: &Run) -> bool {
     use Phase::*;
+    let p = run.phase;
     match f {
         Function::SetDebugLogging | Function::Reset | Function::FmuState => p != Fatal,
         Function::SetupExperiment | Function::EnterInitializationMode => p == Instantiated,
@@ -98,6 +80,8 @@ pub fn allowed(f: Function, p: Phase) -> bool {
         Function::DoStep => p == StepComplete,
         Function::CancelStep => false,
         Function::GetStatus => matches!(p, StepComplete | StepFailed | Terminated),
+        // FMI 3.0's group.
+        Function::NotProvided => false,
     }
 }
 
@@ -129,17 +113,6 @@ pub struct Run {
 }
 
 impl Run {
-    pub(super) fn fresh(start: f64) -> Run {
-        Run {
-            phase: Phase::Instantiated,
-            time: start,
-            start,
-            stop: None,
-            last_step: fmi2OK,
-            terminal: Some(false),
-        }
-    }
-
     pub(super) fn from_saved(s: &blob::Saved) -> Run {
         Run {
             phase: s.phase,
@@ -152,24 +125,30 @@ impl Run {
     }
 }
 
+impl Belief for Run {
+    fn fresh(start: f64) -> Run {
+        Run {
+            phase: Phase::Instantiated,
+            time: start,
+            start,
+            stop: None,
+            last_step: fmi2OK,
+            terminal: Some(false),
+        }
+    }
+
+    /// A terminal flag that only the model knows (`None`) matches either.
+    fn matches(&self, b: &Run) -> bool {
+        self.phase == b.phase
+            && same_times((self.time, self.start, self.stop), (b.time, b.start, b.stop))
+            && self.last_step == b.last_step
+            && self.terminal.zip(b.terminal).is_none_or(|(x, y)| x == y)
+    }
+}
+
 pub(super) const ANY_OUTCOME: &[fmi2Status] =
     &[fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal];
-pub(super) const OK_ONLY: &[fmi2Status] = &[fmi2OK];
-pub(super) const NO_DISCARD: &[fmi2Status] = &[fmi2OK, fmi2Warning, fmi2Error, fmi2Fatal];
-pub(super) const ACCEPT_OR_REFUSE: &[fmi2Status] = &[fmi2OK, fmi2Error];
+pub(crate) const NO_DISCARD: &[fmi2Status] = &[fmi2OK, fmi2Warning, fmi2Error, fmi2Fatal];
 /// A status kind a status function does not provide: fmi2Discard (FMI 2.0 §4.2.3), the same
 /// from every status function (also fmi2PendingStatus, since nothing is ever pending).
 pub(super) const NOT_PROVIDED: &[fmi2Status] = &[fmi2Discard];
-
-/// Two runs are the same state (times compared bit for bit).
-pub(super) fn runs_match(a: &Run, b: &Run) -> bool {
-    a.phase == b.phase
-        && a.time.to_bits() == b.time.to_bits()
-        && a.start.to_bits() == b.start.to_bits()
-        && a.stop.map(f64::to_bits) == b.stop.map(f64::to_bits)
-        && a.last_step == b.last_step
-        && match (a.terminal, b.terminal) {
-            (Some(x), Some(y)) => x == y,
-            _ => true,
-        }
-}

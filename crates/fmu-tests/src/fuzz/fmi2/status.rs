@@ -2,77 +2,30 @@
 //! String}Status), the functions the FMU does not provide (fmi2CancelStep, derivatives),
 //! and every function called with a NULL component.
 
-use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
 use crate::fmi2::types::*;
 
-use super::oracle::{
-    Expect, Function, NOT_PROVIDED, OK_ONLY, Phase, Violation, allowed, is_boolean,
-};
+use super::oracle::{Expect, Function, NOT_PROVIDED, OK_ONLY, Phase};
 use crate::fmi2::Fmi2;
-use crate::fuzz::Master;
+use crate::fuzz::{Checked, Master};
 use crate::source::Source;
 
 impl Master<Fmi2> {
     // --- logging, status, the rest --------------------------------------------------------
 
-    pub(super) fn set_debug_logging(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
+    /// fmi2SetDebugLogging ([`Master::debug_logging`]) with valid, unknown and NULL
+    /// category names.
+    pub(super) fn set_debug_logging(&mut self, slot: usize, src: &mut impl Source) -> Checked {
         let on = src.pick(&[fmi2False, fmi2True, fmi2True, 9, 255]);
-        let cats = &self.fmu.md.log_categories;
         let mode = src.below(10);
-        let mut names: Vec<Option<CString>> = Vec::new();
         let n = if mode == 0 { 0 } else { 1 + src.below(4) };
-        for _ in 0..n {
-            let name = match src.below(20) {
-                0 => None,
-                1 => Some("logNonsense".to_string()),
-                _ => Some(cats[src.below(cats.len())].clone()),
-            };
-            names.push(name.map(|s| CString::new(s).expect("no NUL")));
-        }
+        let names = self.draw_categories(src, n, &[b"logNonsense"]);
         let null_array = n > 0 && src.chance(5);
-        let ptrs: Vec<fmi2String> =
-            names.iter().map(|s| s.as_ref().map_or(null(), |s| s.as_ptr())).collect();
-        let listed: Vec<Option<String>> =
-            names.iter().map(|s| s.as_ref().map(|s| s.to_string_lossy().into_owned())).collect();
-        let invalid = null_array
-            || !is_boolean(on)
-            || listed.iter().any(|l| l.as_ref().is_none_or(|l| !cats.contains(l)));
-        let legal = allowed(Function::SetDebugLogging, self.phase(slot));
-        let expect = if legal && !invalid { Expect::Done(OK_ONLY) } else { Expect::Refused };
-        let s = self.call(
-            slot,
-            format!("fmi2SetDebugLogging(on={on}, {listed:?}, null_array={null_array})"),
-            expect,
-            |i| {
-                let arr = if null_array { null() } else { ptrs.as_ptr() };
-                // SAFETY: `c` is live; `arr` is NULL or has `n` string pointers, each NULL or a
-                // C string.
-                unsafe { (i.api().set_debug_logging)(i.component(), on, n, arr) }
-            },
-        )?;
-        if s == fmi2OK {
-            let cats = cats.clone();
-            let t = self.tracked_mut(slot);
-            for (c, flag) in cats.iter().zip(t.logging.iter_mut()) {
-                if listed.is_empty() || listed.iter().any(|l| l.as_deref() == Some(c.as_str())) {
-                    *flag = on != fmi2False;
-                }
-            }
-        }
-        Ok(())
+        self.debug_logging(slot, on, &names, null_array).map(drop)
     }
 
-    pub(super) fn get_status(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
+    pub(super) fn get_status(&mut self, slot: usize, src: &mut impl Source) -> Checked {
         let which = src.below(5);
         let kind = src.pick(&[
             fmi2DoStepStatus,
@@ -85,7 +38,7 @@ impl Master<Fmi2> {
         ]);
         let null_out = src.chance(8);
         let run = self.tracked(slot).run;
-        let legal = allowed(Function::GetStatus, run.phase);
+        let legal = self.allows(slot, Function::GetStatus);
         let provided = matches!(
             (which, kind),
             (0, fmi2DoStepStatus) | (1, fmi2LastSuccessfulTime) | (3, fmi2Terminated)
@@ -179,11 +132,7 @@ impl Master<Fmi2> {
     }
 
     /// The functions this FMU does not provide, and fmi2CancelStep: always refused.
-    pub(super) fn unprovided(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
+    pub(super) fn unprovided(&mut self, slot: usize, src: &mut impl Source) -> Checked {
         let which = src.below(4);
         let f = [
             Function::CancelStep,
@@ -220,7 +169,7 @@ impl Master<Fmi2> {
 
     /// A function called with a NULL component: fmi2Error (fmi2FreeInstance: nothing), no
     /// log line anywhere.
-    pub(super) fn null_component(&mut self, src: &mut impl Source) -> Result<(), Violation> {
+    pub(super) fn null_component(&mut self, src: &mut impl Source) -> Checked {
         let which = src.below(30);
         let api = self.fmu.api;
         let c = null_mut();
@@ -232,7 +181,7 @@ impl Master<Fmi2> {
         let mut size = 0usize;
         let mut status_out: fmi2Status = 0;
         let bytes = [0u8; 4];
-        let books: Vec<usize> = self.slots.iter().flatten().map(|t| t.inst.log().len()).collect();
+        let books = self.log_lengths();
         self.note(format!("NULL component, function #{which}"));
         self.stats.calls += 1;
         // SAFETY: a NULL component must be refused before anything is read; every other
@@ -292,25 +241,6 @@ impl Master<Fmi2> {
                 }
             }
         };
-        if s != fmi2Error {
-            return Err(self.violation(
-                format!("function #{which} with a NULL component returned {}", status_name(s)),
-                Vec::new(),
-            ));
-        }
-        if !state.is_null() || size != 0 {
-            return Err(self.violation(
-                format!("function #{which} with a NULL component wrote an out-argument"),
-                Vec::new(),
-            ));
-        }
-        let now: Vec<usize> = self.slots.iter().flatten().map(|t| t.inst.log().len()).collect();
-        if now != books {
-            return Err(self.violation(
-                format!("function #{which} with a NULL component logged into an instance"),
-                Vec::new(),
-            ));
-        }
-        Ok(())
+        self.check_null_call("component", which, s, !state.is_null() || size != 0, &books)
     }
 }

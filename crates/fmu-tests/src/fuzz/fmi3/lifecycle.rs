@@ -1,21 +1,16 @@
 //! fmi3InstantiateCoSimulation (hostile names, tokens, resource paths, a NULL logger,
-//! eventModeUsed, earlyReturnAllowed, requiredIntermediateVariables, boolean bytes), the life
-//! cycle without values (fmi3EnterInitializationMode with its experiment, exit, terminate,
-//! reset), fmi3SetDebugLogging and fmi3FreeInstance.
+//! eventModeUsed, earlyReturnAllowed, requiredIntermediateVariables, boolean bytes),
+//! fmi3EnterInitializationMode with its experiment, and fmi3SetDebugLogging. (The life cycle
+//! without arguments, exit, terminate and reset, is [`crate::fuzz::Master::lifecycle`].)
 
-use crate::instance::Instance;
-use std::ffi::CString;
 use std::ptr::null;
 
-use super::oracle::{
-    Expect, Function, NO_DISCARD, OK_ONLY, Run, STRICT_SCALAR_BOOLEANS, State, Violation, allowed,
-    is_bool,
-};
+use super::oracle::{STRICT_SCALAR_BOOLEANS, is_bool};
 use crate::fmi3::Fmi3;
 use crate::fmi3::logger;
 use crate::fmi3::types::*;
-use crate::fuzz::{Master, Tracked};
-use crate::fuzz::{experiment_is_valid, tolerance_is_taken};
+use crate::fuzz::values::CStrings;
+use crate::fuzz::{Checked, Instantiation, Master};
 use crate::instance::LogBook;
 use crate::source::Source;
 
@@ -29,34 +24,17 @@ pub(super) fn scalar_bool(src: &mut impl Source, value: bool, hostile_percent: u
     }
 }
 
-impl Master<Fmi3> {
-    // --- instantiation ------------------------------------------------------------------
-
+impl Instantiation for Fmi3 {
     /// fmi3InstantiateCoSimulation into `slot` (freeing what is there), with hostile
     /// arguments unless `good`.
-    pub(super) fn instantiate(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-        good: bool,
-    ) -> Result<(), Violation> {
-        self.free(slot);
-        let md = &self.fmu.md;
+    fn create(m: &mut Master<Fmi3>, slot: usize, src: &mut impl Source, good: bool) -> Checked {
+        m.free(slot);
+        let md = &m.fmu.md;
         let names: [Option<&[u8]>; 4] =
             [Some(b"fuzz3"), None, Some(b""), Some(b"\xff\xfe instance")];
         let name = if good || src.chance(80) { names[0] } else { src.pick(&names) };
-        let mut wrong = md.token.clone().into_bytes();
-        if let Some(b) = wrong.get_mut(3) {
-            *b = if *b == b'0' { b'1' } else { b'0' };
-        }
-        let tokens: [Option<Vec<u8>>; 6] = [
-            Some(md.token.clone().into_bytes()),
-            Some(wrong),
-            None,
-            Some(Vec::new()),
-            Some(b"\xff\xfe{".to_vec()),
-            Some(format!("{} ", md.token).into_bytes()),
-        ];
+        let mut tokens = m.hostile_tokens();
+        tokens.push(Some(format!("{} ", md.token).into_bytes()));
         let token_choice = if good || src.chance(85) { 0 } else { src.below(tokens.len()) };
         // FMI 3.0 resourcePath: an absolute native path (not a URI). Nothing these FMUs do
         // needs it: any value, however odd, is taken or ignored (with a warning).
@@ -87,10 +65,8 @@ impl Master<Fmi3> {
             2 => (list.as_ptr(), 3),
             _ => (null(), 1 + src.below(3)),
         };
-        let c_name = name.map(|n| CString::new(n).expect("no NUL"));
-        let c_token = tokens[token_choice].clone().map(|t| CString::new(t).expect("no NUL"));
-        let c_resource = resource.map(|r| CString::new(r).expect("no NUL"));
-        let ptr = |s: &Option<CString>| s.as_ref().map_or(null(), |s| s.as_ptr());
+        let strings = CStrings::new([name, tokens[token_choice].as_deref(), resource]);
+        let [c_name, c_token, c_resource] = strings.ptrs[..] else { unreachable!() };
         let book = Box::<LogBook>::default();
         let what = format!(
             "fmi3InstantiateCoSimulation(name={:?}, token#{token_choice}, resource={:?}, \
@@ -100,15 +76,15 @@ impl Master<Fmi3> {
             name.map(String::from_utf8_lossy),
             resource.map(String::from_utf8_lossy)
         );
-        self.note(format!("[{slot}] {what}"));
+        m.note(format!("[{slot}] {what}"));
         // SAFETY: every pointer is NULL or valid for the call (`req_ptr` is NULL only to be
         // refused, or with n = 0); `book` lives as long as the instance (it moves into the
         // `Instance<Fmi3>` below).
         let c = unsafe {
-            (self.fmu.api.instantiate_co_simulation)(
-                ptr(&c_name),
-                ptr(&c_token),
-                ptr(&c_resource),
+            (m.fmu.api.instantiate_co_simulation)(
+                c_name,
+                c_token,
+                c_resource,
                 visible,
                 logging_on,
                 event_mode_used,
@@ -120,7 +96,7 @@ impl Master<Fmi3> {
                 null(),
             )
         };
-        self.stats.calls += 1;
+        m.stats.calls += 1;
         let booleans = [visible, logging_on, event_mode_used, early_return_allowed];
         // FMI 3.0 §2.3.1: a non-empty instanceName with a character that is not white space
         // (the non-UTF-8 one has such characters), and eventModeUsed only with hasEventMode
@@ -135,258 +111,59 @@ impl Master<Fmi3> {
         // category (only errors are sent).
         let on = logging_on == 1;
         let logging: Vec<bool> = md.log_categories.iter().map(|_| on).collect();
-        let log = book.all();
         if !valid {
-            if !c.is_null() {
-                // SAFETY: a live instance nobody else holds; freed so the violation leaks
-                // nothing.
-                unsafe { (self.fmu.api.free_instance)(c) };
-                return Err(self.violation(
-                    format!("{what}: invalid arguments, yet an instance was created"),
-                    log,
-                ));
-            }
-            if has_logger && !log.iter().any(|r| r.status == fmi3Error) {
-                return Err(
-                    self.violation(format!("{what}: refused without logging an error"), log)
-                );
-            }
+            let log = book.all();
+            m.check_refused_instantiation(&what, c, &log, has_logger)?;
             let arguments = ["visible", "loggingOn", "eventModeUsed", "earlyReturnAllowed"];
             if has_logger && let Some(k) = booleans.iter().position(|&b| !is_bool(b)) {
-                self.check_named(&log, arguments[k], &what)?;
+                m.check_named(&log, arguments[k], &what)?;
             }
-            if let Err(why) = self.check_lines(None, &logging, fmi3Error, &log) {
-                return Err(self.violation(format!("{what}: {why}"), log));
+            if let Err(why) = m.check_lines(&logging, "", fmi3Error, &log) {
+                return Err(m.violation(format!("{what}: {why}"), log));
             }
-            self.stats.refused += 1;
+            m.stats.refused += 1;
             return Ok(());
         }
-        if c.is_null() {
-            return Err(self.violation(format!("{what}: valid arguments, yet no instance"), log));
-        }
-        if let Err(why) = self.check_lines(None, &logging, fmi3Warning, &log) {
-            // SAFETY: as above.
-            unsafe { (self.fmu.api.free_instance)(c) };
-            return Err(self.violation(format!("{what}: succeeded but {why}"), log));
-        }
-        self.stats.instantiations += 1;
-        // SAFETY: `c` is a live instance whose environment is `book`; only the `Instance<Fmi3>`
-        // frees it.
-        let inst = unsafe { Instance::adopt(self.fmu, c, book, String::new()) };
-        self.slots[slot] = Some(Tracked {
-            inst,
-            run: Run::fresh(md.default_start),
-            has_logger,
-            logging,
-            states: Vec::new(),
-        });
+        // SAFETY: `c` is NULL or a live instance whose environment is `book`; only the
+        // `Instance<Fmi3>` made of it frees it.
+        m.slots[slot] =
+            Some(unsafe { m.adopt(&what, c, book, String::new(), has_logger, logging) }?);
         Ok(())
     }
+}
 
-    // --- life cycle ---------------------------------------------------------------------
-
-    /// fmi3EnterInitializationMode: the experiment (tolerance, start, stop) and the entry.
+impl Master<Fmi3> {
+    /// fmi3EnterInitializationMode ([`Master::experiment`]): a refusal for a defined flag
+    /// other than 0 or 1 names it.
     pub(super) fn enter_initialization_mode(
         &mut self,
         slot: usize,
         src: &mut impl Source,
         good: bool,
-    ) -> Result<(), Violation> {
-        let md = &self.fmu.md;
-        let tolerance = if good || src.chance(50) {
-            None
-        } else {
-            Some(src.pick(&[
-                1e-6,
-                1e-9,
-                1e-3,
-                0.0,
-                -1.0,
-                f64::NAN,
-                f64::INFINITY,
-                1e-15,
-                1.0,
-                1e-300,
-            ]))
-        };
-        let start = if good || src.chance(60) {
-            md.default_start
-        } else {
-            src.pick(&[
-                0.0,
-                1.5,
-                -10.0,
-                5e5,
-                1e9,
-                1e15,
-                1e300,
-                -1e300,
-                f64::NAN,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                5e-324,
-            ])
-        };
-        let stop = if good || src.chance(50) {
-            None
-        } else {
-            Some(
-                start
-                    + src.pick(&[1e-3, 1.0, 10.0, 1e6, 0.0, -1.0, -1e-3, f64::NAN, f64::INFINITY]),
-            )
-        };
-        let tolerance_defined = scalar_bool(src, tolerance.is_some(), 10);
-        let stop_defined = scalar_bool(src, stop.is_some(), 10);
-        // A defined flag of 0 hides the value whatever it is.
-        let tolerance_seen = tolerance.filter(|_| tolerance_defined != 0);
-        let stop_seen = stop.filter(|_| stop_defined != 0);
-        let rel_tol = self.fmu.md.variables.iter().find(|v| v.name == "rel_tol");
-        let invalid = !experiment_is_valid(start, stop_seen, tolerance_seen)
-            || !tolerance_is_taken(rel_tol.map(|v| (v.min, v.max)), tolerance_seen)
-            || !is_bool(tolerance_defined)
-            || !is_bool(stop_defined);
-        let legal = allowed(Function::EnterInitializationMode, self.state(slot));
-        let expect = if !legal || invalid { Expect::Refused } else { Expect::Done(NO_DISCARD) };
-        let before = self.tracked(slot).inst.log().len();
-        let what = format!(
-            "fmi3EnterInitializationMode (defined flags {tolerance_defined}, {stop_defined})"
-        );
-        let s = self.call(
-            slot,
-            format!(
-                "fmi3EnterInitializationMode(tol={tolerance:?} defined={tolerance_defined}, \
-                 start={start}, stop={stop:?} defined={stop_defined})"
-            ),
-            expect,
-            |i| {
-                // SAFETY: `c` is live.
-                unsafe {
-                    (i.api().enter_initialization_mode)(
-                        i.instance(),
-                        tolerance_defined,
-                        tolerance.unwrap_or(0.0),
-                        start,
-                        stop_defined,
-                        stop.unwrap_or(0.0),
-                    )
-                }
-            },
-        )?;
+    ) -> Checked {
+        let (defined, legal, before) = self.experiment(slot, src, good)?;
         if legal && self.tracked(slot).has_logger {
-            for (flag, name) in
-                [(tolerance_defined, "toleranceDefined"), (stop_defined, "stopTimeDefined")]
-            {
-                if !is_bool(flag) {
-                    self.check_named(&self.lines_since(slot, before), name, &what)?;
-                    break;
-                }
+            let what = format!("fmi3EnterInitializationMode (defined flags {defined:?})");
+            let names = ["toleranceDefined", "stopTimeDefined"];
+            if let Some(k) = defined.iter().position(|d| !matches!(d, 0 | 1)) {
+                self.check_named(&self.lines_since(slot, before), names[k], &what)?;
             }
         }
-        if matches!(expect, Expect::Done(_)) {
-            if s <= fmi3Warning {
-                let run = &mut self.tracked_mut(slot).run;
-                run.state = State::InitializationMode;
-                run.start = start;
-                run.time = start;
-                run.stop = stop_seen;
-            }
-            self.after_model_call(slot, s);
-        }
-        self.check_values_now(slot)
-    }
-
-    /// Exit initialization mode, terminate, reset: no arguments.
-    pub(super) fn lifecycle(&mut self, slot: usize, which: Function) -> Result<(), Violation> {
-        let legal = allowed(which, self.state(slot));
-        // fmi3Terminate involves no model code here: nothing can fail.
-        let done = if which == Function::Terminate { OK_ONLY } else { NO_DISCARD };
-        let expect = if legal { Expect::Done(done) } else { Expect::Refused };
-        let s = self.call(slot, format!("{which:?}"), expect, |i| match which {
-            Function::ExitInitializationMode => i.exit(),
-            Function::Terminate => i.terminate(),
-            _ => i.reset(),
-        })?;
-        if !legal {
-            return Ok(());
-        }
-        if s <= fmi3Warning {
-            let default_start = self.fmu.md.default_start;
-            let run = &mut self.tracked_mut(slot).run;
-            match which {
-                Function::ExitInitializationMode => run.state = State::StepMode,
-                Function::Terminate => {
-                    run.state = State::Terminated;
-                    run.terminal = false;
-                }
-                _ => *run = Run::fresh(default_start),
-            }
-        }
-        self.after_model_call(slot, s);
-        self.check_values_now(slot)
+        Ok(())
     }
 
     /// fmi3SetDebugLogging with valid, unknown, NULL and non-UTF-8 category names.
-    pub(super) fn set_debug_logging(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
+    pub(super) fn set_debug_logging(&mut self, slot: usize, src: &mut impl Source) -> Checked {
         let on_value = src.chance(60);
         let on = scalar_bool(src, on_value, 15);
-        let cats = self.fmu.md.log_categories.clone();
         let n = if src.chance(10) { 0 } else { 1 + src.below(4) };
-        let mut names: Vec<Option<Vec<u8>>> = Vec::new();
-        for _ in 0..n {
-            names.push(match src.below(20) {
-                0 => None,
-                1 => Some(b"logNonsense".to_vec()),
-                2 => Some(b"logCalls\xff".to_vec()),
-                _ => Some(cats[src.below(cats.len())].clone().into_bytes()),
-            });
-        }
+        let names = self.draw_categories(src, n, &[b"logNonsense", b"logCalls\xff"]);
         let null_array = n > 0 && src.chance(5);
-        let owned: Vec<Option<CString>> =
-            names.iter().map(|s| s.clone().map(|s| CString::new(s).expect("no NUL"))).collect();
-        let ptrs: Vec<fmi3String> =
-            owned.iter().map(|s| s.as_ref().map_or(null(), |s| s.as_ptr())).collect();
-        let listed: Vec<Option<String>> = names
-            .iter()
-            .map(|s| s.as_ref().map(|s| String::from_utf8_lossy(s).into_owned()))
-            .collect();
-        let invalid = null_array
-            || !is_bool(on)
-            || names.iter().any(|l| {
-                l.as_ref().is_none_or(|l| !cats.iter().any(|c| c.as_bytes() == l.as_slice()))
-            });
-        let legal = allowed(Function::SetDebugLogging, self.state(slot));
-        let expect = if legal && !invalid { Expect::Done(OK_ONLY) } else { Expect::Refused };
-        let before = self.tracked(slot).inst.log().len();
-        let only_the_byte = !is_bool(on)
-            && !null_array
-            && names.iter().all(|l| {
-                l.as_ref().is_some_and(|l| cats.iter().any(|c| c.as_bytes() == l.as_slice()))
-            });
-        let s = self.call(
-            slot,
-            format!("fmi3SetDebugLogging(on={on}, {listed:?}, null_array={null_array})"),
-            expect,
-            |i| {
-                let arr = if null_array { null() } else { ptrs.as_ptr() };
-                // SAFETY: `c` is live; `arr` is NULL or has `n` string pointers, each NULL or a
-                // C string.
-                unsafe { (i.api().set_debug_logging)(i.instance(), on, n, arr) }
-            },
-        )?;
-        if only_the_byte && self.tracked(slot).has_logger {
+        let refused_for_the_byte = self.debug_logging(slot, i32::from(on), &names, null_array)?;
+        if let Some(before) = refused_for_the_byte
+            && self.tracked(slot).has_logger
+        {
             self.check_named(&self.lines_since(slot, before), "loggingOn", "fmi3SetDebugLogging")?;
-        }
-        if s == fmi3OK {
-            let t = self.tracked_mut(slot);
-            for (c, flag) in cats.iter().zip(t.logging.iter_mut()) {
-                if listed.is_empty() || listed.iter().any(|l| l.as_deref() == Some(c.as_str())) {
-                    *flag = on == 1;
-                }
-            }
         }
         Ok(())
     }

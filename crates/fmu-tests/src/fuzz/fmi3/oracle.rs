@@ -10,9 +10,10 @@
 
 use crate::blob;
 use crate::fmi3::types::*;
+use crate::fuzz::rules::same_times;
 use crate::md::SetPhase;
 
-pub(crate) use crate::fuzz::{Expect, Stats, Violation, severity};
+pub(crate) use crate::fuzz::{ACCEPT_OR_REFUSE, Belief, Expect, Function, OK_ONLY, Violation};
 
 /// Scalar `fmi3Boolean` arguments other than 0 and 1 (`visible`, `loggingOn`,
 /// `eventModeUsed`, `earlyReturnAllowed`, `toleranceDefined`, `stopTimeDefined`,
@@ -60,25 +61,7 @@ impl State {
     }
 }
 
-/// The groups of fmi3 functions that share a row of the state table.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Function {
-    SetDebugLogging,
-    Reset,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    Terminate,
-    Get,
-    Set,
-    FmuState,
-    DoStep,
-    /// Every function of what the FMU does not provide (Model Exchange, Scheduled
-    /// Execution, event mode, clocks, configuration mode, derivatives, dependencies,
-    /// fmi3EnterStepMode).
-    NotProvided,
-}
-
-/// May `f` be called in `s`? The Co-Simulation state machine of FMI 3.0 without event
+/// May `f` be called where `run` is? The Co-Simulation state machine of FMI 3.0 without event
 /// mode: fmi3EnterInitializationMode from Instantiated, fmi3ExitInitializationMode from
 /// Initialization Mode (into Step Mode), fmi3DoStep and fmi3Terminate in Step Mode, getters
 /// of every variable from Initialization Mode on (also Terminated; in Instantiated those of
@@ -88,8 +71,9 @@ pub enum Function {
 /// fmi3Reset and fmi3FreeInstance; this runtime also documents getters, the other
 /// FMU-state functions and fmi3SetDebugLogging there (for diagnosis), and refuses
 /// everything else.
-pub fn allowed(f: Function, s: State) -> bool {
+pub fn allowed(f: Function, run: &Run) -> bool {
     use State::*;
+    let s = run.state;
     match f {
         Function::SetDebugLogging | Function::Reset | Function::FmuState => true,
         Function::EnterInitializationMode => s == Instantiated,
@@ -97,15 +81,23 @@ pub fn allowed(f: Function, s: State) -> bool {
         Function::Terminate | Function::DoStep => s == StepMode,
         Function::Get => matches!(s, InitializationMode | StepMode | Terminated | Error),
         Function::Set => matches!(s, Instantiated | InitializationMode | StepMode),
-        Function::NotProvided => false,
+        // What the FMU does not provide, and the functions of FMI 2.0 only (its derivative
+        // functions are FMI 3.0's too, and among those not provided).
+        Function::NotProvided
+        | Function::SetupExperiment
+        | Function::GetDirectionalDerivative
+        | Function::SetRealInputDerivatives
+        | Function::GetRealOutputDerivatives
+        | Function::CancelStep
+        | Function::GetStatus => false,
     }
 }
 
-/// May a getter of these variables be called in `s`? Where [`allowed`] allows getters,
+/// May a getter of these variables be called where `run` is? Where [`allowed`] allows getters,
 /// always; in Instantiated too if every variable named has a start value
 /// (`all_have_start`; `time` has none), since FMI 3.0 lists getting start values there.
-pub fn readable(s: State, all_have_start: bool) -> bool {
-    allowed(Function::Get, s) || (s == State::Instantiated && all_have_start)
+pub fn readable(run: &Run, all_have_start: bool) -> bool {
+    allowed(Function::Get, run) || (run.state == State::Instantiated && all_have_start)
 }
 
 /// Is `b` an fmi3Boolean (false = 0 or true = 1)?
@@ -127,10 +119,6 @@ pub struct Run {
 }
 
 impl Run {
-    pub(super) fn fresh(start: f64) -> Run {
-        Run { state: State::Instantiated, time: start, start, stop: None, terminal: false }
-    }
-
     pub(super) fn from_header(h: &blob::Header) -> Option<Run> {
         Some(Run {
             state: State::from_code(h.codes[0])?,
@@ -142,16 +130,17 @@ impl Run {
     }
 }
 
-/// Two runs are the same state (times compared bit for bit).
-pub(super) fn runs_match(a: &Run, b: &Run) -> bool {
-    a.state == b.state
-        && a.time.to_bits() == b.time.to_bits()
-        && a.start.to_bits() == b.start.to_bits()
-        && a.stop.map(f64::to_bits) == b.stop.map(f64::to_bits)
-        && a.terminal == b.terminal
+impl Belief for Run {
+    fn fresh(start: f64) -> Run {
+        Run { state: State::Instantiated, time: start, start, stop: None, terminal: false }
+    }
+
+    fn matches(&self, b: &Run) -> bool {
+        self.state == b.state
+            && same_times((self.time, self.start, self.stop), (b.time, b.start, b.stop))
+            && self.terminal == b.terminal
+    }
 }
 
 pub(super) const ANY_OUTCOME: &[fmi3Status] = &[fmi3OK, fmi3Warning, fmi3Discard, fmi3Error];
-pub(super) const OK_ONLY: &[fmi3Status] = &[fmi3OK];
-pub(super) const NO_DISCARD: &[fmi3Status] = &[fmi3OK, fmi3Warning, fmi3Error];
-pub(super) const ACCEPT_OR_REFUSE: &[fmi3Status] = &[fmi3OK, fmi3Error];
+pub(crate) const NO_DISCARD: &[fmi3Status] = &[fmi3OK, fmi3Warning, fmi3Error];

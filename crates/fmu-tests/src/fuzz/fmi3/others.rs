@@ -6,12 +6,12 @@
 
 use std::ptr::{null, null_mut};
 
-use super::oracle::{Expect, Violation};
+use super::oracle::Expect;
 use crate::fmi3::Fmi3;
 use crate::fmi3::logger;
 use crate::fmi3::types::*;
 use crate::fmu::Fmi;
-use crate::fuzz::Master;
+use crate::fuzz::{Checked, Master};
 use crate::instance::LogBook;
 use crate::source::Source;
 
@@ -169,11 +169,7 @@ unsafe fn call_not_provided(
 impl Master<Fmi3> {
     /// A function the FMU does not provide (or another interface type's instantiation):
     /// always refused, nothing changed.
-    pub(super) fn not_provided(
-        &mut self,
-        slot: usize,
-        src: &mut impl Source,
-    ) -> Result<(), Violation> {
+    pub(super) fn not_provided(&mut self, slot: usize, src: &mut impl Source) -> Checked {
         if src.chance(10) {
             return self.other_interface_type(src);
         }
@@ -207,7 +203,7 @@ impl Master<Fmi3> {
 
     /// fmi3InstantiateModelExchange or fmi3InstantiateScheduledExecution: NULL, with an
     /// error logged (the FMU is Co-Simulation only).
-    fn other_interface_type(&mut self, src: &mut impl Source) -> Result<(), Violation> {
+    fn other_interface_type(&mut self, src: &mut impl Source) -> Checked {
         let scheduled = src.chance(50);
         let book = LogBook::default();
         let token = std::ffi::CString::new(self.fmu.md.token.as_str()).expect("no NUL");
@@ -263,7 +259,7 @@ impl Master<Fmi3> {
 
     /// A function called with a NULL instance: fmi3Error (fmi3FreeInstance: nothing), no
     /// log line anywhere, no out-argument written.
-    pub(super) fn null_instance(&mut self, src: &mut impl Source) -> Result<(), Violation> {
+    pub(super) fn null_instance(&mut self, src: &mut impl Source) -> Checked {
         let which = src.below(22 + NOT_PROVIDED.len());
         let api = self.fmu.api;
         let c = null_mut();
@@ -271,7 +267,7 @@ impl Master<Fmi3> {
         let mut o = Outs::new();
         let mut state: fmi3FMUState = null_mut();
         let bytes = [0u8; 4];
-        let books: Vec<usize> = self.slots.iter().flatten().map(|t| t.inst.log().len()).collect();
+        let books = self.log_lengths();
         self.note(format!("NULL instance, function #{which}"));
         self.stats.calls += 1;
         let f = o.floats.as_mut_ptr();
@@ -309,25 +305,6 @@ impl Master<Fmi3> {
                 k => call_not_provided(&api, c, k - 22, 1, false, &mut o),
             }
         };
-        if s != fmi3Error {
-            return Err(self.violation(
-                format!("function #{which} with a NULL instance returned {}", status_name(s)),
-                Vec::new(),
-            ));
-        }
-        if !state.is_null() || !o.untouched() {
-            return Err(self.violation(
-                format!("function #{which} with a NULL instance wrote an out-argument"),
-                Vec::new(),
-            ));
-        }
-        let now: Vec<usize> = self.slots.iter().flatten().map(|t| t.inst.log().len()).collect();
-        if now != books {
-            return Err(self.violation(
-                format!("function #{which} with a NULL instance logged into an instance"),
-                Vec::new(),
-            ));
-        }
-        Ok(())
+        self.check_null_call("instance", which, s, !state.is_null() || !o.untouched(), &books)
     }
 }
