@@ -77,6 +77,7 @@
 
 pub mod interface;
 pub mod model;
+pub mod model_exchange;
 mod serial;
 pub mod settings;
 
