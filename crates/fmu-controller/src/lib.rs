@@ -57,6 +57,16 @@
 //! cause; the instance keeps its last good state (and, for a setter, its last good inputs).
 //! No output is ever NaN. do_step and values_set allocate nothing unless they fail.
 //!
+//! # Model Exchange (draft)
+//!
+//! Not exported yet (the runtime has no Model Exchange functions): [`model_exchange`]
+//! declares the controller as a sampled system, the Co-Simulation table plus the fixed
+//! parameter `sample_period` (default 0.5 ms), with time events every period and τ
+//! constant between them; [`sampled`] is the model-level API a Model Exchange runtime
+//! calls. At its events it gives bit for bit the outputs of Co-Simulation steps of
+//! `sample_period`. Co-Simulation ignores `sample_period` and samples once per
+//! communication step, as above.
+//!
 //! # Presets
 //!
 //! The defaults are the chapter 4 simulation, cft-control's `Config::chapter4(robot)`:
@@ -78,11 +88,13 @@
 pub mod interface;
 pub mod model;
 pub mod model_exchange;
+pub mod sampled;
 mod serial;
 pub mod settings;
 
 pub use interface::INTERFACE;
 pub use model::{ControllerModel, Phase, Sample, Shown};
+pub use sampled::Sampled;
 pub use settings::{Settings, SettingsError};
 
 // The fmi2* and fmi3* C functions, only in the build fmu-pack packages (feature `export`,
