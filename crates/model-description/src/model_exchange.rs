@@ -46,7 +46,7 @@
 //! continuous, local or output): the same variables in both versions, which also makes the
 //! indicators' values observable in FMI 2.0.
 
-use crate::interface::{BaseType, Causality, Initial, Interface, Var, Variability};
+use crate::interface::{BaseType, Capabilities, Causality, Initial, Interface, Var, Variability};
 use crate::validate::DescriptionError;
 use std::collections::HashSet;
 
@@ -83,6 +83,17 @@ impl MeCapabilities {
         provides_directional_derivatives: false,
         provides_adjoint_derivatives: false,
         provides_evaluate_discrete_states: false,
+    };
+
+    /// What the runtime provides for every model, as in Co-Simulation
+    /// ([`Capabilities::RUNTIME`]): FMU state get/set and serialisation, no use of the
+    /// memory-management callbacks. A model adds what it computes itself (derivatives).
+    pub const RUNTIME: MeCapabilities = MeCapabilities {
+        can_get_and_set_fmu_state: Capabilities::RUNTIME.can_get_and_set_fmu_state,
+        can_serialize_fmu_state: Capabilities::RUNTIME.can_serialize_fmu_state,
+        can_not_use_memory_management_functions: Capabilities::RUNTIME
+            .can_not_use_memory_management_functions,
+        ..MeCapabilities::NONE
     };
 }
 
