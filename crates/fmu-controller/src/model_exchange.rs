@@ -35,8 +35,7 @@
 //!   callback needed.
 
 use model_description::{
-    Capabilities, Causality, Interface, MeCapabilities, ModelExchange, OutputDependencies, Start,
-    Var,
+    Causality, Interface, MeCapabilities, ModelExchange, OutputDependencies, Start, Var,
 };
 
 use crate::INTERFACE;
@@ -85,13 +84,7 @@ pub const VR3_SAMPLE_PERIOD: u32 = ME_DRAFT_INTERFACE.vr3("sample_period");
 /// The controller's Model Exchange declaration over [`ME_DRAFT_INTERFACE`]: not exported
 /// yet.
 pub const ME_DRAFT: ModelExchange = ModelExchange {
-    capabilities: MeCapabilities {
-        can_get_and_set_fmu_state: Capabilities::RUNTIME.can_get_and_set_fmu_state,
-        can_serialize_fmu_state: Capabilities::RUNTIME.can_serialize_fmu_state,
-        can_not_use_memory_management_functions: Capabilities::RUNTIME
-            .can_not_use_memory_management_functions,
-        ..MeCapabilities::NONE
-    },
+    capabilities: MeCapabilities::RUNTIME,
     states: &[],
     event_indicators: &[],
     outputs: &OUTPUTS,

@@ -119,6 +119,20 @@ impl Sampled {
         matches!(self.model.phase, Phase::Running { .. })
     }
 
+    /// A Real of [`crate::model_exchange::ME_DRAFT_INTERFACE`] by its FMI 2.0 value
+    /// reference: `sample_period`, or a variable of the Co-Simulation table (an input reads
+    /// as set, pending or not).
+    pub fn get_real(&self, vr: u32) -> f64 {
+        if vr == VR_SAMPLE_PERIOD {
+            return self.period;
+        }
+        match vr.checked_sub(VR_Q) {
+            Some(j @ 0..4) => self.pending_q[j as usize],
+            Some(j @ 4..8) => self.pending_q_other[j as usize - 4],
+            _ => self.model.get_real(vr),
+        }
+    }
+
     /// Set a Real of [`crate::model_exchange::ME_DRAFT_INTERFACE`] by its FMI 2.0 value
     /// reference: `sample_period`, an input (pending while running), or a variable of the
     /// Co-Simulation table.

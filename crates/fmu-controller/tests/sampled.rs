@@ -191,7 +191,8 @@ fn inputs_set_between_events_change_no_output_until_the_next_event() {
     let moved = q + Vec4::new(1e-2, -1e-2, 2e-2, 5e-3);
     set_inputs(&mut s, &moved, &q).unwrap();
     assert!(output_bits(s.model()) == held, "pending inputs changed an output");
-    // The model's inputs are still those of the last event: the pending ones wait.
+    // The inputs read as set; the model's are still those of the last event.
+    assert_eq!(s.get_real(VR_Q), moved[0]);
     assert_eq!(s.model().get_real(VR_Q), q[0]);
     s.time_event(s.next_event_time(), &mut NoLog).unwrap();
     assert_ne!(tau(s.model()), tau_held, "the event applies the pending inputs");
@@ -239,6 +240,8 @@ fn sample_period_must_be_positive_and_finite_and_is_fixed_after_initialization()
     let (mut s, _) = sampled(CASE, 2e-3, 0.0, &q, &q);
     assert!(s.set_real(VR_SAMPLE_PERIOD, 1e-3).is_err());
     assert_eq!(s.sample_period(), 2e-3);
+    assert_eq!(s.get_real(VR_SAMPLE_PERIOD), 2e-3);
+    assert_eq!(s.get_real(VR_KP + 2), 12000.0);
 }
 
 fn terminal(r: Result<f64, ModelError>) -> String {
