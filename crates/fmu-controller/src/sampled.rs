@@ -19,7 +19,18 @@
 //!    fmi2NewDiscreteStates / fmi3UpdateDiscreteStates), the controller commits the sample
 //!    of t_{k−1} (its inputs and outputs) with h = `sample_period`, exactly as
 //!    `fmi2DoStep(t_{k−1}, sample_period)` does, then computes the sample of t_k from the
-//!    pending inputs, exactly as the Co-Simulation setters do. It returns t_{k+1}.
+//!    pending inputs, exactly as the Co-Simulation setters do. It returns t_{k+1}. It is
+//!    called once per event; the event iteration right after initialization (at t_0) is
+//!    event 0, already done by [`Sampled::exit_initialization`]: it only reports
+//!    [`Sampled::next_event_time`]. Inputs set in Event Mode before the update are the
+//!    inputs of t_k; after it, of t_{k+1}.
+//! 5. The outputs are read with [`Sampled::get_real`] (or the model's getters); the tunable
+//!    `k` may be set in Event Mode ([`Sampled::set_real`], [`Sampled::values_set`]): it
+//!    recomputes the sample of t_k with the inputs of t_k, as in Co-Simulation.
+//!
+//! The commit's h is the period itself, not t_k − t_{k−1}: the difference of two rounded
+//! times is rarely the period (for 0.5 ms it differs in all but 8 of the first 1.2 million
+//! events), and Co-Simulation commits with the master's h.
 //!
 //! So at each event the outputs are bit for bit those of a Co-Simulation instance stepped
 //! by `fmi2DoStep(t_0 + n·sample_period, sample_period)` with the same inputs set at each
