@@ -36,16 +36,9 @@ void *fmi2Instantiate(const char *name, int type, const char *guid, const char *
 #endif
   return i;
 }
-void fmi2FreeInstance(void *c) { free(c); }
-/* Recorded (record.h), as instantiation is. */
-int fmi2SetDebugLogging(void *c, int on, size_t n, const char *const *categories) {
-  record_debug_logging((int)on, n, categories);
-  return 0;
-}
+STUB_COMMON_CALLS(fmi2, int)
 int fmi2SetupExperiment(void *c, int td, double tol, double t0, int sd, double t1) { return 0; }
 int fmi2EnterInitializationMode(void *c) { return 0; }
-int fmi2ExitInitializationMode(void *c) { return 0; }
-int fmi2Terminate(void *c) { return 0; }
 int fmi2GetReal(void *c, const unsigned *vr, size_t n, double *v) {
   for (size_t k = 0; k < n; k++) v[k] = 0.0;
   return 0;

@@ -34,17 +34,10 @@ void *fmi3InstantiateCoSimulation(const char *name, const char *token, const cha
 #endif
   return i;
 }
-void fmi3FreeInstance(void *c) { free(c); }
-/* Recorded (record.h), as instantiation is. */
-int fmi3SetDebugLogging(void *c, bool on, size_t n, const char *const *categories) {
-  record_debug_logging((int)on, n, categories);
-  return 0;
-}
+STUB_COMMON_CALLS(fmi3, bool)
 int fmi3EnterInitializationMode(void *c, bool td, double tol, double t0, bool sd, double t1) {
   return 0;
 }
-int fmi3ExitInitializationMode(void *c) { return 0; }
-int fmi3Terminate(void *c) { return 0; }
 int fmi3GetFloat64(void *c, const uint32_t *vr, size_t n, double *v, size_t nv) {
   for (size_t k = 0; k < nv; k++) v[k] = 0.0;
   return 0;

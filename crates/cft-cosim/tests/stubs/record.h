@@ -1,5 +1,6 @@
-/* What the stubs of both FMI versions record for the tests: each call appends a line to the
- * file $CFT_STUB_DEBUG_LOGGING names (nothing when it is unset). */
+/* What the stubs of both FMI versions share: what they record for the tests (each call
+ * appends a line to the file $CFT_STUB_DEBUG_LOGGING names, nothing when it is unset) and
+ * the calls both versions declare alike (STUB_COMMON_CALLS). */
 #include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -25,3 +26,15 @@ static void record_debug_logging(int on, size_t n, const char *const *categories
     fclose(out);
   }
 }
+
+/* The calls both versions declare alike but for their prefix (fmi2, fmi3) and boolean type:
+ * fmiXFreeInstance frees the instance, fmiXSetDebugLogging is recorded, as instantiation is,
+ * and fmiXExitInitializationMode and fmiXTerminate do nothing. */
+#define STUB_COMMON_CALLS(prefix, boolean)                                                   \
+  void prefix##FreeInstance(void *c) { free(c); }                                            \
+  int prefix##SetDebugLogging(void *c, boolean on, size_t n, const char *const *categories) { \
+    record_debug_logging((int)on, n, categories);                                            \
+    return 0;                                                                                \
+  }                                                                                          \
+  int prefix##ExitInitializationMode(void *c) { return 0; }                                  \
+  int prefix##Terminate(void *c) { return 0; }
