@@ -79,7 +79,27 @@ impl Node {
     pub(crate) fn attr(&self, key: &str) -> Option<&str> {
         self.attrs.get(key).map(String::as_str)
     }
+    /// The names of the children, in document order.
+    pub(crate) fn names(&self) -> Vec<&str> {
+        self.children.iter().map(|c| c.name.as_str()).collect()
+    }
+    /// The attribute `key` of every `element` of the child `child` (which must exist).
+    pub(crate) fn listed(&self, child: &str, element: &str, key: &str) -> Vec<&str> {
+        let parent = self.child(child).unwrap_or_else(|| panic!("no {child}"));
+        parent.all(element).iter().map(|e| e.attr(key).expect(key)).collect()
+    }
 }
+
+/// The children of `<fmiModelDescription>` of a Co-Simulation document, in the order both
+/// schemas give.
+pub(crate) const CO_SIMULATION_CHILDREN: [&str; 6] = [
+    "CoSimulation",
+    "UnitDefinitions",
+    "LogCategories",
+    "DefaultExperiment",
+    "ModelVariables",
+    "ModelStructure",
+];
 
 fn node_of(start: &BytesStart) -> Node {
     let mut attrs = BTreeMap::new();
@@ -315,27 +335,11 @@ fn header_co_simulation_and_default_experiment_say_what_the_table_says() {
     assert_eq!(num("stepSize"), Some(T.default_experiment.step_size));
     assert_eq!(num("stopTime"), T.default_experiment.stop_time);
     assert_eq!(num("tolerance"), T.default_experiment.tolerance);
-    let cats: Vec<&str> = doc
-        .child("LogCategories")
-        .unwrap()
-        .all("Category")
-        .iter()
-        .map(|c| c.attr("name").unwrap())
-        .collect();
+    let cats = doc.listed("LogCategories", "Category", "name");
     assert_eq!(cats, T.log_categories.iter().map(|c| c.name).collect::<Vec<_>>());
     // Element order of the FMI 2.0 schema.
-    let order: Vec<&str> = doc.children.iter().map(|c| c.name.as_str()).collect();
-    assert_eq!(
-        order,
-        [
-            "CoSimulation",
-            "UnitDefinitions",
-            "LogCategories",
-            "DefaultExperiment",
-            "ModelVariables",
-            "ModelStructure"
-        ]
-    );
+    let order = doc.names();
+    assert_eq!(order, CO_SIMULATION_CHILDREN);
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! Tests of the FMI 3.0 writer, the FMI 3.0 documentation page and the FMI 3.0 archive,
 //! against the same test table as the FMI 2.0 tests (`tests::T`).
 
-use crate::tests::{Node, T, Written, parse};
+use crate::tests::{CO_SIMULATION_CHILDREN, Node, T, Written, parse};
 use crate::*;
 
 fn document3() -> Node {
@@ -104,13 +104,7 @@ fn a_common_unit_is_the_unit_attribute_and_per_element_units_are_in_the_descript
     assert_eq!(variable(&doc, "robot").attr("min"), Some("1"));
     assert_eq!(variable(&doc, "gain").attr("max"), Some("10.0"));
     // The units used, and only those, are defined, with the same exponents as in FMI 2.0.
-    let units: Vec<&str> = doc
-        .child("UnitDefinitions")
-        .unwrap()
-        .all("Unit")
-        .iter()
-        .map(|u| u.attr("name").unwrap())
-        .collect();
+    let units = doc.listed("UnitDefinitions", "Unit", "name");
     assert_eq!(units, ["m", "rad", "N.m", "deg"]);
     let fmi2 = parse(&model_description_xml(&T, None).unwrap());
     let base = |doc: &Node, name: &str| {
@@ -148,7 +142,7 @@ fn model_structure_lists_outputs_by_value_reference_with_whole_input_dependencie
     assert_eq!(initial, [q.to_string(), y.to_string(), k.to_string()]);
     assert!(ms.all("InitialUnknown").iter().all(|u| u.attr("dependencies").is_none()));
     // The schema's element order: all Outputs before all InitialUnknowns.
-    let names: Vec<&str> = ms.children.iter().map(|c| c.name.as_str()).collect();
+    let names = ms.names();
     let first_initial = names.iter().position(|n| *n == "InitialUnknown").unwrap();
     assert!(names[first_initial..].iter().all(|n| *n == "InitialUnknown"));
 }
@@ -163,18 +157,8 @@ fn header_and_co_simulation_state_the_fmi3_capabilities() {
     assert_eq!(doc.attr("numberOfEventIndicators"), None, "not an FMI 3.0 attribute");
     assert_eq!(doc.attr("generationDateAndTime"), Some("2024-01-02T03:04:05Z"));
     assert_eq!(doc.attr("modelName"), Some(T.model_name));
-    let children: Vec<&str> = doc.children.iter().map(|c| c.name.as_str()).collect();
-    assert_eq!(
-        children,
-        [
-            "CoSimulation",
-            "UnitDefinitions",
-            "LogCategories",
-            "DefaultExperiment",
-            "ModelVariables",
-            "ModelStructure"
-        ]
-    );
+    let children = doc.names();
+    assert_eq!(children, CO_SIMULATION_CHILDREN);
     let cs = doc.child("CoSimulation").unwrap();
     for (k, v) in [
         ("modelIdentifier", "test_fmu"),
@@ -189,13 +173,7 @@ fn header_and_co_simulation_state_the_fmi3_capabilities() {
     ] {
         assert_eq!(cs.attr(k), Some(v), "{k}");
     }
-    let cats: Vec<&str> = doc
-        .child("LogCategories")
-        .unwrap()
-        .all("Category")
-        .iter()
-        .map(|c| c.attr("name").unwrap())
-        .collect();
+    let cats = doc.listed("LogCategories", "Category", "name");
     let expected: Vec<&str> = STANDARD_LOG_CATEGORIES.iter().map(|c| c.name).collect();
     assert_eq!(cats, expected);
     let de = doc.child("DefaultExperiment").unwrap();

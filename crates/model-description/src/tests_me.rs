@@ -103,7 +103,7 @@ fn without_a_declaration_both_writers_give_the_co_simulation_documents() {
 #[test]
 fn fmi2_declares_model_exchange_before_co_simulation_with_the_same_identifier_and_flags() {
     let doc = parse(&fmi2());
-    let names: Vec<&str> = doc.children.iter().map(|c| c.name.as_str()).collect();
+    let names = doc.names();
     assert_eq!(&names[..2], ["ModelExchange", "CoSimulation"]);
     let me = doc.child("ModelExchange").unwrap();
     assert_eq!(me.attr("modelIdentifier"), Some("me_test"));
@@ -139,7 +139,7 @@ fn fmi2_derivative_attributes_are_the_one_based_indices_of_the_state_elements() 
 fn fmi2_model_structure_lists_exact_dependencies_and_the_initial_unknowns_of_the_rule() {
     let doc = parse(&fmi2());
     let ms = doc.child("ModelStructure").unwrap();
-    let names: Vec<&str> = ms.children.iter().map(|c| c.name.as_str()).collect();
+    let names = ms.names();
     assert_eq!(names, ["Outputs", "Derivatives", "InitialUnknowns"]);
     let c = Some("constant");
     let d4 = Some("dependent dependent dependent dependent");
@@ -168,20 +168,14 @@ fn fmi2_model_structure_lists_exact_dependencies_and_the_initial_unknowns_of_the
     );
     // Outputs with initial calculated, and the derivatives qdd (calculated); not the states
     // q, qd (initial exact), nor the local event indicator.
-    let initial: Vec<&str> = ms
-        .child("InitialUnknowns")
-        .unwrap()
-        .all("Unknown")
-        .iter()
-        .map(|u| u.attr("index").unwrap())
-        .collect();
+    let initial = ms.listed("InitialUnknowns", "Unknown", "index");
     assert_eq!(initial, ["8", "9", "11", "12", "13", "14", "15"]);
 }
 
 #[test]
 fn fmi3_declares_model_exchange_with_derivatives_by_value_reference_and_event_indicators() {
     let doc = parse(&fmi3());
-    let names: Vec<&str> = doc.children.iter().map(|c| c.name.as_str()).collect();
+    let names = doc.names();
     assert_eq!(&names[..2], ["ModelExchange", "CoSimulation"]);
     let me = doc.child("ModelExchange").unwrap();
     assert_eq!(me.attr("modelIdentifier"), Some("me_test"));
@@ -201,7 +195,7 @@ fn fmi3_declares_model_exchange_with_derivatives_by_value_reference_and_event_in
     assert_eq!(derivative("qdd"), Some("4"));
 
     let ms = doc.child("ModelStructure").unwrap();
-    let order: Vec<&str> = ms.children.iter().map(|c| c.name.as_str()).collect();
+    let order = ms.names();
     let first = |n: &str| order.iter().position(|o| *o == n).unwrap();
     assert!(first("Output") < first("ContinuousStateDerivative"));
     assert!(first("ContinuousStateDerivative") < first("InitialUnknown"));

@@ -25,7 +25,7 @@ pub fn fmt_real(x: f64) -> String {
     format!("{x:?}")
 }
 
-fn fmt_bool(b: bool) -> &'static str {
+pub(crate) fn fmt_bool(b: bool) -> &'static str {
     if b { "true" } else { "false" }
 }
 
@@ -131,10 +131,6 @@ pub fn output_dependencies(iface: &Interface, v: &Var) -> Vec<usize> {
     deps
 }
 
-fn join(indices: &[usize]) -> String {
-    indices.iter().map(usize::to_string).collect::<Vec<_>>().join(" ")
-}
-
 /// Writes modelDescription.xml for `iface` after [`validate`]-ing it. `generation_date`, if
 /// given, must be `YYYY-MM-DDThh:mm:ssZ`; leave it `None` for reproducible output.
 pub fn model_description_xml(
@@ -152,24 +148,31 @@ pub fn model_description_xml_with_me(
     model_exchange: Option<&ModelExchange>,
     generation_date: Option<&str>,
 ) -> Result<String, DescriptionError> {
+    write(iface, model_exchange, generation_date, &FMI2)
+}
+
+pub(crate) type W = Writer<Vec<u8>>;
+
+/// The document of either version after the checks: the table ([`validate`], then what the
+/// version refuses besides), the Model Exchange declaration and the date; its text indented
+/// by two spaces, with a final newline.
+pub(crate) fn write(
+    iface: &Interface,
+    model_exchange: Option<&ModelExchange>,
+    generation_date: Option<&str>,
+    sections: &Sections,
+) -> Result<String, DescriptionError> {
     validate(iface)?;
+    (sections.check)(iface)?;
     if let Some(me) = model_exchange {
         validate_model_exchange(iface, me)?;
     }
     if let Some(date) = generation_date {
         validate_date(date)?;
     }
-    render(|w| write_document(w, iface, model_exchange, generation_date, &FMI2))
-}
-
-pub(crate) type W = Writer<Vec<u8>>;
-
-/// The text `write` produces, indented by two spaces, with a final newline (both versions).
-pub(crate) fn render(
-    write: impl FnOnce(&mut W) -> io::Result<()>,
-) -> Result<String, DescriptionError> {
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
-    write(&mut w).map_err(|e| DescriptionError::Write { message: e.to_string() })?;
+    write_document(&mut w, iface, model_exchange, generation_date, sections)
+        .map_err(|e| DescriptionError::Write { message: e.to_string() })?;
     let mut bytes = w.into_inner();
     bytes.push(b'\n');
     String::from_utf8(bytes).map_err(|e| DescriptionError::Write { message: e.to_string() })
@@ -203,9 +206,11 @@ pub(crate) fn root_attributes<'a>(
 
 /// What one FMI version writes its own way into the document both versions lay out alike
 /// ([`write_document`]): its capability elements and its variables and structure, the last
-/// two with the Model Exchange declaration if there is one.
+/// two with the Model Exchange declaration if there is one; and what it refuses of a table
+/// beyond [`validate`].
 pub(crate) struct Sections {
     pub version: FmiVersion,
+    pub check: fn(&Interface) -> Result<(), DescriptionError>,
     pub model_exchange: fn(&mut W, &str, &MeCapabilities) -> io::Result<()>,
     pub co_simulation: fn(&mut W, &str, &Capabilities) -> io::Result<()>,
     pub model_variables: fn(&mut W, &Interface, Option<&ModelExchange>) -> io::Result<()>,
@@ -215,6 +220,7 @@ pub(crate) struct Sections {
 /// The FMI 2.0 sections.
 const FMI2: Sections = Sections {
     version: FmiVersion::Fmi2,
+    check: |_| Ok(()),
     model_exchange: write_model_exchange,
     co_simulation: write_co_simulation,
     model_variables: write_model_variables,
@@ -421,6 +427,56 @@ fn write_model_variables(
     Ok(())
 }
 
+/// The attributes a variable of either version begins with: `name`, `valueReference`,
+/// `description` (if any), `causality`, `variability` and `initial` wherever the
+/// combination admits one (validate() has checked that an explicit one is allowed; inputs
+/// and the independent variable must not have it).
+pub(crate) fn variable_attributes(
+    v: &Var,
+    name: String,
+    vr: u32,
+    description: String,
+) -> Vec<(&'static str, String)> {
+    let mut attrs = vec![("name", name), ("valueReference", vr.to_string())];
+    if !description.is_empty() {
+        attrs.push(("description", description));
+    }
+    attrs.push(("causality", causality_name(v.causality).to_string()));
+    attrs.push(("variability", variability_name(v.variability).to_string()));
+    let admits_initial =
+        allowed_initials(v.causality, v.variability).is_some_and(|a| !a.is_empty());
+    if admits_initial && let Some(initial) = v.effective_initial() {
+        attrs.push(("initial", initial_name(initial).to_string()));
+    }
+    attrs
+}
+
+/// Appends the attributes of a variable's values, each where it has one: `unit`, `min`,
+/// `max`, `start` and `derivative` (the state's index or value reference).
+pub(crate) fn push_value_attributes(
+    attrs: &mut Vec<(&'static str, String)>,
+    v: &Var,
+    unit: Option<&str>,
+    start: Option<String>,
+    derivative: Option<impl ToString>,
+) {
+    if let Some(unit) = unit {
+        attrs.push(("unit", unit.to_string()));
+    }
+    if let Some(min) = v.min {
+        attrs.push(("min", fmt_bound(v, min)));
+    }
+    if let Some(max) = v.max {
+        attrs.push(("max", fmt_bound(v, max)));
+    }
+    if let Some(start) = start {
+        attrs.push(("start", start));
+    }
+    if let Some(state) = derivative {
+        attrs.push(("derivative", state.to_string()));
+    }
+}
+
 /// One ScalarVariable; `derivative`: the index of the state this element is the derivative of.
 fn write_scalar_variable(
     w: &mut W,
@@ -429,38 +485,9 @@ fn write_scalar_variable(
     vr: u32,
     derivative: Option<usize>,
 ) -> io::Result<()> {
-    let mut attrs: Vec<(&str, String)> =
-        vec![("name", v.element_name(i)), ("valueReference", vr.to_string())];
-    let description = scalar_description(v, i);
-    if !description.is_empty() {
-        attrs.push(("description", description));
-    }
-    attrs.push(("causality", causality_name(v.causality).to_string()));
-    attrs.push(("variability", variability_name(v.variability).to_string()));
-    // `initial` is written wherever the combination admits one (validate() has checked that
-    // an explicit one is allowed); inputs and the independent variable must not have it.
-    let admits_initial =
-        allowed_initials(v.causality, v.variability).is_some_and(|a| !a.is_empty());
-    if admits_initial && let Some(initial) = v.effective_initial() {
-        attrs.push(("initial", initial_name(initial).to_string()));
-    }
-
-    let mut type_attrs: Vec<(&str, String)> = Vec::new();
-    if let Some(unit) = v.element_unit(i) {
-        type_attrs.push(("unit", unit.to_string()));
-    }
-    if let Some(min) = v.min {
-        type_attrs.push(("min", fmt_bound(v, min)));
-    }
-    if let Some(max) = v.max {
-        type_attrs.push(("max", fmt_bound(v, max)));
-    }
-    if let Some(start) = element_start(v, i) {
-        type_attrs.push(("start", start));
-    }
-    if let Some(state) = derivative {
-        type_attrs.push(("derivative", state.to_string()));
-    }
+    let attrs = variable_attributes(v, v.element_name(i), vr, scalar_description(v, i));
+    let mut type_attrs = Vec::new();
+    push_value_attributes(&mut type_attrs, v, v.element_unit(i), element_start(v, i), derivative);
 
     w.create_element("ScalarVariable")
         .with_attributes(attrs.iter().map(|(k, v)| (*k, v.as_str())))
@@ -507,40 +534,100 @@ pub(crate) fn element_dependencies(
     deps
 }
 
-/// One `<Unknown>`: `index`, and, if known, `dependencies` with (in a Model Exchange
-/// document) their `dependenciesKind`.
-struct Unknown {
-    index: usize,
+/// One ModelStructure entry of either version (`<Unknown index=…>` in FMI 2.0, `<Output
+/// valueReference=…>` … in FMI 3.0): what it is about, and, if known, its `dependencies`
+/// with (in a Model Exchange document) their `dependenciesKind`.
+pub(crate) struct Unknown {
+    id: String,
     dependencies: Option<String>,
     kinds: Option<String>,
 }
 
 impl Unknown {
-    fn with(index: usize, deps: &[(usize, &str)]) -> Unknown {
-        let indices: Vec<usize> = deps.iter().map(|(i, _)| *i).collect();
-        let kinds: Vec<&str> = deps.iter().map(|(_, k)| *k).collect();
-        Unknown { index, dependencies: Some(join(&indices)), kinds: Some(kinds.join(" ")) }
+    /// An entry without `dependencies` ("may depend on all knowns").
+    pub(crate) fn bare(id: impl ToString) -> Unknown {
+        Unknown { id: id.to_string(), dependencies: None, kinds: None }
     }
 
-    fn write(&self, w: &mut W) -> io::Result<()> {
-        let index = self.index.to_string();
-        let mut attrs = vec![("index", index.as_str())];
+    /// An entry with `dependencies` and their kinds.
+    pub(crate) fn with<T: ToString>(id: impl ToString, deps: &[(T, &str)]) -> Unknown {
+        let ids: Vec<String> = deps.iter().map(|(i, _)| i.to_string()).collect();
+        let kinds: Vec<&str> = deps.iter().map(|(_, k)| *k).collect();
+        Unknown {
+            id: id.to_string(),
+            dependencies: Some(ids.join(" ")),
+            kinds: Some(kinds.join(" ")),
+        }
+    }
+
+    /// The entry of the output (element) `id` of `v`: without a Model Exchange declaration,
+    /// the inputs it depends on (`inputs`, no kinds); with one, what `declared` makes of the
+    /// states of its [`ModelExchange::outputs`] entry, or no `dependencies` ("depends on
+    /// every known") if it has none.
+    pub(crate) fn output<T: ToString>(
+        id: impl ToString,
+        v: &Var,
+        me: Option<&ModelExchange>,
+        inputs: impl FnOnce() -> Vec<T>,
+        declared: impl FnOnce(&[Dependency]) -> Vec<(T, &'static str)>,
+    ) -> Unknown {
+        match me {
+            None => {
+                let ids: Vec<String> = inputs().iter().map(T::to_string).collect();
+                Unknown { id: id.to_string(), dependencies: Some(ids.join(" ")), kinds: None }
+            }
+            Some(me) => match me.output(v.name) {
+                Some(o) => Unknown::with(id, &declared(o.states)),
+                None => Unknown::bare(id),
+            },
+        }
+    }
+
+    /// Writes `<element key="id" …/>`.
+    pub(crate) fn write(&self, w: &mut W, element: &str, key: &str) -> io::Result<()> {
+        let mut attrs = vec![(key, self.id.as_str())];
         if let Some(d) = &self.dependencies {
             attrs.push(("dependencies", d));
         }
         if let Some(k) = &self.kinds {
             attrs.push(("dependenciesKind", k));
         }
-        w.create_element("Unknown").with_attributes(attrs).write_empty()?;
+        w.create_element(element).with_attributes(attrs).write_empty()?;
         Ok(())
     }
 }
 
+/// The InitialUnknowns of either version, ascending: what `ids` gives (FMI 2.0: the
+/// variable's element indices, FMI 3.0: its value reference) of the outputs with initial
+/// approx/calculated, the calculated parameters and, with a Model Exchange declaration, the
+/// states and derivatives of [`ModelExchange::is_initial_unknown`]; each without a
+/// `dependencies` attribute, which means "may depend on all knowns" — the table does not
+/// record which parameters an initial value is computed from, so nothing narrower would be a
+/// true claim.
+pub(crate) fn initial_unknowns<T: Ord>(
+    iface: &Interface,
+    me: Option<&ModelExchange>,
+    ids: impl Fn(usize, &Var) -> Vec<T>,
+) -> Vec<T> {
+    let mut unknowns = Vec::new();
+    for (j, v) in iface.variables.iter().enumerate() {
+        let calculated_output = v.causality == Causality::Output
+            && matches!(v.effective_initial(), Some(Initial::Approx | Initial::Calculated));
+        if calculated_output
+            || v.causality == Causality::CalculatedParameter
+            || me.is_some_and(|me| me.is_initial_unknown(v))
+        {
+            unknowns.extend(ids(j, v));
+        }
+    }
+    unknowns.sort_unstable();
+    unknowns.dedup();
+    unknowns
+}
+
 /// ModelStructure (§2.2.8). Outputs: every output element, with the elements of the inputs
-/// named in `depends_on` (empty: no direct feedthrough). InitialUnknowns: outputs with
-/// initial approx/calculated and calculated parameters, without a `dependencies` attribute,
-/// which by §2.2.8 means "may depend on all knowns" — the table does not record which
-/// parameters an initial value is computed from, so nothing narrower would be a true claim.
+/// named in `depends_on` (empty: no direct feedthrough). InitialUnknowns: see
+/// [`initial_unknowns`] (by §2.2.8 no `dependencies` means "may depend on all knowns").
 ///
 /// With a Model Exchange declaration the knowns of Continuous-Time Mode include the states:
 /// an output declared in [`ModelExchange::outputs`] lists its inputs and states with their
@@ -553,40 +640,23 @@ fn write_model_structure(
     me: Option<&ModelExchange>,
 ) -> io::Result<()> {
     let first = first_indices(iface);
+    let elements =
+        |j: usize, v: &Var| -> Vec<usize> { (first[j]..first[j] + v.count() as usize).collect() };
     let mut outputs: Vec<Unknown> = Vec::new();
-    let mut initial_unknowns: Vec<usize> = Vec::new();
     for (j, v) in iface.variables.iter().enumerate() {
-        let elements = first[j]..first[j] + v.count() as usize;
         if v.causality == Causality::Output {
-            for (e, index) in elements.clone().enumerate() {
-                outputs.push(match me {
-                    None => Unknown {
-                        index,
-                        dependencies: Some(join(&output_dependencies(iface, v))),
-                        kinds: None,
-                    },
-                    Some(me) => match me.output(v.name) {
-                        Some(o) => Unknown::with(
-                            index,
-                            &element_dependencies(iface, &first, e as u32, v.depends_on, o.states),
-                        ),
-                        None => Unknown { index, dependencies: None, kinds: None },
-                    },
-                });
+            for (e, index) in (first[j]..first[j] + v.count() as usize).enumerate() {
+                outputs.push(Unknown::output(
+                    index,
+                    v,
+                    me,
+                    || output_dependencies(iface, v),
+                    |states| element_dependencies(iface, &first, e as u32, v.depends_on, states),
+                ));
             }
-            if matches!(v.effective_initial(), Some(Initial::Approx | Initial::Calculated)) {
-                initial_unknowns.extend(elements.clone());
-            }
-        }
-        if v.causality == Causality::CalculatedParameter {
-            initial_unknowns.extend(elements.clone());
-        }
-        if me.is_some_and(|me| me.is_initial_unknown(v)) {
-            initial_unknowns.extend(elements);
         }
     }
-    initial_unknowns.sort_unstable();
-    initial_unknowns.dedup();
+    let initial_unknowns = initial_unknowns(iface, me, elements);
     let mut derivatives: Vec<Unknown> = Vec::new();
     for s in me.map_or(&[][..], |me| me.states) {
         if let Some((j, v)) = find(iface, s.derivative) {
@@ -598,24 +668,18 @@ fn write_model_structure(
     }
 
     w.create_element("ModelStructure").write_inner_content(|w| {
+        let unknowns = |w: &mut W, list: &[Unknown]| {
+            list.iter().try_for_each(|u| u.write(w, "Unknown", "index"))
+        };
         if !outputs.is_empty() {
-            w.create_element("Outputs")
-                .write_inner_content(|w| outputs.iter().try_for_each(|u| u.write(w)))?;
+            w.create_element("Outputs").write_inner_content(|w| unknowns(w, &outputs))?;
         }
         if !derivatives.is_empty() {
-            w.create_element("Derivatives")
-                .write_inner_content(|w| derivatives.iter().try_for_each(|u| u.write(w)))?;
+            w.create_element("Derivatives").write_inner_content(|w| unknowns(w, &derivatives))?;
         }
         if !initial_unknowns.is_empty() {
-            w.create_element("InitialUnknowns").write_inner_content(|w| {
-                for index in &initial_unknowns {
-                    let index = index.to_string();
-                    w.create_element("Unknown")
-                        .with_attribute(("index", index.as_str()))
-                        .write_empty()?;
-                }
-                Ok(())
-            })?;
+            let initial: Vec<Unknown> = initial_unknowns.iter().map(Unknown::bare).collect();
+            w.create_element("InitialUnknowns").write_inner_content(|w| unknowns(w, &initial))?;
         }
         Ok(())
     })?;

@@ -25,20 +25,18 @@
 //! description of the array, as `[1] q1: base translation; [2] …`.
 
 use crate::interface::{
-    BaseType, Capabilities, Causality, FMI3_TIME_VR, Initial, Interface, Start, Var,
-    fmi3_vr_of_index,
+    BaseType, Capabilities, Causality, FMI3_TIME_VR, Interface, Start, Var, fmi3_vr_of_index,
 };
-use crate::model_exchange::{
-    Dependency, MeCapabilities, ModelExchange, find, validate_model_exchange,
-};
+use crate::model_exchange::{Dependency, MeCapabilities, ModelExchange, find};
 use crate::package::FmiVersion;
-use crate::validate::{DescriptionError, allowed_initials, validate, validate_date};
+use crate::validate::DescriptionError;
 use crate::wording;
-// The document's layout, the unit definitions, log categories, default experiment and root
-// attributes are the same in FMI 2.0 and FMI 3.0: written once, in `crate::xml`.
+// The document's layout and checks, the unit definitions, log categories, default
+// experiment, root attributes, a variable's common attributes and the ModelStructure
+// entries are the same in FMI 2.0 and FMI 3.0: written once, in `crate::xml`.
 use crate::xml::{
-    Sections, W, causality_name, element_start, fmt_bound, initial_name, render, variability_name,
-    write_document,
+    Sections, Unknown, W, element_start, fmt_bool, initial_unknowns, push_value_attributes,
+    variable_attributes,
 };
 use std::io;
 
@@ -53,10 +51,6 @@ pub fn fmi3_type_name(t: BaseType) -> &'static str {
         BaseType::Boolean => "Boolean",
         BaseType::String => "String",
     }
-}
-
-fn fmt_bool(b: bool) -> &'static str {
-    if b { "true" } else { "false" }
 }
 
 /// The one unit of a variable, if all of its elements have the same one.
@@ -140,22 +134,16 @@ pub fn model_description_xml3_with_me(
     model_exchange: Option<&ModelExchange>,
     generation_date: Option<&str>,
 ) -> Result<String, DescriptionError> {
-    validate(iface)?;
-    if iface.variables.iter().any(|v| v.name == TIME_NAME) {
-        return Err(DescriptionError::DuplicateVariable { name: TIME_NAME.to_string() });
-    }
-    if let Some(me) = model_exchange {
-        validate_model_exchange(iface, me)?;
-    }
-    if let Some(date) = generation_date {
-        validate_date(date)?;
-    }
-    render(|w| write_document(w, iface, model_exchange, generation_date, &FMI3))
+    crate::xml::write(iface, model_exchange, generation_date, &FMI3)
 }
 
 /// The FMI 3.0 sections of the document both versions lay out alike.
 const FMI3: Sections = Sections {
     version: FmiVersion::Fmi3,
+    check: |iface| match iface.variables.iter().any(|v| v.name == TIME_NAME) {
+        true => Err(DescriptionError::DuplicateVariable { name: TIME_NAME.to_string() }),
+        false => Ok(()),
+    },
     model_exchange: write_model_exchange,
     co_simulation: write_co_simulation,
     model_variables: write_model_variables,
@@ -245,35 +233,9 @@ fn write_model_variables(
 
 /// One variable; `derivative`: the value reference of the state it is the derivative of.
 fn write_variable(w: &mut W, v: &Var, vr: u32, derivative: Option<u32>) -> io::Result<()> {
-    let mut attrs: Vec<(&str, String)> =
-        vec![("name", v.name.to_string()), ("valueReference", vr.to_string())];
-    let description = variable_description(v);
-    if !description.is_empty() {
-        attrs.push(("description", description));
-    }
-    attrs.push(("causality", causality_name(v.causality).to_string()));
-    attrs.push(("variability", variability_name(v.variability).to_string()));
-    // As in FMI 2.0: `initial` wherever the combination admits one; inputs have none.
-    let admits_initial =
-        allowed_initials(v.causality, v.variability).is_some_and(|a| !a.is_empty());
-    if admits_initial && let Some(initial) = v.effective_initial() {
-        attrs.push(("initial", initial_name(initial).to_string()));
-    }
-    if let Some(unit) = common_unit(v) {
-        attrs.push(("unit", unit.to_string()));
-    }
-    if let Some(min) = v.min {
-        attrs.push(("min", fmt_bound(v, min)));
-    }
-    if let Some(max) = v.max {
-        attrs.push(("max", fmt_bound(v, max)));
-    }
-    if let Some(start) = start_list(v) {
-        attrs.push(("start", start));
-    }
-    if let Some(state) = derivative {
-        attrs.push(("derivative", state.to_string()));
-    }
+    // As in FMI 2.0, but the type's attributes are the variable's own.
+    let mut attrs = variable_attributes(v, v.name.to_string(), vr, variable_description(v));
+    push_value_attributes(&mut attrs, v, common_unit(v), start_list(v), derivative);
     let string_starts: Vec<String> = match v.start {
         Start::String(_) => (0..v.count()).filter_map(|i| element_start(v, i)).collect(),
         _ => Vec::new(),
@@ -307,8 +269,8 @@ fn variable_dependencies(
     iface: &Interface,
     inputs: &[&str],
     dependencies: &[Dependency],
-) -> (String, String) {
-    let mut deps: Vec<(u32, &str)> = Vec::new();
+) -> Vec<(u32, &'static str)> {
+    let mut deps = Vec::new();
     for (j, w) in iface.variables.iter().enumerate() {
         if inputs.contains(&w.name) {
             deps.push((fmi3_vr_of_index(j), "dependent"));
@@ -316,36 +278,12 @@ fn variable_dependencies(
             deps.push((fmi3_vr_of_index(j), d.kind.name()));
         }
     }
-    let vrs: Vec<String> = deps.iter().map(|(vr, _)| vr.to_string()).collect();
-    let kinds: Vec<&str> = deps.iter().map(|(_, k)| *k).collect();
-    (vrs.join(" "), kinds.join(" "))
-}
-
-/// One ModelStructure entry by value reference, with `dependencies` and
-/// `dependenciesKind` when they are known.
-fn write_unknown(
-    w: &mut W,
-    element: &str,
-    vr: u32,
-    dependencies: Option<&str>,
-    kinds: Option<&str>,
-) -> io::Result<()> {
-    let vr = vr.to_string();
-    let mut attrs = vec![("valueReference", vr.as_str())];
-    if let Some(d) = dependencies {
-        attrs.push(("dependencies", d));
-    }
-    if let Some(k) = kinds {
-        attrs.push(("dependenciesKind", k));
-    }
-    w.create_element(element).with_attributes(attrs).write_empty()?;
-    Ok(())
+    deps
 }
 
 /// ModelStructure (§2.4.8): one `<Output>` per output variable in value-reference order,
 /// `dependencies` the inputs of `depends_on` (empty: no direct feedthrough); one
-/// `<InitialUnknown>` per output with initial approx/calculated and per calculated
-/// parameter, without `dependencies` ("may depend on all knowns", as in the FMI 2.0 writer).
+/// `<InitialUnknown>` per variable of [`initial_unknowns`], as in the FMI 2.0 writer.
 ///
 /// With a Model Exchange declaration, as in the FMI 2.0 writer: an output declared in
 /// [`ModelExchange::outputs`] lists its inputs and states with their kinds, any other has
@@ -357,63 +295,40 @@ fn write_model_structure(
     iface: &Interface,
     me: Option<&ModelExchange>,
 ) -> io::Result<()> {
-    // (value reference, dependencies, dependenciesKind)
-    let mut outputs: Vec<(u32, Option<String>, Option<String>)> = Vec::new();
-    let mut initial_unknowns: Vec<u32> = Vec::new();
-    for (j, v) in iface.variables.iter().enumerate() {
-        let vr = fmi3_vr_of_index(j);
-        if v.causality == Causality::Output {
-            match me {
-                None => {
-                    let deps: Vec<String> =
-                        output_dependencies3(iface, v).iter().map(u32::to_string).collect();
-                    outputs.push((vr, Some(deps.join(" ")), None));
-                }
-                Some(me) => match me.output(v.name) {
-                    Some(o) => {
-                        let (d, k) = variable_dependencies(iface, v.depends_on, o.states);
-                        outputs.push((vr, Some(d), Some(k)));
-                    }
-                    None => outputs.push((vr, None, None)),
-                },
-            }
-            if matches!(v.effective_initial(), Some(Initial::Approx | Initial::Calculated)) {
-                initial_unknowns.push(vr);
-            }
-        }
-        if v.causality == Causality::CalculatedParameter {
-            initial_unknowns.push(vr);
-        }
-        if me.is_some_and(|me| me.is_initial_unknown(v)) {
-            initial_unknowns.push(vr);
-        }
-    }
-    initial_unknowns.dedup();
+    let outputs: Vec<Unknown> = iface
+        .variables
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Output)
+        .map(|(j, v)| {
+            Unknown::output(
+                fmi3_vr_of_index(j),
+                v,
+                me,
+                || output_dependencies3(iface, v),
+                |states| variable_dependencies(iface, v.depends_on, states),
+            )
+        })
+        .collect();
+    let initial = initial_unknowns(iface, me, |j, _| vec![fmi3_vr_of_index(j)]);
     let states = me.map_or(&[][..], |me| me.states);
     let indicators = me.map_or(&[][..], |me| me.event_indicators);
+    let vr_of = |name: &str| find(iface, name).map(|(j, _)| fmi3_vr_of_index(j));
     w.create_element("ModelStructure").write_inner_content(|w| {
-        for (vr, d, k) in &outputs {
-            write_unknown(w, "Output", *vr, d.as_deref(), k.as_deref())?;
+        for u in &outputs {
+            u.write(w, "Output", "valueReference")?;
         }
         for s in states {
-            if let Some((j, _)) = find(iface, s.derivative) {
-                let (d, k) = variable_dependencies(iface, &[], s.dependencies);
-                write_unknown(
-                    w,
-                    "ContinuousStateDerivative",
-                    fmi3_vr_of_index(j),
-                    Some(&d),
-                    Some(&k),
-                )?;
+            if let Some(vr) = vr_of(s.derivative) {
+                let deps = variable_dependencies(iface, &[], s.dependencies);
+                Unknown::with(vr, &deps).write(w, "ContinuousStateDerivative", "valueReference")?;
             }
         }
-        for vr in &initial_unknowns {
-            write_unknown(w, "InitialUnknown", *vr, None, None)?;
+        for vr in &initial {
+            Unknown::bare(vr).write(w, "InitialUnknown", "valueReference")?;
         }
-        for name in indicators {
-            if let Some((j, _)) = find(iface, name) {
-                write_unknown(w, "EventIndicator", fmi3_vr_of_index(j), None, None)?;
-            }
+        for vr in indicators.iter().filter_map(|name| vr_of(name)) {
+            Unknown::bare(vr).write(w, "EventIndicator", "valueReference")?;
         }
         Ok(())
     })?;
