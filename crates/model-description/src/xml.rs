@@ -205,14 +205,15 @@ pub(crate) fn root_attributes<'a>(
 }
 
 /// What one FMI version writes its own way into the document both versions lay out alike
-/// ([`write_document`]): its capability elements and its variables and structure, the last
-/// two with the Model Exchange declaration if there is one; and what it refuses of a table
-/// beyond [`validate`].
+/// ([`write_document`]): the attributes of its interface types that the other version does
+/// not have (the shared ones: [`write_interface_type`]) and its variables and structure, the
+/// last two with the Model Exchange declaration if there is one; and what it refuses of a
+/// table beyond [`validate`].
 pub(crate) struct Sections {
     pub version: FmiVersion,
     pub check: fn(&Interface) -> Result<(), DescriptionError>,
-    pub model_exchange: fn(&mut W, &str, &MeCapabilities) -> io::Result<()>,
-    pub co_simulation: fn(&mut W, &str, &Capabilities) -> io::Result<()>,
+    pub model_exchange: fn(&MeCapabilities) -> Vec<(&'static str, String)>,
+    pub co_simulation: fn(&Capabilities) -> Vec<(&'static str, String)>,
     pub model_variables: fn(&mut W, &Interface, Option<&ModelExchange>) -> io::Result<()>,
     pub model_structure: fn(&mut W, &Interface, Option<&ModelExchange>) -> io::Result<()>,
 }
@@ -221,8 +222,8 @@ pub(crate) struct Sections {
 const FMI2: Sections = Sections {
     version: FmiVersion::Fmi2,
     check: |_| Ok(()),
-    model_exchange: write_model_exchange,
-    co_simulation: write_co_simulation,
+    model_exchange: model_exchange_attributes,
+    co_simulation: co_simulation_attributes,
     model_variables: write_model_variables,
     model_structure: write_model_structure,
 };
@@ -265,10 +266,15 @@ pub(crate) fn write_document(
         attrs.push(("numberOfEventIndicators", &indicators));
     }
     w.create_element("fmiModelDescription").with_attributes(attrs).write_inner_content(|w| {
+        let id = iface.model_identifier;
         if let Some(me) = me {
-            (sections.model_exchange)(w, iface.model_identifier, &me.capabilities)?;
+            let own = (sections.model_exchange)(&me.capabilities);
+            let flags = Flags::from(&me.capabilities);
+            write_interface_type(w, sections.version, "ModelExchange", id, &flags, &own)?;
         }
-        (sections.co_simulation)(w, iface.model_identifier, &iface.capabilities)?;
+        let own = (sections.co_simulation)(&iface.capabilities);
+        let flags = Flags::from(&iface.capabilities);
+        write_interface_type(w, sections.version, "CoSimulation", id, &flags, &own)?;
         write_unit_definitions(w, iface)?;
         write_log_categories(w, iface)?;
         write_default_experiment(w, iface)?;
@@ -278,56 +284,109 @@ pub(crate) fn write_document(
     Ok(())
 }
 
-/// The Model Exchange capabilities (§3.3.1): the FMI 2.0 ones of [`MeCapabilities`].
-fn write_model_exchange(w: &mut W, model_identifier: &str, c: &MeCapabilities) -> io::Result<()> {
-    w.create_element("ModelExchange")
-        .with_attributes([
-            ("modelIdentifier", model_identifier),
-            ("needsExecutionTool", fmt_bool(c.needs_execution_tool)),
-            ("completedIntegratorStepNotNeeded", fmt_bool(!c.needs_completed_integrator_step)),
-            (
-                "canBeInstantiatedOnlyOncePerProcess",
-                fmt_bool(c.can_be_instantiated_only_once_per_process),
-            ),
-            (
-                "canNotUseMemoryManagementFunctions",
-                fmt_bool(c.can_not_use_memory_management_functions),
-            ),
-            ("canGetAndSetFMUstate", fmt_bool(c.can_get_and_set_fmu_state)),
-            ("canSerializeFMUstate", fmt_bool(c.can_serialize_fmu_state)),
-            ("providesDirectionalDerivative", fmt_bool(c.provides_directional_derivatives)),
-        ])
-        .write_empty()?;
+/// The capability flags that `<ModelExchange>` and `<CoSimulation>` of both versions write
+/// (each version in its own spelling and order), as one interface type declares them.
+pub(crate) struct Flags {
+    pub needs_execution_tool: bool,
+    pub once_per_process: bool,
+    pub no_memory_management: bool,
+    pub get_and_set_state: bool,
+    pub serialize_state: bool,
+    pub directional: bool,
+    /// Adjoint derivatives (FMI 3.0 only): never in Co-Simulation.
+    pub adjoint: bool,
+}
+
+impl From<&Capabilities> for Flags {
+    fn from(c: &Capabilities) -> Flags {
+        Flags {
+            needs_execution_tool: c.needs_execution_tool,
+            once_per_process: c.can_be_instantiated_only_once_per_process,
+            no_memory_management: c.can_not_use_memory_management_functions,
+            get_and_set_state: c.can_get_and_set_fmu_state,
+            serialize_state: c.can_serialize_fmu_state,
+            directional: c.provides_directional_derivative,
+            adjoint: false,
+        }
+    }
+}
+
+impl From<&MeCapabilities> for Flags {
+    fn from(c: &MeCapabilities) -> Flags {
+        Flags {
+            needs_execution_tool: c.needs_execution_tool,
+            once_per_process: c.can_be_instantiated_only_once_per_process,
+            no_memory_management: c.can_not_use_memory_management_functions,
+            get_and_set_state: c.can_get_and_set_fmu_state,
+            serialize_state: c.can_serialize_fmu_state,
+            directional: c.provides_directional_derivatives,
+            adjoint: c.provides_adjoint_derivatives,
+        }
+    }
+}
+
+/// Writes the interface type `element` (`ModelExchange`, `CoSimulation`) of `version`:
+/// `modelIdentifier`, `needsExecutionTool`, then the version's own attributes `own` and the
+/// `flags` in the version's order and spelling: FMI 2.0 (§3.3.1, §4.3.1) ends with the flags,
+/// including canNotUseMemoryManagementFunctions; FMI 3.0 (§3.4.1, §4.2.1) writes them first,
+/// with adjoint derivatives, and provides no per-element dependencies.
+pub(crate) fn write_interface_type(
+    w: &mut W,
+    version: FmiVersion,
+    element: &str,
+    model_identifier: &str,
+    flags: &Flags,
+    own: &[(&'static str, String)],
+) -> io::Result<()> {
+    let own = own.iter().map(|(k, v)| (*k, v.as_str()));
+    let head = [
+        ("modelIdentifier", model_identifier),
+        ("needsExecutionTool", fmt_bool(flags.needs_execution_tool)),
+    ];
+    let once = ("canBeInstantiatedOnlyOncePerProcess", fmt_bool(flags.once_per_process));
+    let element = w.create_element(element);
+    match version {
+        FmiVersion::Fmi2 => element.with_attributes(head.into_iter().chain(own).chain([
+            once,
+            ("canNotUseMemoryManagementFunctions", fmt_bool(flags.no_memory_management)),
+            ("canGetAndSetFMUstate", fmt_bool(flags.get_and_set_state)),
+            ("canSerializeFMUstate", fmt_bool(flags.serialize_state)),
+            ("providesDirectionalDerivative", fmt_bool(flags.directional)),
+        ])),
+        FmiVersion::Fmi3 => element.with_attributes(
+            head.into_iter()
+                .chain([
+                    once,
+                    ("canGetAndSetFMUState", fmt_bool(flags.get_and_set_state)),
+                    ("canSerializeFMUState", fmt_bool(flags.serialize_state)),
+                    ("providesDirectionalDerivatives", fmt_bool(flags.directional)),
+                    ("providesAdjointDerivatives", fmt_bool(flags.adjoint)),
+                    ("providesPerElementDependencies", "false"),
+                ])
+                .chain(own),
+        ),
+    }
+    .write_empty()?;
     Ok(())
 }
 
-fn write_co_simulation(w: &mut W, model_identifier: &str, c: &Capabilities) -> io::Result<()> {
-    let order = c.max_output_derivative_order.to_string();
-    w.create_element("CoSimulation")
-        .with_attributes([
-            ("modelIdentifier", model_identifier),
-            ("needsExecutionTool", fmt_bool(c.needs_execution_tool)),
-            (
-                "canHandleVariableCommunicationStepSize",
-                fmt_bool(c.can_handle_variable_communication_step_size),
-            ),
-            ("canInterpolateInputs", fmt_bool(c.can_interpolate_inputs)),
-            ("maxOutputDerivativeOrder", order.as_str()),
-            ("canRunAsynchronuously", fmt_bool(c.can_run_asynchronuously)),
-            (
-                "canBeInstantiatedOnlyOncePerProcess",
-                fmt_bool(c.can_be_instantiated_only_once_per_process),
-            ),
-            (
-                "canNotUseMemoryManagementFunctions",
-                fmt_bool(c.can_not_use_memory_management_functions),
-            ),
-            ("canGetAndSetFMUstate", fmt_bool(c.can_get_and_set_fmu_state)),
-            ("canSerializeFMUstate", fmt_bool(c.can_serialize_fmu_state)),
-            ("providesDirectionalDerivative", fmt_bool(c.provides_directional_derivative)),
-        ])
-        .write_empty()?;
-    Ok(())
+/// What FMI 2.0's `<ModelExchange>` (§3.3.1) says beyond [`write_interface_type`].
+fn model_exchange_attributes(c: &MeCapabilities) -> Vec<(&'static str, String)> {
+    let not_needed = !c.needs_completed_integrator_step;
+    vec![("completedIntegratorStepNotNeeded", fmt_bool(not_needed).to_string())]
+}
+
+/// What FMI 2.0's `<CoSimulation>` (§4.3.1) says beyond [`write_interface_type`].
+fn co_simulation_attributes(c: &Capabilities) -> Vec<(&'static str, String)> {
+    vec![
+        (
+            "canHandleVariableCommunicationStepSize",
+            fmt_bool(c.can_handle_variable_communication_step_size).to_string(),
+        ),
+        ("canInterpolateInputs", fmt_bool(c.can_interpolate_inputs).to_string()),
+        ("maxOutputDerivativeOrder", c.max_output_derivative_order.to_string()),
+        ("canRunAsynchronuously", fmt_bool(c.can_run_asynchronuously).to_string()),
+    ]
 }
 
 /// Only the units some variable uses are written, in the order of `iface.units`.

@@ -144,66 +144,40 @@ const FMI3: Sections = Sections {
         true => Err(DescriptionError::DuplicateVariable { name: TIME_NAME.to_string() }),
         false => Ok(()),
     },
-    model_exchange: write_model_exchange,
-    co_simulation: write_co_simulation,
+    model_exchange: model_exchange_attributes,
+    co_simulation: co_simulation_attributes,
     model_variables: write_model_variables,
     model_structure: write_model_structure,
 };
 
-/// The Model Exchange capabilities (§3.4.1). Per-element dependencies are not provided
-/// (as in Co-Simulation).
-fn write_model_exchange(w: &mut W, model_identifier: &str, c: &MeCapabilities) -> io::Result<()> {
-    w.create_element("ModelExchange")
-        .with_attributes([
-            ("modelIdentifier", model_identifier),
-            ("needsExecutionTool", fmt_bool(c.needs_execution_tool)),
-            (
-                "canBeInstantiatedOnlyOncePerProcess",
-                fmt_bool(c.can_be_instantiated_only_once_per_process),
-            ),
-            ("canGetAndSetFMUState", fmt_bool(c.can_get_and_set_fmu_state)),
-            ("canSerializeFMUState", fmt_bool(c.can_serialize_fmu_state)),
-            ("providesDirectionalDerivatives", fmt_bool(c.provides_directional_derivatives)),
-            ("providesAdjointDerivatives", fmt_bool(c.provides_adjoint_derivatives)),
-            ("providesPerElementDependencies", "false"),
-            ("needsCompletedIntegratorStep", fmt_bool(c.needs_completed_integrator_step)),
-            ("providesEvaluateDiscreteStates", fmt_bool(c.provides_evaluate_discrete_states)),
-        ])
-        .write_empty()?;
-    Ok(())
+/// What FMI 3.0's `<ModelExchange>` (§3.4.1) says beyond [`crate::xml::write_interface_type`].
+fn model_exchange_attributes(c: &MeCapabilities) -> Vec<(&'static str, String)> {
+    vec![
+        ("needsCompletedIntegratorStep", fmt_bool(c.needs_completed_integrator_step).to_string()),
+        (
+            "providesEvaluateDiscreteStates",
+            fmt_bool(c.provides_evaluate_discrete_states).to_string(),
+        ),
+    ]
 }
 
-/// The Co-Simulation capabilities (§4.2.1). The shared ones come from the table; the FMI 3.0
-/// features this runtime does not provide (event mode, intermediate update, early return,
-/// adjoint and per-element dependencies) are written as `false` explicitly.
-fn write_co_simulation(w: &mut W, model_identifier: &str, c: &Capabilities) -> io::Result<()> {
-    let order = c.max_output_derivative_order.to_string();
-    w.create_element("CoSimulation")
-        .with_attributes([
-            ("modelIdentifier", model_identifier),
-            ("needsExecutionTool", fmt_bool(c.needs_execution_tool)),
-            (
-                "canBeInstantiatedOnlyOncePerProcess",
-                fmt_bool(c.can_be_instantiated_only_once_per_process),
-            ),
-            ("canGetAndSetFMUState", fmt_bool(c.can_get_and_set_fmu_state)),
-            ("canSerializeFMUState", fmt_bool(c.can_serialize_fmu_state)),
-            ("providesDirectionalDerivatives", fmt_bool(c.provides_directional_derivative)),
-            ("providesAdjointDerivatives", "false"),
-            ("providesPerElementDependencies", "false"),
-            (
-                "canHandleVariableCommunicationStepSize",
-                fmt_bool(c.can_handle_variable_communication_step_size),
-            ),
-            ("maxOutputDerivativeOrder", order.as_str()),
-            ("providesIntermediateUpdate", "false"),
-            ("mightReturnEarlyFromDoStep", "false"),
-            ("canReturnEarlyAfterIntermediateUpdate", "false"),
-            ("hasEventMode", "false"),
-            ("providesEvaluateDiscreteStates", "false"),
-        ])
-        .write_empty()?;
-    Ok(())
+/// What FMI 3.0's `<CoSimulation>` (§4.2.1) says beyond [`crate::xml::write_interface_type`]: the FMI
+/// 3.0 features this runtime does not provide (intermediate update, early return, event
+/// mode) are written as `false` explicitly.
+fn co_simulation_attributes(c: &Capabilities) -> Vec<(&'static str, String)> {
+    let no = |name| (name, "false".to_string());
+    vec![
+        (
+            "canHandleVariableCommunicationStepSize",
+            fmt_bool(c.can_handle_variable_communication_step_size).to_string(),
+        ),
+        ("maxOutputDerivativeOrder", c.max_output_derivative_order.to_string()),
+        no("providesIntermediateUpdate"),
+        no("mightReturnEarlyFromDoStep"),
+        no("canReturnEarlyAfterIntermediateUpdate"),
+        no("hasEventMode"),
+        no("providesEvaluateDiscreteStates"),
+    ]
 }
 
 fn write_model_variables(
@@ -281,15 +255,12 @@ fn variable_dependencies(
     deps
 }
 
-/// ModelStructure (§2.4.8): one `<Output>` per output variable in value-reference order,
-/// `dependencies` the inputs of `depends_on` (empty: no direct feedthrough); one
-/// `<InitialUnknown>` per variable of [`initial_unknowns`], as in the FMI 2.0 writer.
-///
-/// With a Model Exchange declaration, as in the FMI 2.0 writer: an output declared in
-/// [`ModelExchange::outputs`] lists its inputs and states with their kinds, any other has
-/// no `dependencies`; one `<ContinuousStateDerivative>` per derivative in state order; the
-/// states and derivatives with initial approx/calculated among the `<InitialUnknown>`s; one
-/// `<EventIndicator>` per event-indicator variable.
+/// ModelStructure (§2.4.8): the FMI 2.0 writer's entries by value reference instead of
+/// element index, so an array output depends on whole arrays (no per-element dependencies):
+/// `<Output>`s in value-reference order ([`Unknown::output`]), with Model Exchange a
+/// `<ContinuousStateDerivative>` per derivative in state order, the `<InitialUnknown>`s
+/// ([`initial_unknowns`]), and with Model Exchange an `<EventIndicator>` per event-indicator
+/// variable.
 fn write_model_structure(
     w: &mut W,
     iface: &Interface,
