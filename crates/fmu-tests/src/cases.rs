@@ -71,6 +71,31 @@ pub fn case<V: Fmi>(cases: &[&'static Case<V>], id: &str) -> &'static Case<V> {
         .unwrap_or_else(|| panic!("no {} test case for {id:?}", V::NAME))
 }
 
+/// The plant's input torques before step `n` of instance `k`: small, and different per
+/// instance (both versions drive the plant with these).
+fn plant_torques(k: usize, n: usize) -> Vec<f64> {
+    let amplitude = [20.0, 5.0, 5.0, 2.0];
+    (0..4)
+        .map(|j| {
+            amplitude[j] * (1.0 + 0.1 * k as f64) * (0.02 * n as f64 + k as f64 + j as f64).sin()
+        })
+        .collect()
+}
+
+/// The controller's input positions before step `n` of instance `k`: `q` then `q_other`,
+/// each element wobbling around its start value (`start(base, j)`, j = 0…3) by an
+/// instance-dependent phase (both versions feed the controller these).
+fn controller_positions(k: usize, n: usize, start: impl Fn(&str, usize) -> f64) -> Vec<f64> {
+    let mut values = Vec::with_capacity(8);
+    for (base, shift) in [("q", 0.0), ("q_other", 1.0)] {
+        for j in 0..4 {
+            let phase = 0.01 * n as f64 + k as f64 + (j + 1) as f64 + shift;
+            values.push(start(base, j) + 1e-3 * phase.sin());
+        }
+    }
+    values
+}
+
 /// The FMI 2.0 FMUs.
 pub mod fmi2 {
     use super::{Case, Hold};
@@ -91,15 +116,8 @@ pub mod fmi2 {
             }
         },
         inputs: |i, k, n| {
-            let amplitude = [20.0, 5.0, 5.0, 2.0];
             let vrs: Vec<u32> = (1..=4).map(|j| i.vr(&format!("tau[{j}]"))).collect();
-            let tau: Vec<f64> = (0..4)
-                .map(|j| {
-                    amplitude[j]
-                        * (1.0 + 0.1 * k as f64)
-                        * (0.02 * n as f64 + k as f64 + j as f64).sin()
-                })
-                .collect();
+            let tau = super::plant_torques(k, n);
             assert!(i.set_reals(&vrs, &tau) <= Fmi2::WARNING, "{:?}", i.log().all());
         },
         // The PD gains of eqs. 4.3 and 4.4.
@@ -127,17 +145,14 @@ pub mod fmi2 {
         },
         inputs: |i, k, n| {
             let md = &i.fmu.md;
-            let mut vrs = Vec::with_capacity(8);
-            let mut values = Vec::with_capacity(8);
-            for (base, shift) in [("q", 0.0), ("q_other", 1.0)] {
-                for j in 1..=4 {
-                    let var = md.var(&format!("{base}[{j}]"));
-                    let q0 = var.start_number(0).unwrap_or(0.0);
-                    let phase = 0.01 * n as f64 + k as f64 + j as f64 + shift;
-                    vrs.push(var.vr);
-                    values.push(q0 + 1e-3 * phase.sin());
-                }
-            }
+            let element = |base: &str, j: usize| md.var(&format!("{base}[{}]", j + 1));
+            let vrs: Vec<u32> = ["q", "q_other"]
+                .iter()
+                .flat_map(|b| (0..4).map(move |j| element(b, j).vr))
+                .collect();
+            let values = super::controller_positions(k, n, |base, j| {
+                element(base, j).start_number(0).unwrap_or(0.0)
+            });
             assert!(i.set_reals(&vrs, &values) <= Fmi2::WARNING, "{:?}", i.log().all());
         },
         hold: None,
@@ -165,14 +180,7 @@ pub mod fmi3 {
             i.set_float64_ok("noise_std", &[1e-5; 4]);
         },
         inputs: |i, k, n| {
-            let amplitude = [20.0, 5.0, 5.0, 2.0];
-            let tau: Vec<f64> = (0..4)
-                .map(|j| {
-                    amplitude[j]
-                        * (1.0 + 0.1 * k as f64)
-                        * (0.02 * n as f64 + k as f64 + j as f64).sin()
-                })
-                .collect();
+            let tau = super::plant_torques(k, n);
             let s = i.set_float64(&[i.vr("tau")], &tau);
             assert!(s <= Fmi3::WARNING, "{:?}", i.log().all());
         },
@@ -193,15 +201,9 @@ pub mod fmi3 {
         },
         inputs: |i, k, n| {
             let md = &i.fmu.md;
-            let mut values = Vec::with_capacity(8);
-            for (base, shift) in [("q", 0.0), ("q_other", 1.0)] {
-                let var = md.var(base);
-                for j in 0..4 {
-                    let q0 = var.start_number(j).unwrap_or(0.0);
-                    let phase = 0.01 * n as f64 + k as f64 + (j + 1) as f64 + shift;
-                    values.push(q0 + 1e-3 * phase.sin());
-                }
-            }
+            let values = super::controller_positions(k, n, |base, j| {
+                md.var(base).start_number(j).unwrap_or(0.0)
+            });
             let s = i.set_float64(&[md.vr("q"), md.vr("q_other")], &values);
             assert!(s <= Fmi3::WARNING, "{:?}", i.log().all());
         },

@@ -11,7 +11,7 @@
 use std::ffi::{CStr, c_char, c_int, c_uint, c_void};
 use std::ptr::null;
 
-use crate::fmu::{Common, Fmi, Fmu};
+use crate::fmu::{Fmi, Fmu};
 use crate::instance::{Instance, LogBook, Record, text};
 use crate::md::Element;
 
@@ -20,38 +20,27 @@ pub mod types {
     //! The fmi2 C types as this master passes them.
     use super::*;
 
-    pub type fmi2Component = *mut c_void;
-    pub type fmi2ComponentEnvironment = *mut c_void;
-    pub type fmi2FMUstate = *mut c_void;
-    pub type fmi2ValueReference = c_uint;
-    pub type fmi2Real = f64;
-    pub type fmi2Integer = c_int;
-    pub type fmi2Boolean = c_int;
-    pub type fmi2Char = c_char;
-    pub type fmi2String = *const fmi2Char;
-    /// `fmi2Byte` is C `char`; bytes of a serialized state are read as `u8` (the same ABI).
-    pub type fmi2Byte = u8;
+    // `fmi2Byte` is C `char`; bytes of a serialized state are read as `u8` (the same ABI).
+    crate::fmu::c_types! {
+        fmi2Component, fmi2ComponentEnvironment, fmi2FMUstate = *mut c_void;
+        fmi2Integer, fmi2Boolean = c_int;
+        fmi2String = *const c_char;
+        fmi2Byte = u8;
+    }
 
     pub const fmi2True: fmi2Boolean = 1;
     pub const fmi2False: fmi2Boolean = 0;
 
-    pub type fmi2Status = c_uint;
-    pub const fmi2OK: fmi2Status = 0;
-    pub const fmi2Warning: fmi2Status = 1;
-    pub const fmi2Discard: fmi2Status = 2;
-    pub const fmi2Error: fmi2Status = 3;
-    pub const fmi2Fatal: fmi2Status = 4;
-    pub const fmi2Pending: fmi2Status = 5;
-
-    pub type fmi2Type = c_uint;
-    pub const fmi2ModelExchange: fmi2Type = 0;
-    pub const fmi2CoSimulation: fmi2Type = 1;
-
-    pub type fmi2StatusKind = c_uint;
-    pub const fmi2DoStepStatus: fmi2StatusKind = 0;
-    pub const fmi2PendingStatus: fmi2StatusKind = 1;
-    pub const fmi2LastSuccessfulTime: fmi2StatusKind = 2;
-    pub const fmi2Terminated: fmi2StatusKind = 3;
+    crate::fmu::c_enum!(fmi2Status {
+        fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending
+    } names status_name);
+    crate::fmu::c_enum!(fmi2Type { fmi2ModelExchange, fmi2CoSimulation });
+    crate::fmu::c_enum!(fmi2StatusKind {
+        fmi2DoStepStatus,
+        fmi2PendingStatus,
+        fmi2LastSuccessfulTime,
+        fmi2Terminated
+    });
 
     /// The master's logger (C-variadic; the runtime calls it with the format `"%s"`).
     pub type fmi2CallbackLogger = Option<
@@ -64,40 +53,24 @@ pub mod types {
             ...
         ),
     >;
-    pub type fmi2CallbackAllocateMemory =
-        Option<unsafe extern "C" fn(nobj: usize, size: usize) -> *mut c_void>;
-    pub type fmi2CallbackFreeMemory = Option<unsafe extern "C" fn(obj: *mut c_void)>;
-    pub type fmi2StepFinished = Option<unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2Status)>;
 
     /// `fmi2CallbackFunctions` (FMI 2.0 §2.1.5).
     #[repr(C)]
     #[derive(Clone, Copy, Debug)]
     pub struct fmi2CallbackFunctions {
         pub logger: fmi2CallbackLogger,
-        pub allocateMemory: fmi2CallbackAllocateMemory,
-        pub freeMemory: fmi2CallbackFreeMemory,
-        pub stepFinished: fmi2StepFinished,
+        pub allocateMemory: Option<unsafe extern "C" fn(nobj: usize, size: usize) -> *mut c_void>,
+        pub freeMemory: Option<unsafe extern "C" fn(obj: *mut c_void)>,
+        pub stepFinished: Option<unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2Status)>,
         pub componentEnvironment: fmi2ComponentEnvironment,
-    }
-
-    /// The status as text, for messages.
-    pub fn status_name(status: fmi2Status) -> &'static str {
-        match status {
-            fmi2OK => "fmi2OK",
-            fmi2Warning => "fmi2Warning",
-            fmi2Discard => "fmi2Discard",
-            fmi2Error => "fmi2Error",
-            fmi2Fatal => "fmi2Fatal",
-            fmi2Pending => "fmi2Pending",
-            _ => "(not an fmi2Status)",
-        }
     }
 }
 
 use types::*;
 
 type C = fmi2Component;
-type Vr = fmi2ValueReference;
+/// `fmi2ValueReference`.
+type Vr = c_uint;
 type Kind = fmi2StatusKind;
 type Status = fmi2Status;
 
@@ -151,7 +124,7 @@ crate::fmi2_functions! {
     api_struct
     /// The fmi2 functions of one library (FMI 2.0 `fmi2FunctionTypes.h`), in the order of
     /// [`fmi_runtime::names::FMI2_FUNCTIONS`].
-    Api = fmi_runtime::names::FMI2_FUNCTIONS
+    Api = fmi_runtime::names::FMI2_FUNCTIONS, common with de_serialize_fmu_state
 }
 
 /// The four base types of FMI 2.0 variables.
@@ -177,20 +150,12 @@ impl Fmi for Fmi2 {
     const FOLDER: &'static str = "";
     const BINARIES: &'static str = "binaries/linux64";
     const TOKEN: &'static str = "guid";
-    const OK: u32 = fmi2OK;
-    const WARNING: u32 = fmi2Warning;
-    const ERROR: u32 = fmi2Error;
-    const DESERIALIZE: &'static str = "de_serialize_fmu_state";
     const INSTANTIATE: &'static str = "instantiate";
     type Api = Api;
     type Type = BaseType;
 
-    fn common(api: &Api) -> Common {
-        crate::fmu::common!(api, de_serialize_fmu_state)
-    }
-
     fn status_name(status: u32) -> String {
-        status_name(status).into()
+        status_name(status)
     }
 
     fn instantiate(fmu: &Fmu<Fmi2>, name: &CStr, logging_on: bool, book: &LogBook) -> C {
@@ -270,17 +235,19 @@ unsafe extern "C" fn record_logger(
     format: fmi2String,
     message: fmi2String,
 ) {
-    if env.is_null() {
-        return;
+    // SAFETY: `env` is the `LogBook` the master put into componentEnvironment (or NULL); it
+    // outlives the instance and only the thread calling into the instance touches it.
+    unsafe {
+        LogBook::record_into(env, || {
+            let format = text(format);
+            let message = if format == "%s" {
+                text(message)
+            } else {
+                format!("<not read: format {format:?}>")
+            };
+            Record { instance: text(instance), status, category: text(category), message }
+        })
     }
-    // SAFETY: `env` is the `LogBook` the master put into componentEnvironment; it outlives
-    // the instance, and the logger runs on the thread that is calling into the instance,
-    // which is the only thread touching this `LogBook` meanwhile.
-    let book = unsafe { &*env.cast::<LogBook>() };
-    let format = text(format);
-    let message =
-        if format == "%s" { text(message) } else { format!("<not read: format {format:?}>") };
-    book.push(Record { instance: text(instance), status, category: text(category), message });
 }
 
 /// A logger written with the fixed arguments `(env, instance, status, category, message)`

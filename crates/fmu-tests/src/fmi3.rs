@@ -10,7 +10,7 @@
 use std::ffi::{CStr, CString, c_char, c_void};
 use std::ptr::null;
 
-use crate::fmu::{Common, Fmi, Fmu};
+use crate::fmu::{Fmi, Fmu};
 use crate::instance::{Instance, LogBook, Record, text};
 use crate::md::Element;
 
@@ -19,41 +19,25 @@ pub mod types {
     //! The fmi3 C types as this master passes them.
     use std::ffi::{c_char, c_void};
 
-    pub type fmi3Instance = *mut c_void;
-    pub type fmi3InstanceEnvironment = *mut c_void;
-    pub type fmi3FMUState = *mut c_void;
-    pub type fmi3ValueReference = u32;
-    pub type fmi3Status = u32;
-    /// `fmi3Boolean` (C `bool`) as the byte it is.
-    pub type Bool = u8;
-    pub type fmi3String = *const c_char;
+    // `Bool`: `fmi3Boolean` (C `bool`) as the byte it is.
+    crate::fmu::c_types! {
+        fmi3Instance, fmi3InstanceEnvironment, fmi3FMUState = *mut c_void;
+        Bool = u8;
+        fmi3String = *const c_char;
+    }
 
-    pub const fmi3OK: fmi3Status = 0;
-    pub const fmi3Warning: fmi3Status = 1;
-    pub const fmi3Discard: fmi3Status = 2;
-    pub const fmi3Error: fmi3Status = 3;
-    pub const fmi3Fatal: fmi3Status = 4;
+    crate::fmu::c_enum!(fmi3Status {
+        fmi3OK, fmi3Warning, fmi3Discard, fmi3Error, fmi3Fatal
+    } names status_name);
 
     /// `fmi3LogMessageCallback`: not variadic in FMI 3.0.
     pub type LogMessage =
         Option<unsafe extern "C" fn(fmi3InstanceEnvironment, fmi3Status, fmi3String, fmi3String)>;
-
-    /// The name of a status (`"fmi3OK"` …), or `"fmi3Status(n)"` for anything else.
-    pub fn status_name(s: fmi3Status) -> String {
-        match s {
-            0 => "fmi3OK".into(),
-            1 => "fmi3Warning".into(),
-            2 => "fmi3Discard".into(),
-            3 => "fmi3Error".into(),
-            4 => "fmi3Fatal".into(),
-            n => format!("fmi3Status({n})"),
-        }
-    }
 }
 
 use types::*;
 
-type Vr = fmi3ValueReference;
+type Vr = u32;
 type Inst = fmi3Instance;
 type Env = fmi3InstanceEnvironment;
 type Str = fmi3String;
@@ -150,7 +134,7 @@ crate::fmi3_functions! {
     /// The fmi3 functions of one library (FMI 3.0 `fmi3FunctionTypes.h`, all of them: also
     /// those the FMU does not provide, which a master may still look up), in the order of
     /// [`fmi_runtime::names::FMI3_FUNCTIONS`].
-    Api = fmi_runtime::names::FMI3_FUNCTIONS
+    Api = fmi_runtime::names::FMI3_FUNCTIONS, common with deserialize_fmu_state
 }
 
 /// The variable types of FMI 3.0 these FMUs use; every other type element is `Other`.
@@ -177,17 +161,9 @@ impl Fmi for Fmi3 {
     const FOLDER: &'static str = "fmi3";
     const BINARIES: &'static str = "binaries/x86_64-linux";
     const TOKEN: &'static str = "instantiationToken";
-    const OK: u32 = fmi3OK;
-    const WARNING: u32 = fmi3Warning;
-    const ERROR: u32 = fmi3Error;
-    const DESERIALIZE: &'static str = "deserialize_fmu_state";
     const INSTANTIATE: &'static str = "instantiate_co_simulation";
     type Api = Api;
     type Type = Ty;
-
-    fn common(api: &Api) -> Common {
-        crate::fmu::common!(api, deserialize_fmu_state)
-    }
 
     fn status_name(status: u32) -> String {
         status_name(status)
@@ -262,19 +238,16 @@ unsafe extern "C" fn record_message(
     category: fmi3String,
     message: fmi3String,
 ) {
-    if env.is_null() {
-        return;
+    // SAFETY: `env` is the `LogBook` the master passed as instanceEnvironment (or NULL); it
+    // outlives the instance and only the thread calling into the instance touches it.
+    unsafe {
+        LogBook::record_into(env, || Record {
+            instance: String::new(),
+            status,
+            category: text(category),
+            message: text(message),
+        })
     }
-    // SAFETY: `env` is the `LogBook` the master passed as instanceEnvironment; it outlives
-    // the instance, and the logger runs on the thread calling into the instance, the only
-    // thread touching this `LogBook` meanwhile.
-    let book = unsafe { &*env.cast::<LogBook>() };
-    book.push(Record {
-        instance: String::new(),
-        status,
-        category: text(category),
-        message: text(message),
-    });
 }
 
 /// The logger, for fmi3InstantiateCoSimulation.

@@ -41,26 +41,42 @@ pub struct Common {
     pub deserialize_fmu_state: unsafe extern "C" fn(Handle, *const u8, usize, *mut State) -> u32,
 }
 
-/// [`Common`] of an [`Fmi::Api`] whose fields have these names (the FMI 2.0 table spells
-/// the last one `de_serialize_fmu_state`).
-macro_rules! common {
-    ($api:expr, $deserialize:ident) => {{
-        let a = $api;
-        $crate::fmu::Common {
-            free_instance: a.free_instance,
-            exit_initialization_mode: a.exit_initialization_mode,
-            terminate: a.terminate,
-            reset: a.reset,
-            get_fmu_state: a.get_fmu_state,
-            set_fmu_state: a.set_fmu_state,
-            free_fmu_state: a.free_fmu_state,
-            serialized_fmu_state_size: a.serialized_fmu_state_size,
-            serialize_fmu_state: a.serialize_fmu_state,
-            deserialize_fmu_state: a.$deserialize,
-        }
-    }};
+/// The C types of a version's header as this master passes them, grouped by the Rust type
+/// they all are: `a, b = T;` declares `pub type a = T;` and `pub type b = T;`.
+macro_rules! c_types {
+    ($($($name:ident),+ = $ty:ty;)*) => {
+        $($(pub type $name = $ty;)+)*
+    };
 }
-pub(crate) use common;
+pub(crate) use c_types;
+
+/// A C enum of a version's header as this master passes it: the type as a plain `u32` and
+/// one constant per enumerator, numbered from 0 in the order given (as C numbers them), so
+/// that a value that is no enumerator stays an ordinary number; with `names`, the function
+/// that names a value for messages (`"fmi2OK"`, or `"fmi2Status(7)"` for no enumerator).
+macro_rules! c_enum {
+    ($(#[$doc:meta])* $ty:ident { $($name:ident),+ $(,)? } names $names:ident) => {
+        $crate::fmu::c_enum!($(#[$doc])* $ty { $($name),+ });
+        #[doc = concat!("The name of a `", stringify!($ty), "`, for messages.")]
+        pub fn $names(value: $ty) -> String {
+            $(if value == $name {
+                return stringify!($name).into();
+            })+
+            format!(concat!(stringify!($ty), "({})"), value)
+        }
+    };
+    ($(#[$doc:meta])* $ty:ident { $($name:ident),+ $(,)? }) => {
+        $(#[$doc])*
+        pub type $ty = u32;
+        $crate::fmu::c_enum!(@numbered $ty, 0; $($name)+);
+    };
+    (@numbered $ty:ident, $n:expr; $first:ident $($rest:ident)*) => {
+        pub const $first: $ty = $n;
+        $crate::fmu::c_enum!(@numbered $ty, $n + 1; $($rest)*);
+    };
+    (@numbered $ty:ident, $n:expr;) => {};
+}
+pub(crate) use c_enum;
 
 /// What an FMI version contributes to the generic loader, modelDescription reader and
 /// instance: its function table, where its archives and binaries are, and how its
@@ -81,22 +97,24 @@ pub trait Fmi: Copy + std::fmt::Debug + Default + Send + Sync + 'static {
     /// The variable types of the modelDescription.
     type Type: Copy + std::fmt::Debug + PartialEq + Eq + std::hash::Hash + Send + Sync + 'static;
 
-    /// `fmi2OK`/`fmi3OK` and `fmi2Warning`/`fmi3Warning` (both versions' statuses are C
-    /// enums passed as `u32`).
-    const OK: u32;
-    const WARNING: u32;
-    const ERROR: u32;
     /// The field of [`Fmi::Api`] that instantiates for Co-Simulation.
     const INSTANTIATE: &'static str;
     /// The field of [`Fmi::Api`] that deserializes an FMU state.
-    const DESERIALIZE: &'static str;
+    const DESERIALIZE: &'static str = <Self::Api as FunctionTable>::DESERIALIZE;
+    /// `fmi2OK`/`fmi3OK`, `fmi2Warning`/`fmi3Warning` and `fmi2Error`/`fmi3Error`: both
+    /// versions' status enums begin OK, Warning, Discard, Error, Fatal (as `u32`).
+    const OK: u32 = 0;
+    const WARNING: u32 = 1;
+    const ERROR: u32 = 3;
 
     /// The C symbol of the field `field` of [`Fmi::Api`] (e.g. `"get_fmu_state"`).
     fn symbol(field: &str) -> &'static str {
         Self::Api::symbol(field)
     }
     /// The functions both versions declare alike.
-    fn common(api: &Self::Api) -> Common;
+    fn common(api: &Self::Api) -> Common {
+        api.common()
+    }
     /// A status's name (`"fmi2OK"` …), for messages.
     fn status_name(status: u32) -> String;
     /// The version's Co-Simulation instantiation as a well-behaved master: the token of the
@@ -137,10 +155,14 @@ pub trait FunctionTable: Sized + Copy + Send + Sync + 'static {
     const SYMBOLS: &[&str];
     /// The fields of the table, in its order.
     const FIELDS: &[&str];
+    /// The field that deserializes an FMU state (FMI 2.0 spells it `de_serialize_fmu_state`).
+    const DESERIALIZE: &'static str;
 
     /// Every function from `library` (`file` names it in errors), looked up by the names
     /// of the one list.
     fn resolve(library: &libloading::Library, file: &str) -> Result<Self, LoadError>;
+    /// The functions both versions declare alike.
+    fn common(&self) -> Common;
 
     /// The C symbol of the field `field`, for messages.
     ///
@@ -152,12 +174,17 @@ pub trait FunctionTable: Sized + Copy + Send + Sync + 'static {
     }
 }
 
-/// The struct of one version's functions and its `resolve`, from the version's table
-/// (`fmi2_functions!`, `fmi3_functions!`).
+/// The struct of one version's functions, its `resolve` and its [`Common`] (`$deserialize`:
+/// the version's field for `DeserializeFMUstate`, which FMI 2.0 spells
+/// `de_serialize_fmu_state`), from the version's table (`fmi2_functions!`,
+/// `fmi3_functions!`).
 #[doc(hidden)]
 #[macro_export]
 macro_rules! api_struct {
-    ($(#[$doc:meta])* Api = $names:path; $($field:ident: $symbol:ident => $ty:ty;)*) => {
+    (
+        $(#[$doc:meta])* Api = $names:path, common with $deserialize:ident;
+        $($field:ident: $symbol:ident => $ty:ty;)*
+    ) => {
         $(#[$doc])*
         #[allow(clippy::type_complexity)]
         #[derive(Clone, Copy)]
@@ -168,6 +195,7 @@ macro_rules! api_struct {
         impl $crate::fmu::FunctionTable for Api {
             const SYMBOLS: &[&str] = &[$(stringify!($symbol)),*];
             const FIELDS: &[&str] = &[$(stringify!($field)),*];
+            const DESERIALIZE: &'static str = stringify!($deserialize);
 
             fn resolve(
                 library: &libloading::Library,
@@ -176,6 +204,21 @@ macro_rules! api_struct {
                 let mut names = $names.iter().copied();
                 let mut next = || names.next().expect("the table and the list have one length");
                 Ok(Api { $($field: $crate::fmu::symbol(library, next(), file)?,)* })
+            }
+
+            fn common(&self) -> $crate::fmu::Common {
+                $crate::fmu::Common {
+                    free_instance: self.free_instance,
+                    exit_initialization_mode: self.exit_initialization_mode,
+                    terminate: self.terminate,
+                    reset: self.reset,
+                    get_fmu_state: self.get_fmu_state,
+                    set_fmu_state: self.set_fmu_state,
+                    free_fmu_state: self.free_fmu_state,
+                    serialized_fmu_state_size: self.serialized_fmu_state_size,
+                    serialize_fmu_state: self.serialize_fmu_state,
+                    deserialize_fmu_state: self.$deserialize,
+                }
             }
         }
     };

@@ -68,6 +68,25 @@ impl LogBook {
     pub fn environment(&self) -> *mut std::ffi::c_void {
         std::ptr::from_ref(self).cast_mut().cast()
     }
+
+    /// Records the line `record` makes into the book behind `environment`, the pointer a
+    /// version's logger was given (nothing for NULL: an FMU that logs without one).
+    ///
+    /// # Safety
+    /// A non-NULL `environment` is the [`LogBook::environment`] of a book that outlives the
+    /// call, touched meanwhile by no other thread (the logger runs on the thread that is
+    /// calling into the instance, which owns the book).
+    pub(crate) unsafe fn record_into(
+        environment: *mut std::ffi::c_void,
+        record: impl FnOnce() -> Record,
+    ) {
+        if environment.is_null() {
+            return;
+        }
+        // SAFETY: by the caller, a live `LogBook` that no other thread touches meanwhile.
+        let book = unsafe { &*environment.cast::<LogBook>() };
+        book.push(record());
+    }
 }
 
 /// The NUL-terminated text at `p` (`"<NULL>"` for NULL), for the loggers.
