@@ -71,92 +71,82 @@ pub fn case<V: Fmi>(cases: &[&'static Case<V>], id: &str) -> &'static Case<V> {
         .unwrap_or_else(|| panic!("no {} test case for {id:?}", V::NAME))
 }
 
-/// The plant's input torques before step `n` of instance `k`: small, and different per
-/// instance (both versions drive the plant with these).
-fn plant_torques(k: usize, n: usize) -> Vec<f64> {
-    let amplitude = [20.0, 5.0, 5.0, 2.0];
-    (0..4)
-        .map(|j| {
-            amplitude[j] * (1.0 + 0.1 * k as f64) * (0.02 * n as f64 + k as f64 + j as f64).sin()
-        })
-        .collect()
+/// The plant of version `V`: instance k is robot 1 + k mod 2, with encoder noise of its own
+/// seed, driven by small torques that differ per instance; `fuzz_sequences` and `hold` as
+/// the version's case says.
+const fn plant<V: Fmi>(fuzz_sequences: u64, hold: Option<Hold>) -> Case<V> {
+    Case {
+        id: "cft_plant",
+        work_caps: &[("max_substeps", 2000.0)],
+        fuzz_sequences,
+        configure: |i, k| {
+            V::set_integer_ok(i, "robot", 1 + (k % 2) as i32);
+            V::set_integer_ok(i, "noise_seed", 1 + k as i32);
+            i.set_reals_ok(&[("noise_std", 4)], &[1e-5; 4]);
+        },
+        inputs: |i, k, n| {
+            let amplitude = [20.0, 5.0, 5.0, 2.0];
+            let tau: Vec<f64> = (0..4)
+                .map(|j| {
+                    amplitude[j]
+                        * (1.0 + 0.1 * k as f64)
+                        * (0.02 * n as f64 + k as f64 + j as f64).sin()
+                })
+                .collect();
+            i.set_reals_ok(&[("tau", 4)], &tau);
+        },
+        hold,
+    }
 }
 
-/// The controller's input positions before step `n` of instance `k`: `q` then `q_other`,
-/// each element wobbling around its start value (`start(base, j)`, j = 0…3) by an
-/// instance-dependent phase (both versions feed the controller these).
-fn controller_positions(k: usize, n: usize, start: impl Fn(&str, usize) -> f64) -> Vec<f64> {
-    let mut values = Vec::with_capacity(8);
-    for (base, shift) in [("q", 0.0), ("q_other", 1.0)] {
-        for j in 0..4 {
-            let phase = 0.01 * n as f64 + k as f64 + (j + 1) as f64 + shift;
-            values.push(start(base, j) + 1e-3 * phase.sin());
-        }
+/// The controller of version `V`: instance k is robot 1 + k mod 2 with the weight
+/// k = 0.1·k, fed positions (`q`, `q_other`) that wobble around the start by an
+/// instance-dependent phase; `fuzz_sequences` as the version's case says.
+const fn controller<V: Fmi>(fuzz_sequences: u64) -> Case<V> {
+    Case {
+        id: "cft_controller",
+        work_caps: &[],
+        fuzz_sequences,
+        configure: |i, k| {
+            V::set_integer_ok(i, "robot", 1 + (k % 2) as i32);
+            i.set_reals_ok(&[("k", 1)], &[0.1 * k as f64]);
+        },
+        inputs: |i, k, n| {
+            let mut values = Vec::with_capacity(8);
+            for (base, shift) in [("q", 0.0), ("q_other", 1.0)] {
+                for j in 0..4 {
+                    let q0 = V::element_start(&i.fmu.md, base, j).unwrap_or(0.0);
+                    let phase = 0.01 * n as f64 + k as f64 + (j + 1) as f64 + shift;
+                    values.push(q0 + 1e-3 * phase.sin());
+                }
+            }
+            i.set_reals_ok(&[("q", 4), ("q_other", 4)], &values);
+        },
+        hold: None,
     }
-    values
 }
 
 /// The FMI 2.0 FMUs.
 pub mod fmi2 {
     use super::{Case, Hold};
     use crate::fmi2::Fmi2;
-    use crate::fmu::Fmi;
 
-    /// The plant: instance k is robot 1 + k mod 2, with encoder noise of its own seed, driven
-    /// by small torques that differ per instance.
-    pub const PLANT: Case<Fmi2> = Case {
-        id: "cft_plant",
-        work_caps: &[("max_substeps", 2000.0)],
-        fuzz_sequences: 3000,
-        configure: |i, k| {
-            i.set_integer("robot", 1 + (k % 2) as i32);
-            i.set_integer("noise_seed", 1 + k as i32);
-            for j in 1..=4 {
-                i.set_real(&format!("noise_std[{j}]"), 1e-5);
-            }
-        },
-        inputs: |i, k, n| {
-            let vrs: Vec<u32> = (1..=4).map(|j| i.vr(&format!("tau[{j}]"))).collect();
-            let tau = super::plant_torques(k, n);
-            assert!(i.set_reals(&vrs, &tau) <= Fmi2::WARNING, "{:?}", i.log().all());
-        },
-        // The PD gains of eqs. 4.3 and 4.4.
-        hold: Some(Hold {
+    /// The plant ([`super::plant`]), with the PD gains of eqs. 4.3 and 4.4 to hold it.
+    pub const PLANT: Case<Fmi2> = super::plant(
+        3000,
+        Some(Hold {
             input: "tau",
             position: "q",
             velocity: "qd",
             kp: [1000.0, 1000.0, 12000.0, 12000.0],
             kd: [60.0, 30.0, 300.0, 300.0],
         }),
-    };
+    );
 
-    /// The controller: instance k is robot 1 + k mod 2 with the weight k = 0.1·k, fed positions
-    /// that wobble around the start by an instance-dependent phase.
-    pub const CONTROLLER: Case<Fmi2> = Case {
-        id: "cft_controller",
-        work_caps: &[],
-        // fmi2Instantiate, fmi2Reset and fmi2EnterInitializationMode each validate the
-        // configuration, sampling the desired trajectory at 2000 points: fewer, equally long
-        // sequences.
-        fuzz_sequences: 600,
-        configure: |i, k| {
-            i.set_integer("robot", 1 + (k % 2) as i32);
-            i.set_real("k", 0.1 * k as f64);
-        },
-        inputs: |i, k, n| {
-            let md = &i.fmu.md;
-            let element = |base: &str, j: usize| md.var(&format!("{base}[{}]", j + 1));
-            let vrs: Vec<u32> = ["q", "q_other"]
-                .iter()
-                .flat_map(|b| (0..4).map(move |j| element(b, j).vr))
-                .collect();
-            let values = super::controller_positions(k, n, |base, j| {
-                element(base, j).start_number(0).unwrap_or(0.0)
-            });
-            assert!(i.set_reals(&vrs, &values) <= Fmi2::WARNING, "{:?}", i.log().all());
-        },
-        hold: None,
-    };
+    /// The controller ([`super::controller`]). fmi2Instantiate, fmi2Reset and
+    /// fmi2EnterInitializationMode each validate the configuration, sampling the desired
+    /// trajectory at 2000 points: fewer, equally long sequences.
+    pub const CONTROLLER: Case<Fmi2> = super::controller(600);
 
     /// Every FMI 2.0 FMU the generic tests cover.
     pub const CASES: &[&Case<Fmi2>] = &[&PLANT, &CONTROLLER];
@@ -166,49 +156,14 @@ pub mod fmi2 {
 pub mod fmi3 {
     use super::Case;
     use crate::fmi3::Fmi3;
-    use crate::fmu::Fmi;
 
-    /// The plant: instance k is robot 1 + k mod 2, with encoder noise of its own seed, driven
-    /// by small torques that differ per instance (as [`super::fmi2::PLANT`]).
-    pub const PLANT: Case<Fmi3> = Case {
-        id: "cft_plant",
-        work_caps: &[("max_substeps", 2000.0)],
-        fuzz_sequences: 5000,
-        configure: |i, k| {
-            i.set_int32_ok("robot", 1 + (k % 2) as i32);
-            i.set_int32_ok("noise_seed", 1 + k as i32);
-            i.set_float64_ok("noise_std", &[1e-5; 4]);
-        },
-        inputs: |i, k, n| {
-            let tau = super::plant_torques(k, n);
-            let s = i.set_float64(&[i.vr("tau")], &tau);
-            assert!(s <= Fmi3::WARNING, "{:?}", i.log().all());
-        },
-        hold: None,
-    };
+    /// The plant ([`super::plant`]).
+    pub const PLANT: Case<Fmi3> = super::plant(5000, None);
 
-    /// The controller: instance k is robot 1 + k mod 2 with the weight k = 0.1·k, fed positions
-    /// that wobble around the start by an instance-dependent phase.
-    pub const CONTROLLER: Case<Fmi3> = Case {
-        id: "cft_controller",
-        work_caps: &[],
-        // Instantiation, fmi3Reset and fmi3EnterInitializationMode each sample the desired
-        // trajectory at 2000 points: fewer sequences.
-        fuzz_sequences: 800,
-        configure: |i, k| {
-            i.set_int32_ok("robot", 1 + (k % 2) as i32);
-            i.set_float64_ok("k", &[0.1 * k as f64]);
-        },
-        inputs: |i, k, n| {
-            let md = &i.fmu.md;
-            let values = super::controller_positions(k, n, |base, j| {
-                md.var(base).start_number(j).unwrap_or(0.0)
-            });
-            let s = i.set_float64(&[md.vr("q"), md.vr("q_other")], &values);
-            assert!(s <= Fmi3::WARNING, "{:?}", i.log().all());
-        },
-        hold: None,
-    };
+    /// The controller ([`super::controller`]). Instantiation, fmi3Reset and
+    /// fmi3EnterInitializationMode each sample the desired trajectory at 2000 points: fewer
+    /// sequences.
+    pub const CONTROLLER: Case<Fmi3> = super::controller(800);
 
     /// Every FMI 3.0 FMU the generic tests cover.
     pub const CASES: &[&Case<Fmi3>] = &[&PLANT, &CONTROLLER];

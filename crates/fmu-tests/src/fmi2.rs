@@ -13,7 +13,7 @@ use std::ptr::null;
 
 use crate::fmu::{Fmi, Fmu};
 use crate::instance::{Instance, LogBook, Record, text};
-use crate::md::Element;
+use crate::md::{Element, ModelDescription};
 
 #[allow(non_snake_case)]
 pub mod types {
@@ -193,6 +193,22 @@ impl Fmi for Fmi2 {
 
     fn bits(inst: &Instance<Fmi2>) -> Vec<u64> {
         inst.snapshot()
+    }
+
+    fn element_vrs(md: &ModelDescription<Fmi2>, name: &str, n: usize) -> Vec<u32> {
+        if n == 1 { vec![md.vr(name)] } else { md.array(name, n) }
+    }
+
+    fn element_start(md: &ModelDescription<Fmi2>, name: &str, e: usize) -> Option<f64> {
+        md.var(&format!("{name}[{}]", e + 1)).start_number(0)
+    }
+
+    fn set_reals(inst: &Instance<Fmi2>, vrs: &[u32], values: &[f64]) -> u32 {
+        inst.set_reals(vrs, values)
+    }
+
+    fn set_integer_ok(inst: &Instance<Fmi2>, name: &str, value: i32) {
+        inst.set_integer(name, value)
     }
 
     fn element(name: &str) -> Element<BaseType> {

@@ -12,7 +12,7 @@ use std::ptr::null;
 
 use crate::fmu::{Fmi, Fmu};
 use crate::instance::{Instance, LogBook, Record, text};
-use crate::md::Element;
+use crate::md::{Element, ModelDescription};
 
 #[allow(non_camel_case_types, non_upper_case_globals)]
 pub mod types {
@@ -207,6 +207,22 @@ impl Fmi for Fmi3 {
 
     fn bits(inst: &Instance<Fmi3>) -> Vec<u64> {
         inst.snapshot().unwrap_or_else(|s| panic!("the values are not readable: {s:?}"))
+    }
+
+    fn element_vrs(md: &ModelDescription<Fmi3>, name: &str, _: usize) -> Vec<u32> {
+        vec![md.vr(name)]
+    }
+
+    fn element_start(md: &ModelDescription<Fmi3>, name: &str, e: usize) -> Option<f64> {
+        md.var(name).start_number(e)
+    }
+
+    fn set_reals(inst: &Instance<Fmi3>, vrs: &[u32], values: &[f64]) -> u32 {
+        inst.set_float64(vrs, values)
+    }
+
+    fn set_integer_ok(inst: &Instance<Fmi3>, name: &str, value: i32) {
+        inst.set_int32_ok(name, value)
     }
 
     fn element(name: &str) -> Element<Ty> {

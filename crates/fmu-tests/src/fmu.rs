@@ -135,6 +135,15 @@ pub trait Fmi: Copy + std::fmt::Debug + Default + Send + Sync + 'static {
     /// Every number the instance shows (its Real/Float64, Integer/Int32 and Boolean
     /// values, in table order) as bits, asserting that they are readable.
     fn bits(inst: &Instance<Self>) -> Vec<u64>;
+    /// The value references of the `n` elements of the variable `name` (FMI 2.0: the scalars
+    /// `name[1]` … `name[n]`, or `name` itself for `n` = 1; FMI 3.0: the one array).
+    fn element_vrs(md: &ModelDescription<Self>, name: &str, n: usize) -> Vec<u32>;
+    /// The start value of element `e` (0-based) of the array variable `name`, as a number.
+    fn element_start(md: &ModelDescription<Self>, name: &str, e: usize) -> Option<f64>;
+    /// Sets the Real (Float64) values of `vrs` (as [`Fmi::element_vrs`] gives them).
+    fn set_reals(inst: &Instance<Self>, vrs: &[u32], values: &[f64]) -> u32;
+    /// Sets the Integer (Int32) scalar `name` to `value`, asserting that the call succeeded.
+    fn set_integer_ok(inst: &Instance<Self>, name: &str, value: i32);
     /// What the element `name` of `<ModelVariables>` is.
     fn element(name: &str) -> Element<Self::Type>;
     /// The variability of a variable of type `ty` that does not write one.

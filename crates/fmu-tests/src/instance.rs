@@ -198,6 +198,16 @@ impl<V: Fmi> Instance<V> {
         self.fmu.md.vr(name)
     }
 
+    /// Sets every element of the Real (Float64) variables `variables` (name, number of
+    /// elements) from `values` in one call, asserting that it succeeded.
+    #[track_caller]
+    pub fn set_reals_ok(&self, variables: &[(&str, usize)], values: &[f64]) {
+        let vrs: Vec<u32> =
+            variables.iter().flat_map(|&(name, n)| V::element_vrs(&self.fmu.md, name, n)).collect();
+        let s = V::set_reals(self, &vrs, values);
+        expect_ok::<V>(s, &format!("setting {variables:?} to {values:?}"), &self.book);
+    }
+
     /// Asserts that a well-formed call of the function `field` of [`Fmi::Api`] succeeded.
     #[track_caller]
     pub(crate) fn expect_ok(&self, status: u32, field: &str) {
