@@ -228,16 +228,7 @@ fn write_units(h: &mut String, iface: &Interface) -> std::fmt::Result {
         if u.factor != 1.0 {
             parts.push(fmt_real(u.factor));
         }
-        for (sym, x) in [
-            ("kg", u.kg),
-            ("m", u.m),
-            ("s", u.s),
-            ("A", u.a),
-            ("K", u.k),
-            ("mol", u.mol),
-            ("cd", u.cd),
-            ("rad", u.rad),
-        ] {
+        for (sym, x) in u.base_exponents() {
             match x {
                 0 => {}
                 1 => parts.push(sym.to_string()),

@@ -236,6 +236,21 @@ pub struct Unit {
 }
 
 impl Unit {
+    /// The exponents of the SI base units (and rad), each with its `<BaseUnit>` attribute
+    /// name, in the order FMI lists them.
+    pub fn base_exponents(&self) -> [(&'static str, i32); 8] {
+        [
+            ("kg", self.kg),
+            ("m", self.m),
+            ("s", self.s),
+            ("A", self.a),
+            ("K", self.k),
+            ("mol", self.mol),
+            ("cd", self.cd),
+            ("rad", self.rad),
+        ]
+    }
+
     pub const fn si(name: &'static str) -> Unit {
         Unit {
             name,

@@ -402,16 +402,7 @@ pub(crate) fn write_unit_definitions(w: &mut W, iface: &Interface) -> io::Result
     w.create_element("UnitDefinitions").write_inner_content(|w| {
         for u in used {
             let mut base: Vec<(&str, String)> = Vec::new();
-            for (key, e) in [
-                ("kg", u.kg),
-                ("m", u.m),
-                ("s", u.s),
-                ("A", u.a),
-                ("K", u.k),
-                ("mol", u.mol),
-                ("cd", u.cd),
-                ("rad", u.rad),
-            ] {
+            for (key, e) in u.base_exponents() {
                 if e != 0 {
                     base.push((key, e.to_string()));
                 }
