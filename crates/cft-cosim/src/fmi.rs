@@ -55,7 +55,11 @@ pub trait Version: FunctionTable + Send + Sync + 'static {
     fn describe(md: &ModelDescription) -> Result<Described<Self::Table>, String>;
     /// A new instance of `fmu` named `name` with `loggingOn` = `on`, its log environment
     /// `environment`: the raw instance (NULL if refused) and what it keeps.
-    fn instantiate(
+    ///
+    /// # Safety
+    /// `environment` points to the instance's [`LogContext`], which stays alive (at the
+    /// same address) until the instance is freed: the FMU's logger receives it.
+    unsafe fn instantiate(
         fmu: &Fmu<Self>,
         name: &CStr,
         on: bool,
@@ -333,7 +337,10 @@ impl<V: Version> Fmu<V> {
         let c_name = CString::new(name).map_err(|e| fail(e.to_string()))?;
         let log = LogContext::new(name);
         let environment = &*log as *const LogContext as *mut c_void;
-        let (raw, keep) = V::instantiate(self, &c_name, logging != Logging::Off, environment);
+        // SAFETY: the log context is boxed (a stable address) and kept in the instance, which
+        // frees the FMU's instance before dropping it.
+        let (raw, keep) =
+            unsafe { V::instantiate(self, &c_name, logging != Logging::Off, environment) };
         if raw.is_null() {
             let said = log.take_last().map(|m| format!(": {m}")).unwrap_or_default();
             return Err(fail(format!("{} returned NULL{said}", V::INSTANTIATE)));

@@ -121,7 +121,7 @@ impl crate::fmi::Version for Api {
         Ok(Described { variables, real_outputs, table: () })
     }
 
-    fn instantiate(
+    unsafe fn instantiate(
         fmu: &Fmu,
         name: &CStr,
         on: bool,

@@ -197,7 +197,7 @@ impl crate::fmi::Version for Api {
         Ok(Described { variables, real_outputs, table: Arrays { arrays, by_handle, starts } })
     }
 
-    fn instantiate(
+    unsafe fn instantiate(
         fmu: &Fmu,
         name: &CStr,
         on: bool,
