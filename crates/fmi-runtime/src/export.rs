@@ -14,6 +14,9 @@
 //!
 //! - `plain { f }`: `$v::abi::f()`, no instance and no model (the version strings);
 //! - `forward { f }`: `$v::abi::f::<Model>(the arguments unchanged)`;
+//! - `shared { f }`: `shim::f::<Model, Marker>(the arguments unchanged)`, a function whose
+//!   shim both versions share ([`crate::shim`]; `Marker` is the version's
+//!   [`Version`](crate::version::Version), named in the table's header);
 //! - `unsupported { why }`: refused with the version's Error status and `"<name>: why"`;
 //! - `absent { direction "Type" vr nvr n }`: a getter or setter of a type the FMU has no
 //!   variables of (`$v::abi::no_variables_of_type`);
@@ -56,6 +59,7 @@ macro_rules! __export_index {
 macro_rules! __export_functions {
     (
         version: $v:ident,
+        marker: $marker:ident,
         contract: $contract:literal,
         model: $model:ty,
         list: $list:ident;
@@ -67,7 +71,7 @@ macro_rules! __export_functions {
     ) => {
         $(
             $crate::__export_function! {
-                $family, $v, $contract, $model,
+                $family, $v, $marker, $contract, $model,
                 $name($($arg: $ty),*) $(-> $ret)? { $($how)* }
             }
         )*
@@ -84,7 +88,7 @@ macro_rules! __export_functions {
 #[macro_export]
 macro_rules! __export_function {
     (
-        plain, $v:ident, $contract:literal, $model:ty,
+        plain, $v:ident, $marker:ident, $contract:literal, $model:ty,
         $name:ident() -> $ret:ty { $generic:ident }
     ) => {
         $crate::__export_function! {
@@ -94,7 +98,7 @@ macro_rules! __export_function {
         }
     };
     (
-        forward, $v:ident, $contract:literal, $model:ty,
+        forward, $v:ident, $marker:ident, $contract:literal, $model:ty,
         $name:ident($($arg:ident: $ty:ty),*) $(-> $ret:ty)? { $generic:ident }
     ) => {
         $crate::__export_function! {
@@ -106,7 +110,19 @@ macro_rules! __export_function {
         }
     };
     (
-        unsupported, $v:ident, $contract:literal, $model:ty,
+        shared, $v:ident, $marker:ident, $contract:literal, $model:ty,
+        $name:ident($($arg:ident: $ty:ty),*) $(-> $ret:ty)? { $generic:ident }
+    ) => {
+        $crate::__export_function! {
+            @define $v, $contract, $name($($arg: $ty),*) $(-> $ret)? {
+                // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
+                // upholds the contract the shared function documents.
+                unsafe { $crate::shim::$generic::<$model, $crate::$v::$marker>($($arg),*) }
+            }
+        }
+    };
+    (
+        unsupported, $v:ident, $marker:ident, $contract:literal, $model:ty,
         $name:ident($instance:ident: $ity:ty $(, $arg:ident: $ty:ty)*) $(-> $ret:ty)? {
             $why:expr
         }
@@ -123,7 +139,7 @@ macro_rules! __export_function {
         }
     };
     (
-        absent, $v:ident, $contract:literal, $model:ty,
+        absent, $v:ident, $marker:ident, $contract:literal, $model:ty,
         $name:ident($instance:ident: $ity:ty $(, $arg:ident: $ty:ty)*) $(-> $ret:ty)? {
             $direction:ident $type_name:literal $vr:ident $nvr:ident $n:ident
         }
@@ -143,7 +159,7 @@ macro_rules! __export_function {
         }
     };
     (
-        refused_instantiate, $v:ident, $contract:literal, $model:ty,
+        refused_instantiate, $v:ident, $marker:ident, $contract:literal, $model:ty,
         $name:ident($($arg:ident: $ty:ty),*) $(-> $ret:ty)? {
             $visible:ident $logging_on:ident $environment:ident $logger:ident
         }
@@ -167,7 +183,7 @@ macro_rules! __export_function {
     ) => {
         #[doc = concat!(
             "`", stringify!($name), "`: the generic implementation in `fmi_runtime::",
-            stringify!($v), "::abi`."
+            stringify!($v), "::abi` or `fmi_runtime::shim`."
         )]
         ///
         /// # Safety

@@ -10,13 +10,16 @@
 //! | module       | what                                                                  |
 //! |--------------|-----------------------------------------------------------------------|
 //! | [`model`]    | the [`Model`] trait and its types ([`ModelError`], [`Log`], ...)      |
-//! | [`fmi2`], [`fmi3`] | per version: C types, state machine, `abi`, instance, export macro |
+//! | [`version`]  | the [`version::Version`] trait: what distinguishes one FMI version    |
+//! | [`fmi`]      | one instance, [`fmi::Instance<M, V>`], generic over the version       |
+//! | [`shim`]     | the C-ABI shims of the functions both versions share                  |
+//! | [`fmi2`], [`fmi3`] | per version: C types, state table, status enums, what only it does, export macro |
 //! | [`names`]    | the one list of exported function names per FMI version               |
 //! | `export`     | the machinery of the export tables (one entry per C function)         |
 //! | [`index`]    | the compile-time value-reference index per base type ([`vr_index!`])  |
 //! | [`access`]   | which variable may be set in which [`access::Phase`], min/max checks  |
-//! | [`instance`] | one instance: model, time rule, FMU states, the restore path          |
-//! | [`fmu_state`] | the FMU-state functions both versions share (get, free, size, serialize) |
+//! | [`instance`] | the version-neutral core: model, time rule, FMU states, restore path  |
+//! | [`fmu_state`] | the FMU-state functions of [`fmi::Instance`] (get, set, free, size, serialize, deserialize) |
 //! | [`codec`]    | fields of a model's serialized state                                  |
 //! | [`blob`]     | the envelope of a serialized FMU state                                |
 //! | [`log`]      | categories, filtering, delivery through the version's [`log::Deliver`]  |
@@ -36,24 +39,29 @@
 //! 1. **Export macro.** `export_fmiN!(MyModel)` implements [`index::Indexed`] for the
 //!    model with `const VR_INDEX = &fmi_runtime::vr_index!(<MyModel as Model>::INTERFACE)`
 //!    and emits the `extern "C"` functions of its table through `export`, each forwarding to
-//!    a generic function of the version's `abi`. (`Indexed` is implemented once per
+//!    a generic function of the version's `abi`, or of [`shim`] where both versions share
+//!    it. (`Indexed` is implemented once per
 //!    type: a crate that exports both versions from one library invokes [`export_fmi!`].)
 //! 2. **State machine.** The version module keeps its own states and allowed-state masks per
 //!    function (they differ between the versions), and implements [`blob::Machine`] for
 //!    what an FMU state saves of them (two bytes and the blob's magic). It maps each state
 //!    onto an [`access::Phase`] (or none) for the settable masks of the index: a variable
 //!    may be set when `slot.settable & phase.bit() != 0`.
-//! 3. **Instance.** Its instance holds a [`instance::Core<M, S>`] (model, [`instance::Clock`],
-//!    state machine, owned FMU states) and a [`log::LogSink`] over its own
-//!    [`log::Deliver`] (FMI 2.0: the variadic logger with `"%s"`; FMI 3.0:
-//!    `fmi3LogMessageCallback`). The pointer handed to the master points at an
-//!    [`entry::Entry`] around the instance: every function enters through it, so that a call
-//!    from inside a call on the same instance (from the master's logger) is refused.
-//!    Each function checks its mask, calls the core, and maps the
-//!    [`instance::Refusal`]: `Error` → Error status with the state unchanged; `Discard` →
-//!    Discard; `Terminal` → Discard plus "terminated" (FMI 3.0: `terminateSimulation =
-//!    true`); `Broken` → Error status and the version's error state. The message is logged
-//!    with the function's name in front (`"fmi3DoStep: " + message`).
+//! 3. **Instance.** An instance is one [`fmi::Instance<M, V>`]: a [`instance::Core`]
+//!    (model, [`instance::Clock`], the version's state machine, owned FMU states), a
+//!    [`log::LogSink`] over the version's [`log::Deliver`] (FMI 2.0: the variadic logger
+//!    with `"%s"`; FMI 3.0: `fmi3LogMessageCallback`), the instance context and the string
+//!    buffer. What both standards do alike (lifecycle, debug logging, FMU states, the
+//!    failure mapping, the string buffers) is written once there; a version module adds an
+//!    `impl Instance<M, Fmi2>` (or `Fmi3`) block with only what it does differently. The
+//!    pointer handed to the master points at an [`entry::Entry`] around the instance: every
+//!    function enters through it, so that a call from inside a call on the same instance
+//!    (from the master's logger) is refused. Each function checks its mask, calls the
+//!    core, and maps the [`instance::Refusal`]: outside a step `Error` → Error status with
+//!    the state unchanged, any other → Error status and the version's error state; in a
+//!    step `Discard` → Discard; `Terminal` → Discard plus "terminated" (FMI 3.0:
+//!    `terminateSimulation = true`). The message is logged with the function's name in
+//!    front (`"fmi3DoStep: " + message`).
 //! 4. **Value references.** FMI 2.0 value references are the per-type ones of the index,
 //!    which is also what every [`Model`] method takes. FMI 3.0 numbers variables uniquely
 //!    (an array is one variable with one value reference); its runtime maps each of its
@@ -76,6 +84,7 @@ pub mod entry;
 pub mod export;
 pub mod ffi;
 pub mod firewall;
+pub mod fmi;
 pub mod fmi2;
 pub mod fmi3;
 pub mod fmu_state;
@@ -86,10 +95,12 @@ pub mod machine;
 pub mod model;
 pub mod names;
 pub mod resource;
+pub mod shim;
 /// Numbers in messages: the one formatter of the workspace, shared with the model
 /// tables' refusals (`model_description::binding`).
 pub use model_description::text;
 pub mod time;
+pub mod version;
 
 pub use model::*;
 pub use model_description;

@@ -1,8 +1,10 @@
-//! The generic implementations behind the exported fmi2 functions (FMI 2.0 §2.1 and §4.2).
+//! The generic implementations behind the exported fmi2 functions (FMI 2.0 §2.1 and §4.2)
+//! whose signatures or rules are FMI 2.0's own; those of the functions both versions share
+//! are in [`crate::shim`].
 //!
 //! [`crate::export_fmi2!`] emits, for a model type `M`, one `#[unsafe(no_mangle)] extern "C"`
-//! function per standard name that calls the function of the same name here with `M`.
-//! Every function here:
+//! function per standard name that calls the function of the same name here (or in
+//! [`crate::shim`]) with `M`. Every function:
 //! 1. returns fmi2Error (without logging: there is no logger) for a NULL `fmi2Component`;
 //! 2. checks the state machine ([`crate::fmi2::state`]): a call in a state where it is not allowed
 //!    is refused with fmi2Error and the log line `"fmi2Xxx called in state Yyy"`;
@@ -29,22 +31,18 @@
 use std::ffi::{CStr, c_char};
 use std::ptr::null_mut;
 
-use crate::entry::Entry;
 use crate::ffi::{slice, slice_mut};
 use crate::firewall;
-use crate::machine::{self, check_array, check_out};
+use crate::machine::check_out;
+use crate::shim::{self, c_str, into_component};
+use crate::version::flag;
 
 use crate::fmi2::ffi::*;
 use crate::fmi2::instance::Instance;
-use crate::fmi2::log::Fmi2Logger;
-use crate::fmi2::state::{self, Call};
+use crate::fmi2::state::{self, Call, Fmi2};
 use crate::index::Indexed;
 
-/// What an `fmi2Component` points to: the instance behind its in-call flag.
-type Component<M> = Entry<Instance<M>, Fmi2Logger>;
-
-/// Runs `body` on the instance behind `c` through the shared engine
-/// ([`crate::machine::guarded`]: in-call flag, state mask, firewall, warnings).
+/// Runs `body` on the instance behind `c` ([`shim::with_instance`]).
 ///
 /// # Safety
 /// `c` is NULL or a live component of model `M` not in use by another thread.
@@ -54,48 +52,12 @@ unsafe fn with_instance<M: Indexed>(
     call: Call,
     body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
 ) -> fmi2Status {
-    // SAFETY: a live component is a `Component<M>` from `Box::into_raw` in
-    // `instantiate::<M>` (this function's contract).
-    unsafe { machine::guarded::<Instance<M>, Fmi2Logger>(c, call, body) }
+    // SAFETY: this function's contract.
+    unsafe { shim::with_instance::<M, Fmi2>(c, call, body) }
 }
 
-/// An fmi2Boolean argument as a `bool`; anything but fmi2False (0) and fmi2True (1) is
-/// refused, naming the argument.
-#[inline(always)]
-fn flag<M: Indexed>(
-    inst: &Instance<M>,
-    function: &str,
-    what: &str,
-    value: fmi2Boolean,
-) -> Result<bool, fmi2Status> {
-    crate::fmi2::instance::boolean(value).map_err(|_| bad_flag(inst, function, what, value))
-}
-
-/// The refusal of [`flag`].
-#[cold]
-#[inline(never)]
-fn bad_flag<M: Indexed>(
-    inst: &Instance<M>,
-    function: &str,
-    what: &str,
-    value: fmi2Boolean,
-) -> fmi2Status {
-    let why = crate::fmi2::instance::boolean(value).err().unwrap_or_default();
-    inst.refuse(&format!("{function}: {what} {value} {why}"))
-}
-
-/// A C string as UTF-8, or the raw string if it is not UTF-8; `None` for NULL.
-///
-/// # Safety
-/// `p` is NULL or a NUL-terminated string valid for `'a`.
-unsafe fn c_str<'a>(p: *const c_char) -> Option<Result<&'a str, &'a CStr>> {
-    if p.is_null() {
-        return None;
-    }
-    // SAFETY: non-NULL and NUL-terminated by the caller's contract.
-    let s = unsafe { CStr::from_ptr(p) };
-    Some(s.to_str().map_err(|_| s))
-}
+/// The names of a getter's or setter's two arrays in `fmi2FunctionTypes.h`.
+const ARRAYS: [&str; 2] = ["vr", "value"];
 
 // --- common functions (FMI 2.0 §2.1) -------------------------------------------------------
 
@@ -105,43 +67,6 @@ pub fn get_types_platform() -> *const c_char {
 
 pub fn get_version() -> *const c_char {
     c"2.0".as_ptr()
-}
-
-/// fmi2SetDebugLogging.
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn set_debug_logging<M: Indexed>(
-    c: fmi2Component,
-    logging_on: fmi2Boolean,
-    n_categories: usize,
-    categories: *const fmi2String,
-) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| {
-        let f = "fmi2SetDebugLogging";
-        if let Err(s) = check_array(inst, f, "categories", categories.is_null(), n_categories) {
-            return s;
-        }
-        // SAFETY: non-NULL for n > 0 (checked); the master passes n category strings.
-        let raw = unsafe { slice(categories, n_categories) };
-        let mut names = Vec::with_capacity(raw.len());
-        for (i, &p) in raw.iter().enumerate() {
-            // SAFETY: each element is NULL or a NUL-terminated string (FMI contract).
-            match unsafe { c_str(p) } {
-                None => return inst.refuse(&format!("{f}: categories[{i}] is NULL")),
-                Some(Err(raw)) => {
-                    return inst.refuse(&format!("{f}: unknown log category {raw:?}"));
-                }
-                Some(Ok(name)) => names.push(name),
-            }
-        }
-        match flag(inst, f, "loggingOn", logging_on) {
-            Ok(on) => inst.set_debug_logging(on, &names),
-            Err(s) => s,
-        }
-    };
-    // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, state::SET_DEBUG_LOGGING, body) }
 }
 
 /// fmi2Instantiate: a new instance, or NULL (after logging why, if there is a logger).
@@ -202,10 +127,7 @@ pub unsafe fn instantiate<M: Indexed>(
         )
     });
     match outcome {
-        Ok(Some(instance)) => {
-            let deliverer = instance.log.deliverer().clone();
-            Box::into_raw(Box::new(Component::<M>::new(instance, deliverer))).cast()
-        }
+        Ok(Some(instance)) => into_component(instance),
         Ok(None) => null_mut(),
         Err(text) => {
             let _ = firewall::catch(|| {
@@ -215,33 +137,6 @@ pub unsafe fn instantiate<M: Indexed>(
             null_mut()
         }
     }
-}
-
-/// fmi2FreeInstance: frees the instance and every FMU state it still owns. Called from
-/// inside a call on the same instance (from the master's logger) it frees nothing: the
-/// refusal is logged and the instance lives on.
-///
-/// # Safety
-/// `c` is NULL or a live component of `M`; it is not used afterwards.
-pub unsafe fn free_instance<M: Indexed>(c: fmi2Component) {
-    if c.is_null() {
-        return;
-    }
-    let ptr = c.cast::<Component<M>>();
-    let _ = firewall::catch(|| {
-        // SAFETY: `c` came from `Box::into_raw` in `instantiate::<M>` and is live; only a
-        // shared reference is formed, and it is not used after the Box is reclaimed below.
-        let component = unsafe { &*ptr };
-        let entered = component.enter(state::FREE_INSTANCE.name, |instance| {
-            instance.log.call(|| "fmi2FreeInstance()".into());
-        });
-        if entered.is_some() {
-            // SAFETY: no call is running on the instance (`enter` let this one in, and it has
-            // returned), fmi2FreeInstance is the last call on it, and `component` is not used
-            // again: the Box is reclaimed exactly once.
-            drop(unsafe { Box::from_raw(ptr) });
-        }
-    });
 }
 
 /// fmi2SetupExperiment.
@@ -259,11 +154,11 @@ pub unsafe fn setup_experiment<M: Indexed>(
     let body = |inst: &mut Instance<M>| {
         let f = "fmi2SetupExperiment";
         let (tolerance_defined, stop_time_defined) = match (
-            flag(inst, f, "toleranceDefined", tolerance_defined),
-            flag(inst, f, "stopTimeDefined", stop_time_defined),
+            flag::<Fmi2>(f, "toleranceDefined", tolerance_defined),
+            flag::<Fmi2>(f, "stopTimeDefined", stop_time_defined),
         ) {
             (Ok(a), Ok(b)) => (a, b),
-            (Err(s), _) | (_, Err(s)) => return s,
+            (Err(why), _) | (_, Err(why)) => return inst.refuse(&why),
         };
         let tolerance = tolerance_defined.then_some(tolerance);
         let stop_time = stop_time_defined.then_some(stop_time);
@@ -284,40 +179,10 @@ pub unsafe fn enter_initialization_mode<M: Indexed>(c: fmi2Component) -> fmi2Sta
     }
 }
 
-/// fmi2ExitInitializationMode.
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn exit_initialization_mode<M: Indexed>(c: fmi2Component) -> fmi2Status {
-    // SAFETY: `c` per the module contract.
-    unsafe {
-        with_instance(c, state::EXIT_INITIALIZATION_MODE, Instance::<M>::exit_initialization_mode)
-    }
-}
-
-/// fmi2Terminate.
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn terminate<M: Indexed>(c: fmi2Component) -> fmi2Status {
-    // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, state::TERMINATE, Instance::<M>::terminate) }
-}
-
-/// fmi2Reset: back to Instantiated with every variable at its start value; callbacks,
-/// debug-logging settings and owned FMU states are kept.
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn reset<M: Indexed>(c: fmi2Component) -> fmi2Status {
-    // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, state::RESET, Instance::<M>::reset) }
-}
-
 // --- getting and setting values (FMI 2.0 §2.1.7) --------------------------------------------
 
 macro_rules! getter {
-    ($(#[$doc:meta])* $fn:ident, $call:ident, $name:literal, $t:ty, $method:ident) => {
+    ($(#[$doc:meta])* $fn:ident, $call:ident, $t:ty, $method:ident) => {
         $(#[$doc])*
         ///
         /// # Safety
@@ -328,42 +193,32 @@ macro_rules! getter {
             nvr: usize,
             value: *mut $t,
         ) -> fmi2Status {
-            let body = |inst: &mut Instance<M>| {
-                if let Err(s) = check_array(inst, $name, "vr", vr.is_null(), nvr)
-                    .and_then(|()| check_array(inst, $name, "value", value.is_null(), nvr))
-                {
-                    return s;
-                }
-                // SAFETY: both non-NULL for nvr > 0 (checked); the master passes nvr value
-                // references and room for nvr values, in distinct arrays.
-                let (vrs, values) = unsafe { (slice(vr, nvr), slice_mut(value, nvr)) };
-                inst.$method(vrs, values)
-            };
-            // SAFETY: `c` per the module contract.
-            unsafe { with_instance(c, state::$call, body) }
+            let (arrays, body) = (ARRAYS, Instance::<M>::$method);
+            // SAFETY: `c` and the arrays per the module contract.
+            unsafe { shim::get(c, state::$call, arrays, (vr, nvr), (value, nvr), body) }
         }
     };
 }
 
 getter!(
     /// fmi2GetReal.
-    get_real, GET_REAL, "fmi2GetReal", fmi2Real, get_real
+    get_real, GET_REAL, fmi2Real, get_real
 );
 getter!(
     /// fmi2GetInteger.
-    get_integer, GET_INTEGER, "fmi2GetInteger", fmi2Integer, get_integer
+    get_integer, GET_INTEGER, fmi2Integer, get_integer
 );
 getter!(
     /// fmi2GetBoolean.
-    get_boolean, GET_BOOLEAN, "fmi2GetBoolean", fmi2Boolean, get_boolean
+    get_boolean, GET_BOOLEAN, fmi2Boolean, get_boolean
 );
 getter!(
     /// fmi2GetString: the strings stay valid until the next fmi2GetString on this instance.
-    get_string, GET_STRING, "fmi2GetString", fmi2String, get_string
+    get_string, GET_STRING, fmi2String, get_string
 );
 
 macro_rules! setter {
-    ($(#[$doc:meta])* $fn:ident, $call:ident, $name:literal, $t:ty, $method:ident) => {
+    ($(#[$doc:meta])* $fn:ident, $call:ident, $t:ty, $method:ident) => {
         $(#[$doc])*
         ///
         /// # Safety
@@ -374,34 +229,24 @@ macro_rules! setter {
             nvr: usize,
             value: *const $t,
         ) -> fmi2Status {
-            let body = |inst: &mut Instance<M>| {
-                if let Err(s) = check_array(inst, $name, "vr", vr.is_null(), nvr)
-                    .and_then(|()| check_array(inst, $name, "value", value.is_null(), nvr))
-                {
-                    return s;
-                }
-                // SAFETY: both non-NULL for nvr > 0 (checked); the master passes nvr value
-                // references and nvr values.
-                let (vrs, values) = unsafe { (slice(vr, nvr), slice(value, nvr)) };
-                inst.$method(vrs, values)
-            };
-            // SAFETY: `c` per the module contract.
-            unsafe { with_instance(c, state::$call, body) }
+            let (arrays, body) = (ARRAYS, Instance::<M>::$method);
+            // SAFETY: `c` and the arrays per the module contract.
+            unsafe { shim::set(c, state::$call, arrays, (vr, nvr), (value, nvr), body) }
         }
     };
 }
 
 setter!(
     /// fmi2SetReal.
-    set_real, SET_REAL, "fmi2SetReal", fmi2Real, set_real
+    set_real, SET_REAL, fmi2Real, set_real
 );
 setter!(
     /// fmi2SetInteger.
-    set_integer, SET_INTEGER, "fmi2SetInteger", fmi2Integer, set_integer
+    set_integer, SET_INTEGER, fmi2Integer, set_integer
 );
 setter!(
     /// fmi2SetBoolean.
-    set_boolean, SET_BOOLEAN, "fmi2SetBoolean", fmi2Boolean, set_boolean
+    set_boolean, SET_BOOLEAN, fmi2Boolean, set_boolean
 );
 
 /// fmi2SetString (a NULL string is refused).
@@ -414,105 +259,25 @@ pub unsafe fn set_string<M: Indexed>(
     nvr: usize,
     value: *const fmi2String,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| {
-        let f = "fmi2SetString";
-        if let Err(s) = check_array(inst, f, "vr", vr.is_null(), nvr)
-            .and_then(|()| check_array(inst, f, "value", value.is_null(), nvr))
-        {
-            return s;
-        }
-        // SAFETY: both non-NULL for nvr > 0 (checked); the master passes nvr of each.
-        let (vrs, raw) = unsafe { (slice(vr, nvr), slice(value, nvr)) };
-        let mut texts = Vec::with_capacity(nvr);
+    let body = |inst: &mut Instance<M>, vrs: &[u32], raw: &[fmi2String]| {
+        let mut texts = Vec::with_capacity(raw.len());
         for (i, &p) in raw.iter().enumerate() {
             // SAFETY: each string is NULL or NUL-terminated, valid during the call.
             match unsafe { c_str(p) } {
-                None => return inst.refuse(&format!("{f}: value[{i}] (vr {}) is NULL", vrs[i])),
+                None => {
+                    return inst
+                        .refuse(&format!("fmi2SetString: value[{i}] (vr {}) is NULL", vrs[i]));
+                }
                 Some(text) => texts.push(text),
             }
         }
         inst.set_string(vrs, &texts)
     };
-    // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, state::SET_STRING, body) }
+    // SAFETY: `c` and the arrays per the module contract.
+    unsafe { shim::set(c, state::SET_STRING, ARRAYS, (vr, nvr), (value, nvr), body) }
 }
 
 // --- FMU state (FMI 2.0 §2.1.8) -------------------------------------------------------------
-
-/// fmi2GetFMUstate.
-///
-/// # Safety
-/// See the module documentation; `fmu_state` is NULL or points to the master's variable.
-pub unsafe fn get_fmu_state<M: Indexed>(
-    c: fmi2Component,
-    fmu_state: *mut fmi2FMUstate,
-) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| {
-        if let Err(s) = check_out(inst, "fmi2GetFMUstate", "FMUstate", fmu_state.is_null()) {
-            return s;
-        }
-        // SAFETY: non-NULL (checked), points to the master's writable fmi2FMUstate variable.
-        let slot = unsafe { &mut *fmu_state };
-        inst.get_fmu_state(slot)
-    };
-    // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, state::GET_FMU_STATE, body) }
-}
-
-/// fmi2SetFMUstate (only states of this instance are accepted).
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn set_fmu_state<M: Indexed>(c: fmi2Component, fmu_state: fmi2FMUstate) -> fmi2Status {
-    // SAFETY: `c` per the module contract; `fmu_state` is only compared, never dereferenced,
-    // unless it is one of the instance's own live states.
-    unsafe {
-        with_instance(c, state::SET_FMU_STATE, |inst: &mut Instance<M>| {
-            inst.set_fmu_state(fmu_state)
-        })
-    }
-}
-
-/// fmi2FreeFMUstate (`*FMUstate == NULL` is a no-op; afterwards `*FMUstate` is NULL).
-///
-/// # Safety
-/// See the module documentation; `fmu_state` is NULL or points to the master's variable.
-pub unsafe fn free_fmu_state<M: Indexed>(
-    c: fmi2Component,
-    fmu_state: *mut fmi2FMUstate,
-) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| {
-        if let Err(s) = check_out(inst, "fmi2FreeFMUstate", "FMUstate", fmu_state.is_null()) {
-            return s;
-        }
-        // SAFETY: non-NULL (checked), points to the master's writable fmi2FMUstate variable.
-        let slot = unsafe { &mut *fmu_state };
-        inst.free_fmu_state(slot)
-    };
-    // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, state::FREE_FMU_STATE, body) }
-}
-
-/// fmi2SerializedFMUstateSize.
-///
-/// # Safety
-/// See the module documentation; `size` is NULL or writable.
-pub unsafe fn serialized_fmu_state_size<M: Indexed>(
-    c: fmi2Component,
-    fmu_state: fmi2FMUstate,
-    size: *mut usize,
-) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| {
-        if let Err(s) = check_out(inst, "fmi2SerializedFMUstateSize", "size", size.is_null()) {
-            return s;
-        }
-        // SAFETY: non-NULL (checked), writable by the contract.
-        let size = unsafe { &mut *size };
-        inst.serialized_fmu_state_size(fmu_state, size)
-    };
-    // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, state::SERIALIZED_FMU_STATE_SIZE, body) }
-}
 
 /// fmi2SerializeFMUstate.
 ///
@@ -646,14 +411,13 @@ pub unsafe fn do_step<M: Indexed>(
     no_set_fmu_state_prior_to_current_point: fmi2Boolean,
 ) -> fmi2Status {
     let body = |inst: &mut Instance<M>| {
-        let no_set = match flag(
-            inst,
+        let no_set = match flag::<Fmi2>(
             "fmi2DoStep",
             "noSetFMUStatePriorToCurrentPoint",
             no_set_fmu_state_prior_to_current_point,
         ) {
             Ok(b) => b,
-            Err(s) => return s,
+            Err(why) => return inst.refuse(&why),
         };
         inst.do_step(current_communication_point, communication_step_size, no_set)
     };

@@ -1,4 +1,7 @@
-//! One FMU instance and the safe implementation of every fmi2 function on it.
+//! What an FMI 2.0 instance does beyond the shared [`crate::fmi::Instance`]: fmi2Instantiate,
+//! fmi2SetupExperiment, the getters and setters over FMI 2.0's per-type value references,
+//! fmi2DoStep and its status (the state StepFailed, the last step's status), and the
+//! fmi2Get*Status functions.
 //!
 //! [`crate::fmi2::abi`] turns raw C arguments into slices and references, checks the state
 //! machine and catches panics; the methods here do the rest: argument checks, the
@@ -9,17 +12,18 @@
 // The fmi2 enumerators keep their C names, also in patterns.
 #![allow(non_upper_case_globals)]
 
-use std::ffi::{CStr, CString};
+use std::ffi::CStr;
 
 use crate::access::{check_bounds, may_set, within_bounds};
 use crate::index::Indexed;
-use crate::instance::{Core, Handle, Refusal};
+use crate::instance::{Core, Refusal};
+use crate::version::Version;
 use model_description::{BaseType, Var};
 
 use crate::fmi2::ffi::*;
 use crate::fmi2::log::LogSink;
-use crate::fmi2::state::{Fmi2Machine, State};
-use crate::{InstanceContext, Model, ModelError};
+use crate::fmi2::state::{Fmi2, Fmi2Machine, State};
+use crate::{InstanceContext, ModelError};
 
 use crate::text::num;
 
@@ -28,19 +32,12 @@ pub fn boolean(value: fmi2Boolean) -> Result<bool, &'static str> {
     match value {
         fmi2False => Ok(false),
         fmi2True => Ok(true),
-        _ => Err("is not an fmi2Boolean (fmi2False = 0 or fmi2True = 1)"),
+        _ => Err(Fmi2::NOT_A_BOOLEAN),
     }
 }
 
-/// What `fmi2Component` points to.
-pub struct Instance<M: Model> {
-    pub(crate) log: LogSink,
-    pub(crate) context: InstanceContext,
-    /// The model, its clock, the FMI 2.0 state machine and the owned FMU states.
-    pub(crate) core: Core<M, Fmi2Machine>,
-    /// Strings returned by the last fmi2GetString; valid until the next one.
-    strings: Vec<CString>,
-}
+/// What `fmi2Component` points to (behind its in-call flag).
+pub type Instance<M> = crate::fmi::Instance<M, Fmi2>;
 
 /// Values of one base type as the getters and setters see them.
 pub trait Scalar: Copy + Default + std::fmt::Debug {
@@ -107,12 +104,9 @@ impl<M: Indexed> Instance<M> {
         };
         let context = InstanceContext { instance_name: name, resource_dir };
         match M::instantiate(&context) {
-            Ok(model) => Some(Instance {
-                log,
-                context,
-                core: Core::new(model, Fmi2Machine::INSTANTIATED),
-                strings: Vec::new(),
-            }),
+            Ok(model) => {
+                Some(Instance::new(log, context, Core::new(model, Fmi2Machine::INSTANTIATED)))
+            }
             Err(e) => {
                 log.error(&format!("fmi2Instantiate: the model failed to instantiate: {e}"));
                 None
@@ -120,58 +114,9 @@ impl<M: Indexed> Instance<M> {
         }
     }
 
-    /// Logs `message` as an error and returns fmi2Error; the state is unchanged (nothing
-    /// was done: the call was refused before the model saw it).
-    pub(crate) fn refuse(&self, message: &str) -> fmi2Status {
-        self.log.error(message);
-        fmi2Error
-    }
-
-    /// The state of the FMI 2.0 state machine.
-    pub(crate) fn state(&self) -> State {
-        self.core.machine.state
-    }
-
-    fn set_state(&mut self, state: State) {
-        self.core.machine.state = state;
-    }
-
-    /// A call failed outside fmi2DoStep: `Error` → fmi2Error, state unchanged; `Discard` or
-    /// `Terminal` → fmi2Discard (if the function may return it, else as `Broken`); `Broken`
-    /// → fmi2Error and state Error.
-    fn failed(&mut self, function: &str, r: Refusal, discard_allowed: bool) -> fmi2Status {
-        match r {
-            Refusal::Error(m) => self.refuse(&format!("{function}: {m}")),
-            Refusal::Discard(m) | Refusal::Terminal(m) if discard_allowed => {
-                self.log.discard(&format!("{function}: {m}"));
-                fmi2Discard
-            }
-            Refusal::Discard(m) | Refusal::Terminal(m) | Refusal::Broken(m) => {
-                self.set_state(State::Error);
-                self.log.error(&format!("{function}: {m}"));
-                fmi2Error
-            }
-        }
-    }
-
-    /// A model call failed outside fmi2DoStep (see [`Self::failed`]).
-    fn model_failed(&mut self, function: &str, e: ModelError, discard_allowed: bool) -> fmi2Status {
-        self.failed(function, e.into(), discard_allowed)
-    }
-
-    /// After a panic in a call: the instance is in state Error.
-    pub(crate) fn panicked(&mut self, function: &str, payload: &str) {
-        self.set_state(State::Error);
-        self.log.error(&format!("panic in {function}: {payload}"));
-    }
-
-    pub fn set_debug_logging(&mut self, logging_on: bool, categories: &[&str]) -> fmi2Status {
-        let f = "fmi2SetDebugLogging";
-        self.log.call(|| format!("{f}(loggingOn={logging_on}, categories={categories:?})"));
-        match self.log.set_debug_logging(logging_on, categories) {
-            Ok(()) => fmi2OK,
-            Err(why) => self.refuse(&format!("{f}: {why}")),
-        }
+    /// A model call failed outside fmi2DoStep (see [`crate::fmi::Instance::failed`]).
+    fn model_failed(&mut self, function: &str, e: ModelError) -> fmi2Status {
+        self.failed(function, e.into())
     }
 
     pub fn setup_experiment(
@@ -188,51 +133,13 @@ impl<M: Indexed> Instance<M> {
         });
         match self.core.setup_experiment(tolerance, start_time, stop_time) {
             Ok(()) => fmi2OK,
-            Err(r) => self.failed("fmi2SetupExperiment", r, false),
+            Err(r) => self.failed("fmi2SetupExperiment", r),
         }
     }
 
     pub fn enter_initialization_mode(&mut self) -> fmi2Status {
         self.log.call(|| "fmi2EnterInitializationMode()".into());
-        match self.core.enter_initialization(&mut self.log) {
-            Ok(()) => {
-                self.set_state(State::InitializationMode);
-                fmi2OK
-            }
-            Err(r) => self.failed("fmi2EnterInitializationMode", r, false),
-        }
-    }
-
-    pub fn exit_initialization_mode(&mut self) -> fmi2Status {
-        self.log.call(|| "fmi2ExitInitializationMode()".into());
-        match self.core.exit_initialization(&mut self.log) {
-            Ok(()) => {
-                self.set_state(State::StepComplete);
-                fmi2OK
-            }
-            Err(r) => self.failed("fmi2ExitInitializationMode", r, false),
-        }
-    }
-
-    pub fn terminate(&mut self) -> fmi2Status {
-        self.log.call(|| "fmi2Terminate()".into());
-        self.set_state(State::Terminated);
-        fmi2OK
-    }
-
-    pub fn reset(&mut self) -> fmi2Status {
-        self.log.call(|| "fmi2Reset()".into());
-        match M::instantiate(&self.context) {
-            Ok(model) => {
-                self.core.reset(model, Fmi2Machine::INSTANTIATED);
-                self.strings.clear();
-                fmi2OK
-            }
-            Err(e) => {
-                self.set_state(State::Error);
-                self.refuse(&format!("fmi2Reset: the model failed to re-instantiate: {e}"))
-            }
-        }
+        self.enter_initialization("fmi2EnterInitializationMode")
     }
 
     /// Finds the variable of a value reference or explains why there is none (constant time,
@@ -329,7 +236,7 @@ impl<M: Indexed> Instance<M> {
                 "the model computed the non-finite value {x} for {name} (vr {vr}) at t = {}",
                 self.core.clock.time
             );
-            return self.model_failed("fmi2GetReal", ModelError::Error(why), false);
+            return self.model_failed("fmi2GetReal", ModelError::Error(why));
         }
         fmi2OK
     }
@@ -362,17 +269,7 @@ impl<M: Indexed> Instance<M> {
         if let Err(s) = self.check_all("fmi2GetString", BaseType::String, vrs) {
             return s;
         }
-        self.strings.clear();
-        for &vr in vrs {
-            let s = crate::fmi2::log::to_c_string(self.core.model.get_string(vr));
-            self.strings.push(s);
-        }
-        for (v, s) in values.iter_mut().zip(&self.strings) {
-            // The heap buffer of a CString does not move when the Vec holding it grows.
-            *v = s.as_ptr();
-        }
-        self.log.call(|| format!("fmi2GetString(vr={vrs:?}) -> {:?}", self.strings));
-        fmi2OK
+        self.give_strings("fmi2GetString", vrs, vrs.iter().copied(), values)
     }
 
     /// The shared part of fmi2SetReal and fmi2SetInteger: every check first, then the model.
@@ -408,7 +305,7 @@ impl<M: Indexed> Instance<M> {
     fn stored(&mut self, function: &str, stored: Result<(), Refusal>) -> fmi2Status {
         match stored {
             Ok(()) => fmi2OK,
-            Err(r) => self.failed(function, r, false),
+            Err(r) => self.failed(function, r),
         }
     }
 
@@ -476,39 +373,10 @@ impl<M: Indexed> Instance<M> {
                 ));
             }
         }
-        // Strings are not on a hot path: the old values are copied, so that a refused call
-        // can put them back (as `Core::store` does for numbers).
-        let old: Vec<String> =
-            vrs.iter().map(|&vr| self.core.model.get_string(vr).to_string()).collect();
-        let mut refusal = None;
-        for (i, (&vr, value)) in vrs.iter().zip(values).enumerate() {
-            let Ok(text) = value else { unreachable!("checked above") };
-            if let Err(e) = self.core.model.set_string(vr, text) {
-                refusal = Some((i, e));
-                break;
-            }
-        }
-        let refusal = match refusal {
-            None => match self.core.model.values_set() {
-                Ok(()) => return fmi2OK,
-                Err(e) => (vrs.len(), e),
-            },
-            Some(r) => r,
-        };
-        let (stored, e) = refusal;
-        let mut restored = Ok(());
-        for i in (0..stored).rev() {
-            restored = restored.and(self.core.model.set_string(vrs[i], &old[i]));
-        }
-        // As in `Core::store`: `values_set` is not run again (see `Core::put_back`).
-        let why = e.to_string();
-        let r = match restored {
-            Ok(()) => Refusal::Error(why),
-            Err(again) => Refusal::Broken(format!(
-                "{why}; putting back the earlier values failed too: {again}"
-            )),
-        };
-        self.failed("fmi2SetString", r, false)
+        self.store_strings("fmi2SetString", vrs, |k| match values[k] {
+            Ok(text) => text,
+            Err(_) => unreachable!("checked above"),
+        })
     }
 
     pub fn do_step(&mut self, t: f64, h: f64, no_set_prior: bool) -> fmi2Status {
@@ -520,7 +388,7 @@ impl<M: Indexed> Instance<M> {
         });
         let end = match self.core.check_step(t, h) {
             Ok(end) => end,
-            Err(r) => return self.failed("fmi2DoStep", r, false),
+            Err(r) => return self.failed("fmi2DoStep", r),
         };
         match self.core.step(t, h, &mut self.log) {
             Ok(()) => {
@@ -548,7 +416,7 @@ impl<M: Indexed> Instance<M> {
                 ));
                 fmi2Discard
             }
-            Err(r) => self.failed("fmi2DoStep", r, false),
+            Err(r) => self.failed("fmi2DoStep", r),
         }
     }
 
@@ -623,118 +491,5 @@ impl<M: Indexed> Instance<M> {
         self.log
             .discard(&format!("{function}: status kind {name} is not provided by this function"));
         fmi2Discard
-    }
-
-    // --- FMU states ---------------------------------------------------------------------
-
-    fn not_owned(&self, function: &str) -> fmi2Status {
-        crate::fmu_state::not_owned(self, function)
-    }
-
-    /// What `*FMUstate` holds on input to fmi2DeSerializeFMUstate:
-    /// `Ok(None)` for NULL (make a new state), `Ok(Some(p))` for one of our states (the
-    /// standard lets the FMU overwrite it), an error for anything else.
-    fn slot_target(
-        &self,
-        slot: fmi2FMUstate,
-        function: &str,
-    ) -> Result<Option<Handle>, fmi2Status> {
-        let existing = Handle::from_raw(slot);
-        if existing.is_null() {
-            Ok(None)
-        } else if self.core.owns(existing) {
-            Ok(Some(existing))
-        } else {
-            Err(self.refuse(&format!(
-                "{function}: *FMUstate is neither NULL nor an FMU state of this instance"
-            )))
-        }
-    }
-
-    /// Stores the current state into `*slot`: into the FMU state already there, or into a
-    /// new one.
-    pub fn get_fmu_state(&mut self, slot: &mut fmi2FMUstate) -> fmi2Status {
-        crate::fmu_state::get(self, "fmi2GetFMUstate", slot)
-    }
-
-    pub fn set_fmu_state(&mut self, state: fmi2FMUstate) -> fmi2Status {
-        self.log.call(|| format!("fmi2SetFMUstate(FMUstate={state:?})"));
-        match self.core.restore(Handle::from_raw(state)) {
-            Ok(true) => fmi2OK,
-            Ok(false) => self.not_owned("fmi2SetFMUstate"),
-            Err(r) => self.failed("fmi2SetFMUstate", r, false),
-        }
-    }
-
-    pub fn free_fmu_state(&mut self, slot: &mut fmi2FMUstate) -> fmi2Status {
-        crate::fmu_state::free(self, "fmi2FreeFMUstate", slot)
-    }
-
-    pub fn serialized_fmu_state_size(&self, state: fmi2FMUstate, size: &mut usize) -> fmi2Status {
-        crate::fmu_state::serialized_size(self, "fmi2SerializedFMUstateSize", state, size)
-    }
-
-    pub fn serialize_fmu_state(&self, state: fmi2FMUstate, out: &mut [u8]) -> fmi2Status {
-        let (f, size) = ("fmi2SerializeFMUstate", "fmi2SerializedFMUstateSize");
-        crate::fmu_state::serialize(self, f, size, state, out)
-    }
-
-    pub fn deserialize_fmu_state(&mut self, bytes: &[u8], slot: &mut fmi2FMUstate) -> fmi2Status {
-        self.log.call(|| {
-            format!("fmi2DeSerializeFMUstate(size={}, *FMUstate={:?})", bytes.len(), *slot)
-        });
-        match self.core.deserialize(bytes) {
-            Ok(state) => match self.slot_target(*slot, "fmi2DeSerializeFMUstate") {
-                Err(s) => s,
-                Ok(Some(existing)) => {
-                    if let Some(target) = self.core.saved_mut(existing) {
-                        *target = state;
-                    }
-                    fmi2OK
-                }
-                Ok(None) => {
-                    *slot = self.core.adopt(state).as_raw();
-                    fmi2OK
-                }
-            },
-            Err(e) => self.refuse(&format!("fmi2DeSerializeFMUstate: {e}")),
-        }
-    }
-}
-
-impl<M: Indexed> crate::machine::Guarded for Instance<M> {
-    type Status = fmi2Status;
-    type State = State;
-    const OK: fmi2Status = fmi2OK;
-    const WARNING: fmi2Status = fmi2Warning;
-    const ERROR: fmi2Status = fmi2Error;
-
-    fn state(&self) -> State {
-        Instance::state(self)
-    }
-    fn refuse(&self, message: &str) -> fmi2Status {
-        Instance::refuse(self, message)
-    }
-    fn warned(&mut self) -> &mut bool {
-        &mut self.log.warned
-    }
-    fn panicked(&mut self, function: &str, payload: &str) {
-        Instance::panicked(self, function, payload)
-    }
-}
-
-impl<M: Indexed> crate::fmu_state::HoldsStates for Instance<M> {
-    type Model = M;
-    type Machine = Fmi2Machine;
-    const FMU_STATE: &'static str = "FMUstate";
-
-    fn core(&self) -> &Core<M, Fmi2Machine> {
-        &self.core
-    }
-    fn core_mut(&mut self) -> &mut Core<M, Fmi2Machine> {
-        &mut self.core
-    }
-    fn log_call(&self, message: impl FnOnce() -> String) {
-        self.log.call(message)
     }
 }

@@ -36,6 +36,8 @@ pub mod state;
 mod instance;
 mod log;
 
+pub use state::Fmi2;
+
 /// Exports the FMI 2.0 Co-Simulation C API for a model type: invoke it once, at the crate
 /// root of the FMU's `cdylib`, as `fmi_runtime::export_fmi2!(MyModel);`.
 ///
@@ -151,6 +153,7 @@ macro_rules! __export_fmi2_functions {
     ($model:ty) => {
         $crate::__export_functions! {
             version: fmi2,
+            marker: Fmi2,
             contract: "FMI 2.0",
             model: $model,
             list: FMI2_EXPORTED_FUNCTIONS;
@@ -159,7 +162,7 @@ macro_rules! __export_fmi2_functions {
 
             plain fmi2GetVersion() -> *const ::core::ffi::c_char { get_version }
 
-            forward fmi2SetDebugLogging(
+            shared fmi2SetDebugLogging(
                 c: $crate::fmi2::ffi::fmi2Component,
                 loggingOn: $crate::fmi2::ffi::fmi2Boolean,
                 nCategories: usize,
@@ -176,7 +179,7 @@ macro_rules! __export_fmi2_functions {
                 loggingOn: $crate::fmi2::ffi::fmi2Boolean,
             ) -> $crate::fmi2::ffi::fmi2Component { instantiate }
 
-            forward fmi2FreeInstance(
+            shared fmi2FreeInstance(
                 c: $crate::fmi2::ffi::fmi2Component,
             ) { free_instance }
 
@@ -193,15 +196,15 @@ macro_rules! __export_fmi2_functions {
                 c: $crate::fmi2::ffi::fmi2Component,
             ) -> $crate::fmi2::ffi::fmi2Status { enter_initialization_mode }
 
-            forward fmi2ExitInitializationMode(
+            shared fmi2ExitInitializationMode(
                 c: $crate::fmi2::ffi::fmi2Component,
             ) -> $crate::fmi2::ffi::fmi2Status { exit_initialization_mode }
 
-            forward fmi2Terminate(
+            shared fmi2Terminate(
                 c: $crate::fmi2::ffi::fmi2Component,
             ) -> $crate::fmi2::ffi::fmi2Status { terminate }
 
-            forward fmi2Reset(
+            shared fmi2Reset(
                 c: $crate::fmi2::ffi::fmi2Component,
             ) -> $crate::fmi2::ffi::fmi2Status { reset }
 
@@ -261,22 +264,22 @@ macro_rules! __export_fmi2_functions {
                 value: *const $crate::fmi2::ffi::fmi2String,
             ) -> $crate::fmi2::ffi::fmi2Status { set_string }
 
-            forward fmi2GetFMUstate(
+            shared fmi2GetFMUstate(
                 c: $crate::fmi2::ffi::fmi2Component,
                 FMUstate: *mut $crate::fmi2::ffi::fmi2FMUstate,
             ) -> $crate::fmi2::ffi::fmi2Status { get_fmu_state }
 
-            forward fmi2SetFMUstate(
+            shared fmi2SetFMUstate(
                 c: $crate::fmi2::ffi::fmi2Component,
                 FMUstate: $crate::fmi2::ffi::fmi2FMUstate,
             ) -> $crate::fmi2::ffi::fmi2Status { set_fmu_state }
 
-            forward fmi2FreeFMUstate(
+            shared fmi2FreeFMUstate(
                 c: $crate::fmi2::ffi::fmi2Component,
                 FMUstate: *mut $crate::fmi2::ffi::fmi2FMUstate,
             ) -> $crate::fmi2::ffi::fmi2Status { free_fmu_state }
 
-            forward fmi2SerializedFMUstateSize(
+            shared fmi2SerializedFMUstateSize(
                 c: $crate::fmi2::ffi::fmi2Component,
                 FMUstate: $crate::fmi2::ffi::fmi2FMUstate,
                 size: *mut usize,

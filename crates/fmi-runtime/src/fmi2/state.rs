@@ -21,7 +21,9 @@ use crate::instance::Clock;
 use model_description::DefaultExperiment;
 
 use crate::Experiment;
-use crate::fmi2::ffi::{fmi2Discard, fmi2OK, fmi2Status};
+use crate::fmi2::ffi::{fmi2Boolean, fmi2Discard, fmi2Error, fmi2OK, fmi2Status, fmi2Warning};
+use crate::fmi2::log::Fmi2Logger;
+use crate::version::{Calls, Version};
 
 crate::__states! {
     /// Where an instance is in the Co-Simulation state machine.
@@ -167,6 +169,53 @@ const READABLE: u32 = INIT | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR;
 /// Where some variables can be written; which ones is decided per variable
 /// ([`crate::access::may_set`]).
 const WRITABLE: u32 = INSTANTIATED | INIT | STEP_COMPLETE;
+
+/// FMI 2.0, as the shared runtime sees it ([`Version`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Fmi2;
+
+impl Version for Fmi2 {
+    type Status = fmi2Status;
+    type State = State;
+    type Machine = Fmi2Machine;
+    type Deliver = Fmi2Logger;
+    type Flag = fmi2Boolean;
+
+    const OK: fmi2Status = fmi2OK;
+    const WARNING: fmi2Status = fmi2Warning;
+    const DISCARD: fmi2Status = fmi2Discard;
+    const ERROR: fmi2Status = fmi2Error;
+
+    const CALLS: Calls = Calls {
+        set_debug_logging: SET_DEBUG_LOGGING,
+        free_instance: FREE_INSTANCE,
+        exit_initialization_mode: EXIT_INITIALIZATION_MODE,
+        terminate: TERMINATE,
+        reset: RESET,
+        get_fmu_state: GET_FMU_STATE,
+        set_fmu_state: SET_FMU_STATE,
+        free_fmu_state: FREE_FMU_STATE,
+        serialized_fmu_state_size: SERIALIZED_FMU_STATE_SIZE,
+        serialize_fmu_state: SERIALIZE_FMU_STATE,
+        deserialize_fmu_state: DESERIALIZE_FMU_STATE,
+    };
+    const INSTANTIATED: Fmi2Machine = Fmi2Machine::INSTANTIATED;
+    const STEPPING: State = State::StepComplete;
+    const INITIALIZATION_MODE: State = State::InitializationMode;
+    const TERMINATED: State = State::Terminated;
+    const ERROR_STATE: State = State::Error;
+
+    const FMU_STATE: &'static str = "FMUstate";
+    const NOT_A_BOOLEAN: &'static str = "is not an fmi2Boolean (fmi2False = 0 or fmi2True = 1)";
+
+    #[inline]
+    fn state(machine: &Fmi2Machine) -> State {
+        machine.state
+    }
+    fn set_state(machine: &mut Fmi2Machine, state: State) {
+        machine.state = state;
+    }
+}
 
 /// An fmi2 function with a component argument: its name and the states it is allowed in (the
 /// engine is shared: [`crate::machine`]).

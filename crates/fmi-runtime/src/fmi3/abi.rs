@@ -1,8 +1,10 @@
-//! The generic implementations behind the exported fmi3 functions (FMI 3.0 §2.3, §4).
+//! The generic implementations behind the exported fmi3 functions (FMI 3.0 §2.3, §4)
+//! whose signatures or rules are FMI 3.0's own; those of the functions both versions share
+//! are in [`crate::shim`].
 //!
 //! [`crate::export_fmi3!`] emits, for a model type `M`, one `#[unsafe(no_mangle)] extern "C"`
-//! function per name of `fmi3Functions.h` that calls the function here with `M`. Every
-//! function here:
+//! function per name of `fmi3Functions.h` that calls the function here (or in
+//! [`crate::shim`]) with `M`. Every function:
 //! 1. returns fmi3Error (without logging: there is no logger) for a NULL `fmi3Instance`;
 //! 2. checks the state machine ([`crate::fmi3::state`]): a call in a state where it is not allowed
 //!    is refused with fmi3Error and the log line `"fmi3Xxx called in state Yyy"`;
@@ -38,24 +40,21 @@
 use std::ffi::{CStr, c_char};
 use std::ptr::null_mut;
 
-use crate::entry::Entry;
 use crate::ffi::{slice, slice_mut};
 use crate::firewall::catch;
-use crate::machine::{self, check_array, check_out};
+use crate::machine::{check_array, check_out};
+use crate::shim::{self, c_str, into_component};
+use crate::version::flag;
 
 use crate::fmi3::ffi::*;
 use crate::fmi3::instance::Instance;
 use crate::fmi3::log::{Logger, sink};
-use crate::fmi3::state::{self, Call};
+use crate::fmi3::state::{self, Call, Fmi3};
 use crate::fmi3::vr3::Indexed3;
 
-/// What an `fmi3Instance` points to: the instance behind its in-call flag.
-type Component<M> = Entry<Instance<M>, Logger>;
-
-/// Runs `body` on the instance behind `c` through the shared engine
-/// ([`crate::machine::guarded`]: in-call flag, state mask, firewall, warnings). A call from
-/// inside a call on the same instance (from the master's logMessage, which FMI 3.0 §2.2.1
-/// forbids to call back into the FMU) is refused with fmi3Error.
+/// Runs `body` on the instance behind `c` ([`shim::with_instance`]). A call from inside a
+/// call on the same instance (from the master's logMessage, which FMI 3.0 §2.2.1 forbids to
+/// call back into the FMU) is refused with fmi3Error.
 ///
 /// # Safety
 /// `c` is NULL or a live instance of model `M` not in use by another thread.
@@ -65,78 +64,24 @@ unsafe fn with_instance<M: Indexed3>(
     call: Call,
     body: impl FnOnce(&mut Instance<M>) -> fmi3Status,
 ) -> fmi3Status {
-    // SAFETY: a live instance is a `Component<M>` from `Box::into_raw` in
-    // `instantiate_co_simulation::<M>` (this function's contract).
-    unsafe { machine::guarded::<Instance<M>, Logger>(c, call, body) }
+    // SAFETY: this function's contract.
+    unsafe { shim::with_instance::<M, Fmi3>(c, call, body) }
 }
 
 /// A scalar fmi3Boolean argument as `bool`. It arrives as the byte the master passed
 /// ([`fmi3BooleanByte`]); anything but 0 (false) and 1 (true) is refused with a message
 /// naming the argument.
 fn boolean(function: &str, what: &str, value: fmi3BooleanByte) -> Result<bool, String> {
-    match value {
-        0 => Ok(false),
-        1 => Ok(true),
-        _ => {
-            Err(format!("{function}: {what} {value} is not an fmi3Boolean (false = 0 or true = 1)"))
-        }
-    }
+    flag::<Fmi3>(function, what, value)
 }
 
-/// A C string as UTF-8, or the raw string if it is not UTF-8; `None` for NULL.
-///
-/// # Safety
-/// `p` is NULL or a NUL-terminated string valid for `'a`.
-unsafe fn c_str<'a>(p: *const c_char) -> Option<Result<&'a str, &'a CStr>> {
-    if p.is_null() {
-        return None;
-    }
-    // SAFETY: non-NULL and NUL-terminated by the caller's contract.
-    let s = unsafe { CStr::from_ptr(p) };
-    Some(s.to_str().map_err(|_| s))
-}
+/// The names of a getter's or setter's two arrays in `fmi3FunctionTypes.h`.
+const ARRAYS: [&str; 2] = ["valueReferences", "values"];
 
 // --- common functions (FMI 3.0 §2.3) -------------------------------------------------------
 
 pub fn get_version() -> *const c_char {
     c"3.0".as_ptr()
-}
-
-/// fmi3SetDebugLogging.
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn set_debug_logging<M: Indexed3>(
-    c: fmi3Instance,
-    logging_on: fmi3BooleanByte,
-    n_categories: usize,
-    categories: *const fmi3String,
-) -> fmi3Status {
-    let body = |inst: &mut Instance<M>| {
-        let f = "fmi3SetDebugLogging";
-        if let Err(s) = check_array(inst, f, "categories", categories.is_null(), n_categories) {
-            return s;
-        }
-        // SAFETY: non-NULL for n > 0 (checked); the master passes n category strings.
-        let raw = unsafe { slice(categories, n_categories) };
-        let mut names = Vec::with_capacity(raw.len());
-        for (i, &p) in raw.iter().enumerate() {
-            // SAFETY: each element is NULL or a NUL-terminated string (FMI contract).
-            match unsafe { c_str(p) } {
-                None => return inst.refuse(&format!("{f}: categories[{i}] is NULL")),
-                Some(Err(raw)) => {
-                    return inst.refuse(&format!("{f}: unknown log category {raw:?}"));
-                }
-                Some(Ok(name)) => names.push(name),
-            }
-        }
-        match boolean(f, "loggingOn", logging_on) {
-            Ok(on) => inst.set_debug_logging(on, &names),
-            Err(why) => inst.refuse(&why),
-        }
-    };
-    // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, state::SET_DEBUG_LOGGING, body) }
 }
 
 /// The resource folder of `resourcePath` (FMI 3.0 §2.3.1: a native absolute path, not a
@@ -252,10 +197,7 @@ pub unsafe fn instantiate_co_simulation<M: Indexed3>(
         Instance::<M>::create(log, name_text.clone(), token.as_deref(), resource)
     });
     match outcome {
-        Ok(Some(instance)) => {
-            let deliverer = *instance.log.deliverer();
-            Box::into_raw(Box::new(Component::<M>::new(instance, deliverer))).cast()
-        }
+        Ok(Some(instance)) => into_component(instance),
         Ok(None) => null_mut(),
         Err(text) => {
             let _ = catch(|| {
@@ -294,33 +236,6 @@ pub unsafe fn instantiate_other(
     null_mut()
 }
 
-/// fmi3FreeInstance: frees the instance and every FMU state it still owns. Called from
-/// inside a call on the same instance (from the master's logMessage) it frees nothing: the
-/// refusal is logged and the instance lives on.
-///
-/// # Safety
-/// `c` is NULL or a live instance of `M`; it is not used afterwards.
-pub unsafe fn free_instance<M: Indexed3>(c: fmi3Instance) {
-    if c.is_null() {
-        return;
-    }
-    let ptr = c.cast::<Component<M>>();
-    let _ = catch(|| {
-        // SAFETY: `c` came from `Box::into_raw` in `instantiate_co_simulation::<M>` and is
-        // live; only a shared reference is formed, not used after the Box is reclaimed below.
-        let component = unsafe { &*ptr };
-        let entered = component.enter("fmi3FreeInstance", |instance| {
-            instance.log.call(|| "fmi3FreeInstance()".into())
-        });
-        if entered.is_some() {
-            // SAFETY: no call is running on the instance (`enter` let this one in, and it has
-            // returned), fmi3FreeInstance is the last call on it, and `component` is not used
-            // again: the Box is reclaimed exactly once.
-            drop(unsafe { Box::from_raw(ptr) });
-        }
-    });
-}
-
 /// fmi3EnterInitializationMode.
 ///
 /// # Safety
@@ -348,36 +263,6 @@ pub unsafe fn enter_initialization_mode<M: Indexed3>(
     };
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, state::ENTER_INITIALIZATION_MODE, body) }
-}
-
-/// fmi3ExitInitializationMode: into StepMode (there is no event mode).
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn exit_initialization_mode<M: Indexed3>(c: fmi3Instance) -> fmi3Status {
-    // SAFETY: `c` per the module contract.
-    unsafe {
-        with_instance(c, state::EXIT_INITIALIZATION_MODE, Instance::<M>::exit_initialization_mode)
-    }
-}
-
-/// fmi3Terminate.
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn terminate<M: Indexed3>(c: fmi3Instance) -> fmi3Status {
-    // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, state::TERMINATE, Instance::<M>::terminate) }
-}
-
-/// fmi3Reset: back to Instantiated with every variable at its start value; the logger,
-/// debug-logging settings and owned FMU states are kept.
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn reset<M: Indexed3>(c: fmi3Instance) -> fmi3Status {
-    // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, state::RESET, Instance::<M>::reset) }
 }
 
 /// A function this FMU does not provide: fmi3Error and the message `"<function>: <why>"`,
@@ -412,19 +297,9 @@ macro_rules! getter {
             values: *mut $t,
             n_values: usize,
         ) -> fmi3Status {
-            let body = |inst: &mut Instance<M>| {
-                if let Err(s) = check_array(inst, $name, "valueReferences", vr.is_null(), nvr)
-                    .and_then(|()| check_array(inst, $name, "values", values.is_null(), n_values))
-                {
-                    return s;
-                }
-                // SAFETY: both non-NULL for counts > 0 (checked); the master passes nvr value
-                // references and room for nValues values, in distinct arrays.
-                let (vrs, values) = unsafe { (slice(vr, nvr), slice_mut(values, n_values)) };
-                inst.$method(vrs, values)
-            };
-            // SAFETY: `c` per the module contract.
-            unsafe { with_instance(c, state::getter($name), body) }
+            let (call, body) = (state::getter($name), Instance::<M>::$method);
+            // SAFETY: `c` and the arrays per the module contract.
+            unsafe { shim::get(c, call, ARRAYS, (vr, nvr), (values, n_values), body) }
         }
     };
 }
@@ -446,57 +321,34 @@ getter!(
     get_string, "fmi3GetString", fmi3String, get_string
 );
 
-/// fmi3SetFloat64.
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn set_float64<M: Indexed3>(
-    c: fmi3Instance,
-    vr: *const fmi3ValueReference,
-    nvr: usize,
-    values: *const fmi3Float64,
-    n_values: usize,
-) -> fmi3Status {
-    let f = "fmi3SetFloat64";
-    let body = |inst: &mut Instance<M>| {
-        if let Err(s) = check_array(inst, f, "valueReferences", vr.is_null(), nvr)
-            .and_then(|()| check_array(inst, f, "values", values.is_null(), n_values))
-        {
-            return s;
+macro_rules! setter {
+    ($(#[$doc:meta])* $fn:ident, $name:literal, $t:ty, $method:ident) => {
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// See the module documentation.
+        pub unsafe fn $fn<M: Indexed3>(
+            c: fmi3Instance,
+            vr: *const fmi3ValueReference,
+            nvr: usize,
+            values: *const $t,
+            n_values: usize,
+        ) -> fmi3Status {
+            let (call, body) = (state::setter($name), Instance::<M>::$method);
+            // SAFETY: `c` and the arrays per the module contract.
+            unsafe { shim::set(c, call, ARRAYS, (vr, nvr), (values, n_values), body) }
         }
-        // SAFETY: both non-NULL for counts > 0 (checked); the master passes the arrays.
-        let (vrs, values) = unsafe { (slice(vr, nvr), slice(values, n_values)) };
-        inst.set_float64(vrs, values)
     };
-    // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, state::setter(f), body) }
 }
 
-/// fmi3SetInt32.
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn set_int32<M: Indexed3>(
-    c: fmi3Instance,
-    vr: *const fmi3ValueReference,
-    nvr: usize,
-    values: *const fmi3Int32,
-    n_values: usize,
-) -> fmi3Status {
-    let f = "fmi3SetInt32";
-    let body = |inst: &mut Instance<M>| {
-        if let Err(s) = check_array(inst, f, "valueReferences", vr.is_null(), nvr)
-            .and_then(|()| check_array(inst, f, "values", values.is_null(), n_values))
-        {
-            return s;
-        }
-        // SAFETY: both non-NULL for counts > 0 (checked); the master passes the arrays.
-        let (vrs, values) = unsafe { (slice(vr, nvr), slice(values, n_values)) };
-        inst.set_int32(vrs, values)
-    };
-    // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, state::setter(f), body) }
-}
+setter!(
+    /// fmi3SetFloat64.
+    set_float64, "fmi3SetFloat64", fmi3Float64, set_float64
+);
+setter!(
+    /// fmi3SetInt32.
+    set_int32, "fmi3SetInt32", fmi3Int32, set_int32
+);
 
 /// fmi3SetBoolean. The values are read as bytes, so that a byte other than 0 or 1 from a
 /// master is refused instead of becoming an invalid Rust `bool`.
@@ -510,20 +362,12 @@ pub unsafe fn set_boolean<M: Indexed3>(
     values: *const fmi3Boolean,
     n_values: usize,
 ) -> fmi3Status {
-    let f = "fmi3SetBoolean";
-    let body = |inst: &mut Instance<M>| {
-        if let Err(s) = check_array(inst, f, "valueReferences", vr.is_null(), nvr)
-            .and_then(|()| check_array(inst, f, "values", values.is_null(), n_values))
-        {
-            return s;
-        }
-        // SAFETY: both non-NULL for counts > 0 (checked); a C bool is one byte, so the
-        // values are read as the bytes they are (`u8` has no invalid bit patterns).
-        let (vrs, bytes) = unsafe { (slice(vr, nvr), slice(values.cast::<u8>(), n_values)) };
-        inst.set_boolean(vrs, bytes)
-    };
-    // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, state::setter(f), body) }
+    let call = state::setter("fmi3SetBoolean");
+    // A C bool is one byte, so the values are read as the bytes they are (`u8` has no
+    // invalid bit patterns).
+    let bytes = values.cast::<u8>();
+    // SAFETY: `c` and the arrays per the module contract.
+    unsafe { shim::set(c, call, ARRAYS, (vr, nvr), (bytes, n_values), Instance::<M>::set_boolean) }
 }
 
 /// fmi3SetString.
@@ -537,27 +381,20 @@ pub unsafe fn set_string<M: Indexed3>(
     values: *const fmi3String,
     n_values: usize,
 ) -> fmi3Status {
-    let f = "fmi3SetString";
-    let body = |inst: &mut Instance<M>| {
-        if let Err(s) = check_array(inst, f, "valueReferences", vr.is_null(), nvr)
-            .and_then(|()| check_array(inst, f, "values", values.is_null(), n_values))
-        {
-            return s;
-        }
-        // SAFETY: both non-NULL for counts > 0 (checked); the master passes the arrays.
-        let (vrs, raw) = unsafe { (slice(vr, nvr), slice(values, n_values)) };
+    let body = |inst: &mut Instance<M>, vrs: &[u32], raw: &[fmi3String]| {
         let mut texts = Vec::with_capacity(raw.len());
         for (i, &p) in raw.iter().enumerate() {
             // SAFETY: each element is NULL or a NUL-terminated string (FMI contract).
             match unsafe { c_str(p) } {
-                None => return inst.refuse(&format!("{f}: values[{i}] is NULL")),
+                None => return inst.refuse(&format!("fmi3SetString: values[{i}] is NULL")),
                 Some(text) => texts.push(text),
             }
         }
         inst.set_string(vrs, &texts)
     };
-    // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, state::setter(f), body) }
+    let call = state::setter("fmi3SetString");
+    // SAFETY: `c` and the arrays per the module contract.
+    unsafe { shim::set(c, call, ARRAYS, (vr, nvr), (values, n_values), body) }
 }
 
 /// A getter or setter of a type this FMU has no variable of (Float32, Int8 … UInt64 except
@@ -647,74 +484,6 @@ pub unsafe fn do_step<M: Indexed3>(
 }
 
 // --- FMU states (FMI 3.0 §2.3.8) -----------------------------------------------------------
-
-/// fmi3GetFMUState.
-///
-/// # Safety
-/// See the module documentation; `state` is NULL or writable.
-pub unsafe fn get_fmu_state<M: Indexed3>(c: fmi3Instance, state: *mut fmi3FMUState) -> fmi3Status {
-    let f = "fmi3GetFMUState";
-    let body = |inst: &mut Instance<M>| {
-        if let Err(s) = check_out(inst, f, "FMUState", state.is_null()) {
-            return s;
-        }
-        // SAFETY: non-NULL (checked) and writable by the contract.
-        inst.get_fmu_state(unsafe { &mut *state })
-    };
-    // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, state::GET_FMU_STATE, body) }
-}
-
-/// fmi3SetFMUState.
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn set_fmu_state<M: Indexed3>(c: fmi3Instance, state: fmi3FMUState) -> fmi3Status {
-    // SAFETY: `c` per the module contract; `state` is only compared with owned pointers.
-    unsafe {
-        with_instance(c, state::SET_FMU_STATE, |inst: &mut Instance<M>| inst.set_fmu_state(state))
-    }
-}
-
-/// fmi3FreeFMUState (`state` NULL: fmi3Error; `*state == NULL`: a no-op).
-///
-/// # Safety
-/// See the module documentation; `state` is NULL or writable.
-pub unsafe fn free_fmu_state<M: Indexed3>(c: fmi3Instance, state: *mut fmi3FMUState) -> fmi3Status {
-    let body = |inst: &mut Instance<M>| {
-        // As fmi2FreeFMUstate: no pointer to a state pointer is an error (there is nothing to
-        // free, and nothing to set to NULL); a pointer to NULL is ignored (FMI 3.0 §2.2.7.4:
-        // "If a NULL pointer is provided, the call is ignored").
-        if let Err(s) = check_out(inst, "fmi3FreeFMUState", "FMUState", state.is_null()) {
-            return s;
-        }
-        // SAFETY: non-NULL (checked) and writable by the contract.
-        inst.free_fmu_state(unsafe { &mut *state })
-    };
-    // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, state::FREE_FMU_STATE, body) }
-}
-
-/// fmi3SerializedFMUStateSize.
-///
-/// # Safety
-/// See the module documentation; `size` is NULL or writable.
-pub unsafe fn serialized_fmu_state_size<M: Indexed3>(
-    c: fmi3Instance,
-    state: fmi3FMUState,
-    size: *mut usize,
-) -> fmi3Status {
-    let f = "fmi3SerializedFMUStateSize";
-    let body = |inst: &mut Instance<M>| {
-        if let Err(s) = check_out(inst, f, "size", size.is_null()) {
-            return s;
-        }
-        // SAFETY: non-NULL (checked) and writable by the contract.
-        inst.serialized_fmu_state_size(state, unsafe { &mut *size })
-    };
-    // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, state::SERIALIZED_FMU_STATE_SIZE, body) }
-}
 
 /// fmi3SerializeFMUState.
 ///

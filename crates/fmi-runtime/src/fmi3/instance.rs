@@ -1,4 +1,7 @@
-//! One FMI 3.0 instance and the safe implementation of every supported fmi3 function on it.
+//! What an FMI 3.0 instance does beyond the shared [`crate::fmi::Instance`]:
+//! fmi3InstantiateCoSimulation, fmi3EnterInitializationMode (with the experiment), the
+//! getters and setters over FMI 3.0's value references (one per variable, arrays included),
+//! fmi3DoStep and its out-arguments.
 //!
 //! [`crate::fmi3::abi`] turns raw C arguments into slices and references, checks the state
 //! machine ([`crate::fmi3::state`]) and catches panics; the methods here do the rest on top of the
@@ -14,30 +17,24 @@
 // The fmi3 enumerators keep their C names, also in patterns.
 #![allow(non_upper_case_globals)]
 
-use std::ffi::{CStr, CString};
+use std::ffi::CStr;
 
+use crate::InstanceContext;
 use crate::access::{check_bounds, may_set, within_bounds};
-use crate::instance::{Core, Handle, Refusal, Saved};
+use crate::instance::{Core, Refusal, Saved};
 use crate::text::num;
-use crate::{InstanceContext, Model};
 use model_description::{BaseType, Start, Var};
 
 use crate::fmi3::ffi::*;
 use crate::fmi3::log::Sink;
-use crate::fmi3::state::State;
+use crate::fmi3::state::{Fmi3, State};
 use crate::fmi3::vr3::{Indexed3, Target};
 
 /// An FMU state handed out by fmi3GetFMUState / fmi3DeserializeFMUState.
 pub type FmuState<M> = Saved<M, State>;
 
-/// What `fmi3Instance` points to.
-pub struct Instance<M: Model> {
-    pub(crate) log: Sink,
-    pub(crate) context: InstanceContext,
-    pub(crate) core: Core<M, State>,
-    /// Strings returned by the last fmi3GetString; valid until the next one.
-    strings: Vec<CString>,
-}
+/// What `fmi3Instance` points to (behind its in-call flag).
+pub type Instance<M> = crate::fmi::Instance<M, Fmi3>;
 
 /// The out-arguments of fmi3DoStep.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -88,7 +85,7 @@ impl<M: Indexed3> Instance<M> {
             Ok(model) => {
                 let mut core = Core::new(model, State::Instantiated);
                 core.guid = expected;
-                Some(Instance { log, context, core, strings: Vec::new() })
+                Some(Instance::new(log, context, core))
             }
             Err(e) => {
                 log.error(&format!(
@@ -96,50 +93,6 @@ impl<M: Indexed3> Instance<M> {
                 ));
                 None
             }
-        }
-    }
-
-    pub(crate) fn state(&self) -> State {
-        self.core.machine
-    }
-
-    /// Logs `message` as an error and returns fmi3Error; the state is unchanged (nothing
-    /// was done: the call was refused before the model saw it).
-    pub(crate) fn refuse(&self, message: &str) -> fmi3Status {
-        self.log.error(message);
-        fmi3Error
-    }
-
-    /// A refusal of the core or the model, logged as `"<function>: <message>"` and mapped
-    /// onto fmi3Status: `Error` → fmi3Error (state unchanged), `Discard` and `Terminal` →
-    /// fmi3Discard (state unchanged: FMI 3.0 §2.3.1), `Broken` → fmi3Error and state Error.
-    fn refused(&mut self, function: &str, refusal: Refusal) -> fmi3Status {
-        match refusal {
-            Refusal::Discard(m) | Refusal::Terminal(m) => {
-                self.log.discard(&format!("{function}: {m}"));
-                fmi3Discard
-            }
-            Refusal::Broken(m) => {
-                self.core.machine = State::Error;
-                self.log.error(&format!("{function}: {m}"));
-                fmi3Error
-            }
-            Refusal::Error(m) => self.refuse(&format!("{function}: {m}")),
-        }
-    }
-
-    /// After a panic in a call: the instance is in state Error.
-    pub(crate) fn panicked(&mut self, function: &str, payload: &str) {
-        self.core.machine = State::Error;
-        self.log.error(&format!("panic in {function}: {payload}"));
-    }
-
-    pub fn set_debug_logging(&mut self, logging_on: bool, categories: &[&str]) -> fmi3Status {
-        let f = "fmi3SetDebugLogging";
-        self.log.call(|| format!("{f}(loggingOn={logging_on}, categories={categories:?})"));
-        match self.log.set_debug_logging(logging_on, categories) {
-            Ok(()) => fmi3OK,
-            Err(why) => self.refuse(&format!("{f}: {why}")),
         }
     }
 
@@ -156,47 +109,9 @@ impl<M: Indexed3> Instance<M> {
             format!("{f}(tolerance={tolerance:?}, startTime={start_time}, stopTime={stop_time:?})")
         });
         if let Err(r) = self.core.setup_experiment(tolerance, start_time, stop_time) {
-            return self.refused(f, r);
+            return self.failed(f, r);
         }
-        match self.core.enter_initialization(&mut self.log) {
-            Ok(()) => {
-                self.core.machine = State::InitializationMode;
-                fmi3OK
-            }
-            Err(r) => self.refused(f, as_broken(r)),
-        }
-    }
-
-    pub fn exit_initialization_mode(&mut self) -> fmi3Status {
-        self.log.call(|| "fmi3ExitInitializationMode()".into());
-        match self.core.exit_initialization(&mut self.log) {
-            Ok(()) => {
-                self.core.machine = State::StepMode;
-                fmi3OK
-            }
-            Err(r) => self.refused("fmi3ExitInitializationMode", as_broken(r)),
-        }
-    }
-
-    pub fn terminate(&mut self) -> fmi3Status {
-        self.log.call(|| "fmi3Terminate()".into());
-        self.core.machine = State::Terminated;
-        fmi3OK
-    }
-
-    pub fn reset(&mut self) -> fmi3Status {
-        self.log.call(|| "fmi3Reset()".into());
-        match M::instantiate(&self.context) {
-            Ok(model) => {
-                self.core.reset(model, State::Instantiated);
-                self.strings.clear();
-                fmi3OK
-            }
-            Err(e) => {
-                self.core.machine = State::Error;
-                self.refuse(&format!("fmi3Reset: the model failed to re-instantiate: {e}"))
-            }
-        }
+        self.enter_initialization(f)
     }
 
     // --- values ---------------------------------------------------------------------------
@@ -332,7 +247,7 @@ impl<M: Indexed3> Instance<M> {
             let name = crate::instance::real_name::<M>(vr);
             let why =
                 format!("the model computed the non-finite value {x} for {name} at t = {time}");
-            return self.refused(f, Refusal::Broken(why));
+            return self.failed(f, Refusal::Broken(why));
         }
         fmi3OK
     }
@@ -382,19 +297,7 @@ impl<M: Indexed3> Instance<M> {
         {
             return s;
         }
-        let model = &self.core.model;
-        let strings = &mut self.strings;
-        strings.clear();
-        Self::for_elements(vrs, |element, _| {
-            if let Some(vr) = element {
-                strings.push(crate::log::to_c_string(model.get_string(vr)));
-            }
-        });
-        for (v, s) in values.iter_mut().zip(&self.strings) {
-            *v = s.as_ptr();
-        }
-        self.log.call(|| format!("{f}(vr={vrs:?}) -> {:?}", self.strings));
-        fmi3OK
+        self.give_strings(f, vrs, Self::elements(vrs), values)
     }
 
     /// Checks that every variable of `vrs` (resolved already) may be set now, and that
@@ -477,50 +380,8 @@ impl<M: Indexed3> Instance<M> {
         let elements = Self::elements(vrs).zip(values);
         match self.core.store(ty, n, elements, get, set) {
             Ok(()) => fmi3OK,
-            Err(r) => self.refused(function, r),
+            Err(r) => self.failed(function, r),
         }
-    }
-
-    /// Stores strings (checked already; `texts(k)` is the `k`-th element's), then tells the
-    /// model. Strings are not on a hot path: the old values are copied, so that a refused
-    /// call is put back (as `Core::store` does for numbers) and changes nothing.
-    fn store_strings<'t>(
-        &mut self,
-        function: &str,
-        vrs: &[u32],
-        texts: impl Fn(usize) -> &'t str,
-    ) -> fmi3Status {
-        let elements: Vec<u32> = Self::elements(vrs).collect();
-        let model = &mut self.core.model;
-        let old: Vec<String> =
-            elements.iter().map(|&vr| model.get_string(vr).to_string()).collect();
-        let mut refusal = None;
-        for (k, &vr) in elements.iter().enumerate() {
-            if let Err(e) = model.set_string(vr, texts(k)) {
-                refusal = Some((k, e));
-                break;
-            }
-        }
-        let (stored, e) = match refusal {
-            None => match model.values_set() {
-                Ok(()) => return fmi3OK,
-                Err(e) => (elements.len(), e),
-            },
-            Some(r) => r,
-        };
-        let mut restored = Ok(());
-        for k in (0..stored).rev() {
-            restored = restored.and(model.set_string(elements[k], &old[k]));
-        }
-        // As in `Core::store`: `values_set` is not run again.
-        let why = e.to_string();
-        let refusal = match restored {
-            Ok(()) => Refusal::Error(why),
-            Err(again) => Refusal::Broken(format!(
-                "{why}; putting back the earlier values failed too: {again}"
-            )),
-        };
-        self.refused(function, refusal)
     }
 
     pub fn set_float64(&mut self, vrs: &[u32], values: &[f64]) -> fmi3Status {
@@ -583,7 +444,8 @@ impl<M: Indexed3> Instance<M> {
         if let Some((k, Err(raw))) = values.iter().enumerate().find(|(_, v)| v.is_err()) {
             return self.refuse(&format!("{f}: value {k} ({raw:?}) is not UTF-8"));
         }
-        self.store_strings(f, vrs, |k| match values[k] {
+        let elements: Vec<u32> = Self::elements(vrs).collect();
+        self.store_strings(f, &elements, |k| match values[k] {
             Ok(text) => text,
             Err(_) => unreachable!("checked above"),
         })
@@ -625,7 +487,7 @@ impl<M: Indexed3> Instance<M> {
         }
         let end = match self.core.check_step(t, h) {
             Ok(end) => end,
-            Err(r) => return self.refused(f, r),
+            Err(r) => return self.failed(f, r),
         };
         match self.core.step(t, h, &mut self.log) {
             Ok(()) => {
@@ -652,120 +514,7 @@ impl<M: Indexed3> Instance<M> {
                 ));
                 fmi3Discard
             }
-            Err(r) => self.refused(f, r),
+            Err(r) => self.failed(f, r),
         }
-    }
-
-    // --- FMU states -----------------------------------------------------------------------
-
-    fn not_owned(&self, function: &str) -> fmi3Status {
-        crate::fmu_state::not_owned(self, function)
-    }
-
-    /// Stores the current state into `*slot`: into the FMU state already there (which the
-    /// standard lets the FMU overwrite), or into a new one.
-    pub fn get_fmu_state(&mut self, slot: &mut fmi3FMUState) -> fmi3Status {
-        crate::fmu_state::get(self, "fmi3GetFMUState", slot)
-    }
-
-    pub fn set_fmu_state(&mut self, state: fmi3FMUState) -> fmi3Status {
-        let f = "fmi3SetFMUState";
-        self.log.call(|| format!("{f}(FMUState={state:?})"));
-        match self.core.restore(Handle::from_raw(state)) {
-            Ok(true) => {
-                self.strings.clear();
-                fmi3OK
-            }
-            Ok(false) => self.not_owned(f),
-            Err(r) => self.refused(f, as_error(r)),
-        }
-    }
-
-    pub fn free_fmu_state(&mut self, slot: &mut fmi3FMUState) -> fmi3Status {
-        crate::fmu_state::free(self, "fmi3FreeFMUState", slot)
-    }
-
-    pub fn serialized_fmu_state_size(&self, state: fmi3FMUState, size: &mut usize) -> fmi3Status {
-        crate::fmu_state::serialized_size(self, "fmi3SerializedFMUStateSize", state, size)
-    }
-
-    pub fn serialize_fmu_state(&self, state: fmi3FMUState, out: &mut [u8]) -> fmi3Status {
-        let (f, size) = ("fmi3SerializeFMUState", "fmi3SerializedFMUStateSize");
-        crate::fmu_state::serialize(self, f, size, state, out)
-    }
-
-    pub fn deserialize_fmu_state(&mut self, bytes: &[u8], slot: &mut fmi3FMUState) -> fmi3Status {
-        let f = "fmi3DeserializeFMUState";
-        self.log.call(|| format!("{f}(size={}, *FMUState={:?})", bytes.len(), *slot));
-        let existing = Handle::from_raw(*slot);
-        if !existing.is_null() && !self.core.owns(existing) {
-            return self.refuse(&format!(
-                "{f}: *FMUState is neither NULL nor an FMU state of this instance"
-            ));
-        }
-        let state = match self.core.deserialize(bytes) {
-            Ok(state) => state,
-            Err(e) => return self.refuse(&format!("{f}: {e}")),
-        };
-        if existing.is_null() {
-            *slot = self.core.adopt(state).as_raw();
-        } else if let Some(target) = self.core.saved_mut(existing) {
-            *target = state;
-        }
-        fmi3OK
-    }
-}
-
-/// A model refusal outside a step: nothing smaller can be retried, so any refusal leaves
-/// the instance unusable (as in FMI 2.0's initialization functions).
-fn as_broken(r: Refusal) -> Refusal {
-    match r {
-        Refusal::Discard(m) | Refusal::Terminal(m) => Refusal::Broken(m),
-        other => other,
-    }
-}
-
-/// A refused restore: the instance stays as it was.
-fn as_error(r: Refusal) -> Refusal {
-    match r {
-        Refusal::Discard(m) | Refusal::Terminal(m) | Refusal::Broken(m) => Refusal::Error(m),
-        other => other,
-    }
-}
-
-impl<M: Indexed3> crate::machine::Guarded for Instance<M> {
-    type Status = fmi3Status;
-    type State = State;
-    const OK: fmi3Status = fmi3OK;
-    const WARNING: fmi3Status = fmi3Warning;
-    const ERROR: fmi3Status = fmi3Error;
-
-    fn state(&self) -> State {
-        Instance::state(self)
-    }
-    fn refuse(&self, message: &str) -> fmi3Status {
-        Instance::refuse(self, message)
-    }
-    fn warned(&mut self) -> &mut bool {
-        &mut self.log.warned
-    }
-    fn panicked(&mut self, function: &str, payload: &str) {
-        Instance::panicked(self, function, payload)
-    }
-}
-
-impl<M: Indexed3> crate::fmu_state::HoldsStates for Instance<M> {
-    type Model = M;
-    type Machine = State;
-    const FMU_STATE: &'static str = "FMUState";
-
-    fn core(&self) -> &Core<M, State> {
-        &self.core
-    }
-    fn core_mut(&mut self) -> &mut Core<M, State> {
-        &mut self.core
-    }
-    fn log_call(&self, message: impl FnOnce() -> String) {
-        self.log.call(message)
     }
 }

@@ -19,6 +19,8 @@ pub mod log;
 pub mod state;
 pub mod vr3;
 
+pub use state::Fmi3;
+
 /// Exports the FMI 3.0 Co-Simulation C API for a model type: invoke it once, at the crate
 /// root of the FMU's `cdylib`, as `fmi_runtime::export_fmi3!(MyModel);`.
 ///
@@ -57,13 +59,14 @@ macro_rules! __export_fmi3_functions {
 
         $crate::__export_functions! {
             version: fmi3,
+            marker: Fmi3,
             contract: "FMI 3.0",
             model: $model,
             list: FMI3_EXPORTED_FUNCTIONS;
 
             plain fmi3GetVersion() -> *const ::core::ffi::c_char { get_version }
 
-            forward fmi3SetDebugLogging(
+            shared fmi3SetDebugLogging(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 loggingOn: $crate::fmi3::ffi::fmi3BooleanByte,
                 nCategories: usize,
@@ -112,7 +115,7 @@ macro_rules! __export_fmi3_functions {
                 visible loggingOn instanceEnvironment logMessage
             }
 
-            forward fmi3FreeInstance(
+            shared fmi3FreeInstance(
                 instance: $crate::fmi3::ffi::fmi3Instance,
             ) { free_instance }
 
@@ -125,7 +128,7 @@ macro_rules! __export_fmi3_functions {
                 stopTime: $crate::fmi3::ffi::fmi3Float64,
             ) -> $crate::fmi3::ffi::fmi3Status { enter_initialization_mode }
 
-            forward fmi3ExitInitializationMode(
+            shared fmi3ExitInitializationMode(
                 instance: $crate::fmi3::ffi::fmi3Instance,
             ) -> $crate::fmi3::ffi::fmi3Status { exit_initialization_mode }
 
@@ -135,11 +138,11 @@ macro_rules! __export_fmi3_functions {
                 "this FMU has no event mode (hasEventMode = false)"
             }
 
-            forward fmi3Terminate(
+            shared fmi3Terminate(
                 instance: $crate::fmi3::ffi::fmi3Instance,
             ) -> $crate::fmi3::ffi::fmi3Status { terminate }
 
-            forward fmi3Reset(
+            shared fmi3Reset(
                 instance: $crate::fmi3::ffi::fmi3Instance,
             ) -> $crate::fmi3::ffi::fmi3Status { reset }
 
@@ -435,22 +438,22 @@ macro_rules! __export_fmi3_functions {
                 )
             }
 
-            forward fmi3GetFMUState(
+            shared fmi3GetFMUState(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 FMUState: *mut $crate::fmi3::ffi::fmi3FMUState,
             ) -> $crate::fmi3::ffi::fmi3Status { get_fmu_state }
 
-            forward fmi3SetFMUState(
+            shared fmi3SetFMUState(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 FMUState: $crate::fmi3::ffi::fmi3FMUState,
             ) -> $crate::fmi3::ffi::fmi3Status { set_fmu_state }
 
-            forward fmi3FreeFMUState(
+            shared fmi3FreeFMUState(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 FMUState: *mut $crate::fmi3::ffi::fmi3FMUState,
             ) -> $crate::fmi3::ffi::fmi3Status { free_fmu_state }
 
-            forward fmi3SerializedFMUStateSize(
+            shared fmi3SerializedFMUStateSize(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 FMUState: $crate::fmi3::ffi::fmi3FMUState,
                 size: *mut usize,

@@ -42,6 +42,9 @@
 
 use crate::access::Phase;
 use crate::blob::Machine;
+use crate::fmi3::ffi::{fmi3BooleanByte, fmi3Discard, fmi3Error, fmi3OK, fmi3Status, fmi3Warning};
+use crate::fmi3::log::Logger;
+use crate::version::{Calls, Version};
 
 crate::__states! {
     /// Where an instance is in the Co-Simulation state machine.
@@ -107,6 +110,7 @@ pub const WRITABLE: u32 = INSTANTIATED | INIT | STEP_MODE;
 pub use crate::machine::Call;
 
 pub const SET_DEBUG_LOGGING: Call = Call { name: "fmi3SetDebugLogging", allowed: ANY };
+pub const FREE_INSTANCE: Call = Call { name: "fmi3FreeInstance", allowed: ANY };
 pub const ENTER_INITIALIZATION_MODE: Call =
     Call { name: "fmi3EnterInitializationMode", allowed: INSTANTIATED };
 pub const EXIT_INITIALIZATION_MODE: Call =
@@ -121,6 +125,53 @@ pub const SERIALIZED_FMU_STATE_SIZE: Call =
     Call { name: "fmi3SerializedFMUStateSize", allowed: ANY };
 pub const SERIALIZE_FMU_STATE: Call = Call { name: "fmi3SerializeFMUState", allowed: ANY };
 pub const DESERIALIZE_FMU_STATE: Call = Call { name: "fmi3DeserializeFMUState", allowed: ANY };
+
+/// FMI 3.0, as the shared runtime sees it ([`Version`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Fmi3;
+
+impl Version for Fmi3 {
+    type Status = fmi3Status;
+    type State = State;
+    type Machine = State;
+    type Deliver = Logger;
+    type Flag = fmi3BooleanByte;
+
+    const OK: fmi3Status = fmi3OK;
+    const WARNING: fmi3Status = fmi3Warning;
+    const DISCARD: fmi3Status = fmi3Discard;
+    const ERROR: fmi3Status = fmi3Error;
+
+    const CALLS: Calls = Calls {
+        set_debug_logging: SET_DEBUG_LOGGING,
+        free_instance: FREE_INSTANCE,
+        exit_initialization_mode: EXIT_INITIALIZATION_MODE,
+        terminate: TERMINATE,
+        reset: RESET,
+        get_fmu_state: GET_FMU_STATE,
+        set_fmu_state: SET_FMU_STATE,
+        free_fmu_state: FREE_FMU_STATE,
+        serialized_fmu_state_size: SERIALIZED_FMU_STATE_SIZE,
+        serialize_fmu_state: SERIALIZE_FMU_STATE,
+        deserialize_fmu_state: DESERIALIZE_FMU_STATE,
+    };
+    const INSTANTIATED: State = State::Instantiated;
+    const STEPPING: State = State::StepMode;
+    const INITIALIZATION_MODE: State = State::InitializationMode;
+    const TERMINATED: State = State::Terminated;
+    const ERROR_STATE: State = State::Error;
+
+    const FMU_STATE: &'static str = "FMUState";
+    const NOT_A_BOOLEAN: &'static str = "is not an fmi3Boolean (false = 0 or true = 1)";
+
+    #[inline]
+    fn state(machine: &State) -> State {
+        *machine
+    }
+    fn set_state(machine: &mut State, state: State) {
+        *machine = state;
+    }
+}
 
 /// A getter of a type (`fmi3GetFloat64`, …): readable states.
 pub const fn getter(name: &'static str) -> Call {
