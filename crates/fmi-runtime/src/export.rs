@@ -14,9 +14,11 @@
 //!
 //! - `plain { f }`: `$v::abi::f()`, no instance and no model (the version strings);
 //! - `forward { f }`: `$v::abi::f::<Model>(the arguments unchanged)`;
-//! - `shared { f }`: `shim::f::<Model, Marker>(the arguments unchanged)`, a function whose
-//!   shim both versions share ([`crate::shim`]; `Marker` is the version's
-//!   [`Version`](crate::version::Version), named in the table's header);
+//! - `shared { f }`, without a signature: `shim::f::<Model, Marker>(the arguments)`, a
+//!   function whose shim both versions share ([`crate::shim`]; `Marker` is the version's
+//!   [`Version`](crate::version::Version), named in the table's header). Its C signature
+//!   is written once, in [`__export_shared!`](crate::__export_shared), in the version's
+//!   types (`Status<V>`, `Flag<V>`: the same C types as the header's);
 //! - `unsupported { why }`: refused with the version's Error status and `"<name>: why"`;
 //! - `absent { direction "Type" vr nvr n }`: a getter or setter of a type the FMU has no
 //!   variables of (`$v::abi::no_variables_of_type`);
@@ -64,7 +66,7 @@ macro_rules! __export_functions {
         model: $model:ty,
         list: $list:ident;
         $(
-            $family:ident $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? {
+            $family:ident $name:ident $(($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)?)? {
                 $($how:tt)*
             }
         )*
@@ -72,7 +74,7 @@ macro_rules! __export_functions {
         $(
             $crate::__export_function! {
                 $family, $v, $marker, $contract, $model,
-                $name($($arg: $ty),*) $(-> $ret)? { $($how)* }
+                $name $(($($arg: $ty),*) $(-> $ret)?)? { $($how)* }
             }
         )*
 
@@ -111,15 +113,9 @@ macro_rules! __export_function {
     };
     (
         shared, $v:ident, $marker:ident, $contract:literal, $model:ty,
-        $name:ident($($arg:ident: $ty:ty),*) $(-> $ret:ty)? { $generic:ident }
+        $name:ident { $generic:ident }
     ) => {
-        $crate::__export_function! {
-            @define $v, $contract, $name($($arg: $ty),*) $(-> $ret)? {
-                // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
-                // upholds the contract the shared function documents.
-                unsafe { $crate::shim::$generic::<$model, $crate::$v::$marker>($($arg),*) }
-            }
-        }
+        $crate::__export_shared! { $generic, $v, $contract, $name, $model, $crate::$v::$marker }
     };
     (
         unsupported, $v:ident, $marker:ident, $contract:literal, $model:ty,
@@ -192,6 +188,94 @@ macro_rules! __export_function {
         #[allow(non_snake_case, clippy::too_many_arguments)]
         pub unsafe extern "C" fn $name($($arg: $ty),*) $(-> $ret)? {
             $($body)*
+        }
+    };
+}
+
+/// The exported function `$name` of a `shared` entry: the C signature of shim function
+/// `$generic` in the types of version `$marker`, forwarding to `shim::$generic`.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __export_shared {
+    (set_debug_logging, $v:ident, $contract:literal, $name:ident, $model:ty, $marker:ty) => {
+        $crate::__export_function! {
+            @define $v, $contract, $name(
+                instance: *mut ::core::ffi::c_void,
+                loggingOn: $crate::version::Flag<$marker>,
+                nCategories: usize,
+                categories: *const *const ::core::ffi::c_char
+            ) -> $crate::version::Status<$marker> {
+                // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
+                // upholds the contract the shim documents.
+                unsafe {
+                    $crate::shim::set_debug_logging::<$model, $marker>(
+                        instance, loggingOn, nCategories, categories,
+                    )
+                }
+            }
+        }
+    };
+    (free_instance, $v:ident, $contract:literal, $name:ident, $model:ty, $marker:ty) => {
+        $crate::__export_function! {
+            @define $v, $contract, $name(instance: *mut ::core::ffi::c_void) {
+                // SAFETY: as above.
+                unsafe { $crate::shim::free_instance::<$model, $marker>(instance) }
+            }
+        }
+    };
+    (set_fmu_state, $v:ident, $contract:literal, $name:ident, $model:ty, $marker:ty) => {
+        $crate::__export_function! {
+            @define $v, $contract, $name(
+                instance: *mut ::core::ffi::c_void,
+                state: *mut ::core::ffi::c_void
+            ) -> $crate::version::Status<$marker> {
+                // SAFETY: as above.
+                unsafe { $crate::shim::set_fmu_state::<$model, $marker>(instance, state) }
+            }
+        }
+    };
+    (serialized_fmu_state_size, $v:ident, $contract:literal, $name:ident, $model:ty, $marker:ty) => {
+        $crate::__export_function! {
+            @define $v, $contract, $name(
+                instance: *mut ::core::ffi::c_void,
+                state: *mut ::core::ffi::c_void,
+                size: *mut usize
+            ) -> $crate::version::Status<$marker> {
+                // SAFETY: as above.
+                unsafe {
+                    $crate::shim::serialized_fmu_state_size::<$model, $marker>(instance, state, size)
+                }
+            }
+        }
+    };
+    // get_fmu_state, free_fmu_state: the instance and a pointer to the master's state
+    // variable.
+    (@slot $generic:ident, $v:ident, $contract:literal, $name:ident, $model:ty, $marker:ty) => {
+        $crate::__export_function! {
+            @define $v, $contract, $name(
+                instance: *mut ::core::ffi::c_void,
+                state: *mut *mut ::core::ffi::c_void
+            ) -> $crate::version::Status<$marker> {
+                // SAFETY: as above.
+                unsafe { $crate::shim::$generic::<$model, $marker>(instance, state) }
+            }
+        }
+    };
+    (get_fmu_state, $($rest:tt)*) => {
+        $crate::__export_shared! { @slot get_fmu_state, $($rest)* }
+    };
+    (free_fmu_state, $($rest:tt)*) => {
+        $crate::__export_shared! { @slot free_fmu_state, $($rest)* }
+    };
+    // exit_initialization_mode, terminate, reset: the instance alone.
+    ($generic:ident, $v:ident, $contract:literal, $name:ident, $model:ty, $marker:ty) => {
+        $crate::__export_function! {
+            @define $v, $contract, $name(
+                instance: *mut ::core::ffi::c_void
+            ) -> $crate::version::Status<$marker> {
+                // SAFETY: as above.
+                unsafe { $crate::shim::$generic::<$model, $marker>(instance) }
+            }
         }
     };
 }

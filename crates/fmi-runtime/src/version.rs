@@ -78,6 +78,11 @@ pub trait Version: Sized + 'static {
     fn set_state(machine: &mut Self::Machine, state: Self::State);
 }
 
+/// The status type of version `V` (`fmi2Status`, `fmi3Status`), for the export tables.
+pub type Status<V> = <V as Version>::Status;
+/// The scalar Boolean argument type of version `V` (`fmi2Boolean`, FMI 3.0's byte).
+pub type Flag<V> = <V as Version>::Flag;
+
 /// A scalar Boolean argument as `bool`; anything but 0 (false) and 1 (true) is refused
 /// with `"<function>: <what> <value> <V::NOT_A_BOOLEAN>"`.
 #[inline]

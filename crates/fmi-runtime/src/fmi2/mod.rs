@@ -162,12 +162,7 @@ macro_rules! __export_fmi2_functions {
 
             plain fmi2GetVersion() -> *const ::core::ffi::c_char { get_version }
 
-            shared fmi2SetDebugLogging(
-                c: $crate::fmi2::ffi::fmi2Component,
-                loggingOn: $crate::fmi2::ffi::fmi2Boolean,
-                nCategories: usize,
-                categories: *const $crate::fmi2::ffi::fmi2String,
-            ) -> $crate::fmi2::ffi::fmi2Status { set_debug_logging }
+            shared fmi2SetDebugLogging { set_debug_logging }
 
             forward fmi2Instantiate(
                 instanceName: $crate::fmi2::ffi::fmi2String,
@@ -179,9 +174,7 @@ macro_rules! __export_fmi2_functions {
                 loggingOn: $crate::fmi2::ffi::fmi2Boolean,
             ) -> $crate::fmi2::ffi::fmi2Component { instantiate }
 
-            shared fmi2FreeInstance(
-                c: $crate::fmi2::ffi::fmi2Component,
-            ) { free_instance }
+            shared fmi2FreeInstance { free_instance }
 
             forward fmi2SetupExperiment(
                 c: $crate::fmi2::ffi::fmi2Component,
@@ -196,17 +189,11 @@ macro_rules! __export_fmi2_functions {
                 c: $crate::fmi2::ffi::fmi2Component,
             ) -> $crate::fmi2::ffi::fmi2Status { enter_initialization_mode }
 
-            shared fmi2ExitInitializationMode(
-                c: $crate::fmi2::ffi::fmi2Component,
-            ) -> $crate::fmi2::ffi::fmi2Status { exit_initialization_mode }
+            shared fmi2ExitInitializationMode { exit_initialization_mode }
 
-            shared fmi2Terminate(
-                c: $crate::fmi2::ffi::fmi2Component,
-            ) -> $crate::fmi2::ffi::fmi2Status { terminate }
+            shared fmi2Terminate { terminate }
 
-            shared fmi2Reset(
-                c: $crate::fmi2::ffi::fmi2Component,
-            ) -> $crate::fmi2::ffi::fmi2Status { reset }
+            shared fmi2Reset { reset }
 
             forward fmi2GetReal(
                 c: $crate::fmi2::ffi::fmi2Component,
@@ -264,26 +251,13 @@ macro_rules! __export_fmi2_functions {
                 value: *const $crate::fmi2::ffi::fmi2String,
             ) -> $crate::fmi2::ffi::fmi2Status { set_string }
 
-            shared fmi2GetFMUstate(
-                c: $crate::fmi2::ffi::fmi2Component,
-                FMUstate: *mut $crate::fmi2::ffi::fmi2FMUstate,
-            ) -> $crate::fmi2::ffi::fmi2Status { get_fmu_state }
+            shared fmi2GetFMUstate { get_fmu_state }
 
-            shared fmi2SetFMUstate(
-                c: $crate::fmi2::ffi::fmi2Component,
-                FMUstate: $crate::fmi2::ffi::fmi2FMUstate,
-            ) -> $crate::fmi2::ffi::fmi2Status { set_fmu_state }
+            shared fmi2SetFMUstate { set_fmu_state }
 
-            shared fmi2FreeFMUstate(
-                c: $crate::fmi2::ffi::fmi2Component,
-                FMUstate: *mut $crate::fmi2::ffi::fmi2FMUstate,
-            ) -> $crate::fmi2::ffi::fmi2Status { free_fmu_state }
+            shared fmi2FreeFMUstate { free_fmu_state }
 
-            shared fmi2SerializedFMUstateSize(
-                c: $crate::fmi2::ffi::fmi2Component,
-                FMUstate: $crate::fmi2::ffi::fmi2FMUstate,
-                size: *mut usize,
-            ) -> $crate::fmi2::ffi::fmi2Status { serialized_fmu_state_size }
+            shared fmi2SerializedFMUstateSize { serialized_fmu_state_size }
 
             forward fmi2SerializeFMUstate(
                 c: $crate::fmi2::ffi::fmi2Component,

@@ -66,12 +66,7 @@ macro_rules! __export_fmi3_functions {
 
             plain fmi3GetVersion() -> *const ::core::ffi::c_char { get_version }
 
-            shared fmi3SetDebugLogging(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-                loggingOn: $crate::fmi3::ffi::fmi3BooleanByte,
-                nCategories: usize,
-                categories: *const $crate::fmi3::ffi::fmi3String,
-            ) -> $crate::fmi3::ffi::fmi3Status { set_debug_logging }
+            shared fmi3SetDebugLogging { set_debug_logging }
 
             refused_instantiate fmi3InstantiateModelExchange(
                 instanceName: $crate::fmi3::ffi::fmi3String,
@@ -115,9 +110,7 @@ macro_rules! __export_fmi3_functions {
                 visible loggingOn instanceEnvironment logMessage
             }
 
-            shared fmi3FreeInstance(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-            ) { free_instance }
+            shared fmi3FreeInstance { free_instance }
 
             forward fmi3EnterInitializationMode(
                 instance: $crate::fmi3::ffi::fmi3Instance,
@@ -128,9 +121,7 @@ macro_rules! __export_fmi3_functions {
                 stopTime: $crate::fmi3::ffi::fmi3Float64,
             ) -> $crate::fmi3::ffi::fmi3Status { enter_initialization_mode }
 
-            shared fmi3ExitInitializationMode(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-            ) -> $crate::fmi3::ffi::fmi3Status { exit_initialization_mode }
+            shared fmi3ExitInitializationMode { exit_initialization_mode }
 
             unsupported fmi3EnterEventMode(
                 instance: $crate::fmi3::ffi::fmi3Instance,
@@ -138,13 +129,9 @@ macro_rules! __export_fmi3_functions {
                 "this FMU has no event mode (hasEventMode = false)"
             }
 
-            shared fmi3Terminate(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-            ) -> $crate::fmi3::ffi::fmi3Status { terminate }
+            shared fmi3Terminate { terminate }
 
-            shared fmi3Reset(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-            ) -> $crate::fmi3::ffi::fmi3Status { reset }
+            shared fmi3Reset { reset }
 
             absent fmi3GetFloat32(
                 instance: $crate::fmi3::ffi::fmi3Instance,
@@ -438,26 +425,13 @@ macro_rules! __export_fmi3_functions {
                 )
             }
 
-            shared fmi3GetFMUState(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-                FMUState: *mut $crate::fmi3::ffi::fmi3FMUState,
-            ) -> $crate::fmi3::ffi::fmi3Status { get_fmu_state }
+            shared fmi3GetFMUState { get_fmu_state }
 
-            shared fmi3SetFMUState(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-                FMUState: $crate::fmi3::ffi::fmi3FMUState,
-            ) -> $crate::fmi3::ffi::fmi3Status { set_fmu_state }
+            shared fmi3SetFMUState { set_fmu_state }
 
-            shared fmi3FreeFMUState(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-                FMUState: *mut $crate::fmi3::ffi::fmi3FMUState,
-            ) -> $crate::fmi3::ffi::fmi3Status { free_fmu_state }
+            shared fmi3FreeFMUState { free_fmu_state }
 
-            shared fmi3SerializedFMUStateSize(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-                FMUState: $crate::fmi3::ffi::fmi3FMUState,
-                size: *mut usize,
-            ) -> $crate::fmi3::ffi::fmi3Status { serialized_fmu_state_size }
+            shared fmi3SerializedFMUStateSize { serialized_fmu_state_size }
 
             forward fmi3SerializeFMUState(
                 instance: $crate::fmi3::ffi::fmi3Instance,
