@@ -95,23 +95,9 @@ fn a_null_empty_or_blank_instance_name_is_refused_with_an_error() {
 
 // --- calls from inside the logger -----------------------------------------------------------
 
-/// What the re-entrant logger does when it is armed: one call back into the instance.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Back {
-    Free,
-    Step,
-    Get,
-}
-
-/// The environment of [`reentrant_logger`]: the messages, the instance, the armed action and
-/// the statuses of the calls it made.
-#[derive(Default)]
-struct Reentry {
-    messages: std::cell::RefCell<Vec<(fmi2Status, String)>>,
-    instance: std::cell::Cell<usize>,
-    armed: std::cell::Cell<Option<Back>>,
-    statuses: std::cell::RefCell<Vec<fmi2Status>>,
-}
+/// The re-entrant logger's environment: the messages it received, its plan and record.
+type Reentry = support::common::Reentry<std::cell::RefCell<Vec<(fmi2Status, String)>>, fmi2Status>;
+use support::common::Back;
 
 /// A logger that records every message and, once armed, calls back into the instance from
 /// inside the FMU's call. Received like `support::record_logger` (see its ABI note).

@@ -12,7 +12,7 @@ use std::ptr::{null, null_mut};
 
 use fmi_runtime::fmi3::ffi::*;
 use fmi_runtime::model_description::{
-    Capabilities, DefaultExperiment, Interface, STANDARD_LOG_CATEGORIES, Start, Var,
+    Capabilities, Interface, STANDARD_LOG_CATEGORIES, Start, Var,
 };
 use fmi_runtime::{Experiment, InstanceContext, Log, Model, ModelError};
 use fmi_sys::fmi3 as sys;
@@ -37,12 +37,7 @@ const INTERFACE: Interface = Interface {
     version: "0",
     units: &[],
     log_categories: STANDARD_LOG_CATEGORIES,
-    default_experiment: DefaultExperiment {
-        start_time: 0.0,
-        stop_time: None,
-        tolerance: None,
-        step_size: 0.1,
-    },
+    default_experiment: support::common::experiment(0.1),
     capabilities: Capabilities::RUNTIME,
     step_refusals: &[],
     variables: &[
@@ -389,23 +384,9 @@ fn free_fmu_state_without_a_state_pointer_is_an_error_and_with_a_null_state_a_no
 
 // --- calls from inside a call --------------------------------------------------------------
 
-/// What the re-entrant logger does when it is armed: one call back into the instance.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Back {
-    Free,
-    Step,
-    Get,
-}
-
-/// The environment of the re-entrant logger: the messages, the instance, the armed action
-/// and the statuses of the calls it made.
-#[derive(Default)]
-struct Reentry {
-    messages: Messages,
-    instance: std::cell::Cell<usize>,
-    armed: std::cell::Cell<Option<Back>>,
-    statuses: std::cell::RefCell<Vec<fmi3Status>>,
-}
+/// The re-entrant logger's environment: the messages it received, its plan and record.
+type Reentry = support::common::Reentry<Messages, fmi3Status>;
+use support::common::Back;
 
 /// A logger that records every message and, once armed, calls back into the instance from
 /// inside the FMU's call (which FMI 3.0 §2.2.1 forbids a master to do).

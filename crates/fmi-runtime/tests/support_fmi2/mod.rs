@@ -8,6 +8,9 @@
 
 pub mod oscillator;
 
+#[path = "../common/mod.rs"]
+pub mod common;
+
 use std::cell::RefCell;
 use std::ffi::{CStr, CString, c_char, c_void};
 use std::ptr::{null, null_mut};

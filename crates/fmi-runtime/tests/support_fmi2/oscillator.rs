@@ -4,8 +4,7 @@
 //! a constant, strings) and switches that make `do_step` discard, fail or panic.
 
 use fmi_runtime::model_description::{
-    Capabilities, DefaultExperiment, Initial, Interface, STANDARD_LOG_CATEGORIES, Start, Var,
-    Variability,
+    Capabilities, Initial, Interface, STANDARD_LOG_CATEGORIES, Start, Var, Variability,
 };
 use fmi_runtime::{Experiment, InstanceContext, Log, Model, ModelError};
 
@@ -17,12 +16,7 @@ pub const INTERFACE: Interface = Interface {
     version: "1",
     units: &[],
     log_categories: STANDARD_LOG_CATEGORIES,
-    default_experiment: DefaultExperiment {
-        start_time: 0.0,
-        stop_time: None,
-        tolerance: None,
-        step_size: 0.01,
-    },
+    default_experiment: super::common::experiment(0.01),
     capabilities: Capabilities::RUNTIME,
     step_refusals: &[],
     variables: &[

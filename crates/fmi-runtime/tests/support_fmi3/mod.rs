@@ -4,6 +4,9 @@
 //! fmi3 functions.
 #![allow(dead_code)]
 
+#[path = "../common/mod.rs"]
+pub mod common;
+
 use std::ffi::{CStr, c_char, c_void};
 use std::sync::Mutex;
 
