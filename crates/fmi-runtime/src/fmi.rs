@@ -11,6 +11,7 @@
 //! their getters and setters, the step, FMI 2.0's status functions.
 
 use std::ffi::{CString, c_char};
+use std::path::PathBuf;
 
 use crate::index::Indexed;
 use crate::instance::{Core, Refusal};
@@ -18,6 +19,20 @@ use crate::log::{LogSink, to_c_string};
 use crate::machine::Guarded;
 use crate::version::Version;
 use crate::{InstanceContext, Model};
+
+/// What identifies the build of an FMU (FMI 2.0: `fmuGUID`, FMI 3.0: `instantiationToken`):
+/// the master's argument, and how a mismatch is explained.
+pub(crate) struct Token<'a> {
+    /// The argument's name in the version's header.
+    pub argument: &'static str,
+    /// What the FMU calls its own: "GUID", "token".
+    pub noun: &'static str,
+    /// More causes of a mismatch, after "(modelDescription.xml and binary come from
+    /// different builds".
+    pub hint: &'static str,
+    pub given: Option<&'a str>,
+    pub expected: String,
+}
 
 /// One instance of model `M` as FMI version `V` sees it.
 pub struct Instance<M: Model, V: Version> {
@@ -38,6 +53,46 @@ impl<M: Indexed, V: Version> Instance<M, V> {
         core: Core<M, V::Machine>,
     ) -> Instance<M, V> {
         Instance { log, context, core, strings: Vec::new() }
+    }
+
+    /// The end of an instantiate function, after its own checks: the token must be the
+    /// FMU's; then the resource folder (`resource_dir`, which may log a warning), the model,
+    /// the instance. Logs why not, as `function`.
+    pub(crate) fn instantiate(
+        function: &str,
+        mut log: LogSink<V::Deliver>,
+        token: Token,
+        instance_name: String,
+        resource_dir: impl FnOnce(&mut LogSink<V::Deliver>) -> Option<PathBuf>,
+    ) -> Option<Instance<M, V>> {
+        let Token { argument, noun, hint, given, expected } = token;
+        match given {
+            None => {
+                log.error(&format!("{function}: {argument} is NULL"));
+                return None;
+            }
+            Some(g) if g != expected => {
+                log.error(&format!(
+                    "{function}: {argument} {g:?} does not match this FMU's {noun} {expected:?} \
+                     (modelDescription.xml and binary come from different builds{hint})"
+                ));
+                return None;
+            }
+            Some(_) => {}
+        }
+        let resource_dir = resource_dir(&mut log);
+        let context = InstanceContext { instance_name, resource_dir };
+        match M::instantiate(&context) {
+            Ok(model) => {
+                let mut core = Core::new(model, V::INSTANTIATED);
+                core.guid = expected;
+                Some(Instance::new(log, context, core))
+            }
+            Err(e) => {
+                log.error(&format!("{function}: the model failed to instantiate: {e}"));
+                None
+            }
+        }
     }
 
     /// The state of the version's state machine.

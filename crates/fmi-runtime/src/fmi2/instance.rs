@@ -15,15 +15,16 @@
 use std::ffi::CStr;
 
 use crate::access::{check_bounds, may_set, within_bounds};
+use crate::fmi::Token;
 use crate::index::Indexed;
-use crate::instance::{Core, Refusal};
+use crate::instance::Refusal;
 use crate::version::Version;
 use model_description::{BaseType, Var};
 
+use crate::ModelError;
 use crate::fmi2::ffi::*;
 use crate::fmi2::log::LogSink;
 use crate::fmi2::state::{Fmi2, Fmi2Machine, State};
-use crate::{InstanceContext, ModelError};
 
 use crate::text::num;
 
@@ -53,7 +54,7 @@ impl Scalar for fmi2Integer {
 impl<M: Indexed> Instance<M> {
     /// fmi2Instantiate after the C arguments were read. Logs its failure through `log`.
     pub fn create(
-        mut log: LogSink,
+        log: LogSink,
         name: String,
         fmu_type: fmi2Type,
         guid: Option<&str>,
@@ -74,44 +75,24 @@ impl<M: Indexed> Instance<M> {
             ));
             return None;
         }
-        let expected = M::INTERFACE.guid();
-        match guid {
-            None => {
-                log.error("fmi2Instantiate: fmuGUID is NULL");
-                return None;
-            }
-            Some(g) if g != expected => {
-                log.error(&format!(
-                    "fmi2Instantiate: fmuGUID {g:?} does not match this FMU's GUID {expected:?} \
-                     (modelDescription.xml and binary come from different builds)"
-                ));
-                return None;
-            }
-            Some(_) => {}
-        }
-        let resource_dir = match resource_location {
+        let token = Token {
+            argument: "fmuGUID",
+            noun: "GUID",
+            hint: "",
+            given: guid,
+            expected: M::INTERFACE.guid(),
+        };
+        Instance::instantiate("fmi2Instantiate", log, token, name, |log| match resource_location {
             None | Some("") => None,
             Some(location) => match crate::resource::parse_resource_location(location) {
                 Ok(path) => Some(path),
                 Err(e) => {
-                    crate::Log::warning(
-                        &mut log,
-                        &format!("fmi2Instantiate: {e}; the model gets no resource folder"),
-                    );
+                    let why = format!("fmi2Instantiate: {e}; the model gets no resource folder");
+                    crate::Log::warning(log, &why);
                     None
                 }
             },
-        };
-        let context = InstanceContext { instance_name: name, resource_dir };
-        match M::instantiate(&context) {
-            Ok(model) => {
-                Some(Instance::new(log, context, Core::new(model, Fmi2Machine::INSTANTIATED)))
-            }
-            Err(e) => {
-                log.error(&format!("fmi2Instantiate: the model failed to instantiate: {e}"));
-                None
-            }
-        }
+        })
     }
 
     /// A model call failed outside fmi2DoStep (see [`crate::fmi::Instance::failed`]).

@@ -19,9 +19,9 @@
 
 use std::ffi::CStr;
 
-use crate::InstanceContext;
 use crate::access::{check_bounds, may_set, within_bounds};
-use crate::instance::{Core, Refusal, Saved};
+use crate::fmi::Token;
+use crate::instance::{Refusal, Saved};
 use crate::text::num;
 use model_description::{BaseType, Start, Var};
 
@@ -64,36 +64,15 @@ impl<M: Indexed3> Instance<M> {
                  resourcePath={resource_path:?})"
             )
         });
-        let expected = M::INTERFACE.instantiation_token();
-        match token {
-            None => {
-                log.error("fmi3InstantiateCoSimulation: instantiationToken is NULL");
-                return None;
-            }
-            Some(t) if t != expected => {
-                log.error(&format!(
-                    "fmi3InstantiateCoSimulation: instantiationToken {t:?} does not match this \
-                     FMU's token {expected:?} (modelDescription.xml and binary come from \
-                     different builds, or an FMI 2.0 GUID was passed)"
-                ));
-                return None;
-            }
-            Some(_) => {}
-        }
-        let context = InstanceContext { instance_name: name, resource_dir: resource_path };
-        match M::instantiate(&context) {
-            Ok(model) => {
-                let mut core = Core::new(model, State::Instantiated);
-                core.guid = expected;
-                Some(Instance::new(log, context, core))
-            }
-            Err(e) => {
-                log.error(&format!(
-                    "fmi3InstantiateCoSimulation: the model failed to instantiate: {e}"
-                ));
-                None
-            }
-        }
+        let token = Token {
+            argument: "instantiationToken",
+            noun: "token",
+            hint: ", or an FMI 2.0 GUID was passed",
+            given: token,
+            expected: M::INTERFACE.instantiation_token(),
+        };
+        let f = "fmi3InstantiateCoSimulation";
+        Instance::instantiate(f, log, token, name, |_| resource_path)
     }
 
     /// fmi3EnterInitializationMode: the experiment (FMI 2.0's fmi2SetupExperiment) and the
