@@ -85,7 +85,7 @@ pub type Flag<V> = <V as Version>::Flag;
 
 /// A scalar Boolean argument as `bool`; anything but 0 (false) and 1 (true) is refused
 /// with `"<function>: <what> <value> <V::NOT_A_BOOLEAN>"`.
-#[inline]
+#[inline(always)]
 pub fn flag<V: Version>(function: &str, what: &str, value: V::Flag) -> Result<bool, String> {
     match value.into() {
         0 => Ok(false),

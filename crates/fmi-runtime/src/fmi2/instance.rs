@@ -148,6 +148,7 @@ impl<M: Indexed> Instance<M> {
 
     /// Checks that every value reference exists (for getters): every value reference below
     /// the type's count is one, so this is one comparison per element.
+    #[inline]
     fn check_all(&self, function: &str, ty: BaseType, vrs: &[u32]) -> Result<(), fmi2Status> {
         let n = M::VR_INDEX.of(ty).len();
         match vrs.iter().find(|&&vr| vr as usize >= n) {
@@ -157,6 +158,7 @@ impl<M: Indexed> Instance<M> {
     }
 
     /// Checks that `vr` exists and may be set now; returns the variable and element index.
+    #[inline]
     fn check_settable(
         &self,
         function: &str,
@@ -201,6 +203,7 @@ impl<M: Indexed> Instance<M> {
         self.refuse(&format!("{function}: value {} for {name} (vr {vr}) {why}", num(x)))
     }
 
+    #[inline]
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> fmi2Status {
         if let Err(s) = self.check_all("fmi2GetReal", BaseType::Real, vrs) {
             return s;
@@ -222,6 +225,7 @@ impl<M: Indexed> Instance<M> {
         fmi2OK
     }
 
+    #[inline]
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [fmi2Integer]) -> fmi2Status {
         if let Err(s) = self.check_all("fmi2GetInteger", BaseType::Integer, vrs) {
             return s;
@@ -233,6 +237,7 @@ impl<M: Indexed> Instance<M> {
         fmi2OK
     }
 
+    #[inline]
     pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [fmi2Boolean]) -> fmi2Status {
         if let Err(s) = self.check_all("fmi2GetBoolean", BaseType::Boolean, vrs) {
             return s;
@@ -254,6 +259,7 @@ impl<M: Indexed> Instance<M> {
     }
 
     /// The shared part of fmi2SetReal and fmi2SetInteger: every check first, then the model.
+    #[inline]
     fn set_numbers<T: Scalar>(
         &mut self,
         function: &str,
@@ -283,6 +289,7 @@ impl<M: Indexed> Instance<M> {
     /// The status of a setter call after [`Core::store`]: a refusal of the model changed
     /// nothing (fmi2Error, state unchanged), unless putting the old values back failed too
     /// (fmi2Error, state Error).
+    #[inline]
     fn stored(&mut self, function: &str, stored: Result<(), Refusal>) -> fmi2Status {
         match stored {
             Ok(()) => fmi2OK,
@@ -290,6 +297,7 @@ impl<M: Indexed> Instance<M> {
         }
     }
 
+    #[inline]
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi2Status {
         self.set_numbers(
             "fmi2SetReal",
@@ -301,6 +309,7 @@ impl<M: Indexed> Instance<M> {
         )
     }
 
+    #[inline]
     pub fn set_integer(&mut self, vrs: &[u32], values: &[fmi2Integer]) -> fmi2Status {
         self.set_numbers(
             "fmi2SetInteger",
@@ -312,6 +321,7 @@ impl<M: Indexed> Instance<M> {
         )
     }
 
+    #[inline]
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[fmi2Boolean]) -> fmi2Status {
         self.log.call(|| format!("fmi2SetBoolean(vr={vrs:?}, value={values:?})"));
         for (&vr, &value) in vrs.iter().zip(values) {
@@ -360,6 +370,7 @@ impl<M: Indexed> Instance<M> {
         })
     }
 
+    #[inline]
     pub fn do_step(&mut self, t: f64, h: f64, no_set_prior: bool) -> fmi2Status {
         self.log.call(|| {
             format!(

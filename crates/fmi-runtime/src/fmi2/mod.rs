@@ -11,13 +11,17 @@
 //! ```
 //!
 //! This module is the FMI 2.0 side only: the C types ([`ffi`]), the FMI 2.0 state machine
-//! ([`state`]), the generic functions behind the exported symbols ([`abi`]), delivery of log
-//! messages through `fmi2CallbackLogger` (`log`) and the mapping of the shared core's
-//! decisions onto fmi2Status (`instance`). What both FMI versions share (the
-//! [`Model`](crate::Model) trait, the value-reference index, value validation, the time rule,
-//! FMU states and their serialized form, the logging core, the resource-folder decoders, the
-//! panic firewall) is the rest of the crate. There is no global mutable state: an
-//! `fmi2Component` is a leaked `Box` of one instance, which owns everything of that instance.
+//! and its [`Version`](crate::version::Version) ([`state`], [`Fmi2`]), the generic functions
+//! behind the exported symbols whose signatures or rules are FMI 2.0's own ([`abi`]; the
+//! others are [`shim`](crate::shim)'s), delivery of log messages through
+//! `fmi2CallbackLogger` (`log`) and what an FMI 2.0 instance does beyond the shared
+//! [`fmi::Instance`](crate::fmi::Instance) (`instance`: fmi2Instantiate, the per-type value
+//! references, fmi2DoStep's state StepFailed, the status functions). What both FMI
+//! versions share (the [`Model`](crate::Model) trait, the instance and its lifecycle, the
+//! value-reference index, value validation, the time rule, FMU states and their serialized
+//! form, the logging core, the resource-folder decoders, the panic firewall) is the rest of
+//! the crate. There is no global mutable state: an `fmi2Component` is a leaked `Box` of one
+//! instance, which owns everything of that instance.
 
 // The C types: a test master needs them too.
 pub mod ffi;

@@ -97,6 +97,7 @@ impl<M: Indexed3> Instance<M> {
 
     /// The variables of `vrs`, checked to exist and to be of type `ty` (`time` is a Float64),
     /// and the total number of values they take; `n_values` must equal it.
+    #[inline]
     fn resolve(
         &self,
         function: &str,
@@ -141,6 +142,7 @@ impl<M: Indexed3> Instance<M> {
     /// start. The others (outputs, calculated parameters, `time`) have no value before
     /// initialization, and a getter naming one is refused with fmi3Error and a message
     /// naming it. In the other readable states every variable can be read.
+    #[inline]
     fn check_readable(&self, function: &str, vrs: &[u32]) -> Result<(), fmi3Status> {
         if self.state() != State::Instantiated {
             return Ok(());
@@ -179,6 +181,7 @@ impl<M: Indexed3> Instance<M> {
 
     /// Calls `each(element, position in values)` for every element of every variable of
     /// `vrs` (resolved already): `Some(per-type value reference)`, or `None` for `time`.
+    #[inline]
     fn for_elements(vrs: &[u32], mut each: impl FnMut(Option<u32>, usize)) {
         let mut k = 0;
         for &vr in vrs {
@@ -198,6 +201,7 @@ impl<M: Indexed3> Instance<M> {
         }
     }
 
+    #[inline]
     pub fn get_float64(&mut self, vrs: &[u32], values: &mut [f64]) -> fmi3Status {
         let f = "fmi3GetFloat64";
         if let Err(s) = self
@@ -231,6 +235,7 @@ impl<M: Indexed3> Instance<M> {
         fmi3OK
     }
 
+    #[inline]
     pub fn get_int32(&mut self, vrs: &[u32], values: &mut [i32]) -> fmi3Status {
         let f = "fmi3GetInt32";
         if let Err(s) = self
@@ -249,6 +254,7 @@ impl<M: Indexed3> Instance<M> {
         fmi3OK
     }
 
+    #[inline]
     pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> fmi3Status {
         let f = "fmi3GetBoolean";
         if let Err(s) = self
@@ -282,6 +288,7 @@ impl<M: Indexed3> Instance<M> {
     /// Checks that every variable of `vrs` (resolved already) may be set now, and that
     /// `number(k)` (the k-th value as a number, for Float64 and Int32) is finite and within
     /// the variable's bounds.
+    #[inline]
     fn check_settable(
         &self,
         function: &str,
@@ -337,6 +344,7 @@ impl<M: Indexed3> Instance<M> {
 
     /// The per-type value references of the elements of `vrs` (resolved already), in
     /// order: the elements of every variable in turn.
+    #[inline]
     fn elements(vrs: &[u32]) -> impl Iterator<Item = u32> + Clone + '_ {
         vrs.iter().flat_map(|&vr| match M::VR3_INDEX.target(vr) {
             Some(Target::Variable { first, var, .. }) => first..first + var.count(),
@@ -346,6 +354,7 @@ impl<M: Indexed3> Instance<M> {
 
     /// Stores the values (checked already) of the elements of `vrs` through the core's one
     /// setter path (a refused call is put back and changes nothing: `Core::store`).
+    #[inline]
     fn store_values<T: Copy + Default>(
         &mut self,
         function: &str,
@@ -363,6 +372,7 @@ impl<M: Indexed3> Instance<M> {
         }
     }
 
+    #[inline]
     pub fn set_float64(&mut self, vrs: &[u32], values: &[f64]) -> fmi3Status {
         let f = "fmi3SetFloat64";
         self.log.call(|| format!("{f}(vr={vrs:?}, value={values:?})"));
@@ -376,6 +386,7 @@ impl<M: Indexed3> Instance<M> {
         self.store_values(f, BaseType::Real, vrs, values.iter().copied(), get, set)
     }
 
+    #[inline]
     pub fn set_int32(&mut self, vrs: &[u32], values: &[i32]) -> fmi3Status {
         let f = "fmi3SetInt32";
         self.log.call(|| format!("{f}(vr={vrs:?}, value={values:?})"));
@@ -390,6 +401,7 @@ impl<M: Indexed3> Instance<M> {
 
     /// `values` are the master's bytes; each must be 0 (false) or 1 (true), the only values
     /// of a C `bool`.
+    #[inline]
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[u8]) -> fmi3Status {
         let f = "fmi3SetBoolean";
         self.log.call(|| format!("{f}(vr={vrs:?}, value={values:?})"));
@@ -434,6 +446,7 @@ impl<M: Indexed3> Instance<M> {
 
     /// The out-arguments of an fmi3DoStep that did not step (refused before the model was
     /// asked): the instance time, and `terminateSimulation` if an earlier step ended it.
+    #[inline]
     pub fn unstepped(&self) -> StepOutcome {
         StepOutcome {
             event_handling_needed: false,
@@ -443,6 +456,7 @@ impl<M: Indexed3> Instance<M> {
         }
     }
 
+    #[inline]
     pub fn do_step(
         &mut self,
         t: f64,

@@ -5,12 +5,15 @@
 //! `fmi3Functions.h` under its standard name, each delegating to the generic, panic-catching
 //! implementation in [`abi`].
 //!
-//! What is FMI 3.0-specific lives here: the C types ([`ffi`]), the state machine and its
-//! allowed-state masks ([`state`]), the FMI 3.0 value references and array access
-//! ([`vr3`], [`instance`]), delivery of log messages ([`log`]). The model's methods take
+//! What is FMI 3.0-specific lives here: the C types ([`ffi`]), the state machine, its
+//! allowed-state masks and its [`Version`](crate::version::Version) ([`state`], [`Fmi3`]),
+//! the FMI 3.0 value references and array access ([`vr3`], [`instance`]), the shims whose
+//! signatures or rules are FMI 3.0's own ([`abi`]; the others are
+//! [`shim`](crate::shim)'s), delivery of log messages ([`log`]). The model's methods take
 //! the FMI 2.0 per-type value references of the elements, so one model serves both
 //! versions bit for bit. There is no global mutable state: an `fmi3Instance` is a leaked
-//! `Box` of one [`instance::Instance`], which owns everything of that instance.
+//! `Box` of one [`instance::Instance`] (the shared [`fmi::Instance`](crate::fmi::Instance)),
+//! which owns everything of that instance.
 
 pub mod abi;
 pub mod ffi;
