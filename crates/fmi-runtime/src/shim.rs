@@ -244,24 +244,25 @@ pub unsafe fn serialized_fmu_state_size<M: Indexed, V: Version>(
 }
 
 /// A getter's arrays as slices: `vr` holds `nvr` value references, `values` room for
-/// `n_values` values (`arrays` are the names of the two arguments in the version's
-/// header). NULL with a non-zero count is refused; then `body` runs on the instance.
+/// `n_values` values. NULL with a non-zero count is refused (naming the argument as the
+/// version's header does, [`Version::ARRAYS`]); then `body` runs on the instance. (`call`
+/// is a reference to a constant, so that the closure handed to the firewall carries one
+/// pointer, not the name and the array names.)
 ///
 /// # Safety
 /// See the module documentation; the two arrays are distinct.
 #[inline(always)]
 pub unsafe fn get<M: Indexed, V: Version, T>(
     c: *mut c_void,
-    call: Call,
-    arrays: [&str; 2],
+    call: &'static Call,
     (vr, nvr): (*const u32, usize),
     (values, n_values): (*mut T, usize),
     body: impl FnOnce(&mut Instance<M, V>, &[u32], &mut [T]) -> V::Status,
 ) -> V::Status {
-    let f = call.name;
     let run = |inst: &mut Instance<M, V>| {
-        if let Err(s) = check_array(inst, f, arrays[0], vr.is_null(), nvr)
-            .and_then(|()| check_array(inst, f, arrays[1], values.is_null(), n_values))
+        let (f, [vr_name, values_name]) = (call.name, V::ARRAYS);
+        if let Err(s) = check_array(inst, f, vr_name, vr.is_null(), nvr)
+            .and_then(|()| check_array(inst, f, values_name, values.is_null(), n_values))
         {
             return s;
         }
@@ -271,7 +272,7 @@ pub unsafe fn get<M: Indexed, V: Version, T>(
         body(inst, vrs, values)
     };
     // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, call, run) }
+    unsafe { with_instance(c, *call, run) }
 }
 
 /// A setter's arrays as slices, as [`get`] does for a getter's.
@@ -281,16 +282,15 @@ pub unsafe fn get<M: Indexed, V: Version, T>(
 #[inline(always)]
 pub unsafe fn set<M: Indexed, V: Version, T>(
     c: *mut c_void,
-    call: Call,
-    arrays: [&str; 2],
+    call: &'static Call,
     (vr, nvr): (*const u32, usize),
     (values, n_values): (*const T, usize),
     body: impl FnOnce(&mut Instance<M, V>, &[u32], &[T]) -> V::Status,
 ) -> V::Status {
-    let f = call.name;
     let run = |inst: &mut Instance<M, V>| {
-        if let Err(s) = check_array(inst, f, arrays[0], vr.is_null(), nvr)
-            .and_then(|()| check_array(inst, f, arrays[1], values.is_null(), n_values))
+        let (f, [vr_name, values_name]) = (call.name, V::ARRAYS);
+        if let Err(s) = check_array(inst, f, vr_name, vr.is_null(), nvr)
+            .and_then(|()| check_array(inst, f, values_name, values.is_null(), n_values))
         {
             return s;
         }
@@ -300,5 +300,5 @@ pub unsafe fn set<M: Indexed, V: Version, T>(
         body(inst, vrs, values)
     };
     // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, call, run) }
+    unsafe { with_instance(c, *call, run) }
 }

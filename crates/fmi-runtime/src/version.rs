@@ -68,6 +68,9 @@ pub trait Version: Sized + 'static {
     /// How the standard spells an FMU state in names and messages: `FMUstate` (FMI 2.0),
     /// `FMUState` (FMI 3.0).
     const FMU_STATE: &'static str;
+    /// The names of a getter's or setter's two arrays in the version's header: the value
+    /// references and the values.
+    const ARRAYS: [&'static str; 2];
     /// Why a Boolean argument other than 0 or 1 is refused: completes
     /// `"<function>: <argument> <value> "`.
     const NOT_A_BOOLEAN: &'static str;

@@ -56,9 +56,6 @@ unsafe fn with_instance<M: Indexed>(
     unsafe { shim::with_instance::<M, Fmi2>(c, call, body) }
 }
 
-/// The names of a getter's or setter's two arrays in `fmi2FunctionTypes.h`.
-const ARRAYS: [&str; 2] = ["vr", "value"];
-
 // --- common functions (FMI 2.0 §2.1) -------------------------------------------------------
 
 pub fn get_types_platform() -> *const c_char {
@@ -193,9 +190,9 @@ macro_rules! getter {
             nvr: usize,
             value: *mut $t,
         ) -> fmi2Status {
-            let (arrays, body) = (ARRAYS, Instance::<M>::$method);
+            let body = Instance::<M>::$method;
             // SAFETY: `c` and the arrays per the module contract.
-            unsafe { shim::get(c, state::$call, arrays, (vr, nvr), (value, nvr), body) }
+            unsafe { shim::get(c, &state::$call, (vr, nvr), (value, nvr), body) }
         }
     };
 }
@@ -229,9 +226,9 @@ macro_rules! setter {
             nvr: usize,
             value: *const $t,
         ) -> fmi2Status {
-            let (arrays, body) = (ARRAYS, Instance::<M>::$method);
+            let body = Instance::<M>::$method;
             // SAFETY: `c` and the arrays per the module contract.
-            unsafe { shim::set(c, state::$call, arrays, (vr, nvr), (value, nvr), body) }
+            unsafe { shim::set(c, &state::$call, (vr, nvr), (value, nvr), body) }
         }
     };
 }
@@ -274,7 +271,7 @@ pub unsafe fn set_string<M: Indexed>(
         inst.set_string(vrs, &texts)
     };
     // SAFETY: `c` and the arrays per the module contract.
-    unsafe { shim::set(c, state::SET_STRING, ARRAYS, (vr, nvr), (value, nvr), body) }
+    unsafe { shim::set(c, &state::SET_STRING, (vr, nvr), (value, nvr), body) }
 }
 
 // --- FMU state (FMI 2.0 §2.1.8) -------------------------------------------------------------

@@ -206,6 +206,7 @@ impl Version for Fmi2 {
     const ERROR_STATE: State = State::Error;
 
     const FMU_STATE: &'static str = "FMUstate";
+    const ARRAYS: [&'static str; 2] = ["vr", "value"];
     const NOT_A_BOOLEAN: &'static str = "is not an fmi2Boolean (fmi2False = 0 or fmi2True = 1)";
 
     #[inline]

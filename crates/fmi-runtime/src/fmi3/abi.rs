@@ -75,9 +75,6 @@ fn boolean(function: &str, what: &str, value: fmi3BooleanByte) -> Result<bool, S
     flag::<Fmi3>(function, what, value)
 }
 
-/// The names of a getter's or setter's two arrays in `fmi3FunctionTypes.h`.
-const ARRAYS: [&str; 2] = ["valueReferences", "values"];
-
 // --- common functions (FMI 3.0 §2.3) -------------------------------------------------------
 
 pub fn get_version() -> *const c_char {
@@ -297,9 +294,9 @@ macro_rules! getter {
             values: *mut $t,
             n_values: usize,
         ) -> fmi3Status {
-            let (call, body) = (state::getter($name), Instance::<M>::$method);
+            let (call, body) = (&const { state::getter($name) }, Instance::<M>::$method);
             // SAFETY: `c` and the arrays per the module contract.
-            unsafe { shim::get(c, call, ARRAYS, (vr, nvr), (values, n_values), body) }
+            unsafe { shim::get(c, call, (vr, nvr), (values, n_values), body) }
         }
     };
 }
@@ -334,9 +331,9 @@ macro_rules! setter {
             values: *const $t,
             n_values: usize,
         ) -> fmi3Status {
-            let (call, body) = (state::setter($name), Instance::<M>::$method);
+            let (call, body) = (&const { state::setter($name) }, Instance::<M>::$method);
             // SAFETY: `c` and the arrays per the module contract.
-            unsafe { shim::set(c, call, ARRAYS, (vr, nvr), (values, n_values), body) }
+            unsafe { shim::set(c, call, (vr, nvr), (values, n_values), body) }
         }
     };
 }
@@ -362,12 +359,12 @@ pub unsafe fn set_boolean<M: Indexed3>(
     values: *const fmi3Boolean,
     n_values: usize,
 ) -> fmi3Status {
-    let call = state::setter("fmi3SetBoolean");
+    let call = &const { state::setter("fmi3SetBoolean") };
     // A C bool is one byte, so the values are read as the bytes they are (`u8` has no
     // invalid bit patterns).
     let bytes = values.cast::<u8>();
     // SAFETY: `c` and the arrays per the module contract.
-    unsafe { shim::set(c, call, ARRAYS, (vr, nvr), (bytes, n_values), Instance::<M>::set_boolean) }
+    unsafe { shim::set(c, call, (vr, nvr), (bytes, n_values), Instance::<M>::set_boolean) }
 }
 
 /// fmi3SetString.
@@ -392,9 +389,9 @@ pub unsafe fn set_string<M: Indexed3>(
         }
         inst.set_string(vrs, &texts)
     };
-    let call = state::setter("fmi3SetString");
+    let call = &const { state::setter("fmi3SetString") };
     // SAFETY: `c` and the arrays per the module contract.
-    unsafe { shim::set(c, call, ARRAYS, (vr, nvr), (values, n_values), body) }
+    unsafe { shim::set(c, call, (vr, nvr), (values, n_values), body) }
 }
 
 /// A getter or setter of a type this FMU has no variable of (Float32, Int8 … UInt64 except

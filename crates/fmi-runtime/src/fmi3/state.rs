@@ -162,6 +162,7 @@ impl Version for Fmi3 {
     const ERROR_STATE: State = State::Error;
 
     const FMU_STATE: &'static str = "FMUState";
+    const ARRAYS: [&'static str; 2] = ["valueReferences", "values"];
     const NOT_A_BOOLEAN: &'static str = "is not an fmi3Boolean (false = 0 or true = 1)";
 
     #[inline]
