@@ -145,9 +145,21 @@ impl<M: Indexed, V: Version> Instance<M, V> {
 
     /// Enters initialization (the experiment set up already) as the function `function`.
     pub(crate) fn enter_initialization(&mut self, function: &str) -> V::Status {
-        match self.core.enter_initialization(&mut self.log) {
+        let outcome = self.core.enter_initialization(&mut self.log);
+        self.moved(function, outcome, V::INITIALIZATION_MODE)
+    }
+
+    /// After a call of the core that leads into `state`: there, and OK; or refused
+    /// ([`Self::failed`]).
+    fn moved(
+        &mut self,
+        function: &str,
+        outcome: Result<(), Refusal>,
+        state: V::State,
+    ) -> V::Status {
+        match outcome {
             Ok(()) => {
-                self.set_state(V::INITIALIZATION_MODE);
+                self.set_state(state);
                 V::OK
             }
             Err(r) => self.failed(function, r),
@@ -157,13 +169,8 @@ impl<M: Indexed, V: Version> Instance<M, V> {
     pub fn exit_initialization_mode(&mut self) -> V::Status {
         let f = V::CALLS.exit_initialization_mode.name;
         self.log.call(|| format!("{f}()"));
-        match self.core.exit_initialization(&mut self.log) {
-            Ok(()) => {
-                self.set_state(V::STEPPING);
-                V::OK
-            }
-            Err(r) => self.failed(f, r),
-        }
+        let outcome = self.core.exit_initialization(&mut self.log);
+        self.moved(f, outcome, V::STEPPING)
     }
 
     pub fn terminate(&mut self) -> V::Status {

@@ -163,6 +163,29 @@ pub unsafe fn reset<M: Indexed, V: Version>(c: *mut c_void) -> V::Status {
     unsafe { with_instance(c, V::CALLS.reset, Instance::<M, V>::reset) }
 }
 
+/// A function on the master's FMU-state variable (`state` points to it): NULL is refused
+/// with the Error status (there is no variable to read or to set), else `body` gets it.
+///
+/// # Safety
+/// See the module documentation; `state` is NULL or points to the master's variable.
+#[inline(always)]
+unsafe fn with_slot<M: Indexed, V: Version>(
+    c: *mut c_void,
+    call: Call,
+    state: *mut *mut c_void,
+    body: impl FnOnce(&mut Instance<M, V>, &mut *mut c_void) -> V::Status,
+) -> V::Status {
+    let run = |inst: &mut Instance<M, V>| {
+        if let Err(s) = check_out(inst, call.name, V::FMU_STATE, state.is_null()) {
+            return s;
+        }
+        // SAFETY: non-NULL (checked), points to the master's writable state variable.
+        body(inst, unsafe { &mut *state })
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, call, run) }
+}
+
 /// The get-FMU-state function.
 ///
 /// # Safety
@@ -172,15 +195,8 @@ pub unsafe fn get_fmu_state<M: Indexed, V: Version>(
     state: *mut *mut c_void,
 ) -> V::Status {
     let call = V::CALLS.get_fmu_state;
-    let body = |inst: &mut Instance<M, V>| {
-        if let Err(s) = check_out(inst, call.name, V::FMU_STATE, state.is_null()) {
-            return s;
-        }
-        // SAFETY: non-NULL (checked), points to the master's writable state variable.
-        inst.get_fmu_state(unsafe { &mut *state })
-    };
-    // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, call, body) }
+    // SAFETY: the contract of this function.
+    unsafe { with_slot(c, call, state, Instance::<M, V>::get_fmu_state) }
 }
 
 /// The set-FMU-state function (only states of this instance are accepted).
@@ -211,15 +227,8 @@ pub unsafe fn free_fmu_state<M: Indexed, V: Version>(
     state: *mut *mut c_void,
 ) -> V::Status {
     let call = V::CALLS.free_fmu_state;
-    let body = |inst: &mut Instance<M, V>| {
-        if let Err(s) = check_out(inst, call.name, V::FMU_STATE, state.is_null()) {
-            return s;
-        }
-        // SAFETY: non-NULL (checked), points to the master's writable state variable.
-        inst.free_fmu_state(unsafe { &mut *state })
-    };
-    // SAFETY: `c` per the module contract.
-    unsafe { with_instance(c, call, body) }
+    // SAFETY: the contract of this function.
+    unsafe { with_slot(c, call, state, Instance::<M, V>::free_fmu_state) }
 }
 
 /// The serialized-FMU-state-size function.
