@@ -19,6 +19,9 @@
 //!   [`Version`](crate::version::Version), named in the table's header). Its C signature
 //!   is written once, in [`__export_shared!`](crate::__export_shared), in the version's
 //!   types (`Status<V>`, `Flag<V>`: the same C types as the header's);
+//! - `values { get|set method call; vr nvr values n }`: a getter or setter,
+//!   `shim::get`/`shim::set` over the two arrays (`n`: the number of values, FMI 2.0's
+//!   `nvr`) with the shared instance's `method` and the version's `call`;
 //! - `unsupported { why }`: refused with the version's Error status and `"<name>: why"`;
 //! - `absent { direction "Type" vr nvr n }`: a getter or setter of a type the FMU has no
 //!   variables of (`$v::abi::no_variables_of_type`);
@@ -116,6 +119,28 @@ macro_rules! __export_function {
         $name:ident { $generic:ident }
     ) => {
         $crate::__export_shared! { $generic, $v, $contract, $name, $model, $crate::$v::$marker }
+    };
+    (
+        values, $v:ident, $marker:ident, $contract:literal, $model:ty,
+        $name:ident($instance:ident: $ity:ty $(, $arg:ident: $ty:ty)*) -> $ret:ty {
+            $direction:ident $method:ident $call:expr; $vr:ident $nvr:ident $values:ident $n:ident
+        }
+    ) => {
+        $crate::__export_function! {
+            @define $v, $contract, $name($instance: $ity $(, $arg: $ty)*) -> $ret {
+                // SAFETY: the arguments are forwarded unchanged; the caller (the FMI master)
+                // upholds the contract of `shim::get` / `shim::set`.
+                unsafe {
+                    $crate::shim::$direction(
+                        $instance,
+                        $call,
+                        ($vr, $nvr),
+                        ($values, $n),
+                        $crate::fmi::Instance::<$model, $crate::$v::$marker>::$method,
+                    )
+                }
+            }
+        }
     };
     (
         unsupported, $v:ident, $marker:ident, $contract:literal, $model:ty,

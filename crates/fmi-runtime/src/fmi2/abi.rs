@@ -177,74 +177,9 @@ pub unsafe fn enter_initialization_mode<M: Indexed>(c: fmi2Component) -> fmi2Sta
 }
 
 // --- getting and setting values (FMI 2.0 §2.1.7) --------------------------------------------
-
-macro_rules! getter {
-    ($(#[$doc:meta])* $fn:ident, $call:ident, $t:ty, $method:ident) => {
-        $(#[$doc])*
-        ///
-        /// # Safety
-        /// See the module documentation.
-        pub unsafe fn $fn<M: Indexed>(
-            c: fmi2Component,
-            vr: *const fmi2ValueReference,
-            nvr: usize,
-            value: *mut $t,
-        ) -> fmi2Status {
-            let body = Instance::<M>::$method;
-            // SAFETY: `c` and the arrays per the module contract.
-            unsafe { shim::get(c, &state::$call, (vr, nvr), (value, nvr), body) }
-        }
-    };
-}
-
-getter!(
-    /// fmi2GetReal.
-    get_real, GET_REAL, fmi2Real, get_real
-);
-getter!(
-    /// fmi2GetInteger.
-    get_integer, GET_INTEGER, fmi2Integer, get_integer
-);
-getter!(
-    /// fmi2GetBoolean.
-    get_boolean, GET_BOOLEAN, fmi2Boolean, get_boolean
-);
-getter!(
-    /// fmi2GetString: the strings stay valid until the next fmi2GetString on this instance.
-    get_string, GET_STRING, fmi2String, get_string
-);
-
-macro_rules! setter {
-    ($(#[$doc:meta])* $fn:ident, $call:ident, $t:ty, $method:ident) => {
-        $(#[$doc])*
-        ///
-        /// # Safety
-        /// See the module documentation.
-        pub unsafe fn $fn<M: Indexed>(
-            c: fmi2Component,
-            vr: *const fmi2ValueReference,
-            nvr: usize,
-            value: *const $t,
-        ) -> fmi2Status {
-            let body = Instance::<M>::$method;
-            // SAFETY: `c` and the arrays per the module contract.
-            unsafe { shim::set(c, &state::$call, (vr, nvr), (value, nvr), body) }
-        }
-    };
-}
-
-setter!(
-    /// fmi2SetReal.
-    set_real, SET_REAL, fmi2Real, set_real
-);
-setter!(
-    /// fmi2SetInteger.
-    set_integer, SET_INTEGER, fmi2Integer, set_integer
-);
-setter!(
-    /// fmi2SetBoolean.
-    set_boolean, SET_BOOLEAN, fmi2Boolean, set_boolean
-);
+//
+// The getters and the numeric setters are `shim::get` and `shim::set` over the instance's
+// methods (the export table's `values` entries); fmi2SetString reads its C strings first.
 
 /// fmi2SetString (a NULL string is refused).
 ///

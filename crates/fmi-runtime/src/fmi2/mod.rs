@@ -199,54 +199,68 @@ macro_rules! __export_fmi2_functions {
 
             shared fmi2Reset { reset }
 
-            forward fmi2GetReal(
+            values fmi2GetReal(
                 c: $crate::fmi2::ffi::fmi2Component,
                 vr: *const $crate::fmi2::ffi::fmi2ValueReference,
                 nvr: usize,
                 value: *mut $crate::fmi2::ffi::fmi2Real,
-            ) -> $crate::fmi2::ffi::fmi2Status { get_real }
+            ) -> $crate::fmi2::ffi::fmi2Status {
+                get get_real &$crate::fmi2::state::GET_REAL; vr nvr value nvr
+            }
 
-            forward fmi2GetInteger(
+            values fmi2GetInteger(
                 c: $crate::fmi2::ffi::fmi2Component,
                 vr: *const $crate::fmi2::ffi::fmi2ValueReference,
                 nvr: usize,
                 value: *mut $crate::fmi2::ffi::fmi2Integer,
-            ) -> $crate::fmi2::ffi::fmi2Status { get_integer }
+            ) -> $crate::fmi2::ffi::fmi2Status {
+                get get_integer &$crate::fmi2::state::GET_INTEGER; vr nvr value nvr
+            }
 
-            forward fmi2GetBoolean(
+            values fmi2GetBoolean(
                 c: $crate::fmi2::ffi::fmi2Component,
                 vr: *const $crate::fmi2::ffi::fmi2ValueReference,
                 nvr: usize,
                 value: *mut $crate::fmi2::ffi::fmi2Boolean,
-            ) -> $crate::fmi2::ffi::fmi2Status { get_boolean }
+            ) -> $crate::fmi2::ffi::fmi2Status {
+                get get_boolean &$crate::fmi2::state::GET_BOOLEAN; vr nvr value nvr
+            }
 
-            forward fmi2GetString(
+            values fmi2GetString(
                 c: $crate::fmi2::ffi::fmi2Component,
                 vr: *const $crate::fmi2::ffi::fmi2ValueReference,
                 nvr: usize,
                 value: *mut $crate::fmi2::ffi::fmi2String,
-            ) -> $crate::fmi2::ffi::fmi2Status { get_string }
+            ) -> $crate::fmi2::ffi::fmi2Status {
+                get get_string &$crate::fmi2::state::GET_STRING; vr nvr value nvr
+            }
 
-            forward fmi2SetReal(
+            values fmi2SetReal(
                 c: $crate::fmi2::ffi::fmi2Component,
                 vr: *const $crate::fmi2::ffi::fmi2ValueReference,
                 nvr: usize,
                 value: *const $crate::fmi2::ffi::fmi2Real,
-            ) -> $crate::fmi2::ffi::fmi2Status { set_real }
+            ) -> $crate::fmi2::ffi::fmi2Status {
+                set set_real &$crate::fmi2::state::SET_REAL; vr nvr value nvr
+            }
 
-            forward fmi2SetInteger(
+            values fmi2SetInteger(
                 c: $crate::fmi2::ffi::fmi2Component,
                 vr: *const $crate::fmi2::ffi::fmi2ValueReference,
                 nvr: usize,
                 value: *const $crate::fmi2::ffi::fmi2Integer,
-            ) -> $crate::fmi2::ffi::fmi2Status { set_integer }
+            ) -> $crate::fmi2::ffi::fmi2Status {
+                set set_integer &$crate::fmi2::state::SET_INTEGER; vr nvr value nvr
+            }
 
-            forward fmi2SetBoolean(
+            values fmi2SetBoolean(
                 c: $crate::fmi2::ffi::fmi2Component,
                 vr: *const $crate::fmi2::ffi::fmi2ValueReference,
                 nvr: usize,
                 value: *const $crate::fmi2::ffi::fmi2Boolean,
-            ) -> $crate::fmi2::ffi::fmi2Status { set_boolean }
+            ) -> $crate::fmi2::ffi::fmi2Status {
+                set set_boolean &$crate::fmi2::state::SET_BOOLEAN; vr nvr value nvr
+            }
 
             forward fmi2SetString(
                 c: $crate::fmi2::ffi::fmi2Component,

@@ -280,72 +280,10 @@ pub unsafe fn unsupported<M: Indexed3>(
 }
 
 // --- getting and setting values (FMI 3.0 §2.3.6.2) -----------------------------------------
-
-macro_rules! getter {
-    ($(#[$doc:meta])* $fn:ident, $name:literal, $t:ty, $method:ident) => {
-        $(#[$doc])*
-        ///
-        /// # Safety
-        /// See the module documentation.
-        pub unsafe fn $fn<M: Indexed3>(
-            c: fmi3Instance,
-            vr: *const fmi3ValueReference,
-            nvr: usize,
-            values: *mut $t,
-            n_values: usize,
-        ) -> fmi3Status {
-            let (call, body) = (&const { state::getter($name) }, Instance::<M>::$method);
-            // SAFETY: `c` and the arrays per the module contract.
-            unsafe { shim::get(c, call, (vr, nvr), (values, n_values), body) }
-        }
-    };
-}
-
-getter!(
-    /// fmi3GetFloat64 (value reference 0 is `time`).
-    get_float64, "fmi3GetFloat64", fmi3Float64, get_float64
-);
-getter!(
-    /// fmi3GetInt32.
-    get_int32, "fmi3GetInt32", fmi3Int32, get_int32
-);
-getter!(
-    /// fmi3GetBoolean.
-    get_boolean, "fmi3GetBoolean", fmi3Boolean, get_boolean
-);
-getter!(
-    /// fmi3GetString: the strings stay valid until the next fmi3GetString on this instance.
-    get_string, "fmi3GetString", fmi3String, get_string
-);
-
-macro_rules! setter {
-    ($(#[$doc:meta])* $fn:ident, $name:literal, $t:ty, $method:ident) => {
-        $(#[$doc])*
-        ///
-        /// # Safety
-        /// See the module documentation.
-        pub unsafe fn $fn<M: Indexed3>(
-            c: fmi3Instance,
-            vr: *const fmi3ValueReference,
-            nvr: usize,
-            values: *const $t,
-            n_values: usize,
-        ) -> fmi3Status {
-            let (call, body) = (&const { state::setter($name) }, Instance::<M>::$method);
-            // SAFETY: `c` and the arrays per the module contract.
-            unsafe { shim::set(c, call, (vr, nvr), (values, n_values), body) }
-        }
-    };
-}
-
-setter!(
-    /// fmi3SetFloat64.
-    set_float64, "fmi3SetFloat64", fmi3Float64, set_float64
-);
-setter!(
-    /// fmi3SetInt32.
-    set_int32, "fmi3SetInt32", fmi3Int32, set_int32
-);
+//
+// The getters and the Float64 and Int32 setters are `shim::get` and `shim::set` over the
+// instance's methods (the export table's `values` entries); fmi3SetBoolean reads its
+// values as bytes, fmi3SetString its C strings.
 
 /// fmi3SetBoolean. The values are read as bytes, so that a byte other than 0 or 1 from a
 /// master is refused instead of becoming an invalid Rust `bool`.
@@ -359,7 +297,7 @@ pub unsafe fn set_boolean<M: Indexed3>(
     values: *const fmi3Boolean,
     n_values: usize,
 ) -> fmi3Status {
-    let call = &const { state::setter("fmi3SetBoolean") };
+    let call = &state::SET_BOOLEAN;
     // A C bool is one byte, so the values are read as the bytes they are (`u8` has no
     // invalid bit patterns).
     let bytes = values.cast::<u8>();
@@ -389,7 +327,7 @@ pub unsafe fn set_string<M: Indexed3>(
         }
         inst.set_string(vrs, &texts)
     };
-    let call = &const { state::setter("fmi3SetString") };
+    let call = &state::SET_STRING;
     // SAFETY: `c` and the arrays per the module contract.
     unsafe { shim::set(c, call, (vr, nvr), (values, n_values), body) }
 }

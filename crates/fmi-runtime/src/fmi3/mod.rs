@@ -146,13 +146,16 @@ macro_rules! __export_fmi3_functions {
                 getter "Float32" valueReferences nValueReferences nValues
             }
 
-            forward fmi3GetFloat64(
+            values fmi3GetFloat64(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 valueReferences: *const $crate::fmi3::ffi::fmi3ValueReference,
                 nValueReferences: usize,
                 values: *mut $crate::fmi3::ffi::fmi3Float64,
                 nValues: usize,
-            ) -> $crate::fmi3::ffi::fmi3Status { get_float64 }
+            ) -> $crate::fmi3::ffi::fmi3Status {
+                get get_float64 &$crate::fmi3::state::GET_FLOAT64;
+                valueReferences nValueReferences values nValues
+            }
 
             absent fmi3GetInt8(
                 instance: $crate::fmi3::ffi::fmi3Instance,
@@ -194,13 +197,16 @@ macro_rules! __export_fmi3_functions {
                 getter "UInt16" valueReferences nValueReferences nValues
             }
 
-            forward fmi3GetInt32(
+            values fmi3GetInt32(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 valueReferences: *const $crate::fmi3::ffi::fmi3ValueReference,
                 nValueReferences: usize,
                 values: *mut $crate::fmi3::ffi::fmi3Int32,
                 nValues: usize,
-            ) -> $crate::fmi3::ffi::fmi3Status { get_int32 }
+            ) -> $crate::fmi3::ffi::fmi3Status {
+                get get_int32 &$crate::fmi3::state::GET_INT32;
+                valueReferences nValueReferences values nValues
+            }
 
             absent fmi3GetUInt32(
                 instance: $crate::fmi3::ffi::fmi3Instance,
@@ -232,21 +238,27 @@ macro_rules! __export_fmi3_functions {
                 getter "UInt64" valueReferences nValueReferences nValues
             }
 
-            forward fmi3GetBoolean(
+            values fmi3GetBoolean(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 valueReferences: *const $crate::fmi3::ffi::fmi3ValueReference,
                 nValueReferences: usize,
                 values: *mut $crate::fmi3::ffi::fmi3Boolean,
                 nValues: usize,
-            ) -> $crate::fmi3::ffi::fmi3Status { get_boolean }
+            ) -> $crate::fmi3::ffi::fmi3Status {
+                get get_boolean &$crate::fmi3::state::GET_BOOLEAN;
+                valueReferences nValueReferences values nValues
+            }
 
-            forward fmi3GetString(
+            values fmi3GetString(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 valueReferences: *const $crate::fmi3::ffi::fmi3ValueReference,
                 nValueReferences: usize,
                 values: *mut $crate::fmi3::ffi::fmi3String,
                 nValues: usize,
-            ) -> $crate::fmi3::ffi::fmi3Status { get_string }
+            ) -> $crate::fmi3::ffi::fmi3Status {
+                get get_string &$crate::fmi3::state::GET_STRING;
+                valueReferences nValueReferences values nValues
+            }
 
             absent fmi3GetBinary(
                 instance: $crate::fmi3::ffi::fmi3Instance,
@@ -278,13 +290,16 @@ macro_rules! __export_fmi3_functions {
                 setter "Float32" valueReferences nValueReferences nValues
             }
 
-            forward fmi3SetFloat64(
+            values fmi3SetFloat64(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 valueReferences: *const $crate::fmi3::ffi::fmi3ValueReference,
                 nValueReferences: usize,
                 values: *const $crate::fmi3::ffi::fmi3Float64,
                 nValues: usize,
-            ) -> $crate::fmi3::ffi::fmi3Status { set_float64 }
+            ) -> $crate::fmi3::ffi::fmi3Status {
+                set set_float64 &$crate::fmi3::state::SET_FLOAT64;
+                valueReferences nValueReferences values nValues
+            }
 
             absent fmi3SetInt8(
                 instance: $crate::fmi3::ffi::fmi3Instance,
@@ -326,13 +341,16 @@ macro_rules! __export_fmi3_functions {
                 setter "UInt16" valueReferences nValueReferences nValues
             }
 
-            forward fmi3SetInt32(
+            values fmi3SetInt32(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 valueReferences: *const $crate::fmi3::ffi::fmi3ValueReference,
                 nValueReferences: usize,
                 values: *const $crate::fmi3::ffi::fmi3Int32,
                 nValues: usize,
-            ) -> $crate::fmi3::ffi::fmi3Status { set_int32 }
+            ) -> $crate::fmi3::ffi::fmi3Status {
+                set set_int32 &$crate::fmi3::state::SET_INT32;
+                valueReferences nValueReferences values nValues
+            }
 
             absent fmi3SetUInt32(
                 instance: $crate::fmi3::ffi::fmi3Instance,

@@ -126,6 +126,15 @@ pub const SERIALIZED_FMU_STATE_SIZE: Call =
 pub const SERIALIZE_FMU_STATE: Call = Call { name: "fmi3SerializeFMUState", allowed: ANY };
 pub const DESERIALIZE_FMU_STATE: Call = Call { name: "fmi3DeserializeFMUState", allowed: ANY };
 
+pub const GET_FLOAT64: Call = getter("fmi3GetFloat64");
+pub const GET_INT32: Call = getter("fmi3GetInt32");
+pub const GET_BOOLEAN: Call = getter("fmi3GetBoolean");
+pub const GET_STRING: Call = getter("fmi3GetString");
+pub const SET_FLOAT64: Call = setter("fmi3SetFloat64");
+pub const SET_INT32: Call = setter("fmi3SetInt32");
+pub const SET_BOOLEAN: Call = setter("fmi3SetBoolean");
+pub const SET_STRING: Call = setter("fmi3SetString");
+
 /// FMI 3.0, as the shared runtime sees it ([`Version`]).
 #[derive(Clone, Copy, Debug)]
 pub struct Fmi3;
