@@ -70,6 +70,21 @@ pub unsafe fn c_str<'a>(p: *const c_char) -> Option<Result<&'a str, &'a CStr>> {
     Some(s.to_str().map_err(|_| s))
 }
 
+/// The experiment arguments of fmi2SetupExperiment and fmi3EnterInitializationMode as
+/// `(tolerance, startTime, stopTime)`, a value that is not defined as `None`; a defined-flag
+/// other than 0 or 1 is refused (`toleranceDefined` first), naming it.
+pub fn experiment<V: Version>(
+    function: &str,
+    (tolerance_defined, tolerance): (V::Flag, f64),
+    start_time: f64,
+    (stop_time_defined, stop_time): (V::Flag, f64),
+) -> Result<(Option<f64>, f64, Option<f64>), String> {
+    let tolerance_defined = flag::<V>(function, "toleranceDefined", tolerance_defined)?;
+    let stop_time_defined = flag::<V>(function, "stopTimeDefined", stop_time_defined)?;
+    let tolerance = tolerance_defined.then_some(tolerance);
+    Ok((tolerance, start_time, stop_time_defined.then_some(stop_time)))
+}
+
 /// The set-debug-logging function.
 ///
 /// # Safety

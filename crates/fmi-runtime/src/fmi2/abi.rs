@@ -34,27 +34,13 @@ use std::ptr::null_mut;
 use crate::ffi::{slice, slice_mut};
 use crate::firewall;
 use crate::machine::check_out;
-use crate::shim::{self, c_str, into_component};
+use crate::shim::{self, c_str, into_component, with_instance};
 use crate::version::flag;
 
 use crate::fmi2::ffi::*;
 use crate::fmi2::instance::Instance;
-use crate::fmi2::state::{self, Call, Fmi2};
+use crate::fmi2::state::{self, Fmi2};
 use crate::index::Indexed;
-
-/// Runs `body` on the instance behind `c` ([`shim::with_instance`]).
-///
-/// # Safety
-/// `c` is NULL or a live component of model `M` not in use by another thread.
-#[inline(always)]
-unsafe fn with_instance<M: Indexed>(
-    c: fmi2Component,
-    call: Call,
-    body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
-) -> fmi2Status {
-    // SAFETY: this function's contract.
-    unsafe { shim::with_instance::<M, Fmi2>(c, call, body) }
-}
 
 // --- common functions (FMI 2.0 §2.1) -------------------------------------------------------
 
@@ -148,18 +134,17 @@ pub unsafe fn setup_experiment<M: Indexed>(
     stop_time_defined: fmi2Boolean,
     stop_time: fmi2Real,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance<M>| {
-        let f = "fmi2SetupExperiment";
-        let (tolerance_defined, stop_time_defined) = match (
-            flag::<Fmi2>(f, "toleranceDefined", tolerance_defined),
-            flag::<Fmi2>(f, "stopTimeDefined", stop_time_defined),
-        ) {
-            (Ok(a), Ok(b)) => (a, b),
-            (Err(why), _) | (_, Err(why)) => return inst.refuse(&why),
-        };
-        let tolerance = tolerance_defined.then_some(tolerance);
-        let stop_time = stop_time_defined.then_some(stop_time);
-        inst.setup_experiment(tolerance, start_time, stop_time)
+    let (tolerance, stop_time) = ((tolerance_defined, tolerance), (stop_time_defined, stop_time));
+    let body = |inst: &mut Instance<M>| match shim::experiment::<Fmi2>(
+        "fmi2SetupExperiment",
+        tolerance,
+        start_time,
+        stop_time,
+    ) {
+        Ok((tolerance, start_time, stop_time)) => {
+            inst.setup_experiment(tolerance, start_time, stop_time)
+        }
+        Err(why) => inst.refuse(&why),
     };
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, state::SETUP_EXPERIMENT, body) }

@@ -43,7 +43,7 @@ use std::ptr::null_mut;
 use crate::ffi::{slice, slice_mut};
 use crate::firewall::catch;
 use crate::machine::{check_array, check_out};
-use crate::shim::{self, c_str, into_component};
+use crate::shim::{self, c_str, into_component, with_instance};
 use crate::version::flag;
 
 use crate::fmi3::ffi::*;
@@ -51,22 +51,6 @@ use crate::fmi3::instance::Instance;
 use crate::fmi3::log::{Logger, sink};
 use crate::fmi3::state::{self, Call, Fmi3};
 use crate::fmi3::vr3::Indexed3;
-
-/// Runs `body` on the instance behind `c` ([`shim::with_instance`]). A call from inside a
-/// call on the same instance (from the master's logMessage, which FMI 3.0 §2.2.1 forbids to
-/// call back into the FMU) is refused with fmi3Error.
-///
-/// # Safety
-/// `c` is NULL or a live instance of model `M` not in use by another thread.
-#[inline(always)]
-unsafe fn with_instance<M: Indexed3>(
-    c: fmi3Instance,
-    call: Call,
-    body: impl FnOnce(&mut Instance<M>) -> fmi3Status,
-) -> fmi3Status {
-    // SAFETY: this function's contract.
-    unsafe { shim::with_instance::<M, Fmi3>(c, call, body) }
-}
 
 /// A scalar fmi3Boolean argument as `bool`. It arrives as the byte the master passed
 /// ([`fmi3BooleanByte`]); anything but 0 (false) and 1 (true) is refused with a message
@@ -246,17 +230,14 @@ pub unsafe fn enter_initialization_mode<M: Indexed3>(
     stop_time: fmi3Float64,
 ) -> fmi3Status {
     let f = "fmi3EnterInitializationMode";
-    let body = |inst: &mut Instance<M>| {
-        let (tolerance_defined, stop_time_defined) = match (
-            boolean(f, "toleranceDefined", tolerance_defined),
-            boolean(f, "stopTimeDefined", stop_time_defined),
-        ) {
-            (Ok(a), Ok(b)) => (a, b),
-            (Err(why), _) | (_, Err(why)) => return inst.refuse(&why),
-        };
-        let tolerance = tolerance_defined.then_some(tolerance);
-        let stop_time = stop_time_defined.then_some(stop_time);
-        inst.enter_initialization_mode(tolerance, start_time, stop_time)
+    let (tolerance, stop_time) = ((tolerance_defined, tolerance), (stop_time_defined, stop_time));
+    let body = |inst: &mut Instance<M>| match shim::experiment::<Fmi3>(
+        f, tolerance, start_time, stop_time,
+    ) {
+        Ok((tolerance, start_time, stop_time)) => {
+            inst.enter_initialization_mode(tolerance, start_time, stop_time)
+        }
+        Err(why) => inst.refuse(&why),
     };
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, state::ENTER_INITIALIZATION_MODE, body) }
