@@ -11,13 +11,17 @@
 //! ```
 //!
 //! This module is the FMI 2.0 side only: the C types ([`ffi`]), the FMI 2.0 state machine
-//! ([`state`]), the generic functions behind the exported symbols ([`abi`]), delivery of log
-//! messages through `fmi2CallbackLogger` (`log`) and the mapping of the shared core's
-//! decisions onto fmi2Status (`instance`). What both FMI versions share (the
-//! [`Model`](crate::Model) trait, the value-reference index, value validation, the time rule,
-//! FMU states and their serialized form, the logging core, the resource-folder decoders, the
-//! panic firewall) is the rest of the crate. There is no global mutable state: an
-//! `fmi2Component` is a leaked `Box` of one instance, which owns everything of that instance.
+//! and its [`Version`](crate::version::Version) ([`state`], [`Fmi2`]), the generic functions
+//! behind the exported symbols whose signatures or rules are FMI 2.0's own ([`abi`]; the
+//! others are [`shim`](crate::shim)'s), delivery of log messages through
+//! `fmi2CallbackLogger` (`log`) and what an FMI 2.0 instance does beyond the shared
+//! [`fmi::Instance`](crate::fmi::Instance) (`instance`: fmi2Instantiate, the per-type value
+//! references, fmi2DoStep's state StepFailed, the status functions). What both FMI
+//! versions share (the [`Model`](crate::Model) trait, the instance and its lifecycle, the
+//! value-reference index, value validation, the time rule, FMU states and their serialized
+//! form, the logging core, the resource-folder decoders, the panic firewall) is the rest of
+//! the crate. There is no global mutable state: an `fmi2Component` is a leaked `Box` of one
+//! instance, which owns everything of that instance.
 
 // The C types: a test master needs them too.
 pub mod ffi;
@@ -35,6 +39,8 @@ pub mod state;
 
 mod instance;
 mod log;
+
+pub use state::Fmi2;
 
 /// Exports the FMI 2.0 Co-Simulation C API for a model type: invoke it once, at the crate
 /// root of the FMU's `cdylib`, as `fmi_runtime::export_fmi2!(MyModel);`.
@@ -151,6 +157,7 @@ macro_rules! __export_fmi2_functions {
     ($model:ty) => {
         $crate::__export_functions! {
             version: fmi2,
+            marker: Fmi2,
             contract: "FMI 2.0",
             model: $model,
             list: FMI2_EXPORTED_FUNCTIONS;
@@ -159,12 +166,7 @@ macro_rules! __export_fmi2_functions {
 
             plain fmi2GetVersion() -> *const ::core::ffi::c_char { get_version }
 
-            forward fmi2SetDebugLogging(
-                c: $crate::fmi2::ffi::fmi2Component,
-                loggingOn: $crate::fmi2::ffi::fmi2Boolean,
-                nCategories: usize,
-                categories: *const $crate::fmi2::ffi::fmi2String,
-            ) -> $crate::fmi2::ffi::fmi2Status { set_debug_logging }
+            shared fmi2SetDebugLogging { set_debug_logging }
 
             forward fmi2Instantiate(
                 instanceName: $crate::fmi2::ffi::fmi2String,
@@ -176,9 +178,7 @@ macro_rules! __export_fmi2_functions {
                 loggingOn: $crate::fmi2::ffi::fmi2Boolean,
             ) -> $crate::fmi2::ffi::fmi2Component { instantiate }
 
-            forward fmi2FreeInstance(
-                c: $crate::fmi2::ffi::fmi2Component,
-            ) { free_instance }
+            shared fmi2FreeInstance { free_instance }
 
             forward fmi2SetupExperiment(
                 c: $crate::fmi2::ffi::fmi2Component,
@@ -193,66 +193,74 @@ macro_rules! __export_fmi2_functions {
                 c: $crate::fmi2::ffi::fmi2Component,
             ) -> $crate::fmi2::ffi::fmi2Status { enter_initialization_mode }
 
-            forward fmi2ExitInitializationMode(
-                c: $crate::fmi2::ffi::fmi2Component,
-            ) -> $crate::fmi2::ffi::fmi2Status { exit_initialization_mode }
+            shared fmi2ExitInitializationMode { exit_initialization_mode }
 
-            forward fmi2Terminate(
-                c: $crate::fmi2::ffi::fmi2Component,
-            ) -> $crate::fmi2::ffi::fmi2Status { terminate }
+            shared fmi2Terminate { terminate }
 
-            forward fmi2Reset(
-                c: $crate::fmi2::ffi::fmi2Component,
-            ) -> $crate::fmi2::ffi::fmi2Status { reset }
+            shared fmi2Reset { reset }
 
-            forward fmi2GetReal(
+            values fmi2GetReal(
                 c: $crate::fmi2::ffi::fmi2Component,
                 vr: *const $crate::fmi2::ffi::fmi2ValueReference,
                 nvr: usize,
                 value: *mut $crate::fmi2::ffi::fmi2Real,
-            ) -> $crate::fmi2::ffi::fmi2Status { get_real }
+            ) -> $crate::fmi2::ffi::fmi2Status {
+                get get_real &$crate::fmi2::state::GET_REAL; vr nvr value nvr
+            }
 
-            forward fmi2GetInteger(
+            values fmi2GetInteger(
                 c: $crate::fmi2::ffi::fmi2Component,
                 vr: *const $crate::fmi2::ffi::fmi2ValueReference,
                 nvr: usize,
                 value: *mut $crate::fmi2::ffi::fmi2Integer,
-            ) -> $crate::fmi2::ffi::fmi2Status { get_integer }
+            ) -> $crate::fmi2::ffi::fmi2Status {
+                get get_integer &$crate::fmi2::state::GET_INTEGER; vr nvr value nvr
+            }
 
-            forward fmi2GetBoolean(
+            values fmi2GetBoolean(
                 c: $crate::fmi2::ffi::fmi2Component,
                 vr: *const $crate::fmi2::ffi::fmi2ValueReference,
                 nvr: usize,
                 value: *mut $crate::fmi2::ffi::fmi2Boolean,
-            ) -> $crate::fmi2::ffi::fmi2Status { get_boolean }
+            ) -> $crate::fmi2::ffi::fmi2Status {
+                get get_boolean &$crate::fmi2::state::GET_BOOLEAN; vr nvr value nvr
+            }
 
-            forward fmi2GetString(
+            values fmi2GetString(
                 c: $crate::fmi2::ffi::fmi2Component,
                 vr: *const $crate::fmi2::ffi::fmi2ValueReference,
                 nvr: usize,
                 value: *mut $crate::fmi2::ffi::fmi2String,
-            ) -> $crate::fmi2::ffi::fmi2Status { get_string }
+            ) -> $crate::fmi2::ffi::fmi2Status {
+                get get_string &$crate::fmi2::state::GET_STRING; vr nvr value nvr
+            }
 
-            forward fmi2SetReal(
+            values fmi2SetReal(
                 c: $crate::fmi2::ffi::fmi2Component,
                 vr: *const $crate::fmi2::ffi::fmi2ValueReference,
                 nvr: usize,
                 value: *const $crate::fmi2::ffi::fmi2Real,
-            ) -> $crate::fmi2::ffi::fmi2Status { set_real }
+            ) -> $crate::fmi2::ffi::fmi2Status {
+                set set_real &$crate::fmi2::state::SET_REAL; vr nvr value nvr
+            }
 
-            forward fmi2SetInteger(
+            values fmi2SetInteger(
                 c: $crate::fmi2::ffi::fmi2Component,
                 vr: *const $crate::fmi2::ffi::fmi2ValueReference,
                 nvr: usize,
                 value: *const $crate::fmi2::ffi::fmi2Integer,
-            ) -> $crate::fmi2::ffi::fmi2Status { set_integer }
+            ) -> $crate::fmi2::ffi::fmi2Status {
+                set set_integer &$crate::fmi2::state::SET_INTEGER; vr nvr value nvr
+            }
 
-            forward fmi2SetBoolean(
+            values fmi2SetBoolean(
                 c: $crate::fmi2::ffi::fmi2Component,
                 vr: *const $crate::fmi2::ffi::fmi2ValueReference,
                 nvr: usize,
                 value: *const $crate::fmi2::ffi::fmi2Boolean,
-            ) -> $crate::fmi2::ffi::fmi2Status { set_boolean }
+            ) -> $crate::fmi2::ffi::fmi2Status {
+                set set_boolean &$crate::fmi2::state::SET_BOOLEAN; vr nvr value nvr
+            }
 
             forward fmi2SetString(
                 c: $crate::fmi2::ffi::fmi2Component,
@@ -261,26 +269,13 @@ macro_rules! __export_fmi2_functions {
                 value: *const $crate::fmi2::ffi::fmi2String,
             ) -> $crate::fmi2::ffi::fmi2Status { set_string }
 
-            forward fmi2GetFMUstate(
-                c: $crate::fmi2::ffi::fmi2Component,
-                FMUstate: *mut $crate::fmi2::ffi::fmi2FMUstate,
-            ) -> $crate::fmi2::ffi::fmi2Status { get_fmu_state }
+            shared fmi2GetFMUstate { get_fmu_state }
 
-            forward fmi2SetFMUstate(
-                c: $crate::fmi2::ffi::fmi2Component,
-                FMUstate: $crate::fmi2::ffi::fmi2FMUstate,
-            ) -> $crate::fmi2::ffi::fmi2Status { set_fmu_state }
+            shared fmi2SetFMUstate { set_fmu_state }
 
-            forward fmi2FreeFMUstate(
-                c: $crate::fmi2::ffi::fmi2Component,
-                FMUstate: *mut $crate::fmi2::ffi::fmi2FMUstate,
-            ) -> $crate::fmi2::ffi::fmi2Status { free_fmu_state }
+            shared fmi2FreeFMUstate { free_fmu_state }
 
-            forward fmi2SerializedFMUstateSize(
-                c: $crate::fmi2::ffi::fmi2Component,
-                FMUstate: $crate::fmi2::ffi::fmi2FMUstate,
-                size: *mut usize,
-            ) -> $crate::fmi2::ffi::fmi2Status { serialized_fmu_state_size }
+            shared fmi2SerializedFMUstateSize { serialized_fmu_state_size }
 
             forward fmi2SerializeFMUstate(
                 c: $crate::fmi2::ffi::fmi2Component,

@@ -5,12 +5,15 @@
 //! `fmi3Functions.h` under its standard name, each delegating to the generic, panic-catching
 //! implementation in [`abi`].
 //!
-//! What is FMI 3.0-specific lives here: the C types ([`ffi`]), the state machine and its
-//! allowed-state masks ([`state`]), the FMI 3.0 value references and array access
-//! ([`vr3`], [`instance`]), delivery of log messages ([`log`]). The model's methods take
+//! What is FMI 3.0-specific lives here: the C types ([`ffi`]), the state machine, its
+//! allowed-state masks and its [`Version`](crate::version::Version) ([`state`], [`Fmi3`]),
+//! the FMI 3.0 value references and array access ([`vr3`], [`instance`]), the shims whose
+//! signatures or rules are FMI 3.0's own ([`abi`]; the others are
+//! [`shim`](crate::shim)'s), delivery of log messages ([`log`]). The model's methods take
 //! the FMI 2.0 per-type value references of the elements, so one model serves both
 //! versions bit for bit. There is no global mutable state: an `fmi3Instance` is a leaked
-//! `Box` of one [`instance::Instance`], which owns everything of that instance.
+//! `Box` of one [`instance::Instance`] (the shared [`fmi::Instance`](crate::fmi::Instance)),
+//! which owns everything of that instance.
 
 pub mod abi;
 pub mod ffi;
@@ -18,6 +21,8 @@ pub mod instance;
 pub mod log;
 pub mod state;
 pub mod vr3;
+
+pub use state::Fmi3;
 
 /// Exports the FMI 3.0 Co-Simulation C API for a model type: invoke it once, at the crate
 /// root of the FMU's `cdylib`, as `fmi_runtime::export_fmi3!(MyModel);`.
@@ -57,18 +62,14 @@ macro_rules! __export_fmi3_functions {
 
         $crate::__export_functions! {
             version: fmi3,
+            marker: Fmi3,
             contract: "FMI 3.0",
             model: $model,
             list: FMI3_EXPORTED_FUNCTIONS;
 
             plain fmi3GetVersion() -> *const ::core::ffi::c_char { get_version }
 
-            forward fmi3SetDebugLogging(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-                loggingOn: $crate::fmi3::ffi::fmi3BooleanByte,
-                nCategories: usize,
-                categories: *const $crate::fmi3::ffi::fmi3String,
-            ) -> $crate::fmi3::ffi::fmi3Status { set_debug_logging }
+            shared fmi3SetDebugLogging { set_debug_logging }
 
             refused_instantiate fmi3InstantiateModelExchange(
                 instanceName: $crate::fmi3::ffi::fmi3String,
@@ -112,9 +113,7 @@ macro_rules! __export_fmi3_functions {
                 visible loggingOn instanceEnvironment logMessage
             }
 
-            forward fmi3FreeInstance(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-            ) { free_instance }
+            shared fmi3FreeInstance { free_instance }
 
             forward fmi3EnterInitializationMode(
                 instance: $crate::fmi3::ffi::fmi3Instance,
@@ -125,9 +124,7 @@ macro_rules! __export_fmi3_functions {
                 stopTime: $crate::fmi3::ffi::fmi3Float64,
             ) -> $crate::fmi3::ffi::fmi3Status { enter_initialization_mode }
 
-            forward fmi3ExitInitializationMode(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-            ) -> $crate::fmi3::ffi::fmi3Status { exit_initialization_mode }
+            shared fmi3ExitInitializationMode { exit_initialization_mode }
 
             unsupported fmi3EnterEventMode(
                 instance: $crate::fmi3::ffi::fmi3Instance,
@@ -135,13 +132,9 @@ macro_rules! __export_fmi3_functions {
                 "this FMU has no event mode (hasEventMode = false)"
             }
 
-            forward fmi3Terminate(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-            ) -> $crate::fmi3::ffi::fmi3Status { terminate }
+            shared fmi3Terminate { terminate }
 
-            forward fmi3Reset(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-            ) -> $crate::fmi3::ffi::fmi3Status { reset }
+            shared fmi3Reset { reset }
 
             absent fmi3GetFloat32(
                 instance: $crate::fmi3::ffi::fmi3Instance,
@@ -153,13 +146,16 @@ macro_rules! __export_fmi3_functions {
                 getter "Float32" valueReferences nValueReferences nValues
             }
 
-            forward fmi3GetFloat64(
+            values fmi3GetFloat64(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 valueReferences: *const $crate::fmi3::ffi::fmi3ValueReference,
                 nValueReferences: usize,
                 values: *mut $crate::fmi3::ffi::fmi3Float64,
                 nValues: usize,
-            ) -> $crate::fmi3::ffi::fmi3Status { get_float64 }
+            ) -> $crate::fmi3::ffi::fmi3Status {
+                get get_float64 &$crate::fmi3::state::GET_FLOAT64;
+                valueReferences nValueReferences values nValues
+            }
 
             absent fmi3GetInt8(
                 instance: $crate::fmi3::ffi::fmi3Instance,
@@ -201,13 +197,16 @@ macro_rules! __export_fmi3_functions {
                 getter "UInt16" valueReferences nValueReferences nValues
             }
 
-            forward fmi3GetInt32(
+            values fmi3GetInt32(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 valueReferences: *const $crate::fmi3::ffi::fmi3ValueReference,
                 nValueReferences: usize,
                 values: *mut $crate::fmi3::ffi::fmi3Int32,
                 nValues: usize,
-            ) -> $crate::fmi3::ffi::fmi3Status { get_int32 }
+            ) -> $crate::fmi3::ffi::fmi3Status {
+                get get_int32 &$crate::fmi3::state::GET_INT32;
+                valueReferences nValueReferences values nValues
+            }
 
             absent fmi3GetUInt32(
                 instance: $crate::fmi3::ffi::fmi3Instance,
@@ -239,21 +238,27 @@ macro_rules! __export_fmi3_functions {
                 getter "UInt64" valueReferences nValueReferences nValues
             }
 
-            forward fmi3GetBoolean(
+            values fmi3GetBoolean(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 valueReferences: *const $crate::fmi3::ffi::fmi3ValueReference,
                 nValueReferences: usize,
                 values: *mut $crate::fmi3::ffi::fmi3Boolean,
                 nValues: usize,
-            ) -> $crate::fmi3::ffi::fmi3Status { get_boolean }
+            ) -> $crate::fmi3::ffi::fmi3Status {
+                get get_boolean &$crate::fmi3::state::GET_BOOLEAN;
+                valueReferences nValueReferences values nValues
+            }
 
-            forward fmi3GetString(
+            values fmi3GetString(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 valueReferences: *const $crate::fmi3::ffi::fmi3ValueReference,
                 nValueReferences: usize,
                 values: *mut $crate::fmi3::ffi::fmi3String,
                 nValues: usize,
-            ) -> $crate::fmi3::ffi::fmi3Status { get_string }
+            ) -> $crate::fmi3::ffi::fmi3Status {
+                get get_string &$crate::fmi3::state::GET_STRING;
+                valueReferences nValueReferences values nValues
+            }
 
             absent fmi3GetBinary(
                 instance: $crate::fmi3::ffi::fmi3Instance,
@@ -285,13 +290,16 @@ macro_rules! __export_fmi3_functions {
                 setter "Float32" valueReferences nValueReferences nValues
             }
 
-            forward fmi3SetFloat64(
+            values fmi3SetFloat64(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 valueReferences: *const $crate::fmi3::ffi::fmi3ValueReference,
                 nValueReferences: usize,
                 values: *const $crate::fmi3::ffi::fmi3Float64,
                 nValues: usize,
-            ) -> $crate::fmi3::ffi::fmi3Status { set_float64 }
+            ) -> $crate::fmi3::ffi::fmi3Status {
+                set set_float64 &$crate::fmi3::state::SET_FLOAT64;
+                valueReferences nValueReferences values nValues
+            }
 
             absent fmi3SetInt8(
                 instance: $crate::fmi3::ffi::fmi3Instance,
@@ -333,13 +341,16 @@ macro_rules! __export_fmi3_functions {
                 setter "UInt16" valueReferences nValueReferences nValues
             }
 
-            forward fmi3SetInt32(
+            values fmi3SetInt32(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 valueReferences: *const $crate::fmi3::ffi::fmi3ValueReference,
                 nValueReferences: usize,
                 values: *const $crate::fmi3::ffi::fmi3Int32,
                 nValues: usize,
-            ) -> $crate::fmi3::ffi::fmi3Status { set_int32 }
+            ) -> $crate::fmi3::ffi::fmi3Status {
+                set set_int32 &$crate::fmi3::state::SET_INT32;
+                valueReferences nValueReferences values nValues
+            }
 
             absent fmi3SetUInt32(
                 instance: $crate::fmi3::ffi::fmi3Instance,
@@ -435,26 +446,13 @@ macro_rules! __export_fmi3_functions {
                 )
             }
 
-            forward fmi3GetFMUState(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-                FMUState: *mut $crate::fmi3::ffi::fmi3FMUState,
-            ) -> $crate::fmi3::ffi::fmi3Status { get_fmu_state }
+            shared fmi3GetFMUState { get_fmu_state }
 
-            forward fmi3SetFMUState(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-                FMUState: $crate::fmi3::ffi::fmi3FMUState,
-            ) -> $crate::fmi3::ffi::fmi3Status { set_fmu_state }
+            shared fmi3SetFMUState { set_fmu_state }
 
-            forward fmi3FreeFMUState(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-                FMUState: *mut $crate::fmi3::ffi::fmi3FMUState,
-            ) -> $crate::fmi3::ffi::fmi3Status { free_fmu_state }
+            shared fmi3FreeFMUState { free_fmu_state }
 
-            forward fmi3SerializedFMUStateSize(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-                FMUState: $crate::fmi3::ffi::fmi3FMUState,
-                size: *mut usize,
-            ) -> $crate::fmi3::ffi::fmi3Status { serialized_fmu_state_size }
+            shared fmi3SerializedFMUStateSize { serialized_fmu_state_size }
 
             forward fmi3SerializeFMUState(
                 instance: $crate::fmi3::ffi::fmi3Instance,
