@@ -61,6 +61,7 @@ impl<I, D: Deliver> Entry<I, D> {
     /// Runs `body` on the instance as the function `function`, or, if the instance is
     /// already inside a call, refuses: logs why (unless that call is itself such a refusal
     /// message) and returns `None` without touching the instance.
+    #[inline]
     pub fn enter<R>(&self, function: &'static str, body: impl FnOnce(&mut I) -> R) -> Option<R> {
         match self.phase.get() {
             Phase::Idle => {}

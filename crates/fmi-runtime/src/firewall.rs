@@ -72,6 +72,7 @@ fn drop_payload(payload: Box<dyn Any + Send>) {
 /// model wholesale) lead on, so no half-updated value is used again.
 ///
 /// A panic inside `body` prints nothing (see the module documentation).
+#[inline]
 pub fn catch<R>(body: impl FnOnce() -> R) -> Result<R, String> {
     install_quiet_hook();
     // One access to the thread-local for both the increment and the decrement (in a shared

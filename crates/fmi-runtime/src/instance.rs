@@ -206,6 +206,7 @@ impl<M: Indexed, S: Machine> Core<M, S> {
 
     /// Whether a step from `t` by `h` may be taken now (the rule of [`crate::time`]); the
     /// end of the step if so.
+    #[inline]
     pub fn check_step(&self, t: f64, h: f64) -> Result<f64, Refusal> {
         time::check_step(self.clock.time, self.clock.experiment.stop_time, t, h)
             .map_err(|e| Refusal::Error(e.to_string()))
@@ -395,6 +396,7 @@ impl<M: Indexed, S: Machine> Core<M, S> {
     /// [`Core::put_back`]) and the refusal is `Error` (nothing changed). If it may refuse
     /// none, nothing is read, and a refusal all the same is `Broken` (the model broke its
     /// word; nothing can be put back). Allocates nothing for calls of up to 64 elements.
+    #[inline]
     pub fn store<T: Copy + Default>(
         &mut self,
         ty: BaseType,
