@@ -32,10 +32,14 @@ pub struct Slot {
     pub element: u16,
     /// The [`Phase::bit`]s of the phases in which it may be set.
     pub settable: u8,
+    /// The bits of `settable` if the variable has neither `min` nor `max` (else 0): in
+    /// these phases every finite value is accepted without looking at the variable
+    /// ([`VrIndex::plain`]).
+    pub plain: u8,
 }
 
 impl Slot {
-    const EMPTY: Slot = Slot { var: 0, element: 0, settable: 0 };
+    const EMPTY: Slot = Slot { var: 0, element: 0, settable: 0, plain: 0 };
 }
 
 /// The value-reference index of one interface: a [`Slot`] per value reference, per base type.
@@ -73,11 +77,13 @@ pub const fn slots<const N: usize>(interface: &Interface, ty: BaseType) -> [Slot
     while i < vars.len() {
         if vars[i].ty as u8 == ty as u8 {
             let settable = settable_mask(&vars[i]);
+            let unbounded = vars[i].min.is_none() && vars[i].max.is_none();
+            let plain = if unbounded { settable } else { 0 };
             let n = vars[i].count();
             assert!(n <= u16::MAX as u32, "an array too long for a u16 element index");
             let mut e = 0;
             while e < n {
-                out[vr] = Slot { var: i as u16, element: e as u16, settable };
+                out[vr] = Slot { var: i as u16, element: e as u16, settable, plain };
                 vr += 1;
                 e += 1;
             }
@@ -130,6 +136,26 @@ impl VrIndex {
         self.of(ty).get(vr as usize)
     }
 
+    /// Whether a setter call may store its numbers without a closer look: every value
+    /// reference is one of base type `ty`, may be set in the phase of `phase_bit`
+    /// ([`Phase::bit`], 0 for none) and has no `min`/`max`, and every value is finite. Per
+    /// element one load, one bit test and one finiteness test. `false` says only that the
+    /// full checks must decide (they name the refused element, or accept a value within its
+    /// `min`/`max`); it refuses nothing.
+    #[inline]
+    pub fn plain(
+        &self,
+        ty: BaseType,
+        phase_bit: u8,
+        vrs: &[u32],
+        values: impl Iterator<Item = f64>,
+    ) -> bool {
+        let slots = self.of(ty);
+        vrs.iter().zip(values).all(|(&vr, x)| {
+            slots.get(vr as usize).is_some_and(|s| s.plain & phase_bit != 0) && x.is_finite()
+        })
+    }
+
     /// The variable and element of a value reference (what [`Interface::lookup`] finds by
     /// scanning the table).
     #[inline]
@@ -165,6 +191,14 @@ impl VrIndex {
                     ));
                 }
                 if let (Some((var, _)), Some(slot)) = (scanned, self.slot(ty, vr)) {
+                    let unbounded = var.min.is_none() && var.max.is_none();
+                    if slot.plain != if unbounded { slot.settable } else { 0 } {
+                        return Err(format!(
+                            "{ty:?} vr {vr} ({}): plain bits {:#b}, settable {:#b}, min {:?}, \
+                             max {:?}",
+                            var.name, slot.plain, slot.settable, var.min, var.max
+                        ));
+                    }
                     for phase in Phase::ALL {
                         let rule = may_set(var, Some(phase), phase.name()).is_ok();
                         if rule != (slot.settable & phase.bit() != 0) {
@@ -265,6 +299,32 @@ mod tests {
         // The same number is a different variable per type.
         assert_eq!(INDEX.lookup(BaseType::Integer, 1).map(|(v, e)| (v.name, e)), Some(("m", 0)));
         assert_eq!(INDEX.lookup(BaseType::Real, 1).map(|(v, e)| (v.name, e)), Some(("u", 1)));
+    }
+
+    #[test]
+    fn only_a_finite_value_of_a_variable_without_bounds_settable_now_is_plain() {
+        const BOUNDED: Interface = Interface {
+            variables: &[
+                Var::real("u").array(2).input().start(Start::Real(&[0.0])),
+                Var::real("d").input().min(0.0).start(Start::Real(&[0.0])),
+                Var::real("y").output(),
+            ],
+            ..T
+        };
+        const B: VrIndex = crate::vr_index!(&BOUNDED);
+        assert_eq!(B.agrees_with_interface(), Ok(()));
+        let stepping = Phase::Stepping.bit();
+        let plain =
+            |vrs: &[u32], xs: &[f64], bit| B.plain(BaseType::Real, bit, vrs, xs.iter().copied());
+        assert!(plain(&[1, 0, 1], &[1.0, -2.0, 3e300], stepping));
+        assert!(plain(&[], &[], 0), "an empty call");
+        assert!(!plain(&[0, 1], &[1.0, f64::NAN], stepping), "not finite");
+        assert!(!plain(&[0], &[f64::INFINITY], stepping), "not finite");
+        assert!(!plain(&[0, 2], &[1.0, 1.0], stepping), "d has a min");
+        assert!(!plain(&[3], &[1.0], stepping), "y is an output");
+        assert!(!plain(&[4], &[1.0], stepping), "no vr 4");
+        assert!(!plain(&[0], &[1.0], 0), "a state in which nothing may be set");
+        assert!(!B.plain(BaseType::Integer, stepping, &[0], [1.0].into_iter()), "no Integer");
     }
 
     #[test]

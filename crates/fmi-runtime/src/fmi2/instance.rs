@@ -387,14 +387,18 @@ impl<M: Indexed> Instance<M> {
     ) -> fmi2Status {
         self.log.call(|| format!("{function}(vr={vrs:?}, value={values:?})"));
         // Names are only formatted on failure: setting values allocates nothing.
-        for (&vr, &value) in vrs.iter().zip(values) {
-            let (var, element) = match self.check_settable(function, T::TYPE, vr) {
-                Ok(found) => found,
-                Err(s) => return s,
-            };
-            let x = to_f64(value);
-            if !(x.is_finite() && within_bounds(var, x)) {
-                return self.bad_number(function, var, element, vr, x);
+        // Most calls need only the index's plain bits; the full checks decide the others.
+        let numbers = values.iter().map(|&v| to_f64(v));
+        if !M::VR_INDEX.plain(T::TYPE, self.state().phase_bit(), vrs, numbers) {
+            for (&vr, &value) in vrs.iter().zip(values) {
+                let (var, element) = match self.check_settable(function, T::TYPE, vr) {
+                    Ok(found) => found,
+                    Err(s) => return s,
+                };
+                let x = to_f64(value);
+                if !(x.is_finite() && within_bounds(var, x)) {
+                    return self.bad_number(function, var, element, vr, x);
+                }
             }
         }
         let elements = vrs.iter().copied().zip(values.iter().copied());
