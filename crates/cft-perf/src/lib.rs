@@ -12,7 +12,8 @@
 //! - natively: the same loop over [`native::Native`], i.e. `fmu_plant::PlantModel` and
 //!   `fmu_controller::ControllerModel` called through the `fmi_runtime::Model` trait in one
 //!   process — the same numerics as the FMUs with no C ABI, no runtime checks and no
-//!   logging ([`run_native`]);
+//!   logging ([`run_native`]), also with the CSV streamed as the binary streams it
+//!   ([`run_native_csv`], the native loop to hold the binary's path against);
 //! - the dynamics alone: `cft_model::forward_dynamics` against the C code generated from the
 //!   symbolic model by `tools/dynamics_codegen.py` ([`csym`]).
 //!
@@ -140,6 +141,28 @@ pub fn run_native(
     drive(scenario, &setup, &plant, &controller, options, None)
 }
 
+/// [`run_native`] for the report's two robots with the CSV streamed to a file as
+/// [`run_cosim`] streams it: the same work as the binary's path but for FMI.
+pub fn run_native_csv(scenario: &Scenario, setup: &Setup) -> Result<LoopResult, CosimError> {
+    let (plant, controller) = (Native::<PlantModel>::new(), Native::<ControllerModel>::new());
+    with_csv(|csv| drive(scenario, setup, &plant, &controller, LoopOptions::default(), Some(csv)))
+}
+
+/// `run(path)` with `path` a `signals.csv` in a temporary folder, removed afterwards.
+fn with_csv(
+    run: impl FnOnce(&Path) -> Result<LoopResult, RunError>,
+) -> Result<LoopResult, CosimError> {
+    let dir = std::env::temp_dir().join(format!(
+        "cft-perf-{}-{:?}",
+        std::process::id(),
+        std::thread::current().id()
+    ));
+    std::fs::create_dir_all(&dir).map_err(CosimError::Temp)?;
+    let r = run(&dir.join("signals.csv"));
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(r?)
+}
+
 /// The two packaged FMUs, loaded (and unpacked) once.
 pub struct Fmus {
     pub plant: Fmu,
@@ -215,17 +238,9 @@ pub fn run_cosim(
     scenario: &Scenario,
     setup: &Setup,
 ) -> Result<LoopResult, CosimError> {
-    let dir = std::env::temp_dir().join(format!(
-        "cft-perf-{}-{:?}",
-        std::process::id(),
-        std::thread::current().id()
-    ));
-    std::fs::create_dir_all(&dir).map_err(CosimError::Temp)?;
-    let csv = dir.join("signals.csv");
-    let r =
-        drive(scenario, setup, &fmus.plant, &fmus.controller, LoopOptions::default(), Some(&csv));
-    let _ = std::fs::remove_dir_all(&dir);
-    Ok(r?)
+    with_csv(|csv| {
+        drive(scenario, setup, &fmus.plant, &fmus.controller, LoopOptions::default(), Some(csv))
+    })
 }
 
 /// `struct timespec` of `<time.h>` on 64-bit Linux.

@@ -4,7 +4,9 @@
 //! cft-perf overhead   [--duration S] [--repeat N] [--scenario FILE]
 //!     the 2+2 system through the master's one loop (cft_cosim::run::run_with): as the
 //!     cft-cosim binary runs it (CSV streamed), through FMI in memory with loggingOn = true
-//!     and = false, and natively; medians of N interleaved repetitions
+//!     and = false, natively, and natively with the CSV streamed as the binary streams it
+//!     (the binary's path is held against that one too); medians of N interleaved
+//!     repetitions
 //! cft-perf scaling    [--durations 10,100,1000] [--robots 2,4,8,16] [--duration S] [--repeat N] [--fmi]
 //!     cost per simulated second against duration (2 robots), then against the number of
 //!     robots in a ring and all-to-all (native loop; --fmi: through the FMUs, logging off)
@@ -24,7 +26,7 @@
 //!     q_other, values_set, 4 gets of tau, do_step per sample, inputs precomputed along
 //!     Table 4.1) interleaved with the former hot path emulated on cft-control (compute at
 //!     t_n, commit, compute at t_n + h); --only runs one loop once (for callgrind)
-//! cft-perf once       [--loop native|fmi|fmi-quiet|cosim] [--duration S] [--robots N] [--count]
+//! cft-perf once       [--loop native|native-csv|fmi|fmi-quiet|cosim] [--duration S] [--robots N] [--count]
 //!     one run of one loop (for profilers: perf record, valgrind --tool=callgrind); --count
 //!     adds a native run that counts the plants' RHS evaluations
 //! ```
@@ -36,7 +38,7 @@ use std::process::ExitCode;
 use cft_cosim::scenario::{Scenario, Setup};
 use cft_perf::{
     Fmus, LoopOptions, LoopResult, Topology, first_setup, fmu_dir, last_row_difference, median,
-    run_cosim, run_fmi, run_native, scenario,
+    run_cosim, run_fmi, run_native, run_native_csv, scenario,
 };
 
 type Error = Box<dyn std::error::Error>;
@@ -134,9 +136,16 @@ fn real_main() -> Result<(), Error> {
     }
 }
 
+/// The medians (wall, CPU) of runs.
+fn medians(r: &[LoopResult]) -> (f64, f64) {
+    (
+        median(&r.iter().map(|x| x.wall_seconds).collect::<Vec<_>>()),
+        median(&r.iter().map(|x| x.cpu_seconds).collect::<Vec<_>>()),
+    )
+}
+
 fn report(label: &str, r: &[LoopResult], native: (f64, f64)) {
-    let wall = median(&r.iter().map(|x| x.wall_seconds).collect::<Vec<_>>());
-    let cpu = median(&r.iter().map(|x| x.cpu_seconds).collect::<Vec<_>>());
+    let (wall, cpu) = medians(r);
     let simulated = r[0].simulated;
     println!(
         "| {label} | {wall:.3} | {cpu:.3} | {:.1} | {:.1} | {:.2} | {:.3}× | {:.3}× |",
@@ -153,24 +162,23 @@ fn overhead(file: &str, duration: f64, repeat: usize) -> Result<(), Error> {
     let setup = first_setup(&sc);
     let dir = fmu_dir();
     let fmus = Fmus::load(&dir)?;
-    let mut runs: [Vec<LoopResult>; 4] = Default::default();
+    let mut runs: [Vec<LoopResult>; 5] = Default::default();
     for k in 0..repeat.max(1) {
         // Rotate the order so that a slow phase of the machine hits every variant alike.
-        for v in 0..4 {
-            let which = (v + k) % 4;
+        for v in 0..5 {
+            let which = (v + k) % 5;
             let r = match which {
                 0 => run_cosim(&fmus, &sc, &setup)?,
                 1 => run_fmi(&fmus, &sc, &setup, 2, Topology::Ring, true, LoopOptions::default())?,
                 2 => run_fmi(&fmus, &sc, &setup, 2, Topology::Ring, false, LoopOptions::default())?,
-                _ => run_native(&sc, &setup, 2, Topology::Ring, LoopOptions::default())?,
+                3 => run_native(&sc, &setup, 2, Topology::Ring, LoopOptions::default())?,
+                _ => run_native_csv(&sc, &setup)?,
             };
             runs[which].push(r);
         }
     }
-    let native = (
-        median(&runs[3].iter().map(|r| r.wall_seconds).collect::<Vec<_>>()),
-        median(&runs[3].iter().map(|r| r.cpu_seconds).collect::<Vec<_>>()),
-    );
+    let native = medians(&runs[3]);
+    let native_csv = medians(&runs[4]);
     println!(
         "scenario {} (first variant), {} s simulated = {} steps, median of {} runs, FMUs from {}",
         sc.name,
@@ -187,6 +195,13 @@ fn overhead(file: &str, duration: f64, repeat: usize) -> Result<(), Error> {
     report("the master's loop through FMI, loggingOn = true, in memory", &runs[1], native);
     report("the master's loop through FMI, loggingOn = false, in memory", &runs[2], native);
     report("the master's loop, native (Model trait, no ABI)", &runs[3], native);
+    report("the master's loop, native, CSV streamed as the binary streams it", &runs[4], native);
+    let (wall, cpu) = medians(&runs[0]);
+    println!(
+        "cft-cosim as the binary runs it / native with the same CSV: {:.3}× CPU, {:.3}× wall",
+        cpu / native_csv.1,
+        wall / native_csv.0
+    );
     println!(
         "largest difference of the last recorded row against native: cosim {:e}, FMI log on {:e}, FMI log off {:e}",
         last_row_difference(&runs[0][0], &runs[3][0]),
@@ -358,13 +373,15 @@ fn once(file: &str, which: &str, duration: f64, robots: usize, count: bool) -> R
     let options = LoopOptions::default();
     let r = match which {
         "native" => run_native(&sc, &setup, robots, Topology::Ring, options)?,
+        "native-csv" => run_native_csv(&sc, &setup)?,
         "fmi" | "fmi-quiet" => {
             let fmus = Fmus::load(&fmu_dir())?;
             run_fmi(&fmus, &sc, &setup, robots, Topology::Ring, which == "fmi", options)?
         }
         "cosim" => run_cosim(&Fmus::load(&fmu_dir())?, &sc, &setup)?,
         other => {
-            return Err(format!("--loop {other}: expected native, fmi, fmi-quiet or cosim").into());
+            let expected = "native, native-csv, fmi, fmi-quiet or cosim";
+            return Err(format!("--loop {other}: expected {expected}").into());
         }
     };
     println!(
