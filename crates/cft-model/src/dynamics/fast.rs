@@ -638,7 +638,11 @@ impl Dynamics {
 
     /// [`Dynamics::forward_dynamics`] that also returns the factorisation of M(q), so that a
     /// caller can later compute M(q)⁻¹ Δτ ([`MassFactor::solve`]) without re-evaluating M.
-    #[inline]
+    ///
+    /// Always inlined: in the plant FMU's crate, which also holds the FMI runtime's code, LLVM
+    /// otherwise stopped inlining it into the plant's right-hand side, unlike in the native
+    /// build, and returned the factor through memory (docs/performance.md, section 1).
+    #[inline(always)]
     pub fn forward_dynamics_factored(
         &self,
         q: &Vec4,
