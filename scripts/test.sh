@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The whole test suite: setup, the fmt and clippy gates, build + package the FMUs, the Rust
+# The whole test suite: setup, the fmt, clippy and doc gates, build + package the FMUs, the Rust
 # tests, the Python tests.
 # Runs every step even after a failure (so each prints its summary) and exits non-zero if
 # any failed; on success the last line is pytest's summary. Safe to run from any folder.
@@ -31,6 +31,9 @@ step "setup" bash "$ROOT/scripts/setup.sh"
 # target of the workspace (a check build in the dev profile, about 1-2 minutes).
 step "cargo fmt --check" cargo fmt --all --check
 step "cargo clippy" cargo clippy --workspace --all-targets --quiet -- -D warnings
+# The API documentation builds without a warning (broken or private intra-doc links, stray
+# HTML in doc comments).
+step "cargo doc" env RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 # Release everywhere: the FMUs need the release build anyway, and the tests then reuse it.
 step "fmu-pack" cargo run -p fmu-pack --release -- --out "$CFT_FMU_DIR"
 step "cargo test" cargo test --workspace --release

@@ -103,7 +103,7 @@ pub trait Version: FunctionTable + Send + Sync + 'static {
     fn do_step(s: &mut Slave<'_, Self>, t: f64, h: f64) -> Result<(), SlaveError>;
 }
 
-/// A version's functions, looked up once per loaded FMU ([`function_table!`] makes it).
+/// A version's functions, looked up once per loaded FMU (`function_table!` makes it).
 pub trait FunctionTable: Sized {
     /// The C boolean (`fmi2Boolean` an int, `fmi3Boolean` a byte).
     type Boolean: From<bool> + Copy;

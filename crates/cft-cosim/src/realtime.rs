@@ -20,12 +20,12 @@ use std::io::Write as _;
 use std::path::Path;
 use std::sync::{Mutex, Once};
 
-/// Width of a lateness histogram bin [ns].
+/// Width of a lateness histogram bin \[ns\].
 pub const BIN_NS: u64 = 250;
 /// Bins of the histogram: lateness up to `BINS · BIN_NS` = 50 ms is binned, larger goes to
 /// the overflow count (the maximum is kept exactly).
 pub const BINS: usize = 200_000;
-/// The spin before each deadline, by default [µs] (docs/realtime.md: what it buys).
+/// The spin before each deadline, by default \[µs\] (docs/realtime.md: what it buys).
 pub const DEFAULT_SPIN_US: u64 = 50;
 /// The `SCHED_FIFO` priority asked for (of 1..99; below the kernel's own threaded
 /// interrupt handlers at 50 is not needed for a master that does no I/O while stepping).
@@ -80,12 +80,12 @@ pub struct Pacer {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Stats {
     pub steps: u64,
-    /// The step period on the wall clock, h / speed [µs].
+    /// The step period on the wall clock, h / speed \[µs\].
     pub period_us: f64,
     pub speed: f64,
     pub spin_us: f64,
     pub mean_us: f64,
-    /// Upper edges of the bins holding the median, the 99th and the 99.9th percentile [µs].
+    /// Upper edges of the bins holding the median, the 99th and the 99.9th percentile \[µs\].
     pub p50_us: f64,
     pub p99_us: f64,
     pub p999_us: f64,
@@ -195,7 +195,7 @@ impl Pacer {
         }
     }
 
-    /// The non-empty bins as (lower edge [µs], count), and the overflow count.
+    /// The non-empty bins as (lower edge \[µs\], count), and the overflow count.
     pub fn histogram(&self) -> (Vec<(f64, u64)>, u64) {
         let bins = self
             .bins

@@ -116,9 +116,9 @@ pub struct Variant {
 pub struct Scenario {
     pub name: String,
     pub description: String,
-    /// Simulated time [s]; a whole number of steps.
+    /// Simulated time \[s\]; a whole number of steps.
     pub duration: f64,
-    /// Communication step [s]; the report's experiments run at 2 kHz.
+    /// Communication step \[s\]; the report's experiments run at 2 kHz.
     pub step: f64,
     /// Write every n-th sample to the CSV (the error indices use every sample).
     pub record_every: usize,

@@ -4,7 +4,7 @@
 //! Both `{:e}` and `ryu` print the shortest digit string that reads back as the same `f64`
 //! (and, of several, the one closest to the exact value), so the digits agree; only the
 //! layout differs: `ryu` writes `0.001` or `1.0` or `1.2e-7` where `{:e}` writes `1e-3`,
-//! `1e0`, `1.2e-7`. [`write`] takes `ryu`'s digits and lays them out as `{:e}` does. The
+//! `1e0`, `1.2e-7`. [`write()`] takes `ryu`'s digits and lays them out as `{:e}` does. The
 //! tests compare both over millions of values, including every power of ten, subnormals and
 //! random bit patterns.
 //!
@@ -12,7 +12,7 @@
 //! through `core::fmt` was the largest single cost of the binary's path above the FMI loop
 //! (about 1.1 k instructions per number).
 
-/// The longest text [`write`] produces: a sign, 17 digits, a point, `e`, a sign and 3
+/// The longest text [`write()`] produces: a sign, 17 digits, a point, `e`, a sign and 3
 /// exponent digits.
 pub const MAX_LEN: usize = 24;
 

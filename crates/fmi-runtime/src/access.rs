@@ -72,7 +72,7 @@ pub const fn may_set_in(var: &Var, phase: Phase) -> bool {
     }
 }
 
-/// Why a variable cannot be set: the text completes "cannot set <name>: …". `phase` is
+/// Why a variable cannot be set: the text completes "cannot set `<name>`: …". `phase` is
 /// where the instance is (`None`: a state in which nothing may be set), `state` the name of
 /// the version's state for the message.
 pub fn may_set(var: &Var, phase: Option<Phase>, state: &str) -> Result<(), String> {
@@ -124,7 +124,7 @@ pub fn within_bounds(var: &Var, value: f64) -> bool {
 }
 
 /// Checks a number against the variable's `min`/`max`. The text completes
-/// "value <v> for <name> …".
+/// "value `<v>` for `<name>` …".
 pub fn check_bounds(var: &Var, value: f64) -> Result<(), String> {
     if !within_bounds(var, value) {
         let lo = var.min.map_or("-inf".to_string(), |m| num(m).to_string());

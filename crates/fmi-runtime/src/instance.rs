@@ -1,7 +1,9 @@
 //! The version-neutral core of one FMU instance: the model, the time keeping, the FMU states
 //! the instance owns, and the one restore path. Its methods return `Result<_, Refusal>`;
-//! each version maps a [`Refusal`] onto its own status (fmi2Status, fmi3Status), logs the
-//! message with its own function name in front, and moves its own state machine.
+//! the one instance type over both versions, [`crate::fmi::Instance`], maps a [`Refusal`]
+//! onto the version's status (fmi2Status, fmi3Status, through [`crate::version::Version`]),
+//! logs the message with the calling function's name in front, and moves the version's state
+//! machine.
 //!
 //! Time keeping follows the rule of [`crate::time`]: the model is stepped from the master's
 //! `currentCommunicationPoint`, and after success the instance time becomes
@@ -393,7 +395,7 @@ impl<M: Indexed, S: Machine> Core<M, S> {
     /// If the model may refuse one of them ([`Model::may_refuse`]), the previous value of
     /// each element is read with `get(model, vr)` just before it is stored; when the model
     /// refuses a value or the update, every value stored by this call is put back (see
-    /// [`Core::put_back`]) and the refusal is `Error` (nothing changed). If it may refuse
+    /// `Core::put_back`) and the refusal is `Error` (nothing changed). If it may refuse
     /// none, nothing is read, and a refusal all the same is `Broken` (the model broke its
     /// word; nothing can be put back). Allocates nothing for calls of up to 64 elements.
     #[inline]

@@ -39,9 +39,9 @@ pub const DEFAULT_KP: [f64; 4] = [1000.0, 1000.0, 12000.0, 12000.0];
 pub const DEFAULT_KD: [f64; 4] = [60.0, 30.0, 300.0, 300.0];
 /// Joint modes of the chapter 4 introduction: q1 adaptive, q2 model-based, q4 and q5 PD.
 pub const DEFAULT_JOINT_MODE: [i32; 4] = [1, 2, 3, 3];
-/// Default cut-off of the low-pass velocity estimator [Hz] (not from the report).
+/// Default cut-off of the low-pass velocity estimator \[Hz\] (not from the report).
 pub const DEFAULT_LOWPASS_CUTOFF: f64 = 50.0;
-/// Default bandwidth of the α-β-γ observer [Hz] (not from the report).
+/// Default bandwidth of the α-β-γ observer \[Hz\] (not from the report).
 pub const DEFAULT_OBSERVER_BANDWIDTH: f64 = 50.0;
 /// Default end of the error-index window: the largest double, i.e. "to the end of the run".
 pub const DEFAULT_INDEX_TO: f64 = f64::MAX;

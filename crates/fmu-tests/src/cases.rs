@@ -131,7 +131,7 @@ pub mod fmi2 {
     use super::{Case, Hold};
     use crate::fmi2::Fmi2;
 
-    /// The plant ([`super::plant`]), with the PD gains of eqs. 4.3 and 4.4 to hold it.
+    /// The plant (`super::plant`), with the PD gains of eqs. 4.3 and 4.4 to hold it.
     pub const PLANT: Case<Fmi2> = super::plant(
         3000,
         Some(Hold {
@@ -143,7 +143,7 @@ pub mod fmi2 {
         }),
     );
 
-    /// The controller ([`super::controller`]). fmi2Instantiate, fmi2Reset and
+    /// The controller (`super::controller`). fmi2Instantiate, fmi2Reset and
     /// fmi2EnterInitializationMode each validate the configuration, sampling the desired
     /// trajectory at 2000 points: fewer, equally long sequences.
     pub const CONTROLLER: Case<Fmi2> = super::controller(600);
@@ -157,10 +157,10 @@ pub mod fmi3 {
     use super::Case;
     use crate::fmi3::Fmi3;
 
-    /// The plant ([`super::plant`]).
+    /// The plant (`super::plant`).
     pub const PLANT: Case<Fmi3> = super::plant(5000, None);
 
-    /// The controller ([`super::controller`]). Instantiation, fmi3Reset and
+    /// The controller (`super::controller`). Instantiation, fmi3Reset and
     /// fmi3EnterInitializationMode each sample the desired trajectory at 2000 points: fewer
     /// sequences.
     pub const CONTROLLER: Case<Fmi3> = super::controller(800);

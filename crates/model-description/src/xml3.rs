@@ -116,7 +116,7 @@ pub fn output_dependencies3(iface: &Interface, v: &Var) -> Vec<u32> {
         .collect()
 }
 
-/// Writes the FMI 3.0 modelDescription.xml for `iface` after [`validate`]-ing it (and
+/// Writes the FMI 3.0 modelDescription.xml for `iface` after [`validate`](crate::validate())-ing it (and
 /// checking that no table variable is called [`TIME_NAME`]). `generation_date`, if given,
 /// must be `YYYY-MM-DDThh:mm:ssZ`; leave it `None` for reproducible output.
 pub fn model_description_xml3(
