@@ -34,7 +34,7 @@ use crate::cases::Case;
 use crate::fmu::{Fmi, Fmu};
 use crate::instance::{Instance, Record};
 use crate::source::{Bytes, Prng, Source};
-use values::CStrings;
+use values::{CStrings, SetArgs};
 
 pub mod fmi2;
 pub mod fmi3;
@@ -156,6 +156,24 @@ pub trait Values: Fmi {
     const KEEP_START: usize;
     /// The special Integer (Int32) values a hostile draw picks from.
     const INTEGERS: &'static [i32];
+    /// The version's Boolean as a setter sends it (fmi2Boolean, fmi3Boolean as a byte).
+    type Bool: Copy + fmt::Debug;
+    /// The strings a setter sends (`None`: NULL): the first [`Values::TEXTS_ACCEPTED`] are
+    /// accepted, the others must be refused.
+    const TEXTS: &'static [Option<&'static [u8]>];
+    const TEXTS_ACCEPTED: usize;
+    /// The prefix of the setters' names (`"fmi2Set"`, `"fmi3Set"`), for the trace.
+    const SET: &'static str;
+    /// A Boolean a hostile setter sends: mostly false or true, else another value.
+    fn draw_bool(src: &mut impl Source) -> Self::Bool;
+    /// Must a setter refuse the Boolean `b`?
+    fn bool_refused(b: Self::Bool) -> bool;
+    /// The setter of type `ty` (FLOAT, INTEGER, BOOLEAN or a String) on `inst`, with the
+    /// arguments `args` (it passes the values of its type).
+    ///
+    /// # Safety
+    /// Each pointer of `args` is NULL or valid for its count.
+    unsafe fn set_raw(inst: &Instance<Self>, ty: Self::Type, args: SetArgs<Self>) -> u32;
     /// A getter of a type drawn by `src`, with valid or hostile arguments.
     fn get_values(m: &mut Master<Self>, slot: usize, src: &mut impl Source) -> Checked
     where

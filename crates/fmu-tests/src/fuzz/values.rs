@@ -1,12 +1,14 @@
 //! The values both versions draw alike for their setters: a Real (Float64) or Integer
 //! (Int32) near the start value, at and beyond the declared bounds, or hostile, capped
 //! where a setting bounds a step's work; which of them a setter must refuse; the C strings
-//! of a string array; and the check of a restored state's values.
+//! of a string array; a hostile setter call once the version has drawn its value
+//! references (its values, whether it must be refused, the call, the check after it); and
+//! the check of a restored state's values.
 
 use std::ffi::{CString, c_char};
 use std::ptr::null;
 
-use super::{Checked, Function, Hostile, Master, NASTY};
+use super::{Checked, Expect, Function, Hostile, Master, NASTY, Values};
 use crate::fmu::Fmi;
 use crate::md::{SetPhase, Variable};
 use crate::source::Source;
@@ -46,7 +48,97 @@ impl CStrings {
     }
 }
 
+/// The arguments of a setter call: the value references, and the values of each type (the
+/// version's call passes those of its type; FMI 2.0 has no `n_values`: one per value
+/// reference). Each pointer is NULL where the call passes NULL.
+pub struct SetArgs<V: Values> {
+    pub vrs: *const u32,
+    pub nvr: usize,
+    pub floats: *const f64,
+    pub ints: *const i32,
+    pub bools: *const V::Bool,
+    pub strings: *const *const c_char,
+    pub n_values: usize,
+}
+
+/// A hostile setter call as the version has drawn its arguments, before its values.
+pub(crate) struct Setter<'a, V: Fmi> {
+    pub ty: V::Type,
+    pub vrs: &'a [u32],
+    /// The variable of every value position and its element there (`None`: no variable).
+    pub per_value: Vec<(Option<&'a Variable<V>>, usize)>,
+    /// What the trace shows of the counts after the value references (FMI 3.0: nValues).
+    pub counts: String,
+    pub null_vr: bool,
+    pub null_values: bool,
+    /// Must the call be refused for these arguments, whatever its values?
+    pub invalid: bool,
+}
+
 impl<V: Hostile> Master<V> {
+    /// The setter `call` with values drawn for every value position (well-behaved ones if
+    /// `sane`), checked: refused where an argument or a value is not acceptable or the state
+    /// table refuses it; else set (or refused by the model, which changes nothing), after
+    /// which the values that can be read are checked.
+    pub(crate) fn set_drawn(
+        &mut self,
+        slot: usize,
+        src: &mut impl Source,
+        sane: bool,
+        call: Setter<'_, V>,
+    ) -> Checked {
+        let Setter { ty, vrs, per_value, counts, null_vr, null_values, mut invalid } = call;
+        let n_values = per_value.len();
+        let floats: Vec<f64> =
+            per_value.iter().map(|&(v, k)| self.pick_float(src, v, k, sane)).collect();
+        let ints: Vec<i32> = per_value.iter().map(|&(v, _)| self.pick_int(src, v, sane)).collect();
+        let bools: Vec<V::Bool> = (0..n_values).map(|_| V::draw_bool(src)).collect();
+        let string_choice: Vec<usize> = (0..n_values).map(|_| src.below(V::TEXTS.len())).collect();
+        let vars: Vec<Option<&Variable<V>>> = per_value.iter().map(|&(v, _)| v).collect();
+        let shown = if ty == V::FLOAT {
+            invalid |= floats_refused(&vars, &floats);
+            format!("{floats:?}")
+        } else if ty == V::INTEGER {
+            invalid |= ints_refused(&vars, &ints);
+            format!("{ints:?}")
+        } else if ty == V::BOOLEAN {
+            invalid |= bools.iter().any(|&b| V::bool_refused(b));
+            format!("{bools:?}")
+        } else {
+            invalid |= string_choice.iter().any(|&c| c >= V::TEXTS_ACCEPTED);
+            format!("{string_choice:?}")
+        };
+        let legal = self.allows(slot, Function::Set);
+        let expect = if !legal || invalid { Expect::Refused } else { Expect::SetOrRefused };
+        let strings = CStrings::new(string_choice.iter().map(|&c| V::TEXTS[c]));
+        fn or_null<T>(null: bool, p: *const T) -> *const T {
+            if null { std::ptr::null() } else { p }
+        }
+        let args = SetArgs::<V> {
+            vrs: or_null(null_vr, vrs.as_ptr()),
+            nvr: vrs.len(),
+            floats: or_null(null_values, floats.as_ptr()),
+            ints: or_null(null_values, ints.as_ptr()),
+            bools: or_null(null_values, bools.as_ptr()),
+            strings: or_null(null_values, strings.ptrs.as_ptr()),
+            n_values,
+        };
+        let what = format!(
+            "{}{ty:?}(vr={vrs:?}{counts}, value={shown}, null_vr={null_vr}, null_values={null_values})",
+            V::SET
+        );
+        let s = self.call(slot, what, expect, |i| {
+            // SAFETY: the instance is live; the arrays have `nvr` and `n_values` elements
+            // unless passed as NULL, which the FMU must refuse for counts > 0.
+            unsafe { V::set_raw(i, ty, args) }
+        })?;
+        // A model's refusal (Error) changed nothing, which `call` has checked.
+        if matches!(expect, Expect::SetOrRefused) && s != V::ERROR {
+            V::check_now(self, slot)?;
+        }
+        Ok(())
+    }
+
     /// Caps a value that would make a step's work unbounded (see `Case::work_caps`).
     pub(crate) fn capped(&self, var: Option<&Variable<V>>, x: f64) -> f64 {
         let Some(var) = var else { return x };

@@ -11,7 +11,7 @@ use crate::fmi2::types::*;
 use super::oracle::{ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Phase, Violation, is_boolean};
 use crate::fmi2::BaseType;
 use crate::fmi2::Fmi2;
-use crate::fuzz::values::{CStrings, floats_refused, ints_refused};
+use crate::fuzz::values::{SetArgs, Setter};
 use crate::fuzz::{Checked, Master, Values};
 use crate::instance::{Instance, Record};
 use crate::source::Source;
@@ -22,6 +22,11 @@ impl Values for Fmi2 {
     const BOOLEAN: BaseType = BaseType::Boolean;
     const KEEP_START: usize = 30;
     const INTEGERS: &'static [i32] = &[0, 1, 2, 3, 4, 5, -1, i32::MIN, i32::MAX, 1 << 20];
+    type Bool = fmi2Boolean;
+    const TEXTS: &'static [Option<&'static [u8]>] =
+        &[Some(b""), Some(b"text"), Some(b"\xff\xfe not UTF-8"), None];
+    const TEXTS_ACCEPTED: usize = 2;
+    const SET: &'static str = "fmi2Set";
 
     fn get_values(m: &mut Master<Fmi2>, slot: usize, src: &mut impl Source) -> Checked {
         let ty = src.pick(&BaseType::ALL);
@@ -144,77 +149,44 @@ impl Values for Fmi2 {
         let vars: Vec<Option<&Variable<Fmi2>>> = vrs.iter().map(|&vr| md.lookup(ty, vr)).collect();
         let mut invalid = (n > 0 && (null_vr || null_values)) || vars.iter().any(Option::is_none);
         invalid |= vars.iter().flatten().any(|v| !phase.may_set(v));
-        let reals: Vec<f64> = vars.iter().map(|v| m.pick_float(src, *v, 0, sane)).collect();
-        let ints: Vec<i32> = vars.iter().map(|v| m.pick_int(src, *v, sane)).collect();
-        // Mostly fmi2False and fmi2True; else anything from 2 to 255 and beyond.
-        let bools: Vec<fmi2Boolean> = (0..n)
-            .map(|_| match src.below(10) {
-                0..=6 => src.pick(&[fmi2False, fmi2True]),
-                7 | 8 => 2 + src.below(254) as fmi2Boolean,
-                _ => src.pick(&[256, -1, i32::MIN, i32::MAX]),
-            })
-            .collect();
-        let texts: [Option<&[u8]>; 4] =
-            [Some(b""), Some(b"text"), Some(b"\xff\xfe not UTF-8"), None];
-        let string_choice: Vec<usize> = (0..n).map(|_| src.below(texts.len())).collect();
-        match ty {
-            BaseType::Real => invalid |= floats_refused(&vars, &reals),
-            BaseType::Integer => invalid |= ints_refused(&vars, &ints),
-            BaseType::Boolean => invalid |= bools.iter().any(|&b| !is_boolean(b)),
-            BaseType::String => invalid |= string_choice.iter().any(|&c| c >= 2),
-        }
-        let legal = m.allows(slot, Function::Set);
-        let expect = if !legal || invalid { Expect::Refused } else { Expect::SetOrRefused };
-        let strings = CStrings::new(string_choice.iter().map(|&c| texts[c]));
-        let vr_ptr = if null_vr { null() } else { vrs.as_ptr() };
-        let shown = match ty {
-            BaseType::Real => format!("{reals:?}"),
-            BaseType::Integer => format!("{ints:?}"),
-            BaseType::Boolean => format!("{bools:?}"),
-            BaseType::String => format!("{string_choice:?}"),
+        let per_value = vars.into_iter().map(|v| (v, 0)).collect();
+        let call = Setter {
+            ty,
+            vrs: &vrs,
+            per_value,
+            counts: String::new(),
+            null_vr,
+            null_values,
+            invalid,
         };
-        let what = format!(
-            "fmi2Set{ty:?}(vr={vrs:?}, value={shown}, null_vr={null_vr}, null_values={null_values})"
-        );
-        let api = m.fmu.api;
-        let s = m.call(slot, what, expect, |i| {
-            let c = i.component();
-            // SAFETY: `c` is live; the arrays have `n` elements unless passed as NULL, which
-            // the FMU must refuse for n > 0.
-            unsafe {
-                match ty {
-                    BaseType::Real => (api.set_real)(
-                        c,
-                        vr_ptr,
-                        n,
-                        if null_values { null() } else { reals.as_ptr() },
-                    ),
-                    BaseType::Integer => (api.set_integer)(
-                        c,
-                        vr_ptr,
-                        n,
-                        if null_values { null() } else { ints.as_ptr() },
-                    ),
-                    BaseType::Boolean => (api.set_boolean)(
-                        c,
-                        vr_ptr,
-                        n,
-                        if null_values { null() } else { bools.as_ptr() },
-                    ),
-                    BaseType::String => (api.set_string)(
-                        c,
-                        vr_ptr,
-                        n,
-                        if null_values { null() } else { strings.ptrs.as_ptr() },
-                    ),
-                }
-            }
-        })?;
-        // A model's refusal (fmi2Error) changed nothing, which `call` has checked.
-        if matches!(expect, Expect::SetOrRefused) && s != fmi2Error {
-            m.check_reals(slot)?;
+        m.set_drawn(slot, src, sane, call)
+    }
+
+    /// Mostly fmi2False and fmi2True; else anything from 2 to 255 and beyond.
+    fn draw_bool(src: &mut impl Source) -> fmi2Boolean {
+        match src.below(10) {
+            0..=6 => src.pick(&[fmi2False, fmi2True]),
+            7 | 8 => 2 + src.below(254) as fmi2Boolean,
+            _ => src.pick(&[256, -1, i32::MIN, i32::MAX]),
         }
-        Ok(())
+    }
+
+    fn bool_refused(b: fmi2Boolean) -> bool {
+        !is_boolean(b)
+    }
+
+    unsafe fn set_raw(inst: &Instance<Fmi2>, ty: BaseType, a: SetArgs<Fmi2>) -> u32 {
+        let (api, c) = (inst.api(), inst.component());
+        // SAFETY: `c` is live; the pointers are NULL or valid for `nvr` elements (the
+        // caller's duty).
+        unsafe {
+            match ty {
+                BaseType::Real => (api.set_real)(c, a.vrs, a.nvr, a.floats),
+                BaseType::Integer => (api.set_integer)(c, a.vrs, a.nvr, a.ints),
+                BaseType::Boolean => (api.set_boolean)(c, a.vrs, a.nvr, a.bools),
+                BaseType::String => (api.set_string)(c, a.vrs, a.nvr, a.strings),
+            }
+        }
     }
 
     /// Every Real, Integer and Boolean value as bits, where getters are allowed (every read

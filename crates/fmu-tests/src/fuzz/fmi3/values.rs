@@ -11,7 +11,7 @@ use super::oracle::{ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Violation, read
 use crate::fmi3::Fmi3;
 use crate::fmi3::Ty;
 use crate::fmi3::types::*;
-use crate::fuzz::values::{CStrings, floats_refused, ints_refused};
+use crate::fuzz::values::{SetArgs, Setter};
 use crate::fuzz::{Checked, Master, Values};
 use crate::instance::Instance;
 use crate::source::Source;
@@ -25,6 +25,11 @@ impl Values for Fmi3 {
     const BOOLEAN: Ty = Ty::Boolean;
     const KEEP_START: usize = 40;
     const INTEGERS: &'static [i32] = &[0, 1, 2, 3, 4, -1, i32::MIN, i32::MAX, 1 << 20];
+    type Bool = Bool;
+    const TEXTS: &'static [Option<&'static [u8]>] =
+        &[Some(b""), Some(b"text"), Some(&[b'x'; 5000]), Some(b"\xff\xfe not UTF-8"), None];
+    const TEXTS_ACCEPTED: usize = 3;
+    const SET: &'static str = "fmi3Set";
 
     fn get_values(m: &mut Master<Fmi3>, slot: usize, src: &mut impl Source) -> Checked {
         if src.chance(15) {
@@ -180,79 +185,32 @@ impl Values for Fmi3 {
             .chain(std::iter::repeat((None, 0)))
             .take(n_values)
             .collect();
-        let floats: Vec<f64> =
-            per_value.iter().map(|&(v, k)| m.pick_float(src, v, k, sane)).collect();
-        let ints: Vec<i32> = per_value.iter().map(|&(v, _)| m.pick_int(src, v, sane)).collect();
-        let bools: Vec<Bool> = (0..n_values)
-            .map(|_| if src.chance(75) { src.below(2) as Bool } else { 2 + src.below(254) as Bool })
-            .collect();
-        let long = "x".repeat(5000).into_bytes();
-        let texts: [Option<&[u8]>; 5] =
-            [Some(b""), Some(b"text"), Some(&long), Some(b"\xff\xfe not UTF-8"), None];
-        let string_choice: Vec<usize> = (0..n_values).map(|_| src.below(texts.len())).collect();
-        let vars: Vec<Option<&Variable<Fmi3>>> = per_value.iter().map(|&(v, _)| v).collect();
-        match ty {
-            Ty::Float64 => invalid |= floats_refused(&vars, &floats),
-            Ty::Int32 => invalid |= ints_refused(&vars, &ints),
-            Ty::Boolean => invalid |= bools.iter().any(|&b| b > 1),
-            _ => invalid |= string_choice.iter().any(|&c| c >= 3),
-        }
-        let legal = m.allows(slot, Function::Set);
-        let expect = if !legal || invalid { Expect::Refused } else { Expect::SetOrRefused };
-        let strings = CStrings::new(string_choice.iter().map(|&c| texts[c]));
-        let vr_ptr = if null_vr { null() } else { vrs.as_ptr() };
-        let shown = match ty {
-            Ty::Float64 => format!("{floats:?}"),
-            Ty::Int32 => format!("{ints:?}"),
-            Ty::Boolean => format!("{bools:?}"),
-            _ => format!("{string_choice:?}"),
-        };
-        let what = format!(
-            "fmi3Set{ty:?}(vr={vrs:?}, nValues={n_values} (sum {right}), value={shown}, null_vr={null_vr}, null_values={null_values})"
-        );
-        let api = m.fmu.api;
-        let s = m.call(slot, what, expect, |i| {
-            let c = i.instance();
-            let nvr = vrs.len();
-            // SAFETY: `c` is live; the arrays have `nvr` and `n_values` elements unless passed
-            // as NULL, which the FMU must refuse for counts > 0.
-            unsafe {
-                match ty {
-                    Ty::Float64 => (api.set_float64)(
-                        c,
-                        vr_ptr,
-                        nvr,
-                        if null_values { null() } else { floats.as_ptr() },
-                        n_values,
-                    ),
-                    Ty::Int32 => (api.set_int32)(
-                        c,
-                        vr_ptr,
-                        nvr,
-                        if null_values { null() } else { ints.as_ptr() },
-                        n_values,
-                    ),
-                    Ty::Boolean => (api.set_boolean)(
-                        c,
-                        vr_ptr,
-                        nvr,
-                        if null_values { null() } else { bools.as_ptr() },
-                        n_values,
-                    ),
-                    _ => (api.set_string)(
-                        c,
-                        vr_ptr,
-                        nvr,
-                        if null_values { null() } else { strings.ptrs.as_ptr() },
-                        n_values,
-                    ),
-                }
+        let counts = format!(", nValues={n_values} (sum {right})");
+        let call = Setter { ty, vrs: &vrs, per_value, counts, null_vr, null_values, invalid };
+        m.set_drawn(slot, src, sane, call)
+    }
+
+    /// Mostly 0 and 1; else anything from 2 to 255.
+    fn draw_bool(src: &mut impl Source) -> Bool {
+        if src.chance(75) { src.below(2) as Bool } else { 2 + src.below(254) as Bool }
+    }
+
+    fn bool_refused(b: Bool) -> bool {
+        b > 1
+    }
+
+    unsafe fn set_raw(inst: &Instance<Fmi3>, ty: Ty, a: SetArgs<Fmi3>) -> u32 {
+        let (api, c) = (inst.api(), inst.instance());
+        // SAFETY: `c` is live; the pointers are NULL or valid for `nvr` and `n_values`
+        // elements (the caller's duty).
+        unsafe {
+            match ty {
+                Ty::Float64 => (api.set_float64)(c, a.vrs, a.nvr, a.floats, a.n_values),
+                Ty::Int32 => (api.set_int32)(c, a.vrs, a.nvr, a.ints, a.n_values),
+                Ty::Boolean => (api.set_boolean)(c, a.vrs, a.nvr, a.bools, a.n_values),
+                _ => (api.set_string)(c, a.vrs, a.nvr, a.strings, a.n_values),
             }
-        })?;
-        if matches!(expect, Expect::SetOrRefused) && s != fmi3Error {
-            Fmi3::check_now(m, slot)?;
         }
-        Ok(())
     }
 
     /// Every Float64, Int32 and Boolean value as bits, when values are readable (`None` if
