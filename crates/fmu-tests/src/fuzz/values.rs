@@ -8,7 +8,7 @@
 use std::ffi::{CString, c_char};
 use std::ptr::null;
 
-use super::{Checked, Expect, Function, Hostile, Master, NASTY, Values};
+use super::{ACCEPT_OR_REFUSE, Checked, Expect, Function, Hostile, Master, NASTY, OK_ONLY, Values};
 use crate::fmu::Fmi;
 use crate::md::{SetPhase, Variable};
 use crate::source::Source;
@@ -23,6 +23,19 @@ pub(crate) fn floats_refused<V: Fmi>(vars: &[Option<&Variable<V>>], values: &[f6
 /// variable in `vars`?
 pub(crate) fn ints_refused<V: Fmi>(vars: &[Option<&Variable<V>>], values: &[i32]) -> bool {
     vars.iter().zip(values).any(|(v, x)| v.is_some_and(|v| !v.within_bounds(f64::from(*x))))
+}
+
+/// What a getter of type `ty` must do: be refused where the state table or its arguments
+/// say so (`refused`); else succeed, where a Real (Float64) getter may also return Error:
+/// the runtime refuses to show a non-finite model value (which the version then judges).
+pub(crate) fn get_expect<V: Values>(refused: bool, ty: V::Type) -> Expect {
+    if refused {
+        Expect::Refused
+    } else if ty == V::FLOAT {
+        Expect::Done(ACCEPT_OR_REFUSE)
+    } else {
+        Expect::Done(OK_ONLY)
+    }
 }
 
 /// The C strings of a string-array argument (fmi2SetString, fmi3SetString, the categories

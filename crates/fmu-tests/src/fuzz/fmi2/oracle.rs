@@ -13,7 +13,7 @@ use crate::md::{SetPhase, Variable};
 pub use crate::fuzz::rules::{
     experiment_is_valid, point_tolerance, step_is_valid, times_are_valid, tolerance_is_taken, ulp,
 };
-pub(crate) use crate::fuzz::{ACCEPT_OR_REFUSE, Belief, Expect, Function, OK_ONLY, Violation};
+pub(crate) use crate::fuzz::{Belief, Expect, Function, OK_ONLY, Violation};
 
 /// Where an instance is in the Co-Simulation state machine (FMI 2.0 §4.2.4), as the master
 /// believes it to be. (*stepInProgress* and *stepCanceled* do not occur: the slave never

@@ -8,10 +8,10 @@ use std::ptr::{null, null_mut};
 
 use crate::fmi2::types::*;
 
-use super::oracle::{ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Phase, Violation, is_boolean};
+use super::oracle::{Expect, Function, Phase, Violation, is_boolean};
 use crate::fmi2::BaseType;
 use crate::fmi2::Fmi2;
-use crate::fuzz::values::{SetArgs, Setter};
+use crate::fuzz::values::{SetArgs, Setter, get_expect};
 use crate::fuzz::{Checked, Master, Values};
 use crate::instance::{Instance, Record};
 use crate::source::Source;
@@ -40,14 +40,7 @@ impl Values for Fmi2 {
         let invalid = (n > 0 && (null_vr || null_values))
             || vrs.iter().any(|&vr| md.lookup(ty, vr).is_none());
         let legal = m.allows(slot, Function::Get);
-        let expect = if !legal || invalid {
-            Expect::Refused
-        } else if ty == BaseType::Real {
-            // fmi2Error: the runtime refuses to show a non-finite model value.
-            Expect::Done(ACCEPT_OR_REFUSE)
-        } else {
-            Expect::Done(OK_ONLY)
-        };
+        let expect = get_expect::<Fmi2>(!legal || invalid, ty);
         let vr_ptr = if null_vr { null() } else { vrs.as_ptr() };
         let log_before = m.tracked(slot).inst.log().len();
         let mut reals = vec![f64::NAN; n];

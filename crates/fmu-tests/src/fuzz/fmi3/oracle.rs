@@ -13,7 +13,7 @@ use crate::fmi3::types::*;
 use crate::fuzz::rules::same_times;
 use crate::md::SetPhase;
 
-pub(crate) use crate::fuzz::{ACCEPT_OR_REFUSE, Belief, Expect, Function, OK_ONLY, Violation};
+pub(crate) use crate::fuzz::{Belief, Expect, Function, OK_ONLY, Violation};
 
 /// Scalar `fmi3Boolean` arguments other than 0 and 1 (`visible`, `loggingOn`,
 /// `eventModeUsed`, `earlyReturnAllowed`, `toleranceDefined`, `stopTimeDefined`,

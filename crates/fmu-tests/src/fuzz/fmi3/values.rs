@@ -7,11 +7,11 @@
 use crate::md::Variable;
 use std::ptr::{null, null_mut};
 
-use super::oracle::{ACCEPT_OR_REFUSE, Expect, Function, OK_ONLY, Violation, readable};
+use super::oracle::{Expect, Function, OK_ONLY, Violation, readable};
 use crate::fmi3::Fmi3;
 use crate::fmi3::Ty;
 use crate::fmi3::types::*;
-use crate::fuzz::values::{SetArgs, Setter};
+use crate::fuzz::values::{SetArgs, Setter, get_expect};
 use crate::fuzz::{Checked, Master, Values};
 use crate::instance::Instance;
 use crate::source::Source;
@@ -50,15 +50,8 @@ impl Values for Fmi3 {
             || n_values != right;
         let have_start = targets.iter().all(|t| matches!(t, Ok(Some(v)) if !v.start.is_empty()));
         let legal = readable(&m.tracked(slot).run, have_start);
-        let expect = if !legal || invalid {
-            Expect::Refused
-        } else if ty == Ty::Float64 {
-            // fmi3Error: the runtime refuses to show a non-finite model value (a violation
-            // below).
-            Expect::Done(ACCEPT_OR_REFUSE)
-        } else {
-            Expect::Done(OK_ONLY)
-        };
+        // An fmi3Error of a Float64 getter with valid arguments is a violation (below).
+        let expect = get_expect::<Fmi3>(!legal || invalid, ty);
         let len = n_values + GUARD;
         let mut floats = vec![f64::from_bits(0x7ff8_dead_beef_0001); len];
         let mut ints = vec![0x5a5a_5a5a_i32; len];
