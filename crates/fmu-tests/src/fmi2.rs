@@ -11,7 +11,7 @@
 use std::ffi::{CStr, c_char, c_int, c_uint, c_void};
 use std::ptr::null;
 
-use crate::fmu::{Fmi, Fmu};
+use crate::fmu::{CEnum, Fmi, Fmu};
 use crate::instance::{Instance, LogBook, Record, text};
 use crate::md::{Element, ModelDescription};
 
@@ -33,7 +33,7 @@ pub mod types {
 
     crate::fmu::c_enum!(fmi2Status {
         fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending
-    } names status_name);
+    } names status_name in STATUS);
     crate::fmu::c_enum!(fmi2Type { fmi2ModelExchange, fmi2CoSimulation });
     crate::fmu::c_enum!(fmi2StatusKind {
         fmi2DoStepStatus,
@@ -152,11 +152,8 @@ impl Fmi for Fmi2 {
     const TOKEN: &'static str = "guid";
     const INSTANTIATE: &'static str = "instantiate";
     type Api = Api;
+    const STATUS: CEnum = types::STATUS;
     type Type = BaseType;
-
-    fn status_name(status: u32) -> String {
-        status_name(status)
-    }
 
     fn instantiate(fmu: &Fmu<Fmi2>, name: &CStr, logging_on: bool, book: &LogBook) -> C {
         let cb = callbacks(book);

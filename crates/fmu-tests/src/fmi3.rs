@@ -10,7 +10,7 @@
 use std::ffi::{CStr, CString, c_char, c_void};
 use std::ptr::null;
 
-use crate::fmu::{Fmi, Fmu};
+use crate::fmu::{CEnum, Fmi, Fmu};
 use crate::instance::{Instance, LogBook, Record, text};
 use crate::md::{Element, ModelDescription};
 
@@ -28,7 +28,7 @@ pub mod types {
 
     crate::fmu::c_enum!(fmi3Status {
         fmi3OK, fmi3Warning, fmi3Discard, fmi3Error, fmi3Fatal
-    } names status_name);
+    } names status_name in STATUS);
 
     /// `fmi3LogMessageCallback`: not variadic in FMI 3.0.
     pub type LogMessage =
@@ -163,11 +163,8 @@ impl Fmi for Fmi3 {
     const TOKEN: &'static str = "instantiationToken";
     const INSTANTIATE: &'static str = "instantiate_co_simulation";
     type Api = Api;
+    const STATUS: CEnum = types::STATUS;
     type Type = Ty;
-
-    fn status_name(status: u32) -> String {
-        status_name(status)
-    }
 
     fn instantiate(fmu: &Fmu<Fmi3>, name: &CStr, logging_on: bool, book: &LogBook) -> Inst {
         let token = CString::new(fmu.md.token.as_str()).expect("no NUL");

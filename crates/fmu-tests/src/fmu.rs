@@ -50,19 +50,40 @@ macro_rules! c_types {
 }
 pub(crate) use c_types;
 
+/// A C enum's enumerators by value, as `c_enum!` declares them with `names`: the one
+/// table its names (for messages) and its number of enumerators come from.
+#[derive(Clone, Copy, Debug)]
+pub struct CEnum {
+    /// The C type (`"fmi2Status"`).
+    pub ty: &'static str,
+    /// The enumerators, in the order C numbers them from 0.
+    pub names: &'static [&'static str],
+}
+
+impl CEnum {
+    /// The name of `value` (`"fmi2OK"`, or `"fmi2Status(7)"` for no enumerator).
+    pub fn name(&self, value: u32) -> String {
+        match self.names.get(value as usize) {
+            Some(name) => (*name).to_string(),
+            None => format!("{}({value})", self.ty),
+        }
+    }
+}
+
 /// A C enum of a version's header as this master passes it: the type as a plain `u32` and
 /// one constant per enumerator, numbered from 0 in the order given (as C numbers them), so
-/// that a value that is no enumerator stays an ordinary number; with `names`, the function
-/// that names a value for messages (`"fmi2OK"`, or `"fmi2Status(7)"` for no enumerator).
+/// that a value that is no enumerator stays an ordinary number; with `names f in TABLE`,
+/// its [`CEnum`] `TABLE` and the function `f` that names a value for messages (`"fmi2OK"`,
+/// or `"fmi2Status(7)"` for no enumerator).
 macro_rules! c_enum {
-    ($(#[$doc:meta])* $ty:ident { $($name:ident),+ $(,)? } names $names:ident) => {
+    ($(#[$doc:meta])* $ty:ident { $($name:ident),+ $(,)? } names $names:ident in $table:ident) => {
         $crate::fmu::c_enum!($(#[$doc])* $ty { $($name),+ });
+        #[doc = concat!("The enumerators of `", stringify!($ty), "`.")]
+        pub const $table: $crate::fmu::CEnum =
+            $crate::fmu::CEnum { ty: stringify!($ty), names: &[$(stringify!($name)),+] };
         #[doc = concat!("The name of a `", stringify!($ty), "`, for messages.")]
         pub fn $names(value: $ty) -> String {
-            $(if value == $name {
-                return stringify!($name).into();
-            })+
-            format!(concat!(stringify!($ty), "({})"), value)
+            $table.name(value)
         }
     };
     ($(#[$doc:meta])* $ty:ident { $($name:ident),+ $(,)? }) => {
@@ -115,8 +136,12 @@ pub trait Fmi: Copy + std::fmt::Debug + Default + Send + Sync + 'static {
     fn common(api: &Self::Api) -> Common {
         api.common()
     }
+    /// The version's status enum (fmi2Status, fmi3Status).
+    const STATUS: CEnum;
     /// A status's name (`"fmi2OK"` …), for messages.
-    fn status_name(status: u32) -> String;
+    fn status_name(status: u32) -> String {
+        Self::STATUS.name(status)
+    }
     /// The version's Co-Simulation instantiation as a well-behaved master: the token of the
     /// packaged modelDescription, no resource location, no optional features; its logger
     /// records into `book`, which the caller keeps alive as long as the instance. NULL if

@@ -119,7 +119,7 @@ impl<V: Hostile> Master<V> {
 
     /// Counts a returned status (one the version defines).
     pub(crate) fn count_status(&mut self, status: u32) {
-        if let Some(n) = self.stats.statuses[..V::STATUSES].get_mut(status as usize) {
+        if let Some(n) = self.stats.statuses[..V::STATUS.names.len()].get_mut(status as usize) {
             *n += 1;
         }
     }

@@ -62,9 +62,6 @@ pub trait Hostile: Fmi + Instantiation + Values + Stepping {
     type Run: Belief;
     /// The version's state table: may a function of the row be called where the run is?
     const STATE_TABLE: fn(Function, &Self::Run) -> bool;
-    /// The number of statuses the version defines (the length of [`Stats::statuses`] that
-    /// it counts).
-    const STATUSES: usize;
     /// The option of `fmu-hostile-master` that selects this version (with its space).
     const FLAG: &'static str;
     /// Start times of a hostile experiment.
@@ -274,7 +271,7 @@ pub struct Stats {
     pub sequences: u64,
     pub calls: u64,
     /// Returned statuses, indexed by status (OK … Fatal, and FMI 2.0's Pending; a version
-    /// counts its [`Hostile::STATUSES`]).
+    /// counts the enumerators of its [`Fmi::STATUS`]).
     pub statuses: [u64; 6],
     /// Calls the oracle predicted to be refused (all returned Error).
     pub refused: u64,

@@ -16,7 +16,6 @@ use super::oracle::{Function, NO_DISCARD, Phase, Run, allowed, saved_is_valid};
 impl Hostile for Fmi2 {
     type Run = Run;
     const STATE_TABLE: fn(Function, &Run) -> bool = allowed;
-    const STATUSES: usize = 6;
     const FLAG: &'static str = "";
     const START_TIMES: &'static [f64] =
         &[0.0, 1.5, -10.0, 5e5, 1e6, 1e9, 1e15, 1e300, -1e300, f64::NAN, f64::INFINITY, 5e-324];

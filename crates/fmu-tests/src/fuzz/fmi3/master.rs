@@ -19,7 +19,6 @@ use crate::source::Source;
 impl Hostile for Fmi3 {
     type Run = Run;
     const STATE_TABLE: fn(Function, &Run) -> bool = allowed;
-    const STATUSES: usize = 5;
     const FLAG: &'static str = "--fmi3 ";
     const START_TIMES: &'static [f64] = &[
         0.0,
