@@ -79,47 +79,17 @@ fn closed_loop_poles_of_the_chapter_4_law_are_in_the_open_left_half_plane() {
     }
 }
 
-/// The PD part alone (no friction estimate) is unstable near the velocity reversals, and
-/// only where the plant's friction slope ∂f_j/∂q̇_j undoes the damping (1 + k) K_d,j of
-/// some joint: the negative slopes of the identified friction.
-#[test]
-fn pd_part_alone_is_unstable_only_where_a_friction_slope_undoes_the_damping() {
+/// For k = 0 and 0.1: the closed loop `closed(config, ode, point, k)` → (A + B K_x, the
+/// net damping that the mechanism under test makes negative) has an unstable pole at some
+/// point of each robot's path, and only at points where that damping is negative.
+fn assert_unstable_only_where_damping_is_negative(
+    closed: impl Fn(&Config, &PlantOde, &analysis::OperatingPoint, f64) -> (StateMatrix, f64),
+) {
     for k in [0.0, 0.1] {
         let mut unstable = [0usize; 2];
         for_each_point(|robot, config, ode, t, p| {
-            let pd = analysis::closed_loop(p, &analysis::pd_feedback(config, k));
-            let slope = friction_jacobian_diagonal(ode.parameters(), &p.desired.qd);
-            let least_damping =
-                (0..4).map(|j| (1.0 + k) * config.kd[j] + slope[j]).fold(f64::INFINITY, f64::min);
-            let max_re = analysis::eigenvalues(&pd).iter().map(|l| l.re).fold(f64::MIN, f64::max);
-            if max_re > 0.0 {
-                unstable[robot.number() as usize - 1] += 1;
-                assert!(
-                    least_damping < 0.0,
-                    "{robot:?} k={k} t={t}: unstable ({max_re}) with every damping positive"
-                );
-            }
-        });
-        assert!(unstable.iter().all(|&n| n > 0), "k={k}: unstable points per robot {unstable:?}");
-    }
-}
-
-/// With the initial estimate θ̂(0) of §4.1 (+50 % on q1's linear friction, kept by the
-/// non-adaptive run) the law over-compensates q1's friction: it is unstable at some points,
-/// and only where q1's net damping (1 + k) K_d,1 + ∂f_1/∂q̇_1 − ∂F̂_1/∂q̇_1 is negative.
-#[test]
-fn law_with_the_initial_estimate_is_unstable_only_where_q1_is_over_compensated() {
-    for k in [0.0, 0.1] {
-        let mut unstable = [0usize; 2];
-        for_each_point(|robot, config, ode, t, p| {
-            let theta0 = analysis::initial_estimate(config);
-            let law = analysis::closed_loop(p, &analysis::law_feedback(config, &theta0, p, k));
-            let mut estimated = *ode.parameters();
-            estimated.set_linear_friction(&theta0.into());
-            let slope = friction_jacobian_diagonal(ode.parameters(), &p.desired.qd)[0];
-            let slope_hat = friction_jacobian_diagonal(&estimated, &p.desired.qd)[0];
-            let damping = (1.0 + k) * config.kd[0] + slope - slope_hat;
-            let max_re = analysis::eigenvalues(&law).iter().map(|l| l.re).fold(f64::MIN, f64::max);
+            let (m, damping) = closed(config, ode, p, k);
+            let max_re = analysis::eigenvalues(&m).iter().map(|l| l.re).fold(f64::MIN, f64::max);
             if max_re > 0.0 {
                 unstable[robot.number() as usize - 1] += 1;
                 assert!(
@@ -130,6 +100,35 @@ fn law_with_the_initial_estimate_is_unstable_only_where_q1_is_over_compensated()
         });
         assert!(unstable.iter().all(|&n| n > 0), "k={k}: unstable points per robot {unstable:?}");
     }
+}
+
+/// The PD part alone (no friction estimate) is unstable near the velocity reversals, and
+/// only where the plant's friction slope ∂f_j/∂q̇_j undoes the damping (1 + k) K_d,j of
+/// some joint: the negative slopes of the identified friction.
+#[test]
+fn pd_part_alone_is_unstable_only_where_a_friction_slope_undoes_the_damping() {
+    assert_unstable_only_where_damping_is_negative(|config, ode, p, k| {
+        let slope = friction_jacobian_diagonal(ode.parameters(), &p.desired.qd);
+        let least_damping =
+            (0..4).map(|j| (1.0 + k) * config.kd[j] + slope[j]).fold(f64::INFINITY, f64::min);
+        (analysis::closed_loop(p, &analysis::pd_feedback(config, k)), least_damping)
+    });
+}
+
+/// With the initial estimate θ̂(0) of §4.1 (+50 % on q1's linear friction, kept by the
+/// non-adaptive run) the law over-compensates q1's friction: it is unstable at some points,
+/// and only where q1's net damping (1 + k) K_d,1 + ∂f_1/∂q̇_1 − ∂F̂_1/∂q̇_1 is negative.
+#[test]
+fn law_with_the_initial_estimate_is_unstable_only_where_q1_is_over_compensated() {
+    assert_unstable_only_where_damping_is_negative(|config, ode, p, k| {
+        let theta0 = analysis::initial_estimate(config);
+        let mut estimated = *ode.parameters();
+        estimated.set_linear_friction(&theta0.into());
+        let slope = friction_jacobian_diagonal(ode.parameters(), &p.desired.qd)[0];
+        let slope_hat = friction_jacobian_diagonal(&estimated, &p.desired.qd)[0];
+        let damping = (1.0 + k) * config.kd[0] + slope - slope_hat;
+        (analysis::closed_loop(p, &analysis::law_feedback(config, &theta0, p, k)), damping)
+    });
 }
 
 /// A by central differences of `PlantOde::derivatives`.
