@@ -25,6 +25,7 @@ pub mod model_exchange;
 pub mod package;
 #[cfg(any(test, feature = "schema-check"))]
 pub mod schema;
+mod structure;
 pub mod text;
 pub mod validate;
 pub mod wording;

@@ -7,8 +7,7 @@
 
 use crate::interface::{BaseType, Capabilities, Causality, Initial, Interface, Start, Var};
 use crate::model_exchange::{
-    Dependency, Elements, MeCapabilities, ModelExchange, find, guid_with_me,
-    validate_model_exchange,
+    MeCapabilities, ModelExchange, find, guid_with_me, validate_model_exchange,
 };
 use crate::package::FmiVersion;
 use crate::validate::{DescriptionError, allowed_initials, validate, validate_date};
@@ -206,16 +205,16 @@ pub(crate) fn root_attributes<'a>(
 
 /// What one FMI version writes its own way into the document both versions lay out alike
 /// ([`write_document`]): the attributes of its interface types that the other version does
-/// not have (the shared ones: [`write_interface_type`]) and its variables and structure, the
-/// last two with the Model Exchange declaration if there is one; and what it refuses of a
-/// table beyond [`validate`].
+/// not have (the shared ones: [`write_interface_type`]) and its variables, with the Model
+/// Exchange declaration if there is one; and what it refuses of a table beyond [`validate`].
+/// The ModelStructure, which differs only in how an entry names its variable, is written by
+/// [`crate::structure`] for both.
 pub(crate) struct Sections {
     pub version: FmiVersion,
     pub check: fn(&Interface) -> Result<(), DescriptionError>,
     pub model_exchange: fn(&MeCapabilities) -> Vec<(&'static str, String)>,
     pub co_simulation: fn(&Capabilities) -> Vec<(&'static str, String)>,
     pub model_variables: fn(&mut W, &Interface, Option<&ModelExchange>) -> io::Result<()>,
-    pub model_structure: fn(&mut W, &Interface, Option<&ModelExchange>) -> io::Result<()>,
 }
 
 /// The FMI 2.0 sections.
@@ -225,7 +224,6 @@ const FMI2: Sections = Sections {
     model_exchange: model_exchange_attributes,
     co_simulation: co_simulation_attributes,
     model_variables: write_model_variables,
-    model_structure: write_model_structure,
 };
 
 /// The document of either version: the declaration, `<fmiModelDescription>` with the
@@ -279,7 +277,7 @@ pub(crate) fn write_document(
         write_log_categories(w, iface)?;
         write_default_experiment(w, iface)?;
         (sections.model_variables)(w, iface, me)?;
-        (sections.model_structure)(w, iface, me)
+        crate::structure::write_model_structure(w, iface, me, sections.version)
     })?;
     Ok(())
 }
@@ -547,191 +545,5 @@ fn write_scalar_variable(
                 .write_empty()?;
             Ok(())
         })?;
-    Ok(())
-}
-
-/// The ScalarVariable indices element `element` of an unknown depends on, ascending, with
-/// their kinds: the inputs of `inputs` (every element, dependent) and `dependencies`.
-pub(crate) fn element_dependencies(
-    iface: &Interface,
-    first: &[usize],
-    element: u32,
-    inputs: &[&str],
-    dependencies: &[Dependency],
-) -> Vec<(usize, &'static str)> {
-    let mut deps: Vec<(usize, &'static str)> = Vec::new();
-    for (j, w) in iface.variables.iter().enumerate() {
-        let all = first[j]..first[j] + w.count() as usize;
-        if inputs.contains(&w.name) {
-            deps.extend(all.clone().map(|index| (index, "dependent")));
-        }
-        if let Some(d) = dependencies.iter().find(|d| d.on == w.name) {
-            match d.elements {
-                Elements::All => deps.extend(all.map(|index| (index, d.kind.name()))),
-                Elements::Same => deps.push((first[j] + element as usize, d.kind.name())),
-                Elements::Listed(list) => {
-                    deps.extend(list.iter().map(|&n| (first[j] + n as usize - 1, d.kind.name())))
-                }
-                Elements::PerElement(rows) => {
-                    let row = rows.get(element as usize).copied().unwrap_or(&[]);
-                    deps.extend(row.iter().map(|&n| (first[j] + n as usize - 1, d.kind.name())))
-                }
-            }
-        }
-    }
-    deps.sort_unstable();
-    deps.dedup_by_key(|(index, _)| *index);
-    deps
-}
-
-/// One ModelStructure entry of either version (`<Unknown index=…>` in FMI 2.0, `<Output
-/// valueReference=…>` … in FMI 3.0): what it is about, and, if known, its `dependencies`
-/// with (in a Model Exchange document) their `dependenciesKind`.
-pub(crate) struct Unknown {
-    id: String,
-    dependencies: Option<String>,
-    kinds: Option<String>,
-}
-
-impl Unknown {
-    /// An entry without `dependencies` ("may depend on all knowns").
-    pub(crate) fn bare(id: impl ToString) -> Unknown {
-        Unknown { id: id.to_string(), dependencies: None, kinds: None }
-    }
-
-    /// An entry with `dependencies` and their kinds.
-    pub(crate) fn with<T: ToString>(id: impl ToString, deps: &[(T, &str)]) -> Unknown {
-        let ids: Vec<String> = deps.iter().map(|(i, _)| i.to_string()).collect();
-        let kinds: Vec<&str> = deps.iter().map(|(_, k)| *k).collect();
-        Unknown {
-            id: id.to_string(),
-            dependencies: Some(ids.join(" ")),
-            kinds: Some(kinds.join(" ")),
-        }
-    }
-
-    /// The entry of the output (element) `id` of `v`: without a Model Exchange declaration,
-    /// the inputs it depends on (`inputs`, no kinds); with one, what `declared` makes of the
-    /// states of its [`ModelExchange::outputs`] entry, or no `dependencies` ("depends on
-    /// every known") if it has none.
-    pub(crate) fn output<T: ToString>(
-        id: impl ToString,
-        v: &Var,
-        me: Option<&ModelExchange>,
-        inputs: impl FnOnce() -> Vec<T>,
-        declared: impl FnOnce(&[Dependency]) -> Vec<(T, &'static str)>,
-    ) -> Unknown {
-        match me {
-            None => {
-                let ids: Vec<String> = inputs().iter().map(T::to_string).collect();
-                Unknown { id: id.to_string(), dependencies: Some(ids.join(" ")), kinds: None }
-            }
-            Some(me) => match me.output(v.name) {
-                Some(o) => Unknown::with(id, &declared(o.states)),
-                None => Unknown::bare(id),
-            },
-        }
-    }
-
-    /// Writes `<element key="id" …/>`.
-    pub(crate) fn write(&self, w: &mut W, element: &str, key: &str) -> io::Result<()> {
-        let mut attrs = vec![(key, self.id.as_str())];
-        if let Some(d) = &self.dependencies {
-            attrs.push(("dependencies", d));
-        }
-        if let Some(k) = &self.kinds {
-            attrs.push(("dependenciesKind", k));
-        }
-        w.create_element(element).with_attributes(attrs).write_empty()?;
-        Ok(())
-    }
-}
-
-/// The InitialUnknowns of either version, ascending: what `ids` gives (FMI 2.0: the
-/// variable's element indices, FMI 3.0: its value reference) of the outputs with initial
-/// approx/calculated, the calculated parameters and, with a Model Exchange declaration, the
-/// states and derivatives of [`ModelExchange::is_initial_unknown`]; each without a
-/// `dependencies` attribute, which means "may depend on all knowns" — the table does not
-/// record which parameters an initial value is computed from, so nothing narrower would be a
-/// true claim.
-pub(crate) fn initial_unknowns<T: Ord>(
-    iface: &Interface,
-    me: Option<&ModelExchange>,
-    ids: impl Fn(usize, &Var) -> Vec<T>,
-) -> Vec<T> {
-    let mut unknowns = Vec::new();
-    for (j, v) in iface.variables.iter().enumerate() {
-        let calculated_output = v.causality == Causality::Output
-            && matches!(v.effective_initial(), Some(Initial::Approx | Initial::Calculated));
-        if calculated_output
-            || v.causality == Causality::CalculatedParameter
-            || me.is_some_and(|me| me.is_initial_unknown(v))
-        {
-            unknowns.extend(ids(j, v));
-        }
-    }
-    unknowns.sort_unstable();
-    unknowns.dedup();
-    unknowns
-}
-
-/// ModelStructure (§2.2.8). Outputs: every output element, with the elements of the inputs
-/// named in `depends_on` (empty: no direct feedthrough). InitialUnknowns: see
-/// [`initial_unknowns`] (by §2.2.8 no `dependencies` means "may depend on all knowns").
-///
-/// With a Model Exchange declaration the knowns of Continuous-Time Mode include the states:
-/// an output declared in [`ModelExchange::outputs`] lists its inputs and states with their
-/// kinds, any other output has no `dependencies` ("depends on every known"); `Derivatives`
-/// lists each derivative element with its declared dependencies, in state order; and
-/// InitialUnknowns adds the states and derivatives with initial approx/calculated.
-fn write_model_structure(
-    w: &mut W,
-    iface: &Interface,
-    me: Option<&ModelExchange>,
-) -> io::Result<()> {
-    let first = first_indices(iface);
-    let elements =
-        |j: usize, v: &Var| -> Vec<usize> { (first[j]..first[j] + v.count() as usize).collect() };
-    let mut outputs: Vec<Unknown> = Vec::new();
-    for (j, v) in iface.variables.iter().enumerate() {
-        if v.causality == Causality::Output {
-            for (e, index) in (first[j]..first[j] + v.count() as usize).enumerate() {
-                outputs.push(Unknown::output(
-                    index,
-                    v,
-                    me,
-                    || output_dependencies(iface, v),
-                    |states| element_dependencies(iface, &first, e as u32, v.depends_on, states),
-                ));
-            }
-        }
-    }
-    let initial_unknowns = initial_unknowns(iface, me, elements);
-    let mut derivatives: Vec<Unknown> = Vec::new();
-    for s in me.map_or(&[][..], |me| me.states) {
-        if let Some((j, v)) = find(iface, s.derivative) {
-            for e in 0..v.count() {
-                let deps = element_dependencies(iface, &first, e, &[], s.dependencies);
-                derivatives.push(Unknown::with(first[j] + e as usize, &deps));
-            }
-        }
-    }
-
-    w.create_element("ModelStructure").write_inner_content(|w| {
-        let unknowns = |w: &mut W, list: &[Unknown]| {
-            list.iter().try_for_each(|u| u.write(w, "Unknown", "index"))
-        };
-        if !outputs.is_empty() {
-            w.create_element("Outputs").write_inner_content(|w| unknowns(w, &outputs))?;
-        }
-        if !derivatives.is_empty() {
-            w.create_element("Derivatives").write_inner_content(|w| unknowns(w, &derivatives))?;
-        }
-        if !initial_unknowns.is_empty() {
-            let initial: Vec<Unknown> = initial_unknowns.iter().map(Unknown::bare).collect();
-            w.create_element("InitialUnknowns").write_inner_content(|w| unknowns(w, &initial))?;
-        }
-        Ok(())
-    })?;
     Ok(())
 }

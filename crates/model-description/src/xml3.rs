@@ -25,18 +25,17 @@
 //! description of the array, as `[1] q1: base translation; [2] …`.
 
 use crate::interface::{
-    BaseType, Capabilities, Causality, FMI3_TIME_VR, Interface, Start, Var, fmi3_vr_of_index,
+    BaseType, Capabilities, FMI3_TIME_VR, Interface, Start, Var, fmi3_vr_of_index,
 };
-use crate::model_exchange::{Dependency, MeCapabilities, ModelExchange, find};
+use crate::model_exchange::{MeCapabilities, ModelExchange, find};
 use crate::package::FmiVersion;
 use crate::validate::DescriptionError;
 use crate::wording;
 // The document's layout and checks, the unit definitions, log categories, default
-// experiment, root attributes, a variable's common attributes and the ModelStructure
-// entries are the same in FMI 2.0 and FMI 3.0: written once, in `crate::xml`.
+// experiment, root attributes and a variable's common attributes are the same in FMI 2.0
+// and FMI 3.0: written once, in `crate::xml`; the ModelStructure in `crate::structure`.
 use crate::xml::{
-    Sections, Unknown, W, element_start, fmt_bool, initial_unknowns, push_value_attributes,
-    variable_attributes,
+    Sections, W, element_start, fmt_bool, push_value_attributes, variable_attributes,
 };
 use std::io;
 
@@ -147,7 +146,6 @@ const FMI3: Sections = Sections {
     model_exchange: model_exchange_attributes,
     co_simulation: co_simulation_attributes,
     model_variables: write_model_variables,
-    model_structure: write_model_structure,
 };
 
 /// What FMI 3.0's `<ModelExchange>` (§3.4.1) says beyond [`crate::xml::write_interface_type`].
@@ -230,76 +228,6 @@ fn write_variable(w: &mut W, v: &Var, vr: u32, derivative: Option<u32>) -> io::R
         }
         for s in &string_starts {
             w.create_element("Start").with_attribute(("value", s.as_str())).write_empty()?;
-        }
-        Ok(())
-    })?;
-    Ok(())
-}
-
-/// The value references an unknown depends on, ascending, with their kinds: the inputs of
-/// `inputs` (dependent) and `dependencies` (per variable: without per-element dependencies
-/// an element-wise dependence is one on the whole variable).
-fn variable_dependencies(
-    iface: &Interface,
-    inputs: &[&str],
-    dependencies: &[Dependency],
-) -> Vec<(u32, &'static str)> {
-    let mut deps = Vec::new();
-    for (j, w) in iface.variables.iter().enumerate() {
-        if inputs.contains(&w.name) {
-            deps.push((fmi3_vr_of_index(j), "dependent"));
-        } else if let Some(d) = dependencies.iter().find(|d| d.on == w.name) {
-            deps.push((fmi3_vr_of_index(j), d.kind.name()));
-        }
-    }
-    deps
-}
-
-/// ModelStructure (§2.4.8): the FMI 2.0 writer's entries by value reference instead of
-/// element index, so an array output depends on whole arrays (no per-element dependencies):
-/// `<Output>`s in value-reference order ([`Unknown::output`]), with Model Exchange a
-/// `<ContinuousStateDerivative>` per derivative in state order, the `<InitialUnknown>`s
-/// ([`initial_unknowns`]), and with Model Exchange an `<EventIndicator>` per event-indicator
-/// variable.
-fn write_model_structure(
-    w: &mut W,
-    iface: &Interface,
-    me: Option<&ModelExchange>,
-) -> io::Result<()> {
-    let outputs: Vec<Unknown> = iface
-        .variables
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| v.causality == Causality::Output)
-        .map(|(j, v)| {
-            Unknown::output(
-                fmi3_vr_of_index(j),
-                v,
-                me,
-                || output_dependencies3(iface, v),
-                |states| variable_dependencies(iface, v.depends_on, states),
-            )
-        })
-        .collect();
-    let initial = initial_unknowns(iface, me, |j, _| vec![fmi3_vr_of_index(j)]);
-    let states = me.map_or(&[][..], |me| me.states);
-    let indicators = me.map_or(&[][..], |me| me.event_indicators);
-    let vr_of = |name: &str| find(iface, name).map(|(j, _)| fmi3_vr_of_index(j));
-    w.create_element("ModelStructure").write_inner_content(|w| {
-        for u in &outputs {
-            u.write(w, "Output", "valueReference")?;
-        }
-        for s in states {
-            if let Some(vr) = vr_of(s.derivative) {
-                let deps = variable_dependencies(iface, &[], s.dependencies);
-                Unknown::with(vr, &deps).write(w, "ContinuousStateDerivative", "valueReference")?;
-            }
-        }
-        for vr in &initial {
-            Unknown::bare(vr).write(w, "InitialUnknown", "valueReference")?;
-        }
-        for vr in indicators.iter().filter_map(|name| vr_of(name)) {
-            Unknown::bare(vr).write(w, "EventIndicator", "valueReference")?;
         }
         Ok(())
     })?;
