@@ -42,8 +42,10 @@ pub use package::{
     Binary, FmiVersion, PackageError, binary_entry, write_fmu, write_fmu_documented, write_fmu_for,
 };
 pub use validate::{DescriptionError, allowed_initials, validate};
-pub use xml::{model_description_xml, model_description_xml_with_me};
-pub use xml3::{model_description_xml3, model_description_xml3_with_me};
+pub use xml::{
+    model_description_xml, model_description_xml_for, model_description_xml_with_me,
+    model_description_xml3, model_description_xml3_with_me,
+};
 
 #[cfg(test)]
 mod tests;

@@ -17,8 +17,7 @@
 use crate::html::documentation_html_for;
 use crate::interface::Interface;
 use crate::validate::DescriptionError;
-use crate::xml::model_description_xml;
-use crate::xml3::model_description_xml3;
+use crate::xml::model_description_xml_for;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use zip::write::SimpleFileOptions;
@@ -108,8 +107,8 @@ pub fn write_fmu(
     write_fmu_for(iface, FmiVersion::Fmi2, binaries, resources, out)
 }
 
-/// [`write_fmu`] for either FMI version: the modelDescription.xml of [`model_description_xml`]
-/// or [`model_description_xml3`] and that version's documentation page; the binaries'
+/// [`write_fmu`] for either FMI version: that version's modelDescription.xml
+/// ([`model_description_xml_for`]) and documentation page; the binaries'
 /// platforms are the version's folder names (`linux64` or `x86_64-linux`, …).
 pub fn write_fmu_for(
     iface: &Interface,
@@ -131,10 +130,7 @@ pub fn write_fmu_documented(
     documentation: &[(&str, &str)],
     out: &Path,
 ) -> Result<(), PackageError> {
-    let xml = match version {
-        FmiVersion::Fmi2 => model_description_xml(iface, None)?,
-        FmiVersion::Fmi3 => model_description_xml3(iface, None)?,
-    };
+    let xml = model_description_xml_for(version, iface, None, None)?;
     if binaries.is_empty() {
         return Err(PackageError::NoBinary);
     }

@@ -130,24 +130,59 @@ pub fn output_dependencies(iface: &Interface, v: &Var) -> Vec<usize> {
     deps
 }
 
-/// Writes modelDescription.xml for `iface` after [`validate`]-ing it. `generation_date`, if
-/// given, must be `YYYY-MM-DDThh:mm:ssZ`; leave it `None` for reproducible output.
+/// Writes the modelDescription.xml of one FMI version for `iface`, with Model Exchange
+/// beside Co-Simulation when `model_exchange` is given (see [`crate::model_exchange`]),
+/// after validating both (the table by [`validate`]; under FMI 3.0 no table variable may be
+/// called [`TIME_NAME`](crate::xml3::TIME_NAME), the independent variable's name).
+/// `generation_date`, if given, must be `YYYY-MM-DDThh:mm:ssZ`; leave it `None` for
+/// reproducible output.
+pub fn model_description_xml_for(
+    version: FmiVersion,
+    iface: &Interface,
+    model_exchange: Option<&ModelExchange>,
+    generation_date: Option<&str>,
+) -> Result<String, DescriptionError> {
+    let sections = match version {
+        FmiVersion::Fmi2 => &FMI2,
+        FmiVersion::Fmi3 => &crate::xml3::FMI3,
+    };
+    write(iface, model_exchange, generation_date, sections)
+}
+
+/// The FMI 2.0 Co-Simulation modelDescription.xml ([`model_description_xml_for`]).
 pub fn model_description_xml(
     iface: &Interface,
     generation_date: Option<&str>,
 ) -> Result<String, DescriptionError> {
-    model_description_xml_with_me(iface, None, generation_date)
+    model_description_xml_for(FmiVersion::Fmi2, iface, None, generation_date)
 }
 
-/// Writes modelDescription.xml for `iface` with Model Exchange beside Co-Simulation when
-/// `model_exchange` is given (see [`crate::model_exchange`]), after validating both; with
-/// `None` it is [`model_description_xml`].
+/// The FMI 2.0 modelDescription.xml, with Model Exchange when `model_exchange` is given
+/// ([`model_description_xml_for`]).
 pub fn model_description_xml_with_me(
     iface: &Interface,
     model_exchange: Option<&ModelExchange>,
     generation_date: Option<&str>,
 ) -> Result<String, DescriptionError> {
-    write(iface, model_exchange, generation_date, &FMI2)
+    model_description_xml_for(FmiVersion::Fmi2, iface, model_exchange, generation_date)
+}
+
+/// The FMI 3.0 Co-Simulation modelDescription.xml ([`model_description_xml_for`]).
+pub fn model_description_xml3(
+    iface: &Interface,
+    generation_date: Option<&str>,
+) -> Result<String, DescriptionError> {
+    model_description_xml_for(FmiVersion::Fmi3, iface, None, generation_date)
+}
+
+/// The FMI 3.0 modelDescription.xml, with Model Exchange when `model_exchange` is given
+/// ([`model_description_xml_for`]).
+pub fn model_description_xml3_with_me(
+    iface: &Interface,
+    model_exchange: Option<&ModelExchange>,
+    generation_date: Option<&str>,
+) -> Result<String, DescriptionError> {
+    model_description_xml_for(FmiVersion::Fmi3, iface, model_exchange, generation_date)
 }
 
 pub(crate) type W = Writer<Vec<u8>>;
@@ -155,7 +190,7 @@ pub(crate) type W = Writer<Vec<u8>>;
 /// The document of either version after the checks: the table ([`validate`], then what the
 /// version refuses besides), the Model Exchange declaration and the date; its text indented
 /// by two spaces, with a final newline.
-pub(crate) fn write(
+fn write(
     iface: &Interface,
     model_exchange: Option<&ModelExchange>,
     generation_date: Option<&str>,

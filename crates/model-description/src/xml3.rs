@@ -115,29 +115,8 @@ pub fn output_dependencies3(iface: &Interface, v: &Var) -> Vec<u32> {
         .collect()
 }
 
-/// Writes the FMI 3.0 modelDescription.xml for `iface` after [`validate`](crate::validate())-ing it (and
-/// checking that no table variable is called [`TIME_NAME`]). `generation_date`, if given,
-/// must be `YYYY-MM-DDThh:mm:ssZ`; leave it `None` for reproducible output.
-pub fn model_description_xml3(
-    iface: &Interface,
-    generation_date: Option<&str>,
-) -> Result<String, DescriptionError> {
-    model_description_xml3_with_me(iface, None, generation_date)
-}
-
-/// Writes the FMI 3.0 modelDescription.xml for `iface` with Model Exchange beside
-/// Co-Simulation when `model_exchange` is given (see [`crate::model_exchange`]), after
-/// validating both; with `None` it is [`model_description_xml3`].
-pub fn model_description_xml3_with_me(
-    iface: &Interface,
-    model_exchange: Option<&ModelExchange>,
-    generation_date: Option<&str>,
-) -> Result<String, DescriptionError> {
-    crate::xml::write(iface, model_exchange, generation_date, &FMI3)
-}
-
 /// The FMI 3.0 sections of the document both versions lay out alike.
-const FMI3: Sections = Sections {
+pub(crate) const FMI3: Sections = Sections {
     version: FmiVersion::Fmi3,
     check: |iface| match iface.variables.iter().any(|v| v.name == TIME_NAME) {
         true => Err(DescriptionError::DuplicateVariable { name: TIME_NAME.to_string() }),
