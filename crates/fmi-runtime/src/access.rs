@@ -9,8 +9,10 @@
 //!   exact or approx (this includes every parameter), and inputs that have a start value.
 //! * [`Phase::Initialization`]: variables with variability ≠ constant and
 //!   `initial = exact`, and inputs.
-//! * [`Phase::Stepping`] (FMI 2.0 *stepComplete*, FMI 3.0 *stepMode*): inputs and tunable
-//!   parameters.
+//! * [`Phase::Stepping`] (FMI 2.0 *stepComplete*, FMI 3.0 *stepMode*; in Model Exchange
+//!   *EventMode*): inputs and tunable parameters.
+//! * [`Phase::ContinuousTime`] (Model Exchange *ContinuousTimeMode*, FMI 2.0 §3.2.3, FMI 3.0
+//!   §3.2.3): continuous inputs only.
 //!
 //! Hence an output, a calculated parameter or a local (initial calculated) is never
 //! settable, a constant and the independent variable never, a fixed parameter only before
@@ -27,12 +29,15 @@ pub enum Phase {
     Instantiated,
     /// Between entering and leaving initialization mode.
     Initialization,
-    /// Initialized, between steps.
+    /// Initialized, between steps (Co-Simulation) or in an event (Model Exchange).
     Stepping,
+    /// Model Exchange, between events: the importer's solver integrates.
+    ContinuousTime,
 }
 
 impl Phase {
-    pub const ALL: [Phase; 3] = [Phase::Instantiated, Phase::Initialization, Phase::Stepping];
+    pub const ALL: [Phase; 4] =
+        [Phase::Instantiated, Phase::Initialization, Phase::Stepping, Phase::ContinuousTime];
 
     /// One bit per phase (for the settable masks of [`crate::index::Slot`]).
     pub const fn bit(self) -> u8 {
@@ -44,6 +49,7 @@ impl Phase {
             Phase::Instantiated => "Instantiated",
             Phase::Initialization => "Initialization",
             Phase::Stepping => "Stepping",
+            Phase::ContinuousTime => "ContinuousTime",
         }
     }
 }
@@ -69,6 +75,7 @@ pub const fn may_set_in(var: &Var, phase: Phase) -> bool {
                 || (matches!(var.causality, Causality::Parameter)
                     && matches!(var.variability, Variability::Tunable))
         }
+        Phase::ContinuousTime => is_input && matches!(var.variability, Variability::Continuous),
     }
 }
 
@@ -160,14 +167,20 @@ mod tests {
     }
 
     #[test]
-    fn tunable_parameter_is_settable_also_between_steps() {
-        assert_eq!(settable(&TUNABLE), Phase::ALL);
+    fn tunable_parameter_is_settable_also_between_steps_but_not_between_events() {
+        assert_eq!(
+            settable(&TUNABLE),
+            [Phase::Instantiated, Phase::Initialization, Phase::Stepping]
+        );
     }
 
     #[test]
     fn input_is_settable_when_instantiated_only_if_it_has_a_start_value() {
         assert_eq!(settable(&INPUT_WITH_START), Phase::ALL);
-        assert_eq!(settable(&INPUT_WITHOUT_START), [Phase::Initialization, Phase::Stepping]);
+        assert_eq!(
+            settable(&INPUT_WITHOUT_START),
+            [Phase::Initialization, Phase::Stepping, Phase::ContinuousTime]
+        );
     }
 
     #[test]

@@ -59,6 +59,12 @@ pub trait Machine: Copy {
     /// The state machine of two payload bytes, or why they are none (the text completes
     /// "serialized FMU state has an invalid payload: …").
     fn from_codes(codes: [u8; 2]) -> Result<Self, String>;
+    /// The interface type whose state machine alone has this state (Co-Simulation's step
+    /// states, Model Exchange's event and continuous-time modes), `None` for the states both
+    /// have: an FMU state whose machine belongs to the other interface type is refused.
+    fn interface(&self) -> Option<crate::InterfaceType> {
+        None
+    }
 }
 
 /// What the envelope carries besides the model's bytes.

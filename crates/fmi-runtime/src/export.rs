@@ -292,7 +292,57 @@ macro_rules! __export_shared {
     (free_fmu_state, $($rest:tt)*) => {
         $crate::__export_shared! { @slot free_fmu_state, $($rest)* }
     };
-    // exit_initialization_mode, terminate, reset: the instance alone.
+    (set_time, $v:ident, $contract:literal, $name:ident, $model:ty, $marker:ty) => {
+        $crate::__export_function! {
+            @define $v, $contract, $name(
+                instance: *mut ::core::ffi::c_void,
+                time: f64
+            ) -> $crate::version::Status<$marker> {
+                // SAFETY: as above.
+                unsafe { $crate::shim::set_time::<$model, $marker>(instance, time) }
+            }
+        }
+    };
+    (set_continuous_states, $v:ident, $contract:literal, $name:ident, $model:ty, $marker:ty) => {
+        $crate::__export_function! {
+            @define $v, $contract, $name(
+                instance: *mut ::core::ffi::c_void,
+                x: *const f64,
+                nx: usize
+            ) -> $crate::version::Status<$marker> {
+                // SAFETY: as above.
+                unsafe { $crate::shim::set_continuous_states::<$model, $marker>(instance, x, nx) }
+            }
+        }
+    };
+    // get_derivatives, get_event_indicators, get_continuous_states, get_nominals: the
+    // instance and a vector to fill.
+    (@vector $generic:ident, $v:ident, $contract:literal, $name:ident, $model:ty, $marker:ty) => {
+        $crate::__export_function! {
+            @define $v, $contract, $name(
+                instance: *mut ::core::ffi::c_void,
+                values: *mut f64,
+                n: usize
+            ) -> $crate::version::Status<$marker> {
+                // SAFETY: as above.
+                unsafe { $crate::shim::$generic::<$model, $marker>(instance, values, n) }
+            }
+        }
+    };
+    (get_derivatives, $($rest:tt)*) => {
+        $crate::__export_shared! { @vector get_derivatives, $($rest)* }
+    };
+    (get_event_indicators, $($rest:tt)*) => {
+        $crate::__export_shared! { @vector get_event_indicators, $($rest)* }
+    };
+    (get_continuous_states, $($rest:tt)*) => {
+        $crate::__export_shared! { @vector get_continuous_states, $($rest)* }
+    };
+    (get_nominals, $($rest:tt)*) => {
+        $crate::__export_shared! { @vector get_nominals, $($rest)* }
+    };
+    // exit_initialization_mode, terminate, reset, enter_event_mode,
+    // enter_continuous_time_mode: the instance alone.
     ($generic:ident, $v:ident, $contract:literal, $name:ident, $model:ty, $marker:ty) => {
         $crate::__export_function! {
             @define $v, $contract, $name(

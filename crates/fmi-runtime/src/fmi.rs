@@ -18,7 +18,7 @@ use crate::instance::{Core, Refusal};
 use crate::log::{LogSink, to_c_string};
 use crate::machine::Guarded;
 use crate::version::Version;
-use crate::{InstanceContext, Model};
+use crate::{InstanceContext, InterfaceType, Model};
 
 /// What identifies the build of an FMU (FMI 2.0: `fmuGUID`, FMI 3.0: `instantiationToken`):
 /// the master's argument, and how a mismatch is explained.
@@ -43,6 +43,8 @@ pub struct Instance<M: Model, V: Version> {
     /// Strings returned by the last get-string call; valid until the next one (or a reset,
     /// a restored FMU state, the end of the instance).
     pub(crate) strings: Vec<CString>,
+    /// A Model Exchange instance's own bookkeeping; `None` for Co-Simulation.
+    pub(crate) me: Option<crate::me::MeRun>,
 }
 
 impl<M: Indexed, V: Version> Instance<M, V> {
@@ -52,7 +54,7 @@ impl<M: Indexed, V: Version> Instance<M, V> {
         context: InstanceContext,
         core: Core<M, V::Machine>,
     ) -> Instance<M, V> {
-        Instance { log, context, core, strings: Vec::new() }
+        Instance { log, context, core, strings: Vec::new(), me: None }
     }
 
     /// The end of an instantiate function, after its own checks: the token must be the
@@ -60,6 +62,7 @@ impl<M: Indexed, V: Version> Instance<M, V> {
     /// the instance. Logs why not, as `function`.
     pub(crate) fn instantiate(
         function: &str,
+        interface: InterfaceType,
         mut log: LogSink<V::Deliver>,
         token: Token,
         instance_name: String,
@@ -80,13 +83,29 @@ impl<M: Indexed, V: Version> Instance<M, V> {
             }
             Some(_) => {}
         }
+        let me = match (interface, M::MODEL_EXCHANGE) {
+            (InterfaceType::CoSimulation, _) => None,
+            (InterfaceType::ModelExchange, Some(me)) => {
+                Some(crate::me::MeRun::of(me, M::INTERFACE))
+            }
+            (InterfaceType::ModelExchange, None) => {
+                log.error(&format!(
+                    "{function}: this FMU provides Co-Simulation only (no <ModelExchange> in \
+                     its modelDescription.xml)"
+                ));
+                return None;
+            }
+        };
         let resource_dir = resource_dir(&mut log);
         let context = InstanceContext { instance_name, resource_dir };
         match M::instantiate(&context) {
             Ok(model) => {
                 let mut core = Core::new(model, V::INSTANTIATED);
                 core.guid = expected;
-                Some(Instance::new(log, context, core))
+                core.interface = interface;
+                let mut instance = Instance::new(log, context, core);
+                instance.me = me;
+                Some(instance)
             }
             Err(e) => {
                 log.error(&format!("{function}: the model failed to instantiate: {e}"));
@@ -170,7 +189,14 @@ impl<M: Indexed, V: Version> Instance<M, V> {
         let f = V::CALLS.exit_initialization_mode.name;
         self.log.call(|| format!("{f}()"));
         let outcome = self.core.exit_initialization(&mut self.log);
-        self.moved(f, outcome, V::STEPPING)
+        let next = match &mut self.me {
+            None => V::STEPPING,
+            Some(me) => {
+                me.committed = self.core.clock.time;
+                V::EVENT_MODE
+            }
+        };
+        self.moved(f, outcome, next)
     }
 
     pub fn terminate(&mut self) -> V::Status {

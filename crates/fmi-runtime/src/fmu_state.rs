@@ -54,6 +54,7 @@ impl<M: Indexed, V: Version> Instance<M, V> {
         match self.core.restore(Handle::from_raw(state)) {
             Ok(true) => {
                 self.strings.clear();
+                self.restored();
                 V::OK
             }
             Ok(false) => self.not_owned(f),

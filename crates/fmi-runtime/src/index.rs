@@ -335,8 +335,8 @@ mod tests {
         };
         let bits = |phases: &[Phase]| phases.iter().fold(0u8, |m, p| m | p.bit());
         use Phase::*;
-        assert_eq!(mask("u"), bits(&[Instantiated, Initialization, Stepping]));
-        assert_eq!(mask("w"), bits(&[Initialization, Stepping]));
+        assert_eq!(mask("u"), bits(&[Instantiated, Initialization, Stepping, ContinuousTime]));
+        assert_eq!(mask("w"), bits(&[Initialization, Stepping, ContinuousTime]));
         assert_eq!(mask("n"), bits(&[Instantiated, Initialization]));
         assert_eq!(mask("g"), bits(&[Instantiated, Initialization, Stepping]));
         assert_eq!(mask("z"), bits(&[Instantiated]));

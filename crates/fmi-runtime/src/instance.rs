@@ -45,7 +45,7 @@ use crate::blob::{self, BlobError, Header, Machine};
 use crate::index::Indexed;
 use crate::text::num;
 use crate::time::{self, point_tolerance};
-use crate::{Experiment, Log, Model, ModelError};
+use crate::{Experiment, InterfaceType, Log, Model, ModelError};
 
 /// Why a call was refused, in terms both FMI versions map onto their status (fmi2Status,
 /// fmi3Status; the version's instance does the mapping).
@@ -145,6 +145,9 @@ pub struct Core<M: Model, S> {
     pub machine: S,
     /// The model's GUID (FMI 2.0) / instantiation token (FMI 3.0), as written into blobs.
     pub guid: String,
+    /// What the instance was instantiated as: an FMU state whose state-machine state
+    /// belongs to the other interface type only is refused ([`Machine::interface`]).
+    pub interface: InterfaceType,
     /// FMU states this instance has handed out and not yet freed (freed with the instance).
     states: Vec<*mut Saved<M, S>>,
 }
@@ -165,7 +168,8 @@ impl<M: Indexed, S: Machine> Core<M, S> {
             model,
             clock: Clock::new(&M::INTERFACE.default_experiment),
             machine,
-            guid: M::INTERFACE.guid(),
+            guid: crate::guid_of::<M>(),
+            interface: InterfaceType::CoSimulation,
             states: Vec::new(),
         }
     }
@@ -301,7 +305,8 @@ impl<M: Indexed, S: Machine> Core<M, S> {
         let Some(p) = self.find(handle) else { return Ok(false) };
         // SAFETY: owned (see `saved`); only read here.
         let saved = unsafe { &*p };
-        Self::check_state(&saved.model, &saved.clock)
+        self.check_interface(&saved.machine)
+            .and_then(|()| Self::check_state(&saved.model, &saved.clock))
             .map_err(|why| Refusal::Error(format!("the FMU state cannot be restored: {why}")))?;
         self.model.clone_from(&saved.model);
         self.clock = saved.clock;
@@ -331,8 +336,21 @@ impl<M: Indexed, S: Machine> Core<M, S> {
             .map_err(|e| BlobError::BadPayload(format!("the model refused its bytes: {e}")))?;
         let clock =
             Clock { time: header.time, experiment: header.experiment, terminal: header.terminal };
+        self.check_interface(&header.machine).map_err(BlobError::BadPayload)?;
         Self::check_state(&model, &clock).map_err(BlobError::BadPayload)?;
         Ok(Saved { model, clock, machine: header.machine })
+    }
+
+    /// Whether a state machine may become this instance's: not one whose state belongs to
+    /// the other interface type only.
+    fn check_interface(&self, machine: &S) -> Result<(), String> {
+        match machine.interface() {
+            Some(other) if other != self.interface => Err(format!(
+                "it was saved by a {other:?} instance, in a state this {:?} instance has not",
+                self.interface
+            )),
+            _ => Ok(()),
+        }
     }
 
     /// The restore path's checks (see the module documentation): whether a model and clock

@@ -92,6 +92,7 @@ pub mod index;
 pub mod instance;
 pub mod log;
 pub mod machine;
+pub mod me;
 pub mod model;
 pub mod names;
 pub mod resource;

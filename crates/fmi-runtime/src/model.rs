@@ -10,7 +10,7 @@
 //! scalar element (see [`crate::index`]). The FMI 3.0 runtime maps its own value references
 //! onto these, so a model is written once for both versions.
 
-use model_description::{BaseType, Interface};
+use model_description::{BaseType, Interface, ModelExchange};
 
 /// Where and as what an instance runs (from fmi2Instantiate / fmi3InstantiateCoSimulation).
 #[derive(Clone, Debug, PartialEq)]
@@ -64,6 +64,32 @@ pub enum ModelError {
     Terminal(String),
     #[error("{0}")]
     Error(String),
+}
+
+/// The interface type an instance was instantiated as (FMI 2.0 `fmi2Type`, FMI 3.0 the
+/// instantiate function). It is fixed for the life of the instance: an FMU state of the
+/// other interface type is refused where its state-machine state belongs to that type only.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InterfaceType {
+    CoSimulation,
+    ModelExchange,
+}
+
+/// What a model says at the end of an event iteration (FMI 2.0 `fmi2NewDiscreteStates`'
+/// `fmi2EventInfo`, FMI 3.0 `fmi3UpdateDiscreteStates`): the simulation must end (with the
+/// reason, logged as a warning), and when the next time event is, if there is one. The
+/// models of this project need no further event iteration and never change the values or
+/// nominals of their continuous states at an event.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EventUpdate {
+    pub terminate: Option<String>,
+    pub next_event_time: Option<f64>,
+}
+
+/// The refusal of a Model Exchange method by a model that does not provide the interface
+/// (the runtime never calls one: it refuses to instantiate such a model as Model Exchange).
+pub fn no_model_exchange() -> ModelError {
+    ModelError::Error("this model provides no Model Exchange interface".into())
 }
 
 /// Messages a model sends to the master's logger (category `logModel` unless stated).
@@ -177,5 +203,120 @@ pub trait Model: Sized + Send + Clone + 'static {
     /// parameters have domains or derived quantities must override it.
     fn validate_state(&self) -> Result<(), ModelError> {
         Ok(())
+    }
+
+    // --- Model Exchange (FMI 2.0 §3, FMI 3.0 §3) -------------------------------------------
+    //
+    // A model provides Model Exchange by declaring it ([`Model::MODEL_EXCHANGE`]) and
+    // implementing the methods below; the defaults are those of a Co-Simulation-only model,
+    // which the runtime never instantiates as Model Exchange. Vectors are the declaration's:
+    // the continuous states in the order of its `states` (elements of each, in order), the
+    // event indicators in the order of its `event_indicators`. The runtime has checked every
+    // length, pointer and number before a call: `x` and the derivatives have
+    // `ModelExchange::number_of_states` elements, the indicators
+    // `ModelExchange::number_of_event_indicators`, every value is finite.
+
+    /// The Model Exchange declaration (states, derivatives, event indicators, dependencies,
+    /// capabilities) over [`Model::INTERFACE`], if the model provides Model Exchange. The
+    /// modelDescription and the instance's identity (GUID, instantiation token) are derived
+    /// from both.
+    const MODEL_EXCHANGE: Option<&'static ModelExchange> = None;
+
+    /// The continuous states, into `x`.
+    fn continuous_states(&self, x: &mut [f64]) {
+        x.fill(0.0);
+    }
+
+    /// Sets the continuous states (finite, checked by the runtime); a model refuses states
+    /// outside its domain with `Error`, storing nothing.
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), ModelError> {
+        let _ = x;
+        Err(no_model_exchange())
+    }
+
+    /// The time of the next evaluations (fmi2SetTime, fmi3SetTime); a model whose equations
+    /// do not depend on time ignores it.
+    fn set_time(&mut self, t: f64) {
+        let _ = t;
+    }
+
+    /// The derivatives of the continuous states at the current states, time and inputs.
+    /// `Discard` where the model is not defined (the importer may retry closer to the last
+    /// accepted point); never a non-finite value.
+    fn derivatives(&self, dx: &mut [f64]) -> Result<(), ModelError> {
+        let _ = dx;
+        Err(no_model_exchange())
+    }
+
+    /// The event indicators at the current states, time and inputs.
+    fn event_indicators(&self, z: &mut [f64]) -> Result<(), ModelError> {
+        let _ = z;
+        Err(no_model_exchange())
+    }
+
+    /// The nominal values of the continuous states (their typical magnitudes, for the
+    /// importer's error control). The default is 1 for every state.
+    fn nominals(&self, nominals: &mut [f64]) {
+        nominals.fill(1.0);
+    }
+
+    /// An event iteration at time `t` (fmi2NewDiscreteStates, fmi3UpdateDiscreteStates).
+    fn update_discrete_states(&mut self, t: f64, log: &mut dyn Log) -> EventUpdate {
+        let _ = (t, log);
+        EventUpdate::default()
+    }
+
+    /// After an accepted integrator step (fmi2CompletedIntegratorStep,
+    /// fmi3CompletedIntegratorStep): `Some(reason)` if the simulation must end here (the
+    /// importer's event detection may not have seen the model leave its valid region).
+    fn completed_integrator_step(&mut self) -> Option<String> {
+        None
+    }
+
+    /// The directional derivative `Σ_j ∂unknowns/∂knowns_j · seed_j` (FMI 2.0 §2.1.9, FMI
+    /// 3.0 §2.3.11) at the current point, by per-element Real value references (the
+    /// runtime has checked that each is a Real of the table; the model refuses, with
+    /// `Error`, an unknown or known it provides no derivative for). `seed` has one value
+    /// per known, `sensitivity` one per unknown.
+    fn directional_derivative(
+        &self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        sensitivity: &mut [f64],
+    ) -> Result<(), ModelError> {
+        let _ = (unknowns, knowns, seed, sensitivity);
+        Err(no_model_exchange())
+    }
+
+    /// The adjoint derivative `Σ_i seed_i · ∂unknowns_i/∂knowns` (FMI 3.0 §2.3.11): `seed`
+    /// has one value per unknown, `sensitivity` one per known.
+    fn adjoint_derivative(
+        &self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        sensitivity: &mut [f64],
+    ) -> Result<(), ModelError> {
+        let _ = (unknowns, knowns, seed, sensitivity);
+        Err(no_model_exchange())
+    }
+}
+
+/// The FMI 2.0 GUID of model `M`: that of its table, with its Model Exchange declaration if
+/// it has one (the modelDescription's `guid`).
+pub fn guid_of<M: Model>() -> String {
+    match M::MODEL_EXCHANGE {
+        Some(me) => model_description::guid_with_me(M::INTERFACE, me),
+        None => M::INTERFACE.guid(),
+    }
+}
+
+/// The FMI 3.0 instantiation token of model `M` (the modelDescription's
+/// `instantiationToken`), as [`guid_of`].
+pub fn instantiation_token_of<M: Model>() -> String {
+    match M::MODEL_EXCHANGE {
+        Some(me) => model_description::instantiation_token_with_me(M::INTERFACE, me),
+        None => M::INTERFACE.instantiation_token(),
     }
 }

@@ -4,9 +4,10 @@
 //! Windows `.def` file it writes), the tests and the hostile masters all take the names from
 //! here, so that a function added to one of them and not to the others fails a test.
 
-/// The FMI 2.0 Co-Simulation functions (FMI 2.0 §2.1 common functions, §4.2 Co-Simulation
-/// functions): exactly what each FMU's shared library exports, on every platform.
-pub const FMI2_FUNCTIONS: [&str; 34] = [
+/// The FMI 2.0 functions (FMI 2.0 §2.1 common functions, §3.2 Model Exchange functions, §4.2
+/// Co-Simulation functions): exactly what each FMU's shared library exports, on every
+/// platform; those of an interface type the FMU does not provide refuse with fmi2Error.
+pub const FMI2_FUNCTIONS: [&str; 44] = [
     "fmi2GetTypesPlatform",
     "fmi2GetVersion",
     "fmi2SetDebugLogging",
@@ -32,6 +33,16 @@ pub const FMI2_FUNCTIONS: [&str; 34] = [
     "fmi2SerializeFMUstate",
     "fmi2DeSerializeFMUstate",
     "fmi2GetDirectionalDerivative",
+    "fmi2EnterEventMode",
+    "fmi2NewDiscreteStates",
+    "fmi2EnterContinuousTimeMode",
+    "fmi2CompletedIntegratorStep",
+    "fmi2SetTime",
+    "fmi2SetContinuousStates",
+    "fmi2GetDerivatives",
+    "fmi2GetEventIndicators",
+    "fmi2GetContinuousStates",
+    "fmi2GetNominalsOfContinuousStates",
     "fmi2SetRealInputDerivatives",
     "fmi2GetRealOutputDerivatives",
     "fmi2DoStep",
@@ -129,11 +140,11 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_fmi2_list_has_34_distinct_names() {
+    fn the_fmi2_list_has_44_distinct_names() {
         let mut names = FMI2_FUNCTIONS.to_vec();
         names.sort_unstable();
         names.dedup();
-        assert_eq!(names.len(), 34);
+        assert_eq!(names.len(), 44);
         assert!(names.iter().all(|n| n.starts_with("fmi2")));
     }
 

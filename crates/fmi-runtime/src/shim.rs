@@ -326,3 +326,135 @@ pub unsafe fn set<M: Indexed, V: Version, T>(
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, *call, run) }
 }
+
+// --- Model Exchange: the functions whose C signatures both versions share -------------------
+
+/// The enter-event-mode function (FMI 2.0 §3.2.2, FMI 3.0 §3.2.2).
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn enter_event_mode<M: Indexed, V: Version>(c: *mut c_void) -> V::Status {
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, V::ME_CALLS.enter_event_mode, Instance::<M, V>::enter_event_mode) }
+}
+
+/// The enter-continuous-time-mode function.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn enter_continuous_time_mode<M: Indexed, V: Version>(c: *mut c_void) -> V::Status {
+    let call = V::ME_CALLS.enter_continuous_time_mode;
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, call, Instance::<M, V>::enter_continuous_time_mode) }
+}
+
+/// The set-time function.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_time<M: Indexed, V: Version>(c: *mut c_void, time: f64) -> V::Status {
+    // SAFETY: `c` per the module contract.
+    unsafe {
+        with_instance(c, V::ME_CALLS.set_time, |inst: &mut Instance<M, V>| inst.set_time(time))
+    }
+}
+
+/// The set-continuous-states function: `x` holds `nx` states.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_continuous_states<M: Indexed, V: Version>(
+    c: *mut c_void,
+    x: *const f64,
+    nx: usize,
+) -> V::Status {
+    let call = V::ME_CALLS.set_continuous_states;
+    let body = |inst: &mut Instance<M, V>| {
+        if let Err(s) = check_array(inst, call.name, "the states", x.is_null(), nx) {
+            return s;
+        }
+        // SAFETY: non-NULL (checked) with `nx` elements by the module contract.
+        inst.set_continuous_states(unsafe { slice(x, nx) })
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, call, body) }
+}
+
+/// A function that fills a vector of `n` Reals (derivatives, event indicators, states,
+/// nominals): `call` and the instance method that fills it.
+///
+/// # Safety
+/// See the module documentation.
+unsafe fn vector_out<M: Indexed, V: Version>(
+    c: *mut c_void,
+    call: Call,
+    out: *mut f64,
+    n: usize,
+    fill: fn(&mut Instance<M, V>, &mut [f64]) -> V::Status,
+) -> V::Status {
+    let body = |inst: &mut Instance<M, V>| {
+        if let Err(s) = check_array(inst, call.name, "the output vector", out.is_null(), n) {
+            return s;
+        }
+        // SAFETY: non-NULL (checked) with `n` writable elements by the module contract.
+        fill(inst, unsafe { slice_mut(out, n) })
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, call, body) }
+}
+
+/// The get-derivatives function (fmi2GetDerivatives, fmi3GetContinuousStateDerivatives).
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_derivatives<M: Indexed, V: Version>(
+    c: *mut c_void,
+    out: *mut f64,
+    n: usize,
+) -> V::Status {
+    let call = V::ME_CALLS.get_derivatives;
+    // SAFETY: per the module contract.
+    unsafe { vector_out(c, call, out, n, Instance::<M, V>::get_derivatives) }
+}
+
+/// The get-event-indicators function.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_event_indicators<M: Indexed, V: Version>(
+    c: *mut c_void,
+    out: *mut f64,
+    n: usize,
+) -> V::Status {
+    let call = V::ME_CALLS.get_event_indicators;
+    // SAFETY: per the module contract.
+    unsafe { vector_out(c, call, out, n, Instance::<M, V>::get_event_indicators) }
+}
+
+/// The get-continuous-states function.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_continuous_states<M: Indexed, V: Version>(
+    c: *mut c_void,
+    out: *mut f64,
+    n: usize,
+) -> V::Status {
+    let call = V::ME_CALLS.get_continuous_states;
+    // SAFETY: per the module contract.
+    unsafe { vector_out(c, call, out, n, Instance::<M, V>::get_continuous_states) }
+}
+
+/// The get-nominals-of-continuous-states function.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_nominals<M: Indexed, V: Version>(
+    c: *mut c_void,
+    out: *mut f64,
+    n: usize,
+) -> V::Status {
+    let call = V::ME_CALLS.get_nominals;
+    // SAFETY: per the module contract.
+    unsafe { vector_out(c, call, out, n, Instance::<M, V>::get_nominals) }
+}

@@ -33,6 +33,25 @@ pub struct Calls {
     pub deserialize_fmu_state: Call,
 }
 
+/// The Model Exchange functions both versions have (FMI 2.0 §3.2, FMI 3.0 §3.2), each with
+/// its name and allowed-state mask from the version's state table.
+#[derive(Clone, Copy, Debug)]
+pub struct MeCalls {
+    pub enter_event_mode: Call,
+    /// fmi2NewDiscreteStates, fmi3UpdateDiscreteStates.
+    pub update_discrete_states: Call,
+    pub enter_continuous_time_mode: Call,
+    pub completed_integrator_step: Call,
+    pub set_time: Call,
+    pub set_continuous_states: Call,
+    /// fmi2GetDerivatives, fmi3GetContinuousStateDerivatives.
+    pub get_derivatives: Call,
+    pub get_event_indicators: Call,
+    pub get_continuous_states: Call,
+    pub get_nominals: Call,
+    pub get_directional_derivative: Call,
+}
+
 /// One FMI version, as the shared runtime sees it.
 pub trait Version: Sized + 'static {
     /// `fmi2Status` / `fmi3Status`.
@@ -55,12 +74,19 @@ pub trait Version: Sized + 'static {
 
     /// The functions both versions have.
     const CALLS: Calls;
+    /// The Model Exchange functions both versions have.
+    const ME_CALLS: MeCalls;
     /// The machine of a new (or reset) instance: state Instantiated.
     const INSTANTIATED: Self::Machine;
     /// Where a successful exit of initialization leads (FMI 2.0 StepComplete, FMI 3.0
     /// StepMode).
     const STEPPING: Self::State;
     const INITIALIZATION_MODE: Self::State;
+    /// Model Exchange: where a successful exit of initialization and fmi*EnterEventMode
+    /// lead.
+    const EVENT_MODE: Self::State;
+    /// Model Exchange: between events.
+    const CONTINUOUS_TIME_MODE: Self::State;
     const TERMINATED: Self::State;
     /// Where a failure of the model or a panic leaves the instance.
     const ERROR_STATE: Self::State;

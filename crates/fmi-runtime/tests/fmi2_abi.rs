@@ -46,13 +46,10 @@ fn instantiation_with_a_foreign_guid_is_refused_naming_both_guids() {
 fn model_exchange_instantiation_is_refused() {
     let fmu = Fmu::instantiate(Args { fmu_type: fmi2ModelExchange, ..Args::default() });
     assert!(fmu.c.is_null());
-    fmu.assert_refused(
-        fmi2Error,
-        &["fmuType 0 (fmi2ModelExchange) is not supported", "Co-Simulation only"],
-    );
+    fmu.assert_refused(fmi2Error, &["fmi2Instantiate", "Co-Simulation only", "<ModelExchange>"]);
     let fmu = Fmu::instantiate(Args { fmu_type: 7, ..Args::default() });
     assert!(fmu.c.is_null());
-    fmu.assert_refused(fmi2Error, &["fmuType 7 (not an fmi2Type)"]);
+    fmu.assert_refused(fmi2Error, &["fmuType 7 is not an fmi2Type"]);
 }
 
 #[test]
@@ -331,7 +328,7 @@ fn derivatives_are_refused_as_not_provided() {
     };
     fmu.assert_refused(
         s,
-        &["fmi2GetDirectionalDerivative: not provided", "providesDirectionalDerivative=\"false\""],
+        &["fmi2GetDirectionalDerivative: not provided by this FMU", "no Model Exchange"],
     );
     // SAFETY: as above.
     let s =

@@ -63,7 +63,7 @@ fn instantiate_with(token: &str, log: &Messages) -> fmi3Instance {
 
 fn new() -> Inst {
     let log = Box::new(Messages::default());
-    let c = instantiate_with(&INTERFACE.instantiation_token(), &log);
+    let c = instantiate_with(&fmi_runtime::instantiation_token_of::<Plant>(), &log);
     assert!(!c.is_null(), "{:?}", take(&log));
     Inst { c, log }
 }
@@ -130,12 +130,12 @@ fn run(i: &Inst, from: usize, steps: usize) -> Vec<f64> {
 }
 
 #[test]
-fn instantiation_refuses_a_wrong_token_the_fmi2_guid_and_the_other_interface_types() {
+fn instantiation_refuses_a_wrong_token_the_fmi2_guid_and_scheduled_execution() {
     let log = Messages::default();
     assert!(instantiate_with("{not-the-token}", &log).is_null());
     assert!(last_error(&log).unwrap().contains("instantiationToken"), "{:?}", take(&log));
     assert!(instantiate_with(&INTERFACE.guid(), &log).is_null(), "the FMI 2.0 GUID is not it");
-    let token = c(&INTERFACE.instantiation_token());
+    let token = c(&fmi_runtime::instantiation_token_of::<Plant>());
     // SAFETY: valid strings and logger.
     let me = unsafe {
         fmi3InstantiateModelExchange(
@@ -148,8 +148,9 @@ fn instantiation_refuses_a_wrong_token_the_fmi2_guid_and_the_other_interface_typ
             Some(record),
         )
     };
-    assert!(me.is_null());
-    assert!(last_error(&log).unwrap().contains("Co-Simulation only"));
+    assert!(!me.is_null(), "the plant provides Model Exchange: {:?}", take(&log));
+    // SAFETY: the instance just created, freed once.
+    unsafe { fmi3FreeInstance(me) };
     // SAFETY: as above.
     let se = unsafe {
         fmi3InstantiateScheduledExecution(
@@ -248,7 +249,7 @@ fn array_sizes_that_do_not_match_the_dimensions_are_refused_with_both_numbers() 
 }
 
 #[test]
-fn wrong_types_unknown_value_references_and_absent_features_are_refused() {
+fn wrong_types_unknown_value_references_and_features_of_other_modes_are_refused() {
     let i = Inst::initialized();
     let mut ints = [0i32; 4];
     // SAFETY: room for 4 values.
@@ -269,7 +270,7 @@ fn wrong_types_unknown_value_references_and_absent_features_are_refused() {
         assert!(i.error().contains("no Float32 variables"));
         assert_eq!(fmi3GetFloat32(i.c, null(), 0, null_mut(), 0), fmi3OK);
         assert_eq!(fmi3EnterEventMode(i.c), fmi3Error);
-        assert!(i.error().contains("no event mode"));
+        assert!(i.error().contains("fmi3EnterEventMode called in state StepMode"), "{}", i.error());
         assert_eq!(fmi3EnterConfigurationMode(i.c), fmi3Error);
         let mut sens = [0.0];
         let s = fmi3GetDirectionalDerivative(
@@ -284,8 +285,9 @@ fn wrong_types_unknown_value_references_and_absent_features_are_refused() {
             1,
         );
         assert_eq!(s, fmi3Error);
+        assert!(i.error().contains("instantiated for Co-Simulation"), "{}", i.error());
         assert_eq!(fmi3SetTime(i.c, 0.0), fmi3Error);
-        assert!(i.error().contains("Model Exchange"));
+        assert!(i.error().contains("fmi3SetTime called in state StepMode"), "{}", i.error());
     }
     assert_eq!(i.step(0.0, H).0, fmi3OK, "refusals of absent features change nothing");
 }
@@ -492,7 +494,7 @@ fn regression_an_absent_type_getter_with_no_value_references_accepted_n_values_1
 #[test]
 fn regression_instantiation_accepted_null_required_intermediate_variables_with_a_count() {
     let log = Messages::default();
-    let (name, token) = (c("plant"), c(&INTERFACE.instantiation_token()));
+    let (name, token) = (c("plant"), c(&fmi_runtime::instantiation_token_of::<Plant>()));
     // SAFETY: valid strings and logger; the NULL array with a count must be refused.
     let inst = unsafe {
         fmi3InstantiateCoSimulation(

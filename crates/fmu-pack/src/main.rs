@@ -23,7 +23,9 @@
 use fmu_pack::build::{self, BuildError, Built, Package, Request, Tools};
 use fmu_pack::platform::{self, PLATFORMS, Platform, fmi2_archives_note};
 use fmu_pack::{EXPORT_FEATURE, FMI3_ARCHIVES, PROFILE, exports};
-use model_description::{Binary, FmiVersion, Interface, PackageError, write_fmu_documented};
+use model_description::{
+    Binary, FmiVersion, Interface, ModelExchange, PackageError, write_fmu_documented,
+};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -31,6 +33,9 @@ use std::process::ExitCode;
 struct Fmu {
     /// The crate's variable table (`<crate>::INTERFACE`).
     interface: &'static Interface,
+    /// Its Model Exchange declaration, if the model provides Model Exchange (the runtime
+    /// takes it from `Model::MODEL_EXCHANGE`, the same constant).
+    model_exchange: Option<&'static ModelExchange>,
     /// The cargo package to build (`-p <package>`).
     package: &'static str,
     /// The crate's library name: `lib<stem>.so`, `<stem>.dll`, `lib<stem>.dylib`.
@@ -44,12 +49,14 @@ struct Fmu {
 const FMUS: &[Fmu] = &[
     Fmu {
         interface: &fmu_plant::INTERFACE,
+        model_exchange: Some(&fmu_plant::model_exchange::MODEL_EXCHANGE),
         package: "fmu-plant",
         lib_stem: "fmu_plant",
         resources: &[],
     },
     Fmu {
         interface: &fmu_controller::INTERFACE,
+        model_exchange: None,
         package: "fmu-controller",
         lib_stem: "fmu_controller",
         resources: &[],
@@ -154,8 +161,16 @@ fn write_one(
 ) -> Result<(), PackError> {
     let resources: Vec<(String, Vec<u8>)> =
         f.resources.iter().map(|(p, b)| (p.to_string(), b.to_vec())).collect();
-    write_fmu_documented(f.interface, version, binaries, &resources, documentation, path)
-        .map_err(|source| PackError::Package { model: f.interface.model_identifier, source })
+    write_fmu_documented(
+        f.interface,
+        f.model_exchange,
+        version,
+        binaries,
+        &resources,
+        documentation,
+        path,
+    )
+    .map_err(|source| PackError::Package { model: f.interface.model_identifier, source })
 }
 
 /// Packages every FMU from its binaries. `built` holds, per platform, what `build_platform`
@@ -288,6 +303,7 @@ mod tests {
     };
     const DEMO_FMUS: &[Fmu] = &[Fmu {
         interface: &DEMO,
+        model_exchange: None,
         package: "demo-pkg",
         lib_stem: "demo_lib",
         resources: &[("note.txt", b"hello")],

@@ -96,7 +96,12 @@ const UNITS: &[Unit] = &[
     Unit::si("N.m.s/rad").kg(1).m(2).s(-1).rad(-1),
     Unit::si("s/m").s(1).m(-1),
     Unit::si("s/rad").s(1).rad(-1),
+    Unit::si("m/s2").m(1).s(-2),
+    Unit::si("rad/s2").rad(1).s(-2),
 ];
+
+/// The joint accelerations' units (q1 translates, q2, q4, q5 rotate).
+const ACCELERATION_UNITS: &[&str] = &["m/s2", "rad/s2", "rad/s2", "rad/s2"];
 
 /// The plant FMU's interface.
 pub const INTERFACE: Interface = Interface {
@@ -341,6 +346,20 @@ pub const INTERFACE: Interface = Interface {
                 (1, "Dormand-Prince 5(4), 6 evaluations per internal step"),
                 (2, "Bogacki-Shampine 3(2), 3 evaluations per internal step"),
             ]),
+        // ---- Model Exchange (crate::model_exchange): the derivative of the state qd and
+        // the event indicator; in Co-Simulation two more diagnostics of the current state.
+        Var::real("qdd")
+            .array(4)
+            .units(ACCELERATION_UNITS)
+            .describe(
+                "Joint accelerations q̈ = M(q)⁻¹ (tau − C(q, qd) qd − g(q) − f(qd)) (eq. 2.2) at \
+                 the current state and inputs; in Model Exchange the derivative of qd",
+            )
+            .element_notes(JOINTS),
+        Var::real("pivot_M").describe(
+            "Smallest LDLᵀ pivot of M(q) (with armature) at the current state: the model is \
+             valid only while it is positive; in Model Exchange the event indicator",
+        ),
     ],
 };
 
@@ -410,6 +429,8 @@ pub const BINDINGS: &[Bind] = &[
             m.set_parameter(|s| s.integrator = method)
         },
     ),
+    Bind::real_out("qdd", |m, i| m.qdd()[i]),
+    Bind::real_out("pivot_M", |m, _| m.pivot_m()),
 ];
 
 /// The model's own rule where a value must not be negative (the declared minimum, which the
@@ -450,3 +471,5 @@ pub const VR_NOISE_SEED: u32 = INTERFACE.vr("noise_seed");
 pub const VR_MAX_SUBSTEPS: u32 = INTERFACE.vr("max_substeps");
 pub const VR_RHS_EVALUATIONS: u32 = INTERFACE.vr("rhs_evaluations");
 pub const VR_INTEGRATOR: u32 = INTERFACE.vr("integrator");
+pub const VR_QDD: u32 = INTERFACE.vr("qdd");
+pub const VR_PIVOT_M: u32 = INTERFACE.vr("pivot_M");

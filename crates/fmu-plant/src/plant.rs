@@ -15,9 +15,11 @@
 //! state it had at the start of the step ([`refusal_is_terminal`]).
 
 use cft_model::{Dynamics, MassFactor, Mat4, Parameters, Robot, Vec4};
-use fmi_runtime::{Experiment, InstanceContext, Log, Model, ModelError};
+use fmi_runtime::{EventUpdate, Experiment, InstanceContext, Log, Model, ModelError};
 use model_description::binding::Num;
-use model_description::{BaseType, Interface};
+use model_description::{BaseType, Interface, ModelExchange};
+
+use crate::ode::PlantOde;
 use nalgebra::SVector;
 
 use crate::encoder::{self, Encoder, Rng};
@@ -251,6 +253,28 @@ impl PlantModel {
     /// Kinetic plus potential energy at the current state (output `energy`).
     pub fn energy(&self) -> f64 {
         self.kinetic_energy() + cft_model::potential_energy(&self.params, &self.q())
+    }
+
+    /// The joint accelerations at the current state and inputs (eq. 2.2 solved for q̈,
+    /// variable `qdd`): the Co-Simulation right-hand side where M(q) is positive definite;
+    /// outside the valid model, the same equation solved by LU wherever M(q) is invertible
+    /// (so that the value stays defined for a state a master reads or saves there).
+    pub fn qdd(&self) -> Vec4 {
+        match self.ode(&self.x, &self.tau) {
+            Ok(dx) => dx.fixed_rows::<4>(4).into_owned(),
+            Err(_) => {
+                let (q, qd) = (self.q(), self.qd());
+                let t = cft_model::terms(&self.params, &q, &qd);
+                let rhs = self.tau - t.c_qd - t.g - t.f;
+                t.m.lu().solve(&rhs).unwrap_or_else(|| Vec4::repeat(f64::NAN))
+            }
+        }
+    }
+
+    /// The smallest LDLᵀ pivot of M(q) at the current state (variable `pivot_M`, the event
+    /// indicator of Model Exchange).
+    pub fn pivot_m(&self) -> f64 {
+        self.dynamics.smallest_pivot(&self.q())
     }
 
     /// The tool coordinates of eq. 4.1 at the current state (output `x_c`).
@@ -611,5 +635,161 @@ impl Model for PlantModel {
 
     fn validate_state(&self) -> Result<(), ModelError> {
         validate(self).map_err(|e| ModelError::Error(format!("the FMU state is refused: {e}")))
+    }
+
+    // --- Model Exchange (crate::model_exchange) -------------------------------------------
+
+    const MODEL_EXCHANGE: Option<&'static ModelExchange> =
+        Some(&crate::model_exchange::MODEL_EXCHANGE);
+
+    fn continuous_states(&self, x: &mut [f64]) {
+        x.copy_from_slice(self.x.as_slice());
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), ModelError> {
+        self.x.copy_from_slice(x);
+        // The state moved from outside the integrator: no stage of it can be reused, and
+        // the encoder reads the new q (without a noise draw, see crate::model_exchange).
+        self.last_stage = None;
+        self.sample(false);
+        Ok(())
+    }
+
+    fn derivatives(&self, dx: &mut [f64]) -> Result<(), ModelError> {
+        let f = PlantOde::of(self)
+            .derivatives(&self.x, &self.tau)
+            .map_err(|e| ModelError::Discard(e.to_string()))?;
+        dx.copy_from_slice(f.as_slice());
+        Ok(())
+    }
+
+    fn event_indicators(&self, z: &mut [f64]) -> Result<(), ModelError> {
+        let indicators = PlantOde::of(self)
+            .event_indicators(&self.x)
+            .map_err(|e| ModelError::Discard(e.to_string()))?;
+        z.copy_from_slice(&indicators);
+        Ok(())
+    }
+
+    fn update_discrete_states(&mut self, _t: f64, _log: &mut dyn Log) -> EventUpdate {
+        EventUpdate {
+            terminate: PlantOde::of(self).leaves_valid_model(&self.x).map(|e| e.to_string()),
+            next_event_time: None,
+        }
+    }
+
+    fn completed_integrator_step(&mut self) -> Option<String> {
+        PlantOde::of(self).leaves_valid_model(&self.x).map(|e| e.to_string())
+    }
+
+    fn directional_derivative(
+        &self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        sensitivity: &mut [f64],
+    ) -> Result<(), ModelError> {
+        let (mut dx, mut dtau) = (State::zeros(), Vec4::zeros());
+        for (&vr, &s) in knowns.iter().zip(seed) {
+            match Known::of(vr)? {
+                Known::State(i) => dx[i] += s,
+                Known::Input(i) => dtau[i] += s,
+            }
+        }
+        let ode = PlantOde::of(self);
+        let (_, jv) = ode
+            .directional(&self.x, &self.tau, &dx, &dtau)
+            .map_err(|e| ModelError::Discard(e.to_string()))?;
+        let dy = ode.output_directional(&self.x, &dx);
+        for (out, &vr) in sensitivity.iter_mut().zip(unknowns) {
+            *out = match Unknown::of(vr)? {
+                Unknown::Acceleration(i) => jv[4 + i],
+                Unknown::Output(k) => dy[k],
+            };
+        }
+        Ok(())
+    }
+
+    fn adjoint_derivative(
+        &self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        sensitivity: &mut [f64],
+    ) -> Result<(), ModelError> {
+        let (mut w_f, mut w_y) = (State::zeros(), crate::ode::Outputs::zeros());
+        for (&vr, &s) in unknowns.iter().zip(seed) {
+            match Unknown::of(vr)? {
+                Unknown::Acceleration(i) => w_f[4 + i] += s,
+                Unknown::Output(k) => w_y[k] += s,
+            }
+        }
+        let ode = PlantOde::of(self);
+        let (a_w, b_w) = ode
+            .adjoint(&self.x, &self.tau, &w_f)
+            .map_err(|e| ModelError::Discard(e.to_string()))?;
+        let c_w = ode.output_adjoint(&self.x, &w_y);
+        for (out, &vr) in sensitivity.iter_mut().zip(knowns) {
+            *out = match Known::of(vr)? {
+                Known::State(i) => a_w[i] + c_w[i],
+                Known::Input(i) => b_w[i],
+            };
+        }
+        Ok(())
+    }
+}
+
+/// The name of a Real value reference, e.g. `q[2]` (for messages).
+fn real_name(vr: u32) -> String {
+    INTERFACE.lookup(BaseType::Real, vr).map_or_else(|| vr.to_string(), |(v, e)| v.element_name(e))
+}
+
+/// A known of a directional or adjoint derivative: an element of the state `x = (q, qd)`
+/// or of the input `tau`.
+enum Known {
+    State(usize),
+    Input(usize),
+}
+
+impl Known {
+    fn of(vr: u32) -> Result<Known, ModelError> {
+        let element = |first: u32| (first..first + 4).contains(&vr).then(|| (vr - first) as usize);
+        if let Some(i) = element(VR_Q) {
+            Ok(Known::State(i))
+        } else if let Some(i) = element(VR_QD) {
+            Ok(Known::State(4 + i))
+        } else if let Some(i) = element(VR_TAU) {
+            Ok(Known::Input(i))
+        } else {
+            Err(ModelError::Error(format!(
+                "{} is no known of a derivative: the knowns are the continuous states q, qd and \
+                 the inputs tau",
+                real_name(vr)
+            )))
+        }
+    }
+}
+
+/// An unknown of a directional or adjoint derivative: an element of the state derivative
+/// `qdd` or an output of [`crate::ode::OUTPUT_NAMES`] (q, qd, x_c, min_eig_M, energy,
+/// kinetic_energy; qd is also the derivative of q).
+enum Unknown {
+    Acceleration(usize),
+    Output(usize),
+}
+
+impl Unknown {
+    fn of(vr: u32) -> Result<Unknown, ModelError> {
+        if (VR_QDD..VR_QDD + 4).contains(&vr) {
+            return Ok(Unknown::Acceleration((vr - VR_QDD) as usize));
+        }
+        let name = real_name(vr);
+        match crate::ode::OUTPUT_NAMES.iter().position(|&n| n == name) {
+            Some(k) => Ok(Unknown::Output(k)),
+            None => Err(ModelError::Error(format!(
+                "{name} has no derivative here: the unknowns are qdd (the derivative of qd), \
+                 qd (that of q) and the outputs q, x_c, min_eig_M, energy, kinetic_energy"
+            ))),
+        }
     }
 }

@@ -1,13 +1,15 @@
-//! The plant's Model Exchange draft (`fmu_plant::model_exchange`): its documents pass the
-//! official FMI 2.0 and FMI 3.0 schemas and fmpy's rules, it keeps every value reference of
-//! the Co-Simulation table, and the dependencies its FMI 2.0 document declares are exactly
+//! The plant's Model Exchange declaration (`fmu_plant::model_exchange`): its documents pass
+//! the official FMI 2.0 and FMI 3.0 schemas and fmpy's rules, it is the one the model runs
+//! (`Model::MODEL_EXCHANGE`), and the dependencies its FMI 2.0 document declares are exactly
 //! the structural nonzeros of the exact Jacobians of `fmu_plant::ode` (∂F/∂x, ∂F/∂τ, ∂y/∂x)
 //! at random states of both robots, with and without armature.
 
 use cft_model::{Parameters, Robot, Vec4};
+use fmi_runtime::Model;
 use fmu_plant::INTERFACE;
+use fmu_plant::PlantModel;
 use fmu_plant::State;
-use fmu_plant::model_exchange::{ME_DRAFT, ME_DRAFT_INTERFACE};
+use fmu_plant::model_exchange::MODEL_EXCHANGE;
 use fmu_plant::ode::{OUTPUT_NAMES, PlantOde};
 use model_description::schema::validate_documents;
 use model_description::{
@@ -16,29 +18,27 @@ use model_description::{
 use std::collections::{BTreeMap, BTreeSet};
 
 fn fmi2() -> String {
-    model_description_xml_with_me(&ME_DRAFT_INTERFACE, Some(&ME_DRAFT), None).expect("valid draft")
+    model_description_xml_with_me(&INTERFACE, Some(&MODEL_EXCHANGE), None).expect("valid")
 }
 
 #[test]
-fn the_model_exchange_draft_documents_pass_the_official_schemas_and_fmpy() {
-    let me3 = model_description_xml3_with_me(&ME_DRAFT_INTERFACE, Some(&ME_DRAFT), None)
-        .expect("valid draft");
+fn the_model_exchange_documents_pass_the_official_schemas_and_fmpy() {
+    let me3 =
+        model_description_xml3_with_me(&INTERFACE, Some(&MODEL_EXCHANGE), None).expect("valid");
     if let Err(e) = validate_documents(&[(FmiVersion::Fmi2, &fmi2()), (FmiVersion::Fmi3, &me3)]) {
         panic!("{e}");
     }
 }
 
 #[test]
-fn the_draft_keeps_every_value_reference_of_the_co_simulation_table() {
-    for v in INTERFACE.variables {
-        assert_eq!(ME_DRAFT_INTERFACE.vr(v.name), INTERFACE.vr(v.name), "{}", v.name);
-        assert_eq!(ME_DRAFT_INTERFACE.vr3(v.name), INTERFACE.vr3(v.name), "{}", v.name);
-    }
-    assert!(
-        !model_description::model_description_xml(&INTERFACE, None)
-            .unwrap()
-            .contains("<ModelExchange")
-    );
+fn the_model_runs_the_declaration_the_archives_carry() {
+    let declared = PlantModel::MODEL_EXCHANGE.expect("the plant provides Model Exchange");
+    assert!(std::ptr::eq(declared, &MODEL_EXCHANGE));
+    assert!(fmi2().contains("<ModelExchange"));
+    // The two Model Exchange variables come last, so that every value reference the
+    // Co-Simulation table had before them keeps its number.
+    let names: Vec<&str> = INTERFACE.variables.iter().rev().take(2).map(|v| v.name).collect();
+    assert_eq!(names, ["pivot_M", "qdd"]);
 }
 
 fn attr<'a>(line: &'a str, key: &str) -> Option<&'a str> {

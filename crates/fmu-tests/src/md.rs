@@ -140,6 +140,8 @@ pub struct ModelDescription<V: Fmi> {
     pub token: String,
     /// `<CoSimulation modelIdentifier=…>`: the shared library's file stem.
     pub model_identifier: String,
+    /// Whether the document declares `<ModelExchange>` beside `<CoSimulation>`.
+    pub model_exchange: bool,
     /// `<DefaultExperiment startTime=…>` (0 if not given).
     pub default_start: f64,
     pub default_stop: Option<f64>,
@@ -174,6 +176,7 @@ impl<V: Fmi> ModelDescription<V> {
         let mut model_name = None;
         let mut token = None;
         let mut model_identifier = None;
+        let mut model_exchange = false;
         let (mut default_start, mut default_stop, mut default_tolerance, mut default_step) =
             (0.0, None, None, None);
         let mut log_categories = Vec::new();
@@ -210,6 +213,7 @@ impl<V: Fmi> ModelDescription<V> {
                     token = get(&attrs, V::TOKEN);
                 }
                 "CoSimulation" => model_identifier = get(&attrs, "modelIdentifier"),
+                "ModelExchange" => model_exchange = true,
                 "DefaultExperiment" => {
                     default_start = number("startTime").unwrap_or(0.0);
                     default_stop = number("stopTime");
@@ -246,6 +250,7 @@ impl<V: Fmi> ModelDescription<V> {
             token: token.ok_or(MdError::Missing(V::TOKEN))?,
             model_identifier: model_identifier
                 .ok_or(MdError::Missing("<CoSimulation modelIdentifier=…>"))?,
+            model_exchange,
             default_start,
             default_stop,
             default_tolerance,

@@ -36,7 +36,7 @@ pub use html::{documentation_html, documentation_html_for, documentation_html_wi
 pub use interface::*;
 pub use model_exchange::{
     Dependency, DependencyKind, Elements, MeCapabilities, ModelExchange, OutputDependencies,
-    StateDerivative, validate_model_exchange,
+    StateDerivative, find, guid_with_me, instantiation_token_with_me, validate_model_exchange,
 };
 pub use package::{
     Binary, FmiVersion, PackageError, binary_entry, write_fmu, write_fmu_documented, write_fmu_for,

@@ -238,7 +238,7 @@ impl ModelExchange {
 }
 
 /// The index in the table and the variable of a name.
-pub(crate) fn find<'a>(iface: &'a Interface, name: &str) -> Option<(usize, &'a Var)> {
+pub fn find<'a>(iface: &'a Interface, name: &str) -> Option<(usize, &'a Var)> {
     iface.variables.iter().enumerate().find(|(_, v)| v.name == name)
 }
 

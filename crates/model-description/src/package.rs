@@ -14,8 +14,9 @@
 //! contents. The archive is written next to `out` under a temporary name and renamed into
 //! place, so a failed run never leaves a truncated .fmu behind.
 
-use crate::html::documentation_html_for;
+use crate::html::documentation_html_with_me;
 use crate::interface::Interface;
+use crate::model_exchange::ModelExchange;
 use crate::validate::DescriptionError;
 use crate::xml::model_description_xml_for;
 use std::io::Write;
@@ -117,20 +118,23 @@ pub fn write_fmu_for(
     resources: &[(String, Vec<u8>)],
     out: &Path,
 ) -> Result<(), PackageError> {
-    write_fmu_documented(iface, version, binaries, resources, &[], out)
+    write_fmu_documented(iface, None, version, binaries, resources, &[], out)
 }
 
-/// [`write_fmu_for`] with more pages under `documentation/` beside `index.html`, each a
-/// plain file name and its text (e.g. a note saying which hosts an archive is for).
+/// [`write_fmu_for`] with the Model Exchange declaration beside Co-Simulation if there is
+/// one (see [`crate::model_exchange`]), and more pages under `documentation/` beside
+/// `index.html`, each a plain file name and its text (e.g. a note saying which hosts an
+/// archive is for).
 pub fn write_fmu_documented(
     iface: &Interface,
+    model_exchange: Option<&ModelExchange>,
     version: FmiVersion,
     binaries: &[Binary<'_>],
     resources: &[(String, Vec<u8>)],
     documentation: &[(&str, &str)],
     out: &Path,
 ) -> Result<(), PackageError> {
-    let xml = model_description_xml_for(version, iface, None, None)?;
+    let xml = model_description_xml_for(version, iface, model_exchange, None)?;
     if binaries.is_empty() {
         return Err(PackageError::NoBinary);
     }
@@ -148,7 +152,7 @@ pub fn write_fmu_documented(
     }
     let entries: Vec<String> =
         binaries.iter().map(|b| binary_entry(iface, b.platform, b.extension)).collect();
-    let html = documentation_html_for(iface, version, &entries);
+    let html = documentation_html_with_me(iface, model_exchange, version, &entries);
     for (name, _) in documentation {
         if !is_page_name(name) {
             return Err(PackageError::BadDocumentationName { name: name.to_string() });

@@ -33,7 +33,8 @@ use std::ptr::null_mut;
 
 use crate::ffi::{slice, slice_mut};
 use crate::firewall;
-use crate::machine::check_out;
+use crate::machine::{check_array, check_out};
+use crate::me::EventInfo;
 use crate::shim::{self, c_str, into_component, with_instance};
 use crate::version::flag;
 
@@ -250,27 +251,122 @@ pub unsafe fn deserialize_fmu_state<M: Indexed>(
     unsafe { with_instance(c, state::DESERIALIZE_FMU_STATE, body) }
 }
 
-/// fmi2GetDirectionalDerivative: not provided (providesDirectionalDerivative="false").
+/// fmi2GetDirectionalDerivative: `Σ_j ∂unknown/∂known_j · dvKnown_j` (FMI 2.0 §2.1.9), from
+/// the model's exact derivatives, for a Model Exchange instance (providesDirectionalDerivative
+/// is declared in `<ModelExchange>` only); a Co-Simulation instance refuses it.
 ///
 /// # Safety
-/// See the module documentation (no argument but `c` is read).
+/// See the module documentation; the four arrays have `nUnknown`, `nKnown`, `nKnown` and
+/// `nUnknown` elements.
 pub unsafe fn get_directional_derivative<M: Indexed>(
     c: fmi2Component,
-    _v_unknown_ref: *const fmi2ValueReference,
-    _n_unknown: usize,
-    _v_known_ref: *const fmi2ValueReference,
-    _n_known: usize,
-    _dv_known: *const fmi2Real,
-    _dv_unknown: *mut fmi2Real,
+    v_unknown_ref: *const fmi2ValueReference,
+    n_unknown: usize,
+    v_known_ref: *const fmi2ValueReference,
+    n_known: usize,
+    dv_known: *const fmi2Real,
+    dv_unknown: *mut fmi2Real,
 ) -> fmi2Status {
+    let f = state::GET_DIRECTIONAL_DERIVATIVE.name;
     let body = |inst: &mut Instance<M>| {
-        inst.refuse(
-            "fmi2GetDirectionalDerivative: not provided by this FMU \
-             (providesDirectionalDerivative=\"false\")",
-        )
+        for (what, null, n) in [
+            ("vUnknown_ref", v_unknown_ref.is_null(), n_unknown),
+            ("vKnown_ref", v_known_ref.is_null(), n_known),
+            ("dvKnown", dv_known.is_null(), n_known),
+            ("dvUnknown", dv_unknown.is_null(), n_unknown),
+        ] {
+            if let Err(s) = check_array(inst, f, what, null, n) {
+                return s;
+            }
+        }
+        // SAFETY: non-NULL where the count is not zero (checked), with that many elements
+        // (contract).
+        let (unknowns, knowns, seed, sensitivity) = unsafe {
+            (
+                slice(v_unknown_ref, n_unknown),
+                slice(v_known_ref, n_known),
+                slice(dv_known, n_known),
+                slice_mut(dv_unknown, n_unknown),
+            )
+        };
+        inst.derivative(f, false, unknowns, knowns, seed, sensitivity)
     };
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, state::GET_DIRECTIONAL_DERIVATIVE, body) }
+}
+
+// --- Model Exchange (FMI 2.0 §3.2) ----------------------------------------------------------
+//
+// What both versions share is `crate::me` (the instance's side) and `crate::shim` (the
+// functions of the same C signature); here are the ones whose arguments are FMI 2.0's own.
+
+/// fmi2NewDiscreteStates: the model's event update into `*eventInfo`; no further event
+/// iteration, no change of the continuous states' values or nominals.
+///
+/// # Safety
+/// See the module documentation; `event_info` is writable.
+pub unsafe fn new_discrete_states<M: Indexed>(
+    c: fmi2Component,
+    event_info: *mut fmi2EventInfo,
+) -> fmi2Status {
+    let f = state::NEW_DISCRETE_STATES.name;
+    let body = |inst: &mut Instance<M>| {
+        if let Err(s) = check_out(inst, f, "fmi2eventInfo", event_info.is_null()) {
+            return s;
+        }
+        let mut info = EventInfo::default();
+        let status = inst.update_discrete_states(&mut info);
+        let out = fmi2EventInfo {
+            newDiscreteStatesNeeded: fmi2False,
+            terminateSimulation: fmi2Boolean::from(info.terminate_simulation),
+            nominalsOfContinuousStatesChanged: fmi2False,
+            valuesOfContinuousStatesChanged: fmi2False,
+            nextEventTimeDefined: fmi2Boolean::from(info.next_event_time.is_some()),
+            nextEventTime: info.next_event_time.unwrap_or(0.0),
+        };
+        // SAFETY: non-NULL (checked) and writable (contract).
+        unsafe { event_info.write(out) };
+        status
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::NEW_DISCRETE_STATES, body) }
+}
+
+/// fmi2CompletedIntegratorStep: never asks for an event; `*terminateSimulation` where the
+/// model must stop.
+///
+/// # Safety
+/// See the module documentation; the two out-pointers are writable.
+pub unsafe fn completed_integrator_step<M: Indexed>(
+    c: fmi2Component,
+    no_set_prior: fmi2Boolean,
+    enter_event_mode: *mut fmi2Boolean,
+    terminate_simulation: *mut fmi2Boolean,
+) -> fmi2Status {
+    let f = state::COMPLETED_INTEGRATOR_STEP.name;
+    let body = |inst: &mut Instance<M>| {
+        for (what, null) in [
+            ("enterEventMode", enter_event_mode.is_null()),
+            ("terminateSimulation", terminate_simulation.is_null()),
+        ] {
+            if let Err(s) = check_out(inst, f, what, null) {
+                return s;
+            }
+        }
+        if let Err(why) = flag::<Fmi2>(f, "noSetFMUStatePriorToCurrentPoint", no_set_prior) {
+            return inst.refuse(&why);
+        }
+        let mut terminate = false;
+        let status = inst.completed_integrator_step(&mut terminate);
+        // SAFETY: both out-pointers are non-NULL (checked) and writable (contract).
+        unsafe {
+            enter_event_mode.write(fmi2False);
+            terminate_simulation.write(fmi2Boolean::from(terminate));
+        }
+        status
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::COMPLETED_INTEGRATOR_STEP, body) }
 }
 
 // --- Co-Simulation (FMI 2.0 §4.2) -----------------------------------------------------------

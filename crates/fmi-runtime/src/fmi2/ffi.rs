@@ -48,6 +48,18 @@ pub const fmi2PendingStatus: fmi2StatusKind = 1;
 pub const fmi2LastSuccessfulTime: fmi2StatusKind = 2;
 pub const fmi2Terminated: fmi2StatusKind = 3;
 
+/// `fmi2EventInfo` (FMI 2.0 §3.2.2): what fmi2NewDiscreteStates tells the master.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct fmi2EventInfo {
+    pub newDiscreteStatesNeeded: fmi2Boolean,
+    pub terminateSimulation: fmi2Boolean,
+    pub nominalsOfContinuousStatesChanged: fmi2Boolean,
+    pub valuesOfContinuousStatesChanged: fmi2Boolean,
+    pub nextEventTimeDefined: fmi2Boolean,
+    pub nextEventTime: fmi2Real,
+}
+
 /// The master's logger. C-variadic: the runtime always calls it with the format `"%s"` and
 /// exactly one `fmi2String` argument, so no text of ours is ever read as a format string.
 pub type fmi2CallbackLogger = Option<

@@ -21,10 +21,10 @@ use crate::instance::Refusal;
 use crate::version::Version;
 use model_description::{BaseType, Var};
 
-use crate::ModelError;
 use crate::fmi2::ffi::*;
 use crate::fmi2::log::LogSink;
 use crate::fmi2::state::{Fmi2, Fmi2Machine, State};
+use crate::{InterfaceType, ModelError};
 
 use crate::text::num;
 
@@ -66,32 +66,37 @@ impl<M: Indexed> Instance<M> {
                  fmuResourceLocation={resource_location:?})"
             )
         });
-        if fmu_type != fmi2CoSimulation {
-            let what =
-                if fmu_type == fmi2ModelExchange { "fmi2ModelExchange" } else { "not an fmi2Type" };
-            log.error(&format!(
-                "fmi2Instantiate: fmuType {fmu_type} ({what}) is not supported; this FMU provides \
-                 Co-Simulation only"
-            ));
-            return None;
-        }
+        let interface = match fmu_type {
+            fmi2CoSimulation => InterfaceType::CoSimulation,
+            fmi2ModelExchange => InterfaceType::ModelExchange,
+            _ => {
+                log.error(&format!(
+                    "fmi2Instantiate: fmuType {fmu_type} is not an fmi2Type (fmi2ModelExchange = \
+                     0, fmi2CoSimulation = 1)"
+                ));
+                return None;
+            }
+        };
         let token = Token {
             argument: "fmuGUID",
             noun: "GUID",
             hint: "",
             given: guid,
-            expected: M::INTERFACE.guid(),
+            expected: crate::guid_of::<M>(),
         };
-        Instance::instantiate("fmi2Instantiate", log, token, name, |log| match resource_location {
-            None | Some("") => None,
-            Some(location) => match crate::resource::parse_resource_location(location) {
-                Ok(path) => Some(path),
-                Err(e) => {
-                    let why = format!("fmi2Instantiate: {e}; the model gets no resource folder");
-                    crate::Log::warning(log, &why);
-                    None
-                }
-            },
+        Instance::instantiate("fmi2Instantiate", interface, log, token, name, |log| {
+            match resource_location {
+                None | Some("") => None,
+                Some(location) => match crate::resource::parse_resource_location(location) {
+                    Ok(path) => Some(path),
+                    Err(e) => {
+                        let why =
+                            format!("fmi2Instantiate: {e}; the model gets no resource folder");
+                        crate::Log::warning(log, &why);
+                        None
+                    }
+                },
+            }
         })
     }
 

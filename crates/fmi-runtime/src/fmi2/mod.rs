@@ -46,14 +46,15 @@ pub use state::Fmi2;
 /// root of the FMU's `cdylib`, as `fmi_runtime::export_fmi2!(MyModel);`.
 ///
 /// It implements [`Indexed`](crate::index::Indexed) for the model (the compile-time
-/// value-reference index of `Model::INTERFACE`) and defines the 34 functions of
+/// value-reference index of `Model::INTERFACE`) and defines the 44 functions of
 /// [`names::FMI2_FUNCTIONS`](crate::names::FMI2_FUNCTIONS) (`fmi2GetTypesPlatform` …
 /// `fmi2GetStringStatus`) as `#[unsafe(no_mangle)] pub unsafe extern "C" fn` with the exact
 /// signatures of `fmi2FunctionTypes.h`; each forwards to
 /// `fmi_runtime::fmi2::abi::<function>::<MyModel>`. The table is expanded by the shared
 /// machinery of [`export`](crate::export), which also emits the hidden constant
 /// `FMI2_EXPORTED_FUNCTIONS`: the names it defined.
-/// Model-Exchange-only functions are not exported (the FMU is Co-Simulation only).
+/// The Model Exchange functions are exported too; a model without a Model Exchange
+/// declaration refuses to be instantiated as `fmi2ModelExchange`.
 ///
 /// ```
 /// use fmi_runtime::model_description::{
@@ -300,6 +301,34 @@ macro_rules! __export_fmi2_functions {
                 dvKnown: *const $crate::fmi2::ffi::fmi2Real,
                 dvUnknown: *mut $crate::fmi2::ffi::fmi2Real,
             ) -> $crate::fmi2::ffi::fmi2Status { get_directional_derivative }
+
+            shared fmi2EnterEventMode { enter_event_mode }
+
+            forward fmi2NewDiscreteStates(
+                c: $crate::fmi2::ffi::fmi2Component,
+                fmi2eventInfo: *mut $crate::fmi2::ffi::fmi2EventInfo,
+            ) -> $crate::fmi2::ffi::fmi2Status { new_discrete_states }
+
+            shared fmi2EnterContinuousTimeMode { enter_continuous_time_mode }
+
+            forward fmi2CompletedIntegratorStep(
+                c: $crate::fmi2::ffi::fmi2Component,
+                noSetFMUStatePriorToCurrentPoint: $crate::fmi2::ffi::fmi2Boolean,
+                enterEventMode: *mut $crate::fmi2::ffi::fmi2Boolean,
+                terminateSimulation: *mut $crate::fmi2::ffi::fmi2Boolean,
+            ) -> $crate::fmi2::ffi::fmi2Status { completed_integrator_step }
+
+            shared fmi2SetTime { set_time }
+
+            shared fmi2SetContinuousStates { set_continuous_states }
+
+            shared fmi2GetDerivatives { get_derivatives }
+
+            shared fmi2GetEventIndicators { get_event_indicators }
+
+            shared fmi2GetContinuousStates { get_continuous_states }
+
+            shared fmi2GetNominalsOfContinuousStates { get_nominals }
 
             forward fmi2SetRealInputDerivatives(
                 c: $crate::fmi2::ffi::fmi2Component,

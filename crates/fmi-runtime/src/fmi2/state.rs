@@ -20,10 +20,10 @@ use crate::blob::Machine;
 use crate::instance::Clock;
 use model_description::DefaultExperiment;
 
-use crate::Experiment;
 use crate::fmi2::ffi::{fmi2Boolean, fmi2Discard, fmi2Error, fmi2OK, fmi2Status, fmi2Warning};
 use crate::fmi2::log::Fmi2Logger;
-use crate::version::{Calls, Version};
+use crate::version::{Calls, MeCalls, Version};
+use crate::{Experiment, InterfaceType};
 
 crate::__states! {
     /// Where an instance is in the Co-Simulation state machine.
@@ -42,6 +42,11 @@ crate::__states! {
         /// After an fmi2Error of the model (or a panic): only diagnostics, fmi2Reset,
         /// fmi2SetFMUstate and fmi2FreeInstance.
         Error,
+        /// Model Exchange: after fmi2ExitInitializationMode and fmi2EnterEventMode, an
+        /// event iteration (fmi2NewDiscreteStates).
+        EventMode,
+        /// Model Exchange: after fmi2EnterContinuousTimeMode, the importer integrates.
+        ContinuousTimeMode,
     }
 }
 
@@ -52,8 +57,20 @@ impl State {
         match self {
             State::Instantiated => Some(Phase::Instantiated),
             State::InitializationMode => Some(Phase::Initialization),
-            State::StepComplete => Some(Phase::Stepping),
+            State::StepComplete | State::EventMode => Some(Phase::Stepping),
+            State::ContinuousTimeMode => Some(Phase::ContinuousTime),
             State::StepFailed | State::Terminated | State::Error => None,
+        }
+    }
+
+    /// The interface type whose state machine alone has this state.
+    pub const fn interface(self) -> Option<InterfaceType> {
+        match self {
+            State::StepComplete | State::StepFailed => Some(InterfaceType::CoSimulation),
+            State::EventMode | State::ContinuousTimeMode => Some(InterfaceType::ModelExchange),
+            State::Instantiated | State::InitializationMode | State::Terminated | State::Error => {
+                None
+            }
         }
     }
 
@@ -97,6 +114,10 @@ impl Machine for Fmi2Machine {
             s => return Err(format!("last step status {s}")),
         };
         Ok(Fmi2Machine { state, last_step })
+    }
+
+    fn interface(&self) -> Option<InterfaceType> {
+        self.state.interface()
     }
 }
 
@@ -161,14 +182,20 @@ const STEP_COMPLETE: u32 = State::StepComplete.bit();
 const STEP_FAILED: u32 = State::StepFailed.bit();
 const TERMINATED: u32 = State::Terminated.bit();
 const ERROR: u32 = State::Error.bit();
+const EVENT: u32 = State::EventMode.bit();
+const CONTINUOUS: u32 = State::ContinuousTimeMode.bit();
 
 /// Every state an instance can be in.
-const ANY: u32 = INSTANTIATED | INIT | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR;
-/// Where values can be read (FMI 2.0 table in §4.2.4: not before initialization mode).
-const READABLE: u32 = INIT | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR;
+const ANY: u32 =
+    INSTANTIATED | INIT | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR | EVENT | CONTINUOUS;
+/// Where values can be read (FMI 2.0 tables in §3.2.3 and §4.2.4: not before
+/// initialization mode).
+const READABLE: u32 = INIT | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR | EVENT | CONTINUOUS;
 /// Where some variables can be written; which ones is decided per variable
 /// ([`crate::access::may_set`]).
-const WRITABLE: u32 = INSTANTIATED | INIT | STEP_COMPLETE;
+const WRITABLE: u32 = INSTANTIATED | INIT | STEP_COMPLETE | EVENT | CONTINUOUS;
+/// Model Exchange, initialized: an event or between events.
+const ME_RUNNING: u32 = EVENT | CONTINUOUS;
 
 /// FMI 2.0, as the shared runtime sees it ([`Version`]).
 #[derive(Clone, Copy, Debug)]
@@ -201,7 +228,22 @@ impl Version for Fmi2 {
     };
     const INSTANTIATED: Fmi2Machine = Fmi2Machine::INSTANTIATED;
     const STEPPING: State = State::StepComplete;
+    const ME_CALLS: MeCalls = MeCalls {
+        enter_event_mode: ENTER_EVENT_MODE,
+        update_discrete_states: NEW_DISCRETE_STATES,
+        enter_continuous_time_mode: ENTER_CONTINUOUS_TIME_MODE,
+        completed_integrator_step: COMPLETED_INTEGRATOR_STEP,
+        set_time: SET_TIME,
+        set_continuous_states: SET_CONTINUOUS_STATES,
+        get_derivatives: GET_DERIVATIVES,
+        get_event_indicators: GET_EVENT_INDICATORS,
+        get_continuous_states: GET_CONTINUOUS_STATES,
+        get_nominals: GET_NOMINALS_OF_CONTINUOUS_STATES,
+        get_directional_derivative: GET_DIRECTIONAL_DERIVATIVE,
+    };
     const INITIALIZATION_MODE: State = State::InitializationMode;
+    const EVENT_MODE: State = State::EventMode;
+    const CONTINUOUS_TIME_MODE: State = State::ContinuousTimeMode;
     const TERMINATED: State = State::Terminated;
     const ERROR_STATE: State = State::Error;
 
@@ -229,7 +271,8 @@ pub const ENTER_INITIALIZATION_MODE: Call =
     Call { name: "fmi2EnterInitializationMode", allowed: INSTANTIATED };
 pub const EXIT_INITIALIZATION_MODE: Call =
     Call { name: "fmi2ExitInitializationMode", allowed: INIT };
-pub const TERMINATE: Call = Call { name: "fmi2Terminate", allowed: STEP_COMPLETE | STEP_FAILED };
+pub const TERMINATE: Call =
+    Call { name: "fmi2Terminate", allowed: STEP_COMPLETE | STEP_FAILED | ME_RUNNING };
 pub const RESET: Call = Call { name: "fmi2Reset", allowed: ANY };
 pub const GET_REAL: Call = Call { name: "fmi2GetReal", allowed: READABLE };
 pub const GET_INTEGER: Call = Call { name: "fmi2GetInteger", allowed: READABLE };
@@ -248,6 +291,27 @@ pub const SERIALIZE_FMU_STATE: Call = Call { name: "fmi2SerializeFMUstate", allo
 pub const DESERIALIZE_FMU_STATE: Call = Call { name: "fmi2DeSerializeFMUstate", allowed: ANY };
 pub const GET_DIRECTIONAL_DERIVATIVE: Call =
     Call { name: "fmi2GetDirectionalDerivative", allowed: READABLE };
+
+// Model Exchange (FMI 2.0 §3.2.3, the state table of the Model Exchange functions).
+pub const ENTER_EVENT_MODE: Call = Call { name: "fmi2EnterEventMode", allowed: ME_RUNNING };
+pub const NEW_DISCRETE_STATES: Call = Call { name: "fmi2NewDiscreteStates", allowed: EVENT };
+pub const ENTER_CONTINUOUS_TIME_MODE: Call =
+    Call { name: "fmi2EnterContinuousTimeMode", allowed: EVENT };
+pub const COMPLETED_INTEGRATOR_STEP: Call =
+    Call { name: "fmi2CompletedIntegratorStep", allowed: CONTINUOUS };
+pub const SET_TIME: Call = Call { name: "fmi2SetTime", allowed: ME_RUNNING };
+pub const SET_CONTINUOUS_STATES: Call =
+    Call { name: "fmi2SetContinuousStates", allowed: ME_RUNNING };
+pub const GET_DERIVATIVES: Call =
+    Call { name: "fmi2GetDerivatives", allowed: ME_RUNNING | TERMINATED | ERROR };
+pub const GET_EVENT_INDICATORS: Call =
+    Call { name: "fmi2GetEventIndicators", allowed: INIT | ME_RUNNING | TERMINATED | ERROR };
+pub const GET_CONTINUOUS_STATES: Call =
+    Call { name: "fmi2GetContinuousStates", allowed: INIT | ME_RUNNING | TERMINATED | ERROR };
+pub const GET_NOMINALS_OF_CONTINUOUS_STATES: Call = Call {
+    name: "fmi2GetNominalsOfContinuousStates",
+    allowed: INSTANTIATED | ME_RUNNING | TERMINATED | ERROR,
+};
 pub const SET_REAL_INPUT_DERIVATIVES: Call =
     Call { name: "fmi2SetRealInputDerivatives", allowed: WRITABLE };
 pub const GET_REAL_OUTPUT_DERIVATIVES: Call = Call {
@@ -282,7 +346,7 @@ mod tests {
         }
         assert_eq!(seen, ANY);
         assert_eq!(State::from_code(0), None);
-        assert_eq!(State::from_code(7), None);
+        assert_eq!(State::from_code(State::ALL.len() as u8 + 1), None);
     }
 
     #[test]

@@ -40,6 +40,7 @@
 use std::ffi::{CStr, c_char};
 use std::ptr::null_mut;
 
+use crate::InterfaceType;
 use crate::ffi::{slice, slice_mut};
 use crate::firewall::catch;
 use crate::machine::{check_array, check_out};
@@ -50,7 +51,9 @@ use crate::fmi3::ffi::*;
 use crate::fmi3::instance::Instance;
 use crate::fmi3::log::{Logger, sink};
 use crate::fmi3::state::{self, Call, Fmi3};
-use crate::fmi3::vr3::Indexed3;
+use crate::fmi3::vr3::{Indexed3, Target};
+use crate::me::EventInfo;
+use model_description::BaseType;
 
 /// A scalar fmi3Boolean argument as `bool`. It arrives as the byte the master passed
 /// ([`fmi3BooleanByte`]); anything but 0 (false) and 1 (true) is refused with a message
@@ -69,6 +72,7 @@ pub fn get_version() -> *const c_char {
 /// URI), or `None` for NULL or empty; a path the shared rule refuses gives no folder and a
 /// warning.
 fn resource_dir(
+    function: &str,
     log: &mut crate::fmi3::log::Sink,
     raw: Option<Result<&str, &CStr>>,
 ) -> Option<std::path::PathBuf> {
@@ -82,9 +86,86 @@ fn resource_dir(
         Err(e) => {
             crate::Log::warning(
                 log,
-                &format!("fmi3InstantiateCoSimulation: {e}; the model gets no resource folder"),
+                &format!("{function}: {e}; the model gets no resource folder"),
             );
             None
+        }
+    }
+}
+
+/// What the two instantiate functions this FMU provides share: the C strings, the
+/// callback, the interface type.
+struct Instantiate {
+    function: &'static str,
+    interface: InterfaceType,
+    instance_name: fmi3String,
+    instantiation_token: fmi3String,
+    resource_path: fmi3String,
+    environment: fmi3InstanceEnvironment,
+    log_message: fmi3LogMessageCallback,
+}
+
+impl Instantiate {
+    /// A new instance, or NULL (after logging why, if there is a logger). `flags` are the
+    /// function's scalar fmi3Boolean arguments by name, in the order of its signature; `check` refuses
+    /// (by its message) what the function's other arguments ask that this FMU cannot do,
+    /// and may warn.
+    ///
+    /// # Safety
+    /// Every string is NULL or NUL-terminated; `log_message` is NULL or the master's
+    /// callback, callable with `environment` until fmi3FreeInstance.
+    unsafe fn run<M: Indexed3, const N: usize>(
+        self,
+        flags: [(&str, fmi3BooleanByte); N],
+        check: impl FnOnce(&mut crate::fmi3::log::Sink, [bool; N]) -> Result<(), String>,
+    ) -> fmi3Instance {
+        let Instantiate { function: f, interface, environment, log_message, .. } = self;
+        // SAFETY: each string is NULL or NUL-terminated by the contract, valid during this
+        // call.
+        let (name, token, resource) = unsafe {
+            (c_str(self.instance_name), c_str(self.instantiation_token), c_str(self.resource_path))
+        };
+        let lossy = |s: Result<&str, &CStr>| {
+            s.map_or_else(|raw| raw.to_string_lossy().into_owned(), str::to_string)
+        };
+        let name_text = name.map(lossy).unwrap_or_default();
+        let logging_on = flags.iter().any(|&(what, byte)| what == "loggingOn" && byte == 1);
+        let outcome = catch(|| {
+            let mut log = sink(Logger { environment, callback: log_message }, logging_on);
+            let mut values = [false; N];
+            for (value, (what, byte)) in values.iter_mut().zip(flags) {
+                match boolean(f, what, byte) {
+                    Ok(b) => *value = b,
+                    Err(why) => {
+                        log.error(&why);
+                        return None;
+                    }
+                }
+            }
+            if let Err(why) = check(&mut log, values) {
+                log.error(&format!("{f}: {why}"));
+                return None;
+            }
+            // FMI 3.0 §2.3.1: "The argument instanceName must be a non empty string (in
+            // other words, must have at least one character that is not a white space)."
+            if let Some(why) = crate::instance::unusable_name(name.is_some(), &name_text) {
+                log.error(&format!("{f}: instanceName {why}"));
+                return None;
+            }
+            let token = token.map(lossy);
+            let resource = resource_dir(f, &mut log, resource);
+            Instance::<M>::create(interface, log, name_text.clone(), token.as_deref(), resource)
+        });
+        match outcome {
+            Ok(Some(instance)) => into_component(instance),
+            Ok(None) => null_mut(),
+            Err(text) => {
+                let _ = catch(|| {
+                    sink(Logger { environment, callback: log_message }, false)
+                        .error(&format!("panic in {f}: {text}"))
+                });
+                null_mut()
+            }
         }
     }
 }
@@ -111,88 +192,92 @@ pub unsafe fn instantiate_co_simulation<M: Indexed3>(
     log_message: fmi3LogMessageCallback,
     _intermediate_update: fmi3IntermediateUpdateCallback,
 ) -> fmi3Instance {
-    // SAFETY: each string is NULL or NUL-terminated by the contract, valid during this call.
-    let (name, token, resource) =
-        unsafe { (c_str(instance_name), c_str(instantiation_token), c_str(resource_path)) };
-    let lossy = |s: Result<&str, &CStr>| {
-        s.map_or_else(|raw| raw.to_string_lossy().into_owned(), str::to_string)
+    let f = "fmi3InstantiateCoSimulation";
+    let call = Instantiate {
+        function: f,
+        interface: InterfaceType::CoSimulation,
+        instance_name,
+        instantiation_token,
+        resource_path,
+        environment,
+        log_message,
     };
-    let name_text = name.map(lossy).unwrap_or_default();
-    let outcome = catch(|| {
-        let mut log = sink(Logger { environment, callback: log_message }, logging_on == 1);
-        let f = "fmi3InstantiateCoSimulation";
-        let mut flags = [false; 4];
-        for (flag, (what, value)) in flags.iter_mut().zip([
-            ("visible", visible),
-            ("loggingOn", logging_on),
-            ("eventModeUsed", event_mode_used),
-            ("earlyReturnAllowed", early_return_allowed),
-        ]) {
-            match boolean(f, what, value) {
-                Ok(b) => *flag = b,
-                Err(why) => {
-                    log.error(&why);
-                    return None;
-                }
-            }
-        }
-        let [visible, logging_on, event_mode_used, early_return_allowed] = flags;
+    let flags = [
+        ("visible", visible),
+        ("loggingOn", logging_on),
+        ("eventModeUsed", event_mode_used),
+        ("earlyReturnAllowed", early_return_allowed),
+    ];
+    let check = |log: &mut crate::fmi3::log::Sink, values: [bool; 4]| {
+        let [visible, logging_on, event_mode_used, early_return_allowed] = values;
         // FMI 3.0 §2.3.1 (eventModeUsed): "The flag may only be fmi3True, if hasEventMode =
         // true, otherwise the FMU must raise an error."
         if event_mode_used {
-            log.error(&format!(
-                "{f}: eventModeUsed = true, but this FMU has no event mode (hasEventMode = \
-                 false); instantiate with eventModeUsed = false"
-            ));
-            return None;
+            return Err("eventModeUsed = true, but this FMU has no event mode (hasEventMode = \
+                        false); instantiate with eventModeUsed = false"
+                .to_string());
         }
         if required_intermediate.is_null() && n_required > 0 {
-            log.error(&format!(
-                "{f}: requiredIntermediateVariables is NULL but nRequiredIntermediateVariables \
-                 is {n_required}"
+            return Err(format!(
+                "requiredIntermediateVariables is NULL but nRequiredIntermediateVariables is \
+                 {n_required}"
             ));
-            return None;
-        }
-        // FMI 3.0 §2.3.1: "The argument instanceName must be a non empty string (in other
-        // words, must have at least one character that is not a white space)."
-        if let Some(why) = crate::instance::unusable_name(name.is_some(), &name_text) {
-            log.error(&format!("{f}: instanceName {why}"));
-            return None;
         }
         log.call(|| {
             format!(
-                "fmi3InstantiateCoSimulation: visible={visible}, loggingOn={logging_on}, \
+                "{f}: visible={visible}, loggingOn={logging_on}, \
                  eventModeUsed={event_mode_used}, earlyReturnAllowed={early_return_allowed}, \
                  nRequiredIntermediateVariables={n_required}"
             )
         });
         if n_required > 0 {
             crate::Log::warning(
-                &mut log,
+                log,
                 "fmi3InstantiateCoSimulation: requiredIntermediateVariables are ignored: this \
                  FMU provides no intermediate update (providesIntermediateUpdate = false)",
             );
         }
-        let token = token.map(lossy);
-        let resource = resource_dir(&mut log, resource);
-        Instance::<M>::create(log, name_text.clone(), token.as_deref(), resource)
-    });
-    match outcome {
-        Ok(Some(instance)) => into_component(instance),
-        Ok(None) => null_mut(),
-        Err(text) => {
-            let _ = catch(|| {
-                sink(Logger { environment, callback: log_message }, false)
-                    .error(&format!("panic in fmi3InstantiateCoSimulation: {text}"))
-            });
-            null_mut()
-        }
-    }
+        Ok(())
+    };
+    // SAFETY: this function's contract is `run`'s.
+    unsafe { call.run::<M, 4>(flags, check) }
 }
 
-/// fmi3InstantiateModelExchange and fmi3InstantiateScheduledExecution: NULL, after telling
-/// the master why (this FMU is Co-Simulation only; and `visible` or `loggingOn` if either is
-/// not 0 or 1).
+/// fmi3InstantiateModelExchange: a new Model Exchange instance if the FMU provides Model
+/// Exchange (its model declares it), else NULL after logging why.
+///
+/// # Safety
+/// Every string argument is NULL or NUL-terminated; `log_message` is NULL or the master's
+/// callback, callable with `environment` until fmi3FreeInstance.
+pub unsafe fn instantiate_model_exchange<M: Indexed3>(
+    instance_name: fmi3String,
+    instantiation_token: fmi3String,
+    resource_path: fmi3String,
+    visible: fmi3BooleanByte,
+    logging_on: fmi3BooleanByte,
+    environment: fmi3InstanceEnvironment,
+    log_message: fmi3LogMessageCallback,
+) -> fmi3Instance {
+    let f = "fmi3InstantiateModelExchange";
+    let call = Instantiate {
+        function: f,
+        interface: InterfaceType::ModelExchange,
+        instance_name,
+        instantiation_token,
+        resource_path,
+        environment,
+        log_message,
+    };
+    let check = |log: &mut crate::fmi3::log::Sink, [visible, logging_on]: [bool; 2]| {
+        log.call(|| format!("{f}: visible={visible}, loggingOn={logging_on}"));
+        Ok(())
+    };
+    // SAFETY: this function's contract is `run`'s.
+    unsafe { call.run::<M, 2>([("visible", visible), ("loggingOn", logging_on)], check) }
+}
+
+/// fmi3InstantiateScheduledExecution: NULL, after telling the master why (this FMU has no
+/// Scheduled Execution; and `visible` or `loggingOn` if either is not 0 or 1).
 ///
 /// # Safety
 /// `log_message` is NULL or the master's callback, callable with `environment`.
@@ -211,7 +296,8 @@ pub unsafe fn instantiate_other(
             }
         }
         log.error(&format!(
-            "{function}: this FMU provides Co-Simulation only (fmi3InstantiateCoSimulation)"
+            "{function}: this FMU provides no Scheduled Execution (fmi3InstantiateCoSimulation, \
+             fmi3InstantiateModelExchange)"
         ))
     });
     null_mut()
@@ -447,4 +533,291 @@ pub unsafe fn deserialize_fmu_state<M: Indexed3>(
     };
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, state::DESERIALIZE_FMU_STATE, body) }
+}
+
+// --- Model Exchange (FMI 3.0 §3.2) ----------------------------------------------------------
+//
+// What both versions share is `crate::me` (the instance's side) and `crate::shim` (the
+// functions of the same C signature); here are the ones whose arguments are FMI 3.0's own.
+
+/// fmi3UpdateDiscreteStates: the model's event update; no further event iteration, no
+/// change of the continuous states' values or nominals.
+///
+/// # Safety
+/// See the module documentation; the six out-pointers are writable.
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn update_discrete_states<M: Indexed3>(
+    c: fmi3Instance,
+    discrete_states_need_update: *mut fmi3Boolean,
+    terminate_simulation: *mut fmi3Boolean,
+    nominals_changed: *mut fmi3Boolean,
+    values_changed: *mut fmi3Boolean,
+    next_event_time_defined: *mut fmi3Boolean,
+    next_event_time: *mut fmi3Float64,
+) -> fmi3Status {
+    let f = "fmi3UpdateDiscreteStates";
+    let body = |inst: &mut Instance<M>| {
+        for (what, null) in [
+            ("discreteStatesNeedUpdate", discrete_states_need_update.is_null()),
+            ("terminateSimulation", terminate_simulation.is_null()),
+            ("nominalsOfContinuousStatesChanged", nominals_changed.is_null()),
+            ("valuesOfContinuousStatesChanged", values_changed.is_null()),
+            ("nextEventTimeDefined", next_event_time_defined.is_null()),
+            ("nextEventTime", next_event_time.is_null()),
+        ] {
+            if let Err(s) = check_out(inst, f, what, null) {
+                return s;
+            }
+        }
+        let mut info = EventInfo::default();
+        let status = inst.update_discrete_states(&mut info);
+        // SAFETY: the six out-pointers are non-NULL (checked) and writable (contract).
+        unsafe {
+            discrete_states_need_update.write(false);
+            terminate_simulation.write(info.terminate_simulation);
+            nominals_changed.write(false);
+            values_changed.write(false);
+            next_event_time_defined.write(info.next_event_time.is_some());
+            next_event_time.write(info.next_event_time.unwrap_or(0.0));
+        }
+        status
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::UPDATE_DISCRETE_STATES, body) }
+}
+
+/// fmi3CompletedIntegratorStep: never asks for an event; `terminateSimulation` where the
+/// model must stop.
+///
+/// # Safety
+/// See the module documentation; the two out-pointers are writable.
+pub unsafe fn completed_integrator_step<M: Indexed3>(
+    c: fmi3Instance,
+    no_set_prior: fmi3BooleanByte,
+    enter_event_mode: *mut fmi3Boolean,
+    terminate_simulation: *mut fmi3Boolean,
+) -> fmi3Status {
+    let f = "fmi3CompletedIntegratorStep";
+    let body = |inst: &mut Instance<M>| {
+        for (what, null) in [
+            ("enterEventMode", enter_event_mode.is_null()),
+            ("terminateSimulation", terminate_simulation.is_null()),
+        ] {
+            if let Err(s) = check_out(inst, f, what, null) {
+                return s;
+            }
+        }
+        if let Err(why) = boolean(f, "noSetFMUStatePriorToCurrentPoint", no_set_prior) {
+            return inst.refuse(&why);
+        }
+        let mut terminate = false;
+        let status = inst.completed_integrator_step(&mut terminate);
+        // SAFETY: both out-pointers are non-NULL (checked) and writable (contract).
+        unsafe {
+            enter_event_mode.write(false);
+            terminate_simulation.write(terminate);
+        }
+        status
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, state::COMPLETED_INTEGRATOR_STEP, body) }
+}
+
+/// fmi3GetNumberOfContinuousStates and fmi3GetNumberOfEventIndicators.
+///
+/// # Safety
+/// See the module documentation; `n` is writable.
+unsafe fn get_number<M: Indexed3>(
+    c: fmi3Instance,
+    call: Call,
+    n: *mut usize,
+    which: fn(&crate::me::MeRun) -> usize,
+) -> fmi3Status {
+    let body = |inst: &mut Instance<M>| {
+        if let Err(s) = check_out(inst, call.name, "the count", n.is_null()) {
+            return s;
+        }
+        match inst.sizes(call.name) {
+            Ok(me) => {
+                // SAFETY: non-NULL (checked) and writable (contract).
+                unsafe { n.write(which(&me)) };
+                fmi3OK
+            }
+            Err(s) => s,
+        }
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, call, body) }
+}
+
+/// fmi3GetNumberOfContinuousStates.
+///
+/// # Safety
+/// See the module documentation; `n` is writable.
+pub unsafe fn get_number_of_continuous_states<M: Indexed3>(
+    c: fmi3Instance,
+    n: *mut usize,
+) -> fmi3Status {
+    // SAFETY: per the module contract.
+    unsafe { get_number::<M>(c, state::GET_NUMBER_OF_CONTINUOUS_STATES, n, |me| me.nx) }
+}
+
+/// fmi3GetNumberOfEventIndicators.
+///
+/// # Safety
+/// See the module documentation; `n` is writable.
+pub unsafe fn get_number_of_event_indicators<M: Indexed3>(
+    c: fmi3Instance,
+    n: *mut usize,
+) -> fmi3Status {
+    // SAFETY: per the module contract.
+    unsafe { get_number::<M>(c, state::GET_NUMBER_OF_EVENT_INDICATORS, n, |me| me.nz) }
+}
+
+/// The per-element Real value references of FMI 3.0 value references (an array stands for
+/// all of its elements), or the refusal naming the first that is not a Real variable.
+fn elements<M: Indexed3>(function: &str, what: &str, vrs: &[u32]) -> Result<Vec<u32>, String> {
+    let mut out = Vec::with_capacity(vrs.len());
+    for &vr in vrs {
+        match M::VR3_INDEX.target(vr) {
+            Some(Target::Variable { var, first, .. }) if var.ty == BaseType::Real => {
+                out.extend(first..first + var.count());
+            }
+            Some(Target::Time) => {
+                return Err(format!(
+                    "{function}: {what} {vr} is the independent variable time, which has no \
+                     partial derivative here"
+                ));
+            }
+            _ => {
+                return Err(format!(
+                    "{function}: {what} {vr} is not the value reference of a Float64"
+                ));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// fmi3GetDirectionalDerivative and fmi3GetAdjointDerivative over the shared
+/// [`Instance::derivative`]: `nSeed` must be the number of elements of the knowns (the
+/// unknowns for the adjoint), `nSensitivity` that of the unknowns (the knowns).
+///
+/// # Safety
+/// See the module documentation.
+#[allow(clippy::too_many_arguments)]
+unsafe fn derivative<M: Indexed3>(
+    c: fmi3Instance,
+    call: Call,
+    adjoint: bool,
+    (unknowns, n_unknowns): (*const fmi3ValueReference, usize),
+    (knowns, n_knowns): (*const fmi3ValueReference, usize),
+    (seed, n_seed): (*const fmi3Float64, usize),
+    (sensitivity, n_sensitivity): (*mut fmi3Float64, usize),
+) -> fmi3Status {
+    let f = call.name;
+    let body = |inst: &mut Instance<M>| {
+        for (what, null, n) in [
+            ("unknowns", unknowns.is_null(), n_unknowns),
+            ("knowns", knowns.is_null(), n_knowns),
+            ("seed", seed.is_null(), n_seed),
+            ("sensitivity", sensitivity.is_null(), n_sensitivity),
+        ] {
+            if let Err(s) = check_array(inst, f, what, null, n) {
+                return s;
+            }
+        }
+        if let Err(s) = inst.provides_derivatives(f) {
+            return s;
+        }
+        // SAFETY: non-NULL where the count is not zero (checked), with that many elements
+        // (contract).
+        let (unknowns, knowns, seed, sensitivity) = unsafe {
+            (
+                slice(unknowns, n_unknowns),
+                slice(knowns, n_knowns),
+                slice(seed, n_seed),
+                slice_mut(sensitivity, n_sensitivity),
+            )
+        };
+        let (u, k) =
+            match (elements::<M>(f, "unknown", unknowns), elements::<M>(f, "known", knowns)) {
+                (Ok(u), Ok(k)) => (u, k),
+                (Err(why), _) | (_, Err(why)) => return inst.refuse(&why),
+            };
+        let (n_in, n_out) = if adjoint { (u.len(), k.len()) } else { (k.len(), u.len()) };
+        if seed.len() != n_in || sensitivity.len() != n_out {
+            return inst.refuse(&format!(
+                "{f}: nSeed is {} and nSensitivity {}, but the {} have {n_in} elements and the \
+                 {} {n_out}",
+                seed.len(),
+                sensitivity.len(),
+                if adjoint { "unknowns" } else { "knowns" },
+                if adjoint { "knowns" } else { "unknowns" },
+            ));
+        }
+        inst.derivative(f, adjoint, &u, &k, seed, sensitivity)
+    };
+    // SAFETY: `c` per the module contract.
+    unsafe { with_instance(c, call, body) }
+}
+
+/// fmi3GetDirectionalDerivative.
+///
+/// # Safety
+/// See the module documentation.
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn get_directional_derivative<M: Indexed3>(
+    c: fmi3Instance,
+    unknowns: *const fmi3ValueReference,
+    n_unknowns: usize,
+    knowns: *const fmi3ValueReference,
+    n_knowns: usize,
+    seed: *const fmi3Float64,
+    n_seed: usize,
+    sensitivity: *mut fmi3Float64,
+    n_sensitivity: usize,
+) -> fmi3Status {
+    // SAFETY: per the module contract.
+    unsafe {
+        derivative::<M>(
+            c,
+            state::GET_DIRECTIONAL_DERIVATIVE,
+            false,
+            (unknowns, n_unknowns),
+            (knowns, n_knowns),
+            (seed, n_seed),
+            (sensitivity, n_sensitivity),
+        )
+    }
+}
+
+/// fmi3GetAdjointDerivative.
+///
+/// # Safety
+/// See the module documentation.
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn get_adjoint_derivative<M: Indexed3>(
+    c: fmi3Instance,
+    unknowns: *const fmi3ValueReference,
+    n_unknowns: usize,
+    knowns: *const fmi3ValueReference,
+    n_knowns: usize,
+    seed: *const fmi3Float64,
+    n_seed: usize,
+    sensitivity: *mut fmi3Float64,
+    n_sensitivity: usize,
+) -> fmi3Status {
+    // SAFETY: per the module contract.
+    unsafe {
+        derivative::<M>(
+            c,
+            state::GET_ADJOINT_DERIVATIVE,
+            true,
+            (unknowns, n_unknowns),
+            (knowns, n_knowns),
+            (seed, n_seed),
+            (sensitivity, n_sensitivity),
+        )
+    }
 }

@@ -19,6 +19,7 @@
 
 use std::ffi::CStr;
 
+use crate::InterfaceType;
 use crate::access::{check_bounds, may_set, within_bounds};
 use crate::fmi::Token;
 use crate::instance::{Refusal, Saved};
@@ -51,16 +52,22 @@ fn type_name(ty: BaseType) -> &'static str {
 }
 
 impl<M: Indexed3> Instance<M> {
-    /// fmi3InstantiateCoSimulation after the C arguments were read; logs its failure.
+    /// fmi3InstantiateCoSimulation or fmi3InstantiateModelExchange (`interface`) after the C
+    /// arguments were read; logs its failure.
     pub fn create(
+        interface: InterfaceType,
         log: Sink,
         name: String,
         token: Option<&str>,
         resource_path: Option<std::path::PathBuf>,
     ) -> Option<Instance<M>> {
+        let f = match interface {
+            InterfaceType::CoSimulation => "fmi3InstantiateCoSimulation",
+            InterfaceType::ModelExchange => "fmi3InstantiateModelExchange",
+        };
         log.call(|| {
             format!(
-                "fmi3InstantiateCoSimulation(instanceName={name:?}, instantiationToken={token:?}, \
+                "{f}(instanceName={name:?}, instantiationToken={token:?}, \
                  resourcePath={resource_path:?})"
             )
         });
@@ -69,10 +76,9 @@ impl<M: Indexed3> Instance<M> {
             noun: "token",
             hint: ", or an FMI 2.0 GUID was passed",
             given: token,
-            expected: M::INTERFACE.instantiation_token(),
+            expected: crate::instantiation_token_of::<M>(),
         };
-        let f = "fmi3InstantiateCoSimulation";
-        Instance::instantiate(f, log, token, name, |_| resource_path)
+        Instance::instantiate(f, interface, log, token, name, |_| resource_path)
     }
 
     /// fmi3EnterInitializationMode: the experiment (FMI 2.0's fmi2SetupExperiment) and the

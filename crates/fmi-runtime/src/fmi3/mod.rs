@@ -71,7 +71,7 @@ macro_rules! __export_fmi3_functions {
 
             shared fmi3SetDebugLogging { set_debug_logging }
 
-            refused_instantiate fmi3InstantiateModelExchange(
+            forward fmi3InstantiateModelExchange(
                 instanceName: $crate::fmi3::ffi::fmi3String,
                 instantiationToken: $crate::fmi3::ffi::fmi3String,
                 resourcePath: $crate::fmi3::ffi::fmi3String,
@@ -79,9 +79,7 @@ macro_rules! __export_fmi3_functions {
                 loggingOn: $crate::fmi3::ffi::fmi3BooleanByte,
                 instanceEnvironment: $crate::fmi3::ffi::fmi3InstanceEnvironment,
                 logMessage: $crate::fmi3::ffi::fmi3LogMessageCallback,
-            ) -> $crate::fmi3::ffi::fmi3Instance {
-                visible loggingOn instanceEnvironment logMessage
-            }
+            ) -> $crate::fmi3::ffi::fmi3Instance { instantiate_model_exchange }
 
             forward fmi3InstantiateCoSimulation(
                 instanceName: $crate::fmi3::ffi::fmi3String,
@@ -126,11 +124,7 @@ macro_rules! __export_fmi3_functions {
 
             shared fmi3ExitInitializationMode { exit_initialization_mode }
 
-            unsupported fmi3EnterEventMode(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-            ) -> $crate::fmi3::ffi::fmi3Status {
-                "this FMU has no event mode (hasEventMode = false)"
-            }
+            shared fmi3EnterEventMode { enter_event_mode }
 
             shared fmi3Terminate { terminate }
 
@@ -468,7 +462,7 @@ macro_rules! __export_fmi3_functions {
                 FMUState: *mut $crate::fmi3::ffi::fmi3FMUState,
             ) -> $crate::fmi3::ffi::fmi3Status { deserialize_fmu_state }
 
-            unsupported fmi3GetDirectionalDerivative(
+            forward fmi3GetDirectionalDerivative(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 unknowns: *const $crate::fmi3::ffi::fmi3ValueReference,
                 nUnknowns: usize,
@@ -478,14 +472,9 @@ macro_rules! __export_fmi3_functions {
                 nSeed: usize,
                 sensitivity: *mut $crate::fmi3::ffi::fmi3Float64,
                 nSensitivity: usize,
-            ) -> $crate::fmi3::ffi::fmi3Status {
-                concat!(
-                    "this FMU provides no directional derivatives ",
-                    "(providesDirectionalDerivatives = false)",
-                )
-            }
+            ) -> $crate::fmi3::ffi::fmi3Status { get_directional_derivative }
 
-            unsupported fmi3GetAdjointDerivative(
+            forward fmi3GetAdjointDerivative(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 unknowns: *const $crate::fmi3::ffi::fmi3ValueReference,
                 nUnknowns: usize,
@@ -495,9 +484,7 @@ macro_rules! __export_fmi3_functions {
                 nSeed: usize,
                 sensitivity: *mut $crate::fmi3::ffi::fmi3Float64,
                 nSensitivity: usize,
-            ) -> $crate::fmi3::ffi::fmi3Status {
-                "this FMU provides no adjoint derivatives (providesAdjointDerivatives = false)"
-            }
+            ) -> $crate::fmi3::ffi::fmi3Status { get_adjoint_derivative }
 
             unsupported fmi3EnterConfigurationMode(
                 instance: $crate::fmi3::ffi::fmi3Instance,
@@ -579,7 +566,7 @@ macro_rules! __export_fmi3_functions {
                 "this FMU has no event mode (providesEvaluateDiscreteStates = false)"
             }
 
-            unsupported fmi3UpdateDiscreteStates(
+            forward fmi3UpdateDiscreteStates(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 discreteStatesNeedUpdate: *mut $crate::fmi3::ffi::fmi3Boolean,
                 terminateSimulation: *mut $crate::fmi3::ffi::fmi3Boolean,
@@ -587,85 +574,38 @@ macro_rules! __export_fmi3_functions {
                 valuesOfContinuousStatesChanged: *mut $crate::fmi3::ffi::fmi3Boolean,
                 nextEventTimeDefined: *mut $crate::fmi3::ffi::fmi3Boolean,
                 nextEventTime: *mut $crate::fmi3::ffi::fmi3Float64,
-            ) -> $crate::fmi3::ffi::fmi3Status {
-                "this FMU has no event mode (hasEventMode = false)"
-            }
+            ) -> $crate::fmi3::ffi::fmi3Status { update_discrete_states }
 
-            unsupported fmi3EnterContinuousTimeMode(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-            ) -> $crate::fmi3::ffi::fmi3Status {
-                "a Model Exchange function; this FMU provides Co-Simulation only"
-            }
+            shared fmi3EnterContinuousTimeMode { enter_continuous_time_mode }
 
-            unsupported fmi3CompletedIntegratorStep(
+            forward fmi3CompletedIntegratorStep(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 noSetFMUStatePriorToCurrentPoint: $crate::fmi3::ffi::fmi3BooleanByte,
                 enterEventMode: *mut $crate::fmi3::ffi::fmi3Boolean,
                 terminateSimulation: *mut $crate::fmi3::ffi::fmi3Boolean,
-            ) -> $crate::fmi3::ffi::fmi3Status {
-                "a Model Exchange function; this FMU provides Co-Simulation only"
-            }
+            ) -> $crate::fmi3::ffi::fmi3Status { completed_integrator_step }
 
-            unsupported fmi3SetTime(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-                time: $crate::fmi3::ffi::fmi3Float64,
-            ) -> $crate::fmi3::ffi::fmi3Status {
-                "a Model Exchange function; this FMU provides Co-Simulation only"
-            }
+            shared fmi3SetTime { set_time }
 
-            unsupported fmi3SetContinuousStates(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-                continuousStates: *const $crate::fmi3::ffi::fmi3Float64,
-                nContinuousStates: usize,
-            ) -> $crate::fmi3::ffi::fmi3Status {
-                "a Model Exchange function; this FMU provides Co-Simulation only"
-            }
+            shared fmi3SetContinuousStates { set_continuous_states }
 
-            unsupported fmi3GetContinuousStateDerivatives(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-                derivatives: *mut $crate::fmi3::ffi::fmi3Float64,
-                nContinuousStates: usize,
-            ) -> $crate::fmi3::ffi::fmi3Status {
-                "a Model Exchange function; this FMU provides Co-Simulation only"
-            }
+            shared fmi3GetContinuousStateDerivatives { get_derivatives }
 
-            unsupported fmi3GetEventIndicators(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-                eventIndicators: *mut $crate::fmi3::ffi::fmi3Float64,
-                nEventIndicators: usize,
-            ) -> $crate::fmi3::ffi::fmi3Status {
-                "a Model Exchange function; this FMU provides Co-Simulation only"
-            }
+            shared fmi3GetEventIndicators { get_event_indicators }
 
-            unsupported fmi3GetContinuousStates(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-                continuousStates: *mut $crate::fmi3::ffi::fmi3Float64,
-                nContinuousStates: usize,
-            ) -> $crate::fmi3::ffi::fmi3Status {
-                "a Model Exchange function; this FMU provides Co-Simulation only"
-            }
+            shared fmi3GetContinuousStates { get_continuous_states }
 
-            unsupported fmi3GetNominalsOfContinuousStates(
-                instance: $crate::fmi3::ffi::fmi3Instance,
-                nominals: *mut $crate::fmi3::ffi::fmi3Float64,
-                nContinuousStates: usize,
-            ) -> $crate::fmi3::ffi::fmi3Status {
-                "a Model Exchange function; this FMU provides Co-Simulation only"
-            }
+            shared fmi3GetNominalsOfContinuousStates { get_nominals }
 
-            unsupported fmi3GetNumberOfEventIndicators(
+            forward fmi3GetNumberOfEventIndicators(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 nEventIndicators: *mut usize,
-            ) -> $crate::fmi3::ffi::fmi3Status {
-                "a Model Exchange function; this FMU provides Co-Simulation only"
-            }
+            ) -> $crate::fmi3::ffi::fmi3Status { get_number_of_event_indicators }
 
-            unsupported fmi3GetNumberOfContinuousStates(
+            forward fmi3GetNumberOfContinuousStates(
                 instance: $crate::fmi3::ffi::fmi3Instance,
                 nContinuousStates: *mut usize,
-            ) -> $crate::fmi3::ffi::fmi3Status {
-                "a Model Exchange function; this FMU provides Co-Simulation only"
-            }
+            ) -> $crate::fmi3::ffi::fmi3Status { get_number_of_continuous_states }
 
             unsupported fmi3EnterStepMode(
                 instance: $crate::fmi3::ffi::fmi3Instance,

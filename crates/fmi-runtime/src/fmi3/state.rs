@@ -40,11 +40,12 @@
 //! fmi3FreeInstance are allowed there (FMI 3.0 §2.3.1: after fmi3Error, fmi3SetFMUState,
 //! fmi3Reset or fmi3FreeInstance). Refused arguments leave the state unchanged.
 
+use crate::InterfaceType;
 use crate::access::Phase;
 use crate::blob::Machine;
 use crate::fmi3::ffi::{fmi3BooleanByte, fmi3Discard, fmi3Error, fmi3OK, fmi3Status, fmi3Warning};
 use crate::fmi3::log::Logger;
-use crate::version::{Calls, Version};
+use crate::version::{Calls, MeCalls, Version};
 
 crate::__states! {
     /// Where an instance is in the Co-Simulation state machine.
@@ -59,6 +60,11 @@ crate::__states! {
         Terminated,
         /// After a failure of the model (or a panic).
         Error,
+        /// Model Exchange: after fmi3ExitInitializationMode and fmi3EnterEventMode, an event
+        /// iteration (fmi3UpdateDiscreteStates).
+        EventMode,
+        /// Model Exchange: after fmi3EnterContinuousTimeMode, the importer integrates.
+        ContinuousTimeMode,
     }
 }
 
@@ -68,7 +74,8 @@ impl State {
         match self {
             State::Instantiated => Some(Phase::Instantiated),
             State::InitializationMode => Some(Phase::Initialization),
-            State::StepMode => Some(Phase::Stepping),
+            State::StepMode | State::EventMode => Some(Phase::Stepping),
+            State::ContinuousTimeMode => Some(Phase::ContinuousTime),
             State::Terminated | State::Error => None,
         }
     }
@@ -89,6 +96,16 @@ impl Machine for State {
             (Some(_), flags) => Err(format!("unknown state flags {flags:#04x}")),
         }
     }
+
+    fn interface(&self) -> Option<InterfaceType> {
+        match self {
+            State::StepMode => Some(InterfaceType::CoSimulation),
+            State::EventMode | State::ContinuousTimeMode => Some(InterfaceType::ModelExchange),
+            State::Instantiated | State::InitializationMode | State::Terminated | State::Error => {
+                None
+            }
+        }
+    }
 }
 
 const INSTANTIATED: u32 = State::Instantiated.bit();
@@ -96,14 +113,18 @@ const INIT: u32 = State::InitializationMode.bit();
 const STEP_MODE: u32 = State::StepMode.bit();
 const TERMINATED: u32 = State::Terminated.bit();
 const ERROR: u32 = State::Error.bit();
+const EVENT: u32 = State::EventMode.bit();
+const CONTINUOUS: u32 = State::ContinuousTimeMode.bit();
+/// Model Exchange, initialized: an event or between events.
+const ME_RUNNING: u32 = EVENT | CONTINUOUS;
 
 /// Every state an instance can be in.
-pub const ANY: u32 = INSTANTIATED | INIT | STEP_MODE | TERMINATED | ERROR;
+pub const ANY: u32 = INSTANTIATED | INIT | STEP_MODE | TERMINATED | ERROR | ME_RUNNING;
 /// Where values can be read: everywhere (in Instantiated only the variables with a start
 /// value; which ones is decided per variable).
 pub const READABLE: u32 = ANY;
 /// Where some variables can be written; which ones is decided per variable.
-pub const WRITABLE: u32 = INSTANTIATED | INIT | STEP_MODE;
+pub const WRITABLE: u32 = INSTANTIATED | INIT | STEP_MODE | ME_RUNNING;
 
 /// An fmi3 function with an instance argument: its name and the states it is allowed in (the
 /// engine is shared: [`crate::machine`]).
@@ -115,7 +136,7 @@ pub const ENTER_INITIALIZATION_MODE: Call =
     Call { name: "fmi3EnterInitializationMode", allowed: INSTANTIATED };
 pub const EXIT_INITIALIZATION_MODE: Call =
     Call { name: "fmi3ExitInitializationMode", allowed: INIT };
-pub const TERMINATE: Call = Call { name: "fmi3Terminate", allowed: STEP_MODE };
+pub const TERMINATE: Call = Call { name: "fmi3Terminate", allowed: STEP_MODE | ME_RUNNING };
 pub const RESET: Call = Call { name: "fmi3Reset", allowed: ANY };
 pub const DO_STEP: Call = Call { name: "fmi3DoStep", allowed: STEP_MODE };
 pub const GET_FMU_STATE: Call = Call { name: "fmi3GetFMUState", allowed: ANY };
@@ -125,6 +146,40 @@ pub const SERIALIZED_FMU_STATE_SIZE: Call =
     Call { name: "fmi3SerializedFMUStateSize", allowed: ANY };
 pub const SERIALIZE_FMU_STATE: Call = Call { name: "fmi3SerializeFMUState", allowed: ANY };
 pub const DESERIALIZE_FMU_STATE: Call = Call { name: "fmi3DeserializeFMUState", allowed: ANY };
+
+// Model Exchange (FMI 3.0 §3.2, the state machine of figure "Calling sequence of Model
+// Exchange C functions"; the masks of the Reference-FMUs' fmi3Functions.c).
+pub const ENTER_EVENT_MODE: Call = Call { name: "fmi3EnterEventMode", allowed: CONTINUOUS };
+pub const UPDATE_DISCRETE_STATES: Call = Call { name: "fmi3UpdateDiscreteStates", allowed: EVENT };
+pub const ENTER_CONTINUOUS_TIME_MODE: Call =
+    Call { name: "fmi3EnterContinuousTimeMode", allowed: EVENT };
+pub const COMPLETED_INTEGRATOR_STEP: Call =
+    Call { name: "fmi3CompletedIntegratorStep", allowed: CONTINUOUS };
+pub const SET_TIME: Call = Call { name: "fmi3SetTime", allowed: ME_RUNNING };
+pub const SET_CONTINUOUS_STATES: Call =
+    Call { name: "fmi3SetContinuousStates", allowed: ME_RUNNING };
+pub const GET_CONTINUOUS_STATE_DERIVATIVES: Call = Call {
+    name: "fmi3GetContinuousStateDerivatives",
+    allowed: INIT | ME_RUNNING | TERMINATED | ERROR,
+};
+pub const GET_EVENT_INDICATORS: Call =
+    Call { name: "fmi3GetEventIndicators", allowed: INIT | ME_RUNNING | TERMINATED | ERROR };
+pub const GET_CONTINUOUS_STATES: Call =
+    Call { name: "fmi3GetContinuousStates", allowed: INIT | ME_RUNNING | TERMINATED | ERROR };
+pub const GET_NOMINALS_OF_CONTINUOUS_STATES: Call = Call {
+    name: "fmi3GetNominalsOfContinuousStates",
+    allowed: INSTANTIATED | ME_RUNNING | TERMINATED | ERROR,
+};
+pub const GET_NUMBER_OF_EVENT_INDICATORS: Call =
+    Call { name: "fmi3GetNumberOfEventIndicators", allowed: ANY };
+pub const GET_NUMBER_OF_CONTINUOUS_STATES: Call =
+    Call { name: "fmi3GetNumberOfContinuousStates", allowed: ANY };
+/// Directional and adjoint derivatives: wherever the model's equations are evaluated.
+const DERIVATIVES: u32 = INIT | STEP_MODE | ME_RUNNING | TERMINATED | ERROR;
+pub const GET_DIRECTIONAL_DERIVATIVE: Call =
+    Call { name: "fmi3GetDirectionalDerivative", allowed: DERIVATIVES };
+pub const GET_ADJOINT_DERIVATIVE: Call =
+    Call { name: "fmi3GetAdjointDerivative", allowed: DERIVATIVES };
 
 pub const GET_FLOAT64: Call = getter("fmi3GetFloat64");
 pub const GET_INT32: Call = getter("fmi3GetInt32");
@@ -166,7 +221,22 @@ impl Version for Fmi3 {
     };
     const INSTANTIATED: State = State::Instantiated;
     const STEPPING: State = State::StepMode;
+    const ME_CALLS: MeCalls = MeCalls {
+        enter_event_mode: ENTER_EVENT_MODE,
+        update_discrete_states: UPDATE_DISCRETE_STATES,
+        enter_continuous_time_mode: ENTER_CONTINUOUS_TIME_MODE,
+        completed_integrator_step: COMPLETED_INTEGRATOR_STEP,
+        set_time: SET_TIME,
+        set_continuous_states: SET_CONTINUOUS_STATES,
+        get_derivatives: GET_CONTINUOUS_STATE_DERIVATIVES,
+        get_event_indicators: GET_EVENT_INDICATORS,
+        get_continuous_states: GET_CONTINUOUS_STATES,
+        get_nominals: GET_NOMINALS_OF_CONTINUOUS_STATES,
+        get_directional_derivative: GET_DIRECTIONAL_DERIVATIVE,
+    };
     const INITIALIZATION_MODE: State = State::InitializationMode;
+    const EVENT_MODE: State = State::EventMode;
+    const CONTINUOUS_TIME_MODE: State = State::ContinuousTimeMode;
     const TERMINATED: State = State::Terminated;
     const ERROR_STATE: State = State::Error;
 
@@ -213,10 +283,12 @@ mod tests {
     }
 
     #[test]
-    fn do_step_and_terminate_are_allowed_only_in_step_mode() {
+    fn do_step_is_allowed_only_in_step_mode_and_terminate_where_a_run_is_going_on() {
         for s in State::ALL {
             assert_eq!(DO_STEP.allows(s), s == State::StepMode, "{s:?}");
-            assert_eq!(TERMINATE.allows(s), s == State::StepMode, "{s:?}");
+            let running =
+                matches!(s, State::StepMode | State::EventMode | State::ContinuousTimeMode);
+            assert_eq!(TERMINATE.allows(s), running, "{s:?}");
         }
     }
 

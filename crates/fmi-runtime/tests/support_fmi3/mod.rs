@@ -84,6 +84,54 @@ macro_rules! delegate_model {
             fn validate_state(&self) -> Result<(), fmi_runtime::ModelError> {
                 self.0.validate_state()
             }
+            const MODEL_EXCHANGE: Option<&'static fmi_runtime::model_description::ModelExchange> =
+                <$inner as fmi_runtime::Model>::MODEL_EXCHANGE;
+            fn continuous_states(&self, x: &mut [f64]) {
+                self.0.continuous_states(x)
+            }
+            fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), fmi_runtime::ModelError> {
+                self.0.set_continuous_states(x)
+            }
+            fn set_time(&mut self, t: f64) {
+                self.0.set_time(t)
+            }
+            fn derivatives(&self, dx: &mut [f64]) -> Result<(), fmi_runtime::ModelError> {
+                self.0.derivatives(dx)
+            }
+            fn event_indicators(&self, z: &mut [f64]) -> Result<(), fmi_runtime::ModelError> {
+                self.0.event_indicators(z)
+            }
+            fn nominals(&self, nominals: &mut [f64]) {
+                self.0.nominals(nominals)
+            }
+            fn update_discrete_states(
+                &mut self,
+                t: f64,
+                log: &mut dyn fmi_runtime::Log,
+            ) -> fmi_runtime::EventUpdate {
+                self.0.update_discrete_states(t, log)
+            }
+            fn completed_integrator_step(&mut self) -> Option<String> {
+                self.0.completed_integrator_step()
+            }
+            fn directional_derivative(
+                &self,
+                unknowns: &[u32],
+                knowns: &[u32],
+                seed: &[f64],
+                sensitivity: &mut [f64],
+            ) -> Result<(), fmi_runtime::ModelError> {
+                self.0.directional_derivative(unknowns, knowns, seed, sensitivity)
+            }
+            fn adjoint_derivative(
+                &self,
+                unknowns: &[u32],
+                knowns: &[u32],
+                seed: &[f64],
+                sensitivity: &mut [f64],
+            ) -> Result<(), fmi_runtime::ModelError> {
+                self.0.adjoint_derivative(unknowns, knowns, seed, sensitivity)
+            }
         }
     };
 }

@@ -90,6 +90,25 @@ impl Instantiation for Fmi2 {
         m.stats.calls += 1;
         // FMI 2.0 §2.1.5: a non-empty instanceName with a character that is no white space.
         let name_ok = name.is_some_and(|n| !n.chars().all(char::is_whitespace));
+        let arguments_ok = name_ok
+            && guid_choice == 0
+            && functions == 0
+            && is_boolean(visible)
+            && is_boolean(logging_on);
+        // A Model Exchange instance of an FMU that declares Model Exchange is not this
+        // master's (its state machine is Co-Simulation's): it must be created, and is freed
+        // at once.
+        if fmu_type == fmi2ModelExchange && md.model_exchange && arguments_ok {
+            if c.is_null() {
+                return Err(m.violation(
+                    format!("{what}: NULL, but the modelDescription declares <ModelExchange>"),
+                    book.all(),
+                ));
+            }
+            // SAFETY: the live instance just created, which nobody else holds.
+            unsafe { (m.fmu.api.free_instance)(c) };
+            return Ok(());
+        }
         let valid = fmu_type == fmi2CoSimulation
             && name_ok
             && guid_choice == 0

@@ -201,8 +201,9 @@ impl Master<Fmi3> {
         Ok(())
     }
 
-    /// fmi3InstantiateModelExchange or fmi3InstantiateScheduledExecution: NULL, with an
-    /// error logged (the FMU is Co-Simulation only).
+    /// fmi3InstantiateScheduledExecution: NULL, with an error logged (the FMU has no
+    /// Scheduled Execution); fmi3InstantiateModelExchange the same where the
+    /// modelDescription declares no `<ModelExchange>`, else an instance (freed at once).
     fn other_interface_type(&mut self, src: &mut impl Source) -> Checked {
         let scheduled = src.chance(50);
         let book = LogBook::default();
@@ -245,10 +246,20 @@ impl Master<Fmi3> {
             }
         };
         let log = book.all();
+        let provided = !scheduled && self.fmu.md.model_exchange;
         if !c.is_null() {
             // SAFETY: a live instance nobody else holds.
             unsafe { (api.free_instance)(c) };
+            if provided {
+                return Ok(());
+            }
             return Err(self.violation(format!("{what} created an instance"), log));
+        }
+        if provided {
+            return Err(self.violation(
+                format!("{what}: NULL, but the modelDescription declares <ModelExchange>"),
+                log,
+            ));
         }
         if !log.iter().any(|r| r.status == fmi3Error) {
             return Err(self.violation(format!("{what}: refused without logging an error"), log));
