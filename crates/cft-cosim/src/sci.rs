@@ -211,7 +211,9 @@ mod tests {
 
     #[test]
     fn every_power_of_ten_and_its_neighbours_read_as_with_the_e_format() {
-        for e in -324..=308 {
+        // 1e-324 reads as 0, whose neighbour below does not exist: from the smallest
+        // power of ten that is a double.
+        for e in -323..=308 {
             let x: f64 = format!("1e{e}").parse().unwrap();
             for y in [x, -x, f64::from_bits(x.to_bits() + 1), f64::from_bits(x.to_bits() - 1)] {
                 same(y);

@@ -47,6 +47,9 @@ pub const MODEL_EXCHANGE: ModelExchange = ModelExchange {
             .can_not_use_memory_management_functions,
         provides_directional_derivatives: true,
         provides_adjoint_derivatives: true,
+        // fmi*CompletedIntegratorStep ends the run where an accepted step left the valid
+        // model and the importer's event detection did not see it.
+        needs_completed_integrator_step: true,
         ..MeCapabilities::NONE
     },
     states: &[

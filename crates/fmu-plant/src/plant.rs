@@ -655,10 +655,31 @@ impl Model for PlantModel {
         Ok(())
     }
 
+    /// Where M(q) is positive definite, the Co-Simulation right-hand side bit for bit.
+    /// Beyond the valid model (the event indicator has crossed zero), eq. 2.2 solved by LU
+    /// wherever M(q) is invertible ([`PlantModel::qdd`]): the importer's solver evaluates a
+    /// little past the crossing to locate it, and the event update then ends the run. A
+    /// singular M(q) or a non-finite value is refused with `Discard`, naming the cause.
     fn derivatives(&self, dx: &mut [f64]) -> Result<(), ModelError> {
-        let f = PlantOde::of(self)
-            .derivatives(&self.x, &self.tau)
-            .map_err(|e| ModelError::Discard(e.to_string()))?;
+        let f = match PlantOde::of(self).derivatives(&self.x, &self.tau) {
+            Ok(f) => f,
+            Err(crate::ode::EvalError::Refused(OdeError::NotPositiveDefinite { .. })) => {
+                let mut f = self.x;
+                f.fixed_rows_mut::<4>(0).copy_from(&self.qd());
+                f.fixed_rows_mut::<4>(4).copy_from(&self.qdd());
+                if let Some(k) = f.iter().position(|v| !v.is_finite()) {
+                    return Err(ModelError::Discard(format!(
+                        "the mass matrix M(q) is singular at q = {:?}: the acceleration of \
+                         joint {} is {}",
+                        self.q().as_slice(),
+                        JOINT_NAMES[k % 4],
+                        f[k]
+                    )));
+                }
+                f
+            }
+            Err(e) => return Err(ModelError::Discard(e.to_string())),
+        };
         dx.copy_from_slice(f.as_slice());
         Ok(())
     }
