@@ -39,6 +39,36 @@ const _: sys::fmi2SerializedFMUstateSizeTYPE = Some(fmi2SerializedFMUstateSize);
 const _: sys::fmi2SerializeFMUstateTYPE = Some(fmi2SerializeFMUstate);
 const _: sys::fmi2DeSerializeFMUstateTYPE = Some(fmi2DeSerializeFMUstate);
 const _: sys::fmi2GetDirectionalDerivativeTYPE = Some(fmi2GetDirectionalDerivative);
+const _: sys::fmi2EnterEventModeTYPE = Some(fmi2EnterEventMode);
+const _: sys::fmi2EnterContinuousTimeModeTYPE = Some(fmi2EnterContinuousTimeMode);
+const _: sys::fmi2CompletedIntegratorStepTYPE = Some(fmi2CompletedIntegratorStep);
+const _: sys::fmi2SetTimeTYPE = Some(fmi2SetTime);
+const _: sys::fmi2SetContinuousStatesTYPE = Some(fmi2SetContinuousStates);
+const _: sys::fmi2GetDerivativesTYPE = Some(fmi2GetDerivatives);
+const _: sys::fmi2GetEventIndicatorsTYPE = Some(fmi2GetEventIndicators);
+const _: sys::fmi2GetContinuousStatesTYPE = Some(fmi2GetContinuousStates);
+const _: sys::fmi2GetNominalsOfContinuousStatesTYPE = Some(fmi2GetNominalsOfContinuousStates);
+// fmi2NewDiscreteStatesTYPE with our fmi2EventInfo in place of fmi-sys's (checked below).
+const _: Option<
+    unsafe extern "C" fn(sys::fmi2Component, *mut ffi::fmi2EventInfo) -> sys::fmi2Status,
+> = Some(fmi2NewDiscreteStates);
+// The event info struct: same size, alignment and field offsets.
+const _: () = {
+    assert!(size_of::<ffi::fmi2EventInfo>() == size_of::<sys::fmi2EventInfo>());
+    assert!(align_of::<ffi::fmi2EventInfo>() == align_of::<sys::fmi2EventInfo>());
+    assert!(
+        offset_of!(ffi::fmi2EventInfo, terminateSimulation)
+            == offset_of!(sys::fmi2EventInfo, terminateSimulation)
+    );
+    assert!(
+        offset_of!(ffi::fmi2EventInfo, nextEventTimeDefined)
+            == offset_of!(sys::fmi2EventInfo, nextEventTimeDefined)
+    );
+    assert!(
+        offset_of!(ffi::fmi2EventInfo, nextEventTime)
+            == offset_of!(sys::fmi2EventInfo, nextEventTime)
+    );
+};
 const _: sys::fmi2SetRealInputDerivativesTYPE = Some(fmi2SetRealInputDerivatives);
 const _: sys::fmi2GetRealOutputDerivativesTYPE = Some(fmi2GetRealOutputDerivatives);
 const _: sys::fmi2DoStepTYPE = Some(fmi2DoStep);

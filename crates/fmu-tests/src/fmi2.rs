@@ -54,6 +54,18 @@ pub mod types {
         ),
     >;
 
+    /// `fmi2EventInfo` (FMI 2.0 §3.2.2).
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, Default, PartialEq)]
+    pub struct fmi2EventInfo {
+        pub newDiscreteStatesNeeded: fmi2Boolean,
+        pub terminateSimulation: fmi2Boolean,
+        pub nominalsOfContinuousStatesChanged: fmi2Boolean,
+        pub valuesOfContinuousStatesChanged: fmi2Boolean,
+        pub nextEventTimeDefined: fmi2Boolean,
+        pub nextEventTime: f64,
+    }
+
     /// `fmi2CallbackFunctions` (FMI 2.0 §2.1.5).
     #[repr(C)]
     #[derive(Clone, Copy, Debug)]
@@ -107,6 +119,16 @@ macro_rules! fmi2_functions {
         serialize_fmu_state: fmi2SerializeFMUstate => unsafe extern "C" fn(C, fmi2FMUstate, *mut fmi2Byte, usize) -> Status;
         de_serialize_fmu_state: fmi2DeSerializeFMUstate => unsafe extern "C" fn(C, *const fmi2Byte, usize, *mut fmi2FMUstate) -> Status;
         get_directional_derivative: fmi2GetDirectionalDerivative => unsafe extern "C" fn(C, *const Vr, usize, *const Vr, usize, *const f64, *mut f64) -> Status;
+        enter_event_mode: fmi2EnterEventMode => unsafe extern "C" fn(C) -> Status;
+        new_discrete_states: fmi2NewDiscreteStates => unsafe extern "C" fn(C, *mut fmi2EventInfo) -> Status;
+        enter_continuous_time_mode: fmi2EnterContinuousTimeMode => unsafe extern "C" fn(C) -> Status;
+        completed_integrator_step: fmi2CompletedIntegratorStep => unsafe extern "C" fn(C, fmi2Boolean, *mut fmi2Boolean, *mut fmi2Boolean) -> Status;
+        set_time: fmi2SetTime => unsafe extern "C" fn(C, f64) -> Status;
+        set_continuous_states: fmi2SetContinuousStates => unsafe extern "C" fn(C, *const f64, usize) -> Status;
+        get_derivatives: fmi2GetDerivatives => unsafe extern "C" fn(C, *mut f64, usize) -> Status;
+        get_event_indicators: fmi2GetEventIndicators => unsafe extern "C" fn(C, *mut f64, usize) -> Status;
+        get_continuous_states: fmi2GetContinuousStates => unsafe extern "C" fn(C, *mut f64, usize) -> Status;
+        get_nominals_of_continuous_states: fmi2GetNominalsOfContinuousStates => unsafe extern "C" fn(C, *mut f64, usize) -> Status;
         set_real_input_derivatives: fmi2SetRealInputDerivatives => unsafe extern "C" fn(C, *const Vr, usize, *const fmi2Integer, *const f64) -> Status;
         get_real_output_derivatives: fmi2GetRealOutputDerivatives => unsafe extern "C" fn(C, *const Vr, usize, *const fmi2Integer, *mut f64) -> Status;
         do_step: fmi2DoStep => unsafe extern "C" fn(C, f64, f64, fmi2Boolean) -> Status;
