@@ -375,10 +375,17 @@ impl<M: Indexed, V: Version> Instance<M, V> {
             model.directional_derivative(unknowns, knowns, seed, sensitivity)
         };
         match outcome {
-            Ok(()) => {
-                self.log.call(|| format!("{function} -> {sensitivity:?}"));
-                V::OK
-            }
+            Ok(()) => match sensitivity.iter().position(|v| !v.is_finite()) {
+                None => {
+                    self.log.call(|| format!("{function} -> {sensitivity:?}"));
+                    V::OK
+                }
+                Some(k) => {
+                    let why = format!("{function}: element {k} evaluates to {}", sensitivity[k]);
+                    sensitivity.fill(0.0);
+                    self.discard(&why)
+                }
+            },
             Err(ModelError::Error(m)) => self.refuse(&format!("{function}: {m}")),
             Err(ModelError::Discard(m) | ModelError::Terminal(m)) => {
                 sensitivity.fill(0.0);

@@ -775,3 +775,175 @@ fn fmi3_reports_the_numbers_of_states_and_indicators_and_the_counts_match_the_de
     assert_eq!(nz as u32, declared.number_of_event_indicators(&INTERFACE));
     assert_eq!((nx, nz), (NX, 1));
 }
+
+/// Where a Model Exchange instance is, as the hostile importer below believes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Mode {
+    Event,
+    Continuous,
+}
+
+/// A seeded hostile importer: random sequences of the Model Exchange calls with random
+/// arguments (wrong lengths, NULL vectors, non-finite and out-of-domain states, times
+/// before the last accepted point, calls of the wrong mode), against a small oracle of the
+/// Model Exchange state machine. Every answer is a status the call may give in that mode;
+/// an OK derivative or indicator vector is finite; nothing panics (a panic would be logged
+/// as "panic in …" and is looked for); a refused call changes neither the states nor the
+/// mode. A sequence ends where the FMU says the simulation must (terminateSimulation).
+fn hostile_importer_sequences_obey_the_state_machine<I: Me>(seed: u64) {
+    let mut g = Lcg(seed);
+    let i = I::running(1 + (seed % 2) as i32);
+    let mut mode = Mode::Continuous;
+    let (mut x, _) = point(&mut g);
+    assert_eq!(i.set_states(x.as_ptr(), NX), OK);
+    let mut accepted = 0.0f64;
+    let mut now = 0.0f64;
+    for step in 0..400 {
+        let what = (g.uniform(0.0, 11.0)) as u32;
+        let n = if g.uniform(0.0, 1.0) < 0.8 { NX } else { g.uniform(0.0, 12.0) as usize };
+        let mut out = [f64::NAN; 12];
+        let context = format!("seed {seed}, call {step}: #{what} n={n} in {mode:?}");
+        match what {
+            0 => {
+                let mut y = x;
+                let k = g.uniform(0.0, 8.0) as usize;
+                y[k] = match g.uniform(0.0, 6.0) as u32 {
+                    0 => f64::NAN,
+                    1 => f64::NEG_INFINITY,
+                    2 => 1e300,
+                    _ => y[k] + g.uniform(-0.3, 0.3),
+                };
+                let s = i.set_states(y.as_ptr(), n);
+                if n == NX && y.iter().all(|v| v.is_finite()) {
+                    assert_eq!(s, OK, "{context}");
+                    x = y;
+                } else {
+                    assert_eq!(s, ERROR, "{context}");
+                }
+            }
+            1 | 2 => {
+                let s = if what == 1 {
+                    i.derivatives(out.as_mut_ptr(), n)
+                } else {
+                    i.indicators(out.as_mut_ptr(), n)
+                };
+                let expected_n = if what == 1 { NX } else { 1 };
+                if n != expected_n {
+                    assert_eq!(s, ERROR, "{context}");
+                } else {
+                    assert!(s <= DISCARD, "{context}: {s} {}", i.refusals());
+                    if s <= WARNING {
+                        assert!(out[..n].iter().all(|v| v.is_finite()), "{context}: {out:?}");
+                    }
+                }
+            }
+            3 => {
+                let s = i.states(if n == 0 { null_mut() } else { out.as_mut_ptr() }, n);
+                if n == NX {
+                    assert_eq!(s, OK, "{context}");
+                    assert_eq!(out[..NX], x[..], "{context}");
+                } else {
+                    assert_eq!(s, ERROR, "{context}");
+                }
+            }
+            4 => {
+                let t = match g.uniform(0.0, 8.0) as u32 {
+                    0 => f64::NAN,
+                    1 => accepted - 1e-3,
+                    _ => now + g.uniform(-1e-3, 2e-3),
+                };
+                let s = i.set_time(t);
+                if t.is_finite() && t >= accepted {
+                    assert_eq!(s, OK, "{context}: t = {t}, accepted {accepted}: {}", i.refusals().lines().last().unwrap_or(""));
+                    now = t;
+                } else if t.is_finite() && t >= accepted - 1e-12 {
+                    // Within the time axis' tolerance of the accepted point: either answer.
+                    if s == OK {
+                        now = t;
+                    }
+                } else {
+                    assert_eq!(s, ERROR, "{context}: t = {t}, accepted {accepted}");
+                }
+            }
+            5 => {
+                let (s, terminate) = i.completed();
+                if mode == Mode::Continuous {
+                    assert!(s <= WARNING, "{context}");
+                    accepted = now;
+                    if terminate {
+                        break;
+                    }
+                } else {
+                    assert_eq!(s, ERROR, "{context}");
+                }
+            }
+            6 => {
+                let s = i.enter_event_mode();
+                if mode == Mode::Continuous {
+                    assert_eq!(s, OK, "{context}");
+                    mode = Mode::Event;
+                    accepted = now;
+                } else if mode == Mode::Event && s == OK {
+                    // FMI 2.0 allows it in Event Mode too: a new event at the current time.
+                    accepted = now;
+                } else {
+                    assert_eq!(s, ERROR, "{context}");
+                }
+            }
+            7 => {
+                let (s, terminate) = i.event_update();
+                if mode == Mode::Event {
+                    assert!(s <= WARNING, "{context}");
+                    if terminate {
+                        break;
+                    }
+                } else {
+                    assert_eq!(s, ERROR, "{context}");
+                }
+            }
+            8 => {
+                let s = i.enter_continuous_time_mode();
+                if mode == Mode::Event {
+                    assert_eq!(s, OK, "{context}");
+                    mode = Mode::Continuous;
+                } else {
+                    assert_eq!(s, ERROR, "{context}");
+                }
+            }
+            9 => {
+                let mut seed12 = [0.0; 12];
+                seed12[g.uniform(0.0, 12.0) as usize] =
+                    if g.uniform(0.0, 1.0) < 0.1 { f64::NAN } else { 1.0 };
+                let mut column = [f64::NAN; NX];
+                let s = i.directional(&seed12, &mut column);
+                if seed12.iter().any(|v| v.is_nan()) {
+                    assert_eq!(s, ERROR, "{context}");
+                } else {
+                    assert!(s <= DISCARD, "{context}: {}", i.refusals());
+                    if s == OK {
+                        assert!(column.iter().all(|v| v.is_finite()), "{context}: {column:?}");
+                    }
+                }
+            }
+            _ => {
+                let s = i.nominals(if n == 0 { null_mut() } else { out.as_mut_ptr() }, n);
+                assert_eq!(s, if n == NX { OK } else { ERROR }, "{context}");
+            }
+        }
+        assert!(!i.refusals().contains("panic in"), "{context}: {}", i.refusals());
+    }
+}
+
+#[test]
+fn fmi2_hostile_importer_sequences_obey_the_state_machine() {
+    for seed in 1..=40 {
+        hostile_importer_sequences_obey_the_state_machine::<V2>(seed);
+    }
+}
+
+#[test]
+fn fmi3_hostile_importer_sequences_obey_the_state_machine() {
+    for seed in 1..=40 {
+        hostile_importer_sequences_obey_the_state_machine::<V3>(seed);
+    }
+}
