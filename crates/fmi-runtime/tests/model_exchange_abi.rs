@@ -854,7 +854,12 @@ fn hostile_importer_sequences_obey_the_state_machine<I: Me>(seed: u64) {
                 };
                 let s = i.set_time(t);
                 if t.is_finite() && t >= accepted {
-                    assert_eq!(s, OK, "{context}: t = {t}, accepted {accepted}: {}", i.refusals().lines().last().unwrap_or(""));
+                    assert_eq!(
+                        s,
+                        OK,
+                        "{context}: t = {t}, accepted {accepted}: {}",
+                        i.refusals().lines().last().unwrap_or("")
+                    );
                     now = t;
                 } else if t.is_finite() && t >= accepted - 1e-12 {
                     // Within the time axis' tolerance of the accepted point: either answer.

@@ -41,11 +41,12 @@ pub const DEFAULT_INTEGRATOR: Method = Method::BogackiShampine32;
 // (tests/declared_ranges.rs walks each bound and the next double on either side). They are
 // far wider than any use of the model (the CFT robot's links weigh kilograms, its base rail
 // is a few metres long, it moves at about 1 m/s or rad/s) and narrow enough that nothing
-// derived from them (θ, M, the energies, the encoder reading) can overflow. Two conditions
-// are joint, not per value, and FMI 2.0 min/max cannot state them: M(q) must be positive
-// definite at q0 and along the motion (it depends on q0 and on the inertial factors
-// theta_scale[1..12] together: refused by the first step, naming the joint), and a tight
-// tolerance or a small max_substeps may need a smaller communication step (fmi2Discard).
+// derived from them (θ, M, the energies, the accelerations qdd, the encoder reading) can
+// overflow. Two conditions are joint, not per value, and FMI 2.0 min/max cannot state them:
+// M(q) must be positive definite at q0 and along the motion (it depends on q0 and on the
+// inertial factors theta_scale[1..12] together: refused by the first step, naming the
+// joint), and a tight tolerance, a small max_substeps or a large tau may need a smaller
+// communication step (fmi2Discard).
 /// Largest armature, kg or kg·m²: three orders of magnitude above the robot's own links. A
 /// negative value, down to the start −1, means the robot's default.
 pub const MAX_ARMATURE: f64 = 1e3;
@@ -58,6 +59,10 @@ pub const MAX_ABS_Q0: f64 = 1e3;
 /// Largest |qd0|, m/s or rad/s: 100 times the robot's speed. At 300 rad/s on q5 the default
 /// step needs more than the default max_substeps.
 pub const MAX_ABS_QD0: f64 = 1e2;
+/// Largest |tau|, N or N·m: a million times what the report's controllers ask of the robot
+/// (at most a few hundred). Beyond it the accelerations of eq. 2.2 (`qdd`) can overflow;
+/// near it a default step needs more than max_substeps (fmi2Discard: a smaller step).
+pub const MAX_ABS_TAU: f64 = 1e9;
 /// Coarsest encoder resolution, m or rad: one count per metre or radian. Every resolution
 /// down to 0 (no quantisation) is valid; one finer than the doubles near q quantises nothing
 /// (`encoder::quantise`).
@@ -157,6 +162,8 @@ pub const INTERFACE: Interface = Interface {
             .array(4)
             .input()
             .start(Start::Real(&[0.0]))
+            .min(-MAX_ABS_TAU)
+            .max(MAX_ABS_TAU)
             .units(FORCE_UNITS)
             .describe("Joint force/torques (eq. 2.2), held constant over a communication step")
             .element_notes(JOINTS),

@@ -257,8 +257,10 @@ impl PlantModel {
 
     /// The joint accelerations at the current state and inputs (eq. 2.2 solved for q̈,
     /// variable `qdd`): the Co-Simulation right-hand side where M(q) is positive definite;
-    /// outside the valid model, the same equation solved by LU wherever M(q) is invertible
-    /// (so that the value stays defined for a state a master reads or saves there).
+    /// outside the valid model, the least-squares solution of the same equation (M(q)⁺ by
+    /// SVD: the solution itself wherever M(q) is invertible), so that the value stays
+    /// defined and finite for every state a master reads, saves or integrates past the
+    /// event indicator's crossing (not finite only where the dynamics overflow).
     pub fn qdd(&self) -> Vec4 {
         match self.ode(&self.x, &self.tau) {
             Ok(dx) => dx.fixed_rows::<4>(4).into_owned(),
@@ -266,7 +268,12 @@ impl PlantModel {
                 let (q, qd) = (self.q(), self.qd());
                 let t = cft_model::terms(&self.params, &q, &qd);
                 let rhs = self.tau - t.c_qd - t.g - t.f;
-                t.m.lu().solve(&rhs).unwrap_or_else(|| Vec4::repeat(f64::NAN))
+                let svd = t.m.svd(true, true);
+                // Singular values below this are taken as zero (all of them for M = 0).
+                let eps = (1e-14 * svd.singular_values.max()).max(f64::MIN_POSITIVE);
+                // Not finite only for a state whose dynamics overflow (e.g. |qd| ~ 1e300): the
+                // runtime refuses to hand out such a value, naming the variable.
+                svd.solve(&rhs, eps).unwrap_or_else(|_| Vec4::repeat(f64::NAN))
             }
         }
     }
@@ -656,10 +663,10 @@ impl Model for PlantModel {
     }
 
     /// Where M(q) is positive definite, the Co-Simulation right-hand side bit for bit.
-    /// Beyond the valid model (the event indicator has crossed zero), eq. 2.2 solved by LU
-    /// wherever M(q) is invertible ([`PlantModel::qdd`]): the importer's solver evaluates a
-    /// little past the crossing to locate it, and the event update then ends the run. A
-    /// singular M(q) or a non-finite value is refused with `Discard`, naming the cause.
+    /// Beyond the valid model (the event indicator has crossed zero), eq. 2.2 solved in the
+    /// least-squares sense ([`PlantModel::qdd`]): the importer's solver evaluates a little
+    /// past the crossing to locate it, and the event update then ends the run. A
+    /// non-finite value is refused with `Discard`, naming the joint.
     fn derivatives(&self, dx: &mut [f64]) -> Result<(), ModelError> {
         let f = match PlantOde::of(self).derivatives(&self.x, &self.tau) {
             Ok(f) => f,
@@ -669,8 +676,7 @@ impl Model for PlantModel {
                 f.fixed_rows_mut::<4>(4).copy_from(&self.qdd());
                 if let Some(k) = f.iter().position(|v| !v.is_finite()) {
                     return Err(ModelError::Discard(format!(
-                        "the mass matrix M(q) is singular at q = {:?}: the acceleration of \
-                         joint {} is {}",
+                        "the dynamics overflow at q = {:?}: the acceleration of joint {} is {}",
                         self.q().as_slice(),
                         JOINT_NAMES[k % 4],
                         f[k]

@@ -3,7 +3,7 @@
 //! every output finite; each outer neighbour is refused by the runtime
 //! (`fmi_runtime::declared_ranges`, the walk both FMU crates share).
 //!
-//! Two conditions are joint and FMI 2.0 min/max cannot state them ([`JOINT`]): for those
+//! Three conditions are joint and FMI 2.0 min/max cannot state them ([`JOINT`]): for those
 //! variables a value inside the range may be refused, but only by the step (fmi2Discard,
 //! the instance stays usable), never by the setter or at initialization.
 
@@ -17,6 +17,13 @@ const JOINT: &[Joint] = &[
         elements: 0..12,
         refused_at: RefusedAt::Step,
         why: "the inertial factors: M(q) positive definite depends on them together and on q",
+    },
+    Joint {
+        variable: "tau",
+        elements: 0..4,
+        refused_at: RefusedAt::Step,
+        why: "whether a step under a large torque fits in max_substeps depends on the step size \
+              and tolerance (the bound keeps the accelerations finite, not integrable in one step)",
     },
     Joint {
         variable: "max_substeps",

@@ -114,8 +114,11 @@ fn hostile_instantiation_arguments_are_refused_with_a_logged_reason() {
     let (created, log) = instantiate(fmi2CoSimulation, None, Some(true));
     assert!(!created && error(&log).contains("fmuGUID"), "{log:?}");
 
+    // The plant provides Model Exchange too (its modelDescription declares it).
     let (created, log) = instantiate(fmi2ModelExchange, Some(&guid), Some(true));
-    assert!(!created && error(&log).contains("Co-Simulation"), "{log:?}");
+    assert_eq!(created, PLANT.fmu().md.model_exchange, "{log:?}");
+    let (created, log) = instantiate(7, Some(&guid), Some(true));
+    assert!(!created && error(&log).contains("not an fmi2Type"), "{log:?}");
 
     // Without callbacks or logger there is nobody to tell; the FMU must still refuse.
     assert!(!instantiate(fmi2CoSimulation, Some(&guid), None).0);
