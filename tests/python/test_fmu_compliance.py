@@ -34,32 +34,16 @@ FMUS = sorted(fmu_dir().glob("*.fmu"))
 PARAMS = FMUS or [None]
 IDS = [p.name for p in FMUS] or ["no-fmu"]
 
-# The FMI 2.0 functions a Co-Simulation FMU must export (FMI 2.0 §2.1 common functions,
-# §4.2 Co-Simulation functions).
-FMI2_CS_FUNCTIONS = [
-    "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging",
-    "fmi2Instantiate", "fmi2FreeInstance",
-    "fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode",
-    "fmi2Terminate", "fmi2Reset",
-    "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString",
-    "fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString",
-    "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep", "fmi2CancelStep",
-    "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus", "fmi2GetStringStatus",
-]
-
-
-def fmi3_functions() -> list[str]:
-    """The names of `FMI3_FUNCTIONS` in crates/fmi-runtime/src/names.rs, as the runtime
-    exports them (checked there against the count the array declares)."""
+def listed_functions(version: int) -> list[str]:
+    """The names of `FMI{version}_FUNCTIONS` in crates/fmi-runtime/src/names.rs, the one list
+    the runtime exports (checked there against the count the array declares): FMI 2.0's
+    common, Model Exchange and Co-Simulation functions; every function of
+    `fmi3FunctionTypes.h`."""
     text = (REPO / "crates" / "fmi-runtime" / "src" / "names.rs").read_text()
-    match = re.search(r"pub const FMI3_FUNCTIONS: \[&str; (\d+)\] = \[(.*?)\];", text, re.S)
-    assert match, "FMI3_FUNCTIONS not found in crates/fmi-runtime/src/names.rs"
-    names = re.findall(r'"(fmi3\w+)"', match.group(2))
+    pattern = rf"pub const FMI{version}_FUNCTIONS: \[&str; (\d+)\] = \[(.*?)\];"
+    match = re.search(pattern, text, re.S)
+    assert match, f"FMI{version}_FUNCTIONS not found in crates/fmi-runtime/src/names.rs"
+    names = re.findall(rf'"(fmi{version}\w+)"', match.group(2))
     assert len(names) == int(match.group(1)), names
     return names
 
@@ -106,7 +90,7 @@ def test_fmpy_loads_every_function_and_instantiates(fmu, tmp_path):
     slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
                       modelIdentifier=md.coSimulation.modelIdentifier, instanceName="compliance")
     # fmpy looks functions up lazily, so resolve each one explicitly.
-    missing = [name for name in FMI2_CS_FUNCTIONS if not hasattr(slave.dll, name)]
+    missing = [name for name in listed_functions(2) if not hasattr(slave.dll, name)]
     assert missing == [], f"unresolved fmi2 functions: {missing}"
     assert slave.fmi2GetVersion() == b"2.0"
     assert slave.fmi2GetTypesPlatform() == b"default"
@@ -136,7 +120,7 @@ def test_shared_library_exports_only_the_fmi2_and_fmi3_functions(fmu, tmp_path):
     # A Rust cdylib's version script exports only #[no_mangle] items; nothing else should
     # appear. Absolute symbols ("A") would only be version-node names, not code or data, so
     # they are the one kind tolerated here.
-    wanted = FMI2_CS_FUNCTIONS + fmi3_functions()
+    wanted = listed_functions(2) + listed_functions(3)
     leaked = sorted(name for name, kind in exported.items() if kind != "A" and name not in wanted)
     assert leaked == [], f"symbols other than the FMI 2.0 and FMI 3.0 functions exported: {leaked}"
     text = {name for name, kind in exported.items() if kind in "TtWi"}
