@@ -1,11 +1,11 @@
 //! The controller's Model Exchange declaration, a **draft that no binary exports**:
-//! fmu-pack packages [`crate::INTERFACE`] (Co-Simulation only), because the runtime does not
-//! implement the Model Exchange functions yet and a modelDescription must never claim what
-//! the binary does not do. [`ME_DRAFT_INTERFACE`] and [`ME_DRAFT`] are what the controller's
-//! modelDescription will declare once it does (see `model_description::model_exchange` for
-//! what each part means in FMI 2.0 and FMI 3.0); their documents are checked against the
-//! official schemas in the tests. [`crate::sampled`] is the model-level API the Model
-//! Exchange runtime will call.
+//! fmu-pack packages [`crate::INTERFACE`] (Co-Simulation only). The runtime implements
+//! Model Exchange (`fmi_runtime::me`, which the plant uses), but the controller's sampled
+//! form ([`crate::sampled`]) is not wired to it yet, and a modelDescription must never claim
+//! what the binary does not do. [`ME_DRAFT_INTERFACE`] and [`ME_DRAFT`] are what the
+//! controller's modelDescription will declare once it is (see
+//! `model_description::model_exchange` for what each part means in FMI 2.0 and FMI 3.0);
+//! their documents are checked against the official schemas in the tests.
 //!
 //! - A sampled system: no continuous states, no event indicators; the controller is
 //!   updated at the time events t_k = t_0 + k·`sample_period` (FMI 2.0
