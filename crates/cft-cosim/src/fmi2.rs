@@ -79,6 +79,18 @@ crate::fmi::function_table! {
     }
 }
 
+/// The master's callbacks, with `environment` (a [`crate::fmu_log::LogContext`]) as the
+/// component environment: the FMU may keep the pointer until fmi2FreeInstance.
+pub(crate) fn callbacks(environment: *mut c_void) -> Box<Callbacks> {
+    Box::new(Callbacks {
+        logger: cft_cosim_fmi2_logger,
+        allocate_memory: calloc,
+        free_memory: free,
+        step_finished: None,
+        component_environment: environment,
+    })
+}
+
 fn kind_of_type(ty: Type) -> Kind {
     match ty {
         Type::Float64 => Kind::Real,
@@ -127,13 +139,7 @@ impl crate::fmi::Version for Api {
         on: bool,
         environment: *mut c_void,
     ) -> (RawInstance, Box<Callbacks>) {
-        let callbacks = Box::new(Callbacks {
-            logger: cft_cosim_fmi2_logger,
-            allocate_memory: calloc,
-            free_memory: free,
-            step_finished: None,
-            component_environment: environment,
-        });
+        let callbacks = callbacks(environment);
         // SAFETY: every pointer is a C string or the callbacks struct, alive for the call;
         // the callbacks and the log context stay alive (kept in the instance) until
         // fmi2FreeInstance (FMI 2.0 §2.1.5: the FMU may keep the pointer).

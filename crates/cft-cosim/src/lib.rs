@@ -18,6 +18,7 @@ pub mod fmu_archive;
 pub mod fmu_log;
 pub mod index;
 pub mod interrupt;
+pub mod linearize;
 pub mod loaded;
 pub mod model_description;
 pub mod output;

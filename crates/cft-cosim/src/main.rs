@@ -111,6 +111,33 @@ enum Command {
         #[command(flatten)]
         common: Common,
     },
+    /// Linearise an FMU at an operating point from its exact directional derivatives (FMI
+    /// 2.0 Model Exchange): A = ∂ẋ/∂x, B = ∂ẋ/∂u, C = ∂y/∂x, D = ∂y/∂u and the eigenvalues of A
+    #[command(after_help = EXIT_CODES)]
+    Linearize(LinearizeArgs),
+}
+
+/// The arguments of `linearize`.
+#[derive(Args)]
+struct LinearizeArgs {
+    /// The FMU: FMI 2.0 with <ModelExchange providesDirectionalDerivative="true">
+    #[arg(long, value_name = "FILE", default_value = "build/fmus/cft_plant.fmu")]
+    fmu: PathBuf,
+    /// One value of the operating point (repeatable): a parameter (set before
+    /// initialization, e.g. robot=2), a state (q[2]=0.1, qd[1]=0.5) or a continuous input
+    /// (tau[3]=2); the others keep their start values
+    #[arg(long = "at", value_name = "NAME=VALUE", allow_negative_numbers = true)]
+    at: Vec<String>,
+    /// The time of the point
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.0, allow_negative_numbers = true)]
+    time: f64,
+    /// An output of C and D, by element name (repeatable; default: the outputs that are
+    /// states)
+    #[arg(long = "output", value_name = "NAME")]
+    outputs: Vec<String>,
+    /// Also write A.csv, B.csv, C.csv, D.csv, point.csv and eigenvalues.csv into DIR
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -183,6 +210,7 @@ fn main() -> ExitCode {
             check::<cft_cosim::fmi3::Fmu>(&scenario, &common)
         }
         Command::Check { scenario, common } => check::<cft_cosim::fmi2::Fmu>(&scenario, &common),
+        Command::Linearize(args) => linearize(&args),
     };
     match result {
         Ok(()) if interrupt::requested() => ExitCode::from(interrupt::EXIT_INTERRUPTED),
@@ -360,6 +388,78 @@ fn check<F: Load>(path: &Path, common: &Common) -> Result<(), Failure> {
         s.windows.len(),
         F::folder(&common.fmus).display()
     );
+    Ok(())
+}
+
+/// `linearize`: the matrices and the eigenvalues of A on standard output (and as CSV files
+/// with `--out`).
+fn linearize(args: &LinearizeArgs) -> Result<(), Failure> {
+    use cft_cosim::linearize::{Point, Setting, linearize_fmi2, matrix_csv};
+    let mut settings = Vec::new();
+    for item in &args.at {
+        let (name, value) = item
+            .split_once('=')
+            .ok_or_else(|| Failure::Usage(format!("--at {item:?}: expected NAME=VALUE")))?;
+        let value: f64 = value
+            .trim()
+            .parse()
+            .map_err(|_| Failure::Usage(format!("--at {item:?}: {value:?} is not a number")))?;
+        settings.push(Setting { name: name.trim().to_string(), value });
+    }
+    let point = Point { settings, time: args.time };
+    let lin = linearize_fmi2(&args.fmu, &point, &args.outputs)
+        .map_err(|e| Failure::Usage(format!("{}: {e}", args.fmu.display())))?;
+    let show = |title: &str, rows: &[String], columns: &[String], m: &[Vec<f64>]| {
+        outln!("{title} ({} × {})", rows.len(), columns.len());
+        let header: String = columns.iter().map(|c| format!(" {c:>11}")).collect();
+        outln!("{:>10}{header}", "");
+        for (name, row) in rows.iter().zip(m) {
+            let cells: String = row.iter().map(|x| format!(" {x:>11.4e}")).collect();
+            outln!("{name:>10}{cells}");
+        }
+        outln!("");
+    };
+    let derivative_names: Vec<String> = lin.states.iter().map(|s| format!("d/dt {s}")).collect();
+    outln!("operating point (t = {}):", args.time);
+    for (s, x) in lin.states.iter().zip(&lin.x) {
+        outln!("  {s} = {x:e}");
+    }
+    for (u, x) in lin.inputs.iter().zip(&lin.u) {
+        outln!("  {u} = {x:e}");
+    }
+    outln!("");
+    show("A = ∂ẋ/∂x", &derivative_names, &lin.states, &lin.a);
+    show("B = ∂ẋ/∂u", &derivative_names, &lin.inputs, &lin.b);
+    show("C = ∂y/∂x", &lin.outputs, &lin.states, &lin.c);
+    show("D = ∂y/∂u", &lin.outputs, &lin.inputs, &lin.d);
+    let eigenvalues = lin.eigenvalues();
+    outln!("eigenvalues of A (1/s):");
+    for (re, im) in &eigenvalues {
+        outln!("  {re:>12.5e} {} {:.5e}i", if *im < 0.0 { '-' } else { '+' }, im.abs());
+    }
+    if let Some(dir) = &args.out {
+        let write = |file: &str, text: String| {
+            std::fs::write(dir.join(file), text).map_err(|e| {
+                Failure::Run(format!("cannot write {}: {e}", dir.join(file).display()))
+            })
+        };
+        std::fs::create_dir_all(dir)
+            .map_err(|e| Failure::Run(format!("cannot create {}: {e}", dir.display())))?;
+        write("A.csv", matrix_csv(&derivative_names, &lin.states, &lin.a))?;
+        write("B.csv", matrix_csv(&derivative_names, &lin.inputs, &lin.b))?;
+        write("C.csv", matrix_csv(&lin.outputs, &lin.states, &lin.c))?;
+        write("D.csv", matrix_csv(&lin.outputs, &lin.inputs, &lin.d))?;
+        let mut point = String::from("name,value\n");
+        for (name, x) in lin.states.iter().zip(&lin.x).chain(lin.inputs.iter().zip(&lin.u)) {
+            point.push_str(&format!("{name},{x:e}\n"));
+        }
+        write("point.csv", point)?;
+        let mut eig = String::from("real,imaginary\n");
+        for (re, im) in &eigenvalues {
+            eig.push_str(&format!("{re:e},{im:e}\n"));
+        }
+        write("eigenvalues.csv", eig)?;
+    }
     Ok(())
 }
 

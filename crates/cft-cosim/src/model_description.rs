@@ -88,6 +88,9 @@ pub struct Variable {
     pub dimensions: Vec<usize>,
     /// The start attribute as written (FMI 3.0: space-separated, one per element).
     pub start: Option<String>,
+    /// The `derivative` attribute: the variable is the derivative of a continuous state
+    /// (FMI 2.0: the state's 1-based ScalarVariable index; FMI 3.0: its value reference).
+    pub derivative: Option<u32>,
 }
 
 impl Variable {
@@ -148,6 +151,20 @@ pub struct ModelDescription {
     /// The names of `<LogCategories>`, in order.
     pub log_categories: Vec<String>,
     pub variables: Vec<Variable>,
+    /// `<ModelExchange>`, if the FMU declares it.
+    pub model_exchange: Option<ModelExchangeDescription>,
+    /// The state derivatives in the order of the state vector: FMI 2.0 the 1-based
+    /// ScalarVariable indices of `<ModelStructure><Derivatives><Unknown>`, FMI 3.0 the value
+    /// references of `<ContinuousStateDerivative>`.
+    pub derivatives: Vec<u32>,
+}
+
+/// What the master reads of `<ModelExchange>`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelExchangeDescription {
+    pub model_identifier: String,
+    /// FMI 2.0 `providesDirectionalDerivative`, FMI 3.0 `providesDirectionalDerivatives`.
+    pub provides_directional_derivatives: bool,
 }
 
 /// Why a modelDescription.xml is refused.
@@ -244,6 +261,8 @@ pub fn parse(xml: &[u8]) -> Result<ModelDescription, DescriptionError> {
     let mut model_identifier = None;
     let mut log_categories = Vec::new();
     let mut variables: Vec<Variable> = Vec::new();
+    let mut model_exchange = None;
+    let mut derivatives = Vec::new();
     // The bounds of `<TypeDefinitions>` by type name, an FMI 2.0 `<SimpleType>` whose type
     // element is still to come, and each variable's `declaredType`.
     let mut types: HashMap<String, Bounds> = HashMap::new();
@@ -290,6 +309,27 @@ pub fn parse(xml: &[u8]) -> Result<ModelDescription, DescriptionError> {
             (1, _, "CoSimulation") => {
                 let attrs = attributes(&e)?;
                 model_identifier = Some(get(&attrs, "modelIdentifier").unwrap_or("").to_string());
+            }
+            (1, _, "ModelExchange") => {
+                let attrs = attributes(&e)?;
+                let flag = |key: &str| get(&attrs, key) == Some("true");
+                model_exchange = Some(ModelExchangeDescription {
+                    model_identifier: get(&attrs, "modelIdentifier").unwrap_or("").to_string(),
+                    provides_directional_derivatives: flag("providesDirectionalDerivative")
+                        || flag("providesDirectionalDerivatives"),
+                });
+            }
+            (3, Some("Derivatives"), "Unknown")
+            | (2, Some("ModelStructure"), "ContinuousStateDerivative") => {
+                let attrs = attributes(&e)?;
+                let key = if name == "Unknown" { "index" } else { "valueReference" };
+                let text = get(&attrs, key).unwrap_or("");
+                let n = text.trim().parse::<u32>().map_err(|_| {
+                    DescriptionError::Invalid(format!(
+                        "a state derivative's {key} {text:?} is not a number"
+                    ))
+                })?;
+                derivatives.push(n);
             }
             (2, Some("LogCategories"), "Category") => {
                 let attrs = attributes(&e)?;
@@ -408,6 +448,8 @@ pub fn parse(xml: &[u8]) -> Result<ModelDescription, DescriptionError> {
         model_identifier,
         log_categories,
         variables,
+        model_exchange,
+        derivatives,
     })
 }
 
@@ -465,6 +507,7 @@ fn finish(o: Open, version: u8) -> Result<(Variable, Option<String>), Descriptio
         max: b.max,
         dimensions: o.dimensions,
         start: get(&typed, "start").map(String::from),
+        derivative: get(&typed, "derivative").and_then(|d| d.trim().parse().ok()),
         name,
     };
     Ok((variable, get(&typed, "declaredType").map(String::from)))
