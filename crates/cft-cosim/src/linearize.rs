@@ -180,6 +180,255 @@ fn states_of(md: &ModelDescription) -> Result<States, String> {
     Ok(States { vrs: states, names, derivatives })
 }
 
+/// A Model Exchange instance of an FMI 2.0 FMU in continuous-time mode at an operating
+/// point: what a linearisation (and `cft-perf`'s cost of a derivative) calls. Freed when
+/// dropped.
+pub struct Instance {
+    api: Api,
+    c: RawInstance,
+    // The instance's log environment and callbacks, which the FMU may use until it is
+    // freed (dropped after it, in Drop).
+    context: Box<LogContext>,
+    callbacks: Option<Box<crate::fmi2::Callbacks>>,
+    /// The states and their derivatives.
+    pub states: Vec<String>,
+    pub state_vrs: Vec<Vr>,
+    pub derivative_vrs: Vec<Vr>,
+    /// The continuous Real inputs.
+    pub inputs: Vec<String>,
+    pub input_vrs: Vec<Vr>,
+    /// x₀ and u₀.
+    pub x: Vec<f64>,
+    pub u: Vec<f64>,
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        // SAFETY: the live instance, freed once; nothing uses it afterwards.
+        unsafe {
+            (self.api.terminate)(self.c);
+            (self.api.free_instance)(self.c);
+        }
+        self.callbacks = None;
+    }
+}
+
+impl Instance {
+    /// The loaded FMU instantiated for Model Exchange, initialized with the parameters of `point`, in continuous-time mode at its
+    /// time with its states and inputs (the others at their start values).
+    pub fn at(loaded: &loaded::Loaded, point: &Point) -> Result<Instance, String> {
+        let md = &loaded.md;
+        let me = md.model_exchange.as_ref().ok_or(
+            "the FMU declares no <ModelExchange>: a linearisation needs its model equations",
+        )?;
+        if !me.provides_directional_derivatives {
+            return Err("the FMU's <ModelExchange> does not declare \
+                        providesDirectionalDerivative: its exact derivatives are not available"
+                .into());
+        }
+        if me.model_identifier != md.model_identifier {
+            return Err(format!(
+                "the Model Exchange modelIdentifier {:?} differs from the Co-Simulation one \
+                 {:?}: this master loads one binary per archive",
+                me.model_identifier, md.model_identifier
+            ));
+        }
+        let api = Api::load(&loaded.library)?;
+        let States { vrs: state_vrs, names: states, derivatives: derivative_vrs } = states_of(md)?;
+        let find = |name: &str| md.variables.iter().find(|v| v.name == name);
+        let inputs: Vec<&Variable> = md
+            .variables
+            .iter()
+            .filter(|v| {
+                v.ty == Type::Float64
+                    && v.causality == Causality::Input
+                    && v.variability == "continuous"
+            })
+            .collect();
+        // Where each setting goes: a parameter before initialization, a state, an input.
+        let mut x_given: Vec<(usize, f64)> = vec![];
+        let mut u_given: Vec<(Vr, f64)> = vec![];
+        let mut parameters: Vec<(&Variable, f64)> = vec![];
+        for s in &point.settings {
+            if !s.value.is_finite() {
+                return Err(format!("{} = {} is not finite", s.name, s.value));
+            }
+            let v = find(&s.name).ok_or_else(|| format!("the FMU has no variable {}", s.name))?;
+            if let Some(k) = states.iter().position(|st| *st == s.name) {
+                x_given.push((k, s.value));
+            } else if inputs.iter().any(|i| i.name == s.name) {
+                u_given.push((v.value_reference, s.value));
+            } else if v.causality == Causality::Parameter {
+                parameters.push((v, s.value));
+            } else {
+                return Err(format!(
+                    "{} is neither a state, a continuous input nor a parameter of the FMU",
+                    s.name
+                ));
+            }
+        }
+        let context = LogContext::new("linearize");
+        let environment = std::ptr::from_ref::<LogContext>(&context).cast_mut().cast::<c_void>();
+        let callbacks = crate::fmi2::callbacks(environment);
+        let name = CString::new("linearize").expect("no NUL");
+        let token = CString::new(md.token.as_str()).map_err(|e| e.to_string())?;
+        let resources =
+            CString::new(file_uri(&loaded.unpacked.resources)).map_err(|e| e.to_string())?;
+        // SAFETY: C strings and the callbacks struct, alive for the call; the callbacks and
+        // the log context stay alive (in the Instance) until fmi2FreeInstance.
+        let c = unsafe {
+            (api.instantiate)(
+                name.as_ptr(),
+                0, // fmi2ModelExchange
+                token.as_ptr(),
+                resources.as_ptr(),
+                &*callbacks,
+                0,
+                0,
+            )
+        };
+        if c.is_null() {
+            let why = context.take_last().unwrap_or_else(|| "no reason logged".into());
+            return Err(format!("fmi2Instantiate (fmi2ModelExchange) returned NULL: {why}"));
+        }
+        let input_vrs: Vec<Vr> = inputs.iter().map(|v| v.value_reference).collect();
+        let mut instance = Instance {
+            api,
+            c,
+            context,
+            callbacks: Some(callbacks),
+            states,
+            state_vrs,
+            derivative_vrs,
+            inputs: inputs.iter().map(|v| v.name.clone()).collect(),
+            u: inputs_now(&u_given, &input_vrs, md),
+            input_vrs,
+            x: vec![],
+        };
+        instance.initialize(point.time, &parameters, &u_given, &x_given)?;
+        Ok(instance)
+    }
+
+    /// Ok for status OK and Warning; else the FMU's last message.
+    fn check(&self, function: &str, status: Status) -> Result<(), String> {
+        match status {
+            0 | 1 => Ok(()),
+            s => {
+                let why = self.context.take_last().unwrap_or_else(|| "no reason logged".into());
+                Err(format!("{function} returned status {s}: {why}"))
+            }
+        }
+    }
+
+    fn initialize(
+        &mut self,
+        time: f64,
+        parameters: &[(&Variable, f64)],
+        u_given: &[(Vr, f64)],
+        x_given: &[(usize, f64)],
+    ) -> Result<(), String> {
+        let (api, c) = (&self.api, self.c);
+        // SAFETY (every call below): `c` is the live instance; every array has the length
+        // passed with it.
+        unsafe {
+            self.check("fmi2SetupExperiment", (api.setup_experiment)(c, 0, 0.0, time, 0, 0.0))?;
+            for (v, x) in parameters {
+                let vr = v.value_reference;
+                if v.ty == Type::Float64 {
+                    self.check("fmi2SetReal", (api.set_real)(c, &vr, 1, x))?;
+                } else if x.fract() == 0.0 && x.abs() <= f64::from(c_int::MAX) {
+                    let i = *x as c_int;
+                    self.check("fmi2SetInteger", (api.set_integer)(c, &vr, 1, &i))?;
+                } else {
+                    return Err(format!("{} = {x}: an Integer parameter takes an integer", v.name));
+                }
+            }
+            self.check("fmi2EnterInitializationMode", (api.enter_initialization_mode)(c))?;
+            self.check("fmi2ExitInitializationMode", (api.exit_initialization_mode)(c))?;
+            let mut info = EventInfo { new_discrete_states_needed: 1, ..EventInfo::default() };
+            let mut iterations = 0;
+            while info.new_discrete_states_needed != 0 {
+                info = EventInfo::default();
+                self.check("fmi2NewDiscreteStates", (api.new_discrete_states)(c, &mut info))?;
+                if info.terminate_simulation != 0 {
+                    let why = self.context.take_last().unwrap_or_default();
+                    return Err(format!("the FMU ends the simulation at the point: {why}"));
+                }
+                iterations += 1;
+                if iterations > 100 {
+                    return Err("the event iteration at the point does not end".into());
+                }
+            }
+            self.check("fmi2EnterContinuousTimeMode", (api.enter_continuous_time_mode)(c))?;
+            self.check("fmi2SetTime", (api.set_time)(c, time))?;
+            for (vr, u) in u_given {
+                self.check("fmi2SetReal", (api.set_real)(c, vr, 1, u))?;
+            }
+            let n = self.states.len();
+            let mut x = vec![0.0; n];
+            self.check(
+                "fmi2GetContinuousStates",
+                (api.get_continuous_states)(c, x.as_mut_ptr(), n),
+            )?;
+            for &(k, value) in x_given {
+                x[k] = value;
+            }
+            self.x = x;
+        }
+        let x = self.x.clone();
+        self.set_states(&x)
+    }
+
+    /// fmi2SetContinuousStates.
+    pub fn set_states(&mut self, x: &[f64]) -> Result<(), String> {
+        // SAFETY: the live instance and `x.len()` values.
+        let s = unsafe { (self.api.set_continuous_states)(self.c, x.as_ptr(), x.len()) };
+        self.check("fmi2SetContinuousStates", s)
+    }
+
+    /// fmi2GetDerivatives into `dx`.
+    pub fn derivatives(&mut self, dx: &mut [f64]) -> Result<(), String> {
+        // SAFETY: the live instance and room for `dx.len()` values.
+        let s = unsafe { (self.api.get_derivatives)(self.c, dx.as_mut_ptr(), dx.len()) };
+        self.check("fmi2GetDerivatives", s)
+    }
+
+    /// fmi2GetDirectionalDerivative: `Σ_j ∂unknowns/∂knowns_j · seed_j` into `out`.
+    pub fn directional(
+        &mut self,
+        unknowns: &[Vr],
+        knowns: &[Vr],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), String> {
+        assert!(seed.len() == knowns.len() && out.len() == unknowns.len());
+        // SAFETY: the live instance; the four arrays have the lengths passed.
+        let s = unsafe {
+            (self.api.get_directional_derivative)(
+                self.c,
+                unknowns.as_ptr(),
+                unknowns.len(),
+                knowns.as_ptr(),
+                knowns.len(),
+                seed.as_ptr(),
+                out.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetDirectionalDerivative", s)
+    }
+
+    /// The matrix ∂unknowns/∂knowns, one directional derivative per known (its column).
+    pub fn jacobian(&mut self, unknowns: &[Vr], knowns: &[Vr]) -> Result<Vec<Vec<f64>>, String> {
+        let mut columns = Vec::with_capacity(knowns.len());
+        for &k in knowns {
+            let mut out = vec![0.0; unknowns.len()];
+            self.directional(unknowns, &[k], &[1.0], &mut out)?;
+            columns.push(out);
+        }
+        Ok((0..unknowns.len()).map(|r| columns.iter().map(|col| col[r]).collect()).collect())
+    }
+}
+
 /// Linearises the FMI 2.0 Model Exchange FMU at `path` at `point`, with the outputs
 /// `outputs` (element names; empty: the outputs that are states).
 pub fn linearize_fmi2(
@@ -189,43 +438,18 @@ pub fn linearize_fmi2(
 ) -> Result<Linearization, String> {
     let loaded = loaded::load(path, fmu_archive::Version::Fmi2, None).map_err(|e| e.to_string())?;
     let md = &loaded.md;
-    let me = md
-        .model_exchange
-        .as_ref()
-        .ok_or("the FMU declares no <ModelExchange>: a linearisation needs its model equations")?;
-    if !me.provides_directional_derivatives {
-        return Err("the FMU's <ModelExchange> does not declare providesDirectionalDerivative: \
-                    its exact derivatives are not available"
-            .into());
-    }
-    if me.model_identifier != md.model_identifier {
-        return Err(format!(
-            "the Model Exchange modelIdentifier {:?} differs from the Co-Simulation one {:?}: \
-             this master loads one binary per archive",
-            me.model_identifier, md.model_identifier
-        ));
-    }
-    let api = Api::load(&loaded.library)?;
-    let States { vrs: state_vrs, names: states, derivatives: derivative_vrs } = states_of(md)?;
-    let n = states.len();
-    let find = |name: &str| md.variables.iter().find(|v| v.name == name);
-    let real = |v: &&Variable| v.ty == Type::Float64;
-    let inputs: Vec<&Variable> = md
-        .variables
-        .iter()
-        .filter(|v| real(v) && v.causality == Causality::Input && v.variability == "continuous")
-        .collect();
     let output_vars: Vec<&Variable> = if outputs.is_empty() {
+        let state_vrs = states_of(md)?.vrs;
         md.variables
             .iter()
-            .filter(|v| real(v) && v.causality == Causality::Output)
+            .filter(|v| v.ty == Type::Float64 && v.causality == Causality::Output)
             .filter(|v| state_vrs.contains(&v.value_reference))
             .collect()
     } else {
         outputs
             .iter()
-            .map(|name| match find(name) {
-                Some(v) if real(&v) && v.causality == Causality::Output => Ok(v),
+            .map(|name| match md.variables.iter().find(|v| v.name == *name) {
+                Some(v) if v.ty == Type::Float64 && v.causality == Causality::Output => Ok(v),
                 Some(v) => {
                     Err(format!("{name} is not a Real output (its causality is {:?})", v.causality))
                 }
@@ -233,146 +457,24 @@ pub fn linearize_fmi2(
             })
             .collect::<Result<_, _>>()?
     };
-
-    // Where each setting goes: a parameter before initialization, a state, an input.
-    let mut x_given: Vec<(usize, f64)> = vec![];
-    let mut u_given: Vec<(Vr, f64)> = vec![];
-    let mut parameters: Vec<(&Variable, f64)> = vec![];
-    for s in &point.settings {
-        if !s.value.is_finite() {
-            return Err(format!("{} = {} is not finite", s.name, s.value));
-        }
-        let v = find(&s.name).ok_or_else(|| format!("the FMU has no variable {}", s.name))?;
-        if let Some(k) = states.iter().position(|st| *st == s.name) {
-            x_given.push((k, s.value));
-        } else if inputs.iter().any(|i| i.name == s.name) {
-            u_given.push((v.value_reference, s.value));
-        } else if v.causality == Causality::Parameter {
-            parameters.push((v, s.value));
-        } else {
-            return Err(format!(
-                "{} is neither a state, a continuous input nor a parameter of the FMU",
-                s.name
-            ));
-        }
-    }
-
-    let context = LogContext::new("linearize");
-    let environment = std::ptr::from_ref::<LogContext>(&context).cast_mut().cast::<c_void>();
-    let callbacks = crate::fmi2::callbacks(environment);
-    let name = CString::new("linearize").expect("no NUL");
-    let token = CString::new(md.token.as_str()).map_err(|e| e.to_string())?;
-    let resources =
-        CString::new(file_uri(&loaded.unpacked.resources)).map_err(|e| e.to_string())?;
-    // SAFETY: C strings and the callbacks struct, alive for the call; the callbacks and the
-    // log context stay alive until fmi2FreeInstance below.
-    let c = unsafe {
-        (api.instantiate)(name.as_ptr(), 0, token.as_ptr(), resources.as_ptr(), &*callbacks, 0, 0)
-    };
-    if c.is_null() {
-        let why = context.take_last().unwrap_or_else(|| "no reason logged".into());
-        return Err(format!("fmi2Instantiate (fmi2ModelExchange) returned NULL: {why}"));
-    }
-    let check = |function: &str, status: Status| -> Result<(), String> {
-        match status {
-            0 | 1 => Ok(()),
-            s => {
-                let why = context.take_last().unwrap_or_else(|| "no reason logged".into());
-                Err(format!("{function} returned status {s}: {why}"))
-            }
-        }
-    };
-    let result = (|| {
-        // SAFETY (every call below): `c` is the live instance; every array has the length
-        // passed with it.
-        unsafe {
-            check("fmi2SetupExperiment", (api.setup_experiment)(c, 0, 0.0, point.time, 0, 0.0))?;
-            for (v, x) in &parameters {
-                let vr = v.value_reference;
-                if v.ty == Type::Float64 {
-                    check("fmi2SetReal", (api.set_real)(c, &vr, 1, x))?;
-                } else if x.fract() == 0.0 && x.abs() <= f64::from(c_int::MAX) {
-                    let i = *x as c_int;
-                    check("fmi2SetInteger", (api.set_integer)(c, &vr, 1, &i))?;
-                } else {
-                    return Err(format!("{} = {x}: an Integer parameter takes an integer", v.name));
-                }
-            }
-            check("fmi2EnterInitializationMode", (api.enter_initialization_mode)(c))?;
-            check("fmi2ExitInitializationMode", (api.exit_initialization_mode)(c))?;
-            let mut info = EventInfo { new_discrete_states_needed: 1, ..EventInfo::default() };
-            let mut iterations = 0;
-            while info.new_discrete_states_needed != 0 {
-                info = EventInfo::default();
-                check("fmi2NewDiscreteStates", (api.new_discrete_states)(c, &mut info))?;
-                if info.terminate_simulation != 0 {
-                    let why = context.take_last().unwrap_or_default();
-                    return Err(format!("the FMU ends the simulation at the point: {why}"));
-                }
-                iterations += 1;
-                if iterations > 100 {
-                    return Err("the event iteration at the point does not end".into());
-                }
-            }
-            check("fmi2EnterContinuousTimeMode", (api.enter_continuous_time_mode)(c))?;
-            check("fmi2SetTime", (api.set_time)(c, point.time))?;
-            for (vr, u) in &u_given {
-                check("fmi2SetReal", (api.set_real)(c, vr, 1, u))?;
-            }
-            let mut x = vec![0.0; n];
-            check("fmi2GetContinuousStates", (api.get_continuous_states)(c, x.as_mut_ptr(), n))?;
-            for &(k, value) in &x_given {
-                x[k] = value;
-            }
-            check("fmi2SetContinuousStates", (api.set_continuous_states)(c, x.as_ptr(), n))?;
-            let mut dx = vec![0.0; n];
-            check("fmi2GetDerivatives", (api.get_derivatives)(c, dx.as_mut_ptr(), n))?;
-            let input_vrs: Vec<Vr> = inputs.iter().map(|v| v.value_reference).collect();
-            let output_vrs: Vec<Vr> = output_vars.iter().map(|v| v.value_reference).collect();
-            // One column per known: ∂(derivatives, outputs)/∂known.
-            let column = |known: Vr, unknowns: &[Vr]| -> Result<Vec<f64>, String> {
-                let mut out = vec![0.0; unknowns.len()];
-                let seed = 1.0;
-                check(
-                    "fmi2GetDirectionalDerivative",
-                    (api.get_directional_derivative)(
-                        c,
-                        unknowns.as_ptr(),
-                        unknowns.len(),
-                        &known,
-                        1,
-                        &seed,
-                        out.as_mut_ptr(),
-                    ),
-                )?;
-                Ok(out)
-            };
-            let columns = |knowns: &[Vr], unknowns: &[Vr]| -> Result<Vec<Vec<f64>>, String> {
-                let cols: Vec<Vec<f64>> =
-                    knowns.iter().map(|&k| column(k, unknowns)).collect::<Result<_, _>>()?;
-                Ok((0..unknowns.len()).map(|r| cols.iter().map(|col| col[r]).collect()).collect())
-            };
-            let u = inputs_now(&u_given, &input_vrs, md);
-            let lin = Linearization {
-                states: states.clone(),
-                inputs: inputs.iter().map(|v| v.name.clone()).collect(),
-                outputs: output_vars.iter().map(|v| v.name.clone()).collect(),
-                a: columns(&state_vrs, &derivative_vrs)?,
-                b: columns(&input_vrs, &derivative_vrs)?,
-                c: columns(&state_vrs, &output_vrs)?,
-                d: columns(&input_vrs, &output_vrs)?,
-                x,
-                u,
-                dx,
-            };
-            check("fmi2Terminate", (api.terminate)(c))?;
-            Ok(lin)
-        }
-    })();
-    // SAFETY: the live instance, freed once; nothing uses it afterwards.
-    unsafe { (api.free_instance)(c) };
-    drop(callbacks);
-    result
+    let mut i = Instance::at(&loaded, point)?;
+    let mut dx = vec![0.0; i.states.len()];
+    i.derivatives(&mut dx)?;
+    let output_vrs: Vec<Vr> = output_vars.iter().map(|v| v.value_reference).collect();
+    let (states, inputs) = (i.state_vrs.clone(), i.input_vrs.clone());
+    let derivatives = i.derivative_vrs.clone();
+    Ok(Linearization {
+        a: i.jacobian(&derivatives, &states)?,
+        b: i.jacobian(&derivatives, &inputs)?,
+        c: i.jacobian(&output_vrs, &states)?,
+        d: i.jacobian(&output_vrs, &inputs)?,
+        outputs: output_vars.iter().map(|v| v.name.clone()).collect(),
+        states: i.states.clone(),
+        inputs: i.inputs.clone(),
+        x: i.x.clone(),
+        u: i.u.clone(),
+        dx,
+    })
 }
 
 /// u₀: the given inputs, the others at their start values.

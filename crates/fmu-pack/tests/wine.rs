@@ -144,10 +144,12 @@ impl Fmi {
         }
     }
 
-    fn token(self, iface: &model_description::Interface) -> String {
+    /// The identity model `M`'s archives declare (its table's, with its Model Exchange
+    /// declaration if it has one), which the binary checks at instantiation.
+    fn token<M: fmi_runtime::Model>(self) -> String {
         match self {
-            Fmi::Two => iface.guid(),
-            Fmi::Three => iface.instantiation_token(),
+            Fmi::Two => fmi_runtime::guid_of::<M>(),
+            Fmi::Three => fmi_runtime::instantiation_token_of::<M>(),
         }
     }
 
@@ -261,9 +263,9 @@ impl Harness {
             (c, &self.elf, None)
         };
         cmd.arg(lib(plant.model_identifier))
-            .arg(fmi.token(plant))
+            .arg(fmi.token::<fmu_plant::PlantModel>())
             .arg(lib(controller.model_identifier))
-            .arg(fmi.token(controller))
+            .arg(fmi.token::<fmu_controller::ControllerModel>())
             .args(["20000", "0.0005", "2000"]) // 10 s at 0.5 ms, a row per second
             .args(&vrs)
             .args(extra);

@@ -131,6 +131,10 @@ pub struct PlantModel {
     pub(crate) last_stage: Option<LastStage>,
     pub(crate) rng: Rng,
     pub(crate) out: Outputs,
+    /// Model Exchange: the Jacobians [A B] at the (x, τ) they were last computed at, so that
+    /// the n + m directional derivatives an importer asks at one point cost one dual
+    /// evaluation (not part of the FMU state: recomputed on demand).
+    pub(crate) jacobians: std::cell::Cell<Option<(State, Vec4, crate::ode::Linearisation)>>,
 }
 
 /// Table B.1 × `theta_scale`, with the armature in effect (the robot's default where the
@@ -186,6 +190,7 @@ impl PlantModel {
             last_stage: None,
             rng: Rng::from_seed(seed_of(set.noise_seed)),
             out: Outputs { q_meas: Vec4::zeros(), rhs_evaluations: 0 },
+            jacobians: std::cell::Cell::new(None),
             set,
         };
         plant.restart();
@@ -723,13 +728,40 @@ impl Model for PlantModel {
                 Known::Input(i) => dtau[i] += s,
             }
         }
+        // Only what the unknowns need: the accelerations' derivative (one dual evaluation of
+        // the dynamics) and the outputs' (∂y/∂x, with an eigen decomposition of M).
+        let (mut accelerations, mut outputs) = (false, false);
+        for &vr in unknowns {
+            match Unknown::of(vr)? {
+                Unknown::State(_) => {}
+                Unknown::Acceleration(_) => accelerations = true,
+                Unknown::Output(_) => outputs = true,
+            }
+        }
         let ode = PlantOde::of(self);
-        let (_, jv) = ode
-            .directional(&self.x, &self.tau, &dx, &dtau)
-            .map_err(|e| ModelError::Discard(e.to_string()))?;
-        let dy = ode.output_directional(&self.x, &dx);
+        let jv = match accelerations {
+            true => {
+                let lin = match self.jacobians.get() {
+                    Some((x, tau, lin)) if x == self.x && tau == self.tau => lin,
+                    _ => {
+                        let lin = ode
+                            .jacobian(&self.x, &self.tau)
+                            .map_err(|e| ModelError::Discard(e.to_string()))?;
+                        self.jacobians.set(Some((self.x, self.tau, lin)));
+                        lin
+                    }
+                };
+                lin.a * dx + lin.b * dtau
+            }
+            false => State::zeros(),
+        };
+        let dy = match outputs {
+            true => ode.output_directional(&self.x, &dx),
+            false => crate::ode::Outputs::zeros(),
+        };
         for (out, &vr) in sensitivity.iter_mut().zip(unknowns) {
             *out = match Unknown::of(vr)? {
+                Unknown::State(i) => dx[i],
                 Unknown::Acceleration(i) => jv[4 + i],
                 Unknown::Output(k) => dy[k],
             };
@@ -744,21 +776,36 @@ impl Model for PlantModel {
         seed: &[f64],
         sensitivity: &mut [f64],
     ) -> Result<(), ModelError> {
-        let (mut w_f, mut w_y) = (State::zeros(), crate::ode::Outputs::zeros());
+        let (mut w_x, mut w_f, mut w_y) =
+            (State::zeros(), State::zeros(), crate::ode::Outputs::zeros());
+        let (mut accelerations, mut outputs) = (false, false);
         for (&vr, &s) in unknowns.iter().zip(seed) {
             match Unknown::of(vr)? {
-                Unknown::Acceleration(i) => w_f[4 + i] += s,
-                Unknown::Output(k) => w_y[k] += s,
+                Unknown::State(i) => w_x[i] += s,
+                Unknown::Acceleration(i) => {
+                    w_f[4 + i] += s;
+                    accelerations = true;
+                }
+                Unknown::Output(k) => {
+                    w_y[k] += s;
+                    outputs = true;
+                }
             }
         }
         let ode = PlantOde::of(self);
-        let (a_w, b_w) = ode
-            .adjoint(&self.x, &self.tau, &w_f)
-            .map_err(|e| ModelError::Discard(e.to_string()))?;
-        let c_w = ode.output_adjoint(&self.x, &w_y);
+        let (a_w, b_w) = match accelerations {
+            true => ode
+                .adjoint(&self.x, &self.tau, &w_f)
+                .map_err(|e| ModelError::Discard(e.to_string()))?,
+            false => (State::zeros(), Vec4::zeros()),
+        };
+        let c_w = match outputs {
+            true => ode.output_adjoint(&self.x, &w_y),
+            false => State::zeros(),
+        };
         for (out, &vr) in sensitivity.iter_mut().zip(knowns) {
             *out = match Known::of(vr)? {
-                Known::State(i) => a_w[i] + c_w[i],
+                Known::State(i) => w_x[i] + a_w[i] + c_w[i],
                 Known::Input(i) => b_w[i],
             };
         }
@@ -797,26 +844,61 @@ impl Known {
     }
 }
 
-/// An unknown of a directional or adjoint derivative: an element of the state derivative
-/// `qdd` or an output of [`crate::ode::OUTPUT_NAMES`] (q, qd, x_c, min_eig_M, energy,
-/// kinetic_energy; qd is also the derivative of q).
+/// An unknown of a directional or adjoint derivative: an element of the state `x = (q,
+/// qd)` (the outputs q and qd, and qd as the derivative of q: ∂x_i/∂x = e_i, ∂x_i/∂τ = 0),
+/// of the state derivative `qdd`, or another output of [`crate::ode::OUTPUT_NAMES`] (x_c,
+/// min_eig_M, energy, kinetic_energy, by their index there).
 enum Unknown {
+    State(usize),
     Acceleration(usize),
     Output(usize),
 }
 
 impl Unknown {
     fn of(vr: u32) -> Result<Unknown, ModelError> {
-        if (VR_QDD..VR_QDD + 4).contains(&vr) {
-            return Ok(Unknown::Acceleration((vr - VR_QDD) as usize));
+        let within = |first: u32, n: u32| (first..first + n).contains(&vr).then(|| vr - first);
+        if let Some(i) = within(VR_Q, 4) {
+            return Ok(Unknown::State(i as usize));
         }
-        let name = real_name(vr);
-        match crate::ode::OUTPUT_NAMES.iter().position(|&n| n == name) {
+        if let Some(i) = within(VR_QD, 4) {
+            return Ok(Unknown::State(4 + i as usize));
+        }
+        // The other outputs of crate::ode::OUTPUT_NAMES, by their value references.
+        let outputs =
+            [(VR_X_C, 4, 8), (VR_MIN_EIG_M, 1, 12), (VR_ENERGY, 1, 13), (VR_KINETIC_ENERGY, 1, 14)];
+        if let Some(i) = within(VR_QDD, 4) {
+            return Ok(Unknown::Acceleration(i as usize));
+        }
+        match outputs.iter().find_map(|&(first, n, at)| within(first, n).map(|i| at + i as usize)) {
             Some(k) => Ok(Unknown::Output(k)),
             None => Err(ModelError::Error(format!(
-                "{name} has no derivative here: the unknowns are qdd (the derivative of qd), \
-                 qd (that of q) and the outputs q, x_c, min_eig_M, energy, kinetic_energy"
+                "{} has no derivative here: the unknowns are qdd (the derivative of qd), qd \
+                 (that of q) and the outputs q, x_c, min_eig_M, energy, kinetic_energy",
+                real_name(vr)
             ))),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_unknowns_of_a_derivative_are_the_ode_outputs_by_name_and_the_accelerations() {
+        let mut outputs = vec![];
+        for vr in 0..INTERFACE.count(BaseType::Real) as u32 {
+            match Unknown::of(vr) {
+                Ok(Unknown::State(k)) | Ok(Unknown::Output(k)) => {
+                    assert_eq!(real_name(vr), crate::ode::OUTPUT_NAMES[k]);
+                    outputs.push(k);
+                }
+                Ok(Unknown::Acceleration(i)) => {
+                    assert_eq!(real_name(vr), format!("qdd[{}]", i + 1))
+                }
+                Err(_) => {}
+            }
+        }
+        assert_eq!(outputs, (0..crate::ode::NY).collect::<Vec<_>>());
     }
 }

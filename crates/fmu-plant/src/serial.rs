@@ -117,5 +117,6 @@ pub fn read(bytes: &[u8]) -> Result<PlantModel, ReadError> {
         last_stage,
         rng,
         out,
+        jacobians: std::cell::Cell::new(None),
     })
 }

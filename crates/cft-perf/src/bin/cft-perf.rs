@@ -26,6 +26,12 @@
 //!     q_other, values_set, 4 gets of tau, do_step per sample, inputs precomputed along
 //!     Table 4.1) interleaved with the former hot path emulated on cft-control (compute at
 //!     t_n, commit, compute at t_n + h); --only runs one loop once (for callgrind)
+//! cft-perf me         [--rounds N]
+//!     the plant's Model Exchange through the packaged FMU's C ABI (FMI 2.0): one
+//!     fmi2GetDerivatives (after fmi2SetContinuousStates) against one native right-hand
+//!     side (PlantOde::derivatives), and the full Jacobian [A B] by 12 directional
+//!     derivatives against 8 + 4 right-hand sides and against PlantOde::jacobian, on states
+//!     along Table 4.1, interleaved blocks
 //! cft-perf once       [--loop native|native-csv|fmi|fmi-quiet|cosim] [--duration S] [--robots N] [--count]
 //!     one run of one loop (for profilers: perf record, valgrind --tool=callgrind); --count
 //!     adds a native run that counts the plants' RHS evaluations
@@ -120,6 +126,7 @@ fn real_main() -> Result<(), Error> {
             args.number("--evaluations", 20000.0)? as usize,
         ),
         "plant" => plant(args.number("--rounds", 21.0)? as usize),
+        "me" => model_exchange(args.number("--rounds", 21.0)? as usize),
         "controller" => controller(
             args.number("--rounds", 21.0)? as usize,
             args.number("--steps", 2000.0)? as usize,
@@ -514,6 +521,130 @@ fn dynamics_forward(
     tau: &cft_model::Vec4,
 ) -> Result<cft_model::Vec4, cft_model::DynamicsError> {
     d.forward_dynamics(q, qd, tau)
+}
+
+/// The cost of the plant's Model Exchange (see the `me` command in the module doc).
+fn model_exchange(rounds: usize) -> Result<(), Error> {
+    use cft_cosim::linearize::{Instance, Point, Setting};
+    use cft_perf::thread_cpu_seconds;
+    use fmu_plant::State;
+    use fmu_plant::ode::PlantOde;
+    use std::hint::black_box;
+
+    const POINTS: usize = 500;
+    let path = fmu_dir().join("cft_plant.fmu");
+    let loaded = cft_cosim::loaded::load(&path, cft_cosim::fmu_archive::Version::Fmi2, None)?;
+    let point = Point { settings: vec![Setting { name: "robot".into(), value: 1.0 }], time: 0.0 };
+    let mut fmu = Instance::at(&loaded, &point)?;
+    let mut native = fmu_plant::PlantModel::new();
+    let ode = PlantOde::of(&native);
+    // States along Table 4.1, torques from its inverse dynamics.
+    let params = *ode.parameters();
+    let trajectory = cft_model::SineTrajectory::table_4_1();
+    let points: Vec<(State, cft_model::Vec4)> = (0..POINTS)
+        .map(|n| {
+            let s = trajectory.joint(n as f64 * 0.01).expect("Table 4.1 is reachable");
+            let mut x = State::zeros();
+            x.fixed_rows_mut::<4>(0).copy_from(&s.q);
+            x.fixed_rows_mut::<4>(4).copy_from(&s.qd);
+            (x, cft_model::inverse_dynamics(&params, &s.q, &s.qd, &s.qdd))
+        })
+        .collect();
+    let (states, derivatives, inputs) =
+        (fmu.state_vrs.clone(), fmu.derivative_vrs.clone(), fmu.input_vrs.clone());
+    let knowns: Vec<u32> = states.iter().chain(&inputs).copied().collect();
+    // Each block: CPU ns per point.
+    let mut block = |which: usize| -> Result<f64, String> {
+        let c0 = thread_cpu_seconds();
+        let mut acc = 0.0;
+        let mut dx = [0.0; 8];
+        let mut column = [0.0; 8];
+        for (x, tau) in &points {
+            match which {
+                0 => {
+                    fmu.set_states(x.as_slice())?;
+                    fmu.derivatives(&mut dx)?;
+                    acc += dx[7];
+                }
+                1 => acc += ode.derivatives(black_box(x), tau).map(|d| d[7]).unwrap_or(0.0),
+                2 => {
+                    fmu.set_states(x.as_slice())?;
+                    for &k in &knowns {
+                        fmu.directional(&derivatives, &[k], &[1.0], &mut column)?;
+                        acc += column[7];
+                    }
+                }
+                3 => {
+                    for j in 0..12 {
+                        let (mut xs, mut us) = (*x, *tau);
+                        if j < 8 {
+                            xs[j] += 1e-7;
+                        } else {
+                            us[j - 8] += 1e-7;
+                        }
+                        acc += ode.derivatives(black_box(&xs), &us).map(|d| d[7]).unwrap_or(0.0);
+                    }
+                }
+                4 => acc += ode.jacobian(black_box(x), tau).map(|l| l.a[(7, 7)]).unwrap_or(0.0),
+                _ => {
+                    use fmi_runtime::Model;
+                    native.set_continuous_states(x.as_slice()).map_err(|e| e.to_string())?;
+                    for (k, &known) in knowns.iter().enumerate() {
+                        if k == 8 {
+                            for (i, &vr) in inputs.iter().enumerate() {
+                                native.set_real(vr, tau[i]).map_err(|e| e.to_string())?;
+                            }
+                        }
+                        native
+                            .directional_derivative(&derivatives, &[known], &[1.0], &mut column)
+                            .map_err(|e| e.to_string())?;
+                        acc += column[7];
+                    }
+                }
+            }
+        }
+        black_box(acc);
+        Ok(1e9 * (thread_cpu_seconds() - c0) / POINTS as f64)
+    };
+    let mut ns: Vec<Vec<f64>> = vec![vec![]; 6];
+    for round in 0..rounds.max(1) {
+        for v in 0..6 {
+            let which = (v + round) % 6;
+            ns[which].push(block(which)?);
+        }
+    }
+    let m: Vec<f64> = ns.iter().map(|v| median(v)).collect();
+    println!(
+        "plant Model Exchange, {POINTS} states along Table 4.1 per block, {rounds} rounds interleaved, CPU ns per state, medians:"
+    );
+    println!("| what | ns | ratio |");
+    println!("|---|---|---|");
+    println!(
+        "| fmi2SetContinuousStates + fmi2GetDerivatives (C ABI of the packaged FMU) | {:.0} | {:.2} × one native RHS |",
+        m[0],
+        m[0] / m[1]
+    );
+    println!("| one native right-hand side (PlantOde::derivatives) | {:.0} | 1 |", m[1]);
+    println!(
+        "| [A B] by 12 fmi2GetDirectionalDerivative (after fmi2SetContinuousStates) | {:.0} | {:.2} × 12 native RHS |",
+        m[2],
+        m[2] / m[3]
+    );
+    println!(
+        "| 8 + 4 native right-hand sides (what one-sided differences cost) | {:.0} | 1 |",
+        m[3]
+    );
+    println!(
+        "| [A B] natively in one dual evaluation (PlantOde::jacobian) | {:.0} | {:.2} × 12 native RHS |",
+        m[4],
+        m[4] / m[3]
+    );
+    println!(
+        "| the same 12 directional derivatives through the Model trait (no C ABI) | {:.0} | {:.2} × 12 native RHS |",
+        m[5],
+        m[5] / m[3]
+    );
+    Ok(())
 }
 
 fn plant(rounds: usize) -> Result<(), Error> {
