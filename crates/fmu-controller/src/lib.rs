@@ -59,7 +59,8 @@
 //!
 //! # Model Exchange (draft)
 //!
-//! Not exported yet (the runtime has no Model Exchange functions): [`model_exchange`]
+//! Not exported yet (the runtime's Model Exchange, `fmi_runtime::me`, runs the plant; the
+//! controller's sampled form is not wired to it): [`model_exchange`]
 //! declares the controller as a sampled system, the Co-Simulation table plus the fixed
 //! parameter `sample_period` (default 0.5 ms), with time events every period and τ
 //! constant between them; [`sampled`] is the model-level API a Model Exchange runtime
