@@ -316,7 +316,8 @@ macro_rules! __export_shared {
         }
     };
     // get_derivatives, get_event_indicators, get_continuous_states, get_nominals: the
-    // instance and a vector to fill.
+    // instance and a vector to fill (`shim::vector_out` with the call and the instance
+    // method of that name).
     (@vector $generic:ident, $v:ident, $contract:literal, $name:ident, $model:ty, $marker:ty) => {
         $crate::__export_function! {
             @define $v, $contract, $name(
@@ -325,7 +326,15 @@ macro_rules! __export_shared {
                 n: usize
             ) -> $crate::version::Status<$marker> {
                 // SAFETY: as above.
-                unsafe { $crate::shim::$generic::<$model, $marker>(instance, values, n) }
+                unsafe {
+                    $crate::shim::vector_out::<$model, $marker>(
+                        instance,
+                        <$marker as $crate::version::Version>::ME_CALLS.$generic,
+                        values,
+                        n,
+                        $crate::fmi::Instance::<$model, $marker>::$generic,
+                    )
+                }
             }
         }
     };

@@ -1,5 +1,5 @@
 //! Model Exchange, written once for both FMI versions (FMI 2.0 §3, FMI 3.0 §3): what an
-//! instance does in the Model Exchange functions, over [`Model`]'s Model Exchange methods.
+//! instance does in the Model Exchange functions, over [`Model`](crate::Model)'s Model Exchange methods.
 //! The version modules only read the C arguments (and write FMI 2.0's `fmi2EventInfo` or
 //! FMI 3.0's out-flags); the states each function is allowed in are the versions' tables
 //! ([`MeCalls`](crate::version::MeCalls)).
@@ -30,7 +30,7 @@ use crate::instance::Refusal;
 use crate::text::num;
 use crate::time::point_tolerance;
 use crate::version::Version;
-use crate::{EventUpdate, Model, ModelError};
+use crate::{EventUpdate, ModelError};
 
 /// What a Model Exchange instance keeps besides the core: the sizes of its vectors and the
 /// last accepted point of time.
@@ -400,13 +400,4 @@ impl<M: Indexed, V: Version> Instance<M, V> {
             me.committed = self.core.clock.time;
         }
     }
-}
-
-/// The per-element Real value references of variable `var` of `M`'s table (all of its
-/// elements, in order).
-pub fn element_vrs<M: Model>(var: usize) -> impl Iterator<Item = u32> {
-    let variables = M::INTERFACE.variables;
-    let first: u32 =
-        variables[..var].iter().filter(|v| v.ty == BaseType::Real).map(|v| v.count()).sum();
-    first..first + variables[var].count()
 }

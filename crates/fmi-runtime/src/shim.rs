@@ -380,12 +380,14 @@ pub unsafe fn set_continuous_states<M: Indexed, V: Version>(
     unsafe { with_instance(c, call, body) }
 }
 
-/// A function that fills a vector of `n` Reals (derivatives, event indicators, states,
-/// nominals): `call` and the instance method that fills it.
+/// A function that fills a vector of `n` Reals: get-derivatives, get-event-indicators,
+/// get-continuous-states and get-nominals-of-continuous-states (fmi2GetDerivatives is
+/// fmi3GetContinuousStateDerivatives): its `call` of [`Version::ME_CALLS`] and the
+/// instance method of the same name that fills the vector.
 ///
 /// # Safety
 /// See the module documentation.
-unsafe fn vector_out<M: Indexed, V: Version>(
+pub unsafe fn vector_out<M: Indexed, V: Version>(
     c: *mut c_void,
     call: Call,
     out: *mut f64,
@@ -401,60 +403,4 @@ unsafe fn vector_out<M: Indexed, V: Version>(
     };
     // SAFETY: `c` per the module contract.
     unsafe { with_instance(c, call, body) }
-}
-
-/// The get-derivatives function (fmi2GetDerivatives, fmi3GetContinuousStateDerivatives).
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn get_derivatives<M: Indexed, V: Version>(
-    c: *mut c_void,
-    out: *mut f64,
-    n: usize,
-) -> V::Status {
-    let call = V::ME_CALLS.get_derivatives;
-    // SAFETY: per the module contract.
-    unsafe { vector_out(c, call, out, n, Instance::<M, V>::get_derivatives) }
-}
-
-/// The get-event-indicators function.
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn get_event_indicators<M: Indexed, V: Version>(
-    c: *mut c_void,
-    out: *mut f64,
-    n: usize,
-) -> V::Status {
-    let call = V::ME_CALLS.get_event_indicators;
-    // SAFETY: per the module contract.
-    unsafe { vector_out(c, call, out, n, Instance::<M, V>::get_event_indicators) }
-}
-
-/// The get-continuous-states function.
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn get_continuous_states<M: Indexed, V: Version>(
-    c: *mut c_void,
-    out: *mut f64,
-    n: usize,
-) -> V::Status {
-    let call = V::ME_CALLS.get_continuous_states;
-    // SAFETY: per the module contract.
-    unsafe { vector_out(c, call, out, n, Instance::<M, V>::get_continuous_states) }
-}
-
-/// The get-nominals-of-continuous-states function.
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn get_nominals<M: Indexed, V: Version>(
-    c: *mut c_void,
-    out: *mut f64,
-    n: usize,
-) -> V::Status {
-    let call = V::ME_CALLS.get_nominals;
-    // SAFETY: per the module contract.
-    unsafe { vector_out(c, call, out, n, Instance::<M, V>::get_nominals) }
 }
